@@ -1,0 +1,1 @@
+"""edvrp: the public API and the command line."""

@@ -1,0 +1,217 @@
+"""The ``edvrp`` command line.
+
+Bad input of any kind prints one line on stderr and exits with code 2;
+nothing is written in that case. Every plan printed or written is re-scored
+by the one evaluator (:mod:`instances.evaluate`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+from typing import Sequence
+
+from instances.errors import EdvrpError
+from instances.evaluate import evaluate
+from instances.io import load_instance, load_solution, save_instance, save_matrix, save_solution, solution_to_dict
+from instances.objectives import parse_objective
+from instances.solution import Solution
+from instances.validate import validate
+
+log = logging.getLogger("edvrp")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{v} must be at least 1")
+    return v
+
+
+def _nonneg_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not v >= 0:
+        raise argparse.ArgumentTypeError(f"{v} must be >= 0")
+    return v
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with exit code 2 and a one-line message (its default is already 2)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _values_line(values: dict[str, float]) -> str:
+    return f"distance {values['distance']:.3f} m   time {values['time']:.3f} s   fuel {values['fuel']:.4f} L"
+
+
+def scored(instance, solution: Solution) -> Solution:
+    """Validate and re-score a plan with the one evaluator."""
+    validate(instance, solution)
+    return solution.replace(values=evaluate(instance, solution).values, instance=instance.name)
+
+
+def emit_solution(args: argparse.Namespace, solution: Solution) -> None:
+    """Print a solution (JSON or a readable summary) and write it with ``-o``."""
+    if getattr(args, "output", None):
+        save_solution(solution, args.output)
+    if getattr(args, "json", False):
+        print(json.dumps(solution_to_dict(solution), indent=1))
+        return
+    print(f"{solution.method or 'plan'} on {solution.instance}"
+          + (f" ({solution.objective})" if solution.objective else ""))
+    print("  " + _values_line(solution.values or {}))
+    for key in ("status", "bound", "gap"):
+        if key in solution.extra and solution.extra[key] is not None:
+            print(f"  {key}: {solution.extra[key]}")
+    if solution.runtime_s is not None:
+        print(f"  runtime {solution.runtime_s:.3f} s")
+    for k, r in enumerate(solution.routes, start=1):
+        print(f"  machine {k}: " + (" ".join(f"{p}/{e}" for p, e in r) if r else "(stays in the garage)"))
+
+
+# -- subcommands ---------------------------------------------------------------
+def cmd_generate(args: argparse.Namespace) -> int:
+    from instances.generator import generate_instance
+
+    inst = generate_instance(fields=args.fields, machines=args.machines, seed=args.seed,
+                             swath_width=args.swath_width, fleet=args.fleet, lines=args.lines)
+    save_instance(inst, args.output)
+    print(f"wrote {args.output}: {inst.n_lines} lines + depot = {inst.n_lines + 1} nodes, "
+          f"{inst.n_machines} machines")
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    inst = load_instance(args.instance)
+    if not args.output:
+        raise EdvrpError("export: give -o MATRIX.json")
+    save_matrix(inst, args.output)
+    print(f"wrote {args.output} (edvrp-matrix/1, {inst.n_lines} lines)")
+    return 0
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    inst = load_instance(args.instance)
+    sol = scored(inst, load_solution(args.solution))
+    ev = evaluate(inst, sol)
+    if args.json:
+        out = dict(ev.values)
+        out["machines"] = [
+            {"name": m.name, "idle_m": float(ev.idle[k]), "work_m": float(ev.work[k]),
+             "time_s": float(ev.time[k]), "fuel_l": float(ev.fuel[k])}
+            for k, m in enumerate(inst.machines)]
+        print(json.dumps(out, indent=1))
+    else:
+        print(_values_line(ev.values))
+    return 0
+
+
+def cmd_solve(args: argparse.Namespace) -> int:
+    from edvrp.methods import get_method
+
+    method = get_method(args.method)
+    inst = load_instance(args.instance)
+    objective = parse_objective(args.objective)
+    args.warm_start = scored(inst, load_solution(args.warm_start)) if args.warm_start else None
+    t0 = time.perf_counter()
+    sol = method.run(inst, objective, args)
+    runtime = sol.runtime_s if sol.runtime_s is not None else time.perf_counter() - t0
+    sol = scored(inst, sol).replace(objective=objective, method=sol.method or args.method,
+                                    runtime_s=runtime,
+                                    seed=sol.seed if sol.seed is not None else args.seed)
+    emit_solution(args, sol)
+    return 0
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from reports.render import render
+
+    inst = load_instance(args.instance)
+    sol = scored(inst, load_solution(args.solution)) if args.solution else None
+    render(inst, sol, args.output)
+    print(f"wrote {args.output}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="edvrp", description="Entrance-dependent vehicle routing in farms.")
+    p.add_argument("-v", "--log-level", default="WARNING", help="logging level (default WARNING)")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    g = sub.add_parser("generate", help="generate a paper-like random farm")
+    g.add_argument("--fields", type=int, choices=[1, 2, 3, 4, 6], default=4)
+    g.add_argument("--machines", type=_positive_int, default=None,
+                   help="number of random machines (default: the fleet's size, or 4)")
+    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--swath-width", type=float, choices=[12.0, 24.0], default=None,
+                   help="working width w in m (default: drawn from {12, 24})")
+    g.add_argument("--fleet", default=None, help="a named fleet instead of random machines (paper4)")
+    g.add_argument("--lines", type=_positive_int, default=None,
+                   help="tiny mode: one small field with N lines")
+    g.add_argument("-o", "--output", required=True)
+    g.set_defaults(func=cmd_generate)
+
+    e = sub.add_parser("export", help="write an instance as edvrp-matrix/1")
+    e.add_argument("instance")
+    e.add_argument("-o", "--output", required=True)
+    e.set_defaults(func=cmd_export)
+
+    ev = sub.add_parser("evaluate", help="score a plan (distance, time, fuel)")
+    ev.add_argument("instance")
+    ev.add_argument("solution")
+    ev.add_argument("--json", action="store_true")
+    ev.set_defaults(func=cmd_evaluate)
+
+    s = sub.add_parser("solve", help="solve an instance")
+    s.add_argument("instance")
+    s.add_argument("--method", required=True, help="solver (see edvrp solve --help)")
+    s.add_argument("--objective", required=True, help="distance|time|fuel (or s|t|c)")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--population", type=_positive_int, default=None, help="GA population size")
+    s.add_argument("--generations", type=_positive_int, default=None, help="GA generations")
+    s.add_argument("--plans", type=_positive_int, default=None, help="rand: number of random plans")
+    s.add_argument("--time-limit", type=_nonneg_float, default=None, help="seconds for the whole solve")
+    s.add_argument("--mip-gap", type=_nonneg_float, default=None, help="relative MIP gap to stop at")
+    s.add_argument("--threads", type=_positive_int, default=1)
+    s.add_argument("--warm-start", default=None, metavar="SOL.json", help="a plan to start from")
+    s.add_argument("--verbose", action="store_true", help="show the solver's log")
+    s.add_argument("--json", action="store_true")
+    s.add_argument("-o", "--output", default=None)
+    s.set_defaults(func=cmd_solve)
+
+    r = sub.add_parser("render", help="draw a farm and optionally a plan")
+    r.add_argument("instance")
+    r.add_argument("solution", nargs="?")
+    r.add_argument("-o", "--output", required=True)
+    r.set_defaults(func=cmd_render)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=getattr(logging, str(args.log_level).upper(), logging.WARNING),
+                        format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return int(args.func(args) or 0)
+    except EdvrpError as exc:
+        print(f"edvrp: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("edvrp: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

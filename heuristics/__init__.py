@@ -1,0 +1,1 @@
+"""Heuristics: OGA, its operators, baselines and local search."""

@@ -1,0 +1,157 @@
+r"""The one evaluator: the paper's formulas, scalar and batched.
+
+For machine k with steps (p_1, e_1) .. (p_n, e_n):
+
+.. math::
+
+    s_k = d^*_{0 p_1 0 e_1} + \sum_{i<n} d^*_{p_i p_{i+1} \bar e_i e_{i+1}}
+          + d^*_{p_n 0 \bar e_n 0}, \qquad w_k = \sum_i l_{p_i},
+
+    t_k = s_k / v^v_k + w_k / v^w_k, \qquad
+    c_k = (s_k / v^v_k) c^v_k + (w_k / v^w_k) c^w_k,
+
+with :math:`\bar e = 1 - e`. An empty route costs nothing. The objectives are
+s_P = sum_k s_k, t_P = max_k t_k and c_P = sum_k c_k. Every method's output is
+re-scored here; no solver's own objective value is reported.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from instances.instance import Instance
+from instances.objectives import OBJECTIVES, objective_index, parse_objective
+from instances.solution import Solution
+from instances.validate import validate
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Per-machine idle distance, work distance, time and fuel of a plan."""
+
+    idle: np.ndarray
+    work: np.ndarray
+    time: np.ndarray
+    fuel: np.ndarray
+
+    @property
+    def distance_total(self) -> float:
+        """s_P, total idle distance (m)."""
+        return float(self.idle.sum())
+
+    @property
+    def makespan(self) -> float:
+        """t_P, the largest machine time (s)."""
+        return float(self.time.max()) if self.time.size else 0.0
+
+    @property
+    def fuel_total(self) -> float:
+        """c_P, total fuel (L)."""
+        return float(self.fuel.sum())
+
+    @property
+    def values(self) -> dict[str, float]:
+        """{"distance": s_P, "time": t_P, "fuel": c_P}."""
+        return {"distance": self.distance_total, "time": self.makespan, "fuel": self.fuel_total}
+
+    def value(self, objective: str) -> float:
+        """The value of one objective."""
+        return self.values[parse_objective(objective)]
+
+
+def route_idle(instance: Instance, route) -> float:
+    """Idle distance s_k of one route (list of (line, entrance))."""
+    if not route:
+        return 0.0
+    d = instance.distance
+    p0, e0 = route[0]
+    s = d[0, p0, 0, e0]
+    for (p, e), (q, f) in zip(route[:-1], route[1:]):
+        s += d[p, q, 1 - e, f]
+    pn, en = route[-1]
+    return float(s + d[pn, 0, 1 - en, 0])
+
+
+def evaluate(instance: Instance, solution: Solution, check: bool = True) -> Evaluation:
+    """Score a plan exactly as the paper defines it (validates it first)."""
+    if check:
+        validate(instance, solution)
+    M = instance.n_machines
+    idle = np.zeros(M)
+    work = np.zeros(M)
+    for k, route in enumerate(solution.routes):
+        idle[k] = route_idle(instance, route)
+        work[k] = float(sum(instance.line_length[p] for p, _ in route))
+    t_idle = idle / instance.idle_speed
+    t_work = work / instance.work_speed
+    time = t_idle + t_work
+    fuel = t_idle * instance.idle_fuel + t_work * instance.work_fuel
+    return Evaluation(idle, work, time, fuel)
+
+
+def score(instance: Instance, solution: Solution) -> Solution:
+    """Return ``solution`` with ``values`` filled in by the evaluator."""
+    return solution.replace(values=evaluate(instance, solution).values)
+
+
+def batch_machine_totals(instance: Instance, lines: np.ndarray, entrances: np.ndarray,
+                         cuts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-machine idle and work distance for P chromosomes at once.
+
+    Parameters
+    ----------
+    lines, entrances : (P, L) int arrays
+        The permutations T: line ids 1..L and their entrances.
+    cuts : (P, M-1) int array
+        Sorted cut points; machine k serves positions cuts[k-1] .. cuts[k]-1.
+
+    Returns
+    -------
+    idle, work : (P, M) float arrays
+    """
+    lines = np.asarray(lines, dtype=np.int64)
+    entrances = np.asarray(entrances, dtype=np.int64)
+    P, L = lines.shape
+    M = instance.n_machines
+    cuts = np.asarray(cuts, dtype=np.int64).reshape(P, M - 1)
+    D = instance.flat_distance
+    pos = np.arange(L)
+    # machine of each position = number of cut points <= position
+    mach = (cuts[:, None, :] <= pos[None, :, None]).sum(axis=2)
+    enter = 2 * lines + entrances
+    leave = 2 * lines + 1 - entrances
+    first = np.ones((P, L), dtype=bool)
+    first[:, 1:] = mach[:, 1:] != mach[:, :-1]
+    last = np.ones((P, L), dtype=bool)
+    last[:, :-1] = first[:, 1:]
+    prev = np.zeros((P, L), dtype=np.int64)
+    prev[:, 1:] = leave[:, :-1]
+    prev[first] = 0
+    legs = D[prev, enter] + np.where(last, D[leave, 0], 0.0)
+    key = (np.arange(P)[:, None] * M + mach).ravel()
+    idle = np.bincount(key, weights=legs.ravel(), minlength=P * M).reshape(P, M)
+    work = np.bincount(key, weights=instance.line_length[lines].ravel(), minlength=P * M).reshape(P, M)
+    return idle, work
+
+
+def batch_evaluate(instance: Instance, lines: np.ndarray, entrances: np.ndarray,
+                   cuts: np.ndarray) -> np.ndarray:
+    """(s_P, t_P, c_P) of P chromosomes as a (P, 3) array (see :func:`batch_machine_totals`)."""
+    idle, work = batch_machine_totals(instance, lines, entrances, cuts)
+    t_idle = idle / instance.idle_speed
+    t_work = work / instance.work_speed
+    time = t_idle + t_work
+    fuel = t_idle * instance.idle_fuel + t_work * instance.work_fuel
+    return np.stack([idle.sum(axis=1), time.max(axis=1), fuel.sum(axis=1)], axis=1)
+
+
+def batch_objective(instance: Instance, lines: np.ndarray, entrances: np.ndarray,
+                    cuts: np.ndarray, objective: str) -> np.ndarray:
+    """One objective of P chromosomes as a (P,) array."""
+    return batch_evaluate(instance, lines, entrances, cuts)[:, objective_index(objective)]
+
+
+__all__ = ["Evaluation", "evaluate", "score", "route_idle", "batch_evaluate",
+           "batch_objective", "batch_machine_totals", "OBJECTIVES"]

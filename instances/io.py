@@ -1,0 +1,199 @@
+"""JSON formats: ``edvrp-instance/1`` (farm), ``edvrp-matrix/1``, ``edvrp-solution/1``.
+
+Every loader raises :class:`EdvrpError` with one line naming the file, the
+field and the problem. Every command that takes an instance accepts either
+instance format (:func:`load_instance`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from instances.errors import EdvrpError
+from instances.instance import Instance
+from instances.machines import Machine
+from instances.solution import Solution
+
+FARM_FORMAT = "edvrp-instance/1"
+MATRIX_FORMAT = "edvrp-matrix/1"
+SOLUTION_FORMAT = "edvrp-solution/1"
+
+
+def read_json(path: str | os.PathLike) -> Any:
+    """Read a JSON file; unreadable or malformed files raise :class:`EdvrpError`."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise EdvrpError(f"{p}: cannot read file ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise EdvrpError(f"{p}: not a UTF-8 text file") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise EdvrpError(f"{p}: malformed JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
+
+
+def write_json(path: str | os.PathLike, data: Any) -> None:
+    """Write JSON atomically (a half-written file never replaces a good one)."""
+    p = Path(path)
+    tmp = p.with_name(p.name + ".tmp")
+    try:
+        tmp.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
+        os.replace(tmp, p)
+    except OSError as exc:
+        raise EdvrpError(f"{p}: cannot write file ({exc.strerror or exc})") from None
+
+
+def _require(d: dict, key: str, where: str) -> Any:
+    if key not in d:
+        raise EdvrpError(f"{where}: missing field {key!r}")
+    return d[key]
+
+
+def _format_of(d: Any, where: str) -> str:
+    if not isinstance(d, dict):
+        raise EdvrpError(f"{where}: expected a JSON object at the top level")
+    return str(_require(d, "format", where))
+
+
+def machines_from_list(items: Any, where: str) -> tuple[Machine, ...]:
+    if not isinstance(items, list) or not items:
+        raise EdvrpError(f"{where}: 'machines' must be a non-empty list")
+    return tuple(Machine.from_dict(m, k) for k, m in enumerate(items))
+
+
+# -- matrix ------------------------------------------------------------------
+def instance_to_matrix_dict(instance: Instance) -> dict[str, Any]:
+    """The ``edvrp-matrix/1`` form of an instance (field data included when known)."""
+    out: dict[str, Any] = {
+        "format": MATRIX_FORMAT,
+        "name": instance.name,
+        "line_length": instance.line_length.tolist(),
+        "distance": instance.distance.tolist(),
+        "machines": [m.to_dict() for m in instance.machines],
+        "line_field": instance.line_field.tolist(),
+        "line_rank": instance.line_rank.tolist(),
+    }
+    if "passable_lines" in instance.meta:
+        out["passable_lines"] = bool(instance.meta["passable_lines"])
+    return out
+
+
+def instance_from_matrix_dict(d: dict[str, Any], where: str = "matrix") -> Instance:
+    """Parse ``edvrp-matrix/1``; distances may not be negative or missing."""
+    fmt = _format_of(d, where)
+    if fmt != MATRIX_FORMAT:
+        raise EdvrpError(f"{where}: format {fmt!r} is not {MATRIX_FORMAT!r}")
+    ll = _require(d, "line_length", where)
+    dist = _require(d, "distance", where)
+    try:
+        lla = np.asarray(ll, dtype=float)
+    except (TypeError, ValueError):
+        raise EdvrpError(f"{where}: 'line_length' must be a list of numbers") from None
+    try:
+        da = np.asarray(dist, dtype=float)
+    except (TypeError, ValueError):
+        raise EdvrpError(f"{where}: 'distance' must be nested lists of numbers, (L+1) x (L+1) x 2 x 2") from None
+    machines = machines_from_list(_require(d, "machines", where), where)
+    meta = {k: d[k] for k in ("passable_lines", "source") if k in d}
+    try:
+        return Instance(str(d.get("name", Path(where).stem)), lla, da, machines,
+                        d.get("line_field"), d.get("line_rank"), None, meta)
+    except EdvrpError as exc:
+        raise EdvrpError(f"{where}: {exc}") from None
+
+
+# -- any instance ------------------------------------------------------------
+def instance_from_dict(d: Any, where: str = "instance") -> Instance:
+    """Parse either instance format, by its ``format`` tag."""
+    fmt = _format_of(d, where)
+    if fmt == MATRIX_FORMAT:
+        return instance_from_matrix_dict(d, where)
+    if fmt == FARM_FORMAT:
+        from instances.farmio import instance_from_farm_dict  # geometry stack only when needed
+
+        return instance_from_farm_dict(d, where)
+    raise EdvrpError(f"{where}: format {fmt!r} is not one of {FARM_FORMAT!r}, {MATRIX_FORMAT!r}")
+
+
+def load_instance(path: str | os.PathLike) -> Instance:
+    """Load an instance file in either format."""
+    return instance_from_dict(read_json(path), str(path))
+
+
+def save_matrix(instance: Instance, path: str | os.PathLike) -> None:
+    """Write an instance as ``edvrp-matrix/1``."""
+    write_json(path, instance_to_matrix_dict(instance))
+
+
+def save_instance(instance: Instance, path: str | os.PathLike) -> None:
+    """Write a farm instance as ``edvrp-instance/1``, a matrix instance as ``edvrp-matrix/1``."""
+    if instance.farm is None:
+        save_matrix(instance, path)
+        return
+    from instances.farmio import instance_to_farm_dict
+
+    write_json(path, instance_to_farm_dict(instance))
+
+
+# -- solutions ---------------------------------------------------------------
+def _clean(v: Any) -> Any:
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, (np.floating, np.integer)):
+        return _clean(v.item())
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    return v
+
+
+def solution_to_dict(solution: Solution) -> dict[str, Any]:
+    """The ``edvrp-solution/1`` form; ``extra`` keys (bound, gap, status, ...) sit beside."""
+    out: dict[str, Any] = {
+        "format": SOLUTION_FORMAT,
+        "instance": solution.instance,
+        "objective": solution.objective,
+        "routes": [[[p, e] for p, e in r] for r in solution.routes],
+        "values": solution.values,
+        "method": solution.method,
+        "seed": solution.seed,
+        "runtime_s": solution.runtime_s,
+    }
+    for k, v in solution.extra.items():
+        out.setdefault(k, v)
+    return _clean(out)
+
+
+def solution_from_dict(d: Any, where: str = "solution") -> Solution:
+    """Parse ``edvrp-solution/1`` (only ``format`` and ``routes`` are required)."""
+    fmt = _format_of(d, where)
+    if fmt != SOLUTION_FORMAT:
+        raise EdvrpError(f"{where}: format {fmt!r} is not {SOLUTION_FORMAT!r}")
+    routes = _require(d, "routes", where)
+    if not isinstance(routes, list) or not all(isinstance(r, list) for r in routes):
+        raise EdvrpError(f"{where}: 'routes' must be a list of routes, each a list of [line, entrance]")
+    known = {"format", "instance", "objective", "routes", "values", "method", "seed", "runtime_s"}
+    try:
+        return Solution(routes, objective=d.get("objective"), method=d.get("method"),
+                        seed=d.get("seed"), runtime_s=d.get("runtime_s"),
+                        instance=d.get("instance"), values=d.get("values"),
+                        extra={k: v for k, v in d.items() if k not in known})
+    except EdvrpError as exc:
+        raise EdvrpError(f"{where}: {exc}") from None
+
+
+def load_solution(path: str | os.PathLike) -> Solution:
+    return solution_from_dict(read_json(path), str(path))
+
+
+def save_solution(solution: Solution, path: str | os.PathLike) -> None:
+    write_json(path, solution_to_dict(solution))

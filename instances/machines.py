@@ -1,0 +1,95 @@
+"""Machines (agricultural vehicles) and fleets.
+
+A machine k has work speed v_w, idle speed v_v (m/s), work fuel rate c_w and
+idle fuel rate c_v (L/s). All four must be finite and positive.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from instances.errors import EdvrpError
+
+_PARAMS = ("work_speed", "idle_speed", "work_fuel", "idle_fuel")
+
+
+@dataclass(frozen=True)
+class Machine:
+    """One machine: speeds in m/s, fuel rates in L/s."""
+
+    name: str
+    work_speed: float
+    idle_speed: float
+    work_fuel: float
+    idle_fuel: float
+
+    def __post_init__(self) -> None:
+        for p in _PARAMS:
+            v = getattr(self, p)
+            try:
+                fv = float(v)
+            except (TypeError, ValueError):
+                raise EdvrpError(f"machine {self.name!r}: {p} = {v!r} is not a number") from None
+            if isinstance(v, bool) or not math.isfinite(fv) or fv <= 0:
+                raise EdvrpError(f"machine {self.name!r}: {p} = {v!r} must be a positive number")
+            object.__setattr__(self, p, fv)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: Any, index: int = 0) -> "Machine":
+        """Build from a JSON object; errors name the machine and the field."""
+        if not isinstance(d, dict):
+            raise EdvrpError(f"machines[{index}]: expected an object, got {type(d).__name__}")
+        name = str(d.get("name", f"M{index + 1}"))
+        for p in _PARAMS:
+            if p not in d:
+                raise EdvrpError(f"machine {name!r}: missing parameter {p}")
+        return cls(name, *(d[p] for p in _PARAMS))
+
+
+#: The paper's case-study fleet (Table 2): (v_w, v_v, c_w, c_v).
+FLEETS: dict[str, tuple[Machine, ...]] = {
+    "paper4": (
+        Machine("M1", 2.5, 4.5, 0.008, 0.006),
+        Machine("M2", 3.0, 5.0, 0.007, 0.005),
+        Machine("M3", 3.0, 5.5, 0.008, 0.006),
+        Machine("M4", 3.0, 6.0, 0.010, 0.008),
+    ),
+}
+
+
+def fleet(name: str) -> tuple[Machine, ...]:
+    """Return a named fleet (``paper4``)."""
+    try:
+        return FLEETS[name]
+    except KeyError:
+        raise EdvrpError(f"fleet: {name!r} is not one of {', '.join(FLEETS)}") from None
+
+
+def random_machines(rng: np.random.Generator, m: int) -> tuple[Machine, ...]:
+    """Draw ``m`` machines as the paper's generator does.
+
+    v_w ~ U(1, 3.3), v_v ~ U(max(2, v_w), 25/3.6), c_v ~ U(0.005, 0.008),
+    c_w ~ U(max(0.007, c_v), 0.01).
+    """
+    if m < 1:
+        raise EdvrpError(f"machines: {m} must be at least 1")
+    out = []
+    for k in range(m):
+        vw = rng.uniform(1.0, 3.3)
+        vv = rng.uniform(max(2.0, vw), 25.0 / 3.6)
+        cv = rng.uniform(0.005, 0.008)
+        cw = rng.uniform(max(0.007, cv), 0.01)
+        out.append(Machine(f"M{k + 1}", vw, vv, cw, cv))
+    return tuple(out)
+
+
+def machine_arrays(machines: tuple[Machine, ...]) -> dict[str, np.ndarray]:
+    """Per-machine parameter vectors, keyed by parameter name."""
+    return {p: np.array([getattr(mc, p) for mc in machines], dtype=float) for p in _PARAMS}

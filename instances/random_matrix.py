@@ -1,0 +1,48 @@
+"""Random matrix instances (no geometry), for tests and property checks.
+
+Points are drawn in a square; each line is a segment between two points and
+d is the Euclidean distance between entrance points, so it obeys the triangle
+inequality unless ``break_triangle`` scales some entries up.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from instances.instance import Instance
+from instances.machines import Machine, random_machines
+
+
+def random_matrix_instance(rng: np.random.Generator, n_lines: int, n_machines: int,
+                           size: float = 100.0, break_triangle: bool = False,
+                           machines: tuple[Machine, ...] | None = None,
+                           name: str = "random") -> Instance:
+    """A random Euclidean instance with ``n_lines`` lines and ``n_machines`` machines.
+
+    With ``break_triangle`` a third of the inter-line distances are multiplied
+    by a factor in [1.5, 3) (symmetrically), so d violates the triangle
+    inequality, as user-supplied matrices may.
+    """
+    depot = rng.uniform(0, size, 2)
+    a = rng.uniform(0, size, (n_lines, 2))
+    b = rng.uniform(0, size, (n_lines, 2))
+    pts = np.empty((n_lines + 1, 2, 2))
+    pts[0, 0] = pts[0, 1] = depot
+    pts[1:, 0] = a
+    pts[1:, 1] = b
+    flat = pts.reshape(-1, 2)
+    D = np.linalg.norm(flat[:, None, :] - flat[None, :, :], axis=2)
+    d = D.reshape(n_lines + 1, 2, n_lines + 1, 2).transpose(0, 2, 1, 3).copy()
+    if break_triangle:
+        n = n_lines + 1
+        mask = rng.random((n, n)) < 1 / 3
+        mask = np.triu(mask, 1) & ~np.eye(n, dtype=bool)
+        mask[0, :] = False
+        f = rng.uniform(1.5, 3.0, (n, n, 2, 2))
+        for i, j in zip(*np.nonzero(mask)):
+            d[i, j] *= f[i, j]
+            d[j, i] = d[i, j].T
+    length = np.concatenate([[0.0], np.linalg.norm(a - b, axis=1)])
+    length[1:] = np.maximum(length[1:], 1.0)
+    fleet = machines if machines is not None else random_machines(rng, n_machines)
+    return Instance(name, length, d, tuple(fleet))

@@ -1,0 +1,94 @@
+"""Plans: one route per machine, each a list of (line, entrance) steps.
+
+A step (p, e) means the machine enters line p at entrance e and leaves it at
+the other end 1 - e. A route may be empty: that machine stays in the garage.
+The chromosome encoding used by the GA (a permutation T of the lines with
+their entrances, plus M-1 sorted cut points) converts to and from this form.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+from instances.errors import EdvrpError
+
+Step = tuple[int, int]
+Route = tuple[Step, ...]
+
+
+def _as_routes(routes: Iterable[Iterable[Sequence[int]]]) -> tuple[Route, ...]:
+    out = []
+    for k, r in enumerate(routes):
+        steps = []
+        for i, s in enumerate(r):
+            try:
+                p, e = s
+            except (TypeError, ValueError):
+                raise EdvrpError(f"routes[{k}][{i}]: a step is [line, entrance], got {s!r}") from None
+            for what, v in (("line", p), ("entrance", e)):
+                if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+                    if isinstance(v, float) and v.is_integer():
+                        continue
+                    raise EdvrpError(f"routes[{k}][{i}]: {what} {v!r} is not an integer")
+            steps.append((int(p), int(e)))
+        out.append(tuple(steps))
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class Solution:
+    """A plan plus the metadata of the run that produced it.
+
+    ``values`` (distance, time, fuel) are filled by the evaluator, never by a
+    solver's own objective. ``extra`` holds solver facts such as ``bound``,
+    ``gap``, ``status``.
+    """
+
+    routes: tuple[Route, ...]
+    objective: str | None = None
+    method: str | None = None
+    seed: int | None = None
+    runtime_s: float | None = None
+    instance: str | None = None
+    values: dict[str, float] | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "routes", _as_routes(self.routes))
+
+    @property
+    def n_machines(self) -> int:
+        return len(self.routes)
+
+    def steps(self) -> list[tuple[int, int, int]]:
+        """All steps as (machine, line, entrance)."""
+        return [(k, p, e) for k, r in enumerate(self.routes) for p, e in r]
+
+    def replace(self, **changes: Any) -> "Solution":
+        return replace(self, **changes)
+
+    # -- chromosome conversion ----------------------------------------------
+    def to_chromosome(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return (lines, entrances, cuts): T as two int arrays and M-1 cut points.
+
+        Machine k serves positions ``cuts[k-1]:cuts[k]`` with cuts[-1] = 0 and
+        cuts[M-1] = L implied.
+        """
+        lines = np.array([p for r in self.routes for p, _ in r], dtype=np.int64)
+        ent = np.array([e for r in self.routes for _, e in r], dtype=np.int64)
+        cuts = np.cumsum([len(r) for r in self.routes])[:-1].astype(np.int64)
+        return lines, ent, cuts
+
+    @classmethod
+    def from_chromosome(cls, lines: Sequence[int], entrances: Sequence[int],
+                        cuts: Sequence[int], **meta: Any) -> "Solution":
+        """Inverse of :meth:`to_chromosome` (cuts are M-1 sorted positions)."""
+        lines = np.asarray(lines, dtype=np.int64)
+        entrances = np.asarray(entrances, dtype=np.int64)
+        bounds = [0, *[int(c) for c in cuts], lines.size]
+        routes = [tuple(zip(lines[a:b].tolist(), entrances[a:b].tolist()))
+                  for a, b in zip(bounds[:-1], bounds[1:])]
+        return cls(tuple(routes), **meta)

@@ -1,0 +1,1 @@
+"""Exact and bounded solvers: brute force, MIP (Pyomo + HiGHS), OR-Tools routing."""

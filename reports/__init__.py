@@ -1,0 +1,1 @@
+"""Experiment campaigns, tables and figures."""
