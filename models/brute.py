@@ -1,0 +1,196 @@
+r"""Brute-force exact solver: the oracle for every other method (L <= 8, M <= 4).
+
+Two dynamic programmes, both exact.
+
+1. **Held-Karp over line subsets.** For every subset S of lines and every last
+   step q = (line j, entrance e) in S,
+
+   .. math::
+
+       g(S, q) = \min_{q' \in S \setminus \{j\}} g(S \setminus \{j\}, q') + D[\mathrm{exit}(q'), \mathrm{enter}(q)],
+       \qquad g(\{j\}, q) = D[0, \mathrm{enter}(q)],
+
+   and the minimum idle distance of a route serving exactly S is
+   :math:`s(S) = \min_q g(S, q) + D[\mathrm{exit}(q), 0]`, with D the flat
+   distance matrix (:attr:`Instance.flat_distance`), enter(j, e) = 2j+e and
+   exit(j, e) = 2j+1-e. Idle distance does not depend on the machine.
+
+2. **Assignment of subsets to machines.** For a fixed subset S, machine k's
+   cost is increasing in the idle distance s (distance: s; time:
+   s/v_v + W(S)/v_w; fuel: (s/v_v) c_v + (W(S)/v_w) c_w, W(S) the work length),
+   so the min-idle route is optimal for every (machine, subset) pair and
+   :math:`\mathrm{cost}_k(S)` follows from s(S). Then
+
+   .. math::
+
+       f_1(S) = \mathrm{cost}_1(S), \qquad
+       f_k(S) = \min_{T \subseteq S} f_{k-1}(S \setminus T) \oplus \mathrm{cost}_k(T)
+
+   with :math:`\oplus` = + for distance and fuel and max for time
+   (heterogeneous machines, empty T allowed = machine stays home). The optimum
+   is f_M(all lines); the plan is recovered by walking the argmins back.
+
+Cost: O(2^L (2L)^2) for step 1 and O(M 3^L) for step 2, vectorised with numpy
+over all (S, T) pairs; L = 8, M = 4 takes milliseconds.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+
+from instances.errors import EdvrpError
+from instances.evaluate import evaluate
+from instances.instance import Instance
+from instances.objectives import parse_objective
+from instances.solution import Solution
+
+log = logging.getLogger(__name__)
+
+MAX_LINES = 8
+MAX_MACHINES = 4
+
+
+def check_size(instance: Instance) -> None:
+    """Raise :class:`EdvrpError` when the instance is too large for brute force."""
+    if instance.n_lines > MAX_LINES:
+        raise EdvrpError(f"brute: L = {instance.n_lines} lines exceeds the limit L <= {MAX_LINES}")
+    if instance.n_machines > MAX_MACHINES:
+        raise EdvrpError(f"brute: M = {instance.n_machines} machines exceeds the limit M <= {MAX_MACHINES}")
+
+
+def subset_routes(instance: Instance) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Held-Karp: minimum idle distance of a route serving exactly each subset.
+
+    Returns
+    -------
+    idle : (2^L,) float array
+        s(S) for every bit mask S (bit j-1 = line j); s(empty) = 0.
+    g : (2^L, 2L) float array
+        g(S, q) with step q = 2(j-1) + e (line j entered at e); inf when q is
+        not in S or the state is unreachable.
+    pred : (2^L, 2L) int array
+        The step before q in an optimal g(S, q) route (-1 for the first step).
+    """
+    L = instance.n_lines
+    D = instance.flat_distance
+    q = np.arange(2 * L)
+    line_of = q // 2 + 1
+    ent_of = q % 2
+    enter = 2 * line_of + ent_of
+    leave = 2 * line_of + 1 - ent_of
+    trans = D[leave[:, None], enter[None, :]]  # trans[q', q] = D[exit(q'), enter(q)]
+    start = D[0, enter]
+    back = D[leave, 0]
+    bit = 1 << (line_of - 1)  # (2L,)
+
+    n_sets = 1 << L
+    g = np.full((n_sets, 2 * L), np.inf)
+    pred = np.full((n_sets, 2 * L), -1, dtype=np.int64)
+    g[bit, q] = start
+    popcount = np.array([bin(s).count("1") for s in range(n_sets)])
+    for S in np.flatnonzero(popcount >= 2):
+        # for each last step q whose line is in S: predecessor set S \ {line(q)}
+        inside = (S & bit) != 0
+        qs = q[inside]
+        prev = g[S ^ bit[qs]]  # (|qs|, 2L): g(S \ line(q), q')
+        cand = prev + trans[:, qs].T  # cand[i, q'] = g(..., q') + D[exit q', enter qs[i]]
+        best = cand.argmin(axis=1)
+        g[S, qs] = cand[np.arange(qs.size), best]
+        pred[S, qs] = best
+    idle = np.zeros(n_sets)
+    idle[1:] = (g[1:] + back[None, :]).min(axis=1)
+    return idle, g, pred
+
+
+def _recover_route(instance: Instance, S: int, g: np.ndarray, pred: np.ndarray) -> tuple[tuple[int, int], ...]:
+    """The min-idle route serving exactly subset S, as (line, entrance) steps."""
+    if S == 0:
+        return ()
+    L = instance.n_lines
+    D = instance.flat_distance
+    q = np.arange(2 * L)
+    leave = 2 * (q // 2 + 1) + 1 - q % 2
+    last = int((g[S] + D[leave, 0]).argmin())
+    steps = []
+    while last >= 0:
+        steps.append((last // 2 + 1, last % 2))
+        prev = int(pred[S, last])
+        S ^= 1 << (last // 2)
+        last = prev
+    return tuple(reversed(steps))
+
+
+def _submask_pairs(L: int) -> tuple[np.ndarray, np.ndarray]:
+    """All (S, T) with T a subset of S, grouped by S in increasing order."""
+    n = 1 << L
+    S = np.repeat(np.arange(n), n)
+    T = np.tile(np.arange(n), n)
+    keep = (S & T) == T
+    return S[keep], T[keep]
+
+
+def machine_costs(instance: Instance, idle: np.ndarray, objective: str) -> np.ndarray:
+    """cost_k(S) for every machine k and subset S as an (M, 2^L) array."""
+    L = instance.n_lines
+    masks = np.arange(1 << L)
+    bits = (masks[:, None] >> np.arange(L)[None, :]) & 1
+    work = bits @ instance.line_length[1:]  # W(S)
+    if objective == "distance":
+        return np.broadcast_to(idle, (instance.n_machines, idle.size)).copy()
+    t_idle = idle[None, :] / instance.idle_speed[:, None]
+    t_work = work[None, :] / instance.work_speed[:, None]
+    if objective == "time":
+        return t_idle + t_work
+    return t_idle * instance.idle_fuel[:, None] + t_work * instance.work_fuel[:, None]
+
+
+def solve_brute(instance: Instance, objective: str) -> Solution:
+    """Exact optimum of ``objective`` (distance, time or fuel) by the two DPs above.
+
+    Raises
+    ------
+    EdvrpError
+        When L > 8 or M > 4.
+    """
+    t0 = time.perf_counter()
+    objective = parse_objective(objective)
+    check_size(instance)
+    L, M = instance.n_lines, instance.n_machines
+    full = (1 << L) - 1
+    idle, g, pred = subset_routes(instance)
+    cost = machine_costs(instance, idle, objective)
+    combine = np.maximum if objective == "time" else np.add
+
+    S, T = _submask_pairs(L)
+    starts = np.flatnonzero(np.r_[True, S[1:] != S[:-1]])  # first pair of each S group
+    f = cost[0].copy()
+    choice = np.zeros((M, 1 << L), dtype=np.int64)  # T given to machine k in f_k(S)
+    choice[0] = np.arange(1 << L)
+    for k in range(1, M):
+        vals = combine(f[S ^ T], cost[k][T])
+        # per-S argmin: sort by (S, value) and take the first of each group
+        order = np.lexsort((vals, S))
+        first = order[starts]
+        f = vals[first]
+        choice[k] = T[first]
+
+    subsets = [0] * M
+    rest = full
+    for k in range(M - 1, -1, -1):
+        subsets[k] = int(choice[k][rest])
+        rest ^= subsets[k]
+    routes = tuple(_recover_route(instance, s, g, pred) for s in subsets)
+    dp_value = float(f[full])
+    sol = Solution(routes, objective=objective, method="brute", instance=instance.name)
+    values = evaluate(instance, sol).values
+    if not np.isclose(values[objective], dp_value, rtol=1e-9, atol=1e-9):
+        log.warning("brute: DP value %.12g differs from the evaluated %.12g", dp_value, values[objective])
+    runtime = time.perf_counter() - t0
+    return sol.replace(values=values, runtime_s=runtime,
+                       extra={"status": "optimal", "bound": values[objective], "dp_value": dp_value})
+
+
+__all__ = ["solve_brute", "subset_routes", "machine_costs", "check_size", "MAX_LINES", "MAX_MACHINES"]
