@@ -144,6 +144,31 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_import_carp(args: argparse.Namespace) -> int:
+    from instances.readers.carp import read_carp, unit_machines
+
+    fleet = unit_machines(args.machines, args.work_speed, args.idle_speed, args.work_fuel, args.idle_fuel)
+    inst = read_carp(args.file, fleet)
+    save_matrix(inst, args.output)
+    print(f"wrote {args.output} (edvrp-matrix/1): {inst.name}, {inst.n_lines} lines "
+          f"(total length {inst.line_length.sum():g}), {inst.n_machines} machines, lines passable")
+    return 0
+
+
+def _add_import_parsers(sub: argparse._SubParsersAction) -> None:
+    """``edvrp import FORMAT FILE -o INSTANCE.json``: one sub-subcommand per external format."""
+    imp = sub.add_parser("import", help="convert an external instance file to edvrp-matrix/1")
+    fmt = imp.add_subparsers(dest="format", required=True, parser_class=_Parser, metavar="FORMAT")
+
+    c = fmt.add_parser("carp", help="CARPLIB .dat arc-routing file (gdb, kshs, Beullens C..F)")
+    c.add_argument("file", metavar="FILE.dat")
+    c.add_argument("--machines", type=_positive_int, default=1, help="K identical machines (default 1)")
+    for opt in ("work-speed", "idle-speed", "work-fuel", "idle-fuel"):
+        c.add_argument(f"--{opt}", type=_nonneg_float, default=1.0, help="per machine (default 1)")
+    c.add_argument("-o", "--output", required=True, metavar="INSTANCE.json")
+    c.set_defaults(func=cmd_import_carp)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="edvrp", description="Entrance-dependent vehicle routing in farms.")
     p.add_argument("-v", "--log-level", default="WARNING", help="logging level (default WARNING)")
@@ -195,6 +220,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("solution", nargs="?")
     r.add_argument("-o", "--output", required=True)
     r.set_defaults(func=cmd_render)
+
+    _add_import_parsers(sub)
     return p
 
 

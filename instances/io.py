@@ -83,6 +83,8 @@ def instance_to_matrix_dict(instance: Instance) -> dict[str, Any]:
     }
     if "passable_lines" in instance.meta:
         out["passable_lines"] = bool(instance.meta["passable_lines"])
+    if isinstance(instance.meta.get("source"), str):  # read back by instance_from_matrix_dict
+        out["source"] = instance.meta["source"]
     return out
 
 
