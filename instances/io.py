@@ -103,6 +103,9 @@ def instance_from_matrix_dict(d: dict[str, Any], where: str = "matrix") -> Insta
         da = np.asarray(dist, dtype=float)
     except (TypeError, ValueError):
         raise EdvrpError(f"{where}: 'distance' must be nested lists of numbers, (L+1) x (L+1) x 2 x 2") from None
+    # JSON has no infinity: a null entry (NaN after conversion) means "no passable path",
+    # which Instance rejects as a disconnected graph, naming the entry.
+    da = np.where(np.isnan(da), np.inf, da)
     machines = machines_from_list(_require(d, "machines", where), where)
     meta = {k: d[k] for k in ("passable_lines", "source") if k in d}
     try:
