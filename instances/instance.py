@@ -23,6 +23,17 @@ from instances.errors import EdvrpError
 from instances.machines import Machine, machine_arrays
 
 
+def _int_vector(values: Any, name: str) -> np.ndarray:
+    """``values`` as a 1-D int64 array; anything else is bad input naming ``name``."""
+    try:
+        arr = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise EdvrpError(f"{name}: must be a list of integers (depot first)") from None
+    if arr.ndim != 1 or not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr)):
+        raise EdvrpError(f"{name}: must be a list of integers (depot first)")
+    return arr.astype(np.int64)
+
+
 @dataclass(frozen=True, eq=False)
 class Instance:
     """An EDVRP instance (see module docstring for the conventions)."""
@@ -69,8 +80,8 @@ class Instance:
             if not isinstance(m, Machine):
                 raise EdvrpError(f"machines[{k}]: not a Machine")
         L = n - 1
-        lf = np.arange(-1, L, dtype=np.int64) if self.line_field is None else np.asarray(self.line_field, dtype=np.int64)
-        lr = np.zeros(n, dtype=np.int64) if self.line_rank is None else np.asarray(self.line_rank, dtype=np.int64)
+        lf = np.arange(-1, L, dtype=np.int64) if self.line_field is None else _int_vector(self.line_field, "line_field")
+        lr = np.zeros(n, dtype=np.int64) if self.line_rank is None else _int_vector(self.line_rank, "line_rank")
         if lf.shape != (n,):
             raise EdvrpError(f"line_field: needs {n} entries (depot first), got {lf.shape[0] if lf.ndim else 0}")
         if lr.shape != (n,):
