@@ -10,11 +10,12 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 import time
 from typing import Sequence
 
-from instances.errors import EdvrpError
+from instances.errors import EdvrpError, InvalidSolution
 from instances.evaluate import evaluate
 from instances.io import load_instance, load_solution, save_instance, save_matrix, save_solution, solution_to_dict
 from instances.objectives import parse_objective
@@ -45,10 +46,21 @@ def _nonneg_float(text: str) -> float:
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with exit code 2 and a one-line message (its default is already 2)."""
+    """argparse with exit code 2 and a one-line message (its default is already 2).
+
+    ``help_hook`` (if set) runs just before the help is formatted, so help text
+    that needs imports (the list of solve methods) costs nothing otherwise.
+    """
+
+    help_hook = None
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+    def format_help(self) -> str:
+        if self.help_hook is not None:
+            self.help_hook(self)
+        return super().format_help()
 
 
 def _values_line(values: dict[str, float]) -> str:
@@ -94,16 +106,25 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
 def cmd_export(args: argparse.Namespace) -> int:
     inst = load_instance(args.instance)
-    if not args.output:
-        raise EdvrpError("export: give -o MATRIX.json")
     save_matrix(inst, args.output)
     print(f"wrote {args.output} (edvrp-matrix/1, {inst.n_lines} lines)")
     return 0
 
 
+def _scored_file(inst, path: str) -> Solution:
+    """Load, validate and re-score a solution file; errors name the file."""
+    sol = load_solution(path)
+    if sol.instance is not None and sol.instance != inst.name:
+        log.warning("%s: plan was made for instance %r, scoring it on %r", path, sol.instance, inst.name)
+    try:
+        return scored(inst, sol)
+    except InvalidSolution as exc:
+        raise InvalidSolution(f"{path}: {exc}") from None
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
     inst = load_instance(args.instance)
-    sol = scored(inst, load_solution(args.solution))
+    sol = _scored_file(inst, args.solution)
     ev = evaluate(inst, sol)
     if args.json:
         out = dict(ev.values)
@@ -114,6 +135,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         print(json.dumps(out, indent=1))
     else:
         print(_values_line(ev.values))
+        for k, m in enumerate(inst.machines):
+            print(f"  {m.name}: idle {ev.idle[k]:.3f} m, work {ev.work[k]:.3f} m, "
+                  f"time {ev.time[k]:.3f} s, fuel {ev.fuel[k]:.4f} L")
     return 0
 
 
@@ -121,9 +145,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from edvrp.methods import get_method
 
     method = get_method(args.method)
-    inst = load_instance(args.instance)
     objective = parse_objective(args.objective)
-    args.warm_start = scored(inst, load_solution(args.warm_start)) if args.warm_start else None
+    inst = load_instance(args.instance)
+    args.warm_start = _scored_file(inst, args.warm_start) if args.warm_start else None
     t0 = time.perf_counter()
     sol = method.run(inst, objective, args)
     runtime = sol.runtime_s if sol.runtime_s is not None else time.perf_counter() - t0
@@ -138,7 +162,10 @@ def cmd_render(args: argparse.Namespace) -> int:
     from reports.render import render
 
     inst = load_instance(args.instance)
-    sol = scored(inst, load_solution(args.solution)) if args.solution else None
+    if inst.farm is None:
+        raise EdvrpError(f"{args.instance}: render needs a farm (edvrp-instance/1); "
+                         f"this instance has distances only, no geometry")
+    sol = _scored_file(inst, args.solution) if args.solution else None
     render(inst, sol, args.output)
     print(f"wrote {args.output}")
     return 0
@@ -169,9 +196,18 @@ def _add_import_parsers(sub: argparse._SubParsersAction) -> None:
     c.set_defaults(func=cmd_import_carp)
 
 
+def _list_methods(parser: argparse.ArgumentParser) -> None:
+    from edvrp.methods import METHODS, method_names
+
+    names = method_names()
+    parser.epilog = "methods:\n" + "\n".join(f"  {n:<12} {METHODS[n].help}" for n in names)
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="edvrp", description="Entrance-dependent vehicle routing in farms.")
-    p.add_argument("-v", "--log-level", default="WARNING", help="logging level (default WARNING)")
+    p.add_argument("-v", "--log-level", default="WARNING", type=str.upper,
+                   choices=["DEBUG", "INFO", "WARNING", "ERROR"], help="logging level (default WARNING)")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     g = sub.add_parser("generate", help="generate a paper-like random farm")
@@ -199,9 +235,10 @@ def build_parser() -> argparse.ArgumentParser:
     ev.set_defaults(func=cmd_evaluate)
 
     s = sub.add_parser("solve", help="solve an instance")
-    s.add_argument("instance")
-    s.add_argument("--method", required=True, help="solver (see edvrp solve --help)")
+    s.add_argument("instance", help="edvrp-instance/1 or edvrp-matrix/1 file")
+    s.add_argument("--method", required=True, help="solver name (listed below)")
     s.add_argument("--objective", required=True, help="distance|time|fuel (or s|t|c)")
+    s.help_hook = _list_methods  # type: ignore[attr-defined]
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--population", type=_positive_int, default=None, help="GA population size")
     s.add_argument("--generations", type=_positive_int, default=None, help="GA generations")
@@ -226,8 +263,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (0 ok, 2 bad input or bad usage)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a usage error (2)
+        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
     logging.basicConfig(level=getattr(logging, str(args.log_level).upper(), logging.WARNING),
                         format="%(levelname)s %(name)s: %(message)s")
     try:
@@ -238,6 +279,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("edvrp: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into e.g. `head`: stop quietly
+        sys.stdout = open(os.devnull, "w")
+        return 0
 
 
 if __name__ == "__main__":
