@@ -1,0 +1,109 @@
+"""The :class:`Farm`: field geometry, working lines, depot and passable graph.
+
+A farm is built by :func:`instances.geometry.build_farm` from its *defining*
+data (field polygons, swath width, headland width, depot, extra roads, swath
+angles); everything else (working areas, lines, graph, d*) is derived, so a
+farm file stores only the defining data and rebuilds the rest on load.
+
+Lines are numbered 1..L grouped by field, in order across each field
+(``rank`` 0, 1, ...). Entrance 0 of every line of a field is on the same
+side, so alternating entrances over consecutive ranks is a boustrophedon.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from shapely.geometry import LineString, Polygon
+
+from instances.graph import PassableGraph, distance_tensor
+from instances.instance import Instance
+from instances.machines import Machine
+
+
+@dataclass(frozen=True)
+class WorkingLine:
+    """One working line: id 1..L, its field, rank across the field, two entrances."""
+
+    id: int
+    field: int
+    rank: int
+    entrances: tuple[tuple[float, float], tuple[float, float]]
+    length: float
+
+
+@dataclass(eq=False)
+class Farm:
+    """A farm (see module docstring).
+
+    Defining data: ``fields``, ``swath_width``, ``headland``, ``depot``,
+    ``roads``, ``angles`` (the swath direction used in each field, radians),
+    ``pieces``. Derived: ``working_areas``, ``lines``, ``graph``,
+    ``entrance_nodes`` ((L+1, 2) graph nodes; row 0 the depot), ``depot_node``.
+    """
+
+    fields: tuple[Polygon, ...]
+    swath_width: float
+    headland: float
+    depot: tuple[float, float]
+    roads: tuple[LineString, ...]
+    angles: tuple[float, ...]
+    pieces: str
+    working_areas: tuple[Polygon, ...]
+    lines: tuple[WorkingLine, ...]
+    graph: PassableGraph
+    entrance_nodes: np.ndarray
+    depot_node: int
+    _distance: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def n_lines(self) -> int:
+        return len(self.lines)
+
+    @property
+    def n_fields(self) -> int:
+        return len(self.fields)
+
+    def distance(self) -> np.ndarray:
+        """d* tensor (L+1, L+1, 2, 2) by shortest paths over the passable graph (cached)."""
+        if self._distance is None:
+            d = distance_tensor(self.graph, self.entrance_nodes)
+            d.setflags(write=False)
+            self._distance = d
+        return self._distance
+
+    def line_length(self) -> np.ndarray:
+        """[0, l_1, .., l_L]."""
+        return np.array([0.0] + [ln.length for ln in self.lines])
+
+    def line_field(self) -> np.ndarray:
+        """Field id per node (-1 for the depot)."""
+        return np.array([-1] + [ln.field for ln in self.lines], dtype=np.int64)
+
+    def line_rank(self) -> np.ndarray:
+        """Rank across its field per node (0 for the depot)."""
+        return np.array([0] + [ln.rank for ln in self.lines], dtype=np.int64)
+
+    def entrance_xy(self, i: int, a: int) -> tuple[float, float]:
+        """Coordinates of entrance a of node i (node 0: the depot)."""
+        if i == 0:
+            return self.depot
+        return self.lines[i - 1].entrances[a]
+
+    def path_xy(self, i: int, a: int, j: int, b: int) -> np.ndarray:
+        """Polyline (K, 2) of one shortest passable path from entrance a of i to entrance b of j."""
+        nodes = self.graph.path(int(self.entrance_nodes[i, a]), int(self.entrance_nodes[j, b]))
+        return np.array([self.graph.points[q] for q in nodes], dtype=float)
+
+    def edges_xy(self, kind: str | None = None) -> list[tuple[tuple[float, float], tuple[float, float], str]]:
+        """Graph edges as coordinate pairs with their kind (``road``, ``connector``, ``headland``, ``depot``)."""
+        pts = self.graph.points
+        return [(pts[u], pts[v], k) for (u, v), k in self.graph.kinds.items() if kind is None or k == kind]
+
+    def to_instance(self, machines: tuple[Machine, ...], name: str = "farm",
+                    meta: dict[str, Any] | None = None) -> Instance:
+        """The :class:`Instance` of this farm with fleet ``machines``."""
+        return Instance(name, self.line_length(), self.distance(), tuple(machines),
+                        self.line_field(), self.line_rank(), self, dict(meta or {}))

@@ -1,0 +1,162 @@
+"""The farm file format ``edvrp-instance/1``: farm geometry + machines.
+
+Only the defining data are stored; working areas, lines, the passable graph
+and the distances d* are rebuilt on load by :func:`instances.geometry.build_farm`,
+so a file edited by hand (or written by another tool) is always consistent.
+The swath angle actually used in each field is stored, so a reloaded farm
+has the same lines bit for bit. Python's JSON writes floats with ``repr``, so
+coordinates survive a round trip exactly.
+
+Layout::
+
+    {"format": "edvrp-instance/1", "name": str,
+     "swath_width": w, "headland": h,
+     "fields": [{"outline": [[x, y], ..], "holes": [[[x, y], ..], ..], "angle": rad | null}, ..],
+     "depot": [x, y], "roads": [[[x, y], ..], ..], "pieces": "longest" | "all",
+     "machines": [{"name", "work_speed", "idle_speed", "work_fuel", "idle_fuel"}, ..],
+     "generator": {fields, machines, seed, swath_width, fleet, lines} | absent,
+     "drawn": {swath_width, side, attempts} | absent}
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from shapely.geometry import Polygon
+
+from instances.errors import EdvrpError
+from instances.instance import Instance
+
+FARM_FORMAT = "edvrp-instance/1"
+
+
+def _points(v: Any, where: str, minimum: int) -> list[tuple[float, float]]:
+    if not isinstance(v, list):
+        raise EdvrpError(f"{where}: must be a list of [x, y] points")
+    out = []
+    for k, p in enumerate(v):
+        if not (isinstance(p, (list, tuple)) and len(p) == 2):
+            raise EdvrpError(f"{where}[{k}]: a point is [x, y], got {p!r}")
+        try:
+            x, y = float(p[0]), float(p[1])
+        except (TypeError, ValueError):
+            raise EdvrpError(f"{where}[{k}]: coordinates must be numbers, got {p!r}") from None
+        if isinstance(p[0], bool) or isinstance(p[1], bool) or not (math.isfinite(x) and math.isfinite(y)):
+            raise EdvrpError(f"{where}[{k}]: coordinates must be finite numbers, got {p!r}")
+        out.append((x, y))
+    if len(out) < minimum:
+        raise EdvrpError(f"{where}: needs at least {minimum} points, got {len(out)}")
+    return out
+
+
+def _number(d: dict, key: str, where: str, default: Any = ..., positive: bool = True) -> float | None:
+    if key not in d or d[key] is None:
+        if default is ...:
+            raise EdvrpError(f"{where}: missing field {key!r}")
+        return default
+    v = d[key]
+    try:
+        fv = float(v)
+    except (TypeError, ValueError):
+        raise EdvrpError(f"{where}: {key!r} = {v!r} is not a number") from None
+    if isinstance(v, bool) or not math.isfinite(fv) or (fv <= 0 if positive else fv < 0):
+        raise EdvrpError(f"{where}: {key!r} = {v!r} must be {'positive' if positive else '>= 0'}")
+    return fv
+
+
+def _angle(v: Any, where: str) -> float | None:
+    """A swath angle in radians (any finite number), or None for the fewest-lines edge."""
+    if v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise EdvrpError(f"{where}: {v!r} must be a finite number (radians) or null")
+    return float(v)
+
+
+def instance_from_farm_dict(d: Any, where: str = "farm") -> Instance:
+    """Parse ``edvrp-instance/1`` and rebuild the farm and d*.
+
+    Raises
+    ------
+    EdvrpError
+        Naming the file and the field (``fields[2].outline[3]``, ``depot``,
+        ``machines`` ...) on bad input, or a disconnected graph.
+    """
+    from instances.geometry import build_farm
+    from instances.io import machines_from_list
+
+    if not isinstance(d, dict):
+        raise EdvrpError(f"{where}: expected a JSON object at the top level")
+    if d.get("format") != FARM_FORMAT:
+        raise EdvrpError(f"{where}: format {d.get('format')!r} is not {FARM_FORMAT!r}")
+    w = _number(d, "swath_width", where)
+    h = _number(d, "headland", where, default=None, positive=False)
+    fields = d.get("fields")
+    if not isinstance(fields, list) or not fields:
+        raise EdvrpError(f"{where}: 'fields' must be a non-empty list of field objects")
+    polys, angles = [], []
+    for k, f in enumerate(fields):
+        fw = f"fields[{k}]"
+        if not isinstance(f, dict):
+            raise EdvrpError(f"{where}: {fw} must be an object with 'outline'")
+        if "outline" not in f:
+            raise EdvrpError(f"{where}: {fw}: missing field 'outline'")
+        outline = _points(f["outline"], f"{where}: {fw}.outline", 3)
+        holes_in = f.get("holes", [])
+        if not isinstance(holes_in, list):
+            raise EdvrpError(f"{where}: {fw}.holes must be a list of rings")
+        holes = [_points(r, f"{where}: {fw}.holes[{i}]", 3) for i, r in enumerate(holes_in)]
+        poly = Polygon(outline, holes)
+        if not poly.is_valid or poly.area <= 0:
+            from shapely import is_valid_reason
+
+            raise EdvrpError(f"{where}: {fw}: not a valid polygon ({is_valid_reason(poly)})")
+        polys.append(poly)
+        angles.append(_angle(f.get("angle"), f"{where}: {fw}.angle"))
+    depot = _points([d["depot"]], f"{where}: depot", 1)[0] if "depot" in d else None
+    if depot is None:
+        raise EdvrpError(f"{where}: missing field 'depot'")
+    roads_in = d.get("roads", [])
+    if not isinstance(roads_in, list):
+        raise EdvrpError(f"{where}: 'roads' must be a list of point lists")
+    roads = [_points(r, f"{where}: roads[{i}]", 2) for i, r in enumerate(roads_in)]
+    pieces = d.get("pieces", "longest")
+    if pieces not in ("longest", "all"):
+        raise EdvrpError(f"{where}: 'pieces' = {pieces!r} is not 'longest' or 'all'")
+    machines = machines_from_list(d.get("machines"), where)
+    try:
+        farm = build_farm(polys, w, h, depot, roads, angles, pieces)
+        meta = {k: d[k] for k in ("generator", "drawn", "source") if k in d}
+        return farm.to_instance(machines, str(d.get("name", "farm")), meta)
+    except EdvrpError as exc:
+        raise EdvrpError(f"{where}: {exc}") from None
+
+
+def instance_to_farm_dict(instance: Instance) -> dict[str, Any]:
+    """The ``edvrp-instance/1`` form of a farm instance."""
+    farm = instance.farm
+    if farm is None:
+        raise EdvrpError(f"instance {instance.name!r}: has no farm geometry; save it as edvrp-matrix/1")
+    fields = []
+    for poly, angle in zip(farm.fields, farm.angles):
+        fields.append({
+            "outline": [list(p) for p in poly.exterior.coords[:-1]],
+            "holes": [[list(p) for p in r.coords[:-1]] for r in poly.interiors],
+            "angle": angle,
+        })
+    out: dict[str, Any] = {
+        "format": FARM_FORMAT,
+        "name": instance.name,
+        "swath_width": farm.swath_width,
+        "headland": farm.headland,
+        "fields": fields,
+        "depot": list(farm.depot),
+        "roads": [[list(p) for p in r.coords] for r in farm.roads],
+        "pieces": farm.pieces,
+        "machines": [m.to_dict() for m in instance.machines],
+    }
+    for key in ("generator", "drawn", "source"):
+        if key in instance.meta:
+            out[key] = instance.meta[key]
+    return out

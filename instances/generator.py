@@ -1,0 +1,234 @@
+"""Paper-like random farms (after the farms of the authors' JPDS-NN code).
+
+* Outline: a convex quadrilateral with one corner on each side of a W x W
+  square, each corner 20-80 % along its side (away from the square's corners).
+* Fields: a grid of random cuts of the outline joining opposite outline
+  edges: 1 field = no cut, 2 = one cut, 4 = 2 x 2, 6 = 3 x 2, 3 = 2 x 2 with
+  two neighbouring cells merged. Grid points are shared, so neighbouring
+  fields share corners.
+* Headland 2 w, w drawn from {12, 24} m; W drawn per (fields, w) (:data:`SIDE`).
+* A farm where a field has 3 or fewer lines, or the farm fewer than 20, is
+  redrawn.
+* Depot: a random field corner.
+* Tiny mode (``lines=N``): one small rectangular field with exactly N lines.
+
+All randomness comes from one ``numpy.random.default_rng(seed)`` passed down,
+so the same seed and options give the same farm bit for bit.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+import numpy as np
+
+from instances.errors import EdvrpError
+from instances.farm import Farm
+from instances.geometry import build_farm
+from instances.instance import Instance
+from instances.machines import Machine, fleet as named_fleet, random_machines
+
+log = logging.getLogger(__name__)
+
+SWATH_WIDTHS = (12.0, 24.0)
+FIELD_COUNTS = (1, 2, 3, 4, 6)
+
+#: Side W of the square (m), uniform in [lo, hi], per (fields, w).
+SIDE: dict[tuple[int, float], tuple[float, float]] = {
+    (1, 12.0): (700, 800), (1, 24.0): (1300, 1500),
+    (2, 12.0): (600, 700), (2, 24.0): (1100, 1400),
+    (3, 12.0): (500, 700), (3, 24.0): (1000, 1300),
+    (4, 12.0): (500, 550), (4, 24.0): (900, 1100),
+    (6, 12.0): (550, 550), (6, 24.0): (900, 950),
+}
+
+MIN_FIELD_LINES = 4  # redraw when a field has 3 or fewer
+MIN_FARM_LINES = 20
+MAX_ATTEMPTS = 200
+
+
+def random_outline(rng: np.random.Generator, side: float) -> np.ndarray:
+    """Corners (4, 2) of a convex quadrilateral, one on each side of the square.
+
+    Returned counter-clockwise as bottom, right, top, left corner.
+    """
+    s = rng.uniform(0.2, 0.8, 4) * side
+    return np.array([[s[0], 0.0], [side, s[1]], [s[2], side], [0.0, s[3]]])
+
+
+def _cuts(rng: np.random.Generator, n: int) -> np.ndarray:
+    """n - 1 sorted cut fractions in (0, 1), cell k around [k/n, (k+1)/n]."""
+    if n == 1:
+        return np.array([0.0, 1.0])
+    inner = (np.arange(1, n) + rng.uniform(-0.2, 0.2, n - 1)) / n
+    return np.concatenate([[0.0], inner, [1.0]])
+
+
+def _lerp(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
+    return a + t * (b - a)
+
+
+def _intersect(p: np.ndarray, q: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Intersection of line pq with line rs (they cross inside the convex outline)."""
+    d1, d2 = q - p, s - r
+    den = d1[0] * d2[1] - d1[1] * d2[0]
+    t = ((r[0] - p[0]) * d2[1] - (r[1] - p[1]) * d2[0]) / den
+    return p + t * d1
+
+
+def grid_points(rng: np.random.Generator, outline: np.ndarray, nx: int, ny: int) -> np.ndarray:
+    """(nx+1, ny+1, 2) grid of the outline cut by nx-1 and ny-1 straight cuts.
+
+    Outline corners c0..c3 (counter-clockwise) are the grid's corners
+    (0,0), (nx,0), (nx,ny), (0,ny). Each "vertical" cut joins a random point
+    of edge c0c1 to a random point of edge c3c2, each "horizontal" cut a point
+    of c0c3 to a point of c1c2; interior grid points are the cuts' crossings.
+    """
+    c0, c1, c2, c3 = outline
+    tb, tt = _cuts(rng, nx), _cuts(rng, nx)  # along bottom (c0->c1) and top (c3->c2)
+    sl, sr = _cuts(rng, ny), _cuts(rng, ny)  # along left (c0->c3) and right (c1->c2)
+    g = np.empty((nx + 1, ny + 1, 2))
+    for i in range(nx + 1):
+        bot, top = _lerp(c0, c1, tb[i]), _lerp(c3, c2, tt[i])
+        for j in range(ny + 1):
+            left, right = _lerp(c0, c3, sl[j]), _lerp(c1, c2, sr[j])
+            if j == 0:
+                g[i, j] = bot
+            elif j == ny:
+                g[i, j] = top
+            elif i == 0:
+                g[i, j] = left
+            elif i == nx:
+                g[i, j] = right
+            else:
+                g[i, j] = _intersect(bot, top, left, right)
+    return g
+
+
+def _cell(g: np.ndarray, i: int, j: int) -> list[tuple[float, float]]:
+    return [tuple(g[i, j]), tuple(g[i + 1, j]), tuple(g[i + 1, j + 1]), tuple(g[i, j + 1])]
+
+
+def field_polygons(rng: np.random.Generator, outline: np.ndarray, n_fields: int) -> list[list[tuple[float, float]]]:
+    """Field outlines (counter-clockwise point lists) for 1, 2, 3, 4 or 6 fields."""
+    if n_fields not in FIELD_COUNTS:
+        raise EdvrpError(f"fields: {n_fields} is not one of {', '.join(map(str, FIELD_COUNTS))}")
+    along_x = bool(rng.integers(2))  # which way the single cut / the 3-wide row runs
+    shape = {1: (1, 1), 2: (2, 1), 3: (2, 2), 4: (2, 2), 6: (3, 2)}[n_fields]
+    nx, ny = shape if along_x else shape[::-1]
+    g = grid_points(rng, outline, nx, ny)
+    cells = {(i, j): _cell(g, i, j) for i in range(nx) for j in range(ny)}
+    if n_fields != 3:
+        return [cells[i, j] for j in range(ny) for i in range(nx)]
+    # 2 x 2 with two neighbouring cells merged: merge along one side of the square.
+    side = int(rng.integers(4))  # 0 bottom, 1 right, 2 top, 3 left row/column
+    if side == 0:
+        merged = [tuple(g[0, 0]), tuple(g[1, 0]), tuple(g[2, 0]), tuple(g[2, 1]), tuple(g[1, 1]), tuple(g[0, 1])]
+        rest = [cells[0, 1], cells[1, 1]]
+    elif side == 2:
+        merged = [tuple(g[0, 1]), tuple(g[1, 1]), tuple(g[2, 1]), tuple(g[2, 2]), tuple(g[1, 2]), tuple(g[0, 2])]
+        rest = [cells[0, 0], cells[1, 0]]
+    elif side == 1:
+        merged = [tuple(g[1, 0]), tuple(g[2, 0]), tuple(g[2, 1]), tuple(g[2, 2]), tuple(g[1, 2]), tuple(g[1, 1])]
+        rest = [cells[0, 0], cells[0, 1]]
+    else:
+        merged = [tuple(g[0, 0]), tuple(g[1, 0]), tuple(g[1, 1]), tuple(g[1, 2]), tuple(g[0, 2]), tuple(g[0, 1])]
+        rest = [cells[1, 0], cells[1, 1]]
+    return [merged] + rest
+
+
+def _corners(fields: list[list[tuple[float, float]]]) -> list[tuple[float, float]]:
+    seen: dict[tuple[float, float], None] = {}
+    for f in fields:
+        for p in f:
+            seen.setdefault(p, None)
+    return list(seen)
+
+
+def generate_farm(rng: np.random.Generator, fields: int = 4, swath_width: float | None = None,
+                  lines: int | None = None) -> tuple[Farm, dict[str, Any]]:
+    """A random farm and the drawn parameters (``swath_width``, ``side``, ``attempts``)."""
+    if swath_width is None:
+        w = float(SWATH_WIDTHS[int(rng.integers(len(SWATH_WIDTHS)))])
+    else:
+        w = float(swath_width)
+        if w not in SWATH_WIDTHS and lines is None:
+            raise EdvrpError(f"swath_width: {swath_width} is not one of 12, 24")
+        if not w > 0:
+            raise EdvrpError(f"swath_width: {swath_width} must be positive")
+    if lines is not None:
+        return _tiny_farm(rng, int(lines), w)
+    if fields not in FIELD_COUNTS:
+        raise EdvrpError(f"fields: {fields} is not one of {', '.join(map(str, FIELD_COUNTS))}")
+    lo, hi = SIDE[fields, w]
+    for attempt in range(1, MAX_ATTEMPTS + 1):
+        side = float(rng.uniform(lo, hi))
+        outline = random_outline(rng, side)
+        polys = field_polygons(rng, outline, fields)
+        corners = _corners(polys)
+        depot = corners[int(rng.integers(len(corners)))]
+        farm = build_farm(polys, w, 2 * w, depot)
+        counts = np.bincount([ln.field for ln in farm.lines], minlength=farm.n_fields)
+        if counts.min() >= MIN_FIELD_LINES and farm.n_lines >= MIN_FARM_LINES:
+            return farm, {"swath_width": w, "side": side, "attempts": attempt}
+        log.debug("attempt %d: lines per field %s; redrawing", attempt, counts.tolist())
+    raise EdvrpError(f"generate: no valid farm in {MAX_ATTEMPTS} draws for {fields} fields, w = {w}")
+
+
+def _tiny_farm(rng: np.random.Generator, n: int, w: float) -> tuple[Farm, dict[str, Any]]:
+    """One rectangular field whose working area is n w wide (exactly n lines)."""
+    if n < 1:
+        raise EdvrpError(f"lines: {n} must be at least 1")
+    h = 2 * w
+    length = n * w + float(rng.uniform(4, 8)) * w  # longer than wide: lines run along it
+    width = n * w + 2 * h
+    total = length + 2 * h
+    poly = [(0.0, 0.0), (total, 0.0), (total, width), (0.0, width)]
+    depot = poly[int(rng.integers(4))]
+    farm = build_farm([poly], w, h, depot)
+    if farm.n_lines != n:  # the construction guarantees it; keep the promise checked
+        raise EdvrpError(f"lines: tiny farm came out with {farm.n_lines} lines instead of {n}")
+    return farm, {"swath_width": w, "side": total, "attempts": 1}
+
+
+def generate_instance(fields: int = 4, machines: int | None = None, seed: int = 0,
+                      swath_width: float | None = None, fleet: str | None = None,
+                      lines: int | None = None) -> Instance:
+    """A paper-like random farm instance.
+
+    Parameters
+    ----------
+    fields : 1, 2, 3, 4 or 6 (ignored in tiny mode).
+    machines : number of random machines; default the fleet's size, or 4. With
+        ``fleet`` it must equal the fleet's size.
+    seed : seed of the one random generator.
+    swath_width : w in m (12 or 24); default drawn.
+    fleet : a named fleet (``paper4``) instead of random machines.
+    lines : tiny mode: one small field with exactly this many lines.
+
+    The options are recorded in ``Instance.meta["generator"]``.
+    """
+    if machines is not None and (isinstance(machines, bool) or int(machines) < 1):
+        raise EdvrpError(f"machines: {machines} must be at least 1")
+    fleet_machines: tuple[Machine, ...] | None = None
+    if fleet is not None:
+        fleet_machines = named_fleet(fleet)
+        if machines is not None and int(machines) != len(fleet_machines):
+            raise EdvrpError(f"machines: fleet {fleet!r} has {len(fleet_machines)} machines, not {machines}")
+    rng = np.random.default_rng(seed)
+    farm, drawn = generate_farm(rng, fields, swath_width, lines)
+    if fleet_machines is not None:
+        fl = fleet_machines
+    else:
+        fl = random_machines(rng, 4 if machines is None else int(machines))
+    options = {"fields": None if lines is not None else int(fields),
+               "machines": None if machines is None else int(machines), "seed": int(seed),
+               "swath_width": None if swath_width is None else float(swath_width),
+               "fleet": fleet, "lines": None if lines is None else int(lines)}
+    if lines is not None:
+        name = f"tiny-l{lines}-s{seed}"
+    else:
+        name = f"farm-f{fields}-m{len(fl)}-s{seed}"
+    meta = {"generator": options, "drawn": drawn}
+    return farm.to_instance(fl, name, meta)

@@ -1,0 +1,475 @@
+"""Farm geometry: working areas, swath (working) lines and the passable graph.
+
+This is the one geometry pipeline of edvrp. The random generator
+(:mod:`instances.generator`) and the farm file loader (:mod:`instances.farmio`)
+call it, and so can an importer of real field polygons: fields may be
+concave, may have holes (obstacles: no work there, machines drive around
+them), may carry their own swath angle, and extra farm roads may be given as
+line strings. Nothing here draws random numbers.
+
+Conventions
+-----------
+* A field's *working area* is the field shrunk inward by the headland width
+  ``h`` (default ``2 w``); the ring between them is the headland.
+* Working lines run in direction ``u = (cos a, sin a)``, ``w`` apart, clipped
+  to the working area. Entrance 0 of a line is its end with the smaller
+  projection on ``u``, so within a field every entrance 0 is on the same side
+  and alternating entrances is a boustrophedon.
+* The passable graph holds the field boundaries (the farm roads) and extra
+  roads, the points where each extended line meets its field boundary, the
+  connectors from each entrance to that point, the headland links between the
+  same-side entrances of neighbouring lines, and a connector from the depot to
+  the nearest road point. No edge runs along a working line.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, MultiPolygon, Point, Polygon
+from shapely.geometry.polygon import orient
+from shapely.ops import nearest_points
+
+from instances.errors import EdvrpError
+from instances.graph import PassableGraph
+
+log = logging.getLogger(__name__)
+
+#: Points closer than this (m) are the same road node.
+SNAP_TOL = 1e-6
+
+
+# -- working area and swath lines ----------------------------------------------
+def as_polygon(field: Polygon | Sequence[Sequence[float]], where: str = "field") -> Polygon:
+    """A valid, non-empty shapely polygon from a polygon or a list of (x, y)."""
+    if isinstance(field, Polygon):
+        poly = field
+    else:
+        try:
+            pts = [(float(x), float(y)) for x, y in field]
+        except (TypeError, ValueError):
+            raise EdvrpError(f"{where}: outline must be a list of [x, y] points") from None
+        if len(pts) < 3:
+            raise EdvrpError(f"{where}: outline needs at least 3 points, got {len(pts)}")
+        poly = Polygon(pts)
+    if poly.is_empty or not poly.is_valid or poly.area <= 0:
+        reason = shapely.is_valid_reason(poly) if not poly.is_empty else "empty"
+        raise EdvrpError(f"{where}: not a valid polygon ({reason})")
+    if not all(np.isfinite(np.asarray(poly.exterior.coords)).ravel()):
+        raise EdvrpError(f"{where}: outline has a non-finite coordinate")
+    return poly
+
+
+def working_area(field: Polygon, headland: float) -> Polygon:
+    """The field shrunk inward by ``headland`` (mitred corners).
+
+    Holes grow by the same amount (a headland around each obstacle). When the
+    shrunk field falls apart, the largest piece is kept; an empty polygon is
+    returned when nothing is left.
+    """
+    if headland < 0:
+        raise EdvrpError(f"headland: {headland} must be >= 0")
+    area = field.buffer(-headland, join_style="mitre") if headland > 0 else field
+    if isinstance(area, MultiPolygon):
+        parts = sorted(area.geoms, key=lambda g: g.area, reverse=True)
+        log.info("working area splits into %d pieces; keeping the largest", len(parts))
+        area = parts[0]
+    if area.is_empty or not isinstance(area, Polygon):
+        return Polygon()
+    return orient(area)
+
+
+def _projections(area: Polygon, angle: float) -> tuple[np.ndarray, np.ndarray]:
+    xy = np.asarray(area.exterior.coords)
+    u = np.array([math.cos(angle), math.sin(angle)])
+    n = np.array([-u[1], u[0]])
+    return xy @ u, xy @ n
+
+
+def line_count(area: Polygon, width: float, angle: float) -> int:
+    """Number of lines ``ceil(span / w)`` across ``area`` for direction ``angle``.
+
+    ``span`` is the extent of the area perpendicular to the lines; lines are
+    placed w apart and centred in the span, so their swaths cover it.
+    """
+    if area.is_empty:
+        return 0
+    _, pn = _projections(area, angle)
+    span = float(pn.max() - pn.min())
+    return max(1, math.ceil(span / width - 1e-9))
+
+
+def fewest_lines_angle(area: Polygon, width: float) -> float:
+    """Direction (radians, in [0, pi)) of the working-area edge giving the fewest lines.
+
+    Candidates are the exterior edges of the area (holes are obstacles, not
+    guides); ties go to the longer edge, then to the first.
+    """
+    xy = np.asarray(area.exterior.coords)
+    vec = np.diff(xy, axis=0)
+    lengths = np.hypot(vec[:, 0], vec[:, 1])
+    best: tuple[int, float, float] | None = None
+    for (dx, dy), ln in zip(vec, lengths):
+        if ln <= SNAP_TOL:
+            continue
+        a = math.atan2(dy, dx) % math.pi
+        key = (line_count(area, width, a), -float(ln))
+        if best is None or key < best[:2]:
+            best = (key[0], key[1], a)
+    if best is None:
+        raise EdvrpError("working area: has no edge to align the lines with")
+    return best[2]
+
+
+def swath_lines(area: Polygon, width: float, angle: float | None = None,
+                pieces: str = "longest") -> list[LineString]:
+    """Working lines across ``area``: direction ``angle``, ``width`` apart, clipped.
+
+    Parameters
+    ----------
+    area : the working area (field minus headland).
+    width : swath width w (m); line k sits at offset ``c_0 + k w`` across the
+        area, with ``c_0`` centring the ``ceil(span / w)`` lines in the span.
+    angle : line direction in radians; None picks :func:`fewest_lines_angle`.
+    pieces : ``"longest"`` keeps the longest piece of a line that the area cuts
+        into several (a concave area); ``"all"`` keeps every piece, in order
+        along the line (e.g. both sides of an obstacle).
+
+    Returns
+    -------
+    Lines in order across the area (increasing offset), each oriented from
+    entrance 0 (smaller projection on the direction) to entrance 1.
+    """
+    if width <= 0:
+        raise EdvrpError(f"swath_width: {width} must be positive")
+    if pieces not in ("longest", "all"):
+        raise EdvrpError(f"pieces: {pieces!r} is not 'longest' or 'all'")
+    if area.is_empty:
+        return []
+    if angle is None:
+        angle = fewest_lines_angle(area, width)
+    u = np.array([math.cos(angle), math.sin(angle)])
+    nvec = np.array([-u[1], u[0]])
+    pu, pn = _projections(area, angle)
+    span = float(pn.max() - pn.min())
+    count = max(1, math.ceil(span / width - 1e-9))
+    c0 = float(pn.min()) + 0.5 * (span - (count - 1) * width)
+    t0, t1 = float(pu.min()) - 1.0, float(pu.max()) + 1.0
+    out: list[LineString] = []
+    for k in range(count):
+        c = c0 + k * width
+        probe = LineString([tuple(c * nvec + t0 * u), tuple(c * nvec + t1 * u)])
+        cut = area.intersection(probe)
+        segs = [g for g in shapely.get_parts(cut) if isinstance(g, LineString) and g.length > SNAP_TOL]
+        if not segs:
+            continue
+        oriented = []
+        for g in segs:
+            a, b = np.asarray(g.coords)[[0, -1]]
+            if a @ u > b @ u:
+                a, b = b, a
+            oriented.append(LineString([tuple(a), tuple(b)]))
+        if pieces == "longest":
+            out.append(max(oriented, key=lambda g: g.length))
+        else:
+            out.extend(sorted(oriented, key=lambda g: np.asarray(g.coords)[0] @ u))
+    return out
+
+
+# -- passable graph ------------------------------------------------------------
+class _RoadNet:
+    """Road nodes and edges with snapping and edge splitting (build-time only)."""
+
+    def __init__(self) -> None:
+        self.xy: list[tuple[float, float]] = []
+        self._key: dict[tuple[int, int], int] = {}
+        self.road: list[tuple[int, int]] = []  # splittable road segments
+        self.extra: list[tuple[int, int, str]] = []  # connectors, links (not split)
+
+    def node(self, p: Sequence[float]) -> int:
+        x, y = float(p[0]), float(p[1])
+        key = (round(x / SNAP_TOL), round(y / SNAP_TOL))
+        if key not in self._key:
+            self._key[key] = len(self.xy)
+            self.xy.append((x, y))
+        return self._key[key]
+
+    def add_road(self, a: Sequence[float], b: Sequence[float]) -> None:
+        u, v = self.node(a), self.node(b)
+        if u != v:
+            self.road.append((min(u, v), max(u, v)))
+
+    def split_at(self, p: Sequence[float], tol: float) -> int | None:
+        """The road node at p, splitting the nearest road segment there; None if off-road."""
+        if not self.road:
+            return None
+        xy = np.asarray(self.xy)
+        uv = np.asarray(self.road)
+        A, B = xy[uv[:, 0]], xy[uv[:, 1]]
+        P = np.asarray(p, dtype=float)
+        AB = B - A
+        ab2 = np.einsum("ij,ij->i", AB, AB)
+        t = np.clip(np.einsum("ij,ij->i", P - A, AB) / np.where(ab2 > 0, ab2, 1.0), 0.0, 1.0)
+        dist = np.hypot(*(A + t[:, None] * AB - P).T)
+        e = int(np.argmin(dist))
+        if dist[e] > tol:
+            return None
+        u, v = self.road[e]
+        if math.dist(self.xy[u], P) <= tol:
+            return u
+        if math.dist(self.xy[v], P) <= tol:
+            return v
+        q = self.node(P)
+        if q in (u, v):
+            return q
+        self.road[e] = (min(u, q), max(u, q))
+        self.road.append((min(q, v), max(q, v)))
+        return q
+
+
+def _ray_hit(start: np.ndarray, direction: np.ndarray, boundary, reach: float) -> np.ndarray | None:
+    """Nearest point where the ray start + t direction (t > 0) meets ``boundary``."""
+    ray = LineString([tuple(start), tuple(start + reach * direction)])
+    hit = boundary.intersection(ray)
+    best, best_t = None, math.inf
+    for g in shapely.get_parts(hit):
+        for q in np.asarray(shapely.get_coordinates(g)):
+            t = float((q - start) @ direction)
+            if SNAP_TOL < t < best_t:
+                best, best_t = q, t
+    return best
+
+
+def _headland_links(net: _RoadNet, field_cover, flines: Sequence[LineString],
+                    ends: list[tuple[np.ndarray, np.ndarray]]) -> None:
+    """Link same-side entrances of lines on neighbouring offsets.
+
+    With one line per offset (the usual case) this joins line k to line k+1.
+    Where an obstacle cuts lines into pieces, each piece is joined to the
+    nearest same-side entrance on the neighbouring offset for which the
+    straight link stays in the field and touches no working line but at its
+    ends (so idle machines never cross the crop along or across a line).
+    """
+    if len(flines) < 2:
+        return
+    u = ends[0][1] - ends[0][0]
+    nvec = np.array([-u[1], u[0]]) / np.linalg.norm(u)
+    offsets = np.array([float(p0 @ nvec) for p0, _ in ends])
+    levels: list[list[int]] = []
+    for k in np.argsort(offsets, kind="stable"):
+        if levels and abs(offsets[k] - offsets[levels[-1][0]]) < 1e-6:
+            levels[-1].append(int(k))
+        else:
+            levels.append([int(k)])
+    work = shapely.MultiLineString([list(ln.coords) for ln in flines])
+    shapely.prepare(work)
+    eps = SNAP_TOL * 10
+
+    def valid(a: np.ndarray, b: np.ndarray) -> bool:
+        link = LineString([tuple(a), tuple(b)])
+        if link.length <= SNAP_TOL or not field_cover.covers(link):
+            return False
+        inner = link.difference(Point(a).buffer(eps)).difference(Point(b).buffer(eps))
+        return inner.is_empty or not work.intersects(inner)
+
+    done: set[tuple[int, int]] = set()
+    for lo, hi in zip(levels[:-1], levels[1:]):
+        for src, dst in ((lo, hi), (hi, lo)):
+            for s in (0, 1):
+                for k in src:
+                    a = ends[k][s]
+                    for m in sorted(dst, key=lambda m: float(np.hypot(*(ends[m][s] - a)))):
+                        key = (min(k, m) * 2 + s, max(k, m) * 2 + s)
+                        if key in done:
+                            break
+                        if valid(a, ends[m][s]):
+                            done.add(key)
+                            net.extra.append((net.node(a), net.node(ends[m][s]), "headland"))
+                            break
+
+
+@dataclass
+class PassableNetwork:
+    """The passable graph plus the graph nodes of every entrance and the depot."""
+
+    graph: PassableGraph
+    entrance_nodes: np.ndarray  # (L+1, 2) int; row 0 = depot
+    depot_node: int
+
+
+def passable_network(fields: Sequence[Polygon], lines: Sequence[Sequence[LineString]],
+                     depot: Sequence[float], roads: Iterable[LineString] = ()) -> PassableNetwork:
+    """Build the passable graph of a farm.
+
+    Parameters
+    ----------
+    fields : field polygons (holes allowed).
+    lines : per field, its working lines in order across the field, each
+        oriented entrance 0 -> entrance 1 (as :func:`swath_lines` returns).
+    depot : depot point; joined to the nearest road point by a connector
+        unless it lies on a road.
+    roads : extra farm roads; crossings with field boundaries become nodes.
+
+    Notes
+    -----
+    Field boundaries (exterior and hole rings) and the extra roads are noded
+    with :func:`shapely.unary_union`, so fields join wherever they share
+    corners or edges; a vertex lying on another field's edge (a T-junction)
+    is snapped onto it. Each line's entrance is joined to the point where the
+    extended line first meets its field boundary (a connector), and to the
+    same-side entrance of the next line in the field (a headland link) when
+    that straight link stays in the field and touches no working line but at
+    its ends.
+    """
+    net = _RoadNet()
+    ring_lines: list[LineString] = []
+    for f in fields:
+        ring_lines.append(LineString(f.exterior.coords))
+        ring_lines.extend(LineString(r.coords) for r in f.interiors)
+    ring_lines.extend(roads)
+    noded = shapely.unary_union(ring_lines)
+    for g in shapely.get_parts(noded):
+        xy = np.asarray(g.coords)
+        for a, b in zip(xy[:-1], xy[1:]):
+            net.add_road(a, b)
+    # T-junctions: a vertex that lies on another segment splits it
+    for q in range(len(net.xy)):
+        net.split_at(net.xy[q], SNAP_TOL * 10)
+
+    scale = max(max(f.bounds[2] - f.bounds[0], f.bounds[3] - f.bounds[1]) for f in fields)
+    reach = 4.0 * scale + 1.0
+    entrance_points: list[tuple[np.ndarray, np.ndarray]] = []
+    for fi, (field, flines) in enumerate(zip(fields, lines)):
+        boundary = field.boundary
+        field_cover = field.buffer(SNAP_TOL * 10)
+        ends = []
+        for li, ln in enumerate(flines):
+            p0, p1 = (np.asarray(c, dtype=float) for c in np.asarray(ln.coords)[[0, -1]])
+            u = (p1 - p0) / np.linalg.norm(p1 - p0)
+            ends.append((p0, p1))
+            entrance_points.append((p0, p1))
+            for p, direction in ((p0, -u), (p1, u)):
+                hit = _ray_hit(p, direction, boundary, reach)
+                if hit is None:
+                    raise EdvrpError(f"fields[{fi}]: line {li + 1} does not meet the field boundary")
+                q = net.split_at(hit, SNAP_TOL * 100)
+                if q is None:
+                    raise EdvrpError(f"fields[{fi}]: line {li + 1} meets the boundary off the road network")
+                net.extra.append((net.node(p), q, "connector"))
+        _headland_links(net, field_cover, flines, ends)
+
+    dp = np.asarray(depot, dtype=float)
+    on_road = net.split_at(dp, SNAP_TOL * 10)
+    if on_road is not None:
+        depot_node = on_road
+    else:
+        nearest = nearest_points(shapely.MultiLineString(
+            [[net.xy[u], net.xy[v]] for u, v in net.road]), Point(dp))[0]
+        q = net.split_at((nearest.x, nearest.y), SNAP_TOL * 100)
+        depot_node = net.node(dp)
+        net.extra.append((depot_node, q, "depot"))
+
+    graph = PassableGraph()
+    for p in net.xy:
+        graph.add_node(p)
+    for u, v in net.road:
+        graph.add_edge(u, v, kind="road")
+    for u, v, kind in net.extra:
+        graph.add_edge(u, v, kind=kind)
+    en = np.empty((len(entrance_points) + 1, 2), dtype=np.int64)
+    en[0] = depot_node
+    for i, (p0, p1) in enumerate(entrance_points, start=1):
+        en[i] = net.node(p0), net.node(p1)
+    return PassableNetwork(graph, en, depot_node)
+
+
+
+# -- the builder ---------------------------------------------------------------
+def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_width: float,
+               headland: float | None = None, depot: Sequence[float] | None = None,
+               roads: Iterable[LineString | Sequence[Sequence[float]]] = (),
+               angles: Sequence[float | None] | None = None, pieces: str = "longest"):
+    """Build a :class:`~instances.farm.Farm` from its defining data.
+
+    Parameters
+    ----------
+    fields : field polygons (shapely, or lists of [x, y]); holes are obstacles.
+    swath_width : working width w (m), the spacing of the lines.
+    headland : headland width h (m); default ``2 w``.
+    depot : depot point; default the first corner of the first field. A depot
+        off the roads is joined to the nearest road point.
+    roads : extra farm roads (line strings).
+    angles : per field, the swath direction (radians) or None for the
+        working-area edge giving the fewest lines.
+    pieces : see :func:`swath_lines`.
+
+    Raises
+    ------
+    EdvrpError
+        Naming the field for invalid polygons, and when the farm has no line
+        or some entrance cannot reach the depot.
+    """
+    from instances.farm import Farm, WorkingLine  # farm.py holds the data class only
+
+    w = float(swath_width)
+    if not (math.isfinite(w) and w > 0):
+        raise EdvrpError(f"swath_width: {swath_width!r} must be a positive number")
+    h = 2.0 * w if headland is None else float(headland)
+    if not (math.isfinite(h) and h >= 0):
+        raise EdvrpError(f"headland: {headland!r} must be a number >= 0")
+    if not fields:
+        raise EdvrpError("fields: at least one field is needed")
+    polys = tuple(as_polygon(f, f"fields[{k}]") for k, f in enumerate(fields))
+    if angles is None:
+        angles = [None] * len(polys)
+    if len(angles) != len(polys):
+        raise EdvrpError(f"angles: {len(angles)} given for {len(polys)} fields")
+    road_geoms = []
+    for k, r in enumerate(roads):
+        g = r if isinstance(r, LineString) else None
+        if g is None:
+            try:
+                g = LineString([(float(x), float(y)) for x, y in r])
+            except (TypeError, ValueError):
+                raise EdvrpError(f"roads[{k}]: must be a list of [x, y] points") from None
+        if g.is_empty or g.length <= 0:
+            raise EdvrpError(f"roads[{k}]: needs at least two distinct points")
+        road_geoms.append(g)
+    if depot is None:
+        depot = polys[0].exterior.coords[0]
+    try:
+        dxy = (float(depot[0]), float(depot[1]))
+    except (TypeError, ValueError, IndexError):
+        raise EdvrpError(f"depot: {depot!r} is not an [x, y] point") from None
+
+    areas, used_angles, per_field = [], [], []
+    for k, (poly, a) in enumerate(zip(polys, angles)):
+        area = working_area(poly, h)
+        if area.is_empty:
+            log.warning("fields[%d]: nothing left after a %.3g m headland; no lines", k, h)
+            ang = float(a) if a is not None else 0.0
+            flines: list[LineString] = []
+        else:
+            ang = float(a) if a is not None else fewest_lines_angle(area, w)
+            flines = swath_lines(area, w, ang, pieces)
+        areas.append(area)
+        used_angles.append(ang)
+        per_field.append(flines)
+    if not any(per_field):
+        raise EdvrpError("fields: no working line fits (fields too small for the headland and swath width)")
+
+    net = passable_network(polys, per_field, dxy, road_geoms)
+    lines, lid = [], 1
+    for k, flines in enumerate(per_field):
+        for r, ln in enumerate(flines):
+            c = np.asarray(ln.coords)
+            lines.append(WorkingLine(lid, k, r, ((float(c[0, 0]), float(c[0, 1])),
+                                                 (float(c[-1, 0]), float(c[-1, 1]))), float(ln.length)))
+            lid += 1
+    return Farm(polys, w, h, dxy, tuple(road_geoms), tuple(used_angles), pieces, tuple(areas),
+                tuple(lines), net.graph, net.entrance_nodes, net.depot_node)
