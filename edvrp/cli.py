@@ -159,13 +159,13 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from reports.render import render
-
     inst = load_instance(args.instance)
     if inst.farm is None:
         raise EdvrpError(f"{args.instance}: render needs a farm (edvrp-instance/1); "
                          f"this instance has distances only, no geometry")
     sol = _scored_file(inst, args.solution) if args.solution else None
+    from reports.render import render  # matplotlib only when drawing
+
     render(inst, sol, args.output)
     print(f"wrote {args.output}")
     return 0
