@@ -9,13 +9,13 @@ import edvrp
 
 
 def test_every_export_resolves():
-    import instances.evaluate
-    import models.brute
+    from instances.evaluate import evaluate
+    from models.brute import solve_brute
 
     for name in edvrp.__all__:
         assert getattr(edvrp, name) is not None, name
-    assert edvrp.evaluate is instances.evaluate.evaluate
-    assert edvrp.solve_brute is models.brute.solve_brute
+    assert edvrp.evaluate is evaluate
+    assert edvrp.solve_brute is solve_brute
 
 
 def test_import_is_cheap():
