@@ -47,6 +47,10 @@ _EXPORTS: dict[str, str] = {
     # methods
     "simple_plan": "heuristics.simple",
     "solve_brute": "models.brute",
+    "OGAParams": "heuristics.params",
+    "solve_oga": "heuristics.oga",
+    "solve_rand": "heuristics.baselines",
+    "solve_variant": "heuristics.baselines",
     # reports
     "render": "reports.render",
 }

@@ -1,0 +1,68 @@
+r"""A population evaluator specialised for the GA loop.
+
+It computes exactly the formulas of :mod:`instances.evaluate` (and is tested to
+agree with :func:`instances.evaluate.batch_evaluate`), but sums each machine's
+legs with a running sum along the row instead of a bincount over P*M keys,
+which is several times faster for GA-sized populations. Plans OGA returns are
+still re-scored by the one evaluator.
+
+With enter node :math:`2p+e` and leave node :math:`2p+1-e = (2p+e) \oplus 1`,
+the leg into position j is ``D[leave_{j-1}, enter_j]`` (``D[0, enter_j]`` at a
+machine's first position) and the last position of a machine adds
+``D[leave_j, 0]``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from heuristics.chromosome import bounds, machine_of, take
+from instances.instance import Instance
+from instances.objectives import objective_index
+
+
+def population_values(instance: Instance, lines: np.ndarray, ent: np.ndarray,
+                      cuts: np.ndarray) -> np.ndarray:
+    """(s_P, t_P, c_P) of P chromosomes as a (P, 3) array."""
+    return np.stack([population_objective(instance, lines, ent, cuts, o)
+                     for o in ("distance", "time", "fuel")], axis=1)
+
+
+def population_objective(instance: Instance, lines: np.ndarray, ent: np.ndarray,
+                         cuts: np.ndarray, objective: str) -> np.ndarray:
+    """One objective of P chromosomes as a (P,) array."""
+    which = objective_index(objective)
+    P, L = lines.shape
+    D = instance.flat_distance
+    N = D.shape[0]
+    Dr = D.ravel()
+    enter = 2 * lines + ent
+    leave = enter ^ 1
+    prev = np.zeros((P, L), dtype=np.int64)
+    prev[:, 1:] = leave[:, :-1]
+    starts, ends = bounds(cuts, L)
+    if cuts.shape[1]:
+        m = machine_of(cuts, L)
+        prev[:, 1:] *= m[:, 1:] == m[:, :-1]  # a machine's first leg starts at the depot
+    legs = Dr[prev * N + enter]
+    back = Dr[leave * N]  # leave -> depot
+    if which == 0:
+        # sum of legs + return legs at each non-empty machine's last position
+        last = ends - 1
+        nonempty = ends > starts
+        ret = np.where(nonempty, take(back, np.maximum(last, 0)), 0.0)
+        return legs.sum(axis=1) + ret.sum(axis=1)
+    # per-machine idle and work distance from running sums along the row
+    cs = np.zeros((P, L + 1))
+    np.cumsum(legs, axis=1, out=cs[:, 1:])
+    cw = np.zeros((P, L + 1))
+    np.cumsum(instance.line_length[lines], axis=1, out=cw[:, 1:])
+    nonempty = ends > starts
+    idle = take(cs, ends) - take(cs, starts)
+    idle = idle + np.where(nonempty, take(back, np.maximum(ends - 1, 0)), 0.0)
+    work = take(cw, ends) - take(cw, starts)
+    t_idle = idle / instance.idle_speed
+    t_work = work / instance.work_speed
+    if which == 1:
+        return (t_idle + t_work).max(axis=1)
+    return (t_idle * instance.idle_fuel + t_work * instance.work_fuel).sum(axis=1)

@@ -1,0 +1,104 @@
+"""The parameters of OGA and its ablation variants, validated once.
+
+The defaults are the paper's (Sec. 3.1): population 200, 200 generations,
+crossover 0.6, local inversion 0.5, inter-group exchange 0.5, inter-group
+transfer 0.6, entrance inversion 0.5, intra-group sorting 0.8, greedy path 0.8.
+The two "ordered" operators can be switched off for the ablation variants
+(GA-no-order, OGA-greedy, OGA-sort).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+from instances.errors import EdvrpError
+
+_PROBS = ("crossover", "local_inversion", "exchange", "transfer", "entrance_inversion",
+          "sorting", "greedy")
+
+#: Variant name -> (use_sorting, use_greedy).
+VARIANTS: dict[str, tuple[bool, bool]] = {
+    "oga": (True, True),
+    "oga-greedy": (False, True),
+    "oga-sort": (True, False),
+    "ga-no-order": (False, False),
+}
+
+
+@dataclass(frozen=True)
+class OGAParams:
+    """All OGA settings (frozen; bad values raise :class:`EdvrpError` naming the field).
+
+    Attributes
+    ----------
+    population, generations : int
+        Population size (>= 2) and number of generations (>= 0).
+    crossover, local_inversion, exchange, transfer, entrance_inversion, sorting, greedy : float
+        Per-individual probabilities in [0, 1] of crossover (per parent pair) and of
+        each mutation operator (per offspring).
+    use_sorting, use_greedy : bool
+        Switches for intra-group sorting and the greedy path (the "ordered" operators).
+    time_limit : float or None
+        Wall-clock seconds for the whole run (production use); experiments leave
+        it None and rely on the generation budget.
+    """
+
+    population: int = 200
+    generations: int = 200
+    crossover: float = 0.6
+    local_inversion: float = 0.5
+    exchange: float = 0.5
+    transfer: float = 0.6
+    entrance_inversion: float = 0.5
+    sorting: float = 0.8
+    greedy: float = 0.8
+    use_sorting: bool = True
+    use_greedy: bool = True
+    time_limit: float | None = None
+
+    def __post_init__(self) -> None:
+        for name, low in (("population", 2), ("generations", 0)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < low:
+                raise EdvrpError(f"{name}: must be an integer >= {low}, got {v!r}")
+        for name in _PROBS:
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0:
+                raise EdvrpError(f"{name}: probability must be a number in [0, 1], got {v!r}")
+            object.__setattr__(self, name, float(v))
+        for name in ("use_sorting", "use_greedy"):
+            if not isinstance(getattr(self, name), bool):
+                raise EdvrpError(f"{name}: must be true or false, got {getattr(self, name)!r}")
+        tl = self.time_limit
+        if tl is not None and (isinstance(tl, bool) or not isinstance(tl, (int, float))
+                               or math.isnan(tl) or tl < 0):
+            raise EdvrpError(f"time_limit: must be a number of seconds >= 0, got {tl!r}")
+
+    @classmethod
+    def variant(cls, name: str, **changes: Any) -> "OGAParams":
+        """Parameters of a named variant (oga, oga-greedy, oga-sort, ga-no-order)."""
+        try:
+            sort, greedy = VARIANTS[name]
+        except KeyError:
+            raise EdvrpError(f"variant: {name!r} is not one of {', '.join(VARIANTS)}") from None
+        return cls(use_sorting=sort, use_greedy=greedy, **changes)
+
+    @property
+    def name(self) -> str:
+        """The variant this parameter set corresponds to."""
+        for n, flags in VARIANTS.items():
+            if flags == (self.use_sorting, self.use_greedy):
+                return n
+        raise AssertionError("unreachable")  # pragma: no cover
+
+    def replace(self, **changes: Any) -> "OGAParams":
+        """A validated copy with some fields changed."""
+        unknown = set(changes) - {f.name for f in fields(self)}
+        if unknown:
+            raise EdvrpError(f"{sorted(unknown)[0]}: not an OGA parameter")
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
