@@ -67,9 +67,14 @@ class Farm:
         return len(self.fields)
 
     def distance(self) -> np.ndarray:
-        """d* tensor (L+1, L+1, 2, 2) by shortest paths over the passable graph (cached)."""
+        """d* tensor (L+1, L+1, 2, 2) by shortest paths over the passable graph (cached).
+
+        Exactly symmetric: ``d[i, j, a, b] == d[j, i, b, a]``.
+        """
         if self._distance is None:
             d = distance_tensor(self.graph, self.entrance_nodes)
+            # Dijkstra from each end sums the same path in another order; make d exactly symmetric
+            d = np.minimum(d, d.transpose(1, 0, 3, 2))
             d.setflags(write=False)
             self._distance = d
         return self._distance

@@ -124,13 +124,14 @@ def instance_from_farm_dict(d: Any, where: str = "farm") -> Instance:
     pieces = d.get("pieces", "longest")
     if pieces not in ("longest", "all"):
         raise EdvrpError(f"{where}: 'pieces' = {pieces!r} is not 'longest' or 'all'")
-    machines = machines_from_list(d.get("machines"), where)
     try:
+        machines = machines_from_list(d.get("machines"), where)
         farm = build_farm(polys, w, h, depot, roads, angles, pieces)
         meta = {k: d[k] for k in ("generator", "drawn", "source") if k in d}
         return farm.to_instance(machines, str(d.get("name", "farm")), meta)
     except EdvrpError as exc:
-        raise EdvrpError(f"{where}: {exc}") from None
+        msg = str(exc)
+        raise EdvrpError(msg if msg.startswith(f"{where}:") else f"{where}: {msg}") from None
 
 
 def instance_to_farm_dict(instance: Instance) -> dict[str, Any]:

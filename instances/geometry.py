@@ -348,15 +348,30 @@ def passable_network(fields: Sequence[Polygon], lines: Sequence[Sequence[LineStr
         boundary = field.boundary
         field_cover = field.buffer(SNAP_TOL * 10)
         ends = []
-        for li, ln in enumerate(flines):
+        for ln in flines:
             p0, p1 = (np.asarray(c, dtype=float) for c in np.asarray(ln.coords)[[0, -1]])
-            u = (p1 - p0) / np.linalg.norm(p1 - p0)
             ends.append((p0, p1))
             entrance_points.append((p0, p1))
+        for li, (p0, p1) in enumerate(ends):
+            u = (p1 - p0) / np.linalg.norm(p1 - p0)
             for p, direction in ((p0, -u), (p1, u)):
                 hit = _ray_hit(p, direction, boundary, reach)
                 if hit is None:
                     raise EdvrpError(f"fields[{fi}]: line {li + 1} does not meet the field boundary")
+                # another piece of the same line ahead (pieces="all"): stop at its facing entrance
+                reach_b = float((hit - p) @ direction)
+                ahead = None
+                for m, (q0, q1) in enumerate(ends):
+                    if m == li:
+                        continue
+                    for q in (q0, q1):
+                        t = float((q - p) @ direction)
+                        off = abs(float((q - p) @ np.array([-direction[1], direction[0]])))
+                        if off < 1e-6 and SNAP_TOL < t < reach_b:
+                            reach_b, ahead = t, q
+                if ahead is not None:
+                    net.extra.append((net.node(p), net.node(ahead), "connector"))
+                    continue
                 q = net.split_at(hit, SNAP_TOL * 100)
                 if q is None:
                     raise EdvrpError(f"fields[{fi}]: line {li + 1} meets the boundary off the road network")
