@@ -91,6 +91,9 @@ THREAD_ENV = (
 )
 _MAX_ERROR_CHARS = 500
 
+# When this many tasks in a row kill their process and none has finished, stop the campaign.
+_MAX_DEATHS_BEFORE_ANY_RESULT = 3
+
 Row = dict[str, Any]
 Worker = Callable[[dict], list[dict]]
 
@@ -289,17 +292,27 @@ def _exclusive(path: Path) -> Iterator[None]:
         return
     path.parent.mkdir(parents=True, exist_ok=True)
     lock = path.with_name(path.name + ".lock")
-    with open(lock, "w") as fh:
+    while True:
+        fh = open(lock, "w")
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
+            fh.close()
             raise EdvrpError(f"csv_path: another campaign is writing {path} (lock {lock} is held)") from None
         try:
-            yield
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
-            with contextlib.suppress(OSError):
-                lock.unlink()
+            same = os.fstat(fh.fileno()).st_ino == os.stat(lock).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        fh.close()  # the holder removed the file as we opened it: lock the new one
+    try:
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            lock.unlink()  # before unlocking, so nobody locks a file that is going away
+        fcntl.flock(fh, fcntl.LOCK_UN)
+        fh.close()
 
 
 # ------------------------------------------------------------------------------------------------
@@ -564,6 +577,7 @@ def _record(
             status, payload, tb = "error", _error_message(exc), ""
     if status != "ok":
         kv = ", ".join(f"{k}={task[k]!r}" for k in key)
+        bar.clear()
         log.error("%s: task %s failed: %s%s", label, kv, payload, ("\n" + tb.rstrip()) if tb else "")
         rows = [_error_row(task, key, payload)]
     sink.append(rows)
@@ -596,10 +610,12 @@ def _run_pool(todo: list[dict], worker: Worker, key, n: int, sink, bar, label) -
     """
     _check_picklable(worker)
     pending = deque(range(len(todo)))
+    deaths = 0
     while pending:
         suspects = _pool_pass(todo, worker, key, pending, n, 2 * n, sink, bar, label)
         if not suspects:
             continue
+        bar.clear()
         log.warning("%s: a worker process died with %d task(s) in flight; restarting the pool and "
                     "rerunning them one at a time", label, len(suspects))
         alone = deque(sorted(suspects))
@@ -607,6 +623,14 @@ def _run_pool(todo: list[dict], worker: Worker, key, n: int, sink, bar, label) -
             for i in _pool_pass(todo, worker, key, alone, 1, 1, sink, bar, label):
                 outcome = ("error", "worker process died (crash, kill or out of memory) running this task", "")
                 _record(todo[i], key, outcome, sink, bar, label)
+                deaths += 1
+                if deaths >= _MAX_DEATHS_BEFORE_ANY_RESULT and bar.done == deaths:
+                    # Nothing ever finished: the processes die on start, not on a task.
+                    raise EdvrpError(
+                        f"worker: {deaths} tasks killed their worker process and none finished; a report "
+                        "script must guard its main() with `if __name__ == '__main__':` (processes are "
+                        "spawned, which re-imports it); try processes=1 to see the error"
+                    )
 
 
 def _pool_pass(todo, worker, key, pending: deque, n: int, window: int, sink, bar, label) -> list[int]:

@@ -113,6 +113,13 @@ class Progress:
             f"{self.rate:.2f} task/s ETA {format_duration(self.eta)}{fail}"
         )
 
+    def clear(self) -> None:
+        """Blank the live bar so a log message can be printed on a clean line (redrawn later)."""
+        if self.enabled and not self._closed:
+            self.stream.write("\r\033[K")
+            self.stream.flush()
+            self._last_draw = 0.0  # redraw on the next update
+
     def _draw(self, force: bool = False) -> None:
         now = time.monotonic()
         if not force and now - self._last_draw < self._MIN_INTERVAL and self.remaining:
@@ -124,7 +131,7 @@ class Progress:
 
     def summary_line(self, interrupted: bool = False) -> str:
         head = f"{self.desc}: " if self.desc else ""
-        state = "interrupted after" if interrupted else "done:"
+        state = "interrupted:" if interrupted else "done:"
         ran = self.done
         parts = [f"{ran} run", f"{self.skipped} skipped (already in CSV)"]
         parts.append(f"{self.failed} failed")

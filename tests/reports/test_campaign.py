@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from instances.errors import EdvrpError
-from reports.campaign import add_campaign_args, campaign_kwargs, read_rows, run_campaign
+from reports.campaign import _exclusive, add_campaign_args, campaign_kwargs, read_rows, run_campaign
 from reports.progress import Progress
 
 KEY = ("x", "method")
@@ -28,7 +28,7 @@ def square_worker(task: dict) -> list[dict]:
     rows = []
     for rep in range(2):
         row = {"x": x, "method": task["method"], "rep": rep, "sq": x * x + rep, "half": x / 3,
-               "name": f"n|{x}", "even": x % 2 == 0, "pid": os.getpid() * 0}
+               "name": f"n|{x}", "even": x % 2 == 0}
         if task.get("extra_from") is not None and x >= task["extra_from"]:
             row["late"] = 10 * x  # a column that appears only in later tasks
         rows.append(row)
@@ -100,9 +100,16 @@ def test_resume_skips_done_tasks_and_recovers_from_a_truncated_line(tmp_path):
     check_square_rows(rows, range(6))
     assert out.read_text().endswith("\n") and len(out.read_text().splitlines()) == 1 + 12
 
+    # Cut inside the first row of task 5: task 4 just before it is whole and stays done.
+    lines = out.read_text().splitlines(keepends=True)
+    out.write_text("".join(lines[:-2]) + lines[-2][:3])
+    rows = run_campaign(make_tasks(calls), square_worker, out, KEY, processes=1)
+    assert n_calls(calls) == [0, 1, 2, 3, 4, 5, 5, 5]
+    check_square_rows(rows, range(6))
+
     # Nothing left to do: no calls, same rows.
     again = run_campaign(make_tasks(calls), square_worker, out, KEY, processes=2)
-    assert n_calls(calls) == [0, 1, 2, 3, 4, 5, 5] and again == rows
+    assert n_calls(calls) == [0, 1, 2, 3, 4, 5, 5, 5] and again == rows
 
 
 def test_fresh_reruns_everything_and_keeps_a_backup(tmp_path):
@@ -172,6 +179,22 @@ def test_bad_input_is_an_edvrp_error(tmp_path):
         run_campaign([{"x": 1}], no_key_worker, out, "x")
 
 
+def test_one_campaign_per_csv_at_a_time(tmp_path):
+    out = tmp_path / "l.csv"
+    with _exclusive(out):
+        with pytest.raises(EdvrpError, match="another campaign is writing"):
+            run_campaign([{"x": 1, "method": "m"}], no_key_worker, out, KEY, processes=1)
+    assert run_campaign([{"x": 1, "method": "m"}], no_key_worker, out, KEY, processes=1)[0]["value"] == 1.5
+    assert not out.with_name("l.csv.lock").exists()
+
+
+def test_csv_without_the_key_columns_is_refused(tmp_path):
+    out = tmp_path / "other.csv"
+    out.write_text("a,b\n1,2\n")
+    with pytest.raises(EdvrpError, match="no column.*method"):
+        run_campaign([{"x": 1, "method": "m"}], no_key_worker, out, KEY, processes=1)
+
+
 def test_dask_backend_gives_the_same_rows_and_resumes(tmp_path):
     from distributed import LocalCluster
 
@@ -208,3 +231,16 @@ def test_progress_is_quiet_off_a_terminal_except_the_summary():
     with Progress(4, desc="live", stream=live, enabled=True) as bar:
         bar.update(4)
     assert "\rlive: 4/4 [" in live.getvalue() and "100%" in live.getvalue()
+
+
+@pytest.mark.slow
+def test_dask_backend_on_worker_processes(tmp_path):
+    from distributed import LocalCluster
+
+    calls = tmp_path / "calls.txt"
+    local = run_campaign(make_tasks(calls, 4, fail_on=1), square_worker, tmp_path / "l.csv", KEY, processes=1)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        rows = run_campaign(make_tasks(calls, 4, fail_on=1), square_worker, tmp_path / "d.csv", KEY,
+                            scheduler=cluster.scheduler_address)
+    assert cluster.scheduler_address.startswith("tcp://")
+    assert rows == local
