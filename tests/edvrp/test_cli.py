@@ -273,3 +273,32 @@ def test_render_refuses_matrix_instance(capsys, tmp_path, matrix_file):
 def test_unwritable_output(capsys, tmp_path, matrix_file):
     out = tmp_path / "no" / "such" / "dir.json"
     assert_bad(capsys, ["export", matrix_file, "-o", out], "cannot write file", written=out)
+
+
+def test_bad_farm_files(capsys, tmp_path):
+    """The same bad inputs in an edvrp-instance/1 farm: a field no road reaches (disconnected
+    graph), bad machine parameters, a wrong tag."""
+    pytest.importorskip("instances.farmio")
+    farm = tmp_path / "farm.json"
+    assert run(capsys, "generate", "--lines", 3, "--machines", 2, "--seed", 0, "-o", farm)[0] == 0
+    base = read_json(farm)
+    out = tmp_path / "out.json"
+
+    def bad(fn):
+        d = json.loads(json.dumps(base))
+        fn(d)
+        return write(tmp_path, "bad-farm.json", d)
+
+    far_field = {"outline": [[5000, 0], [5200, 0], [5200, 120], [5000, 120]], "holes": []}
+    cases = [
+        (lambda d: d["fields"].append(far_field), "has no passable path to the depot (disconnected graph)"),
+        (lambda d: d["machines"][1].__setitem__("idle_speed", 0), "idle_speed = 0 must be a positive number"),
+        (lambda d: d["machines"][0].pop("work_fuel"), "missing parameter work_fuel"),
+        (lambda d: d.__setitem__("format", "edvrp-instance/2"), "format 'edvrp-instance/2' is not one of"),
+    ]
+    for fn, pattern in cases:
+        path = bad(fn)
+        assert_bad(capsys, ["export", path, "-o", out], pattern, written=out)
+        assert_bad(capsys, ["solve", path, "--method", "brute", "--objective", "t", "-o", out], pattern,
+                   written=out)
+        assert_bad(capsys, ["render", path, "-o", tmp_path / "f.png"], pattern, written=tmp_path / "f.png")
