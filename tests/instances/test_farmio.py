@@ -80,3 +80,16 @@ def test_matrix_instance_cannot_be_written_as_a_farm():
 
     with pytest.raises(EdvrpError, match="no farm geometry"):
         instance_to_farm_dict(random_matrix_instance(np.random.default_rng(0), 3, 1))
+
+
+def test_readme_farm_example_is_true():
+    import re
+
+    text = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    blocks = [json.loads(b) for b in re.findall(r"```json\n(.*?)```", text, re.S)]
+    farm = next(b for b in blocks if b["format"] == "edvrp-instance/1")
+    inst = instance_from_farm_dict(farm, "README")
+    d = inst.distance
+    assert inst.n_lines == 26 and inst.line_field.tolist() == [-1] + [0] * 13 + [1] * 13
+    assert [ln.entrances for ln in inst.farm.lines][13] == ((324.0, 28.0), (576.0, 28.0))
+    assert (d[0, 1, 0, 0], d[1, 2, 0, 0], d[1, 2, 0, 1]) == pytest.approx((52, 12, 416))
