@@ -209,6 +209,14 @@ def test_dask_backend_gives_the_same_rows_and_resumes(tmp_path):
     assert sorted(n_calls(calls)) == [0, 0, 1, 1, 2, 2, 3, 3]  # 2 local + 2 then 2 more on Dask
 
 
+def test_dask_backend_without_distributed_is_a_clear_error(tmp_path, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "distributed", None)  # makes `import distributed` fail
+    with pytest.raises(EdvrpError, match=r"scheduler: .*pip install 'edvrp\[dask\]'"):
+        run_campaign([{"x": 1, "method": "m"}], no_key_worker, tmp_path / "n.csv", KEY, scheduler="tcp://h:1")
+
+
 def test_cli_helpers(tmp_path):
     parser = add_campaign_args(argparse.ArgumentParser(), default_out=tmp_path / "out")
     kw = campaign_kwargs(parser.parse_args([]), "gaps.csv")
