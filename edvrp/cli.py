@@ -211,27 +211,27 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     g = sub.add_parser("generate", help="generate a paper-like random farm")
-    g.add_argument("--fields", type=int, choices=[1, 2, 3, 4, 6], default=4)
+    g.add_argument("--fields", type=int, choices=[1, 2, 3, 4, 6], default=4, help="number of fields (default 4)")
     g.add_argument("--machines", type=_positive_int, default=None,
                    help="number of random machines (default: the fleet's size, or 4)")
-    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--seed", type=int, default=0, help="random seed (same seed and options: same farm)")
     g.add_argument("--swath-width", type=float, choices=[12.0, 24.0], default=None,
                    help="working width w in m (default: drawn from {12, 24})")
     g.add_argument("--fleet", default=None, help="a named fleet instead of random machines (paper4)")
     g.add_argument("--lines", type=_positive_int, default=None,
                    help="tiny mode: one small field with N lines")
-    g.add_argument("-o", "--output", required=True)
+    g.add_argument("-o", "--output", required=True, metavar="FARM.json", help="write edvrp-instance/1 here")
     g.set_defaults(func=cmd_generate)
 
     e = sub.add_parser("export", help="write an instance as edvrp-matrix/1")
-    e.add_argument("instance")
-    e.add_argument("-o", "--output", required=True)
+    e.add_argument("instance", help="instance file (edvrp-instance/1 or edvrp-matrix/1)")
+    e.add_argument("-o", "--output", required=True, metavar="MATRIX.json", help="write edvrp-matrix/1 here")
     e.set_defaults(func=cmd_export)
 
     ev = sub.add_parser("evaluate", help="score a plan (distance, time, fuel)")
-    ev.add_argument("instance")
-    ev.add_argument("solution")
-    ev.add_argument("--json", action="store_true")
+    ev.add_argument("instance", help="instance file (edvrp-instance/1 or edvrp-matrix/1)")
+    ev.add_argument("solution", help="plan file (edvrp-solution/1)")
+    ev.add_argument("--json", action="store_true", help="print totals and per-machine values as JSON")
     ev.set_defaults(func=cmd_evaluate)
 
     s = sub.add_parser("solve", help="solve an instance")
@@ -239,7 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--method", required=True, help="solver name (listed below)")
     s.add_argument("--objective", required=True, help="distance|time|fuel (or s|t|c)")
     s.help_hook = _list_methods  # type: ignore[attr-defined]
-    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--seed", type=int, default=0, help="random seed of randomised methods (default 0)")
     s.add_argument("--population", type=_positive_int, default=None, help="GA population size")
     s.add_argument("--generations", type=_positive_int, default=None, help="GA generations")
     s.add_argument("--plans", type=_positive_int, default=None, help="rand: number of random plans")
@@ -248,14 +248,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--threads", type=_positive_int, default=1)
     s.add_argument("--warm-start", default=None, metavar="SOL.json", help="a plan to start from")
     s.add_argument("--verbose", action="store_true", help="show the solver's log")
-    s.add_argument("--json", action="store_true")
-    s.add_argument("-o", "--output", default=None)
+    s.add_argument("--json", action="store_true", help="print the plan as edvrp-solution/1 JSON")
+    s.add_argument("-o", "--output", default=None, metavar="SOL.json", help="write the plan (edvrp-solution/1) here")
     s.set_defaults(func=cmd_solve)
 
     r = sub.add_parser("render", help="draw a farm and optionally a plan")
-    r.add_argument("instance")
-    r.add_argument("solution", nargs="?")
-    r.add_argument("-o", "--output", required=True)
+    r.add_argument("instance", help="farm file (edvrp-instance/1)")
+    r.add_argument("solution", nargs="?", help="optional plan file (edvrp-solution/1) to draw")
+    r.add_argument("-o", "--output", required=True, metavar="FIG.png", help="image file (format by suffix)")
     r.set_defaults(func=cmd_render)
 
     _add_import_parsers(sub)
@@ -263,12 +263,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (0 ok, 2 bad input or bad usage)."""
+    """Run the CLI; returns the exit code (0 ok, 2 bad input).
+
+    Usage errors and ``--help`` raise ``SystemExit`` (code 2 and 0), as argparse does.
+    """
     parser = build_parser()
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:  # --help (0) or a usage error (2)
-        return int(exc.code or 0) if not isinstance(exc.code, str) else 2
+    args = parser.parse_args(argv)
     logging.basicConfig(level=getattr(logging, str(args.log_level).upper(), logging.WARNING),
                         format="%(levelname)s %(name)s: %(message)s")
     try:

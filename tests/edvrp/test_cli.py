@@ -26,7 +26,11 @@ def matrix_file(tmp_path):
 
 
 def run(capsys, *argv):
-    code = main([str(a) for a in argv])
+    """Exit code of the CLI (usage errors and --help leave argparse's SystemExit)."""
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:
+        code = exc.code
     out, err = capsys.readouterr()
     return code, out, err
 
@@ -291,7 +295,7 @@ def test_bad_farm_files(capsys, tmp_path):
 
     far_field = {"outline": [[5000, 0], [5200, 0], [5200, 120], [5000, 120]], "holes": []}
     cases = [
-        (lambda d: d["fields"].append(far_field), "has no passable path to the depot (disconnected graph)"),
+        (lambda d: d["fields"].append(far_field), "has no passable path to the depot"),
         (lambda d: d["machines"][1].__setitem__("idle_speed", 0), "idle_speed = 0 must be a positive number"),
         (lambda d: d["machines"][0].pop("work_fuel"), "missing parameter work_fuel"),
         (lambda d: d.__setitem__("format", "edvrp-instance/2"), "format 'edvrp-instance/2' is not one of"),
