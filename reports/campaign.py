@@ -553,8 +553,7 @@ def run_campaign(
         finally:
             sink.close()
             bar.close(interrupted=interrupted)
-
-    return _ordered_rows(csv_path, key, task_keys)
+        return _ordered_rows(csv_path, key, task_keys)
 
 
 def _ordered_rows(csv_path: Path, key: Sequence[str], task_keys: list[tuple[str, ...]]) -> list[Row]:
