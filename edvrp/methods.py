@@ -46,6 +46,7 @@ def _load() -> None:
     # Importing a family's adapter module registers its methods.
     import edvrp.method_brute  # noqa: F401
     import edvrp.method_oga  # noqa: F401
+    import edvrp.method_routing  # noqa: F401
 
 
 def get_method(name: str) -> Method:

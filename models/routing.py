@@ -1,0 +1,370 @@
+r"""The EDVRP as an OR-Tools routing model, entrances duplicated via disjunctions.
+
+Nodes
+-----
+Routing node 0 is the depot; line i (1..L) has two *direction nodes*
+``2i-1`` = (i, 0) (entered at entrance 0, left at 1) and ``2i`` = (i, 1)
+(entered at 1, left at 0). Each pair forms one ``AddDisjunction`` without a
+penalty, which OR-Tools makes mandatory with max_cardinality 1: exactly one
+direction of every line is visited. One vehicle per machine, all starting and
+ending at the depot; a vehicle that goes straight from start to end is a
+machine that stays home (cost 0).
+
+Arcs
+----
+The idle distance of arc (i, e) -> (j, f) is :math:`a_{uv} = d_{i j \bar e f}`
+(with the depot's single point for i = 0 or j = 0), so a route's arc sum is
+exactly the evaluator's :math:`s_k`. The work on line j is folded into the
+arcs *entering* (j, f) where the objective depends on the machine:
+
+* distance: cost :math:`a_{uv}` (work is constant and left out);
+* fuel: per-vehicle cost :math:`a_{uv} c^v_k / v^v_k + l_j c^w_k / v^w_k`;
+* time (makespan): a dimension with per-vehicle transits
+  :math:`a_{uv} / v^v_k + l_j / v^w_k`, slack 0, start cumul fixed to 0, so
+  the vehicle's end cumul is :math:`t_k`; ``SetGlobalSpanCostCoefficient``
+  charges :math:`\max_k t_k`. Arc costs carry a small idle-distance
+  tie-breaker (guided local search works on arc costs; span alone stalls).
+
+Integer scaling
+---------------
+OR-Tools costs are int64. Each quantity is divided by a resolution ``q`` and
+rounded: by default 1 mm for distance, 1 ms for time, 1 µL for fuel, coarsened
+by powers of ten only when the largest possible plan value over ``q`` would
+exceed :data:`MAX_SCALED` (1e12). The rounding error of one plan is at most
+(L + M) q / 2. Every returned plan is re-scored in floats by
+:func:`instances.evaluate.evaluate`; the model's integer objective is never
+reported as a value.
+
+Warm start
+----------
+``CloseModelWithParameters`` then ``ReadAssignmentFromRoutes`` from any plan
+(step (p, e) -> direction node ``2p-1+e``) then
+``SolveFromAssignmentWithParameters``. A rejected start (None) is reported in
+``extra["warm_start_accepted"]`` and the search starts from the first-solution
+strategy instead. The returned plan is never worse (by the evaluator) than the
+start.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from ortools.constraint_solver import pywrapcp, routing_enums_pb2
+
+from instances.errors import EdvrpError
+from instances.evaluate import evaluate
+from instances.instance import Instance
+from instances.objectives import parse_objective
+from instances.solution import Solution
+from instances.validate import validate
+
+log = logging.getLogger(__name__)
+
+#: Largest scaled value of a plan we allow (leaves int64 headroom for penalties).
+MAX_SCALED = 1e12
+#: Finest resolutions: metres, seconds, litres per integer unit.
+BASE_RESOLUTION = {"distance": 1e-3, "time": 1e-3, "fuel": 1e-6}
+#: Default weight of the idle-time tie-breaker relative to the makespan.
+DEFAULT_TIE_BREAK = 1e-2
+DEFAULT_TIME_LIMIT = 10.0
+#: Guided local search lambda per objective. OR-Tools' default 0.1 stalls on
+#: the makespan (penalties act on the small tie-breaker arc costs); 10 reached
+#: the brute-force optimum far more often on tiny instances.
+DEFAULT_GLS_LAMBDA = {"distance": 0.1, "time": 10.0, "fuel": 0.1}
+
+FIRST_SOLUTION = routing_enums_pb2.FirstSolutionStrategy.Value
+METAHEURISTIC = routing_enums_pb2.LocalSearchMetaheuristic.Value
+_STATUS = {v: k for k, v in routing_enums_pb2.RoutingSearchStatus.Value.items()}
+
+
+def direction_node(line: int, entrance: int) -> int:
+    """Routing node of line ``line`` entered at ``entrance``: ``2 line - 1 + entrance``."""
+    return 2 * line - 1 + entrance
+
+
+def node_step(node: int) -> tuple[int, int]:
+    """Inverse of :func:`direction_node`: (line, entrance) of a direction node."""
+    return (node + 1) // 2, (node + 1) % 2
+
+
+def idle_matrix(instance: Instance) -> np.ndarray:
+    """Idle distance a[u, v] between routing nodes, shape (2L+1, 2L+1), in metres.
+
+    a[u, v] = D[leave(u), enter(v)] on the flat matrix, with enter(i, e) = 2i+e,
+    leave(i, e) = 2i+1-e and both = 0 for the depot.
+    """
+    L = instance.n_lines
+    nodes = np.arange(1, 2 * L + 1)
+    line = (nodes + 1) // 2
+    ent = (nodes + 1) % 2
+    enter = np.r_[0, 2 * line + ent]
+    leave = np.r_[0, 2 * line + 1 - ent]
+    a = instance.flat_distance[leave[:, None], enter[None, :]].copy()
+    a[0, 0] = 0.0
+    return a
+
+
+def work_vector(instance: Instance) -> np.ndarray:
+    """Work length of each routing node (0 for the depot), shape (2L+1,)."""
+    return np.r_[0.0, np.repeat(instance.line_length[1:], 2)]
+
+
+def _resolution(base: float, upper: float) -> float:
+    """``base`` coarsened by powers of ten until ``upper / q <= MAX_SCALED``."""
+    q = base
+    if upper > 0 and upper / q > MAX_SCALED:
+        q = base * 10.0 ** math.ceil(math.log10(upper / q / MAX_SCALED))
+    return q
+
+
+def _to_int(x: np.ndarray, q: float) -> list[list[int]]:
+    return np.rint(x / q).astype(np.int64).tolist()
+
+
+@dataclass
+class RoutingModel:
+    """A built (not yet solved) routing model and what is needed to read it."""
+
+    instance: Instance
+    objective: str
+    manager: pywrapcp.RoutingIndexManager
+    routing: pywrapcp.RoutingModel
+    resolution: dict[str, float] = field(default_factory=dict)
+    span_coefficient: int = 0
+
+    def index_routes(self, solution: Solution) -> list[list[int]]:
+        """A plan as routing variable indices per vehicle (for ReadAssignmentFromRoutes)."""
+        routes = [list(r) for r in solution.routes]
+        routes += [[] for _ in range(self.instance.n_machines - len(routes))]
+        return [[self.manager.NodeToIndex(direction_node(p, e)) for p, e in r] for r in routes]
+
+    def read_plan(self, assignment) -> tuple[tuple[tuple[int, int], ...], ...]:
+        """The plan encoded by an assignment, one route per machine."""
+        routes = []
+        for v in range(self.instance.n_machines):
+            idx = self.routing.Start(v)
+            steps = []
+            idx = assignment.Value(self.routing.NextVar(idx))
+            while not self.routing.IsEnd(idx):
+                steps.append(node_step(self.manager.IndexToNode(idx)))
+                idx = assignment.Value(self.routing.NextVar(idx))
+            routes.append(tuple(steps))
+        return tuple(routes)
+
+
+def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_TIE_BREAK) -> RoutingModel:
+    """Build the routing model of ``instance`` for ``objective`` (see module docstring).
+
+    Parameters
+    ----------
+    tie_break : float
+        Makespan only: weight of the total idle *time* (idle distance over the
+        fastest idle speed) added to the makespan, as a tie-breaker and a
+        handle for guided local search. 0 disables it.
+    """
+    objective = parse_objective(objective)
+    if not tie_break >= 0 or not math.isfinite(tie_break):
+        raise EdvrpError(f"tie_break: must be a finite number >= 0, got {tie_break}")
+    L, M = instance.n_lines, instance.n_machines
+    n = 2 * L + 1
+    a = idle_matrix(instance)
+    w = work_vector(instance)
+    manager = pywrapcp.RoutingIndexManager(n, M, 0)
+    routing = pywrapcp.RoutingModel(manager)
+    arcs = L + M  # at most this many arcs carry cost in a plan
+    res: dict[str, float] = {}
+    span_coef = 0
+
+    if objective == "distance":
+        q = res["distance"] = _resolution(BASE_RESOLUTION["distance"], arcs * a.max())
+        cb = routing.RegisterTransitMatrix(_to_int(a, q))
+        routing.SetArcCostEvaluatorOfAllVehicles(cb)
+    elif objective == "fuel":
+        per = [a * (instance.idle_fuel[k] / instance.idle_speed[k])
+               + w[None, :] * (instance.work_fuel[k] / instance.work_speed[k]) for k in range(M)]
+        q = res["fuel"] = _resolution(BASE_RESOLUTION["fuel"], arcs * max(float(p.max()) for p in per))
+        for k in range(M):
+            routing.SetArcCostEvaluatorOfVehicle(routing.RegisterTransitMatrix(_to_int(per[k], q)), k)
+    else:
+        per = [a / instance.idle_speed[k] + w[None, :] / instance.work_speed[k] for k in range(M)]
+        # any route's time is at most the sum over nodes of the dearest arc into it
+        upper = max(float(np.max([p.max(axis=0).sum() for p in per])), 1.0)
+        q = res["time"] = _resolution(BASE_RESOLUTION["time"], upper)
+        transits = [routing.RegisterTransitMatrix(_to_int(p, q)) for p in per]
+        cap = int(math.ceil(upper / q)) + n
+        routing.AddDimensionWithVehicleTransits(transits, 0, cap, True, "time")
+        dim = routing.GetDimensionOrDie("time")
+        if tie_break > 0:
+            # tie-breaker in time ticks: idle distance at the fastest idle speed,
+            # times tie_break; the span is multiplied so both stay integers.
+            tb = a / float(instance.idle_speed.max()) * tie_break
+            span_coef = 1000
+            tq = q / span_coef
+            cb = routing.RegisterTransitMatrix(_to_int(tb, tq))
+            routing.SetArcCostEvaluatorOfAllVehicles(cb)
+            res["tie_break"] = tq
+        else:
+            span_coef = 1
+        dim.SetGlobalSpanCostCoefficient(span_coef)
+
+    for i in range(1, L + 1):
+        # no penalty: mandatory, exactly one of the two directions (max_cardinality 1)
+        routing.AddDisjunction([manager.NodeToIndex(direction_node(i, 0)),
+                                manager.NodeToIndex(direction_node(i, 1))])
+    return RoutingModel(instance, objective, manager, routing, res, span_coef)
+
+
+def search_parameters(time_limit: float | None, first_solution: str = "PATH_CHEAPEST_ARC",
+                      metaheuristic: str = "GUIDED_LOCAL_SEARCH", gls_lambda: float | None = None,
+                      log_search: bool = False) -> pywrapcp.DefaultRoutingSearchParameters:
+    """Routing search parameters; ``time_limit`` in seconds (None: no limit).
+
+    ``gls_lambda`` is OR-Tools' ``guided_local_search_lambda_coefficient``
+    (None keeps its default, 0.1).
+    """
+    try:
+        fs = FIRST_SOLUTION.Value(first_solution.upper())
+    except ValueError:
+        raise EdvrpError(f"first_solution: {first_solution!r} is not one of "
+                         f"{', '.join(FIRST_SOLUTION.keys()[1:])}") from None
+    try:
+        mh = METAHEURISTIC.Value(metaheuristic.upper())
+    except ValueError:
+        raise EdvrpError(f"metaheuristic: {metaheuristic!r} is not one of "
+                         f"{', '.join(METAHEURISTIC.keys()[1:])}") from None
+    if time_limit is None and mh != METAHEURISTIC.GREEDY_DESCENT:
+        raise EdvrpError(f"time_limit: {metaheuristic} never stops on its own; give a time limit in seconds")
+    p = pywrapcp.DefaultRoutingSearchParameters()
+    p.first_solution_strategy = fs
+    p.local_search_metaheuristic = mh
+    if time_limit is not None:
+        p.time_limit.FromMilliseconds(max(1, int(time_limit * 1000)))
+    if gls_lambda is not None:
+        if not math.isfinite(gls_lambda) or gls_lambda <= 0:
+            raise EdvrpError(f"gls_lambda: must be a positive number, got {gls_lambda}")
+        p.guided_local_search_lambda_coefficient = float(gls_lambda)
+    p.log_search = log_search
+    return p
+
+
+def _status(code: int) -> str:
+    """Our status word for a routing search status (routing proves nothing but trivial cases)."""
+    name = _STATUS.get(code, str(code))
+    if name == "ROUTING_OPTIMAL":
+        return "optimal"
+    if name in ("ROUTING_SUCCESS", "ROUTING_PARTIAL_SUCCESS_LOCAL_OPTIMUM_NOT_REACHED"):
+        return "feasible"
+    if name == "ROUTING_FAIL_TIMEOUT":
+        return "time_limit"
+    return "failed"
+
+
+def solve_routing(instance: Instance, objective: str, time_limit: float | None = DEFAULT_TIME_LIMIT,
+                  warm_start: Solution | None = None, first_solution: str = "PATH_CHEAPEST_ARC",
+                  metaheuristic: str = "GUIDED_LOCAL_SEARCH", tie_break: float = DEFAULT_TIE_BREAK,
+                  gls_lambda: float | None = None, log_search: bool = False) -> Solution:
+    """Solve with the OR-Tools routing model; the time limit bounds the whole call.
+
+    Parameters
+    ----------
+    instance, objective
+        The problem and one of distance, time, fuel.
+    time_limit : float or None
+        Seconds for the whole solve including the model build. Required (not
+        None) unless ``metaheuristic`` is GREEDY_DESCENT, which stops at a
+        local optimum.
+    warm_start : Solution, optional
+        Any valid plan; read with ``ReadAssignmentFromRoutes``.
+    first_solution, metaheuristic
+        Names of ``FirstSolutionStrategy`` and ``LocalSearchMetaheuristic`` values.
+    tie_break : float
+        See :func:`build_model` (makespan only).
+    gls_lambda : float, optional
+        Guided local search lambda coefficient; default per objective
+        (:data:`DEFAULT_GLS_LAMBDA`).
+    log_search : bool
+        Let OR-Tools log its search (to stderr).
+
+    Returns
+    -------
+    Solution
+        Scored by the evaluator. ``extra``: ``status`` ('feasible', 'optimal'
+        only when OR-Tools proves it, 'time_limit' when no plan was found in
+        time, 'failed'), ``routing_status`` (the raw OR-Tools name),
+        ``runtime_s``, ``warm_start_accepted`` (None without a start),
+        ``kept_warm_start``, ``resolution`` (units per integer step).
+    """
+    t0 = time.perf_counter()
+    objective = parse_objective(objective)
+    if time_limit is not None and (not math.isfinite(time_limit) or time_limit <= 0):
+        raise EdvrpError(f"time_limit: must be a positive number of seconds, got {time_limit}")
+    start_values = None
+    if warm_start is not None:
+        validate(instance, warm_start)
+        start_values = evaluate(instance, warm_start).values
+    # validate the search options before building anything
+    if gls_lambda is None:
+        gls_lambda = DEFAULT_GLS_LAMBDA[objective]
+    search_parameters(time_limit, first_solution, metaheuristic, gls_lambda)
+    model = build_model(instance, objective, tie_break)
+    remaining = None if time_limit is None else max(time_limit - (time.perf_counter() - t0), 1e-3)
+    params = search_parameters(remaining, first_solution, metaheuristic, gls_lambda, log_search)
+    routing = model.routing
+    routing.CloseModelWithParameters(params)
+
+    accepted = None
+    start_assignment = None
+    if warm_start is not None:
+        start_assignment = routing.ReadAssignmentFromRoutes(model.index_routes(warm_start), True)
+        accepted = start_assignment is not None
+        if not accepted:
+            log.warning("routing: the warm start was rejected by ReadAssignmentFromRoutes")
+        # reading the start costs time too: shrink the limit to what is left
+        if remaining is not None:
+            left = max(time_limit - (time.perf_counter() - t0), 1e-3)
+            params.time_limit.FromMilliseconds(max(1, int(left * 1000)))
+    if start_assignment is not None:
+        assignment = routing.SolveFromAssignmentWithParameters(start_assignment, params)
+    else:
+        assignment = routing.SolveWithParameters(params)
+    code = routing.status()
+    raw = _STATUS.get(code, str(code))
+    status = _status(code)
+
+    kept = False
+    if assignment is not None:
+        sol = Solution(model.read_plan(assignment), objective=objective, method="routing",
+                       instance=instance.name)
+        values = evaluate(instance, sol).values
+        if start_values is not None and values[objective] > start_values[objective]:
+            kept = True
+    elif warm_start is not None:
+        kept = True
+    else:
+        # no plan found in time: fall back to serving every line on machine 1, entrance 0
+        log.warning("routing: no plan found (%s); returning the trivial plan", raw)
+        sol = Solution(tuple([tuple((p, 0) for p in range(1, instance.n_lines + 1))]
+                             + [()] * (instance.n_machines - 1)),
+                       objective=objective, method="routing", instance=instance.name)
+        values = evaluate(instance, sol).values
+    if kept:
+        routes = list(warm_start.routes) + [()] * (instance.n_machines - len(warm_start.routes))
+        sol = Solution(tuple(routes), objective=objective, method="routing", instance=instance.name)
+        values = dict(start_values)
+    runtime = time.perf_counter() - t0
+    extra = {"status": status, "routing_status": raw, "runtime_s": runtime,
+             "warm_start_accepted": accepted, "kept_warm_start": kept,
+             "first_solution": first_solution.upper(), "metaheuristic": metaheuristic.upper(),
+             "gls_lambda": gls_lambda, "time_limit": time_limit, "resolution": dict(model.resolution)}
+    if assignment is None and warm_start is None:
+        extra["fallback"] = "trivial"
+    return sol.replace(values=values, runtime_s=runtime, extra=extra)
+
+
+__all__ = ["solve_routing", "build_model", "search_parameters", "RoutingModel", "direction_node",
+           "node_step", "idle_matrix", "work_vector", "MAX_SCALED", "BASE_RESOLUTION",
+           "DEFAULT_TIE_BREAK", "DEFAULT_TIME_LIMIT", "DEFAULT_GLS_LAMBDA"]
