@@ -45,6 +45,7 @@ def register(name: str, help: str) -> Callable[[Runner], Runner]:
 def _load() -> None:
     # Importing a family's adapter module registers its methods.
     import edvrp.method_brute  # noqa: F401
+    import edvrp.method_mip  # noqa: F401
     import edvrp.method_oga  # noqa: F401
     import edvrp.method_routing  # noqa: F401
 

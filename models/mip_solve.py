@@ -1,0 +1,320 @@
+"""Solve the EDVRP MIP with HiGHS (Pyomo ``appsi_highs``): limits, warm starts, cut loop.
+
+:func:`solve_mip` builds the model of :mod:`models.mip_model` and runs HiGHS
+on it, either once (single-commodity flow, a complete model) or in a
+solve-separate-resolve loop (no flow; every round adds one cut per subtour,
+over the whole lines of the subtour, and re-solves). The time limit bounds the
+whole call: model building, every round and the repairs.
+
+The best plan seen (the warm start, every round's plan, subtours repaired by
+cheapest insertion) is re-scored by :func:`instances.evaluate.evaluate`, so the
+returned plan is never worse than the warm start. ``extra`` reports
+
+* ``status``: ``optimal`` (proven within ``mip_gap``), ``time_limit``,
+  ``infeasible`` or ``error``;
+* ``bound``: the best lower bound in the evaluator's units (each round of the
+  cut loop solves a relaxation, so its bound is valid; the largest is kept);
+* ``gap``: (incumbent - bound) / incumbent;
+* ``runtime_s``, ``cut_rounds``, ``warm_start_accepted`` (whether HiGHS
+  reported the start feasible; None without a start).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from typing import Any
+
+import numpy as np
+from pyomo.contrib.appsi.base import TerminationCondition
+from pyomo.contrib.appsi.solvers import Highs
+
+from instances.errors import EdvrpError
+from instances.evaluate import evaluate
+from instances.instance import Instance
+from instances.objectives import parse_objective
+from instances.solution import Solution
+from instances.validate import validate
+from models.mip_model import MipModel, add_subtour_cut, build_model, decompose, read_arcs, set_start
+
+log = logging.getLogger(__name__)
+
+SUBTOUR_MODES = ("auto", "flow", "cuts")
+
+# HiGHS (>= 1.7) prints one of these after checking a user-supplied solution.
+_START_OK = ("mip start solution is feasible",
+             "user-supplied values of discrete variables yield feasible solution",
+             "user-supplied solution is feasible")
+_START_BAD = ("mip start solution is infeasible", "user-supplied values of discrete variables cannot yield",
+              "user-supplied solution is infeasible")
+
+
+class _LogCapture(logging.Handler):
+    """Collects the HiGHS log lines that appsi forwards to a logger."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.INFO)
+        self.lines: list[str] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.lines.extend(record.getMessage().splitlines())
+
+
+def _start_accepted(lines: list[str]) -> bool | None:
+    text = "\n".join(lines).lower()
+    if any(s in text for s in _START_OK):
+        return True
+    if any(s in text for s in _START_BAD):
+        return False
+    return None
+
+
+def _route_cost(D: np.ndarray, nodes: list[int]) -> float:
+    """Idle metres of a closed walk given as direction nodes (0 = depot)."""
+    return float(sum(D[u ^ 1 if u else 0, v] for u, v in zip(nodes[:-1], nodes[1:])))
+
+
+def repair(mm: MipModel, routes: list[list[tuple[int, int]]], subtours: list[list[tuple[int, int]]],
+           capacity: int) -> list[list[tuple[int, int]]]:
+    """Insert each subtour into the vehicle's routes at its cheapest break and position.
+
+    A subtour (cycle of steps) is opened at one arc and spliced between two
+    consecutive nodes of a route (or becomes a new route while capacity
+    allows); the cheapest choice by idle metres is taken.
+    """
+    D = mm.instance.flat_distance
+
+    def ex(n: int) -> int:
+        return n ^ 1 if n else 0
+
+    routes = [list(r) for r in routes]
+    for cyc in subtours:
+        cn = [2 * p + e for p, e in cyc]
+        n = len(cn)
+        best = (math.inf, None, None, None)
+        for r in range(n):
+            first, last = cn[r], cn[r - 1]
+            opened = -D[ex(last), first]
+            cands = [(ri, pos) for ri, rt in enumerate(routes) for pos in range(len(rt) + 1)]
+            if len(routes) < capacity:
+                cands.append((-1, 0))
+            for ri, pos in cands:
+                if ri == -1:
+                    a = b = 0
+                else:
+                    rn = [0] + [2 * p + e for p, e in routes[ri]] + [0]
+                    a, b = rn[pos], rn[pos + 1]
+                delta = opened + D[ex(a), first] + D[ex(last), b] - D[ex(a), b]
+                if delta < best[0]:
+                    best = (delta, r, ri, pos)
+        _, r, ri, pos = best
+        path = cyc[r:] + cyc[:r]
+        if ri == -1:
+            routes.append(path)
+        else:
+            routes[ri][pos:pos] = path
+    return routes
+
+
+def _machine_routes(mm: MipModel, vroutes: list[list[list[tuple[int, int]]]]) -> list[list[tuple[int, int]]]:
+    """Vehicle routes -> one route per instance machine."""
+    M = mm.instance.n_machines
+    out: list[list[tuple[int, int]]] = [[] for _ in range(M)]
+    if mm.vehicles[0].machine is None:
+        for k, r in enumerate(vroutes[0]):
+            out[k] = list(r)
+        return out
+    for vk, rs in zip(mm.vehicles, vroutes):
+        out[vk.machine] = [s for r in rs for s in r]  # type: ignore[index]
+    return out
+
+
+def _fallback(instance: Instance) -> list[list[tuple[int, int]]]:
+    """Nearest-neighbour single route on machine 0 (a valid plan when nothing else exists)."""
+    D = instance.flat_distance
+    left = set(range(1, instance.n_lines + 1))
+    route, at = [], 0
+    while left:
+        p, e = min(((p, e) for p in left for e in (0, 1)), key=lambda s: D[at, 2 * s[0] + s[1]])
+        route.append((p, e))
+        left.remove(p)
+        at = 2 * p + 1 - e
+    return [route] + [[] for _ in range(instance.n_machines - 1)]
+
+
+def solve_mip(instance: Instance, objective: str, time_limit: float | None = None,
+              mip_gap: float | None = 1e-6, threads: int = 1, warm_start: Solution | None = None,
+              verbose: bool = False, subtour: str = "auto", seed: int = 0,
+              highs_options: dict[str, Any] | None = None, **model_options: Any) -> Solution:
+    """Solve the EDVRP exactly (or to a bound within ``time_limit``).
+
+    Parameters
+    ----------
+    instance : Instance
+    objective : {"distance", "time", "fuel"}
+    time_limit : float, optional
+        Seconds for the whole solve (model building and every round).
+    mip_gap : float, optional
+        Relative gap at which HiGHS stops (default 1e-6).
+    threads : int
+        HiGHS threads (1 by default, for reproducibility).
+    warm_start : Solution, optional
+        A plan for ``instance``, handed to HiGHS as the MIP start.
+    verbose : bool
+        Echo the HiGHS log on stdout.
+    subtour : {"auto", "flow", "cuts"}
+        Subtour elimination: the compact single-commodity flow, the cut loop,
+        or auto (cuts for distance, flow otherwise).
+    seed : int
+        HiGHS ``random_seed``.
+    highs_options : dict, optional
+        Extra HiGHS options (name -> value), applied last.
+
+    Returns
+    -------
+    Solution
+        The best plan found, scored by the evaluator, with the solver facts
+        in ``extra`` (see the module docstring).
+    """
+    t0 = time.perf_counter()
+    objective = parse_objective(objective)
+    if subtour not in SUBTOUR_MODES:
+        raise EdvrpError(f"subtour: {subtour!r} is not one of {', '.join(SUBTOUR_MODES)}")
+    if time_limit is not None and not time_limit >= 0:
+        raise EdvrpError(f"time_limit: {time_limit!r} must be a non-negative number of seconds")
+    if mip_gap is not None and not mip_gap >= 0:
+        raise EdvrpError(f"mip_gap: {mip_gap!r} must be a non-negative number")
+    if threads < 1:
+        raise EdvrpError(f"threads: {threads} must be at least 1")
+    deadline = math.inf if time_limit is None else t0 + time_limit
+    M = instance.n_machines
+
+    best_val = math.inf
+    best_routes: list[list[tuple[int, int]]] | None = None
+    source = ""
+    start_val = None
+    if warm_start is not None:
+        validate(instance, warm_start)
+        start = [list(r) for r in warm_start.routes] + [[] for _ in range(M - len(warm_start.routes))]
+        start_val = evaluate(instance, Solution(tuple(start))).value(objective)
+        best_val, best_routes, source = start_val, start, "warm_start"
+
+    def consider(routes: list[list[tuple[int, int]]], how: str) -> None:
+        nonlocal best_val, best_routes, source
+        v = evaluate(instance, Solution(tuple(routes))).value(objective)
+        if best_routes is None or v < best_val - 1e-12 * max(1.0, abs(best_val)):
+            best_val, best_routes, source = v, routes, how
+
+    if subtour == "auto":
+        subtour = "cuts" if objective == "distance" else "flow"
+    triangle = instance.obeys_triangle()
+    mm = build_model(instance, objective, flow=(subtour == "flow"), triangle=triangle, **model_options)
+    m = mm.model
+
+    capture = _LogCapture()
+    hlog = logging.getLogger(f"{__name__}.highs.{id(capture)}")
+    hlog.propagate = False
+    hlog.setLevel(logging.INFO)
+    hlog.addHandler(capture)
+    solver = Highs()
+    solver.config.load_solution = False
+    solver.config.stream_solver = verbose
+    solver.config.solver_output_logger = hlog
+    solver.config.log_level = logging.INFO
+    if mip_gap is not None:
+        solver.config.mip_gap = mip_gap
+    solver.highs_options = {"threads": int(threads), "random_seed": int(seed), **(highs_options or {})}
+    uc = solver.update_config
+    uc.check_for_new_or_removed_vars = False
+    uc.check_for_new_or_removed_params = False
+    uc.check_for_new_objective = False
+    uc.update_vars = False
+    uc.update_params = False
+    uc.update_named_expressions = False
+    uc.update_objective = False
+    uc.update_constraints = False
+
+    status = "time_limit"
+    bound = -math.inf
+    rounds = 0
+    accepted: bool | None = None
+    n_cols = None
+    try:
+        solver.set_instance(m)
+        n_cols = solver._solver_model.getNumCol()  # noqa: SLF001 - size for the report
+        while True:
+            remaining = deadline - time.perf_counter()
+            if remaining <= 0:
+                status = "time_limit"
+                break
+            if time_limit is not None:
+                solver.config.time_limit = remaining
+            if best_routes is not None:
+                set_start(mm, best_routes)
+                solver.config.warmstart = True
+            else:
+                solver.config.warmstart = False
+            capture.lines.clear()
+            res = solver.solve(m)
+            if rounds == 0 and warm_start is not None:
+                accepted = _start_accepted(capture.lines)
+            tc = res.termination_condition
+            rb = res.best_objective_bound
+            if rb is not None and math.isfinite(rb):
+                bound = max(bound, rb / mm.scale)
+            if tc in (TerminationCondition.infeasible, TerminationCondition.infeasibleOrUnbounded):
+                status = "infeasible"
+                break
+            has_sol = res.best_feasible_objective is not None
+            if not has_sol:
+                status = "time_limit" if tc == TerminationCondition.maxTimeLimit else "error"
+                if status == "error":
+                    log.warning("HiGHS ended with %s and no solution", tc)
+                break
+            res.solution_loader.load_vars()
+            vroutes, cuts = [], []
+            for k, arcs in enumerate(read_arcs(mm)):
+                routes, subtours = decompose(arcs)
+                if subtours:
+                    cuts.extend(frozenset(p for p, _ in c) for c in subtours)
+                    routes = repair(mm, routes, subtours, mm.vehicles[k].capacity)
+                vroutes.append(routes)
+            plan = _machine_routes(mm, vroutes)
+            consider(plan, "repair" if cuts else "mip")
+            if not cuts:
+                status = "optimal" if tc == TerminationCondition.optimal else (
+                    "time_limit" if tc == TerminationCondition.maxTimeLimit else "error")
+                break
+            for c in dict.fromkeys(cuts):
+                add_subtour_cut(mm, c)
+            rounds += 1
+            log.info("round %d: %d subtour cut(s), bound %.6g, best %.6g", rounds, len(cuts), bound, best_val)
+            if tc != TerminationCondition.optimal and tc != TerminationCondition.maxTimeLimit:
+                status = "error"
+                break
+    except RuntimeError as exc:  # HiGHS or appsi failure: keep the best plan we have
+        log.warning("HiGHS failed: %s", exc)
+        status = "error"
+    finally:
+        hlog.removeHandler(capture)
+
+    if best_routes is None:
+        best_routes, source = _fallback(instance), "fallback"
+        best_val = evaluate(instance, Solution(tuple(best_routes))).value(objective)
+    bound_out = None if not math.isfinite(bound) else min(bound, best_val) if status == "optimal" else bound
+    gap = None
+    if bound_out is not None:
+        gap = max(0.0, (best_val - bound_out) / abs(best_val)) if best_val != 0 else 0.0
+        if status == "time_limit" and mip_gap is not None and gap <= mip_gap:
+            status = "optimal"
+    runtime = time.perf_counter() - t0
+    extra: dict[str, Any] = {
+        "status": status, "bound": bound_out, "gap": gap, "runtime_s": runtime,
+        "cut_rounds": rounds, "warm_start_accepted": accepted, "plan_source": source,
+        "subtour": subtour, "model": mm.reduced, "columns": n_cols, "cuts": len(mm.cuts),
+    }
+    sol = Solution(tuple(tuple(r) for r in best_routes), objective=objective, method="mip",
+                   seed=seed, runtime_s=runtime, instance=instance.name, extra=extra)
+    ev = evaluate(instance, sol)
+    return sol.replace(values=ev.values)
