@@ -274,8 +274,11 @@ def _headland_links(net: _RoadNet, field_cover, flines: Sequence[LineString],
         link = LineString([tuple(a), tuple(b)])
         if link.length <= SNAP_TOL or not field_cover.covers(link):
             return False
-        inner = link.difference(Point(a).buffer(eps)).difference(Point(b).buffer(eps))
-        return inner.is_empty or not work.intersects(inner)
+        f = eps / link.length  # the link minus its two ends
+        if f >= 0.5:
+            return True
+        inner = LineString([tuple(a + f * (b - a)), tuple(b - f * (b - a))])
+        return not work.intersects(inner)
 
     done: set[tuple[int, int]] = set()
     for lo, hi in zip(levels[:-1], levels[1:]):
@@ -352,6 +355,8 @@ def passable_network(fields: Sequence[Polygon], lines: Sequence[Sequence[LineStr
             p0, p1 = (np.asarray(c, dtype=float) for c in np.asarray(ln.coords)[[0, -1]])
             ends.append((p0, p1))
             entrance_points.append((p0, p1))
+        all_ends = np.array([e for pair in ends for e in pair]).reshape(-1, 2)
+        others = [np.delete(all_ends, [2 * li, 2 * li + 1], axis=0) for li in range(len(ends))]
         for li, (p0, p1) in enumerate(ends):
             u = (p1 - p0) / np.linalg.norm(p1 - p0)
             for p, direction in ((p0, -u), (p1, u)):
@@ -360,15 +365,11 @@ def passable_network(fields: Sequence[Polygon], lines: Sequence[Sequence[LineStr
                     raise EdvrpError(f"fields[{fi}]: line {li + 1} does not meet the field boundary")
                 # another piece of the same line ahead (pieces="all"): stop at its facing entrance
                 reach_b = float((hit - p) @ direction)
-                ahead = None
-                for m, (q0, q1) in enumerate(ends):
-                    if m == li:
-                        continue
-                    for q in (q0, q1):
-                        t = float((q - p) @ direction)
-                        off = abs(float((q - p) @ np.array([-direction[1], direction[0]])))
-                        if off < 1e-6 and SNAP_TOL < t < reach_b:
-                            reach_b, ahead = t, q
+                rel = others[li] - p
+                t = rel @ direction
+                off = np.abs(rel @ np.array([-direction[1], direction[0]]))
+                cand = np.flatnonzero((off < 1e-6) & (t > SNAP_TOL) & (t < reach_b))
+                ahead = others[li][cand[np.argmin(t[cand])]] if cand.size else None
                 if ahead is not None:
                     net.extra.append((net.node(p), net.node(ahead), "connector"))
                     continue
@@ -402,6 +403,23 @@ def passable_network(fields: Sequence[Polygon], lines: Sequence[Sequence[LineStr
         en[i] = net.node(p0), net.node(p1)
     return PassableNetwork(graph, en, depot_node)
 
+
+
+def _check_connected(net: PassableNetwork, per_field: Sequence[Sequence[LineString]]) -> None:
+    """Every entrance must reach the depot; name the first field and line that cannot."""
+    from scipy.sparse.csgraph import connected_components
+
+    _, label = connected_components(net.graph.matrix(), directed=False)
+    home = label[net.depot_node]
+    lid = 0
+    for k, flines in enumerate(per_field):
+        for _ in flines:
+            lid += 1
+            for a in (0, 1):
+                if label[net.entrance_nodes[lid, a]] != home:
+                    raise EdvrpError(f"fields[{k}]: entrance {a} of line {lid} has no passable path to the "
+                                     "depot (disconnected graph: the field shares no corner with the "
+                                     "depot's fields and no road joins them)")
 
 
 # -- the builder ---------------------------------------------------------------
@@ -479,6 +497,7 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
         raise EdvrpError("fields: no working line fits (fields too small for the headland and swath width)")
 
     net = passable_network(polys, per_field, dxy, road_geoms)
+    _check_connected(net, per_field)
     lines, lid = [], 1
     for k, flines in enumerate(per_field):
         for r, ln in enumerate(flines):

@@ -155,3 +155,12 @@ def test_the_line_crossing_check_catches_an_edge_along_a_line():
     farm.graph.add_edge(int(a), int(b), kind="line")  # a machine driving idle along line 3
     with pytest.raises(AssertionError):
         assert_no_edge_on_a_line(farm)
+
+
+def test_disconnected_field_is_refused_naming_it():
+    a = [(0, 0), (300, 0), (300, 200), (0, 200)]
+    b = [(400, 0), (700, 0), (700, 200), (400, 200)]  # 100 m away, no road
+    with pytest.raises(EdvrpError, match=r"fields\[1\]: entrance 0 of line 14 has no passable path to the depot"):
+        build_farm([a, b], 12, depot=(0, 0))
+    joined = build_farm([a, b], 12, depot=(0, 0), roads=[[(300, 100), (400, 100)]])
+    assert joined.distance()[0, 14, 0, 0] == pytest.approx(300 + 100 + 100 + 72 + 24)
