@@ -29,8 +29,9 @@ def population_values(instance: Instance, lines: np.ndarray, ent: np.ndarray,
 
 
 def population_objective(instance: Instance, lines: np.ndarray, ent: np.ndarray,
-                         cuts: np.ndarray, objective: str) -> np.ndarray:
-    """One objective of P chromosomes as a (P,) array."""
+                         cuts: np.ndarray, objective: str, mach: np.ndarray | None = None
+                         ) -> np.ndarray:
+    """One objective of P chromosomes as a (P,) array (``mach``: machine_of(cuts), if known)."""
     which = objective_index(objective)
     P, L = lines.shape
     D = instance.flat_distance
@@ -42,7 +43,7 @@ def population_objective(instance: Instance, lines: np.ndarray, ent: np.ndarray,
     prev[:, 1:] = leave[:, :-1]
     starts, ends = bounds(cuts, L)
     if cuts.shape[1]:
-        m = machine_of(cuts, L)
+        m = machine_of(cuts, L) if mach is None else mach
         prev[:, 1:] *= m[:, 1:] == m[:, :-1]  # a machine's first leg starts at the depot
     legs = Dr[prev * N + enter]
     back = Dr[leave * N]  # leave -> depot

@@ -28,7 +28,7 @@ import time
 import numpy as np
 
 from heuristics import operators as op
-from heuristics.chromosome import random_population, to_solution
+from heuristics.chromosome import machine_of, random_population, to_solution
 from heuristics.params import OGAParams
 from heuristics.fasteval import population_objective
 from instances.evaluate import score
@@ -53,95 +53,72 @@ def roulette(rng: np.random.Generator, values: np.ndarray, n: int) -> np.ndarray
     return np.minimum(idx, values.size - 1)
 
 
-def _apply(mask: np.ndarray, arrays: list[np.ndarray], fn) -> None:
-    """Apply ``fn`` to the rows in ``mask`` of ``arrays`` in place.
+def mutate(rng: np.random.Generator, instance: Instance, params: OGAParams, lines: np.ndarray,
+           ent: np.ndarray, cuts: np.ndarray, mach: np.ndarray, delta: np.ndarray | None = None
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Apply OGA's mutation operators to a population; returns (lines, ent, cuts, mach).
 
-    ``fn(rows, *arrays[rows])`` returns new values for the first arrays (the
-    trailing ones, e.g. cut points, may be read-only inputs).
+    Each operator runs on the whole population with "no change" choices in the
+    rows it does not fire in (cheaper than gathering and scattering the rows).
+    ``mach`` is :func:`~heuristics.chromosome.machine_of` of ``cuts``.
     """
-    rows = np.flatnonzero(mask)
-    if rows.size == 0:
-        return
-    out = fn(rows, *(a[rows] for a in arrays))
-    for a, o in zip(arrays, out):
-        a[rows] = o
-
-
-def mutate(rng: np.random.Generator, instance: Instance, params: OGAParams,
-           lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray) -> None:
-    """Apply OGA's mutation operators to a population in place."""
     P, L = lines.shape
     M = cuts.shape[1] + 1
     fire = rng.random((6, P)) < np.array([params.local_inversion, params.exchange, params.transfer,
                                           params.entrance_inversion,
                                           params.sorting if params.use_sorting else 0.0,
                                           params.greedy if params.use_greedy else 0.0])[:, None]
-
-    def inversion(rows, li, en):
-        i, j = op.draw_inversion(rng, rows.size, L)
-        return op.inversion_pop(li, en, i, j)
-
-    def exchange(rows, li, en, cu):
-        i, j = op.draw_exchange(rng, cu, L)
-        return op.exchange_pop(li, en, i, j)
-
-    def transfer(rows, li, en, cu):
-        i, k, q = op.draw_transfer(rng, cu, L, M)
-        return op.transfer_pop(li, en, cu, i, k, q)
-
-    def entrance(rows, en, cu):
-        return (op.entrance_inversion_pop(en, cu, op.draw_machine(rng, cu, L)),)
-
-    def sorting(rows, li, en, cu):
-        return op.sorting_pop(li, en, cu, instance.line_field, instance.line_rank,
-                              op.draw_machine(rng, cu, L))
-
-    delta = op.greedy_delta(instance.flat_distance) if params.use_greedy else None
-
-    def greedy(rows, en, li, cu):
-        return (op.greedy_pop(li, en, cu, instance.flat_distance, delta),)
-
+    no_machine = np.full(P, -1)
     if L > 1:
-        _apply(fire[0], [lines, ent], inversion)
+        i, j = op.draw_inversion(rng, P, L)
+        lines, ent = op.inversion_pop(lines, ent, i, np.where(fire[0], j, i))
     if M > 1 and L > 1:
-        _apply(fire[1], [lines, ent, cuts], exchange)
-        _apply(fire[2], [lines, ent, cuts], transfer)
-    _apply(fire[3], [ent, cuts], entrance)
+        i, j = op.draw_exchange(rng, cuts, L, mach)
+        lines, ent = op.exchange_pop(lines, ent, i, np.where(fire[1], j, i))
+        i, k, q = op.draw_transfer(rng, cuts, L, M, mach)
+        lines, ent, cuts = op.transfer_pop(lines, ent, cuts, i, np.where(fire[2], k, -1), q, mach)
+        mach = machine_of(cuts, L)
+    k = op.draw_machine(rng, cuts, L)
+    ent = op.entrance_inversion_pop(ent, cuts, np.where(fire[3], k, no_machine), mach)
     if params.use_sorting:
-        _apply(fire[4], [lines, ent, cuts], sorting)
+        k = op.draw_machine(rng, cuts, L)
+        lines, ent = op.sorting_pop(lines, ent, cuts, instance.line_field, instance.line_rank,
+                                    np.where(fire[4], k, no_machine), mach)
     if params.use_greedy:
-        _apply(fire[5], [ent, lines, cuts], greedy)
+        g = op.greedy_pop(lines, ent, cuts, instance.flat_distance, delta, mach)
+        ent = np.where(fire[5][:, None], g, ent)
+    return lines, ent, cuts, mach
 
 
 def next_generation(rng: np.random.Generator, instance: Instance, params: OGAParams,
-                    lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, values: np.ndarray
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Selection, crossover and mutation: the offspring population (not yet scored)."""
+                    lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, values: np.ndarray,
+                    mach: np.ndarray | None = None, delta: np.ndarray | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Selection, crossover and mutation: the offspring (lines, ent, cuts, mach), not yet scored."""
     P, L = lines.shape
     M = cuts.shape[1] + 1
+    if mach is None:
+        mach = machine_of(cuts, L)
     pairs = (P + 1) // 2
     par = roulette(rng, values, 2 * pairs)
     a, b = par[0::2], par[1::2]
-    la, ea, ca = lines[a], ent[a], cuts[a]
-    lb, eb, cb = lines[b], ent[b], cuts[b]
-    c1 = [la.copy(), ea.copy(), ca.copy()]
-    c2 = [lb.copy(), eb.copy(), cb.copy()]
+    # children start as copies: first children of parent A, second of parent B
+    idx = np.concatenate([a, b])[:P]
+    nl, ne, nc = lines[idx], ent[idx], cuts[idx]
     do = np.flatnonzero(rng.random(pairs) < params.crossover)
     if do.size:
         # both children of each pair in one call: (A, B, choice) and (A, B, ~choice)
         from_b, u1 = op.draw_crossover(rng, do.size, L, M)
         u2 = rng.random((do.size, L + 1))
-        d2 = np.concatenate([do, do])
-        out = op.crossover_pop(la[d2], ea[d2], ca[d2], lb[d2], eb[d2], cb[d2],
-                               np.concatenate([from_b, ~from_b]), np.concatenate([u1, u2]))
-        for arr1, arr2, o in zip(c1, c2, out):
-            arr1[do] = o[:do.size]
-            arr2[do] = o[do.size:]
-    lines = np.concatenate([c1[0], c2[0]])[:P]
-    ent = np.concatenate([c1[1], c2[1]])[:P]
-    cuts = np.concatenate([c1[2], c2[2]])[:P]
-    mutate(rng, instance, params, lines, ent, cuts)
-    return lines, ent, cuts
+        a2, b2 = np.concatenate([a[do], a[do]]), np.concatenate([b[do], b[do]])
+        out = op.crossover_pop(lines[a2], ent[a2], cuts[a2], lines[b2], ent[b2], cuts[b2],
+                               np.concatenate([from_b, ~from_b]), np.concatenate([u1, u2]),
+                               mach[a2], mach[b2])
+        dst = np.concatenate([do, do + pairs])
+        keep = dst < P
+        for arr, o in zip((nl, ne, nc), out):
+            arr[dst[keep]] = o[keep]
+    return mutate(rng, instance, params, nl, ne, nc, machine_of(nc, L), delta)
 
 
 def solve_oga(instance: Instance, objective: str, params: OGAParams | None = None,
@@ -176,7 +153,9 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
     t0 = time.perf_counter()
     P, L, M = params.population, instance.n_lines, instance.n_machines
     lines, ent, cuts = random_population(rng, P, L, M)
-    values = population_objective(instance, lines, ent, cuts, objective)
+    mach = machine_of(cuts, L)
+    delta = op.greedy_delta(instance.flat_distance)
+    values = population_objective(instance, lines, ent, cuts, objective, mach)
     history = [float(values.min())]
     evaluations = P
     done = 0
@@ -184,13 +163,14 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
         if params.time_limit is not None and time.perf_counter() - t0 >= params.time_limit:
             log.info("OGA stopped by its time limit after %d generations", g)
             break
-        nl, ne, nc = next_generation(rng, instance, params, lines, ent, cuts, values)
-        nv = population_objective(instance, nl, ne, nc, objective)
+        nl, ne, nc, nm = next_generation(rng, instance, params, lines, ent, cuts, values, mach, delta)
+        nv = population_objective(instance, nl, ne, nc, objective, nm)
         evaluations += P
         best, worst = int(np.argmin(values)), int(np.argmax(nv))
         if values[best] < nv[worst]:
-            nl[worst], ne[worst], nc[worst], nv[worst] = lines[best], ent[best], cuts[best], values[best]
-        lines, ent, cuts, values = nl, ne, nc, nv
+            nl[worst], ne[worst], nc[worst], nm[worst] = lines[best], ent[best], cuts[best], mach[best]
+            nv[worst] = values[best]
+        lines, ent, cuts, mach, values = nl, ne, nc, nm, nv
         history.append(float(values.min()))
         done = g + 1
     b = int(np.argmin(values))

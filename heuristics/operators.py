@@ -12,7 +12,9 @@ Single-chromosome wrappers (``local_inversion(lines, ent, i, j)`` ...) call the
 population code with P = 1, so tests on a hand-made chromosome exercise the
 very code OGA runs. A choice of ``-1`` for a machine, or ``i == j`` for
 positions, means "leave this row unchanged" (e.g. a one-machine plan has no
-inter-group exchange). Inputs are never modified in place.
+inter-group exchange). Inputs are never modified in place. Functions taking
+``mach`` accept the machine of every position (:func:`~heuristics.chromosome.machine_of`
+of ``cuts``) when the caller already has it.
 
 Operators (paper Sec. 2.2; the first three from Wang et al.'s MGGA)
 -------------------------------------------------------------------
@@ -106,8 +108,8 @@ def exchange_pop(lines: np.ndarray, ent: np.ndarray, i: np.ndarray, j: np.ndarra
     return lines, ent
 
 
-def draw_exchange(rng: np.random.Generator, cuts: np.ndarray, L: int
-                  ) -> tuple[np.ndarray, np.ndarray]:
+def draw_exchange(rng: np.random.Generator, cuts: np.ndarray, L: int,
+                  mach: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Position i uniform; j uniform among the positions of the *other* machines.
 
     Rows whose lines all sit on one machine get j = i (no change).
@@ -116,7 +118,7 @@ def draw_exchange(rng: np.random.Generator, cuts: np.ndarray, L: int
     u = rng.random((2, P))
     i = _uniform_below(u[0], np.full(P, L))
     starts, ends = bounds(cuts, L)
-    m = machine_of(cuts, L)[np.arange(P), i]
+    m = (machine_of(cuts, L) if mach is None else mach)[np.arange(P), i]
     s = starts[np.arange(P), m]
     n = ends[np.arange(P), m] - s
     r = _uniform_below(u[1], L - n)
@@ -134,7 +136,7 @@ def inter_group_exchange(lines, ent, i: int, j: int) -> tuple[np.ndarray, np.nda
 # --------------------------------------------------------------------------------------
 # inter-group transfer
 def transfer_pop(lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, i: np.ndarray,
-                 k: np.ndarray, q: np.ndarray) -> Arrays:
+                 k: np.ndarray, q: np.ndarray, mach: np.ndarray | None = None) -> Arrays:
     """Move the step at position i into machine k, at index q of k's sequence.
 
     ``q`` counts positions in k's sequence as it was (0 = first, len_k = after
@@ -142,7 +144,7 @@ def transfer_pop(lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, i: np.nda
     """
     P, L = lines.shape
     r = np.arange(P)
-    m = machine_of(cuts, L)[r, i]
+    m = (machine_of(cuts, L) if mach is None else mach)[r, i]
     starts, _ = bounds(cuts, L)
     active = (k >= 0) & (k != m)
     kk = np.where(active, k, m)
@@ -161,15 +163,15 @@ def transfer_pop(lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, i: np.nda
     return take(lines, idx), take(ent, idx), cuts + shift
 
 
-def draw_transfer(rng: np.random.Generator, cuts: np.ndarray, L: int, M: int
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def draw_transfer(rng: np.random.Generator, cuts: np.ndarray, L: int, M: int,
+                  mach: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Position i uniform, k uniform among the other machines, q uniform in 0..len_k."""
     P = cuts.shape[0]
     u = rng.random((3, P))
     i = _uniform_below(u[0], np.full(P, L))
     if M < 2:
         return i, np.full(P, -1), np.zeros(P, dtype=np.int64)
-    m = machine_of(cuts, L)[np.arange(P), i]
+    m = (machine_of(cuts, L) if mach is None else mach)[np.arange(P), i]
     r = _uniform_below(u[1], np.full(P, M - 1))
     k = np.where(r < m, r, r + 1)
     starts, ends = bounds(cuts, L)
@@ -188,9 +190,10 @@ def inter_group_transfer(lines, ent, cuts, i: int, k: int, q: int) -> Arrays:
 
 # --------------------------------------------------------------------------------------
 # entrance inversion
-def entrance_inversion_pop(ent: np.ndarray, cuts: np.ndarray, k: np.ndarray) -> np.ndarray:
+def entrance_inversion_pop(ent: np.ndarray, cuts: np.ndarray, k: np.ndarray,
+                           mach: np.ndarray | None = None) -> np.ndarray:
     """Flip the entrances of every line of machine k (k = -1: unchanged)."""
-    m = machine_of(cuts, ent.shape[1])
+    m = machine_of(cuts, ent.shape[1]) if mach is None else mach
     return np.where(m == k[:, None], 1 - ent, ent)
 
 
@@ -209,7 +212,8 @@ def entrance_inversion(ent, cuts, k: int) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 # intra-group sorting
 def sorting_pop(lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, line_field: np.ndarray,
-                line_rank: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                line_rank: np.ndarray, k: np.ndarray, mach: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
     """Sort every run of same-field lines of machine k by rank, alternating entrances.
 
     See the module docstring for the direction and first-entrance rule.
@@ -217,7 +221,7 @@ def sorting_pop(lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, line_field
     """
     P, L = lines.shape
     pos = np.arange(L)[None, :]
-    m = machine_of(cuts, L)
+    m = machine_of(cuts, L) if mach is None else mach
     target = m == k[:, None]
     field = line_field[lines]
     rank = line_rank[lines]
@@ -258,7 +262,7 @@ def greedy_delta(flat_distance: np.ndarray) -> np.ndarray:
 
 
 def greedy_pop(lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, flat_distance: np.ndarray,
-               delta: np.ndarray | None = None) -> np.ndarray:
+               delta: np.ndarray | None = None, mach: np.ndarray | None = None) -> np.ndarray:
     r"""Greedy entrances for every machine of every row (see module docstring).
 
     Computed without a loop over positions. With :math:`\delta[x, p] = D[x, 2p+1]
@@ -277,7 +281,7 @@ def greedy_pop(lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, flat_distan
     first = np.zeros((P, L), dtype=bool)
     first[:, 0] = True
     if cuts.shape[1]:
-        m = machine_of(cuts, L)
+        m = machine_of(cuts, L) if mach is None else mach
         first[:, 1:] = m[:, 1:] != m[:, :-1]
     prev = np.zeros((P, L), dtype=np.int64)
     prev[:, 1:] = lines[:, :-1]
@@ -307,7 +311,8 @@ def greedy_path(lines, ent, cuts, flat_distance) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 # crossover
 def crossover_pop(la: np.ndarray, ea: np.ndarray, ca: np.ndarray, lb: np.ndarray,
-                  eb: np.ndarray, cb: np.ndarray, from_b: np.ndarray, u: np.ndarray) -> Arrays:
+                  eb: np.ndarray, cb: np.ndarray, from_b: np.ndarray, u: np.ndarray,
+                  ma: np.ndarray | None = None, mb: np.ndarray | None = None) -> Arrays:
     r"""Machine-wise crossover of parent rows A and B into one child per row.
 
     Parameters
@@ -341,8 +346,8 @@ def crossover_pop(la: np.ndarray, ea: np.ndarray, ca: np.ndarray, lb: np.ndarray
     sb, endb = bounds(cb, L)
     chosen_len = np.where(from_b, endb - sb, enda - sa)
     off = np.cumsum(chosen_len, axis=1) - chosen_len  # child offset of each machine's sequence
-    ma = machine_of(ca, L)
-    mb = machine_of(cb, L)
+    ma = machine_of(ca, L) if ma is None else ma
+    mb = machine_of(cb, L) if mb is None else mb
     sel_a = ~take(from_b, ma)
     sel_b = take(from_b, mb)
     big = 2 * L

@@ -1,0 +1,70 @@
+"""Benchmark: OGA in the paper's configuration (200 x 200) on a ~40-node farm.
+
+Prints, per objective, the median wall time and CPU time of 5 runs (seeds
+0..4), the plans scored per second, and how many random plans ``rand`` scores
+in 1 s (the paper's rand budget). Pin it to one core for the issue's figure::
+
+    taskset -c 0 .venv/bin/python -m reports.bench_oga
+
+On a shared machine, wall time includes waiting for the core; CPU time
+(``time.process_time``) is what the run itself used.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+from heuristics.baselines import oga_evaluations, solve_rand
+from heuristics.oga import solve_oga
+from heuristics.params import OGAParams
+from instances.generator import generate_instance
+from instances.objectives import OBJECTIVES
+
+
+def bench(fields: int, machines: int, farm_seed: int, runs: int, objectives) -> list[dict]:
+    inst = generate_instance(fields=fields, machines=machines, seed=farm_seed)
+    params = OGAParams()
+    solve_oga(inst, "time", params.replace(generations=2), 0)  # warm caches and imports
+    rows = []
+    for obj in objectives:
+        wall, cpu = [], []
+        for s in range(runs):
+            t0, c0 = time.perf_counter(), time.process_time()
+            solve_oga(inst, obj, params, s)
+            wall.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
+        rnd = solve_rand(inst, obj, seconds=1.0, rng=0)
+        w, c = statistics.median(wall), statistics.median(cpu)
+        rows.append({"objective": obj, "nodes": inst.n_lines + 1, "machines": inst.n_machines,
+                     "wall_s": w, "cpu_s": c, "plans_per_s": oga_evaluations(params) / w,
+                     "rand_plans_1s": rnd.extra["plans"] / rnd.runtime_s, "wall_all": wall})
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--fields", type=int, default=4)
+    p.add_argument("--machines", type=int, default=5)
+    p.add_argument("--farm-seed", type=int, default=1)
+    p.add_argument("--runs", type=int, default=5)
+    p.add_argument("--objective", default=None, help="one objective (default: all three)")
+    a = p.parse_args(argv)
+    objs = [a.objective] if a.objective else list(OBJECTIVES)
+    cores = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else "?"
+    rows = bench(a.fields, a.machines, a.farm_seed, a.runs, objs)
+    r0 = rows[0]
+    print(f"OGA 200 x 200 on generate_instance(fields={a.fields}, machines={a.machines}, "
+          f"seed={a.farm_seed}): {r0['nodes']} nodes, {r0['machines']} machines; "
+          f"median of {a.runs} runs; cores allowed: {cores}; load average {os.getloadavg()[0]:.2f}")
+    print(f"{'objective':10s} {'wall s':>8s} {'cpu s':>8s} {'plans/s (wall)':>15s} {'rand plans/s':>13s}")
+    for r in rows:
+        print(f"{r['objective']:10s} {r['wall_s']:8.3f} {r['cpu_s']:8.3f} {r['plans_per_s']:15,.0f} "
+              f"{r['rand_plans_1s']:13,.0f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
