@@ -254,6 +254,9 @@ def _headland_links(net: _RoadNet, field_cover, flines: Sequence[LineString],
     nearest same-side entrance on the neighbouring offset for which the
     straight link stays in the field and touches no working line but at its
     ends (so idle machines never cross the crop along or across a line).
+    Like a link that cuts a working-area corner, such a link may run
+    diagonally through the strip between the two neighbouring lines; it is
+    what joins an obstacle's headland ring to the rest of the field.
     """
     if len(flines) < 2:
         return
