@@ -363,6 +363,11 @@ def passable_network(fields: Sequence[Polygon], lines: Sequence[Sequence[LineStr
         for li, (p0, p1) in enumerate(ends):
             u = (p1 - p0) / np.linalg.norm(p1 - p0)
             for p, direction in ((p0, -u), (p1, u)):
+                if boundary.distance(Point(p)) <= SNAP_TOL * 10:  # no headland: the entrance is on the road
+                    q = net.split_at(p, SNAP_TOL * 100)
+                    if q is not None:
+                        net.extra.append((net.node(p), q, "connector"))
+                        continue
                 hit = _ray_hit(p, direction, boundary, reach)
                 if hit is None:
                     raise EdvrpError(f"fields[{fi}]: line {li + 1} does not meet the field boundary")

@@ -164,3 +164,12 @@ def test_disconnected_field_is_refused_naming_it():
         build_farm([a, b], 12, depot=(0, 0))
     joined = build_farm([a, b], 12, depot=(0, 0), roads=[[(300, 100), (400, 100)]])
     assert joined.distance()[0, 14, 0, 0] == pytest.approx(300 + 100 + 100 + 72 + 24)
+
+
+def test_zero_headland_puts_entrances_on_the_road():
+    farm = build_farm([[(0, 0), (120, 0), (120, 60), (0, 60)]], 12, headland=0, depot=(0, 0))
+    assert farm.n_lines == 5 and farm.lines[0].entrances == ((0.0, 6.0), (120.0, 6.0))
+    d = farm.distance()
+    assert d[0, 1, 0, 0] == pytest.approx(6) and d[0, 1, 0, 1] == pytest.approx(126)
+    assert d[1, 2, 0, 0] == pytest.approx(12)
+    assert_no_edge_on_a_line(farm)
