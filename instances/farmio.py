@@ -15,7 +15,13 @@ Layout::
      "depot": [x, y], "roads": [[[x, y], ..], ..], "pieces": "longest" | "all",
      "machines": [{"name", "work_speed", "idle_speed", "work_fuel", "idle_fuel"}, ..],
      "generator": {fields, machines, seed, swath_width, fleet, lines} | absent,
-     "drawn": {swath_width, side, attempts} | absent}
+     "drawn": {swath_width, side, attempts} | absent,
+     "source": {format, file, ..} | absent,
+     "crs": {"epsg": int, "name": str, "offset": [E0, N0]} | absent}
+
+``crs`` (written by the GeoJSON importer) says the x, y are metres of
+``EPSG:epsg`` minus ``offset`` (see :mod:`instances.crs`); without it the
+frame is local and unnamed. Both are kept as they are, not interpreted here.
 """
 
 from __future__ import annotations
@@ -127,7 +133,7 @@ def instance_from_farm_dict(d: Any, where: str = "farm") -> Instance:
     try:
         machines = machines_from_list(d.get("machines"), where)
         farm = build_farm(polys, w, h, depot, roads, angles, pieces)
-        meta = {k: d[k] for k in ("generator", "drawn", "source") if k in d}
+        meta = {k: d[k] for k in ("generator", "drawn", "source", "crs") if k in d}
         return farm.to_instance(machines, str(d.get("name", "farm")), meta)
     except EdvrpError as exc:
         msg = str(exc)
@@ -157,7 +163,7 @@ def instance_to_farm_dict(instance: Instance) -> dict[str, Any]:
         "pieces": farm.pieces,
         "machines": [m.to_dict() for m in instance.machines],
     }
-    for key in ("generator", "drawn", "source"):
+    for key in ("generator", "drawn", "source", "crs"):
         if key in instance.meta:
             out[key] = instance.meta[key]
     return out
