@@ -1,0 +1,421 @@
+r"""External benchmarks: CARPLIB gdb, kshs and Beullens instances against known values.
+
+Each CARPLIB file is read by :func:`instances.readers.carp.read_carp`: required
+edges are the lines, every edge is passable, unit speeds and fuel rates (so
+time = route length). Two parts, each one campaign (:mod:`reports.campaign`):
+
+**distance** (one machine, every instance): our s_P with one machine is the
+deadhead of the undirected rural postman tour, so the optimum must equal the
+``URPP_deadhead`` value of ``known_values.csv``. The MIP (:func:`models.mip.solve_mip`)
+runs with a time limit; a value counts as *proven* when the re-evaluated plan
+equals the known value and the MIP's bound (rounded up; all costs are integers)
+reaches it. Beside it, an independent check that uses no solver of ours: the
+Chinese-postman matching (required edges plus a minimum-weight perfect matching
+of their odd-degree vertices under d; exact here because the required edges and
+the depot are connected in every file), solved as a small MILP with
+:func:`scipy.optimize.milp` on the instance tensor d.
+
+The Beullens C/D and E/F files share their graphs and differ only in capacity,
+which we do not model: D01 is the same EDVRP instance as C01 (identical d and
+lengths, checked by a digest). Each distinct instance is solved once and its
+result is reported for both names.
+
+**makespan** (K = 2..5 identical machines, gdb and kshs): the MIP with the time
+objective, warm-started from the best split of the distance-optimal tour into
+K consecutive routes. Their ``MinMax_makespan`` is a lower bound
+max(max_e c_e + d(0,u) + d(0,v), ceil(URPP_total / K)); our time t_k =
+idle + work = the whole route length, the same quantity. Our bound is
+
+.. math::
+
+    \max\Bigl(\text{MIP bound},\ \max_i \min_e t(0 \to i_e \to 0),\
+              \Bigl\lceil \frac{s^{LB} + W}{K} \Bigr\rceil\Bigr),
+
+with s^LB the distance part's proven bound (one machine = any number of
+machines under the triangle inequality) and W the total line length: the
+makespan is at least the farthest line's round trip and at least the mean
+route length, and integral (integer costs). The report also shows whether the
+MIP's bound alone reaches theirs.
+
+Usage::
+
+    python -m reports.external                      # everything (hours, see README)
+    python -m reports.external --part distance --families gdb,kshs
+    python -m reports.external --families beullens --instances C01,E01 --time-limit 60
+    python -m reports.external --markdown-only      # rebuild external.md from the CSVs
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import hashlib
+import json
+import logging
+import math
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from instances.evaluate import evaluate
+from instances.instance import Instance
+from instances.readers.carp import read_carp
+from instances.solution import Solution
+from instances.validate import validate
+from reports.campaign import add_campaign_args, campaign_kwargs, read_rows, run_campaign
+
+log = logging.getLogger(__name__)
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "external"
+FAMILIES = {"gdb": "carp_gdb", "kshs": "carp_kshs", "beullens": "carp_beullens"}
+KEY = ["part", "instance", "k"]
+
+
+# -- data ----------------------------------------------------------------------
+def known_values(data: Path) -> dict[tuple[str, str, int], float]:
+    """(instance, problem, k) -> value from ``known_values.csv`` (k = 0 when empty)."""
+    out = {}
+    with open(data / "known_values.csv", newline="") as fh:
+        for r in csv.DictReader(fh):
+            out[(r["instance"], r["problem"], int(r["k"] or 0))] = float(r["value"])
+    return out
+
+
+def instance_files(data: Path, family: str) -> list[Path]:
+    """The family's .dat files in natural order (gdb1, gdb2, ..., gdb23)."""
+    files = list((data / FAMILIES[family]).glob("*.dat"))
+    return sorted(files, key=lambda p: (p.stem.rstrip("0123456789"), int("0" + p.stem.lstrip("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"))))
+
+
+def digest(inst: Instance) -> str:
+    """Identity of the EDVRP content (lengths and d) regardless of the name."""
+    h = hashlib.sha1()
+    h.update(np.ascontiguousarray(inst.line_length).tobytes())
+    h.update(np.ascontiguousarray(inst.distance).tobytes())
+    return h.hexdigest()[:12]
+
+
+# -- independent check ---------------------------------------------------------
+def matching_deadhead(inst: Instance) -> float:
+    """Chinese-postman deadhead from d: min perfect matching of odd-degree vertices.
+
+    The vertices are the lines' end vertices (``meta["carp"]["entrance_vertices"]``);
+    the distance between two of them is read from the tensor d. Equals the URPP
+    deadhead when the required edges and the depot are connected.
+    """
+    from scipy.optimize import Bounds, LinearConstraint, milp
+
+    ends = np.asarray(inst.meta["carp"]["entrance_vertices"])
+    where: dict[int, tuple[int, int]] = {}
+    for i, (u, v) in enumerate(ends, start=1):
+        where.setdefault(int(u), (i, 0))
+        where.setdefault(int(v), (i, 1))
+    odd = [x for x, deg in enumerate(np.bincount(ends.ravel())) if deg % 2]
+    if not odd:
+        return 0.0
+    pairs = [(a, b) for a in range(len(odd)) for b in range(a + 1, len(odd))]
+    cost = np.array([inst.distance[where[odd[a]][0], where[odd[b]][0], where[odd[a]][1], where[odd[b]][1]]
+                     for a, b in pairs])
+    A = np.zeros((len(odd), len(pairs)))
+    for c, (a, b) in enumerate(pairs):
+        A[a, c] = A[b, c] = 1
+    res = milp(cost, constraints=LinearConstraint(A, 1, 1), integrality=np.ones(len(pairs)), bounds=Bounds(0, 1))
+    if res.status != 0:
+        raise RuntimeError(f"matching MILP failed: {res.message}")
+    return float(round(res.fun, 6))
+
+
+# -- warm start for makespan -----------------------------------------------------
+def split_tour(inst: Instance, route: list[tuple[int, int]], k: int) -> Solution:
+    """Best split of one route into at most k consecutive routes for the makespan.
+
+    Dynamic programme over cut positions, O(k n^2): segment i..j costs
+    d(0, enter_i) + idle inside + d(exit_j, 0) + lengths (times with the
+    instance's speeds; the machines are identical).
+    """
+    D = inst.flat_distance
+    m = inst.machines[0]
+    n = len(route)
+    enter = [2 * p + e for p, e in route]
+    leave = [2 * p + 1 - e for p, e in route]
+    inner = np.concatenate([[0.0], np.cumsum([D[leave[i], enter[i + 1]] for i in range(n - 1)])])
+    work = np.concatenate([[0.0], np.cumsum([inst.line_length[p] for p, _ in route])])
+
+    def seg(i: int, j: int) -> float:  # steps i..j-1
+        idle = D[0, enter[i]] + (inner[j - 1] - inner[i]) + D[leave[j - 1], 0]
+        return idle / m.idle_speed + (work[j] - work[i]) / m.work_speed
+
+    best = np.full((k + 1, n + 1), math.inf)
+    arg = np.zeros((k + 1, n + 1), dtype=int)
+    best[0, 0] = 0.0
+    for r in range(1, k + 1):
+        best[r, 0] = 0.0
+        for j in range(1, n + 1):
+            for i in range(j):
+                v = max(best[r - 1, i], seg(i, j))
+                if v < best[r, j]:
+                    best[r, j], arg[r, j] = v, i
+    cuts, j = [], n
+    for r in range(k, 0, -1):
+        i = arg[r, j] if j > 0 else 0
+        cuts.append((i, j))
+        j = i
+    routes = [tuple(route[i:j]) for i, j in reversed(cuts)]
+    return Solution(tuple(routes), method="split")
+
+
+# -- workers ---------------------------------------------------------------------
+def _solve(inst: Instance, objective: str, time_limit: float, warm: Solution | None) -> tuple[Solution, float]:
+    from models.mip import solve_mip
+
+    t0 = time.perf_counter()
+    sol = solve_mip(inst, objective, time_limit=time_limit, threads=1, warm_start=warm)
+    wall = time.perf_counter() - t0
+    validate(inst, sol)
+    return sol.replace(values=evaluate(inst, sol).values), wall
+
+
+def mip_version() -> str:
+    """Digest of the MIP source files, so every row says which MIP produced it."""
+    h = hashlib.sha1()
+    for name in ("mip.py", "mip_model.py", "mip_solve.py"):
+        f = ROOT / "models" / name
+        h.update(f.read_bytes() if f.exists() else b"")
+    return h.hexdigest()[:10]
+
+
+def trip_bound(inst: Instance) -> float:
+    r"""The farthest single line's cheapest round trip, :math:`\max_i \min_e t(0 \to i_e \to 0)`."""
+    d, m = inst.distance, inst.machines[0]
+    L = inst.n_lines
+    i = np.arange(1, L + 1)
+    idle = np.minimum(d[0, i, 0, 0] + d[i, 0, 1, 0], d[0, i, 0, 1] + d[i, 0, 0, 0])
+    return float(np.max(idle / m.idle_speed + inst.line_length[1:] / m.work_speed))
+
+
+def _proven(value: float, bound: float | None, known: float | None) -> bool:
+    if bound is None or known is None or not math.isfinite(bound):
+        return False
+    return abs(value - known) < 1e-6 and math.ceil(bound - 1e-6) >= value
+
+
+def distance_worker(task: dict) -> list[dict]:
+    """One machine, distance objective: MIP value and bound beside the URPP deadhead."""
+    inst = read_carp(task["file"], 1)
+    sol, wall = _solve(inst, "distance", task["time_limit"], None)
+    value = sol.values["distance"]
+    bound = sol.extra.get("bound")
+    return [{
+        "family": task["family"], "lines": inst.n_lines, "known": task["known"],
+        "matching": matching_deadhead(inst), "ours": value, "bound": bound,
+        "status": sol.extra.get("status"), "proven": _proven(value, bound, task["known"]),
+        "time_s": round(wall, 3), "time_limit": task["time_limit"],
+        "cut_rounds": sol.extra.get("cut_rounds"), "digest": digest(inst), "mip_version": mip_version(),
+        "route": json.dumps([list(s) for s in sol.routes[0]]),
+    }]
+
+
+def makespan_worker(task: dict) -> list[dict]:
+    """K identical machines, time objective: plan and bounds beside the MinMax lower bound."""
+    inst = read_carp(task["file"], task["k"])
+    route = [tuple(s) for s in json.loads(task["route"])]
+    warm = split_tour(inst, route, task["k"])
+    validate(inst, warm)
+    warm_value = evaluate(inst, warm).values["time"]
+    sol, wall = _solve(inst, "time", task["time_limit"], warm)
+    value = sol.values["time"]
+    mip_bound = sol.extra.get("bound")
+    W = float(inst.line_length.sum())
+    mean_bound = math.ceil((math.ceil(task["distance_bound"] - 1e-6) + W) / task["k"] - 1e-9)
+    trip = math.ceil(trip_bound(inst) - 1e-6)
+    mip_ok = mip_bound is not None and math.isfinite(mip_bound)
+    ours_bound = max(mean_bound, trip, math.ceil(mip_bound - 1e-6) if mip_ok else 0)
+    return [{
+        "family": task["family"], "lines": inst.n_lines, "known_lb": task["known"],
+        "warm_start": warm_value, "ours": value, "mip_bound": mip_bound, "mean_bound": mean_bound, "trip_bound": trip,
+        "bound": ours_bound, "status": sol.extra.get("status"),
+        "proven": math.ceil(ours_bound - 1e-6) >= value - 1e-6,
+        "time_s": round(wall, 3), "time_limit": task["time_limit"],
+        "warm_start_accepted": sol.extra.get("warm_start_accepted"), "mip_version": mip_version(),
+    }]
+
+
+# -- markdown ----------------------------------------------------------------------
+def _fmt(v: Any, nd: int = 1) -> str:
+    if v is None or v == "":
+        return ""
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.{nd}f}" if not v.is_integer() else f"{int(v)}"
+    return str(v)
+
+
+def distance_section(rows: list[dict], aliases: dict[str, str], known: dict) -> list[str]:
+    """Markdown lines for the distance part (rows of distinct instances plus aliases)."""
+    by = {r["instance"]: r for r in rows if r.get("part") == "distance" and not r.get("error")}
+    out = ["## Distance, one machine = URPP deadhead", "",
+           "| instance | L | known URPP_deadhead | matching check | ours (plan) | MIP bound | status | proven | time s |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    fam_stats: dict[str, list[dict]] = {}
+    for name, r in list(by.items()) + [(a, by[b]) for a, b in aliases.items() if b in by]:
+        label = name if name == r["instance"] else f"{name} (= {r['instance']})"
+        kv = known.get((name, "URPP_deadhead", 1))
+        ok = r["proven"] and kv == r["known"]
+        fam_stats.setdefault(r["family"], []).append({**r, "proven": ok, "name": name})
+        out.append(f"| {label} | {r['lines']} | {_fmt(kv)} | {_fmt(r['matching'])} | {_fmt(r['ours'])} | "
+                   f"{_fmt(r['bound'], 2)} | {r['status']} | {_fmt(ok)} | {_fmt(r['time_s'], 1)} |")
+    summary = ["", "| family | values run | proven (= known, bound reaches it) | matching = known | median time s | max time s |",
+               "|---|---|---|---|---|---|"]
+    for fam, rs in fam_stats.items():
+        times = [x["time_s"] for x in rs]
+        summary.append(f"| {fam} | {len(rs)} | {sum(x['proven'] for x in rs)} | "
+                       f"{sum(abs(x['matching'] - x['known']) < 1e-6 for x in rs)} | "
+                       f"{statistics.median(times):.1f} | {max(times):.1f} |")
+    errors = [r for r in rows if r.get("part") == "distance" and r.get("error")]
+    tail = [f"", f"Failed tasks: {len(errors)}"] + [f"* {r['instance']}: {r['error']}" for r in errors] if errors else []
+    return out[:2] + summary[1:] + [""] + out[2:] + tail + [""]
+
+
+def makespan_section(rows: list[dict]) -> list[str]:
+    """Markdown lines for the makespan part."""
+    rs = [r for r in rows if r.get("part") == "makespan"]
+    ok_rows = [r for r in rs if not r.get("error")]
+    table = ["| instance | K | L | their LB | split warm start | ours (plan) | MIP bound | trip | mean | our bound "
+             "| ours >= theirs | MIP alone >= theirs | status | proven | time s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    n_ge = n_mip_ge = n_proven = 0
+    gaps = []
+    for r in ok_rows:
+        ge = r["bound"] >= r["known_lb"] - 1e-6
+        mip_ge = r["mip_bound"] is not None and math.ceil(r["mip_bound"] - 1e-6) >= r["known_lb"] - 1e-6
+        n_ge += ge
+        n_mip_ge += mip_ge
+        n_proven += bool(r["proven"])
+        gaps.append((r["ours"] - r["bound"]) / r["ours"] if r["ours"] else 0.0)
+        table.append(f"| {r['instance']} | {r['k']} | {r['lines']} | {_fmt(r['known_lb'])} | {_fmt(r['warm_start'])} | "
+                     f"{_fmt(r['ours'])} | {_fmt(r['mip_bound'], 2)} | {_fmt(r.get('trip_bound'))} | {_fmt(r['mean_bound'])} | "
+                     f"{_fmt(r['bound'])} | {_fmt(ge)} | {_fmt(mip_ge)} | {r['status']} | {_fmt(r['proven'])} | "
+                     f"{_fmt(r['time_s'], 1)} |")
+    limits = sorted({r["time_limit"] for r in ok_rows})
+    head = [
+        "## Makespan, K identical machines (gdb, kshs)", "",
+        "Their value is the `MinMax_makespan` lower bound of known_values.csv (not a published optimum). "
+        "Ours: the MIP's plan (time objective, warm-started from the best split of the distance-optimal "
+        "tour into K consecutive routes), the MIP's bound, two closed-form bounds of ours -- *trip* = the "
+        "farthest line's cheapest round trip, *mean* = ceil((s_LB + W)/K) with s_LB the distance part's proven "
+        "bound and W the total line length (the makespan is at least the mean route length, and integral) -- "
+        "and *our bound* = the largest of the three. Their bound is the same closed form, so *ours >= theirs* "
+        "follows once the distance bound reaches the URPP optimum; *MIP alone* shows what the MIP proves by itself.", "",
+        f"Tasks run: {len(ok_rows)} (time limit {', '.join(_fmt(t) for t in limits)} s each); our bound >= their "
+        f"lower bound in {n_ge}; the MIP bound alone in {n_mip_ge}; proven optimal (plan = our bound) in "
+        f"{n_proven}; median gap (plan - our bound)/plan {100 * statistics.median(gaps) if gaps else float('nan'):.1f} %; "
+        f"failed tasks: {len(rs) - len(ok_rows)}.", ""]
+    return head + table + [""]
+
+
+def write_markdown(out_dir: Path, data: Path, command: str) -> Path:
+    known = known_values(data)
+    dist_rows = read_rows(out_dir / "external_distance.csv") if (out_dir / "external_distance.csv").exists() else []
+    mk_rows = read_rows(out_dir / "external_makespan.csv") if (out_dir / "external_makespan.csv").exists() else []
+    aliases, mismatched = {}, []
+    for r in dist_rows:
+        if r.get("family") == "beullens" and r["instance"][0] in "CE" and not r.get("error"):
+            twin = {"C": "D", "E": "F"}[r["instance"][0]] + r["instance"][1:]
+            twin_file = data / FAMILIES["beullens"] / f"{twin}.dat"
+            if twin_file.exists() and digest(read_carp(twin_file)) == r["digest"]:
+                aliases[twin] = r["instance"]
+            else:
+                mismatched.append(twin)
+    lines = ["# External benchmarks (CARPLIB gdb, kshs, Beullens)", "",
+             "Generated by `reports/external.py` from `external_distance.csv` and `external_makespan.csv` "
+             "(do not edit by hand). Data: `../shared/external/` (see its README). Unit speeds and fuel "
+             "rates, so time = route length; lines passable (deadheading along a required edge is allowed).",
+             "", f"Command: `{command}`", "",
+             "Times are wall-clock seconds per solve (HiGHS, 1 thread) on a shared 2-core machine with other "
+             "jobs running: pessimistic.", ""]
+    if aliases:
+        lines += [f"Beullens D/F files are the same EDVRP instances as C/E (capacity differs only): each "
+                  f"D/F row repeats the C/E solve ({len(aliases)} aliases; identical digests of d and lengths "
+                  "are checked when the report is built).", ""]
+    if mismatched:
+        lines += [f"Not aliased (missing or different from their C/E twin): {', '.join(mismatched)}.", ""]
+    lines += distance_section(dist_rows, aliases, known)
+    if mk_rows:
+        lines += makespan_section(mk_rows)
+    path = out_dir / "external.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+# -- main ------------------------------------------------------------------------------
+def _select(data: Path, families: list[str], names: str | None) -> list[Path]:
+    """The files to run: the families' files (Beullens: C and E only), filtered by name."""
+    want = set(names.split(",")) if names else None
+    files: list[Path] = []
+    for fam in families:
+        if fam not in FAMILIES:
+            raise SystemExit(f"external: family {fam!r} is not one of {', '.join(FAMILIES)}")
+        fs = instance_files(data, fam)
+        if fam == "beullens":
+            fs = [f for f in fs if f.stem[0] in "CE"]  # D = C, F = E (same instances)
+        files += [f for f in fs if want is None or f.stem in want]
+    return files
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--data", type=Path, default=DATA, help=f"the shared external data (default {DATA})")
+    p.add_argument("--part", choices=["distance", "makespan", "all"], default="all")
+    p.add_argument("--families", default="gdb,kshs,beullens", help="comma list of gdb, kshs, beullens")
+    p.add_argument("--instances", default=None,
+                   help="comma list of instance names to run (default: all of the families; Beullens: C and E)")
+    p.add_argument("--time-limit", type=float, default=120.0, help="seconds per distance solve (default 120)")
+    p.add_argument("--makespan-time-limit", type=float, default=120.0, help="seconds per makespan solve (default 120)")
+    p.add_argument("--ks", default="2,3,4,5", help="fleet sizes for the makespan part")
+    p.add_argument("--markdown-only", action="store_true", help="only rebuild external.md from the CSVs")
+    add_campaign_args(p, default_out=ROOT / "reports")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    for name in ("pyomo", "models"):
+        logging.getLogger(name).setLevel(logging.WARNING)
+    out_dir = Path(args.out)
+    command = "python -m reports.external " + " ".join(argv if argv is not None else sys.argv[1:])
+    if args.markdown_only:
+        print(f"wrote {write_markdown(out_dir, args.data, command)}")
+        return 0
+    known = known_values(args.data)
+    families = [f.strip() for f in args.families.split(",") if f.strip()]
+    kw = campaign_kwargs(args, "external_distance.csv")
+    kw.pop("csv_path")
+    files = _select(args.data, families, args.instances)
+    family_of = {f.stem: fam for fam in FAMILIES for f in instance_files(args.data, fam)}
+
+    dist_tasks = [{"part": "distance", "instance": f.stem, "k": 1, "family": family_of[f.stem], "file": str(f),
+                   "time_limit": args.time_limit, "known": known[(f.stem, "URPP_deadhead", 1)]} for f in files]
+    dist_rows = run_campaign(dist_tasks, distance_worker, out_dir / "external_distance.csv", KEY,
+                             desc="external distance", **kw)
+    if args.part in ("makespan", "all"):
+        done = {r["instance"]: r for r in dist_rows if not r.get("error")}
+        mk_tasks = []
+        for f in files:
+            if family_of[f.stem] not in ("gdb", "kshs") or f.stem not in done:
+                continue
+            for k in (int(x) for x in args.ks.split(",")):
+                mk_tasks.append({"part": "makespan", "instance": f.stem, "k": k, "family": family_of[f.stem],
+                                 "file": str(f), "time_limit": args.makespan_time_limit,
+                                 "known": known[(f.stem, "MinMax_makespan", k)],
+                                 "route": done[f.stem]["route"], "distance_bound": done[f.stem]["bound"]})
+        run_campaign(mk_tasks, makespan_worker, out_dir / "external_makespan.csv", KEY,
+                     desc="external makespan", **kw)
+    print(f"wrote {write_markdown(out_dir, args.data, command)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

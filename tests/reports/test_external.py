@@ -1,0 +1,90 @@
+"""reports/external.py: the independent matching check, the tour split, the makespan bounds, the pipeline."""
+
+from __future__ import annotations
+
+import itertools
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from instances.evaluate import evaluate
+from instances.random_matrix import random_matrix_instance
+from instances.readers.carp import load_carp, read_carp
+from instances.solution import Solution
+from instances.validate import validate
+from models.brute import solve_brute
+from reports import external
+from reports.campaign import read_rows
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "carp"
+
+
+@pytest.mark.parametrize("name,known", [("gdb1", 42.0), ("kshs1", 912.0), ("E25", 390.0)])
+def test_matching_check_reproduces_known_deadhead(name: str, known: float) -> None:
+    assert external.matching_deadhead(read_carp(DATA / f"{name}.dat")) == known
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_split_tour_is_the_best_consecutive_split(k: int) -> None:
+    rng = np.random.default_rng(7)
+    inst = random_matrix_instance(rng, 6, 1)
+    inst = inst.with_machines(inst.machines * k)  # identical machines, as in the report
+    route = [(p, int(rng.integers(2))) for p in rng.permutation(np.arange(1, 7))]
+    sol = external.split_tour(inst, route, k)
+    validate(inst, sol)
+    assert [s for r in sol.routes for s in r] == route  # order kept, only cut
+    best = math.inf
+    for cuts in itertools.combinations_with_replacement(range(7), k - 1):
+        bounds = (0, *cuts, 6)
+        routes = tuple(tuple(route[a:b]) for a, b in zip(bounds[:-1], bounds[1:]))
+        best = min(best, evaluate(inst, Solution(routes)).values["time"])
+    assert evaluate(inst, sol).values["time"] == pytest.approx(best)
+
+
+def test_makespan_bounds_are_valid_on_a_tiny_carp_instance() -> None:
+    import dataclasses
+
+    data = load_carp(DATA / "kshs1.dat")
+    sub = dataclasses.replace(data, required=data.required[:7], deadhead=data.required[7:])
+    one, two = sub.to_instance(1), sub.to_instance(2)
+    s_opt = solve_brute(one, "distance").values["distance"]
+    t_opt = solve_brute(two, "time").values["time"]
+    trip = external.trip_bound(two)
+    mean = math.ceil((s_opt + two.line_length.sum()) / 2)
+    assert trip <= t_opt and mean <= t_opt
+    # trip: the farthest line alone, entered at its better end
+    d, L = two.distance, two.n_lines
+    by_line = [min(d[0, i, 0, 0] + d[i, 0, 1, 0], d[0, i, 0, 1] + d[i, 0, 0, 0]) + two.line_length[i]
+               for i in range(1, L + 1)]
+    assert trip == max(by_line)
+
+
+def test_distance_worker_row() -> None:
+    row, = external.distance_worker({"part": "distance", "instance": "kshs1", "k": 1, "family": "kshs",
+                                     "file": str(DATA / "kshs1.dat"), "time_limit": 30, "known": 912.0})
+    assert row["ours"] == 912.0 and row["matching"] == 912.0 and row["proven"] is True
+    assert row["status"] == "optimal" and math.ceil(row["bound"] - 1e-6) == 912
+
+
+def test_pipeline_writes_csvs_and_markdown(tmp_path: Path, monkeypatch) -> None:
+    data = tmp_path / "external"
+    (data / "carp_kshs").mkdir(parents=True)
+    (data / "carp_kshs" / "kshs1.dat").write_text((DATA / "kshs1.dat").read_text())
+    (data / "known_values.csv").write_text(
+        "family,instance,problem,k,value,status,source\n"
+        "kshs,kshs1,URPP_deadhead,1,912,optimal,x\n"
+        "kshs,kshs1,MinMax_makespan,2,4809,lower_bound,x\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    assert external.main(["--data", str(data), "--families", "kshs", "--ks", "2", "--time-limit", "30",
+                          "--makespan-time-limit", "3", "--out", str(out), "--processes", "1"]) == 0
+    dist = read_rows(out / "external_distance.csv")
+    mk = read_rows(out / "external_makespan.csv")
+    assert [r["instance"] for r in dist] == ["kshs1"] and dist[0]["proven"] is True
+    assert [(r["instance"], r["k"]) for r in mk] == [("kshs1", 2)]
+    assert mk[0]["bound"] >= 4809 and mk[0]["ours"] <= mk[0]["warm_start"]
+    md = (out / "external.md").read_text()
+    assert "| kshs1 | 15 | 912 | 912 | 912 | 912 | optimal | yes |" in md
+    assert "| kshs | 1 | 1 | 1 |" in md
