@@ -47,6 +47,7 @@ _EXPORTS: dict[str, str] = {
     # methods
     "simple_plan": "heuristics.simple",
     "solve_brute": "models.brute",
+    "solve_routing": "models.routing",
     "OGAParams": "heuristics.params",
     "solve_oga": "heuristics.oga",
     "solve_rand": "heuristics.baselines",
