@@ -105,9 +105,25 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
+    if not args.output and not args.geojson:
+        args.parser.error("the following arguments are required: -o/--output or --geojson")
+    if args.solution and not args.geojson:
+        args.parser.error("a plan (SOLUTION.json) is only written with --geojson")
     inst = load_instance(args.instance)
-    save_matrix(inst, args.output)
-    print(f"wrote {args.output} (edvrp-matrix/1, {inst.n_lines} lines)")
+    sol = _scored_file(inst, args.solution) if args.solution else None
+    fc = None
+    if args.geojson:
+        from instances.geojson_export import to_geojson
+
+        fc = to_geojson(inst, sol, lonlat=False if args.metric else None)  # everything checked before writing
+    if args.output:
+        save_matrix(inst, args.output)
+        print(f"wrote {args.output} (edvrp-matrix/1, {inst.n_lines} lines)")
+    if fc is not None:
+        from instances.geojson_export import write_collection
+
+        write_collection(fc, args.geojson)
+        print(f"wrote {args.geojson} (GeoJSON, {len(fc['features'])} features, {fc['edvrp']['coordinates']})")
     return 0
 
 
@@ -182,9 +198,23 @@ def cmd_import_carp(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_import_geojson(args: argparse.Namespace) -> int:
+    from instances.readers.geojson import read_geojson
+
+    inst = read_geojson(args.file, args.swath_width, args.headland, machines=args.machines, fleet=args.fleet,
+                        seed=args.seed, metric=args.metric, crs=args.crs, pieces=args.pieces,
+                        max_depot_gap=args.depot_gap)
+    save_instance(inst, args.output)
+    crs = inst.meta.get("crs")
+    print(f"wrote {args.output} (edvrp-instance/1): {inst.farm.n_fields} fields, {inst.n_lines} lines + depot = "
+          f"{inst.n_lines + 1} nodes, {inst.n_machines} machines, "
+          + (f"EPSG:{crs['epsg']} ({crs['name']})" if crs else "local metric frame"))
+    return 0
+
+
 def _add_import_parsers(sub: argparse._SubParsersAction) -> None:
     """``edvrp import FORMAT FILE -o INSTANCE.json``: one sub-subcommand per external format."""
-    imp = sub.add_parser("import", help="convert an external instance file to edvrp-matrix/1")
+    imp = sub.add_parser("import", help="convert an external file (CARPLIB, GeoJSON fields) to an edvrp instance")
     fmt = imp.add_subparsers(dest="format", required=True, parser_class=_Parser, metavar="FORMAT")
 
     c = fmt.add_parser("carp", help="CARPLIB .dat arc-routing file (gdb, kshs, Beullens C..F)")
@@ -194,6 +224,25 @@ def _add_import_parsers(sub: argparse._SubParsersAction) -> None:
         c.add_argument(f"--{opt}", type=_nonneg_float, default=1.0, help="per machine (default 1)")
     c.add_argument("-o", "--output", required=True, metavar="INSTANCE.json")
     c.set_defaults(func=cmd_import_carp)
+
+    j = fmt.add_parser("geojson", help="fields drawn in a GIS (GeoJSON polygons, depot point, roads) as a farm")
+    j.add_argument("file", metavar="FIELDS.geojson")
+    j.add_argument("--swath-width", type=float, required=True, metavar="W", help="working width w (m)")
+    j.add_argument("--headland", type=_nonneg_float, default=None, metavar="H", help="headland width (m; default 2 w)")
+    who = j.add_mutually_exclusive_group()
+    who.add_argument("--machines", type=_positive_int, default=None, metavar="M",
+                     help="M random machines drawn with --seed, as the generator draws them")
+    who.add_argument("--fleet", default=None, help="a named fleet (default paper4)")
+    j.add_argument("--seed", type=int, default=0, help="seed of the random machines (default 0)")
+    j.add_argument("--metric", action="store_true", help="coordinates are metres in a local frame, not lon/lat")
+    j.add_argument("--crs", default=None, metavar="EPSG:CODE",
+                   help="CRS of the coordinates (default WGS84 lon/lat, or the file's legacy crs member)")
+    j.add_argument("--pieces", choices=["all", "longest"], default="all",
+                   help="work every piece of a line cut by a hole or a concave edge (default), or the longest")
+    j.add_argument("--depot-gap", type=_nonneg_float, default=None, metavar="M",
+                   help="longest straight link (m) from the depot to a field edge or road (default 100)")
+    j.add_argument("-o", "--output", required=True, metavar="FARM.json", help="write edvrp-instance/1 here")
+    j.set_defaults(func=cmd_import_geojson)
 
 
 def _list_methods(parser: argparse.ArgumentParser) -> None:
@@ -223,10 +272,15 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("-o", "--output", required=True, metavar="FARM.json", help="write edvrp-instance/1 here")
     g.set_defaults(func=cmd_generate)
 
-    e = sub.add_parser("export", help="write an instance as edvrp-matrix/1")
+    e = sub.add_parser("export", help="write an instance as edvrp-matrix/1, or a farm and plan as GeoJSON")
     e.add_argument("instance", help="instance file (edvrp-instance/1 or edvrp-matrix/1)")
-    e.add_argument("-o", "--output", required=True, metavar="MATRIX.json", help="write edvrp-matrix/1 here")
-    e.set_defaults(func=cmd_export)
+    e.add_argument("solution", nargs="?", help="optional plan (edvrp-solution/1) to add to the GeoJSON")
+    e.add_argument("-o", "--output", default=None, metavar="MATRIX.json", help="write edvrp-matrix/1 here")
+    e.add_argument("--geojson", default=None, metavar="OUT.geojson",
+                   help="write fields, headlands, lines, entrances, passable graph and routes as GeoJSON "
+                        "(lon/lat when the farm was imported from lon/lat)")
+    e.add_argument("--metric", action="store_true", help="GeoJSON in metres (the farm's CRS) even for lon/lat farms")
+    e.set_defaults(func=cmd_export, parser=e)
 
     ev = sub.add_parser("evaluate", help="score a plan (distance, time, fuel)")
     ev.add_argument("instance", help="instance file (edvrp-instance/1 or edvrp-matrix/1)")

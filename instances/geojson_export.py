@@ -1,0 +1,223 @@
+"""A farm and a plan as GeoJSON, to open in QGIS or any GIS.
+
+Features (``properties.kind`` says which; ``properties.role`` is ``field``,
+``road`` or ``depot`` for the defining features, which
+:mod:`instances.readers.geojson` reads back, and ``derived`` for the rest):
+
+* ``field`` Polygon (holes = obstacles): ``field``, ``name``, ``lines``,
+  ``work_m`` (total line length), ``area_m2``, ``swath_angle_deg``;
+* ``road`` LineString (the farm's extra roads) and the ``depot`` Point;
+* ``headland`` Polygon (field minus working area), ``headland_m``;
+* ``line`` LineString from entrance 0 to entrance 1: ``line``, ``field``,
+  ``rank``, ``length_m``; ``entrance`` Points: ``line``, ``entrance`` (0/1);
+* ``passable`` MultiLineString, one per edge kind of the passable graph
+  (``edge_kind``: road, connector, headland, depot);
+* with a plan, per machine: ``leg`` LineStrings in driving order (``order`` 1, 2,
+  ...; ``leg`` ``idle`` along the shortest passable path, or ``work`` along the
+  line) with ``idle_m``, ``work_m``, ``time_s``, ``fuel_l`` of that leg, and one
+  ``route`` LineString (the whole tour) with the machine's totals from
+  :func:`instances.evaluate.evaluate`. Leg values use the same formulas
+  (``t = s / v_v + w / v_w``, ``c = (s / v_v) c_v + (w / v_w) c_w``) and sum to
+  the route's.
+
+The collection's foreign member ``edvrp`` carries the instance name, swath and
+headland widths, the CRS, and with a plan its method, objective and values.
+
+Coordinates are WGS84 lon/lat when the farm records its CRS (an imported
+GeoJSON farm; ``swath_angle_deg`` then from true east), else the farm's own
+metres. ``lonlat=False`` writes metres: in the recorded projected CRS (with
+a legacy ``crs`` member naming it) or the farm's frame.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from shapely.geometry import Polygon
+
+from instances.crs import FarmCRS
+from instances.errors import EdvrpError
+from instances.evaluate import evaluate
+from instances.instance import Instance
+from instances.solution import Solution
+
+
+class _Coords:
+    """Farm xy -> output positions (lon/lat, projected metres, or the farm frame)."""
+
+    def __init__(self, instance: Instance, lonlat: bool | None):
+        raw = instance.meta.get("crs")
+        self.crs = FarmCRS.from_dict(raw, f"instance {instance.name!r}: crs") if raw is not None else None
+        if lonlat and self.crs is None:
+            raise EdvrpError(f"instance {instance.name!r}: has no recorded CRS (not imported from lon/lat); "
+                             "it can only be written in metres")
+        self.lonlat = self.crs is not None if lonlat is None else bool(lonlat)
+
+    def __call__(self, xy: Any) -> list[list[float]]:
+        p = np.asarray(xy, dtype=float).reshape(-1, 2)
+        if self.lonlat:
+            p = self.crs.inverse(p)
+        elif self.crs is not None:
+            p = p + np.asarray(self.crs.offset)
+        return p.tolist()
+
+    def angle_deg(self, grid_angle: float, at_xy: tuple[float, float]) -> float:
+        if self.lonlat:
+            return self.crs.true_angle_deg(grid_angle, at_xy)
+        return (math.degrees(grid_angle) + 180.0) % 360.0 - 180.0
+
+
+def _feature(geom_type: str, coords: Any, **props: Any) -> dict[str, Any]:
+    return {"type": "Feature", "properties": props, "geometry": {"type": geom_type, "coordinates": coords}}
+
+
+def _polygon(c: _Coords, poly: Polygon) -> list:
+    return [c(poly.exterior.coords)] + [c(r.coords) for r in poly.interiors]
+
+
+def _line(c: _Coords, xy: np.ndarray) -> list:
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    if len(xy) == 1:  # a zero-length leg: a LineString needs two positions
+        xy = np.vstack([xy, xy])
+    return c(xy)
+
+
+def farm_features(instance: Instance, c: _Coords) -> list[dict[str, Any]]:
+    """Fields, roads, depot, headlands, lines, entrances and the passable graph."""
+    farm = instance.farm
+    names = [f.get("name") for f in instance.meta.get("source", {}).get("fields", [])]
+    names += [None] * (farm.n_fields - len(names))
+    lf = instance.line_field
+    out = []
+    for k, (poly, area) in enumerate(zip(farm.fields, farm.working_areas)):
+        cen = poly.centroid
+        out.append(_feature("Polygon", _polygon(c, poly), role="field", kind="field", field=k, name=names[k],
+                            lines=int((lf == k).sum()), work_m=float(instance.line_length[lf == k].sum()),
+                            area_m2=float(poly.area),
+                            swath_angle_deg=c.angle_deg(farm.angles[k], (cen.x, cen.y))))
+    for r, road in enumerate(farm.roads):
+        out.append(_feature("LineString", _line(c, road.coords), role="road", kind="road", road=r,
+                            length_m=float(road.length)))
+    out.append(_feature("Point", c([farm.depot])[0], role="depot", kind="depot"))
+    for k, (poly, area) in enumerate(zip(farm.fields, farm.working_areas)):
+        head = poly.difference(area) if not area.is_empty else poly
+        for g in getattr(head, "geoms", [head]):
+            if isinstance(g, Polygon) and not g.is_empty:
+                out.append(_feature("Polygon", _polygon(c, g), role="derived", kind="headland", field=k,
+                                    headland_m=farm.headland))
+    for ln in farm.lines:
+        out.append(_feature("LineString", c(ln.entrances), role="derived", kind="line", line=ln.id,
+                            field=ln.field, rank=ln.rank, length_m=ln.length))
+    for ln in farm.lines:
+        for a in (0, 1):
+            out.append(_feature("Point", c([ln.entrances[a]])[0], role="derived", kind="entrance",
+                                line=ln.id, entrance=a))
+    by_kind: dict[str, list] = {}
+    for p, q, kind in farm.edges_xy():
+        by_kind.setdefault(kind, []).append(c([p, q]))
+    for kind in sorted(by_kind):
+        out.append(_feature("MultiLineString", by_kind[kind], role="derived", kind="passable", edge_kind=kind,
+                            edges=len(by_kind[kind])))
+    return out
+
+
+def plan_features(instance: Instance, solution: Solution, c: _Coords) -> list[dict[str, Any]]:
+    """Per machine its legs in driving order and its whole route (values from the evaluator)."""
+    farm = instance.farm
+    d = instance.distance
+    ev = evaluate(instance, solution)
+    out = []
+    for k, route in enumerate(solution.routes):
+        m = instance.machines[k]
+        if not route:
+            continue
+        tour: list[np.ndarray] = []
+        order = 0
+
+        def leg(kind: str, xy: np.ndarray, metres: float, **extra: Any) -> None:
+            nonlocal order
+            order += 1
+            idle = metres if kind == "idle" else 0.0
+            work = metres if kind == "work" else 0.0
+            t = idle / m.idle_speed + work / m.work_speed
+            fuel = idle / m.idle_speed * m.idle_fuel + work / m.work_speed * m.work_fuel
+            out.append(_feature("LineString", _line(c, xy), role="derived", kind="leg", machine=m.name,
+                                machine_index=k, order=order, leg=kind, idle_m=idle, work_m=work,
+                                time_s=t, fuel_l=fuel, **extra))
+            tour.append(np.asarray(xy, dtype=float).reshape(-1, 2))
+
+        prev, prev_exit = 0, 0
+        for step, (p, e) in enumerate(route, start=1):
+            leg("idle", farm.path_xy(prev, prev_exit, p, e), float(d[prev, p, prev_exit, e]),
+                from_line=prev, from_entrance=prev_exit, to_line=p, to_entrance=e)
+            leg("work", np.array([farm.entrance_xy(p, e), farm.entrance_xy(p, 1 - e)]),
+                float(instance.line_length[p]), line=p, entrance=e, step=step)
+            prev, prev_exit = p, 1 - e
+        leg("idle", farm.path_xy(prev, prev_exit, 0, 0), float(d[prev, 0, prev_exit, 0]),
+            from_line=prev, from_entrance=prev_exit, to_line=0, to_entrance=0)
+        xy = np.vstack(tour)
+        keep = np.concatenate([[True], np.any(np.abs(np.diff(xy, axis=0)) > 0, axis=1)])
+        out.append(_feature("LineString", _line(c, xy[keep]), role="derived", kind="route", machine=m.name,
+                            machine_index=k, lines=len(route), idle_m=float(ev.idle[k]),
+                            work_m=float(ev.work[k]), time_s=float(ev.time[k]), fuel_l=float(ev.fuel[k])))
+    return out
+
+
+def to_geojson(instance: Instance, solution: Solution | None = None,
+               lonlat: bool | None = None) -> dict[str, Any]:
+    """The GeoJSON FeatureCollection of a farm instance and optionally a plan (see the module docstring)."""
+    if instance.farm is None:
+        raise EdvrpError(f"instance {instance.name!r}: GeoJSON needs a farm (edvrp-instance/1); "
+                         "a distance matrix has no geometry")
+    c = _Coords(instance, lonlat)
+    feats = farm_features(instance, c)
+    info: dict[str, Any] = {"instance": instance.name, "swath_width": instance.farm.swath_width,
+                            "headland": instance.farm.headland,
+                            "coordinates": "lon/lat (WGS84)" if c.lonlat else "metres",
+                            "crs": c.crs.to_dict() if c.crs is not None else None}
+    if solution is not None:
+        feats += plan_features(instance, solution, c)
+        info.update(method=solution.method, objective=solution.objective,
+                    values=evaluate(instance, solution).values)
+    fc: dict[str, Any] = {"type": "FeatureCollection", "name": instance.name}
+    if not c.lonlat and c.crs is not None:  # pre-RFC 7946 member, read by QGIS and our reader
+        fc["crs"] = {"type": "name", "properties": {"name": f"urn:ogc:def:crs:EPSG::{c.crs.epsg}"}}
+    fc["edvrp"] = info
+    fc["features"] = feats
+    return fc
+
+
+def dumps(fc: dict[str, Any]) -> str:
+    """GeoJSON text with one feature per line (diff- and grep-friendly)."""
+    head = {k: v for k, v in fc.items() if k != "features"}
+    lines = ["{"] + [f" {json.dumps(k)}: {json.dumps(v)}," for k, v in head.items()]
+    feats = fc.get("features", [])
+    lines.append(' "features": [')
+    lines.append(",\n".join("  " + json.dumps(f) for f in feats))
+    lines.append(" ]")
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def write_geojson(instance: Instance, solution: Solution | None, path: str | os.PathLike,
+                  lonlat: bool | None = None) -> dict[str, Any]:
+    """Write :func:`to_geojson` atomically; returns the collection."""
+    fc = to_geojson(instance, solution, lonlat)
+    write_collection(fc, path)
+    return fc
+
+
+def write_collection(fc: dict[str, Any], path: str | os.PathLike) -> None:
+    """Write a FeatureCollection atomically (a half-written file never replaces a good one)."""
+    p = Path(path)
+    tmp = p.with_name(p.name + ".tmp")
+    try:
+        tmp.write_text(dumps(fc), encoding="utf-8")
+        os.replace(tmp, p)
+    except OSError as exc:
+        raise EdvrpError(f"{p}: cannot write file ({exc.strerror or exc})") from None

@@ -1,0 +1,465 @@
+"""GeoJSON farms (fields drawn in a GIS) as farm instances.
+
+Input: a GeoJSON ``FeatureCollection`` (RFC 7946) whose features are
+
+* **fields**: ``Polygon`` or ``MultiPolygon`` features (``"role": "field"``
+  or no role); each polygon is one field, its holes are obstacles (no work
+  there; machines drive around them along the hole's edge). Optional
+  properties: ``name``; ``swath_angle_deg``, the direction of the working
+  lines in degrees counter-clockwise from true east (metric input: from the
+  x axis), or null for the direction giving the fewest lines;
+* **the depot**: one ``Point`` feature with ``"role": "depot"``, joined by a
+  straight connector to the nearest point of a field boundary or road (at
+  most ``max_depot_gap`` metres away, default 100 m);
+* **roads** (optional): ``LineString`` / ``MultiLineString`` features with
+  ``"role": "road"``, added to the passable graph; they join the field
+  boundaries where they cross or touch them, and a road end within
+  ``ROAD_SNAP`` (5 m) of a boundary or another road is extended onto it;
+* features with ``"role": "derived"`` (what :mod:`instances.geojson_export`
+  writes besides fields, roads and the depot) are skipped, so an exported
+  plan can be imported again.
+
+Coordinates are WGS84 lon/lat, projected to the UTM zone of the farm's
+centroid (:mod:`instances.crs`), or metric: ``metric=True`` takes them as
+metres in an unnamed local frame; ``crs="EPSG:code"`` (or the legacy
+GeoJSON ``crs`` member) names a projected metric CRS. The farm is then built
+by :func:`instances.geometry.build_farm`, the generator's own pipeline:
+headland ``h`` (default 2 w) inside every field and around every hole,
+lines ``w`` apart across the working area (a rectangle ``b`` wide across
+the lines gets ``ceil((b - 2 h) / w)`` lines), the passable graph over
+boundaries, roads, connectors and headland links. By default a working line
+that a hole or a concave boundary cuts in pieces keeps every piece
+(``pieces="all"``).
+
+Every problem raises :class:`EdvrpError` naming ``features[k]`` (and the
+field's name and the property) and saying what is wrong.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Point, Polygon
+from shapely.ops import nearest_points
+
+from instances.crs import FarmCRS, local_offset, projected_epsg, utm_epsg
+from instances.errors import EdvrpError
+from instances.geometry import build_farm, working_area
+from instances.instance import Instance
+from instances.machines import Machine, fleet as named_fleet, random_machines
+
+log = logging.getLogger(__name__)
+
+#: A road end this close (m) to a field boundary or another road is extended onto it.
+ROAD_SNAP = 5.0
+#: Default longest straight connector (m) from the depot to the nearest boundary or road.
+MAX_DEPOT_GAP = 100.0
+#: Fields overlapping by more than this (m^2) are refused.
+OVERLAP_TOL = 1.0
+_ON = 1e-6  # m: "on" a line
+
+ROLES = ("field", "depot", "road", "derived")
+
+
+@dataclass
+class _Field:
+    feature: int
+    part: int | None
+    name: str | None
+    rings: list[np.ndarray]  # input coordinates, exterior first
+    angle_deg: float | None
+
+    @property
+    def label(self) -> str:
+        s = f"features[{self.feature}]"
+        if self.part is not None:
+            s += f".coordinates[{self.part}]"
+        if self.name:
+            s += f" (field {self.name!r})"
+        return s
+
+
+# -- parsing of the GeoJSON structure -------------------------------------------
+def _position(p: Any, where: str) -> tuple[float, float]:
+    if not isinstance(p, (list, tuple)) or len(p) not in (2, 3):
+        raise EdvrpError(f"{where}: a position is [x, y] (or [x, y, z]), got {p!r}")
+    if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in p):
+        raise EdvrpError(f"{where}: coordinates must be numbers, got {p!r}")
+    x, y = float(p[0]), float(p[1])
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise EdvrpError(f"{where}: coordinates must be finite, got {p!r}")
+    return x, y
+
+
+def _positions(v: Any, where: str, minimum: int) -> np.ndarray:
+    if not isinstance(v, list):
+        raise EdvrpError(f"{where}: must be a list of positions")
+    pts = np.array([_position(p, f"{where}[{k}]") for k, p in enumerate(v)], dtype=float).reshape(-1, 2)
+    if len(pts) < minimum:
+        raise EdvrpError(f"{where}: needs at least {minimum} positions, got {len(pts)}")
+    return pts
+
+
+def _ring(v: Any, where: str) -> np.ndarray:
+    """A linear ring without its closing position (closed or not in the file)."""
+    pts = _positions(v, where, 3)
+    if np.array_equal(pts[0], pts[-1]):
+        pts = pts[:-1]
+    if len(np.unique(pts, axis=0)) < 3:
+        raise EdvrpError(f"{where}: a ring needs at least 3 distinct positions")
+    return pts
+
+
+def _angle_deg(props: dict, where: str) -> float | None:
+    v = props.get("swath_angle_deg")
+    if v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise EdvrpError(f"{where}: property 'swath_angle_deg' = {v!r} must be a number (degrees) or null")
+    return float(v)
+
+
+def _legacy_crs(data: dict, where: str) -> str | None:
+    """The name in a pre-RFC 7946 ``"crs": {"type": "name", "properties": {"name": ...}}`` member."""
+    c = data.get("crs")
+    if c is None:
+        return None
+    try:
+        name = c["properties"]["name"]
+    except (TypeError, KeyError):
+        raise EdvrpError(f"{where}: 'crs' member is not {{'type': 'name', 'properties': {{'name': ...}}}}") from None
+    if not isinstance(name, str):
+        raise EdvrpError(f"{where}: crs.properties.name must be a string")
+    return name
+
+
+@dataclass
+class _Parsed:
+    fields: list[_Field]
+    depot: tuple[int, np.ndarray] | None
+    roads: list[tuple[int, np.ndarray]]
+
+
+def _features(data: Any, where: str) -> _Parsed:
+    if not isinstance(data, dict):
+        raise EdvrpError(f"{where}: expected a GeoJSON object at the top level")
+    kind = data.get("type")
+    if kind == "Feature":
+        feats = [data]
+    elif kind == "FeatureCollection":
+        feats = data.get("features")
+        if not isinstance(feats, list):
+            raise EdvrpError(f"{where}: FeatureCollection 'features' must be a list")
+    else:
+        raise EdvrpError(f"{where}: type {kind!r} is not 'FeatureCollection' or 'Feature'")
+    out = _Parsed([], None, [])
+    for k, f in enumerate(feats):
+        fw = f"features[{k}]"
+        if not isinstance(f, dict) or f.get("type") != "Feature":
+            raise EdvrpError(f"{where}: {fw}: not a GeoJSON Feature object")
+        props = f.get("properties") or {}
+        if not isinstance(props, dict):
+            raise EdvrpError(f"{where}: {fw}: 'properties' must be an object or null")
+        role = props.get("role")
+        if role is not None and role not in ROLES:
+            raise EdvrpError(f"{where}: {fw}: property 'role' = {role!r} is not one of {', '.join(ROLES)}")
+        if role == "derived":
+            continue
+        geom = f.get("geometry")
+        if not isinstance(geom, dict) or "type" not in geom:
+            raise EdvrpError(f"{where}: {fw}: has no geometry")
+        gt, coords = geom["type"], geom.get("coordinates")
+        name = props.get("name")
+        name = None if name is None else str(name)
+        if gt in ("Polygon", "MultiPolygon"):
+            if role not in (None, "field"):
+                raise EdvrpError(f"{where}: {fw}: a {gt} is a field; 'role' = {role!r} needs another geometry")
+            polys = [coords] if gt == "Polygon" else coords
+            if not isinstance(polys, list) or not polys:
+                raise EdvrpError(f"{where}: {fw}.geometry.coordinates: must be a non-empty list")
+            angle = _angle_deg(props, f"{fw}" + (f" (field {name!r})" if name else ""))
+            for j, poly in enumerate(polys):
+                pw = f"{fw}.geometry.coordinates" + (f"[{j}]" if gt == "MultiPolygon" else "")
+                if not isinstance(poly, list) or not poly:
+                    raise EdvrpError(f"{where}: {pw}: a polygon is a non-empty list of rings")
+                rings = [_ring(r, f"{pw}[{i}]") for i, r in enumerate(poly)]
+                out.fields.append(_Field(k, j if gt == "MultiPolygon" else None, name, rings, angle))
+        elif gt == "Point":
+            if role != "depot":
+                raise EdvrpError(f"{where}: {fw}: a Point must have \"role\": \"depot\" (got role {role!r})")
+            if out.depot is not None:
+                raise EdvrpError(f"{where}: {fw}: a second depot (the first is features[{out.depot[0]}])")
+            out.depot = (k, np.array(_position(coords, f"{fw}.geometry.coordinates"), dtype=float))
+        elif gt in ("LineString", "MultiLineString"):
+            if role != "road":
+                raise EdvrpError(f"{where}: {fw}: a {gt} must have \"role\": \"road\" (got role {role!r})")
+            parts = [coords] if gt == "LineString" else coords
+            if not isinstance(parts, list):
+                raise EdvrpError(f"{where}: {fw}.geometry.coordinates: must be a list")
+            for j, part in enumerate(parts):
+                pw = f"{fw}.geometry.coordinates" + (f"[{j}]" if gt == "MultiLineString" else "")
+                pts = _positions(part, pw, 2)
+                if LineString(pts).length <= 0:
+                    raise EdvrpError(f"{where}: {pw}: a road needs two distinct positions")
+                out.roads.append((k, pts))
+        else:
+            raise EdvrpError(f"{where}: {fw}: geometry type {gt!r} is not Polygon, MultiPolygon, Point "
+                             "or LineString")
+    return out
+
+
+# -- coordinates ----------------------------------------------------------------
+def _all_points(p: _Parsed) -> np.ndarray:
+    chunks = [r for f in p.fields for r in f.rings] + [r for _, r in p.roads]
+    if p.depot is not None:
+        chunks.append(p.depot[1][None, :])
+    return np.concatenate(chunks)
+
+
+def _check_lonlat(p: _Parsed, where: str) -> None:
+    def bad(pts: np.ndarray) -> bool:
+        return bool((np.abs(pts[:, 0]) > 180).any() or (np.abs(pts[:, 1]) > 90).any())
+
+    items = [(f.label, r) for f in p.fields for r in f.rings] + [(f"features[{k}]", r) for k, r in p.roads]
+    if p.depot is not None:
+        items.append((f"features[{p.depot[0]}] (depot)", p.depot[1][None, :]))
+    for label, pts in items:
+        if bad(pts):
+            q = pts[np.flatnonzero((np.abs(pts[:, 0]) > 180) | (np.abs(pts[:, 1]) > 90))[0]]
+            raise EdvrpError(f"{where}: {label}: ({q[0]:g}, {q[1]:g}) is not a lon/lat position "
+                             "(metric coordinates? pass --metric or --crs EPSG:code)")
+
+
+def _frame(p: _Parsed, data: dict, where: str, metric: bool, crs: str | int | None):
+    """(function input (K,2) -> farm xy (K,2), FarmCRS or None, input is lon/lat)."""
+    code = crs if crs is not None else _legacy_crs(data, where)
+    if metric and code is None:
+        return (lambda pts: np.asarray(pts, dtype=float)), None, False
+    if code is None:
+        epsg, geographic = 4326, True
+    else:
+        epsg, geographic = projected_epsg(code, "--crs" if crs is not None else f"{where}: crs")
+        if metric and geographic:
+            raise EdvrpError(f"{where}: --metric contradicts the lon/lat CRS {code!r}")
+    pts = _all_points(p)
+    if geographic:
+        _check_lonlat(p, where)
+        centre = shapely.MultiPoint([tuple(q) for q in np.concatenate([f.rings[0] for f in p.fields])]).centroid
+        farm_crs = FarmCRS(utm_epsg(centre.x, centre.y))
+        farm_crs = FarmCRS(farm_crs.epsg, local_offset(farm_crs.forward(pts)))
+        return farm_crs.forward, farm_crs, True
+    farm_crs = FarmCRS(epsg, local_offset(pts))
+    off = np.array(farm_crs.offset)
+    return (lambda q: np.asarray(q, dtype=float) - off), farm_crs, False
+
+
+# -- checks on the projected farm -----------------------------------------------
+def _join_roads(roads: list[np.ndarray], network: list) -> list[np.ndarray]:
+    """Extend each road end lying within ROAD_SNAP of a boundary or another road onto it."""
+    out = []
+    for i, r in enumerate(roads):
+        others = [g for g in network] + [LineString(q) for k, q in enumerate(roads) if k != i]
+        target = shapely.union_all(others) if others else None
+        pts = [tuple(q) for q in r]
+        for end in (0, -1):
+            if target is None:
+                break
+            e = Point(pts[end])
+            gap = e.distance(target)
+            if _ON < gap <= ROAD_SNAP:
+                q = nearest_points(target, e)[0]
+                if end == 0:
+                    pts.insert(0, (q.x, q.y))
+                else:
+                    pts.append((q.x, q.y))
+        out.append(np.array(pts))
+    return out
+
+
+def _components(items: list) -> np.ndarray:
+    """Labels of the connected groups of geometries that touch (within _ON)."""
+    n = len(items)
+    parent = list(range(n))
+
+    def find(a: int) -> int:
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for a in range(n):
+        for b in range(a + 1, n):
+            if items[a].distance(items[b]) <= _ON:
+                parent[find(a)] = find(b)
+    return np.array([find(a) for a in range(n)])
+
+
+def _field_polygon(f: _Field, to_xy, where: str) -> Polygon:
+    raw = Polygon(f.rings[0], f.rings[1:])
+    if not raw.is_valid:
+        raise EdvrpError(f"{where}: {f.label}: not a valid polygon ({shapely.is_valid_reason(raw)})")
+    poly = Polygon(to_xy(f.rings[0]), [to_xy(r) for r in f.rings[1:]])
+    if not poly.is_valid or poly.area <= 0:
+        raise EdvrpError(f"{where}: {f.label}: not a valid polygon after projection "
+                         f"({shapely.is_valid_reason(poly)})")
+    return poly
+
+
+def _machines(machines: int | None, fleet: str | None, seed: int) -> tuple[Machine, ...]:
+    if machines is not None and fleet is not None:
+        raise EdvrpError("--machines and --fleet: give one of them")
+    if machines is not None:
+        if isinstance(machines, bool) or int(machines) < 1:
+            raise EdvrpError(f"machines: {machines} must be at least 1")
+        return random_machines(np.random.default_rng(seed), int(machines))
+    return named_fleet(fleet or "paper4")
+
+
+def parse_geojson(data: Any, swath_width: float, headland: float | None = None, *,
+                  machines: int | None = None, fleet: str | None = None, seed: int = 0,
+                  metric: bool = False, crs: str | int | None = None, pieces: str = "all",
+                  max_depot_gap: float | None = None, name: str = "farm",
+                  where: str = "geojson") -> Instance:
+    """A farm instance from parsed GeoJSON (see the module docstring).
+
+    Parameters
+    ----------
+    swath_width : w (m).
+    headland : h (m); default ``2 w``.
+    machines, fleet, seed : ``machines`` random machines drawn with ``seed`` as
+        the generator draws them, or the named ``fleet`` (default ``paper4``).
+    metric, crs : coordinates already in metres (local frame), or in the
+        projected CRS ``crs``; default WGS84 lon/lat.
+    pieces : ``"all"`` works every piece of a line cut by a hole or a concave
+        edge; ``"longest"`` only the longest (the generator's setting).
+    max_depot_gap : longest straight connector (m) from the depot to the
+        nearest field boundary or road; None for :data:`MAX_DEPOT_GAP`.
+
+    Returns
+    -------
+    Instance
+        With ``meta["crs"]`` (``{"epsg", "name", "offset"}``, absent for a
+        local metric frame) and ``meta["source"]`` (the feature of each field,
+        the depot and the roads).
+    """
+    w = float(swath_width)
+    if not (math.isfinite(w) and w > 0):
+        raise EdvrpError(f"--swath-width: {swath_width!r} must be a positive number of metres")
+    h = 2.0 * w if headland is None else float(headland)
+    if not (math.isfinite(h) and h >= 0):
+        raise EdvrpError(f"--headland: {headland!r} must be a number of metres >= 0")
+    if max_depot_gap is None:
+        max_depot_gap = MAX_DEPOT_GAP
+    if not (math.isfinite(max_depot_gap) and max_depot_gap >= 0):
+        raise EdvrpError(f"max_depot_gap: {max_depot_gap!r} must be >= 0")
+    fl = _machines(machines, fleet, seed)
+    p = _features(data, where)
+    if not p.fields:
+        raise EdvrpError(f"{where}: no field: the file has no Polygon or MultiPolygon feature")
+    if p.depot is None:
+        raise EdvrpError(f"{where}: no depot: add a Point feature with \"role\": \"depot\"")
+    to_xy, farm_crs, lonlat = _frame(p, data, where, metric, crs)
+
+    polys = [_field_polygon(f, to_xy, where) for f in p.fields]
+    for a in range(len(polys)):
+        for b in range(a + 1, len(polys)):
+            ov = polys[a].intersection(polys[b]).area
+            if ov > OVERLAP_TOL:
+                raise EdvrpError(f"{where}: {p.fields[a].label} and {p.fields[b].label} overlap "
+                                 f"({ov:.1f} m^2): fields may share edges but not area")
+    areas = []
+    for f, poly in zip(p.fields, polys):
+        area = working_area(poly, h)
+        if area.is_empty:
+            across = 2.0 * poly.area / poly.length  # ~ width of a long strip
+            raise EdvrpError(f"{where}: {f.label}: too small for one swath: nothing is left inside a "
+                             f"{h:g} m headland (the field is about {across:.1f} m across)")
+        if area.area < poly.buffer(-h, join_style="mitre").area - 1e-6:
+            log.warning("%s: the working area falls apart inside the headland; only its largest piece "
+                        "is worked", f.label)
+        areas.append(area)
+
+    angles: list[float | None] = []
+    for f, poly in zip(p.fields, polys):
+        if f.angle_deg is None:
+            angles.append(None)
+        elif lonlat:
+            c = poly.centroid
+            angles.append(farm_crs.grid_angle(f.angle_deg, (c.x, c.y)))
+        else:
+            angles.append(math.radians(f.angle_deg))
+
+    rings = [LineString(poly.exterior.coords) for poly in polys]
+    holes = [[LineString(r.coords) for r in poly.interiors] for poly in polys]
+    roads = _join_roads([to_xy(r) for _, r in p.roads], rings + [g for hs in holes for g in hs])
+    road_lines = [LineString(r) for r in roads]
+
+    # connectivity: fields touch each other or a road; the depot's nearest boundary or road must reach all
+    items = [shapely.union_all([rings[k], *holes[k]]) for k in range(len(polys))] + road_lines
+    label = _components(items)
+    dk, dpos = p.depot
+    dxy = to_xy(dpos[None, :])[0]
+    dpt = Point(dxy)
+    dname = f"features[{dk}] (depot)"
+    for f, area in zip(p.fields, areas):
+        if area.buffer(-_ON).contains(dpt):
+            raise EdvrpError(f"{where}: {dname}: lies inside the worked area of {f.label}; put it on a "
+                             "field edge, in the headland, on a road or outside the fields")
+    gaps = np.array([g.distance(dpt) for g in items])
+    near = int(np.argmin(gaps))
+    if gaps[near] > max_depot_gap:
+        raise EdvrpError(f"{where}: {dname}: {gaps[near]:.0f} m from the nearest field boundary or road "
+                         f"(at most {max_depot_gap:g} m): draw a road LineString (\"role\": \"road\") to it")
+    home = label[near]
+    for k, f in enumerate(p.fields):
+        if label[k] != home:
+            via = (f"road features[{p.roads[near - len(polys)][0]}]" if near >= len(polys)
+                   else p.fields[near].label)
+            raise EdvrpError(f"{where}: {f.label}: not reachable from {dname} (nearest: {via}): it shares "
+                             "no boundary with the depot's fields and no road joins them")
+
+    try:
+        farm = build_farm(polys, w, h, tuple(dxy), road_lines, angles, pieces)
+    except EdvrpError as exc:
+        msg = re.sub(r"fields\[(\d+)\]", lambda m: p.fields[int(m.group(1))].label, str(exc))
+        raise EdvrpError(f"{where}: {msg}") from None
+    counts = np.bincount([ln.field for ln in farm.lines], minlength=len(polys))
+    for f, c in zip(p.fields, counts):
+        if c == 0:
+            raise EdvrpError(f"{where}: {f.label}: too small for one swath (no working line fits)")
+
+    source = {
+        "format": "geojson",
+        "file": where,
+        "fields": [{"feature": f.feature, "part": f.part, "name": f.name,
+                    "swath_angle_deg": f.angle_deg} for f in p.fields],
+        "depot": dk,
+        "roads": [k for k, _ in p.roads],
+    }
+    meta: dict[str, Any] = {"source": source}
+    if farm_crs is not None:
+        meta["crs"] = farm_crs.to_dict()
+    log.info("%s: %d fields, %d lines, %d roads%s", where, len(polys), farm.n_lines, len(roads),
+             f", {farm_crs.name}" if farm_crs else ", local metric frame")
+    return farm.to_instance(fl, str(name), meta)
+
+
+def read_geojson(path: str | os.PathLike, swath_width: float, headland: float | None = None,
+                 **kw: Any) -> Instance:
+    """:func:`parse_geojson` of a file; the instance is named after the file (or its ``name`` member)."""
+    from instances.io import read_json
+
+    data = read_json(path)
+    name = data.get("name") if isinstance(data, dict) and isinstance(data.get("name"), str) else Path(path).stem
+    return parse_geojson(data, swath_width, headland, name=name, where=Path(path).name, **kw)
+
+
+__all__: Sequence[str] = ("parse_geojson", "read_geojson", "ROAD_SNAP", "MAX_DEPOT_GAP")
