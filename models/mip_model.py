@@ -254,7 +254,7 @@ def build_model(instance: Instance, objective: str, flow: bool = True,
         K, rule=lambda _, k: qs(x[k, a] for a in out_arcs[0]) <= vehicles[k].capacity)
     m.enter1 = pyo.Constraint(range(1, L + 1), rule=lambda _, i: qs(indeg(k, 2 * i + 1) for k in K) == m.y[i])
     m.enter0 = pyo.Constraint(range(1, L + 1), rule=lambda _, i: qs(indeg(k, 2 * i) for k in K) == 1 - m.y[i])
-    if triangle and objective == "distance" and L >= 1:
+    if len(vehicles) == 1 and vehicles[0].capacity == 1:
         # one route, and it must leave (every line has to be served)
         m.depot_one = pyo.Constraint(expr=qs(x[0, a] for a in out_arcs[0]) == 1)
 
@@ -332,6 +332,9 @@ def build_model(instance: Instance, objective: str, flow: bool = True,
         idle = qs(float(cost[a]) * x[k, a] for a in A)
         if vk.beta == 0.0:
             return vk.alpha * idle
+        if len(vehicles) == 1 and objective != "time":
+            # one vehicle serves every line: its work cost is a constant, kept out of the arcs
+            return vk.alpha * idle + vk.beta * float(length.sum())
         work = qs(float(length[n // 2]) * x[k, a] for n in nodes for a in in_arcs[n])
         return vk.alpha * idle + vk.beta * work
 

@@ -17,6 +17,15 @@ returned plan is never worse than the warm start. ``extra`` reports
 * ``gap``: (incumbent - bound) / incumbent;
 * ``runtime_s``, ``cut_rounds``, ``warm_start_accepted`` (whether HiGHS
   reported the start feasible; None without a start).
+
+With ``record_progress=True``, ``extra["progress"]`` lists, in time order, the
+plans found, as ``[seconds since the call began, event, value, bound]``:
+``start`` (the warm start, scored by the evaluator), ``incumbent`` (an
+improving HiGHS solution of the flow model; its value is HiGHS' objective,
+used for timing only, the bound HiGHS' dual bound at that moment) and
+``plan`` (a round's plan, scored by the evaluator). The cut loop's HiGHS
+incumbents may contain subtours, so there only ``plan`` events count.
+``extra["first_plan_s"]`` is the time of the first event (None if none).
 """
 
 from __future__ import annotations
@@ -36,7 +45,8 @@ from instances.instance import Instance
 from instances.objectives import parse_objective
 from instances.solution import Solution
 from instances.validate import validate
-from models.mip_model import MipModel, add_subtour_cut, build_model, decompose, read_arcs, set_start
+from models.mip_model import (MipModel, add_subtour_cut, build_model, decompose, make_vehicles, read_arcs,
+                              set_start)
 
 log = logging.getLogger(__name__)
 
@@ -62,6 +72,10 @@ class _LogCapture(logging.Handler):
 
 
 def _start_accepted(lines: list[str]) -> bool | None:
+    for line in lines:  # "Assessing feasibility of MIP solution ...: feasible | infeasible"
+        low = line.strip().lower()
+        if low.startswith("assessing feasibility of mip solution"):
+            return not low.endswith("infeasible")
     text = "\n".join(lines).lower()
     if any(s in text for s in _START_OK):
         return True
@@ -143,10 +157,22 @@ def _fallback(instance: Instance) -> list[list[tuple[int, int]]]:
     return [route] + [[] for _ in range(instance.n_machines - 1)]
 
 
+def _watch_incumbents(highs: Any, scale: float, t0: float, progress: list[list[Any]]) -> None:
+    """Append ``[t, "incumbent", value, bound]`` to ``progress`` at each improving HiGHS solution."""
+
+    def on_improving(event: Any) -> None:
+        out = event.data_out
+        bound = out.mip_dual_bound / scale if math.isfinite(out.mip_dual_bound) else None
+        progress.append([time.perf_counter() - t0, "incumbent", out.objective_function_value / scale, bound])
+
+    highs.cbMipImprovingSolution.subscribe(on_improving)
+
+
 def solve_mip(instance: Instance, objective: str, time_limit: float | None = None,
               mip_gap: float | None = 1e-6, threads: int = 1, warm_start: Solution | None = None,
               verbose: bool = False, subtour: str = "auto", seed: int = 0,
-              highs_options: dict[str, Any] | None = None, **model_options: Any) -> Solution:
+              highs_options: dict[str, Any] | None = None, record_progress: bool = False,
+              **model_options: Any) -> Solution:
     """Solve the EDVRP exactly (or to a bound within ``time_limit``).
 
     Parameters
@@ -165,11 +191,14 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
         Echo the HiGHS log on stdout.
     subtour : {"auto", "flow", "cuts"}
         Subtour elimination: the compact single-commodity flow, the cut loop,
-        or auto (cuts for distance, flow otherwise).
+        or auto (cuts when the model has one vehicle, flow otherwise).
     seed : int
         HiGHS ``random_seed``.
     highs_options : dict, optional
         Extra HiGHS options (name -> value), applied last.
+    record_progress : bool
+        Record when the best plan improved (``extra["progress"]``, see the
+        module docstring).
 
     Returns
     -------
@@ -194,21 +223,26 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
     best_routes: list[list[tuple[int, int]]] | None = None
     source = ""
     start_val = None
+    progress: list[list[Any]] = []
     if warm_start is not None:
         validate(instance, warm_start)
         start = [list(r) for r in warm_start.routes] + [[] for _ in range(M - len(warm_start.routes))]
         start_val = evaluate(instance, Solution(tuple(start))).value(objective)
         best_val, best_routes, source = start_val, start, "warm_start"
+        progress.append([time.perf_counter() - t0, "start", start_val, None])
 
     def consider(routes: list[list[tuple[int, int]]], how: str) -> None:
         nonlocal best_val, best_routes, source
         v = evaluate(instance, Solution(tuple(routes))).value(objective)
         if best_routes is None or v < best_val - 1e-12 * max(1.0, abs(best_val)):
             best_val, best_routes, source = v, routes, how
+            progress.append([time.perf_counter() - t0, "plan", v, bound if math.isfinite(bound) else None])
 
-    if subtour == "auto":
-        subtour = "cuts" if objective == "distance" else "flow"
     triangle = instance.obeys_triangle()
+    if subtour == "auto":
+        # the cut loop is much faster on one-vehicle models (distance, fuel with one kept
+        # machine); the flow keeps split fleets complete, with meaningful bounds under a limit
+        subtour = "cuts" if len(make_vehicles(instance, objective, triangle)[0]) == 1 else "flow"
     mm = build_model(instance, objective, flow=(subtour == "flow"), triangle=triangle, **model_options)
     m = mm.model
 
@@ -243,6 +277,8 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
     try:
         solver.set_instance(m)
         n_cols = solver._solver_model.getNumCol()  # noqa: SLF001 - size for the report
+        if record_progress and subtour == "flow":
+            _watch_incumbents(solver._solver_model, mm.scale, t0, progress)  # noqa: SLF001
         while True:
             remaining = deadline - time.perf_counter()
             if remaining <= 0:
@@ -314,6 +350,9 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
         "cut_rounds": rounds, "warm_start_accepted": accepted, "plan_source": source,
         "subtour": subtour, "model": mm.reduced, "columns": n_cols, "cuts": len(mm.cuts),
     }
+    if record_progress:
+        extra["progress"] = progress
+        extra["first_plan_s"] = progress[0][0] if progress else None
     sol = Solution(tuple(tuple(r) for r in best_routes), objective=objective, method="mip",
                    seed=seed, runtime_s=runtime, instance=instance.name, extra=extra)
     ev = evaluate(instance, sol)
