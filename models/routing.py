@@ -43,6 +43,15 @@ Warm start
 ``extra["warm_start_accepted"]`` and the search starts from the first-solution
 strategy instead. The returned plan is never worse (by the evaluator) than the
 start.
+
+Progress
+--------
+With ``record_progress=True`` an ``AddAtSolutionCallback`` reads every
+solution whose model cost beats the best so far, scores its plan with the
+evaluator, and ``extra["progress"]`` lists the improvements of the evaluated
+value as ``[seconds since the call began, event, value]`` (``start`` for the
+warm start, ``solution`` for the search's plans); ``extra["first_plan_s"]`` is
+the time of the first entry.
 """
 
 from __future__ import annotations
@@ -263,10 +272,35 @@ def _status(code: int) -> str:
     return "failed"
 
 
+class _Current:
+    """The solution the search is on, read through the variables (inside a solution callback)."""
+
+    @staticmethod
+    def Value(var):  # noqa: N802 - the Assignment interface read_plan expects
+        return var.Value()
+
+
+def _watch_solutions(model: RoutingModel, objective: str, t0: float, progress: list[list]) -> None:
+    """Append ``[t, "solution", value]`` for each solution whose cost beats the best so far."""
+    best = [math.inf]
+    routing = model.routing
+
+    def on_solution() -> None:
+        cost = routing.CostVar().Value()
+        if cost >= best[0]:
+            return
+        best[0] = cost
+        plan = Solution(model.read_plan(_Current()))
+        progress.append([time.perf_counter() - t0, "solution", evaluate(model.instance, plan).value(objective)])
+
+    routing.AddAtSolutionCallback(on_solution)
+
+
 def solve_routing(instance: Instance, objective: str, time_limit: float | None = DEFAULT_TIME_LIMIT,
                   warm_start: Solution | None = None, first_solution: str = "PATH_CHEAPEST_ARC",
                   metaheuristic: str = "GUIDED_LOCAL_SEARCH", tie_break: float = DEFAULT_TIE_BREAK,
-                  gls_lambda: float | None = None, log_search: bool = False) -> Solution:
+                  gls_lambda: float | None = None, log_search: bool = False,
+                  record_progress: bool = False) -> Solution:
     """Solve with the OR-Tools routing model; the time limit bounds the whole call.
 
     Parameters
@@ -288,6 +322,8 @@ def solve_routing(instance: Instance, objective: str, time_limit: float | None =
         (:data:`DEFAULT_GLS_LAMBDA`).
     log_search : bool
         Let OR-Tools log its search (to stderr).
+    record_progress : bool
+        Record when the evaluated value improved (see the module docstring).
 
     Returns
     -------
@@ -314,6 +350,11 @@ def solve_routing(instance: Instance, objective: str, time_limit: float | None =
     remaining = None if time_limit is None else max(time_limit - (time.perf_counter() - t0), 1e-3)
     params = search_parameters(remaining, first_solution, metaheuristic, gls_lambda, log_search)
     routing = model.routing
+    progress: list[list] = []
+    if record_progress:
+        if start_values is not None:  # returned if nothing better is found, so known from now on
+            progress.append([time.perf_counter() - t0, "start", start_values[objective]])
+        _watch_solutions(model, objective, t0, progress)
     routing.CloseModelWithParameters(params)
 
     accepted = None
@@ -362,6 +403,11 @@ def solve_routing(instance: Instance, objective: str, time_limit: float | None =
              "gls_lambda": gls_lambda, "time_limit": time_limit, "resolution": dict(model.resolution)}
     if assignment is None and warm_start is None:
         extra["fallback"] = "trivial"
+    if record_progress:
+        progress = [e for i, e in enumerate(progress)
+                    if not any(f[2] <= e[2] for f in progress[:i])]  # improvements only
+        extra["progress"] = progress
+        extra["first_plan_s"] = progress[0][0] if progress else None
     return sol.replace(values=values, runtime_s=runtime, extra=extra)
 
 
