@@ -48,7 +48,7 @@ from typing import Any, Sequence
 import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, Polygon
-from shapely.ops import nearest_points
+from shapely.ops import nearest_points, polylabel
 
 from instances.crs import FarmCRS, local_offset, projected_epsg, utm_epsg
 from instances.errors import EdvrpError
@@ -379,9 +379,11 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
     for f, poly in zip(p.fields, polys):
         area = working_area(poly, h)
         if area.is_empty:
-            across = 2.0 * poly.area / poly.length  # ~ width of a long strip
+            # the widest inscribed circle (pole of inaccessibility) must be wider than 2 h
+            across = 2.0 * poly.boundary.distance(polylabel(poly, tolerance=0.01))
             raise EdvrpError(f"{where}: {f.label}: too small for one swath: nothing is left inside a "
-                             f"{h:g} m headland (the field is about {across:.1f} m across)")
+                             f"{h:g} m headland (the field is at most {across:.1f} m wide; it needs "
+                             f"more than 2 h = {2 * h:g} m)")
         if area.area < poly.buffer(-h, join_style="mitre").area - 1e-6:
             log.warning("%s: the working area falls apart inside the headland; only its largest piece "
                         "is worked", f.label)
