@@ -27,13 +27,14 @@ import time
 
 import numpy as np
 
+from heuristics import kernels
 from heuristics import operators as op
 from heuristics.chromosome import machine_of, random_population, to_solution
 from heuristics.params import OGAParams
 from heuristics.fasteval import population_objective
 from instances.evaluate import score
 from instances.instance import Instance
-from instances.objectives import parse_objective
+from instances.objectives import objective_index, parse_objective
 from instances.solution import Solution
 
 log = logging.getLogger(__name__)
@@ -54,13 +55,15 @@ def roulette(rng: np.random.Generator, values: np.ndarray, n: int) -> np.ndarray
 
 
 def mutate(rng: np.random.Generator, instance: Instance, params: OGAParams, lines: np.ndarray,
-           ent: np.ndarray, cuts: np.ndarray, mach: np.ndarray, delta: np.ndarray | None = None
-           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+           ent: np.ndarray, cuts: np.ndarray, mach: np.ndarray, delta: np.ndarray | None = None,
+           fast: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Apply OGA's mutation operators to a population; returns (lines, ent, cuts, mach).
 
     Each operator runs on the whole population with "no change" choices in the
     rows it does not fire in (cheaper than gathering and scattering the rows).
-    ``mach`` is :func:`~heuristics.chromosome.machine_of` of ``cuts``.
+    ``mach`` is :func:`~heuristics.chromosome.machine_of` of ``cuts``. With
+    ``fast`` the transfer, sorting and greedy steps run as the compiled kernels
+    of :mod:`heuristics.kernels` (same choices, same results).
     """
     P, L = lines.shape
     M = cuts.shape[1] + 1
@@ -76,24 +79,34 @@ def mutate(rng: np.random.Generator, instance: Instance, params: OGAParams, line
         i, j = op.draw_exchange(rng, cuts, L, mach)
         lines, ent = op.exchange_pop(lines, ent, i, np.where(fire[1], j, i))
         i, k, q = op.draw_transfer(rng, cuts, L, M, mach)
-        lines, ent, cuts = op.transfer_pop(lines, ent, cuts, i, np.where(fire[2], k, -1), q, mach)
+        k = np.where(fire[2], k, -1)
+        if fast:
+            lines, ent, cuts = kernels.transfer_rows(lines, ent, cuts, i, k, q)
+        else:
+            lines, ent, cuts = op.transfer_pop(lines, ent, cuts, i, k, q, mach)
         mach = machine_of(cuts, L)
     k = op.draw_machine(rng, cuts, L)
     ent = op.entrance_inversion_pop(ent, cuts, np.where(fire[3], k, no_machine), mach)
     if params.use_sorting:
         k = op.draw_machine(rng, cuts, L)
-        lines, ent = op.sorting_pop(lines, ent, cuts, instance.line_field, instance.line_rank,
-                                    np.where(fire[4], k, no_machine), mach)
+        k = np.where(fire[4], k, no_machine)
+        if fast:
+            lines, ent = kernels.sorting_rows(lines, ent, cuts, instance.line_field, instance.line_rank, k)
+        else:
+            lines, ent = op.sorting_pop(lines, ent, cuts, instance.line_field, instance.line_rank, k, mach)
     if params.use_greedy:
-        g = op.greedy_pop(lines, ent, cuts, instance.flat_distance, delta, mach)
+        if fast:
+            g = kernels.greedy_rows(lines, ent, cuts, instance.flat_distance)
+        else:
+            g = op.greedy_pop(lines, ent, cuts, instance.flat_distance, delta, mach)
         ent = np.where(fire[5][:, None], g, ent)
     return lines, ent, cuts, mach
 
 
 def next_generation(rng: np.random.Generator, instance: Instance, params: OGAParams,
                     lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, values: np.ndarray,
-                    mach: np.ndarray | None = None, delta: np.ndarray | None = None
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                    mach: np.ndarray | None = None, delta: np.ndarray | None = None,
+                    fast: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Selection, crossover and mutation: the offspring (lines, ent, cuts, mach), not yet scored."""
     P, L = lines.shape
     M = cuts.shape[1] + 1
@@ -111,19 +124,33 @@ def next_generation(rng: np.random.Generator, instance: Instance, params: OGAPar
         from_b, u1 = op.draw_crossover(rng, do.size, L, M)
         u2 = rng.random((do.size, L + 1))
         a2, b2 = np.concatenate([a[do], a[do]]), np.concatenate([b[do], b[do]])
-        out = op.crossover_pop(lines[a2], ent[a2], cuts[a2], lines[b2], ent[b2], cuts[b2],
-                               np.concatenate([from_b, ~from_b]), np.concatenate([u1, u2]),
-                               mach[a2], mach[b2])
+        choice, u = np.concatenate([from_b, ~from_b]), np.concatenate([u1, u2])
+        if fast:
+            out = kernels.crossover_rows(lines[a2], ent[a2], mach[a2], lines[b2], ent[b2], mach[b2],
+                                         choice, u, M)
+        else:
+            out = op.crossover_pop(lines[a2], ent[a2], cuts[a2], lines[b2], ent[b2], cuts[b2],
+                                   choice, u, mach[a2], mach[b2])
         dst = np.concatenate([do, do + pairs])
         keep = dst < P
         for arr, o in zip((nl, ne, nc), out):
             arr[dst[keep]] = o[keep]
-    return mutate(rng, instance, params, nl, ne, nc, machine_of(nc, L), delta)
+    return mutate(rng, instance, params, nl, ne, nc, machine_of(nc, L), delta, fast)
+
+
+def _scorer(instance: Instance, objective: str, fast: bool):
+    """``f(lines, ent, cuts, mach) -> (P,)`` objective values (compiled or numpy)."""
+    if not fast:
+        return lambda li, en, cu, ma: population_objective(instance, li, en, cu, objective, ma)
+    which = objective_index(objective)
+    args = (instance.flat_distance, instance.line_length, instance.idle_speed, instance.work_speed,
+            instance.idle_fuel, instance.work_fuel, which)
+    return lambda li, en, cu, ma: kernels.objective_rows(li, en, cu, *args)
 
 
 def solve_oga(instance: Instance, objective: str, params: OGAParams | None = None,
               rng: np.random.Generator | int | None = None, *, method: str | None = None,
-              seed: int | None = None) -> Solution:
+              seed: int | None = None, fast: bool | None = None) -> Solution:
     """Run OGA (or a variant, per ``params``) and return the best plan found.
 
     Parameters
@@ -136,6 +163,9 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
     rng : numpy.random.Generator or int, optional
         The one source of randomness (an int seeds a new generator).
     method, seed : optional metadata for the returned Solution.
+    fast : bool, optional
+        Use the compiled kernels (:mod:`heuristics.kernels`); default: when numba
+        is available. Both paths take the same random choices.
 
     Returns
     -------
@@ -155,7 +185,9 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
     lines, ent, cuts = random_population(rng, P, L, M)
     mach = machine_of(cuts, L)
     delta = op.greedy_delta(instance.flat_distance)
-    values = population_objective(instance, lines, ent, cuts, objective, mach)
+    fast = kernels.AVAILABLE if fast is None else bool(fast) and kernels.AVAILABLE
+    score_pop = _scorer(instance, objective, fast)
+    values = score_pop(lines, ent, cuts, mach)
     history = [float(values.min())]
     evaluations = P
     done = 0
@@ -163,8 +195,9 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
         if params.time_limit is not None and time.perf_counter() - t0 >= params.time_limit:
             log.info("OGA stopped by its time limit after %d generations", g)
             break
-        nl, ne, nc, nm = next_generation(rng, instance, params, lines, ent, cuts, values, mach, delta)
-        nv = population_objective(instance, nl, ne, nc, objective, nm)
+        nl, ne, nc, nm = next_generation(rng, instance, params, lines, ent, cuts, values, mach, delta,
+                                         fast)
+        nv = score_pop(nl, ne, nc, nm)
         evaluations += P
         best, worst = int(np.argmin(values)), int(np.argmax(nv))
         if values[best] < nv[worst]:
@@ -178,5 +211,5 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
                       method=method or params.name, seed=seed, instance=instance.name,
                       runtime_s=time.perf_counter() - t0,
                       extra={"history": history, "generations": done, "evaluations": evaluations,
-                             "params": params.to_dict()})
+                             "params": params.to_dict(), "compiled": fast})
     return score(instance, sol)

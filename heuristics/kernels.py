@@ -1,0 +1,244 @@
+"""Compiled (numba) twins of the heaviest deterministic operators and of the evaluator.
+
+Why: in numpy every operator is some 20-70 whole-array operations on small
+(200 x 40) arrays, so a generation costs a few milliseconds of per-call
+overhead and OGA's 200 x 200 run takes about 0.5 s of CPU on this machine
+(profile in the issue note); a row loop compiled with numba does the same work
+in a fraction of that. The numpy versions in :mod:`heuristics.operators` stay
+the reference: these kernels take the *same* explicit choices (the random
+draws are still made with numpy from the one Generator) and return the same
+arrays, which the tests check row for row, so a seed gives the same plan with
+or without numba. Functions are compiled on first use and cached on disk
+(``cache=True``), so later processes load them in well under a second.
+
+If numba is missing, :data:`AVAILABLE` is False and OGA uses the numpy code.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+try:  # numba is a declared dependency; the fallback keeps OGA usable without it
+    from numba import njit
+
+    AVAILABLE = True
+except ImportError:  # pragma: no cover - exercised only without numba
+    AVAILABLE = False
+
+    def njit(*args, **kwargs):  # type: ignore[no-redef]
+        def deco(fn):
+            return fn
+        return deco if not (len(args) == 1 and callable(args[0])) else args[0]
+
+
+@njit(cache=True)
+def crossover_rows(la, ea, ma, lb, eb, mb, from_b, u, M):  # pragma: no cover - compiled
+    """:func:`heuristics.operators.crossover_pop` row by row (same inputs, same outputs)."""
+    P, L = la.shape
+    lines = np.empty((P, L), np.int64)
+    ent = np.empty((P, L), np.int64)
+    cuts = np.empty((P, M - 1), np.int64)
+    kl = np.empty(L, np.int64)
+    ke = np.empty(L, np.int64)
+    km = np.empty(L, np.int64)
+    used = np.zeros(L + 1, np.bool_)
+    ent_a = np.empty(L + 1, np.int64)
+    miss = np.empty(L, np.int64)
+    keys = np.empty(L, np.float64)
+    counts = np.empty(M, np.int64)
+    for p in range(P):
+        used[:] = False
+        n = 0
+        for k in range(M):
+            if from_b[p, k]:
+                for j in range(L):
+                    if mb[p, j] == k:
+                        x = lb[p, j]
+                        if not used[x]:
+                            used[x] = True
+                            kl[n] = x
+                            ke[n] = eb[p, j]
+                            km[n] = k
+                            n += 1
+            else:
+                for j in range(L):
+                    if ma[p, j] == k:
+                        x = la[p, j]
+                        if not used[x]:
+                            used[x] = True
+                            kl[n] = x
+                            ke[n] = ea[p, j]
+                            km[n] = k
+                            n += 1
+        for j in range(L):
+            ent_a[la[p, j]] = ea[p, j]
+        nm = 0
+        for x in range(1, L + 1):
+            if not used[x]:
+                miss[nm] = x
+                keys[nm] = u[p, x]
+                nm += 1
+        order = np.argsort(keys[:nm])
+        counts[:] = 0
+        out = 0
+        mi = 0
+        for c in range(n + 1):
+            while mi < nm:
+                x = miss[order[mi]]
+                s = min(int(np.floor(u[p, x] * (n + 1))), n)
+                if s != c:
+                    break
+                if n == 0:
+                    lab = min(int(u[p, x] * M), M - 1)
+                elif c < n:
+                    lab = km[c]
+                else:
+                    lab = km[n - 1]
+                lines[p, out] = x
+                ent[p, out] = ent_a[x]
+                counts[lab] += 1
+                out += 1
+                mi += 1
+            if c < n:
+                lines[p, out] = kl[c]
+                ent[p, out] = ke[c]
+                counts[km[c]] += 1
+                out += 1
+        acc = 0
+        for k in range(M - 1):
+            acc += counts[k]
+            cuts[p, k] = acc
+    return lines, ent, cuts
+
+
+@njit(cache=True)
+def transfer_rows(lines, ent, cuts, i, k, q):  # pragma: no cover - compiled
+    """:func:`heuristics.operators.transfer_pop` row by row."""
+    P, L = lines.shape
+    C = cuts.shape[1]
+    nl = lines.copy()
+    ne = ent.copy()
+    nc = cuts.copy()
+    for p in range(P):
+        m = 0
+        for c in range(C):
+            if cuts[p, c] <= i[p]:
+                m += 1
+        kk = k[p]
+        if kk < 0 or kk == m:
+            continue
+        sk = 0 if kk == 0 else cuts[p, kk - 1]
+        t = sk - 1 + q[p] if kk > m else sk + q[p]
+        x, e = lines[p, i[p]], ent[p, i[p]]
+        if t > i[p]:
+            for j in range(i[p], t):
+                nl[p, j] = lines[p, j + 1]
+                ne[p, j] = ent[p, j + 1]
+        else:
+            for j in range(i[p], t, -1):
+                nl[p, j] = lines[p, j - 1]
+                ne[p, j] = ent[p, j - 1]
+        nl[p, t] = x
+        ne[p, t] = e
+        if kk > m:
+            for c in range(m, kk):
+                nc[p, c] -= 1
+        else:
+            for c in range(kk, m):
+                nc[p, c] += 1
+    return nl, ne, nc
+
+
+@njit(cache=True)
+def sorting_rows(lines, ent, cuts, line_field, line_rank, k):  # pragma: no cover - compiled
+    """:func:`heuristics.operators.sorting_pop` row by row."""
+    P, L = lines.shape
+    nl = lines.copy()
+    ne = ent.copy()
+    keys = np.empty(L, np.int64)
+    for p in range(P):
+        kk = k[p]
+        if kk < 0:
+            continue
+        s = 0 if kk == 0 else cuts[p, kk - 1]
+        e = L if kk == cuts.shape[1] else cuts[p, kk]
+        a = s
+        while a < e:
+            b = a + 1
+            f = line_field[lines[p, a]]
+            while b < e and line_field[lines[p, b]] == f:
+                b += 1
+            if b - a >= 2:
+                asc = line_rank[lines[p, a]] <= line_rank[lines[p, b - 1]]
+                for j in range(a, b):
+                    r = line_rank[lines[p, j]]
+                    keys[j - a] = r if asc else -r
+                order = np.argsort(keys[: b - a], kind="mergesort")
+                e0 = ent[p, a]
+                for t in range(b - a):
+                    nl[p, a + t] = lines[p, a + order[t]]
+                    ne[p, a + t] = e0 ^ (t & 1)
+            a = b
+    return nl, ne
+
+
+@njit(cache=True)
+def greedy_rows(lines, ent, cuts, D):  # pragma: no cover - compiled
+    """:func:`heuristics.operators.greedy_pop` row by row (plain loop, ties keep the entrance)."""
+    P, L = lines.shape
+    C = cuts.shape[1]
+    out = ent.copy()
+    for p in range(P):
+        c = 0
+        prev = 0
+        for j in range(L):
+            first = j == 0
+            while c < C and cuts[p, c] <= j:
+                c += 1
+                first = True
+            if first:
+                prev = 0
+            x = lines[p, j]
+            d0 = D[prev, 2 * x]
+            d1 = D[prev, 2 * x + 1]
+            e = 1 if d1 < d0 else (0 if d0 < d1 else ent[p, j])
+            out[p, j] = e
+            prev = 2 * x + 1 - e
+    return out
+
+
+@njit(cache=True)
+def objective_rows(lines, ent, cuts, D, length, idle_speed, work_speed, idle_fuel, work_fuel,
+                   which):  # pragma: no cover - compiled
+    """One objective (0 distance, 1 time, 2 fuel) of every row, as in :mod:`instances.evaluate`."""
+    P, L = lines.shape
+    M = cuts.shape[1] + 1
+    vals = np.empty(P)
+    for p in range(P):
+        total = 0.0
+        for k in range(M):
+            s = 0 if k == 0 else cuts[p, k - 1]
+            e = L if k == M - 1 else cuts[p, k]
+            if e <= s:
+                continue
+            idle = 0.0
+            work = 0.0
+            prev = 0
+            for j in range(s, e):
+                x = lines[p, j]
+                enter = 2 * x + ent[p, j]
+                idle += D[prev, enter]
+                work += length[x]
+                prev = enter ^ 1
+            idle += D[prev, 0]
+            if which == 0:
+                total += idle
+            else:
+                ti = idle / idle_speed[k]
+                tw = work / work_speed[k]
+                if which == 1:
+                    total = max(total, ti + tw)
+                else:
+                    total += ti * idle_fuel[k] + tw * work_fuel[k]
+        vals[p] = total
+    return vals
