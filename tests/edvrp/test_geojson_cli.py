@@ -165,3 +165,24 @@ def test_import_help_mentions_the_defaults(capsys):
     assert code == 0
     text = " ".join(out.split())
     assert f"(default {MAX_DEPOT_GAP:g})" in text and "default 2 w" in text and "--swath-width" in text
+
+
+def test_readme_walkthrough_runs(capsys, tmp_path, monkeypatch):
+    """The README's GeoJSON -> rendered plan commands run as written (from the repository root)."""
+    import re
+    import shlex
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    text = (root / "README.md").read_text()
+    block = re.search(r"## GIS farms.*?```\n(.*?)```", text, re.S).group(1)
+    commands = [shlex.split(line.split("#")[0]) for line in block.strip().splitlines()]
+    assert [c[:2] for c in commands] == [["edvrp", "import"], ["edvrp", "solve"], ["edvrp", "export"],
+                                         ["edvrp", "render"]]
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "instances").symlink_to(root / "instances")
+    for argv in commands:
+        assert run(capsys, *argv[1:])[0] == 0, argv
+    fc = read_json(tmp_path / "pond-plan.geojson")
+    assert sum(f["properties"]["kind"] == "route" for f in fc["features"]) >= 1
+    assert (tmp_path / "pond-plan.png").stat().st_size > 10_000

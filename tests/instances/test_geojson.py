@@ -374,3 +374,14 @@ def test_bad_options():
         parse_geojson(fc, W, machines=2, fleet="paper4")
     assert parse_geojson(fc, W, machines=3, seed=5).machines == \
         parse_geojson(fc, W, machines=3, seed=5).machines != parse_geojson(fc, W, machines=3, seed=6).machines
+
+
+def test_working_area_falling_apart_warns(caplog):
+    """A dumbbell whose neck is narrower than 2 h: only the larger bell is worked, and the user is told."""
+    bell = [(0, 0), (200, 0), (200, 90), (260, 90), (260, 0), (400, 0), (400, 160), (260, 160), (260, 110),
+            (200, 110), (200, 200), (0, 200)]
+    d = Drawer(metric=True)
+    with caplog.at_level("WARNING", logger="instances.readers.geojson"):
+        inst = parse_geojson(collection(d.field(bell, name="dumbbell"), d.depot((0, 0))), W, H, metric=True)
+    assert "features[0] (field 'dumbbell'): the working area falls apart" in caplog.text
+    assert max(x for ln in inst.farm.lines for x, _ in ln.entrances) < 200  # the west bell only
