@@ -1,0 +1,278 @@
+"""The paper's Table 1 (rand vs OGA) and ablation table, rerun on generated farms.
+
+Grid: fields {1, 2, 3, 4, 6} x machines {3, 5, 7}, random machines per farm
+(``instances.generator.generate_instance(fields=F, machines=M, seed=S)``).
+Table 1 runs ``rand`` and ``oga`` with each objective on every farm; the
+ablation runs ``oga``, ``oga-greedy``, ``oga-sort`` and ``ga-no-order`` on the
+first farms of each cell (OGA's runs are shared by both tables: same farm, same
+seed, same plan). Every value is re-scored by the one evaluator.
+
+* quick (default): 2 farms per cell for both tables (30 farms);
+* ``--full``: the paper's sizes, 300 farms per cell (4500) for Table 1 and 60
+  per cell (900) for the ablation.
+
+OGA uses the paper's configuration (population 200, 200 generations, the
+paper's probabilities). ``rand`` gets a reproducible budget of plans, by
+default as many as OGA scores (200 x 201 = 40,200); the paper gave it 1 s
+(``--rand-seconds 1`` reproduces that, not reproducibly). Runs over all cores
+with a progress bar and resumes from the CSV::
+
+    .venv/bin/python -m reports.paper_tables            # quick -> reports/paper_tables.{csv,md}
+    .venv/bin/python -m reports.paper_tables --full     # -> reports/paper_tables_full.{csv,md}
+    .venv/bin/python -m reports.paper_tables --report-only   # markdown from the CSV
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import statistics
+import time
+from pathlib import Path
+from typing import Any
+
+from reports.campaign import add_campaign_args, campaign_kwargs, read_rows, run_campaign
+
+FIELDS = (1, 2, 3, 4, 6)
+MACHINES = (3, 5, 7)
+OBJ = ("distance", "time", "fuel")
+SHORT = {"distance": "s", "time": "t", "fuel": "c"}
+KEY = ("fields", "machines", "rep", "method")
+ABLATION = ("oga", "oga-greedy", "oga-sort", "ga-no-order")
+LABEL = {"rand": "rand", "oga": "OGA", "oga-greedy": "OGA-greedy", "oga-sort": "OGA-sort",
+         "ga-no-order": "GA-no-order"}
+
+#: The paper's averages (s_P m, t_P s, c_P L) per method and optimised objective.
+PAPER_TABLE1 = {
+    ("rand", "distance"): (19243.17, 6555.80, 98.99), ("oga", "distance"): (7153.59, 5603.64, 79.78),
+    ("rand", "time"): (24658.77, 3284.49, 100.57), ("oga", "time"): (11521.66, 2306.18, 80.24),
+    ("rand", "fuel"): (22587.59, 7603.39, 79.39), ("oga", "fuel"): (8285.69, 5518.89, 59.03),
+}
+PAPER_ABLATION = {
+    ("oga", "distance"): (7368.00, 5276.69, 77.43), ("oga-greedy", "distance"): (9603.01, 4605.85, 82.49),
+    ("oga-sort", "distance"): (8764.86, 5550.62, 80.59), ("ga-no-order", "distance"): (15757.63, 5550.78, 92.31),
+    ("oga", "time"): (11690.76, 2279.35, 78.98), ("oga-greedy", "time"): (13329.34, 2375.57, 81.61),
+    ("oga-sort", "time"): (14070.89, 2410.10, 82.58), ("ga-no-order", "time"): (22212.51, 2862.91, 95.07),
+    ("oga", "fuel"): (8644.58, 5444.86, 58.09), ("oga-greedy", "fuel"): (10854.19, 5730.25, 61.22),
+    ("oga-sort", "fuel"): (10314.39, 5652.06, 60.52), ("ga-no-order", "fuel"): (18079.81, 6814.55, 70.54),
+}
+#: Ratios quoted in the issue: OGA/rand and GA-no-order/OGA on the optimised objective.
+PAPER_OGA_RAND = {"distance": 0.372, "time": 0.702, "fuel": 0.744}
+PAPER_NOORDER_OGA = {"distance": 2.14, "time": 1.26, "fuel": 1.21}
+
+
+def farm_seed(fields: int, machines: int, rep: int) -> int:
+    """The farm's generator seed, unique per (fields, machines, rep)."""
+    return fields * 1_000_000 + machines * 100_000 + rep
+
+
+def make_tasks(table1_per_cell: int, ablation_per_cell: int, rand_plans: int | None,
+               rand_seconds: float | None) -> list[dict]:
+    """One task per (farm, method); OGA tasks serve both tables."""
+    tasks: dict[tuple, dict] = {}
+    for f in FIELDS:
+        for m in MACHINES:
+            for rep in range(max(table1_per_cell, ablation_per_cell)):
+                methods = []
+                if rep < table1_per_cell:
+                    methods += ["rand", "oga"]
+                if rep < ablation_per_cell:
+                    methods += list(ABLATION)
+                for method in methods:
+                    t = {"fields": f, "machines": m, "rep": rep, "method": method}
+                    if method == "rand":
+                        t.update(rand_plans=rand_plans, rand_seconds=rand_seconds)
+                    tasks[tuple(t[k] for k in KEY)] = t
+    return list(tasks.values())
+
+
+def run_task(task: dict) -> list[dict]:
+    """Worker: generate the farm, run the method once per objective, re-score, one row each."""
+    from heuristics.baselines import solve_rand, solve_variant
+    from heuristics.params import OGAParams
+    from instances.evaluate import evaluate
+    from instances.generator import generate_instance
+
+    seed = farm_seed(task["fields"], task["machines"], task["rep"])
+    inst = generate_instance(fields=task["fields"], machines=task["machines"], seed=seed)
+    rows = []
+    for obj in OBJ:
+        t0 = time.perf_counter()
+        if task["method"] == "rand":
+            sol = solve_rand(inst, obj, plans=task.get("rand_plans"), seconds=task.get("rand_seconds"),
+                             rng=seed, seed=seed)
+            budget = sol.extra["plans"]
+        else:
+            sol = solve_variant(inst, obj, task["method"], OGAParams(), seed, seed=seed)
+            budget = sol.extra["evaluations"]
+        runtime = time.perf_counter() - t0
+        values = evaluate(inst, sol).values  # the one evaluator
+        rows.append({**{k: task[k] for k in KEY}, "objective": obj, "farm_seed": seed, "seed": seed,
+                     "nodes": inst.n_lines + 1, "plans": budget, "runtime_s": runtime, **values})
+    return rows
+
+
+# ------------------------------------------------------------------------------------------------
+# the markdown report
+def _mean(rows: list[dict], col: str) -> float:
+    return statistics.fmean(float(r[col]) for r in rows)
+
+
+def _select(rows, method, obj, farms=None):
+    out = [r for r in rows if r["method"] == method and r["objective"] == obj and not r.get("error")]
+    if farms is not None:
+        out = [r for r in out if (r["fields"], r["machines"], r["rep"]) in farms]
+    return out
+
+
+def _farms(rows, methods) -> set:
+    """Farms on which every method in ``methods`` has all three objectives."""
+    ok = None
+    for m in methods:
+        for o in OBJ:
+            s = {(r["fields"], r["machines"], r["rep"]) for r in _select(rows, m, o)}
+            ok = s if ok is None else ok & s
+    return ok or set()
+
+
+def _fmt(v: float) -> str:
+    return f"{v:,.2f}"
+
+
+def _value_table(rows, methods, farms, paper) -> tuple[list[str], dict]:
+    head = ["| method (objective) | avg s_P (m) | paper | avg t_P (s) | paper | avg c_P (L) | paper | median runtime (s) |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    means = {}
+    for obj in OBJ:
+        for m in methods:
+            sel = _select(rows, m, obj, farms)
+            if not sel:
+                continue
+            mv = tuple(_mean(sel, o) for o in OBJ)
+            means[m, obj] = mv
+            pv = paper.get((m, obj), (float("nan"),) * 3)
+            cells = []
+            for i, o in enumerate(OBJ):
+                v = _fmt(mv[i])
+                cells += [f"**{v}**" if o == obj else v, _fmt(pv[i])]
+            rt = statistics.median(float(r["runtime_s"]) for r in sel)
+            head.append(f"| {LABEL[m]}({SHORT[obj]}) | " + " | ".join(cells) + f" | {rt:.2f} |")
+    return head, means
+
+
+def _wins(rows, better, worse, obj, farms) -> tuple[int, int]:
+    a = {(r["fields"], r["machines"], r["rep"]): float(r[obj]) for r in _select(rows, better, obj, farms)}
+    b = {(r["fields"], r["machines"], r["rep"]): float(r[obj]) for r in _select(rows, worse, obj, farms)}
+    common = a.keys() & b.keys()
+    return sum(a[k] < b[k] - 1e-9 * max(1.0, b[k]) for k in common), len(common)
+
+
+def report(rows: list[dict], title: str, command: str) -> str:
+    t1 = _farms(rows, ("rand", "oga"))
+    ab = _farms(rows, ABLATION)
+    plans = sorted({int(r["plans"]) for r in rows if r["method"] == "rand" and not r.get("error")})
+    oga_evals = sorted({int(r["plans"]) for r in rows if r["method"] == "oga" and not r.get("error")})
+    errors = [r for r in rows if r.get("error")]
+    nodes = [int(r["nodes"]) for r in rows if r.get("nodes") is not None]
+    out = [f"# {title}", "",
+           f"Reproduce: `{command}`", "",
+           "Farms from `instances.generator.generate_instance(fields=F, machines=M, seed=S)` with random "
+           "machines, F in {1, 2, 3, 4, 6}, M in {3, 5, 7}. OGA in the paper's configuration "
+           "(population 200, 200 generations, probabilities 0.6/0.5/0.5/0.6/0.5/0.8/0.8). "
+           f"rand: best of {', '.join(f'{p:,}' for p in plans) or '?'} random plans per run (a reproducible "
+           f"budget equal to the plans OGA scores, {', '.join(f'{p:,}' for p in oga_evals) or '?'}; the paper "
+           "gave rand 1 s instead). Seeds: each farm's generator seed is also every method's seed. "
+           "Values are means over the farms, re-scored by `instances.evaluate`; **bold** = the optimised "
+           "objective. Paper columns: the paper's Table 1 / ablation table (its own farms, not these).", ""]
+    if nodes:
+        out += [f"Node counts (lines + depot): median {statistics.median(nodes):g}, "
+                f"range {min(nodes)}-{max(nodes)}.", ""]
+    if errors:
+        out += [f"**{len(errors)} task(s) failed** (error rows in the CSV); they are left out.", ""]
+    out += [f"## Table 1: rand vs OGA ({len(t1)} farms)", ""]
+    lines, m1 = _value_table(rows, ("rand", "oga"), t1, PAPER_TABLE1)
+    out += lines + ["", "OGA / rand on the optimised objective (ratio of the means); wins = farms where "
+                    "OGA's plan is strictly better:", "",
+                    "| objective | ours | paper | OGA wins |", "|---|---:|---:|---:|"]
+    verdict1 = []
+    for obj in OBJ:
+        if ("oga", obj) in m1 and ("rand", obj) in m1:
+            i = OBJ.index(obj)
+            r = m1["oga", obj][i] / m1["rand", obj][i]
+            w, n = _wins(rows, "oga", "rand", obj, t1)
+            verdict1.append(r < 1)
+            out.append(f"| {obj} ({SHORT[obj]}) | {r:.3f} | {PAPER_OGA_RAND[obj]:.3f} | {w}/{n} |")
+    out += ["", f"## Ablation ({len(ab)} farms)", ""]
+    lines, m2 = _value_table(rows, ABLATION, ab, PAPER_ABLATION)
+    out += lines + ["", "Variant / OGA on the optimised objective (ratio of the means; > 1 means OGA is "
+                    "ahead); the paper's GA-no-order / OGA in brackets; wins = farms where OGA's plan is "
+                    "strictly better than the variant's:", "",
+                    "| objective | OGA-greedy / OGA | OGA-sort / OGA | GA-no-order / OGA (paper) | OGA wins vs greedy / sort / no-order |",
+                    "|---|---:|---:|---:|---:|"]
+    verdict2 = []
+    for obj in OBJ:
+        if all((m, obj) in m2 for m in ABLATION):
+            i = OBJ.index(obj)
+            base = m2["oga", obj][i]
+            rs = [m2[m, obj][i] / base for m in ("oga-greedy", "oga-sort", "ga-no-order")]
+            ws = [_wins(rows, "oga", m, obj, ab) for m in ("oga-greedy", "oga-sort", "ga-no-order")]
+            verdict2.append((all(r > 1 for r in rs), all(r >= 1 for r in rs)))
+            out.append(f"| {obj} ({SHORT[obj]}) | {rs[0]:.3f} | {rs[1]:.3f} | {rs[2]:.3f} "
+                       f"({PAPER_NOORDER_OGA[obj]:.2f}) | " + " / ".join(f"{w}/{n}" for w, n in ws) + " |")
+    out += ["", "## Same direction as the paper?", ""]
+    if verdict1:
+        out.append(f"* OGA ahead of rand on every objective: **{'yes' if all(verdict1) else 'no'}**.")
+    if verdict2:
+        strict = all(v[0] for v in verdict2)
+        weak = all(v[1] for v in verdict2)
+        out.append("* OGA ahead of each ablation variant (OGA-greedy, OGA-sort, GA-no-order) on every "
+                   f"objective, by the mean: **{'yes' if strict else 'no'}**"
+                   + ("" if strict else f" (at least as good on every objective: {'yes' if weak else 'no'})")
+                   + ".")
+    out += ["", "Runtimes are wall-clock per run on a shared 2-core machine with other jobs running "
+            "(pessimistic); see `reports/bench_oga.py` for the speed benchmark.", ""]
+    return "\n".join(out)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--full", action="store_true", help="the paper's sizes: 4500 farms (Table 1), 900 (ablation)")
+    p.add_argument("--farms", type=int, default=None, metavar="N", help="farms per cell for both tables (quick: 2)")
+    p.add_argument("--rand-plans", type=int, default=None, metavar="N",
+                   help="rand's plan budget (default: OGA's evaluations, 40200)")
+    p.add_argument("--rand-seconds", type=float, default=None, metavar="S",
+                   help="rand's time budget instead (the paper: 1 s; not reproducible)")
+    p.add_argument("--report-only", action="store_true", help="write the markdown from the existing CSV")
+    add_campaign_args(p, default_out=Path(__file__).parent)
+    a = p.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    name = "paper_tables_full" if a.full else "paper_tables"
+    kw = campaign_kwargs(a, csv_name=f"{name}.csv")
+    md_path = kw["csv_path"].with_suffix(".md")
+    if a.full:
+        n1, n2 = 300, 60
+    else:
+        n1 = n2 = a.farms or 2
+    plans = a.rand_plans
+    if plans is None and a.rand_seconds is None:
+        from heuristics.baselines import oga_evaluations
+        from heuristics.params import OGAParams
+
+        plans = oga_evaluations(OGAParams())
+    command = ".venv/bin/python -m reports.paper_tables" + (" --full" if a.full else "") + \
+        (f" --farms {a.farms}" if a.farms else "")
+    if a.report_only:
+        rows = read_rows(kw["csv_path"])
+    else:
+        tasks = make_tasks(n1, n2, plans, a.rand_seconds)
+        rows = run_campaign(tasks, run_task, key=KEY, desc=name, **kw)
+    title = "The paper's tables, rerun" + (" (full size)" if a.full else f" (quick: {n1} farms per cell)")
+    md = report(rows, title, command)
+    md_path.write_text(md, encoding="utf-8")
+    print(md)
+    print(f"wrote {md_path} and {kw['csv_path']}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
