@@ -36,6 +36,10 @@ _EXPORTS: dict[str, str] = {
     "save_solution": "instances.io",
     "generate_instance": "instances.generator",
     "random_matrix_instance": "instances.random_matrix",
+    "read_geojson": "instances.readers.geojson",
+    "parse_geojson": "instances.readers.geojson",
+    "to_geojson": "instances.geojson_export",
+    "write_geojson": "instances.geojson_export",
     # the one evaluator and the validator
     "Evaluation": "instances.evaluate",
     "evaluate": "instances.evaluate",
