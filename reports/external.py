@@ -40,6 +40,7 @@ MIP's bound alone reaches theirs.
 Usage::
 
     python -m reports.external                      # everything (hours, see README)
+    python -m reports.external --part makespan --families gdb,kshs   # needs the distance rows
     python -m reports.external --part distance --families gdb,kshs
     python -m reports.external --families beullens --instances C01,E01 --time-limit 60
     python -m reports.external --markdown-only      # rebuild external.md from the CSVs
@@ -170,14 +171,16 @@ def split_tour(inst: Instance, route: list[tuple[int, int]], k: int) -> Solution
 
 
 # -- workers ---------------------------------------------------------------------
-def _solve(inst: Instance, objective: str, time_limit: float, warm: Solution | None) -> tuple[Solution, float]:
+def _solve(inst: Instance, objective: str, time_limit: float,
+           warm: Solution | None) -> tuple[Solution, float, float]:
+    """MIP solve, re-scored; returns (solution, wall seconds, CPU seconds of this process)."""
     from models.mip import solve_mip
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     sol = solve_mip(inst, objective, time_limit=time_limit, threads=1, warm_start=warm)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     validate(inst, sol)
-    return sol.replace(values=evaluate(inst, sol).values), wall
+    return sol.replace(values=evaluate(inst, sol).values), wall, cpu
 
 
 def mip_version() -> str:
@@ -207,14 +210,14 @@ def _proven(value: float, bound: float | None, known: float | None) -> bool:
 def distance_worker(task: dict) -> list[dict]:
     """One machine, distance objective: MIP value and bound beside the URPP deadhead."""
     inst = read_carp(task["file"], 1)
-    sol, wall = _solve(inst, "distance", task["time_limit"], None)
+    sol, wall, cpu = _solve(inst, "distance", task["time_limit"], None)
     value = sol.values["distance"]
     bound = sol.extra.get("bound")
     return [{
         "family": task["family"], "lines": inst.n_lines, "known": task["known"],
         "matching": matching_deadhead(inst), "ours": value, "bound": bound,
         "status": sol.extra.get("status"), "proven": _proven(value, bound, task["known"]),
-        "time_s": round(wall, 3), "time_limit": task["time_limit"],
+        "time_s": round(wall, 3), "cpu_s": round(cpu, 3), "time_limit": task["time_limit"],
         "cut_rounds": sol.extra.get("cut_rounds"), "digest": digest(inst), "mip_version": mip_version(),
         "route": json.dumps([list(s) for s in sol.routes[0]]),
     }]
@@ -227,7 +230,7 @@ def makespan_worker(task: dict) -> list[dict]:
     warm = split_tour(inst, route, task["k"])
     validate(inst, warm)
     warm_value = evaluate(inst, warm).values["time"]
-    sol, wall = _solve(inst, "time", task["time_limit"], warm)
+    sol, wall, cpu = _solve(inst, "time", task["time_limit"], warm)
     value = sol.values["time"]
     mip_bound = sol.extra.get("bound")
     W = float(inst.line_length.sum())
@@ -240,7 +243,7 @@ def makespan_worker(task: dict) -> list[dict]:
         "warm_start": warm_value, "ours": value, "mip_bound": mip_bound, "mean_bound": mean_bound, "trip_bound": trip,
         "bound": ours_bound, "status": sol.extra.get("status"),
         "proven": math.ceil(ours_bound - 1e-6) >= value - 1e-6,
-        "time_s": round(wall, 3), "time_limit": task["time_limit"],
+        "time_s": round(wall, 3), "cpu_s": round(cpu, 3), "time_limit": task["time_limit"],
         "warm_start_accepted": sol.extra.get("warm_start_accepted"), "mip_version": mip_version(),
     }]
 
@@ -260,8 +263,8 @@ def distance_section(rows: list[dict], aliases: dict[str, str], known: dict) -> 
     """Markdown lines for the distance part (rows of distinct instances plus aliases)."""
     by = {r["instance"]: r for r in rows if r.get("part") == "distance" and not r.get("error")}
     out = ["## Distance, one machine = URPP deadhead", "",
-           "| instance | L | known URPP_deadhead | matching check | ours (plan) | MIP bound | status | proven | time s |",
-           "|---|---|---|---|---|---|---|---|---|"]
+           "| instance | L | known URPP_deadhead | matching check | ours (plan) | MIP bound | status | proven | wall s | CPU s |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
     fam_stats: dict[str, list[dict]] = {}
     for name, r in list(by.items()) + [(a, by[b]) for a, b in aliases.items() if b in by]:
         label = name if name == r["instance"] else f"{name} (= {r['instance']})"
@@ -269,17 +272,36 @@ def distance_section(rows: list[dict], aliases: dict[str, str], known: dict) -> 
         ok = r["proven"] and kv == r["known"]
         fam_stats.setdefault(r["family"], []).append({**r, "proven": ok, "name": name})
         out.append(f"| {label} | {r['lines']} | {_fmt(kv)} | {_fmt(r['matching'])} | {_fmt(r['ours'])} | "
-                   f"{_fmt(r['bound'], 2)} | {r['status']} | {_fmt(ok)} | {_fmt(r['time_s'], 1)} |")
-    summary = ["", "| family | values run | proven (= known, bound reaches it) | matching = known | median time s | max time s |",
-               "|---|---|---|---|---|---|"]
+                   f"{_fmt(r['bound'], 2)} | {r['status']} | {_fmt(ok)} | {_fmt(r['time_s'], 1)} | "
+                   f"{_fmt(r.get('cpu_s'), 1)} |")
+    summary = ["", "| family | values run | distinct solves | proven (= known, bound reaches it) | proven within 120 s wall "
+               "| matching = known | median wall s | max wall s | median CPU s |",
+               "|---|---|---|---|---|---|---|---|---|"]
     for fam, rs in fam_stats.items():
         times = [x["time_s"] for x in rs]
-        summary.append(f"| {fam} | {len(rs)} | {sum(x['proven'] for x in rs)} | "
+        cpus = [x["cpu_s"] for x in rs if x.get("cpu_s") is not None]
+        summary.append(f"| {fam} | {len(rs)} | {len({x['instance'] for x in rs})} | {sum(x['proven'] for x in rs)} | "
+                       f"{sum(x['proven'] and x['time_s'] <= 120 for x in rs)} | "
                        f"{sum(abs(x['matching'] - x['known']) < 1e-6 for x in rs)} | "
-                       f"{statistics.median(times):.1f} | {max(times):.1f} |")
+                       f"{statistics.median(times):.1f} | {max(times):.1f} | "
+                       f"{statistics.median(cpus) if cpus else float('nan'):.1f} |")
     errors = [r for r in rows if r.get("part") == "distance" and r.get("error")]
     tail = [f"", f"Failed tasks: {len(errors)}"] + [f"* {r['instance']}: {r['error']}" for r in errors] if errors else []
     return out[:2] + summary[1:] + [""] + out[2:] + tail + [""]
+
+
+def retry_section(rows: list[dict]) -> list[str]:
+    """Markdown lines for the distance instances rerun with a longer time limit."""
+    ok = [r for r in rows if not r.get("error")]
+    limits = sorted({r["time_limit"] for r in ok})
+    out = ["### Not proven at the first limit: rerun with a longer one", "",
+           f"Limit {', '.join(_fmt(t) for t in limits)} s; {sum(bool(r['proven']) for r in ok)} of {len(ok)} proven.", "",
+           "| instance | L | known | ours (plan) | MIP bound | status | proven | wall s | CPU s |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for r in ok:
+        out.append(f"| {r['instance']} | {r['lines']} | {_fmt(r['known'])} | {_fmt(r['ours'])} | {_fmt(r['bound'], 2)} | "
+                   f"{r['status']} | {_fmt(r['proven'])} | {_fmt(r['time_s'], 1)} | {_fmt(r.get('cpu_s'), 1)} |")
+    return out + [""]
 
 
 def makespan_section(rows: list[dict]) -> list[str]:
@@ -287,8 +309,8 @@ def makespan_section(rows: list[dict]) -> list[str]:
     rs = [r for r in rows if r.get("part") == "makespan"]
     ok_rows = [r for r in rs if not r.get("error")]
     table = ["| instance | K | L | their LB | split warm start | ours (plan) | MIP bound | trip | mean | our bound "
-             "| ours >= theirs | MIP alone >= theirs | status | proven | time s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| ours >= theirs | MIP alone >= theirs | status | proven | wall s | CPU s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     n_ge = n_mip_ge = n_proven = 0
     gaps = []
     for r in ok_rows:
@@ -301,7 +323,7 @@ def makespan_section(rows: list[dict]) -> list[str]:
         table.append(f"| {r['instance']} | {r['k']} | {r['lines']} | {_fmt(r['known_lb'])} | {_fmt(r['warm_start'])} | "
                      f"{_fmt(r['ours'])} | {_fmt(r['mip_bound'], 2)} | {_fmt(r.get('trip_bound'))} | {_fmt(r['mean_bound'])} | "
                      f"{_fmt(r['bound'])} | {_fmt(ge)} | {_fmt(mip_ge)} | {r['status']} | {_fmt(r['proven'])} | "
-                     f"{_fmt(r['time_s'], 1)} |")
+                     f"{_fmt(r['time_s'], 1)} | {_fmt(r.get('cpu_s'), 1)} |")
     limits = sorted({r["time_limit"] for r in ok_rows})
     head = [
         "## Makespan, K identical machines (gdb, kshs)", "",
@@ -336,7 +358,11 @@ def write_markdown(out_dir: Path, data: Path, command: str) -> Path:
              "Generated by `reports/external.py` from `external_distance.csv` and `external_makespan.csv` "
              "(do not edit by hand). Data: `../shared/external/` (see its README). Unit speeds and fuel "
              "rates, so time = route length; lines passable (deadheading along a required edge is allowed).",
-             "", f"Command: `{command}`", "",
+             "", "Reproduce (see the README section *External benchmarks*): "
+             "`python -m reports.external --part distance --time-limit 120 --processes 2`, then "
+             "`--part retry --retry-time-limit 600` (optional), then "
+             "`--part makespan --families gdb,kshs --makespan-time-limit 30 --processes 1`; "
+             f"this file was last written by `{command}`.", "",
              "Times are wall-clock seconds per solve (HiGHS, 1 thread) on a shared 2-core machine with other "
              "jobs running: pessimistic.", ""]
     if aliases:
@@ -346,6 +372,10 @@ def write_markdown(out_dir: Path, data: Path, command: str) -> Path:
     if mismatched:
         lines += [f"Not aliased (missing or different from their C/E twin): {', '.join(mismatched)}.", ""]
     lines += distance_section(dist_rows, aliases, known)
+    retry_csv = out_dir / "external_distance_retry.csv"
+    retry_rows = read_rows(retry_csv) if retry_csv.exists() else []
+    if retry_rows:
+        lines += retry_section(retry_rows)
     if mk_rows:
         lines += makespan_section(mk_rows)
     path = out_dir / "external.md"
@@ -371,12 +401,14 @@ def _select(data: Path, families: list[str], names: str | None) -> list[Path]:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--data", type=Path, default=DATA, help=f"the shared external data (default {DATA})")
-    p.add_argument("--part", choices=["distance", "makespan", "all"], default="all")
+    p.add_argument("--part", choices=["distance", "makespan", "retry", "all"], default="all",
+                   help="retry = rerun the distance instances not proven, with --retry-time-limit")
     p.add_argument("--families", default="gdb,kshs,beullens", help="comma list of gdb, kshs, beullens")
     p.add_argument("--instances", default=None,
                    help="comma list of instance names to run (default: all of the families; Beullens: C and E)")
     p.add_argument("--time-limit", type=float, default=120.0, help="seconds per distance solve (default 120)")
     p.add_argument("--makespan-time-limit", type=float, default=120.0, help="seconds per makespan solve (default 120)")
+    p.add_argument("--retry-time-limit", type=float, default=600.0, help="seconds per retried solve (default 600)")
     p.add_argument("--ks", default="2,3,4,5", help="fleet sizes for the makespan part")
     p.add_argument("--markdown-only", action="store_true", help="only rebuild external.md from the CSVs")
     add_campaign_args(p, default_out=ROOT / "reports")
@@ -398,10 +430,27 @@ def main(argv: list[str] | None = None) -> int:
 
     dist_tasks = [{"part": "distance", "instance": f.stem, "k": 1, "family": family_of[f.stem], "file": str(f),
                    "time_limit": args.time_limit, "known": known[(f.stem, "URPP_deadhead", 1)]} for f in files]
-    dist_rows = run_campaign(dist_tasks, distance_worker, out_dir / "external_distance.csv", KEY,
-                             desc="external distance", **kw)
+    dist_csv = out_dir / "external_distance.csv"
+    if args.part in ("distance", "all"):
+        dist_rows = run_campaign(dist_tasks, distance_worker, dist_csv, KEY, desc="external distance", **kw)
+    else:  # makespan only: reuse the distance rows (tours and bounds) already in the CSV
+        dist_rows = read_rows(dist_csv) if dist_csv.exists() else []
+    if args.part == "retry":
+        names = {f.stem for f in files}
+        retry = [{**t, "part": "retry", "time_limit": args.retry_time_limit} for t in dist_tasks
+                 if any(r["instance"] == t["instance"] and not r.get("error") and not r["proven"]
+                        and t["instance"] in names for r in dist_rows)]
+        if retry:
+            run_campaign(retry, distance_worker, out_dir / "external_distance_retry.csv", KEY,
+                         desc="external retry", **kw)
+        else:
+            log.info("retry: every distance instance run so far is proven; nothing to retry")
     if args.part in ("makespan", "all"):
         done = {r["instance"]: r for r in dist_rows if not r.get("error")}
+        missing = [f.stem for f in files if family_of[f.stem] in ("gdb", "kshs") and f.stem not in done]
+        if missing:
+            log.warning("makespan: no distance result yet for %s (run --part distance first); skipped",
+                        ", ".join(missing))
         mk_tasks = []
         for f in files:
             if family_of[f.stem] not in ("gdb", "kshs") or f.stem not in done:

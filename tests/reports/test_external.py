@@ -87,4 +87,26 @@ def test_pipeline_writes_csvs_and_markdown(tmp_path: Path, monkeypatch) -> None:
     assert mk[0]["bound"] >= 4809 and mk[0]["ours"] <= mk[0]["warm_start"]
     md = (out / "external.md").read_text()
     assert "| kshs1 | 15 | 912 | 912 | 912 | 912 | optimal | yes |" in md
-    assert "| kshs | 1 | 1 | 1 |" in md
+    assert "| kshs | 1 | 1 | 1 | 1 | 1 |" in md
+
+
+def test_retry_reruns_only_the_unproven(tmp_path: Path) -> None:
+    data = tmp_path / "external"
+    (data / "carp_kshs").mkdir(parents=True)
+    for name in ("kshs1", "kshs2"):
+        (data / "carp_kshs" / f"{name}.dat").write_text((DATA / "kshs1.dat").read_text().replace("kshs1", name))
+    (data / "known_values.csv").write_text(
+        "family,instance,problem,k,value,status,source\n"
+        "kshs,kshs1,URPP_deadhead,1,912,optimal,x\nkshs,kshs2,URPP_deadhead,1,912,optimal,x\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "external_distance.csv").write_text(
+        "part,instance,k,family,lines,known,matching,ours,bound,status,proven,time_s\n"
+        "distance,kshs1,1,kshs,15,912.0,912.0,1000.0,900.0,time_limit,False,1.0\n"
+        "distance,kshs2,1,kshs,15,912.0,912.0,912.0,912.0,optimal,True,1.0\n")
+    assert external.main(["--data", str(data), "--families", "kshs", "--part", "retry", "--retry-time-limit", "30",
+                          "--out", str(out), "--processes", "1"]) == 0
+    rows = read_rows(out / "external_distance_retry.csv")
+    assert [(r["part"], r["instance"], r["time_limit"]) for r in rows] == [("retry", "kshs1", 30)]
+    assert rows[0]["proven"] is True and rows[0]["ours"] == 912.0
+    assert "| kshs1 | 15 | 912 | 912 | 912 | optimal | yes |" in (out / "external.md").read_text()
