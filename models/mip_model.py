@@ -152,6 +152,26 @@ def _group(keys: list[tuple[float, float]]) -> tuple[list[int], list[int]]:
     return gid, rank
 
 
+def round_trips(instance: Instance) -> np.ndarray:
+    """Shortest idle round trip depot -> line i -> depot, over the closure of d.
+
+    Crossing a line (entrance to exit) costs no idle metres, so the closure is
+    taken on the direction-node graph with zero-cost edges inside each line.
+    """
+    D = instance.flat_distance.copy()
+    n = D.shape[0]
+    idx = np.arange(2, n, 2)
+    D[idx, idx + 1] = 0.0
+    D[idx + 1, idx] = 0.0
+    for y in range(n):
+        D = np.minimum(D, D[:, y:y + 1] + D[y:y + 1, :])
+    L = instance.n_lines
+    rt = np.zeros(L + 1)
+    for i in range(1, L + 1):
+        rt[i] = min(D[0, 2 * i + e] + D[2 * i + 1 - e, 0] for e in (0, 1))
+    return rt
+
+
 def fuel_dominators(instance: Instance) -> list[int]:
     """For each machine, the kept machine whose route absorbs it under the triangle inequality.
 
@@ -209,7 +229,7 @@ def make_vehicles(instance: Instance, objective: str, triangle: bool) -> tuple[l
 
 def build_model(instance: Instance, objective: str, flow: bool = True,
                 triangle: bool | None = None, vehicle_flow: bool = False,
-                leave_cuts: bool = True, reverse_cuts: bool = True) -> MipModel:
+                leave_cuts: bool = True, reverse_cuts: bool = True, assign: bool = True) -> MipModel:
     """Build the Pyomo model (see the module docstring for the formulation).
 
     Parameters
@@ -259,8 +279,17 @@ def build_model(instance: Instance, objective: str, flow: bool = True,
         m.depot_one = pyo.Constraint(expr=qs(x[0, a] for a in out_arcs[0]) == 1)
 
     # served[k][i]: vehicle k serves line i (an expression)
-    def served(k: int, i: int):
-        return indeg(k, 2 * i) + indeg(k, 2 * i + 1)
+    if assign and len(vehicles) > 1:
+        # explicit assignment binaries z[k, i] (vehicle k serves line i): better branching
+        m.z = pyo.Var(K, range(1, L + 1), domain=pyo.Binary)
+        m.assign = pyo.Constraint(K, range(1, L + 1), rule=lambda _, k, i: m.z[k, i] == indeg(
+            k, 2 * i) + indeg(k, 2 * i + 1))
+
+        def served(k: int, i: int):
+            return m.z[k, i]
+    else:
+        def served(k: int, i: int):
+            return indeg(k, 2 * i) + indeg(k, 2 * i + 1)
 
     # symmetry: identical vehicles ordered by their lowest line
     sym = []
@@ -335,7 +364,7 @@ def build_model(instance: Instance, objective: str, flow: bool = True,
         if len(vehicles) == 1 and objective != "time":
             # one vehicle serves every line: its work cost is a constant, kept out of the arcs
             return vk.alpha * idle + vk.beta * float(length.sum())
-        work = qs(float(length[n // 2]) * x[k, a] for n in nodes for a in in_arcs[n])
+        work = qs(float(length[i]) * served(k, i) for i in range(1, L + 1))
         return vk.alpha * idle + vk.beta * work
 
     scale = 1.0
@@ -345,13 +374,15 @@ def build_model(instance: Instance, objective: str, flow: bool = True,
     if objective == "time":
         m.T = pyo.Var(domain=pyo.NonNegativeReals)
         m.makespan = pyo.Constraint(K, rule=lambda _, k: m.T >= vehicle_cost(k))
-        # every line is served by some machine: T >= its cheapest round trip
-        for i in range(1, L + 1):
-            best = min(
-                vk.alpha * (D[0, 2 * i + e] + D[2 * i + 1 - e, 0]) + vk.beta * length[i]
-                for vk in vehicles for e in (0, 1))
-            trip = max(trip, best)
+        # a machine serving line i drives at least the shortest round trip to it (over the
+        # closure of d, so valid without the triangle inequality): T >= t_k >= that + its work
+        rt = round_trips(instance)
+        trip = max(min(vk.alpha * rt[i] + vk.beta * length[i] for vk in vehicles) for i in range(1, L + 1))
         m.T_trip = pyo.Constraint(expr=m.T >= float(trip))
+        if len(vehicles) > 1:
+            m.T_served = pyo.Constraint(K, range(1, L + 1), rule=lambda _, k, i: m.T >= float(
+                vehicles[k].alpha * rt[i]) * served(k, i) + vehicles[k].beta * qs(
+                float(length[j]) * served(k, j) for j in range(1, L + 1)))
         m.obj = pyo.Objective(expr=m.T, sense=pyo.minimize)
     else:
         m.obj = pyo.Objective(expr=scale * qs(vehicle_cost(k) for k in K), sense=pyo.minimize)
@@ -440,6 +471,9 @@ def set_start(mm: MipModel, routes: list[list[tuple[int, int]]]) -> list[list[li
     if hasattr(m, "gk"):
         for (k, a), var in m.gk.items():
             var.set_value(gv[k, a])
+    if hasattr(m, "z"):
+        for (k, i), var in m.z.items():
+            var.set_value(float(any(p == i for r in vr[k] for p, _ in r)))
     if hasattr(m, "T"):
         tk = [sum(mm.vehicles[k].alpha * mm.cost[a] for a in np.flatnonzero(xv[k]))
               + mm.vehicles[k].beta * sum(mm.instance.line_length[p] for r in vr[k] for p, _ in r)

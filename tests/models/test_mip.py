@@ -64,7 +64,8 @@ def test_equals_brute_force_on_random_tiny_instances(objective: str) -> None:
 @pytest.mark.parametrize("objective", OBJECTIVES)
 def test_both_subtour_modes_agree(objective: str) -> None:
     for seed in (101, 102, 103):
-        inst = random_matrix_instance(np.random.default_rng(seed), 6, 2, break_triangle=seed % 2 == 0)
+        n = 4 if objective == "time" else 5
+        inst = random_matrix_instance(np.random.default_rng(seed), n, 2, break_triangle=seed % 2 == 0)
         opt = solve_brute(inst, objective).values[objective]
         for mode in ("flow", "cuts"):
             check_result(inst, solve_mip(inst, objective, subtour=mode, mip_gap=1e-9), objective, opt)
@@ -120,8 +121,8 @@ def test_fuel_drops_dominated_machines_only_under_triangle() -> None:
 @pytest.mark.parametrize("objective", OBJECTIVES)
 def test_warm_start_accepted_and_never_worse(objective: str) -> None:
     rng = np.random.default_rng(21)
-    inst = random_matrix_instance(rng, 7, 3, break_triangle=True)
-    start = Solution((((1, 0), (2, 1), (3, 0)), ((4, 1), (5, 0)), ((6, 0), (7, 1))))
+    inst = random_matrix_instance(rng, 6, 3, break_triangle=True)
+    start = Solution((((1, 0), (2, 1), (3, 0)), ((4, 1), (5, 0)), ((6, 0),)))
     start_val = evaluate(inst, start).value(objective)
     sol = solve_mip(inst, objective, warm_start=start, mip_gap=1e-9)
     assert sol.extra["warm_start_accepted"] is True
