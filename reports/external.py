@@ -176,6 +176,7 @@ def _solve(inst: Instance, objective: str, time_limit: float,
     """MIP solve, re-scored; returns (solution, wall seconds, CPU seconds of this process)."""
     from models.mip import solve_mip
 
+    mip_version()  # fix the digest at the first import of the MIP in this process
     t0, c0 = time.perf_counter(), time.process_time()
     sol = solve_mip(inst, objective, time_limit=time_limit, threads=1, warm_start=warm)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
@@ -183,13 +184,25 @@ def _solve(inst: Instance, objective: str, time_limit: float,
     return sol.replace(values=evaluate(inst, sol).values), wall, cpu
 
 
+_MIP_VERSION: str | None = None
+
+
 def mip_version() -> str:
-    """Digest of the MIP source files, so every row says which MIP produced it."""
-    h = hashlib.sha1()
-    for name in ("mip.py", "mip_model.py", "mip_solve.py"):
-        f = ROOT / "models" / name
-        h.update(f.read_bytes() if f.exists() else b"")
-    return h.hexdigest()[:10]
+    """Digest of the MIP source files as this process first imported them.
+
+    Taken once per process (at the first solve), so a row names the code that
+    produced it even if the files change while a campaign runs.
+    """
+    global _MIP_VERSION
+    if _MIP_VERSION is None:
+        import models.mip as mip_module
+
+        h = hashlib.sha1()
+        for name in ("mip.py", "mip_model.py", "mip_solve.py"):
+            f = Path(mip_module.__file__).with_name(name)
+            h.update(f.read_bytes() if f.exists() else b"")
+        _MIP_VERSION = h.hexdigest()[:10]
+    return _MIP_VERSION
 
 
 def trip_bound(inst: Instance) -> float:
