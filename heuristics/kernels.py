@@ -7,8 +7,11 @@ overhead and OGA's 200 x 200 run takes about 0.5 s of CPU on this machine
 in a fraction of that. The numpy versions in :mod:`heuristics.operators` stay
 the reference: these kernels take the *same* explicit choices (the random
 draws are still made with numpy from the one Generator) and return the same
-arrays, which the tests check row for row, so a seed gives the same plan with
-or without numba. Functions are compiled on first use and cached on disk
+arrays, which the tests check row for row. The scores agree with the numpy
+evaluator to the last few bits only (another summation order); generated farms
+have many exactly tied plans, so a last-bit difference can break a tie
+another way and the two paths may then follow different (each reproducible)
+trajectories. Functions are compiled on first use and cached on disk
 (``cache=True``), so later processes load them in well under a second.
 
 If numba is missing, :data:`AVAILABLE` is False and OGA uses the numpy code.

@@ -15,6 +15,11 @@ One generation, on the whole population at once (paper Sec. 2.2):
    than the weakest child, it replaces that child, so the best plan found is
    never lost and the best value per generation never increases.
 
+Random choices are drawn with numpy from the one Generator; the deterministic
+heavy steps run as numba kernels (:mod:`heuristics.kernels`) when available,
+else as the numpy reference operators (same operator results; scores equal up
+to rounding, see the kernels module).
+
 The returned :class:`~instances.solution.Solution` is the best plan of the last
 population, re-scored by the one evaluator; ``extra["history"]`` is the best
 objective value of the initial population followed by that of each generation.
@@ -165,7 +170,8 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
     method, seed : optional metadata for the returned Solution.
     fast : bool, optional
         Use the compiled kernels (:mod:`heuristics.kernels`); default: when numba
-        is available. Both paths take the same random choices.
+        is available. Both paths take the same random choices; each is
+        reproducible (same seed, same plan) on its own.
 
     Returns
     -------

@@ -105,10 +105,12 @@ def run_task(task: dict) -> list[dict]:
         else:
             sol = solve_variant(inst, obj, task["method"], OGAParams(), seed, seed=seed)
             budget = sol.extra["evaluations"]
+        compiled = bool(sol.extra.get("compiled", False))
         runtime = time.perf_counter() - t0
         values = evaluate(inst, sol).values  # the one evaluator
         rows.append({**{k: task[k] for k in KEY}, "objective": obj, "farm_seed": seed, "seed": seed,
-                     "nodes": inst.n_lines + 1, "plans": budget, "runtime_s": runtime, **values})
+                     "nodes": inst.n_lines + 1, "plans": budget, "runtime_s": runtime,
+                     "compiled": compiled, **values})
     return rows
 
 

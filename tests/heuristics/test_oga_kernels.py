@@ -9,7 +9,7 @@ from heuristics import kernels
 from heuristics import operators as op
 from heuristics.chromosome import machine_of, random_population
 from heuristics.fasteval import population_objective
-from heuristics.oga import solve_oga
+from heuristics.oga import next_generation, solve_oga
 from heuristics.params import OGAParams
 from instances.generator import generate_instance
 from instances.random_matrix import random_matrix_instance
@@ -59,11 +59,19 @@ def test_objective_kernel_matches_numpy():
             assert np.allclose(got, population_objective(inst, li, en, cu, obj), rtol=1e-12, atol=1e-9)
 
 
-def test_oga_same_plan_with_and_without_kernels():
+def test_one_generation_same_offspring_with_and_without_kernels():
     inst = generate_instance(fields=2, machines=3, seed=4)
-    p = OGAParams(population=40, generations=20)
-    a = solve_oga(inst, "time", p, 1, fast=True)
-    b = solve_oga(inst, "time", p, 1, fast=False)
-    assert a.extra["compiled"] and not b.extra["compiled"]
-    assert a.routes == b.routes
-    assert np.allclose(a.extra["history"], b.extra["history"], rtol=1e-12)
+    L, M = inst.n_lines, inst.n_machines
+    lines, ent, cuts = random_population(np.random.default_rng(0), 60, L, M)
+    values = population_objective(inst, lines, ent, cuts, "time")
+    a = next_generation(np.random.default_rng(1), inst, OGAParams(), lines, ent, cuts, values, fast=True)
+    b = next_generation(np.random.default_rng(1), inst, OGAParams(), lines, ent, cuts, values, fast=False)
+    for x, y in zip(a, b):
+        assert np.array_equal(x, y)
+
+
+def test_compiled_oga_reports_its_path():
+    inst = generate_instance(fields=1, machines=3, seed=4)
+    p = OGAParams(population=20, generations=3)
+    assert solve_oga(inst, "time", p, 1, fast=True).extra["compiled"]
+    assert not solve_oga(inst, "time", p, 1, fast=False).extra["compiled"]
