@@ -190,7 +190,7 @@ def _lp_cut_loop(mm: MipModel, solver: Highs, deadline: float, threads: int,
     colmap = solver._pyomo_var_to_solver_var_map  # noqa: SLF001
     keys = list(mm.model.x.keys())
     cols = np.array([colmap[id(mm.model.x[key])] for key in keys], dtype=np.int64)
-    K, A = len(mm.vehicles), len(mm.arcs)
+    A = len(mm.arcs)
     lp_bound = None
     rounds = 0
     while rounds < max_rounds:
@@ -221,7 +221,6 @@ def _lp_cut_loop(mm: MipModel, solver: Highs, deadline: float, threads: int,
             add_subtour_cut(mm, c)
         rounds += 1
     log.info("LP cut loop: %d round(s), %d cut(s), LP bound %s", rounds, len(mm.cuts), lp_bound)
-    del K
     return rounds, lp_bound
 
 
