@@ -174,6 +174,19 @@ def cmd_solve(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_certify(args: argparse.Namespace) -> int:
+    from reports.certify import certify, summary
+
+    objective = parse_objective(args.objective)
+    inst = load_instance(args.instance)
+    res = certify(inst, objective, heuristic=args.heuristic, exact=args.exact,
+                  time_limit=args.time_limit, seed=args.seed)
+    if args.output:
+        save_solution(res.best, args.output)
+    print(json.dumps(res.to_dict(), indent=1) if args.json else summary(res))
+    return 0
+
+
 def cmd_render(args: argparse.Namespace) -> int:
     inst = load_instance(args.instance)
     if inst.farm is None:
@@ -305,6 +318,20 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print the plan as edvrp-solution/1 JSON")
     s.add_argument("-o", "--output", default=None, metavar="SOL.json", help="write the plan (edvrp-solution/1) here")
     s.set_defaults(func=cmd_solve)
+
+    c = sub.add_parser("certify", help="run a heuristic, warm-start exact solvers from it, certify its gap")
+    c.add_argument("instance", help="edvrp-instance/1 or edvrp-matrix/1 file")
+    c.add_argument("--objective", required=True, help="distance|time|fuel (or s|t|c)")
+    c.add_argument("--heuristic", default="oga", choices=["oga", "oga-greedy", "oga-sort", "ga-no-order"],
+                   help="heuristic to certify (default oga, paper configuration)")
+    c.add_argument("--exact", default="mip", choices=["mip", "routing", "both"],
+                   help="exact solver(s) warm-started from the heuristic's plan (default mip; routing gives no bound)")
+    c.add_argument("--time-limit", type=float, default=60.0,
+                   help="seconds for the whole run, split between the heuristic and the solvers (default 60)")
+    c.add_argument("--seed", type=int, default=0, help="seed of the heuristic (default 0)")
+    c.add_argument("--json", action="store_true", help="print heuristic, best, bound, gap, status and per-solver details as JSON")
+    c.add_argument("-o", "--output", default=None, metavar="SOL.json", help="write the best plan (edvrp-solution/1) here")
+    c.set_defaults(func=cmd_certify)
 
     r = sub.add_parser("render", help="draw a farm and optionally a plan")
     r.add_argument("instance", help="farm file (edvrp-instance/1)")
