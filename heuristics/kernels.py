@@ -245,3 +245,32 @@ def objective_rows(lines, ent, cuts, D, length, idle_speed, work_speed, idle_fue
                     total += ti * idle_fuel[k] + tw * work_fuel[k]
         vals[p] = total
     return vals
+
+
+_KERNELS = ("crossover_rows", "transfer_rows", "sorting_rows", "greedy_rows", "objective_rows")
+
+
+def loads_quickly() -> bool:
+    """True when the kernels need no compiling: loaded in this process, or cached on disk.
+
+    OGA under a time limit uses the numpy path when this is False, because a
+    first-ever compilation (10-30 s) would blow the limit.
+    """
+    if not AVAILABLE:
+        return False
+    import glob
+    import os
+
+    src = os.path.getmtime(__file__)
+    for name in _KERNELS:
+        disp = globals()[name]
+        if disp.signatures:
+            continue
+        try:
+            cache_dir = disp._cache._cache_path  # numba's cache directory for this module
+        except AttributeError:  # pragma: no cover - other numba versions
+            return False
+        index = glob.glob(os.path.join(cache_dir, f"kernels.{name}-*.nbi"))
+        if not index or max(os.path.getmtime(f) for f in index) < src:
+            return False
+    return True

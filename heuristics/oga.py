@@ -191,7 +191,10 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
     lines, ent, cuts = random_population(rng, P, L, M)
     mach = machine_of(cuts, L)
     delta = op.greedy_delta(instance.flat_distance)
-    fast = kernels.AVAILABLE if fast is None else bool(fast) and kernels.AVAILABLE
+    if fast is None:
+        # under a time limit, never pay a first-ever compilation (see kernels.loads_quickly)
+        fast = kernels.loads_quickly() if params.time_limit is not None else kernels.AVAILABLE
+    fast = bool(fast) and kernels.AVAILABLE
     score_pop = _scorer(instance, objective, fast)
     values = score_pop(lines, ent, cuts, mach)
     history = [float(values.min())]

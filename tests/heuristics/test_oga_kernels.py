@@ -75,3 +75,11 @@ def test_compiled_oga_reports_its_path():
     p = OGAParams(population=20, generations=3)
     assert solve_oga(inst, "time", p, 1, fast=True).extra["compiled"]
     assert not solve_oga(inst, "time", p, 1, fast=False).extra["compiled"]
+
+
+def test_loaded_kernels_are_used_under_a_time_limit():
+    inst = generate_instance(fields=1, machines=3, seed=5)
+    solve_oga(inst, "fuel", OGAParams(population=10, generations=1), 0, fast=True)  # loads them
+    assert kernels.loads_quickly()
+    sol = solve_oga(inst, "fuel", OGAParams(population=10, generations=3, time_limit=60.0), 0)
+    assert sol.extra["compiled"]
