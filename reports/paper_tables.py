@@ -162,11 +162,15 @@ def _value_table(rows, methods, farms, paper) -> tuple[list[str], dict]:
     return head, means
 
 
-def _wins(rows, better, worse, obj, farms) -> tuple[int, int]:
+def _wins(rows, better, worse, obj, farms) -> str:
+    """"W-T-L": farms where ``better``'s plan is strictly better / tied / worse on ``obj``."""
     a = {(r["fields"], r["machines"], r["rep"]): float(r[obj]) for r in _select(rows, better, obj, farms)}
     b = {(r["fields"], r["machines"], r["rep"]): float(r[obj]) for r in _select(rows, worse, obj, farms)}
     common = a.keys() & b.keys()
-    return sum(a[k] < b[k] - 1e-9 * max(1.0, b[k]) for k in common), len(common)
+    tol = {k: 1e-9 * max(1.0, abs(b[k])) for k in common}
+    w = sum(a[k] < b[k] - tol[k] for k in common)
+    lose = sum(a[k] > b[k] + tol[k] for k in common)
+    return f"{w}-{len(common) - w - lose}-{lose}"
 
 
 def report(rows: list[dict], title: str, command: str) -> str:
@@ -193,23 +197,23 @@ def report(rows: list[dict], title: str, command: str) -> str:
         out += [f"**{len(errors)} task(s) failed** (error rows in the CSV); they are left out.", ""]
     out += [f"## Table 1: rand vs OGA ({len(t1)} farms)", ""]
     lines, m1 = _value_table(rows, ("rand", "oga"), t1, PAPER_TABLE1)
-    out += lines + ["", "OGA / rand on the optimised objective (ratio of the means); wins = farms where "
-                    "OGA's plan is strictly better:", "",
-                    "| objective | ours | paper | OGA wins |", "|---|---:|---:|---:|"]
+    out += lines + ["", "OGA / rand on the optimised objective (ratio of the means); W-T-L = farms where "
+                    "OGA's plan is better / tied / worse:", "",
+                    "| objective | ours | paper | OGA W-T-L |", "|---|---:|---:|---:|"]
     verdict1 = []
     for obj in OBJ:
         if ("oga", obj) in m1 and ("rand", obj) in m1:
             i = OBJ.index(obj)
             r = m1["oga", obj][i] / m1["rand", obj][i]
-            w, n = _wins(rows, "oga", "rand", obj, t1)
             verdict1.append(r < 1)
-            out.append(f"| {obj} ({SHORT[obj]}) | {r:.3f} | {PAPER_OGA_RAND[obj]:.3f} | {w}/{n} |")
+            out.append(f"| {obj} ({SHORT[obj]}) | {r:.3f} | {PAPER_OGA_RAND[obj]:.3f} | "
+                       f"{_wins(rows, 'oga', 'rand', obj, t1)} |")
     out += ["", f"## Ablation ({len(ab)} farms)", ""]
     lines, m2 = _value_table(rows, ABLATION, ab, PAPER_ABLATION)
     out += lines + ["", "Variant / OGA on the optimised objective (ratio of the means; > 1 means OGA is "
-                    "ahead); the paper's GA-no-order / OGA in brackets; wins = farms where OGA's plan is "
-                    "strictly better than the variant's:", "",
-                    "| objective | OGA-greedy / OGA | OGA-sort / OGA | GA-no-order / OGA (paper) | OGA wins vs greedy / sort / no-order |",
+                    "ahead); the paper's GA-no-order / OGA in brackets; W-T-L = farms where OGA's plan is "
+                    "better / tied / worse than the variant's:", "",
+                    "| objective | OGA-greedy / OGA | OGA-sort / OGA | GA-no-order / OGA (paper) | OGA W-T-L vs greedy; sort; no-order |",
                     "|---|---:|---:|---:|---:|"]
     verdict2 = []
     for obj in OBJ:
@@ -220,7 +224,7 @@ def report(rows: list[dict], title: str, command: str) -> str:
             ws = [_wins(rows, "oga", m, obj, ab) for m in ("oga-greedy", "oga-sort", "ga-no-order")]
             verdict2.append((all(r > 1 for r in rs), all(r >= 1 for r in rs)))
             out.append(f"| {obj} ({SHORT[obj]}) | {rs[0]:.3f} | {rs[1]:.3f} | {rs[2]:.3f} "
-                       f"({PAPER_NOORDER_OGA[obj]:.2f}) | " + " / ".join(f"{w}/{n}" for w, n in ws) + " |")
+                       f"({PAPER_NOORDER_OGA[obj]:.2f}) | " + "; ".join(ws) + " |")
     out += ["", "## Same direction as the paper?", ""]
     if verdict1:
         out.append(f"* OGA ahead of rand on every objective: **{'yes' if all(verdict1) else 'no'}**.")

@@ -52,10 +52,13 @@ def test_report_ratios_and_verdicts():
             for m, f in (("oga-greedy", 1.5), ("oga-sort", 1.2), ("ga-no-order", 2.0)):
                 rows.append(_row(m, obj, rep, 50.0 * f, 80.0 * f, 90.0 * f))
     md = report(rows, "T", "cmd")
-    assert "| distance (s) | 0.500 | 0.372 | 2/2 |" in md
-    assert "| time (t) | 0.800 | 0.702 | 2/2 |" in md
-    assert "| fuel (c) | 1.500 | 1.200 | 2.000 (1.21) | 2/2 / 2/2 / 2/2 |" in md
+    assert "| distance (s) | 0.500 | 0.372 | 2-0-0 |" in md
+    assert "| time (t) | 0.800 | 0.702 | 2-0-0 |" in md
+    assert "| fuel (c) | 1.500 | 1.200 | 2.000 (1.21) | 2-0-0; 2-0-0; 2-0-0 |" in md
     assert "OGA ahead of rand on every objective: **yes**" in md
     assert "on every objective, by the mean: **yes**" in md
     rows.append(_row("rand", "fuel", 2, 1.0, 1.0, 1.0))  # a farm without OGA is left out
-    assert "| fuel (c) | 0.900 | 0.744 | 2/2 |" in report(rows, "T", "cmd")
+    assert "| fuel (c) | 0.900 | 0.744 | 2-0-0 |" in report(rows, "T", "cmd")
+    for obj in OBJ:  # a third farm with both methods: counted, as a tie
+        rows += [_row("rand", obj, 3, 1.0, 1.0, 1.0), _row("oga", obj, 3, 1.0, 1.0, 1.0)]
+    assert "| fuel (c) | 0.900 | 0.744 | 2-1-0 |" in report(rows, "T", "cmd")
