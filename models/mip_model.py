@@ -108,6 +108,7 @@ class MipModel:
     reduced: str = ""         # how the fleet was reduced, for the result's extra
     cuts: list[frozenset[int]] = field(default_factory=list)
     trip: float = 0.0         # time: the round-trip lower bound on T
+    reversible: bool = False  # d symmetric: one-route vehicles keep first line <= last line
 
     # -- node helpers -------------------------------------------------------
     @staticmethod
@@ -311,7 +312,8 @@ def build_model(instance: Instance, objective: str, flow: bool = True,
     # a route and its reverse (entrances flipped) cost the same when d is symmetric: keep the
     # one whose last line is not lower than its first
     D = instance.flat_distance
-    if reverse_cuts and np.allclose(D, D.T, rtol=1e-12, atol=1e-9):
+    reversible = bool(reverse_cuts and np.allclose(D, D.T, rtol=1e-12, atol=1e-9))
+    if reversible:
         rev = [(k, j) for k in K if vehicles[k].capacity == 1 for j in range(1, L + 1)]
         m.reverse = pyo.Constraint(range(len(rev)), rule=lambda _, r: qs(
             x[rev[r][0], a] for a in out_arcs[0] if arcs[a][1] // 2 == rev[r][1]) <= qs(
@@ -389,6 +391,7 @@ def build_model(instance: Instance, objective: str, flow: bool = True,
     m.cuts = pyo.ConstraintList()
     mm = MipModel(instance, objective, vehicles, arcs, cost, m, flow and L >= 2, scale, note)
     mm.trip = float(trip)
+    mm.reversible = reversible
     return mm
 
 
@@ -404,6 +407,14 @@ def add_subtour_cut(mm: MipModel, lines: frozenset[int]) -> None:
 
 # -- plans <-> variable values ---------------------------------------------
 
+def _oriented(mm: MipModel, route: list[tuple[int, int]]) -> list[tuple[int, int]]:
+    """The route, reversed with flipped entrances (same cost, d symmetric) if its first line is
+    higher than its last, as the reversal-symmetry constraints require."""
+    if mm.reversible and route and route[0][0] > route[-1][0]:
+        return [(p, 1 - e) for p, e in reversed(route)]
+    return list(route)
+
+
 def vehicle_routes(mm: MipModel, routes: list[list[tuple[int, int]]]) -> list[list[list[tuple[int, int]]]]:
     """Map a plan (one route per machine) onto the model's vehicles.
 
@@ -417,7 +428,7 @@ def vehicle_routes(mm: MipModel, routes: list[list[tuple[int, int]]]) -> list[li
     nonempty = [list(r) for r in routes if r]
     if mm.vehicles[0].machine is None:
         if mm.vehicles[0].capacity == 1:
-            return [[[s for r in nonempty for s in r]] if nonempty else []]
+            return [[_oriented(mm, [s for r in nonempty for s in r])] if nonempty else []]
         return [nonempty]
     by_machine: dict[int, list[tuple[int, int]]] = {}
     kept = {vk.machine for vk in mm.vehicles}
@@ -431,7 +442,7 @@ def vehicle_routes(mm: MipModel, routes: list[list[tuple[int, int]]]) -> list[li
     for v, vk in enumerate(mm.vehicles):
         groups.setdefault(vk.group, []).append(v)
     for g, vs in groups.items():
-        rs = [by_machine.get(mm.vehicles[v].machine, []) for v in vs]
+        rs = [_oriented(mm, by_machine.get(mm.vehicles[v].machine, [])) for v in vs]
         rs.sort(key=lambda r: min(p for p, _ in r) if r else 10**9)
         for v, r in zip(sorted(vs, key=lambda v: mm.vehicles[v].rank), rs):
             out[v] = [r] if r else []

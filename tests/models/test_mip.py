@@ -122,7 +122,9 @@ def test_fuel_drops_dominated_machines_only_under_triangle() -> None:
 def test_warm_start_accepted_and_never_worse(objective: str) -> None:
     rng = np.random.default_rng(21)
     inst = random_matrix_instance(rng, 6, 3, break_triangle=True)
-    start = Solution((((1, 0), (2, 1), (3, 0)), ((4, 1), (5, 0)), ((6, 0),)))
+    # the first route runs from a higher to a lower line: the model keeps only one orientation
+    # of each route (d is symmetric), so the start must be re-oriented to be accepted
+    start = Solution((((3, 0), (2, 1), (1, 0)), ((4, 1), (5, 0)), ((6, 0),)))
     start_val = evaluate(inst, start).value(objective)
     sol = solve_mip(inst, objective, warm_start=start, mip_gap=1e-9)
     assert sol.extra["warm_start_accepted"] is True
@@ -135,12 +137,15 @@ def test_warm_start_accepted_and_never_worse(objective: str) -> None:
     assert quick.extra["plan_source"] == "warm_start"
 
 
-def test_optimal_warm_start_is_returned_with_its_value() -> None:
-    inst = random_matrix_instance(np.random.default_rng(5), 6, 2)
-    opt = solve_brute(inst, "fuel")
-    sol = solve_mip(inst, "fuel", warm_start=opt, mip_gap=1e-9)
-    assert sol.extra["warm_start_accepted"] is True
-    assert sol.values["fuel"] == pytest.approx(opt.values["fuel"], rel=1e-9)
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_optimal_warm_start_is_accepted_and_returned_with_its_value(objective: str) -> None:
+    for seed in range(4):
+        rng = np.random.default_rng([seed, 55])
+        inst = random_matrix_instance(rng, 5, 1 + seed % 3, break_triangle=seed % 2 == 1)
+        opt = solve_brute(inst, objective)
+        sol = solve_mip(inst, objective, warm_start=opt, mip_gap=1e-9)
+        assert sol.extra["warm_start_accepted"] is True, seed
+        assert sol.values[objective] == pytest.approx(opt.values[objective], rel=1e-9)
 
 
 def test_start_encoding_is_consistent() -> None:
