@@ -89,8 +89,13 @@ def known_values(data: Path) -> dict[tuple[str, str, int], float]:
 
 def instance_files(data: Path, family: str) -> list[Path]:
     """The family's .dat files in natural order (gdb1, gdb2, ..., gdb23)."""
-    files = list((data / FAMILIES[family]).glob("*.dat"))
-    return sorted(files, key=lambda p: (p.stem.rstrip("0123456789"), int("0" + p.stem.lstrip("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"))))
+    return sorted((data / FAMILIES[family]).glob("*.dat"), key=lambda p: natural(p.stem))
+
+
+def natural(name: str) -> tuple[str, int]:
+    """Sort key: gdb2 before gdb10, C01 before D01."""
+    head = name.rstrip("0123456789")
+    return head, int(name[len(head):] or 0)
 
 
 def digest(inst: Instance) -> str:
@@ -102,12 +107,12 @@ def digest(inst: Instance) -> str:
 
 
 # -- independent check ---------------------------------------------------------
-def matching_deadhead(inst: Instance) -> float:
-    """Chinese-postman deadhead from d: min perfect matching of odd-degree vertices.
+def odd_matching(inst: Instance) -> tuple[float, list[tuple[int, int]]]:
+    """Min-weight perfect matching of the odd-degree vertices of the lines, under d.
 
-    The vertices are the lines' end vertices (``meta["carp"]["entrance_vertices"]``);
-    the distance between two of them is read from the tensor d. Equals the URPP
-    deadhead when the required edges and the depot are connected.
+    The vertices are the lines' end vertices (``meta["carp"]["entrance_vertices"]``,
+    1-based); the distance between two of them is read from the tensor d. Solved
+    as a small MILP (:func:`scipy.optimize.milp`). Returns (weight, vertex pairs).
     """
     from scipy.optimize import Bounds, LinearConstraint, milp
 
@@ -118,7 +123,7 @@ def matching_deadhead(inst: Instance) -> float:
         where.setdefault(int(v), (i, 1))
     odd = [x for x, deg in enumerate(np.bincount(ends.ravel())) if deg % 2]
     if not odd:
-        return 0.0
+        return 0.0, []
     pairs = [(a, b) for a in range(len(odd)) for b in range(a + 1, len(odd))]
     cost = np.array([inst.distance[where[odd[a]][0], where[odd[b]][0], where[odd[a]][1], where[odd[b]][1]]
                      for a, b in pairs])
@@ -128,7 +133,66 @@ def matching_deadhead(inst: Instance) -> float:
     res = milp(cost, constraints=LinearConstraint(A, 1, 1), integrality=np.ones(len(pairs)), bounds=Bounds(0, 1))
     if res.status != 0:
         raise RuntimeError(f"matching MILP failed: {res.message}")
-    return float(round(res.fun, 6))
+    chosen = [(odd[a], odd[b]) for c, (a, b) in enumerate(pairs) if res.x[c] > 0.5]
+    return float(round(res.fun, 6)), chosen
+
+
+def matching_deadhead(inst: Instance) -> float:
+    """Chinese-postman deadhead from d: the weight of :func:`odd_matching`.
+
+    Equals the URPP deadhead when the required edges and the depot are connected.
+    """
+    return odd_matching(inst)[0]
+
+
+def postman_plan(inst: Instance) -> Solution:
+    """A one-machine plan from an Euler tour of lines + matching (Chinese postman).
+
+    The lines plus one virtual edge per matched pair of odd vertices form an
+    even multigraph; Hierholzer's algorithm walks it from the depot vertex and
+    the lines, in walking order and direction, are the route (the evaluator
+    then joins consecutive lines by shortest paths, at most the matched
+    distances). Its idle distance is at most the matching weight, so when the
+    required edges and the depot are connected it is an optimal plan.
+
+    Raises
+    ------
+    ValueError
+        When the lines and the depot are not one connected component.
+    """
+    ends = [tuple(map(int, e)) for e in inst.meta["carp"]["entrance_vertices"]]
+    depot = int(inst.meta["carp"]["depot_vertex"])
+    _, pairs = odd_matching(inst)
+    # edge list: (u, v, line) with line 0 for a virtual matching edge
+    edges = [(u, v, i) for i, (u, v) in enumerate(ends, start=1)] + [(x, y, 0) for x, y in pairs]
+    adj: dict[int, list[int]] = {}
+    for k, (u, v, _) in enumerate(edges):
+        adj.setdefault(u, []).append(k)
+        adj.setdefault(v, []).append(k)
+    used = [False] * len(edges)
+    stack: list[tuple[int, int | None]] = [(depot, None)]  # (vertex, edge used to get there)
+    walk: list[tuple[int, int | None]] = []
+    while stack:
+        x, _ = stack[-1]
+        nbrs = adj.get(x, [])
+        while nbrs and used[nbrs[-1]]:
+            nbrs.pop()
+        if nbrs:
+            k = nbrs.pop()
+            used[k] = True
+            u, v, _ = edges[k]
+            stack.append((v if x == u else u, k))
+        else:
+            walk.append(stack.pop())
+    if not all(used):
+        raise ValueError("postman_plan: the lines and the depot are not connected")
+    walk.reverse()  # vertices from the depot, each with the edge that reached it
+    route = []
+    for (prev, _), (x, k) in zip(walk[:-1], walk[1:]):
+        u, v, line = edges[k]
+        if line:
+            route.append((line, 0 if prev == u else 1))
+    return Solution((tuple(route),), method="postman")
 
 
 # -- warm start for makespan -----------------------------------------------------
@@ -221,14 +285,23 @@ def _proven(value: float, bound: float | None, known: float | None) -> bool:
 
 
 def distance_worker(task: dict) -> list[dict]:
-    """One machine, distance objective: MIP value and bound beside the URPP deadhead."""
+    """One machine, distance objective: MIP value and bound beside the URPP deadhead.
+
+    ``task["start"] == "postman"`` hands the MIP the postman plan as its start
+    (then only the bound is the MIP's own work).
+    """
     inst = read_carp(task["file"], 1)
-    sol, wall, cpu = _solve(inst, "distance", task["time_limit"], None)
+    postman = postman_plan(inst)
+    validate(inst, postman)
+    postman_value = evaluate(inst, postman).values["distance"]
+    warm = postman if task.get("start") == "postman" else None
+    sol, wall, cpu = _solve(inst, "distance", task["time_limit"], warm)
     value = sol.values["distance"]
     bound = sol.extra.get("bound")
     return [{
         "family": task["family"], "lines": inst.n_lines, "known": task["known"],
-        "matching": matching_deadhead(inst), "ours": value, "bound": bound,
+        "matching": matching_deadhead(inst), "postman": postman_value, "start": task.get("start"),
+        "ours": value, "bound": bound,
         "status": sol.extra.get("status"), "proven": _proven(value, bound, task["known"]),
         "time_s": round(wall, 3), "cpu_s": round(cpu, 3), "time_limit": task["time_limit"],
         "cut_rounds": sol.extra.get("cut_rounds"), "digest": digest(inst), "mip_version": mip_version(),
@@ -272,35 +345,61 @@ def _fmt(v: Any, nd: int = 1) -> str:
     return str(v)
 
 
-def distance_section(rows: list[dict], aliases: dict[str, str], known: dict) -> list[str]:
-    """Markdown lines for the distance part (rows of distinct instances plus aliases)."""
+def _bound_reaches(bound: Any, value: float) -> bool:
+    return bound is not None and math.isfinite(bound) and math.ceil(bound - 1e-6) >= value - 1e-6
+
+
+def distance_section(rows: list[dict], aliases: dict[str, str], known: dict,
+                     postman: dict[str, float]) -> list[str]:
+    """Markdown lines for the distance part (rows of distinct instances plus aliases).
+
+    ``postman`` maps instance -> evaluated idle distance of :func:`postman_plan`.
+    """
     by = {r["instance"]: r for r in rows if r.get("part") == "distance" and not r.get("error")}
-    out = ["## Distance, one machine = URPP deadhead", "",
-           "| instance | L | known URPP_deadhead | matching check | ours (plan) | MIP bound | status | proven | wall s | CPU s |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
+    table = ["| instance | L | known URPP_deadhead | matching | postman plan | MIP plan | MIP bound | status "
+             "| plan = known | bound >= known | proven | wall s | CPU s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     fam_stats: dict[str, list[dict]] = {}
-    for name, r in list(by.items()) + [(a, by[b]) for a, b in aliases.items() if b in by]:
+    fam_order = {f: i for i, f in enumerate(FAMILIES)}
+    items = list(by.items()) + [(a, by[b]) for a, b in aliases.items() if b in by]
+    items.sort(key=lambda it: (fam_order.get(it[1]["family"], 9), natural(it[0])))
+    for name, r in items:
         label = name if name == r["instance"] else f"{name} (= {r['instance']})"
         kv = known.get((name, "URPP_deadhead", 1))
-        ok = r["proven"] and kv == r["known"]
-        fam_stats.setdefault(r["family"], []).append({**r, "proven": ok, "name": name})
-        out.append(f"| {label} | {r['lines']} | {_fmt(kv)} | {_fmt(r['matching'])} | {_fmt(r['ours'])} | "
-                   f"{_fmt(r['bound'], 2)} | {r['status']} | {_fmt(ok)} | {_fmt(r['time_s'], 1)} | "
-                   f"{_fmt(r.get('cpu_s'), 1)} |")
-    summary = ["", "| family | values run | distinct solves | proven (= known, bound reaches it) | proven within 120 s wall "
-               "| matching = known | median wall s | max wall s | median CPU s |",
-               "|---|---|---|---|---|---|---|---|---|"]
+        plan_ok = kv is not None and abs(r["ours"] - kv) < 1e-6
+        bound_ok = kv is not None and _bound_reaches(r["bound"], kv)
+        pm = postman.get(r["instance"])
+        fam_stats.setdefault(r["family"], []).append(
+            {**r, "plan_ok": plan_ok, "bound_ok": bound_ok, "ok": plan_ok and bound_ok, "pm": pm, "kv": kv})
+        table.append(f"| {label} | {r['lines']} | {_fmt(kv)} | {_fmt(r['matching'])} | {_fmt(pm)} | {_fmt(r['ours'])} | "
+                     f"{_fmt(r['bound'], 2)} | {r['status']} | {_fmt(plan_ok)} | {_fmt(bound_ok)} | "
+                     f"{_fmt(plan_ok and bound_ok)} | {_fmt(r['time_s'], 1)} | {_fmt(r.get('cpu_s'), 1)} |")
+    limits = sorted({r["time_limit"] for r in by.values() if r.get("time_limit") is not None})
+    summary = ["| family | values | distinct solves | MIP plan = known | MIP bound >= known | proven (both) "
+               "| proven within 120 s wall | matching = known | postman plan = known | median wall s | max wall s "
+               "| median CPU s |",
+               "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for fam, rs in fam_stats.items():
         times = [x["time_s"] for x in rs]
         cpus = [x["cpu_s"] for x in rs if x.get("cpu_s") is not None]
-        summary.append(f"| {fam} | {len(rs)} | {len({x['instance'] for x in rs})} | {sum(x['proven'] for x in rs)} | "
-                       f"{sum(x['proven'] and x['time_s'] <= 120 for x in rs)} | "
-                       f"{sum(abs(x['matching'] - x['known']) < 1e-6 for x in rs)} | "
-                       f"{statistics.median(times):.1f} | {max(times):.1f} | "
-                       f"{statistics.median(cpus) if cpus else float('nan'):.1f} |")
+        summary.append(
+            f"| {fam} | {len(rs)} | {len({x['instance'] for x in rs})} | {sum(x['plan_ok'] for x in rs)} | "
+            f"{sum(x['bound_ok'] for x in rs)} | {sum(x['ok'] for x in rs)} | "
+            f"{sum(x['ok'] and x['time_s'] <= 120 for x in rs)} | "
+            f"{sum(x['kv'] is not None and abs(x['matching'] - x['kv']) < 1e-6 for x in rs)} | "
+            f"{sum(x['pm'] is not None and x['kv'] is not None and abs(x['pm'] - x['kv']) < 1e-6 for x in rs)} | "
+            f"{statistics.median(times):.1f} | {max(times):.1f} | "
+            f"{statistics.median(cpus) if cpus else float('nan'):.1f} |")
     errors = [r for r in rows if r.get("part") == "distance" and r.get("error")]
-    tail = [f"", f"Failed tasks: {len(errors)}"] + [f"* {r['instance']}: {r['error']}" for r in errors] if errors else []
-    return out[:2] + summary[1:] + [""] + out[2:] + tail + [""]
+    head = ["## Distance, one machine = URPP deadhead", "",
+            f"MIP without a start, time limit {', '.join(_fmt(t) for t in limits)} s per solve. *proven* = the "
+            "MIP's plan (re-scored by the evaluator) equals the known value and the MIP's bound, rounded up "
+            "(integer costs), reaches it. Two checks that use no solver of ours: *matching* = the Chinese-postman "
+            "matching weight of the odd-degree vertices under our d; *postman plan* = the idle distance, by our "
+            "evaluator, of the plan read off an Euler tour of lines + matching (validated).", ""]
+    tail = ([f"Failed tasks: {len(errors)}", ""] + [f"* {r['instance']}: {r['error']}" for r in errors] + [""]
+            if errors else [])
+    return head + summary + [""] + tail + table + [""]
 
 
 def retry_section(rows: list[dict]) -> list[str]:
@@ -377,14 +476,27 @@ def write_markdown(out_dir: Path, data: Path, command: str) -> Path:
              "`--part makespan --families gdb,kshs --makespan-time-limit 30 --processes 1`; "
              f"this file was last written by `{command}`.", "",
              "Times are wall-clock seconds per solve (HiGHS, 1 thread) on a shared 2-core machine with other "
-             "jobs running: pessimistic.", ""]
+             "jobs running (load average 9-15 during the runs of 13 Dec 2026): pessimistic. The *CPU s* column is "
+             "this process's CPU time in the solve; each solve got roughly 15-20 % of a core, so a 120 s wall "
+             "limit gave about 20 s of CPU.", ""]
     if aliases:
         lines += [f"Beullens D/F files are the same EDVRP instances as C/E (capacity differs only): each "
                   f"D/F row repeats the C/E solve ({len(aliases)} aliases; identical digests of d and lengths "
                   "are checked when the report is built).", ""]
     if mismatched:
         lines += [f"Not aliased (missing or different from their C/E twin): {', '.join(mismatched)}.", ""]
-    lines += distance_section(dist_rows, aliases, known)
+    postman = {}
+    for r in dist_rows:
+        if r.get("error"):
+            continue
+        if r.get("postman") is not None:
+            postman[r["instance"]] = r["postman"]
+        else:  # rows written before the postman column existed
+            f = data / FAMILIES[r["family"]] / f"{r['instance']}.dat"
+            if f.exists():
+                inst = read_carp(f)
+                postman[r["instance"]] = evaluate(inst, postman_plan(inst)).values["distance"]
+    lines += distance_section(dist_rows, aliases, known, postman)
     retry_csv = out_dir / "external_distance_retry.csv"
     retry_rows = read_rows(retry_csv) if retry_csv.exists() else []
     if retry_rows:
@@ -422,6 +534,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--time-limit", type=float, default=120.0, help="seconds per distance solve (default 120)")
     p.add_argument("--makespan-time-limit", type=float, default=120.0, help="seconds per makespan solve (default 120)")
     p.add_argument("--retry-time-limit", type=float, default=600.0, help="seconds per retried solve (default 600)")
+    p.add_argument("--retry-start", choices=["none", "postman"], default="none",
+                   help="MIP start for retried solves: none, or the postman plan (the MIP then supplies the bound)")
     p.add_argument("--ks", default="2,3,4,5", help="fleet sizes for the makespan part")
     p.add_argument("--markdown-only", action="store_true", help="only rebuild external.md from the CSVs")
     add_campaign_args(p, default_out=ROOT / "reports")
@@ -450,7 +564,8 @@ def main(argv: list[str] | None = None) -> int:
         dist_rows = read_rows(dist_csv) if dist_csv.exists() else []
     if args.part == "retry":
         names = {f.stem for f in files}
-        retry = [{**t, "part": "retry", "time_limit": args.retry_time_limit} for t in dist_tasks
+        retry = [{**t, "part": "retry", "time_limit": args.retry_time_limit, "start": args.retry_start}
+                 for t in dist_tasks
                  if any(r["instance"] == t["instance"] and not r.get("error") and not r["proven"]
                         and t["instance"] in names for r in dist_rows)]
         if retry:

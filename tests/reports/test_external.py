@@ -26,6 +26,24 @@ def test_matching_check_reproduces_known_deadhead(name: str, known: float) -> No
     assert external.matching_deadhead(read_carp(DATA / f"{name}.dat")) == known
 
 
+@pytest.mark.parametrize("name,known", [("gdb1", 42.0), ("kshs1", 912.0), ("E25", 390.0)])
+def test_postman_plan_reaches_known_deadhead(name: str, known: float) -> None:
+    inst = read_carp(DATA / f"{name}.dat")
+    plan = external.postman_plan(inst)
+    validate(inst, plan)  # every line exactly once, one machine
+    assert evaluate(inst, plan).values["distance"] == known
+
+
+def test_postman_plan_refuses_disconnected_lines() -> None:
+    import dataclasses
+
+    data = load_carp(DATA / "E25.dat")
+    inst = data.to_instance()
+    meta = dict(inst.meta, carp=dict(inst.meta["carp"], depot_vertex=99))  # a depot no line touches
+    with pytest.raises(ValueError, match="not connected"):
+        external.postman_plan(dataclasses.replace(inst, meta=meta))
+
+
 @pytest.mark.parametrize("k", [1, 2, 3])
 def test_split_tour_is_the_best_consecutive_split(k: int) -> None:
     rng = np.random.default_rng(7)
@@ -86,8 +104,8 @@ def test_pipeline_writes_csvs_and_markdown(tmp_path: Path, monkeypatch) -> None:
     assert [(r["instance"], r["k"]) for r in mk] == [("kshs1", 2)]
     assert mk[0]["bound"] >= 4809 and mk[0]["ours"] <= mk[0]["warm_start"]
     md = (out / "external.md").read_text()
-    assert "| kshs1 | 15 | 912 | 912 | 912 | 912 | optimal | yes |" in md
-    assert "| kshs | 1 | 1 | 1 | 1 | 1 |" in md
+    assert "| kshs1 | 15 | 912 | 912 | 912 | 912 | 912 | optimal | yes | yes | yes |" in md
+    assert "| kshs | 1 | 1 | 1 | 1 | 1 | 1 | 1 | 1 |" in md
 
 
 def test_retry_reruns_only_the_unproven(tmp_path: Path) -> None:
