@@ -176,7 +176,7 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
         import models.routing  # noqa: F401
     if exact in ("mip", "both"):
         import models.mip_solve  # noqa: F401
-    h_limit = None if time_limit is None else HEURISTIC_SHARE * left()
+    h_limit = None if time_limit is None else max(0.0, HEURISTIC_SHARE * left())
     h = _scored(instance, run_heuristic(instance, objective, heuristic, seed, h_limit, params), heuristic)
     log.info("%s: %s = %.6g in %.2f s", heuristic, objective, h.values[objective], h.runtime_s or 0.0)
     best = h

@@ -4,9 +4,14 @@ Usage::
 
     python -m reports.demo --out reports/demo
 
-Writes ``farm.png``, ``simple_plan.png`` and ``README.md`` (the markdown summary)
-into ``--out``. Each section is one function returning its markdown, so later
-issues add sections (solvers, comparisons) without touching the others.
+Writes ``farm.png``, ``simple_plan.png``, ``oga_<objective>.png`` (OGA's plan
+for each objective), ``convergence.png`` (OGA's best value per generation) and
+``README.md`` (the markdown summary) into ``--out``. The main section runs OGA
+(paper configuration) on the three objectives and certifies each plan with the
+MIP warm-started from it (:func:`reports.certify.certify`, ``--time-limit``
+seconds per objective in total), giving the table of heuristic value, MIP best
+plan, bound, certified gap and status. Each section is one function returning
+its markdown, so later issues add sections without touching the others.
 """
 
 from __future__ import annotations
@@ -15,7 +20,9 @@ import argparse
 import logging
 import sys
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
+
+import numpy as np
 
 from instances.evaluate import evaluate
 from instances.instance import Instance
@@ -82,6 +89,99 @@ def section_simple_plan(inst: Instance, out: Path) -> str:
             f"{plan_table(inst, sol)}\n![simple plan](simple_plan.png)\n")
 
 
+OBJECTIVES = ("distance", "time", "fuel")
+UNITS = {"distance": "m", "time": "s", "fuel": "L"}
+SYMBOLS = {"distance": "s_P", "time": "t_P", "fuel": "c_P"}
+#: Seconds of :func:`reports.certify.certify` per objective (OGA's share, then the MIP).
+CERTIFY_SECONDS = 25.0
+
+
+def certify_all(inst: Instance, time_limit: float = CERTIFY_SECONDS, seed: int = 0,
+                params: Any = None) -> dict[str, Any]:
+    """OGA on each objective, certified by the warm-started MIP: objective -> CertifyResult."""
+    import models.mip_solve  # noqa: F401 - import pyomo before the clock of the first objective starts
+    from reports.certify import certify
+
+    out = {}
+    for obj in OBJECTIVES:
+        out[obj] = certify(inst, obj, heuristic="oga", exact="mip", time_limit=time_limit, seed=seed,
+                           params=params)
+        r = out[obj]
+        log.info("%s: OGA %.6g, best %.6g, bound %s, status %s", obj, r.heuristic.values[obj],
+                 r.best.values[obj], r.bound, r.status)
+    return out
+
+
+def _fmt(v: float | None, obj: str) -> str:
+    if v is None:
+        return "-"
+    return f"{v:.3f}" if obj == "fuel" else f"{v:.1f}"
+
+
+def certified_table(results: dict[str, Any]) -> str:
+    """Markdown table: per objective OGA's value, the MIP's best plan, bound, certified gap, status."""
+    rows = ["| objective | OGA | MIP best plan | MIP bound | certified gap of OGA | status | OGA s | MIP s | MIP status |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    for obj, r in results.items():
+        mip = r.solvers.get("mip")
+        mip_best = None if mip is None else mip.values[obj]
+        gap = "-" if r.gap is None else f"{100 * r.gap:.2f} %"
+        rows.append(f"| {obj} {SYMBOLS[obj]} ({UNITS[obj]}) | {_fmt(r.heuristic.values[obj], obj)} "
+                    f"| {_fmt(mip_best, obj)} | {_fmt(r.bound, obj)} | {gap} | {r.status} "
+                    f"| {r.heuristic.runtime_s or 0:.1f} | {0 if mip is None else mip.runtime_s or 0:.1f} "
+                    f"| {'-' if mip is None else mip.extra.get('status')} |")
+    return "\n".join(rows) + "\n"
+
+
+def convergence_figure(results: dict[str, Any], path: Path) -> None:
+    """OGA's best value per generation, one panel per objective, with the MIP's bound and best."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(results), figsize=(4.2 * len(results), 3.4))
+    for ax, (obj, r) in zip(np.atleast_1d(axes), results.items()):
+        hist = r.heuristic.extra.get("history") or []
+        ax.plot(range(len(hist)), hist, color="#1f77b4", lw=1.6, label="OGA best")
+        if r.best.values[obj] < r.heuristic.values[obj]:
+            ax.axhline(r.best.values[obj], color="#2ca02c", ls="-.", lw=1, label="MIP best plan")
+        if r.bound is not None:
+            ax.axhline(r.bound, color="#d62728", ls="--", lw=1, label="MIP bound")
+        ax.set_title(f"{obj} ({SYMBOLS[obj]})")
+        ax.set_xlabel("generation")
+        ax.set_ylabel(UNITS[obj])
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def section_certified(inst: Instance, out: Path, time_limit: float = CERTIFY_SECONDS, seed: int = 0,
+                      params: Any = None) -> str:
+    """OGA on the three objectives, each certified by the MIP; the table, plans and convergence."""
+    from reports.render import render
+
+    results = certify_all(inst, time_limit, seed, params)
+    conf = "the paper's configuration (population 200, 200 generations)" if params is None else (
+        f"population {params.population}, {params.generations} generations")
+    parts = [f"## OGA, certified by the MIP\n\nOGA ({conf}, seed {seed}) on each objective; its plan is the "
+             f"warm start of the MIP (`models/mip_solve.py`, HiGHS), which returns the best plan it finds and "
+             f"a lower bound. {time_limit:g} s per objective for both together (`edvrp certify FARM "
+             f"--objective X --time-limit {time_limit:g}`). Certified gap = (OGA - bound) / OGA, an upper "
+             f"bound on OGA's true gap; *proven_optimal* when it is at most 1e-6, *improved* when the MIP "
+             f"found a better plan, *gap* when the limit ran out first. Every value is re-scored by "
+             f"`instances.evaluate`.\n\n{certified_table(results)}\n![OGA convergence](convergence.png)\n"]
+    convergence_figure(results, out / "convergence.png")
+    for obj, r in results.items():
+        name = f"oga_{obj}.png"
+        render(inst, r.heuristic, out / name,
+               title=f"{inst.name}: OGA for {obj}, {SYMBOLS[obj]} = {_fmt(r.heuristic.values[obj], obj)} {UNITS[obj]}")
+        parts.append(f"### OGA's plan for {obj}\n\n{plan_table(inst, r.heuristic)}\n![OGA {obj}]({name})\n")
+    return "\n".join(parts)
+
+
 def write_summary(out: Path, sections: list[str]) -> Path:
     """Write ``README.md`` from the sections' markdown."""
     text = ("# edvrp demo\n\nWritten by `make demo` (`python -m reports.demo --out reports/demo`); "
@@ -95,15 +195,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m reports.demo", description=__doc__.splitlines()[0])
     p.add_argument("--out", default="reports/demo", help="output directory (default reports/demo)")
     p.add_argument("--farm", default=None, help="an instance file instead of the default farm")
+    p.add_argument("--time-limit", type=float, default=CERTIFY_SECONDS,
+                   help=f"seconds per objective for OGA + MIP certification (default {CERTIFY_SECONDS:g})")
+    p.add_argument("--seed", type=int, default=0, help="OGA seed (default 0)")
+    p.add_argument("--population", type=int, default=None, help="OGA population (default: the paper's 200)")
+    p.add_argument("--generations", type=int, default=None, help="OGA generations (default: the paper's 200)")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
+    params = None
+    if args.population is not None or args.generations is not None:
+        from heuristics.params import OGAParams
+
+        d = OGAParams()
+        params = OGAParams(population=args.population or d.population,
+                           generations=d.generations if args.generations is None else args.generations)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.farm:
         inst, source = load_instance(args.farm), f"`{args.farm}`"
     else:
         inst, source = load_default_farm()
-    sections = [section_farm(inst, source, out), section_simple_plan(inst, out)]
+    sections = [section_farm(inst, source, out),
+                section_certified(inst, out, args.time_limit, args.seed, params),
+                section_simple_plan(inst, out)]
     path = write_summary(out, sections)
     print(f"wrote {path} and {len(list(out.glob('*.png')))} figures in {out}")
     return 0
