@@ -403,16 +403,26 @@ def distance_section(rows: list[dict], aliases: dict[str, str], known: dict,
 
 
 def retry_section(rows: list[dict]) -> list[str]:
-    """Markdown lines for the distance instances rerun with a longer time limit."""
+    """Markdown lines for the distance instances not proven at first, solved again."""
     ok = [r for r in rows if not r.get("error")]
     limits = sorted({r["time_limit"] for r in ok})
-    out = ["### Not proven at the first limit: rerun with a longer one", "",
-           f"Limit {', '.join(_fmt(t) for t in limits)} s; {sum(bool(r['proven']) for r in ok)} of {len(ok)} proven.", "",
-           "| instance | L | known | ours (plan) | MIP bound | status | proven | wall s | CPU s |",
-           "|---|---|---|---|---|---|---|---|---|"]
-    for r in ok:
-        out.append(f"| {r['instance']} | {r['lines']} | {_fmt(r['known'])} | {_fmt(r['ours'])} | {_fmt(r['bound'], 2)} | "
-                   f"{r['status']} | {_fmt(r['proven'])} | {_fmt(r['time_s'], 1)} | {_fmt(r.get('cpu_s'), 1)} |")
+    starts = sorted({str(r.get("start") or "none") for r in ok})
+    n_plan = sum(abs(r["ours"] - r["known"]) < 1e-6 for r in ok)
+    n_bound = sum(_bound_reaches(r["bound"], r["known"]) for r in ok)
+    n_both = sum(abs(r["ours"] - r["known"]) < 1e-6 and _bound_reaches(r["bound"], r["known"]) for r in ok)
+    out = ["### Not proven in the first run: solved again", "",
+           f"The instances above whose value was not proven, solved again with time limit "
+           f"{', '.join(_fmt(t) for t in limits)} s and MIP start {', '.join(starts)} (*postman*: the postman plan, "
+           "which already has the known value, so here the MIP contributes only the bound). "
+           f"Of {len(ok)}: plan = known {n_plan}, MIP bound >= known {n_bound}, proven {n_both}.", "",
+           "| instance | L | known | start | MIP plan | MIP bound | status | proven | wall s | CPU s |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    fam_order = {f: i for i, f in enumerate(FAMILIES)}
+    for r in sorted(ok, key=lambda r: (fam_order.get(r["family"], 9), natural(r["instance"]))):
+        both = abs(r["ours"] - r["known"]) < 1e-6 and _bound_reaches(r["bound"], r["known"])
+        out.append(f"| {r['instance']} | {r['lines']} | {_fmt(r['known'])} | {r.get('start') or 'none'} | "
+                   f"{_fmt(r['ours'])} | {_fmt(r['bound'], 2)} | {r['status']} | {_fmt(both)} | "
+                   f"{_fmt(r['time_s'], 1)} | {_fmt(r.get('cpu_s'), 1)} |")
     return out + [""]
 
 

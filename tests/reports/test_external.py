@@ -123,8 +123,9 @@ def test_retry_reruns_only_the_unproven(tmp_path: Path) -> None:
         "distance,kshs1,1,kshs,15,912.0,912.0,1000.0,900.0,time_limit,False,1.0\n"
         "distance,kshs2,1,kshs,15,912.0,912.0,912.0,912.0,optimal,True,1.0\n")
     assert external.main(["--data", str(data), "--families", "kshs", "--part", "retry", "--retry-time-limit", "30",
+                          "--retry-start", "postman",
                           "--out", str(out), "--processes", "1"]) == 0
     rows = read_rows(out / "external_distance_retry.csv")
     assert [(r["part"], r["instance"], r["time_limit"]) for r in rows] == [("retry", "kshs1", 30)]
-    assert rows[0]["proven"] is True and rows[0]["ours"] == 912.0
-    assert "| kshs1 | 15 | 912 | 912 | 912 | optimal | yes |" in (out / "external.md").read_text()
+    assert rows[0]["proven"] is True and rows[0]["ours"] == 912.0 and rows[0]["start"] == "postman"
+    assert "| kshs1 | 15 | 912 | postman | 912 | 912 | optimal | yes |" in (out / "external.md").read_text()
