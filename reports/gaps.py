@@ -1,0 +1,277 @@
+"""Certified optimality gaps on paper-size farms: OGA, GA-no-order, rand and routing.
+
+For each (fields, machines) cell of the paper's grid (fields {1, 2, 3, 4, 6} x machines
+{3, 5, 7}) and each objective, every farm gets one lower bound: the larger of the bound
+of the MIP (:func:`models.mip_solve.solve_mip`) warm-started with OGA's plan, under a
+time limit, and the combinatorial bound of :func:`models.bounds.lower_bound` (cheap; it
+matters for the makespan, whose MIP root LP is slow on paper-size farms). One task is
+one (farm, objective): it runs every method, then the MIP once, and scores every
+method's plan against that one bound:
+
+* ``oga``: the paper's configuration (population 200, 200 generations), seeded;
+* ``ga-no-order``: OGA without intra-group sorting and greedy path, same seed;
+* ``rand``: best of as many random plans as OGA scores (40,200), same seed;
+* ``routing``: the OR-Tools routing model, cold, 10 s;
+* ``mip``: the MIP's own best plan (never worse than OGA's, its start).
+
+The certified gap of a plan of value v against the bound b is :math:`(v - b) / v`
+(:func:`models.certificate.certify_value`); a plan is *proven optimal* when its gap is
+at most the MIP's relative tolerance (1e-6). Every value is re-scored by the evaluator.
+
+Sizes: quick (default) 1 farm per cell (15 farms x 3 objectives = 45 tasks), MIP 30 s;
+``--farms N`` for N per cell; ``--full``: 10 farms per cell, MIP 300 s. Resumable::
+
+    .venv/bin/python -m reports.gaps                  # -> reports/gaps.{csv,md}
+    .venv/bin/python -m reports.gaps --full           # -> reports/gaps_full.{csv,md}
+    .venv/bin/python -m reports.gaps --report-only    # markdown from the CSV
+
+Farm seeds follow :mod:`reports.paper_tables` (fields * 1e6 + machines * 1e5 + rep), so
+these are the first farms of each cell of that campaign.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import statistics
+from pathlib import Path
+from typing import Any
+
+from heuristics.baselines import oga_evaluations, solve_rand, solve_variant
+from heuristics.oga import solve_oga
+from heuristics.params import OGAParams
+from instances.generator import generate_instance
+from instances.objectives import OBJECTIVES
+from instances.validate import validate
+from models.bounds import lower_bound
+from models.certificate import certify_value
+from models.mip_solve import solve_mip
+from models.routing import solve_routing
+from reports.campaign import add_campaign_args, campaign_kwargs, read_rows, run_campaign
+from reports.tables import markdown_table
+
+log = logging.getLogger(__name__)
+
+FIELDS = (1, 2, 3, 4, 6)
+MACHINES = (3, 5, 7)
+KEY = ("farm", "objective")
+METHODS = ("oga", "ga-no-order", "rand", "routing", "mip")
+LABEL = {"oga": "OGA", "ga-no-order": "GA-no-order", "rand": "rand", "routing": "routing",
+         "mip": "MIP (warm)"}
+#: A plan is proven optimal when its certified gap is at most this (the MIP's mip_gap).
+PROVEN_TOL = 1e-6
+
+
+def farm_seed(fields: int, machines: int, rep: int) -> int:
+    """The generator seed of a farm (the convention of :mod:`reports.paper_tables`)."""
+    return fields * 1_000_000 + machines * 100_000 + rep
+
+
+def make_tasks(farms_per_cell: int, mip_limit: float, routing_limit: float, params: OGAParams,
+               rand_plans: int, fields: tuple = FIELDS, machines: tuple = MACHINES,
+               objectives: tuple = OBJECTIVES) -> list[dict]:
+    """One task per (farm, objective), in grid order."""
+    return [{"farm": f"f{f}-m{m}-r{r}", "objective": obj, "fields": f, "machines": m, "rep": r,
+             "seed": farm_seed(f, m, r), "mip_limit": float(mip_limit), "routing_limit": float(routing_limit),
+             "population": params.population, "generations": params.generations, "rand_plans": int(rand_plans)}
+            for f in fields for m in machines for r in range(farms_per_cell) for obj in objectives]
+
+
+def run_task(task: dict) -> list[dict]:
+    """Every method on one farm and objective, each scored against one MIP bound."""
+    inst = generate_instance(fields=task["fields"], machines=task["machines"], seed=task["seed"])
+    obj, seed = task["objective"], task["seed"]
+    params = OGAParams(population=task["population"], generations=task["generations"])
+    sols = {
+        "oga": solve_oga(inst, obj, params, rng=seed, method="oga"),
+        "ga-no-order": solve_variant(inst, obj, "ga-no-order", params, rng=seed),
+        "rand": solve_rand(inst, obj, plans=task["rand_plans"], rng=seed),
+        "routing": solve_routing(inst, obj, time_limit=task["routing_limit"]),
+    }
+    sols["mip"] = solve_mip(inst, obj, time_limit=task["mip_limit"], warm_start=sols["oga"])
+    for sol in sols.values():
+        validate(inst, sol)
+    mip = sols["mip"].extra
+    mip_bound = mip.get("bound")
+    comb_bound = lower_bound(inst, obj)
+    bound = comb_bound if mip_bound is None else max(mip_bound, comb_bound)
+    source = "mip" if mip_bound is not None and mip_bound >= comb_bound else "combinatorial"
+    best = min(s.values[obj] for s in sols.values())
+    rows = []
+    for method in METHODS:
+        sol = sols[method]
+        v = sol.values[obj]
+        cert = certify_value(v, bound, incumbent=best, tolerance=PROVEN_TOL)
+        rows.append({
+            "farm": task["farm"], "objective": obj, "method": method, "fields": task["fields"],
+            "machines": task["machines"], "rep": task["rep"], "seed": seed, "n_lines": inst.n_lines,
+            "value": v, "bound": cert.bound, "gap": cert.gap, "proven": cert.proven_optimal,
+            "bound_source": source, "mip_bound": mip_bound, "comb_bound": comb_bound,
+            "below_bound": cert.bound_clamped,
+            "best_known": best, "ratio_to_best": v / best if best else None,
+            "runtime_s": sol.runtime_s, "mip_status": mip.get("status"), "mip_limit": task["mip_limit"],
+            "mip_runtime_s": mip.get("runtime_s"), "mip_model": mip.get("model"),
+            "routing_limit": task["routing_limit"] if method == "routing" else None,
+        })
+    return rows
+
+
+# ------------------------------------------------------------------------------------------------
+# report (from the CSV rows)
+# ------------------------------------------------------------------------------------------------
+def _stats(rows: list[dict]) -> dict[str, Any]:
+    gaps = [r["gap"] for r in rows if r.get("gap") is not None]
+    n = len(rows)
+    return {"cases": n, "bounded": len(gaps),
+            "mean": statistics.fmean(gaps) if gaps else None,
+            "median": statistics.median(gaps) if gaps else None,
+            "max": max(gaps) if gaps else None,
+            "proven": sum(bool(r.get("proven")) for r in rows) / n if n else None,
+            "ratio": statistics.fmean(r["ratio_to_best"] for r in rows) if n else None}
+
+
+def _ok(rows: list[dict]) -> list[dict]:
+    return [r for r in rows if not r.get("error") and r.get("method") in METHODS]
+
+
+def by_objective(rows: list[dict]) -> list[dict]:
+    """Per (objective, method): mean / median / max gap and share proven optimal over the grid."""
+    rows = _ok(rows)
+    out = []
+    for obj in OBJECTIVES:
+        for method in METHODS:
+            sub = [r for r in rows if r["objective"] == obj and r["method"] == method]
+            if sub:
+                out.append({"objective": obj, "method": LABEL[method], **_stats(sub)})
+    return out
+
+
+def by_cell(rows: list[dict]) -> list[dict]:
+    """Per (objective, fields, machines): each method's mean and max gap, share proven."""
+    rows = _ok(rows)
+    out = []
+    for obj in OBJECTIVES:
+        for f in FIELDS:
+            for m in MACHINES:
+                cell = [r for r in rows if r["objective"] == obj and r["fields"] == f and r["machines"] == m]
+                if not cell:
+                    continue
+                row: dict[str, Any] = {"objective": obj, "fields": f, "machines": m,
+                                       "farms": len({r["farm"] for r in cell}),
+                                       "lines": _range(r["n_lines"] for r in cell),
+                                       "mip_optimal": sum(r["mip_status"] == "optimal" for r in cell
+                                                          if r["method"] == "mip") / len({r["farm"] for r in cell})}
+                for method in METHODS:
+                    st = _stats([r for r in cell if r["method"] == method])
+                    row[f"{method}_mean"], row[f"{method}_max"], row[f"{method}_proven"] = st["mean"], st["max"], st["proven"]
+                out.append(row)
+    return out
+
+
+def _range(xs) -> str:
+    xs = list(xs)
+    return f"{min(xs)}" if min(xs) == max(xs) else f"{min(xs)}-{max(xs)}"
+
+
+def statement(obj_rows: list[dict]) -> list[str]:
+    """OGA's headline numbers per objective, in words."""
+    out = []
+    for r in obj_rows:
+        if r["method"] != "OGA":
+            continue
+        out.append(f"- **{r['objective']}**: OGA's certified gap mean {_pct(r['mean'])}, worst {_pct(r['max'])}, "
+                   f"median {_pct(r['median'])}; proven optimal in {_pct(r['proven'], '.0%')} of "
+                   f"{r['cases']} farms ({r['bounded']} with a bound).")
+    return out
+
+
+def _pct(x: Any, spec: str = ".2%") -> str:
+    return "n/a" if x is None else format(x, spec)
+
+
+def report(rows: list[dict], title: str, command: str) -> str:
+    """The markdown report, generated from the campaign rows alone."""
+    ok = _ok(rows)
+    obj_rows = by_objective(rows)
+    limits = sorted({r["mip_limit"] for r in ok})
+    rlimits = sorted({r["routing_limit"] for r in ok if r.get("routing_limit") is not None})
+    errors = sum(1 for r in rows if r.get("error"))
+    below = sum(bool(r.get("below_bound")) for r in ok)
+    mips = [r for r in ok if r["method"] == "mip"]
+    comb_wins, n_bounds = sum(r["bound_source"] == "combinatorial" for r in mips), len(mips)
+    statuses: dict[str, int] = {}
+    for r in ok:
+        if r["method"] == "mip":
+            statuses[r["mip_status"]] = statuses.get(r["mip_status"], 0) + 1
+    lines = [
+        f"# {title}", "",
+        f"Reproduce: `{command}` (resumes from the CSV; `--report-only` rebuilds this file from it).", "",
+        "Each (farm, objective) gets one lower bound b: the larger of the bound of the MIP warm-started "
+        "with OGA's plan (time limit " + ", ".join(f"{t:g} s" for t in limits) + ") and a combinatorial "
+        "bound (`models.bounds.lower_bound`; it was the larger in " + f"{comb_wins} of {n_bounds}" + " cases); "
+        "every method's plan (value v, re-scored by the "
+        "evaluator) is certified against it: gap = (v - b) / v, proven optimal when gap <= 1e-6. Methods: "
+        "OGA and GA-no-order (population 200, 200 generations, seeded), rand (best of as many random plans "
+        "as OGA scores), routing (OR-Tools, cold, " + ", ".join(f"{t:g} s" for t in rlimits) + "), and "
+        "the MIP's own best plan. 'ratio' = mean v / best value found on the farm by any method. MIP "
+        "status per (farm, objective): " + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items()))
+        + f". Bounds above the best plan (clamped to it; would be a bug beyond rounding): {below}. Error rows: {errors}. Run on a shared "
+        "2-core machine: under contention the MIP does less work within its limit, so the gaps are "
+        "pessimistic (an upper bound on the true gaps).", "",
+        "## OGA's certified gap per objective", ""]
+    lines += statement(obj_rows) + ["", "## Every method, per objective", "",
+                                    markdown_table(obj_rows, ["objective", "method", "cases", "bounded",
+                                                              ("mean", "mean gap"), ("median", "median gap"),
+                                                              ("max", "max gap"), ("proven", "proven optimal"),
+                                                              ("ratio", "ratio to best")],
+                                                   floatfmt={"mean": ".2%", "median": ".2%", "max": ".2%",
+                                                             "proven": ".0%", "ratio": ".3f"}, missing="-"),
+                                    "## Per cell (fields x machines)", ""]
+    cols: list = ["objective", "fields", "machines", "farms", "lines", ("mip_optimal", "MIP optimal")]
+    fmt: dict[str, str] = {"mip_optimal": ".0%"}
+    for method in METHODS[:-1]:
+        cols += [(f"{method}_mean", f"{LABEL[method]} mean"), (f"{method}_max", f"{LABEL[method]} max")]
+        fmt[f"{method}_mean"] = fmt[f"{method}_max"] = ".2%"
+        if method == "oga":
+            cols.append(("oga_proven", "OGA proven"))
+            fmt["oga_proven"] = ".0%"
+    lines.append(markdown_table(by_cell(rows), cols, floatfmt=fmt, missing="-"))
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--full", action="store_true", help="10 farms per cell, MIP 300 s")
+    p.add_argument("--farms", type=int, default=None, metavar="N", help="farms per cell (quick: 1)")
+    p.add_argument("--mip-limit", type=float, default=None, metavar="S", help="MIP time limit (quick: 30 s)")
+    p.add_argument("--routing-limit", type=float, default=10.0, metavar="S", help="routing time limit (10 s)")
+    p.add_argument("--report-only", action="store_true", help="write the markdown from the existing CSV")
+    add_campaign_args(p, default_out=Path(__file__).parent)
+    a = p.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    name = "gaps_full" if a.full else "gaps"
+    kw = campaign_kwargs(a, csv_name=f"{name}.csv")
+    md_path = kw["csv_path"].with_suffix(".md")
+    farms = a.farms or (10 if a.full else 1)
+    mip_limit = a.mip_limit or (300.0 if a.full else 30.0)
+    command = ".venv/bin/python -m reports.gaps" + (" --full" if a.full else "") + \
+        (f" --farms {a.farms}" if a.farms else "") + (f" --mip-limit {a.mip_limit:g}" if a.mip_limit else "") + \
+        (f" --routing-limit {a.routing_limit:g}" if a.routing_limit != 10.0 else "")
+    if a.report_only:
+        rows = read_rows(kw["csv_path"])
+    else:
+        params = OGAParams()
+        tasks = make_tasks(farms, mip_limit, a.routing_limit, params, oga_evaluations(params))
+        rows = run_campaign(tasks, run_task, key=KEY, desc=name, **kw)
+    title = "Certified optimality gaps on paper-size farms" + (" (full size)" if a.full else
+                                                               f" (quick: {farms} farm(s) per cell)")
+    md = report(rows, title, command)
+    md_path.write_text(md, encoding="utf-8")
+    print(md)
+    print(f"wrote {md_path} and {kw['csv_path']}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
