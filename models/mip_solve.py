@@ -20,7 +20,8 @@ returned plan is never worse than the warm start. ``extra`` reports
 
 With ``record_progress=True``, ``extra["progress"]`` lists, in time order, the
 plans found, as ``[seconds since the call began, event, value, bound]``:
-``start`` (the warm start, scored by the evaluator), ``incumbent`` (an
+``start`` (the warm start, scored by the evaluator), ``greedy`` (the
+nearest-neighbour plan used when there is no start), ``incumbent`` (an
 improving HiGHS solution of the flow model; its value is HiGHS' objective,
 used for timing only, the bound HiGHS' dual bound at that moment) and
 ``plan`` (a round's plan, scored by the evaluator). The cut loop's HiGHS
@@ -336,6 +337,7 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
         # valid plan should the first round run out of time)
         best_routes, source = _fallback(instance), "greedy"
         best_val = evaluate(instance, Solution(tuple(best_routes))).value(objective)
+        progress.append([time.perf_counter() - t0, "greedy", best_val, None])
     triangle = instance.obeys_triangle()
     if subtour == "auto":
         # the cut loop (LP-separated whole-line cuts, then integer rounds) beat the flow on

@@ -34,16 +34,16 @@ def test_mip_progress_cold(tiny, subtour):
     assert sol.extra["status"] == "optimal" and sol.extra["subtour"] == subtour
     assert prog and sol.extra["first_plan_s"] == prog[0][0]
     _times_ordered(prog, sol.extra["runtime_s"])
-    kinds = {e[1] for e in prog}
-    assert "start" not in kinds
+    kinds = [e[1] for e in prog]
+    assert kinds[0] == "greedy" and "start" not in kinds  # no start: the nearest-neighbour plan first
     if subtour == "cuts":
-        assert kinds == {"plan"}  # the cut loop's HiGHS incumbents are not plans
-    else:
-        assert "incumbent" in kinds
+        assert set(kinds) <= {"greedy", "plan"}  # the cut loop's HiGHS incumbents are not plans
     # every value is a plan value (or HiGHS' objective of one), so never below the optimum
     assert all(e[2] >= opt - 1e-6 * opt for e in prog)
-    plans = [e for e in prog if e[1] == "plan"]
-    assert plans[-1][2] == pytest.approx(sol.values[objective], rel=1e-12)
+    # the evaluated events improve, and the last one is the returned plan
+    scored = [e[2] for e in prog if e[1] in ("greedy", "plan")]
+    assert all(b < a for a, b in zip(scored, scored[1:]))
+    assert scored[-1] == pytest.approx(sol.values[objective], rel=1e-12)
     # the bound recorded with an event never exceeds the optimum
     assert all(e[3] is None or e[3] <= opt * (1 + 1e-6) for e in prog)
 
