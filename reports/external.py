@@ -64,7 +64,7 @@ import numpy as np
 
 from instances.evaluate import evaluate
 from instances.instance import Instance
-from instances.readers.carp import read_carp
+from instances.readers.carp import load_carp, read_carp
 from instances.solution import Solution
 from instances.validate import validate
 from reports.campaign import add_campaign_args, campaign_kwargs, read_rows, run_campaign
@@ -426,10 +426,26 @@ def retry_section(rows: list[dict]) -> list[str]:
     return out + [""]
 
 
-def makespan_section(rows: list[dict]) -> list[str]:
-    """Markdown lines for the makespan part."""
+def makespan_section(rows: list[dict], best_s: dict[str, int] | None = None,
+                     work: dict[str, float] | None = None) -> list[str]:
+    """Markdown lines for the makespan part.
+
+    ``best_s`` (instance -> best proven distance bound, from the distance part and
+    its retry) and ``work`` (instance -> W) refresh the mean bound: a retry may
+    have raised s_LB after the makespan task ran.
+    """
+    best_s, work = best_s or {}, work or {}
     rs = [r for r in rows if r.get("part") == "makespan"]
-    ok_rows = [r for r in rs if not r.get("error")]
+    ok_rows = []
+    for r in (r for r in rs if not r.get("error")):
+        s_lb, w = best_s.get(r["instance"]), work.get(r["instance"])
+        if s_lb is not None and w is not None:
+            mean = math.ceil((s_lb + w) / r["k"] - 1e-9)
+            if mean > r["mean_bound"]:
+                bound = max(r["bound"], mean)
+                r = {**r, "mean_bound": mean, "bound": bound, "proven": bound >= r["ours"] - 1e-6}
+        ok_rows.append(r)
+    ok_rows.sort(key=lambda r: (natural(r["instance"]), r["k"]))
     table = ["| instance | K | L | their LB | split warm start | ours (plan) | MIP bound | trip | mean | our bound "
              "| ours >= theirs | MIP alone >= theirs | status | proven | wall s | CPU s |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -452,8 +468,8 @@ def makespan_section(rows: list[dict]) -> list[str]:
         "Their value is the `MinMax_makespan` lower bound of known_values.csv (not a published optimum). "
         "Ours: the MIP's plan (time objective, warm-started from the best split of the distance-optimal "
         "tour into K consecutive routes), the MIP's bound, two closed-form bounds of ours -- *trip* = the "
-        "farthest line's cheapest round trip, *mean* = ceil((s_LB + W)/K) with s_LB the distance part's proven "
-        "bound and W the total line length (the makespan is at least the mean route length, and integral) -- "
+        "farthest line's cheapest round trip, *mean* = ceil((s_LB + W)/K) with s_LB the best proven distance "
+        "bound (distance part or its retry) and W the total line length (the makespan is at least the mean route length, and integral) -- "
         "and *our bound* = the largest of the three. Their bound is the same closed form, so *ours >= theirs* "
         "follows once the distance bound reaches the URPP optimum; *MIP alone* shows what the MIP proves by itself.", "",
         f"Tasks run: {len(ok_rows)} (time limit {', '.join(_fmt(t) for t in limits)} s each); our bound >= their "
@@ -512,7 +528,17 @@ def write_markdown(out_dir: Path, data: Path, command: str) -> Path:
     if retry_rows:
         lines += retry_section(retry_rows)
     if mk_rows:
-        lines += makespan_section(mk_rows)
+        best_s: dict[str, int] = {}
+        for r in dist_rows + retry_rows:
+            if not r.get("error") and r.get("bound") is not None and math.isfinite(r["bound"]):
+                best_s[r["instance"]] = max(best_s.get(r["instance"], 0), math.ceil(r["bound"] - 1e-6))
+        work = {}
+        for name in {r["instance"] for r in mk_rows}:
+            fam = next((r["family"] for r in mk_rows if r["instance"] == name), "gdb")
+            f = data / FAMILIES[fam] / f"{name}.dat"
+            if f.exists():
+                work[name] = load_carp(f).required_cost
+        lines += makespan_section(mk_rows, best_s, work)
     path = out_dir / "external.md"
     path.write_text("\n".join(lines) + "\n")
     return path

@@ -129,3 +129,14 @@ def test_retry_reruns_only_the_unproven(tmp_path: Path) -> None:
     assert [(r["part"], r["instance"], r["time_limit"]) for r in rows] == [("retry", "kshs1", 30)]
     assert rows[0]["proven"] is True and rows[0]["ours"] == 912.0 and rows[0]["start"] == "postman"
     assert "| kshs1 | 15 | 912 | postman | 912 | 912 | optimal | yes |" in (out / "external.md").read_text()
+
+
+def test_makespan_section_refreshes_the_mean_bound_from_a_better_distance_bound() -> None:
+    row = {"part": "makespan", "instance": "gdb9", "k": 2, "lines": 51, "known_lb": 124.0, "warm_start": 139.0,
+           "ours": 139.0, "mip_bound": None, "trip_bound": 37, "mean_bound": 121, "bound": 121, "status": "time_limit",
+           "proven": False, "time_s": 30.0, "cpu_s": 9.0, "time_limit": 30.0}
+    # W = 219 and s_LB = 28 (instead of 22): ceil((28 + 219) / 2) = 124
+    md = "\n".join(external.makespan_section([row], {"gdb9": 28}, {"gdb9": 219.0}))
+    assert "| gdb9 | 2 | 51 | 124 | 139 | 139 |  | 37 | 124 | 124 | yes | no | time_limit | no |" in md
+    md_old = "\n".join(external.makespan_section([row]))
+    assert "| gdb9 | 2 | 51 | 124 | 139 | 139 |  | 37 | 121 | 121 | no | no | time_limit | no |" in md_old
