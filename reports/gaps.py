@@ -49,6 +49,7 @@ from models.certificate import certify_value
 from models.mip_solve import solve_mip
 from models.routing import solve_routing
 from reports.campaign import add_campaign_args, campaign_kwargs, read_rows, run_campaign
+from reports.provenance import code_version
 from reports.tables import markdown_table
 
 log = logging.getLogger(__name__)
@@ -113,6 +114,7 @@ def run_task(task: dict) -> list[dict]:
             "runtime_s": sol.runtime_s, "mip_status": mip.get("status"), "mip_limit": task["mip_limit"],
             "mip_runtime_s": mip.get("runtime_s"), "mip_model": mip.get("model"),
             "routing_limit": task["routing_limit"] if method == "routing" else None,
+            "code": code_version(),
         })
     return rows
 
@@ -216,7 +218,8 @@ def report(rows: list[dict], title: str, command: str) -> str:
         "as OGA scores), routing (OR-Tools, cold, " + ", ".join(f"{t:g} s" for t in rlimits) + "), and "
         "the MIP's own best plan. 'ratio' = mean v / best value found on the farm by any method. MIP "
         "status per (farm, objective): " + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items()))
-        + f". Bounds above the best plan (clamped to it; would be a bug beyond rounding): {below}. Error rows: {errors}. Run on a shared "
+        + f". Bounds above the best plan (clamped to it; would be a bug beyond rounding): {below}. Error rows: "
+        f"{errors}. Code (git commit of the solvers): " + ", ".join(sorted({str(r.get("code")) for r in ok})) + ". Run on a shared "
         "2-core machine: under contention the MIP does less work within its limit, so the gaps are "
         "pessimistic (an upper bound on the true gaps).", "",
         "## OGA's certified gap per objective", ""]

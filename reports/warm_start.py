@@ -57,6 +57,7 @@ from instances.validate import validate
 from models.mip_solve import solve_mip
 from models.routing import solve_routing
 from reports.campaign import add_campaign_args, campaign_kwargs, read_rows, run_campaign
+from reports.provenance import code_version
 from reports.tables import markdown_table
 
 log = logging.getLogger(__name__)
@@ -122,7 +123,7 @@ def run_task(task: dict) -> list[dict]:
     validate(inst, start)
     v0 = start.values[obj]
     base = {"farm": task["farm"], "objective": obj, "kind": task["kind"], "n_lines": inst.n_lines,
-            "machines": inst.n_machines, "oga_value": v0, "oga_s": start.runtime_s}
+            "machines": inst.n_machines, "oga_value": v0, "oga_s": start.runtime_s, "code": code_version()}
     rows = []
     for solver in SOLVERS:
         limit = task[f"{solver}_limit"]
@@ -265,7 +266,8 @@ def report(rows: list[dict], title: str, command: str) -> str:
              "first matched OGA's; 'warm/cold' is the median ratio of the final values; 'start helped / "
              "hurt' = the warm run ended lower / higher than the cold run. Medians of times are over the "
              "cases where the event happened. Wall-clock times on a shared 2-core machine (pessimistic).", "",
-             f"{len(done)} rows, {errors} error rows.", "", "## The gain", ""]
+             f"{len(done)} rows, {errors} error rows; code (git commit of the solvers): "
+             + ", ".join(sorted({str(r.get("code")) for r in done})) + ".", "", "## The gain", ""]
     lines += statement(summary) + [""]
     for solver in SOLVERS:
         sub = [s for s in summary if s["solver"] == solver]
