@@ -109,7 +109,9 @@ def run_task(task: dict) -> list[dict]:
             "machines": task["machines"], "rep": task["rep"], "seed": seed, "n_lines": inst.n_lines,
             "value": v, "bound": cert.bound, "gap": cert.gap, "proven": cert.proven_optimal,
             "bound_source": source, "mip_bound": mip_bound, "comb_bound": comb_bound,
-            "below_bound": cert.bound_clamped,
+            "bound_clamped": cert.bound_clamped,
+            # a bound above the best plan beyond rounding would be a bug in a bound
+            "bound_above_best": max(b for b in (mip_bound, comb_bound) if b is not None) > best * (1 + 1e-6),
             "best_known": best, "ratio_to_best": v / best if best else None,
             "runtime_s": sol.runtime_s, "mip_status": mip.get("status"), "mip_limit": task["mip_limit"],
             "mip_runtime_s": mip.get("runtime_s"), "mip_model": mip.get("model"),
@@ -199,7 +201,7 @@ def report(rows: list[dict], title: str, command: str) -> str:
     limits = sorted({r["mip_limit"] for r in ok})
     rlimits = sorted({r["routing_limit"] for r in ok if r.get("routing_limit") is not None})
     errors = sum(1 for r in rows if r.get("error"))
-    below = sum(bool(r.get("below_bound")) for r in ok)
+    below = sum(bool(r.get("bound_above_best")) for r in ok if r["method"] == "mip")
     mips = [r for r in ok if r["method"] == "mip"]
     comb_wins, n_bounds = sum(r["bound_source"] == "combinatorial" for r in mips), len(mips)
     statuses: dict[str, int] = {}
@@ -218,7 +220,8 @@ def report(rows: list[dict], title: str, command: str) -> str:
         "as OGA scores), routing (OR-Tools, cold, " + ", ".join(f"{t:g} s" for t in rlimits) + "), and "
         "the MIP's own best plan. 'ratio' = mean v / best value found on the farm by any method. MIP "
         "status per (farm, objective): " + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items()))
-        + f". Bounds above the best plan (clamped to it; would be a bug beyond rounding): {below}. Error rows: "
+        + f". (farm, objective) pairs whose bound exceeds the best plan by more than 1e-6 (a bug, if any): "
+        f"{below}. Error rows: "
         f"{errors}. Code (git commit of the solvers): " + ", ".join(sorted({str(r.get("code")) for r in ok})) + ". Run on a shared "
         "2-core machine: under contention the MIP does less work within its limit, so the gaps are "
         "pessimistic (an upper bound on the true gaps).", "",

@@ -59,7 +59,7 @@ def test_every_method_is_certified_against_one_bound(tiny):
         for r in mine:
             assert r["value"] >= opt * (1 - 1e-9)
             assert r["gap"] == pytest.approx(max(0.0, (r["value"] - bound) / r["value"]))
-            assert r["gap"] >= 0 and not r["below_bound"]
+            assert r["gap"] >= 0 and not r["bound_above_best"]
             assert r["proven"] == (r["gap"] <= gaps.PROVEN_TOL)
             assert r["best_known"] == best and r["ratio_to_best"] >= 1.0
         mip = next(r for r in mine if r["method"] == "mip")
