@@ -37,6 +37,7 @@ import time
 from typing import Any
 
 import numpy as np
+import pyomo.environ as pyo
 from pyomo.contrib.appsi.base import TerminationCondition
 from pyomo.contrib.appsi.solvers import Highs
 
@@ -376,11 +377,19 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
     accepted: bool | None = None
     n_cols = None
     lp_rounds = 0
+    distrust_start = False
     try:
         solver.set_instance(m)
         n_cols = solver._solver_model.getNumCol()  # noqa: SLF001 - size for the report
+        if mm.trip > 0:
+            bound = mm.trip  # makespan: the longest unavoidable round trip
         if subtour == "cuts" and instance.n_lines >= 3:
-            lp_rounds, _ = _lp_cut_loop(mm, solver, deadline, threads)
+            # leave most of a limited budget to the integer rounds
+            lp_deadline = deadline if time_limit is None else time.perf_counter() + 0.3 * (
+                deadline - time.perf_counter())
+            lp_rounds, lp_bound = _lp_cut_loop(mm, solver, lp_deadline, threads)
+            if lp_bound is not None:
+                bound = max(bound, lp_bound / mm.scale)  # the LP relaxation's value is a bound
         if record_progress and subtour == "flow":
             _watch_incumbents(solver._solver_model, mm.scale, t0, progress)  # noqa: SLF001
         while True:
@@ -390,10 +399,12 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
                 break
             if time_limit is not None:
                 solver.config.time_limit = remaining
-            if best_routes is not None:
+            if best_routes is not None and not distrust_start:
                 set_start(mm, best_routes)
                 solver.config.warmstart = True
             else:
+                for var in m.component_data_objects(pyo.Var):
+                    var.set_value(None)
                 solver.config.warmstart = False
             capture.lines.clear()
             res = solver.solve(m)
@@ -401,6 +412,7 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
                 accepted = _start_accepted(capture.lines)
             tc = res.termination_condition
             rb = res.best_objective_bound
+            prev_bound = bound
             if rb is not None and math.isfinite(rb):
                 bound = max(bound, rb / mm.scale)
             if tc in (TerminationCondition.infeasible, TerminationCondition.infeasibleOrUnbounded):
@@ -422,6 +434,20 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
                 vroutes.append(routes)
             plan = _machine_routes(mm, vroutes)
             consider(plan, "repair" if cuts else "mip")
+            if not cuts and solver.config.warmstart:
+                # HiGHS 1.16 can mis-price a MIP start after presolve ("feasible in the reduced
+                # space" with another objective) and then stop at that start as "optimal" with a
+                # bound below it. The returned plan must score what HiGHS says it scores;
+                # otherwise re-solve this round without the start.
+                pv = res.best_feasible_objective / mm.scale
+                ev = evaluate(instance, Solution(tuple(tuple(r) for r in plan))).value(objective)
+                if abs(pv - ev) > 1e-6 * max(1.0, abs(ev)):
+                    log.warning("HiGHS reported %.9g for a plan scoring %.9g: re-solving without the "
+                                "MIP start", pv, ev)
+                    distrust_start = True
+                    bound = prev_bound
+                    solver._solver_model.clearSolver()  # noqa: SLF001 - drop the stored start
+                    continue
             if not cuts:
                 status = "optimal" if tc == TerminationCondition.optimal else (
                     "time_limit" if tc == TerminationCondition.maxTimeLimit else "error")
@@ -445,6 +471,9 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
         gap = max(0.0, (best_val - bound_out) / abs(best_val)) if best_val != 0 else 0.0
         if status == "time_limit" and mip_gap is not None and gap <= mip_gap:
             status = "optimal"
+    if status == "optimal" and gap is not None and gap > 10 * max(mip_gap or 0.0, 1e-6):
+        log.warning("HiGHS claimed optimality but the gap is %.3g: status error", gap)
+        status = "error"
     runtime = time.perf_counter() - t0
     extra: dict[str, Any] = {
         "status": status, "bound": bound_out, "gap": gap, "runtime_s": runtime,
