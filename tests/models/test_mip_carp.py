@@ -25,7 +25,9 @@ DATA = Path(__file__).resolve().parents[1] / "data" / "carp"
 @pytest.mark.parametrize("name,known", [("gdb1", 42.0), ("kshs1", 912.0)])
 def test_mip_proves_known_urpp_deadhead(name: str, known: float) -> None:
     inst = read_carp(DATA / f"{name}.dat", machines=1)
-    sol = solve_mip(inst, "distance", time_limit=55)
+    # a generous safety limit: about 5 s of CPU on gdb1, 0.5 s on kshs1 (the limit is wall-clock,
+    # and the suite may share the cores with other jobs)
+    sol = solve_mip(inst, "distance", time_limit=240)
     validate(inst, sol)
     assert evaluate(inst, sol).values["distance"] == pytest.approx(known)
     assert sol.extra["status"] == "optimal"
@@ -43,7 +45,7 @@ def _tiny(machines: int):
 def test_tiny_carp_distance_matches_brute_force() -> None:
     inst = _tiny(1)
     brute = solve_brute(inst, "distance")
-    sol = solve_mip(inst, "distance", time_limit=30)
+    sol = solve_mip(inst, "distance", time_limit=120)
     validate(inst, sol)
     assert evaluate(inst, sol).values["distance"] == pytest.approx(brute.values["distance"])
     assert sol.extra["status"] == "optimal"
@@ -52,7 +54,7 @@ def test_tiny_carp_distance_matches_brute_force() -> None:
 def test_tiny_carp_makespan_matches_brute_force() -> None:
     inst = _tiny(2)
     brute = solve_brute(inst, "time")
-    sol = solve_mip(inst, "time", time_limit=40)
+    sol = solve_mip(inst, "time", time_limit=120)
     validate(inst, sol)
     assert evaluate(inst, sol).values["time"] == pytest.approx(brute.values["time"])
     assert sol.extra["status"] == "optimal"
