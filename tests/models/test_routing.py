@@ -226,7 +226,7 @@ def test_a_worse_search_result_keeps_the_start(monkeypatch):
     monkeypatch.setattr(RoutingModel, "read_plan", lambda self, asg: worst.routes)
     sol = solve_routing(inst, "distance", time_limit=0.1, warm_start=start)
     assert sol.extra["kept_warm_start"] is True
-    assert sol.routes == start.routes + ((),) * (2 - len(start.routes)) or sol.routes == start.routes
+    assert len(start.routes) == 2 and sol.routes == start.routes
     assert sol.values["distance"] == pytest.approx(start.values["distance"])
 
 
@@ -282,3 +282,27 @@ def test_cli_solve_with_routing_and_warm_start(tmp_path, capsys):
                    "--time-limit", "0"])
     assert rc == 2
     assert "time_limit" in capsys.readouterr().err
+
+
+def test_public_api_exports_solve_routing():
+    import edvrp
+
+    assert edvrp.solve_routing is solve_routing
+    assert "routing" in __import__("edvrp.methods", fromlist=["method_names"]).method_names()
+
+
+def test_no_plan_from_the_search_falls_back(monkeypatch):
+    """If OR-Tools returns no assignment: the warm start is kept, else a trivial valid plan."""
+    from ortools.constraint_solver import pywrapcp
+
+    monkeypatch.setattr(pywrapcp.RoutingModel, "SolveWithParameters", lambda self, p: None)
+    monkeypatch.setattr(pywrapcp.RoutingModel, "SolveFromAssignmentWithParameters", lambda self, a, p: None)
+    rng = np.random.default_rng(14)
+    inst = random_matrix_instance(rng, 5, 2)
+    sol = solve_routing(inst, "fuel", time_limit=0.1)
+    validate(inst, sol)
+    assert sol.extra["fallback"] == "trivial" and sol.extra["status"] == "failed"
+    start = solve_brute(inst, "fuel")
+    sol = solve_routing(inst, "fuel", time_limit=0.1, warm_start=start)
+    assert sol.extra["kept_warm_start"] is True and sol.routes == start.routes
+    assert sol.values["fuel"] == pytest.approx(start.values["fuel"])
