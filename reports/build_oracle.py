@@ -1,0 +1,193 @@
+"""Rebuild the regression oracle: small farms with their proven optima (``instances/data/oracle/``).
+
+Usage::
+
+    python -m reports.build_oracle                 # resume: only missing (farm, objective) runs
+    python -m reports.build_oracle --fresh         # solve everything again
+    python -m reports.build_oracle --processes 1   # in this process (debugging)
+
+Steps:
+
+1. write the farms of :data:`SUITE` (``farms/<name>.json``, ``edvrp-matrix/1``), each
+   :func:`instances.crop.small_farm` -- a paper-like farm of
+   :func:`instances.generator.generate_instance` of which only some blocks of
+   neighbouring lines are due (see :mod:`instances.crop`);
+2. one campaign task per (farm, objective) (:func:`reports.campaign.run_campaign`,
+   resumable, ``runs.csv``): the MIP (:func:`models.mip_solve.solve_mip`), warm-started
+   from a small fixed OGA run, with the time limit of :func:`time_limit_for`; where
+   L <= 8 also brute force (:func:`models.brute.solve_brute`), which must agree;
+3. ``manifest.csv``: only the (farm, objective) pairs whose optimum the MIP *proved*
+   (status ``optimal``, and the brute-force value equal where it ran), with the optimum
+   re-scored by :func:`instances.evaluate.evaluate`, how it was proven and the solve time.
+
+The OGA tolerance (``tolerance.json``) is measured separately by
+:mod:`reports.oracle_tolerance`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import logging
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+ORACLE_DIR = Path(__file__).resolve().parent.parent / "instances" / "data" / "oracle"
+OBJECTIVES = ("distance", "time", "fuel")
+AGREE_RTOL = 1e-6  # MIP optimum vs brute force (relative)
+
+#: (fields, lines, machines) of every oracle farm; the seed is 100 + its position.
+SUITE: tuple[tuple[int, int, int], ...] = (
+    (1, 6, 2), (1, 6, 3), (1, 6, 4), (2, 6, 2), (2, 6, 3), (2, 6, 4), (3, 6, 2), (3, 6, 3), (4, 6, 2),
+    (4, 6, 3),
+    (1, 7, 2), (1, 7, 3), (2, 7, 2), (2, 7, 3), (3, 7, 2), (4, 7, 3),
+    (1, 8, 2), (1, 8, 3), (2, 8, 2), (2, 8, 4), (3, 8, 3), (4, 8, 2),
+    (1, 10, 2), (2, 10, 3), (3, 10, 2), (4, 10, 4),
+    (1, 12, 3), (2, 12, 2), (4, 12, 3),
+    (2, 14, 3), (3, 14, 4), (3, 16, 2), (1, 18, 2), (2, 20, 4), (4, 20, 3),
+)
+
+MANIFEST_COLUMNS = ("farm", "file", "objective", "optimum", "proven_by", "solve_time_s", "bound",
+                    "lines", "fields", "machines", "seed", "routes")
+
+
+def farm_specs() -> list[dict[str, int]]:
+    """The suite as dicts: fields, lines, machines, seed, name."""
+    out = []
+    for i, (f, n, m) in enumerate(SUITE):
+        seed = 100 + i
+        out.append({"fields": f, "lines": n, "machines": m, "seed": seed,
+                    "name": f"small-f{f}-l{n}-m{m}-s{seed}"})
+    return out
+
+
+def time_limit_for(objective: str, lines: int) -> float:
+    """MIP seconds per task: makespan proofs are the hard ones, and hopeless beyond ~8 lines."""
+    if objective == "time":
+        return 120.0 if lines <= 8 else 45.0
+    return 120.0
+
+
+def write_farms(out: Path) -> list[dict[str, Any]]:
+    """Write (or keep, when identical) every suite farm; returns the specs with their file."""
+    from instances.crop import small_farm
+    from instances.io import instance_to_matrix_dict, read_json, save_matrix
+
+    (out / "farms").mkdir(parents=True, exist_ok=True)
+    specs = []
+    for s in farm_specs():
+        inst = small_farm(s["fields"], s["lines"], s["machines"], s["seed"])
+        path = out / "farms" / f"{s['name']}.json"
+        if not path.exists() or read_json(path) != json.loads(json.dumps(instance_to_matrix_dict(inst))):
+            save_matrix(inst, path)
+        specs.append({**s, "file": f"farms/{path.name}"})
+    return specs
+
+
+def solve_task(task: dict) -> list[dict]:
+    """Campaign worker: the MIP (and brute force where L <= 8) on one (farm, objective)."""
+    from heuristics.oga import solve_oga
+    from heuristics.params import OGAParams
+    from instances.evaluate import evaluate
+    from instances.io import load_instance
+    from models.brute import solve_brute
+    from models.mip_solve import solve_mip
+
+    inst = load_instance(Path(task["dir"]) / task["file"])
+    obj = task["objective"]
+    start = solve_oga(inst, obj, OGAParams(population=100, generations=100), rng=0)
+    t0 = time.perf_counter()
+    sol = solve_mip(inst, obj, time_limit=task["time_limit"], warm_start=start, threads=1, seed=0)
+    mip_time = time.perf_counter() - t0
+    value = evaluate(inst, sol).value(obj)
+    row: dict[str, Any] = {"farm": task["farm"], "objective": obj, "file": task["file"],
+                           "lines": inst.n_lines, "machines": inst.n_machines,
+                           "mip_status": sol.extra.get("status"), "mip_value": value,
+                           "mip_bound": sol.extra.get("bound"), "mip_gap": sol.extra.get("gap"),
+                           "mip_time_s": round(mip_time, 3), "time_limit": task["time_limit"],
+                           "start_value": evaluate(inst, start).value(obj),
+                           "routes": [[list(s) for s in r] for r in sol.routes]}
+    if inst.n_lines <= 8 and inst.n_machines <= 4:
+        t0 = time.perf_counter()
+        b = solve_brute(inst, obj)
+        row["brute_value"] = evaluate(inst, b).value(obj)
+        row["brute_time_s"] = round(time.perf_counter() - t0, 3)
+    return [row]
+
+
+def manifest_rows(runs: list[dict], specs: list[dict]) -> list[dict]:
+    """The proven (farm, objective) pairs of the campaign rows, in suite order."""
+    by_name = {s["name"]: s for s in specs}
+    out = []
+    for r in runs:
+        if r.get("error") or r.get("mip_status") != "optimal" or r["farm"] not in by_name:
+            continue
+        how = "mip"
+        if r.get("brute_value") is not None:
+            if abs(r["brute_value"] - r["mip_value"]) > AGREE_RTOL * max(1.0, abs(r["brute_value"])):
+                logging.getLogger(__name__).error("%s %s: MIP %.9g != brute force %.9g; left out",
+                                                  r["farm"], r["objective"], r["mip_value"], r["brute_value"])
+                continue
+            how = "mip+brute"
+        s = by_name[r["farm"]]
+        out.append({"farm": r["farm"], "file": s["file"], "objective": r["objective"],
+                    "optimum": r["mip_value"], "proven_by": how, "solve_time_s": r["mip_time_s"],
+                    "bound": r["mip_bound"], "lines": s["lines"], "fields": s["fields"],
+                    "machines": s["machines"], "seed": s["seed"], "routes": r["routes"]})
+    order = {(s["name"], o): i for i, (s, o) in enumerate((s, o) for s in specs for o in OBJECTIVES)}
+    out.sort(key=lambda r: order[r["farm"], r["objective"]])
+    return out
+
+
+def write_manifest(path: Path, rows: list[dict]) -> None:
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=MANIFEST_COLUMNS, lineterminator="\n")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (json.dumps(v, separators=(",", ":")) if isinstance(v, list) else
+                            repr(v) if isinstance(v, float) else v) for k, v in r.items()})
+
+
+def read_manifest(path: Path | None = None) -> list[dict]:
+    """The manifest's rows with numbers parsed and ``routes`` as tuples of (line, entrance)."""
+    path = ORACLE_DIR / "manifest.csv" if path is None else Path(path)
+    rows = []
+    with open(path, newline="", encoding="utf-8") as fh:
+        for r in csv.DictReader(fh):
+            r = dict(r)
+            for k in ("optimum", "solve_time_s"):
+                r[k] = float(r[k])
+            r["bound"] = float(r["bound"]) if r["bound"] else None
+            for k in ("lines", "fields", "machines", "seed"):
+                r[k] = int(r[k])
+            r["routes"] = tuple(tuple((int(p), int(e)) for p, e in route) for route in json.loads(r["routes"]))
+            rows.append(r)
+    return rows
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from reports.campaign import add_campaign_args, campaign_kwargs, run_campaign
+
+    p = argparse.ArgumentParser(prog="python -m reports.build_oracle", description=__doc__.splitlines()[0])
+    add_campaign_args(p, default_out=ORACLE_DIR)
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    out = Path(args.out)
+    specs = write_farms(out)
+    tasks = [{"farm": s["name"], "objective": o, "file": s["file"], "dir": str(out.resolve()),
+              "time_limit": time_limit_for(o, s["lines"])} for s in specs for o in OBJECTIVES]
+    runs = run_campaign(tasks, solve_task, key=("farm", "objective"), desc="oracle",
+                        **campaign_kwargs(args, "runs.csv"))
+    rows = manifest_rows(runs, specs)
+    write_manifest(out / "manifest.csv", rows)
+    per = {o: sum(r["objective"] == o for r in rows) for o in OBJECTIVES}
+    print(f"wrote {out / 'manifest.csv'}: {len(rows)} proven optima over {len(specs)} farms "
+          f"({', '.join(f'{o} {n}' for o, n in per.items())})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

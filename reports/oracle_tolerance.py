@@ -1,0 +1,143 @@
+"""OGA's gap on the regression oracle, and the committed tolerance it must stay within.
+
+Usage::
+
+    python -m reports.oracle_tolerance            # measure, write instances/data/oracle/tolerance.json
+    python -m reports.oracle_tolerance --check    # measure and compare with the committed file
+
+For every proven (farm, objective) of ``manifest.csv`` (:mod:`reports.build_oracle`),
+OGA runs with a fixed configuration and fixed seeds; its gap on one run is
+
+.. math::  g = (h - z^*) / h
+
+(h OGA's value re-scored by the evaluator, z* the proven optimum; the same
+definition as the certified gap of ``edvrp certify``). Per objective the file
+stores the mean and the max of g over farms and seeds, measured, and the
+tolerance = measured x :data:`FACTOR` + an absolute slack (:data:`SLACK_MEAN`,
+:data:`SLACK_MAX`): OGA is deterministic for a fixed seed, so the margin only
+absorbs floating-point differences between platforms and harmless changes; a
+change that makes OGA clearly worse on the suite fails ``tests/test_oracle.py``.
+
+Two configurations (:data:`CONFIGS`): ``default`` (population 100, 100
+generations, seed 0: the default test, a few seconds per objective) and
+``paper`` (the paper's 200 x 200, seeds 0, 1, 2: the slow test).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+from reports.build_oracle import OBJECTIVES, ORACLE_DIR, read_manifest
+
+TOLERANCE_FILE = ORACLE_DIR / "tolerance.json"
+FACTOR = 1.25
+SLACK_MEAN = 0.002
+SLACK_MAX = 0.005
+
+#: name -> OGA parameters (population, generations) and seeds.
+CONFIGS: dict[str, dict[str, Any]] = {
+    "default": {"population": 100, "generations": 100, "seeds": [0]},
+    "paper": {"population": 200, "generations": 200, "seeds": [0, 1, 2]},
+}
+
+
+def oga_gaps(config: str | dict[str, Any], rows: list[dict] | None = None,
+             objectives: Sequence[str] = OBJECTIVES) -> list[dict[str, Any]]:
+    """OGA's gap on every manifest row (and seed) of ``objectives``.
+
+    Returns
+    -------
+    list of dict
+        farm, objective, seed, optimum, oga (value), gap.
+    """
+    from heuristics.oga import solve_oga
+    from heuristics.params import OGAParams
+    from instances.evaluate import evaluate
+    from instances.io import load_instance
+
+    cfg = CONFIGS[config] if isinstance(config, str) else config
+    params = OGAParams(population=cfg["population"], generations=cfg["generations"])
+    rows = read_manifest() if rows is None else rows
+    cache: dict[str, Any] = {}
+    out = []
+    for r in rows:
+        if r["objective"] not in objectives:
+            continue
+        inst = cache.get(r["file"])
+        if inst is None:
+            inst = cache[r["file"]] = load_instance(ORACLE_DIR / r["file"])
+        for seed in cfg["seeds"]:
+            sol = solve_oga(inst, r["objective"], params, rng=seed)
+            h = evaluate(inst, sol).value(r["objective"])
+            gap = 0.0 if h <= 0 else (h - r["optimum"]) / h
+            out.append({"farm": r["farm"], "objective": r["objective"], "seed": seed,
+                        "optimum": r["optimum"], "oga": h, "gap": gap})
+    return out
+
+
+def summarise(gaps: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
+    """Per objective: runs, mean and max gap, and the share of runs that hit the optimum."""
+    out = {}
+    for obj in OBJECTIVES:
+        g = [x["gap"] for x in gaps if x["objective"] == obj]
+        if g:
+            out[obj] = {"runs": len(g), "mean": sum(g) / len(g), "max": max(g),
+                        "optimal_share": sum(v <= 1e-9 for v in g) / len(g)}
+    return out
+
+
+def tolerance_entry(config: str, gaps: list[dict[str, Any]]) -> dict[str, Any]:
+    """The tolerance-file entry of one configuration: measured values and limits."""
+    cfg = CONFIGS[config]
+    per = {}
+    for obj, s in summarise(gaps).items():
+        per[obj] = {**s, "mean_tolerance": s["mean"] * FACTOR + SLACK_MEAN,
+                    "max_tolerance": s["max"] * FACTOR + SLACK_MAX}
+    return {"population": cfg["population"], "generations": cfg["generations"], "seeds": cfg["seeds"],
+            "objectives": per}
+
+
+def load_tolerance(path: Path = TOLERANCE_FILE) -> dict[str, Any]:
+    return json.loads(Path(path).read_text(encoding="utf-8"))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m reports.oracle_tolerance", description=__doc__.splitlines()[0])
+    p.add_argument("--check", action="store_true", help="compare with the committed tolerance instead of writing")
+    p.add_argument("--configs", nargs="+", default=list(CONFIGS), choices=list(CONFIGS))
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING)
+    doc = {"gap": "(OGA - optimum) / OGA per (farm, objective, seed) of manifest.csv",
+           "tolerance": f"measured x {FACTOR} + {SLACK_MEAN} (mean), x {FACTOR} + {SLACK_MAX} (max)",
+           "rebuild": "python -m reports.oracle_tolerance", "configs": {}}
+    old = load_tolerance() if TOLERANCE_FILE.exists() else None
+    bad = 0
+    for name in args.configs:
+        entry = tolerance_entry(name, oga_gaps(name))
+        doc["configs"][name] = entry
+        for obj, e in entry["objectives"].items():
+            line = (f"{name:8s} {obj:8s} runs {e['runs']:3d}  mean {100 * e['mean']:.3f} %  max {100 * e['max']:.3f} %"
+                    f"  optimal {100 * e['optimal_share']:.0f} %")
+            if args.check and old is not None:
+                lim = old["configs"][name]["objectives"][obj]
+                ok = e["mean"] <= lim["mean_tolerance"] and e["max"] <= lim["max_tolerance"]
+                bad += not ok
+                line += f"   limits {100 * lim['mean_tolerance']:.3f} / {100 * lim['max_tolerance']:.3f} %" \
+                        f" {'ok' if ok else 'EXCEEDED'}"
+            print(line)
+    if not args.check:
+        if old is not None:  # keep configurations not re-measured
+            for name, e in old.get("configs", {}).items():
+                doc["configs"].setdefault(name, e)
+        TOLERANCE_FILE.write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        print(f"wrote {TOLERANCE_FILE}")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
