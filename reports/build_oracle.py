@@ -35,6 +35,8 @@ import time
 from pathlib import Path
 from typing import Any, Sequence
 
+log = logging.getLogger(__name__)
+
 ORACLE_DIR = Path(__file__).resolve().parent.parent / "instances" / "data" / "oracle"
 OBJECTIVES = ("distance", "time", "fuel")
 AGREE_RTOL = 1e-6  # MIP optimum vs brute force (relative)
@@ -71,9 +73,17 @@ def time_limit_for(objective: str, lines: int) -> float:
     return 120.0
 
 
-def write_farms(out: Path) -> list[dict[str, Any]]:
-    """Write (or keep, when identical) every suite farm; returns the specs with their file."""
+def write_farms(out: Path, overwrite: bool = False) -> list[dict[str, Any]]:
+    """Write (or keep, when identical) every suite farm; returns the specs with their file.
+
+    Raises
+    ------
+    EdvrpError
+        When a stored farm differs from the one generated now (the generator or the
+        geometry changed) and not ``overwrite``: its stored optima would be stale.
+    """
     from instances.crop import small_farm
+    from instances.errors import EdvrpError
     from instances.io import instance_to_matrix_dict, read_json, save_matrix
 
     (out / "farms").mkdir(parents=True, exist_ok=True)
@@ -81,7 +91,13 @@ def write_farms(out: Path) -> list[dict[str, Any]]:
     for s in farm_specs():
         inst = small_farm(s["fields"], s["lines"], s["machines"], s["seed"])
         path = out / "farms" / f"{s['name']}.json"
-        if not path.exists() or read_json(path) != json.loads(json.dumps(instance_to_matrix_dict(inst))):
+        if path.exists() and read_json(path) != json.loads(json.dumps(instance_to_matrix_dict(inst))):
+            if not overwrite:
+                raise EdvrpError(f"{path}: differs from the farm generated now (generator or geometry "
+                                 f"changed); rebuild everything with --fresh")
+            log.warning("%s: regenerated (differs from the stored farm)", path)
+            save_matrix(inst, path)
+        elif not path.exists():
             save_matrix(inst, path)
         specs.append({**s, "file": f"farms/{path.name}"})
     return specs
@@ -176,7 +192,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     out = Path(args.out)
-    specs = write_farms(out)
+    from instances.errors import EdvrpError
+
+    try:
+        specs = write_farms(out, overwrite=args.fresh)
+    except EdvrpError as exc:
+        print(f"build_oracle: error: {exc}", file=sys.stderr)
+        return 2
     tasks = [{"farm": s["name"], "objective": o, "file": s["file"], "dir": str(out.resolve()),
               "time_limit": time_limit_for(o, s["lines"])} for s in specs for o in OBJECTIVES]
     runs = run_campaign(tasks, solve_task, key=("farm", "objective"), desc="oracle",
