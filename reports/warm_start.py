@@ -5,10 +5,10 @@ four solves with ``record_progress=True``: the MIP and the routing model, each c
 start) and warm (OGA's plan as the start), with the same time limit per solver. Each row
 records
 
-* ``first_plan_s``: seconds from the solver's call to its first plan (HiGHS' first
-  incumbent of the flow model, the end of the cut loop's first round, OR-Tools' first
-  solution, or the start itself); ``first_plan_total_s`` adds OGA's run time for warm
-  runs (the start has to be computed first);
+* ``first_plan_s``: seconds from the solver's call to its first plan: the start itself
+  (warm); cold, the MIP's own nearest-neighbour plan (built before HiGHS starts), or
+  OR-Tools' first solution; ``first_plan_total_s`` adds OGA's run time for warm runs
+  (the start has to be computed first);
 * ``reach_start_s``: seconds until the solver's best plan was at least as good as OGA's
   (cold runs: never, if it did not get there in the limit; warm runs: the start);
 * ``optimal_s``: the run time when the MIP proved optimality (None otherwise);
@@ -16,9 +16,11 @@ records
   status, and ``progress`` (the solver's improvement trace, JSON).
 
 The markdown compares warm and cold runs of the same solver on the same farm and
-objective: median time to the first plan, median final value ratio warm / cold, share of
-cases where the start helped (lower final value), hurt (higher), or tied; for the MIP also
-the median gap and the share proven optimal.
+objective: median time to the first plan, median time for a cold run to match OGA's
+value, median final value ratio warm / cold, share of cases where the start helped (lower
+final value), hurt (higher), or tied, share of runs whose plan beat OGA's and (warm) the
+median time to the first better plan (:func:`beat_time`, from the stored trace); for the
+MIP also the median gap and the share proven optimal.
 
 Farms
 -----
@@ -41,6 +43,7 @@ cores) the solvers do less work within their limits, so the numbers are pessimis
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import math
 import statistics
@@ -110,6 +113,16 @@ def reach_time(progress: list, target: float) -> float | None:
     """First time in a progress trace at which a value <= ``target`` (relative tolerance TIE)."""
     for event in progress:
         if event[2] is not None and event[2] <= target * (1 + TIE) + TIE:
+            return float(event[0])
+    return None
+
+
+def beat_time(progress: list | str, target: float) -> float | None:
+    """First time in a progress trace (list or its JSON) at which a value < ``target`` (beyond TIE)."""
+    if isinstance(progress, str):
+        progress = json.loads(progress)
+    for event in progress or []:
+        if event[2] is not None and event[2] < target * (1 - TIE):
             return float(event[0])
     return None
 
@@ -195,6 +208,9 @@ def summarise(rows: list[dict]) -> list[dict]:
             "cold_reach_share": sum(r["reach_start_s"] is not None for r in c) / n,
             "cold_reach_s": _median([r["reach_start_s"] for r in c]),
             "ratio": _median([x["value"] / y["value"] for x, y in zip(w, c) if y["value"]]),
+            "cold_beats": sum(r["value"] < r["oga_value"] * (1 - TIE) for r in c) / n,
+            "warm_beats": sum(r["value"] < r["oga_value"] * (1 - TIE) for r in w) / n,
+            "warm_beat_s": _median([beat_time(r.get("progress"), r["oga_value"]) for r in w]),
             "cold_vs_oga": _median([r["ratio_to_oga"] for r in c]),
             "warm_vs_oga": _median([r["ratio_to_oga"] for r in w]),
             "helped": better / n, "tied": (n - better - worse) / n, "hurt": worse / n,
@@ -216,12 +232,14 @@ COMMON = [("kind", "farms"), "lines", "objective", "cases",
           ("warm_first_s", "warm: 1st plan incl. OGA (s)"),
           ("cold_reach_share", "cold reaches OGA"), ("cold_reach_s", "cold: time to OGA's value (s)"),
           ("cold_vs_oga", "cold/OGA"), ("warm_vs_oga", "warm/OGA"), ("ratio", "warm/cold"),
+          ("cold_beats", "cold beats OGA"), ("warm_beats", "warm beats OGA"),
+          ("warm_beat_s", "warm: time to beat OGA (s)"),
           ("helped", "start helped"), ("tied", "tied"), ("hurt", "start hurt")]
 MIP_COLS = [("cold_gap", "cold gap"), ("warm_gap", "warm gap"), ("cold_opt", "cold optimal"),
             ("warm_opt", "warm optimal"), ("cold_opt_s", "cold: time to opt. (s)"),
             ("warm_opt_s", "warm: time to opt. (s)")]
 FMT = {"cold_plan_share": ".0%", "cold_reach_share": ".0%", "helped": ".0%", "tied": ".0%",
-       "hurt": ".0%", "cold_opt": ".0%", "warm_opt": ".0%", "cold_gap": ".2%", "warm_gap": ".2%",
+       "hurt": ".0%", "cold_beats": ".0%", "warm_beats": ".0%", "warm_beat_s": ".2f", "cold_opt": ".0%", "warm_opt": ".0%", "cold_gap": ".2%", "warm_gap": ".2%",
        "cold_first_s": ".2f", "warm_first_s": ".2f", "cold_reach_s": ".2f", "cold_opt_s": ".1f",
        "warm_opt_s": ".1f", "ratio": ".4f", "cold_vs_oga": ".4f", "warm_vs_oga": ".4f"}
 
@@ -238,7 +256,9 @@ def statement(summary: list[dict]) -> list[str]:
                f"(median {_fmt(s['cold_reach_s'], '.2f')} s when it did); warm, the first plan is OGA's "
                f"(median {_fmt(s['warm_first_s'], '.2f')} s including OGA). Final value warm / cold: "
                f"median {_fmt(s['ratio'], '.4f')}; the start helped in {s['helped']:.0%}, tied in "
-               f"{s['tied']:.0%}, hurt in {s['hurt']:.0%}.")
+               f"{s['tied']:.0%}, hurt in {s['hurt']:.0%}. The final plan beat OGA's in {s['cold_beats']:.0%} "
+               f"of the cold and {s['warm_beats']:.0%} of the warm runs (warm: median "
+               f"{_fmt(s['warm_beat_s'], '.2f')} s to the first better plan).")
         if s["solver"] == "mip":
             txt += (f" Median gap cold {_fmt(s['cold_gap'], '.2%')} vs warm {_fmt(s['warm_gap'], '.2%')}; "
                     f"proven optimal cold {s['cold_opt']:.0%}, warm {s['warm_opt']:.0%}.")

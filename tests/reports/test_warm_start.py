@@ -88,7 +88,8 @@ def test_summary_counts_help_and_hurt():
     def row(farm, start, value):
         return {"kind": "mid", "solver": "routing", "farm": farm, "objective": "time", "start": start,
                 "value": value, "n_lines": 15, "first_plan_s": 0.1, "first_plan_total_s": 0.2,
-                "reach_start_s": None, "ratio_to_oga": 1.0, "gap": None, "status": "feasible", "optimal_s": None}
+                "reach_start_s": None, "ratio_to_oga": value / 10.0, "gap": None, "status": "feasible",
+                "optimal_s": None, "oga_value": 10.0, "progress": json.dumps([[0.1, start, value]])}
     rows = [row("a", "cold", 10.0), row("a", "warm", 9.0),   # helped
             row("b", "cold", 10.0), row("b", "warm", 11.0),  # hurt
             row("c", "cold", 10.0), row("c", "warm", 10.0),  # tied
@@ -97,3 +98,12 @@ def test_summary_counts_help_and_hurt():
     assert s["cases"] == 3
     assert (s["helped"], s["tied"], s["hurt"]) == pytest.approx((1 / 3, 1 / 3, 1 / 3))
     assert s["ratio"] == pytest.approx(1.0)  # median of 0.9, 1.1, 1.0
+    assert s["warm_beats"] == pytest.approx(1 / 3) and s["cold_beats"] == 0.0  # only a's warm run < 10
+    assert s["warm_beat_s"] == pytest.approx(0.1)
+
+
+def test_beat_time():
+    prog = [[0.1, "start", 10.0], [1.5, "solution", 10.0], [2.0, "solution", 9.0]]
+    assert ws.beat_time(prog, 10.0) == 2.0  # equal is not better
+    assert ws.beat_time(json.dumps(prog), 10.0) == 2.0  # as stored in the CSV
+    assert ws.beat_time(prog, 9.0) is None
