@@ -19,6 +19,7 @@ with a progress bar and resumes from the CSV::
 
     .venv/bin/python -m reports.paper_tables            # quick -> reports/paper_tables.{csv,md}
     .venv/bin/python -m reports.paper_tables --full     # -> reports/paper_tables_full.{csv,md}
+    .venv/bin/python -m reports.paper_tables --farms 6  # -> reports/paper_tables_6farms.{csv,md}
     .venv/bin/python -m reports.paper_tables --report-only   # markdown from the CSV
 """
 
@@ -252,7 +253,8 @@ def main(argv: list[str] | None = None) -> int:
     add_campaign_args(p, default_out=Path(__file__).parent)
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    name = "paper_tables_full" if a.full else "paper_tables"
+    name = ("paper_tables_full" if a.full else
+            "paper_tables" if a.farms in (None, 2) else f"paper_tables_{a.farms}farms")
     kw = campaign_kwargs(a, csv_name=f"{name}.csv")
     md_path = kw["csv_path"].with_suffix(".md")
     if a.full:
