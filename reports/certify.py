@@ -4,8 +4,9 @@
 configuration by default), hands its plan as the warm start to the MIP
 (:func:`models.mip_solve.solve_mip`, which also proves a lower bound), the
 OR-Tools routing model (:func:`models.routing.solve_routing`, plans only, no
-bound) or both, and turns the bound into the heuristic's certified gap with
-:func:`models.certificate.certify_value`.
+bound) or both, and turns the best bound -- the MIP's or the solver-free
+:func:`models.certificate.simple_bound`, whichever is larger -- into the
+heuristic's certified gap with :func:`models.certificate.certify_value`.
 
 Time budget (``time_limit`` seconds for the whole call): the heuristic gets
 at most :data:`HEURISTIC_SHARE` of it (it usually ends earlier, at its
@@ -55,7 +56,8 @@ class CertifyResult:
     best : Solution
         The best plan of all methods (the heuristic's on ties).
     bound : float or None
-        The best lower bound (the MIP's; None when only routing ran).
+        The best lower bound: the MIP's or :func:`models.certificate.simple_bound`,
+        whichever is larger (``bound_source``: ``mip`` or ``simple``).
     gap : float or None
         The heuristic's certified gap (heuristic - bound) / heuristic.
     status : str
@@ -79,6 +81,7 @@ class CertifyResult:
     solvers: dict[str, Solution] = field(default_factory=dict)
     runtime_s: float = 0.0
     time_limit: float | None = None
+    bound_source: str | None = None
 
     @property
     def proven_optimal(self) -> bool:
@@ -101,7 +104,7 @@ class CertifyResult:
             "instance": self.instance, "objective": obj,
             "heuristic": {**plan(self.heuristic), "seed": self.heuristic.seed},
             "best": plan(self.best),
-            "bound": self.bound, "gap": self.gap, "status": self.status,
+            "bound": self.bound, "bound_source": self.bound_source, "gap": self.gap, "status": self.status,
             "proven_optimal": self.proven_optimal,
             "incumbent_gap": self.certificate.get("incumbent_gap"),
             "exact": exact, "runtime_s": self.runtime_s, "time_limit": self.time_limit,
@@ -127,7 +130,8 @@ def run_heuristic(inst: Instance, objective: str, heuristic: str, seed: int,
 
 def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: str = "mip",
             time_limit: float | None = DEFAULT_TIME_LIMIT, seed: int = 0, *, params: Any = None,
-            mip_gap: float = 1e-6, tolerance: float | None = None) -> CertifyResult:
+            mip_gap: float = 1e-6, tolerance: float | None = None,
+            use_simple_bound: bool = True) -> CertifyResult:
     """Run ``heuristic``, warm-start ``exact`` from its plan, and certify the heuristic's gap.
 
     Parameters
@@ -149,12 +153,17 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
     tolerance : float, optional
         Certified gap at or below which the heuristic is proven optimal
         (default ``mip_gap``).
+    use_simple_bound : bool
+        Also use :func:`models.certificate.simple_bound` (line lengths, speeds and
+        depot distances; no solver) and keep the larger bound. It is the only
+        bound with ``exact="routing"`` and often beats a MIP stopped early on
+        makespan.
 
     Returns
     -------
     CertifyResult
     """
-    from models.certificate import certify_value
+    from models.certificate import certify_value, simple_bound
 
     t0 = time.perf_counter()
     objective = parse_objective(objective)
@@ -214,10 +223,15 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
             bound = m.extra.get("bound")
         else:
             log.warning("mip skipped: %.3f s left of the time limit", max(0.0, left()))
+    source = "mip" if bound is not None else None
+    if use_simple_bound:
+        sb = simple_bound(instance, objective)
+        if bound is None or sb > bound:
+            bound, source = sb, "simple"
     cert = certify_value(h.values[objective], bound, best.values[objective],
                          tolerance=mip_gap if tolerance is None else tolerance)
     return CertifyResult(instance.name, objective, h, best, cert.bound, cert.gap, cert.status, cert.to_dict(),
-                         solvers, time.perf_counter() - t0, time_limit)
+                         solvers, time.perf_counter() - t0, time_limit, source)
 
 
 def summary(res: CertifyResult) -> str:
@@ -236,13 +250,15 @@ def summary(res: CertifyResult) -> str:
             bits.append(f"warm start {'accepted' if x['warm_start_accepted'] else 'rejected'}")
         out.append(f"  {name:<11} {sol.values[obj]:.4f} {unit}   ({sol.runtime_s or 0:.2f} s; {', '.join(bits)})")
     out.append(f"  best        {bv:.4f} {unit}   (from {res.best.method})")
-    out.append(f"  bound       {'none' if res.bound is None else f'{res.bound:.4f} {unit}'}")
+    src = {"mip": "the MIP's", "simple": "work / speed and depot distances (models.certificate.simple_bound)"}
+    out.append(f"  bound       {'none' if res.bound is None else f'{res.bound:.4f} {unit}'}"
+               + ("" if res.bound is None else f"   ({src.get(res.bound_source, res.bound_source)})"))
     gap = "n/a (no bound)" if res.gap is None else f"{100 * res.gap:.4f} %"
     out.append(f"  certified gap of the heuristic: {gap}")
     verdict = {"proven_optimal": "the heuristic's plan is proven optimal",
                "improved": "not optimal: an exact solver found a better plan",
                "gap": "not proven optimal within the time limit",
-               "no_bound": "no bound (routing proves nothing); run with --exact mip or both"}[res.status]
+               "no_bound": "no bound; run with --exact mip or both"}[res.status]
     out.append(f"  status: {res.status} ({verdict})")
     out.append(f"  total {res.runtime_s:.2f} s" + ("" if res.time_limit is None else f" of {res.time_limit:g} s"))
     return "\n".join(out)

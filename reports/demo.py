@@ -119,15 +119,16 @@ def _fmt(v: float | None, obj: str) -> str:
 
 
 def certified_table(results: dict[str, Any]) -> str:
-    """Markdown table: per objective OGA's value, the MIP's best plan, bound, certified gap, status."""
-    rows = ["| objective | OGA | MIP best plan | MIP bound | certified gap of OGA | status | OGA s | MIP s | MIP status |",
+    """Markdown table: per objective OGA's value, the MIP's best plan, best bound, certified gap, status."""
+    rows = ["| objective | OGA | MIP best plan | bound | certified gap of OGA | status | OGA s | MIP s | MIP status |",
             "|---|---|---|---|---|---|---|---|---|"]
     for obj, r in results.items():
         mip = r.solvers.get("mip")
         mip_best = None if mip is None else mip.values[obj]
         gap = "-" if r.gap is None else f"{100 * r.gap:.2f} %"
+        src = "" if r.bound_source in (None, "mip") else f" ({r.bound_source})"
         rows.append(f"| {obj} {SYMBOLS[obj]} ({UNITS[obj]}) | {_fmt(r.heuristic.values[obj], obj)} "
-                    f"| {_fmt(mip_best, obj)} | {_fmt(r.bound, obj)} | {gap} | {r.status} "
+                    f"| {_fmt(mip_best, obj)} | {_fmt(r.bound, obj)}{src} | {gap} | {r.status} "
                     f"| {r.heuristic.runtime_s or 0:.1f} | {0 if mip is None else mip.runtime_s or 0:.1f} "
                     f"| {'-' if mip is None else mip.extra.get('status')} |")
     return "\n".join(rows) + "\n"
@@ -147,7 +148,7 @@ def convergence_figure(results: dict[str, Any], path: Path) -> None:
         if r.best.values[obj] < r.heuristic.values[obj]:
             ax.axhline(r.best.values[obj], color="#2ca02c", ls="-.", lw=1, label="MIP best plan")
         if r.bound is not None:
-            ax.axhline(r.bound, color="#d62728", ls="--", lw=1, label="MIP bound")
+            ax.axhline(r.bound, color="#d62728", ls="--", lw=1, label=f"bound ({r.bound_source})")
         ax.set_title(f"{obj} ({SYMBOLS[obj]})")
         ax.set_xlabel("generation")
         ax.set_ylabel(UNITS[obj])
@@ -169,7 +170,9 @@ def section_certified(inst: Instance, out: Path, time_limit: float = CERTIFY_SEC
     parts = [f"## OGA, certified by the MIP\n\nOGA ({conf}, seed {seed}) on each objective; its plan is the "
              f"warm start of the MIP (`models/mip_solve.py`, HiGHS), which returns the best plan it finds and "
              f"a lower bound. {time_limit:g} s per objective for both together (`edvrp certify FARM "
-             f"--objective X --time-limit {time_limit:g}`). Certified gap = (OGA - bound) / OGA, an upper "
+             f"--objective X --time-limit {time_limit:g}`). The bound is the MIP's, or the "
+             f"solver-free `models.certificate.simple_bound` (work / total work speed for makespan, ...) "
+             f"when that is larger, marked (simple). Certified gap = (OGA - bound) / OGA, an upper "
              f"bound on OGA's true gap; *proven_optimal* when it is at most 1e-6, *improved* when the MIP "
              f"found a better plan, *gap* when the limit ran out first. Every value is re-scored by "
              f"`instances.evaluate`.\n\n{certified_table(results)}\n![OGA convergence](convergence.png)\n"]

@@ -10,6 +10,7 @@ from instances.evaluate import evaluate
 from instances.generator import generate_instance
 from instances.solution import Solution
 from models.brute import solve_brute
+from models.certificate import simple_bound
 from reports.certify import certify, summary
 
 SMALL = OGAParams(population=20, generations=5)  # weak on purpose: leaves room for the exact solver
@@ -35,7 +36,7 @@ def test_mip_certifies_against_brute_force(tiny, objective):
     assert best == pytest.approx(_value(tiny, d["best"]["routes"], objective), rel=1e-12)
     assert d["exact"]["mip"]["status"] == "optimal"
     assert best == pytest.approx(opt, rel=1e-9)
-    assert d["bound"] == pytest.approx(opt, rel=1e-6) and d["bound"] <= best
+    assert d["bound"] == pytest.approx(opt, rel=1e-6) and d["bound"] <= best and d["bound_source"] == "mip"
     assert d["gap"] == pytest.approx((h - d["bound"]) / h, abs=1e-12)
     if h > opt * (1 + 1e-6):
         assert d["status"] == "improved" and not d["proven_optimal"]
@@ -54,13 +55,21 @@ def test_paper_oga_proven_optimal_on_tiny_farm(tiny):
 
 
 def test_routing_gives_plans_but_no_bound(tiny):
-    res = certify(tiny, "time", exact="routing", time_limit=6, params=SMALL)
+    res = certify(tiny, "time", exact="routing", time_limit=6, params=SMALL, use_simple_bound=False)
     d = res.to_dict()
-    assert d["bound"] is None and d["gap"] is None
+    assert d["bound"] is None and d["gap"] is None and d["bound_source"] is None
     assert d["status"] in ("no_bound", "improved")
     assert d["best"]["value"] <= d["heuristic"]["value"]
     assert d["exact"]["routing"]["value"] >= evaluate(tiny, solve_brute(tiny, "time")).value("time") - 1e-9
     assert "no bound" in summary(res) or "better plan" in summary(res)
+
+
+def test_routing_with_the_simple_bound(tiny):
+    res = certify(tiny, "time", exact="routing", time_limit=6, params=SMALL)
+    d = res.to_dict()
+    assert d["bound_source"] == "simple" and d["bound"] == simple_bound(tiny, "time")
+    h = d["heuristic"]["value"]
+    assert d["gap"] == pytest.approx((h - d["bound"]) / h) and d["status"] in ("gap", "improved")
 
 
 def test_both_uses_mip_bound_and_best_plan_of_both(tiny):
