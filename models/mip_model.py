@@ -395,14 +395,18 @@ def build_model(instance: Instance, objective: str, flow: bool = True,
     return mm
 
 
-def add_subtour_cut(mm: MipModel, lines: frozenset[int]) -> None:
-    r"""Forbid a subtour over whole lines: :math:`\sum_{a \subseteq V(S)} X_a \le |S| - 1`."""
+def add_subtour_cut(mm: MipModel, lines: frozenset[int]):
+    r"""Forbid a subtour over whole lines: :math:`\sum_{a \subseteq V(S)} X_a \le |S| - 1`.
+
+    Returns the new constraint (a persistent solver must be told about it).
+    """
     S = set(lines)
     m = mm.model
     K = range(len(mm.vehicles))
     inside = [a for a, (u, v) in enumerate(mm.arcs) if u and v and u // 2 in S and v // 2 in S]
-    m.cuts.add(pyo.quicksum(m.x[k, a] for k in K for a in inside) <= len(S) - 1)
+    con = m.cuts.add(pyo.quicksum(m.x[k, a] for k in K for a in inside) <= len(S) - 1)
     mm.cuts.append(frozenset(S))
+    return con
 
 
 # -- plans <-> variable values ---------------------------------------------

@@ -199,7 +199,6 @@ def _lp_cut_loop(mm: MipModel, solver: Highs, deadline: float, threads: int,
         remaining = deadline - time.perf_counter()
         if remaining <= 0:
             break
-        solver.update()
         lp = h.getLp()
         lp.integrality_ = []
         lph = highspy.Highs()
@@ -219,8 +218,7 @@ def _lp_cut_loop(mm: MipModel, solver: Highs, deadline: float, threads: int,
         cuts = separate(mm.instance.n_lines, mm.arcs, X)
         if not cuts:
             break
-        for c in cuts:
-            add_subtour_cut(mm, c)
+        solver.add_constraints([add_subtour_cut(mm, c) for c in cuts])
         rounds += 1
     log.info("LP cut loop: %d round(s), %d cut(s), LP bound %s", rounds, len(mm.cuts), lp_bound)
     return rounds, lp_bound
@@ -370,6 +368,7 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
     uc.update_named_expressions = False
     uc.update_objective = False
     uc.update_constraints = False
+    uc.check_for_new_or_removed_constraints = False  # cuts are pushed with add_constraints
 
     status = "time_limit"
     bound = -math.inf
@@ -379,7 +378,9 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
     lp_rounds = 0
     distrust_start = False
     try:
+        log.debug("built in %.2f s", time.perf_counter() - t0)
         solver.set_instance(m)
+        log.debug("loaded into HiGHS at %.2f s", time.perf_counter() - t0)
         n_cols = solver._solver_model.getNumCol()  # noqa: SLF001 - size for the report
         if mm.trip > 0:
             bound = mm.trip  # makespan: the longest unavoidable round trip
@@ -393,12 +394,6 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
         if record_progress and subtour == "flow":
             _watch_incumbents(solver._solver_model, mm.scale, t0, progress)  # noqa: SLF001
         while True:
-            remaining = deadline - time.perf_counter()
-            if remaining <= 0:
-                status = "time_limit"
-                break
-            if time_limit is not None:
-                solver.config.time_limit = remaining
             if best_routes is not None and not distrust_start:
                 set_start(mm, best_routes)
                 solver.config.warmstart = True
@@ -406,8 +401,18 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
                 for var in m.component_data_objects(pyo.Var):
                     var.set_value(None)
                 solver.config.warmstart = False
+            remaining = deadline - time.perf_counter()
+            if remaining <= 0:
+                status = "time_limit"
+                break
+            if time_limit is not None:
+                # HiGHS overshoots its limit by a few seconds on big models (presolve, probing,
+                # loading the solution back): keep 10 % in reserve so the whole call fits
+                solver.config.time_limit = max(0.05, 0.9 * remaining)
             capture.lines.clear()
+            log.debug("round %d starts at %.2f s, limit %.2f s", rounds, time.perf_counter() - t0, remaining)
             res = solver.solve(m)
+            log.debug("round %d ends at %.2f s", rounds, time.perf_counter() - t0)
             if rounds == 0 and warm_start is not None:
                 accepted = _start_accepted(capture.lines)
             tc = res.termination_condition
@@ -452,8 +457,7 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
                 status = "optimal" if tc == TerminationCondition.optimal else (
                     "time_limit" if tc == TerminationCondition.maxTimeLimit else "error")
                 break
-            for c in dict.fromkeys(cuts):
-                add_subtour_cut(mm, c)
+            solver.add_constraints([add_subtour_cut(mm, c) for c in dict.fromkeys(cuts)])
             rounds += 1
             log.info("round %d: %d subtour cut(s), bound %.6g, best %.6g", rounds, len(cuts), bound, best_val)
             if tc != TerminationCondition.optimal and tc != TerminationCondition.maxTimeLimit:
