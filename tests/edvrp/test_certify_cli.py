@@ -52,7 +52,7 @@ def test_certify_json(farm, capsys, tmp_path):
 def test_certify_summary_routing(farm, capsys):
     _, path = farm
     code, out, err = run(capsys, "certify", path, "--objective", "time", "--exact", "routing",
-                         "--time-limit", "5", "--seed", "3")
+                         "--time-limit", "2", "--seed", "3")
     assert code == 0, err
     assert "certify oga on tiny-l5-s4 (time)" in out and "simple_bound" in out and "routing " in out
 

@@ -55,7 +55,7 @@ def test_paper_oga_proven_optimal_on_tiny_farm(tiny):
 
 
 def test_routing_gives_plans_but_no_bound(tiny):
-    res = certify(tiny, "time", exact="routing", time_limit=6, params=SMALL, use_simple_bound=False)
+    res = certify(tiny, "time", exact="routing", time_limit=2, params=SMALL, use_simple_bound=False)
     d = res.to_dict()
     assert d["bound"] is None and d["gap"] is None and d["bound_source"] is None
     assert d["status"] in ("no_bound", "improved")
@@ -65,7 +65,7 @@ def test_routing_gives_plans_but_no_bound(tiny):
 
 
 def test_routing_with_the_simple_bound(tiny):
-    res = certify(tiny, "time", exact="routing", time_limit=6, params=SMALL)
+    res = certify(tiny, "time", exact="routing", time_limit=2, params=SMALL)
     d = res.to_dict()
     assert d["bound_source"] == "simple" and d["bound"] == simple_bound(tiny, "time")
     h = d["heuristic"]["value"]
@@ -74,14 +74,14 @@ def test_routing_with_the_simple_bound(tiny):
 
 def test_both_uses_mip_bound_and_best_plan_of_both(tiny):
     opt = evaluate(tiny, solve_brute(tiny, "fuel")).value("fuel")
-    res = certify(tiny, "fuel", exact="both", time_limit=60, params=SMALL)
+    res = certify(tiny, "fuel", exact="both", time_limit=15, params=SMALL)
     assert set(res.solvers) == {"routing", "mip"}
     vals = [s.values["fuel"] for s in res.solvers.values()] + [res.heuristic.values["fuel"]]
     assert res.best.values["fuel"] == pytest.approx(min(vals), rel=1e-12)
     assert res.bound == pytest.approx(opt, rel=1e-6)
     # the split never hands out more than the limit: heuristic share + routing + MIP budgets
     lim = [res.solvers[n].extra["time_limit"] for n in ("routing", "mip")]
-    assert lim[0] < lim[0] + lim[1] <= 60
+    assert lim[0] < lim[0] + lim[1] <= 15
 
 
 @pytest.mark.parametrize("kw", [{"heuristic": "sa"}, {"exact": "cplex"}, {"time_limit": 0},
