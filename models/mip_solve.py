@@ -261,6 +261,48 @@ def _watch_incumbents(highs: Any, scale: float, t0: float, progress: list[list[A
     highs.cbMipImprovingSolution.subscribe(on_improving)
 
 
+def _split_for_makespan(instance: Instance, route: list[tuple[int, int]]) -> list[list[tuple[int, int]]]:
+    """Cut one tour into M consecutive pieces, machine k taking piece k, minimising the makespan.
+
+    Exact over the cut points for this tour and machine order, by dynamic programming:
+    f[k][j] = best makespan of machines 0..k serving the first j steps.
+    """
+    D = instance.flat_distance
+    L, M = len(route), instance.n_machines
+    enter = [2 * p + e for p, e in route]
+    leave = [2 * p + 1 - e for p, e in route]
+    hop = np.array([0.0] + [D[leave[i], enter[i + 1]] for i in range(L - 1)])
+    H = np.cumsum(hop)  # H[j] - H[i] = hops inside steps i..j
+    W = np.concatenate([[0.0], np.cumsum([instance.line_length[p] for p, _ in route])])
+
+    def piece(k: int, i: int, j: int) -> float:  # steps i..j-1 on machine k
+        if i == j:
+            return 0.0
+        idle = D[0, enter[i]] + (H[j - 1] - H[i]) + D[leave[j - 1], 0]
+        return idle / instance.idle_speed[k] + (W[j] - W[i]) / instance.work_speed[k]
+
+    f = np.full((M, L + 1), np.inf)
+    arg = np.zeros((M, L + 1), dtype=int)
+    for j in range(L + 1):
+        f[0, j] = piece(0, 0, j)
+    for k in range(1, M):
+        for j in range(L + 1):
+            best, bi = np.inf, 0
+            for i in range(j + 1):
+                v = max(f[k - 1, i], piece(k, i, j))
+                if v < best:
+                    best, bi = v, i
+            f[k, j], arg[k, j] = best, bi
+    cuts, j = [], L
+    for k in range(M - 1, 0, -1):
+        i = int(arg[k, j])
+        cuts.append((i, j))
+        j = i
+    cuts.append((0, j))
+    cuts.reverse()
+    return [list(route[i:j]) for i, j in cuts]
+
+
 def solve_mip(instance: Instance, objective: str, time_limit: float | None = None,
               mip_gap: float | None = 1e-6, threads: int = 1, warm_start: Solution | None = None,
               verbose: bool = False, subtour: str = "auto", seed: int = 0,
@@ -335,6 +377,8 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
         # a nearest-neighbour plan gives HiGHS an incumbent from the start (and the cut loop a
         # valid plan should the first round run out of time)
         best_routes, source = _fallback(instance), "greedy"
+        if objective == "time" and M > 1:
+            best_routes = _split_for_makespan(instance, best_routes[0])
         best_val = evaluate(instance, Solution(tuple(best_routes))).value(objective)
         progress.append([time.perf_counter() - t0, "greedy", best_val, None])
     triangle = instance.obeys_triangle()
