@@ -264,3 +264,26 @@ def test_method_adapter_runs() -> None:
     sol = get_method("mip").run(inst, "distance", args)
     assert sol.extra["status"] == "optimal"
     assert sol.values["distance"] == pytest.approx(solve_brute(inst, "distance").values["distance"], rel=1e-6)
+
+
+def test_makespan_split_of_a_tour_is_valid_and_no_worse() -> None:
+    from models.mip_solve import _fallback, _split_for_makespan
+
+    inst = random_matrix_instance(np.random.default_rng(13), 12, 3)
+    tour = _fallback(inst)[0]
+    split = _split_for_makespan(inst, tour)
+    assert len(split) == 3 and [s for r in split for s in r] == tour
+    one = evaluate(inst, Solution((tuple(tour), (), ()))).value("time")
+    many = evaluate(inst, Solution(tuple(tuple(r) for r in split))).value("time")
+    assert many < one
+    # exact over cut points: no single cut move improves it
+    for k in range(2):
+        for delta in (-1, 1):
+            sizes = [len(r) for r in split]
+            sizes[k] += delta
+            sizes[k + 1] -= delta
+            if min(sizes) < 0:
+                continue
+            cuts = np.cumsum(sizes)[:-1]
+            alt = Solution.from_chromosome([p for p, _ in tour], [e for _, e in tour], cuts)
+            assert evaluate(inst, alt).value("time") >= many - 1e-9
