@@ -44,6 +44,15 @@ Warm start
 strategy instead. The returned plan is never worse (by the evaluator) than the
 start.
 
+Makespan start
+--------------
+Without a warm start the makespan search starts from :func:`makespan_start`
+(a nearest-neighbour tour cut into one segment per machine by an exact DP,
+``extra["start"] == "split"``) rather than PATH_CHEAPEST_ARC, which puts every
+line on one vehicle and leaves guided local search several seconds of
+spreading work on 5-7 machines. The returned plan is never worse than this
+start either.
+
 Progress
 --------
 With ``record_progress=True`` an ``AddAtSolutionCallback`` reads every
@@ -260,6 +269,87 @@ def search_parameters(time_limit: float | None, first_solution: str = "PATH_CHEA
     return p
 
 
+def nearest_tour(instance: Instance) -> list[tuple[int, int]]:
+    """A nearest-neighbour tour of all lines from the depot: (line, entrance) steps.
+
+    From the current exit point, go to the closest entrance of a line not yet
+    served (ties: lowest node), O(L^2).
+    """
+    a = idle_matrix(instance)
+    L = instance.n_lines
+    line_of = np.r_[0, (np.arange(1, 2 * L + 1) + 1) // 2]
+    todo = np.ones(L + 1, dtype=bool)
+    todo[0] = False
+    cur, steps = 0, []
+    for _ in range(L):
+        cand = np.where(todo[line_of], a[cur], np.inf)
+        cand[0] = np.inf
+        cur = int(cand.argmin())
+        p, e = node_step(cur)
+        steps.append((p, e))
+        todo[p] = False
+    return steps
+
+
+def split_for_makespan(instance: Instance, steps: list[tuple[int, int]],
+                       order: list[int] | None = None) -> tuple[Solution, float]:
+    r"""Cut a sequence of steps into consecutive routes minimising the makespan.
+
+    Machine ``order[0]`` serves the first segment, ``order[1]`` the next, and so
+    on (segments may be empty). With :math:`T_k(a, b)` the time of machine k
+    serving steps a..b-1 from and back to the depot, the DP
+
+    .. math:: f_{i+1}(b) = \min_{a \le b} \max(f_i(a), T_{order_i}(a, b)), \quad f_0 = [0, \infty, ..]
+
+    gives the best split in O(M L^2) (vectorised). Returns the plan and its makespan.
+    """
+    M, L = instance.n_machines, len(steps)
+    order = list(range(M)) if order is None else [int(k) for k in order]
+    a = idle_matrix(instance)
+    nodes = np.array([direction_node(p, e) for p, e in steps])
+    inner = np.r_[0.0, np.cumsum(a[nodes[:-1], nodes[1:]])]  # idle from step 0 to step i
+    work = np.r_[0.0, np.cumsum(instance.line_length[[p for p, _ in steps]])]
+    A = np.arange(L + 1)[:, None]
+    B = np.arange(L + 1)[None, :]
+    lo, hi = np.minimum(A, L - 1), np.maximum(B - 1, 0)
+    idle = a[0, nodes[lo]] + inner[hi] - inner[lo] + a[nodes[hi], 0]
+    w = work[B] - work[A]
+    f = np.full(L + 1, np.inf)
+    f[0] = 0.0
+    choice = []
+    for k in order:
+        T = np.where(B > A, idle / instance.idle_speed[k] + w / instance.work_speed[k],
+                     np.where(B == A, 0.0, np.inf))
+        cand = np.maximum(f[:, None], T)
+        arg = cand.argmin(axis=0)
+        f = cand[arg, np.arange(L + 1)]
+        choice.append(arg)
+    routes: list[tuple[tuple[int, int], ...]] = [()] * M
+    b = L
+    for i in range(M - 1, -1, -1):
+        a0 = int(choice[i][b])
+        routes[order[i]] = tuple(steps[a0:b])
+        b = a0
+    return Solution(tuple(routes)), float(f[L])
+
+
+def makespan_start(instance: Instance) -> Solution:
+    """A start for the makespan search: the nearest-neighbour tour, optimally split.
+
+    Tries the machines in index order and in decreasing work speed; keeps the
+    better split. (Guided local search from PATH_CHEAPEST_ARC, which puts every
+    line on one machine, needs several seconds to spread the work on 5-7
+    machines; from this start it is good within 1 s.)
+    """
+    steps = nearest_tour(instance)
+    best = None
+    for order in (list(range(instance.n_machines)), list(np.argsort(-instance.work_speed, kind="stable"))):
+        sol, val = split_for_makespan(instance, steps, order)
+        if best is None or val < best[1]:
+            best = (sol, val)
+    return best[0]
+
+
 def _status(code: int) -> str:
     """Our status word for a routing search status (routing proves nothing but trivial cases)."""
     name = _STATUS.get(code, str(code))
@@ -300,7 +390,7 @@ def solve_routing(instance: Instance, objective: str, time_limit: float | None =
                   warm_start: Solution | None = None, first_solution: str = "PATH_CHEAPEST_ARC",
                   metaheuristic: str = "GUIDED_LOCAL_SEARCH", tie_break: float = DEFAULT_TIE_BREAK,
                   gls_lambda: float | None = None, log_search: bool = False,
-                  record_progress: bool = False) -> Solution:
+                  record_progress: bool = False, split_start: bool = True) -> Solution:
     """Solve with the OR-Tools routing model; the time limit bounds the whole call.
 
     Parameters
@@ -324,6 +414,9 @@ def solve_routing(instance: Instance, objective: str, time_limit: float | None =
         Let OR-Tools log its search (to stderr).
     record_progress : bool
         Record when the evaluated value improved (see the module docstring).
+    split_start : bool
+        Makespan without a warm start: start the search from
+        :func:`makespan_start` instead of the first-solution strategy.
 
     Returns
     -------
@@ -359,9 +452,24 @@ def solve_routing(instance: Instance, objective: str, time_limit: float | None =
 
     accepted = None
     start_assignment = None
+    warm_plan = None
+    start_kind = "first_solution"
+    if warm_start is None and objective == "time" and split_start:
+        own = makespan_start(instance)
+        start_assignment = routing.ReadAssignmentFromRoutes(model.index_routes(own), True)
+        if start_assignment is not None:
+            start_kind = "split"
+            warm_plan, start_values = own, evaluate(instance, own).values
+        else:
+            log.warning("routing: the split start was rejected by ReadAssignmentFromRoutes")
+        if remaining is not None:
+            left = max(time_limit - (time.perf_counter() - t0), 1e-3)
+            params.time_limit.FromMilliseconds(max(1, int(left * 1000)))
     if warm_start is not None:
+        warm_plan = warm_start
         start_assignment = routing.ReadAssignmentFromRoutes(model.index_routes(warm_start), True)
         accepted = start_assignment is not None
+        start_kind = "warm_start" if accepted else "first_solution"
         if not accepted:
             log.warning("routing: the warm start was rejected by ReadAssignmentFromRoutes")
         # reading the start costs time too: shrink the limit to what is left
@@ -377,13 +485,14 @@ def solve_routing(instance: Instance, objective: str, time_limit: float | None =
     status = _status(code)
 
     kept = False
+    warm_plan = warm_plan if start_values is not None else None
     if assignment is not None:
         sol = Solution(model.read_plan(assignment), objective=objective, method="routing",
                        instance=instance.name)
         values = evaluate(instance, sol).values
-        if start_values is not None and values[objective] > start_values[objective]:
+        if warm_plan is not None and values[objective] > start_values[objective]:
             kept = True
-    elif warm_start is not None:
+    elif warm_plan is not None:
         kept = True
     else:
         # no plan found in time: fall back to serving every line on machine 1, entrance 0
@@ -393,15 +502,16 @@ def solve_routing(instance: Instance, objective: str, time_limit: float | None =
                        objective=objective, method="routing", instance=instance.name)
         values = evaluate(instance, sol).values
     if kept:
-        routes = list(warm_start.routes) + [()] * (instance.n_machines - len(warm_start.routes))
+        routes = list(warm_plan.routes) + [()] * (instance.n_machines - len(warm_plan.routes))
         sol = Solution(tuple(routes), objective=objective, method="routing", instance=instance.name)
         values = dict(start_values)
     runtime = time.perf_counter() - t0
     extra = {"status": status, "routing_status": raw, "runtime_s": runtime,
-             "warm_start_accepted": accepted, "kept_warm_start": kept,
+             "warm_start_accepted": accepted, "kept_warm_start": kept and warm_start is not None,
+             "start": start_kind, "kept_start": kept,
              "first_solution": first_solution.upper(), "metaheuristic": metaheuristic.upper(),
              "gls_lambda": gls_lambda, "time_limit": time_limit, "resolution": dict(model.resolution)}
-    if assignment is None and warm_start is None:
+    if assignment is None and warm_plan is None:
         extra["fallback"] = "trivial"
     if record_progress:
         progress = [e for i, e in enumerate(progress)

@@ -306,3 +306,42 @@ def test_no_plan_from_the_search_falls_back(monkeypatch):
     sol = solve_routing(inst, "fuel", time_limit=0.1, warm_start=start)
     assert sol.extra["kept_warm_start"] is True and sol.routes == start.routes
     assert sol.values["fuel"] == pytest.approx(start.values["fuel"])
+
+
+def test_split_for_makespan_is_the_best_cut_of_the_sequence():
+    """Against every way of cutting the sequence into consecutive (possibly empty) routes."""
+    from itertools import combinations_with_replacement
+
+    from models.routing import makespan_start, nearest_tour, split_for_makespan
+
+    rng = np.random.default_rng(31)
+    for _ in range(4):
+        inst = random_matrix_instance(rng, 6, 3)
+        steps = nearest_tour(inst)
+        assert sorted(p for p, _ in steps) == list(range(1, 7))
+        order = [2, 0, 1]
+        sol, val = split_for_makespan(inst, steps, order)
+        validate(inst, sol)
+        assert evaluate(inst, sol).makespan == pytest.approx(val, rel=1e-12)
+        best = np.inf
+        for cuts in combinations_with_replacement(range(7), 2):
+            b = [0, *cuts, 6]
+            routes = [()] * 3
+            for i, k in enumerate(order):
+                routes[k] = tuple(steps[b[i]:b[i + 1]])
+            best = min(best, evaluate(inst, Solution(tuple(routes))).makespan)
+        assert val == pytest.approx(best, rel=1e-12)
+        start = makespan_start(inst)
+        validate(inst, start)
+        assert evaluate(inst, start).makespan <= val + 1e-9
+
+
+def test_makespan_search_starts_from_the_split_unless_warm_started(farm):
+    from models.routing import makespan_start
+
+    sol = solve_routing(farm, "time", time_limit=0.3)
+    assert sol.extra["start"] == "split" and sol.extra["warm_start_accepted"] is None
+    assert sol.values["time"] <= evaluate(farm, makespan_start(farm)).makespan + 1e-9
+    cold = solve_routing(farm, "time", time_limit=0.3, split_start=False)
+    assert cold.extra["start"] == "first_solution"
+    assert solve_routing(farm, "distance", time_limit=0.2).extra["start"] == "first_solution"
