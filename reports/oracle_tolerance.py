@@ -3,6 +3,7 @@
 Usage::
 
     python -m reports.oracle_tolerance            # measure, write instances/data/oracle/tolerance.json
+                                                  # (and oga_gaps_<config>.csv: every run's gap)
     python -m reports.oracle_tolerance --check    # measure and compare with the committed file
 
 For every proven (farm, objective) of ``manifest.csv`` (:mod:`reports.build_oracle`),
@@ -102,6 +103,16 @@ def tolerance_entry(config: str, gaps: list[dict[str, Any]]) -> dict[str, Any]:
             "objectives": per}
 
 
+def write_gaps(path: Path, gaps: list[dict[str, Any]]) -> None:
+    """Every run's gap (farm, objective, seed, optimum, oga, gap) as CSV, for inspection."""
+    import csv
+
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=["farm", "objective", "seed", "optimum", "oga", "gap"], lineterminator="\n")
+        w.writeheader()
+        w.writerows({k: repr(v) if isinstance(v, float) else v for k, v in g.items()} for g in gaps)
+
+
 def load_tolerance(path: Path = TOLERANCE_FILE) -> dict[str, Any]:
     return json.loads(Path(path).read_text(encoding="utf-8"))
 
@@ -118,7 +129,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     old = load_tolerance() if TOLERANCE_FILE.exists() else None
     bad = 0
     for name in args.configs:
-        entry = tolerance_entry(name, oga_gaps(name))
+        gaps = oga_gaps(name)
+        entry = tolerance_entry(name, gaps)
+        if not args.check:
+            write_gaps(ORACLE_DIR / f"oga_gaps_{name}.csv", gaps)
         doc["configs"][name] = entry
         for obj, e in entry["objectives"].items():
             line = (f"{name:8s} {obj:8s} runs {e['runs']:3d}  mean {100 * e['mean']:.3f} %  max {100 * e['max']:.3f} %"
