@@ -426,6 +426,35 @@ def retry_section(rows: list[dict]) -> list[str]:
     return out + [""]
 
 
+def combined_summary(dist_rows: list[dict], retry_rows: list[dict], aliases: dict[str, str]) -> list[str]:
+    """Per family: values proven in the first run, and in the first run or the retry (D/F twins counted)."""
+    def proven(r: dict) -> bool:
+        return not r.get("error") and abs(r["ours"] - r["known"]) < 1e-6 and _bound_reaches(r["bound"], r["known"])
+
+    first = {r["instance"]: r for r in dist_rows if r.get("part") == "distance" and not r.get("error")}
+    again = {r["instance"]: r for r in retry_rows if not r.get("error")}
+    twins: dict[str, int] = {}
+    for b in aliases.values():
+        twins[b] = twins.get(b, 0) + 1
+    out = ["### Combined", "",
+           "| family | values | proven, first run (no start) | proven, first run or retry | of which within 120 s wall |",
+           "|---|---|---|---|---|"]
+    for fam in FAMILIES:
+        rs = [r for r in first.values() if r["family"] == fam]
+        if not rs:
+            continue
+        n = p1 = p2 = p120 = 0
+        for r in rs:
+            w = 1 + twins.get(r["instance"], 0)
+            rr = again.get(r["instance"])
+            ok1 = proven(r)
+            ok2 = ok1 or (rr is not None and proven(rr))
+            fast = (ok1 and r["time_s"] <= 120) or (rr is not None and proven(rr) and rr["time_s"] <= 120)
+            n, p1, p2, p120 = n + w, p1 + w * ok1, p2 + w * ok2, p120 + w * fast
+        out.append(f"| {fam} | {n} | {p1} | {p2} | {p120} |")
+    return out + [""]
+
+
 def makespan_section(rows: list[dict], best_s: dict[str, int] | None = None,
                      work: dict[str, float] | None = None) -> list[str]:
     """Markdown lines for the makespan part.
@@ -527,6 +556,7 @@ def write_markdown(out_dir: Path, data: Path, command: str) -> Path:
     retry_rows = read_rows(retry_csv) if retry_csv.exists() else []
     if retry_rows:
         lines += retry_section(retry_rows)
+        lines += combined_summary(dist_rows, retry_rows, aliases)
     if mk_rows:
         best_s: dict[str, int] = {}
         for r in dist_rows + retry_rows:

@@ -128,7 +128,9 @@ def test_retry_reruns_only_the_unproven(tmp_path: Path) -> None:
     rows = read_rows(out / "external_distance_retry.csv")
     assert [(r["part"], r["instance"], r["time_limit"]) for r in rows] == [("retry", "kshs1", 30)]
     assert rows[0]["proven"] is True and rows[0]["ours"] == 912.0 and rows[0]["start"] == "postman"
-    assert "| kshs1 | 15 | 912 | postman | 912 | 912 | optimal | yes |" in (out / "external.md").read_text()
+    md = (out / "external.md").read_text()
+    assert "| kshs1 | 15 | 912 | postman | 912 | 912 | optimal | yes |" in md
+    assert "| kshs | 2 | 1 | 2 | 2 |" in md  # values, first run, first run or retry, within 120 s
 
 
 def test_makespan_section_refreshes_the_mean_bound_from_a_better_distance_bound() -> None:
