@@ -56,8 +56,11 @@ _EXPORTS: dict[str, str] = {
     "solve_oga": "heuristics.oga",
     "solve_rand": "heuristics.baselines",
     "solve_variant": "heuristics.baselines",
+    "certify_value": "models.certificate",
+    "simple_bound": "models.certificate",
     # reports
     "render": "reports.render",
+    "certify": "reports.certify",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]
