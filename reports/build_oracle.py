@@ -5,6 +5,7 @@ Usage::
     python -m reports.build_oracle                 # resume: only missing (farm, objective) runs
     python -m reports.build_oracle --fresh         # solve everything again
     python -m reports.build_oracle --processes 1   # in this process (debugging)
+    python -m reports.build_oracle --retry-unproven  # rerun the pairs the MIP did not prove
 
 Steps:
 
@@ -67,9 +68,9 @@ def farm_specs() -> list[dict[str, int]]:
 
 
 def time_limit_for(objective: str, lines: int) -> float:
-    """MIP seconds per task: makespan proofs are the hard ones, and hopeless beyond ~8 lines."""
+    """MIP seconds per task: makespan proofs are the hard ones, and hopeless beyond ~12 lines."""
     if objective == "time":
-        return 120.0 if lines <= 8 else 45.0
+        return 120.0 if lines <= 12 else 45.0
     return 120.0
 
 
@@ -184,11 +185,28 @@ def read_manifest(path: Path | None = None) -> list[dict]:
     return rows
 
 
+def drop_unproven(csv_path: Path) -> int:
+    """Remove the rows whose MIP did not prove optimality (so the campaign runs them again)."""
+    if not csv_path.exists():
+        return 0
+    with open(csv_path, newline="", encoding="utf-8") as fh:
+        rows = list(csv.reader(fh))
+    if not rows:
+        return 0
+    col = rows[0].index("mip_status")
+    keep = [rows[0]] + [r for r in rows[1:] if len(r) > col and r[col] == "optimal"]
+    with open(csv_path, "w", newline="", encoding="utf-8") as fh:
+        csv.writer(fh, lineterminator="\n").writerows(keep)
+    return len(rows) - len(keep)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     from reports.campaign import add_campaign_args, campaign_kwargs, run_campaign
 
     p = argparse.ArgumentParser(prog="python -m reports.build_oracle", description=__doc__.splitlines()[0])
     add_campaign_args(p, default_out=ORACLE_DIR)
+    p.add_argument("--retry-unproven", action="store_true",
+                   help="solve again the (farm, objective) pairs whose MIP ran out of time (e.g. after a MIP change)")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     out = Path(args.out)
@@ -201,8 +219,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     tasks = [{"farm": s["name"], "objective": o, "file": s["file"], "dir": str(out.resolve()),
               "time_limit": time_limit_for(o, s["lines"])} for s in specs for o in OBJECTIVES]
-    runs = run_campaign(tasks, solve_task, key=("farm", "objective"), desc="oracle",
-                        **campaign_kwargs(args, "runs.csv"))
+    kw = campaign_kwargs(args, "runs.csv")
+    if args.retry_unproven and not args.fresh:
+        print(f"retrying {drop_unproven(kw['csv_path'])} unproven run(s)")
+    runs = run_campaign(tasks, solve_task, key=("farm", "objective"), desc="oracle", **kw)
     rows = manifest_rows(runs, specs)
     write_manifest(out / "manifest.csv", rows)
     per = {o: sum(r["objective"] == o for r in rows) for o in OBJECTIVES}

@@ -60,3 +60,18 @@ def test_stale_farm_is_refused(tmp_path):
     save_matrix(other, tmp_path / "farms" / f"{spec['name']}.json")
     with pytest.raises(EdvrpError, match="--fresh"):
         bo.write_farms(tmp_path)
+
+
+def test_drop_unproven_keeps_only_optimal_rows(tmp_path):
+    from reports.campaign import read_rows
+
+    path = tmp_path / "runs.csv"
+    path.write_text("farm,objective,mip_status,mip_value\n"
+                    "a,time,optimal,1.5\n"
+                    "a,fuel,time_limit,2.0\n"
+                    "b,time,optimal,3.25\n"
+                    "b,fuel,error,\n")
+    assert bo.drop_unproven(path) == 2
+    assert [(r["farm"], r["objective"], r["mip_value"]) for r in read_rows(path)] == [
+        ("a", "time", 1.5), ("b", "time", 3.25)]
+    assert bo.drop_unproven(tmp_path / "missing.csv") == 0
