@@ -37,10 +37,17 @@ COLUMNS = ["part", "fields", "machines", "seed", "lines", "objective", "limit_s"
 HERE = Path(__file__).resolve().parent
 #: What was run for the committed CSVs (kept with the generated report).
 NOTES = [
-    "Runs behind the committed CSVs: `nice python -m reports.bench_mip distance|fuel|time` and "
-    "`... ladder --seeds 3 --max-lines 12`, default limits (distance 60 s, fuel 300 s, time 60 s, "
-    "ladder 60 s), one thread, mip_gap 1e-6, subtour='auto' (= cut loop). Fuel was stopped "
-    "before the last cells to meet the deadline: the table lists the farms it finished.",
+    "Runs behind the committed CSVs (all `nice`, one thread, mip_gap 1e-6, subtour='auto' = cut "
+    "loop, default limits: distance 60 s, fuel 300 s, time 60 s, ladder 60 s):",
+    "",
+    "- `python -m reports.bench_mip distance` at commit 81e3adb (the later commits change cut "
+    "bookkeeping, a 10 % time reserve and the makespan start only);",
+    "- `python -m reports.bench_mip fuel` at commit 600fac5, started first because it is the longest "
+    "(later fixes: a start whose first line is above its last was rejected by HiGHS, and a "
+    "re-solve when HiGHS mis-prices a start); it was stopped before the last farms to meet the "
+    "deadline, so its table lists only the farms it finished;",
+    "- `python -m reports.bench_mip time` and `python -m reports.bench_mip ladder --seeds 3 "
+    "--max-lines 12` at commit b8062bd.",
 ]
 
 
