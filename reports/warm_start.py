@@ -127,6 +127,23 @@ def beat_time(progress: list | str, target: float) -> float | None:
     return None
 
 
+SEARCH_EVENTS = ("incumbent", "plan", "solution")
+
+
+def search_time(progress: list | str) -> float | None:
+    """Time of the first plan the solver's search found (not the start or the MIP's greedy plan).
+
+    Traces list improvements only, so for the MIP this is its first plan better than its
+    nearest-neighbour plan; for routing, its first solution.
+    """
+    if isinstance(progress, str):
+        progress = json.loads(progress)
+    for event in progress or []:
+        if event[1] in SEARCH_EVENTS:
+            return float(event[0])
+    return None
+
+
 def run_task(task: dict) -> list[dict]:
     """OGA, then MIP and routing cold and warm on one farm and objective: four rows."""
     inst = task_instance(task)
@@ -204,6 +221,8 @@ def summarise(rows: list[dict]) -> list[dict]:
             "lines": f"{min(r['n_lines'] for r in c)}-{max(r['n_lines'] for r in c)}",
             "cold_plan_share": sum(r["first_plan_s"] is not None for r in c) / n,
             "cold_first_s": _median([r["first_plan_s"] for r in c]),
+            "cold_search_share": sum(search_time(r.get("progress")) is not None for r in c) / n,
+            "cold_search_s": _median([search_time(r.get("progress")) for r in c]),
             "warm_first_s": _median([r["first_plan_total_s"] for r in w]),
             "cold_reach_share": sum(r["reach_start_s"] is not None for r in c) / n,
             "cold_reach_s": _median([r["reach_start_s"] for r in c]),
@@ -229,6 +248,7 @@ def summarise(rows: list[dict]) -> list[dict]:
 
 COMMON = [("kind", "farms"), "lines", "objective", "cases",
           ("cold_plan_share", "cold: has a plan"), ("cold_first_s", "cold: 1st plan (s)"),
+          ("cold_search_share", "cold: search found a plan"), ("cold_search_s", "cold: 1st search plan (s)"),
           ("warm_first_s", "warm: 1st plan incl. OGA (s)"),
           ("cold_reach_share", "cold reaches OGA"), ("cold_reach_s", "cold: time to OGA's value (s)"),
           ("cold_vs_oga", "cold/OGA"), ("warm_vs_oga", "warm/OGA"), ("ratio", "warm/cold"),
@@ -238,7 +258,7 @@ COMMON = [("kind", "farms"), "lines", "objective", "cases",
 MIP_COLS = [("cold_gap", "cold gap"), ("warm_gap", "warm gap"), ("cold_opt", "cold optimal"),
             ("warm_opt", "warm optimal"), ("cold_opt_s", "cold: time to opt. (s)"),
             ("warm_opt_s", "warm: time to opt. (s)")]
-FMT = {"cold_plan_share": ".0%", "cold_reach_share": ".0%", "helped": ".0%", "tied": ".0%",
+FMT = {"cold_plan_share": ".0%", "cold_search_share": ".0%", "cold_search_s": ".2f", "cold_reach_share": ".0%", "helped": ".0%", "tied": ".0%",
        "hurt": ".0%", "cold_beats": ".0%", "warm_beats": ".0%", "warm_beat_s": ".2f", "cold_opt": ".0%", "warm_opt": ".0%", "cold_gap": ".2%", "warm_gap": ".2%",
        "cold_first_s": ".2f", "warm_first_s": ".2f", "cold_reach_s": ".2f", "cold_opt_s": ".1f",
        "warm_opt_s": ".1f", "ratio": ".4f", "cold_vs_oga": ".4f", "warm_vs_oga": ".4f"}
@@ -250,9 +270,11 @@ def statement(summary: list[dict]) -> list[str]:
     for s in summary:
         if s["objective"] != "all":
             continue
-        txt = (f"- **{s['solver']}, {s['kind']}-size farms ({s['cases']} cases)**: the cold solver had a plan "
-               f"in {s['cold_plan_share']:.0%} of the cases (median first plan after "
-               f"{_fmt(s['cold_first_s'], '.2f')} s) and reached OGA's value in {s['cold_reach_share']:.0%} "
+        txt = (f"- **{s['solver']}, {s['kind']}-size farms ({s['cases']} cases)**: cold, the first plan came "
+               f"after a median {_fmt(s['cold_first_s'], '.2f')} s"
+               + (" (the MIP's nearest-neighbour plan)" if s["solver"] == "mip" else "")
+               + f", the search's own first plan in {s['cold_search_share']:.0%} of the cases (median "
+               f"{_fmt(s['cold_search_s'], '.2f')} s); the cold run reached OGA's value in {s['cold_reach_share']:.0%} "
                f"(median {_fmt(s['cold_reach_s'], '.2f')} s when it did); warm, the first plan is OGA's "
                f"(median {_fmt(s['warm_first_s'], '.2f')} s including OGA). Final value warm / cold: "
                f"median {_fmt(s['ratio'], '.4f')}; the start helped in {s['helped']:.0%}, tied in "
@@ -281,8 +303,11 @@ def report(rows: list[dict], title: str, command: str) -> str:
              "Per farm and objective: OGA (paper configuration, seeded) gives the start; the MIP and the "
              "routing model then run cold (no start) and warm (OGA's plan), with the time limits "
              + ", ".join(f"{s} {t:g} s" for s, t in limits) + ". Every value is re-scored by the evaluator. "
-             "'1st plan' is the time from the solver's call to its first plan (warm: OGA's run time plus the "
-             "solver's time to take the start); 'time to OGA's value' is when the cold solver's best plan "
+             "'1st plan' is the time from the solver's call to its first plan (cold MIP: its nearest-neighbour "
+             "plan, built before HiGHS starts; warm: OGA's run time plus the solver's time to take the start); "
+             "'1st search plan' is the first plan found by the search itself (MIP: the first HiGHS / cut-loop "
+             "plan better than the nearest-neighbour plan; routing: its first solution); 'time to OGA's value' "
+             "is when the cold solver's best plan "
              "first matched OGA's; 'warm/cold' is the median ratio of the final values; 'start helped / "
              "hurt' = the warm run ended lower / higher than the cold run. Medians of times are over the "
              "cases where the event happened. Wall-clock times on a shared 2-core machine (pessimistic).", "",

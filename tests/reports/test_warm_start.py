@@ -107,3 +107,9 @@ def test_beat_time():
     assert ws.beat_time(prog, 10.0) == 2.0  # equal is not better
     assert ws.beat_time(json.dumps(prog), 10.0) == 2.0  # as stored in the CSV
     assert ws.beat_time(prog, 9.0) is None
+
+
+def test_search_time_skips_start_and_greedy():
+    assert ws.search_time([[0.0, "greedy", 9.0, None], [2.5, "plan", 8.0, 7.0]]) == 2.5
+    assert ws.search_time(json.dumps([[0.0, "start", 9.0], [0.4, "solution", 8.0]])) == 0.4
+    assert ws.search_time([[0.0, "greedy", 9.0, None]]) is None
