@@ -527,7 +527,7 @@ def write_markdown(out_dir: Path, data: Path, command: str) -> Path:
              "rates, so time = route length; lines passable (deadheading along a required edge is allowed).",
              "", "Reproduce (see the README section *External benchmarks*): "
              "`python -m reports.external --part distance --time-limit 120 --processes 2`, then "
-             "`--part retry --retry-time-limit 600` (optional), then "
+             "`--part retry --retry-time-limit 120 --retry-start postman --processes 1`, then "
              "`--part makespan --families gdb,kshs --makespan-time-limit 30 --processes 1`; "
              f"this file was last written by `{command}`.", "",
              "Times are wall-clock seconds per solve (HiGHS, 1 thread) on a shared 2-core machine with other "
