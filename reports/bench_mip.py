@@ -44,8 +44,7 @@ NOTES = [
     "bookkeeping, a 10 % time reserve and the makespan start only);",
     "- `python -m reports.bench_mip fuel` at commit 600fac5, started first because it is the longest "
     "(later fixes: a start whose first line is above its last was rejected by HiGHS, and a "
-    "re-solve when HiGHS mis-prices a start); it was stopped before the last farms to meet the "
-    "deadline, so its table lists only the farms it finished;",
+    "re-solve when HiGHS mis-prices a start); it finished all 15 farms (53 min);",
     "- `python -m reports.bench_mip time` and `python -m reports.bench_mip ladder --seeds 3 "
     "--max-lines 12` at commit b8062bd.",
 ]
