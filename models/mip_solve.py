@@ -48,6 +48,7 @@ from instances.objectives import parse_objective
 from instances.solution import Solution
 from instances.validate import validate
 from models.mip_model import MipModel, add_subtour_cut, build_model, decompose, read_arcs, set_start
+from models.mip_tour import is_symmetric, solve_tour
 
 log = logging.getLogger(__name__)
 
@@ -303,6 +304,52 @@ def _split_for_makespan(instance: Instance, route: list[tuple[int, int]]) -> lis
     return [list(route[i:j]) for i, j in cuts]
 
 
+def _solve_by_tour(instance: Instance, t0: float, deadline: float, mip_gap: float | None, threads: int,
+                   verbose: bool, seed: int, highs_options: dict[str, Any] | None, record_progress: bool,
+                   progress: list[list[Any]], best_routes: list[list[tuple[int, int]]], best_val: float,
+                   source: str, warm_start: Solution | None) -> Solution:
+    """Distance with one route on a symmetric metric d: :func:`models.mip_tour.solve_tour`.
+
+    The incumbent so far (warm start or greedy) is joined into one route (no
+    longer under the triangle inequality) and handed to HiGHS as the MIP start.
+    """
+    start = [s for r in best_routes for s in r]
+    res = solve_tour(instance, deadline, mip_gap, threads, start, verbose, seed, highs_options)
+    if res.route is not None:
+        plan = [list(res.route)] + [[] for _ in range(instance.n_machines - 1)]
+        v = evaluate(instance, Solution(tuple(tuple(r) for r in plan))).value("distance")
+        if v < best_val - 1e-12 * max(1.0, abs(best_val)):
+            best_val, best_routes, source = v, plan, "mip"
+            progress.append([time.perf_counter() - t0, "plan", v,
+                             res.bound if math.isfinite(res.bound) else None])
+    status = res.status
+    bound_out = None if not math.isfinite(res.bound) else (min(res.bound, best_val) if status == "optimal"
+                                                            else res.bound)
+    gap = None
+    if bound_out is not None:
+        gap = max(0.0, (best_val - bound_out) / abs(best_val)) if best_val != 0 else 0.0
+        if status == "time_limit" and mip_gap is not None and gap <= mip_gap:
+            status = "optimal"
+    if status == "optimal" and gap is not None and gap > 10 * max(mip_gap or 0.0, 1e-6):
+        log.warning("HiGHS claimed optimality but the gap is %.3g: status error", gap)
+        status = "error"
+    runtime = time.perf_counter() - t0
+    extra: dict[str, Any] = {
+        "status": status, "bound": bound_out, "gap": gap, "runtime_s": runtime,
+        "cut_rounds": res.cut_rounds, "lp_cut_rounds": res.lp_rounds,
+        "warm_start_accepted": res.start_accepted if warm_start is not None else None,
+        "plan_source": source, "subtour": "tour",
+        "model": "distance: one route (triangle inequality holds), symmetric endpoint tour",
+        "columns": res.columns, "cuts": res.n_cuts,
+    }
+    if record_progress:
+        extra["progress"] = progress
+        extra["first_plan_s"] = progress[0][0] if progress else None
+    sol = Solution(tuple(tuple(r) for r in best_routes), objective="distance", method="mip",
+                   seed=seed, runtime_s=runtime, instance=instance.name, extra=extra)
+    return sol.replace(values=evaluate(instance, sol).values)
+
+
 def solve_mip(instance: Instance, objective: str, time_limit: float | None = None,
               mip_gap: float | None = 1e-6, threads: int = 1, warm_start: Solution | None = None,
               verbose: bool = False, subtour: str = "auto", seed: int = 0,
@@ -326,7 +373,9 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
         Echo the HiGHS log on stdout.
     subtour : {"auto", "flow", "cuts"}
         Subtour elimination: the compact single-commodity flow, the cut loop,
-        or auto (= cuts, the faster in our trials).
+        or auto (= cuts, the faster in our trials; for distance on a symmetric
+        d obeying the triangle inequality, the endpoint tour model of
+        :mod:`models.mip_tour`, ``extra["subtour"] == "tour"``).
     seed : int
         HiGHS ``random_seed``.
     highs_options : dict, optional
@@ -382,6 +431,11 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
         best_val = evaluate(instance, Solution(tuple(best_routes))).value(objective)
         progress.append([time.perf_counter() - t0, "greedy", best_val, None])
     triangle = instance.obeys_triangle()
+    if objective == "distance" and subtour == "auto" and triangle and instance.n_lines >= 1 and not model_options \
+            and is_symmetric(instance):
+        # a symmetric TSP on the line endpoints (models.mip_tour): its subtour LP is far tighter
+        return _solve_by_tour(instance, t0, deadline, mip_gap, threads, verbose, seed, highs_options,
+                              record_progress, progress, best_routes, best_val, source, warm_start)
     if subtour == "auto":
         # the cut loop (LP-separated whole-line cuts, then integer rounds) beat the flow on
         # every objective in our trials: 1.8 s vs 50 s on a 23-line distance farm, about 2x on
