@@ -48,11 +48,12 @@ from instances.objectives import parse_objective
 from instances.solution import Solution
 from instances.validate import validate
 from models.mip_model import MipModel, add_subtour_cut, build_model, decompose, read_arcs, set_start
+from models.mip_fleet import solve_fleet
 from models.mip_tour import is_symmetric, solve_tour
 
 log = logging.getLogger(__name__)
 
-SUBTOUR_MODES = ("auto", "flow", "cuts")
+SUBTOUR_MODES = ("auto", "flow", "cuts", "tour")
 
 # HiGHS (>= 1.7) prints one of these after checking a user-supplied solution.
 _START_OK = ("mip start solution is feasible",
@@ -350,6 +351,45 @@ def _solve_by_tour(instance: Instance, t0: float, deadline: float, mip_gap: floa
     return sol.replace(values=evaluate(instance, sol).values)
 
 
+def _solve_by_fleet(instance: Instance, objective: str, t0: float, deadline: float, mip_gap: float | None,
+                    threads: int, verbose: bool, seed: int, highs_options: dict[str, Any] | None,
+                    record_progress: bool, progress: list[list[Any]], best_routes: list[list[tuple[int, int]]],
+                    best_val: float, source: str, warm_start: Solution | None) -> Solution:
+    """Fuel or makespan on a symmetric metric d: :func:`models.mip_fleet.solve_fleet` (opt-in)."""
+    res = solve_fleet(instance, objective, deadline, mip_gap, threads, best_routes, verbose, seed, highs_options)
+    if res.routes is not None:
+        v = evaluate(instance, Solution(tuple(tuple(r) for r in res.routes))).value(objective)
+        if v < best_val - 1e-12 * max(1.0, abs(best_val)):
+            best_val, best_routes, source = v, res.routes, "mip"
+            progress.append([time.perf_counter() - t0, "plan", v,
+                             res.bound if math.isfinite(res.bound) else None])
+    status = res.status
+    bound_out = None if not math.isfinite(res.bound) else (min(res.bound, best_val) if status == "optimal"
+                                                            else min(res.bound, best_val))
+    gap = None
+    if bound_out is not None:
+        gap = max(0.0, (best_val - bound_out) / abs(best_val)) if best_val != 0 else 0.0
+        if status == "time_limit" and mip_gap is not None and gap <= mip_gap:
+            status = "optimal"
+    if status == "optimal" and gap is not None and gap > 10 * max(mip_gap or 0.0, 1e-6):
+        log.warning("HiGHS claimed optimality but the gap is %.3g: status error", gap)
+        status = "error"
+    runtime = time.perf_counter() - t0
+    extra: dict[str, Any] = {
+        "status": status, "bound": bound_out, "gap": gap, "runtime_s": runtime,
+        "cut_rounds": res.cut_rounds, "lp_cut_rounds": res.lp_rounds,
+        "warm_start_accepted": res.start_accepted if warm_start is not None else None,
+        "plan_source": source, "subtour": "tour", "model": res.note,
+        "columns": res.columns, "cuts": res.n_cuts,
+    }
+    if record_progress:
+        extra["progress"] = progress
+        extra["first_plan_s"] = progress[0][0] if progress else None
+    sol = Solution(tuple(tuple(r) for r in best_routes), objective=objective, method="mip",
+                   seed=seed, runtime_s=runtime, instance=instance.name, extra=extra)
+    return sol.replace(values=evaluate(instance, sol).values)
+
+
 def solve_mip(instance: Instance, objective: str, time_limit: float | None = None,
               mip_gap: float | None = 1e-6, threads: int = 1, warm_start: Solution | None = None,
               verbose: bool = False, subtour: str = "auto", seed: int = 0,
@@ -371,11 +411,13 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
         A plan for ``instance``, handed to HiGHS as the MIP start.
     verbose : bool
         Echo the HiGHS log on stdout.
-    subtour : {"auto", "flow", "cuts"}
+    subtour : {"auto", "flow", "cuts", "tour"}
         Subtour elimination: the compact single-commodity flow, the cut loop,
         or auto (= cuts, the faster in our trials; for distance on a symmetric
         d obeying the triangle inequality, the endpoint tour model of
-        :mod:`models.mip_tour`, ``extra["subtour"] == "tour"``).
+        :mod:`models.mip_tour`, ``extra["subtour"] == "tour"``). ``tour``
+        (opt-in) also uses the endpoint models for fuel and time
+        (:mod:`models.mip_fleet`) when d is symmetric and metric, else auto.
     seed : int
         HiGHS ``random_seed``.
     highs_options : dict, optional
@@ -436,6 +478,16 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
         # a symmetric TSP on the line endpoints (models.mip_tour): its subtour LP is far tighter
         return _solve_by_tour(instance, t0, deadline, mip_gap, threads, verbose, seed, highs_options,
                               record_progress, progress, best_routes, best_val, source, warm_start)
+    if subtour == "tour":
+        if triangle and instance.n_lines >= 1 and not model_options and is_symmetric(instance):
+            if objective == "distance":
+                return _solve_by_tour(instance, t0, deadline, mip_gap, threads, verbose, seed, highs_options,
+                                      record_progress, progress, best_routes, best_val, source, warm_start)
+            # several routes on the line endpoints (models.mip_fleet)
+            return _solve_by_fleet(instance, objective, t0, deadline, mip_gap, threads, verbose, seed,
+                                   highs_options, record_progress, progress, best_routes, best_val, source,
+                                   warm_start)
+        subtour = "auto"  # d not symmetric or not metric: the directed model
     if subtour == "auto":
         # the cut loop (LP-separated whole-line cuts, then integer rounds) beat the flow on
         # every objective in our trials: 1.8 s vs 50 s on a 23-line distance farm, about 2x on

@@ -67,7 +67,7 @@ def _row(part, f, m, seed, inst, objective, limit, sol) -> dict:
             "runtime_s": round(ex["runtime_s"], 3), "cut_rounds": ex["cut_rounds"], "model": ex["model"]}
 
 
-def run_part(part: str, out: Path, limit: float, seeds: int, max_lines: int) -> None:
+def run_part(part: str, out: Path, limit: float, seeds: int, max_lines: int, subtour: str = "auto") -> None:
     from models.mip import solve_mip
 
     new = not out.exists()
@@ -80,7 +80,7 @@ def run_part(part: str, out: Path, limit: float, seeds: int, max_lines: int) -> 
                 proven = 0
                 for s in range(seeds):
                     inst = generate_instance(lines=n, machines=3, seed=s)
-                    sol = solve_mip(inst, "time", time_limit=limit)
+                    sol = solve_mip(inst, "time", time_limit=limit, subtour=subtour)
                     row = _row(part, 1, 3, s, inst, "time", limit, sol)
                     w.writerow(row)
                     fh.flush()
@@ -92,7 +92,7 @@ def run_part(part: str, out: Path, limit: float, seeds: int, max_lines: int) -> 
             return
         objective = part
         for i, (f, m, seed, inst) in enumerate(farms(), start=1):
-            sol = solve_mip(inst, objective, time_limit=limit)
+            sol = solve_mip(inst, objective, time_limit=limit, subtour=subtour)
             row = _row(part, f, m, seed, inst, objective, limit, sol)
             w.writerow(row)
             fh.flush()
@@ -187,6 +187,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--limit", type=float, default=None, help="seconds per solve")
     p.add_argument("--seeds", type=int, default=3, help="ladder: seeds per line count")
     p.add_argument("--max-lines", type=int, default=20, help="ladder: largest line count tried")
+    p.add_argument("--subtour", default="auto", help="solve_mip's subtour mode (auto, cuts, flow, tour)")
     p.add_argument("--report", action="store_true", help="write reports/bench_mip.md from the CSVs")
     a = p.parse_args(argv)
     if a.report:
@@ -196,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
         p.error("give a part or --report")
     out = a.out or HERE / f"bench_mip_{a.part}.csv"
     t0 = time.perf_counter()
-    run_part(a.part, out, a.limit or DEFAULT_LIMIT[a.part], a.seeds, a.max_lines)
+    run_part(a.part, out, a.limit or DEFAULT_LIMIT[a.part], a.seeds, a.max_lines, a.subtour)
     print(f"done in {time.perf_counter() - t0:.0f} s (pid {os.getpid()})", file=sys.stderr)
     return 0
 
