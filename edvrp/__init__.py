@@ -57,7 +57,7 @@ _EXPORTS: dict[str, str] = {
     "solve_rand": "heuristics.baselines",
     "solve_variant": "heuristics.baselines",
     "certify_value": "models.certificate",
-    "simple_bound": "models.certificate",
+    "lower_bound": "models.bounds",
     # reports
     "render": "reports.render",
     "certify": "reports.certify",

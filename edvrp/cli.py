@@ -326,7 +326,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="heuristic to certify (default oga, paper configuration)")
     c.add_argument("--exact", default="mip", choices=["mip", "routing", "both"],
                    help="exact solver(s) warm-started from the heuristic's plan (default mip); routing gives plans "
-                        "only, so its certificate uses the solver-free simple bound")
+                        "only, so its certificate uses the solver-free combinatorial bound")
     c.add_argument("--time-limit", type=float, default=60.0,
                    help="seconds for the whole run, split between the heuristic and the solvers (default 60)")
     c.add_argument("--seed", type=int, default=0, help="seed of the heuristic (default 0)")

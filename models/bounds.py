@@ -28,6 +28,14 @@ that work and any assignment of lines to them,
   (all :math:`2^M - 1` subsets up to :data:`MAX_SUBSET_MACHINES` machines;
   beyond, one LP over all machines with :math:`\min(h, 0)`, still valid).
 
+Beside these, three direct terms (with :math:`W = \sum_i l_i`,
+:math:`s_{out} = \min_{j,f} d_{0 j 0 f}`, :math:`s_{in} = \min_{i,e} d_{i 0 e 0}`):
+time :math:`t_P \ge W / \sum_k a_k` (machine k works at most :math:`a_k t_P` metres) and
+:math:`t_P \ge \max_i \min_k [\rho_i / b_k + l_i / a_k]` with :math:`\rho_i` the
+shortest round trip through line i (someone serves it); fuel
+:math:`c_P \ge W \min_k c^w_k / a_k + (s_{out} + s_{in}) \min_k c^v_k / b_k`;
+distance :math:`s_P \ge s_{out} + s_{in}`. :func:`lower_bound` returns the largest.
+
 Nothing here assumes the triangle inequality. Every objective is >= 0, so the
 bound is clipped at 0.
 """
@@ -46,7 +54,7 @@ from instances.objectives import parse_objective
 #: Enumerate machine subsets for time and fuel up to this fleet size.
 MAX_SUBSET_MACHINES = 10
 
-__all__ = ["lower_bound", "route_terms", "MAX_SUBSET_MACHINES"]
+__all__ = ["lower_bound", "direct_bound", "route_terms", "MAX_SUBSET_MACHINES"]
 
 
 def route_terms(instance: Instance) -> tuple[float, np.ndarray]:
@@ -87,8 +95,32 @@ def _time_lp(c: np.ndarray, delta: np.ndarray) -> float:
     return float(res.fun) * (1 - 1e-9)
 
 
+def direct_bound(instance: Instance, objective: str) -> float:
+    """The direct terms of the module docstring (work / speed, round trips, depot legs)."""
+    objective = parse_objective(objective)
+    d = instance.distance
+    ll = instance.line_length[1:]
+    W = float(ll.sum())
+    s_out = float(d[0, 1:, 0, :].min())
+    s_in = float(d[1:, 0, :, 0].min())
+    vw, vv = instance.work_speed, instance.idle_speed
+    if objective == "distance":
+        return s_out + s_in
+    if objective == "fuel":
+        return W * float((instance.work_fuel / vw).min()) + (s_out + s_in) * float((instance.idle_fuel / vv).min())
+    # round trip through line i entered at e: d[0,i,0,e] + d[i,0,1-e,0]
+    trip = np.minimum(d[0, 1:, 0, 0] + d[1:, 0, 1, 0], d[0, 1:, 0, 1] + d[1:, 0, 0, 0])
+    single = (trip[:, None] / vv[None, :] + ll[:, None] / vw[None, :]).min(axis=1).max()
+    return max(W / float(vw.sum()), float(single))
+
+
 def lower_bound(instance: Instance, objective: str) -> float:
     """A valid lower bound on the optimal value of ``objective`` (see the module docstring)."""
+    return max(_route_bound(instance, objective), direct_bound(instance, objective))
+
+
+def _route_bound(instance: Instance, objective: str) -> float:
+    """The per-route bounds (h, g) of the module docstring."""
     objective = parse_objective(objective)
     h, g = route_terms(instance)
     M = instance.n_machines

@@ -19,9 +19,9 @@ raised to 0; a bound above the incumbent (the solver's rounding, e.g. HiGHS
 reporting ``bound = u (1 + 1e-9)``) is lowered to the incumbent and flagged;
 a value of 0 has gap 0 (nothing is below 0). No bound -> no gap.
 
-:func:`simple_bound` is a cheap combinatorial lower bound (no solver) that
-certifies something even when the MIP's bound is still weak; callers take the
-larger of the two.
+:func:`models.bounds.lower_bound` is a cheap combinatorial lower bound (no
+solver) that certifies something even when the MIP's bound is still weak;
+callers take the larger of the two.
 """
 
 from __future__ import annotations
@@ -31,11 +31,8 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
-import numpy as np
 
 from instances.errors import EdvrpError
-from instances.instance import Instance
-from instances.objectives import parse_objective
 
 log = logging.getLogger(__name__)
 
@@ -134,34 +131,3 @@ def certify_value(heuristic: float, bound: float | None = None, incumbent: float
         b = u
     gap = _rel(h, b)
     return Certificate(h, u, b, gap, _rel(u, b), gap <= tolerance, improved, clamped, float(tolerance))
-
-
-def simple_bound(instance: Instance, objective: str) -> float:
-    r"""A lower bound on the optimum from the line lengths, speeds and depot distances.
-
-    With :math:`W = \sum_i l_i` (all lines are worked by someone), at least one
-    route leaving and re-entering the depot, :math:`s_{out} = \min_{j,f} d_{0 j 0 f}`
-    and :math:`s_{in} = \min_{i,e} d_{i 0 e 0}`:
-
-    * distance: :math:`s_P \ge s_{out} + s_{in}`;
-    * time: machine k works :math:`w_k \le v^w_k t_k \le v^w_k t_P`, and
-      :math:`\sum_k w_k = W`, so :math:`t_P \ge W / \sum_k v^w_k`; also every line i
-      is some machine's: :math:`t_P \ge \max_i \min_k [(d_{0 i 0 e} + d_{i 0 \bar e 0})/v^v_k + l_i/v^w_k]`
-      (best entrance e);
-    * fuel: :math:`c_P \ge W \min_k c^w_k/v^w_k + (s_{out} + s_{in}) \min_k c^v_k/v^v_k`.
-    """
-    objective = parse_objective(objective)
-    d = instance.distance
-    ll = instance.line_length[1:]
-    W = float(ll.sum())
-    s_out = float(d[0, 1:, 0, :].min())
-    s_in = float(d[1:, 0, :, 0].min())
-    vw, vv = instance.work_speed, instance.idle_speed
-    if objective == "distance":
-        return s_out + s_in
-    if objective == "fuel":
-        return W * float((instance.work_fuel / vw).min()) + (s_out + s_in) * float((instance.idle_fuel / vv).min())
-    # round trip to line i entered at e: d[0,i,0,e] + d[i,0,1-e,0]
-    trip = np.minimum(d[0, 1:, 0, 0] + d[1:, 0, 1, 0], d[0, 1:, 0, 1] + d[1:, 0, 0, 0])  # (L,)
-    single = (trip[:, None] / vv[None, :] + ll[:, None] / vw[None, :]).min(axis=1).max()
-    return max(W / float(vw.sum()), float(single))

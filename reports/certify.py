@@ -5,7 +5,7 @@ configuration by default), hands its plan as the warm start to the MIP
 (:func:`models.mip_solve.solve_mip`, which also proves a lower bound), the
 OR-Tools routing model (:func:`models.routing.solve_routing`, plans only, no
 bound) or both, and turns the best bound -- the MIP's or the solver-free
-:func:`models.certificate.simple_bound`, whichever is larger -- into the
+:func:`models.bounds.lower_bound`, whichever is larger -- into the
 heuristic's certified gap with :func:`models.certificate.certify_value`.
 
 Time budget (``time_limit`` seconds for the whole call): the heuristic gets
@@ -56,8 +56,8 @@ class CertifyResult:
     best : Solution
         The best plan of all methods (the heuristic's on ties).
     bound : float or None
-        The best lower bound: the MIP's or :func:`models.certificate.simple_bound`,
-        whichever is larger (``bound_source``: ``mip`` or ``simple``).
+        The best lower bound: the MIP's or :func:`models.bounds.lower_bound`,
+        whichever is larger (``bound_source``: ``mip`` or ``combinatorial``).
     gap : float or None
         The heuristic's certified gap (heuristic - bound) / heuristic.
     status : str
@@ -154,7 +154,7 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
         Certified gap at or below which the heuristic is proven optimal
         (default ``mip_gap``).
     use_simple_bound : bool
-        Also use :func:`models.certificate.simple_bound` (line lengths, speeds and
+        Also use :func:`models.bounds.lower_bound` (line lengths, speeds and
         depot distances; no solver) and keep the larger bound. It is the only
         bound with ``exact="routing"`` and often beats a MIP stopped early on
         makespan.
@@ -163,7 +163,8 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
     -------
     CertifyResult
     """
-    from models.certificate import certify_value, simple_bound
+    from models.bounds import lower_bound
+    from models.certificate import certify_value
 
     t0 = time.perf_counter()
     objective = parse_objective(objective)
@@ -225,9 +226,9 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
             log.warning("mip skipped: %.3f s left of the time limit", max(0.0, left()))
     source = "mip" if bound is not None else None
     if use_simple_bound:
-        sb = simple_bound(instance, objective)
+        sb = lower_bound(instance, objective)
         if bound is None or sb > bound:
-            bound, source = sb, "simple"
+            bound, source = sb, "combinatorial"
     cert = certify_value(h.values[objective], bound, best.values[objective],
                          tolerance=mip_gap if tolerance is None else tolerance)
     return CertifyResult(instance.name, objective, h, best, cert.bound, cert.gap, cert.status, cert.to_dict(),
@@ -250,7 +251,7 @@ def summary(res: CertifyResult) -> str:
             bits.append(f"warm start {'accepted' if x['warm_start_accepted'] else 'rejected'}")
         out.append(f"  {name:<11} {sol.values[obj]:.4f} {unit}   ({sol.runtime_s or 0:.2f} s; {', '.join(bits)})")
     out.append(f"  best        {bv:.4f} {unit}   (from {res.best.method})")
-    src = {"mip": "the MIP's", "simple": "work / speed and depot distances (models.certificate.simple_bound)"}
+    src = {"mip": "the MIP's", "combinatorial": "combinatorial (models.bounds.lower_bound)"}
     out.append(f"  bound       {'none' if res.bound is None else f'{res.bound:.4f} {unit}'}"
                + ("" if res.bound is None else f"   ({src.get(res.bound_source, res.bound_source)})"))
     gap = "n/a (no bound)" if res.gap is None else f"{100 * res.gap:.4f} %"

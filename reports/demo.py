@@ -171,8 +171,8 @@ def section_certified(inst: Instance, out: Path, time_limit: float = CERTIFY_SEC
              f"warm start of the MIP (`models/mip_solve.py`, HiGHS), which returns the best plan it finds and "
              f"a lower bound. {time_limit:g} s per objective for both together (`edvrp certify FARM "
              f"--objective X --time-limit {time_limit:g}`). The bound is the MIP's, or the "
-             f"solver-free `models.certificate.simple_bound` (work / total work speed for makespan, ...) "
-             f"when that is larger, marked (simple). Certified gap = (OGA - bound) / OGA, an upper "
+             f"solver-free `models.bounds.lower_bound` (work / total work speed for makespan, ...) "
+             f"when that is larger, marked (combinatorial). Certified gap = (OGA - bound) / OGA, an upper "
              f"bound on OGA's true gap; *proven_optimal* when it is at most 1e-6, *improved* when the MIP "
              f"found a better plan, *gap* when the limit ran out first. Every value is re-scored by "
              f"`instances.evaluate`.\n\n{certified_table(results)}\n![OGA convergence](convergence.png)\n"]

@@ -54,7 +54,7 @@ def test_certify_summary_routing(farm, capsys):
     code, out, err = run(capsys, "certify", path, "--objective", "time", "--exact", "routing",
                          "--time-limit", "2", "--seed", "3")
     assert code == 0, err
-    assert "certify oga on tiny-l5-s4 (time)" in out and "simple_bound" in out and "routing " in out
+    assert "certify oga on tiny-l5-s4 (time)" in out and "models.bounds.lower_bound" in out and "routing " in out
 
 
 @pytest.mark.parametrize("argv,msg", [

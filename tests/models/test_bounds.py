@@ -10,7 +10,7 @@ from instances.generator import generate_instance
 from instances.objectives import OBJECTIVES
 from instances.random_matrix import random_matrix_instance
 from instances.solution import Solution
-from models.bounds import lower_bound, route_terms
+from models.bounds import _route_bound, lower_bound, route_terms
 from models.brute import solve_brute
 
 
@@ -42,7 +42,9 @@ def test_one_line_one_machine_by_hand():
     m = inst.machines[0]
     h = min(d[0, 1, 0, 0], d[0, 1, 0, 1]) + min(d[1, 0, 0, 0], d[1, 0, 1, 0])
     assert lower_bound(inst, "distance") == pytest.approx(h)
-    assert lower_bound(inst, "time") == pytest.approx(h / m.idle_speed + l / m.work_speed, rel=1e-8)
+    assert _route_bound(inst, "time") == pytest.approx(h / m.idle_speed + l / m.work_speed, rel=1e-8)
+    # with one line the direct round-trip term is the exact optimum (entrance kept consistent)
+    assert lower_bound(inst, "time") == pytest.approx(solve_brute(inst, "time").values["time"], rel=1e-9)
     assert lower_bound(inst, "fuel") == pytest.approx(
         h / m.idle_speed * m.idle_fuel + l / m.work_speed * m.work_fuel, rel=1e-8)
     for obj in OBJECTIVES:
@@ -75,3 +77,36 @@ def test_route_terms_by_hand():
     o = [min(d[0, i, 0, e] for e in (0, 1)) for i in range(1, 4)]
     iota = min(d[i, 0, x, 0] for i in range(1, 4) for x in (0, 1))
     assert h == pytest.approx(min(o[i] - g[i] for i in range(3)) + iota)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_direct_bound_is_below_the_optimum(seed):
+    import numpy as np
+
+    from instances.evaluate import evaluate
+    from instances.random_matrix import random_matrix_instance
+    from models.brute import solve_brute
+    from models.bounds import direct_bound
+
+    rng = np.random.default_rng(seed)
+    inst = random_matrix_instance(rng, 5 + seed % 3, 2 + seed % 3, break_triangle=bool(seed % 2))
+    for obj in ("distance", "time", "fuel"):
+        opt = evaluate(inst, solve_brute(inst, obj)).value(obj)
+        b = direct_bound(inst, obj)
+        assert 0 < b <= opt * (1 + 1e-12), (obj, b, opt)
+
+
+def test_direct_bound_by_hand():
+    from instances.generator import generate_instance
+    from models.bounds import direct_bound
+
+    inst = generate_instance(lines=6, machines=3, seed=2)
+    W = inst.line_length.sum()
+    assert direct_bound(inst, "time") >= W / inst.work_speed.sum()
+    d = inst.distance
+    assert direct_bound(inst, "distance") == d[0, 1:, 0, :].min() + d[1:, 0, :, 0].min()
+    # lower_bound is the larger of the route bound and these direct terms
+    from models.bounds import lower_bound
+
+    for obj in ("distance", "time", "fuel"):
+        assert lower_bound(inst, obj) >= direct_bound(inst, obj)

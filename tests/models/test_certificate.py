@@ -59,31 +59,3 @@ def test_no_bound():
 def test_bad_values_raise(kw):
     with pytest.raises(EdvrpError):
         certify_value(**kw)
-
-
-@pytest.mark.parametrize("seed", range(6))
-def test_simple_bound_is_below_the_optimum(seed):
-    import numpy as np
-
-    from instances.evaluate import evaluate
-    from instances.random_matrix import random_matrix_instance
-    from models.brute import solve_brute
-    from models.certificate import simple_bound
-
-    rng = np.random.default_rng(seed)
-    inst = random_matrix_instance(rng, 5 + seed % 3, 2 + seed % 3, break_triangle=bool(seed % 2))
-    for obj in ("distance", "time", "fuel"):
-        opt = evaluate(inst, solve_brute(inst, obj)).value(obj)
-        b = simple_bound(inst, obj)
-        assert 0 < b <= opt * (1 + 1e-12), (obj, b, opt)
-
-
-def test_simple_bound_by_hand():
-    from instances.generator import generate_instance
-    from models.certificate import simple_bound
-
-    inst = generate_instance(lines=6, machines=3, seed=2)
-    W = inst.line_length.sum()
-    assert simple_bound(inst, "time") >= W / inst.work_speed.sum()
-    d = inst.distance
-    assert simple_bound(inst, "distance") == d[0, 1:, 0, :].min() + d[1:, 0, :, 0].min()

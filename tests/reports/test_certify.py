@@ -10,7 +10,7 @@ from instances.evaluate import evaluate
 from instances.generator import generate_instance
 from instances.solution import Solution
 from models.brute import solve_brute
-from models.certificate import simple_bound
+from models.bounds import lower_bound
 from reports.certify import certify, summary
 
 SMALL = OGAParams(population=20, generations=5)  # weak on purpose: leaves room for the exact solver
@@ -64,10 +64,10 @@ def test_routing_gives_plans_but_no_bound(tiny):
     assert "no bound" in summary(res) or "better plan" in summary(res)
 
 
-def test_routing_with_the_simple_bound(tiny):
+def test_routing_with_the_combinatorial_bound(tiny):
     res = certify(tiny, "time", exact="routing", time_limit=2, params=SMALL)
     d = res.to_dict()
-    assert d["bound_source"] == "simple" and d["bound"] == simple_bound(tiny, "time")
+    assert d["bound_source"] == "combinatorial" and d["bound"] == lower_bound(tiny, "time")
     h = d["heuristic"]["value"]
     assert d["gap"] == pytest.approx((h - d["bound"]) / h) and d["status"] in ("gap", "improved")
 
