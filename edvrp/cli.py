@@ -21,28 +21,9 @@ from instances.io import load_instance, load_solution, save_instance, save_matri
 from instances.objectives import parse_objective
 from instances.solution import Solution
 from instances.validate import validate
+from reports.argtypes import nonneg_float, positive_int
 
 log = logging.getLogger("edvrp")
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{v} must be at least 1")
-    return v
-
-
-def _nonneg_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not v >= 0:
-        raise argparse.ArgumentTypeError(f"{v} must be >= 0")
-    return v
 
 
 class _Parser(argparse.ArgumentParser):
@@ -232,18 +213,18 @@ def _add_import_parsers(sub: argparse._SubParsersAction) -> None:
 
     c = fmt.add_parser("carp", help="CARPLIB .dat arc-routing file (gdb, kshs, Beullens C..F)")
     c.add_argument("file", metavar="FILE.dat")
-    c.add_argument("--machines", type=_positive_int, default=1, help="K identical machines (default 1)")
+    c.add_argument("--machines", type=positive_int, default=1, help="K identical machines (default 1)")
     for opt in ("work-speed", "idle-speed", "work-fuel", "idle-fuel"):
-        c.add_argument(f"--{opt}", type=_nonneg_float, default=1.0, help="per machine (default 1)")
+        c.add_argument(f"--{opt}", type=nonneg_float, default=1.0, help="per machine (default 1)")
     c.add_argument("-o", "--output", required=True, metavar="INSTANCE.json")
     c.set_defaults(func=cmd_import_carp)
 
     j = fmt.add_parser("geojson", help="fields drawn in a GIS (GeoJSON polygons, depot point, roads) as a farm")
     j.add_argument("file", metavar="FIELDS.geojson")
     j.add_argument("--swath-width", type=float, required=True, metavar="W", help="working width w (m)")
-    j.add_argument("--headland", type=_nonneg_float, default=None, metavar="H", help="headland width (m; default 2 w)")
+    j.add_argument("--headland", type=nonneg_float, default=None, metavar="H", help="headland width (m; default 2 w)")
     who = j.add_mutually_exclusive_group()
-    who.add_argument("--machines", type=_positive_int, default=None, metavar="M",
+    who.add_argument("--machines", type=positive_int, default=None, metavar="M",
                      help="M random machines drawn with --seed, as the generator draws them")
     who.add_argument("--fleet", default=None, help="a named fleet (default paper4)")
     j.add_argument("--seed", type=int, default=0, help="seed of the random machines (default 0)")
@@ -252,7 +233,7 @@ def _add_import_parsers(sub: argparse._SubParsersAction) -> None:
                    help="CRS of the coordinates (default WGS84 lon/lat, or the file's legacy crs member)")
     j.add_argument("--pieces", choices=["all", "longest"], default="all",
                    help="work every piece of a line cut by a hole or a concave edge (default), or the longest")
-    j.add_argument("--depot-gap", type=_nonneg_float, default=None, metavar="M",
+    j.add_argument("--depot-gap", type=nonneg_float, default=None, metavar="M",
                    help="longest straight link (m) from the depot to a field edge or road (default 100)")
     j.add_argument("-o", "--output", required=True, metavar="FARM.json", help="write edvrp-instance/1 here")
     j.set_defaults(func=cmd_import_geojson)
@@ -274,13 +255,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     g = sub.add_parser("generate", help="generate a paper-like random farm")
     g.add_argument("--fields", type=int, choices=[1, 2, 3, 4, 6], default=4, help="number of fields (default 4)")
-    g.add_argument("--machines", type=_positive_int, default=None,
+    g.add_argument("--machines", type=positive_int, default=None,
                    help="number of random machines (default: the fleet's size, or 4)")
     g.add_argument("--seed", type=int, default=0, help="random seed (same seed and options: same farm)")
     g.add_argument("--swath-width", type=float, choices=[12.0, 24.0], default=None,
                    help="working width w in m (default: drawn from {12, 24})")
     g.add_argument("--fleet", default=None, help="a named fleet instead of random machines (paper4)")
-    g.add_argument("--lines", type=_positive_int, default=None,
+    g.add_argument("--lines", type=positive_int, default=None,
                    help="tiny mode: one small field with N lines")
     g.add_argument("-o", "--output", required=True, metavar="FARM.json", help="write edvrp-instance/1 here")
     g.set_defaults(func=cmd_generate)
@@ -307,12 +288,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--objective", required=True, help="distance|time|fuel (or s|t|c)")
     s.help_hook = _list_methods  # type: ignore[attr-defined]
     s.add_argument("--seed", type=int, default=0, help="random seed of randomised methods (default 0)")
-    s.add_argument("--population", type=_positive_int, default=None, help="GA population size")
-    s.add_argument("--generations", type=_positive_int, default=None, help="GA generations")
-    s.add_argument("--plans", type=_positive_int, default=None, help="rand: number of random plans")
-    s.add_argument("--time-limit", type=_nonneg_float, default=None, help="seconds for the whole solve")
-    s.add_argument("--mip-gap", type=_nonneg_float, default=None, help="relative MIP gap to stop at")
-    s.add_argument("--threads", type=_positive_int, default=1)
+    s.add_argument("--population", type=positive_int, default=None, help="GA population size")
+    s.add_argument("--generations", type=positive_int, default=None, help="GA generations")
+    s.add_argument("--plans", type=positive_int, default=None, help="rand: number of random plans")
+    s.add_argument("--time-limit", type=nonneg_float, default=None, help="seconds for the whole solve")
+    s.add_argument("--mip-gap", type=nonneg_float, default=None, help="relative MIP gap to stop at")
+    s.add_argument("--threads", type=positive_int, default=1)
     s.add_argument("--warm-start", default=None, metavar="SOL.json", help="a plan to start from")
     s.add_argument("--verbose", action="store_true", help="show the solver's log")
     s.add_argument("--json", action="store_true", help="print the plan as edvrp-solution/1 JSON")

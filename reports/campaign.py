@@ -65,6 +65,7 @@ from pathlib import Path
 from typing import Any
 
 from instances.errors import EdvrpError
+from reports.argtypes import positive_int
 from reports.progress import Progress
 
 __all__ = [
@@ -707,16 +708,6 @@ def _run_dask(todo: list[dict], worker: Worker, key, scheduler: str, sink, bar, 
 # ------------------------------------------------------------------------------------------------
 # the report scripts' command line
 # ------------------------------------------------------------------------------------------------
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{v} must be at least 1")
-    return v
-
-
 def add_campaign_args(parser: argparse.ArgumentParser, default_out: str | Path | None = None) -> argparse.ArgumentParser:
     """Add the common campaign options to a report script's parser.
 
@@ -726,7 +717,7 @@ def add_campaign_args(parser: argparse.ArgumentParser, default_out: str | Path |
     :func:`campaign_kwargs`.
     """
     g = parser.add_argument_group("campaign")
-    g.add_argument("--processes", type=_positive_int, default=None, metavar="N",
+    g.add_argument("--processes", type=positive_int, default=None, metavar="N",
                    help=f"worker processes (default: available cores, {available_cores()} here; 1 = in-process)")
     g.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                    help="run the tasks on this Dask scheduler instead of local processes")

@@ -50,7 +50,7 @@ from models.mip_solve import solve_mip
 from models.routing import solve_routing
 from reports.campaign import add_campaign_args, campaign_kwargs, read_rows, run_campaign
 from reports.provenance import code_version
-from reports.tables import markdown_table
+from reports.tables import markdown_table, publish
 
 log = logging.getLogger(__name__)
 
@@ -272,11 +272,7 @@ def main(argv: list[str] | None = None) -> int:
         rows = run_campaign(tasks, run_task, key=KEY, desc=name, **kw)
     title = "Certified optimality gaps on paper-size farms" + (" (full size)" if a.full else
                                                                f" (quick: {farms} farm(s) per cell)")
-    md = report(rows, title, command)
-    md_path.write_text(md, encoding="utf-8")
-    print(md)
-    print(f"wrote {md_path} and {kw['csv_path']}")
-    return 0
+    return publish(report(rows, title, command), md_path, kw["csv_path"])
 
 
 if __name__ == "__main__":

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from reports.campaign import add_campaign_args, campaign_kwargs, read_rows, run_campaign
+from reports.tables import publish
 
 FIELDS = (1, 2, 3, 4, 6)
 MACHINES = (3, 5, 7)
@@ -275,11 +276,7 @@ def main(argv: list[str] | None = None) -> int:
         tasks = make_tasks(n1, n2, plans, a.rand_seconds)
         rows = run_campaign(tasks, run_task, key=KEY, desc=name, **kw)
     title = "The paper's tables, rerun" + (" (full size)" if a.full else f" (quick: {n1} farms per cell)")
-    md = report(rows, title, command)
-    md_path.write_text(md, encoding="utf-8")
-    print(md)
-    print(f"wrote {md_path} and {kw['csv_path']}")
-    return 0
+    return publish(report(rows, title, command), md_path, kw["csv_path"])
 
 
 if __name__ == "__main__":

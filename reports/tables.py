@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from numbers import Integral, Real
+from pathlib import Path
 from typing import Any
 
 from instances.errors import EdvrpError
@@ -113,3 +114,11 @@ def markdown_table(
     rule = "| " + " | ".join(("-" * (w - 1) + ":") if num else ("-" * w) for w, num in zip(widths, numeric)) + " |"
     out = [line(titles), rule] + [line(row) for row in cells]
     return "\n".join(out) + "\n"
+
+
+def publish(markdown: str, md_path: str | Path, csv_path: str | Path) -> int:
+    """Write a report's markdown (generated from its CSV), echo it, and return exit code 0."""
+    Path(md_path).write_text(markdown, encoding="utf-8")
+    print(markdown)
+    print(f"wrote {md_path} and {csv_path}")
+    return 0
