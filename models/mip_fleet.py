@@ -56,7 +56,7 @@ from instances.instance import Instance
 from instances.objectives import parse_objective
 from models.bounds import lower_bound
 from models.mip_model import Vehicle, fuel_dominators, make_vehicles, round_trips
-from models.mip_tour import TourModel, _repair, _start_accepted, build_tour, walk
+from models.mip_tour import TourModel, _repair, _start_accepted, build_tour, quiet_highs, walk
 
 log = logging.getLogger(__name__)
 
@@ -314,10 +314,10 @@ def solve_fleet(instance: Instance, objective: str, deadline: float = math.inf,
         raise ValueError("solve_fleet: objective must be fuel or time")
     K, E, L = fm.K, fm.E, fm.L
     n = fm.n_cols
-    h = highspy.Highs()
+    h = quiet_highs()
     lines: list[str] = []
-    h.setOptionValue("output_flag", True)
     h.setOptionValue("log_to_console", bool(verbose))
+    h.setOptionValue("output_flag", True)
     h.setOptionValue("threads", int(threads))
     h.setOptionValue("random_seed", int(seed))
     if mip_gap is not None:

@@ -413,11 +413,11 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
         Echo the HiGHS log on stdout.
     subtour : {"auto", "flow", "cuts", "tour"}
         Subtour elimination: the compact single-commodity flow, the cut loop,
-        or auto (= cuts, the faster in our trials; for distance on a symmetric
-        d obeying the triangle inequality, the endpoint tour model of
-        :mod:`models.mip_tour`, ``extra["subtour"] == "tour"``). ``tour``
-        (opt-in) also uses the endpoint models for fuel and time
-        (:mod:`models.mip_fleet`) when d is symmetric and metric, else auto.
+        or auto (= cuts, the faster in our trials; on a symmetric d obeying
+        the triangle inequality, the endpoint models: :mod:`models.mip_tour`
+        for distance, :mod:`models.mip_fleet` for fuel and time,
+        ``extra["subtour"] == "tour"``). ``tour`` asks for the endpoint
+        models (falling back to auto when d is not symmetric and metric).
     seed : int
         HiGHS ``random_seed``.
     highs_options : dict, optional
@@ -478,6 +478,11 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
         # a symmetric TSP on the line endpoints (models.mip_tour): its subtour LP is far tighter
         return _solve_by_tour(instance, t0, deadline, mip_gap, threads, verbose, seed, highs_options,
                               record_progress, progress, best_routes, best_val, source, warm_start)
+    if subtour == "auto" and objective in ("fuel", "time") and triangle and instance.n_lines >= 1 \
+            and not model_options and is_symmetric(instance):
+        # the endpoint fleet model (models.mip_fleet): on the paper-size farms it proved fuel on
+        # far more farms and cut the 60 s makespan gaps from ~75 % to ~15-20 % with 5-7 machines
+        subtour = "tour"
     if subtour == "tour":
         if triangle and instance.n_lines >= 1 and not model_options and is_symmetric(instance):
             if objective == "distance":

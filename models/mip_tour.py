@@ -252,6 +252,26 @@ def _repair(instance: Instance, route: Route, others: list[list[int]]) -> Route:
     return route
 
 
+def quiet_highs() -> Any:
+    """A ``highspy.Highs`` made with stdout silenced: the constructor prints a banner there (which
+    would corrupt the CLI's ``--json`` output)."""
+    import os
+    import sys
+
+    import highspy
+
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            h = highspy.Highs()
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+    return h
+
+
 def solve_tour(instance: Instance, deadline: float = math.inf, mip_gap: float | None = 1e-6,
                threads: int = 1, start: Route | None = None, verbose: bool = False, seed: int = 0,
                highs_options: dict[str, Any] | None = None, max_lp_rounds: int = 500) -> TourResult:
@@ -279,7 +299,7 @@ def solve_tour(instance: Instance, deadline: float = math.inf, mip_gap: float | 
     tm = build_tour(instance)
     E = tm.u.size
     n_nodes = 2 * L + 1
-    h = highspy.Highs()
+    h = quiet_highs()
     lines: list[str] = []
     h.setOptionValue("output_flag", True)
     h.setOptionValue("log_to_console", bool(verbose))
