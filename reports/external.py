@@ -531,9 +531,10 @@ def write_markdown(out_dir: Path, data: Path, command: str) -> Path:
              "`--part makespan --families gdb,kshs --makespan-time-limit 30 --processes 1`; "
              f"this file was last written by `{command}`.", "",
              "Times are wall-clock seconds per solve (HiGHS, 1 thread) on a shared 2-core machine with other "
-             "jobs running (load average 8-17 during the runs of 13 Dec 2026): pessimistic. The *CPU s* column is "
-             "this process's CPU time in the solve; a solve got roughly 13-35 % of a core (the first distance "
-             "run about 15 %: a 120 s wall limit gave about 17 s of CPU).", ""]
+             "jobs running: pessimistic. The distance part and its retry were run on 13 Dec 2026 at about "
+             "23:10-23:30 UTC with the endpoint tour model (`models/mip_tour.py`), load average about 3-5; the "
+             "makespan part ran earlier under load average 8-17, when a solve got roughly 13-35 % of a core. "
+             "The *CPU s* column is this process's CPU time in the solve.", ""]
     if aliases:
         lines += [f"Beullens D/F files are the same EDVRP instances as C/E (capacity differs only): each "
                   f"D/F row repeats the C/E solve ({len(aliases)} aliases; identical digests of d and lengths "
