@@ -47,6 +47,7 @@ from instances.instance import Instance
 from instances.objectives import parse_objective
 from instances.solution import Solution
 from instances.validate import validate
+from models.bounds import lower_bound
 from models.mip_model import MipModel, add_subtour_cut, build_model, decompose, read_arcs, set_start
 from models.mip_fleet import solve_fleet
 from models.mip_tour import is_symmetric, solve_tour
@@ -537,8 +538,9 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
         solver.set_instance(m)
         log.debug("loaded into HiGHS at %.2f s", time.perf_counter() - t0)
         n_cols = solver._solver_model.getNumCol()  # noqa: SLF001 - size for the report
-        if mm.trip > 0:
-            bound = mm.trip  # makespan: the longest unavoidable round trip
+        # the combinatorial bound (models.bounds) holds before HiGHS has proved anything; it
+        # includes the makespan's longest unavoidable round trip (mm.trip)
+        bound = max(mm.trip, lower_bound(instance, objective))
         if subtour == "cuts" and instance.n_lines >= 3:
             # leave most of a limited budget to the integer rounds
             lp_deadline = deadline if time_limit is None else time.perf_counter() + 0.3 * (
