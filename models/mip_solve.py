@@ -317,56 +317,39 @@ def _solve_by_tour(instance: Instance, t0: float, deadline: float, mip_gap: floa
     """
     start = [s for r in best_routes for s in r]
     res = solve_tour(instance, deadline, mip_gap, threads, start, verbose, seed, highs_options)
-    if res.route is not None:
-        plan = [list(res.route)] + [[] for _ in range(instance.n_machines - 1)]
-        v = evaluate(instance, Solution(tuple(tuple(r) for r in plan))).value("distance")
-        if v < best_val - 1e-12 * max(1.0, abs(best_val)):
-            best_val, best_routes, source = v, plan, "mip"
-            progress.append([time.perf_counter() - t0, "plan", v,
-                             res.bound if math.isfinite(res.bound) else None])
-    status = res.status
-    bound_out = None if not math.isfinite(res.bound) else (min(res.bound, best_val) if status == "optimal"
-                                                            else res.bound)
-    gap = None
-    if bound_out is not None:
-        gap = max(0.0, (best_val - bound_out) / abs(best_val)) if best_val != 0 else 0.0
-        if status == "time_limit" and mip_gap is not None and gap <= mip_gap:
-            status = "optimal"
-    if status == "optimal" and gap is not None and gap > 10 * max(mip_gap or 0.0, 1e-6):
-        log.warning("HiGHS claimed optimality but the gap is %.3g: status error", gap)
-        status = "error"
-    runtime = time.perf_counter() - t0
-    extra: dict[str, Any] = {
-        "status": status, "bound": bound_out, "gap": gap, "runtime_s": runtime,
-        "cut_rounds": res.cut_rounds, "lp_cut_rounds": res.lp_rounds,
-        "warm_start_accepted": res.start_accepted if warm_start is not None else None,
-        "plan_source": source, "subtour": "tour",
-        "model": "distance: one route (triangle inequality holds), symmetric endpoint tour",
-        "columns": res.columns, "cuts": res.n_cuts,
-    }
-    if record_progress:
-        extra["progress"] = progress
-        extra["first_plan_s"] = progress[0][0] if progress else None
-    sol = Solution(tuple(tuple(r) for r in best_routes), objective="distance", method="mip",
-                   seed=seed, runtime_s=runtime, instance=instance.name, extra=extra)
-    return sol.replace(values=evaluate(instance, sol).values)
+    plan = None if res.route is None else [list(res.route)] + [[] for _ in range(instance.n_machines - 1)]
+    note = "distance: one route (triangle inequality holds), symmetric endpoint tour"
+    return _endpoint_result(instance, "distance", res, plan, note, t0, mip_gap, seed, record_progress,
+                            progress, best_routes, best_val, source, warm_start)
 
 
 def _solve_by_fleet(instance: Instance, objective: str, t0: float, deadline: float, mip_gap: float | None,
                     threads: int, verbose: bool, seed: int, highs_options: dict[str, Any] | None,
                     record_progress: bool, progress: list[list[Any]], best_routes: list[list[tuple[int, int]]],
                     best_val: float, source: str, warm_start: Solution | None) -> Solution:
-    """Fuel or makespan on a symmetric metric d: :func:`models.mip_fleet.solve_fleet` (opt-in)."""
+    """Fuel or makespan on a symmetric metric d: :func:`models.mip_fleet.solve_fleet`."""
     res = solve_fleet(instance, objective, deadline, mip_gap, threads, best_routes, verbose, seed, highs_options)
-    if res.routes is not None:
-        v = evaluate(instance, Solution(tuple(tuple(r) for r in res.routes))).value(objective)
+    return _endpoint_result(instance, objective, res, res.routes, res.note, t0, mip_gap, seed, record_progress,
+                            progress, best_routes, best_val, source, warm_start)
+
+
+def _endpoint_result(instance: Instance, objective: str, res: Any, plan: list[list[tuple[int, int]]] | None,
+                     note: str, t0: float, mip_gap: float | None, seed: int, record_progress: bool,
+                     progress: list[list[Any]], best_routes: list[list[tuple[int, int]]], best_val: float,
+                     source: str, warm_start: Solution | None) -> Solution:
+    """The :func:`solve_mip` result of an endpoint model run (tour or fleet).
+
+    The returned plan is the better of the incumbent so far and the model's
+    plan, re-scored by the evaluator; the bound is clipped to the incumbent.
+    """
+    if plan is not None:
+        v = evaluate(instance, Solution(tuple(tuple(r) for r in plan))).value(objective)
         if v < best_val - 1e-12 * max(1.0, abs(best_val)):
-            best_val, best_routes, source = v, res.routes, "mip"
+            best_val, best_routes, source = v, plan, "mip"
             progress.append([time.perf_counter() - t0, "plan", v,
                              res.bound if math.isfinite(res.bound) else None])
     status = res.status
-    bound_out = None if not math.isfinite(res.bound) else (min(res.bound, best_val) if status == "optimal"
-                                                            else min(res.bound, best_val))
+    bound_out = None if not math.isfinite(res.bound) else min(res.bound, best_val)
     gap = None
     if bound_out is not None:
         gap = max(0.0, (best_val - bound_out) / abs(best_val)) if best_val != 0 else 0.0
@@ -380,7 +363,7 @@ def _solve_by_fleet(instance: Instance, objective: str, t0: float, deadline: flo
         "status": status, "bound": bound_out, "gap": gap, "runtime_s": runtime,
         "cut_rounds": res.cut_rounds, "lp_cut_rounds": res.lp_rounds,
         "warm_start_accepted": res.start_accepted if warm_start is not None else None,
-        "plan_source": source, "subtour": "tour", "model": res.note,
+        "plan_source": source, "subtour": "tour", "model": note,
         "columns": res.columns, "cuts": res.n_cuts,
     }
     if record_progress:
