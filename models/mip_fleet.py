@@ -56,7 +56,7 @@ from instances.instance import Instance
 from instances.objectives import parse_objective
 from models.bounds import lower_bound
 from models.mip_model import Vehicle, fuel_dominators, make_vehicles, round_trips
-from models.mip_tour import TourModel, _repair, _start_accepted, build_tour, quiet_highs, walk
+from models.mip_tour import TourModel, _repair, _start_accepted, build_tour, configured_highs, set_time_limit, walk
 
 log = logging.getLogger(__name__)
 
@@ -314,17 +314,7 @@ def solve_fleet(instance: Instance, objective: str, deadline: float = math.inf,
         raise ValueError("solve_fleet: objective must be fuel or time")
     K, E, L = fm.K, fm.E, fm.L
     n = fm.n_cols
-    h = quiet_highs()
-    lines: list[str] = []
-    h.setOptionValue("log_to_console", bool(verbose))
-    h.setOptionValue("output_flag", True)
-    h.setOptionValue("threads", int(threads))
-    h.setOptionValue("random_seed", int(seed))
-    if mip_gap is not None:
-        h.setOptionValue("mip_rel_gap", float(mip_gap))
-    for key, val in (highs_options or {}).items():
-        h.setOptionValue(key, val)
-    h.cbLogging.subscribe(lambda ev: lines.extend(str(ev.message).splitlines()))
+    h, lines = configured_highs(verbose, threads, seed, mip_gap, highs_options)
 
     c = np.zeros(n)
     if obj == "fuel":
@@ -423,12 +413,7 @@ def solve_fleet(instance: Instance, objective: str, deadline: float = math.inf,
         return until - time.perf_counter()
 
     def set_limit(until: float) -> bool:
-        r = remaining(until)
-        if r <= 0:
-            return False
-        if math.isfinite(r):
-            h.setOptionValue("time_limit", max(0.05, 0.9 * r))
-        return True
+        return set_time_limit(h, until)
 
     # --- LP rounds ---------------------------------------------------------
     lp_deadline = deadline if not math.isfinite(deadline) else time.perf_counter() + lp_share * remaining(deadline)

@@ -272,6 +272,34 @@ def quiet_highs() -> Any:
     return h
 
 
+
+def configured_highs(verbose: bool, threads: int, seed: int, mip_gap: float | None,
+                     highs_options: dict[str, Any] | None) -> tuple[Any, list[str]]:
+    """A quiet HiGHS with the solve options set, and the list its log lines are collected in
+    (read for "MIP start solution is feasible")."""
+    h = quiet_highs()
+    lines: list[str] = []
+    h.setOptionValue("output_flag", True)
+    h.setOptionValue("log_to_console", bool(verbose))
+    h.setOptionValue("threads", int(threads))
+    h.setOptionValue("random_seed", int(seed))
+    if mip_gap is not None:
+        h.setOptionValue("mip_rel_gap", float(mip_gap))
+    for key, val in (highs_options or {}).items():
+        h.setOptionValue(key, val)
+    h.cbLogging.subscribe(lambda ev: lines.extend(str(ev.message).splitlines()))
+    return h, lines
+
+
+def set_time_limit(h: Any, until: float) -> bool:
+    """Give HiGHS 90 % of the time left until ``until`` (it overshoots a little); False when none is left."""
+    r = until - time.perf_counter()
+    if r <= 0:
+        return False
+    if math.isfinite(r):
+        h.setOptionValue("time_limit", max(0.05, 0.9 * r))
+    return True
+
 def solve_tour(instance: Instance, deadline: float = math.inf, mip_gap: float | None = 1e-6,
                threads: int = 1, start: Route | None = None, verbose: bool = False, seed: int = 0,
                highs_options: dict[str, Any] | None = None, max_lp_rounds: int = 500) -> TourResult:
@@ -299,17 +327,7 @@ def solve_tour(instance: Instance, deadline: float = math.inf, mip_gap: float | 
     tm = build_tour(instance)
     E = tm.u.size
     n_nodes = 2 * L + 1
-    h = quiet_highs()
-    lines: list[str] = []
-    h.setOptionValue("output_flag", True)
-    h.setOptionValue("log_to_console", bool(verbose))
-    h.setOptionValue("threads", int(threads))
-    h.setOptionValue("random_seed", int(seed))
-    if mip_gap is not None:
-        h.setOptionValue("mip_rel_gap", float(mip_gap))
-    for k, val in (highs_options or {}).items():
-        h.setOptionValue(k, val)
-    h.cbLogging.subscribe(lambda ev: lines.extend(str(ev.message).splitlines()))
+    h, lines = configured_highs(verbose, threads, seed, mip_gap, highs_options)
     h.addCols(E, tm.cost, np.zeros(E), np.ones(E), 0, np.array([], dtype=np.int32),
               np.array([], dtype=np.int32), np.array([]))
     # degree rows: column-wise incidence -> row-wise
@@ -339,16 +357,8 @@ def solve_tour(instance: Instance, deadline: float = math.inf, mip_gap: float | 
     lp_rounds = cut_rounds = 0
     accepted: bool | None = None
 
-    def remaining() -> float:
-        return deadline - time.perf_counter()
-
     def set_limit() -> bool:
-        r = remaining()
-        if r <= 0:
-            return False
-        if math.isfinite(r):
-            h.setOptionValue("time_limit", max(0.05, 0.9 * r))  # reserve: HiGHS overshoots a little
-        return True
+        return set_time_limit(h, deadline)
 
     # --- LP rounds ---------------------------------------------------------
     if L >= 3:
