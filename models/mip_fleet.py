@@ -56,7 +56,8 @@ from instances.instance import Instance
 from instances.objectives import parse_objective
 from models.bounds import lower_bound
 from models.mip_model import Vehicle, fuel_dominators, make_vehicles, round_trips
-from models.mip_tour import TourModel, _repair, _start_accepted, build_tour, configured_highs, set_time_limit, walk
+from models.mip_tour import (TourModel, _repair, _start_accepted, build_tour, configured_highs, round_status,
+                             run_mip_round, set_time_limit, walk)
 
 log = logging.getLogger(__name__)
 
@@ -442,26 +443,13 @@ def solve_fleet(instance: Instance, objective: str, deadline: float = math.inf,
     h.cbMipImprovingSolution.subscribe(on_solution)
     first = True
     while set_limit(deadline):
-        if best_v is not None:
-            sol = highspy.HighsSolution()
-            sol.col_value = list(fm.columns_of(best_v))
-            sol.value_valid = True
-            h.setSolution(sol)
-        lines.clear()
-        h.run()
+        ms, stop, db = run_mip_round(h, None if best_v is None else fm.columns_of(best_v), lines)
         if first and start is not None:
             accepted = _start_accepted(lines)
         first = False
-        ms = h.getModelStatus()
-        info = h.getInfo()
-        if ms == highspy.HighsModelStatus.kInfeasible:
-            status = "infeasible"
-            break
-        db = float(info.mip_dual_bound)
-        if math.isfinite(db):
-            bound = max(bound, db)
-        if info.primal_solution_status != 2:
-            status = "time_limit" if ms == highspy.HighsModelStatus.kTimeLimit else "error"
+        bound = max(bound, db)
+        if stop is not None:
+            status = stop
             break
         x = np.asarray(h.getSolution().col_value)
         vroutes, cuts = _read(fm, x)
@@ -471,8 +459,7 @@ def solve_fleet(instance: Instance, objective: str, deadline: float = math.inf,
         n_new = add_cuts(cuts + pending)
         pending.clear()
         if not cuts:
-            status = "optimal" if ms == highspy.HighsModelStatus.kOptimal else (
-                "time_limit" if ms == highspy.HighsModelStatus.kTimeLimit else "error")
+            status = round_status(ms)
             break
         cut_rounds += 1
         log.info("fleet round %d: %d new cut(s), bound %.6g, best %.6g", cut_rounds, n_new, bound, best_val)

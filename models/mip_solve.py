@@ -333,6 +333,26 @@ def _solve_by_fleet(instance: Instance, objective: str, t0: float, deadline: flo
                             progress, best_routes, best_val, source, warm_start)
 
 
+def _final_status(status: str, bound: float, best_val: float, mip_gap: float | None,
+                  clip: bool) -> tuple[str, float | None, float | None]:
+    """``(status, bound, gap)`` of a finished solve in the evaluator's units.
+
+    The bound is clipped to the incumbent when ``clip`` (or when optimal); a time-limited
+    run whose gap is within ``mip_gap`` counts as optimal, and a claimed optimum whose gap is
+    far above it is downgraded to ``error``.
+    """
+    bound_out = None if not math.isfinite(bound) else min(bound, best_val) if (clip or status == "optimal") else bound
+    gap = None
+    if bound_out is not None:
+        gap = max(0.0, (best_val - bound_out) / abs(best_val)) if best_val != 0 else 0.0
+        if status == "time_limit" and mip_gap is not None and gap <= mip_gap:
+            status = "optimal"
+    if status == "optimal" and gap is not None and gap > 10 * max(mip_gap or 0.0, 1e-6):
+        log.warning("HiGHS claimed optimality but the gap is %.3g: status error", gap)
+        status = "error"
+    return status, bound_out, gap
+
+
 def _endpoint_result(instance: Instance, objective: str, res: Any, plan: list[list[tuple[int, int]]] | None,
                      note: str, t0: float, mip_gap: float | None, seed: int, record_progress: bool,
                      progress: list[list[Any]], best_routes: list[list[tuple[int, int]]], best_val: float,
@@ -348,16 +368,7 @@ def _endpoint_result(instance: Instance, objective: str, res: Any, plan: list[li
             best_val, best_routes, source = v, plan, "mip"
             progress.append([time.perf_counter() - t0, "plan", v,
                              res.bound if math.isfinite(res.bound) else None])
-    status = res.status
-    bound_out = None if not math.isfinite(res.bound) else min(res.bound, best_val)
-    gap = None
-    if bound_out is not None:
-        gap = max(0.0, (best_val - bound_out) / abs(best_val)) if best_val != 0 else 0.0
-        if status == "time_limit" and mip_gap is not None and gap <= mip_gap:
-            status = "optimal"
-    if status == "optimal" and gap is not None and gap > 10 * max(mip_gap or 0.0, 1e-6):
-        log.warning("HiGHS claimed optimality but the gap is %.3g: status error", gap)
-        status = "error"
+    status, bound_out, gap = _final_status(res.status, res.bound, best_val, mip_gap, clip=True)
     runtime = time.perf_counter() - t0
     extra: dict[str, Any] = {
         "status": status, "bound": bound_out, "gap": gap, "runtime_s": runtime,
@@ -609,15 +620,7 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
     finally:
         hlog.removeHandler(capture)
 
-    bound_out = None if not math.isfinite(bound) else min(bound, best_val) if status == "optimal" else bound
-    gap = None
-    if bound_out is not None:
-        gap = max(0.0, (best_val - bound_out) / abs(best_val)) if best_val != 0 else 0.0
-        if status == "time_limit" and mip_gap is not None and gap <= mip_gap:
-            status = "optimal"
-    if status == "optimal" and gap is not None and gap > 10 * max(mip_gap or 0.0, 1e-6):
-        log.warning("HiGHS claimed optimality but the gap is %.3g: status error", gap)
-        status = "error"
+    status, bound_out, gap = _final_status(status, bound, best_val, mip_gap, clip=False)
     runtime = time.perf_counter() - t0
     extra: dict[str, Any] = {
         "status": status, "bound": bound_out, "gap": gap, "runtime_s": runtime,

@@ -291,6 +291,42 @@ def configured_highs(verbose: bool, threads: int, seed: int, mip_gap: float | No
     return h, lines
 
 
+def run_mip_round(h: Any, start_cols: Any, lines: list[str]) -> tuple[Any, str | None, float]:
+    """One HiGHS MIP run, from ``start_cols`` (the incumbent's column values) when given.
+
+    Returns ``(model_status, stop, dual_bound)``: ``stop`` is ``infeasible``, ``time_limit`` or
+    ``error`` when the cut loop must end without a new point (else None); ``dual_bound`` is
+    -inf when HiGHS has none. ``lines`` is cleared first so it holds this run's log only.
+    """
+    import highspy
+
+    if start_cols is not None:
+        sol = highspy.HighsSolution()
+        sol.col_value = list(start_cols)
+        sol.value_valid = True
+        h.setSolution(sol)
+    lines.clear()
+    h.run()
+    ms = h.getModelStatus()
+    info = h.getInfo()
+    if ms == highspy.HighsModelStatus.kInfeasible:
+        return ms, "infeasible", -math.inf
+    db = float(info.mip_dual_bound)
+    db = db if math.isfinite(db) else -math.inf
+    if info.primal_solution_status != 2:  # no feasible point
+        return ms, ("time_limit" if ms == highspy.HighsModelStatus.kTimeLimit else "error"), db
+    return ms, None, db
+
+
+def round_status(ms: Any) -> str:
+    """The status of a cut loop that ended cleanly after a HiGHS run with model status ``ms``."""
+    import highspy
+
+    if ms == highspy.HighsModelStatus.kOptimal:
+        return "optimal"
+    return "time_limit" if ms == highspy.HighsModelStatus.kTimeLimit else "error"
+
+
 def set_time_limit(h: Any, until: float) -> bool:
     """Give HiGHS 90 % of the time left until ``until`` (it overshoots a little); False when none is left."""
     r = until - time.perf_counter()
@@ -385,26 +421,13 @@ def solve_tour(instance: Instance, deadline: float = math.inf, mip_gap: float | 
     h.cbMipImprovingSolution.subscribe(on_solution)
     first = True
     while set_limit():
-        if best_route is not None:
-            sol = highspy.HighsSolution()
-            sol.col_value = list(route_edges(tm, best_route))
-            sol.value_valid = True
-            h.setSolution(sol)
-        lines.clear()
-        h.run()
+        ms, stop, db = run_mip_round(h, None if best_route is None else route_edges(tm, best_route), lines)
         if first and start is not None:
             accepted = _start_accepted(lines)
         first = False
-        ms = h.getModelStatus()
-        info = h.getInfo()
-        if ms == highspy.HighsModelStatus.kInfeasible:
-            status = "infeasible"
-            break
-        db = float(info.mip_dual_bound)
-        if math.isfinite(db):
-            bound = max(bound, db)
-        if info.primal_solution_status != 2:  # no feasible point
-            status = "time_limit" if ms == highspy.HighsModelStatus.kTimeLimit else "error"
+        bound = max(bound, db)
+        if stop is not None:
+            status = stop
             break
         z = np.asarray(h.getSolution().col_value)
         route, others = walk(tm, z)
@@ -417,8 +440,7 @@ def solve_tour(instance: Instance, deadline: float = math.inf, mip_gap: float | 
         pending.clear()
         n_new = add_cuts(cuts)
         if not others:
-            status = "optimal" if ms == highspy.HighsModelStatus.kOptimal else (
-                "time_limit" if ms == highspy.HighsModelStatus.kTimeLimit else "error")
+            status = round_status(ms)
             break
         cut_rounds += 1
         log.info("tour round %d: %d new cut(s), bound %.6g, best %.6g", cut_rounds, n_new, bound, best_val)
