@@ -53,26 +53,17 @@ def crossover_rows(la, ea, ma, lb, eb, mb, from_b, u, M):  # pragma: no cover - 
         used[:] = False
         n = 0
         for k in range(M):
-            if from_b[p, k]:
-                for j in range(L):
-                    if mb[p, j] == k:
-                        x = lb[p, j]
-                        if not used[x]:
-                            used[x] = True
-                            kl[n] = x
-                            ke[n] = eb[p, j]
-                            km[n] = k
-                            n += 1
-            else:
-                for j in range(L):
-                    if ma[p, j] == k:
-                        x = la[p, j]
-                        if not used[x]:
-                            used[x] = True
-                            kl[n] = x
-                            ke[n] = ea[p, j]
-                            km[n] = k
-                            n += 1
+            # machine k's sequence comes from parent b or parent a
+            src_l, src_e, src_m = (lb, eb, mb) if from_b[p, k] else (la, ea, ma)
+            for j in range(L):
+                if src_m[p, j] == k:
+                    x = src_l[p, j]
+                    if not used[x]:
+                        used[x] = True
+                        kl[n] = x
+                        ke[n] = src_e[p, j]
+                        km[n] = k
+                        n += 1
         for j in range(L):
             ent_a[la[p, j]] = ea[p, j]
         nm = 0
