@@ -431,6 +431,18 @@ def _check_connected(net: PassableNetwork, per_field: Sequence[Sequence[LineStri
 
 
 # -- the builder ---------------------------------------------------------------
+def swath_and_headland(swath_width: float, headland: float | None, names: tuple[str, str] = (
+        "swath_width", "headland"), unit: str = "") -> tuple[float, float]:
+    """Validated swath width w > 0 and headland h >= 0 (default 2w); errors use ``names``."""
+    w = float(swath_width)
+    if not (math.isfinite(w) and w > 0):
+        raise EdvrpError(f"{names[0]}: {swath_width!r} must be a positive number{unit}")
+    h = 2.0 * w if headland is None else float(headland)
+    if not (math.isfinite(h) and h >= 0):
+        raise EdvrpError(f"{names[1]}: {headland!r} must be a number{unit} >= 0")
+    return w, h
+
+
 def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_width: float,
                headland: float | None = None, depot: Sequence[float] | None = None,
                roads: Iterable[LineString | Sequence[Sequence[float]]] = (),
@@ -457,12 +469,7 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
     """
     from instances.farm import Farm, WorkingLine  # farm.py holds the data class only
 
-    w = float(swath_width)
-    if not (math.isfinite(w) and w > 0):
-        raise EdvrpError(f"swath_width: {swath_width!r} must be a positive number")
-    h = 2.0 * w if headland is None else float(headland)
-    if not (math.isfinite(h) and h >= 0):
-        raise EdvrpError(f"headland: {headland!r} must be a number >= 0")
+    w, h = swath_and_headland(swath_width, headland)
     if not fields:
         raise EdvrpError("fields: at least one field is needed")
     polys = tuple(as_polygon(f, f"fields[{k}]") for k, f in enumerate(fields))

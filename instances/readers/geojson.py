@@ -52,7 +52,7 @@ from shapely.ops import nearest_points, polylabel
 
 from instances.crs import FarmCRS, local_offset, projected_epsg, utm_epsg
 from instances.errors import EdvrpError
-from instances.geometry import build_farm, working_area
+from instances.geometry import build_farm, swath_and_headland, working_area
 from instances.instance import Instance
 from instances.machines import Machine, fleet as named_fleet, random_machines
 
@@ -350,12 +350,7 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
         local metric frame) and ``meta["source"]`` (the feature of each field,
         the depot and the roads).
     """
-    w = float(swath_width)
-    if not (math.isfinite(w) and w > 0):
-        raise EdvrpError(f"--swath-width: {swath_width!r} must be a positive number of metres")
-    h = 2.0 * w if headland is None else float(headland)
-    if not (math.isfinite(h) and h >= 0):
-        raise EdvrpError(f"--headland: {headland!r} must be a number of metres >= 0")
+    w, h = swath_and_headland(swath_width, headland, ("--swath-width", "--headland"), " of metres")
     if max_depot_gap is None:
         max_depot_gap = MAX_DEPOT_GAP
     if not (math.isfinite(max_depot_gap) and max_depot_gap >= 0):
