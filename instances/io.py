@@ -25,15 +25,21 @@ MATRIX_FORMAT = "edvrp-matrix/1"
 SOLUTION_FORMAT = "edvrp-solution/1"
 
 
-def read_json(path: str | os.PathLike) -> Any:
-    """Read a JSON file; unreadable or malformed files raise :class:`EdvrpError`."""
+def read_text(path: str | os.PathLike, encoding: str = "utf-8") -> str:
+    """Read a text file; unreadable or undecodable files raise :class:`EdvrpError`."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        return p.read_text(encoding=encoding)
     except OSError as exc:
         raise EdvrpError(f"{p}: cannot read file ({exc.strerror or exc})") from None
     except UnicodeDecodeError:
-        raise EdvrpError(f"{p}: not a UTF-8 text file") from None
+        raise EdvrpError(f"{p}: not a {encoding.upper()} text file") from None
+
+
+def read_json(path: str | os.PathLike) -> Any:
+    """Read a JSON file; unreadable or malformed files raise :class:`EdvrpError`."""
+    p = Path(path)
+    text = read_text(p)
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:

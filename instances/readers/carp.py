@@ -39,6 +39,7 @@ import numpy as np
 from instances.errors import EdvrpError
 from instances.graph import PassableGraph, distance_tensor
 from instances.instance import Instance
+from instances.io import read_text
 from instances.machines import Machine
 
 log = logging.getLogger(__name__)
@@ -286,11 +287,7 @@ def parse_carp(text: str, where: str = "carp") -> CarpData:
 def load_carp(path: str | os.PathLike) -> CarpData:
     """Read and parse a CARPLIB file."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="latin-1")
-    except OSError as exc:
-        raise EdvrpError(f"{p}: cannot read file ({exc.strerror or exc})") from None
-    return parse_carp(text, str(p))
+    return parse_carp(read_text(p, encoding="latin-1"), str(p))
 
 
 def read_carp(path: str | os.PathLike, machines: int | Sequence[Machine] = 1) -> Instance:
