@@ -155,15 +155,16 @@ def save_instance(instance: Instance, path: str | os.PathLike) -> None:
 
 
 # -- solutions ---------------------------------------------------------------
-def _clean(v: Any) -> Any:
+def clean_json(v: Any) -> Any:
+    """``v`` with numpy scalars as Python numbers and non-finite floats as None (JSON has no inf/NaN)."""
     if isinstance(v, float) and not math.isfinite(v):
         return None
     if isinstance(v, (np.floating, np.integer)):
-        return _clean(v.item())
+        return clean_json(v.item())
     if isinstance(v, dict):
-        return {k: _clean(x) for k, x in v.items()}
+        return {k: clean_json(x) for k, x in v.items()}
     if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
+        return [clean_json(x) for x in v]
     return v
 
 
@@ -181,7 +182,7 @@ def solution_to_dict(solution: Solution) -> dict[str, Any]:
     }
     for k, v in solution.extra.items():
         out.setdefault(k, v)
-    return _clean(out)
+    return clean_json(out)
 
 
 def solution_from_dict(d: Any, where: str = "solution") -> Solution:

@@ -56,8 +56,8 @@ from instances.instance import Instance
 from instances.objectives import parse_objective
 from models.bounds import lower_bound
 from models.mip_model import Vehicle, fuel_dominators, make_vehicles, round_trips
-from models.mip_tour import (TourModel, _repair, _start_accepted, build_tour, configured_highs, round_status,
-                             run_mip_round, set_time_limit, walk)
+from models.highs import configured_highs, end_status, run_mip, set_time_limit, start_accepted
+from models.mip_tour import TourModel, _repair, build_tour, walk
 
 log = logging.getLogger(__name__)
 
@@ -443,9 +443,9 @@ def solve_fleet(instance: Instance, objective: str, deadline: float = math.inf,
     h.cbMipImprovingSolution.subscribe(on_solution)
     first = True
     while set_limit(deadline):
-        ms, stop, db = run_mip_round(h, None if best_v is None else fm.columns_of(best_v), lines)
+        ms, stop, db = run_mip(h, None if best_v is None else fm.columns_of(best_v), lines)
         if first and start is not None:
-            accepted = _start_accepted(lines)
+            accepted = start_accepted(lines)
         first = False
         bound = max(bound, db)
         if stop is not None:
@@ -459,7 +459,7 @@ def solve_fleet(instance: Instance, objective: str, deadline: float = math.inf,
         n_new = add_cuts(cuts + pending)
         pending.clear()
         if not cuts:
-            status = round_status(ms)
+            status = end_status(ms)
             break
         cut_rounds += 1
         log.info("fleet round %d: %d new cut(s), bound %.6g, best %.6g", cut_rounds, n_new, bound, best_val)

@@ -48,6 +48,7 @@ from instances.objectives import parse_objective
 from instances.solution import Solution
 from instances.validate import validate
 from models.bounds import lower_bound
+from models.highs import start_accepted
 from models.mip_model import MipModel, add_subtour_cut, build_model, decompose, read_arcs, set_start
 from models.mip_fleet import solve_fleet
 from models.mip_tour import is_symmetric, solve_tour
@@ -55,14 +56,6 @@ from models.mip_tour import is_symmetric, solve_tour
 log = logging.getLogger(__name__)
 
 SUBTOUR_MODES = ("auto", "flow", "cuts", "tour")
-
-# HiGHS (>= 1.7) prints one of these after checking a user-supplied solution.
-_START_OK = ("mip start solution is feasible",
-             "user-supplied values of discrete variables yield feasible solution",
-             "user-supplied solution is feasible")
-_START_BAD = ("mip start solution is infeasible", "user-supplied values of discrete variables cannot yield",
-              "user-supplied solution is infeasible")
-
 
 class _LogCapture(logging.Handler):
     """Collects the HiGHS log lines that appsi forwards to a logger."""
@@ -73,19 +66,6 @@ class _LogCapture(logging.Handler):
 
     def emit(self, record: logging.LogRecord) -> None:
         self.lines.extend(record.getMessage().splitlines())
-
-
-def _start_accepted(lines: list[str]) -> bool | None:
-    for line in lines:  # "Assessing feasibility of MIP solution ...: feasible | infeasible"
-        low = line.strip().lower()
-        if low.startswith("assessing feasibility of mip solution"):
-            return not low.endswith("infeasible")
-    text = "\n".join(lines).lower()
-    if any(s in text for s in _START_OK):
-        return True
-    if any(s in text for s in _START_BAD):
-        return False
-    return None
 
 
 def _route_cost(D: np.ndarray, nodes: list[int]) -> float:
@@ -565,7 +545,7 @@ def solve_mip(instance: Instance, objective: str, time_limit: float | None = Non
             res = solver.solve(m)
             log.debug("round %d ends at %.2f s", rounds, time.perf_counter() - t0)
             if rounds == 0 and warm_start is not None:
-                accepted = _start_accepted(capture.lines)
+                accepted = start_accepted(capture.lines)
             tc = res.termination_condition
             rb = res.best_objective_bound
             prev_bound = bound

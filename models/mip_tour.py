@@ -44,6 +44,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, maximum_flow
 
 from instances.instance import Instance
+from models.highs import configured_highs, end_status, run_mip, set_time_limit, start_accepted
 
 log = logging.getLogger(__name__)
 
@@ -252,90 +253,6 @@ def _repair(instance: Instance, route: Route, others: list[list[int]]) -> Route:
     return route
 
 
-def quiet_highs() -> Any:
-    """A ``highspy.Highs`` made with stdout silenced: the constructor prints a banner there (which
-    would corrupt the CLI's ``--json`` output)."""
-    import os
-    import sys
-
-    import highspy
-
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 1)
-            h = highspy.Highs()
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-    return h
-
-
-
-def configured_highs(verbose: bool, threads: int, seed: int, mip_gap: float | None,
-                     highs_options: dict[str, Any] | None) -> tuple[Any, list[str]]:
-    """A quiet HiGHS with the solve options set, and the list its log lines are collected in
-    (read for "MIP start solution is feasible")."""
-    h = quiet_highs()
-    lines: list[str] = []
-    h.setOptionValue("output_flag", True)
-    h.setOptionValue("log_to_console", bool(verbose))
-    h.setOptionValue("threads", int(threads))
-    h.setOptionValue("random_seed", int(seed))
-    if mip_gap is not None:
-        h.setOptionValue("mip_rel_gap", float(mip_gap))
-    for key, val in (highs_options or {}).items():
-        h.setOptionValue(key, val)
-    h.cbLogging.subscribe(lambda ev: lines.extend(str(ev.message).splitlines()))
-    return h, lines
-
-
-def run_mip_round(h: Any, start_cols: Any, lines: list[str]) -> tuple[Any, str | None, float]:
-    """One HiGHS MIP run, from ``start_cols`` (the incumbent's column values) when given.
-
-    Returns ``(model_status, stop, dual_bound)``: ``stop`` is ``infeasible``, ``time_limit`` or
-    ``error`` when the cut loop must end without a new point (else None); ``dual_bound`` is
-    -inf when HiGHS has none. ``lines`` is cleared first so it holds this run's log only.
-    """
-    import highspy
-
-    if start_cols is not None:
-        sol = highspy.HighsSolution()
-        sol.col_value = list(start_cols)
-        sol.value_valid = True
-        h.setSolution(sol)
-    lines.clear()
-    h.run()
-    ms = h.getModelStatus()
-    info = h.getInfo()
-    if ms == highspy.HighsModelStatus.kInfeasible:
-        return ms, "infeasible", -math.inf
-    db = float(info.mip_dual_bound)
-    db = db if math.isfinite(db) else -math.inf
-    if info.primal_solution_status != 2:  # no feasible point
-        return ms, ("time_limit" if ms == highspy.HighsModelStatus.kTimeLimit else "error"), db
-    return ms, None, db
-
-
-def round_status(ms: Any) -> str:
-    """The status of a cut loop that ended cleanly after a HiGHS run with model status ``ms``."""
-    import highspy
-
-    if ms == highspy.HighsModelStatus.kOptimal:
-        return "optimal"
-    return "time_limit" if ms == highspy.HighsModelStatus.kTimeLimit else "error"
-
-
-def set_time_limit(h: Any, until: float) -> bool:
-    """Give HiGHS 90 % of the time left until ``until`` (it overshoots a little); False when none is left."""
-    r = until - time.perf_counter()
-    if r <= 0:
-        return False
-    if math.isfinite(r):
-        h.setOptionValue("time_limit", max(0.05, 0.9 * r))
-    return True
-
 def solve_tour(instance: Instance, deadline: float = math.inf, mip_gap: float | None = 1e-6,
                threads: int = 1, start: Route | None = None, verbose: bool = False, seed: int = 0,
                highs_options: dict[str, Any] | None = None, max_lp_rounds: int = 500) -> TourResult:
@@ -421,9 +338,9 @@ def solve_tour(instance: Instance, deadline: float = math.inf, mip_gap: float | 
     h.cbMipImprovingSolution.subscribe(on_solution)
     first = True
     while set_limit():
-        ms, stop, db = run_mip_round(h, None if best_route is None else route_edges(tm, best_route), lines)
+        ms, stop, db = run_mip(h, None if best_route is None else route_edges(tm, best_route), lines)
         if first and start is not None:
-            accepted = _start_accepted(lines)
+            accepted = start_accepted(lines)
         first = False
         bound = max(bound, db)
         if stop is not None:
@@ -440,7 +357,7 @@ def solve_tour(instance: Instance, deadline: float = math.inf, mip_gap: float | 
         pending.clear()
         n_new = add_cuts(cuts)
         if not others:
-            status = round_status(ms)
+            status = end_status(ms)
             break
         cut_rounds += 1
         log.info("tour round %d: %d new cut(s), bound %.6g, best %.6g", cut_rounds, n_new, bound, best_val)
@@ -449,15 +366,3 @@ def solve_tour(instance: Instance, deadline: float = math.inf, mip_gap: float | 
             break
     return TourResult(best_route, best_val, bound, status, lp_rounds, cut_rounds, len(tm.cuts), E,
                       accepted, lines)
-
-
-def _start_accepted(lines: list[str]) -> bool | None:
-    """Whether HiGHS' log says the MIP start was feasible (None if it says nothing)."""
-    for line in lines:
-        low = line.strip().lower()
-        if "solution" in low and ("user" in low or "mip start" in low or "assessing" in low):
-            if "infeasible" in low or "cannot" in low:
-                return False
-            if "feasible" in low:
-                return True
-    return None

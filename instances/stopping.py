@@ -1,0 +1,116 @@
+r"""When a solve stops: one :class:`Deadline` for every method.
+
+The stopping vocabulary is the same for all methods:
+
+* a **time limit** (wall-clock seconds for the whole solve, a production
+  promise), carried by a :class:`Deadline` that every method polls;
+* an **iteration budget** (generations, plans, iterations), a field of the
+  method's typed parameters: what experiments use, since it is reproducible;
+* an **interrupt** (Ctrl-C): :func:`request_interrupt` sets one process-wide
+  flag that :meth:`Deadline.expired` reports, so every method stops at its
+  next poll and returns its best plan with status ``interrupted``.
+
+A method polls ``deadline.expired()`` in its loop (cheap: one clock read and
+one flag read) and asks ``deadline.remaining()`` before handing a budget to an
+external solver (HiGHS, OR-Tools), which is also told to stop on an interrupt.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+
+from instances.errors import EdvrpError
+
+_INTERRUPT = threading.Event()
+
+
+def request_interrupt() -> None:
+    """Ask every running solve to stop at its next poll (the CLI's SIGINT handler calls this)."""
+    _INTERRUPT.set()
+
+
+def clear_interrupt() -> None:
+    """Forget an earlier interrupt request (before a new solve)."""
+    _INTERRUPT.clear()
+
+
+def interrupt_requested() -> bool:
+    """True once :func:`request_interrupt` was called (until :func:`clear_interrupt`)."""
+    return _INTERRUPT.is_set()
+
+
+def check_time_limit(time_limit: float | None, name: str = "time_limit") -> float | None:
+    """``time_limit`` as a float (None = no limit); anything but a finite number >= 0 raises."""
+    if time_limit is None:
+        return None
+    if isinstance(time_limit, bool):
+        raise EdvrpError(f"{name}: {time_limit!r} is not a number of seconds")
+    try:
+        t = float(time_limit)
+    except (TypeError, ValueError):
+        raise EdvrpError(f"{name}: {time_limit!r} is not a number of seconds") from None
+    if not (math.isfinite(t) and t >= 0):
+        raise EdvrpError(f"{name}: {time_limit!r} must be a finite number of seconds >= 0")
+    return t
+
+
+@dataclass
+class Deadline:
+    """A wall-clock budget started at construction (``time.perf_counter`` based).
+
+    Parameters
+    ----------
+    time_limit : float or None
+        Seconds from now; None means no time limit (only an interrupt stops).
+    start : float, optional
+        A ``time.perf_counter()`` value to count from (default: now), so that a
+        caller's set-up time counts against the limit.
+    """
+
+    time_limit: float | None = None
+    start: float = field(default_factory=time.perf_counter)
+
+    def __post_init__(self) -> None:
+        self.time_limit = check_time_limit(self.time_limit)
+
+    @property
+    def at(self) -> float:
+        """The ``time.perf_counter()`` value at which time is up (inf without a limit)."""
+        return math.inf if self.time_limit is None else self.start + self.time_limit
+
+    def elapsed(self) -> float:
+        """Seconds since the start."""
+        return time.perf_counter() - self.start
+
+    def remaining(self) -> float:
+        """Seconds left (inf without a limit; 0 once interrupted or expired)."""
+        if _INTERRUPT.is_set():
+            return 0.0
+        return max(0.0, self.at - time.perf_counter())
+
+    def timed_out(self) -> bool:
+        """True once the time limit has passed (an interrupt does not count)."""
+        return time.perf_counter() >= self.at
+
+    @staticmethod
+    def interrupted() -> bool:
+        """True once the user asked every solve to stop."""
+        return _INTERRUPT.is_set()
+
+    def expired(self) -> bool:
+        """True when the method must stop: time is up or an interrupt was requested."""
+        return _INTERRUPT.is_set() or time.perf_counter() >= self.at
+
+    def sub(self, share: float = 1.0, seconds: float | None = None) -> "Deadline":
+        """A deadline for a sub-step: ``share`` of the time left (capped at ``seconds``), never later than this one."""
+        left = self.remaining() if self.time_limit is not None else math.inf
+        limit = left * share
+        if seconds is not None:
+            limit = min(limit, seconds)
+        return Deadline(None if math.isinf(limit) else limit)
+
+
+__all__ = ["Deadline", "request_interrupt", "clear_interrupt", "interrupt_requested", "check_time_limit"]

@@ -1,0 +1,143 @@
+"""The one HiGHS set-up of every model: options, time-limit rule, quiet banner, start detection.
+
+Every MIP and LP of :mod:`models` is driven through ``highspy`` with the
+functions here, so that threads, seeds, gap, logging, the time-limit rule and
+the reading of "was the MIP start accepted" are decided in one place:
+
+* :func:`configured_highs` -- a ``highspy.Highs`` with the banner kept off
+  stdout (it would corrupt ``--json`` output), the log collected in a list,
+  threads / seed / gap / extra options set;
+* :func:`set_time_limit` -- give HiGHS 90 % of what is left until a deadline
+  (it overshoots its own limit by a little on large models);
+* :func:`run_mip` -- one MIP run from an optional start, and what it ended with;
+* :func:`end_status` -- our status word for a cut loop that ended cleanly;
+* :func:`start_accepted` -- whether the log says the MIP start was feasible.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+
+def quiet_highs() -> Any:
+    """A ``highspy.Highs`` made with stdout silenced: its constructor prints a banner there."""
+    import highspy
+
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            h = highspy.Highs()
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+    return h
+
+
+def configured_highs(verbose: bool = False, threads: int = 1, seed: int = 0, mip_gap: float | None = None,
+                     highs_options: dict[str, Any] | None = None) -> tuple[Any, list[str]]:
+    """A quiet HiGHS with the solve options set, and the list its log lines are collected in.
+
+    The log is always collected (it is how :func:`start_accepted` reads the
+    verdict on a MIP start); ``verbose`` also echoes it on the console.
+    """
+    h = quiet_highs()
+    lines: list[str] = []
+    h.setOptionValue("output_flag", True)
+    h.setOptionValue("log_to_console", bool(verbose))
+    h.setOptionValue("threads", int(threads))
+    h.setOptionValue("random_seed", int(seed))
+    if mip_gap is not None:
+        h.setOptionValue("mip_rel_gap", float(mip_gap))
+    for key, val in (highs_options or {}).items():
+        h.setOptionValue(key, val)
+    h.cbLogging.subscribe(lambda ev: lines.extend(str(ev.message).splitlines()))
+    return h, lines
+
+
+def set_time_limit(h: Any, until: float) -> bool:
+    """Give HiGHS 90 % of the time left until ``until`` (a ``perf_counter`` value); False when none is left."""
+    r = until - time.perf_counter()
+    if r <= 0:
+        return False
+    if math.isfinite(r):
+        h.setOptionValue("time_limit", max(0.05, 0.9 * r))
+    return True
+
+
+def run_mip(h: Any, start_cols: Any, lines: list[str]) -> tuple[Any, str | None, float]:
+    """One HiGHS MIP run, from ``start_cols`` (the incumbent's column values) when given.
+
+    Returns ``(model_status, stop, dual_bound)``: ``stop`` is ``infeasible``,
+    ``time_limit``, ``interrupted`` or ``error`` when the loop calling it must
+    end without a new point (else None); ``dual_bound`` is -inf when HiGHS has
+    none. ``lines`` is cleared first so it holds this run's log only.
+    """
+    import highspy
+
+    if start_cols is not None:
+        sol = highspy.HighsSolution()
+        sol.col_value = list(np.asarray(start_cols, dtype=float))
+        sol.value_valid = True
+        h.setSolution(sol)
+    lines.clear()
+    h.run()
+    ms = h.getModelStatus()
+    info = h.getInfo()
+    if ms == highspy.HighsModelStatus.kInfeasible:
+        return ms, "infeasible", -math.inf
+    db = float(info.mip_dual_bound)
+    db = db if math.isfinite(db) else -math.inf
+    if info.primal_solution_status != 2:  # no feasible point
+        return ms, _stop_word(ms), db
+    return ms, None, db
+
+
+def _stop_word(ms: Any) -> str:
+    import highspy
+
+    if ms == highspy.HighsModelStatus.kTimeLimit:
+        return "time_limit"
+    if ms == highspy.HighsModelStatus.kInterrupt:
+        return "interrupted"
+    return "error"
+
+
+def end_status(ms: Any) -> str:
+    """The status of a cut loop that ended cleanly after a HiGHS run with model status ``ms``."""
+    import highspy
+
+    if ms == highspy.HighsModelStatus.kOptimal:
+        return "optimal"
+    return _stop_word(ms)
+
+
+def start_accepted(lines: list[str]) -> bool | None:
+    """Whether HiGHS' log says the MIP start was feasible (None if it says nothing).
+
+    HiGHS 1.7-1.16 write one of "Assessing feasibility of MIP solution ...:
+    feasible | infeasible", "MIP start solution is (in)feasible" or
+    "User-supplied values of discrete variables (cannot) yield feasible solution".
+    """
+    for line in lines:
+        low = line.strip().lower()
+        if low.startswith("assessing feasibility of mip solution"):
+            return not low.endswith("infeasible")
+    for line in lines:
+        low = line.strip().lower()
+        if "solution" in low and ("user" in low or "mip start" in low):
+            if "infeasible" in low or "cannot" in low:
+                return False
+            if "feasible" in low:
+                return True
+    return None
+
+
+__all__ = ["quiet_highs", "configured_highs", "set_time_limit", "run_mip", "end_status", "start_accepted"]
