@@ -1,12 +1,14 @@
 """edvrp: the public API and the command line.
 
-Everything is importable from here, loaded lazily on first use (``import edvrp``
-itself costs nothing; ``edvrp.render`` pulls in matplotlib only when touched)::
+One call solves with any method and returns one :class:`Result`::
 
     import edvrp
-    inst = edvrp.generate_instance(fields=4, fleet="paper4", seed=0)
-    best = edvrp.solve_brute(edvrp.generate_instance(lines=6, machines=2), "time")
-    print(edvrp.evaluate(inst, edvrp.simple_plan(inst)).values)
+    inst = edvrp.generate_instance(lines=6, machines=2, seed=1)
+    res = edvrp.solve(inst, "time", "mip", time_limit=10)   # Result: value, bound, gap, status
+    print(res.value, res.status, res.solution.routes)
+
+Everything is importable from here, loaded lazily on first use (``import edvrp``
+itself costs nothing; ``edvrp.render`` pulls in matplotlib only when touched).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ _EXPORTS: dict[str, str] = {
     "save_matrix": "instances.io",
     "load_solution": "instances.io",
     "save_solution": "instances.io",
+    "save_result": "instances.io",
     "generate_instance": "instances.generator",
     "random_matrix_instance": "instances.random_matrix",
     "read_geojson": "instances.readers.geojson",
@@ -48,19 +51,39 @@ _EXPORTS: dict[str, str] = {
     "batch_objective": "instances.evaluate",
     "validate": "instances.validate",
     "is_valid": "instances.validate",
-    # methods
+    # the one solve, its result and stopping rule
+    "solve": "edvrp.solve",
+    "method_names": "edvrp.solve",
+    "Result": "instances.result",
+    "Status": "instances.result",
+    "Deadline": "instances.stopping",
+    "request_interrupt": "instances.stopping",
+    # method parameters
+    "OGAParams": "heuristics.params",
+    "RandParams": "heuristics.params",
+    "MipParams": "models.mip.params",
+    "RoutingParams": "models.routing",
+    # methods by their own functions
     "simple_plan": "heuristics.simple",
     "solve_brute": "models.brute",
     "solve_routing": "models.routing",
-    "OGAParams": "heuristics.params",
+    "solve_mip": "models.mip",
     "solve_oga": "heuristics.oga",
     "solve_rand": "heuristics.baselines",
     "solve_variant": "heuristics.baselines",
+    # constructive plans
+    "nearest_tour": "instances.construct",
+    "split_tour": "instances.construct",
+    # certificates and bounds
+    "certify": "edvrp.certify",
+    "certify_plan": "models.certify",
     "certify_value": "models.certificate",
     "lower_bound": "models.bounds",
-    # reports
-    "render": "reports.render",
-    "certify": "reports.certify",
+    # the regression oracle
+    "gaps_against": "instances.oracle",
+    "read_manifest": "instances.oracle",
+    # drawing
+    "render": "instances.render",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

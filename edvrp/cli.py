@@ -12,16 +12,15 @@ import json
 import logging
 import os
 import sys
-import time
-from typing import Sequence
+from collections.abc import Sequence
 
+from edvrp.argtypes import nonneg_float, positive_int
 from instances.errors import EdvrpError, InvalidSolution
 from instances.evaluate import evaluate
-from instances.io import load_instance, load_solution, save_instance, save_matrix, save_solution, solution_to_dict
+from instances.io import load_instance, load_solution, save_instance, save_matrix, save_result
 from instances.objectives import parse_objective
 from instances.solution import Solution
 from instances.validate import validate
-from reports.argtypes import nonneg_float, positive_int
 
 log = logging.getLogger("edvrp")
 
@@ -54,23 +53,52 @@ def scored(instance, solution: Solution) -> Solution:
     return solution.replace(values=evaluate(instance, solution).values, instance=instance.name)
 
 
-def emit_solution(args: argparse.Namespace, solution: Solution) -> None:
-    """Print a solution (JSON or a readable summary) and write it with ``-o``."""
+def emit_result(args: argparse.Namespace, result) -> None:
+    """Print a :class:`~instances.result.Result` (JSON or a readable summary) and write it with ``-o``."""
     if getattr(args, "output", None):
-        save_solution(solution, args.output)
+        save_result(result, args.output)
     if getattr(args, "json", False):
-        print(json.dumps(solution_to_dict(solution), indent=1))
+        print(json.dumps(result.to_dict(), indent=1))
         return
-    print(f"{solution.method or 'plan'} on {solution.instance}"
-          + (f" ({solution.objective})" if solution.objective else ""))
-    print("  " + _values_line(solution.values or {}))
-    for key in ("status", "bound", "gap"):
-        if key in solution.extra and solution.extra[key] is not None:
-            print(f"  {key}: {solution.extra[key]}")
-    if solution.runtime_s is not None:
-        print(f"  runtime {solution.runtime_s:.3f} s")
-    for k, r in enumerate(solution.routes, start=1):
+    print(f"{result.method} on {result.instance} ({result.objective})")
+    print("  " + _values_line(result.values))
+    print(f"  status: {result.status.value}")
+    if result.bound is not None:
+        print(f"  bound: {result.bound}   gap: {result.gap}")
+    if result.warm_start_accepted is not None:
+        print(f"  warm start: {'accepted' if result.warm_start_accepted else 'not used'}")
+    print(f"  runtime {result.runtime_s:.3f} s")
+    for k, r in enumerate(result.routes, start=1):
         print(f"  machine {k}: " + (" ".join(f"{p}/{e}" for p, e in r) if r else "(stays in the garage)"))
+
+
+#: ``edvrp solve`` option -> (parameter class name, its field); only these reach a method's params
+_OPTION_FIELDS = {
+    "population": ("OGAParams", "population"), "generations": ("OGAParams", "generations"),
+    "plans": ("RandParams", "plans"),
+    "mip_gap": ("MipParams", "mip_gap"), "threads": ("MipParams", "threads"),
+    "verbose": (("MipParams", "RoutingParams"), "verbose"),
+}
+
+
+def params_from_options(method, args: argparse.Namespace):
+    """The method's parameter object from the ``edvrp solve`` options (unset options keep the defaults).
+
+    An option the method does not take is bad usage (exit 2), not silently ignored.
+    """
+    t = method.params_type
+    changes = {}
+    for opt, (owners, fieldname) in _OPTION_FIELDS.items():
+        v = getattr(args, opt, None)
+        if v is None or v is False:
+            continue
+        owners = owners if isinstance(owners, tuple) else (owners,)
+        if t is None or t.__name__ not in owners:
+            raise EdvrpError(f"--{opt.replace('_', '-')}: not an option of method {method.name!r}")
+        changes[fieldname] = v
+    if t is not None and t.__name__ == "RandParams" and args.time_limit is not None and args.plans is None:
+        changes["plans"] = None  # --time-limit alone: a time budget only (the paper's 1 s)
+    return None if t is None else t(**changes)
 
 
 # -- subcommands ---------------------------------------------------------------
@@ -139,32 +167,31 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
-    from edvrp.methods import get_method
+    from edvrp.solve import get_method, solve
 
     method = get_method(args.method)
     objective = parse_objective(args.objective)
+    params = params_from_options(method, args)
+    if args.warm_start and not method.warm_start:
+        raise EdvrpError(f"--warm-start: method {method.name!r} does not use a warm start")
     inst = load_instance(args.instance)
-    args.warm_start = _scored_file(inst, args.warm_start) if args.warm_start else None
-    t0 = time.perf_counter()
-    sol = method.run(inst, objective, args)
-    runtime = sol.runtime_s if sol.runtime_s is not None else time.perf_counter() - t0
-    sol = scored(inst, sol).replace(objective=objective, method=sol.method or args.method,
-                                    runtime_s=runtime,
-                                    seed=sol.seed if sol.seed is not None else args.seed)
-    emit_solution(args, sol)
+    warm = _scored_file(inst, args.warm_start) if args.warm_start else None
+    res = solve(inst, objective, method.name, time_limit=args.time_limit, seed=args.seed, warm_start=warm,
+                params=params)
+    emit_result(args, res)
     return 0
 
 
 def cmd_certify(args: argparse.Namespace) -> int:
-    from reports.certify import certify, summary
+    from edvrp.certify import certify, certify_dict, certify_summary
 
     objective = parse_objective(args.objective)
     inst = load_instance(args.instance)
-    res = certify(inst, objective, heuristic=args.heuristic, exact=args.exact,
-                  time_limit=args.time_limit, seed=args.seed)
+    res = certify(inst, objective, heuristic=args.heuristic, exact=args.exact, time_limit=args.time_limit,
+                  seed=args.seed)
     if args.output:
-        save_solution(res.best, args.output)
-    print(json.dumps(res.to_dict(), indent=1) if args.json else summary(res))
+        save_result(res, args.output)
+    print(json.dumps(certify_dict(res), indent=1) if args.json else certify_summary(res))
     return 0
 
 
@@ -174,7 +201,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         raise EdvrpError(f"{args.instance}: render needs a farm (edvrp-instance/1); "
                          f"this instance has distances only, no geometry")
     sol = _scored_file(inst, args.solution) if args.solution else None
-    from reports.render import render  # matplotlib only when drawing
+    from instances.render import render  # matplotlib only when drawing
 
     render(inst, sol, args.output)
     print(f"wrote {args.output}")
@@ -240,7 +267,7 @@ def _add_import_parsers(sub: argparse._SubParsersAction) -> None:
 
 
 def _list_methods(parser: argparse.ArgumentParser) -> None:
-    from edvrp.methods import METHODS, method_names
+    from edvrp.solve import METHODS, method_names
 
     names = method_names()
     parser.epilog = "methods:\n" + "\n".join(f"  {n:<12} {METHODS[n].help}" for n in names)
@@ -293,10 +320,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--plans", type=positive_int, default=None, help="rand: number of random plans")
     s.add_argument("--time-limit", type=nonneg_float, default=None, help="seconds for the whole solve")
     s.add_argument("--mip-gap", type=nonneg_float, default=None, help="relative MIP gap to stop at")
-    s.add_argument("--threads", type=positive_int, default=1)
+    s.add_argument("--threads", type=positive_int, default=None, help="MIP: HiGHS threads (default 1)")
     s.add_argument("--warm-start", default=None, metavar="SOL.json", help="a plan to start from")
     s.add_argument("--verbose", action="store_true", help="show the solver's log")
-    s.add_argument("--json", action="store_true", help="print the plan as edvrp-solution/1 JSON")
+    s.add_argument("--json", action="store_true",
+                   help="print the result as edvrp-solution/1 JSON (plan, values, status, bound, gap, stats)")
     s.add_argument("-o", "--output", default=None, metavar="SOL.json", help="write the plan (edvrp-solution/1) here")
     s.set_defaults(func=cmd_solve)
 
@@ -311,8 +339,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--time-limit", type=float, default=60.0,
                    help="seconds for the whole run, split between the heuristic and the solvers (default 60)")
     c.add_argument("--seed", type=int, default=0, help="seed of the heuristic (default 0)")
-    c.add_argument("--json", action="store_true", help="print heuristic, best, bound, gap, status and per-solver details as JSON")
-    c.add_argument("-o", "--output", default=None, metavar="SOL.json", help="write the best plan (edvrp-solution/1) here")
+    c.add_argument("--json", action="store_true",
+                   help="print heuristic, best, bound, gap, status and per-solver details as JSON")
+    c.add_argument("-o", "--output", default=None, metavar="SOL.json",
+                   help="write the best plan (edvrp-solution/1) here")
     c.set_defaults(func=cmd_certify)
 
     r = sub.add_parser("render", help="draw a farm and optionally a plan")

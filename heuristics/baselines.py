@@ -12,46 +12,51 @@ GA-no-order (neither intra-group sorting nor the greedy path), OGA-greedy
 
 from __future__ import annotations
 
-import time
+from dataclasses import dataclass
 
 import numpy as np
 
 from heuristics.chromosome import random_population, to_solution
 from heuristics.fasteval import population_objective
 from heuristics.oga import solve_oga
-from heuristics.params import VARIANTS, OGAParams
+from heuristics.params import VARIANTS, OGAParams, RandParams
 from instances.errors import EdvrpError
-from instances.evaluate import score
 from instances.instance import Instance
 from instances.objectives import parse_objective
+from instances.result import Result, Status, stopped_status
 from instances.solution import Solution
+from instances.stopping import Deadline
 
 #: Plans scored per batch by :func:`solve_rand`.
 RAND_BATCH = 1000
 
 
-def solve_rand(instance: Instance, objective: str, plans: int | None = None,
-               seconds: float | None = None, rng: np.random.Generator | int | None = None,
-               *, seed: int | None = None) -> Solution:
-    """Best of random plans, for a budget of ``plans`` plans and/or ``seconds`` seconds.
+@dataclass(frozen=True)
+class RandStats:
+    """What a ``rand`` run did: the number of plans scored."""
+
+    plans: int
+
+
+def solve_rand(instance: Instance, objective: str, params: RandParams | None = None, *,
+               rng: np.random.Generator | int = 0, deadline: Deadline | None = None) -> Result:
+    """Best of random plans, for the plan budget of ``params`` and/or the deadline.
 
     With both budgets the first one reached stops the search; at least one
-    batch (up to ``RAND_BATCH`` plans) is always scored. Only a plan budget is
-    reproducible. ``extra["plans"]`` is the number of plans scored.
+    batch (up to :data:`RAND_BATCH` plans) is always scored. Only a plan budget
+    is reproducible. A warm start has no place in it (the issue's rule: a
+    method that cannot use one refuses it, see :func:`edvrp.solve`).
     """
     objective = parse_objective(objective)
-    if plans is None and seconds is None:
-        raise EdvrpError("rand: give a budget (plans or seconds)")
-    if plans is not None and (isinstance(plans, bool) or not isinstance(plans, (int, np.integer))
-                              or plans < 1):
-        raise EdvrpError(f"plans: must be an integer >= 1, got {plans!r}")
-    if seconds is not None and (not isinstance(seconds, (int, float)) or not seconds >= 0):
-        raise EdvrpError(f"seconds: must be a number >= 0, got {seconds!r}")
+    params = RandParams() if params is None else params
+    deadline = Deadline() if deadline is None else deadline
+    plans = params.plans
+    if plans is None and deadline.time_limit is None:
+        raise EdvrpError("rand: give a budget (plans or a time limit)")
+    seed = None
     if not isinstance(rng, np.random.Generator):
-        if seed is None and rng is not None:
-            seed = int(rng)
-        rng = np.random.default_rng(rng)
-    t0 = time.perf_counter()
+        seed = int(rng)
+        rng = np.random.default_rng(seed)
     L, M = instance.n_lines, instance.n_machines
     best_val, best = np.inf, None
     done = 0
@@ -65,17 +70,16 @@ def solve_rand(instance: Instance, objective: str, plans: int | None = None,
         done += n
         if plans is not None and done >= plans:
             break
-        if seconds is not None and time.perf_counter() - t0 >= seconds:
+        if deadline.expired():
             break
-    sol = to_solution(*best, objective=objective, method="rand", seed=seed,
-                      instance=instance.name, runtime_s=time.perf_counter() - t0,
-                      extra={"plans": done, "budget_plans": plans, "budget_seconds": seconds})
-    return score(instance, sol)
+    status = Status.FEASIBLE if plans is not None and done >= plans else stopped_status(deadline, Status.FEASIBLE)
+    return Result.of(instance, to_solution(*best), objective, status=status, method="rand",
+                     runtime_s=deadline.elapsed(), seed=seed, stats=RandStats(done))
 
 
-def solve_variant(instance: Instance, objective: str, variant: str,
-                  params: OGAParams | None = None, rng: np.random.Generator | int | None = None,
-                  *, seed: int | None = None) -> Solution:
+def solve_variant(instance: Instance, objective: str, variant: str, params: OGAParams | None = None, *,
+                  rng: np.random.Generator | int = 0, deadline: Deadline | None = None,
+                  warm_start: Solution | None = None) -> Result:
     """OGA or one of its ablation variants by name (oga, oga-greedy, oga-sort, ga-no-order).
 
     ``params`` supplies the other settings (population, probabilities...); the
@@ -85,7 +89,7 @@ def solve_variant(instance: Instance, objective: str, variant: str,
         raise EdvrpError(f"variant: {variant!r} is not one of {', '.join(VARIANTS)}")
     sort, greedy = VARIANTS[variant]
     p = (params or OGAParams()).replace(use_sorting=sort, use_greedy=greedy)
-    return solve_oga(instance, objective, p, rng, method=variant, seed=seed)
+    return solve_oga(instance, objective, p, rng=rng, deadline=deadline, warm_start=warm_start)
 
 
 def oga_evaluations(params: OGAParams) -> int:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from instances.instance import Instance
 from instances.solution import Solution
 
 

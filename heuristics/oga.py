@@ -20,27 +20,29 @@ heavy steps run as numba kernels (:mod:`heuristics.kernels`) when available,
 else as the numpy reference operators (same operator results; scores equal up
 to rounding, see the kernels module).
 
-The returned :class:`~instances.solution.Solution` is the best plan of the last
-population, re-scored by the one evaluator; ``extra["history"]`` is the best
+The returned :class:`~instances.result.Result` holds the best plan of the last
+population, re-scored by the one evaluator; ``stats.history`` is the best
 objective value of the initial population followed by that of each generation.
 """
 
 from __future__ import annotations
 
 import logging
-import time
+from dataclasses import dataclass
 
 import numpy as np
 
 from heuristics import kernels
 from heuristics import operators as op
 from heuristics.chromosome import machine_of, random_population, to_solution
-from heuristics.params import OGAParams
 from heuristics.fasteval import population_objective
-from instances.evaluate import score
+from heuristics.params import OGAParams
 from instances.instance import Instance
 from instances.objectives import objective_index, parse_objective
+from instances.result import Result, Status, stopped_status
 from instances.solution import Solution
+from instances.stopping import Deadline
+from instances.validate import validate
 
 log = logging.getLogger(__name__)
 
@@ -153,9 +155,31 @@ def _scorer(instance: Instance, objective: str, fast: bool):
     return lambda li, en, cu, ma: kernels.objective_rows(li, en, cu, *args)
 
 
-def solve_oga(instance: Instance, objective: str, params: OGAParams | None = None,
-              rng: np.random.Generator | int | None = None, *, method: str | None = None,
-              seed: int | None = None, fast: bool | None = None) -> Solution:
+@dataclass(frozen=True)
+class OGAStats:
+    """What an OGA run did (``Result.stats`` of :func:`solve_oga`).
+
+    Attributes
+    ----------
+    history : tuple of float
+        Best objective value of the initial population, then after each generation.
+    generations : int
+        Generations run (fewer than the budget when the time limit or an interrupt stopped it).
+    evaluations : int
+        Plans scored.
+    compiled : bool
+        Whether the numba kernels ran (else the numpy reference operators).
+    """
+
+    history: tuple[float, ...]
+    generations: int
+    evaluations: int
+    compiled: bool
+
+
+def solve_oga(instance: Instance, objective: str, params: OGAParams | None = None, *,
+              rng: np.random.Generator | int = 0, deadline: Deadline | None = None,
+              warm_start: Solution | None = None, fast: bool | None = None) -> Result:
     """Run OGA (or a variant, per ``params``) and return the best plan found.
 
     Parameters
@@ -164,36 +188,46 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
     objective : str
         distance, time or fuel (or an alias).
     params : OGAParams, optional
-        Defaults to the paper's configuration.
-    rng : numpy.random.Generator or int, optional
-        The one source of randomness (an int seeds a new generator).
-    method, seed : optional metadata for the returned Solution.
+        Defaults to the paper's configuration; its generation budget stops the
+        run unless the deadline comes first.
+    rng : numpy.random.Generator or int
+        The one source of randomness (an int seeds a new generator and is
+        reported as the result's seed).
+    deadline : Deadline, optional
+        Time limit and interrupt (polled once per generation).
+    warm_start : Solution, optional
+        A valid plan put into the initial population in place of one random
+        plan; elitism keeps the best plan, so the result is never worse.
     fast : bool, optional
         Use the compiled kernels (:mod:`heuristics.kernels`); default: when numba
-        is available. Both paths take the same random choices; each is
-        reproducible (same seed, same plan) on its own.
+        is available (under a time limit only when they load without a
+        first-ever compilation). Both paths take the same random choices; each
+        is reproducible (same seed, same plan) on its own.
 
     Returns
     -------
-    Solution
-        Scored by :func:`instances.evaluate.score`; ``extra`` holds ``history``
-        (best value of the initial population and after each generation),
-        ``generations`` run, ``evaluations`` (plans scored) and ``params``.
+    Result
+        Status ``feasible`` (budget used), ``time_limit`` or ``interrupted``;
+        ``stats`` an :class:`OGAStats`.
     """
     objective = parse_objective(objective)
     params = params or OGAParams()
+    deadline = Deadline() if deadline is None else deadline
+    seed = None
     if not isinstance(rng, np.random.Generator):
-        if seed is None and rng is not None:
-            seed = int(rng)
-        rng = np.random.default_rng(rng)
-    t0 = time.perf_counter()
+        seed = int(rng)
+        rng = np.random.default_rng(seed)
     P, L, M = params.population, instance.n_lines, instance.n_machines
     lines, ent, cuts = random_population(rng, P, L, M)
+    if warm_start is not None:
+        validate(instance, warm_start)
+        routes = tuple(warm_start.routes) + ((),) * (M - len(warm_start.routes))
+        lines[0], ent[0], cuts[0] = Solution(routes).to_chromosome()
     mach = machine_of(cuts, L)
     delta = op.greedy_delta(instance.flat_distance)
     if fast is None:
         # under a time limit, never pay a first-ever compilation (see kernels.loads_quickly)
-        fast = kernels.loads_quickly() if params.time_limit is not None else kernels.AVAILABLE
+        fast = kernels.loads_quickly() if deadline.time_limit is not None else kernels.AVAILABLE
     fast = bool(fast) and kernels.AVAILABLE
     score_pop = _scorer(instance, objective, fast)
     values = score_pop(lines, ent, cuts, mach)
@@ -201,8 +235,9 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
     evaluations = P
     done = 0
     for g in range(params.generations):
-        if params.time_limit is not None and time.perf_counter() - t0 >= params.time_limit:
-            log.info("OGA stopped by its time limit after %d generations", g)
+        if deadline.expired():
+            log.info("OGA stopped after %d generations (%s)", g,
+                     "interrupted" if deadline.interrupted() else "time limit")
             break
         nl, ne, nc, nm = next_generation(rng, instance, params, lines, ent, cuts, values, mach, delta,
                                          fast)
@@ -216,9 +251,8 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
         history.append(float(values.min()))
         done = g + 1
     b = int(np.argmin(values))
-    sol = to_solution(lines[b], ent[b], cuts[b], objective=objective,
-                      method=method or params.name, seed=seed, instance=instance.name,
-                      runtime_s=time.perf_counter() - t0,
-                      extra={"history": history, "generations": done, "evaluations": evaluations,
-                             "params": params.to_dict(), "compiled": fast})
-    return score(instance, sol)
+    status = Status.FEASIBLE if done == params.generations else stopped_status(deadline, Status.FEASIBLE)
+    return Result.of(instance, to_solution(lines[b], ent[b], cuts[b]), objective, status=status,
+                     method=params.name, runtime_s=deadline.elapsed(), seed=seed,
+                     warm_start_accepted=None if warm_start is None else True,
+                     stats=OGAStats(tuple(history), done, evaluations, fast))

@@ -9,7 +9,6 @@ The two "ordered" operators can be switched off for the ablation variants
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
@@ -40,9 +39,6 @@ class OGAParams:
         each mutation operator (per offspring).
     use_sorting, use_greedy : bool
         Switches for intra-group sorting and the greedy path (the "ordered" operators).
-    time_limit : float or None
-        Wall-clock seconds for the whole run (production use); experiments leave
-        it None and rely on the generation budget.
     """
 
     population: int = 200
@@ -56,7 +52,6 @@ class OGAParams:
     greedy: float = 0.8
     use_sorting: bool = True
     use_greedy: bool = True
-    time_limit: float | None = None
 
     def __post_init__(self) -> None:
         for name, low in (("population", 2), ("generations", 0)):
@@ -71,13 +66,9 @@ class OGAParams:
         for name in ("use_sorting", "use_greedy"):
             if not isinstance(getattr(self, name), bool):
                 raise EdvrpError(f"{name}: must be true or false, got {getattr(self, name)!r}")
-        tl = self.time_limit
-        if tl is not None and (isinstance(tl, bool) or not isinstance(tl, (int, float))
-                               or math.isnan(tl) or tl < 0):
-            raise EdvrpError(f"time_limit: must be a number of seconds >= 0, got {tl!r}")
 
     @classmethod
-    def variant(cls, name: str, **changes: Any) -> "OGAParams":
+    def variant(cls, name: str, **changes: Any) -> OGAParams:
         """Parameters of a named variant (oga, oga-greedy, oga-sort, ga-no-order)."""
         try:
             sort, greedy = VARIANTS[name]
@@ -93,7 +84,7 @@ class OGAParams:
                 return n
         raise AssertionError("unreachable")  # pragma: no cover
 
-    def replace(self, **changes: Any) -> "OGAParams":
+    def replace(self, **changes: Any) -> OGAParams:
         """A validated copy with some fields changed."""
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
@@ -102,3 +93,23 @@ class OGAParams:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+
+@dataclass(frozen=True)
+class RandParams:
+    """The budget of ``rand`` (best of random plans), validated once.
+
+    Attributes
+    ----------
+    plans : int or None
+        Number of random plans to score (reproducible); None: no plan budget
+        (then a time limit must stop it). The default is OGA's budget in the
+        paper's configuration, 200 x (200 + 1) = 40,200 plans.
+    """
+
+    plans: int | None = 40_200
+
+    def __post_init__(self) -> None:
+        v = self.plans
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
+            raise EdvrpError(f"plans: must be an integer >= 1, got {v!r}")

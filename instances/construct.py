@@ -28,7 +28,7 @@ at ``2p + 1 - e``; the depot is node 0.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

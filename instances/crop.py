@@ -14,7 +14,7 @@ farm looks like a narrow strip of the original field.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

@@ -128,7 +128,7 @@ class FarmCRS:
         return {"epsg": self.epsg, "name": self.name, "offset": [self.offset[0], self.offset[1]]}
 
     @classmethod
-    def from_dict(cls, d: Any, where: str = "crs") -> "FarmCRS":
+    def from_dict(cls, d: Any, where: str = "crs") -> FarmCRS:
         """Parse ``{"epsg": int, "offset": [E0, N0]}`` (``name`` is informative only)."""
         if not isinstance(d, dict) or "epsg" not in d:
             raise EdvrpError(f"{where}: must be an object with an integer 'epsg'")

@@ -27,7 +27,8 @@ from instances.errors import EdvrpError
 from instances.farm import Farm
 from instances.geometry import build_farm
 from instances.instance import Instance
-from instances.machines import Machine, fleet as named_fleet, random_machines
+from instances.machines import Machine, random_machines
+from instances.machines import fleet as named_fleet
 
 log = logging.getLogger(__name__)
 

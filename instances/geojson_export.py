@@ -94,7 +94,7 @@ def farm_features(instance: Instance, c: _Coords) -> list[dict[str, Any]]:
     names += [None] * (farm.n_fields - len(names))
     lf = instance.line_field
     out = []
-    for k, (poly, area) in enumerate(zip(farm.fields, farm.working_areas)):
+    for k, poly in enumerate(farm.fields):
         cen = poly.centroid
         out.append(_feature("Polygon", _polygon(c, poly), role="field", kind="field", field=k, name=names[k],
                             lines=int((lf == k).sum()), work_m=float(instance.line_length[lf == k].sum()),

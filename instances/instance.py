@@ -73,7 +73,8 @@ class Instance:
                 f"(entrance {a} of node {i} to entrance {b} of node {j}); the graph is disconnected"
             )
         if not np.array_equal(d[0, :, 0, :], d[0, :, 1, :]) or not np.array_equal(d[:, 0, :, 0], d[:, 0, :, 1]):
-            raise EdvrpError("distance: the depot's two entrances must be the same point (d[0][j][0][b] == d[0][j][1][b])")
+            raise EdvrpError("distance: the depot's two entrances must be the same point "
+                             "(d[0][j][0][b] == d[0][j][1][b])")
         if not self.machines:
             raise EdvrpError("machines: at least one machine is needed")
         for k, m in enumerate(self.machines):
@@ -162,7 +163,7 @@ class Instance:
         """True when d satisfies the triangle inequality (to relative ``tol``)."""
         return self.triangle_violation(tol) == 0.0
 
-    def with_machines(self, machines: tuple[Machine, ...]) -> "Instance":
+    def with_machines(self, machines: tuple[Machine, ...]) -> Instance:
         """A copy with another fleet."""
         return Instance(self.name, self.line_length, self.distance, tuple(machines),
                         self.line_field, self.line_rank, self.farm, dict(self.meta))

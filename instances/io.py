@@ -169,7 +169,7 @@ def clean_json(v: Any) -> Any:
 
 
 def solution_to_dict(solution: Solution) -> dict[str, Any]:
-    """The ``edvrp-solution/1`` form; ``extra`` keys (bound, gap, status, ...) sit beside."""
+    """The ``edvrp-solution/1`` form of a plan (a solve's facts are added by ``Result.to_dict``)."""
     out: dict[str, Any] = {
         "format": SOLUTION_FORMAT,
         "instance": solution.instance,
@@ -180,25 +180,22 @@ def solution_to_dict(solution: Solution) -> dict[str, Any]:
         "seed": solution.seed,
         "runtime_s": solution.runtime_s,
     }
-    for k, v in solution.extra.items():
-        out.setdefault(k, v)
     return clean_json(out)
 
 
 def solution_from_dict(d: Any, where: str = "solution") -> Solution:
-    """Parse ``edvrp-solution/1`` (only ``format`` and ``routes`` are required)."""
+    """Parse ``edvrp-solution/1`` (only ``format`` and ``routes`` are required; a solve's other keys,
+    such as ``status`` or ``stats``, are informative and not read)."""
     fmt = _format_of(d, where)
     if fmt != SOLUTION_FORMAT:
         raise EdvrpError(f"{where}: format {fmt!r} is not {SOLUTION_FORMAT!r}")
     routes = _require(d, "routes", where)
     if not isinstance(routes, list) or not all(isinstance(r, list) for r in routes):
         raise EdvrpError(f"{where}: 'routes' must be a list of routes, each a list of [line, entrance]")
-    known = {"format", "instance", "objective", "routes", "values", "method", "seed", "runtime_s"}
     try:
         return Solution(routes, objective=d.get("objective"), method=d.get("method"),
                         seed=d.get("seed"), runtime_s=d.get("runtime_s"),
-                        instance=d.get("instance"), values=d.get("values"),
-                        extra={k: v for k, v in d.items() if k not in known})
+                        instance=d.get("instance"), values=d.get("values"))
     except EdvrpError as exc:
         raise EdvrpError(f"{where}: {exc}") from None
 
@@ -208,4 +205,10 @@ def load_solution(path: str | os.PathLike) -> Solution:
 
 
 def save_solution(solution: Solution, path: str | os.PathLike) -> None:
+    """Write a plan as ``edvrp-solution/1``."""
     write_json(path, solution_to_dict(solution))
+
+
+def save_result(result: Any, path: str | os.PathLike) -> None:
+    """Write a :class:`~instances.result.Result` as ``edvrp-solution/1`` with its status, bound, gap and stats."""
+    write_json(path, result.to_dict())

@@ -42,7 +42,7 @@ class Machine:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, d: Any, index: int = 0) -> "Machine":
+    def from_dict(cls, d: Any, index: int = 0) -> Machine:
         """Build from a JSON object; errors name the machine and the field."""
         if not isinstance(d, dict):
             raise EdvrpError(f"machines[{index}]: expected an object, got {type(d).__name__}")

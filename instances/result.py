@@ -29,7 +29,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field, fields, is_dataclass
-from enum import Enum
+from enum import StrEnum
 from typing import Any
 
 from instances.errors import EdvrpError
@@ -43,7 +43,7 @@ log = logging.getLogger(__name__)
 SUSPICIOUS_EXCESS = 1e-4
 
 
-class Status(str, Enum):
+class Status(StrEnum):
     """The one status vocabulary of every method (see the module docstring)."""
 
     OPTIMAL = "optimal"
@@ -52,9 +52,6 @@ class Status(str, Enum):
     INTERRUPTED = "interrupted"
     INFEASIBLE = "infeasible"
     ERROR = "error"
-
-    def __str__(self) -> str:  # "optimal", not "Status.OPTIMAL", in messages and JSON
-        return self.value
 
 
 def relative_gap(value: float, bound: float | None) -> float | None:
@@ -138,7 +135,7 @@ class Result:
     @classmethod
     def of(cls, instance: Instance, solution: Solution, objective: str, *, status: Status | str,
            method: str, runtime_s: float, bound: float | None = None, seed: int | None = None,
-           warm_start_accepted: bool | None = None, stats: Any = None) -> "Result":
+           warm_start_accepted: bool | None = None, stats: Any = None) -> Result:
         """Build a result: validate and re-score ``solution`` with the one evaluator, clamp the bound.
 
         A plan that fails validation raises :class:`~instances.errors.InvalidSolution`:
@@ -176,7 +173,7 @@ class Result:
     def proven_optimal(self) -> bool:
         return self.status is Status.OPTIMAL
 
-    def replace(self, **changes: Any) -> "Result":
+    def replace(self, **changes: Any) -> Result:
         from dataclasses import replace
 
         return replace(self, **changes)

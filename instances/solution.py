@@ -8,8 +8,9 @@ their entrances, plus M-1 sorted cut points) converts to and from this form.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
-from typing import Any, Iterable, Sequence
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -43,8 +44,8 @@ class Solution:
     """A plan plus the metadata of the run that produced it.
 
     ``values`` (distance, time, fuel) are filled by the evaluator, never by a
-    solver's own objective. ``extra`` holds solver facts such as ``bound``,
-    ``gap``, ``status``.
+    solver's own objective. What a solve found out (status, bound, gap, the
+    method's statistics) is in its :class:`~instances.result.Result`.
     """
 
     routes: tuple[Route, ...]
@@ -54,7 +55,6 @@ class Solution:
     runtime_s: float | None = None
     instance: str | None = None
     values: dict[str, float] | None = None
-    extra: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "routes", _as_routes(self.routes))
@@ -67,7 +67,7 @@ class Solution:
         """All steps as (machine, line, entrance)."""
         return [(k, p, e) for k, r in enumerate(self.routes) for p, e in r]
 
-    def replace(self, **changes: Any) -> "Solution":
+    def replace(self, **changes: Any) -> Solution:
         return replace(self, **changes)
 
     # -- chromosome conversion ----------------------------------------------
@@ -84,7 +84,7 @@ class Solution:
 
     @classmethod
     def from_chromosome(cls, lines: Sequence[int], entrances: Sequence[int],
-                        cuts: Sequence[int], **meta: Any) -> "Solution":
+                        cuts: Sequence[int], **meta: Any) -> Solution:
         """Inverse of :meth:`to_chromosome` (cuts are M-1 sorted positions)."""
         lines = np.asarray(lines, dtype=np.int64)
         entrances = np.asarray(entrances, dtype=np.int64)

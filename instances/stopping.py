@@ -104,7 +104,7 @@ class Deadline:
         """True when the method must stop: time is up or an interrupt was requested."""
         return _INTERRUPT.is_set() or time.perf_counter() >= self.at
 
-    def sub(self, share: float = 1.0, seconds: float | None = None) -> "Deadline":
+    def sub(self, share: float = 1.0, seconds: float | None = None) -> Deadline:
         """A deadline for a sub-step: ``share`` of the time left (capped at ``seconds``), never later than this one."""
         left = self.remaining() if self.time_limit is not None else math.inf
         limit = left * share

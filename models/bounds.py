@@ -32,7 +32,7 @@ Beside these, three direct terms (with :math:`W = \sum_i l_i`,
 :math:`s_{out} = \min_{j,f} d_{0 j 0 f}`, :math:`s_{in} = \min_{i,e} d_{i 0 e 0}`):
 time :math:`t_P \ge W / \sum_k a_k` (machine k works at most :math:`a_k t_P` metres) and
 :math:`t_P \ge \max_i \min_k [\rho_i / b_k + l_i / a_k]` with :math:`\rho_i` the
-shortest round trip through line i (someone serves it); fuel
+shortest round trip through line i (someone serves it; :func:`round_trips`); fuel
 :math:`c_P \ge W \min_k c^w_k / a_k + (s_{out} + s_{in}) \min_k c^v_k / b_k`;
 distance :math:`s_P \ge s_{out} + s_{in}`. :func:`lower_bound` returns the largest.
 
@@ -54,7 +54,28 @@ from instances.objectives import parse_objective
 #: Enumerate machine subsets for time and fuel up to this fleet size.
 MAX_SUBSET_MACHINES = 10
 
-__all__ = ["lower_bound", "direct_bound", "route_terms", "MAX_SUBSET_MACHINES"]
+__all__ = ["lower_bound", "direct_bound", "route_terms", "round_trips", "MAX_SUBSET_MACHINES"]
+
+
+def round_trips(instance: Instance) -> np.ndarray:
+    r"""Shortest idle round trip :math:`\rho_i` depot -> line i -> depot, over the closure of d; shape (L+1,).
+
+    Crossing a line (entrance to exit) costs no idle metres, so the closure is
+    taken on the direction-node graph with zero-cost edges inside each line
+    (valid without the triangle inequality: a route may reach line i through
+    other lines). Every machine that serves line i idles at least
+    :math:`\rho_i`; ``rt[0] = 0``.
+    """
+    D = instance.flat_distance.copy()
+    n = D.shape[0]
+    idx = np.arange(2, n, 2)
+    D[idx, idx + 1] = 0.0
+    D[idx + 1, idx] = 0.0
+    for y in range(n):  # Floyd-Warshall, one intermediate node at a time
+        D = np.minimum(D, D[:, y:y + 1] + D[y:y + 1, :])
+    rt = np.zeros(instance.n_lines + 1)
+    rt[1:] = np.minimum(D[0, idx] + D[idx + 1, 0], D[0, idx + 1] + D[idx, 0])
+    return rt
 
 
 def route_terms(instance: Instance) -> tuple[float, np.ndarray]:
@@ -108,8 +129,7 @@ def direct_bound(instance: Instance, objective: str) -> float:
         return s_out + s_in
     if objective == "fuel":
         return W * float((instance.work_fuel / vw).min()) + (s_out + s_in) * float((instance.idle_fuel / vv).min())
-    # round trip through line i entered at e: d[0,i,0,e] + d[i,0,1-e,0]
-    trip = np.minimum(d[0, 1:, 0, 0] + d[1:, 0, 1, 0], d[0, 1:, 0, 1] + d[1:, 0, 0, 0])
+    trip = round_trips(instance)[1:]
     single = (trip[:, None] / vv[None, :] + ll[:, None] / vw[None, :]).min(axis=1).max()
     return max(W / float(vw.sum()), float(single))
 

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import logging
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -45,6 +46,7 @@ from instances.errors import EdvrpError
 from instances.evaluate import evaluate
 from instances.instance import Instance
 from instances.objectives import parse_objective
+from instances.result import Result, Status
 from instances.solution import Solution
 
 log = logging.getLogger(__name__)
@@ -147,8 +149,18 @@ def machine_costs(instance: Instance, idle: np.ndarray, objective: str) -> np.nd
     return t_idle * instance.idle_fuel[:, None] + t_work * instance.work_fuel[:, None]
 
 
-def solve_brute(instance: Instance, objective: str) -> Solution:
+@dataclass(frozen=True)
+class BruteStats:
+    """The DP's own optimum (the result's value is the evaluator's; they agree to rounding)."""
+
+    dp_value: float
+
+
+def solve_brute(instance: Instance, objective: str) -> Result:
     """Exact optimum of ``objective`` (distance, time or fuel) by the two DPs above.
+
+    Returns a :class:`~instances.result.Result` with status ``optimal`` and
+    bound = value.
 
     Raises
     ------
@@ -184,13 +196,11 @@ def solve_brute(instance: Instance, objective: str) -> Solution:
         rest ^= subsets[k]
     routes = tuple(_recover_route(instance, s, g, pred) for s in subsets)
     dp_value = float(f[full])
-    sol = Solution(routes, objective=objective, method="brute", instance=instance.name)
-    values = evaluate(instance, sol).values
-    if not np.isclose(values[objective], dp_value, rtol=1e-9, atol=1e-9):
-        log.warning("brute: DP value %.12g differs from the evaluated %.12g", dp_value, values[objective])
-    runtime = time.perf_counter() - t0
-    return sol.replace(values=values, runtime_s=runtime,
-                       extra={"status": "optimal", "bound": values[objective], "dp_value": dp_value})
+    value = evaluate(instance, Solution(routes)).value(objective)
+    if not np.isclose(value, dp_value, rtol=1e-9, atol=1e-9):
+        log.warning("brute: DP value %.12g differs from the evaluated %.12g", dp_value, value)
+    return Result.of(instance, Solution(routes), objective, status=Status.OPTIMAL, method="brute",
+                     runtime_s=time.perf_counter() - t0, bound=value, stats=BruteStats(dp_value))
 
 
-__all__ = ["solve_brute", "subset_routes", "machine_costs", "check_size", "MAX_LINES", "MAX_MACHINES"]
+__all__ = ["solve_brute", "BruteStats", "subset_routes", "machine_costs", "check_size", "MAX_LINES", "MAX_MACHINES"]

@@ -26,19 +26,14 @@ callers take the larger of the two.
 
 from __future__ import annotations
 
-import logging
 import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
-
 from instances.errors import EdvrpError
-
-log = logging.getLogger(__name__)
+from instances.result import clamp_bound, relative_gap
 
 DEFAULT_TOLERANCE = 1e-6
-#: A bound above the incumbent by more than this (relative) is reported, not silently clamped.
-SUSPICIOUS_EXCESS = 1e-4
 
 
 @dataclass(frozen=True)
@@ -87,10 +82,6 @@ class Certificate:
         return {**asdict(self), "status": self.status}
 
 
-def _rel(value: float, bound: float) -> float:
-    return 0.0 if value <= 0 else max(0.0, (value - bound) / value)
-
-
 def certify_value(heuristic: float, bound: float | None = None, incumbent: float | None = None,
                   tolerance: float = DEFAULT_TOLERANCE) -> Certificate:
     """The certificate of ``heuristic`` given a lower ``bound`` and the best value found.
@@ -123,11 +114,7 @@ def certify_value(heuristic: float, bound: float | None = None, incumbent: float
     improved = u < h - tolerance * max(h, 1e-300) if h > 0 else False
     if bound is None or bound == -math.inf:
         return Certificate(h, u, None, None, None, False, improved, False, float(tolerance))
-    b = max(0.0, float(bound))
-    clamped = b > u
-    if clamped:
-        if b - u > SUSPICIOUS_EXCESS * max(u, 1.0):
-            log.warning("bound %.9g exceeds the best value %.9g by more than rounding; clamped", b, u)
-        b = u
-    gap = _rel(h, b)
-    return Certificate(h, u, b, gap, _rel(u, b), gap <= tolerance, improved, clamped, float(tolerance))
+    clamped = max(0.0, float(bound)) > u
+    b = clamp_bound(u, bound)
+    gap = relative_gap(h, b)
+    return Certificate(h, u, b, gap, relative_gap(u, b), gap <= tolerance, improved, clamped, float(tolerance))

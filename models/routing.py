@@ -39,28 +39,35 @@ Warm start
 ----------
 ``CloseModelWithParameters`` then ``ReadAssignmentFromRoutes`` from any plan
 (step (p, e) -> direction node ``2p-1+e``) then
-``SolveFromAssignmentWithParameters``. A rejected start (None) is reported in
-``extra["warm_start_accepted"]`` and the search starts from the first-solution
-strategy instead. The returned plan is never worse (by the evaluator) than the
-start.
+``SolveFromAssignmentWithParameters``. The search starts from the better of
+the warm start and the constructive plan, so a warm start never makes the
+result worse than the cold start the same run would have had; a rejected
+start is reported in ``warm_start_accepted`` (False) and the search starts
+from the first-solution strategy. The returned plan is never worse (by the
+evaluator) than its start (``RoutingStats.kept_start``).
 
 Makespan start
 --------------
 Without a warm start the makespan search starts from :func:`makespan_start`
-(a nearest-neighbour tour cut into one segment per machine by an exact DP,
-``extra["start"] == "split"``) rather than PATH_CHEAPEST_ARC, which puts every
-line on one vehicle and leaves guided local search several seconds of
-spreading work on 5-7 machines. The returned plan is never worse than this
-start either.
+(the nearest-neighbour tour cut into one segment per machine by the exact DP
+of :mod:`instances.construct`, ``RoutingStats.start == "split"``) rather than
+PATH_CHEAPEST_ARC, which puts every line on one vehicle and leaves guided
+local search several seconds of spreading work on 5-7 machines.
+
+Stopping
+--------
+Guided local search never stops on its own: the time limit (of the
+:class:`~instances.stopping.Deadline`) is OR-Tools' limit, set from what is
+left after the model is built; an interrupt stops the search at once through a
+``CustomLimit`` search monitor, and the best plan so far is returned.
 
 Progress
 --------
-With ``record_progress=True`` an ``AddAtSolutionCallback`` reads every
-solution whose model cost beats the best so far, scores its plan with the
-evaluator, and ``extra["progress"]`` lists the improvements of the evaluated
-value as ``[seconds since the call began, event, value]`` (``start`` for the
-warm start, ``solution`` for the search's plans); ``extra["first_plan_s"]`` is
-the time of the first entry.
+With ``record_progress`` an ``AddAtSolutionCallback`` reads every solution
+whose model cost beats the best so far, scores its plan with the evaluator,
+and ``RoutingStats.progress`` lists the improvements of the evaluated value
+as ``(seconds since the call began, event, value)`` (``start`` for the start,
+``solution`` for the search's plans).
 """
 
 from __future__ import annotations
@@ -73,11 +80,14 @@ from dataclasses import dataclass, field
 import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
+from instances.construct import best_split, nearest_tour
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
 from instances.instance import Instance
 from instances.objectives import parse_objective
+from instances.result import Result, Status
 from instances.solution import Solution
+from instances.stopping import Deadline
 from instances.validate import validate
 
 log = logging.getLogger(__name__)
@@ -269,85 +279,13 @@ def search_parameters(time_limit: float | None, first_solution: str = "PATH_CHEA
     return p
 
 
-def nearest_tour(instance: Instance) -> list[tuple[int, int]]:
-    """A nearest-neighbour tour of all lines from the depot: (line, entrance) steps.
-
-    From the current exit point, go to the closest entrance of a line not yet
-    served (ties: lowest node), O(L^2).
-    """
-    a = idle_matrix(instance)
-    L = instance.n_lines
-    line_of = np.r_[0, (np.arange(1, 2 * L + 1) + 1) // 2]
-    todo = np.ones(L + 1, dtype=bool)
-    todo[0] = False
-    cur, steps = 0, []
-    for _ in range(L):
-        cand = np.where(todo[line_of], a[cur], np.inf)
-        cand[0] = np.inf
-        cur = int(cand.argmin())
-        p, e = node_step(cur)
-        steps.append((p, e))
-        todo[p] = False
-    return steps
-
-
-def split_for_makespan(instance: Instance, steps: list[tuple[int, int]],
-                       order: list[int] | None = None) -> tuple[Solution, float]:
-    r"""Cut a sequence of steps into consecutive routes minimising the makespan.
-
-    Machine ``order[0]`` serves the first segment, ``order[1]`` the next, and so
-    on (segments may be empty). With :math:`T_k(a, b)` the time of machine k
-    serving steps a..b-1 from and back to the depot, the DP
-
-    .. math:: f_{i+1}(b) = \min_{a \le b} \max(f_i(a), T_{order_i}(a, b)), \quad f_0 = [0, \infty, ..]
-
-    gives the best split in O(M L^2) (vectorised). Returns the plan and its makespan.
-    """
-    M, L = instance.n_machines, len(steps)
-    order = list(range(M)) if order is None else [int(k) for k in order]
-    a = idle_matrix(instance)
-    nodes = np.array([direction_node(p, e) for p, e in steps])
-    inner = np.r_[0.0, np.cumsum(a[nodes[:-1], nodes[1:]])]  # idle from step 0 to step i
-    work = np.r_[0.0, np.cumsum(instance.line_length[[p for p, _ in steps]])]
-    A = np.arange(L + 1)[:, None]
-    B = np.arange(L + 1)[None, :]
-    lo, hi = np.minimum(A, L - 1), np.maximum(B - 1, 0)
-    idle = a[0, nodes[lo]] + inner[hi] - inner[lo] + a[nodes[hi], 0]
-    w = work[B] - work[A]
-    f = np.full(L + 1, np.inf)
-    f[0] = 0.0
-    choice = []
-    for k in order:
-        T = np.where(B > A, idle / instance.idle_speed[k] + w / instance.work_speed[k],
-                     np.where(B == A, 0.0, np.inf))
-        cand = np.maximum(f[:, None], T)
-        arg = cand.argmin(axis=0)
-        f = cand[arg, np.arange(L + 1)]
-        choice.append(arg)
-    routes: list[tuple[tuple[int, int], ...]] = [()] * M
-    b = L
-    for i in range(M - 1, -1, -1):
-        a0 = int(choice[i][b])
-        routes[order[i]] = tuple(steps[a0:b])
-        b = a0
-    return Solution(tuple(routes)), float(f[L])
-
-
 def makespan_start(instance: Instance) -> Solution:
-    """A start for the makespan search: the nearest-neighbour tour, optimally split.
-
-    Tries the machines in index order and in decreasing work speed; keeps the
-    better split. (Guided local search from PATH_CHEAPEST_ARC, which puts every
-    line on one machine, needs several seconds to spread the work on 5-7
-    machines; from this start it is good within 1 s.)
-    """
-    steps = nearest_tour(instance)
-    best = None
-    for order in (list(range(instance.n_machines)), list(np.argsort(-instance.work_speed, kind="stable"))):
-        sol, val = split_for_makespan(instance, steps, order)
-        if best is None or val < best[1]:
-            best = (sol, val)
-    return best[0]
+    """A start for the makespan search: the nearest-neighbour tour, optimally split
+    (:func:`instances.construct.best_split`). Guided local search from
+    PATH_CHEAPEST_ARC, which puts every line on one machine, needs several seconds
+    to spread the work on 5-7 machines; from this start it is good within 1 s."""
+    routes, _ = best_split(instance, nearest_tour(instance), "time")
+    return Solution(tuple(tuple(r) for r in routes))
 
 
 def _status(code: int) -> str:
@@ -359,7 +297,7 @@ def _status(code: int) -> str:
         return "feasible"
     if name == "ROUTING_FAIL_TIMEOUT":
         return "time_limit"
-    return "failed"
+    return "error"
 
 
 class _Current:
@@ -370,7 +308,7 @@ class _Current:
         return var.Value()
 
 
-def _watch_solutions(model: RoutingModel, objective: str, t0: float, progress: list[list]) -> None:
+def _watch_solutions(model: RoutingModel, objective: str, t0: float, progress: list) -> None:
     """Append ``[t, "solution", value]`` for each solution whose cost beats the best so far."""
     best = [math.inf]
     routing = model.routing
@@ -381,146 +319,196 @@ def _watch_solutions(model: RoutingModel, objective: str, t0: float, progress: l
             return
         best[0] = cost
         plan = Solution(model.read_plan(_Current()))
-        progress.append([time.perf_counter() - t0, "solution", evaluate(model.instance, plan).value(objective)])
+        progress.append((time.perf_counter() - t0, "solution", evaluate(model.instance, plan).value(objective)))
 
     routing.AddAtSolutionCallback(on_solution)
 
 
-def solve_routing(instance: Instance, objective: str, time_limit: float | None = DEFAULT_TIME_LIMIT,
-                  warm_start: Solution | None = None, first_solution: str = "PATH_CHEAPEST_ARC",
-                  metaheuristic: str = "GUIDED_LOCAL_SEARCH", tie_break: float = DEFAULT_TIE_BREAK,
-                  gls_lambda: float | None = None, log_search: bool = False,
-                  record_progress: bool = False, split_start: bool = True) -> Solution:
+@dataclass(frozen=True)
+class RoutingParams:
+    """Settings of :func:`solve_routing` (frozen; bad values raise :class:`EdvrpError` naming the field).
+
+    Attributes
+    ----------
+    first_solution, metaheuristic : str
+        Names of OR-Tools' ``FirstSolutionStrategy`` and ``LocalSearchMetaheuristic``.
+    tie_break : float
+        Makespan only: weight of the idle-time tie-breaker (:func:`build_model`).
+    gls_lambda : float or None
+        Guided local search lambda; None: per objective (:data:`DEFAULT_GLS_LAMBDA`).
+    verbose : bool
+        Let OR-Tools log its search (to stderr).
+    record_progress : bool
+        Record when the evaluated value improved (``RoutingStats.progress``).
+    split_start : bool
+        Makespan without a warm start: start from :func:`makespan_start`.
+    """
+
+    first_solution: str = "PATH_CHEAPEST_ARC"
+    metaheuristic: str = "GUIDED_LOCAL_SEARCH"
+    tie_break: float = DEFAULT_TIE_BREAK
+    gls_lambda: float | None = None
+    verbose: bool = False
+    record_progress: bool = False
+    split_start: bool = True
+
+    def __post_init__(self) -> None:
+        if isinstance(self.tie_break, bool) or not isinstance(self.tie_break, (int, float)) or not (
+                math.isfinite(self.tie_break) and self.tie_break >= 0):
+            raise EdvrpError(f"tie_break: must be a finite number >= 0, got {self.tie_break!r}")
+        # validates the strategy names and lambda (time limit irrelevant here)
+        search_parameters(1.0, self.first_solution, self.metaheuristic, self.gls_lambda)
+
+
+@dataclass(frozen=True)
+class RoutingStats:
+    """What a routing run did (``Result.stats`` of :func:`solve_routing`).
+
+    Attributes
+    ----------
+    routing_status : str
+        OR-Tools' raw search status name.
+    start : str
+        ``warm_start``, ``split`` (the makespan start), ``greedy`` (the
+        constructive plan, when it beat a warm start) or ``first_solution``.
+    kept_start : bool
+        The search ended no better than its start, which was returned.
+    fallback : bool
+        No plan was found in time: every line on machine 1 (entrance 0) was returned.
+    first_solution, metaheuristic : str
+    gls_lambda : float
+    time_limit : float or None
+    resolution : tuple of (str, float)
+        Units per integer step of the scaled costs.
+    progress : tuple or None
+        With ``record_progress``: ``(seconds, event, value)`` improvements of the
+        evaluated value (``start``, ``solution``).
+    first_plan_s : float or None
+    """
+
+    routing_status: str
+    start: str
+    kept_start: bool
+    fallback: bool
+    first_solution: str
+    metaheuristic: str
+    gls_lambda: float
+    time_limit: float | None
+    resolution: tuple[tuple[str, float], ...]
+    progress: tuple[tuple[float, str, float], ...] | None = None
+    first_plan_s: float | None = None
+
+
+def solve_routing(instance: Instance, objective: str, params: RoutingParams | None = None, *,
+                  time_limit: float | None = DEFAULT_TIME_LIMIT, warm_start: Solution | None = None,
+                  deadline: Deadline | None = None) -> Result:
     """Solve with the OR-Tools routing model; the time limit bounds the whole call.
 
     Parameters
     ----------
     instance, objective
         The problem and one of distance, time, fuel.
+    params : RoutingParams, optional
     time_limit : float or None
-        Seconds for the whole solve including the model build. Required (not
-        None) unless ``metaheuristic`` is GREEDY_DESCENT, which stops at a
-        local optimum.
+        Seconds for the whole solve including the model build (ignored when
+        ``deadline`` is given). Required unless ``metaheuristic`` is
+        GREEDY_DESCENT, which stops at a local optimum.
     warm_start : Solution, optional
-        Any valid plan; read with ``ReadAssignmentFromRoutes``.
-    first_solution, metaheuristic
-        Names of ``FirstSolutionStrategy`` and ``LocalSearchMetaheuristic`` values.
-    tie_break : float
-        See :func:`build_model` (makespan only).
-    gls_lambda : float, optional
-        Guided local search lambda coefficient; default per objective
-        (:data:`DEFAULT_GLS_LAMBDA`).
-    log_search : bool
-        Let OR-Tools log its search (to stderr).
-    record_progress : bool
-        Record when the evaluated value improved (see the module docstring).
-    split_start : bool
-        Makespan without a warm start: start the search from
-        :func:`makespan_start` instead of the first-solution strategy.
+        Any valid plan, read with ``ReadAssignmentFromRoutes``. The search starts
+        from the better of it and the constructive plan
+        (:func:`instances.construct.best_split` of the nearest tour), and the
+        returned plan is never worse than that start.
+    deadline : Deadline, optional
+        A clock shared with the caller; an interrupt stops the search at once
+        (a ``CustomLimit`` search monitor) and returns the best plan so far.
 
     Returns
     -------
-    Solution
-        Scored by the evaluator. ``extra``: ``status`` ('feasible', 'optimal'
-        only when OR-Tools proves it, 'time_limit' when no plan was found in
-        time, 'failed'), ``routing_status`` (the raw OR-Tools name),
-        ``runtime_s``, ``warm_start_accepted`` (None without a start),
-        ``kept_warm_start``, ``resolution`` (units per integer step).
+    Result
+        Status ``feasible`` ('optimal' only when OR-Tools proves it,
+        ``interrupted``, ``time_limit`` or ``error`` when no plan was found);
+        ``stats`` a :class:`RoutingStats`.
     """
-    t0 = time.perf_counter()
+    params = RoutingParams() if params is None else params
+    deadline = Deadline(time_limit) if deadline is None else deadline
+    t0 = deadline.start
     objective = parse_objective(objective)
-    if time_limit is not None and (not math.isfinite(time_limit) or time_limit <= 0):
-        raise EdvrpError(f"time_limit: must be a positive number of seconds, got {time_limit}")
-    start_values = None
+    if deadline.time_limit is None and params.metaheuristic.upper() != "GREEDY_DESCENT":
+        raise EdvrpError(f"time_limit: {params.metaheuristic} never stops on its own; give a time limit in seconds")
+    gls_lambda = DEFAULT_GLS_LAMBDA[objective] if params.gls_lambda is None else params.gls_lambda
+    start_plan, start_val, start_kind = None, math.inf, "first_solution"
     if warm_start is not None:
         validate(instance, warm_start)
-        start_values = evaluate(instance, warm_start).values
-    # validate the search options before building anything
-    if gls_lambda is None:
-        gls_lambda = DEFAULT_GLS_LAMBDA[objective]
-    search_parameters(time_limit, first_solution, metaheuristic, gls_lambda)
-    model = build_model(instance, objective, tie_break)
-    remaining = None if time_limit is None else max(time_limit - (time.perf_counter() - t0), 1e-3)
-    params = search_parameters(remaining, first_solution, metaheuristic, gls_lambda, log_search)
+        start_plan, start_kind = warm_start, "warm_start"
+        start_val = evaluate(instance, warm_start).value(objective)
+        own = Solution(tuple(tuple(r) for r in best_split(instance, nearest_tour(instance), objective)[0]))
+        own_val = evaluate(instance, own).value(objective)
+        if own_val < start_val:
+            start_plan, start_val, start_kind = own, own_val, "greedy"
+    elif objective == "time" and params.split_start:
+        start_plan, start_kind = makespan_start(instance), "split"
+        start_val = evaluate(instance, start_plan).value(objective)
+    model = build_model(instance, objective, params.tie_break)
     routing = model.routing
-    progress: list[list] = []
-    if record_progress:
-        if start_values is not None:  # returned if nothing better is found, so known from now on
-            progress.append([time.perf_counter() - t0, "start", start_values[objective]])
+    progress: list[tuple[float, str, float]] = []
+    if params.record_progress:
+        if start_plan is not None:  # returned if nothing better is found, so known from now on
+            progress.append((time.perf_counter() - t0, "start", start_val))
         _watch_solutions(model, objective, t0, progress)
-    routing.CloseModelWithParameters(params)
+    # an interrupt stops the search at its next check (the assignment found so far is kept)
+    routing.AddSearchMonitor(routing.solver().CustomLimit(deadline.interrupted))
+    search = search_parameters(max(deadline.remaining(), 1e-3) if deadline.time_limit is not None else None,
+                               params.first_solution, params.metaheuristic, gls_lambda, params.verbose)
+    routing.CloseModelWithParameters(search)
 
     accepted = None
     start_assignment = None
-    warm_plan = None
-    start_kind = "first_solution"
-    if warm_start is None and objective == "time" and split_start:
-        own = makespan_start(instance)
-        start_assignment = routing.ReadAssignmentFromRoutes(model.index_routes(own), True)
-        if start_assignment is not None:
-            start_kind = "split"
-            warm_plan, start_values = own, evaluate(instance, own).values
-        else:
-            log.warning("routing: the split start was rejected by ReadAssignmentFromRoutes")
-        if remaining is not None:
-            left = max(time_limit - (time.perf_counter() - t0), 1e-3)
-            params.time_limit.FromMilliseconds(max(1, int(left * 1000)))
-    if warm_start is not None:
-        warm_plan = warm_start
-        start_assignment = routing.ReadAssignmentFromRoutes(model.index_routes(warm_start), True)
-        accepted = start_assignment is not None
-        start_kind = "warm_start" if accepted else "first_solution"
-        if not accepted:
-            log.warning("routing: the warm start was rejected by ReadAssignmentFromRoutes")
-        # reading the start costs time too: shrink the limit to what is left
-        if remaining is not None:
-            left = max(time_limit - (time.perf_counter() - t0), 1e-3)
-            params.time_limit.FromMilliseconds(max(1, int(left * 1000)))
-    if start_assignment is not None:
-        assignment = routing.SolveFromAssignmentWithParameters(start_assignment, params)
+    if start_plan is not None:
+        start_assignment = routing.ReadAssignmentFromRoutes(model.index_routes(start_plan), True)
+        if start_assignment is None:
+            log.warning("routing: the %s plan was rejected by ReadAssignmentFromRoutes", start_kind)
+            if start_kind != "warm_start":
+                start_plan, start_val, start_kind = None, math.inf, "first_solution"
+        if warm_start is not None:
+            # the warm start is used when it is the start and OR-Tools read it
+            accepted = start_kind == "warm_start" and start_assignment is not None
+        if deadline.time_limit is not None:  # reading the start costs time too
+            search.time_limit.FromMilliseconds(max(1, int(max(deadline.remaining(), 1e-3) * 1000)))
+    if deadline.interrupted():
+        assignment = None
+    elif start_assignment is not None:
+        assignment = routing.SolveFromAssignmentWithParameters(start_assignment, search)
     else:
-        assignment = routing.SolveWithParameters(params)
+        assignment = routing.SolveWithParameters(search)
     code = routing.status()
     raw = _STATUS.get(code, str(code))
     status = _status(code)
 
-    kept = False
-    warm_plan = warm_plan if start_values is not None else None
+    kept = fallback = False
     if assignment is not None:
-        sol = Solution(model.read_plan(assignment), objective=objective, method="routing",
-                       instance=instance.name)
-        values = evaluate(instance, sol).values
-        if warm_plan is not None and values[objective] > start_values[objective]:
-            kept = True
-    elif warm_plan is not None:
-        kept = True
+        sol = Solution(model.read_plan(assignment))
+        if start_plan is not None and evaluate(instance, sol).value(objective) > start_val:
+            sol, kept = start_plan, True
+    elif start_plan is not None:
+        sol, kept = start_plan, True
+        status = "feasible"
     else:
-        # no plan found in time: fall back to serving every line on machine 1, entrance 0
+        # no plan found in time: every line on machine 1, entrance 0
         log.warning("routing: no plan found (%s); returning the trivial plan", raw)
-        sol = Solution(tuple([tuple((p, 0) for p in range(1, instance.n_lines + 1))]
-                             + [()] * (instance.n_machines - 1)),
-                       objective=objective, method="routing", instance=instance.name)
-        values = evaluate(instance, sol).values
-    if kept:
-        routes = list(warm_plan.routes) + [()] * (instance.n_machines - len(warm_plan.routes))
-        sol = Solution(tuple(routes), objective=objective, method="routing", instance=instance.name)
-        values = dict(start_values)
-    runtime = time.perf_counter() - t0
-    extra = {"status": status, "routing_status": raw, "runtime_s": runtime,
-             "warm_start_accepted": accepted, "kept_warm_start": kept and warm_start is not None,
-             "start": start_kind, "kept_start": kept,
-             "first_solution": first_solution.upper(), "metaheuristic": metaheuristic.upper(),
-             "gls_lambda": gls_lambda, "time_limit": time_limit, "resolution": dict(model.resolution)}
-    if assignment is None and warm_plan is None:
-        extra["fallback"] = "trivial"
-    if record_progress:
-        progress = [e for i, e in enumerate(progress)
-                    if not any(f[2] <= e[2] for f in progress[:i])]  # improvements only
-        extra["progress"] = progress
-        extra["first_plan_s"] = progress[0][0] if progress else None
-    return sol.replace(values=values, runtime_s=runtime, extra=extra)
+        sol, fallback = Solution((tuple((p, 0) for p in range(1, instance.n_lines + 1)),)), True
+    if deadline.interrupted():
+        status = "interrupted"
+    if params.record_progress:
+        progress = [e for i, e in enumerate(progress) if not any(f[2] <= e[2] for f in progress[:i])]
+    stats = RoutingStats(raw, start_kind, kept, fallback, params.first_solution.upper(),
+                         params.metaheuristic.upper(), float(gls_lambda), deadline.time_limit,
+                         tuple(sorted(model.resolution.items())),
+                         tuple(progress) if params.record_progress else None,
+                         progress[0][0] if params.record_progress and progress else None)
+    return Result.of(instance, sol, objective, status=Status(status), method="routing",
+                     runtime_s=time.perf_counter() - t0, warm_start_accepted=accepted, stats=stats)
 
 
-__all__ = ["solve_routing", "build_model", "search_parameters", "RoutingModel", "direction_node",
-           "node_step", "idle_matrix", "work_vector", "MAX_SCALED", "BASE_RESOLUTION",
-           "DEFAULT_TIE_BREAK", "DEFAULT_TIME_LIMIT", "DEFAULT_GLS_LAMBDA"]
+__all__ = ["solve_routing", "RoutingParams", "RoutingStats", "build_model", "search_parameters", "RoutingModel",
+           "direction_node", "node_step", "idle_matrix", "work_vector", "makespan_start", "MAX_SCALED",
+           "BASE_RESOLUTION", "DEFAULT_TIE_BREAK", "DEFAULT_TIME_LIMIT", "DEFAULT_GLS_LAMBDA"]

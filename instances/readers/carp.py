@@ -30,9 +30,10 @@ from __future__ import annotations
 import logging
 import os
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -211,7 +212,8 @@ def parse_carp(text: str, where: str = "carp") -> CarpData:
             continue
         h = _HEADER.match(line)
         if h is None:
-            raise EdvrpError(f"{where}:{lineno}: cannot read line {line[:60]!r} (expected 'KEY : value' or '( u, v) coste c')")
+            raise EdvrpError(f"{where}:{lineno}: cannot read line {line[:60]!r} "
+                             f"(expected 'KEY : value' or '( u, v) coste c')")
         key, value = h.group(1), h.group(2)
         if key not in _KNOWN:
             log.warning("%s:%d: unknown field %s ignored", where, lineno, key)

@@ -41,9 +41,10 @@ import logging
 import math
 import os
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 import shapely
@@ -54,7 +55,8 @@ from instances.crs import FarmCRS, local_offset, projected_epsg, utm_epsg
 from instances.errors import EdvrpError
 from instances.geometry import build_farm, swath_and_headland, working_area
 from instances.instance import Instance
-from instances.machines import Machine, fleet as named_fleet, random_machines
+from instances.machines import Machine, random_machines
+from instances.machines import fleet as named_fleet
 
 log = logging.getLogger(__name__)
 

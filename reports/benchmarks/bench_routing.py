@@ -15,8 +15,8 @@ Every value is re-scored by :func:`instances.evaluate.evaluate`. Rows go to
 ``reports/bench_routing.csv`` as they finish (``--resume`` skips rows already
 there); ``reports/bench_routing.md`` is generated from the CSV::
 
-    .venv/bin/python -m reports.bench_routing            # full grid (~30 min)
-    .venv/bin/python -m reports.bench_routing --md-only  # regenerate the markdown
+    .venv/bin/python -m reports.benchmarks.bench_routing            # full grid (~30 min)
+    .venv/bin/python -m reports.benchmarks.bench_routing --md-only  # regenerate the markdown
 
 Runtimes are wall-clock on a shared 2-core machine with other jobs running, so
 they are pessimistic; routing runs until its limit by design.
@@ -33,8 +33,9 @@ from pathlib import Path
 
 from instances.generator import generate_instance
 from instances.objectives import OBJECTIVES
+from reports import REPORTS_DIR
 
-HERE = Path(__file__).resolve().parent
+HERE = REPORTS_DIR
 CSV_PATH = HERE / "bench_routing.csv"
 MD_PATH = HERE / "bench_routing.md"
 FIELDS = ["farm", "fields", "machines", "lines", "objective", "method", "time_limit", "value",
@@ -99,34 +100,33 @@ def run(fields: list[int], machines: list[int], seed: int, objectives: list[str]
                 if (inst.name, obj, method) in done:
                     continue
                 sol = solve_routing(inst, obj, time_limit=tl)
-                if best is None or sol.values[obj] < best.values[obj]:
+                if best is None or sol.value < best.value:
                     best = sol
                 _append(path, {**base, "objective": obj, "method": method, "time_limit": tl,
-                               "value": sol.values[obj], "runtime_s": sol.runtime_s,
-                               "status": sol.extra["status"], **sol.values})
+                               "value": sol.value, "runtime_s": sol.runtime_s,
+                               "status": sol.status.value, **sol.values})
             oga = None
             if (inst.name, obj, "oga") not in done:
-                oga = solve_oga(inst, obj, OGAParams(), 0)
-                _append(path, {**base, "objective": obj, "method": "oga", "value": oga.values[obj],
-                               "runtime_s": oga.runtime_s, "status": "heuristic", **oga.values})
+                oga = solve_oga(inst, obj, OGAParams(), rng=0)
+                _append(path, {**base, "objective": obj, "method": "oga", "value": oga.value,
+                               "runtime_s": oga.runtime_s, "status": oga.status.value, **oga.values})
             for tl in warm_limits:
                 method = f"routing-{tl:g}s+oga"
                 if (inst.name, obj, method) in done:
                     continue
                 if oga is None:  # seeded: the same plan as the row already in the CSV
-                    oga = solve_oga(inst, obj, OGAParams(), 0)
-                sol = solve_routing(inst, obj, time_limit=tl, warm_start=oga)
+                    oga = solve_oga(inst, obj, OGAParams(), rng=0)
+                sol = solve_routing(inst, obj, time_limit=tl, warm_start=oga.solution)
                 _append(path, {**base, "objective": obj, "method": method, "time_limit": tl,
-                               "value": sol.values[obj], "runtime_s": sol.runtime_s,
-                               "status": sol.extra["status"],
-                               "warm_start_accepted": sol.extra["warm_start_accepted"], **sol.values})
+                               "value": sol.value, "runtime_s": sol.runtime_s,
+                               "status": sol.status.value,
+                               "warm_start_accepted": sol.warm_start_accepted, **sol.values})
             if mip_limit > 0 and (inst.name, obj, "mip") not in done:
-                sol = solve_mip(inst, obj, time_limit=mip_limit, warm_start=best)
+                sol = solve_mip(inst, obj, time_limit=mip_limit, warm_start=best.solution)
                 _append(path, {**base, "objective": obj, "method": "mip", "time_limit": mip_limit,
-                               "value": sol.values[obj], "runtime_s": sol.runtime_s,
-                               "status": sol.extra.get("status"), "bound": sol.extra.get("bound"),
-                               "warm_start_accepted": sol.extra.get("warm_start_accepted"),
-                               **sol.values})
+                               "value": sol.value, "runtime_s": sol.runtime_s,
+                               "status": sol.status.value, "bound": sol.bound,
+                               "warm_start_accepted": sol.warm_start_accepted, **sol.values})
 
 
 def _mean(xs: list[float]) -> float | None:
@@ -139,7 +139,7 @@ def _median(xs: list[float]) -> float | None:
 
 def summarise(rows: list[dict]) -> str:
     """The markdown report of the CSV rows."""
-    from reports.tables import markdown_table
+    from reports.campaign.tables import markdown_table
 
     by = {(r["farm"], r["objective"], r["method"]): r for r in rows}
     farms = sorted({(r["fields"], r["machines"], r["farm"], r["lines"]) for r in rows})
@@ -206,7 +206,7 @@ def grid_command(rows: list[dict]) -> tuple[str, str, str]:
     mips = sorted({r["time_limit"] for r in rows if r["method"] == "mip"})
     seeds = sorted({r["farm"].rsplit("-s", 1)[1] for r in rows})
     mip = f"{mips[0]:g}" if len(mips) == 1 else (",".join(f"{x:g}" for x in mips) or "0")
-    cmd = (f".venv/bin/python -m reports.bench_routing --fields {fields} --machines {machines} "
+    cmd = (f".venv/bin/python -m reports.benchmarks.bench_routing --fields {fields} --machines {machines} "
            f"--seed {seeds[0] if seeds else 0} --objectives {','.join(objs)} "
            f"--limits {','.join(f'{x:g}' for x in limits)} "
            f"--warm-limits '{','.join(f'{x:g}' for x in warm)}' --mip-limit {mip}")

@@ -2,10 +2,10 @@
 
 Usage::
 
-    python -m reports.build_oracle                 # resume: only missing (farm, objective) runs
-    python -m reports.build_oracle --fresh         # solve everything again
-    python -m reports.build_oracle --processes 1   # in this process (debugging)
-    python -m reports.build_oracle --retry-unproven  # rerun the pairs the MIP did not prove
+    python -m reports.studies.build_oracle                 # resume: only missing (farm, objective) runs
+    python -m reports.studies.build_oracle --fresh         # solve everything again
+    python -m reports.studies.build_oracle --processes 1   # in this process (debugging)
+    python -m reports.studies.build_oracle --retry-unproven  # rerun the pairs the MIP did not prove
 
 Steps:
 
@@ -14,7 +14,7 @@ Steps:
    :func:`instances.generator.generate_instance` of which only some blocks of
    neighbouring lines are due (see :mod:`instances.crop`);
 2. one campaign task per (farm, objective) (:func:`reports.campaign.run_campaign`,
-   resumable, ``runs.csv``): the MIP (:func:`models.mip_solve.solve_mip`), warm-started
+   resumable, ``runs.csv``): the MIP (:func:`models.mip.solve_mip`), warm-started
    from a small fixed OGA run, with the time limit of :func:`time_limit_for`; where
    L <= 8 also brute force (:func:`models.brute.solve_brute`), which must agree;
 3. ``manifest.csv``: only the (farm, objective) pairs whose optimum the MIP *proved*
@@ -22,7 +22,7 @@ Steps:
    re-scored by :func:`instances.evaluate.evaluate`, how it was proven and the solve time.
 
 The OGA tolerance (``tolerance.json``) is measured separately by
-:mod:`reports.oracle_tolerance`.
+:mod:`reports.studies.oracle_tolerance`.
 """
 
 from __future__ import annotations
@@ -33,38 +33,15 @@ import json
 import logging
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
+
+from instances.oracle import OBJECTIVES, ORACLE_DIR, farm_specs, write_manifest
 
 log = logging.getLogger(__name__)
 
-ORACLE_DIR = Path(__file__).resolve().parent.parent / "instances" / "data" / "oracle"
-OBJECTIVES = ("distance", "time", "fuel")
 AGREE_RTOL = 1e-6  # MIP optimum vs brute force (relative)
-
-#: (fields, lines, machines) of every oracle farm; the seed is 100 + its position.
-SUITE: tuple[tuple[int, int, int], ...] = (
-    (1, 6, 2), (1, 6, 3), (1, 6, 4), (2, 6, 2), (2, 6, 3), (2, 6, 4), (3, 6, 2), (3, 6, 3), (4, 6, 2),
-    (4, 6, 3),
-    (1, 7, 2), (1, 7, 3), (2, 7, 2), (2, 7, 3), (3, 7, 2), (4, 7, 3),
-    (1, 8, 2), (1, 8, 3), (2, 8, 2), (2, 8, 4), (3, 8, 3), (4, 8, 2),
-    (1, 10, 2), (2, 10, 3), (3, 10, 2), (4, 10, 4),
-    (1, 12, 3), (2, 12, 2), (4, 12, 3),
-    (2, 14, 3), (3, 14, 4), (3, 16, 2), (1, 18, 2), (2, 20, 4), (4, 20, 3),
-)
-
-MANIFEST_COLUMNS = ("farm", "file", "objective", "optimum", "proven_by", "solve_time_s", "bound",
-                    "lines", "fields", "machines", "seed", "routes")
-
-
-def farm_specs() -> list[dict[str, int]]:
-    """The suite as dicts: fields, lines, machines, seed, name."""
-    out = []
-    for i, (f, n, m) in enumerate(SUITE):
-        seed = 100 + i
-        out.append({"fields": f, "lines": n, "machines": m, "seed": seed,
-                    "name": f"small-f{f}-l{n}-m{m}-s{seed}"})
-    return out
 
 
 def time_limit_for(objective: str, lines: int) -> float:
@@ -108,29 +85,27 @@ def solve_task(task: dict) -> list[dict]:
     """Campaign worker: the MIP (and brute force where L <= 8) on one (farm, objective)."""
     from heuristics.oga import solve_oga
     from heuristics.params import OGAParams
-    from instances.evaluate import evaluate
     from instances.io import load_instance
     from models.brute import solve_brute
-    from models.mip_solve import solve_mip
+    from models.mip import solve_mip
 
     inst = load_instance(Path(task["dir"]) / task["file"])
     obj = task["objective"]
     start = solve_oga(inst, obj, OGAParams(population=100, generations=100), rng=0)
     t0 = time.perf_counter()
-    sol = solve_mip(inst, obj, time_limit=task["time_limit"], warm_start=start, threads=1, seed=0)
+    res = solve_mip(inst, obj, time_limit=task["time_limit"], warm_start=start.solution, seed=0)
     mip_time = time.perf_counter() - t0
-    value = evaluate(inst, sol).value(obj)
     row: dict[str, Any] = {"farm": task["farm"], "objective": obj, "file": task["file"],
                            "lines": inst.n_lines, "machines": inst.n_machines,
-                           "mip_status": sol.extra.get("status"), "mip_value": value,
-                           "mip_bound": sol.extra.get("bound"), "mip_gap": sol.extra.get("gap"),
+                           "mip_status": res.status.value, "mip_value": res.value,
+                           "mip_bound": res.bound, "mip_gap": res.gap,
                            "mip_time_s": round(mip_time, 3), "time_limit": task["time_limit"],
-                           "start_value": evaluate(inst, start).value(obj),
-                           "routes": [[list(s) for s in r] for r in sol.routes]}
+                           "start_value": start.value,
+                           "routes": [[list(s) for s in r] for r in res.routes]}
     if inst.n_lines <= 8 and inst.n_machines <= 4:
         t0 = time.perf_counter()
         b = solve_brute(inst, obj)
-        row["brute_value"] = evaluate(inst, b).value(obj)
+        row["brute_value"] = b.value
         row["brute_time_s"] = round(time.perf_counter() - t0, 3)
     return [row]
 
@@ -159,32 +134,6 @@ def manifest_rows(runs: list[dict], specs: list[dict]) -> list[dict]:
     return out
 
 
-def write_manifest(path: Path, rows: list[dict]) -> None:
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=MANIFEST_COLUMNS, lineterminator="\n")
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (json.dumps(v, separators=(",", ":")) if isinstance(v, list) else
-                            repr(v) if isinstance(v, float) else v) for k, v in r.items()})
-
-
-def read_manifest(path: Path | None = None) -> list[dict]:
-    """The manifest's rows with numbers parsed and ``routes`` as tuples of (line, entrance)."""
-    path = ORACLE_DIR / "manifest.csv" if path is None else Path(path)
-    rows = []
-    with open(path, newline="", encoding="utf-8") as fh:
-        for r in csv.DictReader(fh):
-            r = dict(r)
-            for k in ("optimum", "solve_time_s"):
-                r[k] = float(r[k])
-            r["bound"] = float(r["bound"]) if r["bound"] else None
-            for k in ("lines", "fields", "machines", "seed"):
-                r[k] = int(r[k])
-            r["routes"] = tuple(tuple((int(p), int(e)) for p, e in route) for route in json.loads(r["routes"]))
-            rows.append(r)
-    return rows
-
-
 def drop_unproven(csv_path: Path) -> int:
     """Remove the rows whose MIP did not prove optimality (so the campaign runs them again)."""
     if not csv_path.exists():
@@ -203,7 +152,7 @@ def drop_unproven(csv_path: Path) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     from reports.campaign import add_campaign_args, campaign_kwargs, run_campaign
 
-    p = argparse.ArgumentParser(prog="python -m reports.build_oracle", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m reports.studies.build_oracle", description=__doc__.splitlines()[0])
     add_campaign_args(p, default_out=ORACLE_DIR)
     p.add_argument("--retry-unproven", action="store_true",
                    help="solve again the (farm, objective) pairs whose MIP ran out of time (e.g. after a MIP change)")

@@ -6,7 +6,7 @@ in 1 s (the paper's rand budget), for the compiled path (numba kernels, the
 default) and with ``--numpy`` also for the pure-numpy reference path. Pin it to
 one core for the issue's figure::
 
-    taskset -c 0 .venv/bin/python -m reports.bench_oga --numpy
+    taskset -c 0 .venv/bin/python -m reports.benchmarks.bench_oga --numpy
 
 On a shared machine, wall time includes waiting for the core; CPU time
 (``time.process_time``) is what the run itself used.
@@ -22,29 +22,31 @@ import time
 from heuristics import kernels
 from heuristics.baselines import oga_evaluations, solve_rand
 from heuristics.oga import solve_oga
-from heuristics.params import OGAParams
+from heuristics.params import OGAParams, RandParams
 from instances.generator import generate_instance
 from instances.objectives import OBJECTIVES
+from instances.stopping import Deadline
 
 
 def bench(fields: int, machines: int, farm_seed: int, runs: int, objectives, fast: bool) -> list[dict]:
     inst = generate_instance(fields=fields, machines=machines, seed=farm_seed)
     params = OGAParams()
-    solve_oga(inst, "time", params.replace(generations=2), 0, fast=fast)  # compile / load caches
+    solve_oga(inst, "time", params.replace(generations=2), rng=0, fast=fast)  # compile / load caches
     rows = []
     for obj in objectives:
         wall, cpu = [], []
         for s in range(runs):
             t0, c0 = time.perf_counter(), time.process_time()
-            solve_oga(inst, obj, params, s, fast=fast)
+            solve_oga(inst, obj, params, rng=s, fast=fast)
             wall.append(time.perf_counter() - t0)
             cpu.append(time.process_time() - c0)
-        rnd = solve_rand(inst, obj, seconds=1.0, rng=0)
+        rnd = solve_rand(inst, obj, RandParams(plans=None), rng=0, deadline=Deadline(1.0))
         w, c = statistics.median(wall), statistics.median(cpu)
-        rows.append({"objective": obj, "compiled": fast and kernels.AVAILABLE, "nodes": inst.n_lines + 1, "machines": inst.n_machines,
+        rows.append({"objective": obj, "compiled": fast and kernels.AVAILABLE, "nodes": inst.n_lines + 1,
+                     "machines": inst.n_machines,
                      "wall_s": w, "cpu_s": c, "plans_per_s": oga_evaluations(params) / w,
                      "plans_cpu": oga_evaluations(params) / c,
-                     "rand_plans_1s": rnd.extra["plans"] / rnd.runtime_s, "wall_all": wall})
+                     "rand_plans_1s": rnd.stats.plans / rnd.runtime_s, "wall_all": wall})
     return rows
 
 

@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m reports.bench_brute [--repeats 20] [--lines 8] [--machines 4]
+    python -m reports.benchmarks.bench_brute [--repeats 20] [--lines 8] [--machines 4]
 
 Prints the median and max wall time per objective over ``--repeats`` random
 matrix instances (seeds 0..repeats-1, triangle inequality broken on odd seeds).
@@ -14,7 +14,7 @@ import argparse
 import statistics
 import sys
 import time
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -37,7 +37,7 @@ def bench(n_lines: int, n_machines: int, repeats: int) -> dict[str, list[float]]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m reports.bench_brute", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m reports.benchmarks.bench_brute", description=__doc__.splitlines()[0])
     p.add_argument("--repeats", type=int, default=20)
     p.add_argument("--lines", type=int, default=8)
     p.add_argument("--machines", type=int, default=4)

@@ -39,11 +39,11 @@ MIP's bound alone reaches theirs.
 
 Usage::
 
-    python -m reports.external                      # everything (hours, see README)
-    python -m reports.external --part makespan --families gdb,kshs   # needs the distance rows
-    python -m reports.external --part distance --families gdb,kshs
-    python -m reports.external --families beullens --instances C01,E01 --time-limit 60
-    python -m reports.external --markdown-only      # rebuild external.md from the CSVs
+    python -m reports.studies.external                      # everything (hours, see README)
+    python -m reports.studies.external --part makespan --families gdb,kshs   # needs the distance rows
+    python -m reports.studies.external --part distance --families gdb,kshs
+    python -m reports.studies.external --families beullens --instances C01,E01 --time-limit 60
+    python -m reports.studies.external --markdown-only      # rebuild external.md from the CSVs
 """
 
 from __future__ import annotations
@@ -62,16 +62,18 @@ from typing import Any
 
 import numpy as np
 
+from instances.construct import split_tour
 from instances.evaluate import evaluate
 from instances.instance import Instance
 from instances.readers.carp import load_carp, read_carp
 from instances.solution import Solution
 from instances.validate import validate
+from reports import REPORTS_DIR
 from reports.campaign import add_campaign_args, campaign_kwargs, read_rows, run_campaign
 
 log = logging.getLogger(__name__)
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = REPORTS_DIR.parent
 DATA = ROOT.parent / "shared" / "external"
 FAMILIES = {"gdb": "carp_gdb", "kshs": "carp_kshs", "beullens": "carp_beullens"}
 KEY = ["part", "instance", "k"]
@@ -188,64 +190,24 @@ def postman_plan(inst: Instance) -> Solution:
         raise ValueError("postman_plan: the lines and the depot are not connected")
     walk.reverse()  # vertices from the depot, each with the edge that reached it
     route = []
-    for (prev, _), (x, k) in zip(walk[:-1], walk[1:]):
+    for (prev, _), (_, k) in zip(walk[:-1], walk[1:]):
         u, v, line = edges[k]
         if line:
             route.append((line, 0 if prev == u else 1))
     return Solution((tuple(route),), method="postman")
 
 
-# -- warm start for makespan -----------------------------------------------------
-def split_tour(inst: Instance, route: list[tuple[int, int]], k: int) -> Solution:
-    """Best split of one route into at most k consecutive routes for the makespan.
-
-    Dynamic programme over cut positions, O(k n^2): segment i..j costs
-    d(0, enter_i) + idle inside + d(exit_j, 0) + lengths (times with the
-    instance's speeds; the machines are identical).
-    """
-    D = inst.flat_distance
-    m = inst.machines[0]
-    n = len(route)
-    enter = [2 * p + e for p, e in route]
-    leave = [2 * p + 1 - e for p, e in route]
-    inner = np.concatenate([[0.0], np.cumsum([D[leave[i], enter[i + 1]] for i in range(n - 1)])])
-    work = np.concatenate([[0.0], np.cumsum([inst.line_length[p] for p, _ in route])])
-
-    def seg(i: int, j: int) -> float:  # steps i..j-1
-        idle = D[0, enter[i]] + (inner[j - 1] - inner[i]) + D[leave[j - 1], 0]
-        return idle / m.idle_speed + (work[j] - work[i]) / m.work_speed
-
-    best = np.full((k + 1, n + 1), math.inf)
-    arg = np.zeros((k + 1, n + 1), dtype=int)
-    best[0, 0] = 0.0
-    for r in range(1, k + 1):
-        best[r, 0] = 0.0
-        for j in range(1, n + 1):
-            for i in range(j):
-                v = max(best[r - 1, i], seg(i, j))
-                if v < best[r, j]:
-                    best[r, j], arg[r, j] = v, i
-    cuts, j = [], n
-    for r in range(k, 0, -1):
-        i = arg[r, j] if j > 0 else 0
-        cuts.append((i, j))
-        j = i
-    routes = [tuple(route[i:j]) for i, j in reversed(cuts)]
-    return Solution(tuple(routes), method="split")
-
-
 # -- workers ---------------------------------------------------------------------
 def _solve(inst: Instance, objective: str, time_limit: float,
-           warm: Solution | None) -> tuple[Solution, float, float]:
-    """MIP solve, re-scored; returns (solution, wall seconds, CPU seconds of this process)."""
+           warm: Solution | None) -> tuple[Any, float, float]:
+    """MIP solve (a Result, re-scored by the evaluator); returns (result, wall seconds, CPU seconds)."""
     from models.mip import solve_mip
 
     mip_version()  # fix the digest at the first import of the MIP in this process
     t0, c0 = time.perf_counter(), time.process_time()
-    sol = solve_mip(inst, objective, time_limit=time_limit, threads=1, warm_start=warm)
+    res = solve_mip(inst, objective, time_limit=time_limit, warm_start=warm)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    validate(inst, sol)
-    return sol.replace(values=evaluate(inst, sol).values), wall, cpu
+    return res, wall, cpu
 
 
 _MIP_VERSION: str | None = None
@@ -262,20 +224,19 @@ def mip_version() -> str:
         import models.mip as mip_module
 
         h = hashlib.sha1()
-        for name in ("mip.py", "mip_model.py", "mip_solve.py"):
-            f = Path(mip_module.__file__).with_name(name)
-            h.update(f.read_bytes() if f.exists() else b"")
+        for f in sorted(Path(mip_module.__file__).parent.glob("*.py")):
+            h.update(f.read_bytes())
         _MIP_VERSION = h.hexdigest()[:10]
     return _MIP_VERSION
 
 
 def trip_bound(inst: Instance) -> float:
-    r"""The farthest single line's cheapest round trip, :math:`\max_i \min_e t(0 \to i_e \to 0)`."""
-    d, m = inst.distance, inst.machines[0]
-    L = inst.n_lines
-    i = np.arange(1, L + 1)
-    idle = np.minimum(d[0, i, 0, 0] + d[i, 0, 1, 0], d[0, i, 0, 1] + d[i, 0, 0, 0])
-    return float(np.max(idle / m.idle_speed + inst.line_length[1:] / m.work_speed))
+    r"""The farthest single line's cheapest round trip, :math:`\max_i \rho_i / v_v + l_i / v_w`
+    (:func:`models.bounds.round_trips`; the machines are identical)."""
+    from models.bounds import round_trips
+
+    m = inst.machines[0]
+    return float(np.max(round_trips(inst)[1:] / m.idle_speed + inst.line_length[1:] / m.work_speed))
 
 
 def _proven(value: float, bound: float | None, known: float | None) -> bool:
@@ -296,15 +257,15 @@ def distance_worker(task: dict) -> list[dict]:
     postman_value = evaluate(inst, postman).values["distance"]
     warm = postman if task.get("start") == "postman" else None
     sol, wall, cpu = _solve(inst, "distance", task["time_limit"], warm)
-    value = sol.values["distance"]
-    bound = sol.extra.get("bound")
+    value = sol.value
+    bound = sol.bound
     return [{
         "family": task["family"], "lines": inst.n_lines, "known": task["known"],
         "matching": matching_deadhead(inst), "postman": postman_value, "start": task.get("start"),
         "ours": value, "bound": bound,
-        "status": sol.extra.get("status"), "proven": _proven(value, bound, task["known"]),
+        "status": sol.status.value, "proven": _proven(value, bound, task["known"]),
         "time_s": round(wall, 3), "cpu_s": round(cpu, 3), "time_limit": task["time_limit"],
-        "cut_rounds": sol.extra.get("cut_rounds"), "digest": digest(inst), "mip_version": mip_version(),
+        "cut_rounds": sol.stats.cut_rounds, "digest": digest(inst), "mip_version": mip_version(),
         "route": json.dumps([list(s) for s in sol.routes[0]]),
     }]
 
@@ -313,12 +274,12 @@ def makespan_worker(task: dict) -> list[dict]:
     """K identical machines, time objective: plan and bounds beside the MinMax lower bound."""
     inst = read_carp(task["file"], task["k"])
     route = [tuple(s) for s in json.loads(task["route"])]
-    warm = split_tour(inst, route, task["k"])
+    warm = Solution(tuple(tuple(r) for r in split_tour(inst, route, "time")[0]))
     validate(inst, warm)
     warm_value = evaluate(inst, warm).values["time"]
     sol, wall, cpu = _solve(inst, "time", task["time_limit"], warm)
-    value = sol.values["time"]
-    mip_bound = sol.extra.get("bound")
+    value = sol.value
+    mip_bound = sol.bound
     W = float(inst.line_length.sum())
     mean_bound = math.ceil((math.ceil(task["distance_bound"] - 1e-6) + W) / task["k"] - 1e-9)
     trip = math.ceil(trip_bound(inst) - 1e-6)
@@ -327,10 +288,10 @@ def makespan_worker(task: dict) -> list[dict]:
     return [{
         "family": task["family"], "lines": inst.n_lines, "known_lb": task["known"],
         "warm_start": warm_value, "ours": value, "mip_bound": mip_bound, "mean_bound": mean_bound, "trip_bound": trip,
-        "bound": ours_bound, "status": sol.extra.get("status"),
+        "bound": ours_bound, "status": sol.status.value,
         "proven": math.ceil(ours_bound - 1e-6) >= value - 1e-6,
         "time_s": round(wall, 3), "cpu_s": round(cpu, 3), "time_limit": task["time_limit"],
-        "warm_start_accepted": sol.extra.get("warm_start_accepted"), "mip_version": mip_version(),
+        "warm_start_accepted": sol.warm_start_accepted, "mip_version": mip_version(),
     }]
 
 
@@ -371,7 +332,8 @@ def distance_section(rows: list[dict], aliases: dict[str, str], known: dict,
         pm = postman.get(r["instance"])
         fam_stats.setdefault(r["family"], []).append(
             {**r, "plan_ok": plan_ok, "bound_ok": bound_ok, "ok": plan_ok and bound_ok, "pm": pm, "kv": kv})
-        table.append(f"| {label} | {r['lines']} | {_fmt(kv)} | {_fmt(r['matching'])} | {_fmt(pm)} | {_fmt(r['ours'])} | "
+        table.append(f"| {label} | {r['lines']} | {_fmt(kv)} | {_fmt(r['matching'])} | {_fmt(pm)} "
+                     f"| {_fmt(r['ours'])} | "
                      f"{_fmt(r['bound'], 2)} | {r['status']} | {_fmt(plan_ok)} | {_fmt(bound_ok)} | "
                      f"{_fmt(plan_ok and bound_ok)} | {_fmt(r['time_s'], 1)} | {_fmt(r.get('cpu_s'), 1)} |")
     limits = sorted({r["time_limit"] for r in by.values() if r.get("time_limit") is not None})
@@ -437,7 +399,8 @@ def combined_summary(dist_rows: list[dict], retry_rows: list[dict], aliases: dic
     for b in aliases.values():
         twins[b] = twins.get(b, 0) + 1
     out = ["### Combined", "",
-           "| family | values | proven, first run (no start) | proven, first run or retry | of which within 120 s wall |",
+           "| family | values | proven, first run (no start) | proven, first run or retry "
+           "| of which within 120 s wall |",
            "|---|---|---|---|---|"]
     for fam in FAMILIES:
         rs = [r for r in first.values() if r["family"] == fam]
@@ -488,7 +451,8 @@ def makespan_section(rows: list[dict], best_s: dict[str, int] | None = None,
         n_proven += bool(r["proven"])
         gaps.append((r["ours"] - r["bound"]) / r["ours"] if r["ours"] else 0.0)
         table.append(f"| {r['instance']} | {r['k']} | {r['lines']} | {_fmt(r['known_lb'])} | {_fmt(r['warm_start'])} | "
-                     f"{_fmt(r['ours'])} | {_fmt(r['mip_bound'], 2)} | {_fmt(r.get('trip_bound'))} | {_fmt(r['mean_bound'])} | "
+                     f"{_fmt(r['ours'])} | {_fmt(r['mip_bound'], 2)} | {_fmt(r.get('trip_bound'))} "
+                     f"| {_fmt(r['mean_bound'])} | "
                      f"{_fmt(r['bound'])} | {_fmt(ge)} | {_fmt(mip_ge)} | {r['status']} | {_fmt(r['proven'])} | "
                      f"{_fmt(r['time_s'], 1)} | {_fmt(r.get('cpu_s'), 1)} |")
     limits = sorted({r["time_limit"] for r in ok_rows})
@@ -498,12 +462,15 @@ def makespan_section(rows: list[dict], best_s: dict[str, int] | None = None,
         "Ours: the MIP's plan (time objective, warm-started from the best split of the distance-optimal "
         "tour into K consecutive routes), the MIP's bound, two closed-form bounds of ours -- *trip* = the "
         "farthest line's cheapest round trip, *mean* = ceil((s_LB + W)/K) with s_LB the best proven distance "
-        "bound (distance part or its retry) and W the total line length (the makespan is at least the mean route length, and integral) -- "
+        "bound (distance part or its retry) and W the total line length (the makespan is at least the mean "
+        "route length, and integral) -- "
         "and *our bound* = the largest of the three. Their bound is the same closed form, so *ours >= theirs* "
-        "follows once the distance bound reaches the URPP optimum; *MIP alone* shows what the MIP proves by itself.", "",
+        "follows once the distance bound reaches the URPP optimum; *MIP alone* shows what the MIP proves by "
+        "itself.", "",
         f"Tasks run: {len(ok_rows)} (time limit {', '.join(_fmt(t) for t in limits)} s each); our bound >= their "
         f"lower bound in {n_ge}; the MIP bound alone in {n_mip_ge}; proven optimal (plan = our bound) in "
-        f"{n_proven}; median gap (plan - our bound)/plan {100 * statistics.median(gaps) if gaps else float('nan'):.1f} %; "
+        f"{n_proven}; median gap (plan - our bound)/plan "
+        f"{100 * statistics.median(gaps) if gaps else float('nan'):.1f} %; "
         f"failed tasks: {len(rs) - len(ok_rows)}.", ""]
     return head + table + [""]
 
@@ -526,7 +493,7 @@ def write_markdown(out_dir: Path, data: Path, command: str) -> Path:
              "(do not edit by hand). Data: `../shared/external/` (see its README). Unit speeds and fuel "
              "rates, so time = route length; lines passable (deadheading along a required edge is allowed).",
              "", "Reproduce (see the README section *External benchmarks*): "
-             "`python -m reports.external --part distance --time-limit 120 --processes 2`, then "
+             "`python -m reports.studies.external --part distance --time-limit 120 --processes 2`, then "
              "`--part retry --retry-time-limit 120 --retry-start postman --processes 1`, then "
              "`--part makespan --families gdb,kshs --makespan-time-limit 30 --processes 1`; "
              f"this file was last written by `{command}`.", "",
@@ -591,7 +558,8 @@ def _select(data: Path, families: list[str], names: str | None) -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--data", type=Path, default=DATA, help=f"the shared external data (default {DATA})")
     p.add_argument("--part", choices=["distance", "makespan", "retry", "all"], default="all",
                    help="retry = rerun the distance instances not proven, with --retry-time-limit")
@@ -611,7 +579,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("pyomo", "models"):
         logging.getLogger(name).setLevel(logging.WARNING)
     out_dir = Path(args.out)
-    command = "python -m reports.external " + " ".join(argv if argv is not None else sys.argv[1:])
+    command = "python -m reports.studies.external " + " ".join(argv if argv is not None else sys.argv[1:])
     if args.markdown_only:
         print(f"wrote {write_markdown(out_dir, args.data, command)}")
         return 0

@@ -2,13 +2,13 @@
 
 Usage::
 
-    python -m reports.demo --out reports/demo
+    python -m reports.studies.demo --out reports/demo
 
 Writes ``farm.png``, ``simple_plan.png``, ``oga_<objective>.png`` (OGA's plan
 for each objective), ``convergence.png`` (OGA's best value per generation) and
 ``README.md`` (the markdown summary) into ``--out``. The main section runs OGA
 (paper configuration) on the three objectives and certifies each plan with the
-MIP warm-started from it (:func:`reports.certify.certify`, ``--time-limit``
+MIP warm-started from it (:func:`models.certify.certify_plan`, ``--time-limit``
 seconds per objective in total), giving the table of heuristic value, MIP best
 plan, bound, certified gap and status. Each section is one function returning
 its markdown, so later issues add sections without touching the others.
@@ -19,8 +19,9 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -28,10 +29,11 @@ from instances.evaluate import evaluate
 from instances.instance import Instance
 from instances.io import load_instance
 from instances.solution import Solution
+from reports import ROOT
 
 log = logging.getLogger(__name__)
 
-DEFAULT_FARM = Path(__file__).resolve().parent.parent / "instances" / "data" / "default_farm.json"
+DEFAULT_FARM = ROOT / "instances" / "data" / "default_farm.json"
 DEFAULT_OPTIONS = {"fields": 4, "fleet": "paper4", "seed": 0}
 
 
@@ -47,7 +49,7 @@ def load_default_farm(path: Path = DEFAULT_FARM) -> tuple[Instance, str]:
 
 def section_farm(inst: Instance, source: str, out: Path) -> str:
     """Farm size and fleet, and the farm figure."""
-    from reports.render import render
+    from instances.render import render
 
     render(inst, None, out / "farm.png", title=f"{inst.name}: {inst.n_lines} lines")
     n_fields = len(set(inst.line_field[1:].tolist()))
@@ -78,7 +80,7 @@ def plan_table(inst: Instance, sol: Solution) -> str:
 def section_simple_plan(inst: Instance, out: Path) -> str:
     """The simple constructive baseline, scored by the one evaluator, and its figure."""
     from heuristics.simple import simple_plan
-    from reports.render import render
+    from instances.render import render
 
     sol = simple_plan(inst)
     render(inst, sol, out / "simple_plan.png", title=f"{inst.name}: simple plan")
@@ -92,23 +94,25 @@ def section_simple_plan(inst: Instance, out: Path) -> str:
 OBJECTIVES = ("distance", "time", "fuel")
 UNITS = {"distance": "m", "time": "s", "fuel": "L"}
 SYMBOLS = {"distance": "s_P", "time": "t_P", "fuel": "c_P"}
-#: Seconds of :func:`reports.certify.certify` per objective (OGA's share, then the MIP).
+#: Seconds per objective for OGA and its certification (OGA's quarter at most, then the MIP).
 CERTIFY_SECONDS = 25.0
+#: OGA's share of the seconds per objective (as ``edvrp certify``).
+HEURISTIC_SHARE = 0.25
 
 
 def certify_all(inst: Instance, time_limit: float = CERTIFY_SECONDS, seed: int = 0,
                 params: Any = None) -> dict[str, Any]:
-    """OGA on each objective, certified by the warm-started MIP: objective -> CertifyResult."""
-    import models.mip_solve  # noqa: F401 - import pyomo before the clock of the first objective starts
-    from reports.certify import certify
+    """OGA on each objective, certified by the warm-started MIP: objective -> Result of the certificate."""
+    from heuristics.oga import solve_oga
+    from instances.stopping import Deadline
+    from models.certify import certify_plan
 
     out = {}
     for obj in OBJECTIVES:
-        out[obj] = certify(inst, obj, heuristic="oga", exact="mip", time_limit=time_limit, seed=seed,
-                           params=params)
-        r = out[obj]
-        log.info("%s: OGA %.6g, best %.6g, bound %s, status %s", obj, r.heuristic.values[obj],
-                 r.best.values[obj], r.bound, r.status)
+        deadline = Deadline(time_limit)
+        oga = solve_oga(inst, obj, params, rng=seed, deadline=Deadline(HEURISTIC_SHARE * time_limit))
+        out[obj] = r = certify_plan(inst, obj, oga, exact="mip", deadline=deadline, seed=seed)
+        log.info("%s: OGA %.6g, best %.6g, bound %s, %s", obj, oga.value, r.value, r.bound, r.stats.verdict)
     return out
 
 
@@ -123,14 +127,15 @@ def certified_table(results: dict[str, Any]) -> str:
     rows = ["| objective | OGA | MIP best plan | bound | certified gap of OGA | status | OGA s | MIP s | MIP status |",
             "|---|---|---|---|---|---|---|---|---|"]
     for obj, r in results.items():
-        mip = r.solvers.get("mip")
-        mip_best = None if mip is None else mip.values[obj]
-        gap = "-" if r.gap is None else f"{100 * r.gap:.2f} %"
-        src = "" if r.bound_source in (None, "mip") else f" ({r.bound_source})"
-        rows.append(f"| {obj} {SYMBOLS[obj]} ({UNITS[obj]}) | {_fmt(r.heuristic.values[obj], obj)} "
-                    f"| {_fmt(mip_best, obj)} | {_fmt(r.bound, obj)}{src} | {gap} | {r.status} "
-                    f"| {r.heuristic.runtime_s or 0:.1f} | {0 if mip is None else mip.runtime_s or 0:.1f} "
-                    f"| {'-' if mip is None else mip.extra.get('status')} |")
+        st = r.stats
+        mip = st.solver("mip")
+        mip_best = None if mip is None else mip.value
+        gap = "-" if st.certificate.gap is None else f"{100 * st.certificate.gap:.2f} %"
+        src = "" if st.bound_source in (None, "mip") else f" ({st.bound_source})"
+        rows.append(f"| {obj} {SYMBOLS[obj]} ({UNITS[obj]}) | {_fmt(st.start.value, obj)} "
+                    f"| {_fmt(mip_best, obj)} | {_fmt(r.bound, obj)}{src} | {gap} | {st.verdict} "
+                    f"| {st.start.runtime_s:.1f} | {0 if mip is None else mip.runtime_s:.1f} "
+                    f"| {'-' if mip is None else mip.status.value} |")
     return "\n".join(rows) + "\n"
 
 
@@ -143,12 +148,12 @@ def convergence_figure(results: dict[str, Any], path: Path) -> None:
 
     fig, axes = plt.subplots(1, len(results), figsize=(4.2 * len(results), 3.4))
     for ax, (obj, r) in zip(np.atleast_1d(axes), results.items()):
-        hist = r.heuristic.extra.get("history") or []
+        hist = list(r.stats.start.stats.history)
         ax.plot(range(len(hist)), hist, color="#1f77b4", lw=1.6, label="OGA best")
-        if r.best.values[obj] < r.heuristic.values[obj]:
-            ax.axhline(r.best.values[obj], color="#2ca02c", ls="-.", lw=1, label="MIP best plan")
+        if r.value < r.stats.start.value:
+            ax.axhline(r.value, color="#2ca02c", ls="-.", lw=1, label="MIP best plan")
         if r.bound is not None:
-            ax.axhline(r.bound, color="#d62728", ls="--", lw=1, label=f"bound ({r.bound_source})")
+            ax.axhline(r.bound, color="#d62728", ls="--", lw=1, label=f"bound ({r.stats.bound_source})")
         ax.set_title(f"{obj} ({SYMBOLS[obj]})")
         ax.set_xlabel("generation")
         ax.set_ylabel(UNITS[obj])
@@ -162,13 +167,13 @@ def convergence_figure(results: dict[str, Any], path: Path) -> None:
 def section_certified(inst: Instance, out: Path, time_limit: float = CERTIFY_SECONDS, seed: int = 0,
                       params: Any = None) -> str:
     """OGA on the three objectives, each certified by the MIP; the table, plans and convergence."""
-    from reports.render import render
+    from instances.render import render
 
     results = certify_all(inst, time_limit, seed, params)
     conf = "the paper's configuration (population 200, 200 generations)" if params is None else (
         f"population {params.population}, {params.generations} generations")
     parts = [f"## OGA, certified by the MIP\n\nOGA ({conf}, seed {seed}) on each objective; its plan is the "
-             f"warm start of the MIP (`models/mip_solve.py`, HiGHS), which returns the best plan it finds and "
+             f"warm start of the MIP (`models/mip/`, HiGHS), which returns the best plan it finds and "
              f"a lower bound. {time_limit:g} s per objective for both together (`edvrp certify FARM "
              f"--objective X --time-limit {time_limit:g}`). The bound is the MIP's, or the "
              f"solver-free `models.bounds.lower_bound` (work / total work speed for makespan, ...) "
@@ -179,15 +184,16 @@ def section_certified(inst: Instance, out: Path, time_limit: float = CERTIFY_SEC
     convergence_figure(results, out / "convergence.png")
     for obj, r in results.items():
         name = f"oga_{obj}.png"
-        render(inst, r.heuristic, out / name,
-               title=f"{inst.name}: OGA for {obj}, {SYMBOLS[obj]} = {_fmt(r.heuristic.values[obj], obj)} {UNITS[obj]}")
-        parts.append(f"### OGA's plan for {obj}\n\n{plan_table(inst, r.heuristic)}\n![OGA {obj}]({name})\n")
+        oga = r.stats.start
+        render(inst, oga.solution, out / name,
+               title=f"{inst.name}: OGA for {obj}, {SYMBOLS[obj]} = {_fmt(oga.value, obj)} {UNITS[obj]}")
+        parts.append(f"### OGA's plan for {obj}\n\n{plan_table(inst, oga.solution)}\n![OGA {obj}]({name})\n")
     return "\n".join(parts)
 
 
 def write_summary(out: Path, sections: list[str]) -> Path:
     """Write ``README.md`` from the sections' markdown."""
-    text = ("# edvrp demo\n\nWritten by `make demo` (`python -m reports.demo --out reports/demo`); "
+    text = ("# edvrp demo\n\nWritten by `make demo` (`python -m reports.studies.demo --out reports/demo`); "
             "do not edit by hand.\n\n" + "\n".join(sections))
     path = out / "README.md"
     path.write_text(text, encoding="utf-8")
@@ -195,7 +201,7 @@ def write_summary(out: Path, sections: list[str]) -> Path:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m reports.demo", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m reports.studies.demo", description=__doc__.splitlines()[0])
     p.add_argument("--out", default="reports/demo", help="output directory (default reports/demo)")
     p.add_argument("--farm", default=None, help="an instance file instead of the default farm")
     p.add_argument("--time-limit", type=float, default=CERTIFY_SECONDS,

@@ -2,11 +2,11 @@
 
 Usage::
 
-    python -m reports.oracle_tolerance            # measure, write instances/data/oracle/tolerance.json
+    python -m reports.studies.oracle_tolerance            # measure, write instances/data/oracle/tolerance.json
                                                   # (and oga_gaps_<config>.csv: every run's gap)
-    python -m reports.oracle_tolerance --check    # measure and compare with the committed file
+    python -m reports.studies.oracle_tolerance --check    # measure and compare with the committed file
 
-For every proven (farm, objective) of ``manifest.csv`` (:mod:`reports.build_oracle`),
+For every proven (farm, objective) of ``manifest.csv`` (:mod:`reports.studies.build_oracle`),
 OGA runs with a fixed configuration and fixed seeds; its gap on one run is
 
 .. math::  g = (h - z^*) / h
@@ -30,12 +30,12 @@ import argparse
 import json
 import logging
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
-from reports.build_oracle import OBJECTIVES, ORACLE_DIR, read_manifest
+from instances.oracle import OBJECTIVES, ORACLE_DIR, TOLERANCE_FILE, gaps_against, load_tolerance, read_manifest
 
-TOLERANCE_FILE = ORACLE_DIR / "tolerance.json"
 FACTOR = 1.25
 SLACK_MEAN = 0.002
 SLACK_MAX = 0.005
@@ -49,7 +49,8 @@ CONFIGS: dict[str, dict[str, Any]] = {
 
 def oga_gaps(config: str | dict[str, Any], rows: list[dict] | None = None,
              objectives: Sequence[str] = OBJECTIVES) -> list[dict[str, Any]]:
-    """OGA's gap on every manifest row (and seed) of ``objectives``.
+    """OGA's gap on every manifest row (and seed) of ``objectives``
+    (:func:`instances.oracle.gaps_against`).
 
     Returns
     -------
@@ -58,26 +59,17 @@ def oga_gaps(config: str | dict[str, Any], rows: list[dict] | None = None,
     """
     from heuristics.oga import solve_oga
     from heuristics.params import OGAParams
-    from instances.evaluate import evaluate
-    from instances.io import load_instance
 
     cfg = CONFIGS[config] if isinstance(config, str) else config
     params = OGAParams(population=cfg["population"], generations=cfg["generations"])
     rows = read_manifest() if rows is None else rows
-    cache: dict[str, Any] = {}
     out = []
-    for r in rows:
-        if r["objective"] not in objectives:
-            continue
-        inst = cache.get(r["file"])
-        if inst is None:
-            inst = cache[r["file"]] = load_instance(ORACLE_DIR / r["file"])
-        for seed in cfg["seeds"]:
-            sol = solve_oga(inst, r["objective"], params, rng=seed)
-            h = evaluate(inst, sol).value(r["objective"])
-            gap = 0.0 if h <= 0 else (h - r["optimum"]) / h
-            out.append({"farm": r["farm"], "objective": r["objective"], "seed": seed,
-                        "optimum": r["optimum"], "oga": h, "gap": gap})
+    for seed in cfg["seeds"]:
+        for g in gaps_against(lambda inst, obj, seed=seed: solve_oga(inst, obj, params, rng=seed), rows, objectives):
+            out.append({"farm": g["farm"], "objective": g["objective"], "seed": seed, "optimum": g["optimum"],
+                        "oga": g["value"], "gap": g["gap"]})
+    order = {(r["farm"], r["objective"]): i for i, r in enumerate(rows)}
+    out.sort(key=lambda g: (order[g["farm"], g["objective"]], g["seed"]))
     return out
 
 
@@ -113,19 +105,15 @@ def write_gaps(path: Path, gaps: list[dict[str, Any]]) -> None:
         w.writerows({k: repr(v) if isinstance(v, float) else v for k, v in g.items()} for g in gaps)
 
 
-def load_tolerance(path: Path = TOLERANCE_FILE) -> dict[str, Any]:
-    return json.loads(Path(path).read_text(encoding="utf-8"))
-
-
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m reports.oracle_tolerance", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m reports.studies.oracle_tolerance", description=__doc__.splitlines()[0])
     p.add_argument("--check", action="store_true", help="compare with the committed tolerance instead of writing")
     p.add_argument("--configs", nargs="+", default=list(CONFIGS), choices=list(CONFIGS))
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     doc = {"gap": "(OGA - optimum) / OGA per (farm, objective, seed) of manifest.csv",
            "tolerance": f"measured x {FACTOR} + {SLACK_MEAN} (mean), x {FACTOR} + {SLACK_MAX} (max)",
-           "rebuild": "python -m reports.oracle_tolerance", "configs": {}}
+           "rebuild": "python -m reports.studies.oracle_tolerance", "configs": {}}
     old = load_tolerance() if TOLERANCE_FILE.exists() else None
     bad = 0
     for name in args.configs:

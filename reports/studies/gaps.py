@@ -2,7 +2,7 @@
 
 For each (fields, machines) cell of the paper's grid (fields {1, 2, 3, 4, 6} x machines
 {3, 5, 7}) and each objective, every farm gets one lower bound: the larger of the bound
-of the MIP (:func:`models.mip_solve.solve_mip`) warm-started with OGA's plan, under a
+of the MIP (:func:`models.mip.solve_mip`) warm-started with OGA's plan, under a
 time limit, and the combinatorial bound of :func:`models.bounds.lower_bound` (cheap; it
 matters for the makespan, whose MIP root LP is slow on paper-size farms). One task is
 one (farm, objective): it runs every method, then the MIP once, and scores every
@@ -21,11 +21,11 @@ at most the MIP's relative tolerance (1e-6). Every value is re-scored by the eva
 Sizes: quick (default) 1 farm per cell (15 farms x 3 objectives = 45 tasks), MIP 30 s;
 ``--farms N`` for N per cell; ``--full``: 10 farms per cell, MIP 300 s. Resumable::
 
-    .venv/bin/python -m reports.gaps                  # -> reports/gaps.{csv,md}
-    .venv/bin/python -m reports.gaps --full           # -> reports/gaps_full.{csv,md}
-    .venv/bin/python -m reports.gaps --report-only    # markdown from the CSV
+    .venv/bin/python -m reports.studies.gaps                  # -> reports/gaps.{csv,md}
+    .venv/bin/python -m reports.studies.gaps --full           # -> reports/gaps_full.{csv,md}
+    .venv/bin/python -m reports.studies.gaps --report-only    # markdown from the CSV
 
-Farm seeds follow :mod:`reports.paper_tables` (fields * 1e6 + machines * 1e5 + rep), so
+Farm seeds follow :mod:`reports.studies.paper_tables` (fields * 1e6 + machines * 1e5 + rep), so
 these are the first farms of each cell of that campaign.
 """
 
@@ -33,24 +33,22 @@ from __future__ import annotations
 
 import argparse
 import logging
-import math
 import statistics
-from pathlib import Path
 from typing import Any
 
 from heuristics.baselines import oga_evaluations, solve_rand, solve_variant
 from heuristics.oga import solve_oga
-from heuristics.params import OGAParams
+from heuristics.params import OGAParams, RandParams
 from instances.generator import generate_instance
 from instances.objectives import OBJECTIVES
-from instances.validate import validate
 from models.bounds import lower_bound
 from models.certificate import certify_value
-from models.mip_solve import solve_mip
+from models.mip import solve_mip
 from models.routing import solve_routing
+from reports import REPORTS_DIR
 from reports.campaign import add_campaign_args, campaign_kwargs, read_rows, run_campaign
-from reports.provenance import code_version
-from reports.tables import markdown_table, publish
+from reports.campaign.provenance import code_version
+from reports.campaign.tables import markdown_table, publish
 
 log = logging.getLogger(__name__)
 
@@ -65,7 +63,7 @@ PROVEN_TOL = 1e-6
 
 
 def farm_seed(fields: int, machines: int, rep: int) -> int:
-    """The generator seed of a farm (the convention of :mod:`reports.paper_tables`)."""
+    """The generator seed of a farm (the convention of :mod:`reports.studies.paper_tables`)."""
     return fields * 1_000_000 + machines * 100_000 + rep
 
 
@@ -85,24 +83,22 @@ def run_task(task: dict) -> list[dict]:
     obj, seed = task["objective"], task["seed"]
     params = OGAParams(population=task["population"], generations=task["generations"])
     sols = {
-        "oga": solve_oga(inst, obj, params, rng=seed, method="oga"),
+        "oga": solve_oga(inst, obj, params, rng=seed),
         "ga-no-order": solve_variant(inst, obj, "ga-no-order", params, rng=seed),
-        "rand": solve_rand(inst, obj, plans=task["rand_plans"], rng=seed),
+        "rand": solve_rand(inst, obj, RandParams(plans=task["rand_plans"]), rng=seed),
         "routing": solve_routing(inst, obj, time_limit=task["routing_limit"]),
     }
-    sols["mip"] = solve_mip(inst, obj, time_limit=task["mip_limit"], warm_start=sols["oga"])
-    for sol in sols.values():
-        validate(inst, sol)
-    mip = sols["mip"].extra
-    mip_bound = mip.get("bound")
+    sols["mip"] = solve_mip(inst, obj, time_limit=task["mip_limit"], warm_start=sols["oga"].solution)
+    mip = sols["mip"]
+    mip_bound = mip.bound
     comb_bound = lower_bound(inst, obj)
     bound = comb_bound if mip_bound is None else max(mip_bound, comb_bound)
     source = "mip" if mip_bound is not None and mip_bound >= comb_bound else "combinatorial"
-    best = min(s.values[obj] for s in sols.values())
+    best = min(s.value for s in sols.values())
     rows = []
     for method in METHODS:
         sol = sols[method]
-        v = sol.values[obj]
+        v = sol.value
         cert = certify_value(v, bound, incumbent=best, tolerance=PROVEN_TOL)
         rows.append({
             "farm": task["farm"], "objective": obj, "method": method, "fields": task["fields"],
@@ -113,8 +109,8 @@ def run_task(task: dict) -> list[dict]:
             # a bound above the best plan beyond rounding would be a bug in a bound
             "bound_above_best": max(b for b in (mip_bound, comb_bound) if b is not None) > best * (1 + 1e-6),
             "best_known": best, "ratio_to_best": v / best if best else None,
-            "runtime_s": sol.runtime_s, "mip_status": mip.get("status"), "mip_limit": task["mip_limit"],
-            "mip_runtime_s": mip.get("runtime_s"), "mip_model": mip.get("model"),
+            "runtime_s": sol.runtime_s, "mip_status": mip.status.value, "mip_limit": task["mip_limit"],
+            "mip_runtime_s": mip.runtime_s, "mip_model": mip.stats.note,
             "routing_limit": task["routing_limit"] if method == "routing" else None,
             "code": code_version(),
         })
@@ -168,7 +164,8 @@ def by_cell(rows: list[dict]) -> list[dict]:
                                                           if r["method"] == "mip") / len({r["farm"] for r in cell})}
                 for method in METHODS:
                     st = _stats([r for r in cell if r["method"] == method])
-                    row[f"{method}_mean"], row[f"{method}_max"], row[f"{method}_proven"] = st["mean"], st["max"], st["proven"]
+                    row[f"{method}_mean"], row[f"{method}_max"] = st["mean"], st["max"]
+                    row[f"{method}_proven"] = st["proven"]
                 out.append(row)
     return out
 
@@ -222,7 +219,8 @@ def report(rows: list[dict], title: str, command: str) -> str:
         "status per (farm, objective): " + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items()))
         + f". (farm, objective) pairs whose bound exceeds the best plan by more than 1e-6 (a bug, if any): "
         f"{below}. Error rows: "
-        f"{errors}. Code (git commit of the solvers): " + ", ".join(sorted({str(r.get("code")) for r in ok})) + ". Run on a shared "
+        f"{errors}. Code (git commit of the solvers): " + ", ".join(sorted({str(r.get("code")) for r in ok}))
+        + ". Run on a shared "
         "2-core machine: under contention the MIP does less work within its limit, so the gaps are "
         "pessimistic (an upper bound on the true gaps).", "",
         "## OGA's certified gap per objective", ""]
@@ -253,7 +251,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--mip-limit", type=float, default=None, metavar="S", help="MIP time limit (quick: 30 s)")
     p.add_argument("--routing-limit", type=float, default=10.0, metavar="S", help="routing time limit (10 s)")
     p.add_argument("--report-only", action="store_true", help="write the markdown from the existing CSV")
-    add_campaign_args(p, default_out=Path(__file__).parent)
+    add_campaign_args(p, default_out=REPORTS_DIR)
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     name = "gaps_full" if a.full else "gaps"
@@ -261,7 +259,7 @@ def main(argv: list[str] | None = None) -> int:
     md_path = kw["csv_path"].with_suffix(".md")
     farms = a.farms or (10 if a.full else 1)
     mip_limit = a.mip_limit or (300.0 if a.full else 30.0)
-    command = ".venv/bin/python -m reports.gaps" + (" --full" if a.full else "") + \
+    command = ".venv/bin/python -m reports.studies.gaps" + (" --full" if a.full else "") + \
         (f" --farms {a.farms}" if a.farms else "") + (f" --mip-limit {a.mip_limit:g}" if a.mip_limit else "") + \
         (f" --routing-limit {a.routing_limit:g}" if a.routing_limit != 10.0 else "")
     if a.report_only:

@@ -64,9 +64,9 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from edvrp.argtypes import positive_int
 from instances.errors import EdvrpError
-from reports.argtypes import positive_int
-from reports.progress import Progress
+from reports.campaign.progress import Progress
 
 __all__ = [
     "run_campaign",
@@ -201,7 +201,8 @@ def _read_raw(path: Path, key: Sequence[str] | None = None) -> tuple[list[str], 
             n = len(rows)
             while rows and _key_of(rows[-1], key) == last:
                 rows.pop()
-            log.warning("%s: also dropping %d row(s) of the interrupted task %s", path, n - len(rows), dict(zip(key, last)))
+            log.warning("%s: also dropping %d row(s) of the interrupted task %s", path, n - len(rows),
+                        dict(zip(key, last)))
     return header, rows, dirty
 
 
@@ -431,7 +432,8 @@ def _finish_rows(task: dict, key: Sequence[str], rows: list[Row]) -> list[Row]:
                 r = {k: task[k], **r}
         got = _key_of(r, key)
         if got != want:
-            raise ValueError(f"worker returned a row with key {dict(zip(key, got))} for task key {dict(zip(key, want))}")
+            raise ValueError(f"worker returned a row with key {dict(zip(key, got))} "
+                             f"for task key {dict(zip(key, want))}")
         out.append(r)
     return out
 
@@ -516,7 +518,8 @@ def run_campaign(
         # Done = a task key with at least one row without an error.
         done = {_key_of(r, key) for r in raw if not _is_error(r)} if all(k in header for k in key) else set()
         if raw and not all(k in header for k in key):
-            raise EdvrpError(f"csv_path: {csv_path} has no column(s) {', '.join(k for k in key if k not in header)} of key {key}")
+            missing = ", ".join(k for k in key if k not in header)
+            raise EdvrpError(f"csv_path: {csv_path} has no column(s) {missing} of key {key}")
         todo_idx = [i for i, k in enumerate(task_keys) if k not in done]
         # Stale error rows of tasks about to be retried go (a retry writes a fresh one).
         retry = {task_keys[i] for i in todo_idx}
@@ -708,7 +711,8 @@ def _run_dask(todo: list[dict], worker: Worker, key, scheduler: str, sink, bar, 
 # ------------------------------------------------------------------------------------------------
 # the report scripts' command line
 # ------------------------------------------------------------------------------------------------
-def add_campaign_args(parser: argparse.ArgumentParser, default_out: str | Path | None = None) -> argparse.ArgumentParser:
+def add_campaign_args(parser: argparse.ArgumentParser,
+                      default_out: str | Path | None = None) -> argparse.ArgumentParser:
     """Add the common campaign options to a report script's parser.
 
     ``--processes N``, ``--scheduler tcp://HOST:PORT``, ``--out DIR`` (default
@@ -722,7 +726,8 @@ def add_campaign_args(parser: argparse.ArgumentParser, default_out: str | Path |
     g.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                    help="run the tasks on this Dask scheduler instead of local processes")
     g.add_argument("--out", type=Path, default=None if default_out is None else Path(default_out), metavar="DIR",
-                   help="output directory for the CSV, tables and figures" + (f" (default {default_out})" if default_out else ""))
+                   help="output directory for the CSV, tables and figures"
+                        + (f" (default {default_out})" if default_out else ""))
     g.add_argument("--csv", type=Path, default=None, metavar="PATH",
                    help="the results CSV (default: OUT/<name>.csv); existing rows are reused (resume)")
     g.add_argument("--fresh", action="store_true",

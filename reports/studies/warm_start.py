@@ -27,14 +27,14 @@ Farms
 * mid-size: one rectangular field with N lines (``generate_instance(lines=N, ...)``),
   N in 15..25, random machines;
 * paper-size: the paper-like generator (``generate_instance(fields=F, machines=M,
-  seed=S)``, about 40 lines), seeds as in :mod:`reports.paper_tables`.
+  seed=S)``, about 40 lines), seeds as in :mod:`reports.studies.paper_tables`.
 
 Sizes: quick (default) 6 mid-size + 4 paper-size farms, MIP 20 s, routing 5 s;
 ``--full`` 20 + 15 farms, MIP 120 s, routing 30 s. Resumable (rows in the CSV are kept)::
 
-    .venv/bin/python -m reports.warm_start                 # -> reports/warm_start.{csv,md}
-    .venv/bin/python -m reports.warm_start --full          # -> reports/warm_start_full.{csv,md}
-    .venv/bin/python -m reports.warm_start --report-only   # markdown from the CSV
+    .venv/bin/python -m reports.studies.warm_start                 # -> reports/warm_start.{csv,md}
+    .venv/bin/python -m reports.studies.warm_start --full          # -> reports/warm_start_full.{csv,md}
+    .venv/bin/python -m reports.studies.warm_start --report-only   # markdown from the CSV
 
 Timings are wall-clock on whatever machine runs it; under contention (other jobs on the
 cores) the solvers do less work within their limits, so the numbers are pessimistic.
@@ -47,7 +47,6 @@ import json
 import logging
 import math
 import statistics
-from pathlib import Path
 from typing import Any
 
 from heuristics.oga import solve_oga
@@ -55,13 +54,13 @@ from heuristics.params import OGAParams
 from instances.generator import generate_instance
 from instances.instance import Instance
 from instances.objectives import OBJECTIVES
-from instances.solution import Solution
-from instances.validate import validate
-from models.mip_solve import solve_mip
-from models.routing import solve_routing
+from instances.result import Result, Status
+from models.mip import MipParams, solve_mip
+from models.routing import RoutingParams, solve_routing
+from reports import REPORTS_DIR
 from reports.campaign import add_campaign_args, campaign_kwargs, read_rows, run_campaign
-from reports.provenance import code_version
-from reports.tables import markdown_table, publish
+from reports.campaign.provenance import code_version
+from reports.campaign.tables import markdown_table, publish
 
 log = logging.getLogger(__name__)
 
@@ -86,7 +85,7 @@ def full_farms() -> tuple[tuple, tuple]:
 
 
 def paper_seed(fields: int, machines: int, rep: int) -> int:
-    """Generator seed of a paper-size farm (the convention of :mod:`reports.paper_tables`)."""
+    """Generator seed of a paper-size farm (the convention of :mod:`reports.studies.paper_tables`)."""
     return fields * 1_000_000 + machines * 100_000 + rep
 
 
@@ -150,37 +149,35 @@ def run_task(task: dict) -> list[dict]:
     obj = task["objective"]
     params = OGAParams(population=task["population"], generations=task["generations"])
     start = solve_oga(inst, obj, params, rng=task["seed"])
-    validate(inst, start)
-    v0 = start.values[obj]
+    v0 = start.value
     base = {"farm": task["farm"], "objective": obj, "kind": task["kind"], "n_lines": inst.n_lines,
             "machines": inst.n_machines, "oga_value": v0, "oga_s": start.runtime_s, "code": code_version()}
     rows = []
     for solver in SOLVERS:
         limit = task[f"{solver}_limit"]
         for mode in STARTS:
-            ws = start if mode == "warm" else None
+            ws = start.solution if mode == "warm" else None
             if solver == "mip":
-                sol = solve_mip(inst, obj, time_limit=limit, warm_start=ws, record_progress=True)
+                sol = solve_mip(inst, obj, MipParams(record_progress=True), time_limit=limit, warm_start=ws)
             else:
-                sol = solve_routing(inst, obj, time_limit=limit, warm_start=ws, record_progress=True)
-            validate(inst, sol)
+                sol = solve_routing(inst, obj, RoutingParams(record_progress=True), time_limit=limit, warm_start=ws)
             rows.append(_row(base, solver, mode, limit, sol, obj, v0))
     return rows
 
 
-def _row(base: dict, solver: str, mode: str, limit: float, sol: Solution, obj: str, v0: float) -> dict:
-    ex = sol.extra
-    prog = ex.get("progress") or []
-    first = ex.get("first_plan_s")
-    optimal = ex.get("status") == "optimal"
+def _row(base: dict, solver: str, mode: str, limit: float, sol: Result, obj: str, v0: float) -> dict:
+    st = sol.stats
+    prog = [list(e) for e in (st.progress or ())]
+    first = st.first_plan_s
+    optimal = sol.status is Status.OPTIMAL
     return {**base, "solver": solver, "start": mode, "time_limit": limit,
-            "value": sol.values[obj], "ratio_to_oga": sol.values[obj] / v0 if v0 else None,
-            "status": ex.get("status"), "bound": ex.get("bound"), "gap": ex.get("gap"),
-            "runtime_s": ex.get("runtime_s"), "first_plan_s": first,
+            "value": sol.value, "ratio_to_oga": sol.value / v0 if v0 else None,
+            "status": sol.status.value, "bound": sol.bound, "gap": sol.gap,
+            "runtime_s": sol.runtime_s, "first_plan_s": first,
             "first_plan_total_s": None if first is None else first + (base["oga_s"] if mode == "warm" else 0.0),
-            "reach_start_s": reach_time(prog, v0), "optimal_s": ex.get("runtime_s") if optimal else None,
-            "warm_start_accepted": ex.get("warm_start_accepted"),
-            "plan_source": ex.get("plan_source", ex.get("routing_status")), "progress": prog}
+            "reach_start_s": reach_time(prog, v0), "optimal_s": sol.runtime_s if optimal else None,
+            "warm_start_accepted": sol.warm_start_accepted,
+            "plan_source": getattr(st, "plan_source", None) or getattr(st, "routing_status", None), "progress": prog}
 
 
 # ------------------------------------------------------------------------------------------------
@@ -258,8 +255,9 @@ COMMON = [("kind", "farms"), "lines", "objective", "cases",
 MIP_COLS = [("cold_gap", "cold gap"), ("warm_gap", "warm gap"), ("cold_opt", "cold optimal"),
             ("warm_opt", "warm optimal"), ("cold_opt_s", "cold: time to opt. (s)"),
             ("warm_opt_s", "warm: time to opt. (s)")]
-FMT = {"cold_plan_share": ".0%", "cold_search_share": ".0%", "cold_search_s": ".2f", "cold_reach_share": ".0%", "helped": ".0%", "tied": ".0%",
-       "hurt": ".0%", "cold_beats": ".0%", "warm_beats": ".0%", "warm_beat_s": ".2f", "cold_opt": ".0%", "warm_opt": ".0%", "cold_gap": ".2%", "warm_gap": ".2%",
+FMT = {"cold_plan_share": ".0%", "cold_search_share": ".0%", "cold_search_s": ".2f", "cold_reach_share": ".0%",
+       "helped": ".0%", "tied": ".0%", "hurt": ".0%", "cold_beats": ".0%", "warm_beats": ".0%", "warm_beat_s": ".2f",
+       "cold_opt": ".0%", "warm_opt": ".0%", "cold_gap": ".2%", "warm_gap": ".2%",
        "cold_first_s": ".2f", "warm_first_s": ".2f", "cold_reach_s": ".2f", "cold_opt_s": ".1f",
        "warm_opt_s": ".1f", "ratio": ".4f", "cold_vs_oga": ".4f", "warm_vs_oga": ".4f"}
 
@@ -329,7 +327,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--mip-limit", type=float, default=None, metavar="S", help="MIP time limit per run")
     p.add_argument("--routing-limit", type=float, default=None, metavar="S", help="routing time limit per run")
     p.add_argument("--report-only", action="store_true", help="write the markdown from the existing CSV")
-    add_campaign_args(p, default_out=Path(__file__).parent)
+    add_campaign_args(p, default_out=REPORTS_DIR)
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     name = "warm_start_full" if a.full else "warm_start"
@@ -341,8 +339,9 @@ def main(argv: list[str] | None = None) -> int:
     if a.routing_limit is not None:
         limits["routing"] = a.routing_limit
     mid, paper = full_farms() if a.full else (QUICK_MID, QUICK_PAPER)
-    command = ".venv/bin/python -m reports.warm_start" + (" --full" if a.full else "") + "".join(
-        f" --{k}-limit {getattr(a, k + '_limit'):g}" for k in ("mip", "routing") if getattr(a, k + "_limit") is not None)
+    command = ".venv/bin/python -m reports.studies.warm_start" + (" --full" if a.full else "") + "".join(
+        f" --{k}-limit {getattr(a, k + '_limit'):g}" for k in ("mip", "routing")
+        if getattr(a, k + "_limit") is not None)
     if a.report_only:
         rows = read_rows(kw["csv_path"])
     else:

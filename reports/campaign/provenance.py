@@ -12,7 +12,7 @@ import functools
 import subprocess
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SOLVER_DIRS = ("instances", "heuristics", "models")
 
 __all__ = ["code_version"]

@@ -17,10 +17,10 @@ default as many as OGA scores (200 x 201 = 40,200); the paper gave it 1 s
 (``--rand-seconds 1`` reproduces that, not reproducibly). Runs over all cores
 with a progress bar and resumes from the CSV::
 
-    .venv/bin/python -m reports.paper_tables            # quick -> reports/paper_tables.{csv,md}
-    .venv/bin/python -m reports.paper_tables --full     # -> reports/paper_tables_full.{csv,md}
-    .venv/bin/python -m reports.paper_tables --farms 6  # -> reports/paper_tables_6farms.{csv,md}
-    .venv/bin/python -m reports.paper_tables --report-only   # markdown from the CSV
+    .venv/bin/python -m reports.studies.paper_tables            # quick -> reports/paper_tables.{csv,md}
+    .venv/bin/python -m reports.studies.paper_tables --full     # -> reports/paper_tables_full.{csv,md}
+    .venv/bin/python -m reports.studies.paper_tables --farms 6  # -> reports/paper_tables_6farms.{csv,md}
+    .venv/bin/python -m reports.studies.paper_tables --report-only   # markdown from the CSV
 """
 
 from __future__ import annotations
@@ -29,11 +29,10 @@ import argparse
 import logging
 import statistics
 import time
-from pathlib import Path
-from typing import Any
 
+from reports import REPORTS_DIR
 from reports.campaign import add_campaign_args, campaign_kwargs, read_rows, run_campaign
-from reports.tables import publish
+from reports.campaign.tables import publish
 
 FIELDS = (1, 2, 3, 4, 6)
 MACHINES = (3, 5, 7)
@@ -91,9 +90,9 @@ def make_tasks(table1_per_cell: int, ablation_per_cell: int, rand_plans: int | N
 def run_task(task: dict) -> list[dict]:
     """Worker: generate the farm, run the method once per objective, re-score, one row each."""
     from heuristics.baselines import solve_rand, solve_variant
-    from heuristics.params import OGAParams
-    from instances.evaluate import evaluate
+    from heuristics.params import OGAParams, RandParams
     from instances.generator import generate_instance
+    from instances.stopping import Deadline
 
     seed = farm_seed(task["fields"], task["machines"], task["rep"])
     inst = generate_instance(fields=task["fields"], machines=task["machines"], seed=seed)
@@ -101,15 +100,16 @@ def run_task(task: dict) -> list[dict]:
     for obj in OBJ:
         t0 = time.perf_counter()
         if task["method"] == "rand":
-            sol = solve_rand(inst, obj, plans=task.get("rand_plans"), seconds=task.get("rand_seconds"),
-                             rng=seed, seed=seed)
-            budget = sol.extra["plans"]
+            sol = solve_rand(inst, obj, RandParams(plans=task.get("rand_plans")), rng=seed,
+                             deadline=Deadline(task.get("rand_seconds")))
+            budget = sol.stats.plans
+            compiled = False
         else:
-            sol = solve_variant(inst, obj, task["method"], OGAParams(), seed, seed=seed)
-            budget = sol.extra["evaluations"]
-        compiled = bool(sol.extra.get("compiled", False))
+            sol = solve_variant(inst, obj, task["method"], OGAParams(), rng=seed)
+            budget = sol.stats.evaluations
+            compiled = sol.stats.compiled
         runtime = time.perf_counter() - t0
-        values = evaluate(inst, sol).values  # the one evaluator
+        values = sol.values  # the one evaluator's (Result.of re-scores)
         rows.append({**{k: task[k] for k in KEY}, "objective": obj, "farm_seed": seed, "seed": seed,
                      "nodes": inst.n_lines + 1, "plans": budget, "runtime_s": runtime,
                      "compiled": compiled, **values})
@@ -144,7 +144,8 @@ def _fmt(v: float) -> str:
 
 
 def _value_table(rows, methods, farms, paper) -> tuple[list[str], dict]:
-    head = ["| method (objective) | avg s_P (m) | paper | avg t_P (s) | paper | avg c_P (L) | paper | median runtime (s) |",
+    head = ["| method (objective) | avg s_P (m) | paper | avg t_P (s) | paper | avg c_P (L) | paper "
+            "| median runtime (s) |",
             "|---|---:|---:|---:|---:|---:|---:|---:|"]
     means = {}
     for obj in OBJ:
@@ -215,7 +216,8 @@ def report(rows: list[dict], title: str, command: str) -> str:
     out += lines + ["", "Variant / OGA on the optimised objective (ratio of the means; > 1 means OGA is "
                     "ahead); the paper's GA-no-order / OGA in brackets; W-T-L = farms where OGA's plan is "
                     "better / tied / worse than the variant's:", "",
-                    "| objective | OGA-greedy / OGA | OGA-sort / OGA | GA-no-order / OGA (paper) | OGA W-T-L vs greedy; sort; no-order |",
+                    "| objective | OGA-greedy / OGA | OGA-sort / OGA | GA-no-order / OGA (paper) "
+                    "| OGA W-T-L vs greedy; sort; no-order |",
                     "|---|---:|---:|---:|---:|"]
     verdict2 = []
     for obj in OBJ:
@@ -251,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--rand-seconds", type=float, default=None, metavar="S",
                    help="rand's time budget instead (the paper: 1 s; not reproducible)")
     p.add_argument("--report-only", action="store_true", help="write the markdown from the existing CSV")
-    add_campaign_args(p, default_out=Path(__file__).parent)
+    add_campaign_args(p, default_out=REPORTS_DIR)
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     name = ("paper_tables_full" if a.full else
@@ -268,7 +270,7 @@ def main(argv: list[str] | None = None) -> int:
         from heuristics.params import OGAParams
 
         plans = oga_evaluations(OGAParams())
-    command = ".venv/bin/python -m reports.paper_tables" + (" --full" if a.full else "") + \
+    command = ".venv/bin/python -m reports.studies.paper_tables" + (" --full" if a.full else "") + \
         (f" --farms {a.farms}" if a.farms else "")
     if a.report_only:
         rows = read_rows(kw["csv_path"])

@@ -7,7 +7,7 @@ graph and d*). Writes ``reports/node_counts.md``.
 
 Usage::
 
-    .venv/bin/python -m reports.node_counts [--seeds 100] [-o reports/node_counts.md]
+    .venv/bin/python -m reports.studies.node_counts [--seeds 100] [-o reports/node_counts.md]
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from instances.generator import FIELD_COUNTS, SIDE, SWATH_WIDTHS, generate_instance
+from reports import REPORTS_DIR
 
 
 def measure(seeds: int) -> list[dict]:
@@ -54,7 +55,7 @@ def to_markdown(rows: list[dict], seeds: int) -> str:
         "and d*, including redraws), measured on a shared 2-core machine with other jobs running "
         "(pessimistic).",
         "",
-        "Reproduce: `.venv/bin/python -m reports.node_counts --seeds %d`" % seeds,
+        f"Reproduce: `.venv/bin/python -m reports.studies.node_counts --seeds {seeds}`",
         "",
         "| fields | w (m) | W (m) | min | median | max | mean | share in 30-50 | redraws | time/farm (ms) |",
         "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
@@ -72,7 +73,7 @@ def to_markdown(rows: list[dict], seeds: int) -> str:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--seeds", type=int, default=100)
-    p.add_argument("-o", "--output", default=str(Path(__file__).with_name("node_counts.md")))
+    p.add_argument("-o", "--output", default=str(REPORTS_DIR / "node_counts.md"))
     a = p.parse_args(argv)
     md = to_markdown(measure(a.seeds), a.seeds)
     Path(a.output).write_text(md, encoding="utf-8")

@@ -1,4 +1,8 @@
-r"""The EDVRP as a mixed-integer programme (Pyomo), built for HiGHS.
+r"""The directed MIP (Pyomo): direction nodes, binary entrance choices, any d (HiGHS).
+
+Used for every objective when d is asymmetric or breaks the triangle
+inequality (the endpoint models need both); also on request
+(``subtour="cuts"`` or ``"flow"``).
 
 Graph
 -----
@@ -12,21 +16,9 @@ of one line.
 
 Vehicles
 --------
-The model is indexed by *model vehicles* k, each with an idle cost
-:math:`\alpha_k` per metre, a work cost :math:`\beta_k` per metre of line and
-a route capacity :math:`R_k` (how many routes may leave the depot):
-
-* distance: one vehicle with :math:`\alpha=1, \beta=0` and
-  :math:`R = 1` when d obeys the triangle inequality (merging two routes never
-  adds idle distance, so one route is optimal), else :math:`R = \min(M, L)`
-  (idle distance does not depend on the machine, so the routes need no
-  machine index);
-* fuel: :math:`\alpha_k = c^v_k / v^v_k`, :math:`\beta_k = c^w_k / v^w_k`, one
-  vehicle per machine; under the triangle inequality a machine whose
-  :math:`(\alpha, \beta)` is dominated by (or equal to) another's is dropped
-  (appending its route to the dominating machine's never costs more fuel);
-* time: :math:`\alpha_k = 1/v^v_k`, :math:`\beta_k = 1/v^w_k`, one vehicle per
-  machine (every machine can shorten the makespan).
+The model is indexed by the model vehicles of :mod:`models.mip.vehicles`
+(idle rate :math:`\alpha_k`, work rate :math:`\beta_k`, route capacity
+:math:`R_k`).
 
 Variables and constraints
 -------------------------
@@ -50,7 +42,7 @@ commodity :math:`g_a \ge 0`:
         \quad (a \text{ into a line}); \quad g_a = 0 \ (a \text{ into the depot}).
 
 Without the flow the model is a relaxation closed by subtour cuts over whole
-lines (see :mod:`models.mip_solve`): for a set S of lines,
+lines (:mod:`models.mip.cutloop`): for a set S of lines,
 :math:`\sum_{a \subseteq V(S)} X_a \le |S| - 1` with V(S) both direction
 nodes of every line in S. Two-line cuts (|S| = 2) are always added.
 
@@ -59,6 +51,10 @@ Objectives: distance and fuel minimise
 (:math:`n_{k i}` = vehicle k serves line i); time minimises T subject to
 :math:`T \ge t_k` for every vehicle and :math:`T \ge` the best round trip to
 any single line.
+
+The model is written in Pyomo and compiled to matrices
+(``LinearStandardFormCompiler``) that are loaded into the one HiGHS set-up of
+:mod:`models.highs`, so it runs in the same cut loop as the endpoint models.
 
 Symmetry
 --------
@@ -69,28 +65,24 @@ with a smaller index (routes ordered by their lowest line, empty routes last).
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import pyomo.environ as pyo
 
+from instances.construct import insert_lines
 from instances.instance import Instance
 from instances.objectives import parse_objective
+from models.bounds import round_trips
+from models.mip.separation import line_support, whole_line_cuts
+from models.mip.vehicles import Vehicle, make_vehicles, vehicle_routes
 
 Node = int  # 0 = depot, 2*i + e = line i entered at entrance e (as in Instance.flat_distance)
 Arc = tuple[int, int]
-
-
-@dataclass
-class Vehicle:
-    """One vehicle of the model: its cost rates and the machines it stands for."""
-
-    alpha: float
-    beta: float
-    capacity: int
-    machine: int | None  # instance machine index; None = the aggregated distance vehicle
-    group: int = 0       # identical vehicles share a group
-    rank: int = 0        # position inside the group
+Route = list[tuple[int, int]]
 
 
 @dataclass
@@ -102,7 +94,7 @@ class MipModel:
     vehicles: list[Vehicle]
     arcs: list[Arc]
     cost: np.ndarray          # idle metres of each arc
-    model: pyo.ConcreteModel
+    model: Any  # pyo.ConcreteModel
     flow: bool
     scale: float              # model objective = scale * evaluator's objective
     reduced: str = ""         # how the fleet was reduced, for the result's extra
@@ -140,95 +132,7 @@ def _arcs(instance: Instance) -> tuple[list[Arc], np.ndarray]:
     return arcs, np.asarray(cost, dtype=float)
 
 
-def _group(keys: list[tuple[float, float]]) -> tuple[list[int], list[int]]:
-    """Group equal keys: (group id, rank inside the group) per entry."""
-    groups: dict[tuple[float, float], int] = {}
-    gid, rank = [], []
-    count: dict[int, int] = {}
-    for key in keys:
-        g = groups.setdefault(key, len(groups))
-        gid.append(g)
-        rank.append(count.get(g, 0))
-        count[g] = count.get(g, 0) + 1
-    return gid, rank
-
-
-def round_trips(instance: Instance) -> np.ndarray:
-    """Shortest idle round trip depot -> line i -> depot, over the closure of d.
-
-    Crossing a line (entrance to exit) costs no idle metres, so the closure is
-    taken on the direction-node graph with zero-cost edges inside each line.
-    """
-    D = instance.flat_distance.copy()
-    n = D.shape[0]
-    idx = np.arange(2, n, 2)
-    D[idx, idx + 1] = 0.0
-    D[idx + 1, idx] = 0.0
-    for y in range(n):
-        D = np.minimum(D, D[:, y:y + 1] + D[y:y + 1, :])
-    L = instance.n_lines
-    rt = np.zeros(L + 1)
-    for i in range(1, L + 1):
-        rt[i] = min(D[0, 2 * i + e] + D[2 * i + 1 - e, 0] for e in (0, 1))
-    return rt
-
-
-def fuel_dominators(instance: Instance) -> list[int]:
-    """For each machine, the kept machine whose route absorbs it under the triangle inequality.
-
-    Machine k is dropped when some machine j has alpha_j <= alpha_k and
-    beta_j <= beta_k (ties broken by index); it maps to a kept machine that
-    dominates it. Kept machines map to themselves.
-    """
-    a = instance.idle_fuel / instance.idle_speed
-    b = instance.work_fuel / instance.work_speed
-    M = instance.n_machines
-
-    def dominates(j: int, k: int) -> bool:
-        if a[j] <= a[k] and b[j] <= b[k]:
-            return (a[j], b[j], j) < (a[k], b[k], k)
-        return False
-
-    kept = [k for k in range(M) if not any(dominates(j, k) for j in range(M) if j != k)]
-    out = []
-    for k in range(M):
-        if k in kept:
-            out.append(k)
-        else:
-            out.append(min((j for j in kept if a[j] <= a[k] and b[j] <= b[k]),
-                           key=lambda j: (a[j] + b[j], j)))
-    return out
-
-
-def make_vehicles(instance: Instance, objective: str, triangle: bool) -> tuple[list[Vehicle], str]:
-    """The model vehicles for an objective (see module docstring)."""
-    objective = parse_objective(objective)
-    M, L = instance.n_machines, instance.n_lines
-    if objective == "distance":
-        if triangle:
-            return [Vehicle(1.0, 0.0, 1, None)], "distance: one route (triangle inequality holds)"
-        return [Vehicle(1.0, 0.0, min(M, L), None)], f"distance: up to {min(M, L)} routes, machine-free"
-    if objective == "fuel":
-        a = instance.idle_fuel / instance.idle_speed
-        b = instance.work_fuel / instance.work_speed
-        machines = list(range(M))
-        note = "fuel: all machines"
-        if triangle:
-            dom = fuel_dominators(instance)
-            machines = [k for k in range(M) if dom[k] == k]
-            note = f"fuel: {len(machines)} of {M} machines (dominated rates dropped, triangle inequality holds)"
-    else:
-        a = 1.0 / instance.idle_speed
-        b = 1.0 / instance.work_speed
-        machines = list(range(M))
-        note = "time: all machines"
-    keys = [(float(a[k]), float(b[k])) for k in machines]
-    gid, rank = _group(keys)
-    vs = [Vehicle(float(a[k]), float(b[k]), 1, k, g, r) for k, g, r in zip(machines, gid, rank)]
-    return vs, note
-
-
-def build_model(instance: Instance, objective: str, flow: bool = True,
+def build_pyomo(instance: Instance, objective: str, flow: bool = True,
                 triangle: bool | None = None, vehicle_flow: bool = False,
                 leave_cuts: bool = True, reverse_cuts: bool = True, assign: bool = True) -> MipModel:
     """Build the Pyomo model (see the module docstring for the formulation).
@@ -395,115 +299,12 @@ def build_model(instance: Instance, objective: str, flow: bool = True,
     return mm
 
 
-def add_subtour_cut(mm: MipModel, lines: frozenset[int]):
-    r"""Forbid a subtour over whole lines: :math:`\sum_{a \subseteq V(S)} X_a \le |S| - 1`.
-
-    Returns the new constraint (a persistent solver must be told about it).
-    """
-    S = set(lines)
-    m = mm.model
-    K = range(len(mm.vehicles))
-    inside = [a for a, (u, v) in enumerate(mm.arcs) if u and v and u // 2 in S and v // 2 in S]
-    con = m.cuts.add(pyo.quicksum(m.x[k, a] for k in K for a in inside) <= len(S) - 1)
-    mm.cuts.append(frozenset(S))
-    return con
-
-
-# -- plans <-> variable values ---------------------------------------------
-
 def _oriented(mm: MipModel, route: list[tuple[int, int]]) -> list[tuple[int, int]]:
     """The route, reversed with flipped entrances (same cost, d symmetric) if its first line is
     higher than its last, as the reversal-symmetry constraints require."""
     if mm.reversible and route and route[0][0] > route[-1][0]:
         return [(p, 1 - e) for p, e in reversed(route)]
     return list(route)
-
-
-def vehicle_routes(mm: MipModel, routes: list[list[tuple[int, int]]]) -> list[list[list[tuple[int, int]]]]:
-    """Map a plan (one route per machine) onto the model's vehicles.
-
-    Distance: the routes go to the one aggregated vehicle (concatenated into
-    one when it has capacity 1, which the triangle inequality makes no worse).
-    Fuel with dropped machines: a dropped machine's route is appended to its
-    dominator's. Identical vehicles are reordered to satisfy the symmetry
-    constraints. Returns the routes of each vehicle (a list of routes).
-    """
-    inst = mm.instance
-    nonempty = [list(r) for r in routes if r]
-    if mm.vehicles[0].machine is None:
-        if mm.vehicles[0].capacity == 1:
-            return [[_oriented(mm, [s for r in nonempty for s in r])] if nonempty else []]
-        return [nonempty]
-    by_machine: dict[int, list[tuple[int, int]]] = {}
-    kept = {vk.machine for vk in mm.vehicles}
-    dom = fuel_dominators(inst) if mm.objective == "fuel" and len(kept) < inst.n_machines else list(
-        range(inst.n_machines))
-    for k, r in enumerate(routes):
-        by_machine.setdefault(dom[k], []).extend(r)
-    # symmetry: within each group, routes sorted by their lowest line (empty last)
-    out: list[list[list[tuple[int, int]]]] = [[] for _ in mm.vehicles]
-    groups: dict[int, list[int]] = {}
-    for v, vk in enumerate(mm.vehicles):
-        groups.setdefault(vk.group, []).append(v)
-    for g, vs in groups.items():
-        rs = [_oriented(mm, by_machine.get(mm.vehicles[v].machine, [])) for v in vs]
-        rs.sort(key=lambda r: min(p for p, _ in r) if r else 10**9)
-        for v, r in zip(sorted(vs, key=lambda v: mm.vehicles[v].rank), rs):
-            out[v] = [r] if r else []
-    return out
-
-
-def set_start(mm: MipModel, routes: list[list[tuple[int, int]]]) -> list[list[list[tuple[int, int]]]]:
-    """Set every variable to the values of a plan (a consistent MIP start).
-
-    Returns the vehicle routes actually encoded (see :func:`vehicle_routes`).
-    """
-    m = mm.model
-    L = mm.instance.n_lines
-    arc_index = {arc: a for a, arc in enumerate(mm.arcs)}
-    vr = vehicle_routes(mm, routes)
-    xv = np.zeros((len(mm.vehicles), len(mm.arcs)))
-    gv = np.zeros((len(mm.vehicles), len(mm.arcs)))
-    yv = np.zeros(L + 1)
-    for k, rs in enumerate(vr):
-        for r in rs:
-            nodes = [0] + [2 * p + e for p, e in r] + [0]
-            for pos, (u, v) in enumerate(zip(nodes[:-1], nodes[1:])):
-                a = arc_index[(u, v)]
-                xv[k, a] = 1.0
-                gv[k, a] = float(len(r) - pos) if v else 0.0
-            for p, e in r:
-                yv[p] = float(e)
-    for (k, a), var in m.x.items():
-        var.set_value(xv[k, a])
-    for i, var in m.y.items():
-        var.set_value(yv[i])
-    if sum(len(r) for rs in vr for r in rs) != L:
-        raise ValueError("start does not serve every line")
-    if hasattr(m, "g"):
-        for a, var in m.g.items():
-            var.set_value(gv[:, a].sum())
-    if hasattr(m, "gk"):
-        for (k, a), var in m.gk.items():
-            var.set_value(gv[k, a])
-    if hasattr(m, "z"):
-        for (k, i), var in m.z.items():
-            var.set_value(float(any(p == i for r in vr[k] for p, _ in r)))
-    if hasattr(m, "T"):
-        tk = [sum(mm.vehicles[k].alpha * mm.cost[a] for a in np.flatnonzero(xv[k]))
-              + mm.vehicles[k].beta * sum(mm.instance.line_length[p] for r in vr[k] for p, _ in r)
-              for k in range(len(mm.vehicles))]
-        m.T.set_value(float(max(max(tk), mm.trip)))
-    return vr
-
-
-def read_arcs(mm: MipModel) -> list[list[Arc]]:
-    """The arcs each vehicle uses in the loaded solution (x >= 0.5)."""
-    out: list[list[Arc]] = [[] for _ in mm.vehicles]
-    for (k, a), var in mm.model.x.items():
-        if var.value is not None and var.value > 0.5:
-            out[k].append(mm.arcs[a])
-    return out
 
 
 def decompose(arcs: list[Arc]) -> tuple[list[list[tuple[int, int]]], list[list[tuple[int, int]]]]:
@@ -530,3 +331,172 @@ def decompose(arcs: list[Arc]) -> tuple[list[list[tuple[int, int]]], list[list[t
             n = succ[n][0]
         subtours.append(cyc)
     return routes, subtours
+
+
+def _compile(m: Any) -> tuple[Any, list[Any], np.ndarray, np.ndarray, float, np.ndarray]:
+    """The Pyomo model as matrices: (csr A, columns, row lower, row upper, objective offset, objective c)."""
+    from pyomo.repn.plugins.standard_form import LinearStandardFormCompiler, StandardFormFormat
+
+    repn = LinearStandardFormCompiler().write(m, format=StandardFormFormat.EXTENDED_MIXED_STANDARD_FORM)
+    rhs = np.asarray(repn.rhs, dtype=float)
+    width = np.asarray(repn.rhs_range, dtype=float)
+    lo = np.where(np.isinf(width), -np.inf, rhs - width)
+    hi = rhs.copy()
+    # EXTENDED_MIXED rows are lo <= A x <= hi with rhs the upper side and rhs_range = hi - lo;
+    # ">=" rows come with their upper side at +inf
+    for r, (_, kind) in enumerate(repn.rows):
+        if getattr(kind, "name", "") == "LOWER":
+            lo[r], hi[r] = rhs[r], np.inf
+    c = np.asarray(repn.c.toarray()).ravel() if repn.c.shape[0] else np.zeros(len(repn.columns))
+    offset = float(np.asarray(repn.c_offset).ravel()[0]) if np.size(repn.c_offset) else 0.0
+    return repn.A.tocsr(), list(repn.columns), lo, hi, offset, c
+
+
+class DirectedModel:
+    """The directed Pyomo model compiled into HiGHS ``h`` (a :class:`~models.mip.cutloop.CutModel`)."""
+
+    lp_share = 0.3
+
+    def __init__(self, instance: Instance, objective: str, h: Any, flow: bool, triangle: bool,
+                 **options: Any) -> None:
+        self.instance = instance
+        self.objective = parse_objective(objective)
+        self.mm = mm = build_pyomo(instance, self.objective, flow=flow, triangle=triangle, **options)
+        self.scale = mm.scale
+        self.complete = mm.flow
+        L = instance.n_lines
+        self.max_lp_rounds = 0 if mm.flow or L < 3 else 200
+        self.note = mm.reduced
+        A, cols, lo, hi, offset, c = _compile(mm.model)
+        n = len(cols)
+        lb = np.array([-np.inf if v.lb is None else float(v.lb) for v in cols])
+        ub = np.array([np.inf if v.ub is None else float(v.ub) for v in cols])
+        h.addCols(n, c, lb, ub, 0, np.array([], dtype=np.int32), np.array([], dtype=np.int32), np.array([]))
+        h.addRows(A.shape[0], lo, hi, A.nnz, A.indptr[:-1].astype(np.int32), A.indices.astype(np.int32),
+                  A.data.astype(float))
+        if offset:
+            h.changeObjectiveOffset(offset)
+        self._int = np.array([j for j, v in enumerate(cols) if v.is_integer() or v.is_binary()], dtype=np.int64)
+        self.n_cols = n
+        self._col = {id(v): j for j, v in enumerate(cols)}
+        K, nA = len(mm.vehicles), len(mm.arcs)
+        m = mm.model
+        # column of x[k, a] (-1: the compiler left out an unused variable)
+        self.xcol = np.array([[self._col.get(id(m.x[k, a]), -1) for a in range(nA)] for k in range(K)])
+        self.arc_u = np.array([u for u, _ in mm.arcs])
+        self.arc_v = np.array([v for _, v in mm.arcs])
+        self.arc_index = {arc: a for a, arc in enumerate(mm.arcs)}
+
+    def _vals(self, x: np.ndarray) -> np.ndarray:
+        """x[k, a] values of a column vector (0 for variables the compiler left out)."""
+        return np.where(self.xcol >= 0, x[np.maximum(self.xcol, 0)], 0.0)
+
+    # -- the CutModel protocol --------------------------------------------------------
+    def integer_columns(self) -> np.ndarray:
+        return self._int
+
+    def start_columns(self, plan: Sequence[Route]) -> np.ndarray:
+        mm = self.mm
+        m = mm.model
+        L = self.instance.n_lines
+        vr = self._vehicle_routes(plan)
+        K, nA = len(mm.vehicles), len(mm.arcs)
+        xv = np.zeros((K, nA))
+        gv = np.zeros((K, nA))
+        yv = np.zeros(L + 1)
+        for k, rs in enumerate(vr):
+            for r in rs:
+                nodes = [0] + [2 * p + e for p, e in r] + [0]
+                for pos, (u, v) in enumerate(zip(nodes[:-1], nodes[1:])):
+                    a = self.arc_index[(u, v)]
+                    xv[k, a] = 1.0
+                    gv[k, a] = float(len(r) - pos) if v else 0.0
+                for p, e in r:
+                    yv[p] = float(e)
+        out = np.zeros(self.n_cols)
+
+        def put(var: Any, value: float) -> None:
+            j = self._col.get(id(var))
+            if j is not None:
+                out[j] = value
+
+        for (k, a), var in m.x.items():
+            put(var, xv[k, a])
+        for i, var in m.y.items():
+            put(var, yv[i])
+        if hasattr(m, "g"):
+            for a, var in m.g.items():
+                put(var, gv[:, a].sum())
+        if hasattr(m, "gk"):
+            for (k, a), var in m.gk.items():
+                put(var, gv[k, a])
+        if hasattr(m, "z"):
+            for (k, i), var in m.z.items():
+                put(var, float(any(p == i for r in vr[k] for p, _ in r)))
+        if hasattr(m, "T"):
+            tk = [float(mm.vehicles[k].alpha * mm.cost @ xv[k])
+                  + mm.vehicles[k].beta * sum(self.instance.line_length[p] for r in vr[k] for p, _ in r)
+                  for k in range(K)]
+            put(m.T, float(max(max(tk), mm.trip)))
+        return out
+
+    def _vehicle_routes(self, plan: Sequence[Route]) -> list[list[Route]]:
+        """A plan on the model's vehicles: a list of routes per vehicle (see :func:`vehicle_routes`)."""
+        mm = self.mm
+
+        def orient(r: Route) -> Route:
+            return _oriented(mm, r)
+
+        nonempty = [list(r) for r in plan if r]
+        if mm.vehicles[0].machine is None:
+            if mm.vehicles[0].capacity == 1:
+                return [[orient([tuple(s) for r in nonempty for s in r])] if nonempty else []]
+            return [nonempty]
+        vr = vehicle_routes(self.instance, self.objective, mm.vehicles, plan, orient)
+        return [[r] if r else [] for r in vr]
+
+    def separate(self, x: np.ndarray) -> list[frozenset[int]]:
+        X = self._vals(x).sum(axis=0)
+        W = line_support(self.instance.n_lines, self.arc_u // 2, self.arc_v // 2, X)
+        need = np.r_[0.0, np.full(self.instance.n_lines, 2.0)]
+        return [S for S, _ in whole_line_cuts(W, need)]
+
+    def _decomposed(self, x: np.ndarray) -> list[tuple[list[Route], list[Route]]]:
+        xv = self._vals(x)
+        out = []
+        for k in range(len(self.mm.vehicles)):
+            used = np.flatnonzero(xv[k] > 0.5)
+            out.append(decompose([self.mm.arcs[a] for a in used]))
+        return out
+
+    def subtour_cuts(self, x: np.ndarray) -> list[frozenset[int]]:
+        return [frozenset(p for p, _ in c) for _, subtours in self._decomposed(x) for c in subtours]
+
+    def read(self, x: np.ndarray) -> tuple[list[Route], list[frozenset[int]]]:
+        mm = self.mm
+        M = self.instance.n_machines
+        plan: list[Route] = [[] for _ in range(M)]
+        cuts: list[frozenset[int]] = []
+        for k, (routes, subtours) in enumerate(self._decomposed(x)):
+            vk = mm.vehicles[k]
+            if subtours:
+                cuts.extend(frozenset(p for p, _ in c) for c in subtours)
+                lost = [p for c in subtours for p, _ in c]
+                routes = insert_lines(self.instance, routes, lost, open_routes=vk.capacity)
+                routes = [r for r in routes if r]
+            if vk.machine is None:
+                for j, r in enumerate(routes):
+                    plan[j] = list(r)
+            else:
+                plan[vk.machine] = [s for r in routes for s in r]
+        return plan, list(dict.fromkeys(cuts))
+
+    def cut_row(self, S: frozenset[int]) -> tuple[np.ndarray, np.ndarray, float, float]:
+        inside = np.flatnonzero((self.arc_u > 0) & (self.arc_v > 0) & np.isin(self.arc_u // 2, list(S))
+                                & np.isin(self.arc_v // 2, list(S)))
+        idx = self.xcol[:, inside].ravel()
+        idx = idx[idx >= 0]
+        return idx, np.ones(idx.size), -math.inf, float(len(S) - 1)
+
+
+__all__ = ["MipModel", "DirectedModel", "build_pyomo", "decompose"]

@@ -1,0 +1,215 @@
+"""``edvrp.solve``: the one call behind every method, and the method registry.
+
+Every method -- brute force, OGA and its ablation variants, rand, the MIP,
+OR-Tools routing -- is registered here once, with its typed parameter class,
+and run through :func:`solve`, which
+
+* checks the parameters' type, the time limit and the warm start (a method
+  that cannot use a warm start refuses one with a clear error);
+* starts one :class:`~instances.stopping.Deadline` (the time limit, the
+  interrupt flag) that the method polls;
+* returns the method's :class:`~instances.result.Result`, whose plan the one
+  evaluator has validated and re-scored (and :func:`solve` checks that once
+  more: a method's own number is never reported).
+
+Adding a method: write ``run(instance, objective, params, *, deadline, seed,
+warm_start) -> Result`` and :func:`register` it with its parameter class.
+Solver modules are imported inside the runners, so ``import edvrp`` stays cheap
+and a method's imports count against its own time limit only when it runs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from instances.errors import EdvrpError
+from instances.instance import Instance
+from instances.objectives import parse_objective
+from instances.result import Result
+from instances.solution import Solution
+from instances.stopping import Deadline, check_time_limit
+from instances.validate import validate
+
+Runner = Callable[..., Result]
+
+
+@dataclass(frozen=True)
+class Method:
+    """A registered method.
+
+    Attributes
+    ----------
+    name, help : str
+    params_type : type or None
+        The frozen dataclass of its settings (None: it has none).
+    run : callable
+        ``run(instance, objective, params, *, deadline, seed, warm_start) -> Result``.
+    exact : bool
+        It proves optimality when it finishes (status ``optimal``, bound = value).
+    warm_start : bool
+        It can start from a given plan (and is then never worse than it).
+    default_time_limit : float or None
+        The time limit when none is given (routing's search never stops on its own).
+    randomised : bool
+        Its result depends on the seed.
+    """
+
+    name: str
+    help: str
+    params_type: type | None
+    run: Runner
+    exact: bool = False
+    warm_start: bool = True
+    default_time_limit: float | None = None
+    randomised: bool = False
+
+
+METHODS: dict[str, Method] = {}
+
+
+def register(method: Method) -> Method:
+    """Add ``method`` to the registry (its name must be new)."""
+    if method.name in METHODS:
+        raise ValueError(f"method {method.name!r} is registered twice")
+    METHODS[method.name] = method
+    return method
+
+
+def get_method(name: str) -> Method:
+    """The registered method called ``name``; an unknown name is an :class:`EdvrpError`."""
+    try:
+        return METHODS[name]
+    except KeyError:
+        raise EdvrpError(f"method: {name!r} is not one of {', '.join(sorted(METHODS))}") from None
+
+
+def method_names() -> list[str]:
+    return sorted(METHODS)
+
+
+def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit: float | None = None,
+          seed: int = 0, warm_start: Solution | None = None, params: Any = None) -> Result:
+    """Solve ``instance`` for ``objective`` with ``method``; the one entry point of every method.
+
+    Parameters
+    ----------
+    instance : Instance
+    objective : {"distance", "time", "fuel"} (or s, t, c)
+    method : str
+        A registered method (:func:`method_names`): brute, oga, ga-no-order,
+        oga-greedy, oga-sort, rand, mip, routing, ...
+    time_limit : float, optional
+        Wall-clock seconds for the whole solve (a production promise);
+        experiments use the iteration budgets of ``params`` instead. Routing
+        defaults to 10 s (its search never stops on its own).
+    seed : int
+        Seed of the one ``numpy.random.Generator`` of randomised methods (and
+        HiGHS' random seed for the MIP).
+    warm_start : Solution, optional
+        A valid plan to start from (methods that cannot use one refuse it).
+    params : object, optional
+        The method's parameter dataclass (``OGAParams``, ``RandParams``,
+        ``MipParams``, ``RoutingParams``, ...); default: its defaults.
+
+    Returns
+    -------
+    Result
+        Status ``optimal``, ``feasible``, ``time_limit``, ``interrupted``,
+        ``infeasible`` or ``error``; the plan validated and re-scored.
+    """
+    m = get_method(method)
+    objective = parse_objective(objective)
+    if params is None:
+        params = m.params_type() if m.params_type is not None else None
+    elif m.params_type is None:
+        raise EdvrpError(f"params: method {method!r} takes no parameters, got {type(params).__name__}")
+    elif not isinstance(params, m.params_type):
+        raise EdvrpError(f"params: method {method!r} takes {m.params_type.__name__}, got {type(params).__name__}")
+    if warm_start is not None:
+        if not m.warm_start:
+            raise EdvrpError(f"warm_start: method {method!r} does not use a warm start")
+        validate(instance, warm_start)
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise EdvrpError(f"seed: {seed!r} is not an integer")
+    limit = check_time_limit(time_limit)
+    deadline = Deadline(m.default_time_limit if limit is None else limit)
+    res = m.run(instance, objective, params, deadline=deadline, seed=seed, warm_start=warm_start)
+    # the one evaluator once more: what a method reports is what its plan scores
+    again = Result.of(instance, res.solution, objective, status=res.status, method=res.method,
+                      runtime_s=res.runtime_s, bound=res.bound)
+    if abs(again.value - res.value) > 1e-9 * max(1.0, abs(again.value)):
+        raise AssertionError(f"{method}: reported {res.value!r} for a plan scoring {again.value!r}")
+    return res
+
+
+# -- the methods -------------------------------------------------------------------------------------
+def _brute(instance: Instance, objective: str, params: None, *, deadline: Deadline, seed: int,
+           warm_start: Solution | None) -> Result:
+    from models.brute import solve_brute
+
+    return solve_brute(instance, objective)
+
+
+def _variant(name: str) -> Runner:
+    def run(instance: Instance, objective: str, params: Any, *, deadline: Deadline, seed: int,
+            warm_start: Solution | None) -> Result:
+        from heuristics.baselines import solve_variant
+
+        return solve_variant(instance, objective, name, params, rng=seed, deadline=deadline, warm_start=warm_start)
+
+    return run
+
+
+def _rand(instance: Instance, objective: str, params: Any, *, deadline: Deadline, seed: int,
+          warm_start: Solution | None) -> Result:
+    from heuristics.baselines import solve_rand
+
+    return solve_rand(instance, objective, params, rng=seed, deadline=deadline)
+
+
+def _mip(instance: Instance, objective: str, params: Any, *, deadline: Deadline, seed: int,
+         warm_start: Solution | None) -> Result:
+    from models.mip import solve_mip
+
+    return solve_mip(instance, objective, params, warm_start=warm_start, seed=seed, deadline=deadline)
+
+
+def _routing(instance: Instance, objective: str, params: Any, *, deadline: Deadline, seed: int,
+             warm_start: Solution | None) -> Result:
+    from models.routing import solve_routing
+
+    return solve_routing(instance, objective, params, warm_start=warm_start, deadline=deadline)
+
+
+def _params(module: str, name: str) -> type:
+    """A parameter class, imported on registration (the params modules import no solver)."""
+    import importlib
+
+    return getattr(importlib.import_module(module), name)
+
+
+def _register_all() -> None:
+    from heuristics.params import OGAParams, RandParams
+
+    register(Method("brute", "exact optimum by dynamic programming over line subsets (L <= 8, M <= 4)",
+                    None, _brute, exact=True, warm_start=False))
+    for name, text in (("oga", "Ordered Genetic Algorithm (paper defaults: population 200, 200 generations)"),
+                       ("ga-no-order", "OGA without intra-group sorting and greedy path (ablation)"),
+                       ("oga-greedy", "OGA with the greedy path but no intra-group sorting (ablation)"),
+                       ("oga-sort", "OGA with intra-group sorting but no greedy path (ablation)")):
+        register(Method(name, text, OGAParams, _variant(name), randomised=True))
+    register(Method("rand", "best of random plans (--plans N, default 40200, or --time-limit S)", RandParams,
+                    _rand, warm_start=False, randomised=True))
+    register(Method("mip", "exact MIP on HiGHS (endpoint tour/fleet models or the directed Pyomo model; "
+                           "--time-limit, --mip-gap, --threads, --warm-start)",
+                    _params("models.mip.params", "MipParams"), _mip, exact=True))
+    register(Method("routing", "OR-Tools routing model, entrances as disjunctions, guided local search "
+                               "(--time-limit, default 10 s; --warm-start)",
+                    _params("models.routing", "RoutingParams"), _routing, default_time_limit=10.0))
+
+
+_register_all()
+
+__all__ = ["solve", "Method", "METHODS", "register", "get_method", "method_names"]

@@ -1,0 +1,162 @@
+r"""Certify a plan: warm-start the exact solvers from it, prove a bound, say how far it can be.
+
+:func:`certify_plan` takes a plan (usually a heuristic's
+:class:`~instances.result.Result`), hands it as the warm start to the MIP
+(:func:`models.mip.solve_mip`, which proves a lower bound), the OR-Tools
+routing model (:func:`models.routing.solve_routing`, plans only) or both, and
+turns the best bound -- the MIP's or the solver-free
+:func:`models.bounds.lower_bound`, whichever is larger -- into the plan's
+certified gap with :func:`models.certificate.certify_value`.
+
+Time (one :class:`~instances.stopping.Deadline` for the whole call): with
+``exact="both"`` routing runs first on :data:`ROUTING_SHARE` of what is left
+(it only searches for plans) and the MIP gets the rest, warm-started from the
+better plan, so its bound certifies the best plan of both. A solver left
+with less than :data:`MIN_SOLVER_SECONDS` is skipped (logged) rather than
+overrunning the limit.
+
+The returned :class:`~instances.result.Result` is the *best plan found*:
+``value``, ``bound``, ``gap`` and ``status`` are the best plan's (``optimal``
+when the bound proves it); the certificate of the given plan (its certified
+gap, whether an exact solver improved on it) is in ``stats``.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Any
+
+from instances.errors import EdvrpError
+from instances.instance import Instance
+from instances.objectives import parse_objective
+from instances.result import Result, Status, stopped_status
+from instances.solution import Solution
+from instances.stopping import Deadline
+from models.certificate import DEFAULT_TOLERANCE, Certificate, certify_value
+
+log = logging.getLogger(__name__)
+
+EXACT = ("mip", "routing", "both")
+ROUTING_SHARE = 1 / 3
+MIN_SOLVER_SECONDS = 0.05
+#: routing's own limit when the whole call has none (guided local search never stops)
+ROUTING_DEFAULT_SECONDS = 60.0
+
+
+@dataclass(frozen=True)
+class CertifyStats:
+    """The certificate of a plan (``Result.stats`` of :func:`certify_plan`).
+
+    Attributes
+    ----------
+    start : Result
+        The certified plan (e.g. the heuristic's result), as given.
+    certificate : Certificate
+        Its certified gap against the best bound and the best plan found.
+    solvers : tuple of (name, Result)
+        Every exact solver's own result, in the order they ran.
+    bound_source : str or None
+        ``mip`` or ``combinatorial`` (:func:`models.bounds.lower_bound`): which gave the bound.
+    time_limit : float or None
+    """
+
+    start: Result
+    certificate: Certificate
+    solvers: tuple[tuple[str, Result], ...]
+    bound_source: str | None
+    time_limit: float | None
+
+    @property
+    def verdict(self) -> str:
+        """``proven_optimal``, ``improved``, ``gap`` or ``no_bound`` (see :class:`Certificate`)."""
+        return self.certificate.status
+
+    def solver(self, name: str) -> Result | None:
+        return dict(self.solvers).get(name)
+
+
+def certify_plan(instance: Instance, objective: str, start: Result, *, exact: str = "mip",
+                 deadline: Deadline | None = None, seed: int = 0, mip_params: Any = None,
+                 tolerance: float | None = None, use_simple_bound: bool = True) -> Result:
+    """Certify ``start``: warm-start ``exact`` from it and bound its gap (see the module docstring).
+
+    Parameters
+    ----------
+    start : Result
+        The plan to certify (any method's result for ``instance`` and ``objective``).
+    exact : {"mip", "routing", "both"}
+    deadline : Deadline, optional
+        The clock of the whole call (default: no limit; the MIP then runs to
+        optimality and routing gets :data:`ROUTING_DEFAULT_SECONDS`).
+    seed : int
+        The MIP's ``random_seed``.
+    mip_params : models.mip.MipParams, optional
+    tolerance : float, optional
+        Certified gap at or below which the plan is proven optimal (default: the MIP's gap).
+    use_simple_bound : bool
+        Also use :func:`models.bounds.lower_bound` and keep the larger bound.
+    """
+    from models.bounds import lower_bound
+    from models.mip import MipParams, solve_mip
+    from models.routing import solve_routing
+
+    objective = parse_objective(objective)
+    if exact not in EXACT:
+        raise EdvrpError(f"exact: {exact!r} is not one of {', '.join(EXACT)}")
+    if start.objective != objective:
+        raise EdvrpError(f"start: a plan for {start.objective}, certified for {objective}")
+    deadline = Deadline() if deadline is None else deadline
+    mip_params = MipParams() if mip_params is None else mip_params
+    best = start
+    solvers: list[tuple[str, Result]] = []
+
+    def better(res: Result) -> None:
+        nonlocal best
+        if res.value < best.value - 1e-12 * max(1.0, best.value):
+            best = res
+
+    if exact in ("routing", "both"):
+        if deadline.time_limit is None:
+            sub = Deadline(ROUTING_DEFAULT_SECONDS)
+        else:
+            sub = deadline.sub(ROUTING_SHARE if exact == "both" else 1.0)
+        if sub.time_limit is not None and sub.time_limit >= MIN_SOLVER_SECONDS and not deadline.expired():
+            r = solve_routing(instance, objective, deadline=sub, warm_start=best.solution)
+            solvers.append(("routing", r))
+            better(r)
+        else:
+            log.warning("routing skipped: %.3f s left of the time limit", deadline.remaining())
+    bound = None
+    source = None
+    if exact in ("mip", "both"):
+        if (deadline.time_limit is None or deadline.remaining() >= MIN_SOLVER_SECONDS) and not deadline.expired():
+            m = solve_mip(instance, objective, mip_params, warm_start=best.solution, seed=seed,
+                          deadline=deadline.sub(1.0))
+            solvers.append(("mip", m))
+            better(m)
+            if m.bound is not None:
+                bound, source = m.bound, "mip"
+        else:
+            log.warning("mip skipped: %.3f s left of the time limit", deadline.remaining())
+    if use_simple_bound:
+        sb = lower_bound(instance, objective)
+        if bound is None or sb > bound:
+            bound, source = sb, "combinatorial"
+    tol = (mip_params.mip_gap or DEFAULT_TOLERANCE) if tolerance is None else tolerance
+    cert = certify_value(start.value, bound, best.value, tolerance=tol)
+    proven = cert.incumbent_gap is not None and cert.incumbent_gap <= tol
+    if proven:
+        status = Status.OPTIMAL
+    else:
+        status = stopped_status(deadline, Status.FEASIBLE)
+        if any(r.status is Status.INTERRUPTED for _, r in solvers):
+            status = Status.INTERRUPTED
+    stats = CertifyStats(start, cert, tuple(solvers), source, deadline.time_limit)
+    plan = Solution(best.solution.routes)
+    return Result.of(instance, plan, objective, status=status, method=best.method,
+                     runtime_s=deadline.elapsed(), bound=cert.bound, seed=best.seed,
+                     warm_start_accepted=None, stats=stats)
+
+
+__all__ = ["certify_plan", "CertifyStats", "EXACT", "ROUTING_SHARE", "MIN_SOLVER_SECONDS"]

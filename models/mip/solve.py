@@ -1,0 +1,201 @@
+r"""Solve the EDVRP exactly with HiGHS: choose the model, start from the best plan, run the cut loop.
+
+:func:`solve_mip` picks one of three models:
+
+* **tour** (:mod:`models.mip.tour`) -- distance on a symmetric d that obeys
+  the triangle inequality: one route, a symmetric TSP on the line endpoints;
+* **fleet** (:mod:`models.mip.fleet`) -- fuel and makespan on such a d;
+* **directed** (:mod:`models.mip.directed`, Pyomo) -- any d: direction nodes,
+  binary entrance choices, subtour cuts (``subtour="cuts"``, the default
+  there) or a single-commodity flow (``subtour="flow"``).
+
+All three run in the one cut loop (:mod:`models.mip.cutloop`) on the one
+HiGHS set-up (:mod:`models.highs`), from the best plan known: the warm start
+(if any) or the constructive plan (:func:`instances.construct.nearest_tour`
+cut by :func:`instances.construct.best_split`), whichever is better; so the
+result is never worse than either. The time limit bounds the whole call
+(model building, every round); an interrupt (:mod:`instances.stopping`)
+stops HiGHS within its next callback and returns the best plan with status
+``interrupted``.
+
+Status and bound: the loop's status (``optimal`` when a round without
+subtours ends optimal within ``mip_gap``; ``time_limit``; ``interrupted``;
+``infeasible``; ``error``); a time-limited run whose gap is within
+``mip_gap`` counts as optimal, and a claimed optimum whose gap is far above
+it is downgraded to ``error``. The bound is the largest of
+:func:`models.bounds.lower_bound`, the makespan's round-trip bound, every LP
+round's value and every integer round's dual bound, all valid.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from instances.construct import best_split, nearest_tour
+from instances.instance import Instance
+from instances.objectives import parse_objective
+from instances.result import Result, Status
+from instances.solution import Solution
+from instances.stopping import Deadline
+from instances.validate import validate
+from models.bounds import lower_bound
+from models.highs import configured_highs
+from models.mip.cutloop import plan_value, run_cut_loop
+from models.mip.endpoints import is_symmetric
+from models.mip.params import MODEL_OPTIONS, SUBTOUR_MODES, MipParams
+
+log = logging.getLogger(__name__)
+
+@dataclass(frozen=True)
+class MipStats:
+    """What a MIP run did (``Result.stats`` of :func:`solve_mip`).
+
+    Attributes
+    ----------
+    model : {"tour", "fleet", "directed"}
+    subtour : {"tour", "cuts", "flow"}
+        How subtours were handled (``tour`` for the endpoint models).
+    note : str
+        How the fleet was reduced (e.g. dominated fuel machines dropped).
+    cut_rounds, lp_cut_rounds, cuts, columns : int
+        Integer rounds with subtours, LP rounds, cuts added, model columns.
+    plan_source : str
+        Where the returned plan came from: ``warm_start``, ``greedy`` (the
+        constructive plan), ``mip`` or ``repair`` (a MIP point with subtours
+        repaired by insertion).
+    progress : tuple or None
+        With ``record_progress``: ``(seconds, event, value, bound)`` in time
+        order; events ``start`` (the warm start), ``greedy`` (the constructive
+        plan), ``incumbent`` (an improving HiGHS point of a complete model,
+        HiGHS' value) and ``plan`` (a round's better plan, the evaluator's value).
+    first_plan_s : float or None
+        Time of the first progress event.
+    """
+
+    model: str
+    subtour: str
+    note: str
+    cut_rounds: int
+    lp_cut_rounds: int
+    cuts: int
+    columns: int
+    plan_source: str
+    progress: tuple[tuple[float, str, float, float | None], ...] | None = None
+    first_plan_s: float | None = field(default=None)
+
+
+def _model_kind(instance: Instance, objective: str, params: MipParams) -> str:
+    """``tour``, ``fleet``, ``cuts`` or ``flow`` for this instance and these parameters."""
+    mode = params.subtour
+    if mode in ("auto", "tour") and not params.model_options:
+        if instance.obeys_triangle() and is_symmetric(instance):
+            return "tour" if objective == "distance" else "fleet"
+    return "flow" if mode == "flow" else "cuts"
+
+
+def _finish(status: str, bound: float, value: float, mip_gap: float | None) -> str:
+    """The final status given the loop's status and the gap it ended with."""
+    if not math.isfinite(bound):
+        return status
+    gap = 0.0 if value <= 0 else max(0.0, (value - bound) / abs(value))
+    if status == "time_limit" and mip_gap is not None and gap <= mip_gap:
+        return "optimal"
+    if status == "optimal" and gap > 10 * max(mip_gap or 0.0, 1e-6):
+        log.warning("HiGHS claimed optimality but the gap is %.3g: status error", gap)
+        return "error"
+    return status
+
+
+def solve_mip(instance: Instance, objective: str, params: MipParams | None = None, *,
+              time_limit: float | None = None, warm_start: Solution | None = None, seed: int = 0,
+              deadline: Deadline | None = None) -> Result:
+    """Solve the EDVRP exactly (or to a bound within the time limit).
+
+    Parameters
+    ----------
+    instance : Instance
+    objective : {"distance", "time", "fuel"}
+    params : MipParams, optional
+        Solver settings (default :class:`MipParams`).
+    time_limit : float, optional
+        Seconds for the whole call (ignored when ``deadline`` is given).
+    warm_start : Solution, optional
+        A valid plan for ``instance``; the MIP starts from the better of it and
+        the constructive plan.
+    seed : int
+        HiGHS ``random_seed``.
+    deadline : Deadline, optional
+        A clock shared with the caller (its start counts).
+
+    Returns
+    -------
+    Result
+        The best plan found, re-scored by the evaluator, with ``stats`` a :class:`MipStats`.
+    """
+    deadline = Deadline(time_limit) if deadline is None else deadline
+    t0 = deadline.start
+    objective = parse_objective(objective)
+    params = MipParams() if params is None else params
+    progress: list[tuple[float, str, float, float | None]] = []
+
+    def event(kind: str, value: float, bound: float | None) -> None:
+        progress.append((time.perf_counter() - t0, kind, float(value), bound))
+
+    # the best start: the warm start or the constructive plan, whichever is better
+    start_plan: list[list[tuple[int, int]]] | None = None
+    start_val, source = math.inf, ""
+    if warm_start is not None:
+        validate(instance, warm_start)
+        start_plan = [list(r) for r in warm_start.routes]
+        start_plan += [[] for _ in range(instance.n_machines - len(start_plan))]
+        start_val, source = plan_value(instance, start_plan, objective), "warm_start"
+        event("start", start_val, None)
+    greedy, _ = best_split(instance, nearest_tour(instance), objective)
+    greedy_val = plan_value(instance, greedy, objective)
+    if start_plan is None or greedy_val < start_val - 1e-12 * max(1.0, abs(start_val)):
+        start_plan, start_val, source = greedy, greedy_val, "greedy"
+        event("greedy", greedy_val, None)
+
+    kind = _model_kind(instance, objective, params)
+    h, lines = configured_highs(params.verbose, params.threads, seed, params.mip_gap, dict(params.highs_options))
+    static = lower_bound(instance, objective)
+    if kind == "tour":
+        from models.mip.tour import TourModel
+
+        model: Any = TourModel(instance, h)
+    elif kind == "fleet":
+        from models.mip.fleet import FleetModel
+
+        model = FleetModel(instance, objective, h, static_bound=static)
+        static = max(static, model.static_bound)
+    else:
+        from models.mip.directed import DirectedModel
+
+        model = DirectedModel(instance, objective, h, flow=(kind == "flow"), triangle=instance.obeys_triangle(),
+                              **dict(params.model_options))
+        static = max(static, model.mm.trip)
+    log.debug("%s model built in %.2f s", kind, time.perf_counter() - t0)
+    loop = run_cut_loop(h, lines, model, deadline, start_plan, start_val, source, warm_start is not None,
+                        event if params.record_progress else None, static)
+    status = _finish(loop.status, loop.bound, loop.value, params.mip_gap)
+    accepted = None
+    if warm_start is not None:
+        # HiGHS' verdict on the warm start, or False when the constructive plan beat it (not used)
+        accepted = loop.start_accepted if source == "warm_start" else False
+    stats = MipStats(model="directed" if kind in ("cuts", "flow") else kind,
+                     subtour="tour" if kind in ("tour", "fleet") else kind, note=model.note,
+                     cut_rounds=loop.cut_rounds, lp_cut_rounds=loop.lp_rounds, cuts=loop.n_cuts,
+                     columns=model.n_cols, plan_source=loop.source,
+                     progress=tuple(progress) if params.record_progress else None,
+                     first_plan_s=progress[0][0] if params.record_progress and progress else None)
+    return Result.of(instance, Solution(tuple(tuple(r) for r in loop.plan)), objective, status=Status(status),
+                     method="mip", runtime_s=time.perf_counter() - t0,
+                     bound=loop.bound if math.isfinite(loop.bound) else None, seed=seed,
+                     warm_start_accepted=accepted, stats=stats)
+
+
+__all__ = ["solve_mip", "MipParams", "MipStats", "SUBTOUR_MODES", "MODEL_OPTIONS"]

@@ -1,0 +1,1 @@
+"""Speed and quality benchmarks, run one case after another so that timings stay comparable."""
