@@ -3,6 +3,16 @@
 Bad input of any kind prints one line on stderr and exits with code 2;
 nothing is written in that case. Every plan printed or written is re-scored
 by the one evaluator (:mod:`instances.evaluate`).
+
+Outputs: every command checks all its output paths before any work
+(:func:`instances.outputs.check_outputs`: never over an input, never a
+directory) and writes each atomically. Ctrl-C: the first one asks every
+running solve to stop (:func:`instances.stopping.request_interrupt`); ``solve``
+and ``certify`` then print and write the best plan so far with status
+``interrupted`` and exit 130 (nothing is written when no plan exists yet); a
+second Ctrl-C stops at once. ``--time-limit T`` counts from the start of the
+command: imports, loading, solving and writing fit in T (plus a fraction of a
+second to write the result).
 """
 
 from __future__ import annotations
@@ -11,15 +21,27 @@ import argparse
 import json
 import logging
 import os
+import signal
 import sys
+import threading
+import time
 from collections.abc import Sequence
+
+#: when this process imported the CLI (the console script's first import): the first command's
+#: ``--time-limit`` counts from here, a later in-process call's from its own start
+STARTED = time.perf_counter()
+_started = [STARTED, False]  # (start of the current command, whether a command ran before)
+#: seconds kept back from a time limit for printing and writing the result
+WRITE_RESERVE = 0.1
 
 from edvrp.argtypes import nonneg_float, positive_int
 from instances.errors import EdvrpError, InvalidSolution
 from instances.evaluate import evaluate
 from instances.io import load_instance, load_solution, save_instance, save_matrix, save_result
 from instances.objectives import parse_objective
+from instances.outputs import check_outputs
 from instances.solution import Solution
+from instances.stopping import clear_interrupt, interrupt_requested, request_interrupt
 from instances.validate import validate
 
 log = logging.getLogger("edvrp")
@@ -102,7 +124,21 @@ def params_from_options(method, args: argparse.Namespace):
 
 
 # -- subcommands ---------------------------------------------------------------
+def _left(time_limit: float | None) -> float | None:
+    """What is left of a command's ``--time-limit`` (counted from :data:`STARTED`) for the solver."""
+    if time_limit is None:
+        return None
+    return max(0.0, time_limit - (time.perf_counter() - _started[0]) - WRITE_RESERVE)
+
+
+def _stop_if_interrupted() -> None:
+    """Before a solve starts: an interrupt so far means no plan exists yet, so nothing is written."""
+    if interrupt_requested():
+        raise KeyboardInterrupt
+
+
 def cmd_generate(args: argparse.Namespace) -> int:
+    check_outputs([], [("-o/--output", args.output)])
     from instances.generator import generate_instance
 
     inst = generate_instance(fields=args.fields, machines=args.machines, seed=args.seed,
@@ -118,6 +154,7 @@ def cmd_export(args: argparse.Namespace) -> int:
         args.parser.error("the following arguments are required: -o/--output or --geojson")
     if args.solution and not args.geojson:
         args.parser.error("a plan (SOLUTION.json) is only written with --geojson")
+    check_outputs([args.instance, args.solution], [("-o/--output", args.output), ("--geojson", args.geojson)])
     inst = load_instance(args.instance)
     sol = _scored_file(inst, args.solution) if args.solution else None
     fc = None
@@ -168,34 +205,44 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     from edvrp.solve import get_method, solve
+    from instances.result import Status
 
     method = get_method(args.method)
     objective = parse_objective(args.objective)
     params = params_from_options(method, args)
     if args.warm_start and not method.warm_start:
         raise EdvrpError(f"--warm-start: method {method.name!r} does not use a warm start")
+    check_outputs([args.instance, args.warm_start], [("-o/--output", args.output)])
     inst = load_instance(args.instance)
     warm = _scored_file(inst, args.warm_start) if args.warm_start else None
-    res = solve(inst, objective, method.name, time_limit=args.time_limit, seed=args.seed, warm_start=warm,
+    _stop_if_interrupted()
+    res = solve(inst, objective, method.name, time_limit=_left(args.time_limit), seed=args.seed, warm_start=warm,
                 params=params)
     emit_result(args, res)
-    return 0
+    return 130 if res.status is Status.INTERRUPTED else 0
 
 
 def cmd_certify(args: argparse.Namespace) -> int:
     from edvrp.certify import certify, certify_dict, certify_summary
+    from instances.result import Status
 
     objective = parse_objective(args.objective)
+    check_outputs([args.instance], [("-o/--output", args.output)])
     inst = load_instance(args.instance)
-    res = certify(inst, objective, heuristic=args.heuristic, exact=args.exact, time_limit=args.time_limit,
+    _stop_if_interrupted()
+    res = certify(inst, objective, heuristic=args.heuristic, exact=args.exact, time_limit=_left(args.time_limit),
                   seed=args.seed)
     if args.output:
         save_result(res, args.output)
     print(json.dumps(certify_dict(res), indent=1) if args.json else certify_summary(res))
-    return 0
+    return 130 if res.status is Status.INTERRUPTED else 0
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    from instances.render import figure_format
+
+    check_outputs([args.instance, args.solution], [("-o/--output", args.output)])
+    figure_format(args.output)
     inst = load_instance(args.instance)
     if inst.farm is None:
         raise EdvrpError(f"{args.instance}: render needs a farm (edvrp-instance/1); "
@@ -211,6 +258,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 def cmd_import_carp(args: argparse.Namespace) -> int:
     from instances.readers.carp import read_carp, unit_machines
 
+    check_outputs([args.file], [("-o/--output", args.output)])
     fleet = unit_machines(args.machines, args.work_speed, args.idle_speed, args.work_fuel, args.idle_fuel)
     inst = read_carp(args.file, fleet)
     save_matrix(inst, args.output)
@@ -222,6 +270,7 @@ def cmd_import_carp(args: argparse.Namespace) -> int:
 def cmd_import_geojson(args: argparse.Namespace) -> int:
     from instances.readers.geojson import read_geojson
 
+    check_outputs([args.file], [("-o/--output", args.output)])
     inst = read_geojson(args.file, args.swath_width, args.headland, machines=args.machines, fleet=args.fleet,
                         seed=args.seed, metric=args.metric, crs=args.crs, pieces=args.pieces,
                         max_depot_gap=args.depot_gap)
@@ -318,7 +367,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--population", type=positive_int, default=None, help="GA population size")
     s.add_argument("--generations", type=positive_int, default=None, help="GA generations")
     s.add_argument("--plans", type=positive_int, default=None, help="rand: number of random plans")
-    s.add_argument("--time-limit", type=nonneg_float, default=None, help="seconds for the whole solve")
+    s.add_argument("--time-limit", type=nonneg_float, default=None,
+                   help="wall-clock seconds for the whole command from its start: imports, loading the "
+                        "instance, solving and writing (default: none; routing 10 s)")
     s.add_argument("--mip-gap", type=nonneg_float, default=None, help="relative MIP gap to stop at")
     s.add_argument("--threads", type=positive_int, default=None, help="MIP: HiGHS threads (default 1)")
     s.add_argument("--warm-start", default=None, metavar="SOL.json", help="a plan to start from")
@@ -336,8 +387,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--exact", default="mip", choices=["mip", "routing", "both"],
                    help="exact solver(s) warm-started from the heuristic's plan (default mip); routing gives plans "
                         "only, so its certificate uses the solver-free combinatorial bound")
-    c.add_argument("--time-limit", type=float, default=60.0,
-                   help="seconds for the whole run, split between the heuristic and the solvers (default 60)")
+    c.add_argument("--time-limit", type=nonneg_float, default=60.0,
+                   help="wall-clock seconds for the whole command from its start (imports, loading, the "
+                        "heuristic, the solvers, writing), split between the heuristic and the solvers (default 60)")
     c.add_argument("--seed", type=int, default=0, help="seed of the heuristic (default 0)")
     c.add_argument("--json", action="store_true",
                    help="print heuristic, best, bound, gap, status and per-solver details as JSON")
@@ -356,14 +408,30 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (0 ok, 2 bad input).
+    """Run the CLI; returns the exit code (0 ok, 2 bad input, 130 interrupted).
 
     Usage errors and ``--help`` raise ``SystemExit`` (code 2 and 0), as argparse does.
     """
+    code = _main(argv)
+    if "models.highs" in sys.modules and sys.modules["models.highs"].abandoned_runs():
+        # a HiGHS run interrupted mid-computation is still stopping in a background thread; the
+        # interpreter must not finalise under it (the C++ runtime would abort): everything is written
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    return code
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    _started[0] = STARTED if not _started[1] else time.perf_counter()
+    _started[1] = True
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(level=getattr(logging, str(args.log_level).upper(), logging.WARNING),
                         format="%(levelname)s %(name)s: %(message)s")
+    clear_interrupt()
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, _on_sigint) if in_main else None
     try:
         return int(args.func(args) or 0)
     except EdvrpError as exc:
@@ -375,6 +443,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into e.g. `head`: stop quietly
         sys.stdout = open(os.devnull, "w")
         return 0
+    finally:
+        if in_main:
+            signal.signal(signal.SIGINT, previous)
+
+
+def _on_sigint(signum: int, frame: object) -> None:
+    """First Ctrl-C: ask the running solve to stop and return its best plan; a second: stop now."""
+    if interrupt_requested():
+        raise KeyboardInterrupt
+    request_interrupt()
+    print("edvrp: interrupted; stopping with the best plan so far (Ctrl-C again to quit now)", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -34,7 +34,6 @@ from __future__ import annotations
 import json
 import math
 import os
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -213,11 +212,7 @@ def write_geojson(instance: Instance, solution: Solution | None, path: str | os.
 
 
 def write_collection(fc: dict[str, Any], path: str | os.PathLike) -> None:
-    """Write a FeatureCollection atomically (a half-written file never replaces a good one)."""
-    p = Path(path)
-    tmp = p.with_name(p.name + ".tmp")
-    try:
-        tmp.write_text(dumps(fc), encoding="utf-8")
-        os.replace(tmp, p)
-    except OSError as exc:
-        raise EdvrpError(f"{p}: cannot write file ({exc.strerror or exc})") from None
+    """Write a FeatureCollection atomically (:func:`instances.outputs.write_text`)."""
+    from instances.outputs import write_text
+
+    write_text(path, dumps(fc))

@@ -47,14 +47,11 @@ def read_json(path: str | os.PathLike) -> Any:
 
 
 def write_json(path: str | os.PathLike, data: Any) -> None:
-    """Write JSON atomically (a half-written file never replaces a good one)."""
-    p = Path(path)
-    tmp = p.with_name(p.name + ".tmp")
-    try:
-        tmp.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
-        os.replace(tmp, p)
-    except OSError as exc:
-        raise EdvrpError(f"{p}: cannot write file ({exc.strerror or exc})") from None
+    """Write JSON atomically (:func:`instances.outputs.write_text`: a half-written file never replaces a good
+    one, and no temporary is left behind)."""
+    from instances.outputs import write_text
+
+    write_text(path, json.dumps(data, indent=1) + "\n")
 
 
 def _require(d: dict, key: str, where: str) -> Any:

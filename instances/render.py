@@ -11,6 +11,7 @@ distance, time and fuel.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import matplotlib
 
@@ -23,6 +24,7 @@ from matplotlib.path import Path as MplPath  # noqa: E402
 from instances.errors import EdvrpError  # noqa: E402
 from instances.evaluate import evaluate  # noqa: E402
 from instances.instance import Instance  # noqa: E402
+from instances.outputs import atomic_write  # noqa: E402
 from instances.solution import Solution  # noqa: E402
 
 
@@ -36,15 +38,35 @@ def _polygon_patch(poly, **kw) -> PathPatch:
     return PathPatch(MplPath(verts, codes), **kw)
 
 
+def figure_format(path: str | os.PathLike) -> str:
+    """The image format named by ``path``'s suffix (png, pdf, svg, ...); an unknown or missing one is an error.
+
+    The figure is written to exactly ``path``: a name without a known suffix is
+    refused rather than given one.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    kinds = FigureCanvasAgg(Figure()).get_supported_filetypes()
+    fmt = Path(path).suffix.lower().lstrip(".")
+    if fmt not in kinds:
+        raise EdvrpError(f"-o/--output: {path}: the file name must end in an image format "
+                         f"({', '.join('.' + k for k in sorted(kinds))})")
+    return fmt
+
+
 def render(instance: Instance, solution: Solution | None, path: str | os.PathLike,
            title: str | None = None, dpi: int = 130) -> None:
-    """Write a PNG (or any matplotlib format, by suffix) of the farm and the plan.
+    """Write a figure of the farm and the plan to ``path`` (format by its suffix, :func:`figure_format`).
+
+    Written atomically (:func:`instances.outputs.atomic_write`).
 
     Raises
     ------
     EdvrpError
-        When the instance has no farm geometry (a matrix instance).
+        When the instance has no farm geometry (a matrix instance) or the suffix is not an image format.
     """
+    fmt = figure_format(path)
     farm = instance.farm
     if farm is None:
         raise EdvrpError(f"render needs a farm instance (edvrp-instance/1); {instance.name!r} is a distance matrix")
@@ -114,8 +136,6 @@ def render(instance: Instance, solution: Solution | None, path: str | os.PathLik
                  f"w = {farm.swath_width:g} m", fontsize=9)
     fig.tight_layout()
     try:
-        fig.savefig(path, dpi=dpi)
-    except OSError as exc:
-        raise EdvrpError(f"{path}: cannot write figure ({exc.strerror or exc})") from None
+        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt))
     finally:
         plt.close(fig)

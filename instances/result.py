@@ -29,7 +29,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field, fields, is_dataclass
-from enum import StrEnum
+from enum import Enum, StrEnum
 from typing import Any
 
 from instances.errors import EdvrpError
@@ -80,14 +80,27 @@ def clamp_bound(value: float, bound: float | None) -> float | None:
     return b
 
 
+def _plain(v: Any) -> Any:
+    """``v`` with dataclasses as dicts, nested results as their summaries, tuples as lists."""
+    if isinstance(v, Result):
+        return v.summary()
+    if is_dataclass(v) and not isinstance(v, type):
+        return {f.name: _plain(getattr(v, f.name)) for f in fields(v)}
+    if isinstance(v, dict):
+        return {str(k): _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if isinstance(v, Enum):
+        return v.value
+    return v
+
+
 def stats_dict(stats: Any) -> dict[str, Any]:
-    """A method's stats object as a flat JSON-able dict (dataclass fields; None -> {})."""
+    """A method's stats object as a JSON-able dict (dataclass fields, nested; None -> {})."""
     if stats is None:
         return {}
-    if is_dataclass(stats):
-        return {f.name: getattr(stats, f.name) for f in fields(stats)}
-    if isinstance(stats, dict):
-        return dict(stats)
+    if is_dataclass(stats) or isinstance(stats, dict):
+        return _plain(stats)
     raise TypeError(f"stats must be a dataclass, got {type(stats).__name__}")
 
 
@@ -177,6 +190,12 @@ class Result:
         from dataclasses import replace
 
         return replace(self, **changes)
+
+    def summary(self) -> dict[str, Any]:
+        """The result without its plan and stats: method, status, value, values, bound, gap, runtime_s, seed."""
+        return {"method": self.method, "status": self.status.value, "value": self.value, "values": self.values,
+                "bound": self.bound, "gap": self.gap, "runtime_s": self.runtime_s, "seed": self.seed,
+                "warm_start_accepted": self.warm_start_accepted}
 
     def to_dict(self) -> dict[str, Any]:
         """The ``edvrp-solution/1`` JSON of the plan plus the result's keys and ``stats``.

@@ -9,6 +9,11 @@ the reading of "was the MIP start accepted" are decided in one place:
   threads / seed / gap / extra options set;
 * :func:`set_time_limit` -- give HiGHS 90 % of what is left until a deadline
   (it overshoots its own limit by a little on large models);
+* :func:`run` -- ``h.run()`` in a worker thread, so that the main thread stays
+  responsive to Ctrl-C even while HiGHS computes for seconds without calling
+  back (presolve, a large root LP): an interrupt is honoured within
+  :data:`INTERRUPT_GRACE` seconds (HiGHS is left to stop at its next interrupt
+  callback in the background, and that model is not used again);
 * :func:`run_mip` -- one MIP run from an optional start, and what it ended with;
 * :func:`end_status` -- our status word for a cut loop that ended cleanly;
 * :func:`start_accepted` -- whether the log says the MIP start was feasible.
@@ -19,10 +24,26 @@ from __future__ import annotations
 import math
 import os
 import sys
+import threading
 import time
 from typing import Any
 
 import numpy as np
+
+from instances.stopping import interrupt_requested
+
+#: after an interrupt, seconds to wait for HiGHS to stop before leaving it to stop in the background
+INTERRUPT_GRACE = 0.3
+#: how often the waiting main thread looks at the interrupt flag
+_POLL = 0.02
+#: HiGHS runs abandoned after an interrupt (still stopping in the background)
+_ABANDONED: list[threading.Thread] = []
+
+
+def abandoned_runs() -> int:
+    """How many abandoned HiGHS runs are still alive. A process must not finalise the interpreter under
+    one (the C++ runtime aborts): the CLI ends with ``os._exit`` when this is not 0."""
+    return sum(t.is_alive() for t in _ABANDONED)
 
 
 def quiet_highs() -> Any:
@@ -72,13 +93,51 @@ def set_time_limit(h: Any, until: float) -> bool:
     return True
 
 
+def interruptible(h: Any) -> None:
+    """Subscribe HiGHS' interrupt callbacks to the process-wide interrupt flag (once per model)."""
+    if getattr(h, "_edvrp_interruptible", False):
+        return
+
+    def stop(ev: Any) -> None:
+        if interrupt_requested():
+            ev.interrupt()
+
+    for cb in (h.cbSimplexInterrupt, h.cbMipInterrupt, h.cbIpmInterrupt):
+        cb.subscribe(stop)
+    h._edvrp_interruptible = True
+
+
+def run(h: Any) -> bool:
+    """``h.run()`` in a worker thread; True when it finished, False when it was abandoned after an interrupt.
+
+    The main thread waits in short sleeps, so Python's SIGINT handler runs at
+    once; HiGHS stops at its next interrupt callback (:func:`interruptible`).
+    If that has not happened :data:`INTERRUPT_GRACE` seconds after the
+    interrupt, the run is abandoned: the caller must not use ``h`` again (it
+    stops by itself in the background).
+    """
+    interruptible(h)
+    worker = threading.Thread(target=h.run, name="highs", daemon=True)
+    worker.start()
+    noticed = None
+    while worker.is_alive():
+        worker.join(_POLL)
+        if interrupt_requested():
+            noticed = time.perf_counter() if noticed is None else noticed
+            if time.perf_counter() - noticed > INTERRUPT_GRACE:
+                _ABANDONED.append(worker)
+                return False
+    return True
+
+
 def run_mip(h: Any, start_cols: Any, lines: list[str]) -> tuple[Any, str | None, float]:
     """One HiGHS MIP run, from ``start_cols`` (the incumbent's column values) when given.
 
     Returns ``(model_status, stop, dual_bound)``: ``stop`` is ``infeasible``,
     ``time_limit``, ``interrupted`` or ``error`` when the loop calling it must
     end without a new point (else None); ``dual_bound`` is -inf when HiGHS has
-    none. ``lines`` is cleared first so it holds this run's log only.
+    none. ``lines`` is cleared first so it holds this run's log only. After an
+    abandoned run (:func:`run`) the status is None and ``h`` must not be used again.
     """
     import highspy
 
@@ -88,7 +147,8 @@ def run_mip(h: Any, start_cols: Any, lines: list[str]) -> tuple[Any, str | None,
         sol.value_valid = True
         h.setSolution(sol)
     lines.clear()
-    h.run()
+    if not run(h):
+        return None, "interrupted", -math.inf
     ms = h.getModelStatus()
     info = h.getInfo()
     if ms == highspy.HighsModelStatus.kInfeasible:
@@ -140,4 +200,5 @@ def start_accepted(lines: list[str]) -> bool | None:
     return None
 
 
-__all__ = ["quiet_highs", "configured_highs", "set_time_limit", "run_mip", "end_status", "start_accepted"]
+__all__ = ["quiet_highs", "configured_highs", "set_time_limit", "run", "interruptible", "run_mip", "end_status",
+           "start_accepted", "abandoned_runs", "INTERRUPT_GRACE"]

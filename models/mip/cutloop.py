@@ -42,7 +42,7 @@ from instances.evaluate import evaluate
 from instances.instance import Instance
 from instances.solution import Solution
 from instances.stopping import Deadline
-from models.highs import end_status, run_mip, set_time_limit, start_accepted
+from models.highs import end_status, run, run_mip, set_time_limit, start_accepted
 
 log = logging.getLogger(__name__)
 
@@ -140,13 +140,6 @@ def run_cut_loop(h: Any, lines: list[str], model: CutModel, deadline: Deadline, 
     lp_rounds = cut_rounds = 0
     status = "time_limit"
 
-    def interrupt(ev: Any) -> None:
-        if deadline.interrupted():
-            ev.interrupt()
-
-    for cb in (h.cbSimplexInterrupt, h.cbMipInterrupt, h.cbIpmInterrupt):
-        cb.subscribe(interrupt)
-
     def add_cuts(cuts: list[Cut]) -> int:
         new = [c for c in dict.fromkeys(cuts) if c not in seen]
         for c in new:
@@ -156,13 +149,16 @@ def run_cut_loop(h: Any, lines: list[str], model: CutModel, deadline: Deadline, 
         return len(new)
 
     # --- LP rounds -------------------------------------------------------------
+    abandoned = False  # an interrupted HiGHS run left running in the background: h is not used again
     icols = model.integer_columns()
     if model.max_lp_rounds > 0 and not model.complete:
         _set_integrality(h, icols, False)
         lp_until = deadline.at if not math.isfinite(deadline.at) else (
             time.perf_counter() + model.lp_share * deadline.remaining())
         while lp_rounds < model.max_lp_rounds and not deadline.interrupted() and set_time_limit(h, lp_until):
-            h.run()
+            if not run(h):
+                abandoned = True
+                break
             if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
                 break
             x = np.asarray(h.getSolution().col_value)
@@ -171,6 +167,8 @@ def run_cut_loop(h: Any, lines: list[str], model: CutModel, deadline: Deadline, 
                 break
             lp_rounds += 1
         log.info("LP rounds: %d, %d cut(s), bound %.6g", lp_rounds, len(seen), bound)
+    if abandoned:
+        return LoopResult(best_plan, best_val, source, bound, "interrupted", lp_rounds, 0, len(seen), accepted)
     _set_integrality(h, icols, True)
 
     # --- integer rounds --------------------------------------------------------

@@ -18,7 +18,8 @@ then
    largest demand;
 2. if the support is connected, for every line t (largest demand first, not
    yet in a found set) a minimum 0-t cut by max flow (scipy, capacities scaled
-   to integers) below :math:`r_t` gives S = the sink side.
+   to integers) below :math:`r_t` gives S = the sink side (an interrupt ends
+   this loop early; the cuts found so far are valid).
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components, maximum_flow
+
+from instances.stopping import interrupt_requested
 
 #: Max-flow capacities are the weights times this, rounded (scipy's max flow is integral).
 FLOW_SCALE = 1e6
@@ -60,6 +63,8 @@ def min_cut_sets(W: np.ndarray, need: np.ndarray, min_need: float = 1e-3) -> lis
     covered: set[int] = set()
     for t in np.argsort(-need[1:], kind="stable") + 1:
         t = int(t)
+        if interrupt_requested():  # the cuts found so far are valid; the caller stops
+            break
         if need[t] < min_need or t in covered:
             continue
         res = maximum_flow(C, 0, t)
