@@ -8,6 +8,6 @@
 
 from __future__ import annotations
 
-from reports.campaign.runner import add_campaign_args, campaign_kwargs, read_rows, run_campaign
+from reports.campaign.runner import add_campaign_args, campaign_kwargs, read_rows, run_campaign, run_main
 
-__all__ = ["run_campaign", "read_rows", "add_campaign_args", "campaign_kwargs"]
+__all__ = ["run_campaign", "read_rows", "add_campaign_args", "campaign_kwargs", "run_main"]

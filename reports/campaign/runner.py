@@ -58,13 +58,16 @@ import os
 import pickle
 import re
 import shutil
+import signal
+import sys
+import threading
+import time
 import traceback
 from collections import deque
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from edvrp.argtypes import positive_int
 from instances.errors import EdvrpError
 from reports.campaign.progress import Progress
 
@@ -75,6 +78,9 @@ __all__ = [
     "campaign_kwargs",
     "available_cores",
     "ERROR_COLUMN",
+    "lock_path",
+    "run_main",
+    "lock_holder",
     "THREAD_ENV",
 ]
 
@@ -91,6 +97,8 @@ THREAD_ENV = (
     "NUMEXPR_NUM_THREADS",
 )
 _MAX_ERROR_CHARS = 500
+#: how often a worker process checks that its parent is alive
+_WATCH_SECONDS = 0.5
 
 # When this many tasks in a row kill their process and none has finished, stop the campaign.
 _MAX_DEATHS_BEFORE_ANY_RESULT = 3
@@ -284,23 +292,54 @@ class _CsvSink:
             self._fh = None
 
 
+def lock_path(csv_path: str | Path) -> Path:
+    """The lock file of a campaign's CSV (``<csv>.lock``, holding the writer's process id)."""
+    p = Path(csv_path)
+    return p.with_name(p.name + ".lock")
+
+
+def lock_holder(csv_path: str | Path) -> tuple[int | None, bool]:
+    """(process id written in the CSV's lock file or None, whether that process is alive)."""
+    try:
+        text = lock_path(csv_path).read_text().strip()
+    except OSError:
+        return None, False
+    if not text.isdigit():
+        return None, False
+    pid = int(text)
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return pid, False
+    except PermissionError:
+        return pid, True
+    return pid, True
+
+
 @contextlib.contextmanager
 def _exclusive(path: Path) -> Iterator[None]:
-    """Refuse to run two campaigns on one CSV at once (advisory lock, POSIX only)."""
+    """Refuse to run two campaigns on one CSV at once (advisory lock, POSIX only).
+
+    The lock file holds the writer's process id. A lock file left by a process
+    that died without removing it (SIGKILL, a power cut) is detected -- its
+    advisory lock died with the process -- and taken over with a warning.
+    """
     try:
         import fcntl
     except ImportError:  # pragma: no cover - Windows
         yield
         return
     path.parent.mkdir(parents=True, exist_ok=True)
-    lock = path.with_name(path.name + ".lock")
+    lock = lock_path(path)
     while True:
-        fh = open(lock, "w")
+        fh = open(lock, "a+")
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             fh.close()
-            raise EdvrpError(f"csv_path: another campaign is writing {path} (lock {lock} is held)") from None
+            pid, _ = lock_holder(path)
+            who = f" by process {pid}" if pid is not None else ""
+            raise EdvrpError(f"csv_path: another campaign is writing {path} (lock {lock} is held{who})") from None
         try:
             same = os.fstat(fh.fileno()).st_ino == os.stat(lock).st_ino
         except FileNotFoundError:
@@ -308,6 +347,14 @@ def _exclusive(path: Path) -> Iterator[None]:
         if same:
             break
         fh.close()  # the holder removed the file as we opened it: lock the new one
+    fh.seek(0)
+    stale = fh.read().strip()
+    if stale and stale != str(os.getpid()):
+        log.warning("%s: taking over the stale lock of process %s, which ended without releasing it", lock, stale)
+    fh.seek(0)
+    fh.truncate()
+    fh.write(str(os.getpid()))
+    fh.flush()
     try:
         yield
     finally:
@@ -346,10 +393,21 @@ def _run_task(worker: Worker, task: dict) -> tuple[str, Any, str]:
         return "error", _error_message(exc), traceback.format_exc()
 
 
-def _init_worker_process() -> None:
+def _init_worker_process(parent: int | None = None) -> None:
     # Belt and braces: spawned children already inherit the pinned environment.
     for name in THREAD_ENV:
         os.environ[name] = "1"
+    if parent is not None:
+        threading.Thread(target=_die_with_parent, args=(parent,), name="parent-watch", daemon=True).start()
+
+
+def _die_with_parent(parent: int) -> None:
+    """A worker ends itself within a second of its campaign's parent process dying (SIGKILL included):
+    an orphan is re-parented, so its parent id changes."""
+    while True:
+        time.sleep(_WATCH_SECONDS)
+        if os.getppid() != parent:
+            os._exit(1)
 
 
 @contextlib.contextmanager
@@ -509,7 +567,7 @@ def run_campaign(
         raise EdvrpError(f"scheduler: must be an address string like tcp://HOST:PORT, got {type(scheduler).__name__}")
     label = desc or csv_path.stem
 
-    with _exclusive(csv_path):
+    with _exclusive(csv_path), _terminate_as_exit():
         if fresh and csv_path.exists():
             bak = csv_path.with_name(csv_path.name + ".bak")
             shutil.move(csv_path, bak)
@@ -558,6 +616,24 @@ def run_campaign(
             sink.close()
             bar.close(interrupted=interrupted)
         return _ordered_rows(csv_path, key, task_keys)
+
+
+@contextlib.contextmanager
+def _terminate_as_exit() -> Iterator[None]:
+    """While a campaign runs, SIGTERM ends it like Ctrl-C (SystemExit 143): the lock is removed, the
+    rows written so far are kept and the worker processes are stopped (in the main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum: int, frame: object) -> None:
+        raise SystemExit(128 + signum)
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _ordered_rows(csv_path: Path, key: Sequence[str], task_keys: list[tuple[str, ...]]) -> list[Row]:
@@ -643,7 +719,8 @@ def _pool_pass(todo, worker, key, pending: deque, n: int, window: int, sink, bar
     """
     lost: list[int] = []
     with _pinned_thread_env(), cf.ProcessPoolExecutor(
-        max_workers=n, mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker_process
+        max_workers=n, mp_context=multiprocessing.get_context("spawn"), initializer=_init_worker_process,
+        initargs=(os.getpid(),),
     ) as pool:
         inflight: dict[cf.Future, int] = {}
         try:
@@ -667,8 +744,13 @@ def _pool_pass(todo, worker, key, pending: deque, n: int, window: int, sink, bar
                 if lost and not inflight:
                     break
         except BaseException:
+            # Ctrl-C or SIGTERM: the tasks in flight are lost (they rerun on resume); stop their
+            # processes now instead of letting them finish
             for fut in inflight:
                 fut.cancel()
+            for proc in list(getattr(pool, "_processes", {}).values()):
+                with contextlib.suppress(Exception):
+                    proc.terminate()
             pool.shutdown(wait=False, cancel_futures=True)
             raise
     return lost
@@ -711,6 +793,28 @@ def _run_dask(todo: list[dict], worker: Worker, key, scheduler: str, sink, bar, 
 # ------------------------------------------------------------------------------------------------
 # the report scripts' command line
 # ------------------------------------------------------------------------------------------------
+def run_main(main: Callable[[], int | None]) -> int:
+    """Run a campaign script's ``main()``: Ctrl-C ends it with one line and exit code 130 (the rows
+    written so far stay; run the same command again to resume), not a traceback."""
+    try:
+        return int(main() or 0)
+    except KeyboardInterrupt:
+        print("interrupted: the finished tasks are in the CSV; run the same command again to resume",
+              file=sys.stderr)
+        return 130
+
+
+def _processes(text: str) -> int:
+    """``--processes``: an integer >= 1 (argparse turns the error into exit code 2)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{v} must be at least 1")
+    return v
+
+
 def add_campaign_args(parser: argparse.ArgumentParser,
                       default_out: str | Path | None = None) -> argparse.ArgumentParser:
     """Add the common campaign options to a report script's parser.
@@ -721,7 +825,7 @@ def add_campaign_args(parser: argparse.ArgumentParser,
     :func:`campaign_kwargs`.
     """
     g = parser.add_argument_group("campaign")
-    g.add_argument("--processes", type=positive_int, default=None, metavar="N",
+    g.add_argument("--processes", type=_processes, default=None, metavar="N",
                    help=f"worker processes (default: available cores, {available_cores()} here; 1 = in-process)")
     g.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                    help="run the tasks on this Dask scheduler instead of local processes")

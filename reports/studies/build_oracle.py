@@ -181,4 +181,6 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from reports.campaign import run_main
+
+    sys.exit(run_main(main))

@@ -34,6 +34,7 @@ from __future__ import annotations
 import argparse
 import logging
 import statistics
+import sys
 from typing import Any
 
 from heuristics.baselines import oga_evaluations, solve_rand, solve_variant
@@ -274,4 +275,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from reports.campaign import run_main
+
+    sys.exit(run_main(main))

@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import logging
 import statistics
+import sys
 import time
 
 from reports import REPORTS_DIR
@@ -282,4 +283,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from reports.campaign import run_main
+
+    sys.exit(run_main(main))

@@ -47,6 +47,7 @@ import json
 import logging
 import math
 import statistics
+import sys
 from typing import Any
 
 from heuristics.oga import solve_oga
@@ -353,4 +354,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from reports.campaign import run_main
+
+    sys.exit(run_main(main))
