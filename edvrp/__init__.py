@@ -52,8 +52,8 @@ _EXPORTS: dict[str, str] = {
     "validate": "instances.validate",
     "is_valid": "instances.validate",
     # the one solve, its result and stopping rule
-    "solve": "edvrp.solve",
-    "method_names": "edvrp.solve",
+    "solve": "edvrp.methods",
+    "method_names": "edvrp.methods",
     "Result": "instances.result",
     "Status": "instances.result",
     "Deadline": "instances.stopping",
@@ -75,7 +75,7 @@ _EXPORTS: dict[str, str] = {
     "nearest_tour": "instances.construct",
     "split_tour": "instances.construct",
     # certificates and bounds
-    "certify": "edvrp.certify",
+    "certify": "edvrp.certification",
     "certify_plan": "models.certify",
     "certify_value": "models.certificate",
     "lower_bound": "models.bounds",

@@ -204,7 +204,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
-    from edvrp.solve import get_method, solve
+    from edvrp.methods import get_method, solve
     from instances.result import Status
 
     method = get_method(args.method)
@@ -223,7 +223,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 def cmd_certify(args: argparse.Namespace) -> int:
-    from edvrp.certify import certify, certify_dict, certify_summary
+    from edvrp.certification import certify, certify_dict, certify_summary
     from instances.result import Status
 
     objective = parse_objective(args.objective)
@@ -316,7 +316,7 @@ def _add_import_parsers(sub: argparse._SubParsersAction) -> None:
 
 
 def _list_methods(parser: argparse.ArgumentParser) -> None:
-    from edvrp.solve import METHODS, method_names
+    from edvrp.methods import METHODS, method_names
 
     names = method_names()
     parser.epilog = "methods:\n" + "\n".join(f"  {n:<12} {METHODS[n].help}" for n in names)
@@ -423,7 +423,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(argv: Sequence[str] | None) -> int:
-    _started[0] = STARTED if not _started[1] else time.perf_counter()
+    # the console script (no argv) counts from the process' first import; an in-process caller
+    # (argv given, or a second call) from now
+    _started[0] = STARTED if argv is None and not _started[1] else time.perf_counter()
     _started[1] = True
     parser = build_parser()
     args = parser.parse_args(argv)

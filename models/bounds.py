@@ -31,8 +31,9 @@ that work and any assignment of lines to them,
 Beside these, three direct terms (with :math:`W = \sum_i l_i`,
 :math:`s_{out} = \min_{j,f} d_{0 j 0 f}`, :math:`s_{in} = \min_{i,e} d_{i 0 e 0}`):
 time :math:`t_P \ge W / \sum_k a_k` (machine k works at most :math:`a_k t_P` metres) and
-:math:`t_P \ge \max_i \min_k [\rho_i / b_k + l_i / a_k]` with :math:`\rho_i` the
-shortest round trip through line i (someone serves it; :func:`round_trips`); fuel
+:math:`t_P \ge \max_i \min_k [\tau_{ki} / b_k + l_i / a_k]` with :math:`\tau_{ki}` the
+shortest round trip through line i of machine k, crossings of lines charged their work time
+(someone serves it; :func:`machine_round_trips`); fuel
 :math:`c_P \ge W \min_k c^w_k / a_k + (s_{out} + s_{in}) \min_k c^v_k / b_k`;
 distance :math:`s_P \ge s_{out} + s_{in}`. :func:`lower_bound` returns the largest.
 
@@ -54,28 +55,84 @@ from instances.objectives import parse_objective
 #: Enumerate machine subsets for time and fuel up to this fleet size.
 MAX_SUBSET_MACHINES = 10
 
-__all__ = ["lower_bound", "direct_bound", "route_terms", "round_trips", "MAX_SUBSET_MACHINES"]
+__all__ = ["lower_bound", "direct_bound", "route_terms", "round_trips", "machine_round_trips",
+           "MAX_SUBSET_MACHINES"]
 
 
-def round_trips(instance: Instance) -> np.ndarray:
-    r"""Shortest idle round trip :math:`\rho_i` depot -> line i -> depot, over the closure of d; shape (L+1,).
-
-    Crossing a line (entrance to exit) costs no idle metres, so the closure is
-    taken on the direction-node graph with zero-cost edges inside each line
-    (valid without the triangle inequality: a route may reach line i through
-    other lines). Every machine that serves line i idles at least
-    :math:`\rho_i`; ``rt[0] = 0``.
-    """
+def _line_graph(instance: Instance, crossing: np.ndarray, skip: int = 0):
+    """The flat distance matrix with an edge across every line j (both ways) of cost ``crossing[j]``,
+    line ``skip``'s left out (inf = no edge). ``d[i][i]`` is never used by a plan (and need not
+    mean anything in a matrix file), so the only edge between a line's two ends is its crossing."""
     D = instance.flat_distance.copy()
     n = D.shape[0]
     idx = np.arange(2, n, 2)
-    D[idx, idx + 1] = 0.0
-    D[idx + 1, idx] = 0.0
-    for y in range(n):  # Floyd-Warshall, one intermediate node at a time
-        D = np.minimum(D, D[:, y:y + 1] + D[y:y + 1, :])
-    rt = np.zeros(instance.n_lines + 1)
-    rt[1:] = np.minimum(D[0, idx] + D[idx + 1, 0], D[0, idx + 1] + D[idx, 0])
+    lines = np.arange(1, instance.n_lines + 1)
+    D[idx, idx + 1] = crossing[lines]
+    D[idx + 1, idx] = crossing[lines]
+    if skip:
+        D[2 * skip, 2 * skip + 1] = D[2 * skip + 1, 2 * skip] = np.inf
+    return D
+
+
+def _from_depot(D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest paths from the depot (node 0) and to it in the dense graph D (zero-cost edges are edges)."""
+    from scipy.sparse.csgraph import csgraph_from_dense, dijkstra
+
+    G = csgraph_from_dense(D, null_value=np.inf)  # a dense 0 would otherwise mean "no edge"
+    return dijkstra(G, directed=True, indices=0), dijkstra(G.T.tocsr(), directed=True, indices=0)
+
+
+def _trip_through(instance: Instance, D: np.ndarray, i: int) -> float:
+    """min_e (shortest 0 -> (i, e)) + (shortest (i, 1-e) -> 0) in the dense graph D."""
+    out, back = _from_depot(D)
+    return float(min(out[2 * i + e] + back[2 * i + 1 - e] for e in (0, 1)))
+
+
+def round_trips(instance: Instance) -> np.ndarray:
+    r"""Shortest idle round trip :math:`\rho_i` depot -> line i -> depot when other lines are crossed for free;
+    shape (L+1,), ``rt[0] = 0``.
+
+    A route that serves line i may reach it through lines it also serves; in
+    idle metres those crossings cost nothing (their work is counted apart), so
+    :math:`\rho_i` is the shortest depot-(i, e) plus (i, 1-e)-depot path on the
+    direction-node graph with a zero-cost edge across every *other* line (valid
+    without the triangle inequality). Every route serving i idles at least
+    :math:`\rho_i`; with the route's whole work added (as the MIPs' rows do) it
+    bounds the route's time. One pair of Dijkstra searches per line.
+    """
+    L = instance.n_lines
+    free = np.zeros(L + 1)
+    rt = np.zeros(L + 1)
+    for i in range(1, L + 1):
+        rt[i] = _trip_through(instance, _line_graph(instance, free, skip=i), i)
     return rt
+
+
+def machine_round_trips(instance: Instance) -> np.ndarray:
+    r"""Per machine k, the shortest round trip :math:`\tau_{ki}` to line i *in time-equivalent idle metres*;
+    shape (M, L+1).
+
+    Crossing any line j (line i included) costs :math:`l_j v^v_k / v^w_k` idle
+    metres: the time machine k spends working j, counted in idle metres. So a
+    route of machine k that serves i and only the lines it crosses takes at least
+    :math:`\tau_{ki} / v^v_k + l_i / v^w_k` seconds, whatever d is (the makespan
+    term of :func:`direct_bound`). Computed with two Dijkstra searches from the
+    depot per distinct speed ratio.
+    """
+    L, M = instance.n_lines, instance.n_machines
+    out = np.zeros((M, L + 1))
+    cache: dict[float, np.ndarray] = {}
+    lines = np.arange(1, L + 1)
+    for k in range(M):
+        ratio = float(instance.idle_speed[k] / instance.work_speed[k])
+        if ratio not in cache:
+            D = _line_graph(instance, np.r_[0.0, instance.line_length[1:] * ratio])
+            f, b = _from_depot(D)
+            row = np.zeros(L + 1)
+            row[1:] = np.minimum(f[2 * lines] + b[2 * lines + 1], f[2 * lines + 1] + b[2 * lines])
+            cache[ratio] = row
+        out[k] = cache[ratio]
+    return out
 
 
 def route_terms(instance: Instance) -> tuple[float, np.ndarray]:
@@ -129,8 +186,8 @@ def direct_bound(instance: Instance, objective: str) -> float:
         return s_out + s_in
     if objective == "fuel":
         return W * float((instance.work_fuel / vw).min()) + (s_out + s_in) * float((instance.idle_fuel / vv).min())
-    trip = round_trips(instance)[1:]
-    single = (trip[:, None] / vv[None, :] + ll[:, None] / vw[None, :]).min(axis=1).max()
+    trip = machine_round_trips(instance)[:, 1:]  # (M, L)
+    single = (trip / vv[:, None] + ll[None, :] / vw[:, None]).min(axis=0).max()
     return max(W / float(vw.sum()), float(single))
 
 

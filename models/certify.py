@@ -110,6 +110,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     mip_params = MipParams() if mip_params is None else mip_params
     best = start
     solvers: list[tuple[str, Result]] = []
+    skipped = False  # a solver left out for lack of time: the result stopped at the time limit
 
     def better(res: Result) -> None:
         nonlocal best
@@ -126,6 +127,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
             solvers.append(("routing", r))
             better(r)
         else:
+            skipped = True
             log.warning("routing skipped: %.3f s left of the time limit", deadline.remaining())
     bound = None
     source = None
@@ -138,6 +140,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
             if m.bound is not None:
                 bound, source = m.bound, "mip"
         else:
+            skipped = True
             log.warning("mip skipped: %.3f s left of the time limit", deadline.remaining())
     if use_simple_bound:
         sb = lower_bound(instance, objective)
@@ -149,8 +152,8 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     if proven:
         status = Status.OPTIMAL
     else:
-        status = stopped_status(deadline, Status.FEASIBLE)
-        if any(r.status is Status.INTERRUPTED for _, r in solvers):
+        status = stopped_status(deadline, Status.TIME_LIMIT if skipped else Status.FEASIBLE)
+        if any(r.status is Status.INTERRUPTED for _, r in solvers) or deadline.interrupted():
             status = Status.INTERRUPTED
     stats = CertifyStats(start, cert, tuple(solvers), source, deadline.time_limit)
     plan = Solution(best.solution.routes)

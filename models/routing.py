@@ -455,8 +455,11 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
         if start_plan is not None:  # returned if nothing better is found, so known from now on
             progress.append((time.perf_counter() - t0, "start", start_val))
         _watch_solutions(model, objective, t0, progress)
-    # an interrupt stops the search at its next check (the assignment found so far is kept)
-    routing.AddSearchMonitor(routing.solver().CustomLimit(deadline.interrupted))
+    # an interrupt stops the search at its next check (the assignment found so far is kept); the
+    # limit applies to the search only, not to ReadAssignmentFromRoutes, which checks the start with
+    # the same solver (an interrupt pending before the search must not make it reject the start)
+    searching = [False]
+    routing.AddSearchMonitor(routing.solver().CustomLimit(lambda: searching[0] and deadline.interrupted()))
     search = search_parameters(max(deadline.remaining(), 1e-3) if deadline.time_limit is not None else None,
                                params.first_solution, params.metaheuristic, gls_lambda, params.verbose)
     routing.CloseModelWithParameters(search)
@@ -474,6 +477,7 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
             accepted = start_kind == "warm_start" and start_assignment is not None
         if deadline.time_limit is not None:  # reading the start costs time too
             search.time_limit.FromMilliseconds(max(1, int(max(deadline.remaining(), 1e-3) * 1000)))
+    searching[0] = True
     if deadline.interrupted():
         assignment = None
     elif start_assignment is not None:

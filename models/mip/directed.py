@@ -76,7 +76,7 @@ import pyomo.environ as pyo
 from instances.construct import insert_lines
 from instances.instance import Instance
 from instances.objectives import parse_objective
-from models.bounds import round_trips
+from models.bounds import machine_round_trips, round_trips
 from models.mip.separation import line_support, whole_line_cuts
 from models.mip.vehicles import Vehicle, make_vehicles, vehicle_routes
 
@@ -283,7 +283,9 @@ def build_pyomo(instance: Instance, objective: str, flow: bool = True,
         # a machine serving line i drives at least the shortest round trip to it (over the
         # closure of d, so valid without the triangle inequality): T >= t_k >= that + its work
         rt = round_trips(instance)
-        trip = max(min(vk.alpha * rt[i] + vk.beta * length[i] for vk in vehicles) for i in range(1, L + 1))
+        tau = machine_round_trips(instance)
+        trip = max(min(vk.alpha * tau[vk.machine, i] + vk.beta * length[i] for vk in vehicles)
+                   for i in range(1, L + 1))
         m.T_trip = pyo.Constraint(expr=m.T >= float(trip))
         if len(vehicles) > 1:
             m.T_served = pyo.Constraint(K, range(1, L + 1), rule=lambda _, k, i: m.T >= float(

@@ -26,7 +26,9 @@ Objectives, with :math:`\alpha_k, \beta_k` the idle and work rates:
   dominated machines are dropped (:func:`models.mip.vehicles.fuel_dominators`);
 * time: :math:`\min T`, :math:`T \ge \alpha_k c \cdot z^k + \beta_k \sum_i l_i a_{ik}`,
   plus :math:`T \ge \alpha_k rt_i a_{ik} + \beta_k \sum_j l_j a_{jk}` (rt the
-  shortest round trip to line i, :func:`models.bounds.round_trips`).
+  shortest round trip to line i crossing other lines for free, :func:`models.bounds.round_trips`)
+  and :math:`T \ge` the farthest line's round trip
+  (:func:`models.bounds.machine_round_trips`).
 
 Both objectives are bounded below by ``static_bound`` (a valid bound, e.g.
 :func:`models.bounds.lower_bound`, added as a row). Identical vehicles are
@@ -44,7 +46,7 @@ import numpy as np
 from instances.construct import insert_lines
 from instances.instance import Instance
 from instances.objectives import parse_objective
-from models.bounds import round_trips
+from models.bounds import machine_round_trips, round_trips
 from models.mip.endpoints import EndpointGraph
 from models.mip.separation import integer_components, whole_line_cuts
 from models.mip.vehicles import machine_plan, make_vehicles, vehicle_routes
@@ -123,7 +125,8 @@ class FleetModel:
                          -math.inf, 0.0)
         self.trip = 0.0
         if obj == "time":
-            self.trip = max(min(vk.alpha * rt[i] + vk.beta * lengths[i] for vk in self.vehicles)
+            tau = machine_round_trips(instance)
+            self.trip = max(min(vk.alpha * tau[vk.machine, i] + vk.beta * lengths[i] for vk in self.vehicles)
                             for i in range(1, L + 1))
             rows.add([self.tcol], [1.0], max(static_bound, self.trip), math.inf)
         else:

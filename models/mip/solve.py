@@ -74,6 +74,8 @@ class MipStats:
         HiGHS' value) and ``plan`` (a round's better plan, the evaluator's value).
     first_plan_s : float or None
         Time of the first progress event.
+    time_limit : float or None
+        The time limit the run was given.
     """
 
     model: str
@@ -86,6 +88,7 @@ class MipStats:
     plan_source: str
     progress: tuple[tuple[float, str, float, float | None], ...] | None = None
     first_plan_s: float | None = field(default=None)
+    time_limit: float | None = None
 
 
 def _model_kind(instance: Instance, objective: str, params: MipParams) -> str:
@@ -191,7 +194,8 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
                      cut_rounds=loop.cut_rounds, lp_cut_rounds=loop.lp_rounds, cuts=loop.n_cuts,
                      columns=model.n_cols, plan_source=loop.source,
                      progress=tuple(progress) if params.record_progress else None,
-                     first_plan_s=progress[0][0] if params.record_progress and progress else None)
+                     first_plan_s=progress[0][0] if params.record_progress and progress else None,
+                     time_limit=deadline.time_limit)
     return Result.of(instance, Solution(tuple(tuple(r) for r in loop.plan)), objective, status=Status(status),
                      method="mip", runtime_s=time.perf_counter() - t0,
                      bound=loop.bound if math.isfinite(loop.bound) else None, seed=seed,

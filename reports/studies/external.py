@@ -231,12 +231,12 @@ def mip_version() -> str:
 
 
 def trip_bound(inst: Instance) -> float:
-    r"""The farthest single line's cheapest round trip, :math:`\max_i \rho_i / v_v + l_i / v_w`
-    (:func:`models.bounds.round_trips`; the machines are identical)."""
-    from models.bounds import round_trips
+    r"""The farthest single line's cheapest round trip, :math:`\max_i \tau_i / v_v + l_i / v_w`
+    (:func:`models.bounds.machine_round_trips`; the machines are identical)."""
+    from models.bounds import machine_round_trips
 
     m = inst.machines[0]
-    return float(np.max(round_trips(inst)[1:] / m.idle_speed + inst.line_length[1:] / m.work_speed))
+    return float(np.max(machine_round_trips(inst)[0, 1:] / m.idle_speed + inst.line_length[1:] / m.work_speed))
 
 
 def _proven(value: float, bound: float | None, known: float | None) -> bool:

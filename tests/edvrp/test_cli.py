@@ -1,20 +1,34 @@
-"""The command line: happy paths and every kind of bad input (exit 2, one stderr line,
-nothing written)."""
+"""edvrp.cli: every subcommand's happy path and every kind of bad input (exit 2, one stderr line,
+nothing written); solve with each kind of method, certify, GeoJSON import and export, CARPLIB import.
+
+The CLI runs in this process through the ``cli`` and ``cli_fails`` fixtures (tests/conftest.py),
+except one subprocess run of the console module.
+"""
 
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
+from shapely.geometry import LineString
 
-from edvrp.cli import main
+from edvrp.methods import method_names
+from heuristics.simple import simple_plan
+from instances.construct import best_split, nearest_tour
+from instances.crs import FarmCRS
 from instances.evaluate import evaluate
-from instances.io import load_instance, load_solution, read_json, save_matrix, save_solution
+from instances.generator import generate_instance
+from instances.io import load_instance, load_solution, read_json, save_instance, save_matrix, save_solution
 from instances.random_matrix import random_matrix_instance
+from instances.readers.carp import read_carp
 from instances.solution import Solution
+from instances.validate import validate
 from models.brute import solve_brute
-from tests.models.test_brute import naive_optimum
+from tests.helpers import CARP, EXAMPLE_NAMES, EXAMPLES, Drawer, collection, naive_optimum, random_plan, rectangle
 
 
 @pytest.fixture
@@ -25,42 +39,20 @@ def matrix_file(tmp_path):
     return path
 
 
-def run(capsys, *argv):
-    """Exit code of the CLI (usage errors and --help leave argparse's SystemExit)."""
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as exc:
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def assert_bad(capsys, argv, pattern, tmp_path=None, written=None):
-    code, out, err = run(capsys, *argv)
-    assert code == 2, (argv, out, err)
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert "Traceback" not in err
-    assert pattern in lines[0], lines[0]
-    if written is not None:
-        assert not written.exists()
-        assert not written.with_name(written.name + ".tmp").exists()
-
-
 # -- happy paths ----------------------------------------------------------------
 @pytest.mark.parametrize("sub", ["generate", "export", "evaluate", "solve", "render", None])
-def test_every_subcommand_has_help(capsys, sub):
+def test_every_subcommand_has_help(cli, sub):
     argv = [sub, "--help"] if sub else ["--help"]
-    code, out, _ = run(capsys, *argv)
+    code, out, _ = cli(*argv)
     assert code == 0
     assert out.startswith("usage: edvrp")
     if sub == "solve":
         assert "brute" in out and "L <= 8" in out
 
 
-def test_solve_brute_on_matrix_file_is_optimal(capsys, tmp_path, matrix_file):
+def test_solve_brute_on_matrix_file_is_optimal(cli, tmp_path, matrix_file):
     out_path = tmp_path / "sol.json"
-    code, out, err = run(capsys, "solve", matrix_file, "--method", "brute", "--objective", "t",
+    code, out, err = cli("solve", matrix_file, "--method", "brute", "--objective", "t",
                          "-o", out_path)
     assert code == 0, err
     inst = load_instance(matrix_file)
@@ -69,56 +61,63 @@ def test_solve_brute_on_matrix_file_is_optimal(capsys, tmp_path, matrix_file):
     assert sol.values["time"] == pytest.approx(want, rel=1e-9)
     assert evaluate(inst, sol).values == pytest.approx(sol.values, rel=1e-12)
     assert sol.objective == "time" and sol.method == "brute" and sol.instance == "m5"
-    assert sol.extra["status"] == "optimal"
-    assert f"time {want:.3f} s" in out
+    raw = read_json(out_path)  # the file is the result: the plan plus the solve's keys
+    assert raw["status"] == "optimal" and raw["bound"] == pytest.approx(want, rel=1e-9) and raw["gap"] == 0.0
+    assert raw["stats"]["dp_value"] == pytest.approx(want, rel=1e-9)
+    assert f"time {want:.3f} s" in out and "status: optimal" in out
 
 
-def test_solve_json_output(capsys, matrix_file):
-    code, out, _ = run(capsys, "solve", matrix_file, "--method", "brute", "--objective", "c", "--json")
+def test_solve_json_output(cli, matrix_file):
+    code, out, _ = cli("solve", matrix_file, "--method", "brute", "--objective", "c", "--json")
     assert code == 0
     data = json.loads(out)
     assert data["format"] == "edvrp-solution/1" and data["objective"] == "fuel"
     inst = load_instance(matrix_file)
     assert data["values"]["fuel"] == pytest.approx(solve_brute(inst, "fuel").values["fuel"], rel=1e-12)
+    # Result.to_dict: the plan keys plus status, value, bound, gap, warm_start_accepted, stats
+    assert {"instance", "routes", "values", "method", "seed", "runtime_s", "status", "value", "bound", "gap",
+            "warm_start_accepted", "stats"} <= set(data)
+    assert data["status"] == "optimal" and data["value"] == data["values"]["fuel"] == data["bound"]
+    assert data["warm_start_accepted"] is None and data["method"] == "brute"
 
 
-def test_evaluate_text_and_json(capsys, tmp_path, matrix_file):
+def test_evaluate_text_and_json(cli, tmp_path, matrix_file):
     inst = load_instance(matrix_file)
     sol = Solution([[(1, 0), (2, 1), (5, 0)], [(3, 1), (4, 0)]])
     save_solution(sol, tmp_path / "s.json")
     ev = evaluate(inst, sol)
-    code, out, _ = run(capsys, "evaluate", matrix_file, tmp_path / "s.json", "--json")
+    code, out, _ = cli("evaluate", matrix_file, tmp_path / "s.json", "--json")
     assert code == 0
     data = json.loads(out)
     assert data["distance"] == pytest.approx(ev.values["distance"], rel=1e-12)
     assert data["time"] == pytest.approx(ev.values["time"], rel=1e-12)
     assert [m["fuel_l"] for m in data["machines"]] == pytest.approx(ev.fuel.tolist(), rel=1e-12)
-    code, out, _ = run(capsys, "evaluate", matrix_file, tmp_path / "s.json")
+    code, out, _ = cli("evaluate", matrix_file, tmp_path / "s.json")
     assert code == 0 and f"distance {ev.values['distance']:.3f} m" in out
 
 
-def test_export_round_trip(capsys, tmp_path, matrix_file):
+def test_export_round_trip(cli, tmp_path, matrix_file):
     out_path = tmp_path / "again.json"
-    code, _, _ = run(capsys, "export", matrix_file, "-o", out_path)
+    code, _, _ = cli("export", matrix_file, "-o", out_path)
     assert code == 0
     a, b = load_instance(matrix_file), load_instance(out_path)
     assert np.array_equal(a.distance, b.distance) and a.machines == b.machines
 
 
-def test_generate_tiny_farm_then_solve_brute_is_optimal(capsys, tmp_path):
+def test_generate_tiny_farm_then_solve_brute_is_optimal(cli, tmp_path):
     pytest.importorskip("instances.generator")
     farm = tmp_path / "farm.json"
-    code, _, err = run(capsys, "generate", "--lines", 6, "--machines", 2, "--seed", 4, "-o", farm)
+    code, _, err = cli("generate", "--lines", 6, "--machines", 2, "--seed", 4, "-o", farm)
     assert code == 0, err
     matrix = tmp_path / "farm-m.json"
-    assert run(capsys, "export", farm, "-o", matrix)[0] == 0
+    assert cli("export", farm, "-o", matrix)[0] == 0
     inst = load_instance(farm)
     assert inst.n_lines == 6
     for obj in ("distance", "time"):
         want, _ = naive_optimum(inst, obj)
         for path in (farm, matrix):
             sol_path = tmp_path / f"{path.stem}-{obj}.json"
-            code, _, err = run(capsys, "solve", path, "--method", "brute", "--objective", obj,
+            code, _, err = cli("solve", path, "--method", "brute", "--objective", obj,
                                "-o", sol_path)
             assert code == 0, err
             assert load_solution(sol_path).values[obj] == pytest.approx(want, rel=1e-9)
@@ -171,17 +170,17 @@ BAD_INSTANCES = [
 
 
 @pytest.mark.parametrize("what,fn,pattern", BAD_INSTANCES, ids=[c[0] for c in BAD_INSTANCES])
-def test_bad_instance_files(capsys, tmp_path, matrix_file, what, fn, pattern):
+def test_bad_instance_files(cli_fails, tmp_path, matrix_file, what, fn, pattern):
     bad = mutated(matrix_file, tmp_path, fn)
     sol = tmp_path / "s.json"
     save_solution(Solution([[(1, 0), (2, 0), (3, 0), (4, 0), (5, 0)]]), sol)
     out = tmp_path / "out.json"
-    assert_bad(capsys, ["solve", bad, "--method", "brute", "--objective", "s", "-o", out], pattern, written=out)
-    assert_bad(capsys, ["export", bad, "-o", out], pattern, written=out)
-    assert_bad(capsys, ["evaluate", bad, sol], pattern)
+    cli_fails(["solve", bad, "--method", "brute", "--objective", "s", "-o", out], pattern, written=out)
+    cli_fails(["export", bad, "-o", out], pattern, written=out)
+    cli_fails(["evaluate", bad, sol], pattern)
 
 
-def test_disconnected_matrix_message_names_the_entrance(capsys, tmp_path, matrix_file):
+def test_disconnected_matrix_message_names_the_entrance(cli_fails, tmp_path, matrix_file):
     def cut_off_line_4(d):  # entrance 1 of line 4 has no path anywhere
         for j in range(6):
             for a in (0, 1):
@@ -189,26 +188,26 @@ def test_disconnected_matrix_message_names_the_entrance(capsys, tmp_path, matrix
                     d["distance"][4][j][1][a] = None
                     d["distance"][j][4][a][1] = None
     bad = mutated(matrix_file, tmp_path, cut_off_line_4)
-    assert_bad(capsys, ["export", bad, "-o", tmp_path / "o.json"], "distance[0][4][0][1]: no passable path",
+    cli_fails(["export", bad, "-o", tmp_path / "o.json"], "distance[0][4][0][1]: no passable path",
                written=tmp_path / "o.json")
 
 
-def test_unreadable_and_malformed_files(capsys, tmp_path, matrix_file):
+def test_unreadable_and_malformed_files(cli_fails, tmp_path, matrix_file):
     out = tmp_path / "out.json"
-    assert_bad(capsys, ["export", tmp_path / "nope.json", "-o", out], "nope.json: cannot read file", written=out)
-    assert_bad(capsys, ["export", tmp_path, "-o", out], "cannot read file", written=out)
+    cli_fails(["export", tmp_path / "nope.json", "-o", out], "nope.json: cannot read file", written=out)
+    cli_fails(["export", tmp_path, "-o", out], "cannot read file", written=out)
     garbled = write(tmp_path, "g.json", '{"format": "edvrp-matrix/1", "distance": [1, 2,')
-    assert_bad(capsys, ["export", garbled, "-o", out], "g.json: malformed JSON", written=out)
+    cli_fails(["export", garbled, "-o", out], "g.json: malformed JSON", written=out)
     binary = tmp_path / "b.json"
     binary.write_bytes(b"\xff\xfe\x00\x81")
-    assert_bad(capsys, ["export", binary, "-o", out], "b.json: not a UTF-8 text file", written=out)
+    cli_fails(["export", binary, "-o", out], "b.json: not a UTF-8 text file", written=out)
     top_list = write(tmp_path, "l.json", "[1, 2]")
-    assert_bad(capsys, ["export", top_list, "-o", out], "expected a JSON object", written=out)
+    cli_fails(["export", top_list, "-o", out], "expected a JSON object", written=out)
     sol_as_inst = write(tmp_path, "si.json", {"format": "edvrp-solution/1", "routes": []})
-    assert_bad(capsys, ["export", sol_as_inst, "-o", out], "format 'edvrp-solution/1' is not one of",
+    cli_fails(["export", sol_as_inst, "-o", out], "format 'edvrp-solution/1' is not one of",
                written=out)
-    assert_bad(capsys, ["evaluate", matrix_file, matrix_file], "is not 'edvrp-solution/1'")
-    assert_bad(capsys, ["evaluate", matrix_file, tmp_path / "gone.json"], "gone.json: cannot read file")
+    cli_fails(["evaluate", matrix_file, matrix_file], "is not 'edvrp-solution/1'")
+    cli_fails(["evaluate", matrix_file, tmp_path / "gone.json"], "gone.json: cannot read file")
 
 
 BAD_PLANS = [
@@ -222,24 +221,25 @@ BAD_PLANS = [
 
 @pytest.mark.parametrize("routes,pattern", BAD_PLANS, ids=["unknown line", "twice", "never", "entrance",
                                                             "too many routes"])
-def test_bad_plans(capsys, tmp_path, matrix_file, routes, pattern):
+def test_bad_plans(cli_fails, tmp_path, matrix_file, routes, pattern):
     sol = tmp_path / "s.json"
     save_solution(Solution(routes), sol)
-    assert_bad(capsys, ["evaluate", matrix_file, sol], pattern)
-    assert_bad(capsys, ["evaluate", matrix_file, sol], "s.json: ")
+    cli_fails(["evaluate", matrix_file, sol], pattern)
+    cli_fails(["evaluate", matrix_file, sol], "s.json: ")
     out = tmp_path / "out.json"
-    assert_bad(capsys, ["solve", matrix_file, "--method", "brute", "--objective", "s",
-                        "--warm-start", sol, "-o", out], pattern, written=out)
+    # a method that takes a warm start validates it (brute and rand refuse any warm start)
+    cli_fails(["solve", matrix_file, "--method", "oga", "--objective", "s",
+               "--warm-start", sol, "-o", out], pattern, written=out)
 
 
-def test_bad_plan_json_shapes(capsys, tmp_path, matrix_file):
+def test_bad_plan_json_shapes(cli_fails, tmp_path, matrix_file):
     for routes, pattern in [([[[1, 0, 1]]], "a step is [line, entrance]"), ([5], "'routes' must be a list"),
                             ([[["1", 0]]], "line '1' is not an integer"), ([[[1, 0.5]]], "entrance 0.5")]:
         sol = write(tmp_path, "s.json", {"format": "edvrp-solution/1", "routes": routes})
-        assert_bad(capsys, ["evaluate", matrix_file, sol], pattern)
+        cli_fails(["evaluate", matrix_file, sol], pattern)
 
 
-def test_usage_errors_exit_2(capsys, tmp_path, matrix_file):
+def test_usage_errors_exit_2(cli_fails, tmp_path, matrix_file):
     out = tmp_path / "out.json"
     for argv, pattern in [
         ([], "required: command"),
@@ -250,41 +250,42 @@ def test_usage_errors_exit_2(capsys, tmp_path, matrix_file):
         (["generate", "--fields", "5", "-o", out], "--fields"),
         (["export", matrix_file], "required: -o/--output"),
     ]:
-        assert_bad(capsys, argv, pattern, written=out)
-    assert_bad(capsys, ["solve", matrix_file, "--method", "brute", "--objective", "speed", "-o", out],
+        cli_fails(argv, pattern, written=out)
+    cli_fails(["solve", matrix_file, "--method", "brute", "--objective", "speed", "-o", out],
                "objective: 'speed' is not one of", written=out)
-    assert_bad(capsys, ["solve", matrix_file, "--method", "magic", "--objective", "s", "-o", out],
-               "--method: 'magic' is not one of", written=out)
+    cli_fails(["solve", matrix_file, "--method", "magic", "--objective", "s", "-o", out],
+              "method: 'magic' is not one of", written=out)
 
 
-def test_brute_refuses_large_input_via_cli(capsys, tmp_path):
+def test_brute_refuses_large_input_via_cli(cli, cli_fails, tmp_path):
     big = tmp_path / "big.json"
     save_matrix(random_matrix_instance(np.random.default_rng(0), 9, 2), big)
     out = tmp_path / "out.json"
-    assert_bad(capsys, ["solve", big, "--method", "brute", "--objective", "s", "-o", out],
+    cli_fails(["solve", big, "--method", "brute", "--objective", "s", "-o", out],
                "L = 9 lines exceeds the limit L <= 8", written=out)
     many = tmp_path / "many.json"
     save_matrix(random_matrix_instance(np.random.default_rng(0), 3, 5), many)
-    assert_bad(capsys, ["solve", many, "--method", "brute", "--objective", "s", "-o", out],
+    cli_fails(["solve", many, "--method", "brute", "--objective", "s", "-o", out],
                "M = 5 machines exceeds the limit M <= 4", written=out)
 
 
-def test_render_refuses_matrix_instance(capsys, tmp_path, matrix_file):
+def test_render_refuses_matrix_instance(cli_fails, tmp_path, matrix_file):
     out = tmp_path / "fig.png"
-    assert_bad(capsys, ["render", matrix_file, "-o", out], "render needs a farm", written=out)
+    cli_fails(["render", matrix_file, "-o", out], "render needs a farm", written=out)
 
 
-def test_unwritable_output(capsys, tmp_path, matrix_file):
+def test_unwritable_output(cli_fails, tmp_path, matrix_file):
     out = tmp_path / "no" / "such" / "dir.json"
-    assert_bad(capsys, ["export", matrix_file, "-o", out], "cannot write file", written=out)
+    # checked before any work (instances.outputs)
+    cli_fails(["export", matrix_file, "-o", out], "no/such does not exist", written=out)
 
 
-def test_bad_farm_files(capsys, tmp_path):
+def test_bad_farm_files(cli, cli_fails, tmp_path):
     """The same bad inputs in an edvrp-instance/1 farm: a field no road reaches (disconnected
     graph), bad machine parameters, a wrong tag."""
     pytest.importorskip("instances.farmio")
     farm = tmp_path / "farm.json"
-    assert run(capsys, "generate", "--lines", 3, "--machines", 2, "--seed", 0, "-o", farm)[0] == 0
+    assert cli("generate", "--lines", 3, "--machines", 2, "--seed", 0, "-o", farm)[0] == 0
     base = read_json(farm)
     out = tmp_path / "out.json"
 
@@ -302,7 +303,362 @@ def test_bad_farm_files(capsys, tmp_path):
     ]
     for fn, pattern in cases:
         path = bad(fn)
-        assert_bad(capsys, ["export", path, "-o", out], pattern, written=out)
-        assert_bad(capsys, ["solve", path, "--method", "brute", "--objective", "t", "-o", out], pattern,
+        cli_fails(["export", path, "-o", out], pattern, written=out)
+        cli_fails(["solve", path, "--method", "brute", "--objective", "t", "-o", out], pattern,
                    written=out)
-        assert_bad(capsys, ["render", path, "-o", tmp_path / "f.png"], pattern, written=tmp_path / "f.png")
+        cli_fails(["render", path, "-o", tmp_path / "f.png"], pattern, written=tmp_path / "f.png")
+
+# -- solve with the heuristics ---------------------------------------------------------------
+@pytest.fixture(scope="module")
+def farm_file(tmp_path_factory):
+    inst = generate_instance(fields=2, machines=3, seed=2)
+    path = tmp_path_factory.mktemp("oga") / "farm.json"
+    save_instance(inst, path)
+    return inst, path
+
+
+def test_solve_help_lists_every_method(cli):
+    code, out, _ = cli("solve", "--help")
+    assert code == 0
+    for name in method_names():
+        assert f"  {name} " in out, name
+
+
+@pytest.mark.parametrize("method, opts", [
+    ("oga", ["--population", "20", "--generations", "5"]),
+    ("ga-no-order", ["--population", "20", "--generations", "5"]),
+    ("oga-greedy", ["--population", "20", "--generations", "5"]),
+    ("oga-sort", ["--population", "20", "--generations", "5"]),
+    ("rand", ["--plans", "300"]),
+])
+def test_solve_same_seed_same_plan(method, opts, farm_file, tmp_path, cli):
+    inst, path = farm_file
+    outs = []
+    for run in range(2):
+        out = tmp_path / f"{run}.json"
+        code, stdout, err = cli("solve", path, "--method", method, "--objective", "t", "--seed", "3",
+                                *opts, "-o", out, "--json")
+        assert code == 0, err
+        printed = json.loads(stdout)
+        sol = load_solution(out)
+        validate(inst, sol)
+        assert printed["method"] == method and printed["seed"] == 3 and printed["status"] == "feasible"
+        assert printed["routes"] == [[list(s) for s in r] for r in sol.routes]
+        outs.append(sol.routes)
+    assert outs[0] == outs[1]
+
+
+def test_rand_time_limit_and_bad_population(farm_file, cli, cli_fails):
+    _, path = farm_file
+    code, out, err = cli("solve", path, "--method", "rand", "--objective", "fuel", "--time-limit", "0.05", "--json")
+    assert code == 0, err
+    assert json.loads(out)["status"] == "time_limit" and json.loads(out)["stats"]["plans"] >= 1
+    cli_fails(["solve", path, "--method", "oga", "--objective", "fuel", "--population", "0"], "--population")
+    cli_fails(["solve", path, "--method", "oga", "--objective", "fuel", "--population", "1"], "population")
+
+
+@pytest.mark.parametrize("method,option", [("mip", ["--population", "20"]), ("brute", ["--generations", "3"]),
+                                           ("oga", ["--mip-gap", "0.1"]), ("rand", ["--threads", "2"]),
+                                           ("routing", ["--plans", "10"])])
+def test_an_option_the_method_does_not_take_is_bad_usage(farm_file, cli_fails, tmp_path, method, option):
+    _, path = farm_file
+    out = tmp_path / "o.json"
+    cli_fails(["solve", path, "--method", method, "--objective", "time", *option, "-o", out],
+              f"{option[0]}: not an option of method {method!r}", written=out)
+
+
+def test_a_warm_start_to_a_method_that_takes_none_is_bad_usage(farm_file, cli_fails, tmp_path):
+    inst, path = farm_file
+    start = tmp_path / "start.json"
+    save_solution(simple_plan(inst), start)
+    for method in ("brute", "rand"):
+        cli_fails(["solve", path, "--method", method, "--objective", "time", "--warm-start", start],
+                  f"--warm-start: method {method!r} does not use a warm start")
+
+# -- solve with the exact methods ----------------------------------------------------------------
+def test_solve_mip_json_in_a_subprocess(tmp_path) -> None:
+    inst = random_matrix_instance(np.random.default_rng(8), 5, 2)
+    path = tmp_path / "inst.json"
+    save_instance(inst, path)
+    start = Solution((((1, 0), (2, 0), (3, 0)), ((4, 0), (5, 0))), instance=inst.name)
+    sp = tmp_path / "start.json"
+    save_solution(start, sp)
+    cmd = [sys.executable, "-m", "edvrp.cli", "solve", str(path), "--method", "mip", "--objective", "fuel",
+           "--time-limit", "30", "--mip-gap", "0", "--warm-start", str(sp), "--json"]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    for key in ("bound", "gap", "status", "warm_start_accepted", "stats"):
+        assert key in d
+    opt = solve_brute(inst, "fuel").values["fuel"]
+    assert d["values"]["fuel"] == pytest.approx(opt, rel=1e-6)
+    assert d["status"] == "optimal" and d["bound"] == pytest.approx(opt, rel=1e-6)
+    assert d["warm_start_accepted"] in (True, False) and d["stats"]["model"] in ("fleet", "directed")
+    assert isinstance(d["stats"]["cut_rounds"], int)
+
+
+def test_solve_with_routing_and_warm_start(tmp_path, cli, cli_fails):
+    rng = np.random.default_rng(6)
+    inst = random_matrix_instance(rng, 6, 2, name="cli6")
+    ipath = tmp_path / "inst.json"
+    save_instance(inst, ipath)
+    start = random_plan(rng, inst)
+    spath = tmp_path / "start.json"
+    save_solution(start, spath)
+    code, stdout, err = cli("solve", ipath, "--method", "routing", "--objective", "fuel",
+                            "--time-limit", "0.3", "--warm-start", spath, "--json")
+    assert code == 0, err
+    out = json.loads(stdout)
+    assert out["method"] == "routing" and out["objective"] == "fuel"
+    # the search starts from the better of the warm start and the constructive plan
+    start_val = evaluate(inst, start).value("fuel")
+    own = best_split(inst, nearest_tour(inst), "fuel")[1]
+    assert out["warm_start_accepted"] is (start_val <= own)
+    sol = Solution(out["routes"])
+    validate(inst, sol)
+    assert out["values"]["fuel"] == pytest.approx(evaluate(inst, sol).value("fuel"))
+    assert out["values"]["fuel"] <= min(start_val, own) + 1e-9
+    assert out["stats"]["start"] in ("warm_start", "greedy") and out["bound"] is None and out["gap"] is None
+    cli_fails(["solve", ipath, "--method", "routing", "--objective", "time", "--time-limit", "-1"], "--time-limit")
+
+
+
+
+# -- certify ------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def farm(tmp_path_factory):
+    inst = generate_instance(lines=5, machines=2, seed=4)
+    path = tmp_path_factory.mktemp("certify") / "tiny.json"
+    save_instance(inst, path)
+    return inst, path
+
+
+def test_certify_json(farm, cli, tmp_path):
+    inst, path = farm
+    out_sol = tmp_path / "best.json"
+    code, out, err = cli("certify", path, "--objective", "s", "--time-limit", "60", "--json",
+                         "-o", out_sol)
+    assert code == 0, err
+    d = json.loads(out)
+    assert {"heuristic", "best", "bound", "gap", "status", "verdict", "exact"} <= set(d)
+    opt = solve_brute(inst, "distance").value
+    best = Solution(tuple(tuple(map(tuple, r)) for r in d["best"]["routes"]))
+    assert d["best"]["value"] == pytest.approx(evaluate(inst, best).value("distance"), rel=1e-12)
+    assert d["best"]["value"] == pytest.approx(opt, rel=1e-9)
+    assert d["bound"] == pytest.approx(opt, rel=1e-6)
+    h = d["heuristic"]["value"]
+    assert d["gap"] == pytest.approx((h - d["bound"]) / h, abs=1e-12)
+    assert d["exact"]["mip"]["status"] == "optimal" and d["heuristic"]["method"] == "oga"
+    assert d["status"] == "optimal" and d["verdict"] in ("proven_optimal", "improved")
+    assert load_solution(out_sol).routes == best.routes
+    assert read_json(out_sol)["status"] == "optimal"
+
+
+def test_certify_summary_routing(farm, cli):
+    _, path = farm
+    code, out, err = cli("certify", path, "--objective", "time", "--exact", "routing",
+                         "--time-limit", "2", "--seed", "3")
+    assert code == 0, err
+    assert "certify oga on tiny-l5-s4 (time)" in out and "models.bounds.lower_bound" in out and "routing " in out
+
+
+@pytest.mark.parametrize("argv,msg", [
+    (["--objective", "speed"], "objective"),
+    (["--objective", "time", "--time-limit", "0"], "time_limit"),
+])
+def test_certify_bad_input(farm, cli, argv, msg):
+    _, path = farm
+    code, out, err = cli("certify", path, *argv)
+    assert code == 2 and msg in err and len(err.strip().splitlines()) == 1 and out == ""
+
+
+def test_certify_bad_choice_and_missing_file(farm, cli, tmp_path):
+    _, path = farm
+    code, _, err = cli("certify", path, "--objective", "time", "--exact", "gurobi")
+    assert code == 2 and "--exact" in err
+    code, _, err = cli("certify", tmp_path / "nope.json", "--objective", "time")
+    assert code == 2 and "nope.json" in err
+
+# -- GeoJSON: import -> solve -> export -> render ---------------------------------------------------
+@pytest.mark.parametrize("name", EXAMPLE_NAMES)
+def test_example_end_to_end(cli, tmp_path, name):
+    farm, sol, gj, png = (tmp_path / f"{name}{s}" for s in (".json", "-sol.json", "-plan.geojson", ".png"))
+    code, out, _ = cli("import", "geojson", EXAMPLES / f"{name}.geojson", "--swath-width", 12,
+                       "-o", farm)
+    assert code == 0 and "EPSG:32" in out
+    code, out, _ = cli("solve", farm, "--method", "oga", "--objective", "time", "--population", 20,
+                       "--generations", 10, "-o", sol)
+    assert code == 0
+    code, out, _ = cli("export", farm, sol, "--geojson", gj)
+    assert code == 0 and "lon/lat (WGS84)" in out
+    code, _, _ = cli("render", farm, sol, "-o", png)
+    assert code == 0 and png.stat().st_size > 10_000
+
+    inst, plan = load_instance(farm), load_solution(sol)
+    ev = evaluate(inst, plan)
+    fc = read_json(gj)
+    assert fc["edvrp"]["values"] == pytest.approx(ev.values, rel=1e-12)
+    crs = FarmCRS.from_dict(inst.meta["crs"])
+    legs = [f for f in fc["features"] if f["properties"]["kind"] == "leg"]
+    routes = [f for f in fc["features"] if f["properties"]["kind"] == "route"]
+    assert len(routes) == sum(1 for r in plan.routes if r)
+    for route in routes:
+        p = route["properties"]
+        k = p["machine_index"]
+        assert p["machine"] == inst.machines[k].name and p["lines"] == len(plan.routes[k])
+        assert (p["idle_m"], p["work_m"], p["time_s"], p["fuel_l"]) == pytest.approx(
+            (ev.idle[k], ev.work[k], ev.time[k], ev.fuel[k]), rel=1e-12)
+        mine = [f["properties"] for f in legs if f["properties"]["machine_index"] == k]
+        assert [q["order"] for q in mine] == list(range(1, 2 * len(plan.routes[k]) + 2))
+        assert [q["leg"] for q in mine] == ["idle", "work"] * len(plan.routes[k]) + ["idle"]
+        assert [(q["line"], q["entrance"]) for q in mine if q["leg"] == "work"] == list(plan.routes[k])
+        for key in ("idle_m", "work_m", "time_s", "fuel_l"):
+            assert sum(q[key] for q in mine) == pytest.approx(p[key], rel=1e-9)
+        xy = crs.forward(np.array(route["geometry"]["coordinates"]))
+        assert xy[0] == pytest.approx(inst.farm.depot, abs=1e-6) and xy[-1] == pytest.approx(inst.farm.depot, abs=1e-6)
+        assert LineString(xy).length == pytest.approx(p["idle_m"] + p["work_m"], rel=1e-9)
+    for f in legs:  # each leg's geometry is as long as its metres: idle legs follow the passable graph
+        q = f["properties"]
+        xy = crs.forward(np.array(f["geometry"]["coordinates"]))
+        assert LineString(xy).length == pytest.approx(q["idle_m"] + q["work_m"], rel=1e-9, abs=1e-6)
+
+
+def test_export_matrix_and_geojson_together_and_metric(cli, tmp_path):
+    farm, matrix, gj = tmp_path / "f.json", tmp_path / "m.json", tmp_path / "f.geojson"
+    assert cli("import", "geojson", EXAMPLES / "pond_field.geojson", "--swath-width", 24,
+               "--headland", 30, "--machines", 2, "--seed", 4, "-o", farm)[0] == 0
+    raw = read_json(farm)
+    assert raw["headland"] == 30 and len(raw["machines"]) == 2 and raw["crs"]["epsg"] == 32615
+    code, out, _ = cli("export", farm, "-o", matrix, "--geojson", gj, "--metric")
+    assert code == 0 and "edvrp-matrix/1" in out and "metres" in out
+    fc = read_json(gj)
+    assert fc["crs"]["properties"]["name"] == "urn:ogc:def:crs:EPSG::32615"
+    assert not any(f["properties"]["kind"] in ("leg", "route") for f in fc["features"])
+    np.testing.assert_array_equal(load_instance(matrix).distance, load_instance(farm).distance)
+    # the metric export imports back (its legacy crs member names the CRS) into the same farm
+    again = tmp_path / "again.json"
+    assert cli("import", "geojson", gj, "--swath-width", 24, "--headland", 30, "-o", again)[0] == 0
+    np.testing.assert_allclose(load_instance(again).distance, load_instance(farm).distance, atol=1e-6)
+
+
+def test_import_metric_file(cli, tmp_path):
+    d = Drawer(metric=True)
+    src, farm = tmp_path / "m.geojson", tmp_path / "m.json"
+    src.write_text(json.dumps(collection(d.field(rectangle(0, 0, 240, 100)), d.depot((0, 0)))))
+    code, out, _ = cli("import", "geojson", src, "--swath-width", 12, "--metric", "-o", farm)
+    assert code == 0 and "5 lines" in out and "local metric frame" in out
+    assert "crs" not in read_json(farm)
+    code, out, _ = cli("export", farm, "--geojson", tmp_path / "m-out.geojson")
+    assert code == 0 and "metres" in out
+
+
+def _write(tmp_path, data, name="bad.geojson"):
+    p = tmp_path / name
+    p.write_text(json.dumps(data))
+    return p
+
+
+def test_bad_geojson_exit_2(cli_fails, tmp_path):
+    d = Drawer()
+    rect = rectangle(0, 0, 300, 200)
+    out = tmp_path / "farm.json"
+    cases = [
+        (collection(d.field([(0, 0), (300, 200), (300, 0), (0, 200)]), d.depot((0, 0))),
+         "bad.geojson: features[0]: not a valid polygon (Self-intersection"),
+        (collection(d.field(rect), d.field(rectangle(300, 0, 330, 200), name="strip"), d.depot((0, 0))),
+         "features[1] (field 'strip'): too small for one swath"),
+        (collection(d.field(rect), d.depot((800, 100))), "features[1] (depot): 500 m from the nearest field"),
+        (collection(d.field(rect), d.road([(400, 0), (400, 300)]), d.depot((400, 10))),
+         "features[0]: not reachable from features[2] (depot)"),
+        (collection(d.field(rect)), "bad.geojson: no depot"),
+        (collection(d.depot((0, 0))), "bad.geojson: no field"),
+        (collection(), "bad.geojson: no field"),
+    ]
+    for data, pattern in cases:
+        cli_fails(["import", "geojson", _write(tmp_path, data), "--swath-width", 12, "-o", out],
+                   pattern, out)
+    garbled = tmp_path / "g.geojson"
+    garbled.write_text("{ not json")
+    cli_fails(["import", "geojson", garbled, "--swath-width", 12, "-o", out], "malformed JSON", out)
+    good = _write(tmp_path, collection(d.field(rect), d.depot((0, 0))), "good.geojson")
+    cli_fails(["import", "geojson", good, "--swath-width", 0, "-o", out], "--swath-width", out)
+    cli_fails(["import", "geojson", good, "--swath-width", 12, "--fleet", "nope", "-o", out],
+               "fleet: 'nope' is not one of", out)
+    cli_fails(["import", "geojson", good, "--swath-width", 12, "--crs", "EPSG:4326", "--metric",
+                        "-o", out], "--metric contradicts", out)
+
+
+def test_bad_export_exit_2(cli, cli_fails, tmp_path):
+    farm, gj = tmp_path / "f.json", tmp_path / "x.geojson"
+    assert cli("import", "geojson", EXAMPLES / "two_fields.geojson", "--swath-width", 12, "-o", farm)[0] == 0
+    cli_fails(["export", farm], "required: -o/--output or --geojson", gj)
+    sol = tmp_path / "s.json"
+    sol.write_text(json.dumps({"format": "edvrp-solution/1", "routes": [[[1, 0]], [], [], []]}))
+    cli_fails(["export", farm, sol, "-o", tmp_path / "m.json"], "only written with --geojson",
+               tmp_path / "m.json")
+    cli_fails(["export", farm, sol, "--geojson", gj], "s.json: line 2 is never served", gj)
+    matrix = tmp_path / "m.json"
+    assert cli("export", farm, "-o", matrix)[0] == 0
+    cli_fails(["export", matrix, "--geojson", gj], "GeoJSON needs a farm", gj)
+    cli_fails(["export", farm, "--geojson", tmp_path / "no" / "x.geojson"], "does not exist",
+               tmp_path / "no" / "x.geojson")
+
+
+def test_import_help_mentions_the_defaults(cli):
+    from instances.readers.geojson import MAX_DEPOT_GAP
+
+    code, out, _ = cli("import", "geojson", "--help")
+    assert code == 0
+    text = " ".join(out.split())
+    assert f"(default {MAX_DEPOT_GAP:g})" in text and "default 2 w" in text and "--swath-width" in text
+
+
+def test_readme_walkthrough_runs(cli, tmp_path, monkeypatch):
+    """The README's GeoJSON -> rendered plan commands run as written (from the repository root)."""
+    import re
+    import shlex
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    text = (root / "README.md").read_text()
+    block = re.search(r"## GIS farms.*?```\n(.*?)```", text, re.S).group(1)
+    commands = [shlex.split(line.split("#")[0]) for line in block.strip().splitlines()]
+    assert [c[:2] for c in commands] == [["edvrp", "import"], ["edvrp", "solve"], ["edvrp", "export"],
+                                         ["edvrp", "render"]]
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "instances").symlink_to(root / "instances")
+    for argv in commands:
+        assert cli(*argv[1:])[0] == 0, argv
+    fc = read_json(tmp_path / "pond-plan.geojson")
+    assert sum(f["properties"]["kind"] == "route" for f in fc["features"]) >= 1
+    assert (tmp_path / "pond-plan.png").stat().st_size > 10_000
+
+# -- CARPLIB import -----------------------------------------------------------------------------
+def test_import_carp_writes_matrix(tmp_path: Path, cli) -> None:
+    out = tmp_path / "gdb1.json"
+    code, stdout, _ = cli("import", "carp", CARP / "gdb1.dat", "--machines", "3", "-o", out)
+    assert code == 0 and "22 lines" in stdout
+    raw = read_json(out)
+    assert raw["format"] == "edvrp-matrix/1" and raw["passable_lines"] is True
+    inst = load_instance(out)
+    assert inst.n_machines == 3 and inst.n_lines == 22
+    np.testing.assert_array_equal(inst.distance, read_carp(CARP / "gdb1.dat").distance)
+
+
+def test_import_carp_speed_options(tmp_path: Path, cli) -> None:
+    out = tmp_path / "k.json"
+    assert cli("import", "carp", CARP / "kshs1.dat", "--work-speed", "2", "--idle-fuel", "0.5", "-o", out)[0] == 0
+    m = load_instance(out).machines[0]
+    assert (m.work_speed, m.idle_speed, m.work_fuel, m.idle_fuel) == (2.0, 1.0, 1.0, 0.5)
+
+
+def test_import_carp_bad_file(tmp_path: Path, cli_fails) -> None:
+    bad = tmp_path / "bad.dat"
+    bad.write_text((CARP / "gdb1.dat").read_text().replace("DEPOSITO :   1", "DEPOSITO :   99"))
+    out = tmp_path / "x.json"
+    cli_fails(["import", "carp", bad, "-o", out], "bad.dat:33: DEPOSITO 99 is not a vertex 1..12", written=out)
+
+
+def test_import_needs_a_format(cli) -> None:
+    code, _, err = cli("import")
+    assert code == 2 and "FORMAT" in err

@@ -13,6 +13,7 @@ from instances.errors import EdvrpError
 from instances.farmio import instance_from_farm_dict, instance_to_farm_dict
 from instances.generator import generate_instance
 from instances.io import load_instance, save_instance
+from tests.helpers import EXAMPLE_NAMES
 
 DEFAULT_FARM = Path(__file__).resolve().parents[2] / "instances" / "data" / "default_farm.json"
 
@@ -58,7 +59,8 @@ def _base() -> dict:
     (lambda d: d.update(fields=[]), "'fields' must be a non-empty list"),
     (lambda d: d["fields"][0].pop("outline"), r"fields\[0\]: missing field 'outline'"),
     (lambda d: d["fields"][0]["outline"].__setitem__(1, [1, "x"]), r"fields\[0\].outline\[1\]: coordinates"),
-    (lambda d: d["fields"][0].update(outline=[[0, 0], [10, 10], [10, 0], [0, 10]]), r"fields\[0\]: not a valid polygon"),
+    (lambda d: d["fields"][0].update(outline=[[0, 0], [10, 10], [10, 0], [0, 10]]),
+     r"fields\[0\]: not a valid polygon"),
     (lambda d: d["fields"][0].update(angle="steep"), r"fields\[0\].angle"),
     (lambda d: d.pop("depot"), "missing field 'depot'"),
     (lambda d: d.update(depot=[1]), "depot"),
@@ -82,14 +84,9 @@ def test_matrix_instance_cannot_be_written_as_a_farm():
         instance_to_farm_dict(random_matrix_instance(np.random.default_rng(0), 3, 1))
 
 
-def test_readme_farm_example_is_true():
-    import re
-
-    text = (Path(__file__).resolve().parents[2] / "README.md").read_text()
-    blocks = [json.loads(b) for b in re.findall(r"```json\n(.*?)```", text, re.S)]
-    farm = next(b for b in blocks if b["format"] == "edvrp-instance/1")
-    inst = instance_from_farm_dict(farm, "README")
-    d = inst.distance
-    assert inst.n_lines == 26 and inst.line_field.tolist() == [-1] + [0] * 13 + [1] * 13
-    assert [ln.entrances for ln in inst.farm.lines][13] == ((324.0, 28.0), (576.0, 28.0))
-    assert (d[0, 1, 0, 0], d[1, 2, 0, 0], d[1, 2, 0, 1]) == pytest.approx((52, 12, 416))
+@pytest.mark.parametrize("name", EXAMPLE_NAMES)
+def test_round_trip_geojson_farm_file(geojson_examples, name):
+    inst = geojson_examples[name]
+    back = instance_from_farm_dict(json.loads(json.dumps(instance_to_farm_dict(inst))), "rt")
+    np.testing.assert_array_equal(back.distance, inst.distance)
+    assert back.meta["crs"] == inst.meta["crs"] and back.meta["source"] == inst.meta["source"]

@@ -8,14 +8,7 @@ import pytest
 from instances.errors import EdvrpError
 from instances.generator import SIDE, field_polygons, generate_instance, random_outline
 from instances.machines import FLEETS
-from tests.instances.test_farm_geometry import assert_no_edge_on_a_line
-
-
-def assert_metric(inst) -> None:
-    d = inst.distance
-    assert np.array_equal(d, d.transpose(1, 0, 3, 2))  # d[i][j][a][b] == d[j][i][b][a]
-    assert np.all(np.isfinite(d)) and np.all(d >= 0)
-    assert inst.obeys_triangle(1e-9)
+from tests.helpers import assert_metric, assert_no_edge_on_a_line
 
 
 @pytest.mark.parametrize("fields, seed", [(1, 0), (2, 1), (3, 2), (3, 5), (4, 3), (6, 4), (6, 7)])
@@ -116,3 +109,8 @@ def test_machines_fleet_and_options():
     assert inst.farm.swath_width == 12 and inst.farm.headland == 24
     assert inst.meta["generator"] == {"fields": 3, "machines": 2, "seed": 5, "swath_width": 12.0,
                                       "fleet": None, "lines": None}
+
+
+@pytest.mark.parametrize("fields", [1, 4])
+def test_generated_farm_tensor_is_a_metric(fields):
+    assert_metric(generate_instance(fields=fields, machines=2, seed=fields))

@@ -1,4 +1,4 @@
-"""models.bounds: combinatorial lower bounds are valid (never above the brute-force optimum)."""
+"""models.bounds: combinatorial lower bounds are valid (never above the brute-force optimum), the round trips."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from instances.generator import generate_instance
 from instances.objectives import OBJECTIVES
 from instances.random_matrix import random_matrix_instance
 from instances.solution import Solution
-from models.bounds import _route_bound, lower_bound, route_terms
+from models.bounds import direct_bound, lower_bound, round_trips, route_terms
 from models.brute import solve_brute
 
 
@@ -38,15 +38,14 @@ def test_one_line_one_machine_by_hand():
     # one route 0 -> line 1 -> 0: no transitions, h = nearest way in + nearest way home
     rng = np.random.default_rng(5)
     inst = random_matrix_instance(rng, 1, 1)
-    d, l = inst.distance, inst.line_length[1]
+    d, length = inst.distance, inst.line_length[1]
     m = inst.machines[0]
     h = min(d[0, 1, 0, 0], d[0, 1, 0, 1]) + min(d[1, 0, 0, 0], d[1, 0, 1, 0])
     assert lower_bound(inst, "distance") == pytest.approx(h)
-    assert _route_bound(inst, "time") == pytest.approx(h / m.idle_speed + l / m.work_speed, rel=1e-8)
-    # with one line the direct round-trip term is the exact optimum (entrance kept consistent)
-    assert lower_bound(inst, "time") == pytest.approx(solve_brute(inst, "time").values["time"], rel=1e-9)
+    # the per-route bound of one machine serving the line (lower_bound is at least it)
+    assert lower_bound(inst, "time") >= (h / m.idle_speed + length / m.work_speed) * (1 - 1e-8)
     assert lower_bound(inst, "fuel") == pytest.approx(
-        h / m.idle_speed * m.idle_fuel + l / m.work_speed * m.work_fuel, rel=1e-8)
+        h / m.idle_speed * m.idle_fuel + length / m.work_speed * m.work_fuel, rel=1e-8)
     for obj in OBJECTIVES:
         assert lower_bound(inst, obj) <= solve_brute(inst, obj).values[obj] * (1 + 1e-9)
 
@@ -81,32 +80,44 @@ def test_route_terms_by_hand():
 
 @pytest.mark.parametrize("seed", range(6))
 def test_direct_bound_is_below_the_optimum(seed):
-    import numpy as np
-
-    from instances.evaluate import evaluate
-    from instances.random_matrix import random_matrix_instance
-    from models.brute import solve_brute
-    from models.bounds import direct_bound
-
     rng = np.random.default_rng(seed)
     inst = random_matrix_instance(rng, 5 + seed % 3, 2 + seed % 3, break_triangle=bool(seed % 2))
     for obj in ("distance", "time", "fuel"):
-        opt = evaluate(inst, solve_brute(inst, obj)).value(obj)
+        opt = evaluate(inst, solve_brute(inst, obj).solution).value(obj)
         b = direct_bound(inst, obj)
         assert 0 < b <= opt * (1 + 1e-12), (obj, b, opt)
 
 
 def test_direct_bound_by_hand():
-    from instances.generator import generate_instance
-    from models.bounds import direct_bound
-
     inst = generate_instance(lines=6, machines=3, seed=2)
     W = inst.line_length.sum()
     assert direct_bound(inst, "time") >= W / inst.work_speed.sum()
     d = inst.distance
     assert direct_bound(inst, "distance") == d[0, 1:, 0, :].min() + d[1:, 0, :, 0].min()
     # lower_bound is the larger of the route bound and these direct terms
-    from models.bounds import lower_bound
-
     for obj in ("distance", "time", "fuel"):
         assert lower_bound(inst, obj) >= direct_bound(inst, obj)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_round_trips_are_valid_for_every_machine_of_an_optimal_plan(seed):
+    """Every machine that serves line i idles at least rho_i (also without the triangle inequality)."""
+    rng = np.random.default_rng([seed, 77])
+    inst = random_matrix_instance(rng, 4 + seed % 3, 2 + seed % 2, break_triangle=bool(seed % 2))
+    rt = round_trips(inst)
+    assert rt.shape == (inst.n_lines + 1,) and rt[0] == 0.0 and (rt[1:] > 0).all()
+    for obj in OBJECTIVES:
+        res = solve_brute(inst, obj)
+        ev = evaluate(inst, res.solution)
+        for k, r in enumerate(res.routes):
+            for p, _ in r:
+                assert ev.idle[k] >= rt[p] * (1 - 1e-12), (obj, k, p)
+
+
+def test_round_trip_of_a_lone_line_is_the_exact_optimum():
+    # one line: the only route enters at e and leaves at 1 - e, so rho_1 is the exact idle optimum
+    # and the direct time term max_i min_k rho_i / b_k + l_i / a_k the exact makespan
+    inst = random_matrix_instance(np.random.default_rng(5), 1, 1)
+    d = inst.distance
+    assert round_trips(inst)[1] == pytest.approx(min(d[0, 1, 0, e] + d[1, 0, 1 - e, 0] for e in (0, 1)))
+    assert lower_bound(inst, "time") == pytest.approx(solve_brute(inst, "time").values["time"], rel=1e-9)

@@ -1,8 +1,6 @@
-"""Brute force (subset DPs) against a naive enumeration of every plan, L <= 4."""
+"""models.brute: the subset DPs against a naive enumeration of every plan (L <= 4) and by hand."""
 
 from __future__ import annotations
-
-import itertools
 
 import numpy as np
 import pytest
@@ -11,31 +9,10 @@ from instances.errors import EdvrpError
 from instances.evaluate import batch_evaluate, evaluate
 from instances.objectives import OBJECTIVES, objective_index
 from instances.random_matrix import random_matrix_instance
-from instances.solution import Solution
+from instances.result import Status
 from instances.validate import validate
-from models.brute import solve_brute
-
-
-def naive_optimum(instance, objective: str) -> tuple[float, Solution]:
-    """Enumerate all permutations x entrance vectors x splits (empty routes allowed).
-
-    Splits are the M-1 sorted cut points in 0..L with repetition (a repeated cut
-    is an empty route). Scored with the batch evaluator; the best plan is
-    re-scored with the scalar evaluator.
-    """
-    L, M = instance.n_lines, instance.n_machines
-    perms = np.array(list(itertools.permutations(range(1, L + 1))), dtype=np.int64)
-    ents = np.array(list(itertools.product((0, 1), repeat=L)), dtype=np.int64)
-    cuts = np.array(list(itertools.combinations_with_replacement(range(L + 1), M - 1)),
-                    dtype=np.int64).reshape(-1 if M > 1 else 1, M - 1)
-    P = len(perms) * len(ents) * len(cuts)
-    ip, ie, ic = np.unravel_index(np.arange(P), (len(perms), len(ents), len(cuts)))
-    vals = batch_evaluate(instance, perms[ip], ents[ie], cuts[ic])[:, objective_index(objective)]
-    b = int(vals.argmin())
-    best = Solution.from_chromosome(perms[ip[b]], ents[ie[b]], cuts[ic[b]])
-    assert np.isclose(evaluate(instance, best).value(objective), vals[b], rtol=1e-12)
-    return float(vals[b]), best
-
+from models.brute import BruteStats, solve_brute
+from tests.helpers import naive_optimum
 
 CASES = [(L, M, bt) for L in (1, 2, 3, 4) for M in (1, 2, 3, 4) for bt in (False, True)]
 
@@ -47,16 +24,18 @@ def test_brute_matches_naive_enumeration(L, M, break_triangle):
     if break_triangle and L >= 3:
         assert not inst.obeys_triangle()  # the case the matrix format must handle
     for obj in OBJECTIVES:
-        sol = solve_brute(inst, obj)
-        validate(inst, sol)
+        res = solve_brute(inst, obj)
+        validate(inst, res.solution)
         want, _ = naive_optimum(inst, obj)
-        got = evaluate(inst, sol).value(obj)
-        assert got == pytest.approx(want, rel=1e-9), (obj, sol.routes)
-        assert sol.values[obj] == pytest.approx(got, rel=1e-12)
-        assert sol.extra["status"] == "optimal"
-        assert sol.extra["bound"] == pytest.approx(want, rel=1e-9)
-        assert sol.objective == obj and sol.method == "brute"
-        assert len(sol.routes) == M
+        got = evaluate(inst, res.solution).value(obj)
+        assert got == pytest.approx(want, rel=1e-9), (obj, res.routes)
+        assert res.value == res.values[obj] == pytest.approx(got, rel=1e-12)
+        assert res.status == Status.OPTIMAL
+        assert res.bound == pytest.approx(want, rel=1e-9) and res.bound == res.value and res.gap == 0.0
+        assert isinstance(res.stats, BruteStats) and res.stats.dp_value == pytest.approx(got, rel=1e-9)
+        assert res.objective == obj and res.method == "brute" and res.solution.method == "brute"
+        assert res.warm_start_accepted is None
+        assert len(res.routes) == M
 
 
 def test_brute_heterogeneous_fleets_many_seeds():
@@ -108,5 +87,24 @@ def test_brute_limit_size_runs_and_is_no_worse_than_a_random_plan():
     rand = batch_evaluate(inst, lines, ents, cuts)
     for obj in OBJECTIVES:
         sol = solve_brute(inst, obj)
-        validate(inst, sol)
+        validate(inst, sol.solution)
         assert sol.values[obj] <= rand[:, objective_index(obj)].min() * (1 + 1e-12)
+
+
+def test_brute_optimum_by_hand(hand):
+    """Optima worked out by hand over all plans of the hand example (tests.helpers.hand_instance).
+
+    distance: the best single tours are (1,0),(2,1) and (2,0),(1,1) with 35;
+      any split costs 40 + 60 = 100, so s* = 35.
+    time: M1 alone 82, M2 alone 35/4 + 150 = 158.75; M1 line 1 (40/5 + 100/2 = 58)
+      with M2 line 2 (60/4 + 50 = 65) gives 65; the other split gives 110: t* = 65.
+    fuel: M1 alone 0.778; M2 alone 35/4*0.005 + 150*0.008 = 1.24375;
+      splits 0.532 + 0.475 = 1.007 and 0.298 + 0.85 = 1.148: c* = 0.778.
+    """
+    assert solve_brute(hand, "distance").values["distance"] == pytest.approx(35.0)
+    t = solve_brute(hand, "time")
+    assert t.values["time"] == pytest.approx(65.0)
+    assert [[p for p, _ in r] for r in t.routes] == [[1], [2]]
+    f = solve_brute(hand, "fuel")
+    assert f.values["fuel"] == pytest.approx(0.778)
+    assert f.routes[1] == () and sorted(p for p, _ in f.routes[0]) == [1, 2]

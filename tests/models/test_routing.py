@@ -1,39 +1,50 @@
-"""The OR-Tools routing model: arc costs equal the evaluator, plans are valid and
-near-optimal against brute force, warm starts are honoured, limits are kept."""
+"""models.routing: the OR-Tools routing model -- arc costs equal the evaluator, plans are valid and
+near-optimal against brute force, warm starts are honoured, limits are kept, progress is recorded."""
 
 from __future__ import annotations
 
-import json
+import math
 
 import numpy as np
 import pytest
 
-from edvrp.cli import main as cli_main
+from heuristics.simple import simple_plan
+from instances.construct import best_split, nearest_tour
 from instances.errors import EdvrpError, InvalidSolution
 from instances.evaluate import evaluate
 from instances.generator import generate_instance
 from instances.instance import Instance
-from instances.io import save_instance, save_solution
 from instances.random_matrix import random_matrix_instance
+from instances.result import Status
 from instances.solution import Solution
+from instances.stopping import clear_interrupt, request_interrupt
 from instances.validate import validate
 from models.brute import solve_brute
-from models.routing import (BASE_RESOLUTION, RoutingModel, build_model, direction_node, idle_matrix, node_step,
-                            search_parameters, solve_routing)
+from models.routing import (
+    BASE_RESOLUTION,
+    RoutingModel,
+    RoutingParams,
+    RoutingStats,
+    build_model,
+    direction_node,
+    idle_matrix,
+    makespan_start,
+    node_step,
+    search_parameters,
+    solve_routing,
+)
+from tests.helpers import random_plan
 
 OBJECTIVES = ("distance", "time", "fuel")
 
 
-def _random_plan(rng: np.random.Generator, inst: Instance) -> Solution:
-    L, M = inst.n_lines, inst.n_machines
-    lines = rng.permutation(np.arange(1, L + 1))
-    ent = rng.integers(0, 2, L)
-    cuts = np.sort(rng.integers(0, L + 1, M - 1))
-    return Solution.from_chromosome(lines, ent, cuts)
-
-
 def _is_opt(value: float, best: float) -> bool:
     return value <= best * (1 + 1e-7) + 1e-9
+
+
+def _own(inst: Instance, objective: str) -> float:
+    """The value of the constructive plan that routing compares a warm start with."""
+    return best_split(inst, nearest_tour(inst), objective)[1]
 
 
 # -- the model itself -----------------------------------------------------------
@@ -50,7 +61,7 @@ def test_model_cost_of_a_plan_equals_the_evaluator(objective):
     evaluator's values of a random plan to within the stated integer resolution."""
     rng = np.random.default_rng(3)
     inst = random_matrix_instance(rng, 7, 3, break_triangle=True)
-    plan = _random_plan(rng, inst)
+    plan = random_plan(rng, inst)
     ev = evaluate(inst, plan)
     model = build_model(inst, objective, tie_break=0.0)
     routing = model.routing
@@ -95,8 +106,8 @@ def test_large_distances_coarsen_the_resolution():
         assert build_model(base, objective).resolution[objective] == BASE_RESOLUTION[objective]
         assert build_model(big, objective).resolution[objective] > BASE_RESOLUTION[objective]
     sol = solve_routing(big, "distance", time_limit=0.3)
-    validate(big, sol)
-    assert sol.extra["resolution"]["distance"] >= 1.0  # coarser than 1 mm for 1e11 m legs
+    validate(big, sol.solution)
+    assert dict(sol.stats.resolution)["distance"] >= 1.0  # coarser than 1 mm for 1e11 m legs
     best = solve_brute(big, "distance")
     assert sol.values["distance"] <= best.values["distance"] * 1.001
 
@@ -117,8 +128,8 @@ def test_routing_reaches_the_brute_force_optimum_on_most_tiny_instances(objectiv
                                       break_triangle=bool(t % 3 == 0))
         best = solve_brute(inst, objective).values[objective]
         sol = solve_routing(inst, objective, time_limit=0.4)
-        validate(inst, sol)
-        assert sol.values == evaluate(inst, sol).values
+        validate(inst, sol.solution)
+        assert sol.values == evaluate(inst, sol.solution).values
         assert sol.values[objective] >= best * (1 - 1e-9) - 1e-9  # never below the optimum
         hits += _is_opt(sol.values[objective], best)
     assert hits >= 8, f"{objective}: optimum on {hits}/{n}"
@@ -131,7 +142,7 @@ def test_edge_sizes_are_solved_exactly(n_lines, n_machines, objective):
     rng = np.random.default_rng(100 * n_lines + n_machines)
     inst = random_matrix_instance(rng, n_lines, n_machines)
     sol = solve_routing(inst, objective, time_limit=0.2)
-    validate(inst, sol)
+    validate(inst, sol.solution)
     assert len(sol.routes) == n_machines
     assert sum(len(r) for r in sol.routes) == n_lines
     if n_machines > n_lines:
@@ -149,12 +160,12 @@ def farm() -> Instance:
 @pytest.mark.parametrize("objective", OBJECTIVES)
 def test_paper_size_farm_gives_a_valid_feasible_plan(farm, objective):
     sol = solve_routing(farm, objective, time_limit=0.7)
-    validate(farm, sol)
+    validate(farm, sol.solution)
     assert farm.n_lines == 40
-    assert sol.extra["status"] == "feasible"
-    assert sol.extra["warm_start_accepted"] is None
+    assert sol.status == Status.FEASIBLE and sol.bound is None and sol.gap is None
+    assert sol.warm_start_accepted is None and isinstance(sol.stats, RoutingStats)
     assert sol.method == "routing" and sol.objective == objective
-    assert sol.values == evaluate(farm, sol).values
+    assert sol.values == evaluate(farm, sol.solution).values
     # better than serving everything with machine 1 in index order
     trivial = Solution((tuple((p, 0) for p in range(1, farm.n_lines + 1)),) + ((),) * 4)
     assert sol.values[objective] < evaluate(farm, trivial).value(objective)
@@ -164,18 +175,22 @@ def test_time_limit_bounds_the_whole_solve(farm):
     """Guided local search runs until the limit; the call must return right after it."""
     sol = solve_routing(farm, "time", time_limit=0.3)
     assert 0.25 <= sol.runtime_s <= 0.3 + 1.0
-    assert sol.extra["runtime_s"] == sol.runtime_s
+    assert sol.solution.runtime_s == sol.runtime_s and sol.stats.time_limit == 0.3
 
 
 @pytest.mark.parametrize("objective", OBJECTIVES)
 def test_never_worse_than_a_warm_start(farm, objective):
     rng = np.random.default_rng(4)
-    good = solve_routing(farm, objective, time_limit=0.5)
-    for start in (good, _random_plan(rng, farm)):
+    good = solve_routing(farm, objective, time_limit=0.5).solution
+    own = _own(farm, objective)
+    for start in (good, random_plan(rng, farm)):
         sol = solve_routing(farm, objective, time_limit=0.2, warm_start=start)
-        validate(farm, sol)
-        assert sol.extra["warm_start_accepted"] is True
-        assert sol.values[objective] <= evaluate(farm, start).value(objective) + 1e-9
+        validate(farm, sol.solution)
+        start_val = evaluate(farm, start).value(objective)
+        # the search starts from the better of the warm start and the constructive plan
+        assert sol.warm_start_accepted is (start_val <= own)
+        assert sol.stats.start == ("warm_start" if start_val <= own else "greedy")
+        assert sol.values[objective] <= min(start_val, own) + 1e-9
 
 
 def test_warm_start_at_the_optimum_stays_optimal():
@@ -183,8 +198,8 @@ def test_warm_start_at_the_optimum_stays_optimal():
     inst = random_matrix_instance(rng, 6, 3)
     for objective in OBJECTIVES:
         opt = solve_brute(inst, objective)
-        sol = solve_routing(inst, objective, time_limit=0.1, warm_start=opt)
-        assert sol.extra["warm_start_accepted"] is True
+        sol = solve_routing(inst, objective, time_limit=0.1, warm_start=opt.solution)
+        assert sol.warm_start_accepted is True
         assert _is_opt(sol.values[objective], opt.values[objective])
 
 
@@ -192,9 +207,11 @@ def test_short_warm_start_routes_are_padded():
     """A plan with fewer routes than machines (the rest stay home) is a valid start."""
     rng = np.random.default_rng(9)
     inst = random_matrix_instance(rng, 5, 3)
-    start = Solution((tuple((p, 1) for p in range(1, 6)),))
+    # the distance optimum is one route (metric d): given alone, the other machines stay home
+    start = Solution(tuple(r for r in solve_brute(inst, "distance").routes if r))
+    assert len(start.routes) == 1
     sol = solve_routing(inst, "distance", time_limit=0.2, warm_start=start)
-    assert sol.extra["warm_start_accepted"] is True
+    assert sol.warm_start_accepted is True
     assert len(sol.routes) == 3
     assert sol.values["distance"] <= evaluate(inst, start).value("distance") + 1e-9
 
@@ -210,9 +227,9 @@ def test_a_rejected_warm_start_is_reported_and_still_never_beaten(monkeypatch):
         return [[first, first]] + [[] for _ in range(self.instance.n_machines - 1)]
 
     monkeypatch.setattr(RoutingModel, "index_routes", broken)
-    sol = solve_routing(inst, "time", time_limit=0.2, warm_start=start)
-    validate(inst, sol)
-    assert sol.extra["warm_start_accepted"] is False
+    sol = solve_routing(inst, "time", time_limit=0.2, warm_start=start.solution)
+    validate(inst, sol.solution)
+    assert sol.warm_start_accepted is False
     assert sol.values["time"] <= start.values["time"] + 1e-9
 
 
@@ -224,8 +241,8 @@ def test_a_worse_search_result_keeps_the_start(monkeypatch):
     worst = Solution(((), tuple((p, 0) for p in range(1, 7))))
     assert evaluate(inst, worst).value("distance") > start.values["distance"]
     monkeypatch.setattr(RoutingModel, "read_plan", lambda self, asg: worst.routes)
-    sol = solve_routing(inst, "distance", time_limit=0.1, warm_start=start)
-    assert sol.extra["kept_warm_start"] is True
+    sol = solve_routing(inst, "distance", time_limit=0.1, warm_start=start.solution)
+    assert sol.stats.kept_start is True and sol.warm_start_accepted is True
     assert len(start.routes) == 2 and sol.routes == start.routes
     assert sol.values["distance"] == pytest.approx(start.values["distance"])
 
@@ -237,13 +254,13 @@ def test_bad_options_raise_one_line_errors():
     with pytest.raises(EdvrpError, match="time_limit"):
         solve_routing(inst, "distance", time_limit=None)
     with pytest.raises(EdvrpError, match="time_limit"):
-        solve_routing(inst, "distance", time_limit=0.0)
+        solve_routing(inst, "distance", time_limit=-1.0)
     with pytest.raises(EdvrpError, match="first_solution"):
-        solve_routing(inst, "distance", time_limit=1.0, first_solution="NEAREST_GUESS")
+        RoutingParams(first_solution="NEAREST_GUESS")
     with pytest.raises(EdvrpError, match="metaheuristic"):
-        solve_routing(inst, "distance", time_limit=1.0, metaheuristic="ANNEAL")
+        RoutingParams(metaheuristic="ANNEAL")
     with pytest.raises(EdvrpError, match="tie_break"):
-        solve_routing(inst, "time", time_limit=1.0, tie_break=-1.0)
+        RoutingParams(tie_break=-1.0)
     with pytest.raises(EdvrpError, match="objective"):
         solve_routing(inst, "profit", time_limit=1.0)
     with pytest.raises(InvalidSolution, match="line 4"):
@@ -251,44 +268,21 @@ def test_bad_options_raise_one_line_errors():
                       warm_start=Solution((((1, 0), (2, 0), (3, 0), (4, 0)), ())))
 
 
+def test_no_time_at_all_still_gives_a_valid_plan():
+    inst = random_matrix_instance(np.random.default_rng(1), 3, 2)
+    sol = solve_routing(inst, "distance", time_limit=0.0)
+    validate(inst, sol.solution)
+    # a plan found in OR-Tools' last millisecond is feasible; none found: the trivial plan, time_limit
+    assert sol.status in (Status.FEASIBLE, Status.TIME_LIMIT)
+    assert sol.stats.fallback is (sol.status == Status.TIME_LIMIT)
+
+
 def test_greedy_descent_needs_no_time_limit():
     rng = np.random.default_rng(2)
     inst = random_matrix_instance(rng, 6, 2)
-    sol = solve_routing(inst, "fuel", time_limit=None, metaheuristic="GREEDY_DESCENT")
-    validate(inst, sol)
-    assert sol.extra["status"] == "feasible"
-
-
-# -- CLI ----------------------------------------------------------------------------
-def test_cli_solve_with_routing_and_warm_start(tmp_path, capsys):
-    rng = np.random.default_rng(6)
-    inst = random_matrix_instance(rng, 6, 2, name="cli6")
-    ipath = tmp_path / "inst.json"
-    save_instance(inst, ipath)
-    start = _random_plan(rng, inst)
-    spath = tmp_path / "start.json"
-    save_solution(start, spath)
-    rc = cli_main(["solve", str(ipath), "--method", "routing", "--objective", "fuel",
-                   "--time-limit", "0.3", "--warm-start", str(spath), "--json"])
-    assert rc == 0
-    out = json.loads(capsys.readouterr().out)
-    assert out["method"] == "routing" and out["objective"] == "fuel"
-    assert out["warm_start_accepted"] is True
-    sol = Solution(out["routes"])
-    validate(inst, sol)
-    assert out["values"]["fuel"] == pytest.approx(evaluate(inst, sol).value("fuel"))
-    assert out["values"]["fuel"] <= evaluate(inst, start).value("fuel") + 1e-9
-    rc = cli_main(["solve", str(ipath), "--method", "routing", "--objective", "time",
-                   "--time-limit", "0"])
-    assert rc == 2
-    assert "time_limit" in capsys.readouterr().err
-
-
-def test_public_api_exports_solve_routing():
-    import edvrp
-
-    assert edvrp.solve_routing is solve_routing
-    assert "routing" in __import__("edvrp.methods", fromlist=["method_names"]).method_names()
+    sol = solve_routing(inst, "fuel", RoutingParams(metaheuristic="GREEDY_DESCENT"), time_limit=None)
+    validate(inst, sol.solution)
+    assert sol.status == Status.FEASIBLE and sol.stats.metaheuristic == "GREEDY_DESCENT"
 
 
 def test_no_plan_from_the_search_falls_back(monkeypatch):
@@ -300,48 +294,83 @@ def test_no_plan_from_the_search_falls_back(monkeypatch):
     rng = np.random.default_rng(14)
     inst = random_matrix_instance(rng, 5, 2)
     sol = solve_routing(inst, "fuel", time_limit=0.1)
-    validate(inst, sol)
-    assert sol.extra["fallback"] == "trivial" and sol.extra["status"] == "failed"
+    validate(inst, sol.solution)
+    assert sol.stats.fallback is True and sol.status == Status.ERROR
+    assert sol.routes[0] == tuple((p, 0) for p in range(1, 6))  # every line on machine 1, entrance 0
     start = solve_brute(inst, "fuel")
-    sol = solve_routing(inst, "fuel", time_limit=0.1, warm_start=start)
-    assert sol.extra["kept_warm_start"] is True and sol.routes == start.routes
+    sol = solve_routing(inst, "fuel", time_limit=0.1, warm_start=start.solution)
+    assert sol.stats.kept_start is True and sol.routes == start.routes and not sol.stats.fallback
     assert sol.values["fuel"] == pytest.approx(start.values["fuel"])
 
 
-def test_split_for_makespan_is_the_best_cut_of_the_sequence():
-    """Against every way of cutting the sequence into consecutive (possibly empty) routes."""
-    from itertools import combinations_with_replacement
-
-    from models.routing import makespan_start, nearest_tour, split_for_makespan
-
+# -- the makespan start, interrupts ---------------------------------------------------------------
+def test_makespan_start_is_the_best_split_of_the_nearest_tour():
     rng = np.random.default_rng(31)
     for _ in range(4):
         inst = random_matrix_instance(rng, 6, 3)
-        steps = nearest_tour(inst)
-        assert sorted(p for p, _ in steps) == list(range(1, 7))
-        order = [2, 0, 1]
-        sol, val = split_for_makespan(inst, steps, order)
-        validate(inst, sol)
-        assert evaluate(inst, sol).makespan == pytest.approx(val, rel=1e-12)
-        best = np.inf
-        for cuts in combinations_with_replacement(range(7), 2):
-            b = [0, *cuts, 6]
-            routes = [()] * 3
-            for i, k in enumerate(order):
-                routes[k] = tuple(steps[b[i]:b[i + 1]])
-            best = min(best, evaluate(inst, Solution(tuple(routes))).makespan)
-        assert val == pytest.approx(best, rel=1e-12)
         start = makespan_start(inst)
         validate(inst, start)
-        assert evaluate(inst, start).makespan <= val + 1e-9
+        val = evaluate(inst, start).makespan
+        assert val == pytest.approx(best_split(inst, nearest_tour(inst), "time")[1], rel=1e-12)
+        assert val <= evaluate(inst, Solution((tuple(nearest_tour(inst)), (), ()))).makespan + 1e-9
 
 
 def test_makespan_search_starts_from_the_split_unless_warm_started(farm):
-    from models.routing import makespan_start
-
     sol = solve_routing(farm, "time", time_limit=0.3)
-    assert sol.extra["start"] == "split" and sol.extra["warm_start_accepted"] is None
+    assert sol.stats.start == "split" and sol.warm_start_accepted is None
     assert sol.values["time"] <= evaluate(farm, makespan_start(farm)).makespan + 1e-9
-    cold = solve_routing(farm, "time", time_limit=0.3, split_start=False)
-    assert cold.extra["start"] == "first_solution"
-    assert solve_routing(farm, "distance", time_limit=0.2).extra["start"] == "first_solution"
+    cold = solve_routing(farm, "time", RoutingParams(split_start=False), time_limit=0.3)
+    assert cold.stats.start == "first_solution"
+    assert solve_routing(farm, "distance", time_limit=0.2).stats.start == "first_solution"
+
+
+def test_an_interrupt_stops_the_search(farm):
+    request_interrupt()
+    try:
+        sol = solve_routing(farm, "time", time_limit=30)
+    finally:
+        clear_interrupt()
+    assert sol.status == Status.INTERRUPTED and sol.runtime_s < 30
+    validate(farm, sol.solution)
+
+
+def test_an_interrupt_keeps_the_start(farm):
+    request_interrupt()
+    try:
+        sol = solve_routing(farm, "time", time_limit=30)
+    finally:
+        clear_interrupt()
+    assert sol.value <= evaluate(farm, makespan_start(farm)).makespan + 1e-9  # the best plan so far
+
+
+# -- record_progress ---------------------------------------------------------------------------
+@pytest.mark.parametrize("warm", [False, True])
+@pytest.mark.parametrize("objective", ["time", "fuel"])
+def test_progress(tiny_farm, objective, warm):
+    opt = solve_brute(tiny_farm, objective).values[objective]
+    start = simple_plan(tiny_farm) if warm else None
+    sol = solve_routing(tiny_farm, objective, RoutingParams(record_progress=True), time_limit=1, warm_start=start)
+    prog = sol.stats.progress
+    assert prog and sol.stats.first_plan_s == prog[0][0]
+    times = [e[0] for e in prog]
+    assert times == sorted(times) and all(0 <= t <= sol.runtime_s + 1e-6 for t in times)
+    values = [e[2] for e in prog]
+    assert all(b < a for a, b in zip(values, values[1:]))  # improvements only
+    assert all(v >= opt * (1 - 1e-9) for v in values)
+    # the last improvement is the returned plan (re-scored by the evaluator)
+    assert values[-1] == pytest.approx(sol.values[objective], rel=1e-9)
+    if warm:
+        # the search starts from the better of the warm start and the constructive plan
+        assert prog[0][1] == "start"
+        assert prog[0][2] == pytest.approx(min(evaluate(tiny_farm, start).value(objective),
+                                               _own(tiny_farm, objective)), rel=1e-12)
+    elif objective == "time":
+        assert prog[0][1] == "start"  # the makespan split
+    else:
+        assert {e[1] for e in prog} == {"solution"}
+    assert math.isfinite(values[0])
+
+
+def test_without_progress_there_is_no_progress(tiny_farm):
+    sol = solve_routing(tiny_farm, "fuel", time_limit=0.2)
+    assert sol.stats.progress is None and sol.stats.first_plan_s is None

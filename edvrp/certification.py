@@ -1,0 +1,155 @@
+"""``edvrp.certify``: run a heuristic, warm-start the exact solvers from its plan, certify its gap.
+
+The heuristic runs through :func:`edvrp.solve` (OGA in the paper's
+configuration by default, or an ablation variant); its
+:class:`~instances.result.Result` is then certified by
+:func:`models.certify.certify_plan` (MIP, routing or both, warm-started from
+it, and the solver-free :func:`models.bounds.lower_bound`).
+
+Time (``time_limit`` seconds for the whole call, imports included): the
+heuristic may use :data:`HEURISTIC_SHARE` of it (it usually ends earlier, at
+its generation budget); the exact solvers get what is left.
+
+The result is a :class:`~instances.result.Result` for the *best plan found*;
+``stats`` (a :class:`models.certify.CertifyStats`) holds the heuristic's
+result and its certificate. :func:`certify_dict` is the ``--json`` form and
+:func:`certify_summary` the readable one.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+from instances.errors import EdvrpError
+from instances.instance import Instance
+from instances.objectives import parse_objective
+from instances.result import Result
+from instances.stopping import Deadline, check_time_limit
+
+log = logging.getLogger(__name__)
+
+HEURISTICS = ("oga", "oga-greedy", "oga-sort", "ga-no-order")
+DEFAULT_TIME_LIMIT = 60.0
+HEURISTIC_SHARE = 0.25
+
+
+def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: str = "mip", *,
+            time_limit: float | None = DEFAULT_TIME_LIMIT, seed: int = 0, params: Any = None,
+            mip_params: Any = None, tolerance: float | None = None, use_simple_bound: bool = True) -> Result:
+    """Run ``heuristic``, warm-start ``exact`` from its plan, and certify the heuristic's gap.
+
+    Parameters
+    ----------
+    instance : Instance
+    objective : {"distance", "time", "fuel"}
+    heuristic : {"oga", "oga-greedy", "oga-sort", "ga-no-order"}
+    exact : {"mip", "routing", "both"}
+    time_limit : float or None
+        Seconds for the whole call; None: no limit (the MIP runs to
+        optimality, routing gets 60 s).
+    seed : int
+        Seed of the heuristic (and the MIP's ``random_seed``).
+    params : heuristics.params.OGAParams, optional
+        Heuristic settings (default: the paper's).
+    mip_params : models.mip.MipParams, optional
+    tolerance : float, optional
+        Certified gap at or below which the heuristic is proven optimal (default: the MIP's gap).
+    use_simple_bound : bool
+        Also use :func:`models.bounds.lower_bound` and keep the larger bound.
+
+    Returns
+    -------
+    Result
+        The best plan found; ``stats.start`` is the heuristic's result and
+        ``stats.certificate`` its certified gap.
+    """
+    from edvrp.methods import solve
+
+    objective = parse_objective(objective)
+    if heuristic not in HEURISTICS:
+        raise EdvrpError(f"heuristic: {heuristic!r} is not one of {', '.join(HEURISTICS)}")
+    limit = check_time_limit(time_limit)
+    if limit is not None and limit <= 0:
+        raise EdvrpError(f"time_limit: must be a positive number of seconds, got {time_limit!r}")
+    deadline = Deadline(limit)
+    # import the solvers first (pyomo on the directed path takes seconds on a loaded machine), so the
+    # split below is made from the time really left
+    from models.certify import EXACT, certify_plan
+
+    if exact not in EXACT:
+        raise EdvrpError(f"exact: {exact!r} is not one of {', '.join(EXACT)}")
+    h_limit = None if limit is None else max(0.0, HEURISTIC_SHARE * deadline.remaining())
+    h = solve(instance, objective, heuristic, time_limit=h_limit, seed=seed, params=params)
+    log.info("%s: %s = %.6g in %.2f s", heuristic, objective, h.value, h.runtime_s)
+    return certify_plan(instance, objective, h, exact=exact, deadline=deadline, seed=seed, mip_params=mip_params,
+                        tolerance=tolerance, use_simple_bound=use_simple_bound)
+
+
+def _plan(res: Result) -> dict[str, Any]:
+    return {"method": res.method, "value": res.value, "values": res.values, "runtime_s": res.runtime_s,
+            "status": res.status.value, "routes": [[list(s) for s in r] for r in res.routes]}
+
+
+def certify_dict(res: Result) -> dict[str, Any]:
+    """The ``certify --json`` object of a :func:`certify` result.
+
+    Keys: ``instance``, ``objective``, ``heuristic`` and ``best`` (method,
+    value, values, runtime_s, status, routes; the heuristic's with its seed),
+    ``bound``, ``bound_source``, ``gap`` (the heuristic's certified gap),
+    ``incumbent_gap`` (the best plan's), ``status`` (the best plan's status:
+    ``optimal`` when proven), ``verdict`` (``proven_optimal``, ``improved``,
+    ``gap``, ``no_bound``: what the bound says of the heuristic),
+    ``proven_optimal`` (the heuristic), ``exact`` (per solver: value, status,
+    bound, gap, runtime_s, warm_start_accepted, time_limit), ``runtime_s``,
+    ``time_limit``.
+    """
+    from instances.io import clean_json
+
+    st = res.stats
+    cert = st.certificate
+    exact = {}
+    for name, r in st.solvers:
+        exact[name] = {"value": r.value, "status": r.status.value, "bound": r.bound, "gap": r.gap,
+                       "runtime_s": r.runtime_s, "warm_start_accepted": r.warm_start_accepted,
+                       "time_limit": getattr(r.stats, "time_limit", None)}
+    return clean_json({
+        "instance": res.instance, "objective": res.objective,
+        "heuristic": {**_plan(st.start), "seed": st.start.seed},
+        "best": _plan(res),
+        "bound": res.bound, "bound_source": st.bound_source, "gap": cert.gap, "incumbent_gap": cert.incumbent_gap,
+        "status": res.status.value, "verdict": st.verdict, "proven_optimal": cert.proven_optimal,
+        "exact": exact, "runtime_s": res.runtime_s, "time_limit": st.time_limit,
+    })
+
+
+def certify_summary(res: Result) -> str:
+    """A readable multi-line summary of a :func:`certify` result."""
+    st = res.stats
+    h = st.start
+    unit = {"distance": "m", "time": "s", "fuel": "L"}[res.objective]
+    out = [f"certify {h.method} on {res.instance} ({res.objective})",
+           f"  heuristic   {h.value:.4f} {unit}   ({h.runtime_s:.2f} s, seed {h.seed}, {h.status.value})"]
+    for name, r in st.solvers:
+        bits = [f"status {r.status.value}"]
+        if r.bound is not None:
+            bits.append(f"bound {r.bound:.4f}")
+        if r.warm_start_accepted is not None:
+            bits.append(f"warm start {'accepted' if r.warm_start_accepted else 'not used'}")
+        out.append(f"  {name:<11} {r.value:.4f} {unit}   ({r.runtime_s:.2f} s; {', '.join(bits)})")
+    out.append(f"  best        {res.value:.4f} {unit}   (from {res.method})")
+    src = {"mip": "the MIP's", "combinatorial": "combinatorial (models.bounds.lower_bound)"}
+    out.append(f"  bound       {'none' if res.bound is None else f'{res.bound:.4f} {unit}'}"
+               + ("" if res.bound is None else f"   ({src.get(st.bound_source, st.bound_source)})"))
+    gap = "n/a (no bound)" if st.certificate.gap is None else f"{100 * st.certificate.gap:.4f} %"
+    out.append(f"  certified gap of the heuristic: {gap}")
+    verdict = {"proven_optimal": "the heuristic's plan is proven optimal",
+               "improved": "not optimal: an exact solver found a better plan",
+               "gap": "not proven optimal within the time limit",
+               "no_bound": "no bound; run with --exact mip or both"}[st.verdict]
+    out.append(f"  verdict: {st.verdict} ({verdict}); status of the best plan: {res.status.value}")
+    out.append(f"  total {res.runtime_s:.2f} s" + ("" if st.time_limit is None else f" of {st.time_limit:g} s"))
+    return "\n".join(out)
+
+
+__all__ = ["certify", "certify_dict", "certify_summary", "HEURISTICS", "DEFAULT_TIME_LIMIT", "HEURISTIC_SHARE"]

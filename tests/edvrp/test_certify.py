@@ -1,0 +1,106 @@
+"""edvrp.certify: heuristic + warm-started exact solvers against brute force on a tiny farm; the
+``--json`` dict (certify_dict) and the readable summary."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from edvrp.certification import certify, certify_dict, certify_summary
+from heuristics.params import OGAParams
+from instances.errors import EdvrpError
+from instances.evaluate import evaluate
+from instances.result import Status
+from instances.solution import Solution
+from models.bounds import lower_bound
+from models.brute import solve_brute
+
+SMALL = OGAParams(population=20, generations=5)  # weak on purpose: leaves room for the exact solver
+KEYS = {"instance", "objective", "heuristic", "best", "bound", "bound_source", "gap", "incumbent_gap", "status",
+        "verdict", "proven_optimal", "exact", "runtime_s", "time_limit"}
+
+
+def _value(inst, routes, obj):
+    return evaluate(inst, Solution(tuple(tuple(map(tuple, r)) for r in routes))).value(obj)
+
+
+@pytest.mark.parametrize("objective", ["distance", "fuel"])
+def test_mip_certifies_against_brute_force(tiny_farm, objective):
+    opt = solve_brute(tiny_farm, objective).value
+    res = certify(tiny_farm, objective, exact="mip", time_limit=120, seed=1, params=SMALL)
+    d = certify_dict(res)
+    assert set(d) == KEYS and json.loads(json.dumps(d)) == d
+    h, best = d["heuristic"]["value"], d["best"]["value"]
+    # every value is the evaluator's
+    assert h == pytest.approx(_value(tiny_farm, d["heuristic"]["routes"], objective), rel=1e-12)
+    assert best == pytest.approx(_value(tiny_farm, d["best"]["routes"], objective), rel=1e-12)
+    assert d["heuristic"]["method"] == "oga" and d["heuristic"]["seed"] == 1
+    assert d["exact"]["mip"]["status"] == "optimal"
+    assert best == pytest.approx(opt, rel=1e-9)
+    assert d["bound"] == pytest.approx(opt, rel=1e-6) and d["bound"] <= best and d["bound_source"] == "mip"
+    assert d["gap"] == pytest.approx((h - d["bound"]) / h, abs=1e-12)
+    assert d["incumbent_gap"] == pytest.approx((best - d["bound"]) / best, abs=1e-12)
+    # status: the best plan's (proven here); verdict: what the bound says of the heuristic
+    assert d["status"] == "optimal" and res.status == Status.OPTIMAL
+    if h > opt * (1 + 1e-6):
+        assert d["verdict"] == "improved" and not d["proven_optimal"]
+    else:
+        assert d["verdict"] == "proven_optimal" and d["proven_optimal"]
+    assert d["objective"] == objective and d["instance"] == tiny_farm.name and d["time_limit"] == 120
+
+
+def test_paper_oga_proven_optimal_on_tiny_farm(tiny_farm):
+    # the paper configuration finds the optimum of a 6-line farm; the MIP proves it
+    opt = solve_brute(tiny_farm, "distance").value
+    res = certify(tiny_farm, "distance", exact="mip", time_limit=120, seed=0)
+    assert res.stats.start.values["distance"] == pytest.approx(opt, rel=1e-9)
+    assert res.stats.certificate.proven_optimal and res.stats.certificate.gap <= 1e-6
+    assert "proven optimal" in certify_summary(res)
+
+
+def test_routing_gives_plans_but_no_bound(tiny_farm):
+    res = certify(tiny_farm, "time", exact="routing", time_limit=2, params=SMALL, use_simple_bound=False)
+    d = certify_dict(res)
+    assert d["bound"] is None and d["gap"] is None and d["bound_source"] is None
+    assert d["verdict"] in ("no_bound", "improved") and d["status"] in ("feasible", "time_limit")
+    assert d["best"]["value"] <= d["heuristic"]["value"]
+    assert d["exact"]["routing"]["value"] >= solve_brute(tiny_farm, "time").value - 1e-9
+    assert 0 < d["exact"]["routing"]["time_limit"] <= 2  # what the heuristic left of the whole limit
+    text = certify_summary(res)
+    assert "no bound" in text or "better plan" in text
+
+
+def test_routing_with_the_combinatorial_bound(tiny_farm):
+    res = certify(tiny_farm, "time", exact="routing", time_limit=2, params=SMALL)
+    d = certify_dict(res)
+    assert d["bound_source"] == "combinatorial" and d["bound"] == lower_bound(tiny_farm, "time")
+    h = d["heuristic"]["value"]
+    assert d["gap"] == pytest.approx((h - d["bound"]) / h) and d["verdict"] in ("gap", "improved")
+    assert "models.bounds.lower_bound" in certify_summary(res)
+
+
+def test_both_uses_mip_bound_and_best_plan_of_both(tiny_farm):
+    opt = solve_brute(tiny_farm, "fuel").value
+    res = certify(tiny_farm, "fuel", exact="both", time_limit=15, params=SMALL)
+    solvers = dict(res.stats.solvers)
+    assert set(solvers) == {"routing", "mip"}
+    vals = [s.values["fuel"] for s in solvers.values()] + [res.stats.start.values["fuel"]]
+    assert res.values["fuel"] == pytest.approx(min(vals), rel=1e-12)
+    assert res.bound == pytest.approx(opt, rel=1e-6)
+
+
+def test_both_never_hands_out_more_than_the_limit(tiny_farm):
+    res = certify(tiny_farm, "fuel", exact="both", time_limit=3, params=SMALL)
+    d = certify_dict(res)
+    # the split never hands out more than the limit: heuristic share + routing + MIP budgets
+    lim = [d["exact"][n]["time_limit"] for n in ("routing", "mip")]
+    assert lim[0] < lim[0] + lim[1] <= 3
+
+
+@pytest.mark.parametrize("kw", [{"heuristic": "sa"}, {"exact": "cplex"}, {"time_limit": 0},
+                                {"time_limit": -5}, {"objective": "speed"}])
+def test_bad_arguments(tiny_farm, kw):
+    args = {"objective": "distance", **kw}
+    with pytest.raises(EdvrpError):
+        certify(tiny_farm, **args)

@@ -1,0 +1,223 @@
+"""Helpers shared by the tests (not a test module; fixtures live in ``tests/conftest.py``).
+
+* paths of the test data and the repository;
+* :func:`hand_instance` -- a two-line instance small enough to score by hand;
+* :func:`naive_optimum` -- the optimum by enumerating every plan (L <= 4);
+* :func:`assert_metric` -- the properties of a metric distance tensor;
+* :func:`assert_no_edge_on_a_line` -- no passable edge crosses a working line;
+* :func:`assert_proven_optimal` -- a solver's result is the proven optimum;
+* :class:`Drawer`, :func:`feature`, :func:`collection`, :func:`rectangle` -- small GeoJSON farms;
+* :func:`assert_population_ok`, :func:`two_rows_instance`, :func:`reference_greedy` -- OGA checks;
+* :func:`random_plan` -- a uniformly random valid plan.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from instances.evaluate import batch_evaluate, evaluate
+from instances.instance import Instance
+from instances.machines import Machine
+from instances.objectives import objective_index
+from instances.solution import Solution
+from instances.validate import validate
+
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+DATA = Path(__file__).resolve().parent / "data"
+CARP = DATA / "carp"
+EXAMPLES = ROOT / "instances" / "data" / "examples"
+EXAMPLE_NAMES = ("two_fields", "l_field_road", "pond_field")
+
+
+# -- a hand-computed instance ------------------------------------------------------------
+#: Points: depot O; line 1 (length 100) with ends 1a (entrance 0) and 1b (entrance 1); line 2
+#: (length 50) with ends 2a, 2b. Symmetric distances as below, 1a-1b 100, 2a-2b 50.
+HAND_PAIRS = {("O", "1a"): 10, ("O", "1b"): 30, ("O", "2a"): 20, ("O", "2b"): 40,
+              ("1a", "2a"): 15, ("1a", "2b"): 25, ("1b", "2a"): 35, ("1b", "2b"): 5,
+              ("1a", "1b"): 100, ("2a", "2b"): 50}
+
+
+def hand_instance() -> Instance:
+    """The hand example: machines (v_w, v_v, c_w, c_v) M1 (2, 5, 0.01, 0.004), M2 (1, 4, 0.008, 0.005).
+
+    Symmetric distances: O-1a 10, O-1b 30, O-2a 20, O-2b 40, 1a-2a 15, 1a-2b 25,
+    1b-2a 35, 1b-2b 5, 1a-1b 100, 2a-2b 50.
+    """
+    def point(i: int, a: int) -> str:
+        return "O" if i == 0 else f"{i}{'ab'[a]}"
+
+    def dist(u: str, v: str) -> float:
+        return 0.0 if u == v else float(HAND_PAIRS.get((u, v), HAND_PAIRS.get((v, u))))
+
+    d = np.array([[[[dist(point(i, a), point(j, b)) for b in (0, 1)] for a in (0, 1)]
+                   for j in range(3)] for i in range(3)])
+    machines = (Machine("M1", 2.0, 5.0, 0.01, 0.004), Machine("M2", 1.0, 4.0, 0.008, 0.005))
+    return Instance("hand", np.array([0.0, 100.0, 50.0]), d, machines)
+
+
+# -- brute force by enumeration ----------------------------------------------------------------
+def naive_optimum(instance: Instance, objective: str) -> tuple[float, Solution]:
+    """Enumerate all permutations x entrance vectors x splits (empty routes allowed).
+
+    Splits are the M-1 sorted cut points in 0..L with repetition (a repeated cut
+    is an empty route). Scored with the batch evaluator; the best plan is
+    re-scored with the scalar evaluator.
+    """
+    L, M = instance.n_lines, instance.n_machines
+    perms = np.array(list(itertools.permutations(range(1, L + 1))), dtype=np.int64)
+    ents = np.array(list(itertools.product((0, 1), repeat=L)), dtype=np.int64)
+    cuts = np.array(list(itertools.combinations_with_replacement(range(L + 1), M - 1)),
+                    dtype=np.int64).reshape(-1 if M > 1 else 1, M - 1)
+    P = len(perms) * len(ents) * len(cuts)
+    ip, ie, ic = np.unravel_index(np.arange(P), (len(perms), len(ents), len(cuts)))
+    vals = batch_evaluate(instance, perms[ip], ents[ie], cuts[ic])[:, objective_index(objective)]
+    b = int(vals.argmin())
+    best = Solution.from_chromosome(perms[ip[b]], ents[ie[b]], cuts[ic[b]])
+    assert np.isclose(evaluate(instance, best).value(objective), vals[b], rtol=1e-12)
+    return float(vals[b]), best
+
+
+def random_plan(rng: np.random.Generator, instance: Instance) -> Solution:
+    """A uniformly random plan: order, entrances and cut points (empty routes allowed)."""
+    L, M = instance.n_lines, instance.n_machines
+    lines = rng.permutation(np.arange(1, L + 1))
+    ent = rng.integers(0, 2, L)
+    cuts = np.sort(rng.integers(0, L + 1, M - 1))
+    return Solution.from_chromosome(lines, ent, cuts)
+
+
+# -- properties -----------------------------------------------------------------------------
+def assert_metric(inst: Instance) -> None:
+    """d[i][j][a][b] == d[j][i][b][a], finite, >= 0, zero on the diagonal, one depot point, triangle."""
+    d = inst.distance
+    n = inst.n_lines + 1
+    assert d.shape == (n, n, 2, 2)
+    assert np.allclose(d, d.transpose(1, 0, 3, 2))
+    assert np.all(np.isfinite(d)) and np.all(d >= 0)
+    assert np.allclose(d[np.arange(n), np.arange(n), [0], [0]], 0)  # d[i][i][a][a] = 0
+    assert np.array_equal(d[0, :, 0], d[0, :, 1])  # the depot is one point
+    assert inst.obeys_triangle(1e-9)
+
+
+def assert_no_edge_on_a_line(farm: Any) -> None:
+    """No passable edge overlaps or crosses a working line except at the line's two ends."""
+    import shapely
+    from shapely.geometry import LineString
+
+    inner = []
+    for wl in farm.lines:
+        (x0, y0), (x1, y1) = wl.entrances
+        t = 1e-6 / wl.length
+        inner.append(LineString([(x0 + t * (x1 - x0), y0 + t * (y1 - y0)), (x1 - t * (x1 - x0), y1 - t * (y1 - y0))]))
+    edges = farm.edges_xy()
+    geoms = np.array([LineString([p, q]) for p, q, _ in edges])
+    tree = shapely.STRtree(inner)
+    hits = tree.query(geoms, predicate="intersects")
+    assert hits.shape[1] == 0, [(edges[e], farm.lines[k].id) for e, k in hits.T[:5]]
+
+
+def assert_proven_optimal(inst: Instance, res: Any, objective: str, optimum: float, *,
+                          model: str | None = None, rel: float = 1e-6) -> None:
+    """An exact solver's :class:`~instances.result.Result`: valid, re-scored, status optimal, the optimum,
+    bound <= optimum <= value, gap within the solver's tolerance; ``model`` the MIP model that ran."""
+    from instances.result import Status
+
+    validate(inst, res.solution)
+    value = evaluate(inst, res.solution).value(objective)
+    assert res.value == res.values[objective] == pytest.approx(value, rel=1e-12)
+    assert res.objective == objective
+    assert res.status == Status.OPTIMAL, res.status
+    assert value == pytest.approx(optimum, rel=rel, abs=1e-9)
+    assert res.bound is not None and res.bound <= optimum * (1 + rel) + 1e-9
+    assert optimum <= value * (1 + 1e-9) + 1e-9
+    assert 0.0 <= res.gap <= 1e-5
+    if model is not None:
+        assert res.stats.model == model, res.stats
+
+
+# -- GeoJSON farms ----------------------------------------------------------------------------------
+class Drawer:
+    """Metres in a local azimuthal equidistant frame (y = true north at the origin) -> lon/lat."""
+
+    def __init__(self, lon0: float = 11.62, lat0: float = 48.21, metric: bool = False):
+        from pyproj import Transformer
+
+        self.metric = metric
+        local = f"+proj=aeqd +lat_0={lat0} +lon_0={lon0} +datum=WGS84 +units=m"
+        self._inv = Transformer.from_crs(local, "EPSG:4326", always_xy=True)
+
+    def pts(self, xy: Sequence[Sequence[float]]) -> list[list[float]]:
+        p = np.asarray(xy, dtype=float).reshape(-1, 2)
+        if self.metric:
+            return p.tolist()
+        lon, lat = self._inv.transform(p[:, 0], p[:, 1])
+        return np.column_stack([lon, lat]).tolist()
+
+    def ring(self, xy: Sequence[Sequence[float]]) -> list[list[float]]:
+        r = self.pts(xy)
+        return r + [r[0]]
+
+    def field(self, outer, holes=(), **props: Any) -> dict:
+        return feature("Polygon", [self.ring(outer)] + [self.ring(h) for h in holes], role="field", **props)
+
+    def depot(self, xy, **props: Any) -> dict:
+        return feature("Point", self.pts([xy])[0], role="depot", **props)
+
+    def road(self, xy, **props: Any) -> dict:
+        return feature("LineString", self.pts(xy), role="road", **props)
+
+
+def feature(geom_type: str, coords: Any, **props: Any) -> dict:
+    return {"type": "Feature", "properties": props, "geometry": {"type": geom_type, "coordinates": coords}}
+
+
+def collection(*features: dict, **members: Any) -> dict:
+    return {"type": "FeatureCollection", **members, "features": list(features)}
+
+
+def rectangle(x0: float, y0: float, x1: float, y1: float) -> list[tuple[float, float]]:
+    return [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+
+
+# -- OGA ------------------------------------------------------------------------------------
+def assert_population_ok(lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, L: int, M: int) -> None:
+    """Every row is a permutation of 1..L with 0/1 entrances and M-1 sorted cuts in 0..L."""
+    P = lines.shape[0]
+    assert lines.shape == (P, L) and ent.shape == (P, L) and cuts.shape == (P, M - 1)
+    assert (np.sort(lines, axis=1) == np.arange(1, L + 1)).all()
+    assert np.isin(ent, (0, 1)).all()
+    assert (np.diff(cuts, axis=1) >= 0).all() and (cuts >= 0).all() and (cuts <= L).all()
+
+
+def two_rows_instance(n: int = 2, machines: int = 1) -> Instance:
+    """n vertical lines x = 10 i, entrance 0 at y = 0 and entrance 1 at y = 100; depot (0, 0)."""
+    pts = [(0.0, 0.0), (0.0, 0.0)] + [(10.0 * i, y) for i in range(1, n + 1) for y in (0.0, 100.0)]
+    P = np.array(pts)
+    D = np.linalg.norm(P[:, None] - P[None, :], axis=2)
+    d = D.reshape(n + 1, 2, n + 1, 2).transpose(0, 2, 1, 3)
+    fleet = tuple(Machine(f"M{k}", 2.0 + k, 5.0, 0.01, 0.005) for k in range(machines))
+    return Instance("rows", np.r_[0.0, np.full(n, 100.0)], d, fleet,
+                    line_field=np.r_[-1, np.zeros(n, int)], line_rank=np.r_[0, np.arange(n)])
+
+
+def reference_greedy(instance: Instance, lines, ent, cuts) -> np.ndarray:
+    """Plain-loop greedy path, straight from the paper's description."""
+    d = instance.distance
+    out = np.array(ent).copy()
+    b = [0, *list(cuts), len(lines)]
+    for a, c in zip(b[:-1], b[1:]):
+        x = None
+        for j in range(a, c):
+            p = lines[j]
+            c0, c1 = (d[0, p, 0, 0], d[0, p, 0, 1]) if x is None else (d[x[0], p, x[1], 0], d[x[0], p, x[1], 1])
+            e = 1 if c1 < c0 else 0 if c0 < c1 else out[j]
+            out[j] = e
+            x = (p, 1 - e)
+    return out

@@ -1,0 +1,118 @@
+"""heuristics.oga: the run (history, budgets, deadline, interrupt, warm start), roulette, quality vs brute force."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from heuristics.baselines import oga_evaluations
+from heuristics.chromosome import random_population
+from heuristics.oga import OGAStats, roulette, solve_oga
+from heuristics.params import OGAParams
+from instances.evaluate import batch_evaluate, evaluate
+from instances.generator import generate_instance
+from instances.objectives import OBJECTIVES
+from instances.result import Status
+from instances.stopping import Deadline, clear_interrupt, request_interrupt
+from instances.validate import validate
+from models.brute import solve_brute
+
+SMALL = OGAParams(population=30, generations=15)
+
+
+@pytest.fixture(scope="module")
+def farm():
+    return generate_instance(fields=4, machines=5, seed=3)
+
+
+def test_generator_object_and_int_seed_agree(farm):
+    a = solve_oga(farm, "time", SMALL, rng=5)
+    b = solve_oga(farm, "time", SMALL, rng=np.random.default_rng(5))
+    assert a.routes == b.routes and a.seed == 5 and b.seed is None
+    assert a.method == "oga" and a.status == Status.FEASIBLE and a.bound is None and a.gap is None
+
+
+def test_history_is_monotone_and_ends_at_the_returned_value(farm):
+    res = solve_oga(farm, "distance", OGAParams(population=40, generations=30), rng=1)
+    assert isinstance(res.stats, OGAStats)
+    h = np.array(res.stats.history)
+    assert h.size == 31 and res.stats.generations == 30
+    assert (np.diff(h) <= 1e-9).all()
+    assert h[-1] == pytest.approx(res.values["distance"])
+    assert h[-1] < h[0]
+    assert res.stats.evaluations == oga_evaluations(OGAParams(population=40, generations=30))
+    assert res.status == Status.FEASIBLE and res.warm_start_accepted is None
+
+
+def test_zero_generations_is_best_of_initial_population(farm):
+    res = solve_oga(farm, "time", OGAParams(population=50, generations=0), rng=4)
+    lines, ent, cuts = random_population(np.random.default_rng(4), 50, farm.n_lines, farm.n_machines)
+    assert res.values["time"] == pytest.approx(batch_evaluate(farm, lines, ent, cuts)[:, 1].min())
+    assert res.stats.history == (pytest.approx(res.value),) and res.stats.generations == 0
+
+
+def test_time_limit_bounds_the_run(farm):
+    res = solve_oga(farm, "time", OGAParams(generations=10_000), rng=0, deadline=Deadline(0.2))
+    assert res.stats.generations < 10_000 and len(res.stats.history) == res.stats.generations + 1
+    assert res.status == Status.TIME_LIMIT
+    validate(farm, res.solution)
+
+
+def test_an_interrupt_stops_at_the_next_generation_with_the_best_plan(farm):
+    request_interrupt()
+    try:
+        res = solve_oga(farm, "fuel", SMALL, rng=0)
+    finally:
+        clear_interrupt()
+    assert res.status == Status.INTERRUPTED and res.stats.generations == 0
+    validate(farm, res.solution)
+    assert res.value == pytest.approx(res.stats.history[0])
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_warm_start_is_never_lost(objective):
+    inst = generate_instance(lines=6, machines=3, seed=8)
+    opt = solve_brute(inst, objective)
+    for params in (OGAParams(population=10, generations=0), OGAParams(population=10, generations=5)):
+        res = solve_oga(inst, objective, params, rng=1, warm_start=opt.solution)
+        assert res.warm_start_accepted is True
+        assert res.value == pytest.approx(opt.value, rel=1e-12)  # elitism keeps the optimum
+    # a short warm start (fewer routes than machines) is padded with machines that stay home
+    short = opt.solution.replace(routes=tuple(r for r in opt.routes if r))
+    res = solve_oga(inst, objective, OGAParams(population=10, generations=2), rng=2, warm_start=short)
+    assert res.value <= evaluate(inst, short).value(objective) * (1 + 1e-12)
+
+
+def test_roulette_prefers_fit_plans():
+    rng = np.random.default_rng(0)
+    idx = roulette(rng, np.array([1.0, 4.0]), 100_000)
+    # fitness 1 vs 1/4: probabilities 0.8 and 0.2
+    assert abs((idx == 0).mean() - 0.8) < 0.01
+    assert (roulette(rng, np.array([3.0, 0.0, 2.0]), 50) == 1).all()  # a perfect plan takes all
+
+
+def _oracle(params, farms=30):
+    hits, worst = 0, 0.0
+    for k in range(farms):
+        L, M = 3 + k % 4, 1 + (k // 4) % 3
+        inst = generate_instance(lines=L, machines=M, seed=100 + k)
+        objective = OBJECTIVES[k % 3]
+        best = solve_brute(inst, objective).values[objective]
+        got = solve_oga(inst, objective, params, rng=k).values[objective]
+        assert got >= best - 1e-9 * max(best, 1.0)  # brute force is exact
+        gap = (got - best) / best
+        hits += gap <= 1e-9
+        worst = max(worst, gap)
+    return hits, worst
+
+
+def test_oga_finds_the_brute_force_optimum_on_tiny_farms():
+    # a reduced budget (the paper's 200 x 200 is the slow test below) is enough for L <= 6
+    hits, worst = _oracle(OGAParams(population=80, generations=60))
+    assert hits >= 27 and worst <= 0.05
+
+
+@pytest.mark.slow
+def test_oga_paper_config_finds_the_brute_force_optimum_on_tiny_farms():
+    hits, worst = _oracle(OGAParams())
+    assert hits >= 27 and worst <= 0.05

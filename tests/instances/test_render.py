@@ -1,0 +1,31 @@
+"""instances.render: drawing farms and plans."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from instances.errors import EdvrpError
+from instances.generator import generate_instance
+from instances.random_matrix import random_matrix_instance
+from instances.render import render
+from instances.solution import Solution
+
+
+def test_render_farm_and_plan_writes_a_png(tmp_path):
+    inst = generate_instance(fields=2, machines=3, seed=1)
+    routes = [[] for _ in range(3)]
+    for ln in inst.farm.lines:  # field-wise boustrophedon; machine 3 stays home
+        routes[ln.field].append((ln.id, ln.rank % 2))
+    for sol, name in ((None, "farm.png"), (Solution(routes, method="fieldwise"), "plan.png")):
+        out = tmp_path / name
+        render(inst, sol, out)
+        data = out.read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+
+
+def test_render_refuses_matrix_instances(tmp_path):
+    inst = random_matrix_instance(np.random.default_rng(0), 4, 2)
+    with pytest.raises(EdvrpError, match="render needs a farm instance"):
+        render(inst, None, tmp_path / "x.png")
+    assert not (tmp_path / "x.png").exists()

@@ -1,0 +1,107 @@
+"""models.certify.certify_plan: warm-start the exact solvers from a plan, bound its gap (vs brute force)."""
+
+from __future__ import annotations
+
+import pytest
+
+from heuristics.oga import solve_oga
+from heuristics.params import OGAParams
+from heuristics.simple import simple_plan
+from instances.errors import EdvrpError
+from instances.result import Result, Status
+from instances.stopping import Deadline
+from models.bounds import lower_bound
+from models.brute import solve_brute
+from models.certificate import Certificate
+from models.certify import CertifyStats, certify_plan
+
+SMALL = OGAParams(population=20, generations=5)  # weak on purpose: leaves room for the exact solver
+
+
+def _start(inst, objective):
+    return solve_oga(inst, objective, SMALL, rng=1)
+
+
+@pytest.mark.parametrize("objective", ["distance", "fuel", "time"])
+def test_mip_certifies_a_plan_against_brute_force(tiny_farm, objective):
+    opt = solve_brute(tiny_farm, objective).value
+    start = _start(tiny_farm, objective)
+    res = certify_plan(tiny_farm, objective, start, exact="mip")
+    st = res.stats
+    assert isinstance(st, CertifyStats) and isinstance(st.certificate, Certificate) and st.start is start
+    assert [name for name, _ in st.solvers] == ["mip"] and st.solver("routing") is None
+    mip = st.solver("mip")
+    assert mip.status == Status.OPTIMAL and mip.warm_start_accepted is not None
+    # the result is the best plan: the MIP's optimum, proven
+    assert res.value == pytest.approx(opt, rel=1e-9) and res.status == Status.OPTIMAL
+    assert res.bound == pytest.approx(opt, rel=1e-6) and res.bound <= res.value and st.bound_source == "mip"
+    assert mip.method == "mip" and res.objective == objective
+    assert res.method == ("mip" if mip.value < start.value * (1 - 1e-12) else start.method)
+    # the certificate is the start's
+    cert = st.certificate
+    assert cert.heuristic == start.value and cert.incumbent == pytest.approx(res.value)
+    assert cert.gap == pytest.approx((start.value - cert.bound) / start.value, abs=1e-12)
+    if start.value > opt * (1 + 1e-6):
+        assert st.verdict == "improved" and not cert.proven_optimal
+    else:
+        assert st.verdict == "proven_optimal" and cert.proven_optimal
+    assert st.time_limit is None
+
+
+def test_an_optimal_start_is_proven_optimal(tiny_farm):
+    opt = solve_brute(tiny_farm, "time")
+    res = certify_plan(tiny_farm, "time", opt, exact="mip")
+    assert res.stats.verdict == "proven_optimal" and res.stats.certificate.proven_optimal
+    assert res.status == Status.OPTIMAL and res.value == pytest.approx(opt.value, rel=1e-9)
+    assert res.stats.certificate.gap <= 1e-6
+
+
+def test_routing_gives_plans_and_the_combinatorial_bound(tiny_farm):
+    start = _start(tiny_farm, "time")
+    res = certify_plan(tiny_farm, "time", start, exact="routing", deadline=Deadline(1.0))
+    st = res.stats
+    assert [name for name, _ in st.solvers] == ["routing"]
+    assert st.bound_source == "combinatorial" and res.bound == pytest.approx(lower_bound(tiny_farm, "time"))
+    assert res.value <= start.value and res.value >= solve_brute(tiny_farm, "time").value * (1 - 1e-9)
+    assert st.verdict in ("gap", "improved") and res.status in (Status.FEASIBLE, Status.TIME_LIMIT)
+    assert st.time_limit == 1.0 and st.solver("routing").stats.time_limit <= 1.0
+    bare = certify_plan(tiny_farm, "time", start, exact="routing", deadline=Deadline(0.5), use_simple_bound=False)
+    assert bare.bound is None and bare.gap is None and bare.stats.bound_source is None
+    assert bare.stats.verdict in ("no_bound", "improved") and bare.stats.certificate.gap is None
+
+
+def test_both_uses_the_mip_bound_and_the_best_plan_of_both(tiny_farm):
+    opt = solve_brute(tiny_farm, "fuel").value
+    start = _start(tiny_farm, "fuel")
+    res = certify_plan(tiny_farm, "fuel", start, exact="both", deadline=Deadline(15.0))
+    solvers = dict(res.stats.solvers)
+    assert list(solvers) == ["routing", "mip"]  # routing first, the MIP warm-started from the better plan
+    vals = [r.value for r in solvers.values()] + [start.value]
+    assert res.value == pytest.approx(min(vals), rel=1e-12)
+    assert res.bound == pytest.approx(opt, rel=1e-6)
+    # routing gets its share of what is left; the MIP the rest
+    assert solvers["routing"].stats.time_limit <= 15.0 / 3 + 1e-9
+
+
+def test_no_time_left_skips_the_solvers_and_keeps_the_plan(tiny_farm):
+    start = Result.of(tiny_farm, simple_plan(tiny_farm), "distance", status="feasible", method="simple",
+                      runtime_s=0.0)
+    res = certify_plan(tiny_farm, "distance", start, exact="both", deadline=Deadline(0.0))
+    assert res.stats.solvers == () and res.routes == start.routes and res.method == "simple"
+    assert res.stats.bound_source == "combinatorial" and res.status == Status.TIME_LIMIT
+
+
+def test_the_tolerance_decides(tiny_farm):
+    start = Result.of(tiny_farm, simple_plan(tiny_farm), "time", status="feasible", method="simple", runtime_s=0.0)
+    loose = certify_plan(tiny_farm, "time", start, exact="routing", deadline=Deadline(0.2), tolerance=1.0)
+    assert loose.stats.certificate.proven_optimal and loose.status == Status.OPTIMAL
+
+
+def test_bad_arguments(tiny_farm):
+    start = _start(tiny_farm, "time")
+    with pytest.raises(EdvrpError, match="exact"):
+        certify_plan(tiny_farm, "time", start, exact="cplex")
+    with pytest.raises(EdvrpError, match="start: a plan for time, certified for fuel"):
+        certify_plan(tiny_farm, "fuel", start)
+    with pytest.raises(EdvrpError, match="objective"):
+        certify_plan(tiny_farm, "speed", start)

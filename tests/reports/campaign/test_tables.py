@@ -1,0 +1,41 @@
+"""Markdown tables from campaign rows."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from instances.errors import EdvrpError
+from reports.campaign.tables import format_value, markdown_table
+
+
+def test_markdown_table_formats_aligns_and_escapes():
+    rows = [
+        {"method": "oga", "farms": 30, "gap": 0.01234, "optimal": True},
+        {"method": "a|b", "farms": np.int64(7), "gap": np.float64(0.5), "optimal": False},
+        {"method": "rand", "farms": 3, "gap": None},
+    ]
+    text = markdown_table(rows, ["method", ("farms", "n"), ("gap", "mean gap"), "optimal"], floatfmt={"gap": ".2%"})
+    assert text == (
+        "| method |   n | mean gap | optimal |\n"
+        "| ------ | --: | -------: | ------- |\n"
+        "| oga    |  30 |    1.23% | yes     |\n"
+        "| a\\|b   |   7 |   50.00% | no      |\n"
+        "| rand   |   3 |          |         |\n"
+    )
+
+
+def test_float_format_and_missing_values():
+    assert format_value(2.0 / 3.0, ".3f") == "0.667"
+    assert format_value(float("nan"), missing="-") == "-"
+    assert format_value(float("inf")) == "inf"
+    assert format_value(12) == "12" and format_value("two\nlines") == "two lines"
+    rows = [{"v": 1.23456}, {"v": float("nan")}]
+    assert markdown_table(rows, ["v"], ".2f", missing="n/a").splitlines()[2:] == ["| 1.23 |", "|  n/a |"]
+
+
+def test_bad_columns_or_format_are_edvrp_errors():
+    with pytest.raises(EdvrpError, match="columns"):
+        markdown_table([{"a": 1}], [])
+    with pytest.raises(EdvrpError, match="floatfmt"):
+        markdown_table([{"a": 1.0}], ["a"], floatfmt="%d")
