@@ -8,6 +8,7 @@ except one subprocess run of the console module.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -662,3 +663,173 @@ def test_import_carp_bad_file(tmp_path: Path, cli_fails) -> None:
 def test_import_needs_a_format(cli) -> None:
     code, _, err = cli("import")
     assert code == 2 and "FORMAT" in err
+
+
+# -- issue 12: outputs never clobber an input, never leave debris -------------------------------------
+def _snapshot(d):
+    return {p.name: p.read_bytes() for p in sorted(Path(d).iterdir()) if p.is_file()}
+
+
+@pytest.fixture
+def tiny_files(tmp_path, cli):
+    """A tiny farm, its matrix, a plan, a CARP file and a GeoJSON example, all in tmp_path."""
+    import shutil
+
+    farm, matrix, plan = tmp_path / "farm.json", tmp_path / "m.json", tmp_path / "plan.json"
+    assert cli("generate", "--lines", 6, "--machines", 2, "--seed", 1, "-o", farm)[0] == 0
+    assert cli("export", farm, "-o", matrix)[0] == 0
+    assert cli("solve", farm, "--method", "brute", "--objective", "t", "-o", plan)[0] == 0
+    shutil.copy(Path(__file__).resolve().parents[1] / "data" / "carp" / "gdb1.dat", tmp_path / "g.dat")
+    shutil.copy(Path(__file__).resolve().parents[2] / "instances" / "data" / "examples" / "two_fields.geojson",
+                tmp_path / "f.geojson")
+    return {"farm": farm, "matrix": matrix, "plan": plan, "carp": tmp_path / "g.dat",
+            "geojson": tmp_path / "f.geojson"}
+
+
+def _clobbering_commands(f):
+    """(argv, the input the output would overwrite) for every command that reads and writes."""
+    return [
+        (["solve", f["farm"], "--method", "brute", "--objective", "t", "-o", f["farm"]], f["farm"]),
+        (["solve", f["farm"], "--method", "oga", "--objective", "t", "--generations", 2,
+          "--warm-start", f["plan"], "-o", f["plan"]], f["plan"]),
+        (["export", f["farm"], "-o", f["farm"]], f["farm"]),
+        (["export", f["farm"], f["plan"], "--geojson", f["plan"]], f["plan"]),
+        (["certify", f["farm"], "--objective", "t", "--time-limit", 5, "-o", f["farm"]], f["farm"]),
+        (["import", "carp", f["carp"], "-o", f["carp"]], f["carp"]),
+        (["import", "geojson", f["geojson"], "--swath-width", 12, "-o", f["geojson"]], f["geojson"]),
+        (["render", f["farm"], "-o", f["farm"]], f["farm"]),
+    ]
+
+
+def test_an_output_equal_to_an_input_is_refused_before_any_work(tiny_files, cli_fails):
+    before = _snapshot(tiny_files["farm"].parent)
+    for argv, victim in _clobbering_commands(tiny_files):
+        line = cli_fails(argv, "refusing to overwrite an input" if argv[0] != "render" else "")
+        assert str(victim) in line or argv[0] == "render", line
+        assert _snapshot(tiny_files["farm"].parent) == before, argv  # inputs byte-identical, nothing new
+
+
+def test_an_output_that_is_the_same_file_by_another_name_is_refused(tiny_files, cli_fails):
+    alias = tiny_files["farm"].parent / "alias.json"
+    os.symlink(tiny_files["farm"], alias)
+    before = tiny_files["farm"].read_bytes()
+    cli_fails(["solve", tiny_files["farm"], "--method", "brute", "--objective", "t", "-o", alias],
+              "refusing to overwrite an input")
+    assert tiny_files["farm"].read_bytes() == before
+
+
+def test_a_directory_as_output_is_refused_and_leaves_no_temporary(tiny_files, cli_fails, tmp_path):
+    d = tmp_path / "adir"
+    d.mkdir()
+    f = tiny_files
+    for argv in (["solve", f["farm"], "--method", "brute", "--objective", "t", "-o", d],
+                 ["export", f["farm"], "-o", d],
+                 ["certify", f["farm"], "--objective", "t", "--time-limit", 5, "-o", d],
+                 ["import", "carp", f["carp"], "-o", d],
+                 ["render", f["farm"], "-o", d]):
+        cli_fails(argv, "adir")
+        assert list(d.iterdir()) == [] and not (tmp_path / "adir.tmp").exists()
+        assert not [p for p in tmp_path.iterdir() if ".tmp" in p.name], argv
+
+
+def test_a_command_with_two_outputs_checks_both_before_writing_either(tiny_files, cli_fails, tmp_path):
+    out = tmp_path / "new-m.json"
+    cli_fails(["export", tiny_files["farm"], "-o", out, "--geojson", tmp_path / "nodir" / "x.geojson"],
+              "does not exist", written=out)
+    assert not out.exists()
+
+
+def test_render_writes_exactly_the_file_asked_for_and_refuses_unknown_formats(tiny_files, cli, cli_fails,
+                                                                              tmp_path):
+    for name in ("plan", "plan.xyz"):
+        cli_fails(["render", tiny_files["farm"], "-o", tmp_path / name], "image format", written=tmp_path / name)
+        assert not (tmp_path / f"{name}.png").exists()
+    code, out, _ = cli("render", tiny_files["farm"], tiny_files["plan"], "-o", tmp_path / "plan.svg")
+    assert code == 0 and out.strip() == f"wrote {tmp_path / 'plan.svg'}"
+    assert (tmp_path / "plan.svg").read_text().lstrip().startswith("<?xml")
+
+
+# -- issue 12: Ctrl-C keeps the best plan ---------------------------------------------------------------
+DEFAULT_FARM = Path(__file__).resolve().parents[2] / "instances" / "data" / "default_farm.json"
+
+
+def _interrupt_after(argv: list, seconds: float, out: Path) -> tuple[int, float, str]:
+    """Run ``edvrp argv`` in a subprocess, send SIGINT once it has worked ``seconds``; (exit code,
+    seconds from the signal to the exit, stderr)."""
+    import signal
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "edvrp.cli", *map(str, argv)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    time.sleep(seconds)
+    t0 = time.perf_counter()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    return proc.returncode, time.perf_counter() - t0, err
+
+
+@pytest.mark.parametrize("method", ["routing", "mip"])
+def test_ctrl_c_stops_within_a_second_and_writes_the_best_plan(method, tmp_path):
+    out = tmp_path / "sol.json"
+    code, delay, err = _interrupt_after(["solve", DEFAULT_FARM, "--method", method, "--objective", "time",
+                                         "--time-limit", 60, "-o", out], 6.0, out)
+    assert code == 130, err
+    assert delay < 1.0 + 0.5, delay  # the issue's second, plus the subprocess' own reporting latency
+    data = json.loads(out.read_text())
+    assert data["status"] == "interrupted"
+    inst = load_instance(DEFAULT_FARM)
+    validate(inst, load_solution(out))
+    assert data["value"] == pytest.approx(data["values"]["time"])
+    assert [p.name for p in tmp_path.iterdir()] == ["sol.json"]  # no temporary left
+
+
+def test_ctrl_c_before_any_plan_writes_nothing(tmp_path, monkeypatch, cli):
+    import instances.io as io_module
+    from instances.stopping import request_interrupt
+
+    real = io_module.load_instance
+
+    def load_then_interrupt(path):
+        inst = real(path)
+        request_interrupt()  # Ctrl-C while the instance was loading
+        return inst
+
+    monkeypatch.setattr("edvrp.cli.load_instance", load_then_interrupt)
+    out = tmp_path / "sol.json"
+    code, _, err = cli("solve", DEFAULT_FARM, "--method", "oga", "--objective", "t", "-o", out)
+    assert code == 130 and "interrupted" in err
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+# -- issue 12: a warm start never loses -------------------------------------------------------------
+def test_the_mip_warm_started_from_oga_is_not_worse_than_its_cold_start_on_the_default_farm():
+    """The issue's case: makespan, default farm, a few seconds: warm from OGA returned 2026.45 where the
+    cold MIP returned 1503.28, because the constructive plan was only built without a start."""
+    import edvrp
+    from instances.construct import best_split, nearest_tour
+    from instances.evaluate import evaluate
+    from instances.solution import Solution
+
+    inst = edvrp.load_instance(DEFAULT_FARM)
+    oga = edvrp.solve(inst, "time", "oga")
+    constructive = evaluate(inst, Solution(tuple(map(tuple, best_split(inst, nearest_tour(inst), "time")[0]))))
+    warm = edvrp.solve(inst, "time", "mip", time_limit=2.5, warm_start=oga.solution)
+    assert oga.value > 2000  # the start is the poor one of the issue
+    assert warm.value <= min(oga.value, constructive.value("time")) * (1 + 1e-12)
+    assert warm.warm_start_accepted is False and warm.stats.plan_source in ("greedy", "mip", "repair")
+
+
+def test_oga_puts_the_warm_start_in_its_population_and_never_ends_worse(tiny_files, cli):
+    import edvrp
+
+    inst = edvrp.load_instance(DEFAULT_FARM)
+    start = edvrp.solve(inst, "distance", "routing", time_limit=1)
+    for method in ("oga", "ga-no-order"):
+        res = edvrp.solve(inst, "distance", method, warm_start=start.solution,
+                          params=edvrp.OGAParams(population=20, generations=3))
+        assert res.value <= start.value * (1 + 1e-12) and res.warm_start_accepted is True
+
+
+def test_rand_refuses_a_warm_start(tiny_files, cli_fails):
+    cli_fails(["solve", tiny_files["farm"], "--method", "rand", "--objective", "t", "--warm-start",
+               tiny_files["plan"]], "does not use a warm start")
