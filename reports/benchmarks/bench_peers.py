@@ -70,8 +70,8 @@ choice of entrance is modelled as routing does (:mod:`models.routing`):
   same matrix with ``unit_distance_cost=0``), and the cost is the total time
   (``unit_duration_cost=1``), the tie breaker among plans that fit the shift.
   The bisection keeps ``hi`` (the makespan of the best plan, re-scored) and
-  ``lo`` (:func:`models.bounds.direct_bound`, the cheap valid bound, then
-  every failed target): it starts from the nearest-neighbour tour split
+  ``lo`` (first the valid bound :math:`W / \sum_k v^w_k`, total work over
+  the fleet's work speed, O(L); then every failed target): it starts from the nearest-neighbour tour split
   exactly over the machines (:func:`models.routing.makespan_start`, the
   start routing gets), tries S = (lo + hi) / 2 from the current best plan
   until PyVRP's first feasible solution (``FirstFeasible``) or the step's
@@ -150,7 +150,6 @@ from instances.result import Result, Status, relative_gap
 from instances.solution import Solution
 from instances.stopping import Deadline
 from instances.validate import validate
-from models.bounds import direct_bound
 from models.routing import (
     BASE_RESOLUTION,
     _resolution,
@@ -280,22 +279,20 @@ class PyVRPModel:
 def _cost_matrices(instance: Instance, objective: str) -> list[np.ndarray]:
     """Per machine, the float matrix PyVRP optimises over routing nodes (see the module docstring)."""
     a = idle_matrix(instance)
+    np.fill_diagonal(a, 0.0)
     w = work_vector(instance)[None, :]
     M = instance.n_machines
     if objective == "distance":
-        mats = [a] * M
-    elif objective == "fuel":
+        return [a] * M
+    if objective == "fuel":
         mats = [a * (instance.idle_fuel[k] / instance.idle_speed[k]) + w * (instance.work_fuel[k]
                                                                           / instance.work_speed[k])
                 for k in range(M)]
     else:
         mats = [a / instance.idle_speed[k] + w / instance.work_speed[k] for k in range(M)]
-    out = []
-    for m in mats:
-        m = m.copy()
+    for m in mats:  # new arrays: the work term must not sit on the (unused) diagonal
         np.fill_diagonal(m, 0.0)
-        out.append(m)
-    return out
+    return mats
 
 
 def build_pyvrp(instance: Instance, objective: str) -> PyVRPModel:
@@ -428,7 +425,9 @@ def _bisect(model: PyVRPModel, start: Solution, deadline: Deadline, seed: int,
     tol = params.bisection_tol
     best = start
     hi = _makespan(instance, best)
-    lo = min(direct_bound(instance, "time"), hi)
+    # total work over the fleet's work speed: a valid bound in O(L) (models.bounds.direct_bound also
+    # takes the round-trip term, whose Floyd-Warshall costs seconds at 500 lines; equal on the 16 farms)
+    lo = min(float(instance.line_length.sum() / instance.work_speed.sum()), hi)
     steps: list[BisectionStep] = []
     iterations = 0
     while not deadline.expired():
