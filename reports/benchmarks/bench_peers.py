@@ -634,8 +634,9 @@ def _row(farm: str, inst: Instance, obj: str, method: str, budget: float | None,
          wall: float, load: float, note: str = "") -> dict:
     from reports.campaign.provenance import code_version
 
+    values = evaluate(inst, res.solution).values  # re-scored here too: a row never holds a solver's own number
     return {"farm": farm, "instance": inst.name, "lines": inst.n_lines, "machines": inst.n_machines,
-            "objective": obj, "method": method, "budget": budget, "value": res.value, **res.values,
+            "objective": obj, "method": method, "budget": budget, "value": values[obj], **values,
             "cpu_s": round(cpu, 4), "wall_s": round(wall, 4), "load1": round(load, 2), "status": res.status.value,
             "bound": res.bound if method == "mip" else None, "seed": res.seed, "note": note, "code": code_version(),
             "plan": _plan_json(res.solution)}
