@@ -54,6 +54,8 @@ from instances.objectives import parse_objective
 
 #: Enumerate machine subsets for time and fuel up to this fleet size.
 MAX_SUBSET_MACHINES = 10
+#: machine_round_trips: above this many (distinct speed ratios x lines), one search with the smallest ratio
+ROUND_TRIP_SEARCHES = 400
 
 __all__ = ["lower_bound", "direct_bound", "route_terms", "round_trips", "machine_round_trips",
            "MAX_SUBSET_MACHINES"]
@@ -117,14 +119,18 @@ def machine_round_trips(instance: Instance) -> np.ndarray:
     route of machine k that serves i and only the lines it crosses takes at least
     :math:`\tau_{ki} / v^v_k + l_i / v^w_k` seconds, whatever d is (the makespan
     term of :func:`direct_bound`). Computed with two Dijkstra searches from the
-    depot per distinct speed ratio.
+    depot per distinct speed ratio; on large instances (more than
+    :data:`ROUND_TRIP_SEARCHES` line-searches) once, with the smallest ratio for
+    every machine (cheaper crossings only shorten the trips, so it stays valid).
     """
     L, M = instance.n_lines, instance.n_machines
     out = np.zeros((M, L + 1))
     cache: dict[float, np.ndarray] = {}
     lines = np.arange(1, L + 1)
+    ratios = instance.idle_speed / instance.work_speed
+    one = len(set(ratios.tolist())) * L > ROUND_TRIP_SEARCHES
     for k in range(M):
-        ratio = float(instance.idle_speed[k] / instance.work_speed[k])
+        ratio = float(ratios.min() if one else ratios[k])
         if ratio not in cache:
             D = _line_graph(instance, np.r_[0.0, instance.line_length[1:] * ratio])
             f, b = _from_depot(D)
