@@ -21,7 +21,7 @@ from instances.io import load_instance, load_solution, save_instance, save_matri
 from instances.objectives import parse_objective
 from instances.solution import Solution
 from instances.validate import validate
-from reports.argtypes import nonneg_float, positive_int
+from reports.argtypes import nonneg_float, nonneg_int, positive_int
 
 log = logging.getLogger("edvrp")
 
@@ -227,7 +227,7 @@ def _add_import_parsers(sub: argparse._SubParsersAction) -> None:
     who.add_argument("--machines", type=positive_int, default=None, metavar="M",
                      help="M random machines drawn with --seed, as the generator draws them")
     who.add_argument("--fleet", default=None, help="a named fleet (default paper4)")
-    j.add_argument("--seed", type=int, default=0, help="seed of the random machines (default 0)")
+    j.add_argument("--seed", type=nonneg_int, default=0, help="seed of the random machines (default 0)")
     j.add_argument("--metric", action="store_true", help="coordinates are metres in a local frame, not lon/lat")
     j.add_argument("--crs", default=None, metavar="EPSG:CODE",
                    help="CRS of the coordinates (default WGS84 lon/lat, or the file's legacy crs member)")
@@ -257,7 +257,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--fields", type=int, choices=[1, 2, 3, 4, 6], default=4, help="number of fields (default 4)")
     g.add_argument("--machines", type=positive_int, default=None,
                    help="number of random machines (default: the fleet's size, or 4)")
-    g.add_argument("--seed", type=int, default=0, help="random seed (same seed and options: same farm)")
+    g.add_argument("--seed", type=nonneg_int, default=0, help="random seed (same seed and options: same farm)")
     g.add_argument("--swath-width", type=float, choices=[12.0, 24.0], default=None,
                    help="working width w in m (default: drawn from {12, 24})")
     g.add_argument("--fleet", default=None, help="a named fleet instead of random machines (paper4)")
@@ -287,7 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--method", required=True, help="solver name (listed below)")
     s.add_argument("--objective", required=True, help="distance|time|fuel (or s|t|c)")
     s.help_hook = _list_methods  # type: ignore[attr-defined]
-    s.add_argument("--seed", type=int, default=0, help="random seed of randomised methods (default 0)")
+    s.add_argument("--seed", type=nonneg_int, default=0, help="random seed of randomised methods (default 0)")
     s.add_argument("--population", type=positive_int, default=None, help="GA population size")
     s.add_argument("--generations", type=positive_int, default=None, help="GA generations")
     s.add_argument("--plans", type=positive_int, default=None, help="rand: number of random plans")
@@ -310,7 +310,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "only, so its certificate uses the solver-free combinatorial bound")
     c.add_argument("--time-limit", type=float, default=60.0,
                    help="seconds for the whole run, split between the heuristic and the solvers (default 60)")
-    c.add_argument("--seed", type=int, default=0, help="seed of the heuristic (default 0)")
+    c.add_argument("--seed", type=nonneg_int, default=0, help="seed of the heuristic (default 0)")
     c.add_argument("--json", action="store_true", help="print heuristic, best, bound, gap, status and per-solver details as JSON")
     c.add_argument("-o", "--output", default=None, metavar="SOL.json", help="write the best plan (edvrp-solution/1) here")
     c.set_defaults(func=cmd_certify)

@@ -26,34 +26,37 @@ frame is local and unnamed. Both are kept as they are, not interpreted here.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
+from shapely.errors import GEOSException
 from shapely.geometry import Polygon
 
 from instances.errors import EdvrpError
 from instances.instance import Instance
+from instances.numbers import ANGLE_MAX, COORD_MAX, LENGTH_MAX, OFFSET_MAX, number, show
 
 FARM_FORMAT = "edvrp-instance/1"
+
+
+def _point(p: Any, where: str) -> tuple[float, float]:
+    """One [x, y] point of a farm file, |x|, |y| <= COORD_MAX m."""
+    if not (isinstance(p, list) and len(p) == 2):
+        raise EdvrpError(f"{where}: a point is [x, y], got {_pair(p) if isinstance(p, list) else show(p)}")
+    x, y = (number(c, f"{where}[{i}]", lo=-COORD_MAX, hi=COORD_MAX, unit="m") for i, c in enumerate(p))
+    return x, y
 
 
 def _points(v: Any, where: str, minimum: int) -> list[tuple[float, float]]:
     if not isinstance(v, list):
         raise EdvrpError(f"{where}: must be a list of [x, y] points")
-    out = []
-    for k, p in enumerate(v):
-        if not (isinstance(p, (list, tuple)) and len(p) == 2):
-            raise EdvrpError(f"{where}[{k}]: a point is [x, y], got {p!r}")
-        try:
-            x, y = float(p[0]), float(p[1])
-        except (TypeError, ValueError):
-            raise EdvrpError(f"{where}[{k}]: coordinates must be numbers, got {p!r}") from None
-        if isinstance(p[0], bool) or isinstance(p[1], bool) or not (math.isfinite(x) and math.isfinite(y)):
-            raise EdvrpError(f"{where}[{k}]: coordinates must be finite numbers, got {p!r}")
-        out.append((x, y))
+    out = [_point(p, f"{where}[{k}]") for k, p in enumerate(v)]
     if len(out) < minimum:
         raise EdvrpError(f"{where}: needs at least {minimum} points, got {len(out)}")
     return out
+
+
+def _pair(p: list) -> str:
+    return "[" + ", ".join(show(c) for c in p[:3]) + (", ..." if len(p) > 3 else "") + "]"
 
 
 def _number(d: dict, key: str, where: str, default: Any = ..., positive: bool = True) -> float | None:
@@ -61,23 +64,27 @@ def _number(d: dict, key: str, where: str, default: Any = ..., positive: bool = 
         if default is ...:
             raise EdvrpError(f"{where}: missing field {key!r}")
         return default
-    v = d[key]
-    try:
-        fv = float(v)
-    except (TypeError, ValueError):
-        raise EdvrpError(f"{where}: {key!r} = {v!r} is not a number") from None
-    if isinstance(v, bool) or not math.isfinite(fv) or (fv <= 0 if positive else fv < 0):
-        raise EdvrpError(f"{where}: {key!r} = {v!r} must be {'positive' if positive else '>= 0'}")
-    return fv
+    return number(d[key], f"{where}: {key}", lo=0.0, lo_open=positive, hi=LENGTH_MAX, unit="m")
 
 
 def _angle(v: Any, where: str) -> float | None:
-    """A swath angle in radians (any finite number), or None for the fewest-lines edge."""
+    """A swath angle in radians (|a| <= 10), or None for the fewest-lines edge."""
     if v is None:
         return None
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise EdvrpError(f"{where}: {v!r} must be a finite number (radians) or null")
-    return float(v)
+    return number(v, where, lo=-ANGLE_MAX, hi=ANGLE_MAX, unit="rad")
+
+
+def _check_crs(c: Any, where: str) -> None:
+    """The shape of a ``crs`` member (what it means is checked on export, with pyproj)."""
+    if not isinstance(c, dict):
+        raise EdvrpError(f"{where}: must be an object {{'epsg', 'name', 'offset'}}")
+    if "epsg" in c:
+        number(c["epsg"], f"{where}.epsg", lo=1, hi=10**6, integer=True)
+    off = c.get("offset", [0.0, 0.0])
+    if not isinstance(off, list) or len(off) != 2:
+        raise EdvrpError(f"{where}.offset: {show(off)} is not [E0, N0]")
+    for i, v in enumerate(off):
+        number(v, f"{where}.offset[{i}]", lo=-OFFSET_MAX, hi=OFFSET_MAX, unit="m")
 
 
 def instance_from_farm_dict(d: Any, where: str = "farm") -> Instance:
@@ -89,13 +96,20 @@ def instance_from_farm_dict(d: Any, where: str = "farm") -> Instance:
         Naming the file and the field (``fields[2].outline[3]``, ``depot``,
         ``machines`` ...) on bad input, or a disconnected graph.
     """
+    try:
+        return _instance_from_farm_dict(d, where)
+    except GEOSException as exc:  # in-range coordinates that GEOS still cannot handle
+        raise EdvrpError(f"{where}: the geometry cannot be built ({str(exc).splitlines()[0][:120]})") from None
+
+
+def _instance_from_farm_dict(d: Any, where: str) -> Instance:
     from instances.geometry import build_farm
     from instances.io import machines_from_list
 
     if not isinstance(d, dict):
         raise EdvrpError(f"{where}: expected a JSON object at the top level")
     if d.get("format") != FARM_FORMAT:
-        raise EdvrpError(f"{where}: format {d.get('format')!r} is not {FARM_FORMAT!r}")
+        raise EdvrpError(f"{where}: format {show(d.get('format'))} is not {FARM_FORMAT!r}")
     w = _number(d, "swath_width", where)
     h = _number(d, "headland", where, default=None, positive=False)
     fields = d.get("fields")
@@ -120,9 +134,9 @@ def instance_from_farm_dict(d: Any, where: str = "farm") -> Instance:
             raise EdvrpError(f"{where}: {fw}: not a valid polygon ({is_valid_reason(poly)})")
         polys.append(poly)
         angles.append(_angle(f.get("angle"), f"{where}: {fw}.angle"))
-    depot = _points([d["depot"]], f"{where}: depot", 1)[0] if "depot" in d else None
-    if depot is None:
+    if "depot" not in d:
         raise EdvrpError(f"{where}: missing field 'depot'")
+    depot = _point(d["depot"], f"{where}: depot")
     roads_in = d.get("roads", [])
     if not isinstance(roads_in, list):
         raise EdvrpError(f"{where}: 'roads' must be a list of point lists")
@@ -130,6 +144,8 @@ def instance_from_farm_dict(d: Any, where: str = "farm") -> Instance:
     pieces = d.get("pieces", "longest")
     if pieces not in ("longest", "all"):
         raise EdvrpError(f"{where}: 'pieces' = {pieces!r} is not 'longest' or 'all'")
+    if d.get("crs") is not None:
+        _check_crs(d["crs"], f"{where}: crs")
     try:
         machines = machines_from_list(d.get("machines"), where)
         farm = build_farm(polys, w, h, depot, roads, angles, pieces)

@@ -28,6 +28,7 @@ from instances.farm import Farm
 from instances.geometry import build_farm
 from instances.instance import Instance
 from instances.machines import Machine, fleet as named_fleet, random_machines
+from instances.numbers import MAX_LINES, MAX_MACHINES
 
 log = logging.getLogger(__name__)
 
@@ -178,8 +179,8 @@ def generate_farm(rng: np.random.Generator, fields: int = 4, swath_width: float 
 
 def _tiny_farm(rng: np.random.Generator, n: int, w: float) -> tuple[Farm, dict[str, Any]]:
     """One rectangular field whose working area is n w wide (exactly n lines)."""
-    if n < 1:
-        raise EdvrpError(f"lines: {n} must be at least 1")
+    if not 1 <= n <= MAX_LINES:
+        raise EdvrpError(f"lines: {n} must be 1 to {MAX_LINES}")
     h = 2 * w
     length = n * w + float(rng.uniform(4, 8)) * w  # longer than wide: lines run along it
     width = n * w + 2 * h
@@ -209,8 +210,10 @@ def generate_instance(fields: int = 4, machines: int | None = None, seed: int = 
 
     The options are recorded in ``Instance.meta["generator"]``.
     """
-    if machines is not None and (isinstance(machines, bool) or int(machines) < 1):
-        raise EdvrpError(f"machines: {machines} must be at least 1")
+    if machines is not None and (isinstance(machines, bool) or not 1 <= int(machines) <= MAX_MACHINES):
+        raise EdvrpError(f"machines: {machines} must be 1 to {MAX_MACHINES}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise EdvrpError(f"seed: {seed!r} must be an integer >= 0")
     fleet_machines: tuple[Machine, ...] | None = None
     if fleet is not None:
         fleet_machines = named_fleet(fleet)

@@ -37,6 +37,7 @@ from shapely.ops import nearest_points
 
 from instances.errors import EdvrpError
 from instances.graph import PassableGraph
+from instances.numbers import LENGTH_MAX, MAX_LINES, number
 
 log = logging.getLogger(__name__)
 
@@ -433,13 +434,9 @@ def _check_connected(net: PassableNetwork, per_field: Sequence[Sequence[LineStri
 # -- the builder ---------------------------------------------------------------
 def swath_and_headland(swath_width: float, headland: float | None, names: tuple[str, str] = (
         "swath_width", "headland"), unit: str = "") -> tuple[float, float]:
-    """Validated swath width w > 0 and headland h >= 0 (default 2w); errors use ``names``."""
-    w = float(swath_width)
-    if not (math.isfinite(w) and w > 0):
-        raise EdvrpError(f"{names[0]}: {swath_width!r} must be a positive number{unit}")
-    h = 2.0 * w if headland is None else float(headland)
-    if not (math.isfinite(h) and h >= 0):
-        raise EdvrpError(f"{names[1]}: {headland!r} must be a number{unit} >= 0")
+    """Validated swath width w in (0, 1e7] and headland h in [0, 1e7] (default 2w); errors use ``names``."""
+    w = number(swath_width, names[0], lo=0.0, lo_open=True, hi=LENGTH_MAX, unit="m")
+    h = 2.0 * w if headland is None else number(headland, names[1], lo=0.0, hi=LENGTH_MAX, unit="m")
     return w, h
 
 
@@ -495,19 +492,24 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
     except (TypeError, ValueError, IndexError):
         raise EdvrpError(f"depot: {depot!r} is not an [x, y] point") from None
 
-    areas, used_angles, per_field = [], [], []
+    areas, used_angles = [], []
     for k, (poly, a) in enumerate(zip(polys, angles)):
         area = working_area(poly, h)
         if area.is_empty:
             log.warning("fields[%d]: nothing left after a %.3g m headland; no lines", k, h)
             ang = float(a) if a is not None else 0.0
-            flines: list[LineString] = []
         else:
             ang = float(a) if a is not None else fewest_lines_angle(area, w)
-            flines = swath_lines(area, w, ang, pieces)
         areas.append(area)
         used_angles.append(ang)
-        per_field.append(flines)
+    # count before drawing: a tiny swath width must not make millions of lines
+    n_lines = sum(line_count(area, w, ang) for area, ang in zip(areas, used_angles))
+    if n_lines > MAX_LINES:
+        raise EdvrpError(f"fields: {w:g} m swaths give {n_lines} working lines, more than {MAX_LINES}")
+    per_field = [swath_lines(area, w, ang, pieces) if not area.is_empty else [] for area, ang in
+                 zip(areas, used_angles)]
+    if sum(map(len, per_field)) > MAX_LINES:
+        raise EdvrpError(f"fields: {sum(map(len, per_field))} working lines (pieces), more than {MAX_LINES}")
     if not any(per_field):
         raise EdvrpError("fields: no working line fits (fields too small for the headland and swath width)")
 

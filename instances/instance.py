@@ -4,6 +4,8 @@ An instance holds the line lengths l_0..l_L (l_0 = 0 is the depot), the
 distance tensor d of shape (L+1, L+1, 2, 2) with ``d[i, j, a, b]`` the
 shortest passable distance from entrance a of node i to entrance b of node j
 (node 0 is the depot, whose two entrances are the same point), and the fleet.
+Line lengths are in (0, 1e7] m and distances in [0, 1e7] m
+(:data:`instances.numbers.LENGTH_MAX`).
 
 Optional per-line data help heuristics but never change the objective:
 ``line_field`` (field id of each line; -1 for the depot) and ``line_rank``
@@ -21,6 +23,7 @@ import numpy as np
 
 from instances.errors import EdvrpError
 from instances.machines import Machine, machine_arrays
+from instances.numbers import INT_MAX, LENGTH_MAX, check_upper
 
 
 def _int_vector(values: Any, name: str) -> np.ndarray:
@@ -29,7 +32,8 @@ def _int_vector(values: Any, name: str) -> np.ndarray:
         arr = np.asarray(values, dtype=float)
     except (TypeError, ValueError):
         raise EdvrpError(f"{name}: must be a list of integers (depot first)") from None
-    if arr.ndim != 1 or not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr)):
+    if (arr.ndim != 1 or not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr))
+            or np.any(np.abs(arr) > INT_MAX)):
         raise EdvrpError(f"{name}: must be a list of integers (depot first)")
     return arr.astype(np.int64)
 
@@ -58,6 +62,7 @@ class Instance:
         bad = np.flatnonzero(~np.isfinite(ll[1:]) | (ll[1:] <= 0))
         if bad.size:
             raise EdvrpError(f"line_length: line {bad[0] + 1} has non-positive length {ll[bad[0] + 1]}")
+        check_upper(ll, "line_length", LENGTH_MAX, "length")
         if d.shape != (n, n, 2, 2):
             raise EdvrpError(f"distance: shape {d.shape} should be ({n}, {n}, 2, 2) for {n - 1} lines")
         if np.isnan(d).any():
@@ -72,6 +77,7 @@ class Instance:
                 f"distance[{i}][{j}][{a}][{b}]: no passable path "
                 f"(entrance {a} of node {i} to entrance {b} of node {j}); the graph is disconnected"
             )
+        check_upper(d, "distance", LENGTH_MAX, "distance")
         if not np.array_equal(d[0, :, 0, :], d[0, :, 1, :]) or not np.array_equal(d[:, 0, :, 0], d[:, 0, :, 1]):
             raise EdvrpError("distance: the depot's two entrances must be the same point (d[0][j][0][b] == d[0][j][1][b])")
         if not self.machines:

@@ -18,6 +18,7 @@ import numpy as np
 from instances.errors import EdvrpError
 from instances.instance import Instance
 from instances.machines import Machine
+from instances.numbers import loads, number_array, show
 from instances.solution import Solution
 
 FARM_FORMAT = "edvrp-instance/1"
@@ -37,13 +38,13 @@ def read_text(path: str | os.PathLike, encoding: str = "utf-8") -> str:
 
 
 def read_json(path: str | os.PathLike) -> Any:
-    """Read a JSON file; unreadable or malformed files raise :class:`EdvrpError`."""
+    """Read a JSON file; unreadable, malformed or too deeply nested files raise :class:`EdvrpError`.
+
+    Integers of more than 40 digits come back as floats that the number
+    check (:func:`instances.numbers.number`) refuses by their size.
+    """
     p = Path(path)
-    text = read_text(p)
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise EdvrpError(f"{p}: malformed JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
+    return loads(read_text(p), str(p))
 
 
 def write_json(path: str | os.PathLike, data: Any) -> None:
@@ -64,15 +65,33 @@ def _require(d: dict, key: str, where: str) -> Any:
 
 
 def _format_of(d: Any, where: str) -> str:
+    """The ``format`` tag, spelled for messages (a non-string tag never matches a format)."""
     if not isinstance(d, dict):
         raise EdvrpError(f"{where}: expected a JSON object at the top level")
-    return str(_require(d, "format", where))
+    fmt = _require(d, "format", where)
+    return fmt if isinstance(fmt, str) and len(fmt) <= 40 else show(fmt)
 
 
 def machines_from_list(items: Any, where: str) -> tuple[Machine, ...]:
+    """The fleet of a file's ``machines`` list; errors name ``where`` (the file) and the machine.
+
+    Machine names must be unique: per-machine output is keyed by name.
+    """
     if not isinstance(items, list) or not items:
         raise EdvrpError(f"{where}: 'machines' must be a non-empty list")
-    return tuple(Machine.from_dict(m, k) for k, m in enumerate(items))
+    out: list[Machine] = []
+    first: dict[str, int] = {}
+    for k, m in enumerate(items):
+        try:
+            mc = Machine.from_dict(m, k)
+        except EdvrpError as exc:
+            raise EdvrpError(f"{where}: {exc}") from None
+        if mc.name in first:
+            raise EdvrpError(f"{where}: machines[{k}]: name {mc.name!r} is also the name of "
+                             f"machines[{first[mc.name]}]; machine names must be unique")
+        first[mc.name] = k
+        out.append(mc)
+    return tuple(out)
 
 
 # -- matrix ------------------------------------------------------------------
@@ -99,24 +118,21 @@ def instance_from_matrix_dict(d: dict[str, Any], where: str = "matrix") -> Insta
     fmt = _format_of(d, where)
     if fmt != MATRIX_FORMAT:
         raise EdvrpError(f"{where}: format {fmt!r} is not {MATRIX_FORMAT!r}")
-    ll = _require(d, "line_length", where)
-    dist = _require(d, "distance", where)
-    try:
-        lla = np.asarray(ll, dtype=float)
-    except (TypeError, ValueError):
-        raise EdvrpError(f"{where}: 'line_length' must be a list of numbers") from None
-    try:
-        da = np.asarray(dist, dtype=float)
-    except (TypeError, ValueError):
-        raise EdvrpError(f"{where}: 'distance' must be nested lists of numbers, (L+1) x (L+1) x 2 x 2") from None
-    # JSON has no infinity: a null entry (NaN after conversion) means "no passable path",
-    # which Instance rejects as a disconnected graph, naming the entry.
-    da = np.where(np.isnan(da), np.inf, da)
+    lla = number_array(_require(d, "line_length", where), f"{where}: line_length", 1,
+                       shape="a list of numbers [0, l_1, .., l_L]")
+    # JSON has no infinity: a null entry means "no passable path", which Instance
+    # rejects as a disconnected graph, naming the entry.
+    da = number_array(_require(d, "distance", where), f"{where}: distance", 4, null=math.inf,
+                      shape="nested lists of numbers, (L+1) x (L+1) x 2 x 2")
+    lf, lr = (None if d.get(k) is None else number_array(d[k], f"{where}: {k}", 1, integer=True,
+                                                         shape="a list of integers (depot first)")
+              for k in ("line_field", "line_rank"))
     machines = machines_from_list(_require(d, "machines", where), where)
+    if "passable_lines" in d and not isinstance(d["passable_lines"], bool):
+        raise EdvrpError(f"{where}: passable_lines = {show(d['passable_lines'])} is not true or false")
     meta = {k: d[k] for k in ("passable_lines", "source") if k in d}
     try:
-        return Instance(str(d.get("name", Path(where).stem)), lla, da, machines,
-                        d.get("line_field"), d.get("line_rank"), None, meta)
+        return Instance(str(d.get("name", Path(where).stem)), lla, da, machines, lf, lr, None, meta)
     except EdvrpError as exc:
         raise EdvrpError(f"{where}: {exc}") from None
 

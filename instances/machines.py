@@ -1,20 +1,25 @@
 """Machines (agricultural vehicles) and fleets.
 
 A machine k has work speed v_w, idle speed v_v (m/s), work fuel rate c_w and
-idle fuel rate c_v (L/s). All four must be finite and positive.
+idle fuel rate c_v (L/s). Speeds lie in [0.01, 100] m/s and fuel rates in
+[1e-6, 1] L/s (:mod:`instances.numbers`): the paper's machines run at
+2.5-6 m/s and burn 0.005-0.01 L/s; CARP unit machines have 1 and 1.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 
 from instances.errors import EdvrpError
+from instances.numbers import FUEL_MAX, FUEL_MIN, MAX_MACHINES, SPEED_MAX, SPEED_MIN, number, show
 
 _PARAMS = ("work_speed", "idle_speed", "work_fuel", "idle_fuel")
+#: (lo, hi, unit) of each parameter.
+_RANGES = {"work_speed": (SPEED_MIN, SPEED_MAX, "m/s"), "idle_speed": (SPEED_MIN, SPEED_MAX, "m/s"),
+           "work_fuel": (FUEL_MIN, FUEL_MAX, "L/s"), "idle_fuel": (FUEL_MIN, FUEL_MAX, "L/s")}
 
 
 @dataclass(frozen=True)
@@ -29,14 +34,12 @@ class Machine:
 
     def __post_init__(self) -> None:
         for p in _PARAMS:
+            lo, hi, unit = _RANGES[p]
             v = getattr(self, p)
-            try:
-                fv = float(v)
-            except (TypeError, ValueError):
-                raise EdvrpError(f"machine {self.name!r}: {p} = {v!r} is not a number") from None
-            if isinstance(v, bool) or not math.isfinite(fv) or fv <= 0:
-                raise EdvrpError(f"machine {self.name!r}: {p} = {v!r} must be a positive number")
-            object.__setattr__(self, p, fv)
+            where = f"machine {self.name!r}: {p}"
+            if isinstance(v, (int, float)) and not isinstance(v, bool) and v <= 0:
+                raise EdvrpError(f"{where} = {show(v)} must be a positive number ({lo:g} to {hi:g} {unit})")
+            object.__setattr__(self, p, number(v, where, lo=lo, hi=hi, unit=unit))
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -46,7 +49,9 @@ class Machine:
         """Build from a JSON object; errors name the machine and the field."""
         if not isinstance(d, dict):
             raise EdvrpError(f"machines[{index}]: expected an object, got {type(d).__name__}")
-        name = str(d.get("name", f"M{index + 1}"))
+        name = d.get("name", f"M{index + 1}")
+        if not isinstance(name, str):
+            raise EdvrpError(f"machines[{index}]: name = {show(name)} is not a string")
         for p in _PARAMS:
             if p not in d:
                 raise EdvrpError(f"machine {name!r}: missing parameter {p}")
@@ -78,8 +83,8 @@ def random_machines(rng: np.random.Generator, m: int) -> tuple[Machine, ...]:
     v_w ~ U(1, 3.3), v_v ~ U(max(2, v_w), 25/3.6), c_v ~ U(0.005, 0.008),
     c_w ~ U(max(0.007, c_v), 0.01).
     """
-    if m < 1:
-        raise EdvrpError(f"machines: {m} must be at least 1")
+    if not 1 <= m <= MAX_MACHINES:
+        raise EdvrpError(f"machines: {m} must be 1 to {MAX_MACHINES}")
     out = []
     for k in range(m):
         vw = rng.uniform(1.0, 3.3)

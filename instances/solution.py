@@ -14,6 +14,7 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from instances.errors import EdvrpError
+from instances.numbers import INT_MAX, number
 
 Step = tuple[int, int]
 Route = tuple[Step, ...]
@@ -28,12 +29,10 @@ def _as_routes(routes: Iterable[Iterable[Sequence[int]]]) -> tuple[Route, ...]:
                 p, e = s
             except (TypeError, ValueError):
                 raise EdvrpError(f"routes[{k}][{i}]: a step is [line, entrance], got {s!r}") from None
-            for what, v in (("line", p), ("entrance", e)):
-                if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-                    if isinstance(v, float) and v.is_integer():
-                        continue
-                    raise EdvrpError(f"routes[{k}][{i}]: {what} {v!r} is not an integer")
-            steps.append((int(p), int(e)))
+            if not (type(p) is int and type(e) is int and abs(p) <= INT_MAX and abs(e) <= INT_MAX):
+                p, e = (number(v, f"routes[{k}][{i}]: {what}", integer=True)
+                        for what, v in (("line", p), ("entrance", e)))
+            steps.append((p, e))
         out.append(tuple(steps))
     return tuple(out)
 

@@ -41,6 +41,7 @@ from instances.graph import PassableGraph, distance_tensor
 from instances.instance import Instance
 from instances.io import read_text
 from instances.machines import Machine
+from instances.numbers import LENGTH_MAX, MAX_LINES, MAX_MACHINES, text_number
 
 log = logging.getLogger(__name__)
 
@@ -146,26 +147,17 @@ class CarpData:
 def unit_machines(k: int, work_speed: float = 1.0, idle_speed: float = 1.0,
                   work_fuel: float = 1.0, idle_fuel: float = 1.0) -> tuple[Machine, ...]:
     """K identical machines; with the unit defaults, time = fuel = route length."""
-    if isinstance(k, bool) or int(k) != k or k < 1:
-        raise EdvrpError(f"machines: {k!r} must be a positive integer")
+    if isinstance(k, bool) or int(k) != k or not 1 <= k <= MAX_MACHINES:
+        raise EdvrpError(f"machines: {k!r} must be an integer from 1 to {MAX_MACHINES}")
     return tuple(Machine(f"K{i + 1}", work_speed, idle_speed, work_fuel, idle_fuel) for i in range(int(k)))
 
 
-def _number(text: str, what: str, where: str, lineno: int) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise EdvrpError(f"{where}:{lineno}: {what} {text!r} is not a number") from None
-    if not np.isfinite(v):
-        raise EdvrpError(f"{where}:{lineno}: {what} {text!r} is not finite")
-    return v
+def _number(text: str, what: str, where: str, lineno: int, **bounds: Any) -> float:
+    return text_number(text, f"{where}:{lineno}: {what}", **bounds)
 
 
-def _integer(text: str, what: str, where: str, lineno: int) -> int:
-    v = _number(text, what, where, lineno)
-    if not v.is_integer():
-        raise EdvrpError(f"{where}:{lineno}: {what} {text!r} is not an integer")
-    return int(v)
+def _integer(text: str, what: str, where: str, lineno: int, **bounds: Any) -> int:
+    return int(text_number(text, f"{where}:{lineno}: {what}", integer=True, **bounds))
 
 
 def parse_carp(text: str, where: str = "carp") -> CarpData:
@@ -189,7 +181,8 @@ def parse_carp(text: str, where: str = "carp") -> CarpData:
         if m:
             if section is None:
                 raise EdvrpError(f"{where}:{lineno}: edge line before LISTA_ARISTAS_REQ / LISTA_ARISTAS_NOREQ")
-            u, v, rest = int(m.group(1)), int(m.group(2)), m.group(3)
+            u, v = (_integer(t, "vertex", where, lineno, lo=1) for t in (m.group(1), m.group(2)))
+            rest = m.group(3)
             cm = _DEMAND.match(rest)
             if cm is None:
                 parts = rest.split()
@@ -198,7 +191,7 @@ def parse_carp(text: str, where: str = "carp") -> CarpData:
                                      "(a windy file with direction-dependent costs is not a CARPLIB file)")
                 raise EdvrpError(f"{where}:{lineno}: cannot read edge ({u}, {v}): expected "
                                  f"'coste C' optionally followed by 'demanda Q', got {rest!r}")
-            cost = _number(cm.group(1), f"cost of edge ({u}, {v})", where, lineno)
+            cost = _number(cm.group(1), f"cost of edge ({u}, {v})", where, lineno, hi=LENGTH_MAX)
             demand = None if cm.group(2) is None else _number(cm.group(2), f"demand of edge ({u}, {v})", where, lineno)
             if u == v:
                 raise EdvrpError(f"{where}:{lineno}: edge ({u}, {v}) is a loop")
@@ -237,6 +230,12 @@ def parse_carp(text: str, where: str = "carp") -> CarpData:
     n_vertices = _integer(vtext, "VERTICES", where, vline)
     if n_vertices < 1:
         raise EdvrpError(f"{where}:{vline}: VERTICES {n_vertices} must be at least 1")
+    # the declared size against the file, before anything is allocated: a vertex on no
+    # listed edge can only be the depot
+    n_edges = len(lists["LISTA_ARISTAS_REQ"]) + len(lists["LISTA_ARISTAS_NOREQ"])
+    if n_vertices > 2 * n_edges + 1:
+        raise EdvrpError(f"{where}:{vline}: VERTICES {n_vertices} is more than the {n_edges} edges listed can "
+                         f"touch (at most {2 * n_edges + 1} with the depot)")
     dtext, dline = get("DEPOSITO")  # type: ignore[misc]
     depot = _integer(dtext, "DEPOSITO", where, dline)
     if not 1 <= depot <= n_vertices:
@@ -248,6 +247,9 @@ def parse_carp(text: str, where: str = "carp") -> CarpData:
     req, noreq = lists["LISTA_ARISTAS_REQ"], lists["LISTA_ARISTAS_NOREQ"]
     if not req:
         raise EdvrpError(f"{where}:{header['LISTA_ARISTAS_REQ'][1]}: no required edges listed")
+    if len(req) > MAX_LINES:
+        raise EdvrpError(f"{where}:{header['LISTA_ARISTAS_REQ'][1]}: {len(req)} required edges (lines), "
+                         f"more than {MAX_LINES}")
     for key, edges in (("ARISTAS_REQ", req), ("ARISTAS_NOREQ", noreq)):
         item = get(key, required=False)
         if item is not None:

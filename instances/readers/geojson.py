@@ -55,6 +55,7 @@ from instances.errors import EdvrpError
 from instances.geometry import build_farm, swath_and_headland, working_area
 from instances.instance import Instance
 from instances.machines import Machine, fleet as named_fleet, random_machines
+from instances.numbers import ANGLE_DEG_MAX, COORD_MAX, LENGTH_MAX, OFFSET_MAX, number, show
 
 log = logging.getLogger(__name__)
 
@@ -89,14 +90,11 @@ class _Field:
 
 # -- parsing of the GeoJSON structure -------------------------------------------
 def _position(p: Any, where: str) -> tuple[float, float]:
-    if not isinstance(p, (list, tuple)) or len(p) not in (2, 3):
-        raise EdvrpError(f"{where}: a position is [x, y] (or [x, y, z]), got {p!r}")
-    if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in p):
-        raise EdvrpError(f"{where}: coordinates must be numbers, got {p!r}")
-    x, y = float(p[0]), float(p[1])
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise EdvrpError(f"{where}: coordinates must be finite, got {p!r}")
-    return x, y
+    """[x, y] or [x, y, z] (z ignored); each a number of magnitude <= OFFSET_MAX."""
+    if not isinstance(p, list) or len(p) not in (2, 3):
+        raise EdvrpError(f"{where}: a position is [x, y] (or [x, y, z]), got {show(p)}")
+    xyz = [number(v, f"{where}[{i}]", lo=-OFFSET_MAX, hi=OFFSET_MAX) for i, v in enumerate(p)]
+    return xyz[0], xyz[1]
 
 
 def _positions(v: Any, where: str, minimum: int) -> np.ndarray:
@@ -122,9 +120,8 @@ def _angle_deg(props: dict, where: str) -> float | None:
     v = props.get("swath_angle_deg")
     if v is None:
         return None
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise EdvrpError(f"{where}: property 'swath_angle_deg' = {v!r} must be a number (degrees) or null")
-    return float(v)
+    return number(v, f"{where}: property 'swath_angle_deg'", lo=-ANGLE_DEG_MAX, hi=ANGLE_DEG_MAX,
+                  unit="degrees")
 
 
 def _legacy_crs(data: dict, where: str) -> str | None:
@@ -178,26 +175,26 @@ def _features(data: Any, where: str) -> _Parsed:
             raise EdvrpError(f"{where}: {fw}: has no geometry")
         gt, coords = geom["type"], geom.get("coordinates")
         name = props.get("name")
-        name = None if name is None else str(name)
+        name = None if name is None else (name if isinstance(name, str) else show(name))[:60]
         if gt in ("Polygon", "MultiPolygon"):
             if role not in (None, "field"):
                 raise EdvrpError(f"{where}: {fw}: a {gt} is a field; 'role' = {role!r} needs another geometry")
             polys = [coords] if gt == "Polygon" else coords
             if not isinstance(polys, list) or not polys:
                 raise EdvrpError(f"{where}: {fw}.geometry.coordinates: must be a non-empty list")
-            angle = _angle_deg(props, f"{fw}" + (f" (field {name!r})" if name else ""))
+            angle = _angle_deg(props, f"{where}: {fw}" + (f" (field {name!r})" if name else ""))
             for j, poly in enumerate(polys):
                 pw = f"{fw}.geometry.coordinates" + (f"[{j}]" if gt == "MultiPolygon" else "")
                 if not isinstance(poly, list) or not poly:
                     raise EdvrpError(f"{where}: {pw}: a polygon is a non-empty list of rings")
-                rings = [_ring(r, f"{pw}[{i}]") for i, r in enumerate(poly)]
+                rings = [_ring(r, f"{where}: {pw}[{i}]") for i, r in enumerate(poly)]
                 out.fields.append(_Field(k, j if gt == "MultiPolygon" else None, name, rings, angle))
         elif gt == "Point":
             if role != "depot":
                 raise EdvrpError(f"{where}: {fw}: a Point must have \"role\": \"depot\" (got role {role!r})")
             if out.depot is not None:
                 raise EdvrpError(f"{where}: {fw}: a second depot (the first is features[{out.depot[0]}])")
-            out.depot = (k, np.array(_position(coords, f"{fw}.geometry.coordinates"), dtype=float))
+            out.depot = (k, np.array(_position(coords, f"{where}: {fw}.geometry.coordinates"), dtype=float))
         elif gt in ("LineString", "MultiLineString"):
             if role != "road":
                 raise EdvrpError(f"{where}: {fw}: a {gt} must have \"role\": \"road\" (got role {role!r})")
@@ -206,7 +203,7 @@ def _features(data: Any, where: str) -> _Parsed:
                 raise EdvrpError(f"{where}: {fw}.geometry.coordinates: must be a list")
             for j, part in enumerate(parts):
                 pw = f"{fw}.geometry.coordinates" + (f"[{j}]" if gt == "MultiLineString" else "")
-                pts = _positions(part, pw, 2)
+                pts = _positions(part, f"{where}: {pw}", 2)
                 if LineString(pts).length <= 0:
                     raise EdvrpError(f"{where}: {pw}: a road needs two distinct positions")
                 out.roads.append((k, pts))
@@ -224,24 +221,37 @@ def _all_points(p: _Parsed) -> np.ndarray:
     return np.concatenate(chunks)
 
 
-def _check_lonlat(p: _Parsed, where: str) -> None:
-    def bad(pts: np.ndarray) -> bool:
-        return bool((np.abs(pts[:, 0]) > 180).any() or (np.abs(pts[:, 1]) > 90).any())
-
+def _labelled_points(p: _Parsed) -> list[tuple[str, np.ndarray]]:
     items = [(f.label, r) for f in p.fields for r in f.rings] + [(f"features[{k}]", r) for k, r in p.roads]
     if p.depot is not None:
         items.append((f"features[{p.depot[0]}] (depot)", p.depot[1][None, :]))
-    for label, pts in items:
-        if bad(pts):
-            q = pts[np.flatnonzero((np.abs(pts[:, 0]) > 180) | (np.abs(pts[:, 1]) > 90))[0]]
+    return items
+
+
+def _check_lonlat(p: _Parsed, where: str) -> None:
+    for label, pts in _labelled_points(p):
+        bad = (np.abs(pts[:, 0]) > 180) | (np.abs(pts[:, 1]) > 90)
+        if bad.any():
+            q = pts[np.flatnonzero(bad)[0]]
             raise EdvrpError(f"{where}: {label}: ({q[0]:g}, {q[1]:g}) is not a lon/lat position "
                              "(metric coordinates? pass --metric or --crs EPSG:code)")
+
+
+def _check_metric(p: _Parsed, where: str) -> None:
+    """Local metric input becomes the farm's coordinates as it is: |x|, |y| <= COORD_MAX."""
+    for label, pts in _labelled_points(p):
+        bad = (np.abs(pts) > COORD_MAX).any(axis=1)
+        if bad.any():
+            q = pts[np.flatnonzero(bad)[0]]
+            raise EdvrpError(f"{where}: {label}: ({q[0]:g}, {q[1]:g}) is more than {COORD_MAX:g} m from the "
+                             "origin (local metric coordinates; a projected CRS? pass --crs EPSG:code)")
 
 
 def _frame(p: _Parsed, data: dict, where: str, metric: bool, crs: str | int | None):
     """(function input (K,2) -> farm xy (K,2), FarmCRS or None, input is lon/lat)."""
     code = crs if crs is not None else _legacy_crs(data, where)
     if metric and code is None:
+        _check_metric(p, where)
         return (lambda pts: np.asarray(pts, dtype=float)), None, False
     if code is None:
         epsg, geographic = 4326, True
@@ -353,8 +363,7 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
     w, h = swath_and_headland(swath_width, headland, ("--swath-width", "--headland"), " of metres")
     if max_depot_gap is None:
         max_depot_gap = MAX_DEPOT_GAP
-    if not (math.isfinite(max_depot_gap) and max_depot_gap >= 0):
-        raise EdvrpError(f"max_depot_gap: {max_depot_gap!r} must be >= 0")
+    max_depot_gap = number(max_depot_gap, "--depot-gap", lo=0.0, hi=LENGTH_MAX, unit="m")
     fl = _machines(machines, fleet, seed)
     p = _features(data, where)
     if not p.fields:
@@ -364,6 +373,10 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
     to_xy, farm_crs, lonlat = _frame(p, data, where, metric, crs)
 
     polys = [_field_polygon(f, to_xy, where) for f in p.fields]
+    for f, poly in zip(p.fields, polys):
+        if max(map(abs, poly.bounds)) > COORD_MAX:
+            raise EdvrpError(f"{where}: {f.label}: reaches more than {COORD_MAX:g} m from the farm's "
+                             "origin (the farm is too large)")
     for a in range(len(polys)):
         for b in range(a + 1, len(polys)):
             ov = polys[a].intersection(polys[b]).area
@@ -398,6 +411,10 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
     holes = [[LineString(r.coords) for r in poly.interiors] for poly in polys]
     roads = _join_roads([to_xy(r) for _, r in p.roads], rings + [g for hs in holes for g in hs])
     road_lines = [LineString(r) for r in roads]
+    for (k, _), g in zip(p.roads, road_lines):
+        if max(map(abs, g.bounds)) > COORD_MAX:
+            raise EdvrpError(f"{where}: features[{k}] (road): reaches more than {COORD_MAX:g} m from the "
+                             "farm's origin (the farm is too large)")
 
     # connectivity: fields touch each other or a road; the depot's nearest boundary or road must reach all
     items = [shapely.union_all([rings[k], *holes[k]]) for k in range(len(polys))] + road_lines

@@ -163,7 +163,7 @@ BAD_INSTANCES = [
     ("no format tag", _set(("format",), KeyError), "missing field 'format'"),
     ("negative distance", _set(("distance", 1, 2, 0, 1), -4.0), "distance[1][2][0][1]: negative distance -4.0"),
     ("no path (null)", _set(("distance", 3, 0, 1, 0), None), "distance[3][0][1][0]: no passable path"),
-    ("ragged distance", _set(("distance", 2), [[1, 2]]), "'distance' must be nested lists"),
+    ("ragged distance", _set(("distance", 2), [[1, 2]]), "distance: must be nested lists"),
     ("wrong shape", _set(("distance",), [[[[0, 0], [0, 0]]]]), "distance: shape (1, 1, 2, 2) should be (6, 6, 2, 2)"),
     ("non-positive line length", _set(("line_length", 2), 0), "line 2 has non-positive length"),
     ("bad line_field", _set(("line_field",), "x"), "line_field: must be a list of integers"),
@@ -234,7 +234,7 @@ def test_bad_plans(capsys, tmp_path, matrix_file, routes, pattern):
 
 def test_bad_plan_json_shapes(capsys, tmp_path, matrix_file):
     for routes, pattern in [([[[1, 0, 1]]], "a step is [line, entrance]"), ([5], "'routes' must be a list"),
-                            ([[["1", 0]]], "line '1' is not an integer"), ([[[1, 0.5]]], "entrance 0.5")]:
+                            ([[["1", 0]]], "line = '1' is not an integer"), ([[[1, 0.5]]], "entrance = 0.5")]:
         sol = write(tmp_path, "s.json", {"format": "edvrp-solution/1", "routes": routes})
         assert_bad(capsys, ["evaluate", matrix_file, sol], pattern)
 

@@ -337,7 +337,7 @@ def _bad_cases():
         ("two depots", collection(d.field(rect), d.depot((0, 0)), d.depot((1, 0))),
          r"features\[2\]: a second depot \(the first is features\[1\]\)"),
         ("bad angle", collection(d.field(rect, swath_angle_deg="north"), d.depot((0, 0))),
-         r"features\[0\]: property 'swath_angle_deg' = 'north' must be a number"),
+         r"features\[0\]: property 'swath_angle_deg' = 'north' is not a number"),
         ("bad role", collection(d.field(rect), feature("Point", d.pts([(0, 0)])[0], role="depo")),
          r"features\[1\]: property 'role' = 'depo' is not one of field, depot, road, derived"),
         ("point without role", collection(d.field(rect), feature("Point", d.pts([(0, 0)])[0])),
@@ -348,7 +348,7 @@ def _bad_cases():
          r"features\[0\] and features\[1\] overlap \(\d+\.\d m\^2\): fields may share edges but not area"),
         ("not geojson", {"format": "edvrp-instance/1"}, r"type None is not 'FeatureCollection' or 'Feature'"),
         ("bad position", collection(feature("Polygon", [[[0, 0], [1, "x"], [1, 1], [0, 0]]]), d.depot((0, 0))),
-         r"features\[0\].geometry.coordinates\[0\]\[1\]: coordinates must be numbers"),
+         r"features\[0\].geometry.coordinates\[0\]\[1\]\[1\] = 'x' is not a number"),
         ("line string without role", collection(d.field(rect), feature("LineString", d.pts([(0, 0), (1, 1)]))),
          r"features\[1\]: a LineString must have \"role\": \"road\""),
     ]

@@ -14,6 +14,8 @@ from instances.evaluate import evaluate
 from instances.generator import generate_instance
 from instances.instance import Instance
 from instances.io import save_instance, save_solution
+from instances.machines import Machine
+from instances.numbers import SPEED_MIN
 from instances.random_matrix import random_matrix_instance
 from instances.solution import Solution
 from instances.validate import validate
@@ -88,17 +90,21 @@ def test_idle_matrix_follows_the_entrance_convention():
 
 
 def test_large_distances_coarsen_the_resolution():
+    """Legs near the 1e7 m bound driven at the 0.01 m/s floor need coarser time and fuel ticks."""
     rng = np.random.default_rng(8)
     base = random_matrix_instance(rng, 5, 2)
-    big = Instance("big", base.line_length * 1e9, base.distance * 1e9, base.machines)
+    scale = 5e4  # d up to about 7e6 m, within instances.numbers.LENGTH_MAX
+    slow = tuple(Machine(m.name, SPEED_MIN, SPEED_MIN, m.work_fuel, m.idle_fuel) for m in base.machines)
+    big = Instance("big", base.line_length * scale, base.distance * scale, slow)
     for objective in OBJECTIVES:
         assert build_model(base, objective).resolution[objective] == BASE_RESOLUTION[objective]
+    for objective in ("time", "fuel"):
         assert build_model(big, objective).resolution[objective] > BASE_RESOLUTION[objective]
-    sol = solve_routing(big, "distance", time_limit=0.3)
+    sol = solve_routing(big, "time", time_limit=0.3)
     validate(big, sol)
-    assert sol.extra["resolution"]["distance"] >= 1.0  # coarser than 1 mm for 1e11 m legs
-    best = solve_brute(big, "distance")
-    assert sol.values["distance"] <= best.values["distance"] * 1.001
+    assert sol.extra["resolution"]["time"] > BASE_RESOLUTION["time"]
+    best = solve_brute(big, "time")
+    assert sol.values["time"] <= best.values["time"] * 1.001
 
 
 # -- quality against brute force ---------------------------------------------------

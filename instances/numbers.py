@@ -1,0 +1,286 @@
+"""The one check of the numbers read from files, and their documented ranges.
+
+Every reader (matrix, farm, plan, GeoJSON, machine parameters, CARPLIB text)
+takes its numbers through :func:`number` (one value), :func:`number_array`
+(nested lists) or :func:`text_number` (a decimal in a text file). A number
+must be a JSON number (not a bool, not a string such as ``"2.5"``, not null),
+finite and within the field's range; the error is one line naming the field
+and showing the value in short (a 5000-digit integer is shown by its digit
+count, never converted in full).
+
+Ranges (documented in the README):
+
+* distances, line lengths, swath width, headland, CARP costs: <= :data:`LENGTH_MAX` m;
+* farm coordinates (local metres, or metres of the farm's CRS minus its offset):
+  ``|x|, |y| <=`` :data:`COORD_MAX` m; projected GeoJSON coordinates and CRS
+  offsets: ``<=`` :data:`OFFSET_MAX` m; swath angles: ``|a| <= 10`` rad in a
+  farm file, ``<= 360`` degrees in GeoJSON;
+* speeds in [:data:`SPEED_MIN`, :data:`SPEED_MAX`] m/s, fuel rates in
+  [:data:`FUEL_MIN`, :data:`FUEL_MAX`] L/s (the paper's fleet: 2.5-6 m/s and
+  0.005-0.01 L/s; CARP unit machines: 1 and 1);
+* at most :data:`MAX_LINES` working lines and :data:`MAX_MACHINES` machines
+  made from a few numbers (a farm, a CARPLIB file, ``--machines``).
+
+With these bounds every sum the evaluator forms (at most 2 L + 1 legs of at
+most 1e7 m at >= 0.01 m/s) stays far below the float range.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from numbers import Integral, Real
+from typing import Any
+
+import numpy as np
+
+from instances.errors import EdvrpError
+
+#: Longest distance, line length, swath width or headland (m).
+LENGTH_MAX = 1e7
+#: Largest |x| or |y| of a farm coordinate (m).
+COORD_MAX = 1e7
+#: Largest |swath angle| of a farm file (rad) and of a GeoJSON ``swath_angle_deg`` (degrees).
+ANGLE_MAX, ANGLE_DEG_MAX = 10.0, 360.0
+#: Largest |offset| of a farm's CRS and |x|, |y| of projected GeoJSON input (m).
+OFFSET_MAX = 1e8
+#: Machine speeds (m/s).
+SPEED_MIN, SPEED_MAX = 0.01, 100.0
+#: Machine fuel rates (L/s).
+FUEL_MIN, FUEL_MAX = 1e-6, 1.0
+#: Most working lines of a farm or a CARPLIB file (d* has (L+1)^2 x 4 entries).
+MAX_LINES = 2000
+#: Most machines made from a count (``--machines``).
+MAX_MACHINES = 1000
+#: Largest |v| of an integer field (line numbers, field ids, counts).
+INT_MAX = 10**9
+#: Deepest nesting of a JSON file (our formats need 8).
+MAX_DEPTH = 64
+#: Integers with more digits than this are read as floats (exactly: out of every range anyway).
+_INT_DIGITS = 40
+
+
+class _BigInt(float):
+    """An integer literal of more than ``_INT_DIGITS`` digits: its float value, shown by its size."""
+
+    digits: int
+
+    def __new__(cls, text: str) -> "_BigInt":
+        self = super().__new__(cls, float(text))  # float() has no digit limit; inf beyond 1e308
+        self.digits = len(text.lstrip("-"))
+        return self
+
+    def __repr__(self) -> str:
+        return f"an integer of {self.digits} digits"
+
+
+def show(v: Any) -> str:
+    """A short spelling of a JSON value for an error message (never the whole of a huge value)."""
+    if v is None:
+        return "null"
+    if isinstance(v, (bool, np.bool_)):
+        return "true" if v else "false"
+    if isinstance(v, _BigInt):
+        return repr(v)
+    if isinstance(v, Integral):
+        n = int(v)
+        if abs(n) >= 10**_INT_DIGITS:
+            return f"an integer of about {int(n.bit_length() * math.log10(2)) + 1} digits"
+        return str(n)
+    if isinstance(v, Real):
+        f = float(v)
+        return "NaN" if math.isnan(f) else ("Infinity" if f == math.inf else "-Infinity" if f == -math.inf
+                                             else repr(f))
+    if isinstance(v, str):
+        return repr(v) if len(v) <= 40 else repr(v[:37]) + "..."
+    if isinstance(v, list):
+        return "a list" if v else "[]"
+    if isinstance(v, dict):
+        return "an object" if v else "{}"
+    return type(v).__name__
+
+
+def _range_text(lo: float, hi: float, lo_open: bool, unit: str) -> str:
+    u = f" {unit}" if unit else ""
+    if lo == 0 and lo_open and hi == math.inf:
+        return "a positive number"
+    if lo == 0 and not lo_open and hi == math.inf:
+        return "a number >= 0"
+    if hi == math.inf:
+        return f"a number {'>' if lo_open else '>='} {lo:g}{u}"
+    if lo == -math.inf:
+        return f"a number <= {hi:g}{u}"
+    if lo == -hi:
+        return f"a number of magnitude <= {hi:g}{u}"
+    left = "(" if lo_open else "["
+    return f"a number in {left}{lo:g}, {hi:g}]{u}"
+
+
+def number(v: Any, where: str, *, lo: float = -math.inf, hi: float = math.inf, lo_open: bool = False,
+           integer: bool = False, unit: str = "") -> float:
+    """``v`` as a float after the one check; errors read ``{where} = {value} must be ...``.
+
+    Parameters
+    ----------
+    v : a value read from a file (or a Python/numpy number).
+    where : the field, e.g. ``"m.json: machines[0].work_speed"``.
+    lo, hi, lo_open : the range ``lo <= v <= hi`` (``lo < v`` when ``lo_open``).
+    integer : the value must be a whole number (``2.0`` is accepted).
+    unit : shown after the range in the message.
+
+    Returns
+    -------
+    float (an int when ``integer``).
+
+    Raises
+    ------
+    EdvrpError
+        For a bool, a string, null, a list, a non-finite or out-of-range number.
+    """
+    want = "an integer" if integer else "a number"
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, Real):
+        raise EdvrpError(f"{where} = {show(v)} is not {want}")
+    try:
+        f = float(v)
+    except OverflowError:  # an int beyond the float range
+        f = math.copysign(math.inf, v)
+    if math.isnan(f):
+        raise EdvrpError(f"{where} = {show(v)} is not {want}")
+    rng = _range_text(lo, hi, lo_open, unit)
+    bounded = lo > -math.inf or hi < math.inf
+    if math.isinf(f):
+        why = "is not finite" if isinstance(v, float) and not isinstance(v, _BigInt) else "is too large"
+        raise EdvrpError(f"{where} = {show(v)} {why}" + (f": it must be {rng}" if bounded else ""))
+    if integer and not f.is_integer():
+        raise EdvrpError(f"{where} = {show(v)} is not an integer")
+    if integer and abs(f) > INT_MAX:
+        raise EdvrpError(f"{where} = {show(v)} must be an integer of magnitude <= {INT_MAX:g}")
+    if lo == 0 and (f < 0 or (lo_open and f == 0)):
+        raise EdvrpError(f"{where} = {show(v)} must be {'positive' if lo_open else '>= 0'}")
+    if f < lo or (lo_open and f == lo) or f > hi:
+        raise EdvrpError(f"{where} = {show(v)} must be {rng}")
+    return int(f) if integer else f
+
+
+def _index(idx: tuple[int, ...]) -> str:
+    return "".join(f"[{i}]" for i in idx)
+
+
+def number_array(v: Any, where: str, ndim: int, *, null: float | None = None, integer: bool = False,
+                 shape: str = "nested lists of numbers") -> np.ndarray:
+    """Nested lists of JSON numbers (``ndim`` levels, rectangular) as a float array.
+
+    Each entry must be a number as :func:`number` requires (ranges are the
+    caller's, checked vectorised on the array); a JSON ``null`` entry becomes
+    the float ``null`` when one is given (``inf``: no passable path), else it
+    is refused. Errors name the entry,
+    ``{where}[i][j] = true is not a number``; a wrong nesting reads
+    ``{where}: must be {shape}``.
+    """
+    bad_shape = f"{where}: must be {shape}"
+    level, dims = [v], []
+    for _ in range(ndim):
+        if not all(type(x) is list for x in level):
+            raise EdvrpError(bad_shape)
+        sizes = set(map(len, level))
+        if len(sizes) != 1:
+            raise EdvrpError(bad_shape)
+        dims.append(sizes.pop())
+        level = [y for x in level for y in x]
+    kinds = set(map(type, level))
+    nulls = null is not None and type(None) in kinds
+    arr = None
+    if kinds <= ({float, int, type(None)} if null is not None else {float, int}):
+        try:
+            arr = np.array([null if x is None else x for x in level] if nulls else level, dtype=float)
+        except OverflowError:  # an int beyond the float range: named below
+            arr = None
+    if arr is not None:
+        bad = ~np.isfinite(arr)
+        if nulls:
+            bad &= np.fromiter((x is not None for x in level), dtype=bool, count=len(level))
+        if integer:
+            bad |= (arr != np.round(arr)) | (np.abs(arr) > INT_MAX)
+    if arr is None or bad.any():
+        for k, x in enumerate(level):
+            if not (x is None and null is not None):
+                number(x, f"{where}{_index(np.unravel_index(k, dims))}", integer=integer)
+        raise AssertionError("unreachable: an entry failed the check above")  # pragma: no cover
+    return arr.reshape(dims)
+
+
+def check_upper(arr: np.ndarray, where: str, hi: float, what: str, unit: str = "m") -> None:
+    """Refuse the first entry of ``arr`` above ``hi`` (``where[i][j]: 2e+07 m is more than ...``)."""
+    over = np.argwhere(arr > hi)
+    if over.size:
+        idx = tuple(int(i) for i in over[0])
+        raise EdvrpError(f"{where}{_index(idx)}: {what} {float(arr[idx]):g} {unit} is more than {hi:g} {unit}")
+
+
+# -- text numbers (CARPLIB) -------------------------------------------------------------
+_DECIMAL = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def text_number(text: str, where: str, **bounds: Any) -> float:
+    """A decimal number written in a text file, then :func:`number` (no ``1_0``, ``nan``, ``inf``)."""
+    t = text.strip()
+    if not _DECIMAL.fullmatch(t):
+        raise EdvrpError(f"{where} {show(t)} is not a number")
+    v: float = _BigInt(t) if "." not in t and "e" not in t.lower() and len(t.lstrip("+-")) > _INT_DIGITS \
+        else float(t)
+    return number(v, where, **bounds)
+
+
+# -- JSON text --------------------------------------------------------------------------
+def _parse_int(text: str) -> int | float:
+    return int(text) if len(text) <= _INT_DIGITS else _BigInt(text)
+
+
+def _depth_over(data: Any, limit: int) -> bool:
+    """True when ``data`` nests more than ``limit`` containers (itself counted); no recursion."""
+    stack: list[tuple[Any, int]] = [(data, 1)]
+    while stack:
+        v, depth = stack.pop()
+        if depth > limit:
+            return True
+        for x in (v.values() if type(v) is dict else v):
+            if type(x) is list or type(x) is dict:
+                stack.append((x, depth + 1))
+    return False
+
+
+def _deep_path(data: Any, limit: int) -> str:
+    """Where ``data`` (nested too deep) goes too deep: its first 8 keys, e.g. ``note[0][0]...``."""
+    path: list[str] = []
+    v = data
+    while len(path) < 8:
+        items = v.items() if type(v) is dict else enumerate(v)
+        for key, x in items:
+            if (type(x) is list or type(x) is dict) and _depth_over(x, limit - len(path) - 1):
+                path.append(f".{key}" if type(v) is dict else f"[{key}]")
+                v = x
+                break
+        else:
+            break
+    return "".join(path).lstrip(".") + ("..." if len(path) == 8 else "")
+
+
+def loads(text: str, where: str) -> Any:
+    """Parse JSON text; malformed, too deeply nested input raises :class:`EdvrpError` naming ``where``.
+
+    Integers of more than 40 digits are read as (possibly infinite) floats
+    that :func:`number` refuses by their size, so no integer is ever
+    converted beyond Python's digit limit.
+    """
+    try:
+        data = json.loads(text, parse_int=_parse_int)
+    except json.JSONDecodeError as exc:
+        raise EdvrpError(f"{where}: malformed JSON ({exc.msg} at line {exc.lineno}, column {exc.colno})") from None
+    except RecursionError:
+        raise EdvrpError(f"{where}: malformed JSON (nested deeper than {MAX_DEPTH} levels)") from None
+    if type(data) is list or type(data) is dict:
+        if _depth_over(data, MAX_DEPTH):
+            path = _deep_path(data, MAX_DEPTH)
+            raise EdvrpError(f"{where}: {path or 'the top level'}: nested deeper than {MAX_DEPTH} levels")
+    return data

@@ -1,0 +1,388 @@
+"""Red team: every command x every class of bad input is refused the same way.
+
+Each case runs the CLI in-process (``edvrp.cli.main``) in a fresh directory holding good inputs
+plus one bad one and asserts what the README promises: exit code 2, exactly one line on stderr
+that names the bad file (and the field, or the option), no traceback, no warning logged, no new
+file in the directory and every input byte-identical afterwards.
+
+The table is the product of
+
+* ``SLOTS``: every command with every input it reads (instance, plan, GeoJSON, CARPLIB file),
+  as an argv template that is cheap when the input is good (``--method brute``, tiny farms);
+* the bad-input classes: ``BAD_FILES`` (any JSON input: missing, a directory, empty, malformed,
+  not UTF-8, not an object, nested 100 000 deep, nested 100 deep in one field),
+  ``BAD_FIELDS`` x ``VALUES`` (one number of a file replaced by 10**400, a 5000-digit integer,
+  1e308, "2.5", true, NaN, Infinity, null, -1, 1e8), ``BAD_SHAPES`` (duplicate machine names,
+  too many lines), ``BAD_CARP`` (text edits of a CARPLIB file) and ``BAD_OPTIONS``.
+
+To add a class, add a row to one of those lists; to add a command or an input, add a
+:class:`Slot`. :func:`assert_refused` is the one check, for any argv (output classes too).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pytest
+
+from edvrp.cli import main
+from instances.generator import generate_instance
+from instances.io import save_instance, save_matrix, save_solution
+from instances.random_matrix import random_matrix_instance
+from instances.solution import Solution
+from tests.instances.geojson_helpers import Drawer, collection, rectangle
+
+ROOT = Path(__file__).resolve().parents[2]
+CARP = ROOT / "tests" / "data" / "carp" / "gdb1.dat"
+BAD = "__BAD__"  # placeholder replaced by the raw JSON text of a bad value
+
+# good inputs, all with 4 lines so that one plan fits the matrix and the farm
+GOOD = {"matrix": "m.json", "farm": "f.json", "solution": "s.json", "geojson": "g.geojson", "carp": "c.dat"}
+# the bad input of each kind is written under this name (the message must name it)
+BAD_NAME = {"matrix": "bad.json", "farm": "bad.json", "solution": "badplan.json", "geojson": "bad.geojson",
+            "carp": "bad.dat"}
+
+
+def _geojson() -> dict:
+    draw = Drawer(metric=True)
+    return collection(draw.field(rectangle(0, 0, 200, 100), name="strip", swath_angle_deg=0.0),
+                      draw.depot((0, 0)))
+
+
+@pytest.fixture(scope="module")
+def good_dir(tmp_path_factory) -> Path:
+    d = tmp_path_factory.mktemp("good")
+    save_matrix(random_matrix_instance(np.random.default_rng(3), 4, 2, name="m"), d / GOOD["matrix"])
+    save_instance(generate_instance(lines=4, machines=2, seed=1), d / GOOD["farm"])
+    save_solution(Solution([[(1, 0), (2, 1)], [(3, 0), (4, 1)]]), d / GOOD["solution"])
+    (d / GOOD["geojson"]).write_text(json.dumps(_geojson()))
+    shutil.copy(CARP, d / GOOD["carp"])
+    return d
+
+
+@pytest.fixture
+def work(tmp_path, good_dir, monkeypatch) -> Path:
+    monkeypatch.chdir(tmp_path)  # argv names files relative to the work directory
+    for name in GOOD.values():
+        shutil.copy(good_dir / name, tmp_path / name)
+    return tmp_path
+
+
+# -- the one check ------------------------------------------------------------------
+def snapshot(d: Path) -> dict[str, bytes | None]:
+    """Every entry under ``d``: file bytes, None for a directory."""
+    return {str(p.relative_to(d)): (None if p.is_dir() else p.read_bytes()) for p in sorted(d.rglob("*"))}
+
+
+def run(capsys, argv: list[str]) -> tuple[int, str, str]:
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:  # argparse usage errors
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_refused(capsys, caplog, d: Path, argv: list[str], names: list[str]) -> str:
+    """Exit 2, one stderr line containing every string of ``names``, nothing written or changed."""
+    before = snapshot(d)
+    caplog.clear()
+    with caplog.at_level(logging.WARNING):
+        code, out, err = run(capsys, argv)
+    lines = err.strip().splitlines()
+    assert code == 2, (argv, code, out, err[-2000:])
+    assert "Traceback" not in err, err[-2000:]
+    assert len(lines) == 1, err[-2000:]
+    assert lines[0].startswith("edvrp"), lines[0]
+    assert len(lines[0]) < 400, lines[0]
+    for s in names:
+        assert s in lines[0], (s, lines[0])
+    assert not [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING]
+    assert snapshot(d) == before, "files were written or changed"
+    return lines[0]
+
+
+# -- commands and their inputs --------------------------------------------------------
+@dataclass(frozen=True)
+class Slot:
+    """One input of one command: ``argv(files)`` with ``files[kind]`` the bad file."""
+
+    name: str
+    kinds: tuple[str, ...]  # the kinds of file this input takes
+    argv: Callable[[dict[str, str]], list[str]]
+
+
+def _inst(f: dict[str, str]) -> str:
+    return f.get("matrix") or f.get("farm") or GOOD["matrix"]
+
+
+def _farm(f: dict[str, str]) -> str:
+    return f.get("farm", GOOD["farm"])
+
+
+def _plan(f: dict[str, str]) -> str:
+    return f.get("solution", GOOD["solution"])
+
+
+INSTANCE = ("matrix", "farm")
+SLOTS = [
+    Slot("export", INSTANCE, lambda f: ["export", _inst(f), "-o", "out.json"]),
+    Slot("export-geojson", ("farm",), lambda f: ["export", _farm(f), "--geojson", "out.geojson"]),
+    Slot("evaluate", INSTANCE, lambda f: ["evaluate", _inst(f), GOOD["solution"]]),
+    Slot("solve", INSTANCE, lambda f: ["solve", _inst(f), "--method", "brute", "--objective", "s", "-o", "out.json"]),
+    Slot("solve-rand", INSTANCE, lambda f: ["solve", _inst(f), "--method", "rand", "--plans", "10",
+                                            "--objective", "t", "-o", "out.json"]),
+    Slot("certify", INSTANCE, lambda f: ["certify", _inst(f), "--objective", "s", "--time-limit", "2",
+                                         "-o", "out.json"]),
+    Slot("render", ("farm",), lambda f: ["render", _farm(f), "-o", "out.png"]),
+    Slot("export-geojson plan", ("solution",), lambda f: ["export", GOOD["farm"], _plan(f), "--geojson", "out.geojson"]),
+    Slot("evaluate plan", ("solution",), lambda f: ["evaluate", GOOD["matrix"], _plan(f)]),
+    Slot("solve warm start", ("solution",), lambda f: ["solve", GOOD["farm"], "--method", "brute", "--objective", "t",
+                                                       "--warm-start", _plan(f), "-o", "out.json"]),
+    Slot("render plan", ("solution",), lambda f: ["render", GOOD["farm"], _plan(f), "-o", "out.png"]),
+    Slot("import geojson", ("geojson",), lambda f: ["import", "geojson", f["geojson"], "--swath-width", "12",
+                                                    "--metric", "-o", "out.json"]),
+    Slot("import carp", ("carp",), lambda f: ["import", "carp", f["carp"], "--machines", "2", "-o", "out.json"]),
+]
+JSON_KINDS = ("matrix", "farm", "solution", "geojson")
+
+
+def _slots_for(kind: str) -> list[Slot]:
+    return [s for s in SLOTS if kind in s.kinds]
+
+
+# -- bad files (any JSON input) ---------------------------------------------------------
+def _deep_field(base: str) -> str:
+    d = json.loads(base)
+    d["note"] = json.loads("[" * 100 + "]" * 100)
+    return json.dumps(d)
+
+
+BAD_FILES: list[tuple[str, Callable[[str], str | bytes | None], str]] = [
+    # (class, good file text -> bad content (None: missing, "/": a directory), message part)
+    ("missing", lambda base: None, "cannot read file"),
+    ("a directory", lambda base: "/", "cannot read file"),
+    ("empty", lambda base: "", "malformed JSON"),
+    ("malformed", lambda base: base[: len(base) // 2], "malformed JSON"),
+    ("not UTF-8", lambda base: b"\xff\xfe{\x81}", "not a UTF-8 text file"),
+    ("not an object", lambda base: "[1, 2]", "expected"),
+    ("nested 100000 deep", lambda base: "[" * 100_000 + "]" * 100_000, "nested"),
+    ("nested 100 deep in a field", _deep_field, "nested"),
+]
+
+
+def _write_bad(d: Path, kind: str, content: str | bytes | None) -> str:
+    path = d / BAD_NAME[kind]
+    if content == "/":
+        path.mkdir()
+    elif isinstance(content, bytes):
+        path.write_bytes(content)
+    elif content is not None:
+        path.write_text(content)
+    return path.name
+
+
+FILE_CASES = [pytest.param(slot, kind, cls, make, msg, id=f"{slot.name}:{kind}:{cls}")
+              for kind in JSON_KINDS for slot in _slots_for(kind) for cls, make, msg in BAD_FILES
+              if not (kind == "farm" and "matrix" in slot.kinds)]  # one instance kind is enough here
+
+
+@pytest.mark.parametrize("slot,kind,cls,make,msg", FILE_CASES)
+def test_bad_file(capsys, caplog, work, slot, kind, cls, make, msg):
+    name = _write_bad(work, kind, make((work / GOOD[kind]).read_text()))
+    assert_refused(capsys, caplog, work, slot.argv({kind: name}), [name, msg])
+
+
+# -- one bad number in a file -------------------------------------------------------------
+VALUES = {
+    "10**400": "1" + "0" * 400,
+    "5000 digits": "9" * 5000,
+    "1e308": "1e308",
+    "string 2.5": '"2.5"',
+    "true": "true",
+    "NaN": "NaN",
+    "-Infinity": "-Infinity",
+    "null": "null",
+    "-1": "-1",
+    "1e8": "1e8",
+}
+
+
+@dataclass(frozen=True)
+class Field:
+    kind: str
+    path: tuple  # keys into the good file's JSON
+    label: str  # what the message must name
+    accepts: tuple[str, ...] = ()  # values of VALUES that are legitimate here
+
+
+BAD_FIELDS = [
+    Field("matrix", ("distance", 1, 2, 0, 1), "distance[1][2][0][1]"),
+    Field("matrix", ("line_length", 2), "line_length"),
+    Field("matrix", ("machines", 0, "work_speed"), "work_speed"),
+    Field("matrix", ("machines", 1, "idle_fuel"), "idle_fuel"),
+    Field("matrix", ("line_field", 1), "line_field", accepts=("-1", "1e8")),
+    Field("farm", ("fields", 0, "outline", 1, 0), "fields[0].outline[1]", accepts=("-1",)),
+    Field("farm", ("depot", 1), "depot", accepts=("-1",)),
+    Field("farm", ("swath_width",), "swath_width"),
+    Field("farm", ("headland",), "headland", accepts=("null",)),
+    Field("farm", ("fields", 0, "angle"), "fields[0].angle", accepts=("null", "-1")),
+    Field("farm", ("machines", 1, "idle_speed"), "idle_speed"),
+    Field("farm", ("machines", 0, "work_fuel"), "work_fuel"),
+    Field("solution", ("routes", 0, 1, 0), "line"),
+    Field("solution", ("routes", 1, 0, 1), "entrance"),
+    Field("geojson", ("features", 0, "geometry", "coordinates", 0, 1, 0), "features[0]", accepts=("-1",)),
+    Field("geojson", ("features", 1, "geometry", "coordinates", 1), "features[1]", accepts=("-1",)),
+    Field("geojson", ("features", 0, "properties", "swath_angle_deg"), "swath_angle_deg", accepts=("null", "-1")),
+]
+
+
+def _replace(base_text: str, path: tuple, raw: str) -> str:
+    d = json.loads(base_text)
+    t = d
+    for k in path[:-1]:
+        t = t[k]
+    t[path[-1]] = BAD
+    return json.dumps(d).replace(f'"{BAD}"', raw)
+
+
+FIELD_CASES = [pytest.param(slot, f, vname, id=f"{slot.name}:{f.kind}:{f.label}={vname}")
+               for f in BAD_FIELDS for slot in _slots_for(f.kind) for vname in VALUES if vname not in f.accepts]
+
+
+@pytest.mark.parametrize("slot,field,vname", FIELD_CASES)
+def test_bad_number(capsys, caplog, work, slot, field, vname):
+    text = _replace((work / GOOD[field.kind]).read_text(), field.path, VALUES[vname])
+    name = _write_bad(work, field.kind, text)
+    assert_refused(capsys, caplog, work, slot.argv({field.kind: name}), [name, field.label])
+
+
+# -- bad shapes: well-formed numbers, wrong content ------------------------------------------------
+def _dup_names(text: str) -> str:
+    d = json.loads(text)
+    d["machines"][1]["name"] = d["machines"][0]["name"] = "tractor"
+    return json.dumps(d)
+
+
+def _tiny_swath(text: str) -> str:
+    d = json.loads(text)
+    d["swath_width"], d["headland"] = 0.001, 1.0  # ~100 000 lines on a 190 m x 96 m field
+    return json.dumps(d)
+
+
+def _big_fleet(text: str) -> str:
+    d = json.loads(text)
+    d["machines"] = [dict(d["machines"][0], name=f"M{k}") for k in range(3)] + [{"name": 5, **{
+        p: 1.0 for p in ("work_speed", "idle_speed", "work_fuel", "idle_fuel")}}]
+    return json.dumps(d)
+
+
+BAD_SHAPES = [
+    ("matrix", "duplicate machine names", _dup_names, "'tractor'"),
+    ("farm", "duplicate machine names", _dup_names, "'tractor'"),
+    ("farm", "100 000 lines", _tiny_swath, "lines"),
+    ("matrix", "machine name not a string", _big_fleet, "machines[3]"),
+]
+SHAPE_CASES = [pytest.param(slot, kind, make, msg, id=f"{slot.name}:{kind}:{cls}")
+               for kind, cls, make, msg in BAD_SHAPES for slot in _slots_for(kind)]
+
+
+@pytest.mark.parametrize("slot,kind,make,msg", SHAPE_CASES)
+def test_bad_shape(capsys, caplog, work, slot, kind, make, msg):
+    name = _write_bad(work, kind, make((work / GOOD[kind]).read_text()))
+    assert_refused(capsys, caplog, work, slot.argv({kind: name}), [name, msg])
+
+
+# -- CARPLIB text -----------------------------------------------------------------------------
+BIG = "9" * 5000
+BAD_CARP = [
+    # (class, old text, new text, message part); gdb1.dat: VERTICES on line 3, first edge line 11
+    ("VERTICES 10**8 on a 33-line file", "VERTICES : 12", "VERTICES : 100000000", "bad.dat:3"),
+    ("VERTICES 5000 digits", "VERTICES : 12", f"VERTICES : {BIG}", "bad.dat:3"),
+    ("VERTICES 1e400", "VERTICES : 12", "VERTICES : 1e400", "bad.dat:3"),
+    ("ARISTAS_REQ 5000 digits", "ARISTAS_REQ : 22", f"ARISTAS_REQ : {BIG}", "bad.dat:4"),
+    ("CAPACIDAD 5000 digits", "CAPACIDAD : 5", f"CAPACIDAD : {BIG}", "bad.dat:7"),
+    ("cost 5000 digits", "coste 13 ", f"coste {BIG} ", "bad.dat:11"),
+    ("cost 1e400", "coste 13 ", "coste 1e400 ", "bad.dat:11"),
+    ("cost 1e308", "coste 13 ", "coste 1e308 ", "bad.dat:11"),
+    ("cost nan", "coste 13 ", "coste nan ", "bad.dat:11"),
+    ("cost 1_3", "coste 13 ", "coste 1_3 ", "bad.dat:11"),
+    ("demand 5000 digits", "coste 13 demanda 1", f"coste 13 demanda {BIG}", "bad.dat:11"),
+    ("vertex 5000 digits", "( 1, 2)", f"( 1, {BIG})", "bad.dat:11"),
+    ("DEPOSITO 5000 digits", "DEPOSITO :   1", f"DEPOSITO :   {BIG}", "bad.dat:33"),
+    ("windy", "coste 13 demanda 1", "coste 13 14 demanda 1", "bad.dat:11"),
+]
+
+
+@pytest.mark.parametrize("old,new,msg", [pytest.param(o, n, m, id=c) for c, o, n, m in BAD_CARP])
+def test_bad_carp(capsys, caplog, work, old, new, msg):
+    text = (work / GOOD["carp"]).read_text()
+    assert old in text
+    name = _write_bad(work, "carp", text.replace(old, new, 1))
+    slot, = _slots_for("carp")
+    assert_refused(capsys, caplog, work, slot.argv({"carp": name}), [msg])
+
+
+# -- bad options --------------------------------------------------------------------------------
+M, F, S, G, C = (GOOD[k] for k in ("matrix", "farm", "solution", "geojson", "carp"))
+BAD_OPTIONS = [
+    # (argv, message part)
+    (["generate", "--lines", "4", "--machines", "2", "--seed", "-1", "-o", "out.json"], "--seed"),
+    (["generate", "--lines", "100000", "--machines", "2", "-o", "out.json"], "lines"),
+    (["generate", "--lines", "4", "--machines", "100000000", "-o", "out.json"], "machines"),
+    (["solve", M, "--method", "rand", "--plans", "10", "--objective", "s", "--seed", "-1", "-o", "out.json"], "--seed"),
+    (["certify", M, "--objective", "s", "--seed", "-1", "--time-limit", "2", "-o", "out.json"], "--seed"),
+    (["import", "carp", C, "--work-speed", "0", "-o", "out.json"], "work_speed"),
+    (["import", "carp", C, "--work-speed", "inf", "-o", "out.json"], "work_speed"),
+    (["import", "carp", C, "--idle-speed", "1e9", "-o", "out.json"], "idle_speed"),
+    (["import", "carp", C, "--idle-fuel", "5", "-o", "out.json"], "idle_fuel"),
+    (["import", "carp", C, "--machines", "100000000", "-o", "out.json"], "machines"),
+    (["import", "geojson", G, "--metric", "--swath-width", "nan", "-o", "out.json"], "--swath-width"),
+    (["import", "geojson", G, "--metric", "--swath-width", "1e400", "-o", "out.json"], "--swath-width"),
+    (["import", "geojson", G, "--metric", "--swath-width", "1e308", "-o", "out.json"], "--swath-width"),
+    (["import", "geojson", G, "--metric", "--swath-width", "0.001", "-o", "out.json"], "lines"),
+    (["import", "geojson", G, "--metric", "--swath-width", "12", "--headland", "1e308", "-o", "out.json"],
+     "--headland"),
+    (["import", "geojson", G, "--metric", "--swath-width", "12", "--depot-gap", "inf", "-o", "out.json"],
+     "depot"),
+    (["import", "geojson", G, "--metric", "--swath-width", "12", "--machines", "100000000", "-o", "out.json"],
+     "machines"),
+]
+
+
+@pytest.mark.parametrize("argv,msg", [pytest.param(a, m, id=" ".join(a[:1] + a[2:])[:60]) for a, m in BAD_OPTIONS])
+def test_bad_option(capsys, caplog, work, argv, msg):
+    assert_refused(capsys, caplog, work, argv, [msg])
+
+
+def test_case_count():
+    """The size of the table (reported in the issue's note)."""
+    n = len(FILE_CASES) + len(FIELD_CASES) + len(SHAPE_CASES) + len(BAD_CARP) + len(BAD_OPTIONS)
+    assert n > 500
+
+
+# -- the same in a real process: stderr has exactly the one line, logs included --------------------------
+@pytest.mark.parametrize("cls", ["nested 100000 deep", "10**400"])
+def test_bad_input_in_a_real_process(work, cls):
+    if cls == "10**400":
+        text = _replace((work / GOOD["matrix"]).read_text(), ("distance", 1, 2, 0, 1), VALUES[cls])
+    else:
+        text = "[" * 100_000 + "]" * 100_000
+    (work / "bad.json").write_text(text)
+    before = snapshot(work)
+    proc = subprocess.run([sys.executable, "-m", "edvrp.cli", "solve", "bad.json", "--method", "brute",
+                           "--objective", "s", "-o", "out.json"], cwd=work, capture_output=True, text=True,
+                          timeout=120, env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "bad.json" in lines[0], proc.stderr[-2000:]
+    assert snapshot(work) == before
