@@ -3,6 +3,8 @@
 Only the defining data are stored; working areas, lines, the passable graph
 and the distances d* are rebuilt on load by :func:`instances.geometry.build_farm`,
 so a file edited by hand (or written by another tool) is always consistent.
+d* is taken from the cache of :mod:`instances.cache` when this very geometry
+was loaded before (same bits, no scipy import).
 The swath angle actually used in each field is stored, so a reloaded farm
 has the same lines bit for bit. Python's JSON writes floats with ``repr``, so
 coordinates survive a round trip exactly.
@@ -31,6 +33,7 @@ from typing import Any
 from shapely.errors import GEOSException
 from shapely.geometry import Polygon
 
+from instances import cache
 from instances.errors import EdvrpError
 from instances.instance import Instance
 from instances.numbers import ANGLE_MAX, COORD_MAX, LENGTH_MAX, OFFSET_MAX, number, show
@@ -115,7 +118,7 @@ def _instance_from_farm_dict(d: Any, where: str) -> Instance:
     fields = d.get("fields")
     if not isinstance(fields, list) or not fields:
         raise EdvrpError(f"{where}: 'fields' must be a non-empty list of field objects")
-    polys, angles = [], []
+    polys, angles, rings = [], [], []
     for k, f in enumerate(fields):
         fw = f"fields[{k}]"
         if not isinstance(f, dict):
@@ -134,6 +137,7 @@ def _instance_from_farm_dict(d: Any, where: str) -> Instance:
             raise EdvrpError(f"{where}: {fw}: not a valid polygon ({is_valid_reason(poly)})")
         polys.append(poly)
         angles.append(_angle(f.get("angle"), f"{where}: {fw}.angle"))
+        rings.append([outline, holes])
     if "depot" not in d:
         raise EdvrpError(f"{where}: missing field 'depot'")
     depot = _point(d["depot"], f"{where}: depot")
@@ -148,9 +152,16 @@ def _instance_from_farm_dict(d: Any, where: str) -> Instance:
         _check_crs(d["crs"], f"{where}: crs")
     try:
         machines = machines_from_list(d.get("machines"), where)
-        farm = build_farm(polys, w, h, depot, roads, angles, pieces)
+        # d* depends on the defining geometry only: reuse it from the cache when it was built before
+        key = cache.farm_key([w, h, rings, angles, depot, roads, pieces])
+        cached = cache.load(key)
+        farm = build_farm(polys, w, h, depot, roads, angles, pieces, distance=cached)
+        reused = cached is not None and farm.distance() is cached
         meta = {k: d[k] for k in ("generator", "drawn", "source", "crs") if k in d}
-        return farm.to_instance(machines, str(d.get("name", "farm")), meta)
+        inst = farm.to_instance(machines, str(d.get("name", "farm")), meta)
+        if not reused:
+            cache.store(key, farm.distance())
+        return inst
     except EdvrpError as exc:
         msg = str(exc)
         raise EdvrpError(msg if msg.startswith(f"{where}:") else f"{where}: {msg}") from None

@@ -443,7 +443,8 @@ def swath_and_headland(swath_width: float, headland: float | None, names: tuple[
 def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_width: float,
                headland: float | None = None, depot: Sequence[float] | None = None,
                roads: Iterable[LineString | Sequence[Sequence[float]]] = (),
-               angles: Sequence[float | None] | None = None, pieces: str = "longest"):
+               angles: Sequence[float | None] | None = None, pieces: str = "longest",
+               distance: np.ndarray | None = None):
     """Build a :class:`~instances.farm.Farm` from its defining data.
 
     Parameters
@@ -457,6 +458,9 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
     angles : per field, the swath direction (radians) or None for the
         working-area edge giving the fewest lines.
     pieces : see :func:`swath_lines`.
+    distance : d* of this very farm computed before (the loader's cache,
+        :mod:`instances.cache`); used, and the connectivity check skipped, when
+        its shape fits the lines (a cached d* only exists for a connected farm).
 
     Raises
     ------
@@ -514,7 +518,12 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
         raise EdvrpError("fields: no working line fits (fields too small for the headland and swath width)")
 
     net = passable_network(polys, per_field, dxy, road_geoms)
-    _check_connected(net, per_field)
+    n = sum(map(len, per_field)) + 1
+    if distance is not None and distance.shape != (n, n, 2, 2):
+        log.debug("cached d* has shape %s, not (%d, %d, 2, 2); recomputing", distance.shape, n, n)
+        distance = None
+    if distance is None:
+        _check_connected(net, per_field)
     lines, lid = [], 1
     for k, flines in enumerate(per_field):
         for r, ln in enumerate(flines):
@@ -523,4 +532,4 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
                                                  (float(c[-1, 0]), float(c[-1, 1]))), float(ln.length)))
             lid += 1
     return Farm(polys, w, h, dxy, tuple(road_geoms), tuple(used_angles), pieces, tuple(areas),
-                tuple(lines), net.graph, net.entrance_nodes, net.depot_node)
+                tuple(lines), net.graph, net.entrance_nodes, net.depot_node, distance)

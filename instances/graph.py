@@ -2,7 +2,8 @@
 
 A :class:`PassableGraph` is an undirected weighted graph whose nodes may carry
 2-D coordinates (farm roads, headland links, connectors) or not (external
-benchmark graphs). Shortest paths use :func:`scipy.sparse.csgraph.dijkstra`.
+benchmark graphs). Shortest paths use :func:`scipy.sparse.csgraph.dijkstra`
+(imported when first needed: a farm whose d* is cached never loads scipy).
 :func:`distance_tensor` turns it into the instance tensor
 ``d[i, j, a, b]`` for the lines' entrance nodes.
 """
@@ -11,11 +12,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from instances.errors import EdvrpError
+
+if TYPE_CHECKING:
+    from scipy.sparse import csr_matrix
 
 
 @dataclass
@@ -54,8 +58,10 @@ class PassableGraph:
             self.edges[key] = float(weight)
             self.kinds[key] = kind
 
-    def matrix(self) -> csr_matrix:
+    def matrix(self) -> "csr_matrix":
         """Symmetric sparse adjacency matrix (explicit zeros kept as tiny weights)."""
+        from scipy.sparse import csr_matrix
+
         n = self.n_nodes
         if not self.edges:
             return csr_matrix((n, n))
@@ -69,6 +75,8 @@ class PassableGraph:
 
     def shortest(self, sources: np.ndarray | list[int]) -> tuple[np.ndarray, np.ndarray]:
         """Distances and predecessors from each source to every node."""
+        from scipy.sparse.csgraph import dijkstra
+
         dist, pred = dijkstra(self.matrix(), directed=False, indices=np.asarray(sources),
                               return_predecessors=True)
         return dist, pred
