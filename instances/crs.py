@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from instances.errors import EdvrpError
+from instances.numbers import OFFSET_MAX, number, show
 
 #: Offsets are whole multiples of this (m).
 OFFSET_STEP = 1000.0
@@ -63,7 +64,7 @@ def _crs(code: Any, where: str):
     try:
         return CRS.from_user_input(code)
     except CRSError:
-        raise EdvrpError(f"{where}: {code!r} is not a known coordinate reference system") from None
+        raise EdvrpError(f"{where}: {show(code)} is not a known coordinate reference system") from None
 
 
 @dataclass(frozen=True)
@@ -130,20 +131,23 @@ class FarmCRS:
     @classmethod
     def from_dict(cls, d: Any, where: str = "crs") -> "FarmCRS":
         """Parse ``{"epsg": int, "offset": [E0, N0]}`` (``name`` is informative only)."""
-        if not isinstance(d, dict) or "epsg" not in d:
-            raise EdvrpError(f"{where}: must be an object with an integer 'epsg'")
-        code = d["epsg"]
-        if isinstance(code, bool) or not isinstance(code, int):
-            raise EdvrpError(f"{where}.epsg: {code!r} is not an integer EPSG code")
-        off = d.get("offset", [0.0, 0.0])
-        if (not isinstance(off, list) or len(off) != 2
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-                           for v in off)):
-            raise EdvrpError(f"{where}.offset: {off!r} is not [E0, N0]")
+        code, off = crs_member(d, where)
         crs = _crs(f"EPSG:{code}", f"{where}.epsg")
         if not crs.is_projected:
             raise EdvrpError(f"{where}.epsg: EPSG:{code} ({crs.name}) is not a projected (metric) CRS")
-        return cls(int(code), (float(off[0]), float(off[1])))
+        return cls(code, off)
+
+
+def crs_member(d: Any, where: str = "crs") -> tuple[int, tuple[float, float]]:
+    """The EPSG code and offset of a farm's ``crs`` member, checked as numbers (no pyproj)."""
+    if not isinstance(d, dict) or "epsg" not in d:
+        raise EdvrpError(f"{where}: must be an object with an integer 'epsg'")
+    code = int(number(d["epsg"], f"{where}.epsg", lo=1, hi=10**6, integer=True))
+    off = d.get("offset", [0.0, 0.0])
+    if not isinstance(off, list) or len(off) != 2:
+        raise EdvrpError(f"{where}.offset: {show(off)} is not [E0, N0]")
+    e0, n0 = (number(v, f"{where}.offset[{i}]", lo=-OFFSET_MAX, hi=OFFSET_MAX, unit="m") for i, v in enumerate(off))
+    return code, (e0, n0)
 
 
 def projected_epsg(code: Any, where: str = "--crs") -> tuple[int, bool]:
@@ -151,7 +155,7 @@ def projected_epsg(code: Any, where: str = "--crs") -> tuple[int, bool]:
     crs = _crs(code if not isinstance(code, int) else f"EPSG:{code}", where)
     epsg = crs.to_epsg()
     if epsg is None:
-        raise EdvrpError(f"{where}: {code!r} has no EPSG code")
+        raise EdvrpError(f"{where}: {show(code)} has no EPSG code")
     if crs.is_geographic:
         if epsg != 4326:
             raise EdvrpError(f"{where}: geographic CRS EPSG:{epsg} is not supported; use WGS84 (EPSG:4326)")

@@ -36,7 +36,8 @@ from shapely.geometry import Polygon
 from instances import cache
 from instances.errors import EdvrpError
 from instances.instance import Instance
-from instances.numbers import ANGLE_MAX, COORD_MAX, LENGTH_MAX, OFFSET_MAX, number, show
+from instances.crs import crs_member
+from instances.numbers import ANGLE_MAX, COORD_MAX, LENGTH_MAX, number, show
 
 FARM_FORMAT = "edvrp-instance/1"
 
@@ -44,7 +45,7 @@ FARM_FORMAT = "edvrp-instance/1"
 def _point(p: Any, where: str) -> tuple[float, float]:
     """One [x, y] point of a farm file, |x|, |y| <= COORD_MAX m."""
     if not (isinstance(p, list) and len(p) == 2):
-        raise EdvrpError(f"{where}: a point is [x, y], got {_pair(p) if isinstance(p, list) else show(p)}")
+        raise EdvrpError(f"{where}: a point is [x, y], got {show(p)}")
     x, y = (number(c, f"{where}[{i}]", lo=-COORD_MAX, hi=COORD_MAX, unit="m") for i, c in enumerate(p))
     return x, y
 
@@ -56,10 +57,6 @@ def _points(v: Any, where: str, minimum: int) -> list[tuple[float, float]]:
     if len(out) < minimum:
         raise EdvrpError(f"{where}: needs at least {minimum} points, got {len(out)}")
     return out
-
-
-def _pair(p: list) -> str:
-    return "[" + ", ".join(show(c) for c in p[:3]) + (", ..." if len(p) > 3 else "") + "]"
 
 
 def _number(d: dict, key: str, where: str, default: Any = ..., positive: bool = True) -> float | None:
@@ -75,19 +72,6 @@ def _angle(v: Any, where: str) -> float | None:
     if v is None:
         return None
     return number(v, where, lo=-ANGLE_MAX, hi=ANGLE_MAX, unit="rad")
-
-
-def _check_crs(c: Any, where: str) -> None:
-    """The shape of a ``crs`` member (what it means is checked on export, with pyproj)."""
-    if not isinstance(c, dict):
-        raise EdvrpError(f"{where}: must be an object {{'epsg', 'name', 'offset'}}")
-    if "epsg" in c:
-        number(c["epsg"], f"{where}.epsg", lo=1, hi=10**6, integer=True)
-    off = c.get("offset", [0.0, 0.0])
-    if not isinstance(off, list) or len(off) != 2:
-        raise EdvrpError(f"{where}.offset: {show(off)} is not [E0, N0]")
-    for i, v in enumerate(off):
-        number(v, f"{where}.offset[{i}]", lo=-OFFSET_MAX, hi=OFFSET_MAX, unit="m")
 
 
 def instance_from_farm_dict(d: Any, where: str = "farm") -> Instance:
@@ -147,9 +131,9 @@ def _instance_from_farm_dict(d: Any, where: str) -> Instance:
     roads = [_points(r, f"{where}: roads[{i}]", 2) for i, r in enumerate(roads_in)]
     pieces = d.get("pieces", "longest")
     if pieces not in ("longest", "all"):
-        raise EdvrpError(f"{where}: 'pieces' = {pieces!r} is not 'longest' or 'all'")
+        raise EdvrpError(f"{where}: 'pieces' = {show(pieces)} is not 'longest' or 'all'")
     if d.get("crs") is not None:
-        _check_crs(d["crs"], f"{where}: crs")
+        crs_member(d["crs"], f"{where}: crs")  # its meaning is checked on export (pyproj)
     try:
         machines = machines_from_list(d.get("machines"), where)
         # d* depends on the defining geometry only: reuse it from the cache when it was built before

@@ -87,7 +87,7 @@ def machines_from_list(items: Any, where: str) -> tuple[Machine, ...]:
         except EdvrpError as exc:
             raise EdvrpError(f"{where}: {exc}") from None
         if mc.name in first:
-            raise EdvrpError(f"{where}: machines[{k}]: name {mc.name!r} is also the name of "
+            raise EdvrpError(f"{where}: machines[{k}]: name {show(mc.name)} is also the name of "
                              f"machines[{first[mc.name]}]; machine names must be unique")
         first[mc.name] = k
         out.append(mc)

@@ -36,7 +36,7 @@ class Machine:
         for p in _PARAMS:
             lo, hi, unit = _RANGES[p]
             v = getattr(self, p)
-            where = f"machine {self.name!r}: {p}"
+            where = f"machine {show(self.name)}: {p}"
             if isinstance(v, (int, float)) and not isinstance(v, bool) and v <= 0:
                 raise EdvrpError(f"{where} = {show(v)} must be a positive number ({lo:g} to {hi:g} {unit})")
             object.__setattr__(self, p, number(v, where, lo=lo, hi=hi, unit=unit))

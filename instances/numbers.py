@@ -94,10 +94,14 @@ def show(v: Any) -> str:
                                              else repr(f))
     if isinstance(v, str):
         return repr(v) if len(v) <= 40 else repr(v[:37]) + "..."
-    if isinstance(v, list):
-        return "a list" if v else "[]"
+    if isinstance(v, (list, tuple)):
+        if len(v) <= 6 and not any(isinstance(x, (list, tuple, dict)) for x in v):
+            text = "[" + ", ".join(show(x) for x in v) + "]"
+            if len(text) <= 60:
+                return text
+        return f"a list of {len(v)} items"
     if isinstance(v, dict):
-        return "an object" if v else "{}"
+        return f"an object with {len(v)} keys" if v else "{}"
     return type(v).__name__
 
 

@@ -14,7 +14,7 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from instances.errors import EdvrpError
-from instances.numbers import INT_MAX, number
+from instances.numbers import INT_MAX, number, show
 
 Step = tuple[int, int]
 Route = tuple[Step, ...]
@@ -28,7 +28,7 @@ def _as_routes(routes: Iterable[Iterable[Sequence[int]]]) -> tuple[Route, ...]:
             try:
                 p, e = s
             except (TypeError, ValueError):
-                raise EdvrpError(f"routes[{k}][{i}]: a step is [line, entrance], got {s!r}") from None
+                raise EdvrpError(f"routes[{k}][{i}]: a step is [line, entrance], got {show(s)}") from None
             if not (type(p) is int and type(e) is int and abs(p) <= INT_MAX and abs(e) <= INT_MAX):
                 p, e = (number(v, f"routes[{k}][{i}]: {what}", integer=True)
                         for what, v in (("line", p), ("entrance", e)))

@@ -41,7 +41,7 @@ from instances.graph import PassableGraph, distance_tensor
 from instances.instance import Instance
 from instances.io import read_text
 from instances.machines import Machine
-from instances.numbers import LENGTH_MAX, MAX_LINES, MAX_MACHINES, text_number
+from instances.numbers import LENGTH_MAX, MAX_LINES, MAX_MACHINES, show, text_number
 
 log = logging.getLogger(__name__)
 
@@ -190,7 +190,7 @@ def parse_carp(text: str, where: str = "carp") -> CarpData:
                     raise EdvrpError(f"{where}:{lineno}: edge ({u}, {v}) has two costs {parts[0]} and {parts[1]} "
                                      "(a windy file with direction-dependent costs is not a CARPLIB file)")
                 raise EdvrpError(f"{where}:{lineno}: cannot read edge ({u}, {v}): expected "
-                                 f"'coste C' optionally followed by 'demanda Q', got {rest!r}")
+                                 f"'coste C' optionally followed by 'demanda Q', got {show(rest)}")
             cost = _number(cm.group(1), f"cost of edge ({u}, {v})", where, lineno, hi=LENGTH_MAX)
             demand = None if cm.group(2) is None else _number(cm.group(2), f"demand of edge ({u}, {v})", where, lineno)
             if u == v:
@@ -214,7 +214,7 @@ def parse_carp(text: str, where: str = "carp") -> CarpData:
         header[key] = (value, lineno)
         if key in lists:
             if value:
-                raise EdvrpError(f"{where}:{lineno}: unexpected text {value!r} after {key}")
+                raise EdvrpError(f"{where}:{lineno}: unexpected text {show(value)} after {key}")
             section = key
         elif key == "DEPOSITO":
             section = None
@@ -242,7 +242,7 @@ def parse_carp(text: str, where: str = "carp") -> CarpData:
         raise EdvrpError(f"{where}:{dline}: DEPOSITO {depot} is not a vertex 1..{n_vertices}")
     kind = get("TIPO_COSTES_ARISTAS", required=False)
     if kind is not None and kind[0].upper() != "EXPLICITOS":
-        raise EdvrpError(f"{where}:{kind[1]}: TIPO_COSTES_ARISTAS {kind[0]!r} is not supported (only EXPLICITOS)")
+        raise EdvrpError(f"{where}:{kind[1]}: TIPO_COSTES_ARISTAS {show(kind[0])} is not supported (only EXPLICITOS)")
     get("LISTA_ARISTAS_REQ")
     req, noreq = lists["LISTA_ARISTAS_REQ"], lists["LISTA_ARISTAS_NOREQ"]
     if not req:

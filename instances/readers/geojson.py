@@ -84,7 +84,7 @@ class _Field:
         if self.part is not None:
             s += f".coordinates[{self.part}]"
         if self.name:
-            s += f" (field {self.name!r})"
+            s += f" (field {show(self.name)})"
         return s
 
 
@@ -156,7 +156,7 @@ def _features(data: Any, where: str) -> _Parsed:
         if not isinstance(feats, list):
             raise EdvrpError(f"{where}: FeatureCollection 'features' must be a list")
     else:
-        raise EdvrpError(f"{where}: type {kind!r} is not 'FeatureCollection' or 'Feature'")
+        raise EdvrpError(f"{where}: type {show(kind)} is not 'FeatureCollection' or 'Feature'")
     out = _Parsed([], None, [])
     for k, f in enumerate(feats):
         fw = f"features[{k}]"
@@ -167,7 +167,7 @@ def _features(data: Any, where: str) -> _Parsed:
             raise EdvrpError(f"{where}: {fw}: 'properties' must be an object or null")
         role = props.get("role")
         if role is not None and role not in ROLES:
-            raise EdvrpError(f"{where}: {fw}: property 'role' = {role!r} is not one of {', '.join(ROLES)}")
+            raise EdvrpError(f"{where}: {fw}: property 'role' = {show(role)} is not one of {', '.join(ROLES)}")
         if role == "derived":
             continue
         geom = f.get("geometry")
@@ -175,14 +175,14 @@ def _features(data: Any, where: str) -> _Parsed:
             raise EdvrpError(f"{where}: {fw}: has no geometry")
         gt, coords = geom["type"], geom.get("coordinates")
         name = props.get("name")
-        name = None if name is None else (name if isinstance(name, str) else show(name))[:60]
+        name = None if name is None else name if isinstance(name, str) else show(name)
         if gt in ("Polygon", "MultiPolygon"):
             if role not in (None, "field"):
-                raise EdvrpError(f"{where}: {fw}: a {gt} is a field; 'role' = {role!r} needs another geometry")
+                raise EdvrpError(f"{where}: {fw}: a {gt} is a field; 'role' = {show(role)} needs another geometry")
             polys = [coords] if gt == "Polygon" else coords
             if not isinstance(polys, list) or not polys:
                 raise EdvrpError(f"{where}: {fw}.geometry.coordinates: must be a non-empty list")
-            angle = _angle_deg(props, f"{where}: {fw}" + (f" (field {name!r})" if name else ""))
+            angle = _angle_deg(props, f"{where}: {fw}" + (f" (field {show(name)})" if name else ""))
             for j, poly in enumerate(polys):
                 pw = f"{fw}.geometry.coordinates" + (f"[{j}]" if gt == "MultiPolygon" else "")
                 if not isinstance(poly, list) or not poly:
@@ -191,13 +191,13 @@ def _features(data: Any, where: str) -> _Parsed:
                 out.fields.append(_Field(k, j if gt == "MultiPolygon" else None, name, rings, angle))
         elif gt == "Point":
             if role != "depot":
-                raise EdvrpError(f"{where}: {fw}: a Point must have \"role\": \"depot\" (got role {role!r})")
+                raise EdvrpError(f"{where}: {fw}: a Point must have \"role\": \"depot\" (got role {show(role)})")
             if out.depot is not None:
                 raise EdvrpError(f"{where}: {fw}: a second depot (the first is features[{out.depot[0]}])")
             out.depot = (k, np.array(_position(coords, f"{where}: {fw}.geometry.coordinates"), dtype=float))
         elif gt in ("LineString", "MultiLineString"):
             if role != "road":
-                raise EdvrpError(f"{where}: {fw}: a {gt} must have \"role\": \"road\" (got role {role!r})")
+                raise EdvrpError(f"{where}: {fw}: a {gt} must have \"role\": \"road\" (got role {show(role)})")
             parts = [coords] if gt == "LineString" else coords
             if not isinstance(parts, list):
                 raise EdvrpError(f"{where}: {fw}.geometry.coordinates: must be a list")
@@ -208,7 +208,7 @@ def _features(data: Any, where: str) -> _Parsed:
                     raise EdvrpError(f"{where}: {pw}: a road needs two distinct positions")
                 out.roads.append((k, pts))
         else:
-            raise EdvrpError(f"{where}: {fw}: geometry type {gt!r} is not Polygon, MultiPolygon, Point "
+            raise EdvrpError(f"{where}: {fw}: geometry type {show(gt)} is not Polygon, MultiPolygon, Point "
                              "or LineString")
     return out
 
@@ -258,7 +258,7 @@ def _frame(p: _Parsed, data: dict, where: str, metric: bool, crs: str | int | No
     else:
         epsg, geographic = projected_epsg(code, "--crs" if crs is not None else f"{where}: crs")
         if metric and geographic:
-            raise EdvrpError(f"{where}: --metric contradicts the lon/lat CRS {code!r}")
+            raise EdvrpError(f"{where}: --metric contradicts the lon/lat CRS {show(code)}")
     pts = _all_points(p)
     if geographic:
         _check_lonlat(p, where)

@@ -141,6 +141,11 @@ SLOTS = [
     Slot("solve", INSTANCE, lambda f: ["solve", _inst(f), "--method", "brute", "--objective", "s", "-o", "out.json"]),
     Slot("solve-rand", INSTANCE, lambda f: ["solve", _inst(f), "--method", "rand", "--plans", "10",
                                             "--objective", "t", "-o", "out.json"]),
+    # huge distances once crashed routing and made the MIP and brute force misreport; now refused on load
+    Slot("solve-mip", INSTANCE, lambda f: ["solve", _inst(f), "--method", "mip", "--objective", "t",
+                                           "--time-limit", "2", "-o", "out.json"]),
+    Slot("solve-routing", INSTANCE, lambda f: ["solve", _inst(f), "--method", "routing", "--objective", "s",
+                                               "--time-limit", "1", "-o", "out.json"]),
     Slot("certify", INSTANCE, lambda f: ["certify", _inst(f), "--objective", "s", "--time-limit", "2",
                                          "-o", "out.json"]),
     Slot("render", ("farm",), lambda f: ["render", _farm(f), "-o", "out.png"]),
@@ -267,9 +272,9 @@ def test_bad_number(capsys, caplog, work, slot, field, vname):
 
 
 # -- bad shapes: well-formed numbers, wrong content ------------------------------------------------
-def _dup_names(text: str) -> str:
+def _dup_names(text: str, name: str = "tractor") -> str:
     d = json.loads(text)
-    d["machines"][1]["name"] = d["machines"][0]["name"] = "tractor"
+    d["machines"][1]["name"] = d["machines"][0]["name"] = name
     return json.dumps(d)
 
 
@@ -286,11 +291,33 @@ def _big_fleet(text: str) -> str:
     return json.dumps(d)
 
 
+def _edit(path: tuple, value) -> Callable[[str], str]:
+    """Set one member (raw JSON text when ``value`` is a str starting with '='), keep the rest."""
+    def make(text: str) -> str:
+        return _replace(text, path, value[1:]) if isinstance(value, str) and value.startswith("=") else \
+            _replace(text, path, json.dumps(value))
+    return make
+
+
+LONG = "x" * 1_000_000  # a 1 MB string must not become a 1 MB message
 BAD_SHAPES = [
     ("matrix", "duplicate machine names", _dup_names, "'tractor'"),
     ("farm", "duplicate machine names", _dup_names, "'tractor'"),
     ("farm", "100 000 lines", _tiny_swath, "lines"),
     ("matrix", "machine name not a string", _big_fleet, "machines[3]"),
+    ("matrix", "1 MB work_speed string", _edit(("machines", 0, "work_speed"), LONG), "work_speed"),
+    ("farm", "duplicate 1 MB machine names", lambda text: _dup_names(text, LONG), "machines[1]"),
+    ("matrix", "1 MB format tag", _edit(("format",), LONG), "format"),
+    ("matrix", "passable_lines not a bool", _edit(("passable_lines",), "yes"), "passable_lines"),
+    ("farm", "1 MB pieces", _edit(("pieces",), LONG), "pieces"),
+    ("farm", "crs offset 10**400", _edit(("crs",), '={"epsg": 32632, "offset": [1' + "0" * 400 + ", 0]}"),
+     "crs.offset[0]"),
+    ("farm", "crs epsg 'x'", _edit(("crs",), {"epsg": "x", "offset": [0, 0]}), "crs.epsg"),
+    ("solution", "a step of 3 numbers", _edit(("routes", 0, 0), [1, 0, 1]), "routes[0][0]"),
+    ("solution", "routes 10**400", _edit(("routes",), "=1" + "0" * 400), "routes"),
+    ("geojson", "1 MB role", _edit(("features", 0, "properties", "role"), LONG), "role"),
+    ("geojson", "1 MB type", _edit(("type",), LONG), "type"),
+    ("geojson", "1 MB geometry type", _edit(("features", 0, "geometry", "type"), LONG), "geometry type"),
 ]
 SHAPE_CASES = [pytest.param(slot, kind, make, msg, id=f"{slot.name}:{kind}:{cls}")
                for kind, cls, make, msg in BAD_SHAPES for slot in _slots_for(kind)]
@@ -320,6 +347,10 @@ BAD_CARP = [
     ("vertex 5000 digits", "( 1, 2)", f"( 1, {BIG})", "bad.dat:11"),
     ("DEPOSITO 5000 digits", "DEPOSITO :   1", f"DEPOSITO :   {BIG}", "bad.dat:33"),
     ("windy", "coste 13 demanda 1", "coste 13 14 demanda 1", "bad.dat:11"),
+    ("1 MB of text after a list header", "LISTA_ARISTAS_REQ :", "LISTA_ARISTAS_REQ : " + "x" * 1_000_000,
+     "bad.dat:10"),
+    ("1 MB edge tail", "coste 13 demanda 1", "coste 13 " + "y" * 1_000_000, "bad.dat:11"),
+    ("1 MB cost type", "TIPO_COSTES_ARISTAS : EXPLICITOS", "TIPO_COSTES_ARISTAS : " + "z" * 1_000_000, "bad.dat:8"),
 ]
 
 

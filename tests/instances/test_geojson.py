@@ -346,7 +346,7 @@ def _bad_cases():
          r"features\[0\]: \(300, 0\) is not a lon/lat position \(metric coordinates\? pass --metric"),
         ("overlap", collection(d.field(rect), d.field(rectangle(200, 0, 500, 200)), d.depot((0, 0))),
          r"features\[0\] and features\[1\] overlap \(\d+\.\d m\^2\): fields may share edges but not area"),
-        ("not geojson", {"format": "edvrp-instance/1"}, r"type None is not 'FeatureCollection' or 'Feature'"),
+        ("not geojson", {"format": "edvrp-instance/1"}, r"type null is not 'FeatureCollection' or 'Feature'"),
         ("bad position", collection(feature("Polygon", [[[0, 0], [1, "x"], [1, 1], [0, 0]]]), d.depot((0, 0))),
          r"features\[0\].geometry.coordinates\[0\]\[1\]\[1\] = 'x' is not a number"),
         ("line string without role", collection(d.field(rect), feature("LineString", d.pts([(0, 0), (1, 1)]))),
