@@ -30,6 +30,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from itertools import chain
 from numbers import Integral, Real
 from typing import Any
 
@@ -184,14 +185,14 @@ def number_array(v: Any, where: str, ndim: int, *, null: float | None = None, in
     """
     bad_shape = f"{where}: must be {shape}"
     level, dims = [v], []
-    for _ in range(ndim):
-        if not all(type(x) is list for x in level):
+    for _ in range(ndim):  # C-level map/chain: a 300-line matrix has 362 404 entries
+        if set(map(type, level)) != {list}:
             raise EdvrpError(bad_shape)
         sizes = set(map(len, level))
         if len(sizes) != 1:
             raise EdvrpError(bad_shape)
         dims.append(sizes.pop())
-        level = [y for x in level for y in x]
+        level = list(chain.from_iterable(level))
     kinds = set(map(type, level))
     nulls = null is not None and type(None) in kinds
     arr = None
@@ -242,15 +243,24 @@ def _parse_int(text: str) -> int | float:
 
 
 def _depth_over(data: Any, limit: int) -> bool:
-    """True when ``data`` nests more than ``limit`` containers (itself counted); no recursion."""
-    stack: list[tuple[Any, int]] = [(data, 1)]
-    while stack:
-        v, depth = stack.pop()
+    """True when ``data`` nests more than ``limit`` containers (itself counted).
+
+    Level by level, without recursion, with C-level ``map``/``chain`` over
+    each level (a 300-line matrix has 362 404 numbers).
+    """
+    level, depth = [data], 1
+    while level:
         if depth > limit:
             return True
-        for x in (v.values() if type(v) is dict else v):
-            if type(x) is list or type(x) is dict:
-                stack.append((x, depth + 1))
+        if set(map(type, level)) == {list}:
+            children = list(chain.from_iterable(level))
+        else:
+            children = list(chain.from_iterable(v.values() if type(v) is dict else v for v in level))
+        kinds = set(map(type, children))
+        if list not in kinds and dict not in kinds:
+            return False
+        level = children if kinds <= {list, dict} else [x for x in children if type(x) is list or type(x) is dict]
+        depth += 1
     return False
 
 
