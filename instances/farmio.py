@@ -37,7 +37,7 @@ from instances import cache
 from instances.errors import EdvrpError
 from instances.instance import Instance
 from instances.crs import crs_member
-from instances.numbers import ANGLE_MAX, COORD_MAX, LENGTH_MAX, number, show
+from instances.numbers import ANGLE_MAX, COORD_MAX, LENGTH_MAX, SWATH_MIN, number, show
 
 FARM_FORMAT = "edvrp-instance/1"
 
@@ -97,7 +97,9 @@ def _instance_from_farm_dict(d: Any, where: str) -> Instance:
         raise EdvrpError(f"{where}: expected a JSON object at the top level")
     if d.get("format") != FARM_FORMAT:
         raise EdvrpError(f"{where}: format {show(d.get('format'))} is not {FARM_FORMAT!r}")
-    w = _number(d, "swath_width", where)
+    if d.get("swath_width") is None:
+        raise EdvrpError(f"{where}: missing field 'swath_width'")
+    w = number(d["swath_width"], f"{where}: swath_width", lo=SWATH_MIN, hi=LENGTH_MAX, unit="m")
     h = _number(d, "headland", where, default=None, positive=False)
     fields = d.get("fields")
     if not isinstance(fields, list) or not fields:

@@ -37,7 +37,7 @@ from shapely.ops import nearest_points
 
 from instances.errors import EdvrpError
 from instances.graph import PassableGraph
-from instances.numbers import LENGTH_MAX, MAX_LINES, number
+from instances.numbers import LENGTH_MAX, MAX_LINES, SWATH_MIN, number
 
 log = logging.getLogger(__name__)
 
@@ -434,8 +434,8 @@ def _check_connected(net: PassableNetwork, per_field: Sequence[Sequence[LineStri
 # -- the builder ---------------------------------------------------------------
 def swath_and_headland(swath_width: float, headland: float | None, names: tuple[str, str] = (
         "swath_width", "headland"), unit: str = "") -> tuple[float, float]:
-    """Validated swath width w in (0, 1e7] and headland h in [0, 1e7] (default 2w); errors use ``names``."""
-    w = number(swath_width, names[0], lo=0.0, lo_open=True, hi=LENGTH_MAX, unit="m")
+    """Validated swath width w in [0.1, 1e7] and headland h in [0, 1e7] (default 2w); errors use ``names``."""
+    w = number(swath_width, names[0], lo=SWATH_MIN, hi=LENGTH_MAX, unit="m")
     h = 2.0 * w if headland is None else number(headland, names[1], lo=0.0, hi=LENGTH_MAX, unit="m")
     return w, h
 

@@ -10,7 +10,8 @@ count, never converted in full).
 
 Ranges (documented in the README):
 
-* distances, line lengths, swath width, headland, CARP costs: <= :data:`LENGTH_MAX` m;
+* distances, line lengths, swath width, headland, CARP costs: <= :data:`LENGTH_MAX` m
+  (a swath at least :data:`SWATH_MIN` m);
 * farm coordinates (local metres, or metres of the farm's CRS minus its offset):
   ``|x|, |y| <=`` :data:`COORD_MAX` m; projected GeoJSON coordinates and CRS
   offsets: ``<=`` :data:`OFFSET_MAX` m; swath angles: ``|a| <= 10`` rad in a
@@ -40,6 +41,8 @@ from instances.errors import EdvrpError
 
 #: Longest distance, line length, swath width or headland (m).
 LENGTH_MAX = 1e7
+#: Narrowest swath (m): lines are w apart, so w bounds their number per metre.
+SWATH_MIN = 0.1
 #: Largest |x| or |y| of a farm coordinate (m).
 COORD_MAX = 1e7
 #: Largest |swath angle| of a farm file (rad) and of a GeoJSON ``swath_angle_deg`` (degrees).
@@ -91,8 +94,12 @@ def show(v: Any) -> str:
         return str(n)
     if isinstance(v, Real):
         f = float(v)
-        return "NaN" if math.isnan(f) else ("Infinity" if f == math.inf else "-Infinity" if f == -math.inf
-                                             else repr(f))
+        if math.isnan(f):
+            return "NaN"
+        if math.isinf(f):
+            return "Infinity" if f > 0 else "-Infinity"
+        short = f"{f:.6g}"
+        return short if float(short) == f else repr(f)  # 2e+07, 0.5, else every digit
     if isinstance(v, str):
         return repr(v) if len(v) <= 40 else repr(v[:37]) + "..."
     if isinstance(v, (list, tuple)):
@@ -149,7 +156,7 @@ def number(v: Any, where: str, *, lo: float = -math.inf, hi: float = math.inf, l
     try:
         f = float(v)
     except OverflowError:  # an int beyond the float range
-        f = math.copysign(math.inf, v)
+        f = math.inf if v > 0 else -math.inf
     if math.isnan(f):
         raise EdvrpError(f"{where} = {show(v)} is not {want}")
     rng = _range_text(lo, hi, lo_open, unit)
@@ -163,6 +170,8 @@ def number(v: Any, where: str, *, lo: float = -math.inf, hi: float = math.inf, l
         raise EdvrpError(f"{where} = {show(v)} must be an integer of magnitude <= {INT_MAX:g}")
     if lo == 0 and (f < 0 or (lo_open and f == 0)):
         raise EdvrpError(f"{where} = {show(v)} must be {'positive' if lo_open else '>= 0'}")
+    if lo > 0 and f <= 0:
+        raise EdvrpError(f"{where} = {show(v)} must be positive: {rng}")
     if f < lo or (lo_open and f == lo) or f > hi:
         raise EdvrpError(f"{where} = {show(v)} must be {rng}")
     return int(f) if integer else f

@@ -278,9 +278,10 @@ def _dup_names(text: str, name: str = "tractor") -> str:
     return json.dumps(d)
 
 
-def _tiny_swath(text: str) -> str:
+def _many_lines(text: str) -> str:
     d = json.loads(text)
-    d["swath_width"], d["headland"] = 0.001, 1.0  # ~100 000 lines on a 190 m x 96 m field
+    d["fields"][0]["outline"] = [[0, 0], [1000, 0], [1000, 1000], [0, 1000]]
+    d["depot"], d["swath_width"], d["headland"] = [0, 0], 0.1, 1.0  # ~10 000 lines
     return json.dumps(d)
 
 
@@ -303,7 +304,8 @@ LONG = "x" * 1_000_000  # a 1 MB string must not become a 1 MB message
 BAD_SHAPES = [
     ("matrix", "duplicate machine names", _dup_names, "'tractor'"),
     ("farm", "duplicate machine names", _dup_names, "'tractor'"),
-    ("farm", "100 000 lines", _tiny_swath, "lines"),
+    ("farm", "10 000 lines", _many_lines, "lines"),
+    ("farm", "swath 1e-320 m", _edit(("swath_width",), 1e-320), "swath_width"),
     ("matrix", "machine name not a string", _big_fleet, "machines[3]"),
     ("matrix", "1 MB work_speed string", _edit(("machines", 0, "work_speed"), LONG), "work_speed"),
     ("farm", "duplicate 1 MB machine names", lambda text: _dup_names(text, LONG), "machines[1]"),
@@ -380,7 +382,7 @@ BAD_OPTIONS = [
     (["import", "geojson", G, "--metric", "--swath-width", "nan", "-o", "out.json"], "--swath-width"),
     (["import", "geojson", G, "--metric", "--swath-width", "1e400", "-o", "out.json"], "--swath-width"),
     (["import", "geojson", G, "--metric", "--swath-width", "1e308", "-o", "out.json"], "--swath-width"),
-    (["import", "geojson", G, "--metric", "--swath-width", "0.001", "-o", "out.json"], "lines"),
+    (["import", "geojson", G, "--metric", "--swath-width", "0.001", "-o", "out.json"], "--swath-width"),
     (["import", "geojson", G, "--metric", "--swath-width", "12", "--headland", "1e308", "-o", "out.json"],
      "--headland"),
     (["import", "geojson", G, "--metric", "--swath-width", "12", "--depot-gap", "inf", "-o", "out.json"],

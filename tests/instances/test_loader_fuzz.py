@@ -18,7 +18,11 @@ from instances.io import instance_from_dict, instance_to_matrix_dict, solution_f
 from instances.random_matrix import random_matrix_instance
 
 JUNK = [None, "x", [], {}, -1, 0, float("inf"), [[1]], [None], ["a"], True, [1.5], [[[[]]]], 1.5,
-        [0, -1, 2, 3], [-1, 0, 0, 0]]
+        [0, -1, 2, 3], [-1, 0, 0, 0], 10**400, -(10**400), 1e308, -1e308, "2.5", float("nan"), 1e-320,
+        [1e308, 0], [10**400, 1]]
+#: a shorter list for the slower farm and GeoJSON loaders (each load builds geometry)
+FARM_JUNK = [None, "x", [], {}, -1, 0, True, [[1]], 10**400, 1e308, -1e308, "2.5", float("nan"), 1e-320,
+             [1e308, 0], [0, 1e-300]]
 DELETE = object()
 
 
@@ -47,10 +51,10 @@ def mutate(base, path, value):
     return d
 
 
-def check_only_edvrp_errors(base, load):
+def check_only_edvrp_errors(base, load, junk=JUNK):
     n_errors = n_ok = 0
     for path in list(paths(base)):
-        for value in JUNK + [DELETE]:
+        for value in junk + [DELETE]:
             d = mutate(base, path, value)
             if d is None:
                 continue
@@ -90,3 +94,28 @@ def test_top_level_junk(tmp_path, text):
     p.write_text(text)
     with pytest.raises(EdvrpError, match="j.json"):
         load_instance(p)
+
+
+def test_farm_loader_fuzz():
+    from instances.farmio import instance_from_farm_dict, instance_to_farm_dict
+    from instances.generator import generate_instance
+
+    base = json.loads(json.dumps(instance_to_farm_dict(generate_instance(lines=3, machines=2, seed=0))))
+    n_errors, n_ok = check_only_edvrp_errors(base, lambda d: instance_from_farm_dict(d, "f.json"), FARM_JUNK)
+    assert n_errors > 300 and n_ok > 0
+
+
+def test_geojson_reader_fuzz():
+    from instances.readers.geojson import parse_geojson
+    from tests.instances.geojson_helpers import Drawer, collection, rectangle
+
+    draw = Drawer(metric=True)
+    base = collection(draw.field(rectangle(0, 0, 200, 100), name="strip", swath_angle_deg=0.0),
+                      draw.depot((0, 0)), draw.road([(0, 0), (-50, -50)]))
+    base = json.loads(json.dumps(base))
+
+    def load(d):
+        parse_geojson(d, 12.0, metric=True, where="g.geojson")
+
+    n_errors, n_ok = check_only_edvrp_errors(base, load, FARM_JUNK)
+    assert n_errors > 100 and n_ok > 0
