@@ -23,7 +23,8 @@ Layout::
 
 ``crs`` (written by the GeoJSON importer) says the x, y are metres of
 ``EPSG:epsg`` minus ``offset`` (see :mod:`instances.crs`); without it the
-frame is local and unnamed. Both are kept as they are, not interpreted here.
+frame is local and unnamed. Both are kept as they are; the ``crs`` numbers are
+checked on load, their meaning (pyproj) on export.
 """
 
 from __future__ import annotations
@@ -34,9 +35,9 @@ from shapely.errors import GEOSException
 from shapely.geometry import Polygon
 
 from instances import cache
+from instances.crs import crs_member
 from instances.errors import EdvrpError
 from instances.instance import Instance
-from instances.crs import crs_member
 from instances.numbers import ANGLE_MAX, COORD_MAX, LENGTH_MAX, SWATH_MIN, number, show
 
 FARM_FORMAT = "edvrp-instance/1"

@@ -433,7 +433,7 @@ def _check_connected(net: PassableNetwork, per_field: Sequence[Sequence[LineStri
 
 # -- the builder ---------------------------------------------------------------
 def swath_and_headland(swath_width: float, headland: float | None, names: tuple[str, str] = (
-        "swath_width", "headland"), unit: str = "") -> tuple[float, float]:
+        "swath_width", "headland")) -> tuple[float, float]:
     """Validated swath width w in [0.1, 1e7] and headland h in [0, 1e7] (default 2w); errors use ``names``."""
     w = number(swath_width, names[0], lo=SWATH_MIN, hi=LENGTH_MAX, unit="m")
     h = 2.0 * w if headland is None else number(headland, names[1], lo=0.0, hi=LENGTH_MAX, unit="m")

@@ -11,7 +11,6 @@ benchmark graphs). Shortest paths use :func:`scipy.sparse.csgraph.dijkstra`
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-
 from typing import TYPE_CHECKING
 
 import numpy as np

@@ -54,7 +54,7 @@ class Machine:
             raise EdvrpError(f"machines[{index}]: name = {show(name)} is not a string")
         for p in _PARAMS:
             if p not in d:
-                raise EdvrpError(f"machine {name!r}: missing parameter {p}")
+                raise EdvrpError(f"machine {show(name)}: missing parameter {p}")
         return cls(name, *(d[p] for p in _PARAMS))
 
 

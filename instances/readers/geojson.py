@@ -360,7 +360,7 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
         local metric frame) and ``meta["source"]`` (the feature of each field,
         the depot and the roads).
     """
-    w, h = swath_and_headland(swath_width, headland, ("--swath-width", "--headland"), " of metres")
+    w, h = swath_and_headland(swath_width, headland, ("--swath-width", "--headland"))
     if max_depot_gap is None:
         max_depot_gap = MAX_DEPOT_GAP
     max_depot_gap = number(max_depot_gap, "--depot-gap", lo=0.0, hi=LENGTH_MAX, unit="m")

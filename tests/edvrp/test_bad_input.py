@@ -149,7 +149,8 @@ SLOTS = [
     Slot("certify", INSTANCE, lambda f: ["certify", _inst(f), "--objective", "s", "--time-limit", "2",
                                          "-o", "out.json"]),
     Slot("render", ("farm",), lambda f: ["render", _farm(f), "-o", "out.png"]),
-    Slot("export-geojson plan", ("solution",), lambda f: ["export", GOOD["farm"], _plan(f), "--geojson", "out.geojson"]),
+    Slot("export-geojson plan", ("solution",), lambda f: ["export", GOOD["farm"], _plan(f),
+                                                          "--geojson", "out.geojson"]),
     Slot("evaluate plan", ("solution",), lambda f: ["evaluate", GOOD["matrix"], _plan(f)]),
     Slot("solve warm start", ("solution",), lambda f: ["solve", GOOD["farm"], "--method", "brute", "--objective", "t",
                                                        "--warm-start", _plan(f), "-o", "out.json"]),
@@ -163,6 +164,13 @@ JSON_KINDS = ("matrix", "farm", "solution", "geojson")
 
 def _slots_for(kind: str) -> list[Slot]:
     return [s for s in SLOTS if kind in s.kinds]
+
+
+@pytest.mark.parametrize("slot,kind", [pytest.param(s, k, id=f"{s.name}:{k}") for s in SLOTS for k in s.kinds])
+def test_every_slot_accepts_its_good_input(capsys, work, slot, kind):
+    """The table is honest: each argv runs (exit 0) on the good input, so a refusal is the bad input's."""
+    code, out, err = run(capsys, slot.argv({kind: GOOD[kind]}))
+    assert code == 0, (slot.name, kind, err[-2000:])
 
 
 # -- bad files (any JSON input) ---------------------------------------------------------
