@@ -46,11 +46,12 @@ def main(argv: list[str] | None = None) -> int:
     farm = str(args.farm.resolve())
     with tempfile.TemporaryDirectory() as tmp:
         plan = str(Path(tmp) / "plan.json")
+        quiet = dict(os.environ, PYTHONPATH=str(ROOT), EDVRP_CACHE_DIR="")  # warms no cache
         subprocess.run([sys.executable, "-c",
                         "import sys; from instances.io import load_instance, save_solution; "
                         "from heuristics.simple import simple_plan; "
                         "save_solution(simple_plan(load_instance(sys.argv[1])), sys.argv[2])", farm, plan],
-                       cwd=ROOT, check=True)
+                       cwd=ROOT, env=quiet, check=True)
         commands = {
             "load": [sys.executable, "-c", "import sys; from instances.io import load_instance; "
                                            "load_instance(sys.argv[1])", farm],
