@@ -3,6 +3,16 @@
 Bad input of any kind prints one line on stderr and exits with code 2;
 nothing is written in that case. Every plan printed or written is re-scored
 by the one evaluator (:mod:`instances.evaluate`).
+
+Outputs: every command checks all its output paths before any work
+(:func:`instances.outputs.check_outputs`: never over an input, never a
+directory) and writes each atomically. Ctrl-C: the first one asks every
+running solve to stop (:func:`instances.stopping.request_interrupt`); ``solve``
+and ``certify`` then print and write the best plan so far with status
+``interrupted`` and exit 130 (nothing is written when no plan exists yet); a
+second Ctrl-C stops at once. ``--time-limit T`` counts from the start of the
+command: imports, loading, solving and writing fit in T (plus a fraction of a
+second to write the result).
 """
 
 from __future__ import annotations
@@ -11,17 +21,28 @@ import argparse
 import json
 import logging
 import os
+import signal
 import sys
+import threading
 import time
-from typing import Sequence
+from collections.abc import Sequence
 
+#: when this process imported the CLI (the console script's first import): the first command's
+#: ``--time-limit`` counts from here, a later in-process call's from its own start
+STARTED = time.perf_counter()
+_started = [STARTED, False]  # (start of the current command, whether a command ran before)
+#: seconds kept back from a time limit for printing and writing the result
+WRITE_RESERVE = 0.1
+
+from edvrp.argtypes import nonneg_float, nonneg_int, positive_int
 from instances.errors import EdvrpError, InvalidSolution
 from instances.evaluate import evaluate
-from instances.io import load_instance, load_solution, save_instance, save_matrix, save_solution, solution_to_dict
+from instances.io import load_instance, load_solution, save_instance, save_matrix, save_result
 from instances.objectives import parse_objective
+from instances.outputs import check_outputs
 from instances.solution import Solution
+from instances.stopping import clear_interrupt, interrupt_requested, request_interrupt
 from instances.validate import validate
-from reports.argtypes import nonneg_float, nonneg_int, positive_int
 
 log = logging.getLogger("edvrp")
 
@@ -54,27 +75,70 @@ def scored(instance, solution: Solution) -> Solution:
     return solution.replace(values=evaluate(instance, solution).values, instance=instance.name)
 
 
-def emit_solution(args: argparse.Namespace, solution: Solution) -> None:
-    """Print a solution (JSON or a readable summary) and write it with ``-o``."""
+def emit_result(args: argparse.Namespace, result) -> None:
+    """Print a :class:`~instances.result.Result` (JSON or a readable summary) and write it with ``-o``."""
     if getattr(args, "output", None):
-        save_solution(solution, args.output)
+        save_result(result, args.output)
     if getattr(args, "json", False):
-        print(json.dumps(solution_to_dict(solution), indent=1))
+        print(json.dumps(result.to_dict(), indent=1))
         return
-    print(f"{solution.method or 'plan'} on {solution.instance}"
-          + (f" ({solution.objective})" if solution.objective else ""))
-    print("  " + _values_line(solution.values or {}))
-    for key in ("status", "bound", "gap"):
-        if key in solution.extra and solution.extra[key] is not None:
-            print(f"  {key}: {solution.extra[key]}")
-    if solution.runtime_s is not None:
-        print(f"  runtime {solution.runtime_s:.3f} s")
-    for k, r in enumerate(solution.routes, start=1):
+    print(f"{result.method} on {result.instance} ({result.objective})")
+    print("  " + _values_line(result.values))
+    print(f"  status: {result.status.value}")
+    if result.bound is not None:
+        print(f"  bound: {result.bound}   gap: {result.gap}")
+    if result.warm_start_accepted is not None:
+        print(f"  warm start: {'accepted' if result.warm_start_accepted else 'not used'}")
+    print(f"  runtime {result.runtime_s:.3f} s")
+    for k, r in enumerate(result.routes, start=1):
         print(f"  machine {k}: " + (" ".join(f"{p}/{e}" for p, e in r) if r else "(stays in the garage)"))
 
 
+#: ``edvrp solve`` option -> (parameter class name, its field); only these reach a method's params
+_OPTION_FIELDS = {
+    "population": ("OGAParams", "population"), "generations": ("OGAParams", "generations"),
+    "plans": ("RandParams", "plans"),
+    "mip_gap": ("MipParams", "mip_gap"), "threads": ("MipParams", "threads"),
+    "verbose": (("MipParams", "RoutingParams"), "verbose"),
+}
+
+
+def params_from_options(method, args: argparse.Namespace):
+    """The method's parameter object from the ``edvrp solve`` options (unset options keep the defaults).
+
+    An option the method does not take is bad usage (exit 2), not silently ignored.
+    """
+    t = method.params_type
+    changes = {}
+    for opt, (owners, fieldname) in _OPTION_FIELDS.items():
+        v = getattr(args, opt, None)
+        if v is None or v is False:
+            continue
+        owners = owners if isinstance(owners, tuple) else (owners,)
+        if t is None or t.__name__ not in owners:
+            raise EdvrpError(f"--{opt.replace('_', '-')}: not an option of method {method.name!r}")
+        changes[fieldname] = v
+    if t is not None and t.__name__ == "RandParams" and args.time_limit is not None and args.plans is None:
+        changes["plans"] = None  # --time-limit alone: a time budget only (the paper's 1 s)
+    return None if t is None else t(**changes)
+
+
 # -- subcommands ---------------------------------------------------------------
+def _left(time_limit: float | None) -> float | None:
+    """What is left of a command's ``--time-limit`` (counted from :data:`STARTED`) for the solver."""
+    if time_limit is None:
+        return None
+    return max(0.0, time_limit - (time.perf_counter() - _started[0]) - WRITE_RESERVE)
+
+
+def _stop_if_interrupted() -> None:
+    """Before a solve starts: an interrupt so far means no plan exists yet, so nothing is written."""
+    if interrupt_requested():
+        raise KeyboardInterrupt
+
+
 def cmd_generate(args: argparse.Namespace) -> int:
+    check_outputs([], [("-o/--output", args.output)])
     from instances.generator import generate_instance
 
     inst = generate_instance(fields=args.fields, machines=args.machines, seed=args.seed,
@@ -90,6 +154,7 @@ def cmd_export(args: argparse.Namespace) -> int:
         args.parser.error("the following arguments are required: -o/--output or --geojson")
     if args.solution and not args.geojson:
         args.parser.error("a plan (SOLUTION.json) is only written with --geojson")
+    check_outputs([args.instance, args.solution], [("-o/--output", args.output), ("--geojson", args.geojson)])
     inst = load_instance(args.instance)
     sol = _scored_file(inst, args.solution) if args.solution else None
     fc = None
@@ -139,42 +204,51 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
-    from edvrp.methods import get_method
+    from edvrp.methods import get_method, solve
+    from instances.result import Status
 
     method = get_method(args.method)
     objective = parse_objective(args.objective)
+    params = params_from_options(method, args)
+    if args.warm_start and not method.warm_start:
+        raise EdvrpError(f"--warm-start: method {method.name!r} does not use a warm start")
+    check_outputs([args.instance, args.warm_start], [("-o/--output", args.output)])
     inst = load_instance(args.instance)
-    args.warm_start = _scored_file(inst, args.warm_start) if args.warm_start else None
-    t0 = time.perf_counter()
-    sol = method.run(inst, objective, args)
-    runtime = sol.runtime_s if sol.runtime_s is not None else time.perf_counter() - t0
-    sol = scored(inst, sol).replace(objective=objective, method=sol.method or args.method,
-                                    runtime_s=runtime,
-                                    seed=sol.seed if sol.seed is not None else args.seed)
-    emit_solution(args, sol)
-    return 0
+    warm = _scored_file(inst, args.warm_start) if args.warm_start else None
+    _stop_if_interrupted()
+    res = solve(inst, objective, method.name, time_limit=_left(args.time_limit), seed=args.seed, warm_start=warm,
+                params=params)
+    emit_result(args, res)
+    return 130 if res.status is Status.INTERRUPTED else 0
 
 
 def cmd_certify(args: argparse.Namespace) -> int:
-    from reports.certify import certify, summary
+    from edvrp.certification import certify, certify_dict, certify_summary
+    from instances.result import Status
 
     objective = parse_objective(args.objective)
+    check_outputs([args.instance], [("-o/--output", args.output)])
     inst = load_instance(args.instance)
-    res = certify(inst, objective, heuristic=args.heuristic, exact=args.exact,
-                  time_limit=args.time_limit, seed=args.seed)
+    _stop_if_interrupted()
+    res = certify(inst, objective, heuristic=args.heuristic, exact=args.exact, time_limit=_left(args.time_limit),
+                  seed=args.seed)
     if args.output:
-        save_solution(res.best, args.output)
-    print(json.dumps(res.to_dict(), indent=1) if args.json else summary(res))
-    return 0
+        save_result(res, args.output)
+    print(json.dumps(certify_dict(res), indent=1) if args.json else certify_summary(res))
+    return 130 if res.status is Status.INTERRUPTED else 0
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    from instances.render import figure_format
+
+    check_outputs([args.instance, args.solution], [("-o/--output", args.output)])
+    figure_format(args.output)
     inst = load_instance(args.instance)
     if inst.farm is None:
         raise EdvrpError(f"{args.instance}: render needs a farm (edvrp-instance/1); "
                          f"this instance has distances only, no geometry")
     sol = _scored_file(inst, args.solution) if args.solution else None
-    from reports.render import render  # matplotlib only when drawing
+    from instances.render import render  # matplotlib only when drawing
 
     render(inst, sol, args.output)
     print(f"wrote {args.output}")
@@ -184,6 +258,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 def cmd_import_carp(args: argparse.Namespace) -> int:
     from instances.readers.carp import read_carp, unit_machines
 
+    check_outputs([args.file], [("-o/--output", args.output)])
     fleet = unit_machines(args.machines, args.work_speed, args.idle_speed, args.work_fuel, args.idle_fuel)
     inst = read_carp(args.file, fleet)
     save_matrix(inst, args.output)
@@ -195,6 +270,7 @@ def cmd_import_carp(args: argparse.Namespace) -> int:
 def cmd_import_geojson(args: argparse.Namespace) -> int:
     from instances.readers.geojson import read_geojson
 
+    check_outputs([args.file], [("-o/--output", args.output)])
     inst = read_geojson(args.file, args.swath_width, args.headland, machines=args.machines, fleet=args.fleet,
                         seed=args.seed, metric=args.metric, crs=args.crs, pieces=args.pieces,
                         max_depot_gap=args.depot_gap)
@@ -291,12 +367,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--population", type=positive_int, default=None, help="GA population size")
     s.add_argument("--generations", type=positive_int, default=None, help="GA generations")
     s.add_argument("--plans", type=positive_int, default=None, help="rand: number of random plans")
-    s.add_argument("--time-limit", type=nonneg_float, default=None, help="seconds for the whole solve")
+    s.add_argument("--time-limit", type=nonneg_float, default=None,
+                   help="wall-clock seconds for the whole command from its start: imports, loading the "
+                        "instance, solving and writing (default: none; routing 10 s)")
     s.add_argument("--mip-gap", type=nonneg_float, default=None, help="relative MIP gap to stop at")
-    s.add_argument("--threads", type=positive_int, default=1)
+    s.add_argument("--threads", type=positive_int, default=None, help="MIP: HiGHS threads (default 1)")
     s.add_argument("--warm-start", default=None, metavar="SOL.json", help="a plan to start from")
     s.add_argument("--verbose", action="store_true", help="show the solver's log")
-    s.add_argument("--json", action="store_true", help="print the plan as edvrp-solution/1 JSON")
+    s.add_argument("--json", action="store_true",
+                   help="print the result as edvrp-solution/1 JSON (plan, values, status, bound, gap, stats)")
     s.add_argument("-o", "--output", default=None, metavar="SOL.json", help="write the plan (edvrp-solution/1) here")
     s.set_defaults(func=cmd_solve)
 
@@ -308,11 +387,14 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--exact", default="mip", choices=["mip", "routing", "both"],
                    help="exact solver(s) warm-started from the heuristic's plan (default mip); routing gives plans "
                         "only, so its certificate uses the solver-free combinatorial bound")
-    c.add_argument("--time-limit", type=float, default=60.0,
-                   help="seconds for the whole run, split between the heuristic and the solvers (default 60)")
+    c.add_argument("--time-limit", type=nonneg_float, default=60.0,
+                   help="wall-clock seconds for the whole command from its start (imports, loading, the "
+                        "heuristic, the solvers, writing), split between the heuristic and the solvers (default 60)")
     c.add_argument("--seed", type=nonneg_int, default=0, help="seed of the heuristic (default 0)")
-    c.add_argument("--json", action="store_true", help="print heuristic, best, bound, gap, status and per-solver details as JSON")
-    c.add_argument("-o", "--output", default=None, metavar="SOL.json", help="write the best plan (edvrp-solution/1) here")
+    c.add_argument("--json", action="store_true",
+                   help="print heuristic, best, bound, gap, status and per-solver details as JSON")
+    c.add_argument("-o", "--output", default=None, metavar="SOL.json",
+                   help="write the best plan (edvrp-solution/1) here")
     c.set_defaults(func=cmd_certify)
 
     r = sub.add_parser("render", help="draw a farm and optionally a plan")
@@ -326,14 +408,32 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (0 ok, 2 bad input).
+    """Run the CLI; returns the exit code (0 ok, 2 bad input, 130 interrupted).
 
     Usage errors and ``--help`` raise ``SystemExit`` (code 2 and 0), as argparse does.
     """
+    code = _main(argv)
+    if "models.highs" in sys.modules and sys.modules["models.highs"].abandoned_runs():
+        # a HiGHS run interrupted mid-computation is still stopping in a background thread; the
+        # interpreter must not finalise under it (the C++ runtime would abort): everything is written
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    return code
+
+
+def _main(argv: Sequence[str] | None) -> int:
+    # the console script (no argv) counts from the process' first import; an in-process caller
+    # (argv given, or a second call) from now
+    _started[0] = STARTED if argv is None and not _started[1] else time.perf_counter()
+    _started[1] = True
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(level=getattr(logging, str(args.log_level).upper(), logging.WARNING),
                         format="%(levelname)s %(name)s: %(message)s")
+    clear_interrupt()
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, _on_sigint) if in_main else None
     try:
         return int(args.func(args) or 0)
     except EdvrpError as exc:
@@ -345,6 +445,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into e.g. `head`: stop quietly
         sys.stdout = open(os.devnull, "w")
         return 0
+    finally:
+        if in_main:
+            signal.signal(signal.SIGINT, previous)
+
+
+def _on_sigint(signum: int, frame: object) -> None:
+    """First Ctrl-C: ask the running solve to stop and return its best plan; a second: stop now."""
+    if interrupt_requested():
+        raise KeyboardInterrupt
+    request_interrupt()
+    print("edvrp: interrupted; stopping with the best plan so far (Ctrl-C again to quit now)", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -34,7 +34,6 @@ from __future__ import annotations
 import json
 import math
 import os
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -94,7 +93,7 @@ def farm_features(instance: Instance, c: _Coords) -> list[dict[str, Any]]:
     names += [None] * (farm.n_fields - len(names))
     lf = instance.line_field
     out = []
-    for k, (poly, area) in enumerate(zip(farm.fields, farm.working_areas)):
+    for k, poly in enumerate(farm.fields):
         cen = poly.centroid
         out.append(_feature("Polygon", _polygon(c, poly), role="field", kind="field", field=k, name=names[k],
                             lines=int((lf == k).sum()), work_m=float(instance.line_length[lf == k].sum()),
@@ -213,11 +212,7 @@ def write_geojson(instance: Instance, solution: Solution | None, path: str | os.
 
 
 def write_collection(fc: dict[str, Any], path: str | os.PathLike) -> None:
-    """Write a FeatureCollection atomically (a half-written file never replaces a good one)."""
-    p = Path(path)
-    tmp = p.with_name(p.name + ".tmp")
-    try:
-        tmp.write_text(dumps(fc), encoding="utf-8")
-        os.replace(tmp, p)
-    except OSError as exc:
-        raise EdvrpError(f"{p}: cannot write file ({exc.strerror or exc})") from None
+    """Write a FeatureCollection atomically (:func:`instances.outputs.write_text`)."""
+    from instances.outputs import write_text
+
+    write_text(path, dumps(fc))

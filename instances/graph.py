@@ -57,7 +57,7 @@ class PassableGraph:
             self.edges[key] = float(weight)
             self.kinds[key] = kind
 
-    def matrix(self) -> "csr_matrix":
+    def matrix(self) -> csr_matrix:
         """Symmetric sparse adjacency matrix (explicit zeros kept as tiny weights)."""
         from scipy.sparse import csr_matrix
 

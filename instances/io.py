@@ -48,14 +48,11 @@ def read_json(path: str | os.PathLike) -> Any:
 
 
 def write_json(path: str | os.PathLike, data: Any) -> None:
-    """Write JSON atomically (a half-written file never replaces a good one)."""
-    p = Path(path)
-    tmp = p.with_name(p.name + ".tmp")
-    try:
-        tmp.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
-        os.replace(tmp, p)
-    except OSError as exc:
-        raise EdvrpError(f"{p}: cannot write file ({exc.strerror or exc})") from None
+    """Write JSON atomically (:func:`instances.outputs.write_text`: a half-written file never replaces a good
+    one, and no temporary is left behind)."""
+    from instances.outputs import write_text
+
+    write_text(path, json.dumps(data, indent=1) + "\n")
 
 
 def _require(d: dict, key: str, where: str) -> Any:
@@ -185,7 +182,7 @@ def clean_json(v: Any) -> Any:
 
 
 def solution_to_dict(solution: Solution) -> dict[str, Any]:
-    """The ``edvrp-solution/1`` form; ``extra`` keys (bound, gap, status, ...) sit beside."""
+    """The ``edvrp-solution/1`` form of a plan (a solve's facts are added by ``Result.to_dict``)."""
     out: dict[str, Any] = {
         "format": SOLUTION_FORMAT,
         "instance": solution.instance,
@@ -196,25 +193,22 @@ def solution_to_dict(solution: Solution) -> dict[str, Any]:
         "seed": solution.seed,
         "runtime_s": solution.runtime_s,
     }
-    for k, v in solution.extra.items():
-        out.setdefault(k, v)
     return clean_json(out)
 
 
 def solution_from_dict(d: Any, where: str = "solution") -> Solution:
-    """Parse ``edvrp-solution/1`` (only ``format`` and ``routes`` are required)."""
+    """Parse ``edvrp-solution/1`` (only ``format`` and ``routes`` are required; a solve's other keys,
+    such as ``status`` or ``stats``, are informative and not read)."""
     fmt = _format_of(d, where)
     if fmt != SOLUTION_FORMAT:
         raise EdvrpError(f"{where}: format {fmt!r} is not {SOLUTION_FORMAT!r}")
     routes = _require(d, "routes", where)
     if not isinstance(routes, list) or not all(isinstance(r, list) for r in routes):
         raise EdvrpError(f"{where}: 'routes' must be a list of routes, each a list of [line, entrance]")
-    known = {"format", "instance", "objective", "routes", "values", "method", "seed", "runtime_s"}
     try:
         return Solution(routes, objective=d.get("objective"), method=d.get("method"),
                         seed=d.get("seed"), runtime_s=d.get("runtime_s"),
-                        instance=d.get("instance"), values=d.get("values"),
-                        extra={k: v for k, v in d.items() if k not in known})
+                        instance=d.get("instance"), values=d.get("values"))
     except EdvrpError as exc:
         raise EdvrpError(f"{where}: {exc}") from None
 
@@ -224,4 +218,10 @@ def load_solution(path: str | os.PathLike) -> Solution:
 
 
 def save_solution(solution: Solution, path: str | os.PathLike) -> None:
+    """Write a plan as ``edvrp-solution/1``."""
     write_json(path, solution_to_dict(solution))
+
+
+def save_result(result: Any, path: str | os.PathLike) -> None:
+    """Write a :class:`~instances.result.Result` as ``edvrp-solution/1`` with its status, bound, gap and stats."""
+    write_json(path, result.to_dict())

@@ -70,7 +70,7 @@ class _BigInt(float):
 
     digits: int
 
-    def __new__(cls, text: str) -> "_BigInt":
+    def __new__(cls, text: str) -> _BigInt:
         self = super().__new__(cls, float(text))  # float() has no digit limit; inf beyond 1e308
         self.digits = len(text.lstrip("-"))
         return self

@@ -27,9 +27,9 @@ import os
 import shutil
 import subprocess
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 import pytest
@@ -39,7 +39,7 @@ from instances.generator import generate_instance
 from instances.io import save_instance, save_matrix, save_solution
 from instances.random_matrix import random_matrix_instance
 from instances.solution import Solution
-from tests.instances.geojson_helpers import Drawer, collection, rectangle
+from tests.helpers import Drawer, collection, rectangle
 
 ROOT = Path(__file__).resolve().parents[2]
 CARP = ROOT / "tests" / "data" / "carp" / "gdb1.dat"
@@ -152,7 +152,8 @@ SLOTS = [
     Slot("export-geojson plan", ("solution",), lambda f: ["export", GOOD["farm"], _plan(f),
                                                           "--geojson", "out.geojson"]),
     Slot("evaluate plan", ("solution",), lambda f: ["evaluate", GOOD["matrix"], _plan(f)]),
-    Slot("solve warm start", ("solution",), lambda f: ["solve", GOOD["farm"], "--method", "brute", "--objective", "t",
+    Slot("solve warm start", ("solution",), lambda f: ["solve", GOOD["farm"], "--method", "oga", "--population", "6",
+                                                       "--generations", "2", "--objective", "t",
                                                        "--warm-start", _plan(f), "-o", "out.json"]),
     Slot("render plan", ("solution",), lambda f: ["render", GOOD["farm"], _plan(f), "-o", "out.png"]),
     Slot("import geojson", ("geojson",), lambda f: ["import", "geojson", f["geojson"], "--swath-width", "12",
