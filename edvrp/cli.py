@@ -34,7 +34,7 @@ _started = [STARTED, False]  # (start of the current command, whether a command 
 #: seconds kept back from a time limit for printing and writing the result
 WRITE_RESERVE = 0.1
 
-from edvrp.argtypes import nonneg_float, positive_int
+from edvrp.argtypes import nonneg_float, nonneg_int, positive_int
 from instances.errors import EdvrpError, InvalidSolution
 from instances.evaluate import evaluate
 from instances.io import load_instance, load_solution, save_instance, save_matrix, save_result
@@ -303,7 +303,7 @@ def _add_import_parsers(sub: argparse._SubParsersAction) -> None:
     who.add_argument("--machines", type=positive_int, default=None, metavar="M",
                      help="M random machines drawn with --seed, as the generator draws them")
     who.add_argument("--fleet", default=None, help="a named fleet (default paper4)")
-    j.add_argument("--seed", type=int, default=0, help="seed of the random machines (default 0)")
+    j.add_argument("--seed", type=nonneg_int, default=0, help="seed of the random machines (default 0)")
     j.add_argument("--metric", action="store_true", help="coordinates are metres in a local frame, not lon/lat")
     j.add_argument("--crs", default=None, metavar="EPSG:CODE",
                    help="CRS of the coordinates (default WGS84 lon/lat, or the file's legacy crs member)")
@@ -333,7 +333,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--fields", type=int, choices=[1, 2, 3, 4, 6], default=4, help="number of fields (default 4)")
     g.add_argument("--machines", type=positive_int, default=None,
                    help="number of random machines (default: the fleet's size, or 4)")
-    g.add_argument("--seed", type=int, default=0, help="random seed (same seed and options: same farm)")
+    g.add_argument("--seed", type=nonneg_int, default=0, help="random seed (same seed and options: same farm)")
     g.add_argument("--swath-width", type=float, choices=[12.0, 24.0], default=None,
                    help="working width w in m (default: drawn from {12, 24})")
     g.add_argument("--fleet", default=None, help="a named fleet instead of random machines (paper4)")
@@ -363,7 +363,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--method", required=True, help="solver name (listed below)")
     s.add_argument("--objective", required=True, help="distance|time|fuel (or s|t|c)")
     s.help_hook = _list_methods  # type: ignore[attr-defined]
-    s.add_argument("--seed", type=int, default=0, help="random seed of randomised methods (default 0)")
+    s.add_argument("--seed", type=nonneg_int, default=0, help="random seed of randomised methods (default 0)")
     s.add_argument("--population", type=positive_int, default=None, help="GA population size")
     s.add_argument("--generations", type=positive_int, default=None, help="GA generations")
     s.add_argument("--plans", type=positive_int, default=None, help="rand: number of random plans")
@@ -390,7 +390,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--time-limit", type=nonneg_float, default=60.0,
                    help="wall-clock seconds for the whole command from its start (imports, loading, the "
                         "heuristic, the solvers, writing), split between the heuristic and the solvers (default 60)")
-    c.add_argument("--seed", type=int, default=0, help="seed of the heuristic (default 0)")
+    c.add_argument("--seed", type=nonneg_int, default=0, help="seed of the heuristic (default 0)")
     c.add_argument("--json", action="store_true",
                    help="print heuristic, best, bound, gap, status and per-solver details as JSON")
     c.add_argument("-o", "--output", default=None, metavar="SOL.json",

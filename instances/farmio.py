@@ -3,6 +3,8 @@
 Only the defining data are stored; working areas, lines, the passable graph
 and the distances d* are rebuilt on load by :func:`instances.geometry.build_farm`,
 so a file edited by hand (or written by another tool) is always consistent.
+d* is taken from the cache of :mod:`instances.cache` when this very geometry
+was loaded before (same bits, no scipy import).
 The swath angle actually used in each field is stored, so a reloaded farm
 has the same lines bit for bit. Python's JSON writes floats with ``repr``, so
 coordinates survive a round trip exactly.
@@ -21,36 +23,38 @@ Layout::
 
 ``crs`` (written by the GeoJSON importer) says the x, y are metres of
 ``EPSG:epsg`` minus ``offset`` (see :mod:`instances.crs`); without it the
-frame is local and unnamed. Both are kept as they are, not interpreted here.
+frame is local and unnamed. Both are kept as they are; the ``crs`` numbers are
+checked on load, their meaning (pyproj) on export.
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
+from shapely.errors import GEOSException
 from shapely.geometry import Polygon
 
+from instances import cache
+from instances.crs import crs_member
 from instances.errors import EdvrpError
 from instances.instance import Instance
+from instances.numbers import ANGLE_MAX, COORD_MAX, LENGTH_MAX, SWATH_MIN, number, show
 
 FARM_FORMAT = "edvrp-instance/1"
+
+
+def _point(p: Any, where: str) -> tuple[float, float]:
+    """One [x, y] point of a farm file, |x|, |y| <= COORD_MAX m."""
+    if not (isinstance(p, list) and len(p) == 2):
+        raise EdvrpError(f"{where}: a point is [x, y], got {show(p)}")
+    x, y = (number(c, f"{where}[{i}]", lo=-COORD_MAX, hi=COORD_MAX, unit="m") for i, c in enumerate(p))
+    return x, y
 
 
 def _points(v: Any, where: str, minimum: int) -> list[tuple[float, float]]:
     if not isinstance(v, list):
         raise EdvrpError(f"{where}: must be a list of [x, y] points")
-    out = []
-    for k, p in enumerate(v):
-        if not (isinstance(p, (list, tuple)) and len(p) == 2):
-            raise EdvrpError(f"{where}[{k}]: a point is [x, y], got {p!r}")
-        try:
-            x, y = float(p[0]), float(p[1])
-        except (TypeError, ValueError):
-            raise EdvrpError(f"{where}[{k}]: coordinates must be numbers, got {p!r}") from None
-        if isinstance(p[0], bool) or isinstance(p[1], bool) or not (math.isfinite(x) and math.isfinite(y)):
-            raise EdvrpError(f"{where}[{k}]: coordinates must be finite numbers, got {p!r}")
-        out.append((x, y))
+    out = [_point(p, f"{where}[{k}]") for k, p in enumerate(v)]
     if len(out) < minimum:
         raise EdvrpError(f"{where}: needs at least {minimum} points, got {len(out)}")
     return out
@@ -61,23 +65,14 @@ def _number(d: dict, key: str, where: str, default: Any = ..., positive: bool = 
         if default is ...:
             raise EdvrpError(f"{where}: missing field {key!r}")
         return default
-    v = d[key]
-    try:
-        fv = float(v)
-    except (TypeError, ValueError):
-        raise EdvrpError(f"{where}: {key!r} = {v!r} is not a number") from None
-    if isinstance(v, bool) or not math.isfinite(fv) or (fv <= 0 if positive else fv < 0):
-        raise EdvrpError(f"{where}: {key!r} = {v!r} must be {'positive' if positive else '>= 0'}")
-    return fv
+    return number(d[key], f"{where}: {key}", lo=0.0, lo_open=positive, hi=LENGTH_MAX, unit="m")
 
 
 def _angle(v: Any, where: str) -> float | None:
-    """A swath angle in radians (any finite number), or None for the fewest-lines edge."""
+    """A swath angle in radians (|a| <= 10), or None for the fewest-lines edge."""
     if v is None:
         return None
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise EdvrpError(f"{where}: {v!r} must be a finite number (radians) or null")
-    return float(v)
+    return number(v, where, lo=-ANGLE_MAX, hi=ANGLE_MAX, unit="rad")
 
 
 def instance_from_farm_dict(d: Any, where: str = "farm") -> Instance:
@@ -89,19 +84,28 @@ def instance_from_farm_dict(d: Any, where: str = "farm") -> Instance:
         Naming the file and the field (``fields[2].outline[3]``, ``depot``,
         ``machines`` ...) on bad input, or a disconnected graph.
     """
+    try:
+        return _instance_from_farm_dict(d, where)
+    except GEOSException as exc:  # in-range coordinates that GEOS still cannot handle
+        raise EdvrpError(f"{where}: the geometry cannot be built ({str(exc).splitlines()[0][:120]})") from None
+
+
+def _instance_from_farm_dict(d: Any, where: str) -> Instance:
     from instances.geometry import build_farm
     from instances.io import machines_from_list
 
     if not isinstance(d, dict):
         raise EdvrpError(f"{where}: expected a JSON object at the top level")
     if d.get("format") != FARM_FORMAT:
-        raise EdvrpError(f"{where}: format {d.get('format')!r} is not {FARM_FORMAT!r}")
-    w = _number(d, "swath_width", where)
+        raise EdvrpError(f"{where}: format {show(d.get('format'))} is not {FARM_FORMAT!r}")
+    if d.get("swath_width") is None:
+        raise EdvrpError(f"{where}: missing field 'swath_width'")
+    w = number(d["swath_width"], f"{where}: swath_width", lo=SWATH_MIN, hi=LENGTH_MAX, unit="m")
     h = _number(d, "headland", where, default=None, positive=False)
     fields = d.get("fields")
     if not isinstance(fields, list) or not fields:
         raise EdvrpError(f"{where}: 'fields' must be a non-empty list of field objects")
-    polys, angles = [], []
+    polys, angles, rings = [], [], []
     for k, f in enumerate(fields):
         fw = f"fields[{k}]"
         if not isinstance(f, dict):
@@ -120,21 +124,31 @@ def instance_from_farm_dict(d: Any, where: str = "farm") -> Instance:
             raise EdvrpError(f"{where}: {fw}: not a valid polygon ({is_valid_reason(poly)})")
         polys.append(poly)
         angles.append(_angle(f.get("angle"), f"{where}: {fw}.angle"))
-    depot = _points([d["depot"]], f"{where}: depot", 1)[0] if "depot" in d else None
-    if depot is None:
+        rings.append([outline, holes])
+    if "depot" not in d:
         raise EdvrpError(f"{where}: missing field 'depot'")
+    depot = _point(d["depot"], f"{where}: depot")
     roads_in = d.get("roads", [])
     if not isinstance(roads_in, list):
         raise EdvrpError(f"{where}: 'roads' must be a list of point lists")
     roads = [_points(r, f"{where}: roads[{i}]", 2) for i, r in enumerate(roads_in)]
     pieces = d.get("pieces", "longest")
     if pieces not in ("longest", "all"):
-        raise EdvrpError(f"{where}: 'pieces' = {pieces!r} is not 'longest' or 'all'")
+        raise EdvrpError(f"{where}: 'pieces' = {show(pieces)} is not 'longest' or 'all'")
+    if d.get("crs") is not None:
+        crs_member(d["crs"], f"{where}: crs")  # its meaning is checked on export (pyproj)
     try:
         machines = machines_from_list(d.get("machines"), where)
-        farm = build_farm(polys, w, h, depot, roads, angles, pieces)
+        # d* depends on the defining geometry only: reuse it from the cache when it was built before
+        key = cache.farm_key([w, h, rings, angles, depot, roads, pieces])
+        cached = cache.load(key)
+        farm = build_farm(polys, w, h, depot, roads, angles, pieces, distance=cached)
+        reused = cached is not None and farm.distance() is cached
         meta = {k: d[k] for k in ("generator", "drawn", "source", "crs") if k in d}
-        return farm.to_instance(machines, str(d.get("name", "farm")), meta)
+        inst = farm.to_instance(machines, str(d.get("name", "farm")), meta)
+        if not reused:
+            cache.store(key, farm.distance())
+        return inst
     except EdvrpError as exc:
         msg = str(exc)
         raise EdvrpError(msg if msg.startswith(f"{where}:") else f"{where}: {msg}") from None

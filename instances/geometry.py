@@ -37,6 +37,7 @@ from shapely.ops import nearest_points
 
 from instances.errors import EdvrpError
 from instances.graph import PassableGraph
+from instances.numbers import LENGTH_MAX, MAX_LINES, SWATH_MIN, number
 
 log = logging.getLogger(__name__)
 
@@ -432,21 +433,18 @@ def _check_connected(net: PassableNetwork, per_field: Sequence[Sequence[LineStri
 
 # -- the builder ---------------------------------------------------------------
 def swath_and_headland(swath_width: float, headland: float | None, names: tuple[str, str] = (
-        "swath_width", "headland"), unit: str = "") -> tuple[float, float]:
-    """Validated swath width w > 0 and headland h >= 0 (default 2w); errors use ``names``."""
-    w = float(swath_width)
-    if not (math.isfinite(w) and w > 0):
-        raise EdvrpError(f"{names[0]}: {swath_width!r} must be a positive number{unit}")
-    h = 2.0 * w if headland is None else float(headland)
-    if not (math.isfinite(h) and h >= 0):
-        raise EdvrpError(f"{names[1]}: {headland!r} must be a number{unit} >= 0")
+        "swath_width", "headland")) -> tuple[float, float]:
+    """Validated swath width w in [0.1, 1e7] and headland h in [0, 1e7] (default 2w); errors use ``names``."""
+    w = number(swath_width, names[0], lo=SWATH_MIN, hi=LENGTH_MAX, unit="m")
+    h = 2.0 * w if headland is None else number(headland, names[1], lo=0.0, hi=LENGTH_MAX, unit="m")
     return w, h
 
 
 def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_width: float,
                headland: float | None = None, depot: Sequence[float] | None = None,
                roads: Iterable[LineString | Sequence[Sequence[float]]] = (),
-               angles: Sequence[float | None] | None = None, pieces: str = "longest"):
+               angles: Sequence[float | None] | None = None, pieces: str = "longest",
+               distance: np.ndarray | None = None):
     """Build a :class:`~instances.farm.Farm` from its defining data.
 
     Parameters
@@ -460,6 +458,9 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
     angles : per field, the swath direction (radians) or None for the
         working-area edge giving the fewest lines.
     pieces : see :func:`swath_lines`.
+    distance : d* of this very farm computed before (the loader's cache,
+        :mod:`instances.cache`); used, and the connectivity check skipped, when
+        its shape fits the lines (a cached d* only exists for a connected farm).
 
     Raises
     ------
@@ -495,24 +496,34 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
     except (TypeError, ValueError, IndexError):
         raise EdvrpError(f"depot: {depot!r} is not an [x, y] point") from None
 
-    areas, used_angles, per_field = [], [], []
+    areas, used_angles = [], []
     for k, (poly, a) in enumerate(zip(polys, angles)):
         area = working_area(poly, h)
         if area.is_empty:
             log.warning("fields[%d]: nothing left after a %.3g m headland; no lines", k, h)
             ang = float(a) if a is not None else 0.0
-            flines: list[LineString] = []
         else:
             ang = float(a) if a is not None else fewest_lines_angle(area, w)
-            flines = swath_lines(area, w, ang, pieces)
         areas.append(area)
         used_angles.append(ang)
-        per_field.append(flines)
+    # count before drawing: a tiny swath width must not make millions of lines
+    n_lines = sum(line_count(area, w, ang) for area, ang in zip(areas, used_angles))
+    if n_lines > MAX_LINES:
+        raise EdvrpError(f"fields: {w:g} m swaths give {n_lines} working lines, more than {MAX_LINES}")
+    per_field = [swath_lines(area, w, ang, pieces) if not area.is_empty else [] for area, ang in
+                 zip(areas, used_angles)]
+    if sum(map(len, per_field)) > MAX_LINES:
+        raise EdvrpError(f"fields: {sum(map(len, per_field))} working lines (pieces), more than {MAX_LINES}")
     if not any(per_field):
         raise EdvrpError("fields: no working line fits (fields too small for the headland and swath width)")
 
     net = passable_network(polys, per_field, dxy, road_geoms)
-    _check_connected(net, per_field)
+    n = sum(map(len, per_field)) + 1
+    if distance is not None and distance.shape != (n, n, 2, 2):
+        log.debug("cached d* has shape %s, not (%d, %d, 2, 2); recomputing", distance.shape, n, n)
+        distance = None
+    if distance is None:
+        _check_connected(net, per_field)
     lines, lid = [], 1
     for k, flines in enumerate(per_field):
         for r, ln in enumerate(flines):
@@ -521,4 +532,4 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
                                                  (float(c[-1, 0]), float(c[-1, 1]))), float(ln.length)))
             lid += 1
     return Farm(polys, w, h, dxy, tuple(road_geoms), tuple(used_angles), pieces, tuple(areas),
-                tuple(lines), net.graph, net.entrance_nodes, net.depot_node)
+                tuple(lines), net.graph, net.entrance_nodes, net.depot_node, distance)

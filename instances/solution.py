@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from instances.errors import EdvrpError
+from instances.numbers import INT_MAX, number, show
 
 Step = tuple[int, int]
 Route = tuple[Step, ...]
@@ -28,13 +29,11 @@ def _as_routes(routes: Iterable[Iterable[Sequence[int]]]) -> tuple[Route, ...]:
             try:
                 p, e = s
             except (TypeError, ValueError):
-                raise EdvrpError(f"routes[{k}][{i}]: a step is [line, entrance], got {s!r}") from None
-            for what, v in (("line", p), ("entrance", e)):
-                if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-                    if isinstance(v, float) and v.is_integer():
-                        continue
-                    raise EdvrpError(f"routes[{k}][{i}]: {what} {v!r} is not an integer")
-            steps.append((int(p), int(e)))
+                raise EdvrpError(f"routes[{k}][{i}]: a step is [line, entrance], got {show(s)}") from None
+            if not (type(p) is int and type(e) is int and abs(p) <= INT_MAX and abs(e) <= INT_MAX):
+                p, e = (number(v, f"routes[{k}][{i}]: {what}", integer=True)
+                        for what, v in (("line", p), ("entrance", e)))
+            steps.append((p, e))
         out.append(tuple(steps))
     return tuple(out)
 

@@ -10,6 +10,18 @@ from instances.instance import Instance
 from tests.helpers import hand_instance
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _private_dstar_cache(tmp_path_factory) -> Iterator[None]:
+    """Tests never touch the user's d* cache (:mod:`instances.cache`): one private cache per run.
+
+    Subprocesses started by tests inherit it through the environment.
+    """
+    mp = pytest.MonkeyPatch()
+    mp.setenv("EDVRP_CACHE_DIR", str(tmp_path_factory.mktemp("dstar-cache")))
+    yield
+    mp.undo()
+
+
 @pytest.fixture(autouse=True)
 def _no_leftover_interrupt() -> Iterator[None]:
     """A test that requests an interrupt (Ctrl-C) must not stop the solves of the next test."""

@@ -31,9 +31,9 @@ def test_steps_are_normalised_and_bad_steps_name_the_place():
     assert sol.replace(objective="time").objective == "time" and sol.objective is None
     with pytest.raises(EdvrpError, match=r"routes\[0\]\[1\]: a step is \[line, entrance\]"):
         Solution([[(1, 0), (2, 1, 0)]])
-    with pytest.raises(EdvrpError, match=r"routes\[1\]\[0\]: line '1' is not an integer"):
+    with pytest.raises(EdvrpError, match=r"routes\[1\]\[0\]: line = '1' is not an integer"):
         Solution([[], [("1", 0)]])
-    with pytest.raises(EdvrpError, match=r"entrance True is not an integer"):
+    with pytest.raises(EdvrpError, match=r"entrance = true is not an integer"):
         Solution([[(1, True)]])
 
 
