@@ -406,9 +406,65 @@ def test_bad_option(capsys, caplog, work, argv, msg):
     assert_refused(capsys, caplog, work, argv, [msg])
 
 
+# -- outputs: never over an input, never a directory, never debris -----------------------------------
+OUTPUT_OPTIONS = ("-o", "--geojson")
+
+
+def _with_output(argv: list[str], new: str) -> list[str]:
+    """``argv`` with its (first) output file replaced by ``new``."""
+    i = next(i for i, a in enumerate(argv) if a in OUTPUT_OPTIONS)
+    return argv[:i + 1] + [new] + argv[i + 2:]
+
+
+def _an_input(argv: list[str]) -> str:
+    """The first input file ``argv`` names (a file of the work directory that is not an output)."""
+    outputs = {argv[i + 1] for i, a in enumerate(argv) if a in OUTPUT_OPTIONS}
+    return next(a for a in argv if a in GOOD.values() and a not in outputs)
+
+
+OUTPUT_CLASSES = {
+    # -o equal to an input once overwrote it silently (solve, export, certify, import carp/geojson, render)
+    "the input itself": (lambda d, argv: _an_input(argv), "refusing to overwrite an input"),
+    "a link to the input": (lambda d, argv: (os.symlink(_an_input(argv), d / "alias"), "alias")[1],
+                            "refusing to overwrite an input"),
+    "./ spelling of the input": (lambda d, argv: "./" + _an_input(argv), "refusing to overwrite an input"),
+    # a directory once left DIR.tmp behind (solve, export, certify, carp)
+    "an existing directory": (lambda d, argv: ((d / "adir").mkdir(), "adir")[1], "is a directory"),
+    # a missing directory once failed only after a first output was written (export -o m --geojson nodir/x)
+    "a missing directory": (lambda d, argv: "nodir/out.x", "does not exist"),
+}
+def _good_argv(slot: Slot) -> list[str]:
+    """The slot's argv with every input good (``files`` maps each kind to its good file)."""
+    return slot.argv({k: GOOD[k] for k in slot.kinds})
+
+
+OUTPUT_SLOTS = [s for s in SLOTS if any(a in OUTPUT_OPTIONS for a in _good_argv(s))]
+OUTPUT_CASES = [pytest.param(slot, cls, id=f"{slot.name}:{cls}") for slot in OUTPUT_SLOTS for cls in OUTPUT_CLASSES]
+
+
+@pytest.mark.parametrize("slot,cls", OUTPUT_CASES)
+def test_bad_output(capsys, caplog, work, slot, cls):
+    make, msg = OUTPUT_CLASSES[cls]
+    argv = _good_argv(slot)
+    target = make(work, argv)
+    assert_refused(capsys, caplog, work, _with_output(argv, target), [msg, target.lstrip("./")])
+
+
+def test_two_outputs_are_both_checked_before_either_is_written(capsys, caplog, work):
+    assert_refused(capsys, caplog, work, ["export", GOOD["farm"], "-o", "new.json", "--geojson", "nodir/x.geojson"],
+                   ["--geojson", "does not exist"])
+
+
+@pytest.mark.parametrize("name", ["plan", "plan.xyz"])
+def test_render_refuses_a_name_without_an_image_format(capsys, caplog, work, name):
+    # render -o adir once said "wrote adir" but wrote adir.png; -o x.xyz was a traceback
+    assert_refused(capsys, caplog, work, ["render", GOOD["farm"], "-o", name], ["image format", name])
+
+
 def test_case_count():
     """The size of the table (reported in the issue's note)."""
-    n = len(FILE_CASES) + len(FIELD_CASES) + len(SHAPE_CASES) + len(BAD_CARP) + len(BAD_OPTIONS)
+    n = (len(FILE_CASES) + len(FIELD_CASES) + len(SHAPE_CASES) + len(BAD_CARP) + len(BAD_OPTIONS)
+         + len(OUTPUT_CASES) + 3)
     assert n > 500
 
 
