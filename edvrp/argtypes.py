@@ -1,30 +1,31 @@
-"""argparse value types shared by the ``edvrp`` CLI and the report scripts."""
+"""argparse value types of the ``edvrp`` CLI (an error becomes exit code 2 with argparse's message)."""
 
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 
 
-def positive_int(text: str) -> int:
-    """An integer >= 1 (argparse turns the error into exit code 2)."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{v} must be at least 1")
-    return v
+def int_at_least(low: int, what: str = "") -> Callable[[str], int]:
+    """An argparse type: an integer >= ``low`` (``what`` names it in the docstring, e.g. a seed)."""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if v < low:
+            raise argparse.ArgumentTypeError(f"{v} must be at least {low}")
+        return v
+
+    parse.__doc__ = f"An integer >= {low}{f' ({what})' if what else ''}."
+    return parse
 
 
-def nonneg_int(text: str) -> int:
-    """An integer >= 0 (a seed)."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"{v} must be >= 0")
-    return v
+#: an integer >= 1 (counts: machines, population, plans, threads)
+positive_int = int_at_least(1)
+#: an integer >= 0 (seeds)
+nonneg_int = int_at_least(0, "a seed")
 
 
 def nonneg_float(text: str) -> float:

@@ -590,28 +590,18 @@ def _num(x: str) -> float | None:
 
 def read_rows(path: Path = CSV_PATH) -> list[dict]:
     """The CSV rows with numbers parsed (empty cells -> None)."""
-    if not path.exists():
-        return []
-    out = []
-    with open(path, newline="") as fh:
-        for r in csv.DictReader(fh):
-            for k in ("lines", "machines"):
-                r[k] = int(r[k])
-            for k in ("budget", "value", "distance", "time", "fuel", "cpu_s", "wall_s", "load1", "bound"):
-                r[k] = _num(r[k])
-            r["seed"] = None if r["seed"] in ("", None) else int(r["seed"])
-            out.append(r)
-    return out
+    from reports.campaign.tables import read_typed_rows
+
+    return read_typed_rows(path, ints=("lines", "machines", "seed"),
+                           floats=("budget", "value", "distance", "time", "fuel", "cpu_s", "wall_s", "load1",
+                                   "bound"))
 
 
 def append_row(path: Path, row: dict) -> None:
-    """Append one row (the header first when the file is new)."""
-    new = not path.exists()
-    with open(path, "a", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=COLUMNS)
-        if new:
-            w.writeheader()
-        w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in COLUMNS})
+    """Append one row (:func:`reports.campaign.tables.append_row` with this benchmark's columns)."""
+    from reports.campaign.tables import append_row as append
+
+    append(path, row, COLUMNS)
 
 
 def _key(farm: str, objective: str, method: str, budget: float | None) -> tuple:
@@ -1048,12 +1038,9 @@ def run_scaling(make: Callable[[int, int], Instance], lines: Sequence[int] = SCA
 
 
 def append_csv(path: Path, columns: Sequence[str], row: dict) -> None:
-    new = not path.exists()
-    with open(path, "a", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(columns))
-        if new:
-            w.writeheader()
-        w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in columns})
+    from reports.campaign.tables import append_row as append
+
+    append(path, row, columns)
 
 
 def _read_scaling(path: Path) -> list[dict]:

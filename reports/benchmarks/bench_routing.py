@@ -25,7 +25,6 @@ they are pessimistic; routing runs until its limit by design.
 from __future__ import annotations
 
 import argparse
-import csv
 import statistics
 import sys
 import time
@@ -34,6 +33,7 @@ from pathlib import Path
 from instances.generator import generate_instance
 from instances.objectives import OBJECTIVES
 from reports import REPORTS_DIR
+from reports.campaign.tables import append_row, read_typed_rows
 
 HERE = REPORTS_DIR
 CSV_PATH = HERE / "bench_routing.csv"
@@ -48,26 +48,12 @@ def _key(row: dict) -> tuple:
 
 def read_rows(path: Path = CSV_PATH) -> list[dict]:
     """The CSV rows with numbers parsed (empty cells -> None)."""
-    if not path.exists():
-        return []
-    out = []
-    with open(path, newline="") as fh:
-        for r in csv.DictReader(fh):
-            for k in ("fields", "machines", "lines"):
-                r[k] = int(r[k])
-            for k in ("time_limit", "value", "runtime_s", "bound", "distance", "time", "fuel"):
-                r[k] = float(r[k]) if r[k] not in ("", None) else None
-            out.append(r)
-    return out
+    return read_typed_rows(path, ints=("fields", "machines", "lines"),
+                           floats=("time_limit", "value", "runtime_s", "bound", "distance", "time", "fuel"))
 
 
 def _append(path: Path, row: dict) -> None:
-    new = not path.exists()
-    with open(path, "a", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=FIELDS)
-        if new:
-            w.writeheader()
-        w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in FIELDS})
+    append_row(path, row, FIELDS)
 
 
 def run(fields: list[int], machines: list[int], seed: int, objectives: list[str],

@@ -805,26 +805,25 @@ def run_main(main: Callable[[], int | None]) -> int:
 
 
 def _processes(text: str) -> int:
-    """``--processes``: an integer >= 1 (argparse turns the error into exit code 2)."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{v} must be at least 1")
-    return v
+    """``--processes``: a whole number of processes, at least 1 (argparse turns the error into exit 2)."""
+    if not text.strip().isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of processes (an integer >= 1)")
+    return int(text)
 
 
-def add_campaign_args(parser: argparse.ArgumentParser,
-                      default_out: str | Path | None = None) -> argparse.ArgumentParser:
+def add_campaign_args(parser: argparse.ArgumentParser, default_out: str | Path | None = None,
+                      report_only: bool = False) -> argparse.ArgumentParser:
     """Add the common campaign options to a report script's parser.
 
     ``--processes N``, ``--scheduler tcp://HOST:PORT``, ``--out DIR`` (default
-    ``default_out``), ``--csv PATH`` (default ``OUT/<name>.csv``) and ``--fresh``.
-    Turn the parsed namespace into :func:`run_campaign` keywords with
-    :func:`campaign_kwargs`.
+    ``default_out``), ``--csv PATH`` (default ``OUT/<name>.csv``), ``--fresh``
+    and, with ``report_only``, ``--report-only`` (write the markdown from the
+    existing CSV). Turn the parsed namespace into :func:`run_campaign` keywords
+    with :func:`campaign_kwargs`.
     """
     g = parser.add_argument_group("campaign")
+    if report_only:
+        g.add_argument("--report-only", action="store_true", help="write the markdown from the existing CSV")
     g.add_argument("--processes", type=_processes, default=None, metavar="N",
                    help=f"worker processes (default: available cores, {available_cores()} here; 1 = in-process)")
     g.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",

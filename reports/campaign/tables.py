@@ -122,3 +122,38 @@ def publish(markdown: str, md_path: str | Path, csv_path: str | Path) -> int:
     print(markdown)
     print(f"wrote {md_path} and {csv_path}")
     return 0
+
+
+def append_row(path: str | Path, row: dict[str, Any], columns: Sequence[str]) -> None:
+    """Append one row to a CSV with fixed ``columns`` (the header first when the file is new; None = empty)."""
+    import csv
+
+    path = Path(path)
+    new = not path.exists()
+    with open(path, "a", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(columns))
+        if new:
+            w.writeheader()
+        w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in columns})
+
+
+def read_typed_rows(path: str | Path, ints: Sequence[str] = (), floats: Sequence[str] = ()) -> list[dict[str, Any]]:
+    """The rows of a benchmark CSV with the named columns parsed (empty cells -> None); [] without a file."""
+    import csv
+
+    path = Path(path)
+    if not path.exists():
+        return []
+
+    def parse(kind: type, x: str | None) -> Any:
+        return None if x in ("", None, "None") else kind(x)
+
+    out = []
+    with open(path, newline="") as fh:
+        for r in csv.DictReader(fh):
+            for k in ints:
+                r[k] = parse(int, r.get(k))
+            for k in floats:
+                r[k] = parse(float, r.get(k))
+            out.append(r)
+    return out

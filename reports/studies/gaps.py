@@ -251,8 +251,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--farms", type=int, default=None, metavar="N", help="farms per cell (quick: 1)")
     p.add_argument("--mip-limit", type=float, default=None, metavar="S", help="MIP time limit (quick: 30 s)")
     p.add_argument("--routing-limit", type=float, default=10.0, metavar="S", help="routing time limit (10 s)")
-    p.add_argument("--report-only", action="store_true", help="write the markdown from the existing CSV")
-    add_campaign_args(p, default_out=REPORTS_DIR)
+    add_campaign_args(p, default_out=REPORTS_DIR, report_only=True)
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     name = "gaps_full" if a.full else "gaps"

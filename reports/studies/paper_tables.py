@@ -253,8 +253,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="rand's plan budget (default: OGA's evaluations, 40200)")
     p.add_argument("--rand-seconds", type=float, default=None, metavar="S",
                    help="rand's time budget instead (the paper: 1 s; not reproducible)")
-    p.add_argument("--report-only", action="store_true", help="write the markdown from the existing CSV")
-    add_campaign_args(p, default_out=REPORTS_DIR)
+    add_campaign_args(p, default_out=REPORTS_DIR, report_only=True)
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     name = ("paper_tables_full" if a.full else

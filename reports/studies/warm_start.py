@@ -327,8 +327,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--full", action="store_true", help="20 mid-size + 15 paper-size farms, MIP 120 s, routing 30 s")
     p.add_argument("--mip-limit", type=float, default=None, metavar="S", help="MIP time limit per run")
     p.add_argument("--routing-limit", type=float, default=None, metavar="S", help="routing time limit per run")
-    p.add_argument("--report-only", action="store_true", help="write the markdown from the existing CSV")
-    add_campaign_args(p, default_out=REPORTS_DIR)
+    add_campaign_args(p, default_out=REPORTS_DIR, report_only=True)
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     name = "warm_start_full" if a.full else "warm_start"
