@@ -93,9 +93,11 @@ def small_farm(fields: int, lines: int, machines: int, seed: int,
         Named ``small-f{fields}-l{lines}-m{machines}-s{seed}``; ``meta["source"]``
         states the recipe, so the file says how to rebuild it.
     """
-    from instances.generator import generate_instance
+    from instances.generator import PUBLIC_SIDE, generate_instance
 
-    full = generate_instance(fields=fields, machines=machines, seed=seed, swath_width=swath_width)
+    # the oracle's farms were built before the generator's calibration: they stay its public ranges
+    full = generate_instance(fields=fields, machines=machines, seed=seed, swath_width=swath_width,
+                             sides=PUBLIC_SIDE)
     rng = np.random.default_rng([int(seed), 1])
     fids = sorted(set(full.line_field[1:].tolist()))
     by_field = []

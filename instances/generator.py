@@ -6,7 +6,11 @@
   edges: 1 field = no cut, 2 = one cut, 4 = 2 x 2, 6 = 3 x 2, 3 = 2 x 2 with
   two neighbouring cells merged. Grid points are shared, so neighbouring
   fields share corners.
-* Headland 2 w, w drawn from {12, 24} m; W drawn per (fields, w) (:data:`SIDE`).
+* Headland 2 w, w drawn from {12, 24} m; W drawn per (fields, w) (:data:`SIDE`,
+  calibrated so that every (fields, w) cell has a median of about 40 nodes, the
+  paper's "approximately 40", and at least 85 % of its farms within 30-50 nodes;
+  :data:`PUBLIC_SIDE` are the ranges of the authors' public code, kept for the
+  committed benchmark suites, which pass ``sides=PUBLIC_SIDE``).
 * A farm where a field has 3 or fewer lines, or the farm fewer than 20, is
   redrawn.
 * Depot: a random field corner.
@@ -36,13 +40,28 @@ log = logging.getLogger(__name__)
 SWATH_WIDTHS = (12.0, 24.0)
 FIELD_COUNTS = (1, 2, 3, 4, 6)
 
-#: Side W of the square (m), uniform in [lo, hi], per (fields, w).
-SIDE: dict[tuple[int, float], tuple[float, float]] = {
+#: Side W of the square (m), uniform in [lo, hi], per (fields, w), as in the authors' public code.
+#: Four cells miss the paper's size with them (100 seeds: 2 fields w 24 84 % of farms within 30-50
+#: nodes, 3 fields w 12 83 %, 4 fields w 12 a median of 44, 6 fields w 12 a median of 51 and 44 %):
+#: :data:`SIDE` recalibrates those four. The benchmark suites committed before the calibration
+#: (reports/bench_*.csv, gaps, warm start, the oracle's farms) were generated with these.
+PUBLIC_SIDE: dict[tuple[int, float], tuple[float, float]] = {
     (1, 12.0): (700, 800), (1, 24.0): (1300, 1500),
     (2, 12.0): (600, 700), (2, 24.0): (1100, 1400),
     (3, 12.0): (500, 700), (3, 24.0): (1000, 1300),
     (4, 12.0): (500, 550), (4, 24.0): (900, 1100),
     (6, 12.0): (550, 550), (6, 24.0): (900, 950),
+}
+
+#: The calibrated side ranges (the default): :data:`PUBLIC_SIDE` with the four cells that missed the
+#: paper's size moved to where a sweep of fixed W over seeds 0..99 put the median at about 40 nodes
+#: and 88-97 % of the farms within 30-50 (``reports/node_counts.md`` measures the result).
+SIDE: dict[tuple[int, float], tuple[float, float]] = {
+    **PUBLIC_SIDE,
+    (2, 24.0): (1300, 1400),
+    (3, 12.0): (530, 600),
+    (4, 12.0): (460, 520),
+    (6, 12.0): (430, 480),
 }
 
 MIN_FIELD_LINES = 4  # redraw when a field has 3 or fewer
@@ -149,8 +168,10 @@ def _corners(fields: list[list[tuple[float, float]]]) -> list[tuple[float, float
 
 
 def generate_farm(rng: np.random.Generator, fields: int = 4, swath_width: float | None = None,
-                  lines: int | None = None) -> tuple[Farm, dict[str, Any]]:
-    """A random farm and the drawn parameters (``swath_width``, ``side``, ``attempts``)."""
+                  lines: int | None = None,
+                  sides: dict[tuple[int, float], tuple[float, float]] | None = None) -> tuple[Farm, dict[str, Any]]:
+    """A random farm and the drawn parameters (``swath_width``, ``side``, ``attempts``);
+    ``sides`` the side ranges per (fields, w) (default :data:`SIDE`)."""
     if swath_width is None:
         w = float(SWATH_WIDTHS[int(rng.integers(len(SWATH_WIDTHS)))])
     else:
@@ -163,7 +184,7 @@ def generate_farm(rng: np.random.Generator, fields: int = 4, swath_width: float 
         return _tiny_farm(rng, int(lines), w)
     if fields not in FIELD_COUNTS:
         raise EdvrpError(f"fields: {fields} is not one of {', '.join(map(str, FIELD_COUNTS))}")
-    lo, hi = SIDE[fields, w]
+    lo, hi = (SIDE if sides is None else sides)[fields, w]
     for attempt in range(1, MAX_ATTEMPTS + 1):
         side = float(rng.uniform(lo, hi))
         outline = random_outline(rng, side)
@@ -196,7 +217,8 @@ def _tiny_farm(rng: np.random.Generator, n: int, w: float) -> tuple[Farm, dict[s
 
 def generate_instance(fields: int = 4, machines: int | None = None, seed: int = 0,
                       swath_width: float | None = None, fleet: str | None = None,
-                      lines: int | None = None) -> Instance:
+                      lines: int | None = None,
+                      sides: dict[tuple[int, float], tuple[float, float]] | None = None) -> Instance:
     """A paper-like random farm instance.
 
     Parameters
@@ -208,6 +230,8 @@ def generate_instance(fields: int = 4, machines: int | None = None, seed: int = 
     swath_width : w in m (12 or 24); default drawn.
     fleet : a named fleet (``paper4``) instead of random machines.
     lines : tiny mode: one small field with exactly this many lines.
+    sides : side ranges of the square per (fields, w); default the calibrated :data:`SIDE`
+        (:data:`PUBLIC_SIDE` regenerates the farms of the committed benchmark suites).
 
     The options are recorded in ``Instance.meta["generator"]``.
     """
@@ -221,7 +245,7 @@ def generate_instance(fields: int = 4, machines: int | None = None, seed: int = 
         if machines is not None and int(machines) != len(fleet_machines):
             raise EdvrpError(f"machines: fleet {fleet!r} has {len(fleet_machines)} machines, not {machines}")
     rng = np.random.default_rng(seed)
-    farm, drawn = generate_farm(rng, fields, swath_width, lines)
+    farm, drawn = generate_farm(rng, fields, swath_width, lines, sides)
     if fleet_machines is not None:
         fl = fleet_machines
     else:
@@ -230,6 +254,8 @@ def generate_instance(fields: int = 4, machines: int | None = None, seed: int = 
                "machines": None if machines is None else int(machines), "seed": int(seed),
                "swath_width": None if swath_width is None else float(swath_width),
                "fleet": fleet, "lines": None if lines is None else int(lines)}
+    if sides is not None and lines is None:
+        options["sides"] = "public" if sides == PUBLIC_SIDE else {f"{f},{w:g}": list(r) for (f, w), r in sides.items()}
     if lines is not None:
         name = f"tiny-l{lines}-s{seed}"
     else:

@@ -248,11 +248,13 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
 
 def search_parameters(time_limit: float | None, first_solution: str = "PATH_CHEAPEST_ARC",
                       metaheuristic: str = "GUIDED_LOCAL_SEARCH", gls_lambda: float | None = None,
-                      log_search: bool = False) -> pywrapcp.DefaultRoutingSearchParameters:
+                      log_search: bool = False,
+                      solution_limit: int | None = None) -> pywrapcp.DefaultRoutingSearchParameters:
     """Routing search parameters; ``time_limit`` in seconds (None: no limit).
 
     ``gls_lambda`` is OR-Tools' ``guided_local_search_lambda_coefficient``
-    (None keeps its default, 0.1).
+    (None keeps its default, 0.1); ``solution_limit`` stops the search after
+    that many solutions (a reproducible budget: the search is deterministic).
     """
     try:
         fs = FIRST_SOLUTION.Value(first_solution.upper())
@@ -264,9 +266,15 @@ def search_parameters(time_limit: float | None, first_solution: str = "PATH_CHEA
     except ValueError:
         raise EdvrpError(f"metaheuristic: {metaheuristic!r} is not one of "
                          f"{', '.join(METAHEURISTIC.keys()[1:])}") from None
-    if time_limit is None and mh != METAHEURISTIC.GREEDY_DESCENT:
-        raise EdvrpError(f"time_limit: {metaheuristic} never stops on its own; give a time limit in seconds")
+    if solution_limit is not None and (isinstance(solution_limit, bool) or not isinstance(solution_limit, int)
+                                       or solution_limit < 1):
+        raise EdvrpError(f"solution_limit: must be an integer >= 1, got {solution_limit!r}")
+    if time_limit is None and solution_limit is None and mh != METAHEURISTIC.GREEDY_DESCENT:
+        raise EdvrpError(f"time_limit: {metaheuristic} never stops on its own; give a time limit in seconds "
+                         f"(or a solution_limit)")
     p = pywrapcp.DefaultRoutingSearchParameters()
+    if solution_limit is not None:
+        p.solution_limit = int(solution_limit)
     p.first_solution_strategy = fs
     p.local_search_metaheuristic = mh
     if time_limit is not None:
@@ -342,6 +350,10 @@ class RoutingParams:
         Record when the evaluated value improved (``RoutingStats.progress``).
     split_start : bool
         Makespan without a warm start: start from :func:`makespan_start`.
+    solution_limit : int or None
+        Stop after this many solutions of the search: a reproducible budget for
+        experiments (the search is single-threaded and deterministic); with no
+        time limit it is the only stop.
     """
 
     first_solution: str = "PATH_CHEAPEST_ARC"
@@ -351,13 +363,15 @@ class RoutingParams:
     verbose: bool = False
     record_progress: bool = False
     split_start: bool = True
+    solution_limit: int | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.tie_break, bool) or not isinstance(self.tie_break, (int, float)) or not (
                 math.isfinite(self.tie_break) and self.tie_break >= 0):
             raise EdvrpError(f"tie_break: must be a finite number >= 0, got {self.tie_break!r}")
         # validates the strategy names and lambda (time limit irrelevant here)
-        search_parameters(1.0, self.first_solution, self.metaheuristic, self.gls_lambda)
+        search_parameters(1.0, self.first_solution, self.metaheuristic, self.gls_lambda,
+                          solution_limit=self.solution_limit)
 
 
 @dataclass(frozen=True)
@@ -433,8 +447,10 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
     deadline = Deadline(time_limit) if deadline is None else deadline
     t0 = deadline.start
     objective = parse_objective(objective)
-    if deadline.time_limit is None and params.metaheuristic.upper() != "GREEDY_DESCENT":
-        raise EdvrpError(f"time_limit: {params.metaheuristic} never stops on its own; give a time limit in seconds")
+    if deadline.time_limit is None and params.solution_limit is None and params.metaheuristic.upper() != \
+            "GREEDY_DESCENT":
+        raise EdvrpError(f"time_limit: {params.metaheuristic} never stops on its own; give a time limit in seconds "
+                         f"(or RoutingParams.solution_limit)")
     gls_lambda = DEFAULT_GLS_LAMBDA[objective] if params.gls_lambda is None else params.gls_lambda
     start_plan, start_val, start_kind = None, math.inf, "first_solution"
     if warm_start is not None:
@@ -461,7 +477,8 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
     searching = [False]
     routing.AddSearchMonitor(routing.solver().CustomLimit(lambda: searching[0] and deadline.interrupted()))
     search = search_parameters(max(deadline.remaining(), 1e-3) if deadline.time_limit is not None else None,
-                               params.first_solution, params.metaheuristic, gls_lambda, params.verbose)
+                               params.first_solution, params.metaheuristic, gls_lambda, params.verbose,
+                               params.solution_limit)
     routing.CloseModelWithParameters(search)
 
     accepted = None

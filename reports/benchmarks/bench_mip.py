@@ -27,7 +27,7 @@ import sys
 import time
 from pathlib import Path
 
-from instances.generator import generate_instance
+from instances.generator import PUBLIC_SIDE, generate_instance
 from reports import REPORTS_DIR
 
 FIELDS = (1, 2, 3, 4, 6)
@@ -63,7 +63,7 @@ def farms(fields=FIELDS, machines=MACHINES):
     for f in fields:
         for m in machines:
             seed = 10 * f + m
-            yield f, m, seed, generate_instance(fields=f, machines=m, seed=seed)
+            yield f, m, seed, generate_instance(fields=f, machines=m, seed=seed, sides=PUBLIC_SIDE)
 
 
 def _row(part, f, m, seed, inst, objective, limit, sol) -> dict:

@@ -23,13 +23,13 @@ from heuristics import kernels
 from heuristics.baselines import oga_evaluations, solve_rand
 from heuristics.oga import solve_oga
 from heuristics.params import OGAParams, RandParams
-from instances.generator import generate_instance
+from instances.generator import PUBLIC_SIDE, generate_instance
 from instances.objectives import OBJECTIVES
 from instances.stopping import Deadline
 
 
 def bench(fields: int, machines: int, farm_seed: int, runs: int, objectives, fast: bool) -> list[dict]:
-    inst = generate_instance(fields=fields, machines=machines, seed=farm_seed)
+    inst = generate_instance(fields=fields, machines=machines, seed=farm_seed, sides=PUBLIC_SIDE)
     params = OGAParams()
     solve_oga(inst, "time", params.replace(generations=2), rng=0, fast=fast)  # compile / load caches
     rows = []

@@ -550,7 +550,7 @@ def farm_ids() -> list[str]:
 
 def load_farm(farm: str) -> Instance:
     """The instance of a farm id (:func:`farm_ids`)."""
-    from instances.generator import generate_instance
+    from instances.generator import PUBLIC_SIDE, generate_instance
     from instances.io import load_instance
 
     if farm == "default":
@@ -561,7 +561,7 @@ def load_farm(farm: str) -> Instance:
         raise EdvrpError(f"farm: {farm!r} is not one of {', '.join(farm_ids())}") from None
     if f not in FIELDS or m not in MACHINES:
         raise EdvrpError(f"farm: {farm!r} is not one of {', '.join(farm_ids())}")
-    return generate_instance(fields=f, machines=m, seed=10 * f + m)
+    return generate_instance(fields=f, machines=m, seed=10 * f + m, sides=PUBLIC_SIDE)
 
 
 def memetic_solver() -> Callable[..., Result] | None:

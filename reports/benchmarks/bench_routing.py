@@ -30,7 +30,7 @@ import sys
 import time
 from pathlib import Path
 
-from instances.generator import generate_instance
+from instances.generator import PUBLIC_SIDE, generate_instance
 from instances.objectives import OBJECTIVES
 from reports import REPORTS_DIR
 from reports.campaign.tables import append_row, read_typed_rows
@@ -73,7 +73,7 @@ def run(fields: list[int], machines: list[int], seed: int, objectives: list[str]
     step = 0
     t_start = time.perf_counter()
     for f, m in cells:
-        inst = generate_instance(fields=f, machines=m, seed=seed)
+        inst = generate_instance(fields=f, machines=m, seed=seed, sides=PUBLIC_SIDE)
         base = {"farm": inst.name, "fields": f, "machines": m, "lines": inst.n_lines}
         for obj in objectives:
             step += 1

@@ -40,7 +40,7 @@ from typing import Any
 from heuristics.baselines import oga_evaluations, solve_rand, solve_variant
 from heuristics.oga import solve_oga
 from heuristics.params import OGAParams, RandParams
-from instances.generator import generate_instance
+from instances.generator import PUBLIC_SIDE, generate_instance
 from instances.objectives import OBJECTIVES
 from models.bounds import lower_bound
 from models.certificate import certify_value
@@ -80,7 +80,8 @@ def make_tasks(farms_per_cell: int, mip_limit: float, routing_limit: float, para
 
 def run_task(task: dict) -> list[dict]:
     """Every method on one farm and objective, each scored against one MIP bound."""
-    inst = generate_instance(fields=task["fields"], machines=task["machines"], seed=task["seed"])
+    inst = generate_instance(fields=task["fields"], machines=task["machines"], seed=task["seed"],
+                             sides=PUBLIC_SIDE)
     obj, seed = task["objective"], task["seed"]
     params = OGAParams(population=task["population"], generations=task["generations"])
     sols = {

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from instances.generator import FIELD_COUNTS, SIDE, SWATH_WIDTHS, generate_instance
+from instances.generator import FIELD_COUNTS, PUBLIC_SIDE, SIDE, SWATH_WIDTHS, generate_instance
 from reports import REPORTS_DIR
 
 
@@ -55,6 +55,13 @@ def to_markdown(rows: list[dict], seeds: int) -> str:
         "and d*, including redraws), measured on a shared 2-core machine with other jobs running "
         "(pessimistic).",
         "",
+        "W is `instances.generator.SIDE`, calibrated so that every cell has a median of about 40 nodes "
+        "(the paper's \"approximately 40\") and at least 85 % of its farms within 30-50; the cells marked * "
+        "differ from the authors' public code (`PUBLIC_SIDE`, its range in brackets), whose W put 2 fields "
+        "w 24 at 84 %, 3 fields w 12 at 83 %, 4 fields w 12 at a median of 44 and 6 fields w 12 at a "
+        "median of 51 and 44 % (the previous run of this report). The committed benchmark suites keep "
+        "the public ranges (`sides=PUBLIC_SIDE`) so that their farms do not change.",
+        "",
         f"Reproduce: `.venv/bin/python -m reports.studies.node_counts --seeds {seeds}`",
         "",
         "| fields | w (m) | W (m) | min | median | max | mean | share in 30-50 | redraws | time/farm (ms) |",
@@ -63,6 +70,9 @@ def to_markdown(rows: list[dict], seeds: int) -> str:
     for r in rows:
         lo, hi = r["W"]
         wr = f"{lo:g}" if lo == hi else f"{lo:g}-{hi:g}"
+        old = PUBLIC_SIDE[r["fields"], r["w"]]
+        if old != (lo, hi):
+            wr += "* (" + (f"{old[0]:g}" if old[0] == old[1] else f"{old[0]:g}-{old[1]:g}") + ")"
         out.append(f"| {r['fields']} | {r['w']:g} | {wr} | {r['min']} | {r['median']:g} | {r['max']} | "
                    f"{r['mean']:.1f} | {100 * r['share_30_50']:.0f} % | {r['attempts']:.2f} | {r['time_ms']:.0f} |")
     allt = np.median([r["time_ms"] for r in rows])

@@ -52,7 +52,7 @@ from typing import Any
 
 from heuristics.oga import solve_oga
 from heuristics.params import OGAParams
-from instances.generator import generate_instance
+from instances.generator import PUBLIC_SIDE, generate_instance
 from instances.instance import Instance
 from instances.objectives import OBJECTIVES
 from instances.result import Result, Status
@@ -106,7 +106,8 @@ def task_instance(task: dict) -> Instance:
     """The farm of a task."""
     if task["kind"] == "mid":
         return generate_instance(lines=task["lines"], machines=task["machines"], seed=task["seed"])
-    return generate_instance(fields=task["fields"], machines=task["machines"], seed=task["seed"])
+    return generate_instance(fields=task["fields"], machines=task["machines"], seed=task["seed"],
+                             sides=PUBLIC_SIDE)
 
 
 def reach_time(progress: list, target: float) -> float | None:

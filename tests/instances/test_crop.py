@@ -8,7 +8,7 @@ import pytest
 from instances.crop import crop_lines, small_farm, split_lines
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate, route_idle
-from instances.generator import generate_instance
+from instances.generator import PUBLIC_SIDE, generate_instance
 from instances.solution import Solution
 
 
@@ -29,7 +29,7 @@ def test_crop_keeps_distances_lengths_and_fields(full):
     # a route on the crop idles what the same route idles on the full farm
     assert route_idle(sub, [(1, 1), (3, 0), (2, 0)]) == route_idle(full, [(5, 1), (9, 0), (2, 0)])
     plan = Solution((((1, 1), (3, 0)), ((2, 0),), ()))
-    assert evaluate(sub, plan).work.sum() == full.line_length[keep].sum()
+    assert evaluate(sub, plan).work.sum() == pytest.approx(full.line_length[keep].sum(), rel=1e-12)
     assert sub.obeys_triangle()
     assert sub.meta["crop"] == {"of": full.name, "lines": keep}
 
@@ -71,7 +71,7 @@ def test_small_farm(fields, lines, machines):
     assert np.array_equal(inst.distance, again.distance)
     assert inst.name == f"small-f{fields}-l{lines}-m{machines}-s11" and "generate_instance" in inst.meta["source"]
     # per field, the kept lines are neighbours on the original farm (consecutive ranks)
-    full = generate_instance(fields=fields, machines=machines, seed=11)
+    full = generate_instance(fields=fields, machines=machines, seed=11, sides=PUBLIC_SIDE)
     kept = np.array(inst.meta["crop"]["lines"])
     for f in set(full.line_field[kept].tolist()):
         ranks = np.sort(full.line_rank[kept[full.line_field[kept] == f]])

@@ -6,7 +6,15 @@ import numpy as np
 import pytest
 
 from instances.errors import EdvrpError
-from instances.generator import SIDE, field_polygons, generate_instance, random_outline
+from instances.generator import (
+    FIELD_COUNTS,
+    PUBLIC_SIDE,
+    SIDE,
+    SWATH_WIDTHS,
+    field_polygons,
+    generate_instance,
+    random_outline,
+)
 from instances.machines import FLEETS
 from tests.helpers import assert_metric, assert_no_edge_on_a_line
 
@@ -114,3 +122,34 @@ def test_machines_fleet_and_options():
 @pytest.mark.parametrize("fields", [1, 4])
 def test_generated_farm_tensor_is_a_metric(fields):
     assert_metric(generate_instance(fields=fields, machines=2, seed=fields))
+
+
+def _nodes(fields, seeds, **kw):
+    return np.array([generate_instance(fields=fields, machines=5, seed=s, **kw).n_lines + 1 for s in seeds])
+
+
+def test_six_field_farms_have_the_papers_size():
+    """Issue 16: `edvrp generate --fields 6 --machines 5 --seed S` gives 30-50 nodes for >= 85 of seeds 0..99
+    (the public code's W gave 84: its 6-field, w = 12 cell had a median of 51 nodes)."""
+    n = _nodes(6, range(100))
+    assert ((n >= 30) & (n <= 50)).sum() >= 85 and 35 <= np.median(n) <= 45
+    assert ((_nodes(6, range(100), sides=PUBLIC_SIDE) >= 30) & (_nodes(6, range(100), sides=PUBLIC_SIDE) <= 50)
+            ).sum() < 85
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("fields", FIELD_COUNTS)
+@pytest.mark.parametrize("w", SWATH_WIDTHS)
+def test_every_cell_has_the_papers_size(fields, w):
+    """Every (fields, w) cell: median about 40 nodes, at least 85 % of 100 seeds within 30-50."""
+    n = _nodes(fields, range(100), swath_width=w)
+    assert np.mean((n >= 30) & (n <= 50)) >= 0.85 and 37 <= np.median(n) <= 43
+
+
+def test_the_public_ranges_regenerate_the_committed_benchmark_farms():
+    # the calibration moved four cells; the public ranges keep the farms every committed report was run on
+    assert SIDE != PUBLIC_SIDE and {k for k in SIDE if SIDE[k] != PUBLIC_SIDE[k]} == {
+        (2, 24.0), (3, 12.0), (4, 12.0), (6, 12.0)}
+    inst = generate_instance(fields=6, machines=3, seed=63, sides=PUBLIC_SIDE)  # bench_mip's F=6, M=3 farm
+    assert inst.n_lines == 53 and inst.meta["generator"]["sides"] == "public"
+    assert generate_instance(fields=6, machines=3, seed=63).n_lines != 53

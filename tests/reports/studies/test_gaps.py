@@ -22,7 +22,8 @@ def _tiny_task(objective: str) -> dict:
 def tiny(tmp_path_factory, monkeypatch_module):
     # the worker generates paper-size farms; here a tiny farm stands in for one (same code path)
     monkeypatch_module.setattr(gaps, "generate_instance",
-                               lambda fields, machines, seed: generate_instance(lines=7, machines=machines, seed=seed))
+                               lambda fields, machines, seed, **kw: generate_instance(lines=7, machines=machines,
+                                                                                      seed=seed))
     tasks = [_tiny_task("fuel"), _tiny_task("distance")]
     csv = tmp_path_factory.mktemp("gaps") / "gaps.csv"
     rows = run_campaign(tasks, gaps.run_task, csv, key=gaps.KEY, processes=1, progress=False)
