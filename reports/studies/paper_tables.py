@@ -41,7 +41,8 @@ OBJ = ("distance", "time", "fuel")
 SHORT = {"distance": "s", "time": "t", "fuel": "c"}
 KEY = ("fields", "machines", "rep", "method")
 ABLATION = ("oga", "oga-greedy", "oga-sort", "ga-no-order")
-LABEL = {"rand": "rand", "oga": "OGA", "oga-greedy": "OGA-greedy", "oga-sort": "OGA-sort",
+LABEL = {"rand": "rand", "oga": "OGA", "oga-greedy": "OGA-greedy", "oga-sort": "OGA-sort", "routing": "routing",
+         "memetic": "memetic",
          "ga-no-order": "GA-no-order"}
 
 #: The paper's averages (s_P m, t_P s, c_P L) per method and optimised objective.
@@ -68,22 +69,35 @@ def farm_seed(fields: int, machines: int, rep: int) -> int:
     return fields * 1_000_000 + machines * 100_000 + rep
 
 
+#: Methods beyond the paper's, run on the ablation's farms with reproducible budgets.
+EXTRAS = ("routing", "memetic")
+#: OR-Tools routing's budget in the tables: guided local search stopped after this many solutions.
+ROUTING_SOLUTIONS = 100
+
+
 def make_tasks(table1_per_cell: int, ablation_per_cell: int, rand_plans: int | None,
-               rand_seconds: float | None) -> list[dict]:
-    """One task per (farm, method); OGA tasks serve both tables."""
+               rand_seconds: float | None, extras: tuple[str, ...] = ()) -> list[dict]:
+    """One task per (farm, method); OGA tasks serve both tables.
+
+    Farm-major order (every cell's farm 0, then every cell's farm 1, ...), so a
+    campaign stopped half-way has every cell half done; ``extras`` (routing, the
+    memetic search) run on the ablation's farms.
+    """
     tasks: dict[tuple, dict] = {}
-    for f in FIELDS:
-        for m in MACHINES:
-            for rep in range(max(table1_per_cell, ablation_per_cell)):
+    for rep in range(max(table1_per_cell, ablation_per_cell)):
+        for f in FIELDS:
+            for m in MACHINES:
                 methods = []
                 if rep < table1_per_cell:
                     methods += ["rand", "oga"]
                 if rep < ablation_per_cell:
-                    methods += list(ABLATION)
+                    methods += list(ABLATION) + list(extras)
                 for method in methods:
                     t = {"fields": f, "machines": m, "rep": rep, "method": method}
                     if method == "rand":
                         t.update(rand_plans=rand_plans, rand_seconds=rand_seconds)
+                    if method == "routing":
+                        t.update(routing_solutions=ROUTING_SOLUTIONS)
                     tasks[tuple(t[k] for k in KEY)] = t
     return list(tasks.values())
 
@@ -105,6 +119,16 @@ def run_task(task: dict) -> list[dict]:
                              deadline=Deadline(task.get("rand_seconds")))
             budget = sol.stats.plans
             compiled = False
+        elif task["method"] == "routing":
+            from models.routing import RoutingParams, solve_routing
+
+            sol = solve_routing(inst, obj, RoutingParams(solution_limit=task["routing_solutions"]), time_limit=None)
+            budget, compiled = task["routing_solutions"], False
+        elif task["method"] == "memetic":
+            from heuristics.memetic import MemeticParams, solve_memetic
+
+            sol = solve_memetic(inst, obj, MemeticParams(**task.get("memetic_params", {})), rng=seed)
+            budget, compiled = getattr(sol.stats, "iterations", None), True
         else:
             sol = solve_variant(inst, obj, task["method"], OGAParams(), rng=seed)
             budget = sol.stats.evaluations
@@ -253,6 +277,9 @@ def main(argv: list[str] | None = None) -> int:
                    help="rand's plan budget (default: OGA's evaluations, 40200)")
     p.add_argument("--rand-seconds", type=float, default=None, metavar="S",
                    help="rand's time budget instead (the paper: 1 s; not reproducible)")
+    p.add_argument("--extras", default="routing", metavar="M,M",
+                   help=f"methods beyond the paper's, on the ablation's farms (of {', '.join(EXTRAS)}; "
+                        f"default routing; '' for none)")
     add_campaign_args(p, default_out=REPORTS_DIR, report_only=True)
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
@@ -275,7 +302,11 @@ def main(argv: list[str] | None = None) -> int:
     if a.report_only:
         rows = read_rows(kw["csv_path"])
     else:
-        tasks = make_tasks(n1, n2, plans, a.rand_seconds)
+        extras = tuple(x for x in a.extras.split(",") if x)
+        bad = [x for x in extras if x not in EXTRAS]
+        if bad:
+            p.error(f"--extras: {bad[0]!r} is not one of {', '.join(EXTRAS)}")
+        tasks = make_tasks(n1, n2, plans, a.rand_seconds, extras)
         rows = run_campaign(tasks, run_task, key=KEY, desc=name, **kw)
     title = "The paper's tables, rerun" + (" (full size)" if a.full else f" (quick: {n1} farms per cell)")
     return publish(report(rows, title, command), md_path, kw["csv_path"])
