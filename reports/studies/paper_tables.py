@@ -201,7 +201,97 @@ def _wins(rows, better, worse, obj, farms) -> str:
     return f"{w}-{len(common) - w - lose}-{lose}"
 
 
-def report(rows: list[dict], title: str, command: str) -> str:
+#: bootstrap resamples of the 95 % confidence intervals (seeded: the report is reproducible)
+BOOTSTRAP = 2000
+
+
+def ratio_ci(rows, num: str, den: str, obj: str, farms, seed: int = 0) -> tuple[float, float, float, int]:
+    """Ratio of the means of ``num`` over ``den`` on ``obj`` over the farms both ran, with a paired
+    bootstrap 95 % interval (resampling farms): (ratio, low, high, farms)."""
+    import numpy as np
+
+    a = {(r["fields"], r["machines"], r["rep"]): float(r[obj]) for r in _select(rows, num, obj, farms)}
+    b = {(r["fields"], r["machines"], r["rep"]): float(r[obj]) for r in _select(rows, den, obj, farms)}
+    keys = sorted(a.keys() & b.keys())
+    if not keys:
+        return float("nan"), float("nan"), float("nan"), 0
+    x = np.array([a[k] for k in keys])
+    y = np.array([b[k] for k in keys])
+    idx = np.random.default_rng(seed).integers(0, len(keys), (BOOTSTRAP, len(keys)))
+    boot = x[idx].mean(axis=1) / y[idx].mean(axis=1)
+    lo, hi = np.percentile(boot, [2.5, 97.5])
+    return float(x.mean() / y.mean()), float(lo), float(hi), len(keys)
+
+
+def _ci(r: tuple[float, float, float, int]) -> str:
+    return f"{r[0]:.3f} [{r[1]:.3f}, {r[2]:.3f}]"
+
+
+def _cell_farms(farms, f: int, m: int) -> set:
+    return {k for k in farms if k[0] == f and k[1] == m}
+
+
+def cell_table(rows, farms, pairs: list[tuple[str, str]], label: str) -> list[str]:
+    """Per (fields, machines): for each (num, den) pair and objective, the ratio of the means with its 95 % CI."""
+    head = "| fields | machines | farms | " + " | ".join(
+        f"{LABEL[n]} / {LABEL[d]} ({SHORT[o]})" for n, d in pairs for o in OBJ) + " |"
+    out = [f"**{label}**, per (fields, machines): ratio of the means on the optimised objective, "
+           "[95 % bootstrap interval]", "", head, "|" + "---:|" * (3 + len(pairs) * len(OBJ))]
+    for f in FIELDS:
+        for m in MACHINES:
+            cf = _cell_farms(farms, f, m)
+            if not cf:
+                continue
+            cells = [_ci(ratio_ci(rows, n, d, o, cf, seed=f * 10 + m)) for n, d in pairs for o in OBJ]
+            out.append(f"| {f} | {m} | {len(cf)} | " + " | ".join(cells) + " |")
+    return out + [""]
+
+
+def figure(rows, t1, ab, extras: list[str], path) -> None:
+    """The paper's style: per objective, a bar per method (mean of the optimised objective over the farms
+    it ran, with its 95 % bootstrap interval), the paper's means as black ticks."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    methods = ["rand", "oga"] + [m for m in ABLATION if m != "oga"] + extras
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2))
+    rng = np.random.default_rng(0)
+    for ax, obj in zip(axes, OBJ):
+        means, errs, paper = [], [], []
+        for m in methods:
+            farms = t1 if m in ("rand", "oga") else ab
+            v = np.array([float(r[obj]) for r in _select(rows, m, obj, farms)])
+            if v.size == 0:
+                means.append(np.nan)
+                errs.append((0.0, 0.0))
+            else:
+                boot = v[rng.integers(0, v.size, (BOOTSTRAP, v.size))].mean(axis=1)
+                lo, hi = np.percentile(boot, [2.5, 97.5])
+                means.append(v.mean())
+                errs.append((v.mean() - lo, hi - v.mean()))
+            src = PAPER_TABLE1 if m in ("rand", "oga") else PAPER_ABLATION
+            paper.append(src.get((m, obj), (np.nan,) * 3)[OBJ.index(obj)])
+        xs = np.arange(len(methods))
+        ax.bar(xs, means, yerr=np.array(errs).T, color=["#bbbbbb", "#1f77b4", "#7fb2dd", "#a6cee3", "#dddddd",
+                                                        "#ff7f0e", "#2ca02c"][:len(methods)], capsize=3)
+        ax.scatter(xs, paper, marker="_", s=300, color="black", zorder=3, label="paper")
+        ax.set_xticks(xs, [LABEL[m] for m in methods], rotation=35, ha="right", fontsize=8)
+        ax.set_title({"distance": "idle distance s_P (m)", "time": "makespan t_P (s)",
+                      "fuel": "fuel c_P (L)"}[obj], fontsize=10)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle("each method optimising the objective of its panel: mean over the farms, 95 % CI", fontsize=9)
+    fig.tight_layout()
+    from instances.outputs import atomic_write
+
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    plt.close(fig)
+
+
+def report(rows: list[dict], title: str, command: str, figure_path=None) -> str:
     t1 = _farms(rows, ("rand", "oga"))
     ab = _farms(rows, ABLATION)
     plans = sorted({int(r["plans"]) for r in rows if r["method"] == "rand" and not r.get("error")})
@@ -264,8 +354,40 @@ def report(rows: list[dict], title: str, command: str) -> str:
                    f"objective, by the mean: **{'yes' if strict else 'no'}**"
                    + ("" if strict else f" (at least as good on every objective: {'yes' if weak else 'no'})")
                    + ".")
+    # per cell, with 95 % intervals, and the ratios of the issue over all farms
+    out += ["", "## Ratios with 95 % confidence intervals", "",
+            "Ratio of the means on the optimised objective over the farms both methods ran, with a paired "
+            f"bootstrap interval ({BOOTSTRAP} resamples of the farms, seeded).", "",
+            "| ratio | distance (s) | time (t) | fuel (c) | paper (s / t / c) |", "|---|---:|---:|---:|---:|"]
+    out.append("| OGA / rand | " + " | ".join(_ci(ratio_ci(rows, "oga", "rand", o, t1)) for o in OBJ)
+               + " | " + " / ".join(f"{PAPER_OGA_RAND[o]:.3f}" for o in OBJ) + " |")
+    for m in ("oga-greedy", "oga-sort", "ga-no-order"):
+        paper = " / ".join(f"{PAPER_NOORDER_OGA[o]:.2f}" for o in OBJ) if m == "ga-no-order" else ""
+        out.append(f"| {LABEL[m]} / OGA | " + " | ".join(_ci(ratio_ci(rows, m, "oga", o, ab)) for o in OBJ)
+                   + f" | {paper} |")
+    extras = [m for m in EXTRAS if any(r["method"] == m for r in rows)]
+    for m in extras:
+        out.append(f"| {LABEL[m]} / OGA | " + " | ".join(_ci(ratio_ci(rows, m, "oga", o, ab)) for o in OBJ) + " | |")
+    out += [""]
+    if extras:
+        out += [f"Extra columns (not in the paper), on the ablation's {len(ab)} farms: "
+                + "; ".join({"routing": f"OR-Tools routing, guided local search stopped after {ROUTING_SOLUTIONS} "
+                                        "solutions (a reproducible budget)",
+                             "memetic": "the memetic search (heuristics.memetic) with its default iteration budget"
+                             }[m] for m in extras) + ".", ""]
+    out += ["## Per (fields, machines)", ""]
+    out += cell_table(rows, t1, [("oga", "rand")], f"Table 1 ({len(t1)} farms)")
+    out += cell_table(rows, ab, [(m, "oga") for m in ("oga-greedy", "oga-sort", "ga-no-order")],
+                      f"Ablation ({len(ab)} farms)")
+    if extras:
+        out += cell_table(rows, ab, [(m, "oga") for m in extras], "Extra columns")
+    if figure_path is not None:
+        figure(rows, t1, ab, extras, figure_path)
+        from pathlib import Path
+
+        out += ["## Figure", "", f"![the methods per objective]({Path(figure_path).name})", ""]
     out += ["", "Runtimes are wall-clock per run on a shared 2-core machine with other jobs running "
-            "(pessimistic); see `reports/bench_oga.py` for the speed benchmark.", ""]
+            "(pessimistic); see `reports/benchmarks/bench_oga.py` for the speed benchmark.", ""]
     return "\n".join(out)
 
 
@@ -309,7 +431,7 @@ def main(argv: list[str] | None = None) -> int:
         tasks = make_tasks(n1, n2, plans, a.rand_seconds, extras)
         rows = run_campaign(tasks, run_task, key=KEY, desc=name, **kw)
     title = "The paper's tables, rerun" + (" (full size)" if a.full else f" (quick: {n1} farms per cell)")
-    return publish(report(rows, title, command), md_path, kw["csv_path"])
+    return publish(report(rows, title, command, figure_path=md_path.with_suffix(".png")), md_path, kw["csv_path"])
 
 
 if __name__ == "__main__":

@@ -70,3 +70,32 @@ def test_report_ratios_and_verdicts():
     for obj in OBJ:  # a third farm with both methods: counted, as a tie
         rows += [_row("rand", obj, 3, 1.0, 1.0, 1.0), _row("oga", obj, 3, 1.0, 1.0, 1.0)]
     assert "| fuel (c) | 0.900 | 0.744 | 2-1-0 |" in report(rows, "T", "cmd")
+
+
+def _rows(values: dict[str, list[float]]) -> list[dict]:
+    """Synthetic rows: method -> per-farm values of every objective (cell 1 x 3, reps 0..n-1)."""
+    return [{"fields": 1, "machines": 3, "rep": i, "method": m, "objective": o, "distance": v, "time": v,
+             "fuel": v, "runtime_s": 0.1, "plans": 1, "nodes": 40}
+            for m, vs in values.items() for i, v in enumerate(vs) for o in OBJ]
+
+
+def test_ratio_ci_is_the_ratio_of_the_means_inside_its_interval():
+    from reports.studies.paper_tables import ratio_ci
+
+    rows = _rows({"oga": [10.0, 20.0, 30.0, 40.0], "rand": [20.0, 40.0, 60.0, 80.0]})
+    farms = {(1, 3, i) for i in range(4)}
+    r, lo, hi, n = ratio_ci(rows, "oga", "rand", "time", farms)
+    assert (r, lo, hi, n) == (pytest.approx(0.5), pytest.approx(0.5), pytest.approx(0.5), 4)  # exact ratio
+    rows = _rows({"oga": [10.0, 25.0, 30.0, 35.0], "rand": [20.0, 40.0, 60.0, 80.0]})
+    r, lo, hi, n = ratio_ci(rows, "oga", "rand", "time", farms)
+    assert r == pytest.approx(100 / 200) and lo <= r <= hi and hi - lo > 0
+    assert ratio_ci(rows, "oga", "rand", "time", farms) == (r, lo, hi, n)  # seeded
+
+
+def test_the_report_has_the_intervals_the_cells_the_extras_and_the_figure(tmp_path):
+    rows = _rows({m: [10.0 + i for i in range(5)] for m in ("rand", "oga", "oga-greedy", "oga-sort", "ga-no-order",
+                                                              "routing")})
+    md = report(rows, "t", "cmd", figure_path=tmp_path / "fig.png")
+    assert "## Ratios with 95 % confidence intervals" in md and "| OGA / rand | 1.000 [1.000, 1.000]" in md
+    assert "| routing / OGA |" in md and "## Per (fields, machines)" in md and "| 1 | 3 | 5 |" in md
+    assert (tmp_path / "fig.png").read_bytes()[:4] == b"\x89PNG"
