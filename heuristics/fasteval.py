@@ -7,9 +7,11 @@ which is several times faster for GA-sized populations. Plans OGA returns are
 still re-scored by the one evaluator.
 
 With enter node :math:`2p+e` and leave node :math:`2p+1-e = (2p+e) \oplus 1`,
-the leg into position j is ``D[leave_{j-1}, enter_j]`` (``D[0, enter_j]`` at a
-machine's first position) and the last position of a machine adds
-``D[leave_j, 0]``.
+the leg into position j is ``D[leave_{j-1}, enter_j]`` (``D[start_k, enter_j]``
+at a machine's first position; the depot, 0, in the paper's case) and the last
+position of a machine adds ``D[leave_j, end_k]``; an empty machine idles
+:attr:`~instances.instance.Instance.empty_idle` and every machine's time starts
+at its ready time. The paper's case keeps its original, cheaper path.
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ def population_objective(instance: Instance, lines: np.ndarray, ent: np.ndarray,
                          ) -> np.ndarray:
     """One objective of P chromosomes as a (P,) array (``mach``: machine_of(cuts), if known)."""
     which = objective_index(objective)
+    if not instance.paper_case:
+        return _placed_objective(instance, lines, ent, cuts, which, mach)
     P, L = lines.shape
     D = instance.flat_distance
     N = D.shape[0]
@@ -66,4 +70,40 @@ def population_objective(instance: Instance, lines: np.ndarray, ent: np.ndarray,
     t_work = work / instance.work_speed
     if which == 1:
         return (t_idle + t_work).max(axis=1)
+    return (t_idle * instance.idle_fuel + t_work * instance.work_fuel).sum(axis=1)
+
+
+def _placed_objective(instance: Instance, lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, which: int,
+                      mach: np.ndarray | None) -> np.ndarray:
+    """:func:`population_objective` with per-machine starts, ends, ready times and empty-route costs."""
+    P, L = lines.shape
+    M = cuts.shape[1] + 1
+    D = instance.flat_distance
+    N = D.shape[0]
+    Dr = D.ravel()
+    m = machine_of(cuts, L) if mach is None else mach
+    enter = 2 * lines + ent
+    leave = enter ^ 1
+    prev = np.empty((P, L), dtype=np.int64)
+    prev[:, 1:] = leave[:, :-1]
+    first = np.ones((P, L), dtype=bool)
+    first[:, 1:] = m[:, 1:] != m[:, :-1]
+    prev[first] = instance.start_flat[m[first]]
+    legs = Dr[prev * N + enter]
+    back = Dr[leave * N + instance.end_flat[m]]  # leave -> that machine's end
+    starts, ends = bounds(cuts, L)
+    nonempty = ends > starts
+    cs = np.zeros((P, L + 1))
+    np.cumsum(legs, axis=1, out=cs[:, 1:])
+    idle = take(cs, ends) - take(cs, starts)
+    idle = np.where(nonempty, idle + take(back, np.maximum(ends - 1, 0)), instance.empty_idle[None, :M])
+    if which == 0:
+        return idle.sum(axis=1)
+    cw = np.zeros((P, L + 1))
+    np.cumsum(instance.line_length[lines], axis=1, out=cw[:, 1:])
+    work = take(cw, ends) - take(cw, starts)
+    t_idle = idle / instance.idle_speed
+    t_work = work / instance.work_speed
+    if which == 1:
+        return (instance.ready_s + t_idle + t_work).max(axis=1)
     return (t_idle * instance.idle_fuel + t_work * instance.work_fuel).sum(axis=1)

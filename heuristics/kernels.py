@@ -177,8 +177,11 @@ def sorting_rows(lines, ent, cuts, line_field, line_rank, k):  # pragma: no cove
 
 
 @njit(cache=True)
-def greedy_rows(lines, ent, cuts, D):  # pragma: no cover - compiled
-    """:func:`heuristics.operators.greedy_pop` row by row (plain loop, ties keep the entrance)."""
+def greedy_rows(lines, ent, cuts, D, start):  # pragma: no cover - compiled
+    """:func:`heuristics.operators.greedy_pop` row by row (plain loop, ties keep the entrance).
+
+    ``start[k]`` is machine k's flat start node (all 0 in the paper's case).
+    """
     P, L = lines.shape
     C = cuts.shape[1]
     out = ent.copy()
@@ -191,7 +194,7 @@ def greedy_rows(lines, ent, cuts, D):  # pragma: no cover - compiled
                 c += 1
                 first = True
             if first:
-                prev = 0
+                prev = start[c]
             x = lines[p, j]
             d0 = D[prev, 2 * x]
             d1 = D[prev, 2 * x + 1]
@@ -202,9 +205,14 @@ def greedy_rows(lines, ent, cuts, D):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def objective_rows(lines, ent, cuts, D, length, idle_speed, work_speed, idle_fuel, work_fuel,
-                   which):  # pragma: no cover - compiled
-    """One objective (0 distance, 1 time, 2 fuel) of every row, as in :mod:`instances.evaluate`."""
+def objective_rows(lines, ent, cuts, D, length, idle_speed, work_speed, idle_fuel, work_fuel, start, end,
+                   ready, empty, which):  # pragma: no cover - compiled
+    """One objective (0 distance, 1 time, 2 fuel) of every row, as in :mod:`instances.evaluate`.
+
+    ``start``, ``end`` (flat nodes), ``ready`` and ``empty`` (idle metres of an
+    empty route) are per machine; zeros in the paper's case, where the sums
+    are bit for bit those without them.
+    """
     P, L = lines.shape
     M = cuts.shape[1] + 1
     vals = np.empty(P)
@@ -213,29 +221,38 @@ def objective_rows(lines, ent, cuts, D, length, idle_speed, work_speed, idle_fue
         for k in range(M):
             s = 0 if k == 0 else cuts[p, k - 1]
             e = L if k == M - 1 else cuts[p, k]
-            if e <= s:
-                continue
             idle = 0.0
             work = 0.0
-            prev = 0
-            for j in range(s, e):
-                x = lines[p, j]
-                enter = 2 * x + ent[p, j]
-                idle += D[prev, enter]
-                work += length[x]
-                prev = enter ^ 1
-            idle += D[prev, 0]
+            if e <= s:
+                idle = empty[k]
+            else:
+                prev = start[k]
+                for j in range(s, e):
+                    x = lines[p, j]
+                    enter = 2 * x + ent[p, j]
+                    idle += D[prev, enter]
+                    work += length[x]
+                    prev = enter ^ 1
+                idle += D[prev, end[k]]
             if which == 0:
                 total += idle
             else:
                 ti = idle / idle_speed[k]
                 tw = work / work_speed[k]
                 if which == 1:
-                    total = max(total, ti + tw)
+                    total = max(total, ready[k] + ti + tw)
                 else:
                     total += ti * idle_fuel[k] + tw * work_fuel[k]
         vals[p] = total
     return vals
+
+
+def placement(instance) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(start, end, ready, empty) arrays of :func:`objective_rows` for an instance."""
+    return (np.ascontiguousarray(instance.start_flat, dtype=np.int64),
+            np.ascontiguousarray(instance.end_flat, dtype=np.int64),
+            np.ascontiguousarray(instance.ready_s, dtype=np.float64),
+            np.ascontiguousarray(instance.empty_idle, dtype=np.float64))
 
 
 _KERNELS = ("crossover_rows", "transfer_rows", "sorting_rows", "greedy_rows", "objective_rows")

@@ -103,9 +103,9 @@ def mutate(rng: np.random.Generator, instance: Instance, params: OGAParams, line
             lines, ent = op.sorting_pop(lines, ent, cuts, instance.line_field, instance.line_rank, k, mach)
     if params.use_greedy:
         if fast:
-            g = kernels.greedy_rows(lines, ent, cuts, instance.flat_distance)
+            g = kernels.greedy_rows(lines, ent, cuts, instance.flat_distance, instance.start_flat)
         else:
-            g = op.greedy_pop(lines, ent, cuts, instance.flat_distance, delta, mach)
+            g = op.greedy_pop(lines, ent, cuts, instance.flat_distance, delta, mach, instance.start_flat)
         ent = np.where(fire[5][:, None], g, ent)
     return lines, ent, cuts, mach
 
@@ -151,7 +151,7 @@ def _scorer(instance: Instance, objective: str, fast: bool):
         return lambda li, en, cu, ma: population_objective(instance, li, en, cu, objective, ma)
     which = objective_index(objective)
     args = (instance.flat_distance, instance.line_length, instance.idle_speed, instance.work_speed,
-            instance.idle_fuel, instance.work_fuel, which)
+            instance.idle_fuel, instance.work_fuel, *kernels.placement(instance), which)
     return lambda li, en, cu, ma: kernels.objective_rows(li, en, cu, *args)
 
 

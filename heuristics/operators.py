@@ -262,8 +262,13 @@ def greedy_delta(flat_distance: np.ndarray) -> np.ndarray:
 
 
 def greedy_pop(lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, flat_distance: np.ndarray,
-               delta: np.ndarray | None = None, mach: np.ndarray | None = None) -> np.ndarray:
+               delta: np.ndarray | None = None, mach: np.ndarray | None = None,
+               start: np.ndarray | None = None) -> np.ndarray:
     r"""Greedy entrances for every machine of every row (see module docstring).
+
+    ``start`` (optional, per machine) is the flat node each machine leaves from
+    (:attr:`~instances.instance.Instance.start_flat`; default the depot, 0):
+    the greedy path starts where the machine is.
 
     Computed without a loop over positions. With :math:`\delta[x, p] = D[x, 2p+1]
     - D[x, 2p]`, the greedy entrance at position j is a function of the entrance
@@ -280,14 +285,19 @@ def greedy_pop(lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, flat_distan
         delta = greedy_delta(flat_distance)
     first = np.zeros((P, L), dtype=bool)
     first[:, 0] = True
+    m = None
     if cuts.shape[1]:
         m = machine_of(cuts, L) if mach is None else mach
         first[:, 1:] = m[:, 1:] != m[:, :-1]
+    home: np.ndarray | int = 0
+    if start is not None and np.any(start):
+        st = np.asarray(start, dtype=np.int64)
+        home = st[m] if m is not None else np.full((P, L), st[0], dtype=np.int64)
     prev = np.zeros((P, L), dtype=np.int64)
     prev[:, 1:] = lines[:, :-1]
     # exit node after the previous line when it was entered at 0 (x0) or at 1 (x1)
-    x0 = np.where(first, 0, 2 * prev + 1)
-    x1 = np.where(first, 0, 2 * prev)
+    x0 = np.where(first, home, 2 * prev + 1)
+    x1 = np.where(first, home, 2 * prev)
     d0 = delta[x0 * n + lines]
     d1 = delta[x1 * n + lines]
     cur = ent.astype(bool)
@@ -302,10 +312,10 @@ def greedy_pop(lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, flat_distan
     return (par ^ before).astype(ent.dtype)
 
 
-def greedy_path(lines, ent, cuts, flat_distance) -> np.ndarray:
-    """Greedy entrances of one chromosome."""
+def greedy_path(lines, ent, cuts, flat_distance, start=None) -> np.ndarray:
+    """Greedy entrances of one chromosome (``start``: per-machine flat start nodes, default the depot)."""
     return greedy_pop(np.atleast_2d(lines), np.atleast_2d(ent),
-                      np.asarray(cuts, dtype=np.int64).reshape(1, -1), flat_distance)[0]
+                      np.asarray(cuts, dtype=np.int64).reshape(1, -1), flat_distance, start=start)[0]
 
 
 # --------------------------------------------------------------------------------------

@@ -1,18 +1,22 @@
 r"""The one evaluator: the paper's formulas, scalar and batched.
 
-For machine k with steps (p_1, e_1) .. (p_n, e_n):
+For machine k with start node :math:`\sigma_k`, end node :math:`\omega_k`
+(0 = the depot, or a yard), ready time :math:`r_k` and steps
+(p_1, e_1) .. (p_n, e_n):
 
 .. math::
 
-    s_k = d^*_{0 p_1 0 e_1} + \sum_{i<n} d^*_{p_i p_{i+1} \bar e_i e_{i+1}}
-          + d^*_{p_n 0 \bar e_n 0}, \qquad w_k = \sum_i l_{p_i},
+    s_k = d^*_{\sigma_k p_1 0 e_1} + \sum_{i<n} d^*_{p_i p_{i+1} \bar e_i e_{i+1}}
+          + d^*_{p_n \omega_k \bar e_n 0}, \qquad w_k = \sum_i l_{p_i},
 
-    t_k = s_k / v^v_k + w_k / v^w_k, \qquad
+    t_k = r_k + s_k / v^v_k + w_k / v^w_k, \qquad
     c_k = (s_k / v^v_k) c^v_k + (w_k / v^w_k) c^w_k,
 
-with :math:`\bar e = 1 - e`. An empty route costs nothing. The objectives are
-s_P = sum_k s_k, t_P = max_k t_k and c_P = sum_k c_k. Every method's output is
-re-scored here; no solver's own objective value is reported.
+with :math:`\bar e = 1 - e`. An empty route idles
+:math:`s_k = d^*_{\sigma_k \omega_k 0 0}` (0 when :math:`\sigma_k = \omega_k`;
+the paper's case: an empty route costs nothing) and takes :math:`t_k = r_k + s_k / v^v_k`.
+The objectives are s_P = sum_k s_k, t_P = max_k t_k and c_P = sum_k c_k. Every
+method's output is re-scored here; no solver's own objective value is reported.
 """
 
 from __future__ import annotations
@@ -61,17 +65,35 @@ class Evaluation:
         return self.values[parse_objective(objective)]
 
 
-def route_idle(instance: Instance, route) -> float:
-    """Idle distance s_k of one route (list of (line, entrance))."""
+def route_idle(instance: Instance, route, machine: int | None = None) -> float:
+    """Idle distance s_k of one route (list of (line, entrance)) driven by ``machine``.
+
+    The route leaves the machine's start node and ends at its end node
+    (``machine=None``: from and back to the depot, the paper's route). This is
+    also the cost of any *piece* of a plan for a machine.
+    """
+    if machine is None:
+        a = b = 0
+        empty = 0.0
+    else:
+        a, b = int(instance.start_node[machine]), int(instance.end_node[machine])
+        empty = float(instance.empty_idle[machine])
     if not route:
-        return 0.0
+        return empty
     d = instance.distance
     p0, e0 = route[0]
-    s = d[0, p0, 0, e0]
+    s = d[a, p0, 0, e0]
     for (p, e), (q, f) in zip(route[:-1], route[1:]):
         s += d[p, q, 1 - e, f]
     pn, en = route[-1]
-    return float(s + d[pn, 0, 1 - en, 0])
+    return float(s + d[pn, b, 1 - en, 0])
+
+
+def machine_values(instance: Instance, k: int, idle, work):
+    """Machine k's (time, fuel) for idle and work metres (scalars or arrays): t_k with its ready time."""
+    t_idle = idle / instance.idle_speed[k]
+    t_work = work / instance.work_speed[k]
+    return instance.ready_s[k] + t_idle + t_work, t_idle * instance.idle_fuel[k] + t_work * instance.work_fuel[k]
 
 
 def evaluate(instance: Instance, solution: Solution, check: bool = True) -> Evaluation:
@@ -79,14 +101,15 @@ def evaluate(instance: Instance, solution: Solution, check: bool = True) -> Eval
     if check:
         validate(instance, solution)
     M = instance.n_machines
-    idle = np.zeros(M)
+    paper = instance.paper_case
+    idle = np.zeros(M) if paper else instance.empty_idle.copy()  # machines without a route stay put
     work = np.zeros(M)
     for k, route in enumerate(solution.routes):
-        idle[k] = route_idle(instance, route)
+        idle[k] = route_idle(instance, route, None if paper else k)
         work[k] = float(sum(instance.line_length[p] for p, _ in route))
     t_idle = idle / instance.idle_speed
     t_work = work / instance.work_speed
-    time = t_idle + t_work
+    time = t_idle + t_work if paper else instance.ready_s + t_idle + t_work
     fuel = t_idle * instance.idle_fuel + t_work * instance.work_fuel
     return Evaluation(idle, work, time, fuel)
 
@@ -128,11 +151,16 @@ def batch_machine_totals(instance: Instance, lines: np.ndarray, entrances: np.nd
     last[:, :-1] = first[:, 1:]
     prev = np.zeros((P, L), dtype=np.int64)
     prev[:, 1:] = leave[:, :-1]
-    prev[first] = 0
-    legs = D[prev, enter] + np.where(last, D[leave, 0], 0.0)
+    # a machine's first leg leaves its start, its last one ends at its end (both the depot, 0, in the paper)
+    prev[first] = instance.start_flat[mach[first]]
+    home = instance.end_flat[mach]
+    legs = D[prev, enter] + np.where(last, D[leave, home], 0.0)
     key = (np.arange(P)[:, None] * M + mach).ravel()
     idle = np.bincount(key, weights=legs.ravel(), minlength=P * M).reshape(P, M)
     work = np.bincount(key, weights=instance.line_length[lines].ravel(), minlength=P * M).reshape(P, M)
+    if not instance.paper_case:
+        empty = np.bincount(key, minlength=P * M).reshape(P, M) == 0
+        idle = np.where(empty, instance.empty_idle[None, :], idle)
     return idle, work
 
 
@@ -142,7 +170,7 @@ def batch_evaluate(instance: Instance, lines: np.ndarray, entrances: np.ndarray,
     idle, work = batch_machine_totals(instance, lines, entrances, cuts)
     t_idle = idle / instance.idle_speed
     t_work = work / instance.work_speed
-    time = t_idle + t_work
+    time = t_idle + t_work if instance.paper_case else instance.ready_s + t_idle + t_work
     fuel = t_idle * instance.idle_fuel + t_work * instance.work_fuel
     return np.stack([idle.sum(axis=1), time.max(axis=1), fuel.sum(axis=1)], axis=1)
 
@@ -153,5 +181,5 @@ def batch_objective(instance: Instance, lines: np.ndarray, entrances: np.ndarray
     return batch_evaluate(instance, lines, entrances, cuts)[:, objective_index(objective)]
 
 
-__all__ = ["Evaluation", "evaluate", "score", "route_idle", "batch_evaluate",
+__all__ = ["Evaluation", "evaluate", "score", "route_idle", "machine_values", "batch_evaluate",
            "batch_objective", "batch_machine_totals", "OBJECTIVES"]

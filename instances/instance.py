@@ -1,17 +1,27 @@
 """The :class:`Instance`: what every solver sees.
 
 An instance holds the line lengths l_0..l_L (l_0 = 0 is the depot), the
-distance tensor d of shape (L+1, L+1, 2, 2) with ``d[i, j, a, b]`` the
-shortest passable distance from entrance a of node i to entrance b of node j
-(node 0 is the depot, whose two entrances are the same point), and the fleet.
+distance tensor d of shape (N, N, 2, 2), N = L+1+Y, with ``d[i, j, a, b]`` the
+shortest passable distance from entrance a of node i to entrance b of node j,
+and the fleet. Node 0 is the depot, nodes 1..L the working lines and nodes
+L+1..L+Y the *yards* (Y >= 0): points where machines start or end. The depot
+and every yard are one point each (their two entrances coincide, checked).
 Line lengths are in (0, 1e7] m and distances in [0, 1e7] m
 (:data:`instances.numbers.LENGTH_MAX`).
+
+Every machine k leaves ``start_node[k]`` (0 or a yard) at ``ready_s[k]`` and
+ends at ``end_node[k]``; the paper's case (:attr:`Instance.paper_case`: no
+yard, every start and end 0, no ready time) is what the fast paths of the
+solvers assume. An empty route of machine k idles ``empty_idle[k]`` =
+d[start_k][end_k][0][0] (0 when start_k = end_k: d[i][i] is never used).
 
 Optional per-line data help heuristics but never change the objective:
 ``line_field`` (field id of each line; -1 for the depot) and ``line_rank``
 (position of the line across its field, used by intra-group sorting). Without
-them every line is its own field. ``farm`` holds the geometry when the
-instance came from a farm (for rendering and export).
+them every line is its own field. ``line_ids`` (optional, L integers) is the
+original id of each line 1..L when the instance was cut out of another one
+(a residual instance of :mod:`instances.residual`). ``farm`` holds the
+geometry when the instance came from a farm (for rendering and export).
 """
 
 from __future__ import annotations
@@ -50,6 +60,7 @@ class Instance:
     line_rank: np.ndarray | None = None
     farm: Any = None
     meta: dict[str, Any] = field(default_factory=dict)
+    line_ids: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         ll = np.asarray(self.line_length, dtype=float)
@@ -57,14 +68,16 @@ class Instance:
         if ll.ndim != 1 or ll.size < 2:
             raise EdvrpError("line_length: needs [0, l_1, .., l_L] with at least one line")
         n = ll.size
+        N = d.shape[0] if d.ndim == 4 and d.shape[0] >= n else n  # lines + depot + yards
         if ll[0] != 0:
             raise EdvrpError(f"line_length[0]: the depot has length 0, got {ll[0]}")
         bad = np.flatnonzero(~np.isfinite(ll[1:]) | (ll[1:] <= 0))
         if bad.size:
             raise EdvrpError(f"line_length: line {bad[0] + 1} has non-positive length {ll[bad[0] + 1]}")
         check_upper(ll, "line_length", LENGTH_MAX, "length")
-        if d.shape != (n, n, 2, 2):
-            raise EdvrpError(f"distance: shape {d.shape} should be ({n}, {n}, 2, 2) for {n - 1} lines")
+        if d.shape != (N, N, 2, 2):
+            raise EdvrpError(f"distance: shape {d.shape} should be ({N}, {N}, 2, 2) for {n - 1} lines "
+                             f"and {N - n} yards")
         if np.isnan(d).any():
             i, j, a, b = np.argwhere(np.isnan(d))[0]
             raise EdvrpError(f"distance[{i}][{j}][{a}][{b}]: not a number")
@@ -78,15 +91,35 @@ class Instance:
                 f"(entrance {a} of node {i} to entrance {b} of node {j}); the graph is disconnected"
             )
         check_upper(d, "distance", LENGTH_MAX, "distance")
-        if not np.array_equal(d[0, :, 0, :], d[0, :, 1, :]) or not np.array_equal(d[:, 0, :, 0], d[:, 0, :, 1]):
-            raise EdvrpError("distance: the depot's two entrances must be the same point "
-                             "(d[0][j][0][b] == d[0][j][1][b])")
+        for i in [0, *range(n, N)]:
+            if not np.array_equal(d[i, :, 0, :], d[i, :, 1, :]) or not np.array_equal(d[:, i, :, 0], d[:, i, :, 1]):
+                what = "the depot's" if i == 0 else f"yard {i}'s"
+                raise EdvrpError(f"distance[{i}]: {what} two entrances must be the same point "
+                                 f"(d[{i}][j][0][b] == d[{i}][j][1][b] and d[j][{i}][a][0] == d[j][{i}][a][1])")
         if not self.machines:
             raise EdvrpError("machines: at least one machine is needed")
+        L = n - 1
+        ends = f"0 (the depot) or a yard {n}..{N - 1}" if N > n else "0 (the depot; the instance has no yard)"
         for k, m in enumerate(self.machines):
             if not isinstance(m, Machine):
                 raise EdvrpError(f"machines[{k}]: not a Machine")
-        L = n - 1
+            for key in ("start", "end"):
+                v = getattr(m, key)
+                if v != 0 and not n <= v < N:
+                    what = f"line {v}" if 1 <= v <= L else f"node {v}"
+                    raise EdvrpError(f"machines[{k}]: {key} = {v} is {what}; it must be {ends}")
+        ids = None
+        if self.line_ids is not None:
+            ids = _int_vector(self.line_ids, "line_ids")
+            if ids.shape != (L,):
+                raise EdvrpError(f"line_ids: needs {L} entries (lines 1..{L}, no depot), got {ids.size}")
+            if ids.size and ids.min() < 1:
+                raise EdvrpError(f"line_ids: {int(ids.min())} is not a line id (ids are >= 1)")
+            if np.unique(ids).size != ids.size:
+                u, c = np.unique(ids, return_counts=True)
+                raise EdvrpError(f"line_ids: {int(u[c > 1][0])} appears twice")
+            ids.setflags(write=False)
+        object.__setattr__(self, "line_ids", ids)
         lf = np.arange(-1, L, dtype=np.int64) if self.line_field is None else _int_vector(self.line_field, "line_field")
         lr = np.zeros(n, dtype=np.int64) if self.line_rank is None else _int_vector(self.line_rank, "line_rank")
         if lf.shape != (n,):
@@ -106,9 +139,18 @@ class Instance:
         for key, v in arr.items():
             v.setflags(write=False)
             object.__setattr__(self, "_" + key, v)
-        flat = d.transpose(0, 2, 1, 3).reshape(2 * n, 2 * n).copy()
+        flat = d.transpose(0, 2, 1, 3).reshape(2 * N, 2 * N).copy()
         flat.setflags(write=False)
         object.__setattr__(self, "_flat", flat)
+        start = np.array([m.start for m in self.machines], dtype=np.int64)
+        end = np.array([m.end for m in self.machines], dtype=np.int64)
+        ready = np.array([m.ready_s for m in self.machines], dtype=float)
+        empty = np.where(start == end, 0.0, d[start, end, 0, 0])
+        for key, v in (("start_node", start), ("end_node", end), ("ready_s", ready), ("empty_idle", empty)):
+            v.setflags(write=False)
+            object.__setattr__(self, "_" + key, v)
+        object.__setattr__(self, "_at_depot", bool(not start.any() and not end.any()))
+        object.__setattr__(self, "_paper", bool(self._at_depot and N == n and not ready.any()))
 
     # -- sizes -------------------------------------------------------------
     @property
@@ -120,6 +162,64 @@ class Instance:
     def n_machines(self) -> int:
         """Number of machines M."""
         return len(self.machines)
+
+    @property
+    def n_yards(self) -> int:
+        """Number of yards Y (nodes L+1..L+Y)."""
+        return self.distance.shape[0] - self.line_length.size
+
+    @property
+    def n_nodes(self) -> int:
+        """Nodes of d: L+1+Y (depot, lines, yards)."""
+        return self.distance.shape[0]
+
+    def is_yard(self, node: int) -> bool:
+        """True for a yard node L+1..L+Y."""
+        return self.line_length.size <= node < self.distance.shape[0]
+
+    # -- where the machines are -------------------------------------------
+    @property
+    def paper_case(self) -> bool:
+        """The paper's case: no yard, every machine starts and ends at the depot, no ready time.
+
+        The solvers keep their original fast paths when this holds.
+        """
+        return self._paper  # type: ignore[attr-defined]
+
+    @property
+    def at_depot(self) -> bool:
+        """Every machine starts and ends at the depot (ready times and unused yards allowed)."""
+        return self._at_depot  # type: ignore[attr-defined]
+
+    @property
+    def start_node(self) -> np.ndarray:
+        """(M,) int: node each machine leaves from (0 = depot, or a yard)."""
+        return self._start_node  # type: ignore[attr-defined]
+
+    @property
+    def end_node(self) -> np.ndarray:
+        """(M,) int: node each machine ends at."""
+        return self._end_node  # type: ignore[attr-defined]
+
+    @property
+    def start_flat(self) -> np.ndarray:
+        """(M,) int: flat node (:attr:`flat_distance`) of each machine's start, ``2 start_node``."""
+        return 2 * self._start_node  # type: ignore[attr-defined]
+
+    @property
+    def end_flat(self) -> np.ndarray:
+        """(M,) int: flat node of each machine's end, ``2 end_node``."""
+        return 2 * self._end_node  # type: ignore[attr-defined]
+
+    @property
+    def ready_s(self) -> np.ndarray:
+        """(M,) float: the time (s) at which each machine can leave its start."""
+        return self._ready_s  # type: ignore[attr-defined]
+
+    @property
+    def empty_idle(self) -> np.ndarray:
+        """(M,) float: idle metres of each machine's empty route, d[start][end][0][0] (0 if start = end)."""
+        return self._empty_idle  # type: ignore[attr-defined]
 
     # -- per-machine vectors ----------------------------------------------
     @property
@@ -140,10 +240,11 @@ class Instance:
 
     @property
     def flat_distance(self) -> np.ndarray:
-        """d as a (2(L+1)) x (2(L+1)) matrix: ``D[2i+a, 2j+b] = d[i, j, a, b]``.
+        """d as a 2(L+1+Y) x 2(L+1+Y) matrix: ``D[2i+a, 2j+b] = d[i, j, a, b]``.
 
         Entrance a of line i is node ``2i+a``; when a line is entered at e the
-        machine leaves it from node ``2i + 1 - e``. The depot is node 0 (= 1).
+        machine leaves it from node ``2i + 1 - e``. The depot is node 0 (= 1),
+        yard y (node L+y) is ``2(L+y)`` (= ``2(L+y)+1``).
         """
         return self._flat  # type: ignore[attr-defined]
 
@@ -172,4 +273,8 @@ class Instance:
     def with_machines(self, machines: tuple[Machine, ...]) -> Instance:
         """A copy with another fleet."""
         return Instance(self.name, self.line_length, self.distance, tuple(machines),
-                        self.line_field, self.line_rank, self.farm, dict(self.meta))
+                        self.line_field, self.line_rank, self.farm, dict(self.meta), self.line_ids)
+
+    def original_line(self, p: int) -> int:
+        """The original id of line p (``line_ids[p-1]``; p itself without ``line_ids``)."""
+        return int(p) if self.line_ids is None else int(self.line_ids[p - 1])

@@ -4,6 +4,13 @@ A machine k has work speed v_w, idle speed v_v (m/s), work fuel rate c_w and
 idle fuel rate c_v (L/s). Speeds lie in [0.01, 100] m/s and fuel rates in
 [1e-6, 1] L/s (:mod:`instances.numbers`): the paper's machines run at
 2.5-6 m/s and burn 0.005-0.01 L/s; CARP unit machines have 1 and 1.
+
+Where it is: ``start`` and ``end`` are the nodes its route leaves from and
+returns to (0 = the depot, the paper's case, or a yard node L+1..L+Y of its
+instance; :class:`~instances.instance.Instance` checks that they are one of
+these), ``ready_s`` (>= 0, at most :data:`~instances.numbers.READY_MAX`) the
+time at which it can leave. All three default to the paper's 0 and are written
+to a file only when set.
 """
 
 from __future__ import annotations
@@ -14,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from instances.errors import EdvrpError
-from instances.numbers import FUEL_MAX, FUEL_MIN, MAX_MACHINES, SPEED_MAX, SPEED_MIN, number, show
+from instances.numbers import FUEL_MAX, FUEL_MIN, INT_MAX, MAX_MACHINES, READY_MAX, SPEED_MAX, SPEED_MIN, number, show
 
 _PARAMS = ("work_speed", "idle_speed", "work_fuel", "idle_fuel")
 #: (lo, hi, unit) of each parameter.
@@ -22,15 +29,22 @@ _RANGES = {"work_speed": (SPEED_MIN, SPEED_MAX, "m/s"), "idle_speed": (SPEED_MIN
            "work_fuel": (FUEL_MIN, FUEL_MAX, "L/s"), "idle_fuel": (FUEL_MIN, FUEL_MAX, "L/s")}
 
 
+#: Where a machine is: (field, default), written to files only when not the default.
+PLACE = (("start", 0), ("end", 0), ("ready_s", 0.0))
+
+
 @dataclass(frozen=True)
 class Machine:
-    """One machine: speeds in m/s, fuel rates in L/s."""
+    """One machine: speeds in m/s, fuel rates in L/s; ``start``/``end`` nodes and ``ready_s`` (s)."""
 
     name: str
     work_speed: float
     idle_speed: float
     work_fuel: float
     idle_fuel: float
+    start: int = 0
+    end: int = 0
+    ready_s: float = 0.0
 
     def __post_init__(self) -> None:
         for p in _PARAMS:
@@ -40,9 +54,29 @@ class Machine:
             if isinstance(v, (int, float)) and not isinstance(v, bool) and v <= 0:
                 raise EdvrpError(f"{where} = {show(v)} must be a positive number ({lo:g} to {hi:g} {unit})")
             object.__setattr__(self, p, number(v, where, lo=lo, hi=hi, unit=unit))
+        for p in ("start", "end"):
+            v = number(getattr(self, p), f"machine {show(self.name)}: {p}", lo=0, hi=INT_MAX, integer=True)
+            object.__setattr__(self, p, int(v))
+        object.__setattr__(self, "ready_s", number(self.ready_s, f"machine {show(self.name)}: ready_s", lo=0.0,
+                                                   hi=READY_MAX, unit="s"))
+
+    @property
+    def placed(self) -> bool:
+        """True when the machine has a start, end or ready time other than the paper's (depot, depot, 0)."""
+        return bool(self.start or self.end or self.ready_s)
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        """The JSON object: name and the four rates, plus ``start``, ``end``, ``ready_s`` where set."""
+        out = asdict(self)
+        for key, default in PLACE:
+            if out[key] == default:
+                del out[key]
+        return out
+
+    def replace(self, **changes: Any) -> Machine:
+        from dataclasses import replace
+
+        return replace(self, **changes)
 
     @classmethod
     def from_dict(cls, d: Any, index: int = 0) -> Machine:
@@ -55,7 +89,8 @@ class Machine:
         for p in _PARAMS:
             if p not in d:
                 raise EdvrpError(f"machine {show(name)}: missing parameter {p}")
-        return cls(name, *(d[p] for p in _PARAMS))
+        place = {key: d[key] for key, _ in PLACE if key in d}
+        return cls(name, *(d[p] for p in _PARAMS), **place)
 
 
 #: The paper's case-study fleet (Table 2): (v_w, v_v, c_w, c_v).

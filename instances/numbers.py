@@ -19,6 +19,7 @@ Ranges (documented in the README):
 * speeds in [:data:`SPEED_MIN`, :data:`SPEED_MAX`] m/s, fuel rates in
   [:data:`FUEL_MIN`, :data:`FUEL_MAX`] L/s (the paper's fleet: 2.5-6 m/s and
   0.005-0.01 L/s; CARP unit machines: 1 and 1);
+* machine ready times in [0, :data:`READY_MAX`] s;
 * at most :data:`MAX_LINES` working lines and :data:`MAX_MACHINES` machines
   made from a few numbers (a farm, a CARPLIB file, ``--machines``).
 
@@ -59,6 +60,8 @@ MAX_LINES = 2000
 MAX_MACHINES = 1000
 #: Largest |v| of an integer field (line numbers, field ids, counts).
 INT_MAX = 10**9
+#: Latest ready time of a machine (s): about 31 years, far beyond any season.
+READY_MAX = 1e9
 #: Deepest nesting of a JSON file (our formats need 8).
 MAX_DEPTH = 64
 #: Integers with more digits than this are read as floats (exactly: out of every range anyway).

@@ -3,6 +3,11 @@
 Points are drawn in a square; each line is a segment between two points and
 d is the Euclidean distance between entrance points, so it obeys the triangle
 inequality unless ``break_triangle`` scales some entries up.
+
+With ``yards`` > 0 that many yard points are drawn too (nodes L+1..L+Y), and
+each machine starts and ends at a uniformly drawn node of {depot, yards};
+with ``ready`` > 0 each machine's ready time is drawn in [0, ready) s. These
+draws come after all others, so the default instances are unchanged.
 """
 
 from __future__ import annotations
@@ -16,7 +21,7 @@ from instances.machines import Machine, random_machines
 def random_matrix_instance(rng: np.random.Generator, n_lines: int, n_machines: int,
                            size: float = 100.0, break_triangle: bool = False,
                            machines: tuple[Machine, ...] | None = None,
-                           name: str = "random") -> Instance:
+                           name: str = "random", yards: int = 0, ready: float = 0.0) -> Instance:
     """A random Euclidean instance with ``n_lines`` lines and ``n_machines`` machines.
 
     With ``break_triangle`` a third of the inter-line distances are multiplied
@@ -44,5 +49,28 @@ def random_matrix_instance(rng: np.random.Generator, n_lines: int, n_machines: i
             d[j, i] = d[i, j].T
     length = np.concatenate([[0.0], np.linalg.norm(a - b, axis=1)])
     length[1:] = np.maximum(length[1:], 1.0)
-    fleet = machines if machines is not None else random_machines(rng, n_machines)
-    return Instance(name, length, d, tuple(fleet))
+    fleet = tuple(machines if machines is not None else random_machines(rng, n_machines))
+    if yards or ready:
+        d, fleet = _place(rng, d, pts, fleet, n_lines, yards, ready, size)
+    return Instance(name, length, d, fleet)
+
+
+def _place(rng: np.random.Generator, d: np.ndarray, pts: np.ndarray, fleet: tuple[Machine, ...], n_lines: int,
+           yards: int, ready: float, size: float) -> tuple[np.ndarray, tuple[Machine, ...]]:
+    """d grown by ``yards`` Euclidean yard points (d's own entries kept), machines placed at random."""
+    n = n_lines + 1
+    N = n + yards
+    if yards:
+        yp = rng.uniform(0, size, (yards, 2))
+        allp = np.concatenate([pts.reshape(-1, 2), np.repeat(yp, 2, axis=0)])
+        D = np.linalg.norm(allp[:, None, :] - allp[None, :, :], axis=2)
+        big = D.reshape(N, 2, N, 2).transpose(0, 2, 1, 3).copy()
+        big[:n, :n] = d  # keep the (possibly broken) line distances
+        d = big
+    nodes = np.r_[0, np.arange(n, N)]
+    out = []
+    for m in fleet:
+        s, e = (int(nodes[rng.integers(nodes.size)]) for _ in range(2))
+        r = float(rng.uniform(0, ready)) if ready > 0 else 0.0
+        out.append(m.replace(start=s, end=e, ready_s=r))
+    return d, tuple(out)

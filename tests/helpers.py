@@ -208,15 +208,16 @@ def two_rows_instance(n: int = 2, machines: int = 1) -> Instance:
 
 
 def reference_greedy(instance: Instance, lines, ent, cuts) -> np.ndarray:
-    """Plain-loop greedy path, straight from the paper's description."""
+    """Plain-loop greedy path, straight from the paper's description (each machine from its start)."""
     d = instance.distance
     out = np.array(ent).copy()
     b = [0, *list(cuts), len(lines)]
-    for a, c in zip(b[:-1], b[1:]):
+    for k, (a, c) in enumerate(zip(b[:-1], b[1:])):
         x = None
+        s = instance.machines[k].start
         for j in range(a, c):
             p = lines[j]
-            c0, c1 = (d[0, p, 0, 0], d[0, p, 0, 1]) if x is None else (d[x[0], p, x[1], 0], d[x[0], p, x[1], 1])
+            c0, c1 = (d[s, p, 0, 0], d[s, p, 0, 1]) if x is None else (d[x[0], p, x[1], 0], d[x[0], p, x[1], 1])
             e = 1 if c1 < c0 else 0 if c0 < c1 else out[j]
             out[j] = e
             x = (p, 1 - e)

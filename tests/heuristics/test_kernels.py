@@ -19,10 +19,13 @@ pytestmark = pytest.mark.skipif(not kernels.AVAILABLE, reason="numba not install
 
 
 def cases(seed, n=25):
+    """Random instances; every third with machines at random yards and ready times."""
     rng = np.random.default_rng(seed)
-    for _ in range(n):
+    for c in range(n):
         L, M = int(rng.integers(1, 13)), int(rng.integers(1, 7))
-        inst = random_matrix_instance(rng, L, M, break_triangle=bool(rng.integers(2)))
+        inst = random_matrix_instance(rng, L, M, break_triangle=bool(rng.integers(2)),
+                                      yards=int(rng.integers(1, 4)) if c % 3 == 2 else 0,
+                                      ready=100.0 if c % 3 == 2 else 0.0)
         yield rng, inst, L, M, random_population(rng, 30, L, M)
 
 
@@ -48,15 +51,16 @@ def test_transfer_sorting_greedy_kernels_match_numpy():
         for a, b in zip(op.sorting_pop(li, en, cu, field, rank, km),
                         kernels.sorting_rows(li, en, cu, field, rank, km)):
             assert np.array_equal(a, b)
-        assert np.array_equal(op.greedy_pop(li, en, cu, inst.flat_distance),
-                              kernels.greedy_rows(li, en, cu, inst.flat_distance))
+        assert np.array_equal(op.greedy_pop(li, en, cu, inst.flat_distance, start=inst.start_flat),
+                              kernels.greedy_rows(li, en, cu, inst.flat_distance, inst.start_flat))
 
 
 def test_objective_kernel_matches_numpy():
     for _rng, inst, _L, _M, (li, en, cu) in cases(3):
         for which, obj in enumerate(("distance", "time", "fuel")):
             got = kernels.objective_rows(li, en, cu, inst.flat_distance, inst.line_length, inst.idle_speed,
-                                         inst.work_speed, inst.idle_fuel, inst.work_fuel, which)
+                                         inst.work_speed, inst.idle_fuel, inst.work_fuel, *kernels.placement(inst),
+                                         which)
             assert np.allclose(got, population_objective(inst, li, en, cu, obj), rtol=1e-12, atol=1e-9)
 
 

@@ -105,13 +105,15 @@ def test_greedy_path_hand():
     assert eq(op.greedy_path([2, 1], [1, 0], [2], inst.flat_distance), [0, 1])
 
 
-def test_greedy_matches_plain_loop_on_random_populations():
+@pytest.mark.parametrize("yards", [0, 2])
+def test_greedy_matches_plain_loop_on_random_populations(yards):
+    """Each machine's greedy path starts where it is: the depot, or its yard."""
     rng = np.random.default_rng(5)
     for _ in range(40):
         L, M = int(rng.integers(1, 10)), int(rng.integers(1, 5))
-        inst = random_matrix_instance(rng, L, M)
+        inst = random_matrix_instance(rng, L, M, yards=yards)
         li, en, cu = random_population(rng, 20, L, M)
-        g = op.greedy_pop(li, en, cu, inst.flat_distance)
+        g = op.greedy_pop(li, en, cu, inst.flat_distance, start=inst.start_flat)
         for p in range(20):
             assert eq(g[p], reference_greedy(inst, li[p], en[p], cu[p]))
 

@@ -103,18 +103,22 @@ def random_chromosomes(rng, P, L, M):
 
 
 def formula_values(inst, routes) -> list[float]:
-    """(s_P, t_P, c_P) straight from the paper's formulas, in plain Python."""
+    """(s_P, t_P, c_P) straight from the formulas (the paper's, with each machine's start, end and
+    ready time), in plain Python."""
     d, ll = inst.distance, inst.line_length
     idle, times, fuel = 0.0, [0.0], 0.0
+    routes = list(routes) + [()] * (inst.n_machines - len(routes))
     for k, r in enumerate(routes):
-        if not r:
-            continue
-        s = d[0, r[0][0], 0, r[0][1]] + sum(d[p, q, 1 - e, f] for (p, e), (q, f) in zip(r[:-1], r[1:]))
-        s += d[r[-1][0], 0, 1 - r[-1][1], 0]
-        w = sum(ll[p] for p, _ in r)
         m = inst.machines[k]
+        if not r:
+            s = 0.0 if m.start == m.end else d[m.start, m.end, 0, 0]
+            w = 0.0
+        else:
+            s = d[m.start, r[0][0], 0, r[0][1]] + sum(d[p, q, 1 - e, f] for (p, e), (q, f) in zip(r[:-1], r[1:]))
+            s += d[r[-1][0], m.end, 1 - r[-1][1], 0]
+            w = sum(ll[p] for p, _ in r)
         idle += s
-        times.append(s / m.idle_speed + w / m.work_speed)
+        times.append(m.ready_s + s / m.idle_speed + w / m.work_speed)
         fuel += s / m.idle_speed * m.idle_fuel + w / m.work_speed * m.work_fuel
     return [idle, max(times), fuel]
 
@@ -152,26 +156,66 @@ def _kernel(inst, lines, ents, cuts):
     if not kernels.AVAILABLE:
         pytest.skip("numba not installed")
     return np.stack([kernels.objective_rows(lines, ents, cuts, inst.flat_distance, inst.line_length,
-                                            inst.idle_speed, inst.work_speed, inst.idle_fuel, inst.work_fuel, which)
+                                            inst.idle_speed, inst.work_speed, inst.idle_fuel, inst.work_fuel,
+                                            *kernels.placement(inst), which)
                      for which in range(3)], axis=1)
 
 
 IMPLEMENTATIONS = {"scalar": _scalar, "batch": _batch, "fasteval": _fasteval, "kernel": _kernel}
-CASES = [(1, 1, False), (5, 1, False), (1, 3, False), (3, 6, True), (7, 3, True), (12, 4, False),
-         (20, 6, True), (40, 5, False), ("farm", 4, False)]
+#: (L, M, broken triangle, yards); yards > 0 also draws ready times, "ready" only ready times
+CASES = [(1, 1, False, 0), (5, 1, False, 0), (1, 3, False, 0), (3, 6, True, 0), (7, 3, True, 0), (12, 4, False, 0),
+         (20, 6, True, 0), (40, 5, False, 0), ("farm", 4, False, 0),
+         (1, 1, False, 1), (1, 3, False, 2), (5, 1, True, 2), (7, 3, True, 3), (12, 4, False, 1), (20, 6, True, 4),
+         (6, 3, False, "ready"), ("farm", 4, False, 2)]
 
 
-@pytest.mark.parametrize("L,M,bt", CASES, ids=[f"L{c[0]}-M{c[1]}{'-broken' if c[2] else ''}" for c in CASES])
+def _case_id(c) -> str:
+    return f"L{c[0]}-M{c[1]}{'-broken' if c[2] else ''}" + (f"-yards{c[3]}" if c[3] else "")
+
+
+def placed(rng, inst, yards):
+    """``inst`` with ``yards`` random yard points and its machines at random yards and ready times."""
+    from instances.instance import Instance
+
+    Y = 0 if yards == "ready" else yards
+    n = inst.n_lines + 1
+    if Y:
+        pts = rng.uniform(0, 100, (Y, 2))
+        # a yard is as far from everything as its distance to the depot plus a random detour (any d)
+        extra = rng.uniform(0, 60, (Y, n, 2))
+        d = np.zeros((n + Y, n + Y, 2, 2))
+        d[:n, :n] = inst.distance
+        base = inst.distance[0, :, 0, :]  # (n, 2) from the depot
+        for y in range(Y):
+            row = base + extra[y]  # (n, 2): to entrance b of node j
+            row[0, 1] = row[0, 0]  # the depot is one point too
+            d[n + y, :n] = row[:, None, :]  # the yard's two entrances are one point
+            d[:n, n + y] = row[:, :, None]
+            for z in range(Y):
+                d[n + y, n + z] = 0.0 if y == z else float(np.linalg.norm(pts[y] - pts[z]))
+        inst = Instance(inst.name, inst.line_length, d, inst.machines, inst.line_field, inst.line_rank,
+                        inst.farm)
+    nodes = np.r_[0, np.arange(n, n + Y)]
+    fleet = tuple(m.replace(start=int(rng.choice(nodes)), end=int(rng.choice(nodes)),
+                            ready_s=float(rng.uniform(0, 300))) for m in inst.machines)
+    return inst.with_machines(fleet)
+
+
+@pytest.mark.parametrize("L,M,bt,yards", CASES, ids=[_case_id(c) for c in CASES])
 @pytest.mark.parametrize("impl", list(IMPLEMENTATIONS))
-def test_every_implementation_agrees_with_the_scalar_evaluator(impl, L, M, bt):
+def test_every_implementation_agrees_with_the_scalar_evaluator(impl, L, M, bt, yards):
     """All three objectives of 200 random plans (heterogeneous fleets, empty routes, machines
-    that stay home, non-metric d) to 1e-9 relative of :func:`instances.evaluate.evaluate`."""
-    rng = np.random.default_rng([M, 0 if L == "farm" else L])
+    that stay home, non-metric d; machines at yards with ready times) to 1e-9 relative of
+    :func:`instances.evaluate.evaluate`."""
+    rng = np.random.default_rng([M, 0 if L == "farm" else L, 0 if not yards else 7])
     if L == "farm":
         inst = generate_instance(fields=2, machines=M, seed=5)
         L = inst.n_lines
     else:
         inst = random_matrix_instance(rng, L, M, break_triangle=bt)
+    if yards:
+        inst = placed(rng, inst, yards)
+        assert not inst.paper_case
     P = 200
     lines, ents, cuts = random_chromosomes(rng, P, L, M)
     want = np.empty((P, 3))
@@ -191,10 +235,13 @@ def test_every_implementation_agrees_with_the_scalar_evaluator(impl, L, M, bt):
     np.testing.assert_allclose(got, want, rtol=1e-9, atol=0)
 
 
-@pytest.mark.parametrize("L,M,bt", [(1, 3, False), (7, 3, True), (20, 6, True)])
-def test_batch_machine_totals_are_the_scalar_per_machine_values(L, M, bt):
+@pytest.mark.parametrize("L,M,bt,yards", [(1, 3, False, 0), (7, 3, True, 0), (20, 6, True, 0), (7, 3, True, 2),
+                                          (1, 3, False, 1)])
+def test_batch_machine_totals_are_the_scalar_per_machine_values(L, M, bt, yards):
     rng = np.random.default_rng(L * 100 + M)
     inst = random_matrix_instance(rng, L, M, break_triangle=bt)
+    if yards:
+        inst = placed(rng, inst, yards)
     lines, ents, cuts = random_chromosomes(rng, 100, L, M)
     idle, work = batch_machine_totals(inst, lines, ents, cuts)
     for p in range(100):
