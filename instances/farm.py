@@ -40,8 +40,10 @@ class Farm:
 
     Defining data: ``fields``, ``swath_width``, ``headland``, ``depot``,
     ``roads``, ``angles`` (the swath direction used in each field, radians),
-    ``pieces``. Derived: ``working_areas``, ``lines``, ``graph``,
-    ``entrance_nodes`` ((L+1, 2) graph nodes; row 0 the depot), ``depot_node``.
+    ``pieces``, ``yard_names`` and ``yard_points`` (where machines may start
+    or end; node L+1+y of d*). Derived: ``working_areas``, ``lines``,
+    ``graph``, ``entrance_nodes`` ((L+1+Y, 2) graph nodes; row 0 the depot,
+    rows L+1.. the yards), ``depot_node``.
     """
 
     fields: tuple[Polygon, ...]
@@ -57,6 +59,8 @@ class Farm:
     entrance_nodes: np.ndarray
     depot_node: int
     _distance: np.ndarray | None = field(default=None, repr=False)
+    yard_names: tuple[str, ...] = ()
+    yard_points: tuple[tuple[float, float], ...] = ()
 
     @property
     def n_lines(self) -> int:
@@ -66,8 +70,23 @@ class Farm:
     def n_fields(self) -> int:
         return len(self.fields)
 
+    @property
+    def n_yards(self) -> int:
+        return len(self.yard_points)
+
+    def yard_node(self, name: str) -> int | None:
+        """Node index (L+1+y) of the yard called ``name``; None if there is none."""
+        try:
+            return self.n_lines + 1 + self.yard_names.index(name)
+        except ValueError:
+            return None
+
+    def node_name(self, node: int) -> str:
+        """``depot`` for node 0, the yard's name for a yard node."""
+        return "depot" if node == 0 else self.yard_names[node - self.n_lines - 1]
+
     def distance(self) -> np.ndarray:
-        """d* tensor (L+1, L+1, 2, 2) by shortest paths over the passable graph (cached).
+        """d* tensor (L+1+Y, L+1+Y, 2, 2) by shortest paths over the passable graph (cached).
 
         Exactly symmetric: ``d[i, j, a, b] == d[j, i, b, a]``.
         """
@@ -92,9 +111,11 @@ class Farm:
         return np.array([0] + [ln.rank for ln in self.lines], dtype=np.int64)
 
     def entrance_xy(self, i: int, a: int) -> tuple[float, float]:
-        """Coordinates of entrance a of node i (node 0: the depot)."""
+        """Coordinates of entrance a of node i (node 0: the depot; nodes L+1..: the yards)."""
         if i == 0:
             return self.depot
+        if i > self.n_lines:
+            return self.yard_points[i - self.n_lines - 1]
         return self.lines[i - 1].entrances[a]
 
     def path_xy(self, i: int, a: int, j: int, b: int) -> np.ndarray:

@@ -15,11 +15,17 @@ Layout::
      "swath_width": w, "headland": h,
      "fields": [{"outline": [[x, y], ..], "holes": [[[x, y], ..], ..], "angle": rad | null}, ..],
      "depot": [x, y], "roads": [[[x, y], ..], ..], "pieces": "longest" | "all",
-     "machines": [{"name", "work_speed", "idle_speed", "work_fuel", "idle_fuel"}, ..],
+     "yards": [{"name": str, "point": [x, y]}, ..] | absent,
+     "machines": [{"name", "work_speed", "idle_speed", "work_fuel", "idle_fuel",
+                   "start": "depot" | yard name, "end": .., "ready_s": s}, ..],
      "generator": {fields, machines, seed, swath_width, fleet, lines} | absent,
      "drawn": {swath_width, side, attempts} | absent,
      "source": {format, file, ..} | absent,
      "crs": {"epsg": int, "name": str, "offset": [E0, N0]} | absent}
+
+Yards are points where machines start or end (joined to the nearest road
+like the depot); they become nodes L+1..L+Y of d* in file order, and a
+machine's ``start`` and ``end`` name one of them (default ``"depot"``).
 
 ``crs`` (written by the GeoJSON importer) says the x, y are metres of
 ``EPSG:epsg`` minus ``offset`` (see :mod:`instances.crs`); without it the
@@ -66,6 +72,33 @@ def _number(d: dict, key: str, where: str, default: Any = ..., positive: bool = 
             raise EdvrpError(f"{where}: missing field {key!r}")
         return default
     return number(d[key], f"{where}: {key}", lo=0.0, lo_open=positive, hi=LENGTH_MAX, unit="m")
+
+
+def _yards(v: Any, where: str) -> list[tuple[str, tuple[float, float]]]:
+    """The ``yards`` list: unique names (not ``depot``) and points."""
+    if v is None:
+        return []
+    if not isinstance(v, list):
+        raise EdvrpError(f"{where}: 'yards' must be a list of {{\"name\": .., \"point\": [x, y]}} objects")
+    out: list[tuple[str, tuple[float, float]]] = []
+    seen: dict[str, int] = {}
+    for k, y in enumerate(v):
+        yw = f"{where}: yards[{k}]"
+        if not isinstance(y, dict):
+            raise EdvrpError(f"{yw}: must be an object with 'name' and 'point'")
+        name = y.get("name")
+        if not isinstance(name, str) or not name or len(name) > 100:
+            raise EdvrpError(f"{yw}.name = {show(name)} must be a non-empty string (at most 100 characters)")
+        if name == "depot":
+            raise EdvrpError(f"{yw}.name = 'depot' is reserved for the depot")
+        if name in seen:
+            raise EdvrpError(f"{yw}.name = {show(name)} is also the name of yards[{seen[name]}]; yard names "
+                             "must be unique")
+        seen[name] = k
+        if "point" not in y:
+            raise EdvrpError(f"{yw}: missing field 'point'")
+        out.append((name, _point(y["point"], f"{yw}.point")))
+    return out
 
 
 def _angle(v: Any, where: str) -> float | None:
@@ -137,13 +170,19 @@ def _instance_from_farm_dict(d: Any, where: str) -> Instance:
         raise EdvrpError(f"{where}: 'pieces' = {show(pieces)} is not 'longest' or 'all'")
     if d.get("crs") is not None:
         crs_member(d["crs"], f"{where}: crs")  # its meaning is checked on export (pyproj)
+    yards = _yards(d.get("yards"), where)
     try:
-        machines = machines_from_list(d.get("machines"), where)
+        # yard names -> 1..Y for now, node L+1..L+Y once the lines are known
+        places = {"depot": 0, **{name: y + 1 for y, (name, _) in enumerate(yards)}}
+        machines = machines_from_list(d.get("machines"), where, places)
         # d* depends on the defining geometry only: reuse it from the cache when it was built before
-        key = cache.farm_key([w, h, rings, angles, depot, roads, pieces])
+        defining = [w, h, rings, angles, depot, roads, pieces] + ([yards] if yards else [])
+        key = cache.farm_key(defining)
         cached = cache.load(key)
-        farm = build_farm(polys, w, h, depot, roads, angles, pieces, distance=cached)
+        farm = build_farm(polys, w, h, depot, roads, angles, pieces, distance=cached, yards=yards)
         reused = cached is not None and farm.distance() is cached
+        L = farm.n_lines
+        machines = tuple(m.replace(start=m.start and L + m.start, end=m.end and L + m.end) for m in machines)
         meta = {k: d[k] for k in ("generator", "drawn", "source", "crs") if k in d}
         inst = farm.to_instance(machines, str(d.get("name", "farm")), meta)
         if not reused:
@@ -158,7 +197,7 @@ def instance_to_farm_dict(instance: Instance) -> dict[str, Any]:
     """The ``edvrp-instance/1`` form of a farm instance."""
     farm = instance.farm
     if farm is None:
-        raise EdvrpError(f"instance {instance.name!r}: has no farm geometry; save it as edvrp-matrix/1")
+        raise EdvrpError(f"instance {instance.name!r}: has no farm geometry; save it as edvrp-matrix/1 (or /2)")
     fields = []
     for poly, angle in zip(farm.fields, farm.angles):
         fields.append({
@@ -175,8 +214,17 @@ def instance_to_farm_dict(instance: Instance) -> dict[str, Any]:
         "depot": list(farm.depot),
         "roads": [[list(p) for p in r.coords] for r in farm.roads],
         "pieces": farm.pieces,
-        "machines": [m.to_dict() for m in instance.machines],
     }
+    if farm.n_yards:
+        out["yards"] = [{"name": n, "point": list(p)} for n, p in zip(farm.yard_names, farm.yard_points)]
+    machines = []
+    for m in instance.machines:
+        md = m.to_dict()
+        for key in ("start", "end"):
+            if key in md:
+                md[key] = farm.node_name(md[key])
+        machines.append(md)
+    out["machines"] = machines
     for key in ("generator", "drawn", "source", "crs"):
         if key in instance.meta:
             out[key] = instance.meta[key]

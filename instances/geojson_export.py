@@ -1,12 +1,14 @@
 """A farm and a plan as GeoJSON, to open in QGIS or any GIS.
 
 Features (``properties.kind`` says which; ``properties.role`` is ``field``,
-``road`` or ``depot`` for the defining features, which
+``road``, ``depot`` or ``yard`` for the defining features, which
 :mod:`instances.readers.geojson` reads back, and ``derived`` for the rest):
 
 * ``field`` Polygon (holes = obstacles): ``field``, ``name``, ``lines``,
   ``work_m`` (total line length), ``area_m2``, ``swath_angle_deg``;
-* ``road`` LineString (the farm's extra roads) and the ``depot`` Point;
+* ``road`` LineString (the farm's extra roads), the ``depot`` Point and one
+  ``yard`` Point per yard (``name``; ``machines``: those that start and end
+  there);
 * ``headland`` Polygon (field minus working area), ``headland_m``;
 * ``line`` LineString from entrance 0 to entrance 1: ``line``, ``field``,
   ``rank``, ``length_m``; ``entrance`` Points: ``line``, ``entrance`` (0/1);
@@ -18,7 +20,8 @@ Features (``properties.kind`` says which; ``properties.role`` is ``field``,
   ``route`` LineString (the whole tour) with the machine's totals from
   :func:`instances.evaluate.evaluate`. Leg values use the same formulas
   (``t = s / v_v + w / v_w``, ``c = (s / v_v) c_v + (w / v_w) c_w``) and sum to
-  the route's.
+  the route's (its ``time_s`` adds the machine's ``ready_s``). A machine's legs
+  start at its start (the depot or its yard) and end at its end.
 
 The collection's foreign member ``edvrp`` carries the instance name, swath and
 headland widths, the CRS, and with a plan its method, objective and values.
@@ -103,6 +106,10 @@ def farm_features(instance: Instance, c: _Coords) -> list[dict[str, Any]]:
         out.append(_feature("LineString", _line(c, road.coords), role="road", kind="road", road=r,
                             length_m=float(road.length)))
     out.append(_feature("Point", c([farm.depot])[0], role="depot", kind="depot"))
+    L = instance.n_lines
+    for y, (name, xy) in enumerate(zip(farm.yard_names, farm.yard_points)):
+        here = [m.name for m in instance.machines if m.start == m.end == L + 1 + y]
+        out.append(_feature("Point", c([xy])[0], role="yard", kind="yard", name=name, machines=here))
     for k, (poly, area) in enumerate(zip(farm.fields, farm.working_areas)):
         head = poly.difference(area) if not area.is_empty else poly
         for g in getattr(head, "geoms", [head]):
@@ -135,6 +142,7 @@ def plan_features(instance: Instance, solution: Solution, c: _Coords) -> list[di
         m = instance.machines[k]
         if not route:
             continue
+        home, back = m.start, m.end
         tour: list[np.ndarray] = []
         order = 0
 
@@ -150,20 +158,21 @@ def plan_features(instance: Instance, solution: Solution, c: _Coords) -> list[di
                                 time_s=t, fuel_l=fuel, **extra))
             tour.append(np.asarray(xy, dtype=float).reshape(-1, 2))
 
-        prev, prev_exit = 0, 0
+        prev, prev_exit = home, 0
         for step, (p, e) in enumerate(route, start=1):
             leg("idle", farm.path_xy(prev, prev_exit, p, e), float(d[prev, p, prev_exit, e]),
                 from_line=prev, from_entrance=prev_exit, to_line=p, to_entrance=e)
             leg("work", np.array([farm.entrance_xy(p, e), farm.entrance_xy(p, 1 - e)]),
                 float(instance.line_length[p]), line=p, entrance=e, step=step)
             prev, prev_exit = p, 1 - e
-        leg("idle", farm.path_xy(prev, prev_exit, 0, 0), float(d[prev, 0, prev_exit, 0]),
-            from_line=prev, from_entrance=prev_exit, to_line=0, to_entrance=0)
+        leg("idle", farm.path_xy(prev, prev_exit, back, 0), float(d[prev, back, prev_exit, 0]),
+            from_line=prev, from_entrance=prev_exit, to_line=back, to_entrance=0)
         xy = np.vstack(tour)
         keep = np.concatenate([[True], np.any(np.abs(np.diff(xy, axis=0)) > 0, axis=1)])
         out.append(_feature("LineString", _line(c, xy[keep]), role="derived", kind="route", machine=m.name,
                             machine_index=k, lines=len(route), idle_m=float(ev.idle[k]),
-                            work_m=float(ev.work[k]), time_s=float(ev.time[k]), fuel_l=float(ev.fuel[k])))
+                            work_m=float(ev.work[k]), time_s=float(ev.time[k]), fuel_l=float(ev.fuel[k]),
+                            ready_s=float(m.ready_s)))
     return out
 
 

@@ -19,7 +19,8 @@ Conventions
   roads, the points where each extended line meets its field boundary, the
   connectors from each entrance to that point, the headland links between the
   same-side entrances of neighbouring lines, and a connector from the depot to
-  the nearest road point. No edge runs along a working line.
+  the nearest road point (so has every yard: a point where machines start or
+  end). No edge runs along a working line.
 """
 
 from __future__ import annotations
@@ -302,15 +303,30 @@ def _headland_links(net: _RoadNet, field_cover, flines: Sequence[LineString],
 
 @dataclass
 class PassableNetwork:
-    """The passable graph plus the graph nodes of every entrance and the depot."""
+    """The passable graph plus the graph nodes of every entrance, the depot and the yards."""
 
     graph: PassableGraph
-    entrance_nodes: np.ndarray  # (L+1, 2) int; row 0 = depot
+    entrance_nodes: np.ndarray  # (L+1+Y, 2) int; row 0 = depot, rows L+1.. = yards (both columns)
     depot_node: int
 
 
+def _attach(net: _RoadNet, point: Sequence[float], kind: str = "depot") -> int:
+    """The road node of ``point``: on a road (splitting it there), else joined to the nearest road point."""
+    dp = np.asarray(point, dtype=float)
+    on_road = net.split_at(dp, SNAP_TOL * 10)
+    if on_road is not None:
+        return on_road
+    nearest = nearest_points(shapely.MultiLineString(
+        [[net.xy[u], net.xy[v]] for u, v in net.road]), Point(dp))[0]
+    q = net.split_at((nearest.x, nearest.y), SNAP_TOL * 100)
+    node = net.node(dp)
+    net.extra.append((node, q, kind))
+    return node
+
+
 def passable_network(fields: Sequence[Polygon], lines: Sequence[Sequence[LineString]],
-                     depot: Sequence[float], roads: Iterable[LineString] = ()) -> PassableNetwork:
+                     depot: Sequence[float], roads: Iterable[LineString] = (),
+                     yards: Sequence[Sequence[float]] = ()) -> PassableNetwork:
     """Build the passable graph of a farm.
 
     Parameters
@@ -321,6 +337,8 @@ def passable_network(fields: Sequence[Polygon], lines: Sequence[Sequence[LineStr
     depot : depot point; joined to the nearest road point by a connector
         unless it lies on a road.
     roads : extra farm roads; crossings with field boundaries become nodes.
+    yards : points where machines start or end, joined like the depot (rows
+        L+1.. of the entrance nodes).
 
     Notes
     -----
@@ -388,16 +406,8 @@ def passable_network(fields: Sequence[Polygon], lines: Sequence[Sequence[LineStr
                 net.extra.append((net.node(p), q, "connector"))
         _headland_links(net, field_cover, flines, ends)
 
-    dp = np.asarray(depot, dtype=float)
-    on_road = net.split_at(dp, SNAP_TOL * 10)
-    if on_road is not None:
-        depot_node = on_road
-    else:
-        nearest = nearest_points(shapely.MultiLineString(
-            [[net.xy[u], net.xy[v]] for u, v in net.road]), Point(dp))[0]
-        q = net.split_at((nearest.x, nearest.y), SNAP_TOL * 100)
-        depot_node = net.node(dp)
-        net.extra.append((depot_node, q, "depot"))
+    depot_node = _attach(net, depot)
+    yard_nodes = [_attach(net, y) for y in yards]
 
     graph = PassableGraph()
     for p in net.xy:
@@ -406,16 +416,19 @@ def passable_network(fields: Sequence[Polygon], lines: Sequence[Sequence[LineStr
         graph.add_edge(u, v, kind="road")
     for u, v, kind in net.extra:
         graph.add_edge(u, v, kind=kind)
-    en = np.empty((len(entrance_points) + 1, 2), dtype=np.int64)
+    n = len(entrance_points) + 1
+    en = np.empty((n + len(yard_nodes), 2), dtype=np.int64)
     en[0] = depot_node
     for i, (p0, p1) in enumerate(entrance_points, start=1):
         en[i] = net.node(p0), net.node(p1)
+    for y, q in enumerate(yard_nodes):
+        en[n + y] = q
     return PassableNetwork(graph, en, depot_node)
 
 
 
 def _check_connected(net: PassableNetwork, per_field: Sequence[Sequence[LineString]]) -> None:
-    """Every entrance must reach the depot; name the first field and line that cannot."""
+    """Every entrance and yard must reach the depot; name the first field and line (or yard) that cannot."""
     from scipy.sparse.csgraph import connected_components
 
     _, label = connected_components(net.graph.matrix(), directed=False)
@@ -429,6 +442,10 @@ def _check_connected(net: PassableNetwork, per_field: Sequence[Sequence[LineStri
                     raise EdvrpError(f"fields[{k}]: entrance {a} of line {lid} has no passable path to the "
                                      "depot (disconnected graph: the field shares no corner with the "
                                      "depot's fields and no road joins them)")
+    for y, row in enumerate(net.entrance_nodes[lid + 1:]):
+        if label[row[0]] != home:
+            raise EdvrpError(f"yards[{y}]: has no passable path to the depot (its nearest road is not joined "
+                             "to the depot's fields)")
 
 
 # -- the builder ---------------------------------------------------------------
@@ -444,7 +461,7 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
                headland: float | None = None, depot: Sequence[float] | None = None,
                roads: Iterable[LineString | Sequence[Sequence[float]]] = (),
                angles: Sequence[float | None] | None = None, pieces: str = "longest",
-               distance: np.ndarray | None = None):
+               distance: np.ndarray | None = None, yards: Sequence[tuple[str, Sequence[float]]] = ()):
     """Build a :class:`~instances.farm.Farm` from its defining data.
 
     Parameters
@@ -461,6 +478,8 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
     distance : d* of this very farm computed before (the loader's cache,
         :mod:`instances.cache`); used, and the connectivity check skipped, when
         its shape fits the lines (a cached d* only exists for a connected farm).
+    yards : (name, point) of each yard, where machines may start or end: node
+        L+1+y of d*, joined to the nearest road point like the depot.
 
     Raises
     ------
@@ -517,8 +536,10 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
     if not any(per_field):
         raise EdvrpError("fields: no working line fits (fields too small for the headland and swath width)")
 
-    net = passable_network(polys, per_field, dxy, road_geoms)
-    n = sum(map(len, per_field)) + 1
+    yard_names = tuple(str(name) for name, _ in yards)
+    yard_xy = tuple((float(p[0]), float(p[1])) for _, p in yards)
+    net = passable_network(polys, per_field, dxy, road_geoms, yard_xy)
+    n = sum(map(len, per_field)) + 1 + len(yard_xy)
     if distance is not None and distance.shape != (n, n, 2, 2):
         log.debug("cached d* has shape %s, not (%d, %d, 2, 2); recomputing", distance.shape, n, n)
         distance = None
@@ -532,4 +553,5 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
                                                  (float(c[-1, 0]), float(c[-1, 1]))), float(ln.length)))
             lid += 1
     return Farm(polys, w, h, dxy, tuple(road_geoms), tuple(used_angles), pieces, tuple(areas),
-                tuple(lines), net.graph, net.entrance_nodes, net.depot_node, distance)
+                tuple(lines), net.graph, net.entrance_nodes, net.depot_node, distance,
+                yard_names=yard_names, yard_points=yard_xy)

@@ -1,4 +1,9 @@
-"""JSON formats: ``edvrp-instance/1`` (farm), ``edvrp-matrix/1``, ``edvrp-solution/1``.
+"""JSON formats: ``edvrp-instance/1`` (farm), ``edvrp-matrix/1`` and ``/2``, ``edvrp-solution/1``.
+
+``edvrp-matrix/2`` is ``/1`` plus where the machines are: yard nodes after the
+lines in ``distance``, per-machine ``start``, ``end``, ``ready_s``, and the
+top-level ``line_ids``. An instance that uses none of them is written as
+``/1``, byte for byte as before; a ``/1`` file using them is refused.
 
 Every loader raises :class:`EdvrpError` with one line naming the file, the
 field and the problem. Every command that takes an instance accepts either
@@ -23,6 +28,8 @@ from instances.solution import Solution
 
 FARM_FORMAT = "edvrp-instance/1"
 MATRIX_FORMAT = "edvrp-matrix/1"
+MATRIX_FORMAT_2 = "edvrp-matrix/2"
+MATRIX_FORMATS = (MATRIX_FORMAT, MATRIX_FORMAT_2)
 SOLUTION_FORMAT = "edvrp-solution/1"
 
 
@@ -69,16 +76,28 @@ def _format_of(d: Any, where: str) -> str:
     return fmt if isinstance(fmt, str) and len(fmt) <= 40 else show(fmt)
 
 
-def machines_from_list(items: Any, where: str) -> tuple[Machine, ...]:
+def machines_from_list(items: Any, where: str, places: dict[str, int] | None = None) -> tuple[Machine, ...]:
     """The fleet of a file's ``machines`` list; errors name ``where`` (the file) and the machine.
 
-    Machine names must be unique: per-machine output is keyed by name.
+    Machine names must be unique: per-machine output is keyed by name. With
+    ``places`` (a farm file) a machine's ``start`` and ``end`` are names
+    (``depot`` or a yard's), mapped to the numbers of ``places``.
     """
     if not isinstance(items, list) or not items:
         raise EdvrpError(f"{where}: 'machines' must be a non-empty list")
     out: list[Machine] = []
     first: dict[str, int] = {}
     for k, m in enumerate(items):
+        if places is not None and isinstance(m, dict):
+            m = dict(m)
+            for key in ("start", "end"):
+                if key in m:
+                    v = m[key]
+                    if not isinstance(v, str) or v not in places:
+                        known = ", ".join(repr(n) for n in list(places)[:6])
+                        raise EdvrpError(f"{where}: machines[{k}].{key} = {show(v)} is not a yard name "
+                                         f"(one of {known}{', ...' if len(places) > 6 else ''})")
+                    m[key] = places[v]
         try:
             mc = Machine.from_dict(m, k)
         except EdvrpError as exc:
@@ -92,10 +111,16 @@ def machines_from_list(items: Any, where: str) -> tuple[Machine, ...]:
 
 
 # -- matrix ------------------------------------------------------------------
+def matrix_format(instance: Instance) -> str:
+    """``edvrp-matrix/2`` when the instance has yards, placed machines or ``line_ids``, else ``/1``."""
+    placed = instance.n_yards or instance.line_ids is not None or any(m.placed for m in instance.machines)
+    return MATRIX_FORMAT_2 if placed else MATRIX_FORMAT
+
+
 def instance_to_matrix_dict(instance: Instance) -> dict[str, Any]:
-    """The ``edvrp-matrix/1`` form of an instance (field data included when known)."""
+    """The ``edvrp-matrix/1`` (or ``/2``, :func:`matrix_format`) form of an instance (field data included)."""
     out: dict[str, Any] = {
-        "format": MATRIX_FORMAT,
+        "format": matrix_format(instance),
         "name": instance.name,
         "line_length": instance.line_length.tolist(),
         "distance": instance.distance.tolist(),
@@ -103,33 +128,51 @@ def instance_to_matrix_dict(instance: Instance) -> dict[str, Any]:
         "line_field": instance.line_field.tolist(),
         "line_rank": instance.line_rank.tolist(),
     }
+    if instance.line_ids is not None:
+        out["line_ids"] = instance.line_ids.tolist()
     if "passable_lines" in instance.meta:
         out["passable_lines"] = bool(instance.meta["passable_lines"])
     if isinstance(instance.meta.get("source"), str):  # read back by instance_from_matrix_dict
         out["source"] = instance.meta["source"]
+    if isinstance(instance.meta.get("residual"), dict):  # informative: what a residual was cut from
+        out["residual"] = instance.meta["residual"]
     return out
 
 
 def instance_from_matrix_dict(d: dict[str, Any], where: str = "matrix") -> Instance:
-    """Parse ``edvrp-matrix/1``; distances may not be negative or missing."""
+    """Parse ``edvrp-matrix/1`` or ``/2``; distances may not be negative or missing."""
     fmt = _format_of(d, where)
-    if fmt != MATRIX_FORMAT:
-        raise EdvrpError(f"{where}: format {fmt!r} is not {MATRIX_FORMAT!r}")
+    if fmt not in MATRIX_FORMATS:
+        raise EdvrpError(f"{where}: format {fmt!r} is not {MATRIX_FORMAT!r} or {MATRIX_FORMAT_2!r}")
     lla = number_array(_require(d, "line_length", where), f"{where}: line_length", 1,
                        shape="a list of numbers [0, l_1, .., l_L]")
     # JSON has no infinity: a null entry means "no passable path", which Instance
     # rejects as a disconnected graph, naming the entry.
     da = number_array(_require(d, "distance", where), f"{where}: distance", 4, null=math.inf,
-                      shape="nested lists of numbers, (L+1) x (L+1) x 2 x 2")
+                      shape="nested lists of numbers, (L+1+Y) x (L+1+Y) x 2 x 2")
     lf, lr = (None if d.get(k) is None else number_array(d[k], f"{where}: {k}", 1, integer=True,
                                                          shape="a list of integers (depot first)")
               for k in ("line_field", "line_rank"))
-    machines = machines_from_list(_require(d, "machines", where), where)
+    ids = None if d.get("line_ids") is None else number_array(
+        d["line_ids"], f"{where}: line_ids", 1, integer=True, shape="a list of integers (lines 1..L)")
+    items = _require(d, "machines", where)
+    if fmt == MATRIX_FORMAT:  # /1 knows no yards: say which field needs /2
+        need = [f"{where}: {f}" for f in ("line_ids",) if d.get(f) is not None]
+        if isinstance(items, list):
+            need += [f"{where}: machines[{k}].{f}" for k, m in enumerate(items) if isinstance(m, dict)
+                     for f in ("start", "end", "ready_s") if f in m]
+        if da.shape[0] != lla.size and lla.ndim == 1 and da.ndim == 4:
+            need.append(f"{where}: distance ({da.shape[0]} nodes for {lla.size - 1} lines: yards)")
+        if need:
+            raise EdvrpError(f"{need[0]}: needs format {MATRIX_FORMAT_2!r} (the file says {MATRIX_FORMAT!r})")
+    machines = machines_from_list(items, where)
     if "passable_lines" in d and not isinstance(d["passable_lines"], bool):
         raise EdvrpError(f"{where}: passable_lines = {show(d['passable_lines'])} is not true or false")
     meta = {k: d[k] for k in ("passable_lines", "source") if k in d}
+    if isinstance(d.get("residual"), dict):
+        meta["residual"] = d["residual"]
     try:
-        return Instance(str(d.get("name", Path(where).stem)), lla, da, machines, lf, lr, None, meta)
+        return Instance(str(d.get("name", Path(where).stem)), lla, da, machines, lf, lr, None, meta, ids)
     except EdvrpError as exc:
         raise EdvrpError(f"{where}: {exc}") from None
 
@@ -138,13 +181,14 @@ def instance_from_matrix_dict(d: dict[str, Any], where: str = "matrix") -> Insta
 def instance_from_dict(d: Any, where: str = "instance") -> Instance:
     """Parse either instance format, by its ``format`` tag."""
     fmt = _format_of(d, where)
-    if fmt == MATRIX_FORMAT:
+    if fmt in MATRIX_FORMATS:
         return instance_from_matrix_dict(d, where)
     if fmt == FARM_FORMAT:
         from instances.farmio import instance_from_farm_dict  # geometry stack only when needed
 
         return instance_from_farm_dict(d, where)
-    raise EdvrpError(f"{where}: format {fmt!r} is not one of {FARM_FORMAT!r}, {MATRIX_FORMAT!r}")
+    raise EdvrpError(f"{where}: format {fmt!r} is not one of {FARM_FORMAT!r}, {MATRIX_FORMAT!r}, "
+                     f"{MATRIX_FORMAT_2!r}")
 
 
 def load_instance(path: str | os.PathLike) -> Instance:
@@ -153,12 +197,12 @@ def load_instance(path: str | os.PathLike) -> Instance:
 
 
 def save_matrix(instance: Instance, path: str | os.PathLike) -> None:
-    """Write an instance as ``edvrp-matrix/1``."""
+    """Write an instance as ``edvrp-matrix/1`` (``/2`` when it has yards, placed machines or line ids)."""
     write_json(path, instance_to_matrix_dict(instance))
 
 
 def save_instance(instance: Instance, path: str | os.PathLike) -> None:
-    """Write a farm instance as ``edvrp-instance/1``, a matrix instance as ``edvrp-matrix/1``."""
+    """Write a farm instance as ``edvrp-instance/1``, a matrix instance as ``edvrp-matrix/1`` (or ``/2``)."""
     if instance.farm is None:
         save_matrix(instance, path)
         return

@@ -2,7 +2,7 @@
 
 Fields are green, headlands lighter, working lines dashed, farm roads thick,
 in-field passable links thin; entrance 0 is a white dot and entrance 1 a
-black dot (as in the paper's figures); the depot is a star. Each machine's
+black dot (as in the paper's figures); the depot is a star and every yard an orange square. Each machine's
 route has its own colour: worked lines solid, idle legs dotted along their
 real shortest passable paths. The legend names each machine with its idle
 distance, time and fuel.
@@ -99,7 +99,7 @@ def render(instance: Instance, solution: Solution | None, path: str | os.PathLik
             if not route:
                 handles.append(ax.plot([], [], color=colour, lw=2.5, label=label)[0])
                 continue
-            prev, prev_exit = 0, 0
+            prev, prev_exit = mach.start, 0
             for p, e in route:
                 leg = farm.path_xy(prev, prev_exit, p, e)
                 ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=1.8, ls=(0, (1.5, 1.2)), zorder=4, alpha=0.9)
@@ -108,7 +108,7 @@ def render(instance: Instance, solution: Solution | None, path: str | os.PathLik
                             arrowprops=dict(arrowstyle="-|>", color=colour, lw=2.4, shrinkA=0, shrinkB=0,
                                             mutation_scale=9))
                 prev, prev_exit = p, 1 - e
-            leg = farm.path_xy(prev, prev_exit, 0, 0)
+            leg = farm.path_xy(prev, prev_exit, mach.end, 0)
             ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=1.8, ls=(0, (1.5, 1.2)), zorder=4, alpha=0.9)
             handles.append(ax.plot([], [], color=colour, lw=2.5, label=label)[0])
         if title is None:
@@ -124,6 +124,12 @@ def render(instance: Instance, solution: Solution | None, path: str | os.PathLik
     ax.scatter([farm.depot[0]], [farm.depot[1]], marker="*", s=320, color="#d62728", edgecolor="black",
                lw=0.8, zorder=7)
     handles.append(ax.scatter([], [], marker="*", s=120, color="#d62728", edgecolor="black", label="depot"))
+    if farm.n_yards:
+        yx = np.array(farm.yard_points)
+        ax.scatter(yx[:, 0], yx[:, 1], marker="s", s=110, color="#ff9f1c", edgecolor="black", lw=0.8, zorder=7)
+        for name, (x, y) in zip(farm.yard_names, farm.yard_points):
+            ax.annotate(name, (x, y), xytext=(6, 6), textcoords="offset points", fontsize=8, zorder=7)
+        handles.append(ax.scatter([], [], marker="s", s=60, color="#ff9f1c", edgecolor="black", label="yard"))
     handles.append(ax.scatter([], [], s=16, facecolor="white", edgecolor="black", label="entrance 0"))
     handles.append(ax.scatter([], [], s=16, facecolor="black", edgecolor="black", label="entrance 1"))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.04), fontsize=8, ncol=2, frameon=False)

@@ -11,6 +11,12 @@ Input: a GeoJSON ``FeatureCollection`` (RFC 7946) whose features are
 * **the depot**: one ``Point`` feature with ``"role": "depot"``, joined by a
   straight connector to the nearest point of a field boundary or road (at
   most ``max_depot_gap`` metres away, default 100 m);
+* **yards** (optional): ``Point`` features with ``"role": "yard"`` and a
+  unique ``name`` (not ``depot``): places where machines start and end, joined
+  like the depot; the optional property ``machines`` (a list of machine
+  names, or one comma-separated string) says which machines start and end
+  there (the others use the depot). Ready times, or a start and end at two
+  different places, are set in the farm file (``edvrp-instance/1``);
 * **roads** (optional): ``LineString`` / ``MultiLineString`` features with
   ``"role": "road"``, added to the passable graph; they join the field
   boundaries where they cross or touch them, and a road end within
@@ -69,7 +75,7 @@ MAX_DEPOT_GAP = 100.0
 OVERLAP_TOL = 1.0
 _ON = 1e-6  # m: "on" a line
 
-ROLES = ("field", "depot", "road", "derived")
+ROLES = ("field", "depot", "yard", "road", "derived")
 
 
 @dataclass
@@ -141,11 +147,44 @@ def _legacy_crs(data: dict, where: str) -> str | None:
 
 
 @dataclass
+class _Yard:
+    feature: int
+    name: str
+    point: np.ndarray
+    machines: tuple[str, ...]
+
+
+@dataclass
 class _Parsed:
     fields: list[_Field]
     depot: tuple[int, np.ndarray] | None
     roads: list[tuple[int, np.ndarray]]
+    yards: list[_Yard]
 
+
+def _yard(k: int, props: dict, coords: Any, where: str, seen: list[_Yard]) -> _Yard:
+    """A ``yard`` Point: its unique name, position and the machines parked there."""
+    fw = f"features[{k}]"
+    name = props.get("name")
+    if not isinstance(name, str) or not name.strip() or len(name) > 100:
+        raise EdvrpError(f"{where}: {fw} (yard): property 'name' = {show(name)} must be a non-empty string "
+                         "(at most 100 characters)")
+    if name == "depot":
+        raise EdvrpError(f"{where}: {fw} (yard): property 'name' = 'depot' is reserved for the depot")
+    for other in seen:
+        if other.name == name:
+            raise EdvrpError(f"{where}: {fw} (yard): name {show(name)} is also the name of "
+                             f"features[{other.feature}]; yard names must be unique")
+    ms = props.get("machines", [])
+    if isinstance(ms, str):
+        ms = [m.strip() for m in ms.split(",") if m.strip()]
+    if ms is None:
+        ms = []
+    if not isinstance(ms, list) or not all(isinstance(m, str) for m in ms):
+        raise EdvrpError(f"{where}: {fw} (yard {show(name)}): property 'machines' = {show(ms)} must be a list "
+                         "of machine names (or one comma-separated string)")
+    pos = np.array(_position(coords, f"{where}: {fw}.geometry.coordinates"), dtype=float)
+    return _Yard(k, name, pos, tuple(ms))
 
 def _features(data: Any, where: str) -> _Parsed:
     if not isinstance(data, dict):
@@ -159,7 +198,7 @@ def _features(data: Any, where: str) -> _Parsed:
             raise EdvrpError(f"{where}: FeatureCollection 'features' must be a list")
     else:
         raise EdvrpError(f"{where}: type {show(kind)} is not 'FeatureCollection' or 'Feature'")
-    out = _Parsed([], None, [])
+    out = _Parsed([], None, [], [])
     for k, f in enumerate(feats):
         fw = f"features[{k}]"
         if not isinstance(f, dict) or f.get("type") != "Feature":
@@ -191,9 +230,12 @@ def _features(data: Any, where: str) -> _Parsed:
                     raise EdvrpError(f"{where}: {pw}: a polygon is a non-empty list of rings")
                 rings = [_ring(r, f"{where}: {pw}[{i}]") for i, r in enumerate(poly)]
                 out.fields.append(_Field(k, j if gt == "MultiPolygon" else None, name, rings, angle))
+        elif gt == "Point" and role == "yard":
+            out.yards.append(_yard(k, props, coords, where, out.yards))
         elif gt == "Point":
             if role != "depot":
-                raise EdvrpError(f"{where}: {fw}: a Point must have \"role\": \"depot\" (got role {show(role)})")
+                raise EdvrpError(f"{where}: {fw}: a Point must have \"role\": \"depot\" or \"yard\" "
+                                 f"(got role {show(role)})")
             if out.depot is not None:
                 raise EdvrpError(f"{where}: {fw}: a second depot (the first is features[{out.depot[0]}])")
             out.depot = (k, np.array(_position(coords, f"{where}: {fw}.geometry.coordinates"), dtype=float))
@@ -220,6 +262,7 @@ def _all_points(p: _Parsed) -> np.ndarray:
     chunks = [r for f in p.fields for r in f.rings] + [r for _, r in p.roads]
     if p.depot is not None:
         chunks.append(p.depot[1][None, :])
+    chunks += [y.point[None, :] for y in p.yards]
     return np.concatenate(chunks)
 
 
@@ -227,6 +270,7 @@ def _labelled_points(p: _Parsed) -> list[tuple[str, np.ndarray]]:
     items = [(f.label, r) for f in p.fields for r in f.rings] + [(f"features[{k}]", r) for k, r in p.roads]
     if p.depot is not None:
         items.append((f"features[{p.depot[0]}] (depot)", p.depot[1][None, :]))
+    items += [(f"features[{y.feature}] (yard {show(y.name)})", y.point[None, :]) for y in p.yards]
     return items
 
 
@@ -423,17 +467,26 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
     label = _components(items)
     dk, dpos = p.depot
     dxy = to_xy(dpos[None, :])[0]
-    dpt = Point(dxy)
+    yard_xy = [to_xy(y.point[None, :])[0] for y in p.yards]
+    homes = set()
+    for xy, pname in [(dxy, f"features[{dk}] (depot)")] + [
+            (q, f"features[{y.feature}] (yard {show(y.name)})") for q, y in zip(yard_xy, p.yards)]:
+        pt = Point(xy)
+        for f, area in zip(p.fields, areas):
+            if area.buffer(-_ON).contains(pt):
+                raise EdvrpError(f"{where}: {pname}: lies inside the worked area of {f.label}; put it on a "
+                                 "field edge, in the headland, on a road or outside the fields")
+        gaps = np.array([g.distance(pt) for g in items])
+        near = int(np.argmin(gaps))
+        if gaps[near] > max_depot_gap:
+            raise EdvrpError(f"{where}: {pname}: {gaps[near]:.0f} m from the nearest field boundary or road "
+                             f"(at most {max_depot_gap:g} m): draw a road LineString (\"role\": \"road\") to it")
+        homes.add(label[near])
+        if len(homes) > 1:
+            raise EdvrpError(f"{where}: {pname}: not reachable from features[{dk}] (depot): its nearest field "
+                             "boundary or road shares nothing with the depot's")
     dname = f"features[{dk}] (depot)"
-    for f, area in zip(p.fields, areas):
-        if area.buffer(-_ON).contains(dpt):
-            raise EdvrpError(f"{where}: {dname}: lies inside the worked area of {f.label}; put it on a "
-                             "field edge, in the headland, on a road or outside the fields")
-    gaps = np.array([g.distance(dpt) for g in items])
-    near = int(np.argmin(gaps))
-    if gaps[near] > max_depot_gap:
-        raise EdvrpError(f"{where}: {dname}: {gaps[near]:.0f} m from the nearest field boundary or road "
-                         f"(at most {max_depot_gap:g} m): draw a road LineString (\"role\": \"road\") to it")
+    near = int(np.argmin([g.distance(Point(dxy)) for g in items]))
     home = label[near]
     for k, f in enumerate(p.fields):
         if label[k] != home:
@@ -441,9 +494,21 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
                    else p.fields[near].label)
             raise EdvrpError(f"{where}: {f.label}: not reachable from {dname} (nearest: {via}): it shares "
                              "no boundary with the depot's fields and no road joins them")
+    names = {m.name: k for k, m in enumerate(fl)}
+    parked: dict[str, _Yard] = {}
+    for y in p.yards:
+        for m in y.machines:
+            if m not in names:
+                raise EdvrpError(f"{where}: features[{y.feature}] (yard {show(y.name)}): property 'machines': "
+                                 f"{show(m)} is not a machine of the fleet ({', '.join(names)})")
+            if m in parked:
+                raise EdvrpError(f"{where}: features[{y.feature}] (yard {show(y.name)}): machine {show(m)} is "
+                                 f"also parked at features[{parked[m].feature}]")
+            parked[m] = y
 
     try:
-        farm = build_farm(polys, w, h, tuple(dxy), road_lines, angles, pieces)
+        farm = build_farm(polys, w, h, tuple(dxy), road_lines, angles, pieces,
+                          yards=[(y.name, tuple(q)) for y, q in zip(p.yards, yard_xy)])
     except EdvrpError as exc:
         msg = re.sub(r"fields\[(\d+)\]", lambda m: p.fields[int(m.group(1))].label, str(exc))
         raise EdvrpError(f"{where}: {msg}") from None
@@ -460,10 +525,17 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
         "depot": dk,
         "roads": [k for k, _ in p.roads],
     }
+    if p.yards:
+        source["yards"] = [y.feature for y in p.yards]
+        L = farm.n_lines
+        node = {y.name: L + 1 + i for i, y in enumerate(p.yards)}
+        fl = tuple(m.replace(start=node[parked[m.name].name], end=node[parked[m.name].name])
+                   if m.name in parked else m for m in fl)
     meta: dict[str, Any] = {"source": source}
     if farm_crs is not None:
         meta["crs"] = farm_crs.to_dict()
-    log.info("%s: %d fields, %d lines, %d roads%s", where, len(polys), farm.n_lines, len(roads),
+    log.info("%s: %d fields, %d lines, %d roads, %d yards%s", where, len(polys), farm.n_lines, len(roads),
+             len(p.yards),
              f", {farm_crs.name}" if farm_crs else ", local metric frame")
     return farm.to_instance(fl, str(name), meta)
 

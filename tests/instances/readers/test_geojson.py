@@ -256,7 +256,7 @@ def _bad_cases():
         ("bad angle", collection(d.field(rect, swath_angle_deg="north"), d.depot((0, 0))),
          r"features\[0\]: property 'swath_angle_deg' = 'north' is not a number"),
         ("bad role", collection(d.field(rect), feature("Point", d.pts([(0, 0)])[0], role="depo")),
-         r"features\[1\]: property 'role' = 'depo' is not one of field, depot, road, derived"),
+         r"features\[1\]: property 'role' = 'depo' is not one of field, depot, yard, road, derived"),
         ("point without role", collection(d.field(rect), feature("Point", d.pts([(0, 0)])[0])),
          r"features\[1\]: a Point must have \"role\": \"depot\""),
         ("metric as lonlat", collection(m.field(rect), m.depot((0, 0))),
