@@ -6,10 +6,17 @@ the same code (``heuristics`` and ``models`` never import each other).
 
 Flat nodes: entrance a of line i is ``2i + a`` of
 :attr:`Instance.flat_distance` D; a step (p, e) enters at ``2p + e`` and leaves
-at ``2p + 1 - e``; the depot is node 0.
+at ``2p + 1 - e``; the depot is node 0, machine k starts at
+``Instance.start_flat[k]`` and ends at ``Instance.end_flat[k]`` (both 0 in the
+paper's case).
 
-* :func:`nearest_tour` -- from the depot, repeatedly the nearest entrance of
-  a line not yet served; O(L^2).
+* :func:`nearest_tour` -- from the depot (or a given start), repeatedly the
+  nearest entrance of a line not yet served; O(L^2).
+* :func:`piece_costs` -- idle and work metres of every consecutive piece a..b-1
+  of a step sequence driven by machine k (from its start to its end): **the
+  one helper for "the cost of machine k driving a piece"**, with
+  :func:`machine_piece_cost` turning metres into k's objective contribution
+  (its ready time included for the makespan).
 * :func:`split_tour` -- the optimal cut of a fixed step sequence into
   consecutive routes, machine ``order[0]`` taking the first (possibly empty)
   piece, ``order[1]`` the next, ...; exact for that order by the DP
@@ -19,10 +26,16 @@ at ``2p + 1 - e``; the depot is node 0.
       f_{r+1}(b) = \min_{a \le b} f_r(a) \oplus c_{k_r}(a, b), \qquad f_0 = (0, \infty, \dots)
 
   with :math:`\oplus` = + (distance, fuel) or max (time) and
-  :math:`c_k(a, b)` the cost of machine k serving steps a..b-1 from and back
-  to the depot (0 for an empty piece); O(M L^2), vectorised.
+  :math:`c_k(a, b)` the cost of machine k serving steps a..b-1 from its start
+  to its end (its empty route's cost for a = b); O(M L^2), vectorised.
 * :func:`insert_lines` -- cheapest insertion of lines into a plan (both
   entrances, every position of every route), the repair of an incomplete plan.
+* :func:`nearest_fleet` -- every machine grows its own route from where it is
+  (the next step is the one that raises the objective least); a start for
+  instances whose machines are spread over yards.
+* :func:`start_plan` -- the constructive plan of the exact solvers: the best
+  of the split nearest tour and, when machines are not all at the depot,
+  :func:`nearest_fleet`.
 """
 
 from __future__ import annotations
@@ -39,17 +52,17 @@ Step = tuple[int, int]
 Route = list[Step]
 
 
-def nearest_tour(instance: Instance) -> Route:
-    """A nearest-neighbour tour of all lines from the depot, as (line, entrance) steps.
+def nearest_tour(instance: Instance, start: int = 0) -> Route:
+    """A nearest-neighbour tour of all lines from flat node ``start`` (the depot), as (line, entrance) steps.
 
     From the current exit point go to the closest entrance of a line not yet
     served (ties: the lowest flat node).
     """
     D = instance.flat_distance
     L = instance.n_lines
-    todo = np.ones(2 * L + 2, dtype=bool)
-    todo[:2] = False
-    at, steps = 0, []
+    todo = np.zeros(D.shape[0], dtype=bool)
+    todo[2: 2 * L + 2] = True
+    at, steps = int(start), []
     for _ in range(L):
         cand = np.where(todo, D[at], np.inf)
         node = int(cand.argmin())
@@ -60,16 +73,25 @@ def nearest_tour(instance: Instance) -> Route:
     return steps
 
 
-def piece_costs(instance: Instance, steps: Sequence[Step]) -> tuple[np.ndarray, np.ndarray]:
+def piece_costs(instance: Instance, steps: Sequence[Step], machine: int | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
     """Idle and work metres of every consecutive piece a..b-1 of ``steps``: two (n+1, n+1) arrays.
 
-    Entry [a, b] is the piece a..b-1 driven from and back to the depot (0 for
-    a == b, +inf for a > b).
+    Entry [a, b] is the piece a..b-1 driven by ``machine`` from its start to
+    its end (``None``: from and back to the depot, the paper's route); [a, a]
+    is that machine's empty route (:attr:`Instance.empty_idle`, 0 for the
+    depot) and [a, b] = +inf for a > b. Idle metres are exactly what
+    :func:`instances.evaluate.route_idle` gives the piece.
     """
     D = instance.flat_distance
     n = len(steps)
+    s0 = e0 = 0
+    empty = 0.0
+    if machine is not None:
+        s0, e0 = int(instance.start_flat[machine]), int(instance.end_flat[machine])
+        empty = float(instance.empty_idle[machine])
     if n == 0:
-        return np.zeros((1, 1)), np.zeros((1, 1))
+        return np.full((1, 1), empty), np.zeros((1, 1))
     enter = np.array([2 * p + e for p, e in steps])
     leave = np.array([2 * p + 1 - e for p, e in steps])
     inner = np.r_[0.0, np.cumsum(D[leave[:-1], enter[1:]])]  # idle from step 0 to step i
@@ -77,15 +99,19 @@ def piece_costs(instance: Instance, steps: Sequence[Step]) -> tuple[np.ndarray, 
     A = np.arange(n + 1)[:, None]
     B = np.arange(n + 1)[None, :]
     lo, hi = np.minimum(A, n - 1), np.maximum(B - 1, 0)
-    idle = D[0, enter[lo]] + inner[hi] - inner[lo] + D[leave[hi], 0]
+    idle = D[s0, enter[lo]] + inner[hi] - inner[lo] + D[leave[hi], e0]
     w = np.broadcast_to(work[B] - work[A], idle.shape)
-    idle = np.where(B > A, idle, np.where(B == A, 0.0, np.inf))
+    idle = np.where(B > A, idle, np.where(B == A, empty, np.inf))
     w = np.where(B > A, w, np.where(B == A, 0.0, np.inf))
     return idle, w
 
 
 def machine_piece_cost(instance: Instance, objective: str, k: int, idle: np.ndarray, work: np.ndarray) -> np.ndarray:
-    """Machine k's objective contribution for idle and work metres (elementwise)."""
+    """Machine k's objective contribution for idle and work metres (elementwise).
+
+    distance: idle; time: ready_k + idle / v_v + work / v_w; fuel:
+    (idle / v_v) c_v + (work / v_w) c_w (the one evaluator's formulas).
+    """
     objective = parse_objective(objective)
     if objective == "distance":
         return idle
@@ -93,7 +119,7 @@ def machine_piece_cost(instance: Instance, objective: str, k: int, idle: np.ndar
         t_idle = idle / instance.idle_speed[k]
         t_work = work / instance.work_speed[k]
         if objective == "time":
-            return t_idle + t_work
+            return t_idle + t_work if not instance.ready_s[k] else instance.ready_s[k] + t_idle + t_work
         return t_idle * instance.idle_fuel[k] + t_work * instance.work_fuel[k]
 
 
@@ -103,7 +129,9 @@ def split_tour(instance: Instance, steps: Sequence[Step], objective: str,
 
     Returns one route per instance machine (machine ``order[r]`` gets the r-th
     piece; machines outside ``order`` stay home) and the objective value of
-    that plan (as the evaluator computes it).
+    that plan (as the evaluator computes it). Each piece is priced for its
+    own machine (:func:`piece_costs`), so the DP is exact for the order even
+    when machines start and end at different yards or have ready times.
     """
     objective = parse_objective(objective)
     M = instance.n_machines
@@ -111,14 +139,26 @@ def split_tour(instance: Instance, steps: Sequence[Step], objective: str,
     steps = list(steps)
     n = len(steps)
     routes: list[Route] = [[] for _ in range(M)]
-    if n == 0:
-        return routes, 0.0
-    idle, work = piece_costs(instance, steps)
     combine = np.maximum if objective == "time" else np.add
+    paper = instance.paper_case
+    rest = 0.0  # machines outside the order stay home at their empty route's cost
+    if not paper:
+        for k in set(range(M)) - set(order):
+            e = np.array([instance.empty_idle[k]])
+            rest = float(combine(rest, machine_piece_cost(instance, objective, k, e, np.zeros(1))[0]))
+    if n == 0:
+        if paper:
+            return routes, 0.0
+        for k in order:
+            e = np.array([instance.empty_idle[k]])
+            rest = float(combine(rest, machine_piece_cost(instance, objective, k, e, np.zeros(1))[0]))
+        return routes, rest
+    shared = piece_costs(instance, steps) if paper else None
     f = np.full(n + 1, np.inf)
     f[0] = 0.0
     choice = []
     for k in order:
+        idle, work = shared if shared is not None else piece_costs(instance, steps, k)
         c = machine_piece_cost(instance, objective, k, idle, work)
         cand = combine(f[:, None], c)
         arg = cand.argmin(axis=0)
@@ -129,7 +169,7 @@ def split_tour(instance: Instance, steps: Sequence[Step], objective: str,
         a = int(choice[r][b])
         routes[order[r]] = steps[a:b]
         b = a
-    return routes, float(f[n])
+    return routes, float(f[n]) if paper else float(combine(f[n], rest))
 
 
 def best_split(instance: Instance, steps: Sequence[Step], objective: str) -> tuple[list[Route], float]:
@@ -146,16 +186,29 @@ def best_split(instance: Instance, steps: Sequence[Step], objective: str) -> tup
 
 
 def insert_lines(instance: Instance, routes: Sequence[Sequence[Step]], lines: Sequence[int],
-                 open_routes: int | None = None) -> list[Route]:
+                 open_routes: int | None = None, machines: Sequence[int] | None = None) -> list[Route]:
     """Insert ``lines`` one by one at their cheapest place by idle metres (both entrances, every gap).
 
     ``open_routes`` (default: the number of machines) caps how many non-empty
     routes the plan may have; while fewer are used a line may also start a new
-    route on an empty machine.
+    route on an empty machine. Route ``ri`` is driven by machine
+    ``machines[ri]`` (default: machine ri; the plan is then padded to one
+    route per machine), from its start to its end; with ``machines=None`` on a
+    plan of depot routes (the paper's case) every route is from and back to
+    the depot.
     """
     D = instance.flat_distance
-    out = [list(r) for r in routes] + [[] for _ in range(instance.n_machines - len(routes))]
+    if machines is None:
+        out = [list(r) for r in routes] + [[] for _ in range(instance.n_machines - len(routes))]
+        who = list(range(len(out)))
+    else:
+        out = [list(r) for r in routes]
+        who = [int(k) for k in machines]
     cap = instance.n_machines if open_routes is None else open_routes
+    # a plan of more routes than machines (the machine-free distance model) is made of depot routes
+    placed = not instance.paper_case and all(k < instance.n_machines for k in who)
+    first = [int(instance.start_flat[k]) if placed else 0 for k in who]
+    last = [int(instance.end_flat[k]) if placed else 0 for k in who]
     for p in lines:
         best = (math.inf, 0, 0, 0)
         used = sum(1 for r in out if r)
@@ -163,10 +216,12 @@ def insert_lines(instance: Instance, routes: Sequence[Sequence[Step]], lines: Se
             if not r and used >= cap:
                 continue
             for g in range(len(r) + 1):
-                lv = 0 if g == 0 else 2 * r[g - 1][0] + 1 - r[g - 1][1]
-                en = 0 if g == len(r) else 2 * r[g][0] + r[g][1]
+                lv = first[ri] if g == 0 else 2 * r[g - 1][0] + 1 - r[g - 1][1]
+                en = last[ri] if g == len(r) else 2 * r[g][0] + r[g][1]
                 for e in (0, 1):
-                    delta = D[lv, 2 * p + e] + D[2 * p + 1 - e, en] - D[lv, en]
+                    # an empty route's own cost is d[start][end] (0 when start = end: d[i][i] is never used)
+                    base = D[lv, en] if (r or lv != en) else 0.0
+                    delta = D[lv, 2 * p + e] + D[2 * p + 1 - e, en] - base
                     if delta < best[0]:
                         best = (delta, ri, g, e)
         _, ri, g, e = best
@@ -174,4 +229,77 @@ def insert_lines(instance: Instance, routes: Sequence[Sequence[Step]], lines: Se
     return out
 
 
-__all__ = ["nearest_tour", "split_tour", "best_split", "piece_costs", "machine_piece_cost", "insert_lines"]
+def nearest_fleet(instance: Instance, objective: str) -> list[Route]:
+    """Every machine grows its own route from its start; each step is the cheapest growth.
+
+    At each step, over every machine k and every line p not yet served and
+    entrance e, append (p, e) to k's route; the objective of the plan
+    (:func:`machine_piece_cost`: the makespan, or the sum for distance and
+    fuel, each route closed at its machine's end) after the best such append
+    is taken (ties: the lowest machine, line, entrance). O(L^2 M). A start for
+    instances whose machines are spread over yards, where one tour from the
+    depot split in machine order serves the wrong machines.
+    """
+    objective = parse_objective(objective)
+    D = instance.flat_distance
+    L, M = instance.n_lines, instance.n_machines
+    routes: list[Route] = [[] for _ in range(M)]
+    at = instance.start_flat.astype(np.int64).copy()
+    idle = np.zeros(M)  # idle metres so far, without the way to the end
+    work = np.zeros(M)
+    ends = instance.end_flat
+    todo = np.ones(L + 1, dtype=bool)
+    todo[0] = False
+    cand_p = np.repeat(np.arange(1, L + 1), 2)
+    cand_e = np.tile([0, 1], L)
+    closed = instance.empty_idle.astype(float)
+
+    def cost(k: int, i: np.ndarray, w: np.ndarray) -> np.ndarray:
+        return machine_piece_cost(instance, objective, k, i, w)
+
+    current = np.array([cost(k, np.array([closed[k]]), np.zeros(1))[0] for k in range(M)])
+    for _ in range(L):
+        best = (math.inf, 0, 0, 0)
+        live = todo[cand_p]
+        p, e = cand_p[live], cand_e[live]
+        for k in range(M):
+            ni = idle[k] + D[at[k], 2 * p + e]
+            nw = work[k] + instance.line_length[p]
+            new = cost(k, ni + D[2 * p + 1 - e, ends[k]], nw)
+            if objective == "time":
+                others = np.delete(current, k).max() if M > 1 else 0.0
+                total = np.maximum(new, others)
+                total = total + 1e-9 * new  # among equal makespans, the cheaper machine time
+            else:
+                total = new - current[k]
+            j = int(np.argmin(total))
+            if total[j] < best[0]:
+                best = (float(total[j]), k, int(p[j]), int(e[j]))
+        _, k, q, f = best
+        routes[k].append((q, f))
+        idle[k] += D[at[k], 2 * q + f]
+        work[k] += instance.line_length[q]
+        at[k] = 2 * q + 1 - f
+        todo[q] = False
+        current[k] = cost(k, np.array([idle[k] + D[at[k], ends[k]]]), np.array([work[k]]))[0]
+    return routes
+
+
+def start_plan(instance: Instance, objective: str) -> list[Route]:
+    """The constructive start of the exact solvers: :func:`best_split` of the :func:`nearest_tour`,
+    and when the machines are not all at the depot also :func:`nearest_fleet`; the better by the evaluator."""
+    from instances.evaluate import evaluate
+    from instances.solution import Solution
+
+    routes, _ = best_split(instance, nearest_tour(instance), objective)
+    if instance.at_depot:
+        return routes
+    fleet = nearest_fleet(instance, objective)
+    value = evaluate(instance, Solution(routes), check=False).value(objective)
+    if evaluate(instance, Solution(fleet), check=False).value(objective) < value:
+        return fleet
+    return routes
+
+
+__all__ = ["nearest_tour", "split_tour", "best_split", "piece_costs", "machine_piece_cost", "insert_lines",
+           "nearest_fleet", "start_plan"]

@@ -2,22 +2,28 @@ r"""Brute-force exact solver: the oracle for every other method (L <= 8, M <= 4)
 
 Two dynamic programmes, both exact.
 
-1. **Held-Karp over line subsets.** For every subset S of lines and every last
-   step q = (line j, entrance e) in S,
+1. **Held-Karp over line subsets.** For every start node :math:`\sigma` of a
+   machine (the depot 0 in the paper's case, else each distinct start), every
+   subset S of lines and every last step q = (line j, entrance e) in S,
 
    .. math::
 
-       g(S, q) = \min_{q' \in S \setminus \{j\}} g(S \setminus \{j\}, q') + D[\mathrm{exit}(q'), \mathrm{enter}(q)],
-       \qquad g(\{j\}, q) = D[0, \mathrm{enter}(q)],
+       g_\sigma(S, q) = \min_{q' \in S \setminus \{j\}} g_\sigma(S \setminus \{j\}, q')
+           + D[\mathrm{exit}(q'), \mathrm{enter}(q)],
+       \qquad g_\sigma(\{j\}, q) = D[\sigma, \mathrm{enter}(q)],
 
-   and the minimum idle distance of a route serving exactly S is
-   :math:`s(S) = \min_q g(S, q) + D[\mathrm{exit}(q), 0]`, with D the flat
-   distance matrix (:attr:`Instance.flat_distance`), enter(j, e) = 2j+e and
-   exit(j, e) = 2j+1-e. Idle distance does not depend on the machine.
+   and the minimum idle distance of a route from :math:`\sigma` to the end
+   node :math:`\omega` serving exactly S is
+   :math:`s_{\sigma\omega}(S) = \min_q g_\sigma(S, q) + D[\mathrm{exit}(q), \omega]`
+   (:math:`s_{\sigma\omega}(\emptyset)` the empty route's cost), with D the
+   flat distance matrix (:attr:`Instance.flat_distance`), enter(j, e) = 2j+e
+   and exit(j, e) = 2j+1-e. Idle distance depends on a machine only through
+   its (start, end) pair, so one table per distinct pair.
 
 2. **Assignment of subsets to machines.** For a fixed subset S, machine k's
    cost is increasing in the idle distance s (distance: s; time:
    s/v_v + W(S)/v_w; fuel: (s/v_v) c_v + (W(S)/v_w) c_w, W(S) the work length),
+   (time adds the machine's ready time, a constant),
    so the min-idle route is optimal for every (machine, subset) pair and
    :math:`\mathrm{cost}_k(S)` follows from s(S). Then
 
@@ -63,13 +69,13 @@ def check_size(instance: Instance) -> None:
         raise EdvrpError(f"brute: M = {instance.n_machines} machines exceeds the limit M <= {MAX_MACHINES}")
 
 
-def subset_routes(instance: Instance) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Held-Karp: minimum idle distance of a route serving exactly each subset.
+def subset_routes(instance: Instance, start: int = 0, end: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Held-Karp: minimum idle distance of a route from flat node ``start`` to ``end`` serving exactly each subset.
 
     Returns
     -------
     idle : (2^L,) float array
-        s(S) for every bit mask S (bit j-1 = line j); s(empty) = 0.
+        s(S) for every bit mask S (bit j-1 = line j); s(empty) = D[start, end] (0 when start = end).
     g : (2^L, 2L) float array
         g(S, q) with step q = 2(j-1) + e (line j entered at e); inf when q is
         not in S or the state is unreachable.
@@ -84,14 +90,14 @@ def subset_routes(instance: Instance) -> tuple[np.ndarray, np.ndarray, np.ndarra
     enter = 2 * line_of + ent_of
     leave = 2 * line_of + 1 - ent_of
     trans = D[leave[:, None], enter[None, :]]  # trans[q', q] = D[exit(q'), enter(q)]
-    start = D[0, enter]
-    back = D[leave, 0]
+    first = D[start, enter]
+    back = D[leave, end]
     bit = 1 << (line_of - 1)  # (2L,)
 
     n_sets = 1 << L
     g = np.full((n_sets, 2 * L), np.inf)
     pred = np.full((n_sets, 2 * L), -1, dtype=np.int64)
-    g[bit, q] = start
+    g[bit, q] = first
     popcount = np.array([bin(s).count("1") for s in range(n_sets)])
     for S in np.flatnonzero(popcount >= 2):
         # for each last step q whose line is in S: predecessor set S \ {line(q)}
@@ -103,19 +109,21 @@ def subset_routes(instance: Instance) -> tuple[np.ndarray, np.ndarray, np.ndarra
         g[S, qs] = cand[np.arange(qs.size), best]
         pred[S, qs] = best
     idle = np.zeros(n_sets)
+    idle[0] = 0.0 if start == end else D[start, end]
     idle[1:] = (g[1:] + back[None, :]).min(axis=1)
     return idle, g, pred
 
 
-def _recover_route(instance: Instance, S: int, g: np.ndarray, pred: np.ndarray) -> tuple[tuple[int, int], ...]:
-    """The min-idle route serving exactly subset S, as (line, entrance) steps."""
+def _recover_route(instance: Instance, S: int, g: np.ndarray, pred: np.ndarray,
+                   end: int = 0) -> tuple[tuple[int, int], ...]:
+    """The min-idle route serving exactly subset S (ending at flat node ``end``), as (line, entrance) steps."""
     if S == 0:
         return ()
     L = instance.n_lines
     D = instance.flat_distance
     q = np.arange(2 * L)
     leave = 2 * (q // 2 + 1) + 1 - q % 2
-    last = int((g[S] + D[leave, 0]).argmin())
+    last = int((g[S] + D[leave, end]).argmin())
     steps = []
     while last >= 0:
         steps.append((last // 2 + 1, last % 2))
@@ -135,18 +143,35 @@ def _submask_pairs(L: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def machine_costs(instance: Instance, idle: np.ndarray, objective: str) -> np.ndarray:
-    """cost_k(S) for every machine k and subset S as an (M, 2^L) array."""
+    """cost_k(S) for every machine k and subset S as an (M, 2^L) array.
+
+    ``idle`` is s(S), shared by every machine (2^L,), or one row per machine
+    (M, 2^L) when machines start or end at different nodes.
+    """
     L = instance.n_lines
     masks = np.arange(1 << L)
     bits = (masks[:, None] >> np.arange(L)[None, :]) & 1
     work = bits @ instance.line_length[1:]  # W(S)
+    idle = np.broadcast_to(idle, (instance.n_machines, 1 << L))
     if objective == "distance":
-        return np.broadcast_to(idle, (instance.n_machines, idle.size)).copy()
-    t_idle = idle[None, :] / instance.idle_speed[:, None]
+        return idle.copy()
+    t_idle = idle / instance.idle_speed[:, None]
     t_work = work[None, :] / instance.work_speed[:, None]
     if objective == "time":
-        return t_idle + t_work
+        return t_idle + t_work + instance.ready_s[:, None]
     return t_idle * instance.idle_fuel[:, None] + t_work * instance.work_fuel[:, None]
+
+
+def _closed(instance: Instance, g: np.ndarray, start: int, end: int) -> np.ndarray:
+    """s(S) of the Held-Karp table ``g`` (from ``start``) closed at flat node ``end``."""
+    L = instance.n_lines
+    D = instance.flat_distance
+    q = np.arange(2 * L)
+    leave = 2 * (q // 2 + 1) + 1 - q % 2
+    idle = np.zeros(g.shape[0])
+    idle[0] = 0.0 if start == end else D[start, end]
+    idle[1:] = (g[1:] + D[leave, end][None, :]).min(axis=1)
+    return idle
 
 
 @dataclass(frozen=True)
@@ -172,7 +197,15 @@ def solve_brute(instance: Instance, objective: str) -> Result:
     check_size(instance)
     L, M = instance.n_lines, instance.n_machines
     full = (1 << L) - 1
-    idle, g, pred = subset_routes(instance)
+    # one Held-Karp table per distinct start, closed at each distinct end (one of each in the paper)
+    tables: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    pairs: dict[tuple[int, int], np.ndarray] = {}
+    for s0, e0 in zip(instance.start_flat.tolist(), instance.end_flat.tolist()):
+        if s0 not in tables:
+            tables[s0] = subset_routes(instance, s0, s0)
+        if (s0, e0) not in pairs:
+            pairs[(s0, e0)] = tables[s0][0] if e0 == s0 else _closed(instance, tables[s0][1], s0, e0)
+    idle = np.stack([pairs[(s0, e0)] for s0, e0 in zip(instance.start_flat.tolist(), instance.end_flat.tolist())])
     cost = machine_costs(instance, idle, objective)
     combine = np.maximum if objective == "time" else np.add
 
@@ -194,7 +227,9 @@ def solve_brute(instance: Instance, objective: str) -> Result:
     for k in range(M - 1, -1, -1):
         subsets[k] = int(choice[k][rest])
         rest ^= subsets[k]
-    routes = tuple(_recover_route(instance, s, g, pred) for s in subsets)
+    routes = tuple(_recover_route(instance, s, tables[int(instance.start_flat[k])][1],
+                                  tables[int(instance.start_flat[k])][2], int(instance.end_flat[k]))
+                   for k, s in enumerate(subsets))
     dp_value = float(f[full])
     value = evaluate(instance, Solution(routes)).value(objective)
     if not np.isclose(value, dp_value, rtol=1e-9, atol=1e-9):

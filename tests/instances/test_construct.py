@@ -135,3 +135,73 @@ def test_insert_lines_respects_the_open_route_cap():
     out = insert_lines(inst, [[(1, 0)]], [2, 3, 4, 5], open_routes=1)
     assert sum(1 for r in out if r) == 1 and sorted(p for p, _ in out[0]) == [1, 2, 3, 4, 5]
     validate(inst, Solution(tuple(tuple(r) for r in out)))
+
+
+# -- machines at yards, with ready times --------------------------------------------------------
+def yard_instance(seed: int, L: int = 6, M: int = 3, yards: int = 2, broken: bool = False):
+    return random_matrix_instance(np.random.default_rng(seed), L, M, break_triangle=broken, yards=yards, ready=150.0)
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+@pytest.mark.parametrize("seed", range(4))
+def test_split_tour_is_exact_per_machine_with_yards_and_ready_times(objective, seed):
+    """Each piece is priced with its own machine's start, end and ready time; machines outside
+    the order stay put at their empty route's cost; against every cut, by the evaluator."""
+    inst = yard_instance(seed, broken=bool(seed % 2))
+    steps = nearest_tour(inst)
+    for order in ([2, 0, 1], [1, 2]):
+        routes, val = split_tour(inst, steps, objective, order)
+        sol = Solution(tuple(tuple(r) for r in routes))
+        assert evaluate(inst, sol).value(objective) == pytest.approx(val, rel=1e-12)
+        assert val == pytest.approx(every_cut(inst, steps, objective, order), rel=1e-12)
+    assert split_tour(inst, [], objective)[1] == pytest.approx(
+        evaluate(inst, Solution(((),) * inst.n_machines), check=False).value(objective))
+
+
+def test_piece_costs_of_a_machine_are_its_route_idle():
+    inst = yard_instance(11)
+    steps = nearest_tour(inst)
+    for k in range(inst.n_machines):
+        idle, work = piece_costs(inst, steps, k)
+        for a in range(len(steps) + 1):
+            for b in range(a, len(steps) + 1):
+                assert idle[a, b] == pytest.approx(route_idle(inst, steps[a:b], k), rel=1e-12)
+        assert idle[2, 2] == inst.empty_idle[k]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_insert_lines_from_each_machines_start_to_its_end(seed):
+    rng = np.random.default_rng(seed)
+    inst = yard_instance(100 + seed, L=7, broken=bool(seed % 2))
+    lost = [int(p) for p in rng.choice(np.arange(1, 8), 3, replace=False)]
+    kept = [p for p in range(1, 8) if p not in lost]
+    routes = [[(p, 0) for p in kept[:2]], [(p, 1) for p in kept[2:]]]
+    first = insert_lines(inst, routes, lost[:1])
+    full = routes + [[]]
+
+    def idle(plan):
+        return sum(route_idle(inst, r, k) for k, r in enumerate(plan))
+
+    best = min(idle(full[:ri] + [r[:g] + [(lost[0], e)] + r[g:]] + full[ri + 1:])
+               for ri, r in enumerate(full) for g in range(len(r) + 1) for e in (0, 1))
+    assert idle(first) == pytest.approx(best)
+    validate(inst, Solution(tuple(tuple(r) for r in insert_lines(inst, routes, lost))))
+    # one route of machine 2 only
+    one = insert_lines(inst, [[]], [1, 2], open_routes=1, machines=[2])
+    assert len(one) == 1 and sorted(p for p, _ in one[0]) == [1, 2]
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_nearest_fleet_and_start_plan_are_valid_and_start_plan_is_the_better(objective):
+    from instances.construct import nearest_fleet, start_plan
+
+    for seed in range(5):
+        inst = yard_instance(200 + seed, L=9, M=3, yards=3)
+        fleet = nearest_fleet(inst, objective)
+        validate(inst, Solution(tuple(tuple(r) for r in fleet)))
+        plan = start_plan(inst, objective)
+        split, _ = best_split(inst, nearest_tour(inst), objective)
+        values = [evaluate(inst, Solution(tuple(tuple(r) for r in p))).value(objective) for p in (plan, fleet, split)]
+        assert values[0] == pytest.approx(min(values[1:]))
+    paper = random_matrix_instance(np.random.default_rng(1), 6, 2)
+    assert start_plan(paper, objective) == best_split(paper, nearest_tour(paper), objective)[0]

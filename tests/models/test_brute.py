@@ -38,6 +38,24 @@ def test_brute_matches_naive_enumeration(L, M, break_triangle):
         assert len(res.routes) == M
 
 
+YARD_CASES = [(L, M, bt, Y) for L in (1, 2, 3, 4) for M in (1, 2, 3) for bt in (False, True) for Y in (1, 3)]
+
+
+@pytest.mark.parametrize("L,M,break_triangle,yards", YARD_CASES)
+def test_brute_matches_naive_enumeration_with_yards_and_ready_times(L, M, break_triangle, yards):
+    """Held-Karp per (start, end) pair: machines at random yards with random ready times."""
+    rng = np.random.default_rng(5000 + 1000 * L + 10 * M + 2 * yards + break_triangle)
+    inst = random_matrix_instance(rng, L, M, break_triangle=break_triangle, yards=yards, ready=200.0)
+    assert not inst.paper_case
+    for obj in OBJECTIVES:
+        res = solve_brute(inst, obj)
+        want, _ = naive_optimum(inst, obj)
+        got = evaluate(inst, res.solution).value(obj)
+        assert got == pytest.approx(want, rel=1e-9), (obj, res.routes)
+        assert res.stats.dp_value == pytest.approx(got, rel=1e-9)
+        assert res.status == Status.OPTIMAL and res.bound == res.value
+
+
 def test_brute_heterogeneous_fleets_many_seeds():
     """Random fleets where machine choice matters (time and fuel), L = 4, M = 2..3."""
     for seed in range(12):
