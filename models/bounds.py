@@ -37,6 +37,26 @@ shortest round trip through line i of machine k, crossings of lines charged thei
 :math:`c_P \ge W \min_k c^w_k / a_k + (s_{out} + s_{in}) \min_k c^v_k / b_k`;
 distance :math:`s_P \ge s_{out} + s_{in}`. :func:`lower_bound` returns the largest.
 
+**Machines at yards, with ready times** (not the paper's case). Machine k
+leaves :math:`\sigma_k` at :math:`r_k` and ends at :math:`\omega_k`; an empty
+route idles :math:`E_k = d[\sigma_k, \omega_k, 0, 0]` (0 when they coincide).
+The terms become per machine: :math:`o_{ki} = \min_e d[\sigma_k, i, 0, e]`,
+:math:`\iota_k = \min_{i,x} d[i, \omega_k, x, 0]`,
+:math:`h_k = \min_i (o_{ki} - g_i) + \iota_k` (:func:`machine_route_terms`), and
+a machine outside S pays its empty route: distance
+:math:`\min_{S \ne \emptyset} \sum_{k \in S} h_k + \sum_{k \notin S} E_k + \sum_i g_i`;
+fuel the same with the fuel rates; time the LP with
+:math:`T - r_k - h_k / b_k` on the right and :math:`T \ge r_k + E_k / b_k` for
+:math:`k \notin S` (beyond :data:`MAX_SUBSET_MACHINES`: every machine in S with
+:math:`\min(h_k, E_k)`). Direct terms: distance and fuel charge each machine
+either its empty route or, if it works, at least its cheapest first plus last
+leg and its shortest start-to-end trip crossing lines for free, at least one
+machine working; time :math:`\sum_k a_k \max(0, t_P - r_k) \ge W`,
+:math:`t_P \ge \max_i \min_k [r_k + \tau_{ki} / b_k + l_i / a_k]` (:math:`\tau_{ki}`
+from k's start through i to its end) and :math:`t_P \ge \max_k (r_k + \tau_{k0} / b_k)`
+(every machine drives from its start to its end). In the paper's case these
+are the terms above, and the paper's case is computed exactly as before.
+
 Nothing here assumes the triangle inequality. Every objective is >= 0, so the
 bound is clipped at 0.
 """
@@ -57,8 +77,8 @@ MAX_SUBSET_MACHINES = 10
 #: machine_round_trips: above this many (distinct speed ratios x lines), one search with the smallest ratio
 ROUND_TRIP_SEARCHES = 400
 
-__all__ = ["lower_bound", "direct_bound", "route_terms", "round_trips", "machine_round_trips",
-           "MAX_SUBSET_MACHINES"]
+__all__ = ["lower_bound", "direct_bound", "route_terms", "machine_route_terms", "round_trips",
+           "machine_round_trips", "MAX_SUBSET_MACHINES"]
 
 
 def _line_graph(instance: Instance, crossing: np.ndarray, skip: int = 0):
@@ -66,9 +86,8 @@ def _line_graph(instance: Instance, crossing: np.ndarray, skip: int = 0):
     line ``skip``'s left out (inf = no edge). ``d[i][i]`` is never used by a plan (and need not
     mean anything in a matrix file), so the only edge between a line's two ends is its crossing."""
     D = instance.flat_distance.copy()
-    n = D.shape[0]
-    idx = np.arange(2, n, 2)
     lines = np.arange(1, instance.n_lines + 1)
+    idx = 2 * lines
     D[idx, idx + 1] = crossing[lines]
     D[idx + 1, idx] = crossing[lines]
     if skip:
@@ -76,89 +95,116 @@ def _line_graph(instance: Instance, crossing: np.ndarray, skip: int = 0):
     return D
 
 
-def _from_depot(D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Shortest paths from the depot (node 0) and to it in the dense graph D (zero-cost edges are edges)."""
+def _searches(D: np.ndarray, start: int, end: int) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest paths from flat node ``start`` and to flat node ``end`` in the dense graph D (zero-cost edges
+    are edges)."""
     from scipy.sparse.csgraph import csgraph_from_dense, dijkstra
 
     G = csgraph_from_dense(D, null_value=np.inf)  # a dense 0 would otherwise mean "no edge"
-    return dijkstra(G, directed=True, indices=0), dijkstra(G.T.tocsr(), directed=True, indices=0)
+    return dijkstra(G, directed=True, indices=start), dijkstra(G.T.tocsr(), directed=True, indices=end)
 
 
-def _trip_through(instance: Instance, D: np.ndarray, i: int) -> float:
-    """min_e (shortest 0 -> (i, e)) + (shortest (i, 1-e) -> 0) in the dense graph D."""
-    out, back = _from_depot(D)
+def _from_depot(D: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest paths from the depot (node 0) and to it in the dense graph D."""
+    return _searches(D, 0, 0)
+
+
+def _trip_through(instance: Instance, D: np.ndarray, i: int, start: int = 0, end: int = 0) -> float:
+    """min_e (shortest start -> (i, e)) + (shortest (i, 1-e) -> end) in the dense graph D."""
+    out, back = _searches(D, start, end)
     return float(min(out[2 * i + e] + back[2 * i + 1 - e] for e in (0, 1)))
 
 
-def round_trips(instance: Instance) -> np.ndarray:
-    r"""Shortest idle round trip :math:`\rho_i` depot -> line i -> depot when other lines are crossed for free;
-    shape (L+1,), ``rt[0] = 0``.
+def round_trips(instance: Instance, start: int = 0, end: int = 0) -> np.ndarray:
+    r"""Shortest idle trip :math:`\rho_i` start -> line i -> end when other lines are crossed for free;
+    shape (L+1,), ``rt[0] = 0``; ``start`` and ``end`` are flat nodes (default the depot, 0: a round trip).
 
     A route that serves line i may reach it through lines it also serves; in
     idle metres those crossings cost nothing (their work is counted apart), so
-    :math:`\rho_i` is the shortest depot-(i, e) plus (i, 1-e)-depot path on the
+    :math:`\rho_i` is the shortest start-(i, e) plus (i, 1-e)-end path on the
     direction-node graph with a zero-cost edge across every *other* line (valid
-    without the triangle inequality). Every route serving i idles at least
-    :math:`\rho_i`; with the route's whole work added (as the MIPs' rows do) it
-    bounds the route's time. One pair of Dijkstra searches per line.
+    without the triangle inequality). Every route of a machine from ``start``
+    to ``end`` serving i idles at least :math:`\rho_i`; with the route's whole
+    work added (as the MIPs' rows do) it bounds the route's time. One pair of
+    Dijkstra searches per line.
     """
     L = instance.n_lines
     free = np.zeros(L + 1)
     rt = np.zeros(L + 1)
     for i in range(1, L + 1):
-        rt[i] = _trip_through(instance, _line_graph(instance, free, skip=i), i)
+        rt[i] = _trip_through(instance, _line_graph(instance, free, skip=i), i, start, end)
     return rt
 
 
 def machine_round_trips(instance: Instance) -> np.ndarray:
-    r"""Per machine k, the shortest round trip :math:`\tau_{ki}` to line i *in time-equivalent idle metres*;
-    shape (M, L+1).
+    r"""Per machine k, the shortest trip :math:`\tau_{ki}` from its start through line i to its end *in
+    time-equivalent idle metres*; shape (M, L+1), column 0: the shortest trip from start to end itself.
 
     Crossing any line j (line i included) costs :math:`l_j v^v_k / v^w_k` idle
     metres: the time machine k spends working j, counted in idle metres. So a
     route of machine k that serves i and only the lines it crosses takes at least
-    :math:`\tau_{ki} / v^v_k + l_i / v^w_k` seconds, whatever d is (the makespan
-    term of :func:`direct_bound`). Computed with two Dijkstra searches from the
-    depot per distinct speed ratio; on large instances (more than
-    :data:`ROUND_TRIP_SEARCHES` line-searches) once, with the smallest ratio for
-    every machine (cheaper crossings only shorten the trips, so it stays valid).
+    :math:`\tau_{ki} / v^v_k + l_i / v^w_k` seconds after its ready time,
+    whatever d is (the makespan term of :func:`direct_bound`); and any route of
+    k, an empty one included, takes at least :math:`\tau_{k0} / v^v_k` (0 at the
+    depot). Computed with two Dijkstra searches per distinct (speed ratio,
+    start, end); on large instances (more than :data:`ROUND_TRIP_SEARCHES`
+    line-searches) with the smallest ratio for every machine (cheaper crossings
+    only shorten the trips, so it stays valid).
     """
     L, M = instance.n_lines, instance.n_machines
     out = np.zeros((M, L + 1))
-    cache: dict[float, np.ndarray] = {}
+    cache: dict[tuple[float, int, int], np.ndarray] = {}
+    graphs: dict[float, np.ndarray] = {}
     lines = np.arange(1, L + 1)
     ratios = instance.idle_speed / instance.work_speed
     one = len(set(ratios.tolist())) * L > ROUND_TRIP_SEARCHES
     for k in range(M):
         ratio = float(ratios.min() if one else ratios[k])
-        if ratio not in cache:
-            D = _line_graph(instance, np.r_[0.0, instance.line_length[1:] * ratio])
-            f, b = _from_depot(D)
+        s0, e0 = int(instance.start_flat[k]), int(instance.end_flat[k])
+        key = (ratio, s0, e0)
+        if key not in cache:
+            if ratio not in graphs:
+                graphs[ratio] = _line_graph(instance, np.r_[0.0, instance.line_length[1:] * ratio])
+            f, b = _searches(graphs[ratio], s0, e0)
             row = np.zeros(L + 1)
             row[1:] = np.minimum(f[2 * lines] + b[2 * lines + 1], f[2 * lines + 1] + b[2 * lines])
-            cache[ratio] = row
-        out[k] = cache[ratio]
+            row[0] = 0.0 if s0 == e0 else f[e0]
+            cache[key] = row
+        out[k] = cache[key]
     return out
 
 
-def route_terms(instance: Instance) -> tuple[float, np.ndarray]:
-    """``(h, g)``: the per-route idle constant h and per-line transition minima g (metres)."""
+def machine_route_terms(instance: Instance) -> tuple[np.ndarray, np.ndarray]:
+    """``(h, g)`` per machine: h (M,) the per-route idle constant of each machine from its start to its end
+    (:func:`route_terms` at the depot), g (L,) the per-line transition minima (metres)."""
     d = instance.distance
     L = instance.n_lines
-    o = d[0, 1:, 0, :].min(axis=1)  # (L,)
-    iota = float(d[1:, 0, :, 0].min())
+    lines = slice(1, L + 1)
+    _, g = route_terms(instance)
+    o = d[instance.start_node][:, lines][:, :, 0, :].min(axis=2)  # (M, L): from each start into each line
+    iota = d[lines][:, instance.end_node][..., 0].min(axis=(0, 2))  # (M,): from any line end to each end
+    return (o - g[None, :]).min(axis=1) + iota, g
+
+
+def route_terms(instance: Instance) -> tuple[float, np.ndarray]:
+    """``(h, g)``: the per-route idle constant h of a depot route and per-line transition minima g (metres)."""
+    d = instance.distance
+    L = instance.n_lines
+    lines = slice(1, L + 1)
+    o = d[0, lines, 0, :].min(axis=1)  # (L,)
+    iota = float(d[lines, 0, :, 0].min())
     if L == 1:
         g = np.zeros(1)
     else:
-        into = d[1:, 1:].min(axis=(2, 3)).astype(float)  # (L, L): min over exits x, entrances f
+        into = d[lines, lines].min(axis=(2, 3)).astype(float)  # (L, L): min over exits x, entrances f
         np.fill_diagonal(into, np.inf)
         g = into.min(axis=0)
     h = float((o - g).min()) + iota
     return h, g
 
 
-def _time_lp(c: np.ndarray, delta: np.ndarray) -> float:
-    """min T s.t. sum_i x_ik c_ik <= T - delta_k, sum_k x_ik = 1, x >= 0 (c: (L, K))."""
+def _time_lp(c: np.ndarray, delta: np.ndarray, floor: float | None = None) -> float:
+    """min T s.t. sum_i x_ik c_ik <= T - delta_k, sum_k x_ik = 1, x >= 0 (c: (L, K)), T >= ``floor``."""
     L, K = c.shape
     n = L * K + 1  # x (row-major i, k), then T
     obj = np.zeros(n)
@@ -171,7 +217,7 @@ def _time_lp(c: np.ndarray, delta: np.ndarray) -> float:
     for i in range(L):
         A_eq[i, i * K:(i + 1) * K] = 1.0
     res = linprog(obj, A_ub=A_ub, b_ub=-delta, A_eq=A_eq, b_eq=np.ones(L),
-                  bounds=[(0, None)] * (n - 1) + [(None, None)], method="highs")
+                  bounds=[(0, None)] * (n - 1) + [(floor, None)], method="highs")
     if res.status != 0:  # cannot happen for this always-feasible LP; stay valid anyway
         return 0.0
     # HiGHS' LP optimum is exact to its tolerance; shave a relative 1e-9 so rounding
@@ -179,22 +225,77 @@ def _time_lp(c: np.ndarray, delta: np.ndarray) -> float:
     return float(res.fun) * (1 - 1e-9)
 
 
+def _one_works(work: np.ndarray, rest: np.ndarray) -> float:
+    """min over non-empty machine sets S of sum_{k in S} work_k + sum_{k not in S} rest_k."""
+    base = np.minimum(work, rest)
+    return float(base.sum() + max(0.0, float((work - base).min())))
+
+
+def _placed_terms(instance: Instance) -> tuple[np.ndarray, np.ndarray]:
+    """(w, E): idle metres at least of a working route of each machine (first and last leg, and its shortest
+    start-end trip crossing lines for free) and of its empty route."""
+    d = instance.distance
+    L = instance.n_lines
+    lines = slice(1, L + 1)
+    out = d[instance.start_node][:, lines][:, :, 0, :].min(axis=(1, 2))  # (M,)
+    back = d[lines][:, instance.end_node][..., 0].min(axis=(0, 2))  # (M,)
+    w = out + back
+    empty = instance.empty_idle
+    if not instance.at_depot:
+        free = _line_graph(instance, np.zeros(L + 1))
+        for k in range(instance.n_machines):
+            s0, e0 = int(instance.start_flat[k]), int(instance.end_flat[k])
+            if s0 != e0:
+                f, _ = _searches(free, s0, e0)
+                w[k] = max(w[k], float(f[e0]))
+    return w, empty
+
+
+def _ready_capacity(work: float, speeds: np.ndarray, ready: np.ndarray) -> float:
+    """The least T with sum_k a_k max(0, T - r_k) >= work (machine k works at most a_k (T - r_k) metres)."""
+    order = np.argsort(ready, kind="stable")
+    r, a = ready[order], speeds[order]
+    rate, done = 0.0, 0.0
+    for j in range(r.size):
+        rate += a[j]
+        nxt = r[j + 1] if j + 1 < r.size else np.inf
+        # with machines 0..j working from their ready times: done + rate (T - r_j) reaches work before nxt?
+        t = r[j] + (work - done) / rate
+        if t <= nxt:
+            return float(t)
+        done += rate * (nxt - r[j])
+    return float(r[-1])  # pragma: no cover - the last segment always reaches
+
+
 def direct_bound(instance: Instance, objective: str) -> float:
     """The direct terms of the module docstring (work / speed, round trips, depot legs)."""
     objective = parse_objective(objective)
     d = instance.distance
+    L = instance.n_lines
     ll = instance.line_length[1:]
     W = float(ll.sum())
-    s_out = float(d[0, 1:, 0, :].min())
-    s_in = float(d[1:, 0, :, 0].min())
     vw, vv = instance.work_speed, instance.idle_speed
+    if instance.paper_case:
+        s_out = float(d[0, 1:, 0, :].min())
+        s_in = float(d[1:, 0, :, 0].min())
+        if objective == "distance":
+            return s_out + s_in
+        if objective == "fuel":
+            return W * float((instance.work_fuel / vw).min()) + (s_out + s_in) * float((instance.idle_fuel / vv).min())
+        trip = machine_round_trips(instance)[:, 1:]  # (M, L)
+        single = (trip / vv[:, None] + ll[None, :] / vw[:, None]).min(axis=0).max()
+        return max(W / float(vw.sum()), float(single))
+    w, empty = _placed_terms(instance)
     if objective == "distance":
-        return s_out + s_in
+        return _one_works(w, empty)
     if objective == "fuel":
-        return W * float((instance.work_fuel / vw).min()) + (s_out + s_in) * float((instance.idle_fuel / vv).min())
-    trip = machine_round_trips(instance)[:, 1:]  # (M, L)
-    single = (trip / vv[:, None] + ll[None, :] / vw[:, None]).min(axis=0).max()
-    return max(W / float(vw.sum()), float(single))
+        rate = instance.idle_fuel / vv
+        return W * float((instance.work_fuel / vw).min()) + _one_works(w * rate, empty * rate)
+    r = instance.ready_s
+    tau = machine_round_trips(instance)  # (M, L+1)
+    single = (r[:, None] + tau[:, 1:] / vv[:, None] + ll[None, :] / vw[:, None]).min(axis=0).max()
+    own = float((r + tau[:, 0] / vv).max())  # every machine drives from its start to its end
+    return max(_ready_capacity(W, vw, r), float(single), own)
 
 
 def lower_bound(instance: Instance, objective: str) -> float:
@@ -203,35 +304,51 @@ def lower_bound(instance: Instance, objective: str) -> float:
 
 
 def _route_bound(instance: Instance, objective: str) -> float:
-    """The per-route bounds (h, g) of the module docstring."""
+    """The per-route bounds (h, g) of the module docstring, per machine where machines are placed."""
     objective = parse_objective(objective)
-    h, g = route_terms(instance)
     M = instance.n_machines
+    paper = instance.paper_case
+    if paper:
+        h0, g = route_terms(instance)
+        h = np.full(M, h0)
+    else:
+        h, g = machine_route_terms(instance)
+    E = instance.empty_idle
     lengths = instance.line_length[1:].astype(float)
     a, b = instance.work_speed.astype(float), instance.idle_speed.astype(float)
     if objective == "distance":
-        best = min(m * h for m in range(1, M + 1)) + float(g.sum())
+        if paper:
+            best = min(m * h0 for m in range(1, M + 1)) + float(g.sum())
+        else:
+            best = _one_works(h, E) + float(g.sum())
         return max(0.0, best)
     subsets: list[tuple[int, ...]]
     if M <= MAX_SUBSET_MACHINES:
         subsets = [s for r in range(1, M + 1) for s in itertools.combinations(range(M), r)]
         hh = h
-    else:
-        subsets, hh = [tuple(range(M))], min(h, 0.0)
+    else:  # one set of every machine: each may still stay put, so charge it the cheaper of both
+        subsets, hh = [tuple(range(M))], np.minimum(h, E)
     if objective == "fuel":
         cv, cw = instance.idle_fuel.astype(float), instance.work_fuel.astype(float)
         per_line = g[:, None] * (cv / b)[None, :] + lengths[:, None] * (cw / a)[None, :]  # (L, M)
         fixed = hh * cv / b
+        stay = E * cv / b
         best = math.inf
         for s in subsets:
             idx = list(s)
-            best = min(best, float(fixed[idx].sum() + per_line[:, idx].min(axis=1).sum()))
+            rest = stay.sum() - stay[idx].sum() if not paper else 0.0
+            best = min(best, float(fixed[idx].sum() + per_line[:, idx].min(axis=1).sum() + rest))
         return max(0.0, best)
     # time
     c = g[:, None] / b[None, :] + lengths[:, None] / a[None, :]  # (L, M)
-    delta = hh / b
+    r = instance.ready_s
+    delta = r + hh / b
+    stay = r + E / b
     best = math.inf
     for s in subsets:
         idx = list(s)
-        best = min(best, _time_lp(c[:, idx], delta[idx]))
+        floor = None
+        if not paper and len(idx) < M:
+            floor = float(np.delete(stay, idx).max())
+        best = min(best, _time_lp(c[:, idx], delta[idx], floor))
     return max(0.0, best)

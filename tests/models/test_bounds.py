@@ -121,3 +121,45 @@ def test_round_trip_of_a_lone_line_is_the_exact_optimum():
     d = inst.distance
     assert round_trips(inst)[1] == pytest.approx(min(d[0, 1, 0, e] + d[1, 0, 1 - e, 0] for e in (0, 1)))
     assert lower_bound(inst, "time") == pytest.approx(solve_brute(inst, "time").values["time"], rel=1e-9)
+
+
+def _yard_cases():
+    rng = np.random.default_rng(23)
+    for i in range(24):
+        L, M = int(rng.integers(1, 7)), int(rng.integers(1, 4))
+        yield random_matrix_instance(rng, L, M, break_triangle=bool(i % 2), yards=int(rng.integers(1, 4)),
+                                     ready=float(rng.choice([0.0, 50.0, 400.0])))
+
+
+YARD_CASES = list(_yard_cases())
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_bound_with_yards_and_ready_times_never_exceeds_the_optimum(objective):
+    """Machines at yards with ready times: every bound, and the per-machine round trips, stay valid."""
+    from models.bounds import machine_round_trips
+
+    tight = 0
+    for inst in YARD_CASES:
+        opt = solve_brute(inst, objective).values[objective]
+        lb = lower_bound(inst, objective)
+        assert 0.0 <= lb <= opt * (1 + 1e-9) + 1e-9, (inst.n_lines, inst.n_machines, [m.start for m in inst.machines])
+        tight += lb >= 0.5 * opt
+        if objective == "time":
+            tau = machine_round_trips(inst)
+            assert (inst.ready_s + tau[:, 0] / inst.idle_speed).max() <= opt * (1 + 1e-9)
+    assert tight >= len(YARD_CASES) // 3  # not trivially 0
+
+
+def test_round_trips_from_a_start_to_an_end_are_at_most_any_route_through_the_line():
+    from instances.evaluate import route_idle
+
+    rng = np.random.default_rng(4)
+    inst = random_matrix_instance(rng, 5, 2, yards=2)
+    s0, e0 = int(inst.start_flat[0]), int(inst.end_flat[0])
+    rt = round_trips(inst, s0, e0)
+    for _ in range(200):
+        lines = [int(p) for p in rng.permutation(np.arange(1, 6))[: int(rng.integers(1, 6))]]
+        route = [(p, int(rng.integers(2))) for p in lines]
+        s = route_idle(inst, route, 0)
+        assert all(rt[p] <= s + 1e-9 for p in lines)
