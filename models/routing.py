@@ -10,6 +10,15 @@ direction of every line is visited. One vehicle per machine, all starting and
 ending at the depot; a vehicle that goes straight from start to end is a
 machine that stays home (cost 0).
 
+Machines at yards: yard y (node L+y of the instance) is routing node
+``2L + y``; vehicle k starts at the routing node of its start and ends at
+that of its end (``RoutingIndexManager`` with per-vehicle starts and ends), a
+vehicle going straight from start to end costs its empty route
+:math:`d_{\sigma_k \omega_k 0 0}`, and a depot or yard that is no vehicle's
+start or end is switched off (never visited). Ready times fix each vehicle's
+start cumul of the time dimension to :math:`r_k`, so its end cumul is
+:math:`t_k`.
+
 Arcs
 ----
 The idle distance of arc (i, e) -> (j, f) is :math:`a_{uv} = d_{i j \bar e f}`
@@ -81,6 +90,7 @@ import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 from instances.construct import best_split, nearest_tour
+from instances.construct import start_plan as constructive_plan
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
 from instances.instance import Instance
@@ -119,26 +129,35 @@ def node_step(node: int) -> tuple[int, int]:
     return (node + 1) // 2, (node + 1) % 2
 
 
+def yard_node(instance: Instance, node: int) -> int:
+    """Routing node of instance node ``node`` (0 = the depot, or a yard L+y -> ``2L + y``)."""
+    return 0 if node == 0 else 2 * instance.n_lines + node - instance.n_lines
+
+
 def idle_matrix(instance: Instance) -> np.ndarray:
-    """Idle distance a[u, v] between routing nodes, shape (2L+1, 2L+1), in metres.
+    """Idle distance a[u, v] between routing nodes, shape (2L+1+Y, 2L+1+Y), in metres.
 
     a[u, v] = D[leave(u), enter(v)] on the flat matrix, with enter(i, e) = 2i+e,
-    leave(i, e) = 2i+1-e and both = 0 for the depot.
+    leave(i, e) = 2i+1-e and both = 0 for the depot, 2(L+y) for yard y
+    (routing node 2L+y); a[u, u] = 0 for the depot and the yards (d[i][i] is never used).
     """
-    L = instance.n_lines
+    L, Y = instance.n_lines, instance.n_yards
     nodes = np.arange(1, 2 * L + 1)
     line = (nodes + 1) // 2
     ent = (nodes + 1) % 2
-    enter = np.r_[0, 2 * line + ent]
-    leave = np.r_[0, 2 * line + 1 - ent]
+    yards = 2 * (L + np.arange(1, Y + 1))
+    enter = np.r_[0, 2 * line + ent, yards]
+    leave = np.r_[0, 2 * line + 1 - ent, yards]
     a = instance.flat_distance[leave[:, None], enter[None, :]].copy()
     a[0, 0] = 0.0
+    ends = 2 * L + np.arange(1, Y + 1)
+    a[ends, ends] = 0.0
     return a
 
 
 def work_vector(instance: Instance) -> np.ndarray:
-    """Work length of each routing node (0 for the depot), shape (2L+1,)."""
-    return np.r_[0.0, np.repeat(instance.line_length[1:], 2)]
+    """Work length of each routing node (0 for the depot and the yards), shape (2L+1+Y,)."""
+    return np.r_[0.0, np.repeat(instance.line_length[1:], 2), np.zeros(instance.n_yards)]
 
 
 def _resolution(base: float, upper: float) -> float:
@@ -198,11 +217,23 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
     if not tie_break >= 0 or not math.isfinite(tie_break):
         raise EdvrpError(f"tie_break: must be a finite number >= 0, got {tie_break}")
     L, M = instance.n_lines, instance.n_machines
-    n = 2 * L + 1
+    n = 2 * L + 1 + instance.n_yards
     a = idle_matrix(instance)
     w = work_vector(instance)
-    manager = pywrapcp.RoutingIndexManager(n, M, 0)
+    if instance.paper_case:
+        manager = pywrapcp.RoutingIndexManager(n, M, 0)
+        terminals = {0}
+    else:
+        starts = [yard_node(instance, int(s)) for s in instance.start_node]
+        ends = [yard_node(instance, int(e)) for e in instance.end_node]
+        manager = pywrapcp.RoutingIndexManager(n, M, starts, ends)
+        terminals = set(starts) | set(ends)
     routing = pywrapcp.RoutingModel(manager)
+    if not instance.paper_case:
+        for k in range(M):
+            if instance.start_node[k] != instance.end_node[k]:
+                # OR-Tools charges an empty vehicle nothing unless told: its drive from start to end counts
+                routing.SetVehicleUsedWhenEmpty(True, k)
     arcs = L + M  # at most this many arcs carry cost in a plan
     res: dict[str, float] = {}
     span_coef = 0
@@ -219,13 +250,18 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
             routing.SetArcCostEvaluatorOfVehicle(routing.RegisterTransitMatrix(_to_int(per[k], q)), k)
     else:
         per = [a / instance.idle_speed[k] + w[None, :] / instance.work_speed[k] for k in range(M)]
-        # any route's time is at most the sum over nodes of the dearest arc into it
-        upper = max(float(np.max([p.max(axis=0).sum() for p in per])), 1.0)
+        # any route's time is at most the sum over nodes of the dearest arc into it (after its ready time)
+        ready = instance.ready_s
+        upper = max(float(np.max([p.max(axis=0).sum() for p in per])) + float(ready.max()), 1.0)
         q = res["time"] = _resolution(BASE_RESOLUTION["time"], upper)
         transits = [routing.RegisterTransitMatrix(_to_int(p, q)) for p in per]
         cap = int(math.ceil(upper / q)) + n
-        routing.AddDimensionWithVehicleTransits(transits, 0, cap, True, "time")
+        timed = bool(ready.any())
+        routing.AddDimensionWithVehicleTransits(transits, 0, cap, not timed, "time")
         dim = routing.GetDimensionOrDie("time")
+        if timed:  # each vehicle leaves at its ready time: its end cumul is t_k
+            for k in range(M):
+                dim.CumulVar(routing.Start(k)).SetValue(int(np.rint(ready[k] / q)))
         if tie_break > 0:
             # tie-breaker in time ticks: idle distance at the fastest idle speed,
             # times tie_break; the span is multiplied so both stay integers.
@@ -243,6 +279,11 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
         # no penalty: mandatory, exactly one of the two directions (max_cardinality 1)
         routing.AddDisjunction([manager.NodeToIndex(direction_node(i, 0)),
                                 manager.NodeToIndex(direction_node(i, 1))])
+    for node in sorted({0, *range(2 * L + 1, n)} - terminals):
+        # a depot or yard that is no vehicle's start or end: never visited
+        index = manager.NodeToIndex(node)
+        routing.AddDisjunction([index], 0)
+        routing.ActiveVar(index).SetValue(0)
     return RoutingModel(instance, objective, manager, routing, res, span_coef)
 
 
@@ -284,7 +325,8 @@ def makespan_start(instance: Instance) -> Solution:
     (:func:`instances.construct.best_split`). Guided local search from
     PATH_CHEAPEST_ARC, which puts every line on one machine, needs several seconds
     to spread the work on 5-7 machines; from this start it is good within 1 s."""
-    routes, _ = best_split(instance, nearest_tour(instance), "time")
+    routes = constructive_plan(instance, "time") if not instance.at_depot else best_split(
+        instance, nearest_tour(instance), "time")[0]
     return Solution(tuple(tuple(r) for r in routes))
 
 
@@ -341,7 +383,9 @@ class RoutingParams:
     record_progress : bool
         Record when the evaluated value improved (``RoutingStats.progress``).
     split_start : bool
-        Makespan without a warm start: start from :func:`makespan_start`.
+        Without a warm start, the makespan (and, when machines start or end at
+        yards, every objective) starts from the constructive plan
+        (:func:`makespan_start`, :func:`instances.construct.start_plan`).
     """
 
     first_solution: str = "PATH_CHEAPEST_ARC"
@@ -441,12 +485,17 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
         validate(instance, warm_start)
         start_plan, start_kind = warm_start, "warm_start"
         start_val = evaluate(instance, warm_start).value(objective)
-        own = Solution(tuple(tuple(r) for r in best_split(instance, nearest_tour(instance), objective)[0]))
+        own = Solution(tuple(tuple(r) for r in constructive_plan(instance, objective)))
         own_val = evaluate(instance, own).value(objective)
         if own_val < start_val:
             start_plan, start_val, start_kind = own, own_val, "greedy"
     elif objective == "time" and params.split_start:
         start_plan, start_kind = makespan_start(instance), "split"
+        start_val = evaluate(instance, start_plan).value(objective)
+    elif params.split_start and not instance.at_depot:
+        # machines at yards: the first-solution strategies put every line on one vehicle, and moving a
+        # whole route to a better-placed machine takes guided local search many steps; start from ours
+        start_plan, start_kind = Solution(tuple(tuple(r) for r in constructive_plan(instance, objective))), "greedy"
         start_val = evaluate(instance, start_plan).value(objective)
     model = build_model(instance, objective, params.tie_break)
     routing = model.routing
@@ -514,5 +563,5 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
 
 
 __all__ = ["solve_routing", "RoutingParams", "RoutingStats", "build_model", "search_parameters", "RoutingModel",
-           "direction_node", "node_step", "idle_matrix", "work_vector", "makespan_start", "MAX_SCALED",
+           "direction_node", "node_step", "yard_node", "idle_matrix", "work_vector", "makespan_start", "MAX_SCALED",
            "BASE_RESOLUTION", "DEFAULT_TIE_BREAK", "DEFAULT_TIME_LIMIT", "DEFAULT_GLS_LAMBDA"]

@@ -56,6 +56,20 @@ The model is written in Pyomo and compiled to matrices
 (``LinearStandardFormCompiler``) that are loaded into the one HiGHS set-up of
 :mod:`models.highs`, so it runs in the same cut loop as the endpoint models.
 
+Machines at yards
+-----------------
+When the machines do not all start and end at the depot (yards;
+:attr:`~instances.instance.Instance.at_depot` false) node 0 stands for *each
+vehicle's own* start and end: vehicle k's arcs :math:`0 \to (j, f)` cost
+:math:`d_{\sigma_k j 0 f}`, its arcs :math:`(i, e) \to 0` cost
+:math:`d_{i \omega_k \bar e 0}`, and a *stay arc* :math:`0 \to 0` costs its
+empty route :math:`d_{\sigma_k \omega_k 0 0}` (0 when they coincide); every
+vehicle leaves node 0 exactly once (:math:`\sum_{a \in \delta^+(0)} x_{ka} = 1`,
+the stay arc included), and the makespan rows read
+:math:`T \ge r_k + \alpha_k \sum_a c_{ka} x_{ka} + \beta_k \sum_i l_i n_{ki}`
+(the round-trip rows use k's own start and end). Route reversal is not
+exploited there.
+
 Symmetry
 --------
 Vehicles with identical :math:`(\alpha, \beta)` are interchangeable; within
@@ -101,6 +115,12 @@ class MipModel:
     cuts: list[frozenset[int]] = field(default_factory=list)
     trip: float = 0.0         # time: the round-trip lower bound on T
     reversible: bool = False  # d symmetric: one-route vehicles keep first line <= last line
+    kcost: np.ndarray | None = None  # (K, A) per-vehicle arc costs (machines at yards), else None: ``cost``
+    stay: int = -1            # the stay arc 0 -> 0 (machines at yards), else -1
+
+    def vehicle_cost(self, k: int) -> np.ndarray:
+        """Idle metres of each arc for vehicle k."""
+        return self.cost if self.kcost is None else self.kcost[k]
 
     # -- node helpers -------------------------------------------------------
     @staticmethod
@@ -110,6 +130,22 @@ class MipModel:
     @staticmethod
     def entrance_of(n: Node) -> int:
         return n % 2
+
+
+def _vehicle_costs(instance: Instance, vehicles: list[Vehicle], arcs: list[Arc], cost: np.ndarray) -> np.ndarray:
+    """(K, A) arc costs with node 0 as each vehicle's start (arcs out of 0), end (arcs into 0), and the stay arc."""
+    D = instance.flat_distance
+    out = np.tile(cost, (len(vehicles), 1))
+    u = np.array([a for a, _ in arcs])
+    v = np.array([b for _, b in arcs])
+    for k, vk in enumerate(vehicles):
+        s0, e0 = int(instance.start_flat[vk.machine]), int(instance.end_flat[vk.machine])
+        leave = (u == 0) & (v != 0)
+        back = (v == 0) & (u != 0)
+        out[k, leave] = D[s0, v[leave]]
+        out[k, back] = D[u[back] ^ 1, e0]
+        out[k, (u == 0) & (v == 0)] = instance.empty_idle[vk.machine]
+    return out
 
 
 def _arcs(instance: Instance) -> tuple[list[Arc], np.ndarray]:
@@ -153,6 +189,14 @@ def build_pyomo(instance: Instance, objective: str, flow: bool = True,
     L = instance.n_lines
     vehicles, note = make_vehicles(instance, objective, triangle)
     arcs, cost = _arcs(instance)
+    general = not instance.at_depot  # node 0 is each vehicle's own start and end
+    kcost = None
+    stay = -1
+    if general:
+        arcs.append((0, 0))
+        cost = np.r_[cost, 0.0]
+        stay = len(arcs) - 1
+        kcost = _vehicle_costs(instance, vehicles, arcs, cost)
     A = range(len(arcs))
     K = range(len(vehicles))
     out_arcs: dict[int, list[int]] = {}
@@ -175,11 +219,14 @@ def build_pyomo(instance: Instance, objective: str, flow: bool = True,
     m.balance = pyo.Constraint(K, nodes, rule=lambda _, k, n: indeg(k, n) == qs(x[k, a] for a in out_arcs[n]))
     m.depot_balance = pyo.Constraint(
         K, rule=lambda _, k: qs(x[k, a] for a in out_arcs[0]) == qs(x[k, a] for a in in_arcs[0]))
-    m.depot_cap = pyo.Constraint(
-        K, rule=lambda _, k: qs(x[k, a] for a in out_arcs[0]) <= vehicles[k].capacity)
+    if general:  # every machine drives from its start to its end once (the stay arc: nothing between)
+        m.depot_cap = pyo.Constraint(K, rule=lambda _, k: qs(x[k, a] for a in out_arcs[0]) == 1)
+    else:
+        m.depot_cap = pyo.Constraint(
+            K, rule=lambda _, k: qs(x[k, a] for a in out_arcs[0]) <= vehicles[k].capacity)
     m.enter1 = pyo.Constraint(range(1, L + 1), rule=lambda _, i: qs(indeg(k, 2 * i + 1) for k in K) == m.y[i])
     m.enter0 = pyo.Constraint(range(1, L + 1), rule=lambda _, i: qs(indeg(k, 2 * i) for k in K) == 1 - m.y[i])
-    if len(vehicles) == 1 and vehicles[0].capacity == 1:
+    if len(vehicles) == 1 and vehicles[0].capacity == 1 and not general:
         # one route, and it must leave (every line has to be served)
         m.depot_one = pyo.Constraint(expr=qs(x[0, a] for a in out_arcs[0]) == 1)
 
@@ -216,7 +263,7 @@ def build_pyomo(instance: Instance, objective: str, flow: bool = True,
     # a route and its reverse (entrances flipped) cost the same when d is symmetric: keep the
     # one whose last line is not lower than its first
     D = instance.flat_distance
-    reversible = bool(reverse_cuts and np.allclose(D, D.T, rtol=1e-12, atol=1e-9))
+    reversible = bool(reverse_cuts and not general and np.allclose(D, D.T, rtol=1e-12, atol=1e-9))
     if reversible:
         rev = [(k, j) for k in K if vehicles[k].capacity == 1 for j in range(1, L + 1)]
         m.reverse = pyo.Constraint(range(len(rev)), rule=lambda _, r: qs(
@@ -236,14 +283,14 @@ def build_pyomo(instance: Instance, objective: str, flow: bool = True,
     # a vehicle that serves any line leaves the depot (tightens the LP of a split fleet)
     if len(vehicles) > 1 and leave_cuts:
         m.leave = pyo.Constraint(K, range(1, L + 1), rule=lambda _, k, i: served(k, i) <= qs(
-            x[k, a] for a in out_arcs[0]))
+            x[k, a] for a in out_arcs[0] if a != stay))
 
     into_line = [a for a, (u, v) in enumerate(arcs) if v != 0]
     if flow and L >= 2 and (len(vehicles) == 1 or not vehicle_flow):
         # one commodity: the depot sends L units, every visited direction node keeps one
         m.g = pyo.Var(into_line, domain=pyo.NonNegativeReals)
         g = m.g
-        m.flow_src = pyo.Constraint(expr=qs(g[a] for a in out_arcs[0]) == L)
+        m.flow_src = pyo.Constraint(expr=qs(g[a] for a in out_arcs[0] if a != stay) == L)
         m.flow_bal = pyo.Constraint(nodes, rule=lambda _, n: qs(g[a] for a in in_arcs[n]) - qs(
             g[a] for a in out_arcs[n] if arcs[a][1] != 0) == qs(indeg(k, n) for k in K))
         m.flow_ub = pyo.Constraint(into_line, rule=lambda _, a: g[a] <= (L if arcs[a][0] == 0 else L - 1) * qs(
@@ -253,7 +300,7 @@ def build_pyomo(instance: Instance, objective: str, flow: bool = True,
         # one commodity per vehicle: the depot sends each vehicle as many units as it serves lines
         m.gk = pyo.Var(K, into_line, domain=pyo.NonNegativeReals)
         g = m.gk
-        m.flow_src = pyo.Constraint(K, rule=lambda _, k: qs(g[k, a] for a in out_arcs[0]) == qs(
+        m.flow_src = pyo.Constraint(K, rule=lambda _, k: qs(g[k, a] for a in out_arcs[0] if a != stay) == qs(
             served(k, i) for i in range(1, L + 1)))
         m.flow_bal = pyo.Constraint(K, nodes, rule=lambda _, k, n: qs(g[k, a] for a in in_arcs[n]) - qs(
             g[k, a] for a in out_arcs[n] if arcs[a][1] != 0) == indeg(k, n))
@@ -264,7 +311,8 @@ def build_pyomo(instance: Instance, objective: str, flow: bool = True,
     # objective, scaled so that values are O(1..1e4) for HiGHS' tolerances
     def vehicle_cost(k: int):
         vk = vehicles[k]
-        idle = qs(float(cost[a]) * x[k, a] for a in A)
+        ck = cost if kcost is None else kcost[k]
+        idle = qs(float(ck[a]) * x[k, a] for a in A)
         if vk.beta == 0.0:
             return vk.alpha * idle
         if len(vehicles) == 1 and objective != "time":
@@ -278,19 +326,31 @@ def build_pyomo(instance: Instance, objective: str, flow: bool = True,
     if objective == "fuel":
         scale = 1000.0  # litres are small numbers: optimise millilitres
     if objective == "time":
+        ready = [float(instance.ready_s[vk.machine]) for vk in vehicles]
         m.T = pyo.Var(domain=pyo.NonNegativeReals)
-        m.makespan = pyo.Constraint(K, rule=lambda _, k: m.T >= vehicle_cost(k))
-        # a machine serving line i drives at least the shortest round trip to it (over the
+        m.makespan = pyo.Constraint(K, rule=lambda _, k: m.T >= (
+            vehicle_cost(k) + ready[k] if ready[k] else vehicle_cost(k)))
+        # a machine serving line i drives at least the shortest trip through it (over the
         # closure of d, so valid without the triangle inequality): T >= t_k >= that + its work
-        rt = round_trips(instance)
         tau = machine_round_trips(instance)
-        trip = max(min(vk.alpha * tau[vk.machine, i] + vk.beta * length[i] for vk in vehicles)
-                   for i in range(1, L + 1))
+        trip = max(min(ready[v] + vk.alpha * tau[vk.machine, i] + vk.beta * length[i]
+                       for v, vk in enumerate(vehicles)) for i in range(1, L + 1))
         m.T_trip = pyo.Constraint(expr=m.T >= float(trip))
         if len(vehicles) > 1:
-            m.T_served = pyo.Constraint(K, range(1, L + 1), rule=lambda _, k, i: m.T >= float(
-                vehicles[k].alpha * rt[i]) * served(k, i) + vehicles[k].beta * qs(
-                float(length[j]) * served(k, j) for j in range(1, L + 1)))
+            trips: dict[tuple[int, int], np.ndarray] = {}
+            for vk in vehicles:  # one per (start, end): the depot's round trips in the paper's case
+                key = (int(instance.start_flat[vk.machine]), int(instance.end_flat[vk.machine]))
+                if key not in trips:
+                    trips[key] = round_trips(instance, *key)
+            rtk = [trips[(int(instance.start_flat[vk.machine]), int(instance.end_flat[vk.machine]))]
+                   for vk in vehicles]
+
+            def served_rule(_, k, i):
+                expr = float(vehicles[k].alpha * rtk[k][i]) * served(k, i) + vehicles[k].beta * qs(
+                    float(length[j]) * served(k, j) for j in range(1, L + 1))
+                return m.T >= (expr + ready[k] if ready[k] else expr)
+
+            m.T_served = pyo.Constraint(K, range(1, L + 1), rule=served_rule)
         m.obj = pyo.Objective(expr=m.T, sense=pyo.minimize)
     else:
         m.obj = pyo.Objective(expr=scale * qs(vehicle_cost(k) for k in K), sense=pyo.minimize)
@@ -298,6 +358,7 @@ def build_pyomo(instance: Instance, objective: str, flow: bool = True,
     mm = MipModel(instance, objective, vehicles, arcs, cost, m, flow and L >= 2, scale, note)
     mm.trip = float(trip)
     mm.reversible = reversible
+    mm.kcost, mm.stay = kcost, stay
     return mm
 
 
@@ -407,6 +468,8 @@ class DirectedModel:
         gv = np.zeros((K, nA))
         yv = np.zeros(L + 1)
         for k, rs in enumerate(vr):
+            if mm.stay >= 0 and not rs:
+                xv[k, mm.stay] = 1.0  # the machine drives straight from its start to its end
             for r in rs:
                 nodes = [0] + [2 * p + e for p, e in r] + [0]
                 for pos, (u, v) in enumerate(zip(nodes[:-1], nodes[1:])):
@@ -436,9 +499,10 @@ class DirectedModel:
             for (k, i), var in m.z.items():
                 put(var, float(any(p == i for r in vr[k] for p, _ in r)))
         if hasattr(m, "T"):
-            tk = [float(mm.vehicles[k].alpha * mm.cost @ xv[k])
-                  + mm.vehicles[k].beta * sum(self.instance.line_length[p] for r in vr[k] for p, _ in r)
-                  for k in range(K)]
+            tk = [float(self.instance.ready_s[mm.vehicles[k].machine]) + float(
+                mm.vehicles[k].alpha * mm.vehicle_cost(k) @ xv[k])
+                + mm.vehicles[k].beta * sum(self.instance.line_length[p] for r in vr[k] for p, _ in r)
+                for k in range(K)]
             put(m.T, float(max(max(tk), mm.trip)))
         return out
 
@@ -468,7 +532,7 @@ class DirectedModel:
         out = []
         for k in range(len(self.mm.vehicles)):
             used = np.flatnonzero(xv[k] > 0.5)
-            out.append(decompose([self.mm.arcs[a] for a in used]))
+            out.append(decompose([self.mm.arcs[a] for a in used if a != self.mm.stay]))
         return out
 
     def subtour_cuts(self, x: np.ndarray) -> list[frozenset[int]]:
@@ -484,7 +548,11 @@ class DirectedModel:
             if subtours:
                 cuts.extend(frozenset(p for p, _ in c) for c in subtours)
                 lost = [p for c in subtours for p, _ in c]
-                routes = insert_lines(self.instance, routes, lost, open_routes=vk.capacity)
+                if mm.stay >= 0:  # machine vehicle k's route, from its start to its end
+                    routes = insert_lines(self.instance, routes or [[]], lost, open_routes=1,
+                                          machines=[vk.machine] * max(1, len(routes)))
+                else:
+                    routes = insert_lines(self.instance, routes, lost, open_routes=vk.capacity)
                 routes = [r for r in routes if r]
             if vk.machine is None:
                 for j, r in enumerate(routes):

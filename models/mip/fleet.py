@@ -30,6 +30,10 @@ Objectives, with :math:`\alpha_k, \beta_k` the idle and work rates:
   and :math:`T \ge` the farthest line's round trip
   (:func:`models.bounds.machine_round_trips`).
 
+The machines all start and end at the depot (:attr:`Instance.at_depot`); with
+ready times :math:`r_k` the makespan rows read :math:`T \ge r_k + \dots` (an
+idle vehicle: :math:`T \ge r_k`). Machines at yards take the directed model.
+
 Both objectives are bounded below by ``static_bound`` (a valid bound, e.g.
 :func:`models.bounds.lower_bound`, added as a row). Identical vehicles are
 ordered by their lowest line (:math:`a_{ik} \le \sum_{j < i} a_{j,k-1}`).
@@ -91,6 +95,8 @@ class FleetModel:
             ub[self.tcol] = math.inf
         h.addCols(n, c, np.zeros(n), ub, 0, np.array([], dtype=np.int32), np.array([], dtype=np.int32),
                   np.array([]))
+        if not instance.at_depot:
+            raise ValueError("FleetModel: every machine must start and end at the depot")
         rows = _Rows()
         lengths = instance.line_length.astype(float)
         rt = round_trips(instance)
@@ -108,13 +114,14 @@ class FleetModel:
             rows.add(np.r_[self.oc(k), self.acs(k)], np.r_[1.0, -np.ones(L)], -math.inf, 0.0)
             if obj == "time":
                 vk = self.vehicles[k]
-                # T >= alpha_k idle_k + beta_k work_k
-                rows.add(np.r_[self.tcol, zc, self.acs(k)], np.r_[1.0, -self.cost(k), -self.work(k)], 0.0, math.inf)
-                # T >= alpha_k rt_i a_ik + beta_k sum_j l_j a_jk
+                r = float(instance.ready_s[vk.machine])
+                # T >= r_k + alpha_k idle_k + beta_k work_k
+                rows.add(np.r_[self.tcol, zc, self.acs(k)], np.r_[1.0, -self.cost(k), -self.work(k)], r, math.inf)
+                # T >= r_k + alpha_k rt_i a_ik + beta_k sum_j l_j a_jk
                 for i in range(1, L + 1):
                     w = -self.work(k)
                     w[i - 1] -= vk.alpha * rt[i]
-                    rows.add(np.r_[self.tcol, self.acs(k)], np.r_[1.0, w], 0.0, math.inf)
+                    rows.add(np.r_[self.tcol, self.acs(k)], np.r_[1.0, w], r, math.inf)
         # symmetry among identical vehicles: ordered by lowest line
         for k, vk in enumerate(self.vehicles):
             if vk.rank == 0:
@@ -126,8 +133,8 @@ class FleetModel:
         self.trip = 0.0
         if obj == "time":
             tau = machine_round_trips(instance)
-            self.trip = max(min(vk.alpha * tau[vk.machine, i] + vk.beta * lengths[i] for vk in self.vehicles)
-                            for i in range(1, L + 1))
+            self.trip = max(min(instance.ready_s[vk.machine] + vk.alpha * tau[vk.machine, i] + vk.beta * lengths[i]
+                                for vk in self.vehicles) for i in range(1, L + 1))
             rows.add([self.tcol], [1.0], max(static_bound, self.trip), math.inf)
         else:
             rows.add(np.flatnonzero(c), c[c != 0], static_bound, math.inf)
@@ -168,7 +175,8 @@ class FleetModel:
                 x[self.ac(k, p)] = 1.0
             if r:
                 x[self.oc(k)] = 1.0
-            tk.append(float(self.cost(k) @ z + sum(self.work(k)[p - 1] for p, _ in r)))
+            ready = float(self.instance.ready_s[self.vehicles[k].machine]) if self.objective == "time" else 0.0
+            tk.append(ready + float(self.cost(k) @ z + sum(self.work(k)[p - 1] for p, _ in r)))
         if self.objective == "time":
             x[self.tcol] = max(tk)
         return x

@@ -35,7 +35,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-from instances.construct import best_split, nearest_tour
+from instances.construct import start_plan as constructive_plan
 from instances.instance import Instance
 from instances.objectives import parse_objective
 from instances.result import Result, Status
@@ -91,10 +91,20 @@ class MipStats:
     time_limit: float | None = None
 
 
+#: MipStats.note prefix when machines at yards rule out the endpoint models
+YARDS_NOTE = ("directed model: machines start or end at yards, so the endpoint models' shortcuts "
+              "(depot routes, one tour, route reversal) do not hold")
+
+
 def _model_kind(instance: Instance, objective: str, params: MipParams) -> str:
-    """``tour``, ``fleet``, ``cuts`` or ``flow`` for this instance and these parameters."""
+    """``tour``, ``fleet``, ``cuts`` or ``flow`` for this instance and these parameters.
+
+    The endpoint models (tour, fleet) need every machine to start and end at
+    the depot (:attr:`Instance.at_depot`; ready times are fine); otherwise the
+    directed model runs, and :data:`YARDS_NOTE` says so in the stats.
+    """
     mode = params.subtour
-    if mode in ("auto", "tour") and not params.model_options:
+    if mode in ("auto", "tour") and not params.model_options and instance.at_depot:
         if instance.obeys_triangle() and is_symmetric(instance):
             return "tour" if objective == "distance" else "fleet"
     return "flow" if mode == "flow" else "cuts"
@@ -157,7 +167,7 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
         start_plan += [[] for _ in range(instance.n_machines - len(start_plan))]
         start_val, source = plan_value(instance, start_plan, objective), "warm_start"
         event("start", start_val, None)
-    greedy, _ = best_split(instance, nearest_tour(instance), objective)
+    greedy = constructive_plan(instance, objective)
     greedy_val = plan_value(instance, greedy, objective)
     if start_plan is None or greedy_val < start_val - 1e-12 * max(1.0, abs(start_val)):
         start_plan, start_val, source = greedy, greedy_val, "greedy"
@@ -189,8 +199,11 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
     if warm_start is not None:
         # HiGHS' verdict on the warm start, or False when the constructive plan beat it (not used)
         accepted = loop.start_accepted if source == "warm_start" else False
+    note = model.note
+    if not instance.at_depot and params.subtour in ("auto", "tour") and not params.model_options:
+        note = f"{YARDS_NOTE}; {note}"
     stats = MipStats(model="directed" if kind in ("cuts", "flow") else kind,
-                     subtour="tour" if kind in ("tour", "fleet") else kind, note=model.note,
+                     subtour="tour" if kind in ("tour", "fleet") else kind, note=note,
                      cut_rounds=loop.cut_rounds, lp_cut_rounds=loop.lp_rounds, cuts=loop.n_cuts,
                      columns=model.n_cols, plan_source=loop.source,
                      progress=tuple(progress) if params.record_progress else None,

@@ -15,15 +15,24 @@ routes may leave the depot):
 * time: :math:`\alpha_k = 1/v^v_k`, :math:`\beta_k = 1/v^w_k`, one vehicle per
   machine (every machine can shorten the makespan).
 
-Vehicles with identical :math:`(\alpha, \beta)` form a group; the models order
-a group's routes by their lowest line (symmetry breaking), which
-:func:`vehicle_routes` applies to a plan.
+Vehicles with identical :math:`(\alpha, \beta)` (and the same start, end
+and, for the makespan, ready time) form a group; the models order a group's
+routes by their lowest line (symmetry breaking), which :func:`vehicle_routes`
+applies to a plan.
+
+When the machines do not all start and end at the depot (yards), the
+shortcuts above do not hold: merging two routes or handing a route to
+another machine changes where it starts and ends. Every objective then has
+one vehicle per machine (distance: :math:`\alpha = 1, \beta = 0`) and no
+machine is dropped.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+
+import numpy as np
 
 from instances.instance import Instance
 from instances.objectives import parse_objective
@@ -69,9 +78,9 @@ def fuel_dominators(instance: Instance) -> list[int]:
     return out
 
 
-def _group(keys: list[tuple[float, float]]) -> tuple[list[int], list[int]]:
+def _group(keys: list[tuple]) -> tuple[list[int], list[int]]:
     """Group equal keys: (group id, rank inside the group) per entry."""
-    groups: dict[tuple[float, float], int] = {}
+    groups: dict[tuple, int] = {}
     gid, rank = [], []
     count: dict[int, int] = {}
     for key in keys:
@@ -86,16 +95,22 @@ def make_vehicles(instance: Instance, objective: str, triangle: bool) -> tuple[l
     """The model vehicles for an objective (see the module docstring) and a note saying how."""
     objective = parse_objective(objective)
     M, L = instance.n_machines, instance.n_lines
-    if objective == "distance":
+    depot = instance.at_depot
+    if objective == "distance" and depot:
         if triangle:
             return [Vehicle(1.0, 0.0, 1, None)], "distance: one route (triangle inequality holds)"
         return [Vehicle(1.0, 0.0, min(M, L), None)], f"distance: up to {min(M, L)} routes, machine-free"
-    if objective == "fuel":
+    if objective == "distance":
+        a = np.ones(M)
+        b = np.zeros(M)
+        machines = list(range(M))
+        note = "distance: one route per machine (machines start or end at yards)"
+    elif objective == "fuel":
         a = instance.idle_fuel / instance.idle_speed
         b = instance.work_fuel / instance.work_speed
         machines = list(range(M))
-        note = "fuel: all machines"
-        if triangle:
+        note = "fuel: all machines" + ("" if depot else " (machines start or end at yards)")
+        if triangle and depot:
             dom = fuel_dominators(instance)
             machines = [k for k in range(M) if dom[k] == k]
             note = f"fuel: {len(machines)} of {M} machines (dominated rates dropped, triangle inequality holds)"
@@ -104,7 +119,9 @@ def make_vehicles(instance: Instance, objective: str, triangle: bool) -> tuple[l
         b = 1.0 / instance.work_speed
         machines = list(range(M))
         note = "time: all machines"
-    keys = [(float(a[k]), float(b[k])) for k in machines]
+    keys = [(float(a[k]), float(b[k])) if instance.paper_case else
+            (float(a[k]), float(b[k]), int(instance.start_node[k]), int(instance.end_node[k]),
+             float(instance.ready_s[k]) if objective == "time" else 0.0) for k in machines]
     gid, rank = _group(keys)
     vs = [Vehicle(float(a[k]), float(b[k]), 1, k, g, r) for k, g, r in zip(machines, gid, rank)]
     return vs, note

@@ -89,6 +89,57 @@ def test_model_cost_of_a_plan_equals_the_evaluator(objective):
             assert total * q == pytest.approx(per[k], abs=tol)
 
 
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_model_cost_of_a_plan_equals_the_evaluator_with_yards_and_ready_times(objective):
+    """Per-vehicle starts and ends (empty vehicles driving start -> end charged), start cumuls at the
+    ready times: the model's per-vehicle cost and end cumul are the evaluator's."""
+    for seed in range(4):
+        rng = np.random.default_rng(40 + seed)
+        inst = random_matrix_instance(rng, 6, 3, break_triangle=bool(seed % 2), yards=2, ready=120.0)
+        plan = random_plan(rng, inst)
+        ev = evaluate(inst, plan)
+        model = build_model(inst, objective, tie_break=0.0)
+        routing = model.routing
+        routing.CloseModelWithParameters(search_parameters(1.0))
+        asg = routing.ReadAssignmentFromRoutes(model.index_routes(plan), True)
+        assert asg is not None
+        tol = (inst.n_lines + inst.n_machines) * max(model.resolution.values())
+        if objective == "time":
+            dim = routing.GetDimensionOrDie("time")
+            q = model.resolution["time"]
+            for k in range(inst.n_machines):
+                assert asg.Value(dim.CumulVar(routing.End(k))) * q == pytest.approx(ev.time[k], abs=tol)
+        else:
+            q = model.resolution[objective]
+            per = ev.idle if objective == "distance" else ev.fuel
+            for k in range(inst.n_machines):
+                idx, total = routing.Start(k), 0
+                while not routing.IsEnd(idx):
+                    nxt = asg.Value(routing.NextVar(idx))
+                    total += routing.GetArcCostForVehicle(idx, nxt, k)
+                    idx = nxt
+                assert total * q == pytest.approx(per[k], abs=tol)
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_routing_reaches_the_optimum_with_yards_and_ready_times(objective):
+    """10 tiny instances with machines at random yards and ready times, 0.4 s each.
+
+    Measured while writing: 30/30 per objective over seeds 0-29 (0.5 s each); room for a loaded machine.
+    """
+    hits = 0
+    for t in range(10):
+        rng = np.random.default_rng(700 + t)
+        inst = random_matrix_instance(rng, int(rng.integers(2, 7)), int(rng.integers(1, 4)),
+                                      break_triangle=bool(t % 2), yards=int(rng.integers(1, 3)), ready=100.0)
+        best = solve_brute(inst, objective).values[objective]
+        sol = solve_routing(inst, objective, time_limit=0.4)
+        validate(inst, sol.solution)
+        assert sol.values[objective] >= best * (1 - 1e-9) - 1e-9
+        hits += _is_opt(sol.values[objective], best)
+    assert hits >= 8, f"{objective}: optimum on {hits}/10"
+
+
 def test_idle_matrix_follows_the_entrance_convention():
     rng = np.random.default_rng(5)
     inst = random_matrix_instance(rng, 4, 1)
