@@ -116,3 +116,32 @@ def test_oga_finds_the_brute_force_optimum_on_tiny_farms():
 def test_oga_paper_config_finds_the_brute_force_optimum_on_tiny_farms():
     hits, worst = _oracle(OGAParams())
     assert hits >= 27 and worst <= 0.05
+
+
+def test_oga_and_its_numpy_path_with_yards_and_ready_times_against_brute_force():
+    """Machines at yards with ready times: OGA's plans are re-scored by the one evaluator, never beat brute
+    force, and reach its optimum on most tiny instances.
+
+    Measured while writing (population 80, 60 generations): 19/24 (the five misses within 5 %; the
+    paper's 200 x 200 misses 2); the same instances without yards: 22/24.
+    """
+    from heuristics.baselines import solve_rand
+    from heuristics.params import RandParams
+    from instances.random_matrix import random_matrix_instance
+
+    params = OGAParams(population=80, generations=60)
+    hits, n = 0, 24
+    for k in range(n):
+        rng = np.random.default_rng(900 + k)
+        inst = random_matrix_instance(rng, 3 + k % 4, 1 + (k // 4) % 3, break_triangle=bool(k % 2),
+                                      yards=1 + k % 3, ready=150.0)
+        objective = OBJECTIVES[k % 3]
+        best = solve_brute(inst, objective).values[objective]
+        for fast in (True, False):
+            res = solve_oga(inst, objective, params, rng=k, fast=fast)
+            assert res.values == evaluate(inst, res.solution).values
+            assert res.value >= best - 1e-9 * max(best, 1.0)
+            hits += fast and res.value <= best * (1 + 1e-9)
+        r = solve_rand(inst, objective, RandParams(plans=500), rng=k)
+        assert r.values == evaluate(inst, r.solution).values and r.value >= best - 1e-9 * max(best, 1.0)
+    assert hits >= 17, f"optimum on {hits}/{n}"

@@ -42,6 +42,36 @@ def tiny(seed: int, objective: str) -> Instance:
     return random_matrix_instance(rng, L, M, break_triangle=bool(seed % 2), name=f"tiny{seed}")
 
 
+def tiny_placed(seed: int, objective: str) -> Instance:
+    """A random tiny instance with 1-3 yards, machines at random yards (start and end drawn apart) and ready
+    times up to 200 s; every fourth has all machines at the depot with ready times only (the endpoint
+    models with ready rows)."""
+    rng = np.random.default_rng([seed, OBJECTIVES.index(objective), 15])
+    L = int(rng.integers(1, 7 if objective != "time" else 6))
+    M = int(rng.integers(1, 4))
+    yards = 0 if seed % 4 == 2 else int(rng.integers(1, 4))
+    return random_matrix_instance(rng, L, M, break_triangle=bool(seed % 2), name=f"placed{seed}", yards=yards,
+                                  ready=200.0)
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_equals_brute_force_with_yards_and_ready_times(objective: str) -> None:
+    """30 random tiny instances per objective, machines at yards with ready times (issue 15)."""
+    models = set()
+    yards = 0
+    for seed in range(N_RANDOM):
+        inst = tiny_placed(seed, objective)
+        assert not inst.paper_case
+        yards += not inst.at_depot
+        opt = solve_brute(inst, objective).values[objective]
+        res = solve_mip(inst, objective, EXACT)
+        assert_proven_optimal(inst, res, objective, opt)
+        models.add(res.stats.model)
+        if not inst.at_depot:
+            assert res.stats.model == "directed" and "yards" in res.stats.note
+    assert yards >= 20 and "directed" in models and models & {"tour", "fleet"}
+
+
 @pytest.mark.parametrize("objective", OBJECTIVES)
 def test_equals_brute_force_on_random_tiny_instances(objective: str) -> None:
     broken = 0
