@@ -74,6 +74,12 @@ _EXPORTS: dict[str, str] = {
     # constructive plans
     "nearest_tour": "instances.construct",
     "split_tour": "instances.construct",
+    # re-planning mid-operation
+    "replan": "edvrp.replan",
+    "Replan": "edvrp.replan",
+    "simulate": "instances.residual",
+    "residual_instance": "instances.residual",
+    "merge": "instances.residual",
     # certificates and bounds
     "certify": "edvrp.certification",
     "certify_plan": "models.certify",

@@ -7,8 +7,8 @@ by the one evaluator (:mod:`instances.evaluate`).
 Outputs: every command checks all its output paths before any work
 (:func:`instances.outputs.check_outputs`: never over an input, never a
 directory) and writes each atomically. Ctrl-C: the first one asks every
-running solve to stop (:func:`instances.stopping.request_interrupt`); ``solve``
-and ``certify`` then print and write the best plan so far with status
+running solve to stop (:func:`instances.stopping.request_interrupt`); ``solve``,
+``certify`` and ``replan`` then print and write the best plan so far with status
 ``interrupted`` and exit 130 (nothing is written when no plan exists yet); a
 second Ctrl-C stops at once. ``--time-limit T`` counts from the start of the
 command: imports, loading, solving and writing fit in T (plus a fraction of a
@@ -164,7 +164,9 @@ def cmd_export(args: argparse.Namespace) -> int:
         fc = to_geojson(inst, sol, lonlat=False if args.metric else None)  # everything checked before writing
     if args.output:
         save_matrix(inst, args.output)
-        print(f"wrote {args.output} (edvrp-matrix/1, {inst.n_lines} lines)")
+        from instances.io import matrix_format
+
+        print(f"wrote {args.output} ({matrix_format(inst)}, {inst.n_lines} lines)")
     if fc is not None:
         from instances.geojson_export import write_collection
 
@@ -238,19 +240,74 @@ def cmd_certify(args: argparse.Namespace) -> int:
     return 130 if res.status is Status.INTERRUPTED else 0
 
 
+def cmd_replan(args: argparse.Namespace) -> int:
+    from edvrp.methods import get_method
+    from edvrp.replan import replan, replan_summary
+    from instances.residual import check_at
+    from instances.result import Status
+
+    method = get_method(args.method)
+    objective = parse_objective(args.objective)
+    at = check_at(args.at)
+    check_outputs([args.instance, args.plan], [("--residual", args.residual), ("-o/--output", args.output)])
+    inst = load_instance(args.instance)
+    plan = _scored_file(inst, args.plan)
+    _stop_if_interrupted()
+    rp = replan(inst, plan, at, objective, method.name, unavailable=args.unavailable or (),
+                time_limit=_left(args.time_limit), seed=args.seed)
+    save_matrix(rp.residual.instance, args.residual)
+    save_result(rp.result, args.output)
+    if args.json:
+        print(json.dumps(rp.to_dict(), indent=1))
+    else:
+        print(replan_summary(rp))
+        print(f"wrote {args.residual} (edvrp-matrix/2: {rp.residual.instance.n_lines} lines, "
+              f"{rp.residual.instance.n_machines} machines, {rp.residual.instance.n_yards} yards) and {args.output}")
+    return 130 if rp.result.status is Status.INTERRUPTED else 0
+
+
+def _replan_parts(args: argparse.Namespace, inst, plan: Solution):
+    """The snapshot, residual and new plan that ``render --replan`` draws (checked against each other)."""
+    from instances.residual import check_at, machine_indices, residual_instance, simulate
+
+    if not (args.solution and args.residual and args.at is not None):
+        args.parser.error("--replan needs the original PLAN, --residual R.json and --at T")
+    at = check_at(args.at)
+    rinst = load_instance(args.residual)
+    names = {m.name for m in rinst.machines}
+    off = machine_indices(inst, [m.name for m in inst.machines if m.name not in names], "--residual")
+    snap = simulate(inst, plan, at, off)
+    res = residual_instance(inst, snap)
+    same = (res.instance.n_lines == rinst.n_lines and res.instance.n_machines == rinst.n_machines
+            and res.instance.line_ids.tolist() == (rinst.line_ids.tolist() if rinst.line_ids is not None else None))
+    if not same:
+        raise EdvrpError(f"{args.residual}: is not the residual of {args.solution} at --at {at:g} "
+                         f"(its lines or machines differ); run edvrp replan with the same plan and time")
+    new = _scored_file(rinst, args.replan)
+    return snap, res, new
+
+
 def cmd_render(args: argparse.Namespace) -> int:
     from instances.render import figure_format
 
-    check_outputs([args.instance, args.solution], [("-o/--output", args.output)])
+    check_outputs([args.instance, args.solution, args.replan, args.residual], [("-o/--output", args.output)])
     figure_format(args.output)
     inst = load_instance(args.instance)
     if inst.farm is None:
         raise EdvrpError(f"{args.instance}: render needs a farm (edvrp-instance/1); "
                          f"this instance has distances only, no geometry")
+    if (args.residual or args.at is not None) and not args.replan:
+        args.parser.error("--residual and --at go with --replan S.json")
     sol = _scored_file(inst, args.solution) if args.solution else None
-    from instances.render import render  # matplotlib only when drawing
+    if args.replan:
+        snap, res, new = _replan_parts(args, inst, sol)
+        from instances.render import render_replan  # matplotlib only when drawing
 
-    render(inst, sol, args.output)
+        render_replan(inst, snap, res, new, args.output)
+    else:
+        from instances.render import render  # matplotlib only when drawing
+
+        render(inst, sol, args.output)
     print(f"wrote {args.output}")
     return 0
 
@@ -342,10 +399,12 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("-o", "--output", required=True, metavar="FARM.json", help="write edvrp-instance/1 here")
     g.set_defaults(func=cmd_generate)
 
-    e = sub.add_parser("export", help="write an instance as edvrp-matrix/1, or a farm and plan as GeoJSON")
-    e.add_argument("instance", help="instance file (edvrp-instance/1 or edvrp-matrix/1)")
+    e = sub.add_parser("export", help="write an instance as edvrp-matrix/1 (/2 with yards), or a farm and plan "
+                                      "as GeoJSON")
+    e.add_argument("instance", help="instance file (edvrp-instance/1 or edvrp-matrix/1|2)")
     e.add_argument("solution", nargs="?", help="optional plan (edvrp-solution/1) to add to the GeoJSON")
-    e.add_argument("-o", "--output", default=None, metavar="MATRIX.json", help="write edvrp-matrix/1 here")
+    e.add_argument("-o", "--output", default=None, metavar="MATRIX.json",
+                   help="write edvrp-matrix/1 here (/2 when machines start or end at yards or have ready times)")
     e.add_argument("--geojson", default=None, metavar="OUT.geojson",
                    help="write fields, headlands, lines, entrances, passable graph and routes as GeoJSON "
                         "(lon/lat when the farm was imported from lon/lat)")
@@ -353,13 +412,13 @@ def build_parser() -> argparse.ArgumentParser:
     e.set_defaults(func=cmd_export, parser=e)
 
     ev = sub.add_parser("evaluate", help="score a plan (distance, time, fuel)")
-    ev.add_argument("instance", help="instance file (edvrp-instance/1 or edvrp-matrix/1)")
+    ev.add_argument("instance", help="instance file (edvrp-instance/1 or edvrp-matrix/1|2)")
     ev.add_argument("solution", help="plan file (edvrp-solution/1)")
     ev.add_argument("--json", action="store_true", help="print totals and per-machine values as JSON")
     ev.set_defaults(func=cmd_evaluate)
 
     s = sub.add_parser("solve", help="solve an instance")
-    s.add_argument("instance", help="edvrp-instance/1 or edvrp-matrix/1 file")
+    s.add_argument("instance", help="edvrp-instance/1 or edvrp-matrix/1|2 file")
     s.add_argument("--method", required=True, help="solver name (listed below)")
     s.add_argument("--objective", required=True, help="distance|time|fuel (or s|t|c)")
     s.help_hook = _list_methods  # type: ignore[attr-defined]
@@ -380,7 +439,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_solve)
 
     c = sub.add_parser("certify", help="run a heuristic, warm-start exact solvers from it, certify its gap")
-    c.add_argument("instance", help="edvrp-instance/1 or edvrp-matrix/1 file")
+    c.add_argument("instance", help="edvrp-instance/1 or edvrp-matrix/1|2 file")
     c.add_argument("--objective", required=True, help="distance|time|fuel (or s|t|c)")
     c.add_argument("--heuristic", default="oga", choices=["oga", "oga-greedy", "oga-sort", "ga-no-order"],
                    help="heuristic to certify (default oga, paper configuration)")
@@ -397,11 +456,34 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write the best plan (edvrp-solution/1) here")
     c.set_defaults(func=cmd_certify)
 
-    r = sub.add_parser("render", help="draw a farm and optionally a plan")
+    rp = sub.add_parser("replan", help="a breakdown at time T: re-plan what is left (residual instance + new plan)")
+    rp.add_argument("instance", help="edvrp-instance/1 or edvrp-matrix/1|2 file")
+    rp.add_argument("plan", help="the plan being driven (edvrp-solution/1 of INSTANCE)")
+    rp.add_argument("--at", type=nonneg_float, required=True, metavar="T",
+                    help="time of the re-plan, in the plan's seconds (0 = its start)")
+    rp.add_argument("--unavailable", nargs="+", default=None, metavar="NAME",
+                    help="machines that stop at T (their line in progress returns to the pool)")
+    rp.add_argument("--objective", required=True, help="distance|time|fuel (or s|t|c) of the new plan")
+    rp.add_argument("--method", default="oga", help="solver of the residual instance (default oga; see solve)")
+    rp.add_argument("--time-limit", type=nonneg_float, default=None,
+                    help="wall-clock seconds for the whole command from its start (default: none; routing 10 s)")
+    rp.add_argument("--seed", type=nonneg_int, default=0, help="random seed of randomised methods (default 0)")
+    rp.add_argument("--residual", required=True, metavar="R.json", help="write the residual instance (edvrp-matrix/2)")
+    rp.add_argument("--json", action="store_true", help="print the replan as JSON (counts, before, combined, new)")
+    rp.add_argument("-o", "--output", required=True, metavar="S.json",
+                    help="write the new plan (edvrp-solution/1 of R.json) here")
+    rp.set_defaults(func=cmd_replan)
+
+    r = sub.add_parser("render", help="draw a farm and optionally a plan (or a re-plan)")
     r.add_argument("instance", help="farm file (edvrp-instance/1)")
     r.add_argument("solution", nargs="?", help="optional plan file (edvrp-solution/1) to draw")
+    r.add_argument("--replan", default=None, metavar="S.json",
+                   help="draw a re-plan: the done and committed parts of SOLUTION and the new plan S.json "
+                        "(needs --residual and --at)")
+    r.add_argument("--residual", default=None, metavar="R.json", help="with --replan: the residual instance")
+    r.add_argument("--at", type=nonneg_float, default=None, metavar="T", help="with --replan: the time of the re-plan")
     r.add_argument("-o", "--output", required=True, metavar="FIG.png", help="image file (format by suffix)")
-    r.set_defaults(func=cmd_render)
+    r.set_defaults(func=cmd_render, parser=r)
 
     _add_import_parsers(sub)
     return p

@@ -2,10 +2,12 @@
 
 Fields are green, headlands lighter, working lines dashed, farm roads thick,
 in-field passable links thin; entrance 0 is a white dot and entrance 1 a
-black dot (as in the paper's figures); the depot is a star and every yard an orange square. Each machine's
-route has its own colour: worked lines solid, idle legs dotted along their
-real shortest passable paths. The legend names each machine with its idle
-distance, time and fuel.
+black dot (as in the paper's figures); the depot is a star and every yard an
+orange square. Each machine's route has its own colour: worked lines solid,
+idle legs dotted along their real shortest passable paths. The legend names
+each machine with its idle distance, time and fuel. :func:`render_replan`
+draws a re-plan: the done part faded, the committed lines hatched, the new
+plan solid, stopped machines as crosses.
 """
 
 from __future__ import annotations
@@ -55,21 +57,8 @@ def figure_format(path: str | os.PathLike) -> str:
     return fmt
 
 
-def render(instance: Instance, solution: Solution | None, path: str | os.PathLike,
-           title: str | None = None, dpi: int = 130) -> None:
-    """Write a figure of the farm and the plan to ``path`` (format by its suffix, :func:`figure_format`).
-
-    Written atomically (:func:`instances.outputs.atomic_write`).
-
-    Raises
-    ------
-    EdvrpError
-        When the instance has no farm geometry (a matrix instance) or the suffix is not an image format.
-    """
-    fmt = figure_format(path)
-    farm = instance.farm
-    if farm is None:
-        raise EdvrpError(f"render needs a farm instance (edvrp-instance/1); {instance.name!r} is a distance matrix")
+def _base(farm) -> tuple:
+    """A figure with the fields, headlands, passable graph and working lines."""
     fig, ax = plt.subplots(figsize=(9, 9))
     for k, (field, area) in enumerate(zip(farm.fields, farm.working_areas)):
         ax.add_patch(_polygon_patch(field, facecolor="#cfe8c0", edgecolor="none", zorder=0))
@@ -86,37 +75,32 @@ def render(instance: Instance, solution: Solution | None, path: str | os.PathLik
     for ln in farm.lines:
         (x0, y0), (x1, y1) = ln.entrances
         ax.plot([x0, x1], [y0, y1], color="#2f5d1f", lw=0.8, ls=(0, (4, 3)), zorder=3)
+    return fig, ax
 
-    handles = []
-    if solution is not None:
-        ev = evaluate(instance, solution)
-        cmap = plt.get_cmap("tab10")
-        for k, route in enumerate(solution.routes):
-            mach = instance.machines[k]
-            colour = cmap(k % 10)
-            label = (f"{mach.name}: idle {ev.idle[k]:.0f} m, time {ev.time[k]:.0f} s, fuel {ev.fuel[k]:.2f} L"
-                     if route else f"{mach.name}: stays in the garage")
-            if not route:
-                handles.append(ax.plot([], [], color=colour, lw=2.5, label=label)[0])
-                continue
-            prev, prev_exit = mach.start, 0
-            for p, e in route:
-                leg = farm.path_xy(prev, prev_exit, p, e)
-                ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=1.8, ls=(0, (1.5, 1.2)), zorder=4, alpha=0.9)
-                a, b = farm.entrance_xy(p, e), farm.entrance_xy(p, 1 - e)
-                ax.annotate("", xy=b, xytext=a, zorder=5,
-                            arrowprops=dict(arrowstyle="-|>", color=colour, lw=2.4, shrinkA=0, shrinkB=0,
-                                            mutation_scale=9))
-                prev, prev_exit = p, 1 - e
-            leg = farm.path_xy(prev, prev_exit, mach.end, 0)
-            ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=1.8, ls=(0, (1.5, 1.2)), zorder=4, alpha=0.9)
-            handles.append(ax.plot([], [], color=colour, lw=2.5, label=label)[0])
-        if title is None:
-            v = ev.values
-            title = (f"{instance.name}: {solution.method or 'plan'}"
-                     + (f" ({solution.objective})" if solution.objective else "")
-                     + f" - distance {v['distance']:.0f} m, time {v['time']:.0f} s, fuel {v['fuel']:.2f} L")
 
+def _route(ax, farm, start: tuple[int, int], steps, end: tuple[int, int] | None, colour, *, work_lw: float = 2.4,
+           idle_lw: float = 1.8, alpha: float = 0.9, arrows: bool = True, zorder: int = 4) -> None:
+    """Draw steps from point ``start`` (node, entrance) to point ``end`` (None: stop after the last line)."""
+    prev = start
+    for p, e in steps:
+        leg = farm.path_xy(prev[0], prev[1], p, e)
+        ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=idle_lw, ls=(0, (1.5, 1.2)), zorder=zorder, alpha=alpha)
+        a, b = farm.entrance_xy(p, e), farm.entrance_xy(p, 1 - e)
+        if arrows:
+            ax.annotate("", xy=b, xytext=a, zorder=zorder + 1,
+                        arrowprops=dict(arrowstyle="-|>", color=colour, lw=work_lw, shrinkA=0, shrinkB=0,
+                                        mutation_scale=9, alpha=alpha))
+        else:
+            ax.plot([a[0], b[0]], [a[1], b[1]], color=colour, lw=work_lw, zorder=zorder, alpha=alpha,
+                    solid_capstyle="butt")
+        prev = (p, 1 - e)
+    if end is not None:
+        leg = farm.path_xy(prev[0], prev[1], end[0], end[1])
+        ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=idle_lw, ls=(0, (1.5, 1.2)), zorder=zorder, alpha=alpha)
+
+
+def _markers(ax, farm, handles: list) -> None:
+    """Entrances, the depot and the yards, with their legend entries."""
     e0 = np.array([ln.entrances[0] for ln in farm.lines])
     e1 = np.array([ln.entrances[1] for ln in farm.lines])
     ax.scatter(e0[:, 0], e0[:, 1], s=16, facecolor="white", edgecolor="black", lw=0.7, zorder=6)
@@ -132,16 +116,146 @@ def render(instance: Instance, solution: Solution | None, path: str | os.PathLik
         handles.append(ax.scatter([], [], marker="s", s=60, color="#ff9f1c", edgecolor="black", label="yard"))
     handles.append(ax.scatter([], [], s=16, facecolor="white", edgecolor="black", label="entrance 0"))
     handles.append(ax.scatter([], [], s=16, facecolor="black", edgecolor="black", label="entrance 1"))
+
+
+def _finish(fig, ax, handles: list, title: str, path, fmt: str, dpi: int) -> None:
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.0, -0.04), fontsize=8, ncol=2, frameon=False)
     ax.set_aspect("equal")
     ax.autoscale_view()
     ax.margins(0.03)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title(title or f"{instance.name}: {instance.n_lines} lines, {instance.n_machines} machines, "
-                 f"w = {farm.swath_width:g} m", fontsize=9)
+    ax.set_title(title, fontsize=9)
     fig.tight_layout()
     try:
         atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt))
     finally:
         plt.close(fig)
+
+
+def _farm_of(instance: Instance):
+    if instance.farm is None:
+        raise EdvrpError(f"render needs a farm instance (edvrp-instance/1); {instance.name!r} is a distance matrix")
+    return instance.farm
+
+
+def render(instance: Instance, solution: Solution | None, path: str | os.PathLike,
+           title: str | None = None, dpi: int = 130) -> None:
+    """Write a figure of the farm and the plan to ``path`` (format by its suffix, :func:`figure_format`).
+
+    Written atomically (:func:`instances.outputs.atomic_write`). Each machine's route runs from its
+    start (the depot or its yard) to its end.
+
+    Raises
+    ------
+    EdvrpError
+        When the instance has no farm geometry (a matrix instance) or the suffix is not an image format.
+    """
+    fmt = figure_format(path)
+    farm = _farm_of(instance)
+    fig, ax = _base(farm)
+    handles: list = []
+    if solution is not None:
+        ev = evaluate(instance, solution)
+        cmap = plt.get_cmap("tab10")
+        for k, route in enumerate(solution.routes):
+            mach = instance.machines[k]
+            colour = cmap(k % 10)
+            label = (f"{mach.name}: idle {ev.idle[k]:.0f} m, time {ev.time[k]:.0f} s, fuel {ev.fuel[k]:.2f} L"
+                     if route else f"{mach.name}: stays in the garage")
+            if route:
+                _route(ax, farm, (mach.start, 0), route, (mach.end, 0), colour)
+            handles.append(ax.plot([], [], color=colour, lw=2.5, label=label)[0])
+        if title is None:
+            v = ev.values
+            title = (f"{instance.name}: {solution.method or 'plan'}"
+                     + (f" ({solution.objective})" if solution.objective else "")
+                     + f" - distance {v['distance']:.0f} m, time {v['time']:.0f} s, fuel {v['fuel']:.2f} L")
+    _markers(ax, farm, handles)
+    _finish(fig, ax, handles, title or f"{instance.name}: {instance.n_lines} lines, {instance.n_machines} machines, "
+            f"w = {farm.swath_width:g} m", path, fmt, dpi)
+
+
+def _stop_xy(farm, stop) -> tuple[float, float]:
+    """Where a machine stopped (:class:`instances.residual.Stop`) on the farm."""
+    if stop.kind == "work":
+        a = np.array(farm.entrance_xy(*stop.src))
+        b = np.array(farm.entrance_xy(*stop.dst))
+        xy = a + stop.fraction * (b - a)
+        return float(xy[0]), float(xy[1])
+    leg = farm.path_xy(stop.src[0], stop.src[1], stop.dst[0], stop.dst[1])
+    seg = np.hypot(*np.diff(leg, axis=0).T) if len(leg) > 1 else np.zeros(0)
+    if not seg.size or seg.sum() <= 0:
+        return float(leg[0, 0]), float(leg[0, 1])
+    target = stop.fraction * seg.sum()
+    i = int(np.searchsorted(np.cumsum(seg), target))
+    i = min(i, seg.size - 1)
+    before = float(np.cumsum(seg)[i] - seg[i])
+    t = (target - before) / seg[i] if seg[i] > 0 else 0.0
+    xy = leg[i] + t * (leg[i + 1] - leg[i])
+    return float(xy[0]), float(xy[1])
+
+
+def render_replan(instance: Instance, snapshot, residual, new: Solution, path: str | os.PathLike,
+                  title: str | None = None, dpi: int = 130) -> None:
+    """Draw a re-plan (:mod:`instances.residual`): per machine, in its colour, the **done** part faded, the
+    **committed** line hatched (thick, dashed), the **new plan** solid with arrows from where the machine is
+    free to its end; a machine that stopped is a black cross where it stopped, its dropped line circled.
+
+    ``snapshot`` is the :class:`~instances.residual.Snapshot` at T, ``residual`` its
+    :class:`~instances.residual.Residual` and ``new`` a plan of ``residual.instance``.
+    """
+    from instances.residual import merge
+
+    fmt = figure_format(path)
+    farm = _farm_of(instance)
+    combined = merge(instance, snapshot, residual, new)
+    fig, ax = _base(farm)
+    cmap = plt.get_cmap("tab10")
+    handles: list = []
+    where = {k: j for j, k in enumerate(residual.machines)}
+    for s in snapshot.machines:
+        k = s.machine
+        mach = instance.machines[k]
+        colour = cmap(k % 10)
+        start = (mach.start, 0)
+        if s.done:
+            _route(ax, farm, start, s.done, None, colour, work_lw=3.0, idle_lw=1.2, alpha=0.3, arrows=False,
+                   zorder=3)
+        at = (s.done[-1][0], 1 - s.done[-1][1]) if s.done else start
+        if s.committed:
+            p, e = s.committed[0]
+            leg = farm.path_xy(at[0], at[1], p, e)
+            ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=1.6, ls=(0, (4, 2)), zorder=4, alpha=0.8)
+            a, b = farm.entrance_xy(p, e), farm.entrance_xy(p, 1 - e)
+            ax.plot([a[0], b[0]], [a[1], b[1]], color=colour, lw=5.0, ls=(0, (2, 1.2)), zorder=4, alpha=0.8,
+                    solid_capstyle="butt")
+        if s.available:
+            j = where[k]
+            route = new.routes[j] if j < len(new.routes) else ()
+            rm = residual.instance.machines[j]
+            _route(ax, farm, residual.point(rm.start), residual.original_route(route), residual.point(rm.end),
+                   colour)
+            label = f"{mach.name}: done {len(s.done)}, committed {len(s.committed)}, new {len(route)}, " \
+                    f"ends {combined.time[k]:.0f} s"
+        else:
+            if s.stop is not None:
+                x, y = _stop_xy(farm, s.stop)
+                ax.scatter([x], [y], marker="X", s=160, color="black", zorder=8)
+            if s.dropped is not None:
+                a, b = np.array(farm.entrance_xy(s.dropped, 0)), np.array(farm.entrance_xy(s.dropped, 1))
+                ax.plot(*np.array([a, b]).T, color="black", lw=6.0, alpha=0.25, zorder=3, solid_capstyle="round")
+            label = f"{mach.name}: unavailable at {snapshot.at:.0f} s after {len(s.done)} lines" + (
+                f" (line {s.dropped} back to the pool)" if s.dropped is not None else "")
+        handles.append(ax.plot([], [], color=colour, lw=2.5, label=label)[0])
+    handles.append(ax.plot([], [], color="grey", lw=3.0, alpha=0.3, label="done (by T)")[0])
+    handles.append(ax.plot([], [], color="grey", lw=5.0, ls=(0, (2, 1.2)), alpha=0.8, label="committed")[0])
+    handles.append(ax.plot([], [], color="grey", lw=2.4, label="new plan")[0])
+    if snapshot.unavailable:
+        handles.append(ax.scatter([], [], marker="X", s=60, color="black", label="stopped at T"))
+    _markers(ax, farm, handles)
+    v = combined.values
+    _finish(fig, ax, handles, title or (
+        f"{instance.name}: re-plan at {snapshot.at:.0f} s ({new.method or 'plan'}"
+        + (f", {new.objective}" if new.objective else "") + f") - combined distance {v['distance']:.0f} m, "
+        f"time {v['time']:.0f} s, fuel {v['fuel']:.2f} L"), path, fmt, dpi)

@@ -271,7 +271,6 @@ def direct_bound(instance: Instance, objective: str) -> float:
     """The direct terms of the module docstring (work / speed, round trips, depot legs)."""
     objective = parse_objective(objective)
     d = instance.distance
-    L = instance.n_lines
     ll = instance.line_length[1:]
     W = float(ll.sum())
     vw, vv = instance.work_speed, instance.idle_speed

@@ -53,7 +53,8 @@ def test_the_formulas_by_hand(hand):
     assert ev.time.tolist() == pytest.approx([11.4, 66.25])
     assert ev.values["distance"] == pytest.approx(72.0) and ev.values["time"] == pytest.approx(66.25)
     # fewer routes than machines: the others stay put at their empty route's cost
-    assert evaluate(inst, Solution([[(1, 0), (2, 1)]])).values == evaluate(inst, Solution([[(1, 0), (2, 1)], []])).values
+    one = Solution([[(1, 0), (2, 1)]])
+    assert evaluate(inst, one).values == evaluate(inst, Solution([[(1, 0), (2, 1)], []])).values
     assert route_idle(inst, [(2, 0)], 1) == pytest.approx(65.0) and route_idle(inst, [], 0) == 7.0
 
 
