@@ -278,11 +278,19 @@ def _replan_parts(args: argparse.Namespace, inst, plan: Solution):
     off = machine_indices(inst, [m.name for m in inst.machines if m.name not in names], "--residual")
     snap = simulate(inst, plan, at, off)
     res = residual_instance(inst, snap)
-    same = (res.instance.n_lines == rinst.n_lines and res.instance.n_machines == rinst.n_machines
-            and res.instance.line_ids.tolist() == (rinst.line_ids.tolist() if rinst.line_ids is not None else None))
+    import numpy as np
+
+    want = res.instance
+    same = (want.n_lines == rinst.n_lines and want.n_machines == rinst.n_machines
+            and want.line_ids.tolist() == (rinst.line_ids.tolist() if rinst.line_ids is not None else None)
+            and want.distance.shape == rinst.distance.shape
+            and [(m.name, m.start, m.end) for m in want.machines] == [(m.name, m.start, m.end) for m in rinst.machines]
+            and np.allclose(want.ready_s, rinst.ready_s, rtol=1e-9, atol=1e-9)
+            and np.allclose(want.distance, rinst.distance, rtol=1e-12, atol=1e-9))
     if not same:
         raise EdvrpError(f"{args.residual}: is not the residual of {args.solution} at --at {at:g} "
-                         f"(its lines or machines differ); run edvrp replan with the same plan and time")
+                         f"(its lines, machines, ready times or distances differ); run edvrp replan with the same "
+                         f"plan and time")
     new = _scored_file(rinst, args.replan)
     return snap, res, new
 

@@ -10,6 +10,8 @@ The table is the product of
 * ``SLOTS``: every command with every input it reads (instance, plan, GeoJSON, CARPLIB file),
   as an argv template that is cheap when the input is good (``--method brute``, tiny farms);
 * the bad-input classes: ``BAD_FILES`` (any JSON input: missing, a directory, empty, malformed,
+  not UTF-8, not an object, nested 100 000 deep, nested 100 deep in one field; the ``edvrp-matrix/2``
+  kind ``matrix2`` shares the matrix loader, so its number and shape classes are enough),
   not UTF-8, not an object, nested 100 000 deep, nested 100 deep in one field),
   ``BAD_FIELDS`` x ``VALUES`` (one number of a file replaced by 10**400, a 5000-digit integer,
   1e308, "2.5", true, NaN, Infinity, null, -1, 1e8), ``BAD_SHAPES`` (duplicate machine names,
@@ -45,34 +47,63 @@ ROOT = Path(__file__).resolve().parents[2]
 CARP = ROOT / "tests" / "data" / "carp" / "gdb1.dat"
 BAD = "__BAD__"  # placeholder replaced by the raw JSON text of a bad value
 
-# good inputs, all with 4 lines so that one plan fits the matrix and the farm
-GOOD = {"matrix": "m.json", "farm": "f.json", "solution": "s.json", "geojson": "g.geojson", "carp": "c.dat"}
+# good inputs, all with 4 lines so that one plan fits the matrix and the farm; the farm has a yard where
+# machine M1 starts and ends at 5 s, the matrix2 file (edvrp-matrix/2) two yards, ready times and line ids
+GOOD = {"matrix": "m.json", "farm": "f.json", "solution": "s.json", "geojson": "g.geojson", "carp": "c.dat",
+        "matrix2": "m2.json"}
 # the bad input of each kind is written under this name (the message must name it)
 BAD_NAME = {"matrix": "bad.json", "farm": "bad.json", "solution": "badplan.json", "geojson": "bad.geojson",
-            "carp": "bad.dat"}
+            "carp": "bad.dat", "matrix2": "bad.json"}
+# a residual of the good farm and plan at 1 s and a plan of it (render --replan)
+REPLAN = {"residual": "r0.json", "new": "s0.json", "at": "1"}
 
 
 def _geojson() -> dict:
     draw = Drawer(metric=True)
+    yard = draw.depot((200, 100))
+    yard["properties"] = {"role": "yard", "name": "barn", "machines": ["M2"]}
     return collection(draw.field(rectangle(0, 0, 200, 100), name="strip", swath_angle_deg=0.0),
-                      draw.depot((0, 0)))
+                      draw.depot((0, 0)), yard)
+
+
+def _good_farm():
+    from instances.farmio import instance_from_farm_dict, instance_to_farm_dict
+
+    d = instance_to_farm_dict(generate_instance(lines=4, machines=2, seed=1))
+    x, y = d["fields"][0]["outline"][2]
+    d["yards"] = [{"name": "barn", "point": [x + 10.0, y + 10.0]}]
+    d["machines"][0].update(start="barn", end="barn", ready_s=5.0)
+    return instance_from_farm_dict(d, "f.json")
 
 
 @pytest.fixture(scope="module")
 def good_dir(tmp_path_factory) -> Path:
+    from instances.residual import carry_over, residual_instance, simulate
+
     d = tmp_path_factory.mktemp("good")
     save_matrix(random_matrix_instance(np.random.default_rng(3), 4, 2, name="m"), d / GOOD["matrix"])
-    save_instance(generate_instance(lines=4, machines=2, seed=1), d / GOOD["farm"])
-    save_solution(Solution([[(1, 0), (2, 1)], [(3, 0), (4, 1)]]), d / GOOD["solution"])
+    farm = _good_farm()
+    save_instance(farm, d / GOOD["farm"])
+    plan = Solution([[(1, 0), (2, 1)], [(3, 0), (4, 1)]])
+    save_solution(plan, d / GOOD["solution"])
     (d / GOOD["geojson"]).write_text(json.dumps(_geojson()))
     shutil.copy(CARP, d / GOOD["carp"])
+    m2 = random_matrix_instance(np.random.default_rng(4), 4, 2, name="m2", yards=2, ready=50.0)
+    from instances.instance import Instance
+
+    m2 = Instance(m2.name, m2.line_length, m2.distance, m2.machines, line_ids=[11, 12, 13, 14])
+    save_matrix(m2, d / GOOD["matrix2"])
+    snap = simulate(farm, plan, float(REPLAN["at"]))
+    res = residual_instance(farm, snap)
+    save_matrix(res.instance, d / REPLAN["residual"])
+    save_solution(carry_over(farm, snap, res), d / REPLAN["new"])
     return d
 
 
 @pytest.fixture
 def work(tmp_path, good_dir, monkeypatch) -> Path:
     monkeypatch.chdir(tmp_path)  # argv names files relative to the work directory
-    for name in GOOD.values():
+    for name in [*GOOD.values(), REPLAN["residual"], REPLAN["new"]]:
         shutil.copy(good_dir / name, tmp_path / name)
     return tmp_path
 
@@ -122,7 +153,7 @@ class Slot:
 
 
 def _inst(f: dict[str, str]) -> str:
-    return f.get("matrix") or f.get("farm") or GOOD["matrix"]
+    return f.get("matrix") or f.get("farm") or f.get("matrix2") or GOOD["matrix"]
 
 
 def _farm(f: dict[str, str]) -> str:
@@ -134,11 +165,13 @@ def _plan(f: dict[str, str]) -> str:
 
 
 INSTANCE = ("matrix", "farm")
+INSTANCE2 = ("matrix", "farm", "matrix2")  # the commands that also take the edvrp-matrix/2 kind in the table
 SLOTS = [
     Slot("export", INSTANCE, lambda f: ["export", _inst(f), "-o", "out.json"]),
     Slot("export-geojson", ("farm",), lambda f: ["export", _farm(f), "--geojson", "out.geojson"]),
-    Slot("evaluate", INSTANCE, lambda f: ["evaluate", _inst(f), GOOD["solution"]]),
-    Slot("solve", INSTANCE, lambda f: ["solve", _inst(f), "--method", "brute", "--objective", "s", "-o", "out.json"]),
+    Slot("evaluate", INSTANCE2, lambda f: ["evaluate", _inst(f), GOOD["solution"]]),
+    Slot("solve", INSTANCE2, lambda f: ["solve", _inst(f), "--method", "brute", "--objective", "s",
+                                        "-o", "out.json"]),
     Slot("solve-rand", INSTANCE, lambda f: ["solve", _inst(f), "--method", "rand", "--plans", "10",
                                             "--objective", "t", "-o", "out.json"]),
     # huge distances once crashed routing and made the MIP and brute force misreport; now refused on load
@@ -159,8 +192,12 @@ SLOTS = [
     Slot("import geojson", ("geojson",), lambda f: ["import", "geojson", f["geojson"], "--swath-width", "12",
                                                     "--metric", "-o", "out.json"]),
     Slot("import carp", ("carp",), lambda f: ["import", "carp", f["carp"], "--machines", "2", "-o", "out.json"]),
+    # -o before --residual: the output classes below replace the first output option
+    Slot("replan", INSTANCE2 + ("solution",), lambda f: [
+        "replan", _inst(f), _plan(f), "--at", REPLAN["at"], "--objective", "t", "--method", "brute", "-o", "out.json",
+        "--residual", "res.json"]),
 ]
-JSON_KINDS = ("matrix", "farm", "solution", "geojson")
+JSON_KINDS = ("matrix", "farm", "solution", "geojson", "matrix2")
 
 
 def _slots_for(kind: str) -> list[Slot]:
@@ -207,7 +244,8 @@ def _write_bad(d: Path, kind: str, content: str | bytes | None) -> str:
 
 FILE_CASES = [pytest.param(slot, kind, cls, make, msg, id=f"{slot.name}:{kind}:{cls}")
               for kind in JSON_KINDS for slot in _slots_for(kind) for cls, make, msg in BAD_FILES
-              if not (kind == "farm" and "matrix" in slot.kinds)]  # one instance kind is enough here
+              # one instance kind is enough here (they share the reader)
+              if not (kind in ("farm", "matrix2") and "matrix" in slot.kinds)]
 
 
 @pytest.mark.parametrize("slot,kind,cls,make,msg", FILE_CASES)
@@ -257,6 +295,15 @@ BAD_FIELDS = [
     Field("geojson", ("features", 0, "geometry", "coordinates", 0, 1, 0), "features[0]", accepts=("-1",)),
     Field("geojson", ("features", 1, "geometry", "coordinates", 1), "features[1]", accepts=("-1",)),
     Field("geojson", ("features", 0, "properties", "swath_angle_deg"), "swath_angle_deg", accepts=("null", "-1")),
+    # where the machines are (issue 15)
+    Field("matrix2", ("machines", 0, "start"), "start"),
+    Field("matrix2", ("machines", 1, "end"), "end"),
+    Field("matrix2", ("machines", 0, "ready_s"), "ready_s", accepts=("1e8",)),
+    Field("matrix2", ("line_ids", 2), "line_ids", accepts=("1e8",)),
+    Field("matrix2", ("distance", 5, 1, 0, 1), "distance[5][1][0][1]"),
+    Field("farm", ("yards", 0, "point", 0), "yards[0].point[0]", accepts=("-1",)),
+    Field("farm", ("machines", 1, "ready_s"), "ready_s", accepts=("1e8",)),
+    Field("geojson", ("features", 2, "geometry", "coordinates", 0), "features[2]", accepts=("-1",)),
 ]
 
 
@@ -329,6 +376,22 @@ BAD_SHAPES = [
     ("geojson", "1 MB role", _edit(("features", 0, "properties", "role"), LONG), "role"),
     ("geojson", "1 MB type", _edit(("type",), LONG), "type"),
     ("geojson", "1 MB geometry type", _edit(("features", 0, "geometry", "type"), LONG), "geometry type"),
+    # where the machines are (issue 15)
+    ("matrix2", "a start that is a line node", _edit(("machines", 0, "start"), 2), "machines[0]: start = 2 is line 2"),
+    ("matrix2", "an end beyond the yards", _edit(("machines", 1, "end"), 9), "machines[1]: end = 9 is node 9"),
+    ("matrix2", "a yard that is two points", _edit(("distance", 6, 2, 0, 1), 3.0), "distance[6]: yard 6's"),
+    ("matrix2", "line_ids twice the same", _edit(("line_ids", 1), 11), "line_ids: 11 appears twice"),
+    ("matrix2", "line_ids 0", _edit(("line_ids", 0), 0), "line_ids: 0 is not a line id"),
+    ("matrix2", "tagged edvrp-matrix/1", _edit(("format",), "edvrp-matrix/1"), "needs format 'edvrp-matrix/2'"),
+    ("matrix2", "a 1 MB start string", _edit(("machines", 0, "start"), LONG), "start"),
+    ("farm", "a machine at an unknown yard", _edit(("machines", 0, "start"), "nowhere"),
+     "machines[0].start = 'nowhere' is not a yard name"),
+    ("farm", "a yard called depot", _edit(("yards", 0, "name"), "depot"), "yards[0].name = 'depot' is reserved"),
+    ("farm", "yards not a list", _edit(("yards",), 5), "'yards' must be a list"),
+    ("farm", "a 1 MB yard name", _edit(("yards", 0, "name"), LONG), "yards[0].name"),
+    ("geojson", "a yard without a name", _edit(("features", 2, "properties", "name"), None), "features[2] (yard)"),
+    ("geojson", "a yard for an unknown machine", _edit(("features", 2, "properties", "machines"), ["M9"]),
+     "'M9' is not a machine"),
 ]
 SHAPE_CASES = [pytest.param(slot, kind, make, msg, id=f"{slot.name}:{kind}:{cls}")
                for kind, cls, make, msg in BAD_SHAPES for slot in _slots_for(kind)]
@@ -406,6 +469,34 @@ def test_bad_option(capsys, caplog, work, argv, msg):
     assert_refused(capsys, caplog, work, argv, [msg])
 
 
+def _replan(*extra: str, at: str = "1") -> list[str]:
+    return ["replan", F, S, "--at", at, "--objective", "t", "--method", "brute", "-o", "out.json",
+            "--residual", "res.json", *extra]
+
+
+BAD_REPLAN_OPTIONS = [
+    (_replan(at="-1"), "--at"),
+    (_replan(at="nan"), "--at"),
+    (_replan(at="inf"), "--at = Infinity is not finite"),
+    (_replan(at="1e400"), "--at"),
+    (_replan(at="2e9"), "--at = 2e+09 must be a number in [0, 1e+09] s"),
+    (_replan(at="1e6"), "nothing left to re-plan"),
+    (_replan("--unavailable", "M9"), "--unavailable: 'M9' is not a machine"),
+    (_replan("--unavailable", "M1", "M2"), "every machine is unavailable"),
+    (_replan("--unavailable", "x" * 100_000), "is not a machine"),
+    (_replan("--method", "nope"), "method: 'nope' is not one of"),
+    (_replan("--seed", "-1"), "--seed"),
+    (_replan("--time-limit", "nan"), "--time-limit"),
+    (["render", F, S, "--replan", REPLAN["new"], "-o", "out.png"], "--replan needs"),
+    (["render", F, S, "--at", "1", "-o", "out.png"], "go with --replan"),
+]
+
+
+@pytest.mark.parametrize("argv,msg", [pytest.param(a, m, id=f"{a[0]} {m}"[:60]) for a, m in BAD_REPLAN_OPTIONS])
+def test_bad_replan_option(capsys, caplog, work, argv, msg):
+    assert_refused(capsys, caplog, work, argv, [msg])
+
+
 # -- outputs: never over an input, never a directory, never debris -----------------------------------
 OUTPUT_OPTIONS = ("-o", "--geojson")
 
@@ -455,6 +546,55 @@ def test_two_outputs_are_both_checked_before_either_is_written(capsys, caplog, w
                    ["--geojson", "does not exist"])
 
 
+REPLAN_OUTPUTS = [
+    # (the --residual file, the -o file, message parts)
+    (GOOD["farm"], "out.json", ["--residual", "refusing to overwrite an input"]),
+    ("./" + GOOD["solution"], "out.json", ["--residual", "refusing to overwrite an input"]),
+    ("same.json", "same.json", ["-o/--output", "also the file of --residual"]),
+    ("nodir/r.json", "out.json", ["--residual", "does not exist"]),
+    ("r.json", "nodir/s.json", ["-o/--output", "does not exist"]),
+]
+
+
+@pytest.mark.parametrize("residual,output,msg", REPLAN_OUTPUTS)
+def test_replan_checks_both_outputs_before_it_writes(capsys, caplog, work, residual, output, msg):
+    assert_refused(capsys, caplog, work, ["replan", GOOD["farm"], GOOD["solution"], "--at", "1", "--objective", "t",
+                                          "--method", "brute", "--residual", residual, "-o", output], msg)
+
+
+def _render_replan(residual: str = REPLAN["residual"], new: str = REPLAN["new"], at: str = REPLAN["at"]) -> list[str]:
+    return ["render", GOOD["farm"], GOOD["solution"], "--replan", new, "--residual", residual, "--at", at,
+            "-o", "out.png"]
+
+
+def test_render_replan_accepts_its_good_inputs(capsys, work):
+    code, out, err = run(capsys, _render_replan())
+    assert code == 0, err[-2000:]
+
+
+RENDER_REPLAN_CASES = [pytest.param(which, cls, make, msg, id=f"{which}:{cls}")
+                       for which in ("residual", "new") for cls, make, msg in BAD_FILES] + [
+    pytest.param("residual", "a residual of another time", None, "is not the residual of", id="residual:other time"),
+    pytest.param("new", "a plan of the original", None, "line 4 does not exist", id="new:plan of the original"),
+]
+
+
+@pytest.mark.parametrize("which,cls,make,msg", RENDER_REPLAN_CASES)
+def test_render_replan_refuses_bad_inputs(capsys, caplog, work, which, cls, make, msg):
+    """The residual and the new plan of ``render --replan`` go through the same loaders as every input."""
+    if make is None:
+        if which == "residual":
+            argv = _render_replan(at="0.5")  # the residual at 1 s is not the one at 0.5 s
+        else:
+            argv = _render_replan(new=GOOD["solution"])
+        assert_refused(capsys, caplog, work, argv, [msg])
+        return
+    kind = "matrix2" if which == "residual" else "solution"
+    name = _write_bad(work, kind, make((work / REPLAN[which]).read_text()))
+    argv = _render_replan(**{which: name})
+    assert_refused(capsys, caplog, work, argv, [name, msg])
+
+
 @pytest.mark.parametrize("name", ["plan", "plan.xyz"])
 def test_render_refuses_a_name_without_an_image_format(capsys, caplog, work, name):
     # render -o adir once said "wrote adir" but wrote adir.png; -o x.xyz was a traceback
@@ -464,7 +604,7 @@ def test_render_refuses_a_name_without_an_image_format(capsys, caplog, work, nam
 def test_case_count():
     """The size of the table (reported in the issue's note)."""
     n = (len(FILE_CASES) + len(FIELD_CASES) + len(SHAPE_CASES) + len(BAD_CARP) + len(BAD_OPTIONS)
-         + len(OUTPUT_CASES) + 3)
+         + len(OUTPUT_CASES) + 3 + len(REPLAN_OUTPUTS) + len(RENDER_REPLAN_CASES) + len(BAD_REPLAN_OPTIONS))
     assert n > 500
 
 
