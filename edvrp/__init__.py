@@ -75,8 +75,8 @@ _EXPORTS: dict[str, str] = {
     "nearest_tour": "instances.construct",
     "split_tour": "instances.construct",
     # re-planning mid-operation
-    "replan": "edvrp.replan",
-    "Replan": "edvrp.replan",
+    "replan": "edvrp.replanning",
+    "Replan": "edvrp.replanning",
     "simulate": "instances.residual",
     "residual_instance": "instances.residual",
     "merge": "instances.residual",

@@ -242,7 +242,7 @@ def cmd_certify(args: argparse.Namespace) -> int:
 
 def cmd_replan(args: argparse.Namespace) -> int:
     from edvrp.methods import get_method
-    from edvrp.replan import replan, replan_summary
+    from edvrp.replanning import replan, replan_summary
     from instances.residual import check_at
     from instances.result import Status
 

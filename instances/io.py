@@ -161,7 +161,7 @@ def instance_from_matrix_dict(d: dict[str, Any], where: str = "matrix") -> Insta
         if isinstance(items, list):
             need += [f"{where}: machines[{k}].{f}" for k, m in enumerate(items) if isinstance(m, dict)
                      for f in ("start", "end", "ready_s") if f in m]
-        if da.shape[0] != lla.size and lla.ndim == 1 and da.ndim == 4:
+        if lla.ndim == 1 and da.ndim == 4 and da.shape[0] > lla.size:
             need.append(f"{where}: distance ({da.shape[0]} nodes for {lla.size - 1} lines: yards)")
         if need:
             raise EdvrpError(f"{need[0]}: needs format {MATRIX_FORMAT_2!r} (the file says {MATRIX_FORMAT!r})")

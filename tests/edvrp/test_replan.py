@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from edvrp.replan import replan
+from edvrp.replanning import replan
 from instances.evaluate import evaluate
 from instances.generator import generate_instance
 from instances.io import load_instance, load_solution, read_json, save_instance, save_solution
