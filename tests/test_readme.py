@@ -52,3 +52,57 @@ def test_the_test_files_the_readme_names_exist():
     named = set(re.findall(r"\btests/[\w/]+\.py\b", README.read_text()))
     missing = sorted(p for p in named if not (ROOT / p).exists())
     assert not missing, f"README names test files that do not exist: {missing}"
+
+
+def test_the_replan_worked_example_runs(cli, tmp_path, monkeypatch):
+    """The recipe's commands (plan, a breakdown at half the makespan, re-plan, render; the MIP re-plan with a
+    short time limit) run as written; the breakdown time is half the makespan of the plan made here."""
+    import shlex
+
+    from heuristics import kernels
+    from instances.evaluate import evaluate
+    from instances.io import load_instance, load_solution
+
+    text = README.read_text()
+    block = re.search(r"## Recipe: re-planning after a breakdown\n.*?```\n(.*?)```", text, re.S).group(1)
+    lines = [ln.split("#")[0].strip() for ln in block.strip().splitlines()]
+    monkeypatch.chdir(tmp_path)
+    farm = str(ROOT / "instances" / "data" / "default_farm.json")
+    half = None
+    for line in lines:
+        argv = shlex.split(line)
+        assert argv[0] == "edvrp"
+        argv = [farm if a == "instances/data/default_farm.json" else a for a in argv[1:]]
+        if "--at" in argv:
+            argv[argv.index("--at") + 1] = repr(half)
+        if "--time-limit" in argv:
+            argv[argv.index("--time-limit") + 1] = "5"
+        code, out, err = cli(*argv)
+        assert code == 0, (line, err)
+        if argv[0] == "evaluate":
+            ms = evaluate(load_instance(farm), load_solution("plan.json")).makespan
+            half = ms / 2
+            if kernels.AVAILABLE:  # the numbers the README states are those of the compiled OGA
+                assert f"time {ms:.3f} s" in out and f"time {ms:.3f} s" in block
+        if argv[0] == "replan":
+            assert "certified gap of the new plan" in out and "combined (done + new)" in out
+    inst = load_instance(farm)
+    r = load_instance("residual.json")
+    assert r.line_ids is not None and r.n_machines == inst.n_machines - 1
+    assert (tmp_path / "replan.png").stat().st_size > 10_000
+
+
+def test_the_yard_examples_are_true():
+    """The edvrp-matrix/2 example scores as stated; the farm example with a yard loads with M2 at the barn."""
+    from instances.evaluate import evaluate
+    from instances.solution import Solution
+
+    blocks = json_blocks()
+    m2 = next(b for b in blocks if b["format"] == "edvrp-matrix/2")
+    inst = instance_from_dict(m2, "README")
+    ev = evaluate(inst, Solution([[(1, 0), (2, 1)], []]))
+    assert ev.idle.tolist() == pytest.approx([37.0, 0.0]) and ev.time.tolist() == pytest.approx([92.4, 0.0])
+    farm = [b for b in blocks if b["format"] == "edvrp-instance/1"][1]
+    f = instance_from_farm_dict(farm, "README")
+    L = f.n_lines
+    assert f.n_yards == 1 and f.start_node.tolist() == [0, L + 1] and f.ready_s.tolist() == [0.0, 1800.0]
