@@ -7,8 +7,9 @@ r"""A simple constructive plan: the documented baseline every method should beat
    :math:`v^w_k / \sum_j v^w_j` (faster machines get more, the work times are
    roughly equal). A block may be empty when there are fewer lines than machines.
 3. **Entrances (boustrophedon).** Each machine enters its first line at the
-   end nearer the depot and every next line at the end nearer to where it left
-   the previous one; on parallel lines this is the back-and-forth pattern.
+   end nearer where it starts (the depot, or its yard) and every next line at
+   the end nearer to where it left the previous one; on parallel lines this is
+   the back-and-forth pattern.
 
 It looks at no objective and is deterministic.
 """
@@ -37,10 +38,10 @@ def split_by_work_speed(instance: Instance, order: np.ndarray) -> np.ndarray:
     return np.searchsorted(mid, share * lengths.sum()).astype(np.int64) if M > 1 else np.zeros(0, np.int64)
 
 
-def boustrophedon_entrances(instance: Instance, block: np.ndarray) -> np.ndarray:
-    """Entrance of each line in ``block``: the end nearer the current position."""
+def boustrophedon_entrances(instance: Instance, block: np.ndarray, start: int = 0) -> np.ndarray:
+    """Entrance of each line in ``block``: the end nearer the current position (first: flat node ``start``)."""
     D = instance.flat_distance
-    here = 0  # the depot
+    here = int(start)  # the depot, or the machine's yard
     ents = np.zeros(block.size, dtype=np.int64)
     for i, p in enumerate(block):
         e = int(D[here, 2 * p + 1] < D[here, 2 * p])
@@ -54,8 +55,8 @@ def simple_plan(instance: Instance) -> Solution:
     order = sweep_order(instance)
     cuts = split_by_work_speed(instance, order)
     bounds = [0, *cuts.tolist(), order.size]
-    ents = np.concatenate([boustrophedon_entrances(instance, order[a:b])
-                           for a, b in zip(bounds[:-1], bounds[1:])])
+    ents = np.concatenate([boustrophedon_entrances(instance, order[a:b], instance.start_flat[k])
+                           for k, (a, b) in enumerate(zip(bounds[:-1], bounds[1:]))])
     sol = Solution.from_chromosome(order, ents, cuts, method="simple", instance=instance.name)
     return score(instance, sol)
 

@@ -51,7 +51,13 @@ def crop_lines(instance: Instance, keep: Sequence[int], name: str | None = None)
     if bad:
         raise EdvrpError(f"keep: line {bad[0]} is not in 1..{L}")
     idx = np.array([0] + keep)
-    dist = instance.distance[np.ix_(idx, idx)]
+    # yards stay (renumbered after the kept lines), and so do the machines' starts and ends
+    yards = list(range(L + 1, instance.n_nodes))
+    nodes = np.array([0] + keep + yards)
+    dist = instance.distance[np.ix_(nodes, nodes)]
+    shift = len(keep) - L  # yard L+y becomes len(keep)+y
+    machines = tuple(m.replace(start=m.start and m.start + shift, end=m.end and m.end + shift)
+                     for m in instance.machines)
     field = instance.line_field[idx].copy()
     renum = {f: i for i, f in enumerate(dict.fromkeys(field[1:].tolist()))}
     field[1:] = [renum[f] for f in field[1:].tolist()]
@@ -63,7 +69,7 @@ def crop_lines(instance: Instance, keep: Sequence[int], name: str | None = None)
         rank[pos[np.argsort(old_rank[pos], kind="stable")]] = np.arange(pos.size)
     meta = {"crop": {"of": instance.name, "lines": keep}}
     return Instance(name or f"{instance.name}-crop{len(keep)}", instance.line_length[idx].copy(), dist,
-                    instance.machines, field, rank, None, meta)
+                    machines, field, rank, None, meta)
 
 
 def split_lines(rng: np.random.Generator, total: int, sizes: Sequence[int]) -> list[int]:

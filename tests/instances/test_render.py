@@ -29,3 +29,17 @@ def test_render_refuses_matrix_instances(tmp_path):
     with pytest.raises(EdvrpError, match="render needs a farm instance"):
         render(inst, None, tmp_path / "x.png")
     assert not (tmp_path / "x.png").exists()
+
+
+def test_render_a_plan_from_and_to_yards(tmp_path):
+    """Machines at yards: the yards are drawn and each route runs from its machine's start to its end."""
+    from instances.farmio import instance_from_farm_dict, instance_to_farm_dict
+
+    d = instance_to_farm_dict(generate_instance(lines=6, machines=2, seed=2))
+    x, y = d["fields"][0]["outline"][2]
+    d["yards"] = [{"name": "barn", "point": [x + 20.0, y + 20.0]}]
+    d["machines"][1].update(start="barn", end="barn", ready_s=30.0)
+    inst = instance_from_farm_dict(d, "yard-farm")
+    out = tmp_path / "yards.png"
+    render(inst, Solution([[(1, 0), (2, 1), (3, 0)], [(4, 1), (5, 0), (6, 1)]]), out)
+    assert out.read_bytes()[:4] == b"\x89PNG" and out.stat().st_size > 10_000

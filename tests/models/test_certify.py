@@ -105,3 +105,22 @@ def test_bad_arguments(tiny_farm):
         certify_plan(tiny_farm, "fuel", start)
     with pytest.raises(EdvrpError, match="objective"):
         certify_plan(tiny_farm, "speed", start)
+
+
+@pytest.mark.parametrize("objective", ["distance", "fuel", "time"])
+def test_certify_with_yards_and_ready_times(objective):
+    """A plan of an instance with machines at yards and ready times: the MIP proves the brute-force optimum
+    and the certificate's bound never exceeds it."""
+    import numpy as np
+
+    from instances.random_matrix import random_matrix_instance
+
+    for seed in range(3):
+        inst = random_matrix_instance(np.random.default_rng(60 + seed), 6, 3, break_triangle=bool(seed % 2),
+                                      yards=2, ready=120.0)
+        opt = solve_brute(inst, objective).value
+        start = _start(inst, objective)
+        res = certify_plan(inst, objective, start, exact="mip")
+        assert res.value == pytest.approx(opt, rel=1e-9) and res.status == Status.OPTIMAL
+        assert res.stats.certificate.bound <= opt * (1 + 1e-9)
+        assert lower_bound(inst, objective) <= opt * (1 + 1e-9)
