@@ -36,15 +36,15 @@ from instances.machines import Machine, machine_arrays
 from instances.numbers import INT_MAX, LENGTH_MAX, check_upper
 
 
-def _int_vector(values: Any, name: str) -> np.ndarray:
+def _int_vector(values: Any, name: str, order: str = "depot first") -> np.ndarray:
     """``values`` as a 1-D int64 array; anything else is bad input naming ``name``."""
     try:
         arr = np.asarray(values, dtype=float)
     except (TypeError, ValueError):
-        raise EdvrpError(f"{name}: must be a list of integers (depot first)") from None
+        raise EdvrpError(f"{name}: must be a list of integers ({order})") from None
     if (arr.ndim != 1 or not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr))
             or np.any(np.abs(arr) > INT_MAX)):
-        raise EdvrpError(f"{name}: must be a list of integers (depot first)")
+        raise EdvrpError(f"{name}: must be a list of integers ({order})")
     return arr.astype(np.int64)
 
 
@@ -110,7 +110,7 @@ class Instance:
                     raise EdvrpError(f"machines[{k}]: {key} = {v} is {what}; it must be {ends}")
         ids = None
         if self.line_ids is not None:
-            ids = _int_vector(self.line_ids, "line_ids")
+            ids = _int_vector(self.line_ids, "line_ids", "lines 1..L, no depot")
             if ids.shape != (L,):
                 raise EdvrpError(f"line_ids: needs {L} entries (lines 1..{L}, no depot), got {ids.size}")
             if ids.size and ids.min() < 1:
