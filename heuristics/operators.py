@@ -35,8 +35,9 @@ intra-group sorting
     the sorted run takes the entrance the run's first line had, so the machine
     still enters the field from the same headland.
 greedy path
-    every machine, from the depot on, enters each line at the entrance nearer
-    the exit it has just left: ``e_1 = argmin_e d[0, p_1, 0, e]``, then
+    every machine, from where it starts on (the depot in the paper; its yard
+    when it has one), enters each line at the entrance nearer the exit it has
+    just left: ``e_1 = argmin_e d[start, p_1, 0, e]``, then
     ``e_{i+1} = argmin_e d[p_i, p_{i+1}, 1 - e_i, e]`` (ties keep the entrance).
 crossover
     see :func:`crossover_pop`.
