@@ -254,7 +254,7 @@ def cmd_replan(args: argparse.Namespace) -> int:
     plan = _scored_file(inst, args.plan)
     _stop_if_interrupted()
     rp = replan(inst, plan, at, objective, method.name, unavailable=args.unavailable or (),
-                time_limit=_left(args.time_limit), seed=args.seed)
+                time_limit=_left(args.time_limit), seed=args.seed, certify=args.certify)
     save_matrix(rp.residual.instance, args.residual)
     save_result(rp.result, args.output)
     if args.json:
@@ -476,6 +476,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--time-limit", type=nonneg_float, default=None,
                     help="wall-clock seconds for the whole command from its start (default: none; routing 10 s)")
     rp.add_argument("--seed", type=nonneg_int, default=0, help="random seed of randomised methods (default 0)")
+    rp.add_argument("--certify", default=None, choices=["mip", "routing", "both"],
+                    help="then certify the method's plan with these exact solvers, warm-started from it "
+                         "(the method gets a quarter of --time-limit)")
     rp.add_argument("--residual", required=True, metavar="R.json", help="write the residual instance (edvrp-matrix/2)")
     rp.add_argument("--json", action="store_true", help="print the replan as JSON (counts, before, combined, new)")
     rp.add_argument("-o", "--output", required=True, metavar="S.json",

@@ -14,7 +14,12 @@ operation, every line served exactly once).
 The new plan's **certified gap** is (v - b) / v with b the larger of the
 method's bound (the MIP's, brute force's) and the solver-free
 :func:`models.bounds.lower_bound` of the residual instance, so a heuristic's
-plan is certified too (usually more loosely).
+plan is certified too (usually more loosely). With ``certify`` (``mip``,
+``routing`` or ``both``) the method's plan is then handed to
+:func:`models.certify.certify_plan` as its warm start, as ``edvrp certify``
+does: the method gets :data:`METHOD_SHARE` of the time limit, the exact
+solvers the rest; the new plan is the best plan found, certified by the best
+bound.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from instances.errors import EdvrpError
 from instances.evaluate import evaluate
 from instances.instance import Instance
 from instances.objectives import parse_objective
@@ -44,6 +50,8 @@ from instances.solution import Solution
 log = logging.getLogger(__name__)
 
 DEFAULT_METHOD = "oga"
+#: with ``certify`` and a time limit: the method's share of it (the exact solvers get the rest)
+METHOD_SHARE = 0.25
 
 
 @dataclass(frozen=True)
@@ -69,9 +77,13 @@ class Replan:
     bound : float or None
         The best lower bound on the residual objective (the method's or the combinatorial one).
     bound_source : str or None
-        ``method`` or ``combinatorial``.
+        ``method``, ``certify`` (the exact solvers of ``certify``) or ``combinatorial``.
     gap : float or None
         The new plan's certified gap (value - bound) / value.
+    method_result : Result or None
+        With ``certify``: the method's own plan (``result`` is then the best plan found).
+    runtime_s : float
+        Wall-clock seconds of the whole re-plan.
     """
 
     snapshot: Snapshot
@@ -84,6 +96,8 @@ class Replan:
     bound: float | None
     bound_source: str | None
     gap: float | None
+    method_result: Result | None = None
+    runtime_s: float = 0.0
 
     @property
     def objective(self) -> str:
@@ -101,10 +115,13 @@ class Replan:
             "new": {"method": r.method, "status": r.status.value, "value": r.value, "values": r.values,
                     "runtime_s": r.runtime_s, "bound": self.bound, "bound_source": self.bound_source,
                     "gap": self.gap, "warm_start_accepted": r.warm_start_accepted},
+            "method": None if self.method_result is None else {
+                "method": self.method_result.method, "value": self.method_result.value,
+                "status": self.method_result.status.value, "runtime_s": self.method_result.runtime_s},
             "residual": {"name": self.residual.instance.name, "lines": self.residual.instance.n_lines,
                          "machines": [m.name for m in self.residual.instance.machines],
                          "yards": self.residual.instance.n_yards},
-            "routes": [[list(s) for s in route] for route in self.combined.routes],
+            "routes": [[list(s) for s in route] for route in self.combined.routes], "runtime_s": self.runtime_s,
         })
 
     @property
@@ -114,7 +131,7 @@ class Replan:
 
 def replan(instance: Instance, plan: Solution, at: float, objective: str, method: str = DEFAULT_METHOD, *,
            unavailable: Sequence[str] = (), time_limit: float | None = None, seed: int = 0,
-           params: Any = None, warm: bool = True) -> Replan:
+           params: Any = None, warm: bool = True, certify: str | None = None) -> Replan:
     """Re-plan ``plan`` of ``instance`` at time ``at`` (seconds) with ``unavailable`` machines (names) stopped.
 
     Parameters
@@ -127,6 +144,8 @@ def replan(instance: Instance, plan: Solution, at: float, objective: str, method
     unavailable : names of the machines that stop at T.
     time_limit, seed, params : as for :func:`edvrp.solve`.
     warm : start the method from the old plan continued, when it takes a warm start.
+    certify : ``mip``, ``routing`` or ``both``: then certify the method's plan with these exact
+        solvers (warm-started from it; :data:`METHOD_SHARE` of the time limit for the method).
 
     Raises
     ------
@@ -134,10 +153,17 @@ def replan(instance: Instance, plan: Solution, at: float, objective: str, method
         For an unknown machine name, a bad T, nothing left to plan or no machine left.
     """
     from edvrp.methods import get_method, solve
+    from instances.stopping import Deadline, check_time_limit
     from models.bounds import lower_bound
 
     objective = parse_objective(objective)
     m = get_method(method)
+    if certify is not None:
+        from models.certify import EXACT
+
+        if certify not in EXACT:
+            raise EdvrpError(f"certify: {certify!r} is not one of {', '.join(EXACT)}")
+    deadline = Deadline(check_time_limit(time_limit))
     off = machine_indices(instance, unavailable)
     before = evaluate(instance, plan).values
     snap = simulate(instance, plan, at, off)
@@ -146,16 +172,26 @@ def replan(instance: Instance, plan: Solution, at: float, objective: str, method
     carry = carry_over(instance, snap, residual)
     carry_value = evaluate(rinst, carry).value(objective)
     log.info("replan at %.6g s: %s", snap.at, summary(snap))
-    result = solve(rinst, objective, method, time_limit=time_limit, seed=seed,
+    share = METHOD_SHARE if certify is not None else 1.0
+    limit = None if deadline.time_limit is None else deadline.remaining() * share
+    result = solve(rinst, objective, method, time_limit=limit, seed=seed,
                    warm_start=carry if (warm and m.warm_start) else None, params=params)
+    first = None
+    source = "method" if result.bound is not None else None
+    if certify is not None:
+        from models.certify import certify_plan
+
+        first = result
+        result = certify_plan(rinst, objective, result, exact=certify, deadline=deadline.sub(1.0), seed=seed)
+        source = {"mip": "certify", "combinatorial": "combinatorial"}.get(result.stats.bound_source)
     combined = merge(instance, snap, residual, result.solution)
-    bound, source = result.bound, "method" if result.bound is not None else None
+    bound = result.bound
     lb = lower_bound(rinst, objective)
     if bound is None or lb > bound:
         bound, source = lb, "combinatorial"
     bound = min(bound, result.value)
     return Replan(snap, residual, result, carry, carry_value, combined, before, bound, source,
-                  relative_gap(result.value, bound))
+                  relative_gap(result.value, bound), first, deadline.elapsed())
 
 
 def replan_summary(rp: Replan) -> str:
@@ -173,14 +209,18 @@ def replan_summary(rp: Replan) -> str:
            f"{s['pool']} to re-plan on {len(s['available'])} machines ({', '.join(s['available'])})",
            f"  before (as planned):     {values(rp.before)}",
            f"  old plan continued:      {rp.carry_value:.4f} {unit} on the residual",
+           *([] if rp.method_result is None else [
+               f"  {rp.method_result.method} plan ({rp.method_result.status.value}): "
+               f"{rp.method_result.value:.4f} {unit}, then certified by the exact solvers"]),
            f"  new plan ({r.method}, {r.status.value}): {values(r.values)}   (residual, from T)",
            f"  combined (done + new):   {values(rp.combined.values)}"]
     if rp.gap is None:
         out.append("  certified gap of the new plan: n/a (no bound)")
     else:
-        src = {"method": f"{r.method}'s bound", "combinatorial": "models.bounds.lower_bound"}[rp.bound_source or ""]
+        src = {"method": f"{r.method}'s bound", "certify": "the exact solvers' bound",
+               "combinatorial": "models.bounds.lower_bound"}[rp.bound_source or ""]
         out.append(f"  certified gap of the new plan: {100 * rp.gap:.4f} % (bound {rp.bound:.4f} {unit}, {src})")
-    out.append(f"  runtime {r.runtime_s:.3f} s")
+    out.append(f"  runtime {rp.runtime_s:.3f} s")
     for k, route in enumerate(rp.combined.routes):
         name = rp.snapshot.machines[k].name
         out.append(f"  {name}: " + (" ".join(f"{p}/{e}" for p, e in route) if route else "(no lines)"))

@@ -55,11 +55,10 @@ def test_the_test_files_the_readme_names_exist():
 
 
 def test_the_replan_worked_example_runs(cli, tmp_path, monkeypatch):
-    """The recipe's commands (plan, a breakdown at half the makespan, re-plan, render; the MIP re-plan with a
-    short time limit) run as written; the breakdown time is half the makespan of the plan made here."""
+    """The recipe's commands (plan, a breakdown at half the makespan, re-plan, render, the OGA re-plan) run as
+    written, with 5 s time limits; the breakdown time is half the makespan of the plan made here."""
     import shlex
 
-    from heuristics import kernels
     from instances.evaluate import evaluate
     from instances.io import load_instance, load_solution
 
@@ -82,8 +81,7 @@ def test_the_replan_worked_example_runs(cli, tmp_path, monkeypatch):
         if argv[0] == "evaluate":
             ms = evaluate(load_instance(farm), load_solution("plan.json")).makespan
             half = ms / 2
-            if kernels.AVAILABLE:  # the numbers the README states are those of the compiled OGA
-                assert f"time {ms:.3f} s" in out and f"time {ms:.3f} s" in block
+            assert f"time {ms:.3f} s" in out
         if argv[0] == "replan":
             assert "certified gap of the new plan" in out and "combined (done + new)" in out
     inst = load_instance(farm)

@@ -487,6 +487,7 @@ BAD_REPLAN_OPTIONS = [
     (_replan("--method", "nope"), "method: 'nope' is not one of"),
     (_replan("--seed", "-1"), "--seed"),
     (_replan("--time-limit", "nan"), "--time-limit"),
+    (_replan("--certify", "cplex"), "--certify"),
     (["render", F, S, "--replan", REPLAN["new"], "-o", "out.png"], "--replan needs"),
     (["render", F, S, "--at", "1", "-o", "out.png"], "go with --replan"),
 ]

@@ -41,7 +41,7 @@ def matrix_file(tmp_path):
 
 
 # -- happy paths ----------------------------------------------------------------
-@pytest.mark.parametrize("sub", ["generate", "export", "evaluate", "solve", "render", None])
+@pytest.mark.parametrize("sub", ["generate", "export", "evaluate", "solve", "render", "replan", None])
 def test_every_subcommand_has_help(cli, sub):
     argv = [sub, "--help"] if sub else ["--help"]
     code, out, _ = cli(*argv)

@@ -133,3 +133,16 @@ def test_an_empty_plan_machine_and_routes_shorter_than_the_fleet(tiny):
     short = Solution(tuple(r for r in plan.routes if r)[:1] and (tuple(s for r in plan.routes for s in r),))
     rp = replan(inst, short, 40.0, "time", "brute", unavailable=["M2"])
     assert sorted(p for r in rp.combined.routes for p, _ in r) == list(range(1, inst.n_lines + 1))
+
+
+def test_replan_with_certify_hands_the_methods_plan_to_the_mip(tiny):
+    inst, plan = tiny
+    T = evaluate(inst, plan).makespan / 2
+    rp = replan(inst, plan, T, "time", "routing", unavailable=["M1"], time_limit=8, certify="mip")
+    best = solve_brute(rp.residual.instance, "time").value
+    assert rp.method_result is not None and rp.method_result.method == "routing"
+    assert rp.result.value <= rp.method_result.value * (1 + 1e-12)
+    assert rp.result.value == pytest.approx(best, rel=1e-9) and rp.gap <= 1e-6 and rp.bound_source == "certify"
+    assert rp.to_dict()["method"]["method"] == "routing"
+    with pytest.raises(Exception, match="certify: 'x' is not one of"):
+        replan(inst, plan, T, "time", "oga", certify="x")
