@@ -220,7 +220,7 @@ def render_replan(instance: Instance, snapshot, residual, new: Solution, path: s
         colour = cmap(k % 10)
         start = (mach.start, 0)
         if s.done:
-            _route(ax, farm, start, s.done, None, colour, work_lw=3.0, idle_lw=1.2, alpha=0.3, arrows=False,
+            _route(ax, farm, start, s.done, None, colour, work_lw=4.5, idle_lw=1.2, alpha=0.4, arrows=False,
                    zorder=3)
         at = (s.done[-1][0], 1 - s.done[-1][1]) if s.done else start
         if s.committed:
@@ -248,7 +248,7 @@ def render_replan(instance: Instance, snapshot, residual, new: Solution, path: s
             label = f"{mach.name}: unavailable at {snapshot.at:.0f} s after {len(s.done)} lines" + (
                 f" (line {s.dropped} back to the pool)" if s.dropped is not None else "")
         handles.append(ax.plot([], [], color=colour, lw=2.5, label=label)[0])
-    handles.append(ax.plot([], [], color="grey", lw=3.0, alpha=0.3, label="done (by T)")[0])
+    handles.append(ax.plot([], [], color="grey", lw=4.5, alpha=0.4, label="done (by T)")[0])
     handles.append(ax.plot([], [], color="grey", lw=5.0, ls=(0, (2, 1.2)), alpha=0.8, label="committed")[0])
     handles.append(ax.plot([], [], color="grey", lw=2.4, label="new plan")[0])
     if snapshot.unavailable:
