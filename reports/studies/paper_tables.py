@@ -76,13 +76,16 @@ ROUTING_SOLUTIONS = 100
 
 
 def make_tasks(table1_per_cell: int, ablation_per_cell: int, rand_plans: int | None,
-               rand_seconds: float | None, extras: tuple[str, ...] = ()) -> list[dict]:
+               rand_seconds: float | None, extras: tuple[str, ...] = (),
+               extras_per_cell: int | None = None) -> list[dict]:
     """One task per (farm, method); OGA tasks serve both tables.
 
     Farm-major order (every cell's farm 0, then every cell's farm 1, ...), so a
     campaign stopped half-way has every cell half done; ``extras`` (routing, the
-    memetic search) run on the ablation's farms.
+    memetic search) run on the first ``extras_per_cell`` of the ablation's farms
+    of each cell (default: all of them).
     """
+    n_extra = ablation_per_cell if extras_per_cell is None else min(extras_per_cell, ablation_per_cell)
     tasks: dict[tuple, dict] = {}
     for rep in range(max(table1_per_cell, ablation_per_cell)):
         for f in FIELDS:
@@ -91,7 +94,9 @@ def make_tasks(table1_per_cell: int, ablation_per_cell: int, rand_plans: int | N
                 if rep < table1_per_cell:
                     methods += ["rand", "oga"]
                 if rep < ablation_per_cell:
-                    methods += list(ABLATION) + list(extras)
+                    methods += list(ABLATION)
+                if rep < n_extra:
+                    methods += list(extras)
                 for method in methods:
                     t = {"fields": f, "machines": m, "rep": rep, "method": method}
                     if method == "rand":
@@ -402,6 +407,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--extras", default="routing", metavar="M,M",
                    help=f"methods beyond the paper's, on the ablation's farms (of {', '.join(EXTRAS)}; "
                         f"default routing; '' for none)")
+    p.add_argument("--extras-farms", type=int, default=None, metavar="N",
+                   help="run the extras on the first N ablation farms of each cell (default: all; --full: 30)")
     add_campaign_args(p, default_out=REPORTS_DIR, report_only=True)
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
@@ -428,7 +435,8 @@ def main(argv: list[str] | None = None) -> int:
         bad = [x for x in extras if x not in EXTRAS]
         if bad:
             p.error(f"--extras: {bad[0]!r} is not one of {', '.join(EXTRAS)}")
-        tasks = make_tasks(n1, n2, plans, a.rand_seconds, extras)
+        n_extra = a.extras_farms if a.extras_farms is not None else (30 if a.full else None)
+        tasks = make_tasks(n1, n2, plans, a.rand_seconds, extras, n_extra)
         rows = run_campaign(tasks, run_task, key=KEY, desc=name, **kw)
     title = "The paper's tables, rerun" + (" (full size)" if a.full else f" (quick: {n1} farms per cell)")
     return publish(report(rows, title, command, figure_path=md_path.with_suffix(".png")), md_path, kw["csv_path"])
