@@ -1,0 +1,467 @@
+r"""Makespan lower bound from a set-partitioning LP over machine routes (column generation).
+
+For a time T let :math:`R_k(T)` be the routes machine k can drive within T.
+A plan with makespan at most T picks at most one route per machine covering
+every line, so the LP
+
+.. math::
+
+    z(T) = \min \sum_i s_i \quad\text{s.t.}\quad
+    \sum_k \sum_{r \in R_k(T)} a_{ir} \lambda_r + s_i \ge 1 \ (\text{lines } i), \qquad
+    \sum_{r \in R_k(T)} \lambda_r \le 1 \ (\text{machines } k), \qquad \lambda, s \ge 0
+
+(a Dantzig-Wolfe reformulation of the fleet model with T fixed; :math:`a_{ir}`
+how often r serves i) has :math:`z(T) = 0` whenever such a plan exists. So
+:math:`z(T) > 0` proves :math:`t^* > T`. Its dual gives the certificate used
+here: for any :math:`\pi \in [0, 1]^L`,
+
+.. math::
+
+    z(T) \ge \sum_i \pi_i - \sum_k \max\bigl(0, OP_k(\pi, T)\bigr)
+
+(weak duality with :math:`\sigma_k = OP_k`, the orienteering optimum of
+:mod:`models.pricing`; any upper bound on :math:`OP_k` -- ng-routes -- keeps
+it valid, and enlarging :math:`R_k(T)` by non-elementary ng-routes only
+lowers z). A positive right-hand side at the LP duals is a proof; it is
+checked after every exact pricing round (Lagrangian / Farley bound), so a
+proof may come before the column generation converges.
+
+:math:`z(T)` is non-increasing in T, so the LP bound
+:math:`T^*_{LP} = \inf\{T : z(T) = 0\}` is found by bisection between a
+proven T (``lo``, the bound) and a T where the restricted master is already
+feasible (``hi``; no pricing needed there). Columns are kept across the
+bisection (a route is a column of every machine whose time allows it).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from instances.instance import Instance
+from instances.stopping import Deadline
+from models.highs import configured_highs
+from models.pricing import EXACT, FAST, FULL, Pricer, PricingParams, Route
+
+log = logging.getLogger(__name__)
+
+#: A Lagrangian certificate must exceed 1 by this much.
+PROOF_TOL = 1e-6
+LEVELS = (FULL,)
+#: Dual smoothing weight of the earlier duals (Wentges).
+SMOOTHING = 0.8
+#: The fast heuristic is used again only after it lowered theta by this share.
+FAST_GAIN = 5e-3
+#: ... and otherwise skipped for this many iterations.
+FAST_PAUSE = 4
+#: Try a proof every this many iterations while theta_RMP >= 1 + PROOF_MARGIN (cheap then).
+PROOF_EVERY = 12
+PROOF_MARGIN = 5e-3
+#: Cost of a line's slack column (far above any theta).
+SLACK_COST = 1e3
+
+
+def route_times(instance: Instance, route: Route) -> np.ndarray:
+    """Time of one route for every machine (the evaluator's formula), shape (M,)."""
+    D = instance.flat_distance
+    s = 0.0
+    prev = 0
+    w = 0.0
+    for p, e in route:
+        s += D[prev, 2 * p + e]
+        prev = 2 * p + 1 - e
+        w += instance.line_length[p]
+    if route:
+        s += D[prev, 0]
+    return s / instance.idle_speed + w / instance.work_speed
+
+
+@dataclass
+class RoutePool:
+    """Every route generated so far, with its per-machine times and coverage."""
+
+    instance: Instance
+    routes: list[Route] = field(default_factory=list)
+    times: list[np.ndarray] = field(default_factory=list)
+    index: dict[Route, int] = field(default_factory=dict)
+
+    def add(self, route: Route) -> int:
+        """Index of the route (added when new)."""
+        route = tuple((int(p), int(e)) for p, e in route)
+        i = self.index.get(route)
+        if i is None:
+            i = len(self.routes)
+            self.index[route] = i
+            self.routes.append(route)
+            self.times.append(route_times(self.instance, route))
+        return i
+
+    def elementary(self, i: int) -> bool:
+        r = self.routes[i]
+        return len({p for p, _ in r}) == len(r)
+
+
+class Master:
+    """The restricted master LP (HiGHS): coverage rows, machine rows, slacks, route columns."""
+
+    def __init__(self, instance: Instance, pool: RoutePool, seed: int = 0) -> None:
+        import highspy
+
+        self.instance = instance
+        self.pool = pool
+        self.L, self.M = instance.n_lines, instance.n_machines
+        self.h, _ = configured_highs(False, 1, seed, None, None)
+        h = self.h
+        inf = highspy.kHighsInf
+        L, M = self.L, self.M
+        empty_i, empty_v = np.array([], np.int32), np.array([])
+        h.addRows(L, np.ones(L), np.full(L, inf), 0, empty_i, empty_i, empty_v)
+        h.addRows(M, np.zeros(M), np.full(M, inf), 0, empty_i, empty_i, empty_v)  # theta - sum lambda_k >= 0
+        # theta, then a costly slack per line (keeps the LP feasible below the trip bound)
+        h.addCol(1.0, 0.0, inf, M, np.arange(L, L + M, dtype=np.int32), np.ones(M))
+        for i in range(L):
+            h.addCol(SLACK_COST, 0.0, inf, 1, np.array([i], np.int32), np.array([1.0]))
+        self.first = L + 1  # index of the first route column
+        self.col_route: list[int] = []
+        self.col_machine: list[int] = []
+        self.col_time: list[float] = []
+        self.in_master: set[int] = set()
+        self.T = math.inf
+
+    def add(self, ridx: int) -> int:
+        """Add route ``ridx`` as a column of every machine; returns how many are usable at the current T."""
+        if ridx in self.in_master:
+            return 0
+        self.in_master.add(ridx)
+        route = self.pool.routes[ridx]
+        counts: dict[int, int] = {}
+        for p, _ in route:
+            counts[p - 1] = counts.get(p - 1, 0) + 1
+        rows = np.array(list(counts), np.int32)
+        vals = np.array([float(v) for v in counts.values()])
+        usable = 0
+        for k in range(self.M):
+            t = float(self.pool.times[ridx][k])
+            ub = 1.0 if t <= self.T else 0.0
+            usable += ub > 0
+            self.h.addCol(0.0, 0.0, ub, rows.size + 1, np.append(rows, self.L + k).astype(np.int32),
+                          np.append(vals, -1.0))
+            self.col_route.append(ridx)
+            self.col_machine.append(k)
+            self.col_time.append(t)
+        return usable
+
+    def set_T(self, T: float) -> None:
+        self.T = T
+        n = len(self.col_time)
+        if n:
+            ub = (np.asarray(self.col_time) <= T).astype(float)
+            idx = np.arange(self.first, self.first + n, dtype=np.int32)
+            self.h.changeColsBounds(n, idx, np.zeros(n), ub)
+
+    def solve(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+        """(theta, pi >= 0, sigma >= 0, route-column values)."""
+        h = self.h
+        h.run()
+        z = float(h.getInfo().objective_function_value)
+        sol = h.getSolution()
+        rd = np.asarray(sol.row_dual)
+        pi = np.maximum(rd[:self.L], 0.0)
+        sigma = np.maximum(rd[self.L:], 0.0)
+        x = np.asarray(sol.col_value)[self.first:]
+        return z, pi, sigma, x
+
+
+@dataclass(frozen=True)
+class ColgenParams:
+    """Settings of :func:`lp_bound`."""
+
+    pricing: PricingParams = PricingParams()
+    rel_tol: float = 1e-4        #: stop the bisection when hi - lo <= rel_tol * hi
+    try_optimal: bool = True     #: first try to prove t* > hi (1 - opt_tol), i.e. that the start is optimal
+    opt_tol: float = 1e-6
+    window: float = 5e-3         #: first bisection step below hi, as a share of hi (doubles while feasible)
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class ColgenStats:
+    """What :func:`lp_bound` did."""
+
+    t_points: int
+    iterations: int
+    heuristic_rounds: int
+    exact_rounds: int
+    lagrangian_proofs: int
+    columns: int
+    routes: int
+    max_labels: int
+    pricing_cpu_s: float
+    master_cpu_s: float
+
+
+@dataclass(frozen=True)
+class ColgenBound:
+    """The LP bound: ``bound`` proven (t* > bound, or the ``lo`` it started from), ``lp_feasible_at`` the
+    smallest T at which the restricted master was feasible (the LP bound is at most that)."""
+
+    bound: float
+    lp_feasible_at: float
+    converged: bool
+    stats: ColgenStats
+
+
+class _Counters:
+    def __init__(self) -> None:
+        self.t_points = self.iterations = self.heur = self.exact = self.proofs = 0
+        self.max_labels = 0
+        self.pricing = self.master = 0.0
+
+
+def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline: Deadline,
+        c: _Counters) -> tuple[str, float]:
+    """Column generation at one T: ``('feasible', 0)``, ``('infeasible', certificate)`` or ``('unknown', nan)``."""
+    master.set_T(T)
+    M = master.M
+    pool = master.pool
+    alpha = SMOOTHING
+    smooth: tuple[np.ndarray, np.ndarray] | None = None
+    fast_z: float | None = None  # theta before the last iteration the fast heuristic fed
+    skip_fast = 0
+    since_proof = 0
+    while not deadline.expired():
+        c.iterations += 1
+        t0 = time.process_time()
+        z, pi, sigma, _ = master.solve()
+        c.master += time.process_time() - t0
+        if z <= 1.0 + 1e-9:
+            return "feasible", z
+        t0 = time.process_time()
+        new = 0
+        # Wentges-style smoothing: price at a convex combination of this and the earlier duals
+        # (less oscillation); keep only columns that improve the master at its own duals
+        smooth = (pi, sigma) if smooth is None else (alpha * smooth[0] + (1 - alpha) * pi,
+                                                     alpha * smooth[1] + (1 - alpha) * sigma)
+        # the fast heuristic while it still moves theta by FAST_GAIN or more, then the thorough one
+        if fast_z is not None and fast_z - z < FAST_GAIN * fast_z:
+            skip_fast = FAST_PAUSE
+        fast_z = None
+        levels = LEVELS if skip_fast <= 0 else LEVELS[1:]
+        skip_fast -= 1
+        for duals in ((smooth if alpha > 0 else None), (pi, sigma)):
+            if duals is None:
+                continue
+            for level in levels:
+                c.heur += 1
+                for k in range(M):
+                    out = pricer.price(k, duals[0], float(duals[1][k]), T, level)
+                    for r in out.routes:
+                        if sum(pi[p - 1] for p, _ in r) > sigma[k] + 1e-9:
+                            new += master.add(pool.add(r))
+                if new:
+                    break
+            if new:
+                break
+        c.pricing += time.process_time() - t0
+        if new and level == FAST:
+            fast_z = z
+        since_proof += 1
+        if new and not (since_proof >= PROOF_EVERY and z >= 1.0 + PROOF_MARGIN):
+            log.debug("T=%.6g it %d: theta=%.6f, %d columns (level %d)", T, c.iterations, z, new, level)
+            continue
+        since_proof = 0
+        if deadline.expired():
+            break
+        t0 = time.process_time()
+        c.exact += 1
+        # proof attempt: theta* >= sum(pi) / sum_k OP_k(pi) and sum(pi) = theta_RMP, so it suffices that
+        # no route of machine k beats sigma_k * theta_RMP / (1 + 2 tol): a raised threshold prunes far more
+        # labels than sigma_k; a route above it is an improving column instead
+        scale = float(pi.sum()) / (1.0 + 2 * PROOF_TOL)
+        total = 0.0
+        failed = False
+        for k in np.argsort(sigma, kind="stable"):
+            thr = float(sigma[k]) * scale / max(float(sigma.sum()), 1e-300)
+            out = pricer.price(int(k), pi, thr, T, EXACT, max_seconds=deadline.remaining())
+            c.max_labels = max(c.max_labels, out.labels)
+            if not out.exact or deadline.expired():
+                failed = True
+                break
+            for r in out.routes:
+                new += master.add(pool.add(r))
+            if out.value > thr + 1e-12:
+                failed = True
+                break
+            total += max(thr, 0.0)
+        c.pricing += time.process_time() - t0
+        cert = float(pi.sum()) / total if (not failed and total > 0) else 0.0
+        log.debug("T=%.6g: theta=%.6g certificate=%.6g new=%d", T, z, cert, new)
+        if cert > 1.0 + PROOF_TOL:
+            c.proofs += 1
+            return "infeasible", cert
+        if not new:
+            return "unknown", math.nan  # out of time or labels, or a numerical corner
+    return "unknown", math.nan
+
+
+class MakespanLP:
+    """The set-partitioning LP of one instance: route pool, master, pricer; bisections reuse the columns."""
+
+    def __init__(self, instance: Instance, params: ColgenParams = ColgenParams(),
+                 symmetric: bool | None = None) -> None:
+        if symmetric is None:
+            from models.mip_tour import is_symmetric  # the one symmetry check
+
+            symmetric = is_symmetric(instance)
+        self.instance = instance
+        self.params = params
+        self.pool = RoutePool(instance)
+        self.master = Master(instance, self.pool, params.seed)
+        self.pricer = Pricer(instance, symmetric, params.pricing)
+        self.counters = _Counters()
+        for i in range(1, instance.n_lines + 1):  # single-line routes keep every line coverable
+            for e in (0, 1):
+                self.master.add(self.pool.add(((i, e),)))
+
+    def add_routes(self, routes: list[Route]) -> None:
+        """Add columns (e.g. a plan's routes)."""
+        for r in routes:
+            if r:
+                self.master.add(self.pool.add(tuple(r)))
+
+    def stats(self) -> ColgenStats:
+        c = self.counters
+        return ColgenStats(c.t_points, c.iterations, c.heur, c.exact, c.proofs, len(self.master.col_time),
+                           len(self.pool.routes), c.max_labels, round(c.pricing, 3), round(c.master, 3))
+
+    def bisect(self, lo: float, hi: float, deadline: Deadline) -> ColgenBound:
+        """Bisect on T between ``lo`` (a valid bound) and ``hi`` (a T at which the master is feasible,
+        e.g. a plan's makespan once its routes are columns); see :func:`lp_bound`."""
+        params = self.params
+        c = self.counters
+        converged = False
+        # first the optimality proof just below hi when asked (cheap to refute: the start plan is almost
+        # feasible there), then bisection with a window below hi that doubles after each feasible T
+        trial = hi * (1.0 - 0.5 * params.opt_tol) if params.try_optimal else None
+        window = params.window * hi
+        while not deadline.expired():
+            if trial is not None and trial > lo:
+                T, trial = trial, None
+            elif hi - lo <= params.rel_tol * hi:
+                converged = True
+                break
+            else:
+                T = max(0.5 * (lo + hi), hi - window)
+            c.t_points += 1
+            status, cert = _at(T, self.master, self.pricer, params, deadline, c)
+            log.info("colgen T=%.6g: %s (certificate %.3g), bracket [%.6g, %.6g], %d routes", T, status, cert, lo,
+                     hi, len(self.pool.routes))
+            if status == "feasible":
+                if T < hi - 0.5 * window:
+                    window *= 2.0
+                hi = T
+            elif status == "infeasible":
+                lo = T
+            else:
+                break
+        return ColgenBound(lo, hi, converged, self.stats())
+
+
+def lp_bound(instance: Instance, lo: float, hi: float, start_routes: list[Route], deadline: Deadline,
+             params: ColgenParams = ColgenParams(), symmetric: bool | None = None) -> tuple[ColgenBound, MakespanLP]:
+    """Bisect on T for the LP bound between ``lo`` (a valid bound) and ``hi`` (a plan's makespan).
+
+    Parameters
+    ----------
+    lo : float
+        A valid lower bound (the search never reports less).
+    hi : float
+        The makespan of the plan whose routes are ``start_routes`` (the
+        master is feasible there).
+    start_routes : list of routes
+        Initial columns (a plan's routes; more are welcome).
+    deadline : Deadline
+        Stops the search; the bound proven so far is returned.
+
+    Returns
+    -------
+    (ColgenBound, MakespanLP)
+        ``bound`` >= lo, valid; ``lp_feasible_at`` <= hi; the LP object (its
+        pool for price-and-branch, or another bisection).
+    """
+    lp = MakespanLP(instance, params, symmetric)
+    lp.master.set_T(hi)
+    lp.add_routes(start_routes)
+    return lp.bisect(lo, hi, deadline), lp
+
+
+@dataclass(frozen=True)
+class ColumnPlan:
+    """A plan read from the column MIP: one route per machine and its makespan (the evaluator's formula)."""
+
+    routes: tuple[Route, ...]
+    value: float
+    optimal: bool          #: optimal among the pool's columns (not a proof for the instance)
+    columns: int
+
+
+def plan_from_columns(instance: Instance, pool: RoutePool, ub: float, deadline: Deadline,
+                      lb: float = 0.0, seed: int = 0) -> ColumnPlan | None:
+    r"""Price-and-branch: the best plan made of the pool's elementary routes (HiGHS MIP).
+
+    .. math::
+
+        \min T \quad\text{s.t.}\quad \sum_{k, r \ni i} x_{rk} = 1 \ (i), \qquad
+        \sum_r x_{rk} \le 1 \ (k), \qquad T \ge \sum_r t_k(r) x_{rk} \ (k), \qquad
+        \text{lb} \le T \le \text{ub},
+
+    over routes r of the pool with :math:`t_k(r) \le` ub. Returns None when
+    no plan within ub is found in time.
+    """
+    import highspy
+
+    L, M = instance.n_lines, instance.n_machines
+    cols: list[tuple[int, int, float]] = []
+    for i, r in enumerate(pool.routes):
+        if not r or not pool.elementary(i):
+            continue
+        for k in range(M):
+            t = float(pool.times[i][k])
+            if t <= ub:
+                cols.append((i, k, t))
+    if not cols or deadline.remaining() <= 0.05:
+        return None
+    h, _ = configured_highs(False, 1, seed, 1e-6, None)
+    inf = highspy.kHighsInf
+    empty_i, empty_v = np.array([], np.int32), np.array([])
+    h.addRows(L, np.ones(L), np.ones(L), 0, empty_i, empty_i, empty_v)
+    h.addRows(M, np.full(M, -inf), np.ones(M), 0, empty_i, empty_i, empty_v)
+    h.addRows(M, np.zeros(M), np.full(M, inf), 0, empty_i, empty_i, empty_v)  # T - sum t x >= 0
+    h.addCol(1.0, max(0.0, lb), ub, M, np.arange(L + M, L + 2 * M, dtype=np.int32), np.ones(M))
+    for i, k, t in cols:
+        rows = [p - 1 for p, _ in pool.routes[i]] + [L + k, L + M + k]
+        vals = [1.0] * len(pool.routes[i]) + [1.0, -t]
+        h.addCol(0.0, 0.0, 1.0, len(rows), np.array(rows, np.int32), np.array(vals))
+    n = len(cols)
+    h.changeColsIntegrality(n, np.arange(1, n + 1, dtype=np.int32), np.full(n, highspy.HighsVarType.kInteger))
+    if math.isfinite(deadline.remaining()):
+        h.setOptionValue("time_limit", max(0.05, 0.9 * deadline.remaining()))
+    h.run()
+    info = h.getInfo()
+    if info.primal_solution_status != 2:
+        return None
+    x = np.asarray(h.getSolution().col_value)
+    routes: list[Route] = [()] * M
+    for c, (i, k, _) in enumerate(cols):
+        if x[c + 1] > 0.5:
+            routes[k] = pool.routes[i]
+    value = max(float(route_times(instance, r)[k]) if r else 0.0 for k, r in enumerate(routes))
+    return ColumnPlan(tuple(routes), value, h.getModelStatus() == highspy.HighsModelStatus.kOptimal, n)
+
+
+__all__ = ["lp_bound", "MakespanLP", "plan_from_columns", "ColumnPlan", "ColgenParams", "ColgenStats", "ColgenBound",
+           "RoutePool", "Master", "route_times", "PROOF_TOL"]

@@ -1,0 +1,159 @@
+r"""The best makespan lower bound the toolkit can prove within a deadline (and the plans found on the way).
+
+:func:`makespan_bound` combines, in this order:
+
+1. the combinatorial bound :func:`models.bounds.lower_bound` (no solver);
+2. the set-partitioning LP bound by column generation
+   (:func:`models.colgen.lp_bound`): bisection on T between the best bound
+   so far and the start plan's makespan, each proven T a certificate
+   :math:`t^* > T` (its first trial is :math:`T = (1 - 10^{-6})\,t(\text{start})`,
+   which proves the start optimal whenever the LP is tight there);
+3. price-and-branch (:func:`models.colgen.plan_from_columns`): the best plan
+   made of the generated routes, a better plan when it beats the start (the
+   bound is then rechecked against it: a plan within :math:`10^{-6}` of the
+   bound is proven optimal).
+
+Every bound reported is valid for the instance as given (no triangle
+inequality or symmetry is assumed; a symmetric d only makes the pricing
+faster). ``method`` names the ingredient that gave the final bound.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+from instances.construct import best_split, nearest_tour
+from instances.evaluate import evaluate
+from instances.instance import Instance
+from instances.solution import Solution
+from instances.stopping import Deadline
+from models.bounds import lower_bound
+from models.colgen import ColgenParams, ColgenStats, MakespanLP, plan_from_columns
+from models.mip_model import round_trips
+
+log = logging.getLogger(__name__)
+
+#: Relative gap below which a plan counts as proven optimal (the MIP's default gap).
+OPTIMAL_GAP = 1e-6
+
+
+@dataclass(frozen=True)
+class BoundParams:
+    """Settings of :func:`makespan_bound`."""
+
+    colgen: ColgenParams = field(default_factory=ColgenParams)
+    use_colgen: bool = True
+    plan_share: float = 0.15      #: share of the time kept for price-and-branch and its rechecks
+    plan_rounds: int = 2          #: price-and-branch rounds (each better plan is rechecked for optimality)
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class BoundStats:
+    """What each ingredient gave (seconds are CPU seconds of this process)."""
+
+    combinatorial: float
+    colgen: float | None
+    lp_feasible_at: float | None
+    colgen_converged: bool
+    colgen_stats: ColgenStats | None
+    start_value: float
+    plan_source: str              #: start, columns (price-and-branch) or split (no start given)
+    cpu_s: float
+    runtime_s: float
+
+
+@dataclass(frozen=True)
+class BoundResult:
+    """A proven lower bound on the optimal makespan, and the best plan seen.
+
+    ``bound`` <= t*; ``method`` the ingredient that gave it (combinatorial or
+    colgen); ``proven_optimal`` when the plan is within :data:`OPTIMAL_GAP` of it.
+    """
+
+    bound: float
+    method: str
+    plan: Solution
+    value: float
+    proven_optimal: bool
+    stats: BoundStats
+
+    @property
+    def gap(self) -> float:
+        """(value - bound) / value."""
+        return 0.0 if self.value <= 0 else max(0.0, (self.value - self.bound) / self.value)
+
+
+def trip_bound(instance: Instance) -> float:
+    r""":math:`\max_i \min_k (\rho_i / v^v_k + l_i / v^w_k)` with :math:`\rho_i` the shortest round trip through i
+    (over the closure of d, so valid without the triangle inequality): someone serves every line."""
+    rt = round_trips(instance)
+    vv, vw = instance.idle_speed, instance.work_speed
+    L = instance.n_lines
+    return max(float((rt[i] / vv + instance.line_length[i] / vw).min()) for i in range(1, L + 1))
+
+
+def makespan_bound(instance: Instance, deadline: Deadline, start: Solution | None = None,
+                   params: BoundParams = BoundParams()) -> BoundResult:
+    """The best makespan bound provable before ``deadline`` (see the module docstring).
+
+    Parameters
+    ----------
+    instance : Instance
+    deadline : Deadline
+        Bounds the whole call (a valid bound is returned whenever it stops).
+    start : Solution, optional
+        The best plan known (e.g. routing's or a heuristic's); without one, a
+        nearest tour split optimally over the machines.
+
+    Returns
+    -------
+    BoundResult
+    """
+    t0, c0 = time.perf_counter(), time.process_time()
+    comb = max(lower_bound(instance, "time"), trip_bound(instance))
+    if start is None:
+        routes, _ = best_split(instance, nearest_tour(instance), "time")
+        start = Solution(tuple(tuple(r) for r in routes), objective="time", method="split")
+        source = "split"
+    else:
+        source = "start"
+    value = evaluate(instance, start).makespan
+    plan = start
+    bound, method = comb, "combinatorial"
+    cg = None
+    if value - bound > OPTIMAL_GAP * value and params.use_colgen and not deadline.expired():
+        lp = MakespanLP(instance, params.colgen)
+        lp.add_routes(list(start.routes))
+        cg = lp.bisect(bound, value, deadline.sub(1.0 - params.plan_share))
+        if cg.bound > bound:
+            bound, method = cg.bound, "colgen"
+        for _ in range(params.plan_rounds):
+            if value - bound <= OPTIMAL_GAP * value or deadline.expired():
+                break
+            col = plan_from_columns(instance, lp.pool, value, deadline.sub(0.5), lb=bound, seed=params.seed)
+            if col is None:
+                break
+            cand = Solution(col.routes, objective="time", method="colgen")
+            v = evaluate(instance, cand).makespan
+            if v >= value * (1 - 1e-12):
+                break
+            plan, value, source = cand, v, "columns"
+            lp.add_routes(list(col.routes))
+            # a better plan: try again to prove it optimal (and tighten the bracket below it)
+            cg = lp.bisect(bound, value, deadline)
+            if cg.bound > bound:
+                bound, method = cg.bound, "colgen"
+    proven = value - bound <= OPTIMAL_GAP * value
+    stats = BoundStats(comb, None if cg is None else cg.bound, None if cg is None else cg.lp_feasible_at,
+                       bool(cg is not None and cg.converged), None if cg is None else cg.stats,
+                       evaluate(instance, start).makespan, source, time.process_time() - c0,
+                       time.perf_counter() - t0)
+    bound = min(bound, value)
+    return BoundResult(bound, method, plan, value, bool(proven), stats)
+
+
+__all__ = ["makespan_bound", "BoundParams", "BoundResult", "BoundStats", "trip_bound", "OPTIMAL_GAP"]

@@ -1,0 +1,725 @@
+r"""Route pricing for the makespan set-partitioning LP: compiled (numba) labelling.
+
+The pricing problem of :mod:`models.colgen` for machine k at a time budget T
+and line prizes :math:`\pi_i \ge 0` (the LP duals) is an orienteering problem:
+
+.. math::
+
+    OP_k(\pi, T) = \max_{r} \sum_{i \in r} \pi_i
+    \quad\text{s.t.}\quad t_k(r) = \frac{s(r)}{v^v_k} + \frac{W(r)}{v^w_k} \le T,
+
+over routes r = depot, (p_1, e_1), ..., (p_n, e_n), depot (s the idle
+distance, W the work length; the evaluator's formulas), and 0 for the empty
+route. Every quantity below is in seconds of machine k.
+
+Graph. Only lines with :math:`\pi_i > 0` are nodes; lines with zero prize are
+folded into the arc costs: :math:`c(u, v)` is the fastest way from point u to
+point v that either drives idle (d) or serves zero-prize lines on the way
+(a shortest path over the line traversals, :func:`zero_prize_closure`). A
+route over the positive-prize lines with these costs is a real route that also
+serves the folded lines, so nothing is lost (the maximum is the same).
+
+Steps q = 2c + e (candidate line c entered at entrance e, left at 1 - e):
+``start[q]`` = depot to q and its work, ``trans[q', q]`` = exit of q' to q
+and its work, ``back[q]`` = exit of q to the depot.
+
+Labels. A label is a path from the depot: (last step q, time t, prize p,
+memory set :math:`\Pi`). Extending by a step of line j is allowed when
+:math:`j \notin \Pi` and :math:`t + c + \text{back} \le T`. The memory is
+
+* elementary: :math:`\Pi' = \Pi \cup \{j\}` (exact orienteering);
+* ng-route (Baldacci, Mingozzi and Roberti 2011): :math:`\Pi' = (\Pi \cap N_j) \cup \{j\}`
+  with :math:`N_j` the ``ng`` nearest lines of j. ng-routes may revisit a
+  line (collecting its prize again), so their maximum is an *upper bound* on
+  :math:`OP_k`: a relaxation, which is all a lower bound needs.
+
+Label A dominates B at the same step when :math:`t_A \le t_B`,
+:math:`p_A \ge p_B` and :math:`\Pi_A \subseteq \Pi_B` (every extension of B
+is one of A, no worse). Labels are expanded in increasing t (a binary heap),
+so a label's dominators exist before it is expanded.
+
+Completion bound. From a label (t, p) any completion adds lines j, each
+costing at least :math:`w_j` (its cheapest way in plus its work) and then at
+least the cheapest way home :math:`b_{min}`; so the prize is at most
+:math:`p + \mathrm{KP}(T - t - b_{min})`, the fractional knapsack over the
+candidate lines (weights w, values :math:`\pi`). A label whose bound is not
+above the threshold (the machine's convexity dual :math:`\sigma_k`: only
+routes with :math:`\pi(r) > \sigma_k` price out) is dropped. The same bound
+holds for ng completions of an elementary route (each line of an elementary
+completion is counted once), so exactness is kept.
+
+Bidirectional (exact pricing). Forward labels are created up to T/2;
+backward labels (a route's suffix, built from the depot backwards) are
+created from parents with :math:`t \le T/2`. Every route, split after its
+last step finishing by T/2, is a forward label F, an arc and a backward label
+B; :func:`_join` takes the best :math:`p_F + p_B` over pairs with
+:math:`t_F + c + t_B \le T` and :math:`\Pi_F \cap \Pi_B = \emptyset` (true
+for every elementary route, so again a relaxation). On a symmetric d the
+backward labels are the forward ones with every step reversed, so one
+labelling serves both.
+
+The heuristic pricing (columns only, no bound) is one forward elementary
+labelling with dominance on (t, p) alone and each step extended only to its
+nearest few successors.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from instances.instance import Instance
+
+Route = tuple[tuple[int, int], ...]
+
+#: No work limit.
+_MAX_EXT = np.iinfo(np.int64).max // 2
+
+# --------------------------------------------------------------------------- kernels
+
+
+@njit(cache=True)
+def _knap(cap, cw, cp, w_sorted, p_sorted):  # pragma: no cover - compiled
+    """Fractional knapsack value at capacity ``cap`` (items sorted by ratio; prefix sums cw, cp)."""
+    if cap <= 0.0:
+        return 0.0
+    n = w_sorted.size
+    lo, hi = 0, n
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if cw[mid] <= cap:
+            lo = mid
+        else:
+            hi = mid - 1
+    val = cp[lo]
+    if lo < n:
+        val += p_sorted[lo] * (cap - cw[lo]) / w_sorted[lo]
+    return val
+
+
+@njit(cache=True)
+def _push(heap_t, heap_i, hn, t, i):  # pragma: no cover - compiled
+    k = hn
+    while k > 0:
+        par = (k - 1) // 2
+        if heap_t[par] <= t:
+            break
+        heap_t[k] = heap_t[par]
+        heap_i[k] = heap_i[par]
+        k = par
+    heap_t[k] = t
+    heap_i[k] = i
+    return hn + 1
+
+
+@njit(cache=True)
+def _pop(heap_t, heap_i, hn):  # pragma: no cover - compiled
+    a = heap_i[0]
+    hn -= 1
+    lt = heap_t[hn]
+    li = heap_i[hn]
+    k = 0
+    while True:
+        c1 = 2 * k + 1
+        if c1 >= hn:
+            break
+        c = c1
+        if c1 + 1 < hn and heap_t[c1 + 1] < heap_t[c1]:
+            c = c1 + 1
+        if heap_t[c] >= lt:
+            break
+        heap_t[k] = heap_t[c]
+        heap_i[k] = heap_i[c]
+        k = c
+    if hn > 0:
+        heap_t[k] = lt
+        heap_i[k] = li
+    return a, hn
+
+
+@njit(cache=True)
+def _label(start, trans, back, prize, ngmask, budget, half, create, thr, elementary, relax_dom,
+           cap, cw, cp, w_sorted, p_sorted, minback, succ, max_ext):  # pragma: no cover - compiled
+    """One labelling run (see the module docstring); returns every label created.
+
+    Labels with t <= ``half`` are extended, extensions with t <= ``create``
+    are created. ``succ[q]`` lists the steps q may be extended to (-1 ends).
+    More than ``cap`` labels or ``max_ext`` extensions stops the run
+    (``overflow``: the labels are then incomplete and prove nothing).
+    Returns (q, t, p, parent, set, alive, overflow, extensions).
+    """
+    n2 = start.size
+    W = ngmask.shape[1]
+    eps = 1e-9
+    lab_q = np.empty(cap, np.int32)
+    lab_t = np.empty(cap, np.float64)
+    lab_p = np.empty(cap, np.float64)
+    lab_par = np.empty(cap, np.int32)
+    lab_set = np.zeros((cap, W), np.uint64)
+    alive = np.zeros(cap, np.bool_)
+    nxt = np.full(cap, -1, np.int32)
+    head = np.full(n2, -1, np.int32)
+    heap_t = np.empty(cap, np.float64)
+    heap_i = np.empty(cap, np.int32)
+    hn = 0
+    nl = 0
+    overflow = False
+    tmp = np.empty(W, np.uint64)
+    budget_t = budget * (1.0 + 1e-9)
+    n_ext = 0
+    one = np.uint64(1)
+    for q in range(n2):
+        j = q // 2
+        t = start[q]
+        if t + back[q] > budget_t or t > create:
+            continue
+        p = prize[j]
+        if p + _knap(budget_t - t - minback, cw, cp, w_sorted, p_sorted) <= thr + eps:
+            continue
+        if nl >= cap:
+            overflow = True
+            break
+        i = nl
+        nl += 1
+        lab_q[i] = q
+        lab_t[i] = t
+        lab_p[i] = p
+        lab_par[i] = -1
+        for w in range(W):
+            lab_set[i, w] = 0
+        lab_set[i, j >> 6] |= one << np.uint64(j & 63)
+        alive[i] = True
+        nxt[i] = head[q]
+        head[q] = i
+        hn = _push(heap_t, heap_i, hn, t, i)
+    while hn > 0 and not overflow:
+        if n_ext > max_ext:
+            overflow = True
+            break
+        a, hn = _pop(heap_t, heap_i, hn)
+        if not alive[a]:
+            continue
+        ta = lab_t[a]
+        if ta > half:
+            continue
+        qa = lab_q[a]
+        pa = lab_p[a]
+        ja = qa // 2
+        for qi in range(succ.shape[1]):
+            q = succ[qa, qi]
+            if q < 0:
+                break
+            j = q // 2
+            if j == ja:
+                continue
+            if (lab_set[a, j >> 6] >> np.uint64(j & 63)) & one:
+                continue
+            t = ta + trans[qa, q]
+            if t + back[q] > budget_t or t > create:
+                continue
+            p = pa + prize[j]
+            n_ext += 1
+            if p + _knap(budget_t - t - minback, cw, cp, w_sorted, p_sorted) <= thr + eps:
+                continue
+            for w in range(W):
+                if elementary:
+                    tmp[w] = lab_set[a, w]
+                else:
+                    tmp[w] = lab_set[a, w] & ngmask[j, w]
+            tmp[j >> 6] |= one << np.uint64(j & 63)
+            dominated = False
+            prev = -1
+            b = head[q]
+            while b >= 0:
+                nb = nxt[b]
+                if not alive[b]:
+                    if prev < 0:
+                        head[q] = nb
+                    else:
+                        nxt[prev] = nb
+                    b = nb
+                    continue
+                if lab_t[b] <= t and lab_p[b] >= p:
+                    sub = True
+                    if not relax_dom:
+                        for w in range(W):
+                            if lab_set[b, w] & ~tmp[w]:
+                                sub = False
+                                break
+                    if sub:
+                        dominated = True
+                        break
+                if t <= lab_t[b] and p >= lab_p[b]:
+                    sub = True
+                    if not relax_dom:
+                        for w in range(W):
+                            if tmp[w] & ~lab_set[b, w]:
+                                sub = False
+                                break
+                    if sub:
+                        alive[b] = False
+                        if prev < 0:
+                            head[q] = nb
+                        else:
+                            nxt[prev] = nb
+                        b = nb
+                        continue
+                prev = b
+                b = nb
+            if dominated:
+                continue
+            if nl >= cap:
+                overflow = True
+                break
+            i = nl
+            nl += 1
+            lab_q[i] = q
+            lab_t[i] = t
+            lab_p[i] = p
+            lab_par[i] = a
+            for w in range(W):
+                lab_set[i, w] = tmp[w]
+            alive[i] = True
+            nxt[i] = head[q]
+            head[q] = i
+            hn = _push(heap_t, heap_i, hn, t, i)
+    return (lab_q[:nl].copy(), lab_t[:nl].copy(), lab_p[:nl].copy(), lab_par[:nl].copy(),
+            lab_set[:nl].copy(), alive[:nl].copy(), overflow, n_ext)
+
+
+@njit(cache=True)
+def _keep(cols_f, cols_b, colp, nc, f, b, p):  # pragma: no cover - compiled
+    """Keep (f, b) among the best ``len(colp)`` pairs by prize; returns the new count."""
+    m = colp.size
+    if nc < m:
+        cols_f[nc] = f
+        cols_b[nc] = b
+        colp[nc] = p
+        return nc + 1
+    wst = 0
+    for c in range(1, m):
+        if colp[c] < colp[wst]:
+            wst = c
+    if p > colp[wst]:
+        cols_f[wst] = f
+        cols_b[wst] = b
+        colp[wst] = p
+    return nc
+
+
+@njit(cache=True)
+def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back_b, budget, half,
+          thr, max_cols):  # pragma: no cover - compiled
+    """Best joins of forward labels (t <= half) with backward labels (see the module docstring).
+
+    ``bq[b]`` is the first step (in forward orientation) of backward label b;
+    ``link[q, q']`` the idle time from the exit of q to the entry of q'.
+    Returns the best prize and up to ``max_cols`` pairs (f, b) with prize >
+    ``thr`` (b = -1: F alone, f = -1: B alone).
+    """
+    n2 = back_f.size
+    W = fset.shape[1]
+    eps = 1e-9
+    budget_t = budget * (1.0 + 1e-9)
+    nb = bq.size
+    cnt = np.zeros(n2 + 1, np.int64)
+    for b in range(nb):
+        if balive[b]:
+            cnt[bq[b] + 1] += 1
+    for q in range(n2):
+        cnt[q + 1] += cnt[q]
+    order = np.empty(cnt[n2], np.int64)
+    fill = cnt[:-1].copy()
+    for b in range(nb):
+        if balive[b]:
+            order[fill[bq[b]]] = b
+            fill[bq[b]] += 1
+    for q in range(n2):
+        blk = order[cnt[q]:cnt[q + 1]].copy()
+        o = np.argsort(bt[blk])
+        order[cnt[q]:cnt[q + 1]] = blk[o]
+    bts = np.empty(order.size, np.float64)
+    pmax = np.empty(order.size, np.float64)
+    for q in range(n2):
+        m = -1e300
+        for x in range(cnt[q], cnt[q + 1]):
+            bts[x] = bt[order[x]]
+            if bp[order[x]] > m:
+                m = bp[order[x]]
+            pmax[x] = m
+    best = 0.0
+    cols_f = np.empty(max_cols, np.int64)
+    cols_b = np.empty(max_cols, np.int64)
+    colp = np.empty(max_cols, np.float64)
+    nc = 0
+    for f in range(fq.size):
+        if falive[f] and ft[f] <= half and ft[f] + back_f[fq[f]] <= budget_t:
+            p = fp[f]
+            if p > best:
+                best = p
+            if p > thr + eps:
+                nc = _keep(cols_f, cols_b, colp, nc, f, -1, p)
+    for b in range(nb):
+        if balive[b] and bt[b] + back_b[bq[b]] <= budget_t:
+            p = bp[b]
+            if p > best:
+                best = p
+            if p > thr + eps:
+                nc = _keep(cols_f, cols_b, colp, nc, -1, b, p)
+    for f in range(fq.size):
+        if not falive[f] or ft[f] > half:
+            continue
+        qf = fq[f]
+        jf = qf // 2
+        pf = fp[f]
+        for q in range(n2):
+            if q // 2 == jf:
+                continue
+            lo = cnt[q]
+            hi = cnt[q + 1]
+            if lo == hi:
+                continue
+            rem = budget_t - ft[f] - link[qf, q]
+            a, c = lo, hi
+            while a < c:
+                mid = (a + c) // 2
+                if bts[mid] <= rem:
+                    a = mid + 1
+                else:
+                    c = mid
+            if a == lo:
+                continue
+            lim = thr if thr > best else best
+            if pf + pmax[a - 1] <= lim + eps:
+                continue
+            for x in range(lo, a):
+                b = order[x]
+                p = pf + bp[b]
+                if p <= thr + eps and p <= best:
+                    continue
+                ok = True
+                for w in range(W):
+                    if fset[f, w] & bset[b, w]:
+                        ok = False
+                        break
+                if not ok:
+                    continue
+                if p > best:
+                    best = p
+                if p > thr + eps:
+                    nc = _keep(cols_f, cols_b, colp, nc, f, b, p)
+    return best, cols_f[:nc].copy(), cols_b[:nc].copy()
+
+
+# --------------------------------------------------------------------------- data
+
+
+def zero_prize_closure(D: np.ndarray, lengths: np.ndarray, rho: float, zero: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    r"""Shortest paths on the flat matrix whose intermediate moves are traversals of zero-prize lines.
+
+    Parameters
+    ----------
+    D : (2(L+1), 2(L+1)) array
+        Idle metres (:attr:`Instance.flat_distance`).
+    lengths : (L+1,) array
+        Line lengths.
+    rho : float
+        :math:`v^v_k / v^w_k`: serving a line of length l costs :math:`\rho l`
+        idle-equivalent metres of machine k.
+    zero : int array
+        The lines (1..L) that may be served on the way.
+
+    Returns
+    -------
+    C, via
+        ``C[u, v]`` the cheapest cost, ``via[u, v]`` the last line traversal
+        pivot (2j + e for line j entered at e, -1 for the direct move), to
+        rebuild the path (:func:`expand`). A Floyd-Warshall whose pivots are
+        whole line traversals, so a path never stops at a line's endpoint
+        without serving it (no triangle inequality is assumed).
+    """
+    C = D.astype(float).copy()
+    via = np.full(C.shape, -1, dtype=np.int64)
+    for j in zero:
+        j = int(j)
+        for e in (0, 1):
+            a, b = 2 * j + e, 2 * j + 1 - e  # enter at a, leave at b
+            cand = C[:, a:a + 1] + rho * lengths[j] + C[b:b + 1, :]
+            better = cand < C - 1e-12
+            if better.any():
+                C = np.where(better, cand, C)
+                via = np.where(better, 2 * j + e, via)
+    return C, via
+
+
+def expand(via: np.ndarray, u: int, v: int) -> list[tuple[int, int]]:
+    """The zero-prize lines served, as (line, entrance) steps in order, on the closure path u -> v."""
+    pv = int(via[u, v])
+    if pv < 0:
+        return []
+    j, e = pv // 2, pv % 2
+    return expand(via, u, 2 * j + e) + [(j, e)] + expand(via, 2 * j + 1 - e, v)
+
+
+#: Pricing levels: a fast heuristic, a thorough heuristic, the exact (bounding) labelling.
+FAST, FULL, EXACT = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class PricingParams:
+    """Settings of the pricing calls."""
+
+    ng_max: int = 16            #: largest ng-neighbourhood (lines besides the line itself)
+    ng_start: int = 2           #: initial neighbourhood; grown on demand (dynamic ng) up to ng_max
+    dynamic_ng: bool = True     #: grow neighbourhoods where priced routes revisit a line
+    dssr_rounds: int = 3        #: exact: re-price after growing neighbourhoods, at most this often
+    elementary: bool = False    #: exact elementary memory instead of ng (small instances)
+    max_columns: int = 30       #: columns returned per call
+    label_cap: int = 3_000_000  #: labels per labelling run (overflow = no proof)
+    successors: int = 10        #: fast heuristic: steps each step may be extended to
+
+
+@dataclass
+class PricingOutcome:
+    """Result of one pricing call for one machine."""
+
+    value: float              #: best prize found (EXACT: an upper bound on OP_k; heuristics: a lower one)
+    routes: list[Route]       #: routes with prize > the threshold (real routes, zero-prize lines expanded)
+    exact: bool               #: value is a proven upper bound on OP_k(pi, T)
+    labels: int
+    extensions: int
+
+
+class Pricer:
+    """Pricing for every machine of one instance (symmetric-d shortcut when it applies).
+
+    Holds the dynamic ng-neighbourhoods: ``ng[x, j]`` is True when line j
+    (0-based) is remembered at line x; they start with the ``ng_start``
+    nearest lines and grow, within the ``ng_max`` nearest, by the cycles of
+    the routes the exact pricing returns (any neighbourhoods give a
+    relaxation, so the bound stays valid while they grow).
+    """
+
+    def __init__(self, instance: Instance, symmetric: bool, params: PricingParams = PricingParams()) -> None:
+        self.instance = instance
+        self.params = params
+        self.L = instance.n_lines
+        self.D = instance.flat_distance.astype(float)
+        self.lengths = instance.line_length.astype(float)
+        self.vv = instance.idle_speed.astype(float)
+        self.vw = instance.work_speed.astype(float)
+        self.symmetric = symmetric
+        d = instance.distance
+        near = d[1:, 1:].min(axis=(2, 3))
+        near = near + near.T
+        np.fill_diagonal(near, -1.0)
+        self.ng_order = np.argsort(near, axis=1, kind="stable")  # row x: lines by closeness, x first
+        L = self.L
+        self.ng_allowed = np.zeros((L, L), dtype=bool)
+        self.ng = np.zeros((L, L), dtype=bool)
+        for x in range(L):
+            self.ng_allowed[x, self.ng_order[x, :params.ng_max + 1]] = True
+            self.ng[x, self.ng_order[x, :params.ng_start + 1]] = True
+        #: extensions per CPU second of the exact labelling, measured (for work limits)
+        self.rate = 5e6
+
+    def learn(self, route: Route) -> int:
+        """Forbid the revisits of ``route`` in later pricing (dynamic ng); returns how many memberships were added."""
+        lines = [p - 1 for p, _ in route]
+        added = 0
+        last: dict[int, int] = {}
+        for pos, j in enumerate(lines):
+            if j in last:
+                between = lines[last[j] + 1:pos]
+                if between and all(self.ng_allowed[x, j] for x in between):
+                    for x in between:
+                        if not self.ng[x, j]:
+                            self.ng[x, j] = True
+                            added += 1
+            last[j] = pos
+        return added
+
+    # ---------------------------------------------------------------- arrays
+    def _arrays(self, k: int, pi: np.ndarray, forbidden: np.ndarray | None):
+        L = self.L
+        rho = self.vv[k] / self.vw[k]
+        cand = np.flatnonzero(pi > 1e-12)
+        if forbidden is not None:
+            cand = cand[~forbidden[cand]]
+        zero = np.setdiff1d(np.arange(L), cand)
+        if forbidden is not None:
+            zero = zero[~forbidden[zero]]
+        C, via = zero_prize_closure(self.D, self.lengths, rho, zero + 1)
+        lines = cand + 1
+        n = cand.size
+        ent = np.empty(2 * n, np.int64)
+        lev = np.empty(2 * n, np.int64)
+        ent[0::2], ent[1::2] = 2 * lines, 2 * lines + 1
+        lev[0::2], lev[1::2] = 2 * lines + 1, 2 * lines
+        vv, vw = self.vv[k], self.vw[k]
+        work = np.repeat(self.lengths[lines] / vw, 2)
+        link = C[np.ix_(lev, ent)] / vv  # idle time exit(q) -> entry(q')
+        start = C[0, ent] / vv + work
+        trans = link + work[None, :]
+        back = C[lev, 0] / vv
+        for c in range(n):  # no move inside a line
+            trans[2 * c:2 * c + 2, 2 * c:2 * c + 2] = np.inf
+            link[2 * c:2 * c + 2, 2 * c:2 * c + 2] = np.inf
+        return cand, C, via, start, trans, back, link, work
+
+    @staticmethod
+    def _knapsack(start: np.ndarray, trans: np.ndarray, prize: np.ndarray):
+        n = prize.size
+        into = np.minimum(trans.min(axis=0), start) if n > 1 else start
+        w = np.maximum(into.reshape(n, 2).min(axis=1), 1e-12)
+        order = np.argsort(-prize / w, kind="stable")
+        ws, ps = w[order], prize[order]
+        return (np.concatenate([[0.0], np.cumsum(ws)]), np.concatenate([[0.0], np.cumsum(ps)]), ws, ps)
+
+    def _ngmask(self, cand: np.ndarray, elementary: bool) -> np.ndarray:
+        """Bit masks over candidate indices: row c = the candidates remembered at candidate c."""
+        n = cand.size
+        W = max(1, (n + 63) // 64)
+        ng = np.zeros((n, W), np.uint64)
+        if elementary:
+            return ng
+        sub = self.ng[np.ix_(cand, cand)]
+        for c in range(n):
+            for b in np.flatnonzero(sub[c]):
+                ng[c, b >> 6] |= np.uint64(1) << np.uint64(b & 63)
+        return ng
+
+    # ---------------------------------------------------------------- pricing
+    def price(self, k: int, pi: np.ndarray, threshold: float, T: float, level: int = EXACT,
+              forbidden: np.ndarray | None = None, max_seconds: float = math.inf) -> PricingOutcome:
+        """Routes of machine k with prize > ``threshold`` within time T.
+
+        ``level`` FAST / FULL (heuristics: columns only) or EXACT (columns
+        and an upper bound on :math:`OP_k`, unless it ran out of labels or of
+        ``max_seconds``). ``forbidden`` marks lines machine k may not serve.
+        """
+        params = self.params
+        cand, C, via, start, trans, back, link, work = self._arrays(k, pi, forbidden)
+        n = cand.size
+        if n == 0:
+            return PricingOutcome(0.0, [], level == EXACT, 0, 0)
+        prize = pi[cand].astype(float)
+        cw, cp, ws, ps = self._knapsack(start, trans, prize)
+        mb = float(back.min())
+        cap = params.label_cap
+        if level == FAST:
+            ng = self._ngmask(cand, True)
+            K = min(params.successors, 2 * n)
+            succ = np.argsort(trans, axis=1, kind="stable")[:, :K].astype(np.int64)
+            succ[~np.isfinite(np.take_along_axis(trans, succ, 1))] = -1
+            F = _label(start, trans, back, prize, ng, T, T, T, threshold, True, True, cap, cw, cp, ws, ps, mb, succ,
+                       _MAX_EXT)
+            lq, lt, lp, lpar = F[0], F[1], F[2], F[3]
+            ok = np.flatnonzero((lp > threshold + 1e-9) & (lt + back[lq] <= T * (1 + 1e-9)))
+            ok = ok[np.argsort(-lp[ok], kind="stable")][:params.max_columns]
+            routes = [self._route(cand, via, self._path(lq, lpar, int(c)), []) for c in ok]
+            best = float(lp[ok].max()) if ok.size else 0.0
+            return PricingOutcome(best, routes, False, int(lq.size), int(F[7]))
+        exact = level == EXACT
+        elementary = params.elementary or not exact
+        relax = not exact  # FULL: dominance on (t, p) only, elementary labels and joins
+        rounds = params.dssr_rounds if (exact and params.dynamic_ng and not params.elementary) else 0
+        t_start = time.process_time()
+        while True:
+            max_ext = _MAX_EXT
+            if math.isfinite(max_seconds):
+                left = max_seconds - (time.process_time() - t_start)
+                max_ext = int(max(0.0, left) * self.rate)
+            ng = self._ngmask(cand, elementary)
+            out, best_route = self._bidirectional(cand, via, start, trans, back, link, work, prize, ng, T, threshold,
+                                                  elementary, relax, cap, cw, cp, ws, ps, mb, max_ext)
+            if not exact or not out.exact or rounds <= 0 or best_route is None or not self.learn(best_route):
+                break
+            for r in out.routes:
+                self.learn(r)
+            rounds -= 1
+        if exact and params.dynamic_ng:
+            for r in out.routes:
+                self.learn(r)
+        return out
+
+    def _bidirectional(self, cand, via, start, trans, back, link, work, prize, ng, T, threshold, elementary, relax,
+                       cap, cw, cp, ws, ps, mb, max_ext):
+        n = cand.size
+        succ = np.tile(np.arange(2 * n, dtype=np.int64), (2 * n, 1))
+        half = 0.5 * T
+        t0 = time.process_time()
+        if self.symmetric:
+            F = _label(start, trans, back, prize, ng, T, half, T, threshold, elementary, relax, cap, cw, cp, ws, ps,
+                       mb, succ, max_ext)
+            B = F
+            bq = F[0] ^ 1  # a reversed label's first step, in forward orientation
+            n_lab, n_ext = int(F[0].size), int(F[7])
+            overflow = bool(F[6])
+        else:
+            start_b = back + work
+            trans_b = trans.T - work[:, None] + work[None, :]
+            back_b0 = start - work
+            cwb, cpb, wsb, psb = self._knapsack(start_b, trans_b, prize)
+            F = _label(start, trans, back, prize, ng, T, half, half, threshold, elementary, relax, cap, cw, cp, ws,
+                       ps, mb, succ, max_ext)
+            B = _label(start_b, trans_b, back_b0, prize, ng, T, half, T, threshold, elementary, relax, cap, cwb, cpb,
+                       wsb, psb, float(back_b0.min()), succ, max(0, max_ext - int(F[7])))
+            bq = B[0]
+            n_lab, n_ext = int(F[0].size + B[0].size), int(F[7] + B[7])
+            overflow = bool(F[6] or B[6])
+        spent = time.process_time() - t0
+        if n_ext > 100_000 and spent > 0.05:
+            self.rate = 0.5 * self.rate + 0.5 * n_ext / spent
+        if overflow:
+            return PricingOutcome(math.inf, [], False, n_lab, n_ext), None
+        back_b = start - work
+        best, cf, cb = _join(F[0], F[1], F[2], F[4], F[5], bq, B[1], B[2], B[4], B[5], link, back, back_b, T, half,
+                             threshold, self.params.max_columns)
+        routes = []
+        best_route = None
+        best_p = -math.inf
+        for f, b in zip(cf, cb):
+            fwd = self._path(F[0], F[3], int(f)) if f >= 0 else []
+            bwd: list[int] = []
+            x = int(b)
+            while x >= 0:  # a backward label's parent chain is the suffix in forward order
+                bwd.append(int(bq[x]))
+                x = int(B[3][x])
+            r = self._route(cand, via, fwd, bwd)
+            routes.append(r)
+            pr = float(sum(prize[q // 2] for q in fwd + bwd))
+            if pr > best_p:
+                best_p, best_route = pr, r
+        return PricingOutcome(float(best), routes, not relax, n_lab, n_ext), best_route
+
+    @staticmethod
+    def _path(lq: np.ndarray, lpar: np.ndarray, x: int) -> list[int]:
+        out = []
+        while x >= 0:
+            out.append(int(lq[x]))
+            x = int(lpar[x])
+        out.reverse()
+        return out
+
+    @staticmethod
+    def _route(cand: np.ndarray, via: np.ndarray, fwd: list[int], bwd: list[int]) -> Route:
+        """Steps of candidate indices -> a real route with the folded zero-prize lines served."""
+        steps = [(int(cand[q // 2]) + 1, q % 2) for q in fwd + bwd]
+        out: list[tuple[int, int]] = []
+        prev = 0
+        for p, e in steps:
+            out.extend(expand(via, prev, 2 * p + e))
+            out.append((p, e))
+            prev = 2 * p + 1 - e
+        out.extend(expand(via, prev, 0))
+        return tuple(out)
+
+
+__all__ = ["Pricer", "PricingParams", "PricingOutcome", "zero_prize_closure", "expand", "Route", "FAST", "FULL",
+           "EXACT"]

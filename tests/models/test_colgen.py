@@ -1,0 +1,139 @@
+"""models.colgen: the set-partitioning LP bound is valid (never above brute force) and tight on tiny farms."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from instances.construct import best_split, nearest_tour
+from instances.evaluate import evaluate
+from instances.generator import generate_instance
+from instances.machines import random_machines
+from instances.random_matrix import random_matrix_instance
+from instances.solution import Solution
+from instances.stopping import Deadline
+from instances.validate import validate
+from models.bounds import lower_bound
+from models.brute import solve_brute
+from models.colgen import ColgenParams, MakespanLP, lp_bound, plan_from_columns, route_times
+from tests.models.test_pricing import asymmetric_instance
+
+
+def start_plan(inst):
+    routes, value = best_split(inst, nearest_tour(inst), "time")
+    return [tuple(r) for r in routes], value
+
+
+def instances(n: int, seed: int):
+    rng = np.random.default_rng(seed)
+    for i in range(n):
+        L, M = int(rng.integers(1, 8)), int(rng.integers(1, 5))
+        kind = i % 4
+        if kind == 0:
+            yield random_matrix_instance(rng, L, M, machines=random_machines(rng, M))
+        elif kind == 1:
+            yield random_matrix_instance(rng, L, M, break_triangle=True, machines=random_machines(rng, M))
+        elif kind == 2:
+            yield asymmetric_instance(rng, L, M)
+        else:
+            yield generate_instance(lines=max(L, 2), machines=M, seed=int(rng.integers(10_000)))
+
+
+def check_valid(inst, limit: float = 5.0) -> tuple[float, float]:
+    opt = solve_brute(inst, "time").values["time"]
+    routes, value = start_plan(inst)
+    res, lp = lp_bound(inst, lower_bound(inst, "time"), value, routes, Deadline(limit))
+    assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, inst.n_lines, inst.n_machines, res.bound, opt)
+    assert res.lp_feasible_at >= res.bound
+    return res.bound, opt
+
+
+def test_lp_bound_never_exceeds_the_optimum() -> None:
+    tight = 0
+    cases = list(instances(40, 99))
+    for inst in cases:
+        bound, opt = check_valid(inst)
+        tight += bound >= opt * (1 - 1e-3)
+    # the LP is (nearly) tight on most tiny instances: a regression guard, not a claim
+    assert tight >= 0.8 * len(cases)
+
+
+@pytest.mark.slow
+def test_lp_bound_never_exceeds_the_optimum_many() -> None:
+    for inst in instances(300, 100):
+        check_valid(inst)
+
+
+def test_proves_the_optimum_of_tiny_farms() -> None:
+    for lines, seed in ((5, 0), (6, 1), (7, 2), (8, 3)):
+        inst = generate_instance(lines=lines, machines=3, seed=seed)
+        opt = solve_brute(inst, "time")
+        t_opt = opt.values["time"]
+        lp = MakespanLP(inst)
+        lp.add_routes(list(opt.routes))
+        res = lp.bisect(lower_bound(inst, "time"), t_opt, Deadline(20))
+        assert res.bound <= t_opt * (1 + 1e-12)
+        assert res.bound >= t_opt * (1 - 1e-6), (lines, seed, res.bound, t_opt)
+
+
+def test_columns_are_real_routes_with_the_evaluators_times() -> None:
+    inst = generate_instance(lines=7, machines=3, seed=5)
+    routes, value = start_plan(inst)
+    res, lp = lp_bound(inst, lower_bound(inst, "time"), value, routes, Deadline(10))
+    assert lp.pool.routes
+    for r, t in zip(lp.pool.routes, lp.pool.times):
+        for k in range(inst.n_machines):
+            plan = [()] * inst.n_machines
+            plan[k] = r
+            if lp.pool.elementary(lp.pool.index[r]):
+                ev = evaluate(inst, Solution(tuple(plan)), check=False)
+                assert ev.time[k] == pytest.approx(t[k], rel=1e-12)
+
+
+def test_plan_from_columns_is_a_valid_plan_no_worse_than_the_start() -> None:
+    for seed in range(4):
+        inst = generate_instance(lines=8, machines=3, seed=seed)
+        routes, value = start_plan(inst)
+        res, lp = lp_bound(inst, lower_bound(inst, "time"), value, routes, Deadline(10))
+        col = plan_from_columns(inst, lp.pool, value, Deadline(10), lb=res.bound)
+        assert col is not None
+        sol = Solution(col.routes)
+        validate(inst, sol)
+        v = evaluate(inst, sol).makespan
+        assert v == pytest.approx(col.value, rel=1e-12)
+        assert res.bound * (1 - 1e-9) <= v <= value * (1 + 1e-9)
+        opt = solve_brute(inst, "time").values["time"]
+        assert v >= opt * (1 - 1e-9)
+
+
+def test_route_times_match_the_evaluator() -> None:
+    rng = np.random.default_rng(3)
+    inst = random_matrix_instance(rng, 6, 3, break_triangle=True)
+    r = ((2, 1), (5, 0), (1, 1))
+    t = route_times(inst, r)
+    for k in range(3):
+        plan = [()] * 3
+        plan[k] = r
+        assert evaluate(inst, Solution(tuple(plan)), check=False).time[k] == pytest.approx(t[k], rel=1e-12)
+    assert route_times(inst, ()).tolist() == [0.0, 0.0, 0.0]
+
+
+def test_an_expired_deadline_returns_the_lower_end() -> None:
+    inst = generate_instance(lines=6, machines=2, seed=1)
+    routes, value = start_plan(inst)
+    lo = lower_bound(inst, "time")
+    res, _ = lp_bound(inst, lo, value, routes, Deadline(0.0))
+    assert res.bound == lo and res.lp_feasible_at == value and not res.converged
+    assert math.isfinite(res.bound)
+
+
+def test_without_the_optimality_trial_the_bisection_still_brackets() -> None:
+    inst = generate_instance(lines=8, machines=3, seed=2)
+    opt = solve_brute(inst, "time").values["time"]
+    routes, value = start_plan(inst)
+    res, _ = lp_bound(inst, lower_bound(inst, "time"), value, routes, Deadline(20),
+                      ColgenParams(try_optimal=False, rel_tol=1e-3))
+    assert res.bound <= opt * (1 + 1e-9)
+    assert res.converged and res.lp_feasible_at - res.bound <= 1e-3 * res.lp_feasible_at * (1 + 1e-9)

@@ -1,0 +1,62 @@
+"""models.makespan_bounds: the reported bound is valid, the plan real, 'proven' means optimal."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from instances.evaluate import evaluate
+from instances.generator import generate_instance
+from instances.stopping import Deadline
+from instances.validate import validate
+from models.bounds import lower_bound
+from models.brute import solve_brute
+from models.makespan_bounds import BoundParams, makespan_bound, trip_bound
+from tests.models.test_colgen import instances
+
+
+def check(inst, limit: float = 5.0, params: BoundParams = BoundParams()) -> bool:
+    opt = solve_brute(inst, "time").values["time"]
+    res = makespan_bound(inst, Deadline(limit), params=params)
+    validate(inst, res.plan)
+    assert res.value == pytest.approx(evaluate(inst, res.plan).makespan, rel=1e-12)
+    assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, res.bound, opt, res.method)
+    assert res.bound >= max(lower_bound(inst, "time"), trip_bound(inst)) * (1 - 1e-12) or res.bound == res.value
+    assert res.value >= opt * (1 - 1e-9)
+    if res.proven_optimal:
+        assert res.value == pytest.approx(opt, rel=1e-6)
+    assert 0.0 <= res.gap <= 1.0
+    return res.proven_optimal
+
+
+def test_valid_on_random_tiny_instances() -> None:
+    cases = list(instances(40, 7))
+    proven = sum(check(inst) for inst in cases)
+    assert proven >= 0.75 * len(cases)
+
+
+@pytest.mark.slow
+def test_valid_on_hundreds_of_random_tiny_instances() -> None:
+    for inst in instances(300, 8):
+        check(inst)
+
+
+def test_proves_tiny_farms_from_a_poor_start() -> None:
+    for lines, seed in ((6, 0), (7, 1), (8, 2)):
+        inst = generate_instance(lines=lines, machines=3, seed=seed)
+        assert check(inst, 20.0)
+
+
+def test_without_column_generation_only_the_combinatorial_bound() -> None:
+    rng = np.random.default_rng(1)
+    inst = next(instances(1, 3))
+    res = makespan_bound(inst, Deadline(5), params=BoundParams(use_colgen=False))
+    assert res.method == "combinatorial"
+    assert res.bound == pytest.approx(min(res.value, max(lower_bound(inst, "time"), trip_bound(inst))))
+    assert rng is not None
+
+
+def test_trip_bound_is_valid() -> None:
+    for inst in instances(20, 5):
+        opt = solve_brute(inst, "time").values["time"]
+        assert trip_bound(inst) <= opt * (1 + 1e-9)

@@ -1,0 +1,122 @@
+"""models.pricing: the orienteering pricing is exact (elementary), an upper bound (ng), and its routes are real."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from instances.generator import generate_instance
+from instances.instance import Instance
+from instances.machines import random_machines
+from instances.random_matrix import random_matrix_instance
+from models.brute import subset_routes
+from models.colgen import route_times
+from models.mip_tour import is_symmetric
+from models.pricing import EXACT, FAST, FULL, Pricer, PricingParams, expand, zero_prize_closure
+
+
+def asymmetric_instance(rng: np.random.Generator, L: int, M: int) -> Instance:
+    """Random non-metric, asymmetric distances (depot entrances equal, as Instance requires)."""
+    d = rng.uniform(10.0, 200.0, (L + 1, L + 1, 2, 2))
+    d[0, :, 1, :] = d[0, :, 0, :]
+    d[:, 0, :, 1] = d[:, 0, :, 0]
+    for i in range(L + 1):
+        d[i, i] = 0.0
+    lengths = np.concatenate([[0.0], rng.uniform(20.0, 150.0, L)])
+    return Instance("asym", lengths, d, random_machines(rng, M))
+
+
+def brute_orienteering(inst: Instance, k: int, pi: np.ndarray, T: float) -> float:
+    """max pi(S) over line subsets S whose min-idle route takes machine k at most T."""
+    L = inst.n_lines
+    idle, _, _ = subset_routes(inst)
+    masks = np.arange(1 << L)
+    bits = (masks[:, None] >> np.arange(L)[None, :]) & 1
+    t = idle / inst.idle_speed[k] + (bits @ inst.line_length[1:]) / inst.work_speed[k]
+    prize = bits @ pi
+    ok = t <= T * (1 + 1e-12)
+    return float(prize[ok].max())
+
+
+def cases():
+    rng = np.random.default_rng(2024)
+    for i in range(40):
+        L, M = int(rng.integers(1, 8)), int(rng.integers(1, 4))
+        kind = i % 4
+        if kind == 0:
+            inst = random_matrix_instance(rng, L, M, machines=random_machines(rng, M))
+        elif kind == 1:
+            inst = random_matrix_instance(rng, L, M, break_triangle=True, machines=random_machines(rng, M))
+        elif kind == 2:
+            inst = asymmetric_instance(rng, L, M)
+        else:
+            inst = generate_instance(lines=max(L, 2), machines=M, seed=int(rng.integers(1000)))
+        yield i, inst, rng
+
+
+@pytest.mark.parametrize("elementary", [True, False])
+def test_exact_pricing_bounds_the_orienteering_optimum(elementary: bool) -> None:
+    for i, inst, rng in cases():
+        L = inst.n_lines
+        pricer = Pricer(inst, is_symmetric(inst), PricingParams(ng_start=1, ng_max=3, elementary=elementary))
+        for _ in range(3):
+            pi = rng.uniform(0.0, 1.0, L) * (rng.random(L) < 0.8)  # some lines without prize
+            k = int(rng.integers(inst.n_machines))
+            full = float(route_times(inst, tuple((p, 0) for p in range(1, L + 1)))[k])
+            T = rng.uniform(0.2, 1.2) * full
+            opt = brute_orienteering(inst, k, pi, T)
+            out = pricer.price(k, pi, -1.0, T, EXACT)
+            assert out.exact
+            if elementary:
+                assert out.value == pytest.approx(opt, abs=1e-9), (i, L)
+            else:
+                assert out.value >= opt - 1e-9, (i, L)
+            for r in out.routes:  # real routes: time within T, prize as claimed
+                assert route_times(inst, r)[k] <= T * (1 + 1e-9)
+
+
+def test_threshold_returns_only_improving_routes_and_heuristic_routes_are_feasible() -> None:
+    for i, inst, rng in cases():
+        L = inst.n_lines
+        pricer = Pricer(inst, is_symmetric(inst), PricingParams(ng_start=1, ng_max=3))
+        pi = rng.uniform(0.0, 1.0, L)
+        k = int(rng.integers(inst.n_machines))
+        T = 0.7 * float(route_times(inst, tuple((p, 0) for p in range(1, L + 1)))[k])
+        opt = brute_orienteering(inst, k, pi, T)
+        thr = 0.5 * opt
+        for level in (FAST, FULL, EXACT):
+            out = pricer.price(k, pi, thr, T, level)
+            assert out.exact == (level == EXACT)
+            for r in out.routes:
+                assert route_times(inst, r)[k] <= T * (1 + 1e-9)
+                assert sum(pi[p - 1] for p, _ in r) > thr
+                if level != EXACT:
+                    assert len({p for p, _ in r}) == len(r)  # heuristic routes are elementary
+            if level != EXACT:
+                assert out.value <= opt + 1e-9
+            else:
+                assert out.value >= opt - 1e-9
+        # a threshold at the optimum leaves nothing to report
+        strict = Pricer(inst, is_symmetric(inst), PricingParams(elementary=True))
+        assert strict.price(k, pi, opt + 1e-6, T, EXACT).routes == []
+
+
+def test_zero_prize_closure_paths_serve_the_folded_lines() -> None:
+    rng = np.random.default_rng(7)
+    inst = random_matrix_instance(rng, 6, 1, break_triangle=True)
+    D = inst.flat_distance
+    rho = 1.7
+    zero = np.array([2, 4, 5])
+    C, via = zero_prize_closure(D, inst.line_length, rho, zero)
+    assert (C <= D + 1e-12).all()
+    for u in range(D.shape[0]):
+        for v in range(D.shape[0]):
+            steps = expand(via, u, v)
+            assert {p for p, _ in steps} <= set(zero.tolist())
+            # the cost of the expanded path equals the closure
+            cost, prev = 0.0, u
+            for p, e in steps:
+                cost += D[prev, 2 * p + e] + rho * inst.line_length[p]
+                prev = 2 * p + 1 - e
+            cost += D[prev, v]
+            assert cost == pytest.approx(C[u, v], rel=1e-9, abs=1e-9)
