@@ -38,7 +38,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -60,6 +60,15 @@ FAST_GAIN = 5e-3
 FAST_PAUSE = 4
 #: Try a proof every this many iterations while theta_RMP >= 1 + PROOF_MARGIN (cheap then).
 PROOF_EVERY = 12
+#: A heuristic pricing call may use this share of the time left.
+HEURISTIC_SHARE = 0.1
+#: ... and an exact one (a proof attempt that runs out proves nothing but costs no more).
+EXACT_SHARE = 0.3
+#: Partial pricing: an iteration stops pricing once this many machines gave columns.
+PARTIAL = 1
+#: Budgets at which each proof attempt reads its certificate (T' in [lo, T]).
+GRID = 16
+GRID_WIDTH_MIN, GRID_WIDTH_MAX = 2e-3, 5e-2
 PROOF_MARGIN = 5e-3
 #: Cost of a line's slack column (far above any theta).
 SLACK_COST = 1e3
@@ -131,6 +140,17 @@ class Master:
         self.col_time: list[float] = []
         self.in_master: set[int] = set()
         self.T = math.inf
+        #: branching: forbidden[k, i] = machine k may not serve line i+1 (None: no branching)
+        self.forbidden: np.ndarray | None = None
+        #: branch-and-price: only elementary routes are usable columns
+        self.elementary_only = False
+
+    def _allowed(self, ridx: int, k: int) -> bool:
+        if self.elementary_only and not self.pool.elementary(ridx):
+            return False
+        if self.forbidden is None:
+            return True
+        return not any(self.forbidden[k, p - 1] for p, _ in self.pool.routes[ridx])
 
     def add(self, ridx: int) -> int:
         """Add route ``ridx`` as a column of every machine; returns how many are usable at the current T."""
@@ -146,7 +166,7 @@ class Master:
         usable = 0
         for k in range(self.M):
             t = float(self.pool.times[ridx][k])
-            ub = 1.0 if t <= self.T else 0.0
+            ub = 1.0 if t <= self.T and self._allowed(ridx, k) else 0.0
             usable += ub > 0
             self.h.addCol(0.0, 0.0, ub, rows.size + 1, np.append(rows, self.L + k).astype(np.int32),
                           np.append(vals, -1.0))
@@ -155,13 +175,32 @@ class Master:
             self.col_time.append(t)
         return usable
 
-    def set_T(self, T: float) -> None:
+    def set_T(self, T: float, forbidden: np.ndarray | None = None) -> None:
+        """Columns usable at time T (and under the branching decisions ``forbidden``)."""
         self.T = T
+        self.forbidden = forbidden
         n = len(self.col_time)
         if n:
-            ub = (np.asarray(self.col_time) <= T).astype(float)
+            ok = np.asarray(self.col_time) <= T
+            if (forbidden is not None and forbidden.any()) or self.elementary_only:
+                bad_route = {}
+                for c in np.flatnonzero(ok):
+                    key = (self.col_route[c], self.col_machine[c])
+                    if key not in bad_route:
+                        bad_route[key] = not self._allowed(*key)
+                    if bad_route[key]:
+                        ok[c] = False
             idx = np.arange(self.first, self.first + n, dtype=np.int32)
-            self.h.changeColsBounds(n, idx, np.zeros(n), ub)
+            self.h.changeColsBounds(n, idx, np.zeros(n), ok.astype(float))
+
+    def coverage(self, x: np.ndarray) -> np.ndarray:
+        """x_ik = how much of line i machine k covers in the master solution x, shape (M, L)."""
+        out = np.zeros((self.M, self.L))
+        for c in np.flatnonzero(x > 1e-9):
+            k = self.col_machine[c]
+            for p, _ in self.pool.routes[self.col_route[c]]:
+                out[k, p - 1] += x[c]
+        return out
 
     def solve(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
         """(theta, pi >= 0, sigma >= 0, route-column values)."""
@@ -184,6 +223,7 @@ class ColgenParams:
     rel_tol: float = 1e-4        #: stop the bisection when hi - lo <= rel_tol * hi
     try_optimal: bool = True     #: first try to prove t* > hi (1 - opt_tol), i.e. that the start is optimal
     opt_tol: float = 1e-6
+    trial_share: float = 0.15    #: share of the time left the optimality trial may use
     window: float = 5e-3         #: first bisection step below hi, as a share of hi (doubles while feasible)
     seed: int = 0
 
@@ -223,9 +263,13 @@ class _Counters:
 
 
 def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline: Deadline,
-        c: _Counters) -> tuple[str, float]:
-    """Column generation at one T: ``('feasible', 0)``, ``('infeasible', certificate)`` or ``('unknown', nan)``."""
-    master.set_T(T)
+        c: _Counters, forbidden: np.ndarray | None = None, lo: float = 0.0) -> tuple[str, float, float]:
+    """Column generation at one T: ``('feasible', theta, _)``, ``('infeasible', certificate, T)`` or
+    ``('unknown', nan, T')``; the last item is the largest T' proven on the way (-inf if none: each
+    proof attempt's duals may prove some T' in (lo, T) even when not T);
+    ``forbidden[k, i]``: machine k may not serve line i+1 (branching)."""
+    proven = -math.inf
+    master.set_T(T, forbidden)
     M = master.M
     pool = master.pool
     alpha = SMOOTHING
@@ -233,13 +277,14 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
     fast_z: float | None = None  # theta before the last iteration the fast heuristic fed
     skip_fast = 0
     since_proof = 0
+    rot = 0
     while not deadline.expired():
         c.iterations += 1
         t0 = time.process_time()
         z, pi, sigma, _ = master.solve()
         c.master += time.process_time() - t0
         if z <= 1.0 + 1e-9:
-            return "feasible", z
+            return "feasible", z, proven
         t0 = time.process_time()
         new = 0
         # Wentges-style smoothing: price at a convex combination of this and the earlier duals
@@ -257,11 +302,21 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
                 continue
             for level in levels:
                 c.heur += 1
-                for k in range(M):
-                    out = pricer.price(k, duals[0], float(duals[1][k]), T, level)
+                fed = 0
+                for j in range(M):  # partial pricing: from a rotating machine, stop once PARTIAL fed the master
+                    k = (rot + j) % M
+                    out = pricer.price(k, duals[0], float(duals[1][k]), T, level,
+                                       None if forbidden is None else forbidden[k],
+                                       max_seconds=HEURISTIC_SHARE * deadline.remaining())
+                    got = 0
                     for r in out.routes:
                         if sum(pi[p - 1] for p, _ in r) > sigma[k] + 1e-9:
-                            new += master.add(pool.add(r))
+                            got += master.add(pool.add(r))
+                    new += got
+                    fed += got > 0
+                    if fed >= PARTIAL:
+                        break
+                rot += 1
                 if new:
                     break
             if new:
@@ -282,30 +337,37 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
         # no route of machine k beats sigma_k * theta_RMP / (1 + 2 tol): a raised threshold prunes far more
         # labels than sigma_k; a route above it is an improving column instead
         scale = float(pi.sum()) / (1.0 + 2 * PROOF_TOL)
-        total = 0.0
+        # budgets just below T (a narrow grid keeps the pricing's join pruning sharp)
+        width = min(GRID_WIDTH_MAX, max(GRID_WIDTH_MIN, 2.0 * (z - 1.0)))
+        grid = np.linspace(max(lo, T * (1.0 - width)), T, GRID) if lo < T else np.array([T])
+        totals = np.zeros(grid.size)
         failed = False
         for k in np.argsort(sigma, kind="stable"):
             thr = float(sigma[k]) * scale / max(float(sigma.sum()), 1e-300)
-            out = pricer.price(int(k), pi, thr, T, EXACT, max_seconds=deadline.remaining())
+            out = pricer.price(int(k), pi, thr, T, EXACT, None if forbidden is None else forbidden[int(k)],
+                               max_seconds=EXACT_SHARE * deadline.remaining(), grid=grid)
             c.max_labels = max(c.max_labels, out.labels)
-            if not out.exact or deadline.expired():
+            if not out.exact or deadline.expired() or out.front is None:
                 failed = True
                 break
             for r in out.routes:
                 new += master.add(pool.add(r))
-            if out.value > thr + 1e-12:
-                failed = True
-                break
-            total += max(thr, 0.0)
+            totals += np.maximum(max(thr, 0.0), out.front)
         c.pricing += time.process_time() - t0
-        cert = float(pi.sum()) / total if (not failed and total > 0) else 0.0
+        ok = np.zeros(grid.size, dtype=bool) if failed else float(pi.sum()) > (1.0 + PROOF_TOL) * totals
+        cert = float(pi.sum()) / totals[-1] if (not failed and totals[-1] > 0) else 0.0
         log.debug("T=%.6g: theta=%.6g certificate=%.6g new=%d", T, z, cert, new)
-        if cert > 1.0 + PROOF_TOL:
+        if ok[-1]:
             c.proofs += 1
-            return "infeasible", cert
+            return "infeasible", cert, T
+        if ok.any():
+            # the same duals prove a smaller T' (OP_k(pi, T') <= the threshold there)
+            lo = max(lo, float(grid[np.flatnonzero(ok)[-1]]))
+            proven = max(proven, lo)
+            log.debug("T=%.6g: the duals prove T'=%.6g", T, lo)
         if not new:
-            return "unknown", math.nan  # out of time or labels, or a numerical corner
-    return "unknown", math.nan
+            return "unknown", math.nan, proven  # out of time or labels, or a numerical corner
+    return "unknown", math.nan, proven
 
 
 class MakespanLP:
@@ -322,6 +384,7 @@ class MakespanLP:
         self.pool = RoutePool(instance)
         self.master = Master(instance, self.pool, params.seed)
         self.pricer = Pricer(instance, symmetric, params.pricing)
+        self.exact_pricer: Pricer | None = None
         self.counters = _Counters()
         for i in range(1, instance.n_lines + 1):  # single-line routes keep every line coverable
             for e in (0, 1):
@@ -357,7 +420,11 @@ class MakespanLP:
             else:
                 T = max(0.5 * (lo + hi), hi - window)
             c.t_points += 1
-            status, cert = _at(T, self.master, self.pricer, params, deadline, c)
+            # the optimality trial gets a small share: on large instances it is rarely provable
+            is_trial = T >= hi * (1.0 - params.opt_tol)
+            dl = deadline.sub(params.trial_share) if is_trial else deadline
+            status, cert, below = _at(T, self.master, self.pricer, params, dl, c, lo=lo)
+            lo = max(lo, below)
             log.info("colgen T=%.6g: %s (certificate %.3g), bracket [%.6g, %.6g], %d routes", T, status, cert, lo,
                      hi, len(self.pool.routes))
             if status == "feasible":
@@ -366,9 +433,98 @@ class MakespanLP:
                 hi = T
             elif status == "infeasible":
                 lo = T
-            else:
+            elif not is_trial:
                 break
         return ColgenBound(lo, hi, converged, self.stats())
+
+    def branch_and_price(self, T: float, deadline: Deadline, max_nodes: int = 100_000
+                         ) -> tuple[str, tuple[Route, ...] | None, int]:
+        r"""Is there a plan with makespan at most T? Depth-first branch-and-price on the machine of a line.
+
+        Each node is the LP at T with some lines forbidden to some machines
+        (pricing and columns both obey it). A node whose LP is proven
+        infeasible (:math:`\theta^* > 1`) is pruned; otherwise the master's
+        point gives :math:`x_{ik}` (how much of line i machine k covers):
+        integral with one elementary route per machine is a plan; else the
+        most fractional :math:`x_{ik}` is branched on (child 1: only k may
+        serve i, explored first; child 2: k may not).
+
+        Returns
+        -------
+        (status, routes, nodes)
+            ``infeasible`` (proof: t* > T), ``feasible`` (routes: a plan with
+            makespan <= T by the evaluator's formula), or ``unknown`` (out of
+            time or nodes, or a node the branching cannot split).
+        """
+        M, L = self.master.M, self.master.L
+        stack = [np.zeros((M, L), dtype=bool)]
+        nodes = 0
+        if self.exact_pricer is None:  # elementary routes only: an integral master point is then a plan
+            self.exact_pricer = Pricer(self.instance, self.pricer.symmetric,
+                                       replace(self.params.pricing, elementary=True))
+        pricer = self.exact_pricer
+        self.master.elementary_only = True
+        try:
+            while stack:
+                if deadline.expired() or nodes >= max_nodes:
+                    return "unknown", None, nodes
+                F = stack.pop()
+                nodes += 1
+                if F.all(axis=0).any():
+                    continue  # some line has no machine left
+                status, _, _ = _at(T, self.master, pricer, self.params, deadline, self.counters, F, lo=T)
+                if status == "infeasible":
+                    continue
+                if status != "feasible":
+                    return "unknown", None, nodes
+                _, _, _, x = self.master.solve()
+                plan = self._integral_plan(x, T)
+                if plan is not None:
+                    return "feasible", plan, nodes
+                cov = self.master.coverage(x)
+                frac = np.where(F, -1.0, np.minimum(cov, 1.0) * (1.0 - np.minimum(cov, 1.0)))
+                k, i = np.unravel_index(int(np.argmax(frac)), frac.shape)
+                if frac[k, i] <= 1e-9:
+                    # integral coverage without a plan: a repeated line (ng column) or a double cover;
+                    # branch on a machine that covers a doubly covered line, else give up
+                    dbl = np.flatnonzero(cov.sum(axis=0) > 1.0 + 1e-6)
+                    if dbl.size == 0:
+                        return "unknown", None, nodes
+                    i = int(dbl[0])
+                    k = int(np.flatnonzero(cov[:, i] > 1e-9)[0])
+                forbid = F.copy()
+                forbid[k, i] = True
+                assign = F.copy()
+                others = np.ones(M, dtype=bool)
+                others[k] = False
+                assign[others, i] = True
+                stack.append(forbid)
+                stack.append(assign)
+            return "infeasible", None, nodes
+        finally:
+            self.master.elementary_only = False
+            self.master.set_T(self.master.T, None)
+
+    def _integral_plan(self, x: np.ndarray, T: float) -> tuple[Route, ...] | None:
+        """One elementary route per machine covering every line once, each within T; else None."""
+        m = self.master
+        routes: list[Route] = [()] * m.M
+        seen = np.zeros(m.L, dtype=int)
+        for c in np.flatnonzero(x > 1e-6):
+            if x[c] < 1 - 1e-6:
+                return None
+            k = m.col_machine[c]
+            if routes[k]:
+                return None
+            ridx = m.col_route[c]
+            if not self.pool.elementary(ridx) or m.col_time[c] > T * (1 + 1e-12):
+                return None
+            routes[k] = self.pool.routes[ridx]
+            for p, _ in routes[k]:
+                seen[p - 1] += 1
+        if (seen != 1).any():
+            return None
+        return tuple(routes)
 
 
 def lp_bound(instance: Instance, lo: float, hi: float, start_routes: list[Route], deadline: Deadline,

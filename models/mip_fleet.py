@@ -290,7 +290,8 @@ def _read(fm: FleetModel, x: np.ndarray) -> tuple[list[Route], list[Cut]]:
 def solve_fleet(instance: Instance, objective: str, deadline: float = math.inf,
                 mip_gap: float | None = 1e-6, threads: int = 1, start: list[Route] | None = None,
                 verbose: bool = False, seed: int = 0, highs_options: dict[str, Any] | None = None,
-                max_lp_rounds: int = 200, lp_share: float = 0.4) -> FleetResult:
+                max_lp_rounds: int = 200, lp_share: float = 0.4, static_bound: float | None = None,
+                total_idle_lb: float | None = None) -> FleetResult:
     """Solve fuel or makespan on the endpoint graph (d symmetric and metric: the caller checks).
 
     Parameters
@@ -300,6 +301,13 @@ def solve_fleet(instance: Instance, objective: str, deadline: float = math.inf,
         handed to HiGHS as the MIP start.
     lp_share : float
         Share of a finite remaining time the LP cut rounds may use.
+    static_bound : float, optional
+        A proven lower bound on the optimum (e.g. :func:`models.makespan_bounds.makespan_bound`'s),
+        added as a row on the objective beside :func:`models.bounds.lower_bound`.
+    total_idle_lb : float, optional
+        A proven lower bound on the total idle metres of any plan, e.g. the one-route distance
+        optimum (under the triangle inequality m routes never need fewer idle metres than one):
+        the row :math:`\sum_k c \cdot z^k \ge` total_idle_lb.
 
     Returns
     -------
@@ -381,6 +389,10 @@ def solve_fleet(instance: Instance, objective: str, deadline: float = math.inf,
             row([fm.ac(k, i)] + [fm.ac(prev, j) for j in range(1, i)], [1.0] + [-1.0] * (i - 1),
                 -math.inf, 0.0)
     lb = lower_bound(instance, obj)
+    if static_bound is not None and math.isfinite(static_bound):
+        lb = max(lb, float(static_bound))
+    if total_idle_lb is not None and total_idle_lb > 0:
+        row(np.concatenate([fm.zc(k) for k in range(K)]), np.tile(tm.cost, K), float(total_idle_lb), math.inf)
     trip = 0.0
     if obj == "time":
         trip = max(min(vk.alpha * rt[i] + vk.beta * lengths[i] for vk in fm.vehicles) for i in range(1, L + 1))

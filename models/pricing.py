@@ -312,14 +312,39 @@ def _keep(cols_f, cols_b, colp, nc, f, b, p):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def _bucket(grid, t):  # pragma: no cover - compiled
+    """Index of the first grid budget that admits time t (grid.size when none)."""
+    lo, hi = 0, grid.size
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if grid[mid] * (1.0 + 1e-9) < t:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True)
+def _front(fpm, grid, t, p):  # pragma: no cover - compiled
+    """Record a route of time t and prize p: fpm[g] = best prize of routes within grid[g] (a prefix max)."""
+    g = _bucket(grid, t)
+    while g < grid.size and p > fpm[g]:
+        fpm[g] = p
+        g += 1
+
+
+@njit(cache=True)
 def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back_b, budget, half,
-          thr, max_cols):  # pragma: no cover - compiled
+          thr, max_cols, grid):  # pragma: no cover - compiled
     """Best joins of forward labels (t <= half) with backward labels (see the module docstring).
 
     ``bq[b]`` is the first step (in forward orientation) of backward label b;
     ``link[q, q']`` the idle time from the exit of q to the entry of q'.
-    Returns the best prize and up to ``max_cols`` pairs (f, b) with prize >
-    ``thr`` (b = -1: F alone, f = -1: B alone).
+    Returns the best prize, up to ``max_cols`` pairs (f, b) with prize >
+    ``thr`` (b = -1: F alone, f = -1: B alone) and, when ``grid`` (sorted
+    budgets <= budget) is not empty, ``front[g]`` = the best prize above
+    ``thr`` among routes of time <= grid[g] (-1 when none): then pairs are
+    pruned by ``thr`` only, so the front is complete above ``thr``.
     """
     n2 = back_f.size
     W = fset.shape[1]
@@ -356,6 +381,9 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
     cols_b = np.empty(max_cols, np.int64)
     colp = np.empty(max_cols, np.float64)
     nc = 0
+    G = grid.size
+    front = np.full(G, -1.0)
+    use_best = G == 0
     for f in range(fq.size):
         if falive[f] and ft[f] <= half and ft[f] + back_f[fq[f]] <= budget_t:
             p = fp[f]
@@ -363,6 +391,7 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
                 best = p
             if p > thr + eps:
                 nc = _keep(cols_f, cols_b, colp, nc, f, -1, p)
+                _front(front, grid, ft[f] + back_f[fq[f]], p)
     for b in range(nb):
         if balive[b] and bt[b] + back_b[bq[b]] <= budget_t:
             p = bp[b]
@@ -370,6 +399,7 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
                 best = p
             if p > thr + eps:
                 nc = _keep(cols_f, cols_b, colp, nc, -1, b, p)
+                _front(front, grid, bt[b] + back_b[bq[b]], p)
     for f in range(fq.size):
         if not falive[f] or ft[f] > half:
             continue
@@ -393,14 +423,27 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
                     c = mid
             if a == lo:
                 continue
-            lim = thr if thr > best else best
+            if use_best:
+                lim = thr if thr > best else best
+            else:  # front: a pair helps only above the best route already within its budget
+                g0 = _bucket(grid, ft[f] + link[qf, q] + bts[lo])
+                lim = thr
+                if g0 < G and front[g0] > lim:
+                    lim = front[g0]
             if pf + pmax[a - 1] <= lim + eps:
                 continue
             for x in range(lo, a):
                 b = order[x]
                 p = pf + bp[b]
-                if p <= thr + eps and p <= best:
+                if p <= thr + eps:
                     continue
+                if use_best:
+                    if p <= best:
+                        continue
+                else:
+                    g = _bucket(grid, ft[f] + link[qf, q] + bts[x])
+                    if g >= G or p <= front[g]:
+                        continue
                 ok = True
                 for w in range(W):
                     if fset[f, w] & bset[b, w]:
@@ -412,7 +455,9 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
                     best = p
                 if p > thr + eps:
                     nc = _keep(cols_f, cols_b, colp, nc, f, b, p)
-    return best, cols_f[:nc].copy(), cols_b[:nc].copy()
+                    if G:
+                        _front(front, grid, ft[f] + link[qf, q] + bt[b], p)
+    return best, cols_f[:nc].copy(), cols_b[:nc].copy(), front
 
 
 # --------------------------------------------------------------------------- data
@@ -474,13 +519,14 @@ FAST, FULL, EXACT = 0, 1, 2
 class PricingParams:
     """Settings of the pricing calls."""
 
-    ng_max: int = 16            #: largest ng-neighbourhood (lines besides the line itself)
+    ng_max: int = 64            #: largest ng-neighbourhood (lines besides the line itself)
     ng_start: int = 2           #: initial neighbourhood; grown on demand (dynamic ng) up to ng_max
     dynamic_ng: bool = True     #: grow neighbourhoods where priced routes revisit a line
-    dssr_rounds: int = 3        #: exact: re-price after growing neighbourhoods, at most this often
+    dssr_rounds: int = 20       #: exact: re-price after growing neighbourhoods, at most this often
     elementary: bool = False    #: exact elementary memory instead of ng (small instances)
     max_columns: int = 30       #: columns returned per call
     label_cap: int = 3_000_000  #: labels per labelling run (overflow = no proof)
+    heuristic_label_cap: int = 100_000  #: labels per heuristic run (it then joins what it has)
     successors: int = 10        #: fast heuristic: steps each step may be extended to
 
 
@@ -493,6 +539,7 @@ class PricingOutcome:
     exact: bool               #: value is a proven upper bound on OP_k(pi, T)
     labels: int
     extensions: int
+    front: np.ndarray | None = None  #: EXACT with a grid: best prize above the threshold per budget (-1: none)
 
 
 class Pricer:
@@ -525,8 +572,8 @@ class Pricer:
         for x in range(L):
             self.ng_allowed[x, self.ng_order[x, :params.ng_max + 1]] = True
             self.ng[x, self.ng_order[x, :params.ng_start + 1]] = True
-        #: extensions per CPU second of the exact labelling, measured (for work limits)
-        self.rate = 5e6
+        #: extensions per CPU second of the labelling, measured (for work limits; kept on the low side)
+        self.rate = 1e6
 
     def learn(self, route: Route) -> int:
         """Forbid the revisits of ``route`` in later pricing (dynamic ng); returns how many memberships were added."""
@@ -573,6 +620,21 @@ class Pricer:
         return cand, C, via, start, trans, back, link, work
 
     @staticmethod
+    def _way_home(back: np.ndarray, trans: np.ndarray) -> np.ndarray:
+        """Fastest way home from each step, possibly through other lines (Bellman-Ford).
+
+        Labels are kept only while this fits the budget; without the triangle
+        inequality a detour can beat the direct leg ``back``.
+        """
+        R = back.copy()
+        for _ in range(R.size):
+            nxt = np.minimum(R, (trans + R[None, :]).min(axis=1))
+            if np.array_equal(nxt, R):
+                break
+            R = nxt
+        return R
+
+    @staticmethod
     def _knapsack(start: np.ndarray, trans: np.ndarray, prize: np.ndarray):
         n = prize.size
         into = np.minimum(trans.min(axis=0), start) if n > 1 else start
@@ -596,14 +658,20 @@ class Pricer:
 
     # ---------------------------------------------------------------- pricing
     def price(self, k: int, pi: np.ndarray, threshold: float, T: float, level: int = EXACT,
-              forbidden: np.ndarray | None = None, max_seconds: float = math.inf) -> PricingOutcome:
+              forbidden: np.ndarray | None = None, max_seconds: float = math.inf,
+              grid: np.ndarray | None = None) -> PricingOutcome:
         """Routes of machine k with prize > ``threshold`` within time T.
 
         ``level`` FAST / FULL (heuristics: columns only) or EXACT (columns
         and an upper bound on :math:`OP_k`, unless it ran out of labels or of
         ``max_seconds``). ``forbidden`` marks lines machine k may not serve.
+        EXACT with ``grid`` (sorted budgets <= T) also returns ``front``: the
+        best prize above the threshold within each budget (-1: none, so
+        :math:`OP_k(\pi, T') \le` threshold there).
         """
+        grid_arr = np.zeros(0) if grid is None else np.asarray(grid, dtype=float)
         params = self.params
+        t_start = time.process_time()
         cand, C, via, start, trans, back, link, work = self._arrays(k, pi, forbidden)
         n = cand.size
         if n == 0:
@@ -611,14 +679,14 @@ class Pricer:
         prize = pi[cand].astype(float)
         cw, cp, ws, ps = self._knapsack(start, trans, prize)
         mb = float(back.min())
-        cap = params.label_cap
+        cap = params.label_cap if level == EXACT else params.heuristic_label_cap
         if level == FAST:
             ng = self._ngmask(cand, True)
             K = min(params.successors, 2 * n)
             succ = np.argsort(trans, axis=1, kind="stable")[:, :K].astype(np.int64)
             succ[~np.isfinite(np.take_along_axis(trans, succ, 1))] = -1
-            F = _label(start, trans, back, prize, ng, T, T, T, threshold, True, True, cap, cw, cp, ws, ps, mb, succ,
-                       _MAX_EXT)
+            F = _label(start, trans, self._way_home(back, trans), prize, ng, T, T, T, threshold, True, True, cap, cw,
+                       cp, ws, ps, mb, succ, self._budget(max_seconds, t_start))
             lq, lt, lp, lpar = F[0], F[1], F[2], F[3]
             ok = np.flatnonzero((lp > threshold + 1e-9) & (lt + back[lq] <= T * (1 + 1e-9)))
             ok = ok[np.argsort(-lp[ok], kind="stable")][:params.max_columns]
@@ -629,15 +697,11 @@ class Pricer:
         elementary = params.elementary or not exact
         relax = not exact  # FULL: dominance on (t, p) only, elementary labels and joins
         rounds = params.dssr_rounds if (exact and params.dynamic_ng and not params.elementary) else 0
-        t_start = time.process_time()
         while True:
-            max_ext = _MAX_EXT
-            if math.isfinite(max_seconds):
-                left = max_seconds - (time.process_time() - t_start)
-                max_ext = int(max(0.0, left) * self.rate)
+            max_ext = self._budget(max_seconds, t_start)
             ng = self._ngmask(cand, elementary)
             out, best_route = self._bidirectional(cand, via, start, trans, back, link, work, prize, ng, T, threshold,
-                                                  elementary, relax, cap, cw, cp, ws, ps, mb, max_ext)
+                                                  elementary, relax, cap, cw, cp, ws, ps, mb, max_ext, grid_arr)
             if not exact or not out.exact or rounds <= 0 or best_route is None or not self.learn(best_route):
                 break
             for r in out.routes:
@@ -648,14 +712,22 @@ class Pricer:
                 self.learn(r)
         return out
 
+    def _budget(self, max_seconds: float, t_start: float) -> int:
+        """Extensions allowed in what is left of ``max_seconds`` (CPU) at the measured rate."""
+        if not math.isfinite(max_seconds):
+            return int(_MAX_EXT)
+        left = max_seconds - (time.process_time() - t_start)
+        return int(max(0.0, left) * self.rate)
+
     def _bidirectional(self, cand, via, start, trans, back, link, work, prize, ng, T, threshold, elementary, relax,
-                       cap, cw, cp, ws, ps, mb, max_ext):
+                       cap, cw, cp, ws, ps, mb, max_ext, grid):
         n = cand.size
         succ = np.tile(np.arange(2 * n, dtype=np.int64), (2 * n, 1))
         half = 0.5 * T
         t0 = time.process_time()
+        home = self._way_home(back, trans)
         if self.symmetric:
-            F = _label(start, trans, back, prize, ng, T, half, T, threshold, elementary, relax, cap, cw, cp, ws, ps,
+            F = _label(start, trans, home, prize, ng, T, half, T, threshold, elementary, relax, cap, cw, cp, ws, ps,
                        mb, succ, max_ext)
             B = F
             bq = F[0] ^ 1  # a reversed label's first step, in forward orientation
@@ -666,21 +738,23 @@ class Pricer:
             trans_b = trans.T - work[:, None] + work[None, :]
             back_b0 = start - work
             cwb, cpb, wsb, psb = self._knapsack(start_b, trans_b, prize)
-            F = _label(start, trans, back, prize, ng, T, half, half, threshold, elementary, relax, cap, cw, cp, ws,
+            F = _label(start, trans, home, prize, ng, T, half, half, threshold, elementary, relax, cap, cw, cp, ws,
                        ps, mb, succ, max_ext)
-            B = _label(start_b, trans_b, back_b0, prize, ng, T, half, T, threshold, elementary, relax, cap, cwb, cpb,
-                       wsb, psb, float(back_b0.min()), succ, max(0, max_ext - int(F[7])))
+            B = _label(start_b, trans_b, self._way_home(back_b0, trans_b), prize, ng, T, half, T, threshold,
+                       elementary, relax, cap, cwb, cpb, wsb, psb, float(back_b0.min()), succ,
+                       max(0, max_ext - int(F[7])))
             bq = B[0]
             n_lab, n_ext = int(F[0].size + B[0].size), int(F[7] + B[7])
             overflow = bool(F[6] or B[6])
         spent = time.process_time() - t0
         if n_ext > 100_000 and spent > 0.05:
-            self.rate = 0.5 * self.rate + 0.5 * n_ext / spent
-        if overflow:
-            return PricingOutcome(math.inf, [], False, n_lab, n_ext), None
+            measured = n_ext / spent
+            self.rate = measured if measured < self.rate else 0.8 * self.rate + 0.2 * measured
+        if overflow and not relax:
+            return PricingOutcome(math.inf, [], False, n_lab, n_ext), None  # incomplete: proves nothing
         back_b = start - work
-        best, cf, cb = _join(F[0], F[1], F[2], F[4], F[5], bq, B[1], B[2], B[4], B[5], link, back, back_b, T, half,
-                             threshold, self.params.max_columns)
+        best, cf, cb, front = _join(F[0], F[1], F[2], F[4], F[5], bq, B[1], B[2], B[4], B[5], link, back, back_b, T,
+                                    half, threshold, self.params.max_columns, grid)
         routes = []
         best_route = None
         best_p = -math.inf
@@ -696,7 +770,7 @@ class Pricer:
             pr = float(sum(prize[q // 2] for q in fwd + bwd))
             if pr > best_p:
                 best_p, best_route = pr, r
-        return PricingOutcome(float(best), routes, not relax, n_lab, n_ext), best_route
+        return PricingOutcome(float(best), routes, not relax, n_lab, n_ext, front if grid.size else None), best_route
 
     @staticmethod
     def _path(lq: np.ndarray, lpar: np.ndarray, x: int) -> list[int]:

@@ -26,6 +26,21 @@ def asymmetric_instance(rng: np.random.Generator, L: int, M: int) -> Instance:
     return Instance("asym", lengths, d, random_machines(rng, M))
 
 
+def test_a_detour_through_another_line_can_beat_the_direct_way_home() -> None:
+    # found by the colgen validity test: without the triangle inequality the single-line route of a
+    # line may be too long while a route reaching it through another line fits
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        inst = asymmetric_instance(rng, 5, 2)
+        pi = rng.uniform(0.0, 1.0, 5)
+        T = float(rng.uniform(60.0, 200.0))
+        for k in range(2):
+            opt = brute_orienteering(inst, k, pi, T)
+            for sym in (False,):
+                out = Pricer(inst, sym, PricingParams(elementary=True)).price(k, pi, -1.0, T, EXACT)
+                assert out.value == pytest.approx(opt, abs=1e-9)
+
+
 def brute_orienteering(inst: Instance, k: int, pi: np.ndarray, T: float) -> float:
     """max pi(S) over line subsets S whose min-idle route takes machine k at most T."""
     L = inst.n_lines
@@ -40,7 +55,7 @@ def brute_orienteering(inst: Instance, k: int, pi: np.ndarray, T: float) -> floa
 
 def cases():
     rng = np.random.default_rng(2024)
-    for i in range(40):
+    for i in range(60):
         L, M = int(rng.integers(1, 8)), int(rng.integers(1, 4))
         kind = i % 4
         if kind == 0:
