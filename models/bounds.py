@@ -32,7 +32,10 @@ Beside these, three direct terms (with :math:`W = \sum_i l_i`,
 :math:`s_{out} = \min_{j,f} d_{0 j 0 f}`, :math:`s_{in} = \min_{i,e} d_{i 0 e 0}`):
 time :math:`t_P \ge W / \sum_k a_k` (machine k works at most :math:`a_k t_P` metres) and
 :math:`t_P \ge \max_i \min_k [\rho_i / b_k + l_i / a_k]` with :math:`\rho_i` the
-shortest round trip through line i (someone serves it); fuel
+shortest idle round trip through line i (someone serves it), taken over the closure of d in
+which crossing any line costs no idle metres (a route may reach line i by working other lines,
+whose time is not counted here; the direct legs :math:`d_{0i0e} + d_{i0\bar e0}` alone are not a
+bound: working a line across a field can be shorter than driving round it); fuel
 :math:`c_P \ge W \min_k c^w_k / a_k + (s_{out} + s_{in}) \min_k c^v_k / b_k`;
 distance :math:`s_P \ge s_{out} + s_{in}`. :func:`lower_bound` returns the largest.
 
@@ -54,7 +57,8 @@ from instances.objectives import parse_objective
 #: Enumerate machine subsets for time and fuel up to this fleet size.
 MAX_SUBSET_MACHINES = 10
 
-__all__ = ["lower_bound", "direct_bound", "route_terms", "MAX_SUBSET_MACHINES"]
+__all__ = ["lower_bound", "direct_bound", "route_terms", "idle_round_trips", "MAX_SUBSET_MACHINES",
+           "EXACT_TRIP_LINES"]
 
 
 def route_terms(instance: Instance) -> tuple[float, np.ndarray]:
@@ -95,6 +99,48 @@ def _time_lp(c: np.ndarray, delta: np.ndarray) -> float:
     return float(res.fun) * (1 - 1e-9)
 
 
+#: Up to this many lines the round trip of each line is taken with only the *other* lines crossable
+#: for free (one closure per line); beyond, one closure with every line crossable (weaker, still valid).
+EXACT_TRIP_LINES = 100
+
+
+def _closure(D: np.ndarray) -> np.ndarray:
+    for y in range(D.shape[0]):
+        D = np.minimum(D, D[:, y:y + 1] + D[y:y + 1, :])
+    return D
+
+
+def idle_round_trips(instance: Instance) -> np.ndarray:
+    """Shortest idle metres depot -> through line i -> depot, shape (L+1,) with entry 0 = 0.
+
+    Taken over the closure of the flat matrix in which crossing another line costs no idle
+    metres (working it moves the machine across), so it bounds every route that serves line
+    i, whatever else it serves on the way. Line i itself is crossed once, while served: with
+    at most :data:`EXACT_TRIP_LINES` lines one closure per line keeps its own crossing out;
+    beyond, one closure with every crossing free (a smaller, still valid value).
+    """
+    D0 = instance.flat_distance.astype(float)
+    n = D0.shape[0]
+    L = instance.n_lines
+    idx = np.arange(2, n, 2)
+    rt = np.zeros(L + 1)
+    free = D0.copy()
+    free[idx, idx + 1] = 0.0
+    free[idx + 1, idx] = 0.0
+    if L > EXACT_TRIP_LINES:
+        C = _closure(free)
+        for i in range(1, L + 1):
+            rt[i] = min(C[0, 2 * i + e] + C[2 * i + 1 - e, 0] for e in (0, 1))
+        return rt
+    for i in range(1, L + 1):
+        D = free.copy()
+        D[2 * i, 2 * i + 1] = D0[2 * i, 2 * i + 1]
+        D[2 * i + 1, 2 * i] = D0[2 * i + 1, 2 * i]
+        C = _closure(D)
+        rt[i] = min(C[0, 2 * i + e] + C[2 * i + 1 - e, 0] for e in (0, 1))
+    return rt
+
+
 def direct_bound(instance: Instance, objective: str) -> float:
     """The direct terms of the module docstring (work / speed, round trips, depot legs)."""
     objective = parse_objective(objective)
@@ -108,8 +154,7 @@ def direct_bound(instance: Instance, objective: str) -> float:
         return s_out + s_in
     if objective == "fuel":
         return W * float((instance.work_fuel / vw).min()) + (s_out + s_in) * float((instance.idle_fuel / vv).min())
-    # round trip through line i entered at e: d[0,i,0,e] + d[i,0,1-e,0]
-    trip = np.minimum(d[0, 1:, 0, 0] + d[1:, 0, 1, 0], d[0, 1:, 0, 1] + d[1:, 0, 0, 0])
+    trip = idle_round_trips(instance)[1:]
     single = (trip[:, None] / vv[None, :] + ll[:, None] / vw[None, :]).min(axis=1).max()
     return max(W / float(vw.sum()), float(single))
 

@@ -32,7 +32,6 @@ from instances.solution import Solution
 from instances.stopping import Deadline
 from models.bounds import lower_bound
 from models.colgen import ColgenParams, ColgenStats, MakespanLP, plan_from_columns
-from models.mip_model import round_trips
 
 log = logging.getLogger(__name__)
 
@@ -87,15 +86,6 @@ class BoundResult:
         return 0.0 if self.value <= 0 else max(0.0, (self.value - self.bound) / self.value)
 
 
-def trip_bound(instance: Instance) -> float:
-    r""":math:`\max_i \min_k (\rho_i / v^v_k + l_i / v^w_k)` with :math:`\rho_i` the shortest round trip through i
-    (over the closure of d, so valid without the triangle inequality): someone serves every line."""
-    rt = round_trips(instance)
-    vv, vw = instance.idle_speed, instance.work_speed
-    L = instance.n_lines
-    return max(float((rt[i] / vv + instance.line_length[i] / vw).min()) for i in range(1, L + 1))
-
-
 def makespan_bound(instance: Instance, deadline: Deadline, start: Solution | None = None,
                    params: BoundParams = BoundParams()) -> BoundResult:
     """The best makespan bound provable before ``deadline`` (see the module docstring).
@@ -114,7 +104,7 @@ def makespan_bound(instance: Instance, deadline: Deadline, start: Solution | Non
     BoundResult
     """
     t0, c0 = time.perf_counter(), time.process_time()
-    comb = max(lower_bound(instance, "time"), trip_bound(instance))
+    comb = lower_bound(instance, "time")
     if start is None:
         routes, _ = best_split(instance, nearest_tour(instance), "time")
         start = Solution(tuple(tuple(r) for r in routes), objective="time", method="split")
@@ -156,4 +146,4 @@ def makespan_bound(instance: Instance, deadline: Deadline, start: Solution | Non
     return BoundResult(bound, method, plan, value, bool(proven), stats)
 
 
-__all__ = ["makespan_bound", "BoundParams", "BoundResult", "BoundStats", "trip_bound", "OPTIMAL_GAP"]
+__all__ = ["makespan_bound", "BoundParams", "BoundResult", "BoundStats", "OPTIMAL_GAP"]

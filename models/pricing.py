@@ -660,7 +660,7 @@ class Pricer:
     def price(self, k: int, pi: np.ndarray, threshold: float, T: float, level: int = EXACT,
               forbidden: np.ndarray | None = None, max_seconds: float = math.inf,
               grid: np.ndarray | None = None) -> PricingOutcome:
-        """Routes of machine k with prize > ``threshold`` within time T.
+        r"""Routes of machine k with prize > ``threshold`` within time T.
 
         ``level`` FAST / FULL (heuristics: columns only) or EXACT (columns
         and an upper bound on :math:`OP_k`, unless it ran out of labels or of

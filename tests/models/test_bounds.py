@@ -110,3 +110,27 @@ def test_direct_bound_by_hand():
 
     for obj in ("distance", "time", "fuel"):
         assert lower_bound(inst, obj) >= direct_bound(inst, obj)
+
+
+def test_the_round_trip_term_allows_reaching_a_line_by_working_others() -> None:
+    # regression: on these tiny farms serving a neighbouring line first (working across the field)
+    # beats the direct round trip of a line; the bound used to exceed the optimum (204.1 > 200.7)
+    from models.bounds import direct_bound, idle_round_trips
+
+    for lines, machines, seed in ((2, 4, 2316), (3, 3, 6778)):
+        inst = generate_instance(lines=lines, machines=machines, seed=seed)
+        opt = solve_brute(inst, "time").values["time"]
+        assert direct_bound(inst, "time") <= opt * (1 + 1e-9)
+        assert lower_bound(inst, "time") <= opt * (1 + 1e-9)
+        d = inst.distance
+        direct = np.minimum(d[0, 1:, 0, 0] + d[1:, 0, 1, 0], d[0, 1:, 0, 1] + d[1:, 0, 0, 0])
+        assert (idle_round_trips(inst)[1:] <= direct + 1e-9).all()
+
+
+def test_time_bound_valid_on_many_tiny_farms() -> None:
+    for seed in range(60):
+        rng = np.random.default_rng([seed, 5])
+        inst = generate_instance(lines=int(rng.integers(1, 6)), machines=int(rng.integers(1, 5)),
+                                 seed=int(rng.integers(10_000)))
+        opt = solve_brute(inst, "time").values["time"]
+        assert lower_bound(inst, "time") <= opt * (1 + 1e-9) + 1e-9, (seed, inst.name)

@@ -46,7 +46,7 @@ def check_valid(inst, limit: float = 5.0) -> tuple[float, float]:
     routes, value = start_plan(inst)
     res, lp = lp_bound(inst, lower_bound(inst, "time"), value, routes, Deadline(limit))
     assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, inst.n_lines, inst.n_machines, res.bound, opt)
-    assert res.lp_feasible_at >= res.bound
+    assert res.lp_feasible_at >= res.bound * (1 - 1e-12)
     return res.bound, opt
 
 

@@ -11,7 +11,7 @@ from instances.stopping import Deadline
 from instances.validate import validate
 from models.bounds import lower_bound
 from models.brute import solve_brute
-from models.makespan_bounds import BoundParams, makespan_bound, trip_bound
+from models.makespan_bounds import BoundParams, makespan_bound
 from tests.models.test_colgen import instances
 
 
@@ -21,7 +21,7 @@ def check(inst, limit: float = 5.0, params: BoundParams = BoundParams()) -> bool
     validate(inst, res.plan)
     assert res.value == pytest.approx(evaluate(inst, res.plan).makespan, rel=1e-12)
     assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, res.bound, opt, res.method)
-    assert res.bound >= max(lower_bound(inst, "time"), trip_bound(inst)) * (1 - 1e-12) or res.bound == res.value
+    assert res.bound >= lower_bound(inst, "time") * (1 - 1e-12) or res.bound == res.value
     assert res.value >= opt * (1 - 1e-9)
     if res.proven_optimal:
         assert res.value == pytest.approx(opt, rel=1e-6)
@@ -52,11 +52,5 @@ def test_without_column_generation_only_the_combinatorial_bound() -> None:
     inst = next(instances(1, 3))
     res = makespan_bound(inst, Deadline(5), params=BoundParams(use_colgen=False))
     assert res.method == "combinatorial"
-    assert res.bound == pytest.approx(min(res.value, max(lower_bound(inst, "time"), trip_bound(inst))))
+    assert res.bound == pytest.approx(min(res.value, lower_bound(inst, "time")))
     assert rng is not None
-
-
-def test_trip_bound_is_valid() -> None:
-    for inst in instances(20, 5):
-        opt = solve_brute(inst, "time").values["time"]
-        assert trip_bound(inst) <= opt * (1 + 1e-9)
