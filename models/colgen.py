@@ -59,17 +59,17 @@ FAST_GAIN = 5e-3
 #: ... and otherwise skipped for this many iterations.
 FAST_PAUSE = 4
 #: Try a proof every this many iterations while theta_RMP >= 1 + PROOF_MARGIN (cheap then).
-PROOF_EVERY = 12
+PROOF_EVERY = 15
 #: A heuristic pricing call may use this share of the time left.
 HEURISTIC_SHARE = 0.1
 #: ... and an exact one (a proof attempt that runs out proves nothing but costs no more).
-EXACT_SHARE = 0.3
+EXACT_SHARE = 0.15
 #: Partial pricing: an iteration stops pricing once this many machines gave columns.
 PARTIAL = 1
 #: Budgets at which each proof attempt reads its certificate (T' in [lo, T]).
 GRID = 16
 GRID_WIDTH_MIN, GRID_WIDTH_MAX = 2e-3, 5e-2
-PROOF_MARGIN = 5e-3
+PROOF_MARGIN = 2e-2
 #: Cost of a line's slack column (far above any theta).
 SLACK_COST = 1e3
 
@@ -212,7 +212,28 @@ class Master:
         pi = np.maximum(rd[:self.L], 0.0)
         sigma = np.maximum(rd[self.L:], 0.0)
         x = np.asarray(sol.col_value)[self.first:]
+        self.last_x = x
         return z, pi, sigma, x
+
+    def trimmed(self, T: float) -> list[Route]:
+        """Warm start at a smaller T: the last solution's routes that no longer fit, shortened from either
+        end until they fit their machine."""
+        x = getattr(self, "last_x", None)
+        out: list[Route] = []
+        if x is None:
+            return out
+        for c in np.flatnonzero(x[:len(self.col_time)] > 1e-9):
+            if self.col_time[c] <= T:
+                continue
+            k = self.col_machine[c]
+            r = self.pool.routes[self.col_route[c]]
+            for cut in (lambda q: q[:-1], lambda q: q[1:]):
+                q = r
+                while q and float(route_times(self.instance, q)[k]) > T:
+                    q = cut(q)
+                if q:
+                    out.append(q)
+        return out
 
 
 @dataclass(frozen=True)
@@ -224,7 +245,7 @@ class ColgenParams:
     try_optimal: bool = True     #: first try to prove t* > hi (1 - opt_tol), i.e. that the start is optimal
     opt_tol: float = 1e-6
     trial_share: float = 0.15    #: share of the time left the optimality trial may use
-    window: float = 5e-3         #: first bisection step below hi, as a share of hi (doubles while feasible)
+    window: float = 3e-2         #: first bisection step below hi, as a share of hi (doubles while feasible)
     seed: int = 0
 
 
@@ -269,7 +290,10 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
     proof attempt's duals may prove some T' in (lo, T) even when not T);
     ``forbidden[k, i]``: machine k may not serve line i+1 (branching)."""
     proven = -math.inf
+    warm = master.trimmed(T)
     master.set_T(T, forbidden)
+    for r in warm:
+        master.add(master.pool.add(r))
     M = master.M
     pool = master.pool
     alpha = SMOOTHING

@@ -11,7 +11,11 @@ r"""The best makespan lower bound the toolkit can prove within a deadline (and t
 3. price-and-branch (:func:`models.colgen.plan_from_columns`): the best plan
    made of the generated routes, a better plan when it beats the start (the
    bound is then rechecked against it: a plan within :math:`10^{-6}` of the
-   bound is proven optimal).
+   bound is proven optimal);
+4. when the LP converged below the plan and time is left, branch-and-price
+   (:meth:`models.colgen.MakespanLP.branch_and_price`, elementary routes) on
+   "is there a plan within :math:`(1 - 5\cdot10^{-7})\,t(\text{plan})`?": no
+   proves the plan optimal, yes gives a better plan (and the question again).
 
 Every bound reported is valid for the instance as given (no triangle
 inequality or symmetry is assumed; a symmetric d only makes the pricing
@@ -47,6 +51,7 @@ class BoundParams:
     use_colgen: bool = True
     plan_share: float = 0.15      #: share of the time kept for price-and-branch and its rechecks
     plan_rounds: int = 2          #: price-and-branch rounds (each better plan is rechecked for optimality)
+    branch: bool = True           #: branch-and-price when the LP converged below the plan
     seed: int = 0
 
 
@@ -60,7 +65,8 @@ class BoundStats:
     colgen_converged: bool
     colgen_stats: ColgenStats | None
     start_value: float
-    plan_source: str              #: start, columns (price-and-branch) or split (no start given)
+    plan_source: str              #: start, split (no start given), columns (price-and-branch) or branch-and-price
+    branch_nodes: int
     cpu_s: float
     runtime_s: float
 
@@ -69,8 +75,9 @@ class BoundStats:
 class BoundResult:
     """A proven lower bound on the optimal makespan, and the best plan seen.
 
-    ``bound`` <= t*; ``method`` the ingredient that gave it (combinatorial or
-    colgen); ``proven_optimal`` when the plan is within :data:`OPTIMAL_GAP` of it.
+    ``bound`` <= t*; ``method`` the ingredient that gave it (combinatorial,
+    colgen or branch-and-price); ``proven_optimal`` when the plan is within
+    :data:`OPTIMAL_GAP` of it.
     """
 
     bound: float
@@ -115,6 +122,7 @@ def makespan_bound(instance: Instance, deadline: Deadline, start: Solution | Non
     plan = start
     bound, method = comb, "combinatorial"
     cg = None
+    bp_nodes = 0
     if value - bound > OPTIMAL_GAP * value and params.use_colgen and not deadline.expired():
         lp = MakespanLP(instance, params.colgen)
         lp.add_routes(list(start.routes))
@@ -137,10 +145,29 @@ def makespan_bound(instance: Instance, deadline: Deadline, start: Solution | Non
             cg = lp.bisect(bound, value, deadline)
             if cg.bound > bound:
                 bound, method = cg.bound, "colgen"
+        # the LP converged below the plan: branch-and-price on "a plan within T?" at T just below the plan
+        # (elementary routes): infeasible proves the plan optimal, feasible gives a better plan
+        while (params.branch and cg is not None and cg.converged and value - bound > OPTIMAL_GAP * value
+               and not deadline.expired()):
+            T = value * (1.0 - 0.5 * OPTIMAL_GAP)
+            status, routes, nodes = lp.branch_and_price(T, deadline)
+            bp_nodes += nodes
+            log.info("branch-and-price at %.6g: %s after %d nodes", T, status, nodes)
+            if status == "infeasible":
+                bound, method = T, "branch-and-price"
+            elif status == "feasible" and routes is not None:
+                cand = Solution(routes, objective="time", method="colgen")
+                v = evaluate(instance, cand).makespan
+                if v >= value * (1 - 1e-12):
+                    break
+                plan, value, source = cand, v, "branch-and-price"
+                lp.add_routes(list(routes))
+            else:
+                break
     proven = value - bound <= OPTIMAL_GAP * value
     stats = BoundStats(comb, None if cg is None else cg.bound, None if cg is None else cg.lp_feasible_at,
                        bool(cg is not None and cg.converged), None if cg is None else cg.stats,
-                       evaluate(instance, start).makespan, source, time.process_time() - c0,
+                       evaluate(instance, start).makespan, source, bp_nodes, time.process_time() - c0,
                        time.perf_counter() - t0)
     bound = min(bound, value)
     return BoundResult(bound, method, plan, value, bool(proven), stats)

@@ -702,7 +702,10 @@ class Pricer:
             ng = self._ngmask(cand, elementary)
             out, best_route = self._bidirectional(cand, via, start, trans, back, link, work, prize, ng, T, threshold,
                                                   elementary, relax, cap, cw, cp, ws, ps, mb, max_ext, grid_arr)
-            if not exact or not out.exact or rounds <= 0 or best_route is None or not self.learn(best_route):
+            # re-price only while every route above the threshold repeats a line (an elementary one
+            # above it settles the question: the threshold is beaten)
+            if (not exact or not out.exact or rounds <= 0 or best_route is None
+                    or any(len({p for p, _ in r}) == len(r) for r in out.routes) or not self.learn(best_route)):
                 break
             for r in out.routes:
                 self.learn(r)

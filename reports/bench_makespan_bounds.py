@@ -119,7 +119,9 @@ def run_part(part: str, out: Path, limit: float, routing: float, seeds: int, max
                   f"value {row['value']:.2f} bound {row['bound']:.2f} gap {100 * row['gap']:.3f} % "
                   f"({row['method']}, proven={row['proven']}) cpu {row['cpu_s']} s", flush=True)
 
-        if part == "farms":
+        if part == "fuel":
+            pass
+        elif part == "farms":
             for f, m, seed, inst in farms():
                 name = f"F{f}M{m}"
                 if only and name not in only:
@@ -155,8 +157,68 @@ def run_part(part: str, out: Path, limit: float, routing: float, seeds: int, max
                 known = info.get("time")
                 row["start_method"] += f" (manifest optimum {float(known['optimum']):.6f})" if known else " (no optimum)"
                 emit(row)
+        elif part == "fuel":
+            fuel_part(w, fh, limit, only)
         else:
             raise SystemExit(f"unknown part {part}")
+
+
+FUEL_COLUMNS = ["part", "name", "fields", "machines", "seed", "lines", "limit_s", "idle_lb", "idle_lb_status",
+                "status", "value", "bound", "gap", "cpu_s", "wall_s", "baseline_bound"]
+
+
+def fuel_part(_w: Any, _fh: Any, limit: float, only: set[str] | None) -> None:
+    """Fuel with the endpoint fleet MIP plus the total-idle row: the one-route distance optimum (or its
+    proven bound) bounds the idle metres of any plan under the triangle inequality (merging routes never
+    adds idle metres), so sum_k c.z^k >= that value is valid; ``limit`` is the wall-clock budget of
+    distance + fuel together (HiGHS limits are wall-clock)."""
+    from instances.evaluate import evaluate
+    from instances.solution import Solution
+    from models.mip import solve_mip
+    from models.mip_fleet import solve_fleet
+    from reports.bench_mip import farms
+
+    out = HERE / "bench_makespan_bounds_fuel.csv"
+    base = {(int(r["fields"]), int(r["machines"])): float(r["bound"]) for r in _read(HERE / "bench_mip_fuel.csv")}
+    new = not out.exists()
+    with out.open("a", newline="") as fh:
+        w = csv.DictWriter(fh, FUEL_COLUMNS)
+        if new:
+            w.writeheader()
+        for f, m, seed, inst in farms():
+            name = f"F{f}M{m}"
+            if only and name not in only:
+                continue
+            t0, c0 = time.perf_counter(), time.process_time()
+            dist = solve_mip(inst, "distance", time_limit=0.5 * limit)
+            idle_lb = float(dist.extra["bound"]) if dist.extra.get("bound") is not None else 0.0
+            # a fuel start: the one distance route on the machine it costs least on
+            route = [r for r in dist.routes if r]
+            start = None
+            if route:
+                best = None
+                for k in range(inst.n_machines):
+                    plan = [()] * inst.n_machines
+                    plan[k] = route[0]
+                    v = evaluate(inst, Solution(tuple(plan))).fuel_total
+                    if best is None or v < best[0]:
+                        best = (v, [list(r) for r in plan])
+                start = best[1]
+            left = limit - (time.perf_counter() - t0)
+            res = solve_fleet(inst, "fuel", deadline=time.perf_counter() + max(0.0, left), start=start,
+                              total_idle_lb=idle_lb * (1 - 1e-9))
+            value = evaluate(inst, Solution(tuple(tuple(r) for r in res.routes))).fuel_total
+            bound = min(res.bound, value)
+            gap = (value - bound) / value if value > 0 else 0.0
+            row = {"part": "fuel", "name": name, "fields": f, "machines": m, "seed": seed, "lines": inst.n_lines,
+                   "limit_s": limit, "idle_lb": idle_lb, "idle_lb_status": dist.extra["status"],
+                   "status": "optimal" if gap <= 1e-6 else res.status, "value": value, "bound": bound, "gap": gap,
+                   "cpu_s": round(time.process_time() - c0, 2), "wall_s": round(time.perf_counter() - t0, 2),
+                   "baseline_bound": base.get((f, m))}
+            w.writerow(row)
+            fh.flush()
+            print(f"{name}: fuel {value:.6f} bound {bound:.6f} gap {100 * gap:.4f} % {row['status']} "
+                  f"cpu {row['cpu_s']} s wall {row['wall_s']} s", flush=True)
 
 
 def _read(path: Path) -> list[dict]:
@@ -214,6 +276,20 @@ def report(md: Path) -> str:
                          f"{float(r['value']):.4f} | {float(r['bound']):.4f} | {100 * float(r['gap']):.4f} | "
                          f"{r['proven']} | {r['cpu_s']} |")
         lines.append("")
+    rows = _read(HERE / "bench_makespan_bounds_fuel.csv")
+    if rows:
+        ok = sum(r["status"] == "optimal" for r in rows)
+        lines += ["## Fuel with the total-idle row (15 farms)", "",
+                  f"- proven: {ok} of {len(rows)}; wall s median "
+                  f"{statistics.median(float(r['wall_s']) for r in rows):.1f}, worst "
+                  f"{max(float(r['wall_s']) for r in rows):.1f} (limit {rows[0]['limit_s']} s, distance MIP included)",
+                  "", "| farm | L | M | status | value | bound | gap % | old bound | CPU s | wall s |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        for r in rows:
+            lines.append(f"| {r['name']} | {r['lines']} | {r['machines']} | {r['status']} | {float(r['value']):.4f} | "
+                         f"{float(r['bound']):.4f} | {100 * float(r['gap']):.4f} | {r['baseline_bound']} | "
+                         f"{r['cpu_s']} | {r['wall_s']} |")
+        lines.append("")
     text = "\n".join(lines)
     md.write_text(text)
     return text
@@ -221,7 +297,7 @@ def report(md: Path) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("part", nargs="?", choices=["farms", "ladder", "oracle"])
+    p.add_argument("part", nargs="?", choices=["farms", "ladder", "oracle", "fuel"])
     p.add_argument("--out", type=Path, default=None)
     p.add_argument("--limit", type=float, default=60.0, help="CPU seconds per instance")
     p.add_argument("--routing", type=float, default=None, help="seconds of OR-Tools routing for the start")
@@ -236,6 +312,9 @@ def main(argv: list[str] | None = None) -> int:
     if a.part is None:
         p.error("give a part or --report")
     routing = a.routing if a.routing is not None else (10.0 if a.part == "farms" else 2.0)
+    if a.part == "fuel":
+        fuel_part(None, None, a.limit if a.limit != 60.0 else 120.0, set(a.only.split(",")) if a.only else None)
+        return 0
     out = a.out or HERE / f"bench_makespan_bounds_{a.part}.csv"
     t0 = time.perf_counter()
     run_part(a.part, out, a.limit, routing, a.seeds, a.max_lines, set(a.only.split(",")) if a.only else None)
