@@ -163,3 +163,13 @@ def test_round_trips_from_a_start_to_an_end_are_at_most_any_route_through_the_li
         route = [(p, int(rng.integers(2))) for p in lines]
         s = route_idle(inst, route, 0)
         assert all(rt[p] <= s + 1e-9 for p in lines)
+
+
+def test_the_round_trip_term_allows_reaching_a_line_by_working_others() -> None:
+    # regression (branch colgen): on these tiny farms serving a neighbouring line first (working across
+    # the field) beats the direct round trip of a line; a bound on direct legs exceeded the optimum
+    for lines, machines, seed in ((2, 4, 2316), (3, 3, 6778)):
+        inst = generate_instance(lines=lines, machines=machines, seed=seed)
+        opt = solve_brute(inst, "time").values["time"]
+        assert direct_bound(inst, "time") <= opt * (1 + 1e-9)
+        assert lower_bound(inst, "time") <= opt * (1 + 1e-9)
