@@ -31,6 +31,16 @@ proof may come before the column generation converges.
 proven T (``lo``, the bound) and a T where the restricted master is already
 feasible (``hi``; no pricing needed there). Columns are kept across the
 bisection (a route is a column of every machine whose time allows it).
+
+Machines at yards, with ready times: a route r of machine k runs from k's
+start to k's end, :math:`t_k(r) = r_k + s_k(r) / v^v_k + W(r) / v^w_k`
+(:func:`route_times`, the evaluator's formula), and the pricing of machine k
+works on the budget :math:`T - r_k` from its start to its end. A machine
+with no route in the LP (:math:`\sum_r \lambda_r = 0`) is not charged its
+empty route: a relaxation, so z(T) and the bound stay valid (the
+combinatorial bound the bisection starts from already holds
+:math:`t^* \ge r_k + \tau_{k0} / v^v_k`, :func:`models.bounds.direct_bound`);
+the plans of :func:`plan_from_columns` do charge it.
 """
 
 from __future__ import annotations
@@ -44,7 +54,7 @@ import numpy as np
 
 from instances.instance import Instance
 from instances.stopping import Deadline
-from models.highs import configured_highs
+from models.highs import configured_highs, run
 from models.pricing import EXACT, FAST, FULL, Pricer, PricingParams, Route
 
 log = logging.getLogger(__name__)
@@ -75,18 +85,25 @@ SLACK_COST = 1e3
 
 
 def route_times(instance: Instance, route: Route) -> np.ndarray:
-    """Time of one route for every machine (the evaluator's formula), shape (M,)."""
+    r"""Time of one route for every machine (the evaluator's formula), shape (M,).
+
+    :math:`t_k = r_k + s_k / v^v_k + W / v^w_k` with :math:`s_k` the idle metres from machine k's
+    start through the route to its end (the empty route: ``empty_idle[k]``).
+    """
     D = instance.flat_distance
+    if not route:
+        return instance.ready_s + instance.empty_idle / instance.idle_speed
     s = 0.0
-    prev = 0
     w = 0.0
+    prev = -1
     for p, e in route:
-        s += D[prev, 2 * p + e]
+        if prev >= 0:
+            s += D[prev, 2 * p + e]
         prev = 2 * p + 1 - e
         w += instance.line_length[p]
-    if route:
-        s += D[prev, 0]
-    return s / instance.idle_speed + w / instance.work_speed
+    p0, e0 = route[0]
+    s_k = s + D[instance.start_flat, 2 * p0 + e0] + D[prev, instance.end_flat]
+    return instance.ready_s + s_k / instance.idle_speed + w / instance.work_speed
 
 
 @dataclass
@@ -400,7 +417,7 @@ class MakespanLP:
     def __init__(self, instance: Instance, params: ColgenParams = ColgenParams(),
                  symmetric: bool | None = None) -> None:
         if symmetric is None:
-            from models.mip_tour import is_symmetric  # the one symmetry check
+            from models.mip.endpoints import is_symmetric  # the one symmetry check
 
             symmetric = is_symmetric(instance)
         self.instance = instance
@@ -620,17 +637,23 @@ def plan_from_columns(instance: Instance, pool: RoutePool, ub: float, deadline: 
     empty_i, empty_v = np.array([], np.int32), np.array([])
     h.addRows(L, np.ones(L), np.ones(L), 0, empty_i, empty_i, empty_v)
     h.addRows(M, np.full(M, -inf), np.ones(M), 0, empty_i, empty_i, empty_v)
-    h.addRows(M, np.zeros(M), np.full(M, inf), 0, empty_i, empty_i, empty_v)  # T - sum t x >= 0
+    empty_t = route_times(instance, ())
+    # T - sum_r (t - E_k) x >= E_k: a machine without a route still drives its empty route
+    h.addRows(M, empty_t, np.full(M, inf), 0, empty_i, empty_i, empty_v)
     h.addCol(1.0, max(0.0, lb), ub, M, np.arange(L + M, L + 2 * M, dtype=np.int32), np.ones(M))
     for i, k, t in cols:
         rows = [p - 1 for p, _ in pool.routes[i]] + [L + k, L + M + k]
-        vals = [1.0] * len(pool.routes[i]) + [1.0, -t]
+        vals = [1.0] * len(pool.routes[i]) + [1.0, -(t - float(empty_t[k]))]
         h.addCol(0.0, 0.0, 1.0, len(rows), np.array(rows, np.int32), np.array(vals))
     n = len(cols)
     h.changeColsIntegrality(n, np.arange(1, n + 1, dtype=np.int32), np.full(n, highspy.HighsVarType.kInteger))
-    if math.isfinite(deadline.remaining()):
-        h.setOptionValue("time_limit", max(0.05, 0.9 * deadline.remaining()))
-    h.run()
+    left = deadline.remaining()  # (works for any Deadline look-alike, e.g. a CPU-second one)
+    if left <= 0:
+        return None
+    if math.isfinite(left):
+        h.setOptionValue("time_limit", max(0.05, 0.9 * left))
+    if not run(h):
+        return None  # abandoned after an interrupt (h must not be used again)
     info = h.getInfo()
     if info.primal_solution_status != 2:
         return None
@@ -639,7 +662,7 @@ def plan_from_columns(instance: Instance, pool: RoutePool, ub: float, deadline: 
     for c, (i, k, _) in enumerate(cols):
         if x[c + 1] > 0.5:
             routes[k] = pool.routes[i]
-    value = max(float(route_times(instance, r)[k]) if r else 0.0 for k, r in enumerate(routes))
+    value = max(float(route_times(instance, r)[k]) for k, r in enumerate(routes))
     return ColumnPlan(tuple(routes), value, h.getModelStatus() == highspy.HighsModelStatus.kOptimal, n)
 
 

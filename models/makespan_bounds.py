@@ -19,19 +19,21 @@ r"""The best makespan lower bound the toolkit can prove within a deadline (and t
 
 Every bound reported is valid for the instance as given (no triangle
 inequality or symmetry is assumed; a symmetric d only makes the pricing
-faster). ``method`` names the ingredient that gave the final bound.
+faster), machines at yards with ready times included (each machine's routes
+run from its start to its end after its ready time, :mod:`models.colgen`).
+``stats.bound_method`` names the ingredient that gave the final bound.
 """
 
 from __future__ import annotations
 
 import logging
-import math
 import time
 from dataclasses import dataclass, field
 
-from instances.construct import best_split, nearest_tour
+from instances.construct import start_plan
 from instances.evaluate import evaluate
 from instances.instance import Instance
+from instances.result import Result, Status, stopped_status
 from instances.solution import Solution
 from instances.stopping import Deadline
 from models.bounds import lower_bound
@@ -41,6 +43,8 @@ log = logging.getLogger(__name__)
 
 #: Relative gap below which a plan counts as proven optimal (the MIP's default gap).
 OPTIMAL_GAP = 1e-6
+#: Names of :attr:`MakespanBoundStats.bound_method`.
+BOUND_METHODS = ("combinatorial", "colgen", "branch-and-price")
 
 
 @dataclass(frozen=True)
@@ -56,69 +60,67 @@ class BoundParams:
 
 
 @dataclass(frozen=True)
-class BoundStats:
-    """What each ingredient gave (seconds are CPU seconds of this process)."""
+class MakespanBoundStats:
+    """What each ingredient of :func:`makespan_bound` gave (``Result.stats``; CPU seconds of this process).
 
+    Attributes
+    ----------
+    bound_method : str
+        The ingredient that gave the final bound (:data:`BOUND_METHODS`).
+    combinatorial : float
+        :func:`models.bounds.lower_bound`.
+    colgen : float or None
+        The bound the column generation proved (None: not run).
+    lp_feasible_at : float or None
+        The smallest T at which the restricted master was feasible (the LP bound is at most that).
+    plan_source : str
+        ``start`` (the given plan), ``construct`` (:func:`instances.construct.start_plan`),
+        ``columns`` (price-and-branch) or ``branch-and-price``.
+    """
+
+    bound_method: str
     combinatorial: float
     colgen: float | None
     lp_feasible_at: float | None
     colgen_converged: bool
     colgen_stats: ColgenStats | None
     start_value: float
-    plan_source: str              #: start, split (no start given), columns (price-and-branch) or branch-and-price
+    plan_source: str
     branch_nodes: int
     cpu_s: float
-    runtime_s: float
 
 
-@dataclass(frozen=True)
-class BoundResult:
-    """A proven lower bound on the optimal makespan, and the best plan seen.
-
-    ``bound`` <= t*; ``method`` the ingredient that gave it (combinatorial,
-    colgen or branch-and-price); ``proven_optimal`` when the plan is within
-    :data:`OPTIMAL_GAP` of it.
-    """
-
-    bound: float
-    method: str
-    plan: Solution
-    value: float
-    proven_optimal: bool
-    stats: BoundStats
-
-    @property
-    def gap(self) -> float:
-        """(value - bound) / value."""
-        return 0.0 if self.value <= 0 else max(0.0, (self.value - self.bound) / self.value)
-
-
-def makespan_bound(instance: Instance, deadline: Deadline, start: Solution | None = None,
-                   params: BoundParams = BoundParams()) -> BoundResult:
+def makespan_bound(instance: Instance, deadline: Deadline | None = None, start: Solution | None = None,
+                   params: BoundParams = BoundParams()) -> Result:
     """The best makespan bound provable before ``deadline`` (see the module docstring).
 
     Parameters
     ----------
     instance : Instance
-    deadline : Deadline
-        Bounds the whole call (a valid bound is returned whenever it stops).
+    deadline : Deadline, optional
+        Bounds the whole call and carries the interrupt flag (a valid bound is
+        returned whenever it stops). Default: no limit.
     start : Solution, optional
-        The best plan known (e.g. routing's or a heuristic's); without one, a
-        nearest tour split optimally over the machines.
+        The best plan known (e.g. routing's or a heuristic's); without one,
+        :func:`instances.construct.start_plan`.
 
     Returns
     -------
-    BoundResult
+    Result
+        ``bound`` (<= t*), the best plan seen (``optimal`` when within
+        :data:`OPTIMAL_GAP` of the bound), ``stats`` a :class:`MakespanBoundStats`.
     """
-    t0, c0 = time.perf_counter(), time.process_time()
+    deadline = Deadline() if deadline is None else deadline
+    c0 = time.process_time()
     comb = lower_bound(instance, "time")
     if start is None:
-        routes, _ = best_split(instance, nearest_tour(instance), "time")
-        start = Solution(tuple(tuple(r) for r in routes), objective="time", method="split")
-        source = "split"
+        start = Solution(tuple(tuple(r) for r in start_plan(instance, "time")))
+        source = "construct"
     else:
         source = "start"
-    value = evaluate(instance, start).makespan
+    routes = tuple(start.routes) + ((),) * (instance.n_machines - len(start.routes))
+    start = Solution(tuple(tuple((int(p), int(e)) for p, e in r) for r in routes))
+    value = start_value = evaluate(instance, start).makespan
     plan = start
     bound, method = comb, "combinatorial"
     cg = None
@@ -135,7 +137,7 @@ def makespan_bound(instance: Instance, deadline: Deadline, start: Solution | Non
             col = plan_from_columns(instance, lp.pool, value, deadline.sub(0.5), lb=bound, seed=params.seed)
             if col is None:
                 break
-            cand = Solution(col.routes, objective="time", method="colgen")
+            cand = Solution(col.routes)
             v = evaluate(instance, cand).makespan
             if v >= value * (1 - 1e-12):
                 break
@@ -150,27 +152,28 @@ def makespan_bound(instance: Instance, deadline: Deadline, start: Solution | Non
         while (params.branch and cg is not None and cg.converged and value - bound > OPTIMAL_GAP * value
                and not deadline.expired()):
             T = value * (1.0 - 0.5 * OPTIMAL_GAP)
-            status, routes, nodes = lp.branch_and_price(T, deadline)
+            status, routes_bp, nodes = lp.branch_and_price(T, deadline)
             bp_nodes += nodes
             log.info("branch-and-price at %.6g: %s after %d nodes", T, status, nodes)
             if status == "infeasible":
                 bound, method = T, "branch-and-price"
-            elif status == "feasible" and routes is not None:
-                cand = Solution(routes, objective="time", method="colgen")
+            elif status == "feasible" and routes_bp is not None:
+                cand = Solution(routes_bp)
                 v = evaluate(instance, cand).makespan
                 if v >= value * (1 - 1e-12):
                     break
                 plan, value, source = cand, v, "branch-and-price"
-                lp.add_routes(list(routes))
+                lp.add_routes(list(routes_bp))
             else:
                 break
     proven = value - bound <= OPTIMAL_GAP * value
-    stats = BoundStats(comb, None if cg is None else cg.bound, None if cg is None else cg.lp_feasible_at,
-                       bool(cg is not None and cg.converged), None if cg is None else cg.stats,
-                       evaluate(instance, start).makespan, source, bp_nodes, time.process_time() - c0,
-                       time.perf_counter() - t0)
-    bound = min(bound, value)
-    return BoundResult(bound, method, plan, value, bool(proven), stats)
+    stats = MakespanBoundStats(method, comb, None if cg is None else cg.bound,
+                               None if cg is None else cg.lp_feasible_at, bool(cg is not None and cg.converged),
+                               None if cg is None else cg.stats, start_value, source, bp_nodes,
+                               round(time.process_time() - c0, 3))
+    status = Status.OPTIMAL if proven else stopped_status(deadline, Status.FEASIBLE)
+    return Result.of(instance, plan, "time", status=status, method="colgen", runtime_s=deadline.elapsed(),
+                     bound=min(bound, value), stats=stats)
 
 
-__all__ = ["makespan_bound", "BoundParams", "BoundResult", "BoundStats", "OPTIMAL_GAP"]
+__all__ = ["makespan_bound", "BoundParams", "MakespanBoundStats", "BOUND_METHODS", "OPTIMAL_GAP"]

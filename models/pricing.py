@@ -12,6 +12,11 @@ over routes r = depot, (p_1, e_1), ..., (p_n, e_n), depot (s the idle
 distance, W the work length; the evaluator's formulas), and 0 for the empty
 route. Every quantity below is in seconds of machine k.
 
+Machines at yards, with ready times: "depot" below is machine k's start
+(first legs) and its end (last legs), and the budget is :math:`T - r_k`
+(:meth:`Pricer.price` shifts T and the grid); the one-labelling shortcut of a
+symmetric d needs k to end where it starts (else two labellings run).
+
 Graph. Only lines with :math:`\pi_i > 0` are nodes; lines with zero prize are
 folded into the arc costs: :math:`c(u, v)` is the fastest way from point u to
 point v that either drives idle (d) or serves zero-prize lines on the way
@@ -556,13 +561,19 @@ class Pricer:
         self.instance = instance
         self.params = params
         self.L = instance.n_lines
-        self.D = instance.flat_distance.astype(float)
+        D = instance.flat_distance.astype(float)
+        for j in range(1, instance.n_lines + 1):  # d[j][j] is never used by a plan (and may mean nothing)
+            D[2 * j:2 * j + 2, 2 * j:2 * j + 2] = np.inf
+        self.D = D
+        self.start_flat = instance.start_flat.astype(np.int64)
+        self.end_flat = instance.end_flat.astype(np.int64)
+        self.ready = instance.ready_s.astype(float)
         self.lengths = instance.line_length.astype(float)
         self.vv = instance.idle_speed.astype(float)
         self.vw = instance.work_speed.astype(float)
         self.symmetric = symmetric
         d = instance.distance
-        near = d[1:, 1:].min(axis=(2, 3))
+        near = d[1:self.L + 1, 1:self.L + 1].min(axis=(2, 3))
         near = near + near.T
         np.fill_diagonal(near, -1.0)
         self.ng_order = np.argsort(near, axis=1, kind="stable")  # row x: lines by closeness, x first
@@ -611,9 +622,9 @@ class Pricer:
         vv, vw = self.vv[k], self.vw[k]
         work = np.repeat(self.lengths[lines] / vw, 2)
         link = C[np.ix_(lev, ent)] / vv  # idle time exit(q) -> entry(q')
-        start = C[0, ent] / vv + work
+        start = C[self.start_flat[k], ent] / vv + work  # from machine k's start ...
         trans = link + work[None, :]
-        back = C[lev, 0] / vv
+        back = C[lev, self.end_flat[k]] / vv  # ... to its end
         for c in range(n):  # no move inside a line
             trans[2 * c:2 * c + 2, 2 * c:2 * c + 2] = np.inf
             link[2 * c:2 * c + 2, 2 * c:2 * c + 2] = np.inf
@@ -669,13 +680,18 @@ class Pricer:
         best prize above the threshold within each budget (-1: none, so
         :math:`OP_k(\pi, T') \le` threshold there).
         """
-        grid_arr = np.zeros(0) if grid is None else np.asarray(grid, dtype=float)
+        # machine k leaves its start at its ready time: its routes have T - r_k seconds (the evaluator's t_k)
+        T = float(T) - float(self.ready[k])
+        grid_arr = np.zeros(0) if grid is None else np.asarray(grid, dtype=float) - float(self.ready[k])
         params = self.params
         t_start = time.process_time()
+        none = np.full(grid_arr.size, -1.0) if grid is not None else None
+        if T < 0:  # not even the empty route fits: no route above any threshold >= 0
+            return PricingOutcome(0.0, [], level == EXACT, 0, 0, none)
         cand, C, via, start, trans, back, link, work = self._arrays(k, pi, forbidden)
         n = cand.size
         if n == 0:
-            return PricingOutcome(0.0, [], level == EXACT, 0, 0)
+            return PricingOutcome(0.0, [], level == EXACT, 0, 0, none)
         prize = pi[cand].astype(float)
         cw, cp, ws, ps = self._knapsack(start, trans, prize)
         mb = float(back.min())
@@ -690,7 +706,8 @@ class Pricer:
             lq, lt, lp, lpar = F[0], F[1], F[2], F[3]
             ok = np.flatnonzero((lp > threshold + 1e-9) & (lt + back[lq] <= T * (1 + 1e-9)))
             ok = ok[np.argsort(-lp[ok], kind="stable")][:params.max_columns]
-            routes = [self._route(cand, via, self._path(lq, lpar, int(c)), []) for c in ok]
+            ends = (int(self.start_flat[k]), int(self.end_flat[k]))
+            routes = [self._route(cand, via, self._path(lq, lpar, int(c)), [], ends) for c in ok]
             best = float(lp[ok].max()) if ok.size else 0.0
             return PricingOutcome(best, routes, False, int(lq.size), int(F[7]))
         exact = level == EXACT
@@ -701,7 +718,8 @@ class Pricer:
             max_ext = self._budget(max_seconds, t_start)
             ng = self._ngmask(cand, elementary)
             out, best_route = self._bidirectional(cand, via, start, trans, back, link, work, prize, ng, T, threshold,
-                                                  elementary, relax, cap, cw, cp, ws, ps, mb, max_ext, grid_arr)
+                                                  elementary, relax, cap, cw, cp, ws, ps, mb, max_ext, grid_arr,
+                                                  self._symmetric(k), (int(self.start_flat[k]), int(self.end_flat[k])))
             # re-price only while every route above the threshold repeats a line (an elementary one
             # above it settles the question: the threshold is beaten)
             if (not exact or not out.exact or rounds <= 0 or best_route is None
@@ -715,6 +733,10 @@ class Pricer:
                 self.learn(r)
         return out
 
+    def _symmetric(self, k: int) -> bool:
+        """Backward labels are reversed forward ones: d symmetric and machine k ends where it starts."""
+        return bool(self.symmetric and self.start_flat[k] == self.end_flat[k])
+
     def _budget(self, max_seconds: float, t_start: float) -> int:
         """Extensions allowed in what is left of ``max_seconds`` (CPU) at the measured rate."""
         if not math.isfinite(max_seconds):
@@ -723,13 +745,13 @@ class Pricer:
         return int(max(0.0, left) * self.rate)
 
     def _bidirectional(self, cand, via, start, trans, back, link, work, prize, ng, T, threshold, elementary, relax,
-                       cap, cw, cp, ws, ps, mb, max_ext, grid):
+                       cap, cw, cp, ws, ps, mb, max_ext, grid, symmetric, ends):
         n = cand.size
         succ = np.tile(np.arange(2 * n, dtype=np.int64), (2 * n, 1))
         half = 0.5 * T
         t0 = time.process_time()
         home = self._way_home(back, trans)
-        if self.symmetric:
+        if symmetric:
             F = _label(start, trans, home, prize, ng, T, half, T, threshold, elementary, relax, cap, cw, cp, ws, ps,
                        mb, succ, max_ext)
             B = F
@@ -768,7 +790,7 @@ class Pricer:
             while x >= 0:  # a backward label's parent chain is the suffix in forward order
                 bwd.append(int(bq[x]))
                 x = int(B[3][x])
-            r = self._route(cand, via, fwd, bwd)
+            r = self._route(cand, via, fwd, bwd, ends)
             routes.append(r)
             pr = float(sum(prize[q // 2] for q in fwd + bwd))
             if pr > best_p:
@@ -785,16 +807,17 @@ class Pricer:
         return out
 
     @staticmethod
-    def _route(cand: np.ndarray, via: np.ndarray, fwd: list[int], bwd: list[int]) -> Route:
-        """Steps of candidate indices -> a real route with the folded zero-prize lines served."""
+    def _route(cand: np.ndarray, via: np.ndarray, fwd: list[int], bwd: list[int], ends: tuple[int, int]) -> Route:
+        """Steps of candidate indices -> a real route with the folded zero-prize lines served (``ends``: the
+        machine's start and end flat nodes)."""
         steps = [(int(cand[q // 2]) + 1, q % 2) for q in fwd + bwd]
         out: list[tuple[int, int]] = []
-        prev = 0
+        prev = ends[0]
         for p, e in steps:
             out.extend(expand(via, prev, 2 * p + e))
             out.append((p, e))
             prev = 2 * p + 1 - e
-        out.extend(expand(via, prev, 0))
+        out.extend(expand(via, prev, ends[1]))
         return tuple(out)
 
 

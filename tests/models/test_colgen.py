@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from instances.construct import best_split, nearest_tour
+from instances.construct import start_plan as construct_plan
 from instances.evaluate import evaluate
 from instances.generator import generate_instance
 from instances.machines import random_machines
@@ -22,16 +22,19 @@ from tests.models.test_pricing import asymmetric_instance
 
 
 def start_plan(inst):
-    routes, value = best_split(inst, nearest_tour(inst), "time")
-    return [tuple(r) for r in routes], value
+    routes = [tuple(r) for r in construct_plan(inst, "time")]
+    return routes, evaluate(inst, Solution(tuple(routes))).makespan
 
 
 def instances(n: int, seed: int):
     rng = np.random.default_rng(seed)
     for i in range(n):
         L, M = int(rng.integers(1, 8)), int(rng.integers(1, 5))
-        kind = i % 4
-        if kind == 0:
+        kind = i % 5
+        if kind == 4:  # machines at yards with ready times (every other one non-metric)
+            yield random_matrix_instance(rng, L, M, break_triangle=bool(i % 2), machines=random_machines(rng, M),
+                                         yards=int(rng.integers(1, 4)), ready=float(rng.choice([0.0, 50.0, 400.0])))
+        elif kind == 0:
             yield random_matrix_instance(rng, L, M, machines=random_machines(rng, M))
         elif kind == 1:
             yield random_matrix_instance(rng, L, M, break_triangle=True, machines=random_machines(rng, M))
@@ -118,6 +121,20 @@ def test_route_times_match_the_evaluator() -> None:
         plan[k] = r
         assert evaluate(inst, Solution(tuple(plan)), check=False).time[k] == pytest.approx(t[k], rel=1e-12)
     assert route_times(inst, ()).tolist() == [0.0, 0.0, 0.0]
+
+
+def test_route_times_match_the_evaluator_with_yards_and_ready_times() -> None:
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        inst = random_matrix_instance(rng, 5, 3, break_triangle=True, machines=random_machines(rng, 3), yards=2,
+                                      ready=120.0)
+        assert not inst.paper_case
+        for r in (((2, 1), (5, 0), (1, 1)), ((4, 0),), ()):
+            t = route_times(inst, r)
+            for k in range(3):
+                plan = [()] * 3
+                plan[k] = r
+                assert evaluate(inst, Solution(tuple(plan)), check=False).time[k] == pytest.approx(t[k], rel=1e-12)
 
 
 def test_an_expired_deadline_returns_the_lower_end() -> None:

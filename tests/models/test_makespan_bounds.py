@@ -18,9 +18,9 @@ from tests.models.test_colgen import instances
 def check(inst, limit: float = 5.0, params: BoundParams = BoundParams()) -> bool:
     opt = solve_brute(inst, "time").values["time"]
     res = makespan_bound(inst, Deadline(limit), params=params)
-    validate(inst, res.plan)
-    assert res.value == pytest.approx(evaluate(inst, res.plan).makespan, rel=1e-12)
-    assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, res.bound, opt, res.method)
+    validate(inst, res.solution)
+    assert res.value == pytest.approx(evaluate(inst, res.solution).makespan, rel=1e-12)
+    assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, res.bound, opt, res.stats.bound_method)
     assert res.bound >= lower_bound(inst, "time") * (1 - 1e-12) or res.bound == res.value
     assert res.value >= opt * (1 - 1e-9)
     if res.proven_optimal:
@@ -51,6 +51,6 @@ def test_without_column_generation_only_the_combinatorial_bound() -> None:
     rng = np.random.default_rng(1)
     inst = next(instances(1, 3))
     res = makespan_bound(inst, Deadline(5), params=BoundParams(use_colgen=False))
-    assert res.method == "combinatorial"
+    assert res.stats.bound_method == "combinatorial"
     assert res.bound == pytest.approx(min(res.value, lower_bound(inst, "time")))
     assert rng is not None

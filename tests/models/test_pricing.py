@@ -11,7 +11,7 @@ from instances.machines import random_machines
 from instances.random_matrix import random_matrix_instance
 from models.brute import subset_routes
 from models.colgen import route_times
-from models.mip_tour import is_symmetric
+from models.mip.endpoints import is_symmetric
 from models.pricing import EXACT, FAST, FULL, Pricer, PricingParams, expand, zero_prize_closure
 
 
@@ -42,23 +42,27 @@ def test_a_detour_through_another_line_can_beat_the_direct_way_home() -> None:
 
 
 def brute_orienteering(inst: Instance, k: int, pi: np.ndarray, T: float) -> float:
-    """max pi(S) over line subsets S whose min-idle route takes machine k at most T."""
+    """max(0, pi(S)) over non-empty line subsets S whose min-idle route from k's start to k's end takes machine k
+    at most T from time 0 (its ready time included)."""
     L = inst.n_lines
-    idle, _, _ = subset_routes(inst)
+    idle, _, _ = subset_routes(inst, int(inst.start_flat[k]), int(inst.end_flat[k]))
     masks = np.arange(1 << L)
     bits = (masks[:, None] >> np.arange(L)[None, :]) & 1
-    t = idle / inst.idle_speed[k] + (bits @ inst.line_length[1:]) / inst.work_speed[k]
+    t = inst.ready_s[k] + idle / inst.idle_speed[k] + (bits @ inst.line_length[1:]) / inst.work_speed[k]
     prize = bits @ pi
-    ok = t <= T * (1 + 1e-12)
-    return float(prize[ok].max())
+    ok = (t <= T * (1 + 1e-12)) & (masks > 0)
+    return float(max(0.0, prize[ok].max())) if ok.any() else 0.0
 
 
 def cases():
     rng = np.random.default_rng(2024)
-    for i in range(60):
+    for i in range(75):
         L, M = int(rng.integers(1, 8)), int(rng.integers(1, 4))
-        kind = i % 4
-        if kind == 0:
+        kind = i % 5
+        if kind == 4:  # machines at yards with ready times, metric or not
+            inst = random_matrix_instance(rng, L, M, break_triangle=bool(i % 2), machines=random_machines(rng, M),
+                                          yards=int(rng.integers(1, 3)), ready=float(rng.choice([0.0, 60.0])))
+        elif kind == 0:
             inst = random_matrix_instance(rng, L, M, machines=random_machines(rng, M))
         elif kind == 1:
             inst = random_matrix_instance(rng, L, M, break_triangle=True, machines=random_machines(rng, M))
