@@ -96,7 +96,8 @@ def certify_dict(res: Result) -> dict[str, Any]:
 
     Keys: ``instance``, ``objective``, ``heuristic`` and ``best`` (method,
     value, values, runtime_s, status, routes; the heuristic's with its seed),
-    ``bound``, ``bound_source``, ``gap`` (the heuristic's certified gap),
+    ``bound``, ``bound_source`` (``mip``, ``combinatorial``, ``colgen`` or
+    ``branch-and-price``: which bound won), ``gap`` (the heuristic's certified gap),
     ``incumbent_gap`` (the best plan's), ``status`` (the best plan's status:
     ``optimal`` when proven), ``verdict`` (``proven_optimal``, ``improved``,
     ``gap``, ``no_bound``: what the bound says of the heuristic),
@@ -138,7 +139,9 @@ def certify_summary(res: Result) -> str:
             bits.append(f"warm start {'accepted' if r.warm_start_accepted else 'not used'}")
         out.append(f"  {name:<11} {r.value:.4f} {unit}   ({r.runtime_s:.2f} s; {', '.join(bits)})")
     out.append(f"  best        {res.value:.4f} {unit}   (from {res.method})")
-    src = {"mip": "the MIP's", "combinatorial": "combinatorial (models.bounds.lower_bound)"}
+    src = {"mip": "the MIP's", "combinatorial": "combinatorial (models.bounds.lower_bound)",
+           "colgen": "set-partitioning LP by column generation (models.makespan_bounds)",
+           "branch-and-price": "branch-and-price (models.makespan_bounds)"}
     out.append(f"  bound       {'none' if res.bound is None else f'{res.bound:.4f} {unit}'}"
                + ("" if res.bound is None else f"   ({src.get(st.bound_source, st.bound_source)})"))
     gap = "n/a (no bound)" if st.certificate.gap is None else f"{100 * st.certificate.gap:.4f} %"

@@ -183,7 +183,8 @@ def replan(instance: Instance, plan: Solution, at: float, objective: str, method
 
         first = result
         result = certify_plan(rinst, objective, result, exact=certify, deadline=deadline.sub(1.0), seed=seed)
-        source = {"mip": "certify", "combinatorial": "combinatorial"}.get(result.stats.bound_source)
+        src = result.stats.bound_source  # mip, or the makespan bound's colgen / branch-and-price
+        source = None if src is None else ("combinatorial" if src == "combinatorial" else "certify")
     combined = merge(instance, snap, residual, result.solution)
     bound = result.bound
     lb = lower_bound(rinst, objective)

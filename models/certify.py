@@ -8,6 +8,16 @@ turns the best bound -- the MIP's or the solver-free
 :func:`models.bounds.lower_bound`, whichever is larger -- into the plan's
 certified gap with :func:`models.certificate.certify_value`.
 
+Makespan (``objective="time"`` with ``exact`` ``mip`` or ``both``): before the
+MIP, :func:`models.makespan_bounds.makespan_bound` (set-partitioning LP by
+column generation, price-and-branch, branch-and-price) runs from the best
+plan on :data:`MAKESPAN_SHARE` of the time left; its plan competes like a
+solver's (``solvers`` entry ``colgen``) and its bound is handed to the MIP
+(a row on the makespan) and competes for the final bound. When it proves its
+plan optimal the MIP is skipped. ``bound_source`` names the winner:
+``mip``, ``combinatorial``, or the makespan bound's ingredient ``colgen`` /
+``branch-and-price``.
+
 Time (one :class:`~instances.stopping.Deadline` for the whole call): with
 ``exact="both"`` routing runs first on :data:`ROUTING_SHARE` of what is left
 (it only searches for plans) and the MIP gets the rest, warm-started from the
@@ -39,6 +49,8 @@ log = logging.getLogger(__name__)
 
 EXACT = ("mip", "routing", "both")
 ROUTING_SHARE = 1 / 3
+#: makespan: share of the time left (after routing) for models.makespan_bounds before the MIP
+MAKESPAN_SHARE = 0.8
 MIN_SOLVER_SECONDS = 0.05
 #: routing's own limit when the whole call has none (guided local search never stops)
 ROUTING_DEFAULT_SECONDS = 60.0
@@ -57,7 +69,8 @@ class CertifyStats:
     solvers : tuple of (name, Result)
         Every exact solver's own result, in the order they ran.
     bound_source : str or None
-        ``mip`` or ``combinatorial`` (:func:`models.bounds.lower_bound`): which gave the bound.
+        Which gave the bound: ``mip``, ``combinatorial`` (:func:`models.bounds.lower_bound`), or for the
+        makespan ``colgen`` / ``branch-and-price`` (:func:`models.makespan_bounds.makespan_bound`).
     time_limit : float or None
     """
 
@@ -78,7 +91,8 @@ class CertifyStats:
 
 def certify_plan(instance: Instance, objective: str, start: Result, *, exact: str = "mip",
                  deadline: Deadline | None = None, seed: int = 0, mip_params: Any = None,
-                 tolerance: float | None = None, use_simple_bound: bool = True) -> Result:
+                 tolerance: float | None = None, use_simple_bound: bool = True,
+                 use_makespan_bound: bool = True) -> Result:
     """Certify ``start``: warm-start ``exact`` from it and bound its gap (see the module docstring).
 
     Parameters
@@ -96,6 +110,8 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         Certified gap at or below which the plan is proven optimal (default: the MIP's gap).
     use_simple_bound : bool
         Also use :func:`models.bounds.lower_bound` and keep the larger bound.
+    use_makespan_bound : bool
+        Makespan with the MIP: run :func:`models.makespan_bounds.makespan_bound` first (module docstring).
     """
     from models.bounds import lower_bound
     from models.mip import MipParams, solve_mip
@@ -131,13 +147,28 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
             log.warning("routing skipped: %.3f s left of the time limit", deadline.remaining())
     bound = None
     source = None
-    if exact in ("mip", "both"):
+    proven_by_colgen = False
+    if exact in ("mip", "both") and objective == "time" and use_makespan_bound and not deadline.expired():
+        from models.makespan_bounds import BoundParams, makespan_bound
+
+        c = makespan_bound(instance, deadline.sub(MAKESPAN_SHARE), start=best.solution,
+                           params=BoundParams(seed=seed))
+        solvers.append(("colgen", c))
+        better(c)
+        if c.bound is not None:
+            bound, source = c.bound, c.stats.bound_method
+        proven_by_colgen = c.status is Status.OPTIMAL
+        log.info("makespan bound %.6g (%s), plan %.6g", c.bound, c.stats.bound_method, c.value)
+    if exact in ("mip", "both") and proven_by_colgen:
+        log.info("mip skipped: the makespan bound proves the plan optimal")
+    elif exact in ("mip", "both"):
         if (deadline.time_limit is None or deadline.remaining() >= MIN_SOLVER_SECONDS) and not deadline.expired():
             m = solve_mip(instance, objective, mip_params, warm_start=best.solution, seed=seed,
-                          deadline=deadline.sub(1.0))
+                          deadline=deadline.sub(1.0), bound=bound)
             solvers.append(("mip", m))
             better(m)
-            if m.bound is not None:
+            # the MIP's bound includes the one handed to it: it wins only when strictly larger
+            if m.bound is not None and (bound is None or m.bound > bound * (1 + 1e-12)):
                 bound, source = m.bound, "mip"
         else:
             skipped = True
@@ -162,4 +193,4 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
                      warm_start_accepted=None, stats=stats)
 
 
-__all__ = ["certify_plan", "CertifyStats", "EXACT", "ROUTING_SHARE", "MIN_SOLVER_SECONDS"]
+__all__ = ["certify_plan", "CertifyStats", "EXACT", "ROUTING_SHARE", "MAKESPAN_SHARE", "MIN_SOLVER_SECONDS"]

@@ -125,7 +125,7 @@ def _finish(status: str, bound: float, value: float, mip_gap: float | None) -> s
 
 def solve_mip(instance: Instance, objective: str, params: MipParams | None = None, *,
               time_limit: float | None = None, warm_start: Solution | None = None, seed: int = 0,
-              deadline: Deadline | None = None) -> Result:
+              deadline: Deadline | None = None, bound: float | None = None) -> Result:
     """Solve the EDVRP exactly (or to a bound within the time limit).
 
     Parameters
@@ -143,6 +143,11 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
         HiGHS ``random_seed``.
     deadline : Deadline, optional
         A clock shared with the caller (its start counts).
+    bound : float, optional
+        A lower bound on the optimum proven elsewhere (e.g.
+        :func:`models.makespan_bounds.makespan_bound`'s): used like
+        :func:`models.bounds.lower_bound` (the larger is a row on the
+        objective and the reported bound's floor).
 
     Returns
     -------
@@ -176,6 +181,8 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
     kind = _model_kind(instance, objective, params)
     h, lines = configured_highs(params.verbose, params.threads, seed, params.mip_gap, dict(params.highs_options))
     static = lower_bound(instance, objective)
+    if bound is not None and math.isfinite(bound):
+        static = max(static, float(bound))
     if kind == "tour":
         from models.mip.tour import TourModel
 

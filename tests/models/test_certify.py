@@ -26,7 +26,7 @@ def _start(inst, objective):
 def test_mip_certifies_a_plan_against_brute_force(tiny_farm, objective):
     opt = solve_brute(tiny_farm, objective).value
     start = _start(tiny_farm, objective)
-    res = certify_plan(tiny_farm, objective, start, exact="mip")
+    res = certify_plan(tiny_farm, objective, start, exact="mip", use_makespan_bound=False)
     st = res.stats
     assert isinstance(st, CertifyStats) and isinstance(st.certificate, Certificate) and st.start is start
     assert [name for name, _ in st.solvers] == ["mip"] and st.solver("routing") is None
@@ -46,6 +46,41 @@ def test_mip_certifies_a_plan_against_brute_force(tiny_farm, objective):
     else:
         assert st.verdict == "proven_optimal" and cert.proven_optimal
     assert st.time_limit is None
+
+
+def test_makespan_runs_the_makespan_bound_first_and_says_which_bound_won(tiny_farm):
+    opt = solve_brute(tiny_farm, "time").value
+    start = _start(tiny_farm, "time")
+    res = certify_plan(tiny_farm, "time", start, exact="mip")
+    st = res.stats
+    names = [name for name, _ in st.solvers]
+    assert names[0] == "colgen" and names[1:] in ([], ["mip"])
+    colgen = st.solver("colgen")
+    assert colgen.bound <= opt * (1 + 1e-9) and colgen.value >= opt * (1 - 1e-9)
+    assert colgen.stats.bound_method in ("combinatorial", "colgen", "branch-and-price")
+    # proven optimal by the makespan bound: the MIP is skipped
+    assert (names == ["colgen"]) == (colgen.status == Status.OPTIMAL)
+    assert res.value == pytest.approx(opt, rel=1e-9) and res.status == Status.OPTIMAL
+    assert st.bound_source in ("colgen", "branch-and-price", "mip", "combinatorial")
+    if st.bound_source in ("colgen", "branch-and-price"):
+        assert res.bound == pytest.approx(min(colgen.bound, res.value))
+    assert res.bound <= opt * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_makespan_certificate_with_yards_and_ready_times_against_brute_force(seed):
+    import numpy as np
+
+    from instances.random_matrix import random_matrix_instance
+
+    rng = np.random.default_rng([seed, 77])
+    inst = random_matrix_instance(rng, int(rng.integers(3, 7)), int(rng.integers(2, 4)), break_triangle=bool(seed % 2),
+                                  yards=2, ready=200.0)
+    opt = solve_brute(inst, "time").value
+    start = Result.of(inst, simple_plan(inst), "time", status="feasible", method="simple", runtime_s=0.0)
+    res = certify_plan(inst, "time", start, exact="mip", deadline=Deadline(20.0))
+    assert res.bound <= opt * (1 + 1e-9) + 1e-9 and res.value >= opt * (1 - 1e-9)
+    assert res.stats.solver("colgen").bound <= opt * (1 + 1e-9) + 1e-9
 
 
 def test_an_optimal_start_is_proven_optimal(tiny_farm):

@@ -15,9 +15,9 @@ from models.makespan_bounds import BoundParams, makespan_bound
 from tests.models.test_colgen import instances
 
 
-def check(inst, limit: float = 5.0, params: BoundParams = BoundParams()) -> bool:
+def check(inst, limit: float = 5.0, params: BoundParams | None = None) -> bool:
     opt = solve_brute(inst, "time").values["time"]
-    res = makespan_bound(inst, Deadline(limit), params=params)
+    res = makespan_bound(inst, Deadline(limit), params=params or BoundParams())
     validate(inst, res.solution)
     assert res.value == pytest.approx(evaluate(inst, res.solution).makespan, rel=1e-12)
     assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, res.bound, opt, res.stats.bound_method)

@@ -95,7 +95,7 @@ def test_exact_pricing_bounds_the_orienteering_optimum(elementary: bool) -> None
 
 
 def test_threshold_returns_only_improving_routes_and_heuristic_routes_are_feasible() -> None:
-    for i, inst, rng in cases():
+    for _i, inst, rng in cases():
         L = inst.n_lines
         pricer = Pricer(inst, is_symmetric(inst), PricingParams(ng_start=1, ng_max=3))
         pi = rng.uniform(0.0, 1.0, L)
