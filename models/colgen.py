@@ -262,8 +262,6 @@ class ColgenParams:
     try_optimal: bool = True     #: first try to prove t* > hi (1 - opt_tol), i.e. that the start is optimal
     opt_tol: float = 1e-6
     trial_share: float = 0.15    #: share of the time left the optimality trial may use
-    trial_gap: float = 1.0       #: ... tried only when (hi - lo) <= trial_gap * hi (1: always)
-    point_share: float = 0.5     #: share of the time left any other T may use
     window: float = 3e-2         #: first bisection step below hi, as a share of hi (doubles while feasible)
     seed: int = 0
 
@@ -450,27 +448,22 @@ class MakespanLP:
         params = self.params
         c = self.counters
         converged = False
-        # first the optimality proof just below hi when asked and the bracket is narrow (cheap to refute: the
-        # start plan is almost feasible there; hopeless when the bound is far below), then bisection with a
-        # window below hi that doubles after each feasible T. A T the column generation cannot settle in its
-        # share of the time caps the search (``cap``): the next T is half-way down to lo, where the pricing
-        # budget is smaller and a proof cheaper, so a bound is still gained from below.
-        narrow = hi - lo <= params.trial_gap * hi
-        trial = hi * (1.0 - 0.5 * params.opt_tol) if (params.try_optimal and narrow) else None
+        # first the optimality proof just below hi when asked (cheap to refute: the start plan is almost
+        # feasible there), then bisection with a window below hi that doubles after each feasible T
+        trial = hi * (1.0 - 0.5 * params.opt_tol) if params.try_optimal else None
         window = params.window * hi
-        cap = hi
         while not deadline.expired():
             if trial is not None and trial > lo:
                 T, trial = trial, None
-            elif cap - lo <= params.rel_tol * hi:
-                converged = cap >= hi
+            elif hi - lo <= params.rel_tol * hi:
+                converged = True
                 break
             else:
-                T = max(0.5 * (lo + cap), cap - window)
+                T = max(0.5 * (lo + hi), hi - window)
             c.t_points += 1
             # the optimality trial gets a small share: on large instances it is rarely provable
             is_trial = T >= hi * (1.0 - params.opt_tol)
-            dl = deadline.sub(params.trial_share if is_trial else params.point_share)
+            dl = deadline.sub(params.trial_share) if is_trial else deadline
             status, cert, below = _at(T, self.master, self.pricer, params, dl, c, lo=lo)
             lo = max(lo, below)
             log.info("colgen T=%.6g: %s (certificate %.3g), bracket [%.6g, %.6g], %d routes", T, status, cert, lo,
@@ -479,12 +472,10 @@ class MakespanLP:
                 if T < hi - 0.5 * window:
                     window *= 2.0
                 hi = T
-                cap = min(cap, hi)
             elif status == "infeasible":
                 lo = T
             elif not is_trial:
-                cap = T
-                window = cap  # from now on plain halving towards lo
+                break
         return ColgenBound(lo, hi, converged, self.stats())
 
     def branch_and_price(self, T: float, deadline: Deadline, max_nodes: int = 100_000

@@ -340,7 +340,7 @@ def _front(fpm, grid, t, p):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back_b, budget, half,
-          thr, max_cols, grid, max_work):  # pragma: no cover - compiled
+          thr, max_cols, grid):  # pragma: no cover - compiled
     """Best joins of forward labels (t <= half) with backward labels (see the module docstring).
 
     ``bq[b]`` is the first step (in forward orientation) of backward label b;
@@ -350,8 +350,6 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
     budgets <= budget) is not empty, ``front[g]`` = the best prize above
     ``thr`` among routes of time <= grid[g] (-1 when none): then pairs are
     pruned by ``thr`` only, so the front is complete above ``thr``.
-    More than ``max_work`` pair checks stops the join (``stopped``: the best
-    prize and the front are then incomplete and prove nothing).
     """
     n2 = back_f.size
     W = fset.shape[1]
@@ -407,21 +405,13 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
             if p > thr + eps:
                 nc = _keep(cols_f, cols_b, colp, nc, -1, b, p)
                 _front(front, grid, bt[b] + back_b[bq[b]], p)
-    work = 0
-    stopped = False
     for f in range(fq.size):
-        if stopped:
-            break
         if not falive[f] or ft[f] > half:
             continue
         qf = fq[f]
         jf = qf // 2
         pf = fp[f]
         for q in range(n2):
-            work += 1
-            if work > max_work:
-                stopped = True
-                break
             if q // 2 == jf:
                 continue
             lo = cnt[q]
@@ -448,7 +438,6 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
             if pf + pmax[a - 1] <= lim + eps:
                 continue
             for x in range(lo, a):
-                work += 1
                 b = order[x]
                 p = pf + bp[b]
                 if p <= thr + eps:
@@ -473,7 +462,7 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
                     nc = _keep(cols_f, cols_b, colp, nc, f, b, p)
                     if G:
                         _front(front, grid, ft[f] + link[qf, q] + bt[b], p)
-    return best, cols_f[:nc].copy(), cols_b[:nc].copy(), front, stopped
+    return best, cols_f[:nc].copy(), cols_b[:nc].copy(), front
 
 
 # --------------------------------------------------------------------------- data
@@ -789,10 +778,8 @@ class Pricer:
         if overflow and not relax:
             return PricingOutcome(math.inf, [], False, n_lab, n_ext), None  # incomplete: proves nothing
         back_b = start - work
-        # the join is bounded by the same work budget as the labelling (it can cost far more on big instances)
-        best, cf, cb, front, stopped = _join(F[0], F[1], F[2], F[4], F[5], bq, B[1], B[2], B[4], B[5], link, back,
-                                             back_b, T, half, threshold, self.params.max_columns, grid,
-                                             max(0, max_ext - n_ext))
+        best, cf, cb, front = _join(F[0], F[1], F[2], F[4], F[5], bq, B[1], B[2], B[4], B[5], link, back, back_b, T,
+                                    half, threshold, self.params.max_columns, grid)
         routes = []
         best_route = None
         best_p = -math.inf
@@ -808,8 +795,6 @@ class Pricer:
             pr = float(sum(prize[q // 2] for q in fwd + bwd))
             if pr > best_p:
                 best_p, best_route = pr, r
-        if stopped and not relax:  # incomplete: the routes are real, the value and front prove nothing
-            return PricingOutcome(math.inf, routes, False, n_lab, n_ext), best_route
         return PricingOutcome(float(best), routes, not relax, n_lab, n_ext, front if grid.size else None), best_route
 
     @staticmethod
