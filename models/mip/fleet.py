@@ -35,7 +35,12 @@ ready times :math:`r_k` the makespan rows read :math:`T \ge r_k + \dots` (an
 idle vehicle: :math:`T \ge r_k`). Machines at yards take the directed model.
 
 Both objectives are bounded below by ``static_bound`` (a valid bound, e.g.
-:func:`models.bounds.lower_bound`, added as a row). Identical vehicles are
+:func:`models.bounds.lower_bound`, added as a row). ``idle_bound`` adds
+:math:`\sum_k c \cdot z^k \ge` idle_bound: a proven lower bound on the idle
+metres of one route serving every line (the distance optimum's bound) bounds
+the total idle metres of any plan, since under the triangle inequality
+joining depot routes never adds idle metres (the model runs only on a
+metric d). Identical vehicles are
 ordered by their lowest line (:math:`a_{ik} \le \sum_{j < i} a_{j,k-1}`).
 """
 
@@ -69,7 +74,8 @@ class FleetModel:
     lp_share = 0.4
     complete = False
 
-    def __init__(self, instance: Instance, objective: str, h: Any, static_bound: float = 0.0) -> None:
+    def __init__(self, instance: Instance, objective: str, h: Any, static_bound: float = 0.0,
+                 idle_bound: float = 0.0) -> None:
         self.instance = instance
         self.objective = obj = parse_objective(objective)
         if obj not in ("fuel", "time"):
@@ -138,6 +144,10 @@ class FleetModel:
             rows.add([self.tcol], [1.0], max(static_bound, self.trip), math.inf)
         else:
             rows.add(np.flatnonzero(c), c[c != 0], static_bound, math.inf)
+        if idle_bound > 0:
+            rows.add(np.concatenate([self.zc(k) for k in range(K)]), np.tile(g.cost.astype(float), K),
+                     float(idle_bound), math.inf)
+            self.note += f"; total idle >= {idle_bound:.6g} m (distance bound)"
         rows.load(h)
         self.static_bound = max(static_bound, self.trip)
 

@@ -33,6 +33,10 @@ class MipParams:
         Record when the best plan improved (``MipStats.progress``).
     highs_options : tuple of (name, value)
         Extra HiGHS options, applied last.
+    idle_row : bool
+        Fuel on the endpoint fleet model: first prove a bound on the one-route
+        distance (the tour model, on :data:`models.mip.solve.IDLE_SHARE` of
+        the time) and add it as a row on the total idle metres.
     model_options : tuple of (name, bool)
         Switches of the directed model (``vehicle_flow``, ``leave_cuts``,
         ``reverse_cuts``, ``assign``); setting any selects the directed model.
@@ -43,6 +47,7 @@ class MipParams:
     subtour: str = "auto"
     verbose: bool = False
     record_progress: bool = False
+    idle_row: bool = True
     highs_options: tuple[tuple[str, Any], ...] = ()
     model_options: tuple[tuple[str, bool], ...] = ()
 

@@ -32,7 +32,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from instances.construct import start_plan as constructive_plan
@@ -96,6 +96,39 @@ YARDS_NOTE = ("directed model: machines start or end at yards, so the endpoint m
               "(depot routes, one tour, route reversal) do not hold")
 
 
+#: Fuel on the fleet model: share of the time for the one-route distance bound (MipParams.idle_row).
+IDLE_SHARE = 0.2
+
+
+#: Fuel with MipParams.idle_row: share of the time for the plain fleet model first.
+PLAIN_SHARE = 0.25
+
+
+def _fuel_with_idle_row(instance: Instance, params: MipParams, warm_start: Solution | None, seed: int,
+                        deadline: Deadline, bound: float | None) -> Result:
+    """Fuel on the fleet model in two steps (``MipParams.idle_row``).
+
+    The plain model runs first on :data:`PLAIN_SHARE` of the time (it proves
+    most farms in seconds; the idle row can slow its search for plans). If it
+    does not prove its plan, the one-route distance bound is proven on
+    :data:`IDLE_SHARE` of what is left and the model runs again with the total-idle row, warm-started
+    from the first plan and floored at the first bound.
+    """
+    plain_params = replace(params, idle_row=False)
+    plain = solve_mip(instance, "fuel", plain_params, warm_start=warm_start, seed=seed,
+                      deadline=deadline.sub(PLAIN_SHARE), bound=bound)
+    if plain.status in (Status.OPTIMAL, Status.INTERRUPTED, Status.ERROR) or deadline.expired():
+        return plain
+    dist = solve_mip(instance, "distance", replace(plain_params, record_progress=False, verbose=False), seed=seed,
+                     deadline=deadline.sub(IDLE_SHARE))
+    if dist.bound is None or deadline.expired():
+        return plain
+    floor = max(b for b in (bound, plain.bound, -math.inf) if b is not None)
+    log.debug("fuel: total idle >= %.6g m (distance %s)", dist.bound, dist.status.value)
+    return solve_mip(instance, "fuel", plain_params, warm_start=plain.solution, seed=seed, deadline=deadline,
+                     bound=floor if math.isfinite(floor) else None, idle_bound=float(dist.bound) * (1 - 1e-9))
+
+
 def _model_kind(instance: Instance, objective: str, params: MipParams) -> str:
     """``tour``, ``fleet``, ``cuts`` or ``flow`` for this instance and these parameters.
 
@@ -125,7 +158,8 @@ def _finish(status: str, bound: float, value: float, mip_gap: float | None) -> s
 
 def solve_mip(instance: Instance, objective: str, params: MipParams | None = None, *,
               time_limit: float | None = None, warm_start: Solution | None = None, seed: int = 0,
-              deadline: Deadline | None = None, bound: float | None = None) -> Result:
+              deadline: Deadline | None = None, bound: float | None = None,
+              idle_bound: float | None = None) -> Result:
     """Solve the EDVRP exactly (or to a bound within the time limit).
 
     Parameters
@@ -148,6 +182,10 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
         :func:`models.makespan_bounds.makespan_bound`'s): used like
         :func:`models.bounds.lower_bound` (the larger is a row on the
         objective and the reported bound's floor).
+    idle_bound : float, optional
+        Fuel on the fleet model: a proven lower bound on the one-route idle
+        metres, added as a row on the total idle metres (see ``MipParams.idle_row``,
+        which computes it itself).
 
     Returns
     -------
@@ -159,6 +197,9 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
     objective = parse_objective(objective)
     params = MipParams() if params is None else params
     progress: list[tuple[float, str, float, float | None]] = []
+    if (objective == "fuel" and params.idle_row and idle_bound is None and instance.n_lines >= 2
+            and _model_kind(instance, objective, params) == "fleet"):
+        return _fuel_with_idle_row(instance, params, warm_start, seed, deadline, bound)
 
     def event(kind: str, value: float, bound: float | None) -> None:
         progress.append((time.perf_counter() - t0, kind, float(value), bound))
@@ -190,7 +231,7 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
     elif kind == "fleet":
         from models.mip.fleet import FleetModel
 
-        model = FleetModel(instance, objective, h, static_bound=static)
+        model = FleetModel(instance, objective, h, static_bound=static, idle_bound=idle_bound or 0.0)
         static = max(static, model.static_bound)
     else:
         from models.mip.directed import DirectedModel

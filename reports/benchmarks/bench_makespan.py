@@ -45,7 +45,25 @@ COLUMNS = ["part", "name", "fields", "machines", "seed", "lines", "limit_s", "st
 FUEL_COLUMNS = ["part", "name", "fields", "machines", "seed", "lines", "limit_s", "status", "value", "bound", "gap",
                 "cpu_s", "wall_s", "load1"]
 #: What was run for the committed CSVs (kept with the generated report).
-NOTES: list[str] = []
+NOTES = [
+    "Runs behind the committed CSVs (all `nice -n 5`, one at a time, beside a nice-19 campaign and "
+    "another helper's jobs):",
+    "",
+    "- `python -m reports.benchmarks.bench_makespan farms` with the models code of commit a1ed603 "
+    "(identical to this branch's colgen/pricing/makespan_bounds/certify): routing 10 s start, then "
+    "certify_plan 60 s wall (makespan bound on 80 %, the MIP on the rest); load average 4.1-5.5, so "
+    "certify got a median 38.7 CPU s of its 60 s. The MIP alone at 60 s (bench_mip.md) has median gap 17 %.",
+    "- tried and dropped (commit 0cd5222): the pricing join bounded by the labelling's work budget and a "
+    "bisection that halves towards the bound after a T it cannot settle (instead of ending): on 14 of the "
+    "farms (F6M7 not run) median 4.6 %, worst 10.6 %, F4M3 no longer proven (3.66 %); reverted.",
+    "- `python -m reports.benchmarks.bench_makespan ladder --max-lines 16` (3 seeds; routing 2 s, then "
+    "certify in the rest of 60 s), load average 3.1.",
+    "- fuel, 120 s per farm: main's fleet MIP as it was (MipParams(idle_row=False)) proved 14 of 15, "
+    "F2M7 1.181 % gap (wall 108 s); the total-idle row alone (always on) F2M7 0.060 % but F2M3 lost its "
+    "proof (0.004 %, the row slowed the search for plans) and F3M3 took 17 s instead of 1.2 s; the "
+    "committed CSV is the two-step default (plain model on 25 % of the time, then the row, warm-started): "
+    "`python -m reports.benchmarks.bench_makespan fuel`.",
+]
 
 
 def _routing(inst: Any, seconds: float) -> tuple[Any, float]:

@@ -158,3 +158,23 @@ def test_distance_is_not_a_fleet_objective() -> None:
     h, _ = configured_highs()
     with pytest.raises(ValueError, match="fuel or time"):
         FleetModel(random_matrix_instance(np.random.default_rng(0), 3, 2), "distance", h)
+
+
+def test_the_total_idle_row_keeps_fuel_optimal_and_is_below_every_plans_idle() -> None:
+    """idle_bound = the one-route distance optimum: a valid row (fuel equals brute force), and no plan idles less."""
+    from models.mip.solve import _fuel_with_idle_row
+    from instances.stopping import Deadline
+
+    for seed in range(20):
+        rng = np.random.default_rng([seed, 91])
+        L, M = int(rng.integers(2, 8)), int(rng.integers(1, 4))
+        inst = random_matrix_instance(rng, L, M, machines=random_machines(rng, M),
+                                      ready=float(rng.choice([0.0, 30.0])))
+        s_star = solve_brute(inst, "distance").value
+        best = solve_brute(inst, "fuel")
+        assert best.values["distance"] >= s_star * (1 - 1e-9)  # the fuel optimum idles at least s*
+        res = solve_mip(inst, "fuel", TOUR, idle_bound=s_star * (1 - 1e-9))
+        check_optimal(inst, res, "fuel", best.value)
+        assert "total idle" in res.stats.note
+        two = _fuel_with_idle_row(inst, TOUR, None, 0, Deadline(30.0), None)
+        assert two.value == pytest.approx(best.value, rel=1e-6) and two.bound <= best.value * (1 + 1e-9)
