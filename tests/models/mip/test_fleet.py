@@ -162,8 +162,8 @@ def test_distance_is_not_a_fleet_objective() -> None:
 
 def test_the_total_idle_row_keeps_fuel_optimal_and_is_below_every_plans_idle() -> None:
     """idle_bound = the one-route distance optimum: a valid row (fuel equals brute force), and no plan idles less."""
-    from models.mip.solve import _fuel_with_idle_row
     from instances.stopping import Deadline
+    from models.mip.solve import _fuel_with_idle_row
 
     for seed in range(20):
         rng = np.random.default_rng([seed, 91])
