@@ -57,36 +57,40 @@ def test_direction_nodes_roundtrip():
     assert sorted(direction_node(p, e) for p in range(1, 4) for e in (0, 1)) == list(range(1, 7))
 
 
-@pytest.mark.parametrize("objective", OBJECTIVES)
-def test_model_cost_of_a_plan_equals_the_evaluator(objective):
-    """Arc costs (distance, fuel) and the time dimension's end cumuls reproduce the
-    evaluator's values of a random plan to within the stated integer resolution."""
-    rng = np.random.default_rng(3)
-    inst = random_matrix_instance(rng, 7, 3, break_triangle=True)
-    plan = random_plan(rng, inst)
+def assert_model_cost_is_the_evaluators(inst: Instance, plan, objective: str) -> None:
+    """The model's per-vehicle arc cost (distance, fuel) or end cumul (time) of ``plan`` is the
+    evaluator's value to within the stated integer resolution."""
     ev = evaluate(inst, plan)
     model = build_model(inst, objective, tie_break=0.0)
     routing = model.routing
     routing.CloseModelWithParameters(search_parameters(1.0))
     asg = routing.ReadAssignmentFromRoutes(model.index_routes(plan), True)
     assert asg is not None
-    assert model.read_plan(asg) == tuple(plan.routes) + ((),) * (3 - len(plan.routes))
+    assert model.read_plan(asg) == tuple(plan.routes) + ((),) * (inst.n_machines - len(plan.routes))
     tol = (inst.n_lines + inst.n_machines) * max(model.resolution.values())
+    q = model.resolution[objective]
     if objective == "time":
         dim = routing.GetDimensionOrDie("time")
-        q = model.resolution["time"]
         for k in range(inst.n_machines):
             assert asg.Value(dim.CumulVar(routing.End(k))) * q == pytest.approx(ev.time[k], abs=tol)
-    else:
-        q = model.resolution[objective]
-        per = ev.idle if objective == "distance" else ev.fuel
-        for k in range(inst.n_machines):
-            idx, total = routing.Start(k), 0
-            while not routing.IsEnd(idx):
-                nxt = asg.Value(routing.NextVar(idx))
-                total += routing.GetArcCostForVehicle(idx, nxt, k)
-                idx = nxt
-            assert total * q == pytest.approx(per[k], abs=tol)
+        return
+    per = ev.idle if objective == "distance" else ev.fuel
+    for k in range(inst.n_machines):
+        idx, total = routing.Start(k), 0
+        while not routing.IsEnd(idx):
+            nxt = asg.Value(routing.NextVar(idx))
+            total += routing.GetArcCostForVehicle(idx, nxt, k)
+            idx = nxt
+        assert total * q == pytest.approx(per[k], abs=tol)
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_model_cost_of_a_plan_equals_the_evaluator(objective):
+    """Arc costs (distance, fuel) and the time dimension's end cumuls reproduce the
+    evaluator's values of a random plan to within the stated integer resolution."""
+    rng = np.random.default_rng(3)
+    inst = random_matrix_instance(rng, 7, 3, break_triangle=True)
+    assert_model_cost_is_the_evaluators(inst, random_plan(rng, inst), objective)
 
 
 @pytest.mark.parametrize("objective", OBJECTIVES)
@@ -96,29 +100,7 @@ def test_model_cost_of_a_plan_equals_the_evaluator_with_yards_and_ready_times(ob
     for seed in range(4):
         rng = np.random.default_rng(40 + seed)
         inst = random_matrix_instance(rng, 6, 3, break_triangle=bool(seed % 2), yards=2, ready=120.0)
-        plan = random_plan(rng, inst)
-        ev = evaluate(inst, plan)
-        model = build_model(inst, objective, tie_break=0.0)
-        routing = model.routing
-        routing.CloseModelWithParameters(search_parameters(1.0))
-        asg = routing.ReadAssignmentFromRoutes(model.index_routes(plan), True)
-        assert asg is not None
-        tol = (inst.n_lines + inst.n_machines) * max(model.resolution.values())
-        if objective == "time":
-            dim = routing.GetDimensionOrDie("time")
-            q = model.resolution["time"]
-            for k in range(inst.n_machines):
-                assert asg.Value(dim.CumulVar(routing.End(k))) * q == pytest.approx(ev.time[k], abs=tol)
-        else:
-            q = model.resolution[objective]
-            per = ev.idle if objective == "distance" else ev.fuel
-            for k in range(inst.n_machines):
-                idx, total = routing.Start(k), 0
-                while not routing.IsEnd(idx):
-                    nxt = asg.Value(routing.NextVar(idx))
-                    total += routing.GetArcCostForVehicle(idx, nxt, k)
-                    idx = nxt
-                assert total * q == pytest.approx(per[k], abs=tol)
+        assert_model_cost_is_the_evaluators(inst, random_plan(rng, inst), objective)
 
 
 @pytest.mark.parametrize("objective", OBJECTIVES)
