@@ -54,6 +54,8 @@ _EXPORTS: dict[str, str] = {
     # the one solve, its result and stopping rule
     "solve": "edvrp.methods",
     "method_names": "edvrp.methods",
+    "solve_warm": "edvrp.warm_start",
+    "WarmStarted": "edvrp.warm_start",
     "Result": "instances.result",
     "Status": "instances.result",
     "Deadline": "instances.stopping",

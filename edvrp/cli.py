@@ -214,12 +214,29 @@ def cmd_solve(args: argparse.Namespace) -> int:
     params = params_from_options(method, args)
     if args.warm_start and not method.warm_start:
         raise EdvrpError(f"--warm-start: method {method.name!r} does not use a warm start")
+    start_method = None
+    if args.warm_start_method:
+        if args.warm_start:
+            raise EdvrpError("--warm-start-method: give either a plan (--warm-start) or a method, not both")
+        if not method.warm_start:
+            raise EdvrpError(f"--warm-start-method: method {method.name!r} does not use a warm start")
+        start_method = get_method(args.warm_start_method)
     check_outputs([args.instance, args.warm_start], [("-o/--output", args.output)])
     inst = load_instance(args.instance)
     warm = _scored_file(inst, args.warm_start) if args.warm_start else None
     _stop_if_interrupted()
-    res = solve(inst, objective, method.name, time_limit=_left(args.time_limit), seed=args.seed, warm_start=warm,
-                params=params)
+    if start_method is not None:
+        from edvrp.warm_start import solve_warm
+
+        chained = solve_warm(inst, objective, method.name, start_method.name, time_limit=_left(args.time_limit),
+                             seed=args.seed, params=params)
+        if not args.json:
+            print(f"warm start: {start_method.name} {chained.start.value:.6g} "
+                  f"({chained.start.status.value}, {chained.start.runtime_s:.2f} s)")
+        res = chained.result
+    else:
+        res = solve(inst, objective, method.name, time_limit=_left(args.time_limit), seed=args.seed,
+                    warm_start=warm, params=params)
     emit_result(args, res)
     return 130 if res.status is Status.INTERRUPTED else 0
 
@@ -440,6 +457,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--mip-gap", type=nonneg_float, default=None, help="relative MIP gap to stop at")
     s.add_argument("--threads", type=positive_int, default=None, help="MIP: HiGHS threads (default 1)")
     s.add_argument("--warm-start", default=None, metavar="SOL.json", help="a plan to start from")
+    s.add_argument("--warm-start-method", default=None, metavar="M",
+                   help="run method M first (a quarter of --time-limit, its default settings) and start from "
+                        "its plan, e.g. --method mip --warm-start-method memetic")
     s.add_argument("--verbose", action="store_true", help="show the solver's log")
     s.add_argument("--json", action="store_true",
                    help="print the result as edvrp-solution/1 JSON (plan, values, status, bound, gap, stats)")
