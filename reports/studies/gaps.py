@@ -56,8 +56,8 @@ log = logging.getLogger(__name__)
 FIELDS = (1, 2, 3, 4, 6)
 MACHINES = (3, 5, 7)
 KEY = ("farm", "objective")
-METHODS = ("oga", "ga-no-order", "rand", "routing", "mip")
-LABEL = {"oga": "OGA", "ga-no-order": "GA-no-order", "rand": "rand", "routing": "routing",
+METHODS = ("oga", "ga-no-order", "rand", "routing", "memetic", "mip")
+LABEL = {"oga": "OGA", "ga-no-order": "GA-no-order", "rand": "rand", "routing": "routing", "memetic": "memetic",
          "mip": "MIP (warm)"}
 #: A plan is proven optimal when its certified gap is at most this (the MIP's mip_gap).
 PROVEN_TOL = 1e-6
@@ -70,16 +70,38 @@ def farm_seed(fields: int, machines: int, rep: int) -> int:
 
 def make_tasks(farms_per_cell: int, mip_limit: float, routing_limit: float, params: OGAParams,
                rand_plans: int, fields: tuple = FIELDS, machines: tuple = MACHINES,
-               objectives: tuple = OBJECTIVES) -> list[dict]:
-    """One task per (farm, objective), in grid order."""
+               objectives: tuple = OBJECTIVES, memetic_limit: float | None = None,
+               bound_limit: float | None = None) -> list[dict]:
+    """One task per (farm, objective), in grid order.
+
+    ``memetic_limit``: seconds of the memetic search (None: not run); ``bound_limit``: seconds of
+    the column-generation makespan bound on the makespan tasks (None: not run).
+    """
     return [{"farm": f"f{f}-m{m}-r{r}", "objective": obj, "fields": f, "machines": m, "rep": r,
              "seed": farm_seed(f, m, r), "mip_limit": float(mip_limit), "routing_limit": float(routing_limit),
-             "population": params.population, "generations": params.generations, "rand_plans": int(rand_plans)}
+             "population": params.population, "generations": params.generations, "rand_plans": int(rand_plans),
+             "memetic_limit": memetic_limit, "bound_limit": bound_limit}
             for f in fields for m in machines for r in range(farms_per_cell) for obj in objectives]
 
 
+def extension_tasks(base_rows: list[dict], memetic_limit: float, bound_limit: float | None) -> list[dict]:
+    """One :func:`run_extension` task per (farm, objective) of an earlier run's rows, in their order."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in base_rows:
+        if not r.get("error") and r.get("method") in METHODS:
+            groups.setdefault((r["farm"], r["objective"]), []).append(r)
+    tasks = []
+    for (farm, obj), rows in groups.items():
+        r0 = rows[0]
+        tasks.append({"farm": farm, "objective": obj, "fields": int(r0["fields"]), "machines": int(r0["machines"]),
+                      "rep": int(r0["rep"]), "seed": int(r0["seed"]), "mip_limit": float(r0["mip_limit"]),
+                      "memetic_limit": float(memetic_limit), "bound_limit": bound_limit,
+                      "base": [{k: v for k, v in r.items()} for r in rows]})
+    return tasks
+
+
 def run_task(task: dict) -> list[dict]:
-    """Every method on one farm and objective, each scored against one MIP bound."""
+    """Every method on one farm and objective, each scored against one bound."""
     inst = generate_instance(fields=task["fields"], machines=task["machines"], seed=task["seed"],
                              sides=PUBLIC_SIDE)
     obj, seed = task["objective"], task["seed"]
@@ -90,31 +112,95 @@ def run_task(task: dict) -> list[dict]:
         "rand": solve_rand(inst, obj, RandParams(plans=task["rand_plans"]), rng=seed),
         "routing": solve_routing(inst, obj, time_limit=task["routing_limit"]),
     }
-    sols["mip"] = solve_mip(inst, obj, time_limit=task["mip_limit"], warm_start=sols["oga"].solution)
-    mip = sols["mip"]
-    mip_bound = mip.bound
-    comb_bound = lower_bound(inst, obj)
-    bound = comb_bound if mip_bound is None else max(mip_bound, comb_bound)
-    source = "mip" if mip_bound is not None and mip_bound >= comb_bound else "combinatorial"
-    best = min(s.value for s in sols.values())
+    if task.get("memetic_limit"):
+        sols["memetic"] = _memetic(inst, obj, seed, task["memetic_limit"])
+    mip = solve_mip(inst, obj, time_limit=task["mip_limit"], warm_start=sols["oga"].solution)
+    sols["mip"] = mip
+    bounds = {"mip": mip.bound, "combinatorial": lower_bound(inst, obj)}
+    if task.get("bound_limit") and obj == "time":
+        bounds["makespan"] = _makespan_bound(inst, min(sols.values(), key=lambda r: r.value).solution,
+                                             task["bound_limit"])
+    found = {m: (r.value, r.runtime_s) for m, r in sols.items()}
+    return certified_rows(task, inst.n_lines, found, bounds,
+                          {"mip_status": mip.status.value, "mip_runtime_s": mip.runtime_s, "mip_model": mip.stats.note})
+
+
+def run_extension(task: dict) -> list[dict]:
+    """Extend a finished (farm, objective) of an earlier run: add the memetic search (and, for the
+    makespan, the column-generation bound), and certify every method again against the best bound.
+
+    ``task["base"]`` holds that (farm, objective)'s earlier rows; their plans' values, runtimes and
+    bounds are kept as they were (the methods are not rerun).
+    """
+    inst = generate_instance(fields=task["fields"], machines=task["machines"], seed=task["seed"],
+                             sides=PUBLIC_SIDE)
+    obj, seed = task["objective"], task["seed"]
+    base = {r["method"]: r for r in task["base"]}
+    found = {m: (float(r["value"]), float(r["runtime_s"])) for m, r in base.items() if m in METHODS}
+    mem = _memetic(inst, obj, seed, task["memetic_limit"])
+    found["memetic"] = (mem.value, mem.runtime_s)
+    r0 = next(iter(base.values()))
+    bounds = {"mip": _num(r0.get("mip_bound")), "combinatorial": _num(r0.get("comb_bound"))}
+    if task.get("bound_limit") and obj == "time":
+        bounds["makespan"] = _makespan_bound(inst, mem.solution, task["bound_limit"])
+    return certified_rows(task, inst.n_lines, found, bounds,
+                          {k: r0.get(k) for k in ("mip_status", "mip_runtime_s", "mip_model")},
+                          routing_limit=_num(base["routing"].get("routing_limit")), code=r0.get("code"))
+
+
+def _num(v: Any) -> float | None:
+    return None if v in (None, "") else float(v)
+
+
+def _memetic(inst, obj: str, seed: int, limit: float):
+    """The memetic search for ``limit`` seconds (as routing: equal time, not an iteration budget)."""
+    from heuristics.memetic import MemeticParams, solve_memetic
+    from instances.stopping import Deadline
+
+    return solve_memetic(inst, obj, MemeticParams(iterations=None), rng=seed, deadline=Deadline(limit))
+
+
+def _makespan_bound(inst, start, limit: float) -> float | None:
+    """The makespan bound of :func:`models.makespan_bounds.makespan_bound` within ``limit`` seconds."""
+    from instances.stopping import Deadline
+    from models.makespan_bounds import makespan_bound
+
+    return makespan_bound(inst, Deadline(limit), start=start).bound
+
+
+def certified_rows(task: dict, n_lines: int, found: dict[str, tuple[float, float]],
+                   bounds: dict[str, float | None], mip: dict[str, Any], *,
+                   routing_limit: float | None = None, code: str | None = None) -> list[dict]:
+    """One row per method: its value certified against the largest of ``bounds`` (source -> bound).
+
+    ``found``: method -> (value, runtime_s); the gap of a value v against the bound b is
+    (v - b) / v (:func:`models.certificate.certify_value`), clamped at the best value found.
+    """
+    known = {k: b for k, b in bounds.items() if b is not None}
+    source = max(known, key=lambda k: known[k]) if known else None
+    bound = known.get(source) if source else None
+    best = min(v for v, _ in found.values())
     rows = []
     for method in METHODS:
-        sol = sols[method]
-        v = sol.value
+        if method not in found:
+            continue
+        v, runtime = found[method]
         cert = certify_value(v, bound, incumbent=best, tolerance=PROVEN_TOL)
         rows.append({
-            "farm": task["farm"], "objective": obj, "method": method, "fields": task["fields"],
-            "machines": task["machines"], "rep": task["rep"], "seed": seed, "n_lines": inst.n_lines,
+            "farm": task["farm"], "objective": task["objective"], "method": method, "fields": task["fields"],
+            "machines": task["machines"], "rep": task["rep"], "seed": task["seed"], "n_lines": n_lines,
             "value": v, "bound": cert.bound, "gap": cert.gap, "proven": cert.proven_optimal,
-            "bound_source": source, "mip_bound": mip_bound, "comb_bound": comb_bound,
-            "bound_clamped": cert.bound_clamped,
+            "bound_source": source, "mip_bound": bounds.get("mip"), "comb_bound": bounds.get("combinatorial"),
+            "makespan_bound": bounds.get("makespan"), "bound_clamped": cert.bound_clamped,
             # a bound above the best plan beyond rounding would be a bug in a bound
-            "bound_above_best": max(b for b in (mip_bound, comb_bound) if b is not None) > best * (1 + 1e-6),
+            "bound_above_best": bool(known) and max(known.values()) > best * (1 + 1e-6),
             "best_known": best, "ratio_to_best": v / best if best else None,
-            "runtime_s": sol.runtime_s, "mip_status": mip.status.value, "mip_limit": task["mip_limit"],
-            "mip_runtime_s": mip.runtime_s, "mip_model": mip.stats.note,
-            "routing_limit": task["routing_limit"] if method == "routing" else None,
-            "code": code_version(),
+            "runtime_s": runtime, "mip_status": mip["mip_status"], "mip_limit": task["mip_limit"],
+            "mip_runtime_s": mip["mip_runtime_s"], "mip_model": mip["mip_model"],
+            "routing_limit": (routing_limit or task.get("routing_limit")) if method == "routing" else None,
+            "memetic_limit": task.get("memetic_limit") if method == "memetic" else None,
+            "bound_limit": task.get("bound_limit") if task["objective"] == "time" else None,
+            "code": code if code is not None and method != "memetic" else code_version(),
         })
     return rows
 
@@ -202,7 +288,11 @@ def report(rows: list[dict], title: str, command: str) -> str:
     errors = sum(1 for r in rows if r.get("error"))
     below = sum(bool(r.get("bound_above_best")) for r in ok if r["method"] == "mip")
     mips = [r for r in ok if r["method"] == "mip"]
-    comb_wins, n_bounds = sum(r["bound_source"] == "combinatorial" for r in mips), len(mips)
+    sources: dict[str, int] = {}
+    for r in mips:
+        sources[str(r["bound_source"])] = sources.get(str(r["bound_source"]), 0) + 1
+    mlimits = sorted({r["memetic_limit"] for r in ok if r.get("memetic_limit") is not None})
+    blimits = sorted({r["bound_limit"] for r in ok if r.get("bound_limit") is not None})
     statuses: dict[str, int] = {}
     for r in ok:
         if r["method"] == "mip":
@@ -210,13 +300,19 @@ def report(rows: list[dict], title: str, command: str) -> str:
     lines = [
         f"# {title}", "",
         f"Reproduce: `{command}` (resumes from the CSV; `--report-only` rebuilds this file from it).", "",
-        "Each (farm, objective) gets one lower bound b: the larger of the bound of the MIP warm-started "
-        "with OGA's plan (time limit " + ", ".join(f"{t:g} s" for t in limits) + ") and a combinatorial "
-        "bound (`models.bounds.lower_bound`; it was the larger in " + f"{comb_wins} of {n_bounds}" + " cases); "
-        "every method's plan (value v, re-scored by the "
+        "Each (farm, objective) gets one lower bound b: the largest of the bound of the MIP warm-started "
+        "with OGA's plan (time limit " + ", ".join(f"{t:g} s" for t in limits) + "), a combinatorial "
+        "bound (`models.bounds.lower_bound`)"
+        + ("" if not blimits else ", and for the makespan the column-generation bound "
+           "(`models.makespan_bounds.makespan_bound`, " + ", ".join(f"{t:g} s" for t in blimits)
+           + ", started from the memetic plan)")
+        + "; the largest per (farm, objective): " + ", ".join(f"{k} {v}" for k, v in sorted(sources.items()))
+        + "; every method's plan (value v, re-scored by the "
         "evaluator) is certified against it: gap = (v - b) / v, proven optimal when gap <= 1e-6. Methods: "
         "OGA and GA-no-order (population 200, 200 generations, seeded), rand (best of as many random plans "
-        "as OGA scores), routing (OR-Tools, cold, " + ", ".join(f"{t:g} s" for t in rlimits) + "), and "
+        "as OGA scores), routing (OR-Tools, cold, " + ", ".join(f"{t:g} s" for t in rlimits) + "), "
+        + ("" if not mlimits else "the memetic search (`heuristics.memetic`, cold, "
+           + ", ".join(f"{t:g} s" for t in mlimits) + "), ") + "and "
         "the MIP's own best plan. 'ratio' = mean v / best value found on the farm by any method. MIP "
         "status per (farm, objective): " + ", ".join(f"{k} {v}" for k, v in sorted(statuses.items()))
         + f". (farm, objective) pairs whose bound exceeds the best plan by more than 1e-6 (a bug, if any): "
@@ -236,7 +332,9 @@ def report(rows: list[dict], title: str, command: str) -> str:
                                     "## Per cell (fields x machines)", ""]
     cols: list = ["objective", "fields", "machines", "farms", "lines", ("mip_optimal", "MIP optimal")]
     fmt: dict[str, str] = {"mip_optimal": ".0%"}
-    for method in METHODS[:-1]:
+    for method in (m for m in METHODS if m != "mip"):
+        if not any(r["method"] == method for r in ok):
+            continue
         cols += [(f"{method}_mean", f"{LABEL[method]} mean"), (f"{method}_max", f"{LABEL[method]} max")]
         fmt[f"{method}_mean"] = fmt[f"{method}_max"] = ".2%"
         if method == "oga":
@@ -252,6 +350,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--farms", type=int, default=None, metavar="N", help="farms per cell (quick: 1)")
     p.add_argument("--mip-limit", type=float, default=None, metavar="S", help="MIP time limit (quick: 30 s)")
     p.add_argument("--routing-limit", type=float, default=10.0, metavar="S", help="routing time limit (10 s)")
+    p.add_argument("--memetic-limit", type=float, default=10.0, metavar="S",
+                   help="memetic search time limit (10 s, as routing; 0: not run)")
+    p.add_argument("--bound-limit", type=float, default=30.0, metavar="S",
+                   help="column-generation makespan bound, seconds per makespan task (30 s; 0: not run)")
+    p.add_argument("--extend", default=None, metavar="BASE.csv",
+                   help="keep the methods and bounds of an earlier run's CSV, add the memetic search and the "
+                        "makespan bound, certify again (writes --csv, default gaps.csv)")
     add_campaign_args(p, default_out=REPORTS_DIR, report_only=True)
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
@@ -266,9 +371,23 @@ def main(argv: list[str] | None = None) -> int:
     if a.report_only:
         rows = read_rows(kw["csv_path"])
     else:
-        params = OGAParams()
-        tasks = make_tasks(farms, mip_limit, a.routing_limit, params, oga_evaluations(params))
-        rows = run_campaign(tasks, run_task, key=KEY, desc=name, **kw)
+        mem = a.memetic_limit or None
+        blim = a.bound_limit or None
+        if a.extend:
+            if mem is None:
+                p.error("--extend needs --memetic-limit > 0")
+            base = read_rows(a.extend)
+            if not base:
+                p.error(f"--extend: {a.extend}: no rows")
+            tasks = extension_tasks(base, mem, blim)
+            command += f" --extend {a.extend}" + (f" --memetic-limit {mem:g}" if mem != 10.0 else "") + \
+                (f" --bound-limit {blim:g}" if blim not in (30.0, None) else "")
+            rows = run_campaign(tasks, run_extension, key=KEY, desc=name, **kw)
+        else:
+            params = OGAParams()
+            tasks = make_tasks(farms, mip_limit, a.routing_limit, params, oga_evaluations(params), memetic_limit=mem,
+                               bound_limit=blim)
+            rows = run_campaign(tasks, run_task, key=KEY, desc=name, **kw)
     title = "Certified optimality gaps on paper-size farms" + (" (full size)" if a.full else
                                                                f" (quick: {farms} farm(s) per cell)")
     return publish(report(rows, title, command), md_path, kw["csv_path"])

@@ -43,7 +43,7 @@ def test_every_method_is_certified_against_one_bound(tiny):
     assert not any(r.get("error") for r in rows)
     for obj in ("fuel", "distance"):
         mine = [r for r in rows if r["objective"] == obj]
-        assert [r["method"] for r in mine] == list(gaps.METHODS)
+        assert [r["method"] for r in mine] == [m for m in gaps.METHODS if m != "memetic"]  # memetic: not asked
         opt = solve_brute(inst, obj).values[obj]
         bounds = {r["bound"] for r in mine}
         assert len(bounds) == 1  # computed once per (farm, objective), shared by every method
