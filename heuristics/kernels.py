@@ -241,27 +241,44 @@ def objective_rows(lines, ent, cuts, D, length, idle_speed, work_speed, idle_fue
 _KERNELS = ("crossover_rows", "transfer_rows", "sorting_rows", "greedy_rows", "objective_rows")
 
 
-def loads_quickly() -> bool:
-    """True when the kernels need no compiling: loaded in this process, or cached on disk.
+def cache_ready(module, names: tuple[str, ...] | None = None) -> bool:
+    """True when the numba kernels ``names`` of ``module`` (default: all of them) need no compiling.
 
-    OGA under a time limit uses the numpy path when this is False, because a
-    first-ever compilation (10-30 s) would blow the limit.
+    A kernel needs none when it is already compiled in this process or its
+    on-disk cache index is newer than the module's source file. Under a time
+    limit a method must not pay a first-ever compilation (10-30 s), so it asks
+    this first and otherwise runs its uncompiled code.
     """
-    if not AVAILABLE:
-        return False
     import glob
     import os
 
-    src = os.path.getmtime(__file__)
-    for name in _KERNELS:
-        disp = globals()[name]
+    if names is None:
+        names = tuple(n for n, v in vars(module).items() if hasattr(v, "py_func") and hasattr(v, "signatures"))
+    src = os.path.getmtime(module.__file__)
+    stem = os.path.splitext(os.path.basename(module.__file__))[0]
+    for name in names:
+        disp = getattr(module, name)
+        if not hasattr(disp, "signatures"):
+            return False  # not compiled at all (numba missing)
         if disp.signatures:
             continue
         try:
             cache_dir = disp._cache._cache_path  # numba's cache directory for this module
         except AttributeError:  # pragma: no cover - other numba versions
             return False
-        index = glob.glob(os.path.join(cache_dir, f"kernels.{name}-*.nbi"))
+        line = disp.py_func.__code__.co_firstlineno
+        index = glob.glob(os.path.join(cache_dir, f"{stem}.{name}-{line}.*.nbi"))
         if not index or max(os.path.getmtime(f) for f in index) < src:
             return False
     return True
+
+
+def loads_quickly() -> bool:
+    """True when OGA's kernels need no compiling: loaded in this process, or cached on disk.
+
+    OGA under a time limit uses the numpy path when this is False, because a
+    first-ever compilation (10-30 s) would blow the limit.
+    """
+    import sys
+
+    return AVAILABLE and cache_ready(sys.modules[__name__], _KERNELS)

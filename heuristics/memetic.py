@@ -1,0 +1,579 @@
+r"""A memetic search for the EDVRP: giant tours, an exact split, granular local search.
+
+The recipe of the strongest vehicle- and arc-routing heuristics (HGS-CARP,
+Vidal 2017; the min-max mTSP hybrid GA with a DP split, Mahmoudinazlou & Kwon
+2024), on the 2x2 segment algebra of :mod:`instances.segments`:
+
+1. **Representation.** An individual is a *giant tour*, an order of all lines.
+   Directions are never stored: every route is scored with its optimal
+   entrances. A tour becomes a plan by the **exact split**
+   (:func:`instances.split.optimal_split`, compiled as
+   :func:`heuristics.memetic_kernels.split_types`): optimal cut points *and*
+   assignment of pieces to the heterogeneous machines, for sums (distance,
+   fuel) and the makespan. With too many distinct machines for that DP the
+   split is exact for the machine order of the parent plan
+   (:func:`~heuristics.memetic_kernels.split_order`).
+2. **Education (local search).** First-improvement descent over granular
+   neighbourhoods (each line u against its ``neighbours`` nearest lines v):
+   relocation of chains of 1-3 lines starting or ending at u next to v
+   (or-opt, inside a route or to another one), exchange of chains of 1-2 lines
+   (swap, cross-exchange), 2-opt inside a route, the four 2-opt* end exchanges
+   between routes, moving a chain to an idle machine or splitting a route
+   there, and machines exchanging routes. Every move is scored in O(1) (O(length)
+   for a segment inside a route) with optimal directions built in. For the
+   makespan the acceptance is lexicographic (largest machine time, then the
+   total), and when the granular moves are exhausted every chain of the
+   critical machine is tried at every place of every other route. After the
+   descent the routes are concatenated into a tour and split again
+   (**rebalancing**: the split can move the boundaries between neighbouring
+   routes and re-assign machines); while that improves, the descent resumes.
+3. **Population** (HGS): order crossover (OX) of two parents chosen by binary
+   tournament on the *biased fitness* (rank of the value plus a weighted rank
+   of the diversity contribution, the mean broken-pairs distance to the
+   ``close`` nearest individuals); survivors: when the population reaches
+   ``population + offspring``, clones and then the worst biased fitness are
+   removed down to ``population``; after ``max_no_improve`` offspring without
+   a new best, the population restarts around the best plan.
+
+Stopping: ``params.iterations`` offspring (reproducible), the
+:class:`~instances.stopping.Deadline` (polled between local-search chunks of
+``CHUNK`` move evaluations, well under 0.1 s each), or an interrupt. The same
+seed and iteration budget give the same plan. A warm start is educated and
+joins the first population; the result is never worse than it.
+
+The compiled kernels are cached on disk by numba. When they are not (a
+first-ever run: compiling takes some 30 s) and a time limit is set, the same
+code runs interpreted (:func:`heuristics.memetic_kernels.interpreted`), much
+slower but within the limit; :func:`compile_kernels` compiles them ahead.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+import numpy as np
+
+from heuristics import memetic_kernels as mk
+from instances.construct import nearest_tour
+from instances.errors import EdvrpError
+from instances.evaluate import evaluate
+from instances.instance import Instance
+from instances.objectives import parse_objective
+from instances.result import Result, stopped_status
+from instances.solution import Solution
+from instances.split import machine_types, machine_weights
+from instances.stopping import Deadline
+from instances.validate import validate
+
+log = logging.getLogger(__name__)
+
+#: Move evaluations per local-search call between two deadline polls.
+CHUNK = 20_000
+#: Largest states x types x n^2 / 2 for the exact split inside the search loop.
+SPLIT_WORK = 4_000_000
+#: Relative improvement that counts (below it, a change is rounding).
+EPS = 1e-10
+
+
+@dataclass(frozen=True)
+class MemeticParams:
+    """Settings of :func:`solve_memetic` (frozen; bad values raise :class:`EdvrpError` naming the field).
+
+    Attributes
+    ----------
+    iterations : int or None
+        Offspring to generate (the reproducible budget); None: until the
+        deadline (then a deadline is required).
+    max_no_improve : int
+        Offspring without a new best plan before the population restarts.
+    population, offspring : int
+        Minimum population size mu and generation size lambda (survivor
+        selection runs at mu + lambda).
+    initial : int or None
+        Individuals of the first population (default ``2 * population``).
+    elite, close : int
+        Individuals protected by the biased fitness, and neighbours of the
+        diversity contribution.
+    neighbours : int
+        Granular neighbourhood size (nearest lines per line).
+    window : int
+        Largest position gap of a move inside one route (bounds the cost of
+        scoring an inner segment on very long routes).
+    rebalance : int
+        Split-and-descend rounds after each descent (0: none).
+    """
+
+    iterations: int | None = 3000
+    max_no_improve: int = 1000
+    population: int = 20
+    offspring: int = 30
+    initial: int | None = None
+    elite: int = 4
+    close: int = 5
+    neighbours: int = 20
+    window: int = 120
+    rebalance: int = 3
+
+    def __post_init__(self) -> None:
+        for name, low in (("max_no_improve", 1), ("population", 2), ("offspring", 1), ("elite", 0),
+                          ("close", 1), ("neighbours", 1), ("window", 1), ("rebalance", 0)):
+            _check_int(name, getattr(self, name), low)
+        for name in ("iterations", "initial"):
+            v = getattr(self, name)
+            if v is not None:
+                _check_int(name, v, 0 if name == "iterations" else 1)
+        if self.elite > self.population:
+            raise EdvrpError(f"elite: {self.elite} exceeds population {self.population}")
+
+    def replace(self, **changes: Any) -> "MemeticParams":
+        """A validated copy with some fields changed."""
+        unknown = set(changes) - {f.name for f in fields(self)}
+        if unknown:
+            raise EdvrpError(f"{sorted(unknown)[0]}: not a memetic parameter")
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _check_int(name: str, v: Any, low: int) -> None:
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
+        raise EdvrpError(f"{name}: must be an integer >= {low}, got {v!r}")
+
+
+@dataclass(frozen=True)
+class MemeticStats:
+    """What one run did.
+
+    Attributes
+    ----------
+    iterations : int
+        Offspring generated (crossover + education).
+    educations : int
+        Local searches run (initial individuals, offspring, warm start).
+    evaluations : int
+        Moves scored by the local search.
+    restarts : int
+        Population restarts after ``max_no_improve``.
+    best_iteration : int
+        Offspring count when the best plan was found (0: in the first population).
+    time_to_best_s, time_to_first_s : float
+        Seconds from the call to the best plan and to the first plan.
+    compiled : bool
+        Whether the compiled kernels ran (False: the interpreted fallback).
+    exact_split : bool
+        Whether the split inside the loop was the exact DP over machine assignments.
+    """
+
+    iterations: int
+    educations: int
+    evaluations: int
+    restarts: int
+    best_iteration: int
+    time_to_best_s: float
+    time_to_first_s: float
+    compiled: bool
+    exact_split: bool
+
+
+# --------------------------------------------------------------------------- compiled or not
+def kernels_ready() -> bool:
+    """True when the compiled kernels load without compiling (see :func:`heuristics.kernels.cache_ready`)."""
+    from heuristics.kernels import cache_ready
+
+    return mk.AVAILABLE and cache_ready(mk, mk.ENTRY_POINTS)
+
+
+def compile_kernels() -> float:
+    """Compile (or load from the cache) every kernel by running each once on a tiny instance.
+
+    Returns the seconds it took (some 30-60 s the first time after
+    installation or a change of :mod:`heuristics.memetic_kernels`, well under
+    a second afterwards).
+    """
+    from instances.random_matrix import random_matrix_instance
+
+    t = time.perf_counter()
+    inst = random_matrix_instance(np.random.default_rng(0), 4, 2)
+    for obj in ("distance", "time"):
+        solve_memetic(inst, obj, MemeticParams(iterations=2, population=2, offspring=1, initial=2, elite=1),
+                      rng=0, _kernels=mk)
+    alpha, beta = machine_weights(inst, "time")
+    tour = np.arange(1, 5, dtype=np.int64)
+    mk.split_order(tour, np.array(inst.flat_distance), np.array(inst.line_length), alpha, beta,
+                   np.arange(2, dtype=np.int64), True)
+    return time.perf_counter() - t
+
+
+# --------------------------------------------------------------------------- individuals
+@dataclass
+class _Individual:
+    tour: np.ndarray          # giant tour (routes concatenated in the order ``order``)
+    routes: list[np.ndarray]  # lines of each machine's route
+    value: float              # objective value
+    total: float              # sum of machine costs (the makespan's tie-break)
+    succ: np.ndarray          # successor of each line in its route (0 = depot)
+    pred: np.ndarray          # predecessor of each line in its route
+    order: np.ndarray         # machines in tour order (idle machines last)
+
+    def key(self) -> tuple[float, float]:
+        return (self.value, self.total)
+
+
+def _broken_pairs(a: _Individual, b: _Individual) -> float:
+    """HGS's broken-pairs distance: share of lines whose neighbours in a are not neighbours in b."""
+    sa, pa, sb, pb = a.succ[1:], a.pred[1:], b.succ[1:], b.pred[1:]
+    diff = (sa != sb) & (sa != pb)
+    diff2 = (pa == 0) & (pb != 0) & (sb != 0)
+    return float(diff.sum() + diff2.sum()) / max(sa.size, 1)
+
+
+class _Engine:
+    """The state shared by one run: instance arrays, kernels, the local-search state and counters."""
+
+    def __init__(self, instance: Instance, objective: str, params: MemeticParams, K, deadline: Deadline,
+                 rng: np.random.Generator) -> None:
+        self.inst = instance
+        self.params = params
+        self.K = K
+        self.deadline = deadline
+        self.rng = rng
+        self.L, self.M = instance.n_lines, instance.n_machines
+        self.is_max = objective == "time"
+        alpha, beta = machine_weights(instance, objective)
+        self.alpha, self.beta = alpha, beta
+        self.S, self.WS = K.new_state(self.L, self.M, np.array(instance.flat_distance),
+                                      np.array(instance.line_length), alpha, beta)
+        of, members = machine_types(alpha, beta)
+        width = max(len(m) for m in members)
+        self.members = np.full((len(members), width), -1, np.int64)
+        for t, m in enumerate(members):
+            self.members[t, :len(m)] = m
+        self.counts = np.array([len(m) for m in members], np.int64)
+        states = int(np.prod(self.counts + 1))
+        self.exact_split = states * len(members) * (self.L + 1) ** 2 / 2 <= SPLIT_WORK
+        self.neigh = self._neighbours(min(params.neighbours, self.L - 1))
+        self.window = int(params.window)
+        # 1D position of each line along the nearest tour: orders routes inside a giant tour
+        self.rank = np.zeros(self.L + 1)
+        self.rank[[p for p, _ in nearest_tour(instance)]] = np.arange(self.L)
+        self.educations = 0
+        self.evaluations = 0
+        scale = float(np.abs(instance.flat_distance).max()) * max(float(alpha.max()), 1e-300)
+        self.eps = EPS * max(scale, 1e-12) + 1e-12
+
+    def _neighbours(self, G: int) -> np.ndarray:
+        """The G nearest lines of each line by the shortest leg between them (either way)."""
+        L = self.L
+        D = self.inst.flat_distance
+        if G <= 0:
+            return np.full((L + 1, 1), -1, np.int64)
+        blocks = D[2:, 2:].reshape(L, 2, L, 2).min(axis=(1, 3))
+        c = np.minimum(blocks, blocks.T)
+        np.fill_diagonal(c, np.inf)
+        out = np.full((L + 1, G), -1, np.int64)
+        out[1:] = np.argsort(c, axis=1, kind="stable")[:, :G] + 1
+        return out
+
+    # -- split and local search -------------------------------------------------
+    def split(self, tour: np.ndarray, order: np.ndarray | None) -> tuple[np.ndarray, float]:
+        S = self.S
+        if self.exact_split:
+            return self.K.split_types(tour, S[7], S[8], S[9], S[10], self.members, self.counts, self.is_max)
+        if order is None:
+            order = np.argsort(-self.inst.work_speed, kind="stable").astype(np.int64)
+        return self.K.split_order(tour, S[7], S[8], S[9], S[10], order, self.is_max)
+
+    def value(self) -> tuple[float, float]:
+        c = self.S[6][:, 2]
+        total = float(c.sum())
+        return (float(c.max()) if self.is_max else total), total
+
+    def descend(self) -> None:
+        """Local search from the current state to a local optimum (or until the deadline)."""
+        K, S = self.K, self.S
+        order = self.rng.permutation(np.arange(1, self.L + 1)).astype(np.int64)
+        self.educations += 1
+        prog, rmod, tested, step = self.WS[3:7]
+        prog[:] = 0
+        rmod[:] = 0
+        tested[:] = -1
+        step[:] = 0
+        while True:
+            S[12][0] = 0
+            done = K.local_search(order, self.neigh, self.window, S, self.WS, self.eps, self.is_max, CHUNK)
+            self.evaluations += int(S[12][0])
+            if done or self.deadline.expired():
+                return
+
+    def educate_tour(self, tour: np.ndarray, order: np.ndarray | None = None) -> _Individual:
+        pieces, _ = self.split(tour, order)
+        self.K.load_routes(pieces, tour, *self.S[:11])
+        return self._improve()
+
+    def educate_routes(self, routes: list[np.ndarray]) -> _Individual:
+        S = self.S
+        for r in range(self.M):
+            lines = routes[r] if r < len(routes) else np.zeros(0, np.int64)
+            S[0][r, 1:lines.size + 1] = lines
+            S[1][r] = lines.size
+            self.K.update_route(r, *S[:11])
+        return self._improve()
+
+    def _improve(self) -> _Individual:
+        self.descend()
+        ind = self.snapshot()
+        for _ in range(self.params.rebalance):
+            if self.deadline.expired():
+                break
+            pieces, val = self.split(ind.tour, ind.order)
+            if not val < ind.value - self.eps:
+                break
+            self.K.load_routes(pieces, ind.tour, *self.S[:11])
+            self.descend()
+            new = self.snapshot()
+            if new.key() >= ind.key():
+                break
+            ind = new
+        return ind
+
+    def snapshot(self) -> _Individual:
+        """The current state as an individual (routes ordered along the nearest tour)."""
+        S = self.S
+        routes = [S[0][r, 1:S[1][r] + 1].copy() for r in range(self.M)]
+        used = [r for r in range(self.M) if routes[r].size]
+        used.sort(key=lambda r: float(self.rank[routes[r]].mean()))
+        order = np.array(used + [r for r in range(self.M) if not routes[r].size], np.int64)
+        tour = np.concatenate([routes[r] for r in used]) if used else np.zeros(0, np.int64)
+        succ = np.zeros(self.L + 1, np.int64)
+        pred = np.zeros(self.L + 1, np.int64)
+        for r in used:
+            x = routes[r]
+            succ[x[:-1]] = x[1:]
+            pred[x[1:]] = x[:-1]
+        value, total = self.value()
+        return _Individual(tour.astype(np.int64), routes, value, total, succ, pred, order)
+
+    def solution(self, ind: _Individual) -> Solution:
+        D = self.S[7]
+        routes = []
+        for lines in ind.routes:
+            ent, _ = self.K.route_entrances(lines, D)
+            routes.append(tuple(zip(lines.tolist(), ent.tolist())))
+        return Solution(tuple(routes))
+
+
+# --------------------------------------------------------------------------- population
+class _Population:
+    """HGS survivor management: biased fitness = value rank + diversity rank."""
+
+    def __init__(self, params: MemeticParams) -> None:
+        self.params = params
+        self.members: list[_Individual] = []
+        self.dist: list[list[float]] = []
+
+    def add(self, ind: _Individual) -> None:
+        row = [_broken_pairs(ind, o) for o in self.members]
+        for r, d in zip(self.dist, row):
+            r.append(d)
+        self.dist.append(row + [0.0])
+        self.members.append(ind)
+        if len(self.members) >= self.params.population + self.params.offspring:
+            self.survivors()
+
+    def remove(self, i: int) -> None:
+        del self.members[i]
+        del self.dist[i]
+        for r in self.dist:
+            del r[i]
+
+    def biased_fitness(self) -> np.ndarray:
+        n = len(self.members)
+        if n == 1:
+            return np.zeros(1)
+        keys = [m.key() for m in self.members]
+        by_value = sorted(range(n), key=lambda i: keys[i])
+        rank_v = np.empty(n)
+        rank_v[by_value] = np.arange(n) / (n - 1)
+        close = min(self.params.close, n - 1)
+        dist = np.array(self.dist)
+        np.fill_diagonal(dist, np.inf)
+        contrib = np.sort(dist, axis=1)[:, :close].mean(axis=1)
+        by_div = np.argsort(-contrib, kind="stable")
+        rank_d = np.empty(n)
+        rank_d[by_div] = np.arange(n) / (n - 1)
+        elite = min(self.params.elite, n)
+        return rank_v + (1.0 - elite / n) * rank_d
+
+    def survivors(self) -> None:
+        while len(self.members) > self.params.population:
+            n = len(self.members)
+            clones = [i for i in range(n) if any(self.dist[i][j] == 0.0 and self.members[i].key() >= self.members[j].key()
+                                                 and i != j for j in range(n))]
+            fit = self.biased_fitness()
+            if clones:
+                worst = max(clones, key=lambda i: fit[i])
+            else:
+                worst = int(np.argmax(fit))
+            self.remove(worst)
+
+    def tournament(self, rng: np.random.Generator) -> _Individual:
+        fit = self.biased_fitness()
+        a, b = rng.integers(len(self.members), size=2)
+        return self.members[a if fit[a] <= fit[b] else b]
+
+
+def order_crossover(rng: np.random.Generator, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """OX: a random slice of parent a kept in place, the other lines in parent b's order after it."""
+    L = a.size
+    if L < 2:
+        return a.copy()
+    i, j = sorted(rng.integers(L, size=2).tolist())
+    child = np.empty(L, np.int64)
+    child[i:j + 1] = a[i:j + 1]
+    keep = np.zeros(int(max(a.max(), b.max())) + 1, bool)
+    keep[a[i:j + 1]] = True
+    rolled = np.roll(b, -(j + 1))
+    rest = rolled[~keep[rolled]]
+    pos = (j + 1 + np.arange(rest.size)) % L
+    child[pos] = rest
+    return child
+
+
+# --------------------------------------------------------------------------- the solve
+def solve_memetic(instance: Instance, objective: str, params: MemeticParams | None = None, *,
+                  rng: np.random.Generator | int = 0, deadline: Deadline | None = None,
+                  warm_start: Solution | None = None, _kernels=None) -> Result:
+    """Run the memetic search (module docstring) and return the best plan as a :class:`Result`.
+
+    Parameters
+    ----------
+    instance, objective
+        The problem and one of distance, time, fuel (or an alias).
+    params : MemeticParams, optional
+    rng : numpy.random.Generator or int
+        The one source of randomness (an int seeds a new generator and is
+        reported as the result's seed).
+    deadline : Deadline, optional
+        Wall-clock limit and interrupt; without one, ``params.iterations``
+        must be set.
+    warm_start : Solution, optional
+        Any valid plan: educated first and kept unless something better is found.
+
+    Returns
+    -------
+    Result
+        Method ``memetic``; status ``feasible`` (iteration budget done),
+        ``time_limit`` or ``interrupted``; ``stats`` a :class:`MemeticStats`.
+    """
+    t0 = time.perf_counter()
+    objective = parse_objective(objective)
+    params = params or MemeticParams()
+    seed: int | None = None
+    if not isinstance(rng, np.random.Generator):
+        seed = int(rng)
+        rng = np.random.default_rng(seed)
+    if deadline is None:
+        if params.iterations is None:
+            raise EdvrpError("iterations: give an iteration budget or a deadline (time limit)")
+        deadline = Deadline(None)
+    start_plan = None
+    if warm_start is not None:
+        validate(instance, warm_start)
+        start_plan = Solution(tuple(warm_start.routes) + ((),) * (instance.n_machines - len(warm_start.routes)))
+    K = _kernels
+    if K is None:
+        K = mk
+        if not mk.AVAILABLE:
+            K = mk.interpreted()
+        elif not kernels_ready():
+            if deadline.time_limit is None:
+                log.info("memetic: compiling the kernels (once; cached on disk)")
+                compile_kernels()
+            else:
+                K = mk.interpreted()
+                log.warning("memetic: compiled kernels are not cached yet; running interpreted under the time "
+                            "limit (heuristics.memetic.compile_kernels() compiles them once)")
+    eng = _Engine(instance, objective, params, K, deadline, rng)
+
+    best: _Individual | None = None
+    best_time = first_time = math.nan
+    best_iter = 0
+    it = 0
+
+    def consider(ind: _Individual) -> bool:
+        nonlocal best, best_time, best_iter, first_time
+        if math.isnan(first_time):
+            first_time = time.perf_counter() - t0
+        if best is None or ind.key() < best.key():
+            if best is None or ind.value < best.value - eng.eps or ind.total < best.total - eng.eps:
+                best_iter = it
+            best = ind
+            best_time = time.perf_counter() - t0
+            return True
+        return False
+
+    L = instance.n_lines
+    pop = _Population(params)
+    # first population: the warm start, the nearest tour, random tours
+    if start_plan is not None:
+        ind = eng.educate_routes([np.array([p for p, _ in r], np.int64) for r in start_plan.routes])
+        consider(ind)
+        pop.add(ind)
+    n_init = params.initial if params.initial is not None else 2 * params.population
+    tours = [np.array([p for p, _ in nearest_tour(instance)], np.int64)]
+    while len(tours) < n_init:
+        tours.append(rng.permutation(np.arange(1, L + 1)).astype(np.int64))
+    for tour in tours:
+        if best is not None and deadline.expired():
+            break
+        ind = eng.educate_tour(tour)
+        consider(ind)
+        pop.add(ind)
+    restarts = 0
+    since = 0
+    while not deadline.expired() and (params.iterations is None or it < params.iterations) and L > 1:
+        p1 = pop.tournament(rng)
+        p2 = pop.tournament(rng)
+        child = order_crossover(rng, p1.tour, p2.tour)
+        it += 1
+        ind = eng.educate_tour(child, p1.order)
+        if consider(ind):
+            since = 0
+        else:
+            since += 1
+        pop.add(ind)
+        if since >= params.max_no_improve:
+            restarts += 1
+            since = 0
+            pop = _Population(params)
+            pop.add(best)
+            for _ in range(n_init - 1):
+                if deadline.expired():
+                    break
+                ind = eng.educate_tour(rng.permutation(np.arange(1, L + 1)).astype(np.int64))
+                consider(ind)
+                pop.add(ind)
+
+    assert best is not None
+    plan = eng.solution(best)
+    accepted = None
+    if start_plan is not None:
+        accepted = True
+        v_start = evaluate(instance, start_plan).value(objective)
+        if evaluate(instance, plan).value(objective) > v_start:
+            plan = start_plan  # rounding in the search's sums: never return worse than the start
+    stats = MemeticStats(iterations=it, educations=eng.educations, evaluations=eng.evaluations,
+                         restarts=restarts, best_iteration=best_iter, time_to_best_s=best_time,
+                         time_to_first_s=first_time, compiled=K is mk and mk.AVAILABLE,
+                         exact_split=eng.exact_split)
+    return Result.of(instance, plan, objective, status=stopped_status(deadline, "feasible"), method="memetic",
+                     runtime_s=time.perf_counter() - t0, seed=seed, warm_start_accepted=accepted, stats=stats)
+
+
+__all__ = ["solve_memetic", "MemeticParams", "MemeticStats", "order_crossover", "compile_kernels",
+           "kernels_ready"]

@@ -1,0 +1,1025 @@
+r"""Compiled kernels of the memetic search: exact split, optimal entrances, local search.
+
+Everything here is the compiled (numba) twin of the numpy reference in
+:mod:`instances.segments` and :mod:`instances.split`, plus the local search,
+which has no reference (it is checked move by move against the evaluator).
+The functions use only plain loops over arrays, so the module also runs
+uninterpreted: :func:`interpreted` loads a second copy of this file with the
+compiler switched off (same code, same results, some 100 times slower). That
+copy is what a time-limited solve uses when the compiled code is not cached
+yet (a first-ever compilation takes tens of seconds).
+
+State of the local search (one route per machine, route r = machine r):
+
+* ``seq[r, 0 .. rlen[r] + 1]``: the lines of route r with the depot (0) at both
+  ends; ``rof[x]``, ``pof[x]``: route and position of line x;
+* ``V[0, r, i]`` (prefix): least idle from the depot through ``seq[r, 1..i]``
+  with line ``seq[r, i]`` driven in direction 0 / 1 (an entry per direction);
+  ``V[1, r, i]`` (suffix): least idle from line ``seq[r, i]`` in direction e
+  through the rest of the route back to the depot; ``V[2, r, i]`` (reversed
+  suffix): from the depot through ``seq[r, n..i]`` (the route driven
+  backwards) ending with ``seq[r, i]``; ``V[3, r, i]`` (reversed prefix): from
+  ``seq[r, i]`` backwards through ``seq[r, i-1..1]`` to the depot;
+* ``wcum[r, i]``: work length of ``seq[r, 1..i]``; ``rc[r] = (idle, work, cost)``.
+
+These vectors are the 2x2 segment algebra of :mod:`instances.segments` with
+the depot folded in, so a new route built from *pieces* of existing routes
+(a prefix, a suffix, a reversed prefix or suffix: O(1) each; a short chain or
+an inner segment: one step per line) is scored with optimal directions
+throughout, without choosing any entrance. Each move is scored by scalar code
+written for it; an accepted move is recorded as a list of pieces per changed
+route (:func:`setp`) and applied by :func:`apply_move`, which also checks that
+the recomputed route costs equal the scored ones (``counter[1]`` counts any
+mismatch; the tests require 0).
+
+Performance notes (measured on this machine): scoring a move costs some
+10-20 ns. Two things made it ten times slower and are avoided on purpose:
+a generic interpreter of piece lists (about 75 ns per route), and numba's
+reference counting of array arguments in branchy functions (atomic
+increments at every call that numba's pruning cannot remove, numba issue
+#2350): the local-search functions are compiled with ``_nrt=False`` (they
+allocate nothing), see :func:`_hot`.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from types import ModuleType
+
+import numpy as np
+
+_INTERPRETED = bool(globals().get("_EDVRP_INTERPRETED", False))
+
+try:  # numba is a declared dependency; without it the interpreted code runs
+    from numba import njit as _njit
+
+    AVAILABLE = not _INTERPRETED
+except ImportError:  # pragma: no cover - exercised only without numba
+    AVAILABLE = False
+
+
+def _jit(fn):
+    return fn if not AVAILABLE else _njit(cache=True)(fn)
+
+
+def _inline(fn):
+    """A small helper compiled into its callers (no call overhead in the hot loops)."""
+    return fn if not AVAILABLE else _njit(cache=True, inline="always")(fn)
+
+
+def _hot(fn):
+    """A local-search function compiled without reference counting.
+
+    It allocates nothing, and numba's reference counting of the arrays it
+    receives (atomic increments at every call that its pruning pass cannot
+    remove in branchy code, numba issue #2350) cost several times the moves
+    it scores.
+    """
+    return fn if not AVAILABLE else _njit(cache=True, _nrt=False)(fn)
+
+
+INF = np.inf
+#: Pieces per route in a move description.
+MAX_PIECES = 6
+
+
+# --------------------------------------------------------------------------- primitives
+@_inline
+def ext(h0, h1, h, v, D):  # pragma: no cover - compiled
+    """Head vector after appending line v to a head ending with line h (vector (h0, h1))."""
+    n0 = min(h0 + D[2 * h + 1, 2 * v], h1 + D[2 * h, 2 * v])
+    n1 = min(h0 + D[2 * h + 1, 2 * v + 1], h1 + D[2 * h, 2 * v + 1])
+    return n0, n1
+
+
+@_inline
+def join(h0, h1, h, t0, t1, t, D):  # pragma: no cover - compiled
+    """Least idle of a head (vector, last line h) followed by a tail (vector, first line t)."""
+    a = min(h0 + D[2 * h + 1, 2 * t] + t0, h0 + D[2 * h + 1, 2 * t + 1] + t1)
+    b = min(h1 + D[2 * h, 2 * t] + t0, h1 + D[2 * h, 2 * t + 1] + t1)
+    return min(a, b)
+
+
+@_jit
+def route_entrances(lines, D):  # pragma: no cover - compiled
+    """Optimal entrances of the order ``lines`` (twin of :func:`instances.segments.optimal_entrances`)."""
+    n = lines.size
+    ent = np.zeros(n, np.int64)
+    if n == 0:
+        return ent, 0.0
+    back = np.zeros((n, 2), np.int64)
+    x0 = lines[0]
+    g0 = D[0, 2 * x0]
+    g1 = D[0, 2 * x0 + 1]
+    for i in range(1, n):
+        u = lines[i - 1]
+        v = lines[i]
+        a0 = g0 + D[2 * u + 1, 2 * v]
+        b0 = g1 + D[2 * u, 2 * v]
+        a1 = g0 + D[2 * u + 1, 2 * v + 1]
+        b1 = g1 + D[2 * u, 2 * v + 1]
+        back[i, 0] = 1 if b0 < a0 else 0
+        back[i, 1] = 1 if b1 < a1 else 0
+        g0 = min(a0, b0)
+        g1 = min(a1, b1)
+    x = lines[n - 1]
+    t0 = g0 + D[2 * x + 1, 0]
+    t1 = g1 + D[2 * x, 0]
+    e = 1 if t1 < t0 else 0
+    idle = min(t0, t1)
+    for i in range(n - 1, -1, -1):
+        ent[i] = e
+        e = back[i, e]
+    return ent, idle
+
+
+# --------------------------------------------------------------------------- split
+@_jit
+def piece_idle_table(tour, D):  # pragma: no cover - compiled
+    """Twin of :func:`instances.segments.piece_idle`: idle of every piece tour[a:b] with optimal directions."""
+    n = tour.size
+    out = np.full((n + 1, n + 1), INF)
+    for a in range(n + 1):
+        out[a, a] = 0.0
+    for a in range(n):
+        x = tour[a]
+        # segment matrix of tour[a..b-1], first line direction p, last direction q
+        s00 = 0.0
+        s01 = INF
+        s10 = INF
+        s11 = 0.0
+        for b in range(a + 1, n + 1):
+            y = tour[b - 1]
+            if b > a + 1:
+                u = tour[b - 2]
+                t00 = D[2 * u + 1, 2 * y]
+                t01 = D[2 * u + 1, 2 * y + 1]
+                t10 = D[2 * u, 2 * y]
+                t11 = D[2 * u, 2 * y + 1]
+                n00 = min(s00 + t00, s01 + t10)
+                n01 = min(s00 + t01, s01 + t11)
+                n10 = min(s10 + t00, s11 + t10)
+                n11 = min(s10 + t01, s11 + t11)
+                s00, s01, s10, s11 = n00, n01, n10, n11
+            st0 = D[0, 2 * x]
+            st1 = D[0, 2 * x + 1]
+            en0 = D[2 * y + 1, 0]
+            en1 = D[2 * y, 0]
+            out[a, b] = min(min(st0 + s00 + en0, st0 + s01 + en1), min(st1 + s10 + en0, st1 + s11 + en1))
+    return out
+
+
+@_jit
+def split_types(tour, D, length, alpha, beta, members, counts, is_max):  # pragma: no cover - compiled
+    """Twin of the exact type-count DP of :func:`instances.split.optimal_split`.
+
+    ``members[t, :counts[t]]`` are the machines of type t (equal weights).
+    Returns ``pieces`` (M, 2): machine k serves tour[pieces[k, 0]:pieces[k, 1]]
+    (empty when equal), and the value.
+    """
+    n = tour.size
+    M = alpha.size
+    T = counts.size
+    pieces = np.zeros((M, 2), np.int64)
+    if n == 0:
+        return pieces, 0.0
+    idle = piece_idle_table(tour, D)
+    W = np.zeros(n + 1)
+    for i in range(n):
+        W[i + 1] = W[i] + length[tour[i]]
+    radix = np.ones(T, np.int64)
+    for t in range(1, T):
+        radix[t] = radix[t - 1] * (counts[t - 1] + 1)
+    n_states = radix[T - 1] * (counts[T - 1] + 1)
+    f = np.full((n_states, n + 1), INF)
+    f[0, 0] = 0.0
+    from_t = np.full((n_states, n + 1), -1, np.int64)
+    from_a = np.zeros((n_states, n + 1), np.int64)
+    for s in range(n_states):
+        for t in range(T):
+            used = (s // radix[t]) % (counts[t] + 1)
+            if used == counts[t]:
+                continue
+            s2 = s + radix[t]
+            k = members[t, 0]
+            al = alpha[k]
+            be = beta[k]
+            for a in range(n + 1):
+                fa = f[s, a]
+                if fa == INF:
+                    continue
+                # empty piece: the machine stays home
+                if fa < f[s2, a]:
+                    f[s2, a] = fa
+                    from_t[s2, a] = t
+                    from_a[s2, a] = a
+                for b in range(a + 1, n + 1):
+                    c = al * idle[a, b] + be * (W[b] - W[a])
+                    v = max(fa, c) if is_max else fa + c
+                    if v < f[s2, b]:
+                        f[s2, b] = v
+                        from_t[s2, b] = t
+                        from_a[s2, b] = a
+    s = n_states - 1
+    b = n
+    value = f[s, b]
+    nxt = np.zeros(T, np.int64)
+    while s != 0:
+        t = from_t[s, b]
+        a = from_a[s, b]
+        k = members[t, nxt[t]]
+        nxt[t] += 1
+        pieces[k, 0] = a
+        pieces[k, 1] = b
+        s -= radix[t]
+        b = a
+    return pieces, value
+
+
+@_jit
+def split_order(tour, D, length, alpha, beta, order, is_max):  # pragma: no cover - compiled
+    """Exact split for one machine order (order[0] takes the first piece), O(M n^2)."""
+    n = tour.size
+    M = alpha.size
+    R = order.size
+    pieces = np.zeros((M, 2), np.int64)
+    if n == 0:
+        return pieces, 0.0
+    idle = piece_idle_table(tour, D)
+    W = np.zeros(n + 1)
+    for i in range(n):
+        W[i + 1] = W[i] + length[tour[i]]
+    f = np.full(n + 1, INF)
+    f[0] = 0.0
+    choice = np.zeros((R, n + 1), np.int64)
+    for r in range(R):
+        k = order[r]
+        g = np.full(n + 1, INF)
+        for b in range(n + 1):
+            g[b] = f[b]
+            choice[r, b] = b
+        for a in range(n + 1):
+            fa = f[a]
+            if fa == INF:
+                continue
+            for b in range(a + 1, n + 1):
+                c = alpha[k] * idle[a, b] + beta[k] * (W[b] - W[a])
+                v = max(fa, c) if is_max else fa + c
+                if v < g[b]:
+                    g[b] = v
+                    choice[r, b] = a
+        f = g
+    b = n
+    for r in range(R - 1, -1, -1):
+        a = choice[r, b]
+        pieces[order[r], 0] = a
+        pieces[order[r], 1] = b
+        b = a
+    return pieces, f[n]
+
+
+# --------------------------------------------------------------------------- route state
+@_hot
+def update_route(r, seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta):  # pragma: no cover
+    """Recompute route r's vectors, work, cost and the line positions after its sequence changed."""
+    n = rlen[r]
+    seq[r, 0] = 0
+    seq[r, n + 1] = 0
+    V[0, r, 0, 0] = 0.0
+    V[0, r, 0, 1] = 0.0
+    wcum[r, 0] = 0.0
+    for i in range(1, n + 2):
+        u = seq[r, i - 1]
+        v = seq[r, i]
+        h0, h1 = ext(V[0, r, i - 1, 0], V[0, r, i - 1, 1], u, v, D)
+        V[0, r, i, 0] = h0
+        V[0, r, i, 1] = h1
+        wcum[r, i] = wcum[r, i - 1] + length[v]
+        if i <= n:
+            rof[v] = r
+            pof[v] = i
+    V[1, r, n + 1, 0] = 0.0
+    V[1, r, n + 1, 1] = 0.0
+    for i in range(n, -1, -1):
+        u = seq[r, i]
+        v = seq[r, i + 1]
+        for x in range(2):
+            o = 2 * u + 1 - x
+            V[1, r, i, x] = min(D[o, 2 * v] + V[1, r, i + 1, 0], D[o, 2 * v + 1] + V[1, r, i + 1, 1])
+    # reversed: driven from the depot through seq[n], .., seq[1]
+    V[2, r, n + 1, 0] = 0.0
+    V[2, r, n + 1, 1] = 0.0
+    for i in range(n, -1, -1):
+        u = seq[r, i + 1]
+        v = seq[r, i]
+        h0, h1 = ext(V[2, r, i + 1, 0], V[2, r, i + 1, 1], u, v, D)
+        V[2, r, i, 0] = h0
+        V[2, r, i, 1] = h1
+    V[3, r, 0, 0] = 0.0
+    V[3, r, 0, 1] = 0.0
+    for i in range(1, n + 2):
+        u = seq[r, i]
+        v = seq[r, i - 1]
+        for x in range(2):
+            o = 2 * u + 1 - x
+            V[3, r, i, x] = min(D[o, 2 * v] + V[3, r, i - 1, 0], D[o, 2 * v + 1] + V[3, r, i - 1, 1])
+    if n == 0:
+        rc[r, 0] = 0.0
+        rc[r, 1] = 0.0
+        rc[r, 2] = 0.0
+    else:
+        rc[r, 0] = V[0, r, n + 1, 0]
+        rc[r, 1] = wcum[r, n]
+        rc[r, 2] = alpha[r] * rc[r, 0] + beta[r] * rc[r, 1]
+
+
+@_jit
+def load_routes(pieces, tour, seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta):  # pragma: no cover
+    """Set the state to the split ``pieces`` of ``tour`` (machine k serves tour[pieces[k,0]:pieces[k,1]])."""
+    M = alpha.size
+    for r in range(M):
+        a = pieces[r, 0]
+        b = pieces[r, 1]
+        n = b - a if b > a else 0
+        for i in range(n):
+            seq[r, i + 1] = tour[a + i]
+        rlen[r] = n
+        update_route(r, seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta)
+
+
+@_inline
+def build_route(P, t, cnt, seq, buf, b):  # pragma: no cover - compiled
+    """Write the lines of the route described by ``P[t, :cnt]`` into buf[1..]; returns its length."""
+    m = 0
+    for k in range(cnt):
+        r = P[t, k, 0]
+        lo = P[t, k, 1]
+        hi = P[t, k, 2]
+        if lo > hi:
+            continue
+        if P[t, k, 3] == 0:
+            for p in range(lo, hi + 1):
+                m += 1
+                buf[b, m] = seq[r, p]
+        else:
+            for p in range(hi, lo - 1, -1):
+                m += 1
+                buf[b, m] = seq[r, p]
+    return m
+
+
+@_inline
+def setp(P, t, k, r, lo, hi, rev):  # pragma: no cover - compiled
+    """Piece k of changed route t: positions lo..hi of route r (rev: driven backwards)."""
+    P[t, k, 0] = r
+    P[t, k, 1] = lo
+    P[t, k, 2] = hi
+    P[t, k, 3] = rev
+
+
+@_inline
+def rcost(al, be, idle, work, n):  # pragma: no cover - compiled
+    """A machine's cost alpha idle + beta work; an empty route (n == 0) costs nothing."""
+    return 0.0 if n == 0 else al * idle + be * work
+
+
+@_inline
+def accept(c1, c2, old, cur, oth, is_max, eps):  # pragma: no cover - compiled
+    """Whether new costs c1 + c2 of the changed routes (old: their sum now) improve the plan.
+
+    Sums: the total decreases. Makespan (``cur`` the largest machine cost now,
+    ``oth`` the largest outside the changed routes): lexicographic, the
+    largest decreases, or stays and the total decreases.
+    """
+    new = c1 + c2
+    if not is_max:
+        return new < old - eps
+    m = max(oth, max(c1, c2))
+    if m < cur - eps:
+        return True
+    return m <= cur and new < old - eps
+
+
+@_inline
+def decide(ia, wa, na, ib, wb, nb, r1, r2, alpha, beta, old, cur, oth, is_max, eps):  # pragma: no cover
+    """New route a (idle, work, lines) for machine r1 and b for r2, or the other way round.
+
+    Returns (-1 reject | 0 accept | 1 accept with the machines exchanged, cost of r1, cost of r2).
+    """
+    c1 = rcost(alpha[r1], beta[r1], ia, wa, na)
+    c2 = rcost(alpha[r2], beta[r2], ib, wb, nb)
+    ok0 = accept(c1, c2, old, cur, oth, is_max, eps)
+    if alpha[r1] == alpha[r2] and beta[r1] == beta[r2]:
+        return (0 if ok0 else -1), c1, c2
+    f1 = rcost(alpha[r1], beta[r1], ib, wb, nb)
+    f2 = rcost(alpha[r2], beta[r2], ia, wa, na)
+    ok1 = accept(f1, f2, old, cur, oth, is_max, eps)
+    if ok1:
+        if not ok0:
+            return 1, f1, f2
+        if is_max:
+            if max(f1, f2) < max(c1, c2) or (max(f1, f2) == max(c1, c2) and f1 + f2 < c1 + c2):
+                return 1, f1, f2
+        elif f1 + f2 < c1 + c2:
+            return 1, f1, f2
+    if ok0:
+        return 0, c1, c2
+    return -1, 0.0, 0.0
+
+
+@_inline
+def chain_ext(h0, h1, h, seq, r, s, e, rev, D):  # pragma: no cover - compiled
+    """Extend a head through positions s..e of route r (rev: e down to s)."""
+    if rev == 0:
+        for p in range(s, e + 1):
+            x = seq[r, p]
+            h0, h1 = ext(h0, h1, h, x, D)
+            h = x
+    else:
+        for p in range(e, s - 1, -1):
+            x = seq[r, p]
+            h0, h1 = ext(h0, h1, h, x, D)
+            h = x
+    return h0, h1, h
+
+
+@_inline
+def removal_idle(r, s, e, seq, rlen, V, D):  # pragma: no cover - compiled
+    """Idle of route r without its positions s..e (0 when nothing is left)."""
+    if s == 1 and e == rlen[r]:
+        return 0.0
+    return join(V[0, r, s - 1, 0], V[0, r, s - 1, 1], seq[r, s - 1],
+                V[1, r, e + 1, 0], V[1, r, e + 1, 1], seq[r, e + 1], D)
+
+
+@_inline
+def _write(r, b, m, seq, rlen, buf):  # pragma: no cover - compiled
+    for p in range(1, m + 1):
+        seq[r, p] = buf[b, p]
+    rlen[r] = m
+
+
+@_hot
+def apply_move(S, WS):  # pragma: no cover - compiled
+    """Apply the move :func:`stage` recorded: rebuild routes ``rt[:nr]`` from the pieces ``P[t, :cnt[t]]``.
+
+    With ``flip`` the two new routes exchange machines. ``pred`` holds the
+    costs the move's O(1) scoring predicted for routes rt[0], rt[1]; a
+    mismatch with the recomputed costs is counted in ``counter[1]`` (a bug
+    detector the tests read; it must stay 0). The move functions only record
+    a move and return: a function that passes arrays on to another compiled
+    call pays reference counting on every entry, ten times the cost of
+    scoring the moves themselves.
+    """
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S
+    P, cnt, rt, prog, rmod, tested, step, pred, mv = WS
+    nr = mv[0]
+    flip = mv[1] == 1
+    pred1 = pred[0]
+    pred2 = pred[1]
+    m0 = build_route(P, 0, cnt[0], seq, buf, 0)
+    m1 = 0
+    if nr == 2:
+        m1 = build_route(P, 1, cnt[1], seq, buf, 1)
+    if flip:
+        _write(rt[0], 1, m1, seq, rlen, buf)
+        _write(rt[1], 0, m0, seq, rlen, buf)
+    else:
+        _write(rt[0], 0, m0, seq, rlen, buf)
+        if nr == 2:
+            _write(rt[1], 1, m1, seq, rlen, buf)
+    step[0] += 1
+    for t in range(nr):
+        r = rt[t]
+        update_route(r, seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta)
+        rmod[r] = step[0]
+        want = pred1 if t == 0 else pred2
+        if abs(rc[r, 2] - want) > 1e-7 * (abs(want) + 1.0):
+            counter[1] += 1
+
+
+@_inline
+def stage(WS, nr, flip, pred1, pred2):  # pragma: no cover - compiled
+    """Record that the move described in ``P`` is to be applied (see :func:`apply_move`)."""
+    WS[8][0] = nr
+    WS[8][1] = 1 if flip else 0
+    WS[7][0] = pred1
+    WS[7][1] = pred2
+    return True
+
+
+@_inline
+def try_relocate(r1, s, e, r2, g, cur, oth, seq, rlen, V, wcum, rc, D, alpha, beta, S, WS, eps,
+                 is_max):  # pragma: no cover - compiled
+    """Move the chain s..e of route r1 (either orientation) to another route r2 after its position g."""
+    counter = S[12]
+    n1 = rlen[r1]
+    n2 = rlen[r2]
+    k = e - s + 1
+    i1 = removal_idle(r1, s, e, seq, rlen, V, D)
+    wc = wcum[r1, e] - wcum[r1, s - 1]
+    bi = INF
+    brev = 0
+    for rev in range(2 if k > 1 else 1):
+        h0, h1, h = chain_ext(V[0, r2, g, 0], V[0, r2, g, 1], seq[r2, g], seq, r1, s, e, rev, D)
+        x = join(h0, h1, h, V[1, r2, g + 1, 0], V[1, r2, g + 1, 1], seq[r2, g + 1], D)
+        counter[0] += 1
+        if x < bi:
+            bi = x
+            brev = rev
+    fl, p1, p2 = decide(i1, rc[r1, 1] - wc, n1 - k, bi, rc[r2, 1] + wc, n2 + k, r1, r2, alpha, beta,
+                        rc[r1, 2] + rc[r2, 2], cur, oth, is_max, eps)
+    if fl < 0:
+        return False
+    P, cnt, rt = WS[0], WS[1], WS[2]
+    rt[0] = r1
+    rt[1] = r2
+    setp(P, 0, 0, r1, 1, s - 1, 0)
+    setp(P, 0, 1, r1, e + 1, n1, 0)
+    cnt[0] = 2
+    setp(P, 1, 0, r2, 1, g, 0)
+    setp(P, 1, 1, r1, s, e, brev)
+    setp(P, 1, 2, r2, g + 1, n2, 0)
+    cnt[1] = 3
+    return stage(WS, 2, fl == 1, p1, p2)
+
+
+@_inline
+def try_swap(r1, s1, e1, r2, s2, e2, cur, oth, seq, rlen, V, wcum, rc, D, alpha, beta, S, WS, eps,
+             is_max):  # pragma: no cover - compiled
+    """Exchange chain s1..e1 of r1 with chain s2..e2 of another route r2, each in its better orientation."""
+    counter = S[12]
+    n1 = rlen[r1]
+    n2 = rlen[r2]
+    k1 = e1 - s1 + 1
+    k2 = e2 - s2 + 1
+    wc1 = wcum[r1, e1] - wcum[r1, s1 - 1]
+    wc2 = wcum[r2, e2] - wcum[r2, s2 - 1]
+    ia = INF
+    ra = 0
+    for rev in range(2 if k2 > 1 else 1):
+        h0, h1, h = chain_ext(V[0, r1, s1 - 1, 0], V[0, r1, s1 - 1, 1], seq[r1, s1 - 1], seq, r2, s2, e2, rev, D)
+        x = join(h0, h1, h, V[1, r1, e1 + 1, 0], V[1, r1, e1 + 1, 1], seq[r1, e1 + 1], D)
+        counter[0] += 1
+        if x < ia:
+            ia = x
+            ra = rev
+    ib = INF
+    rb = 0
+    for rev in range(2 if k1 > 1 else 1):
+        h0, h1, h = chain_ext(V[0, r2, s2 - 1, 0], V[0, r2, s2 - 1, 1], seq[r2, s2 - 1], seq, r1, s1, e1, rev, D)
+        x = join(h0, h1, h, V[1, r2, e2 + 1, 0], V[1, r2, e2 + 1, 1], seq[r2, e2 + 1], D)
+        counter[0] += 1
+        if x < ib:
+            ib = x
+            rb = rev
+    fl, p1, p2 = decide(ia, rc[r1, 1] - wc1 + wc2, n1 - k1 + k2, ib, rc[r2, 1] - wc2 + wc1, n2 - k2 + k1,
+                        r1, r2, alpha, beta, rc[r1, 2] + rc[r2, 2], cur, oth, is_max, eps)
+    if fl < 0:
+        return False
+    P, cnt, rt = WS[0], WS[1], WS[2]
+    rt[0] = r1
+    rt[1] = r2
+    setp(P, 0, 0, r1, 1, s1 - 1, 0)
+    setp(P, 0, 1, r2, s2, e2, ra)
+    setp(P, 0, 2, r1, e1 + 1, n1, 0)
+    cnt[0] = 3
+    setp(P, 1, 0, r2, 1, s2 - 1, 0)
+    setp(P, 1, 1, r1, s1, e1, rb)
+    setp(P, 1, 2, r2, e2 + 1, n2, 0)
+    cnt[1] = 3
+    return stage(WS, 2, fl == 1, p1, p2)
+
+
+@_hot
+def moves_inter(r1, i, r2, j, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
+    """Moves between line u (route r1, position i) and line v (another route r2, position j)."""
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S
+    n1 = rlen[r1]
+    n2 = rlen[r2]
+    # relocate chains of 1-3 lines starting or ending at u next to v (before or after it)
+    for k in range(1, 4):
+        for anchor in range(2):
+            if anchor == 1 and k == 1:
+                continue
+            s = i if anchor == 0 else i - k + 1
+            e = s + k - 1
+            if s < 1 or e > n1:
+                continue
+            if try_relocate(r1, s, e, r2, j, cur, oth, seq, rlen, V, wcum, rc, D, alpha, beta, S, WS, eps, is_max):
+                return True
+            if try_relocate(r1, s, e, r2, j - 1, cur, oth, seq, rlen, V, wcum, rc, D, alpha, beta, S, WS, eps,
+                            is_max):
+                return True
+    # exchange chains of 1-2 lines starting at u and at v
+    for k1 in range(1, 3):
+        if i + k1 - 1 > n1:
+            break
+        for k2 in range(1, 3):
+            if j + k2 - 1 > n2:
+                break
+            if try_swap(r1, i, i + k1 - 1, r2, j, j + k2 - 1, cur, oth, seq, rlen, V, wcum, rc, D, alpha, beta,
+                        S, WS, eps, is_max):
+                return True
+    # 2-opt*: exchange route ends (see try_two_opt_star for the four kinds)
+    W1 = rc[r1, 1]
+    W2 = rc[r2, 1]
+    old = rc[r1, 2] + rc[r2, 2]
+    for kind in range(4):
+        if kind == 0:  # A u v E / C B
+            ia = join(V[0, r1, i, 0], V[0, r1, i, 1], seq[r1, i], V[1, r2, j, 0], V[1, r2, j, 1], seq[r2, j], D)
+            wa = wcum[r1, i] + W2 - wcum[r2, j - 1]
+            na = i + n2 - j + 1
+            ib = join(V[0, r2, j - 1, 0], V[0, r2, j - 1, 1], seq[r2, j - 1],
+                      V[1, r1, i + 1, 0], V[1, r1, i + 1, 1], seq[r1, i + 1], D)
+            wb = wcum[r2, j - 1] + W1 - wcum[r1, i]
+            nb = j - 1 + n1 - i
+        elif kind == 1:  # A E / C v u B
+            ia = join(V[0, r1, i - 1, 0], V[0, r1, i - 1, 1], seq[r1, i - 1],
+                      V[1, r2, j + 1, 0], V[1, r2, j + 1, 1], seq[r2, j + 1], D)
+            wa = wcum[r1, i - 1] + W2 - wcum[r2, j]
+            na = i - 1 + n2 - j
+            ib = join(V[0, r2, j, 0], V[0, r2, j, 1], seq[r2, j], V[1, r1, i, 0], V[1, r1, i, 1], seq[r1, i], D)
+            wb = wcum[r2, j] + W1 - wcum[r1, i - 1]
+            nb = j + n1 - i + 1
+        elif kind == 2:  # A u v C^R / B^R E
+            ia = join(V[0, r1, i, 0], V[0, r1, i, 1], seq[r1, i], V[3, r2, j, 0], V[3, r2, j, 1], seq[r2, j], D)
+            wa = wcum[r1, i] + wcum[r2, j]
+            na = i + j
+            ib = join(V[2, r1, i + 1, 0], V[2, r1, i + 1, 1], seq[r1, i + 1],
+                      V[1, r2, j + 1, 0], V[1, r2, j + 1, 1], seq[r2, j + 1], D)
+            wb = W1 - wcum[r1, i] + W2 - wcum[r2, j]
+            nb = n1 - i + n2 - j
+        else:  # E^R v u B / A C^R
+            ia = join(V[2, r2, j, 0], V[2, r2, j, 1], seq[r2, j], V[1, r1, i, 0], V[1, r1, i, 1], seq[r1, i], D)
+            wa = W2 - wcum[r2, j - 1] + W1 - wcum[r1, i - 1]
+            na = n2 - j + 1 + n1 - i + 1
+            ib = join(V[0, r1, i - 1, 0], V[0, r1, i - 1, 1], seq[r1, i - 1],
+                      V[3, r2, j - 1, 0], V[3, r2, j - 1, 1], seq[r2, j - 1], D)
+            wb = wcum[r1, i - 1] + wcum[r2, j - 1]
+            nb = i - 1 + j - 1
+        counter[0] += 2
+        fl, p1, p2 = decide(ia, wa, na, ib, wb, nb, r1, r2, alpha, beta, old, cur, oth, is_max, eps)
+        if fl < 0:
+            continue
+        P, cnt, rt = WS[0], WS[1], WS[2]
+        rt[0] = r1
+        rt[1] = r2
+        if kind == 0:
+            setp(P, 0, 0, r1, 1, i, 0)
+            setp(P, 0, 1, r2, j, n2, 0)
+            setp(P, 1, 0, r2, 1, j - 1, 0)
+            setp(P, 1, 1, r1, i + 1, n1, 0)
+        elif kind == 1:
+            setp(P, 0, 0, r1, 1, i - 1, 0)
+            setp(P, 0, 1, r2, j + 1, n2, 0)
+            setp(P, 1, 0, r2, 1, j, 0)
+            setp(P, 1, 1, r1, i, n1, 0)
+        elif kind == 2:
+            setp(P, 0, 0, r1, 1, i, 0)
+            setp(P, 0, 1, r2, 1, j, 1)
+            setp(P, 1, 0, r1, i + 1, n1, 1)
+            setp(P, 1, 1, r2, j + 1, n2, 0)
+        else:
+            setp(P, 0, 0, r2, j, n2, 1)
+            setp(P, 0, 1, r1, i, n1, 0)
+            setp(P, 1, 0, r1, 1, i - 1, 0)
+            setp(P, 1, 1, r2, 1, j - 1, 1)
+        cnt[0] = 2
+        cnt[1] = 2
+        return stage(WS, 2, fl == 1, p1, p2)
+    return False
+
+
+@_inline
+def intra_apply(r, cost, S, WS):  # pragma: no cover - compiled
+    WS[2][0] = r
+    return stage(WS, 1, False, cost, 0.0)
+
+
+@_hot
+def moves_intra(r, i, j, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
+    """Moves between line u (position i) and line v (position j) of the same route r."""
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S
+    P, cnt = WS[0], WS[1]
+    n = rlen[r]
+    al = alpha[r]
+    be = beta[r]
+    W = rc[r, 1]
+    old = rc[r, 2]
+    # relocate chains of 1-3 lines starting or ending at u to just after / before v
+    for k in range(1, 4):
+        for anchor in range(2):
+            if anchor == 1 and k == 1:
+                continue
+            s = i if anchor == 0 else i - k + 1
+            e = s + k - 1
+            if s < 1 or e > n or (j >= s and j <= e):
+                continue
+            for gi in range(2):
+                g = j if gi == 0 else j - 1
+                if g >= s - 1 and g <= e:
+                    continue
+                bi = INF
+                brev = 0
+                for rev in range(2 if k > 1 else 1):
+                    if g > e:
+                        h0, h1, h = chain_ext(V[0, r, s - 1, 0], V[0, r, s - 1, 1], seq[r, s - 1], seq, r, e + 1, g,
+                                              0, D)
+                        h0, h1, h = chain_ext(h0, h1, h, seq, r, s, e, rev, D)
+                        x = join(h0, h1, h, V[1, r, g + 1, 0], V[1, r, g + 1, 1], seq[r, g + 1], D)
+                    else:
+                        h0, h1, h = chain_ext(V[0, r, g, 0], V[0, r, g, 1], seq[r, g], seq, r, s, e, rev, D)
+                        h0, h1, h = chain_ext(h0, h1, h, seq, r, g + 1, s - 1, 0, D)
+                        x = join(h0, h1, h, V[1, r, e + 1, 0], V[1, r, e + 1, 1], seq[r, e + 1], D)
+                    counter[0] += 1
+                    if x < bi:
+                        bi = x
+                        brev = rev
+                c = al * bi + be * W
+                if accept(c, 0.0, old, cur, oth, is_max, eps):
+                    if g > e:
+                        setp(P, 0, 0, r, 1, s - 1, 0)
+                        setp(P, 0, 1, r, e + 1, g, 0)
+                        setp(P, 0, 2, r, s, e, brev)
+                        setp(P, 0, 3, r, g + 1, n, 0)
+                    else:
+                        setp(P, 0, 0, r, 1, g, 0)
+                        setp(P, 0, 1, r, s, e, brev)
+                        setp(P, 0, 2, r, g + 1, s - 1, 0)
+                        setp(P, 0, 3, r, e + 1, n, 0)
+                    cnt[0] = 4
+                    return intra_apply(r, c, S, WS)
+    # exchange chains of 1-2 lines at u and at v (each in its better orientation)
+    for k1 in range(1, 3):
+        for k2 in range(1, 3):
+            if i < j:
+                s1, e1, s2, e2 = i, i + k1 - 1, j, j + k2 - 1
+            else:
+                s1, e1, s2, e2 = j, j + k2 - 1, i, i + k1 - 1
+            if e1 >= s2 or e2 > n:
+                continue
+            bi = INF
+            ba = 0
+            bb = 0
+            for rb in range(2 if e2 > s2 else 1):
+                g0, g1, g = chain_ext(V[0, r, s1 - 1, 0], V[0, r, s1 - 1, 1], seq[r, s1 - 1], seq, r, s2, e2, rb, D)
+                g0, g1, g = chain_ext(g0, g1, g, seq, r, e1 + 1, s2 - 1, 0, D)
+                for ra in range(2 if e1 > s1 else 1):
+                    h0, h1, h = chain_ext(g0, g1, g, seq, r, s1, e1, ra, D)
+                    x = join(h0, h1, h, V[1, r, e2 + 1, 0], V[1, r, e2 + 1, 1], seq[r, e2 + 1], D)
+                    counter[0] += 1
+                    if x < bi:
+                        bi = x
+                        ba = ra
+                        bb = rb
+            c = al * bi + be * W
+            if accept(c, 0.0, old, cur, oth, is_max, eps):
+                setp(P, 0, 0, r, 1, s1 - 1, 0)
+                setp(P, 0, 1, r, s2, e2, bb)
+                setp(P, 0, 2, r, e1 + 1, s2 - 1, 0)
+                setp(P, 0, 3, r, s1, e1, ba)
+                setp(P, 0, 4, r, e2 + 1, n, 0)
+                cnt[0] = 5
+                return intra_apply(r, c, S, WS)
+    # 2-opt: drive the stretch between u and v backwards (two ways to make them neighbours)
+    lo = min(i, j)
+    hi = max(i, j)
+    if hi - lo >= 2:
+        for kind in range(2):
+            a = lo + 1 if kind == 0 else lo
+            b = hi if kind == 0 else hi - 1
+            h0, h1, h = chain_ext(V[0, r, a - 1, 0], V[0, r, a - 1, 1], seq[r, a - 1], seq, r, a, b, 1, D)
+            x = join(h0, h1, h, V[1, r, b + 1, 0], V[1, r, b + 1, 1], seq[r, b + 1], D)
+            counter[0] += 1
+            c = al * x + be * W
+            if accept(c, 0.0, old, cur, oth, is_max, eps):
+                setp(P, 0, 0, r, 1, a - 1, 0)
+                setp(P, 0, 1, r, a, b, 1)
+                setp(P, 0, 2, r, b + 1, n, 0)
+                cnt[0] = 3
+                return intra_apply(r, c, S, WS)
+    return False
+
+
+@_inline
+def outside_max(rc, r1, r2):  # pragma: no cover - compiled
+    """(largest cost, largest cost of a route other than r1 and r2)."""
+    cur = 0.0
+    oth = 0.0
+    for r in range(rc.shape[0]):
+        c = rc[r, 2]
+        if c > cur:
+            cur = c
+        if r != r1 and r != r2 and c > oth:
+            oth = c
+    return cur, oth
+
+
+@_hot
+def moves_empty(u, S, WS, eps, is_max):  # pragma: no cover - compiled
+    """Chains of 1-3 lines at u to an idle machine, and the end of u's route after u to an idle machine."""
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S
+    M = rlen.size
+    for r2 in range(M):
+        if rlen[r2] != 0:
+            continue
+        r1 = rof[u]
+        i = pof[u]
+        n1 = rlen[r1]
+        cur, oth = outside_max(rc, r1, r2)
+        for k in range(1, 4):
+            for anchor in range(2):
+                if anchor == 1 and k == 1:
+                    continue
+                s = i if anchor == 0 else i - k + 1
+                e = s + k - 1
+                if s < 1 or e > n1:
+                    continue
+                if try_relocate(r1, s, e, r2, 0, cur, oth, seq, rlen, V, wcum, rc, D, alpha, beta, S, WS, eps,
+                                is_max):
+                    return True
+        if i < n1:
+            ia = join(V[0, r1, i, 0], V[0, r1, i, 1], seq[r1, i], 0.0, 0.0, 0, D)
+            b0 = join(0.0, 0.0, 0, V[1, r1, i + 1, 0], V[1, r1, i + 1, 1], seq[r1, i + 1], D)
+            b1 = join(V[2, r1, i + 1, 0], V[2, r1, i + 1, 1], seq[r1, i + 1], 0.0, 0.0, 0, D)
+            counter[0] += 2
+            ib = min(b0, b1)
+            wa = wcum[r1, i]
+            fl, p1, p2 = decide(ia, wa, i, ib, rc[r1, 1] - wa, n1 - i, r1, r2, alpha, beta,
+                                rc[r1, 2] + rc[r2, 2], cur, oth, is_max, eps)
+            if fl >= 0:
+                P, cnt, rt = WS[0], WS[1], WS[2]
+                rt[0] = r1
+                rt[1] = r2
+                setp(P, 0, 0, r1, 1, i, 0)
+                cnt[0] = 1
+                setp(P, 1, 0, r1, i + 1, n1, 1 if b1 < b0 else 0)
+                cnt[1] = 1
+                return stage(WS, 2, fl == 1, p1, p2)
+    return False
+
+
+@_hot
+def moves_critical(S, WS, eps, budget):  # pragma: no cover - compiled
+    """Makespan: every chain (1-3 lines) of the longest route to every place of every other route,
+    and every single-line exchange with another route. True once a move was applied."""
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S
+    M = rlen.size
+    c = 0
+    for r in range(M):
+        if rc[r, 2] > rc[c, 2]:
+            c = r
+    n = rlen[c]
+    for s in range(1, n + 1):
+        for r in range(M):
+            if r == c:
+                continue
+            cur, oth = outside_max(rc, c, r)
+            for k in range(1, 4):
+                e = s + k - 1
+                if e > n:
+                    break
+                for g in range(rlen[r] + 1):
+                    if try_relocate(c, s, e, r, g, cur, oth, seq, rlen, V, wcum, rc, D, alpha, beta, S, WS, eps,
+                                    True):
+                        return True
+            for p in range(1, rlen[r] + 1):
+                if try_swap(c, s, s, r, p, p, cur, oth, seq, rlen, V, wcum, rc, D, alpha, beta, S, WS, eps, True):
+                    return True
+        if counter[0] > budget:
+            return False
+    return False
+
+
+@_hot
+def swap_machines(S, WS, eps, is_max):  # pragma: no cover - compiled
+    """Two machines exchange their routes when that improves the plan; True when one pair did."""
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S
+    P, cnt, rt = WS[0], WS[1], WS[2]
+    M = rlen.size
+    for r1 in range(M):
+        for r2 in range(r1 + 1, M):
+            if rlen[r1] == 0 and rlen[r2] == 0:
+                continue
+            if alpha[r1] == alpha[r2] and beta[r1] == beta[r2]:
+                continue
+            cur, oth = outside_max(rc, r1, r2)
+            c1 = rcost(alpha[r1], beta[r1], rc[r2, 0], rc[r2, 1], rlen[r2])
+            c2 = rcost(alpha[r2], beta[r2], rc[r1, 0], rc[r1, 1], rlen[r1])
+            counter[0] += 1
+            if accept(c1, c2, rc[r1, 2] + rc[r2, 2], cur, oth, is_max, eps):
+                rt[0] = r1
+                rt[1] = r2
+                setp(P, 0, 0, r1, 1, rlen[r1], 0)
+                setp(P, 1, 0, r2, 1, rlen[r2], 0)
+                cnt[0] = 1
+                cnt[1] = 1
+                return stage(WS, 2, True, c1, c2)
+    return False
+
+
+@_hot
+def local_search(order, neigh, window, S, WS, eps, is_max, budget):  # pragma: no cover - compiled
+    """First-improvement descent over the granular neighbourhoods until no move improves.
+
+    ``order``: the lines in the order they are tried; ``neigh[u]``: the lines
+    whose neighbourhood of u is explored (-1 padded); ``window``: largest
+    position gap of a move inside one route. A pair (u, v) is skipped when
+    neither route changed since u was last tried (HGS's bookkeeping). Stops
+    early once the evaluation counter ``S[12][0]`` exceeds ``budget`` and then
+    resumes where it stopped on the next call (``WS[3]``); returns True when a
+    local optimum was reached.
+    """
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S
+    prog, rmod, tested, step = WS[3], WS[4], WS[5], WS[6]
+    M = rlen.size
+    G = neigh.shape[1]
+    L = order.size
+    while True:
+        improved = prog[1] == 1
+        for idx in range(prog[0], L):
+            u = order[idx]
+            last = tested[u]
+            tested[u] = step[0]
+            for g in range(G):
+                v = neigh[u, g]
+                if v <= 0:
+                    break
+                r1 = rof[u]
+                r2 = rof[v]
+                if rmod[r1] <= last and rmod[r2] <= last:
+                    continue
+                i = pof[u]
+                j = pof[v]
+                cur, oth = outside_max(rc, r1, r2)
+                if r1 != r2:
+                    if moves_inter(r1, i, r2, j, cur, oth, S, WS, eps, is_max):
+                        apply_move(S, WS)
+                        improved = True
+                elif abs(i - j) <= window and moves_intra(r1, i, j, cur, oth, S, WS, eps, is_max):
+                    apply_move(S, WS)
+                    improved = True
+            if moves_empty(u, S, WS, eps, is_max):
+                apply_move(S, WS)
+                improved = True
+            if counter[0] > budget:
+                prog[0] = idx + 1
+                prog[1] = 1 if improved else 0
+                return False
+        prog[0] = L
+        if not improved and is_max:
+            while moves_critical(S, WS, eps, budget):
+                apply_move(S, WS)
+                improved = True
+                if counter[0] > budget:
+                    prog[1] = 1
+                    return False
+        if swap_machines(S, WS, eps, is_max):
+            apply_move(S, WS)
+            improved = True
+        prog[0] = 0
+        prog[1] = 0
+        if not improved:
+            return True
+        if counter[0] > budget:
+            return False
+
+
+# --------------------------------------------------------------------------- set-up
+#: The kernels the search calls from Python (the others are compiled into them).
+ENTRY_POINTS = ("route_entrances", "split_types", "split_order", "update_route", "load_routes", "local_search")
+
+
+def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarray, beta: np.ndarray):
+    """Fresh (empty) state tuple S and workspace tuple WS for L lines and M machines."""
+    seq = np.zeros((M, L + 2), np.int64)
+    rlen = np.zeros(M, np.int64)
+    rof = np.zeros(L + 1, np.int64)
+    pof = np.zeros(L + 1, np.int64)
+    V = np.zeros((4, M, L + 2, 2))
+    wcum = np.zeros((M, L + 2))
+    rc = np.zeros((M, 3))
+    buf = np.zeros((2, L + 2), np.int64)
+    counter = np.zeros(2, np.int64)
+    S = (seq, rlen, rof, pof, V, wcum, rc, np.ascontiguousarray(D, dtype=np.float64),
+         np.ascontiguousarray(length, dtype=np.float64), np.ascontiguousarray(alpha, dtype=np.float64),
+         np.ascontiguousarray(beta, dtype=np.float64), buf, counter)
+    WS = (np.zeros((2, MAX_PIECES, 4), np.int64), np.zeros(2, np.int64), np.zeros(2, np.int64),
+          np.zeros(2, np.int64), np.zeros(M, np.int64), np.full(L + 1, -1, np.int64), np.ones(1, np.int64),
+          np.zeros(2), np.zeros(2, np.int64))
+    return S, WS
+
+
+def interpreted() -> ModuleType:
+    """This module loaded once more with the compiler off (same code, run by the interpreter)."""
+    name = __name__ + "_interpreted"
+    mod = sys.modules.get(name)
+    if mod is None:
+        spec = importlib.util.spec_from_file_location(name, __file__)
+        mod = importlib.util.module_from_spec(spec)
+        mod.__dict__["_EDVRP_INTERPRETED"] = True
+        sys.modules[name] = mod
+        spec.loader.exec_module(mod)
+    return mod
