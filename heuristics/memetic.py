@@ -167,6 +167,9 @@ class MemeticStats:
         Whether the compiled kernels ran (False: the interpreted fallback).
     exact_split : bool
         Whether the split inside the loop was the exact DP over machine assignments.
+    score_mismatches : int
+        Applied moves whose O(1) score differed from the recomputed route
+        costs (a self-check of the move scoring: always 0 unless there is a bug).
     """
 
     iterations: int
@@ -178,6 +181,7 @@ class MemeticStats:
     time_to_first_s: float
     compiled: bool
     exact_split: bool
+    score_mismatches: int
 
 
 # --------------------------------------------------------------------------- compiled or not
@@ -570,7 +574,7 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
     stats = MemeticStats(iterations=it, educations=eng.educations, evaluations=eng.evaluations,
                          restarts=restarts, best_iteration=best_iter, time_to_best_s=best_time,
                          time_to_first_s=first_time, compiled=K is mk and mk.AVAILABLE,
-                         exact_split=eng.exact_split)
+                         exact_split=eng.exact_split, score_mismatches=int(eng.S[12][1]))
     return Result.of(instance, plan, objective, status=stopped_status(deadline, "feasible"), method="memetic",
                      runtime_s=time.perf_counter() - t0, seed=seed, warm_start_accepted=accepted, stats=stats)
 

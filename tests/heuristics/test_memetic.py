@@ -1,0 +1,160 @@
+"""The memetic search: brute-force optima on tiny instances, valid plans everywhere, seeds, warm starts, stops."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from heuristics.memetic import MemeticParams, MemeticStats, order_crossover, solve_memetic
+from instances.errors import EdvrpError
+from instances.evaluate import evaluate
+from instances.generator import generate_instance
+from instances.objectives import OBJECTIVES
+from instances.random_matrix import random_matrix_instance
+from instances.result import Status
+from instances.solution import Solution
+from instances.stopping import Deadline, clear_interrupt, request_interrupt
+from instances.validate import validate
+from models.brute import solve_brute
+from tests.heuristics.test_memetic_kernels import asymmetric
+
+BUDGET = MemeticParams(iterations=20, population=8, offspring=8)
+DATA = Path(__file__).resolve().parents[1] / "data" / "carp"
+
+
+def tiny(seed: int):
+    """Tiny instances for brute force: metric farms, non-metric and asymmetric matrices, mixed fleets."""
+    rng = np.random.default_rng(seed)
+    L = int(rng.integers(2, 9))
+    M = int(rng.integers(1, 5))
+    kind = seed % 3
+    if kind == 0:
+        return generate_instance(lines=L, machines=M, seed=seed)
+    if kind == 1:
+        return random_matrix_instance(rng, L, M, break_triangle=True)
+    return asymmetric(rng, L, M)
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_reaches_the_brute_force_optimum(objective):
+    """Measured: 60/60 per objective at this budget; the test allows 57/60 (95 %)."""
+    hits = 0
+    for seed in range(60):
+        inst = tiny(seed)
+        res = solve_memetic(inst, objective, BUDGET, rng=seed)
+        opt = solve_brute(inst, objective).values[objective]
+        assert res.value >= opt * (1 - 1e-9) - 1e-9  # never below the optimum: it is a real plan
+        hits += res.value <= opt * (1 + 1e-9) + 1e-9
+        assert res.stats.score_mismatches == 0
+    assert hits >= 57
+
+
+@pytest.mark.parametrize("shape", [(1, 1), (1, 3), (2, 1), (3, 6), (9, 2)])
+def test_valid_result_on_small_shapes(shape):
+    L, M = shape
+    inst = random_matrix_instance(np.random.default_rng(L * 7 + M), L, M, break_triangle=True)
+    for objective in OBJECTIVES:
+        res = solve_memetic(inst, objective, BUDGET, rng=1)
+        validate(inst, res.solution)
+        assert len(res.routes) == M
+        assert res.value == evaluate(inst, res.solution).value(objective)
+        assert res.method == "memetic" and res.seed == 1 and res.status is Status.FEASIBLE
+        assert res.warm_start_accepted is None
+        assert isinstance(res.stats, MemeticStats)
+
+
+@pytest.fixture(scope="module")
+def farm():
+    return generate_instance(fields=4, machines=5, seed=3)
+
+
+def test_same_seed_same_plan(farm):
+    p = MemeticParams(iterations=30, population=6, offspring=6)
+    for objective in OBJECTIVES:
+        a = solve_memetic(farm, objective, p, rng=7)
+        b = solve_memetic(farm, objective, p, rng=np.random.default_rng(7))
+        assert a.routes == b.routes and a.value == b.value
+        assert a.stats.iterations == 30 and a.stats.score_mismatches == 0
+
+
+def test_warm_start_is_never_worse(farm):
+    rng = np.random.default_rng(0)
+    lines = rng.permutation(np.arange(1, farm.n_lines + 1))
+    start = Solution((tuple((int(p), 0) for p in lines),))  # one machine, all entrances 0
+    brief = MemeticParams(iterations=0, population=2, offspring=1, initial=1, elite=1)
+    for objective in OBJECTIVES:
+        v0 = evaluate(farm, start).value(objective)
+        res = solve_memetic(farm, objective, brief, rng=0, warm_start=start)
+        assert res.warm_start_accepted is True
+        assert res.value <= v0
+    # a start that is already the optimum stays optimal
+    inst = tiny(4)
+    for objective in OBJECTIVES:
+        opt = solve_brute(inst, objective)
+        res = solve_memetic(inst, objective, brief, rng=0, warm_start=opt)
+        assert res.value <= opt.values[objective] * (1 + 1e-12)
+
+
+def test_warm_start_must_be_valid(farm):
+    with pytest.raises(Exception):
+        solve_memetic(farm, "time", BUDGET, warm_start=Solution((((1, 0),),)))
+
+
+def test_interrupt_returns_the_best_plan_so_far(farm):
+    request_interrupt()
+    try:
+        res = solve_memetic(farm, "time", MemeticParams(iterations=None), deadline=Deadline(30.0))
+    finally:
+        clear_interrupt()
+    validate(farm, res.solution)
+    assert res.status is Status.INTERRUPTED
+    assert res.stats.iterations == 0
+
+
+def test_time_limit_status(farm):
+    res = solve_memetic(farm, "fuel", MemeticParams(iterations=None), deadline=Deadline(0.2))
+    assert res.status is Status.TIME_LIMIT
+    validate(farm, res.solution)
+
+
+def test_no_budget_at_all_is_refused(farm):
+    with pytest.raises(EdvrpError, match="iterations"):
+        solve_memetic(farm, "time", MemeticParams(iterations=None))
+
+
+def test_carp_instance_with_passable_lines():
+    from instances.readers.carp import read_carp
+
+    inst = read_carp(DATA / "gdb1.dat", machines=3)
+    for objective in OBJECTIVES:
+        res = solve_memetic(inst, objective, BUDGET, rng=0)
+        validate(inst, res.solution)
+        assert res.stats.score_mismatches == 0
+
+
+@pytest.mark.parametrize("field,value", [("iterations", -1), ("population", 1), ("offspring", 0),
+                                         ("neighbours", 0), ("window", 0), ("max_no_improve", 0),
+                                         ("initial", 0), ("rebalance", -1), ("population", 2.5),
+                                         ("iterations", True)])
+def test_bad_params_name_the_field(field, value):
+    with pytest.raises(EdvrpError, match=field):
+        MemeticParams(**{field: value})
+    with pytest.raises(EdvrpError, match="elite"):
+        MemeticParams(population=3, elite=4)
+    with pytest.raises(EdvrpError, match="colour"):
+        MemeticParams().replace(colour=1)
+
+
+def test_order_crossover_is_a_permutation_keeping_a_slice():
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        L = int(rng.integers(1, 30))
+        a = rng.permutation(np.arange(1, L + 1))
+        b = rng.permutation(np.arange(1, L + 1))
+        c = order_crossover(rng, a, b)
+        assert sorted(c.tolist()) == list(range(1, L + 1))
+        same = c == a
+        if L >= 2:
+            assert same.any()

@@ -1,0 +1,139 @@
+"""The compiled kernels of the memetic search: twins of the numpy reference, a consistent local search."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from heuristics import memetic_kernels as mk
+from instances.evaluate import evaluate
+from instances.generator import generate_instance
+from instances.instance import Instance
+from instances.objectives import OBJECTIVES
+from instances.random_matrix import random_matrix_instance
+from instances.segments import optimal_entrances, piece_idle
+from instances.solution import Solution
+from instances.split import machine_types, machine_weights, optimal_split
+
+
+def asymmetric(rng: np.random.Generator, L: int, M: int) -> Instance:
+    """A non-metric, asymmetric random matrix (some forward legs scaled up)."""
+    base = random_matrix_instance(rng, L, M, break_triangle=True)
+    d = base.distance.copy()
+    mask = rng.random(d.shape[:2]) < 0.3
+    mask[0, :] = mask[:, 0] = False
+    d[mask] *= rng.uniform(1.0, 2.0, (int(mask.sum()), 2, 2))
+    return Instance("asym", base.line_length, d, base.machines)
+
+
+def cases(n: int, max_lines: int = 9):
+    out = []
+    for seed in range(n):
+        rng = np.random.default_rng(seed)
+        L = int(rng.integers(1, max_lines + 1))
+        M = int(rng.integers(1, 6))
+        kind = seed % 3
+        if kind == 0:
+            inst = generate_instance(lines=L, machines=M, seed=seed)
+        elif kind == 1:
+            inst = random_matrix_instance(rng, L, M, break_triangle=True)
+        else:
+            inst = asymmetric(rng, L, M)
+        out.append((inst, rng.permutation(np.arange(1, L + 1)).astype(np.int64)))
+    return out
+
+
+def type_arrays(alpha, beta):
+    _, members = machine_types(alpha, beta)
+    width = max(len(m) for m in members)
+    arr = np.full((len(members), width), -1, np.int64)
+    for t, m in enumerate(members):
+        arr[t, :len(m)] = m
+    return arr, np.array([len(m) for m in members], np.int64)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_route_entrances_and_piece_table_match_the_reference(seed):
+    for inst, tour in cases(3, 10)[seed % 3:seed % 3 + 1] + [(c[0], c[1]) for c in cases(12)[seed:seed + 1]]:
+        D = np.array(inst.flat_distance)
+        ent, idle = mk.route_entrances(tour, D)
+        steps, want = optimal_entrances(inst, tour.tolist())
+        assert idle == pytest.approx(want, rel=1e-12)
+        assert list(zip(tour.tolist(), ent.tolist())) == steps
+        np.testing.assert_allclose(mk.piece_idle_table(tour, D), piece_idle(inst, tour.tolist()), rtol=1e-12)
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_split_kernels_match_the_reference(objective):
+    for inst, tour in cases(30):
+        alpha, beta = machine_weights(inst, objective)
+        members, counts = type_arrays(alpha, beta)
+        D, ll = np.array(inst.flat_distance), np.array(inst.line_length)
+        pieces, value = mk.split_types(tour, D, ll, alpha, beta, members, counts, objective == "time")
+        ref = optimal_split(inst, tour.tolist(), objective)
+        assert value == pytest.approx(ref.value, rel=1e-9, abs=1e-12)
+        routes = [mk.route_entrances(tour[a:b], D)[0] for a, b in pieces]
+        plan = Solution(tuple(tuple(zip(tour[a:b].tolist(), e.tolist())) for (a, b), e in zip(pieces, routes)))
+        assert evaluate(inst, plan).value(objective) == pytest.approx(value, rel=1e-9, abs=1e-12)
+        # one machine order: never better than the exact split, equal to the reference for that order
+        order = np.arange(inst.n_machines, dtype=np.int64)[::-1].copy()
+        _, v_order = mk.split_order(tour, D, ll, alpha, beta, order, objective == "time")
+        assert v_order >= value * (1 - 1e-12) - 1e-12
+
+
+def run_local_search(inst, objective, tour, window=100, seed=0):
+    alpha, beta = machine_weights(inst, objective)
+    S, WS = mk.new_state(inst.n_lines, inst.n_machines, np.array(inst.flat_distance),
+                         np.array(inst.line_length), alpha, beta)
+    order = np.arange(inst.n_machines, dtype=np.int64)
+    pieces, start = mk.split_order(tour, S[7], S[8], S[9], S[10], order, objective == "time")
+    mk.load_routes(pieces, tour, *S[:11])
+    L = inst.n_lines
+    G = min(8, L - 1)
+    neigh = np.full((L + 1, max(G, 1)), -1, np.int64)
+    rng = np.random.default_rng(seed)
+    for u in range(1, L + 1):
+        others = [v for v in range(1, L + 1) if v != u]
+        if G > 0:
+            neigh[u, :G] = rng.permutation(others)[:G]
+    assert mk.local_search(rng.permutation(np.arange(1, L + 1)).astype(np.int64), neigh, window, S, WS,
+                           1e-9, objective == "time", 10 ** 9)
+    routes = [S[0][r, 1:S[1][r] + 1].copy() for r in range(inst.n_machines)]
+    plan = Solution(tuple(tuple(zip(x.tolist(), mk.route_entrances(x, S[7])[0].tolist())) for x in routes))
+    return S, plan, start
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_local_search_scores_every_move_exactly_and_only_improves(objective):
+    """counter[1] == 0: every applied move's O(1) score equals the recomputed route costs;
+    the final state is the evaluator's value of its plan, never worse than the start."""
+    for inst, tour in cases(40, max_lines=14):
+        S, plan, start = run_local_search(inst, objective, tour)
+        assert S[12][1] == 0
+        ev = evaluate(inst, plan)
+        costs = S[6][:, 2]
+        value = costs.max() if objective == "time" else costs.sum()
+        assert ev.value(objective) == pytest.approx(value, rel=1e-9, abs=1e-9)
+        assert value <= start * (1 + 1e-12) + 1e-12
+
+
+def test_local_search_on_a_paper_size_farm_with_a_short_window():
+    inst = generate_instance(fields=3, machines=5, seed=11)
+    tour = np.random.default_rng(0).permutation(np.arange(1, inst.n_lines + 1)).astype(np.int64)
+    for objective in OBJECTIVES:
+        S, plan, start = run_local_search(inst, objective, tour, window=5)
+        assert S[12][1] == 0
+        assert evaluate(inst, plan).value(objective) < start
+
+
+def test_interpreted_copy_gives_the_same_results():
+    inst = asymmetric(np.random.default_rng(4), 6, 3)
+    tour = np.arange(1, 7, dtype=np.int64)
+    py = mk.interpreted()
+    assert not py.AVAILABLE and py is mk.interpreted()
+    D, ll = np.array(inst.flat_distance), np.array(inst.line_length)
+    alpha, beta = machine_weights(inst, "time")
+    members, counts = type_arrays(alpha, beta)
+    a = mk.split_types(tour, D, ll, alpha, beta, members, counts, True)
+    b = py.split_types(tour, D, ll, alpha, beta, members, counts, True)
+    assert a[1] == b[1] and np.array_equal(a[0], b[0])
