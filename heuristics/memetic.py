@@ -170,6 +170,8 @@ class MemeticStats:
     score_mismatches : int
         Applied moves whose O(1) score differed from the recomputed route
         costs (a self-check of the move scoring: always 0 unless there is a bug).
+    progress : tuple of (float, float)
+        Every improvement of the best plan: (seconds from the call, value).
     """
 
     iterations: int
@@ -182,6 +184,7 @@ class MemeticStats:
     compiled: bool
     exact_split: bool
     score_mismatches: int
+    progress: tuple[tuple[float, float], ...] = ()
 
 
 # --------------------------------------------------------------------------- compiled or not
@@ -505,6 +508,7 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
     eng = _Engine(instance, objective, params, K, deadline, rng)
 
     best: _Individual | None = None
+    progress: list[tuple[float, float]] = []
     best_time = first_time = math.nan
     best_iter = 0
     it = 0
@@ -518,6 +522,8 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
                 best_iter = it
             best = ind
             best_time = time.perf_counter() - t0
+            if not progress or ind.value < progress[-1][1]:
+                progress.append((best_time, ind.value))
             return True
         return False
 
@@ -574,7 +580,8 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
     stats = MemeticStats(iterations=it, educations=eng.educations, evaluations=eng.evaluations,
                          restarts=restarts, best_iteration=best_iter, time_to_best_s=best_time,
                          time_to_first_s=first_time, compiled=K is mk and mk.AVAILABLE,
-                         exact_split=eng.exact_split, score_mismatches=int(eng.S[12][1]))
+                         exact_split=eng.exact_split, score_mismatches=int(eng.S[12][1]),
+                         progress=tuple(progress))
     return Result.of(instance, plan, objective, status=stopped_status(deadline, "feasible"), method="memetic",
                      runtime_s=time.perf_counter() - t0, seed=seed, warm_start_accepted=accepted, stats=stats)
 

@@ -11,6 +11,11 @@
   redrawn.
 * Depot: a random field corner.
 * Tiny mode (``lines=N``): one small rectangular field with exactly N lines.
+* Large farms (``size="large"``): the same construction on a bigger square,
+  for scaling studies beyond the paper: 2-20 fields (:data:`LARGE_GRID`), the
+  square's side drawn per grid cell (:data:`LARGE_CELL`) so that a field has
+  about 25 lines (w = 12 m: about 50 lines on 2 fields, 100 on 4, 200 on 8,
+  500 on 20). ``size="paper"`` (the default) is unchanged.
 
 All randomness comes from one ``numpy.random.default_rng(seed)`` passed down,
 so the same seed and options give the same farm bit for bit.
@@ -42,6 +47,15 @@ SIDE: dict[tuple[int, float], tuple[float, float]] = {
     (4, 12.0): (500, 550), (4, 24.0): (900, 1100),
     (6, 12.0): (550, 550), (6, 24.0): (900, 950),
 }
+
+#: Large farms: grid (columns, rows) of the field cuts per number of fields.
+LARGE_GRID: dict[int, tuple[int, int]] = {
+    2: (2, 1), 3: (3, 1), 4: (2, 2), 6: (3, 2), 8: (4, 2), 9: (3, 3), 10: (5, 2), 12: (4, 3),
+    15: (5, 3), 16: (4, 4), 20: (5, 4),
+}
+#: Large farms: side of the square per grid cell along its longer side (m), uniform in [lo, hi], per w.
+LARGE_CELL: dict[float, tuple[float, float]] = {12.0: (420.0, 500.0), 24.0: (840.0, 1000.0)}
+SIZES = ("paper", "large")
 
 MIN_FIELD_LINES = 4  # redraw when a field has 3 or fewer
 MIN_FARM_LINES = 20
@@ -110,8 +124,16 @@ def _cell(g: np.ndarray, i: int, j: int) -> list[tuple[float, float]]:
     return [tuple(g[i, j]), tuple(g[i + 1, j]), tuple(g[i + 1, j + 1]), tuple(g[i, j + 1])]
 
 
-def field_polygons(rng: np.random.Generator, outline: np.ndarray, n_fields: int) -> list[list[tuple[float, float]]]:
-    """Field outlines (counter-clockwise point lists) for 1, 2, 3, 4 or 6 fields."""
+def field_polygons(rng: np.random.Generator, outline: np.ndarray, n_fields: int,
+                   large: bool = False) -> list[list[tuple[float, float]]]:
+    """Field outlines (counter-clockwise point lists) for 1, 2, 3, 4 or 6 fields (large: :data:`LARGE_GRID`)."""
+    if large:
+        if n_fields not in LARGE_GRID:
+            raise EdvrpError(f"fields: {n_fields} is not one of {', '.join(map(str, LARGE_GRID))} for large farms")
+        along_x = bool(rng.integers(2))
+        nx, ny = LARGE_GRID[n_fields] if along_x else LARGE_GRID[n_fields][::-1]
+        g = grid_points(rng, outline, nx, ny)
+        return [_cell(g, i, j) for j in range(ny) for i in range(nx)]
     if n_fields not in FIELD_COUNTS:
         raise EdvrpError(f"fields: {n_fields} is not one of {', '.join(map(str, FIELD_COUNTS))}")
     along_x = bool(rng.integers(2))  # which way the single cut / the 3-wide row runs
@@ -147,8 +169,11 @@ def _corners(fields: list[list[tuple[float, float]]]) -> list[tuple[float, float
 
 
 def generate_farm(rng: np.random.Generator, fields: int = 4, swath_width: float | None = None,
-                  lines: int | None = None) -> tuple[Farm, dict[str, Any]]:
+                  lines: int | None = None, size: str = "paper") -> tuple[Farm, dict[str, Any]]:
     """A random farm and the drawn parameters (``swath_width``, ``side``, ``attempts``)."""
+    if size not in SIZES:
+        raise EdvrpError(f"size: {size!r} is not one of {', '.join(SIZES)}")
+    large = size == "large"
     if swath_width is None:
         w = float(SWATH_WIDTHS[int(rng.integers(len(SWATH_WIDTHS)))])
     else:
@@ -159,13 +184,19 @@ def generate_farm(rng: np.random.Generator, fields: int = 4, swath_width: float 
             raise EdvrpError(f"swath_width: {swath_width} must be positive")
     if lines is not None:
         return _tiny_farm(rng, int(lines), w)
-    if fields not in FIELD_COUNTS:
-        raise EdvrpError(f"fields: {fields} is not one of {', '.join(map(str, FIELD_COUNTS))}")
-    lo, hi = SIDE[fields, w]
+    if large:
+        if fields not in LARGE_GRID:
+            raise EdvrpError(f"fields: {fields} is not one of {', '.join(map(str, LARGE_GRID))} for large farms")
+        cells = max(LARGE_GRID[fields])
+        lo, hi = (cells * x for x in LARGE_CELL[w])
+    else:
+        if fields not in FIELD_COUNTS:
+            raise EdvrpError(f"fields: {fields} is not one of {', '.join(map(str, FIELD_COUNTS))}")
+        lo, hi = SIDE[fields, w]
     for attempt in range(1, MAX_ATTEMPTS + 1):
         side = float(rng.uniform(lo, hi))
         outline = random_outline(rng, side)
-        polys = field_polygons(rng, outline, fields)
+        polys = field_polygons(rng, outline, fields, large)
         corners = _corners(polys)
         depot = corners[int(rng.integers(len(corners)))]
         farm = build_farm(polys, w, 2 * w, depot)
@@ -194,7 +225,7 @@ def _tiny_farm(rng: np.random.Generator, n: int, w: float) -> tuple[Farm, dict[s
 
 def generate_instance(fields: int = 4, machines: int | None = None, seed: int = 0,
                       swath_width: float | None = None, fleet: str | None = None,
-                      lines: int | None = None) -> Instance:
+                      lines: int | None = None, size: str = "paper") -> Instance:
     """A paper-like random farm instance.
 
     Parameters
@@ -206,8 +237,11 @@ def generate_instance(fields: int = 4, machines: int | None = None, seed: int = 
     swath_width : w in m (12 or 24); default drawn.
     fleet : a named fleet (``paper4``) instead of random machines.
     lines : tiny mode: one small field with exactly this many lines.
+    size : ``paper`` (default) or ``large`` (see the module docstring; the
+        name gets an ``L`` after the field count, e.g. ``farm-fL20-m10-s0``).
 
-    The options are recorded in ``Instance.meta["generator"]``.
+    The options are recorded in ``Instance.meta["generator"]`` (``size`` only
+    for large farms, so paper farms keep their metadata).
     """
     if machines is not None and (isinstance(machines, bool) or int(machines) < 1):
         raise EdvrpError(f"machines: {machines} must be at least 1")
@@ -217,7 +251,7 @@ def generate_instance(fields: int = 4, machines: int | None = None, seed: int = 
         if machines is not None and int(machines) != len(fleet_machines):
             raise EdvrpError(f"machines: fleet {fleet!r} has {len(fleet_machines)} machines, not {machines}")
     rng = np.random.default_rng(seed)
-    farm, drawn = generate_farm(rng, fields, swath_width, lines)
+    farm, drawn = generate_farm(rng, fields, swath_width, lines, size)
     if fleet_machines is not None:
         fl = fleet_machines
     else:
@@ -226,8 +260,12 @@ def generate_instance(fields: int = 4, machines: int | None = None, seed: int = 
                "machines": None if machines is None else int(machines), "seed": int(seed),
                "swath_width": None if swath_width is None else float(swath_width),
                "fleet": fleet, "lines": None if lines is None else int(lines)}
+    if size == "large" and lines is None:
+        options["size"] = size
     if lines is not None:
         name = f"tiny-l{lines}-s{seed}"
+    elif size == "large":
+        name = f"farm-fL{fields}-m{len(fl)}-s{seed}"
     else:
         name = f"farm-f{fields}-m{len(fl)}-s{seed}"
     meta = {"generator": options, "drawn": drawn}

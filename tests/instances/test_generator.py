@@ -116,3 +116,24 @@ def test_machines_fleet_and_options():
     assert inst.farm.swath_width == 12 and inst.farm.headland == 24
     assert inst.meta["generator"] == {"fields": 3, "machines": 2, "seed": 5, "swath_width": 12.0,
                                       "fleet": None, "lines": None}
+
+
+@pytest.mark.parametrize("fields, seed", [(2, 0), (8, 1), (20, 2)])
+def test_large_farms(fields, seed):
+    inst = generate_instance(fields=fields, machines=10, seed=seed, size="large")
+    assert inst.farm.n_fields == fields and inst.n_machines == 10
+    assert inst.name == f"farm-fL{fields}-m10-s{seed}" and inst.meta["generator"]["size"] == "large"
+    counts = np.bincount(inst.line_field[1:], minlength=fields)
+    assert counts.min() >= 4
+    assert 15 * fields <= inst.n_lines <= 40 * fields  # about 25 lines per field
+    assert_metric(inst)
+
+
+def test_large_option_leaves_paper_farms_alone():
+    a = generate_instance(fields=4, machines=3, seed=11)
+    b = generate_instance(fields=4, machines=3, seed=11, size="paper")
+    assert np.array_equal(a.distance, b.distance) and a.meta == b.meta and "size" not in a.meta["generator"]
+    with pytest.raises(EdvrpError, match="size"):
+        generate_instance(size="huge")
+    with pytest.raises(EdvrpError, match="fields"):
+        generate_instance(fields=7, size="large")
