@@ -63,16 +63,18 @@ from instances.errors import EdvrpError
 from instances.evaluate import evaluate
 from instances.instance import Instance
 from instances.objectives import parse_objective
-from instances.result import Result, stopped_status
+from instances.result import Result, Status, stopped_status
 from instances.solution import Solution
-from instances.split import machine_types, machine_weights
+from instances.split import machine_types, machine_weights, split_pieces
 from instances.stopping import Deadline
 from instances.validate import validate
 
 log = logging.getLogger(__name__)
 
-#: Move evaluations per local-search call between two deadline polls.
+#: Move evaluations per local-search call between two deadline polls (compiled: about 2 ms;
+#: interpreted: a few ms too).
 CHUNK = 20_000
+CHUNK_INTERPRETED = 300
 #: Largest states x types x n^2 / 2 for the exact split inside the search loop.
 SPLIT_WORK = 4_000_000
 #: Relative improvement that counts (below it, a change is rounding).
@@ -250,7 +252,11 @@ class _Engine:
         self.deadline = deadline
         self.rng = rng
         self.L, self.M = instance.n_lines, instance.n_machines
+        self.objective = objective
         self.is_max = objective == "time"
+        self.chunk = CHUNK if K.AVAILABLE else CHUNK_INTERPRETED
+        # what building the final plan takes: stop this much before the deadline
+        self.margin = (2e-3 if K.AVAILABLE else 2e-2) + 2e-5 * instance.n_lines
         alpha, beta = machine_weights(instance, objective)
         self.alpha, self.beta = alpha, beta
         self.S, self.WS = K.new_state(self.L, self.M, np.array(instance.flat_distance),
@@ -289,6 +295,12 @@ class _Engine:
     # -- split and local search -------------------------------------------------
     def split(self, tour: np.ndarray, order: np.ndarray | None) -> tuple[np.ndarray, float]:
         S = self.S
+        if not self.K.AVAILABLE:  # interpreted: the vectorised numpy split is far faster
+            found, value, _ = split_pieces(self.inst, tour, self.objective, order_search=False)
+            pieces = np.zeros((self.M, 2), np.int64)
+            for k, ab in found.items():
+                pieces[k] = ab
+            return pieces, value
         if self.exact_split:
             return self.K.split_types(tour, S[7], S[8], S[9], S[10], self.members, self.counts, self.is_max)
         if order is None:
@@ -299,6 +311,10 @@ class _Engine:
         c = self.S[6][:, 2]
         total = float(c.sum())
         return (float(c.max()) if self.is_max else total), total
+
+    def expired(self) -> bool:
+        """Time to stop: the deadline passed, or so little is left that the final plan could overrun it."""
+        return self.deadline.expired() or self.deadline.remaining() < self.margin
 
     def descend(self) -> None:
         """Local search from the current state to a local optimum (or until the deadline)."""
@@ -312,9 +328,9 @@ class _Engine:
         step[:] = 0
         while True:
             S[12][0] = 0
-            done = K.local_search(order, self.neigh, self.window, S, self.WS, self.eps, self.is_max, CHUNK)
+            done = K.local_search(order, self.neigh, self.window, S, self.WS, self.eps, self.is_max, self.chunk)
             self.evaluations += int(S[12][0])
-            if done or self.deadline.expired():
+            if done or self.expired():
                 return
 
     def educate_tour(self, tour: np.ndarray, order: np.ndarray | None = None) -> _Individual:
@@ -335,7 +351,7 @@ class _Engine:
         self.descend()
         ind = self.snapshot()
         for _ in range(self.params.rebalance):
-            if self.deadline.expired():
+            if self.expired():
                 break
             pieces, val = self.split(ind.tour, ind.order)
             if not val < ind.value - self.eps:
@@ -539,14 +555,14 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
     while len(tours) < n_init:
         tours.append(rng.permutation(np.arange(1, L + 1)).astype(np.int64))
     for tour in tours:
-        if best is not None and deadline.expired():
+        if best is not None and eng.expired():
             break
         ind = eng.educate_tour(tour)
         consider(ind)
         pop.add(ind)
     restarts = 0
     since = 0
-    while not deadline.expired() and (params.iterations is None or it < params.iterations) and L > 1:
+    while not eng.expired() and (params.iterations is None or it < params.iterations) and L > 1:
         p1 = pop.tournament(rng)
         p2 = pop.tournament(rng)
         child = order_crossover(rng, p1.tour, p2.tour)
@@ -563,7 +579,7 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
             pop = _Population(params)
             pop.add(best)
             for _ in range(n_init - 1):
-                if deadline.expired():
+                if eng.expired():
                     break
                 ind = eng.educate_tour(rng.permutation(np.arange(1, L + 1)).astype(np.int64))
                 consider(ind)
@@ -582,7 +598,11 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
                          time_to_first_s=first_time, compiled=K is mk and mk.AVAILABLE,
                          exact_split=eng.exact_split, score_mismatches=int(eng.S[12][1]),
                          progress=tuple(progress))
-    return Result.of(instance, plan, objective, status=stopped_status(deadline, "feasible"), method="memetic",
+    if not deadline.interrupted() and L > 1 and (params.iterations is None or it < params.iterations):
+        status = Status.TIME_LIMIT  # stopped by the clock (maybe a hair before it, see _Engine.expired)
+    else:
+        status = stopped_status(deadline, Status.FEASIBLE)
+    return Result.of(instance, plan, objective, status=status, method="memetic",
                      runtime_s=time.perf_counter() - t0, seed=seed, warm_start_accepted=accepted, stats=stats)
 
 

@@ -493,6 +493,7 @@ def apply_move(S, WS):  # pragma: no cover - compiled
     for t in range(nr):
         r = rt[t]
         update_route(r, seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta)
+        counter[0] += rlen[r]  # the budget counts the O(n) rebuild too
         rmod[r] = step[0]
         want = pred1 if t == 0 else pred2
         if abs(rc[r, 2] - want) > 1e-7 * (abs(want) + 1.0):
@@ -733,7 +734,7 @@ def moves_intra(r, i, j, cur, oth, S, WS, eps, is_max):  # pragma: no cover - co
                         h0, h1, h = chain_ext(V[0, r, g, 0], V[0, r, g, 1], seq[r, g], seq, r, s, e, rev, D)
                         h0, h1, h = chain_ext(h0, h1, h, seq, r, g + 1, s - 1, 0, D)
                         x = join(h0, h1, h, V[1, r, e + 1, 0], V[1, r, e + 1, 1], seq[r, e + 1], D)
-                    counter[0] += 1
+                    counter[0] += 1 + abs(g - e)  # the budget counts the inner segment's steps
                     if x < bi:
                         bi = x
                         brev = rev
@@ -769,7 +770,7 @@ def moves_intra(r, i, j, cur, oth, S, WS, eps, is_max):  # pragma: no cover - co
                 for ra in range(2 if e1 > s1 else 1):
                     h0, h1, h = chain_ext(g0, g1, g, seq, r, s1, e1, ra, D)
                     x = join(h0, h1, h, V[1, r, e2 + 1, 0], V[1, r, e2 + 1, 1], seq[r, e2 + 1], D)
-                    counter[0] += 1
+                    counter[0] += 1 + s2 - e1
                     if x < bi:
                         bi = x
                         ba = ra
@@ -792,7 +793,7 @@ def moves_intra(r, i, j, cur, oth, S, WS, eps, is_max):  # pragma: no cover - co
             b = hi if kind == 0 else hi - 1
             h0, h1, h = chain_ext(V[0, r, a - 1, 0], V[0, r, a - 1, 1], seq[r, a - 1], seq, r, a, b, 1, D)
             x = join(h0, h1, h, V[1, r, b + 1, 0], V[1, r, b + 1, 1], seq[r, b + 1], D)
-            counter[0] += 1
+            counter[0] += 1 + b - a
             c = al * x + be * W
             if accept(c, 0.0, old, cur, oth, is_max, eps):
                 setp(P, 0, 0, r, 1, a - 1, 0)

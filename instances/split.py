@@ -140,10 +140,27 @@ def optimal_split(instance: Instance, lines: Sequence, objective: str, *,
     """
     objective = parse_objective(objective)
     x = _line_ids(lines)
-    n, M = len(x), instance.n_machines
-    routes: list[Route] = [[] for _ in range(M)]
+    routes: list[Route] = [[] for _ in range(instance.n_machines)]
+    pieces, value, exact = split_pieces(instance, x, objective, max_work=max_work)
+    for k, (a, b) in pieces.items():
+        routes[k] = optimal_entrances(instance, x[a:b])[0]
+    return Split(routes, value, exact)
+
+
+def split_pieces(instance: Instance, lines: Sequence[int], objective: str, *,
+                 max_work: int = MAX_EXACT_WORK,
+                 order_search: bool = True) -> tuple[dict[int, tuple[int, int]], float, bool]:
+    """The pieces of :func:`optimal_split`: {machine: (a, b)} (machine serves ``lines[a:b]``; machines
+    left out stay home), the value, and whether the split is exact over machine assignments.
+
+    ``order_search=False`` skips the pairwise swaps of the machine order when
+    the exact DP is too large (a few orders only: cheaper, for time-critical callers).
+    """
+    objective = parse_objective(objective)
+    x = [int(v) for v in lines]
+    n = len(x)
     if n == 0:
-        return Split(routes, 0.0, True)
+        return {}, 0.0, True
     alpha, beta = machine_weights(instance, objective)
     is_max = objective == "time"
     idle = piece_idle(instance, x)
@@ -154,13 +171,9 @@ def optimal_split(instance: Instance, lines: Sequence, objective: str, *,
     n_states = int(np.prod([c + 1 for c in counts]))
     if n_states * len(counts) * (n + 1) ** 2 <= max_work:
         pieces, value = _type_dp(alpha, beta, members, idle, work, is_max)
-        exact = True
-    else:
-        pieces, value = _order_search(alpha, beta, idle, work, is_max)
-        exact = False
-    for k, (a, b) in pieces.items():
-        routes[k] = optimal_entrances(instance, x[a:b])[0]
-    return Split(routes, value, exact)
+        return pieces, value, True
+    pieces, value = _order_search(alpha, beta, idle, work, is_max, order_search)
+    return pieces, value, False
 
 
 def _piece_cost(alpha: float, beta: float, idle: np.ndarray, work: np.ndarray) -> np.ndarray:
@@ -215,7 +228,7 @@ def _type_dp(alpha: np.ndarray, beta: np.ndarray, members: list[list[int]], idle
 
 
 def _order_search(alpha: np.ndarray, beta: np.ndarray, idle: np.ndarray, work: np.ndarray,
-                  is_max: bool) -> tuple[dict[int, tuple[int, int]], float]:
+                  is_max: bool, swaps: bool = True) -> tuple[dict[int, tuple[int, int]], float]:
     """Exact split for the best machine order found: a few orders, then pairwise swaps while improving."""
     M = alpha.size
     cost = [_piece_cost(alpha[k], beta[k], idle, work) for k in range(M)]
@@ -226,7 +239,7 @@ def _order_search(alpha: np.ndarray, beta: np.ndarray, idle: np.ndarray, work: n
         val, pieces = _order_dp(cost, order, is_max)
         if val < best_val:
             best_val, best_order, best_pieces = val, order, pieces
-    improved = True
+    improved = swaps
     while improved:
         improved = False
         for i, j in itertools.combinations(range(M), 2):
@@ -240,4 +253,4 @@ def _order_search(alpha: np.ndarray, beta: np.ndarray, idle: np.ndarray, work: n
     return {k: ab for k, ab in zip(best_order, best_pieces) if ab[1] > ab[0]}, float(best_val)
 
 
-__all__ = ["Split", "optimal_split", "machine_weights", "machine_types", "MAX_EXACT_WORK"]
+__all__ = ["Split", "optimal_split", "split_pieces", "machine_weights", "machine_types", "MAX_EXACT_WORK"]
