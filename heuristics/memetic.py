@@ -260,7 +260,7 @@ class _Engine:
         alpha, beta = machine_weights(instance, objective)
         self.alpha, self.beta = alpha, beta
         self.S, self.WS = K.new_state(self.L, self.M, np.array(instance.flat_distance),
-                                      np.array(instance.line_length), alpha, beta)
+                                      np.array(instance.line_length), alpha, beta, instance.line_field)
         of, members = machine_types(alpha, beta)
         width = max(len(m) for m in members)
         self.members = np.full((len(members), width), -1, np.int64)
@@ -335,7 +335,7 @@ class _Engine:
 
     def educate_tour(self, tour: np.ndarray, order: np.ndarray | None = None) -> _Individual:
         pieces, _ = self.split(tour, order)
-        self.K.load_routes(pieces, tour, *self.S[:11])
+        self.K.load_routes(pieces, tour, self.S)
         return self._improve()
 
     def educate_routes(self, routes: list[np.ndarray]) -> _Individual:
@@ -344,7 +344,7 @@ class _Engine:
             lines = routes[r] if r < len(routes) else np.zeros(0, np.int64)
             S[0][r, 1:lines.size + 1] = lines
             S[1][r] = lines.size
-            self.K.update_route(r, *S[:11])
+            self.K.update_route(r, S)
         return self._improve()
 
     def _improve(self) -> _Individual:
@@ -356,7 +356,7 @@ class _Engine:
             pieces, val = self.split(ind.tour, ind.order)
             if not val < ind.value - self.eps:
                 break
-            self.K.load_routes(pieces, ind.tour, *self.S[:11])
+            self.K.load_routes(pieces, ind.tour, self.S)
             self.descend()
             new = self.snapshot()
             if new.key() >= ind.key():
@@ -448,6 +448,58 @@ class _Population:
         fit = self.biased_fitness()
         a, b = rng.integers(len(self.members), size=2)
         return self.members[a if fit[a] <= fit[b] else b]
+
+
+def randomised_nearest_tour(instance: Instance, rng: np.random.Generator, k: int = 3) -> np.ndarray:
+    """A nearest-neighbour tour that goes to one of the ``k`` nearest open entrances at random."""
+    D = instance.flat_distance
+    L = instance.n_lines
+    todo = np.ones(2 * L + 2, dtype=bool)
+    todo[:2] = False
+    at, out = 0, np.empty(L, np.int64)
+    for i in range(L):
+        cand = np.where(todo, D[at], np.inf)
+        m = min(k, 2 * (L - i))
+        near = np.argpartition(cand, m - 1)[:m]
+        near = near[np.isfinite(cand[near])]
+        node = int(near[rng.integers(near.size)])
+        p = node // 2
+        out[i] = p
+        todo[2 * p: 2 * p + 2] = False
+        at = 2 * p + 1 - node % 2
+    return out
+
+
+def random_field_sweep(instance: Instance, rng: np.random.Generator) -> np.ndarray:
+    """Fields in random order, each swept across (by ``line_rank``) in a random direction."""
+    ids = np.arange(1, instance.n_lines + 1)
+    fields = instance.line_field[1:]
+    out = []
+    for f in rng.permutation(np.unique(fields)):
+        block = ids[fields == f]
+        block = block[np.argsort(instance.line_rank[block], kind="stable")]
+        out.append(block[::-1] if rng.integers(2) else block)
+    return np.concatenate(out).astype(np.int64)
+
+
+def initial_tours(instance: Instance, rng: np.random.Generator, n: int):
+    """The first population's giant tours (generated lazily): the nearest tour, the field sweep
+    (:func:`heuristics.simple.sweep_order`), then in turn a randomised nearest tour, a random
+    field sweep and a random permutation (diversity)."""
+    from heuristics.simple import sweep_order
+
+    L = instance.n_lines
+    yield np.array([p for p, _ in nearest_tour(instance)], np.int64)
+    if n > 1:
+        yield sweep_order(instance).astype(np.int64)
+    for i in range(n - 2):
+        kind = i % 3
+        if kind == 0:
+            yield randomised_nearest_tour(instance, rng)
+        elif kind == 1:
+            yield random_field_sweep(instance, rng)
+        else:
+            yield rng.permutation(np.arange(1, L + 1)).astype(np.int64)
 
 
 def order_crossover(rng: np.random.Generator, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -551,10 +603,7 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
         consider(ind)
         pop.add(ind)
     n_init = params.initial if params.initial is not None else 2 * params.population
-    tours = [np.array([p for p, _ in nearest_tour(instance)], np.int64)]
-    while len(tours) < n_init:
-        tours.append(rng.permutation(np.arange(1, L + 1)).astype(np.int64))
-    for tour in tours:
+    for tour in initial_tours(instance, rng, n_init):
         if best is not None and eng.expired():
             break
         ind = eng.educate_tour(tour)

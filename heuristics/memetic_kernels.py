@@ -82,6 +82,8 @@ def _hot(fn):
 INF = np.inf
 #: Pieces per route in a move description.
 MAX_PIECES = 6
+#: Segments up to this many lines are scored exactly inside a move, longer ones by :func:`seg_ext`.
+EXACT_LEN = 8
 
 
 # --------------------------------------------------------------------------- primitives
@@ -281,8 +283,9 @@ def split_order(tour, D, length, alpha, beta, order, is_max):  # pragma: no cove
 
 # --------------------------------------------------------------------------- route state
 @_hot
-def update_route(r, seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta):  # pragma: no cover
-    """Recompute route r's vectors, work, cost and the line positions after its sequence changed."""
+def update_route(r, S):  # pragma: no cover - compiled
+    """Recompute route r's vectors, directions, work, cost and line positions after its sequence changed."""
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter, dirs, fcum, rcum, bst, ben, lf = S
     n = rlen[r]
     seq[r, 0] = 0
     seq[r, n + 1] = 0
@@ -328,16 +331,47 @@ def update_route(r, seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta):  
         rc[r, 0] = 0.0
         rc[r, 1] = 0.0
         rc[r, 2] = 0.0
-    else:
-        rc[r, 0] = V[0, r, n + 1, 0]
-        rc[r, 1] = wcum[r, n]
-        rc[r, 2] = alpha[r] * rc[r, 0] + beta[r] * rc[r, 1]
+        return
+    rc[r, 0] = V[0, r, n + 1, 0]
+    rc[r, 1] = wcum[r, n]
+    rc[r, 2] = alpha[r] * rc[r, 0] + beta[r] * rc[r, 1]
+    # optimal directions (back from the end) and the legs driven with them, forwards and backwards
+    x = seq[r, n]
+    dirs[r, n] = 1 if V[0, r, n, 1] + D[2 * x, 0] < V[0, r, n, 0] + D[2 * x + 1, 0] else 0
+    for i in range(n, 1, -1):
+        y = dirs[r, i]
+        v = seq[r, i]
+        u = seq[r, i - 1]
+        dirs[r, i - 1] = 1 if V[0, r, i - 1, 1] + D[2 * u, 2 * v + y] < V[0, r, i - 1, 0] + D[2 * u + 1, 2 * v + y] else 0
+    dirs[r, 0] = 0
+    dirs[r, n + 1] = 0
+    fcum[r, 0] = 0.0
+    rcum[r, 0] = 0.0
+    rcum[r, 1] = 0.0
+    for i in range(1, n + 2):
+        u = seq[r, i - 1]
+        v = seq[r, i]
+        fcum[r, i] = fcum[r, i - 1] + D[2 * u + 1 - dirs[r, i - 1], 2 * v + dirs[r, i]]
+        if 2 <= i <= n:
+            rcum[r, i] = rcum[r, i - 1] + D[2 * v + dirs[r, i], 2 * u + 1 - dirs[r, i - 1]]
+    # runs of consecutive lines of one field (blocks)
+    i = 1
+    while i <= n:
+        j = i
+        while j < n and lf[seq[r, j + 1]] == lf[seq[r, i]]:
+            j += 1
+        for p in range(i, j + 1):
+            bst[r, p] = i
+            ben[r, p] = j
+        i = j + 1
 
 
-@_jit
-def load_routes(pieces, tour, seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta):  # pragma: no cover
+@_hot
+def load_routes(pieces, tour, S):  # pragma: no cover - compiled
     """Set the state to the split ``pieces`` of ``tour`` (machine k serves tour[pieces[k,0]:pieces[k,1]])."""
-    M = alpha.size
+    seq = S[0]
+    rlen = S[1]
+    M = rlen.size
     for r in range(M):
         a = pieces[r, 0]
         b = pieces[r, 1]
@@ -345,7 +379,7 @@ def load_routes(pieces, tour, seq, rlen, rof, pof, V, wcum, rc, D, length, alpha
         for i in range(n):
             seq[r, i + 1] = tour[a + i]
         rlen[r] = n
-        update_route(r, seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta)
+        update_route(r, S)
 
 
 @_inline
@@ -430,7 +464,7 @@ def decide(ia, wa, na, ib, wb, nb, r1, r2, alpha, beta, old, cur, oth, is_max, e
 
 @_inline
 def chain_ext(h0, h1, h, seq, r, s, e, rev, D):  # pragma: no cover - compiled
-    """Extend a head through positions s..e of route r (rev: e down to s)."""
+    """Extend a head through positions s..e of route r (rev: e down to s), exactly, one step per line."""
     if rev == 0:
         for p in range(s, e + 1):
             x = seq[r, p]
@@ -442,6 +476,59 @@ def chain_ext(h0, h1, h, seq, r, s, e, rev, D):  # pragma: no cover - compiled
             h0, h1 = ext(h0, h1, h, x, D)
             h = x
     return h0, h1, h
+
+
+@_inline
+def seg_ext(h0, h1, h, r, s, e, rev, seq, dirs, fcum, rcum, D):  # pragma: no cover - compiled
+    """Extend a head through positions s..e of route r (rev: driven backwards) in O(1).
+
+    Uses the segment's 2x2 matrix with its inner lines kept in their current
+    (optimal) directions and only its two end lines free: an upper bound of
+    the exact matrix (equal unless the inner directions should change), so a
+    move scored with it that improves does improve. Exact for 1-2 lines.
+    """
+    if e < s:
+        return h0, h1, h
+    if rev == 0:
+        f = seq[r, s]
+        l = seq[r, e]
+    else:
+        f = seq[r, e]
+        l = seq[r, s]
+    # into the first line, in either direction
+    t0 = min(h0 + D[2 * h + 1, 2 * f], h1 + D[2 * h, 2 * f])
+    t1 = min(h0 + D[2 * h + 1, 2 * f + 1], h1 + D[2 * h, 2 * f + 1])
+    k = e - s + 1
+    if k == 1:
+        return t0, t1, f
+    if k == 2:
+        n0 = min(t0 + D[2 * f + 1, 2 * l], t1 + D[2 * f, 2 * l])
+        n1 = min(t0 + D[2 * f + 1, 2 * l + 1], t1 + D[2 * f, 2 * l + 1])
+        return n0, n1, l
+    if rev == 0:
+        ea = 2 * seq[r, s + 1] + dirs[r, s + 1]  # entrance of the second line
+        xb = 2 * seq[r, e - 1] + 1 - dirs[r, e - 1]  # exit of the last but one
+        mid = fcum[r, e - 1] - fcum[r, s + 1]
+    else:  # driven backwards: every inner line flipped
+        ea = 2 * seq[r, e - 1] + 1 - dirs[r, e - 1]
+        xb = 2 * seq[r, s + 1] + dirs[r, s + 1]
+        mid = rcum[r, e - 1] - rcum[r, s + 1]
+    a = min(t0 + D[2 * f + 1, ea], t1 + D[2 * f, ea]) + mid
+    return a + D[xb, 2 * l], a + D[xb, 2 * l + 1], l
+
+
+@_inline
+def mid_ext(h0, h1, h, r, s, e, rev, seq, dirs, fcum, rcum, D):  # pragma: no cover - compiled
+    """Extend a head through positions s..e of route r: exactly when short, else by :func:`seg_ext`.
+
+    Returns (h0, h1, h, bound, steps): ``bound`` is 1 when the result is an
+    upper bound; ``steps`` the work done (for the evaluation budget).
+    """
+    if e - s + 1 <= EXACT_LEN:
+        h0, h1, h = chain_ext(h0, h1, h, seq, r, s, e, rev, D)
+        return h0, h1, h, 0, max(e - s + 1, 0)
+    h0, h1, h = seg_ext(h0, h1, h, r, s, e, rev, seq, dirs, fcum, rcum, D)
+    return h0, h1, h, 1, 1
 
 
 @_inline
@@ -465,19 +552,18 @@ def apply_move(S, WS):  # pragma: no cover - compiled
     """Apply the move :func:`stage` recorded: rebuild routes ``rt[:nr]`` from the pieces ``P[t, :cnt[t]]``.
 
     With ``flip`` the two new routes exchange machines. ``pred`` holds the
-    costs the move's O(1) scoring predicted for routes rt[0], rt[1]; a
-    mismatch with the recomputed costs is counted in ``counter[1]`` (a bug
+    costs the move's scoring predicted for routes rt[0], rt[1] (exact, or an
+    upper bound when ``mv[2]`` is 1); a recomputed cost that differs from an
+    exact prediction, or exceeds a bound, is counted in ``counter[1]`` (a bug
     detector the tests read; it must stay 0). The move functions only record
     a move and return: a function that passes arrays on to another compiled
     call pays reference counting on every entry, ten times the cost of
-    scoring the moves themselves.
+    scoring the moves themselves (see the module docstring).
     """
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
     P, cnt, rt, prog, rmod, tested, step, pred, mv = WS
     nr = mv[0]
     flip = mv[1] == 1
-    pred1 = pred[0]
-    pred2 = pred[1]
     m0 = build_route(P, 0, cnt[0], seq, buf, 0)
     m1 = 0
     if nr == 2:
@@ -492,29 +578,31 @@ def apply_move(S, WS):  # pragma: no cover - compiled
     step[0] += 1
     for t in range(nr):
         r = rt[t]
-        update_route(r, seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta)
+        update_route(r, S)
         counter[0] += rlen[r]  # the budget counts the O(n) rebuild too
         rmod[r] = step[0]
-        want = pred1 if t == 0 else pred2
-        if abs(rc[r, 2] - want) > 1e-7 * (abs(want) + 1.0):
+        want = pred[t]
+        tol = 1e-7 * (abs(want) + 1.0)
+        if rc[r, 2] > want + tol or (mv[2] == 0 and rc[r, 2] < want - tol):
             counter[1] += 1
 
 
 @_inline
-def stage(WS, nr, flip, pred1, pred2):  # pragma: no cover - compiled
+def stage(WS, nr, flip, pred1, pred2, bound):  # pragma: no cover - compiled
     """Record that the move described in ``P`` is to be applied (see :func:`apply_move`)."""
     WS[8][0] = nr
     WS[8][1] = 1 if flip else 0
+    WS[8][2] = bound
     WS[7][0] = pred1
     WS[7][1] = pred2
     return True
 
 
 @_inline
-def try_relocate(r1, s, e, r2, g, cur, oth, seq, rlen, V, wcum, rc, D, alpha, beta, S, WS, eps,
-                 is_max):  # pragma: no cover - compiled
-    """Move the chain s..e of route r1 (either orientation) to another route r2 after its position g."""
-    counter = S[12]
+def try_relocate(r1, s, e, r2, g, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
+    """Move positions s..e of route r1 (either orientation) to another route r2 after its position g."""
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
+    dirs, fcum, rcum = S[13], S[14], S[15]
     n1 = rlen[r1]
     n2 = rlen[r2]
     k = e - s + 1
@@ -522,13 +610,16 @@ def try_relocate(r1, s, e, r2, g, cur, oth, seq, rlen, V, wcum, rc, D, alpha, be
     wc = wcum[r1, e] - wcum[r1, s - 1]
     bi = INF
     brev = 0
+    bound = 0
     for rev in range(2 if k > 1 else 1):
-        h0, h1, h = chain_ext(V[0, r2, g, 0], V[0, r2, g, 1], seq[r2, g], seq, r1, s, e, rev, D)
+        h0, h1, h, bd, steps = mid_ext(V[0, r2, g, 0], V[0, r2, g, 1], seq[r2, g], r1, s, e, rev, seq, dirs,
+                                       fcum, rcum, D)
         x = join(h0, h1, h, V[1, r2, g + 1, 0], V[1, r2, g + 1, 1], seq[r2, g + 1], D)
-        counter[0] += 1
+        counter[0] += steps
         if x < bi:
             bi = x
             brev = rev
+            bound = bd
     fl, p1, p2 = decide(i1, rc[r1, 1] - wc, n1 - k, bi, rc[r2, 1] + wc, n2 + k, r1, r2, alpha, beta,
                         rc[r1, 2] + rc[r2, 2], cur, oth, is_max, eps)
     if fl < 0:
@@ -543,14 +634,13 @@ def try_relocate(r1, s, e, r2, g, cur, oth, seq, rlen, V, wcum, rc, D, alpha, be
     setp(P, 1, 1, r1, s, e, brev)
     setp(P, 1, 2, r2, g + 1, n2, 0)
     cnt[1] = 3
-    return stage(WS, 2, fl == 1, p1, p2)
+    return stage(WS, 2, fl == 1, p1, p2, bound)
 
 
 @_inline
-def try_swap(r1, s1, e1, r2, s2, e2, cur, oth, seq, rlen, V, wcum, rc, D, alpha, beta, S, WS, eps,
-             is_max):  # pragma: no cover - compiled
-    """Exchange chain s1..e1 of r1 with chain s2..e2 of another route r2, each in its better orientation."""
-    counter = S[12]
+def try_swap(r1, s1, e1, r2, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
+    """Exchange positions s1..e1 of r1 with positions s2..e2 of another route r2, each in its better orientation."""
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
     n1 = rlen[r1]
     n2 = rlen[r2]
     k1 = e1 - s1 + 1
@@ -590,28 +680,167 @@ def try_swap(r1, s1, e1, r2, s2, e2, cur, oth, seq, rlen, V, wcum, rc, D, alpha,
     setp(P, 1, 1, r1, s1, e1, rb)
     setp(P, 1, 2, r2, e2 + 1, n2, 0)
     cnt[1] = 3
-    return stage(WS, 2, fl == 1, p1, p2)
+    return stage(WS, 2, fl == 1, p1, p2, 0)
+
+
+@_inline
+def try_move_intra(r, s, e, g, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
+    """Move positions s..e of route r (either orientation) to after its position g (g outside s-1..e)."""
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
+    dirs, fcum, rcum = S[13], S[14], S[15]
+    n = rlen[r]
+    bi = INF
+    brev = 0
+    bound = 0
+    for rev in range(2 if e > s else 1):
+        if g > e:
+            h0, h1, h, b1, c1 = mid_ext(V[0, r, s - 1, 0], V[0, r, s - 1, 1], seq[r, s - 1], r, e + 1, g, 0, seq,
+                                        dirs, fcum, rcum, D)
+            h0, h1, h, b2, c2 = mid_ext(h0, h1, h, r, s, e, rev, seq, dirs, fcum, rcum, D)
+            x = join(h0, h1, h, V[1, r, g + 1, 0], V[1, r, g + 1, 1], seq[r, g + 1], D)
+        else:
+            h0, h1, h, b1, c1 = mid_ext(V[0, r, g, 0], V[0, r, g, 1], seq[r, g], r, s, e, rev, seq, dirs, fcum,
+                                        rcum, D)
+            h0, h1, h, b2, c2 = mid_ext(h0, h1, h, r, g + 1, s - 1, 0, seq, dirs, fcum, rcum, D)
+            x = join(h0, h1, h, V[1, r, e + 1, 0], V[1, r, e + 1, 1], seq[r, e + 1], D)
+        counter[0] += c1 + c2
+        if x < bi:
+            bi = x
+            brev = rev
+            bound = max(b1, b2)
+    c = alpha[r] * bi + beta[r] * rc[r, 1]
+    if not accept(c, 0.0, rc[r, 2], cur, oth, is_max, eps):
+        return False
+    P, cnt = WS[0], WS[1]
+    WS[2][0] = r
+    if g > e:
+        setp(P, 0, 0, r, 1, s - 1, 0)
+        setp(P, 0, 1, r, e + 1, g, 0)
+        setp(P, 0, 2, r, s, e, brev)
+        setp(P, 0, 3, r, g + 1, n, 0)
+    else:
+        setp(P, 0, 0, r, 1, g, 0)
+        setp(P, 0, 1, r, s, e, brev)
+        setp(P, 0, 2, r, g + 1, s - 1, 0)
+        setp(P, 0, 3, r, e + 1, n, 0)
+    cnt[0] = 4
+    return stage(WS, 1, False, c, 0.0, bound)
+
+
+@_inline
+def try_swap_intra(r, s1, e1, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
+    """Exchange positions s1..e1 and s2..e2 (e1 < s2) of route r, each in its better orientation."""
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
+    dirs, fcum, rcum = S[13], S[14], S[15]
+    n = rlen[r]
+    bi = INF
+    ba = 0
+    bb = 0
+    bound = 0
+    for rb in range(2 if e2 > s2 else 1):
+        g0, g1, g = chain_ext(V[0, r, s1 - 1, 0], V[0, r, s1 - 1, 1], seq[r, s1 - 1], seq, r, s2, e2, rb, D)
+        g0, g1, g, bd, c = mid_ext(g0, g1, g, r, e1 + 1, s2 - 1, 0, seq, dirs, fcum, rcum, D)
+        counter[0] += c
+        for ra in range(2 if e1 > s1 else 1):
+            h0, h1, h = chain_ext(g0, g1, g, seq, r, s1, e1, ra, D)
+            x = join(h0, h1, h, V[1, r, e2 + 1, 0], V[1, r, e2 + 1, 1], seq[r, e2 + 1], D)
+            counter[0] += 1
+            if x < bi:
+                bi = x
+                ba = ra
+                bb = rb
+                bound = bd
+    c = alpha[r] * bi + beta[r] * rc[r, 1]
+    if not accept(c, 0.0, rc[r, 2], cur, oth, is_max, eps):
+        return False
+    P, cnt = WS[0], WS[1]
+    WS[2][0] = r
+    setp(P, 0, 0, r, 1, s1 - 1, 0)
+    setp(P, 0, 1, r, s2, e2, bb)
+    setp(P, 0, 2, r, e1 + 1, s2 - 1, 0)
+    setp(P, 0, 3, r, s1, e1, ba)
+    setp(P, 0, 4, r, e2 + 1, n, 0)
+    cnt[0] = 5
+    return stage(WS, 1, False, c, 0.0, bound)
+
+
+@_inline
+def try_reverse(r, a, b, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
+    """2-opt inside route r: drive positions a..b in reverse order."""
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
+    dirs, fcum, rcum = S[13], S[14], S[15]
+    h0, h1, h, bound, steps = mid_ext(V[0, r, a - 1, 0], V[0, r, a - 1, 1], seq[r, a - 1], r, a, b, 1, seq, dirs,
+                                      fcum, rcum, D)
+    x = join(h0, h1, h, V[1, r, b + 1, 0], V[1, r, b + 1, 1], seq[r, b + 1], D)
+    counter[0] += steps
+    c = alpha[r] * x + beta[r] * rc[r, 1]
+    if not accept(c, 0.0, rc[r, 2], cur, oth, is_max, eps):
+        return False
+    P, cnt = WS[0], WS[1]
+    WS[2][0] = r
+    setp(P, 0, 0, r, 1, a - 1, 0)
+    setp(P, 0, 1, r, a, b, 1)
+    setp(P, 0, 2, r, b + 1, rlen[r], 0)
+    cnt[0] = 3
+    return stage(WS, 1, False, c, 0.0, bound)
+
+
+@_inline
+def segments_at(u, k, which, S):  # pragma: no cover - compiled
+    """Positions (s, e) of candidate segment ``which`` at line u: 0..5 are the chains of k lines starting
+    (even) or ending (odd) at u; 6, 7, 8 the field block of u, its part from u, its part up to u
+    (only for blocks longer than 3 lines, and parts different from the block). (0, -1): none."""
+    rlen, rof, pof = S[1], S[2], S[3]
+    bst, ben = S[16], S[17]
+    r = rof[u]
+    i = pof[u]
+    n = rlen[r]
+    if which == 0:
+        s, e = i, i + k - 1
+    elif which == 1:
+        if k == 1:
+            return 0, -1
+        s, e = i - k + 1, i
+    else:
+        bs = bst[r, i]
+        be = ben[r, i]
+        if be - bs + 1 <= 3:
+            return 0, -1
+        if which == 2:
+            s, e = bs, be
+        elif which == 3:
+            if i == bs or be - i + 1 <= 3:
+                return 0, -1
+            s, e = i, be
+        else:
+            if i == be or i - bs + 1 <= 3:
+                return 0, -1
+            s, e = bs, i
+    if s < 1 or e > n:
+        return 0, -1
+    return s, e
 
 
 @_hot
-def moves_inter(r1, i, r2, j, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
-    """Moves between line u (route r1, position i) and line v (another route r2, position j)."""
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S
+def moves_inter(u, v, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
+    """Moves between line u and line v of another route."""
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
+    r1 = rof[u]
+    i = pof[u]
+    r2 = rof[v]
+    j = pof[v]
     n1 = rlen[r1]
     n2 = rlen[r2]
-    # relocate chains of 1-3 lines starting or ending at u next to v (before or after it)
-    for k in range(1, 4):
-        for anchor in range(2):
-            if anchor == 1 and k == 1:
+    # relocate chains of 1-3 lines starting or ending at u, and u's field block (or its part before or
+    # after u), next to v (before or after it)
+    for which in range(5):
+        for k in range(1, 4 if which < 2 else 2):
+            s, e = segments_at(u, k, which, S)
+            if e < s:
                 continue
-            s = i if anchor == 0 else i - k + 1
-            e = s + k - 1
-            if s < 1 or e > n1:
-                continue
-            if try_relocate(r1, s, e, r2, j, cur, oth, seq, rlen, V, wcum, rc, D, alpha, beta, S, WS, eps, is_max):
+            if try_relocate(r1, s, e, r2, j, cur, oth, S, WS, eps, is_max):
                 return True
-            if try_relocate(r1, s, e, r2, j - 1, cur, oth, seq, rlen, V, wcum, rc, D, alpha, beta, S, WS, eps,
-                            is_max):
+            if try_relocate(r1, s, e, r2, j - 1, cur, oth, S, WS, eps, is_max):
                 return True
     # exchange chains of 1-2 lines starting at u and at v
     for k1 in range(1, 3):
@@ -620,10 +849,9 @@ def moves_inter(r1, i, r2, j, cur, oth, S, WS, eps, is_max):  # pragma: no cover
         for k2 in range(1, 3):
             if j + k2 - 1 > n2:
                 break
-            if try_swap(r1, i, i + k1 - 1, r2, j, j + k2 - 1, cur, oth, seq, rlen, V, wcum, rc, D, alpha, beta,
-                        S, WS, eps, is_max):
+            if try_swap(r1, i, i + k1 - 1, r2, j, j + k2 - 1, cur, oth, S, WS, eps, is_max):
                 return True
-    # 2-opt*: exchange route ends (see try_two_opt_star for the four kinds)
+    # 2-opt*: exchange route ends (see the kinds below)
     W1 = rc[r1, 1]
     W2 = rc[r2, 1]
     old = rc[r1, 2] + rc[r2, 2]
@@ -689,69 +917,32 @@ def moves_inter(r1, i, r2, j, cur, oth, S, WS, eps, is_max):  # pragma: no cover
             setp(P, 1, 1, r2, 1, j - 1, 1)
         cnt[0] = 2
         cnt[1] = 2
-        return stage(WS, 2, fl == 1, p1, p2)
+        return stage(WS, 2, fl == 1, p1, p2, 0)
     return False
 
 
-@_inline
-def intra_apply(r, cost, S, WS):  # pragma: no cover - compiled
-    WS[2][0] = r
-    return stage(WS, 1, False, cost, 0.0)
-
-
 @_hot
-def moves_intra(r, i, j, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
-    """Moves between line u (position i) and line v (position j) of the same route r."""
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S
-    P, cnt = WS[0], WS[1]
+def moves_intra(u, v, window, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
+    """Moves between line u and line v of the same route."""
+    rlen, rof, pof = S[1], S[2], S[3]
+    r = rof[u]
+    i = pof[u]
+    j = pof[v]
     n = rlen[r]
-    al = alpha[r]
-    be = beta[r]
-    W = rc[r, 1]
-    old = rc[r, 2]
-    # relocate chains of 1-3 lines starting or ending at u to just after / before v
-    for k in range(1, 4):
-        for anchor in range(2):
-            if anchor == 1 and k == 1:
-                continue
-            s = i if anchor == 0 else i - k + 1
-            e = s + k - 1
-            if s < 1 or e > n or (j >= s and j <= e):
+    if abs(i - j) > window:
+        return False
+    # relocate chains and field blocks at u to just after / before v
+    for which in range(5):
+        for k in range(1, 4 if which < 2 else 2):
+            s, e = segments_at(u, k, which, S)
+            if e < s or (j >= s and j <= e):
                 continue
             for gi in range(2):
                 g = j if gi == 0 else j - 1
                 if g >= s - 1 and g <= e:
                     continue
-                bi = INF
-                brev = 0
-                for rev in range(2 if k > 1 else 1):
-                    if g > e:
-                        h0, h1, h = chain_ext(V[0, r, s - 1, 0], V[0, r, s - 1, 1], seq[r, s - 1], seq, r, e + 1, g,
-                                              0, D)
-                        h0, h1, h = chain_ext(h0, h1, h, seq, r, s, e, rev, D)
-                        x = join(h0, h1, h, V[1, r, g + 1, 0], V[1, r, g + 1, 1], seq[r, g + 1], D)
-                    else:
-                        h0, h1, h = chain_ext(V[0, r, g, 0], V[0, r, g, 1], seq[r, g], seq, r, s, e, rev, D)
-                        h0, h1, h = chain_ext(h0, h1, h, seq, r, g + 1, s - 1, 0, D)
-                        x = join(h0, h1, h, V[1, r, e + 1, 0], V[1, r, e + 1, 1], seq[r, e + 1], D)
-                    counter[0] += 1 + abs(g - e)  # the budget counts the inner segment's steps
-                    if x < bi:
-                        bi = x
-                        brev = rev
-                c = al * bi + be * W
-                if accept(c, 0.0, old, cur, oth, is_max, eps):
-                    if g > e:
-                        setp(P, 0, 0, r, 1, s - 1, 0)
-                        setp(P, 0, 1, r, e + 1, g, 0)
-                        setp(P, 0, 2, r, s, e, brev)
-                        setp(P, 0, 3, r, g + 1, n, 0)
-                    else:
-                        setp(P, 0, 0, r, 1, g, 0)
-                        setp(P, 0, 1, r, s, e, brev)
-                        setp(P, 0, 2, r, g + 1, s - 1, 0)
-                        setp(P, 0, 3, r, e + 1, n, 0)
-                    cnt[0] = 4
-                    return intra_apply(r, c, S, WS)
+                if try_move_intra(r, s, e, g, cur, oth, S, WS, eps, is_max):
+                    return True
     # exchange chains of 1-2 lines at u and at v (each in its better orientation)
     for k1 in range(1, 3):
         for k2 in range(1, 3):
@@ -761,46 +952,16 @@ def moves_intra(r, i, j, cur, oth, S, WS, eps, is_max):  # pragma: no cover - co
                 s1, e1, s2, e2 = j, j + k2 - 1, i, i + k1 - 1
             if e1 >= s2 or e2 > n:
                 continue
-            bi = INF
-            ba = 0
-            bb = 0
-            for rb in range(2 if e2 > s2 else 1):
-                g0, g1, g = chain_ext(V[0, r, s1 - 1, 0], V[0, r, s1 - 1, 1], seq[r, s1 - 1], seq, r, s2, e2, rb, D)
-                g0, g1, g = chain_ext(g0, g1, g, seq, r, e1 + 1, s2 - 1, 0, D)
-                for ra in range(2 if e1 > s1 else 1):
-                    h0, h1, h = chain_ext(g0, g1, g, seq, r, s1, e1, ra, D)
-                    x = join(h0, h1, h, V[1, r, e2 + 1, 0], V[1, r, e2 + 1, 1], seq[r, e2 + 1], D)
-                    counter[0] += 1 + s2 - e1
-                    if x < bi:
-                        bi = x
-                        ba = ra
-                        bb = rb
-            c = al * bi + be * W
-            if accept(c, 0.0, old, cur, oth, is_max, eps):
-                setp(P, 0, 0, r, 1, s1 - 1, 0)
-                setp(P, 0, 1, r, s2, e2, bb)
-                setp(P, 0, 2, r, e1 + 1, s2 - 1, 0)
-                setp(P, 0, 3, r, s1, e1, ba)
-                setp(P, 0, 4, r, e2 + 1, n, 0)
-                cnt[0] = 5
-                return intra_apply(r, c, S, WS)
+            if try_swap_intra(r, s1, e1, s2, e2, cur, oth, S, WS, eps, is_max):
+                return True
     # 2-opt: drive the stretch between u and v backwards (two ways to make them neighbours)
     lo = min(i, j)
     hi = max(i, j)
     if hi - lo >= 2:
-        for kind in range(2):
-            a = lo + 1 if kind == 0 else lo
-            b = hi if kind == 0 else hi - 1
-            h0, h1, h = chain_ext(V[0, r, a - 1, 0], V[0, r, a - 1, 1], seq[r, a - 1], seq, r, a, b, 1, D)
-            x = join(h0, h1, h, V[1, r, b + 1, 0], V[1, r, b + 1, 1], seq[r, b + 1], D)
-            counter[0] += 1 + b - a
-            c = al * x + be * W
-            if accept(c, 0.0, old, cur, oth, is_max, eps):
-                setp(P, 0, 0, r, 1, a - 1, 0)
-                setp(P, 0, 1, r, a, b, 1)
-                setp(P, 0, 2, r, b + 1, n, 0)
-                cnt[0] = 3
-                return intra_apply(r, c, S, WS)
+        if try_reverse(r, lo + 1, hi, cur, oth, S, WS, eps, is_max):
+            return True
+        if try_reverse(r, lo, hi - 1, cur, oth, S, WS, eps, is_max):
+            return True
     return False
 
 
@@ -820,8 +981,8 @@ def outside_max(rc, r1, r2):  # pragma: no cover - compiled
 
 @_hot
 def moves_empty(u, S, WS, eps, is_max):  # pragma: no cover - compiled
-    """Chains of 1-3 lines at u to an idle machine, and the end of u's route after u to an idle machine."""
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S
+    """Chains and field blocks at u to an idle machine, and the end of u's route after u to an idle machine."""
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
     M = rlen.size
     for r2 in range(M):
         if rlen[r2] != 0:
@@ -830,16 +991,12 @@ def moves_empty(u, S, WS, eps, is_max):  # pragma: no cover - compiled
         i = pof[u]
         n1 = rlen[r1]
         cur, oth = outside_max(rc, r1, r2)
-        for k in range(1, 4):
-            for anchor in range(2):
-                if anchor == 1 and k == 1:
+        for which in range(5):
+            for k in range(1, 4 if which < 2 else 2):
+                s, e = segments_at(u, k, which, S)
+                if e < s:
                     continue
-                s = i if anchor == 0 else i - k + 1
-                e = s + k - 1
-                if s < 1 or e > n1:
-                    continue
-                if try_relocate(r1, s, e, r2, 0, cur, oth, seq, rlen, V, wcum, rc, D, alpha, beta, S, WS, eps,
-                                is_max):
+                if try_relocate(r1, s, e, r2, 0, cur, oth, S, WS, eps, is_max):
                     return True
         if i < n1:
             ia = join(V[0, r1, i, 0], V[0, r1, i, 1], seq[r1, i], 0.0, 0.0, 0, D)
@@ -858,36 +1015,39 @@ def moves_empty(u, S, WS, eps, is_max):  # pragma: no cover - compiled
                 cnt[0] = 1
                 setp(P, 1, 0, r1, i + 1, n1, 1 if b1 < b0 else 0)
                 cnt[1] = 1
-                return stage(WS, 2, fl == 1, p1, p2)
+                return stage(WS, 2, fl == 1, p1, p2, 0)
     return False
 
 
 @_hot
 def moves_critical(S, WS, eps, budget):  # pragma: no cover - compiled
-    """Makespan: every chain (1-3 lines) of the longest route to every place of every other route,
-    and every single-line exchange with another route. True once a move was applied."""
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S
+    """Makespan: every chain (1-3 lines) and field block of the longest route to every place of every
+    other route, and every single-line exchange with another route. True once a move was found."""
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
     M = rlen.size
     c = 0
     for r in range(M):
         if rc[r, 2] > rc[c, 2]:
             c = r
     n = rlen[c]
-    for s in range(1, n + 1):
+    for i in range(1, n + 1):
+        u = seq[c, i]
         for r in range(M):
             if r == c:
                 continue
             cur, oth = outside_max(rc, c, r)
-            for k in range(1, 4):
-                e = s + k - 1
-                if e > n:
-                    break
-                for g in range(rlen[r] + 1):
-                    if try_relocate(c, s, e, r, g, cur, oth, seq, rlen, V, wcum, rc, D, alpha, beta, S, WS, eps,
-                                    True):
-                        return True
+            for which in range(5):
+                for k in range(1, 4 if which < 2 else 2):
+                    if which == 1:
+                        continue  # the chains ending at u are those starting earlier
+                    s, e = segments_at(u, k, which, S)
+                    if e < s:
+                        continue
+                    for g in range(rlen[r] + 1):
+                        if try_relocate(c, s, e, r, g, cur, oth, S, WS, eps, True):
+                            return True
             for p in range(1, rlen[r] + 1):
-                if try_swap(c, s, s, r, p, p, cur, oth, seq, rlen, V, wcum, rc, D, alpha, beta, S, WS, eps, True):
+                if try_swap(c, i, i, r, p, p, cur, oth, S, WS, eps, True):
                     return True
         if counter[0] > budget:
             return False
@@ -896,8 +1056,8 @@ def moves_critical(S, WS, eps, budget):  # pragma: no cover - compiled
 
 @_hot
 def swap_machines(S, WS, eps, is_max):  # pragma: no cover - compiled
-    """Two machines exchange their routes when that improves the plan; True when one pair did."""
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S
+    """Two machines exchange their routes when that improves the plan; True when one pair does."""
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
     P, cnt, rt = WS[0], WS[1], WS[2]
     M = rlen.size
     for r1 in range(M):
@@ -917,7 +1077,7 @@ def swap_machines(S, WS, eps, is_max):  # pragma: no cover - compiled
                 setp(P, 1, 0, r2, 1, rlen[r2], 0)
                 cnt[0] = 1
                 cnt[1] = 1
-                return stage(WS, 2, True, c1, c2)
+                return stage(WS, 2, True, c1, c2, 0)
     return False
 
 
@@ -933,7 +1093,7 @@ def local_search(order, neigh, window, S, WS, eps, is_max, budget):  # pragma: n
     resumes where it stopped on the next call (``WS[3]``); returns True when a
     local optimum was reached.
     """
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
     prog, rmod, tested, step = WS[3], WS[4], WS[5], WS[6]
     M = rlen.size
     G = neigh.shape[1]
@@ -952,14 +1112,12 @@ def local_search(order, neigh, window, S, WS, eps, is_max, budget):  # pragma: n
                 r2 = rof[v]
                 if rmod[r1] <= last and rmod[r2] <= last:
                     continue
-                i = pof[u]
-                j = pof[v]
                 cur, oth = outside_max(rc, r1, r2)
                 if r1 != r2:
-                    if moves_inter(r1, i, r2, j, cur, oth, S, WS, eps, is_max):
+                    if moves_inter(u, v, cur, oth, S, WS, eps, is_max):
                         apply_move(S, WS)
                         improved = True
-                elif abs(i - j) <= window and moves_intra(r1, i, j, cur, oth, S, WS, eps, is_max):
+                elif moves_intra(u, v, window, cur, oth, S, WS, eps, is_max):
                     apply_move(S, WS)
                     improved = True
             if moves_empty(u, S, WS, eps, is_max):
@@ -993,7 +1151,8 @@ def local_search(order, neigh, window, S, WS, eps, is_max, budget):  # pragma: n
 ENTRY_POINTS = ("route_entrances", "split_types", "split_order", "update_route", "load_routes", "local_search")
 
 
-def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarray, beta: np.ndarray):
+def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarray, beta: np.ndarray,
+              line_field: np.ndarray | None = None):
     """Fresh (empty) state tuple S and workspace tuple WS for L lines and M machines."""
     seq = np.zeros((M, L + 2), np.int64)
     rlen = np.zeros(M, np.int64)
@@ -1006,10 +1165,13 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
     counter = np.zeros(2, np.int64)
     S = (seq, rlen, rof, pof, V, wcum, rc, np.ascontiguousarray(D, dtype=np.float64),
          np.ascontiguousarray(length, dtype=np.float64), np.ascontiguousarray(alpha, dtype=np.float64),
-         np.ascontiguousarray(beta, dtype=np.float64), buf, counter)
+         np.ascontiguousarray(beta, dtype=np.float64), buf, counter,
+         np.zeros((M, L + 2), np.int64), np.zeros((M, L + 2)), np.zeros((M, L + 2)),
+         np.zeros((M, L + 2), np.int64), np.zeros((M, L + 2), np.int64),
+         np.array(np.arange(-1, L) if line_field is None else line_field, dtype=np.int64))
     WS = (np.zeros((2, MAX_PIECES, 4), np.int64), np.zeros(2, np.int64), np.zeros(2, np.int64),
           np.zeros(2, np.int64), np.zeros(M, np.int64), np.full(L + 1, -1, np.int64), np.ones(1, np.int64),
-          np.zeros(2), np.zeros(2, np.int64))
+          np.zeros(2), np.zeros(3, np.int64))
     return S, WS
 
 

@@ -84,10 +84,10 @@ def test_split_kernels_match_the_reference(objective):
 def run_local_search(inst, objective, tour, window=100, seed=0):
     alpha, beta = machine_weights(inst, objective)
     S, WS = mk.new_state(inst.n_lines, inst.n_machines, np.array(inst.flat_distance),
-                         np.array(inst.line_length), alpha, beta)
+                         np.array(inst.line_length), alpha, beta, inst.line_field)
     order = np.arange(inst.n_machines, dtype=np.int64)
     pieces, start = mk.split_order(tour, S[7], S[8], S[9], S[10], order, objective == "time")
-    mk.load_routes(pieces, tour, *S[:11])
+    mk.load_routes(pieces, tour, S)
     L = inst.n_lines
     G = min(8, L - 1)
     neigh = np.full((L + 1, max(G, 1)), -1, np.int64)
