@@ -838,10 +838,9 @@ def moves_inter(u, v, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compi
             s, e = segments_at(u, k, which, S)
             if e < s:
                 continue
-            if try_relocate(r1, s, e, r2, j, cur, oth, S, WS, eps, is_max):
-                return True
-            if try_relocate(r1, s, e, r2, j - 1, cur, oth, S, WS, eps, is_max):
-                return True
+            for g in range(j - 1, j + 1):
+                if try_relocate(r1, s, e, r2, g, cur, oth, S, WS, eps, is_max):
+                    return True
     # exchange chains of 1-2 lines starting at u and at v
     for k1 in range(1, 3):
         if i + k1 - 1 > n1:
@@ -958,10 +957,9 @@ def moves_intra(u, v, window, cur, oth, S, WS, eps, is_max):  # pragma: no cover
     lo = min(i, j)
     hi = max(i, j)
     if hi - lo >= 2:
-        if try_reverse(r, lo + 1, hi, cur, oth, S, WS, eps, is_max):
-            return True
-        if try_reverse(r, lo, hi - 1, cur, oth, S, WS, eps, is_max):
-            return True
+        for shift in range(2):
+            if try_reverse(r, lo + 1 - shift, hi - shift, cur, oth, S, WS, eps, is_max):
+                return True
     return False
 
 
