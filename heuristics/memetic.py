@@ -111,12 +111,12 @@ class MemeticParams:
 
     iterations: int | None = 3000
     max_no_improve: int = 1000
-    population: int = 20
-    offspring: int = 30
+    population: int = 15
+    offspring: int = 25
     initial: int | None = None
     elite: int = 4
     close: int = 5
-    neighbours: int = 20
+    neighbours: int = 15
     window: int = 120
     rebalance: int = 3
 
@@ -397,22 +397,24 @@ class _Population:
     def __init__(self, params: MemeticParams) -> None:
         self.params = params
         self.members: list[_Individual] = []
-        self.dist: list[list[float]] = []
+        cap = params.population + params.offspring + 1
+        self.dist = np.zeros((cap, cap))  # broken-pairs distances of the members (first n rows)
 
     def add(self, ind: _Individual) -> None:
-        row = [_broken_pairs(ind, o) for o in self.members]
-        for r, d in zip(self.dist, row):
-            r.append(d)
-        self.dist.append(row + [0.0])
+        n = len(self.members)
+        row = np.array([_broken_pairs(ind, o) for o in self.members])
+        self.dist[n, :n] = row
+        self.dist[:n, n] = row
+        self.dist[n, n] = 0.0
         self.members.append(ind)
         if len(self.members) >= self.params.population + self.params.offspring:
             self.survivors()
 
     def remove(self, i: int) -> None:
+        n = len(self.members)
+        keep = np.r_[0:i, i + 1:n]
+        self.dist[:n - 1, :n - 1] = self.dist[np.ix_(keep, keep)]
         del self.members[i]
-        del self.dist[i]
-        for r in self.dist:
-            del r[i]
 
     def biased_fitness(self) -> np.ndarray:
         n = len(self.members)
@@ -423,7 +425,7 @@ class _Population:
         rank_v = np.empty(n)
         rank_v[by_value] = np.arange(n) / (n - 1)
         close = min(self.params.close, n - 1)
-        dist = np.array(self.dist)
+        dist = self.dist[:n, :n].copy()
         np.fill_diagonal(dist, np.inf)
         contrib = np.sort(dist, axis=1)[:, :close].mean(axis=1)
         by_div = np.argsort(-contrib, kind="stable")
@@ -435,13 +437,15 @@ class _Population:
     def survivors(self) -> None:
         while len(self.members) > self.params.population:
             n = len(self.members)
-            clones = [i for i in range(n) if any(self.dist[i][j] == 0.0 and self.members[i].key() >= self.members[j].key()
-                                                 and i != j for j in range(n))]
+            keys = np.array([m.key() for m in self.members])
+            # a clone: same plan structure as another member that is at least as good
+            same = self.dist[:n, :n] == 0.0
+            np.fill_diagonal(same, False)
+            no_better = (keys[:, None, 0] > keys[None, :, 0]) | (
+                (keys[:, None, 0] == keys[None, :, 0]) & (keys[:, None, 1] >= keys[None, :, 1]))
+            clones = np.flatnonzero((same & no_better).any(axis=1))
             fit = self.biased_fitness()
-            if clones:
-                worst = max(clones, key=lambda i: fit[i])
-            else:
-                worst = int(np.argmax(fit))
+            worst = int(clones[np.argmax(fit[clones])]) if clones.size else int(np.argmax(fit))
             self.remove(worst)
 
     def tournament(self, rng: np.random.Generator) -> _Individual:
