@@ -15,19 +15,23 @@ Vidal 2017; the min-max mTSP hybrid GA with a DP split, Mahmoudinazlou & Kwon
    (:func:`~heuristics.memetic_kernels.split_order`).
 2. **Education (local search).** First-improvement descent over granular
    neighbourhoods (each line u against its ``neighbours`` nearest lines v):
-   relocation of chains of 1-3 lines starting or ending at u next to v
-   (or-opt, inside a route or to another one), exchange of chains of 1-2 lines
-   (swap, cross-exchange), 2-opt inside a route, the four 2-opt* end exchanges
-   between routes, moving a chain to an idle machine or splitting a route
-   there, and machines exchanging routes. Every move is scored in O(1) (O(length)
-   for a segment inside a route) with optimal directions built in. For the
-   makespan the acceptance is lexicographic (largest machine time, then the
-   total), and when the granular moves are exhausted every chain of the
-   critical machine is tried at every place of every other route. After the
+   relocation of chains of 1-3 lines starting or ending at u, and of u's
+   field block (or its part before or after u), next to v (or-opt, inside a
+   route or to another one), exchange of chains of 1-2 lines (swap,
+   cross-exchange), 2-opt inside a route, the four 2-opt* end exchanges
+   between routes, moving a chain or block to an idle machine or splitting a
+   route there, and machines exchanging routes. Every move is scored in O(1)
+   with optimal directions built in (a long inner segment by an upper bound
+   that keeps its inner directions, see :mod:`heuristics.memetic_kernels`).
+   For the makespan the acceptance is lexicographic (largest machine time,
+   then the total), and when the granular moves are exhausted every chain
+   and block of the critical machine is tried at every place of every other
+   route. After the
    descent the routes are concatenated into a tour and split again
    (**rebalancing**: the split can move the boundaries between neighbouring
    routes and re-assign machines); while that improves, the descent resumes.
-3. **Population** (HGS): order crossover (OX) of two parents chosen by binary
+3. **Population** (HGS): a first population of educated constructive tours
+   (:func:`initial_tours`); order crossover (OX) of two parents chosen by binary
    tournament on the *biased fitness* (rank of the value plus a weighted rank
    of the diversity contribution, the mean broken-pairs distance to the
    ``close`` nearest individuals); survivors: when the population reaches
@@ -42,9 +46,11 @@ seed and iteration budget give the same plan. A warm start is educated and
 joins the first population; the result is never worse than it.
 
 The compiled kernels are cached on disk by numba. When they are not (a
-first-ever run: compiling takes some 30 s) and a time limit is set, the same
-code runs interpreted (:func:`heuristics.memetic_kernels.interpreted`), much
-slower but within the limit; :func:`compile_kernels` compiles them ahead.
+first-ever run: compiling takes some 40 s of CPU) and a time limit is set,
+the same code runs interpreted (:func:`heuristics.memetic_kernels.interpreted`,
+with the numpy split of :mod:`instances.split`), much slower but within the
+limit; without a time limit they are compiled first; :func:`compile_kernels`
+compiles them ahead.
 """
 
 from __future__ import annotations
@@ -209,8 +215,11 @@ def compile_kernels() -> float:
     t = time.perf_counter()
     inst = random_matrix_instance(np.random.default_rng(0), 4, 2)
     for obj in ("distance", "time"):
-        solve_memetic(inst, obj, MemeticParams(iterations=2, population=2, offspring=1, initial=2, elite=1),
-                      rng=0, _kernels=mk)
+        res = solve_memetic(inst, obj, MemeticParams(iterations=2, population=2, offspring=1, initial=2, elite=1),
+                            rng=0, _kernels=mk)
+        # the warm-start path calls update_route from Python: load it too
+        solve_memetic(inst, obj, MemeticParams(iterations=0, population=2, offspring=1, initial=1, elite=1),
+                      rng=0, warm_start=res.solution, _kernels=mk)
     alpha, beta = machine_weights(inst, "time")
     tour = np.arange(1, 5, dtype=np.int64)
     mk.split_order(tour, np.array(inst.flat_distance), np.array(inst.line_length), alpha, beta,

@@ -20,17 +20,29 @@ State of the local search (one route per machine, route r = machine r):
   suffix): from the depot through ``seq[r, n..i]`` (the route driven
   backwards) ending with ``seq[r, i]``; ``V[3, r, i]`` (reversed prefix): from
   ``seq[r, i]`` backwards through ``seq[r, i-1..1]`` to the depot;
-* ``wcum[r, i]``: work length of ``seq[r, 1..i]``; ``rc[r] = (idle, work, cost)``.
+* ``wcum[r, i]``: work length of ``seq[r, 1..i]``; ``rc[r] = (idle, work, cost)``;
+* ``dirs[r, i]``: the optimal direction of ``seq[r, i]`` in its route;
+  ``fcum[r, i]`` / ``rcum[r, i]``: idle of the legs up to position i with
+  those directions, driven forwards / backwards (all lines flipped);
+* ``bst[r, i]``, ``ben[r, i]``: first and last position of the run of lines
+  of one field (``lf``, the instance's ``line_field``) around position i.
 
-These vectors are the 2x2 segment algebra of :mod:`instances.segments` with
+The tuple ``S`` holds these arrays in the order of :func:`new_state`, ``WS``
+the move workspace (pieces, counters, the "last modified / last tried" stamps
+of the granular search).
+
+The vectors are the 2x2 segment algebra of :mod:`instances.segments` with
 the depot folded in, so a new route built from *pieces* of existing routes
-(a prefix, a suffix, a reversed prefix or suffix: O(1) each; a short chain or
-an inner segment: one step per line) is scored with optimal directions
-throughout, without choosing any entrance. Each move is scored by scalar code
+(a prefix, a suffix, a reversed prefix or suffix: O(1) each; a short chain:
+one step per line) is scored with optimal directions throughout, without
+choosing any entrance. A longer inner segment is scored in O(1) from
+``fcum``/``rcum`` with its inner lines in their current directions and its two
+end lines free (:func:`seg_ext`): an upper bound of its exact 2x2 matrix, so a
+move that looks improving is improving. Each move is scored by scalar code
 written for it; an accepted move is recorded as a list of pieces per changed
 route (:func:`setp`) and applied by :func:`apply_move`, which also checks that
-the recomputed route costs equal the scored ones (``counter[1]`` counts any
-mismatch; the tests require 0).
+the recomputed route costs equal the scored ones, or do not exceed a scored
+upper bound (``counter[1]`` counts any mismatch; the tests require 0).
 
 Performance notes (measured on this machine): scoring a move costs some
 10-20 ns. Two things made it ten times slower and are avoided on purpose:
