@@ -137,3 +137,47 @@ def test_interpreted_copy_gives_the_same_results():
     a = mk.split_types(tour, D, ll, alpha, beta, members, counts, True)
     b = py.split_types(tour, D, ll, alpha, beta, members, counts, True)
     assert a[1] == b[1] and np.array_equal(a[0], b[0])
+
+
+def test_long_segments_are_scored_by_an_upper_bound_exact_for_short_ones():
+    """seg_ext (inner directions kept) never beats the exact extension and equals it for 1-2 lines;
+    on a route whose directions are optimal it is exact for the segment as it is driven now."""
+    for inst, tour in cases(20, max_lines=14):
+        alpha, beta = machine_weights(inst, "distance")
+        S, WS = mk.new_state(inst.n_lines, 1, np.array(inst.flat_distance), np.array(inst.line_length),
+                             alpha[:1], beta[:1], inst.line_field)
+        pieces = np.array([[0, tour.size]], np.int64)
+        mk.load_routes(pieces, tour, S)
+        seq, V, D, dirs, fcum, rcum = S[0], S[4], S[7], S[13], S[14], S[15]
+        n = tour.size
+        # the fixed-direction legs add up to the optimal idle
+        assert fcum[0, n + 1] == pytest.approx(S[6][0, 0], rel=1e-12)
+        for s in range(1, n + 1):
+            for e in range(s, n + 1):
+                for rev in (0, 1):
+                    h = (V[0, 0, s - 1, 0], V[0, 0, s - 1, 1], seq[0, s - 1])
+                    exact = mk.chain_ext(*h, seq, 0, s, e, rev, D)
+                    bound = mk.seg_ext(*h, 0, s, e, rev, seq, dirs, fcum, rcum, D)
+                    assert exact[2] == bound[2]
+                    assert bound[0] >= exact[0] - 1e-9 and bound[1] >= exact[1] - 1e-9
+                    if e - s < 2:
+                        assert bound[:2] == pytest.approx(exact[:2], rel=1e-12)
+                # the segment as driven now, closed with the rest of the route: the route's idle
+                h = (V[0, 0, s - 1, 0], V[0, 0, s - 1, 1], seq[0, s - 1])
+                b = mk.seg_ext(*h, 0, s, e, 0, seq, dirs, fcum, rcum, D)
+                total = mk.join(b[0], b[1], b[2], V[1, 0, e + 1, 0], V[1, 0, e + 1, 1], seq[0, e + 1], D)
+                assert total == pytest.approx(S[6][0, 0], rel=1e-9)
+
+
+def test_field_blocks():
+    inst = generate_instance(fields=3, machines=2, seed=1)
+    lines = np.arange(1, inst.n_lines + 1, dtype=np.int64)  # field by field
+    alpha, beta = machine_weights(inst, "time")
+    S, _ = mk.new_state(inst.n_lines, 2, np.array(inst.flat_distance), np.array(inst.line_length), alpha, beta,
+                        inst.line_field)
+    mk.load_routes(np.array([[0, inst.n_lines], [0, 0]], np.int64), lines, S)
+    bst, ben = S[16], S[17]
+    for i in range(1, inst.n_lines + 1):
+        f = inst.line_field[lines[i - 1]]
+        block = np.flatnonzero(inst.line_field[lines] == f) + 1
+        assert (bst[0, i], ben[0, i]) == (block.min(), block.max())
