@@ -342,9 +342,12 @@ class _Engine:
             if done or self.expired():
                 return
 
-    def educate_tour(self, tour: np.ndarray, order: np.ndarray | None = None) -> _Individual:
+    def educate_tour(self, tour: np.ndarray, order: np.ndarray | None = None, on_split=None) -> _Individual:
+        """Split ``tour``, descend, rebalance; ``on_split(individual)`` sees the plan of the bare split."""
         pieces, _ = self.split(tour, order)
         self.K.load_routes(pieces, tour, self.S)
+        if on_split is not None:
+            on_split(self.snapshot())
         return self._improve()
 
     def educate_routes(self, routes: list[np.ndarray]) -> _Individual:
@@ -619,7 +622,8 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
     for tour in initial_tours(instance, rng, n_init):
         if best is not None and eng.expired():
             break
-        ind = eng.educate_tour(tour)
+        # the very first split is already a plan: the first plan is ready before any descent
+        ind = eng.educate_tour(tour, on_split=consider if best is None else None)
         consider(ind)
         pop.add(ind)
     restarts = 0
