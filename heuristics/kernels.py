@@ -244,18 +244,18 @@ _KERNELS = ("crossover_rows", "transfer_rows", "sorting_rows", "greedy_rows", "o
 def cache_ready(module, names: tuple[str, ...] | None = None) -> bool:
     """True when the numba kernels ``names`` of ``module`` (default: all of them) need no compiling.
 
-    A kernel needs none when it is already compiled in this process or its
-    on-disk cache index is newer than the module's source file. Under a time
-    limit a method must not pay a first-ever compilation (10-30 s), so it asks
-    this first and otherwise runs its uncompiled code.
+    A kernel needs none when it is already compiled in this process or numba's
+    on-disk cache index holds a valid entry for it (numba keys the index on a
+    hash of the source file, so an edit invalidates it and a restored file
+    validates it again). Under a time limit a method must not pay a
+    first-ever compilation (10-60 s), so it asks this first and otherwise runs
+    its uncompiled code.
     """
     import glob
     import os
 
     if names is None:
         names = tuple(n for n, v in vars(module).items() if hasattr(v, "py_func") and hasattr(v, "signatures"))
-    src = os.path.getmtime(module.__file__)
-    stem = os.path.splitext(os.path.basename(module.__file__))[0]
     for name in names:
         disp = getattr(module, name)
         if not hasattr(disp, "signatures"):
@@ -263,12 +263,19 @@ def cache_ready(module, names: tuple[str, ...] | None = None) -> bool:
         if disp.signatures:
             continue
         try:
-            cache_dir = disp._cache._cache_path  # numba's cache directory for this module
-        except AttributeError:  # pragma: no cover - other numba versions
+            if not disp._cache._cache_file._load_index():  # numba's own validity test (source hash)
+                return False
+            continue
+        except AttributeError:  # pragma: no cover - other numba versions: compare file times
+            pass
+        try:
+            cache_dir = disp._cache._cache_path
+        except AttributeError:  # pragma: no cover
             return False
+        stem = os.path.splitext(os.path.basename(module.__file__))[0]
         line = disp.py_func.__code__.co_firstlineno
         index = glob.glob(os.path.join(cache_dir, f"{stem}.{name}-{line}.*.nbi"))
-        if not index or max(os.path.getmtime(f) for f in index) < src:
+        if not index or max(os.path.getmtime(f) for f in index) < os.path.getmtime(module.__file__):
             return False
     return True
 

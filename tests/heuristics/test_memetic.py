@@ -158,3 +158,32 @@ def test_order_crossover_is_a_permutation_keeping_a_slice():
         same = c == a
         if L >= 2:
             assert same.any()
+
+
+def test_compiled_kernels_are_ready_after_compiling():
+    from heuristics.memetic import compile_kernels, kernels_ready
+
+    compile_kernels()
+    assert kernels_ready()
+    res = solve_memetic(tiny(3), "time", BUDGET, deadline=Deadline(30.0))
+    assert res.stats.compiled
+
+
+def test_without_a_cache_a_time_limited_solve_runs_interpreted(tmp_path):
+    """A fresh process with an empty numba cache: no compilation under a time limit, still a plan."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[2]
+    code = ("import json; from heuristics.memetic import kernels_ready, solve_memetic, MemeticParams; "
+            "from instances.generator import generate_instance; from instances.stopping import Deadline; "
+            "from instances.validate import validate; ready = kernels_ready(); "
+            "inst = generate_instance(fields=2, machines=3, seed=1); "
+            "r = solve_memetic(inst, 'time', MemeticParams(iterations=None), deadline=Deadline(0.5)); "
+            "validate(inst, r.solution); "
+            "print(json.dumps([ready, r.stats.compiled, r.status.value]))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, check=True,
+                         env={**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)})
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == [False, False, "time_limit"]
