@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import logging
 import math
+import threading
 import time
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
@@ -203,28 +204,55 @@ def kernels_ready() -> bool:
     return mk.AVAILABLE and cache_ready(mk, mk.ENTRY_POINTS)
 
 
+def load_kernels(K=mk) -> None:
+    """Call every entry point of the kernels once on a tiny state, with the argument types the search
+    uses: compiles them, or loads them from numba's cache (what a first call in a process does)."""
+    L, M = 4, 2
+    rng = np.random.default_rng(0)
+    D = rng.uniform(1.0, 10.0, (2 * L + 2, 2 * L + 2))
+    D[1] = D[0]
+    D[:, 1] = D[:, 0]
+    length = np.r_[0.0, np.ones(L)]
+    alpha, beta = np.ones(M), np.full(M, 0.5)
+    tour = np.arange(1, L + 1, dtype=np.int64)
+    K.route_entrances(tour, D)
+    pieces, _ = K.split_types(tour, D, length, alpha, beta, np.array([[0, 1]], np.int64),
+                              np.array([2], np.int64), True)
+    K.split_order(tour, D, length, alpha, beta, np.arange(M, dtype=np.int64), False)
+    S, WS = K.new_state(L, M, D, length, alpha, beta, np.arange(-1, L, dtype=np.int64))
+    K.load_routes(pieces, tour, S)
+    K.update_route(0, S)
+    neigh = np.array([[-1, -1]] + [[v for v in range(1, L + 1) if v != u][:2] for u in range(1, L + 1)], np.int64)
+    K.local_search(tour.copy(), neigh, 10, S, WS, 1e-9, True, 10 ** 6)
+
+
+def kernels_loaded() -> bool:
+    """True when every entry point is already compiled or loaded in this process."""
+    return mk.AVAILABLE and all(getattr(mk, n).signatures for n in mk.ENTRY_POINTS)
+
+
 def compile_kernels() -> float:
-    """Compile (or load from the cache) every kernel by running each once on a tiny instance.
+    """Compile (or load from the cache) every kernel (:func:`load_kernels`); returns the seconds it took.
 
-    Returns the seconds it took (some 30-60 s the first time after
-    installation or a change of :mod:`heuristics.memetic_kernels`, well under
-    a second afterwards).
+    Some 40-60 s of CPU the first time after installation or a change of
+    :mod:`heuristics.memetic_kernels`; afterwards loading the cache takes some
+    0.3-0.6 s in a new process.
     """
-    from instances.random_matrix import random_matrix_instance
-
     t = time.perf_counter()
-    inst = random_matrix_instance(np.random.default_rng(0), 4, 2)
-    for obj in ("distance", "time"):
-        res = solve_memetic(inst, obj, MemeticParams(iterations=2, population=2, offspring=1, initial=2, elite=1),
-                            rng=0, _kernels=mk)
-        # the warm-start path calls update_route from Python: load it too
-        solve_memetic(inst, obj, MemeticParams(iterations=0, population=2, offspring=1, initial=1, elite=1),
-                      rng=0, warm_start=res.solution, _kernels=mk)
-    alpha, beta = machine_weights(inst, "time")
-    tour = np.arange(1, 5, dtype=np.int64)
-    mk.split_order(tour, np.array(inst.flat_distance), np.array(inst.line_length), alpha, beta,
-                   np.arange(2, dtype=np.int64), True)
+    load_kernels(mk)
     return time.perf_counter() - t
+
+
+def _numpy_plan(instance: Instance, objective: str) -> Solution:
+    """The nearest tour split by the numpy reference (a first plan that needs no compiled kernel)."""
+    from instances.segments import optimal_entrances
+
+    tour = [p for p, _ in nearest_tour(instance)]
+    pieces, _, _ = split_pieces(instance, tour, objective, order_search=False)
+    routes = [()] * instance.n_machines
+    for k, (a, b) in pieces.items():
+        routes[k] = tuple(optimal_entrances(instance, tour[a:b])[0])
+    return Solution(tuple(routes))
 
 
 # --------------------------------------------------------------------------- individuals
@@ -265,11 +293,14 @@ class _Engine:
         self.is_max = objective == "time"
         self.chunk = CHUNK if K.AVAILABLE else CHUNK_INTERPRETED
         # what building the final plan takes: stop this much before the deadline
-        self.margin = (2e-3 if K.AVAILABLE else 2e-2) + 2e-5 * instance.n_lines
+        self.margin = (1e-2 if K.AVAILABLE else 2.5e-2) + 4e-5 * instance.n_lines
         alpha, beta = machine_weights(instance, objective)
         self.alpha, self.beta = alpha, beta
         self.S, self.WS = K.new_state(self.L, self.M, np.array(instance.flat_distance),
                                       np.array(instance.line_length), alpha, beta, instance.line_field)
+        # first calls load a kernel from numba's cache (a few ms each): the one the final plan needs
+        # is loaded now, so that it cannot delay the end past the deadline
+        K.route_entrances(np.zeros(0, np.int64), self.S[7])
         of, members = machine_types(alpha, beta)
         width = max(len(m) for m in members)
         self.members = np.full((len(members), width), -1, np.int64)
@@ -589,11 +620,33 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
                 K = mk.interpreted()
                 log.warning("memetic: compiled kernels are not cached yet; running interpreted under the time "
                             "limit (heuristics.memetic.compile_kernels() compiles them once)")
+    fallback = start_plan  # returned if the search ends worse (only by rounding, or cut short)
+    first_progress: tuple[float, float] | None = None
+    if K is mk and deadline.time_limit is not None and not kernels_loaded():
+        # a first call in this process loads each kernel from numba's cache (0.3-0.6 s in all, more
+        # on a busy machine): do it in the background while numpy builds a first plan, and return
+        # that plan if the loading does not finish in time
+        loader = threading.Thread(target=load_kernels, name="memetic-kernels", daemon=True)
+        loader.start()
+        first = start_plan if start_plan is not None else _numpy_plan(instance, objective)
+        t_first = time.perf_counter() - t0
+        while loader.is_alive() and deadline.remaining() > 0.01:
+            loader.join(timeout=min(0.02, deadline.remaining()))
+        v_first = evaluate(instance, first).value(objective)
+        first_progress = (t_first, v_first)
+        fallback = first
+        if loader.is_alive():
+            log.warning("memetic: loading the compiled kernels took the whole time limit; returning the "
+                        "nearest tour's split")
+            stats = MemeticStats(0, 0, 0, 0, 0, t_first, t_first, False, False, 0, (first_progress,))
+            return Result.of(instance, first, objective, status=stopped_status(deadline, Status.TIME_LIMIT),
+                             method="memetic", runtime_s=time.perf_counter() - t0, seed=seed,
+                             warm_start_accepted=None if start_plan is None else True, stats=stats)
     eng = _Engine(instance, objective, params, K, deadline, rng)
 
     best: _Individual | None = None
-    progress: list[tuple[float, float]] = []
-    best_time = first_time = math.nan
+    progress: list[tuple[float, float]] = [first_progress] if first_progress else []
+    best_time = first_time = math.nan if first_progress is None else first_progress[0]
     best_iter = 0
     it = 0
 
@@ -653,12 +706,9 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
 
     assert best is not None
     plan = eng.solution(best)
-    accepted = None
-    if start_plan is not None:
-        accepted = True
-        v_start = evaluate(instance, start_plan).value(objective)
-        if evaluate(instance, plan).value(objective) > v_start:
-            plan = start_plan  # rounding in the search's sums: never return worse than the start
+    accepted = None if start_plan is None else True
+    if fallback is not None and evaluate(instance, plan).value(objective) > evaluate(instance, fallback).value(objective):
+        plan = fallback  # never worse than the start (rounding in the search's sums) or the numpy plan
     stats = MemeticStats(iterations=it, educations=eng.educations, evaluations=eng.evaluations,
                          restarts=restarts, best_iteration=best_iter, time_to_best_s=best_time,
                          time_to_first_s=first_time, compiled=K is mk and mk.AVAILABLE,
