@@ -1,0 +1,726 @@
+r"""A memetic search for the EDVRP: giant tours, an exact split, granular local search.
+
+The recipe of the strongest vehicle- and arc-routing heuristics (HGS-CARP,
+Vidal 2017; the min-max mTSP hybrid GA with a DP split, Mahmoudinazlou & Kwon
+2024), on the 2x2 segment algebra of :mod:`instances.segments`:
+
+1. **Representation.** An individual is a *giant tour*, an order of all lines.
+   Directions are never stored: every route is scored with its optimal
+   entrances. A tour becomes a plan by the **exact split**
+   (:func:`instances.split.optimal_split`, compiled as
+   :func:`heuristics.memetic_kernels.split_types`): optimal cut points *and*
+   assignment of pieces to the heterogeneous machines, for sums (distance,
+   fuel) and the makespan. With too many distinct machines for that DP the
+   split is exact for the machine order of the parent plan
+   (:func:`~heuristics.memetic_kernels.split_order`).
+2. **Education (local search).** First-improvement descent over granular
+   neighbourhoods (each line u against its ``neighbours`` nearest lines v):
+   relocation of chains of 1-3 lines starting or ending at u, and of u's
+   field block (or its part before or after u), next to v (or-opt, inside a
+   route or to another one), exchange of chains of 1-2 lines (swap,
+   cross-exchange), 2-opt inside a route, the four 2-opt* end exchanges
+   between routes, moving a chain or block to an idle machine or splitting a
+   route there, and machines exchanging routes. Every move is scored in O(1)
+   with optimal directions built in (a long inner segment by an upper bound
+   that keeps its inner directions, see :mod:`heuristics.memetic_kernels`).
+   For the makespan the acceptance is lexicographic (largest machine time,
+   then the total), and when the granular moves are exhausted every chain
+   and block of the critical machine is tried at every place of every other
+   route. After the
+   descent the routes are concatenated into a tour and split again
+   (**rebalancing**: the split can move the boundaries between neighbouring
+   routes and re-assign machines); while that improves, the descent resumes.
+3. **Population** (HGS): a first population of educated constructive tours
+   (:func:`initial_tours`); order crossover (OX) of two parents chosen by binary
+   tournament on the *biased fitness* (rank of the value plus a weighted rank
+   of the diversity contribution, the mean broken-pairs distance to the
+   ``close`` nearest individuals); survivors: when the population reaches
+   ``population + offspring``, clones and then the worst biased fitness are
+   removed down to ``population``; after ``max_no_improve`` offspring without
+   a new best, the population restarts around the best plan.
+
+Stopping: ``params.iterations`` offspring (reproducible), the
+:class:`~instances.stopping.Deadline` (polled between local-search chunks of
+``CHUNK`` move evaluations, well under 0.1 s each), or an interrupt. The same
+seed and iteration budget give the same plan. A warm start is educated and
+joins the first population; the result is never worse than it.
+
+The compiled kernels are cached on disk by numba. When they are not (a
+first-ever run: compiling takes some 40 s of CPU) and a time limit is set,
+the same code runs interpreted (:func:`heuristics.memetic_kernels.interpreted`,
+with the numpy split of :mod:`instances.split`), much slower but within the
+limit; without a time limit they are compiled first; :func:`compile_kernels`
+compiles them ahead.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+import numpy as np
+
+from heuristics import memetic_kernels as mk
+from instances.construct import nearest_tour
+from instances.errors import EdvrpError
+from instances.evaluate import evaluate
+from instances.instance import Instance
+from instances.objectives import parse_objective
+from instances.result import Result, Status, stopped_status
+from instances.solution import Solution
+from instances.split import machine_types, machine_weights, split_pieces
+from instances.stopping import Deadline
+from instances.validate import validate
+
+log = logging.getLogger(__name__)
+
+#: Move evaluations per local-search call between two deadline polls (compiled: about 2 ms;
+#: interpreted: a few ms too).
+CHUNK = 20_000
+CHUNK_INTERPRETED = 300
+#: Largest states x types x n^2 / 2 for the exact split inside the search loop.
+SPLIT_WORK = 4_000_000
+#: Relative improvement that counts (below it, a change is rounding).
+EPS = 1e-10
+
+
+@dataclass(frozen=True)
+class MemeticParams:
+    """Settings of :func:`solve_memetic` (frozen; bad values raise :class:`EdvrpError` naming the field).
+
+    Attributes
+    ----------
+    iterations : int or None
+        Offspring to generate (the reproducible budget); None: until the
+        deadline (then a deadline is required).
+    max_no_improve : int
+        Offspring without a new best plan before the population restarts.
+    population, offspring : int
+        Minimum population size mu and generation size lambda (survivor
+        selection runs at mu + lambda).
+    initial : int or None
+        Individuals of the first population (default ``2 * population``).
+    elite, close : int
+        Individuals protected by the biased fitness, and neighbours of the
+        diversity contribution.
+    neighbours : int
+        Granular neighbourhood size (nearest lines per line).
+    window : int
+        Largest position gap of a move inside one route (bounds the cost of
+        scoring an inner segment on very long routes).
+    rebalance : int
+        Split-and-descend rounds after each descent (0: none).
+    """
+
+    iterations: int | None = 3000
+    max_no_improve: int = 1000
+    population: int = 15
+    offspring: int = 25
+    initial: int | None = None
+    elite: int = 4
+    close: int = 5
+    neighbours: int = 15
+    window: int = 120
+    rebalance: int = 3
+
+    def __post_init__(self) -> None:
+        for name, low in (("max_no_improve", 1), ("population", 2), ("offspring", 1), ("elite", 0),
+                          ("close", 1), ("neighbours", 1), ("window", 1), ("rebalance", 0)):
+            _check_int(name, getattr(self, name), low)
+        for name in ("iterations", "initial"):
+            v = getattr(self, name)
+            if v is not None:
+                _check_int(name, v, 0 if name == "iterations" else 1)
+        if self.elite > self.population:
+            raise EdvrpError(f"elite: {self.elite} exceeds population {self.population}")
+
+    def replace(self, **changes: Any) -> "MemeticParams":
+        """A validated copy with some fields changed."""
+        unknown = set(changes) - {f.name for f in fields(self)}
+        if unknown:
+            raise EdvrpError(f"{sorted(unknown)[0]}: not a memetic parameter")
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _check_int(name: str, v: Any, low: int) -> None:
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
+        raise EdvrpError(f"{name}: must be an integer >= {low}, got {v!r}")
+
+
+@dataclass(frozen=True)
+class MemeticStats:
+    """What one run did.
+
+    Attributes
+    ----------
+    iterations : int
+        Offspring generated (crossover + education).
+    educations : int
+        Local searches run (initial individuals, offspring, warm start).
+    evaluations : int
+        Moves scored by the local search.
+    restarts : int
+        Population restarts after ``max_no_improve``.
+    best_iteration : int
+        Offspring count when the best plan was found (0: in the first population).
+    time_to_best_s, time_to_first_s : float
+        Seconds from the call to the best plan and to the first plan.
+    compiled : bool
+        Whether the compiled kernels ran (False: the interpreted fallback).
+    exact_split : bool
+        Whether the split inside the loop was the exact DP over machine assignments.
+    score_mismatches : int
+        Applied moves whose O(1) score differed from the recomputed route
+        costs (a self-check of the move scoring: always 0 unless there is a bug).
+    progress : tuple of (float, float)
+        Every improvement of the best plan: (seconds from the call, value).
+    """
+
+    iterations: int
+    educations: int
+    evaluations: int
+    restarts: int
+    best_iteration: int
+    time_to_best_s: float
+    time_to_first_s: float
+    compiled: bool
+    exact_split: bool
+    score_mismatches: int
+    progress: tuple[tuple[float, float], ...] = ()
+
+
+# --------------------------------------------------------------------------- compiled or not
+def kernels_ready() -> bool:
+    """True when the compiled kernels load without compiling (see :func:`heuristics.kernels.cache_ready`)."""
+    from heuristics.kernels import cache_ready
+
+    return mk.AVAILABLE and cache_ready(mk, mk.ENTRY_POINTS)
+
+
+def load_kernels(K=mk) -> None:
+    """Call every entry point of the kernels once on a tiny state, with the argument types the search
+    uses: compiles them, or loads them from numba's cache (what a first call in a process does)."""
+    L, M = 4, 2
+    rng = np.random.default_rng(0)
+    D = rng.uniform(1.0, 10.0, (2 * L + 2, 2 * L + 2))
+    D[1] = D[0]
+    D[:, 1] = D[:, 0]
+    length = np.r_[0.0, np.ones(L)]
+    alpha, beta = np.ones(M), np.full(M, 0.5)
+    tour = np.arange(1, L + 1, dtype=np.int64)
+    K.route_entrances(tour, D)
+    pieces, _ = K.split_types(tour, D, length, alpha, beta, np.array([[0, 1]], np.int64),
+                              np.array([2], np.int64), True)
+    K.split_order(tour, D, length, alpha, beta, np.arange(M, dtype=np.int64), False)
+    S, WS = K.new_state(L, M, D, length, alpha, beta, np.arange(-1, L, dtype=np.int64))
+    K.load_routes(pieces, tour, S)
+    K.update_route(0, S)
+    neigh = np.array([[-1, -1]] + [[v for v in range(1, L + 1) if v != u][:2] for u in range(1, L + 1)], np.int64)
+    K.local_search(tour.copy(), neigh, 10, S, WS, 1e-9, True, 10 ** 6)
+
+
+def kernels_loaded() -> bool:
+    """True when every entry point is already compiled or loaded in this process."""
+    return mk.AVAILABLE and all(getattr(mk, n).signatures for n in mk.ENTRY_POINTS)
+
+
+def compile_kernels() -> float:
+    """Compile (or load from the cache) every kernel (:func:`load_kernels`); returns the seconds it took.
+
+    Some 40-60 s of CPU the first time after installation or a change of
+    :mod:`heuristics.memetic_kernels`; afterwards loading the cache takes some
+    0.3-0.6 s in a new process.
+    """
+    t = time.perf_counter()
+    load_kernels(mk)
+    return time.perf_counter() - t
+
+
+def _numpy_plan(instance: Instance, objective: str) -> Solution:
+    """The nearest tour split by the numpy reference (a first plan that needs no compiled kernel)."""
+    from instances.segments import optimal_entrances
+
+    tour = [p for p, _ in nearest_tour(instance)]
+    pieces, _, _ = split_pieces(instance, tour, objective, order_search=False)
+    routes = [()] * instance.n_machines
+    for k, (a, b) in pieces.items():
+        routes[k] = tuple(optimal_entrances(instance, tour[a:b])[0])
+    return Solution(tuple(routes))
+
+
+# --------------------------------------------------------------------------- individuals
+@dataclass
+class _Individual:
+    tour: np.ndarray          # giant tour (routes concatenated in the order ``order``)
+    routes: list[np.ndarray]  # lines of each machine's route
+    value: float              # objective value
+    total: float              # sum of machine costs (the makespan's tie-break)
+    succ: np.ndarray          # successor of each line in its route (0 = depot)
+    pred: np.ndarray          # predecessor of each line in its route
+    order: np.ndarray         # machines in tour order (idle machines last)
+
+    def key(self) -> tuple[float, float]:
+        return (self.value, self.total)
+
+
+def _broken_pairs(a: _Individual, b: _Individual) -> float:
+    """HGS's broken-pairs distance: share of lines whose neighbours in a are not neighbours in b."""
+    sa, pa, sb, pb = a.succ[1:], a.pred[1:], b.succ[1:], b.pred[1:]
+    diff = (sa != sb) & (sa != pb)
+    diff2 = (pa == 0) & (pb != 0) & (sb != 0)
+    return float(diff.sum() + diff2.sum()) / max(sa.size, 1)
+
+
+class _Engine:
+    """The state shared by one run: instance arrays, kernels, the local-search state and counters."""
+
+    def __init__(self, instance: Instance, objective: str, params: MemeticParams, K, deadline: Deadline,
+                 rng: np.random.Generator) -> None:
+        self.inst = instance
+        self.params = params
+        self.K = K
+        self.deadline = deadline
+        self.rng = rng
+        self.L, self.M = instance.n_lines, instance.n_machines
+        self.objective = objective
+        self.is_max = objective == "time"
+        self.chunk = CHUNK if K.AVAILABLE else CHUNK_INTERPRETED
+        # what building the final plan takes: stop this much before the deadline
+        self.margin = (1e-2 if K.AVAILABLE else 2.5e-2) + 4e-5 * instance.n_lines
+        alpha, beta = machine_weights(instance, objective)
+        self.alpha, self.beta = alpha, beta
+        self.S, self.WS = K.new_state(self.L, self.M, np.array(instance.flat_distance),
+                                      np.array(instance.line_length), alpha, beta, instance.line_field)
+        # first calls load a kernel from numba's cache (a few ms each): the one the final plan needs
+        # is loaded now, so that it cannot delay the end past the deadline
+        K.route_entrances(np.zeros(0, np.int64), self.S[7])
+        of, members = machine_types(alpha, beta)
+        width = max(len(m) for m in members)
+        self.members = np.full((len(members), width), -1, np.int64)
+        for t, m in enumerate(members):
+            self.members[t, :len(m)] = m
+        self.counts = np.array([len(m) for m in members], np.int64)
+        states = int(np.prod(self.counts + 1))
+        self.exact_split = states * len(members) * (self.L + 1) ** 2 / 2 <= SPLIT_WORK
+        self.neigh = self._neighbours(min(params.neighbours, self.L - 1))
+        self.window = int(params.window)
+        # 1D position of each line along the nearest tour: orders routes inside a giant tour
+        self.rank = np.zeros(self.L + 1)
+        self.rank[[p for p, _ in nearest_tour(instance)]] = np.arange(self.L)
+        self.educations = 0
+        self.evaluations = 0
+        scale = float(np.abs(instance.flat_distance).max()) * max(float(alpha.max()), 1e-300)
+        self.eps = EPS * max(scale, 1e-12) + 1e-12
+
+    def _neighbours(self, G: int) -> np.ndarray:
+        """The G nearest lines of each line by the shortest leg between them (either way)."""
+        L = self.L
+        D = self.inst.flat_distance
+        if G <= 0:
+            return np.full((L + 1, 1), -1, np.int64)
+        blocks = D[2:, 2:].reshape(L, 2, L, 2).min(axis=(1, 3))
+        c = np.minimum(blocks, blocks.T)
+        np.fill_diagonal(c, np.inf)
+        out = np.full((L + 1, G), -1, np.int64)
+        out[1:] = np.argsort(c, axis=1, kind="stable")[:, :G] + 1
+        return out
+
+    # -- split and local search -------------------------------------------------
+    def split(self, tour: np.ndarray, order: np.ndarray | None) -> tuple[np.ndarray, float]:
+        S = self.S
+        if not self.K.AVAILABLE:  # interpreted: the vectorised numpy split is far faster
+            found, value, _ = split_pieces(self.inst, tour, self.objective, order_search=False)
+            pieces = np.zeros((self.M, 2), np.int64)
+            for k, ab in found.items():
+                pieces[k] = ab
+            return pieces, value
+        if self.exact_split:
+            return self.K.split_types(tour, S[7], S[8], S[9], S[10], self.members, self.counts, self.is_max)
+        if order is None:
+            order = np.argsort(-self.inst.work_speed, kind="stable").astype(np.int64)
+        return self.K.split_order(tour, S[7], S[8], S[9], S[10], order, self.is_max)
+
+    def value(self) -> tuple[float, float]:
+        c = self.S[6][:, 2]
+        total = float(c.sum())
+        return (float(c.max()) if self.is_max else total), total
+
+    def expired(self) -> bool:
+        """Time to stop: the deadline passed, or so little is left that the final plan could overrun it."""
+        return self.deadline.expired() or self.deadline.remaining() < self.margin
+
+    def descend(self) -> None:
+        """Local search from the current state to a local optimum (or until the deadline)."""
+        K, S = self.K, self.S
+        order = self.rng.permutation(np.arange(1, self.L + 1)).astype(np.int64)
+        self.educations += 1
+        prog, rmod, tested, step = self.WS[3:7]
+        prog[:] = 0
+        rmod[:] = 0
+        tested[:] = -1
+        step[:] = 0
+        while True:
+            S[12][0] = 0
+            done = K.local_search(order, self.neigh, self.window, S, self.WS, self.eps, self.is_max, self.chunk)
+            self.evaluations += int(S[12][0])
+            if done or self.expired():
+                return
+
+    def educate_tour(self, tour: np.ndarray, order: np.ndarray | None = None, on_split=None) -> _Individual:
+        """Split ``tour``, descend, rebalance; ``on_split(individual)`` sees the plan of the bare split."""
+        pieces, _ = self.split(tour, order)
+        self.K.load_routes(pieces, tour, self.S)
+        if on_split is not None:
+            on_split(self.snapshot())
+        return self._improve()
+
+    def educate_routes(self, routes: list[np.ndarray]) -> _Individual:
+        S = self.S
+        for r in range(self.M):
+            lines = routes[r] if r < len(routes) else np.zeros(0, np.int64)
+            S[0][r, 1:lines.size + 1] = lines
+            S[1][r] = lines.size
+            self.K.update_route(r, S)
+        return self._improve()
+
+    def _improve(self) -> _Individual:
+        self.descend()
+        ind = self.snapshot()
+        for _ in range(self.params.rebalance):
+            if self.expired():
+                break
+            pieces, val = self.split(ind.tour, ind.order)
+            if not val < ind.value - self.eps:
+                break
+            self.K.load_routes(pieces, ind.tour, self.S)
+            self.descend()
+            new = self.snapshot()
+            if new.key() >= ind.key():
+                break
+            ind = new
+        return ind
+
+    def snapshot(self) -> _Individual:
+        """The current state as an individual (routes ordered along the nearest tour)."""
+        S = self.S
+        routes = [S[0][r, 1:S[1][r] + 1].copy() for r in range(self.M)]
+        used = [r for r in range(self.M) if routes[r].size]
+        used.sort(key=lambda r: float(self.rank[routes[r]].mean()))
+        order = np.array(used + [r for r in range(self.M) if not routes[r].size], np.int64)
+        tour = np.concatenate([routes[r] for r in used]) if used else np.zeros(0, np.int64)
+        succ = np.zeros(self.L + 1, np.int64)
+        pred = np.zeros(self.L + 1, np.int64)
+        for r in used:
+            x = routes[r]
+            succ[x[:-1]] = x[1:]
+            pred[x[1:]] = x[:-1]
+        value, total = self.value()
+        return _Individual(tour.astype(np.int64), routes, value, total, succ, pred, order)
+
+    def solution(self, ind: _Individual) -> Solution:
+        D = self.S[7]
+        routes = []
+        for lines in ind.routes:
+            ent, _ = self.K.route_entrances(lines, D)
+            routes.append(tuple(zip(lines.tolist(), ent.tolist())))
+        return Solution(tuple(routes))
+
+
+# --------------------------------------------------------------------------- population
+class _Population:
+    """HGS survivor management: biased fitness = value rank + diversity rank."""
+
+    def __init__(self, params: MemeticParams) -> None:
+        self.params = params
+        self.members: list[_Individual] = []
+        cap = params.population + params.offspring + 1
+        self.dist = np.zeros((cap, cap))  # broken-pairs distances of the members (first n rows)
+
+    def add(self, ind: _Individual) -> None:
+        n = len(self.members)
+        row = np.array([_broken_pairs(ind, o) for o in self.members])
+        self.dist[n, :n] = row
+        self.dist[:n, n] = row
+        self.dist[n, n] = 0.0
+        self.members.append(ind)
+        if len(self.members) >= self.params.population + self.params.offspring:
+            self.survivors()
+
+    def remove(self, i: int) -> None:
+        n = len(self.members)
+        keep = np.r_[0:i, i + 1:n]
+        self.dist[:n - 1, :n - 1] = self.dist[np.ix_(keep, keep)]
+        del self.members[i]
+
+    def biased_fitness(self) -> np.ndarray:
+        n = len(self.members)
+        if n == 1:
+            return np.zeros(1)
+        keys = [m.key() for m in self.members]
+        by_value = sorted(range(n), key=lambda i: keys[i])
+        rank_v = np.empty(n)
+        rank_v[by_value] = np.arange(n) / (n - 1)
+        close = min(self.params.close, n - 1)
+        dist = self.dist[:n, :n].copy()
+        np.fill_diagonal(dist, np.inf)
+        contrib = np.sort(dist, axis=1)[:, :close].mean(axis=1)
+        by_div = np.argsort(-contrib, kind="stable")
+        rank_d = np.empty(n)
+        rank_d[by_div] = np.arange(n) / (n - 1)
+        elite = min(self.params.elite, n)
+        return rank_v + (1.0 - elite / n) * rank_d
+
+    def survivors(self) -> None:
+        while len(self.members) > self.params.population:
+            n = len(self.members)
+            keys = np.array([m.key() for m in self.members])
+            # a clone: same plan structure as another member that is at least as good
+            same = self.dist[:n, :n] == 0.0
+            np.fill_diagonal(same, False)
+            no_better = (keys[:, None, 0] > keys[None, :, 0]) | (
+                (keys[:, None, 0] == keys[None, :, 0]) & (keys[:, None, 1] >= keys[None, :, 1]))
+            clones = np.flatnonzero((same & no_better).any(axis=1))
+            fit = self.biased_fitness()
+            worst = int(clones[np.argmax(fit[clones])]) if clones.size else int(np.argmax(fit))
+            self.remove(worst)
+
+    def tournament(self, rng: np.random.Generator) -> _Individual:
+        fit = self.biased_fitness()
+        a, b = rng.integers(len(self.members), size=2)
+        return self.members[a if fit[a] <= fit[b] else b]
+
+
+def randomised_nearest_tour(instance: Instance, rng: np.random.Generator, k: int = 3) -> np.ndarray:
+    """A nearest-neighbour tour that goes to one of the ``k`` nearest open entrances at random."""
+    D = instance.flat_distance
+    L = instance.n_lines
+    todo = np.ones(2 * L + 2, dtype=bool)
+    todo[:2] = False
+    at, out = 0, np.empty(L, np.int64)
+    for i in range(L):
+        cand = np.where(todo, D[at], np.inf)
+        m = min(k, 2 * (L - i))
+        near = np.argpartition(cand, m - 1)[:m]
+        near = near[np.isfinite(cand[near])]
+        node = int(near[rng.integers(near.size)])
+        p = node // 2
+        out[i] = p
+        todo[2 * p: 2 * p + 2] = False
+        at = 2 * p + 1 - node % 2
+    return out
+
+
+def random_field_sweep(instance: Instance, rng: np.random.Generator) -> np.ndarray:
+    """Fields in random order, each swept across (by ``line_rank``) in a random direction."""
+    ids = np.arange(1, instance.n_lines + 1)
+    fields = instance.line_field[1:]
+    out = []
+    for f in rng.permutation(np.unique(fields)):
+        block = ids[fields == f]
+        block = block[np.argsort(instance.line_rank[block], kind="stable")]
+        out.append(block[::-1] if rng.integers(2) else block)
+    return np.concatenate(out).astype(np.int64)
+
+
+def initial_tours(instance: Instance, rng: np.random.Generator, n: int):
+    """The first population's giant tours (generated lazily): the nearest tour, the field sweep
+    (:func:`heuristics.simple.sweep_order`), then in turn a randomised nearest tour, a random
+    field sweep and a random permutation (diversity)."""
+    from heuristics.simple import sweep_order
+
+    L = instance.n_lines
+    yield np.array([p for p, _ in nearest_tour(instance)], np.int64)
+    if n > 1:
+        yield sweep_order(instance).astype(np.int64)
+    for i in range(n - 2):
+        kind = i % 3
+        if kind == 0:
+            yield randomised_nearest_tour(instance, rng)
+        elif kind == 1:
+            yield random_field_sweep(instance, rng)
+        else:
+            yield rng.permutation(np.arange(1, L + 1)).astype(np.int64)
+
+
+def order_crossover(rng: np.random.Generator, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """OX: a random slice of parent a kept in place, the other lines in parent b's order after it."""
+    L = a.size
+    if L < 2:
+        return a.copy()
+    i, j = sorted(rng.integers(L, size=2).tolist())
+    child = np.empty(L, np.int64)
+    child[i:j + 1] = a[i:j + 1]
+    keep = np.zeros(int(max(a.max(), b.max())) + 1, bool)
+    keep[a[i:j + 1]] = True
+    rolled = np.roll(b, -(j + 1))
+    rest = rolled[~keep[rolled]]
+    pos = (j + 1 + np.arange(rest.size)) % L
+    child[pos] = rest
+    return child
+
+
+# --------------------------------------------------------------------------- the solve
+def solve_memetic(instance: Instance, objective: str, params: MemeticParams | None = None, *,
+                  rng: np.random.Generator | int = 0, deadline: Deadline | None = None,
+                  warm_start: Solution | None = None, _kernels=None) -> Result:
+    """Run the memetic search (module docstring) and return the best plan as a :class:`Result`.
+
+    Parameters
+    ----------
+    instance, objective
+        The problem and one of distance, time, fuel (or an alias).
+    params : MemeticParams, optional
+    rng : numpy.random.Generator or int
+        The one source of randomness (an int seeds a new generator and is
+        reported as the result's seed).
+    deadline : Deadline, optional
+        Wall-clock limit and interrupt; without one, ``params.iterations``
+        must be set.
+    warm_start : Solution, optional
+        Any valid plan: educated first and kept unless something better is found.
+
+    Returns
+    -------
+    Result
+        Method ``memetic``; status ``feasible`` (iteration budget done),
+        ``time_limit`` or ``interrupted``; ``stats`` a :class:`MemeticStats`.
+    """
+    t0 = time.perf_counter()
+    objective = parse_objective(objective)
+    params = params or MemeticParams()
+    seed: int | None = None
+    if not isinstance(rng, np.random.Generator):
+        seed = int(rng)
+        rng = np.random.default_rng(seed)
+    if deadline is None:
+        if params.iterations is None:
+            raise EdvrpError("iterations: give an iteration budget or a deadline (time limit)")
+        deadline = Deadline(None)
+    start_plan = None
+    if warm_start is not None:
+        validate(instance, warm_start)
+        start_plan = Solution(tuple(warm_start.routes) + ((),) * (instance.n_machines - len(warm_start.routes)))
+    K = _kernels
+    if K is None:
+        K = mk
+        if not mk.AVAILABLE:
+            K = mk.interpreted()
+        elif not kernels_ready():
+            if deadline.time_limit is None:
+                log.info("memetic: compiling the kernels (once; cached on disk)")
+                compile_kernels()
+            else:
+                K = mk.interpreted()
+                log.warning("memetic: compiled kernels are not cached yet; running interpreted under the time "
+                            "limit (heuristics.memetic.compile_kernels() compiles them once)")
+    fallback = start_plan  # returned if the search ends worse (only by rounding, or cut short)
+    first_progress: tuple[float, float] | None = None
+    if K is mk and deadline.time_limit is not None and not kernels_loaded():
+        # a first call in this process loads each kernel from numba's cache (0.3-0.6 s in all, more
+        # on a busy machine): do it in the background while numpy builds a first plan, and return
+        # that plan if the loading does not finish in time
+        loader = threading.Thread(target=load_kernels, name="memetic-kernels", daemon=True)
+        loader.start()
+        first = start_plan if start_plan is not None else _numpy_plan(instance, objective)
+        t_first = time.perf_counter() - t0
+        while loader.is_alive() and deadline.remaining() > 0.01:
+            loader.join(timeout=min(0.02, deadline.remaining()))
+        v_first = evaluate(instance, first).value(objective)
+        first_progress = (t_first, v_first)
+        fallback = first
+        if loader.is_alive():
+            log.warning("memetic: loading the compiled kernels took the whole time limit; returning the "
+                        "nearest tour's split")
+            stats = MemeticStats(0, 0, 0, 0, 0, t_first, t_first, False, False, 0, (first_progress,))
+            return Result.of(instance, first, objective, status=stopped_status(deadline, Status.TIME_LIMIT),
+                             method="memetic", runtime_s=time.perf_counter() - t0, seed=seed,
+                             warm_start_accepted=None if start_plan is None else True, stats=stats)
+    eng = _Engine(instance, objective, params, K, deadline, rng)
+
+    best: _Individual | None = None
+    progress: list[tuple[float, float]] = [first_progress] if first_progress else []
+    best_time = first_time = math.nan if first_progress is None else first_progress[0]
+    best_iter = 0
+    it = 0
+
+    def consider(ind: _Individual) -> bool:
+        nonlocal best, best_time, best_iter, first_time
+        if math.isnan(first_time):
+            first_time = time.perf_counter() - t0
+        if best is None or ind.key() < best.key():
+            if best is None or ind.value < best.value - eng.eps or ind.total < best.total - eng.eps:
+                best_iter = it
+            best = ind
+            best_time = time.perf_counter() - t0
+            if not progress or ind.value < progress[-1][1]:
+                progress.append((best_time, ind.value))
+            return True
+        return False
+
+    L = instance.n_lines
+    pop = _Population(params)
+    # first population: the warm start, the nearest tour, random tours
+    if start_plan is not None:
+        ind = eng.educate_routes([np.array([p for p, _ in r], np.int64) for r in start_plan.routes])
+        consider(ind)
+        pop.add(ind)
+    n_init = params.initial if params.initial is not None else 2 * params.population
+    for tour in initial_tours(instance, rng, n_init):
+        if best is not None and eng.expired():
+            break
+        # the very first split is already a plan: the first plan is ready before any descent
+        ind = eng.educate_tour(tour, on_split=consider if best is None else None)
+        consider(ind)
+        pop.add(ind)
+    restarts = 0
+    since = 0
+    while not eng.expired() and (params.iterations is None or it < params.iterations) and L > 1:
+        p1 = pop.tournament(rng)
+        p2 = pop.tournament(rng)
+        child = order_crossover(rng, p1.tour, p2.tour)
+        it += 1
+        ind = eng.educate_tour(child, p1.order)
+        if consider(ind):
+            since = 0
+        else:
+            since += 1
+        pop.add(ind)
+        if since >= params.max_no_improve:
+            restarts += 1
+            since = 0
+            pop = _Population(params)
+            pop.add(best)
+            for _ in range(n_init - 1):
+                if eng.expired():
+                    break
+                ind = eng.educate_tour(rng.permutation(np.arange(1, L + 1)).astype(np.int64))
+                consider(ind)
+                pop.add(ind)
+
+    assert best is not None
+    plan = eng.solution(best)
+    accepted = None if start_plan is None else True
+    if fallback is not None and evaluate(instance, plan).value(objective) > evaluate(instance, fallback).value(objective):
+        plan = fallback  # never worse than the start (rounding in the search's sums) or the numpy plan
+    stats = MemeticStats(iterations=it, educations=eng.educations, evaluations=eng.evaluations,
+                         restarts=restarts, best_iteration=best_iter, time_to_best_s=best_time,
+                         time_to_first_s=first_time, compiled=K is mk and mk.AVAILABLE,
+                         exact_split=eng.exact_split, score_mismatches=int(eng.S[12][1]),
+                         progress=tuple(progress))
+    if not deadline.interrupted() and L > 1 and (params.iterations is None or it < params.iterations):
+        status = Status.TIME_LIMIT  # stopped by the clock (maybe a hair before it, see _Engine.expired)
+    else:
+        status = stopped_status(deadline, Status.FEASIBLE)
+    return Result.of(instance, plan, objective, status=status, method="memetic",
+                     runtime_s=time.perf_counter() - t0, seed=seed, warm_start_accepted=accepted, stats=stats)
+
+
+__all__ = ["solve_memetic", "MemeticParams", "MemeticStats", "order_crossover", "compile_kernels",
+           "kernels_ready"]
