@@ -214,12 +214,13 @@ def load_kernels(K=mk) -> None:
     D[:, 1] = D[:, 0]
     length = np.r_[0.0, np.ones(L)]
     alpha, beta = np.ones(M), np.full(M, 0.5)
+    off, em, node = np.zeros(M), np.zeros(M), np.zeros((M, 3), np.int64)
     tour = np.arange(1, L + 1, dtype=np.int64)
-    K.route_entrances(tour, D)
-    pieces, _ = K.split_types(tour, D, length, alpha, beta, np.array([[0, 1]], np.int64),
+    K.route_entrances(tour, D, 0, 0)
+    pieces, _ = K.split_types(tour, D, length, alpha, beta, off, em, node, np.array([[0, 1]], np.int64),
                               np.array([2], np.int64), True)
-    K.split_order(tour, D, length, alpha, beta, np.arange(M, dtype=np.int64), False)
-    S, WS = K.new_state(L, M, D, length, alpha, beta, np.arange(-1, L, dtype=np.int64))
+    K.split_order(tour, D, length, alpha, beta, off, em, node, np.arange(M, dtype=np.int64), False)
+    S, WS = K.new_state(L, M, D, length, alpha, beta, np.arange(-1, L, dtype=np.int64), off, em, node)
     K.load_routes(pieces, tour, S)
     K.update_route(0, S)
     neigh = np.array([[-1, -1]] + [[v for v in range(1, L + 1) if v != u][:2] for u in range(1, L + 1)], np.int64)
@@ -251,8 +252,43 @@ def _numpy_plan(instance: Instance, objective: str) -> Solution:
     pieces, _, _ = split_pieces(instance, tour, objective, order_search=False)
     routes = [()] * instance.n_machines
     for k, (a, b) in pieces.items():
-        routes[k] = tuple(optimal_entrances(instance, tour[a:b])[0])
+        routes[k] = tuple(optimal_entrances(instance, tour[a:b], k)[0])
     return Solution(tuple(routes))
+
+
+@dataclass(frozen=True)
+class KernelMachines:
+    """The fleet as the kernels see it (:func:`heuristics.memetic_kernels.new_state`).
+
+    Machine k costs ``off[k] + alpha[k] idle + beta[k] work`` (``off`` the
+    ready time for the makespan, else 0); its empty route drives ``em[k]``
+    idle metres; ``node[k] = (start node, end node, type)``; ``members[t,
+    :counts[t]]`` are the machines of type t (interchangeable: equal weights,
+    offset, start and end). In the paper's case off, em and the nodes are 0.
+    """
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    off: np.ndarray
+    em: np.ndarray
+    node: np.ndarray
+    members: np.ndarray
+    counts: np.ndarray
+
+
+def kernel_machines(instance: Instance, objective: str) -> KernelMachines:
+    """The per-machine arrays of the kernels for ``objective`` (see :class:`KernelMachines`)."""
+    objective = parse_objective(objective)
+    M = instance.n_machines
+    alpha, beta = machine_weights(instance, objective)
+    off = np.array(instance.ready_s, float) if objective == "time" else np.zeros(M)
+    em = np.array(instance.empty_idle, float)
+    of, groups = machine_types(alpha, beta, off, em, instance.start_node, instance.end_node)
+    node = np.stack([instance.start_node, instance.end_node, of], axis=1).astype(np.int64)
+    members = np.full((len(groups), max(len(m) for m in groups)), -1, np.int64)
+    for t, m in enumerate(groups):
+        members[t, :len(m)] = m
+    return KernelMachines(alpha, beta, off, em, node, members, np.array([len(m) for m in groups], np.int64))
 
 
 # --------------------------------------------------------------------------- individuals
@@ -294,21 +330,18 @@ class _Engine:
         self.chunk = CHUNK if K.AVAILABLE else CHUNK_INTERPRETED
         # what building the final plan takes: stop this much before the deadline
         self.margin = (1e-2 if K.AVAILABLE else 2.5e-2) + 4e-5 * instance.n_lines
-        alpha, beta = machine_weights(instance, objective)
+        km = kernel_machines(instance, objective)
+        alpha, beta = km.alpha, km.beta
         self.alpha, self.beta = alpha, beta
         self.S, self.WS = K.new_state(self.L, self.M, np.array(instance.flat_distance),
-                                      np.array(instance.line_length), alpha, beta, instance.line_field)
+                                      np.array(instance.line_length), alpha, beta, instance.line_field,
+                                      km.off, km.em, km.node)
         # first calls load a kernel from numba's cache (a few ms each): the one the final plan needs
         # is loaded now, so that it cannot delay the end past the deadline
-        K.route_entrances(np.zeros(0, np.int64), self.S[7])
-        of, members = machine_types(alpha, beta)
-        width = max(len(m) for m in members)
-        self.members = np.full((len(members), width), -1, np.int64)
-        for t, m in enumerate(members):
-            self.members[t, :len(m)] = m
-        self.counts = np.array([len(m) for m in members], np.int64)
+        K.route_entrances(np.zeros(0, np.int64), self.S[7], 0, 0)
+        self.members, self.counts = km.members, km.counts
         states = int(np.prod(self.counts + 1))
-        self.exact_split = states * len(members) * (self.L + 1) ** 2 / 2 <= SPLIT_WORK
+        self.exact_split = states * len(self.counts) * (self.L + 1) ** 2 / 2 <= SPLIT_WORK
         self.neigh = self._neighbours(min(params.neighbours, self.L - 1))
         self.window = int(params.window)
         # 1D position of each line along the nearest tour: orders routes inside a giant tour
@@ -325,7 +358,7 @@ class _Engine:
         D = self.inst.flat_distance
         if G <= 0:
             return np.full((L + 1, 1), -1, np.int64)
-        blocks = D[2:, 2:].reshape(L, 2, L, 2).min(axis=(1, 3))
+        blocks = D[2:2 * L + 2, 2:2 * L + 2].reshape(L, 2, L, 2).min(axis=(1, 3))
         c = np.minimum(blocks, blocks.T)
         np.fill_diagonal(c, np.inf)
         out = np.full((L + 1, G), -1, np.int64)
@@ -342,10 +375,11 @@ class _Engine:
                 pieces[k] = ab
             return pieces, value
         if self.exact_split:
-            return self.K.split_types(tour, S[7], S[8], S[9], S[10], self.members, self.counts, self.is_max)
+            return self.K.split_types(tour, S[7], S[8], S[9], S[10], S[19], S[20], S[21], self.members,
+                                      self.counts, self.is_max)
         if order is None:
             order = np.argsort(-self.inst.work_speed, kind="stable").astype(np.int64)
-        return self.K.split_order(tour, S[7], S[8], S[9], S[10], order, self.is_max)
+        return self.K.split_order(tour, S[7], S[8], S[9], S[10], S[19], S[20], S[21], order, self.is_max)
 
     def value(self) -> tuple[float, float]:
         c = self.S[6][:, 2]
@@ -425,10 +459,10 @@ class _Engine:
         return _Individual(tour.astype(np.int64), routes, value, total, succ, pred, order)
 
     def solution(self, ind: _Individual) -> Solution:
-        D = self.S[7]
+        D, node = self.S[7], self.S[21]
         routes = []
-        for lines in ind.routes:
-            ent, _ = self.K.route_entrances(lines, D)
+        for k, lines in enumerate(ind.routes):
+            ent, _ = self.K.route_entrances(lines, D, node[k, 0], node[k, 1])
             routes.append(tuple(zip(lines.tolist(), ent.tolist())))
         return Solution(tuple(routes))
 
@@ -501,8 +535,8 @@ def randomised_nearest_tour(instance: Instance, rng: np.random.Generator, k: int
     """A nearest-neighbour tour that goes to one of the ``k`` nearest open entrances at random."""
     D = instance.flat_distance
     L = instance.n_lines
-    todo = np.ones(2 * L + 2, dtype=bool)
-    todo[:2] = False
+    todo = np.zeros(D.shape[0], dtype=bool)
+    todo[2:2 * L + 2] = True
     at, out = 0, np.empty(L, np.int64)
     for i in range(L):
         cand = np.where(todo, D[at], np.inf)

@@ -116,16 +116,17 @@ def join(h0, h1, h, t0, t1, t, D):  # pragma: no cover - compiled
 
 
 @_jit
-def route_entrances(lines, D):  # pragma: no cover - compiled
-    """Optimal entrances of the order ``lines`` (twin of :func:`instances.segments.optimal_entrances`)."""
+def route_entrances(lines, D, sn, en):  # pragma: no cover - compiled
+    """Optimal entrances of the order ``lines`` from node ``sn`` to node ``en`` (the depot 0 or a yard;
+    twin of :func:`instances.segments.optimal_entrances`)."""
     n = lines.size
     ent = np.zeros(n, np.int64)
     if n == 0:
         return ent, 0.0
     back = np.zeros((n, 2), np.int64)
     x0 = lines[0]
-    g0 = D[0, 2 * x0]
-    g1 = D[0, 2 * x0 + 1]
+    g0 = D[2 * sn, 2 * x0]
+    g1 = D[2 * sn, 2 * x0 + 1]
     for i in range(1, n):
         u = lines[i - 1]
         v = lines[i]
@@ -138,8 +139,8 @@ def route_entrances(lines, D):  # pragma: no cover - compiled
         g0 = min(a0, b0)
         g1 = min(a1, b1)
     x = lines[n - 1]
-    t0 = g0 + D[2 * x + 1, 0]
-    t1 = g1 + D[2 * x, 0]
+    t0 = g0 + D[2 * x + 1, 2 * en]
+    t1 = g1 + D[2 * x, 2 * en]
     e = 1 if t1 < t0 else 0
     idle = min(t0, t1)
     for i in range(n - 1, -1, -1):
@@ -150,8 +151,9 @@ def route_entrances(lines, D):  # pragma: no cover - compiled
 
 # --------------------------------------------------------------------------- split
 @_jit
-def piece_idle_table(tour, D):  # pragma: no cover - compiled
-    """Twin of :func:`instances.segments.piece_idle`: idle of every piece tour[a:b] with optimal directions."""
+def piece_idle_table(tour, D, sn, en):  # pragma: no cover - compiled
+    """Twin of :func:`instances.segments.piece_idle`: idle of every piece tour[a:b] with optimal directions,
+    driven from node ``sn`` to node ``en`` (diagonal 0: an empty piece is priced by the split)."""
     n = tour.size
     out = np.full((n + 1, n + 1), INF)
     for a in range(n + 1):
@@ -176,19 +178,50 @@ def piece_idle_table(tour, D):  # pragma: no cover - compiled
                 n10 = min(s10 + t00, s11 + t10)
                 n11 = min(s10 + t01, s11 + t11)
                 s00, s01, s10, s11 = n00, n01, n10, n11
-            st0 = D[0, 2 * x]
-            st1 = D[0, 2 * x + 1]
-            en0 = D[2 * y + 1, 0]
-            en1 = D[2 * y, 0]
+            st0 = D[2 * sn, 2 * x]
+            st1 = D[2 * sn, 2 * x + 1]
+            en0 = D[2 * y + 1, 2 * en]
+            en1 = D[2 * y, 2 * en]
             out[a, b] = min(min(st0 + s00 + en0, st0 + s01 + en1), min(st1 + s10 + en0, st1 + s11 + en1))
     return out
 
 
 @_jit
-def split_types(tour, D, length, alpha, beta, members, counts, is_max):  # pragma: no cover - compiled
+def piece_tables(tour, D, node, firsts):  # pragma: no cover - compiled
+    """Piece idle tables for the machines ``firsts`` (one per distinct (start, end) place, shared):
+    the tables and, per entry of ``firsts``, the index of its table."""
+    n = tour.size
+    K = firsts.size
+    which = np.zeros(K, np.int64)
+    own = np.zeros(K, np.int64)
+    P = 0
+    for t in range(K):
+        k = firsts[t]
+        which[t] = -1
+        for t2 in range(t):
+            k2 = firsts[t2]
+            if node[k2, 0] == node[k, 0] and node[k2, 1] == node[k, 1]:
+                which[t] = which[t2]
+                break
+        if which[t] < 0:
+            which[t] = P
+            own[P] = t
+            P += 1
+    tables = np.empty((P, n + 1, n + 1))
+    for q in range(P):
+        k = firsts[own[q]]
+        tables[q] = piece_idle_table(tour, D, node[k, 0], node[k, 1])
+    return tables, which
+
+
+@_jit
+def split_types(tour, D, length, alpha, beta, off, em, node, members, counts, is_max):  # pragma: no cover
     """Twin of the exact type-count DP of :func:`instances.split.optimal_split`.
 
-    ``members[t, :counts[t]]`` are the machines of type t (equal weights).
+    ``members[t, :counts[t]]`` are the machines of type t (interchangeable:
+    equal weights, offset, start and end). Machine k's cost of a piece is
+    ``off[k] + alpha[k] idle + beta[k] work`` (``off``: the ready time for the
+    makespan), of an empty piece ``off[k] + alpha[k] em[k]``.
     Returns ``pieces`` (M, 2): machine k serves tour[pieces[k, 0]:pieces[k, 1]]
     (empty when equal), and the value.
     """
@@ -196,9 +229,10 @@ def split_types(tour, D, length, alpha, beta, members, counts, is_max):  # pragm
     M = alpha.size
     T = counts.size
     pieces = np.zeros((M, 2), np.int64)
-    if n == 0:
-        return pieces, 0.0
-    idle = piece_idle_table(tour, D)
+    firsts = np.zeros(T, np.int64)
+    for t in range(T):
+        firsts[t] = members[t, 0]
+    tables, which = piece_tables(tour, D, node, firsts)
     W = np.zeros(n + 1)
     for i in range(n):
         W[i + 1] = W[i] + length[tour[i]]
@@ -219,17 +253,21 @@ def split_types(tour, D, length, alpha, beta, members, counts, is_max):  # pragm
             k = members[t, 0]
             al = alpha[k]
             be = beta[k]
+            of = off[k]
+            ce = of + al * em[k]
+            idle = tables[which[t]]
             for a in range(n + 1):
                 fa = f[s, a]
                 if fa == INF:
                     continue
-                # empty piece: the machine stays home
-                if fa < f[s2, a]:
-                    f[s2, a] = fa
+                # empty piece: the machine stays home (its empty route's cost)
+                v = max(fa, ce) if is_max else fa + ce
+                if v < f[s2, a]:
+                    f[s2, a] = v
                     from_t[s2, a] = t
                     from_a[s2, a] = a
                 for b in range(a + 1, n + 1):
-                    c = al * idle[a, b] + be * (W[b] - W[a])
+                    c = of + al * idle[a, b] + be * (W[b] - W[a])
                     v = max(fa, c) if is_max else fa + c
                     if v < f[s2, b]:
                         f[s2, b] = v
@@ -252,15 +290,14 @@ def split_types(tour, D, length, alpha, beta, members, counts, is_max):  # pragm
 
 
 @_jit
-def split_order(tour, D, length, alpha, beta, order, is_max):  # pragma: no cover - compiled
-    """Exact split for one machine order (order[0] takes the first piece), O(M n^2)."""
+def split_order(tour, D, length, alpha, beta, off, em, node, order, is_max):  # pragma: no cover - compiled
+    """Exact split for one machine order (order[0] takes the first piece), O(M n^2); costs as in
+    :func:`split_types`."""
     n = tour.size
     M = alpha.size
     R = order.size
     pieces = np.zeros((M, 2), np.int64)
-    if n == 0:
-        return pieces, 0.0
-    idle = piece_idle_table(tour, D)
+    tables, which = piece_tables(tour, D, node, order)
     W = np.zeros(n + 1)
     for i in range(n):
         W[i + 1] = W[i] + length[tour[i]]
@@ -269,16 +306,18 @@ def split_order(tour, D, length, alpha, beta, order, is_max):  # pragma: no cove
     choice = np.zeros((R, n + 1), np.int64)
     for r in range(R):
         k = order[r]
+        idle = tables[which[r]]
+        ce = off[k] + alpha[k] * em[k]
         g = np.full(n + 1, INF)
         for b in range(n + 1):
-            g[b] = f[b]
+            g[b] = max(f[b], ce) if is_max else f[b] + ce
             choice[r, b] = b
         for a in range(n + 1):
             fa = f[a]
             if fa == INF:
                 continue
             for b in range(a + 1, n + 1):
-                c = alpha[k] * idle[a, b] + beta[k] * (W[b] - W[a])
+                c = off[k] + alpha[k] * idle[a, b] + beta[k] * (W[b] - W[a])
                 v = max(fa, c) if is_max else fa + c
                 if v < g[b]:
                     g[b] = v
@@ -297,10 +336,11 @@ def split_order(tour, D, length, alpha, beta, order, is_max):  # pragma: no cove
 @_hot
 def update_route(r, S):  # pragma: no cover - compiled
     """Recompute route r's vectors, directions, work, cost and line positions after its sequence changed."""
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter, dirs, fcum, rcum, bst, ben, lf = S
+    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter, dirs, fcum, rcum, bst, ben, lf = S[:19]
+    off, em, node = S[19], S[20], S[21]
     n = rlen[r]
-    seq[r, 0] = 0
-    seq[r, n + 1] = 0
+    seq[r, 0] = node[r, 0]
+    seq[r, n + 1] = node[r, 1]
     V[0, r, 0, 0] = 0.0
     V[0, r, 0, 1] = 0.0
     wcum[r, 0] = 0.0
@@ -340,16 +380,17 @@ def update_route(r, S):  # pragma: no cover - compiled
             o = 2 * u + 1 - x
             V[3, r, i, x] = min(D[o, 2 * v] + V[3, r, i - 1, 0], D[o, 2 * v + 1] + V[3, r, i - 1, 1])
     if n == 0:
-        rc[r, 0] = 0.0
+        rc[r, 0] = em[r]
         rc[r, 1] = 0.0
-        rc[r, 2] = 0.0
+        rc[r, 2] = off[r] + alpha[r] * em[r]
         return
     rc[r, 0] = V[0, r, n + 1, 0]
     rc[r, 1] = wcum[r, n]
-    rc[r, 2] = alpha[r] * rc[r, 0] + beta[r] * rc[r, 1]
+    rc[r, 2] = off[r] + alpha[r] * rc[r, 0] + beta[r] * rc[r, 1]
     # optimal directions (back from the end) and the legs driven with them, forwards and backwards
     x = seq[r, n]
-    dirs[r, n] = 1 if V[0, r, n, 1] + D[2 * x, 0] < V[0, r, n, 0] + D[2 * x + 1, 0] else 0
+    z = 2 * seq[r, n + 1]
+    dirs[r, n] = 1 if V[0, r, n, 1] + D[2 * x, z] < V[0, r, n, 0] + D[2 * x + 1, z] else 0
     for i in range(n, 1, -1):
         y = dirs[r, i]
         v = seq[r, i]
@@ -425,9 +466,24 @@ def setp(P, t, k, r, lo, hi, rev):  # pragma: no cover - compiled
 
 
 @_inline
-def rcost(al, be, idle, work, n):  # pragma: no cover - compiled
-    """A machine's cost alpha idle + beta work; an empty route (n == 0) costs nothing."""
-    return 0.0 if n == 0 else al * idle + be * work
+def rcost(S, k, idle, work, n):  # pragma: no cover - compiled
+    """Machine k's cost off + alpha idle + beta work; an empty route (n == 0) drives its em idle metres."""
+    if n == 0:
+        return S[19][k] + S[9][k] * S[20][k]
+    return S[19][k] + S[9][k] * idle + S[10][k] * work
+
+
+@_inline
+def same_type(S, r1, r2):  # pragma: no cover - compiled
+    """Machines r1 and r2 are interchangeable (same costs, start and end)."""
+    return S[21][r1, 2] == S[21][r2, 2]
+
+
+@_inline
+def same_place(S, r1, r2):  # pragma: no cover - compiled
+    """Machines r1 and r2 start at the same node and end at the same node (a route may change hands)."""
+    node = S[21]
+    return node[r1, 0] == node[r2, 0] and node[r1, 1] == node[r2, 1]
 
 
 @_inline
@@ -448,18 +504,19 @@ def accept(c1, c2, old, cur, oth, is_max, eps):  # pragma: no cover - compiled
 
 
 @_inline
-def decide(ia, wa, na, ib, wb, nb, r1, r2, alpha, beta, old, cur, oth, is_max, eps):  # pragma: no cover
-    """New route a (idle, work, lines) for machine r1 and b for r2, or the other way round.
+def decide(ia, wa, na, ib, wb, nb, r1, r2, S, old, cur, oth, is_max, eps):  # pragma: no cover
+    """New route a (idle, work, lines) for machine r1 and b for r2, or the other way round (only
+    between machines of one start and end, where the routes' idle stays the same).
 
     Returns (-1 reject | 0 accept | 1 accept with the machines exchanged, cost of r1, cost of r2).
     """
-    c1 = rcost(alpha[r1], beta[r1], ia, wa, na)
-    c2 = rcost(alpha[r2], beta[r2], ib, wb, nb)
+    c1 = rcost(S, r1, ia, wa, na)
+    c2 = rcost(S, r2, ib, wb, nb)
     ok0 = accept(c1, c2, old, cur, oth, is_max, eps)
-    if alpha[r1] == alpha[r2] and beta[r1] == beta[r2]:
+    if same_type(S, r1, r2) or not same_place(S, r1, r2):
         return (0 if ok0 else -1), c1, c2
-    f1 = rcost(alpha[r1], beta[r1], ib, wb, nb)
-    f2 = rcost(alpha[r2], beta[r2], ia, wa, na)
+    f1 = rcost(S, r1, ib, wb, nb)
+    f2 = rcost(S, r2, ia, wa, na)
     ok1 = accept(f1, f2, old, cur, oth, is_max, eps)
     if ok1:
         if not ok0:
@@ -632,7 +689,7 @@ def try_relocate(r1, s, e, r2, g, cur, oth, S, WS, eps, is_max):  # pragma: no c
             bi = x
             brev = rev
             bound = bd
-    fl, p1, p2 = decide(i1, rc[r1, 1] - wc, n1 - k, bi, rc[r2, 1] + wc, n2 + k, r1, r2, alpha, beta,
+    fl, p1, p2 = decide(i1, rc[r1, 1] - wc, n1 - k, bi, rc[r2, 1] + wc, n2 + k, r1, r2, S,
                         rc[r1, 2] + rc[r2, 2], cur, oth, is_max, eps)
     if fl < 0:
         return False
@@ -678,7 +735,7 @@ def try_swap(r1, s1, e1, r2, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: n
             ib = x
             rb = rev
     fl, p1, p2 = decide(ia, rc[r1, 1] - wc1 + wc2, n1 - k1 + k2, ib, rc[r2, 1] - wc2 + wc1, n2 - k2 + k1,
-                        r1, r2, alpha, beta, rc[r1, 2] + rc[r2, 2], cur, oth, is_max, eps)
+                        r1, r2, S, rc[r1, 2] + rc[r2, 2], cur, oth, is_max, eps)
     if fl < 0:
         return False
     P, cnt, rt = WS[0], WS[1], WS[2]
@@ -720,7 +777,7 @@ def try_move_intra(r, s, e, g, cur, oth, S, WS, eps, is_max):  # pragma: no cove
             bi = x
             brev = rev
             bound = max(b1, b2)
-    c = alpha[r] * bi + beta[r] * rc[r, 1]
+    c = S[19][r] + alpha[r] * bi + beta[r] * rc[r, 1]
     if not accept(c, 0.0, rc[r, 2], cur, oth, is_max, eps):
         return False
     P, cnt = WS[0], WS[1]
@@ -762,7 +819,7 @@ def try_swap_intra(r, s1, e1, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: 
                 ba = ra
                 bb = rb
                 bound = bd
-    c = alpha[r] * bi + beta[r] * rc[r, 1]
+    c = S[19][r] + alpha[r] * bi + beta[r] * rc[r, 1]
     if not accept(c, 0.0, rc[r, 2], cur, oth, is_max, eps):
         return False
     P, cnt = WS[0], WS[1]
@@ -785,7 +842,7 @@ def try_reverse(r, a, b, cur, oth, S, WS, eps, is_max):  # pragma: no cover - co
                                       fcum, rcum, D)
     x = join(h0, h1, h, V[1, r, b + 1, 0], V[1, r, b + 1, 1], seq[r, b + 1], D)
     counter[0] += steps
-    c = alpha[r] * x + beta[r] * rc[r, 1]
+    c = S[19][r] + alpha[r] * x + beta[r] * rc[r, 1]
     if not accept(c, 0.0, rc[r, 2], cur, oth, is_max, eps):
         return False
     P, cnt = WS[0], WS[1]
@@ -866,7 +923,13 @@ def moves_inter(u, v, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compi
     W1 = rc[r1, 1]
     W2 = rc[r2, 1]
     old = rc[r1, 2] + rc[r2, 2]
+    node = S[21]
+    ends = node[r1, 1] == node[r2, 1]  # kinds 0, 1 keep each route's start and swap its end
+    # kinds 2, 3 drive parts backwards: the four ends must be one node
+    one = ends and node[r1, 0] == node[r2, 0] and node[r1, 0] == node[r1, 1]
     for kind in range(4):
+        if not (ends if kind < 2 else one):
+            continue
         if kind == 0:  # A u v E / C B
             ia = join(V[0, r1, i, 0], V[0, r1, i, 1], seq[r1, i], V[1, r2, j, 0], V[1, r2, j, 1], seq[r2, j], D)
             wa = wcum[r1, i] + W2 - wcum[r2, j - 1]
@@ -900,7 +963,7 @@ def moves_inter(u, v, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compi
             wb = wcum[r1, i - 1] + wcum[r2, j - 1]
             nb = i - 1 + j - 1
         counter[0] += 2
-        fl, p1, p2 = decide(ia, wa, na, ib, wb, nb, r1, r2, alpha, beta, old, cur, oth, is_max, eps)
+        fl, p1, p2 = decide(ia, wa, na, ib, wb, nb, r1, r2, S, old, cur, oth, is_max, eps)
         if fl < 0:
             continue
         P, cnt, rt = WS[0], WS[1], WS[2]
@@ -1008,14 +1071,21 @@ def moves_empty(u, S, WS, eps, is_max):  # pragma: no cover - compiled
                     continue
                 if try_relocate(r1, s, e, r2, 0, cur, oth, S, WS, eps, is_max):
                     return True
-        if i < n1:
-            ia = join(V[0, r1, i, 0], V[0, r1, i, 1], seq[r1, i], 0.0, 0.0, 0, D)
-            b0 = join(0.0, 0.0, 0, V[1, r1, i + 1, 0], V[1, r1, i + 1, 1], seq[r1, i + 1], D)
-            b1 = join(V[2, r1, i + 1, 0], V[2, r1, i + 1, 1], seq[r1, i + 1], 0.0, 0.0, 0, D)
+        node = S[21]
+        if i < n1 and (node[r1, 1] == node[r2, 1] or node[r1, 1] == node[r2, 0]):
+            # r1 keeps positions 1..i; r2 (from its start to its end) takes the rest, forwards when
+            # the two end at one node, backwards (from r1's end) when r2 starts where r1 ends
+            ia = join(V[0, r1, i, 0], V[0, r1, i, 1], seq[r1, i], 0.0, 0.0, node[r1, 1], D)
+            b0 = INF
+            b1 = INF
+            if node[r1, 1] == node[r2, 1]:
+                b0 = join(0.0, 0.0, node[r2, 0], V[1, r1, i + 1, 0], V[1, r1, i + 1, 1], seq[r1, i + 1], D)
+            if node[r1, 1] == node[r2, 0]:
+                b1 = join(V[2, r1, i + 1, 0], V[2, r1, i + 1, 1], seq[r1, i + 1], 0.0, 0.0, node[r2, 1], D)
             counter[0] += 2
             ib = min(b0, b1)
             wa = wcum[r1, i]
-            fl, p1, p2 = decide(ia, wa, i, ib, rc[r1, 1] - wa, n1 - i, r1, r2, alpha, beta,
+            fl, p1, p2 = decide(ia, wa, i, ib, rc[r1, 1] - wa, n1 - i, r1, r2, S,
                                 rc[r1, 2] + rc[r2, 2], cur, oth, is_max, eps)
             if fl >= 0:
                 P, cnt, rt = WS[0], WS[1], WS[2]
@@ -1074,11 +1144,11 @@ def swap_machines(S, WS, eps, is_max):  # pragma: no cover - compiled
         for r2 in range(r1 + 1, M):
             if rlen[r1] == 0 and rlen[r2] == 0:
                 continue
-            if alpha[r1] == alpha[r2] and beta[r1] == beta[r2]:
+            if same_type(S, r1, r2) or not same_place(S, r1, r2):
                 continue
             cur, oth = outside_max(rc, r1, r2)
-            c1 = rcost(alpha[r1], beta[r1], rc[r2, 0], rc[r2, 1], rlen[r2])
-            c2 = rcost(alpha[r2], beta[r2], rc[r1, 0], rc[r1, 1], rlen[r1])
+            c1 = rcost(S, r1, rc[r2, 0], rc[r2, 1], rlen[r2])
+            c2 = rcost(S, r2, rc[r1, 0], rc[r1, 1], rlen[r1])
             counter[0] += 1
             if accept(c1, c2, rc[r1, 2] + rc[r2, 2], cur, oth, is_max, eps):
                 rt[0] = r1
@@ -1158,12 +1228,27 @@ def local_search(order, neigh, window, S, WS, eps, is_max, budget):  # pragma: n
 
 # --------------------------------------------------------------------------- set-up
 #: The kernels the search calls from Python (the others are compiled into them).
-ENTRY_POINTS = ("route_entrances", "split_types", "split_order", "update_route", "load_routes", "local_search")
+ENTRY_POINTS = ("route_entrances", "piece_tables", "split_types", "split_order", "update_route", "load_routes", "local_search")
 
 
 def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarray, beta: np.ndarray,
-              line_field: np.ndarray | None = None):
-    """Fresh (empty) state tuple S and workspace tuple WS for L lines and M machines."""
+              line_field: np.ndarray | None = None, off: np.ndarray | None = None, em: np.ndarray | None = None,
+              node: np.ndarray | None = None):
+    """Fresh (empty) state tuple S and workspace tuple WS for L lines and M machines.
+
+    Per machine k: cost ``off[k] + alpha[k] idle + beta[k] work`` (default
+    off 0), empty-route idle ``em[k]`` (default 0), ``node[k] = (start node,
+    end node, type)`` (default the depot, and machines of equal weights one
+    type): the paper's case by default.
+    """
+    off = np.zeros(M) if off is None else np.ascontiguousarray(off, dtype=np.float64)
+    em = np.zeros(M) if em is None else np.ascontiguousarray(em, dtype=np.float64)
+    if node is None:
+        node = np.zeros((M, 3), np.int64)
+        keys: dict = {}
+        for k in range(M):
+            node[k, 2] = keys.setdefault((float(alpha[k]), float(beta[k])), len(keys))
+    node = np.ascontiguousarray(node, dtype=np.int64)
     seq = np.zeros((M, L + 2), np.int64)
     rlen = np.zeros(M, np.int64)
     rof = np.zeros(L + 1, np.int64)
@@ -1178,7 +1263,7 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
          np.ascontiguousarray(beta, dtype=np.float64), buf, counter,
          np.zeros((M, L + 2), np.int64), np.zeros((M, L + 2)), np.zeros((M, L + 2)),
          np.zeros((M, L + 2), np.int64), np.zeros((M, L + 2), np.int64),
-         np.array(np.arange(-1, L) if line_field is None else line_field, dtype=np.int64))
+         np.array(np.arange(-1, L) if line_field is None else line_field, dtype=np.int64), off, em, node)
     WS = (np.zeros((2, MAX_PIECES, 4), np.int64), np.zeros(2, np.int64), np.zeros(2, np.int64),
           np.zeros(2, np.int64), np.zeros(M, np.int64), np.full(L + 1, -1, np.int64), np.ones(1, np.int64),
           np.zeros(2), np.zeros(3, np.int64))

@@ -154,22 +154,42 @@ def split_tour(instance: Instance, steps: Sequence[Step], objective: str,
             rest = float(combine(rest, machine_piece_cost(instance, objective, k, e, np.zeros(1))[0]))
         return routes, rest
     shared = piece_costs(instance, steps) if paper else None
+    costs = []
+    for k in order:
+        idle, work = shared if shared is not None else piece_costs(instance, steps, k)
+        costs.append(machine_piece_cost(instance, objective, k, idle, work))
+    value, pieces = order_dp(costs, objective == "time")
+    for k, (a, b) in zip(order, pieces):
+        routes[k] = steps[a:b]
+    return routes, value if paper else float(combine(value, rest))
+
+
+def order_dp(costs: Sequence[np.ndarray], is_max: bool) -> tuple[float, list[tuple[int, int]]]:
+    r"""The split DP of the module docstring over given piece-cost tables, one per order position.
+
+    ``costs[r][a, b]`` is the cost of the r-th machine of the order serving
+    pieces a..b-1 ([a, a]: its empty route; +inf for a > b). Returns the
+    optimal value :math:`f_R(n)` and the piece (a, b) of every position;
+    O(R n^2), vectorised over (a, b). The one DP behind :func:`split_tour`
+    and :func:`instances.split.optimal_split`'s order search.
+    """
+    n = costs[0].shape[0] - 1
+    combine = np.maximum if is_max else np.add
     f = np.full(n + 1, np.inf)
     f[0] = 0.0
     choice = []
-    for k in order:
-        idle, work = shared if shared is not None else piece_costs(instance, steps, k)
-        c = machine_piece_cost(instance, objective, k, idle, work)
+    for c in costs:
         cand = combine(f[:, None], c)
         arg = cand.argmin(axis=0)
         f = cand[arg, np.arange(n + 1)]
         choice.append(arg)
+    pieces = [(0, 0)] * len(costs)
     b = n
-    for r in range(len(order) - 1, -1, -1):
+    for r in range(len(costs) - 1, -1, -1):
         a = int(choice[r][b])
-        routes[order[r]] = steps[a:b]
+        pieces[r] = (a, b)
         b = a
-    return routes, float(f[n]) if paper else float(combine(f[n], rest))
+    return float(f[n]), pieces
 
 
 def best_split(instance: Instance, steps: Sequence[Step], objective: str) -> tuple[list[Route], float]:
@@ -301,5 +321,5 @@ def start_plan(instance: Instance, objective: str) -> list[Route]:
     return routes
 
 
-__all__ = ["nearest_tour", "split_tour", "best_split", "piece_costs", "machine_piece_cost", "insert_lines",
+__all__ = ["nearest_tour", "split_tour", "order_dp", "best_split", "piece_costs", "machine_piece_cost", "insert_lines",
            "nearest_fleet", "start_plan"]

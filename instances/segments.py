@@ -25,7 +25,11 @@ concatenation is a min-plus product with the connecting leg,
 which is associative, so any route is the product of its legs and any move
 that rearranges segments is scored from the segments' matrices in O(1). The
 route's idle distance with optimal directions closes the product with the
-depot legs, :math:`\min_{a,b} D[0, 2x_1 + a] + S[a, b] + D[2x_n + 1 - b, 0]`.
+depot legs, :math:`\min_{a,b} D[0, 2x_1 + a] + S[a, b] + D[2x_n + 1 - b, 0]`;
+for machine k the legs are from its start :math:`s_k` and to its end
+:math:`z_k` (flat nodes ``Instance.start_flat``/``end_flat``: the depot, or a
+yard, both of whose entrances are one point):
+:math:`\min_{a,b} D[s_k, 2x_1 + a] + S[a, b] + D[2x_n + 1 - b, z_k]`.
 
 **Optimal entrances** (:func:`optimal_entrances`) is the same product
 evaluated left to right as a two-state dynamic programme with back pointers,
@@ -77,31 +81,44 @@ def concat(instance: Instance, A: np.ndarray, last_a: int, B: np.ndarray, first_
     return minplus(minplus(A, leg_matrix(instance.flat_distance, last_a, first_b)), B)
 
 
-def close_route(instance: Instance, S: np.ndarray, first: int, last: int) -> float:
-    """Idle distance of a route with segment matrix S (first and last line given), depot legs included."""
+def _ends(instance: Instance, machine: int | None) -> tuple[int, int]:
+    """Flat start and end node of ``machine`` (None: the depot's, the paper's route)."""
+    if machine is None:
+        return 0, 0
+    return int(instance.start_flat[machine]), int(instance.end_flat[machine])
+
+
+def close_route(instance: Instance, S: np.ndarray, first: int, last: int, machine: int | None = None) -> float:
+    """Idle distance of a route with segment matrix S (first and last line given), with the legs from
+    ``machine``'s start and to its end (None: the depot)."""
     D = instance.flat_distance
-    start = D[0, [2 * first, 2 * first + 1]]
-    end = D[[2 * last + 1, 2 * last], 0]
+    s0, z0 = _ends(instance, machine)
+    start = D[s0, [2 * first, 2 * first + 1]]
+    end = D[[2 * last + 1, 2 * last], z0]
     return float(np.min(start[:, None] + S + end[None, :]))
 
 
-def optimal_entrances(instance: Instance, lines: Sequence[int]) -> tuple[list[tuple[int, int]], float]:
+def optimal_entrances(instance: Instance, lines: Sequence[int],
+                      machine: int | None = None) -> tuple[list[tuple[int, int]], float]:
     """Best directions for the line order ``lines``: the route's steps and its idle distance (see module docstring).
 
-    Ties go to entrance 0. An empty order is the empty route (idle 0).
+    Driven by ``machine`` from its start to its end (None: from and back to
+    the depot). Ties go to entrance 0. An empty order is the empty route
+    (idle :attr:`Instance.empty_idle`, 0 at the depot).
     """
     D = instance.flat_distance
     lines = [int(x) for x in lines]
     n = len(lines)
+    s0, z0 = _ends(instance, machine)
     if n == 0:
-        return [], 0.0
-    g = D[0, [2 * lines[0], 2 * lines[0] + 1]].astype(float)
+        return [], 0.0 if machine is None else float(instance.empty_idle[machine])
+    g = D[s0, [2 * lines[0], 2 * lines[0] + 1]].astype(float)
     back = np.zeros((n, 2), dtype=np.int64)
     for i in range(1, n):
         cand = g[:, None] + leg_matrix(D, lines[i - 1], lines[i])  # cand[x, y]
         back[i] = cand.argmin(axis=0)
         g = cand.min(axis=0)
-    total = g + D[[2 * lines[-1] + 1, 2 * lines[-1]], 0]
+    total = g + D[[2 * lines[-1] + 1, 2 * lines[-1]], z0]
     e = int(total.argmin())
     idle = float(total[e])
     ent = [0] * n
@@ -111,21 +128,25 @@ def optimal_entrances(instance: Instance, lines: Sequence[int]) -> tuple[list[tu
     return list(zip(lines, ent)), idle
 
 
-def piece_idle(instance: Instance, lines: Sequence[int]) -> np.ndarray:
+def piece_idle(instance: Instance, lines: Sequence[int], machine: int | None = None) -> np.ndarray:
     """Idle distance with optimal directions of every piece ``lines[a:b]`` as a route: (n+1, n+1).
 
-    Entry [a, b] is 0 for a == b and +inf for a > b. All pieces of one length
-    are extended together by one leg (a stack of segment matrices), O(n^2).
+    Each piece is driven by ``machine`` from its start to its end (None: from
+    and back to the depot). Entry [a, a] is the empty route's idle
+    (:attr:`Instance.empty_idle`, 0 at the depot) and [a, b] = +inf for a > b.
+    All pieces of one length are extended together by one leg (a stack of
+    segment matrices), O(n^2).
     """
     D = instance.flat_distance
     x = np.asarray([int(v) for v in lines], dtype=np.int64)
     n = x.size
+    s0, z0 = _ends(instance, machine)
     out = np.full((n + 1, n + 1), INF)
-    np.fill_diagonal(out, 0.0)
+    np.fill_diagonal(out, 0.0 if machine is None else float(instance.empty_idle[machine]))
     if n == 0:
         return out
-    start = D[0][np.stack([2 * x, 2 * x + 1], axis=1)]  # (n, 2): depot -> line x_a in direction a'
-    end = D[np.stack([2 * x + 1, 2 * x], axis=1), 0]  # (n, 2): line x_b in direction b' -> depot
+    start = D[s0][np.stack([2 * x, 2 * x + 1], axis=1)]  # (n, 2): start -> line x_a in direction a'
+    end = D[np.stack([2 * x + 1, 2 * x], axis=1), z0]  # (n, 2): line x_b in direction b' -> end
     # legs between consecutive lines: (n-1, 2, 2)
     ex = np.stack([2 * x[:-1] + 1, 2 * x[:-1]], axis=1)
     en = np.stack([2 * x[1:], 2 * x[1:] + 1], axis=1)

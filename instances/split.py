@@ -2,19 +2,25 @@ r"""Optimal split of a giant tour into one route per machine, for a heterogeneou
 
 A *giant tour* is an order :math:`x_1 .. x_n` of the lines. A split cuts it
 into consecutive pieces and gives each piece to a different machine (a machine
-may get nothing and stay home); every piece is driven from and back to the
-depot with its optimal directions (:func:`instances.segments.piece_idle`).
-Machine k's cost for a piece of idle distance s and work length w is linear,
+may get nothing and stay home); every piece is driven from the machine's start
+to its end (the depot, or its yards) with its optimal directions
+(:func:`instances.segments.piece_idle`). Machine k's cost for a piece of idle
+distance s and work length w is linear,
 
-.. math:: c_k = \alpha_k s + \beta_k w, \qquad
+.. math:: c_k = o_k + \alpha_k s + \beta_k w, \qquad
    (\alpha_k, \beta_k) = (1, 0),\ (1/v^v_k, 1/v^w_k),\ (c^v_k/v^v_k, c^w_k/v^w_k)
 
-for distance, time and fuel (:func:`machine_weights`), and the plan's value
-combines the pieces with :math:`\oplus` = + (distance, fuel) or max (time).
+for distance, time and fuel (:func:`machine_weights`; :math:`o_k` the ready
+time for the makespan, else 0), an empty piece (machine k stays home) costs its
+empty route, :math:`o_k + \alpha_k d[\mathrm{start}_k][\mathrm{end}_k]`
+(:func:`instances.construct.machine_piece_cost` gives all of these), and the
+plan's value combines the pieces with :math:`\oplus` = + (distance, fuel) or
+max (time).
 
 **Exact split** (:func:`optimal_split`): optimal over the cut points *and* the
-assignment of pieces to machines. Machines with equal weights are
-interchangeable, so the state is how many machines of each type are used
+assignment of pieces to machines. Machines with equal weights, ready time,
+start and end are interchangeable, so the state is how many machines of each
+type are used
 (:math:`\prod_t (m_t + 1)` states; :math:`2^M` when all differ, M + 1 when all
 are equal, as for distance). With :math:`f_\sigma(b)` the best value of
 serving :math:`x_1..x_b` with the machines counted by :math:`\sigma`,
@@ -22,13 +28,13 @@ serving :math:`x_1..x_b` with the machines counted by :math:`\sigma`,
 .. math:: f_{\sigma + e_t}(b) = \min\Big(f_{\sigma+e_t}(b),\;
           \min_{a \le b} f_\sigma(a) \oplus c_t(a, b)\Big), \qquad f_0 = (0, \infty, \dots),
 
-where :math:`c_t(a, a) = 0` (an empty piece), so the value is
+where :math:`c_t(a, a)` is the empty route's cost (0 in the paper's case), so the value is
 :math:`f_{\text{all}}(n)`. Cost :math:`O(\#\text{states} \cdot \#\text{types} \cdot n^2)`,
 vectorised over (a, b).
 
 When there are too many states (many distinct machines on a long tour) the
 split is exact only for a machine *order*: the DP of
-:func:`instances.construct.split_tour` over pieces in that order, tried for a
+:func:`instances.construct.split_tour` (:func:`~instances.construct.order_dp`) over pieces in that order, tried for a
 few orders and improved by swapping two machines of the order while that
 helps; :attr:`Split.exact` says which case applied.
 """
@@ -41,6 +47,7 @@ from typing import Sequence
 
 import numpy as np
 
+from instances.construct import machine_piece_cost, order_dp
 from instances.instance import Instance
 from instances.objectives import parse_objective
 from instances.segments import optimal_entrances, piece_idle
@@ -72,12 +79,13 @@ def machine_weights(instance: Instance, objective: str) -> tuple[np.ndarray, np.
     return instance.idle_fuel / instance.idle_speed, instance.work_fuel / instance.work_speed
 
 
-def machine_types(alpha: np.ndarray, beta: np.ndarray) -> tuple[np.ndarray, list[list[int]]]:
-    """Group machines with equal (alpha, beta): the type of each machine and the machines of each type."""
-    keys: dict[tuple[float, float], int] = {}
-    of = np.empty(alpha.size, dtype=np.int64)
+def machine_types(*columns: np.ndarray) -> tuple[np.ndarray, list[list[int]]]:
+    """Group machines equal in every column (e.g. alpha, beta, ready, start, end): the type of each
+    machine and the machines of each type."""
+    keys: dict[tuple, int] = {}
+    of = np.empty(len(columns[0]), dtype=np.int64)
     members: list[list[int]] = []
-    for k, key in enumerate(zip(alpha.tolist(), beta.tolist())):
+    for k, key in enumerate(zip(*(np.asarray(c).tolist() for c in columns))):
         if key not in keys:
             keys[key] = len(members)
             members.append([])
@@ -92,27 +100,6 @@ def _line_ids(lines: Sequence) -> list[int]:
     for x in lines:
         out.append(int(x[0]) if isinstance(x, (tuple, list, np.ndarray)) else int(x))
     return out
-
-
-def _order_dp(cost: list[np.ndarray], order: Sequence[int], is_max: bool) -> tuple[float, list[tuple[int, int]]]:
-    """Exact split for one machine order over given piece-cost tables: value and (a, b) per order position."""
-    n = cost[0].shape[0] - 1
-    combine = np.maximum if is_max else np.add
-    f = np.full(n + 1, np.inf)
-    f[0] = 0.0
-    choice = []
-    for k in order:
-        cand = combine(f[:, None], cost[k])
-        arg = cand.argmin(axis=0)
-        f = cand[arg, np.arange(n + 1)]
-        choice.append(arg)
-    pieces = [(0, 0)] * len(order)
-    b = n
-    for r in range(len(order) - 1, -1, -1):
-        a = int(choice[r][b])
-        pieces[r] = (a, b)
-        b = a
-    return float(f[n]), pieces
 
 
 def optimal_split(instance: Instance, lines: Sequence, objective: str, *,
@@ -143,7 +130,7 @@ def optimal_split(instance: Instance, lines: Sequence, objective: str, *,
     routes: list[Route] = [[] for _ in range(instance.n_machines)]
     pieces, value, exact = split_pieces(instance, x, objective, max_work=max_work)
     for k, (a, b) in pieces.items():
-        routes[k] = optimal_entrances(instance, x[a:b])[0]
+        routes[k] = optimal_entrances(instance, x[a:b], k)[0]
     return Split(routes, value, exact)
 
 
@@ -159,38 +146,39 @@ def split_pieces(instance: Instance, lines: Sequence[int], objective: str, *,
     objective = parse_objective(objective)
     x = [int(v) for v in lines]
     n = len(x)
-    if n == 0:
+    if n == 0 and instance.paper_case:
         return {}, 0.0, True
     alpha, beta = machine_weights(instance, objective)
     is_max = objective == "time"
-    idle = piece_idle(instance, x)
     work_cum = np.r_[0.0, np.cumsum(instance.line_length[x])]
     work = np.maximum(work_cum[None, :] - work_cum[:, None], 0.0)  # a > b: idle is inf already
-    of, members = machine_types(alpha, beta)
+    tables: dict[tuple[int, int], np.ndarray] = {}  # piece idle per (start, end): one in the paper's case
+
+    def cost(k: int) -> np.ndarray:
+        place = (int(instance.start_node[k]), int(instance.end_node[k]))
+        if place not in tables:
+            tables[place] = piece_idle(instance, x, None if instance.paper_case else k)
+        return machine_piece_cost(instance, objective, k, tables[place], work)
+
+    ready = instance.ready_s if is_max else np.zeros(instance.n_machines)
+    of, members = machine_types(alpha, beta, ready, instance.start_node, instance.end_node)
     counts = [len(m) for m in members]
     n_states = int(np.prod([c + 1 for c in counts]))
     if n_states * len(counts) * (n + 1) ** 2 <= max_work:
-        pieces, value = _type_dp(alpha, beta, members, idle, work, is_max)
+        pieces, value = _type_dp([cost(m[0]) for m in members], members, is_max)
         return pieces, value, True
-    pieces, value = _order_search(alpha, beta, idle, work, is_max, order_search)
+    pieces, value = _order_search([cost(k) for k in range(instance.n_machines)], alpha, beta, is_max, order_search)
     return pieces, value, False
 
 
-def _piece_cost(alpha: float, beta: float, idle: np.ndarray, work: np.ndarray) -> np.ndarray:
-    c = alpha * idle + beta * work
-    np.fill_diagonal(c, 0.0)
-    return c
-
-
-def _type_dp(alpha: np.ndarray, beta: np.ndarray, members: list[list[int]], idle: np.ndarray,
-             work: np.ndarray, is_max: bool) -> tuple[dict[int, tuple[int, int]], float]:
-    """The exact type-count DP: pieces {machine: (a, b)} and the value."""
-    n = idle.shape[0] - 1
+def _type_dp(cost: list[np.ndarray], members: list[list[int]],
+             is_max: bool) -> tuple[dict[int, tuple[int, int]], float]:
+    """The exact type-count DP over the piece-cost table of each type: pieces {machine: (a, b)} and the value."""
+    n = cost[0].shape[0] - 1
     T = len(members)
     counts = [len(m) for m in members]
     radix = np.cumprod([1] + [c + 1 for c in counts[:-1]])
     n_states = int(np.prod([c + 1 for c in counts]))
-    cost = [_piece_cost(alpha[m[0]], beta[m[0]], idle, work) for m in members]
     combine = np.maximum if is_max else np.add
     f = np.full((n_states, n + 1), np.inf)
     f[0, 0] = 0.0
@@ -221,22 +209,23 @@ def _type_dp(alpha: np.ndarray, beta: np.ndarray, members: list[list[int]], idle
         a = int(from_a[s, b])
         k = members[t][next_member[t]]
         next_member[t] += 1
-        pieces[k] = (a, b)
+        if b > a:
+            pieces[k] = (a, b)
         s -= int(radix[t])
         b = a
     return pieces, value
 
 
-def _order_search(alpha: np.ndarray, beta: np.ndarray, idle: np.ndarray, work: np.ndarray,
+def _order_search(cost: list[np.ndarray], alpha: np.ndarray, beta: np.ndarray,
                   is_max: bool, swaps: bool = True) -> tuple[dict[int, tuple[int, int]], float]:
-    """Exact split for the best machine order found: a few orders, then pairwise swaps while improving."""
+    """Exact split for the best machine order found (``cost[k]``: machine k's piece-cost table):
+    a few orders, then pairwise swaps while improving."""
     M = alpha.size
-    cost = [_piece_cost(alpha[k], beta[k], idle, work) for k in range(M)]
     orders = [list(range(M)), [int(k) for k in np.argsort(beta, kind="stable")],
               [int(k) for k in np.argsort(alpha + beta, kind="stable")]]
     best_val, best_order, best_pieces = np.inf, orders[0], None
     for order in orders:
-        val, pieces = _order_dp(cost, order, is_max)
+        val, pieces = order_dp([cost[k] for k in order], is_max)
         if val < best_val:
             best_val, best_order, best_pieces = val, order, pieces
     improved = swaps
@@ -245,7 +234,7 @@ def _order_search(alpha: np.ndarray, beta: np.ndarray, idle: np.ndarray, work: n
         for i, j in itertools.combinations(range(M), 2):
             order = list(best_order)
             order[i], order[j] = order[j], order[i]
-            val, pieces = _order_dp(cost, order, is_max)
+            val, pieces = order_dp([cost[k] for k in order], is_max)
             if val < best_val * (1 - 1e-12) - 1e-12:
                 best_val, best_order, best_pieces = val, order, pieces
                 improved = True

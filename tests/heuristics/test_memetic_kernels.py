@@ -13,7 +13,8 @@ from instances.objectives import OBJECTIVES
 from instances.random_matrix import random_matrix_instance
 from instances.segments import optimal_entrances, piece_idle
 from instances.solution import Solution
-from instances.split import machine_types, machine_weights, optimal_split
+from instances.split import optimal_split
+from heuristics.memetic import kernel_machines
 
 
 def asymmetric(rng: np.random.Generator, L: int, M: int) -> Instance:
@@ -32,61 +33,70 @@ def cases(n: int, max_lines: int = 9):
         rng = np.random.default_rng(seed)
         L = int(rng.integers(1, max_lines + 1))
         M = int(rng.integers(1, 6))
-        kind = seed % 3
+        kind = seed % 4
         if kind == 0:
             inst = generate_instance(lines=L, machines=M, seed=seed)
         elif kind == 1:
             inst = random_matrix_instance(rng, L, M, break_triangle=True)
-        else:
+        elif kind == 2:
             inst = asymmetric(rng, L, M)
+        else:  # yards and ready times, metric or not
+            inst = random_matrix_instance(rng, L, M, break_triangle=bool(seed % 8 == 7),
+                                          yards=int(rng.integers(1, 4)), ready=150.0)
         out.append((inst, rng.permutation(np.arange(1, L + 1)).astype(np.int64)))
     return out
 
 
-def type_arrays(alpha, beta):
-    _, members = machine_types(alpha, beta)
-    width = max(len(m) for m in members)
-    arr = np.full((len(members), width), -1, np.int64)
-    for t, m in enumerate(members):
-        arr[t, :len(m)] = m
-    return arr, np.array([len(m) for m in members], np.int64)
+def fleet(inst, objective):
+    km = kernel_machines(inst, objective)
+    return km.alpha, km.beta, km.off, km.em, km.node
 
 
-@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("seed", range(16))
 def test_route_entrances_and_piece_table_match_the_reference(seed):
-    for inst, tour in cases(3, 10)[seed % 3:seed % 3 + 1] + [(c[0], c[1]) for c in cases(12)[seed:seed + 1]]:
+    for inst, tour in cases(4, 10)[seed % 4:seed % 4 + 1] + [(c[0], c[1]) for c in cases(16)[seed:seed + 1]]:
         D = np.array(inst.flat_distance)
-        ent, idle = mk.route_entrances(tour, D)
-        steps, want = optimal_entrances(inst, tour.tolist())
-        assert idle == pytest.approx(want, rel=1e-12)
-        assert list(zip(tour.tolist(), ent.tolist())) == steps
-        np.testing.assert_allclose(mk.piece_idle_table(tour, D), piece_idle(inst, tour.tolist()), rtol=1e-12)
+        for k in [None, *range(inst.n_machines)]:
+            sn, en = (0, 0) if k is None else (int(inst.start_node[k]), int(inst.end_node[k]))
+            ent, idle = mk.route_entrances(tour, D, sn, en)
+            steps, want = optimal_entrances(inst, tour.tolist(), k)
+            assert idle == pytest.approx(want, rel=1e-12)
+            assert list(zip(tour.tolist(), ent.tolist())) == steps
+            table = mk.piece_idle_table(tour, D, sn, en)
+            ref = piece_idle(inst, tour.tolist(), k)
+            np.fill_diagonal(ref, 0.0)  # the kernels price an empty piece in the split
+            np.testing.assert_allclose(table, ref, rtol=1e-12)
 
 
 @pytest.mark.parametrize("objective", OBJECTIVES)
 def test_split_kernels_match_the_reference(objective):
-    for inst, tour in cases(30):
-        alpha, beta = machine_weights(inst, objective)
-        members, counts = type_arrays(alpha, beta)
+    for inst, tour in cases(40):
+        km = kernel_machines(inst, objective)
+        members, counts = km.members, km.counts
         D, ll = np.array(inst.flat_distance), np.array(inst.line_length)
-        pieces, value = mk.split_types(tour, D, ll, alpha, beta, members, counts, objective == "time")
+        pieces, value = mk.split_types(tour, D, ll, *fleet(inst, objective), members, counts, objective == "time")
         ref = optimal_split(inst, tour.tolist(), objective)
         assert value == pytest.approx(ref.value, rel=1e-9, abs=1e-12)
-        routes = [mk.route_entrances(tour[a:b], D)[0] for a, b in pieces]
+        routes = [mk.route_entrances(tour[a:b], D, km.node[k, 0], km.node[k, 1])[0]
+                  for k, (a, b) in enumerate(pieces)]
         plan = Solution(tuple(tuple(zip(tour[a:b].tolist(), e.tolist())) for (a, b), e in zip(pieces, routes)))
         assert evaluate(inst, plan).value(objective) == pytest.approx(value, rel=1e-9, abs=1e-12)
         # one machine order: never better than the exact split, equal to the reference for that order
         order = np.arange(inst.n_machines, dtype=np.int64)[::-1].copy()
-        _, v_order = mk.split_order(tour, D, ll, alpha, beta, order, objective == "time")
+        p_order, v_order = mk.split_order(tour, D, ll, *fleet(inst, objective), order, objective == "time")
         assert v_order >= value * (1 - 1e-12) - 1e-12
+        routes = [mk.route_entrances(tour[a:b], D, km.node[k, 0], km.node[k, 1])[0]
+                  for k, (a, b) in enumerate(p_order)]
+        plan = Solution(tuple(tuple(zip(tour[a:b].tolist(), e.tolist())) for (a, b), e in zip(p_order, routes)))
+        assert evaluate(inst, plan).value(objective) == pytest.approx(v_order, rel=1e-9, abs=1e-12)
 
 
 def run_local_search(inst, objective, tour, window=100, seed=0):
-    alpha, beta = machine_weights(inst, objective)
+    alpha, beta, off, em, node = fleet(inst, objective)
     S, WS = mk.new_state(inst.n_lines, inst.n_machines, np.array(inst.flat_distance),
-                         np.array(inst.line_length), alpha, beta, inst.line_field)
+                         np.array(inst.line_length), alpha, beta, inst.line_field, off, em, node)
     order = np.arange(inst.n_machines, dtype=np.int64)
-    pieces, start = mk.split_order(tour, S[7], S[8], S[9], S[10], order, objective == "time")
+    pieces, start = mk.split_order(tour, S[7], S[8], S[9], S[10], S[19], S[20], S[21], order, objective == "time")
     mk.load_routes(pieces, tour, S)
     L = inst.n_lines
     G = min(8, L - 1)
@@ -99,7 +109,8 @@ def run_local_search(inst, objective, tour, window=100, seed=0):
     assert mk.local_search(rng.permutation(np.arange(1, L + 1)).astype(np.int64), neigh, window, S, WS,
                            1e-9, objective == "time", 10 ** 9)
     routes = [S[0][r, 1:S[1][r] + 1].copy() for r in range(inst.n_machines)]
-    plan = Solution(tuple(tuple(zip(x.tolist(), mk.route_entrances(x, S[7])[0].tolist())) for x in routes))
+    plan = Solution(tuple(tuple(zip(x.tolist(), mk.route_entrances(x, S[7], node[k, 0], node[k, 1])[0].tolist()))
+                          for k, x in enumerate(routes)))
     return S, plan, start
 
 
@@ -107,7 +118,7 @@ def run_local_search(inst, objective, tour, window=100, seed=0):
 def test_local_search_scores_every_move_exactly_and_only_improves(objective):
     """counter[1] == 0: every applied move's O(1) score equals the recomputed route costs;
     the final state is the evaluator's value of its plan, never worse than the start."""
-    for inst, tour in cases(40, max_lines=14):
+    for inst, tour in cases(60, max_lines=14):
         S, plan, start = run_local_search(inst, objective, tour)
         assert S[12][1] == 0
         ev = evaluate(inst, plan)
@@ -132,10 +143,9 @@ def test_interpreted_copy_gives_the_same_results():
     py = mk.interpreted()
     assert not py.AVAILABLE and py is mk.interpreted()
     D, ll = np.array(inst.flat_distance), np.array(inst.line_length)
-    alpha, beta = machine_weights(inst, "time")
-    members, counts = type_arrays(alpha, beta)
-    a = mk.split_types(tour, D, ll, alpha, beta, members, counts, True)
-    b = py.split_types(tour, D, ll, alpha, beta, members, counts, True)
+    km = kernel_machines(inst, "time")
+    a = mk.split_types(tour, D, ll, *fleet(inst, "time"), km.members, km.counts, True)
+    b = py.split_types(tour, D, ll, *fleet(inst, "time"), km.members, km.counts, True)
     assert a[1] == b[1] and np.array_equal(a[0], b[0])
 
 
@@ -143,7 +153,9 @@ def test_long_segments_are_scored_by_an_upper_bound_exact_for_short_ones():
     """seg_ext (inner directions kept) never beats the exact extension and equals it for 1-2 lines;
     on a route whose directions are optimal it is exact for the segment as it is driven now."""
     for inst, tour in cases(20, max_lines=14):
-        alpha, beta = machine_weights(inst, "distance")
+        if not inst.paper_case:
+            continue
+        alpha, beta = fleet(inst, "distance")[:2]
         S, WS = mk.new_state(inst.n_lines, 1, np.array(inst.flat_distance), np.array(inst.line_length),
                              alpha[:1], beta[:1], inst.line_field)
         pieces = np.array([[0, tour.size]], np.int64)
@@ -172,7 +184,7 @@ def test_long_segments_are_scored_by_an_upper_bound_exact_for_short_ones():
 def test_field_blocks():
     inst = generate_instance(fields=3, machines=2, seed=1)
     lines = np.arange(1, inst.n_lines + 1, dtype=np.int64)  # field by field
-    alpha, beta = machine_weights(inst, "time")
+    alpha, beta = fleet(inst, "time")[:2]
     S, _ = mk.new_state(inst.n_lines, 2, np.array(inst.flat_distance), np.array(inst.line_length), alpha, beta,
                         inst.line_field)
     mk.load_routes(np.array([[0, inst.n_lines], [0, 0]], np.int64), lines, S)

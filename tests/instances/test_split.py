@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from instances.construct import nearest_tour, split_tour
-from instances.evaluate import evaluate, route_idle
+from instances.evaluate import evaluate, machine_values, route_idle
 from instances.generator import generate_instance
 from instances.instance import Instance
 from instances.machines import Machine
@@ -21,23 +21,25 @@ from instances.validate import validate
 
 
 def tiny_cases(n_cases: int):
-    """(instance, giant tour) pairs: metric farms, metric and non-metric matrices, mixed fleets."""
+    """(instance, giant tour) pairs: metric farms, metric and non-metric matrices, mixed fleets; every other
+    case with yards (machines starting and ending at the depot or 1-3 yards) and ready times."""
     out = []
     for seed in range(n_cases):
         rng = np.random.default_rng(seed)
         L = int(rng.integers(1, 7))
         M = int(rng.integers(1, 5))
         kind = seed % 4
-        if kind == 0:
+        yards = {"yards": int(rng.integers(1, 4)), "ready": 150.0} if seed % 8 >= 4 else {}
+        if kind == 0 and not yards:
             inst = generate_instance(lines=max(L, 1), machines=M, seed=seed)
-        elif kind == 1:
-            inst = random_matrix_instance(rng, L, M)
+        elif kind in (0, 1):
+            inst = random_matrix_instance(rng, L, M, **yards)
         elif kind == 2:
-            inst = random_matrix_instance(rng, L, M, break_triangle=True)
+            inst = random_matrix_instance(rng, L, M, break_triangle=True, **yards)
         else:  # identical machines (as in CARP files) plus one other
             m = Machine("A", 2.0, 5.0, 0.01, 0.005)
             fleet = (m,) * max(M - 1, 1) + (Machine("B", 1.5, 4.0, 0.008, 0.006),)
-            inst = random_matrix_instance(rng, L, len(fleet), break_triangle=True, machines=fleet)
+            inst = random_matrix_instance(rng, L, len(fleet), break_triangle=True, machines=fleet, **yards)
         tour = [int(x) for x in rng.permutation(np.arange(1, inst.n_lines + 1))]
         out.append((inst, tour))
     return out
@@ -45,17 +47,16 @@ def tiny_cases(n_cases: int):
 
 def brute_split(inst: Instance, tour: list[int], objective: str) -> float:
     """Best value over every machine order, every cut into M consecutive (possibly empty) pieces
-    and every entrance choice of every piece."""
-    alpha, beta = machine_weights(inst, objective)
+    and every entrance choice of every piece, each piece driven by its machine from its start to its
+    end (the evaluator's route_idle and machine_values)."""
     n, M = len(tour), inst.n_machines
 
     @lru_cache(maxsize=None)
-    def piece(a: int, b: int) -> tuple[float, float]:
-        if a == b:
-            return 0.0, 0.0
+    def piece(a: int, b: int, k: int) -> float:
         lines = tour[a:b]
-        idle = min(route_idle(inst, list(zip(lines, ent))) for ent in itertools.product((0, 1), repeat=b - a))
-        return idle, float(inst.line_length[lines].sum())
+        idle = min(route_idle(inst, list(zip(lines, ent)), k) for ent in itertools.product((0, 1), repeat=b - a))
+        t, c = machine_values(inst, k, idle, float(inst.line_length[lines].sum()))
+        return {"distance": idle, "time": t, "fuel": c}[objective]
 
     best = np.inf
     for order in itertools.permutations(range(M)):
@@ -63,8 +64,7 @@ def brute_split(inst: Instance, tour: list[int], objective: str) -> float:
             bounds = (0, *cuts, n)
             costs = []
             for k, a, b in zip(order, bounds[:-1], bounds[1:]):
-                s, w = piece(a, b)
-                costs.append(0.0 if a == b else alpha[k] * s + beta[k] * w)
+                costs.append(piece(a, b, k))
             v = max(costs) if objective == "time" else sum(costs)
             best = min(best, v)
     return best
@@ -119,6 +119,14 @@ def test_machine_types_group_equal_machines():
     assert of.tolist() == [0, 1, 0] and members == [[0, 2], [1]]
     of, members = machine_types(*machine_weights(inst, "distance"))
     assert members == [[0, 1, 2]]
+
+
+def test_machine_types_tell_yards_and_ready_times_apart():
+    inst = random_matrix_instance(np.random.default_rng(1), 3, 3, yards=2, ready=100.0)
+    cols = (*machine_weights(inst, "distance"), inst.start_node, inst.end_node)
+    _, members = machine_types(*cols)
+    places = {(int(inst.start_node[k]), int(inst.end_node[k])) for k in range(3)}
+    assert len(members) == len(places)
 
 
 def test_split_of_an_empty_or_partial_tour():
