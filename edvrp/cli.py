@@ -97,7 +97,7 @@ def emit_result(args: argparse.Namespace, result) -> None:
 #: ``edvrp solve`` option -> (parameter class name, its field); only these reach a method's params
 _OPTION_FIELDS = {
     "population": ("OGAParams", "population"), "generations": ("OGAParams", "generations"),
-    "plans": ("RandParams", "plans"),
+    "plans": ("RandParams", "plans"), "iterations": ("MemeticParams", "iterations"),
     "mip_gap": ("MipParams", "mip_gap"), "threads": ("MipParams", "threads"),
     "verbose": (("MipParams", "RoutingParams"), "verbose"),
 }
@@ -120,6 +120,8 @@ def params_from_options(method, args: argparse.Namespace):
         changes[fieldname] = v
     if t is not None and t.__name__ == "RandParams" and args.time_limit is not None and args.plans is None:
         changes["plans"] = None  # --time-limit alone: a time budget only (the paper's 1 s)
+    if t is not None and t.__name__ == "MemeticParams" and args.time_limit is not None and args.iterations is None:
+        changes["iterations"] = None  # --time-limit alone: the search runs until the limit
     return None if t is None else t(**changes)
 
 
@@ -434,6 +436,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--population", type=positive_int, default=None, help="GA population size")
     s.add_argument("--generations", type=positive_int, default=None, help="GA generations")
     s.add_argument("--plans", type=positive_int, default=None, help="rand: number of random plans")
+    s.add_argument("--iterations", type=positive_int, default=None,
+                   help="memetic: offspring to generate (default 3000; with --time-limit alone: until the limit)")
     s.add_argument("--time-limit", type=nonneg_float, default=None,
                    help="wall-clock seconds for the whole command from its start: imports, loading the "
                         "instance, solving and writing (default: none; routing 10 s)")

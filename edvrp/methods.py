@@ -99,7 +99,7 @@ def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit
     objective : {"distance", "time", "fuel"} (or s, t, c)
     method : str
         A registered method (:func:`method_names`): brute, oga, ga-no-order,
-        oga-greedy, oga-sort, rand, mip, routing, ...
+        oga-greedy, oga-sort, rand, memetic, mip, routing, ...
     time_limit : float, optional
         Wall-clock seconds for the whole solve (a production promise);
         experiments use the iteration budgets of ``params`` instead. Routing
@@ -110,7 +110,7 @@ def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit
     warm_start : Solution, optional
         A valid plan to start from (methods that cannot use one refuse it).
     params : object, optional
-        The method's parameter dataclass (``OGAParams``, ``RandParams``,
+        The method's parameter dataclass (``OGAParams``, ``RandParams``, ``MemeticParams``,
         ``MipParams``, ``RoutingParams``, ...); default: its defaults.
 
     Returns
@@ -183,6 +183,13 @@ def _routing(instance: Instance, objective: str, params: Any, *, deadline: Deadl
     return solve_routing(instance, objective, params, warm_start=warm_start, deadline=deadline)
 
 
+def _memetic(instance: Instance, objective: str, params: Any, *, deadline: Deadline, seed: int,
+             warm_start: Solution | None) -> Result:
+    from heuristics.memetic import solve_memetic
+
+    return solve_memetic(instance, objective, params, rng=seed, deadline=deadline, warm_start=warm_start)
+
+
 def _params(module: str, name: str) -> type:
     """A parameter class, imported on registration (the params modules import no solver)."""
     import importlib
@@ -191,7 +198,7 @@ def _params(module: str, name: str) -> type:
 
 
 def _register_all() -> None:
-    from heuristics.params import OGAParams, RandParams
+    from heuristics.params import MemeticParams, OGAParams, RandParams
 
     register(Method("brute", "exact optimum by dynamic programming over line subsets (L <= 8, M <= 4)",
                     None, _brute, exact=True, warm_start=False))
@@ -202,6 +209,9 @@ def _register_all() -> None:
         register(Method(name, text, OGAParams, _variant(name), randomised=True))
     register(Method("rand", "best of random plans (--plans N, default 40200, or --time-limit S)", RandParams,
                     _rand, warm_start=False, randomised=True))
+    register(Method("memetic", "memetic search: giant tours, exact split over the fleet, local search with optimal "
+                               "entrances (--iterations N, default 3000, or --time-limit S; --warm-start)",
+                    MemeticParams, _memetic, randomised=True))
     register(Method("mip", "exact MIP on HiGHS (endpoint tour/fleet models or the directed Pyomo model; "
                            "--time-limit, --mip-gap, --threads, --warm-start)",
                     _params("models.mip.params", "MipParams"), _mip, exact=True))

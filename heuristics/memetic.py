@@ -59,12 +59,12 @@ import logging
 import math
 import threading
 import time
-from dataclasses import asdict, dataclass, fields, replace
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 
 from heuristics import memetic_kernels as mk
+from heuristics.params import MemeticParams
 from instances.construct import nearest_tour
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
@@ -86,72 +86,6 @@ CHUNK_INTERPRETED = 300
 SPLIT_WORK = 4_000_000
 #: Relative improvement that counts (below it, a change is rounding).
 EPS = 1e-10
-
-
-@dataclass(frozen=True)
-class MemeticParams:
-    """Settings of :func:`solve_memetic` (frozen; bad values raise :class:`EdvrpError` naming the field).
-
-    Attributes
-    ----------
-    iterations : int or None
-        Offspring to generate (the reproducible budget); None: until the
-        deadline (then a deadline is required).
-    max_no_improve : int
-        Offspring without a new best plan before the population restarts.
-    population, offspring : int
-        Minimum population size mu and generation size lambda (survivor
-        selection runs at mu + lambda).
-    initial : int or None
-        Individuals of the first population (default ``2 * population``).
-    elite, close : int
-        Individuals protected by the biased fitness, and neighbours of the
-        diversity contribution.
-    neighbours : int
-        Granular neighbourhood size (nearest lines per line).
-    window : int
-        Largest position gap of a move inside one route (bounds the cost of
-        scoring an inner segment on very long routes).
-    rebalance : int
-        Split-and-descend rounds after each descent (0: none).
-    """
-
-    iterations: int | None = 3000
-    max_no_improve: int = 1000
-    population: int = 15
-    offspring: int = 25
-    initial: int | None = None
-    elite: int = 4
-    close: int = 5
-    neighbours: int = 15
-    window: int = 120
-    rebalance: int = 3
-
-    def __post_init__(self) -> None:
-        for name, low in (("max_no_improve", 1), ("population", 2), ("offspring", 1), ("elite", 0),
-                          ("close", 1), ("neighbours", 1), ("window", 1), ("rebalance", 0)):
-            _check_int(name, getattr(self, name), low)
-        for name in ("iterations", "initial"):
-            v = getattr(self, name)
-            if v is not None:
-                _check_int(name, v, 0 if name == "iterations" else 1)
-        if self.elite > self.population:
-            raise EdvrpError(f"elite: {self.elite} exceeds population {self.population}")
-
-    def replace(self, **changes: Any) -> "MemeticParams":
-        """A validated copy with some fields changed."""
-        unknown = set(changes) - {f.name for f in fields(self)}
-        if unknown:
-            raise EdvrpError(f"{sorted(unknown)[0]}: not a memetic parameter")
-        return replace(self, **changes)
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
-
-def _check_int(name: str, v: Any, low: int) -> None:
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
-        raise EdvrpError(f"{name}: must be an integer >= {low}, got {v!r}")
 
 
 @dataclass(frozen=True)
@@ -194,6 +128,11 @@ class MemeticStats:
     exact_split: bool
     score_mismatches: int
     progress: tuple[tuple[float, float], ...] = ()
+
+    @property
+    def first_plan_s(self) -> float:
+        """Seconds to the first plan (the benchmarks' common name for :attr:`time_to_first_s`)."""
+        return self.time_to_first_s
 
 
 # --------------------------------------------------------------------------- compiled or not
@@ -741,7 +680,8 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
     assert best is not None
     plan = eng.solution(best)
     accepted = None if start_plan is None else True
-    if fallback is not None and evaluate(instance, plan).value(objective) > evaluate(instance, fallback).value(objective):
+    if fallback is not None and (evaluate(instance, plan).value(objective)
+                                 > evaluate(instance, fallback).value(objective)):
         plan = fallback  # never worse than the start (rounding in the search's sums) or the numpy plan
     stats = MemeticStats(iterations=it, educations=eng.educations, evaluations=eng.evaluations,
                          restarts=restarts, best_iteration=best_iter, time_to_best_s=best_time,

@@ -395,7 +395,8 @@ def update_route(r, S):  # pragma: no cover - compiled
         y = dirs[r, i]
         v = seq[r, i]
         u = seq[r, i - 1]
-        dirs[r, i - 1] = 1 if V[0, r, i - 1, 1] + D[2 * u, 2 * v + y] < V[0, r, i - 1, 0] + D[2 * u + 1, 2 * v + y] else 0
+        a1 = V[0, r, i - 1, 1] + D[2 * u, 2 * v + y]
+        dirs[r, i - 1] = 1 if a1 < V[0, r, i - 1, 0] + D[2 * u + 1, 2 * v + y] else 0
     dirs[r, 0] = 0
     dirs[r, n + 1] = 0
     fcum[r, 0] = 0.0
@@ -560,10 +561,10 @@ def seg_ext(h0, h1, h, r, s, e, rev, seq, dirs, fcum, rcum, D):  # pragma: no co
         return h0, h1, h
     if rev == 0:
         f = seq[r, s]
-        l = seq[r, e]
+        z = seq[r, e]
     else:
         f = seq[r, e]
-        l = seq[r, s]
+        z = seq[r, s]
     # into the first line, in either direction
     t0 = min(h0 + D[2 * h + 1, 2 * f], h1 + D[2 * h, 2 * f])
     t1 = min(h0 + D[2 * h + 1, 2 * f + 1], h1 + D[2 * h, 2 * f + 1])
@@ -571,9 +572,9 @@ def seg_ext(h0, h1, h, r, s, e, rev, seq, dirs, fcum, rcum, D):  # pragma: no co
     if k == 1:
         return t0, t1, f
     if k == 2:
-        n0 = min(t0 + D[2 * f + 1, 2 * l], t1 + D[2 * f, 2 * l])
-        n1 = min(t0 + D[2 * f + 1, 2 * l + 1], t1 + D[2 * f, 2 * l + 1])
-        return n0, n1, l
+        n0 = min(t0 + D[2 * f + 1, 2 * z], t1 + D[2 * f, 2 * z])
+        n1 = min(t0 + D[2 * f + 1, 2 * z + 1], t1 + D[2 * f, 2 * z + 1])
+        return n0, n1, z
     if rev == 0:
         ea = 2 * seq[r, s + 1] + dirs[r, s + 1]  # entrance of the second line
         xb = 2 * seq[r, e - 1] + 1 - dirs[r, e - 1]  # exit of the last but one
@@ -583,7 +584,7 @@ def seg_ext(h0, h1, h, r, s, e, rev, seq, dirs, fcum, rcum, D):  # pragma: no co
         xb = 2 * seq[r, s + 1] + dirs[r, s + 1]
         mid = rcum[r, e - 1] - rcum[r, s + 1]
     a = min(t0 + D[2 * f + 1, ea], t1 + D[2 * f, ea]) + mid
-    return a + D[xb, 2 * l], a + D[xb, 2 * l + 1], l
+    return a + D[xb, 2 * z], a + D[xb, 2 * z + 1], z
 
 
 @_inline
@@ -1175,7 +1176,6 @@ def local_search(order, neigh, window, S, WS, eps, is_max, budget):  # pragma: n
     """
     seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
     prog, rmod, tested, step = WS[3], WS[4], WS[5], WS[6]
-    M = rlen.size
     G = neigh.shape[1]
     L = order.size
     while True:
@@ -1228,7 +1228,8 @@ def local_search(order, neigh, window, S, WS, eps, is_max, budget):  # pragma: n
 
 # --------------------------------------------------------------------------- set-up
 #: The kernels the search calls from Python (the others are compiled into them).
-ENTRY_POINTS = ("route_entrances", "piece_tables", "split_types", "split_order", "update_route", "load_routes", "local_search")
+ENTRY_POINTS = ("route_entrances", "piece_tables", "split_types", "split_order", "update_route", "load_routes",
+                "local_search")
 
 
 def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarray, beta: np.ndarray,

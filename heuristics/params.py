@@ -1,4 +1,4 @@
-"""The parameters of OGA and its ablation variants, validated once.
+"""The parameters of OGA and its ablation variants, rand and the memetic search, validated once.
 
 The defaults are the paper's (Sec. 3.1): population 200, 200 generations,
 crossover 0.6, local inversion 0.5, inter-group exchange 0.5, inter-group
@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
+
+import numpy as np
 
 from instances.errors import EdvrpError
 
@@ -113,3 +115,69 @@ class RandParams:
         v = self.plans
         if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
             raise EdvrpError(f"plans: must be an integer >= 1, got {v!r}")
+
+
+@dataclass(frozen=True)
+class MemeticParams:
+    """Settings of :func:`solve_memetic` (frozen; bad values raise :class:`EdvrpError` naming the field).
+
+    Attributes
+    ----------
+    iterations : int or None
+        Offspring to generate (the reproducible budget); None: until the
+        deadline (then a deadline is required).
+    max_no_improve : int
+        Offspring without a new best plan before the population restarts.
+    population, offspring : int
+        Minimum population size mu and generation size lambda (survivor
+        selection runs at mu + lambda).
+    initial : int or None
+        Individuals of the first population (default ``2 * population``).
+    elite, close : int
+        Individuals protected by the biased fitness, and neighbours of the
+        diversity contribution.
+    neighbours : int
+        Granular neighbourhood size (nearest lines per line).
+    window : int
+        Largest position gap of a move inside one route (bounds the cost of
+        scoring an inner segment on very long routes).
+    rebalance : int
+        Split-and-descend rounds after each descent (0: none).
+    """
+
+    iterations: int | None = 3000
+    max_no_improve: int = 1000
+    population: int = 15
+    offspring: int = 25
+    initial: int | None = None
+    elite: int = 4
+    close: int = 5
+    neighbours: int = 15
+    window: int = 120
+    rebalance: int = 3
+
+    def __post_init__(self) -> None:
+        for name, low in (("max_no_improve", 1), ("population", 2), ("offspring", 1), ("elite", 0),
+                          ("close", 1), ("neighbours", 1), ("window", 1), ("rebalance", 0)):
+            _check_int(name, getattr(self, name), low)
+        for name in ("iterations", "initial"):
+            v = getattr(self, name)
+            if v is not None:
+                _check_int(name, v, 0 if name == "iterations" else 1)
+        if self.elite > self.population:
+            raise EdvrpError(f"elite: {self.elite} exceeds population {self.population}")
+
+    def replace(self, **changes: Any) -> MemeticParams:
+        """A validated copy with some fields changed."""
+        unknown = set(changes) - {f.name for f in fields(self)}
+        if unknown:
+            raise EdvrpError(f"{sorted(unknown)[0]}: not a memetic parameter")
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _check_int(name: str, v: Any, low: int) -> None:
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
+        raise EdvrpError(f"{name}: must be an integer >= {low}, got {v!r}")

@@ -44,7 +44,7 @@ twins (:mod:`heuristics.memetic_kernels`) that the tests check against them.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

@@ -42,8 +42,8 @@ helps; :attr:`Split.exact` says which case applied.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 

@@ -643,7 +643,10 @@ def solver(method: str, memetic: Callable[..., Result] | None = None) -> Callabl
     if method == "memetic":
         if memetic is None:
             raise EdvrpError("memetic: heuristics.memetic is not there yet")
-        return lambda inst, obj, t: memetic(inst, obj, rng=SEED, deadline=Deadline(t))
+        from heuristics.params import MemeticParams
+
+        # the wall budget alone stops it (its default iteration budget would end some runs early)
+        return lambda inst, obj, t: memetic(inst, obj, MemeticParams(iterations=None), rng=SEED, deadline=Deadline(t))
     if method == "oga":
         from heuristics.oga import solve_oga
 

@@ -40,10 +40,12 @@ FACTOR = 1.25
 SLACK_MEAN = 0.002
 SLACK_MAX = 0.005
 
-#: name -> OGA parameters (population, generations) and seeds.
+#: name -> OGA parameters (population, generations) and seeds; ``memetic-1s`` is the memetic search
+#: with a 1 s time limit (issue 13's oracle target), next to OGA's (timed, so not a default test).
 CONFIGS: dict[str, dict[str, Any]] = {
     "default": {"population": 100, "generations": 100, "seeds": [0]},
     "paper": {"population": 200, "generations": 200, "seeds": [0, 1, 2]},
+    "memetic-1s": {"method": "memetic", "time_limit": 1.0, "seeds": [0]},
 }
 
 
@@ -57,15 +59,29 @@ def oga_gaps(config: str | dict[str, Any], rows: list[dict] | None = None,
     list of dict
         farm, objective, seed, optimum, oga (value), gap.
     """
-    from heuristics.oga import solve_oga
-    from heuristics.params import OGAParams
-
     cfg = CONFIGS[config] if isinstance(config, str) else config
-    params = OGAParams(population=cfg["population"], generations=cfg["generations"])
     rows = read_manifest() if rows is None else rows
+    if cfg.get("method") == "memetic":
+        from heuristics.memetic import compile_kernels, solve_memetic
+        from heuristics.params import MemeticParams
+        from instances.stopping import Deadline
+
+        compile_kernels()  # loaded once, outside the timed solves
+        limit = float(cfg["time_limit"])
+
+        def run(inst: Any, obj: str, seed: int) -> Any:
+            return solve_memetic(inst, obj, MemeticParams(iterations=None), rng=seed, deadline=Deadline(limit))
+    else:
+        from heuristics.oga import solve_oga
+        from heuristics.params import OGAParams
+
+        params = OGAParams(population=cfg["population"], generations=cfg["generations"])
+
+        def run(inst: Any, obj: str, seed: int) -> Any:
+            return solve_oga(inst, obj, params, rng=seed)
     out = []
     for seed in cfg["seeds"]:
-        for g in gaps_against(lambda inst, obj, seed=seed: solve_oga(inst, obj, params, rng=seed), rows, objectives):
+        for g in gaps_against(lambda inst, obj, seed=seed: run(inst, obj, seed), rows, objectives):
             out.append({"farm": g["farm"], "objective": g["objective"], "seed": seed, "optimum": g["optimum"],
                         "oga": g["value"], "gap": g["gap"]})
     order = {(r["farm"], r["objective"]): i for i, r in enumerate(rows)}
@@ -91,8 +107,7 @@ def tolerance_entry(config: str, gaps: list[dict[str, Any]]) -> dict[str, Any]:
     for obj, s in summarise(gaps).items():
         per[obj] = {**s, "mean_tolerance": s["mean"] * FACTOR + SLACK_MEAN,
                     "max_tolerance": s["max"] * FACTOR + SLACK_MAX}
-    return {"population": cfg["population"], "generations": cfg["generations"], "seeds": cfg["seeds"],
-            "objectives": per}
+    return {**cfg, "objectives": per}
 
 
 def write_gaps(path: Path, gaps: list[dict[str, Any]]) -> None:

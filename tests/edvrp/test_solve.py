@@ -15,7 +15,7 @@ import sys
 import pytest
 
 from edvrp.methods import METHODS, Method, get_method, method_names, register, solve
-from heuristics.params import OGAParams, RandParams
+from heuristics.params import MemeticParams, OGAParams, RandParams
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
 from instances.generator import generate_instance
@@ -27,7 +27,8 @@ from models.mip import MipParams
 from models.routing import RoutingParams
 
 #: small budgets so that every method takes well under a second on the 6-line farm
-QUICK = {"oga": OGAParams(population=40, generations=30), "rand": RandParams(plans=2000)}
+QUICK = {"oga": OGAParams(population=40, generations=30), "rand": RandParams(plans=2000),
+         "memetic": MemeticParams(iterations=20, population=6, offspring=6)}
 LIMIT = {"routing": 1.0}
 
 
@@ -49,7 +50,8 @@ def _params(name):
 
 
 def test_the_registry_has_every_method():
-    assert {"brute", "oga", "ga-no-order", "oga-greedy", "oga-sort", "rand", "mip", "routing"} <= set(method_names())
+    assert {"brute", "oga", "ga-no-order", "oga-greedy", "oga-sort", "rand", "memetic", "mip",
+            "routing"} <= set(method_names())
     assert method_names() == sorted(METHODS)
     assert {n for n in method_names() if get_method(n).exact} == {"brute", "mip"}
     assert {n for n in method_names() if not get_method(n).warm_start} == {"brute", "rand"}
@@ -114,6 +116,7 @@ def test_a_warm_start_is_validated(farm6):
 def test_params_reach_the_method(farm6):
     assert solve(farm6, "time", "oga", params=OGAParams(population=10, generations=0)).stats.generations == 0
     assert solve(farm6, "time", "rand", params=RandParams(plans=7)).stats.plans == 7
+    assert solve(farm6, "time", "memetic", params=MemeticParams(iterations=3)).stats.iterations == 3
     assert solve(farm6, "fuel", "mip", params=MipParams(subtour="flow")).stats.subtour == "flow"
     res = solve(farm6, "time", "routing", time_limit=0.2, params=RoutingParams(split_start=False))
     assert res.stats.start == "first_solution" and res.stats.time_limit == pytest.approx(0.2)

@@ -11,6 +11,7 @@ from heuristics.memetic import MemeticParams, MemeticStats, order_crossover, sol
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
 from instances.generator import generate_instance
+from instances.machines import Machine
 from instances.objectives import OBJECTIVES
 from instances.random_matrix import random_matrix_instance
 from instances.result import Status
@@ -49,6 +50,36 @@ def test_reaches_the_brute_force_optimum(objective):
         hits += res.value <= opt * (1 + 1e-9) + 1e-9
         assert res.stats.score_mismatches == 0
     assert hits >= 57
+
+
+def tiny_yards(seed: int):
+    """Tiny instances with 1-3 yards (machines start and end at the depot or a yard) and ready times
+    up to 150 s: metric and non-metric matrices, random (mixed) fleets and identical machines."""
+    rng = np.random.default_rng(1000 + seed)
+    L = int(rng.integers(2, 8))
+    M = int(rng.integers(1, 4))
+    kw = {"yards": int(rng.integers(1, 4)), "ready": 150.0, "break_triangle": bool(seed % 2)}
+    if seed % 3 == 2:
+        m = Machine("A", 2.0, 5.0, 0.01, 0.005)
+        return random_matrix_instance(rng, L, M + 1, machines=(m,) * M + (Machine("B", 1.5, 4.0, 0.008, 0.006),), **kw)
+    return random_matrix_instance(rng, L, M, **kw)
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_reaches_the_brute_force_optimum_with_yards_and_ready_times(objective):
+    """Issue 15: per-machine starts, ends, ready times and empty-route costs (t_k = ready_k + s_k/v_v +
+    w_k/v_w). Measured: 40/40 per objective at this budget; the test allows 38/40."""
+    hits = 0
+    for seed in range(40):
+        inst = tiny_yards(seed)
+        assert not inst.paper_case or inst.n_yards == 0
+        res = solve_memetic(inst, objective, BUDGET, rng=seed)
+        validate(inst, res.solution)
+        opt = solve_brute(inst, objective).values[objective]
+        assert res.value >= opt * (1 - 1e-9) - 1e-9
+        hits += res.value <= opt * (1 + 1e-9) + 1e-9
+        assert res.stats.score_mismatches == 0
+    assert hits >= 38
 
 
 @pytest.mark.parametrize("shape", [(1, 1), (1, 3), (2, 1), (3, 6), (9, 2)])
@@ -98,7 +129,7 @@ def test_warm_start_is_never_worse(farm):
 
 
 def test_warm_start_must_be_valid(farm):
-    with pytest.raises(Exception):
+    with pytest.raises(EdvrpError):
         solve_memetic(farm, "time", BUDGET, warm_start=Solution((((1, 0),),)))
 
 

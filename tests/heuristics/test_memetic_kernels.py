@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from heuristics import memetic_kernels as mk
+from heuristics.memetic import kernel_machines
 from instances.evaluate import evaluate
 from instances.generator import generate_instance
 from instances.instance import Instance
@@ -14,7 +15,6 @@ from instances.random_matrix import random_matrix_instance
 from instances.segments import optimal_entrances, piece_idle
 from instances.solution import Solution
 from instances.split import optimal_split
-from heuristics.memetic import kernel_machines
 
 
 def asymmetric(rng: np.random.Generator, L: int, M: int) -> Instance:

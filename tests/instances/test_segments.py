@@ -10,8 +10,16 @@ import pytest
 from instances.evaluate import route_idle
 from instances.generator import generate_instance
 from instances.random_matrix import random_matrix_instance
-from instances.segments import (IDENTITY, close_route, concat, leg_matrix, minplus, optimal_entrances,
-                                piece_idle, segment_matrix)
+from instances.segments import (
+    IDENTITY,
+    close_route,
+    concat,
+    leg_matrix,
+    minplus,
+    optimal_entrances,
+    piece_idle,
+    segment_matrix,
+)
 
 
 def instances_for(seed: int):

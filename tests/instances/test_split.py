@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import itertools
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import pytest
@@ -51,7 +51,7 @@ def brute_split(inst: Instance, tour: list[int], objective: str) -> float:
     end (the evaluator's route_idle and machine_values)."""
     n, M = len(tour), inst.n_machines
 
-    @lru_cache(maxsize=None)
+    @cache
     def piece(a: int, b: int, k: int) -> float:
         lines = tour[a:b]
         idle = min(route_idle(inst, list(zip(lines, ent)), k) for ent in itertools.product((0, 1), repeat=b - a))

@@ -52,3 +52,13 @@ def test_summarise():
     assert set(s) == {"time", "fuel"}
     assert s["time"] == pytest.approx({"runs": 2, "mean": 0.05, "max": 0.1, "optimal_share": 0.5})
     assert s["fuel"]["optimal_share"] == 1.0
+
+
+def test_the_memetic_entry_next_to_ogas():
+    """Issue 13's oracle target: the memetic search at 1 s finds the proven optimum on >= 95 % of the pairs
+    (the committed measurement; rebuilt by ``--configs memetic-1s``, timed, so not re-run here)."""
+    entry = load_tolerance()["configs"]["memetic-1s"]
+    assert {k: entry[k] for k in ("method", "time_limit", "seeds")} == CONFIGS["memetic-1s"]
+    runs = sum(e["runs"] for e in entry["objectives"].values())
+    hits = sum(e["runs"] * e["optimal_share"] for e in entry["objectives"].values())
+    assert runs == len(ROWS) and hits >= 0.95 * runs
