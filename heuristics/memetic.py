@@ -156,6 +156,7 @@ def load_kernels(K=mk) -> None:
     off, em, node = np.zeros(M), np.zeros(M), np.zeros((M, 3), np.int64)
     tour = np.arange(1, L + 1, dtype=np.int64)
     K.route_entrances(tour, D, 0, 0)
+    K.piece_tables(tour, D, node, np.arange(M, dtype=np.int64))  # also called from Python-free code: load it here
     pieces, _ = K.split_types(tour, D, length, alpha, beta, off, em, node, np.array([[0, 1]], np.int64),
                               np.array([2], np.int64), True)
     K.split_order(tour, D, length, alpha, beta, off, em, node, np.arange(M, dtype=np.int64), False)
@@ -585,7 +586,7 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
         K = mk
         if not mk.AVAILABLE:
             K = mk.interpreted()
-        elif not kernels_ready():
+        elif not (kernels_loaded() or kernels_ready()):  # loaded here, or loadable from the cache
             if deadline.time_limit is None:
                 log.info("memetic: compiling the kernels (once; cached on disk)")
                 compile_kernels()

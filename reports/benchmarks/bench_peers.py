@@ -674,6 +674,10 @@ def _warm_up(methods: Sequence[str], memetic: Callable[..., Result] | None) -> N
     from instances.generator import generate_instance
 
     tiny = generate_instance(lines=6, machines=2, seed=0)
+    if "memetic" in methods and memetic is not None:
+        from heuristics.memetic import compile_kernels
+
+        compile_kernels()  # loaded (or compiled) untimed: a 0.2 s warm-up run alone may not finish loading them
     for m in methods:
         if m == "mip" or (m == "memetic" and memetic is None):
             continue
@@ -1016,6 +1020,7 @@ def run_scaling(make: Callable[[int, int], Instance], lines: Sequence[int] = SCA
 
     memetic = memetic_solver() if "memetic" in methods else None
     done = {(int(r["lines"]), r["objective"], r["method"], float(r["budget"])) for r in _read_scaling(path)}
+    _warm_up([m for m in methods if m == "memetic"], memetic)  # its kernels load untimed
     say = progress or (lambda s: None)
     for n in lines:
         inst = make(n, seed)

@@ -331,6 +331,7 @@ def test_solve_help_lists_every_method(cli):
     ("oga-greedy", ["--population", "20", "--generations", "5"]),
     ("oga-sort", ["--population", "20", "--generations", "5"]),
     ("rand", ["--plans", "300"]),
+    ("memetic", ["--iterations", "5"]),
 ])
 def test_solve_same_seed_same_plan(method, opts, farm_file, tmp_path, cli):
     inst, path = farm_file
@@ -347,6 +348,14 @@ def test_solve_same_seed_same_plan(method, opts, farm_file, tmp_path, cli):
         assert printed["routes"] == [[list(s) for s in r] for r in sol.routes]
         outs.append(sol.routes)
     assert outs[0] == outs[1]
+
+
+def test_memetic_time_limit_alone_searches_until_it(farm_file, cli):
+    inst, path = farm_file
+    code, out, err = cli("solve", path, "--method", "memetic", "--objective", "time", "--time-limit", "1.5", "--json")
+    assert code == 0, err
+    printed = json.loads(out)
+    assert printed["status"] == "time_limit" and printed["method"] == "memetic"
 
 
 def test_rand_time_limit_and_bad_population(farm_file, cli, cli_fails):
