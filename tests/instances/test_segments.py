@@ -144,3 +144,29 @@ def test_piece_idle_is_the_optimal_route_of_each_piece(seed):
                     assert P[a, b] == 0.0
                 else:
                     assert P[a, b] == pytest.approx(brute_route(inst, lines[a:b])[0], rel=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_entrances_piece_table_and_closing_per_machine_with_yards(seed):
+    """Each machine from its start to its end (yards, non-metric every other seed): the optimal entrances
+    against all 2^n direction choices by the evaluator's route_idle, every piece of piece_idle likewise,
+    and close_route of the segment matrix."""
+    rng = np.random.default_rng(500 + seed)
+    inst = random_matrix_instance(rng, int(rng.integers(1, 7)), int(rng.integers(1, 4)),
+                                  break_triangle=bool(seed % 2), yards=int(rng.integers(1, 4)), ready=50.0)
+    lines = [int(x) for x in rng.permutation(np.arange(1, inst.n_lines + 1))]
+    for k in range(inst.n_machines):
+        def best(xs, k=k):
+            return min(route_idle(inst, list(zip(xs, ent)), k) for ent in itertools.product((0, 1), repeat=len(xs)))
+
+        steps, idle = optimal_entrances(inst, lines, k)
+        assert idle == pytest.approx(best(lines), rel=1e-12)
+        assert route_idle(inst, steps, k) == pytest.approx(idle, rel=1e-12)
+        assert optimal_entrances(inst, [], k) == ([], float(inst.empty_idle[k]))
+        P = piece_idle(inst, lines, k)
+        for a in range(len(lines) + 1):
+            assert P[a, a] == inst.empty_idle[k]
+            for b in range(a + 1, len(lines) + 1):
+                assert P[a, b] == pytest.approx(best(lines[a:b]), rel=1e-12)
+        S = segment_matrix(inst, lines)
+        assert close_route(inst, S, lines[0], lines[-1], k) == pytest.approx(idle, rel=1e-12)
