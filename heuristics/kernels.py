@@ -258,27 +258,51 @@ def placement(instance) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 _KERNELS = ("crossover_rows", "transfer_rows", "sorting_rows", "greedy_rows", "objective_rows")
 
 
+def cache_ready(module, names: tuple[str, ...] | None = None) -> bool:
+    """True when the numba kernels ``names`` of ``module`` (default: all of them) need no compiling.
+
+    A kernel needs none when it is already compiled in this process or numba's
+    on-disk cache index holds a valid entry for it (numba keys the index on a
+    hash of the source file, so an edit invalidates it and a restored file
+    validates it again). Under a time limit a method must not pay a
+    first-ever compilation (10-60 s), so it asks this first and otherwise runs
+    its uncompiled code.
+    """
+    import glob
+    import os
+
+    if names is None:
+        names = tuple(n for n, v in vars(module).items() if hasattr(v, "py_func") and hasattr(v, "signatures"))
+    for name in names:
+        disp = getattr(module, name)
+        if not hasattr(disp, "signatures"):
+            return False  # not compiled at all (numba missing)
+        if disp.signatures:
+            continue
+        try:
+            if not disp._cache._cache_file._load_index():  # numba's own validity test (source hash)
+                return False
+            continue
+        except AttributeError:  # pragma: no cover - other numba versions: compare file times
+            pass
+        try:
+            cache_dir = disp._cache._cache_path
+        except AttributeError:  # pragma: no cover
+            return False
+        stem = os.path.splitext(os.path.basename(module.__file__))[0]
+        line = disp.py_func.__code__.co_firstlineno
+        index = glob.glob(os.path.join(cache_dir, f"{stem}.{name}-{line}.*.nbi"))
+        if not index or max(os.path.getmtime(f) for f in index) < os.path.getmtime(module.__file__):
+            return False
+    return True
+
+
 def loads_quickly() -> bool:
-    """True when the kernels need no compiling: loaded in this process, or cached on disk.
+    """True when OGA's kernels need no compiling: loaded in this process, or cached on disk.
 
     OGA under a time limit uses the numpy path when this is False, because a
     first-ever compilation (10-30 s) would blow the limit.
     """
-    if not AVAILABLE:
-        return False
-    import glob
-    import os
+    import sys
 
-    src = os.path.getmtime(__file__)
-    for name in _KERNELS:
-        disp = globals()[name]
-        if disp.signatures:
-            continue
-        try:
-            cache_dir = disp._cache._cache_path  # numba's cache directory for this module
-        except AttributeError:  # pragma: no cover - other numba versions
-            return False
-        index = glob.glob(os.path.join(cache_dir, f"kernels.{name}-*.nbi"))
-        if not index or max(os.path.getmtime(f) for f in index) < src:
-            return False
-    return True
+    return AVAILABLE and cache_ready(sys.modules[__name__], _KERNELS)
