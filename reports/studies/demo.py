@@ -6,11 +6,12 @@ Usage::
 
 Writes ``farm.png``, ``simple_plan.png``, ``oga_<objective>.png`` (OGA's plan
 for each objective), ``convergence.png`` (OGA's best value per generation) and
-``README.md`` (the markdown summary) into ``--out``. The main section runs OGA
+``README.md`` (the markdown summary) into ``--out``; ``memetic_<objective>.png`` too. The main section runs OGA
 (paper configuration) on the three objectives and certifies each plan with the
 MIP warm-started from it (:func:`models.certify.certify_plan`, ``--time-limit``
 seconds per objective in total), giving the table of heuristic value, MIP best
-plan, bound, certified gap and status. Each section is one function returning
+plan, bound, certified gap and status; the next one does the same for the memetic
+search and sets both certified gaps side by side against the better bound. Each section is one function returning
 its markdown, so later issues add sections without touching the others.
 """
 
@@ -101,18 +102,26 @@ HEURISTIC_SHARE = 0.25
 
 
 def certify_all(inst: Instance, time_limit: float = CERTIFY_SECONDS, seed: int = 0,
-                params: Any = None) -> dict[str, Any]:
-    """OGA on each objective, certified by the warm-started MIP: objective -> Result of the certificate."""
-    from heuristics.oga import solve_oga
+                params: Any = None, heuristic: str = "oga") -> dict[str, Any]:
+    """``heuristic`` (oga or memetic) on each objective, certified by the MIP warm-started from its plan:
+    objective -> Result of the certificate."""
     from instances.stopping import Deadline
     from models.certify import certify_plan
 
     out = {}
     for obj in OBJECTIVES:
         deadline = Deadline(time_limit)
-        oga = solve_oga(inst, obj, params, rng=seed, deadline=Deadline(HEURISTIC_SHARE * time_limit))
-        out[obj] = r = certify_plan(inst, obj, oga, exact="mip", deadline=deadline, seed=seed)
-        log.info("%s: OGA %.6g, best %.6g, bound %s, %s", obj, oga.value, r.value, r.bound, r.stats.verdict)
+        h_deadline = Deadline(HEURISTIC_SHARE * time_limit)
+        if heuristic == "oga":
+            from heuristics.oga import solve_oga
+
+            h = solve_oga(inst, obj, params, rng=seed, deadline=h_deadline)
+        else:
+            from heuristics.memetic import solve_memetic
+
+            h = solve_memetic(inst, obj, rng=seed, deadline=h_deadline)
+        out[obj] = r = certify_plan(inst, obj, h, exact="mip", deadline=deadline, seed=seed)
+        log.info("%s: %s %.6g, best %.6g, bound %s, %s", obj, heuristic, h.value, r.value, r.bound, r.stats.verdict)
     return out
 
 
@@ -165,11 +174,13 @@ def convergence_figure(results: dict[str, Any], path: Path) -> None:
 
 
 def section_certified(inst: Instance, out: Path, time_limit: float = CERTIFY_SECONDS, seed: int = 0,
-                      params: Any = None) -> str:
-    """OGA on the three objectives, each certified by the MIP; the table, plans and convergence."""
+                      params: Any = None, results: dict[str, Any] | None = None) -> str:
+    """OGA on the three objectives, each certified by the MIP; the table, plans and convergence
+    (``results``: :func:`certify_all`'s, when already computed)."""
     from instances.render import render
 
-    results = certify_all(inst, time_limit, seed, params)
+    if results is None:
+        results = certify_all(inst, time_limit, seed, params)
     conf = "the paper's configuration (population 200, 200 generations)" if params is None else (
         f"population {params.population}, {params.generations} generations")
     parts = [f"## OGA, certified by the MIP\n\nOGA ({conf}, seed {seed}) on each objective; its plan is the "
@@ -188,6 +199,40 @@ def section_certified(inst: Instance, out: Path, time_limit: float = CERTIFY_SEC
         render(inst, oga.solution, out / name,
                title=f"{inst.name}: OGA for {obj}, {SYMBOLS[obj]} = {_fmt(oga.value, obj)} {UNITS[obj]}")
         parts.append(f"### OGA's plan for {obj}\n\n{plan_table(inst, oga.solution)}\n![OGA {obj}]({name})\n")
+    return "\n".join(parts)
+
+
+def section_memetic(inst: Instance, out: Path, oga: dict[str, Any], time_limit: float = CERTIFY_SECONDS,
+                    seed: int = 0) -> str:
+    """The memetic search on the three objectives, certified like OGA; both gaps against the better bound."""
+    from instances.render import render
+    from models.certificate import certify_value
+
+    mem = certify_all(inst, time_limit, seed, heuristic="memetic")
+    rows = ["| objective | OGA | certified gap | memetic | certified gap | best plan | bound | memetic s |",
+            "|---|---|---|---|---|---|---|---|"]
+    for obj in OBJECTIVES:
+        a, b = oga[obj], mem[obj]
+        bounds = [x for x in (a.bound, b.bound) if x is not None]
+        bound = max(bounds) if bounds else None
+        best = min(a.value, b.value)
+        gaps = [certify_value(r.stats.start.value, bound, incumbent=best).gap for r in (a, b)]
+        fmt = ["-" if g is None else f"{100 * g:.2f} %" for g in gaps]
+        rows.append(f"| {obj} {SYMBOLS[obj]} ({UNITS[obj]}) | {_fmt(a.stats.start.value, obj)} | {fmt[0]} "
+                    f"| {_fmt(b.stats.start.value, obj)} | {fmt[1]} | {_fmt(best, obj)} | {_fmt(bound, obj)} "
+                    f"| {b.stats.start.runtime_s:.1f} |")
+    parts = [f"## The memetic search, certified\n\nThe memetic search (`heuristics/memetic.py`: giant tour, exact "
+             f"split over the fleet, local search with optimal entrances, a population; seed {seed}, "
+             f"{HEURISTIC_SHARE * time_limit:g} s at most) on each objective, certified like OGA above (the MIP "
+             f"warm-started from its plan, {time_limit:g} s per objective in all: `edvrp certify FARM --objective X "
+             f"--heuristic memetic --time-limit {time_limit:g}`). Both heuristics' certified gaps are against the "
+             f"better of the two bounds.\n\n" + "\n".join(rows) + "\n"]
+    for obj, r in mem.items():
+        name = f"memetic_{obj}.png"
+        m = r.stats.start
+        render(inst, m.solution, out / name,
+               title=f"{inst.name}: memetic for {obj}, {SYMBOLS[obj]} = {_fmt(m.value, obj)} {UNITS[obj]}")
+        parts.append(f"### The memetic plan for {obj}\n\n{plan_table(inst, m.solution)}\n![memetic {obj}]({name})\n")
     return "\n".join(parts)
 
 
@@ -224,8 +269,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         inst, source = load_instance(args.farm), f"`{args.farm}`"
     else:
         inst, source = load_default_farm()
+    oga = certify_all(inst, args.time_limit, args.seed, params)
     sections = [section_farm(inst, source, out),
-                section_certified(inst, out, args.time_limit, args.seed, params),
+                section_certified(inst, out, args.time_limit, args.seed, params, results=oga),
+                section_memetic(inst, out, oga, args.time_limit, args.seed),
                 section_simple_plan(inst, out)]
     path = write_summary(out, sections)
     print(f"wrote {path} and {len(list(out.glob('*.png')))} figures in {out}")

@@ -64,6 +64,23 @@ def test_demo_certification_table(tiny_demo):
         assert gap == pytest.approx(max(0.0, (oga - opt) / oga), abs=1e-4)
 
 
+def test_demo_memetic_table_sets_both_gaps_against_the_better_bound(tiny_demo):
+    """The memetic search finds the optimum of the tiny farm; its gap is 0 and OGA's is against the same bound."""
+    inst, out, _ = tiny_demo
+    assert (out / "memetic_time.png").read_bytes()[:4] == b"\x89PNG"
+    text = (out / "README.md").read_text()
+    table = text[text.index("| objective | OGA | certified gap | memetic |"):].split("\n\n")[0].splitlines()[2:]
+    assert len(table) == 3
+    for row, obj in zip(table, ("distance", "time", "fuel")):
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        opt = evaluate(inst, solve_brute(inst, obj)).value(obj)
+        fmt = (lambda v: f"{v:.3f}") if obj == "fuel" else (lambda v: f"{v:.1f}")
+        assert cells[3] == fmt(opt) and cells[4] == "0.00 %", (obj, cells)  # memetic: the optimum
+        assert cells[5] == fmt(opt) and cells[6] == fmt(opt)  # best plan, bound
+        oga = float(cells[1])
+        assert float(cells[2].rstrip(" %")) / 100 == pytest.approx(max(0.0, (oga - opt) / oga), abs=1e-4)
+
+
 def test_default_farm_matches_its_generator_options():
     gen = pytest.importorskip("instances.generator")
     inst, source = load_default_farm()
