@@ -13,6 +13,9 @@ $(PY):
 $(STAMP): pyproject.toml | $(PY)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev]'
+	@# compile the memetic search's numba kernels once (cached on disk; ~1 min CPU) so that its
+	@# first time-limited run is compiled, not interpreted
+	$(PY) -c "from heuristics.memetic import compile_kernels; print(f'memetic kernels ready in {compile_kernels():.1f} s')"
 	@touch $(STAMP)
 
 install: $(STAMP)

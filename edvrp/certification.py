@@ -29,7 +29,7 @@ from instances.stopping import Deadline, check_time_limit
 
 log = logging.getLogger(__name__)
 
-HEURISTICS = ("oga", "oga-greedy", "oga-sort", "ga-no-order")
+HEURISTICS = ("oga", "oga-greedy", "oga-sort", "ga-no-order", "memetic")
 DEFAULT_TIME_LIMIT = 60.0
 HEURISTIC_SHARE = 0.25
 

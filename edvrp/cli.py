@@ -473,7 +473,7 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("certify", help="run a heuristic, warm-start exact solvers from it, certify its gap")
     c.add_argument("instance", help="edvrp-instance/1 or edvrp-matrix/1|2 file")
     c.add_argument("--objective", required=True, help="distance|time|fuel (or s|t|c)")
-    c.add_argument("--heuristic", default="oga", choices=["oga", "oga-greedy", "oga-sort", "ga-no-order"],
+    c.add_argument("--heuristic", default="oga", choices=["oga", "oga-greedy", "oga-sort", "ga-no-order", "memetic"],
                    help="heuristic to certify (default oga, paper configuration)")
     c.add_argument("--exact", default="mip", choices=["mip", "routing", "both"],
                    help="exact solver(s) warm-started from the heuristic's plan (default mip); routing gives plans "
