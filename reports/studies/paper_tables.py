@@ -73,6 +73,9 @@ def farm_seed(fields: int, machines: int, rep: int) -> int:
 EXTRAS = ("routing", "memetic")
 #: OR-Tools routing's budget in the tables: guided local search stopped after this many solutions.
 ROUTING_SOLUTIONS = 100
+#: The memetic search's budget in the tables: offspring (a reproducible budget; on these farms 500 gave
+#: the same plans as the default 3000 at a sixth of the time, measured on six farms).
+MEMETIC_ITERATIONS = 500
 
 
 def make_tasks(table1_per_cell: int, ablation_per_cell: int, rand_plans: int | None,
@@ -103,6 +106,8 @@ def make_tasks(table1_per_cell: int, ablation_per_cell: int, rand_plans: int | N
                         t.update(rand_plans=rand_plans, rand_seconds=rand_seconds)
                     if method == "routing":
                         t.update(routing_solutions=ROUTING_SOLUTIONS)
+                    if method == "memetic":
+                        t.update(memetic_params={"iterations": MEMETIC_ITERATIONS})
                     tasks[tuple(t[k] for k in KEY)] = t
     return list(tasks.values())
 
@@ -133,7 +138,7 @@ def run_task(task: dict) -> list[dict]:
             from heuristics.memetic import MemeticParams, solve_memetic
 
             sol = solve_memetic(inst, obj, MemeticParams(**task.get("memetic_params", {})), rng=seed)
-            budget, compiled = getattr(sol.stats, "iterations", None), True
+            budget, compiled = sol.stats.iterations, sol.stats.compiled
         else:
             sol = solve_variant(inst, obj, task["method"], OGAParams(), rng=seed)
             budget = sol.stats.evaluations
@@ -404,9 +409,9 @@ def main(argv: list[str] | None = None) -> int:
                    help="rand's plan budget (default: OGA's evaluations, 40200)")
     p.add_argument("--rand-seconds", type=float, default=None, metavar="S",
                    help="rand's time budget instead (the paper: 1 s; not reproducible)")
-    p.add_argument("--extras", default="routing", metavar="M,M",
+    p.add_argument("--extras", default="routing,memetic", metavar="M,M",
                    help=f"methods beyond the paper's, on the ablation's farms (of {', '.join(EXTRAS)}; "
-                        f"default routing; '' for none)")
+                        f"default both; '' for none)")
     p.add_argument("--extras-farms", type=int, default=None, metavar="N",
                    help="run the extras on the first N ablation farms of each cell (default: all; --full: 30)")
     add_campaign_args(p, default_out=REPORTS_DIR, report_only=True)

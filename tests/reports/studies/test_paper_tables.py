@@ -99,3 +99,21 @@ def test_the_report_has_the_intervals_the_cells_the_extras_and_the_figure(tmp_pa
     assert "## Ratios with 95 % confidence intervals" in md and "| OGA / rand | 1.000 [1.000, 1.000]" in md
     assert "| routing / OGA |" in md and "## Per (fields, machines)" in md and "| 1 | 3 | 5 |" in md
     assert (tmp_path / "fig.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_extras_run_on_the_first_farms_of_each_cell_with_reproducible_budgets():
+    from reports.studies.paper_tables import MEMETIC_ITERATIONS, ROUTING_SOLUTIONS
+
+    tasks = make_tasks(4, 3, 40200, None, ("routing", "memetic"), extras_per_cell=2)
+    extra = [t for t in tasks if t["method"] in ("routing", "memetic")]
+    assert {t["rep"] for t in extra} == {0, 1} and len(extra) == 2 * 15 * 2
+    assert len([t for t in tasks if t["method"] == "oga-sort"]) == 3 * 15
+    mem = next(t for t in extra if t["method"] == "memetic")
+    rout = next(t for t in extra if t["method"] == "routing")
+    assert mem["memetic_params"] == {"iterations": MEMETIC_ITERATIONS}
+    assert rout["routing_solutions"] == ROUTING_SOLUTIONS
+    small = {**mem, "memetic_params": {"iterations": 20}}
+    rows = run_task(small)
+    assert [r["objective"] for r in rows] == ["distance", "time", "fuel"]
+    assert all(r["plans"] == 20 and r["compiled"] in (True, False) for r in rows)
+    assert [r["distance"] for r in run_task(small)] == [r["distance"] for r in rows]  # seeded: the same plans
