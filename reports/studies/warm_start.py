@@ -91,15 +91,30 @@ def paper_seed(fields: int, machines: int, rep: int) -> int:
 
 
 def make_tasks(mid: tuple, paper: tuple, limits: dict[str, float], oga: dict[str, int],
-               objectives: tuple[str, ...] = OBJECTIVES) -> list[dict]:
-    """One task per (farm, objective)."""
+               objectives: tuple[str, ...] = OBJECTIVES, start: str = "oga") -> list[dict]:
+    """One task per (farm, objective); ``start``: the heuristic whose plan is the warm start (oga, memetic)."""
     farms = [{"farm": f"mid-l{n}-m{m}-s{s}", "kind": "mid", "lines": n, "fields": None,
               "machines": m, "seed": s} for n, m, s in mid]
     farms += [{"farm": f"paper-f{f}-m{m}-r{r}", "kind": "paper", "lines": None, "fields": f,
                "machines": m, "seed": paper_seed(f, m, r)} for f, m, r in paper]
     return [{**farm, "objective": obj, "mip_limit": float(limits["mip"]),
              "routing_limit": float(limits["routing"]), "population": int(oga["population"]),
-             "generations": int(oga["generations"])} for farm in farms for obj in objectives]
+             "generations": int(oga["generations"]), "start_method": start}
+            for farm in farms for obj in objectives]
+
+
+#: The memetic search's budget as a start (offspring; reproducible, about a second on paper-size farms).
+MEMETIC_START_ITERATIONS = 500
+
+
+def start_plan(inst: Instance, obj: str, task: dict) -> Result:
+    """The warm start: OGA (the paper's configuration) or the memetic search (500 offspring), seeded."""
+    if task.get("start_method", "oga") == "memetic":
+        from heuristics.memetic import MemeticParams, solve_memetic
+
+        return solve_memetic(inst, obj, MemeticParams(iterations=MEMETIC_START_ITERATIONS), rng=task["seed"])
+    return solve_oga(inst, obj, OGAParams(population=task["population"], generations=task["generations"]),
+                     rng=task["seed"])
 
 
 def task_instance(task: dict) -> Instance:
@@ -149,11 +164,11 @@ def run_task(task: dict) -> list[dict]:
     """OGA, then MIP and routing cold and warm on one farm and objective: four rows."""
     inst = task_instance(task)
     obj = task["objective"]
-    params = OGAParams(population=task["population"], generations=task["generations"])
-    start = solve_oga(inst, obj, params, rng=task["seed"])
+    start = start_plan(inst, obj, task)
     v0 = start.value
     base = {"farm": task["farm"], "objective": obj, "kind": task["kind"], "n_lines": inst.n_lines,
-            "machines": inst.n_machines, "oga_value": v0, "oga_s": start.runtime_s, "code": code_version()}
+            "machines": inst.n_machines, "oga_value": v0, "oga_s": start.runtime_s, "code": code_version(),
+            "start_method": task.get("start_method", "oga")}
     rows = []
     for solver in SOLVERS:
         limit = task[f"{solver}_limit"]
@@ -328,10 +343,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--full", action="store_true", help="20 mid-size + 15 paper-size farms, MIP 120 s, routing 30 s")
     p.add_argument("--mip-limit", type=float, default=None, metavar="S", help="MIP time limit per run")
     p.add_argument("--routing-limit", type=float, default=None, metavar="S", help="routing time limit per run")
+    p.add_argument("--start", choices=["oga", "memetic"], default="oga",
+                   help="the heuristic whose plan is the warm start (default oga; memetic: 500 offspring; "
+                        "its columns keep the names oga_value/oga_s)")
+    p.add_argument("--paper-only", action="store_true", help="only the paper-size farms")
     add_campaign_args(p, default_out=REPORTS_DIR, report_only=True)
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    name = "warm_start_full" if a.full else "warm_start"
+    name = ("warm_start_full" if a.full else "warm_start") + ("_memetic" if a.start == "memetic" else "")
     kw = campaign_kwargs(a, csv_name=f"{name}.csv")
     md_path = kw["csv_path"].with_suffix(".md")
     limits = dict(FULL_LIMITS if a.full else QUICK_LIMITS)
@@ -340,17 +359,27 @@ def main(argv: list[str] | None = None) -> int:
     if a.routing_limit is not None:
         limits["routing"] = a.routing_limit
     mid, paper = full_farms() if a.full else (QUICK_MID, QUICK_PAPER)
-    command = ".venv/bin/python -m reports.studies.warm_start" + (" --full" if a.full else "") + "".join(
+    if a.paper_only:
+        mid = ()
+    command = ".venv/bin/python -m reports.studies.warm_start" + (" --full" if a.full else "") + \
+        (" --start memetic" if a.start == "memetic" else "") + (" --paper-only" if a.paper_only else "") + "".join(
         f" --{k}-limit {getattr(a, k + '_limit'):g}" for k in ("mip", "routing")
         if getattr(a, k + "_limit") is not None)
     if a.report_only:
         rows = read_rows(kw["csv_path"])
     else:
         d = OGAParams()
-        tasks = make_tasks(mid, paper, limits, {"population": d.population, "generations": d.generations})
+        tasks = make_tasks(mid, paper, limits, {"population": d.population, "generations": d.generations},
+                           start=a.start)
         rows = run_campaign(tasks, run_task, key=KEY, desc=name, **kw)
-    title = "Warm-starting the MIP and the routing model from OGA" + (" (full size)" if a.full else " (quick)")
-    return publish(report(rows, title, command), md_path, kw["csv_path"])
+    label = "OGA" if a.start == "oga" else "memetic"
+    title = f"Warm-starting the MIP and the routing model from {label}" + (" (full size)" if a.full else " (quick)")
+    text = report(rows, title, command)
+    if label != "OGA":  # the report names the start OGA; here the start is the memetic search
+        text = text.replace("OGA (paper configuration, seeded) gives the start",
+                            f"the memetic search ({MEMETIC_START_ITERATIONS} offspring, seeded) gives the start")
+        text = text.replace("OGA's", "memetic's").replace("OGA", "memetic")
+    return publish(text, md_path, kw["csv_path"])
 
 
 if __name__ == "__main__":
