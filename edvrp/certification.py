@@ -43,7 +43,7 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
     ----------
     instance : Instance
     objective : {"distance", "time", "fuel"}
-    heuristic : {"oga", "oga-greedy", "oga-sort", "ga-no-order"}
+    heuristic : {"oga", "oga-greedy", "oga-sort", "ga-no-order", "memetic"}
     exact : {"mip", "routing", "both"}
     time_limit : float or None
         Seconds for the whole call; None: no limit (the MIP runs to

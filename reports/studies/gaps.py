@@ -41,7 +41,7 @@ from heuristics.baselines import oga_evaluations, solve_rand, solve_variant
 from heuristics.oga import solve_oga
 from heuristics.params import OGAParams, RandParams
 from instances.generator import PUBLIC_SIDE, generate_instance
-from instances.objectives import OBJECTIVES
+from instances.objectives import OBJECTIVES, parse_objective
 from models.bounds import lower_bound
 from models.certificate import certify_value
 from models.mip import solve_mip
@@ -357,6 +357,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--extend", default=None, metavar="BASE.csv",
                    help="keep the methods and bounds of an earlier run's CSV, add the memetic search and the "
                         "makespan bound, certify again (writes --csv, default gaps.csv)")
+    p.add_argument("--objectives", default=",".join(OBJECTIVES), metavar="O,O",
+                   help="with --extend: only these objectives' tasks (default all; a later run adds the rest)")
     add_campaign_args(p, default_out=REPORTS_DIR, report_only=True)
     a = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
@@ -379,7 +381,8 @@ def main(argv: list[str] | None = None) -> int:
             base = read_rows(a.extend)
             if not base:
                 p.error(f"--extend: {a.extend}: no rows")
-            tasks = extension_tasks(base, mem, blim)
+            wanted = {parse_objective(o) for o in a.objectives.split(",") if o}
+            tasks = [t for t in extension_tasks(base, mem, blim) if t["objective"] in wanted]
             command += f" --extend {a.extend}" + (f" --memetic-limit {mem:g}" if mem != 10.0 else "") + \
                 (f" --bound-limit {blim:g}" if blim not in (30.0, None) else "")
             rows = run_campaign(tasks, run_extension, key=KEY, desc=name, **kw)
