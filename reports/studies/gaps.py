@@ -391,8 +391,9 @@ def main(argv: list[str] | None = None) -> int:
             tasks = make_tasks(farms, mip_limit, a.routing_limit, params, oga_evaluations(params), memetic_limit=mem,
                                bound_limit=blim)
             rows = run_campaign(tasks, run_task, key=KEY, desc=name, **kw)
+    per_cell = max((int(r["rep"]) + 1 for r in rows if r.get("rep") not in (None, "")), default=farms)
     title = "Certified optimality gaps on paper-size farms" + (" (full size)" if a.full else
-                                                               f" (quick: {farms} farm(s) per cell)")
+                                                               f" (quick: {per_cell} farm(s) per cell)")
     return publish(report(rows, title, command), md_path, kw["csv_path"])
 
 

@@ -88,3 +88,22 @@ def test_markdown_is_generated_from_the_csv(tiny):
     assert [(c["objective"], c["fields"], c["machines"]) for c in cells] == [("distance", 1, 3), ("fuel", 1, 3)]
     fuel = cells[1]
     assert fuel["oga_mean"] == pytest.approx(row["gap"]) and fuel["oga_max"] == pytest.approx(row["gap"])
+
+
+def test_extension_adds_the_memetic_search_and_certifies_again(tiny, monkeypatch_module):
+    """--extend: the earlier rows kept as they were, the memetic search added, one bound for all."""
+    rows, _, inst = tiny
+    tasks = gaps.extension_tasks(rows, memetic_limit=0.5, bound_limit=None)
+    assert [(t["farm"], t["objective"]) for t in tasks] == [("f1-m3-r0", "fuel"), ("f1-m3-r0", "distance")]
+    new = gaps.run_extension(tasks[0])
+    assert [r["method"] for r in new] == list(gaps.METHODS)
+    old = {r["method"]: r for r in rows if r["objective"] == "fuel"}
+    opt = solve_brute(inst, "fuel").values["fuel"]
+    bound = {r["bound"] for r in new}.pop()
+    for r in new:
+        if r["method"] != "memetic":
+            assert r["value"] == old[r["method"]]["value"] and r["runtime_s"] == old[r["method"]]["runtime_s"]
+        assert r["gap"] == pytest.approx(max(0.0, (r["value"] - bound) / r["value"]))
+    mem = next(r for r in new if r["method"] == "memetic")
+    assert mem["value"] == pytest.approx(opt, rel=1e-9)  # 7 lines: the memetic search finds the optimum
+    assert mem["memetic_limit"] == 0.5 and all(r["best_known"] <= mem["value"] for r in new)
