@@ -177,7 +177,6 @@ def section_certified(inst: Instance, out: Path, time_limit: float = CERTIFY_SEC
                       params: Any = None, results: dict[str, Any] | None = None) -> str:
     """OGA on the three objectives, each certified by the MIP; the table, plans and convergence
     (``results``: :func:`certify_all`'s, when already computed)."""
-    from instances.render import render
 
     if results is None:
         results = certify_all(inst, time_limit, seed, params)
@@ -193,19 +192,27 @@ def section_certified(inst: Instance, out: Path, time_limit: float = CERTIFY_SEC
              f"found a better plan, *gap* when the limit ran out first. Every value is re-scored by "
              f"`instances.evaluate`.\n\n{certified_table(results)}\n![OGA convergence](convergence.png)\n"]
     convergence_figure(results, out / "convergence.png")
-    for obj, r in results.items():
-        name = f"oga_{obj}.png"
-        oga = r.stats.start
-        render(inst, oga.solution, out / name,
-               title=f"{inst.name}: OGA for {obj}, {SYMBOLS[obj]} = {_fmt(oga.value, obj)} {UNITS[obj]}")
-        parts.append(f"### OGA's plan for {obj}\n\n{plan_table(inst, oga.solution)}\n![OGA {obj}]({name})\n")
+    parts += plan_sections(inst, out, results, "oga", "OGA's plan")
     return "\n".join(parts)
+
+
+def plan_sections(inst: Instance, out: Path, results: dict[str, Any], name: str, heading: str) -> list[str]:
+    """Per objective: the certified heuristic's plan, its table and its figure ``<name>_<objective>.png``."""
+    from instances.render import render
+
+    parts = []
+    for obj, r in results.items():
+        png = f"{name}_{obj}.png"
+        plan = r.stats.start
+        render(inst, plan.solution, out / png,
+               title=f"{inst.name}: {name} for {obj}, {SYMBOLS[obj]} = {_fmt(plan.value, obj)} {UNITS[obj]}")
+        parts.append(f"### {heading} for {obj}\n\n{plan_table(inst, plan.solution)}\n![{name} {obj}]({png})\n")
+    return parts
 
 
 def section_memetic(inst: Instance, out: Path, oga: dict[str, Any], time_limit: float = CERTIFY_SECONDS,
                     seed: int = 0) -> str:
     """The memetic search on the three objectives, certified like OGA; both gaps against the better bound."""
-    from instances.render import render
     from models.certificate import certify_value
 
     mem = certify_all(inst, time_limit, seed, heuristic="memetic")
@@ -227,12 +234,7 @@ def section_memetic(inst: Instance, out: Path, oga: dict[str, Any], time_limit: 
              f"warm-started from its plan, {time_limit:g} s per objective in all: `edvrp certify FARM --objective X "
              f"--heuristic memetic --time-limit {time_limit:g}`). Both heuristics' certified gaps are against the "
              f"better of the two bounds.\n\n" + "\n".join(rows) + "\n"]
-    for obj, r in mem.items():
-        name = f"memetic_{obj}.png"
-        m = r.stats.start
-        render(inst, m.solution, out / name,
-               title=f"{inst.name}: memetic for {obj}, {SYMBOLS[obj]} = {_fmt(m.value, obj)} {UNITS[obj]}")
-        parts.append(f"### The memetic plan for {obj}\n\n{plan_table(inst, m.solution)}\n![memetic {obj}]({name})\n")
+    parts += plan_sections(inst, out, mem, "memetic", "The memetic plan")
     return "\n".join(parts)
 
 
