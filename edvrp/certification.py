@@ -29,7 +29,7 @@ from instances.stopping import Deadline, check_time_limit
 
 log = logging.getLogger(__name__)
 
-HEURISTICS = ("oga", "oga-greedy", "oga-sort", "ga-no-order")
+HEURISTICS = ("oga", "oga-greedy", "oga-sort", "ga-no-order", "memetic")
 DEFAULT_TIME_LIMIT = 60.0
 HEURISTIC_SHARE = 0.25
 
@@ -43,7 +43,7 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
     ----------
     instance : Instance
     objective : {"distance", "time", "fuel"}
-    heuristic : {"oga", "oga-greedy", "oga-sort", "ga-no-order"}
+    heuristic : {"oga", "oga-greedy", "oga-sort", "ga-no-order", "memetic"}
     exact : {"mip", "routing", "both"}
     time_limit : float or None
         Seconds for the whole call; None: no limit (the MIP runs to

@@ -97,7 +97,7 @@ def emit_result(args: argparse.Namespace, result) -> None:
 #: ``edvrp solve`` option -> (parameter class name, its field); only these reach a method's params
 _OPTION_FIELDS = {
     "population": ("OGAParams", "population"), "generations": ("OGAParams", "generations"),
-    "plans": ("RandParams", "plans"),
+    "plans": ("RandParams", "plans"), "iterations": ("MemeticParams", "iterations"),
     "mip_gap": ("MipParams", "mip_gap"), "threads": ("MipParams", "threads"),
     "verbose": (("MipParams", "RoutingParams"), "verbose"),
 }
@@ -120,6 +120,8 @@ def params_from_options(method, args: argparse.Namespace):
         changes[fieldname] = v
     if t is not None and t.__name__ == "RandParams" and args.time_limit is not None and args.plans is None:
         changes["plans"] = None  # --time-limit alone: a time budget only (the paper's 1 s)
+    if t is not None and t.__name__ == "MemeticParams" and args.time_limit is not None and args.iterations is None:
+        changes["iterations"] = None  # --time-limit alone: the search runs until the limit
     return None if t is None else t(**changes)
 
 
@@ -214,12 +216,29 @@ def cmd_solve(args: argparse.Namespace) -> int:
     params = params_from_options(method, args)
     if args.warm_start and not method.warm_start:
         raise EdvrpError(f"--warm-start: method {method.name!r} does not use a warm start")
+    start_method = None
+    if args.warm_start_method:
+        if args.warm_start:
+            raise EdvrpError("--warm-start-method: give either a plan (--warm-start) or a method, not both")
+        if not method.warm_start:
+            raise EdvrpError(f"--warm-start-method: method {method.name!r} does not use a warm start")
+        start_method = get_method(args.warm_start_method)
     check_outputs([args.instance, args.warm_start], [("-o/--output", args.output)])
     inst = load_instance(args.instance)
     warm = _scored_file(inst, args.warm_start) if args.warm_start else None
     _stop_if_interrupted()
-    res = solve(inst, objective, method.name, time_limit=_left(args.time_limit), seed=args.seed, warm_start=warm,
-                params=params)
+    if start_method is not None:
+        from edvrp.warm_start import solve_warm
+
+        chained = solve_warm(inst, objective, method.name, start_method.name, time_limit=_left(args.time_limit),
+                             seed=args.seed, params=params)
+        if not args.json:
+            print(f"warm start: {start_method.name} {chained.start.value:.6g} "
+                  f"({chained.start.status.value}, {chained.start.runtime_s:.2f} s)")
+        res = chained.result
+    else:
+        res = solve(inst, objective, method.name, time_limit=_left(args.time_limit), seed=args.seed,
+                    warm_start=warm, params=params)
     emit_result(args, res)
     return 130 if res.status is Status.INTERRUPTED else 0
 
@@ -434,12 +453,17 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--population", type=positive_int, default=None, help="GA population size")
     s.add_argument("--generations", type=positive_int, default=None, help="GA generations")
     s.add_argument("--plans", type=positive_int, default=None, help="rand: number of random plans")
+    s.add_argument("--iterations", type=positive_int, default=None,
+                   help="memetic: offspring to generate (default 3000; with --time-limit alone: until the limit)")
     s.add_argument("--time-limit", type=nonneg_float, default=None,
                    help="wall-clock seconds for the whole command from its start: imports, loading the "
                         "instance, solving and writing (default: none; routing 10 s)")
     s.add_argument("--mip-gap", type=nonneg_float, default=None, help="relative MIP gap to stop at")
     s.add_argument("--threads", type=positive_int, default=None, help="MIP: HiGHS threads (default 1)")
     s.add_argument("--warm-start", default=None, metavar="SOL.json", help="a plan to start from")
+    s.add_argument("--warm-start-method", default=None, metavar="M",
+                   help="run method M first (a quarter of --time-limit, its default settings) and start from "
+                        "its plan, e.g. --method mip --warm-start-method memetic")
     s.add_argument("--verbose", action="store_true", help="show the solver's log")
     s.add_argument("--json", action="store_true",
                    help="print the result as edvrp-solution/1 JSON (plan, values, status, bound, gap, stats)")
@@ -449,7 +473,7 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("certify", help="run a heuristic, warm-start exact solvers from it, certify its gap")
     c.add_argument("instance", help="edvrp-instance/1 or edvrp-matrix/1|2 file")
     c.add_argument("--objective", required=True, help="distance|time|fuel (or s|t|c)")
-    c.add_argument("--heuristic", default="oga", choices=["oga", "oga-greedy", "oga-sort", "ga-no-order"],
+    c.add_argument("--heuristic", default="oga", choices=["oga", "oga-greedy", "oga-sort", "ga-no-order", "memetic"],
                    help="heuristic to certify (default oga, paper configuration)")
     c.add_argument("--exact", default="mip", choices=["mip", "routing", "both"],
                    help="exact solver(s) warm-started from the heuristic's plan (default mip); routing gives plans "
