@@ -32,11 +32,15 @@ log = logging.getLogger(__name__)
 HEURISTICS = ("oga", "oga-greedy", "oga-sort", "ga-no-order", "memetic")
 DEFAULT_TIME_LIMIT = 60.0
 HEURISTIC_SHARE = 0.25
+#: The other heuristic whose plan also starts the exact solvers, and its share of the time left.
+DEFAULT_START_METHOD = "memetic"
+START_SHARE = 0.15
 
 
 def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: str = "mip", *,
             time_limit: float | None = DEFAULT_TIME_LIMIT, seed: int = 0, params: Any = None,
-            mip_params: Any = None, tolerance: float | None = None, use_simple_bound: bool = True) -> Result:
+            mip_params: Any = None, tolerance: float | None = None, use_simple_bound: bool = True,
+            start_method: str | None = DEFAULT_START_METHOD) -> Result:
     """Run ``heuristic``, warm-start ``exact`` from its plan, and certify the heuristic's gap.
 
     Parameters
@@ -57,6 +61,11 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
         Certified gap at or below which the heuristic is proven optimal (default: the MIP's gap).
     use_simple_bound : bool
         Also use :func:`models.bounds.lower_bound` and keep the larger bound.
+    start_method : str or None
+        When it is not ``heuristic``: run it too (:data:`START_SHARE` of the time after the
+        heuristic) and start the exact solvers from the better plan; the certificate stays the
+        heuristic's. Default ``memetic`` (measured in ``reports/warm_start_memetic.md``: as the
+        MIP's start it helped in half the cases and never hurt); None: the heuristic's plan only.
 
     Returns
     -------
@@ -82,8 +91,13 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
     h_limit = None if limit is None else max(0.0, HEURISTIC_SHARE * deadline.remaining())
     h = solve(instance, objective, heuristic, time_limit=h_limit, seed=seed, params=params)
     log.info("%s: %s = %.6g in %.2f s", heuristic, objective, h.value, h.runtime_s)
+    other = None
+    if start_method is not None and start_method != heuristic and not deadline.expired():
+        s_limit = None if limit is None else START_SHARE * deadline.remaining()
+        other = solve(instance, objective, start_method, time_limit=s_limit, seed=seed)
+        log.info("%s (start of the exact solvers): %.6g in %.2f s", start_method, other.value, other.runtime_s)
     return certify_plan(instance, objective, h, exact=exact, deadline=deadline, seed=seed, mip_params=mip_params,
-                        tolerance=tolerance, use_simple_bound=use_simple_bound)
+                        tolerance=tolerance, use_simple_bound=use_simple_bound, incumbent=other)
 
 
 def _plan(res: Result) -> dict[str, Any]:

@@ -251,7 +251,9 @@ def cmd_certify(args: argparse.Namespace) -> int:
     check_outputs([args.instance], [("-o/--output", args.output)])
     inst = load_instance(args.instance)
     _stop_if_interrupted()
+    start = None if args.warm_start_method == "none" else args.warm_start_method
     res = certify(inst, objective, heuristic=args.heuristic, exact=args.exact, time_limit=_left(args.time_limit),
+                  start_method=start,
                   seed=args.seed)
     if args.output:
         save_result(res, args.output)
@@ -475,6 +477,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--objective", required=True, help="distance|time|fuel (or s|t|c)")
     c.add_argument("--heuristic", default="oga", choices=["oga", "oga-greedy", "oga-sort", "ga-no-order", "memetic"],
                    help="heuristic to certify (default oga, paper configuration)")
+    c.add_argument("--warm-start-method", default="memetic", choices=["memetic", "oga", "none"],
+                   help="also run this heuristic (15 %% of the time after the first) and start the exact solvers "
+                        "from the better plan; the certificate stays the heuristic's (default memetic; none: off)")
     c.add_argument("--exact", default="mip", choices=["mip", "routing", "both"],
                    help="exact solver(s) warm-started from the heuristic's plan (default mip); routing gives plans "
                         "only, so its certificate uses the solver-free combinatorial bound")

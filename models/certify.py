@@ -92,7 +92,7 @@ class CertifyStats:
 def certify_plan(instance: Instance, objective: str, start: Result, *, exact: str = "mip",
                  deadline: Deadline | None = None, seed: int = 0, mip_params: Any = None,
                  tolerance: float | None = None, use_simple_bound: bool = True,
-                 use_makespan_bound: bool = True) -> Result:
+                 use_makespan_bound: bool = True, incumbent: Result | None = None) -> Result:
     """Certify ``start``: warm-start ``exact`` from it and bound its gap (see the module docstring).
 
     Parameters
@@ -112,6 +112,10 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         Also use :func:`models.bounds.lower_bound` and keep the larger bound.
     use_makespan_bound : bool
         Makespan with the MIP: run :func:`models.makespan_bounds.makespan_bound` first (module docstring).
+    incumbent : Result, optional
+        Another plan known for the same objective (e.g. the memetic search's): the exact solvers
+        start from the better of it and ``start`` (listed in ``stats.solvers`` under its method);
+        the certificate remains ``start``'s.
     """
     from models.bounds import lower_bound
     from models.mip import MipParams, solve_mip
@@ -132,6 +136,12 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         nonlocal best
         if res.value < best.value - 1e-12 * max(1.0, best.value):
             best = res
+
+    if incumbent is not None:
+        if incumbent.objective != objective:
+            raise EdvrpError(f"incumbent: a plan for {incumbent.objective}, certified for {objective}")
+        solvers.append((incumbent.method, incumbent))
+        better(incumbent)
 
     if exact in ("routing", "both"):
         if deadline.time_limit is None:

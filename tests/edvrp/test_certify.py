@@ -84,10 +84,26 @@ def test_both_uses_mip_bound_and_best_plan_of_both(tiny_farm):
     opt = solve_brute(tiny_farm, "fuel").value
     res = certify(tiny_farm, "fuel", exact="both", time_limit=15, params=SMALL)
     solvers = dict(res.stats.solvers)
-    assert set(solvers) == {"routing", "mip"}
+    assert set(solvers) == {"memetic", "routing", "mip"}  # memetic: the default second start
     vals = [s.values["fuel"] for s in solvers.values()] + [res.stats.start.values["fuel"]]
     assert res.values["fuel"] == pytest.approx(min(vals), rel=1e-12)
     assert res.bound == pytest.approx(opt, rel=1e-6)
+
+
+def test_the_second_start_seeds_the_solvers_but_the_certificate_is_the_heuristics(tiny_farm):
+    """start_method: the memetic plan starts the exact solvers; the certified gap is OGA's own."""
+    from instances.result import Result
+
+    bad = OGAParams(population=4, generations=1)  # a weak OGA plan
+    res = certify(tiny_farm, "time", time_limit=20, params=bad, seed=1)
+    st = res.stats
+    mem = st.solver("memetic")
+    assert isinstance(mem, Result) and mem.method == "memetic"
+    assert res.value <= min(mem.value, st.start.value) + 1e-9
+    assert st.certificate.gap == pytest.approx(max(0.0, (st.start.value - res.bound) / st.start.value))
+    off = certify(tiny_farm, "time", time_limit=20, params=bad, seed=1, start_method=None)
+    assert off.stats.solver("memetic") is None and off.stats.start.value == st.start.value
+    assert off.bound <= solve_brute(tiny_farm, "time").value * (1 + 1e-9)
 
 
 def test_both_never_hands_out_more_than_the_limit(tiny_farm):
