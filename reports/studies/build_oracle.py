@@ -15,7 +15,9 @@ Steps:
    neighbouring lines are due (see :mod:`instances.crop`);
 2. one campaign task per (farm, objective) (:func:`reports.campaign.run_campaign`,
    resumable, ``runs.csv``): the MIP (:func:`models.mip.solve_mip`), warm-started
-   from a small fixed OGA run, with the time limit of :func:`time_limit_for`; where
+   from a small fixed OGA run, with the time limit of :func:`time_limit_for` (makespan:
+   :func:`models.certify.certify_plan` from OGA's and the memetic search's plans, i.e.
+   the column-generation bound of :mod:`models.makespan_bounds`, then the MIP); where
    L <= 8 also brute force (:func:`models.brute.solve_brute`), which must agree;
 3. ``manifest.csv``: only the (farm, objective) pairs whose optimum the MIP *proved*
    (status ``optimal``, and the brute-force value equal where it ran), with the optimum
@@ -93,10 +95,23 @@ def solve_task(task: dict) -> list[dict]:
     obj = task["objective"]
     start = solve_oga(inst, obj, OGAParams(population=100, generations=100), rng=0)
     t0 = time.perf_counter()
-    res = solve_mip(inst, obj, time_limit=task["time_limit"], warm_start=start.solution, seed=0)
+    if obj == "time":
+        # makespan: the memetic plan as a second start, then the column-generation bound and the MIP
+        # (models.certify.certify_plan); "optimal" only when the bound meets the best plan
+        from heuristics.memetic import MemeticParams, solve_memetic
+        from instances.stopping import Deadline
+        from models.certify import certify_plan
+
+        mem = solve_memetic(inst, obj, MemeticParams(iterations=1000), rng=0)
+        res = certify_plan(inst, obj, start, exact="mip", deadline=Deadline(task["time_limit"]), seed=0,
+                           incumbent=mem)
+        prover = res.stats.bound_source
+    else:
+        res = solve_mip(inst, obj, time_limit=task["time_limit"], warm_start=start.solution, seed=0)
+        prover = "mip"
     mip_time = time.perf_counter() - t0
     row: dict[str, Any] = {"farm": task["farm"], "objective": obj, "file": task["file"],
-                           "lines": inst.n_lines, "machines": inst.n_machines,
+                           "lines": inst.n_lines, "machines": inst.n_machines, "prover": prover,
                            "mip_status": res.status.value, "mip_value": res.value,
                            "mip_bound": res.bound, "mip_gap": res.gap,
                            "mip_time_s": round(mip_time, 3), "time_limit": task["time_limit"],
@@ -117,13 +132,13 @@ def manifest_rows(runs: list[dict], specs: list[dict]) -> list[dict]:
     for r in runs:
         if r.get("error") or r.get("mip_status") != "optimal" or r["farm"] not in by_name:
             continue
-        how = "mip"
+        how = r.get("prover") or "mip"
         if r.get("brute_value") is not None:
             if abs(r["brute_value"] - r["mip_value"]) > AGREE_RTOL * max(1.0, abs(r["brute_value"])):
                 logging.getLogger(__name__).error("%s %s: MIP %.9g != brute force %.9g; left out",
                                                   r["farm"], r["objective"], r["mip_value"], r["brute_value"])
                 continue
-            how = "mip+brute"
+            how = f"{how}+brute"
         s = by_name[r["farm"]]
         out.append({"farm": r["farm"], "file": s["file"], "objective": r["objective"],
                     "optimum": r["mip_value"], "proven_by": how, "solve_time_s": r["mip_time_s"],

@@ -42,6 +42,23 @@ def test_worker_proves_a_tiny_farm(tmp_path):
     assert sum(len(r) for r in row["routes"]) == 6
 
 
+def test_worker_proves_a_tiny_makespan_with_the_certifier(tmp_path):
+    """Makespan: certify_plan from OGA's and the memetic plans; the prover is the bound that won."""
+    inst = small_farm(2, 6, 2, seed=5)
+    (tmp_path / "farms").mkdir()
+    save_matrix(inst, tmp_path / "farms" / "x.json")
+    task = {"farm": inst.name, "objective": "time", "file": "farms/x.json", "dir": str(tmp_path),
+            "time_limit": 60.0}
+    (row,) = bo.solve_task(task)
+    assert row["mip_status"] == "optimal" and row["prover"] in ("colgen", "branch-and-price", "mip")
+    assert row["mip_value"] == pytest.approx(row["brute_value"], rel=1e-6)
+    assert row["mip_bound"] <= row["mip_value"] * (1 + 1e-9)
+    (man,) = bo.manifest_rows([{**row, "mip_time_s": row["mip_time_s"]}],
+                              [{"name": inst.name, "file": "farms/x.json", "lines": 6, "fields": 2, "machines": 2,
+                                "seed": 5}])
+    assert man["proven_by"] == f"{row['prover']}+brute"
+
+
 def test_stale_farm_is_refused(tmp_path):
     spec = farm_specs()[0]
     (tmp_path / "farms").mkdir()
