@@ -44,8 +44,10 @@ def test_suite_shape():
     # every objective has proven optima, makespan included
     for obj in OBJECTIVES:
         assert sum(r["objective"] == obj for r in ROWS) >= 15, obj
-    assert all(r["proven_by"] in ("mip", "mip+brute") for r in ROWS)
-    assert all((r["proven_by"] == "mip+brute") == (r["lines"] <= 8) for r in ROWS)
+    provers = ("mip", "colgen", "branch-and-price")
+    assert all(r["proven_by"].removesuffix("+brute") in provers for r in ROWS)
+    assert all(r["proven_by"].endswith("+brute") == (r["lines"] <= 8) for r in ROWS)
+    assert all(r["proven_by"].startswith("mip") for r in ROWS if r["objective"] != "time")
 
 
 def test_stored_plans_score_their_optimum():
