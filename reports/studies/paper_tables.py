@@ -376,21 +376,25 @@ def report(rows: list[dict], title: str, command: str, figure_path=None) -> str:
         out.append(f"| {LABEL[m]} / OGA | " + " | ".join(_ci(ratio_ci(rows, m, "oga", o, ab)) for o in OBJ)
                    + f" | {paper} |")
     extras = [m for m in EXTRAS if any(r["method"] == m for r in rows)]
+    ex = _farms(rows, ["oga"] + extras) if extras else set()  # the farms every extra method ran on
     for m in extras:
-        out.append(f"| {LABEL[m]} / OGA | " + " | ".join(_ci(ratio_ci(rows, m, "oga", o, ab)) for o in OBJ) + " | |")
+        out.append(f"| {LABEL[m]} / OGA | " + " | ".join(_ci(ratio_ci(rows, m, "oga", o, ex)) for o in OBJ) + " | |")
     out += [""]
     if extras:
-        out += [f"Extra columns (not in the paper), on the ablation's {len(ab)} farms: "
+        per_cell = sorted({sum(1 for k in ex if k[:2] == (f, m)) for f in FIELDS for m in MACHINES})
+        out += [f"Extra columns (not in the paper), on {len(ex)} of the ablation's farms (the first "
+                + "/".join(str(n) for n in per_cell) + " of each cell): "
                 + "; ".join({"routing": f"OR-Tools routing, guided local search stopped after {ROUTING_SOLUTIONS} "
                                         "solutions (a reproducible budget)",
-                             "memetic": "the memetic search (heuristics.memetic) with its default iteration budget"
+                             "memetic": f"the memetic search (heuristics.memetic), {MEMETIC_ITERATIONS} offspring "
+                                        "(a reproducible budget)"
                              }[m] for m in extras) + ".", ""]
     out += ["## Per (fields, machines)", ""]
     out += cell_table(rows, t1, [("oga", "rand")], f"Table 1 ({len(t1)} farms)")
     out += cell_table(rows, ab, [(m, "oga") for m in ("oga-greedy", "oga-sort", "ga-no-order")],
                       f"Ablation ({len(ab)} farms)")
     if extras:
-        out += cell_table(rows, ab, [(m, "oga") for m in extras], "Extra columns")
+        out += cell_table(rows, ex, [(m, "oga") for m in extras], f"Extra columns ({len(ex)} farms)")
     if figure_path is not None:
         figure(rows, t1, ab, extras, figure_path)
         from pathlib import Path
