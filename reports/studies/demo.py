@@ -9,7 +9,7 @@ for each objective), ``convergence.png`` (OGA's best value per generation) and
 ``README.md`` (the markdown summary) into ``--out``; ``memetic_<objective>.png`` too. The main section runs OGA
 (paper configuration) on the three objectives and certifies each plan with the
 MIP warm-started from it (:func:`models.certify.certify_plan`, ``--time-limit``
-seconds per objective in total), giving the table of heuristic value, MIP best
+seconds per objective in total), giving the table of heuristic value, best
 plan, bound, certified gap and status; the next one does the same for the memetic
 search and sets both certified gaps side by side against the better bound. Each section is one function returning
 its markdown, so later issues add sections without touching the others.
@@ -132,19 +132,18 @@ def _fmt(v: float | None, obj: str) -> str:
 
 
 def certified_table(results: dict[str, Any]) -> str:
-    """Markdown table: per objective OGA's value, the MIP's best plan, best bound, certified gap, status."""
-    rows = ["| objective | OGA | MIP best plan | bound | certified gap of OGA | status | OGA s | MIP s | MIP status |",
+    """Markdown table: per objective OGA's value, the best plan found, the best bound (and which), OGA's
+    certified gap, the verdict, the seconds of OGA and of the exact solvers, and the best plan's status."""
+    rows = ["| objective | OGA | best plan | bound | certified gap of OGA | verdict | OGA s | exact s | status |",
             "|---|---|---|---|---|---|---|---|---|"]
     for obj, r in results.items():
         st = r.stats
-        mip = st.solver("mip")
-        mip_best = None if mip is None else mip.value
         gap = "-" if st.certificate.gap is None else f"{100 * st.certificate.gap:.2f} %"
         src = "" if st.bound_source in (None, "mip") else f" ({st.bound_source})"
+        exact_s = sum(x.runtime_s for name, x in st.solvers if name in ("mip", "colgen", "routing"))
         rows.append(f"| {obj} {SYMBOLS[obj]} ({UNITS[obj]}) | {_fmt(st.start.value, obj)} "
-                    f"| {_fmt(mip_best, obj)} | {_fmt(r.bound, obj)}{src} | {gap} | {st.verdict} "
-                    f"| {st.start.runtime_s:.1f} | {0 if mip is None else mip.runtime_s:.1f} "
-                    f"| {'-' if mip is None else mip.status.value} |")
+                    f"| {_fmt(r.value, obj)} | {_fmt(r.bound, obj)}{src} | {gap} | {st.verdict} "
+                    f"| {st.start.runtime_s:.1f} | {exact_s:.1f} | {r.status.value} |")
     return "\n".join(rows) + "\n"
 
 
@@ -160,7 +159,7 @@ def convergence_figure(results: dict[str, Any], path: Path) -> None:
         hist = list(r.stats.start.stats.history)
         ax.plot(range(len(hist)), hist, color="#1f77b4", lw=1.6, label="OGA best")
         if r.value < r.stats.start.value:
-            ax.axhline(r.value, color="#2ca02c", ls="-.", lw=1, label="MIP best plan")
+            ax.axhline(r.value, color="#2ca02c", ls="-.", lw=1, label="best plan found")
         if r.bound is not None:
             ax.axhline(r.bound, color="#d62728", ls="--", lw=1, label=f"bound ({r.stats.bound_source})")
         ax.set_title(f"{obj} ({SYMBOLS[obj]})")

@@ -53,7 +53,7 @@ def test_demo_certification_table(tiny_demo):
         assert cells[0].startswith(obj)
         opt = evaluate(inst, solve_brute(inst, obj)).value(obj)
         fmt = (lambda v: f"{v:.3f}") if obj == "fuel" else (lambda v: f"{v:.1f}")
-        assert cells[2] == fmt(opt) and cells[3] == fmt(opt), (obj, cells)  # MIP best plan and bound
+        assert cells[2] == fmt(opt) and cells[3].split(" (")[0] == fmt(opt), (obj, cells)  # best plan and bound
         oga = float(cells[1])  # rounded: the status tells whether OGA's exact value is the optimum
         assert cells[8] == "optimal" and cells[5] in ("proven_optimal", "improved")
         if cells[5] == "improved":
