@@ -370,6 +370,9 @@ def main(argv: list[str] | None = None) -> int:
     command = ".venv/bin/python -m reports.studies.gaps" + (" --full" if a.full else "") + \
         (f" --farms {a.farms}" if a.farms else "") + (f" --mip-limit {a.mip_limit:g}" if a.mip_limit else "") + \
         (f" --routing-limit {a.routing_limit:g}" if a.routing_limit != 10.0 else "")
+    if a.extend:
+        command += f" --extend {a.extend}" + (f" --memetic-limit {a.memetic_limit:g}" if a.memetic_limit != 10.0 else "") \
+            + (f" --bound-limit {a.bound_limit:g}" if a.bound_limit != 30.0 else "")
     if a.report_only:
         rows = read_rows(kw["csv_path"])
     else:
@@ -383,8 +386,6 @@ def main(argv: list[str] | None = None) -> int:
                 p.error(f"--extend: {a.extend}: no rows")
             wanted = {parse_objective(o) for o in a.objectives.split(",") if o}
             tasks = [t for t in extension_tasks(base, mem, blim) if t["objective"] in wanted]
-            command += f" --extend {a.extend}" + (f" --memetic-limit {mem:g}" if mem != 10.0 else "") + \
-                (f" --bound-limit {blim:g}" if blim not in (30.0, None) else "")
             rows = run_campaign(tasks, run_extension, key=KEY, desc=name, **kw)
         else:
             params = OGAParams()
