@@ -371,7 +371,8 @@ def main(argv: list[str] | None = None) -> int:
         (f" --farms {a.farms}" if a.farms else "") + (f" --mip-limit {a.mip_limit:g}" if a.mip_limit else "") + \
         (f" --routing-limit {a.routing_limit:g}" if a.routing_limit != 10.0 else "")
     if a.extend:
-        command += f" --extend {a.extend}" + (f" --memetic-limit {a.memetic_limit:g}" if a.memetic_limit != 10.0 else "") \
+        command += f" --extend {a.extend}" \
+            + (f" --memetic-limit {a.memetic_limit:g}" if a.memetic_limit != 10.0 else "") \
             + (f" --bound-limit {a.bound_limit:g}" if a.bound_limit != 30.0 else "")
     if a.report_only:
         rows = read_rows(kw["csv_path"])
