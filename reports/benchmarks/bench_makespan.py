@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from reports import REPORTS_DIR
+from reports.campaign.tables import optional_float, read_text_rows
 
 COLUMNS = ["part", "name", "fields", "machines", "seed", "lines", "limit_s", "start_value", "start_cpu_s",
            "value", "bound", "gap", "status", "bound_source", "combinatorial", "colgen_bound", "colgen_method",
@@ -141,19 +142,8 @@ def run_part(part: str, out: Path, limit: float, routing: float, seeds: int, max
                   "wall_s": round(time.perf_counter() - t0, 2), "load1": round(os.getloadavg()[0], 2)})
 
 
-def _read(path: Path) -> list[dict]:
-    if not path.exists():
-        return []
-    with path.open() as fh:
-        return list(csv.DictReader(fh))
-
-
-def _f(x: str) -> float | None:
-    return None if x in ("", "None") else float(x)
-
-
 def _pct(x: str) -> str:
-    v = _f(x)
+    v = optional_float(x)
     return "" if v is None else f"{100 * v:.3f}"
 
 
@@ -164,7 +154,7 @@ def report(outdir: Path, md: Path) -> str:
              "seed=10F+M, sides=PUBLIC_SIDE)`). Deadlines are wall-clock on a 2-core machine shared with other "
              "jobs; `cpu_s` is what the process got and `load1` the load average at the end of the row. "
              "Certified gap = (best plan - best bound) / best plan; optimal = gap <= 1e-6.", "", *NOTES, ""]
-    rows = _read(outdir / "bench_makespan_farms.csv")
+    rows = read_text_rows(outdir / "bench_makespan_farms.csv")
     if rows:
         gaps = [float(r["gap"]) for r in rows]
         opt = sum(r["status"] == "optimal" for r in rows)
@@ -183,15 +173,15 @@ def report(outdir: Path, md: Path) -> str:
                   "| source | plan from | cpu s |",
                   "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in rows:
-            mb = _f(r["mip_bound"])
-            cb = _f(r["colgen_bound"])
+            mb = optional_float(r["mip_bound"])
+            cb = optional_float(r["colgen_bound"])
             lines.append(
                 f"| {r['name']} | {r['lines']} | {float(r['start_value']):.2f} | {float(r['value']):.2f} | "
                 f"{float(r['combinatorial']):.2f} | {'' if cb is None else f'{cb:.2f}'} ({r['colgen_method']}) | "
                 f"{'' if mb is None else f'{mb:.2f}'} | {float(r['bound']):.2f} | {_pct(r['gap'])} | "
                 f"{r['bound_source']} | {r['colgen_plan_source']} | {r['cpu_s']} |")
         lines.append("")
-    rows = _read(outdir / "bench_makespan_ladder.csv")
+    rows = read_text_rows(outdir / "bench_makespan_ladder.csv")
     if rows:
         by_n: dict[int, list[dict]] = {}
         for r in rows:
@@ -208,10 +198,10 @@ def report(outdir: Path, md: Path) -> str:
             lines.append(f"| {n} | {ok} / {len(rs)} | {statistics.median(wall):.1f} | {max(wall):.1f} | "
                          f"{max(100 * float(r['gap']) for r in rs):.3f} |")
         lines += ["", f"Proven on every seed for every N up to **{best}** lines.", ""]
-    rows = _read(outdir / "bench_makespan_fuel.csv")
+    rows = read_text_rows(outdir / "bench_makespan_fuel.csv")
     if rows:
         opt = sum(r["status"] == "optimal" for r in rows)
-        gaps = [g for g in (_f(r["gap"]) for r in rows) if g is not None]
+        gaps = [g for g in (optional_float(r["gap"]) for r in rows) if g is not None]
         lines += [f"## Fuel (solve_mip, {rows[0]['limit_s']} s per farm)", "",
                   f"- proven optimal: {opt} of {len(rows)} (target 15 of 15 within 120 s)",
                   f"- wall s: median {statistics.median(float(r['wall_s']) for r in rows):.1f}, "
@@ -220,7 +210,7 @@ def report(outdir: Path, md: Path) -> str:
                   "| farm | L | status | value | bound | gap % | wall s | cpu s | load |",
                   "|---|---|---|---|---|---|---|---|---|"]
         for r in rows:
-            b = _f(r["bound"])
+            b = optional_float(r["bound"])
             lines.append(f"| {r['name']} | {r['lines']} | {r['status']} | {float(r['value']):.6f} | "
                          f"{'' if b is None else f'{b:.6f}'} | {_pct(r['gap'])} | {r['wall_s']} | {r['cpu_s']} | "
                          f"{r['load1']} |")

@@ -7,6 +7,7 @@ Report scripts read their rows (from :func:`reports.campaign.run_campaign` or
 
 from __future__ import annotations
 
+import csv
 import math
 from collections.abc import Mapping, Sequence
 from numbers import Integral, Real
@@ -157,3 +158,18 @@ def read_typed_rows(path: str | Path, ints: Sequence[str] = (), floats: Sequence
                 r[k] = parse(float, r.get(k))
             out.append(r)
     return out
+
+
+def read_text_rows(path: str | Path) -> list[dict[str, str]]:
+    """The rows of a CSV file as strings ([] when the file does not exist yet)."""
+    path = Path(path)
+    if not path.exists():
+        return []
+    with path.open(newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+def optional_float(x: str | None) -> float | None:
+    """A CSV cell as a float; None for an empty cell or "None"."""
+    return None if x in (None, "", "None") else float(x)
+
