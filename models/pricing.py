@@ -583,7 +583,8 @@ class Pricer:
         for x in range(L):
             self.ng_allowed[x, self.ng_order[x, :params.ng_max + 1]] = True
             self.ng[x, self.ng_order[x, :params.ng_start + 1]] = True
-        #: extensions per CPU second of the labelling, measured (for work limits; kept on the low side)
+        #: extensions per wall-clock second of the labelling, measured (work limits follow the deadlines, which
+        #: are wall-clock: under load the rate drops and so do the budgets; kept on the low side)
         self.rate = 1e6
 
     def learn(self, route: Route) -> int:
@@ -684,7 +685,7 @@ class Pricer:
         T = float(T) - float(self.ready[k])
         grid_arr = np.zeros(0) if grid is None else np.asarray(grid, dtype=float) - float(self.ready[k])
         params = self.params
-        t_start = time.process_time()
+        t_start = time.perf_counter()
         none = np.full(grid_arr.size, -1.0) if grid is not None else None
         if T < 0:  # not even the empty route fits: no route above any threshold >= 0
             return PricingOutcome(0.0, [], level == EXACT, 0, 0, none)
@@ -738,10 +739,10 @@ class Pricer:
         return bool(self.symmetric and self.start_flat[k] == self.end_flat[k])
 
     def _budget(self, max_seconds: float, t_start: float) -> int:
-        """Extensions allowed in what is left of ``max_seconds`` (CPU) at the measured rate."""
+        """Extensions allowed in what is left of ``max_seconds`` (wall clock) at the measured rate."""
         if not math.isfinite(max_seconds):
             return int(_MAX_EXT)
-        left = max_seconds - (time.process_time() - t_start)
+        left = max_seconds - (time.perf_counter() - t_start)
         return int(max(0.0, left) * self.rate)
 
     def _bidirectional(self, cand, via, start, trans, back, link, work, prize, ng, T, threshold, elementary, relax,
@@ -749,7 +750,7 @@ class Pricer:
         n = cand.size
         succ = np.tile(np.arange(2 * n, dtype=np.int64), (2 * n, 1))
         half = 0.5 * T
-        t0 = time.process_time()
+        t0 = time.perf_counter()
         home = self._way_home(back, trans)
         if symmetric:
             F = _label(start, trans, home, prize, ng, T, half, T, threshold, elementary, relax, cap, cw, cp, ws, ps,
@@ -771,7 +772,7 @@ class Pricer:
             bq = B[0]
             n_lab, n_ext = int(F[0].size + B[0].size), int(F[7] + B[7])
             overflow = bool(F[6] or B[6])
-        spent = time.process_time() - t0
+        spent = time.perf_counter() - t0
         if n_ext > 100_000 and spent > 0.05:
             measured = n_ext / spent
             self.rate = measured if measured < self.rate else 0.8 * self.rate + 0.2 * measured
