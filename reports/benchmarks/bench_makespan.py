@@ -50,6 +50,13 @@ NOTES = [
     "Runs behind the committed CSVs (all `nice -n 5`, one at a time, beside a nice-19 campaign and "
     "another helper's jobs):",
     "",
+    "- **the committed farms CSV**: `python -m reports.benchmarks.bench_makespan farms` after the pricing's "
+    "work budgets became wall-clock (they were CPU seconds, so under load the 60 s deadline was overrun: "
+    "F1M7 took 104.6 s wall in the run below); load average 1.0-2.1; every certify within its 60 s "
+    "(max 59.7 s wall); median gap 3.716 %, worst 10.561 %, 2 proven (F1M7, F2M5).",
+    "- the run before that fix (models code of commit a1ed603): median 3.063 %, worst 10.869 %, 2 proven "
+    "(F2M5, F4M3), F1M7 0.003 % after 104.6 s wall: it had more time than its deadline on some farms. "
+    "Details of that run:",
     "- `python -m reports.benchmarks.bench_makespan farms` with the models code of commit a1ed603 "
     "(identical to this branch's colgen/pricing/makespan_bounds/certify): routing 10 s start, then "
     "certify_plan 60 s wall (makespan bound on 80 %, the MIP on the rest); load average 4.1-5.5, so "
