@@ -29,12 +29,17 @@ def test_manifest_keeps_only_proven_and_brute_consistent():
         (a, "fuel", "mip+brute"), (b, "distance", "mip"), (b, "time", "mip")]
 
 
-def test_worker_proves_a_tiny_farm(tmp_path):
+def _tiny_task(tmp_path, objective: str):
+    """A 6-line farm written as the oracle's farms are, and its worker task."""
     inst = small_farm(2, 6, 2, seed=5)
     (tmp_path / "farms").mkdir()
     save_matrix(inst, tmp_path / "farms" / "x.json")
-    task = {"farm": inst.name, "objective": "fuel", "file": "farms/x.json", "dir": str(tmp_path),
-            "time_limit": 60.0}
+    return inst, {"farm": inst.name, "objective": objective, "file": "farms/x.json", "dir": str(tmp_path),
+                  "time_limit": 60.0}
+
+
+def test_worker_proves_a_tiny_farm(tmp_path):
+    _, task = _tiny_task(tmp_path, "fuel")
     (row,) = bo.solve_task(task)
     assert row["mip_status"] == "optimal"
     assert row["mip_value"] == pytest.approx(row["brute_value"], rel=1e-6)
@@ -44,11 +49,7 @@ def test_worker_proves_a_tiny_farm(tmp_path):
 
 def test_worker_proves_a_tiny_makespan_with_the_certifier(tmp_path):
     """Makespan: certify_plan from OGA's and the memetic plans; the prover is the bound that won."""
-    inst = small_farm(2, 6, 2, seed=5)
-    (tmp_path / "farms").mkdir()
-    save_matrix(inst, tmp_path / "farms" / "x.json")
-    task = {"farm": inst.name, "objective": "time", "file": "farms/x.json", "dir": str(tmp_path),
-            "time_limit": 60.0}
+    inst, task = _tiny_task(tmp_path, "time")
     (row,) = bo.solve_task(task)
     assert row["mip_status"] == "optimal" and row["prover"] in ("colgen", "branch-and-price", "mip")
     assert row["mip_value"] == pytest.approx(row["brute_value"], rel=1e-6)
