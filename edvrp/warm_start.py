@@ -70,7 +70,6 @@ def solve_warm(instance: Instance, objective: str, method: str, start_method: st
 
     if not get_method(method).warm_start:
         raise EdvrpError(f"--warm-start-method: method {method!r} does not use a warm start")
-    get_method(start_method)
     limit = check_time_limit(time_limit)
     deadline = Deadline(limit)
     first = solve(instance, objective, start_method, seed=seed, params=start_params,

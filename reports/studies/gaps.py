@@ -96,7 +96,7 @@ def extension_tasks(base_rows: list[dict], memetic_limit: float, bound_limit: fl
         tasks.append({"farm": farm, "objective": obj, "fields": int(r0["fields"]), "machines": int(r0["machines"]),
                       "rep": int(r0["rep"]), "seed": int(r0["seed"]), "mip_limit": float(r0["mip_limit"]),
                       "memetic_limit": float(memetic_limit), "bound_limit": bound_limit,
-                      "base": [{k: v for k, v in r.items()} for r in rows]})
+                      "base": [dict(r) for r in rows]})
     return tasks
 
 
