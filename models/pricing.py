@@ -465,6 +465,115 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
     return best, cols_f[:nc].copy(), cols_b[:nc].copy(), front
 
 
+@njit(cache=True)
+def _qroute(start, trans, back, home, prize, budget, delta, n_buckets):  # pragma: no cover - compiled
+    """Bucketed q-route relaxation of the pricing (see :meth:`Pricer.relaxed`).
+
+    Slot s of (bucket b, step q) is a *virtual* label: the smallest time and
+    the largest prize of the walks merged into it; slot 0 remembers its
+    walks' previous line (not extended back to it: no 2-cycles), slot 1
+    merges walks with any other previous line and forgets it. Every walk is
+    dominated by a slot at its last step (induction over the buckets, which
+    are processed in increasing order: an extension always lands in a later
+    bucket), so the largest prize over slots that fit the budget is an upper
+    bound on the orienteering optimum. Beside each slot is the real walk of
+    largest prize merged into it (``rt``, ``rp``, ``par``), to return as a column.
+    Returns (slot time, slot prize, real time, real prize, parent) flattened
+    as [(b * n2 + q) * 2 + s], and ``overflow`` (a walk fell beyond the last bucket: no bound).
+    """
+    n2 = start.size
+    S = n_buckets * n2 * 2
+    vt = np.full(S, np.inf)
+    vp = np.full(S, -np.inf)
+    rt = np.full(S, np.inf)
+    rp = np.full(S, -np.inf)
+    par = np.full(S, -1, np.int64)
+    pred = np.full(S, -1, np.int64)
+    budget_t = budget * (1.0 + 1e-9)
+    overflow = False
+    for q in range(n2):
+        t = start[q]
+        if t + home[q] > budget_t:
+            continue
+        b = int(t / delta)
+        if b >= n_buckets:
+            overflow = True
+            continue
+        x = (b * n2 + q) * 2 + 1
+        if t < vt[x]:
+            vt[x] = t
+        if prize[q // 2] > vp[x]:
+            vp[x] = prize[q // 2]
+        if prize[q // 2] > rp[x]:
+            rp[x] = prize[q // 2]
+            rt[x] = t
+    for b in range(n_buckets):
+        for q in range(n2):
+            jq = q // 2
+            for s in range(2):
+                x = (b * n2 + q) * 2 + s
+                if vp[x] == -np.inf:
+                    continue
+                ta = vt[x]
+                pa = vp[x]
+                no = pred[x] if s == 0 else -1
+                for q2 in range(n2):
+                    j = q2 // 2
+                    if j == jq or j == no:
+                        continue
+                    c = trans[q, q2]
+                    t = ta + c
+                    if t + home[q2] > budget_t:
+                        continue
+                    b2 = int(t / delta)
+                    if b2 <= b:  # cannot happen when delta <= every step time (the caller's choice)
+                        b2 = b + 1
+                    if b2 >= n_buckets:
+                        overflow = True
+                        continue
+                    p = pa + prize[j]
+                    y0 = (b2 * n2 + q2) * 2
+                    # slot 0 keeps previous line jq; a walk from another line goes to slot 1 (forgets it),
+                    # unless slot 0 is empty, or it beats slot 0's prize (then slot 0 moves to slot 1)
+                    if pred[y0] == jq:
+                        y = y0
+                    elif pred[y0] < 0 and vp[y0] == -np.inf:
+                        y = y0
+                        pred[y0] = jq
+                    elif p > vp[y0]:
+                        y1 = y0 + 1
+                        if vt[y0] < vt[y1]:
+                            vt[y1] = vt[y0]
+                        if vp[y0] > vp[y1]:
+                            vp[y1] = vp[y0]
+                        if rp[y0] > rp[y1]:
+                            rp[y1] = rp[y0]
+                            rt[y1] = rt[y0]
+                            par[y1] = par[y0]
+                        vt[y0] = np.inf
+                        vp[y0] = -np.inf
+                        rp[y0] = -np.inf
+                        rt[y0] = np.inf
+                        par[y0] = -1
+                        pred[y0] = jq
+                        y = y0
+                    else:
+                        y = y0 + 1
+                    if t < vt[y]:
+                        vt[y] = t
+                    if p > vp[y]:
+                        vp[y] = p
+                    # the real walk: the parent's real walk extended (its 2-cycle rule is the slot's)
+                    if rp[x] > -np.inf:
+                        tr = rt[x] + c
+                        pr = rp[x] + prize[j]
+                        if tr + home[q2] <= budget_t and pr > rp[y]:
+                            rp[y] = pr
+                            rt[y] = tr
+                            par[y] = x
+    return vt, vp, rt, rp, par, overflow
+
+
 # --------------------------------------------------------------------------- data
 
 
@@ -533,6 +642,8 @@ class PricingParams:
     label_cap: int = 3_000_000  #: labels per labelling run (overflow = no proof)
     heuristic_label_cap: int = 100_000  #: labels per heuristic run (it then joins what it has)
     successors: int = 10        #: fast heuristic: steps each step may be extended to
+    qroute_buckets: int = 3000  #: q-route relaxation: time buckets per budget (finer: tighter, slower)
+    qroute_max_buckets: int = 12_000  #: ... at most (buckets are never wider than the shortest step)
 
 
 @dataclass
@@ -583,6 +694,8 @@ class Pricer:
         for x in range(L):
             self.ng_allowed[x, self.ng_order[x, :params.ng_max + 1]] = True
             self.ng[x, self.ng_order[x, :params.ng_start + 1]] = True
+        #: time buckets of the q-route relaxation (:meth:`refine` makes them finer)
+        self.buckets = params.qroute_buckets
         #: extensions per wall-clock second of the labelling, measured (work limits follow the deadlines, which
         #: are wall-clock: under load the rate drops and so do the budgets; kept on the low side)
         self.rate = 1e6
@@ -733,6 +846,75 @@ class Pricer:
             for r in out.routes:
                 self.learn(r)
         return out
+
+    def relaxed(self, k: int, pi: np.ndarray, threshold: float, T: float, forbidden: np.ndarray | None = None,
+                grid: np.ndarray | None = None) -> PricingOutcome:
+        r"""An upper bound on :math:`OP_k(\pi, T)` in pseudo-polynomial time: the bucketed q-route relaxation.
+
+        A dynamic programme over (time bucket, last step) whose states are
+        virtual labels (smallest time, largest prize of the walks in the
+        bucket; :func:`_qroute`): walks may revisit lines (but not the line
+        just left), so its maximum is at least the elementary one, and merging
+        labels only loosens it by less than one bucket width per step. It never
+        runs out of labels, so it bounds :math:`OP_k` where the ng labelling of
+        :meth:`price` overflows (long routes: few machines, many lines).
+        ``routes``: the best real walk above ``threshold`` that fits T (a
+        valid, possibly non-elementary column); ``front`` as in :meth:`price`.
+        """
+        T = float(T) - float(self.ready[k])
+        grid_arr = np.zeros(0) if grid is None else np.asarray(grid, dtype=float) - float(self.ready[k])
+        none = np.full(grid_arr.size, -1.0) if grid is not None else None
+        if T < 0:
+            return PricingOutcome(0.0, [], True, 0, 0, none)
+        cand, C, via, start, trans, back, link, work = self._arrays(k, pi, forbidden)
+        n = cand.size
+        if n == 0:
+            return PricingOutcome(0.0, [], True, 0, 0, none)
+        prize = pi[cand].astype(float)
+        finite = trans[np.isfinite(trans)]
+        shortest = float(min(finite.min() if finite.size else np.inf, start.min()))
+        delta = min(T / self.buckets, shortest) if T > 0 else 1.0
+        if delta <= 0 or T / delta > self.params.qroute_max_buckets:
+            return PricingOutcome(math.inf, [], False, 0, 0, None)
+        nb = int(T / delta) + 2
+        vt, vp, rt, rp, par, overflow = _qroute(start, trans, back, self._way_home(back, trans), prize, T, delta, nb)
+        if overflow:
+            return PricingOutcome(math.inf, [], False, 0, 0, None)
+        q_of = (np.arange(vt.size) // 2) % (2 * n)
+        fin = vt + back[q_of]
+        used = np.isfinite(fin)
+        fin, vpu = fin[used], vp[used]
+        ok = fin <= T * (1 + 1e-9)
+        best = max(0.0, float(vpu[ok].max()) if ok.any() else 0.0)
+        front = None
+        if grid is not None:
+            front = np.full(grid_arr.size, -1.0)
+            order = np.argsort(fin, kind="stable")
+            pmax = np.maximum.accumulate(vpu[order])
+            pos = np.searchsorted(fin[order], grid_arr * (1 + 1e-9), side="right")
+            for g, c in enumerate(pos):
+                if c > 0 and pmax[c - 1] > threshold + 1e-9:
+                    front[g] = pmax[c - 1]
+        routes: list[Route] = []
+        real = rt + back[q_of]
+        fits = np.flatnonzero((real <= T * (1 + 1e-9)) & (rp > threshold + 1e-9))
+        ends = (int(self.start_flat[k]), int(self.end_flat[k]))
+        for x in fits[np.argsort(-rp[fits], kind="stable")][:self.params.max_columns]:
+            steps = []
+            y = int(x)
+            while y >= 0:
+                steps.append(int((y // 2) % (2 * n)))
+                y = int(par[y])
+            steps.reverse()
+            routes.append(self._route(cand, via, steps, [], ends))
+        return PricingOutcome(best, routes, True, int(used.sum()), int(used.sum()) * 2 * n, front)
+
+    def refine(self) -> bool:
+        """Halve the q-route relaxation's bucket width (a tighter bound); False when already at the finest."""
+        if 2 * self.buckets > self.params.qroute_max_buckets:
+            return False
+        self.buckets *= 2
+        return True
 
     def _symmetric(self, k: int) -> bool:
         """Backward labels are reversed forward ones: d symmetric and machine k ends where it starts."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -18,6 +19,7 @@ from instances.validate import validate
 from models.bounds import lower_bound
 from models.brute import solve_brute
 from models.colgen import ColgenParams, MakespanLP, lp_bound, plan_from_columns, route_times
+from models.pricing import PricingParams
 from tests.models.test_pricing import asymmetric_instance
 
 
@@ -61,6 +63,25 @@ def test_lp_bound_never_exceeds_the_optimum() -> None:
         tight += bound >= opt * (1 - 1e-3)
     # the LP is (nearly) tight on most tiny instances: a regression guard, not a claim
     assert tight >= 0.8 * len(cases)
+
+
+@pytest.mark.parametrize("buckets", [5, 3000])
+def test_the_q_route_relaxation_alone_gives_a_valid_bound(buckets: int) -> None:
+    # a label cap of 1 makes every ng labelling overflow: every proof then rests on the q-route relaxation
+    # (coarse buckets: a looser relaxation, still valid); without it the bound stays at the lower end
+    params = ColgenParams(pricing=PricingParams(label_cap=1, qroute_buckets=buckets))
+    rose = rose_off = 0
+    for inst in instances(30, 7):
+        opt = solve_brute(inst, "time").values["time"]
+        routes, value = start_plan(inst)
+        lo = lower_bound(inst, "time")
+        res, _ = lp_bound(inst, lo, value, routes, Deadline(5.0), params)
+        assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, res.bound, opt)
+        rose += res.bound > lo * (1 + 1e-6)
+        off, _ = lp_bound(inst, lo, value, routes, Deadline(5.0), replace(params, qroute=False))
+        assert off.bound <= opt * (1 + 1e-9) + 1e-9
+        rose_off += off.bound > lo * (1 + 1e-6)
+    assert rose >= 10 and rose > rose_off
 
 
 @pytest.mark.slow

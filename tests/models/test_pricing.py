@@ -139,3 +139,46 @@ def test_zero_prize_closure_paths_serve_the_folded_lines() -> None:
                 prev = 2 * p + 1 - e
             cost += D[prev, v]
             assert cost == pytest.approx(C[u, v], rel=1e-9, abs=1e-9)
+
+
+@pytest.mark.parametrize("buckets", [3, 50, 3000])
+def test_qroute_relaxation_bounds_the_orienteering_optimum_and_its_walks_are_real(buckets: int) -> None:
+    # coarse buckets merge many walks: still an upper bound, only a looser one
+    for i, inst, rng in cases():
+        L = inst.n_lines
+        pricer = Pricer(inst, is_symmetric(inst), PricingParams(qroute_buckets=buckets))
+        for _ in range(3):
+            pi = rng.uniform(0.0, 1.0, L) * (rng.random(L) < 0.8)
+            k = int(rng.integers(inst.n_machines))
+            full = float(route_times(inst, tuple((p, 0) for p in range(1, L + 1)))[k])
+            T = inst.ready_s[k] + rng.uniform(0.2, 1.2) * full
+            opt = brute_orienteering(inst, k, pi, T)
+            grid = np.linspace(0.5 * T, T, 5)
+            out = pricer.relaxed(k, pi, -1.0, T, grid=grid)
+            assert out.exact
+            assert out.value >= opt - 1e-9, (i, L)
+            for g, Tg in enumerate(grid):
+                assert max(out.front[g], 0.0) >= brute_orienteering(inst, k, pi, Tg) - 1e-9, (i, g)
+            assert out.front[-1] == pytest.approx(out.value) or out.value == 0.0
+            for r in out.routes:  # real walks within T (lines may repeat, never the one just left)
+                assert route_times(inst, r)[k] <= T * (1 + 1e-9)
+                assert all(a[0] != b[0] for a, b in zip(r, r[1:]))
+
+
+def test_qroute_relaxation_is_tight_when_routes_are_single_lines() -> None:
+    # a budget that fits one line but never two: the relaxation cannot revisit, its bound is the optimum
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(40):
+        inst = random_matrix_instance(rng, 4, 1, machines=random_machines(rng, 1))
+        pi = rng.uniform(0.1, 1.0, 4)
+        one = [float(route_times(inst, ((p, e),))[0]) for p in range(1, 5) for e in (0, 1)]
+        two = min(float(route_times(inst, ((p, e), (q, f)))[0]) for p in range(1, 5) for q in range(1, 5)
+                  if p != q for e in (0, 1) for f in (0, 1))
+        T = 0.5 * (max(one) + two) if max(one) < two else None
+        if T is None:
+            continue
+        checked += 1
+        out = Pricer(inst, is_symmetric(inst)).relaxed(0, pi, -1.0, T)
+        assert out.value == pytest.approx(brute_orienteering(inst, 0, pi, T))
+    assert checked >= 5
