@@ -3,14 +3,16 @@
 Parts (each appends one CSV row per farm to ``reports/bench_makespan_PART.csv``):
 
 * ``farms``: the 15 benchmark farms of :mod:`reports.benchmarks.bench_mip`
-  (``generate_instance(fields=F, machines=M, seed=10F+M, sides=PUBLIC_SIDE)``): OR-Tools
-  routing ``--routing`` s (default 10) gives the start plan, then
+  (``generate_instance(fields=F, machines=M, seed=10F+M, sides=PUBLIC_SIDE)``): the
+  ``--start`` method (default ``memetic``, the toolkit's best plans; ``routing`` for OR-Tools)
+  run ``--start-seconds`` s (default 10) gives the start plan, then
   :func:`models.certify.certify_plan` (``exact="mip"``, objective time) with a
   ``--limit`` s deadline (default 60): the makespan bound (column generation,
   price-and-branch, branch-and-price) on 80 % of it, then the MIP from the best
   plan with that bound as a row. Certified gap = (best plan - best bound) / best plan.
 * ``ladder``: one-field farms with N = 4, 6, ..., ``--max-lines`` lines and 3
-  machines, ``--seeds`` seeds; routing 2 s then certify_plan in what is left of ``--limit``.
+  machines, ``--seeds`` seeds; routing 2 s (``--start`` / ``--start-seconds``) then certify_plan in what
+  is left of ``--limit``.
 * ``fuel``: the 15 farms, :func:`models.mip.solve_mip` on fuel, ``--limit`` s (default 120).
 
 Wall-clock deadlines (HiGHS' limits are wall-clock); each row also has the CPU seconds of
@@ -39,7 +41,8 @@ from typing import Any
 from reports import REPORTS_DIR
 from reports.campaign.tables import optional_float, read_text_rows
 
-COLUMNS = ["part", "name", "fields", "machines", "seed", "lines", "limit_s", "start_value", "start_cpu_s",
+COLUMNS = ["part", "name", "fields", "machines", "seed", "lines", "limit_s", "start_method", "start_value",
+           "start_cpu_s",
            "value", "bound", "gap", "status", "bound_source", "combinatorial", "colgen_bound", "colgen_method",
            "colgen_value", "colgen_status", "colgen_plan_source", "mip_value", "mip_bound", "mip_status",
            "cpu_s", "wall_s", "load1"]
@@ -74,26 +77,37 @@ NOTES = [
 ]
 
 
-def _routing(inst: Any, seconds: float) -> tuple[Any, float]:
-    from models.routing import solve_routing
-
+def _start(inst: Any, method: str, seconds: float) -> tuple[Any, float]:
+    """The start plan: ``method`` (routing or memetic, seed 0) for ``seconds`` wall; and its CPU seconds."""
     c0 = time.process_time()
-    return solve_routing(inst, "time", time_limit=seconds), time.process_time() - c0
+    if method == "memetic":
+        from heuristics.memetic import solve_memetic
+        from heuristics.params import MemeticParams
+        from instances.stopping import Deadline
+
+        res = solve_memetic(inst, "time", MemeticParams(iterations=None), rng=0, deadline=Deadline(seconds))
+    else:
+        from models.routing import solve_routing
+
+        res = solve_routing(inst, "time", time_limit=seconds)
+    return res, time.process_time() - c0
 
 
-def _certify_row(part: str, name: str, f: int, m: int, seed: int, inst: Any, limit: float, routing: float) -> dict:
+def _certify_row(part: str, name: str, f: int, m: int, seed: int, inst: Any, limit: float, routing: float,
+                 method: str = "routing") -> dict:
     from instances.stopping import Deadline
     from models.bounds import lower_bound
     from models.certify import certify_plan
 
-    start, scpu = _routing(inst, routing)
+    start, scpu = _start(inst, method, routing)
     left = limit if part == "farms" else max(0.0, limit - start.runtime_s)
     t0, c0 = time.perf_counter(), time.process_time()
     res = certify_plan(inst, "time", start, exact="mip", deadline=Deadline(left))
     st = res.stats
     cg, mip = st.solver("colgen"), st.solver("mip")
     return {"part": part, "name": name, "fields": f, "machines": m, "seed": seed, "lines": inst.n_lines,
-            "limit_s": limit, "start_value": start.value, "start_cpu_s": round(scpu, 2), "value": res.value,
+            "limit_s": limit, "start_method": method, "start_value": start.value, "start_cpu_s": round(scpu, 2),
+            "value": res.value,
             "bound": res.bound, "gap": res.gap, "status": res.status.value, "bound_source": st.bound_source,
             "combinatorial": lower_bound(inst, "time"),
             "colgen_bound": None if cg is None else cg.bound,
@@ -108,7 +122,7 @@ def _certify_row(part: str, name: str, f: int, m: int, seed: int, inst: Any, lim
 
 
 def run_part(part: str, out: Path, limit: float, routing: float, seeds: int, max_lines: int,
-             only: set[str] | None) -> None:
+             only: set[str] | None, method: str = "routing") -> None:
     from instances.generator import generate_instance
     from reports.benchmarks.bench_mip import farms
 
@@ -130,14 +144,14 @@ def run_part(part: str, out: Path, limit: float, routing: float, seeds: int, max
             for n in range(4, max_lines + 1, 2):
                 for s in range(seeds):
                     inst = generate_instance(lines=n, machines=3, seed=s)
-                    emit(_certify_row(part, f"N{n}s{s}", 1, 3, s, inst, limit, routing))
+                    emit(_certify_row(part, f"N{n}s{s}", 1, 3, s, inst, limit, routing, method))
             return
         for f, m, seed, inst in farms():
             name = f"F{f}M{m}"
             if only and name not in only:
                 continue
             if part == "farms":
-                emit(_certify_row(part, name, f, m, seed, inst, limit, routing))
+                emit(_certify_row(part, name, f, m, seed, inst, limit, routing, method))
                 continue
             from models.mip import solve_mip
 
@@ -168,7 +182,9 @@ def report(outdir: Path, md: Path) -> str:
         wins: dict[str, int] = {}
         for r in rows:
             wins[r["bound_source"]] = wins.get(r["bound_source"], 0) + 1
-        lines += [f"## Makespan on the benchmark farms ({rows[0]['limit_s']} s certify after a routing start)", "",
+        starts = sorted({r.get("start_method") or "routing" for r in rows})
+        lines += [f"## Makespan on the benchmark farms ({rows[0]['limit_s']} s certify after a "
+                  f"{'/'.join(starts)} start)", "",
                   f"- farms: {len(rows)}; proven optimal: {opt}",
                   f"- certified gap: median {100 * statistics.median(gaps):.3f} %, worst {100 * max(gaps):.3f} % "
                   "(targets: median <= 2 %, worst <= 5 %)",
@@ -231,7 +247,10 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("part", nargs="?", choices=["farms", "ladder", "fuel"])
     p.add_argument("--limit", type=float, default=None, help="seconds per farm (farms/ladder 60, fuel 120)")
-    p.add_argument("--routing", type=float, default=None, help="routing start seconds (farms 10, ladder 2)")
+    p.add_argument("--start", choices=["memetic", "routing"], default=None,
+                   help="start plan's method (farms memetic, ladder routing)")
+    p.add_argument("--start-seconds", "--routing", dest="routing", type=float, default=None,
+                   help="start plan's seconds (farms 10, ladder 2)")
     p.add_argument("--seeds", type=int, default=3)
     p.add_argument("--max-lines", type=int, default=16)
     p.add_argument("--only", nargs="*", default=None, help="farm names (F1M3 ...)")
@@ -241,8 +260,9 @@ def main(argv: list[str] | None = None) -> int:
     if a.part:
         limit = a.limit if a.limit is not None else (120.0 if a.part == "fuel" else 60.0)
         routing = a.routing if a.routing is not None else (2.0 if a.part == "ladder" else 10.0)
+        method = a.start or ("routing" if a.part == "ladder" else "memetic")
         run_part(a.part, a.outdir / f"bench_makespan_{a.part}.csv", limit, routing, a.seeds, a.max_lines,
-                 set(a.only) if a.only else None)
+                 set(a.only) if a.only else None, method)
     if a.report:
         print(report(a.outdir, a.outdir / "bench_makespan.md"))
     return 0
