@@ -47,9 +47,9 @@ AGREE_RTOL = 1e-6  # MIP optimum vs brute force (relative)
 
 
 def time_limit_for(objective: str, lines: int) -> float:
-    """MIP seconds per task: makespan proofs are the hard ones, and hopeless beyond ~12 lines."""
+    """Seconds per task: makespan proofs are the hard ones (the 16-20-line farms need about three minutes)."""
     if objective == "time":
-        return 120.0 if lines <= 12 else 45.0
+        return 120.0 if lines <= 12 else 180.0
     return 120.0
 
 

@@ -295,6 +295,46 @@ def makespan_worker(task: dict) -> list[dict]:
     }]
 
 
+def makespan_certify_worker(task: dict) -> list[dict]:
+    """K identical machines, time objective, the toolkit's certified path within ``time_limit`` s wall.
+
+    The memetic search (``start_seconds``, warm-started from the split of the distance-optimal tour) gives
+    the plan; :func:`models.certify.certify_plan` (makespan bound by column generation, then the MIP with
+    that bound) certifies the better of it and the split. Our bound adds the closed forms (*trip*, *mean*).
+    """
+    from heuristics.memetic import solve_memetic
+    from heuristics.params import MemeticParams
+    from instances.result import Result, Status
+    from instances.stopping import Deadline
+    from models.certify import certify_plan
+
+    inst = read_carp(task["file"], task["k"])
+    route = [tuple(s) for s in json.loads(task["route"])]
+    t0, c0 = time.perf_counter(), time.process_time()
+    clock = Deadline(task["time_limit"])
+    warm = Solution(tuple(tuple(r) for r in split_tour(inst, route, "time")[0]))
+    split = Result.of(inst, warm, "time", status=Status.FEASIBLE, method="split", runtime_s=0.0)
+    mem = solve_memetic(inst, "time", MemeticParams(iterations=None), rng=0,
+                        deadline=clock.sub(task["start_seconds"] / task["time_limit"]), warm_start=warm)
+    res = certify_plan(inst, "time", split, exact="mip", deadline=clock, seed=0, incumbent=mem)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    W = float(inst.line_length.sum())
+    mean_bound = math.ceil((math.ceil(task["distance_bound"] - 1e-6) + W) / task["k"] - 1e-9)
+    trip = math.ceil(trip_bound(inst) - 1e-6)
+    cert = res.bound if res.bound is not None and math.isfinite(res.bound) else 0.0
+    ours_bound = max(mean_bound, trip, math.ceil(cert - 1e-6))
+    source = res.stats.bound_source if ours_bound == math.ceil(cert - 1e-6) else (
+        "mean" if ours_bound == mean_bound else "trip")
+    return [{
+        "family": task["family"], "lines": inst.n_lines, "known_lb": task["known"],
+        "warm_start": split.value, "memetic": mem.value, "ours": res.value, "certify_bound": res.bound,
+        "mean_bound": mean_bound, "trip_bound": trip, "bound": ours_bound, "bound_source": source,
+        "status": res.status.value, "proven": ours_bound >= res.value - 1e-6,
+        "time_s": round(wall, 3), "cpu_s": round(cpu, 3), "time_limit": task["time_limit"],
+        "start_seconds": task["start_seconds"], "mip_version": mip_version(),
+    }]
+
+
 # -- markdown ----------------------------------------------------------------------
 def _fmt(v: Any, nd: int = 1) -> str:
     if v is None or v == "":
@@ -475,6 +515,48 @@ def makespan_section(rows: list[dict], best_s: dict[str, int] | None = None,
     return head + table + [""]
 
 
+def makespan_certify_section(rows: list[dict], mip_rows: list[dict]) -> list[str]:
+    """Markdown lines for the certified makespan part, beside the MIP-only rows of the same (instance, K)."""
+    rs = sorted((r for r in rows if not r.get("error")), key=lambda r: (natural(r["instance"]), r["k"]))
+    if not rs:
+        return []
+    old = {(r["instance"], int(r["k"])): r for r in mip_rows if not r.get("error")}
+    table = ["| instance | K | L | their LB | split | memetic | ours (plan) | our bound | source | gap % | proven "
+             "| MIP-only plan | MIP-only bound | MIP-only gap % | wall s | CPU s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    gaps, old_gaps = [], []
+    wins: dict[str, int] = {}
+    for r in rs:
+        gap = (r["ours"] - r["bound"]) / r["ours"] if r["ours"] else 0.0
+        gaps.append(gap)
+        wins[r["bound_source"]] = wins.get(r["bound_source"], 0) + 1
+        o = old.get((r["instance"], int(r["k"])))
+        og = None if o is None else ((o["ours"] - o["bound"]) / o["ours"] if o["ours"] else 0.0)
+        if og is not None:
+            old_gaps.append(og)
+        table.append(f"| {r['instance']} | {r['k']} | {r['lines']} | {_fmt(r['known_lb'])} | {_fmt(r['warm_start'])} "
+                     f"| {_fmt(r['memetic'])} | {_fmt(r['ours'])} | {_fmt(r['bound'])} | {r['bound_source']} "
+                     f"| {100 * gap:.1f} | {_fmt(r['proven'])} | {_fmt(None if o is None else o['ours'])} "
+                     f"| {_fmt(None if o is None else o['bound'])} | {'' if og is None else f'{100 * og:.1f}'} "
+                     f"| {_fmt(r['time_s'], 1)} | {_fmt(r.get('cpu_s'), 1)} |")
+    limits = sorted({r["time_limit"] for r in rs})
+    starts = sorted({r["start_seconds"] for r in rs})
+    n_proven = sum(bool(r["proven"]) for r in rs)
+    head = [
+        "## Makespan certified (memetic plan, column-generation bound and MIP), K identical machines", "",
+        f"`makespan_certify_worker`: the memetic search for {', '.join(_fmt(x) for x in starts)} s (warm-started "
+        "from the split of the distance-optimal tour), then `models.certify.certify_plan` (makespan bound by "
+        "column generation, then the MIP with that bound as a row) in the rest of the "
+        f"{', '.join(_fmt(t) for t in limits)} s wall; *our bound* = max(certify's bound, trip, mean) rounded up "
+        "(integer costs), *source* which of them. Beside it the MIP-only row of the section below for the "
+        "same (instance, K).", "",
+        f"Tasks run: {len(rs)}; proven optimal in {n_proven}; median certified gap "
+        f"{100 * statistics.median(gaps):.1f} % (MIP-only on the same tasks: "
+        f"{100 * statistics.median(old_gaps) if old_gaps else float('nan'):.1f} %), worst {100 * max(gaps):.1f} %; "
+        "bound that won: " + ", ".join(f"{k} {v}" for k, v in sorted(wins.items())) + ".", ""]
+    return head + table + [""]
+
+
 def write_markdown(out_dir: Path, data: Path, command: str) -> Path:
     known = known_values(data)
     dist_rows = read_rows(out_dir / "external_distance.csv") if (out_dir / "external_distance.csv").exists() else []
@@ -536,6 +618,8 @@ def write_markdown(out_dir: Path, data: Path, command: str) -> Path:
             f = data / FAMILIES[fam] / f"{name}.dat"
             if f.exists():
                 work[name] = load_carp(f).required_cost
+        cert_csv = out_dir / "external_makespan_certify.csv"
+        lines += makespan_certify_section(read_rows(cert_csv) if cert_csv.exists() else [], mk_rows)
         lines += makespan_section(mk_rows, best_s, work)
     path = out_dir / "external.md"
     path.write_text("\n".join(lines) + "\n")
@@ -561,8 +645,9 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--data", type=Path, default=DATA, help=f"the shared external data (default {DATA})")
-    p.add_argument("--part", choices=["distance", "makespan", "retry", "all"], default="all",
-                   help="retry = rerun the distance instances not proven, with --retry-time-limit")
+    p.add_argument("--part", choices=["distance", "makespan", "makespan-certify", "retry", "all"], default="all",
+                   help="retry = rerun the distance instances not proven, with --retry-time-limit; "
+                        "makespan-certify = the certified makespan (memetic + certify_plan) at --makespan-time-limit")
     p.add_argument("--families", default="gdb,kshs,beullens", help="comma list of gdb, kshs, beullens")
     p.add_argument("--instances", default=None,
                    help="comma list of instance names to run (default: all of the families; Beullens: C and E)")
@@ -572,6 +657,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--retry-start", choices=["none", "postman"], default="none",
                    help="MIP start for retried solves: none, or the postman plan (the MIP then supplies the bound)")
     p.add_argument("--ks", default="2,3,4,5", help="fleet sizes for the makespan part")
+    p.add_argument("--makespan-start-seconds", type=float, default=10.0,
+                   help="makespan-certify: seconds of the memetic search before certify (default 10)")
     p.add_argument("--markdown-only", action="store_true", help="only rebuild external.md from the CSVs")
     add_campaign_args(p, default_out=ROOT / "reports")
     args = p.parse_args(argv)
@@ -608,23 +695,30 @@ def main(argv: list[str] | None = None) -> int:
                          desc="external retry", **kw)
         else:
             log.info("retry: every distance instance run so far is proven; nothing to retry")
-    if args.part in ("makespan", "all"):
+    if args.part in ("makespan", "makespan-certify", "all"):
         done = {r["instance"]: r for r in dist_rows if not r.get("error")}
         missing = [f.stem for f in files if family_of[f.stem] in ("gdb", "kshs") and f.stem not in done]
         if missing:
             log.warning("makespan: no distance result yet for %s (run --part distance first); skipped",
                         ", ".join(missing))
         mk_tasks = []
+        certify = args.part == "makespan-certify"
         for f in files:
             if family_of[f.stem] not in ("gdb", "kshs") or f.stem not in done:
                 continue
             for k in (int(x) for x in args.ks.split(",")):
-                mk_tasks.append({"part": "makespan", "instance": f.stem, "k": k, "family": family_of[f.stem],
-                                 "file": str(f), "time_limit": args.makespan_time_limit,
+                mk_tasks.append({"part": args.part if certify else "makespan", "instance": f.stem, "k": k,
+                                 "family": family_of[f.stem], "file": str(f),
+                                 "time_limit": args.makespan_time_limit,
                                  "known": known[(f.stem, "MinMax_makespan", k)],
-                                 "route": done[f.stem]["route"], "distance_bound": done[f.stem]["bound"]})
-        run_campaign(mk_tasks, makespan_worker, out_dir / "external_makespan.csv", KEY,
-                     desc="external makespan", **kw)
+                                 "route": done[f.stem]["route"], "distance_bound": done[f.stem]["bound"],
+                                 "start_seconds": args.makespan_start_seconds})
+        if certify:
+            run_campaign(mk_tasks, makespan_certify_worker, out_dir / "external_makespan_certify.csv", KEY,
+                         desc="external makespan certify", **kw)
+        else:
+            run_campaign(mk_tasks, makespan_worker, out_dir / "external_makespan.csv", KEY,
+                         desc="external makespan", **kw)
     print(f"wrote {write_markdown(out_dir, args.data, command)}")
     return 0
 

@@ -133,3 +133,22 @@ def test_makespan_section_refreshes_the_mean_bound_from_a_better_distance_bound(
     assert "| gdb9 | 2 | 51 | 124 | 139 | 139 |  | 37 | 124 | 124 | yes | no | time_limit | no |" in md
     md_old = "\n".join(external.makespan_section([row]))
     assert "| gdb9 | 2 | 51 | 124 | 139 | 139 |  | 37 | 121 | 121 | no | no | time_limit | no |" in md_old
+
+
+def test_makespan_certify_worker_proves_kshs1_with_three_machines_and_the_report_shows_it(tmp_path: Path) -> None:
+    dist, = external.distance_worker({"part": "distance", "instance": "kshs1", "k": 1, "family": "kshs",
+                                      "file": str(DATA / "kshs1.dat"), "time_limit": 30, "known": 912.0})
+    task = {"part": "makespan-certify", "instance": "kshs1", "k": 3, "family": "kshs", "file": str(DATA / "kshs1.dat"),
+            "time_limit": 30.0, "known": 3528.0, "route": dist["route"], "distance_bound": dist["bound"],
+            "start_seconds": 3.0}
+    row, = external.makespan_certify_worker(task)
+    inst = read_carp(DATA / "kshs1.dat", 3)
+    # the bound is valid: never above a plan, and at least their closed-form lower bound
+    assert row["ours"] <= row["warm_start"] and row["bound"] <= row["ours"] + 1e-9
+    assert row["bound"] >= row["known_lb"] and row["bound"] >= max(row["trip_bound"], row["mean_bound"])
+    assert row["proven"] is True and row["bound_source"] in ("colgen", "branch-and-price", "mip")
+    assert row["ours"] >= external.trip_bound(inst) - 1e-9
+    lines = external.makespan_certify_section([{**task, **row}], [{**task, "part": "makespan", "ours": 4677.0,
+                                                                    "bound": 3528.0}])
+    text = "\n".join(lines)
+    assert "Tasks run: 1; proven optimal in 1" in text and "MIP-only on the same tasks: 24.6 %" in text
