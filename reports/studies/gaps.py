@@ -84,7 +84,8 @@ def make_tasks(farms_per_cell: int, mip_limit: float, routing_limit: float, para
             for f in fields for m in machines for r in range(farms_per_cell) for obj in objectives]
 
 
-def extension_tasks(base_rows: list[dict], memetic_limit: float, bound_limit: float | None) -> list[dict]:
+def extension_tasks(base_rows: list[dict], memetic_limit: float, bound_limit: float | None,
+                    certify_limit: float | None = None) -> list[dict]:
     """One :func:`run_extension` task per (farm, objective) of an earlier run's rows, in their order."""
     groups: dict[tuple, list[dict]] = {}
     for r in base_rows:
@@ -96,6 +97,7 @@ def extension_tasks(base_rows: list[dict], memetic_limit: float, bound_limit: fl
         tasks.append({"farm": farm, "objective": obj, "fields": int(r0["fields"]), "machines": int(r0["machines"]),
                       "rep": int(r0["rep"]), "seed": int(r0["seed"]), "mip_limit": float(r0["mip_limit"]),
                       "memetic_limit": float(memetic_limit), "bound_limit": bound_limit,
+                      "certify_limit": certify_limit if obj in ("time", "fuel") else None,
                       "base": [dict(r) for r in rows]})
     return tasks
 
@@ -141,7 +143,15 @@ def run_extension(task: dict) -> list[dict]:
     found["memetic"] = (mem.value, mem.runtime_s)
     r0 = next(iter(base.values()))
     bounds = {"mip": _num(r0.get("mip_bound")), "combinatorial": _num(r0.get("comb_bound"))}
-    if task.get("bound_limit") and obj == "time":
+    if task.get("certify_limit"):
+        # the toolkit's certificate from the memetic plan: makespan bound (column generation) then the MIP
+        # for time, the (two-step) fleet MIP for fuel; only its bound is used here
+        from instances.stopping import Deadline
+        from models.certify import certify_plan
+
+        cert = certify_plan(inst, obj, mem, exact="mip", deadline=Deadline(task["certify_limit"]), seed=0)
+        bounds["certify"] = cert.bound
+    elif task.get("bound_limit") and obj == "time":
         bounds["makespan"] = _makespan_bound(inst, mem.solution, task["bound_limit"])
     return certified_rows(task, inst.n_lines, found, bounds,
                           {k: r0.get(k) for k in ("mip_status", "mip_runtime_s", "mip_model")},
@@ -191,7 +201,8 @@ def certified_rows(task: dict, n_lines: int, found: dict[str, tuple[float, float
             "machines": task["machines"], "rep": task["rep"], "seed": task["seed"], "n_lines": n_lines,
             "value": v, "bound": cert.bound, "gap": cert.gap, "proven": cert.proven_optimal,
             "bound_source": source, "mip_bound": bounds.get("mip"), "comb_bound": bounds.get("combinatorial"),
-            "makespan_bound": bounds.get("makespan"), "bound_clamped": cert.bound_clamped,
+            "makespan_bound": bounds.get("makespan"), "certify_bound": bounds.get("certify"),
+            "bound_clamped": cert.bound_clamped,
             # a bound above the best plan beyond rounding would be a bug in a bound
             "bound_above_best": bool(known) and max(known.values()) > best * (1 + 1e-6),
             "best_known": best, "ratio_to_best": v / best if best else None,
@@ -200,6 +211,7 @@ def certified_rows(task: dict, n_lines: int, found: dict[str, tuple[float, float
             "routing_limit": (routing_limit or task.get("routing_limit")) if method == "routing" else None,
             "memetic_limit": task.get("memetic_limit") if method == "memetic" else None,
             "bound_limit": task.get("bound_limit") if task["objective"] == "time" else None,
+            "certify_limit": task.get("certify_limit"),
             "code": code if code is not None and method != "memetic" else code_version(),
         })
     return rows
@@ -292,7 +304,10 @@ def report(rows: list[dict], title: str, command: str) -> str:
     for r in mips:
         sources[str(r["bound_source"])] = sources.get(str(r["bound_source"]), 0) + 1
     mlimits = sorted({r["memetic_limit"] for r in ok if r.get("memetic_limit") is not None})
-    blimits = sorted({r["bound_limit"] for r in ok if r.get("bound_limit") is not None})
+    blimits = sorted({r["bound_limit"] for r in ok if r.get("bound_limit") is not None
+                      and r.get("certify_limit") in (None, "")})
+    climits = sorted({r["certify_limit"] for r in ok if r.get("certify_limit") not in (None, "")})
+    cobjs = sorted({r["objective"] for r in ok if r.get("certify_limit") not in (None, "")})
     statuses: dict[str, int] = {}
     for r in ok:
         if r["method"] == "mip":
@@ -306,6 +321,9 @@ def report(rows: list[dict], title: str, command: str) -> str:
         + ("" if not blimits else ", and for the makespan the column-generation bound "
            "(`models.makespan_bounds.makespan_bound`, " + ", ".join(f"{t:g} s" for t in blimits)
            + ", started from the memetic plan)")
+        + ("" if not climits else ", and for " + " and ".join(cobjs) + " the certificate of the memetic plan "
+           "(`models.certify.certify_plan`, " + ", ".join(f"{t:g} s" for t in climits) + ": for the makespan "
+           "the column-generation bound then the MIP with it as a row, for fuel the two-step fleet MIP)")
         + "; the largest per (farm, objective): " + ", ".join(f"{k} {v}" for k, v in sorted(sources.items()))
         + "; every method's plan (value v, re-scored by the "
         "evaluator) is certified against it: gap = (v - b) / v, proven optimal when gap <= 1e-6. Methods: "
@@ -357,6 +375,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--extend", default=None, metavar="BASE.csv",
                    help="keep the methods and bounds of an earlier run's CSV, add the memetic search and the "
                         "makespan bound, certify again (writes --csv, default gaps.csv)")
+    p.add_argument("--certify-limit", type=float, default=None, metavar="S",
+                   help="with --extend: certify the memetic plan (models.certify.certify_plan) for S s on the "
+                        "time and fuel tasks and use its bound (instead of --bound-limit)")
     p.add_argument("--objectives", default=",".join(OBJECTIVES), metavar="O,O",
                    help="with --extend: only these objectives' tasks (default all; a later run adds the rest)")
     add_campaign_args(p, default_out=REPORTS_DIR, report_only=True)
@@ -373,7 +394,8 @@ def main(argv: list[str] | None = None) -> int:
     if a.extend:
         command += f" --extend {a.extend}" \
             + (f" --memetic-limit {a.memetic_limit:g}" if a.memetic_limit != 10.0 else "") \
-            + (f" --bound-limit {a.bound_limit:g}" if a.bound_limit != 30.0 else "")
+            + (f" --bound-limit {a.bound_limit:g}" if a.bound_limit != 30.0 else "") \
+            + (f" --certify-limit {a.certify_limit:g}" if a.certify_limit else "")
     if a.report_only:
         rows = read_rows(kw["csv_path"])
     else:
@@ -386,7 +408,7 @@ def main(argv: list[str] | None = None) -> int:
             if not base:
                 p.error(f"--extend: {a.extend}: no rows")
             wanted = {parse_objective(o) for o in a.objectives.split(",") if o}
-            tasks = [t for t in extension_tasks(base, mem, blim) if t["objective"] in wanted]
+            tasks = [t for t in extension_tasks(base, mem, blim, a.certify_limit) if t["objective"] in wanted]
             rows = run_campaign(tasks, run_extension, key=KEY, desc=name, **kw)
         else:
             params = OGAParams()

@@ -107,3 +107,18 @@ def test_extension_adds_the_memetic_search_and_certifies_again(tiny, monkeypatch
     mem = next(r for r in new if r["method"] == "memetic")
     assert mem["value"] == pytest.approx(opt, rel=1e-9)  # 7 lines: the memetic search finds the optimum
     assert mem["memetic_limit"] == 0.5 and all(r["best_known"] <= mem["value"] for r in new)
+
+
+def test_extension_with_certify_uses_the_certificates_bound(tiny):
+    """--extend --certify-limit: fuel (and time) tasks take the bound of certify_plan from the memetic plan."""
+    rows, _, inst = tiny
+    tasks = gaps.extension_tasks(rows, memetic_limit=0.5, bound_limit=None, certify_limit=20.0)
+    assert [t["certify_limit"] for t in tasks] == [20.0, None]  # fuel certified, distance not
+    new = gaps.run_extension(tasks[0])
+    opt = solve_brute(inst, "fuel").values["fuel"]
+    for r in new:
+        assert r["certify_bound"] == pytest.approx(opt, rel=1e-6)  # 7 lines: certify proves the optimum
+        assert r["bound"] <= opt * (1 + 1e-9) and r["certify_limit"] == 20.0
+    assert next(r for r in new if r["method"] == "memetic")["proven"] is True
+    text = gaps.report(new, "t", "cmd")
+    assert "for fuel the certificate of the memetic plan (`models.certify.certify_plan`, 20 s" in text
