@@ -263,7 +263,7 @@ class ColgenParams:
     opt_tol: float = 1e-6
     trial_share: float = 0.15    #: share of the time left the optimality trial may use
     window: float = 3e-2         #: first bisection step below hi, as a share of hi (doubles while feasible)
-    qroute: bool = True          #: proofs also from the q-route relaxation (:meth:`Pricer.relaxed`)
+    qroute: bool = True          #: proofs also from the bucketed ng relaxation (:meth:`Pricer.relaxed`)
     seed: int = 0
 
 
@@ -276,7 +276,7 @@ class ColgenStats:
     heuristic_rounds: int
     exact_rounds: int
     lagrangian_proofs: int
-    relaxed_pricings: int         #: q-route relaxations run in proof attempts
+    relaxed_pricings: int         #: bucketed relaxations run in proof attempts
     columns: int
     routes: int
     max_labels: int
@@ -297,7 +297,7 @@ class ColgenBound:
 
 class _Counters:
     def __init__(self) -> None:
-        self.t_points = self.iterations = self.heur = self.exact = self.proofs = self.relaxed = 0
+        self.t_points = self.iterations = self.heur = self.exact = self.proofs = self.relaxed = self.overflows = 0
         self.max_labels = 0
         self.pricing = self.master = 0.0
 
@@ -321,7 +321,7 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
     skip_fast = 0
     since_proof = 0
     rot = 0
-    ng_failed = False  # the ng labelling overflowed at this T: bound with the q-route relaxation alone
+    ng_failed = False  # the ng labelling overflowed at this T: bound with the bucketed relaxation alone
     while not deadline.expired():
         c.iterations += 1
         t0 = time.process_time()
@@ -389,20 +389,30 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
         for k in np.argsort(sigma, kind="stable"):
             thr = float(sigma[k]) * scale / max(float(sigma.sum()), 1e-300)
             fk = None if forbidden is None else forbidden[int(k)]
-            # the q-route relaxation first (cheap, never overflows): when it leaves nothing above the
-            # threshold the ng labelling could not do better; after the labelling overflowed once at
-            # this T, the relaxation alone (its walks as columns: the LP heads for the q-route bound)
-            out = pricer.relaxed(int(k), pi, thr, T, fk, grid=grid) if params.qroute else None
-            if out is not None:
+            # the ng labelling, and where it overflows the bucketed relaxation (never overflows, weaker);
+            # once the labelling has overflowed on this instance the relaxation goes first (when it leaves
+            # nothing above the threshold the labelling could not do better), and after an overflow at
+            # this T the relaxation alone
+            w0 = time.perf_counter()
+            out = None
+            if params.qroute and (ng_failed or c.overflows):
+                out = pricer.relaxed(int(k), pi, thr, T, fk, grid=grid)
                 c.relaxed += 1
+            w1 = time.perf_counter()
             if out is None or not out.exact or (out.front is not None and out.front[-1] >= 0 and not ng_failed):
                 ng = pricer.price(int(k), pi, thr, T, EXACT, fk, max_seconds=EXACT_SHARE * deadline.remaining(),
                                   grid=grid)
                 c.max_labels = max(c.max_labels, ng.labels)
+                log.debug("T=%.6g machine %d: relaxed %.2f s, labelling %.2f s (%s, %d labels)", T, k, w1 - w0,
+                          time.perf_counter() - w1, "exact" if ng.exact else "overflow", ng.labels)
+                if not ng.exact:
+                    c.overflows += 1
+                    ng_failed = True
+                    if out is None and params.qroute and not deadline.expired():
+                        out = pricer.relaxed(int(k), pi, thr, T, fk, grid=grid)
+                        c.relaxed += 1
                 if ng.exact or out is None or not out.exact:
                     out = ng
-                else:
-                    ng_failed = True
             if not out.exact or deadline.expired() or out.front is None:
                 failed = True
                 break
@@ -422,7 +432,7 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
             proven = max(proven, lo)
             log.debug("T=%.6g: the duals prove T'=%.6g", T, lo)
         if not new and ng_failed and not failed and pricer.refine():
-            log.debug("T=%.6g: finer q-route buckets (%d)", T, pricer.buckets)
+            log.debug("T=%.6g: finer relaxation (ng %d, %d buckets)", T, pricer.relax_ng, pricer.buckets)
             continue  # the relaxation's walks gave nothing new: its merged labels were too coarse
         if not new:
             return "unknown", math.nan, proven  # out of time or labels, or a numerical corner

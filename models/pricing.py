@@ -153,7 +153,7 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
 
     Labels with t <= ``half`` are extended, extensions with t <= ``create``
     are created. ``succ[q]`` lists the steps q may be extended to (-1 ends).
-    More than ``cap`` labels or ``max_ext`` extensions stops the run
+    More than ``cap`` labels or ``max_ext`` units of work (extensions and dominance checks) stops the run
     (``overflow``: the labels are then incomplete and prove nothing).
     Returns (q, t, p, parent, set, alive, overflow, extensions).
     """
@@ -240,6 +240,7 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
             prev = -1
             b = head[q]
             while b >= 0:
+                n_ext += 1  # work: dominance checks count (long lists make an extension costly)
                 nb = nxt[b]
                 if not alive[b]:
                     if prev < 0:
@@ -340,7 +341,7 @@ def _front(fpm, grid, t, p):  # pragma: no cover - compiled
 
 @njit(cache=True)
 def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back_b, budget, half,
-          thr, max_cols, grid):  # pragma: no cover - compiled
+          thr, max_cols, grid, max_work):  # pragma: no cover - compiled
     """Best joins of forward labels (t <= half) with backward labels (see the module docstring).
 
     ``bq[b]`` is the first step (in forward orientation) of backward label b;
@@ -349,9 +350,13 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
     ``thr`` (b = -1: F alone, f = -1: B alone) and, when ``grid`` (sorted
     budgets <= budget) is not empty, ``front[g]`` = the best prize above
     ``thr`` among routes of time <= grid[g] (-1 when none): then pairs are
-    pruned by ``thr`` only, so the front is complete above ``thr``.
+    pruned by ``thr`` only, so the front is complete above ``thr``. More than
+    ``max_work`` pair checks stops it (``overflow``: the result proves nothing).
+    Returns (best, cols_f, cols_b, front, overflow, work).
     """
     n2 = back_f.size
+    work = 0
+    overflow = False
     W = fset.shape[1]
     eps = 1e-9
     budget_t = budget * (1.0 + 1e-9)
@@ -408,9 +413,13 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
     for f in range(fq.size):
         if not falive[f] or ft[f] > half:
             continue
+        if work > max_work:
+            overflow = True
+            break
         qf = fq[f]
         jf = qf // 2
         pf = fp[f]
+        work += n2
         for q in range(n2):
             if q // 2 == jf:
                 continue
@@ -438,6 +447,7 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
             if pf + pmax[a - 1] <= lim + eps:
                 continue
             for x in range(lo, a):
+                work += 1
                 b = order[x]
                 p = pf + bp[b]
                 if p <= thr + eps:
@@ -462,33 +472,61 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
                     nc = _keep(cols_f, cols_b, colp, nc, f, b, p)
                     if G:
                         _front(front, grid, ft[f] + link[qf, q] + bt[b], p)
-    return best, cols_f[:nc].copy(), cols_b[:nc].copy(), front
+    return best, cols_f[:nc].copy(), cols_b[:nc].copy(), front, overflow, work
 
 
 @njit(cache=True)
-def _qroute(start, trans, back, home, prize, budget, delta, n_buckets):  # pragma: no cover - compiled
-    """Bucketed q-route relaxation of the pricing (see :meth:`Pricer.relaxed`).
+def _ng_table(nbr):  # pragma: no cover - compiled
+    """Memory transitions of the bucketed ng relaxation: ``nxt[j, j2, m]`` is the memory (a bit mask over
+    ``nbr[j2]``) after moving from line j with memory m (a bit mask over ``nbr[j]``; j itself is always
+    remembered) to line j2, or -1 when j2 is remembered (the move is not allowed)."""
+    n, k = nbr.shape
+    nm = 1 << k
+    nxt = np.full((n, n, nm), -1, np.int32)
+    mem = np.zeros(n, np.bool_)
+    for j in range(n):
+        for m in range(nm):
+            mem[:] = False
+            mem[j] = True
+            for b in range(k):
+                if (m >> b) & 1 and nbr[j, b] >= 0:
+                    mem[nbr[j, b]] = True
+            for j2 in range(n):
+                if mem[j2]:
+                    continue
+                m2 = 0
+                for b in range(k):
+                    x = nbr[j2, b]
+                    if x >= 0 and mem[x]:
+                        m2 |= 1 << b
+                nxt[j, j2, m] = m2
+    return nxt
 
-    Slot s of (bucket b, step q) is a *virtual* label: the smallest time and
-    the largest prize of the walks merged into it; slot 0 remembers its
-    walks' previous line (not extended back to it: no 2-cycles), slot 1
-    merges walks with any other previous line and forgets it. Every walk is
-    dominated by a slot at its last step (induction over the buckets, which
-    are processed in increasing order: an extension always lands in a later
-    bucket), so the largest prize over slots that fit the budget is an upper
-    bound on the orienteering optimum. Beside each slot is the real walk of
-    largest prize merged into it (``rt``, ``rp``, ``par``), to return as a column.
+
+@njit(cache=True)
+def _ng_buckets(start, trans, back, home, prize, budget, delta, n_buckets, nxt):  # pragma: no cover - compiled
+    """Bucketed ng-route relaxation of the pricing (see :meth:`Pricer.relaxed`).
+
+    Slot (bucket b, step q, memory m) is a *virtual* label: the smallest time
+    and the largest prize of the walks merged into it, all with memory m
+    (``nxt``: :func:`_ng_table`). Every ng-route is dominated by a slot at its
+    last step with its memory (induction over the buckets, processed in
+    increasing order: an extension always lands in a later bucket), so the
+    largest prize over slots that fit the budget is an upper bound on the
+    orienteering optimum. Beside each slot is the real walk of largest prize
+    merged into it (``rt``, ``rp``, ``par``), to return as a column.
     Returns (slot time, slot prize, real time, real prize, parent) flattened
-    as [(b * n2 + q) * 2 + s], and ``overflow`` (a walk fell beyond the last bucket: no bound).
+    as [(b * n2 + q) * nm + m], and ``overflow`` (a walk fell beyond the last
+    bucket: no bound).
     """
     n2 = start.size
-    S = n_buckets * n2 * 2
+    nm = nxt.shape[2]
+    S = n_buckets * n2 * nm
     vt = np.full(S, np.inf)
     vp = np.full(S, -np.inf)
     rt = np.full(S, np.inf)
     rp = np.full(S, -np.inf)
     par = np.full(S, -1, np.int64)
-    pred = np.full(S, -1, np.int64)
     budget_t = budget * (1.0 + 1e-9)
     overflow = False
     for q in range(n2):
@@ -499,27 +537,28 @@ def _qroute(start, trans, back, home, prize, budget, delta, n_buckets):  # pragm
         if b >= n_buckets:
             overflow = True
             continue
-        x = (b * n2 + q) * 2 + 1
+        x = (b * n2 + q) * nm
+        p = prize[q // 2]
         if t < vt[x]:
             vt[x] = t
-        if prize[q // 2] > vp[x]:
-            vp[x] = prize[q // 2]
-        if prize[q // 2] > rp[x]:
-            rp[x] = prize[q // 2]
+        if p > vp[x]:
+            vp[x] = p
+        if p > rp[x]:
+            rp[x] = p
             rt[x] = t
     for b in range(n_buckets):
         for q in range(n2):
             jq = q // 2
-            for s in range(2):
-                x = (b * n2 + q) * 2 + s
+            for m in range(nm):
+                x = (b * n2 + q) * nm + m
                 if vp[x] == -np.inf:
                     continue
                 ta = vt[x]
                 pa = vp[x]
-                no = pred[x] if s == 0 else -1
                 for q2 in range(n2):
                     j = q2 // 2
-                    if j == jq or j == no:
+                    m2 = nxt[jq, j, m]
+                    if m2 < 0:
                         continue
                     c = trans[q, q2]
                     t = ta + c
@@ -532,39 +571,12 @@ def _qroute(start, trans, back, home, prize, budget, delta, n_buckets):  # pragm
                         overflow = True
                         continue
                     p = pa + prize[j]
-                    y0 = (b2 * n2 + q2) * 2
-                    # slot 0 keeps previous line jq; a walk from another line goes to slot 1 (forgets it),
-                    # unless slot 0 is empty, or it beats slot 0's prize (then slot 0 moves to slot 1)
-                    if pred[y0] == jq:
-                        y = y0
-                    elif pred[y0] < 0 and vp[y0] == -np.inf:
-                        y = y0
-                        pred[y0] = jq
-                    elif p > vp[y0]:
-                        y1 = y0 + 1
-                        if vt[y0] < vt[y1]:
-                            vt[y1] = vt[y0]
-                        if vp[y0] > vp[y1]:
-                            vp[y1] = vp[y0]
-                        if rp[y0] > rp[y1]:
-                            rp[y1] = rp[y0]
-                            rt[y1] = rt[y0]
-                            par[y1] = par[y0]
-                        vt[y0] = np.inf
-                        vp[y0] = -np.inf
-                        rp[y0] = -np.inf
-                        rt[y0] = np.inf
-                        par[y0] = -1
-                        pred[y0] = jq
-                        y = y0
-                    else:
-                        y = y0 + 1
+                    y = (b2 * n2 + q2) * nm + m2
                     if t < vt[y]:
                         vt[y] = t
                     if p > vp[y]:
                         vp[y] = p
-                    # the real walk: the parent's real walk extended (its 2-cycle rule is the slot's)
-                    if rp[x] > -np.inf:
+                    if rp[x] > -np.inf:  # the real walk: the parent's real walk extended
                         tr = rt[x] + c
                         pr = rp[x] + prize[j]
                         if tr + home[q2] <= budget_t and pr > rp[y]:
@@ -642,8 +654,11 @@ class PricingParams:
     label_cap: int = 3_000_000  #: labels per labelling run (overflow = no proof)
     heuristic_label_cap: int = 100_000  #: labels per heuristic run (it then joins what it has)
     successors: int = 10        #: fast heuristic: steps each step may be extended to
-    qroute_buckets: int = 3000  #: q-route relaxation: time buckets per budget (finer: tighter, slower)
+    qroute_buckets: int = 800   #: relaxation (:meth:`Pricer.relaxed`): time buckets per budget
+    relax_ng: int = 5           #: ... its ng-neighbourhood (nearest lines remembered; 0: q-routes)
+    relax_ng_max: int = 7       #: ... grown up to this by :meth:`Pricer.refine`, then the buckets
     qroute_max_buckets: int = 12_000  #: ... at most (buckets are never wider than the shortest step)
+    relax_max_slots: int = 3_000_000  #: ... buckets x steps x memories per call (about 48 bytes each)
 
 
 @dataclass
@@ -694,11 +709,14 @@ class Pricer:
         for x in range(L):
             self.ng_allowed[x, self.ng_order[x, :params.ng_max + 1]] = True
             self.ng[x, self.ng_order[x, :params.ng_start + 1]] = True
-        #: time buckets of the q-route relaxation (:meth:`refine` makes them finer)
+        #: time buckets and neighbourhood of the relaxation (:meth:`refine` makes them finer and larger)
         self.buckets = params.qroute_buckets
+        self.relax_ng = params.relax_ng
         #: extensions per wall-clock second of the labelling, measured (work limits follow the deadlines, which
         #: are wall-clock: under load the rate drops and so do the budgets; kept on the low side)
         self.rate = 1e6
+        #: pair checks per wall-clock second of the join, measured likewise
+        self.join_rate = 5e7
 
     def learn(self, route: Route) -> int:
         """Forbid the revisits of ``route`` in later pricing (dynamic ng); returns how many memberships were added."""
@@ -833,7 +851,8 @@ class Pricer:
             ng = self._ngmask(cand, elementary)
             out, best_route = self._bidirectional(cand, via, start, trans, back, link, work, prize, ng, T, threshold,
                                                   elementary, relax, cap, cw, cp, ws, ps, mb, max_ext, grid_arr,
-                                                  self._symmetric(k), (int(self.start_flat[k]), int(self.end_flat[k])))
+                                                  self._symmetric(k), (int(self.start_flat[k]), int(self.end_flat[k])),
+                                                  max_seconds, t_start)
             # re-price only while every route above the threshold repeats a line (an elementary one
             # above it settles the question: the threshold is beaten)
             if (not exact or not out.exact or rounds <= 0 or best_route is None
@@ -849,17 +868,21 @@ class Pricer:
 
     def relaxed(self, k: int, pi: np.ndarray, threshold: float, T: float, forbidden: np.ndarray | None = None,
                 grid: np.ndarray | None = None) -> PricingOutcome:
-        r"""An upper bound on :math:`OP_k(\pi, T)` in pseudo-polynomial time: the bucketed q-route relaxation.
+        r"""An upper bound on :math:`OP_k(\pi, T)` in pseudo-polynomial time: the bucketed ng relaxation.
 
-        A dynamic programme over (time bucket, last step) whose states are
-        virtual labels (smallest time, largest prize of the walks in the
-        bucket; :func:`_qroute`): walks may revisit lines (but not the line
-        just left), so its maximum is at least the elementary one, and merging
-        labels only loosens it by less than one bucket width per step. It never
-        runs out of labels, so it bounds :math:`OP_k` where the ng labelling of
+        A dynamic programme over (time bucket, last step, memory) whose states
+        are virtual labels (smallest time, largest prize of the walks in the
+        bucket with that memory; :func:`_ng_buckets`). The memory is the
+        ng-route one over the ``relax_ng`` nearest candidate lines of each line
+        (a walk may revisit a line only after leaving its neighbourhood), so
+        its maximum is at least the elementary one, and merging labels only
+        loosens it by less than one bucket width per step. It never runs out
+        of labels, so it bounds :math:`OP_k` where the labelling of
         :meth:`price` overflows (long routes: few machines, many lines).
-        ``routes``: the best real walk above ``threshold`` that fits T (a
-        valid, possibly non-elementary column); ``front`` as in :meth:`price`.
+        ``routes``: the best real walks above ``threshold`` that fit T and
+        are elementary (columns: a walk that revisits a line would weaken the
+        master's LP, which the labelling keeps at the ng-route bound);
+        ``front`` as in :meth:`price`.
         """
         T = float(T) - float(self.ready[k])
         grid_arr = np.zeros(0) if grid is None else np.asarray(grid, dtype=float) - float(self.ready[k])
@@ -873,14 +896,27 @@ class Pricer:
         prize = pi[cand].astype(float)
         finite = trans[np.isfinite(trans)]
         shortest = float(min(finite.min() if finite.size else np.inf, start.min()))
-        delta = min(T / self.buckets, shortest) if T > 0 else 1.0
+        kng = max(0, min(self.relax_ng, n - 1))
+        buckets = max(2, min(self.buckets, self.params.relax_max_slots // (2 * n << kng)))
+        delta = min(T / buckets, shortest) if T > 0 else 1.0
         if delta <= 0 or T / delta > self.params.qroute_max_buckets:
             return PricingOutcome(math.inf, [], False, 0, 0, None)
         nb = int(T / delta) + 2
-        vt, vp, rt, rp, par, overflow = _qroute(start, trans, back, self._way_home(back, trans), prize, T, delta, nb)
+        # each candidate's kng nearest candidates (the ng order of the whole instance, restricted)
+        pos = np.full(self.L, -1, np.int64)
+        pos[cand] = np.arange(n)
+        nbr = np.full((n, max(kng, 1)), -1, np.int64)
+        for c, line in enumerate(cand):
+            near = pos[self.ng_order[line]]
+            near = near[(near >= 0) & (near != c)][:kng]
+            nbr[c, :near.size] = near
+        nxt = _ng_table(nbr[:, :kng] if kng else np.zeros((n, 0), np.int64))
+        vt, vp, rt, rp, par, overflow = _ng_buckets(start, trans, back, self._way_home(back, trans), prize, T, delta,
+                                                    nb, nxt)
         if overflow:
             return PricingOutcome(math.inf, [], False, 0, 0, None)
-        q_of = (np.arange(vt.size) // 2) % (2 * n)
+        nm = nxt.shape[2]
+        q_of = (np.arange(vt.size) // nm) % (2 * n)
         fin = vt + back[q_of]
         used = np.isfinite(fin)
         fin, vpu = fin[used], vp[used]
@@ -891,8 +927,8 @@ class Pricer:
             front = np.full(grid_arr.size, -1.0)
             order = np.argsort(fin, kind="stable")
             pmax = np.maximum.accumulate(vpu[order])
-            pos = np.searchsorted(fin[order], grid_arr * (1 + 1e-9), side="right")
-            for g, c in enumerate(pos):
+            at = np.searchsorted(fin[order], grid_arr * (1 + 1e-9), side="right")
+            for g, c in enumerate(at):
                 if c > 0 and pmax[c - 1] > threshold + 1e-9:
                     front[g] = pmax[c - 1]
         routes: list[Route] = []
@@ -903,14 +939,20 @@ class Pricer:
             steps = []
             y = int(x)
             while y >= 0:
-                steps.append(int((y // 2) % (2 * n)))
+                steps.append(int((y // nm) % (2 * n)))
                 y = int(par[y])
             steps.reverse()
-            routes.append(self._route(cand, via, steps, [], ends))
+            r = self._route(cand, via, steps, [], ends)
+            if len({p for p, _ in r}) == len(r):
+                routes.append(r)
         return PricingOutcome(best, routes, True, int(used.sum()), int(used.sum()) * 2 * n, front)
 
     def refine(self) -> bool:
-        """Halve the q-route relaxation's bucket width (a tighter bound); False when already at the finest."""
+        """A tighter relaxation: one more line remembered (up to ``relax_ng_max``), then buckets half as wide;
+        False when already at the finest."""
+        if self.relax_ng < self.params.relax_ng_max:
+            self.relax_ng += 1
+            return True
         if 2 * self.buckets > self.params.qroute_max_buckets:
             return False
         self.buckets *= 2
@@ -928,7 +970,8 @@ class Pricer:
         return int(max(0.0, left) * self.rate)
 
     def _bidirectional(self, cand, via, start, trans, back, link, work, prize, ng, T, threshold, elementary, relax,
-                       cap, cw, cp, ws, ps, mb, max_ext, grid, symmetric, ends):
+                       cap, cw, cp, ws, ps, mb, max_ext, grid, symmetric, ends, max_seconds=math.inf,
+                       t_start=0.0):
         n = cand.size
         succ = np.tile(np.arange(2 * n, dtype=np.int64), (2 * n, 1))
         half = 0.5 * T
@@ -961,8 +1004,23 @@ class Pricer:
         if overflow and not relax:
             return PricingOutcome(math.inf, [], False, n_lab, n_ext), None  # incomplete: proves nothing
         back_b = start - work
-        best, cf, cb, front = _join(F[0], F[1], F[2], F[4], F[5], bq, B[1], B[2], B[4], B[5], link, back, back_b, T,
-                                    half, threshold, self.params.max_columns, grid)
+        # the join's work is bounded too (what is left of max_seconds, at least half of it, at its measured
+        # rate): a deadline is a wall-clock promise, and joining 10^5 x 10^5 labels can take a minute
+        if math.isfinite(max_seconds):
+            left = max(max_seconds - (time.perf_counter() - t_start), 0.5 * max_seconds)
+            max_work = int(left * self.join_rate)
+        else:
+            max_work = int(_MAX_EXT)
+        t1 = time.perf_counter()
+        best, cf, cb, front, join_over, join_work = _join(F[0], F[1], F[2], F[4], F[5], bq, B[1], B[2], B[4], B[5],
+                                                          link, back, back_b, T, half, threshold,
+                                                          self.params.max_columns, grid, max_work)
+        spent = time.perf_counter() - t1
+        if join_work > 1_000_000 and spent > 0.05:
+            measured = join_work / spent
+            self.join_rate = measured if measured < self.join_rate else 0.8 * self.join_rate + 0.2 * measured
+        if join_over and not relax:
+            return PricingOutcome(math.inf, [], False, n_lab, n_ext), None  # incomplete: proves nothing
         routes = []
         best_route = None
         best_p = -math.inf

@@ -67,7 +67,7 @@ def test_lp_bound_never_exceeds_the_optimum() -> None:
 
 @pytest.mark.parametrize("buckets", [5, 3000])
 def test_the_q_route_relaxation_alone_gives_a_valid_bound(buckets: int) -> None:
-    # a label cap of 1 makes every ng labelling overflow: every proof then rests on the q-route relaxation
+    # a label cap of 1 makes every ng labelling overflow: every proof then rests on the bucketed relaxation
     # (coarse buckets: a looser relaxation, still valid); without it the bound stays at the lower end
     params = ColgenParams(pricing=PricingParams(label_cap=1, qroute_buckets=buckets))
     rose = rose_off = 0

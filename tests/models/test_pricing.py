@@ -141,12 +141,12 @@ def test_zero_prize_closure_paths_serve_the_folded_lines() -> None:
             assert cost == pytest.approx(C[u, v], rel=1e-9, abs=1e-9)
 
 
-@pytest.mark.parametrize("buckets", [3, 50, 3000])
-def test_qroute_relaxation_bounds_the_orienteering_optimum_and_its_walks_are_real(buckets: int) -> None:
-    # coarse buckets merge many walks: still an upper bound, only a looser one
+@pytest.mark.parametrize("buckets,ng", [(3, 0), (50, 2), (3000, 5), (800, 7)])
+def test_bucketed_relaxation_bounds_the_orienteering_optimum_and_its_walks_are_real(buckets: int, ng: int) -> None:
+    # coarse buckets merge many walks, small neighbourhoods allow revisits: still an upper bound, only looser
     for i, inst, rng in cases():
         L = inst.n_lines
-        pricer = Pricer(inst, is_symmetric(inst), PricingParams(qroute_buckets=buckets))
+        pricer = Pricer(inst, is_symmetric(inst), PricingParams(qroute_buckets=buckets, relax_ng=ng))
         for _ in range(3):
             pi = rng.uniform(0.0, 1.0, L) * (rng.random(L) < 0.8)
             k = int(rng.integers(inst.n_machines))
@@ -160,12 +160,12 @@ def test_qroute_relaxation_bounds_the_orienteering_optimum_and_its_walks_are_rea
             for g, Tg in enumerate(grid):
                 assert max(out.front[g], 0.0) >= brute_orienteering(inst, k, pi, Tg) - 1e-9, (i, g)
             assert out.front[-1] == pytest.approx(out.value) or out.value == 0.0
-            for r in out.routes:  # real walks within T (lines may repeat, never the one just left)
+            for r in out.routes:  # real, elementary walks within T
                 assert route_times(inst, r)[k] <= T * (1 + 1e-9)
-                assert all(a[0] != b[0] for a, b in zip(r, r[1:]))
+                assert len({p for p, _ in r}) == len(r)
 
 
-def test_qroute_relaxation_is_tight_when_routes_are_single_lines() -> None:
+def test_bucketed_relaxation_is_tight_when_routes_are_single_lines() -> None:
     # a budget that fits one line but never two: the relaxation cannot revisit, its bound is the optimum
     rng = np.random.default_rng(7)
     checked = 0
@@ -182,3 +182,18 @@ def test_qroute_relaxation_is_tight_when_routes_are_single_lines() -> None:
         out = Pricer(inst, is_symmetric(inst)).relaxed(0, pi, -1.0, T)
         assert out.value == pytest.approx(brute_orienteering(inst, 0, pi, T))
     assert checked >= 5
+
+
+def test_a_larger_neighbourhood_never_loosens_the_relaxation_on_a_farm() -> None:
+    # ng memories are nested (n nearest within n + 1 nearest): with the same buckets the bound can only fall
+    inst = generate_instance(fields=1, machines=3, seed=5)
+    rng = np.random.default_rng(3)
+    pi = rng.uniform(0.5, 1.0, inst.n_lines)
+    T = 0.4 * float(route_times(inst, tuple((p, 0) for p in range(1, inst.n_lines + 1)))[0])
+    values = [Pricer(inst, True, PricingParams(qroute_buckets=400, relax_ng=ng)).relaxed(0, pi, 0.0, T).value
+              for ng in (0, 2, 5)]
+    exact = Pricer(inst, True, PricingParams(elementary=True)).price(0, pi, 0.0, T, EXACT, max_seconds=2.0)
+    assert values[0] >= values[1] - 1e-9 >= values[2] - 2e-9
+    if exact.exact:
+        assert values[2] >= exact.value - 1e-9
+    assert values[0] > values[2]  # revisiting neighbours pays on one field: the memory matters
