@@ -389,13 +389,11 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
         for k in np.argsort(sigma, kind="stable"):
             thr = float(sigma[k]) * scale / max(float(sigma.sum()), 1e-300)
             fk = None if forbidden is None else forbidden[int(k)]
-            # the ng labelling, and where it overflows the bucketed relaxation (never overflows, weaker);
-            # once the labelling has overflowed on this instance the relaxation goes first (when it leaves
-            # nothing above the threshold the labelling could not do better), and after an overflow at
-            # this T the relaxation alone
+            # the ng labelling, and where it overflows the bucketed relaxation (never overflows, weaker, and
+            # slower than a labelling that does not overflow); after an overflow at this T the relaxation alone
             w0 = time.perf_counter()
             out = None
-            if params.qroute and (ng_failed or c.overflows):
+            if params.qroute and ng_failed:
                 out = pricer.relaxed(int(k), pi, thr, T, fk, grid=grid)
                 c.relaxed += 1
             w1 = time.perf_counter()

@@ -654,11 +654,11 @@ class PricingParams:
     label_cap: int = 3_000_000  #: labels per labelling run (overflow = no proof)
     heuristic_label_cap: int = 100_000  #: labels per heuristic run (it then joins what it has)
     successors: int = 10        #: fast heuristic: steps each step may be extended to
-    qroute_buckets: int = 800   #: relaxation (:meth:`Pricer.relaxed`): time buckets per budget
+    qroute_buckets: int = 600   #: relaxation (:meth:`Pricer.relaxed`): time buckets per budget
     relax_ng: int = 5           #: ... its ng-neighbourhood (nearest lines remembered; 0: q-routes)
     relax_ng_max: int = 7       #: ... grown up to this by :meth:`Pricer.refine`, then the buckets
     qroute_max_buckets: int = 12_000  #: ... at most (buckets are never wider than the shortest step)
-    relax_max_slots: int = 3_000_000  #: ... buckets x steps x memories per call (about 48 bytes each)
+    relax_max_slots: int = 2_000_000  #: ... buckets x steps x memories per call (about 48 bytes each)
 
 
 @dataclass
@@ -925,12 +925,12 @@ class Pricer:
         front = None
         if grid is not None:
             front = np.full(grid_arr.size, -1.0)
-            order = np.argsort(fin, kind="stable")
-            pmax = np.maximum.accumulate(vpu[order])
-            at = np.searchsorted(fin[order], grid_arr * (1 + 1e-9), side="right")
-            for g, c in enumerate(at):
-                if c > 0 and pmax[c - 1] > threshold + 1e-9:
-                    front[g] = pmax[c - 1]
+            above = vpu > threshold + 1e-9  # only slots above the threshold matter (few)
+            fa, pa = fin[above], vpu[above]
+            for g, Tg in enumerate(grid_arr):
+                sel = fa <= Tg * (1 + 1e-9)
+                if sel.any():
+                    front[g] = float(pa[sel].max())
         routes: list[Route] = []
         real = rt + back[q_of]
         fits = np.flatnonzero((real <= T * (1 + 1e-9)) & (rp > threshold + 1e-9))
