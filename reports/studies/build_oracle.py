@@ -169,6 +169,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     p = argparse.ArgumentParser(prog="python -m reports.studies.build_oracle", description=__doc__.splitlines()[0])
     add_campaign_args(p, default_out=ORACLE_DIR)
+    p.add_argument("--makespan-limit", type=float, default=None, metavar="S",
+                   help="seconds per makespan task instead of time_limit_for's (e.g. a long retry of the last ones)")
     p.add_argument("--retry-unproven", action="store_true",
                    help="solve again the (farm, objective) pairs whose MIP ran out of time (e.g. after a MIP change)")
     args = p.parse_args(argv)
@@ -182,7 +184,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"build_oracle: error: {exc}", file=sys.stderr)
         return 2
     tasks = [{"farm": s["name"], "objective": o, "file": s["file"], "dir": str(out.resolve()),
-              "time_limit": time_limit_for(o, s["lines"])} for s in specs for o in OBJECTIVES]
+              "time_limit": (args.makespan_limit if o == "time" and args.makespan_limit else
+                             time_limit_for(o, s["lines"]))} for s in specs for o in OBJECTIVES]
     kw = campaign_kwargs(args, "runs.csv")
     if args.retry_unproven and not args.fresh:
         print(f"retrying {drop_unproven(kw['csv_path'])} unproven run(s)")
