@@ -297,7 +297,8 @@ class ColgenBound:
 
 class _Counters:
     def __init__(self) -> None:
-        self.t_points = self.iterations = self.heur = self.exact = self.proofs = self.relaxed = self.overflows = 0
+        self.t_points = self.iterations = self.heur = self.exact = self.proofs = self.relaxed = 0
+        self.overflowed: set[int] = set()  # machines whose exact labelling has overflowed
         self.max_labels = 0
         self.pricing = self.master = 0.0
 
@@ -321,7 +322,7 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
     skip_fast = 0
     since_proof = 0
     rot = 0
-    ng_failed = False  # the ng labelling overflowed at this T: bound with the bucketed relaxation alone
+    ng_failed: set[int] = set()  # machines whose labelling overflowed at this T: the relaxation alone
     while not deadline.expired():
         c.iterations += 1
         t0 = time.process_time()
@@ -390,22 +391,25 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
             thr = float(sigma[k]) * scale / max(float(sigma.sum()), 1e-300)
             fk = None if forbidden is None else forbidden[int(k)]
             # the ng labelling, and where it overflows the bucketed relaxation (never overflows, weaker, and
-            # slower than a labelling that does not overflow); after an overflow at this T the relaxation alone
+            # slower than a labelling that does not overflow); for a machine whose labelling has overflowed
+            # before the relaxation goes first (when it leaves nothing above the threshold the labelling
+            # could not do better), and after an overflow at this T the relaxation alone
             w0 = time.perf_counter()
             out = None
-            if params.qroute and ng_failed:
+            if params.qroute and int(k) in c.overflowed:
                 out = pricer.relaxed(int(k), pi, thr, T, fk, grid=grid)
                 c.relaxed += 1
             w1 = time.perf_counter()
-            if out is None or not out.exact or (out.front is not None and out.front[-1] >= 0 and not ng_failed):
+            if out is None or not out.exact or (out.front is not None and out.front[-1] >= 0
+                                                and int(k) not in ng_failed):
                 ng = pricer.price(int(k), pi, thr, T, EXACT, fk, max_seconds=EXACT_SHARE * deadline.remaining(),
                                   grid=grid)
                 c.max_labels = max(c.max_labels, ng.labels)
                 log.debug("T=%.6g machine %d: relaxed %.2f s, labelling %.2f s (%s, %d labels)", T, k, w1 - w0,
                           time.perf_counter() - w1, "exact" if ng.exact else "overflow", ng.labels)
                 if not ng.exact:
-                    c.overflows += 1
-                    ng_failed = True
+                    c.overflowed.add(int(k))
+                    ng_failed.add(int(k))
                     if out is None and params.qroute and not deadline.expired():
                         out = pricer.relaxed(int(k), pi, thr, T, fk, grid=grid)
                         c.relaxed += 1
