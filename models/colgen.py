@@ -299,8 +299,6 @@ class _Counters:
     def __init__(self) -> None:
         self.t_points = self.iterations = self.heur = self.exact = self.proofs = self.relaxed = 0
         self.overflowed: set[int] = set()  # machines whose exact labelling has overflowed
-        self.t_relax: dict[int, float] = {}  # machine -> wall seconds of its last relaxation, and of its last
-        self.t_label: dict[int, float] = {}  # exact labelling (which of the two goes first)
         self.max_labels = 0
         self.pricing = self.master = 0.0
 
@@ -392,17 +390,15 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
         for k in np.argsort(sigma, kind="stable"):
             thr = float(sigma[k]) * scale / max(float(sigma.sum()), 1e-300)
             fk = None if forbidden is None else forbidden[int(k)]
-            # the bucketed relaxation (never overflows, weaker) and the ng labelling: the relaxation first
-            # for a machine whose labelling overflowed before or was slower than the relaxation last time
-            # (when it leaves nothing above the threshold the labelling could not do better), and alone
-            # for a machine whose labelling overflowed at this T
+            # the ng labelling, and where it overflows the bucketed relaxation (never overflows, weaker, and
+            # slower than a labelling that does not overflow); for a machine whose labelling has overflowed
+            # before the relaxation goes first (when it leaves nothing above the threshold the labelling
+            # could not do better), and after an overflow at this T the relaxation alone
             w0 = time.perf_counter()
             out = None
-            kk = int(k)
-            if params.qroute and (kk in c.overflowed or c.t_relax.get(kk, 0.0) <= c.t_label.get(kk, math.inf)):
-                out = pricer.relaxed(kk, pi, thr, T, fk, grid=grid)
+            if params.qroute and int(k) in c.overflowed:
+                out = pricer.relaxed(int(k), pi, thr, T, fk, grid=grid)
                 c.relaxed += 1
-                c.t_relax[kk] = time.perf_counter() - w0
             w1 = time.perf_counter()
             if out is None or not out.exact or (out.front is not None and out.front[-1] >= 0
                                                 and int(k) not in ng_failed):
@@ -411,10 +407,9 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
                 c.max_labels = max(c.max_labels, ng.labels)
                 log.debug("T=%.6g machine %d: relaxed %.2f s, labelling %.2f s (%s, %d labels)", T, k, w1 - w0,
                           time.perf_counter() - w1, "exact" if ng.exact else "overflow", ng.labels)
-                c.t_label[kk] = time.perf_counter() - w1
                 if not ng.exact:
-                    c.overflowed.add(kk)
-                    ng_failed.add(kk)
+                    c.overflowed.add(int(k))
+                    ng_failed.add(int(k))
                     if out is None and params.qroute and not deadline.expired():
                         out = pricer.relaxed(int(k), pi, thr, T, fk, grid=grid)
                         c.relaxed += 1
