@@ -53,7 +53,19 @@ NOTES = [
     "Runs behind the committed CSVs (all `nice -n 5`, one at a time, beside a nice-19 campaign and "
     "another helper's jobs):",
     "",
-    "- **the committed farms CSV**: `python -m reports.benchmarks.bench_makespan farms` after the pricing's "
+    "- **the committed farms CSV**: `python -m reports.benchmarks.bench_makespan farms` (memetic start, 10 s; "
+    "models code of commit f504533, the same as the final tree's: the pricing's bucketed ng relaxation, "
+    "budgeted joins), from a clean worktree, load average 2.0-2.4 (a gaps campaign on the other core): median "
+    "gap 1.600 %, worst 6.703 % (F6M3), 11 of 15 within 5 %, 1 proven (F2M5); the colgen bound won on 13; F3M7 "
+    "ended 0.5 s past its 60 s. Runs of this session's intermediate versions on the same farms, for the "
+    "spread: first relaxation (q-routes, always first; its non-elementary walks as columns) F1M3 1.215, F1M5 "
+    "7.097, F3M3 4.770, F3M5 4.509, F3M7 3.000, F4M3 optimal in 1.7 s, F2M7 1.180 (then F1M7 0.041 % after 69 s "
+    "wall: an unbudgeted 54 s join, since bounded); the relaxation only after the labelling overflowed at "
+    "the same T: F1M3 3.654, F1M5 5.149, F2M3 5.073; the relaxation first unless the labelling was faster "
+    "last time: F1M5 6.392, F1M7 2.800 (reverted). Wall-clock shares make single farms vary by 1-3 points "
+    "between runs.",
+    "- the run before (routing start, 10 s; the pricing without the relaxation): "
+    "`python -m reports.benchmarks.bench_makespan farms --start routing` after the pricing's "
     "work budgets became wall-clock (they were CPU seconds, so under load the 60 s deadline was overrun: "
     "F1M7 took 104.6 s wall in the run below); load average 1.0-2.1; every certify within its 60 s "
     "(max 59.7 s wall); median gap 3.716 %, worst 10.561 %, 2 proven (F1M7, F2M5).",
@@ -68,7 +80,8 @@ NOTES = [
     "bisection that halves towards the bound after a T it cannot settle (instead of ending): on 14 of the "
     "farms (F6M7 not run) median 4.6 %, worst 10.6 %, F4M3 no longer proven (3.66 %); reverted.",
     "- `python -m reports.benchmarks.bench_makespan ladder --max-lines 16` (3 seeds; routing 2 s, then "
-    "certify in the rest of 60 s), load average 3.1.",
+    "certify in the rest of 60 s), rerun with the final models code, load average 1.8-1.9 (beside two "
+    "campaigns): every case proven, at most 0.44 s wall.",
     "- fuel, 120 s per farm: main's fleet MIP as it was (MipParams(idle_row=False)) proved 14 of 15, "
     "F2M7 1.181 % gap (wall 108 s); the total-idle row alone (always on) F2M7 0.060 % but F2M3 lost its "
     "proof (0.004 %, the row slowed the search for plans) and F3M3 took 17 s instead of 1.2 s; the "
