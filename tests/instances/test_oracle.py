@@ -72,7 +72,9 @@ def test_brute_force_agrees_where_small():
 
 
 def _fastest(obj, n):
-    return sorted((r for r in ROWS if r["objective"] == obj), key=lambda r: r["solve_time_s"])[:n]
+    # the MIP's own fastest proofs: a pair proven in 0.6 s by the column-generation bound took the MIP alone 36 s
+    return sorted((r for r in ROWS if r["objective"] == obj and r["proven_by"].startswith("mip")),
+                  key=lambda r: r["solve_time_s"])[:n]
 
 
 def _mip_reproduces(r, time_limit):
