@@ -637,6 +637,11 @@ def expand(via: np.ndarray, u: int, v: int) -> list[tuple[int, int]]:
     return expand(via, u, 2 * j + e) + [(j, e)] + expand(via, 2 * j + 1 - e, v)
 
 
+def _blend_rate(rate: float, measured: float) -> float:
+    """A work rate's new estimate: a slower measurement at once (budgets stay safe), a faster one slowly."""
+    return measured if measured < rate else 0.8 * rate + 0.2 * measured
+
+
 #: Pricing levels: a fast heuristic, a thorough heuristic, the exact (bounding) labelling.
 FAST, FULL, EXACT = 0, 1, 2
 
@@ -999,8 +1004,7 @@ class Pricer:
             overflow = bool(F[6] or B[6])
         spent = time.perf_counter() - t0
         if n_ext > 100_000 and spent > 0.05:
-            measured = n_ext / spent
-            self.rate = measured if measured < self.rate else 0.8 * self.rate + 0.2 * measured
+            self.rate = _blend_rate(self.rate, n_ext / spent)
         if overflow and not relax:
             return PricingOutcome(math.inf, [], False, n_lab, n_ext), None  # incomplete: proves nothing
         back_b = start - work
@@ -1017,8 +1021,7 @@ class Pricer:
                                                           self.params.max_columns, grid, max_work)
         spent = time.perf_counter() - t1
         if join_work > 1_000_000 and spent > 0.05:
-            measured = join_work / spent
-            self.join_rate = measured if measured < self.join_rate else 0.8 * self.join_rate + 0.2 * measured
+            self.join_rate = _blend_rate(self.join_rate, join_work / spent)
         if join_over and not relax:
             return PricingOutcome(math.inf, [], False, n_lab, n_ext), None  # incomplete: proves nothing
         routes = []
