@@ -53,6 +53,20 @@ routes with :math:`\pi(r) > \sigma_k` price out) is dropped. The same bound
 holds for ng completions of an elementary route (each line of an elementary
 completion is counted once), so exactness is kept.
 
+A second, much tighter completion bound (``PricingParams.completion``) is the
+bucketed ng relaxation of :meth:`Pricer.relaxed` run backwards from the depot
+once per call (:func:`_ng_completion`): :math:`U[b, q, m]` bounds the prize
+of every ng-walk after step q that starts with memory m (over q's
+``relax_ng`` nearest lines) and gets home within :math:`(b+1)\delta`. A label
+at step q with time t, prize p and memory :math:`\Pi` is dropped when
+:math:`p + U[\lceil (T - t)/\delta\rceil - 1, q, \Pi \cap N_q] \le` threshold.
+It is valid for the same reason as the knapsack: an elementary completion
+avoids every line of :math:`\Pi`, so it is one of the walks U bounds, and a
+label's dominator has a smaller memory and more time left, so a bound that
+keeps the label keeps its dominator. Near the LP optimum (thresholds close to
+:math:`OP_k`) it cut the labels of a proof attempt 7-66 fold on two 3-machine
+farms of 42-53 lines, where the knapsack alone lets the labelling overflow.
+
 Bidirectional (exact pricing). Forward labels are created up to T/2;
 backward labels (a route's suffix, built from the depot backwards) are
 created from parents with :math:`t \le T/2`. Every route, split after its
@@ -83,6 +97,10 @@ Route = tuple[tuple[int, int], ...]
 
 #: No work limit.
 _MAX_EXT = np.iinfo(np.int64).max // 2
+#: An empty completion table (the labelling then prunes by the knapsack bound alone).
+_NO_COMPLETION = np.zeros((0, 1, 1))
+_NO_NBR = np.zeros((1, 0), np.int64)
+_NO_TABLE = (_NO_COMPLETION, 1.0, _NO_NBR)
 
 # --------------------------------------------------------------------------- kernels
 
@@ -147,14 +165,96 @@ def _pop(heap_t, heap_i, hn):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
+def _ng_completion(trans, back, prize, delta, n_buckets, nxt):  # pragma: no cover - compiled
+    r"""Completion bound of the labelling: the bucketed ng relaxation run backwards from the depot.
+
+    ``U[b, q, m]`` is at least the prize of any ng-walk (memory as in
+    :func:`_ng_table`) that follows step q, starting with memory m there, and
+    gets home within :math:`(b + 1)\,\delta` seconds (-inf: none). By
+    induction over b (every step takes at least ``delta``, so it lands in an
+    earlier bucket):
+
+    .. math::
+
+        U[b, q, m] = \max\bigl(0 \text{ if } back_q \le (b+1)\delta,\;
+        \max_{q'} \pi_{q'} + U[b - \lfloor c_{qq'} / \delta \rfloor, q', m']\bigr),
+
+    rounding the time left up, so the bound is never below the truth. An
+    elementary completion that avoids the lines remembered in m is such a walk.
+    """
+    n2 = back.size
+    nm = nxt.shape[2]
+    U = np.full((n_buckets, n2, nm), -np.inf)
+    # a step of c seconds from a budget of (b + 1) delta leaves at most (b - floor(c / delta) + 1) delta
+    jump = np.full((n2, n2), -1, np.int64)
+    for q in range(n2):
+        for q2 in range(n2):
+            c = trans[q, q2]
+            if c < np.inf:
+                jump[q, q2] = max(1, int(math.floor(c / delta)))  # >= 1: delta is below every step time
+    best = np.empty(nm)
+    for b in range(n_buckets):
+        cap = (b + 1) * delta * (1.0 + 1e-9)
+        for q in range(n2):
+            jq = q // 2
+            base = 0.0 if back[q] <= cap else -np.inf
+            for m in range(nm):
+                best[m] = base
+            for q2 in range(n2):
+                s = jump[q, q2]
+                if s < 0 or not trans[q, q2] <= cap:
+                    continue
+                j2 = q2 // 2
+                p2 = prize[j2]
+                if s > b:  # (rounding) no time is left after the step: only the way home, if it takes none
+                    if back[q2] <= cap - trans[q, q2]:
+                        for m in range(nm):
+                            if nxt[jq, j2, m] >= 0 and p2 > best[m]:
+                                best[m] = p2
+                    continue
+                b2 = b - s
+                for m in range(nm):
+                    m2 = nxt[jq, j2, m]
+                    if m2 < 0:
+                        continue
+                    v = U[b2, q2, m2]
+                    if v > -np.inf and v + p2 > best[m]:
+                        best[m] = v + p2
+            for m in range(nm):
+                U[b, q, m] = best[m]
+    return U
+
+
+@njit(cache=True)
+def _completion_at(comp, delta, nbr, left, q, mem):  # pragma: no cover - compiled
+    """``comp`` read for a label at step q with ``left`` seconds and memory bit set ``mem`` (candidate bits)."""
+    nb = comp.shape[0]
+    b = int(math.ceil(left / delta)) - 1
+    if b < 0:
+        b = 0
+    if b >= nb:
+        return np.inf  # beyond the table (not expected): no pruning
+    j = q // 2
+    m = 0
+    for i in range(nbr.shape[1]):
+        x = nbr[j, i]
+        if x >= 0 and (mem[x >> 6] >> np.uint64(x & 63)) & np.uint64(1):
+            m |= 1 << i
+    return comp[b, q, m]
+
+
+@njit(cache=True)
 def _label(start, trans, back, prize, ngmask, budget, half, create, thr, elementary, relax_dom,
-           cap, cw, cp, w_sorted, p_sorted, minback, succ, max_ext):  # pragma: no cover - compiled
+           cap, cw, cp, w_sorted, p_sorted, minback, succ, max_ext, comp, comp_delta,
+           comp_nbr):  # pragma: no cover - compiled
     """One labelling run (see the module docstring); returns every label created.
 
     Labels with t <= ``half`` are extended, extensions with t <= ``create``
     are created. ``succ[q]`` lists the steps q may be extended to (-1 ends).
     More than ``cap`` labels or ``max_ext`` units of work (extensions and dominance checks) stops the run
     (``overflow``: the labels are then incomplete and prove nothing).
+    ``comp`` (shape (buckets, steps, memories); none when its first axis is empty) is the completion
+    bound of :func:`_ng_completion` over the memories of ``comp_nbr``, bucket width ``comp_delta``.
     Returns (q, t, p, parent, set, alive, overflow, extensions).
     """
     n2 = start.size
@@ -177,6 +277,7 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
     budget_t = budget * (1.0 + 1e-9)
     n_ext = 0
     one = np.uint64(1)
+    nbc = comp.shape[0]
     for q in range(n2):
         j = q // 2
         t = start[q]
@@ -184,6 +285,11 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
             continue
         p = prize[j]
         if p + _knap(budget_t - t - minback, cw, cp, w_sorted, p_sorted) <= thr + eps:
+            continue
+        for w in range(W):
+            tmp[w] = 0
+        tmp[j >> 6] |= one << np.uint64(j & 63)
+        if nbc > 0 and p + _completion_at(comp, comp_delta, comp_nbr, budget_t - t, q, tmp) <= thr + eps:
             continue
         if nl >= cap:
             overflow = True
@@ -236,6 +342,8 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
                 else:
                     tmp[w] = lab_set[a, w] & ngmask[j, w]
             tmp[j >> 6] |= one << np.uint64(j & 63)
+            if nbc > 0 and p + _completion_at(comp, comp_delta, comp_nbr, budget_t - t, q, tmp) <= thr + eps:
+                continue
             dominated = False
             prev = -1
             b = head[q]
@@ -664,6 +772,7 @@ class PricingParams:
     relax_ng_max: int = 7       #: ... grown up to this by :meth:`Pricer.refine`, then the buckets
     qroute_max_buckets: int = 12_000  #: ... at most (buckets are never wider than the shortest step)
     relax_max_slots: int = 2_000_000  #: ... buckets x steps x memories per call (about 48 bytes each)
+    completion: bool = True     #: exact labelling also prunes by the relaxation run backwards (:func:`_ng_completion`)
 
 
 @dataclass
@@ -807,7 +916,8 @@ class Pricer:
     # ---------------------------------------------------------------- pricing
     def price(self, k: int, pi: np.ndarray, threshold: float, T: float, level: int = EXACT,
               forbidden: np.ndarray | None = None, max_seconds: float = math.inf,
-              grid: np.ndarray | None = None) -> PricingOutcome:
+              grid: np.ndarray | None = None, completion: bool = True,
+              label_cap: int | None = None) -> PricingOutcome:
         r"""Routes of machine k with prize > ``threshold`` within time T.
 
         ``level`` FAST / FULL (heuristics: columns only) or EXACT (columns
@@ -815,7 +925,10 @@ class Pricer:
         ``max_seconds``). ``forbidden`` marks lines machine k may not serve.
         EXACT with ``grid`` (sorted budgets <= T) also returns ``front``: the
         best prize above the threshold within each budget (-1: none, so
-        :math:`OP_k(\pi, T') \le` threshold there).
+        :math:`OP_k(\pi, T') \le` threshold there). ``completion`` False: EXACT without the completion
+        table of :func:`_ng_completion` even where ``PricingParams.completion`` is on (it costs about as much as
+        one relaxation: worth it where the labelling would otherwise overflow). ``label_cap``: labels per run
+        instead of the level's cap of :class:`PricingParams`.
         """
         # machine k leaves its start at its ready time: its routes have T - r_k seconds (the evaluator's t_k)
         T = float(T) - float(self.ready[k])
@@ -832,14 +945,16 @@ class Pricer:
         prize = pi[cand].astype(float)
         cw, cp, ws, ps = self._knapsack(start, trans, prize)
         mb = float(back.min())
-        cap = params.label_cap if level == EXACT else params.heuristic_label_cap
+        if label_cap is None:
+            label_cap = params.label_cap if level == EXACT else params.heuristic_label_cap
+        cap = label_cap
         if level == FAST:
             ng = self._ngmask(cand, True)
             K = min(params.successors, 2 * n)
             succ = np.argsort(trans, axis=1, kind="stable")[:, :K].astype(np.int64)
             succ[~np.isfinite(np.take_along_axis(trans, succ, 1))] = -1
             F = _label(start, trans, self._way_home(back, trans), prize, ng, T, T, T, threshold, True, True, cap, cw,
-                       cp, ws, ps, mb, succ, self._budget(max_seconds, t_start))
+                       cp, ws, ps, mb, succ, self._budget(max_seconds, t_start), *_NO_TABLE)
             lq, lt, lp, lpar = F[0], F[1], F[2], F[3]
             ok = np.flatnonzero((lp > threshold + 1e-9) & (lt + back[lq] <= T * (1 + 1e-9)))
             ok = ok[np.argsort(-lp[ok], kind="stable")][:params.max_columns]
@@ -851,13 +966,14 @@ class Pricer:
         elementary = params.elementary or not exact
         relax = not exact  # FULL: dominance on (t, p) only, elementary labels and joins
         rounds = params.dssr_rounds if (exact and params.dynamic_ng and not params.elementary) else 0
+        comp_cache: dict = {} if completion else {"f": _NO_TABLE, "b": _NO_TABLE}
         while True:
             max_ext = self._budget(max_seconds, t_start)
             ng = self._ngmask(cand, elementary)
             out, best_route = self._bidirectional(cand, via, start, trans, back, link, work, prize, ng, T, threshold,
                                                   elementary, relax, cap, cw, cp, ws, ps, mb, max_ext, grid_arr,
                                                   self._symmetric(k), (int(self.start_flat[k]), int(self.end_flat[k])),
-                                                  max_seconds, t_start)
+                                                  max_seconds, t_start, comp_cache)
             # re-price only while every route above the threshold repeats a line (an elementary one
             # above it settles the question: the threshold is beaten)
             if (not exact or not out.exact or rounds <= 0 or best_route is None
@@ -901,21 +1017,11 @@ class Pricer:
         prize = pi[cand].astype(float)
         finite = trans[np.isfinite(trans)]
         shortest = float(min(finite.min() if finite.size else np.inf, start.min()))
-        kng = max(0, min(self.relax_ng, n - 1))
-        buckets = max(2, min(self.buckets, self.params.relax_max_slots // (2 * n << kng)))
-        delta = min(T / buckets, shortest) if T > 0 else 1.0
-        if delta <= 0 or T / delta > self.params.qroute_max_buckets:
+        grid_b = self._relax_grid(T, shortest, n)
+        if grid_b is None:
             return PricingOutcome(math.inf, [], False, 0, 0, None)
-        nb = int(T / delta) + 2
-        # each candidate's kng nearest candidates (the ng order of the whole instance, restricted)
-        pos = np.full(self.L, -1, np.int64)
-        pos[cand] = np.arange(n)
-        nbr = np.full((n, max(kng, 1)), -1, np.int64)
-        for c, line in enumerate(cand):
-            near = pos[self.ng_order[line]]
-            near = near[(near >= 0) & (near != c)][:kng]
-            nbr[c, :near.size] = near
-        nxt = _ng_table(nbr[:, :kng] if kng else np.zeros((n, 0), np.int64))
+        delta, nb = grid_b
+        nbr, nxt = self._relax_memory(cand)
         vt, vp, rt, rp, par, overflow = _ng_buckets(start, trans, back, self._way_home(back, trans), prize, T, delta,
                                                     nb, nxt)
         if overflow:
@@ -952,6 +1058,46 @@ class Pricer:
                 routes.append(r)
         return PricingOutcome(best, routes, True, int(used.sum()), int(used.sum()) * 2 * n, front)
 
+    def _relax_grid(self, T: float, shortest: float, n: int) -> tuple[float, int] | None:
+        """(bucket width, buckets) of the relaxation at budget T: width at most the shortest step, as many
+        buckets as ``relax_max_slots`` allows; None when that is more than ``qroute_max_buckets``."""
+        kng = max(0, min(self.relax_ng, n - 1))
+        buckets = max(2, min(self.buckets, self.params.relax_max_slots // (2 * n << kng)))
+        # strictly below the shortest step: every step then lands in a later bucket
+        delta = min(T / buckets, shortest * (1.0 - 1e-9)) if T > 0 else 1.0
+        if not delta > 0 or T / delta > self.params.qroute_max_buckets:
+            return None
+        return delta, int(T / delta) + 2
+
+    def _relax_memory(self, cand: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each candidate's ``relax_ng`` nearest candidates (the instance's ng order, restricted; -1 pads) and
+        the memory transitions of :func:`_ng_table` over them."""
+        n = cand.size
+        kng = max(0, min(self.relax_ng, n - 1))
+        pos = np.full(self.L, -1, np.int64)
+        pos[cand] = np.arange(n)
+        nbr = np.full((n, max(kng, 1)), -1, np.int64)
+        for c, line in enumerate(cand):
+            near = pos[self.ng_order[line]]
+            near = near[(near >= 0) & (near != c)][:kng]
+            nbr[c, :near.size] = near
+        nbr = nbr[:, :kng] if kng else np.zeros((n, 0), np.int64)
+        return nbr, _ng_table(nbr)
+
+    def _completion(self, cand: np.ndarray, trans: np.ndarray, back: np.ndarray, prize: np.ndarray, T: float
+                    ) -> tuple[np.ndarray, float, np.ndarray]:
+        """The labelling's completion table (:func:`_ng_completion`) on the relaxation's buckets and memory, or
+        an empty one (no pruning) when ``completion`` is off or the buckets would be too many."""
+        n = cand.size
+        finite = trans[np.isfinite(trans)]
+        shortest = float(finite.min()) if finite.size else math.inf
+        grid_b = self._relax_grid(T, shortest, n) if self.params.completion and n > 1 else None
+        if grid_b is None:
+            return _NO_TABLE
+        delta, nb = grid_b
+        nbr, nxt = self._relax_memory(cand)
+        return _ng_completion(trans, back, prize, delta, nb, nxt), delta, nbr
+
     def refine(self) -> bool:
         """A tighter relaxation: one more line remembered (up to ``relax_ng_max``), then buckets half as wide;
         False when already at the finest."""
@@ -976,29 +1122,42 @@ class Pricer:
 
     def _bidirectional(self, cand, via, start, trans, back, link, work, prize, ng, T, threshold, elementary, relax,
                        cap, cw, cp, ws, ps, mb, max_ext, grid, symmetric, ends, max_seconds=math.inf,
-                       t_start=0.0):
+                       t_start=0.0, comp_cache=None):
         n = cand.size
         succ = np.tile(np.arange(2 * n, dtype=np.int64), (2 * n, 1))
         half = 0.5 * T
+        # completion tables (exact labelling only; kept across the re-pricing rounds of one call in comp_cache),
+        # their time taken from the labelling's work budget
+        t0 = time.perf_counter()
+        cache = {} if comp_cache is None else comp_cache
+        if relax:
+            cache = {"f": _NO_TABLE, "b": _NO_TABLE}
+        start_b = back + work
+        trans_b = trans.T - work[:, None] + work[None, :]
+        back_b0 = start - work
+        if "f" not in cache:
+            cache["f"] = self._completion(cand, trans, back, prize, T)
+        if "b" not in cache and not symmetric:
+            cache["b"] = self._completion(cand, trans_b, back_b0, prize, T)
+        cf = cache["f"]
+        if math.isfinite(max_seconds):
+            max_ext = max(0, max_ext - int((time.perf_counter() - t0) * self.rate))
         t0 = time.perf_counter()
         home = self._way_home(back, trans)
         if symmetric:
             F = _label(start, trans, home, prize, ng, T, half, T, threshold, elementary, relax, cap, cw, cp, ws, ps,
-                       mb, succ, max_ext)
+                       mb, succ, max_ext, *cf)
             B = F
             bq = F[0] ^ 1  # a reversed label's first step, in forward orientation
             n_lab, n_ext = int(F[0].size), int(F[7])
             overflow = bool(F[6])
         else:
-            start_b = back + work
-            trans_b = trans.T - work[:, None] + work[None, :]
-            back_b0 = start - work
             cwb, cpb, wsb, psb = self._knapsack(start_b, trans_b, prize)
             F = _label(start, trans, home, prize, ng, T, half, half, threshold, elementary, relax, cap, cw, cp, ws,
-                       ps, mb, succ, max_ext)
+                       ps, mb, succ, max_ext, *cf)
             B = _label(start_b, trans_b, self._way_home(back_b0, trans_b), prize, ng, T, half, T, threshold,
                        elementary, relax, cap, cwb, cpb, wsb, psb, float(back_b0.min()), succ,
-                       max(0, max_ext - int(F[7])))
+                       max(0, max_ext - int(F[7])), *cache["b"])
             bq = B[0]
             n_lab, n_ext = int(F[0].size + B[0].size), int(F[7] + B[7])
             overflow = bool(F[6] or B[6])

@@ -197,3 +197,39 @@ def test_a_larger_neighbourhood_never_loosens_the_relaxation_on_a_farm() -> None
     if exact.exact:
         assert values[2] >= exact.value - 1e-9
     assert values[0] > values[2]  # revisiting neighbours pays on one field: the memory matters
+
+
+@pytest.mark.parametrize("elementary", [True, False])
+def test_completion_pruning_keeps_the_exact_pricing_exact_near_the_threshold(elementary: bool) -> None:
+    # the completion bound (the relaxation run backwards) prunes labels that cannot beat the threshold;
+    # with thresholds just below and above the optimum the answer and the per-budget front must not change
+    for i, inst, rng in cases():
+        L = inst.n_lines
+        on = Pricer(inst, is_symmetric(inst), PricingParams(ng_start=1, ng_max=3, elementary=elementary,
+                                                            relax_ng=int(rng.integers(0, 4))))
+        k = int(rng.integers(inst.n_machines))
+        pi = rng.uniform(0.0, 1.0, L) * (rng.random(L) < 0.9)
+        full = float(route_times(inst, tuple((p, 0) for p in range(1, L + 1)))[k])
+        T = rng.uniform(0.3, 1.1) * full
+        grid = np.linspace(0.8 * T, T, 5)
+        opts = [brute_orienteering(inst, k, pi, float(g)) for g in grid]
+        opt = opts[-1]
+        for u in (0.6, 0.95, 0.999, 1.001):
+            thr = u * opt
+            out = on.price(k, pi, thr, T, EXACT, grid=grid)
+            assert out.exact
+            plain = on.price(k, pi, thr, T, EXACT, grid=grid, completion=False)  # the knapsack bound alone
+            if elementary:  # the same answer with and without the completion table
+                assert (out.value > thr + 1e-9) == (plain.value > thr + 1e-9), (i, u)
+                np.testing.assert_allclose(np.maximum(out.front, thr), np.maximum(plain.front, thr), atol=1e-9)
+            if opt > thr + 1e-9:
+                if elementary:
+                    assert out.value == pytest.approx(opt, abs=1e-9), (i, u)
+                    assert out.routes
+                else:
+                    assert out.value >= opt - 1e-9, (i, u)
+            elif elementary:
+                assert out.routes == [], (i, u)
+            for g, og in enumerate(opts):  # every budget's optimum above the threshold is in the front
+                if og > thr + 1e-9:
+                    assert out.front[g] >= og - 1e-9, (i, u, g)
