@@ -74,12 +74,20 @@ PROOF_EVERY = 15
 HEURISTIC_SHARE = 0.1
 #: ... and an exact one (a proof attempt that runs out proves nothing but costs no more).
 EXACT_SHARE = 0.15
+#: When this share of the deadline is left, one last proof attempt gets all of it (spread over the machines).
+FINAL_SHARE = 0.3
+#: A stalled master gets one heuristic round with this many times the heuristic's labels.
+DEEP_CAP = 10
 #: Partial pricing: an iteration stops pricing once this many machines gave columns.
 PARTIAL = 1
 #: Budgets at which each proof attempt reads its certificate (T' in [lo, T]).
-GRID = 16
+GRID = 32
 GRID_WIDTH_MIN, GRID_WIDTH_MAX = 2e-3, 5e-2
 PROOF_MARGIN = 2e-2
+#: The exact labelling runs after the relaxation only when the relaxation is within this share of the threshold.
+LABEL_GAP = 0.15
+#: ... and even after it overflowed at this T when the relaxation is within this share.
+LABEL_CLOSE = 0.05
 #: Cost of a line's slack column (far above any theta).
 SLACK_COST = 1e3
 
@@ -303,12 +311,20 @@ class _Counters:
         self.pricing = self.master = 0.0
 
 
+def _feed(master: Master, routes: list[Route], pi: np.ndarray, sigma_k: float) -> int:
+    """Add the routes that improve the master at its duals (prize above the machine's convexity dual); returns how
+    many columns became usable."""
+    return sum(master.add(master.pool.add(r)) for r in routes if sum(pi[p - 1] for p, _ in r) > sigma_k + 1e-9)
+
+
 def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline: Deadline,
-        c: _Counters, forbidden: np.ndarray | None = None, lo: float = 0.0) -> tuple[str, float, float]:
+        c: _Counters, forbidden: np.ndarray | None = None, lo: float = 0.0,
+        final_share: float | None = None) -> tuple[str, float, float]:
     """Column generation at one T: ``('feasible', theta, _)``, ``('infeasible', certificate, T)`` or
     ``('unknown', nan, T')``; the last item is the largest T' proven on the way (-inf if none: each
     proof attempt's duals may prove some T' in (lo, T) even when not T);
-    ``forbidden[k, i]``: machine k may not serve line i+1 (branching)."""
+    ``forbidden[k, i]``: machine k may not serve line i+1 (branching); ``final_share``: when that share of
+    the deadline is left, one proof attempt gets all of it (bisection; branch-and-price nodes do not)."""
     proven = -math.inf
     warm = master.trimmed(T)
     master.set_T(T, forbidden)
@@ -323,6 +339,9 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
     since_proof = 0
     rot = 0
     ng_failed: set[int] = set()  # machines whose labelling overflowed at this T: the relaxation alone
+    final_done = False
+    deep_done = False  # the thorough heuristic after a stall (once per T)
+    last_cert = 0.0  # the certificate before the last refinement of the relaxation
     while not deadline.expired():
         c.iterations += 1
         t0 = time.process_time()
@@ -353,10 +372,7 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
                     out = pricer.price(k, duals[0], float(duals[1][k]), T, level,
                                        None if forbidden is None else forbidden[k],
                                        max_seconds=HEURISTIC_SHARE * deadline.remaining())
-                    got = 0
-                    for r in out.routes:
-                        if sum(pi[p - 1] for p, _ in r) > sigma[k] + 1e-9:
-                            got += master.add(pool.add(r))
+                    got = _feed(master, out.routes, pi, float(sigma[k]))
                     new += got
                     fed += got > 0
                     if fed >= PARTIAL:
@@ -370,10 +386,15 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
         if new and level == FAST:
             fast_z = z
         since_proof += 1
-        if new and not (since_proof >= PROOF_EVERY and z >= 1.0 + PROOF_MARGIN):
+        # the last share of the deadline: one proof attempt now, with the time left spread over the machines
+        # (near the end the duals are the best they will be; a share of the time left each would starve them)
+        final = (final_share is not None and not final_done and deadline.time_limit is not None
+                 and deadline.remaining() <= final_share * deadline.time_limit)
+        if new and not final and not (since_proof >= PROOF_EVERY and z >= 1.0 + PROOF_MARGIN):
             log.debug("T=%.6g it %d: theta=%.6f, %d columns (level %d)", T, c.iterations, z, new, level)
             continue
         since_proof = 0
+        final_done = final_done or final
         if deadline.expired():
             break
         t0 = time.process_time()
@@ -385,10 +406,12 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
         # budgets just below T (a narrow grid keeps the pricing's join pruning sharp)
         width = min(GRID_WIDTH_MAX, max(GRID_WIDTH_MIN, 2.0 * (z - 1.0)))
         grid = np.linspace(max(lo, T * (1.0 - width)), T, GRID) if lo < T else np.array([T])
+        fed_before = new > 0
         totals = np.zeros(grid.size)
         failed = False
-        for k in np.argsort(sigma, kind="stable"):
+        for n_done, k in enumerate(np.argsort(sigma, kind="stable")):
             thr = float(sigma[k]) * scale / max(float(sigma.sum()), 1e-300)
+            share = 1.0 / (M - n_done) if final else EXACT_SHARE
             fk = None if forbidden is None else forbidden[int(k)]
             # the ng labelling, and where it overflows the bucketed relaxation (never overflows, weaker, and
             # slower than a labelling that does not overflow); for a machine whose labelling has overflowed
@@ -396,14 +419,26 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
             # could not do better), and after an overflow at this T the relaxation alone
             w0 = time.perf_counter()
             out = None
-            if params.qroute and int(k) in c.overflowed:
+            if params.qroute and int(k) in c.overflowed and not final:  # (the final attempt: labelling first)
                 out = pricer.relaxed(int(k), pi, thr, T, fk, grid=grid)
                 c.relaxed += 1
             w1 = time.perf_counter()
+            # while the heuristic still feeds the master, the labelling only where it may settle what the
+            # relaxation left open: a relaxation far above the threshold (duals far from converged) would make it
+            # run out of work; the relaxation's bound serves meanwhile (once the heuristic stalls the labelling
+            # is the only source of columns, so it always runs)
+            hopeless = (fed_before and out is not None and out.exact and out.front is not None
+                        and out.front[-1] > (1.0 + LABEL_GAP) * max(thr, 0.0))
+            # ... and a labelling that overflowed at this T is tried again once the relaxation is close to the
+            # threshold: near convergence the completion bound prunes most labels
+            close = (out is not None and out.exact and out.front is not None
+                     and out.front[-1] <= (1.0 + LABEL_CLOSE) * max(thr, 0.0))
             if out is None or not out.exact or (out.front is not None and out.front[-1] >= 0
-                                                and int(k) not in ng_failed):
-                ng = pricer.price(int(k), pi, thr, T, EXACT, fk, max_seconds=EXACT_SHARE * deadline.remaining(),
-                                  grid=grid)
+                                                and ((int(k) not in ng_failed and not hopeless) or close or final)):
+                # the completion table only for machines whose labelling has overflowed (elsewhere it costs more
+                # than it saves)
+                ng = pricer.price(int(k), pi, thr, T, EXACT, fk, max_seconds=share * deadline.remaining(),
+                                  grid=grid, completion=int(k) in c.overflowed or final)
                 c.max_labels = max(c.max_labels, ng.labels)
                 log.debug("T=%.6g machine %d: relaxed %.2f s, labelling %.2f s (%s, %d labels)", T, k, w1 - w0,
                           time.perf_counter() - w1, "exact" if ng.exact else "overflow", ng.labels)
@@ -433,9 +468,21 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
             lo = max(lo, float(grid[np.flatnonzero(ok)[-1]]))
             proven = max(proven, lo)
             log.debug("T=%.6g: the duals prove T'=%.6g", T, lo)
-        if not new and ng_failed and not failed and pricer.refine():
+        # a finer relaxation while it tightens the certificate (past its slot limit a finer one is the same)
+        if (not new and ng_failed and not failed and cert > last_cert * (1.0 + 1e-9) and pricer.refine()):
+            last_cert = cert
             log.debug("T=%.6g: finer relaxation (ng %d, %d buckets)", T, pricer.relax_ng, pricer.buckets)
             continue  # the relaxation's walks gave nothing new: its merged labels were too coarse
+        if not new and not deep_done and not deadline.expired():
+            # the master stalled: one thorough heuristic round (DEEP_CAP times the labels) for every machine,
+            # the usual pricing having missed improving columns the exact one could not afford to find
+            deep_done = True
+            for k in range(M):
+                out = pricer.price(k, pi, float(sigma[k]), T, FULL, None if forbidden is None else forbidden[k],
+                                   max_seconds=HEURISTIC_SHARE * deadline.remaining(),
+                                   label_cap=DEEP_CAP * pricer.params.heuristic_label_cap)
+                new += _feed(master, out.routes, pi, float(sigma[k]))
+            log.debug("T=%.6g: stalled, the thorough heuristic gave %d columns", T, new)
         if not new:
             return "unknown", math.nan, proven  # out of time or labels, or a numerical corner
     return "unknown", math.nan, proven
@@ -494,7 +541,7 @@ class MakespanLP:
             # the optimality trial gets a small share: on large instances it is rarely provable
             is_trial = T >= hi * (1.0 - params.opt_tol)
             dl = deadline.sub(params.trial_share) if is_trial else deadline
-            status, cert, below = _at(T, self.master, self.pricer, params, dl, c, lo=lo)
+            status, cert, below = _at(T, self.master, self.pricer, params, dl, c, lo=lo, final_share=FINAL_SHARE)
             lo = max(lo, below)
             log.info("colgen T=%.6g: %s (certificate %.3g), bracket [%.6g, %.6g], %d routes", T, status, cert, lo,
                      hi, len(self.pool.routes))
