@@ -53,17 +53,22 @@ NOTES = [
     "Runs behind the committed CSVs (all `nice -n 5`, one at a time, beside a nice-19 campaign and "
     "another helper's jobs):",
     "",
-    "- **the committed farms CSV**: `python -m reports.benchmarks.bench_makespan farms` (memetic start, 10 s; "
-    "models code of commit f504533, the same as the final tree's: the pricing's bucketed ng relaxation, "
-    "budgeted joins), from a clean worktree, load average 2.0-2.4 (a gaps campaign on the other core): median "
-    "gap 1.600 %, worst 6.703 % (F6M3), 11 of 15 within 5 %, 1 proven (F2M5); the colgen bound won on 13; F3M7 "
-    "ended 0.5 s past its 60 s. Runs of this session's intermediate versions on the same farms, for the "
-    "spread: first relaxation (q-routes, always first; its non-elementary walks as columns) F1M3 1.215, F1M5 "
-    "7.097, F3M3 4.770, F3M5 4.509, F3M7 3.000, F4M3 optimal in 1.7 s, F2M7 1.180 (then F1M7 0.041 % after 69 s "
-    "wall: an unbudgeted 54 s join, since bounded); the relaxation only after the labelling overflowed at "
-    "the same T: F1M3 3.654, F1M5 5.149, F2M3 5.073; the relaxation first unless the labelling was faster "
-    "last time: F1M5 6.392, F1M7 2.800 (reverted). Wall-clock shares make single farms vary by 1-3 points "
-    "between runs.",
+    "- **the committed farms CSV**: `python -m reports.benchmarks.bench_makespan farms` (memetic start, 10 s), "
+    "run as two processes side by side (`--only F1M3 ... F3M5 --outdir A` and `--only F3M7 ... F6M7 --outdir B`, "
+    "rows merged; load average 1.3-2.1), with the labelling's completion bound (the relaxation run backwards), "
+    "the final proof attempt on the last 30 % of the time, the thorough heuristic after a stall and a 32-point "
+    "grid: median gap 1.18 %, worst 6.70 % (F6M3, where the MIP's bound won), 11 of 15 within 5 %, 2 proven "
+    "(F2M5, F4M3 by branch-and-price in 8 s); above 5 %: F1M5 5.43, F3M3 6.13, F3M5 5.30, F6M3 6.70. Runs of "
+    "this session's intermediate versions on all 15 farms (same protocol), for the spread: completion bound "
+    "with a 0.3 share per exact call: median 1.15, worst 7.39 (F3M5), F2M7 and F4M3 proven; completion only for "
+    "machines whose labelling overflowed, share 0.15: median 1.50, worst 6.23 (F6M3), F1M5 3.74; plus the "
+    "final attempt on 20 % and the faster completion kernel: median 1.18, worst 6.23, F3M7 1.50, F1M5 5.88. "
+    "Single farms move by 1-3 points between runs (F1M5 3.7-7.2 %).",
+    "- the run before (the last session's final code, commit f504533; memetic start): median 1.600 %, worst "
+    "6.703 % (F6M3), 11 of 15 within 5 %, 1 proven (F2M5); F3M7 ended 0.5 s past its 60 s. Runs of that "
+    "session's intermediate versions: first relaxation (q-routes, always first; its non-elementary walks as "
+    "columns) F1M3 1.215, F1M5 7.097, F3M3 4.770, F3M5 4.509, F3M7 3.000, F4M3 optimal in 1.7 s, F2M7 1.180; "
+    "the relaxation first unless the labelling was faster last time: F1M5 6.392, F1M7 2.800 (reverted).",
     "- the run before (routing start, 10 s; the pricing without the relaxation): "
     "`python -m reports.benchmarks.bench_makespan farms --start routing` after the pricing's "
     "work budgets became wall-clock (they were CPU seconds, so under load the 60 s deadline was overrun: "
@@ -80,8 +85,8 @@ NOTES = [
     "bisection that halves towards the bound after a T it cannot settle (instead of ending): on 14 of the "
     "farms (F6M7 not run) median 4.6 %, worst 10.6 %, F4M3 no longer proven (3.66 %); reverted.",
     "- `python -m reports.benchmarks.bench_makespan ladder --max-lines 16` (3 seeds; routing 2 s, then "
-    "certify in the rest of 60 s), rerun with the final models code, load average 1.8-1.9 (beside two "
-    "campaigns): every case proven, at most 0.44 s wall.",
+    "certify in the rest of 60 s), rerun with the final models code, load average 0.9: every case proven, at "
+    "most 0.40 s wall.",
     "- fuel, 120 s per farm: main's fleet MIP as it was (MipParams(idle_row=False)) proved 14 of 15, "
     "F2M7 1.181 % gap (wall 108 s); the total-idle row alone (always on) F2M7 0.060 % but F2M3 lost its "
     "proof (0.004 %, the row slowed the search for plans) and F3M3 took 17 s instead of 1.2 s; the "
