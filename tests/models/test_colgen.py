@@ -175,3 +175,30 @@ def test_without_the_optimality_trial_the_bisection_still_brackets() -> None:
                       ColgenParams(try_optimal=False, rel_tol=1e-3))
     assert res.bound <= opt * (1 + 1e-9)
     assert res.converged and res.lp_feasible_at - res.bound <= 1e-3 * res.lp_feasible_at * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("label_cap", [1, 3_000_000])
+def test_the_final_attempt_and_the_stall_round_keep_the_bound_valid(monkeypatch, label_cap: int) -> None:
+    # every proof attempt is the final one (all the time left, labelling first, completion table on); with a
+    # label cap of 1 and no relaxation the proofs fail, the master stalls and the thorough heuristic round runs
+    import models.colgen as colgen
+    from models.pricing import Pricer
+
+    monkeypatch.setattr(colgen, "FINAL_SHARE", 1.0)
+    calls: list[dict] = []
+    price = Pricer.price
+
+    def spy(self, *args, **kwargs):
+        calls.append(kwargs)
+        return price(self, *args, **kwargs)
+
+    monkeypatch.setattr(Pricer, "price", spy)
+    params = ColgenParams(pricing=PricingParams(label_cap=label_cap), qroute=label_cap > 1)
+    for inst in instances(25, 11):
+        opt = solve_brute(inst, "time").values["time"]
+        routes, value = start_plan(inst)
+        res, _ = lp_bound(inst, lower_bound(inst, "time"), value, routes, Deadline(30.0), params)
+        assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, res.bound, opt)
+    assert any(c.get("completion") for c in calls)  # the final attempt's labelling
+    if label_cap == 1:
+        assert any(c.get("label_cap") for c in calls)  # the stall round
