@@ -427,12 +427,11 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
             # relaxation left open: a relaxation far above the threshold (duals far from converged) would make it
             # run out of work; the relaxation's bound serves meanwhile (once the heuristic stalls the labelling
             # is the only source of columns, so it always runs)
-            hopeless = (fed_before and out is not None and out.exact and out.front is not None
-                        and out.front[-1] > (1.0 + LABEL_GAP) * max(thr, 0.0))
+            rel = out.front[-1] if (out is not None and out.exact and out.front is not None) else None
+            hopeless = fed_before and rel is not None and rel > (1.0 + LABEL_GAP) * max(thr, 0.0)
             # ... and a labelling that overflowed at this T is tried again once the relaxation is close to the
             # threshold: near convergence the completion bound prunes most labels
-            close = (out is not None and out.exact and out.front is not None
-                     and out.front[-1] <= (1.0 + LABEL_CLOSE) * max(thr, 0.0))
+            close = rel is not None and rel <= (1.0 + LABEL_CLOSE) * max(thr, 0.0)
             if out is None or not out.exact or (out.front is not None and out.front[-1] >= 0
                                                 and ((int(k) not in ng_failed and not hopeless) or close or final)):
                 # the completion table only for machines whose labelling has overflowed (elsewhere it costs more

@@ -945,9 +945,8 @@ class Pricer:
         prize = pi[cand].astype(float)
         cw, cp, ws, ps = self._knapsack(start, trans, prize)
         mb = float(back.min())
-        if label_cap is None:
-            label_cap = params.label_cap if level == EXACT else params.heuristic_label_cap
-        cap = label_cap
+        cap = label_cap if label_cap is not None else (params.label_cap if level == EXACT
+                                                       else params.heuristic_label_cap)
         if level == FAST:
             ng = self._ngmask(cand, True)
             K = min(params.successors, 2 * n)
@@ -966,7 +965,7 @@ class Pricer:
         elementary = params.elementary or not exact
         relax = not exact  # FULL: dominance on (t, p) only, elementary labels and joins
         rounds = params.dssr_rounds if (exact and params.dynamic_ng and not params.elementary) else 0
-        comp_cache: dict = {} if completion else {"f": _NO_TABLE, "b": _NO_TABLE}
+        comp_cache: dict | None = {} if completion else None
         while True:
             max_ext = self._budget(max_seconds, t_start)
             ng = self._ngmask(cand, elementary)
@@ -1084,19 +1083,25 @@ class Pricer:
         nbr = nbr[:, :kng] if kng else np.zeros((n, 0), np.int64)
         return nbr, _ng_table(nbr)
 
-    def _completion(self, cand: np.ndarray, trans: np.ndarray, back: np.ndarray, prize: np.ndarray, T: float
-                    ) -> tuple[np.ndarray, float, np.ndarray]:
-        """The labelling's completion table (:func:`_ng_completion`) on the relaxation's buckets and memory, or
-        an empty one (no pruning) when ``completion`` is off or the buckets would be too many."""
+    def _completion_tables(self, cand: np.ndarray, prize: np.ndarray, T: float, fwd: tuple[np.ndarray, np.ndarray],
+                           bwd: tuple[np.ndarray, np.ndarray] | None) -> tuple[tuple, tuple]:
+        """The labelling's completion tables (:func:`_ng_completion`) on the relaxation's buckets and memory, for
+        the forward legs ``fwd`` = (trans, back) and, unless None, the backward ones; an empty table (no
+        pruning) where ``completion`` is off or the buckets would be too many."""
         n = cand.size
-        finite = trans[np.isfinite(trans)]
-        shortest = float(finite.min()) if finite.size else math.inf
-        grid_b = self._relax_grid(T, shortest, n) if self.params.completion and n > 1 else None
-        if grid_b is None:
-            return _NO_TABLE
-        delta, nb = grid_b
-        nbr, nxt = self._relax_memory(cand)
-        return _ng_completion(trans, back, prize, delta, nb, nxt), delta, nbr
+        if not self.params.completion or n <= 1:
+            return _NO_TABLE, _NO_TABLE
+        nbr, nxt = self._relax_memory(cand)  # the same memory both ways
+
+        def table(trans: np.ndarray, back: np.ndarray) -> tuple:
+            finite = trans[np.isfinite(trans)]
+            grid_b = self._relax_grid(T, float(finite.min()) if finite.size else math.inf, n)
+            if grid_b is None:
+                return _NO_TABLE
+            delta, nb = grid_b
+            return _ng_completion(trans, back, prize, delta, nb, nxt), delta, nbr
+
+        return table(*fwd), (_NO_TABLE if bwd is None else table(*bwd))
 
     def refine(self) -> bool:
         """A tighter relaxation: one more line remembered (up to ``relax_ng_max``), then buckets half as wide;
@@ -1126,27 +1131,26 @@ class Pricer:
         n = cand.size
         succ = np.tile(np.arange(2 * n, dtype=np.int64), (2 * n, 1))
         half = 0.5 * T
-        # completion tables (exact labelling only; kept across the re-pricing rounds of one call in comp_cache),
-        # their time taken from the labelling's work budget
-        t0 = time.perf_counter()
-        cache = {} if comp_cache is None else comp_cache
-        if relax:
-            cache = {"f": _NO_TABLE, "b": _NO_TABLE}
-        start_b = back + work
-        trans_b = trans.T - work[:, None] + work[None, :]
-        back_b0 = start - work
-        if "f" not in cache:
-            cache["f"] = self._completion(cand, trans, back, prize, T)
-        if "b" not in cache and not symmetric:
-            cache["b"] = self._completion(cand, trans_b, back_b0, prize, T)
-        cf = cache["f"]
-        if math.isfinite(max_seconds):
-            max_ext = max(0, max_ext - int((time.perf_counter() - t0) * self.rate))
+        if not symmetric:
+            start_b = back + work
+            trans_b = trans.T - work[:, None] + work[None, :]
+            back_b0 = start - work
+        # completion tables: exact labelling only (comp_cache None: none), built once per pricing call (comp_cache
+        # keeps them across its re-pricing rounds); their time is taken from the labelling's work budget
+        comp_f = comp_b = _NO_TABLE
+        if not relax and comp_cache is not None:
+            t0 = time.perf_counter()
+            if "tables" not in comp_cache:
+                comp_cache["tables"] = self._completion_tables(cand, prize, T, (trans, back),
+                                                               None if symmetric else (trans_b, back_b0))
+            comp_f, comp_b = comp_cache["tables"]
+            if math.isfinite(max_seconds):
+                max_ext = max(0, max_ext - int((time.perf_counter() - t0) * self.rate))
         t0 = time.perf_counter()
         home = self._way_home(back, trans)
         if symmetric:
             F = _label(start, trans, home, prize, ng, T, half, T, threshold, elementary, relax, cap, cw, cp, ws, ps,
-                       mb, succ, max_ext, *cf)
+                       mb, succ, max_ext, *comp_f)
             B = F
             bq = F[0] ^ 1  # a reversed label's first step, in forward orientation
             n_lab, n_ext = int(F[0].size), int(F[7])
@@ -1154,10 +1158,10 @@ class Pricer:
         else:
             cwb, cpb, wsb, psb = self._knapsack(start_b, trans_b, prize)
             F = _label(start, trans, home, prize, ng, T, half, half, threshold, elementary, relax, cap, cw, cp, ws,
-                       ps, mb, succ, max_ext, *cf)
+                       ps, mb, succ, max_ext, *comp_f)
             B = _label(start_b, trans_b, self._way_home(back_b0, trans_b), prize, ng, T, half, T, threshold,
                        elementary, relax, cap, cwb, cpb, wsb, psb, float(back_b0.min()), succ,
-                       max(0, max_ext - int(F[7])), *cache["b"])
+                       max(0, max_ext - int(F[7])), *comp_b)
             bq = B[0]
             n_lab, n_ext = int(F[0].size + B[0].size), int(F[7] + B[7])
             overflow = bool(F[6] or B[6])
