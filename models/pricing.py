@@ -57,7 +57,9 @@ A second, much tighter completion bound (``PricingParams.completion``) is the
 bucketed ng relaxation of :meth:`Pricer.relaxed` run backwards from the depot
 once per call (:func:`_ng_completion`): :math:`U[b, q, m]` bounds the prize
 of every ng-walk after step q that starts with memory m (over q's
-``relax_ng`` nearest lines) and gets home within :math:`(b+1)\delta`. A label
+``completion_ng`` nearest lines) and gets home within :math:`(b+1)\delta`
+(its own memory and buckets: a refined relaxation is not a better table,
+its larger memory leaves room for fewer buckets). A label
 at step q with time t, prize p and memory :math:`\Pi` is dropped when
 :math:`p + U[\lceil (T - t)/\delta\rceil - 1, q, \Pi \cap N_q] \le` threshold.
 It is valid for the same reason as the knapsack: an elementary completion
@@ -745,6 +747,11 @@ def expand(via: np.ndarray, u: int, v: int) -> list[tuple[int, int]]:
     return expand(via, u, 2 * j + e) + [(j, e)] + expand(via, 2 * j + 1 - e, v)
 
 
+#: A labelling or join shorter than this (wall seconds) does not update the work rates (too short to time);
+#: it must be short enough that the first budgets, at the initial rate, run longer: else the rate never learns.
+RATE_MIN_SECONDS = 0.005
+
+
 def _blend_rate(rate: float, measured: float) -> float:
     """A work rate's new estimate: a slower measurement at once (budgets stay safe), a faster one slowly."""
     return measured if measured < rate else 0.8 * rate + 0.2 * measured
@@ -773,6 +780,8 @@ class PricingParams:
     qroute_max_buckets: int = 12_000  #: ... at most (buckets are never wider than the shortest step)
     relax_max_slots: int = 2_000_000  #: ... buckets x steps x memories per call (about 48 bytes each)
     completion: bool = True     #: exact labelling also prunes by the relaxation run backwards (:func:`_ng_completion`)
+    completion_ng: int = 4      #: ... its ng-neighbourhood (fixed: :meth:`Pricer.refine` tunes the relaxation only)
+    completion_buckets: int = 1200  #: ... its time buckets per budget (within ``relax_max_slots``)
 
 
 @dataclass
@@ -827,8 +836,9 @@ class Pricer:
         self.buckets = params.qroute_buckets
         self.relax_ng = params.relax_ng
         #: extensions per wall-clock second of the labelling, measured (work limits follow the deadlines, which
-        #: are wall-clock: under load the rate drops and so do the budgets; kept on the low side)
-        self.rate = 1e6
+        #: are wall-clock: under load the rate drops and so do the budgets; kept on the low side: about 10^8 on
+        #: the benchmark machine)
+        self.rate = 1e7
         #: pair checks per wall-clock second of the join, measured likewise
         self.join_rate = 5e7
 
@@ -1016,11 +1026,11 @@ class Pricer:
         prize = pi[cand].astype(float)
         finite = trans[np.isfinite(trans)]
         shortest = float(min(finite.min() if finite.size else np.inf, start.min()))
-        grid_b = self._relax_grid(T, shortest, n)
+        grid_b = self._relax_grid(T, shortest, n, self.relax_ng, self.buckets)
         if grid_b is None:
             return PricingOutcome(math.inf, [], False, 0, 0, None)
         delta, nb = grid_b
-        nbr, nxt = self._relax_memory(cand)
+        nbr, nxt = self._relax_memory(cand, self.relax_ng)
         vt, vp, rt, rp, par, overflow = _ng_buckets(start, trans, back, self._way_home(back, trans), prize, T, delta,
                                                     nb, nxt)
         if overflow:
@@ -1057,22 +1067,24 @@ class Pricer:
                 routes.append(r)
         return PricingOutcome(best, routes, True, int(used.sum()), int(used.sum()) * 2 * n, front)
 
-    def _relax_grid(self, T: float, shortest: float, n: int) -> tuple[float, int] | None:
-        """(bucket width, buckets) of the relaxation at budget T: width at most the shortest step, as many
-        buckets as ``relax_max_slots`` allows; None when that is more than ``qroute_max_buckets``."""
-        kng = max(0, min(self.relax_ng, n - 1))
-        buckets = max(2, min(self.buckets, self.params.relax_max_slots // (2 * n << kng)))
+    def _relax_grid(self, T: float, shortest: float, n: int, relax_ng: int, buckets: int
+                    ) -> tuple[float, int] | None:
+        """(bucket width, buckets) of a relaxation with ``relax_ng`` remembered lines at budget T: width at most
+        the shortest step, ``buckets`` or as many as ``relax_max_slots`` allows; None when that is more than
+        ``qroute_max_buckets``."""
+        kng = max(0, min(relax_ng, n - 1))
+        buckets = max(2, min(buckets, self.params.relax_max_slots // (2 * n << kng)))
         # strictly below the shortest step: every step then lands in a later bucket
         delta = min(T / buckets, shortest * (1.0 - 1e-9)) if T > 0 else 1.0
         if not delta > 0 or T / delta > self.params.qroute_max_buckets:
             return None
         return delta, int(T / delta) + 2
 
-    def _relax_memory(self, cand: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _relax_memory(self, cand: np.ndarray, relax_ng: int) -> tuple[np.ndarray, np.ndarray]:
         """Each candidate's ``relax_ng`` nearest candidates (the instance's ng order, restricted; -1 pads) and
         the memory transitions of :func:`_ng_table` over them."""
         n = cand.size
-        kng = max(0, min(self.relax_ng, n - 1))
+        kng = max(0, min(relax_ng, n - 1))
         pos = np.full(self.L, -1, np.int64)
         pos[cand] = np.arange(n)
         nbr = np.full((n, max(kng, 1)), -1, np.int64)
@@ -1085,17 +1097,20 @@ class Pricer:
 
     def _completion_tables(self, cand: np.ndarray, prize: np.ndarray, T: float, fwd: tuple[np.ndarray, np.ndarray],
                            bwd: tuple[np.ndarray, np.ndarray] | None) -> tuple[tuple, tuple]:
-        """The labelling's completion tables (:func:`_ng_completion`) on the relaxation's buckets and memory, for
-        the forward legs ``fwd`` = (trans, back) and, unless None, the backward ones; an empty table (no
-        pruning) where ``completion`` is off or the buckets would be too many."""
+        """The labelling's completion tables (:func:`_ng_completion`, ``completion_ng`` lines remembered,
+        ``completion_buckets`` time buckets), for the forward legs ``fwd`` = (trans, back) and, unless None, the
+        backward ones; an empty table (no pruning) where ``completion`` is off or the buckets would be too many."""
         n = cand.size
         if not self.params.completion or n <= 1:
             return _NO_TABLE, _NO_TABLE
-        nbr, nxt = self._relax_memory(cand)  # the same memory both ways
+        # its own neighbourhood and buckets, not the relaxation's: refining the relaxation's memory would take
+        # buckets from the table (relax_max_slots), and coarse buckets prune far fewer labels
+        nbr, nxt = self._relax_memory(cand, self.params.completion_ng)  # the same memory both ways
 
         def table(trans: np.ndarray, back: np.ndarray) -> tuple:
             finite = trans[np.isfinite(trans)]
-            grid_b = self._relax_grid(T, float(finite.min()) if finite.size else math.inf, n)
+            grid_b = self._relax_grid(T, float(finite.min()) if finite.size else math.inf, n,
+                                      self.params.completion_ng, self.params.completion_buckets)
             if grid_b is None:
                 return _NO_TABLE
             delta, nb = grid_b
@@ -1166,7 +1181,7 @@ class Pricer:
             n_lab, n_ext = int(F[0].size + B[0].size), int(F[7] + B[7])
             overflow = bool(F[6] or B[6])
         spent = time.perf_counter() - t0
-        if n_ext > 100_000 and spent > 0.05:
+        if n_ext > 10_000 and spent > RATE_MIN_SECONDS:
             self.rate = _blend_rate(self.rate, n_ext / spent)
         if overflow and not relax:
             return PricingOutcome(math.inf, [], False, n_lab, n_ext), None  # incomplete: proves nothing
@@ -1183,7 +1198,7 @@ class Pricer:
                                                           link, back, back_b, T, half, threshold,
                                                           self.params.max_columns, grid, max_work)
         spent = time.perf_counter() - t1
-        if join_work > 1_000_000 and spent > 0.05:
+        if join_work > 100_000 and spent > RATE_MIN_SECONDS:
             self.join_rate = _blend_rate(self.join_rate, join_work / spent)
         if join_over and not relax:
             return PricingOutcome(math.inf, [], False, n_lab, n_ext), None  # incomplete: proves nothing

@@ -206,7 +206,8 @@ def test_completion_pruning_keeps_the_exact_pricing_exact_near_the_threshold(ele
     for i, inst, rng in cases():
         L = inst.n_lines
         on = Pricer(inst, is_symmetric(inst), PricingParams(ng_start=1, ng_max=3, elementary=elementary,
-                                                            relax_ng=int(rng.integers(0, 4))))
+                                                            completion_ng=int(rng.integers(0, 5)),
+                                                            completion_buckets=int(rng.choice([40, 300, 1200]))))
         k = int(rng.integers(inst.n_machines))
         pi = rng.uniform(0.0, 1.0, L) * (rng.random(L) < 0.9)
         full = float(route_times(inst, tuple((p, 0) for p in range(1, L + 1)))[k])
