@@ -84,9 +84,9 @@ PARTIAL = 1
 GRID = 32
 GRID_WIDTH_MIN, GRID_WIDTH_MAX = 2e-3, 5e-2
 PROOF_MARGIN = 2e-2
-#: The exact labelling runs after the relaxation only when the relaxation is within this share of the threshold.
-LABEL_GAP = 0.15
-#: ... and even after it overflowed at this T when the relaxation is within this share.
+#: Theta down by less than this share in this many iterations: tailing off (the final attempt then).
+TAIL_GAIN, TAIL_ITERS = 2e-3, 20
+#: The exact labelling runs again after it overflowed at this T when the relaxation is within this share.
 LABEL_CLOSE = 0.05
 #: Cost of a line's slack column (far above any theta).
 SLACK_COST = 1e3
@@ -340,6 +340,8 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
     rot = 0
     ng_failed: set[int] = set()  # machines whose labelling overflowed at this T: the relaxation alone
     final_done = False
+    stalled = False  # no columns from any pricing, or theta tails off: the final attempt at once
+    thetas: list[float] = []
     deep_done = False  # the thorough heuristic after a stall (once per T)
     last_cert = 0.0  # the certificate before the last refinement of the relaxation
     while not deadline.expired():
@@ -349,6 +351,10 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
         c.master += time.process_time() - t0
         if z <= 1.0 + 1e-9:
             return "feasible", z, proven
+        # tailing off (theta down by less than TAIL_GAIN in TAIL_ITERS iterations) is a stall too: the heuristic's
+        # columns no longer move the duals, so the final attempt gets the time the tail would take
+        thetas.append(z)
+        stalled = stalled or (len(thetas) > TAIL_ITERS and z > (1.0 - TAIL_GAIN) * thetas[-1 - TAIL_ITERS])
         t0 = time.process_time()
         new = 0
         # Wentges-style smoothing: price at a convex combination of this and the earlier duals
@@ -389,11 +395,14 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
         # the last share of the deadline: one proof attempt now, with the time left spread over the machines
         # (near the end the duals are the best they will be; a share of the time left each would starve them)
         final = (final_share is not None and not final_done and deadline.time_limit is not None
-                 and deadline.remaining() <= final_share * deadline.time_limit)
+                 and (stalled or deadline.remaining() <= final_share * deadline.time_limit))
         if new and not final and not (since_proof >= PROOF_EVERY and z >= 1.0 + PROOF_MARGIN):
             log.debug("T=%.6g it %d: theta=%.6f, %d columns (level %d)", T, c.iterations, z, new, level)
             continue
         since_proof = 0
+        if final:
+            log.debug("T=%.6g: the final proof attempt (%s, %.3g s left)", T, "stalled" if stalled else "time",
+                      deadline.remaining())
         final_done = final_done or final
         if deadline.expired():
             break
@@ -416,24 +425,23 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
             # the ng labelling, and where it overflows the bucketed relaxation (never overflows, weaker, and
             # slower than a labelling that does not overflow); for a machine whose labelling has overflowed
             # before the relaxation goes first (when it leaves nothing above the threshold the labelling
-            # could not do better), and after an overflow at this T the relaxation alone
-            w0 = time.perf_counter()
+            # could not do better), and after an overflow at this T the relaxation alone. While the heuristic
+            # still feeds the master (a periodic attempt) the relaxation alone too: at duals far from converged
+            # the labelling runs out of work, and the time it took (half the column generation's on F6M3) is
+            # better spent converging; the labelling runs at a stall and in the final attempt
+            periodic = fed_before and not final
             out = None
-            if params.qroute and int(k) in c.overflowed and not final:  # (the final attempt: labelling first)
+            w0 = time.perf_counter()
+            if params.qroute and (int(k) in c.overflowed or periodic) and not final:  # (final: labelling first)
                 out = pricer.relaxed(int(k), pi, thr, T, fk, grid=grid)
                 c.relaxed += 1
             w1 = time.perf_counter()
-            # while the heuristic still feeds the master, the labelling only where it may settle what the
-            # relaxation left open: a relaxation far above the threshold (duals far from converged) would make it
-            # run out of work; the relaxation's bound serves meanwhile (once the heuristic stalls the labelling
-            # is the only source of columns, so it always runs)
-            rel = out.front[-1] if (out is not None and out.exact and out.front is not None) else None
-            hopeless = fed_before and rel is not None and rel > (1.0 + LABEL_GAP) * max(thr, 0.0)
             # ... and a labelling that overflowed at this T is tried again once the relaxation is close to the
             # threshold: near convergence the completion bound prunes most labels
+            rel = out.front[-1] if (out is not None and out.exact and out.front is not None) else None
             close = rel is not None and rel <= (1.0 + LABEL_CLOSE) * max(thr, 0.0)
-            if out is None or not out.exact or (out.front is not None and out.front[-1] >= 0
-                                                and ((int(k) not in ng_failed and not hopeless) or close or final)):
+            if out is None or not out.exact or (out.front is not None and out.front[-1] >= 0 and not periodic
+                                                and (int(k) not in ng_failed or close or final)):
                 # the completion table only for machines whose labelling has overflowed (elsewhere it costs more
                 # than it saves)
                 ng = pricer.price(int(k), pi, thr, T, EXACT, fk, max_seconds=share * deadline.remaining(),
@@ -482,6 +490,11 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
                                    label_cap=DEEP_CAP * pricer.params.heuristic_label_cap)
                 new += _feed(master, out.routes, pi, float(sigma[k]))
             log.debug("T=%.6g: stalled, the thorough heuristic gave %d columns", T, new)
+        if not new and final_share is not None and not final_done and not deadline.expired():
+            # the master stalled early: the duals will not get better, so the final attempt now, with all the
+            # time left (returning would waste it: the bisection stops at an unknown T)
+            stalled = True
+            continue
         if not new:
             return "unknown", math.nan, proven  # out of time or labels, or a numerical corner
     return "unknown", math.nan, proven

@@ -177,6 +177,31 @@ def test_without_the_optimality_trial_the_bisection_still_brackets() -> None:
     assert res.converged and res.lp_feasible_at - res.bound <= 1e-3 * res.lp_feasible_at * (1 + 1e-9)
 
 
+@pytest.mark.parametrize("trigger", ["stall", "tail"])
+def test_an_early_final_attempt_keeps_the_bound_valid(monkeypatch, caplog, trigger: str) -> None:
+    # the final attempt comes early when the master stalls (a label cap of 1, no relaxation: no columns) or
+    # theta tails off (here: any two iterations count), never by the clock (FINAL_SHARE 0)
+    import logging
+
+    import models.colgen as colgen
+
+    monkeypatch.setattr(colgen, "FINAL_SHARE", 0.0)
+    if trigger == "tail":
+        monkeypatch.setattr(colgen, "TAIL_GAIN", 1.0)
+        monkeypatch.setattr(colgen, "TAIL_ITERS", 1)
+        params = ColgenParams()
+    else:
+        params = ColgenParams(pricing=PricingParams(label_cap=1), qroute=False)
+    caplog.set_level(logging.DEBUG, logger="models.colgen")
+    for inst in instances(25, 12):
+        opt = solve_brute(inst, "time").values["time"]
+        routes, value = start_plan(inst)
+        res, _ = lp_bound(inst, lower_bound(inst, "time"), value, routes, Deadline(30.0), params)
+        assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, res.bound, opt)
+    assert any("final proof attempt (stalled" in r.getMessage() for r in caplog.records)
+    assert not any("final proof attempt (time" in r.getMessage() for r in caplog.records)
+
+
 @pytest.mark.parametrize("label_cap", [1, 3_000_000])
 def test_the_final_attempt_and_the_stall_round_keep_the_bound_valid(monkeypatch, label_cap: int) -> None:
     # every proof attempt is the final one (all the time left, labelling first, completion table on); with a
