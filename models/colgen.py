@@ -84,6 +84,8 @@ PARTIAL = 1
 GRID = 32
 GRID_WIDTH_MIN, GRID_WIDTH_MAX = 2e-3, 5e-2
 PROOF_MARGIN = 2e-2
+#: An unknown T with more than this share of the time left: the bisection goes on below it.
+LOWER_SHARE = 0.1
 #: Theta down by less than this share in this many iterations: tailing off (the final attempt then).
 TAIL_GAIN, TAIL_ITERS = 2e-3, 20
 #: The exact labelling runs again after it overflowed at this T when the relaxation is within this share.
@@ -326,6 +328,7 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
     ``forbidden[k, i]``: machine k may not serve line i+1 (branching); ``final_share``: when that share of
     the deadline is left, one proof attempt gets all of it (bisection; branch-and-price nodes do not)."""
     proven = -math.inf
+    available = deadline.remaining()  # the time for this T (the final attempt's share is of it)
     warm = master.trimmed(T)
     master.set_T(T, forbidden)
     for r in warm:
@@ -395,7 +398,7 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
         # the last share of the deadline: one proof attempt now, with the time left spread over the machines
         # (near the end the duals are the best they will be; a share of the time left each would starve them)
         final = (final_share is not None and not final_done and deadline.time_limit is not None
-                 and (stalled or deadline.remaining() <= final_share * deadline.time_limit))
+                 and (stalled or deadline.remaining() <= final_share * available))
         if new and not final and not (since_proof >= PROOF_EVERY and z >= 1.0 + PROOF_MARGIN):
             log.debug("T=%.6g it %d: theta=%.6f, %d columns (level %d)", T, c.iterations, z, new, level)
             continue
@@ -418,6 +421,8 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
         fed_before = new > 0
         totals = np.zeros(grid.size)
         failed = False
+        # the final attempt's time: the final share of the deadline (an early one leaves the rest to a lower T)
+        left = deadline.sub(1.0, seconds=final_share * available) if final and final_share is not None else deadline
         for n_done, k in enumerate(np.argsort(sigma, kind="stable")):
             thr = float(sigma[k]) * scale / max(float(sigma.sum()), 1e-300)
             share = 1.0 / (M - n_done) if final else EXACT_SHARE
@@ -444,7 +449,7 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
                                                 and (int(k) not in ng_failed or close or final)):
                 # the completion table only for machines whose labelling has overflowed (elsewhere it costs more
                 # than it saves)
-                ng = pricer.price(int(k), pi, thr, T, EXACT, fk, max_seconds=share * deadline.remaining(),
+                ng = pricer.price(int(k), pi, thr, T, EXACT, fk, max_seconds=share * left.remaining(),
                                   grid=grid, completion=int(k) in c.overflowed or final)
                 c.max_labels = max(c.max_labels, ng.labels)
                 log.debug("T=%.6g machine %d: relaxed %.2f s, labelling %.2f s (%s, %d labels)", T, k, w1 - w0,
@@ -475,6 +480,11 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
             lo = max(lo, float(grid[np.flatnonzero(ok)[-1]]))
             proven = max(proven, lo)
             log.debug("T=%.6g: the duals prove T'=%.6g", T, lo)
+        if (final and deadline.time_limit is not None and deadline.remaining() > LOWER_SHARE * deadline.time_limit
+                and final_share is not None):
+            # an early final attempt (a stall) did not prove T: the time left is better spent on a lower T, where
+            # theta is higher and the relaxation may suffice, than on more attempts at the same duals
+            return "unknown", math.nan, proven
         # a finer relaxation while it tightens the certificate (past its slot limit a finer one is the same)
         if (not new and ng_failed and not failed and cert > last_cert * (1.0 + 1e-9) and pricer.refine()):
             last_cert = cert
@@ -541,14 +551,17 @@ class MakespanLP:
         # feasible there), then bisection with a window below hi that doubles after each feasible T
         trial = hi * (1.0 - 0.5 * params.opt_tol) if params.try_optimal else None
         window = params.window * hi
+        cap = math.inf  # the smallest T left unknown: the next T stays below it
         while not deadline.expired():
             if trial is not None and trial > lo:
                 T, trial = trial, None
             elif hi - lo <= params.rel_tol * hi:
                 converged = True
                 break
+            elif cap - lo <= params.rel_tol * hi:
+                break
             else:
-                T = max(0.5 * (lo + hi), hi - window)
+                T = min(max(0.5 * (lo + hi), hi - window), 0.5 * (lo + cap))
             c.t_points += 1
             # the optimality trial gets a small share: on large instances it is rarely provable
             is_trial = T >= hi * (1.0 - params.opt_tol)
@@ -564,7 +577,9 @@ class MakespanLP:
             elif status == "infeasible":
                 lo = T
             elif not is_trial:
-                break
+                if deadline.time_limit is None or deadline.remaining() <= LOWER_SHARE * deadline.time_limit:
+                    break
+                cap = T  # time is left (an early final attempt failed): halfway down to the bound
         return ColgenBound(lo, hi, converged, self.stats())
 
     def branch_and_price(self, T: float, deadline: Deadline, max_nodes: int = 100_000

@@ -752,6 +752,11 @@ def expand(via: np.ndarray, u: int, v: int) -> list[tuple[int, int]]:
 RATE_MIN_SECONDS = 0.005
 
 
+#: An exact labelling that ran out of work while more than RETRY_LEFT of its time was left, and ran faster than
+#: RETRY_FASTER times the rate its budget assumed, runs once more at its own rate.
+RETRY_FASTER, RETRY_LEFT = 1.5, 0.25
+
+
 def _blend_rate(rate: float, measured: float) -> float:
     """A work rate's new estimate: a slower measurement at once (budgets stay safe), a faster one slowly."""
     return measured if measured < rate else 0.8 * rate + 0.2 * measured
@@ -839,6 +844,7 @@ class Pricer:
         #: are wall-clock: under load the rate drops and so do the budgets; kept on the low side: about 10^8 on
         #: the benchmark machine)
         self.rate = 1e7
+        self.measured_rate: float | None = None  #: the last labelling's own rate (None: too short to time)
         #: pair checks per wall-clock second of the join, measured likewise
         self.join_rate = 5e7
 
@@ -976,13 +982,24 @@ class Pricer:
         relax = not exact  # FULL: dominance on (t, p) only, elementary labels and joins
         rounds = params.dssr_rounds if (exact and params.dynamic_ng and not params.elementary) else 0
         comp_cache: dict | None = {} if completion else None
+        retried = False
         while True:
             max_ext = self._budget(max_seconds, t_start)
             ng = self._ngmask(cand, elementary)
+            used_rate = self.rate
+            self.measured_rate = None
             out, best_route = self._bidirectional(cand, via, start, trans, back, link, work, prize, ng, T, threshold,
                                                   elementary, relax, cap, cw, cp, ws, ps, mb, max_ext, grid_arr,
                                                   self._symmetric(k), (int(self.start_flat[k]), int(self.end_flat[k])),
                                                   max_seconds, t_start, comp_cache)
+            if (exact and not out.exact and not retried and math.isfinite(max_seconds) and out.labels < cap
+                    and self.measured_rate is not None and self.measured_rate > RETRY_FASTER * used_rate
+                    and max_seconds - (time.perf_counter() - t_start) > RETRY_LEFT * max_seconds):
+                # the work ran out long before the time: this labelling is faster per unit of work than the rate
+                # learned from the others (they differ by 3-10 times); once more, at its own rate
+                retried = True
+                self.rate = max(self.rate, 0.9 * self.measured_rate)
+                continue
             # re-price only while every route above the threshold repeats a line (an elementary one
             # above it settles the question: the threshold is beaten)
             if (not exact or not out.exact or rounds <= 0 or best_route is None
@@ -1182,7 +1199,8 @@ class Pricer:
             overflow = bool(F[6] or B[6])
         spent = time.perf_counter() - t0
         if n_ext > 10_000 and spent > RATE_MIN_SECONDS:
-            self.rate = _blend_rate(self.rate, n_ext / spent)
+            self.measured_rate = n_ext / spent
+            self.rate = _blend_rate(self.rate, self.measured_rate)
         if overflow and not relax:
             return PricingOutcome(math.inf, [], False, n_lab, n_ext), None  # incomplete: proves nothing
         back_b = start - work

@@ -193,13 +193,22 @@ def test_an_early_final_attempt_keeps_the_bound_valid(monkeypatch, caplog, trigg
     else:
         params = ColgenParams(pricing=PricingParams(label_cap=1), qroute=False)
     caplog.set_level(logging.DEBUG, logger="models.colgen")
+    msgs: list[str] = []
+    lowered = 0  # bisections that went on below a T left unknown (time was left after an early final attempt)
     for inst in instances(25, 12):
         opt = solve_brute(inst, "time").values["time"]
         routes, value = start_plan(inst)
+        caplog.clear()
         res, _ = lp_bound(inst, lower_bound(inst, "time"), value, routes, Deadline(30.0), params)
         assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, res.bound, opt)
-    assert any("final proof attempt (stalled" in r.getMessage() for r in caplog.records)
-    assert not any("final proof attempt (time" in r.getMessage() for r in caplog.records)
+        got = [r.getMessage() for r in caplog.records]
+        points = [(float(m.split("T=")[1].split(":")[0]), m.split(": ")[1].split(" ")[0])
+                  for m in got if m.startswith("colgen T=")]
+        lowered += any(s == "unknown" and t2 < t for (t, s), (t2, _) in zip(points, points[1:]))
+        msgs += got
+    assert any("final proof attempt (stalled" in m for m in msgs)
+    assert not any("final proof attempt (time" in m for m in msgs)
+    assert lowered > 0
 
 
 @pytest.mark.parametrize("label_cap", [1, 3_000_000])
@@ -210,6 +219,7 @@ def test_the_final_attempt_and_the_stall_round_keep_the_bound_valid(monkeypatch,
     from models.pricing import Pricer
 
     monkeypatch.setattr(colgen, "FINAL_SHARE", 1.0)
+    monkeypatch.setattr(colgen, "LOWER_SHARE", 1.0)  # no lower T after a failed final attempt: the stall round
     calls: list[dict] = []
     price = Pricer.price
 
