@@ -234,3 +234,26 @@ def test_completion_pruning_keeps_the_exact_pricing_exact_near_the_threshold(ele
             for g, og in enumerate(opts):  # every budget's optimum above the threshold is in the front
                 if og > thr + 1e-9:
                     assert out.front[g] >= og - 1e-9, (i, u, g)
+
+
+def test_an_exact_labelling_out_of_work_early_runs_again_at_its_own_rate(monkeypatch) -> None:
+    # a budget from a rate far below the real one (here 2·10^4 units per second; about 2·10^7 here) runs out
+    # long before the time: the labelling runs once more at the rate it measured, and is then exact
+    import models.pricing as pricing
+
+    inst = generate_instance(lines=16, machines=2, seed=1)
+    pi = np.random.default_rng(1).uniform(0.5, 1.0, inst.n_lines)
+    T = 0.5 * float(route_times(inst, tuple((p, 0) for p in range(1, inst.n_lines + 1)))[0])
+    params = PricingParams(dynamic_ng=False, ng_start=8)  # one labelling round (dynamic ng re-learns the rate)
+    reference = Pricer(inst, is_symmetric(inst), params).price(0, pi, 0.0, T, EXACT)
+    assert reference.exact and reference.extensions > 400_000  # more work than the slow budget allows
+
+    def starved():
+        pr = Pricer(inst, is_symmetric(inst), params)
+        pr.rate = 2e4
+        return pr.price(0, pi, 0.0, T, EXACT, max_seconds=20.0)
+
+    again = starved()
+    assert again.exact and again.value == pytest.approx(reference.value, abs=1e-9)
+    monkeypatch.setattr(pricing, "RETRY_FASTER", float("inf"))  # no second run: the first one proves nothing
+    assert not starved().exact
