@@ -55,15 +55,20 @@ NOTES = [
     "",
     "- **the committed farms CSV**: `python -m reports.benchmarks.bench_makespan farms` (memetic start, 10 s), "
     "run as two processes side by side (`--only F1M3 ... F3M5 --outdir A` and `--only F3M7 ... F6M7 --outdir B`, "
-    "rows merged; load average 1.3-2.1), with the labelling's completion bound (the relaxation run backwards), "
-    "the final proof attempt on the last 30 % of the time, the thorough heuristic after a stall and a 32-point "
-    "grid: median gap 1.18 %, worst 6.70 % (F6M3, where the MIP's bound won), 11 of 15 within 5 %, 2 proven "
-    "(F2M5, F4M3 by branch-and-price in 8 s); above 5 %: F1M5 5.43, F3M3 6.13, F3M5 5.30, F6M3 6.70. Runs of "
-    "this session's intermediate versions on all 15 farms (same protocol), for the spread: completion bound "
-    "with a 0.3 share per exact call: median 1.15, worst 7.39 (F3M5), F2M7 and F4M3 proven; completion only for "
-    "machines whose labelling overflowed, share 0.15: median 1.50, worst 6.23 (F6M3), F1M5 3.74; plus the "
-    "final attempt on 20 % and the faster completion kernel: median 1.18, worst 6.23, F3M7 1.50, F1M5 5.88. "
-    "Single farms move by 1-3 points between runs (F1M5 3.7-7.2 %).",
+    "rows merged; load average 1.7-2.2), with the completion table on its own memory and buckets, work rates "
+    "learned from short runs, periodic proof attempts on the relaxation alone while the heuristic feeds the "
+    "master, the final attempt early when the master stalls or tails off, and the bisection going on below a T "
+    "it cannot settle: median gap 1.15 %, worst 4.27 % (F1M5), all 15 within 5 %, 3 proven (F1M7 in 4 s, F2M5 "
+    "in 14 s, F4M3 in 1.3 s). A second run of the same code, same protocol: median 1.15 %, worst 4.59 % (F3M3), "
+    "F1M5 4.57, F3M5 4.17, the other 12 farms as in the committed run. Intermediate versions (same protocol): "
+    "all of it but the lower T and the labelling's retry: median 1.15, worst 6.62 (F3M3, MIP's bound), F1M5 "
+    "5.54, F3M5 5.35.",
+    "- the run before (the previous session's final code, commit 5956e94): median 1.18 %, worst 6.70 % (F6M3, "
+    "where the MIP's bound won), 11 of 15 within 5 %, 2 proven (F2M5, F4M3 in 8 s); above 5 %: F1M5 5.43, "
+    "F3M3 6.13, F3M5 5.30, F6M3 6.70. Its intermediate versions: completion bound with a 0.3 share per exact "
+    "call: median 1.15, worst 7.39 (F3M5); completion only for machines whose labelling overflowed, share 0.15: "
+    "median 1.50, worst 6.23 (F6M3); plus the final attempt on 20 % and the faster completion kernel: median "
+    "1.18, worst 6.23. Single farms moved by 1-3 points between runs (F1M5 3.7-7.2 %).",
     "- the run before (the last session's final code, commit f504533; memetic start): median 1.600 %, worst "
     "6.703 % (F6M3), 11 of 15 within 5 %, 1 proven (F2M5); F3M7 ended 0.5 s past its 60 s. Runs of that "
     "session's intermediate versions: first relaxation (q-routes, always first; its non-elementary walks as "
@@ -85,7 +90,7 @@ NOTES = [
     "bisection that halves towards the bound after a T it cannot settle (instead of ending): on 14 of the "
     "farms (F6M7 not run) median 4.6 %, worst 10.6 %, F4M3 no longer proven (3.66 %); reverted.",
     "- `python -m reports.benchmarks.bench_makespan ladder --max-lines 16` (3 seeds; routing 2 s, then "
-    "certify in the rest of 60 s), rerun with the final models code, load average 0.9: every case proven, at "
+    "certify in the rest of 60 s), rerun with this session's final models code, load average 0.5-0.8: every case proven, at "
     "most 0.40 s wall.",
     "- fuel, 120 s per farm: main's fleet MIP as it was (MipParams(idle_row=False)) proved 14 of 15, "
     "F2M7 1.181 % gap (wall 108 s); the total-idle row alone (always on) F2M7 0.060 % but F2M3 lost its "

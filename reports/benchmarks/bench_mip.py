@@ -41,8 +41,8 @@ HERE = REPORTS_DIR
 NOTES = [
     "**Superseded for makespan and fuel**: the same 15 farms and the ladder with the column-generation "
     "makespan bound (`models.makespan_bounds`) and the two-step fuel model are in "
-    "[`bench_makespan.md`](bench_makespan.md) (makespan from the memetic plan: median certified gap 1.18 %, "
-    "worst 6.70 %, 2 of 15 proven; "
+    "[`bench_makespan.md`](bench_makespan.md) (makespan from the memetic plan: median certified gap 1.15 %, "
+    "worst 4.27 %, 3 of 15 proven; "
     "ladder proven to 16 lines; fuel 15 of 15 proven in 120 s). The MIP-alone rows below are kept as the "
     "baseline.",
     "Runs behind the committed CSVs (all `nice`, one thread, mip_gap 1e-6, subtour='auto', default "
