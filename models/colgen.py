@@ -30,7 +30,10 @@ proof may come before the column generation converges.
 :math:`T^*_{LP} = \inf\{T : z(T) = 0\}` is found by bisection between a
 proven T (``lo``, the bound) and a T where the restricted master is already
 feasible (``hi``; no pricing needed there). Columns are kept across the
-bisection (a route is a column of every machine whose time allows it).
+bisection (a route is a column of every machine whose time allows it). A T
+that could not be settled in time is an upper end too: while time is left the
+bisection goes on halfway between it and ``lo`` (a lower T has a larger z,
+so a weaker pricing bound may prove it).
 
 Machines at yards, with ready times: a route r of machine k runs from k's
 start to k's end, :math:`t_k(r) = r_k + s_k(r) / v^v_k + W(r) / v^w_k`
@@ -326,7 +329,9 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
     ``('unknown', nan, T')``; the last item is the largest T' proven on the way (-inf if none: each
     proof attempt's duals may prove some T' in (lo, T) even when not T);
     ``forbidden[k, i]``: machine k may not serve line i+1 (branching); ``final_share``: when that share of
-    the deadline is left, one proof attempt gets all of it (bisection; branch-and-price nodes do not)."""
+    the time at this T is left, or earlier when the master stalls or theta tails off, one proof attempt gets
+    that share (labelling first); an early one that fails returns ``'unknown'`` while ``LOWER_SHARE`` of the
+    deadline is left, for the bisection to go lower (bisection only; branch-and-price nodes do not)."""
     proven = -math.inf
     available = deadline.remaining()  # the time for this T (the final attempt's share is of it)
     warm = master.trimmed(T)
@@ -395,7 +400,7 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
         if new and level == FAST:
             fast_z = z
         since_proof += 1
-        # the last share of the deadline: one proof attempt now, with the time left spread over the machines
+        # the last share of the time (or a stall): one proof attempt now, with that share spread over the machines
         # (near the end the duals are the best they will be; a share of the time left each would starve them)
         final = (final_share is not None and not final_done and deadline.time_limit is not None
                  and (stalled or deadline.remaining() <= final_share * available))
@@ -480,8 +485,7 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
             lo = max(lo, float(grid[np.flatnonzero(ok)[-1]]))
             proven = max(proven, lo)
             log.debug("T=%.6g: the duals prove T'=%.6g", T, lo)
-        if (final and deadline.time_limit is not None and deadline.remaining() > LOWER_SHARE * deadline.time_limit
-                and final_share is not None):
+        if final and deadline.time_limit is not None and deadline.remaining() > LOWER_SHARE * deadline.time_limit:
             # an early final attempt (a stall) did not prove T: the time left is better spent on a lower T, where
             # theta is higher and the relaxation may suffice, than on more attempts at the same duals
             return "unknown", math.nan, proven
@@ -501,8 +505,8 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
                 new += _feed(master, out.routes, pi, float(sigma[k]))
             log.debug("T=%.6g: stalled, the thorough heuristic gave %d columns", T, new)
         if not new and final_share is not None and not final_done and not deadline.expired():
-            # the master stalled early: the duals will not get better, so the final attempt now, with all the
-            # time left (returning would waste it: the bisection stops at an unknown T)
+            # the master stalled early: the duals will not get better, so the final attempt now (returning
+            # without one would give up this T untried)
             stalled = True
             continue
         if not new:
