@@ -799,6 +799,7 @@ class PricingOutcome:
     labels: int
     extensions: int
     front: np.ndarray | None = None  #: EXACT with a grid: best prize above the threshold per budget (-1: none)
+    work_rate: float | None = None  #: the labelling's own work units per wall second (None: too short to time)
 
 
 class Pricer:
@@ -844,7 +845,6 @@ class Pricer:
         #: are wall-clock: under load the rate drops and so do the budgets; kept on the low side: about 10^8 on
         #: the benchmark machine)
         self.rate = 1e7
-        self.measured_rate: float | None = None  #: the last labelling's own rate (None: too short to time)
         #: pair checks per wall-clock second of the join, measured likewise
         self.join_rate = 5e7
 
@@ -987,18 +987,17 @@ class Pricer:
             max_ext = self._budget(max_seconds, t_start)
             ng = self._ngmask(cand, elementary)
             used_rate = self.rate
-            self.measured_rate = None
             out, best_route = self._bidirectional(cand, via, start, trans, back, link, work, prize, ng, T, threshold,
                                                   elementary, relax, cap, cw, cp, ws, ps, mb, max_ext, grid_arr,
                                                   self._symmetric(k), (int(self.start_flat[k]), int(self.end_flat[k])),
                                                   max_seconds, t_start, comp_cache)
             if (exact and not out.exact and not retried and math.isfinite(max_seconds) and out.labels < cap
-                    and self.measured_rate is not None and self.measured_rate > RETRY_FASTER * used_rate
+                    and out.work_rate is not None and out.work_rate > RETRY_FASTER * used_rate
                     and max_seconds - (time.perf_counter() - t_start) > RETRY_LEFT * max_seconds):
                 # the work ran out long before the time: this labelling is faster per unit of work than the rate
                 # learned from the others (they differ by 3-10 times); once more, at its own rate
                 retried = True
-                self.rate = max(self.rate, 0.9 * self.measured_rate)
+                self.rate = max(self.rate, 0.9 * out.work_rate)
                 continue
             # re-price only while every route above the threshold repeats a line (an elementary one
             # above it settles the question: the threshold is beaten)
@@ -1198,11 +1197,11 @@ class Pricer:
             n_lab, n_ext = int(F[0].size + B[0].size), int(F[7] + B[7])
             overflow = bool(F[6] or B[6])
         spent = time.perf_counter() - t0
-        if n_ext > 10_000 and spent > RATE_MIN_SECONDS:
-            self.measured_rate = n_ext / spent
-            self.rate = _blend_rate(self.rate, self.measured_rate)
+        rate = n_ext / spent if (n_ext > 10_000 and spent > RATE_MIN_SECONDS) else None
+        if rate is not None:
+            self.rate = _blend_rate(self.rate, rate)
         if overflow and not relax:
-            return PricingOutcome(math.inf, [], False, n_lab, n_ext), None  # incomplete: proves nothing
+            return PricingOutcome(math.inf, [], False, n_lab, n_ext, work_rate=rate), None  # incomplete: proves nothing
         back_b = start - work
         # the join's work is bounded too (what is left of max_seconds, at least half of it, at its measured
         # rate): a deadline is a wall-clock promise, and joining 10^5 x 10^5 labels can take a minute
@@ -1219,7 +1218,7 @@ class Pricer:
         if join_work > 100_000 and spent > RATE_MIN_SECONDS:
             self.join_rate = _blend_rate(self.join_rate, join_work / spent)
         if join_over and not relax:
-            return PricingOutcome(math.inf, [], False, n_lab, n_ext), None  # incomplete: proves nothing
+            return PricingOutcome(math.inf, [], False, n_lab, n_ext, work_rate=rate), None  # incomplete: proves nothing
         routes = []
         best_route = None
         best_p = -math.inf
@@ -1235,7 +1234,8 @@ class Pricer:
             pr = float(sum(prize[q // 2] for q in fwd + bwd))
             if pr > best_p:
                 best_p, best_route = pr, r
-        return PricingOutcome(float(best), routes, not relax, n_lab, n_ext, front if grid.size else None), best_route
+        return (PricingOutcome(float(best), routes, not relax, n_lab, n_ext, front if grid.size else None, rate),
+                best_route)
 
     @staticmethod
     def _path(lq: np.ndarray, lpar: np.ndarray, x: int) -> list[int]:
