@@ -542,6 +542,11 @@ def makespan_certify_section(rows: list[dict], mip_rows: list[dict]) -> list[str
     limits = sorted({r["time_limit"] for r in rs})
     starts = sorted({r["start_seconds"] for r in rs})
     n_proven = sum(bool(r["proven"]) for r in rs)
+    # the MIP-only rows may have run at another limit: say so, the columns are then not at equal time
+    mip_limits = sorted({o["time_limit"] for o in old.values() if o.get("time_limit")})
+    mip_budget = ("" if not mip_limits or mip_limits == limits else
+                  f", run at {', '.join(_fmt(t) for t in mip_limits)} s (not at equal time with the "
+                  f"{', '.join(_fmt(t) for t in limits)} s here)")
     head = [
         "## Makespan certified (memetic plan, column-generation bound and MIP), K identical machines", "",
         f"`makespan_certify_worker`: the memetic search for {', '.join(_fmt(x) for x in starts)} s (warm-started "
@@ -549,7 +554,7 @@ def makespan_certify_section(rows: list[dict], mip_rows: list[dict]) -> list[str
         "column generation, then the MIP with that bound as a row) in the rest of the "
         f"{', '.join(_fmt(t) for t in limits)} s wall; *our bound* = max(certify's bound, trip, mean) rounded up "
         "(integer costs), *source* which of them. Beside it the MIP-only row of the section below for the "
-        "same (instance, K).", "",
+        f"same (instance, K){mip_budget}.", "",
         f"Tasks run: {len(rs)}; proven optimal in {n_proven}; median certified gap "
         f"{100 * statistics.median(gaps):.1f} % (MIP-only on the same tasks: "
         f"{100 * statistics.median(old_gaps) if old_gaps else float('nan'):.1f} %), worst {100 * max(gaps):.1f} %; "
