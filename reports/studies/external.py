@@ -559,7 +559,9 @@ def makespan_certify_section(rows: list[dict], mip_rows: list[dict]) -> list[str
         f"{100 * statistics.median(gaps):.1f} % (MIP-only on the same tasks: "
         f"{100 * statistics.median(old_gaps) if old_gaps else float('nan'):.1f} %), worst {100 * max(gaps):.1f} %; "
         "bound that won: " + ", ".join(f"{k} {v}" for k, v in sorted(wins.items())) + ". Fleet sizes run: K = "
-        + ", ".join(str(k) for k in sorted({int(r["k"]) for r in rs})) + "; MIP source digest: "
+        + ", ".join(f"{k} ({sum(bool(r['proven']) for r in rs if int(r['k']) == k)} of "
+                    f"{sum(int(r['k']) == k for r in rs)} proven)" for k in sorted({int(r["k"]) for r in rs}))
+        + "; MIP source digest: "
         + ", ".join(sorted({str(r.get("mip_version") or "?") for r in rs})) + ".", ""]
     return head + table + [""]
 

@@ -152,3 +152,8 @@ def test_makespan_certify_worker_proves_kshs1_with_three_machines_and_the_report
                                                                     "bound": 3528.0}])
     text = "\n".join(lines)
     assert "Tasks run: 1; proven optimal in 1" in text and "MIP-only on the same tasks: 24.6 %" in text
+    assert "Fleet sizes run: K = 3 (1 of 1 proven)" in text and "not at equal time" not in text
+    # MIP-only rows at another limit than the certified ones: the section says the columns are not at equal time
+    text = "\n".join(external.makespan_certify_section(
+        [{**task, **row}], [{**task, "part": "makespan", "ours": 4677.0, "bound": 3528.0, "time_limit": 10.0}]))
+    assert "run at 10 s (not at equal time with the 30 s here)" in text
