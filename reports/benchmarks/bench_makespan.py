@@ -149,6 +149,7 @@ def run_part(part: str, out: Path, limit: float, routing: float, seeds: int, max
     from instances.generator import generate_instance
     from reports.benchmarks.bench_mip import farms
 
+    out.parent.mkdir(parents=True, exist_ok=True)  # a new --out/--outdir directory
     new = not out.exists()
     with out.open("a", newline="") as fh:
         w = csv.DictWriter(fh, FUEL_COLUMNS if part == "fuel" else COLUMNS)

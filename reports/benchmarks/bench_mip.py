@@ -83,6 +83,7 @@ def _row(part, f, m, seed, inst, objective, limit, sol) -> dict:
 def run_part(part: str, out: Path, limit: float, seeds: int, max_lines: int, subtour: str = "auto") -> None:
     from models.mip import MipParams, solve_mip
 
+    out.parent.mkdir(parents=True, exist_ok=True)  # a new --out/--outdir directory
     new = not out.exists()
     with out.open("a", newline="") as fh:
         w = csv.DictWriter(fh, COLUMNS)

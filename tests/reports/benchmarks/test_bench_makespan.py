@@ -27,3 +27,13 @@ def test_a_ladder_row_is_a_valid_certificate_and_the_report_reads_it(tmp_path):
         w.writerow(row)
     text = bm.report(tmp_path, tmp_path / "bench_makespan.md")
     assert "| 6 | 1 / 1 |" in text and "up to **6** lines" in text
+
+
+def test_a_run_into_a_new_directory_creates_it_and_its_rows_are_valid(tmp_path):
+    # the smallest ladder rung (4 lines, 3 machines, one seed) into a directory that does not exist yet
+    out = tmp_path / "new" / "bench_makespan_ladder.csv"
+    bm.run_part("ladder", out, 20.0, 0.2, 1, 4, None)
+    rows = list(csv.DictReader(out.open()))
+    opt = solve_brute(generate_instance(lines=4, machines=3, seed=0), "time").value
+    assert [r["name"] for r in rows] == ["N4s0"]
+    assert float(rows[0]["bound"]) <= opt * (1 + 1e-9) <= float(rows[0]["value"]) * (1 + 2e-9)
