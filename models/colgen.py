@@ -51,6 +51,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections import deque
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -58,19 +59,14 @@ import numpy as np
 from instances.instance import Instance
 from instances.stopping import Deadline
 from models.highs import configured_highs, run
-from models.pricing import EXACT, FAST, FULL, Pricer, PricingParams, Route
+from models.pricing import EXACT, FULL, Pricer, PricingOutcome, PricingParams, Route
 
 log = logging.getLogger(__name__)
 
 #: A Lagrangian certificate must exceed 1 by this much.
 PROOF_TOL = 1e-6
-LEVELS = (FULL,)
 #: Dual smoothing weight of the earlier duals (Wentges).
 SMOOTHING = 0.8
-#: The fast heuristic is used again only after it lowered theta by this share.
-FAST_GAIN = 5e-3
-#: ... and otherwise skipped for this many iterations.
-FAST_PAUSE = 4
 #: Try a proof every this many iterations while theta_RMP >= 1 + PROOF_MARGIN (cheap then).
 PROOF_EVERY = 15
 #: A heuristic pricing call may use this share of the time left.
@@ -322,6 +318,246 @@ def _feed(master: Master, routes: list[Route], pi: np.ndarray, sigma_k: float) -
     return sum(master.add(master.pool.add(r)) for r in routes if sum(pi[p - 1] for p, _ in r) > sigma_k + 1e-9)
 
 
+@dataclass
+class _ProofAttempt:
+    """One proof attempt's reading: ``ok[j]`` when the duals prove :math:`t^* >` ``grid[j]``."""
+
+    grid: np.ndarray
+    ok: np.ndarray
+    certificate: float  #: sum(pi) / sum_k max(thr_k, OP_k) at T (0 when a machine's pricing failed)
+    new: int            #: columns the exact pricing added
+    failed: bool        #: some machine's bound was not exact (overflow or out of time)
+
+
+class _AtT:
+    """Column generation at one T, and its proof-attempt policy (see :func:`_at`).
+
+    The policy: heuristic pricing while it feeds the master; a periodic proof attempt every ``PROOF_EVERY``
+    iterations while theta is well above 1 (relaxation alone); the final attempt (labelling first, its time
+    spread over the machines) when ``final_share`` of the time at this T is left, or earlier when the master
+    stalls or theta tails off; after a failed early final attempt, ``'unknown'`` while ``LOWER_SHARE`` of the
+    deadline is left (the bisection then tries a lower T).
+    """
+
+    def __init__(self, T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline: Deadline,
+                 c: _Counters, forbidden: np.ndarray | None, lo: float, final_share: float | None) -> None:
+        self.T, self.master, self.pricer, self.params = T, master, pricer, params
+        self.deadline, self.c, self.forbidden, self.lo = deadline, c, forbidden, lo
+        self.final_share = final_share
+        self.available = deadline.remaining()  # the time for this T (the final attempt's share is of it)
+        self.proven = -math.inf  # the largest T' the proof attempts proved on the way
+        self.rot = 0  # partial pricing starts from this machine
+        self.since_proof = 0
+        self.ng_failed: set[int] = set()  # machines whose labelling overflowed at this T: the relaxation alone
+        self.final_done = False
+        self.stalled = False  # no columns from any pricing, or theta tails off: the final attempt at once
+        self.thetas: deque[float] = deque(maxlen=TAIL_ITERS + 1)
+        self.deep_done = False  # the thorough heuristic after a stall (once per T)
+        self.last_cert = 0.0  # the certificate before the last refinement of the relaxation
+
+    def _forbidden(self, k: int) -> np.ndarray | None:
+        return None if self.forbidden is None else self.forbidden[k]
+
+    def run(self) -> tuple[str, float, float]:
+        T, master, deadline, c = self.T, self.master, self.deadline, self.c
+        warm = master.trimmed(T)
+        master.set_T(T, self.forbidden)
+        for r in warm:
+            master.add(master.pool.add(r))
+        smooth: tuple[np.ndarray, np.ndarray] | None = None
+        while not deadline.expired():
+            c.iterations += 1
+            t0 = time.process_time()
+            z, pi, sigma, _ = master.solve()
+            c.master += time.process_time() - t0
+            if z <= 1.0 + 1e-9:
+                return "feasible", z, self.proven
+            self._observe(z)
+            # Wentges-style smoothing: price at a convex combination of this and the earlier duals
+            # (less oscillation); keep only columns that improve the master at its own duals
+            smooth = (pi, sigma) if smooth is None else (SMOOTHING * smooth[0] + (1 - SMOOTHING) * pi,
+                                                         SMOOTHING * smooth[1] + (1 - SMOOTHING) * sigma)
+            t0 = time.process_time()
+            new = self._heuristic_round(pi, sigma, smooth)
+            c.pricing += time.process_time() - t0
+            self.since_proof += 1
+            final = self._final_due()
+            if new and not final and not (self.since_proof >= PROOF_EVERY and z >= 1.0 + PROOF_MARGIN):
+                log.debug("T=%.6g it %d: theta=%.6f, %d columns", T, c.iterations, z, new)
+                continue
+            self.since_proof = 0
+            if final:
+                log.debug("T=%.6g: the final proof attempt (%s, %.3g s left)", T, "stalled" if self.stalled
+                          else "time", deadline.remaining())
+            self.final_done = self.final_done or final
+            if deadline.expired():
+                break
+            attempt = self._proof_attempt(z, pi, sigma, final=final, periodic=new > 0 and not final)
+            new += attempt.new
+            log.debug("T=%.6g: theta=%.6g certificate=%.6g new=%d", T, z, attempt.certificate, new)
+            if attempt.ok[-1]:
+                c.proofs += 1
+                return "infeasible", attempt.certificate, T
+            if attempt.ok.any():
+                # the same duals prove a smaller T' (OP_k(pi, T') <= the threshold there)
+                self.lo = max(self.lo, float(attempt.grid[np.flatnonzero(attempt.ok)[-1]]))
+                self.proven = max(self.proven, self.lo)
+                log.debug("T=%.6g: the duals prove T'=%.6g", T, self.lo)
+            if (final and deadline.time_limit is not None
+                    and deadline.remaining() > LOWER_SHARE * deadline.time_limit):
+                # an early final attempt (a stall) did not prove T: the time left is better spent on a lower T,
+                # where theta is higher and the relaxation may suffice, than on more attempts at the same duals
+                return "unknown", math.nan, self.proven
+            # a finer relaxation while it tightens the certificate (past its slot limit a finer one is the same)
+            if (not new and self.ng_failed and not attempt.failed
+                    and attempt.certificate > self.last_cert * (1.0 + 1e-9) and self.pricer.refine()):
+                self.last_cert = attempt.certificate
+                log.debug("T=%.6g: finer relaxation (ng %d, %d buckets)", T, self.pricer.relax_ng,
+                          self.pricer.buckets)
+                continue  # the relaxation's walks gave nothing new: its merged labels were too coarse
+            if not new and not self.deep_done and not deadline.expired():
+                new += self._deep_round(pi, sigma)
+            if not new and self.final_share is not None and not self.final_done and not deadline.expired():
+                # the master stalled early: the duals will not get better, so the final attempt now (returning
+                # without one would give up this T untried)
+                self.stalled = True
+                continue
+            if not new:
+                return "unknown", math.nan, self.proven  # out of time or labels, or a numerical corner
+        return "unknown", math.nan, self.proven
+
+    def _observe(self, z: float) -> None:
+        """Record theta; tailing off (down by less than TAIL_GAIN in TAIL_ITERS iterations) is a stall too: the
+        heuristic's columns no longer move the duals, so the final attempt gets the time the tail would take."""
+        self.thetas.append(z)
+        self.stalled = self.stalled or (len(self.thetas) > TAIL_ITERS
+                                        and z > (1.0 - TAIL_GAIN) * self.thetas[-1 - TAIL_ITERS])
+
+    def _final_due(self) -> bool:
+        """The last share of the time (or a stall): one proof attempt now, with that share spread over the
+        machines (near the end the duals are the best they will be; a share of the time left each would starve
+        them)."""
+        return (self.final_share is not None and not self.final_done and self.deadline.time_limit is not None
+                and (self.stalled or self.deadline.remaining() <= self.final_share * self.available))
+
+    def _heuristic_round(self, pi: np.ndarray, sigma: np.ndarray,
+                         smooth: tuple[np.ndarray, np.ndarray]) -> int:
+        """Heuristic pricing at the smoothed duals, then (when they gave nothing) at the master's own; partial
+        pricing from a rotating machine, stopping once ``PARTIAL`` machines fed the master. Returns the number
+        of usable columns added."""
+        M = self.master.M
+        new = 0
+        for duals in ((smooth, (pi, sigma)) if SMOOTHING > 0 else ((pi, sigma),)):
+            self.c.heur += 1
+            fed = 0
+            for j in range(M):
+                k = (self.rot + j) % M
+                out = self.pricer.price(k, duals[0], float(duals[1][k]), self.T, FULL, self._forbidden(k),
+                                        max_seconds=HEURISTIC_SHARE * self.deadline.remaining())
+                got = _feed(self.master, out.routes, pi, float(sigma[k]))
+                new += got
+                fed += got > 0
+                if fed >= PARTIAL:
+                    break
+            self.rot += 1
+            if new:
+                break
+        return new
+
+    def _deep_round(self, pi: np.ndarray, sigma: np.ndarray) -> int:
+        """The master stalled: one thorough heuristic round (DEEP_CAP times the labels) for every machine, the
+        usual pricing having missed improving columns the exact one could not afford to find."""
+        self.deep_done = True
+        new = 0
+        for k in range(self.master.M):
+            out = self.pricer.price(k, pi, float(sigma[k]), self.T, FULL, self._forbidden(k),
+                                    max_seconds=HEURISTIC_SHARE * self.deadline.remaining(),
+                                    label_cap=DEEP_CAP * self.pricer.params.heuristic_label_cap)
+            new += _feed(self.master, out.routes, pi, float(sigma[k]))
+        log.debug("T=%.6g: stalled, the thorough heuristic gave %d columns", self.T, new)
+        return new
+
+    def _proof_attempt(self, z: float, pi: np.ndarray, sigma: np.ndarray, final: bool,
+                       periodic: bool) -> _ProofAttempt:
+        r"""Bound every machine's orienteering value at the duals, on a grid of budgets just below T.
+
+        :math:`\theta^* \ge \sum \pi / \sum_k OP_k(\pi)` and :math:`\sum \pi = \theta_{RMP}`, so it suffices
+        that no route of machine k beats :math:`\sigma_k \theta_{RMP} / (1 + 2\,tol)`: a raised threshold
+        prunes far more labels than :math:`\sigma_k`; a route above it is an improving column instead.
+        """
+        T, M, c, deadline = self.T, self.master.M, self.c, self.deadline
+        t0 = time.process_time()
+        c.exact += 1
+        scale = float(pi.sum()) / (1.0 + 2 * PROOF_TOL)
+        # budgets just below T (a narrow grid keeps the pricing's join pruning sharp)
+        width = min(GRID_WIDTH_MAX, max(GRID_WIDTH_MIN, 2.0 * (z - 1.0)))
+        lo = self.lo
+        grid = np.linspace(max(lo, T * (1.0 - width)), T, GRID) if lo < T else np.array([T])
+        totals = np.zeros(grid.size)
+        failed = False
+        new = 0
+        # the final attempt's time: the final share of the deadline (an early one leaves the rest to a lower T)
+        left = (deadline.sub(1.0, seconds=self.final_share * self.available)
+                if final and self.final_share is not None else deadline)
+        for n_done, k in enumerate(np.argsort(sigma, kind="stable")):
+            k = int(k)
+            thr = float(sigma[k]) * scale / max(float(sigma.sum()), 1e-300)
+            share = 1.0 / (M - n_done) if final else EXACT_SHARE
+            out = self._machine_bound(k, pi, thr, grid, share, left, final, periodic)
+            if not out.exact or deadline.expired() or out.front is None:
+                failed = True
+                break
+            for r in out.routes:
+                new += self.master.add(self.master.pool.add(r))
+            totals += np.maximum(max(thr, 0.0), out.front)
+        c.pricing += time.process_time() - t0
+        ok = np.zeros(grid.size, dtype=bool) if failed else float(pi.sum()) > (1.0 + PROOF_TOL) * totals
+        cert = float(pi.sum()) / totals[-1] if (not failed and totals[-1] > 0) else 0.0
+        return _ProofAttempt(grid, ok, cert, new, failed)
+
+    def _machine_bound(self, k: int, pi: np.ndarray, thr: float, grid: np.ndarray, share: float,
+                       left: Deadline, final: bool, periodic: bool) -> PricingOutcome:
+        """An upper bound on machine k's best prize above ``thr`` on ``grid`` (exact unless it failed).
+
+        The ng labelling, and where it overflows the bucketed relaxation (never overflows, weaker, and slower
+        than a labelling that does not overflow); for a machine whose labelling has overflowed before the
+        relaxation goes first (when it leaves nothing above the threshold the labelling could not do better),
+        and after an overflow at this T the relaxation alone. A periodic attempt (the heuristic still feeds the
+        master) uses the relaxation alone too: at duals far from converged the labelling runs out of work, and
+        the time it took (half the column generation's on F6M3) is better spent converging; the labelling runs
+        at a stall and in the final attempt (there first). The labelling gets ``share`` of ``left``.
+        """
+        c, pricer, fk = self.c, self.pricer, self._forbidden(k)
+        out = None
+        w0 = time.perf_counter()
+        if self.params.qroute and (k in c.overflowed or periodic) and not final:
+            out = pricer.relaxed(k, pi, thr, self.T, fk, grid=grid)
+            c.relaxed += 1
+        w1 = time.perf_counter()
+        # ... and a labelling that overflowed at this T is tried again once the relaxation is close to the
+        # threshold: near convergence the completion bound prunes most labels
+        rel = out.front[-1] if (out is not None and out.exact and out.front is not None) else None
+        close = rel is not None and rel <= (1.0 + LABEL_CLOSE) * max(thr, 0.0)
+        if out is None or not out.exact or (out.front is not None and out.front[-1] >= 0 and not periodic
+                                            and (k not in self.ng_failed or close or final)):
+            # the completion table only for machines whose labelling has overflowed (elsewhere it costs more
+            # than it saves)
+            ng = pricer.price(k, pi, thr, self.T, EXACT, fk, max_seconds=share * left.remaining(), grid=grid,
+                              completion=k in c.overflowed or final)
+            c.max_labels = max(c.max_labels, ng.labels)
+            log.debug("T=%.6g machine %d: relaxed %.2f s, labelling %.2f s (%s, %d labels)", self.T, k, w1 - w0,
+                      time.perf_counter() - w1, "exact" if ng.exact else "overflow", ng.labels)
+            if not ng.exact:
+                c.overflowed.add(k)
+                self.ng_failed.add(k)
+                if out is None and self.params.qroute and not self.deadline.expired():
+                    out = pricer.relaxed(k, pi, thr, self.T, fk, grid=grid)
+                    c.relaxed += 1
+            if ng.exact or out is None or not out.exact:
+                out = ng
+        return out
+
+
 def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline: Deadline,
         c: _Counters, forbidden: np.ndarray | None = None, lo: float = 0.0,
         final_share: float | None = None) -> tuple[str, float, float]:
@@ -332,186 +568,7 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
     the time at this T is left, or earlier when the master stalls or theta tails off, one proof attempt gets
     that share (labelling first); an early one that fails returns ``'unknown'`` while ``LOWER_SHARE`` of the
     deadline is left, for the bisection to go lower (bisection only; branch-and-price nodes do not)."""
-    proven = -math.inf
-    available = deadline.remaining()  # the time for this T (the final attempt's share is of it)
-    warm = master.trimmed(T)
-    master.set_T(T, forbidden)
-    for r in warm:
-        master.add(master.pool.add(r))
-    M = master.M
-    pool = master.pool
-    alpha = SMOOTHING
-    smooth: tuple[np.ndarray, np.ndarray] | None = None
-    fast_z: float | None = None  # theta before the last iteration the fast heuristic fed
-    skip_fast = 0
-    since_proof = 0
-    rot = 0
-    ng_failed: set[int] = set()  # machines whose labelling overflowed at this T: the relaxation alone
-    final_done = False
-    stalled = False  # no columns from any pricing, or theta tails off: the final attempt at once
-    thetas: list[float] = []
-    deep_done = False  # the thorough heuristic after a stall (once per T)
-    last_cert = 0.0  # the certificate before the last refinement of the relaxation
-    while not deadline.expired():
-        c.iterations += 1
-        t0 = time.process_time()
-        z, pi, sigma, _ = master.solve()
-        c.master += time.process_time() - t0
-        if z <= 1.0 + 1e-9:
-            return "feasible", z, proven
-        # tailing off (theta down by less than TAIL_GAIN in TAIL_ITERS iterations) is a stall too: the heuristic's
-        # columns no longer move the duals, so the final attempt gets the time the tail would take
-        thetas.append(z)
-        stalled = stalled or (len(thetas) > TAIL_ITERS and z > (1.0 - TAIL_GAIN) * thetas[-1 - TAIL_ITERS])
-        t0 = time.process_time()
-        new = 0
-        # Wentges-style smoothing: price at a convex combination of this and the earlier duals
-        # (less oscillation); keep only columns that improve the master at its own duals
-        smooth = (pi, sigma) if smooth is None else (alpha * smooth[0] + (1 - alpha) * pi,
-                                                     alpha * smooth[1] + (1 - alpha) * sigma)
-        # the fast heuristic while it still moves theta by FAST_GAIN or more, then the thorough one
-        if fast_z is not None and fast_z - z < FAST_GAIN * fast_z:
-            skip_fast = FAST_PAUSE
-        fast_z = None
-        levels = LEVELS if skip_fast <= 0 else LEVELS[1:]
-        skip_fast -= 1
-        for duals in ((smooth if alpha > 0 else None), (pi, sigma)):
-            if duals is None:
-                continue
-            for level in levels:
-                c.heur += 1
-                fed = 0
-                for j in range(M):  # partial pricing: from a rotating machine, stop once PARTIAL fed the master
-                    k = (rot + j) % M
-                    out = pricer.price(k, duals[0], float(duals[1][k]), T, level,
-                                       None if forbidden is None else forbidden[k],
-                                       max_seconds=HEURISTIC_SHARE * deadline.remaining())
-                    got = _feed(master, out.routes, pi, float(sigma[k]))
-                    new += got
-                    fed += got > 0
-                    if fed >= PARTIAL:
-                        break
-                rot += 1
-                if new:
-                    break
-            if new:
-                break
-        c.pricing += time.process_time() - t0
-        if new and level == FAST:
-            fast_z = z
-        since_proof += 1
-        # the last share of the time (or a stall): one proof attempt now, with that share spread over the machines
-        # (near the end the duals are the best they will be; a share of the time left each would starve them)
-        final = (final_share is not None and not final_done and deadline.time_limit is not None
-                 and (stalled or deadline.remaining() <= final_share * available))
-        if new and not final and not (since_proof >= PROOF_EVERY and z >= 1.0 + PROOF_MARGIN):
-            log.debug("T=%.6g it %d: theta=%.6f, %d columns (level %d)", T, c.iterations, z, new, level)
-            continue
-        since_proof = 0
-        if final:
-            log.debug("T=%.6g: the final proof attempt (%s, %.3g s left)", T, "stalled" if stalled else "time",
-                      deadline.remaining())
-        final_done = final_done or final
-        if deadline.expired():
-            break
-        t0 = time.process_time()
-        c.exact += 1
-        # proof attempt: theta* >= sum(pi) / sum_k OP_k(pi) and sum(pi) = theta_RMP, so it suffices that
-        # no route of machine k beats sigma_k * theta_RMP / (1 + 2 tol): a raised threshold prunes far more
-        # labels than sigma_k; a route above it is an improving column instead
-        scale = float(pi.sum()) / (1.0 + 2 * PROOF_TOL)
-        # budgets just below T (a narrow grid keeps the pricing's join pruning sharp)
-        width = min(GRID_WIDTH_MAX, max(GRID_WIDTH_MIN, 2.0 * (z - 1.0)))
-        grid = np.linspace(max(lo, T * (1.0 - width)), T, GRID) if lo < T else np.array([T])
-        fed_before = new > 0
-        totals = np.zeros(grid.size)
-        failed = False
-        # the final attempt's time: the final share of the deadline (an early one leaves the rest to a lower T)
-        left = deadline.sub(1.0, seconds=final_share * available) if final and final_share is not None else deadline
-        for n_done, k in enumerate(np.argsort(sigma, kind="stable")):
-            thr = float(sigma[k]) * scale / max(float(sigma.sum()), 1e-300)
-            share = 1.0 / (M - n_done) if final else EXACT_SHARE
-            fk = None if forbidden is None else forbidden[int(k)]
-            # the ng labelling, and where it overflows the bucketed relaxation (never overflows, weaker, and
-            # slower than a labelling that does not overflow); for a machine whose labelling has overflowed
-            # before the relaxation goes first (when it leaves nothing above the threshold the labelling
-            # could not do better), and after an overflow at this T the relaxation alone. While the heuristic
-            # still feeds the master (a periodic attempt) the relaxation alone too: at duals far from converged
-            # the labelling runs out of work, and the time it took (half the column generation's on F6M3) is
-            # better spent converging; the labelling runs at a stall and in the final attempt
-            periodic = fed_before and not final
-            out = None
-            w0 = time.perf_counter()
-            if params.qroute and (int(k) in c.overflowed or periodic) and not final:  # (final: labelling first)
-                out = pricer.relaxed(int(k), pi, thr, T, fk, grid=grid)
-                c.relaxed += 1
-            w1 = time.perf_counter()
-            # ... and a labelling that overflowed at this T is tried again once the relaxation is close to the
-            # threshold: near convergence the completion bound prunes most labels
-            rel = out.front[-1] if (out is not None and out.exact and out.front is not None) else None
-            close = rel is not None and rel <= (1.0 + LABEL_CLOSE) * max(thr, 0.0)
-            if out is None or not out.exact or (out.front is not None and out.front[-1] >= 0 and not periodic
-                                                and (int(k) not in ng_failed or close or final)):
-                # the completion table only for machines whose labelling has overflowed (elsewhere it costs more
-                # than it saves)
-                ng = pricer.price(int(k), pi, thr, T, EXACT, fk, max_seconds=share * left.remaining(),
-                                  grid=grid, completion=int(k) in c.overflowed or final)
-                c.max_labels = max(c.max_labels, ng.labels)
-                log.debug("T=%.6g machine %d: relaxed %.2f s, labelling %.2f s (%s, %d labels)", T, k, w1 - w0,
-                          time.perf_counter() - w1, "exact" if ng.exact else "overflow", ng.labels)
-                if not ng.exact:
-                    c.overflowed.add(int(k))
-                    ng_failed.add(int(k))
-                    if out is None and params.qroute and not deadline.expired():
-                        out = pricer.relaxed(int(k), pi, thr, T, fk, grid=grid)
-                        c.relaxed += 1
-                if ng.exact or out is None or not out.exact:
-                    out = ng
-            if not out.exact or deadline.expired() or out.front is None:
-                failed = True
-                break
-            for r in out.routes:
-                new += master.add(pool.add(r))
-            totals += np.maximum(max(thr, 0.0), out.front)
-        c.pricing += time.process_time() - t0
-        ok = np.zeros(grid.size, dtype=bool) if failed else float(pi.sum()) > (1.0 + PROOF_TOL) * totals
-        cert = float(pi.sum()) / totals[-1] if (not failed and totals[-1] > 0) else 0.0
-        log.debug("T=%.6g: theta=%.6g certificate=%.6g new=%d", T, z, cert, new)
-        if ok[-1]:
-            c.proofs += 1
-            return "infeasible", cert, T
-        if ok.any():
-            # the same duals prove a smaller T' (OP_k(pi, T') <= the threshold there)
-            lo = max(lo, float(grid[np.flatnonzero(ok)[-1]]))
-            proven = max(proven, lo)
-            log.debug("T=%.6g: the duals prove T'=%.6g", T, lo)
-        if final and deadline.time_limit is not None and deadline.remaining() > LOWER_SHARE * deadline.time_limit:
-            # an early final attempt (a stall) did not prove T: the time left is better spent on a lower T, where
-            # theta is higher and the relaxation may suffice, than on more attempts at the same duals
-            return "unknown", math.nan, proven
-        # a finer relaxation while it tightens the certificate (past its slot limit a finer one is the same)
-        if (not new and ng_failed and not failed and cert > last_cert * (1.0 + 1e-9) and pricer.refine()):
-            last_cert = cert
-            log.debug("T=%.6g: finer relaxation (ng %d, %d buckets)", T, pricer.relax_ng, pricer.buckets)
-            continue  # the relaxation's walks gave nothing new: its merged labels were too coarse
-        if not new and not deep_done and not deadline.expired():
-            # the master stalled: one thorough heuristic round (DEEP_CAP times the labels) for every machine,
-            # the usual pricing having missed improving columns the exact one could not afford to find
-            deep_done = True
-            for k in range(M):
-                out = pricer.price(k, pi, float(sigma[k]), T, FULL, None if forbidden is None else forbidden[k],
-                                   max_seconds=HEURISTIC_SHARE * deadline.remaining(),
-                                   label_cap=DEEP_CAP * pricer.params.heuristic_label_cap)
-                new += _feed(master, out.routes, pi, float(sigma[k]))
-            log.debug("T=%.6g: stalled, the thorough heuristic gave %d columns", T, new)
-        if not new and final_share is not None and not final_done and not deadline.expired():
-            # the master stalled early: the duals will not get better, so the final attempt now (returning
-            # without one would give up this T untried)
-            stalled = True
-            continue
-        if not new:
-            return "unknown", math.nan, proven  # out of time or labels, or a numerical corner
-    return "unknown", math.nan, proven
+    return _AtT(T, master, pricer, params, deadline, c, forbidden, lo, final_share).run()
 
 
 class MakespanLP:
