@@ -63,6 +63,14 @@ NOTES = [
     "F1M5 4.57, F3M5 4.17, the other 12 farms as in the committed run. Intermediate versions (same protocol): "
     "all of it but the lower T and the labelling's retry: median 1.15, worst 6.62 (F3M3, MIP's bound), F1M5 "
     "5.54, F3M5 5.35.",
+    "- **repeat runs of the same code two hours later** (commit a08235e, same protocol, load 1.6-2.2), not in the "
+    "CSV: one full run median 1.15 %, worst 7.22 % (F6M3; 3.00 % in its seven other runs), F3M3 5.66, F3M5 "
+    "5.30, F1M5 4.34, F4M5 1.13, F3M7 1.79 % ending 0.61 s past its 60 s; the other 9 as in the committed run. "
+    "F3M3 over "
+    "eight runs: 4.89-5.69 % (median 5.5 %), against 4.10 and 4.59 two hours before; F3M5 4.14-5.34 %. "
+    "So the worst-gap target (5 %) is not met reliably: F3M3's machine 1 cannot be priced exactly near "
+    "T = 0.97 t(start) (it overflows at 1-2.5 x 10^5 labels), and at duals dumped there its relaxation stays "
+    "5-9 % above the threshold even with 12 lines remembered and 2400 buckets.",
     "- the run before (the previous session's final code, commit 5956e94): median 1.18 %, worst 6.70 % (F6M3, "
     "where the MIP's bound won), 11 of 15 within 5 %, 2 proven (F2M5, F4M3 in 8 s); above 5 %: F1M5 5.43, "
     "F3M3 6.13, F3M5 5.30, F6M3 6.70. Its intermediate versions: completion bound with a 0.3 share per exact "
