@@ -8,7 +8,9 @@ the reading of "was the MIP start accepted" are decided in one place:
   stdout (it would corrupt ``--json`` output), the log collected in a list,
   threads / seed / gap / extra options set;
 * :func:`set_time_limit` -- give HiGHS 90 % of what is left until a deadline
-  (it overshoots its own limit by a little on large models);
+  (it overshoots its own limit on large models: by 1.6 s of a 9.5 s limit once on
+  a 52-line, 7-machine fleet model), and the deadline itself to the interrupt
+  callbacks, which stop the run once it has passed (a time limit, not an interrupt);
 * :func:`run` -- ``h.run()`` in a worker thread, so that the main thread stays
   responsive to Ctrl-C even while HiGHS computes for seconds without calling
   back (presolve, a large root LP): an interrupt is honoured within
@@ -84,13 +86,20 @@ def configured_highs(verbose: bool = False, threads: int = 1, seed: int = 0, mip
 
 
 def set_time_limit(h: Any, until: float) -> bool:
-    """Give HiGHS 90 % of the time left until ``until`` (a ``perf_counter`` value); False when none is left."""
+    """Give HiGHS 90 % of the time left until ``until`` (a ``perf_counter`` value), and ``until`` itself to
+    its interrupt callbacks (:func:`interruptible`) as a hard stop; False when no time is left."""
     r = until - time.perf_counter()
     if r <= 0:
         return False
     if math.isfinite(r):
         h.setOptionValue("time_limit", max(0.05, 0.9 * r))
+    h._edvrp_until = until
     return True
+
+
+def _past_until(h: Any) -> bool:
+    """The deadline of the last :func:`set_time_limit` has passed (HiGHS went past its own limit)."""
+    return time.perf_counter() > getattr(h, "_edvrp_until", math.inf)
 
 
 def interruptible(h: Any) -> None:
@@ -99,7 +108,7 @@ def interruptible(h: Any) -> None:
         return
 
     def stop(ev: Any) -> None:
-        if interrupt_requested():
+        if interrupt_requested() or _past_until(h):
             ev.interrupt()
 
     for cb in (h.cbSimplexInterrupt, h.cbMipInterrupt, h.cbIpmInterrupt):
@@ -166,7 +175,8 @@ def _stop_word(ms: Any) -> str:
     if ms == highspy.HighsModelStatus.kTimeLimit:
         return "time_limit"
     if ms == highspy.HighsModelStatus.kInterrupt:
-        return "interrupted"
+        # stopped by the callback at the deadline (no interrupt asked for): a time limit
+        return "interrupted" if interrupt_requested() else "time_limit"
     return "error"
 
 

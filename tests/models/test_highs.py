@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
 import pytest
 
-from models.highs import configured_highs, set_time_limit, start_accepted
+from models.highs import configured_highs, run_mip, set_time_limit, start_accepted
 
 
 def option(h, name):
@@ -31,6 +32,28 @@ def test_time_limit_rule():
     assert set_time_limit(h, time.perf_counter() + 0.01) and option(h, "time_limit") == pytest.approx(0.05)
     assert not set_time_limit(h, time.perf_counter() - 1.0)
     assert set_time_limit(h, float("inf"))
+
+
+def test_a_run_past_its_deadline_is_stopped_by_the_callbacks_and_reads_as_a_time_limit():
+    # HiGHS overshoots its own limit on large models: the interrupt callbacks stop it at the deadline itself.
+    # A market-split problem (Cornuejols-Dawande: 4 equality rows over 36 binaries, half of each row's sum)
+    # keeps branch-and-bound busy for far longer than the test; HiGHS' own limit is set 5 s away, so only the
+    # callbacks can stop it at the 0.3 s deadline (without them it ends at 5 s with kTimeLimit)
+    import highspy
+
+    h, lines = configured_highs(highs_options={"presolve": "off"})
+    rng = np.random.default_rng(3)
+    a = rng.integers(0, 100, (4, 36)).astype(float)
+    h.addVars(36, np.zeros(36), np.ones(36))
+    h.changeColsIntegrality(36, np.arange(36, dtype=np.int32),
+                            np.full(36, highspy.HighsVarType.kInteger))
+    for row in a:
+        rhs = float(np.floor(row.sum() / 2))
+        h.addRow(rhs, rhs, 36, np.arange(36, dtype=np.int32), row)
+    assert set_time_limit(h, time.perf_counter() + 0.3)
+    h.setOptionValue("time_limit", 5.0)
+    ms, stop, _ = run_mip(h, None, lines)
+    assert ms == highspy.HighsModelStatus.kInterrupt and stop == "time_limit"
 
 
 @pytest.mark.parametrize("lines,verdict", [
