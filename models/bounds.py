@@ -65,6 +65,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import weakref
 
 import numpy as np
 from scipy.optimize import linprog
@@ -297,9 +298,18 @@ def direct_bound(instance: Instance, objective: str) -> float:
     return max(_ready_capacity(W, vw, r), float(single), own)
 
 
+#: lower_bound per instance and objective, computed once (an instance's arrays are read-only): certify, the
+#: makespan bound and the MIP each ask for it, and it takes 0.28 s on a 52-line, 7-machine farm
+_MEMO: weakref.WeakKeyDictionary[Instance, dict[str, float]] = weakref.WeakKeyDictionary()
+
+
 def lower_bound(instance: Instance, objective: str) -> float:
     """A valid lower bound on the optimal value of ``objective`` (see the module docstring)."""
-    return max(_route_bound(instance, objective), direct_bound(instance, objective))
+    objective = parse_objective(objective)
+    memo = _MEMO.setdefault(instance, {})
+    if objective not in memo:
+        memo[objective] = max(_route_bound(instance, objective), direct_bound(instance, objective))
+    return memo[objective]
 
 
 def _route_bound(instance: Instance, objective: str) -> float:

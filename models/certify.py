@@ -131,6 +131,9 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     best = start
     solvers: list[tuple[str, Result]] = []
     skipped = False  # a solver left out for lack of time: the result stopped at the time limit
+    # the combinatorial bound before the solvers, inside the deadline: it takes a fraction of a second on large
+    # farms (0.28 s on a 52-line, 7-machine one), and after a solver that used all the time it ran past it
+    simple = lower_bound(instance, objective) if use_simple_bound else None
 
     def better(res: Result) -> None:
         nonlocal best
@@ -183,10 +186,8 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         else:
             skipped = True
             log.warning("mip skipped: %.3f s left of the time limit", deadline.remaining())
-    if use_simple_bound:
-        sb = lower_bound(instance, objective)
-        if bound is None or sb > bound:
-            bound, source = sb, "combinatorial"
+    if simple is not None and (bound is None or simple > bound):
+        bound, source = simple, "combinatorial"
     tol = (mip_params.mip_gap or DEFAULT_TOLERANCE) if tolerance is None else tolerance
     cert = certify_value(start.value, bound, best.value, tolerance=tol)
     proven = cert.incumbent_gap is not None and cert.incumbent_gap <= tol

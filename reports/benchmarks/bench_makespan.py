@@ -134,6 +134,7 @@ def _certify_row(part: str, name: str, f: int, m: int, seed: int, inst: Any, lim
     left = limit if part == "farms" else max(0.0, limit - start.runtime_s)
     t0, c0 = time.perf_counter(), time.process_time()
     res = certify_plan(inst, "time", start, exact="mip", deadline=Deadline(left))
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0  # certify only (not the columns below)
     st = res.stats
     cg, mip = st.solver("colgen"), st.solver("mip")
     return {"part": part, "name": name, "fields": f, "machines": m, "seed": seed, "lines": inst.n_lines,
@@ -148,8 +149,7 @@ def _certify_row(part: str, name: str, f: int, m: int, seed: int, inst: Any, lim
             "colgen_plan_source": None if cg is None else cg.stats.plan_source,
             "mip_value": None if mip is None else mip.value, "mip_bound": None if mip is None else mip.bound,
             "mip_status": None if mip is None else mip.status.value,
-            "cpu_s": round(time.process_time() - c0, 2), "wall_s": round(time.perf_counter() - t0, 2),
-            "load1": round(os.getloadavg()[0], 2)}
+            "cpu_s": round(cpu, 2), "wall_s": round(wall, 2), "load1": round(os.getloadavg()[0], 2)}
 
 
 def run_part(part: str, out: Path, limit: float, routing: float, seeds: int, max_lines: int,

@@ -173,3 +173,17 @@ def test_the_round_trip_term_allows_reaching_a_line_by_working_others() -> None:
         opt = solve_brute(inst, "time").values["time"]
         assert direct_bound(inst, "time") <= opt * (1 + 1e-9)
         assert lower_bound(inst, "time") <= opt * (1 + 1e-9)
+
+
+def test_lower_bound_is_computed_once_per_instance_and_objective(monkeypatch):
+    # certify, the makespan bound and the MIP each ask for it (0.28 s each on a 52-line, 7-machine farm)
+    from models import bounds
+
+    calls = []
+    route_bound = bounds._route_bound
+    monkeypatch.setattr(bounds, "_route_bound", lambda inst, obj: calls.append(obj) or route_bound(inst, obj))
+    a, b = generate_instance(lines=8, machines=3, seed=1), generate_instance(lines=8, machines=3, seed=2)
+    first = [lower_bound(a, "time"), lower_bound(a, "time"), lower_bound(b, "time"), lower_bound(a, "fuel")]
+    assert calls == ["time", "time", "fuel"]  # a's makespan bound once, then b's, then a's fuel bound
+    assert first[0] == first[1] == max(route_bound(a, "time"), bounds.direct_bound(a, "time"))
+    assert first[2] == max(route_bound(b, "time"), bounds.direct_bound(b, "time"))
