@@ -8,9 +8,9 @@ the reading of "was the MIP start accepted" are decided in one place:
   stdout (it would corrupt ``--json`` output), the log collected in a list,
   threads / seed / gap / extra options set;
 * :func:`set_time_limit` -- give HiGHS 90 % of what is left until a deadline
-  (it overshoots its own limit on large models: by 1.6 s of a 9.5 s limit once on
-  a 52-line, 7-machine fleet model), and the deadline itself to the interrupt
-  callbacks, which stop the run once it has passed (a time limit, not an interrupt);
+  (it overshoots its own limit by a little on large models), and the deadline
+  itself to the interrupt callbacks, which stop the run once it has passed should
+  the 10 % margin not suffice (a time limit, not an interrupt);
 * :func:`run` -- ``h.run()`` in a worker thread, so that the main thread stays
   responsive to Ctrl-C even while HiGHS computes for seconds without calling
   back (presolve, a large root LP): an interrupt is honoured within
