@@ -53,9 +53,15 @@ NOTES = [
     "Runs behind the committed CSVs (all `nice -n 5`, one at a time, beside a nice-19 campaign and "
     "another helper's jobs):",
     "",
-    "- **the committed farms CSV**: `python -m reports.benchmarks.bench_makespan farms` (memetic start, 10 s), "
-    "run as two processes side by side (`--only F1M3 ... F3M5 --outdir A` and `--only F3M7 ... F6M7 --outdir B`, "
-    "rows merged; load average 1.7-2.2), with the completion table on its own memory and buckets, work rates "
+    "- **the committed farms CSV** (commit 79561f1: lower_bound computed once and before the solvers, wall_s "
+    "timing certify only; the bound's code otherwise as below): `python -m reports.benchmarks.bench_makespan "
+    "farms` (memetic start, 10 s) as two processes side by side (`--only F1M3 ... F3M5 --outdir A` and "
+    "`--only F3M7 ... F6M7 --outdir B`, rows merged; load average 1.6-2.1): median gap 1.15 %, worst 5.19 % "
+    "(F3M3), 14 of 15 within 5 %, 3 proven (F1M7 in 3.8 s, F2M5 in 17 s, F4M3 in 1.4 s); F3M5 4.44, F1M5 4.27; "
+    "every certify within its 60 s (at most 59.1 s wall).",
+    "- the run before (commit a0b0bc0): `python -m reports.benchmarks.bench_makespan farms`, "
+    "two processes side by side as above (load average 1.7-2.2), with the completion table on its own memory "
+    "and buckets, work rates "
     "learned from short runs, periodic proof attempts on the relaxation alone while the heuristic feeds the "
     "master, the final attempt early when the master stalls or tails off, and the bisection going on below a T "
     "it cannot settle: median gap 1.15 %, worst 4.27 % (F1M5), all 15 within 5 %, 3 proven (F1M7 in 4 s, F2M5 "
