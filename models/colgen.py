@@ -318,6 +318,11 @@ def _feed(master: Master, routes: list[Route], pi: np.ndarray, sigma_k: float) -
     return sum(master.add(master.pool.add(r)) for r in routes if sum(pi[p - 1] for p, _ in r) > sigma_k + 1e-9)
 
 
+def _time_for_a_lower_T(deadline: Deadline) -> bool:
+    """More than ``LOWER_SHARE`` of a finite deadline is left: an unsettled T leaves the rest to a lower one."""
+    return deadline.time_limit is not None and deadline.remaining() > LOWER_SHARE * deadline.time_limit
+
+
 @dataclass
 class _ProofAttempt:
     """One proof attempt's reading: ``ok[j]`` when the duals prove :math:`t^* >` ``grid[j]``."""
@@ -403,8 +408,7 @@ class _AtT:
                 self.lo = max(self.lo, float(attempt.grid[np.flatnonzero(attempt.ok)[-1]]))
                 self.proven = max(self.proven, self.lo)
                 log.debug("T=%.6g: the duals prove T'=%.6g", T, self.lo)
-            if (final and deadline.time_limit is not None
-                    and deadline.remaining() > LOWER_SHARE * deadline.time_limit):
+            if final and _time_for_a_lower_T(deadline):
                 # an early final attempt (a stall) did not prove T: the time left is better spent on a lower T,
                 # where theta is higher and the relaxation may suffice, than on more attempts at the same duals
                 return "unknown", math.nan, self.proven
@@ -638,7 +642,7 @@ class MakespanLP:
             elif status == "infeasible":
                 lo = T
             elif not is_trial:
-                if deadline.time_limit is None or deadline.remaining() <= LOWER_SHARE * deadline.time_limit:
+                if not _time_for_a_lower_T(deadline):
                     break
                 cap = T  # time is left (an early final attempt failed): halfway down to the bound
         return ColgenBound(lo, hi, converged, self.stats())

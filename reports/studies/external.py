@@ -57,6 +57,7 @@ import math
 import statistics
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -542,6 +543,8 @@ def makespan_certify_section(rows: list[dict], mip_rows: list[dict]) -> list[str
     limits = sorted({r["time_limit"] for r in rs})
     starts = sorted({r["start_seconds"] for r in rs})
     n_proven = sum(bool(r["proven"]) for r in rs)
+    tasks_k = Counter(int(r["k"]) for r in rs)
+    proven_k = Counter(int(r["k"]) for r in rs if r["proven"])
     # the MIP-only rows may have run at another limit: say so, the columns are then not at equal time
     mip_limits = sorted({o["time_limit"] for o in old.values() if o.get("time_limit")})
     mip_budget = ("" if not mip_limits or mip_limits == limits else
@@ -559,8 +562,7 @@ def makespan_certify_section(rows: list[dict], mip_rows: list[dict]) -> list[str
         f"{100 * statistics.median(gaps):.1f} % (MIP-only on the same tasks: "
         f"{100 * statistics.median(old_gaps) if old_gaps else float('nan'):.1f} %), worst {100 * max(gaps):.1f} %; "
         "bound that won: " + ", ".join(f"{k} {v}" for k, v in sorted(wins.items())) + ". Fleet sizes run: K = "
-        + ", ".join(f"{k} ({sum(bool(r['proven']) for r in rs if int(r['k']) == k)} of "
-                    f"{sum(int(r['k']) == k for r in rs)} proven)" for k in sorted({int(r["k"]) for r in rs}))
+        + ", ".join(f"{k} ({proven_k[k]} of {n} proven)" for k, n in sorted(tasks_k.items()))
         + "; MIP source digest: "
         + ", ".join(sorted({str(r.get("mip_version") or "?") for r in rs})) + ".", ""]
     return head + table + [""]
