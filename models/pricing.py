@@ -86,6 +86,7 @@ nearest few successors.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass
@@ -96,6 +97,8 @@ from numba import njit
 from instances.instance import Instance
 
 Route = tuple[tuple[int, int], ...]
+
+log = logging.getLogger(__name__)
 
 #: No work limit.
 _MAX_EXT = np.iinfo(np.int64).max // 2
@@ -945,6 +948,11 @@ class Pricer:
         table of :func:`_ng_completion` even where ``PricingParams.completion`` is on (it costs about as much as
         one relaxation: worth it where the labelling would otherwise overflow). ``label_cap``: labels per run
         instead of the level's cap of :class:`PricingParams`.
+
+        EXACT with ``dynamic_ng`` re-prices (at most ``dssr_rounds`` times) while every route above the threshold
+        repeats a line, with the neighbourhoods grown by that route's cycles; a re-pricing that runs out of
+        labels or time leaves the round before it standing (smaller neighbourhoods are a relaxation too), so
+        the call is exact once one round was.
         """
         # machine k leaves its start at its ready time: its routes have T - r_k seconds (the evaluator's t_k)
         T = float(T) - float(self.ready[k])
@@ -983,6 +991,7 @@ class Pricer:
         rounds = params.dssr_rounds if (exact and params.dynamic_ng and not params.elementary) else 0
         comp_cache: dict | None = {} if completion else None
         retried = False
+        settled: PricingOutcome | None = None  # the last complete round (its neighbourhoods' bound)
         while True:
             max_ext = self._budget(max_seconds, t_start)
             ng = self._ngmask(cand, elementary)
@@ -991,6 +1000,9 @@ class Pricer:
                                                   elementary, relax, cap, cw, cp, ws, ps, mb, max_ext, grid_arr,
                                                   self._symmetric(k), (int(self.start_flat[k]), int(self.end_flat[k])),
                                                   max_seconds, t_start, comp_cache)
+            log.debug("machine %d, %d re-pricings left: %s, %d labels, %.2f s, best %.4g (threshold %.4g)", k, rounds,
+                      "exact" if out.exact else "incomplete", out.labels, time.perf_counter() - t_start, out.value,
+                      threshold)
             if (exact and not out.exact and not retried and math.isfinite(max_seconds) and out.labels < cap
                     and out.work_rate is not None and out.work_rate > RETRY_FASTER * used_rate
                     and max_seconds - (time.perf_counter() - t_start) > RETRY_LEFT * max_seconds):
@@ -999,6 +1011,11 @@ class Pricer:
                 retried = True
                 self.rate = max(self.rate, 0.9 * out.work_rate)
                 continue
+            if exact and not out.exact and settled is not None:
+                # a re-pricing round ran out: the round before it stands (its smaller neighbourhoods are a
+                # relaxation too, so its value and front still bound OP_k; overflowing threw that bound away)
+                out = settled
+                break
             # re-price only while every route above the threshold repeats a line (an elementary one
             # above it settles the question: the threshold is beaten)
             if (not exact or not out.exact or rounds <= 0 or best_route is None
@@ -1006,6 +1023,7 @@ class Pricer:
                 break
             for r in out.routes:
                 self.learn(r)
+            settled = out
             rounds -= 1
         if exact and params.dynamic_ng:
             for r in out.routes:

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -257,3 +260,38 @@ def test_an_exact_labelling_out_of_work_early_runs_again_at_its_own_rate(monkeyp
     assert again.exact and again.value == pytest.approx(reference.value, abs=1e-9)
     monkeypatch.setattr(pricing, "RETRY_FASTER", float("inf"))  # no second run: the first one proves nothing
     assert not starved().exact
+
+
+def test_a_re_pricing_round_that_runs_out_keeps_the_bound_of_the_round_before(monkeypatch) -> None:
+    # dynamic ng re-prices while the best route repeats a line; when such a round overflows, the round before
+    # (smaller neighbourhoods: a relaxation too) still bounds OP_k, so the call stays exact with its value
+    real = Pricer._bidirectional
+    calls: list = []
+
+    def recording(self, *a, **kw):
+        out = real(self, *a, **kw)
+        calls.append(out)
+        if len(calls) > 1 and overflow_after_first:
+            return replace(out[0], value=math.inf, routes=[], exact=False), None
+        return out
+
+    monkeypatch.setattr(Pricer, "_bidirectional", recording)
+    checked = 0
+    for i, inst, rng in cases():
+        L = inst.n_lines
+        params = PricingParams(ng_start=0, ng_max=3)
+        for _ in range(3):
+            pi = rng.uniform(0.0, 1.0, L)
+            k = int(rng.integers(inst.n_machines))
+            T = rng.uniform(0.5, 1.2) * float(route_times(inst, tuple((p, 0) for p in range(1, L + 1)))[k])
+            overflow_after_first, calls = False, []
+            Pricer(inst, is_symmetric(inst), params).price(k, pi, -1.0, T, EXACT)
+            if len(calls) < 2:
+                continue  # one round: nothing to fall back on
+            first = calls[0][0]
+            overflow_after_first, calls = True, []
+            out = Pricer(inst, is_symmetric(inst), params).price(k, pi, -1.0, T, EXACT)
+            assert out.exact and out.value == pytest.approx(first.value, abs=1e-12), i
+            assert out.value >= brute_orienteering(inst, k, pi, T) - 1e-9, i
+            checked += 1
+    assert checked >= 5  # the fallback really ran
