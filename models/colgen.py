@@ -332,6 +332,13 @@ class _ProofAttempt:
     certificate: float  #: sum(pi) / sum_k max(thr_k, OP_k) at T (0 when a machine's pricing failed)
     new: int            #: columns the exact pricing added
     failed: bool        #: some machine's bound was not exact (overflow or out of time)
+    coarse: bool = False  #: some machine's bound is a coarser one (a re-pricing ran out, or the relaxation)
+
+    @property
+    def converging(self) -> bool:
+        """Every machine priced exactly and improving columns found: the master is short of columns, not of
+        pricing power (so more column generation at this T can still prove it)."""
+        return not self.failed and not self.coarse and self.new > 0
 
 
 class _AtT:
@@ -408,6 +415,13 @@ class _AtT:
                 self.lo = max(self.lo, float(attempt.grid[np.flatnonzero(attempt.ok)[-1]]))
                 self.proven = max(self.proven, self.lo)
                 log.debug("T=%.6g: the duals prove T'=%.6g", T, self.lo)
+            if final and attempt.converging:
+                # every machine priced exactly and the labelling found improving columns: the stall was the
+                # heuristic's, not the bound's; go on at this T (another final attempt at the next stall)
+                log.debug("T=%.6g: the exact pricing gave %d columns: the column generation goes on", T, attempt.new)
+                self.final_done = self.stalled = False
+                self.thetas.clear()
+                continue
             if final and _time_for_a_lower_T(deadline):
                 # an early final attempt (a stall) did not prove T: the time left is better spent on a lower T,
                 # where theta is higher and the relaxation may suffice, than on more attempts at the same duals
@@ -498,7 +512,7 @@ class _AtT:
         lo = self.lo
         grid = np.linspace(max(lo, T * (1.0 - width)), T, GRID) if lo < T else np.array([T])
         totals = np.zeros(grid.size)
-        failed = False
+        failed = coarse = False
         new = 0
         # the final attempt's time: the final share of the deadline (an early one leaves the rest to a lower T)
         left = (deadline.sub(1.0, seconds=self.final_share * self.available)
@@ -507,21 +521,23 @@ class _AtT:
             k = int(k)
             thr = float(sigma[k]) * scale / max(float(sigma.sum()), 1e-300)
             share = 1.0 / (M - n_done) if final else EXACT_SHARE
-            out = self._machine_bound(k, pi, thr, grid, share, left, final, periodic)
+            out, precise = self._machine_bound(k, pi, thr, grid, share, left, final, periodic)
             if not out.exact or deadline.expired() or out.front is None:
                 failed = True
                 break
             for r in out.routes:
                 new += self.master.add(self.master.pool.add(r))
+            coarse = coarse or not precise
             totals += np.maximum(max(thr, 0.0), out.front)
         c.pricing += time.process_time() - t0
         ok = np.zeros(grid.size, dtype=bool) if failed else float(pi.sum()) > (1.0 + PROOF_TOL) * totals
         cert = float(pi.sum()) / totals[-1] if (not failed and totals[-1] > 0) else 0.0
-        return _ProofAttempt(grid, ok, cert, new, failed)
+        return _ProofAttempt(grid, ok, cert, new, failed, coarse)
 
     def _machine_bound(self, k: int, pi: np.ndarray, thr: float, grid: np.ndarray, share: float,
-                       left: Deadline, final: bool, periodic: bool) -> PricingOutcome:
-        """An upper bound on machine k's best prize above ``thr`` on ``grid`` (exact unless it failed).
+                       left: Deadline, final: bool, periodic: bool) -> tuple[PricingOutcome, bool]:
+        """An upper bound on machine k's best prize above ``thr`` on ``grid`` (exact unless it failed), and
+        whether it is the labelling's own (not the relaxation's nor a re-pricing's that ran out).
 
         The ng labelling, and where it overflows the bucketed relaxation (never overflows, weaker, and slower
         than a labelling that does not overflow); for a machine whose labelling has overflowed before the
@@ -533,6 +549,7 @@ class _AtT:
         """
         c, pricer, fk = self.c, self.pricer, self._forbidden(k)
         out = None
+        precise = False
         w0 = time.perf_counter()
         if self.params.qroute and (k in c.overflowed or periodic) and not final:
             out = pricer.relaxed(k, pi, thr, self.T, fk, grid=grid)
@@ -550,16 +567,20 @@ class _AtT:
                               completion=k in c.overflowed or final)
             c.max_labels = max(c.max_labels, ng.labels)
             log.debug("T=%.6g machine %d: relaxed %.2f s, labelling %.2f s (%s, %d labels)", self.T, k, w1 - w0,
-                      time.perf_counter() - w1, "exact" if ng.exact else "overflow", ng.labels)
-            if not ng.exact:
+                      time.perf_counter() - w1, "overflow" if not ng.exact else "ran out" if ng.ran_out else "exact",
+                      ng.labels)
+            if not ng.exact or ng.ran_out:  # a re-pricing that ran out: a bound, but a coarser one
                 c.overflowed.add(k)
                 self.ng_failed.add(k)
                 if out is None and self.params.qroute and not self.deadline.expired():
                     out = pricer.relaxed(k, pi, thr, self.T, fk, grid=grid)
                     c.relaxed += 1
-            if ng.exact or out is None or not out.exact:
+            precise = ng.exact and not ng.ran_out
+            if ng.exact and out is not None and out.exact:
+                out = ng.tightened(out)  # two bounds of one OP_k: the smaller holds
+            elif ng.exact or out is None or not out.exact:
                 out = ng
-        return out
+        return out, precise
 
 
 def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline: Deadline,

@@ -89,7 +89,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numba import njit
@@ -803,6 +803,15 @@ class PricingOutcome:
     extensions: int
     front: np.ndarray | None = None  #: EXACT with a grid: best prize above the threshold per budget (-1: none)
     work_rate: float | None = None  #: the labelling's own work units per wall second (None: too short to time)
+    ran_out: bool = False     #: EXACT: a re-pricing round ran out; value and front are the round's before it
+
+    def tightened(self, other: PricingOutcome) -> PricingOutcome:
+        """Two exact outcomes of the same pricing (e.g. the labelling and :meth:`Pricer.relaxed`): both bound
+        :math:`OP_k` and its front, so their minimum does too; the routes of both."""
+        front = (other.front if self.front is None else self.front if other.front is None
+                 else np.minimum(self.front, other.front))
+        return replace(self, value=min(self.value, other.value), routes=self.routes + other.routes, front=front,
+                       labels=self.labels + other.labels, extensions=self.extensions + other.extensions)
 
 
 class Pricer:
@@ -1014,7 +1023,7 @@ class Pricer:
             if exact and not out.exact and settled is not None:
                 # a re-pricing round ran out: the round before it stands (its smaller neighbourhoods are a
                 # relaxation too, so its value and front still bound OP_k; overflowing threw that bound away)
-                out = settled
+                out = replace(settled, ran_out=True)
                 break
             # re-price only while every route above the threshold repeats a line (an elementary one
             # above it settles the question: the threshold is beaten)

@@ -237,3 +237,52 @@ def test_the_final_attempt_and_the_stall_round_keep_the_bound_valid(monkeypatch,
     assert any(c.get("completion") for c in calls)  # the final attempt's labelling
     if label_cap == 1:
         assert any(c.get("label_cap") for c in calls)  # the stall round
+
+
+def test_a_final_attempt_whose_exact_pricing_finds_columns_goes_on_at_the_same_T(monkeypatch, caplog) -> None:
+    # every attempt is the final one; when each machine was priced exactly and columns came back, the master
+    # was short of columns (not the pricing of power): the column generation goes on at that T, bound valid
+    import logging
+
+    import models.colgen as colgen
+
+    monkeypatch.setattr(colgen, "FINAL_SHARE", 1.0)
+    caplog.set_level(logging.DEBUG, logger="models.colgen")
+    went_on = 0
+    for inst in instances(25, 13):
+        opt = solve_brute(inst, "time").values["time"]
+        routes, value = start_plan(inst)
+        caplog.clear()
+        res, _ = lp_bound(inst, lower_bound(inst, "time"), value, routes, Deadline(30.0))
+        assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, res.bound, opt)
+        went_on += any("the column generation goes on" in r.getMessage() for r in caplog.records)
+    assert went_on > 0
+
+
+def test_a_labelling_that_ran_out_is_tightened_by_the_relaxation(monkeypatch) -> None:
+    # every exact labelling reports a re-pricing that ran out (its bound stands, coarser): the proof attempt
+    # then also runs the relaxation and keeps the smaller of the two bounds; the bound stays valid
+    from models.pricing import EXACT, Pricer, PricingOutcome
+
+    price, tightened = Pricer.price, PricingOutcome.tightened
+    runs = {"ran_out": 0, "tightened": 0}
+
+    def ran_out(self, k, pi, threshold, T, level=EXACT, *args, **kwargs):
+        out = price(self, k, pi, threshold, T, level, *args, **kwargs)
+        if level == EXACT and out.exact:
+            runs["ran_out"] += 1
+            return replace(out, ran_out=True)
+        return out
+
+    def counted(self, other):
+        runs["tightened"] += 1
+        return tightened(self, other)
+
+    monkeypatch.setattr(Pricer, "price", ran_out)
+    monkeypatch.setattr(PricingOutcome, "tightened", counted)
+    for inst in instances(25, 14):
+        opt = solve_brute(inst, "time").values["time"]
+        routes, value = start_plan(inst)
+        res, _ = lp_bound(inst, lower_bound(inst, "time"), value, routes, Deadline(30.0))
+        assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, res.bound, opt)
+    assert runs["ran_out"] > 0 and runs["tightened"] > 0

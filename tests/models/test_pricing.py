@@ -291,7 +291,32 @@ def test_a_re_pricing_round_that_runs_out_keeps_the_bound_of_the_round_before(mo
             first = calls[0][0]
             overflow_after_first, calls = True, []
             out = Pricer(inst, is_symmetric(inst), params).price(k, pi, -1.0, T, EXACT)
-            assert out.exact and out.value == pytest.approx(first.value, abs=1e-12), i
+            assert out.exact and out.ran_out and out.value == pytest.approx(first.value, abs=1e-12), i
             assert out.value >= brute_orienteering(inst, k, pi, T) - 1e-9, i
             checked += 1
     assert checked >= 5  # the fallback really ran
+
+
+def test_the_labelling_tightened_by_the_relaxation_still_bounds_the_orienteering_optimum() -> None:
+    # the minimum of two upper bounds of one OP_k (value and front): never below the brute-force optimum
+    tighter = 0
+    for i, inst, rng in cases():
+        L = inst.n_lines
+        pricer = Pricer(inst, is_symmetric(inst), PricingParams(ng_start=0, ng_max=1, relax_ng=0,
+                                                                qroute_buckets=20))
+        pi = rng.uniform(0.0, 1.0, L)
+        k = int(rng.integers(inst.n_machines))
+        T = rng.uniform(0.3, 1.2) * float(route_times(inst, tuple((p, 0) for p in range(1, L + 1)))[k])
+        grid = np.linspace(0.8 * T, T, 5)
+        a = pricer.price(k, pi, 0.0, T, EXACT, grid=grid)
+        b = pricer.relaxed(k, pi, 0.0, T, grid=grid)
+        both = a.tightened(b)
+        assert both.value <= min(a.value, b.value) + 1e-12
+        tighter += both.value < max(a.value, b.value) - 1e-9
+        for g, Tg in enumerate(grid):
+            opt = brute_orienteering(inst, k, pi, float(Tg))
+            assert both.front[g] == min(a.front[g], b.front[g])
+            if opt > 1e-9:
+                assert both.front[g] >= opt - 1e-9, (i, g)
+        assert both.value >= brute_orienteering(inst, k, pi, T) - 1e-9, i
+    assert tighter > 0  # the two bounds differ somewhere
