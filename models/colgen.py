@@ -348,7 +348,10 @@ class _AtT:
     iterations while theta is well above 1 (relaxation alone); the final attempt (labelling first, its time
     spread over the machines) when ``final_share`` of the time at this T is left, or earlier when the master
     stalls or theta tails off; after a failed early final attempt, ``'unknown'`` while ``LOWER_SHARE`` of the
-    deadline is left (the bisection then tries a lower T).
+    deadline is left (the bisection then tries a lower T), unless every machine was priced exactly and columns
+    came back (the master was short of columns, not the pricing of power: the column generation goes on, and
+    the next stall brings another final attempt). A machine's bound in an attempt is the smaller of the
+    labelling's and the relaxation's whenever both ran (two bounds of one :math:`OP_k`).
     """
 
     def __init__(self, T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline: Deadline,
