@@ -53,7 +53,19 @@ NOTES = [
     "Runs behind the committed CSVs (all `nice -n 5`, one at a time, beside a nice-19 campaign and "
     "another helper's jobs):",
     "",
-    "- **the committed farms CSV** (commit 79561f1: lower_bound computed once and before the solvers, wall_s "
+    "- **the committed farms CSV** (commit 221369d: a dynamic-ng re-pricing that runs out keeps the round "
+    "before it, tightened by the relaxation; an early final attempt whose exact pricing gave columns goes on "
+    "at its T): `python -m reports.benchmarks.bench_makespan farms` (memetic start, 10 s) as two processes side "
+    "by side (`--only F1M3 ... F3M5 --outdir A` and `--only F3M7 ... F6M7 --outdir B`, rows merged; load "
+    "average 1.6-2.1): median gap 0.82 %, worst 4.25 % (F3M3), all 15 within 5 %, 3 proven (F1M7 in 2.7 s, "
+    "F2M5 in 9.9 s, F4M3 in 0.9 s); F3M5 3.45, F6M3 3.00, F1M5 1.50; every certify within its 60 s (at most "
+    "59.94 s wall, F1M5). A run of the same code just before, same protocol: median 0.82 %, worst 4.25 % "
+    "(F3M3), F1M5 3.67, F3M5 3.00, F2M3 3.00, the proven three again. The four hardest farms (F1M5, F3M3, F3M5, "
+    "F6M3) in three more rounds of the same protocol (the first round without the early attempt's going on): "
+    "F1M5 3.00 / 4.04 / 1.50, F3M3 3.93 / 4.25 / 3.97, F3M5 3.59 / 3.18 / 3.46, F6M3 3.00 every time. The "
+    "intermediate version with the re-pricing fallback alone (no tightening) lost F4M3's proof and gave F3M3 "
+    "5.19, F1M5 5.05 % in one full run.",
+    "- the run before (commit 79561f1: lower_bound computed once and before the solvers, wall_s "
     "timing certify only; the bound's code otherwise as below): `python -m reports.benchmarks.bench_makespan "
     "farms` (memetic start, 10 s) as two processes side by side (`--only F1M3 ... F3M5 --outdir A` and "
     "`--only F3M7 ... F6M7 --outdir B`, rows merged; load average 1.6-2.1): median gap 1.15 %, worst 5.19 % "
@@ -74,9 +86,11 @@ NOTES = [
     "5.30, F1M5 4.34, F4M5 1.13, F3M7 1.79 % ending 0.61 s past its 60 s; the other 9 as in the committed run. "
     "F3M3 over "
     "eight runs: 4.89-5.69 % (median 5.5 %), against 4.10 and 4.59 two hours before; F3M5 4.14-5.34 %. "
-    "So the worst-gap target (5 %) is not met reliably: F3M3's machine 1 cannot be priced exactly near "
+    "So the worst-gap target (5 %) was not met reliably then: F3M3's machine 1 cannot be priced exactly near "
     "T = 0.97 t(start) (it overflows at 1-2.5 x 10^5 labels), and at duals dumped there its relaxation stays "
-    "5-9 % above the threshold even with 12 lines remembered and 2400 buckets.",
+    "5-9 % above the threshold even with 12 lines remembered and 2400 buckets. The debug log of the next "
+    "session showed where the time went: that labelling was the last of up to 20 dynamic-ng re-pricings, and "
+    "its overflow threw away the bound of the complete round before it (fixed in d8d0a19).",
     "- the run before (the previous session's final code, commit 5956e94): median 1.18 %, worst 6.70 % (F6M3, "
     "where the MIP's bound won), 11 of 15 within 5 %, 2 proven (F2M5, F4M3 in 8 s); above 5 %: F1M5 5.43, "
     "F3M3 6.13, F3M5 5.30, F6M3 6.70. Its intermediate versions: completion bound with a 0.3 share per exact "

@@ -41,8 +41,8 @@ HERE = REPORTS_DIR
 NOTES = [
     "**Superseded for makespan and fuel**: the same 15 farms and the ladder with the column-generation "
     "makespan bound (`models.makespan_bounds`) and the two-step fuel model are in "
-    "[`bench_makespan.md`](bench_makespan.md) (makespan from the memetic plan: median certified gap 1.15 %, "
-    "worst 5.19 % (F3M3), 3 of 15 proven; F3M3 ranges 4.1-5.7 % between runs of the same code, F6M3 once 7.2 %; "
+    "[`bench_makespan.md`](bench_makespan.md) (makespan from the memetic plan: median certified gap 0.82 %, "
+    "worst 4.25 % (F3M3), all 15 within 5 % in two full runs and F3M3 3.9-4.3 % in five, 3 of 15 proven; "
     "ladder proven to 16 lines; fuel 15 of 15 proven in 120 s). The MIP-alone rows below are kept as the "
     "baseline.",
     "Runs behind the committed CSVs (all `nice`, one thread, mip_gap 1e-6, subtour='auto', default "
