@@ -1009,9 +1009,10 @@ class Pricer:
                                                   elementary, relax, cap, cw, cp, ws, ps, mb, max_ext, grid_arr,
                                                   self._symmetric(k), (int(self.start_flat[k]), int(self.end_flat[k])),
                                                   max_seconds, t_start, comp_cache)
-            log.debug("machine %d, %d re-pricings left: %s, %d labels, %.2f s, best %.4g (threshold %.4g)", k, rounds,
-                      "exact" if out.exact else "incomplete", out.labels, time.perf_counter() - t_start, out.value,
-                      threshold)
+            if exact:
+                log.debug("machine %d, %d re-pricings left: %s, %d labels, %.2f s, best %.4g (threshold %.4g)", k,
+                          rounds, "complete" if out.exact else "ran out", out.labels, time.perf_counter() - t_start,
+                          out.value, threshold)
             if (exact and not out.exact and not retried and math.isfinite(max_seconds) and out.labels < cap
                     and out.work_rate is not None and out.work_rate > RETRY_FASTER * used_rate
                     and max_seconds - (time.perf_counter() - t_start) > RETRY_LEFT * max_seconds):
