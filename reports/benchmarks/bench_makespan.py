@@ -118,8 +118,9 @@ NOTES = [
     "bisection that halves towards the bound after a T it cannot settle (instead of ending): on 14 of the "
     "farms (F6M7 not run) median 4.6 %, worst 10.6 %, F4M3 no longer proven (3.66 %); reverted.",
     "- `python -m reports.benchmarks.bench_makespan ladder --max-lines 16` (3 seeds; routing 2 s, then "
-    "certify in the rest of 60 s), rerun with this session's final models code, load average 0.5-0.8: "
-    "every case proven, at most 0.40 s wall.",
+    "certify in the rest of 60 s), rerun with commit 221369d's models code, load average 0.6-0.8: "
+    "every case proven, at most 0.33 s wall (the run before: at most 0.40 s). A run just before it, right "
+    "after an edit of models/pricing.py, took 6.7 s on its first case: numba recompiling the pricing kernels.",
     "- fuel, 120 s per farm: main's fleet MIP as it was (MipParams(idle_row=False)) proved 14 of 15, "
     "F2M7 1.181 % gap (wall 108 s); the total-idle row alone (always on) F2M7 0.060 % but F2M3 lost its "
     "proof (0.004 %, the row slowed the search for plans) and F3M3 took 17 s instead of 1.2 s; the "
