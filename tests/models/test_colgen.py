@@ -250,11 +250,8 @@ def test_a_final_attempt_whose_exact_pricing_finds_columns_goes_on_at_the_same_T
     caplog.set_level(logging.DEBUG, logger="models.colgen")
     went_on = 0
     for inst in instances(25, 13):
-        opt = solve_brute(inst, "time").values["time"]
-        routes, value = start_plan(inst)
         caplog.clear()
-        res, _ = lp_bound(inst, lower_bound(inst, "time"), value, routes, Deadline(30.0))
-        assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, res.bound, opt)
+        check_valid(inst, 30.0)
         went_on += any("the column generation goes on" in r.getMessage() for r in caplog.records)
     assert went_on > 0
 
@@ -281,8 +278,5 @@ def test_a_labelling_that_ran_out_is_tightened_by_the_relaxation(monkeypatch) ->
     monkeypatch.setattr(Pricer, "price", ran_out)
     monkeypatch.setattr(PricingOutcome, "tightened", counted)
     for inst in instances(25, 14):
-        opt = solve_brute(inst, "time").values["time"]
-        routes, value = start_plan(inst)
-        res, _ = lp_bound(inst, lower_bound(inst, "time"), value, routes, Deadline(30.0))
-        assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, res.bound, opt)
+        check_valid(inst, 30.0)
     assert runs["ran_out"] > 0 and runs["tightened"] > 0

@@ -267,11 +267,12 @@ def test_a_re_pricing_round_that_runs_out_keeps_the_bound_of_the_round_before(mo
     # (smaller neighbourhoods: a relaxation too) still bounds OP_k, so the call stays exact with its value
     real = Pricer._bidirectional
     calls: list = []
+    overflow = {"after_first": False}
 
     def recording(self, *a, **kw):
         out = real(self, *a, **kw)
         calls.append(out)
-        if len(calls) > 1 and overflow_after_first:
+        if len(calls) > 1 and overflow["after_first"]:
             return replace(out[0], value=math.inf, routes=[], exact=False), None
         return out
 
@@ -284,12 +285,14 @@ def test_a_re_pricing_round_that_runs_out_keeps_the_bound_of_the_round_before(mo
             pi = rng.uniform(0.0, 1.0, L)
             k = int(rng.integers(inst.n_machines))
             T = rng.uniform(0.5, 1.2) * float(route_times(inst, tuple((p, 0) for p in range(1, L + 1)))[k])
-            overflow_after_first, calls = False, []
+            overflow["after_first"] = False
+            calls.clear()
             Pricer(inst, is_symmetric(inst), params).price(k, pi, -1.0, T, EXACT)
             if len(calls) < 2:
                 continue  # one round: nothing to fall back on
             first = calls[0][0]
-            overflow_after_first, calls = True, []
+            overflow["after_first"] = True
+            calls.clear()
             out = Pricer(inst, is_symmetric(inst), params).price(k, pi, -1.0, T, EXACT)
             assert out.exact and out.ran_out and out.value == pytest.approx(first.value, abs=1e-12), i
             assert out.value >= brute_orienteering(inst, k, pi, T) - 1e-9, i
