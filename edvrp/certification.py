@@ -29,7 +29,6 @@ from instances.stopping import Deadline, check_time_limit
 
 log = logging.getLogger(__name__)
 
-HEURISTICS = ("oga", "oga-greedy", "oga-sort", "ga-no-order", "memetic")
 DEFAULT_TIME_LIMIT = 60.0
 HEURISTIC_SHARE = 0.25
 #: The other heuristic whose plan also starts the exact solvers, and its share of the time left.
@@ -47,7 +46,9 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
     ----------
     instance : Instance
     objective : {"distance", "time", "fuel"}
-    heuristic : {"oga", "oga-greedy", "oga-sort", "ga-no-order", "memetic"}
+    heuristic : str
+        A method the registry flags ``heuristic`` (:func:`heuristics`: the OGA family and
+        ``memetic``).
     exact : {"mip", "routing", "both"}
     time_limit : float or None
         Seconds for the whole call; None: no limit (the MIP runs to
@@ -76,8 +77,9 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
     from edvrp.methods import solve
 
     objective = parse_objective(objective)
-    if heuristic not in HEURISTICS:
-        raise EdvrpError(f"heuristic: {heuristic!r} is not one of {', '.join(HEURISTICS)}")
+    names = heuristics()
+    if heuristic not in names:
+        raise EdvrpError(f"heuristic: {heuristic!r} is not one of {', '.join(names)}")
     limit = check_time_limit(time_limit)
     if limit is not None and limit <= 0:
         raise EdvrpError(f"time_limit: must be a positive number of seconds, got {time_limit!r}")
@@ -98,6 +100,13 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
         log.info("%s (start of the exact solvers): %.6g in %.2f s", start_method, other.value, other.runtime_s)
     return certify_plan(instance, objective, h, exact=exact, deadline=deadline, seed=seed, mip_params=mip_params,
                         tolerance=tolerance, use_simple_bound=use_simple_bound, incumbent=other)
+
+
+def heuristics() -> list[str]:
+    """The methods :func:`certify` accepts: those the registry flags ``heuristic``."""
+    from edvrp.methods import method_names
+
+    return method_names(heuristic=True)
 
 
 def _plan(res: Result) -> dict[str, Any]:
@@ -169,4 +178,4 @@ def certify_summary(res: Result) -> str:
     return "\n".join(out)
 
 
-__all__ = ["certify", "certify_dict", "certify_summary", "HEURISTICS", "DEFAULT_TIME_LIMIT", "HEURISTIC_SHARE"]
+__all__ = ["certify", "certify_dict", "certify_summary", "heuristics", "DEFAULT_TIME_LIMIT", "HEURISTIC_SHARE"]

@@ -51,9 +51,21 @@ class Method:
     warm_start : bool
         It can start from a given plan (and is then never worse than it).
     default_time_limit : float or None
-        The time limit when none is given (routing's search never stops on its own).
+        The time limit when neither a time limit nor an iteration budget is given
+        (routing's search never stops on its own).
     randomised : bool
         Its result depends on the seed.
+    heuristic : bool
+        A heuristic whose plan :func:`edvrp.certify` certifies (the OGA family and the
+        memetic search; ``rand`` is a baseline of random plans and not offered).
+    iterations : str or None
+        The field of ``params_type`` that holds its iteration budget, a reproducible stop
+        (``generations``, ``iterations``, ``plans``, ``solution_limit``); None: it takes none.
+    threads : bool
+        It can use more than one thread (``params.threads``).
+
+    The flags are what the CLI and :func:`edvrp.certify` read (:func:`method_names`), so a
+    new method is one :func:`register` call.
     """
 
     name: str
@@ -64,6 +76,13 @@ class Method:
     warm_start: bool = True
     default_time_limit: float | None = None
     randomised: bool = False
+    heuristic: bool = False
+    iterations: str | None = None
+    threads: bool = False
+
+    def iteration_budget(self, params: Any) -> int | None:
+        """The iteration budget ``params`` set (None: none, or the method takes none)."""
+        return None if self.iterations is None or params is None else getattr(params, self.iterations)
 
 
 METHODS: dict[str, Method] = {}
@@ -85,8 +104,20 @@ def get_method(name: str) -> Method:
         raise EdvrpError(f"method: {name!r} is not one of {', '.join(sorted(METHODS))}") from None
 
 
-def method_names() -> list[str]:
-    return sorted(METHODS)
+def method_names(**flags: bool) -> list[str]:
+    """The registered names, sorted; ``flags`` keep the methods whose capability matches.
+
+    E.g. ``method_names(heuristic=True)`` (what ``certify`` accepts) or
+    ``method_names(warm_start=True)``; ``iterations=True``: those taking an iteration budget.
+    """
+    for flag in flags:
+        if flag not in _FLAGS:
+            raise TypeError(f"method_names: {flag!r} is not one of {', '.join(_FLAGS)}")
+    return sorted(n for n, m in METHODS.items() if all(bool(getattr(m, f)) == v for f, v in flags.items()))
+
+
+#: The capability flags of :class:`Method` that :func:`method_names` filters on.
+_FLAGS = ("exact", "warm_start", "randomised", "heuristic", "iterations", "threads")
 
 
 def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit: float | None = None,
@@ -103,7 +134,8 @@ def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit
     time_limit : float, optional
         Wall-clock seconds for the whole solve (a production promise);
         experiments use the iteration budgets of ``params`` instead. Routing
-        defaults to 10 s (its search never stops on its own).
+        defaults to 10 s (its search never stops on its own) unless
+        ``RoutingParams.solution_limit`` bounds it.
     seed : int
         Seed of the one ``numpy.random.Generator`` of randomised methods (and
         HiGHS' random seed for the MIP).
@@ -134,7 +166,9 @@ def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit
     if isinstance(seed, bool) or not isinstance(seed, int):
         raise EdvrpError(f"seed: {seed!r} is not an integer")
     limit = check_time_limit(time_limit)
-    deadline = Deadline(m.default_time_limit if limit is None else limit)
+    if limit is None and m.iteration_budget(params) is None:
+        limit = m.default_time_limit  # a search that never stops on its own gets its default seconds
+    deadline = Deadline(limit)
     res = m.run(instance, objective, params, deadline=deadline, seed=seed, warm_start=warm_start)
     # the one evaluator once more: what a method reports is what its plan scores
     again = Result.of(instance, res.solution, objective, status=res.status, method=res.method,
@@ -206,18 +240,20 @@ def _register_all() -> None:
                        ("ga-no-order", "OGA without intra-group sorting and greedy path (ablation)"),
                        ("oga-greedy", "OGA with the greedy path but no intra-group sorting (ablation)"),
                        ("oga-sort", "OGA with intra-group sorting but no greedy path (ablation)")):
-        register(Method(name, text, OGAParams, _variant(name), randomised=True))
+        register(Method(name, text, OGAParams, _variant(name), randomised=True, heuristic=True,
+                        iterations="generations"))
     register(Method("rand", "best of random plans (--plans N, default 40200, or --time-limit S)", RandParams,
-                    _rand, warm_start=False, randomised=True))
+                    _rand, warm_start=False, randomised=True, iterations="plans"))
     register(Method("memetic", "memetic search: giant tours, exact split over the fleet, local search with optimal "
                                "entrances (--iterations N, default 3000, or --time-limit S; --warm-start)",
-                    MemeticParams, _memetic, randomised=True))
+                    MemeticParams, _memetic, randomised=True, heuristic=True, iterations="iterations"))
     register(Method("mip", "exact MIP on HiGHS (endpoint tour/fleet models or the directed Pyomo model; "
                            "--time-limit, --mip-gap, --threads, --warm-start)",
-                    _params("models.mip.params", "MipParams"), _mip, exact=True))
+                    _params("models.mip.params", "MipParams"), _mip, exact=True, threads=True))
     register(Method("routing", "OR-Tools routing model, entrances as disjunctions, guided local search "
                                "(--time-limit, default 10 s; --warm-start)",
-                    _params("models.routing", "RoutingParams"), _routing, default_time_limit=10.0))
+                    _params("models.routing", "RoutingParams"), _routing, default_time_limit=10.0,
+                    iterations="solution_limit"))
 
 
 _register_all()

@@ -114,7 +114,8 @@ def test_both_never_hands_out_more_than_the_limit(tiny_farm):
     assert lim[0] < lim[0] + lim[1] <= 3
 
 
-@pytest.mark.parametrize("kw", [{"heuristic": "sa"}, {"exact": "cplex"}, {"time_limit": 0},
+@pytest.mark.parametrize("kw", [{"heuristic": "sa"}, {"heuristic": "rand"}, {"heuristic": "mip"},
+                                {"exact": "cplex"}, {"time_limit": 0},
                                 {"time_limit": -5}, {"objective": "speed"}])
 def test_bad_arguments(tiny_farm, kw):
     args = {"objective": "distance", **kw}

@@ -7,6 +7,7 @@ bound are in the vocabulary of :class:`instances.result.Status`.
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import math
 import subprocess
@@ -60,6 +61,28 @@ def test_the_registry_has_every_method():
     assert get_method("rand").params_type is RandParams and get_method("brute").params_type is None
     assert all(get_method(n).params_type is OGAParams for n in ("oga", "ga-no-order", "oga-greedy", "oga-sort"))
     assert all(get_method(n).help for n in method_names())
+
+
+def test_the_capability_flags_say_what_certify_and_the_cli_offer():
+    assert method_names(heuristic=True) == ["ga-no-order", "memetic", "oga", "oga-greedy", "oga-sort"]
+    assert method_names(threads=True) == ["mip"]
+    assert method_names(exact=True) == ["brute", "mip"]
+    assert method_names(warm_start=False) == ["brute", "rand"]
+    assert method_names(iterations=False) == ["brute", "mip"]
+    # the flag names the parameter field of the budget, and that field exists
+    for name in method_names(iterations=True):
+        m = get_method(name)
+        assert m.iterations in {f.name for f in dataclasses.fields(m.params_type)}, name
+    assert get_method("memetic").iteration_budget(MemeticParams(iterations=7)) == 7
+    with pytest.raises(TypeError, match="fast"):
+        method_names(fast=True)
+
+
+def test_routing_with_a_solution_limit_gets_no_default_time_limit(farm6):
+    """The default 10 s is for a search that never stops; a solution budget is its own stop."""
+    res = solve(farm6, "distance", "routing", params=RoutingParams(solution_limit=20))
+    assert res.stats.time_limit is None
+    assert solve(farm6, "distance", "routing", time_limit=0.5).stats.time_limit == pytest.approx(0.5, abs=0.1)
 
 
 @pytest.mark.parametrize("objective", OBJECTIVES)
