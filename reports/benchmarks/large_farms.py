@@ -1,6 +1,6 @@
-"""Large farms for the scaling table of ``bench_peers`` (issue 13): about 50, 100, 200, 500 lines.
+"""Large farms for the scaling table of ``reports.benchmarks.peers`` (issue 13): about 50, 100, 200, 500 lines.
 
-``python -m reports.benchmarks.bench_peers --methods memetic --scaling reports.benchmarks.large_farms:large_farm``
+``python -m reports.benchmarks.peers --methods memetic --scaling reports.benchmarks.large_farms:large_farm``
 runs the table on :func:`large_farm` (the generator's ``size="large"`` farms, 10 machines).
 """
 
