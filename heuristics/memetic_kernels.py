@@ -350,10 +350,12 @@ def update_route(r, S):  # pragma: no cover - compiled
         h0, h1 = ext(V[0, r, i - 1, 0], V[0, r, i - 1, 1], u, v, D)
         V[0, r, i, 0] = h0
         V[0, r, i, 1] = h1
-        wcum[r, i] = wcum[r, i - 1] + length[v]
         if i <= n:
+            wcum[r, i] = wcum[r, i - 1] + length[v]
             rof[v] = r
             pof[v] = i
+        else:  # the end node (the depot or a yard, index beyond length's L + 1 entries) has no work
+            wcum[r, i] = wcum[r, i - 1]
     V[1, r, n + 1, 0] = 0.0
     V[1, r, n + 1, 1] = 0.0
     for i in range(n, -1, -1):
