@@ -39,7 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from reports import REPORTS_DIR
-from reports.campaign.tables import optional_float, read_text_rows
+from reports.campaign.tables import optional_float, read_notes, read_text_rows
 
 COLUMNS = ["part", "name", "fields", "machines", "seed", "lines", "limit_s", "start_method", "start_value",
            "start_cpu_s",
@@ -48,85 +48,8 @@ COLUMNS = ["part", "name", "fields", "machines", "seed", "lines", "limit_s", "st
            "cpu_s", "wall_s", "load1"]
 FUEL_COLUMNS = ["part", "name", "fields", "machines", "seed", "lines", "limit_s", "status", "value", "bound", "gap",
                 "cpu_s", "wall_s", "load1"]
-#: What was run for the committed CSVs (kept with the generated report).
-NOTES = [
-    "Runs behind the committed CSVs (all `nice -n 5`, one at a time, beside a nice-19 campaign and "
-    "another helper's jobs):",
-    "",
-    "- **the committed farms CSV** (commit 221369d: a dynamic-ng re-pricing that runs out keeps the round "
-    "before it, tightened by the relaxation; an early final attempt whose exact pricing gave columns goes on "
-    "at its T): `python -m reports.benchmarks.bench_makespan farms` (memetic start, 10 s) as two processes side "
-    "by side (`--only F1M3 ... F3M5 --outdir A` and `--only F3M7 ... F6M7 --outdir B`, rows merged; load "
-    "average 1.6-2.1): median gap 0.82 %, worst 4.25 % (F3M3), all 15 within 5 %, 3 proven (F1M7 in 2.7 s, "
-    "F2M5 in 9.9 s, F4M3 in 0.9 s); F3M5 3.45, F6M3 3.00, F1M5 1.50; every certify within its 60 s (at most "
-    "59.94 s wall, F1M5). A run of the same code just before, same protocol: median 0.82 %, worst 4.25 % "
-    "(F3M3), F1M5 3.67, F3M5 3.00, F2M3 3.00, the proven three again. The four hardest farms (F1M5, F3M3, F3M5, "
-    "F6M3) in three more rounds of the same protocol (the first round without the early attempt's going on): "
-    "F1M5 3.00 / 4.04 / 1.50, F3M3 3.93 / 4.25 / 3.97, F3M5 3.59 / 3.18 / 3.46, F6M3 3.00 every time. The "
-    "intermediate version with the re-pricing fallback alone (no tightening) lost F4M3's proof and gave F3M3 "
-    "5.19, F1M5 5.05 % in one full run.",
-    "- the run before (commit 79561f1: lower_bound computed once and before the solvers, wall_s "
-    "timing certify only; the bound's code otherwise as below): `python -m reports.benchmarks.bench_makespan "
-    "farms` (memetic start, 10 s) as two processes side by side (`--only F1M3 ... F3M5 --outdir A` and "
-    "`--only F3M7 ... F6M7 --outdir B`, rows merged; load average 1.6-2.1): median gap 1.15 %, worst 5.19 % "
-    "(F3M3), 14 of 15 within 5 %, 3 proven (F1M7 in 3.8 s, F2M5 in 17 s, F4M3 in 1.4 s); F3M5 4.44, F1M5 4.27; "
-    "every certify within its 60 s (at most 59.1 s wall).",
-    "- the run before (commit a0b0bc0): `python -m reports.benchmarks.bench_makespan farms`, "
-    "two processes side by side as above (load average 1.7-2.2), with the completion table on its own memory "
-    "and buckets, work rates "
-    "learned from short runs, periodic proof attempts on the relaxation alone while the heuristic feeds the "
-    "master, the final attempt early when the master stalls or tails off, and the bisection going on below a T "
-    "it cannot settle: median gap 1.15 %, worst 4.27 % (F1M5), all 15 within 5 %, 3 proven (F1M7 in 4 s, F2M5 "
-    "in 14 s, F4M3 in 1.3 s). A second run of the same code, same protocol: median 1.15 %, worst 4.59 % (F3M3), "
-    "F1M5 4.57, F3M5 4.17, the other 12 farms as in the committed run. Intermediate versions (same protocol): "
-    "all of it but the lower T and the labelling's retry: median 1.15, worst 6.62 (F3M3, MIP's bound), F1M5 "
-    "5.54, F3M5 5.35.",
-    "- **repeat runs of the same code two hours later** (commit a08235e, same protocol, load 1.6-2.2), not in the "
-    "CSV: one full run median 1.15 %, worst 7.22 % (F6M3; 3.00 % in its seven other runs), F3M3 5.66, F3M5 "
-    "5.30, F1M5 4.34, F4M5 1.13, F3M7 1.79 % ending 0.61 s past its 60 s; the other 9 as in the committed run. "
-    "F3M3 over "
-    "eight runs: 4.89-5.69 % (median 5.5 %), against 4.10 and 4.59 two hours before; F3M5 4.14-5.34 %. "
-    "So the worst-gap target (5 %) was not met reliably then: F3M3's machine 1 cannot be priced exactly near "
-    "T = 0.97 t(start) (it overflows at 1-2.5 x 10^5 labels), and at duals dumped there its relaxation stays "
-    "5-9 % above the threshold even with 12 lines remembered and 2400 buckets. The debug log of the next "
-    "session showed where the time went: that labelling was the last of up to 20 dynamic-ng re-pricings, and "
-    "its overflow threw away the bound of the complete round before it (fixed in d8d0a19).",
-    "- the run before (the previous session's final code, commit 5956e94): median 1.18 %, worst 6.70 % (F6M3, "
-    "where the MIP's bound won), 11 of 15 within 5 %, 2 proven (F2M5, F4M3 in 8 s); above 5 %: F1M5 5.43, "
-    "F3M3 6.13, F3M5 5.30, F6M3 6.70. Its intermediate versions: completion bound with a 0.3 share per exact "
-    "call: median 1.15, worst 7.39 (F3M5); completion only for machines whose labelling overflowed, share 0.15: "
-    "median 1.50, worst 6.23 (F6M3); plus the final attempt on 20 % and the faster completion kernel: median "
-    "1.18, worst 6.23. Single farms moved by 1-3 points between runs (F1M5 3.7-7.2 %).",
-    "- the run before (the last session's final code, commit f504533; memetic start): median 1.600 %, worst "
-    "6.703 % (F6M3), 11 of 15 within 5 %, 1 proven (F2M5); F3M7 ended 0.5 s past its 60 s. Runs of that "
-    "session's intermediate versions: first relaxation (q-routes, always first; its non-elementary walks as "
-    "columns) F1M3 1.215, F1M5 7.097, F3M3 4.770, F3M5 4.509, F3M7 3.000, F4M3 optimal in 1.7 s, F2M7 1.180; "
-    "the relaxation first unless the labelling was faster last time: F1M5 6.392, F1M7 2.800 (reverted).",
-    "- the run before (routing start, 10 s; the pricing without the relaxation): "
-    "`python -m reports.benchmarks.bench_makespan farms --start routing` after the pricing's "
-    "work budgets became wall-clock (they were CPU seconds, so under load the 60 s deadline was overrun: "
-    "F1M7 took 104.6 s wall in the run below); load average 1.0-2.1; every certify within its 60 s "
-    "(max 59.7 s wall); median gap 3.716 %, worst 10.561 %, 2 proven (F1M7, F2M5).",
-    "- the run before that fix (models code of commit a1ed603): median 3.063 %, worst 10.869 %, 2 proven "
-    "(F2M5, F4M3), F1M7 0.003 % after 104.6 s wall: it had more time than its deadline on some farms. "
-    "Details of that run:",
-    "- `python -m reports.benchmarks.bench_makespan farms` with the models code of commit a1ed603 "
-    "(identical to this branch's colgen/pricing/makespan_bounds/certify): routing 10 s start, then "
-    "certify_plan 60 s wall (makespan bound on 80 %, the MIP on the rest); load average 4.1-5.5, so "
-    "certify got a median 38.7 CPU s of its 60 s. The MIP alone at 60 s (bench_mip.md) has median gap 17 %.",
-    "- tried and dropped (commit 0cd5222): the pricing join bounded by the labelling's work budget and a "
-    "bisection that halves towards the bound after a T it cannot settle (instead of ending): on 14 of the "
-    "farms (F6M7 not run) median 4.6 %, worst 10.6 %, F4M3 no longer proven (3.66 %); reverted.",
-    "- `python -m reports.benchmarks.bench_makespan ladder --max-lines 16` (3 seeds; routing 2 s, then "
-    "certify in the rest of 60 s), rerun with commit 221369d's models code, load average 0.6-0.8: "
-    "every case proven, at most 0.33 s wall (the run before: at most 0.40 s). A run just before it, right "
-    "after an edit of models/pricing.py, took 6.7 s on its first case: numba recompiling the pricing kernels.",
-    "- fuel, 120 s per farm: main's fleet MIP as it was (MipParams(idle_row=False)) proved 14 of 15, "
-    "F2M7 1.181 % gap (wall 108 s); the total-idle row alone (always on) F2M7 0.060 % but F2M3 lost its "
-    "proof (0.004 %, the row slowed the search for plans) and F3M3 took 17 s instead of 1.2 s; the "
-    "committed CSV is the two-step default (plain model on 25 % of the time, then the row, warm-started): "
-    "`python -m reports.benchmarks.bench_makespan fuel`.",
-]
+#: What was run for the committed CSVs: markdown beside them, embedded in the generated report.
+NOTES_FILE = "bench_makespan_notes.md"
 
 
 def _start(inst: Any, method: str, seconds: float) -> tuple[Any, float]:
@@ -227,7 +150,8 @@ def report(outdir: Path, md: Path) -> str:
              "Farms: the 15 of `reports/benchmarks/bench_mip.py` (`generate_instance(fields=F, machines=M, "
              "seed=10F+M, sides=PUBLIC_SIDE)`). Deadlines are wall-clock on a 2-core machine shared with other "
              "jobs; `cpu_s` is what the process got and `load1` the load average at the end of the row. "
-             "Certified gap = (best plan - best bound) / best plan; optimal = gap <= 1e-6.", "", *NOTES, ""]
+             "Certified gap = (best plan - best bound) / best plan; optimal = gap <= 1e-6.", "",
+             *read_notes(outdir / NOTES_FILE), ""]
     rows = read_text_rows(outdir / "bench_makespan_farms.csv")
     if rows:
         gaps = [float(r["gap"]) for r in rows]

@@ -29,7 +29,7 @@ from pathlib import Path
 
 from instances.generator import PUBLIC_SIDE, generate_instance
 from reports import REPORTS_DIR
-from reports.campaign.tables import optional_float, read_text_rows
+from reports.campaign.tables import optional_float, read_notes, read_text_rows
 
 FIELDS = (1, 2, 3, 4, 6)
 MACHINES = (3, 5, 7)
@@ -37,33 +37,8 @@ DEFAULT_LIMIT = {"distance": 60.0, "fuel": 300.0, "time": 60.0, "ladder": 60.0}
 COLUMNS = ["part", "fields", "machines", "seed", "lines", "objective", "limit_s", "status", "value",
            "bound", "gap", "runtime_s", "cut_rounds", "model"]
 HERE = REPORTS_DIR
-#: What was run for the committed CSVs (kept with the generated report).
-NOTES = [
-    "**Superseded for makespan and fuel**: the same 15 farms and the ladder with the column-generation "
-    "makespan bound (`models.makespan_bounds`) and the two-step fuel model are in "
-    "[`bench_makespan.md`](bench_makespan.md) (makespan from the memetic plan: median certified gap 0.82 %, "
-    "worst 4.25 % (F3M3), all 15 within 5 % in two full runs and F3M3 3.9-4.3 % in five, 3 of 15 proven; "
-    "ladder proven to 16 lines; fuel 15 of 15 proven in 120 s). The MIP-alone rows below are kept as the "
-    "baseline.",
-    "Runs behind the committed CSVs (all `nice`, one thread, mip_gap 1e-6, subtour='auto', default "
-    "limits: distance 60 s, fuel 300 s, time 60 s, ladder 60 s). On these farms d is symmetric and "
-    "metric, so 'auto' runs the endpoint models: models/mip_tour.py for distance, "
-    "models/mip_fleet.py for fuel and time:",
-    "",
-    "- `python -m reports.benchmarks.bench_mip distance` at commit a65aee4: distance now runs the symmetric "
-    "endpoint tour model (models/mip_tour.py), load average 2.3-2.6 on the 2 cores (other "
-    "helpers' jobs). The directed model it replaced (commit 81e3adb) proved 6 of 15 farms under "
-    "load 13-15, and 9 of 15 (median 32.4 s, worst 59.9 s) when rerun at load 2.5-3.5;",
-    "- `python -m reports.benchmarks.bench_mip fuel --subtour tour`, `time --subtour tour` and `ladder --subtour "
-    "tour --seeds 3 --max-lines 14` at commit 96d5d11 (the code path that 'auto' takes from commit "
-    "fa64cc3 on), run concurrently (three solves at once beside other helpers' jobs, load average "
-    "3-7 on the 2 cores). The directed model they replace (commits 600fac5 / b8062bd, load 13-15) "
-    "proved fuel on 7 of 15 farms in 300 s; makespan 0 of 15 in 60 s with median final gap 74.7 % "
-    "(10.9-19.9 % with 3 machines, 69-83 % with 5-7); ladder: 9 of 15 solves proven for N = 4..12, "
-    "largest N proven on every seed 6. The new ladder is not monotone: N = 8 seed 1 ran out of "
-    "time (59.6 s, gap 8.2 %) although solve_fleet without the greedy MIP start proved it in 15.9 s "
-    "in a separate trial, so 'largest N proven on every seed' (10) overstates the reliable size.",
-]
+#: What was run for the committed CSVs: markdown beside them, embedded in the generated report.
+NOTES_FILE = "bench_mip_notes.md"
 
 
 def farms(fields=FIELDS, machines=MACHINES):
@@ -121,7 +96,7 @@ def report(outdir: Path, md: Path) -> str:
              "measured on a 2-core machine shared with several other jobs (the load of each run is in the "
              "notes below; each solve got a fraction of one core), so they are pessimistic. A solve may exceed its "
              "limit by a few seconds (HiGHS overshoot on big models; the CSV's runtime_s is the "
-             "whole call).", "", *NOTES, ""]
+             "whole call).", "", *read_notes(outdir / NOTES_FILE), ""]
     for part in ("distance", "fuel", "time"):
         rows = read_text_rows(outdir / f"bench_mip_{part}.csv")
         if not rows:

@@ -169,6 +169,16 @@ def read_text_rows(path: str | Path) -> list[dict[str, str]]:
         return list(csv.DictReader(fh))
 
 
+def read_notes(path: str | Path) -> list[str]:
+    """The lines of a markdown notes file kept beside a report's CSVs ([] when there is none).
+
+    Run narratives (what was run, with which commit, what was tried) are written by hand in
+    markdown, not stored in Python; a report embeds them as they are.
+    """
+    path = Path(path)
+    return path.read_text(encoding="utf-8").rstrip("\n").split("\n") if path.exists() else []
+
+
 def optional_float(x: str | None) -> float | None:
     """A CSV cell as a float; None for an empty cell or "None"."""
     return None if x in (None, "", "None") else float(x)

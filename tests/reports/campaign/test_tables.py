@@ -39,3 +39,19 @@ def test_bad_columns_or_format_are_edvrp_errors():
         markdown_table([{"a": 1}], [])
     with pytest.raises(EdvrpError, match="floatfmt"):
         markdown_table([{"a": 1.0}], ["a"], floatfmt="%d")
+
+
+def test_run_notes_are_markdown_beside_the_csvs(tmp_path):
+    from reports.campaign.tables import read_notes
+
+    assert read_notes(tmp_path / "none.md") == []
+    (tmp_path / "n.md").write_text("Runs:\n\n- one `python -m x`\n")
+    assert read_notes(tmp_path / "n.md") == ["Runs:", "", "- one `python -m x`"]
+
+
+def test_the_committed_reports_embed_their_notes_files():
+    from reports import REPORTS_DIR
+
+    for name in ("bench_makespan", "bench_mip"):
+        notes = (REPORTS_DIR / f"{name}_notes.md").read_text().strip()
+        assert notes in (REPORTS_DIR / f"{name}.md").read_text(), name
