@@ -39,10 +39,18 @@ Integer scaling
 OR-Tools costs are int64. Each quantity is divided by a resolution ``q`` and
 rounded: by default 1 mm for distance, 1 ms for time, 1 µL for fuel, coarsened
 by powers of ten only when the largest possible plan value over ``q`` would
-exceed :data:`MAX_SCALED` (1e12). The rounding error of one plan is at most
-(L + M) q / 2. Every returned plan is re-scored in floats by
+exceed :data:`MAX_SCALED` (1e12), and refined by powers of ten (within that
+headroom) while the median positive cost spans fewer than :data:`MIN_UNITS`
+units (an instance in sub-millimetre units). The rounding error of one plan is
+at most (L + M) q / 2. Every returned plan is re-scored in floats by
 :func:`instances.evaluate.evaluate`; the model's integer objective is never
 reported as a value.
+
+Status ``optimal`` is reported only when it holds for the instance as given:
+OR-Tools said ``ROUTING_OPTIMAL`` (a proof about its integer problem) and
+either the scaling is exact (every scaled cost an integer, no makespan
+tie-breaker) or the combinatorial lower bound meets the plan's value;
+otherwise the status is ``feasible``.
 
 Warm start
 ----------
@@ -160,12 +168,33 @@ def work_vector(instance: Instance) -> np.ndarray:
     return np.r_[0.0, np.repeat(instance.line_length[1:], 2), np.zeros(instance.n_yards)]
 
 
-def _resolution(base: float, upper: float) -> float:
-    """``base`` coarsened by powers of ten until ``upper / q <= MAX_SCALED``."""
+#: Fewest integer units a typical (median positive) cost should span: below it the resolution is
+#: refined (an instance in sub-millimetre units would otherwise round most of its costs to 0)
+MIN_UNITS = 100.0
+
+
+def _resolution(base: float, upper: float, typical: float = math.inf) -> float:
+    """``base`` coarsened by powers of ten until ``upper / q <= MAX_SCALED``, or refined while the
+    typical cost spans fewer than :data:`MIN_UNITS` units and ``upper`` leaves room."""
     q = base
     if upper > 0 and upper / q > MAX_SCALED:
         q = base * 10.0 ** math.ceil(math.log10(upper / q / MAX_SCALED))
+    while typical / q < MIN_UNITS and upper / q * 10.0 <= MAX_SCALED:
+        q /= 10.0
     return q
+
+
+def _typical_positive(*arrays: np.ndarray) -> float:
+    """The median positive entry over the arrays (inf if none)."""
+    pos = np.concatenate([np.asarray(x, dtype=float).ravel() for x in arrays])
+    pos = pos[pos > 0]
+    return float(np.median(pos)) if pos.size else math.inf
+
+
+def _is_integral(x: np.ndarray, q: float) -> bool:
+    """Whether ``x / q`` is an integer array up to float noise: the scaled problem is then exact."""
+    y = np.asarray(x, dtype=float) / q
+    return bool(np.all(np.abs(y - np.rint(y)) <= 1e-9 * np.maximum(1.0, np.abs(y))))
 
 
 def _to_int(x: np.ndarray, q: float) -> list[list[int]]:
@@ -182,6 +211,9 @@ class RoutingModel:
     routing: pywrapcp.RoutingModel
     resolution: dict[str, float] = field(default_factory=dict)
     span_coefficient: int = 0
+    #: the integer objective is the instance's objective over the resolution, with no rounding and no
+    #: tie-breaker: only then does OR-Tools' ROUTING_OPTIMAL say anything about the instance as given
+    exact: bool = False
 
     def index_routes(self, solution: Solution) -> list[list[int]]:
         """A plan as routing variable indices per vehicle (for ReadAssignmentFromRoutes)."""
@@ -237,15 +269,19 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
     arcs = L + M  # at most this many arcs carry cost in a plan
     res: dict[str, float] = {}
     span_coef = 0
+    exact = False
 
     if objective == "distance":
-        q = res["distance"] = _resolution(BASE_RESOLUTION["distance"], arcs * a.max())
+        q = res["distance"] = _resolution(BASE_RESOLUTION["distance"], arcs * a.max(), _typical_positive(a))
+        exact = _is_integral(a, q)
         cb = routing.RegisterTransitMatrix(_to_int(a, q))
         routing.SetArcCostEvaluatorOfAllVehicles(cb)
     elif objective == "fuel":
         per = [a * (instance.idle_fuel[k] / instance.idle_speed[k])
                + w[None, :] * (instance.work_fuel[k] / instance.work_speed[k]) for k in range(M)]
-        q = res["fuel"] = _resolution(BASE_RESOLUTION["fuel"], arcs * max(float(p.max()) for p in per))
+        q = res["fuel"] = _resolution(BASE_RESOLUTION["fuel"], arcs * max(float(p.max()) for p in per),
+                                      _typical_positive(*per))
+        exact = all(_is_integral(p, q) for p in per)
         for k in range(M):
             routing.SetArcCostEvaluatorOfVehicle(routing.RegisterTransitMatrix(_to_int(per[k], q)), k)
     else:
@@ -253,7 +289,8 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
         # any route's time is at most the sum over nodes of the dearest arc into it (after its ready time)
         ready = instance.ready_s
         upper = max(float(np.max([p.max(axis=0).sum() for p in per])) + float(ready.max()), 1.0)
-        q = res["time"] = _resolution(BASE_RESOLUTION["time"], upper)
+        q = res["time"] = _resolution(BASE_RESOLUTION["time"], upper, _typical_positive(*per))
+        exact = tie_break == 0 and all(_is_integral(p, q) for p in per) and _is_integral(ready, q)
         transits = [routing.RegisterTransitMatrix(_to_int(p, q)) for p in per]
         cap = int(math.ceil(upper / q)) + n
         timed = bool(ready.any())
@@ -284,7 +321,7 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
         index = manager.NodeToIndex(node)
         routing.AddDisjunction([index], 0)
         routing.ActiveVar(index).SetValue(0)
-    return RoutingModel(instance, objective, manager, routing, res, span_coef)
+    return RoutingModel(instance, objective, manager, routing, res, span_coef, exact)
 
 
 def search_parameters(time_limit: float | None, first_solution: str = "PATH_CHEAPEST_ARC",
@@ -348,6 +385,22 @@ def _status(code: int) -> str:
     if name == "ROUTING_FAIL_TIMEOUT":
         return "time_limit"
     return "error"
+
+
+def _proven(model: RoutingModel, solution: Solution) -> bool:
+    """Whether a plan OR-Tools calls optimal is optimal for the instance as given.
+
+    OR-Tools proves optimality of its integer problem only (typically when the cost reaches its
+    trivial bound 0). That is the instance's problem when the scaling is exact
+    (:attr:`RoutingModel.exact`); otherwise the plan is optimal only if the combinatorial lower
+    bound (:func:`models.bounds.lower_bound`) meets its value.
+    """
+    if model.exact:
+        return True
+    from models.bounds import lower_bound
+
+    value = evaluate(model.instance, solution).value(model.objective)
+    return lower_bound(model.instance, model.objective) >= value - 1e-9 * max(1.0, abs(value))
 
 
 class _Current:
@@ -566,6 +619,8 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
         # no plan found in time: every line on machine 1, entrance 0
         log.warning("routing: no plan found (%s); returning the trivial plan", raw)
         sol, fallback = Solution((tuple((p, 0) for p in range(1, instance.n_lines + 1)),)), True
+    if status == "optimal" and not _proven(model, sol):
+        status = "feasible"
     if deadline.interrupted():
         status = "interrupted"
     if params.record_progress:

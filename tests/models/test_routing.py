@@ -413,3 +413,58 @@ def test_progress(tiny_farm, objective, warm):
 def test_without_progress_there_is_no_progress(tiny_farm):
     sol = solve_routing(tiny_farm, "fuel", time_limit=0.2)
     assert sol.stats.progress is None and sol.stats.first_plan_s is None
+
+
+# -- an honest status ------------------------------------------------------------------------------------
+def _scaled_instance(seed: int, factor: float) -> Instance:
+    """A random instance whose distances are multiplied by ``factor`` (1e-5: sub-millimetre legs)."""
+    import dataclasses
+
+    inst = random_matrix_instance(np.random.default_rng(seed), 5, 2)
+    return dataclasses.replace(inst, distance=inst.distance * factor, line_length=inst.line_length * factor)
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_routing_never_claims_optimal_above_brute_force_with_sub_millimetre_distances(objective):
+    """At a fixed 1 mm resolution every leg rounded to 0 and OR-Tools called its first plan optimal (94 %
+    above the optimum). The resolution now follows the instance's units, and ``optimal`` is kept only when
+    it holds for the instance as given."""
+    claimed = 0
+    for seed in range(12):
+        inst = _scaled_instance(seed, 1e-5)
+        res = solve_routing(inst, objective, time_limit=0.5)
+        best = solve_brute(inst, objective).value
+        assert res.value >= best * (1 - 1e-9)
+        if res.status is Status.OPTIMAL:
+            claimed += 1
+            assert res.value == pytest.approx(best, rel=1e-9)
+        assert res.value <= best * 1.5  # the search sees the costs (at 1 mm they were all 0)
+    assert claimed < 12
+
+
+def test_exactness_of_the_scaled_problem():
+    """Integer distances at 1 mm are exact; real-valued ones are not; the makespan's tie-breaker never is."""
+    inst = _scaled_instance(1, 1.0)
+    import dataclasses
+
+    whole = dataclasses.replace(inst, distance=np.rint(inst.distance), line_length=np.ceil(inst.line_length))
+    assert build_model(whole, "distance").exact
+    assert not build_model(inst, "distance").exact
+    assert not build_model(whole, "time").exact  # default tie-breaker on
+    assert build_model(inst, "distance").resolution == {"distance": BASE_RESOLUTION["distance"]}
+    fine = build_model(_scaled_instance(1, 1e-5), "distance").resolution["distance"]
+    assert fine <= BASE_RESOLUTION["distance"] / 100
+
+
+def test_an_inexact_optimal_is_feasible_unless_the_bound_meets_it(monkeypatch):
+    """ROUTING_OPTIMAL on an inexact scaling is checked against the combinatorial bound."""
+    import models.routing as routing
+
+    inst = _scaled_instance(3, 1.0)
+    model = build_model(inst, "distance")
+    assert not model.exact
+    best = solve_brute(inst, "distance")
+    worst = Solution((tuple((p, 0) for p in range(1, inst.n_lines + 1)), ()))
+    assert not routing._proven(model, worst)
+    monkeypatch.setattr("models.bounds.lower_bound", lambda instance, objective: best.value)
+    assert routing._proven(model, best.solution)
