@@ -8,6 +8,17 @@ top-level ``line_ids``. An instance that uses none of them is written as
 Every loader raises :class:`EdvrpError` with one line naming the file, the
 field and the problem. Every command that takes an instance accepts either
 instance format (:func:`load_instance`).
+
+Every input is read by :func:`read_bytes`: only a regular file (a symlink is
+followed; a directory, device, FIFO or socket is refused at once, never
+opened for reading, so a FIFO without a writer cannot hang a command), at
+most :func:`input_cap` bytes of its kind (:data:`MAX_INPUT_MB`, or
+``$EDVRP_MAX_INPUT_MB`` for every kind), checked with ``stat`` before
+reading and again while reading (a file that grows is never read past the
+cap). A matrix's ``distance`` is read row by row into one float array
+(:func:`_fast_matrix`), never as nested Python lists, and its size is
+checked (:data:`~instances.numbers.MAX_MATRIX_NODES`) before the array is
+allocated.
 """
 
 from __future__ import annotations
@@ -15,6 +26,8 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +36,17 @@ import numpy as np
 from instances.errors import EdvrpError
 from instances.instance import Instance
 from instances.machines import Machine
-from instances.numbers import loads, number_array, show
+from instances.numbers import (
+    MAX_MACHINES,
+    MAX_MATRIX_NODES,
+    ParsedArray,
+    loads,
+    number_array,
+    rect_dims,
+    show,
+    to_array,
+)
+from instances.numbers import _parse_int as parse_int
 from instances.solution import Solution
 
 FARM_FORMAT = "edvrp-instance/1"
@@ -32,26 +55,120 @@ MATRIX_FORMAT_2 = "edvrp-matrix/2"
 MATRIX_FORMATS = (MATRIX_FORMAT, MATRIX_FORMAT_2)
 SOLUTION_FORMAT = "edvrp-solution/1"
 
+#: Largest input file of each kind, in MB (10**6 bytes). A 2000-line matrix as
+#: :func:`save_matrix` writes it is 523 MB (full float precision, one number a line).
+MAX_INPUT_MB: dict[str, float] = {"instance": 1024.0, "solution": 64.0, "geojson": 64.0, "carp": 16.0,
+                                  "json": 64.0}
+#: Environment variable that sets the cap of every kind at once (MB).
+MAX_INPUT_ENV = "EDVRP_MAX_INPUT_MB"
+_MB = 1_000_000
 
-def read_text(path: str | os.PathLike, encoding: str = "utf-8") -> str:
-    """Read a text file; unreadable or undecodable files raise :class:`EdvrpError`."""
+_KINDS = {stat.S_IFDIR: "a directory", stat.S_IFCHR: "a character device", stat.S_IFBLK: "a block device",
+          stat.S_IFIFO: "a FIFO (named pipe)", stat.S_IFSOCK: "a socket"}
+
+
+def input_cap(kind: str) -> int:
+    """The largest file (bytes) read as ``kind``: ``$EDVRP_MAX_INPUT_MB`` if set, else :data:`MAX_INPUT_MB`."""
+    env = os.environ.get(MAX_INPUT_ENV)
+    if env is not None and env.strip():
+        try:
+            mb = float(env)
+        except ValueError:
+            mb = math.nan
+        if not (math.isfinite(mb) and mb > 0):
+            raise EdvrpError(f"{MAX_INPUT_ENV} = {show(env)} is not a positive number of MB")
+    else:
+        mb = MAX_INPUT_MB.get(kind, MAX_INPUT_MB["json"])
+    return int(mb * _MB)
+
+
+def _not_regular(mode: int) -> str | None:
+    """What a non-regular file is (``a directory``, ``a FIFO`` ..), None for a regular file."""
+    if stat.S_ISREG(mode):
+        return None
+    return _KINDS.get(stat.S_IFMT(mode), "not a regular file")
+
+
+def _too_big(p: Path, size: int | None, cap: int, kind: str) -> EdvrpError:
+    """The cap's message: ``size`` from ``stat``, None when the file grew past the cap while read."""
+    how = "more than" if size is None else f"{size / _MB:.1f} MB, more than"
+    return EdvrpError(f"{p}: cannot read file ({how} the {cap / _MB:g} MB limit for {kind} files; "
+                      f"set {MAX_INPUT_ENV} to raise it)")
+
+
+def read_bytes(path: str | os.PathLike, kind: str = "json") -> bytearray:
+    """The bytes of a regular file of at most :func:`input_cap` ``(kind)`` bytes.
+
+    Parameters
+    ----------
+    path : the file (a symlink is followed).
+    kind : ``instance``, ``solution``, ``geojson``, ``carp`` or ``json``: which cap applies.
+
+    Raises
+    ------
+    EdvrpError
+        ``{path}: cannot read file (...)`` when it is missing, unreadable, not a
+        regular file (directory, device, FIFO, socket: refused before it is
+        opened), or larger than the cap (by ``stat``, or while reading).
+    """
     p = Path(path)
+    cap = input_cap(kind)
     try:
-        return p.read_text(encoding=encoding)
+        st = os.stat(p)
+        what = _not_regular(st.st_mode)
+        if what:
+            raise EdvrpError(f"{p}: cannot read file ({what}, not a regular file)")
+        if st.st_size > cap:
+            raise _too_big(p, st.st_size, cap, kind)
+        # O_NONBLOCK: if the name became a FIFO since the stat, open() must not wait for a writer
+        fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
     except OSError as exc:
         raise EdvrpError(f"{p}: cannot read file ({exc.strerror or exc})") from None
+    try:
+        st = os.fstat(fd)
+        what = _not_regular(st.st_mode)
+        if what:
+            raise EdvrpError(f"{p}: cannot read file ({what}, not a regular file)")
+        # read at most cap + 1 bytes into one buffer: a file that grows is never read past the cap
+        buf = bytearray(min(st.st_size, cap) + 1)
+        n = 0
+        while True:
+            if n == len(buf):
+                if n > cap:
+                    raise _too_big(p, None, cap, kind)
+                buf.extend(bytes(min(len(buf), cap + 1 - len(buf))))  # /proc-like files report size 0
+            got = os.readv(fd, [memoryview(buf)[n:]])
+            if got == 0:
+                break
+            n += got
+        if n > cap:
+            raise _too_big(p, None, cap, kind)
+        del buf[n:]
+        return buf
+    except OSError as exc:
+        raise EdvrpError(f"{p}: cannot read file ({exc.strerror or exc})") from None
+    finally:
+        os.close(fd)
+
+
+def read_text(path: str | os.PathLike, encoding: str = "utf-8", kind: str = "json") -> str:
+    """Read a text file (:func:`read_bytes`); unreadable or undecodable files raise :class:`EdvrpError`."""
+    p = Path(path)
+    buf = read_bytes(p, kind)
+    try:
+        return str(buf, encoding)
     except UnicodeDecodeError:
         raise EdvrpError(f"{p}: not a {encoding.upper()} text file") from None
 
 
-def read_json(path: str | os.PathLike) -> Any:
+def read_json(path: str | os.PathLike, kind: str = "json") -> Any:
     """Read a JSON file; unreadable, malformed or too deeply nested files raise :class:`EdvrpError`.
 
     Integers of more than 40 digits come back as floats that the number
     check (:func:`instances.numbers.number`) refuses by their size.
     """
     p = Path(path)
-    return loads(read_text(p), str(p))
+    return loads(read_text(p, kind=kind), str(p))
 
 
 def write_json(path: str | os.PathLike, data: Any) -> None:
@@ -144,6 +261,7 @@ def instance_from_matrix_dict(d: dict[str, Any], where: str = "matrix") -> Insta
     fmt = _format_of(d, where)
     if fmt not in MATRIX_FORMATS:
         raise EdvrpError(f"{where}: format {fmt!r} is not {MATRIX_FORMAT!r} or {MATRIX_FORMAT_2!r}")
+    _check_sizes(d, where)
     lla = number_array(_require(d, "line_length", where), f"{where}: line_length", 1,
                        shape="a list of numbers [0, l_1, .., l_L]")
     # JSON has no infinity: a null entry means "no passable path", which Instance
@@ -191,9 +309,149 @@ def instance_from_dict(d: Any, where: str = "instance") -> Instance:
                      f"{MATRIX_FORMAT_2!r}")
 
 
+# -- reading a large matrix ----------------------------------------------------
+_DECODER = json.JSONDecoder(parse_int=parse_int)  # the number rules of instances.numbers.loads
+_WS = re.compile(r"[ \t\n\r]*")
+_KEY_TAIL = re.compile(r"[ \t\n\r]*:[ \t\n\r]*\[")
+_NUMERIC_ONLY = re.compile(r"[-+0-9.eE,\[\] \t\n\r]*")  # no null, NaN, true, string or object
+_MARK = "\x00edvrp:distance"  # stands for the distance array in the rest of the file
+_MARK_JSON = json.dumps(_MARK)
+
+
+def _distance_rows(text: str, i: int, where: str) -> tuple[ParsedArray, int] | None:
+    """The array whose rows start at ``text[i]`` (just after its ``[``) and where it ends, or None.
+
+    Each row (one node's ``N x 2 x 2`` lists) is decoded by the C JSON scanner
+    and checked and converted at once, so no nested lists of the whole matrix
+    ever exist. The first entry that is not a number becomes the array's
+    error (the message :func:`instances.numbers.number_array` gives for the
+    nested lists). None for anything the row reader does not take as it is
+    (bad JSON, a ragged or empty array, too many nodes for the file):
+    the caller then parses the file in full and reports as before.
+    """
+    out: np.ndarray | None = None
+    error: EdvrpError | None = None
+    r = n = 0
+    i = _WS.match(text, i).end()
+    while True:
+        try:
+            row, j = _DECODER.raw_decode(text, i)
+        except (json.JSONDecodeError, RecursionError):
+            return None
+        if _NUMERIC_ONLY.fullmatch(text, i, j):
+            # only numbers and lists: numpy converts and checks the nesting at C speed
+            try:
+                a = np.array(row, dtype=float)
+            except (ValueError, OverflowError):
+                a = None
+            if a is not None and a.ndim == 3 and np.isfinite(a).all():
+                flat, dims = None, list(a.shape)
+            else:
+                a = None
+        else:
+            a = None
+        if a is None:
+            got = rect_dims(row, 3)
+            if got is None:
+                return None
+            dims, flat = got
+        if out is None:
+            n = dims[0]
+            # the declared size: every later row holds 4 n numbers of at least 2 characters each
+            if n > MAX_MATRIX_NODES:
+                raise EdvrpError(f"{where}: distance[0]: {n} entries (depot, lines and yards), "
+                                 f"more than {MAX_MATRIX_NODES}")
+            if n == 0 or dims != [n, 2, 2] or 8 * n * n > len(text) - i:
+                return None
+            out = np.empty((n, n, 2, 2))
+        if dims != [n, 2, 2] or r >= n:
+            return None
+        if error is None:
+            try:
+                out[r] = a if a is not None else to_array(flat, dims, f"{where}: distance[{r}]", null=math.inf)
+            except EdvrpError as exc:  # reported when the rest of the file is sound (as before)
+                error = exc
+        del row, flat, a
+        r += 1
+        i = _WS.match(text, j).end()
+        c = text[i:i + 1]
+        if c == "]":
+            break
+        if c != ",":
+            return None
+        i = _WS.match(text, i + 1).end()
+    if r != n:
+        return None
+    return ParsedArray(None if error else out, error), i + 1
+
+
+def _fast_matrix(text: str, where: str) -> Any | None:
+    """The parsed file with its top-level ``distance`` read by :func:`_distance_rows`, or None.
+
+    The rest of the file is parsed with a marker string in place of the
+    array; only when that marker is then the top-level ``distance`` member
+    (the last one, as JSON readers keep) is the result used, so it is the
+    object a full parse gives. None: parse in full.
+    """
+    if "edvrp:distance" in text:  # the marker, raw or escaped: parse in full
+        return None
+    hi = len(text)
+    while True:
+        k = text.rfind('"distance"', 0, hi)
+        if k < 0:
+            return None
+        m = _KEY_TAIL.match(text, k + len('"distance"'))
+        if m and text.startswith("[", _WS.match(text, m.end()).end()):  # nested lists: worth reading by rows
+            break
+        hi = k
+    got = _distance_rows(text, m.end(), where)
+    if got is None:
+        return None
+    arr, end = got
+    try:
+        d = loads(text[:m.end() - 1] + _MARK_JSON + text[end:], where)
+    except EdvrpError:
+        return None
+    if type(d) is not dict or d.get("distance") != _MARK:
+        return None
+    d["distance"] = arr
+    return d
+
+
+def _check_sizes(d: Any, where: str) -> None:
+    """A matrix file's declared sizes (nodes, machines), checked before its numbers are read."""
+    if type(d) is not dict:
+        return
+    for key, most, what in (("line_length", MAX_MATRIX_NODES, "entries (depot and lines)"),
+                            ("distance", MAX_MATRIX_NODES, "rows (depot, lines and yards)"),
+                            ("machines", MAX_MACHINES, "machines")):
+        v = d.get(key)
+        if type(v) is list and len(v) > most:
+            raise EdvrpError(f"{where}: {key}: {len(v)} {what}, more than {most}")
+
+
+def read_instance_json(path: str | os.PathLike) -> Any:
+    """:func:`read_json` for an instance file (cap ``instance``), a matrix's ``distance`` read by rows.
+
+    The result is the object a full parse gives, its ``distance`` a
+    :class:`~instances.numbers.ParsedArray`; any file the row reader does
+    not take as it is is parsed in full (and reported as before).
+    """
+    where = str(path)
+    text = read_text(path, kind="instance")
+    try:
+        d = _fast_matrix(text, where)
+        return d if d is not None else loads(text, where)
+    except MemoryError:
+        raise EdvrpError(f"{where}: cannot read file ({len(text) / _MB:.1f} MB: out of memory)") from None
+
+
 def load_instance(path: str | os.PathLike) -> Instance:
-    """Load an instance file in either format."""
-    return instance_from_dict(read_json(path), str(path))
+    """Load an instance file in either format (regular files within the ``instance`` cap only)."""
+    try:
+        return instance_from_dict(read_instance_json(path), str(path))
+    except MemoryError:
+        raise EdvrpError(f"{path}: cannot load the instance (out of memory)") from None
 
 
 def save_matrix(instance: Instance, path: str | os.PathLike) -> None:
@@ -258,7 +516,8 @@ def solution_from_dict(d: Any, where: str = "solution") -> Solution:
 
 
 def load_solution(path: str | os.PathLike) -> Solution:
-    return solution_from_dict(read_json(path), str(path))
+    """Load an ``edvrp-solution/1`` file (regular files within the ``solution`` cap only)."""
+    return solution_from_dict(read_json(path, kind="solution"), str(path))
 
 
 def save_solution(solution: Solution, path: str | os.PathLike) -> None:

@@ -21,7 +21,9 @@ Ranges (documented in the README):
   0.005-0.01 L/s; CARP unit machines: 1 and 1);
 * machine ready times in [0, :data:`READY_MAX`] s;
 * at most :data:`MAX_LINES` working lines and :data:`MAX_MACHINES` machines
-  made from a few numbers (a farm, a CARPLIB file, ``--machines``).
+  made from a few numbers (a farm, a CARPLIB file, ``--machines``); a matrix
+  file lists at most :data:`MAX_MACHINES` machines and :data:`MAX_MATRIX_NODES`
+  nodes (depot, lines and yards).
 
 With these bounds every sum the evaluator forms (at most 2 L + 1 legs of at
 most 1e7 m at >= 0.01 m/s) stays far below the float range.
@@ -32,6 +34,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from dataclasses import dataclass
 from itertools import chain
 from numbers import Integral, Real
 from typing import Any
@@ -56,8 +59,11 @@ SPEED_MIN, SPEED_MAX = 0.01, 100.0
 FUEL_MIN, FUEL_MAX = 1e-6, 1.0
 #: Most working lines of a farm or a CARPLIB file (d* has (L+1)^2 x 4 entries).
 MAX_LINES = 2000
-#: Most machines made from a count (``--machines``).
+#: Most machines made from a count (``--machines``) or listed in a matrix file.
 MAX_MACHINES = 1000
+#: Most nodes (depot + lines + yards) of a matrix file's ``distance``: checked before its
+#: (N, N, 2, 2) float array (800 MB at the cap) is allocated.
+MAX_MATRIX_NODES = 5001
 #: Largest |v| of an integer field (line numbers, field ids, counts).
 INT_MAX = 10**9
 #: Latest ready time of a machine (s): about 31 years, far beyond any season.
@@ -184,27 +190,35 @@ def _index(idx: tuple[int, ...]) -> str:
     return "".join(f"[{i}]" for i in idx)
 
 
-def number_array(v: Any, where: str, ndim: int, *, null: float | None = None, integer: bool = False,
-                 shape: str = "nested lists of numbers") -> np.ndarray:
-    """Nested lists of JSON numbers (``ndim`` levels, rectangular) as a float array.
+@dataclass(frozen=True)
+class ParsedArray:
+    """A nested-list field already read into an array (the matrix loader's ``distance``, read row by row).
 
-    Each entry must be a number as :func:`number` requires (ranges are the
-    caller's, checked vectorised on the array); a JSON ``null`` entry becomes
-    the float ``null`` when one is given (``inf``: no passable path), else it
-    is refused. Errors name the entry,
-    ``{where}[i][j] = true is not a number``; a wrong nesting reads
-    ``{where}: must be {shape}``.
+    :func:`number_array` returns ``array`` (or raises ``error``, the first
+    entry's problem, exactly as it would have for the nested lists).
     """
-    bad_shape = f"{where}: must be {shape}"
+
+    array: np.ndarray | None
+    error: EdvrpError | None = None
+
+
+def rect_dims(v: Any, ndim: int) -> tuple[list[int], list] | None:
+    """(dims, flat entries) of ``ndim`` levels of rectangular nested lists, None for any other shape."""
     level, dims = [v], []
     for _ in range(ndim):  # C-level map/chain: a 300-line matrix has 362 404 entries
         if set(map(type, level)) != {list}:
-            raise EdvrpError(bad_shape)
+            return None
         sizes = set(map(len, level))
         if len(sizes) != 1:
-            raise EdvrpError(bad_shape)
+            return None
         dims.append(sizes.pop())
         level = list(chain.from_iterable(level))
+    return dims, level
+
+
+def to_array(level: list, dims: list[int], where: str, *, null: float | None = None,
+             integer: bool = False) -> np.ndarray:
+    """The flat entries ``level`` of :func:`rect_dims` as a float array of shape ``dims``, each checked."""
     kinds = set(map(type, level))
     nulls = null is not None and type(None) in kinds
     arr = None
@@ -225,6 +239,31 @@ def number_array(v: Any, where: str, ndim: int, *, null: float | None = None, in
                 number(x, f"{where}{_index(np.unravel_index(k, dims))}", integer=integer)
         raise AssertionError("unreachable: an entry failed the check above")  # pragma: no cover
     return arr.reshape(dims)
+
+
+def number_array(v: Any, where: str, ndim: int, *, null: float | None = None, integer: bool = False,
+                 shape: str = "nested lists of numbers") -> np.ndarray:
+    """Nested lists of JSON numbers (``ndim`` levels, rectangular) as a float array.
+
+    Each entry must be a number as :func:`number` requires (ranges are the
+    caller's, checked vectorised on the array); a JSON ``null`` entry becomes
+    the float ``null`` when one is given (``inf``: no passable path), else it
+    is refused. Errors name the entry,
+    ``{where}[i][j] = true is not a number``; a wrong nesting reads
+    ``{where}: must be {shape}``. A :class:`ParsedArray` (read by the loader
+    already) gives its array or raises its error.
+    """
+    bad_shape = f"{where}: must be {shape}"
+    if isinstance(v, ParsedArray):
+        if v.error is not None:
+            raise v.error
+        if v.array is None or v.array.ndim != ndim:
+            raise EdvrpError(bad_shape)
+        return v.array
+    got = rect_dims(v, ndim)
+    if got is None:
+        raise EdvrpError(bad_shape)
+    return to_array(got[1], got[0], where, null=null, integer=integer)
 
 
 def check_upper(arr: np.ndarray, where: str, hi: float, what: str, unit: str = "m") -> None:

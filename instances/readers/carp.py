@@ -291,7 +291,7 @@ def parse_carp(text: str, where: str = "carp") -> CarpData:
 def load_carp(path: str | os.PathLike) -> CarpData:
     """Read and parse a CARPLIB file."""
     p = Path(path)
-    return parse_carp(read_text(p, encoding="latin-1"), str(p))
+    return parse_carp(read_text(p, encoding="latin-1", kind="carp"), str(p))
 
 
 def read_carp(path: str | os.PathLike, machines: int | Sequence[Machine] = 1) -> Instance:

@@ -229,3 +229,190 @@ def test_top_level_junk(tmp_path, text):
     p.write_text(text)
     with pytest.raises(EdvrpError, match="j.json"):
         load_instance(p)
+
+
+# -- inputs within bounds: regular files only, a size cap, a matrix read by rows ------------------------
+def _slow_load(path):
+    """The reference: the whole file parsed into nested lists (the loader before the row reader)."""
+    from instances.numbers import loads
+
+    return instance_from_dict(loads(path.read_text(), str(path)), str(path))
+
+
+def _outcome(load, path):
+    try:
+        inst = load(path)
+    except EdvrpError as exc:
+        return str(exc)
+    return inst.distance.tobytes(), inst.line_length.tobytes(), inst.machines, inst.n_yards
+
+
+@pytest.mark.parametrize("indent", [None, 1])
+@pytest.mark.parametrize("yards", [0, 2])
+def test_row_reader_gives_the_full_parse_array(tmp_path, indent, yards):
+    from instances.io import read_instance_json
+    from instances.numbers import ParsedArray
+
+    inst = random_matrix_instance(np.random.default_rng(5), 9, 3, yards=yards, name="r9")
+    path = tmp_path / "m.json"
+    path.write_text(json.dumps(instance_to_matrix_dict(inst), indent=indent))
+    raw = read_instance_json(path)
+    assert isinstance(raw["distance"], ParsedArray)  # the row reader took it
+    assert raw["distance"].array.shape == (10 + yards, 10 + yards, 2, 2)
+    back = load_instance(path)
+    assert back.distance.tobytes() == inst.distance.tobytes()  # bit for bit
+    assert _outcome(load_instance, path) == _outcome(_slow_load, path)
+
+
+ENTRY_JUNK = ["NaN", "Infinity", "-Infinity", "1" + "0" * 400, "9" * 5000, "1e400", "true", '"2.5"', "null",
+              "-1", "1e8", "[1]", "{}", "01", "1.", "+1", "", "1 2"]
+
+
+@pytest.mark.parametrize("junk", ENTRY_JUNK)
+@pytest.mark.parametrize("where", [(0, 0, 0, 0), (3, 1, 0, 1), (4, 4, 1, 1)])
+def test_row_reader_reports_as_the_full_parse(tmp_path, junk, where):
+    """One entry of ``distance`` replaced by junk: the same outcome (message) as the full parse."""
+    inst = random_matrix_instance(np.random.default_rng(6), 4, 2, name="r4")
+    d = instance_to_matrix_dict(inst)
+    i, j, a, b = where
+    d["distance"][i][j][a][b] = "@@"
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(d, indent=1).replace('"@@"', junk))
+    got = _outcome(load_instance, path)
+    assert got == _outcome(_slow_load, path)
+    if junk in ("NaN", "true"):
+        assert got == f"{path}: distance[{i}][{j}][{a}][{b}] = {junk} is not a number"
+
+
+@pytest.mark.parametrize("edit", [
+    lambda d: d.update(distance=d["distance"][:-1]),                      # one row short
+    lambda d: d["distance"][2].pop(),                                     # a ragged row
+    lambda d: d.update(distance=[]),                                      # empty
+    lambda d: d.update(name="distance", note={"distance": [[[[1]]]]}),    # the key elsewhere too
+    lambda d: d.update(distance=d["distance"], format="edvrp-matrix/9"),  # a bad tag
+    lambda d: d.update(line_length=[0, -1, 2, 3, 4]),                     # a bad field before distance
+])
+def test_row_reader_shapes_and_order_as_the_full_parse(tmp_path, edit):
+    inst = random_matrix_instance(np.random.default_rng(6), 4, 2, name="r4")
+    d = instance_to_matrix_dict(inst)
+    d["distance"][1][2][0][1] = "@@"  # and a bad number: whichever the full parse names first
+    edit(d)
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(d).replace('"@@"', "NaN"))
+    assert _outcome(load_instance, path) == _outcome(_slow_load, path)
+
+
+def test_a_duplicate_distance_key_keeps_the_last(tmp_path):
+    inst = random_matrix_instance(np.random.default_rng(6), 4, 2, name="r4")
+    text = json.dumps(instance_to_matrix_dict(inst))
+    path = tmp_path / "dup.json"
+    path.write_text(text[:-1] + ', "distance": ' + json.dumps(np.zeros((2, 2, 2, 2)).tolist()) + "}")
+    assert _outcome(load_instance, path) == _outcome(_slow_load, path)
+    assert "shape (2, 2, 2, 2)" in _outcome(load_instance, path)
+
+
+def test_declared_sizes_are_checked_before_allocation(tmp_path):
+    from instances.numbers import MAX_MACHINES, MAX_MATRIX_NODES
+
+    inst = random_matrix_instance(np.random.default_rng(6), 2, 1, name="r2")
+    d = instance_to_matrix_dict(inst)
+    big = dict(d, distance=[[[[0, 0], [0, 0]]] * (MAX_MATRIX_NODES + 1)])
+    (tmp_path / "wide.json").write_text(json.dumps(big))
+    with pytest.raises(EdvrpError, match=rf"wide.json: distance\[0\]: {MAX_MATRIX_NODES + 1} entries .* "
+                                         rf"more than {MAX_MATRIX_NODES}"):
+        load_instance(tmp_path / "wide.json")
+    many = dict(d, machines=[dict(d["machines"][0], name=f"M{k}") for k in range(MAX_MACHINES + 1)])
+    (tmp_path / "fleet.json").write_text(json.dumps(many))
+    with pytest.raises(EdvrpError, match=rf"fleet.json: machines: {MAX_MACHINES + 1} machines, more than"):
+        load_instance(tmp_path / "fleet.json")
+    long = dict(d, line_length=[0.0] + [1.0] * MAX_MATRIX_NODES)
+    (tmp_path / "long.json").write_text(json.dumps(long))
+    with pytest.raises(EdvrpError, match=r"long.json: line_length: 5002 entries"):
+        load_instance(tmp_path / "long.json")
+
+
+def test_special_files_are_refused_at_once(tmp_path):
+    import os
+    import signal
+    import socket
+
+    from instances.io import read_bytes
+
+    fifo = tmp_path / "fifo.json"
+    os.mkfifo(fifo)
+    old = signal.signal(signal.SIGALRM, lambda *a: pytest.fail("reading a FIFO hangs"))
+    signal.alarm(20)
+    try:
+        with pytest.raises(EdvrpError, match=r"fifo.json: cannot read file \(a FIFO \(named pipe\), not a regular"):
+            load_instance(fifo)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    with pytest.raises(EdvrpError, match=r"cannot read file \(a character device, not a regular file\)"):
+        read_bytes("/dev/zero")
+    with pytest.raises(EdvrpError, match=r"d: cannot read file \(a directory, not a regular file\)"):
+        read_bytes(tmp_path / "d" if (tmp_path / "d").mkdir() is None else None)
+    sock = socket.socket(socket.AF_UNIX)
+    try:
+        sock.bind(str(tmp_path / "s.json"))
+        with pytest.raises(EdvrpError, match=r"s.json: cannot read file \(a socket, not a regular file\)"):
+            load_solution(tmp_path / "s.json")
+    finally:
+        sock.close()
+    (tmp_path / "link.json").symlink_to("/dev/zero")
+    with pytest.raises(EdvrpError, match=r"link.json: cannot read file \(a character device"):
+        load_instance(tmp_path / "link.json")
+
+
+def test_a_symlink_to_an_input_is_followed(tmp_path):
+    inst = random_matrix_instance(np.random.default_rng(6), 3, 1, name="r3")
+    save_matrix(inst, tmp_path / "m.json")
+    (tmp_path / "link.json").symlink_to(tmp_path / "m.json")
+    assert load_instance(tmp_path / "link.json").distance.tobytes() == inst.distance.tobytes()
+
+
+def test_size_cap_is_checked_before_reading_and_overridable(tmp_path, monkeypatch):
+    from instances import io
+
+    inst = random_matrix_instance(np.random.default_rng(6), 30, 1, name="r30")
+    save_matrix(inst, tmp_path / "m.json")
+    size = (tmp_path / "m.json").stat().st_size
+    monkeypatch.setenv("EDVRP_MAX_INPUT_MB", str(size / 2e6))
+    with pytest.raises(EdvrpError, match=rf"m.json: cannot read file \({size / 1e6:.1f} MB, more than the "
+                                         r".* MB limit for instance files; set EDVRP_MAX_INPUT_MB"):
+        load_instance(tmp_path / "m.json")
+    monkeypatch.setenv("EDVRP_MAX_INPUT_MB", str(size / 1e6))  # exactly at the cap: read
+    assert load_instance(tmp_path / "m.json").n_lines == 30
+    monkeypatch.setenv("EDVRP_MAX_INPUT_MB", "lots")
+    with pytest.raises(EdvrpError, match=r"EDVRP_MAX_INPUT_MB = 'lots' is not a positive number of MB"):
+        load_instance(tmp_path / "m.json")
+    monkeypatch.delenv("EDVRP_MAX_INPUT_MB")
+    monkeypatch.setitem(io.MAX_INPUT_MB, "solution", 1e-6)  # the module constant, per kind
+    save_solution(Solution([[(1, 0)]]), tmp_path / "s.json")
+    with pytest.raises(EdvrpError, match=r"s.json: cannot read file .* limit for solution files"):
+        load_solution(tmp_path / "s.json")
+    assert load_instance(tmp_path / "m.json").n_lines == 30
+
+
+def test_a_file_that_grows_is_not_read_past_the_cap(tmp_path, monkeypatch):
+    """A file whose size ``stat`` reports 0 (as /proc files do) is still read at most cap + 1 bytes."""
+    import os
+
+    from instances import io
+
+    p = tmp_path / "big.json"
+    p.write_bytes(b" " * 5000)
+    real = os.fstat
+
+    def zero_size(fd):
+        st = real(fd)
+        return os.stat_result((st.st_mode, st.st_ino, st.st_dev, st.st_nlink, st.st_uid, st.st_gid, 0,
+                               st.st_atime, st.st_mtime, st.st_ctime))
+
+    monkeypatch.setattr(io.os, "stat", lambda p: zero_size(os.open(p, os.O_RDONLY)))
+    monkeypatch.setattr(io.os, "fstat", zero_size)
+    monkeypatch.setenv("EDVRP_MAX_INPUT_MB", "0.001")  # 1000 bytes
+    with pytest.raises(EdvrpError, match=r"big.json: cannot read file \(more than the 0.001 MB limit"):
+        io.read_bytes(p)
+    monkeypatch.setenv("EDVRP_MAX_INPUT_MB", "0.01")
+    assert len(io.read_bytes(p)) == 5000
