@@ -14,27 +14,23 @@ another way and the two paths may then follow different (each reproducible)
 trajectories. Functions are compiled on first use and cached on disk
 (``cache=True``), so later processes load them in well under a second.
 
-If numba is missing, :data:`AVAILABLE` is False and OGA uses the numpy code.
+If numba is missing or ``NUMBA_DISABLE_JIT=1``, :data:`AVAILABLE` is False, OGA uses
+the numpy code, and the functions here are plain Python (same results; the
+tests call them either way).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-try:  # numba is a declared dependency; the fallback keeps OGA usable without it
-    from numba import njit
+from instances import compiled
+from instances.compiled import jit
 
-    AVAILABLE = True
-except ImportError:  # pragma: no cover - exercised only without numba
-    AVAILABLE = False
-
-    def njit(*args, **kwargs):  # type: ignore[no-redef]
-        def deco(fn):
-            return fn
-        return deco if not (len(args) == 1 and callable(args[0])) else args[0]
+#: True when the kernels are compiled (numba present and not ``NUMBA_DISABLE_JIT=1``); else plain Python.
+AVAILABLE = compiled.AVAILABLE
 
 
-@njit(cache=True)
+@jit
 def crossover_rows(la, ea, ma, lb, eb, mb, from_b, u, M):  # pragma: no cover - compiled
     """:func:`heuristics.operators.crossover_pop` row by row (same inputs, same outputs)."""
     P, L = la.shape
@@ -105,7 +101,7 @@ def crossover_rows(la, ea, ma, lb, eb, mb, from_b, u, M):  # pragma: no cover - 
     return lines, ent, cuts
 
 
-@njit(cache=True)
+@jit
 def transfer_rows(lines, ent, cuts, i, k, q):  # pragma: no cover - compiled
     """:func:`heuristics.operators.transfer_pop` row by row."""
     P, L = lines.shape
@@ -143,7 +139,7 @@ def transfer_rows(lines, ent, cuts, i, k, q):  # pragma: no cover - compiled
     return nl, ne, nc
 
 
-@njit(cache=True)
+@jit
 def sorting_rows(lines, ent, cuts, line_field, line_rank, k):  # pragma: no cover - compiled
     """:func:`heuristics.operators.sorting_pop` row by row."""
     P, L = lines.shape
@@ -176,7 +172,7 @@ def sorting_rows(lines, ent, cuts, line_field, line_rank, k):  # pragma: no cove
     return nl, ne
 
 
-@njit(cache=True)
+@jit
 def greedy_rows(lines, ent, cuts, D, start):  # pragma: no cover - compiled
     """:func:`heuristics.operators.greedy_pop` row by row (plain loop, ties keep the entrance).
 
@@ -204,7 +200,7 @@ def greedy_rows(lines, ent, cuts, D, start):  # pragma: no cover - compiled
     return out
 
 
-@njit(cache=True)
+@jit
 def objective_rows(lines, ent, cuts, D, length, idle_speed, work_speed, idle_fuel, work_fuel, start, end,
                    ready, empty, which):  # pragma: no cover - compiled
     """One objective (0 distance, 1 time, 2 fuel) of every row, as in :mod:`instances.evaluate`.
@@ -258,51 +254,10 @@ def placement(instance) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 _KERNELS = ("crossover_rows", "transfer_rows", "sorting_rows", "greedy_rows", "objective_rows")
 
 
-def cache_ready(module, names: tuple[str, ...] | None = None) -> bool:
-    """True when the numba kernels ``names`` of ``module`` (default: all of them) need no compiling.
-
-    A kernel needs none when it is already compiled in this process or numba's
-    on-disk cache index holds a valid entry for it (numba keys the index on a
-    hash of the source file, so an edit invalidates it and a restored file
-    validates it again). Under a time limit a method must not pay a
-    first-ever compilation (10-60 s), so it asks this first and otherwise runs
-    its uncompiled code.
-    """
-    import glob
-    import os
-
-    if names is None:
-        names = tuple(n for n, v in vars(module).items() if hasattr(v, "py_func") and hasattr(v, "signatures"))
-    for name in names:
-        disp = getattr(module, name)
-        if not hasattr(disp, "signatures"):
-            return False  # not compiled at all (numba missing)
-        if disp.signatures:
-            continue
-        try:
-            if not disp._cache._cache_file._load_index():  # numba's own validity test (source hash)
-                return False
-            continue
-        except AttributeError:  # pragma: no cover - other numba versions: compare file times
-            pass
-        try:
-            cache_dir = disp._cache._cache_path
-        except AttributeError:  # pragma: no cover
-            return False
-        stem = os.path.splitext(os.path.basename(module.__file__))[0]
-        line = disp.py_func.__code__.co_firstlineno
-        index = glob.glob(os.path.join(cache_dir, f"{stem}.{name}-{line}.*.nbi"))
-        if not index or max(os.path.getmtime(f) for f in index) < os.path.getmtime(module.__file__):
-            return False
-    return True
-
-
 def loads_quickly() -> bool:
     """True when OGA's kernels need no compiling: loaded in this process, or cached on disk.
 
     OGA under a time limit uses the numpy path when this is False, because a
     first-ever compilation (10-30 s) would blow the limit.
     """
-    import sys
-
-    return AVAILABLE and cache_ready(sys.modules[__name__], _KERNELS)
+    return compiled.ready(globals()[n] for n in _KERNELS)

@@ -50,7 +50,10 @@ first-ever run: compiling takes some 40 s of CPU) and a time limit is set,
 the same code runs interpreted (:func:`heuristics.memetic_kernels.interpreted`,
 with the numpy split of :mod:`instances.split`), much slower but within the
 limit; without a time limit they are compiled first; :func:`compile_kernels`
-compiles them ahead.
+compiles them ahead. With ``NUMBA_DISABLE_JIT=1`` (or without numba) the
+kernels always run as plain Python; with an iteration budget and no time
+limit that run is step for step the compiled one (same seed, same plan, same
+counters), only some 100 times slower.
 """
 
 from __future__ import annotations
@@ -65,6 +68,7 @@ import numpy as np
 
 from heuristics import memetic_kernels as mk
 from heuristics.params import MemeticParams
+from instances import compiled
 from instances.construct import nearest_tour
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
@@ -137,10 +141,9 @@ class MemeticStats:
 
 # --------------------------------------------------------------------------- compiled or not
 def kernels_ready() -> bool:
-    """True when the compiled kernels load without compiling (see :func:`heuristics.kernels.cache_ready`)."""
-    from heuristics.kernels import cache_ready
-
-    return mk.AVAILABLE and cache_ready(mk, mk.ENTRY_POINTS)
+    """True when the compiled kernels run without compiling: loaded, or cached on disk
+    (:func:`instances.compiled.ready`; False when they are not compiled at all)."""
+    return mk.AVAILABLE and compiled.ready(getattr(mk, n) for n in mk.ENTRY_POINTS)
 
 
 def load_kernels(K=mk) -> None:
@@ -169,7 +172,7 @@ def load_kernels(K=mk) -> None:
 
 def kernels_loaded() -> bool:
     """True when every entry point is already compiled or loaded in this process."""
-    return mk.AVAILABLE and all(getattr(mk, n).signatures for n in mk.ENTRY_POINTS)
+    return mk.AVAILABLE and all(compiled.loaded(getattr(mk, n)) for n in mk.ENTRY_POINTS)
 
 
 def compile_kernels() -> float:
@@ -267,7 +270,10 @@ class _Engine:
         self.L, self.M = instance.n_lines, instance.n_machines
         self.objective = objective
         self.is_max = objective == "time"
-        self.chunk = CHUNK if K.AVAILABLE else CHUNK_INTERPRETED
+        # interpreted, the search differs from the compiled one only under a time limit (where the clock
+        # decides anyway): shorter chunks between deadline polls and the numpy split (see split)
+        self.fast_interpreted = not K.AVAILABLE and deadline.time_limit is not None
+        self.chunk = CHUNK_INTERPRETED if self.fast_interpreted else CHUNK
         # what building the final plan takes: stop this much before the deadline
         self.margin = (1e-2 if K.AVAILABLE else 2.5e-2) + 4e-5 * instance.n_lines
         km = kernel_machines(instance, objective)
@@ -308,7 +314,7 @@ class _Engine:
     # -- split and local search -------------------------------------------------
     def split(self, tour: np.ndarray, order: np.ndarray | None) -> tuple[np.ndarray, float]:
         S = self.S
-        if not self.K.AVAILABLE:  # interpreted: the vectorised numpy split is far faster
+        if self.fast_interpreted:  # interpreted: the vectorised numpy split is far faster (ties may differ)
             found, value, _ = split_pieces(self.inst, tour, self.objective, order_search=False)
             pieces = np.zeros((self.M, 2), np.int64)
             for k, ab in found.items():

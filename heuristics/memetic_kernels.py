@@ -3,16 +3,19 @@ r"""Compiled kernels of the memetic search: exact split, optimal entrances, loca
 Everything here is the compiled (numba) twin of the numpy reference in
 :mod:`instances.segments` and :mod:`instances.split`, plus the local search,
 which has no reference (it is checked move by move against the evaluator).
-The functions use only plain loops over arrays, so the module also runs
-uninterpreted: :func:`interpreted` loads a second copy of this file with the
+The functions use only plain loops over arrays, so the module also runs as
+plain Python: :func:`interpreted` loads a second copy of this file with the
 compiler switched off (same code, same results, some 100 times slower). That
 copy is what a time-limited solve uses when the compiled code is not cached
-yet (a first-ever compilation takes tens of seconds).
+yet (a first-ever compilation takes tens of seconds); with
+``NUMBA_DISABLE_JIT=1`` (or without numba) this module itself is that code
+(:mod:`instances.compiled`).
 
 State of the local search (one route per machine, route r = machine r):
 
-* ``seq[r, 0 .. rlen[r] + 1]``: the lines of route r with the depot (0) at both
-  ends; ``rof[x]``, ``pof[x]``: route and position of line x;
+* ``seq[r, 0 .. rlen[r] + 1]``: the lines of route r with machine r's start
+  and end node at the ends (the depot 0 or a yard, an index beyond the lines:
+  arrays of the lines, such as ``length``, are never read there); ``rof[x]``, ``pof[x]``: route and position of line x;
 * ``V[0, r, i]`` (prefix): least idle from the depot through ``seq[r, 1..i]``
   with line ``seq[r, i]`` driven in direction 0 / 1 (an entry per direction);
   ``V[1, r, i]`` (suffix): least idle from line ``seq[r, i]`` in direction e
@@ -50,7 +53,7 @@ a generic interpreter of piece lists (about 75 ns per route), and numba's
 reference counting of array arguments in branchy functions (atomic
 increments at every call that numba's pruning cannot remove, numba issue
 #2350): the local-search functions are compiled with ``_nrt=False`` (they
-allocate nothing), see :func:`_hot`.
+allocate nothing), see ``_hot``.
 """
 
 from __future__ import annotations
@@ -61,34 +64,19 @@ from types import ModuleType
 
 import numpy as np
 
+from instances import compiled
+
 _INTERPRETED = bool(globals().get("_EDVRP_INTERPRETED", False))
 
-try:  # numba is a declared dependency; without it the interpreted code runs
-    from numba import njit as _njit
-
-    AVAILABLE = not _INTERPRETED
-except ImportError:  # pragma: no cover - exercised only without numba
-    AVAILABLE = False
-
-
-def _jit(fn):
-    return fn if not AVAILABLE else _njit(cache=True)(fn)
-
-
-def _inline(fn):
-    """A small helper compiled into its callers (no call overhead in the hot loops)."""
-    return fn if not AVAILABLE else _njit(cache=True, inline="always")(fn)
-
-
-def _hot(fn):
-    """A local-search function compiled without reference counting.
-
-    It allocates nothing, and numba's reference counting of the arrays it
-    receives (atomic increments at every call that its pruning pass cannot
-    remove in branchy code, numba issue #2350) cost several times the moves
-    it scores.
-    """
-    return fn if not AVAILABLE else _njit(cache=True, _nrt=False)(fn)
+#: True when these kernels are compiled (numba present and on, and not the interpreted copy).
+AVAILABLE = compiled.AVAILABLE and not _INTERPRETED
+_jit = compiled.jit(compiled=AVAILABLE)
+#: A small helper compiled into its callers (no call overhead in the hot loops).
+_inline = compiled.jit(compiled=AVAILABLE, inline="always")
+#: A local-search function compiled without reference counting: it allocates nothing, and numba's
+#: reference counting of the arrays it receives (atomic increments at every call that its pruning pass
+#: cannot remove in branchy code, numba issue #2350) cost several times the moves it scores.
+_hot = compiled.jit(compiled=AVAILABLE, _nrt=False)
 
 
 INF = np.inf
@@ -1274,7 +1262,10 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
 
 
 def interpreted() -> ModuleType:
-    """This module loaded once more with the compiler off (same code, run by the interpreter)."""
+    """This module loaded once more with the compiler off (same code, run by the interpreter); the
+    module itself when it is not compiled (``NUMBA_DISABLE_JIT=1``, no numba, or already the copy)."""
+    if not AVAILABLE:
+        return sys.modules[__name__]
     name = __name__ + "_interpreted"
     mod = sys.modules.get(name)
     if mod is None:

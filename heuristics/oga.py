@@ -168,7 +168,8 @@ class OGAStats:
     evaluations : int
         Plans scored.
     compiled : bool
-        Whether the numba kernels ran (else the numpy reference operators).
+        Whether the compiled numba kernels ran (else the numpy reference operators,
+        or the kernels as plain Python under ``NUMBA_DISABLE_JIT=1``).
     """
 
     history: tuple[float, ...]
@@ -202,7 +203,9 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
         Use the compiled kernels (:mod:`heuristics.kernels`); default: when numba
         is available (under a time limit only when they load without a
         first-ever compilation). Both paths take the same random choices; each
-        is reproducible (same seed, same plan) on its own.
+        is reproducible (same seed, same plan) on its own. ``True`` runs the
+        kernels even when they are not compiled (``NUMBA_DISABLE_JIT=1``:
+        plain Python, the compiled path's plan).
 
     Returns
     -------
@@ -228,7 +231,7 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
     if fast is None:
         # under a time limit, never pay a first-ever compilation (see kernels.loads_quickly)
         fast = kernels.loads_quickly() if deadline.time_limit is not None else kernels.AVAILABLE
-    fast = bool(fast) and kernels.AVAILABLE
+    fast = bool(fast)  # True runs the row kernels even uncompiled (plain Python: the same plan, slowly)
     score_pop = _scorer(instance, objective, fast)
     values = score_pop(lines, ent, cuts, mach)
     history = [float(values.min())]
@@ -255,4 +258,4 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
     return Result.of(instance, to_solution(lines[b], ent[b], cuts[b]), objective, status=status,
                      method=params.name, runtime_s=deadline.elapsed(), seed=seed,
                      warm_start_accepted=None if warm_start is None else True,
-                     stats=OGAStats(tuple(history), done, evaluations, fast))
+                     stats=OGAStats(tuple(history), done, evaluations, fast and kernels.AVAILABLE))

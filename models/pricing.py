@@ -92,8 +92,8 @@ import time
 from dataclasses import dataclass, replace
 
 import numpy as np
-from numba import njit
 
+from instances.compiled import jit
 from instances.instance import Instance
 
 Route = tuple[tuple[int, int], ...]
@@ -110,7 +110,7 @@ _NO_TABLE = (_NO_COMPLETION, 1.0, _NO_NBR)
 # --------------------------------------------------------------------------- kernels
 
 
-@njit(cache=True)
+@jit
 def _knap(cap, cw, cp, w_sorted, p_sorted):  # pragma: no cover - compiled
     """Fractional knapsack value at capacity ``cap`` (items sorted by ratio; prefix sums cw, cp)."""
     if cap <= 0.0:
@@ -129,7 +129,7 @@ def _knap(cap, cw, cp, w_sorted, p_sorted):  # pragma: no cover - compiled
     return val
 
 
-@njit(cache=True)
+@jit
 def _push(heap_t, heap_i, hn, t, i):  # pragma: no cover - compiled
     k = hn
     while k > 0:
@@ -144,7 +144,7 @@ def _push(heap_t, heap_i, hn, t, i):  # pragma: no cover - compiled
     return hn + 1
 
 
-@njit(cache=True)
+@jit
 def _pop(heap_t, heap_i, hn):  # pragma: no cover - compiled
     a = heap_i[0]
     hn -= 1
@@ -169,7 +169,7 @@ def _pop(heap_t, heap_i, hn):  # pragma: no cover - compiled
     return a, hn
 
 
-@njit(cache=True)
+@jit
 def _ng_completion(trans, back, prize, delta, n_buckets, nxt):  # pragma: no cover - compiled
     r"""Completion bound of the labelling: the bucketed ng relaxation run backwards from the depot.
 
@@ -230,7 +230,7 @@ def _ng_completion(trans, back, prize, delta, n_buckets, nxt):  # pragma: no cov
     return U
 
 
-@njit(cache=True)
+@jit
 def _completion_at(comp, delta, nbr, left, q, mem):  # pragma: no cover - compiled
     """``comp`` read for a label at step q with ``left`` seconds and memory bit set ``mem`` (candidate bits)."""
     nb = comp.shape[0]
@@ -248,7 +248,7 @@ def _completion_at(comp, delta, nbr, left, q, mem):  # pragma: no cover - compil
     return comp[b, q, m]
 
 
-@njit(cache=True)
+@jit
 def _label(start, trans, back, prize, ngmask, budget, half, create, thr, elementary, relax_dom,
            cap, cw, cp, w_sorted, p_sorted, minback, succ, max_ext, comp, comp_delta,
            comp_nbr):  # pragma: no cover - compiled
@@ -410,7 +410,7 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
             lab_set[:nl].copy(), alive[:nl].copy(), overflow, n_ext)
 
 
-@njit(cache=True)
+@jit
 def _keep(cols_f, cols_b, colp, nc, f, b, p):  # pragma: no cover - compiled
     """Keep (f, b) among the best ``len(colp)`` pairs by prize; returns the new count."""
     m = colp.size
@@ -430,7 +430,7 @@ def _keep(cols_f, cols_b, colp, nc, f, b, p):  # pragma: no cover - compiled
     return nc
 
 
-@njit(cache=True)
+@jit
 def _bucket(grid, t):  # pragma: no cover - compiled
     """Index of the first grid budget that admits time t (grid.size when none)."""
     lo, hi = 0, grid.size
@@ -443,7 +443,7 @@ def _bucket(grid, t):  # pragma: no cover - compiled
     return lo
 
 
-@njit(cache=True)
+@jit
 def _front(fpm, grid, t, p):  # pragma: no cover - compiled
     """Record a route of time t and prize p: fpm[g] = best prize of routes within grid[g] (a prefix max)."""
     g = _bucket(grid, t)
@@ -452,7 +452,7 @@ def _front(fpm, grid, t, p):  # pragma: no cover - compiled
         g += 1
 
 
-@njit(cache=True)
+@jit
 def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back_b, budget, half,
           thr, max_cols, grid, max_work):  # pragma: no cover - compiled
     """Best joins of forward labels (t <= half) with backward labels (see the module docstring).
@@ -588,7 +588,7 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
     return best, cols_f[:nc].copy(), cols_b[:nc].copy(), front, overflow, work
 
 
-@njit(cache=True)
+@jit
 def _ng_table(nbr):  # pragma: no cover - compiled
     """Memory transitions of the bucketed ng relaxation: ``nxt[j, j2, m]`` is the memory (a bit mask over
     ``nbr[j2]``) after moving from line j with memory m (a bit mask over ``nbr[j]``; j itself is always
@@ -616,7 +616,7 @@ def _ng_table(nbr):  # pragma: no cover - compiled
     return nxt
 
 
-@njit(cache=True)
+@jit
 def _ng_buckets(start, trans, back, home, prize, budget, delta, n_buckets, nxt):  # pragma: no cover - compiled
     """Bucketed ng-route relaxation of the pricing (see :meth:`Pricer.relaxed`).
 

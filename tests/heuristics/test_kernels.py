@@ -15,7 +15,8 @@ from instances.generator import generate_instance
 from instances.random_matrix import random_matrix_instance
 from instances.stopping import Deadline
 
-pytestmark = pytest.mark.skipif(not kernels.AVAILABLE, reason="numba not installed")
+# the kernels run compiled, or as plain Python (no numba, NUMBA_DISABLE_JIT=1): the same results either way
+compiled_only = pytest.mark.skipif(not kernels.AVAILABLE, reason="kernels not compiled")
 
 
 def cases(seed, n=25):
@@ -79,12 +80,13 @@ def test_compiled_oga_reports_its_path():
     inst = generate_instance(fields=1, machines=3, seed=4)
     p = OGAParams(population=20, generations=3)
     fast, slow = solve_oga(inst, "time", p, rng=1, fast=True), solve_oga(inst, "time", p, rng=1, fast=False)
-    assert fast.stats.compiled and not slow.stats.compiled
+    assert fast.stats.compiled is kernels.AVAILABLE and not slow.stats.compiled
     # each path is reproducible on its own; both take the same random choices, so the plans agree
     assert solve_oga(inst, "time", p, rng=1, fast=True).routes == fast.routes
     assert fast.routes == slow.routes
 
 
+@compiled_only
 def test_loaded_kernels_are_used_under_a_time_limit():
     inst = generate_instance(fields=1, machines=3, seed=5)
     solve_oga(inst, "fuel", OGAParams(population=10, generations=1), rng=0, fast=True)  # loads them

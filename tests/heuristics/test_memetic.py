@@ -200,7 +200,12 @@ def test_compiled_kernels_are_ready_after_compiling():
     assert res.stats.compiled
 
 
-def test_without_a_cache_a_time_limited_solve_runs_interpreted(tmp_path):
+@pytest.mark.parametrize("make", [
+    "generate_instance(fields=2, machines=3, seed=1)",
+    # issue 30's case: 7 lines, 2 yards, machines ending at yard 8 (its index is beyond the lines)
+    "yard_instance(1)",
+])
+def test_without_a_cache_a_time_limited_solve_runs_interpreted(tmp_path, make):
     """A fresh process with an empty numba cache: no compilation under a time limit, still a plan."""
     import json
     import os
@@ -210,8 +215,9 @@ def test_without_a_cache_a_time_limited_solve_runs_interpreted(tmp_path):
     root = Path(__file__).resolve().parents[2]
     code = ("import json; from heuristics.memetic import kernels_ready, solve_memetic, MemeticParams; "
             "from instances.generator import generate_instance; from instances.stopping import Deadline; "
+            "from tests.heuristics.test_interpreted import yard_instance; "
             "from instances.validate import validate; ready = kernels_ready(); "
-            "inst = generate_instance(fields=2, machines=3, seed=1); "
+            f"inst = {make}; "
             "r = solve_memetic(inst, 'time', MemeticParams(iterations=None), deadline=Deadline(0.5)); "
             "validate(inst, r.solution); "
             "print(json.dumps([ready, r.stats.compiled, r.status.value]))")

@@ -323,3 +323,48 @@ def test_the_labelling_tightened_by_the_relaxation_still_bounds_the_orienteering
                 assert both.front[g] >= opt - 1e-9, (i, g)
         assert both.value >= brute_orienteering(inst, k, pi, T) - 1e-9, i
     assert tighter > 0  # the two bounds differ somewhere
+
+
+def test_the_kernels_as_plain_python_price_exactly_as_compiled(monkeypatch) -> None:
+    """Issue 30: every kernel of the pricing also runs as plain Python (``NUMBA_DISABLE_JIT=1``, no numba) with the
+    compiled results, on machines at yards (starting and ending at one, or ending at another) with ready times."""
+    import models.pricing as pricing
+    from instances import compiled
+
+    if not compiled.AVAILABLE:
+        pytest.skip("kernels not compiled: nothing to compare")
+    rng = np.random.default_rng(30)
+    runs = []
+    for i in range(4):
+        L, M = 5 + i % 2, 2
+        base = random_matrix_instance(rng, L, M, break_triangle=bool(i % 2), machines=random_machines(rng, M),
+                                      yards=2, ready=40.0)
+        m0, m1 = base.machines
+        inst = Instance("yards", base.line_length, base.distance,
+                        (m0.replace(start=L + 1, end=L + 1), m1.replace(end=L + 2)))
+        for k in range(M):
+            pi = rng.uniform(0.0, 1.0, L) * (rng.random(L) < 0.8)
+            full = float(route_times(inst, tuple((p, 0) for p in range(1, L + 1)))[k])
+            T = inst.ready_s[k] + 0.6 * full
+            runs.append((inst, k, pi, T, np.linspace(0.5 * T, T, 4)))
+    small = PricingParams(ng_start=1, ng_max=3, qroute_buckets=60, completion_buckets=60)
+
+    def outcomes() -> list:
+        out = []
+        for inst, k, pi, T, grid in runs:
+            pricer = Pricer(inst, is_symmetric(inst), small)
+            out += [pricer.price(k, pi, 0.1, T, FAST), pricer.price(k, pi, 0.1, T, FULL),
+                    pricer.price(k, pi, 0.1, T, EXACT, grid=grid), pricer.relaxed(k, pi, 0.1, T, grid=grid)]
+        return out
+
+    want = outcomes()
+    for name, value in list(vars(pricing).items()):
+        if compiled.is_compiled(value):
+            monkeypatch.setattr(pricing, name, value.py_func)
+    assert not compiled.is_compiled(pricing._label)
+    got = outcomes()
+    assert any(o.routes for o in want)
+    for a, b in zip(want, got):
+        assert (b.value, b.routes, b.exact, b.labels, b.extensions) == (a.value, a.routes, a.exact, a.labels,
+                                                                         a.extensions)
+        assert (a.front is None and b.front is None) or np.array_equal(a.front, b.front)
