@@ -5,8 +5,13 @@ nothing is written in that case. Every plan printed or written is re-scored
 by the one evaluator (:mod:`instances.evaluate`).
 
 Outputs: every command checks all its output paths before any work
-(:func:`instances.outputs.check_outputs`: never over an input, never a
-directory) and writes each atomically. Ctrl-C: the first one asks every
+(:func:`instances.outputs.check_outputs`: only a regular file or a new name,
+never a device, FIFO, socket or directory, never an input; a symlink is
+written at its target) and writes each atomically. ``-`` is standard output
+where a run writes exactly one file (``generate``, ``export`` with one of
+``-o``/``--geojson``, ``solve``, ``certify``, ``import``); standard output then
+carries that file alone, so the summary is not printed and ``--json`` is
+refused. Ctrl-C: the first one asks every
 running solve to stop (:func:`instances.stopping.request_interrupt`); ``solve``,
 ``certify`` and ``replan`` then print and write the best plan so far with status
 ``interrupted`` and exit 130 (nothing is written when no plan exists yet); a
@@ -39,7 +44,7 @@ from instances.errors import EdvrpError, InvalidSolution
 from instances.evaluate import evaluate
 from instances.io import load_instance, load_solution, save_instance, save_matrix, save_result
 from instances.objectives import parse_objective
-from instances.outputs import check_outputs
+from instances.outputs import check_outputs, is_stdout
 from instances.solution import Solution
 from instances.stopping import clear_interrupt, interrupt_requested, request_interrupt
 from instances.validate import validate
@@ -47,17 +52,29 @@ from instances.validate import validate
 log = logging.getLogger("edvrp")
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse with exit code 2 and a one-line message (its default is already 2).
+def one_line(text: str) -> str:
+    """``text`` on one line (a newline in a file name must not make a refusal two lines)."""
+    return text.replace("\r", "\\r").replace("\n", "\\n")
 
-    ``help_hook`` (if set) runs just before the help is formatted, so help text
-    that needs imports (the list of solve methods) costs nothing otherwise.
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with exit code 2, a one-line message and no abbreviated options.
+
+    Abbreviations are off (``allow_abbrev=False``) on every parser and
+    sub-parser, which are all of this class: ``certify --warm-start X`` is an
+    unknown option, not ``--warm-start-method X``. ``help_hook`` (if set) runs
+    just before the help is formatted, so help text that needs imports (the
+    list of solve methods) costs nothing otherwise.
     """
 
     help_hook = None
 
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs["allow_abbrev"] = False
+        super().__init__(*args, **kwargs)
+
     def error(self, message: str) -> None:  # type: ignore[override]
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2, f"{self.prog}: error: {one_line(message)}\n")
 
     def format_help(self) -> str:
         if self.help_hook is not None:
@@ -75,10 +92,23 @@ def scored(instance, solution: Solution) -> Solution:
     return solution.replace(values=evaluate(instance, solution).values, instance=instance.name)
 
 
+def _stdout_alone(args: argparse.Namespace, *options: str) -> bool:
+    """Whether one of ``options`` is ``-``; then it is refused with ``--json`` (both on standard output)."""
+    to_stdout = any(is_stdout(getattr(args, o, None)) for o in options)
+    if to_stdout and getattr(args, "json", False):
+        raise EdvrpError("--json: -o - already writes the file to standard output; give one of them")
+    return to_stdout
+
+
 def emit_result(args: argparse.Namespace, result) -> None:
-    """Print a :class:`~instances.result.Result` (JSON or a readable summary) and write it with ``-o``."""
+    """Print a :class:`~instances.result.Result` (JSON or a readable summary) and write it with ``-o``.
+
+    With ``-o -`` the file is all that goes to standard output.
+    """
     if getattr(args, "output", None):
         save_result(result, args.output)
+        if is_stdout(args.output):
+            return
     if getattr(args, "json", False):
         print(json.dumps(result.to_dict(), indent=1))
         return
@@ -140,12 +170,14 @@ def _stop_if_interrupted() -> None:
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
-    check_outputs([], [("-o/--output", args.output)])
+    check_outputs([], [("-o/--output", args.output)], stdout=True)
     from instances.generator import generate_instance
 
     inst = generate_instance(fields=args.fields, machines=args.machines, seed=args.seed,
                              swath_width=args.swath_width, fleet=args.fleet, lines=args.lines)
     save_instance(inst, args.output)
+    if is_stdout(args.output):
+        return 0
     print(f"wrote {args.output}: {inst.n_lines} lines + depot = {inst.n_lines + 1} nodes, "
           f"{inst.n_machines} machines")
     return 0
@@ -156,7 +188,9 @@ def cmd_export(args: argparse.Namespace) -> int:
         args.parser.error("the following arguments are required: -o/--output or --geojson")
     if args.solution and not args.geojson:
         args.parser.error("a plan (SOLUTION.json) is only written with --geojson")
-    check_outputs([args.instance, args.solution], [("-o/--output", args.output), ("--geojson", args.geojson)])
+    # `-` only where this run writes one file: -o or --geojson, not both
+    check_outputs([args.instance, args.solution], [("-o/--output", args.output), ("--geojson", args.geojson)],
+                  stdout=not (args.output and args.geojson), not_stdout="-o and --geojson are two files")
     inst = load_instance(args.instance)
     sol = _scored_file(inst, args.solution) if args.solution else None
     fc = None
@@ -168,24 +202,34 @@ def cmd_export(args: argparse.Namespace) -> int:
         save_matrix(inst, args.output)
         from instances.io import matrix_format
 
-        print(f"wrote {args.output} ({matrix_format(inst)}, {inst.n_lines} lines)")
+        if not is_stdout(args.output):
+            print(f"wrote {args.output} ({matrix_format(inst)}, {inst.n_lines} lines)")
     if fc is not None:
         from instances.geojson_export import write_collection
 
         write_collection(fc, args.geojson)
-        print(f"wrote {args.geojson} (GeoJSON, {len(fc['features'])} features, {fc['edvrp']['coordinates']})")
+        if not is_stdout(args.geojson):
+            print(f"wrote {args.geojson} (GeoJSON, {len(fc['features'])} features, "
+                  f"{fc['edvrp']['coordinates']})")
     return 0
 
 
 def _scored_file(inst, path: str) -> Solution:
-    """Load, validate and re-score a solution file; errors name the file."""
+    """Load, validate and re-score a solution file; errors name the file.
+
+    A plan made for another instance is a warning only once it validated; an
+    invalid one is one error line that says so too (never a warning and an error).
+    """
     sol = load_solution(path)
-    if sol.instance is not None and sol.instance != inst.name:
-        log.warning("%s: plan was made for instance %r, scoring it on %r", path, sol.instance, inst.name)
+    other = sol.instance is not None and sol.instance != inst.name
     try:
-        return scored(inst, sol)
+        out = scored(inst, sol)
     except InvalidSolution as exc:
-        raise InvalidSolution(f"{path}: {exc}") from None
+        made = f" (the plan was made for instance {sol.instance!r}, not {inst.name!r})" if other else ""
+        raise InvalidSolution(f"{path}: {exc}{made}") from None
+    if other:
+        log.warning("%s: plan was made for instance %r, scoring it on %r", path, sol.instance, inst.name)
+    return out
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
@@ -223,7 +267,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
         if not method.warm_start:
             raise EdvrpError(f"--warm-start-method: method {method.name!r} does not use a warm start")
         start_method = get_method(args.warm_start_method)
-    check_outputs([args.instance, args.warm_start], [("-o/--output", args.output)])
+    check_outputs([args.instance, args.warm_start], [("-o/--output", args.output)], stdout=True)
+    quiet = _stdout_alone(args, "output")
     inst = load_instance(args.instance)
     warm = _scored_file(inst, args.warm_start) if args.warm_start else None
     _stop_if_interrupted()
@@ -232,7 +277,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
         chained = solve_warm(inst, objective, method.name, start_method.name, time_limit=_left(args.time_limit),
                              seed=args.seed, params=params)
-        if not args.json:
+        if not (args.json or quiet):
             print(f"warm start: {start_method.name} {chained.start.value:.6g} "
                   f"({chained.start.status.value}, {chained.start.runtime_s:.2f} s)")
         res = chained.result
@@ -248,7 +293,8 @@ def cmd_certify(args: argparse.Namespace) -> int:
     from instances.result import Status
 
     objective = parse_objective(args.objective)
-    check_outputs([args.instance], [("-o/--output", args.output)])
+    check_outputs([args.instance], [("-o/--output", args.output)], stdout=True)
+    quiet = _stdout_alone(args, "output")
     inst = load_instance(args.instance)
     _stop_if_interrupted()
     start = None if args.warm_start_method == "none" else args.warm_start_method
@@ -257,7 +303,8 @@ def cmd_certify(args: argparse.Namespace) -> int:
                   seed=args.seed)
     if args.output:
         save_result(res, args.output)
-    print(json.dumps(certify_dict(res), indent=1) if args.json else certify_summary(res))
+    if not quiet:
+        print(json.dumps(certify_dict(res), indent=1) if args.json else certify_summary(res))
     return 130 if res.status is Status.INTERRUPTED else 0
 
 
@@ -270,7 +317,8 @@ def cmd_replan(args: argparse.Namespace) -> int:
     method = get_method(args.method)
     objective = parse_objective(args.objective)
     at = check_at(args.at)
-    check_outputs([args.instance, args.plan], [("--residual", args.residual), ("-o/--output", args.output)])
+    check_outputs([args.instance, args.plan], [("--residual", args.residual), ("-o/--output", args.output)],
+                  not_stdout="replan writes two files")
     inst = load_instance(args.instance)
     plan = _scored_file(inst, args.plan)
     _stop_if_interrupted()
@@ -319,7 +367,8 @@ def _replan_parts(args: argparse.Namespace, inst, plan: Solution):
 def cmd_render(args: argparse.Namespace) -> int:
     from instances.render import figure_format
 
-    check_outputs([args.instance, args.solution, args.replan, args.residual], [("-o/--output", args.output)])
+    check_outputs([args.instance, args.solution, args.replan, args.residual], [("-o/--output", args.output)],
+                  not_stdout="render picks the image format by the file name's suffix")
     figure_format(args.output)
     inst = load_instance(args.instance)
     if inst.farm is None:
@@ -344,10 +393,12 @@ def cmd_render(args: argparse.Namespace) -> int:
 def cmd_import_carp(args: argparse.Namespace) -> int:
     from instances.readers.carp import read_carp, unit_machines
 
-    check_outputs([args.file], [("-o/--output", args.output)])
+    check_outputs([args.file], [("-o/--output", args.output)], stdout=True)
     fleet = unit_machines(args.machines, args.work_speed, args.idle_speed, args.work_fuel, args.idle_fuel)
     inst = read_carp(args.file, fleet)
     save_matrix(inst, args.output)
+    if is_stdout(args.output):
+        return 0
     print(f"wrote {args.output} (edvrp-matrix/1): {inst.name}, {inst.n_lines} lines "
           f"(total length {inst.line_length.sum():g}), {inst.n_machines} machines, lines passable")
     return 0
@@ -356,11 +407,13 @@ def cmd_import_carp(args: argparse.Namespace) -> int:
 def cmd_import_geojson(args: argparse.Namespace) -> int:
     from instances.readers.geojson import read_geojson
 
-    check_outputs([args.file], [("-o/--output", args.output)])
+    check_outputs([args.file], [("-o/--output", args.output)], stdout=True)
     inst = read_geojson(args.file, args.swath_width, args.headland, machines=args.machines, fleet=args.fleet,
                         seed=args.seed, metric=args.metric, crs=args.crs, pieces=args.pieces,
                         max_depot_gap=args.depot_gap)
     save_instance(inst, args.output)
+    if is_stdout(args.output):
+        return 0
     crs = inst.meta.get("crs")
     print(f"wrote {args.output} (edvrp-instance/1): {inst.farm.n_fields} fields, {inst.n_lines} lines + depot = "
           f"{inst.n_lines + 1} nodes, {inst.n_machines} machines, "
@@ -378,7 +431,8 @@ def _add_import_parsers(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--machines", type=positive_int, default=1, help="K identical machines (default 1)")
     for opt in ("work-speed", "idle-speed", "work-fuel", "idle-fuel"):
         c.add_argument(f"--{opt}", type=nonneg_float, default=1.0, help="per machine (default 1)")
-    c.add_argument("-o", "--output", required=True, metavar="INSTANCE.json")
+    c.add_argument("-o", "--output", required=True, metavar="INSTANCE.json",
+                   help="write edvrp-matrix/1 here (- for standard output)")
     c.set_defaults(func=cmd_import_carp)
 
     j = fmt.add_parser("geojson", help="fields drawn in a GIS (GeoJSON polygons, depot point, roads) as a farm")
@@ -397,7 +451,8 @@ def _add_import_parsers(sub: argparse._SubParsersAction) -> None:
                    help="work every piece of a line cut by a hole or a concave edge (default), or the longest")
     j.add_argument("--depot-gap", type=nonneg_float, default=None, metavar="M",
                    help="longest straight link (m) from the depot to a field edge or road (default 100)")
-    j.add_argument("-o", "--output", required=True, metavar="FARM.json", help="write edvrp-instance/1 here")
+    j.add_argument("-o", "--output", required=True, metavar="FARM.json",
+                   help="write edvrp-instance/1 here (- for standard output)")
     j.set_defaults(func=cmd_import_geojson)
 
 
@@ -425,7 +480,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--fleet", default=None, help="a named fleet instead of random machines (paper4)")
     g.add_argument("--lines", type=positive_int, default=None,
                    help="tiny mode: one small field with N lines")
-    g.add_argument("-o", "--output", required=True, metavar="FARM.json", help="write edvrp-instance/1 here")
+    g.add_argument("-o", "--output", required=True, metavar="FARM.json",
+                   help="write edvrp-instance/1 here (- for standard output)")
     g.set_defaults(func=cmd_generate)
 
     e = sub.add_parser("export", help="write an instance as edvrp-matrix/1 (/2 with yards), or a farm and plan "
@@ -433,10 +489,11 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("instance", help="instance file (edvrp-instance/1 or edvrp-matrix/1|2)")
     e.add_argument("solution", nargs="?", help="optional plan (edvrp-solution/1) to add to the GeoJSON")
     e.add_argument("-o", "--output", default=None, metavar="MATRIX.json",
-                   help="write edvrp-matrix/1 here (/2 when machines start or end at yards or have ready times)")
+                   help="write edvrp-matrix/1 here (/2 when machines start or end at yards or have ready times; "
+                        "- for standard output, without --geojson)")
     e.add_argument("--geojson", default=None, metavar="OUT.geojson",
                    help="write fields, headlands, lines, entrances, passable graph and routes as GeoJSON "
-                        "(lon/lat when the farm was imported from lon/lat)")
+                        "(lon/lat when the farm was imported from lon/lat; - for standard output, without -o)")
     e.add_argument("--metric", action="store_true", help="GeoJSON in metres (the farm's CRS) even for lon/lat farms")
     e.set_defaults(func=cmd_export, parser=e)
 
@@ -469,7 +526,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--verbose", action="store_true", help="show the solver's log")
     s.add_argument("--json", action="store_true",
                    help="print the result as edvrp-solution/1 JSON (plan, values, status, bound, gap, stats)")
-    s.add_argument("-o", "--output", default=None, metavar="SOL.json", help="write the plan (edvrp-solution/1) here")
+    s.add_argument("-o", "--output", default=None, metavar="SOL.json",
+                   help="write the plan (edvrp-solution/1) here (- for standard output, then nothing else is printed)")
     s.set_defaults(func=cmd_solve)
 
     c = sub.add_parser("certify", help="run a heuristic, warm-start exact solvers from it, certify its gap")
@@ -490,7 +548,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--json", action="store_true",
                    help="print heuristic, best, bound, gap, status and per-solver details as JSON")
     c.add_argument("-o", "--output", default=None, metavar="SOL.json",
-                   help="write the best plan (edvrp-solution/1) here")
+                   help="write the best plan (edvrp-solution/1) here (- for standard output, then nothing else "
+                        "is printed)")
     c.set_defaults(func=cmd_certify)
 
     rp = sub.add_parser("replan", help="a breakdown at time T: re-plan what is left (residual instance + new plan)")
@@ -559,7 +618,7 @@ def _main(argv: Sequence[str] | None) -> int:
     try:
         return int(args.func(args) or 0)
     except EdvrpError as exc:
-        print(f"edvrp: error: {exc}", file=sys.stderr)
+        print(f"edvrp: error: {one_line(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("edvrp: interrupted", file=sys.stderr)
