@@ -465,6 +465,8 @@ def _list_methods(parser: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from edvrp.methods import method_names
+
     p = _Parser(prog="edvrp", description="Entrance-dependent vehicle routing in farms.")
     p.add_argument("-v", "--log-level", default="WARNING", type=str.upper,
                    choices=["DEBUG", "INFO", "WARNING", "ERROR"], help="logging level (default WARNING)")
@@ -533,9 +535,9 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("certify", help="run a heuristic, warm-start exact solvers from it, certify its gap")
     c.add_argument("instance", help="edvrp-instance/1 or edvrp-matrix/1|2 file")
     c.add_argument("--objective", required=True, help="distance|time|fuel (or s|t|c)")
-    c.add_argument("--heuristic", default="oga", choices=["oga", "oga-greedy", "oga-sort", "ga-no-order", "memetic"],
+    c.add_argument("--heuristic", default="oga", choices=method_names(heuristic=True),
                    help="heuristic to certify (default oga, paper configuration)")
-    c.add_argument("--warm-start-method", default="memetic", choices=["memetic", "oga", "none"],
+    c.add_argument("--warm-start-method", default="memetic", choices=[*method_names(heuristic=True), "none"],
                    help="also run this heuristic (15 %% of the time after the first) and start the exact solvers "
                         "from the better plan; the certificate stays the heuristic's (default memetic; none: off)")
     c.add_argument("--exact", default="mip", choices=["mip", "routing", "both"],
