@@ -37,8 +37,17 @@ boundaries, roads, connectors and headland links. By default a working line
 that a hole or a concave boundary cuts in pieces keeps every piece
 (``pieces="all"``).
 
-Every problem raises :class:`EdvrpError` naming ``features[k]`` (and the
-field's name and the property) and saying what is wrong.
+Limits: a ring (or a road) has at most :data:`MAX_RING_VERTICES` positions
+and a file at most :data:`MAX_FILE_VERTICES` in all its rings and roads
+(the farm's boundary graph grows faster than linearly with them: a
+2000-position circle takes about 6 s to import); simplify a denser boundary
+in the GIS first (a tolerance of a few centimetres, far below any swath
+width, keeps the field). Lon/lat input must lie in the UTM range
+(latitude -80..84).
+
+Every problem raises :class:`EdvrpError` naming the file and ``features[k]``
+(and the field's name and the property) and saying what is wrong; so does a
+geometry that GEOS cannot build.
 """
 
 from __future__ import annotations
@@ -54,6 +63,7 @@ from typing import Any
 
 import numpy as np
 import shapely
+from shapely.errors import ShapelyError
 from shapely.geometry import LineString, Point, Polygon
 from shapely.ops import nearest_points, polylabel
 
@@ -73,6 +83,12 @@ ROAD_SNAP = 5.0
 MAX_DEPOT_GAP = 100.0
 #: Fields overlapping by more than this (m^2) are refused.
 OVERLAP_TOL = 1.0
+#: Most positions of one ring or road (a closing position not counted).
+MAX_RING_VERTICES = 2000
+#: Most positions of a file, in all its rings and roads.
+MAX_FILE_VERTICES = 10_000
+#: The UTM range of lon/lat input (degrees of latitude).
+UTM_LAT = (-80.0, 84.0)
 _ON = 1e-6  # m: "on" a line
 
 ROLES = ("field", "depot", "yard", "road", "derived")
@@ -108,6 +124,9 @@ def _position(p: Any, where: str) -> tuple[float, float]:
 def _positions(v: Any, where: str, minimum: int) -> np.ndarray:
     if not isinstance(v, list):
         raise EdvrpError(f"{where}: must be a list of positions")
+    n = len(v) - (len(v) > 1 and v[0] == v[-1])
+    if n > MAX_RING_VERTICES:  # counted before any is read
+        raise _ring_too_long(where, n)
     pts = np.array([_position(p, f"{where}[{k}]") for k, p in enumerate(v)], dtype=float).reshape(-1, 2)
     if len(pts) < minimum:
         raise EdvrpError(f"{where}: needs at least {minimum} positions, got {len(pts)}")
@@ -186,6 +205,43 @@ def _yard(k: int, props: dict, coords: Any, where: str, seen: list[_Yard]) -> _Y
     pos = np.array(_position(coords, f"{where}: {fw}.geometry.coordinates"), dtype=float)
     return _Yard(k, name, pos, tuple(ms))
 
+def _ring_too_long(where: str, n: int) -> EdvrpError:
+    return EdvrpError(f"{where}: {n} positions, more than {MAX_RING_VERTICES} in one ring or road (simplify "
+                      "it in the GIS first, e.g. to 0.05 m)")
+
+
+def _count_positions(f: Any, fw: str) -> tuple[int, str | None, int]:
+    """(positions of a feature's rings and lines, the first one over :data:`MAX_RING_VERTICES`, its size).
+
+    Counted before any position is read; anything malformed counts 0 here
+    and is refused by the parse.
+    """
+    try:
+        geom = f["geometry"]
+        gt, coords = geom["type"], geom["coordinates"]
+        base = f"{fw}.geometry.coordinates"
+        if gt == "Polygon":
+            parts = [(f"{base}[{i}]", r) for i, r in enumerate(coords)]
+        elif gt == "MultiPolygon":
+            parts = [(f"{base}[{j}][{i}]", r) for j, poly in enumerate(coords) for i, r in enumerate(poly)]
+        elif gt == "LineString":
+            parts = [(base, coords)]
+        elif gt == "MultiLineString":
+            parts = [(f"{base}[{j}]", r) for j, r in enumerate(coords)]
+        else:
+            return 0, None, 0
+    except (TypeError, KeyError, IndexError):
+        return 0, None, 0
+    total, long, size = 0, None, 0
+    for path, r in parts:
+        if isinstance(r, list):
+            n = len(r) - (len(r) > 1 and r[0] == r[-1])
+            total += n
+            if n > MAX_RING_VERTICES and long is None:
+                long, size = path, n
+    return total, long, size
+
+
 def _features(data: Any, where: str) -> _Parsed:
     if not isinstance(data, dict):
         raise EdvrpError(f"{where}: expected a GeoJSON object at the top level")
@@ -199,8 +255,16 @@ def _features(data: Any, where: str) -> _Parsed:
     else:
         raise EdvrpError(f"{where}: type {show(kind)} is not 'FeatureCollection' or 'Feature'")
     out = _Parsed([], None, [], [])
+    total = 0
     for k, f in enumerate(feats):
         fw = f"features[{k}]"
+        n, long, size = _count_positions(f, fw)
+        if long is not None:
+            raise _ring_too_long(f"{where}: {long}", size)
+        total += n
+        if total > MAX_FILE_VERTICES:
+            raise EdvrpError(f"{where}: {fw}: the file has more than {MAX_FILE_VERTICES} positions in its rings "
+                             "and roads up to this feature (simplify them in the GIS first, e.g. to 0.05 m)")
         if not isinstance(f, dict) or f.get("type") != "Feature":
             raise EdvrpError(f"{where}: {fw}: not a GeoJSON Feature object")
         props = f.get("properties") or {}
@@ -283,6 +347,17 @@ def _check_lonlat(p: _Parsed, where: str) -> None:
                              "(metric coordinates? pass --metric or --crs EPSG:code)")
 
 
+def _check_utm(p: _Parsed, where: str) -> None:
+    """Lon/lat input must lie where UTM is defined (the message names the feature, not only the point)."""
+    lo, hi = UTM_LAT
+    for label, pts in _labelled_points(p):
+        bad = (pts[:, 1] < lo) | (pts[:, 1] > hi)
+        if bad.any():
+            q = pts[np.flatnonzero(bad)[0]]
+            raise EdvrpError(f"{where}: {label}: ({q[0]:g}, {q[1]:g}) is outside the UTM range "
+                             f"(lon -180..180, lat {lo:g}..{hi:g})")
+
+
 def _check_metric(p: _Parsed, where: str) -> None:
     """Local metric input becomes the farm's coordinates as it is: |x|, |y| <= COORD_MAX."""
     for label, pts in _labelled_points(p):
@@ -308,6 +383,7 @@ def _frame(p: _Parsed, data: dict, where: str, metric: bool, crs: str | int | No
     pts = _all_points(p)
     if geographic:
         _check_lonlat(p, where)
+        _check_utm(p, where)
         centre = shapely.MultiPoint([tuple(q) for q in np.concatenate([f.rings[0] for f in p.fields])]).centroid
         farm_crs = FarmCRS(utm_epsg(centre.x, centre.y))
         farm_crs = FarmCRS(farm_crs.epsg, local_offset(farm_crs.forward(pts)))
@@ -369,6 +445,11 @@ def _field_polygon(f: _Field, to_xy, where: str) -> Polygon:
     return poly
 
 
+def _several(labels: list[str], what: str) -> str:
+    """``features[1], features[4] (fields)``, the first four named."""
+    return ", ".join(labels[:4]) + (", ..." if len(labels) > 4 else "") + f" ({what})"
+
+
 def _machines(machines: int | None, fleet: str | None, seed: int) -> tuple[Machine, ...]:
     if machines is not None and fleet is not None:
         raise EdvrpError("--machines and --fleet: give one of them")
@@ -406,6 +487,19 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
         local metric frame) and ``meta["source"]`` (the feature of each field,
         the depot and the roads).
     """
+    at = ["the farm"]  # what is being built: a GEOS failure names it
+    try:
+        return _parse(data, swath_width, headland, machines, fleet, seed, metric, crs, pieces, max_depot_gap,
+                      name, where, at)
+    except (ShapelyError, MemoryError) as exc:  # GEOS's own errors (bad_alloc, topology ...)
+        why = (str(exc).splitlines() or [type(exc).__name__])[0][:120]
+        raise EdvrpError(f"{where}: {at[0]}: the geometry cannot be built ({why})") from None
+
+
+def _parse(data: Any, swath_width: float, headland: float | None, machines: int | None, fleet: str | None,
+           seed: int, metric: bool, crs: str | int | None, pieces: str, max_depot_gap: float | None,
+           name: str, where: str, at: list[str]) -> Instance:
+    """The body of :func:`parse_geojson`; ``at[0]`` says which feature is being built."""
     w, h = swath_and_headland(swath_width, headland, ("--swath-width", "--headland"))
     if max_depot_gap is None:
         max_depot_gap = MAX_DEPOT_GAP
@@ -418,19 +512,24 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
         raise EdvrpError(f"{where}: no depot: add a Point feature with \"role\": \"depot\"")
     to_xy, farm_crs, lonlat = _frame(p, data, where, metric, crs)
 
-    polys = [_field_polygon(f, to_xy, where) for f in p.fields]
+    polys = []
+    for f in p.fields:
+        at[0] = f.label
+        polys.append(_field_polygon(f, to_xy, where))
     for f, poly in zip(p.fields, polys):
         if max(map(abs, poly.bounds)) > COORD_MAX:
             raise EdvrpError(f"{where}: {f.label}: reaches more than {COORD_MAX:g} m from the farm's "
                              "origin (the farm is too large)")
     for a in range(len(polys)):
         for b in range(a + 1, len(polys)):
+            at[0] = f"{p.fields[a].label} and {p.fields[b].label}"
             ov = polys[a].intersection(polys[b]).area
             if ov > OVERLAP_TOL:
                 raise EdvrpError(f"{where}: {p.fields[a].label} and {p.fields[b].label} overlap "
                                  f"({ov:.1f} m^2): fields may share edges but not area")
     areas = []
     for f, poly in zip(p.fields, polys):
+        at[0] = f.label
         area = working_area(poly, h)
         if area.is_empty:
             # the widest inscribed circle (pole of inaccessibility) must be wider than 2 h
@@ -453,6 +552,7 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
         else:
             angles.append(math.radians(f.angle_deg))
 
+    at[0] = _several([f"features[{k}]" for k, _ in p.roads], "roads") if p.roads else "the fields"
     rings = [LineString(poly.exterior.coords) for poly in polys]
     holes = [[LineString(r.coords) for r in poly.interiors] for poly in polys]
     roads = _join_roads([to_xy(r) for _, r in p.roads], rings + [g for hs in holes for g in hs])
@@ -506,6 +606,7 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
                                  f"also parked at features[{parked[m].feature}]")
             parked[m] = y
 
+    at[0] = _several([f"features[{k}]" for k in sorted({f.feature for f in p.fields})], "fields")
     try:
         farm = build_farm(polys, w, h, tuple(dxy), road_lines, angles, pieces,
                           yards=[(y.name, tuple(q)) for y, q in zip(p.yards, yard_xy)])
@@ -545,7 +646,7 @@ def read_geojson(path: str | os.PathLike, swath_width: float, headland: float | 
     """:func:`parse_geojson` of a file; the instance is named after the file (or its ``name`` member)."""
     from instances.io import read_json
 
-    data = read_json(path)
+    data = read_json(path, kind="geojson")
     name = data.get("name") if isinstance(data, dict) and isinstance(data.get("name"), str) else Path(path).stem
     return parse_geojson(data, swath_width, headland, name=name, where=Path(path).name, **kw)
 

@@ -302,3 +302,75 @@ def test_working_area_falling_apart_warns(caplog):
         inst = parse_geojson(collection(d.field(bell, name="dumbbell"), d.depot((0, 0))), W, H, metric=True)
     assert "features[0] (field 'dumbbell'): the working area falls apart" in caplog.text
     assert max(x for ln in inst.farm.lines for x, _ in ln.entrances) < 200  # the west bell only
+
+
+# -- limits: vertices per ring and per file, GEOS failures, the UTM range ------------------------------
+def _circle(n: int, r: float = 300.0) -> list[tuple[float, float]]:
+    t = np.linspace(0.0, 2 * math.pi, n, endpoint=False)
+    return [(r * math.cos(a), r * math.sin(a)) for a in t]
+
+
+def test_a_ring_at_the_vertex_cap_is_read_and_one_past_it_refused():
+    from instances.readers.geojson import MAX_RING_VERTICES
+
+    m = Drawer(metric=True)
+    ring = _circle(MAX_RING_VERTICES)
+    inst = parse_geojson(collection(m.field(ring, name="round"), m.depot(ring[0])), W, metric=True)
+    assert len(inst.farm.fields[0].exterior.coords) == MAX_RING_VERTICES + 1  # kept as drawn, closed
+    big = collection(m.field(_circle(MAX_RING_VERTICES + 1), name="round"), m.depot(ring[0]))
+    with pytest.raises(EdvrpError, match=rf"^big.geojson: features\[0\].geometry.coordinates\[0\]: "
+                                         rf"{MAX_RING_VERTICES + 1} positions, more than {MAX_RING_VERTICES} "
+                                         r"in one ring or road"):
+        parse_geojson(big, W, metric=True, where="big.geojson")
+
+
+def test_a_50000_vertex_sawtooth_is_refused_before_any_geometry(monkeypatch):
+    from instances.readers import geojson
+
+    def no_geometry(*a, **k):
+        raise AssertionError("the geometry was built")
+
+    monkeypatch.setattr(geojson, "_field_polygon", no_geometry)
+    m = Drawer(metric=True)
+    top = [(600.0 - 600.0 * k / 24_999, 300.0 + 5.0 * (k % 2)) for k in range(25_000)]
+    saw = [(0.0, 0.0), (600.0, 0.0), *top]
+    with pytest.raises(EdvrpError, match=r"features\[0\].geometry.coordinates\[0\]: 25002 positions"):
+        parse_geojson(collection(m.field(saw), m.depot((0, 0))), W, metric=True)
+
+
+def test_the_file_vertex_cap_names_the_feature_that_passes_it():
+    from instances.readers.geojson import MAX_FILE_VERTICES, MAX_RING_VERTICES
+
+    m = Drawer(metric=True)
+    per = MAX_RING_VERTICES
+    k = MAX_FILE_VERTICES // per  # fields at the ring cap; the next one passes the file cap
+    fields = [m.field([(x + 1000.0 * i, y) for x, y in _circle(per, 300.0)]) for i in range(k + 1)]
+    with pytest.raises(EdvrpError, match=rf"f.geojson: features\[{k}\]: the file has more than "
+                                         rf"{MAX_FILE_VERTICES} positions in its rings and roads"):
+        parse_geojson(collection(*fields, m.depot((300, 0))), W, metric=True, where="f.geojson")
+
+
+def test_a_geos_failure_is_one_line_naming_the_file_and_the_feature(monkeypatch):
+    from shapely.errors import GEOSException
+
+    from instances.readers import geojson
+
+    def bad_alloc(poly, h):
+        raise GEOSException("std::bad_alloc")
+
+    monkeypatch.setattr(geojson, "working_area", bad_alloc)
+    m = Drawer(metric=True)
+    fc = collection(m.field(rectangle(0, 0, 300, 200), name="north"), m.depot((0, 0)))
+    with pytest.raises(EdvrpError) as exc:
+        parse_geojson(fc, W, metric=True, where="g.geojson")
+    assert str(exc.value) == ("g.geojson: features[0] (field 'north'): the geometry cannot be built "
+                              "(std::bad_alloc)")
+
+
+@pytest.mark.parametrize("lat", [89.9993, -80.5, 84.01])
+def test_a_field_outside_the_utm_range_names_the_file_and_the_feature(lat):
+    d = Drawer(lon0=11.622, lat0=lat)
+    fc = collection(d.depot((0, 0)), d.field(rectangle(0, 0, 30, 20), name="pole"))
+    with pytest.raises(EdvrpError, match=r"^pole.geojson: features\[1\] \(field 'pole'\): \(11.622, "
+                                         r"-?\d+\.\d+\) is outside the UTM range \(lon -180..180, lat -80..84\)"):
+        parse_geojson(fc, W, where="pole.geojson")
