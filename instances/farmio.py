@@ -37,14 +37,23 @@ from __future__ import annotations
 
 from typing import Any
 
-from shapely.errors import GEOSException
+from shapely.errors import ShapelyError
 from shapely.geometry import Polygon
 
 from instances import cache
 from instances.crs import crs_member
 from instances.errors import EdvrpError
 from instances.instance import Instance
-from instances.numbers import ANGLE_MAX, COORD_MAX, LENGTH_MAX, SWATH_MIN, number, show
+from instances.numbers import (
+    ANGLE_MAX,
+    COORD_MAX,
+    LENGTH_MAX,
+    MAX_FILE_VERTICES,
+    MAX_RING_VERTICES,
+    SWATH_MIN,
+    number,
+    show,
+)
 
 FARM_FORMAT = "edvrp-instance/1"
 
@@ -57,9 +66,17 @@ def _point(p: Any, where: str) -> tuple[float, float]:
     return x, y
 
 
-def _points(v: Any, where: str, minimum: int) -> list[tuple[float, float]]:
+def _points(v: Any, where: str, minimum: int, count: list[int] | None = None) -> list[tuple[float, float]]:
+    """A ring or road: at most MAX_RING_VERTICES points, ``count[0]`` (the file's total) at most MAX_FILE_VERTICES."""
     if not isinstance(v, list):
         raise EdvrpError(f"{where}: must be a list of [x, y] points")
+    if len(v) > MAX_RING_VERTICES:  # counted before any is read
+        raise EdvrpError(f"{where}: {len(v)} points, more than {MAX_RING_VERTICES} in one ring or road")
+    if count is not None:
+        count[0] += len(v)
+        if count[0] > MAX_FILE_VERTICES:
+            raise EdvrpError(f"{where}: the file has more than {MAX_FILE_VERTICES} points in its rings and "
+                             "roads up to here")
     out = [_point(p, f"{where}[{k}]") for k, p in enumerate(v)]
     if len(out) < minimum:
         raise EdvrpError(f"{where}: needs at least {minimum} points, got {len(out)}")
@@ -117,13 +134,15 @@ def instance_from_farm_dict(d: Any, where: str = "farm") -> Instance:
         Naming the file and the field (``fields[2].outline[3]``, ``depot``,
         ``machines`` ...) on bad input, or a disconnected graph.
     """
+    at = [""]  # the field being built ("fields[2]: "): a GEOS failure names it
     try:
-        return _instance_from_farm_dict(d, where)
-    except GEOSException as exc:  # in-range coordinates that GEOS still cannot handle
-        raise EdvrpError(f"{where}: the geometry cannot be built ({str(exc).splitlines()[0][:120]})") from None
+        return _instance_from_farm_dict(d, where, at)
+    except (ShapelyError, MemoryError) as exc:  # in-range coordinates that GEOS still cannot handle
+        why = (str(exc).splitlines() or [type(exc).__name__])[0][:120]
+        raise EdvrpError(f"{where}: {at[0]}the geometry cannot be built ({why})") from None
 
 
-def _instance_from_farm_dict(d: Any, where: str) -> Instance:
+def _instance_from_farm_dict(d: Any, where: str, at: list[str]) -> Instance:
     from instances.geometry import build_farm
     from instances.io import machines_from_list
 
@@ -139,17 +158,19 @@ def _instance_from_farm_dict(d: Any, where: str) -> Instance:
     if not isinstance(fields, list) or not fields:
         raise EdvrpError(f"{where}: 'fields' must be a non-empty list of field objects")
     polys, angles, rings = [], [], []
+    count = [0]
     for k, f in enumerate(fields):
         fw = f"fields[{k}]"
+        at[0] = f"{fw}: "
         if not isinstance(f, dict):
             raise EdvrpError(f"{where}: {fw} must be an object with 'outline'")
         if "outline" not in f:
             raise EdvrpError(f"{where}: {fw}: missing field 'outline'")
-        outline = _points(f["outline"], f"{where}: {fw}.outline", 3)
+        outline = _points(f["outline"], f"{where}: {fw}.outline", 3, count)
         holes_in = f.get("holes", [])
         if not isinstance(holes_in, list):
             raise EdvrpError(f"{where}: {fw}.holes must be a list of rings")
-        holes = [_points(r, f"{where}: {fw}.holes[{i}]", 3) for i, r in enumerate(holes_in)]
+        holes = [_points(r, f"{where}: {fw}.holes[{i}]", 3, count) for i, r in enumerate(holes_in)]
         poly = Polygon(outline, holes)
         if not poly.is_valid or poly.area <= 0:
             from shapely import is_valid_reason
@@ -164,7 +185,8 @@ def _instance_from_farm_dict(d: Any, where: str) -> Instance:
     roads_in = d.get("roads", [])
     if not isinstance(roads_in, list):
         raise EdvrpError(f"{where}: 'roads' must be a list of point lists")
-    roads = [_points(r, f"{where}: roads[{i}]", 2) for i, r in enumerate(roads_in)]
+    roads = [_points(r, f"{where}: roads[{i}]", 2, count) for i, r in enumerate(roads_in)]
+    at[0] = ""
     pieces = d.get("pieces", "longest")
     if pieces not in ("longest", "all"):
         raise EdvrpError(f"{where}: 'pieces' = {show(pieces)} is not 'longest' or 'all'")

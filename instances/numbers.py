@@ -23,7 +23,9 @@ Ranges (documented in the README):
 * at most :data:`MAX_LINES` working lines and :data:`MAX_MACHINES` machines
   made from a few numbers (a farm, a CARPLIB file, ``--machines``); a matrix
   file lists at most :data:`MAX_MACHINES` machines and :data:`MAX_MATRIX_NODES`
-  nodes (depot, lines and yards).
+  nodes (depot, lines and yards);
+* at most :data:`MAX_RING_VERTICES` positions in a ring or road of a farm and
+  :data:`MAX_FILE_VERTICES` in a whole farm or GeoJSON file.
 
 With these bounds every sum the evaluator forms (at most 2 L + 1 legs of at
 most 1e7 m at >= 0.01 m/s) stays far below the float range.
@@ -64,6 +66,9 @@ MAX_MACHINES = 1000
 #: Most nodes (depot + lines + yards) of a matrix file's ``distance``: checked before its
 #: (N, N, 2, 2) float array (800 MB at the cap) is allocated.
 MAX_MATRIX_NODES = 5001
+#: Most positions of one ring or road of a farm (GeoJSON or ``edvrp-instance/1``; the boundary graph
+#: grows faster than linearly with them), and of all rings and roads of one file.
+MAX_RING_VERTICES, MAX_FILE_VERTICES = 2000, 10_000
 #: Largest |v| of an integer field (line numbers, field ids, counts).
 INT_MAX = 10**9
 #: Latest ready time of a machine (s): about 31 years, far beyond any season.

@@ -73,7 +73,16 @@ from instances.geometry import build_farm, swath_and_headland, working_area
 from instances.instance import Instance
 from instances.machines import Machine, random_machines
 from instances.machines import fleet as named_fleet
-from instances.numbers import ANGLE_DEG_MAX, COORD_MAX, LENGTH_MAX, OFFSET_MAX, number, show
+from instances.numbers import (
+    ANGLE_DEG_MAX,
+    COORD_MAX,
+    LENGTH_MAX,
+    MAX_FILE_VERTICES,
+    MAX_RING_VERTICES,
+    OFFSET_MAX,
+    number,
+    show,
+)
 
 log = logging.getLogger(__name__)
 
@@ -83,10 +92,6 @@ ROAD_SNAP = 5.0
 MAX_DEPOT_GAP = 100.0
 #: Fields overlapping by more than this (m^2) are refused.
 OVERLAP_TOL = 1.0
-#: Most positions of one ring or road (a closing position not counted).
-MAX_RING_VERTICES = 2000
-#: Most positions of a file, in all its rings and roads.
-MAX_FILE_VERTICES = 10_000
 #: The UTM range of lon/lat input (degrees of latitude).
 UTM_LAT = (-80.0, 84.0)
 _ON = 1e-6  # m: "on" a line
@@ -651,4 +656,5 @@ def read_geojson(path: str | os.PathLike, swath_width: float, headland: float | 
     return parse_geojson(data, swath_width, headland, name=name, where=Path(path).name, **kw)
 
 
-__all__: Sequence[str] = ("parse_geojson", "read_geojson", "ROAD_SNAP", "MAX_DEPOT_GAP")
+__all__: Sequence[str] = ("parse_geojson", "read_geojson", "ROAD_SNAP", "MAX_DEPOT_GAP", "MAX_RING_VERTICES",
+                          "MAX_FILE_VERTICES")

@@ -91,3 +91,51 @@ def test_round_trip_geojson_farm_file(geojson_examples, name):
     back = instance_from_farm_dict(json.loads(json.dumps(instance_to_farm_dict(inst))), "rt")
     np.testing.assert_array_equal(back.distance, inst.distance)
     assert back.meta["crs"] == inst.meta["crs"] and back.meta["source"] == inst.meta["source"]
+
+
+# -- limits: points per ring and per file, GEOS failures ------------------------------------------------
+def _farm_dict() -> dict:
+    return json.loads(json.dumps(instance_to_farm_dict(generate_instance(lines=4, machines=2, seed=1))))
+
+
+def test_a_ring_over_the_vertex_cap_is_refused_before_it_is_read():
+    from instances.numbers import MAX_RING_VERTICES
+
+    d = _farm_dict()
+    d["fields"][0]["outline"] = [["not read", 0]] * (MAX_RING_VERTICES + 1)
+    with pytest.raises(EdvrpError, match=rf"^f.json: fields\[0\].outline: {MAX_RING_VERTICES + 1} points, more "
+                                         rf"than {MAX_RING_VERTICES} in one ring or road$"):
+        instance_from_farm_dict(d, "f.json")
+
+
+def test_the_file_vertex_cap_counts_rings_and_roads():
+    from instances.numbers import MAX_FILE_VERTICES, MAX_RING_VERTICES
+
+    d = _farm_dict()
+    n = MAX_FILE_VERTICES // MAX_RING_VERTICES
+    d["roads"] = [[[0.0, float(k)]] * MAX_RING_VERTICES for k in range(n)]  # with the outline: over the cap
+    with pytest.raises(EdvrpError, match=rf"^f.json: roads\[{n - 1}\]: the file has more than {MAX_FILE_VERTICES} "
+                                         "points in its rings and roads up to here$"):
+        instance_from_farm_dict(d, "f.json")
+
+
+def test_a_geos_failure_names_the_file_and_the_field(monkeypatch):
+    from shapely.errors import GEOSException
+
+    from instances import farmio
+
+    real = farmio.Polygon
+    calls = []
+
+    def fails_second(*a, **k):
+        calls.append(1)
+        if len(calls) == 2:
+            raise GEOSException("std::bad_alloc")
+        return real(*a, **k)
+
+    d = _farm_dict()
+    d["fields"].append({"outline": [[5000, 5000], [5100, 5000], [5100, 5100], [5000, 5100]]})
+    monkeypatch.setattr(farmio, "Polygon", fails_second)
+    with pytest.raises(EdvrpError) as exc:
+        instance_from_farm_dict(d, "f.json")
+    assert str(exc.value) == "f.json: fields[1]: the geometry cannot be built (std::bad_alloc)"
