@@ -18,6 +18,7 @@ external solver (HiGHS, OR-Tools), which is also told to stop on an interrupt.
 from __future__ import annotations
 
 import math
+import os
 import threading
 import time
 from dataclasses import dataclass, field
@@ -55,6 +56,25 @@ def check_time_limit(time_limit: float | None, name: str = "time_limit") -> floa
     if not (math.isfinite(t) and t >= 0):
         raise EdvrpError(f"{name}: {time_limit!r} must be a finite number of seconds >= 0")
     return t
+
+
+def process_age() -> float | None:
+    """Seconds since this process started (interpreter start-up and imports included), or None
+    where the system does not tell (Linux's ``/proc/self/stat``, at clock-tick resolution).
+
+    A command's ``--time-limit`` counts from here, so that the imports before the command's own
+    first line count too.
+    """
+    try:
+        with open("/proc/self/stat", "rb") as f:
+            stat = f.read().decode("ascii", "replace")
+        # the command name (field 2) is in parentheses and may hold spaces: split after its last ')'
+        fields = stat[stat.rindex(")") + 2:].split()
+        started = int(fields[19]) / os.sysconf("SC_CLK_TCK")  # field 22: start time in ticks since boot
+        age = time.clock_gettime(time.CLOCK_BOOTTIME) - started
+    except (OSError, ValueError, IndexError, AttributeError):
+        return None
+    return age if 0.0 <= age < 86400.0 * 365 else None
 
 
 @dataclass
@@ -113,4 +133,5 @@ class Deadline:
         return Deadline(None if math.isinf(limit) else limit)
 
 
-__all__ = ["Deadline", "request_interrupt", "clear_interrupt", "interrupt_requested", "check_time_limit"]
+__all__ = ["Deadline", "request_interrupt", "clear_interrupt", "interrupt_requested", "check_time_limit",
+           "process_age"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 
 import pytest
 
@@ -54,3 +55,19 @@ def test_good_time_limits():
     assert check_time_limit(None) is None and check_time_limit(0) == 0.0 and check_time_limit("2.5") == 2.5
     with pytest.raises(EdvrpError, match="budget"):
         check_time_limit(-1, name="budget")
+
+
+def test_process_age_counts_from_the_process_start():
+    """A process that sleeps 0.4 s before it asks is at least 0.4 s old (start-up counted too)."""
+    import subprocess
+    import sys
+
+    from instances.stopping import process_age
+
+    code = "import time; time.sleep(0.4); from instances.stopping import process_age; print(process_age())"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=Path(__file__).resolve().parents[2]).stdout
+    age = float(out)
+    assert 0.4 <= age < 30.0
+    here = process_age()
+    assert here is not None and here > 0.0
