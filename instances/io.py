@@ -91,7 +91,7 @@ def _not_regular(mode: int) -> str | None:
 
 def _too_big(p: Path, size: int | None, cap: int, kind: str) -> EdvrpError:
     """The cap's message: ``size`` from ``stat``, None when the file grew past the cap while read."""
-    how = "more than" if size is None else f"{size / _MB:.1f} MB, more than"
+    how = "more than" if size is None else f"{size / _MB:.3g} MB, more than"
     return EdvrpError(f"{p}: cannot read file ({how} the {cap / _MB:g} MB limit for {kind} files; "
                       f"set {MAX_INPUT_ENV} to raise it)")
 

@@ -378,7 +378,7 @@ def test_size_cap_is_checked_before_reading_and_overridable(tmp_path, monkeypatc
     save_matrix(inst, tmp_path / "m.json")
     size = (tmp_path / "m.json").stat().st_size
     monkeypatch.setenv("EDVRP_MAX_INPUT_MB", str(size / 2e6))
-    with pytest.raises(EdvrpError, match=rf"m.json: cannot read file \({size / 1e6:.1f} MB, more than the "
+    with pytest.raises(EdvrpError, match=rf"m.json: cannot read file \({size / 1e6:.3g} MB, more than the "
                                          r".* MB limit for instance files; set EDVRP_MAX_INPUT_MB"):
         load_instance(tmp_path / "m.json")
     monkeypatch.setenv("EDVRP_MAX_INPUT_MB", str(size / 1e6))  # exactly at the cap: read
