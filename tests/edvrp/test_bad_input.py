@@ -628,3 +628,199 @@ def test_bad_input_in_a_real_process(work, cls):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "bad.json" in lines[0], proc.stderr[-2000:]
     assert snapshot(work) == before
+
+
+# -- inputs within bounds (issue 24, item 2 and 3): special files, the size cap, declared sizes, big rings, ------
+# -- the UTM range. Special files live outside the work directory: snapshot() reads every file it holds.
+def _fifo(path: Path) -> None:
+    os.mkfifo(path)
+
+
+def _char_device(path: Path) -> None:
+    import stat as st
+
+    if os.geteuid() != 0:
+        pytest.skip("mknod needs root")
+    os.mknod(path, st.S_IFCHR | 0o600, os.makedev(1, 5))  # what /dev/zero is
+
+
+def _link_to_dev_zero(path: Path) -> None:
+    path.symlink_to("/dev/zero")
+
+
+def _socket(path: Path) -> None:
+    import socket as so
+
+    s = so.socket(so.AF_UNIX)
+    s.bind(str(path))
+    s.close()  # the socket file stays
+
+
+BAD_SPECIAL_INPUTS: list[tuple[str, Callable[[Path], None], str]] = [
+    # (class, make the bad input at this path, message part); none may hang or read without end
+    ("a FIFO without a writer", _fifo, "a FIFO (named pipe), not a regular file"),
+    ("a character device (mknod)", _char_device, "a character device, not a regular file"),
+    ("a symlink to /dev/zero", _link_to_dev_zero, "a character device, not a regular file"),
+    ("a socket", _socket, "a socket, not a regular file"),
+    ("a directory", lambda p: p.mkdir(), "a directory, not a regular file"),
+]
+SPECIAL_KINDS = JSON_KINDS + ("carp",)
+SPECIAL_INPUT_CASES = [pytest.param(slot, kind, cls, make, msg, id=f"{slot.name}:{kind}:{cls}")
+                       for kind in SPECIAL_KINDS for slot in _slots_for(kind) for cls, make, msg in BAD_SPECIAL_INPUTS
+                       if not (kind in ("farm", "matrix2") and "matrix" in slot.kinds)]
+
+
+class _Hang(Exception):
+    pass
+
+
+def _refused_within(seconds: int, *args) -> str:
+    """:func:`assert_refused`, failing (not hanging) if the command blocks for ``seconds``."""
+    import signal
+
+    def hang(*_):
+        raise _Hang(f"the command blocked for {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, hang)
+    signal.alarm(seconds)
+    try:
+        return assert_refused(*args)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+@pytest.mark.parametrize("slot,kind,cls,make,msg", SPECIAL_INPUT_CASES)
+def test_special_input_is_refused_at_once(capsys, caplog, work, tmp_path_factory, slot, kind, cls, make, msg):
+    bad = tmp_path_factory.mktemp("special") / BAD_NAME[kind]
+    make(bad)
+    _refused_within(30, capsys, caplog, work, slot.argv({kind: str(bad)}), [str(bad), msg])
+
+
+# the cap of each kind of input (instances.io.MAX_INPUT_MB), set just below the size of a good file
+CAP_KIND = {"matrix": "instance", "farm": "instance", "matrix2": "instance", "solution": "solution",
+            "geojson": "geojson", "carp": "carp"}
+CAP_CASES = [pytest.param(slot, kind, id=f"{slot.name}:{kind}") for kind in SPECIAL_KINDS for slot in _slots_for(kind)
+             if not (kind in ("farm", "matrix2") and "matrix" in slot.kinds)]
+
+
+@pytest.mark.parametrize("slot,kind", CAP_CASES)
+def test_input_over_its_size_cap(capsys, caplog, work, monkeypatch, slot, kind):
+    from instances import io
+
+    name = BAD_NAME[kind]
+    shutil.copy(work / GOOD[kind], work / name)
+    size = (work / name).stat().st_size
+    monkeypatch.setitem(io.MAX_INPUT_MB, CAP_KIND[kind], (size - 1) / 1e6)
+    assert_refused(capsys, caplog, work, slot.argv({kind: name}), [name, "MB limit", CAP_KIND[kind]])
+
+
+@pytest.mark.parametrize("value, msg", [("0.0001", "0.0001 MB limit"), ("none", "is not a positive number")])
+def test_the_size_cap_is_set_by_the_environment(capsys, caplog, work, monkeypatch, value, msg):
+    shutil.copy(work / GOOD["matrix"], work / "bad.json")
+    monkeypatch.setenv("EDVRP_MAX_INPUT_MB", value)  # every kind at once
+    names = ["bad.json", msg] if value[0].isdigit() else ["EDVRP_MAX_INPUT_MB", msg]
+    assert_refused(capsys, caplog, work, ["evaluate", "bad.json", GOOD["solution"]], names)
+
+
+def test_a_symlink_to_an_input_is_followed(capsys, work):
+    (work / "link.json").symlink_to(work / GOOD["matrix"])
+    (work / "plan-link.json").symlink_to(GOOD["solution"])
+    code, out, err = run(capsys, ["evaluate", "link.json", "plan-link.json"])
+    assert code == 0, err
+    assert run(capsys, ["evaluate", GOOD["matrix"], GOOD["solution"]])[1] == out
+
+
+def _huge_row(text: str) -> str:
+    from instances.numbers import MAX_MATRIX_NODES
+
+    d = json.loads(text)
+    d["distance"] = [[[[0, 0], [0, 0]]] * (MAX_MATRIX_NODES + 1)] + d["distance"][1:]
+    return json.dumps(d)
+
+
+def _huge_fleet(text: str) -> str:
+    from instances.numbers import MAX_MACHINES
+
+    d = json.loads(text)
+    d["machines"] = [dict(d["machines"][0], name=f"M{k}") for k in range(MAX_MACHINES + 1)]
+    return json.dumps(d)
+
+
+def _circle(n: int, r: float = 300.0) -> list[list[float]]:
+    t = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    return np.column_stack([r * np.cos(t), r * np.sin(t)]).tolist()
+
+
+def _big_ring_geojson(text: str) -> str:
+    d = json.loads(text)
+    d["features"][0]["geometry"]["coordinates"] = [_circle(2001)]
+    return json.dumps(d)
+
+
+def _big_ring_farm(text: str) -> str:
+    d = json.loads(text)
+    d["fields"][0]["outline"] = _circle(2001)
+    return json.dumps(d)
+
+
+def _sawtooth_geojson(text: str) -> str:
+    d = json.loads(text)
+    top = [[600.0 - 600.0 * k / 24_999, 300.0 + 5.0 * (k % 2)] for k in range(25_000)]
+    d["features"][0]["geometry"]["coordinates"] = [[[0.0, 0.0], [600.0, 0.0], *top, [0.0, 0.0]]]
+    return json.dumps(d)
+
+
+BAD_LIMITS = [
+    # (kind, class, good text -> bad text, message part): sizes refused before the work they would cost
+    ("matrix", "distance row of 5002 nodes", _huge_row, "distance[0]: 5002 entries (depot, lines and yards), more "
+                                                        "than 5001"),
+    ("matrix2", "distance row of 5002 nodes", _huge_row, "distance[0]: 5002 entries"),
+    ("matrix", "1001 machines", _huge_fleet, "machines: 1001 machines, more than 1000"),
+    ("geojson", "a 2001-vertex ring", _big_ring_geojson, "features[0].geometry.coordinates[0]: 2001 positions, "
+                                                         "more than 2000 in one ring"),
+    ("geojson", "a 50000-vertex sawtooth", _sawtooth_geojson, "features[0].geometry.coordinates[0]: 25002 positions"),
+    ("farm", "a 2001-vertex outline", _big_ring_farm, "fields[0].outline: 2001 points, more than 2000"),
+]
+LIMIT_CASES = [pytest.param(slot, kind, make, msg, id=f"{slot.name}:{kind}:{cls}")
+               for kind, cls, make, msg in BAD_LIMITS for slot in _slots_for(kind)]
+
+
+@pytest.mark.parametrize("slot,kind,make,msg", LIMIT_CASES)
+def test_input_over_a_size_limit(capsys, caplog, work, slot, kind, make, msg):
+    name = BAD_NAME[kind]
+    (work / name).write_text(make((work / GOOD[kind]).read_text()))
+    assert_refused(capsys, caplog, work, slot.argv({kind: name}), [name, msg])
+
+
+def _lonlat_field(lat: float) -> dict:
+    d = Drawer(lon0=11.622, lat0=lat)
+    return collection(d.field(rectangle(0, 0, 200, 100), name="pole"), d.depot((0, 0)))
+
+
+@pytest.mark.parametrize("lat", [89.9993, -80.5])
+def test_a_field_outside_the_utm_range(capsys, caplog, work, lat):
+    (work / "bad.geojson").write_text(json.dumps(_lonlat_field(lat)))
+    assert_refused(capsys, caplog, work, ["import", "geojson", "bad.geojson", "--swath-width", "12", "-o", "out.json"],
+                   ["bad.geojson", "features[0] (field 'pole')", "is outside the UTM range"])
+
+
+def test_a_geos_failure_on_import(capsys, caplog, work, monkeypatch):
+    from shapely.errors import GEOSException
+
+    from instances.readers import geojson
+
+    def bad_alloc(poly, h):
+        raise GEOSException("std::bad_alloc")
+
+    monkeypatch.setattr(geojson, "working_area", bad_alloc)
+    shutil.copy(work / GOOD["geojson"], work / "bad.geojson")
+    assert_refused(capsys, caplog, work, ["import", "geojson", "bad.geojson", "--swath-width", "12", "--metric",
+                                          "-o", "out.json"],
+                   ["bad.geojson", "features[0] (field 'strip')", "the geometry cannot be built (std::bad_alloc)"])
+
+
+def test_input_limit_case_count():
+    """The size of this section of the table (reported in the issue's note)."""
+    n = len(SPECIAL_INPUT_CASES) + len(CAP_CASES) + 2 + 1 + len(LIMIT_CASES) + 2 + 1
+    assert n == 139
