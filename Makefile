@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-all install clean
+.PHONY: demo test test-all install clean docs
 
 $(PY):
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "need $(PYTHON) on PATH (or run: make PYTHON=python3 ...)"; exit 1; }
@@ -23,8 +23,13 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(PY) -m reports.studies.demo --out reports/demo
 
+# the manual and API reference (docs/, mkdocs.yml) into site/; a broken link, anchor or reference fails
+docs: $(STAMP)
+	$(VENV)/bin/mkdocs build --strict --site-dir site
+
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/mkdocs build --strict --site-dir site
 	$(PY) -m pytest -q
 
 test-all: $(STAMP)

@@ -13,7 +13,7 @@ Every machine k leaves ``start_node[k]`` (0 or a yard) at ``ready_s[k]`` and
 ends at ``end_node[k]``; the paper's case (:attr:`Instance.paper_case`: no
 yard, every start and end 0, no ready time) is what the fast paths of the
 solvers assume. An empty route of machine k idles ``empty_idle[k]`` =
-d[start_k][end_k][0][0] (0 when start_k = end_k: d[i][i] is never used).
+``d[start_k][end_k][0][0]`` (0 when start_k = end_k: ``d[i][i]`` is never used).
 
 Optional per-line data help heuristics but never change the objective:
 ``line_field`` (field id of each line; -1 for the depot) and ``line_rank``
@@ -218,7 +218,7 @@ class Instance:
 
     @property
     def empty_idle(self) -> np.ndarray:
-        """(M,) float: idle metres of each machine's empty route, d[start][end][0][0] (0 if start = end)."""
+        """(M,) float: idle metres of each machine's empty route, ``d[start][end][0][0]`` (0 if start = end)."""
         return self._empty_idle  # type: ignore[attr-defined]
 
     # -- per-machine vectors ----------------------------------------------
