@@ -13,7 +13,9 @@ and run through :func:`solve`, which
   more: a method's own number is never reported).
 
 Adding a method: write ``run(instance, objective, params, *, deadline, seed,
-warm_start) -> Result`` and :func:`register` it with its parameter class.
+warm_start) -> Result`` and :func:`register` it with its parameter class and its
+capability flags (``heuristic``, ``warm_start``, ``iterations``, ``threads``, ...):
+``certify``, the CLI and every study and benchmark in ``reports/`` then offer it.
 Solver modules are imported inside the runners, so ``import edvrp`` stays cheap
 and a method's imports count against its own time limit only when it runs.
 """

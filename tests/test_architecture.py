@@ -1,4 +1,4 @@
-"""The import direction, read from the source: instances <- heuristics, models <- reports <- edvrp.
+"""The import direction, read from the source: instances <- {heuristics, models} <- edvrp <- reports.
 
 Every module of the five packages is parsed (``ast``) and every import is collected: top-level and
 inside functions, ``from`` and relative imports, and the dynamic ones (``importlib.import_module``
@@ -6,8 +6,9 @@ with a literal name, and the name tables of lazy ``__init__`` modules such as ``
 
 * ``instances`` imports none of the others;
 * ``heuristics`` and ``models`` import only ``instances`` (and never each other);
-* ``reports`` imports ``instances``, ``heuristics`` and ``models`` (never ``edvrp``);
-* ``edvrp`` may import all.
+* ``edvrp`` imports ``instances``, ``heuristics`` and ``models`` (never ``reports``);
+* ``reports`` may import all, and runs methods through ``edvrp.solve`` / ``edvrp.certify``:
+  it imports no solver's own ``solve_*`` function.
 """
 
 from __future__ import annotations
@@ -24,8 +25,12 @@ ALLOWED = {
     "instances": {"instances"},
     "heuristics": {"instances", "heuristics"},
     "models": {"instances", "models"},
-    "reports": {"instances", "heuristics", "models", "reports"},
-    "edvrp": set(PACKAGES),
+    "edvrp": {"instances", "heuristics", "models", "edvrp"},
+    "reports": set(PACKAGES),
+}
+#: A report that asks a solver's own function for what ``edvrp.solve`` does not offer, and why.
+OWN_SOLVER_CALLS = {
+    "reports/benchmarks/bench_oga.py": "times OGA's numpy path (solve_oga(fast=False)) against the kernels",
 }
 
 
@@ -84,6 +89,26 @@ def test_imports_follow_the_direction(package):
             if top in PACKAGES and top not in ALLOWED[package]:
                 bad.append(f"{path.relative_to(ROOT)}:{line} imports {target}")
     assert not bad, "\n".join(bad)
+
+
+def _imported_names(path: Path) -> set[tuple[str, str, int]]:
+    """(module, name, line) of every ``from heuristics|models... import name`` in the file."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+    return {(node.module, a.name, node.lineno) for node in ast.walk(tree)
+            if isinstance(node, ast.ImportFrom) and not node.level and node.module
+            and node.module.split(".")[0] in ("heuristics", "models") for a in node.names}
+
+
+def test_reports_run_methods_through_edvrp():
+    """One dispatch: a study or benchmark calls ``edvrp.solve`` (its checks, its re-scoring), not ``solve_X``."""
+    bad = []
+    for path in (p for p in modules() if p.relative_to(ROOT).parts[0] == "reports"):
+        rel = str(path.relative_to(ROOT))
+        for module, name, line in sorted(_imported_names(path)):
+            if name.startswith("solve_") and rel not in OWN_SOLVER_CALLS:
+                bad.append(f"{rel}:{line} imports {module}.{name}")
+    assert not bad, "\n".join(bad)
+    assert all((ROOT / rel).exists() for rel in OWN_SOLVER_CALLS)
 
 
 def test_the_reader_sees_every_kind_of_import(tmp_path, monkeypatch):

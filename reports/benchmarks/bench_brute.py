@@ -18,20 +18,20 @@ from collections.abc import Sequence
 
 import numpy as np
 
+import edvrp
 from instances.objectives import OBJECTIVES
 from instances.random_matrix import random_matrix_instance
-from models.brute import solve_brute
 
 
 def bench(n_lines: int, n_machines: int, repeats: int) -> dict[str, list[float]]:
-    """Wall time (s) of solve_brute per objective, one entry per seed."""
+    """Wall time (s) of brute force (``edvrp.solve(..., "brute")``) per objective, one entry per seed."""
     times: dict[str, list[float]] = {o: [] for o in OBJECTIVES}
     for seed in range(repeats):
         inst = random_matrix_instance(np.random.default_rng(seed), n_lines, n_machines,
                                       break_triangle=bool(seed % 2))
         for o in OBJECTIVES:
             t0 = time.perf_counter()
-            solve_brute(inst, o)
+            edvrp.solve(inst, o, "brute")
             times[o].append(time.perf_counter() - t0)
     return times
 
@@ -43,7 +43,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--machines", type=int, default=4)
     args = p.parse_args(argv)
     times = bench(args.lines, args.machines, args.repeats)
-    print(f"solve_brute, L = {args.lines}, M = {args.machines}, {args.repeats} instances")
+    print(f"brute, L = {args.lines}, M = {args.machines}, {args.repeats} instances")
     for o, ts in times.items():
         print(f"  {o:<8} median {1000 * statistics.median(ts):7.2f} ms   max {1000 * max(ts):7.2f} ms")
     return 0

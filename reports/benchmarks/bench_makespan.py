@@ -13,7 +13,7 @@ Parts (each appends one CSV row per farm to ``reports/bench_makespan_PART.csv``)
 * ``ladder``: one-field farms with N = 4, 6, ..., ``--max-lines`` lines and 3
   machines, ``--seeds`` seeds; routing 2 s (``--start`` / ``--start-seconds``) then certify_plan in what
   is left of ``--limit``.
-* ``fuel``: the 15 farms, :func:`models.mip.solve_mip` on fuel, ``--limit`` s (default 120).
+* ``fuel``: the 15 farms, the MIP (``edvrp.solve(..., "mip")``) on fuel, ``--limit`` s (default 120).
 
 Wall-clock deadlines (HiGHS' limits are wall-clock); each row also has the CPU seconds of
 the process (``time.process_time``) and the 1-minute load average at its end, since the
@@ -38,6 +38,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import edvrp
 from reports import REPORTS_DIR
 from reports.campaign.tables import optional_float, read_notes, read_text_rows
 
@@ -56,15 +57,11 @@ def _start(inst: Any, method: str, seconds: float) -> tuple[Any, float]:
     """The start plan: ``method`` (routing or memetic, seed 0) for ``seconds`` wall; and its CPU seconds."""
     c0 = time.process_time()
     if method == "memetic":
-        from heuristics.memetic import solve_memetic
         from heuristics.params import MemeticParams
-        from instances.stopping import Deadline
 
-        res = solve_memetic(inst, "time", MemeticParams(iterations=None), rng=0, deadline=Deadline(seconds))
+        res = edvrp.solve(inst, "time", "memetic", params=MemeticParams(iterations=None), seed=0, time_limit=seconds)
     else:
-        from models.routing import solve_routing
-
-        res = solve_routing(inst, "time", time_limit=seconds)
+        res = edvrp.solve(inst, "time", "routing", time_limit=seconds)
     return res, time.process_time() - c0
 
 
@@ -129,10 +126,8 @@ def run_part(part: str, out: Path, limit: float, routing: float, seeds: int, max
             if part == "farms":
                 emit(_certify_row(part, name, f, m, seed, inst, limit, routing, method))
                 continue
-            from models.mip import solve_mip
-
             t0, c0 = time.perf_counter(), time.process_time()
-            sol = solve_mip(inst, "fuel", time_limit=limit)
+            sol = edvrp.solve(inst, "fuel", "mip", time_limit=limit)
             emit({"part": part, "name": name, "fields": f, "machines": m, "seed": seed, "lines": inst.n_lines,
                   "limit_s": limit, "status": sol.status.value, "value": sol.value, "bound": sol.bound,
                   "gap": sol.gap, "cpu_s": round(time.process_time() - c0, 2),

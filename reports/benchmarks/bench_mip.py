@@ -56,7 +56,8 @@ def _row(part, f, m, seed, inst, objective, limit, sol) -> dict:
 
 
 def run_part(part: str, out: Path, limit: float, seeds: int, max_lines: int, subtour: str = "auto") -> None:
-    from models.mip import MipParams, solve_mip
+    import edvrp
+    from models.mip import MipParams
 
     out.parent.mkdir(parents=True, exist_ok=True)  # a new --out/--outdir directory
     new = not out.exists()
@@ -69,7 +70,7 @@ def run_part(part: str, out: Path, limit: float, seeds: int, max_lines: int, sub
                 proven = 0
                 for s in range(seeds):
                     inst = generate_instance(lines=n, machines=3, seed=s)
-                    sol = solve_mip(inst, "time", MipParams(subtour=subtour), time_limit=limit)
+                    sol = edvrp.solve(inst, "time", "mip", params=MipParams(subtour=subtour), time_limit=limit)
                     row = _row(part, 1, 3, s, inst, "time", limit, sol)
                     w.writerow(row)
                     fh.flush()
@@ -81,7 +82,7 @@ def run_part(part: str, out: Path, limit: float, seeds: int, max_lines: int, sub
             return
         objective = part
         for i, (f, m, seed, inst) in enumerate(farms(), start=1):
-            sol = solve_mip(inst, objective, MipParams(subtour=subtour), time_limit=limit)
+            sol = edvrp.solve(inst, objective, "mip", params=MipParams(subtour=subtour), time_limit=limit)
             row = _row(part, f, m, seed, inst, objective, limit, sol)
             w.writerow(row)
             fh.flush()
@@ -164,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--limit", type=float, default=None, help="seconds per solve")
     p.add_argument("--seeds", type=int, default=3, help="ladder: seeds per line count")
     p.add_argument("--max-lines", type=int, default=20, help="ladder: largest line count tried")
-    p.add_argument("--subtour", default="auto", help="solve_mip's subtour mode (auto, cuts, flow, tour)")
+    p.add_argument("--subtour", default="auto", help="the MIP's subtour mode (auto, cuts, flow, tour)")
     p.add_argument("--report", action="store_true", help="write reports/bench_mip.md from the CSVs")
     a = p.parse_args(argv)
     if a.report:

@@ -19,28 +19,41 @@ import os
 import statistics
 import time
 
+import edvrp
 from heuristics import kernels
-from heuristics.baselines import oga_evaluations, solve_rand
-from heuristics.oga import solve_oga
+from heuristics.baselines import oga_evaluations
 from heuristics.params import OGAParams, RandParams
 from instances.generator import PUBLIC_SIDE, generate_instance
 from instances.objectives import OBJECTIVES
-from instances.stopping import Deadline
+
+
+def _oga(fast: bool):
+    """OGA through ``edvrp.solve`` (compiled when numba is there), or its numpy path.
+
+    The numpy path is a choice ``edvrp.solve`` does not offer (it always takes the kernels when
+    they load), so this kernel benchmark asks OGA's own function for it.
+    """
+    if fast:
+        return lambda inst, obj, params, seed: edvrp.solve(inst, obj, "oga", params=params, seed=seed)
+    from heuristics.oga import solve_oga
+
+    return lambda inst, obj, params, seed: solve_oga(inst, obj, params, rng=seed, fast=False)
 
 
 def bench(fields: int, machines: int, farm_seed: int, runs: int, objectives, fast: bool) -> list[dict]:
     inst = generate_instance(fields=fields, machines=machines, seed=farm_seed, sides=PUBLIC_SIDE)
     params = OGAParams()
-    solve_oga(inst, "time", params.replace(generations=2), rng=0, fast=fast)  # compile / load caches
+    oga = _oga(fast)
+    oga(inst, "time", params.replace(generations=2), 0)  # compile / load caches
     rows = []
     for obj in objectives:
         wall, cpu = [], []
         for s in range(runs):
             t0, c0 = time.perf_counter(), time.process_time()
-            solve_oga(inst, obj, params, rng=s, fast=fast)
+            oga(inst, obj, params, s)
             wall.append(time.perf_counter() - t0)
             cpu.append(time.process_time() - c0)
-        rnd = solve_rand(inst, obj, RandParams(plans=None), rng=0, deadline=Deadline(1.0))
+        rnd = edvrp.solve(inst, obj, "rand", params=RandParams(plans=None), seed=0, time_limit=1.0)
         w, c = statistics.median(wall), statistics.median(cpu)
         rows.append({"objective": obj, "compiled": fast and kernels.AVAILABLE, "nodes": inst.n_lines + 1,
                      "machines": inst.n_machines,

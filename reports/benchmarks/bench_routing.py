@@ -60,10 +60,8 @@ def run(fields: list[int], machines: list[int], seed: int, objectives: list[str]
         limits: list[float], mip_limit: float, path: Path, resume: bool,
         warm_limits: list[float] = ()) -> None:
     """Run the grid, appending one CSV row per (farm, objective, method)."""
-    from heuristics.oga import solve_oga
+    import edvrp
     from heuristics.params import OGAParams
-    from models.mip import solve_mip
-    from models.routing import solve_routing
 
     done = {_key(r) for r in read_rows(path)} if resume else set()
     if not resume and path.exists():
@@ -85,7 +83,7 @@ def run(fields: list[int], machines: list[int], seed: int, objectives: list[str]
                 method = f"routing-{tl:g}s"
                 if (inst.name, obj, method) in done:
                     continue
-                sol = solve_routing(inst, obj, time_limit=tl)
+                sol = edvrp.solve(inst, obj, "routing", time_limit=tl)
                 if best is None or sol.value < best.value:
                     best = sol
                 _append(path, {**base, "objective": obj, "method": method, "time_limit": tl,
@@ -93,7 +91,7 @@ def run(fields: list[int], machines: list[int], seed: int, objectives: list[str]
                                "status": sol.status.value, **sol.values})
             oga = None
             if (inst.name, obj, "oga") not in done:
-                oga = solve_oga(inst, obj, OGAParams(), rng=0)
+                oga = edvrp.solve(inst, obj, "oga", params=OGAParams(), seed=0)
                 _append(path, {**base, "objective": obj, "method": "oga", "value": oga.value,
                                "runtime_s": oga.runtime_s, "status": oga.status.value, **oga.values})
             for tl in warm_limits:
@@ -101,14 +99,14 @@ def run(fields: list[int], machines: list[int], seed: int, objectives: list[str]
                 if (inst.name, obj, method) in done:
                     continue
                 if oga is None:  # seeded: the same plan as the row already in the CSV
-                    oga = solve_oga(inst, obj, OGAParams(), rng=0)
-                sol = solve_routing(inst, obj, time_limit=tl, warm_start=oga.solution)
+                    oga = edvrp.solve(inst, obj, "oga", params=OGAParams(), seed=0)
+                sol = edvrp.solve(inst, obj, "routing", time_limit=tl, warm_start=oga.solution)
                 _append(path, {**base, "objective": obj, "method": method, "time_limit": tl,
                                "value": sol.value, "runtime_s": sol.runtime_s,
                                "status": sol.status.value,
                                "warm_start_accepted": sol.warm_start_accepted, **sol.values})
             if mip_limit > 0 and (inst.name, obj, "mip") not in done:
-                sol = solve_mip(inst, obj, time_limit=mip_limit, warm_start=best.solution)
+                sol = edvrp.solve(inst, obj, "mip", time_limit=mip_limit, warm_start=best.solution)
                 _append(path, {**base, "objective": obj, "method": "mip", "time_limit": mip_limit,
                                "value": sol.value, "runtime_s": sol.runtime_s,
                                "status": sol.status.value, "bound": sol.bound,

@@ -14,11 +14,11 @@ Steps:
    :func:`instances.generator.generate_instance` of which only some blocks of
    neighbouring lines are due (see :mod:`instances.crop`);
 2. one campaign task per (farm, objective) (:func:`reports.campaign.run_campaign`,
-   resumable, ``runs.csv``): the MIP (:func:`models.mip.solve_mip`), warm-started
+   resumable, ``runs.csv``): the MIP (``edvrp.solve(..., "mip")``), warm-started
    from a small fixed OGA run, with the time limit of :func:`time_limit_for` (makespan:
    :func:`models.certify.certify_plan` from OGA's and the memetic search's plans, i.e.
    the column-generation bound of :mod:`models.makespan_bounds`, then the MIP); where
-   L <= 8 also brute force (:func:`models.brute.solve_brute`), which must agree;
+   L <= 8 also brute force (``edvrp.solve(..., "brute")``), which must agree;
 3. ``manifest.csv``: only the (farm, objective) pairs whose optimum the MIP *proved*
    (status ``optimal``, and the brute-force value equal where it ran), with the optimum
    re-scored by :func:`instances.evaluate.evaluate`, how it was proven and the solve time.
@@ -85,29 +85,26 @@ def write_farms(out: Path, overwrite: bool = False) -> list[dict[str, Any]]:
 
 def solve_task(task: dict) -> list[dict]:
     """Campaign worker: the MIP (and brute force where L <= 8) on one (farm, objective)."""
-    from heuristics.oga import solve_oga
-    from heuristics.params import OGAParams
+    import edvrp
+    from heuristics.params import MemeticParams, OGAParams
     from instances.io import load_instance
-    from models.brute import solve_brute
-    from models.mip import solve_mip
 
     inst = load_instance(Path(task["dir"]) / task["file"])
     obj = task["objective"]
-    start = solve_oga(inst, obj, OGAParams(population=100, generations=100), rng=0)
+    start = edvrp.solve(inst, obj, "oga", params=OGAParams(population=100, generations=100), seed=0)
     t0 = time.perf_counter()
     if obj == "time":
         # makespan: the memetic plan as a second start, then the column-generation bound and the MIP
         # (models.certify.certify_plan); "optimal" only when the bound meets the best plan
-        from heuristics.memetic import MemeticParams, solve_memetic
         from instances.stopping import Deadline
         from models.certify import certify_plan
 
-        mem = solve_memetic(inst, obj, MemeticParams(iterations=1000), rng=0)
+        mem = edvrp.solve(inst, obj, "memetic", params=MemeticParams(iterations=1000), seed=0)
         res = certify_plan(inst, obj, start, exact="mip", deadline=Deadline(task["time_limit"]), seed=0,
                            incumbent=mem)
         prover = res.stats.bound_source
     else:
-        res = solve_mip(inst, obj, time_limit=task["time_limit"], warm_start=start.solution, seed=0)
+        res = edvrp.solve(inst, obj, "mip", time_limit=task["time_limit"], warm_start=start.solution, seed=0)
         prover = "mip"
     mip_time = time.perf_counter() - t0
     row: dict[str, Any] = {"farm": task["farm"], "objective": obj, "file": task["file"],
@@ -119,7 +116,7 @@ def solve_task(task: dict) -> list[dict]:
                            "routes": [[list(s) for s in r] for r in res.routes]}
     if inst.n_lines <= 8 and inst.n_machines <= 4:
         t0 = time.perf_counter()
-        b = solve_brute(inst, obj)
+        b = edvrp.solve(inst, obj, "brute")
         row["brute_value"] = b.value
         row["brute_time_s"] = round(time.perf_counter() - t0, 3)
     return [row]

@@ -8,7 +8,7 @@ Writes ``farm.png``, ``simple_plan.png``, ``oga_<objective>.png`` (OGA's plan
 for each objective), ``convergence.png`` (OGA's best value per generation) and
 ``README.md`` (the markdown summary) into ``--out``; ``memetic_<objective>.png`` too. The main section runs OGA
 (paper configuration) on the three objectives and certifies each plan with the
-MIP warm-started from it (:func:`models.certify.certify_plan`, ``--time-limit``
+MIP warm-started from it (:func:`edvrp.certify`, ``--time-limit``
 seconds per objective in total), giving the table of heuristic value, best
 plan, bound, certified gap and status; the next one does the same for the memetic
 search and sets both certified gaps side by side against the better bound. Each section is one function returning
@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from edvrp.certification import HEURISTIC_SHARE
 from instances.evaluate import evaluate
 from instances.instance import Instance
 from instances.io import load_instance
@@ -97,31 +98,18 @@ UNITS = {"distance": "m", "time": "s", "fuel": "L"}
 SYMBOLS = {"distance": "s_P", "time": "t_P", "fuel": "c_P"}
 #: Seconds per objective for OGA and its certification (OGA's quarter at most, then the MIP).
 CERTIFY_SECONDS = 25.0
-#: OGA's share of the seconds per objective (as ``edvrp certify``).
-HEURISTIC_SHARE = 0.25
-
-
 def certify_all(inst: Instance, time_limit: float = CERTIFY_SECONDS, seed: int = 0,
                 params: Any = None, heuristic: str = "oga") -> dict[str, Any]:
-    """``heuristic`` (oga or memetic) on each objective, certified by the MIP warm-started from its plan:
-    objective -> Result of the certificate."""
-    from instances.stopping import Deadline
-    from models.certify import certify_plan
+    """``edvrp.certify`` of ``heuristic`` (oga or memetic) on each objective: its plan, the MIP
+    warm-started from it, no second start; objective -> Result of the certificate."""
+    import edvrp
 
     out = {}
     for obj in OBJECTIVES:
-        deadline = Deadline(time_limit)
-        h_deadline = Deadline(HEURISTIC_SHARE * time_limit)
-        if heuristic == "oga":
-            from heuristics.oga import solve_oga
-
-            h = solve_oga(inst, obj, params, rng=seed, deadline=h_deadline)
-        else:
-            from heuristics.memetic import solve_memetic
-
-            h = solve_memetic(inst, obj, rng=seed, deadline=h_deadline)
-        out[obj] = r = certify_plan(inst, obj, h, exact="mip", deadline=deadline, seed=seed)
-        log.info("%s: %s %.6g, best %.6g, bound %s, %s", obj, heuristic, h.value, r.value, r.bound, r.stats.verdict)
+        out[obj] = r = edvrp.certify(inst, obj, heuristic, "mip", time_limit=time_limit, seed=seed, params=params,
+                                     start_method=None)
+        log.info("%s: %s %.6g, best %.6g, bound %s, %s", obj, heuristic, r.stats.start.value, r.value, r.bound,
+                 r.stats.verdict)
     return out
 
 

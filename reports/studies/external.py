@@ -6,7 +6,7 @@ time = route length). Two parts, each one campaign (:mod:`reports.campaign`):
 
 **distance** (one machine, every instance): our s_P with one machine is the
 deadhead of the undirected rural postman tour, so the optimum must equal the
-``URPP_deadhead`` value of ``known_values.csv``. The MIP (:func:`models.mip.solve_mip`)
+``URPP_deadhead`` value of ``known_values.csv``. The MIP (``edvrp.solve(..., "mip")``)
 runs with a time limit; a value counts as *proven* when the re-evaluated plan
 equals the known value and the MIP's bound (rounded up; all costs are integers)
 reaches it. Beside it, an independent check that uses no solver of ours: the
@@ -202,11 +202,11 @@ def postman_plan(inst: Instance) -> Solution:
 def _solve(inst: Instance, objective: str, time_limit: float,
            warm: Solution | None) -> tuple[Any, float, float]:
     """MIP solve (a Result, re-scored by the evaluator); returns (result, wall seconds, CPU seconds)."""
-    from models.mip import solve_mip
+    import edvrp
 
     mip_version()  # fix the digest at the first import of the MIP in this process
     t0, c0 = time.perf_counter(), time.process_time()
-    res = solve_mip(inst, objective, time_limit=time_limit, warm_start=warm)
+    res = edvrp.solve(inst, objective, "mip", time_limit=time_limit, warm_start=warm)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     return res, wall, cpu
 
@@ -303,7 +303,7 @@ def makespan_certify_worker(task: dict) -> list[dict]:
     the plan; :func:`models.certify.certify_plan` (makespan bound by column generation, then the MIP with
     that bound) certifies the better of it and the split. Our bound adds the closed forms (*trip*, *mean*).
     """
-    from heuristics.memetic import solve_memetic
+    import edvrp
     from heuristics.params import MemeticParams
     from instances.result import Result, Status
     from instances.stopping import Deadline
@@ -315,8 +315,8 @@ def makespan_certify_worker(task: dict) -> list[dict]:
     clock = Deadline(task["time_limit"])
     warm = Solution(tuple(tuple(r) for r in split_tour(inst, route, "time")[0]))
     split = Result.of(inst, warm, "time", status=Status.FEASIBLE, method="split", runtime_s=0.0)
-    mem = solve_memetic(inst, "time", MemeticParams(iterations=None), rng=0,
-                        deadline=clock.sub(task["start_seconds"] / task["time_limit"]), warm_start=warm)
+    mem = edvrp.solve(inst, "time", "memetic", params=MemeticParams(iterations=None), seed=0,
+                      time_limit=task["start_seconds"] / task["time_limit"] * clock.remaining(), warm_start=warm)
     res = certify_plan(inst, "time", split, exact="mip", deadline=clock, seed=0, incumbent=mem)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     W = float(inst.line_length.sum())

@@ -2,7 +2,7 @@
 
 For each (fields, machines) cell of the paper's grid (fields {1, 2, 3, 4, 6} x machines
 {3, 5, 7}) and each objective, every farm gets one lower bound: the larger of the bound
-of the MIP (:func:`models.mip.solve_mip`) warm-started with OGA's plan, under a
+of the MIP (``edvrp.solve(..., "mip")``) warm-started with OGA's plan, under a
 time limit, and the combinatorial bound of :func:`models.bounds.lower_bound` (cheap; it
 matters for the makespan, whose MIP root LP is slow on paper-size farms). One task is
 one (farm, objective): it runs every method, then the MIP once, and scores every
@@ -37,15 +37,13 @@ import statistics
 import sys
 from typing import Any
 
-from heuristics.baselines import oga_evaluations, solve_rand, solve_variant
-from heuristics.oga import solve_oga
-from heuristics.params import OGAParams, RandParams
+import edvrp
+from heuristics.baselines import oga_evaluations
+from heuristics.params import MemeticParams, OGAParams, RandParams
 from instances.generator import PUBLIC_SIDE, generate_instance
 from instances.objectives import OBJECTIVES, parse_objective
 from models.bounds import lower_bound
 from models.certificate import certify_value
-from models.mip import solve_mip
-from models.routing import solve_routing
 from reports import REPORTS_DIR
 from reports.campaign import add_campaign_args, campaign_kwargs, read_rows, run_campaign
 from reports.campaign.provenance import code_version
@@ -109,14 +107,14 @@ def run_task(task: dict) -> list[dict]:
     obj, seed = task["objective"], task["seed"]
     params = OGAParams(population=task["population"], generations=task["generations"])
     sols = {
-        "oga": solve_oga(inst, obj, params, rng=seed),
-        "ga-no-order": solve_variant(inst, obj, "ga-no-order", params, rng=seed),
-        "rand": solve_rand(inst, obj, RandParams(plans=task["rand_plans"]), rng=seed),
-        "routing": solve_routing(inst, obj, time_limit=task["routing_limit"]),
+        "oga": edvrp.solve(inst, obj, "oga", params=params, seed=seed),
+        "ga-no-order": edvrp.solve(inst, obj, "ga-no-order", params=params, seed=seed),
+        "rand": edvrp.solve(inst, obj, "rand", params=RandParams(plans=task["rand_plans"]), seed=seed),
+        "routing": edvrp.solve(inst, obj, "routing", time_limit=task["routing_limit"]),
     }
     if task.get("memetic_limit"):
         sols["memetic"] = _memetic(inst, obj, seed, task["memetic_limit"])
-    mip = solve_mip(inst, obj, time_limit=task["mip_limit"], warm_start=sols["oga"].solution)
+    mip = edvrp.solve(inst, obj, "mip", time_limit=task["mip_limit"], warm_start=sols["oga"].solution)
     sols["mip"] = mip
     bounds = {"mip": mip.bound, "combinatorial": lower_bound(inst, obj)}
     if task.get("bound_limit") and obj == "time":
@@ -164,10 +162,7 @@ def _num(v: Any) -> float | None:
 
 def _memetic(inst, obj: str, seed: int, limit: float):
     """The memetic search for ``limit`` seconds (as routing: equal time, not an iteration budget)."""
-    from heuristics.memetic import MemeticParams, solve_memetic
-    from instances.stopping import Deadline
-
-    return solve_memetic(inst, obj, MemeticParams(iterations=None), rng=seed, deadline=Deadline(limit))
+    return edvrp.solve(inst, obj, "memetic", params=MemeticParams(iterations=None), seed=seed, time_limit=limit)
 
 
 def _makespan_bound(inst, start, limit: float) -> float | None:

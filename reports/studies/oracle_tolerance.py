@@ -34,6 +34,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import edvrp
 from instances.oracle import OBJECTIVES, ORACLE_DIR, TOLERANCE_FILE, gaps_against, load_tolerance, read_manifest
 
 FACTOR = 1.25
@@ -62,23 +63,22 @@ def oga_gaps(config: str | dict[str, Any], rows: list[dict] | None = None,
     cfg = CONFIGS[config] if isinstance(config, str) else config
     rows = read_manifest() if rows is None else rows
     if cfg.get("method") == "memetic":
-        from heuristics.memetic import compile_kernels, solve_memetic
+        from heuristics.memetic import compile_kernels
         from heuristics.params import MemeticParams
-        from instances.stopping import Deadline
 
         compile_kernels()  # loaded once, outside the timed solves
         limit = float(cfg["time_limit"])
 
         def run(inst: Any, obj: str, seed: int) -> Any:
-            return solve_memetic(inst, obj, MemeticParams(iterations=None), rng=seed, deadline=Deadline(limit))
+            return edvrp.solve(inst, obj, "memetic", params=MemeticParams(iterations=None), seed=seed,
+                               time_limit=limit)
     else:
-        from heuristics.oga import solve_oga
         from heuristics.params import OGAParams
 
         params = OGAParams(population=cfg["population"], generations=cfg["generations"])
 
         def run(inst: Any, obj: str, seed: int) -> Any:
-            return solve_oga(inst, obj, params, rng=seed)
+            return edvrp.solve(inst, obj, "oga", params=params, seed=seed)
     out = []
     for seed in cfg["seeds"]:
         for g in gaps_against(lambda inst, obj, seed=seed: run(inst, obj, seed), rows, objectives):

@@ -114,35 +114,31 @@ def make_tasks(table1_per_cell: int, ablation_per_cell: int, rand_plans: int | N
 
 def run_task(task: dict) -> list[dict]:
     """Worker: generate the farm, run the method once per objective, re-score, one row each."""
-    from heuristics.baselines import solve_rand, solve_variant
-    from heuristics.params import OGAParams, RandParams
+    import edvrp
+    from heuristics.params import MemeticParams, OGAParams, RandParams
     from instances.generator import generate_instance
-    from instances.stopping import Deadline
+    from models.routing import RoutingParams
 
     seed = farm_seed(task["fields"], task["machines"], task["rep"])
     inst = generate_instance(fields=task["fields"], machines=task["machines"], seed=seed)
+    method = task["method"]
     rows = []
     for obj in OBJ:
         t0 = time.perf_counter()
-        if task["method"] == "rand":
-            sol = solve_rand(inst, obj, RandParams(plans=task.get("rand_plans")), rng=seed,
-                             deadline=Deadline(task.get("rand_seconds")))
-            budget = sol.stats.plans
-            compiled = False
-        elif task["method"] == "routing":
-            from models.routing import RoutingParams, solve_routing
-
-            sol = solve_routing(inst, obj, RoutingParams(solution_limit=task["routing_solutions"]), time_limit=None)
+        if method == "rand":
+            sol = edvrp.solve(inst, obj, "rand", params=RandParams(plans=task.get("rand_plans")), seed=seed,
+                              time_limit=task.get("rand_seconds"))
+            budget, compiled = sol.stats.plans, False
+        elif method == "routing":  # the solution budget alone stops it
+            sol = edvrp.solve(inst, obj, "routing", params=RoutingParams(solution_limit=task["routing_solutions"]))
             budget, compiled = task["routing_solutions"], False
-        elif task["method"] == "memetic":
-            from heuristics.memetic import MemeticParams, solve_memetic
-
-            sol = solve_memetic(inst, obj, MemeticParams(**task.get("memetic_params", {})), rng=seed)
+        elif method == "memetic":
+            sol = edvrp.solve(inst, obj, "memetic", params=MemeticParams(**task.get("memetic_params", {})),
+                              seed=seed)
             budget, compiled = sol.stats.iterations, sol.stats.compiled
-        else:
-            sol = solve_variant(inst, obj, task["method"], OGAParams(), rng=seed)
-            budget = sol.stats.evaluations
-            compiled = sol.stats.compiled
+        else:  # OGA and its ablation variants
+            sol = edvrp.solve(inst, obj, method, params=OGAParams(), seed=seed)
+            budget, compiled = sol.stats.evaluations, sol.stats.compiled
         runtime = time.perf_counter() - t0
         values = sol.values  # the one evaluator's (Result.of re-scores)
         rows.append({**{k: task[k] for k in KEY}, "objective": obj, "farm_seed": seed, "seed": seed,

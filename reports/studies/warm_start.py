@@ -50,14 +50,14 @@ import statistics
 import sys
 from typing import Any
 
-from heuristics.oga import solve_oga
-from heuristics.params import OGAParams
+import edvrp
+from heuristics.params import MemeticParams, OGAParams
 from instances.generator import PUBLIC_SIDE, generate_instance
 from instances.instance import Instance
 from instances.objectives import OBJECTIVES
 from instances.result import Result, Status
-from models.mip import MipParams, solve_mip
-from models.routing import RoutingParams, solve_routing
+from models.mip import MipParams
+from models.routing import RoutingParams
 from reports import REPORTS_DIR
 from reports.campaign import add_campaign_args, campaign_kwargs, read_rows, run_campaign
 from reports.campaign.provenance import code_version
@@ -110,11 +110,10 @@ MEMETIC_START_ITERATIONS = 500
 def start_plan(inst: Instance, obj: str, task: dict) -> Result:
     """The warm start: OGA (the paper's configuration) or the memetic search (500 offspring), seeded."""
     if task.get("start_method", "oga") == "memetic":
-        from heuristics.memetic import MemeticParams, solve_memetic
-
-        return solve_memetic(inst, obj, MemeticParams(iterations=MEMETIC_START_ITERATIONS), rng=task["seed"])
-    return solve_oga(inst, obj, OGAParams(population=task["population"], generations=task["generations"]),
-                     rng=task["seed"])
+        return edvrp.solve(inst, obj, "memetic", params=MemeticParams(iterations=MEMETIC_START_ITERATIONS),
+                           seed=task["seed"])
+    return edvrp.solve(inst, obj, "oga", params=OGAParams(population=task["population"],
+                                                          generations=task["generations"]), seed=task["seed"])
 
 
 def task_instance(task: dict) -> Instance:
@@ -174,10 +173,8 @@ def run_task(task: dict) -> list[dict]:
         limit = task[f"{solver}_limit"]
         for mode in STARTS:
             ws = start.solution if mode == "warm" else None
-            if solver == "mip":
-                sol = solve_mip(inst, obj, MipParams(record_progress=True), time_limit=limit, warm_start=ws)
-            else:
-                sol = solve_routing(inst, obj, RoutingParams(record_progress=True), time_limit=limit, warm_start=ws)
+            params = (MipParams if solver == "mip" else RoutingParams)(record_progress=True)
+            sol = edvrp.solve(inst, obj, solver, params=params, time_limit=limit, warm_start=ws)
             rows.append(_row(base, solver, mode, limit, sol, obj, v0))
     return rows
 
