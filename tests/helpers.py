@@ -8,12 +8,15 @@
 * :func:`assert_proven_optimal` -- a solver's result is the proven optimum;
 * :class:`Drawer`, :func:`feature`, :func:`collection`, :func:`rectangle` -- small GeoJSON farms;
 * :func:`assert_population_ok`, :func:`two_rows_instance`, :func:`reference_greedy` -- OGA checks;
-* :func:`random_plan` -- a uniformly random valid plan.
+* :func:`random_plan` -- a uniformly random valid plan;
+* :func:`json_blocks`, :func:`check_format_examples` -- the format examples of README.md and docs/ are true.
 """
 
 from __future__ import annotations
 
 import itertools
+import json
+import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -30,6 +33,7 @@ from instances.validate import validate
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
+DOCS = ROOT / "docs"
 DATA = Path(__file__).resolve().parent / "data"
 CARP = DATA / "carp"
 EXAMPLES = ROOT / "instances" / "data" / "examples"
@@ -222,3 +226,50 @@ def reference_greedy(instance: Instance, lines, ent, cuts) -> np.ndarray:
             out[j] = e
             x = (p, 1 - e)
     return out
+
+
+# -- the format examples of README.md and docs/ ------------------------------------------
+def json_blocks(*paths: Path) -> list[dict]:
+    """The ```json blocks of the markdown files ``paths``, parsed, in order."""
+    return [json.loads(b) for p in paths for b in re.findall(r"```json\n(.*?)```", p.read_text(), re.S)]
+
+
+def check_format_examples(blocks: Sequence[dict]) -> None:
+    """The format examples among ``blocks`` are true.
+
+    * the ``edvrp-matrix/1`` example and the ``edvrp-solution/1`` example (a plan of it) score as stated, the
+      stated bound is brute force's optimum, and the documented keys are exactly the keys a result is written
+      with (``edvrp solve --json`` / ``-o``);
+    * the first ``edvrp-instance/1`` example (two fields) loads into the lines and distances the text states;
+    * the ``edvrp-matrix/2`` example scores as stated, and the second ``edvrp-instance/1`` example (with a
+      yard) loads with M2 at the barn.
+    """
+    from instances.farmio import instance_from_farm_dict
+    from instances.io import instance_from_dict, solution_from_dict
+    from models.brute import solve_brute
+
+    by_format = {b["format"]: b for b in blocks}
+    assert {"edvrp-instance/1", "edvrp-matrix/1", "edvrp-matrix/2", "edvrp-solution/1"} <= set(by_format)
+    inst = instance_from_dict(by_format["edvrp-matrix/1"], "example")
+    raw = by_format["edvrp-solution/1"]
+    sol = solution_from_dict(raw, "example")
+    assert evaluate(inst, sol).values == pytest.approx(sol.values, rel=1e-12)
+    best = solve_brute(inst, sol.objective)
+    assert raw["bound"] == pytest.approx(best.value) and raw["status"] == "optimal" and raw["gap"] == 0.0
+    assert sol.values[sol.objective] == pytest.approx(raw["bound"]) == raw["value"]
+    assert set(raw) == set(best.to_dict())
+    assert set(raw["stats"]) == set(best.to_dict()["stats"])
+
+    farms = [b for b in blocks if b["format"] == "edvrp-instance/1"]
+    f = instance_from_farm_dict(farms[0], "example")
+    d = f.distance
+    assert f.n_lines == 26 and f.line_field.tolist() == [-1] + [0] * 13 + [1] * 13
+    assert [ln.entrances for ln in f.farm.lines][13] == ((324.0, 28.0), (576.0, 28.0))
+    assert (d[0, 1, 0, 0], d[1, 2, 0, 0], d[1, 2, 0, 1]) == pytest.approx((52, 12, 416))
+
+    m2 = instance_from_dict(by_format["edvrp-matrix/2"], "example")
+    ev = evaluate(m2, Solution([[(1, 0), (2, 1)], []]))
+    assert ev.idle.tolist() == pytest.approx([37.0, 0.0]) and ev.time.tolist() == pytest.approx([92.4, 0.0])
+    y = instance_from_farm_dict(farms[1], "example")
+    L = y.n_lines
+    assert y.n_yards == 1 and y.start_node.tolist() == [0, L + 1] and y.ready_s.tolist() == [0.0, 1800.0]
