@@ -6,6 +6,10 @@ docs_dir: docs
 site_dir: site
 strict: true
 use_directory_urls: false
+exclude_docs: |
+  hooks/
+hooks:
+  - docs/hooks/rst_roles.py   # Sphinx roles of the docstrings (:func:`x`) shown as code
 
 theme:
   name: readthedocs
