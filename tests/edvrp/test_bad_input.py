@@ -632,11 +632,11 @@ def test_bad_input_in_a_real_process(work, cls):
 
 # -- inputs within bounds (issue 24, item 2 and 3): special files, the size cap, declared sizes, big rings, ------
 # -- the UTM range. Special files live outside the work directory: snapshot() reads every file it holds.
-def _fifo(path: Path) -> None:
+def _input_fifo(path: Path) -> None:
     os.mkfifo(path)
 
 
-def _char_device(path: Path) -> None:
+def _input_char_device(path: Path) -> None:
     import stat as st
 
     if os.geteuid() != 0:
@@ -644,11 +644,11 @@ def _char_device(path: Path) -> None:
     os.mknod(path, st.S_IFCHR | 0o600, os.makedev(1, 5))  # what /dev/zero is
 
 
-def _link_to_dev_zero(path: Path) -> None:
+def _input_link_to_dev_zero(path: Path) -> None:
     path.symlink_to("/dev/zero")
 
 
-def _socket(path: Path) -> None:
+def _input_socket(path: Path) -> None:
     import socket as so
 
     s = so.socket(so.AF_UNIX)
@@ -658,10 +658,10 @@ def _socket(path: Path) -> None:
 
 BAD_SPECIAL_INPUTS: list[tuple[str, Callable[[Path], None], str]] = [
     # (class, make the bad input at this path, message part); none may hang or read without end
-    ("a FIFO without a writer", _fifo, "a FIFO (named pipe), not a regular file"),
-    ("a character device (mknod)", _char_device, "a character device, not a regular file"),
-    ("a symlink to /dev/zero", _link_to_dev_zero, "a character device, not a regular file"),
-    ("a socket", _socket, "a socket, not a regular file"),
+    ("a FIFO without a writer", _input_fifo, "a FIFO (named pipe), not a regular file"),
+    ("a character device (mknod)", _input_char_device, "a character device, not a regular file"),
+    ("a symlink to /dev/zero", _input_link_to_dev_zero, "a character device, not a regular file"),
+    ("a socket", _input_socket, "a socket, not a regular file"),
     ("a directory", lambda p: p.mkdir(), "a directory, not a regular file"),
 ]
 SPECIAL_KINDS = JSON_KINDS + ("carp",)
@@ -670,7 +670,7 @@ SPECIAL_INPUT_CASES = [pytest.param(slot, kind, cls, make, msg, id=f"{slot.name}
                        if not (kind in ("farm", "matrix2") and "matrix" in slot.kinds)]
 
 
-class _Hang(Exception):
+class _InputHang(Exception):
     pass
 
 
@@ -679,7 +679,7 @@ def _refused_within(seconds: int, *args) -> str:
     import signal
 
     def hang(*_):
-        raise _Hang(f"the command blocked for {seconds} s")
+        raise _InputHang(f"the command blocked for {seconds} s")
 
     old = signal.signal(signal.SIGALRM, hang)
     signal.alarm(seconds)
