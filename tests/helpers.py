@@ -10,6 +10,7 @@
 * :func:`assert_population_ok`, :func:`two_rows_instance`, :func:`reference_greedy` -- OGA checks;
 * :func:`random_plan` -- a uniformly random valid plan;
 * :func:`json_blocks`, :func:`check_format_examples` -- the format examples of README.md and docs/ are true.
+* :func:`run_replan_example` -- the re-planning recipe's commands run as written.
 """
 
 from __future__ import annotations
@@ -273,3 +274,37 @@ def check_format_examples(blocks: Sequence[dict]) -> None:
     y = instance_from_farm_dict(farms[1], "example")
     L = y.n_lines
     assert y.n_yards == 1 and y.start_node.tolist() == [0, L + 1] and y.ready_s.tolist() == [0.0, 1800.0]
+
+
+def run_replan_example(text: str, cli, tmp_path: Path) -> None:
+    """The re-planning recipe's first command block in ``text`` (plan, a breakdown at half the makespan,
+    re-plan, render, the OGA re-plan) runs as written with 5 s time limits, in ``tmp_path`` (the caller
+    changes into it); the breakdown time is half the makespan of the plan made here."""
+    import shlex
+
+    from instances.io import load_instance, load_solution
+
+    block = re.search(r"Recipe: re-planning after a breakdown\n.*?```\n(.*?)```", text, re.S).group(1)
+    lines = [ln.split("#")[0].strip() for ln in block.strip().splitlines()]
+    farm = str(ROOT / "instances" / "data" / "default_farm.json")
+    half = None
+    for line in lines:
+        argv = shlex.split(line)
+        assert argv[0] == "edvrp"
+        argv = [farm if a == "instances/data/default_farm.json" else a for a in argv[1:]]
+        if "--at" in argv:
+            argv[argv.index("--at") + 1] = repr(half)
+        if "--time-limit" in argv:
+            argv[argv.index("--time-limit") + 1] = "5"
+        code, out, err = cli(*argv)
+        assert code == 0, (line, err)
+        if argv[0] == "evaluate":
+            ms = evaluate(load_instance(farm), load_solution(tmp_path / "plan.json")).makespan
+            half = ms / 2
+            assert f"time {ms:.3f} s" in out
+        if argv[0] == "replan":
+            assert "certified gap of the new plan" in out and "combined (done + new)" in out
+    inst = load_instance(farm)
+    r = load_instance(tmp_path / "residual.json")
+    assert r.line_ids is not None and r.n_machines == inst.n_machines - 1
+    assert (tmp_path / "replan.png").stat().st_size > 10_000

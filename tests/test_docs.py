@@ -10,7 +10,7 @@ import re
 
 import pytest
 
-from tests.helpers import DOCS, ROOT, check_format_examples, json_blocks
+from tests.helpers import DOCS, ROOT, check_format_examples, json_blocks, run_replan_example
 
 PAGES = sorted(p.relative_to(DOCS).as_posix() for p in DOCS.rglob("*.md"))
 
@@ -65,3 +65,9 @@ def test_the_api_reference_names_modules_that_exist():
                if not ((ROOT / t.replace(".", "/")).with_suffix(".py").exists()
                        or (ROOT / t.replace(".", "/") / "__init__.py").exists())]
     assert not missing, f"API reference entries without a module: {missing}"
+
+
+def test_the_replan_recipe_runs(cli, tmp_path, monkeypatch):
+    """docs/recipes/replan.md's commands run as written (5 s time limits), as README's do."""
+    monkeypatch.chdir(tmp_path)
+    run_replan_example((DOCS / "recipes" / "replan.md").read_text(), cli, tmp_path)
