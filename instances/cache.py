@@ -16,8 +16,9 @@ Where: ``$EDVRP_CACHE_DIR`` if set (empty or ``off``: no cache), else
 of the payload, then the float64 array (little-endian). Files are written
 to a temporary file in the same directory and renamed, so a reader never
 sees half a file. A file that is unreadable, truncated or fails its
-checksum is a miss (and is rewritten); a directory that cannot be written
-just means no caching. Nothing here ever raises.
+checksum is a miss (and is rewritten), and so is an entry that is not a
+regular file or is larger than :data:`MAX_ENTRY_BYTES` (never read); a
+directory that cannot be written just means no caching. Nothing here ever raises.
 """
 
 from __future__ import annotations
@@ -39,6 +40,8 @@ _MAGIC = b"edvrp-dstar/1"
 #: Keep at most this many files; the oldest half goes when the cache grows past it.
 MAX_ENTRIES = 2000
 _PIPELINE = ("geometry.py", "graph.py", "farm.py")
+#: Largest entry read (bytes): d* of a farm at the line cap (2001 nodes and a few yards) and its header.
+MAX_ENTRY_BYTES = 32 * 2100**2 + 4096
 _code_key: str | None = None
 
 
@@ -79,6 +82,25 @@ def farm_key(defining: Any) -> str | None:
         return None
 
 
+def _read_entry(path: Path) -> bytes | None:
+    """The bytes of a cache entry; None when it is not a regular file of at most MAX_ENTRY_BYTES.
+
+    Stat first and open with O_NONBLOCK: a FIFO or a device planted in the
+    cache directory is a miss, never a hang or an endless read.
+    """
+    import stat
+
+    st = os.stat(path)
+    if not stat.S_ISREG(st.st_mode) or st.st_size > MAX_ENTRY_BYTES:
+        return None
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    with os.fdopen(fd, "rb") as f:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return None
+        raw = f.read(MAX_ENTRY_BYTES + 1)
+    return raw if len(raw) <= MAX_ENTRY_BYTES else None
+
+
 def load(key: str | None) -> np.ndarray | None:
     """The cached array of ``key`` if present and intact, else None (the caller checks its shape)."""
     d = cache_dir()
@@ -86,8 +108,11 @@ def load(key: str | None) -> np.ndarray | None:
         return None
     path = d / f"{key}.dstar"
     try:
-        raw = path.read_bytes()
+        raw = _read_entry(path)
     except OSError:
+        return None
+    if raw is None:
+        log.debug("%s: not a regular file of at most %d bytes; rebuilding", path, MAX_ENTRY_BYTES)
         return None
     try:
         head, payload = raw.split(b"\n", 1)

@@ -137,3 +137,27 @@ def test_cache_off(tmp_path, monkeypatch):
     monkeypatch.delenv("EDVRP_CACHE_DIR")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     assert cache.cache_dir() == tmp_path / "xdg" / "edvrp"
+
+
+def test_an_entry_that_is_not_a_regular_file_is_a_miss_not_a_hang(tmp_path, monkeypatch):
+    import os
+    import signal
+
+    from instances import cache
+
+    monkeypatch.setenv("EDVRP_CACHE_DIR", str(tmp_path))
+    os.mkfifo(tmp_path / "k1.dstar")
+    (tmp_path / "k2.dstar").symlink_to("/dev/zero")
+    old = signal.signal(signal.SIGALRM, lambda *a: pytest.fail("reading a cache entry hangs"))
+    signal.alarm(20)
+    try:
+        assert cache.load("k1") is None
+        assert cache.load("k2") is None
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    arr = np.arange(8.0).reshape(2, 2, 2)
+    cache.store("k3", arr)
+    assert np.array_equal(cache.load("k3"), arr)
+    monkeypatch.setattr(cache, "MAX_ENTRY_BYTES", 10)
+    assert cache.load("k3") is None  # over the size: never read
