@@ -173,7 +173,7 @@ def work_vector(instance: Instance) -> np.ndarray:
 MIN_UNITS = 100.0
 
 
-def _resolution(base: float, upper: float, typical: float = math.inf) -> float:
+def integer_resolution(base: float, upper: float, typical: float = math.inf) -> float:
     """``base`` coarsened by powers of ten until ``upper / q <= MAX_SCALED``, or refined while the
     typical cost spans fewer than :data:`MIN_UNITS` units and ``upper`` leaves room."""
     q = base
@@ -184,7 +184,7 @@ def _resolution(base: float, upper: float, typical: float = math.inf) -> float:
     return q
 
 
-def _typical_positive(*arrays: np.ndarray) -> float:
+def typical_positive(*arrays: np.ndarray) -> float:
     """The median positive entry over the arrays (inf if none)."""
     pos = np.concatenate([np.asarray(x, dtype=float).ravel() for x in arrays])
     pos = pos[pos > 0]
@@ -272,15 +272,16 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
     exact = False
 
     if objective == "distance":
-        q = res["distance"] = _resolution(BASE_RESOLUTION["distance"], arcs * a.max(), _typical_positive(a))
+        q = res["distance"] = integer_resolution(BASE_RESOLUTION["distance"], arcs * a.max(),
+                                                 typical_positive(a))
         exact = _is_integral(a, q)
         cb = routing.RegisterTransitMatrix(_to_int(a, q))
         routing.SetArcCostEvaluatorOfAllVehicles(cb)
     elif objective == "fuel":
         per = [a * (instance.idle_fuel[k] / instance.idle_speed[k])
                + w[None, :] * (instance.work_fuel[k] / instance.work_speed[k]) for k in range(M)]
-        q = res["fuel"] = _resolution(BASE_RESOLUTION["fuel"], arcs * max(float(p.max()) for p in per),
-                                      _typical_positive(*per))
+        q = res["fuel"] = integer_resolution(BASE_RESOLUTION["fuel"], arcs * max(float(p.max()) for p in per),
+                                             typical_positive(*per))
         exact = all(_is_integral(p, q) for p in per)
         for k in range(M):
             routing.SetArcCostEvaluatorOfVehicle(routing.RegisterTransitMatrix(_to_int(per[k], q)), k)
@@ -289,7 +290,7 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
         # any route's time is at most the sum over nodes of the dearest arc into it (after its ready time)
         ready = instance.ready_s
         upper = max(float(np.max([p.max(axis=0).sum() for p in per])) + float(ready.max()), 1.0)
-        q = res["time"] = _resolution(BASE_RESOLUTION["time"], upper, _typical_positive(*per))
+        q = res["time"] = integer_resolution(BASE_RESOLUTION["time"], upper, typical_positive(*per))
         exact = tie_break == 0 and all(_is_integral(p, q) for p in per) and _is_integral(ready, q)
         transits = [routing.RegisterTransitMatrix(_to_int(p, q)) for p in per]
         cap = int(math.ceil(upper / q)) + n
@@ -636,4 +637,5 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
 
 __all__ = ["solve_routing", "RoutingParams", "RoutingStats", "build_model", "search_parameters", "RoutingModel",
            "direction_node", "node_step", "yard_node", "idle_matrix", "work_vector", "makespan_start", "MAX_SCALED",
-           "BASE_RESOLUTION", "DEFAULT_TIE_BREAK", "DEFAULT_TIME_LIMIT", "DEFAULT_GLS_LAMBDA"]
+           "BASE_RESOLUTION", "MIN_UNITS", "integer_resolution", "typical_positive", "DEFAULT_TIE_BREAK",
+           "DEFAULT_TIME_LIMIT", "DEFAULT_GLS_LAMBDA"]

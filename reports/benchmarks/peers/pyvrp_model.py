@@ -28,7 +28,7 @@ choice of entrance is modelled as routing does (:mod:`models.routing`):
   (distance and duration matrices) where the machines differ; identical
   matrices share one profile (for distance all machines share one).
 * **integers**: PyVRP's matrices are int64. Each quantity is divided by the
-  resolution of routing (:func:`integer_step`: 1 mm, 1 ms,
+  resolution of routing (:func:`models.routing.integer_resolution`: 1 mm, 1 ms,
   1 µL, coarsened by powers of ten only past 1e12 units per plan) and
   rounded; every plan is re-scored in floats by :mod:`instances.evaluate`.
 * **distance**: cost = idle distance (``unit_distance_cost=1``; the work is
@@ -99,11 +99,12 @@ from instances.stopping import Deadline
 from instances.validate import validate
 from models.routing import (
     BASE_RESOLUTION,
-    MAX_SCALED,
     direction_node,
     idle_matrix,
+    integer_resolution,
     makespan_start,
     node_step,
+    typical_positive,
     work_vector,
 )
 
@@ -197,18 +198,6 @@ class PyVRPModel:
     profiles: int
 
 
-def integer_step(base: float, upper: float) -> float:
-    """Units per integer step: ``base`` coarsened by powers of ten until ``upper / q <= MAX_SCALED``.
-
-    Routing's rule for its matrices (:data:`models.routing.MAX_SCALED` leaves int64 headroom),
-    so both peers round alike; :mod:`models.routing` keeps its own copy private.
-    """
-    q = base
-    if upper > 0 and upper / q > MAX_SCALED:
-        q = base * 10.0 ** math.ceil(math.log10(upper / q / MAX_SCALED))
-    return q
-
-
 def _cost_matrices(instance: Instance, objective: str) -> list[np.ndarray]:
     """Per machine, the float matrix PyVRP optimises over routing nodes (see the module docstring)."""
     a = idle_matrix(instance)
@@ -239,7 +228,7 @@ def build_pyvrp(instance: Instance, objective: str) -> PyVRPModel:
         upper = max(max(float(m.max(axis=0).sum()) for m in mats), 1.0)
     else:
         upper = (L + M) * max(float(m.max()) for m in mats)
-    q = integer_step(BASE_RESOLUTION[objective], upper)
+    q = integer_resolution(BASE_RESOLUTION[objective], upper, typical_positive(*mats))
     scaled: list[np.ndarray] = []
     profile_of: list[int] = []
     seen: dict[bytes, int] = {}
@@ -472,5 +461,5 @@ def solve_pyvrp(instance: Instance, objective: str, params: PyVRPParams | None =
                      stats=stats)
 
 
-__all__ = ["PyVRPParams", "PyVRPStats", "BisectionStep", "PyVRPModel", "build_pyvrp", "integer_step", "with_shift",
+__all__ = ["PyVRPParams", "PyVRPStats", "BisectionStep", "PyVRPModel", "build_pyvrp", "with_shift",
            "plan_to_pyvrp", "pyvrp_to_plan", "solve_pyvrp"]
