@@ -93,7 +93,7 @@ def _read_entry(path: Path) -> bytes | None:
     st = os.stat(path)
     if not stat.S_ISREG(st.st_mode) or st.st_size > MAX_ENTRY_BYTES:
         return None
-    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
     with os.fdopen(fd, "rb") as f:
         if not stat.S_ISREG(os.fstat(fd).st_mode):
             return None

@@ -121,9 +121,10 @@ def read_bytes(path: str | os.PathLike, kind: str = "json") -> bytearray:
         if st.st_size > cap:
             raise _too_big(p, st.st_size, cap, kind)
         # O_NONBLOCK: if the name became a FIFO since the stat, open() must not wait for a writer
-        fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
     except OSError as exc:
         raise EdvrpError(f"{p}: cannot read file ({exc.strerror or exc})") from None
+    f = os.fdopen(fd, "rb", buffering=0)
     try:
         st = os.fstat(fd)
         what = _not_regular(st.st_mode)
@@ -137,8 +138,9 @@ def read_bytes(path: str | os.PathLike, kind: str = "json") -> bytearray:
                 if n > cap:
                     raise _too_big(p, None, cap, kind)
                 buf.extend(bytes(min(len(buf), cap + 1 - len(buf))))  # /proc-like files report size 0
-            got = os.readv(fd, [memoryview(buf)[n:]])
-            if got == 0:
+            with memoryview(buf) as view:
+                got = f.readinto(view[n:])
+            if not got:
                 break
             n += got
         if n > cap:
@@ -148,7 +150,7 @@ def read_bytes(path: str | os.PathLike, kind: str = "json") -> bytearray:
     except OSError as exc:
         raise EdvrpError(f"{p}: cannot read file ({exc.strerror or exc})") from None
     finally:
-        os.close(fd)
+        f.close()
 
 
 def read_text(path: str | os.PathLike, encoding: str = "utf-8", kind: str = "json") -> str:
