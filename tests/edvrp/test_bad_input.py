@@ -27,6 +27,8 @@ import json
 import logging
 import os
 import shutil
+import socket
+import stat
 import subprocess
 import sys
 from collections.abc import Callable
@@ -109,9 +111,20 @@ def work(tmp_path, good_dir, monkeypatch) -> Path:
 
 
 # -- the one check ------------------------------------------------------------------
-def snapshot(d: Path) -> dict[str, bytes | None]:
-    """Every entry under ``d``: file bytes, None for a directory."""
-    return {str(p.relative_to(d)): (None if p.is_dir() else p.read_bytes()) for p in sorted(d.rglob("*"))}
+def _entry(p: Path) -> bytes | tuple | None:
+    st = p.lstat()
+    if stat.S_ISLNK(st.st_mode):  # a link replaced by a regular file shows, and its target is not read
+        return ("link", os.readlink(p))
+    if stat.S_ISDIR(st.st_mode):
+        return None
+    if stat.S_ISREG(st.st_mode):
+        return p.read_bytes()
+    return ("special", stat.S_IFMT(st.st_mode), st.st_rdev)  # a FIFO is never opened: it would block
+
+
+def snapshot(d: Path) -> dict[str, bytes | tuple | None]:
+    """Every entry under ``d``: file bytes, None for a directory, the kind of a link, device, FIFO or socket."""
+    return {str(p.relative_to(d)): _entry(p) for p in sorted(d.rglob("*"))}
 
 
 def run(capsys, argv: list[str]) -> tuple[int, str, str]:
@@ -605,10 +618,217 @@ def test_render_refuses_a_name_without_an_image_format(capsys, caplog, work, nam
     assert_refused(capsys, caplog, work, ["render", GOOD["farm"], "-o", name], ["image format", name])
 
 
+# -- every output option: only a regular file is replaced (issue 24) ----------------------------------
+OUT = "__OUT__"  # placeholder of the output under test
+# (output option, argv with OUT where that output goes, the name suffix it needs, what a good file holds)
+OUTPUT_TARGETS = [
+    ("generate -o", ["generate", "--lines", "4", "--machines", "2", "-o", OUT], ".json", "edvrp-instance/1"),
+    ("export -o", ["export", M, "-o", OUT], ".json", "edvrp-matrix/1"),
+    ("export --geojson", ["export", F, S, "--geojson", OUT], ".geojson", "FeatureCollection"),
+    ("solve -o", ["solve", M, "--method", "brute", "--objective", "s", "-o", OUT], ".json", "edvrp-solution/1"),
+    ("certify -o", ["certify", M, "--objective", "s", "--time-limit", "2", "-o", OUT], ".json", "edvrp-solution/1"),
+    ("replan -o", ["replan", F, S, "--at", REPLAN["at"], "--objective", "t", "--method", "brute",
+                   "--residual", "res.json", "-o", OUT], ".json", "edvrp-solution/1"),
+    ("replan --residual", ["replan", F, S, "--at", REPLAN["at"], "--objective", "t", "--method", "brute",
+                           "--residual", OUT, "-o", "new.json"], ".json", "edvrp-matrix/2"),
+    ("render -o", ["render", F, S, "-o", OUT], ".png", "PNG"),
+    ("render --replan -o", ["render", F, S, "--replan", REPLAN["new"], "--residual", REPLAN["residual"],
+                            "--at", REPLAN["at"], "-o", OUT], ".png", "PNG"),
+    ("import carp -o", ["import", "carp", C, "--machines", "2", "-o", OUT], ".json", "edvrp-matrix/1"),
+    ("import geojson -o", ["import", "geojson", G, "--swath-width", "12", "--metric", "-o", OUT], ".json",
+     "edvrp-instance/1"),
+]
+
+
+def _put(argv: list[str], name: str) -> list[str]:
+    return [name if a == OUT else a for a in argv]
+
+
+def _first_input(argv: list[str]) -> str | None:
+    return next((a for a in argv if a in GOOD.values() or a in REPLAN.values()), None)
+
+
+def _out_device(d: Path, name: str = "null") -> str:
+    """A character device with /dev/null's numbers in ``d`` (root only; the test is skipped otherwise)."""
+    if os.geteuid() != 0:
+        pytest.skip("mknod needs root")
+    os.mknod(d / name, 0o600 | stat.S_IFCHR, os.makedev(1, 3))
+    return name
+
+
+def _out_socket(d: Path) -> str:
+    sock = socket.socket(socket.AF_UNIX)
+    try:
+        sock.bind("sock")  # relative (the work directory): AF_UNIX paths are short
+    except OSError:
+        pytest.skip("cannot bind an AF_UNIX socket here")
+    finally:
+        sock.close()
+    return "sock"
+
+
+def _out_link(target: str, name: str = "link") -> str:
+    os.symlink(target, name)
+    return name
+
+
+SPECIAL_OUTPUTS: dict[str, tuple[Callable[[Path, list[str], str], str], str]] = {
+    # class -> (make(work dir, argv, suffix) -> the output name, message part)
+    "a character device": (lambda d, argv, sfx: _out_device(d), "is a character device"),
+    "a FIFO": (lambda d, argv, sfx: (os.mkfifo(d / "fifo"), "fifo")[1], "is a FIFO"),
+    "a socket": (lambda d, argv, sfx: _out_socket(d), "is a socket"),
+    "a directory": (lambda d, argv, sfx: ((d / "adir").mkdir(), "adir")[1], "is a directory"),
+    "a link to an input": (lambda d, argv, sfx: _out_link(_first_input(argv)), "refusing to overwrite an input"),
+    "a link to a device": (lambda d, argv, sfx: _out_link(_out_device(d)), "is a character device"),
+    "a link to a FIFO": (lambda d, argv, sfx: (os.mkfifo(d / "fifo"), _out_link("fifo"))[1], "is a FIFO"),
+    "a link into a missing directory": (lambda d, argv, sfx: _out_link("nodir/x" + sfx), "does not exist"),
+    "a 300-character name": (lambda d, argv, sfx: "x" * (300 - len(sfx)) + sfx, "file name too long"),
+}
+SPECIAL_OUTPUT_CASES = [pytest.param(argv, sfx, cls, id=f"{opt}:{cls}")
+                        for opt, argv, sfx, _ in OUTPUT_TARGETS for cls in SPECIAL_OUTPUTS
+                        if not (cls == "a link to an input" and _first_input(argv) is None)]
+
+
+@pytest.mark.parametrize("argv,sfx,cls", SPECIAL_OUTPUT_CASES)
+def test_an_output_that_is_not_a_regular_file_is_refused(capsys, caplog, work, argv, sfx, cls):
+    """Exit 2 before any work, one line naming the file; the device, FIFO, socket or link is left as it was."""
+    make, msg = SPECIAL_OUTPUTS[cls]
+    name = make(work, argv, sfx)
+    option = {"-o": "-o/--output", "--residual": "--residual", "--geojson": "--geojson"}[argv[argv.index(OUT) - 1]]
+    assert_refused(capsys, caplog, work, _put(argv, name), [option, msg, name[:40]])
+    if (work / "null").exists():  # /dev/null's twin is still a character device (once it became a file)
+        assert stat.S_ISCHR((work / "null").lstat().st_mode)
+    if cls.startswith("a link"):
+        assert (work / "link").is_symlink()
+
+
+def _holds(path: Path, what: str) -> None:
+    """``path`` is a complete good file of kind ``what`` (a format tag, a GeoJSON type, or PNG)."""
+    data = path.read_bytes()
+    if what == "PNG":
+        assert data.startswith(b"\x89PNG\r\n\x1a\n") and len(data) > 1000
+        return
+    doc = json.loads(data)
+    assert doc.get("format", doc.get("type")) == what, (path, str(doc)[:200])
+    if what.startswith("edvrp-instance") or what.startswith("edvrp-matrix"):
+        from instances.io import load_instance
+
+        assert load_instance(path).n_lines >= 3  # the residual at 1 s keeps 3 of the 4 lines
+    elif what.startswith("edvrp-solution"):
+        from instances.io import load_solution
+
+        assert load_solution(path).routes
+
+
+@pytest.mark.parametrize("exists", [True, False], ids=["an existing file", "a new file"])
+@pytest.mark.parametrize("opt,argv,sfx,what", [pytest.param(*t, id=t[0]) for t in OUTPUT_TARGETS])
+def test_an_output_that_is_a_link_is_written_at_its_target(capsys, work, opt, argv, sfx, what, exists):
+    """The link stays a link (same target), the target gets the whole file, no temporary is left anywhere."""
+    (work / "sub").mkdir()
+    target = work / "sub" / f"real{sfx}"
+    if exists:
+        target.write_text("old")
+    name = _out_link(f"sub/real{sfx}", f"link{sfx}")
+    before = set(snapshot(work))
+    code, out, err = run(capsys, _put(argv, name))
+    assert code == 0, err[-2000:]
+    assert (work / name).is_symlink() and os.readlink(work / name) == f"sub/real{sfx}"
+    assert target.is_file() and not target.is_symlink()
+    _holds(target, what)
+    new = set(snapshot(work)) - before
+    assert new <= {"sub/" + target.name, "res.json", "new.json"}, new  # no temporary, nothing else
+
+
+STDOUT_TARGETS = [t for t in OUTPUT_TARGETS if not t[0].startswith(("replan", "render"))]
+
+
+@pytest.mark.parametrize("opt,argv,sfx,what", [pytest.param(*t, id=t[0]) for t in STDOUT_TARGETS])
+def test_dash_writes_the_one_file_to_stdout_and_nothing_else(capsys, work, opt, argv, sfx, what):
+    before = snapshot(work)
+    code, out, err = run(capsys, _put(argv, "-"))
+    assert code == 0, err[-2000:]
+    assert err == ""
+    assert snapshot(work) == before  # no file called "-", no temporary
+    (work / f"stdout{sfx}").write_text(out)
+    _holds(work / f"stdout{sfx}", what)  # standard output is the file alone: it loads
+
+
+DASH_REFUSED = [
+    # (argv, message parts): `-` only where the run writes exactly one file, and it is all stdout carries
+    (_put(OUTPUT_TARGETS[5][1], "-"), ["-o/--output", "'-'", "replan writes two files"]),
+    (_put(OUTPUT_TARGETS[6][1], "-"), ["--residual", "'-'", "replan writes two files"]),
+    (_put(OUTPUT_TARGETS[7][1], "-"), ["-o/--output", "'-'", "image format"]),
+    (["export", F, "-o", "-", "--geojson", "x.geojson"], ["-o/--output", "'-'", "two files"]),
+    (["export", F, "-o", "m.json", "--geojson", "-"], ["--geojson", "'-'", "two files"]),
+    (["solve", M, "--method", "brute", "--objective", "s", "-o", "-", "--json"], ["--json", "-o -"]),
+    (["certify", M, "--objective", "s", "--time-limit", "2", "-o", "-", "--json"], ["--json", "-o -"]),
+]
+
+
+@pytest.mark.parametrize("argv,msg", [pytest.param(a, m, id=" ".join(a[:1] + a[-3:])) for a, m in DASH_REFUSED])
+def test_dash_is_refused_where_a_run_writes_more_than_one_thing(capsys, caplog, work, argv, msg):
+    assert_refused(capsys, caplog, work, argv, msg)
+
+
+# -- one stderr line for every refusal; no abbreviated options (issue 24) --------------------------------
+ONE_LINE_REFUSALS = [
+    # (argv, message parts)
+    # abbreviations are unknown options: --warm-start was read as --warm-start-method, --time as --time-limit
+    (["certify", M, "--objective", "s", "--warm-start", "memetic"], ["unrecognized arguments: --warm-start"]),
+    (["solve", M, "--method", "brute", "--objective", "s", "--time", "1"], ["unrecognized arguments: --time 1"]),
+    (_replan("--unavail", "M1"), ["unrecognized arguments: --unavail M1"]),
+    (["import", "geojson", G, "--swath-width", "12", "--head", "5", "-o", "x.json"],
+     ["unrecognized arguments: --head 5"]),
+    (["--log", "DEBUG", "evaluate", M, S], ["invalid choice: 'DEBUG'"]),  # --log is not --log-level
+    # a newline in a file name must not make the refusal two lines
+    (["evaluate", "a\nb.json", S], ["a\\nb.json", "cannot read file"]),
+]
+
+
+@pytest.mark.parametrize("argv,msg", [pytest.param(a, m, id=" ".join(a[:3])) for a, m in ONE_LINE_REFUSALS])
+def test_one_line_refusals(capsys, caplog, work, argv, msg):
+    assert_refused(capsys, caplog, work, argv, msg)
+
+
+def _plan_for_another_instance(d: Path, routes: list) -> str:
+    doc = json.loads((d / GOOD["solution"]).read_text())
+    doc.update(instance="another-farm", routes=routes)
+    (d / "badplan.json").write_text(json.dumps(doc))
+    return "badplan.json"
+
+
+PLAN_USERS = [s for s in SLOTS if "solution" in s.kinds and s.name != "replan"] + [
+    Slot("replan", ("solution",), lambda f: _replan_argv(f["solution"]))]
+
+
+def _replan_argv(plan: str) -> list[str]:
+    return ["replan", F, plan, "--at", "1", "--objective", "t", "--method", "brute", "-o", "out.json",
+            "--residual", "res.json"]
+
+
+@pytest.mark.parametrize("slot", [pytest.param(s, id=s.name) for s in PLAN_USERS])
+def test_an_invalid_plan_for_another_instance_is_one_line(capsys, caplog, work, slot):
+    """Once a warning and the error: now the error alone, saying where the plan came from."""
+    name = _plan_for_another_instance(work, [[[1, 0], [9, 0]], [[2, 0]]])
+    assert_refused(capsys, caplog, work, slot.argv({"solution": name}),
+                   [name, "made for instance 'another-farm'"])
+
+
+def test_a_valid_plan_for_another_instance_is_one_warning(capsys, caplog, work):
+    name = _plan_for_another_instance(work, [[[1, 0], [2, 1]], [[3, 0], [4, 1]]])
+    with caplog.at_level(logging.WARNING):
+        code, out, err = run(capsys, ["evaluate", M, name])
+    assert code == 0, err
+    assert [r.getMessage() for r in caplog.records] == [
+        f"{name}: plan was made for instance 'another-farm', scoring it on 'm'"]
+
+
 def test_case_count():
     """The size of the table (reported in the issue's note)."""
     n = (len(FILE_CASES) + len(FIELD_CASES) + len(SHAPE_CASES) + len(BAD_CARP) + len(BAD_OPTIONS)
-         + len(OUTPUT_CASES) + 3 + len(REPLAN_OUTPUTS) + len(RENDER_REPLAN_CASES) + len(BAD_REPLAN_OPTIONS))
+         + len(OUTPUT_CASES) + 3 + len(REPLAN_OUTPUTS) + len(RENDER_REPLAN_CASES) + len(BAD_REPLAN_OPTIONS)
+         + len(SPECIAL_OUTPUT_CASES) + 2 * len(OUTPUT_TARGETS) + len(STDOUT_TARGETS) + len(DASH_REFUSED)
+         + len(ONE_LINE_REFUSALS) + len(PLAN_USERS) + 1)
     assert n > 500
 
 
