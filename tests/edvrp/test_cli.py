@@ -758,6 +758,48 @@ def test_render_writes_exactly_the_file_asked_for_and_refuses_unknown_formats(ti
     assert (tmp_path / "plan.svg").read_text().lstrip().startswith("<?xml")
 
 
+def _parsers(parser):
+    """``parser`` and every sub-parser under it, depth first."""
+    import argparse
+
+    yield parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in dict.fromkeys(action.choices.values()):
+                yield from _parsers(sub)
+
+
+def test_no_parser_takes_an_abbreviated_option(cli_fails, matrix_file):
+    from edvrp.cli import build_parser
+
+    parsers = list(_parsers(build_parser()))
+    assert len(parsers) == 11  # edvrp, its 8 commands, import's 2 formats
+    assert [p.prog for p in parsers if p.allow_abbrev] == []
+    # certify --warm-start X once ran as --warm-start-method X
+    cli_fails(["certify", matrix_file, "--objective", "s", "--warm-start", "memetic"],
+              "unrecognized arguments: --warm-start memetic")
+
+
+def test_solve_to_stdout_is_the_file_it_would_write(cli, tmp_path, matrix_file):
+    code, out, err = cli("solve", matrix_file, "--method", "brute", "--objective", "s", "-o", "-")
+    assert code == 0 and err == ""
+    piped = tmp_path / "piped.json"
+    piped.write_text(out)  # standard output holds the file alone
+    code, _, _ = cli("solve", matrix_file, "--method", "brute", "--objective", "s", "-o", tmp_path / "f.json")
+    assert code == 0
+    a, b = read_json(piped), read_json(tmp_path / "f.json")
+    assert a["format"] == "edvrp-solution/1" and a["routes"] == b["routes"] and a["values"] == b["values"]
+    assert load_solution(piped).routes == load_solution(tmp_path / "f.json").routes
+    assert not (Path.cwd() / "-").exists()
+
+
+@pytest.mark.parametrize("argv", [["generate"], ["export"], ["solve"], ["certify"], ["import", "carp"],
+                                  ["import", "geojson"]])
+def test_the_help_of_every_output_that_takes_dash_says_so(cli, argv):
+    code, out, _ = cli(*argv, "--help")
+    assert code == 0 and "- for standard output" in " ".join(out.split())
+
+
 # -- issue 12: Ctrl-C keeps the best plan ---------------------------------------------------------------
 DEFAULT_FARM = Path(__file__).resolve().parents[2] / "instances" / "data" / "default_farm.json"
 
