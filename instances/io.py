@@ -313,46 +313,55 @@ def instance_from_dict(d: Any, where: str = "instance") -> Instance:
 
 # -- reading a large matrix ----------------------------------------------------
 _DECODER = json.JSONDecoder(parse_int=parse_int)  # the number rules of instances.numbers.loads
-_WS = re.compile(r"[ \t\n\r]*")
-_KEY_TAIL = re.compile(r"[ \t\n\r]*:[ \t\n\r]*\[")
-_NUMERIC_ONLY = re.compile(r"[-+0-9.eE,\[\] \t\n\r]*")  # no null, NaN, true, string or object
+_WS = re.compile(rb"[ \t\n\r]*")
+_KEY_TAIL = re.compile(rb"[ \t\n\r]*:[ \t\n\r]*\[")
+_ROW_END = re.compile(rb"\][ \t\n\r]*\][ \t\n\r]*\]")  # where a row of N x 2 x 2 lists closes
+_NUMERIC_ONLY = re.compile(rb"[-+0-9.eE,\[\] \t\n\r]*")  # no null, NaN, true, string or object
 _MARK = "\x00edvrp:distance"  # stands for the distance array in the rest of the file
-_MARK_JSON = json.dumps(_MARK)
+_MARK_JSON = json.dumps(_MARK).encode()
 
 
-def _distance_rows(text: str, i: int, where: str) -> tuple[ParsedArray, int] | None:
-    """The array whose rows start at ``text[i]`` (just after its ``[``) and where it ends, or None.
+def _distance_rows(buf: bytearray, i: int, where: str) -> tuple[ParsedArray, int] | None:
+    """The array whose rows start at ``buf[i]`` (just after its ``[``) and where it ends, or None.
 
-    Each row (one node's ``N x 2 x 2`` lists) is decoded by the C JSON scanner
-    and checked and converted at once, so no nested lists of the whole matrix
-    ever exist. The first entry that is not a number becomes the array's
-    error (the message :func:`instances.numbers.number_array` gives for the
-    nested lists). None for anything the row reader does not take as it is
-    (bad JSON, a ragged or empty array, too many nodes for the file):
-    the caller then parses the file in full and reports as before.
+    Each row (one node's ``N x 2 x 2`` lists, up to its closing ``]]]``) is
+    decoded on its own and parsed by the C JSON scanner, then checked and
+    converted at once: neither the whole file as text nor nested lists of
+    the whole matrix ever exist. The first entry that is not a number
+    becomes the array's error (the message
+    :func:`instances.numbers.number_array` gives for the nested lists).
+    None for anything the row reader does not take as it is (bad JSON or
+    UTF-8, a ragged or empty array, too many nodes for the file): the caller
+    then parses the file in full and reports as before.
     """
     out: np.ndarray | None = None
     error: EdvrpError | None = None
     r = n = 0
-    i = _WS.match(text, i).end()
+    i = _WS.match(buf, i).end()
     while True:
-        try:
-            row, j = _DECODER.raw_decode(text, i)
-        except (json.JSONDecodeError, RecursionError):
+        m = _ROW_END.search(buf, i)
+        if m is None:
             return None
-        if _NUMERIC_ONLY.fullmatch(text, i, j):
+        j = m.end()
+        try:
+            text = buf[i:j].decode("utf-8")
+            row, end = _DECODER.raw_decode(text)
+        except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+            return None
+        if end != len(text):  # the row closed elsewhere (another nesting): not a row of N x 2 x 2
+            return None
+        a = None
+        if _NUMERIC_ONLY.fullmatch(buf, i, j):
             # only numbers and lists: numpy converts and checks the nesting at C speed
             try:
                 a = np.array(row, dtype=float)
             except (ValueError, OverflowError):
                 a = None
-            if a is not None and a.ndim == 3 and np.isfinite(a).all():
-                flat, dims = None, list(a.shape)
-            else:
+            if a is not None and not (a.ndim == 3 and np.isfinite(a).all()):
                 a = None
+        if a is not None:
+            flat, dims = None, list(a.shape)
         else:
-            a = None
-        if a is None:
             got = rect_dims(row, 3)
             if got is None:
                 return None
@@ -363,7 +372,7 @@ def _distance_rows(text: str, i: int, where: str) -> tuple[ParsedArray, int] | N
             if n > MAX_MATRIX_NODES:
                 raise EdvrpError(f"{where}: distance[0]: {n} entries (depot, lines and yards), "
                                  f"more than {MAX_MATRIX_NODES}")
-            if n == 0 or dims != [n, 2, 2] or 8 * n * n > len(text) - i:
+            if n == 0 or dims != [n, 2, 2] or 8 * n * n > len(buf) - i:
                 return None
             out = np.empty((n, n, 2, 2))
         if dims != [n, 2, 2] or r >= n:
@@ -373,45 +382,50 @@ def _distance_rows(text: str, i: int, where: str) -> tuple[ParsedArray, int] | N
                 out[r] = a if a is not None else to_array(flat, dims, f"{where}: distance[{r}]", null=math.inf)
             except EdvrpError as exc:  # reported when the rest of the file is sound (as before)
                 error = exc
-        del row, flat, a
+        del row, flat, a, text
         r += 1
-        i = _WS.match(text, j).end()
-        c = text[i:i + 1]
-        if c == "]":
+        i = _WS.match(buf, j).end()
+        c = buf[i:i + 1]
+        if c == b"]":
             break
-        if c != ",":
+        if c != b",":
             return None
-        i = _WS.match(text, i + 1).end()
+        i = _WS.match(buf, i + 1).end()
     if r != n:
         return None
     return ParsedArray(None if error else out, error), i + 1
 
 
-def _fast_matrix(text: str, where: str) -> Any | None:
-    """The parsed file with its top-level ``distance`` read by :func:`_distance_rows`, or None.
+def _fast_matrix(buf: bytearray, where: str) -> Any | None:
+    """The parsed file (its bytes) with its top-level ``distance`` read by :func:`_distance_rows`, or None.
 
     The rest of the file is parsed with a marker string in place of the
     array; only when that marker is then the top-level ``distance`` member
     (the last one, as JSON readers keep) is the result used, so it is the
     object a full parse gives. None: parse in full.
     """
-    if "edvrp:distance" in text:  # the marker, raw or escaped: parse in full
+    if buf.find(b"edvrp:distance") >= 0:  # the marker, raw or escaped: parse in full
         return None
-    hi = len(text)
+    hi = len(buf)
     while True:
-        k = text.rfind('"distance"', 0, hi)
+        k = buf.rfind(b'"distance"', 0, hi)
         if k < 0:
             return None
-        m = _KEY_TAIL.match(text, k + len('"distance"'))
-        if m and text.startswith("[", _WS.match(text, m.end()).end()):  # nested lists: worth reading by rows
+        m = _KEY_TAIL.match(buf, k + len(b'"distance"'))
+        x = _WS.match(buf, m.end()).end() if m else 0
+        if m and buf[x:x + 1] == b"[":  # nested lists: worth reading by rows
             break
         hi = k
-    got = _distance_rows(text, m.end(), where)
+    got = _distance_rows(buf, m.end(), where)
     if got is None:
         return None
     arr, end = got
     try:
-        d = loads(text[:m.end() - 1] + _MARK_JSON + text[end:], where)
+        rest = (bytes(buf[:m.end() - 1]) + _MARK_JSON + bytes(buf[end:])).decode("utf-8")
+    except UnicodeDecodeError:
+        return None
+    try:
+        d = loads(rest, where)
     except EdvrpError:
         return None
     if type(d) is not dict or d.get("distance") != _MARK:
@@ -437,15 +451,24 @@ def read_instance_json(path: str | os.PathLike) -> Any:
 
     The result is the object a full parse gives, its ``distance`` a
     :class:`~instances.numbers.ParsedArray`; any file the row reader does
-    not take as it is is parsed in full (and reported as before).
+    not take as it is is parsed in full (and reported as before). Peak
+    memory: the file's bytes plus the array (a full parse: bytes, text and
+    nested lists).
     """
     where = str(path)
-    text = read_text(path, kind="instance")
+    buf = read_bytes(path, kind="instance")
     try:
-        d = _fast_matrix(text, where)
-        return d if d is not None else loads(text, where)
+        d = _fast_matrix(buf, where)
+        if d is not None:
+            return d
+        try:
+            text = str(buf, "utf-8")
+        except UnicodeDecodeError:
+            raise EdvrpError(f"{Path(path)}: not a UTF-8 text file") from None
+        del buf
+        return loads(text, where)
     except MemoryError:
-        raise EdvrpError(f"{where}: cannot read file ({len(text) / _MB:.1f} MB: out of memory)") from None
+        raise EdvrpError(f"{where}: cannot read file (out of memory)") from None
 
 
 def load_instance(path: str | os.PathLike) -> Instance:

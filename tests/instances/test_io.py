@@ -234,9 +234,10 @@ def test_top_level_junk(tmp_path, text):
 # -- inputs within bounds: regular files only, a size cap, a matrix read by rows ------------------------
 def _slow_load(path):
     """The reference: the whole file parsed into nested lists (the loader before the row reader)."""
+    from instances.io import read_text
     from instances.numbers import loads
 
-    return instance_from_dict(loads(path.read_text(), str(path)), str(path))
+    return instance_from_dict(loads(read_text(path, kind="instance"), str(path)), str(path))
 
 
 def _outcome(load, path):
@@ -265,7 +266,8 @@ def test_row_reader_gives_the_full_parse_array(tmp_path, indent, yards):
 
 
 ENTRY_JUNK = ["NaN", "Infinity", "-Infinity", "1" + "0" * 400, "9" * 5000, "1e400", "true", '"2.5"', "null",
-              "-1", "1e8", "[1]", "{}", "01", "1.", "+1", "", "1 2"]
+              "-1", "1e8", "[1]", "{}", "01", "1.", "+1", "", "1 2", '"a]]]"', '"]],[[["', "[[[1]]]", "1]]],[[[2",
+              '"\u00e9"', "\udcff"]
 
 
 @pytest.mark.parametrize("junk", ENTRY_JUNK)
@@ -277,7 +279,8 @@ def test_row_reader_reports_as_the_full_parse(tmp_path, junk, where):
     i, j, a, b = where
     d["distance"][i][j][a][b] = "@@"
     path = tmp_path / "bad.json"
-    path.write_text(json.dumps(d, indent=1).replace('"@@"', junk))
+    text = json.dumps(d, indent=1).replace('"@@"', junk)
+    path.write_bytes(text.encode("utf-8", "surrogateescape"))  # \udcff: the byte 0xff, not UTF-8
     got = _outcome(load_instance, path)
     assert got == _outcome(_slow_load, path)
     if junk in ("NaN", "true"):
