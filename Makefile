@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-all install clean docs
+.PHONY: demo test test-all test-boundscheck install clean docs
 
 $(PY):
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "need $(PYTHON) on PATH (or run: make PYTHON=python3 ...)"; exit 1; }
@@ -34,6 +34,15 @@ test: $(STAMP)
 
 test-all: $(STAMP)
 	$(PY) -m pytest -q -m ''
+
+# The kernel tests once more with every index checked (issue 30): as plain Python, where numpy checks
+# each index (tests/heuristics/test_boundscheck.py runs this part in `make test` too), then compiled with
+# NUMBA_BOUNDSCHECK=1 into a numba cache of its own (the default one holds the unchecked code)
+KERNEL_TESTS := tests/heuristics/test_memetic_kernels.py tests/heuristics/test_kernels.py tests/heuristics/test_interpreted.py
+test-boundscheck: $(STAMP)
+	NUMBA_DISABLE_JIT=1 $(PY) -m pytest -q -p no:cacheprovider $(KERNEL_TESTS)
+	NUMBA_BOUNDSCHECK=1 NUMBA_CACHE_DIR=$(VENV)/numba-boundscheck $(PY) -m pytest -q -p no:cacheprovider \
+		$(KERNEL_TESTS) tests/models/test_pricing.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache
