@@ -15,7 +15,13 @@ The table is the product of
   not UTF-8, not an object, nested 100 000 deep, nested 100 deep in one field),
   ``BAD_FIELDS`` x ``VALUES`` (one number of a file replaced by 10**400, a 5000-digit integer,
   1e308, "2.5", true, NaN, Infinity, null, -1, 1e8), ``BAD_SHAPES`` (duplicate machine names,
-  too many lines), ``BAD_CARP`` (text edits of a CARPLIB file) and ``BAD_OPTIONS``.
+  too many lines), ``BAD_CARP`` (text edits of a CARPLIB file) and ``BAD_OPTIONS``;
+* for outputs, ``OUTPUT_TARGETS`` (every output option of every command) x ``SPECIAL_OUTPUTS``
+  (a character device made with mknod when root, a FIFO, a socket, a directory, links to an
+  input, a device, a FIFO or into a missing directory, a 300-character name): each refused
+  with the target left as it was (``snapshot`` records links and special files without
+  opening them); a link to a file is written at its target, and ``-`` is standard output
+  where a run writes one file (``STDOUT_TARGETS``, ``DASH_REFUSED``).
 
 To add a class, add a row to one of those lists; to add a command or an input, add a
 :class:`Slot`. :func:`assert_refused` is the one check, for any argv (output classes too).
