@@ -15,7 +15,7 @@ opened for reading, so a FIFO without a writer cannot hang a command), at
 most :func:`input_cap` bytes of its kind (:data:`MAX_INPUT_MB`, or
 ``$EDVRP_MAX_INPUT_MB`` for every kind), checked with ``stat`` before
 reading and again while reading (a file that grows is never read past the
-cap). A matrix's ``distance`` is read row by row into one float array
+cap). A matrix's ``distance`` is read row by row from the bytes into one float array
 (:func:`_fast_matrix`), never as nested Python lists, and its size is
 checked (:data:`~instances.numbers.MAX_MATRIX_NODES`) before the array is
 allocated.
