@@ -56,6 +56,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from instances.errors import EdvrpError
 from instances.instance import Instance
 from instances.stopping import Deadline
 from models.highs import configured_highs, run
@@ -63,34 +64,99 @@ from models.pricing import EXACT, FULL, Pricer, PricingOutcome, PricingParams, R
 
 log = logging.getLogger(__name__)
 
-#: A Lagrangian certificate must exceed 1 by this much.
-PROOF_TOL = 1e-6
-#: Dual smoothing weight of the earlier duals (Wentges).
-SMOOTHING = 0.8
-#: Try a proof every this many iterations while theta_RMP >= 1 + PROOF_MARGIN (cheap then).
-PROOF_EVERY = 15
-#: A heuristic pricing call may use this share of the time left.
-HEURISTIC_SHARE = 0.1
-#: ... and an exact one (a proof attempt that runs out proves nothing but costs no more).
-EXACT_SHARE = 0.15
-#: When this share of the deadline is left, one last proof attempt gets all of it (spread over the machines).
-FINAL_SHARE = 0.3
-#: A stalled master gets one heuristic round with this many times the heuristic's labels.
-DEEP_CAP = 10
-#: Partial pricing: an iteration stops pricing once this many machines gave columns.
-PARTIAL = 1
-#: Budgets at which each proof attempt reads its certificate (T' in [lo, T]).
-GRID = 32
-GRID_WIDTH_MIN, GRID_WIDTH_MAX = 2e-3, 5e-2
-PROOF_MARGIN = 2e-2
-#: An unknown T with more than this share of the time left: the bisection goes on below it.
-LOWER_SHARE = 0.1
-#: Theta down by less than this share in this many iterations: tailing off (the final attempt then).
-TAIL_GAIN, TAIL_ITERS = 2e-3, 20
-#: The exact labelling runs again after it overflowed at this T when the relaxation is within this share.
-LABEL_CLOSE = 0.05
-#: Cost of a line's slack column (far above any theta).
-SLACK_COST = 1e3
+@dataclass(frozen=True)
+class ColgenPolicy:
+    """The tuning of the column generation (frozen; bad values raise :class:`EdvrpError` naming the field).
+
+    None of these changes what a proof means (every bound stays valid); they decide where the time goes.
+    Shares are fractions of a deadline's time left (or, for ``final_share``, of the time a T started with).
+
+    Attributes
+    ----------
+    proof_tol : float
+        A Lagrangian certificate proves T only when it exceeds 1 by this much (relative, > 0); the proof
+        attempts also aim their thresholds this far above the duals.
+    smoothing : float
+        Wentges dual smoothing: the weight of the earlier duals in the duals the heuristic prices at,
+        in [0, 1) (0: no smoothing, the master's own duals only).
+    proof_every : int
+        While the heuristic still feeds the master, a (periodic) proof attempt every this many iterations
+        (>= 1) ...
+    proof_margin : float
+        ... but only while theta is at least 1 + this (>= 0): then the cheap relaxation alone may prove T.
+    heuristic_share : float
+        Share of the time left one heuristic pricing call may use, in (0, 1].
+    exact_share : float
+        Share of the time left one machine's exact pricing may use in a non-final proof attempt, in (0, 1]
+        (an attempt that runs out proves nothing but costs no more).
+    final_share : float
+        When this share of the time a T started with is left (or earlier, at a stall), the final proof
+        attempt gets all of it, spread over the machines; in [0, 1] (0: only a stall triggers it, 1: every
+        attempt is the final one). The bisection's T only; branch-and-price nodes have no final attempt.
+    lower_share : float
+        After a failed early final attempt, while more than this share of the deadline is left the T is
+        left unknown and the bisection goes on below it; in [0, 1] (1: never, the T is worked on further).
+    deep_cap : int
+        A stalled master gets one heuristic round with this many times the heuristic's label cap
+        (:attr:`models.pricing.PricingParams.heuristic_label_cap`), >= 1.
+    partial : int
+        Partial pricing: a heuristic round stops once this many machines gave columns (>= 1).
+    grid : int
+        Budgets T' in [lo, T] at which each proof attempt reads its certificate (>= 2; the last is T).
+    grid_width_min, grid_width_max : float
+        The grid spans T (1 - w) to T with w = 2 (theta - 1) clipped to [min, max] (a share of T;
+        0 < min <= max < 1): a narrow grid keeps the pricing's pruning sharp.
+    tail_gain, tail_iters : float, int
+        Theta down by less than ``tail_gain`` (a share of theta, in [0, 1]) in ``tail_iters`` iterations
+        (>= 1) is tailing off: a stall, the final attempt then.
+    label_close : float
+        A labelling that overflowed at this T runs again once the relaxation's bound is within this share
+        above the threshold (>= 0; near convergence the completion bound prunes most labels).
+    slack_cost : float
+        Cost of a line's slack column in the master (> 1; far above any theta, so the LP stays feasible
+        below the trip bound without a slack being cheaper than a route).
+    """
+
+    proof_tol: float = 1e-6
+    smoothing: float = 0.8
+    proof_every: int = 15
+    proof_margin: float = 2e-2
+    heuristic_share: float = 0.1
+    exact_share: float = 0.15
+    final_share: float = 0.3
+    lower_share: float = 0.1
+    deep_cap: int = 10
+    partial: int = 1
+    grid: int = 32
+    grid_width_min: float = 2e-3
+    grid_width_max: float = 5e-2
+    tail_gain: float = 2e-3
+    tail_iters: int = 20
+    label_close: float = 0.05
+    slack_cost: float = 1e3
+
+    def __post_init__(self) -> None:
+        for name, low in (("proof_every", 1), ("deep_cap", 1), ("partial", 1), ("grid", 2), ("tail_iters", 1)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < low:
+                raise EdvrpError(f"{name}: must be an integer >= {low}, got {v!r}")
+        # (name, low, high, low open, high open)
+        ranges = (("proof_tol", 0.0, math.inf, True, True), ("smoothing", 0.0, 1.0, False, True),
+                  ("proof_margin", 0.0, math.inf, False, True), ("heuristic_share", 0.0, 1.0, True, False),
+                  ("exact_share", 0.0, 1.0, True, False), ("final_share", 0.0, 1.0, False, False),
+                  ("lower_share", 0.0, 1.0, False, False), ("grid_width_min", 0.0, 1.0, True, True),
+                  ("grid_width_max", 0.0, 1.0, True, True), ("tail_gain", 0.0, 1.0, False, False),
+                  ("label_close", 0.0, math.inf, False, True), ("slack_cost", 1.0, math.inf, True, True))
+        for name, low, high, low_open, high_open in ranges:
+            v = getattr(self, name)
+            number = not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
+            if not number or (v <= low if low_open else v < low) or (v >= high if high_open else v > high):
+                span = f"{'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+                raise EdvrpError(f"{name}: must be a finite number in {span}, got {v!r}")
+            object.__setattr__(self, name, float(v))
+        if self.grid_width_min > self.grid_width_max:
+            raise EdvrpError(f"grid_width_min: must be at most grid_width_max ({self.grid_width_max:g}), "
+                             f"got {self.grid_width_min:g}")
 
 
 def route_times(instance: Instance, route: Route) -> np.ndarray:
@@ -143,7 +209,8 @@ class RoutePool:
 class Master:
     """The restricted master LP (HiGHS): coverage rows, machine rows, slacks, route columns."""
 
-    def __init__(self, instance: Instance, pool: RoutePool, seed: int = 0) -> None:
+    def __init__(self, instance: Instance, pool: RoutePool, seed: int = 0,
+                 slack_cost: float = ColgenPolicy.slack_cost) -> None:
         import highspy
 
         self.instance = instance
@@ -159,7 +226,7 @@ class Master:
         # theta, then a costly slack per line (keeps the LP feasible below the trip bound)
         h.addCol(1.0, 0.0, inf, M, np.arange(L, L + M, dtype=np.int32), np.ones(M))
         for i in range(L):
-            h.addCol(SLACK_COST, 0.0, inf, 1, np.array([i], np.int32), np.array([1.0]))
+            h.addCol(slack_cost, 0.0, inf, 1, np.array([i], np.int32), np.array([1.0]))
         self.first = L + 1  # index of the first route column
         self.col_route: list[int] = []
         self.col_machine: list[int] = []
@@ -264,7 +331,11 @@ class Master:
 
 @dataclass(frozen=True)
 class ColgenParams:
-    """Settings of :func:`lp_bound`."""
+    """Settings of :func:`lp_bound` (frozen; bad values raise :class:`EdvrpError` naming the field).
+
+    What is asked of the bisection is here; how the column generation at each T spends its time is
+    ``policy`` (:class:`ColgenPolicy`).
+    """
 
     pricing: PricingParams = PricingParams()
     rel_tol: float = 1e-4        #: stop the bisection when hi - lo <= rel_tol * hi
@@ -274,6 +345,24 @@ class ColgenParams:
     window: float = 3e-2         #: first bisection step below hi, as a share of hi (doubles while feasible)
     qroute: bool = True          #: proofs also from the bucketed ng relaxation (:meth:`Pricer.relaxed`)
     seed: int = 0
+    policy: ColgenPolicy = ColgenPolicy()  #: the column generation's tuning (:class:`ColgenPolicy`)
+
+    def __post_init__(self) -> None:
+        for name, cls in (("pricing", PricingParams), ("policy", ColgenPolicy)):
+            if not isinstance(getattr(self, name), cls):
+                raise EdvrpError(f"{name}: must be a {cls.__name__}, got {getattr(self, name)!r}")
+        for name in ("try_optimal", "qroute"):
+            if not isinstance(getattr(self, name), bool):
+                raise EdvrpError(f"{name}: must be true or false, got {getattr(self, name)!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int):
+            raise EdvrpError(f"seed: must be an integer, got {self.seed!r}")
+        # (name, valid): the shares of hi and of the time that make sense
+        for name, ok in (("rel_tol", lambda v: 0.0 <= v <= 1.0), ("opt_tol", lambda v: 0.0 <= v < 1.0),
+                         ("trial_share", lambda v: 0.0 < v <= 1.0), ("window", lambda v: 0.0 < v < math.inf)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not ok(v):
+                span = {"rel_tol": "[0, 1]", "opt_tol": "[0, 1)", "trial_share": "(0, 1]", "window": "(0, inf)"}[name]
+                raise EdvrpError(f"{name}: must be a number in {span}, got {v!r}")
 
 
 @dataclass(frozen=True)
@@ -318,9 +407,10 @@ def _feed(master: Master, routes: list[Route], pi: np.ndarray, sigma_k: float) -
     return sum(master.add(master.pool.add(r)) for r in routes if sum(pi[p - 1] for p, _ in r) > sigma_k + 1e-9)
 
 
-def _time_for_a_lower_T(deadline: Deadline) -> bool:
-    """More than ``LOWER_SHARE`` of a finite deadline is left: an unsettled T leaves the rest to a lower one."""
-    return deadline.time_limit is not None and deadline.remaining() > LOWER_SHARE * deadline.time_limit
+def _time_for_a_lower_T(deadline: Deadline, policy: ColgenPolicy) -> bool:
+    """More than ``policy.lower_share`` of a finite deadline is left: an unsettled T leaves the rest to a lower
+    one."""
+    return deadline.time_limit is not None and deadline.remaining() > policy.lower_share * deadline.time_limit
 
 
 @dataclass
@@ -344,10 +434,10 @@ class _ProofAttempt:
 class _AtT:
     """Column generation at one T, and its proof-attempt policy (see :func:`_at`).
 
-    The policy: heuristic pricing while it feeds the master; a periodic proof attempt every ``PROOF_EVERY``
+    The policy: heuristic pricing while it feeds the master; a periodic proof attempt every ``proof_every``
     iterations while theta is well above 1 (relaxation alone); the final attempt (labelling first, its time
     spread over the machines) when ``final_share`` of the time at this T is left, or earlier when the master
-    stalls or theta tails off; after a failed early final attempt, ``'unknown'`` while ``LOWER_SHARE`` of the
+    stalls or theta tails off; after a failed early final attempt, ``'unknown'`` while ``lower_share`` of the
     deadline is left (the bisection then tries a lower T), unless every machine was priced exactly and columns
     came back (the master was short of columns, not the pricing of power: the column generation goes on, and
     the next stall brings another final attempt). A machine's bound in an attempt is the smaller of the
@@ -359,6 +449,7 @@ class _AtT:
         self.T, self.master, self.pricer, self.params = T, master, pricer, params
         self.deadline, self.c, self.forbidden, self.lo = deadline, c, forbidden, lo
         self.final_share = final_share
+        self.policy = params.policy
         self.available = deadline.remaining()  # the time for this T (the final attempt's share is of it)
         self.proven = -math.inf  # the largest T' the proof attempts proved on the way
         self.rot = 0  # partial pricing starts from this machine
@@ -366,7 +457,7 @@ class _AtT:
         self.ng_failed: set[int] = set()  # machines whose labelling overflowed at this T: the relaxation alone
         self.final_done = False
         self.stalled = False  # no columns from any pricing, or theta tails off: the final attempt at once
-        self.thetas: deque[float] = deque(maxlen=TAIL_ITERS + 1)
+        self.thetas: deque[float] = deque(maxlen=params.policy.tail_iters + 1)
         self.deep_done = False  # the thorough heuristic after a stall (once per T)
         self.last_cert = 0.0  # the certificate before the last refinement of the relaxation
 
@@ -390,14 +481,15 @@ class _AtT:
             self._observe(z)
             # Wentges-style smoothing: price at a convex combination of this and the earlier duals
             # (less oscillation); keep only columns that improve the master at its own duals
-            smooth = (pi, sigma) if smooth is None else (SMOOTHING * smooth[0] + (1 - SMOOTHING) * pi,
-                                                         SMOOTHING * smooth[1] + (1 - SMOOTHING) * sigma)
+            a = self.policy.smoothing
+            smooth = (pi, sigma) if smooth is None else (a * smooth[0] + (1 - a) * pi, a * smooth[1] + (1 - a) * sigma)
             t0 = time.process_time()
             new = self._heuristic_round(pi, sigma, smooth)
             c.pricing += time.process_time() - t0
             self.since_proof += 1
             final = self._final_due()
-            if new and not final and not (self.since_proof >= PROOF_EVERY and z >= 1.0 + PROOF_MARGIN):
+            if new and not final and not (self.since_proof >= self.policy.proof_every
+                                           and z >= 1.0 + self.policy.proof_margin):
                 log.debug("T=%.6g it %d: theta=%.6f, %d columns", T, c.iterations, z, new)
                 continue
             self.since_proof = 0
@@ -425,7 +517,7 @@ class _AtT:
                 self.final_done = self.stalled = False
                 self.thetas.clear()
                 continue
-            if final and _time_for_a_lower_T(deadline):
+            if final and _time_for_a_lower_T(deadline, self.policy):
                 # an early final attempt (a stall) did not prove T: the time left is better spent on a lower T,
                 # where theta is higher and the relaxation may suffice, than on more attempts at the same duals
                 return "unknown", math.nan, self.proven
@@ -448,11 +540,13 @@ class _AtT:
         return "unknown", math.nan, self.proven
 
     def _observe(self, z: float) -> None:
-        """Record theta; tailing off (down by less than TAIL_GAIN in TAIL_ITERS iterations) is a stall too: the
-        heuristic's columns no longer move the duals, so the final attempt gets the time the tail would take."""
+        """Record theta; tailing off (down by less than ``tail_gain`` in ``tail_iters`` iterations) is a stall
+        too: the heuristic's columns no longer move the duals, so the final attempt gets the time the tail would
+        take."""
+        n = self.policy.tail_iters
         self.thetas.append(z)
-        self.stalled = self.stalled or (len(self.thetas) > TAIL_ITERS
-                                        and z > (1.0 - TAIL_GAIN) * self.thetas[-1 - TAIL_ITERS])
+        tailing = len(self.thetas) > n and z > (1.0 - self.policy.tail_gain) * self.thetas[-1 - n]
+        self.stalled = self.stalled or tailing
 
     def _final_due(self) -> bool:
         """The last share of the time (or a stall): one proof attempt now, with that share spread over the
@@ -464,21 +558,21 @@ class _AtT:
     def _heuristic_round(self, pi: np.ndarray, sigma: np.ndarray,
                          smooth: tuple[np.ndarray, np.ndarray]) -> int:
         """Heuristic pricing at the smoothed duals, then (when they gave nothing) at the master's own; partial
-        pricing from a rotating machine, stopping once ``PARTIAL`` machines fed the master. Returns the number
+        pricing from a rotating machine, stopping once ``partial`` machines fed the master. Returns the number
         of usable columns added."""
         M = self.master.M
         new = 0
-        for duals in ((smooth, (pi, sigma)) if SMOOTHING > 0 else ((pi, sigma),)):
+        for duals in ((smooth, (pi, sigma)) if self.policy.smoothing > 0 else ((pi, sigma),)):
             self.c.heur += 1
             fed = 0
             for j in range(M):
                 k = (self.rot + j) % M
                 out = self.pricer.price(k, duals[0], float(duals[1][k]), self.T, FULL, self._forbidden(k),
-                                        max_seconds=HEURISTIC_SHARE * self.deadline.remaining())
+                                        max_seconds=self.policy.heuristic_share * self.deadline.remaining())
                 got = _feed(self.master, out.routes, pi, float(sigma[k]))
                 new += got
                 fed += got > 0
-                if fed >= PARTIAL:
+                if fed >= self.policy.partial:
                     break
             self.rot += 1
             if new:
@@ -486,14 +580,14 @@ class _AtT:
         return new
 
     def _deep_round(self, pi: np.ndarray, sigma: np.ndarray) -> int:
-        """The master stalled: one thorough heuristic round (DEEP_CAP times the labels) for every machine, the
+        """The master stalled: one thorough heuristic round (``deep_cap`` times the labels) for every machine, the
         usual pricing having missed improving columns the exact one could not afford to find."""
         self.deep_done = True
         new = 0
         for k in range(self.master.M):
             out = self.pricer.price(k, pi, float(sigma[k]), self.T, FULL, self._forbidden(k),
-                                    max_seconds=HEURISTIC_SHARE * self.deadline.remaining(),
-                                    label_cap=DEEP_CAP * self.pricer.params.heuristic_label_cap)
+                                    max_seconds=self.policy.heuristic_share * self.deadline.remaining(),
+                                    label_cap=self.policy.deep_cap * self.pricer.params.heuristic_label_cap)
             new += _feed(self.master, out.routes, pi, float(sigma[k]))
         log.debug("T=%.6g: stalled, the thorough heuristic gave %d columns", self.T, new)
         return new
@@ -506,14 +600,14 @@ class _AtT:
         that no route of machine k beats :math:`\sigma_k \theta_{RMP} / (1 + 2\,tol)`: a raised threshold
         prunes far more labels than :math:`\sigma_k`; a route above it is an improving column instead.
         """
-        T, M, c, deadline = self.T, self.master.M, self.c, self.deadline
+        T, M, c, deadline, policy = self.T, self.master.M, self.c, self.deadline, self.policy
         t0 = time.process_time()
         c.exact += 1
-        scale = float(pi.sum()) / (1.0 + 2 * PROOF_TOL)
+        scale = float(pi.sum()) / (1.0 + 2 * policy.proof_tol)
         # budgets just below T (a narrow grid keeps the pricing's join pruning sharp)
-        width = min(GRID_WIDTH_MAX, max(GRID_WIDTH_MIN, 2.0 * (z - 1.0)))
+        width = min(policy.grid_width_max, max(policy.grid_width_min, 2.0 * (z - 1.0)))
         lo = self.lo
-        grid = np.linspace(max(lo, T * (1.0 - width)), T, GRID) if lo < T else np.array([T])
+        grid = np.linspace(max(lo, T * (1.0 - width)), T, policy.grid) if lo < T else np.array([T])
         totals = np.zeros(grid.size)
         failed = coarse = False
         new = 0
@@ -523,7 +617,7 @@ class _AtT:
         for n_done, k in enumerate(np.argsort(sigma, kind="stable")):
             k = int(k)
             thr = float(sigma[k]) * scale / max(float(sigma.sum()), 1e-300)
-            share = 1.0 / (M - n_done) if final else EXACT_SHARE
+            share = 1.0 / (M - n_done) if final else policy.exact_share
             out, precise = self._machine_bound(k, pi, thr, grid, share, left, final, periodic)
             if not out.exact or deadline.expired() or out.front is None:
                 failed = True
@@ -533,7 +627,7 @@ class _AtT:
             coarse = coarse or not precise
             totals += np.maximum(max(thr, 0.0), out.front)
         c.pricing += time.process_time() - t0
-        ok = np.zeros(grid.size, dtype=bool) if failed else float(pi.sum()) > (1.0 + PROOF_TOL) * totals
+        ok = np.zeros(grid.size, dtype=bool) if failed else float(pi.sum()) > (1.0 + policy.proof_tol) * totals
         cert = float(pi.sum()) / totals[-1] if (not failed and totals[-1] > 0) else 0.0
         return _ProofAttempt(grid, ok, cert, new, failed, coarse)
 
@@ -561,7 +655,7 @@ class _AtT:
         # ... and a labelling that overflowed at this T is tried again once the relaxation is close to the
         # threshold: near convergence the completion bound prunes most labels
         rel = out.front[-1] if (out is not None and out.exact and out.front is not None) else None
-        close = rel is not None and rel <= (1.0 + LABEL_CLOSE) * max(thr, 0.0)
+        close = rel is not None and rel <= (1.0 + self.policy.label_close) * max(thr, 0.0)
         if out is None or not out.exact or (out.front is not None and out.front[-1] >= 0 and not periodic
                                             and (k not in self.ng_failed or close or final)):
             # the completion table only for machines whose labelling has overflowed (elsewhere it costs more
@@ -594,7 +688,7 @@ def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline
     proof attempt's duals may prove some T' in (lo, T) even when not T);
     ``forbidden[k, i]``: machine k may not serve line i+1 (branching); ``final_share``: when that share of
     the time at this T is left, or earlier when the master stalls or theta tails off, one proof attempt gets
-    that share (labelling first); an early one that fails returns ``'unknown'`` while ``LOWER_SHARE`` of the
+    that share (labelling first); an early one that fails returns ``'unknown'`` while ``lower_share`` of the
     deadline is left, for the bisection to go lower (bisection only; branch-and-price nodes do not)."""
     return _AtT(T, master, pricer, params, deadline, c, forbidden, lo, final_share).run()
 
@@ -611,7 +705,7 @@ class MakespanLP:
         self.instance = instance
         self.params = params
         self.pool = RoutePool(instance)
-        self.master = Master(instance, self.pool, params.seed)
+        self.master = Master(instance, self.pool, params.seed, params.policy.slack_cost)
         self.pricer = Pricer(instance, symmetric, params.pricing)
         self.exact_pricer: Pricer | None = None
         self.counters = _Counters()
@@ -655,7 +749,8 @@ class MakespanLP:
             # the optimality trial gets a small share: on large instances it is rarely provable
             is_trial = T >= hi * (1.0 - params.opt_tol)
             dl = deadline.sub(params.trial_share) if is_trial else deadline
-            status, cert, below = _at(T, self.master, self.pricer, params, dl, c, lo=lo, final_share=FINAL_SHARE)
+            status, cert, below = _at(T, self.master, self.pricer, params, dl, c, lo=lo,
+                                      final_share=params.policy.final_share)
             lo = max(lo, below)
             log.info("colgen T=%.6g: %s (certificate %.3g), bracket [%.6g, %.6g], %d routes", T, status, cert, lo,
                      hi, len(self.pool.routes))
@@ -666,7 +761,7 @@ class MakespanLP:
             elif status == "infeasible":
                 lo = T
             elif not is_trial:
-                if not _time_for_a_lower_T(deadline):
+                if not _time_for_a_lower_T(deadline, params.policy):
                     break
                 cap = T  # time is left (an early final attempt failed): halfway down to the bound
         return ColgenBound(lo, hi, converged, self.stats())
@@ -860,4 +955,4 @@ def plan_from_columns(instance: Instance, pool: RoutePool, ub: float, deadline: 
 
 
 __all__ = ["lp_bound", "MakespanLP", "plan_from_columns", "ColumnPlan", "ColgenParams", "ColgenStats", "ColgenBound",
-           "RoutePool", "Master", "route_times", "PROOF_TOL"]
+           "ColgenPolicy", "RoutePool", "Master", "route_times"]

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from instances.construct import start_plan as construct_plan
+from instances.errors import EdvrpError
 from instances.evaluate import evaluate
 from instances.generator import generate_instance
 from instances.machines import random_machines
@@ -18,7 +19,7 @@ from instances.stopping import Deadline
 from instances.validate import validate
 from models.bounds import lower_bound
 from models.brute import solve_brute
-from models.colgen import ColgenParams, MakespanLP, lp_bound, plan_from_columns, route_times
+from models.colgen import ColgenParams, ColgenPolicy, MakespanLP, lp_bound, plan_from_columns, route_times
 from models.pricing import PricingParams
 from tests.models.test_pricing import asymmetric_instance
 
@@ -46,10 +47,10 @@ def instances(n: int, seed: int):
             yield generate_instance(lines=max(L, 2), machines=M, seed=int(rng.integers(10_000)))
 
 
-def check_valid(inst, limit: float = 5.0) -> tuple[float, float]:
+def check_valid(inst, limit: float = 5.0, params: ColgenParams | None = None) -> tuple[float, float]:
     opt = solve_brute(inst, "time").values["time"]
     routes, value = start_plan(inst)
-    res, lp = lp_bound(inst, lower_bound(inst, "time"), value, routes, Deadline(limit))
+    res, lp = lp_bound(inst, lower_bound(inst, "time"), value, routes, Deadline(limit), params or ColgenParams())
     assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, inst.n_lines, inst.n_machines, res.bound, opt)
     assert res.lp_feasible_at >= res.bound * (1 - 1e-12)
     return res.bound, opt
@@ -178,20 +179,15 @@ def test_without_the_optimality_trial_the_bisection_still_brackets() -> None:
 
 
 @pytest.mark.parametrize("trigger", ["stall", "tail"])
-def test_an_early_final_attempt_keeps_the_bound_valid(monkeypatch, caplog, trigger: str) -> None:
+def test_an_early_final_attempt_keeps_the_bound_valid(caplog, trigger: str) -> None:
     # the final attempt comes early when the master stalls (a label cap of 1, no relaxation: no columns) or
-    # theta tails off (here: any two iterations count), never by the clock (FINAL_SHARE 0)
+    # theta tails off (here: any two iterations count), never by the clock (final_share 0)
     import logging
 
-    import models.colgen as colgen
-
-    monkeypatch.setattr(colgen, "FINAL_SHARE", 0.0)
     if trigger == "tail":
-        monkeypatch.setattr(colgen, "TAIL_GAIN", 1.0)
-        monkeypatch.setattr(colgen, "TAIL_ITERS", 1)
-        params = ColgenParams()
+        params = ColgenParams(policy=ColgenPolicy(final_share=0.0, tail_gain=1.0, tail_iters=1))
     else:
-        params = ColgenParams(pricing=PricingParams(label_cap=1), qroute=False)
+        params = ColgenParams(pricing=PricingParams(label_cap=1), qroute=False, policy=ColgenPolicy(final_share=0.0))
     caplog.set_level(logging.DEBUG, logger="models.colgen")
     msgs: list[str] = []
     lowered = 0  # bisections that went on below a T left unknown (time was left after an early final attempt)
@@ -215,11 +211,10 @@ def test_an_early_final_attempt_keeps_the_bound_valid(monkeypatch, caplog, trigg
 def test_the_final_attempt_and_the_stall_round_keep_the_bound_valid(monkeypatch, label_cap: int) -> None:
     # every proof attempt is the final one (all the time left, labelling first, completion table on); with a
     # label cap of 1 and no relaxation the proofs fail, the master stalls and the thorough heuristic round runs
-    import models.colgen as colgen
     from models.pricing import Pricer
 
-    monkeypatch.setattr(colgen, "FINAL_SHARE", 1.0)
-    monkeypatch.setattr(colgen, "LOWER_SHARE", 1.0)  # no lower T after a failed final attempt: the stall round
+    # lower_share 1: no lower T after a failed final attempt, the stall round instead
+    policy = ColgenPolicy(final_share=1.0, lower_share=1.0)
     calls: list[dict] = []
     price = Pricer.price
 
@@ -228,7 +223,7 @@ def test_the_final_attempt_and_the_stall_round_keep_the_bound_valid(monkeypatch,
         return price(self, *args, **kwargs)
 
     monkeypatch.setattr(Pricer, "price", spy)
-    params = ColgenParams(pricing=PricingParams(label_cap=label_cap), qroute=label_cap > 1)
+    params = ColgenParams(pricing=PricingParams(label_cap=label_cap), qroute=label_cap > 1, policy=policy)
     for inst in instances(25, 11):
         opt = solve_brute(inst, "time").values["time"]
         routes, value = start_plan(inst)
@@ -239,19 +234,17 @@ def test_the_final_attempt_and_the_stall_round_keep_the_bound_valid(monkeypatch,
         assert any(c.get("label_cap") for c in calls)  # the stall round
 
 
-def test_a_final_attempt_whose_exact_pricing_finds_columns_goes_on_at_the_same_T(monkeypatch, caplog) -> None:
+def test_a_final_attempt_whose_exact_pricing_finds_columns_goes_on_at_the_same_T(caplog) -> None:
     # every attempt is the final one; when each machine was priced exactly and columns came back, the master
     # was short of columns (not the pricing of power): the column generation goes on at that T, bound valid
     import logging
 
-    import models.colgen as colgen
-
-    monkeypatch.setattr(colgen, "FINAL_SHARE", 1.0)
+    params = ColgenParams(policy=ColgenPolicy(final_share=1.0))
     caplog.set_level(logging.DEBUG, logger="models.colgen")
     went_on = 0
     for inst in instances(25, 13):
         caplog.clear()
-        check_valid(inst, 30.0)
+        check_valid(inst, 30.0, params)
         went_on += any("the column generation goes on" in r.getMessage() for r in caplog.records)
     assert went_on > 0
 
@@ -280,3 +273,35 @@ def test_a_labelling_that_ran_out_is_tightened_by_the_relaxation(monkeypatch) ->
     for inst in instances(25, 14):
         check_valid(inst, 30.0)
     assert runs["ran_out"] > 0 and runs["tightened"] > 0
+
+
+@pytest.mark.parametrize("field, value", [
+    ("proof_tol", 0.0), ("smoothing", 1.0), ("smoothing", -0.1), ("proof_every", 0), ("proof_every", 1.5),
+    ("proof_margin", -1e-3), ("heuristic_share", 0.0), ("exact_share", 1.5), ("final_share", 1.1),
+    ("lower_share", -0.1), ("deep_cap", 0), ("partial", True), ("grid", 1), ("grid_width_min", 0.0),
+    ("grid_width_max", 1.0), ("tail_gain", 2.0), ("tail_iters", 0), ("label_close", math.nan),
+    ("slack_cost", 1.0), ("slack_cost", math.inf), ("final_share", "0.3"),
+])
+def test_a_bad_policy_value_is_an_error_naming_its_field(field: str, value) -> None:
+    with pytest.raises(EdvrpError, match=f"^{field}: "):
+        ColgenPolicy(**{field: value})
+
+
+def test_the_policy_is_frozen_and_checked_as_a_whole() -> None:
+    policy = ColgenPolicy(final_share=1, proof_every=3)
+    assert policy.final_share == 1.0 and isinstance(policy.final_share, float)
+    with pytest.raises(AttributeError):
+        policy.final_share = 0.5  # type: ignore[misc]
+    with pytest.raises(EdvrpError, match="^grid_width_min: "):
+        ColgenPolicy(grid_width_min=0.1, grid_width_max=0.05)
+    assert ColgenParams().policy == ColgenPolicy()
+
+
+@pytest.mark.parametrize("changes, field", [
+    ({"policy": None}, "policy"), ({"pricing": {}}, "pricing"), ({"rel_tol": -1e-4}, "rel_tol"),
+    ({"opt_tol": 1.0}, "opt_tol"), ({"trial_share": 0.0}, "trial_share"), ({"window": 0.0}, "window"),
+    ({"qroute": 1}, "qroute"), ({"try_optimal": "yes"}, "try_optimal"), ({"seed": 1.0}, "seed"),
+])
+def test_bad_colgen_params_are_an_error_naming_the_field(changes: dict, field: str) -> None:
+    with pytest.raises(EdvrpError, match=f"^{field}: "):
+        ColgenParams(**changes)

@@ -54,3 +54,21 @@ def test_without_column_generation_only_the_combinatorial_bound() -> None:
     assert res.stats.bound_method == "combinatorial"
     assert res.bound == pytest.approx(min(res.value, lower_bound(inst, "time")))
     assert rng is not None
+
+
+def test_the_column_generation_policy_is_passed_through_the_bound_params(caplog) -> None:
+    # final_share 1: every proof attempt of the bisection is the final one (none before the clock says so
+    # with the default); the policy reaches the column generation through makespan_bound's parameters
+    import logging
+
+    from models.colgen import ColgenParams, ColgenPolicy
+
+    inst = generate_instance(lines=8, machines=3, seed=2)
+    caplog.set_level(logging.DEBUG, logger="models.colgen")
+    finals = {}
+    for share in (0.0, 1.0):
+        caplog.clear()
+        params = BoundParams(colgen=ColgenParams(policy=ColgenPolicy(final_share=share)))
+        check(inst, 20.0, params)
+        finals[share] = sum("final proof attempt (time" in r.getMessage() for r in caplog.records)
+    assert finals[0.0] == 0 and finals[1.0] > 0
