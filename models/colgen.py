@@ -431,129 +431,228 @@ class _ProofAttempt:
         return not self.failed and not self.coarse and self.new > 0
 
 
-class _AtT:
-    """Column generation at one T, and its proof-attempt policy (see :func:`_at`).
+#: What the column generation at one T concluded: ``('feasible', theta, proven)``, ``('infeasible', certificate,
+#: T)`` or ``('unknown', nan, proven)``, with ``proven`` the largest T' its proof attempts proved (-inf if none).
+HorizonOutcome = tuple[str, float, float]
 
-    The policy: heuristic pricing while it feeds the master; a periodic proof attempt every ``proof_every``
-    iterations while theta is well above 1 (relaxation alone); the final attempt (labelling first, its time
-    spread over the machines) when ``final_share`` of the time at this T is left, or earlier when the master
-    stalls or theta tails off; after a failed early final attempt, ``'unknown'`` while ``lower_share`` of the
-    deadline is left (the bisection then tries a lower T), unless every machine was priced exactly and columns
-    came back (the master was short of columns, not the pricing of power: the column generation goes on, and
-    the next stall brings another final attempt). A machine's bound in an attempt is the smaller of the
-    labelling's and the relaxation's whenever both ran (two bounds of one :math:`OP_k`).
+
+@dataclass
+class HorizonState:
+    """Where the column generation at one T stands: what its steps read and set between iterations."""
+
+    lo: float                #: the largest T' known proven (each proof attempt's grid of budgets starts there)
+    available: float         #: seconds this T started with (the final attempt's share is of it)
+    thetas: deque[float]     #: the last ``tail_iters + 1`` master values (tailing off)
+    proven: float = -math.inf  #: the largest T' the proof attempts proved on the way
+    rot: int = 0             #: partial pricing starts from this machine
+    since_proof: int = 0     #: iterations since the last proof attempt
+    #: machines whose labelling overflowed at this T: the relaxation alone
+    ng_failed: set[int] = field(default_factory=set)
+    final_done: bool = False  #: the final proof attempt was made (until the column generation goes on)
+    stalled: bool = False    #: no columns from any pricing, or theta tails off: the final attempt at once
+    deep_done: bool = False  #: the thorough heuristic after a stall ran (once per T)
+    last_cert: float = 0.0   #: the certificate before the last refinement of the relaxation
+    #: the smoothed duals (pi, sigma) the heuristic prices at (None before the first iteration)
+    smooth: tuple[np.ndarray, np.ndarray] | None = None
+
+    def resume(self) -> None:
+        """The column generation goes on at this T: the next stall or the clock brings another final attempt."""
+        self.final_done = self.stalled = False
+        self.thetas.clear()
+
+
+class ColgenAtHorizon:
+    """The column generation at one makespan target T: a plan within T, or a proof that there is none.
+
+    Every route must fit T (the horizon); :meth:`run` iterates master and pricing until the master is
+    feasible at T, a proof attempt proves :math:`t^* > T`, or T is left unknown. The master, the pricer
+    and their columns are shared across the T of a bisection (and the nodes of branch-and-price).
+
+    The policy (its numbers: ``params.policy``, :class:`ColgenPolicy`): heuristic pricing while it feeds the
+    master; a periodic proof attempt every ``proof_every`` iterations while theta is well above 1
+    (relaxation alone); the final attempt (labelling first, its time spread over the machines) when
+    ``final_share`` of the time at this T is left, or earlier when the master stalls or theta tails off;
+    after a failed early final attempt, ``'unknown'`` while ``lower_share`` of the deadline is left (the
+    bisection then tries a lower T), unless every machine was priced exactly and columns came back (the
+    master was short of columns, not the pricing of power: the column generation goes on, and the next stall
+    brings another final attempt). A machine's bound in an attempt is the smaller of the labelling's and the
+    relaxation's whenever both ran (two bounds of one :math:`OP_k`).
+
+    Parameters
+    ----------
+    T : float
+        The makespan target (seconds).
+    master, pricer : Master, Pricer
+        The restricted master and the pricing (shared across T).
+    params : ColgenParams
+    deadline : Deadline
+        The time for this T.
+    c : _Counters
+        What the calls did (added to).
+    forbidden : ndarray of bool, shape (M, L), optional
+        ``forbidden[k, i]``: machine k may not serve line i+1 (branching).
+    lo : float
+        A T' already proven (the proof attempts' grids start there).
+    final_share : float, optional
+        When that share of the time at this T is left, or earlier when the master stalls or theta tails off,
+        one proof attempt gets that share (labelling first); an early one that fails returns ``'unknown'``
+        while ``policy.lower_share`` of the deadline is left, for the bisection to go lower. None: no final
+        attempt (branch-and-price nodes).
     """
 
     def __init__(self, T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline: Deadline,
-                 c: _Counters, forbidden: np.ndarray | None, lo: float, final_share: float | None) -> None:
+                 c: _Counters, forbidden: np.ndarray | None = None, lo: float = 0.0,
+                 final_share: float | None = None) -> None:
         self.T, self.master, self.pricer, self.params = T, master, pricer, params
-        self.deadline, self.c, self.forbidden, self.lo = deadline, c, forbidden, lo
+        self.deadline, self.c, self.forbidden = deadline, c, forbidden
         self.final_share = final_share
         self.policy = params.policy
-        self.available = deadline.remaining()  # the time for this T (the final attempt's share is of it)
-        self.proven = -math.inf  # the largest T' the proof attempts proved on the way
-        self.rot = 0  # partial pricing starts from this machine
-        self.since_proof = 0
-        self.ng_failed: set[int] = set()  # machines whose labelling overflowed at this T: the relaxation alone
-        self.final_done = False
-        self.stalled = False  # no columns from any pricing, or theta tails off: the final attempt at once
-        self.thetas: deque[float] = deque(maxlen=params.policy.tail_iters + 1)
-        self.deep_done = False  # the thorough heuristic after a stall (once per T)
-        self.last_cert = 0.0  # the certificate before the last refinement of the relaxation
+        self.state = HorizonState(lo=lo, available=deadline.remaining(),
+                                  thetas=deque(maxlen=params.policy.tail_iters + 1))
 
     def _forbidden(self, k: int) -> np.ndarray | None:
         return None if self.forbidden is None else self.forbidden[k]
 
-    def run(self) -> tuple[str, float, float]:
-        T, master, deadline, c = self.T, self.master, self.deadline, self.c
-        warm = master.trimmed(T)
-        master.set_T(T, self.forbidden)
+    def run(self) -> HorizonOutcome:
+        """Iterate until T is settled or the time is out (:data:`HorizonOutcome`)."""
+        self._warm_start()
+        while not self.deadline.expired():
+            outcome = self._iteration()
+            if outcome is not None:
+                return outcome
+        return self._unknown()
+
+    def _unknown(self) -> HorizonOutcome:
+        return "unknown", math.nan, self.state.proven
+
+    def _warm_start(self) -> None:
+        """The master at T, with the routes of its last solution that no longer fit trimmed to fit."""
+        master = self.master
+        warm = master.trimmed(self.T)
+        master.set_T(self.T, self.forbidden)
         for r in warm:
             master.add(master.pool.add(r))
-        smooth: tuple[np.ndarray, np.ndarray] | None = None
-        while not deadline.expired():
-            c.iterations += 1
-            t0 = time.process_time()
-            z, pi, sigma, _ = master.solve()
-            c.master += time.process_time() - t0
-            if z <= 1.0 + 1e-9:
-                return "feasible", z, self.proven
-            self._observe(z)
-            # Wentges-style smoothing: price at a convex combination of this and the earlier duals
-            # (less oscillation); keep only columns that improve the master at its own duals
-            a = self.policy.smoothing
-            smooth = (pi, sigma) if smooth is None else (a * smooth[0] + (1 - a) * pi, a * smooth[1] + (1 - a) * sigma)
-            t0 = time.process_time()
-            new = self._heuristic_round(pi, sigma, smooth)
-            c.pricing += time.process_time() - t0
-            self.since_proof += 1
-            final = self._final_due()
-            if new and not final and not (self.since_proof >= self.policy.proof_every
-                                           and z >= 1.0 + self.policy.proof_margin):
-                log.debug("T=%.6g it %d: theta=%.6f, %d columns", T, c.iterations, z, new)
-                continue
-            self.since_proof = 0
-            if final:
-                log.debug("T=%.6g: the final proof attempt (%s, %.3g s left)", T, "stalled" if self.stalled
-                          else "time", deadline.remaining())
-            self.final_done = self.final_done or final
-            if deadline.expired():
-                break
-            attempt = self._proof_attempt(z, pi, sigma, final=final, periodic=new > 0 and not final)
-            new += attempt.new
-            log.debug("T=%.6g: theta=%.6g certificate=%.6g new=%d", T, z, attempt.certificate, new)
-            if attempt.ok[-1]:
-                c.proofs += 1
-                return "infeasible", attempt.certificate, T
-            if attempt.ok.any():
-                # the same duals prove a smaller T' (OP_k(pi, T') <= the threshold there)
-                self.lo = max(self.lo, float(attempt.grid[np.flatnonzero(attempt.ok)[-1]]))
-                self.proven = max(self.proven, self.lo)
-                log.debug("T=%.6g: the duals prove T'=%.6g", T, self.lo)
-            if final and attempt.converging:
-                # every machine priced exactly and the labelling found improving columns: the stall was the
-                # heuristic's, not the bound's; go on at this T (another final attempt at the next stall)
-                log.debug("T=%.6g: the exact pricing gave %d columns: the column generation goes on", T, attempt.new)
-                self.final_done = self.stalled = False
-                self.thetas.clear()
-                continue
-            if final and _time_for_a_lower_T(deadline, self.policy):
-                # an early final attempt (a stall) did not prove T: the time left is better spent on a lower T,
-                # where theta is higher and the relaxation may suffice, than on more attempts at the same duals
-                return "unknown", math.nan, self.proven
-            # a finer relaxation while it tightens the certificate (past its slot limit a finer one is the same)
-            if (not new and self.ng_failed and not attempt.failed
-                    and attempt.certificate > self.last_cert * (1.0 + 1e-9) and self.pricer.refine()):
-                self.last_cert = attempt.certificate
-                log.debug("T=%.6g: finer relaxation (ng %d, %d buckets)", T, self.pricer.relax_ng,
-                          self.pricer.buckets)
-                continue  # the relaxation's walks gave nothing new: its merged labels were too coarse
-            if not new and not self.deep_done and not deadline.expired():
-                new += self._deep_round(pi, sigma)
-            if not new and self.final_share is not None and not self.final_done and not deadline.expired():
-                # the master stalled early: the duals will not get better, so the final attempt now (returning
-                # without one would give up this T untried)
-                self.stalled = True
-                continue
-            if not new:
-                return "unknown", math.nan, self.proven  # out of time or labels, or a numerical corner
-        return "unknown", math.nan, self.proven
+
+    def _iteration(self) -> HorizonOutcome | None:
+        """One master solve and heuristic round, and a proof attempt when one is due; None: go on at this T."""
+        T, c, s, deadline = self.T, self.c, self.state, self.deadline
+        z, pi, sigma = self._solve_master()
+        if z <= 1.0 + 1e-9:
+            return "feasible", z, s.proven
+        self._observe(z)
+        smooth = self._smoothed(pi, sigma)
+        t0 = time.process_time()
+        new = self._heuristic_round(pi, sigma, smooth)
+        c.pricing += time.process_time() - t0
+        s.since_proof += 1
+        final = self._final_due()
+        if new and not final and not self._periodic_due(z):
+            log.debug("T=%.6g it %d: theta=%.6f, %d columns", T, c.iterations, z, new)
+            return None
+        s.since_proof = 0
+        if final:
+            log.debug("T=%.6g: the final proof attempt (%s, %.3g s left)", T, "stalled" if s.stalled
+                      else "time", deadline.remaining())
+        s.final_done = s.final_done or final
+        if deadline.expired():
+            return self._unknown()
+        attempt = self._proof_attempt(z, pi, sigma, final=final, periodic=new > 0 and not final)
+        new += attempt.new
+        log.debug("T=%.6g: theta=%.6g certificate=%.6g new=%d", T, z, attempt.certificate, new)
+        return self._after_attempt(attempt, new, pi, sigma, final)
+
+    def _solve_master(self) -> tuple[float, np.ndarray, np.ndarray]:
+        """The restricted master at T: (theta, pi, sigma)."""
+        self.c.iterations += 1
+        t0 = time.process_time()
+        z, pi, sigma, _ = self.master.solve()
+        self.c.master += time.process_time() - t0
+        return z, pi, sigma
+
+    def _smoothed(self, pi: np.ndarray, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Wentges-style smoothing: the heuristic prices at a convex combination of these and the earlier duals
+        (less oscillation); only columns that improve the master at its own duals are kept."""
+        s, a = self.state, self.policy.smoothing
+        s.smooth = (pi, sigma) if s.smooth is None else (a * s.smooth[0] + (1 - a) * pi,
+                                                         a * s.smooth[1] + (1 - a) * sigma)
+        return s.smooth
+
+    def _periodic_due(self, z: float) -> bool:
+        """A periodic proof attempt while the heuristic still feeds the master: every ``proof_every`` iterations
+        while theta is well above 1 (the cheap relaxation may prove T then)."""
+        return self.state.since_proof >= self.policy.proof_every and z >= 1.0 + self.policy.proof_margin
+
+    def _after_attempt(self, attempt: _ProofAttempt, new: int, pi: np.ndarray, sigma: np.ndarray,
+                       final: bool) -> HorizonOutcome | None:
+        """What a proof attempt that found ``new`` columns settles: T proven, or left unknown, or (None) the
+        column generation goes on at T."""
+        T, s = self.T, self.state
+        if attempt.ok[-1]:
+            self.c.proofs += 1
+            return "infeasible", attempt.certificate, T
+        if attempt.ok.any():
+            # the same duals prove a smaller T' (OP_k(pi, T') <= the threshold there)
+            s.lo = max(s.lo, float(attempt.grid[np.flatnonzero(attempt.ok)[-1]]))
+            s.proven = max(s.proven, s.lo)
+            log.debug("T=%.6g: the duals prove T'=%.6g", T, s.lo)
+        if final and attempt.converging:
+            # every machine priced exactly and the labelling found improving columns: the stall was the
+            # heuristic's, not the bound's; go on at this T (another final attempt at the next stall)
+            log.debug("T=%.6g: the exact pricing gave %d columns: the column generation goes on", T, attempt.new)
+            s.resume()
+            return None
+        if final and _time_for_a_lower_T(self.deadline, self.policy):
+            # an early final attempt (a stall) did not prove T: the time left is better spent on a lower T,
+            # where theta is higher and the relaxation may suffice, than on more attempts at the same duals
+            return self._unknown()
+        if self._refined(attempt, new):
+            return None  # the relaxation's walks gave nothing new: its merged labels were too coarse
+        return self._after_no_proof(new, pi, sigma)
+
+    def _refined(self, attempt: _ProofAttempt, new: int) -> bool:
+        """A finer relaxation, while it tightens the certificate and the attempt gave no columns (past its slot
+        limit a finer one is the same): whether it was refined."""
+        s = self.state
+        # (refine() last: it changes the pricer)
+        if (not new and s.ng_failed and not attempt.failed
+                and attempt.certificate > s.last_cert * (1.0 + 1e-9) and self.pricer.refine()):
+            s.last_cert = attempt.certificate
+            log.debug("T=%.6g: finer relaxation (ng %d, %d buckets)", self.T, self.pricer.relax_ng,
+                      self.pricer.buckets)
+            return True
+        return False
+
+    def _after_no_proof(self, new: int, pi: np.ndarray, sigma: np.ndarray) -> HorizonOutcome | None:
+        """No proof and no refinement: go on while columns come (the thorough heuristic round once, when the
+        attempt gave none), the final attempt at an early stall, else T is left unknown."""
+        s, deadline = self.state, self.deadline
+        if not new and not s.deep_done and not deadline.expired():
+            new += self._deep_round(pi, sigma)
+        if not new and self.final_share is not None and not s.final_done and not deadline.expired():
+            # the master stalled early: the duals will not get better, so the final attempt now (returning
+            # without one would give up this T untried)
+            s.stalled = True
+            return None
+        if not new:
+            return self._unknown()  # out of time or labels, or a numerical corner
+        return None
 
     def _observe(self, z: float) -> None:
         """Record theta; tailing off (down by less than ``tail_gain`` in ``tail_iters`` iterations) is a stall
         too: the heuristic's columns no longer move the duals, so the final attempt gets the time the tail would
         take."""
         n = self.policy.tail_iters
-        self.thetas.append(z)
-        tailing = len(self.thetas) > n and z > (1.0 - self.policy.tail_gain) * self.thetas[-1 - n]
-        self.stalled = self.stalled or tailing
+        self.state.thetas.append(z)
+        tailing = len(self.state.thetas) > n and z > (1.0 - self.policy.tail_gain) * self.state.thetas[-1 - n]
+        self.state.stalled = self.state.stalled or tailing
 
     def _final_due(self) -> bool:
         """The last share of the time (or a stall): one proof attempt now, with that share spread over the
         machines (near the end the duals are the best they will be; a share of the time left each would starve
         them)."""
-        return (self.final_share is not None and not self.final_done and self.deadline.time_limit is not None
-                and (self.stalled or self.deadline.remaining() <= self.final_share * self.available))
+        s = self.state
+        return (self.final_share is not None and not s.final_done and self.deadline.time_limit is not None
+                and (s.stalled or self.deadline.remaining() <= self.final_share * s.available))
 
     def _heuristic_round(self, pi: np.ndarray, sigma: np.ndarray,
                          smooth: tuple[np.ndarray, np.ndarray]) -> int:
@@ -566,7 +665,7 @@ class _AtT:
             self.c.heur += 1
             fed = 0
             for j in range(M):
-                k = (self.rot + j) % M
+                k = (self.state.rot + j) % M
                 out = self.pricer.price(k, duals[0], float(duals[1][k]), self.T, FULL, self._forbidden(k),
                                         max_seconds=self.policy.heuristic_share * self.deadline.remaining())
                 got = _feed(self.master, out.routes, pi, float(sigma[k]))
@@ -574,7 +673,7 @@ class _AtT:
                 fed += got > 0
                 if fed >= self.policy.partial:
                     break
-            self.rot += 1
+            self.state.rot += 1
             if new:
                 break
         return new
@@ -582,7 +681,7 @@ class _AtT:
     def _deep_round(self, pi: np.ndarray, sigma: np.ndarray) -> int:
         """The master stalled: one thorough heuristic round (``deep_cap`` times the labels) for every machine, the
         usual pricing having missed improving columns the exact one could not afford to find."""
-        self.deep_done = True
+        self.state.deep_done = True
         new = 0
         for k in range(self.master.M):
             out = self.pricer.price(k, pi, float(sigma[k]), self.T, FULL, self._forbidden(k),
@@ -606,13 +705,13 @@ class _AtT:
         scale = float(pi.sum()) / (1.0 + 2 * policy.proof_tol)
         # budgets just below T (a narrow grid keeps the pricing's join pruning sharp)
         width = min(policy.grid_width_max, max(policy.grid_width_min, 2.0 * (z - 1.0)))
-        lo = self.lo
+        lo = self.state.lo
         grid = np.linspace(max(lo, T * (1.0 - width)), T, policy.grid) if lo < T else np.array([T])
         totals = np.zeros(grid.size)
         failed = coarse = False
         new = 0
         # the final attempt's time: the final share of the deadline (an early one leaves the rest to a lower T)
-        left = (deadline.sub(1.0, seconds=self.final_share * self.available)
+        left = (deadline.sub(1.0, seconds=self.final_share * self.state.available)
                 if final and self.final_share is not None else deadline)
         for n_done, k in enumerate(np.argsort(sigma, kind="stable")):
             k = int(k)
@@ -657,7 +756,7 @@ class _AtT:
         rel = out.front[-1] if (out is not None and out.exact and out.front is not None) else None
         close = rel is not None and rel <= (1.0 + self.policy.label_close) * max(thr, 0.0)
         if out is None or not out.exact or (out.front is not None and out.front[-1] >= 0 and not periodic
-                                            and (k not in self.ng_failed or close or final)):
+                                            and (k not in self.state.ng_failed or close or final)):
             # the completion table only for machines whose labelling has overflowed (elsewhere it costs more
             # than it saves)
             ng = pricer.price(k, pi, thr, self.T, EXACT, fk, max_seconds=share * left.remaining(), grid=grid,
@@ -668,7 +767,7 @@ class _AtT:
                       ng.labels)
             if not ng.exact or ng.ran_out:  # a re-pricing that ran out: a bound, but a coarser one
                 c.overflowed.add(k)
-                self.ng_failed.add(k)
+                self.state.ng_failed.add(k)
                 if out is None and self.params.qroute and not self.deadline.expired():
                     out = pricer.relaxed(k, pi, thr, self.T, fk, grid=grid)
                     c.relaxed += 1
@@ -678,19 +777,6 @@ class _AtT:
             elif ng.exact or out is None or not out.exact:
                 out = ng
         return out, precise
-
-
-def _at(T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline: Deadline,
-        c: _Counters, forbidden: np.ndarray | None = None, lo: float = 0.0,
-        final_share: float | None = None) -> tuple[str, float, float]:
-    """Column generation at one T: ``('feasible', theta, _)``, ``('infeasible', certificate, T)`` or
-    ``('unknown', nan, T')``; the last item is the largest T' proven on the way (-inf if none: each
-    proof attempt's duals may prove some T' in (lo, T) even when not T);
-    ``forbidden[k, i]``: machine k may not serve line i+1 (branching); ``final_share``: when that share of
-    the time at this T is left, or earlier when the master stalls or theta tails off, one proof attempt gets
-    that share (labelling first); an early one that fails returns ``'unknown'`` while ``lower_share`` of the
-    deadline is left, for the bisection to go lower (bisection only; branch-and-price nodes do not)."""
-    return _AtT(T, master, pricer, params, deadline, c, forbidden, lo, final_share).run()
 
 
 class MakespanLP:
@@ -749,8 +835,8 @@ class MakespanLP:
             # the optimality trial gets a small share: on large instances it is rarely provable
             is_trial = T >= hi * (1.0 - params.opt_tol)
             dl = deadline.sub(params.trial_share) if is_trial else deadline
-            status, cert, below = _at(T, self.master, self.pricer, params, dl, c, lo=lo,
-                                      final_share=params.policy.final_share)
+            status, cert, below = ColgenAtHorizon(T, self.master, self.pricer, params, dl, c, lo=lo,
+                                                   final_share=params.policy.final_share).run()
             lo = max(lo, below)
             log.info("colgen T=%.6g: %s (certificate %.3g), bracket [%.6g, %.6g], %d routes", T, status, cert, lo,
                      hi, len(self.pool.routes))
@@ -801,7 +887,8 @@ class MakespanLP:
                 nodes += 1
                 if F.all(axis=0).any():
                     continue  # some line has no machine left
-                status, _, _ = _at(T, self.master, pricer, self.params, deadline, self.counters, F, lo=T)
+                at_T = ColgenAtHorizon(T, self.master, pricer, self.params, deadline, self.counters, F, lo=T)
+                status, _, _ = at_T.run()
                 if status == "infeasible":
                     continue
                 if status != "feasible":
