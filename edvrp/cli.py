@@ -15,14 +15,22 @@ refused. Ctrl-C: the first one asks every
 running solve to stop (:func:`instances.stopping.request_interrupt`); ``solve``,
 ``certify`` and ``replan`` then print and write the best plan so far with status
 ``interrupted`` and exit 130 (nothing is written when no plan exists yet); a
-second Ctrl-C stops at once. ``--time-limit T`` counts from the start of the
-command: imports, loading, solving and writing fit in T (plus a fraction of a
-second to write the result).
+second Ctrl-C stops at once.
+
+Time limits: ``--time-limit T`` counts from the start of the process (the
+interpreter's start-up and every import included) for the console script, and
+from the call for an in-process :func:`main`: loading, solving and writing fit
+in T plus at most 0.25 s, and the ``runtime_s`` written is the wall time from
+that start. When loading alone leaves no time, ``solve``, ``certify`` and
+``replan`` say so and exit 124 with nothing written; ``render`` and ``export``,
+which have no search to cut short, stop at T wherever they are (exit 124,
+nothing written).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import os
@@ -32,12 +40,24 @@ import threading
 import time
 from collections.abc import Sequence
 
-#: when this process imported the CLI (the console script's first import): the first command's
-#: ``--time-limit`` counts from here, a later in-process call's from its own start
-STARTED = time.perf_counter()
+
+def _process_start() -> float:
+    """The ``time.perf_counter()`` value at which this process started (interpreter start-up and the
+    imports before this module count too); where the system does not tell, this module's import."""
+    from instances.stopping import process_age
+
+    now = time.perf_counter()
+    return now - (process_age() or 0.0)
+
+
+#: when this process started: the console script's ``--time-limit`` counts from here, a later
+#: in-process call's from its own start
+STARTED = _process_start()
 _started = [STARTED, False]  # (start of the current command, whether a command ran before)
 #: seconds kept back from a time limit for printing and writing the result
 WRITE_RESERVE = 0.1
+#: exit code of a command whose time limit ran out before it had anything to write (as timeout(1))
+EXIT_TIME_LIMIT = 124
 
 from edvrp.argtypes import nonneg_float, nonneg_int, positive_int
 from instances.errors import EdvrpError, InvalidSolution
@@ -157,10 +177,61 @@ def params_from_options(method, args: argparse.Namespace):
 
 # -- subcommands ---------------------------------------------------------------
 def _left(time_limit: float | None) -> float | None:
-    """What is left of a command's ``--time-limit`` (counted from :data:`STARTED`) for the solver."""
+    """What is left of a command's ``--time-limit`` (counted from the command's start) for the solver."""
     if time_limit is None:
         return None
     return max(0.0, time_limit - (time.perf_counter() - _started[0]) - WRITE_RESERVE)
+
+
+class TimeLimitReached(Exception):
+    """The command's ``--time-limit`` ran out before it had a result to write (exit 124, nothing written)."""
+
+
+def _elapsed() -> float:
+    """Seconds since the current command started."""
+    return time.perf_counter() - _started[0]
+
+
+def _check_time_left(time_limit: float | None, what: str) -> None:
+    """Stop with :class:`TimeLimitReached` when ``what`` (e.g. loading) used up the time limit (with some
+    time left, however little, the solver gets it and returns its first plan)."""
+    if time_limit and _elapsed() >= time_limit:  # a limit of 0 asks for the first plan (or is refused)
+        raise TimeLimitReached(f"--time-limit {time_limit:g} s: {what} took {_elapsed():.2f} s of it; "
+                               f"nothing written")
+
+
+class _HardLimit:
+    """A wall-clock stop for commands that do not poll a deadline (render, export): at the time limit a
+    timer raises :class:`TimeLimitReached` in the main thread wherever it is (an atomic write in
+    progress removes its temporary), so nothing is written and the command ends on time."""
+
+    def __init__(self, time_limit: float | None, what: str) -> None:
+        self.time_limit, self.what = time_limit, what
+        self.armed = False
+
+    def _fire(self, signum: int, frame: object) -> None:
+        raise TimeLimitReached(f"--time-limit {self.time_limit:g} s: ran out while {self.what}; nothing written")
+
+    def __enter__(self) -> _HardLimit:
+        if self.time_limit and threading.current_thread() is threading.main_thread():
+            left = self.time_limit - _elapsed()
+            if left <= 0:
+                self._fire(0, None)
+            self.previous = signal.signal(signal.SIGALRM, self._fire)
+            signal.setitimer(signal.ITIMER_REAL, left)
+            self.armed = True
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.armed:
+            signal.setitimer(signal.ITIMER_REAL, 0.0)
+            signal.signal(signal.SIGALRM, self.previous)
+
+
+def _timed(result):
+    """``result`` (and its plan) with ``runtime_s`` the wall time since the command started (loading included)."""
+    t = _elapsed()
+    return result.replace(runtime_s=t, solution=result.solution.replace(runtime_s=t))
 
 
 def _stop_if_interrupted() -> None:
@@ -191,6 +262,11 @@ def cmd_export(args: argparse.Namespace) -> int:
     # `-` only where this run writes one file: -o or --geojson, not both
     check_outputs([args.instance, args.solution], [("-o/--output", args.output), ("--geojson", args.geojson)],
                   stdout=not (args.output and args.geojson), not_stdout="-o and --geojson are two files")
+    with _HardLimit(args.time_limit, "exporting"):
+        return _export(args)
+
+
+def _export(args: argparse.Namespace) -> int:
     inst = load_instance(args.instance)
     sol = _scored_file(inst, args.solution) if args.solution else None
     fc = None
@@ -269,8 +345,10 @@ def cmd_solve(args: argparse.Namespace) -> int:
         start_method = get_method(args.warm_start_method)
     check_outputs([args.instance, args.warm_start], [("-o/--output", args.output)], stdout=True)
     quiet = _stdout_alone(args, "output")
-    inst = load_instance(args.instance)
-    warm = _scored_file(inst, args.warm_start) if args.warm_start else None
+    with _HardLimit(args.time_limit, "loading the instance"):
+        inst = load_instance(args.instance)
+        warm = _scored_file(inst, args.warm_start) if args.warm_start else None
+    _check_time_left(args.time_limit, "loading the instance")
     _stop_if_interrupted()
     if start_method is not None:
         from edvrp.warm_start import solve_warm
@@ -284,6 +362,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     else:
         res = solve(inst, objective, method.name, time_limit=_left(args.time_limit), seed=args.seed,
                     warm_start=warm, params=params)
+    res = _timed(res)
     emit_result(args, res)
     return 130 if res.status is Status.INTERRUPTED else 0
 
@@ -295,12 +374,16 @@ def cmd_certify(args: argparse.Namespace) -> int:
     objective = parse_objective(args.objective)
     check_outputs([args.instance], [("-o/--output", args.output)], stdout=True)
     quiet = _stdout_alone(args, "output")
-    inst = load_instance(args.instance)
+    with _HardLimit(args.time_limit, "loading the instance"):
+        inst = load_instance(args.instance)
+    _check_time_left(args.time_limit, "loading the instance")
     _stop_if_interrupted()
     start = None if args.warm_start_method == "none" else args.warm_start_method
     res = certify(inst, objective, heuristic=args.heuristic, exact=args.exact, time_limit=_left(args.time_limit),
                   start_method=start,
                   seed=args.seed)
+    # the whole command's time and limit, not the part of it that certify was given
+    res = _timed(res).replace(stats=dataclasses.replace(res.stats, time_limit=args.time_limit))
     if args.output:
         save_result(res, args.output)
     if not quiet:
@@ -319,11 +402,14 @@ def cmd_replan(args: argparse.Namespace) -> int:
     at = check_at(args.at)
     check_outputs([args.instance, args.plan], [("--residual", args.residual), ("-o/--output", args.output)],
                   not_stdout="replan writes two files")
-    inst = load_instance(args.instance)
-    plan = _scored_file(inst, args.plan)
+    with _HardLimit(args.time_limit, "loading the instance and the plan"):
+        inst = load_instance(args.instance)
+        plan = _scored_file(inst, args.plan)
+    _check_time_left(args.time_limit, "loading the instance and the plan")
     _stop_if_interrupted()
     rp = replan(inst, plan, at, objective, method.name, unavailable=args.unavailable or (),
                 time_limit=_left(args.time_limit), seed=args.seed, certify=args.certify)
+    rp = dataclasses.replace(rp, result=_timed(rp.result), runtime_s=_elapsed())
     save_matrix(rp.residual.instance, args.residual)
     save_result(rp.result, args.output)
     if args.json:
@@ -370,6 +456,11 @@ def cmd_render(args: argparse.Namespace) -> int:
     check_outputs([args.instance, args.solution, args.replan, args.residual], [("-o/--output", args.output)],
                   not_stdout="render picks the image format by the file name's suffix")
     figure_format(args.output)
+    with _HardLimit(args.time_limit, "drawing"):
+        return _render(args)
+
+
+def _render(args: argparse.Namespace) -> int:
     inst = load_instance(args.instance)
     if inst.farm is None:
         raise EdvrpError(f"{args.instance}: render needs a farm (edvrp-instance/1); "
@@ -497,6 +588,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write fields, headlands, lines, entrances, passable graph and routes as GeoJSON "
                         "(lon/lat when the farm was imported from lon/lat; - for standard output, without -o)")
     e.add_argument("--metric", action="store_true", help="GeoJSON in metres (the farm's CRS) even for lon/lat farms")
+    e.add_argument("--time-limit", type=nonneg_float, default=None,
+                   help="wall-clock seconds for the whole command from its start; when they run out the "
+                        "command stops with exit 124 and writes nothing (default: none)")
     e.set_defaults(func=cmd_export, parser=e)
 
     ev = sub.add_parser("evaluate", help="score a plan (distance, time, fuel)")
@@ -584,6 +678,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--residual", default=None, metavar="R.json", help="with --replan: the residual instance")
     r.add_argument("--at", type=nonneg_float, default=None, metavar="T", help="with --replan: the time of the re-plan")
     r.add_argument("-o", "--output", required=True, metavar="FIG.png", help="image file (format by suffix)")
+    r.add_argument("--time-limit", type=nonneg_float, default=None,
+                   help="wall-clock seconds for the whole command from its start; when they run out the "
+                        "command stops with exit 124 and writes nothing (default: none)")
     r.set_defaults(func=cmd_render, parser=r)
 
     _add_import_parsers(sub)
@@ -596,11 +693,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     Usage errors and ``--help`` raise ``SystemExit`` (code 2 and 0), as argparse does.
     """
     code = _main(argv)
-    if "models.highs" in sys.modules and sys.modules["models.highs"].abandoned_runs():
-        # a HiGHS run interrupted mid-computation is still stopping in a background thread; the
-        # interpreter must not finalise under it (the C++ runtime would abort): everything is written
-        sys.stdout.flush()
-        sys.stderr.flush()
+    abandoned = "models.highs" in sys.modules and sys.modules["models.highs"].abandoned_runs()
+    if argv is None or abandoned:
+        # Everything is written (atomically) and printed. The console script skips the interpreter's
+        # finalisation: with numba, OR-Tools and HiGHS loaded it takes 0.8 s, past the time limit. And a
+        # HiGHS run interrupted mid-computation is still stopping in a background thread: the
+        # interpreter must not finalise under it (the C++ runtime would abort).
+        logging.shutdown()
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):  # a closed pipe: nothing more can be said
+                pass
         os._exit(code)
     return code
 
@@ -622,6 +726,9 @@ def _main(argv: Sequence[str] | None) -> int:
     except EdvrpError as exc:
         print(f"edvrp: error: {one_line(str(exc))}", file=sys.stderr)
         return 2
+    except TimeLimitReached as exc:
+        print(f"edvrp: error: {one_line(str(exc))}", file=sys.stderr)
+        return EXIT_TIME_LIMIT
     except KeyboardInterrupt:
         print("edvrp: interrupted", file=sys.stderr)
         return 130

@@ -172,6 +172,8 @@ def replan(instance: Instance, plan: Solution, at: float, objective: str, method
     carry = carry_over(instance, snap, residual)
     carry_value = evaluate(rinst, carry).value(objective)
     log.info("replan at %.6g s: %s", snap.at, summary(snap))
+    # the combinatorial bound before the method, inside the time limit (memoised: certify reuses it)
+    lb = lower_bound(rinst, objective)
     share = METHOD_SHARE if certify is not None else 1.0
     limit = None if deadline.time_limit is None else deadline.remaining() * share
     result = solve(rinst, objective, method, time_limit=limit, seed=seed,
@@ -187,7 +189,6 @@ def replan(instance: Instance, plan: Solution, at: float, objective: str, method
         source = None if src is None else ("combinatorial" if src == "combinatorial" else "certify")
     combined = merge(instance, snap, residual, result.solution)
     bound = result.bound
-    lb = lower_bound(rinst, objective)
     if bound is None or lb > bound:
         bound, source = lb, "combinatorial"
     bound = min(bound, result.value)

@@ -1,0 +1,169 @@
+"""Time limits as wall-clock promises: every command's wall time against its ``--time-limit``.
+
+``python -m reports.benchmarks.bench_limits [--runs 3] [--lines 2000] [--machines 20] [--limit 5]
+[--large-limit 10] [--only default|large] [--out DIR]`` runs, each as a fresh ``edvrp`` process
+(imports, loading, solving and writing included, as a user sees it), every command that takes a
+time limit:
+
+* ``solve`` with each method that runs on the instance (brute force only runs on tiny ones);
+* ``certify`` (the memetic heuristic, the MIP) and ``replan`` without and with ``--certify mip``;
+* ``render`` (farms only) and ``export`` (``-o``, and ``--geojson`` on farms).
+
+on two instances: the bundled default farm, and a random 2000-line, 20-machine matrix
+(:func:`instances.random_matrix.random_matrix_instance`, seed 1) with a plan made by
+:func:`heuristics.simple.simple_plan`. Each row gives the largest wall time of ``--runs`` runs,
+its margin to the limit (the promise: at most limit + 0.25 s), the exit codes, the largest
+``runtime_s`` the command reported (it must be the wall time from the command's start) and the
+peak RSS of the process. The machine is shared: the load average is printed with the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_FARM = ROOT / "instances" / "data" / "default_farm.json"
+#: what a command may take beyond its limit
+SLACK_S = 0.25
+METHODS = ("oga", "oga-greedy", "oga-sort", "ga-no-order", "rand", "memetic", "mip", "routing")
+
+
+@dataclass(frozen=True)
+class Run:
+    """One process: its wall time, exit code, the runtime it reported and its peak RSS."""
+
+    wall_s: float
+    code: int
+    runtime_s: float | None
+    rss_mb: float
+
+
+def _edvrp() -> str:
+    script = Path(sys.executable).with_name("edvrp")
+    return str(script) if script.exists() else "edvrp"
+
+
+def run_once(argv: list[str], cwd: Path) -> Run:
+    """Run ``argv`` in a new process: wall time, exit code, reported ``runtime_s`` and peak RSS
+    (``os.wait4`` gives this child's own rusage)."""
+    t0 = time.perf_counter()
+    with tempfile.TemporaryFile() as out:
+        proc = subprocess.Popen(argv, cwd=cwd, stdout=out, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - t0
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        text = out.read()
+    runtime = None
+    try:
+        doc = json.loads(text)
+        if isinstance(doc, dict):
+            runtime = doc.get("runtime_s")
+            if runtime is None and isinstance(doc.get("result"), dict):
+                runtime = doc["result"].get("runtime_s")
+    except ValueError:
+        pass
+    return Run(wall, proc.returncode, runtime, usage.ru_maxrss / 1024.0)
+
+
+def _prepare(tmp: Path, lines: int, machines: int) -> dict[str, dict[str, str]]:
+    """The two instances and a plan of each, written into ``tmp``."""
+    code = (
+        "import sys\n"
+        "import numpy as np\n"
+        "from heuristics.simple import simple_plan\n"
+        "from instances.io import load_instance, save_matrix, save_solution\n"
+        "from instances.random_matrix import random_matrix_instance\n"
+        "from instances.evaluate import evaluate\n"
+        "farm = load_instance(sys.argv[1])\n"
+        "save_solution(simple_plan(farm), sys.argv[2])\n"
+        "big = random_matrix_instance(np.random.default_rng(1), int(sys.argv[5]), int(sys.argv[6]), size=2000.0,"
+        " name='large')\n"
+        "save_matrix(big, sys.argv[3])\n"
+        "save_solution(simple_plan(big), sys.argv[4])\n"
+    )
+    files = {"default": {"instance": str(DEFAULT_FARM), "plan": str(tmp / "default_plan.json")},
+             "large": {"instance": str(tmp / "large.json"), "plan": str(tmp / "large_plan.json")}}
+    subprocess.run([sys.executable, "-c", code, files["default"]["instance"], files["default"]["plan"],
+                    files["large"]["instance"], files["large"]["plan"], str(lines), str(machines)],
+                   cwd=ROOT, check=True)
+    return files
+
+
+def commands(inst: str, plan: str, limit: float, farm: bool, at: float) -> dict[str, list[str]]:
+    """Every timed command on one instance (outputs go to the working directory)."""
+    t = ["--time-limit", f"{limit:g}"]
+    cmds = {f"solve {m}": ["solve", inst, "--method", m, "--objective", "time", *t, "--json", "-o", "out.json"]
+            for m in METHODS}
+    cmds["certify"] = ["certify", inst, "--objective", "time", "--heuristic", "memetic", *t, "--json",
+                       "-o", "out.json"]
+    replan = ["replan", inst, plan, "--at", f"{at:g}", "--objective", "time", "--method", "memetic", *t,
+              "--residual", "r.json", "-o", "s.json", "--json"]
+    cmds["replan"] = replan
+    cmds["replan --certify mip"] = [*replan, "--certify", "mip"]
+    if farm:
+        cmds["render"] = ["render", inst, plan, "-o", "fig.png", *t]
+        cmds["export --geojson"] = ["export", inst, plan, "--geojson", "out.geojson", *t]
+    cmds["export -o"] = ["export", inst, "-o", "out_matrix.json", *t]
+    return cmds
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m reports.benchmarks.bench_limits", description=__doc__.split("\n\n")[0])
+    p.add_argument("--runs", type=int, default=3, help="runs per command (default 3; the table gives the max)")
+    p.add_argument("--lines", type=int, default=2000, help="lines of the large matrix (default 2000)")
+    p.add_argument("--machines", type=int, default=20, help="machines of the large matrix (default 20)")
+    p.add_argument("--limit", type=float, default=5.0, help="time limit on the default farm (default 5 s)")
+    p.add_argument("--large-limit", type=float, default=10.0, help="time limit on the large matrix (default 10 s)")
+    p.add_argument("--only", choices=["default", "large"], default=None, help="one instance only")
+    p.add_argument("--commands", nargs="+", default=None, help="only these rows (by name)")
+    args = p.parse_args(argv)
+    exe = _edvrp()
+    rows = []
+    with tempfile.TemporaryDirectory() as tmpdir:
+        tmp = Path(tmpdir)
+        files = _prepare(tmp, args.lines, args.machines)
+        for name in ("default", "large"):
+            if args.only and name != args.only:
+                continue
+            limit = args.limit if name == "default" else args.large_limit
+            from instances.evaluate import evaluate
+            from instances.io import load_instance, load_solution  # the plan's makespan sets --at
+
+            inst = load_instance(files[name]["instance"])
+            at = evaluate(inst, load_solution(files[name]["plan"])).values["time"] / 2
+            del inst
+            cmds = commands(files[name]["instance"], files[name]["plan"], limit, name == "default", at)
+            for label, cmd in cmds.items():
+                if args.commands and label not in args.commands:
+                    continue
+                runs = [run_once([exe, *cmd], tmp) for _ in range(args.runs)]
+                worst = max(runs, key=lambda r: r.wall_s)
+                reported = [r.runtime_s for r in runs if r.runtime_s is not None]
+                rows.append((name, label, limit, worst.wall_s, sorted({r.code for r in runs}),
+                             max(reported) if reported else None, max(r.rss_mb for r in runs)))
+                r = rows[-1]
+                print(f"{r[0]:8s} {r[1]:22s} limit {r[2]:5.1f}  max wall {r[3]:7.2f}  over {r[3] - r[2]:+6.2f}  "
+                      f"exit {r[4]}  runtime_s {r[5] if r[5] is None else round(r[5], 2)}  rss {r[6]:7.0f} MB",
+                      flush=True)
+    print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}")
+    print()
+    print("| instance | command | limit s | max wall s (of runs) | over limit s | exit | max runtime_s | peak RSS MB |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name, label, limit, wall, codes, rt, rss in rows:
+        print(f"| {name} | {label} | {limit:g} | {wall:.2f} | {wall - limit:+.2f} | {','.join(map(str, codes))} | "
+              f"{'-' if rt is None else f'{rt:.2f}'} | {rss:.0f} |")
+    bad = [r for r in rows if r[3] > r[2] + SLACK_S]
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
