@@ -19,8 +19,11 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from instances.errors import EdvrpError
@@ -133,5 +136,42 @@ class Deadline:
         return Deadline(None if math.isinf(limit) else limit)
 
 
-__all__ = ["Deadline", "request_interrupt", "clear_interrupt", "interrupt_requested", "check_time_limit",
-           "process_age"]
+class DeadlineReached(Exception):
+    """The deadline passed inside code that cannot poll it (raised by :func:`hard_stop`)."""
+
+
+@contextmanager
+def hard_stop(deadline: Deadline) -> Iterator[None]:
+    """Within the block, raise :class:`DeadlineReached` once ``deadline`` passes.
+
+    For steps that do not poll a deadline (building a large MIP with Pyomo): a timer (``SIGALRM``)
+    raises in the main thread at the deadline, wherever the Python code is. A no-op without a time
+    limit or outside the main thread. An enclosing timer (an outer :func:`hard_stop`, the CLI's own)
+    is restored afterwards with the time it had left.
+    """
+    if deadline.time_limit is None or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    left = deadline.remaining()
+    if left <= 0.0:
+        raise DeadlineReached(f"the time limit ({deadline.time_limit:g} s) had passed")
+
+    def fire(signum: int, frame: object) -> None:
+        raise DeadlineReached(f"the time limit ({deadline.time_limit:g} s) ran out")
+
+    t_set = time.perf_counter()
+    outer_left, _ = signal.getitimer(signal.ITIMER_REAL)
+    previous = signal.signal(signal.SIGALRM, fire)
+    # an outer timer due earlier ends this block at its time too (then re-armed below)
+    signal.setitimer(signal.ITIMER_REAL, left if outer_left <= 0 else min(left, outer_left))
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, previous)
+        if outer_left > 0:
+            signal.setitimer(signal.ITIMER_REAL, max(1e-6, outer_left - (time.perf_counter() - t_set)))
+
+
+__all__ = ["Deadline", "DeadlineReached", "hard_stop", "request_interrupt", "clear_interrupt", "interrupt_requested",
+           "check_time_limit", "process_age"]

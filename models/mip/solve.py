@@ -38,9 +38,9 @@ from typing import Any
 from instances.construct import start_plan as constructive_plan
 from instances.instance import Instance
 from instances.objectives import parse_objective
-from instances.result import Result, Status
+from instances.result import Result, Status, stopped_status
 from instances.solution import Solution
-from instances.stopping import Deadline
+from instances.stopping import Deadline, DeadlineReached, hard_stop
 from instances.validate import validate
 from models.bounds import lower_bound
 from models.highs import configured_highs
@@ -156,6 +156,25 @@ def _finish(status: str, bound: float, value: float, mip_gap: float | None) -> s
     return status
 
 
+def _build(instance: Instance, objective: str, params: MipParams, kind: str, h: Any, static: float,
+           idle_bound: float | None) -> tuple[Any, float]:
+    """The MIP model of ``kind`` in HiGHS ``h``, and the static bound raised by what the model knows."""
+    if kind == "tour":
+        from models.mip.tour import TourModel
+
+        return TourModel(instance, h), static
+    if kind == "fleet":
+        from models.mip.fleet import FleetModel
+
+        fleet = FleetModel(instance, objective, h, static_bound=static, idle_bound=idle_bound or 0.0)
+        return fleet, max(static, fleet.static_bound)
+    from models.mip.directed import DirectedModel
+
+    directed = DirectedModel(instance, objective, h, flow=(kind == "flow"), triangle=instance.obeys_triangle(),
+                             **dict(params.model_options))
+    return directed, max(static, directed.mm.trip)
+
+
 def solve_mip(instance: Instance, objective: str, params: MipParams | None = None, *,
               time_limit: float | None = None, warm_start: Solution | None = None, seed: int = 0,
               deadline: Deadline | None = None, bound: float | None = None,
@@ -224,21 +243,23 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
     static = lower_bound(instance, objective)
     if bound is not None and math.isfinite(bound):
         static = max(static, float(bound))
-    if kind == "tour":
-        from models.mip.tour import TourModel
-
-        model: Any = TourModel(instance, h)
-    elif kind == "fleet":
-        from models.mip.fleet import FleetModel
-
-        model = FleetModel(instance, objective, h, static_bound=static, idle_bound=idle_bound or 0.0)
-        static = max(static, model.static_bound)
-    else:
-        from models.mip.directed import DirectedModel
-
-        model = DirectedModel(instance, objective, h, flow=(kind == "flow"), triangle=instance.obeys_triangle(),
-                              **dict(params.model_options))
-        static = max(static, model.mm.trip)
+    try:
+        # building polls no deadline (Pyomo's construction of the directed model takes seconds at 30
+        # lines with yards): a timer stops it at the deadline, and the start plan is returned
+        with hard_stop(deadline):
+            model, static = _build(instance, objective, params, kind, h, static, idle_bound)
+    except DeadlineReached:
+        log.warning("mip: the time limit ran out while building the %s model; returning the start plan", kind)
+        stats = MipStats(model="directed" if kind in ("cuts", "flow") else kind,
+                         subtour="tour" if kind in ("tour", "fleet") else kind, note="time limit while building",
+                         cut_rounds=0, lp_cut_rounds=0, cuts=0, columns=0, plan_source=source,
+                         progress=tuple(progress) if params.record_progress else None,
+                         first_plan_s=progress[0][0] if params.record_progress and progress else None,
+                         time_limit=deadline.time_limit)
+        return Result.of(instance, Solution(tuple(tuple(r) for r in start_plan)), objective,
+                         status=stopped_status(deadline, Status.TIME_LIMIT), method="mip",
+                         runtime_s=time.perf_counter() - t0, bound=static if math.isfinite(static) else None,
+                         seed=seed, warm_start_accepted=False if warm_start is not None else None, stats=stats)
     log.debug("%s model built in %.2f s", kind, time.perf_counter() - t0)
     loop = run_cut_loop(h, lines, model, deadline, start_plan, start_val, source, warm_start is not None,
                         event if params.record_progress else None, static)

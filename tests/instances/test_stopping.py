@@ -71,3 +71,18 @@ def test_process_age_counts_from_the_process_start():
     assert 0.4 <= age < 30.0
     here = process_age()
     assert here is not None and here > 0.0
+
+
+def test_hard_stop_raises_in_code_that_does_not_poll():
+    """A busy loop that never asks the deadline is stopped at it; the timer is disarmed afterwards."""
+    import signal
+
+    from instances.stopping import DeadlineReached, hard_stop
+
+    with pytest.raises(DeadlineReached):
+        with hard_stop(Deadline(0.2)):
+            while True:
+                pass
+    assert signal.getitimer(signal.ITIMER_REAL)[0] == 0.0
+    with hard_stop(Deadline(None)):  # no limit: a no-op
+        assert signal.getitimer(signal.ITIMER_REAL)[0] == 0.0

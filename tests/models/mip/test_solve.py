@@ -337,3 +337,21 @@ def test_tiny_carp_matches_brute_force(objective: str, machines: int) -> None:
     validate(inst, res.solution)
     assert evaluate(inst, res.solution).values[objective] == pytest.approx(brute.values[objective])
     assert res.status == Status.OPTIMAL
+
+
+def test_a_model_still_building_at_the_deadline_returns_the_start_plan():
+    """Building polls no deadline: at the time limit the build is stopped and the (warm) start comes back,
+    valid and scored, with status time_limit and the static bound."""
+    from instances.random_matrix import random_matrix_instance
+    from instances.stopping import Deadline
+    from instances.validate import validate
+    from models.bounds import lower_bound
+    from models.mip.solve import solve_mip
+
+    inst = random_matrix_instance(np.random.default_rng(3), 20, 3, yards=2)
+    warm = solve_mip(inst, "time", time_limit=0.0001).solution
+    res = solve_mip(inst, "time", warm_start=warm, deadline=Deadline(0.0001))
+    validate(inst, res.solution)
+    assert res.status.value == "time_limit" and res.stats.note == "time limit while building"
+    assert res.solution.routes == warm.routes
+    assert res.bound == pytest.approx(lower_bound(inst, "time"))
