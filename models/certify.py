@@ -89,6 +89,13 @@ class CertifyStats:
         return dict(self.solvers).get(name)
 
 
+def _pricing_ready() -> bool:
+    """Whether the makespan bound's compiled pricing runs without compiling first."""
+    from models.pricing import kernels_ready
+
+    return kernels_ready()
+
+
 def certify_plan(instance: Instance, objective: str, start: Result, *, exact: str = "mip",
                  deadline: Deadline | None = None, seed: int = 0, mip_params: Any = None,
                  tolerance: float | None = None, use_simple_bound: bool = True,
@@ -161,6 +168,12 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     bound = None
     source = None
     proven_by_colgen = False
+    if (exact in ("mip", "both") and objective == "time" and use_makespan_bound and deadline.time_limit is not None
+            and not _pricing_ready()):
+        # a first-ever compilation of the pricing kernels (tens of seconds) would break the time limit
+        log.warning("makespan bound skipped: the pricing kernels are not compiled yet (run "
+                    "python -c 'from models.pricing import compile_kernels; compile_kernels()' once)")
+        use_makespan_bound = False
     if exact in ("mip", "both") and objective == "time" and use_makespan_bound and not deadline.expired():
         from models.makespan_bounds import BoundParams, makespan_bound
 

@@ -702,6 +702,38 @@ def _ng_buckets(start, trans, back, home, prize, budget, delta, n_buckets, nxt):
 # --------------------------------------------------------------------------- data
 
 
+#: the labelling's compiled kernels that every pricing calls (the others are compiled into them); the
+#: relaxation's (_ng_table, _ng_buckets, _ng_completion) run only on harder instances and may still
+#: compile on their first use there
+ENTRY_POINTS = ("_label", "_join")
+
+
+def kernels_ready() -> bool:
+    """True when every pricing kernel runs compiled without compiling first (loaded or cached on disk).
+
+    A first-ever compilation takes tens of seconds of CPU; a time-limited caller asks this first
+    (:func:`models.certify.certify_plan` then leaves the makespan bound to the combinatorial one).
+    """
+    from instances import compiled
+
+    return compiled.ready(globals()[n] for n in ENTRY_POINTS)
+
+
+def compile_kernels() -> float:
+    """Compile (or load from the cache) the pricing kernels by bounding the makespan of tiny random
+    instances without a time limit (at the depot, and with yards and ready times); returns the seconds."""
+    import time
+
+    from instances.random_matrix import random_matrix_instance
+    from models.makespan_bounds import makespan_bound
+
+    t = time.perf_counter()
+    for seed, yards in ((1, 0), (2, 2)):
+        inst = random_matrix_instance(np.random.default_rng(seed), 9, 3, yards=yards, ready=30.0 * yards)
+        makespan_bound(inst)
+    return time.perf_counter() - t
+
+
 def zero_prize_closure(D: np.ndarray, lengths: np.ndarray, rho: float, zero: np.ndarray
                        ) -> tuple[np.ndarray, np.ndarray]:
     r"""Shortest paths on the flat matrix whose intermediate moves are traversals of zero-prize lines.
@@ -1289,5 +1321,6 @@ class Pricer:
         return tuple(out)
 
 
-__all__ = ["Pricer", "PricingParams", "PricingOutcome", "zero_prize_closure", "expand", "Route", "FAST", "FULL",
+__all__ = ["kernels_ready", "compile_kernels", "ENTRY_POINTS",
+           "Pricer", "PricingParams", "PricingOutcome", "zero_prize_closure", "expand", "Route", "FAST", "FULL",
            "EXACT"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from heuristics.oga import solve_oga
@@ -159,3 +160,19 @@ def test_certify_with_yards_and_ready_times(objective):
         assert res.value == pytest.approx(opt, rel=1e-9) and res.status == Status.OPTIMAL
         assert res.stats.certificate.bound <= opt * (1 + 1e-9)
         assert lower_bound(inst, objective) <= opt * (1 + 1e-9)
+
+
+def test_certify_skips_the_makespan_bound_while_the_pricing_kernels_are_not_compiled(monkeypatch):
+    """Under a time limit, a first-ever compilation of the pricing kernels would break the limit: the
+    bound then comes from the MIP or the combinatorial bound, and colgen does not run."""
+    import models.certify as certify_module
+    from instances.random_matrix import random_matrix_instance
+    from instances.stopping import Deadline
+    from models.bounds import lower_bound
+
+    inst = random_matrix_instance(np.random.default_rng(5), 6, 2)
+    start = solve_brute(inst, "time")
+    monkeypatch.setattr(certify_module, "_pricing_ready", lambda: False)
+    res = certify_module.certify_plan(inst, "time", start, exact="mip", deadline=Deadline(20.0))
+    assert "colgen" not in [name for name, _ in res.stats.solvers]
+    assert lower_bound(inst, "time") <= res.bound <= start.value * (1 + 1e-9)
