@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml | $(PY)
 	@# compile the memetic search's numba kernels once (cached on disk; ~1 min CPU) so that its
 	@# first time-limited run is compiled, not interpreted
 	$(PY) -c "from heuristics.memetic import compile_kernels; print(f'memetic kernels ready in {compile_kernels():.1f} s')"
-	$(PY) -c "from models.pricing import compile_kernels; print(f'pricing kernels ready in {compile_kernels():.1f} s')"
+	$(PY) -c "from models.makespan.pricing import compile_kernels; print(f'pricing kernels ready in {compile_kernels():.1f} s')"
 	@touch $(STAMP)
 
 install: $(STAMP)

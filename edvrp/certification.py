@@ -128,7 +128,7 @@ def certify_dict(res: Result) -> dict[str, Any]:
     bound, gap, runtime_s, warm_start_accepted, time_limit), ``runtime_s``,
     ``time_limit``.
     """
-    from instances.io import clean_json
+    from instances.formats.io import clean_json
 
     st = res.stats
     cert = st.certificate
@@ -163,8 +163,8 @@ def certify_summary(res: Result) -> str:
         out.append(f"  {name:<11} {r.value:.4f} {unit}   ({r.runtime_s:.2f} s; {', '.join(bits)})")
     out.append(f"  best        {res.value:.4f} {unit}   (from {res.method})")
     src = {"mip": "the MIP's", "combinatorial": "combinatorial (models.bounds.lower_bound)",
-           "colgen": "set-partitioning LP by column generation (models.makespan_bounds)",
-           "branch-and-price": "branch-and-price (models.makespan_bounds)"}
+           "colgen": "set-partitioning LP by column generation (models.makespan.bounds)",
+           "branch-and-price": "branch-and-price (models.makespan.bounds)"}
     out.append(f"  bound       {'none' if res.bound is None else f'{res.bound:.4f} {unit}'}"
                + ("" if res.bound is None else f"   ({src.get(st.bound_source, st.bound_source)})"))
     gap = "n/a (no bound)" if st.certificate.gap is None else f"{100 * st.certificate.gap:.4f} %"

@@ -5,7 +5,7 @@ nothing is written in that case. Every plan printed or written is re-scored
 by the one evaluator (:mod:`instances.evaluate`).
 
 Outputs: every command checks all its output paths before any work
-(:func:`instances.outputs.check_outputs`: only a regular file or a new name,
+(:func:`instances.formats.outputs.check_outputs`: only a regular file or a new name,
 never a device, FIFO, socket or directory, never an input; a symlink is
 written at its target) and writes each atomically. ``-`` is standard output
 where a run writes exactly one file (``generate``, ``export`` with one of
@@ -62,9 +62,9 @@ EXIT_TIME_LIMIT = 124
 from edvrp.argtypes import nonneg_float, nonneg_int, positive_int
 from instances.errors import EdvrpError, InvalidSolution
 from instances.evaluate import evaluate
-from instances.io import load_instance, load_solution, save_instance, save_matrix, save_result
+from instances.formats.io import load_instance, load_solution, save_instance, save_matrix, save_result
+from instances.formats.outputs import check_outputs, is_stdout
 from instances.objectives import parse_objective
-from instances.outputs import check_outputs, is_stdout
 from instances.solution import Solution
 from instances.stopping import clear_interrupt, interrupt_requested, request_interrupt
 from instances.validate import validate
@@ -242,7 +242,7 @@ def _stop_if_interrupted() -> None:
 
 def cmd_generate(args: argparse.Namespace) -> int:
     check_outputs([], [("-o/--output", args.output)], stdout=True)
-    from instances.generator import generate_instance
+    from instances.generate.generator import generate_instance
 
     inst = generate_instance(fields=args.fields, machines=args.machines, seed=args.seed,
                              swath_width=args.swath_width, fleet=args.fleet, lines=args.lines)
@@ -271,17 +271,17 @@ def _export(args: argparse.Namespace) -> int:
     sol = _scored_file(inst, args.solution) if args.solution else None
     fc = None
     if args.geojson:
-        from instances.geojson_export import to_geojson
+        from instances.formats.geojson_out import to_geojson
 
         fc = to_geojson(inst, sol, lonlat=False if args.metric else None)  # everything checked before writing
     if args.output:
         save_matrix(inst, args.output)
-        from instances.io import matrix_format
+        from instances.formats.io import matrix_format
 
         if not is_stdout(args.output):
             print(f"wrote {args.output} ({matrix_format(inst)}, {inst.n_lines} lines)")
     if fc is not None:
-        from instances.geojson_export import write_collection
+        from instances.formats.geojson_out import write_collection
 
         write_collection(fc, args.geojson)
         if not is_stdout(args.geojson):
@@ -394,7 +394,7 @@ def cmd_certify(args: argparse.Namespace) -> int:
 def cmd_replan(args: argparse.Namespace) -> int:
     from edvrp.methods import get_method
     from edvrp.replanning import replan, replan_summary
-    from instances.residual import check_at
+    from instances.plans.residual import check_at
     from instances.result import Status
 
     method = get_method(args.method)
@@ -423,7 +423,7 @@ def cmd_replan(args: argparse.Namespace) -> int:
 
 def _replan_parts(args: argparse.Namespace, inst, plan: Solution):
     """The snapshot, residual and new plan that ``render --replan`` draws (checked against each other)."""
-    from instances.residual import check_at, machine_indices, residual_instance, simulate
+    from instances.plans.residual import check_at, machine_indices, residual_instance, simulate
 
     if not (args.solution and args.residual and args.at is not None):
         args.parser.error("--replan needs the original PLAN, --residual R.json and --at T")
@@ -451,7 +451,7 @@ def _replan_parts(args: argparse.Namespace, inst, plan: Solution):
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from instances.render import figure_format
+    from instances.plotting.render import figure_format
 
     check_outputs([args.instance, args.solution, args.replan, args.residual], [("-o/--output", args.output)],
                   not_stdout="render picks the image format by the file name's suffix")
@@ -470,11 +470,11 @@ def _render(args: argparse.Namespace) -> int:
     sol = _scored_file(inst, args.solution) if args.solution else None
     if args.replan:
         snap, res, new = _replan_parts(args, inst, sol)
-        from instances.render import render_replan  # matplotlib only when drawing
+        from instances.plotting.render import render_replan  # matplotlib only when drawing
 
         render_replan(inst, snap, res, new, args.output)
     else:
-        from instances.render import render  # matplotlib only when drawing
+        from instances.plotting.render import render  # matplotlib only when drawing
 
         render(inst, sol, args.output)
     print(f"wrote {args.output}")
@@ -482,7 +482,7 @@ def _render(args: argparse.Namespace) -> int:
 
 
 def cmd_import_carp(args: argparse.Namespace) -> int:
-    from instances.readers.carp import read_carp, unit_machines
+    from instances.formats.carp import read_carp, unit_machines
 
     check_outputs([args.file], [("-o/--output", args.output)], stdout=True)
     fleet = unit_machines(args.machines, args.work_speed, args.idle_speed, args.work_fuel, args.idle_fuel)
@@ -496,7 +496,7 @@ def cmd_import_carp(args: argparse.Namespace) -> int:
 
 
 def cmd_import_geojson(args: argparse.Namespace) -> int:
-    from instances.readers.geojson import read_geojson
+    from instances.formats.geojson_in import read_geojson
 
     check_outputs([args.file], [("-o/--output", args.output)], stdout=True)
     inst = read_geojson(args.file, args.swath_width, args.headland, machines=args.machines, fleet=args.fleet,

@@ -1,14 +1,14 @@
 """``edvrp.replan``: a breakdown (or any change) at time T, and a new plan for what is left, with its gap.
 
-:func:`replan` simulates the plan to T (:func:`instances.residual.simulate`:
+:func:`replan` simulates the plan to T (:func:`instances.plans.residual.simulate`:
 done lines, the line each available machine finishes, the lines dropped by
 unavailable machines), cuts the residual instance
-(:func:`instances.residual.residual_instance`: the pool of lines, the machines
+(:func:`instances.plans.residual.residual_instance`: the pool of lines, the machines
 where they will be and when, as ``edvrp-matrix/2``), solves it with any
 registered method through :func:`edvrp.solve` -- warm-started, where the method
-takes one, from the old plan continued (:func:`instances.residual.carry_over`),
+takes one, from the old plan continued (:func:`instances.plans.residual.carry_over`),
 so the new plan is never worse than patching the old one -- and merges the new
-plan back (:func:`instances.residual.merge`: the combined values of the whole
+plan back (:func:`instances.plans.residual.merge`: the combined values of the whole
 operation, every line served exactly once).
 
 The new plan's **certified gap** is (v - b) / v with b the larger of the
@@ -33,7 +33,7 @@ from instances.errors import EdvrpError
 from instances.evaluate import evaluate
 from instances.instance import Instance
 from instances.objectives import parse_objective
-from instances.residual import (
+from instances.plans.residual import (
     Combined,
     Residual,
     Snapshot,
@@ -105,7 +105,7 @@ class Replan:
 
     def to_dict(self) -> dict[str, Any]:
         """The ``replan --json`` object (see the README)."""
-        from instances.io import clean_json
+        from instances.formats.io import clean_json
 
         r = self.result
         return clean_json({

@@ -2,12 +2,12 @@ r"""A memetic search for the EDVRP: giant tours, an exact split, granular local 
 
 The recipe of the strongest vehicle- and arc-routing heuristics (HGS-CARP,
 Vidal 2017; the min-max mTSP hybrid GA with a DP split, Mahmoudinazlou & Kwon
-2024), on the 2x2 segment algebra of :mod:`instances.segments`:
+2024), on the 2x2 segment algebra of :mod:`instances.plans.segments`:
 
 1. **Representation.** An individual is a *giant tour*, an order of all lines.
    Directions are never stored: every route is scored with its optimal
    entrances. A tour becomes a plan by the **exact split**
-   (:func:`instances.split.optimal_split`, compiled as
+   (:func:`instances.plans.split.optimal_split`, compiled as
    :func:`heuristics.memetic_kernels.split_types`): optimal cut points *and*
    assignment of pieces to the heterogeneous machines, for sums (distance,
    fuel) and the makespan. With too many distinct machines for that DP the
@@ -48,7 +48,7 @@ joins the first population; the result is never worse than it.
 The compiled kernels are cached on disk by numba. When they are not (a
 first-ever run: compiling takes some 40 s of CPU) and a time limit is set,
 the same code runs interpreted (:func:`heuristics.memetic_kernels.interpreted`,
-with the numpy split of :mod:`instances.split`), much slower but within the
+with the numpy split of :mod:`instances.plans.split`), much slower but within the
 limit; without a time limit they are compiled first; :func:`compile_kernels`
 compiles them ahead. With ``NUMBA_DISABLE_JIT=1`` (or without numba) the
 kernels always run as plain Python; with an iteration budget and no time
@@ -69,14 +69,14 @@ import numpy as np
 from heuristics import memetic_kernels as mk
 from heuristics.params import MemeticParams
 from instances import compiled
-from instances.construct import nearest_tour
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
 from instances.instance import Instance
 from instances.objectives import parse_objective
+from instances.plans.construct import nearest_tour
+from instances.plans.split import machine_types, machine_weights, split_pieces
 from instances.result import Result, Status, stopped_status
 from instances.solution import Solution
-from instances.split import machine_types, machine_weights, split_pieces
 from instances.stopping import Deadline
 from instances.validate import validate
 
@@ -189,7 +189,7 @@ def compile_kernels() -> float:
 
 def _numpy_plan(instance: Instance, objective: str) -> Solution:
     """The nearest tour split by the numpy reference (a first plan that needs no compiled kernel)."""
-    from instances.segments import optimal_entrances
+    from instances.plans.segments import optimal_entrances
 
     tour = [p for p, _ in nearest_tour(instance)]
     pieces, _, _ = split_pieces(instance, tour, objective, order_search=False)

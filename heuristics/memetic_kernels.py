@@ -1,7 +1,7 @@
 r"""Compiled kernels of the memetic search: exact split, optimal entrances, local search.
 
 Everything here is the compiled (numba) twin of the numpy reference in
-:mod:`instances.segments` and :mod:`instances.split`, plus the local search,
+:mod:`instances.plans.segments` and :mod:`instances.plans.split`, plus the local search,
 which has no reference (it is checked move by move against the evaluator).
 The functions use only plain loops over arrays, so the module also runs as
 plain Python: :func:`interpreted` loads a second copy of this file with the
@@ -34,7 +34,7 @@ The tuple ``S`` holds these arrays in the order of :func:`new_state`, ``WS``
 the move workspace (pieces, counters, the "last modified / last tried" stamps
 of the granular search).
 
-The vectors are the 2x2 segment algebra of :mod:`instances.segments` with
+The vectors are the 2x2 segment algebra of :mod:`instances.plans.segments` with
 the depot folded in, so a new route built from *pieces* of existing routes
 (a prefix, a suffix, a reversed prefix or suffix: O(1) each; a short chain:
 one step per line) is scored with optimal directions throughout, without
@@ -106,7 +106,7 @@ def join(h0, h1, h, t0, t1, t, D):  # pragma: no cover - compiled
 @_jit
 def route_entrances(lines, D, sn, en):  # pragma: no cover - compiled
     """Optimal entrances of the order ``lines`` from node ``sn`` to node ``en`` (the depot 0 or a yard;
-    twin of :func:`instances.segments.optimal_entrances`)."""
+    twin of :func:`instances.plans.segments.optimal_entrances`)."""
     n = lines.size
     ent = np.zeros(n, np.int64)
     if n == 0:
@@ -140,7 +140,7 @@ def route_entrances(lines, D, sn, en):  # pragma: no cover - compiled
 # --------------------------------------------------------------------------- split
 @_jit
 def piece_idle_table(tour, D, sn, en):  # pragma: no cover - compiled
-    """Twin of :func:`instances.segments.piece_idle`: idle of every piece tour[a:b] with optimal directions,
+    """Twin of :func:`instances.plans.segments.piece_idle`: idle of every piece tour[a:b] with optimal directions,
     driven from node ``sn`` to node ``en`` (diagonal 0: an empty piece is priced by the split)."""
     n = tour.size
     out = np.full((n + 1, n + 1), INF)
@@ -204,7 +204,7 @@ def piece_tables(tour, D, node, firsts):  # pragma: no cover - compiled
 
 @_jit
 def split_types(tour, D, length, alpha, beta, off, em, node, members, counts, is_max):  # pragma: no cover
-    """Twin of the exact type-count DP of :func:`instances.split.optimal_split`.
+    """Twin of the exact type-count DP of :func:`instances.plans.split.optimal_split`.
 
     ``members[t, :counts[t]]`` are the machines of type t (interchangeable:
     equal weights, offset, start and end). Machine k's cost of a piece is

@@ -1,7 +1,7 @@
 """The one switch of the compiled (numba) kernels: compiled, or the same functions as plain Python.
 
 Every kernel of the project (:mod:`heuristics.memetic_kernels`,
-:mod:`heuristics.kernels`, :mod:`models.pricing`) is written in plain loops
+:mod:`heuristics.kernels`, :mod:`models.makespan.pricing`) is written in plain loops
 over numpy arrays, so it also runs uncompiled with the same results. It runs
 uncompiled when numba is missing or when ``NUMBA_DISABLE_JIT=1`` (numba then
 hands the plain function back: it has none of a dispatcher's attributes, so

@@ -7,7 +7,7 @@ and the fleet. Node 0 is the depot, nodes 1..L the working lines and nodes
 L+1..L+Y the *yards* (Y >= 0): points where machines start or end. The depot
 and every yard are one point each (their two entrances coincide, checked).
 Line lengths are in (0, 1e7] m and distances in [0, 1e7] m
-(:data:`instances.numbers.LENGTH_MAX`).
+(:data:`instances.formats.numbers.LENGTH_MAX`).
 
 Every machine k leaves ``start_node[k]`` (0 or a yard) at ``ready_s[k]`` and
 ends at ``end_node[k]``; the paper's case (:attr:`Instance.paper_case`: no
@@ -20,7 +20,7 @@ Optional per-line data help heuristics but never change the objective:
 (position of the line across its field, used by intra-group sorting). Without
 them every line is its own field. ``line_ids`` (optional, L integers) is the
 original id of each line 1..L when the instance was cut out of another one
-(a residual instance of :mod:`instances.residual`). ``farm`` holds the
+(a residual instance of :mod:`instances.plans.residual`). ``farm`` holds the
 geometry when the instance came from a farm (for rendering and export).
 """
 
@@ -32,8 +32,8 @@ from typing import Any
 import numpy as np
 
 from instances.errors import EdvrpError
+from instances.formats.numbers import INT_MAX, LENGTH_MAX, check_upper
 from instances.machines import Machine, machine_arrays
-from instances.numbers import INT_MAX, LENGTH_MAX, check_upper
 
 
 def _int_vector(values: Any, name: str, order: str = "depot first") -> np.ndarray:

@@ -2,13 +2,13 @@
 
 A machine k has work speed v_w, idle speed v_v (m/s), work fuel rate c_w and
 idle fuel rate c_v (L/s). Speeds lie in [0.01, 100] m/s and fuel rates in
-[1e-6, 1] L/s (:mod:`instances.numbers`): the paper's machines run at
+[1e-6, 1] L/s (:mod:`instances.formats.numbers`): the paper's machines run at
 2.5-6 m/s and burn 0.005-0.01 L/s; CARP unit machines have 1 and 1.
 
 Where it is: ``start`` and ``end`` are the nodes its route leaves from and
 returns to (0 = the depot, the paper's case, or a yard node L+1..L+Y of its
 instance; :class:`~instances.instance.Instance` checks that they are one of
-these), ``ready_s`` (>= 0, at most :data:`~instances.numbers.READY_MAX`) the
+these), ``ready_s`` (>= 0, at most :data:`~instances.formats.numbers.READY_MAX`) the
 time at which it can leave. All three default to the paper's 0 and are written
 to a file only when set.
 """
@@ -21,7 +21,17 @@ from typing import Any
 import numpy as np
 
 from instances.errors import EdvrpError
-from instances.numbers import FUEL_MAX, FUEL_MIN, INT_MAX, MAX_MACHINES, READY_MAX, SPEED_MAX, SPEED_MIN, number, show
+from instances.formats.numbers import (
+    FUEL_MAX,
+    FUEL_MIN,
+    INT_MAX,
+    MAX_MACHINES,
+    READY_MAX,
+    SPEED_MAX,
+    SPEED_MIN,
+    number,
+    show,
+)
 
 _PARAMS = ("work_speed", "idle_speed", "work_fuel", "idle_fuel")
 #: (lo, hi, unit) of each parameter.

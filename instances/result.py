@@ -204,7 +204,7 @@ class Result:
         runtime_s, status, value, bound, gap, warm_start_accepted, stats (the
         method's stats as an object).
         """
-        from instances.io import clean_json, solution_to_dict
+        from instances.formats.io import clean_json, solution_to_dict
 
         out = solution_to_dict(self.solution)
         out.update({"status": self.status.value, "value": self.value, "bound": self.bound, "gap": self.gap,

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from instances.errors import EdvrpError
-from instances.numbers import INT_MAX, number, show
+from instances.formats.numbers import INT_MAX, number, show
 
 Step = tuple[int, int]
 Route = tuple[Step, ...]

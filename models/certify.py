@@ -9,7 +9,7 @@ turns the best bound -- the MIP's or the solver-free
 certified gap with :func:`models.certificate.certify_value`.
 
 Makespan (``objective="time"`` with ``exact`` ``mip`` or ``both``): before the
-MIP, :func:`models.makespan_bounds.makespan_bound` (set-partitioning LP by
+MIP, :func:`models.makespan.bounds.makespan_bound` (set-partitioning LP by
 column generation, price-and-branch, branch-and-price) runs from the best
 plan on :data:`MAKESPAN_SHARE` of the time left; its plan competes like a
 solver's (``solvers`` entry ``colgen``) and its bound is handed to the MIP
@@ -49,7 +49,7 @@ log = logging.getLogger(__name__)
 
 EXACT = ("mip", "routing", "both")
 ROUTING_SHARE = 1 / 3
-#: makespan: share of the time left (after routing) for models.makespan_bounds before the MIP
+#: makespan: share of the time left (after routing) for models.makespan.bounds before the MIP
 MAKESPAN_SHARE = 0.8
 MIN_SOLVER_SECONDS = 0.05
 #: routing's own limit when the whole call has none (guided local search never stops)
@@ -70,7 +70,7 @@ class CertifyStats:
         Every exact solver's own result, in the order they ran.
     bound_source : str or None
         Which gave the bound: ``mip``, ``combinatorial`` (:func:`models.bounds.lower_bound`), or for the
-        makespan ``colgen`` / ``branch-and-price`` (:func:`models.makespan_bounds.makespan_bound`).
+        makespan ``colgen`` / ``branch-and-price`` (:func:`models.makespan.bounds.makespan_bound`).
     time_limit : float or None
     """
 
@@ -91,7 +91,7 @@ class CertifyStats:
 
 def _pricing_ready() -> bool:
     """Whether the makespan bound's compiled pricing runs without compiling first."""
-    from models.pricing import kernels_ready
+    from models.makespan.pricing import kernels_ready
 
     return kernels_ready()
 
@@ -118,7 +118,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     use_simple_bound : bool
         Also use :func:`models.bounds.lower_bound` and keep the larger bound.
     use_makespan_bound : bool
-        Makespan with the MIP: run :func:`models.makespan_bounds.makespan_bound` first (module docstring).
+        Makespan with the MIP: run :func:`models.makespan.bounds.makespan_bound` first (module docstring).
     incumbent : Result, optional
         Another plan known for the same objective (e.g. the memetic search's): the exact solvers
         start from the better of it and ``start`` (listed in ``stats.solvers`` under its method);
@@ -172,10 +172,10 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
             and not _pricing_ready()):
         # a first-ever compilation of the pricing kernels (tens of seconds) would break the time limit
         log.warning("makespan bound skipped: the pricing kernels are not compiled yet (run "
-                    "python -c 'from models.pricing import compile_kernels; compile_kernels()' once)")
+                    "python -c 'from models.makespan.pricing import compile_kernels; compile_kernels()' once)")
         use_makespan_bound = False
     if exact in ("mip", "both") and objective == "time" and use_makespan_bound and not deadline.expired():
-        from models.makespan_bounds import BoundParams, makespan_bound
+        from models.makespan.bounds import BoundParams, makespan_bound
 
         c = makespan_bound(instance, deadline.sub(MAKESPAN_SHARE), start=best.solution,
                            params=BoundParams(seed=seed))

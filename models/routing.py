@@ -67,7 +67,7 @@ Makespan start
 --------------
 Without a warm start the makespan search starts from :func:`makespan_start`
 (the nearest-neighbour tour cut into one segment per machine by the exact DP
-of :mod:`instances.construct`, ``RoutingStats.start == "split"``) rather than
+of :mod:`instances.plans.construct`, ``RoutingStats.start == "split"``) rather than
 PATH_CHEAPEST_ARC, which puts every line on one vehicle and leaves guided
 local search several seconds of spreading work on 5-7 machines.
 
@@ -97,12 +97,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
-from instances.construct import best_split, nearest_tour
-from instances.construct import start_plan as constructive_plan
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
 from instances.instance import Instance
 from instances.objectives import parse_objective
+from instances.plans.construct import best_split, nearest_tour
+from instances.plans.construct import start_plan as constructive_plan
 from instances.result import Result, Status
 from instances.solution import Solution
 from instances.stopping import Deadline
@@ -368,7 +368,7 @@ def search_parameters(time_limit: float | None, first_solution: str = "PATH_CHEA
 
 def makespan_start(instance: Instance) -> Solution:
     """A start for the makespan search: the nearest-neighbour tour, optimally split
-    (:func:`instances.construct.best_split`). Guided local search from
+    (:func:`instances.plans.construct.best_split`). Guided local search from
     PATH_CHEAPEST_ARC, which puts every line on one machine, needs several seconds
     to spread the work on 5-7 machines; from this start it is good within 1 s."""
     routes = constructive_plan(instance, "time") if not instance.at_depot else best_split(
@@ -447,7 +447,7 @@ class RoutingParams:
     split_start : bool
         Without a warm start, the makespan (and, when machines start or end at
         yards, every objective) starts from the constructive plan
-        (:func:`makespan_start`, :func:`instances.construct.start_plan`).
+        (:func:`makespan_start`, :func:`instances.plans.construct.start_plan`).
     solution_limit : int or None
         Stop after this many solutions of the search: a reproducible budget for
         experiments (the search is single-threaded and deterministic); with no
@@ -528,7 +528,7 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
     warm_start : Solution, optional
         Any valid plan, read with ``ReadAssignmentFromRoutes``. The search starts
         from the better of it and the constructive plan
-        (:func:`instances.construct.best_split` of the nearest tour), and the
+        (:func:`instances.plans.construct.best_split` of the nearest tour), and the
         returned plan is never worse than that start.
     deadline : Deadline, optional
         A clock shared with the caller; an interrupt stops the search at once

@@ -12,7 +12,7 @@ from tests.helpers import hand_instance
 
 @pytest.fixture(autouse=True, scope="session")
 def _private_dstar_cache(tmp_path_factory) -> Iterator[None]:
-    """Tests never touch the user's d* cache (:mod:`instances.cache`): one private cache per run.
+    """Tests never touch the user's d* cache (:mod:`instances.formats.cache`): one private cache per run.
 
     Subprocesses started by tests inherit it through the environment.
     """
@@ -40,7 +40,7 @@ def hand() -> Instance:
 @pytest.fixture(scope="session")
 def tiny_farm() -> Instance:
     """A generated 6-line, 2-machine farm: brute force and the MIP solve it in about a second."""
-    from instances.generator import generate_instance
+    from instances.generate.generator import generate_instance
 
     return generate_instance(lines=6, machines=2, seed=3)
 
@@ -83,7 +83,7 @@ def cli_fails(cli) -> Callable[..., str]:
 @pytest.fixture(scope="session")
 def geojson_examples() -> dict[str, Instance]:
     """The example GeoJSON farms (instances/data/examples), read with a 12 m swath."""
-    from instances.readers.geojson import read_geojson
+    from instances.formats.geojson_in import read_geojson
     from tests.helpers import EXAMPLE_NAMES, EXAMPLES
 
     return {n: read_geojson(EXAMPLES / f"{n}.geojson", 12.0) for n in EXAMPLE_NAMES}

@@ -245,8 +245,8 @@ def check_format_examples(blocks: Sequence[dict]) -> None:
     * the ``edvrp-matrix/2`` example scores as stated, and the second ``edvrp-instance/1`` example (with a
       yard) loads with M2 at the barn.
     """
-    from instances.farmio import instance_from_farm_dict
-    from instances.io import instance_from_dict, solution_from_dict
+    from instances.formats.farmio import instance_from_farm_dict
+    from instances.formats.io import instance_from_dict, solution_from_dict
     from models.brute import solve_brute
 
     by_format = {b["format"]: b for b in blocks}
@@ -282,7 +282,7 @@ def run_replan_example(text: str, cli, tmp_path: Path) -> None:
     changes into it); the breakdown time is half the makespan of the plan made here."""
     import shlex
 
-    from instances.io import load_instance, load_solution
+    from instances.formats.io import load_instance, load_solution
 
     block = re.search(r"Recipe: re-planning after a breakdown\n.*?```\n(.*?)```", text, re.S).group(1)
     lines = [ln.split("#")[0].strip() for ln in block.strip().splitlines()]

@@ -117,7 +117,7 @@ def test_the_reader_sees_every_kind_of_import(tmp_path, monkeypatch):
     pkg.mkdir(parents=True)
     src = pkg / "mod.py"
     src.write_text(
-        "import instances.io\n"
+        "import instances.formats.io\n"
         "from . import sibling\n"
         "from ..other import thing\n"
         "def f():\n"
@@ -127,8 +127,8 @@ def test_the_reader_sees_every_kind_of_import(tmp_path, monkeypatch):
         "_EXPORTS = {'solve': 'edvrp.solve'}\n")
     monkeypatch.setattr(f"{__name__}.ROOT", tmp_path)
     found = {t for t, _ in imports_of(src)}
-    assert found == {"instances.io", "models.sub", "models.other", "heuristics.oga", "importlib", "reports.campaign",
-                     "edvrp.solve"}
+    assert found == {"instances.formats.io", "models.sub", "models.other", "heuristics.oga", "importlib",
+                     "reports.campaign", "edvrp.solve"}
 
 
 def test_every_package_is_read():

@@ -87,9 +87,9 @@ from typing import Any
 import numpy as np
 import pyomo.environ as pyo
 
-from instances.construct import insert_lines
 from instances.instance import Instance
 from instances.objectives import parse_objective
+from instances.plans.construct import insert_lines
 from models.bounds import machine_round_trips, round_trips
 from models.mip.separation import line_support, whole_line_cuts
 from models.mip.vehicles import Vehicle, make_vehicles, vehicle_routes

@@ -52,9 +52,9 @@ from typing import Any
 
 import numpy as np
 
-from instances.construct import insert_lines
 from instances.instance import Instance
 from instances.objectives import parse_objective
+from instances.plans.construct import insert_lines
 from models.bounds import machine_round_trips, round_trips
 from models.mip.endpoints import EndpointGraph
 from models.mip.separation import integer_components, whole_line_cuts

@@ -11,8 +11,8 @@ r"""Solve the EDVRP exactly with HiGHS: choose the model, start from the best pl
 
 All three run in the one cut loop (:mod:`models.mip.cutloop`) on the one
 HiGHS set-up (:mod:`models.highs`), from the best plan known: the warm start
-(if any) or the constructive plan (:func:`instances.construct.nearest_tour`
-cut by :func:`instances.construct.best_split`), whichever is better; so the
+(if any) or the constructive plan (:func:`instances.plans.construct.nearest_tour`
+cut by :func:`instances.plans.construct.best_split`), whichever is better; so the
 result is never worse than either. The time limit bounds the whole call
 (model building, every round); an interrupt (:mod:`instances.stopping`)
 stops HiGHS within its next callback and returns the best plan with status
@@ -35,9 +35,9 @@ import time
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from instances.construct import start_plan as constructive_plan
 from instances.instance import Instance
 from instances.objectives import parse_objective
+from instances.plans.construct import start_plan as constructive_plan
 from instances.result import Result, Status, stopped_status
 from instances.solution import Solution
 from instances.stopping import Deadline, DeadlineReached, hard_stop
@@ -198,7 +198,7 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
         A clock shared with the caller (its start counts).
     bound : float, optional
         A lower bound on the optimum proven elsewhere (e.g.
-        :func:`models.makespan_bounds.makespan_bound`'s): used like
+        :func:`models.makespan.bounds.makespan_bound`'s): used like
         :func:`models.bounds.lower_bound` (the larger is a row on the
         objective and the reported bound's floor).
     idle_bound : float, optional

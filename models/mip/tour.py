@@ -28,8 +28,8 @@ from typing import Any
 import numpy as np
 from scipy.sparse import csr_matrix
 
-from instances.construct import insert_lines
 from instances.instance import Instance
+from instances.plans.construct import insert_lines
 from models.mip.endpoints import EndpointGraph
 from models.mip.separation import integer_components, whole_line_cuts
 

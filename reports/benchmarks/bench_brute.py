@@ -19,8 +19,8 @@ from collections.abc import Sequence
 import numpy as np
 
 import edvrp
+from instances.generate.random_matrix import random_matrix_instance
 from instances.objectives import OBJECTIVES
-from instances.random_matrix import random_matrix_instance
 
 
 def bench(n_lines: int, n_machines: int, repeats: int) -> dict[str, list[float]]:

@@ -10,7 +10,7 @@ time limit:
 * ``render`` (farms only) and ``export`` (``-o``, and ``--geojson`` on farms).
 
 on two instances: the bundled default farm, and a random 2000-line, 20-machine matrix
-(:func:`instances.random_matrix.random_matrix_instance`, seed 1) with a plan made by
+(:func:`instances.generate.random_matrix.random_matrix_instance`, seed 1) with a plan made by
 :func:`heuristics.simple.simple_plan`. Each row gives the largest wall time of ``--runs`` runs,
 its margin to the limit (the promise: at most limit + 0.25 s), the exit codes, the largest
 ``runtime_s`` the command reported (it must be the wall time from the command's start) and the
@@ -80,8 +80,8 @@ def _prepare(tmp: Path, lines: int, machines: int) -> dict[str, dict[str, str]]:
         "import sys\n"
         "import numpy as np\n"
         "from heuristics.simple import simple_plan\n"
-        "from instances.io import load_instance, save_matrix, save_solution\n"
-        "from instances.random_matrix import random_matrix_instance\n"
+        "from instances.formats.io import load_instance, save_matrix, save_solution\n"
+        "from instances.generate.random_matrix import random_matrix_instance\n"
         "from instances.evaluate import evaluate\n"
         "farm = load_instance(sys.argv[1])\n"
         "save_solution(simple_plan(farm), sys.argv[2])\n"
@@ -136,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             limit = args.limit if name == "default" else args.large_limit
             from instances.evaluate import evaluate
-            from instances.io import load_instance, load_solution  # the plan's makespan sets --at
+            from instances.formats.io import load_instance, load_solution  # the plan's makespan sets --at
 
             inst = load_instance(files[name]["instance"])
             at = evaluate(inst, load_solution(files[name]["plan"])).values["time"] / 2

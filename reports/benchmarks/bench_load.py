@@ -58,8 +58,8 @@ def _peak(argv: list[str], env: dict[str, str]) -> tuple[float, float, float, in
     return wall, ru.ru_utime + ru.ru_stime, ru.ru_maxrss / 1024, proc.returncode
 
 
-_REFERENCE = ("import sys; from pathlib import Path; from instances.io import instance_from_dict; "
-              "from instances.numbers import loads; "
+_REFERENCE = ("import sys; from pathlib import Path; from instances.formats.io import instance_from_dict; "
+              "from instances.formats.numbers import loads; "
               "instance_from_dict(loads(Path(sys.argv[1]).read_text(), sys.argv[1]), sys.argv[1])")
 
 
@@ -69,8 +69,8 @@ def bench_matrix(lines: int, runs: int) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         matrix, plan = str(Path(tmp) / "m.json"), str(Path(tmp) / "p.json")
         subprocess.run([sys.executable, "-c",
-                        "import sys; import numpy as np; from instances.io import save_matrix, save_solution; "
-                        "from instances.random_matrix import random_matrix_instance; "
+                        "import sys; import numpy as np; from instances.formats.io import save_matrix, save_solution; "
+                        "from instances.generate.random_matrix import random_matrix_instance; "
                         "from heuristics.simple import simple_plan; "
                         "inst = random_matrix_instance(np.random.default_rng(1), int(sys.argv[1]), 4, size=1000.0); "
                         "save_matrix(inst, sys.argv[2]); save_solution(simple_plan(inst), sys.argv[3])",
@@ -139,12 +139,12 @@ def main(argv: list[str] | None = None) -> int:
         plan = str(Path(tmp) / "plan.json")
         quiet = dict(os.environ, PYTHONPATH=str(ROOT), EDVRP_CACHE_DIR="")  # warms no cache
         subprocess.run([sys.executable, "-c",
-                        "import sys; from instances.io import load_instance, save_solution; "
+                        "import sys; from instances.formats.io import load_instance, save_solution; "
                         "from heuristics.simple import simple_plan; "
                         "save_solution(simple_plan(load_instance(sys.argv[1])), sys.argv[2])", farm, plan],
                        cwd=ROOT, env=quiet, check=True)
         commands = {
-            "load": [sys.executable, "-c", "import sys; from instances.io import load_instance; "
+            "load": [sys.executable, "-c", "import sys; from instances.formats.io import load_instance; "
                                            "load_instance(sys.argv[1])", farm],
             "evaluate": [sys.executable, "-m", "edvrp.cli", "evaluate", farm, plan],
         }

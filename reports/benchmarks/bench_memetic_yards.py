@@ -46,7 +46,7 @@ OBJECTIVES = ("distance", "time", "fuel")
 
 def default_with_yards() -> Any:
     """The default farm with the yards of tests/instances/test_yards.py (farm_with_yards)."""
-    from instances.io import instance_from_dict
+    from instances.formats.io import instance_from_dict
 
     d = json.loads(DEFAULT_FARM.read_text())
     d["yards"] = [{"name": "north", "point": [100.0, 900.0]}, {"name": "east", "point": [1100.0, 100.0]}]
@@ -57,7 +57,7 @@ def default_with_yards() -> Any:
 
 def moved_to_yards(inst: Any) -> Any:
     """A farm instance with two yards at the corners of its fields and every machine moved to them."""
-    from instances.farmio import instance_from_farm_dict, instance_to_farm_dict
+    from instances.formats.farmio import instance_from_farm_dict, instance_to_farm_dict
 
     d = instance_to_farm_dict(inst)
     pts = np.array([p for f in d["fields"] for p in f["outline"]] + [list(d["depot"])], float)
@@ -73,8 +73,8 @@ def moved_to_yards(inst: Any) -> Any:
 
 def peer_farm(farm: str) -> Any:
     """The farm of reports/benchmarks/peers' load_farm (same generator call, so both code versions agree)."""
-    from instances.generator import PUBLIC_SIDE, generate_instance
-    from instances.io import load_instance
+    from instances.formats.io import load_instance
+    from instances.generate.generator import PUBLIC_SIDE, generate_instance
 
     if farm == "default":
         return load_instance(DEFAULT_FARM)
@@ -84,8 +84,8 @@ def peer_farm(farm: str) -> Any:
 
 def tiny_yards(seed: int) -> Any:
     """tests/heuristics/test_memetic.py's tiny_yards (same draws)."""
+    from instances.generate.random_matrix import random_matrix_instance
     from instances.machines import Machine
-    from instances.random_matrix import random_matrix_instance
 
     rng = np.random.default_rng(1000 + seed)
     L = int(rng.integers(2, 8))
@@ -99,7 +99,7 @@ def tiny_yards(seed: int) -> Any:
 
 
 def instances(which: list[str]) -> list[tuple[str, Any]]:
-    from instances.random_matrix import random_matrix_instance
+    from instances.generate.random_matrix import random_matrix_instance
 
     out: list[tuple[str, Any]] = []
     if "tests" in which:

@@ -27,7 +27,7 @@ import sys
 import time
 from pathlib import Path
 
-from instances.generator import PUBLIC_SIDE, generate_instance
+from instances.generate.generator import PUBLIC_SIDE, generate_instance
 from reports import REPORTS_DIR
 from reports.campaign.tables import optional_float, read_notes, read_text_rows
 

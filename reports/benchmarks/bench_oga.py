@@ -23,7 +23,7 @@ import edvrp
 from heuristics import kernels
 from heuristics.baselines import oga_evaluations
 from heuristics.params import OGAParams, RandParams
-from instances.generator import PUBLIC_SIDE, generate_instance
+from instances.generate.generator import PUBLIC_SIDE, generate_instance
 from instances.objectives import OBJECTIVES
 
 

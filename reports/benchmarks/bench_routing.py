@@ -30,7 +30,7 @@ import sys
 import time
 from pathlib import Path
 
-from instances.generator import PUBLIC_SIDE, generate_instance
+from instances.generate.generator import PUBLIC_SIDE, generate_instance
 from instances.objectives import OBJECTIVES
 from reports import REPORTS_DIR
 from reports.campaign.tables import append_row, read_typed_rows

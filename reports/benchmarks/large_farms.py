@@ -6,7 +6,7 @@ runs the table on :func:`large_farm` (the generator's ``size="large"`` farms, 10
 
 from __future__ import annotations
 
-from instances.generator import generate_instance
+from instances.generate.generator import generate_instance
 from instances.instance import Instance
 
 #: Requested line count -> fields of a large farm (about 25 lines per field).

@@ -1,4 +1,4 @@
-"""Rebuild the regression oracle: small farms with their proven optima (``instances/data/oracle/``).
+"""Rebuild the regression oracle: small farms with their proven optima (``instances/oracle/data/``).
 
 Usage::
 
@@ -10,14 +10,14 @@ Usage::
 Steps:
 
 1. write the farms of :data:`SUITE` (``farms/<name>.json``, ``edvrp-matrix/1``), each
-   :func:`instances.crop.small_farm` -- a paper-like farm of
-   :func:`instances.generator.generate_instance` of which only some blocks of
-   neighbouring lines are due (see :mod:`instances.crop`);
+   :func:`instances.oracle.crop.small_farm` -- a paper-like farm of
+   :func:`instances.generate.generator.generate_instance` of which only some blocks of
+   neighbouring lines are due (see :mod:`instances.oracle.crop`);
 2. one campaign task per (farm, objective) (:func:`reports.campaign.run_campaign`,
    resumable, ``runs.csv``): the MIP (``edvrp.solve(..., "mip")``), warm-started
    from a small fixed OGA run, with the time limit of :func:`time_limit_for` (makespan:
    :func:`models.certify.certify_plan` from OGA's and the memetic search's plans, i.e.
-   the column-generation bound of :mod:`models.makespan_bounds`, then the MIP); where
+   the column-generation bound of :mod:`models.makespan.bounds`, then the MIP); where
    L <= 8 also brute force (``edvrp.solve(..., "brute")``), which must agree;
 3. ``manifest.csv``: only the (farm, objective) pairs whose optimum the MIP *proved*
    (status ``optimal``, and the brute-force value equal where it ran), with the optimum
@@ -39,7 +39,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from instances.oracle import OBJECTIVES, ORACLE_DIR, farm_specs, write_manifest
+from instances.oracle.suite import OBJECTIVES, ORACLE_DIR, farm_specs, write_manifest
 
 log = logging.getLogger(__name__)
 
@@ -62,9 +62,9 @@ def write_farms(out: Path, overwrite: bool = False) -> list[dict[str, Any]]:
         When a stored farm differs from the one generated now (the generator or the
         geometry changed) and not ``overwrite``: its stored optima would be stale.
     """
-    from instances.crop import small_farm
     from instances.errors import EdvrpError
-    from instances.io import instance_to_matrix_dict, read_json, save_matrix
+    from instances.formats.io import instance_to_matrix_dict, read_json, save_matrix
+    from instances.oracle.crop import small_farm
 
     (out / "farms").mkdir(parents=True, exist_ok=True)
     specs = []
@@ -87,7 +87,7 @@ def solve_task(task: dict) -> list[dict]:
     """Campaign worker: the MIP (and brute force where L <= 8) on one (farm, objective)."""
     import edvrp
     from heuristics.params import MemeticParams, OGAParams
-    from instances.io import load_instance
+    from instances.formats.io import load_instance
 
     inst = load_instance(Path(task["dir"]) / task["file"])
     obj = task["objective"]

@@ -28,8 +28,8 @@ import numpy as np
 
 from edvrp.certification import HEURISTIC_SHARE
 from instances.evaluate import evaluate
+from instances.formats.io import load_instance
 from instances.instance import Instance
-from instances.io import load_instance
 from instances.solution import Solution
 from reports import ROOT
 
@@ -43,7 +43,7 @@ def load_default_farm(path: Path = DEFAULT_FARM) -> tuple[Instance, str]:
     """The bundled default farm, or the same options generated afresh when it is absent."""
     if path.exists():
         return load_instance(path), f"`{path.relative_to(path.parents[2])}`"
-    from instances.generator import generate_instance
+    from instances.generate.generator import generate_instance
 
     opts = ", ".join(f"{k}={v}" for k, v in DEFAULT_OPTIONS.items())
     return generate_instance(**DEFAULT_OPTIONS), f"generated with {opts}"
@@ -51,7 +51,7 @@ def load_default_farm(path: Path = DEFAULT_FARM) -> tuple[Instance, str]:
 
 def section_farm(inst: Instance, source: str, out: Path) -> str:
     """Farm size and fleet, and the farm figure."""
-    from instances.render import render
+    from instances.plotting.render import render
 
     render(inst, None, out / "farm.png", title=f"{inst.name}: {inst.n_lines} lines")
     n_fields = len(set(inst.line_field[1:].tolist()))
@@ -82,7 +82,7 @@ def plan_table(inst: Instance, sol: Solution) -> str:
 def section_simple_plan(inst: Instance, out: Path) -> str:
     """The simple constructive baseline, scored by the one evaluator, and its figure."""
     from heuristics.simple import simple_plan
-    from instances.render import render
+    from instances.plotting.render import render
 
     sol = simple_plan(inst)
     render(inst, sol, out / "simple_plan.png", title=f"{inst.name}: simple plan")
@@ -185,7 +185,7 @@ def section_certified(inst: Instance, out: Path, time_limit: float = CERTIFY_SEC
 
 def plan_sections(inst: Instance, out: Path, results: dict[str, Any], name: str, heading: str) -> list[str]:
     """Per objective: the certified heuristic's plan, its table and its figure ``<name>_<objective>.png``."""
-    from instances.render import render
+    from instances.plotting.render import render
 
     parts = []
     for obj, r in results.items():

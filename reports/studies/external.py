@@ -1,6 +1,6 @@
 r"""External benchmarks: CARPLIB gdb, kshs and Beullens instances against known values.
 
-Each CARPLIB file is read by :func:`instances.readers.carp.read_carp`: required
+Each CARPLIB file is read by :func:`instances.formats.carp.read_carp`: required
 edges are the lines, every edge is passable, unit speeds and fuel rates (so
 time = route length). Two parts, each one campaign (:mod:`reports.campaign`):
 
@@ -63,10 +63,10 @@ from typing import Any
 
 import numpy as np
 
-from instances.construct import split_tour
 from instances.evaluate import evaluate
+from instances.formats.carp import load_carp, read_carp
 from instances.instance import Instance
-from instances.readers.carp import load_carp, read_carp
+from instances.plans.construct import split_tour
 from instances.solution import Solution
 from instances.validate import validate
 from reports import REPORTS_DIR

@@ -40,7 +40,7 @@ from typing import Any
 import edvrp
 from heuristics.baselines import oga_evaluations
 from heuristics.params import MemeticParams, OGAParams, RandParams
-from instances.generator import PUBLIC_SIDE, generate_instance
+from instances.generate.generator import PUBLIC_SIDE, generate_instance
 from instances.objectives import OBJECTIVES, parse_objective
 from models.bounds import lower_bound
 from models.certificate import certify_value
@@ -166,9 +166,9 @@ def _memetic(inst, obj: str, seed: int, limit: float):
 
 
 def _makespan_bound(inst, start, limit: float) -> float | None:
-    """The makespan bound of :func:`models.makespan_bounds.makespan_bound` within ``limit`` seconds."""
+    """The makespan bound of :func:`models.makespan.bounds.makespan_bound` within ``limit`` seconds."""
     from instances.stopping import Deadline
-    from models.makespan_bounds import makespan_bound
+    from models.makespan.bounds import makespan_bound
 
     return makespan_bound(inst, Deadline(limit), start=start).bound
 
@@ -314,7 +314,7 @@ def report(rows: list[dict], title: str, command: str) -> str:
         "with OGA's plan (time limit " + ", ".join(f"{t:g} s" for t in limits) + "), a combinatorial "
         "bound (`models.bounds.lower_bound`)"
         + ("" if not blimits else ", and for the makespan the column-generation bound "
-           "(`models.makespan_bounds.makespan_bound`, " + ", ".join(f"{t:g} s" for t in blimits)
+           "(`models.makespan.bounds.makespan_bound`, " + ", ".join(f"{t:g} s" for t in blimits)
            + ", started from the memetic plan)")
         + ("" if not climits else ", and for " + " and ".join(cobjs) + " the certificate of the memetic plan "
            "(`models.certify.certify_plan`, " + ", ".join(f"{t:g} s" for t in climits) + ": for the makespan "

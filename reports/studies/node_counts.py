@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from instances.generator import FIELD_COUNTS, PUBLIC_SIDE, SIDE, SWATH_WIDTHS, generate_instance
+from instances.generate.generator import FIELD_COUNTS, PUBLIC_SIDE, SIDE, SWATH_WIDTHS, generate_instance
 from reports import REPORTS_DIR
 
 
@@ -55,7 +55,7 @@ def to_markdown(rows: list[dict], seeds: int) -> str:
         "and d*, including redraws), measured on a shared 2-core machine with other jobs running "
         "(pessimistic).",
         "",
-        "W is `instances.generator.SIDE`, calibrated so that every cell has a median of about 40 nodes "
+        "W is `instances.generate.generator.SIDE`, calibrated so that every cell has a median of about 40 nodes "
         "(the paper's \"approximately 40\") and at least 85 % of its farms within 30-50; the cells marked * "
         "differ from the authors' public code (`PUBLIC_SIDE`, its range in brackets), whose W put 2 fields "
         "w 24 at 84 %, 3 fields w 12 at 83 %, 4 fields w 12 at a median of 44 and 6 fields w 12 at a "

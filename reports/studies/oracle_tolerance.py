@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m reports.studies.oracle_tolerance            # measure, write instances/data/oracle/tolerance.json
+    python -m reports.studies.oracle_tolerance            # measure, write instances/oracle/data/tolerance.json
                                                   # (and oga_gaps_<config>.csv: every run's gap)
     python -m reports.studies.oracle_tolerance --check    # measure and compare with the committed file
 
@@ -35,7 +35,7 @@ from pathlib import Path
 from typing import Any
 
 import edvrp
-from instances.oracle import OBJECTIVES, ORACLE_DIR, TOLERANCE_FILE, gaps_against, load_tolerance, read_manifest
+from instances.oracle.suite import OBJECTIVES, ORACLE_DIR, TOLERANCE_FILE, gaps_against, load_tolerance, read_manifest
 
 FACTOR = 1.25
 SLACK_MEAN = 0.002
@@ -53,7 +53,7 @@ CONFIGS: dict[str, dict[str, Any]] = {
 def oga_gaps(config: str | dict[str, Any], rows: list[dict] | None = None,
              objectives: Sequence[str] = OBJECTIVES) -> list[dict[str, Any]]:
     """OGA's gap on every manifest row (and seed) of ``objectives``
-    (:func:`instances.oracle.gaps_against`).
+    (:func:`instances.oracle.suite.gaps_against`).
 
     Returns
     -------

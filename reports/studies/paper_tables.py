@@ -1,7 +1,7 @@
 """The paper's Table 1 (rand vs OGA) and ablation table, rerun on generated farms.
 
 Grid: fields {1, 2, 3, 4, 6} x machines {3, 5, 7}, random machines per farm
-(``instances.generator.generate_instance(fields=F, machines=M, seed=S)``).
+(``instances.generate.generator.generate_instance(fields=F, machines=M, seed=S)``).
 Table 1 runs ``rand`` and ``oga`` with each objective on every farm; the
 ablation runs ``oga``, ``oga-greedy``, ``oga-sort`` and ``ga-no-order`` on the
 first farms of each cell (OGA's runs are shared by both tables: same farm, same
@@ -116,7 +116,7 @@ def run_task(task: dict) -> list[dict]:
     """Worker: generate the farm, run the method once per objective, re-score, one row each."""
     import edvrp
     from heuristics.params import MemeticParams, OGAParams, RandParams
-    from instances.generator import generate_instance
+    from instances.generate.generator import generate_instance
     from models.routing import RoutingParams
 
     seed = farm_seed(task["fields"], task["machines"], task["rep"])
@@ -291,7 +291,7 @@ def figure(rows, t1, ab, extras: list[str], path) -> None:
     axes[0].legend(fontsize=8)
     fig.suptitle("each method optimising the objective of its panel: mean over the farms, 95 % CI", fontsize=9)
     fig.tight_layout()
-    from instances.outputs import atomic_write
+    from instances.formats.outputs import atomic_write
 
     atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
     plt.close(fig)
@@ -306,7 +306,7 @@ def report(rows: list[dict], title: str, command: str, figure_path=None) -> str:
     nodes = [int(r["nodes"]) for r in rows if r.get("nodes") is not None]
     out = [f"# {title}", "",
            f"Reproduce: `{command}`", "",
-           "Farms from `instances.generator.generate_instance(fields=F, machines=M, seed=S)` with random "
+           "Farms from `instances.generate.generator.generate_instance(fields=F, machines=M, seed=S)` with random "
            "machines, F in {1, 2, 3, 4, 6}, M in {3, 5, 7}. OGA in the paper's configuration "
            "(population 200, 200 generations, probabilities 0.6/0.5/0.5/0.6/0.5/0.8/0.8). "
            f"rand: best of {', '.join(f'{p:,}' for p in plans) or '?'} random plans per run (a reproducible "

@@ -52,7 +52,7 @@ from typing import Any
 
 import edvrp
 from heuristics.params import MemeticParams, OGAParams
-from instances.generator import PUBLIC_SIDE, generate_instance
+from instances.generate.generator import PUBLIC_SIDE, generate_instance
 from instances.instance import Instance
 from instances.objectives import OBJECTIVES
 from instances.result import Result, Status

@@ -45,9 +45,9 @@ import numpy as np
 import pytest
 
 from edvrp.cli import main
-from instances.generator import generate_instance
-from instances.io import save_instance, save_matrix, save_solution
-from instances.random_matrix import random_matrix_instance
+from instances.formats.io import save_instance, save_matrix, save_solution
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.solution import Solution
 from tests.helpers import Drawer, collection, rectangle
 
@@ -75,7 +75,7 @@ def _geojson() -> dict:
 
 
 def _good_farm():
-    from instances.farmio import instance_from_farm_dict, instance_to_farm_dict
+    from instances.formats.farmio import instance_from_farm_dict, instance_to_farm_dict
 
     d = instance_to_farm_dict(generate_instance(lines=4, machines=2, seed=1))
     x, y = d["fields"][0]["outline"][2]
@@ -86,7 +86,7 @@ def _good_farm():
 
 @pytest.fixture(scope="module")
 def good_dir(tmp_path_factory) -> Path:
-    from instances.residual import carry_over, residual_instance, simulate
+    from instances.plans.residual import carry_over, residual_instance, simulate
 
     d = tmp_path_factory.mktemp("good")
     save_matrix(random_matrix_instance(np.random.default_rng(3), 4, 2, name="m"), d / GOOD["matrix"])
@@ -717,11 +717,11 @@ def _holds(path: Path, what: str) -> None:
     doc = json.loads(data)
     assert doc.get("format", doc.get("type")) == what, (path, str(doc)[:200])
     if what.startswith("edvrp-instance") or what.startswith("edvrp-matrix"):
-        from instances.io import load_instance
+        from instances.formats.io import load_instance
 
         assert load_instance(path).n_lines >= 3  # the residual at 1 s keeps 3 of the 4 lines
     elif what.startswith("edvrp-solution"):
-        from instances.io import load_solution
+        from instances.formats.io import load_solution
 
         assert load_solution(path).routes
 
@@ -923,7 +923,7 @@ def test_special_input_is_refused_at_once(capsys, caplog, work, tmp_path_factory
     _refused_within(30, capsys, caplog, work, slot.argv({kind: str(bad)}), [str(bad), msg])
 
 
-# the cap of each kind of input (instances.io.MAX_INPUT_MB), set just below the size of a good file
+# the cap of each kind of input (instances.formats.io.MAX_INPUT_MB), set just below the size of a good file
 CAP_KIND = {"matrix": "instance", "farm": "instance", "matrix2": "instance", "solution": "solution",
             "geojson": "geojson", "carp": "carp"}
 CAP_CASES = [pytest.param(slot, kind, id=f"{slot.name}:{kind}") for kind in SPECIAL_KINDS for slot in _slots_for(kind)
@@ -932,7 +932,7 @@ CAP_CASES = [pytest.param(slot, kind, id=f"{slot.name}:{kind}") for kind in SPEC
 
 @pytest.mark.parametrize("slot,kind", CAP_CASES)
 def test_input_over_its_size_cap(capsys, caplog, work, monkeypatch, slot, kind):
-    from instances import io
+    from instances.formats import io
 
     name = BAD_NAME[kind]
     shutil.copy(work / GOOD[kind], work / name)
@@ -958,7 +958,7 @@ def test_a_symlink_to_an_input_is_followed(capsys, work):
 
 
 def _huge_row(text: str) -> str:
-    from instances.numbers import MAX_MATRIX_NODES
+    from instances.formats.numbers import MAX_MATRIX_NODES
 
     d = json.loads(text)
     d["distance"] = [[[[0, 0], [0, 0]]] * (MAX_MATRIX_NODES + 1)] + d["distance"][1:]
@@ -966,7 +966,7 @@ def _huge_row(text: str) -> str:
 
 
 def _huge_fleet(text: str) -> str:
-    from instances.numbers import MAX_MACHINES
+    from instances.formats.numbers import MAX_MACHINES
 
     d = json.loads(text)
     d["machines"] = [dict(d["machines"][0], name=f"M{k}") for k in range(MAX_MACHINES + 1)]
@@ -1034,7 +1034,7 @@ def test_a_field_outside_the_utm_range(capsys, caplog, work, lat):
 def test_a_geos_failure_on_import(capsys, caplog, work, monkeypatch):
     from shapely.errors import GEOSException
 
-    from instances.readers import geojson
+    from instances.formats import geojson_in as geojson
 
     def bad_alloc(poly, h):
         raise GEOSException("std::bad_alloc")

@@ -19,13 +19,13 @@ from shapely.geometry import LineString
 
 from edvrp.methods import method_names
 from heuristics.simple import simple_plan
-from instances.construct import best_split, nearest_tour
-from instances.crs import FarmCRS
 from instances.evaluate import evaluate
-from instances.generator import generate_instance
-from instances.io import load_instance, load_solution, read_json, save_instance, save_matrix, save_solution
-from instances.random_matrix import random_matrix_instance
-from instances.readers.carp import read_carp
+from instances.formats.carp import read_carp
+from instances.formats.io import load_instance, load_solution, read_json, save_instance, save_matrix, save_solution
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
+from instances.geometry.crs import FarmCRS
+from instances.plans.construct import best_split, nearest_tour
 from instances.solution import Solution
 from instances.validate import validate
 from models.brute import solve_brute
@@ -106,7 +106,7 @@ def test_export_round_trip(cli, tmp_path, matrix_file):
 
 
 def test_generate_tiny_farm_then_solve_brute_is_optimal(cli, tmp_path):
-    pytest.importorskip("instances.generator")
+    pytest.importorskip("instances.generate.generator")
     farm = tmp_path / "farm.json"
     code, _, err = cli("generate", "--lines", 6, "--machines", 2, "--seed", 4, "-o", farm)
     assert code == 0, err
@@ -277,14 +277,14 @@ def test_render_refuses_matrix_instance(cli_fails, tmp_path, matrix_file):
 
 def test_unwritable_output(cli_fails, tmp_path, matrix_file):
     out = tmp_path / "no" / "such" / "dir.json"
-    # checked before any work (instances.outputs)
+    # checked before any work (instances.formats.outputs)
     cli_fails(["export", matrix_file, "-o", out], "no/such does not exist", written=out)
 
 
 def test_bad_farm_files(cli, cli_fails, tmp_path):
     """The same bad inputs in an edvrp-instance/1 farm: a field no road reaches (disconnected
     graph), bad machine parameters, a wrong tag."""
-    pytest.importorskip("instances.farmio")
+    pytest.importorskip("instances.formats.farmio")
     farm = tmp_path / "farm.json"
     assert cli("generate", "--lines", 3, "--machines", 2, "--seed", 0, "-o", farm)[0] == 0
     base = read_json(farm)
@@ -615,7 +615,7 @@ def test_bad_export_exit_2(cli, cli_fails, tmp_path):
 
 
 def test_import_help_mentions_the_defaults(cli):
-    from instances.readers.geojson import MAX_DEPOT_GAP
+    from instances.formats.geojson_in import MAX_DEPOT_GAP
 
     code, out, _ = cli("import", "geojson", "--help")
     assert code == 0
@@ -835,7 +835,7 @@ def test_ctrl_c_stops_within_a_second_and_writes_the_best_plan(method, tmp_path)
 
 
 def test_ctrl_c_before_any_plan_writes_nothing(tmp_path, monkeypatch, cli):
-    import instances.io as io_module
+    import instances.formats.io as io_module
     from instances.stopping import request_interrupt
 
     real = io_module.load_instance
@@ -857,8 +857,8 @@ def test_the_mip_warm_started_from_oga_is_not_worse_than_its_cold_start_on_the_d
     """The issue's case: makespan, default farm, a few seconds: warm from OGA returned 2026.45 where the
     cold MIP returned 1503.28, because the constructive plan was only built without a start."""
     import edvrp
-    from instances.construct import best_split, nearest_tour
     from instances.evaluate import evaluate
+    from instances.plans.construct import best_split, nearest_tour
     from instances.solution import Solution
 
     inst = edvrp.load_instance(DEFAULT_FARM)

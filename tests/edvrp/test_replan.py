@@ -10,9 +10,9 @@ import pytest
 
 from edvrp.replanning import replan
 from instances.evaluate import evaluate
-from instances.generator import generate_instance
-from instances.io import load_instance, load_solution, read_json, save_instance, save_solution
-from instances.residual import carry_over, merge, residual_instance, simulate
+from instances.formats.io import load_instance, load_solution, read_json, save_instance, save_solution
+from instances.generate.generator import generate_instance
+from instances.plans.residual import carry_over, merge, residual_instance, simulate
 from instances.solution import Solution
 from models.brute import solve_brute
 
@@ -21,7 +21,7 @@ from models.brute import solve_brute
 def tiny():
     """An 8-line farm with three machines, M2 parked at a yard with a ready time, and its optimal makespan plan."""
     inst = generate_instance(lines=8, machines=3, seed=4)
-    from instances.farmio import instance_from_farm_dict, instance_to_farm_dict
+    from instances.formats.farmio import instance_from_farm_dict, instance_to_farm_dict
 
     d = instance_to_farm_dict(inst)
     d["yards"] = [{"name": "barn", "point": [-30.0, 40.0]}]
@@ -116,7 +116,7 @@ def test_render_replan_refuses_a_residual_of_another_time(cli_fails, tmp_path, t
     T = evaluate(inst, plan).makespan / 2
     snap = simulate(inst, plan, T, [0])
     res = residual_instance(inst, snap)
-    from instances.io import save_matrix
+    from instances.formats.io import save_matrix
 
     save_matrix(res.instance, tmp_path / "R.json")
     save_solution(carry_over(inst, snap, res), tmp_path / "S.json")

@@ -19,7 +19,7 @@ from edvrp.methods import METHODS, Method, get_method, method_names, register, s
 from heuristics.params import MemeticParams, OGAParams, RandParams
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
-from instances.generator import generate_instance
+from instances.generate.generator import generate_instance
 from instances.objectives import OBJECTIVES
 from instances.result import Result, Status
 from instances.validate import validate

@@ -42,7 +42,7 @@ def test_a_solver_without_warm_starts_is_refused(tiny_farm):
 
 
 def test_cli_warm_start_method(cli, tmp_path, tiny_farm):
-    from instances.io import save_instance
+    from instances.formats.io import save_instance
 
     farm = tmp_path / "farm.json"
     save_instance(tiny_farm, farm)

@@ -11,9 +11,9 @@ from heuristics.oga import OGAStats, solve_oga
 from heuristics.params import OGAParams, RandParams
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
-from instances.generator import generate_instance
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.objectives import OBJECTIVES
-from instances.random_matrix import random_matrix_instance
 from instances.result import Status
 from instances.stopping import Deadline
 from instances.validate import validate

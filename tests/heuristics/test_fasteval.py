@@ -8,7 +8,7 @@ import numpy as np
 from heuristics.chromosome import random_population
 from heuristics.fasteval import population_objective, population_values
 from instances.evaluate import batch_evaluate
-from instances.random_matrix import random_matrix_instance
+from instances.generate.random_matrix import random_matrix_instance
 
 
 def test_fast_evaluator_agrees_with_the_batch_evaluator():

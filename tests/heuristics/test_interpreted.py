@@ -27,10 +27,10 @@ from heuristics.memetic import MemeticParams, solve_memetic
 from heuristics.oga import solve_oga
 from heuristics.params import OGAParams
 from instances import compiled
+from instances.formats.io import save_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.instance import Instance
-from instances.io import save_instance
 from instances.objectives import OBJECTIVES
-from instances.random_matrix import random_matrix_instance
 from instances.validate import validate
 
 ROOT = Path(__file__).resolve().parents[2]

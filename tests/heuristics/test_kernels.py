@@ -11,8 +11,8 @@ from heuristics.chromosome import machine_of, random_population
 from heuristics.fasteval import population_objective
 from heuristics.oga import next_generation, solve_oga
 from heuristics.params import OGAParams
-from instances.generator import generate_instance
-from instances.random_matrix import random_matrix_instance
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.stopping import Deadline
 
 # the kernels run compiled, or as plain Python (no numba, NUMBA_DISABLE_JIT=1): the same results either way

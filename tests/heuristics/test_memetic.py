@@ -10,10 +10,10 @@ import pytest
 from heuristics.memetic import MemeticParams, MemeticStats, order_crossover, solve_memetic
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
-from instances.generator import generate_instance
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.machines import Machine
 from instances.objectives import OBJECTIVES
-from instances.random_matrix import random_matrix_instance
 from instances.result import Status
 from instances.solution import Solution
 from instances.stopping import Deadline, clear_interrupt, request_interrupt
@@ -156,7 +156,7 @@ def test_no_budget_at_all_is_refused(farm):
 
 
 def test_carp_instance_with_passable_lines():
-    from instances.readers.carp import read_carp
+    from instances.formats.carp import read_carp
 
     inst = read_carp(DATA / "gdb1.dat", machines=3)
     for objective in OBJECTIVES:
@@ -214,7 +214,7 @@ def test_without_a_cache_a_time_limited_solve_runs_interpreted(tmp_path, make):
 
     root = Path(__file__).resolve().parents[2]
     code = ("import json; from heuristics.memetic import kernels_ready, solve_memetic, MemeticParams; "
-            "from instances.generator import generate_instance; from instances.stopping import Deadline; "
+            "from instances.generate.generator import generate_instance; from instances.stopping import Deadline; "
             "from tests.heuristics.test_interpreted import yard_instance; "
             "from instances.validate import validate; ready = kernels_ready(); "
             f"inst = {make}; "

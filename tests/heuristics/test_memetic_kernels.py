@@ -8,13 +8,13 @@ import pytest
 from heuristics import memetic_kernels as mk
 from heuristics.memetic import kernel_machines
 from instances.evaluate import evaluate
-from instances.generator import generate_instance
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.instance import Instance
 from instances.objectives import OBJECTIVES
-from instances.random_matrix import random_matrix_instance
-from instances.segments import optimal_entrances, piece_idle
+from instances.plans.segments import optimal_entrances, piece_idle
+from instances.plans.split import optimal_split
 from instances.solution import Solution
-from instances.split import optimal_split
 
 
 def asymmetric(rng: np.random.Generator, L: int, M: int) -> Instance:

@@ -10,7 +10,7 @@ from heuristics.chromosome import random_population
 from heuristics.oga import OGAStats, roulette, solve_oga
 from heuristics.params import OGAParams
 from instances.evaluate import batch_evaluate, evaluate
-from instances.generator import generate_instance
+from instances.generate.generator import generate_instance
 from instances.objectives import OBJECTIVES
 from instances.result import Status
 from instances.stopping import Deadline, clear_interrupt, request_interrupt
@@ -127,7 +127,7 @@ def test_oga_and_its_numpy_path_with_yards_and_ready_times_against_brute_force()
     """
     from heuristics.baselines import solve_rand
     from heuristics.params import RandParams
-    from instances.random_matrix import random_matrix_instance
+    from instances.generate.random_matrix import random_matrix_instance
 
     params = OGAParams(population=80, generations=60)
     hits, n = 0, 24

@@ -7,7 +7,7 @@ import pytest
 
 from heuristics import operators as op
 from heuristics.chromosome import machine_of, random_population
-from instances.random_matrix import random_matrix_instance
+from instances.generate.random_matrix import random_matrix_instance
 from tests.helpers import assert_population_ok, reference_greedy, two_rows_instance
 
 # T = (3,0) (1,1) | (4,1) (2,0) (5,1): machine 0 serves [3, 1], machine 1 serves [4, 2, 5]

@@ -7,9 +7,9 @@ import pytest
 
 from heuristics.simple import simple_plan, split_by_work_speed, sweep_order
 from instances.evaluate import evaluate
+from instances.generate.random_matrix import random_matrix_instance
 from instances.instance import Instance
 from instances.machines import Machine
-from instances.random_matrix import random_matrix_instance
 from instances.validate import validate
 from models.brute import solve_brute
 

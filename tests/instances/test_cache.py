@@ -1,4 +1,4 @@
-"""The d* cache of farm files (instances.cache): same bits as a rebuild, never a failure."""
+"""The d* cache of farm files (instances.formats.cache): same bits as a rebuild, never a failure."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from instances import cache
-from instances.generator import generate_instance
-from instances.io import load_instance, read_json, save_instance
+from instances.formats import cache
+from instances.formats.io import load_instance, read_json, save_instance
+from instances.generate.generator import generate_instance
 
 ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_FARM = ROOT / "instances" / "data" / "default_farm.json"
@@ -38,7 +38,7 @@ def _farm_file(name: str, tmp_path: Path) -> Path:
     """The default farm, or a GIS example (holes, roads, pieces) imported and saved as a farm file."""
     if name == "default":
         return DEFAULT_FARM
-    from instances.readers.geojson import read_geojson
+    from instances.formats.geojson_in import read_geojson
 
     path = tmp_path / f"{name}.json"
     save_instance(read_geojson(EXAMPLES / f"{name}.geojson", 12.0), path)
@@ -71,7 +71,7 @@ def test_generated_farms_reload_identically_through_the_cache(cache_dir, tmp_pat
 
 
 def test_a_hit_does_not_import_scipy(cache_dir):
-    code = ("import sys; from instances.io import load_instance; load_instance(sys.argv[1]); "
+    code = ("import sys; from instances.formats.io import load_instance; load_instance(sys.argv[1]); "
             "print(any(m == 'scipy' or m.startswith('scipy.') for m in sys.modules))")
     env = dict(os.environ, PYTHONPATH=str(ROOT), EDVRP_CACHE_DIR=str(cache_dir))
     runs = [subprocess.run([sys.executable, "-c", code, str(DEFAULT_FARM)], env=env, cwd=ROOT,
@@ -143,7 +143,7 @@ def test_an_entry_that_is_not_a_regular_file_is_a_miss_not_a_hang(tmp_path, monk
     import os
     import signal
 
-    from instances import cache
+    from instances.formats import cache
 
     monkeypatch.setenv("EDVRP_CACHE_DIR", str(tmp_path))
     os.mkfifo(tmp_path / "k1.dstar")

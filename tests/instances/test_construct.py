@@ -1,4 +1,4 @@
-"""instances.construct: the nearest tour, the exact split of a tour across a fleet, cheapest insertion."""
+"""instances.plans.construct: the nearest tour, the exact split of a tour across a fleet, cheapest insertion."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import itertools
 import numpy as np
 import pytest
 
-from instances.construct import best_split, insert_lines, nearest_tour, piece_costs, split_tour
 from instances.evaluate import evaluate, route_idle
+from instances.generate.random_matrix import random_matrix_instance
 from instances.objectives import OBJECTIVES
-from instances.random_matrix import random_matrix_instance
+from instances.plans.construct import best_split, insert_lines, nearest_tour, piece_costs, split_tour
 from instances.solution import Solution
 from instances.validate import validate
 
@@ -193,7 +193,7 @@ def test_insert_lines_from_each_machines_start_to_its_end(seed):
 
 @pytest.mark.parametrize("objective", OBJECTIVES)
 def test_nearest_fleet_and_start_plan_are_valid_and_start_plan_is_the_better(objective):
-    from instances.construct import nearest_fleet, start_plan
+    from instances.plans.construct import nearest_fleet, start_plan
 
     for seed in range(5):
         inst = yard_instance(200 + seed, L=9, M=3, yards=3)

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from instances.crop import crop_lines, small_farm, split_lines
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate, route_idle
-from instances.generator import PUBLIC_SIDE, generate_instance
+from instances.generate.generator import PUBLIC_SIDE, generate_instance
+from instances.oracle.crop import crop_lines, small_farm, split_lines
 from instances.solution import Solution
 
 

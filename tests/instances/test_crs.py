@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from instances.crs import FarmCRS, utm_epsg
 from instances.errors import EdvrpError
+from instances.geometry.crs import FarmCRS, utm_epsg
 
 
 def test_utm_zone_choice():

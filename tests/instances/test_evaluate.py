@@ -12,9 +12,9 @@ from heuristics import kernels
 from heuristics.chromosome import machine_of
 from heuristics.fasteval import population_objective, population_values
 from instances.evaluate import batch_evaluate, batch_machine_totals, batch_objective, evaluate, route_idle, score
-from instances.generator import generate_instance
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.objectives import OBJECTIVES
-from instances.random_matrix import random_matrix_instance
 from instances.solution import Solution
 
 

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from instances.errors import EdvrpError
-from instances.farmio import instance_from_farm_dict, instance_to_farm_dict
-from instances.generator import generate_instance
-from instances.io import load_instance, save_instance
+from instances.formats.farmio import instance_from_farm_dict, instance_to_farm_dict
+from instances.formats.io import load_instance, save_instance
+from instances.generate.generator import generate_instance
 from tests.helpers import EXAMPLE_NAMES
 
 DEFAULT_FARM = Path(__file__).resolve().parents[2] / "instances" / "data" / "default_farm.json"
@@ -79,7 +79,7 @@ def test_bad_farm_input_names_the_field(edit, message):
 
 
 def test_matrix_instance_cannot_be_written_as_a_farm():
-    from instances.random_matrix import random_matrix_instance
+    from instances.generate.random_matrix import random_matrix_instance
 
     with pytest.raises(EdvrpError, match="no farm geometry"):
         instance_to_farm_dict(random_matrix_instance(np.random.default_rng(0), 3, 1))
@@ -99,7 +99,7 @@ def _farm_dict() -> dict:
 
 
 def test_a_ring_over_the_vertex_cap_is_refused_before_it_is_read():
-    from instances.numbers import MAX_RING_VERTICES
+    from instances.formats.numbers import MAX_RING_VERTICES
 
     d = _farm_dict()
     d["fields"][0]["outline"] = [["not read", 0]] * (MAX_RING_VERTICES + 1)
@@ -109,7 +109,7 @@ def test_a_ring_over_the_vertex_cap_is_refused_before_it_is_read():
 
 
 def test_the_file_vertex_cap_counts_rings_and_roads():
-    from instances.numbers import MAX_FILE_VERTICES, MAX_RING_VERTICES
+    from instances.formats.numbers import MAX_FILE_VERTICES, MAX_RING_VERTICES
 
     d = _farm_dict()
     n = MAX_FILE_VERTICES // MAX_RING_VERTICES
@@ -122,7 +122,7 @@ def test_the_file_vertex_cap_counts_rings_and_roads():
 def test_a_geos_failure_names_the_file_and_the_field(monkeypatch):
     from shapely.errors import GEOSException
 
-    from instances import farmio
+    from instances.formats import farmio
 
     real = farmio.Polygon
     calls = []

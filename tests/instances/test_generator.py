@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from instances.errors import EdvrpError
-from instances.generator import (
+from instances.generate.generator import (
     FIELD_COUNTS,
     PUBLIC_SIDE,
     SIDE,

@@ -1,4 +1,4 @@
-"""GeoJSON export (instances.geojson_export): round trips of the examples, metric farms."""
+"""GeoJSON export (instances.formats.geojson_out): round trips of the examples, metric farms."""
 
 from __future__ import annotations
 
@@ -7,12 +7,12 @@ import json
 import numpy as np
 import pytest
 
-from instances.crs import FarmCRS
 from instances.errors import EdvrpError
-from instances.generator import generate_instance
-from instances.geojson_export import dumps, to_geojson
-from instances.io import read_json
-from instances.readers.geojson import parse_geojson, read_geojson
+from instances.formats.geojson_in import parse_geojson, read_geojson
+from instances.formats.geojson_out import dumps, to_geojson
+from instances.formats.io import read_json
+from instances.generate.generator import generate_instance
+from instances.geometry.crs import FarmCRS
 from tests.helpers import EXAMPLE_NAMES, EXAMPLES
 
 W = 12.0

@@ -1,4 +1,4 @@
-"""The geometry pipeline (instances.geometry, instances.farm): working areas, swath lines,
+"""The geometry pipeline (instances.geometry.pipeline, instances.geometry.farm): working areas, swath lines,
 passable graph, d* (hand-checked cases)."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import pytest
 from shapely.geometry import LineString, Polygon
 
 from instances.errors import EdvrpError
-from instances.geometry import build_farm, fewest_lines_angle, swath_lines, working_area
+from instances.geometry.pipeline import build_farm, fewest_lines_angle, swath_lines, working_area
 from instances.machines import fleet
 from tests.helpers import assert_no_edge_on_a_line
 

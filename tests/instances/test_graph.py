@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from instances.errors import EdvrpError
-from instances.graph import PassableGraph, distance_tensor
+from instances.geometry.graph import PassableGraph, distance_tensor
 from instances.instance import Instance
 from instances.machines import fleet
 from tests.helpers import assert_metric

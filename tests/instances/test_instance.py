@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from instances.random_matrix import random_matrix_instance
+from instances.generate.random_matrix import random_matrix_instance
 
 
 def test_hand_instance_d_conventions(hand):

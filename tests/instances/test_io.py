@@ -1,4 +1,4 @@
-"""instances.io: JSON round trips of edvrp-matrix/1 and edvrp-solution/1 (plans and results), and
+"""instances.formats.io: JSON round trips of edvrp-matrix/1 and edvrp-solution/1 (plans and results), and
 malformed files raise EdvrpError, never another exception (fuzzed: every field, and the first
 elements of every list, of a valid file replaced by each junk value in turn, or deleted)."""
 
@@ -13,7 +13,7 @@ import pytest
 
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
-from instances.io import (
+from instances.formats.io import (
     MATRIX_FORMAT,
     SOLUTION_FORMAT,
     instance_from_dict,
@@ -26,7 +26,7 @@ from instances.io import (
     save_solution,
     solution_from_dict,
 )
-from instances.random_matrix import random_matrix_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.result import Result, Status
 from instances.solution import Solution
 
@@ -199,8 +199,8 @@ def test_solution_loader_fuzz():
 
 
 def test_farm_loader_fuzz():
-    from instances.farmio import instance_from_farm_dict, instance_to_farm_dict
-    from instances.generator import generate_instance
+    from instances.formats.farmio import instance_from_farm_dict, instance_to_farm_dict
+    from instances.generate.generator import generate_instance
 
     base = json.loads(json.dumps(instance_to_farm_dict(generate_instance(lines=3, machines=2, seed=0))))
     n_errors, n_ok = check_only_edvrp_errors(base, lambda d: instance_from_farm_dict(d, "f.json"), FARM_JUNK)
@@ -208,7 +208,7 @@ def test_farm_loader_fuzz():
 
 
 def test_geojson_reader_fuzz():
-    from instances.readers.geojson import parse_geojson
+    from instances.formats.geojson_in import parse_geojson
     from tests.helpers import Drawer, collection, rectangle
 
     draw = Drawer(metric=True)
@@ -234,8 +234,8 @@ def test_top_level_junk(tmp_path, text):
 # -- inputs within bounds: regular files only, a size cap, a matrix read by rows ------------------------
 def _slow_load(path):
     """The reference: the whole file parsed into nested lists (the loader before the row reader)."""
-    from instances.io import read_text
-    from instances.numbers import loads
+    from instances.formats.io import read_text
+    from instances.formats.numbers import loads
 
     return instance_from_dict(loads(read_text(path, kind="instance"), str(path)), str(path))
 
@@ -251,8 +251,8 @@ def _outcome(load, path):
 @pytest.mark.parametrize("indent", [None, 1])
 @pytest.mark.parametrize("yards", [0, 2])
 def test_row_reader_gives_the_full_parse_array(tmp_path, indent, yards):
-    from instances.io import read_instance_json
-    from instances.numbers import ParsedArray
+    from instances.formats.io import read_instance_json
+    from instances.formats.numbers import ParsedArray
 
     inst = random_matrix_instance(np.random.default_rng(5), 9, 3, yards=yards, name="r9")
     path = tmp_path / "m.json"
@@ -315,7 +315,7 @@ def test_a_duplicate_distance_key_keeps_the_last(tmp_path):
 
 
 def test_declared_sizes_are_checked_before_allocation(tmp_path):
-    from instances.numbers import MAX_MACHINES, MAX_MATRIX_NODES
+    from instances.formats.numbers import MAX_MACHINES, MAX_MATRIX_NODES
 
     inst = random_matrix_instance(np.random.default_rng(6), 2, 1, name="r2")
     d = instance_to_matrix_dict(inst)
@@ -339,7 +339,7 @@ def test_special_files_are_refused_at_once(tmp_path):
     import signal
     import socket
 
-    from instances.io import read_bytes
+    from instances.formats.io import read_bytes
 
     fifo = tmp_path / "fifo.json"
     os.mkfifo(fifo)
@@ -375,7 +375,7 @@ def test_a_symlink_to_an_input_is_followed(tmp_path):
 
 
 def test_size_cap_is_checked_before_reading_and_overridable(tmp_path, monkeypatch):
-    from instances import io
+    from instances.formats import io
 
     inst = random_matrix_instance(np.random.default_rng(6), 30, 1, name="r30")
     save_matrix(inst, tmp_path / "m.json")
@@ -401,7 +401,7 @@ def test_a_file_that_grows_is_not_read_past_the_cap(tmp_path, monkeypatch):
     """A file whose size ``stat`` reports 0 (as /proc files do) is still read at most cap + 1 bytes."""
     import os
 
-    from instances import io
+    from instances.formats import io
 
     p = tmp_path / "big.json"
     p.write_bytes(b" " * 5000)

@@ -1,4 +1,4 @@
-"""The one number check (instances.numbers): what passes, what is refused and how it is named."""
+"""The one number check (instances.formats.numbers): what passes, what is refused and how it is named."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from instances.errors import EdvrpError
-from instances.numbers import INT_MAX, MAX_DEPTH, loads, number, number_array, show, text_number
+from instances.formats.numbers import INT_MAX, MAX_DEPTH, loads, number, number_array, show, text_number
 
 
 @pytest.mark.parametrize("v,want", [(2, 2.0), (2.5, 2.5), (np.float32(0.5), 0.5), (np.int64(3), 3.0), (0, 0.0)])

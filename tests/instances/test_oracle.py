@@ -1,4 +1,4 @@
-"""The regression oracle (instances/oracle.py and instances/data/oracle/): the suite, its stored optima.
+"""The regression oracle (instances/oracle/suite.py and instances/oracle/data/): the suite, its stored optima.
 
 Default: every stored plan scores its optimum and passes the validator, brute
 force agrees where L <= 8, the MIP re-proves the fastest few optima per
@@ -14,9 +14,9 @@ import json
 import pytest
 
 from instances.evaluate import evaluate
-from instances.io import load_instance
+from instances.formats.io import load_instance
 from instances.objectives import OBJECTIVES
-from instances.oracle import ORACLE_DIR, SUITE, farm_specs, gaps_against, read_manifest, write_manifest
+from instances.oracle.suite import ORACLE_DIR, SUITE, farm_specs, gaps_against, read_manifest, write_manifest
 from instances.result import Status
 from instances.solution import Solution
 from instances.validate import validate

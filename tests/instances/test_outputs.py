@@ -1,4 +1,4 @@
-"""instances.outputs: outputs checked before any work, written atomically, only ever a regular file."""
+"""instances.formats.outputs: outputs checked before any work, written atomically, only ever a regular file."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import stat
 import pytest
 
 from instances.errors import EdvrpError
-from instances.outputs import NAME_MAX, PATH_MAX, atomic_write, check_outputs, write_text
+from instances.formats.outputs import NAME_MAX, PATH_MAX, atomic_write, check_outputs, write_text
 
 
 def test_an_output_equal_to_an_input_is_refused_by_path_and_by_inode(tmp_path):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from instances.random_matrix import random_matrix_instance
+from instances.generate.random_matrix import random_matrix_instance
 from tests.helpers import assert_metric
 
 

@@ -1,4 +1,4 @@
-"""instances.render: drawing farms and plans."""
+"""instances.plotting.render: drawing farms and plans."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from instances.errors import EdvrpError
-from instances.generator import generate_instance
-from instances.random_matrix import random_matrix_instance
-from instances.render import render
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
+from instances.plotting.render import render
 from instances.solution import Solution
 
 
@@ -33,7 +33,7 @@ def test_render_refuses_matrix_instances(tmp_path):
 
 def test_render_a_plan_from_and_to_yards(tmp_path):
     """Machines at yards: the yards are drawn and each route runs from its machine's start to its end."""
-    from instances.farmio import instance_from_farm_dict, instance_to_farm_dict
+    from instances.formats.farmio import instance_from_farm_dict, instance_to_farm_dict
 
     d = instance_to_farm_dict(generate_instance(lines=6, machines=2, seed=2))
     x, y = d["fields"][0]["outline"][2]

@@ -1,4 +1,4 @@
-"""instances.residual: a plan run to time T, the residual instance, the carry-over and the merge.
+"""instances.plans.residual: a plan run to time T, the residual instance, the carry-over and the merge.
 
 The invariant of issue 15: every line of the original instance is served exactly once across the done,
 committed and new parts, on random instances (yards, ready times, broken triangles), plans, times and
@@ -12,9 +12,9 @@ import pytest
 
 from instances.errors import EdvrpError, InvalidSolution
 from instances.evaluate import evaluate
-from instances.generator import generate_instance
-from instances.random_matrix import random_matrix_instance
-from instances.residual import carry_over, merge, residual_instance, simulate
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
+from instances.plans.residual import carry_over, merge, residual_instance, simulate
 from instances.solution import Solution
 from models.brute import solve_brute
 from tests.helpers import random_plan

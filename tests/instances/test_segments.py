@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from instances.evaluate import route_idle
-from instances.generator import generate_instance
-from instances.random_matrix import random_matrix_instance
-from instances.segments import (
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
+from instances.plans.segments import (
     IDENTITY,
     close_route,
     concat,

@@ -8,15 +8,15 @@ from functools import cache
 import numpy as np
 import pytest
 
-from instances.construct import nearest_tour, split_tour
 from instances.evaluate import evaluate, machine_values, route_idle
-from instances.generator import generate_instance
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.instance import Instance
 from instances.machines import Machine
 from instances.objectives import OBJECTIVES
-from instances.random_matrix import random_matrix_instance
+from instances.plans.construct import nearest_tour, split_tour
+from instances.plans.split import machine_types, machine_weights, optimal_split
 from instances.solution import Solution
-from instances.split import machine_types, machine_weights, optimal_split
 from instances.validate import validate
 
 

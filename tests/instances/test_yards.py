@@ -13,11 +13,11 @@ import pytest
 
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate, route_idle
-from instances.generator import generate_instance
+from instances.formats.io import instance_from_dict, instance_to_matrix_dict, load_instance, save_instance, save_matrix
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.instance import Instance
-from instances.io import instance_from_dict, instance_to_matrix_dict, load_instance, save_instance, save_matrix
 from instances.machines import Machine
-from instances.random_matrix import random_matrix_instance
 from instances.solution import Solution
 from tests.helpers import ROOT, Drawer, collection, rectangle
 
@@ -108,7 +108,7 @@ def test_files_without_the_new_fields_are_matrix_1_byte_for_byte(tmp_path, hand)
     save_matrix(load_instance(tmp_path / "a.json"), tmp_path / "b.json")
     assert (tmp_path / "b.json").read_text() == text
     # the committed oracle farms are /1 files: they load and write back unchanged
-    for path in sorted((ROOT / "instances" / "data" / "oracle" / "farms").glob("*.json"))[:3]:
+    for path in sorted((ROOT / "instances" / "oracle" / "data" / "farms").glob("*.json"))[:3]:
         inst = load_instance(path)
         assert inst.paper_case
         assert json.dumps(instance_to_matrix_dict(inst), indent=1) + "\n" == path.read_text()
@@ -222,8 +222,8 @@ def _yard_geojson(**yard_props):
 
 
 def test_geojson_yard_points_and_the_machines_parked_there(tmp_path):
-    from instances.geojson_export import to_geojson
-    from instances.readers.geojson import parse_geojson
+    from instances.formats.geojson_in import parse_geojson
+    from instances.formats.geojson_out import to_geojson
 
     inst = parse_geojson(_yard_geojson(name="barn", machines="M2, M3"), 12.0, metric=True)
     L = inst.n_lines
@@ -246,7 +246,7 @@ def test_geojson_yard_points_and_the_machines_parked_there(tmp_path):
     ({"name": "barn", "machines": 5}, "property 'machines' = 5 must be a list"),
 ])
 def test_bad_geojson_yards_name_the_feature(props, msg):
-    from instances.readers.geojson import parse_geojson
+    from instances.formats.geojson_in import parse_geojson
 
     with pytest.raises(EdvrpError, match="features\\[2\\]") as err:
         parse_geojson(_yard_geojson(**props), 12.0, metric=True)

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from instances.evaluate import evaluate
-from instances.generator import generate_instance
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.objectives import OBJECTIVES
-from instances.random_matrix import random_matrix_instance
 from instances.solution import Solution
 from models.bounds import direct_bound, lower_bound, round_trips, route_terms
 from models.brute import solve_brute

@@ -7,8 +7,8 @@ import pytest
 
 from instances.errors import EdvrpError
 from instances.evaluate import batch_evaluate, evaluate
+from instances.generate.random_matrix import random_matrix_instance
 from instances.objectives import OBJECTIVES, objective_index
-from instances.random_matrix import random_matrix_instance
 from instances.result import Status
 from instances.validate import validate
 from models.brute import BruteStats, solve_brute

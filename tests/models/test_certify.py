@@ -72,7 +72,7 @@ def test_makespan_runs_the_makespan_bound_first_and_says_which_bound_won(tiny_fa
 def test_makespan_certificate_with_yards_and_ready_times_against_brute_force(seed):
     import numpy as np
 
-    from instances.random_matrix import random_matrix_instance
+    from instances.generate.random_matrix import random_matrix_instance
 
     rng = np.random.default_rng([seed, 77])
     inst = random_matrix_instance(rng, int(rng.integers(3, 7)), int(rng.integers(2, 4)), break_triangle=bool(seed % 2),
@@ -149,7 +149,7 @@ def test_certify_with_yards_and_ready_times(objective):
     and the certificate's bound never exceeds it."""
     import numpy as np
 
-    from instances.random_matrix import random_matrix_instance
+    from instances.generate.random_matrix import random_matrix_instance
 
     for seed in range(3):
         inst = random_matrix_instance(np.random.default_rng(60 + seed), 6, 3, break_triangle=bool(seed % 2),
@@ -166,7 +166,7 @@ def test_certify_skips_the_makespan_bound_while_the_pricing_kernels_are_not_comp
     """Under a time limit, a first-ever compilation of the pricing kernels would break the limit: the
     bound then comes from the MIP or the combinatorial bound, and colgen does not run."""
     import models.certify as certify_module
-    from instances.random_matrix import random_matrix_instance
+    from instances.generate.random_matrix import random_matrix_instance
     from instances.stopping import Deadline
     from models.bounds import lower_bound
 

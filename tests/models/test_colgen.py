@@ -1,4 +1,4 @@
-"""models.colgen: the set-partitioning LP bound is valid (never above brute force) and tight on tiny farms."""
+"""models.makespan.colgen: the set-partitioning LP bound is valid (never above brute force) and tight on tiny farms."""
 
 from __future__ import annotations
 
@@ -8,19 +8,19 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from instances.construct import start_plan as construct_plan
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
-from instances.generator import generate_instance
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.machines import random_machines
-from instances.random_matrix import random_matrix_instance
+from instances.plans.construct import start_plan as construct_plan
 from instances.solution import Solution
 from instances.stopping import Deadline
 from instances.validate import validate
 from models.bounds import lower_bound
 from models.brute import solve_brute
-from models.colgen import ColgenParams, ColgenPolicy, MakespanLP, lp_bound, plan_from_columns, route_times
-from models.pricing import PricingParams
+from models.makespan.colgen import ColgenParams, ColgenPolicy, MakespanLP, lp_bound, plan_from_columns, route_times
+from models.makespan.pricing import PricingParams
 from tests.models.test_pricing import asymmetric_instance
 
 
@@ -188,7 +188,7 @@ def test_an_early_final_attempt_keeps_the_bound_valid(caplog, trigger: str) -> N
         params = ColgenParams(policy=ColgenPolicy(final_share=0.0, tail_gain=1.0, tail_iters=1))
     else:
         params = ColgenParams(pricing=PricingParams(label_cap=1), qroute=False, policy=ColgenPolicy(final_share=0.0))
-    caplog.set_level(logging.DEBUG, logger="models.colgen")
+    caplog.set_level(logging.DEBUG, logger="models.makespan.colgen")
     msgs: list[str] = []
     lowered = 0  # bisections that went on below a T left unknown (time was left after an early final attempt)
     for inst in instances(25, 12):
@@ -211,7 +211,7 @@ def test_an_early_final_attempt_keeps_the_bound_valid(caplog, trigger: str) -> N
 def test_the_final_attempt_and_the_stall_round_keep_the_bound_valid(monkeypatch, label_cap: int) -> None:
     # every proof attempt is the final one (all the time left, labelling first, completion table on); with a
     # label cap of 1 and no relaxation the proofs fail, the master stalls and the thorough heuristic round runs
-    from models.pricing import Pricer
+    from models.makespan.pricing import Pricer
 
     # lower_share 1: no lower T after a failed final attempt, the stall round instead
     policy = ColgenPolicy(final_share=1.0, lower_share=1.0)
@@ -240,7 +240,7 @@ def test_a_final_attempt_whose_exact_pricing_finds_columns_goes_on_at_the_same_T
     import logging
 
     params = ColgenParams(policy=ColgenPolicy(final_share=1.0))
-    caplog.set_level(logging.DEBUG, logger="models.colgen")
+    caplog.set_level(logging.DEBUG, logger="models.makespan.colgen")
     went_on = 0
     for inst in instances(25, 13):
         caplog.clear()
@@ -252,7 +252,7 @@ def test_a_final_attempt_whose_exact_pricing_finds_columns_goes_on_at_the_same_T
 def test_a_labelling_that_ran_out_is_tightened_by_the_relaxation(monkeypatch) -> None:
     # every exact labelling reports a re-pricing that ran out (its bound stands, coarser): the proof attempt
     # then also runs the relaxation and keeps the smaller of the two bounds; the bound stays valid
-    from models.pricing import EXACT, Pricer, PricingOutcome
+    from models.makespan.pricing import EXACT, Pricer, PricingOutcome
 
     price, tightened = Pricer.price, PricingOutcome.tightened
     runs = {"ran_out": 0, "tightened": 0}

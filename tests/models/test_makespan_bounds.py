@@ -1,4 +1,4 @@
-"""models.makespan_bounds: the reported bound is valid, the plan real, 'proven' means optimal."""
+"""models.makespan.bounds: the reported bound is valid, the plan real, 'proven' means optimal."""
 
 from __future__ import annotations
 
@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from instances.evaluate import evaluate
-from instances.generator import generate_instance
+from instances.generate.generator import generate_instance
 from instances.stopping import Deadline
 from instances.validate import validate
 from models.bounds import lower_bound
 from models.brute import solve_brute
-from models.makespan_bounds import BoundParams, makespan_bound
+from models.makespan.bounds import BoundParams, makespan_bound
 from tests.models.test_colgen import instances
 
 
@@ -61,10 +61,10 @@ def test_the_column_generation_policy_is_passed_through_the_bound_params(caplog)
     # with the default); the policy reaches the column generation through makespan_bound's parameters
     import logging
 
-    from models.colgen import ColgenParams, ColgenPolicy
+    from models.makespan.colgen import ColgenParams, ColgenPolicy
 
     inst = generate_instance(lines=8, machines=3, seed=2)
-    caplog.set_level(logging.DEBUG, logger="models.colgen")
+    caplog.set_level(logging.DEBUG, logger="models.makespan.colgen")
     finals = {}
     for share in (0.0, 1.0):
         caplog.clear()

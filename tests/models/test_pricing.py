@@ -1,4 +1,4 @@
-"""models.pricing: the orienteering pricing is exact (elementary), an upper bound (ng), and its routes are real."""
+"""models.makespan.pricing: the orienteering pricing is exact (elementary), an upper bound (ng), its routes are real."""
 
 from __future__ import annotations
 
@@ -8,14 +8,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from instances.generator import generate_instance
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.instance import Instance
 from instances.machines import random_machines
-from instances.random_matrix import random_matrix_instance
 from models.brute import subset_routes
-from models.colgen import route_times
+from models.makespan.colgen import route_times
+from models.makespan.pricing import EXACT, FAST, FULL, Pricer, PricingParams, expand, zero_prize_closure
 from models.mip.endpoints import is_symmetric
-from models.pricing import EXACT, FAST, FULL, Pricer, PricingParams, expand, zero_prize_closure
 
 
 def asymmetric_instance(rng: np.random.Generator, L: int, M: int) -> Instance:
@@ -242,7 +242,7 @@ def test_completion_pruning_keeps_the_exact_pricing_exact_near_the_threshold(ele
 def test_an_exact_labelling_out_of_work_early_runs_again_at_its_own_rate(monkeypatch) -> None:
     # a budget from a rate far below the real one (here 2·10^4 units per second; about 2·10^7 here) runs out
     # long before the time: the labelling runs once more at the rate it measured, and is then exact
-    import models.pricing as pricing
+    import models.makespan.pricing as pricing
 
     inst = generate_instance(lines=16, machines=2, seed=1)
     pi = np.random.default_rng(1).uniform(0.5, 1.0, inst.n_lines)
@@ -328,7 +328,7 @@ def test_the_labelling_tightened_by_the_relaxation_still_bounds_the_orienteering
 def test_the_kernels_as_plain_python_price_exactly_as_compiled(monkeypatch) -> None:
     """Issue 30: every kernel of the pricing also runs as plain Python (``NUMBA_DISABLE_JIT=1``, no numba) with the
     compiled results, on machines at yards (starting and ending at one, or ending at another) with ready times."""
-    import models.pricing as pricing
+    import models.makespan.pricing as pricing
     from instances import compiled
 
     if not compiled.AVAILABLE:

@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 
 from heuristics.simple import simple_plan
-from instances.construct import best_split, nearest_tour
 from instances.errors import EdvrpError, InvalidSolution
 from instances.evaluate import evaluate
-from instances.generator import PUBLIC_SIDE, generate_instance
+from instances.formats.numbers import SPEED_MIN
+from instances.generate.generator import PUBLIC_SIDE, generate_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.instance import Instance
 from instances.machines import Machine
-from instances.numbers import SPEED_MIN
-from instances.random_matrix import random_matrix_instance
+from instances.plans.construct import best_split, nearest_tour
 from instances.result import Status
 from instances.solution import Solution
 from instances.stopping import clear_interrupt, request_interrupt
@@ -137,7 +137,7 @@ def test_large_distances_coarsen_the_resolution():
     """Legs near the 1e7 m bound driven at the 0.01 m/s floor need coarser time and fuel ticks."""
     rng = np.random.default_rng(8)
     base = random_matrix_instance(rng, 5, 2)
-    scale = 5e4  # d up to about 7e6 m, within instances.numbers.LENGTH_MAX
+    scale = 5e4  # d up to about 7e6 m, within instances.formats.numbers.LENGTH_MAX
     slow = tuple(Machine(m.name, SPEED_MIN, SPEED_MIN, m.work_fuel, m.idle_fuel) for m in base.machines)
     big = Instance("big", base.line_length * scale, base.distance * scale, slow)
     for objective in OBJECTIVES:

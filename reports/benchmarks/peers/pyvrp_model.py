@@ -88,11 +88,11 @@ from typing import Any
 
 import numpy as np
 
-from instances.construct import best_split, nearest_tour
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
 from instances.instance import Instance
 from instances.objectives import parse_objective
+from instances.plans.construct import best_split, nearest_tour
 from instances.result import Result, Status
 from instances.solution import Solution
 from instances.stopping import Deadline

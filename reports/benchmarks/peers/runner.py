@@ -50,8 +50,8 @@ def farm_ids() -> list[str]:
 
 def load_farm(farm: str) -> Instance:
     """The instance of a farm id (:func:`farm_ids`)."""
-    from instances.generator import PUBLIC_SIDE, generate_instance
-    from instances.io import load_instance
+    from instances.formats.io import load_instance
+    from instances.generate.generator import PUBLIC_SIDE, generate_instance
 
     if farm == "default":
         return load_instance(DEFAULT_FARM)
@@ -160,7 +160,7 @@ def pin_cpu(cpu: int | None) -> set[int] | None:
 
 def warm_up_solvers(methods: Sequence[str]) -> None:
     """Import and compile every method once on a tiny farm, so no row pays for it."""
-    from instances.generator import generate_instance
+    from instances.generate.generator import generate_instance
 
     tiny = generate_instance(lines=6, machines=2, seed=0)
     if "memetic" in methods:

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from instances.errors import EdvrpError
-from instances.io import load_instance, save_matrix
-from instances.readers.carp import load_carp, parse_carp, read_carp, unit_machines
+from instances.formats.carp import load_carp, parse_carp, read_carp, unit_machines
+from instances.formats.io import load_instance, save_matrix
 from tests.helpers import CARP
 
 DATA = CARP

@@ -9,11 +9,11 @@ import pytest
 from pyproj import Geod
 from shapely.geometry import LineString, Point, Polygon
 
-from instances.crs import FarmCRS
 from instances.errors import EdvrpError
-from instances.geojson_export import to_geojson
-from instances.io import read_json
-from instances.readers.geojson import ROAD_SNAP, parse_geojson
+from instances.formats.geojson_in import ROAD_SNAP, parse_geojson
+from instances.formats.geojson_out import to_geojson
+from instances.formats.io import read_json
+from instances.geometry.crs import FarmCRS
 from tests.helpers import EXAMPLE_NAMES, EXAMPLES, Drawer, collection, feature, rectangle
 
 GEOD = Geod(ellps="WGS84")
@@ -298,7 +298,7 @@ def test_working_area_falling_apart_warns(caplog):
     bell = [(0, 0), (200, 0), (200, 90), (260, 90), (260, 0), (400, 0), (400, 160), (260, 160), (260, 110),
             (200, 110), (200, 200), (0, 200)]
     d = Drawer(metric=True)
-    with caplog.at_level("WARNING", logger="instances.readers.geojson"):
+    with caplog.at_level("WARNING", logger="instances.formats.geojson_in"):
         inst = parse_geojson(collection(d.field(bell, name="dumbbell"), d.depot((0, 0))), W, H, metric=True)
     assert "features[0] (field 'dumbbell'): the working area falls apart" in caplog.text
     assert max(x for ln in inst.farm.lines for x, _ in ln.entrances) < 200  # the west bell only
@@ -311,7 +311,7 @@ def _circle(n: int, r: float = 300.0) -> list[tuple[float, float]]:
 
 
 def test_a_ring_at_the_vertex_cap_is_read_and_one_past_it_refused():
-    from instances.readers.geojson import MAX_RING_VERTICES
+    from instances.formats.geojson_in import MAX_RING_VERTICES
 
     m = Drawer(metric=True)
     ring = _circle(MAX_RING_VERTICES)
@@ -325,7 +325,7 @@ def test_a_ring_at_the_vertex_cap_is_read_and_one_past_it_refused():
 
 
 def test_a_50000_vertex_sawtooth_is_refused_before_any_geometry(monkeypatch):
-    from instances.readers import geojson
+    from instances.formats import geojson_in as geojson
 
     def no_geometry(*a, **k):
         raise AssertionError("the geometry was built")
@@ -339,7 +339,7 @@ def test_a_50000_vertex_sawtooth_is_refused_before_any_geometry(monkeypatch):
 
 
 def test_the_file_vertex_cap_names_the_feature_that_passes_it():
-    from instances.readers.geojson import MAX_FILE_VERTICES, MAX_RING_VERTICES
+    from instances.formats.geojson_in import MAX_FILE_VERTICES, MAX_RING_VERTICES
 
     m = Drawer(metric=True)
     per = MAX_RING_VERTICES
@@ -353,7 +353,7 @@ def test_the_file_vertex_cap_names_the_feature_that_passes_it():
 def test_a_geos_failure_is_one_line_naming_the_file_and_the_feature(monkeypatch):
     from shapely.errors import GEOSException
 
-    from instances.readers import geojson
+    from instances.formats import geojson_in as geojson
 
     def bad_alloc(poly, h):
         raise GEOSException("std::bad_alloc")

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from instances.evaluate import evaluate
-from instances.generator import generate_instance
-from instances.random_matrix import random_matrix_instance
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.result import Status
 from instances.solution import Solution
 from models.brute import solve_brute

@@ -7,8 +7,8 @@ import pytest
 from scipy.sparse import csc_matrix, csr_matrix
 
 from instances.evaluate import evaluate
+from instances.generate.random_matrix import random_matrix_instance
 from instances.machines import Machine
-from instances.random_matrix import random_matrix_instance
 from instances.solution import Solution
 from models.highs import configured_highs
 from models.mip.directed import DirectedModel, build_pyomo, decompose

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from instances.evaluate import evaluate
-from instances.generator import generate_instance
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.instance import Instance
-from instances.random_matrix import random_matrix_instance
 from instances.solution import Solution
 from models.mip.endpoints import EndpointGraph, is_symmetric, node
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from instances.random_matrix import random_matrix_instance
+from instances.generate.random_matrix import random_matrix_instance
 from models.mip.endpoints import EndpointGraph
 from models.mip.separation import integer_components, line_support, support_components, whole_line_cuts
 

@@ -13,13 +13,13 @@ import numpy as np
 import pytest
 
 from heuristics.simple import simple_plan
-from instances.construct import best_split, nearest_tour
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
+from instances.formats.carp import load_carp, read_carp
+from instances.generate.random_matrix import random_matrix_instance
 from instances.instance import Instance
 from instances.machines import Machine
-from instances.random_matrix import random_matrix_instance
-from instances.readers.carp import load_carp, read_carp
+from instances.plans.construct import best_split, nearest_tour
 from instances.result import Status
 from instances.solution import Solution
 from instances.stopping import Deadline, clear_interrupt, request_interrupt
@@ -342,7 +342,7 @@ def test_tiny_carp_matches_brute_force(objective: str, machines: int) -> None:
 def test_a_model_still_building_at_the_deadline_returns_the_start_plan():
     """Building polls no deadline: at the time limit the build is stopped and the (warm) start comes back,
     valid and scored, with status time_limit and the static bound."""
-    from instances.random_matrix import random_matrix_instance
+    from instances.generate.random_matrix import random_matrix_instance
     from instances.stopping import Deadline
     from instances.validate import validate
     from models.bounds import lower_bound

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from instances.construct import best_split, nearest_tour
 from instances.evaluate import evaluate
-from instances.generator import generate_instance
+from instances.generate.generator import generate_instance
+from instances.generate.random_matrix import random_matrix_instance
 from instances.instance import Instance
-from instances.random_matrix import random_matrix_instance
+from instances.plans.construct import best_split, nearest_tour
 from instances.result import Status
 from instances.solution import Solution
 from instances.validate import validate

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from instances.generate.random_matrix import random_matrix_instance
 from instances.machines import Machine
-from instances.random_matrix import random_matrix_instance
 from models.mip.vehicles import fuel_dominators, machine_plan, make_vehicles, vehicle_routes
 
 GOOD = Machine("good", 3.0, 6.0, 0.007, 0.005)

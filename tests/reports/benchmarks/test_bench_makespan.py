@@ -6,7 +6,7 @@ import csv
 
 import pytest
 
-from instances.generator import generate_instance
+from instances.generate.generator import generate_instance
 from models.brute import solve_brute
 from reports.benchmarks import bench_makespan as bm
 

@@ -8,8 +8,8 @@ import pytest
 pytest.importorskip("pyvrp")
 
 from instances.evaluate import evaluate  # noqa: E402
-from instances.generator import generate_instance  # noqa: E402
-from instances.random_matrix import random_matrix_instance  # noqa: E402
+from instances.generate.generator import generate_instance  # noqa: E402
+from instances.generate.random_matrix import random_matrix_instance  # noqa: E402
 from instances.result import Status  # noqa: E402
 from instances.solution import Solution  # noqa: E402
 from instances.validate import validate  # noqa: E402

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from instances.crop import small_farm
 from instances.errors import EdvrpError
-from instances.io import save_matrix
-from instances.oracle import farm_specs
+from instances.formats.io import save_matrix
+from instances.oracle.crop import small_farm
+from instances.oracle.suite import farm_specs
 from reports.studies import build_oracle as bo
 
 

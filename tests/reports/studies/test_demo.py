@@ -7,8 +7,8 @@ import pytest
 
 from heuristics.simple import simple_plan
 from instances.evaluate import evaluate
-from instances.generator import generate_instance
-from instances.io import save_instance
+from instances.formats.io import save_instance
+from instances.generate.generator import generate_instance
 from models.brute import solve_brute
 from reports.studies.demo import load_default_farm, main
 
@@ -82,7 +82,7 @@ def test_demo_memetic_table_sets_both_gaps_against_the_better_bound(tiny_demo):
 
 
 def test_default_farm_matches_its_generator_options():
-    gen = pytest.importorskip("instances.generator")
+    gen = pytest.importorskip("instances.generate.generator")
     inst, source = load_default_farm()
     assert inst.n_machines == 4 and [m.name for m in inst.machines] == ["M1", "M2", "M3", "M4"]
     fresh = gen.generate_instance(fields=4, fleet="paper4", seed=0)

@@ -1,6 +1,7 @@
 """reports.studies.external: the independent matching check, the makespan bounds, the pipeline.
 
-(The split of a tour across identical machines is instances.construct.split_tour: tests/instances/test_construct.py.)
+(The split of a tour across identical machines is instances.plans.construct.split_tour:
+tests/instances/test_construct.py.)
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from instances.evaluate import evaluate
-from instances.readers.carp import load_carp, read_carp
+from instances.formats.carp import load_carp, read_carp
 from instances.validate import validate
 from models.brute import solve_brute
 from reports.campaign import read_rows

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from heuristics.params import OGAParams
-from instances.generator import generate_instance
+from instances.generate.generator import generate_instance
 from models.brute import solve_brute
 from reports.campaign import read_rows, run_campaign
 from reports.studies import gaps

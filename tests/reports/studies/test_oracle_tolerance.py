@@ -9,7 +9,7 @@ from __future__ import annotations
 import pytest
 
 from instances.objectives import OBJECTIVES
-from instances.oracle import load_tolerance, read_manifest
+from instances.oracle.suite import load_tolerance, read_manifest
 from reports.studies.oracle_tolerance import CONFIGS, oga_gaps, summarise
 
 ROWS = read_manifest()

@@ -39,7 +39,7 @@ def test_rand_worker_rows_are_rescored():
     rows = run_task({"fields": 1, "machines": 3, "rep": 0, "method": "rand", "rand_plans": 300,
                      "rand_seconds": None})
     assert [r["objective"] for r in rows] == list(OBJ)
-    from instances.generator import generate_instance
+    from instances.generate.generator import generate_instance
     inst = generate_instance(fields=1, machines=3, seed=farm_seed(1, 3, 0))
     assert all(r["plans"] == 300 and r["seed"] == farm_seed(1, 3, 0) for r in rows)
     assert rows[0]["nodes"] == inst.n_lines + 1

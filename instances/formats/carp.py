@@ -38,11 +38,11 @@ from typing import Any
 import numpy as np
 
 from instances.errors import EdvrpError
-from instances.graph import PassableGraph, distance_tensor
+from instances.formats.io import read_text
+from instances.formats.numbers import LENGTH_MAX, MAX_LINES, MAX_MACHINES, show, text_number
+from instances.geometry.graph import PassableGraph, distance_tensor
 from instances.instance import Instance
-from instances.io import read_text
 from instances.machines import Machine
-from instances.numbers import LENGTH_MAX, MAX_LINES, MAX_MACHINES, show, text_number
 
 log = logging.getLogger(__name__)
 

@@ -21,15 +21,15 @@ Input: a GeoJSON ``FeatureCollection`` (RFC 7946) whose features are
   ``"role": "road"``, added to the passable graph; they join the field
   boundaries where they cross or touch them, and a road end within
   ``ROAD_SNAP`` (5 m) of a boundary or another road is extended onto it;
-* features with ``"role": "derived"`` (what :mod:`instances.geojson_export`
+* features with ``"role": "derived"`` (what :mod:`instances.formats.geojson_out`
   writes besides fields, roads and the depot) are skipped, so an exported
   plan can be imported again.
 
 Coordinates are WGS84 lon/lat, projected to the UTM zone of the farm's
-centroid (:mod:`instances.crs`), or metric: ``metric=True`` takes them as
+centroid (:mod:`instances.geometry.crs`), or metric: ``metric=True`` takes them as
 metres in an unnamed local frame; ``crs="EPSG:code"`` (or the legacy
 GeoJSON ``crs`` member) names a projected metric CRS. The farm is then built
-by :func:`instances.geometry.build_farm`, the generator's own pipeline:
+by :func:`instances.geometry.pipeline.build_farm`, the generator's own pipeline:
 headland ``h`` (default 2 w) inside every field and around every hole,
 lines ``w`` apart across the working area (a rectangle ``b`` wide across
 the lines gets ``ceil((b - 2 h) / w)`` lines), the passable graph over
@@ -67,13 +67,8 @@ from shapely.errors import ShapelyError
 from shapely.geometry import LineString, Point, Polygon
 from shapely.ops import nearest_points, polylabel
 
-from instances.crs import FarmCRS, local_offset, projected_epsg, utm_epsg
 from instances.errors import EdvrpError
-from instances.geometry import build_farm, swath_and_headland, working_area
-from instances.instance import Instance
-from instances.machines import Machine, random_machines
-from instances.machines import fleet as named_fleet
-from instances.numbers import (
+from instances.formats.numbers import (
     ANGLE_DEG_MAX,
     COORD_MAX,
     LENGTH_MAX,
@@ -83,6 +78,11 @@ from instances.numbers import (
     number,
     show,
 )
+from instances.geometry.crs import FarmCRS, local_offset, projected_epsg, utm_epsg
+from instances.geometry.pipeline import build_farm, swath_and_headland, working_area
+from instances.instance import Instance
+from instances.machines import Machine, random_machines
+from instances.machines import fleet as named_fleet
 
 log = logging.getLogger(__name__)
 
@@ -649,7 +649,7 @@ def _parse(data: Any, swath_width: float, headland: float | None, machines: int 
 def read_geojson(path: str | os.PathLike, swath_width: float, headland: float | None = None,
                  **kw: Any) -> Instance:
     """:func:`parse_geojson` of a file; the instance is named after the file (or its ``name`` member)."""
-    from instances.io import read_json
+    from instances.formats.io import read_json
 
     data = read_json(path, kind="geojson")
     name = data.get("name") if isinstance(data, dict) and isinstance(data.get("name"), str) else Path(path).stem

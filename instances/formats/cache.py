@@ -39,7 +39,7 @@ log = logging.getLogger(__name__)
 _MAGIC = b"edvrp-dstar/1"
 #: Keep at most this many files; the oldest half goes when the cache grows past it.
 MAX_ENTRIES = 2000
-_PIPELINE = ("geometry.py", "graph.py", "farm.py")
+_PIPELINE = ("pipeline.py", "graph.py", "farm.py")  # of instances/geometry/
 #: Largest entry read (bytes): d* of a farm at the line cap (2001 nodes and a few yards) and its header.
 MAX_ENTRY_BYTES = 32 * 2100**2 + 4096
 _code_key: str | None = None
@@ -61,7 +61,7 @@ def _code() -> str:
         import shapely
 
         h = hashlib.sha256()
-        here = Path(__file__).resolve().parent
+        here = Path(__file__).resolve().parents[1] / "geometry"
         for name in _PIPELINE:
             h.update((here / name).read_bytes())
         spec = importlib.util.find_spec("scipy")  # scipy's version without importing scipy

@@ -52,8 +52,8 @@ import numpy as np
 
 from instances.errors import EdvrpError, InvalidSolution
 from instances.evaluate import evaluate
+from instances.formats.numbers import READY_MAX, number, show
 from instances.instance import Instance
-from instances.numbers import READY_MAX, number, show
 from instances.solution import Solution
 from instances.validate import validate
 
@@ -306,7 +306,7 @@ def residual_instance(instance: Instance, snap: Snapshot, name: str | None = Non
 def carry_over(instance: Instance, snap: Snapshot, residual: Residual) -> Solution:
     """The old plan continued on the residual: each available machine keeps its remaining steps, the
     orphaned lines (dropped or planned for an unavailable machine) go to their cheapest place."""
-    from instances.construct import insert_lines
+    from instances.plans.construct import insert_lines
 
     new = {p: i + 1 for i, p in enumerate(residual.lines)}
     routes = [[(new[p], e) for p, e in snap.machines[k].planned] for k in residual.machines]

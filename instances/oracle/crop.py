@@ -7,7 +7,7 @@ distance is still the shortest passable path of the same geometry pipeline:
 a cropped instance is the EDVRP of the same farm when only those lines are due.
 
 :func:`small_farm` draws one such instance from a paper-like farm of
-:func:`instances.generator.generate_instance`: per field, a block of
+:func:`instances.generate.generator.generate_instance`: per field, a block of
 neighbouring lines (consecutive ``line_rank``), so each field of the small
 farm looks like a narrow strip of the original field.
 """
@@ -99,7 +99,7 @@ def small_farm(fields: int, lines: int, machines: int, seed: int,
         Named ``small-f{fields}-l{lines}-m{machines}-s{seed}``; ``meta["source"]``
         states the recipe, so the file says how to rebuild it.
     """
-    from instances.generator import PUBLIC_SIDE, generate_instance
+    from instances.generate.generator import PUBLIC_SIDE, generate_instance
 
     # the oracle's farms were built before the generator's calibration: they stay its public ranges
     full = generate_instance(fields=fields, machines=machines, seed=seed, swath_width=swath_width,
@@ -119,7 +119,7 @@ def small_farm(fields: int, lines: int, machines: int, seed: int,
     name = f"small-f{fields}-l{lines}-m{machines}-s{seed}"
     inst = crop_lines(full, keep, name)
     sw = "" if swath_width is None else f", swath_width={swath_width:g}"
-    source = (f"instances.crop.small_farm(fields={fields}, lines={lines}, machines={machines}, seed={seed}{sw}): "
-              f"lines {keep} of generate_instance(fields={fields}, machines={machines}, seed={seed}{sw})")
+    source = (f"instances.oracle.crop.small_farm(fields={fields}, lines={lines}, machines={machines}, seed={seed}"
+              f"{sw}): lines {keep} of generate_instance(fields={fields}, machines={machines}, seed={seed}{sw})")
     inst.meta["source"] = source
     return inst

@@ -171,7 +171,7 @@ def order_dp(costs: Sequence[np.ndarray], is_max: bool) -> tuple[float, list[tup
     pieces a..b-1 ([a, a]: its empty route; +inf for a > b). Returns the
     optimal value :math:`f_R(n)` and the piece (a, b) of every position;
     O(R n^2), vectorised over (a, b). The one DP behind :func:`split_tour`
-    and :func:`instances.split.optimal_split`'s order search.
+    and :func:`instances.plans.split.optimal_split`'s order search.
     """
     n = costs[0].shape[0] - 1
     combine = np.maximum if is_max else np.add

@@ -1,6 +1,6 @@
 """The :class:`Farm`: field geometry, working lines, depot and passable graph.
 
-A farm is built by :func:`instances.geometry.build_farm` from its *defining*
+A farm is built by :func:`instances.geometry.pipeline.build_farm` from its *defining*
 data (field polygons, swath width, headland width, depot, extra roads, swath
 angles); everything else (working areas, lines, graph, d*) is derived, so a
 farm file stores only the defining data and rebuilds the rest on load.
@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from shapely.geometry import LineString, Polygon
 
-from instances.graph import PassableGraph, distance_tensor
+from instances.geometry.graph import PassableGraph, distance_tensor
 from instances.instance import Instance
 from instances.machines import Machine
 

@@ -33,12 +33,12 @@ from typing import Any
 import numpy as np
 
 from instances.errors import EdvrpError
-from instances.farm import Farm
-from instances.geometry import build_farm
+from instances.formats.numbers import MAX_LINES, MAX_MACHINES
+from instances.geometry.farm import Farm
+from instances.geometry.pipeline import build_farm
 from instances.instance import Instance
 from instances.machines import Machine, random_machines
 from instances.machines import fleet as named_fleet
-from instances.numbers import MAX_LINES, MAX_MACHINES
 
 log = logging.getLogger(__name__)
 

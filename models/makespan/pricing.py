@@ -1,6 +1,6 @@
 r"""Route pricing for the makespan set-partitioning LP: compiled (numba) labelling.
 
-The pricing problem of :mod:`models.colgen` for machine k at a time budget T
+The pricing problem of :mod:`models.makespan.colgen` for machine k at a time budget T
 and line prizes :math:`\pi_i \ge 0` (the LP duals) is an orienteering problem:
 
 .. math::
@@ -724,8 +724,8 @@ def compile_kernels() -> float:
     instances without a time limit (at the depot, and with yards and ready times); returns the seconds."""
     import time
 
-    from instances.random_matrix import random_matrix_instance
-    from models.makespan_bounds import makespan_bound
+    from instances.generate.random_matrix import random_matrix_instance
+    from models.makespan.bounds import makespan_bound
 
     t = time.perf_counter()
     for seed, yards in ((1, 0), (2, 2)):

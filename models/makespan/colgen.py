@@ -20,7 +20,7 @@ here: for any :math:`\pi \in [0, 1]^L`,
     z(T) \ge \sum_i \pi_i - \sum_k \max\bigl(0, OP_k(\pi, T)\bigr)
 
 (weak duality with :math:`\sigma_k = OP_k`, the orienteering optimum of
-:mod:`models.pricing`; any upper bound on :math:`OP_k` -- ng-routes -- keeps
+:mod:`models.makespan.pricing`; any upper bound on :math:`OP_k` -- ng-routes -- keeps
 it valid, and enlarging :math:`R_k(T)` by non-elementary ng-routes only
 lowers z). A positive right-hand side at the LP duals is a proof; it is
 checked after every exact pricing round (Lagrangian / Farley bound), so a
@@ -60,7 +60,7 @@ from instances.errors import EdvrpError
 from instances.instance import Instance
 from instances.stopping import Deadline
 from models.highs import configured_highs, run
-from models.pricing import EXACT, FULL, Pricer, PricingOutcome, PricingParams, Route
+from models.makespan.pricing import EXACT, FULL, Pricer, PricingOutcome, PricingParams, Route
 
 log = logging.getLogger(__name__)
 
@@ -98,7 +98,7 @@ class ColgenPolicy:
         left unknown and the bisection goes on below it; in [0, 1] (1: never, the T is worked on further).
     deep_cap : int
         A stalled master gets one heuristic round with this many times the heuristic's label cap
-        (:attr:`models.pricing.PricingParams.heuristic_label_cap`), >= 1.
+        (:attr:`models.makespan.pricing.PricingParams.heuristic_label_cap`), >= 1.
     partial : int
         Partial pricing: a heuristic round stops once this many machines gave columns (>= 1).
     grid : int

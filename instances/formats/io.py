@@ -17,7 +17,7 @@ most :func:`input_cap` bytes of its kind (:data:`MAX_INPUT_MB`, or
 reading and again while reading (a file that grows is never read past the
 cap). A matrix's ``distance`` is read row by row from the bytes into one float array
 (:func:`_fast_matrix`), never as nested Python lists, and its size is
-checked (:data:`~instances.numbers.MAX_MATRIX_NODES`) before the array is
+checked (:data:`~instances.formats.numbers.MAX_MATRIX_NODES`) before the array is
 allocated.
 """
 
@@ -34,9 +34,7 @@ from typing import Any
 import numpy as np
 
 from instances.errors import EdvrpError
-from instances.instance import Instance
-from instances.machines import Machine
-from instances.numbers import (
+from instances.formats.numbers import (
     MAX_MACHINES,
     MAX_MATRIX_NODES,
     ParsedArray,
@@ -46,7 +44,9 @@ from instances.numbers import (
     show,
     to_array,
 )
-from instances.numbers import _parse_int as parse_int
+from instances.formats.numbers import _parse_int as parse_int
+from instances.instance import Instance
+from instances.machines import Machine
 from instances.solution import Solution
 
 FARM_FORMAT = "edvrp-instance/1"
@@ -167,16 +167,16 @@ def read_json(path: str | os.PathLike, kind: str = "json") -> Any:
     """Read a JSON file; unreadable, malformed or too deeply nested files raise :class:`EdvrpError`.
 
     Integers of more than 40 digits come back as floats that the number
-    check (:func:`instances.numbers.number`) refuses by their size.
+    check (:func:`instances.formats.numbers.number`) refuses by their size.
     """
     p = Path(path)
     return loads(read_text(p, kind=kind), str(p))
 
 
 def write_json(path: str | os.PathLike, data: Any) -> None:
-    """Write JSON atomically (:func:`instances.outputs.write_text`: a half-written file never replaces a good
+    """Write JSON atomically (:func:`instances.formats.outputs.write_text`: a half-written file never replaces a good
     one, and no temporary is left behind)."""
-    from instances.outputs import write_text
+    from instances.formats.outputs import write_text
 
     write_text(path, json.dumps(data, indent=1) + "\n")
 
@@ -304,7 +304,7 @@ def instance_from_dict(d: Any, where: str = "instance") -> Instance:
     if fmt in MATRIX_FORMATS:
         return instance_from_matrix_dict(d, where)
     if fmt == FARM_FORMAT:
-        from instances.farmio import instance_from_farm_dict  # geometry stack only when needed
+        from instances.formats.farmio import instance_from_farm_dict  # geometry stack only when needed
 
         return instance_from_farm_dict(d, where)
     raise EdvrpError(f"{where}: format {fmt!r} is not one of {FARM_FORMAT!r}, {MATRIX_FORMAT!r}, "
@@ -312,7 +312,7 @@ def instance_from_dict(d: Any, where: str = "instance") -> Instance:
 
 
 # -- reading a large matrix ----------------------------------------------------
-_DECODER = json.JSONDecoder(parse_int=parse_int)  # the number rules of instances.numbers.loads
+_DECODER = json.JSONDecoder(parse_int=parse_int)  # the number rules of instances.formats.numbers.loads
 _WS = re.compile(rb"[ \t\n\r]*")
 _KEY_TAIL = re.compile(rb"[ \t\n\r]*:[ \t\n\r]*\[")
 _ROW_END = re.compile(rb"\][ \t\n\r]*\][ \t\n\r]*\]")  # where a row of N x 2 x 2 lists closes
@@ -329,7 +329,7 @@ def _distance_rows(buf: bytearray, i: int, where: str) -> tuple[ParsedArray, int
     converted at once: neither the whole file as text nor nested lists of
     the whole matrix ever exist. The first entry that is not a number
     becomes the array's error (the message
-    :func:`instances.numbers.number_array` gives for the nested lists).
+    :func:`instances.formats.numbers.number_array` gives for the nested lists).
     None for anything the row reader does not take as it is (bad JSON or
     UTF-8, a ragged or empty array, too many nodes for the file): the caller
     then parses the file in full and reports as before.
@@ -450,7 +450,7 @@ def read_instance_json(path: str | os.PathLike) -> Any:
     """:func:`read_json` for an instance file (cap ``instance``), a matrix's ``distance`` read by rows.
 
     The result is the object a full parse gives, its ``distance`` a
-    :class:`~instances.numbers.ParsedArray`; any file the row reader does
+    :class:`~instances.formats.numbers.ParsedArray`; any file the row reader does
     not take as it is is parsed in full (and reported as before). Peak
     memory: the file's bytes plus the array (a full parse: bytes, text and
     nested lists).
@@ -489,7 +489,7 @@ def save_instance(instance: Instance, path: str | os.PathLike) -> None:
     if instance.farm is None:
         save_matrix(instance, path)
         return
-    from instances.farmio import instance_to_farm_dict
+    from instances.formats.farmio import instance_to_farm_dict
 
     write_json(path, instance_to_farm_dict(instance))
 

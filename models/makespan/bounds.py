@@ -4,23 +4,23 @@ r"""The best makespan lower bound the toolkit can prove within a deadline (and t
 
 1. the combinatorial bound :func:`models.bounds.lower_bound` (no solver);
 2. the set-partitioning LP bound by column generation
-   (:func:`models.colgen.lp_bound`): bisection on T between the best bound
+   (:func:`models.makespan.colgen.lp_bound`): bisection on T between the best bound
    so far and the start plan's makespan, each proven T a certificate
    :math:`t^* > T` (its first trial is :math:`T = (1 - 10^{-6})\,t(\text{start})`,
    which proves the start optimal whenever the LP is tight there);
-3. price-and-branch (:func:`models.colgen.plan_from_columns`): the best plan
+3. price-and-branch (:func:`models.makespan.colgen.plan_from_columns`): the best plan
    made of the generated routes, a better plan when it beats the start (the
    bound is then rechecked against it: a plan within :math:`10^{-6}` of the
    bound is proven optimal);
 4. when the LP converged below the plan and time is left, branch-and-price
-   (:meth:`models.colgen.MakespanLP.branch_and_price`, elementary routes) on
+   (:meth:`models.makespan.colgen.MakespanLP.branch_and_price`, elementary routes) on
    "is there a plan within :math:`(1 - 5\cdot10^{-7})\,t(\text{plan})`?": no
    proves the plan optimal, yes gives a better plan (and the question again).
 
 Every bound reported is valid for the instance as given (no triangle
 inequality or symmetry is assumed; a symmetric d only makes the pricing
 faster), machines at yards with ready times included (each machine's routes
-run from its start to its end after its ready time, :mod:`models.colgen`).
+run from its start to its end after its ready time, :mod:`models.makespan.colgen`).
 ``stats.bound_method`` names the ingredient that gave the final bound.
 """
 
@@ -30,14 +30,14 @@ import logging
 import time
 from dataclasses import dataclass, field
 
-from instances.construct import start_plan
 from instances.evaluate import evaluate
 from instances.instance import Instance
+from instances.plans.construct import start_plan
 from instances.result import Result, Status, stopped_status
 from instances.solution import Solution
 from instances.stopping import Deadline
 from models.bounds import lower_bound
-from models.colgen import ColgenParams, ColgenStats, MakespanLP, plan_from_columns
+from models.makespan.colgen import ColgenParams, ColgenStats, MakespanLP, plan_from_columns
 
 log = logging.getLogger(__name__)
 
@@ -74,7 +74,7 @@ class MakespanBoundStats:
     lp_feasible_at : float or None
         The smallest T at which the restricted master was feasible (the LP bound is at most that).
     plan_source : str
-        ``start`` (the given plan), ``construct`` (:func:`instances.construct.start_plan`),
+        ``start`` (the given plan), ``construct`` (:func:`instances.plans.construct.start_plan`),
         ``columns`` (price-and-branch) or ``branch-and-price``.
     """
 
@@ -102,7 +102,7 @@ def makespan_bound(instance: Instance, deadline: Deadline | None = None, start: 
         returned whenever it stops). Default: no limit.
     start : Solution, optional
         The best plan known (e.g. routing's or a heuristic's); without one,
-        :func:`instances.construct.start_plan`.
+        :func:`instances.plans.construct.start_plan`.
 
     Returns
     -------

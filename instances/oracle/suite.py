@@ -1,7 +1,7 @@
-"""The regression oracle: committed small farms with proven optima (``instances/data/oracle/``).
+"""The regression oracle: committed small farms with proven optima (``instances/oracle/data/``).
 
 The suite (:data:`SUITE`) is 35 small farms (6-20 lines, 1-4 fields, 2-4
-machines), each :func:`instances.crop.small_farm` of the paper's generator, stored
+machines), each :func:`instances.oracle.crop.small_farm` of the paper's generator, stored
 as ``farms/<name>.json`` (``edvrp-matrix/1``). ``manifest.csv`` lists every
 (farm, objective) pair whose optimum the MIP proved (and brute force confirmed
 where L <= 8), with the optimal routes; :func:`read_manifest` reads it.
@@ -23,7 +23,7 @@ from typing import Any
 
 from instances.objectives import OBJECTIVES
 
-ORACLE_DIR = Path(__file__).resolve().parent / "data" / "oracle"
+ORACLE_DIR = Path(__file__).resolve().parent / "data"
 MANIFEST = ORACLE_DIR / "manifest.csv"
 TOLERANCE_FILE = ORACLE_DIR / "tolerance.json"
 
@@ -98,7 +98,7 @@ def gaps_against(solve: Callable[[Any, str], Any], rows: list[dict[str, Any]] | 
         farm, objective, optimum, value, gap = (value - optimum) / value.
     """
     from instances.evaluate import evaluate
-    from instances.io import load_instance
+    from instances.formats.io import load_instance
 
     rows = read_manifest() if rows is None else rows
     cache: dict[str, Any] = {}

@@ -25,8 +25,8 @@ from matplotlib.path import Path as MplPath  # noqa: E402
 
 from instances.errors import EdvrpError  # noqa: E402
 from instances.evaluate import evaluate  # noqa: E402
+from instances.formats.outputs import atomic_write  # noqa: E402
 from instances.instance import Instance  # noqa: E402
-from instances.outputs import atomic_write  # noqa: E402
 from instances.solution import Solution  # noqa: E402
 
 
@@ -143,7 +143,7 @@ def render(instance: Instance, solution: Solution | None, path: str | os.PathLik
            title: str | None = None, dpi: int = 130) -> None:
     """Write a figure of the farm and the plan to ``path`` (format by its suffix, :func:`figure_format`).
 
-    Written atomically (:func:`instances.outputs.atomic_write`). Each machine's route runs from its
+    Written atomically (:func:`instances.formats.outputs.atomic_write`). Each machine's route runs from its
     start (the depot or its yard) to its end.
 
     Raises
@@ -177,7 +177,7 @@ def render(instance: Instance, solution: Solution | None, path: str | os.PathLik
 
 
 def _stop_xy(farm, stop) -> tuple[float, float]:
-    """Where a machine stopped (:class:`instances.residual.Stop`) on the farm."""
+    """Where a machine stopped (:class:`instances.plans.residual.Stop`) on the farm."""
     if stop.kind == "work":
         a = np.array(farm.entrance_xy(*stop.src))
         b = np.array(farm.entrance_xy(*stop.dst))
@@ -198,14 +198,14 @@ def _stop_xy(farm, stop) -> tuple[float, float]:
 
 def render_replan(instance: Instance, snapshot, residual, new: Solution, path: str | os.PathLike,
                   title: str | None = None, dpi: int = 130) -> None:
-    """Draw a re-plan (:mod:`instances.residual`): per machine, in its colour, the **done** part faded, the
+    """Draw a re-plan (:mod:`instances.plans.residual`): per machine, in its colour, the **done** part faded, the
     **committed** line hatched (thick, dashed), the **new plan** solid with arrows from where the machine is
     free to its end; a machine that stopped is a black cross where it stopped, its dropped line circled.
 
-    ``snapshot`` is the :class:`~instances.residual.Snapshot` at T, ``residual`` its
-    :class:`~instances.residual.Residual` and ``new`` a plan of ``residual.instance``.
+    ``snapshot`` is the :class:`~instances.plans.residual.Snapshot` at T, ``residual`` its
+    :class:`~instances.plans.residual.Residual` and ``new`` a plan of ``residual.instance``.
     """
-    from instances.residual import merge
+    from instances.plans.residual import merge
 
     fmt = figure_format(path)
     farm = _farm_of(instance)

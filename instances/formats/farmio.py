@@ -1,9 +1,9 @@
 """The farm file format ``edvrp-instance/1``: farm geometry + machines.
 
 Only the defining data are stored; working areas, lines, the passable graph
-and the distances d* are rebuilt on load by :func:`instances.geometry.build_farm`,
+and the distances d* are rebuilt on load by :func:`instances.geometry.pipeline.build_farm`,
 so a file edited by hand (or written by another tool) is always consistent.
-d* is taken from the cache of :mod:`instances.cache` when this very geometry
+d* is taken from the cache of :mod:`instances.formats.cache` when this very geometry
 was loaded before (same bits, no scipy import).
 The swath angle actually used in each field is stored, so a reloaded farm
 has the same lines bit for bit. Python's JSON writes floats with ``repr``, so
@@ -28,7 +28,7 @@ like the depot); they become nodes L+1..L+Y of d* in file order, and a
 machine's ``start`` and ``end`` name one of them (default ``"depot"``).
 
 ``crs`` (written by the GeoJSON importer) says the x, y are metres of
-``EPSG:epsg`` minus ``offset`` (see :mod:`instances.crs`); without it the
+``EPSG:epsg`` minus ``offset`` (see :mod:`instances.geometry.crs`); without it the
 frame is local and unnamed. Both are kept as they are; the ``crs`` numbers are
 checked on load, their meaning (pyproj) on export.
 """
@@ -40,11 +40,9 @@ from typing import Any
 from shapely.errors import ShapelyError
 from shapely.geometry import Polygon
 
-from instances import cache
-from instances.crs import crs_member
 from instances.errors import EdvrpError
-from instances.instance import Instance
-from instances.numbers import (
+from instances.formats import cache
+from instances.formats.numbers import (
     ANGLE_MAX,
     COORD_MAX,
     LENGTH_MAX,
@@ -54,6 +52,8 @@ from instances.numbers import (
     number,
     show,
 )
+from instances.geometry.crs import crs_member
+from instances.instance import Instance
 
 FARM_FORMAT = "edvrp-instance/1"
 
@@ -143,8 +143,8 @@ def instance_from_farm_dict(d: Any, where: str = "farm") -> Instance:
 
 
 def _instance_from_farm_dict(d: Any, where: str, at: list[str]) -> Instance:
-    from instances.geometry import build_farm
-    from instances.io import machines_from_list
+    from instances.formats.io import machines_from_list
+    from instances.geometry.pipeline import build_farm
 
     if not isinstance(d, dict):
         raise EdvrpError(f"{where}: expected a JSON object at the top level")

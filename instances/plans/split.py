@@ -4,7 +4,7 @@ A *giant tour* is an order :math:`x_1 .. x_n` of the lines. A split cuts it
 into consecutive pieces and gives each piece to a different machine (a machine
 may get nothing and stay home); every piece is driven from the machine's start
 to its end (the depot, or its yards) with its optimal directions
-(:func:`instances.segments.piece_idle`). Machine k's cost for a piece of idle
+(:func:`instances.plans.segments.piece_idle`). Machine k's cost for a piece of idle
 distance s and work length w is linear,
 
 .. math:: c_k = o_k + \alpha_k s + \beta_k w, \qquad
@@ -13,7 +13,7 @@ distance s and work length w is linear,
 for distance, time and fuel (:func:`machine_weights`; :math:`o_k` the ready
 time for the makespan, else 0), an empty piece (machine k stays home) costs its
 empty route, :math:`o_k + \alpha_k d[\mathrm{start}_k][\mathrm{end}_k]`
-(:func:`instances.construct.machine_piece_cost` gives all of these), and the
+(:func:`instances.plans.construct.machine_piece_cost` gives all of these), and the
 plan's value combines the pieces with :math:`\oplus` = + (distance, fuel) or
 max (time).
 
@@ -34,8 +34,8 @@ vectorised over (a, b).
 
 When there are too many states (many distinct machines on a long tour) the
 split is exact only for a machine *order*: the DP of
-:func:`instances.construct.split_tour` (:func:`~instances.construct.order_dp`) over pieces in that order, tried for a
-few orders and improved by swapping two machines of the order while that
+:func:`instances.plans.construct.split_tour` (:func:`~instances.plans.construct.order_dp`) over pieces in that
+order, tried for a few orders and improved by swapping two machines of the order while that
 helps; :attr:`Split.exact` says which case applied.
 """
 
@@ -47,10 +47,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from instances.construct import machine_piece_cost, order_dp
 from instances.instance import Instance
 from instances.objectives import parse_objective
-from instances.segments import optimal_entrances, piece_idle
+from instances.plans.construct import machine_piece_cost, order_dp
+from instances.plans.segments import optimal_entrances, piece_idle
 
 Step = tuple[int, int]
 Route = list[Step]

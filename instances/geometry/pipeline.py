@@ -1,7 +1,7 @@
 """Farm geometry: working areas, swath (working) lines and the passable graph.
 
 This is the one geometry pipeline of edvrp. The random generator
-(:mod:`instances.generator`) and the farm file loader (:mod:`instances.farmio`)
+(:mod:`instances.generate.generator`) and the farm file loader (:mod:`instances.formats.farmio`)
 call it, and so can an importer of real field polygons: fields may be
 concave, may have holes (obstacles: no work there, machines drive around
 them), may carry their own swath angle, and extra farm roads may be given as
@@ -37,8 +37,8 @@ from shapely.geometry.polygon import orient
 from shapely.ops import nearest_points
 
 from instances.errors import EdvrpError
-from instances.graph import PassableGraph
-from instances.numbers import LENGTH_MAX, MAX_LINES, SWATH_MIN, number
+from instances.formats.numbers import LENGTH_MAX, MAX_LINES, SWATH_MIN, number
+from instances.geometry.graph import PassableGraph
 
 log = logging.getLogger(__name__)
 
@@ -462,7 +462,7 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
                roads: Iterable[LineString | Sequence[Sequence[float]]] = (),
                angles: Sequence[float | None] | None = None, pieces: str = "longest",
                distance: np.ndarray | None = None, yards: Sequence[tuple[str, Sequence[float]]] = ()):
-    """Build a :class:`~instances.farm.Farm` from its defining data.
+    """Build a :class:`~instances.geometry.farm.Farm` from its defining data.
 
     Parameters
     ----------
@@ -476,7 +476,7 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
         working-area edge giving the fewest lines.
     pieces : see :func:`swath_lines`.
     distance : d* of this very farm computed before (the loader's cache,
-        :mod:`instances.cache`); used, and the connectivity check skipped, when
+        :mod:`instances.formats.cache`); used, and the connectivity check skipped, when
         its shape fits the lines (a cached d* only exists for a connected farm).
     yards : (name, point) of each yard, where machines may start or end: node
         L+1+y of d*, joined to the nearest road point like the depot.
@@ -487,7 +487,7 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
         Naming the field for invalid polygons, and when the farm has no line
         or some entrance cannot reach the depot.
     """
-    from instances.farm import Farm, WorkingLine  # farm.py holds the data class only
+    from instances.geometry.farm import Farm, WorkingLine  # farm.py holds the data class only
 
     w, h = swath_and_headland(swath_width, headland)
     if not fields:

@@ -2,7 +2,7 @@
 
 Features (``properties.kind`` says which; ``properties.role`` is ``field``,
 ``road``, ``depot`` or ``yard`` for the defining features, which
-:mod:`instances.readers.geojson` reads back, and ``derived`` for the rest):
+:mod:`instances.formats.geojson_in` reads back, and ``derived`` for the rest):
 
 * ``field`` Polygon (holes = obstacles): ``field``, ``name``, ``lines``,
   ``work_m`` (total line length), ``area_m2``, ``swath_angle_deg``;
@@ -42,9 +42,9 @@ from typing import Any
 import numpy as np
 from shapely.geometry import Polygon
 
-from instances.crs import FarmCRS
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
+from instances.geometry.crs import FarmCRS
 from instances.instance import Instance
 from instances.solution import Solution
 
@@ -221,7 +221,7 @@ def write_geojson(instance: Instance, solution: Solution | None, path: str | os.
 
 
 def write_collection(fc: dict[str, Any], path: str | os.PathLike) -> None:
-    """Write a FeatureCollection atomically (:func:`instances.outputs.write_text`)."""
-    from instances.outputs import write_text
+    """Write a FeatureCollection atomically (:func:`instances.formats.outputs.write_text`)."""
+    from instances.formats.outputs import write_text
 
     write_text(path, dumps(fc))

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from instances.errors import EdvrpError
-from instances.numbers import OFFSET_MAX, number, show
+from instances.formats.numbers import OFFSET_MAX, number, show
 
 #: Offsets are whole multiples of this (m).
 OFFSET_STEP = 1000.0

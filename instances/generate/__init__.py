@@ -1,0 +1,1 @@
+"""Instance generators: random farms (generator) and random distance matrices (random_matrix)."""

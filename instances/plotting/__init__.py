@@ -1,0 +1,1 @@
+"""Drawing a farm and a plan (render, matplotlib)."""
