@@ -43,7 +43,7 @@ KERNEL_TESTS := tests/heuristics/test_memetic_kernels.py tests/heuristics/test_k
 test-boundscheck: $(STAMP)
 	NUMBA_DISABLE_JIT=1 $(PY) -m pytest -q -p no:cacheprovider $(KERNEL_TESTS)
 	NUMBA_BOUNDSCHECK=1 NUMBA_CACHE_DIR=$(VENV)/numba-boundscheck $(PY) -m pytest -q -p no:cacheprovider \
-		$(KERNEL_TESTS) tests/models/test_pricing.py
+		$(KERNEL_TESTS) tests/models/makespan/test_pricing.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache

@@ -1,7 +1,7 @@
 """reports.studies.external: the independent matching check, the makespan bounds, the pipeline.
 
 (The split of a tour across identical machines is instances.plans.construct.split_tour:
-tests/instances/test_construct.py.)
+tests/instances/plans/test_construct.py.)
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ from instances.formats.io import load_instance, save_instance
 from instances.generate.generator import generate_instance
 from tests.helpers import EXAMPLE_NAMES
 
-DEFAULT_FARM = Path(__file__).resolve().parents[2] / "instances" / "data" / "default_farm.json"
+DEFAULT_FARM = Path(__file__).resolve().parents[3] / "instances" / "data" / "default_farm.json"
 
 
 @pytest.mark.parametrize("kw", [dict(fields=3, machines=3, seed=2), dict(lines=4, machines=2, seed=1)])

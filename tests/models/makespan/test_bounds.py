@@ -12,7 +12,7 @@ from instances.validate import validate
 from models.bounds import lower_bound
 from models.brute import solve_brute
 from models.makespan.bounds import BoundParams, makespan_bound
-from tests.models.test_colgen import instances
+from tests.models.makespan.test_colgen import instances
 
 
 def check(inst, limit: float = 5.0, params: BoundParams | None = None) -> bool:

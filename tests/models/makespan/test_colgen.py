@@ -21,7 +21,7 @@ from models.bounds import lower_bound
 from models.brute import solve_brute
 from models.makespan.colgen import ColgenParams, ColgenPolicy, MakespanLP, lp_bound, plan_from_columns, route_times
 from models.makespan.pricing import PricingParams
-from tests.models.test_pricing import asymmetric_instance
+from tests.models.makespan.test_pricing import asymmetric_instance
 
 
 def start_plan(inst):

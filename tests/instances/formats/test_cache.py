@@ -15,7 +15,7 @@ from instances.formats import cache
 from instances.formats.io import load_instance, read_json, save_instance
 from instances.generate.generator import generate_instance
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 DEFAULT_FARM = ROOT / "instances" / "data" / "default_farm.json"
 EXAMPLES = ROOT / "instances" / "data" / "examples"
 
