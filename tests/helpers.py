@@ -9,7 +9,7 @@
 * :class:`Drawer`, :func:`feature`, :func:`collection`, :func:`rectangle` -- small GeoJSON farms;
 * :func:`assert_population_ok`, :func:`two_rows_instance`, :func:`reference_greedy` -- OGA checks;
 * :func:`random_plan` -- a uniformly random valid plan;
-* :func:`json_blocks`, :func:`check_format_examples` -- the format examples of README.md and docs/ are true.
+* :func:`json_blocks`, :func:`check_format_examples` -- the format examples of docs/ are true.
 * :func:`run_replan_example` -- the re-planning recipe's commands run as written.
 """
 
@@ -229,7 +229,7 @@ def reference_greedy(instance: Instance, lines, ent, cuts) -> np.ndarray:
     return out
 
 
-# -- the format examples of README.md and docs/ ------------------------------------------
+# -- the format examples of docs/ ------------------------------------------------------
 def json_blocks(*paths: Path) -> list[dict]:
     """The ```json blocks of the markdown files ``paths``, parsed, in order."""
     return [json.loads(b) for p in paths for b in re.findall(r"```json\n(.*?)```", p.read_text(), re.S)]

@@ -1,4 +1,4 @@
-"""The manual in docs/ is real: its format examples load and score as stated (the same checks as the README's),
+"""The manual in docs/ is real: its format examples load and score as stated,
 every page is in mkdocs.yml's nav and every nav entry is a page, and the repository files it names exist.
 
 The strict build itself (broken links, anchors, API references) is ``make docs`` (``mkdocs build --strict``),
@@ -25,7 +25,7 @@ def nav_pages(nav) -> list[str]:
 
 
 def test_docs_format_examples_are_true():
-    """The examples of docs/formats.md are the ones checked for README.md, and they hold."""
+    """The examples of docs/formats.md (farm, matrix /1 and /2, solution) load and score as stated."""
     blocks = json_blocks(DOCS / "formats.md")
     assert [b["format"] for b in blocks] == ["edvrp-instance/1", "edvrp-instance/1", "edvrp-matrix/1",
                                              "edvrp-matrix/2", "edvrp-solution/1"]
@@ -68,6 +68,6 @@ def test_the_api_reference_names_modules_that_exist():
 
 
 def test_the_replan_recipe_runs(cli, tmp_path, monkeypatch):
-    """docs/recipes/replan.md's commands run as written (5 s time limits), as README's do."""
+    """docs/recipes/replan.md's commands run as written (5 s time limits)."""
     monkeypatch.chdir(tmp_path)
     run_replan_example((DOCS / "recipes" / "replan.md").read_text(), cli, tmp_path)

@@ -623,14 +623,14 @@ def test_import_help_mentions_the_defaults(cli):
     assert f"(default {MAX_DEPOT_GAP:g})" in text and "default 2 w" in text and "--swath-width" in text
 
 
-def test_readme_walkthrough_runs(cli, tmp_path, monkeypatch):
-    """The README's GeoJSON -> rendered plan commands run as written (from the repository root)."""
+def test_the_gis_walkthrough_runs(cli, tmp_path, monkeypatch):
+    """The manual's GeoJSON -> rendered plan commands (docs/farms.md) run as written (from the repository root)."""
     import re
     import shlex
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[2]
-    text = (root / "README.md").read_text()
+    text = (root / "docs" / "farms.md").read_text()
     block = re.search(r"## GIS farms.*?```\n(.*?)```", text, re.S).group(1)
     commands = [shlex.split(line.split("#")[0]) for line in block.strip().splitlines()]
     assert [c[:2] for c in commands] == [["edvrp", "import"], ["edvrp", "solve"], ["edvrp", "export"],
