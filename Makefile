@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-all test-boundscheck install clean docs
+.PHONY: demo test test-all test-boundscheck install clean docs types
 
 $(PY):
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "need $(PYTHON) on PATH (or run: make PYTHON=python3 ...)"; exit 1; }
@@ -28,8 +28,13 @@ demo: $(STAMP)
 docs: $(STAMP)
 	$(VENV)/bin/mkdocs build --strict --site-dir site
 
+# mypy on the instances/ core and edvrp/ ([tool.mypy] in pyproject.toml; the modules they import are read, not reported)
+types: $(STAMP)
+	$(VENV)/bin/mypy
+
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/mypy
 	$(VENV)/bin/mkdocs build --strict --site-dir site
 	$(PY) -m pytest -q
 

@@ -14,14 +14,17 @@ ways).
 from __future__ import annotations
 
 import glob
+import importlib
 import inspect
 import os
 import sys
 from collections.abc import Callable, Iterable
+from types import ModuleType
 from typing import Any
 
+numba: ModuleType | None
 try:  # numba is a declared dependency; without it every kernel runs as plain Python
-    import numba
+    numba = importlib.import_module("numba")
 except ImportError:  # pragma: no cover - exercised only without numba
     numba = None
 
@@ -29,7 +32,7 @@ except ImportError:  # pragma: no cover - exercised only without numba
 AVAILABLE: bool = numba is not None and not numba.config.DISABLE_JIT
 
 
-def jit(fn: Callable | None = None, *, compiled: bool = True, **options: Any) -> Any:
+def jit(fn: Callable[..., Any] | None = None, *, compiled: bool = True, **options: Any) -> Any:
     """``numba.njit(cache=True, **options)``, or ``fn`` itself when not compiling.
 
     Parameters
@@ -41,8 +44,8 @@ def jit(fn: Callable | None = None, *, compiled: bool = True, **options: Any) ->
     **options
         numba's options (``inline``, ``_nrt``, ...).
     """
-    def deco(f: Callable) -> Any:
-        if not (compiled and AVAILABLE):
+    def deco(f: Callable[..., Any]) -> Any:
+        if not (compiled and AVAILABLE) or numba is None:
             return f
         return numba.njit(cache=True, **options)(f)
 

@@ -21,13 +21,15 @@ method's output is re-scored here; no solver's own objective value is reported.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
 from instances.instance import Instance
 from instances.objectives import OBJECTIVES, objective_index, parse_objective
-from instances.solution import Solution
+from instances.solution import Solution, Step
 from instances.validate import validate
 
 
@@ -65,7 +67,7 @@ class Evaluation:
         return self.values[parse_objective(objective)]
 
 
-def route_idle(instance: Instance, route, machine: int | None = None) -> float:
+def route_idle(instance: Instance, route: Sequence[Step], machine: int | None = None) -> float:
     """Idle distance s_k of one route (list of (line, entrance)) driven by ``machine``.
 
     The route leaves the machine's start node and ends at its end node
@@ -89,7 +91,10 @@ def route_idle(instance: Instance, route, machine: int | None = None) -> float:
     return float(s + d[pn, b, 1 - en, 0])
 
 
-def machine_values(instance: Instance, k: int, idle, work):
+_Metres = TypeVar("_Metres", float, np.ndarray)  # idle and work metres: numbers, or arrays of them
+
+
+def machine_values(instance: Instance, k: int, idle: _Metres, work: _Metres) -> tuple[_Metres, _Metres]:
     """Machine k's (time, fuel) for idle and work metres (scalars or arrays): t_k with its ready time."""
     t_idle = idle / instance.idle_speed[k]
     t_work = work / instance.work_speed[k]

@@ -61,6 +61,18 @@ class Instance:
     farm: Any = None
     meta: dict[str, Any] = field(default_factory=dict)
     line_ids: np.ndarray | None = None
+    # derived in __post_init__ (read-only arrays behind the properties below): not arguments
+    _work_speed: np.ndarray = field(init=False, repr=False, compare=False)
+    _idle_speed: np.ndarray = field(init=False, repr=False, compare=False)
+    _work_fuel: np.ndarray = field(init=False, repr=False, compare=False)
+    _idle_fuel: np.ndarray = field(init=False, repr=False, compare=False)
+    _flat: np.ndarray = field(init=False, repr=False, compare=False)
+    _start_node: np.ndarray = field(init=False, repr=False, compare=False)
+    _end_node: np.ndarray = field(init=False, repr=False, compare=False)
+    _ready_s: np.ndarray = field(init=False, repr=False, compare=False)
+    _empty_idle: np.ndarray = field(init=False, repr=False, compare=False)
+    _at_depot: bool = field(init=False, repr=False, compare=False)
+    _paper: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         ll = np.asarray(self.line_length, dtype=float)
@@ -184,59 +196,59 @@ class Instance:
 
         The solvers keep their original fast paths when this holds.
         """
-        return self._paper  # type: ignore[attr-defined]
+        return self._paper
 
     @property
     def at_depot(self) -> bool:
         """Every machine starts and ends at the depot (ready times and unused yards allowed)."""
-        return self._at_depot  # type: ignore[attr-defined]
+        return self._at_depot
 
     @property
     def start_node(self) -> np.ndarray:
         """(M,) int: node each machine leaves from (0 = depot, or a yard)."""
-        return self._start_node  # type: ignore[attr-defined]
+        return self._start_node
 
     @property
     def end_node(self) -> np.ndarray:
         """(M,) int: node each machine ends at."""
-        return self._end_node  # type: ignore[attr-defined]
+        return self._end_node
 
     @property
     def start_flat(self) -> np.ndarray:
         """(M,) int: flat node (:attr:`flat_distance`) of each machine's start, ``2 start_node``."""
-        return 2 * self._start_node  # type: ignore[attr-defined]
+        return 2 * self._start_node
 
     @property
     def end_flat(self) -> np.ndarray:
         """(M,) int: flat node of each machine's end, ``2 end_node``."""
-        return 2 * self._end_node  # type: ignore[attr-defined]
+        return 2 * self._end_node
 
     @property
     def ready_s(self) -> np.ndarray:
         """(M,) float: the time (s) at which each machine can leave its start."""
-        return self._ready_s  # type: ignore[attr-defined]
+        return self._ready_s
 
     @property
     def empty_idle(self) -> np.ndarray:
         """(M,) float: idle metres of each machine's empty route, ``d[start][end][0][0]`` (0 if start = end)."""
-        return self._empty_idle  # type: ignore[attr-defined]
+        return self._empty_idle
 
     # -- per-machine vectors ----------------------------------------------
     @property
     def work_speed(self) -> np.ndarray:
-        return self._work_speed  # type: ignore[attr-defined]
+        return self._work_speed
 
     @property
     def idle_speed(self) -> np.ndarray:
-        return self._idle_speed  # type: ignore[attr-defined]
+        return self._idle_speed
 
     @property
     def work_fuel(self) -> np.ndarray:
-        return self._work_fuel  # type: ignore[attr-defined]
+        return self._work_fuel
 
     @property
     def idle_fuel(self) -> np.ndarray:
-        return self._idle_fuel  # type: ignore[attr-defined]
+        return self._idle_fuel
 
     @property
     def flat_distance(self) -> np.ndarray:
@@ -246,7 +258,7 @@ class Instance:
         machine leaves it from node ``2i + 1 - e``. The depot is node 0 (= 1),
         yard y (node L+y) is ``2(L+y)`` (= ``2(L+y)+1``).
         """
-        return self._flat  # type: ignore[attr-defined]
+        return self._flat
 
     # -- properties of d ---------------------------------------------------
     def triangle_violation(self, tol: float = 1e-9) -> float:

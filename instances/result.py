@@ -10,7 +10,9 @@ number. A lower ``bound`` (when the method proves one) gives the relative gap
 
 clamped to [0, 1] after the bound is clamped into [0, v]. Per-method facts
 (cut rounds, generations, the routing status, ...) live in a typed ``stats``
-object of the method, never in an untyped dict.
+object of the method, never in an untyped dict. ``Result`` is generic in that
+type: ``Result[MipStats]`` is the MIP's, ``Result[None]`` one without stats, a
+bare ``Result`` one of any method.
 
 Status words (:class:`Status`):
 
@@ -30,14 +32,19 @@ import logging
 import math
 from dataclasses import dataclass, field, fields, is_dataclass
 from enum import Enum, StrEnum
-from typing import Any
+from typing import Any, Generic, TypeVar, overload
 
 from instances.errors import EdvrpError
 from instances.instance import Instance
 from instances.objectives import parse_objective
-from instances.solution import Solution
+from instances.solution import Route, Solution
+from instances.stopping import Deadline
 
 log = logging.getLogger(__name__)
+
+#: The type of a method's ``Result.stats`` (a frozen dataclass of the method, or None).
+StatsT = TypeVar("StatsT")
+_S = TypeVar("_S")
 
 #: A bound above the value by more than this (relative) is logged before it is clamped.
 SUSPICIOUS_EXCESS = 1e-4
@@ -80,7 +87,7 @@ def clamp_bound(value: float, bound: float | None) -> float | None:
     return b
 
 
-def _plain(v: Any) -> Any:
+def _plain(v: object) -> Any:
     """``v`` with dataclasses as dicts, nested results as their summaries, tuples as lists."""
     if isinstance(v, Result):
         return v.summary()
@@ -95,7 +102,7 @@ def _plain(v: Any) -> Any:
     return v
 
 
-def stats_dict(stats: Any) -> dict[str, Any]:
+def stats_dict(stats: object) -> dict[str, Any]:
     """A method's stats object as a JSON-able dict (dataclass fields, nested; None -> {})."""
     if stats is None:
         return {}
@@ -105,7 +112,7 @@ def stats_dict(stats: Any) -> dict[str, Any]:
 
 
 @dataclass(frozen=True)
-class Result:
+class Result(Generic[StatsT]):
     """The outcome of one solve (see the module docstring).
 
     Attributes
@@ -128,8 +135,11 @@ class Result:
         The seed of a randomised method (None for deterministic ones).
     warm_start_accepted : bool or None
         None when no warm start was given; else whether the method used it.
-    stats : object or None
-        The method's typed statistics (a frozen dataclass), e.g. ``MipStats``.
+    stats : StatsT
+        The method's typed statistics (a frozen dataclass), e.g. ``MipStats``; None for a
+        method without any.
+    instance : str or None
+        The instance's name.
     """
 
     solution: Solution
@@ -142,13 +152,26 @@ class Result:
     method: str
     seed: int | None = None
     warm_start_accepted: bool | None = None
-    stats: Any = None
+    # keyword-only and without a default: StatsT has none (None is Result[None]'s, which `of` gives)
+    stats: StatsT = field(kw_only=True)
     instance: str | None = field(default=None)
+
+    @overload
+    @classmethod
+    def of(cls, instance: Instance, solution: Solution, objective: str, *, status: Status | str,
+           method: str, runtime_s: float, bound: float | None = None, seed: int | None = None,
+           warm_start_accepted: bool | None = None, stats: None = None) -> Result[None]: ...
+
+    @overload
+    @classmethod
+    def of(cls, instance: Instance, solution: Solution, objective: str, *, status: Status | str,
+           method: str, runtime_s: float, bound: float | None = None, seed: int | None = None,
+           warm_start_accepted: bool | None = None, stats: _S) -> Result[_S]: ...
 
     @classmethod
     def of(cls, instance: Instance, solution: Solution, objective: str, *, status: Status | str,
            method: str, runtime_s: float, bound: float | None = None, seed: int | None = None,
-           warm_start_accepted: bool | None = None, stats: Any = None) -> Result:
+           warm_start_accepted: bool | None = None, stats: Any = None) -> Result[Any]:
         """Build a result: validate and re-score ``solution`` with the one evaluator, clamp the bound.
 
         A plan that fails validation raises :class:`~instances.errors.InvalidSolution`:
@@ -170,7 +193,7 @@ class Result:
         plan = plan.replace(values=values, objective=objective, method=method, seed=seed,
                             runtime_s=float(runtime_s), instance=instance.name)
         return cls(plan, objective, value, b, relative_gap(value, b), status, float(runtime_s), method, seed,
-                   warm_start_accepted, stats, instance.name)
+                   warm_start_accepted, stats=stats, instance=instance.name)
 
     # -- conveniences ---------------------------------------------------------
     @property
@@ -179,14 +202,15 @@ class Result:
         return dict(self.solution.values or {})
 
     @property
-    def routes(self) -> tuple:
+    def routes(self) -> tuple[Route, ...]:
         return self.solution.routes
 
     @property
     def proven_optimal(self) -> bool:
         return self.status is Status.OPTIMAL
 
-    def replace(self, **changes: Any) -> Result:
+    def replace(self, **changes: Any) -> Result[StatsT]:
+        """A copy with ``changes`` (dataclass fields); a new ``stats`` must be of the same type."""
         from dataclasses import replace
 
         return replace(self, **changes)
@@ -212,7 +236,7 @@ class Result:
         return clean_json(out)
 
 
-def stopped_status(deadline: Any, finished: Status | str) -> Status:
+def stopped_status(deadline: Deadline | None, finished: Status | str) -> Status:
     """The status of a method that stopped: ``interrupted`` or ``time_limit`` when the
     :class:`~instances.stopping.Deadline` says so, else ``finished`` (what the method reached)."""
     if deadline is not None and deadline.interrupted():
@@ -222,4 +246,4 @@ def stopped_status(deadline: Any, finished: Status | str) -> Status:
     return Status(finished)
 
 
-__all__ = ["Status", "Result", "relative_gap", "clamp_bound", "stats_dict", "stopped_status"]
+__all__ = ["Status", "Result", "StatsT", "relative_gap", "clamp_bound", "stats_dict", "stopped_status"]

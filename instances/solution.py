@@ -31,7 +31,7 @@ def _as_routes(routes: Iterable[Iterable[Sequence[int]]]) -> tuple[Route, ...]:
             except (TypeError, ValueError):
                 raise EdvrpError(f"routes[{k}][{i}]: a step is [line, entrance], got {show(s)}") from None
             if not (type(p) is int and type(e) is int and abs(p) <= INT_MAX and abs(e) <= INT_MAX):
-                p, e = (number(v, f"routes[{k}][{i}]: {what}", integer=True)
+                p, e = (int(number(v, f"routes[{k}][{i}]: {what}", integer=True))
                         for what, v in (("line", p), ("entrance", e)))
             steps.append((p, e))
         out.append(tuple(steps))
@@ -82,12 +82,11 @@ class Solution:
         return lines, ent, cuts
 
     @classmethod
-    def from_chromosome(cls, lines: Sequence[int], entrances: Sequence[int],
-                        cuts: Sequence[int], **meta: Any) -> Solution:
+    def from_chromosome(cls, lines: Sequence[int] | np.ndarray, entrances: Sequence[int] | np.ndarray,
+                        cuts: Sequence[int] | np.ndarray, **meta: Any) -> Solution:
         """Inverse of :meth:`to_chromosome` (cuts are M-1 sorted positions)."""
-        lines = np.asarray(lines, dtype=np.int64)
-        entrances = np.asarray(entrances, dtype=np.int64)
-        bounds = [0, *[int(c) for c in cuts], lines.size]
-        routes = [tuple(zip(lines[a:b].tolist(), entrances[a:b].tolist()))
-                  for a, b in zip(bounds[:-1], bounds[1:])]
+        p = np.asarray(lines, dtype=np.int64)
+        e = np.asarray(entrances, dtype=np.int64)
+        bounds = [0, *[int(c) for c in cuts], p.size]
+        routes = [tuple(zip(p[a:b].tolist(), e[a:b].tolist())) for a, b in zip(bounds[:-1], bounds[1:])]
         return cls(tuple(routes), **meta)
