@@ -19,13 +19,16 @@ result and its certificate. :func:`certify_dict` is the ``--json`` form and
 from __future__ import annotations
 
 import logging
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from instances.errors import EdvrpError
 from instances.instance import Instance
 from instances.objectives import parse_objective
 from instances.result import Result
 from instances.stopping import Deadline, check_time_limit
+
+if TYPE_CHECKING:  # models.certify is imported when certify runs (it pulls in the solvers)
+    from models.certify import CertifyStats
 
 log = logging.getLogger(__name__)
 
@@ -39,7 +42,7 @@ START_SHARE = 0.15
 def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: str = "mip", *,
             time_limit: float | None = DEFAULT_TIME_LIMIT, seed: int = 0, params: Any = None,
             mip_params: Any = None, tolerance: float | None = None, use_simple_bound: bool = True,
-            start_method: str | None = DEFAULT_START_METHOD) -> Result:
+            start_method: str | None = DEFAULT_START_METHOD) -> Result[CertifyStats]:
     """Run ``heuristic``, warm-start ``exact`` from its plan, and certify the heuristic's gap.
 
     Parameters
@@ -114,7 +117,7 @@ def _plan(res: Result) -> dict[str, Any]:
             "status": res.status.value, "routes": [[list(s) for s in r] for r in res.routes]}
 
 
-def certify_dict(res: Result) -> dict[str, Any]:
+def certify_dict(res: Result[CertifyStats]) -> dict[str, Any]:
     """The ``certify --json`` object of a :func:`certify` result.
 
     Keys: ``instance``, ``objective``, ``heuristic`` and ``best`` (method,
@@ -147,7 +150,7 @@ def certify_dict(res: Result) -> dict[str, Any]:
     })
 
 
-def certify_summary(res: Result) -> str:
+def certify_summary(res: Result[CertifyStats]) -> str:
     """A readable multi-line summary of a :func:`certify` result."""
     st = res.stats
     h = st.start
@@ -162,9 +165,9 @@ def certify_summary(res: Result) -> str:
             bits.append(f"warm start {'accepted' if r.warm_start_accepted else 'not used'}")
         out.append(f"  {name:<11} {r.value:.4f} {unit}   ({r.runtime_s:.2f} s; {', '.join(bits)})")
     out.append(f"  best        {res.value:.4f} {unit}   (from {res.method})")
-    src = {"mip": "the MIP's", "combinatorial": "combinatorial (models.bounds.lower_bound)",
-           "colgen": "set-partitioning LP by column generation (models.makespan.bounds)",
-           "branch-and-price": "branch-and-price (models.makespan.bounds)"}
+    src: dict[str | None, str] = {"mip": "the MIP's", "combinatorial": "combinatorial (models.bounds.lower_bound)",
+                                  "colgen": "set-partitioning LP by column generation (models.makespan.bounds)",
+                                  "branch-and-price": "branch-and-price (models.makespan.bounds)"}
     out.append(f"  bound       {'none' if res.bound is None else f'{res.bound:.4f} {unit}'}"
                + ("" if res.bound is None else f"   ({src.get(st.bound_source, st.bound_source)})"))
     gap = "n/a (no bound)" if st.certificate.gap is None else f"{100 * st.certificate.gap:.4f} %"

@@ -99,7 +99,7 @@ def _pricing_ready() -> bool:
 def certify_plan(instance: Instance, objective: str, start: Result, *, exact: str = "mip",
                  deadline: Deadline | None = None, seed: int = 0, mip_params: Any = None,
                  tolerance: float | None = None, use_simple_bound: bool = True,
-                 use_makespan_bound: bool = True, incumbent: Result | None = None) -> Result:
+                 use_makespan_bound: bool = True, incumbent: Result | None = None) -> Result[CertifyStats]:
     """Certify ``start``: warm-start ``exact`` from it and bound its gap (see the module docstring).
 
     Parameters

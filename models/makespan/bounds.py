@@ -91,7 +91,7 @@ class MakespanBoundStats:
 
 
 def makespan_bound(instance: Instance, deadline: Deadline | None = None, start: Solution | None = None,
-                   params: BoundParams = BoundParams()) -> Result:
+                   params: BoundParams = BoundParams()) -> Result[MakespanBoundStats]:
     """The best makespan bound provable before ``deadline`` (see the module docstring).
 
     Parameters
