@@ -284,7 +284,7 @@ class _Engine:
                                       km.off, km.em, km.node)
         # first calls load a kernel from numba's cache (a few ms each): the one the final plan needs
         # is loaded now, so that it cannot delay the end past the deadline
-        K.route_entrances(np.zeros(0, np.int64), self.S[7], 0, 0)
+        K.route_entrances(np.zeros(0, np.int64), self.S[mk.DIST], 0, 0)
         self.members, self.counts = km.members, km.counts
         states = int(np.prod(self.counts + 1))
         self.exact_split = states * len(self.counts) * (self.L + 1) ** 2 / 2 <= SPLIT_WORK
@@ -321,14 +321,13 @@ class _Engine:
                 pieces[k] = ab
             return pieces, value
         if self.exact_split:
-            return self.K.split_types(tour, S[7], S[8], S[9], S[10], S[19], S[20], S[21], self.members,
-                                      self.counts, self.is_max)
+            return self.K.split_types(tour, *mk.split_args(S), self.members, self.counts, self.is_max)
         if order is None:
             order = np.argsort(-self.inst.work_speed, kind="stable").astype(np.int64)
-        return self.K.split_order(tour, S[7], S[8], S[9], S[10], S[19], S[20], S[21], order, self.is_max)
+        return self.K.split_order(tour, *mk.split_args(S), order, self.is_max)
 
     def value(self) -> tuple[float, float]:
-        c = self.S[6][:, 2]
+        c = self.S[mk.RC][:, mk.COST]
         total = float(c.sum())
         return (float(c.max()) if self.is_max else total), total
 
@@ -341,15 +340,15 @@ class _Engine:
         K, S = self.K, self.S
         order = self.rng.permutation(np.arange(1, self.L + 1)).astype(np.int64)
         self.educations += 1
-        prog, rmod, tested, step = self.WS[3:7]
-        prog[:] = 0
-        rmod[:] = 0
-        tested[:] = -1
-        step[:] = 0
+        WS = self.WS
+        WS[mk.RESUME][:] = 0
+        WS[mk.MODIFIED][:] = 0
+        WS[mk.TESTED][:] = -1
+        WS[mk.STEP][:] = 0
         while True:
-            S[12][0] = 0
-            done = K.local_search(order, self.neigh, self.window, S, self.WS, self.eps, self.is_max, self.chunk)
-            self.evaluations += int(S[12][0])
+            S[mk.COUNTER][mk.EVALUATIONS] = 0
+            done = K.local_search(order, self.neigh, self.window, S, WS, self.eps, self.is_max, self.chunk)
+            self.evaluations += int(S[mk.COUNTER][mk.EVALUATIONS])
             if done or self.expired():
                 return
 
@@ -365,8 +364,8 @@ class _Engine:
         S = self.S
         for r in range(self.M):
             lines = routes[r] if r < len(routes) else np.zeros(0, np.int64)
-            S[0][r, 1:lines.size + 1] = lines
-            S[1][r] = lines.size
+            S[mk.SEQ][r, 1:lines.size + 1] = lines
+            S[mk.RLEN][r] = lines.size
             self.K.update_route(r, S)
         return self._improve()
 
@@ -390,7 +389,7 @@ class _Engine:
     def snapshot(self) -> _Individual:
         """The current state as an individual (routes ordered along the nearest tour)."""
         S = self.S
-        routes = [S[0][r, 1:S[1][r] + 1].copy() for r in range(self.M)]
+        routes = [S[mk.SEQ][r, 1:S[mk.RLEN][r] + 1].copy() for r in range(self.M)]
         used = [r for r in range(self.M) if routes[r].size]
         used.sort(key=lambda r: float(self.rank[routes[r]].mean()))
         order = np.array(used + [r for r in range(self.M) if not routes[r].size], np.int64)
@@ -405,10 +404,10 @@ class _Engine:
         return _Individual(tour.astype(np.int64), routes, value, total, succ, pred, order)
 
     def solution(self, ind: _Individual) -> Solution:
-        D, node = self.S[7], self.S[21]
+        D, node = self.S[mk.DIST], self.S[mk.NODE]
         routes = []
         for k, lines in enumerate(ind.routes):
-            ent, _ = self.K.route_entrances(lines, D, node[k, 0], node[k, 1])
+            ent, _ = self.K.route_entrances(lines, D, node[k, mk.START], node[k, mk.END])
             routes.append(tuple(zip(lines.tolist(), ent.tolist())))
         return Solution(tuple(routes))
 
@@ -693,7 +692,7 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
     stats = MemeticStats(iterations=it, educations=eng.educations, evaluations=eng.evaluations,
                          restarts=restarts, best_iteration=best_iter, time_to_best_s=best_time,
                          time_to_first_s=first_time, compiled=K is mk and mk.AVAILABLE,
-                         exact_split=eng.exact_split, score_mismatches=int(eng.S[12][1]),
+                         exact_split=eng.exact_split, score_mismatches=int(eng.S[mk.COUNTER][mk.MISMATCHES]),
                          progress=tuple(progress))
     if not deadline.interrupted() and L > 1 and (params.iterations is None or it < params.iterations):
         status = Status.TIME_LIMIT  # stopped by the clock (maybe a hair before it, see _Engine.expired)

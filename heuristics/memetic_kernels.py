@@ -16,12 +16,12 @@ State of the local search (one route per machine, route r = machine r):
 * ``seq[r, 0 .. rlen[r] + 1]``: the lines of route r with machine r's start
   and end node at the ends (the depot 0 or a yard, an index beyond the lines:
   arrays of the lines, such as ``length``, are never read there); ``rof[x]``, ``pof[x]``: route and position of line x;
-* ``V[0, r, i]`` (prefix): least idle from the depot through ``seq[r, 1..i]``
+* ``V[PRE, r, i]`` (prefix): least idle from the depot through ``seq[r, 1..i]``
   with line ``seq[r, i]`` driven in direction 0 / 1 (an entry per direction);
-  ``V[1, r, i]`` (suffix): least idle from line ``seq[r, i]`` in direction e
-  through the rest of the route back to the depot; ``V[2, r, i]`` (reversed
+  ``V[SUF, r, i]`` (suffix): least idle from line ``seq[r, i]`` in direction e
+  through the rest of the route back to the depot; ``V[RSUF, r, i]`` (reversed
   suffix): from the depot through ``seq[r, n..i]`` (the route driven
-  backwards) ending with ``seq[r, i]``; ``V[3, r, i]`` (reversed prefix): from
+  backwards) ending with ``seq[r, i]``; ``V[RPRE, r, i]`` (reversed prefix): from
   ``seq[r, i]`` backwards through ``seq[r, i-1..1]`` to the depot;
 * ``wcum[r, i]``: work length of ``seq[r, 1..i]``; ``rc[r] = (idle, work, cost)``;
 * ``dirs[r, i]``: the optimal direction of ``seq[r, i]`` in its route;
@@ -30,9 +30,12 @@ State of the local search (one route per machine, route r = machine r):
 * ``bst[r, i]``, ``ben[r, i]``: first and last position of the run of lines
   of one field (``lf``, the instance's ``line_field``) around position i.
 
-The tuple ``S`` holds these arrays in the order of :func:`new_state`, ``WS``
-the move workspace (pieces, counters, the "last modified / last tried" stamps
-of the granular search).
+The tuple ``S`` holds these arrays at the slots named by module constants
+(``S[SEQ]``, ``S[VEC]``, ... ``S[NODE]``: :func:`new_state`), the tuple ``WS``
+the move workspace (``WS[PIECES]`` .. ``WS[MOVE]``: pieces, counters, the "last
+modified / last tried" stamps of the granular search); the slots of their small
+arrays have names too (``rc[r, COST]``, ``counter[MISMATCHES]``, ...). Numba
+compiles a module constant in as a literal, so ``S[SEQ]`` is ``S[0]``.
 
 The vectors are the 2x2 segment algebra of :mod:`instances.plans.segments` with
 the depot folded in, so a new route built from *pieces* of existing routes
@@ -45,7 +48,7 @@ move that looks improving is improving. Each move is scored by scalar code
 written for it; an accepted move is recorded as a list of pieces per changed
 route (:func:`setp`) and applied by :func:`apply_move`, which also checks that
 the recomputed route costs equal the scored ones, or do not exceed a scored
-upper bound (``counter[1]`` counts any mismatch; the tests require 0).
+upper bound (``counter[MISMATCHES]`` counts any mismatch; the tests require 0).
 
 Performance notes (measured on this machine): scoring a move costs some
 10-20 ns. Two things made it ten times slower and are avoided on purpose:
@@ -84,6 +87,67 @@ INF = np.inf
 MAX_PIECES = 6
 #: Segments up to this many lines are scored exactly inside a move, longer ones by :func:`seg_ext`.
 EXACT_LEN = 8
+
+# Named slots of the state's small arrays (module constants: numba compiles them in as literals).
+#: ``V[kind, r, i, direction]``: prefix, suffix, reversed suffix, reversed prefix (module docstring).
+PRE, SUF, RSUF, RPRE = 0, 1, 2, 3
+#: ``rc[r, :]``: route r's idle metres, work metres and cost.
+IDLE, WORK, COST = 0, 1, 2
+#: ``node[k, :]``: machine k's start node, end node and type.
+START, END, TYPE = 0, 1, 2
+#: ``counter``: move evaluations (the budget of :func:`local_search`) and score mismatches
+#: (:func:`apply_move`; always 0 unless the move scoring has a bug).
+EVALUATIONS, MISMATCHES = 0, 1
+#: ``WS[RESUME]``: the position in ``order`` where :func:`local_search` resumes, and whether
+#: the interrupted pass had improved (1) or not (0).
+RESUME_AT, RESUME_IMPROVED = 0, 1
+#: ``WS[MOVE]``: the staged move's number of changed routes (1 or 2), whether the two new
+#: routes exchange machines (1) and whether its predicted costs are upper bounds (1) or exact (0).
+MOVE_ROUTES, MOVE_FLIP, MOVE_BOUND = 0, 1, 2
+#: ``WS[PIECES][t, k, :]``: piece k of changed route t is positions lo..hi of route ``route``,
+#: driven backwards when ``rev`` is 1.
+PIECE_ROUTE, PIECE_LO, PIECE_HI, PIECE_REV = 0, 1, 2, 3
+
+
+# Slots of the state tuple ``S`` (:func:`new_state`; named index constants, not a named tuple: numba
+# types a named tuple argument several microseconds slower at every call from Python). Per route r (=
+# machine r) over positions 0 .. rlen[r] + 1, and per line x; see the module docstring.
+SEQ = 0          #: (M, L+2) int: route r's lines at 1..rlen[r], machine r's start and end node at the ends
+RLEN = 1         #: (M,) int: lines of each route
+ROF = 2          #: (L+1,) int: route of line x
+POF = 3          #: (L+1,) int: position of line x in its route
+VEC = 4          #: (4, M, L+2, 2): the head and tail vectors ``V[PRE | SUF | RSUF | RPRE, r, i, e]``
+WCUM = 5         #: (M, L+2): work metres of seq[r, 1..i]
+RC = 6           #: (M, 3): ``rc[r, IDLE | WORK | COST]``
+DIST = 7         #: flat idle distances ``D`` (the instance's ``flat_distance``)
+LENGTH = 8       #: (L+1,) line lengths
+ALPHA = 9        #: (M,) cost per idle metre
+BETA = 10        #: (M,) cost per work metre
+BUF = 11         #: (2, L+2) int: the two new routes of a move being applied
+COUNTER = 12     #: (2,) int: ``counter[EVALUATIONS | MISMATCHES]``
+DIRS = 13        #: (M, L+2) int: optimal direction of seq[r, i]
+FCUM = 14        #: (M, L+2): idle of the legs up to position i with those directions, forwards
+RCUM = 15        #: (M, L+2): the same driven backwards
+BST = 16         #: (M, L+2) int: first position of the field block around position i
+BEN = 17         #: (M, L+2) int: last position of that block
+LINE_FIELD = 18  #: (L+1,) int: field of each line ``lf`` (the instance's ``line_field``)
+OFF = 19         #: (M,) fixed cost of each machine (its ready time for the makespan, else 0)
+EM = 20          #: (M,) idle metres of each machine's empty route
+NODE = 21        #: (M, 3) int: ``node[k, START | END | TYPE]``
+STATE_SLOTS = 22
+
+# Slots of the move workspace ``WS``: the staged move (:func:`stage`, :func:`apply_move`) and the
+# granular bookkeeping.
+PIECES = 0       #: (2, MAX_PIECES, 4) int: ``P[t, k, PIECE_ROUTE | PIECE_LO | PIECE_HI | PIECE_REV]``
+N_PIECES = 1     #: (2,) int: pieces ``cnt[t]`` of changed route t
+ROUTES = 2       #: (2,) int: the machine ``rt[t]`` of changed route t
+RESUME = 3       #: (2,) int: ``prog[RESUME_AT | RESUME_IMPROVED]``
+MODIFIED = 4     #: (M,) int: step ``rmod[r]`` at which route r last changed
+TESTED = 5       #: (L+1,) int: step at which line u was last tried (-1: never)
+STEP = 6         #: (1,) int: the number of moves applied in this descent (``step[0]``)
+PREDICTED = 7    #: (2,) the staged move's predicted cost ``pred[t]`` of changed route t
+MOVE = 8         #: (3,) int: ``mv[MOVE_ROUTES | MOVE_FLIP | MOVE_BOUND]``
+WORKSPACE_SLOTS = 9
 
 
 # --------------------------------------------------------------------------- primitives
@@ -188,7 +252,7 @@ def piece_tables(tour, D, node, firsts):  # pragma: no cover - compiled
         which[t] = -1
         for t2 in range(t):
             k2 = firsts[t2]
-            if node[k2, 0] == node[k, 0] and node[k2, 1] == node[k, 1]:
+            if node[k2, START] == node[k, START] and node[k2, END] == node[k, END]:
                 which[t] = which[t2]
                 break
         if which[t] < 0:
@@ -198,7 +262,7 @@ def piece_tables(tour, D, node, firsts):  # pragma: no cover - compiled
     tables = np.empty((P, n + 1, n + 1))
     for q in range(P):
         k = firsts[own[q]]
-        tables[q] = piece_idle_table(tour, D, node[k, 0], node[k, 1])
+        tables[q] = piece_idle_table(tour, D, node[k, START], node[k, END])
     return tables, which
 
 
@@ -324,69 +388,71 @@ def split_order(tour, D, length, alpha, beta, off, em, node, order, is_max):  # 
 @_hot
 def update_route(r, S):  # pragma: no cover - compiled
     """Recompute route r's vectors, directions, work, cost and line positions after its sequence changed."""
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter, dirs, fcum, rcum, bst, ben, lf = S[:19]
-    off, em, node = S[19], S[20], S[21]
+    seq, rlen, rof, pof, V, wcum, rc = S[SEQ], S[RLEN], S[ROF], S[POF], S[VEC], S[WCUM], S[RC]
+    D, length, alpha, beta = S[DIST], S[LENGTH], S[ALPHA], S[BETA]
+    dirs, fcum, rcum, bst, ben, lf = S[DIRS], S[FCUM], S[RCUM], S[BST], S[BEN], S[LINE_FIELD]
+    off, em, node = S[OFF], S[EM], S[NODE]
     n = rlen[r]
-    seq[r, 0] = node[r, 0]
-    seq[r, n + 1] = node[r, 1]
-    V[0, r, 0, 0] = 0.0
-    V[0, r, 0, 1] = 0.0
+    seq[r, 0] = node[r, START]
+    seq[r, n + 1] = node[r, END]
+    V[PRE, r, 0, 0] = 0.0
+    V[PRE, r, 0, 1] = 0.0
     wcum[r, 0] = 0.0
     for i in range(1, n + 2):
         u = seq[r, i - 1]
         v = seq[r, i]
-        h0, h1 = ext(V[0, r, i - 1, 0], V[0, r, i - 1, 1], u, v, D)
-        V[0, r, i, 0] = h0
-        V[0, r, i, 1] = h1
+        h0, h1 = ext(V[PRE, r, i - 1, 0], V[PRE, r, i - 1, 1], u, v, D)
+        V[PRE, r, i, 0] = h0
+        V[PRE, r, i, 1] = h1
         if i <= n:
             wcum[r, i] = wcum[r, i - 1] + length[v]
             rof[v] = r
             pof[v] = i
         else:  # the end node (the depot or a yard, index beyond length's L + 1 entries) has no work
             wcum[r, i] = wcum[r, i - 1]
-    V[1, r, n + 1, 0] = 0.0
-    V[1, r, n + 1, 1] = 0.0
+    V[SUF, r, n + 1, 0] = 0.0
+    V[SUF, r, n + 1, 1] = 0.0
     for i in range(n, -1, -1):
         u = seq[r, i]
         v = seq[r, i + 1]
         for x in range(2):
             o = 2 * u + 1 - x
-            V[1, r, i, x] = min(D[o, 2 * v] + V[1, r, i + 1, 0], D[o, 2 * v + 1] + V[1, r, i + 1, 1])
+            V[SUF, r, i, x] = min(D[o, 2 * v] + V[SUF, r, i + 1, 0], D[o, 2 * v + 1] + V[SUF, r, i + 1, 1])
     # reversed: driven from the depot through seq[n], .., seq[1]
-    V[2, r, n + 1, 0] = 0.0
-    V[2, r, n + 1, 1] = 0.0
+    V[RSUF, r, n + 1, 0] = 0.0
+    V[RSUF, r, n + 1, 1] = 0.0
     for i in range(n, -1, -1):
         u = seq[r, i + 1]
         v = seq[r, i]
-        h0, h1 = ext(V[2, r, i + 1, 0], V[2, r, i + 1, 1], u, v, D)
-        V[2, r, i, 0] = h0
-        V[2, r, i, 1] = h1
-    V[3, r, 0, 0] = 0.0
-    V[3, r, 0, 1] = 0.0
+        h0, h1 = ext(V[RSUF, r, i + 1, 0], V[RSUF, r, i + 1, 1], u, v, D)
+        V[RSUF, r, i, 0] = h0
+        V[RSUF, r, i, 1] = h1
+    V[RPRE, r, 0, 0] = 0.0
+    V[RPRE, r, 0, 1] = 0.0
     for i in range(1, n + 2):
         u = seq[r, i]
         v = seq[r, i - 1]
         for x in range(2):
             o = 2 * u + 1 - x
-            V[3, r, i, x] = min(D[o, 2 * v] + V[3, r, i - 1, 0], D[o, 2 * v + 1] + V[3, r, i - 1, 1])
+            V[RPRE, r, i, x] = min(D[o, 2 * v] + V[RPRE, r, i - 1, 0], D[o, 2 * v + 1] + V[RPRE, r, i - 1, 1])
     if n == 0:
-        rc[r, 0] = em[r]
-        rc[r, 1] = 0.0
-        rc[r, 2] = off[r] + alpha[r] * em[r]
+        rc[r, IDLE] = em[r]
+        rc[r, WORK] = 0.0
+        rc[r, COST] = off[r] + alpha[r] * em[r]
         return
-    rc[r, 0] = V[0, r, n + 1, 0]
-    rc[r, 1] = wcum[r, n]
-    rc[r, 2] = off[r] + alpha[r] * rc[r, 0] + beta[r] * rc[r, 1]
+    rc[r, IDLE] = V[PRE, r, n + 1, 0]
+    rc[r, WORK] = wcum[r, n]
+    rc[r, COST] = off[r] + alpha[r] * rc[r, IDLE] + beta[r] * rc[r, WORK]
     # optimal directions (back from the end) and the legs driven with them, forwards and backwards
     x = seq[r, n]
     z = 2 * seq[r, n + 1]
-    dirs[r, n] = 1 if V[0, r, n, 1] + D[2 * x, z] < V[0, r, n, 0] + D[2 * x + 1, z] else 0
+    dirs[r, n] = 1 if V[PRE, r, n, 1] + D[2 * x, z] < V[PRE, r, n, 0] + D[2 * x + 1, z] else 0
     for i in range(n, 1, -1):
         y = dirs[r, i]
         v = seq[r, i]
         u = seq[r, i - 1]
-        a1 = V[0, r, i - 1, 1] + D[2 * u, 2 * v + y]
-        dirs[r, i - 1] = 1 if a1 < V[0, r, i - 1, 0] + D[2 * u + 1, 2 * v + y] else 0
+        a1 = V[PRE, r, i - 1, 1] + D[2 * u, 2 * v + y]
+        dirs[r, i - 1] = 1 if a1 < V[PRE, r, i - 1, 0] + D[2 * u + 1, 2 * v + y] else 0
     dirs[r, 0] = 0
     dirs[r, n + 1] = 0
     fcum[r, 0] = 0.0
@@ -413,8 +479,8 @@ def update_route(r, S):  # pragma: no cover - compiled
 @_hot
 def load_routes(pieces, tour, S):  # pragma: no cover - compiled
     """Set the state to the split ``pieces`` of ``tour`` (machine k serves tour[pieces[k,0]:pieces[k,1]])."""
-    seq = S[0]
-    rlen = S[1]
+    seq = S[SEQ]
+    rlen = S[RLEN]
     M = rlen.size
     for r in range(M):
         a = pieces[r, 0]
@@ -431,12 +497,12 @@ def build_route(P, t, cnt, seq, buf, b):  # pragma: no cover - compiled
     """Write the lines of the route described by ``P[t, :cnt]`` into buf[1..]; returns its length."""
     m = 0
     for k in range(cnt):
-        r = P[t, k, 0]
-        lo = P[t, k, 1]
-        hi = P[t, k, 2]
+        r = P[t, k, PIECE_ROUTE]
+        lo = P[t, k, PIECE_LO]
+        hi = P[t, k, PIECE_HI]
         if lo > hi:
             continue
-        if P[t, k, 3] == 0:
+        if P[t, k, PIECE_REV] == 0:
             for p in range(lo, hi + 1):
                 m += 1
                 buf[b, m] = seq[r, p]
@@ -450,31 +516,31 @@ def build_route(P, t, cnt, seq, buf, b):  # pragma: no cover - compiled
 @_inline
 def setp(P, t, k, r, lo, hi, rev):  # pragma: no cover - compiled
     """Piece k of changed route t: positions lo..hi of route r (rev: driven backwards)."""
-    P[t, k, 0] = r
-    P[t, k, 1] = lo
-    P[t, k, 2] = hi
-    P[t, k, 3] = rev
+    P[t, k, PIECE_ROUTE] = r
+    P[t, k, PIECE_LO] = lo
+    P[t, k, PIECE_HI] = hi
+    P[t, k, PIECE_REV] = rev
 
 
 @_inline
 def rcost(S, k, idle, work, n):  # pragma: no cover - compiled
     """Machine k's cost off + alpha idle + beta work; an empty route (n == 0) drives its em idle metres."""
     if n == 0:
-        return S[19][k] + S[9][k] * S[20][k]
-    return S[19][k] + S[9][k] * idle + S[10][k] * work
+        return S[OFF][k] + S[ALPHA][k] * S[EM][k]
+    return S[OFF][k] + S[ALPHA][k] * idle + S[BETA][k] * work
 
 
 @_inline
 def same_type(S, r1, r2):  # pragma: no cover - compiled
     """Machines r1 and r2 are interchangeable (same costs, start and end)."""
-    return S[21][r1, 2] == S[21][r2, 2]
+    return S[NODE][r1, TYPE] == S[NODE][r2, TYPE]
 
 
 @_inline
 def same_place(S, r1, r2):  # pragma: no cover - compiled
     """Machines r1 and r2 start at the same node and end at the same node (a route may change hands)."""
-    node = S[21]
-    return node[r1, 0] == node[r2, 0] and node[r1, 1] == node[r2, 1]
+    node = S[NODE]
+    return node[r1, START] == node[r2, START] and node[r1, END] == node[r2, END]
 
 
 @_inline
@@ -596,8 +662,8 @@ def removal_idle(r, s, e, seq, rlen, V, D):  # pragma: no cover - compiled
     """Idle of route r without its positions s..e (0 when nothing is left)."""
     if s == 1 and e == rlen[r]:
         return 0.0
-    return join(V[0, r, s - 1, 0], V[0, r, s - 1, 1], seq[r, s - 1],
-                V[1, r, e + 1, 0], V[1, r, e + 1, 1], seq[r, e + 1], D)
+    return join(V[PRE, r, s - 1, 0], V[PRE, r, s - 1, 1], seq[r, s - 1],
+                V[SUF, r, e + 1, 0], V[SUF, r, e + 1, 1], seq[r, e + 1], D)
 
 
 @_inline
@@ -613,17 +679,18 @@ def apply_move(S, WS):  # pragma: no cover - compiled
 
     With ``flip`` the two new routes exchange machines. ``pred`` holds the
     costs the move's scoring predicted for routes rt[0], rt[1] (exact, or an
-    upper bound when ``mv[2]`` is 1); a recomputed cost that differs from an
-    exact prediction, or exceeds a bound, is counted in ``counter[1]`` (a bug
+    upper bound when ``mv[MOVE_BOUND]`` is 1); a recomputed cost that differs from an
+    exact prediction, or exceeds a bound, is counted in ``counter[MISMATCHES]`` (a bug
     detector the tests read; it must stay 0). The move functions only record
     a move and return: a function that passes arrays on to another compiled
     call pays reference counting on every entry, ten times the cost of
     scoring the moves themselves (see the module docstring).
     """
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
-    P, cnt, rt, prog, rmod, tested, step, pred, mv = WS
-    nr = mv[0]
-    flip = mv[1] == 1
+    seq, rlen, rc, buf, counter = S[SEQ], S[RLEN], S[RC], S[BUF], S[COUNTER]
+    P, cnt, rt, rmod, step, pred = WS[PIECES], WS[N_PIECES], WS[ROUTES], WS[MODIFIED], WS[STEP], WS[PREDICTED]
+    mv = WS[MOVE]
+    nr = mv[MOVE_ROUTES]
+    flip = mv[MOVE_FLIP] == 1
     m0 = build_route(P, 0, cnt[0], seq, buf, 0)
     m1 = 0
     if nr == 2:
@@ -639,30 +706,30 @@ def apply_move(S, WS):  # pragma: no cover - compiled
     for t in range(nr):
         r = rt[t]
         update_route(r, S)
-        counter[0] += rlen[r]  # the budget counts the O(n) rebuild too
+        counter[EVALUATIONS] += rlen[r]  # the budget counts the O(n) rebuild too
         rmod[r] = step[0]
         want = pred[t]
         tol = 1e-7 * (abs(want) + 1.0)
-        if rc[r, 2] > want + tol or (mv[2] == 0 and rc[r, 2] < want - tol):
-            counter[1] += 1
+        if rc[r, COST] > want + tol or (mv[MOVE_BOUND] == 0 and rc[r, COST] < want - tol):
+            counter[MISMATCHES] += 1
 
 
 @_inline
 def stage(WS, nr, flip, pred1, pred2, bound):  # pragma: no cover - compiled
     """Record that the move described in ``P`` is to be applied (see :func:`apply_move`)."""
-    WS[8][0] = nr
-    WS[8][1] = 1 if flip else 0
-    WS[8][2] = bound
-    WS[7][0] = pred1
-    WS[7][1] = pred2
+    WS[MOVE][MOVE_ROUTES] = nr
+    WS[MOVE][MOVE_FLIP] = 1 if flip else 0
+    WS[MOVE][MOVE_BOUND] = bound
+    WS[PREDICTED][0] = pred1
+    WS[PREDICTED][1] = pred2
     return True
 
 
 @_inline
 def try_relocate(r1, s, e, r2, g, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
     """Move positions s..e of route r1 (either orientation) to another route r2 after its position g."""
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
-    dirs, fcum, rcum = S[13], S[14], S[15]
+    seq, rlen, V, wcum, rc, D, counter = S[SEQ], S[RLEN], S[VEC], S[WCUM], S[RC], S[DIST], S[COUNTER]
+    dirs, fcum, rcum = S[DIRS], S[FCUM], S[RCUM]
     n1 = rlen[r1]
     n2 = rlen[r2]
     k = e - s + 1
@@ -672,19 +739,19 @@ def try_relocate(r1, s, e, r2, g, cur, oth, S, WS, eps, is_max):  # pragma: no c
     brev = 0
     bound = 0
     for rev in range(2 if k > 1 else 1):
-        h0, h1, h, bd, steps = mid_ext(V[0, r2, g, 0], V[0, r2, g, 1], seq[r2, g], r1, s, e, rev, seq, dirs,
+        h0, h1, h, bd, steps = mid_ext(V[PRE, r2, g, 0], V[PRE, r2, g, 1], seq[r2, g], r1, s, e, rev, seq, dirs,
                                        fcum, rcum, D)
-        x = join(h0, h1, h, V[1, r2, g + 1, 0], V[1, r2, g + 1, 1], seq[r2, g + 1], D)
-        counter[0] += steps
+        x = join(h0, h1, h, V[SUF, r2, g + 1, 0], V[SUF, r2, g + 1, 1], seq[r2, g + 1], D)
+        counter[EVALUATIONS] += steps
         if x < bi:
             bi = x
             brev = rev
             bound = bd
-    fl, p1, p2 = decide(i1, rc[r1, 1] - wc, n1 - k, bi, rc[r2, 1] + wc, n2 + k, r1, r2, S,
-                        rc[r1, 2] + rc[r2, 2], cur, oth, is_max, eps)
+    fl, p1, p2 = decide(i1, rc[r1, WORK] - wc, n1 - k, bi, rc[r2, WORK] + wc, n2 + k, r1, r2, S,
+                        rc[r1, COST] + rc[r2, COST], cur, oth, is_max, eps)
     if fl < 0:
         return False
-    P, cnt, rt = WS[0], WS[1], WS[2]
+    P, cnt, rt = WS[PIECES], WS[N_PIECES], WS[ROUTES]
     rt[0] = r1
     rt[1] = r2
     setp(P, 0, 0, r1, 1, s - 1, 0)
@@ -700,7 +767,7 @@ def try_relocate(r1, s, e, r2, g, cur, oth, S, WS, eps, is_max):  # pragma: no c
 @_inline
 def try_swap(r1, s1, e1, r2, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
     """Exchange positions s1..e1 of r1 with positions s2..e2 of another route r2, each in its better orientation."""
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
+    seq, rlen, V, wcum, rc, D, counter = S[SEQ], S[RLEN], S[VEC], S[WCUM], S[RC], S[DIST], S[COUNTER]
     n1 = rlen[r1]
     n2 = rlen[r2]
     k1 = e1 - s1 + 1
@@ -710,26 +777,26 @@ def try_swap(r1, s1, e1, r2, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: n
     ia = INF
     ra = 0
     for rev in range(2 if k2 > 1 else 1):
-        h0, h1, h = chain_ext(V[0, r1, s1 - 1, 0], V[0, r1, s1 - 1, 1], seq[r1, s1 - 1], seq, r2, s2, e2, rev, D)
-        x = join(h0, h1, h, V[1, r1, e1 + 1, 0], V[1, r1, e1 + 1, 1], seq[r1, e1 + 1], D)
-        counter[0] += 1
+        h0, h1, h = chain_ext(V[PRE, r1, s1 - 1, 0], V[PRE, r1, s1 - 1, 1], seq[r1, s1 - 1], seq, r2, s2, e2, rev, D)
+        x = join(h0, h1, h, V[SUF, r1, e1 + 1, 0], V[SUF, r1, e1 + 1, 1], seq[r1, e1 + 1], D)
+        counter[EVALUATIONS] += 1
         if x < ia:
             ia = x
             ra = rev
     ib = INF
     rb = 0
     for rev in range(2 if k1 > 1 else 1):
-        h0, h1, h = chain_ext(V[0, r2, s2 - 1, 0], V[0, r2, s2 - 1, 1], seq[r2, s2 - 1], seq, r1, s1, e1, rev, D)
-        x = join(h0, h1, h, V[1, r2, e2 + 1, 0], V[1, r2, e2 + 1, 1], seq[r2, e2 + 1], D)
-        counter[0] += 1
+        h0, h1, h = chain_ext(V[PRE, r2, s2 - 1, 0], V[PRE, r2, s2 - 1, 1], seq[r2, s2 - 1], seq, r1, s1, e1, rev, D)
+        x = join(h0, h1, h, V[SUF, r2, e2 + 1, 0], V[SUF, r2, e2 + 1, 1], seq[r2, e2 + 1], D)
+        counter[EVALUATIONS] += 1
         if x < ib:
             ib = x
             rb = rev
-    fl, p1, p2 = decide(ia, rc[r1, 1] - wc1 + wc2, n1 - k1 + k2, ib, rc[r2, 1] - wc2 + wc1, n2 - k2 + k1,
-                        r1, r2, S, rc[r1, 2] + rc[r2, 2], cur, oth, is_max, eps)
+    fl, p1, p2 = decide(ia, rc[r1, WORK] - wc1 + wc2, n1 - k1 + k2, ib, rc[r2, WORK] - wc2 + wc1, n2 - k2 + k1,
+                        r1, r2, S, rc[r1, COST] + rc[r2, COST], cur, oth, is_max, eps)
     if fl < 0:
         return False
-    P, cnt, rt = WS[0], WS[1], WS[2]
+    P, cnt, rt = WS[PIECES], WS[N_PIECES], WS[ROUTES]
     rt[0] = r1
     rt[1] = r2
     setp(P, 0, 0, r1, 1, s1 - 1, 0)
@@ -746,33 +813,33 @@ def try_swap(r1, s1, e1, r2, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: n
 @_inline
 def try_move_intra(r, s, e, g, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
     """Move positions s..e of route r (either orientation) to after its position g (g outside s-1..e)."""
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
-    dirs, fcum, rcum = S[13], S[14], S[15]
+    seq, rlen, V, rc, D, alpha, beta, counter = S[SEQ], S[RLEN], S[VEC], S[RC], S[DIST], S[ALPHA], S[BETA], S[COUNTER]
+    dirs, fcum, rcum = S[DIRS], S[FCUM], S[RCUM]
     n = rlen[r]
     bi = INF
     brev = 0
     bound = 0
     for rev in range(2 if e > s else 1):
         if g > e:
-            h0, h1, h, b1, c1 = mid_ext(V[0, r, s - 1, 0], V[0, r, s - 1, 1], seq[r, s - 1], r, e + 1, g, 0, seq,
+            h0, h1, h, b1, c1 = mid_ext(V[PRE, r, s - 1, 0], V[PRE, r, s - 1, 1], seq[r, s - 1], r, e + 1, g, 0, seq,
                                         dirs, fcum, rcum, D)
             h0, h1, h, b2, c2 = mid_ext(h0, h1, h, r, s, e, rev, seq, dirs, fcum, rcum, D)
-            x = join(h0, h1, h, V[1, r, g + 1, 0], V[1, r, g + 1, 1], seq[r, g + 1], D)
+            x = join(h0, h1, h, V[SUF, r, g + 1, 0], V[SUF, r, g + 1, 1], seq[r, g + 1], D)
         else:
-            h0, h1, h, b1, c1 = mid_ext(V[0, r, g, 0], V[0, r, g, 1], seq[r, g], r, s, e, rev, seq, dirs, fcum,
+            h0, h1, h, b1, c1 = mid_ext(V[PRE, r, g, 0], V[PRE, r, g, 1], seq[r, g], r, s, e, rev, seq, dirs, fcum,
                                         rcum, D)
             h0, h1, h, b2, c2 = mid_ext(h0, h1, h, r, g + 1, s - 1, 0, seq, dirs, fcum, rcum, D)
-            x = join(h0, h1, h, V[1, r, e + 1, 0], V[1, r, e + 1, 1], seq[r, e + 1], D)
-        counter[0] += c1 + c2
+            x = join(h0, h1, h, V[SUF, r, e + 1, 0], V[SUF, r, e + 1, 1], seq[r, e + 1], D)
+        counter[EVALUATIONS] += c1 + c2
         if x < bi:
             bi = x
             brev = rev
             bound = max(b1, b2)
-    c = S[19][r] + alpha[r] * bi + beta[r] * rc[r, 1]
-    if not accept(c, 0.0, rc[r, 2], cur, oth, is_max, eps):
+    c = S[OFF][r] + alpha[r] * bi + beta[r] * rc[r, WORK]
+    if not accept(c, 0.0, rc[r, COST], cur, oth, is_max, eps):
         return False
-    P, cnt = WS[0], WS[1]
-    WS[2][0] = r
+    P, cnt = WS[PIECES], WS[N_PIECES]
+    WS[ROUTES][0] = r
     if g > e:
         setp(P, 0, 0, r, 1, s - 1, 0)
         setp(P, 0, 1, r, e + 1, g, 0)
@@ -790,31 +857,31 @@ def try_move_intra(r, s, e, g, cur, oth, S, WS, eps, is_max):  # pragma: no cove
 @_inline
 def try_swap_intra(r, s1, e1, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
     """Exchange positions s1..e1 and s2..e2 (e1 < s2) of route r, each in its better orientation."""
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
-    dirs, fcum, rcum = S[13], S[14], S[15]
+    seq, rlen, V, rc, D, alpha, beta, counter = S[SEQ], S[RLEN], S[VEC], S[RC], S[DIST], S[ALPHA], S[BETA], S[COUNTER]
+    dirs, fcum, rcum = S[DIRS], S[FCUM], S[RCUM]
     n = rlen[r]
     bi = INF
     ba = 0
     bb = 0
     bound = 0
     for rb in range(2 if e2 > s2 else 1):
-        g0, g1, g = chain_ext(V[0, r, s1 - 1, 0], V[0, r, s1 - 1, 1], seq[r, s1 - 1], seq, r, s2, e2, rb, D)
+        g0, g1, g = chain_ext(V[PRE, r, s1 - 1, 0], V[PRE, r, s1 - 1, 1], seq[r, s1 - 1], seq, r, s2, e2, rb, D)
         g0, g1, g, bd, c = mid_ext(g0, g1, g, r, e1 + 1, s2 - 1, 0, seq, dirs, fcum, rcum, D)
-        counter[0] += c
+        counter[EVALUATIONS] += c
         for ra in range(2 if e1 > s1 else 1):
             h0, h1, h = chain_ext(g0, g1, g, seq, r, s1, e1, ra, D)
-            x = join(h0, h1, h, V[1, r, e2 + 1, 0], V[1, r, e2 + 1, 1], seq[r, e2 + 1], D)
-            counter[0] += 1
+            x = join(h0, h1, h, V[SUF, r, e2 + 1, 0], V[SUF, r, e2 + 1, 1], seq[r, e2 + 1], D)
+            counter[EVALUATIONS] += 1
             if x < bi:
                 bi = x
                 ba = ra
                 bb = rb
                 bound = bd
-    c = S[19][r] + alpha[r] * bi + beta[r] * rc[r, 1]
-    if not accept(c, 0.0, rc[r, 2], cur, oth, is_max, eps):
+    c = S[OFF][r] + alpha[r] * bi + beta[r] * rc[r, WORK]
+    if not accept(c, 0.0, rc[r, COST], cur, oth, is_max, eps):
         return False
-    P, cnt = WS[0], WS[1]
-    WS[2][0] = r
+    P, cnt = WS[PIECES], WS[N_PIECES]
+    WS[ROUTES][0] = r
     setp(P, 0, 0, r, 1, s1 - 1, 0)
     setp(P, 0, 1, r, s2, e2, bb)
     setp(P, 0, 2, r, e1 + 1, s2 - 1, 0)
@@ -827,17 +894,17 @@ def try_swap_intra(r, s1, e1, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: 
 @_inline
 def try_reverse(r, a, b, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
     """2-opt inside route r: drive positions a..b in reverse order."""
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
-    dirs, fcum, rcum = S[13], S[14], S[15]
-    h0, h1, h, bound, steps = mid_ext(V[0, r, a - 1, 0], V[0, r, a - 1, 1], seq[r, a - 1], r, a, b, 1, seq, dirs,
+    seq, rlen, V, rc, D, alpha, beta, counter = S[SEQ], S[RLEN], S[VEC], S[RC], S[DIST], S[ALPHA], S[BETA], S[COUNTER]
+    dirs, fcum, rcum = S[DIRS], S[FCUM], S[RCUM]
+    h0, h1, h, bound, steps = mid_ext(V[PRE, r, a - 1, 0], V[PRE, r, a - 1, 1], seq[r, a - 1], r, a, b, 1, seq, dirs,
                                       fcum, rcum, D)
-    x = join(h0, h1, h, V[1, r, b + 1, 0], V[1, r, b + 1, 1], seq[r, b + 1], D)
-    counter[0] += steps
-    c = S[19][r] + alpha[r] * x + beta[r] * rc[r, 1]
-    if not accept(c, 0.0, rc[r, 2], cur, oth, is_max, eps):
+    x = join(h0, h1, h, V[SUF, r, b + 1, 0], V[SUF, r, b + 1, 1], seq[r, b + 1], D)
+    counter[EVALUATIONS] += steps
+    c = S[OFF][r] + alpha[r] * x + beta[r] * rc[r, WORK]
+    if not accept(c, 0.0, rc[r, COST], cur, oth, is_max, eps):
         return False
-    P, cnt = WS[0], WS[1]
-    WS[2][0] = r
+    P, cnt = WS[PIECES], WS[N_PIECES]
+    WS[ROUTES][0] = r
     setp(P, 0, 0, r, 1, a - 1, 0)
     setp(P, 0, 1, r, a, b, 1)
     setp(P, 0, 2, r, b + 1, rlen[r], 0)
@@ -850,8 +917,8 @@ def segments_at(u, k, which, S):  # pragma: no cover - compiled
     """Positions (s, e) of candidate segment ``which`` at line u: 0..5 are the chains of k lines starting
     (even) or ending (odd) at u; 6, 7, 8 the field block of u, its part from u, its part up to u
     (only for blocks longer than 3 lines, and parts different from the block). (0, -1): none."""
-    rlen, rof, pof = S[1], S[2], S[3]
-    bst, ben = S[16], S[17]
+    rlen, rof, pof = S[RLEN], S[ROF], S[POF]
+    bst, ben = S[BST], S[BEN]
     r = rof[u]
     i = pof[u]
     n = rlen[r]
@@ -884,7 +951,8 @@ def segments_at(u, k, which, S):  # pragma: no cover - compiled
 @_hot
 def moves_inter(u, v, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
     """Moves between line u and line v of another route."""
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
+    seq, rlen, rof, pof, V, wcum, rc = S[SEQ], S[RLEN], S[ROF], S[POF], S[VEC], S[WCUM], S[RC]
+    D, counter = S[DIST], S[COUNTER]
     r1 = rof[u]
     i = pof[u]
     r2 = rof[v]
@@ -911,53 +979,55 @@ def moves_inter(u, v, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compi
             if try_swap(r1, i, i + k1 - 1, r2, j, j + k2 - 1, cur, oth, S, WS, eps, is_max):
                 return True
     # 2-opt*: exchange route ends (see the kinds below)
-    W1 = rc[r1, 1]
-    W2 = rc[r2, 1]
-    old = rc[r1, 2] + rc[r2, 2]
-    node = S[21]
-    ends = node[r1, 1] == node[r2, 1]  # kinds 0, 1 keep each route's start and swap its end
+    W1 = rc[r1, WORK]
+    W2 = rc[r2, WORK]
+    old = rc[r1, COST] + rc[r2, COST]
+    node = S[NODE]
+    ends = node[r1, END] == node[r2, END]  # kinds 0, 1 keep each route's start and swap its end
     # kinds 2, 3 drive parts backwards: the four ends must be one node
-    one = ends and node[r1, 0] == node[r2, 0] and node[r1, 0] == node[r1, 1]
+    one = ends and node[r1, START] == node[r2, START] and node[r1, START] == node[r1, END]
     for kind in range(4):
         if not (ends if kind < 2 else one):
             continue
         if kind == 0:  # A u v E / C B
-            ia = join(V[0, r1, i, 0], V[0, r1, i, 1], seq[r1, i], V[1, r2, j, 0], V[1, r2, j, 1], seq[r2, j], D)
+            ia = join(V[PRE, r1, i, 0], V[PRE, r1, i, 1], seq[r1, i], V[SUF, r2, j, 0], V[SUF, r2, j, 1], seq[r2, j], D)
             wa = wcum[r1, i] + W2 - wcum[r2, j - 1]
             na = i + n2 - j + 1
-            ib = join(V[0, r2, j - 1, 0], V[0, r2, j - 1, 1], seq[r2, j - 1],
-                      V[1, r1, i + 1, 0], V[1, r1, i + 1, 1], seq[r1, i + 1], D)
+            ib = join(V[PRE, r2, j - 1, 0], V[PRE, r2, j - 1, 1], seq[r2, j - 1],
+                      V[SUF, r1, i + 1, 0], V[SUF, r1, i + 1, 1], seq[r1, i + 1], D)
             wb = wcum[r2, j - 1] + W1 - wcum[r1, i]
             nb = j - 1 + n1 - i
         elif kind == 1:  # A E / C v u B
-            ia = join(V[0, r1, i - 1, 0], V[0, r1, i - 1, 1], seq[r1, i - 1],
-                      V[1, r2, j + 1, 0], V[1, r2, j + 1, 1], seq[r2, j + 1], D)
+            ia = join(V[PRE, r1, i - 1, 0], V[PRE, r1, i - 1, 1], seq[r1, i - 1],
+                      V[SUF, r2, j + 1, 0], V[SUF, r2, j + 1, 1], seq[r2, j + 1], D)
             wa = wcum[r1, i - 1] + W2 - wcum[r2, j]
             na = i - 1 + n2 - j
-            ib = join(V[0, r2, j, 0], V[0, r2, j, 1], seq[r2, j], V[1, r1, i, 0], V[1, r1, i, 1], seq[r1, i], D)
+            ib = join(V[PRE, r2, j, 0], V[PRE, r2, j, 1], seq[r2, j], V[SUF, r1, i, 0], V[SUF, r1, i, 1], seq[r1, i], D)
             wb = wcum[r2, j] + W1 - wcum[r1, i - 1]
             nb = j + n1 - i + 1
         elif kind == 2:  # A u v C^R / B^R E
-            ia = join(V[0, r1, i, 0], V[0, r1, i, 1], seq[r1, i], V[3, r2, j, 0], V[3, r2, j, 1], seq[r2, j], D)
+            ia = join(V[PRE, r1, i, 0], V[PRE, r1, i, 1], seq[r1, i],
+                      V[RPRE, r2, j, 0], V[RPRE, r2, j, 1], seq[r2, j], D)
             wa = wcum[r1, i] + wcum[r2, j]
             na = i + j
-            ib = join(V[2, r1, i + 1, 0], V[2, r1, i + 1, 1], seq[r1, i + 1],
-                      V[1, r2, j + 1, 0], V[1, r2, j + 1, 1], seq[r2, j + 1], D)
+            ib = join(V[RSUF, r1, i + 1, 0], V[RSUF, r1, i + 1, 1], seq[r1, i + 1],
+                      V[SUF, r2, j + 1, 0], V[SUF, r2, j + 1, 1], seq[r2, j + 1], D)
             wb = W1 - wcum[r1, i] + W2 - wcum[r2, j]
             nb = n1 - i + n2 - j
         else:  # E^R v u B / A C^R
-            ia = join(V[2, r2, j, 0], V[2, r2, j, 1], seq[r2, j], V[1, r1, i, 0], V[1, r1, i, 1], seq[r1, i], D)
+            ia = join(V[RSUF, r2, j, 0], V[RSUF, r2, j, 1], seq[r2, j],
+                      V[SUF, r1, i, 0], V[SUF, r1, i, 1], seq[r1, i], D)
             wa = W2 - wcum[r2, j - 1] + W1 - wcum[r1, i - 1]
             na = n2 - j + 1 + n1 - i + 1
-            ib = join(V[0, r1, i - 1, 0], V[0, r1, i - 1, 1], seq[r1, i - 1],
-                      V[3, r2, j - 1, 0], V[3, r2, j - 1, 1], seq[r2, j - 1], D)
+            ib = join(V[PRE, r1, i - 1, 0], V[PRE, r1, i - 1, 1], seq[r1, i - 1],
+                      V[RPRE, r2, j - 1, 0], V[RPRE, r2, j - 1, 1], seq[r2, j - 1], D)
             wb = wcum[r1, i - 1] + wcum[r2, j - 1]
             nb = i - 1 + j - 1
-        counter[0] += 2
+        counter[EVALUATIONS] += 2
         fl, p1, p2 = decide(ia, wa, na, ib, wb, nb, r1, r2, S, old, cur, oth, is_max, eps)
         if fl < 0:
             continue
-        P, cnt, rt = WS[0], WS[1], WS[2]
+        P, cnt, rt = WS[PIECES], WS[N_PIECES], WS[ROUTES]
         rt[0] = r1
         rt[1] = r2
         if kind == 0:
@@ -989,7 +1059,7 @@ def moves_inter(u, v, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compi
 @_hot
 def moves_intra(u, v, window, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
     """Moves between line u and line v of the same route."""
-    rlen, rof, pof = S[1], S[2], S[3]
+    rlen, rof, pof = S[RLEN], S[ROF], S[POF]
     r = rof[u]
     i = pof[u]
     j = pof[v]
@@ -1035,7 +1105,7 @@ def outside_max(rc, r1, r2):  # pragma: no cover - compiled
     cur = 0.0
     oth = 0.0
     for r in range(rc.shape[0]):
-        c = rc[r, 2]
+        c = rc[r, COST]
         if c > cur:
             cur = c
         if r != r1 and r != r2 and c > oth:
@@ -1046,7 +1116,8 @@ def outside_max(rc, r1, r2):  # pragma: no cover - compiled
 @_hot
 def moves_empty(u, S, WS, eps, is_max):  # pragma: no cover - compiled
     """Chains and field blocks at u to an idle machine, and the end of u's route after u to an idle machine."""
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
+    seq, rlen, rof, pof, V, wcum, rc = S[SEQ], S[RLEN], S[ROF], S[POF], S[VEC], S[WCUM], S[RC]
+    D, counter = S[DIST], S[COUNTER]
     M = rlen.size
     for r2 in range(M):
         if rlen[r2] != 0:
@@ -1062,24 +1133,24 @@ def moves_empty(u, S, WS, eps, is_max):  # pragma: no cover - compiled
                     continue
                 if try_relocate(r1, s, e, r2, 0, cur, oth, S, WS, eps, is_max):
                     return True
-        node = S[21]
-        if i < n1 and (node[r1, 1] == node[r2, 1] or node[r1, 1] == node[r2, 0]):
+        node = S[NODE]
+        if i < n1 and (node[r1, END] == node[r2, END] or node[r1, END] == node[r2, START]):
             # r1 keeps positions 1..i; r2 (from its start to its end) takes the rest, forwards when
             # the two end at one node, backwards (from r1's end) when r2 starts where r1 ends
-            ia = join(V[0, r1, i, 0], V[0, r1, i, 1], seq[r1, i], 0.0, 0.0, node[r1, 1], D)
+            ia = join(V[PRE, r1, i, 0], V[PRE, r1, i, 1], seq[r1, i], 0.0, 0.0, node[r1, END], D)
             b0 = INF
             b1 = INF
-            if node[r1, 1] == node[r2, 1]:
-                b0 = join(0.0, 0.0, node[r2, 0], V[1, r1, i + 1, 0], V[1, r1, i + 1, 1], seq[r1, i + 1], D)
-            if node[r1, 1] == node[r2, 0]:
-                b1 = join(V[2, r1, i + 1, 0], V[2, r1, i + 1, 1], seq[r1, i + 1], 0.0, 0.0, node[r2, 1], D)
-            counter[0] += 2
+            if node[r1, END] == node[r2, END]:
+                b0 = join(0.0, 0.0, node[r2, START], V[SUF, r1, i + 1, 0], V[SUF, r1, i + 1, 1], seq[r1, i + 1], D)
+            if node[r1, END] == node[r2, START]:
+                b1 = join(V[RSUF, r1, i + 1, 0], V[RSUF, r1, i + 1, 1], seq[r1, i + 1], 0.0, 0.0, node[r2, END], D)
+            counter[EVALUATIONS] += 2
             ib = min(b0, b1)
             wa = wcum[r1, i]
-            fl, p1, p2 = decide(ia, wa, i, ib, rc[r1, 1] - wa, n1 - i, r1, r2, S,
-                                rc[r1, 2] + rc[r2, 2], cur, oth, is_max, eps)
+            fl, p1, p2 = decide(ia, wa, i, ib, rc[r1, WORK] - wa, n1 - i, r1, r2, S,
+                                rc[r1, COST] + rc[r2, COST], cur, oth, is_max, eps)
             if fl >= 0:
-                P, cnt, rt = WS[0], WS[1], WS[2]
+                P, cnt, rt = WS[PIECES], WS[N_PIECES], WS[ROUTES]
                 rt[0] = r1
                 rt[1] = r2
                 setp(P, 0, 0, r1, 1, i, 0)
@@ -1094,11 +1165,11 @@ def moves_empty(u, S, WS, eps, is_max):  # pragma: no cover - compiled
 def moves_critical(S, WS, eps, budget):  # pragma: no cover - compiled
     """Makespan: every chain (1-3 lines) and field block of the longest route to every place of every
     other route, and every single-line exchange with another route. True once a move was found."""
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
+    seq, rlen, rc, counter = S[SEQ], S[RLEN], S[RC], S[COUNTER]
     M = rlen.size
     c = 0
     for r in range(M):
-        if rc[r, 2] > rc[c, 2]:
+        if rc[r, COST] > rc[c, COST]:
             c = r
     n = rlen[c]
     for i in range(1, n + 1):
@@ -1120,7 +1191,7 @@ def moves_critical(S, WS, eps, budget):  # pragma: no cover - compiled
             for p in range(1, rlen[r] + 1):
                 if try_swap(c, i, i, r, p, p, cur, oth, S, WS, eps, True):
                     return True
-        if counter[0] > budget:
+        if counter[EVALUATIONS] > budget:
             return False
     return False
 
@@ -1128,8 +1199,8 @@ def moves_critical(S, WS, eps, budget):  # pragma: no cover - compiled
 @_hot
 def swap_machines(S, WS, eps, is_max):  # pragma: no cover - compiled
     """Two machines exchange their routes when that improves the plan; True when one pair does."""
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
-    P, cnt, rt = WS[0], WS[1], WS[2]
+    rlen, rc, counter = S[RLEN], S[RC], S[COUNTER]
+    P, cnt, rt = WS[PIECES], WS[N_PIECES], WS[ROUTES]
     M = rlen.size
     for r1 in range(M):
         for r2 in range(r1 + 1, M):
@@ -1138,10 +1209,10 @@ def swap_machines(S, WS, eps, is_max):  # pragma: no cover - compiled
             if same_type(S, r1, r2) or not same_place(S, r1, r2):
                 continue
             cur, oth = outside_max(rc, r1, r2)
-            c1 = rcost(S, r1, rc[r2, 0], rc[r2, 1], rlen[r2])
-            c2 = rcost(S, r2, rc[r1, 0], rc[r1, 1], rlen[r1])
-            counter[0] += 1
-            if accept(c1, c2, rc[r1, 2] + rc[r2, 2], cur, oth, is_max, eps):
+            c1 = rcost(S, r1, rc[r2, IDLE], rc[r2, WORK], rlen[r2])
+            c2 = rcost(S, r2, rc[r1, IDLE], rc[r1, WORK], rlen[r1])
+            counter[EVALUATIONS] += 1
+            if accept(c1, c2, rc[r1, COST] + rc[r2, COST], cur, oth, is_max, eps):
                 rt[0] = r1
                 rt[1] = r2
                 setp(P, 0, 0, r1, 1, rlen[r1], 0)
@@ -1160,17 +1231,17 @@ def local_search(order, neigh, window, S, WS, eps, is_max, budget):  # pragma: n
     whose neighbourhood of u is explored (-1 padded); ``window``: largest
     position gap of a move inside one route. A pair (u, v) is skipped when
     neither route changed since u was last tried (HGS's bookkeeping). Stops
-    early once the evaluation counter ``S[12][0]`` exceeds ``budget`` and then
-    resumes where it stopped on the next call (``WS[3]``); returns True when a
+    early once the evaluation counter ``S[COUNTER][EVALUATIONS]`` exceeds ``budget`` and then
+    resumes where it stopped on the next call (``WS[RESUME]``); returns True when a
     local optimum was reached.
     """
-    seq, rlen, rof, pof, V, wcum, rc, D, length, alpha, beta, buf, counter = S[:13]
-    prog, rmod, tested, step = WS[3], WS[4], WS[5], WS[6]
+    rof, rc, counter = S[ROF], S[RC], S[COUNTER]
+    prog, rmod, tested, step = WS[RESUME], WS[MODIFIED], WS[TESTED], WS[STEP]
     G = neigh.shape[1]
     L = order.size
     while True:
-        improved = prog[1] == 1
-        for idx in range(prog[0], L):
+        improved = prog[RESUME_IMPROVED] == 1
+        for idx in range(prog[RESUME_AT], L):
             u = order[idx]
             last = tested[u]
             tested[u] = step[0]
@@ -1193,26 +1264,26 @@ def local_search(order, neigh, window, S, WS, eps, is_max, budget):  # pragma: n
             if moves_empty(u, S, WS, eps, is_max):
                 apply_move(S, WS)
                 improved = True
-            if counter[0] > budget:
-                prog[0] = idx + 1
-                prog[1] = 1 if improved else 0
+            if counter[EVALUATIONS] > budget:
+                prog[RESUME_AT] = idx + 1
+                prog[RESUME_IMPROVED] = 1 if improved else 0
                 return False
-        prog[0] = L
+        prog[RESUME_AT] = L
         if not improved and is_max:
             while moves_critical(S, WS, eps, budget):
                 apply_move(S, WS)
                 improved = True
-                if counter[0] > budget:
-                    prog[1] = 1
+                if counter[EVALUATIONS] > budget:
+                    prog[RESUME_IMPROVED] = 1
                     return False
         if swap_machines(S, WS, eps, is_max):
             apply_move(S, WS)
             improved = True
-        prog[0] = 0
-        prog[1] = 0
+        prog[RESUME_AT] = 0
+        prog[RESUME_IMPROVED] = 0
         if not improved:
             return True
-        if counter[0] > budget:
+        if counter[EVALUATIONS] > budget:
             return False
 
 
@@ -1225,7 +1296,8 @@ ENTRY_POINTS = ("route_entrances", "piece_tables", "split_types", "split_order",
 def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarray, beta: np.ndarray,
               line_field: np.ndarray | None = None, off: np.ndarray | None = None, em: np.ndarray | None = None,
               node: np.ndarray | None = None):
-    """Fresh (empty) state tuple S and workspace tuple WS for L lines and M machines.
+    """Fresh (empty) state tuple S and workspace tuple WS for L lines and M machines (slots: ``SEQ`` ..
+    ``NODE`` and ``PIECES`` .. ``MOVE``).
 
     Per machine k: cost ``off[k] + alpha[k] idle + beta[k] work`` (default
     off 0), empty-route idle ``em[k]`` (default 0), ``node[k] = (start node,
@@ -1238,7 +1310,7 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
         node = np.zeros((M, 3), np.int64)
         keys: dict = {}
         for k in range(M):
-            node[k, 2] = keys.setdefault((float(alpha[k]), float(beta[k])), len(keys))
+            node[k, TYPE] = keys.setdefault((float(alpha[k]), float(beta[k])), len(keys))
     node = np.ascontiguousarray(node, dtype=np.int64)
     seq = np.zeros((M, L + 2), np.int64)
     rlen = np.zeros(M, np.int64)
@@ -1249,16 +1321,30 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
     rc = np.zeros((M, 3))
     buf = np.zeros((2, L + 2), np.int64)
     counter = np.zeros(2, np.int64)
-    S = (seq, rlen, rof, pof, V, wcum, rc, np.ascontiguousarray(D, dtype=np.float64),
-         np.ascontiguousarray(length, dtype=np.float64), np.ascontiguousarray(alpha, dtype=np.float64),
-         np.ascontiguousarray(beta, dtype=np.float64), buf, counter,
-         np.zeros((M, L + 2), np.int64), np.zeros((M, L + 2)), np.zeros((M, L + 2)),
-         np.zeros((M, L + 2), np.int64), np.zeros((M, L + 2), np.int64),
-         np.array(np.arange(-1, L) if line_field is None else line_field, dtype=np.int64), off, em, node)
-    WS = (np.zeros((2, MAX_PIECES, 4), np.int64), np.zeros(2, np.int64), np.zeros(2, np.int64),
-          np.zeros(2, np.int64), np.zeros(M, np.int64), np.full(L + 1, -1, np.int64), np.ones(1, np.int64),
-          np.zeros(2), np.zeros(3, np.int64))
-    return S, WS
+    S: list = [None] * STATE_SLOTS
+    S[SEQ], S[RLEN], S[ROF], S[POF], S[VEC], S[WCUM], S[RC] = seq, rlen, rof, pof, V, wcum, rc
+    S[DIST] = np.ascontiguousarray(D, dtype=np.float64)
+    S[LENGTH] = np.ascontiguousarray(length, dtype=np.float64)
+    S[ALPHA] = np.ascontiguousarray(alpha, dtype=np.float64)
+    S[BETA] = np.ascontiguousarray(beta, dtype=np.float64)
+    S[BUF], S[COUNTER] = buf, counter
+    S[DIRS], S[FCUM], S[RCUM] = np.zeros((M, L + 2), np.int64), np.zeros((M, L + 2)), np.zeros((M, L + 2))
+    S[BST], S[BEN] = np.zeros((M, L + 2), np.int64), np.zeros((M, L + 2), np.int64)
+    S[LINE_FIELD] = np.array(np.arange(-1, L) if line_field is None else line_field, dtype=np.int64)
+    S[OFF], S[EM], S[NODE] = off, em, node
+    WS: list = [None] * WORKSPACE_SLOTS
+    WS[PIECES] = np.zeros((2, MAX_PIECES, 4), np.int64)
+    WS[N_PIECES], WS[ROUTES], WS[RESUME] = np.zeros(2, np.int64), np.zeros(2, np.int64), np.zeros(2, np.int64)
+    WS[MODIFIED], WS[TESTED], WS[STEP] = np.zeros(M, np.int64), np.full(L + 1, -1, np.int64), np.ones(1, np.int64)
+    WS[PREDICTED], WS[MOVE] = np.zeros(2), np.zeros(3, np.int64)
+    assert all(x is not None for x in S + WS)
+    return tuple(S), tuple(WS)
+
+
+def split_args(S: tuple) -> tuple:
+    """The state's arrays that :func:`split_types` and :func:`split_order` take after the tour: D, length,
+    alpha, beta, off, em, node."""
+    return S[DIST], S[LENGTH], S[ALPHA], S[BETA], S[OFF], S[EM], S[NODE]
 
 
 def interpreted() -> ModuleType:

@@ -77,7 +77,7 @@ def test_split_kernels_match_the_reference(objective):
         pieces, value = mk.split_types(tour, D, ll, *fleet(inst, objective), members, counts, objective == "time")
         ref = optimal_split(inst, tour.tolist(), objective)
         assert value == pytest.approx(ref.value, rel=1e-9, abs=1e-12)
-        routes = [mk.route_entrances(tour[a:b], D, km.node[k, 0], km.node[k, 1])[0]
+        routes = [mk.route_entrances(tour[a:b], D, km.node[k, mk.START], km.node[k, mk.END])[0]
                   for k, (a, b) in enumerate(pieces)]
         plan = Solution(tuple(tuple(zip(tour[a:b].tolist(), e.tolist())) for (a, b), e in zip(pieces, routes)))
         assert evaluate(inst, plan).value(objective) == pytest.approx(value, rel=1e-9, abs=1e-12)
@@ -85,7 +85,7 @@ def test_split_kernels_match_the_reference(objective):
         order = np.arange(inst.n_machines, dtype=np.int64)[::-1].copy()
         p_order, v_order = mk.split_order(tour, D, ll, *fleet(inst, objective), order, objective == "time")
         assert v_order >= value * (1 - 1e-12) - 1e-12
-        routes = [mk.route_entrances(tour[a:b], D, km.node[k, 0], km.node[k, 1])[0]
+        routes = [mk.route_entrances(tour[a:b], D, km.node[k, mk.START], km.node[k, mk.END])[0]
                   for k, (a, b) in enumerate(p_order)]
         plan = Solution(tuple(tuple(zip(tour[a:b].tolist(), e.tolist())) for (a, b), e in zip(p_order, routes)))
         assert evaluate(inst, plan).value(objective) == pytest.approx(v_order, rel=1e-9, abs=1e-12)
@@ -96,7 +96,7 @@ def run_local_search(inst, objective, tour, window=100, seed=0):
     S, WS = mk.new_state(inst.n_lines, inst.n_machines, np.array(inst.flat_distance),
                          np.array(inst.line_length), alpha, beta, inst.line_field, off, em, node)
     order = np.arange(inst.n_machines, dtype=np.int64)
-    pieces, start = mk.split_order(tour, S[7], S[8], S[9], S[10], S[19], S[20], S[21], order, objective == "time")
+    pieces, start = mk.split_order(tour, *mk.split_args(S), order, objective == "time")
     mk.load_routes(pieces, tour, S)
     L = inst.n_lines
     G = min(8, L - 1)
@@ -108,21 +108,22 @@ def run_local_search(inst, objective, tour, window=100, seed=0):
             neigh[u, :G] = rng.permutation(others)[:G]
     assert mk.local_search(rng.permutation(np.arange(1, L + 1)).astype(np.int64), neigh, window, S, WS,
                            1e-9, objective == "time", 10 ** 9)
-    routes = [S[0][r, 1:S[1][r] + 1].copy() for r in range(inst.n_machines)]
-    plan = Solution(tuple(tuple(zip(x.tolist(), mk.route_entrances(x, S[7], node[k, 0], node[k, 1])[0].tolist()))
+    routes = [S[mk.SEQ][r, 1:S[mk.RLEN][r] + 1].copy() for r in range(inst.n_machines)]
+    ends = [(node[k, mk.START], node[k, mk.END]) for k in range(inst.n_machines)]
+    plan = Solution(tuple(tuple(zip(x.tolist(), mk.route_entrances(x, S[mk.DIST], *ends[k])[0].tolist()))
                           for k, x in enumerate(routes)))
     return S, plan, start
 
 
 @pytest.mark.parametrize("objective", OBJECTIVES)
 def test_local_search_scores_every_move_exactly_and_only_improves(objective):
-    """counter[1] == 0: every applied move's O(1) score equals the recomputed route costs;
+    """counter[MISMATCHES] == 0: every applied move's O(1) score equals the recomputed route costs;
     the final state is the evaluator's value of its plan, never worse than the start."""
     for inst, tour in cases(60, max_lines=14):
         S, plan, start = run_local_search(inst, objective, tour)
-        assert S[12][1] == 0
+        assert S[mk.COUNTER][mk.MISMATCHES] == 0
         ev = evaluate(inst, plan)
-        costs = S[6][:, 2]
+        costs = S[mk.RC][:, mk.COST]
         value = costs.max() if objective == "time" else costs.sum()
         assert ev.value(objective) == pytest.approx(value, rel=1e-9, abs=1e-9)
         assert value <= start * (1 + 1e-12) + 1e-12
@@ -133,7 +134,7 @@ def test_local_search_on_a_paper_size_farm_with_a_short_window():
     tour = np.random.default_rng(0).permutation(np.arange(1, inst.n_lines + 1)).astype(np.int64)
     for objective in OBJECTIVES:
         S, plan, start = run_local_search(inst, objective, tour, window=5)
-        assert S[12][1] == 0
+        assert S[mk.COUNTER][mk.MISMATCHES] == 0
         assert evaluate(inst, plan).value(objective) < start
 
 
@@ -160,14 +161,14 @@ def test_long_segments_are_scored_by_an_upper_bound_exact_for_short_ones():
                              alpha[:1], beta[:1], inst.line_field)
         pieces = np.array([[0, tour.size]], np.int64)
         mk.load_routes(pieces, tour, S)
-        seq, V, D, dirs, fcum, rcum = S[0], S[4], S[7], S[13], S[14], S[15]
+        seq, V, D, dirs, fcum, rcum = S[mk.SEQ], S[mk.VEC], S[mk.DIST], S[mk.DIRS], S[mk.FCUM], S[mk.RCUM]
         n = tour.size
         # the fixed-direction legs add up to the optimal idle
-        assert fcum[0, n + 1] == pytest.approx(S[6][0, 0], rel=1e-12)
+        assert fcum[0, n + 1] == pytest.approx(S[mk.RC][0, mk.IDLE], rel=1e-12)
         for s in range(1, n + 1):
             for e in range(s, n + 1):
                 for rev in (0, 1):
-                    h = (V[0, 0, s - 1, 0], V[0, 0, s - 1, 1], seq[0, s - 1])
+                    h = (V[mk.PRE, 0, s - 1, 0], V[mk.PRE, 0, s - 1, 1], seq[0, s - 1])
                     exact = mk.chain_ext(*h, seq, 0, s, e, rev, D)
                     bound = mk.seg_ext(*h, 0, s, e, rev, seq, dirs, fcum, rcum, D)
                     assert exact[2] == bound[2]
@@ -175,10 +176,10 @@ def test_long_segments_are_scored_by_an_upper_bound_exact_for_short_ones():
                     if e - s < 2:
                         assert bound[:2] == pytest.approx(exact[:2], rel=1e-12)
                 # the segment as driven now, closed with the rest of the route: the route's idle
-                h = (V[0, 0, s - 1, 0], V[0, 0, s - 1, 1], seq[0, s - 1])
+                h = (V[mk.PRE, 0, s - 1, 0], V[mk.PRE, 0, s - 1, 1], seq[0, s - 1])
                 b = mk.seg_ext(*h, 0, s, e, 0, seq, dirs, fcum, rcum, D)
-                total = mk.join(b[0], b[1], b[2], V[1, 0, e + 1, 0], V[1, 0, e + 1, 1], seq[0, e + 1], D)
-                assert total == pytest.approx(S[6][0, 0], rel=1e-9)
+                total = mk.join(b[0], b[1], b[2], V[mk.SUF, 0, e + 1, 0], V[mk.SUF, 0, e + 1, 1], seq[0, e + 1], D)
+                assert total == pytest.approx(S[mk.RC][0, mk.IDLE], rel=1e-9)
 
 
 def test_field_blocks():
@@ -188,7 +189,7 @@ def test_field_blocks():
     S, _ = mk.new_state(inst.n_lines, 2, np.array(inst.flat_distance), np.array(inst.line_length), alpha, beta,
                         inst.line_field)
     mk.load_routes(np.array([[0, inst.n_lines], [0, 0]], np.int64), lines, S)
-    bst, ben = S[16], S[17]
+    bst, ben = S[mk.BST], S[mk.BEN]
     for i in range(1, inst.n_lines + 1):
         f = inst.line_field[lines[i - 1]]
         block = np.flatnonzero(inst.line_field[lines] == f) + 1
