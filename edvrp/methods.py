@@ -223,7 +223,7 @@ def _memetic(instance: Instance, objective: str, params: Any, *, deadline: Deadl
              warm_start: Solution | None) -> Result:
     from heuristics.memetic import solve_memetic
 
-    return solve_memetic(instance, objective, params, rng=seed, deadline=deadline, warm_start=warm_start)
+    return solve_memetic(instance, objective, params, seed=seed, deadline=deadline, warm_start=warm_start)
 
 
 def _params(module: str, name: str) -> type:

@@ -547,8 +547,8 @@ def order_crossover(rng: np.random.Generator, a: np.ndarray, b: np.ndarray) -> n
 
 # --------------------------------------------------------------------------- the solve
 def solve_memetic(instance: Instance, objective: str, params: MemeticParams | None = None, *,
-                  rng: np.random.Generator | int = 0, deadline: Deadline | None = None,
-                  warm_start: Solution | None = None, _kernels=None) -> Result:
+                  seed: int = 0, deadline: Deadline | None = None, warm_start: Solution | None = None,
+                  _kernels=None) -> Result:
     """Run the memetic search (module docstring) and return the best plan as a :class:`Result`.
 
     Parameters
@@ -556,9 +556,9 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
     instance, objective
         The problem and one of distance, time, fuel (or an alias).
     params : MemeticParams, optional
-    rng : numpy.random.Generator or int
-        The one source of randomness (an int seeds a new generator and is
-        reported as the result's seed).
+    seed : int
+        Seeds the run's one ``numpy.random.Generator`` (``numpy.random.default_rng(seed)``);
+        reported as the result's seed. The same seed and iteration budget give the same plan.
     deadline : Deadline, optional
         Wall-clock limit and interrupt; without one, ``params.iterations``
         must be set.
@@ -574,10 +574,8 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
     t0 = time.perf_counter()
     objective = parse_objective(objective)
     params = params or MemeticParams()
-    seed: int | None = None
-    if not isinstance(rng, np.random.Generator):
-        seed = int(rng)
-        rng = np.random.default_rng(seed)
+    seed = int(seed)
+    rng = np.random.default_rng(seed)
     if deadline is None:
         if params.iterations is None:
             raise EdvrpError("iterations: give an iteration budget or a deadline (time limit)")

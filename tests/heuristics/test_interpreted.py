@@ -70,8 +70,8 @@ def test_interpreted_copy_is_plain_python():
 def test_memetic_search_interpreted_equals_compiled(objective):
     for seed in range(3):
         inst = yard_instance(seed, L=5 + seed)
-        a = solve_memetic(inst, objective, BUDGET, rng=seed)
-        b = solve_memetic(inst, objective, BUDGET, rng=seed, _kernels=mk.interpreted())
+        a = solve_memetic(inst, objective, BUDGET, seed=seed)
+        b = solve_memetic(inst, objective, BUDGET, seed=seed, _kernels=mk.interpreted())
         validate(inst, b.solution)
         assert a.stats.compiled and not b.stats.compiled
         assert b.routes == a.routes and b.value == a.value
@@ -104,6 +104,6 @@ def test_the_cli_solves_with_numba_disabled_as_compiled(tmp_path):
                          cwd=ROOT, capture_output=True, text=True, env=env, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     got = json.loads(out.stdout)
-    want = solve_memetic(inst, "time", MemeticParams(iterations=4), rng=3)
+    want = solve_memetic(inst, "time", MemeticParams(iterations=4), seed=3)
     assert got["values"]["time"] == pytest.approx(want.value, rel=1e-12)
     assert [[list(s) for s in r] for r in want.routes] == got["routes"]

@@ -44,7 +44,7 @@ def test_reaches_the_brute_force_optimum(objective):
     hits = 0
     for seed in range(60):
         inst = tiny(seed)
-        res = solve_memetic(inst, objective, BUDGET, rng=seed)
+        res = solve_memetic(inst, objective, BUDGET, seed=seed)
         opt = solve_brute(inst, objective).values[objective]
         assert res.value >= opt * (1 - 1e-9) - 1e-9  # never below the optimum: it is a real plan
         hits += res.value <= opt * (1 + 1e-9) + 1e-9
@@ -73,7 +73,7 @@ def test_reaches_the_brute_force_optimum_with_yards_and_ready_times(objective):
     for seed in range(40):
         inst = tiny_yards(seed)
         assert not inst.paper_case or inst.n_yards == 0
-        res = solve_memetic(inst, objective, BUDGET, rng=seed)
+        res = solve_memetic(inst, objective, BUDGET, seed=seed)
         validate(inst, res.solution)
         opt = solve_brute(inst, objective).values[objective]
         assert res.value >= opt * (1 - 1e-9) - 1e-9
@@ -87,7 +87,7 @@ def test_valid_result_on_small_shapes(shape):
     L, M = shape
     inst = random_matrix_instance(np.random.default_rng(L * 7 + M), L, M, break_triangle=True)
     for objective in OBJECTIVES:
-        res = solve_memetic(inst, objective, BUDGET, rng=1)
+        res = solve_memetic(inst, objective, BUDGET, seed=1)
         validate(inst, res.solution)
         assert len(res.routes) == M
         assert res.value == evaluate(inst, res.solution).value(objective)
@@ -104,9 +104,9 @@ def farm():
 def test_same_seed_same_plan(farm):
     p = MemeticParams(iterations=30, population=6, offspring=6)
     for objective in OBJECTIVES:
-        a = solve_memetic(farm, objective, p, rng=7)
-        b = solve_memetic(farm, objective, p, rng=np.random.default_rng(7))
-        assert a.routes == b.routes and a.value == b.value
+        a = solve_memetic(farm, objective, p, seed=7)
+        b = solve_memetic(farm, objective, p, seed=7)
+        assert a.routes == b.routes and a.value == b.value and a.seed == b.seed == 7
         assert a.stats.iterations == 30 and a.stats.score_mismatches == 0
 
 
@@ -117,14 +117,14 @@ def test_warm_start_is_never_worse(farm):
     brief = MemeticParams(iterations=0, population=2, offspring=1, initial=1, elite=1)
     for objective in OBJECTIVES:
         v0 = evaluate(farm, start).value(objective)
-        res = solve_memetic(farm, objective, brief, rng=0, warm_start=start)
+        res = solve_memetic(farm, objective, brief, seed=0, warm_start=start)
         assert res.warm_start_accepted is True
         assert res.value <= v0
     # a start that is already the optimum stays optimal
     inst = tiny(4)
     for objective in OBJECTIVES:
         opt = solve_brute(inst, objective)
-        res = solve_memetic(inst, objective, brief, rng=0, warm_start=opt)
+        res = solve_memetic(inst, objective, brief, seed=0, warm_start=opt)
         assert res.value <= opt.values[objective] * (1 + 1e-12)
 
 
@@ -160,7 +160,7 @@ def test_carp_instance_with_passable_lines():
 
     inst = read_carp(DATA / "gdb1.dat", machines=3)
     for objective in OBJECTIVES:
-        res = solve_memetic(inst, objective, BUDGET, rng=0)
+        res = solve_memetic(inst, objective, BUDGET, seed=0)
         validate(inst, res.solution)
         assert res.stats.score_mismatches == 0
 

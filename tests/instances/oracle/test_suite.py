@@ -138,7 +138,7 @@ def test_memetic_finds_the_proven_optima():
     params = MemeticParams(iterations=20, population=8, offspring=8)
     misses = []
     for r in ROWS:
-        res = solve_memetic(_inst(r), r["objective"], params, rng=0)
+        res = solve_memetic(_inst(r), r["objective"], params, seed=0)
         gap = res.value / r["optimum"] - 1
         assert gap >= -1e-9, (r["farm"], r["objective"])  # never below a proven optimum
         if gap > 1e-6:
