@@ -64,7 +64,7 @@ _EXPORTS: dict[str, str] = {
     "OGAParams": "heuristics.params",
     "RandParams": "heuristics.params",
     "MipParams": "models.mip.params",
-    "RoutingParams": "models.routing",
+    "RoutingParams": "models.routing_params",
     # methods by their own functions
     "simple_plan": "heuristics.simple",
     "solve_brute": "models.brute",

@@ -12,9 +12,12 @@ and run through :func:`solve`, which
   evaluator has validated and re-scored (and :func:`solve` checks that once
   more: a method's own number is never reported).
 
-Adding a method: write ``run(instance, objective, params, *, deadline, seed,
-warm_start) -> Result`` and :func:`register` it with its parameter class and its
-capability flags (``heuristic``, ``warm_start``, ``iterations``, ``threads``, ...):
+Adding a method: write its solver with the keyword tail every direct solver has,
+``solve_X(instance, objective, params=None, *, seed=0, deadline=None, warm_start=None)
+-> Result`` (a solver that cannot use a warm start raises :class:`EdvrpError` when given
+one), a :class:`Runner` that imports and calls it, and :func:`register` it with its
+parameter class (a light module: no solver import; fields with ``metadata["cli"]`` become
+``edvrp solve`` options) and its capability flags (``heuristic``, ``warm_start``, ``iterations``, ``threads``, ...):
 ``certify``, the CLI and every study and benchmark in ``reports/`` then offer it.
 Solver modules are imported inside the runners, so ``import edvrp`` stays cheap
 and a method's imports count against its own time limit only when it runs.
@@ -22,9 +25,8 @@ and a method's imports count against its own time limit only when it runs.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 from instances.errors import EdvrpError
 from instances.instance import Instance
@@ -34,7 +36,18 @@ from instances.solution import Solution
 from instances.stopping import Deadline, check_time_limit
 from instances.validate import validate
 
-Runner = Callable[..., Result]
+
+class Runner(Protocol):
+    """How the registry runs a method: every direct solver's tail, ``solve_X(instance, objective,
+    params=None, *, seed, deadline, warm_start)``.
+
+    :func:`solve` passes the method's parameters (its defaults when none were given), the seed
+    of its one ``numpy.random.Generator`` (and HiGHS' seed), the :class:`Deadline` it started and
+    the validated warm start (None for a method registered with ``warm_start=False``).
+    """
+
+    def __call__(self, instance: Instance, objective: str, params: Any, *, seed: int, deadline: Deadline,
+                 warm_start: Solution | None) -> Result: ...
 
 
 @dataclass(frozen=True)
@@ -46,8 +59,8 @@ class Method:
     name, help : str
     params_type : type or None
         The frozen dataclass of its settings (None: it has none).
-    run : callable
-        ``run(instance, objective, params, *, deadline, seed, warm_start) -> Result``.
+    run : Runner
+        ``run(instance, objective, params, *, seed, deadline, warm_start) -> Result``.
     exact : bool
         It proves optimality when it finishes (status ``optimal``, bound = value).
     warm_start : bool
@@ -181,42 +194,42 @@ def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit
 
 
 # -- the methods -------------------------------------------------------------------------------------
-def _brute(instance: Instance, objective: str, params: None, *, deadline: Deadline, seed: int,
+def _brute(instance: Instance, objective: str, params: None, *, seed: int, deadline: Deadline,
            warm_start: Solution | None) -> Result:
     from models.brute import solve_brute
 
-    return solve_brute(instance, objective)
+    return solve_brute(instance, objective, params, seed=seed, deadline=deadline, warm_start=warm_start)
 
 
 def _variant(name: str) -> Runner:
-    def run(instance: Instance, objective: str, params: Any, *, deadline: Deadline, seed: int,
+    def run(instance: Instance, objective: str, params: Any, *, seed: int, deadline: Deadline,
             warm_start: Solution | None) -> Result:
         from heuristics.baselines import solve_variant
 
-        return solve_variant(instance, objective, name, params, rng=seed, deadline=deadline, warm_start=warm_start)
+        return solve_variant(instance, objective, name, params, seed=seed, deadline=deadline, warm_start=warm_start)
 
     return run
 
 
-def _rand(instance: Instance, objective: str, params: Any, *, deadline: Deadline, seed: int,
+def _rand(instance: Instance, objective: str, params: Any, *, seed: int, deadline: Deadline,
           warm_start: Solution | None) -> Result:
     from heuristics.baselines import solve_rand
 
-    return solve_rand(instance, objective, params, rng=seed, deadline=deadline)
+    return solve_rand(instance, objective, params, seed=seed, deadline=deadline, warm_start=warm_start)
 
 
-def _mip(instance: Instance, objective: str, params: Any, *, deadline: Deadline, seed: int,
+def _mip(instance: Instance, objective: str, params: Any, *, seed: int, deadline: Deadline,
          warm_start: Solution | None) -> Result:
     from models.mip import solve_mip
 
-    return solve_mip(instance, objective, params, warm_start=warm_start, seed=seed, deadline=deadline)
+    return solve_mip(instance, objective, params, seed=seed, deadline=deadline, warm_start=warm_start)
 
 
-def _routing(instance: Instance, objective: str, params: Any, *, deadline: Deadline, seed: int,
+def _routing(instance: Instance, objective: str, params: Any, *, seed: int, deadline: Deadline,
              warm_start: Solution | None) -> Result:
     from models.routing import solve_routing
 
-    return solve_routing(instance, objective, params, warm_start=warm_start, deadline=deadline)
+    return solve_routing(instance, objective, params, seed=seed, deadline=deadline, warm_start=warm_start)
 
 
 def _memetic(instance: Instance, objective: str, params: Any, *, deadline: Deadline, seed: int,
@@ -226,15 +239,11 @@ def _memetic(instance: Instance, objective: str, params: Any, *, deadline: Deadl
     return solve_memetic(instance, objective, params, seed=seed, deadline=deadline, warm_start=warm_start)
 
 
-def _params(module: str, name: str) -> type:
-    """A parameter class, imported on registration (the params modules import no solver)."""
-    import importlib
-
-    return getattr(importlib.import_module(module), name)
-
-
 def _register_all() -> None:
+    # the params modules import no solver (numpy at most), so building the registry stays cheap
     from heuristics.params import MemeticParams, OGAParams, RandParams
+    from models.mip.params import MipParams
+    from models.routing_params import DEFAULT_TIME_LIMIT, RoutingParams
 
     register(Method("brute", "exact optimum by dynamic programming over line subsets (L <= 8, M <= 4)",
                     None, _brute, exact=True, warm_start=False))
@@ -251,10 +260,10 @@ def _register_all() -> None:
                     MemeticParams, _memetic, randomised=True, heuristic=True, iterations="iterations"))
     register(Method("mip", "exact MIP on HiGHS (endpoint tour/fleet models or the directed Pyomo model; "
                            "--time-limit, --mip-gap, --threads, --warm-start)",
-                    _params("models.mip.params", "MipParams"), _mip, exact=True, threads=True))
+                    MipParams, _mip, exact=True, threads=True))
     register(Method("routing", "OR-Tools routing model, entrances as disjunctions, guided local search "
                                "(--time-limit, default 10 s; --warm-start)",
-                    _params("models.routing", "RoutingParams"), _routing, default_time_limit=10.0,
+                    RoutingParams, _routing, default_time_limit=DEFAULT_TIME_LIMIT,
                     iterations="solution_limit"))
 
 

@@ -38,25 +38,26 @@ class RandStats:
     plans: int
 
 
-def solve_rand(instance: Instance, objective: str, params: RandParams | None = None, *,
-               rng: np.random.Generator | int = 0, deadline: Deadline | None = None) -> Result:
+def solve_rand(instance: Instance, objective: str, params: RandParams | None = None, *, seed: int = 0,
+               deadline: Deadline | None = None, warm_start: Solution | None = None) -> Result:
     """Best of random plans, for the plan budget of ``params`` and/or the deadline.
 
     With both budgets the first one reached stops the search; at least one
     batch (up to :data:`RAND_BATCH` plans) is always scored. Only a plan budget
-    is reproducible. A warm start has no place in it (the issue's rule: a
+    is reproducible. The plans are drawn from ``numpy.random.default_rng(seed)``.
+    A warm start has no place in it: one given raises :class:`EdvrpError` (a
     method that cannot use one refuses it, see :func:`edvrp.solve`).
     """
+    if warm_start is not None:
+        raise EdvrpError("warm_start: method 'rand' does not use a warm start")
     objective = parse_objective(objective)
     params = RandParams() if params is None else params
     deadline = Deadline() if deadline is None else deadline
     plans = params.plans
     if plans is None and deadline.time_limit is None:
         raise EdvrpError("rand: give a budget (plans or a time limit)")
-    seed = None
-    if not isinstance(rng, np.random.Generator):
-        seed = int(rng)
-        rng = np.random.default_rng(seed)
+    seed = int(seed)
+    rng = np.random.default_rng(seed)
     L, M = instance.n_lines, instance.n_machines
     best_val, best = np.inf, None
     done = 0
@@ -78,18 +79,17 @@ def solve_rand(instance: Instance, objective: str, params: RandParams | None = N
 
 
 def solve_variant(instance: Instance, objective: str, variant: str, params: OGAParams | None = None, *,
-                  rng: np.random.Generator | int = 0, deadline: Deadline | None = None,
-                  warm_start: Solution | None = None) -> Result:
+                  seed: int = 0, deadline: Deadline | None = None, warm_start: Solution | None = None) -> Result:
     """OGA or one of its ablation variants by name (oga, oga-greedy, oga-sort, ga-no-order).
 
     ``params`` supplies the other settings (population, probabilities...); the
-    variant decides the two switches.
+    variant decides the two switches. The keywords are :func:`~heuristics.oga.solve_oga`'s.
     """
     if variant not in VARIANTS:
         raise EdvrpError(f"variant: {variant!r} is not one of {', '.join(VARIANTS)}")
     sort, greedy = VARIANTS[variant]
     p = (params or OGAParams()).replace(use_sorting=sort, use_greedy=greedy)
-    return solve_oga(instance, objective, p, rng=rng, deadline=deadline, warm_start=warm_start)
+    return solve_oga(instance, objective, p, seed=seed, deadline=deadline, warm_start=warm_start)
 
 
 def oga_evaluations(params: OGAParams) -> int:

@@ -178,9 +178,9 @@ class OGAStats:
     compiled: bool
 
 
-def solve_oga(instance: Instance, objective: str, params: OGAParams | None = None, *,
-              rng: np.random.Generator | int = 0, deadline: Deadline | None = None,
-              warm_start: Solution | None = None, fast: bool | None = None) -> Result:
+def solve_oga(instance: Instance, objective: str, params: OGAParams | None = None, *, seed: int = 0,
+              deadline: Deadline | None = None, warm_start: Solution | None = None,
+              fast: bool | None = None) -> Result:
     """Run OGA (or a variant, per ``params``) and return the best plan found.
 
     Parameters
@@ -191,9 +191,9 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
     params : OGAParams, optional
         Defaults to the paper's configuration; its generation budget stops the
         run unless the deadline comes first.
-    rng : numpy.random.Generator or int
-        The one source of randomness (an int seeds a new generator and is
-        reported as the result's seed).
+    seed : int
+        Seed of the one source of randomness, ``numpy.random.default_rng(seed)``
+        (reported as the result's seed).
     deadline : Deadline, optional
         Time limit and interrupt (polled once per generation).
     warm_start : Solution, optional
@@ -216,10 +216,8 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
     objective = parse_objective(objective)
     params = params or OGAParams()
     deadline = Deadline() if deadline is None else deadline
-    seed = None
-    if not isinstance(rng, np.random.Generator):
-        seed = int(rng)
-        rng = np.random.default_rng(seed)
+    seed = int(seed)
+    rng = np.random.default_rng(seed)
     P, L, M = params.population, instance.n_lines, instance.n_machines
     lines, ent, cuts = random_population(rng, P, L, M)
     if warm_start is not None:

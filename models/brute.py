@@ -54,6 +54,7 @@ from instances.instance import Instance
 from instances.objectives import parse_objective
 from instances.result import Result, Status
 from instances.solution import Solution
+from instances.stopping import Deadline
 
 log = logging.getLogger(__name__)
 
@@ -181,18 +182,26 @@ class BruteStats:
     dp_value: float
 
 
-def solve_brute(instance: Instance, objective: str) -> Result:
+def solve_brute(instance: Instance, objective: str, params: None = None, *, seed: int = 0,
+                deadline: Deadline | None = None, warm_start: Solution | None = None) -> Result:
     """Exact optimum of ``objective`` (distance, time or fuel) by the two DPs above.
 
     Returns a :class:`~instances.result.Result` with status ``optimal`` and
-    bound = value.
+    bound = value. ``params``, ``seed`` and ``deadline`` are taken so every
+    solver has the same keywords: brute force has no settings, draws nothing and
+    takes milliseconds at its size limit (it polls no deadline).
 
     Raises
     ------
     EdvrpError
-        When L > 8 or M > 4.
+        When L > 8 or M > 4, when ``params`` is given, or when a ``warm_start``
+        is given (an exhaustive search has no use for one).
     """
     t0 = time.perf_counter()
+    if params is not None:
+        raise EdvrpError(f"params: brute force takes no parameters, got {type(params).__name__}")
+    if warm_start is not None:
+        raise EdvrpError("warm_start: method 'brute' does not use a warm start")
     objective = parse_objective(objective)
     check_size(instance)
     L, M = instance.n_lines, instance.n_machines

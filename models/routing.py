@@ -107,6 +107,7 @@ from instances.result import Result, Status
 from instances.solution import Solution
 from instances.stopping import Deadline
 from instances.validate import validate
+from models.routing_params import DEFAULT_TIE_BREAK, DEFAULT_TIME_LIMIT, RoutingParams
 
 log = logging.getLogger(__name__)
 
@@ -114,9 +115,6 @@ log = logging.getLogger(__name__)
 MAX_SCALED = 1e12
 #: Finest resolutions: metres, seconds, litres per integer unit.
 BASE_RESOLUTION = {"distance": 1e-3, "time": 1e-3, "fuel": 1e-6}
-#: Default weight of the idle-time tie-breaker relative to the makespan.
-DEFAULT_TIE_BREAK = 1e-2
-DEFAULT_TIME_LIMIT = 10.0
 #: Guided local search lambda per objective. OR-Tools' default 0.1 stalls on
 #: the makespan (penalties act on the small tie-breaker arc costs); 10 reached
 #: the brute-force optimum far more often on tiny instances.
@@ -429,50 +427,6 @@ def _watch_solutions(model: RoutingModel, objective: str, t0: float, progress: l
 
 
 @dataclass(frozen=True)
-class RoutingParams:
-    """Settings of :func:`solve_routing` (frozen; bad values raise :class:`EdvrpError` naming the field).
-
-    Attributes
-    ----------
-    first_solution, metaheuristic : str
-        Names of OR-Tools' ``FirstSolutionStrategy`` and ``LocalSearchMetaheuristic``.
-    tie_break : float
-        Makespan only: weight of the idle-time tie-breaker (:func:`build_model`).
-    gls_lambda : float or None
-        Guided local search lambda; None: per objective (:data:`DEFAULT_GLS_LAMBDA`).
-    verbose : bool
-        Let OR-Tools log its search (to stderr).
-    record_progress : bool
-        Record when the evaluated value improved (``RoutingStats.progress``).
-    split_start : bool
-        Without a warm start, the makespan (and, when machines start or end at
-        yards, every objective) starts from the constructive plan
-        (:func:`makespan_start`, :func:`instances.plans.construct.start_plan`).
-    solution_limit : int or None
-        Stop after this many solutions of the search: a reproducible budget for
-        experiments (the search is single-threaded and deterministic); with no
-        time limit it is the only stop.
-    """
-
-    first_solution: str = "PATH_CHEAPEST_ARC"
-    metaheuristic: str = "GUIDED_LOCAL_SEARCH"
-    tie_break: float = DEFAULT_TIE_BREAK
-    gls_lambda: float | None = None
-    verbose: bool = False
-    record_progress: bool = False
-    split_start: bool = True
-    solution_limit: int | None = None
-
-    def __post_init__(self) -> None:
-        if isinstance(self.tie_break, bool) or not isinstance(self.tie_break, (int, float)) or not (
-                math.isfinite(self.tie_break) and self.tie_break >= 0):
-            raise EdvrpError(f"tie_break: must be a finite number >= 0, got {self.tie_break!r}")
-        # validates the strategy names and lambda (time limit irrelevant here)
-        search_parameters(1.0, self.first_solution, self.metaheuristic, self.gls_lambda,
-                          solution_limit=self.solution_limit)
-
-
-@dataclass(frozen=True)
 class RoutingStats:
     """What a routing run did (``Result.stats`` of :func:`solve_routing`).
 
@@ -511,9 +465,8 @@ class RoutingStats:
     first_plan_s: float | None = None
 
 
-def solve_routing(instance: Instance, objective: str, params: RoutingParams | None = None, *,
-                  time_limit: float | None = DEFAULT_TIME_LIMIT, warm_start: Solution | None = None,
-                  deadline: Deadline | None = None) -> Result:
+def solve_routing(instance: Instance, objective: str, params: RoutingParams | None = None, *, seed: int = 0,
+                  deadline: Deadline | None = None, warm_start: Solution | None = None) -> Result:
     """Solve with the OR-Tools routing model; the time limit bounds the whole call.
 
     Parameters
@@ -521,18 +474,20 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
     instance, objective
         The problem and one of distance, time, fuel.
     params : RoutingParams, optional
-    time_limit : float or None
-        Seconds for the whole solve including the model build (ignored when
-        ``deadline`` is given). Required unless ``metaheuristic`` is
-        GREEDY_DESCENT, which stops at a local optimum.
+    seed : int
+        Unused: the search is deterministic (taken so every solver has the same keywords).
+    deadline : Deadline, optional
+        The time limit of the whole solve including the model build, and the
+        interrupt: an interrupt stops the search at once (a ``CustomLimit``
+        search monitor) and returns the best plan so far. Default
+        ``Deadline(DEFAULT_TIME_LIMIT)`` (10 s); ``Deadline()`` (no limit)
+        needs ``params.solution_limit`` or the GREEDY_DESCENT metaheuristic,
+        which stops at a local optimum.
     warm_start : Solution, optional
         Any valid plan, read with ``ReadAssignmentFromRoutes``. The search starts
         from the better of it and the constructive plan
         (:func:`instances.plans.construct.best_split` of the nearest tour), and the
         returned plan is never worse than that start.
-    deadline : Deadline, optional
-        A clock shared with the caller; an interrupt stops the search at once
-        (a ``CustomLimit`` search monitor) and returns the best plan so far.
 
     Returns
     -------
@@ -542,7 +497,7 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
         ``stats`` a :class:`RoutingStats`.
     """
     params = RoutingParams() if params is None else params
-    deadline = Deadline(time_limit) if deadline is None else deadline
+    deadline = Deadline(DEFAULT_TIME_LIMIT) if deadline is None else deadline
     t0 = deadline.start
     objective = parse_objective(objective)
     if deadline.time_limit is None and params.solution_limit is None and params.metaheuristic.upper() != \
@@ -635,7 +590,6 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
                      runtime_s=time.perf_counter() - t0, warm_start_accepted=accepted, stats=stats)
 
 
-__all__ = ["solve_routing", "RoutingParams", "RoutingStats", "build_model", "search_parameters", "RoutingModel",
+__all__ = ["solve_routing", "RoutingStats", "build_model", "search_parameters", "RoutingModel",
            "direction_node", "node_step", "yard_node", "idle_matrix", "work_vector", "makespan_start", "MAX_SCALED",
-           "BASE_RESOLUTION", "MIN_UNITS", "integer_resolution", "typical_positive", "DEFAULT_TIE_BREAK",
-           "DEFAULT_TIME_LIMIT", "DEFAULT_GLS_LAMBDA"]
+           "BASE_RESOLUTION", "MIN_UNITS", "integer_resolution", "typical_positive", "DEFAULT_GLS_LAMBDA"]

@@ -175,9 +175,8 @@ def _build(instance: Instance, objective: str, params: MipParams, kind: str, h: 
     return directed, max(static, directed.mm.trip)
 
 
-def solve_mip(instance: Instance, objective: str, params: MipParams | None = None, *,
-              time_limit: float | None = None, warm_start: Solution | None = None, seed: int = 0,
-              deadline: Deadline | None = None, bound: float | None = None,
+def solve_mip(instance: Instance, objective: str, params: MipParams | None = None, *, seed: int = 0,
+              deadline: Deadline | None = None, warm_start: Solution | None = None, bound: float | None = None,
               idle_bound: float | None = None) -> Result:
     """Solve the EDVRP exactly (or to a bound within the time limit).
 
@@ -187,15 +186,15 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
     objective : {"distance", "time", "fuel"}
     params : MipParams, optional
         Solver settings (default :class:`MipParams`).
-    time_limit : float, optional
-        Seconds for the whole call (ignored when ``deadline`` is given).
-    warm_start : Solution, optional
-        A valid plan for ``instance``; the MIP starts from the better of it and
-        the constructive plan.
     seed : int
         HiGHS ``random_seed``.
     deadline : Deadline, optional
-        A clock shared with the caller (its start counts).
+        The time limit of the whole call (model building, every round) and the
+        interrupt, a clock shared with the caller (its start counts); default
+        ``Deadline()``: no limit.
+    warm_start : Solution, optional
+        A valid plan for ``instance``; the MIP starts from the better of it and
+        the constructive plan.
     bound : float, optional
         A lower bound on the optimum proven elsewhere (e.g.
         :func:`models.makespan.bounds.makespan_bound`'s): used like
@@ -211,7 +210,7 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
     Result
         The best plan found, re-scored by the evaluator, with ``stats`` a :class:`MipStats`.
     """
-    deadline = Deadline(time_limit) if deadline is None else deadline
+    deadline = Deadline() if deadline is None else deadline
     t0 = deadline.start
     objective = parse_objective(objective)
     params = MipParams() if params is None else params

@@ -37,7 +37,7 @@ def _oga(fast: bool):
         return lambda inst, obj, params, seed: edvrp.solve(inst, obj, "oga", params=params, seed=seed)
     from heuristics.oga import solve_oga
 
-    return lambda inst, obj, params, seed: solve_oga(inst, obj, params, rng=seed, fast=False)
+    return lambda inst, obj, params, seed: solve_oga(inst, obj, params, seed=seed, fast=False)
 
 
 def bench(fields: int, machines: int, farm_seed: int, runs: int, objectives, fast: bool) -> list[dict]:

@@ -117,7 +117,7 @@ def run_task(task: dict) -> list[dict]:
     import edvrp
     from heuristics.params import MemeticParams, OGAParams, RandParams
     from instances.generate.generator import generate_instance
-    from models.routing import RoutingParams
+    from models.routing_params import RoutingParams
 
     seed = farm_seed(task["fields"], task["machines"], task["rep"])
     inst = generate_instance(fields=task["fields"], machines=task["machines"], seed=seed)

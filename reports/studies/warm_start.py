@@ -57,7 +57,7 @@ from instances.instance import Instance
 from instances.objectives import OBJECTIVES
 from instances.result import Result, Status
 from models.mip import MipParams
-from models.routing import RoutingParams
+from models.routing_params import RoutingParams
 from reports import REPORTS_DIR
 from reports.campaign import add_campaign_args, campaign_kwargs, read_rows, run_campaign
 from reports.campaign.provenance import code_version

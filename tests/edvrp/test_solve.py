@@ -25,7 +25,7 @@ from instances.result import Result, Status
 from instances.validate import validate
 from models.brute import solve_brute
 from models.mip import MipParams
-from models.routing import RoutingParams
+from models.routing_params import RoutingParams
 
 #: small budgets so that every method takes well under a second on the 6-line farm
 QUICK = {"oga": OGAParams(population=40, generations=30), "rand": RandParams(plans=2000),
@@ -198,6 +198,32 @@ def test_the_issues_command_shows_the_signature_and_result_is_exported():
     assert sig.startswith("(instance: 'Instance', objective: 'str', method: 'str' = 'oga', *, time_limit: ")
     assert "seed: 'int' = 0, warm_start: " in sig and "params: 'Any' = None) -> 'Result'" in sig
     assert exported == "True True"
+
+
+def test_building_the_registry_imports_no_solver_dependency():
+    """Every parameter class lives in a light module: the registry (and the CLI's options) need no OR-Tools,
+    Pyomo, HiGHS or numba; a method's imports count against its own run."""
+    code = ("import sys, edvrp; edvrp.method_names(); import edvrp.cli; edvrp.cli.build_parser(); "
+            "print(sorted(m for m in ('ortools', 'pyomo', 'highspy', 'numba') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
+
+
+@pytest.mark.parametrize("module,name", [("heuristics.oga", "solve_oga"), ("heuristics.baselines", "solve_rand"),
+                                         ("heuristics.baselines", "solve_variant"), ("models.brute", "solve_brute"),
+                                         ("models.mip.solve", "solve_mip"), ("models.routing", "solve_routing")])
+def test_every_direct_solver_has_the_one_keyword_tail(module, name):
+    """``solve_X(instance, objective, [variant,] params=None, *, seed=0, deadline=None, warm_start=None)``."""
+    import importlib
+
+    sig = inspect.signature(getattr(importlib.import_module(module), name))
+    ps = list(sig.parameters.values())
+    assert [p.name for p in ps[:2]] == ["instance", "objective"]
+    head = [p for p in ps if p.kind is not inspect.Parameter.KEYWORD_ONLY]
+    assert head[-1].name == "params" and head[-1].default is None
+    tail = [(p.name, p.default) for p in ps if p.kind is inspect.Parameter.KEYWORD_ONLY][:3]
+    assert tail == [("seed", 0), ("deadline", None), ("warm_start", None)]
+    assert "rng" not in sig.parameters and "time_limit" not in sig.parameters
 
 
 def test_edvrp_solve_stays_the_function_whatever_is_imported_first():

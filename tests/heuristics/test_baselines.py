@@ -24,8 +24,8 @@ METHODS = ("oga", "ga-no-order", "oga-greedy", "oga-sort", "rand")
 
 def run(method, inst, objective, seed=0, params=SMALL):
     if method == "rand":
-        return solve_rand(inst, objective, RandParams(plans=500), rng=seed)
-    return solve_variant(inst, objective, method, params, rng=seed)
+        return solve_rand(inst, objective, RandParams(plans=500), seed=seed)
+    return solve_variant(inst, objective, method, params, seed=seed)
 
 
 @pytest.fixture(scope="module")
@@ -77,31 +77,31 @@ def test_same_seed_same_plan(method, farm):
 
 def test_variant_is_oga_with_its_switches(farm):
     for name, params in (("oga", SMALL), ("oga-sort", SMALL.replace(use_sorting=True, use_greedy=False))):
-        a = solve_variant(farm, "time", name, SMALL, rng=3)
-        b = solve_oga(farm, "time", params, rng=3)
+        a = solve_variant(farm, "time", name, SMALL, seed=3)
+        b = solve_oga(farm, "time", params, seed=3)
         assert a.routes == b.routes and a.method == name
     # the variant's switches win over those of the given parameters
-    assert solve_variant(farm, "time", "ga-no-order", SMALL, rng=3).method == "ga-no-order"
+    assert solve_variant(farm, "time", "ga-no-order", SMALL, seed=3).method == "ga-no-order"
 
 
 def test_oga_beats_rand_on_every_objective(farm):
     params = OGAParams(population=100, generations=60)
     for objective in OBJECTIVES:
-        oga = solve_oga(farm, objective, params, rng=0).values[objective]
-        rnd = solve_rand(farm, objective, RandParams(plans=oga_evaluations(params)), rng=0).values[objective]
+        oga = solve_oga(farm, objective, params, seed=0).values[objective]
+        rnd = solve_rand(farm, objective, RandParams(plans=oga_evaluations(params)), seed=0).values[objective]
         assert oga < rnd
 
 
 def test_rand_budgets_and_errors(farm):
-    res = solve_rand(farm, "time", RandParams(plans=2500), rng=1)
+    res = solve_rand(farm, "time", RandParams(plans=2500), seed=1)
     assert res.stats.plans == 2500 and res.status == Status.FEASIBLE and res.method == "rand"
-    more = solve_rand(farm, "time", RandParams(plans=5000), rng=1)
+    more = solve_rand(farm, "time", RandParams(plans=5000), seed=1)
     assert more.values["time"] <= res.values["time"]  # same stream, longer: never worse
-    timed = solve_rand(farm, "time", RandParams(plans=None), rng=1, deadline=Deadline(0.0))
+    timed = solve_rand(farm, "time", RandParams(plans=None), seed=1, deadline=Deadline(0.0))
     assert timed.stats.plans >= 1 and timed.status == Status.TIME_LIMIT
     validate(farm, timed.solution)
     # both budgets: the plan budget when it is reached first
-    both = solve_rand(farm, "time", RandParams(plans=300), rng=1, deadline=Deadline(60.0))
+    both = solve_rand(farm, "time", RandParams(plans=300), seed=1, deadline=Deadline(60.0))
     assert both.stats.plans == 300 and both.status == Status.FEASIBLE
     with pytest.raises(EdvrpError, match="budget"):
         solve_rand(farm, "time", RandParams(plans=None))
@@ -109,6 +109,8 @@ def test_rand_budgets_and_errors(farm):
         RandParams(plans=0)
     with pytest.raises(EdvrpError, match="variant"):
         solve_variant(farm, "time", "oga-plus")
+    with pytest.raises(EdvrpError, match="warm_start: method 'rand' does not use a warm start"):
+        solve_rand(farm, "time", RandParams(plans=10), warm_start=res.solution)
 
 
 def test_default_rand_budget_is_ogas_paper_budget():

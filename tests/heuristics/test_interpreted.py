@@ -85,10 +85,10 @@ def test_memetic_search_interpreted_equals_compiled(objective):
 def test_oga_kernels_as_plain_python_equal_compiled(objective, monkeypatch):
     inst = yard_instance(5, L=8)
     p = OGAParams(population=16, generations=4)
-    a = solve_oga(inst, objective, p, rng=2, fast=True)
+    a = solve_oga(inst, objective, p, seed=2, fast=True)
     plain(monkeypatch, kernels)
     assert not compiled.is_compiled(kernels.objective_rows)
-    b = solve_oga(inst, objective, p, rng=2, fast=True)
+    b = solve_oga(inst, objective, p, seed=2, fast=True)
     assert b.routes == a.routes and b.stats.history == a.stats.history
 
 

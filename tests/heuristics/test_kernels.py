@@ -79,17 +79,17 @@ def test_one_generation_same_offspring_with_and_without_kernels():
 def test_compiled_oga_reports_its_path():
     inst = generate_instance(fields=1, machines=3, seed=4)
     p = OGAParams(population=20, generations=3)
-    fast, slow = solve_oga(inst, "time", p, rng=1, fast=True), solve_oga(inst, "time", p, rng=1, fast=False)
+    fast, slow = solve_oga(inst, "time", p, seed=1, fast=True), solve_oga(inst, "time", p, seed=1, fast=False)
     assert fast.stats.compiled is kernels.AVAILABLE and not slow.stats.compiled
     # each path is reproducible on its own; both take the same random choices, so the plans agree
-    assert solve_oga(inst, "time", p, rng=1, fast=True).routes == fast.routes
+    assert solve_oga(inst, "time", p, seed=1, fast=True).routes == fast.routes
     assert fast.routes == slow.routes
 
 
 @compiled_only
 def test_loaded_kernels_are_used_under_a_time_limit():
     inst = generate_instance(fields=1, machines=3, seed=5)
-    solve_oga(inst, "fuel", OGAParams(population=10, generations=1), rng=0, fast=True)  # loads them
+    solve_oga(inst, "fuel", OGAParams(population=10, generations=1), seed=0, fast=True)  # loads them
     assert kernels.loads_quickly()
-    res = solve_oga(inst, "fuel", OGAParams(population=10, generations=3), rng=0, deadline=Deadline(60.0))
+    res = solve_oga(inst, "fuel", OGAParams(population=10, generations=3), seed=0, deadline=Deadline(60.0))
     assert res.stats.compiled

@@ -25,15 +25,16 @@ def farm():
     return generate_instance(fields=4, machines=5, seed=3)
 
 
-def test_generator_object_and_int_seed_agree(farm):
-    a = solve_oga(farm, "time", SMALL, rng=5)
-    b = solve_oga(farm, "time", SMALL, rng=np.random.default_rng(5))
-    assert a.routes == b.routes and a.seed == 5 and b.seed is None
+def test_same_seed_same_plan_and_the_seed_is_reported(farm):
+    a = solve_oga(farm, "time", SMALL, seed=5)
+    b = solve_oga(farm, "time", SMALL, seed=5)
+    assert a.routes == b.routes and a.seed == b.seed == 5
     assert a.method == "oga" and a.status == Status.FEASIBLE and a.bound is None and a.gap is None
+    assert solve_oga(farm, "time", SMALL).seed == 0  # the default seed
 
 
 def test_history_is_monotone_and_ends_at_the_returned_value(farm):
-    res = solve_oga(farm, "distance", OGAParams(population=40, generations=30), rng=1)
+    res = solve_oga(farm, "distance", OGAParams(population=40, generations=30), seed=1)
     assert isinstance(res.stats, OGAStats)
     h = np.array(res.stats.history)
     assert h.size == 31 and res.stats.generations == 30
@@ -45,14 +46,14 @@ def test_history_is_monotone_and_ends_at_the_returned_value(farm):
 
 
 def test_zero_generations_is_best_of_initial_population(farm):
-    res = solve_oga(farm, "time", OGAParams(population=50, generations=0), rng=4)
+    res = solve_oga(farm, "time", OGAParams(population=50, generations=0), seed=4)
     lines, ent, cuts = random_population(np.random.default_rng(4), 50, farm.n_lines, farm.n_machines)
     assert res.values["time"] == pytest.approx(batch_evaluate(farm, lines, ent, cuts)[:, 1].min())
     assert res.stats.history == (pytest.approx(res.value),) and res.stats.generations == 0
 
 
 def test_time_limit_bounds_the_run(farm):
-    res = solve_oga(farm, "time", OGAParams(generations=10_000), rng=0, deadline=Deadline(0.2))
+    res = solve_oga(farm, "time", OGAParams(generations=10_000), seed=0, deadline=Deadline(0.2))
     assert res.stats.generations < 10_000 and len(res.stats.history) == res.stats.generations + 1
     assert res.status == Status.TIME_LIMIT
     validate(farm, res.solution)
@@ -61,7 +62,7 @@ def test_time_limit_bounds_the_run(farm):
 def test_an_interrupt_stops_at_the_next_generation_with_the_best_plan(farm):
     request_interrupt()
     try:
-        res = solve_oga(farm, "fuel", SMALL, rng=0)
+        res = solve_oga(farm, "fuel", SMALL, seed=0)
     finally:
         clear_interrupt()
     assert res.status == Status.INTERRUPTED and res.stats.generations == 0
@@ -74,12 +75,12 @@ def test_warm_start_is_never_lost(objective):
     inst = generate_instance(lines=6, machines=3, seed=8)
     opt = solve_brute(inst, objective)
     for params in (OGAParams(population=10, generations=0), OGAParams(population=10, generations=5)):
-        res = solve_oga(inst, objective, params, rng=1, warm_start=opt.solution)
+        res = solve_oga(inst, objective, params, seed=1, warm_start=opt.solution)
         assert res.warm_start_accepted is True
         assert res.value == pytest.approx(opt.value, rel=1e-12)  # elitism keeps the optimum
     # a short warm start (fewer routes than machines) is padded with machines that stay home
     short = opt.solution.replace(routes=tuple(r for r in opt.routes if r))
-    res = solve_oga(inst, objective, OGAParams(population=10, generations=2), rng=2, warm_start=short)
+    res = solve_oga(inst, objective, OGAParams(population=10, generations=2), seed=2, warm_start=short)
     assert res.value <= evaluate(inst, short).value(objective) * (1 + 1e-12)
 
 
@@ -98,7 +99,7 @@ def _oracle(params, farms=30):
         inst = generate_instance(lines=L, machines=M, seed=100 + k)
         objective = OBJECTIVES[k % 3]
         best = solve_brute(inst, objective).values[objective]
-        got = solve_oga(inst, objective, params, rng=k).values[objective]
+        got = solve_oga(inst, objective, params, seed=k).values[objective]
         assert got >= best - 1e-9 * max(best, 1.0)  # brute force is exact
         gap = (got - best) / best
         hits += gap <= 1e-9
@@ -138,10 +139,10 @@ def test_oga_and_its_numpy_path_with_yards_and_ready_times_against_brute_force()
         objective = OBJECTIVES[k % 3]
         best = solve_brute(inst, objective).values[objective]
         for fast in (True, False):
-            res = solve_oga(inst, objective, params, rng=k, fast=fast)
+            res = solve_oga(inst, objective, params, seed=k, fast=fast)
             assert res.values == evaluate(inst, res.solution).values
             assert res.value >= best - 1e-9 * max(best, 1.0)
             hits += fast and res.value <= best * (1 + 1e-9)
-        r = solve_rand(inst, objective, RandParams(plans=500), rng=k)
+        r = solve_rand(inst, objective, RandParams(plans=500), seed=k)
         assert r.values == evaluate(inst, r.solution).values and r.value >= best - 1e-9 * max(best, 1.0)
     assert hits >= 17, f"optimum on {hits}/{n}"

@@ -10,6 +10,7 @@ from instances.evaluate import batch_evaluate, evaluate
 from instances.generate.random_matrix import random_matrix_instance
 from instances.objectives import OBJECTIVES, objective_index
 from instances.result import Status
+from instances.stopping import Deadline
 from instances.validate import validate
 from models.brute import BruteStats, solve_brute
 from tests.helpers import naive_optimum
@@ -94,6 +95,16 @@ def test_brute_refuses_large_instances(L, M, name):
     inst = random_matrix_instance(np.random.default_rng(0), L, M)
     with pytest.raises(EdvrpError, match=name):
         solve_brute(inst, "distance")
+
+
+def test_brute_takes_the_common_keywords_and_refuses_a_warm_start_or_params():
+    inst = random_matrix_instance(np.random.default_rng(0), 4, 2)
+    res = solve_brute(inst, "time", seed=3, deadline=Deadline(60.0))
+    assert res.value == solve_brute(inst, "time").value and res.status == Status.OPTIMAL
+    with pytest.raises(EdvrpError, match="warm_start: method 'brute' does not use a warm start"):
+        solve_brute(inst, "time", warm_start=res.solution)
+    with pytest.raises(EdvrpError, match="params: brute force takes no parameters"):
+        solve_brute(inst, "time", object())
 
 
 def test_brute_limit_size_runs_and_is_no_worse_than_a_random_plan():

@@ -20,7 +20,7 @@ SMALL = OGAParams(population=20, generations=5)  # weak on purpose: leaves room 
 
 
 def _start(inst, objective):
-    return solve_oga(inst, objective, SMALL, rng=1)
+    return solve_oga(inst, objective, SMALL, seed=1)
 
 
 @pytest.mark.parametrize("objective", ["distance", "fuel", "time"])

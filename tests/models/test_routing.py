@@ -19,13 +19,12 @@ from instances.machines import Machine
 from instances.plans.construct import best_split, nearest_tour
 from instances.result import Status
 from instances.solution import Solution
-from instances.stopping import clear_interrupt, request_interrupt
+from instances.stopping import Deadline, clear_interrupt, request_interrupt
 from instances.validate import validate
 from models.brute import solve_brute
 from models.routing import (
     BASE_RESOLUTION,
     RoutingModel,
-    RoutingParams,
     RoutingStats,
     build_model,
     direction_node,
@@ -35,6 +34,7 @@ from models.routing import (
     search_parameters,
     solve_routing,
 )
+from models.routing_params import FIRST_SOLUTIONS, METAHEURISTICS, RoutingParams
 from tests.helpers import random_plan
 
 OBJECTIVES = ("distance", "time", "fuel")
@@ -115,7 +115,7 @@ def test_routing_reaches_the_optimum_with_yards_and_ready_times(objective):
         inst = random_matrix_instance(rng, int(rng.integers(2, 7)), int(rng.integers(1, 4)),
                                       break_triangle=bool(t % 2), yards=int(rng.integers(1, 3)), ready=100.0)
         best = solve_brute(inst, objective).values[objective]
-        sol = solve_routing(inst, objective, time_limit=0.4)
+        sol = solve_routing(inst, objective, deadline=Deadline(0.4))
         validate(inst, sol.solution)
         assert sol.values[objective] >= best * (1 - 1e-9) - 1e-9
         hits += _is_opt(sol.values[objective], best)
@@ -144,7 +144,7 @@ def test_large_distances_coarsen_the_resolution():
         assert build_model(base, objective).resolution[objective] == BASE_RESOLUTION[objective]
     for objective in ("time", "fuel"):
         assert build_model(big, objective).resolution[objective] > BASE_RESOLUTION[objective]
-    sol = solve_routing(big, "time", time_limit=0.3)
+    sol = solve_routing(big, "time", deadline=Deadline(0.3))
     validate(big, sol.solution)
     assert dict(sol.stats.resolution)["time"] > BASE_RESOLUTION["time"]
     best = solve_brute(big, "time")
@@ -166,7 +166,7 @@ def test_routing_reaches_the_brute_force_optimum_on_most_tiny_instances(objectiv
         inst = random_matrix_instance(rng, int(rng.integers(3, 8)), int(rng.integers(1, 4)),
                                       break_triangle=bool(t % 3 == 0))
         best = solve_brute(inst, objective).values[objective]
-        sol = solve_routing(inst, objective, time_limit=0.4)
+        sol = solve_routing(inst, objective, deadline=Deadline(0.4))
         validate(inst, sol.solution)
         assert sol.values == evaluate(inst, sol.solution).values
         assert sol.values[objective] >= best * (1 - 1e-9) - 1e-9  # never below the optimum
@@ -180,7 +180,7 @@ def test_edge_sizes_are_solved_exactly(n_lines, n_machines, objective):
     """One line, one machine, more machines than lines: the optimum, idle machines empty."""
     rng = np.random.default_rng(100 * n_lines + n_machines)
     inst = random_matrix_instance(rng, n_lines, n_machines)
-    sol = solve_routing(inst, objective, time_limit=0.2)
+    sol = solve_routing(inst, objective, deadline=Deadline(0.2))
     validate(inst, sol.solution)
     assert len(sol.routes) == n_machines
     assert sum(len(r) for r in sol.routes) == n_lines
@@ -198,7 +198,7 @@ def farm() -> Instance:
 
 @pytest.mark.parametrize("objective", OBJECTIVES)
 def test_paper_size_farm_gives_a_valid_feasible_plan(farm, objective):
-    sol = solve_routing(farm, objective, time_limit=0.7)
+    sol = solve_routing(farm, objective, deadline=Deadline(0.7))
     validate(farm, sol.solution)
     assert farm.n_lines == 40
     assert sol.status == Status.FEASIBLE and sol.bound is None and sol.gap is None
@@ -212,7 +212,7 @@ def test_paper_size_farm_gives_a_valid_feasible_plan(farm, objective):
 
 def test_time_limit_bounds_the_whole_solve(farm):
     """Guided local search runs until the limit; the call must return right after it."""
-    sol = solve_routing(farm, "time", time_limit=0.3)
+    sol = solve_routing(farm, "time", deadline=Deadline(0.3))
     assert 0.25 <= sol.runtime_s <= 0.3 + 1.0
     assert sol.solution.runtime_s == sol.runtime_s and sol.stats.time_limit == 0.3
 
@@ -220,10 +220,10 @@ def test_time_limit_bounds_the_whole_solve(farm):
 @pytest.mark.parametrize("objective", OBJECTIVES)
 def test_never_worse_than_a_warm_start(farm, objective):
     rng = np.random.default_rng(4)
-    good = solve_routing(farm, objective, time_limit=0.5).solution
+    good = solve_routing(farm, objective, deadline=Deadline(0.5)).solution
     own = _own(farm, objective)
     for start in (good, random_plan(rng, farm)):
-        sol = solve_routing(farm, objective, time_limit=0.2, warm_start=start)
+        sol = solve_routing(farm, objective, deadline=Deadline(0.2), warm_start=start)
         validate(farm, sol.solution)
         start_val = evaluate(farm, start).value(objective)
         # the search starts from the better of the warm start and the constructive plan
@@ -237,7 +237,7 @@ def test_warm_start_at_the_optimum_stays_optimal():
     inst = random_matrix_instance(rng, 6, 3)
     for objective in OBJECTIVES:
         opt = solve_brute(inst, objective)
-        sol = solve_routing(inst, objective, time_limit=0.1, warm_start=opt.solution)
+        sol = solve_routing(inst, objective, deadline=Deadline(0.1), warm_start=opt.solution)
         assert sol.warm_start_accepted is True
         assert _is_opt(sol.values[objective], opt.values[objective])
 
@@ -249,7 +249,7 @@ def test_short_warm_start_routes_are_padded():
     # the distance optimum is one route (metric d): given alone, the other machines stay home
     start = Solution(tuple(r for r in solve_brute(inst, "distance").routes if r))
     assert len(start.routes) == 1
-    sol = solve_routing(inst, "distance", time_limit=0.2, warm_start=start)
+    sol = solve_routing(inst, "distance", deadline=Deadline(0.2), warm_start=start)
     assert sol.warm_start_accepted is True
     assert len(sol.routes) == 3
     assert sol.values["distance"] <= evaluate(inst, start).value("distance") + 1e-9
@@ -266,7 +266,7 @@ def test_a_rejected_warm_start_is_reported_and_still_never_beaten(monkeypatch):
         return [[first, first]] + [[] for _ in range(self.instance.n_machines - 1)]
 
     monkeypatch.setattr(RoutingModel, "index_routes", broken)
-    sol = solve_routing(inst, "time", time_limit=0.2, warm_start=start.solution)
+    sol = solve_routing(inst, "time", deadline=Deadline(0.2), warm_start=start.solution)
     validate(inst, sol.solution)
     assert sol.warm_start_accepted is False
     assert sol.values["time"] <= start.values["time"] + 1e-9
@@ -280,7 +280,7 @@ def test_a_worse_search_result_keeps_the_start(monkeypatch):
     worst = Solution(((), tuple((p, 0) for p in range(1, 7))))
     assert evaluate(inst, worst).value("distance") > start.values["distance"]
     monkeypatch.setattr(RoutingModel, "read_plan", lambda self, asg: worst.routes)
-    sol = solve_routing(inst, "distance", time_limit=0.1, warm_start=start.solution)
+    sol = solve_routing(inst, "distance", deadline=Deadline(0.1), warm_start=start.solution)
     assert sol.stats.kept_start is True and sol.warm_start_accepted is True
     assert len(start.routes) == 2 and sol.routes == start.routes
     assert sol.values["distance"] == pytest.approx(start.values["distance"])
@@ -291,9 +291,9 @@ def test_bad_options_raise_one_line_errors():
     rng = np.random.default_rng(1)
     inst = random_matrix_instance(rng, 3, 2)
     with pytest.raises(EdvrpError, match="time_limit"):
-        solve_routing(inst, "distance", time_limit=None)
+        solve_routing(inst, "distance", deadline=Deadline())
     with pytest.raises(EdvrpError, match="time_limit"):
-        solve_routing(inst, "distance", time_limit=-1.0)
+        solve_routing(inst, "distance", deadline=Deadline(-1.0))
     with pytest.raises(EdvrpError, match="first_solution"):
         RoutingParams(first_solution="NEAREST_GUESS")
     with pytest.raises(EdvrpError, match="metaheuristic"):
@@ -301,15 +301,35 @@ def test_bad_options_raise_one_line_errors():
     with pytest.raises(EdvrpError, match="tie_break"):
         RoutingParams(tie_break=-1.0)
     with pytest.raises(EdvrpError, match="objective"):
-        solve_routing(inst, "profit", time_limit=1.0)
+        solve_routing(inst, "profit", deadline=Deadline(1.0))
     with pytest.raises(InvalidSolution, match="line 4"):
-        solve_routing(inst, "distance", time_limit=1.0,
+        solve_routing(inst, "distance", deadline=Deadline(1.0),
                       warm_start=Solution((((1, 0), (2, 0), (3, 0), (4, 0)), ())))
+
+
+def test_the_light_params_module_names_or_tools_strategies():
+    """models.routing_params validates without OR-Tools: its names are OR-Tools' enums (UNSET aside)."""
+    from ortools.constraint_solver import routing_enums_pb2
+
+    assert FIRST_SOLUTIONS == tuple(routing_enums_pb2.FirstSolutionStrategy.Value.keys()[1:])
+    assert METAHEURISTICS == tuple(routing_enums_pb2.LocalSearchMetaheuristic.Value.keys()[1:])
+    with pytest.raises(EdvrpError, match="solution_limit"):
+        RoutingParams(solution_limit=0)
+    with pytest.raises(EdvrpError, match="gls_lambda"):
+        RoutingParams(gls_lambda=-1.0)
+    assert RoutingParams(first_solution="savings").first_solution == "savings"
+
+
+def test_no_deadline_means_the_default_ten_seconds():
+    from models.routing_params import DEFAULT_TIME_LIMIT
+
+    inst = random_matrix_instance(np.random.default_rng(1), 3, 2)
+    assert solve_routing(inst, "distance", RoutingParams(solution_limit=5)).stats.time_limit == DEFAULT_TIME_LIMIT
 
 
 def test_no_time_at_all_still_gives_a_valid_plan():
     inst = random_matrix_instance(np.random.default_rng(1), 3, 2)
-    sol = solve_routing(inst, "distance", time_limit=0.0)
+    sol = solve_routing(inst, "distance", deadline=Deadline(0.0))
     validate(inst, sol.solution)
     # a plan found in OR-Tools' last millisecond is feasible; none found: the trivial plan, time_limit
     assert sol.status in (Status.FEASIBLE, Status.TIME_LIMIT)
@@ -319,7 +339,7 @@ def test_no_time_at_all_still_gives_a_valid_plan():
 def test_greedy_descent_needs_no_time_limit():
     rng = np.random.default_rng(2)
     inst = random_matrix_instance(rng, 6, 2)
-    sol = solve_routing(inst, "fuel", RoutingParams(metaheuristic="GREEDY_DESCENT"), time_limit=None)
+    sol = solve_routing(inst, "fuel", RoutingParams(metaheuristic="GREEDY_DESCENT"), deadline=Deadline())
     validate(inst, sol.solution)
     assert sol.status == Status.FEASIBLE and sol.stats.metaheuristic == "GREEDY_DESCENT"
 
@@ -332,12 +352,12 @@ def test_no_plan_from_the_search_falls_back(monkeypatch):
     monkeypatch.setattr(pywrapcp.RoutingModel, "SolveFromAssignmentWithParameters", lambda self, a, p: None)
     rng = np.random.default_rng(14)
     inst = random_matrix_instance(rng, 5, 2)
-    sol = solve_routing(inst, "fuel", time_limit=0.1)
+    sol = solve_routing(inst, "fuel", deadline=Deadline(0.1))
     validate(inst, sol.solution)
     assert sol.stats.fallback is True and sol.status == Status.ERROR
     assert sol.routes[0] == tuple((p, 0) for p in range(1, 6))  # every line on machine 1, entrance 0
     start = solve_brute(inst, "fuel")
-    sol = solve_routing(inst, "fuel", time_limit=0.1, warm_start=start.solution)
+    sol = solve_routing(inst, "fuel", deadline=Deadline(0.1), warm_start=start.solution)
     assert sol.stats.kept_start is True and sol.routes == start.routes and not sol.stats.fallback
     assert sol.values["fuel"] == pytest.approx(start.values["fuel"])
 
@@ -355,18 +375,18 @@ def test_makespan_start_is_the_best_split_of_the_nearest_tour():
 
 
 def test_makespan_search_starts_from_the_split_unless_warm_started(farm):
-    sol = solve_routing(farm, "time", time_limit=0.3)
+    sol = solve_routing(farm, "time", deadline=Deadline(0.3))
     assert sol.stats.start == "split" and sol.warm_start_accepted is None
     assert sol.values["time"] <= evaluate(farm, makespan_start(farm)).makespan + 1e-9
-    cold = solve_routing(farm, "time", RoutingParams(split_start=False), time_limit=0.3)
+    cold = solve_routing(farm, "time", RoutingParams(split_start=False), deadline=Deadline(0.3))
     assert cold.stats.start == "first_solution"
-    assert solve_routing(farm, "distance", time_limit=0.2).stats.start == "first_solution"
+    assert solve_routing(farm, "distance", deadline=Deadline(0.2)).stats.start == "first_solution"
 
 
 def test_an_interrupt_stops_the_search(farm):
     request_interrupt()
     try:
-        sol = solve_routing(farm, "time", time_limit=30)
+        sol = solve_routing(farm, "time", deadline=Deadline(30))
     finally:
         clear_interrupt()
     assert sol.status == Status.INTERRUPTED and sol.runtime_s < 30
@@ -376,7 +396,7 @@ def test_an_interrupt_stops_the_search(farm):
 def test_an_interrupt_keeps_the_start(farm):
     request_interrupt()
     try:
-        sol = solve_routing(farm, "time", time_limit=30)
+        sol = solve_routing(farm, "time", deadline=Deadline(30))
     finally:
         clear_interrupt()
     assert sol.value <= evaluate(farm, makespan_start(farm)).makespan + 1e-9  # the best plan so far
@@ -388,7 +408,8 @@ def test_an_interrupt_keeps_the_start(farm):
 def test_progress(tiny_farm, objective, warm):
     opt = solve_brute(tiny_farm, objective).values[objective]
     start = simple_plan(tiny_farm) if warm else None
-    sol = solve_routing(tiny_farm, objective, RoutingParams(record_progress=True), time_limit=1, warm_start=start)
+    sol = solve_routing(tiny_farm, objective, RoutingParams(record_progress=True), deadline=Deadline(1),
+                        warm_start=start)
     prog = sol.stats.progress
     assert prog and sol.stats.first_plan_s == prog[0][0]
     times = [e[0] for e in prog]
@@ -411,7 +432,7 @@ def test_progress(tiny_farm, objective, warm):
 
 
 def test_without_progress_there_is_no_progress(tiny_farm):
-    sol = solve_routing(tiny_farm, "fuel", time_limit=0.2)
+    sol = solve_routing(tiny_farm, "fuel", deadline=Deadline(0.2))
     assert sol.stats.progress is None and sol.stats.first_plan_s is None
 
 
@@ -432,7 +453,7 @@ def test_routing_never_claims_optimal_above_brute_force_with_sub_millimetre_dist
     claimed = 0
     for seed in range(12):
         inst = _scaled_instance(seed, 1e-5)
-        res = solve_routing(inst, objective, time_limit=0.5)
+        res = solve_routing(inst, objective, deadline=Deadline(0.5))
         best = solve_brute(inst, objective).value
         assert res.value >= best * (1 - 1e-9)
         if res.status is Status.OPTIMAL:

@@ -53,7 +53,7 @@ def run_scaling(make: Callable[[int, int], Instance], lines: Sequence[int] = SCA
         All rows of ``path``.
     """
     import edvrp
-    from models.routing import RoutingParams
+    from models.routing_params import RoutingParams
 
     done = {(int(r["lines"]), r["objective"], r["method"], float(r["budget"])) for r in read_scaling(path)}
     warm_up_solvers([m for m in methods if m == "memetic"])  # its kernels load untimed

@@ -19,6 +19,7 @@ from instances.objectives import OBJECTIVES
 from instances.oracle.suite import ORACLE_DIR, SUITE, farm_specs, gaps_against, read_manifest, write_manifest
 from instances.result import Status
 from instances.solution import Solution
+from instances.stopping import Deadline
 from instances.validate import validate
 
 ROWS = read_manifest()
@@ -81,7 +82,7 @@ def _mip_reproduces(r, time_limit):
     from models.mip import solve_mip
 
     inst = _inst(r)
-    res = solve_mip(inst, r["objective"], time_limit=time_limit)  # no warm start: on its own
+    res = solve_mip(inst, r["objective"], deadline=Deadline(time_limit))  # no warm start: on its own
     assert res.status == Status.OPTIMAL, (r["farm"], r["objective"], res.status)
     assert evaluate(inst, res.solution).value(r["objective"]) == pytest.approx(r["optimum"], rel=1e-6)
 

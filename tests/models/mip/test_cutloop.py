@@ -10,6 +10,7 @@ from instances.generate.generator import generate_instance
 from instances.generate.random_matrix import random_matrix_instance
 from instances.result import Status
 from instances.solution import Solution
+from instances.stopping import Deadline
 from models.brute import solve_brute
 from models.mip import MipParams, solve_mip
 from models.mip.cutloop import plan_value
@@ -33,7 +34,7 @@ def test_integer_rounds_add_whole_line_cuts_and_converge() -> None:
 @pytest.mark.parametrize("objective,lines", [("distance", 10), ("fuel", 10), ("time", 6)])
 def test_lp_rounds_tighten_the_root_of_the_endpoint_models(objective: str, lines: int) -> None:
     inst = generate_instance(lines=lines, machines=2, seed=3)
-    res = solve_mip(inst, objective, time_limit=60)
+    res = solve_mip(inst, objective, deadline=Deadline(60))
     assert res.status == Status.OPTIMAL
     assert res.stats.model == ("tour" if objective == "distance" else "fleet")
     assert res.stats.lp_cut_rounds > 0 and res.stats.cuts > 0
@@ -41,7 +42,7 @@ def test_lp_rounds_tighten_the_root_of_the_endpoint_models(objective: str, lines
 
 
 def test_the_flow_model_needs_no_cuts(tiny_farm) -> None:
-    res = solve_mip(tiny_farm, "time", MipParams(subtour="flow"), time_limit=60)
+    res = solve_mip(tiny_farm, "time", MipParams(subtour="flow"), deadline=Deadline(60))
     assert res.status == Status.OPTIMAL
     assert res.stats.cut_rounds == 0 and res.stats.lp_cut_rounds == 0
 

@@ -13,6 +13,7 @@ from instances.machines import random_machines
 from instances.plans.construct import best_split, nearest_tour
 from instances.result import Status
 from instances.solution import Solution
+from instances.stopping import Deadline
 from instances.validate import validate
 from models.bounds import lower_bound
 from models.brute import solve_brute
@@ -105,13 +106,13 @@ def test_time_limit_returns_a_valid_plan(objective: str) -> None:
     start = Solution((tuple((p, 0) for p in range(1, inst.n_lines + 1)),))
     start_val = evaluate(inst, start).value(objective)
     for limit in (0.0, 0.05):
-        res = solve_mip(inst, objective, MipParams(subtour="tour"), time_limit=limit, warm_start=start)
+        res = solve_mip(inst, objective, MipParams(subtour="tour"), deadline=Deadline(limit), warm_start=start)
         validate(inst, res.solution)
         assert res.stats.subtour == "tour" and res.stats.model == "fleet"
         assert res.status == Status.TIME_LIMIT
         assert res.values[objective] <= start_val * (1 + 1e-12)
         assert res.bound >= lower_bound(inst, objective) * (1 - 1e-9)
-    cold = solve_mip(inst, objective, MipParams(subtour="tour"), time_limit=0.0)
+    cold = solve_mip(inst, objective, MipParams(subtour="tour"), deadline=Deadline(0.0))
     validate(inst, cold.solution)
     assert cold.status == Status.TIME_LIMIT and cold.stats.plan_source in ("greedy", "mip")
 
@@ -162,7 +163,6 @@ def test_distance_is_not_a_fleet_objective() -> None:
 
 def test_the_total_idle_row_keeps_fuel_optimal_and_is_below_every_plans_idle() -> None:
     """idle_bound = the one-route distance optimum: a valid row (fuel equals brute force), and no plan idles less."""
-    from instances.stopping import Deadline
     from models.mip.solve import _fuel_with_idle_row
 
     for seed in range(20):

@@ -140,7 +140,7 @@ def test_warm_start_never_worse_and_the_better_start_is_used(objective: str) -> 
     assert res.values[objective] <= min(start_val, greedy_val) * (1 + 1e-12)
     assert res.values[objective] == pytest.approx(solve_brute(inst, objective).values[objective], rel=1e-6)
     # with no time the better start itself comes back, unchanged in value, never a worse plan
-    quick = solve_mip(inst, objective, warm_start=start, time_limit=0.0)
+    quick = solve_mip(inst, objective, warm_start=start, deadline=Deadline(0.0))
     assert quick.status == Status.TIME_LIMIT
     assert quick.values[objective] == pytest.approx(min(start_val, greedy_val), rel=1e-12)
     assert quick.stats.plan_source == ("greedy" if greedy_val < start_val else "warm_start")
@@ -161,7 +161,7 @@ def test_a_reversed_warm_start_is_reoriented_and_accepted(objective: str) -> Non
     res = solve_mip(inst, objective, EXACT, warm_start=start)
     assert res.warm_start_accepted is True
     assert res.values[objective] <= start_val * (1 + 1e-12)
-    quick = solve_mip(inst, objective, warm_start=start, time_limit=0.0)
+    quick = solve_mip(inst, objective, warm_start=start, deadline=Deadline(0.0))
     assert quick.status == Status.TIME_LIMIT and quick.stats.plan_source == "warm_start"
     assert quick.values[objective] == pytest.approx(start_val, rel=1e-12)
 
@@ -182,7 +182,7 @@ def test_a_warm_start_worse_than_the_constructive_plan_is_not_used(objective: st
     inst = random_matrix_instance(np.random.default_rng(4), 8, 3)
     # every line on machine 1 in index order, entered at 0: far worse than the nearest tour, split
     bad = Solution((tuple((p, 0) for p in range(1, 9)), (), ()))
-    res = solve_mip(inst, objective, warm_start=bad, time_limit=0.0)
+    res = solve_mip(inst, objective, warm_start=bad, deadline=Deadline(0.0))
     assert res.warm_start_accepted is False and res.stats.plan_source == "greedy"
     assert res.value < evaluate(inst, bad).value(objective)
 
@@ -190,7 +190,7 @@ def test_a_warm_start_worse_than_the_constructive_plan_is_not_used(objective: st
 def test_time_limit_honoured_on_a_larger_instance() -> None:
     inst = random_matrix_instance(np.random.default_rng(0), 30, 3, break_triangle=True)
     t0 = time.perf_counter()
-    res = solve_mip(inst, "time", time_limit=2.0)
+    res = solve_mip(inst, "time", deadline=Deadline(2.0))
     took = time.perf_counter() - t0
     validate(inst, res.solution)
     assert res.status == Status.TIME_LIMIT
@@ -203,7 +203,7 @@ def test_time_limit_honoured_on_a_larger_instance() -> None:
 def test_a_shared_deadline_counts_the_callers_time() -> None:
     inst = random_matrix_instance(np.random.default_rng(0), 12, 3, break_triangle=True)
     spent = Deadline(5.0, start=time.perf_counter() - 10.0)  # the caller already used the whole limit
-    res = solve_mip(inst, "fuel", deadline=spent, time_limit=999.0)  # the deadline wins over time_limit
+    res = solve_mip(inst, "fuel", deadline=spent)
     assert res.status == Status.TIME_LIMIT and res.stats.plan_source == "greedy"
     validate(inst, res.solution)
 
@@ -248,7 +248,7 @@ def test_more_machines_than_lines(objective: str) -> None:
 def test_bad_arguments_raise_edvrp_error() -> None:
     inst = random_matrix_instance(np.random.default_rng(1), 3, 1)
     with pytest.raises(EdvrpError, match="time_limit"):
-        solve_mip(inst, "time", time_limit=-1)
+        solve_mip(inst, "time", deadline=Deadline(-1))
     with pytest.raises(EdvrpError, match="subtour"):
         solve_mip(inst, "time", MipParams(subtour="mtz"))
     with pytest.raises(EdvrpError, match="mip_gap"):
@@ -268,7 +268,7 @@ def _times_ordered(progress, runtime):
 def test_progress_cold(tiny_farm, subtour):
     objective = "fuel"
     opt = solve_brute(tiny_farm, objective).values[objective]
-    res = solve_mip(tiny_farm, objective, MipParams(subtour=subtour, record_progress=True), time_limit=60)
+    res = solve_mip(tiny_farm, objective, MipParams(subtour=subtour, record_progress=True), deadline=Deadline(60))
     prog = res.stats.progress
     assert res.status == Status.OPTIMAL and res.stats.subtour == subtour
     assert isinstance(prog, tuple) and all(isinstance(e, tuple) for e in prog)
@@ -291,7 +291,7 @@ def test_progress_cold(tiny_farm, subtour):
 def test_progress_warm_starts_with_the_start(tiny_farm):
     start = simple_plan(tiny_farm)
     v0 = evaluate(tiny_farm, start).value("time")
-    res = solve_mip(tiny_farm, "time", MipParams(record_progress=True), time_limit=3, warm_start=start)
+    res = solve_mip(tiny_farm, "time", MipParams(record_progress=True), deadline=Deadline(3), warm_start=start)
     prog = res.stats.progress
     assert prog[0][1] == "start" and prog[0][2] == pytest.approx(v0, rel=1e-12)
     assert res.stats.first_plan_s == prog[0][0]
@@ -300,7 +300,7 @@ def test_progress_warm_starts_with_the_start(tiny_farm):
 
 
 def test_without_progress_there_is_no_progress(tiny_farm):
-    res = solve_mip(tiny_farm, "fuel", time_limit=30)
+    res = solve_mip(tiny_farm, "fuel", deadline=Deadline(30))
     assert res.stats.progress is None and res.stats.first_plan_s is None
 
 
@@ -314,7 +314,7 @@ def test_mip_proves_known_urpp_deadhead(name: str, known: float) -> None:
     inst = read_carp(CARP / f"{name}.dat", machines=1)
     # a generous safety limit: about 5 s of CPU on gdb1, 0.5 s on kshs1 (the limit is wall-clock,
     # and the suite may share the cores with other jobs)
-    res = solve_mip(inst, "distance", time_limit=240)
+    res = solve_mip(inst, "distance", deadline=Deadline(240))
     validate(inst, res.solution)
     assert evaluate(inst, res.solution).values["distance"] == pytest.approx(known)
     assert res.status == Status.OPTIMAL
@@ -333,7 +333,7 @@ def _tiny_carp(machines: int):
 def test_tiny_carp_matches_brute_force(objective: str, machines: int) -> None:
     inst = _tiny_carp(machines)
     brute = solve_brute(inst, objective)
-    res = solve_mip(inst, objective, time_limit=120)
+    res = solve_mip(inst, objective, deadline=Deadline(120))
     validate(inst, res.solution)
     assert evaluate(inst, res.solution).values[objective] == pytest.approx(brute.values[objective])
     assert res.status == Status.OPTIMAL
@@ -343,13 +343,12 @@ def test_a_model_still_building_at_the_deadline_returns_the_start_plan():
     """Building polls no deadline: at the time limit the build is stopped and the (warm) start comes back,
     valid and scored, with status time_limit and the static bound."""
     from instances.generate.random_matrix import random_matrix_instance
-    from instances.stopping import Deadline
     from instances.validate import validate
     from models.bounds import lower_bound
     from models.mip.solve import solve_mip
 
     inst = random_matrix_instance(np.random.default_rng(3), 20, 3, yards=2)
-    warm = solve_mip(inst, "time", time_limit=0.0001).solution
+    warm = solve_mip(inst, "time", deadline=Deadline(0.0001)).solution
     res = solve_mip(inst, "time", warm_start=warm, deadline=Deadline(0.0001))
     validate(inst, res.solution)
     assert res.status.value == "time_limit" and res.stats.note == "time limit while building"

@@ -12,6 +12,7 @@ from instances.instance import Instance
 from instances.plans.construct import best_split, nearest_tour
 from instances.result import Status
 from instances.solution import Solution
+from instances.stopping import Deadline
 from instances.validate import validate
 from models.brute import solve_brute
 from models.highs import configured_highs
@@ -100,12 +101,12 @@ def test_time_limit_returns_a_valid_plan() -> None:
     start = Solution((tuple((p, 0) for p in range(1, inst.n_lines + 1)),))
     start_val = evaluate(inst, start).value("distance")
     for limit in (0.0, 0.01):
-        res = solve_mip(inst, "distance", time_limit=limit, warm_start=start)
+        res = solve_mip(inst, "distance", deadline=Deadline(limit), warm_start=start)
         validate(inst, res.solution)
         assert res.stats.subtour == "tour" and res.stats.model == "tour"
         assert res.status == Status.TIME_LIMIT
         assert res.values["distance"] <= start_val * (1 + 1e-12)
-    cold = solve_mip(inst, "distance", time_limit=0.0)
+    cold = solve_mip(inst, "distance", deadline=Deadline(0.0))
     validate(inst, cold.solution)
     assert cold.status == Status.TIME_LIMIT and cold.stats.plan_source == "greedy"
 
