@@ -548,7 +548,7 @@ def order_crossover(rng: np.random.Generator, a: np.ndarray, b: np.ndarray) -> n
 # --------------------------------------------------------------------------- the solve
 def solve_memetic(instance: Instance, objective: str, params: MemeticParams | None = None, *,
                   seed: int = 0, deadline: Deadline | None = None, warm_start: Solution | None = None,
-                  _kernels=None) -> Result:
+                  _kernels=None) -> Result[MemeticStats]:
     """Run the memetic search (module docstring) and return the best plan as a :class:`Result`.
 
     Parameters
