@@ -120,8 +120,13 @@ def evaluate(instance: Instance, solution: Solution, check: bool = True) -> Eval
 
 
 def score(instance: Instance, solution: Solution) -> Solution:
-    """Return ``solution`` with ``values`` filled in by the evaluator."""
-    return solution.replace(values=evaluate(instance, solution).values)
+    """``solution`` validated, with ``values`` filled in by the evaluator and ``instance`` the instance's name.
+
+    The one way a plan read from outside (a file, a warm start) is checked and re-scored: a plan that
+    fails validation raises :class:`~instances.errors.InvalidSolution`. (A solver's plan becomes a
+    :class:`~instances.result.Result` through ``Result.of``, which does the same.)
+    """
+    return solution.replace(values=evaluate(instance, solution).values, instance=instance.name)
 
 
 def batch_machine_totals(instance: Instance, lines: np.ndarray, entrances: np.ndarray,

@@ -303,6 +303,40 @@ def residual_instance(instance: Instance, snap: Snapshot, name: str | None = Non
     return Residual(res, tuple(pool), tuple(s.machine for s in avail), tuple(points))
 
 
+def same_residual(a: Instance, b: Instance) -> bool:
+    """Whether two residual instances agree: lines (original ids), machines (names, starts, ends), ready
+    times and distances (to rounding: a residual read back from its file)."""
+    return (a.n_lines == b.n_lines and a.n_machines == b.n_machines
+            and (a.line_ids.tolist() if a.line_ids is not None else None)
+            == (b.line_ids.tolist() if b.line_ids is not None else None)
+            and a.distance.shape == b.distance.shape
+            and [(m.name, m.start, m.end) for m in a.machines] == [(m.name, m.start, m.end) for m in b.machines]
+            and bool(np.allclose(a.ready_s, b.ready_s, rtol=1e-9, atol=1e-9))
+            and bool(np.allclose(a.distance, b.distance, rtol=1e-12, atol=1e-9)))
+
+
+def residual_of(instance: Instance, plan: Solution, at: float, residual: Instance, where: str = "residual",
+                plan_name: str = "the plan") -> tuple[Snapshot, Residual]:
+    """The snapshot and residual of ``plan`` at ``at`` that ``residual`` (e.g. read back from the file
+    ``edvrp replan`` wrote) is: the machines it lacks are the unavailable ones.
+
+    Raises
+    ------
+    EdvrpError
+        When ``residual`` is not the residual of ``plan`` at ``at`` (:func:`same_residual`); ``where``
+        and ``plan_name`` name the two in the message.
+    """
+    T = check_at(at, "at")
+    names = {m.name for m in residual.machines}
+    off = machine_indices(instance, [m.name for m in instance.machines if m.name not in names], where)
+    snap = simulate(instance, plan, T, off)
+    res = residual_instance(instance, snap)
+    if not same_residual(res.instance, residual):
+        raise EdvrpError(f"{where}: is not the residual of {plan_name} at --at {T:g} (its lines, machines, ready "
+                         f"times or distances differ); run edvrp replan with the same plan and time")
+    return snap, res
+
+
 def carry_over(instance: Instance, snap: Snapshot, residual: Residual) -> Solution:
     """The old plan continued on the residual: each available machine keeps its remaining steps, the
     orphaned lines (dropped or planned for an unavailable machine) go to their cheapest place."""
@@ -383,4 +417,4 @@ def summary(snap: Snapshot) -> dict[str, Any]:
 
 
 __all__ = ["Stop", "MachineState", "Snapshot", "Residual", "Combined", "simulate", "residual_instance",
-           "carry_over", "merge", "summary", "check_at", "machine_indices"]
+           "carry_over", "merge", "summary", "check_at", "machine_indices", "residual_of", "same_residual"]

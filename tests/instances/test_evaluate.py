@@ -46,7 +46,7 @@ def test_plan_b_each_machine_one_line(hand):
     assert ev.values == pytest.approx({"distance": 100.0, "time": 110.0, "fuel": 1.148})
     batch = batch_evaluate(hand, [[2, 1]], [[0, 1]], [[1]])
     assert batch[0].tolist() == pytest.approx([100.0, 110.0, 1.148], rel=1e-12)
-    assert score(hand, sol).values == ev.values
+    assert score(hand, sol).values == ev.values and score(hand, sol).instance == hand.name
 
 
 def test_route_idle_by_hand(hand):

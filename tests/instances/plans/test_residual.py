@@ -14,7 +14,7 @@ from instances.errors import EdvrpError, InvalidSolution
 from instances.evaluate import evaluate
 from instances.generate.generator import generate_instance
 from instances.generate.random_matrix import random_matrix_instance
-from instances.plans.residual import carry_over, merge, residual_instance, simulate
+from instances.plans.residual import carry_over, merge, residual_instance, residual_of, same_residual, simulate
 from instances.solution import Solution
 from models.brute import solve_brute
 from tests.helpers import random_plan
@@ -179,3 +179,25 @@ def test_a_bad_new_plan_is_refused(hand):
     res = residual_instance(hand, snap)
     with pytest.raises(InvalidSolution, match="line 2 is never served"):
         merge(hand, snap, res, Solution([[(1, 0)]]))
+
+
+def test_residual_of_finds_the_unavailable_machines_and_refuses_another_time():
+    """A residual read back (e.g. from R.json) is recognised: the machines it lacks are the unavailable
+    ones; the residual of another time or plan is an EdvrpError naming both."""
+    for seed in range(20):
+        rng, inst, plan, T, off = _case(seed)
+        snap = simulate(inst, plan, T, off)
+        try:
+            res = residual_instance(inst, snap)
+        except EdvrpError:  # nothing left, or nobody available
+            continue
+        again, res2 = residual_of(inst, plan, T, res.instance)
+        assert again.unavailable == snap.unavailable and same_residual(res2.instance, res.instance)
+        later = T + 0.5 * (evaluate(inst, plan).makespan - T) + 1.0
+        try:
+            other = residual_instance(inst, simulate(inst, plan, later, off)).instance
+        except EdvrpError:
+            continue
+        if not same_residual(other, res.instance):
+            with pytest.raises(EdvrpError, match="R.json: is not the residual of P.json at --at"):
+                residual_of(inst, plan, later, res.instance, where="R.json", plan_name="P.json")
