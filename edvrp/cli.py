@@ -38,7 +38,8 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 
 def _process_start() -> float:
@@ -59,15 +60,14 @@ WRITE_RESERVE = 0.1
 #: exit code of a command whose time limit ran out before it had anything to write (as timeout(1))
 EXIT_TIME_LIMIT = 124
 
-from edvrp.argtypes import nonneg_float, nonneg_int, positive_int
+from edvrp.argtypes import int_at_least, nonneg_float, nonneg_int, positive_int
 from instances.errors import EdvrpError, InvalidSolution
-from instances.evaluate import evaluate
+from instances.evaluate import evaluate, score
 from instances.formats.io import load_instance, load_solution, save_instance, save_matrix, save_result
 from instances.formats.outputs import check_outputs, is_stdout
 from instances.objectives import parse_objective
 from instances.solution import Solution
 from instances.stopping import clear_interrupt, interrupt_requested, request_interrupt
-from instances.validate import validate
 
 log = logging.getLogger("edvrp")
 
@@ -87,7 +87,7 @@ class _Parser(argparse.ArgumentParser):
     list of solve methods) costs nothing otherwise.
     """
 
-    help_hook = None
+    help_hook: Callable[[argparse.ArgumentParser], None] | None = None
 
     def __init__(self, *args, **kwargs) -> None:
         kwargs["allow_abbrev"] = False
@@ -104,12 +104,6 @@ class _Parser(argparse.ArgumentParser):
 
 def _values_line(values: dict[str, float]) -> str:
     return f"distance {values['distance']:.3f} m   time {values['time']:.3f} s   fuel {values['fuel']:.4f} L"
-
-
-def scored(instance, solution: Solution) -> Solution:
-    """Validate and re-score a plan with the one evaluator."""
-    validate(instance, solution)
-    return solution.replace(values=evaluate(instance, solution).values, instance=instance.name)
 
 
 def _stdout_alone(args: argparse.Namespace, *options: str) -> bool:
@@ -144,35 +138,121 @@ def emit_result(args: argparse.Namespace, result) -> None:
         print(f"  machine {k}: " + (" ".join(f"{p}/{e}" for p, e in r) if r else "(stays in the garage)"))
 
 
-#: ``edvrp solve`` option -> (parameter class name, its field); only these reach a method's params
-_OPTION_FIELDS = {
-    "population": ("OGAParams", "population"), "generations": ("OGAParams", "generations"),
-    "plans": ("RandParams", "plans"), "iterations": ("MemeticParams", "iterations"),
-    "mip_gap": ("MipParams", "mip_gap"), "threads": ("MipParams", "threads"),
-    "verbose": (("MipParams", "RoutingParams"), "verbose"),
-}
+@dataclasses.dataclass(frozen=True)
+class MethodOption:
+    """An ``edvrp solve`` option made from parameter fields (:func:`method_options`).
+
+    Attributes
+    ----------
+    flag, help : str
+        The option (``--mip-gap``) and its help text (which names its methods).
+    kind : {"switch", "int", "number"}
+        A flag without a value, an integer >= ``low``, a number >= 0.
+    low : int
+    fields : tuple of (method name, field name)
+        The methods that take it and the field of each one's parameter class it sets.
+    """
+
+    flag: str
+    help: str
+    kind: str
+    low: int
+    fields: tuple[tuple[str, str], ...]
+
+    @property
+    def dest(self) -> str:
+        return self.flag.lstrip("-").replace("-", "_")
+
+    def add_to(self, parser: argparse._ActionsContainer) -> None:
+        if self.kind == "switch":
+            parser.add_argument(self.flag, action="store_true", help=self.help)
+        else:
+            kind = nonneg_float if self.kind == "number" else int_at_least(self.low)
+            parser.add_argument(self.flag, type=kind, default=None, metavar="N" if self.kind == "int" else "X",
+                                help=self.help)
+
+
+def method_options() -> list[MethodOption]:
+    """The ``edvrp solve`` options of the registered methods, made from their parameter classes.
+
+    A field of a method's ``params_type`` is an option when its metadata has ``cli``::
+
+        generations: int = field(default=200, metadata={"cli": "--generations", "help": "GA generations",
+                                                        "min": 1})
+
+    Keys: ``cli`` the flag; ``help`` its text; ``min`` the least integer it takes (int fields, default
+    0); ``with_time_limit`` the field's value when ``--time-limit`` is given and the option is not
+    (None: the search runs until the limit). The value follows the field's type: ``bool`` a switch,
+    ``int`` an integer, ``float`` a number >= 0 (the class validates the rest and names the field).
+    The methods sharing a class (OGA and its variants) or a flag (``--verbose``) share the option;
+    its help names them, in registry order, and the default where they agree. Options in order of
+    first appearance.
+    """
+    from edvrp.methods import METHODS
+
+    found: dict[str, list[tuple[str, dataclasses.Field]]] = {}
+    for name, m in METHODS.items():
+        if m.params_type is None:
+            continue
+        for f in dataclasses.fields(m.params_type):
+            if "cli" in f.metadata:
+                found.setdefault(f.metadata["cli"], []).append((name, f))
+    out = []
+    for flag, uses in found.items():
+        kinds = {_option_kind(f) for _, f in uses}
+        if len(kinds) != 1:
+            raise AssertionError(f"{flag}: fields of different types ({', '.join(sorted(kinds))})")
+        kind = kinds.pop()
+        f0 = uses[0][1]
+        notes = []
+        defaults = {repr(f.default) for _, f in uses}
+        if kind != "switch" and len(defaults) == 1 and f0.default is not None:
+            notes.append(f"default {f0.default}")
+        if any("with_time_limit" in f.metadata and f.metadata["with_time_limit"] is None for _, f in uses):
+            notes.append("with --time-limit alone: until the limit")
+        text = f"{', '.join(dict.fromkeys(n for n, _ in uses))}: {f0.metadata['help']}"
+        text += f" ({'; '.join(notes)})" if notes else ""
+        out.append(MethodOption(flag, text.replace("%", "%%"), kind, int(f0.metadata.get("min", 0)),
+                                tuple((n, f.name) for n, f in uses)))
+    return out
+
+
+def _option_kind(f: dataclasses.Field) -> str:
+    """``switch``, ``int`` or ``number`` from a field's annotation (a string under postponed annotations)."""
+    t = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
+    if t == "bool":
+        return "switch"
+    if "int" in t.split(" | "):
+        return "int"
+    if "float" in t.split(" | "):
+        return "number"
+    raise AssertionError(f"{f.metadata['cli']}: a field of type {t} cannot be an option")
 
 
 def params_from_options(method, args: argparse.Namespace):
     """The method's parameter object from the ``edvrp solve`` options (unset options keep the defaults).
 
-    An option the method does not take is bad usage (exit 2), not silently ignored.
+    An option the method does not take is bad usage (exit 2), not silently ignored. With
+    ``--time-limit`` and not the option, a field with ``with_time_limit`` metadata takes that value
+    (rand's plans, memetic's iterations: None, a time budget only).
     """
-    t = method.params_type
     changes = {}
-    for opt, (owners, fieldname) in _OPTION_FIELDS.items():
-        v = getattr(args, opt, None)
+    for opt in method_options():
+        v = getattr(args, opt.dest, None)
         if v is None or v is False:
             continue
-        owners = owners if isinstance(owners, tuple) else (owners,)
-        if t is None or t.__name__ not in owners:
-            raise EdvrpError(f"--{opt.replace('_', '-')}: not an option of method {method.name!r}")
+        fieldname = dict(opt.fields).get(method.name)
+        if fieldname is None:
+            raise EdvrpError(f"{opt.flag}: not an option of method {method.name!r}")
         changes[fieldname] = v
-    if t is not None and t.__name__ == "RandParams" and args.time_limit is not None and args.plans is None:
-        changes["plans"] = None  # --time-limit alone: a time budget only (the paper's 1 s)
-    if t is not None and t.__name__ == "MemeticParams" and args.time_limit is not None and args.iterations is None:
-        changes["iterations"] = None  # --time-limit alone: the search runs until the limit
-    return None if t is None else t(**changes)
+    t = method.params_type
+    if t is None:
+        return None
+    if args.time_limit is not None:
+        for f in dataclasses.fields(t):
+            if "with_time_limit" in f.metadata and f.name not in changes:
+                changes[f.name] = f.metadata["with_time_limit"]
+    return t(**changes)
 
 
 # -- subcommands ---------------------------------------------------------------
@@ -299,7 +379,7 @@ def _scored_file(inst, path: str) -> Solution:
     sol = load_solution(path)
     other = sol.instance is not None and sol.instance != inst.name
     try:
-        out = scored(inst, sol)
+        out = score(inst, sol)
     except InvalidSolution as exc:
         made = f" (the plan was made for instance {sol.instance!r}, not {inst.name!r})" if other else ""
         raise InvalidSolution(f"{path}: {exc}{made}") from None
@@ -313,7 +393,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     sol = _scored_file(inst, args.solution)
     ev = evaluate(inst, sol)
     if args.json:
-        out = dict(ev.values)
+        out: dict[str, Any] = dict(ev.values)
         out["machines"] = [
             {"name": m.name, "idle_m": float(ev.idle[k]), "work_m": float(ev.work[k]),
              "time_s": float(ev.time[k]), "fuel_l": float(ev.fuel[k])}
@@ -421,31 +501,16 @@ def cmd_replan(args: argparse.Namespace) -> int:
     return 130 if rp.result.status is Status.INTERRUPTED else 0
 
 
-def _replan_parts(args: argparse.Namespace, inst, plan: Solution):
+def _replan_parts(args: argparse.Namespace, inst, plan: Solution | None):
     """The snapshot, residual and new plan that ``render --replan`` draws (checked against each other)."""
-    from instances.plans.residual import check_at, machine_indices, residual_instance, simulate
+    from instances.plans.residual import check_at, residual_of
 
-    if not (args.solution and args.residual and args.at is not None):
+    if plan is None or not (args.solution and args.residual and args.at is not None):
         args.parser.error("--replan needs the original PLAN, --residual R.json and --at T")
+    assert plan is not None  # the error above exits
     at = check_at(args.at)
     rinst = load_instance(args.residual)
-    names = {m.name for m in rinst.machines}
-    off = machine_indices(inst, [m.name for m in inst.machines if m.name not in names], "--residual")
-    snap = simulate(inst, plan, at, off)
-    res = residual_instance(inst, snap)
-    import numpy as np
-
-    want = res.instance
-    same = (want.n_lines == rinst.n_lines and want.n_machines == rinst.n_machines
-            and want.line_ids.tolist() == (rinst.line_ids.tolist() if rinst.line_ids is not None else None)
-            and want.distance.shape == rinst.distance.shape
-            and [(m.name, m.start, m.end) for m in want.machines] == [(m.name, m.start, m.end) for m in rinst.machines]
-            and np.allclose(want.ready_s, rinst.ready_s, rtol=1e-9, atol=1e-9)
-            and np.allclose(want.distance, rinst.distance, rtol=1e-12, atol=1e-9))
-    if not same:
-        raise EdvrpError(f"{args.residual}: is not the residual of {args.solution} at --at {at:g} "
-                         f"(its lines, machines, ready times or distances differ); run edvrp replan with the same "
-                         f"plan and time")
+    snap, res = residual_of(inst, plan, at, rinst, where=args.residual, plan_name=args.solution)
     new = _scored_file(rinst, args.replan)
     return snap, res, new
 
@@ -603,27 +668,23 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("instance", help="edvrp-instance/1 or edvrp-matrix/1|2 file")
     s.add_argument("--method", required=True, help="solver name (listed below)")
     s.add_argument("--objective", required=True, help="distance|time|fuel (or s|t|c)")
-    s.help_hook = _list_methods  # type: ignore[attr-defined]
+    s.help_hook = _list_methods
     s.add_argument("--seed", type=nonneg_int, default=0, help="random seed of randomised methods (default 0)")
-    s.add_argument("--population", type=positive_int, default=None, help="GA population size")
-    s.add_argument("--generations", type=positive_int, default=None, help="GA generations")
-    s.add_argument("--plans", type=positive_int, default=None, help="rand: number of random plans")
-    s.add_argument("--iterations", type=positive_int, default=None,
-                   help="memetic: offspring to generate (default 3000; with --time-limit alone: until the limit)")
     s.add_argument("--time-limit", type=nonneg_float, default=None,
                    help="wall-clock seconds for the whole command from its start: imports, loading the "
                         "instance, solving and writing (default: none; routing 10 s)")
-    s.add_argument("--mip-gap", type=nonneg_float, default=None, help="relative MIP gap to stop at")
-    s.add_argument("--threads", type=positive_int, default=None, help="MIP: HiGHS threads (default 1)")
     s.add_argument("--warm-start", default=None, metavar="SOL.json", help="a plan to start from")
     s.add_argument("--warm-start-method", default=None, metavar="M",
                    help="run method M first (a quarter of --time-limit, its default settings) and start from "
                         "its plan, e.g. --method mip --warm-start-method memetic")
-    s.add_argument("--verbose", action="store_true", help="show the solver's log")
     s.add_argument("--json", action="store_true",
                    help="print the result as edvrp-solution/1 JSON (plan, values, status, bound, gap, stats)")
     s.add_argument("-o", "--output", default=None, metavar="SOL.json",
                    help="write the plan (edvrp-solution/1) here (- for standard output, then nothing else is printed)")
+    group = s.add_argument_group("method options",
+                                 "settings of the methods each one names; any other method refuses it (exit 2)")
+    for opt in method_options():
+        opt.add_to(group)
     s.set_defaults(func=cmd_solve)
 
     c = sub.add_parser("certify", help="run a heuristic, warm-start exact solvers from it, certify its gap")

@@ -1,5 +1,7 @@
 """The parameters of OGA and its ablation variants, rand and the memetic search, validated once.
 
+A field with ``metadata["cli"]`` is an ``edvrp solve`` option (keys: :func:`edvrp.cli.method_options`).
+
 The defaults are the paper's (Sec. 3.1): population 200, 200 generations,
 crossover 0.6, local inversion 0.5, inter-group exchange 0.5, inter-group
 transfer 0.6, entrance inversion 0.5, intra-group sorting 0.8, greedy path 0.8.
@@ -9,7 +11,7 @@ The two "ordered" operators can be switched off for the ablation variants
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
@@ -43,8 +45,8 @@ class OGAParams:
         Switches for intra-group sorting and the greedy path (the "ordered" operators).
     """
 
-    population: int = 200
-    generations: int = 200
+    population: int = field(default=200, metadata={"cli": "--population", "help": "GA population size", "min": 1})
+    generations: int = field(default=200, metadata={"cli": "--generations", "help": "GA generations", "min": 1})
     crossover: float = 0.6
     local_inversion: float = 0.5
     exchange: float = 0.5
@@ -109,7 +111,9 @@ class RandParams:
         paper's configuration, 200 x (200 + 1) = 40,200 plans.
     """
 
-    plans: int | None = 40_200
+    plans: int | None = field(default=40_200, metadata={
+        "cli": "--plans", "help": "number of random plans", "min": 1,
+        "with_time_limit": None})
 
     def __post_init__(self) -> None:
         v = self.plans
@@ -145,7 +149,9 @@ class MemeticParams:
         Split-and-descend rounds after each descent (0: none).
     """
 
-    iterations: int | None = 3000
+    iterations: int | None = field(default=3000, metadata={
+        "cli": "--iterations", "help": "offspring to generate", "min": 1,
+        "with_time_limit": None})
     max_no_improve: int = 1000
     population: int = 15
     offspring: int = 25

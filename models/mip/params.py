@@ -1,9 +1,12 @@
-"""The settings of the MIP (:class:`MipParams`): a light module, so the registry can name it cheaply."""
+"""The settings of the MIP (:class:`MipParams`): a light module, so the registry can name it cheaply.
+
+Fields with ``metadata["cli"]`` are ``edvrp solve`` options (keys: :func:`edvrp.cli.method_options`).
+"""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from instances.errors import EdvrpError
@@ -42,10 +45,10 @@ class MipParams:
         ``reverse_cuts``, ``assign``); setting any selects the directed model.
     """
 
-    mip_gap: float | None = 1e-6
-    threads: int = 1
+    mip_gap: float | None = field(default=1e-6, metadata={"cli": "--mip-gap", "help": "relative MIP gap to stop at"})
+    threads: int = field(default=1, metadata={"cli": "--threads", "help": "HiGHS threads", "min": 1})
     subtour: str = "auto"
-    verbose: bool = False
+    verbose: bool = field(default=False, metadata={"cli": "--verbose", "help": "show the solver's log"})
     record_progress: bool = False
     idle_row: bool = True
     highs_options: tuple[tuple[str, Any], ...] = ()

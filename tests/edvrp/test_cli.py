@@ -377,6 +377,51 @@ def test_an_option_the_method_does_not_take_is_bad_usage(farm_file, cli_fails, t
               f"{option[0]}: not an option of method {method!r}", written=out)
 
 
+def test_the_method_options_are_made_from_the_parameter_fields():
+    """Each ``metadata["cli"]`` field of a registered parameter class is one ``solve`` option; the methods
+    sharing it are those whose class has the field; its help names them."""
+    import argparse
+    import dataclasses
+
+    from edvrp.cli import build_parser, method_options
+    from edvrp.methods import METHODS
+
+    opts = {o.flag: o for o in method_options()}
+    assert list(opts) == ["--population", "--generations", "--plans", "--iterations", "--mip-gap", "--threads",
+                          "--verbose"]
+    for flag, o in opts.items():
+        want = [(n, f.name) for n, m in METHODS.items() if m.params_type is not None
+                for f in dataclasses.fields(m.params_type) if f.metadata.get("cli") == flag]
+        assert list(o.fields) == want and o.help.startswith(", ".join(n for n, _ in want) + ": ")
+    assert dict(opts["--population"].fields) == {n: "population" for n in ("oga", "ga-no-order", "oga-greedy",
+                                                                              "oga-sort")}
+    assert [n for n, _ in opts["--verbose"].fields] == ["mip", "routing"] and opts["--verbose"].kind == "switch"
+    assert opts["--mip-gap"].kind == "number" and (opts["--threads"].kind, opts["--threads"].low) == ("int", 1)
+    assert "until the limit" in opts["--plans"].help and "default 3000" in opts["--iterations"].help
+    solve = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction)).choices["solve"]
+    text = solve.format_help()
+    assert "method options:" in text and all(flag in text for flag in opts)
+
+
+def test_time_limit_alone_gives_rand_and_memetic_a_time_budget_only():
+    import edvrp
+    from edvrp.cli import build_parser, params_from_options
+    from edvrp.methods import get_method
+
+    def params(*argv):
+        args = build_parser().parse_args(["solve", "f.json", "--objective", "t", *argv])
+        return params_from_options(get_method(args.method), args)
+
+    assert params("--method", "rand").plans == 40_200
+    assert params("--method", "rand", "--time-limit", "1").plans is None
+    assert params("--method", "rand", "--time-limit", "1", "--plans", "5").plans == 5
+    assert params("--method", "memetic", "--time-limit", "1").iterations is None
+    assert params("--method", "oga", "--time-limit", "1").generations == 200  # both stop OGA
+    assert params("--method", "mip", "--mip-gap", "0.5", "--threads", "2", "--verbose") == \
+        edvrp.MipParams(mip_gap=0.5, threads=2, verbose=True)
+    assert params("--method", "brute") is None
+
+
 def test_a_warm_start_to_a_method_that_takes_none_is_bad_usage(farm_file, cli_fails, tmp_path):
     inst, path = farm_file
     start = tmp_path / "start.json"
