@@ -90,6 +90,7 @@ import logging
 import math
 import time
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -102,10 +103,74 @@ log = logging.getLogger(__name__)
 
 #: No work limit.
 _MAX_EXT = np.iinfo(np.int64).max // 2
+
+
+# --------------------------------------------------------------------------- named bundles
+# The compiled kernels keep their positional signatures; the Python side names what it passes: these
+# bundles (unpacked in the kernels' order) and the keyword wrappers _labelling and _join_labels.
+class Steps(NamedTuple):
+    """Machine k's pricing graph over the candidate lines (:meth:`Pricer._arrays`), in seconds of machine k.
+
+    Step q = 2c + e is candidate c entered at its entrance e (left at 1 - e).
+    """
+
+    cand: np.ndarray   #: the candidate lines (0-based; positive prize, not forbidden)
+    C: np.ndarray      #: zero-prize closure (:func:`zero_prize_closure`): cheapest idle-equivalent metres
+    via: np.ndarray    #: its pivots, to serve the folded lines (:func:`expand`)
+    start: np.ndarray  #: ``start[q]``: machine k's start to step q, and q's work
+    trans: np.ndarray  #: ``trans[q', q]``: exit of q' to step q, and q's work (inf inside one line)
+    back: np.ndarray   #: ``back[q]``: exit of q to machine k's end
+    link: np.ndarray   #: ``link[q', q]``: idle time from the exit of q' to the entry of q
+    work: np.ndarray   #: ``work[q]``: q's work time
+
+
+class Knapsack(NamedTuple):
+    """The fractional knapsack of the completion bound (:meth:`Pricer._knapsack`, :func:`_knap`): lines by
+    prize per second, cumulative weights and prizes from 0, and the sorted weights and prizes."""
+
+    cw: np.ndarray
+    cp: np.ndarray
+    w_sorted: np.ndarray
+    p_sorted: np.ndarray
+
+
+class CompletionTable(NamedTuple):
+    """The labelling's completion bound (:func:`_ng_completion`): ``comp[bucket, step, memory]`` (none when its
+    first axis is empty), bucket width ``delta``, the memories over ``nbr[c]`` (each candidate's neighbours)."""
+
+    comp: np.ndarray
+    delta: float
+    nbr: np.ndarray
+
+
+class Labels(NamedTuple):
+    """Every label a labelling run (:func:`_label`) created: last step, time, prize, parent label (-1: none),
+    memory bit set, whether it is alive (not dominated); whether the run overflowed; its work units."""
+
+    q: np.ndarray
+    t: np.ndarray
+    p: np.ndarray
+    parent: np.ndarray
+    memory: np.ndarray
+    alive: np.ndarray
+    overflow: bool
+    extensions: int
+
+
+class Joined(NamedTuple):
+    """What :func:`_join` returns: the best prize, the kept pairs (forward label, backward label; -1: none),
+    the front per grid budget, whether it overflowed, its pair checks."""
+
+    best: float
+    cols_f: np.ndarray
+    cols_b: np.ndarray
+    front: np.ndarray
+    overflow: bool
+    work: int
+
+
 #: An empty completion table (the labelling then prunes by the knapsack bound alone).
-_NO_COMPLETION = np.zeros((0, 1, 1))
-_NO_NBR = np.zeros((1, 0), np.int64)
-_NO_TABLE = (_NO_COMPLETION, 1.0, _NO_NBR)
+_NO_TABLE = CompletionTable(np.zeros((0, 1, 1)), 1.0, np.zeros((1, 0), np.int64))
 
 # --------------------------------------------------------------------------- kernels
 
@@ -699,6 +764,27 @@ def _ng_buckets(start, trans, back, home, prize, budget, delta, n_buckets, nxt):
     return vt, vp, rt, rp, par, overflow
 
 
+def _labelling(start: np.ndarray, trans: np.ndarray, home: np.ndarray, prize: np.ndarray, ngmask: np.ndarray, *,
+               budget: float, half: float, create: float, thr: float, elementary: bool, relax_dom: bool, cap: int,
+               knapsack: Knapsack, minback: float, succ: np.ndarray, max_ext: int,
+               table: CompletionTable = _NO_TABLE) -> Labels:
+    """:func:`_label` with named arguments: the step costs (``home[q]`` the fastest way home from q), the prizes
+    and memories; labels with t <= ``half`` are extended, with t <= ``create`` created, within ``budget``;
+    ``thr`` the threshold; the completion bounds ``knapsack`` (with ``minback`` the cheapest way home) and
+    ``table``; ``succ`` the steps each step may be extended to; at most ``cap`` labels, ``max_ext`` work units."""
+    return Labels(*_label(start, trans, home, prize, ngmask, budget, half, create, thr, elementary, relax_dom, cap,
+                          *knapsack, minback, succ, max_ext, *table))
+
+
+def _join_labels(fwd: Labels, bwd: Labels, bq: np.ndarray, *, link: np.ndarray, back_f: np.ndarray,
+                 back_b: np.ndarray, budget: float, half: float, thr: float, max_cols: int, grid: np.ndarray,
+                 max_work: int) -> Joined:
+    """:func:`_join` of the forward labels ``fwd`` with the backward ones ``bwd`` (``bq[b]``: backward label b's
+    first step in forward orientation), with named arguments."""
+    return Joined(*_join(fwd.q, fwd.t, fwd.p, fwd.memory, fwd.alive, bq, bwd.t, bwd.p, bwd.memory, bwd.alive, link,
+                         back_f, back_b, budget, half, thr, max_cols, grid, max_work))
+
+
 # --------------------------------------------------------------------------- data
 
 
@@ -909,7 +995,7 @@ class Pricer:
         return added
 
     # ---------------------------------------------------------------- arrays
-    def _arrays(self, k: int, pi: np.ndarray, forbidden: np.ndarray | None):
+    def _arrays(self, k: int, pi: np.ndarray, forbidden: np.ndarray | None) -> Steps:
         L = self.L
         rho = self.vv[k] / self.vw[k]
         cand = np.flatnonzero(pi > 1e-12)
@@ -934,7 +1020,7 @@ class Pricer:
         for c in range(n):  # no move inside a line
             trans[2 * c:2 * c + 2, 2 * c:2 * c + 2] = np.inf
             link[2 * c:2 * c + 2, 2 * c:2 * c + 2] = np.inf
-        return cand, C, via, start, trans, back, link, work
+        return Steps(cand=cand, C=C, via=via, start=start, trans=trans, back=back, link=link, work=work)
 
     @staticmethod
     def _way_home(back: np.ndarray, trans: np.ndarray) -> np.ndarray:
@@ -952,13 +1038,13 @@ class Pricer:
         return R
 
     @staticmethod
-    def _knapsack(start: np.ndarray, trans: np.ndarray, prize: np.ndarray):
+    def _knapsack(start: np.ndarray, trans: np.ndarray, prize: np.ndarray) -> Knapsack:
         n = prize.size
         into = np.minimum(trans.min(axis=0), start) if n > 1 else start
         w = np.maximum(into.reshape(n, 2).min(axis=1), 1e-12)
         order = np.argsort(-prize / w, kind="stable")
         ws, ps = w[order], prize[order]
-        return (np.concatenate([[0.0], np.cumsum(ws)]), np.concatenate([[0.0], np.cumsum(ps)]), ws, ps)
+        return Knapsack(np.concatenate([[0.0], np.cumsum(ws)]), np.concatenate([[0.0], np.cumsum(ps)]), ws, ps)
 
     def _ngmask(self, cand: np.ndarray, elementary: bool) -> np.ndarray:
         """Bit masks over candidate indices: row c = the candidates remembered at candidate c."""
@@ -1003,12 +1089,13 @@ class Pricer:
         none = np.full(grid_arr.size, -1.0) if grid is not None else None
         if T < 0:  # not even the empty route fits: no route above any threshold >= 0
             return PricingOutcome(0.0, [], level == EXACT, 0, 0, none)
-        cand, C, via, start, trans, back, link, work = self._arrays(k, pi, forbidden)
+        steps = self._arrays(k, pi, forbidden)
+        cand, via, start, trans, back = steps.cand, steps.via, steps.start, steps.trans, steps.back
         n = cand.size
         if n == 0:
             return PricingOutcome(0.0, [], level == EXACT, 0, 0, none)
         prize = pi[cand].astype(float)
-        cw, cp, ws, ps = self._knapsack(start, trans, prize)
+        knapsack = self._knapsack(start, trans, prize)
         mb = float(back.min())
         cap = label_cap if label_cap is not None else (params.label_cap if level == EXACT
                                                        else params.heuristic_label_cap)
@@ -1017,15 +1104,16 @@ class Pricer:
             K = min(params.successors, 2 * n)
             succ = np.argsort(trans, axis=1, kind="stable")[:, :K].astype(np.int64)
             succ[~np.isfinite(np.take_along_axis(trans, succ, 1))] = -1
-            F = _label(start, trans, self._way_home(back, trans), prize, ng, T, T, T, threshold, True, True, cap, cw,
-                       cp, ws, ps, mb, succ, self._budget(max_seconds, t_start), *_NO_TABLE)
-            lq, lt, lp, lpar = F[0], F[1], F[2], F[3]
+            F = _labelling(start, trans, self._way_home(back, trans), prize, ng, budget=T, half=T, create=T,
+                           thr=threshold, elementary=True, relax_dom=True, cap=cap, knapsack=knapsack, minback=mb,
+                           succ=succ, max_ext=self._budget(max_seconds, t_start))
+            lq, lt, lp, lpar = F.q, F.t, F.p, F.parent
             ok = np.flatnonzero((lp > threshold + 1e-9) & (lt + back[lq] <= T * (1 + 1e-9)))
             ok = ok[np.argsort(-lp[ok], kind="stable")][:params.max_columns]
             ends = (int(self.start_flat[k]), int(self.end_flat[k]))
             routes = [self._route(cand, via, self._path(lq, lpar, int(c)), [], ends) for c in ok]
             best = float(lp[ok].max()) if ok.size else 0.0
-            return PricingOutcome(best, routes, False, int(lq.size), int(F[7]))
+            return PricingOutcome(best, routes, False, int(lq.size), int(F.extensions))
         exact = level == EXACT
         elementary = params.elementary or not exact
         relax = not exact  # FULL: dominance on (t, p) only, elementary labels and joins
@@ -1037,10 +1125,11 @@ class Pricer:
             max_ext = self._budget(max_seconds, t_start)
             ng = self._ngmask(cand, elementary)
             used_rate = self.rate
-            out, best_route = self._bidirectional(cand, via, start, trans, back, link, work, prize, ng, T, threshold,
-                                                  elementary, relax, cap, cw, cp, ws, ps, mb, max_ext, grid_arr,
-                                                  self._symmetric(k), (int(self.start_flat[k]), int(self.end_flat[k])),
-                                                  max_seconds, t_start, comp_cache)
+            out, best_route = self._bidirectional(steps, prize, ng, T=T, threshold=threshold, elementary=elementary,
+                                                  relax=relax, cap=cap, knapsack=knapsack, mb=mb, max_ext=max_ext,
+                                                  grid=grid_arr, symmetric=self._symmetric(k),
+                                                  ends=(int(self.start_flat[k]), int(self.end_flat[k])),
+                                                  max_seconds=max_seconds, t_start=t_start, comp_cache=comp_cache)
             if exact:
                 log.debug("machine %d, %d re-pricings left: %s, %d labels, %.2f s, best %.4g (threshold %.4g)", k,
                           rounds, "complete" if out.exact else "ran out", out.labels, time.perf_counter() - t_start,
@@ -1095,7 +1184,8 @@ class Pricer:
         none = np.full(grid_arr.size, -1.0) if grid is not None else None
         if T < 0:
             return PricingOutcome(0.0, [], True, 0, 0, none)
-        cand, C, via, start, trans, back, link, work = self._arrays(k, pi, forbidden)
+        steps = self._arrays(k, pi, forbidden)
+        cand, via, start, trans, back = steps.cand, steps.via, steps.start, steps.trans, steps.back
         n = cand.size
         if n == 0:
             return PricingOutcome(0.0, [], True, 0, 0, none)
@@ -1172,7 +1262,8 @@ class Pricer:
         return nbr, _ng_table(nbr)
 
     def _completion_tables(self, cand: np.ndarray, prize: np.ndarray, T: float, fwd: tuple[np.ndarray, np.ndarray],
-                           bwd: tuple[np.ndarray, np.ndarray] | None) -> tuple[tuple, tuple]:
+                           bwd: tuple[np.ndarray, np.ndarray] | None
+                           ) -> tuple[CompletionTable, CompletionTable]:
         """The labelling's completion tables (:func:`_ng_completion`, ``completion_ng`` lines remembered,
         ``completion_buckets`` time buckets), for the forward legs ``fwd`` = (trans, back) and, unless None, the
         backward ones; an empty table (no pruning) where ``completion`` is off or the buckets would be too many."""
@@ -1183,14 +1274,14 @@ class Pricer:
         # buckets from the table (relax_max_slots), and coarse buckets prune far fewer labels
         nbr, nxt = self._relax_memory(cand, self.params.completion_ng)  # the same memory both ways
 
-        def table(trans: np.ndarray, back: np.ndarray) -> tuple:
+        def table(trans: np.ndarray, back: np.ndarray) -> CompletionTable:
             finite = trans[np.isfinite(trans)]
             grid_b = self._relax_grid(T, float(finite.min()) if finite.size else math.inf, n,
                                       self.params.completion_ng, self.params.completion_buckets)
             if grid_b is None:
                 return _NO_TABLE
             delta, nb = grid_b
-            return _ng_completion(trans, back, prize, delta, nb, nxt), delta, nbr
+            return CompletionTable(_ng_completion(trans, back, prize, delta, nb, nxt), delta, nbr)
 
         return table(*fwd), (_NO_TABLE if bwd is None else table(*bwd))
 
@@ -1216,9 +1307,14 @@ class Pricer:
         left = max_seconds - (time.perf_counter() - t_start)
         return int(max(0.0, left) * self.rate)
 
-    def _bidirectional(self, cand, via, start, trans, back, link, work, prize, ng, T, threshold, elementary, relax,
-                       cap, cw, cp, ws, ps, mb, max_ext, grid, symmetric, ends, max_seconds=math.inf,
-                       t_start=0.0, comp_cache=None):
+    def _bidirectional(self, steps: Steps, prize: np.ndarray, ng: np.ndarray, *, T: float, threshold: float,
+                       elementary: bool, relax: bool, cap: int, knapsack: Knapsack, mb: float, max_ext: int,
+                       grid: np.ndarray, symmetric: bool, ends: tuple[int, int], max_seconds: float = math.inf,
+                       t_start: float = 0.0, comp_cache: dict | None = None):
+        """The labelling from both ends and the join (``mb``: the cheapest way home; ``ends``: machine k's start
+        and end flat nodes); returns the outcome and the best route (None when it proves nothing)."""
+        cand, via, start, trans, back, link, work = (steps.cand, steps.via, steps.start, steps.trans, steps.back,
+                                                     steps.link, steps.work)
         n = cand.size
         succ = np.tile(np.arange(2 * n, dtype=np.int64), (2 * n, 1))
         half = 0.5 * T
@@ -1240,22 +1336,24 @@ class Pricer:
         t0 = time.perf_counter()
         home = self._way_home(back, trans)
         if symmetric:
-            F = _label(start, trans, home, prize, ng, T, half, T, threshold, elementary, relax, cap, cw, cp, ws, ps,
-                       mb, succ, max_ext, *comp_f)
+            F = _labelling(start, trans, home, prize, ng, budget=T, half=half, create=T, thr=threshold,
+                           elementary=elementary, relax_dom=relax, cap=cap, knapsack=knapsack, minback=mb, succ=succ,
+                           max_ext=max_ext, table=comp_f)
             B = F
-            bq = F[0] ^ 1  # a reversed label's first step, in forward orientation
-            n_lab, n_ext = int(F[0].size), int(F[7])
-            overflow = bool(F[6])
+            bq = F.q ^ 1  # a reversed label's first step, in forward orientation
+            n_lab, n_ext = int(F.q.size), int(F.extensions)
+            overflow = bool(F.overflow)
         else:
-            cwb, cpb, wsb, psb = self._knapsack(start_b, trans_b, prize)
-            F = _label(start, trans, home, prize, ng, T, half, half, threshold, elementary, relax, cap, cw, cp, ws,
-                       ps, mb, succ, max_ext, *comp_f)
-            B = _label(start_b, trans_b, self._way_home(back_b0, trans_b), prize, ng, T, half, T, threshold,
-                       elementary, relax, cap, cwb, cpb, wsb, psb, float(back_b0.min()), succ,
-                       max(0, max_ext - int(F[7])), *comp_b)
-            bq = B[0]
-            n_lab, n_ext = int(F[0].size + B[0].size), int(F[7] + B[7])
-            overflow = bool(F[6] or B[6])
+            F = _labelling(start, trans, home, prize, ng, budget=T, half=half, create=half, thr=threshold,
+                           elementary=elementary, relax_dom=relax, cap=cap, knapsack=knapsack, minback=mb, succ=succ,
+                           max_ext=max_ext, table=comp_f)
+            B = _labelling(start_b, trans_b, self._way_home(back_b0, trans_b), prize, ng, budget=T, half=half,
+                           create=T, thr=threshold, elementary=elementary, relax_dom=relax, cap=cap,
+                           knapsack=self._knapsack(start_b, trans_b, prize), minback=float(back_b0.min()), succ=succ,
+                           max_ext=max(0, max_ext - int(F.extensions)), table=comp_b)
+            bq = B.q
+            n_lab, n_ext = int(F.q.size + B.q.size), int(F.extensions + B.extensions)
+            overflow = bool(F.overflow or B.overflow)
         spent = time.perf_counter() - t0
         rate = n_ext / spent if (n_ext > 10_000 and spent > RATE_MIN_SECONDS) else None
         if rate is not None:
@@ -1271,9 +1369,10 @@ class Pricer:
         else:
             max_work = int(_MAX_EXT)
         t1 = time.perf_counter()
-        best, cf, cb, front, join_over, join_work = _join(F[0], F[1], F[2], F[4], F[5], bq, B[1], B[2], B[4], B[5],
-                                                          link, back, back_b, T, half, threshold,
-                                                          self.params.max_columns, grid, max_work)
+        best, cf, cb, front, join_over, join_work = _join_labels(F, B, bq, link=link, back_f=back, back_b=back_b,
+                                                                 budget=T, half=half, thr=threshold,
+                                                                 max_cols=self.params.max_columns, grid=grid,
+                                                                 max_work=max_work)
         spent = time.perf_counter() - t1
         if join_work > 100_000 and spent > RATE_MIN_SECONDS:
             self.join_rate = _blend_rate(self.join_rate, join_work / spent)
@@ -1283,12 +1382,12 @@ class Pricer:
         best_route = None
         best_p = -math.inf
         for f, b in zip(cf, cb):
-            fwd = self._path(F[0], F[3], int(f)) if f >= 0 else []
+            fwd = self._path(F.q, F.parent, int(f)) if f >= 0 else []
             bwd: list[int] = []
             x = int(b)
             while x >= 0:  # a backward label's parent chain is the suffix in forward order
                 bwd.append(int(bq[x]))
-                x = int(B[3][x])
+                x = int(B.parent[x])
             r = self._route(cand, via, fwd, bwd, ends)
             routes.append(r)
             pr = float(sum(prize[q // 2] for q in fwd + bwd))
