@@ -18,7 +18,7 @@ import numpy as np
 
 from heuristics.chromosome import random_population, to_solution
 from heuristics.fasteval import population_objective
-from heuristics.oga import solve_oga
+from heuristics.oga import OGAStats, solve_oga
 from heuristics.params import VARIANTS, OGAParams, RandParams
 from instances.errors import EdvrpError
 from instances.instance import Instance
@@ -39,7 +39,7 @@ class RandStats:
 
 
 def solve_rand(instance: Instance, objective: str, params: RandParams | None = None, *, seed: int = 0,
-               deadline: Deadline | None = None, warm_start: Solution | None = None) -> Result:
+               deadline: Deadline | None = None, warm_start: Solution | None = None) -> Result[RandStats]:
     """Best of random plans, for the plan budget of ``params`` and/or the deadline.
 
     With both budgets the first one reached stops the search; at least one
@@ -79,7 +79,8 @@ def solve_rand(instance: Instance, objective: str, params: RandParams | None = N
 
 
 def solve_variant(instance: Instance, objective: str, variant: str, params: OGAParams | None = None, *,
-                  seed: int = 0, deadline: Deadline | None = None, warm_start: Solution | None = None) -> Result:
+                  seed: int = 0, deadline: Deadline | None = None,
+                  warm_start: Solution | None = None) -> Result[OGAStats]:
     """OGA or one of its ablation variants by name (oga, oga-greedy, oga-sort, ga-no-order).
 
     ``params`` supplies the other settings (population, probabilities...); the

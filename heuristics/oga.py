@@ -180,7 +180,7 @@ class OGAStats:
 
 def solve_oga(instance: Instance, objective: str, params: OGAParams | None = None, *, seed: int = 0,
               deadline: Deadline | None = None, warm_start: Solution | None = None,
-              fast: bool | None = None) -> Result:
+              fast: bool | None = None) -> Result[OGAStats]:
     """Run OGA (or a variant, per ``params``) and return the best plan found.
 
     Parameters

@@ -183,7 +183,7 @@ class BruteStats:
 
 
 def solve_brute(instance: Instance, objective: str, params: None = None, *, seed: int = 0,
-                deadline: Deadline | None = None, warm_start: Solution | None = None) -> Result:
+                deadline: Deadline | None = None, warm_start: Solution | None = None) -> Result[BruteStats]:
     """Exact optimum of ``objective`` (distance, time or fuel) by the two DPs above.
 
     Returns a :class:`~instances.result.Result` with status ``optimal`` and

@@ -466,7 +466,7 @@ class RoutingStats:
 
 
 def solve_routing(instance: Instance, objective: str, params: RoutingParams | None = None, *, seed: int = 0,
-                  deadline: Deadline | None = None, warm_start: Solution | None = None) -> Result:
+                  deadline: Deadline | None = None, warm_start: Solution | None = None) -> Result[RoutingStats]:
     """Solve with the OR-Tools routing model; the time limit bounds the whole call.
 
     Parameters
