@@ -29,9 +29,11 @@ round's value and every integer round's dual bound, all valid.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -156,6 +158,19 @@ def _finish(status: str, bound: float, value: float, mip_gap: float | None) -> s
     return status
 
 
+@contextlib.contextmanager
+def _quiet_pyomo() -> Iterator[None]:
+    """Pyomo logs an ERROR for every component whose construction an exception stopped; the deadline's
+    stop is no error (it is logged once, as a warning, by the caller)."""
+    pyomo_log = logging.getLogger("pyomo.core")
+    level = pyomo_log.level
+    pyomo_log.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        pyomo_log.setLevel(level)
+
+
 def _build(instance: Instance, objective: str, params: MipParams, kind: str, h: Any, static: float,
            idle_bound: float | None) -> tuple[Any, float]:
     """The MIP model of ``kind`` in HiGHS ``h``, and the static bound raised by what the model knows."""
@@ -245,7 +260,7 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
     try:
         # building polls no deadline (Pyomo's construction of the directed model takes seconds at 30
         # lines with yards): a timer stops it at the deadline, and the start plan is returned
-        with hard_stop(deadline):
+        with hard_stop(deadline), _quiet_pyomo():
             model, static = _build(instance, objective, params, kind, h, static, idle_bound)
     except DeadlineReached:
         log.warning("mip: the time limit ran out while building the %s model; returning the start plan", kind)

@@ -354,3 +354,32 @@ def test_a_model_still_building_at_the_deadline_returns_the_start_plan():
     assert res.status.value == "time_limit" and res.stats.note == "time limit while building"
     assert res.solution.routes == warm.routes
     assert res.bound == pytest.approx(lower_bound(inst, "time"))
+
+
+def test_a_build_stopped_at_the_deadline_restores_pyomo_logging_and_logs_no_error():
+    """Pyomo logs an ERROR for a component whose construction an exception stopped: not for the deadline."""
+    import logging
+
+    from instances.generate.random_matrix import random_matrix_instance
+    from instances.stopping import Deadline
+    from models.mip.solve import solve_mip
+
+    class Errors(logging.Handler):
+        def __init__(self) -> None:
+            super().__init__(logging.ERROR)
+            self.messages: list[str] = []
+
+        def emit(self, record: logging.LogRecord) -> None:
+            self.messages.append(record.getMessage())
+
+    seen = Errors()
+    pyomo_core = logging.getLogger("pyomo.core")
+    pyomo_core.addHandler(seen)
+    try:
+        inst = random_matrix_instance(np.random.default_rng(4), 30, 4, yards=2)
+        res = solve_mip(inst, "distance", deadline=Deadline(0.6))  # the directed model takes seconds here
+    finally:
+        pyomo_core.removeHandler(seen)
+    assert res.status.value == "time_limit" and res.stats.note == "time limit while building"
+    assert seen.messages == []
+    assert pyomo_core.level == logging.NOTSET
