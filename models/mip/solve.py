@@ -107,7 +107,7 @@ PLAIN_SHARE = 0.25
 
 
 def _fuel_with_idle_row(instance: Instance, params: MipParams, warm_start: Solution | None, seed: int,
-                        deadline: Deadline, bound: float | None) -> Result:
+                        deadline: Deadline, bound: float | None) -> Result[MipStats]:
     """Fuel on the fleet model in two steps (``MipParams.idle_row``).
 
     The plain model runs first on :data:`PLAIN_SHARE` of the time (it proves
@@ -192,7 +192,7 @@ def _build(instance: Instance, objective: str, params: MipParams, kind: str, h: 
 
 def solve_mip(instance: Instance, objective: str, params: MipParams | None = None, *, seed: int = 0,
               deadline: Deadline | None = None, warm_start: Solution | None = None, bound: float | None = None,
-              idle_bound: float | None = None) -> Result:
+              idle_bound: float | None = None) -> Result[MipStats]:
     """Solve the EDVRP exactly (or to a bound within the time limit).
 
     Parameters
