@@ -36,6 +36,18 @@ def test_no_export_is_a_module_in_any_access_order():
     assert out.strip() == "[]"
 
 
+def test_type_checkers_see_every_export():
+    # the `if TYPE_CHECKING:` imports of edvrp/__init__.py name exactly the lazy exports, from their modules
+    import ast
+    import pathlib
+
+    tree = ast.parse(pathlib.Path(edvrp.__file__).read_text())
+    block = next(n for n in tree.body if isinstance(n, ast.If) and getattr(n.test, "id", None) == "TYPE_CHECKING")
+    names = [(a, n.module) for n in block.body if isinstance(n, ast.ImportFrom) for a in n.names]
+    assert all(a.asname in (None, a.name) for a, _ in names)
+    assert {a.name: module for a, module in names} == edvrp._EXPORTS
+
+
 def test_import_is_cheap():
     code = "import sys, edvrp; print(any(m in sys.modules for m in ('numpy', 'matplotlib', 'scipy')))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
