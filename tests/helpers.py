@@ -308,3 +308,29 @@ def run_replan_example(text: str, cli, tmp_path: Path) -> None:
     r = load_instance(tmp_path / "residual.json")
     assert r.line_ids is not None and r.n_machines == inst.n_machines - 1
     assert (tmp_path / "replan.png").stat().st_size > 10_000
+
+
+# -- random instances the kernel tests share ----------------------------------------------
+def asymmetric(rng: np.random.Generator, L: int, M: int) -> Instance:
+    """A non-metric, asymmetric random matrix (some forward legs scaled up)."""
+    from instances.generate.random_matrix import random_matrix_instance
+
+    base = random_matrix_instance(rng, L, M, break_triangle=True)
+    d = base.distance.copy()
+    mask = rng.random(d.shape[:2]) < 0.3
+    mask[0, :] = mask[:, 0] = False
+    d[mask] *= rng.uniform(1.0, 2.0, (int(mask.sum()), 2, 2))
+    return Instance("asym", base.line_length, d, base.machines)
+
+
+def yard_instance(seed: int, L: int = 7, M: int = 3) -> Instance:
+    """Lines, 2 yards and ready times; machine 0 starts and ends at the first yard, the others end there
+    (the end node is an index beyond the lines: the read of issue 30)."""
+    from instances.generate.random_matrix import random_matrix_instance
+
+    rng = np.random.default_rng(seed)
+    base = random_matrix_instance(rng, L, M, yards=2, ready=100.0, break_triangle=bool(seed % 2))
+    yard = L + 1
+    machines = tuple(m.replace(start=yard, end=yard) if k == 0 else m.replace(end=yard)
+                     for k, m in enumerate(base.machines))
+    return Instance(f"yards-{seed}", base.line_length, base.distance, machines)

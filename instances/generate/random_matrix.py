@@ -55,6 +55,24 @@ def random_matrix_instance(rng: np.random.Generator, n_lines: int, n_machines: i
     return Instance(name, length, d, fleet)
 
 
+def tiny_yards_instance(seed: int) -> Instance:
+    """A tiny instance with machines at yards, drawn from ``seed`` (the memetic tests' family).
+
+    2-7 lines, 1-3 machines, 1-3 yards (machines start and end at the depot or a yard), ready times
+    up to 150 s; odd seeds break the triangle inequality, and every third seed has identical
+    machines plus one other (a mixed fleet of twins).
+    """
+    rng = np.random.default_rng(1000 + seed)
+    L = int(rng.integers(2, 8))
+    M = int(rng.integers(1, 4))
+    kw = {"yards": int(rng.integers(1, 4)), "ready": 150.0, "break_triangle": bool(seed % 2)}
+    if seed % 3 == 2:
+        twin = Machine("A", 2.0, 5.0, 0.01, 0.005)
+        return random_matrix_instance(rng, L, M + 1, machines=(twin,) * M + (Machine("B", 1.5, 4.0, 0.008, 0.006),),
+                                      **kw)
+    return random_matrix_instance(rng, L, M, **kw)
+
+
 def _place(rng: np.random.Generator, d: np.ndarray, pts: np.ndarray, fleet: tuple[Machine, ...], n_lines: int,
            yards: int, ready: float, size: float) -> tuple[np.ndarray, tuple[Machine, ...]]:
     """d grown by ``yards`` Euclidean yard points (d's own entries kept), machines placed at random."""

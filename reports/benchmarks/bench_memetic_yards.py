@@ -82,22 +82,6 @@ def peer_farm(farm: str) -> Any:
     return generate_instance(fields=f, machines=m, seed=10 * f + m, sides=PUBLIC_SIDE)
 
 
-def tiny_yards(seed: int) -> Any:
-    """tests/heuristics/test_memetic.py's tiny_yards (same draws)."""
-    from instances.generate.random_matrix import random_matrix_instance
-    from instances.machines import Machine
-
-    rng = np.random.default_rng(1000 + seed)
-    L = int(rng.integers(2, 8))
-    M = int(rng.integers(1, 4))
-    kw = {"yards": int(rng.integers(1, 4)), "ready": 150.0, "break_triangle": bool(seed % 2)}
-    if seed % 3 == 2:
-        m = Machine("A", 2.0, 5.0, 0.01, 0.005)
-        return random_matrix_instance(rng, L, M + 1, machines=(m,) * M + (Machine("B", 1.5, 4.0, 0.008, 0.006),),
-                                      **kw)
-    return random_matrix_instance(rng, L, M, **kw)
-
-
 def instances(which: list[str]) -> list[tuple[str, Any]]:
     from instances.generate.random_matrix import random_matrix_instance
 
@@ -129,9 +113,11 @@ def run(which: list[str], iterations: int, seed: int) -> list[dict]:
                          "wall_s": round(time.perf_counter() - t, 2)})
             print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
     if "tests" in which:  # the 40 tiny instances at the yards test's budget: one row per objective
+        from instances.generate.random_matrix import tiny_yards_instance
+
         tiny = MemeticParams(iterations=20, population=8, offspring=8)
         for obj in OBJECTIVES:
-            vals = [edvrp.solve(tiny_yards(s), obj, "memetic", seed=s, params=tiny) for s in range(40)]
+            vals = [edvrp.solve(tiny_yards_instance(s), obj, "memetic", seed=s, params=tiny) for s in range(40)]
             rows.append({"instance": "tiny-yards (40)", "lines": "2-7", "machines": "1-4", "yards": "1-3",
                          "objective": obj, "value": [r.value for r in vals],
                          "evaluations": sum(r.stats.evaluations for r in vals), "best_iteration": None,

@@ -18,7 +18,6 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-import numpy as np
 import pytest
 
 from heuristics import kernels
@@ -28,25 +27,13 @@ from heuristics.oga import solve_oga
 from heuristics.params import OGAParams
 from instances import compiled
 from instances.formats.io import save_instance
-from instances.generate.random_matrix import random_matrix_instance
-from instances.instance import Instance
 from instances.objectives import OBJECTIVES
 from instances.validate import validate
+from tests.helpers import yard_instance
 
 ROOT = Path(__file__).resolve().parents[2]
 BUDGET = MemeticParams(iterations=6, population=6, offspring=6)
 compiled_only = pytest.mark.skipif(not compiled.AVAILABLE, reason="kernels not compiled: nothing to compare")
-
-
-def yard_instance(seed: int, L: int = 7, M: int = 3) -> Instance:
-    """Lines, 2 yards and ready times; machine 0 starts and ends at the first yard, the others end there
-    (the end node is an index beyond the lines: the read of issue 30)."""
-    rng = np.random.default_rng(seed)
-    base = random_matrix_instance(rng, L, M, yards=2, ready=100.0, break_triangle=bool(seed % 2))
-    yard = L + 1
-    machines = tuple(m.replace(start=yard, end=yard) if k == 0 else m.replace(end=yard)
-                     for k, m in enumerate(base.machines))
-    return Instance(f"yards-{seed}", base.line_length, base.distance, machines)
 
 
 def plain(monkeypatch: pytest.MonkeyPatch, module: ModuleType) -> None:

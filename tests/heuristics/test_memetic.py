@@ -11,15 +11,14 @@ from heuristics.memetic import MemeticParams, MemeticStats, order_crossover, sol
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
 from instances.generate.generator import generate_instance
-from instances.generate.random_matrix import random_matrix_instance
-from instances.machines import Machine
+from instances.generate.random_matrix import random_matrix_instance, tiny_yards_instance
 from instances.objectives import OBJECTIVES
 from instances.result import Status
 from instances.solution import Solution
 from instances.stopping import Deadline, clear_interrupt, request_interrupt
 from instances.validate import validate
 from models.brute import solve_brute
-from tests.heuristics.test_memetic_kernels import asymmetric
+from tests.helpers import asymmetric
 
 BUDGET = MemeticParams(iterations=20, population=8, offspring=8)
 DATA = Path(__file__).resolve().parents[1] / "data" / "carp"
@@ -53,16 +52,9 @@ def test_reaches_the_brute_force_optimum(objective):
 
 
 def tiny_yards(seed: int):
-    """Tiny instances with 1-3 yards (machines start and end at the depot or a yard) and ready times
-    up to 150 s: metric and non-metric matrices, random (mixed) fleets and identical machines."""
-    rng = np.random.default_rng(1000 + seed)
-    L = int(rng.integers(2, 8))
-    M = int(rng.integers(1, 4))
-    kw = {"yards": int(rng.integers(1, 4)), "ready": 150.0, "break_triangle": bool(seed % 2)}
-    if seed % 3 == 2:
-        m = Machine("A", 2.0, 5.0, 0.01, 0.005)
-        return random_matrix_instance(rng, L, M + 1, machines=(m,) * M + (Machine("B", 1.5, 4.0, 0.008, 0.006),), **kw)
-    return random_matrix_instance(rng, L, M, **kw)
+    """Tiny instances with 1-3 yards and ready times up to 150 s: metric and non-metric matrices, random
+    (mixed) fleets and identical machines (:func:`instances.generate.random_matrix.tiny_yards_instance`)."""
+    return tiny_yards_instance(seed)
 
 
 @pytest.mark.parametrize("objective", OBJECTIVES)
@@ -215,7 +207,7 @@ def test_without_a_cache_a_time_limited_solve_runs_interpreted(tmp_path, make):
     root = Path(__file__).resolve().parents[2]
     code = ("import json; from heuristics.memetic import kernels_ready, solve_memetic, MemeticParams; "
             "from instances.generate.generator import generate_instance; from instances.stopping import Deadline; "
-            "from tests.heuristics.test_interpreted import yard_instance; "
+            "from tests.helpers import yard_instance; "
             "from instances.validate import validate; ready = kernels_ready(); "
             f"inst = {make}; "
             "r = solve_memetic(inst, 'time', MemeticParams(iterations=None), deadline=Deadline(0.5)); "

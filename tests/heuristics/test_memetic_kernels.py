@@ -10,21 +10,11 @@ from heuristics.memetic import kernel_machines
 from instances.evaluate import evaluate
 from instances.generate.generator import generate_instance
 from instances.generate.random_matrix import random_matrix_instance
-from instances.instance import Instance
 from instances.objectives import OBJECTIVES
 from instances.plans.segments import optimal_entrances, piece_idle
 from instances.plans.split import optimal_split
 from instances.solution import Solution
-
-
-def asymmetric(rng: np.random.Generator, L: int, M: int) -> Instance:
-    """A non-metric, asymmetric random matrix (some forward legs scaled up)."""
-    base = random_matrix_instance(rng, L, M, break_triangle=True)
-    d = base.distance.copy()
-    mask = rng.random(d.shape[:2]) < 0.3
-    mask[0, :] = mask[:, 0] = False
-    d[mask] *= rng.uniform(1.0, 2.0, (int(mask.sum()), 2, 2))
-    return Instance("asym", base.line_length, d, base.machines)
+from tests.helpers import asymmetric
 
 
 def cases(n: int, max_lines: int = 9):
