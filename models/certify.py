@@ -126,6 +126,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     """
     from models.bounds import lower_bound
     from models.mip import MipParams, solve_mip
+    from models.mip.solve import prepare_mip
     from models.routing import solve_routing
 
     objective = parse_objective(objective)
@@ -141,6 +142,10 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     # the combinatorial bound before the solvers, inside the deadline: it takes a fraction of a second on large
     # farms (0.28 s on a 52-line, 7-machine one), and after a solver that used all the time it ran past it
     simple = lower_bound(instance, objective) if use_simple_bound else None
+    if exact in ("mip", "both"):
+        # the MIP model's module (Pyomo's, for the directed model: ~1 s) is imported now, inside the
+        # time the other solvers leave, not after them, where it would run past the deadline
+        prepare_mip(instance, objective, mip_params)
 
     def better(res: Result) -> None:
         nonlocal best

@@ -30,6 +30,7 @@ round's value and every integer round's dual bound, all valid.
 from __future__ import annotations
 
 import contextlib
+import importlib
 import logging
 import math
 import time
@@ -171,6 +172,19 @@ def _quiet_pyomo() -> Iterator[None]:
         pyomo_log.setLevel(level)
 
 
+#: the module of each model kind, imported before the timed build: an import cut short by the deadline
+#: would leave a half-initialised module (Pyomo's) behind for the rest of the process
+_MODEL_MODULES = {"tour": "models.mip.tour", "fleet": "models.mip.fleet", "cuts": "models.mip.directed",
+                  "flow": "models.mip.directed"}
+
+
+def prepare_mip(instance: Instance, objective: str, params: MipParams | None = None) -> None:
+    """Import the module of the model :func:`solve_mip` would build (a caller with a deadline does this
+    early, where its time is counted, rather than when the MIP starts)."""
+    objective = parse_objective(objective)
+    importlib.import_module(_MODEL_MODULES[_model_kind(instance, objective, MipParams() if params is None else params)])
+
+
 def _build(instance: Instance, objective: str, params: MipParams, kind: str, h: Any, static: float,
            idle_bound: float | None) -> tuple[Any, float]:
     """The MIP model of ``kind`` in HiGHS ``h``, and the static bound raised by what the model knows."""
@@ -257,6 +271,7 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
     static = lower_bound(instance, objective)
     if bound is not None and math.isfinite(bound):
         static = max(static, float(bound))
+    importlib.import_module(_MODEL_MODULES[kind])  # not under the timer (see _MODEL_MODULES)
     try:
         # building polls no deadline (Pyomo's construction of the directed model takes seconds at 30
         # lines with yards): a timer stops it at the deadline, and the start plan is returned
@@ -298,4 +313,4 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
                      warm_start_accepted=accepted, stats=stats)
 
 
-__all__ = ["solve_mip", "MipParams", "MipStats", "SUBTOUR_MODES", "MODEL_OPTIONS"]
+__all__ = ["solve_mip", "prepare_mip", "MipParams", "MipStats", "SUBTOUR_MODES", "MODEL_OPTIONS"]

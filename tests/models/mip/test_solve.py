@@ -383,3 +383,29 @@ def test_a_build_stopped_at_the_deadline_restores_pyomo_logging_and_logs_no_erro
     assert res.status.value == "time_limit" and res.stats.note == "time limit while building"
     assert seen.messages == []
     assert pyomo_core.level == logging.NOTSET
+
+
+def test_the_model_module_is_imported_before_the_timed_build():
+    """An import cut short by the build's timer left a half-initialised pyomo.common behind, and the next
+    MIP of the process failed with an AttributeError. In a fresh process, Pyomo and the directed model's
+    module are imported by the time the timer starts."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = ("import sys, contextlib; import models.mip.solve as ms; from tests.helpers import yard_instance; "
+            "from instances.stopping import Deadline; seen = []; real = ms.hard_stop\n"
+            "@contextlib.contextmanager\n"
+            "def spy(deadline):\n"
+            "    seen.append(('pyomo.environ' in sys.modules, 'models.mip.directed' in sys.modules))\n"
+            "    with real(deadline):\n"
+            "        yield\n"
+            "ms.hard_stop = spy\n"
+            "inst = yard_instance(2, L=12, M=3)\n"
+            "assert 'pyomo.environ' not in sys.modules\n"
+            "ms.solve_mip(inst, 'time', deadline=Deadline(0.5))\n"
+            "print(seen)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=Path(__file__).resolve().parents[3])
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "[(True, True)]"
