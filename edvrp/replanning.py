@@ -153,8 +153,8 @@ def replan(instance: Instance, plan: Solution, at: float, objective: str, method
         For an unknown machine name, a bad T, nothing left to plan or no machine left.
     """
     from edvrp.methods import get_method, solve
-    from instances.stopping import Deadline, check_time_limit
-    from models.bounds import lower_bound
+    from instances.stopping import Deadline, DeadlineReached, check_time_limit, hard_stop
+    from models.bounds import lower_bound, timed
 
     objective = parse_objective(objective)
     m = get_method(method)
@@ -172,8 +172,14 @@ def replan(instance: Instance, plan: Solution, at: float, objective: str, method
     carry = carry_over(instance, snap, residual)
     carry_value = evaluate(rinst, carry).value(objective)
     log.info("replan at %.6g s: %s", snap.at, summary(snap))
-    # the combinatorial bound before the method, inside the time limit (memoised: certify reuses it)
-    lb = lower_bound(rinst, objective)
+    # the combinatorial bound before the method, inside the time limit (memoised: certify reuses it); it
+    # polls no deadline (a minute at 600 lines and 10 machines), so a timer stops it there
+    lb: float | None = None
+    try:
+        with hard_stop(deadline, timed(rinst)):
+            lb = lower_bound(rinst, objective)
+    except DeadlineReached:
+        log.warning("replan: the combinatorial bound ran out of time")
     share = METHOD_SHARE if certify is not None else 1.0
     limit = None if deadline.time_limit is None else deadline.remaining() * share
     result = solve(rinst, objective, method, time_limit=limit, seed=seed,
@@ -189,9 +195,9 @@ def replan(instance: Instance, plan: Solution, at: float, objective: str, method
         source = None if src is None else ("combinatorial" if src == "combinatorial" else "certify")
     combined = merge(instance, snap, residual, result.solution)
     bound = result.bound
-    if bound is None or lb > bound:
+    if lb is not None and (bound is None or lb > bound):
         bound, source = lb, "combinatorial"
-    bound = min(bound, result.value)
+    bound = None if bound is None else min(bound, result.value)
     return Replan(snap, residual, result, carry, carry_value, combined, before, bound, source,
                   relative_gap(result.value, bound), first, deadline.elapsed())
 

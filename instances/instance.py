@@ -70,6 +70,8 @@ class Instance:
     _start_node: np.ndarray = field(init=False, repr=False, compare=False)
     _end_node: np.ndarray = field(init=False, repr=False, compare=False)
     _ready_s: np.ndarray = field(init=False, repr=False, compare=False)
+    #: properties of d computed once (the triangle check is O(N^3))
+    _memo: dict[Any, Any] = field(init=False, repr=False, compare=False, default_factory=dict)
     _empty_idle: np.ndarray = field(init=False, repr=False, compare=False)
     _at_depot: bool = field(init=False, repr=False, compare=False)
     _paper: bool = field(init=False, repr=False, compare=False)
@@ -267,6 +269,9 @@ class Instance:
         Checked on the flat matrix over all pairs through every intermediate
         entrance point; 0 means d is a metric closure (shortest-path distances).
         """
+        key = ("triangle_violation", tol)
+        if key in self._memo:
+            return self._memo[key]
         D = self.flat_distance
         worst = 0.0
         for y in range(D.shape[0]):
@@ -276,7 +281,9 @@ class Instance:
             if m > worst:
                 worst = m
         scale = max(float(D.max()), 1.0)
-        return worst / scale if worst > tol * scale else 0.0
+        # O(N^3): minutes at 2000 lines, so computed once per instance (its arrays are read-only)
+        self._memo[key] = out = worst / scale if worst > tol * scale else 0.0
+        return out
 
     def obeys_triangle(self, tol: float = 1e-9) -> bool:
         """True when d satisfies the triangle inequality (to relative ``tol``)."""

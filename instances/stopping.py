@@ -141,15 +141,15 @@ class DeadlineReached(Exception):
 
 
 @contextmanager
-def hard_stop(deadline: Deadline) -> Iterator[None]:
+def hard_stop(deadline: Deadline, active: bool = True) -> Iterator[None]:
     """Within the block, raise :class:`DeadlineReached` once ``deadline`` passes.
 
     For steps that do not poll a deadline (building a large MIP with Pyomo): a timer (``SIGALRM``)
     raises in the main thread at the deadline, wherever the Python code is. A no-op without a time
-    limit or outside the main thread. An enclosing timer (an outer :func:`hard_stop`, the CLI's own)
-    is restored afterwards with the time it had left.
+    limit, with ``active`` false, or outside the main thread. An enclosing timer (an outer
+    :func:`hard_stop`, the CLI's own) is restored afterwards with the time it had left.
     """
-    if deadline.time_limit is None or threading.current_thread() is not threading.main_thread():
+    if not active or deadline.time_limit is None or threading.current_thread() is not threading.main_thread():
         yield
         return
     left = deadline.remaining()

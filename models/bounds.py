@@ -78,8 +78,8 @@ MAX_SUBSET_MACHINES = 10
 #: machine_round_trips: above this many (distinct speed ratios x lines), one search with the smallest ratio
 ROUND_TRIP_SEARCHES = 400
 
-__all__ = ["lower_bound", "direct_bound", "route_terms", "machine_route_terms", "round_trips",
-           "machine_round_trips", "MAX_SUBSET_MACHINES"]
+__all__ = ["TIMED_FROM_LINES", "timed", "lower_bound", "direct_bound", "route_terms", "machine_route_terms",
+           "round_trips", "machine_round_trips", "MAX_SUBSET_MACHINES"]
 
 
 def _line_graph(instance: Instance, crossing: np.ndarray, skip: int = 0):
@@ -301,6 +301,18 @@ def direct_bound(instance: Instance, objective: str) -> float:
 #: lower_bound per instance and objective, computed once (an instance's arrays are read-only): certify, the
 #: makespan bound and the MIP each ask for it, and it takes 0.28 s on a 52-line, 7-machine farm
 _MEMO: weakref.WeakKeyDictionary[Instance, dict[str, float]] = weakref.WeakKeyDictionary()
+
+
+#: lines from which the combinatorial bound (and the MIP's model choice, an O(N^3) triangle check) run under
+#: the caller's deadline timer: below, they take well under a second (0.28 s at 52 lines and 7 machines) and
+#: always run to the end, so a time limit of 0 still gives the bound; at 600 lines and 10 machines they take a
+#: minute, at 2000 lines many
+TIMED_FROM_LINES = 120
+
+
+def timed(instance: Instance) -> bool:
+    """Whether ``instance`` is large enough for :data:`TIMED_FROM_LINES`."""
+    return instance.n_lines >= TIMED_FROM_LINES
 
 
 def lower_bound(instance: Instance, objective: str) -> float:

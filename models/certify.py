@@ -42,7 +42,7 @@ from instances.instance import Instance
 from instances.objectives import parse_objective
 from instances.result import Result, Status, stopped_status
 from instances.solution import Solution
-from instances.stopping import Deadline
+from instances.stopping import Deadline, DeadlineReached, hard_stop
 from models.certificate import DEFAULT_TOLERANCE, Certificate, certify_value
 
 log = logging.getLogger(__name__)
@@ -124,7 +124,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         start from the better of it and ``start`` (listed in ``stats.solvers`` under its method);
         the certificate remains ``start``'s.
     """
-    from models.bounds import lower_bound
+    from models.bounds import lower_bound, timed
     from models.mip import MipParams, solve_mip
     from models.mip.solve import prepare_mip
     from models.routing import solve_routing
@@ -141,11 +141,19 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     skipped = False  # a solver left out for lack of time: the result stopped at the time limit
     # the combinatorial bound before the solvers, inside the deadline: it takes a fraction of a second on large
     # farms (0.28 s on a 52-line, 7-machine one), and after a solver that used all the time it ran past it
-    simple = lower_bound(instance, objective) if use_simple_bound else None
+    # (it polls no deadline: at 600 lines with 10 machines the makespan's 1023 LPs take a minute, so a
+    # timer stops it at the deadline and the solvers' bounds stand alone)
+    simple = None
+    if use_simple_bound:
+        try:
+            with hard_stop(deadline, timed(instance)):
+                simple = lower_bound(instance, objective)
+        except DeadlineReached:
+            log.warning("the combinatorial bound ran out of time")
     if exact in ("mip", "both"):
-        # the MIP model's module (Pyomo's, for the directed model: ~1 s) is imported now, inside the
+        # the MIP model chosen and its module (Pyomo's, for the directed model: ~1 s) imported now, inside the
         # time the other solvers leave, not after them, where it would run past the deadline
-        prepare_mip(instance, objective, mip_params)
+        prepare_mip(instance, objective, mip_params, deadline)
 
     def better(res: Result) -> None:
         nonlocal best

@@ -45,7 +45,7 @@ from instances.result import Result, Status, stopped_status
 from instances.solution import Solution
 from instances.stopping import Deadline, DeadlineReached, hard_stop
 from instances.validate import validate
-from models.bounds import lower_bound
+from models.bounds import lower_bound, timed
 from models.highs import configured_highs
 from models.mip.cutloop import plan_value, run_cut_loop
 from models.mip.endpoints import is_symmetric
@@ -178,11 +178,18 @@ _MODEL_MODULES = {"tour": "models.mip.tour", "fleet": "models.mip.fleet", "cuts"
                   "flow": "models.mip.directed"}
 
 
-def prepare_mip(instance: Instance, objective: str, params: MipParams | None = None) -> None:
-    """Import the module of the model :func:`solve_mip` would build (a caller with a deadline does this
-    early, where its time is counted, rather than when the MIP starts)."""
+def prepare_mip(instance: Instance, objective: str, params: MipParams | None = None,
+                deadline: Deadline | None = None) -> None:
+    """Do early what :func:`solve_mip` would do first: choose the model (its triangle check is O(N^3),
+    stopped at ``deadline``) and import its module (Pyomo's, for the directed model, ~1 s). A caller with a
+    deadline does this where its time is counted rather than when the MIP starts."""
     objective = parse_objective(objective)
-    importlib.import_module(_MODEL_MODULES[_model_kind(instance, objective, MipParams() if params is None else params)])
+    try:
+        with hard_stop(Deadline() if deadline is None else deadline, timed(instance)):
+            kind = _model_kind(instance, objective, MipParams() if params is None else params)
+    except DeadlineReached:
+        return
+    importlib.import_module(_MODEL_MODULES[kind])  # never under a timer (see _MODEL_MODULES)
 
 
 def _build(instance: Instance, objective: str, params: MipParams, kind: str, h: Any, static: float,
@@ -244,9 +251,6 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
     objective = parse_objective(objective)
     params = MipParams() if params is None else params
     progress: list[tuple[float, str, float, float | None]] = []
-    if (objective == "fuel" and params.idle_row and idle_bound is None and instance.n_lines >= 2
-            and _model_kind(instance, objective, params) == "fleet"):
-        return _fuel_with_idle_row(instance, params, warm_start, seed, deadline, bound)
 
     def event(kind: str, value: float, bound: float | None) -> None:
         progress.append((time.perf_counter() - t0, kind, float(value), bound))
@@ -266,19 +270,29 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
         start_plan, start_val, source = greedy, greedy_val, "greedy"
         event("greedy", greedy_val, None)
 
-    kind = _model_kind(instance, objective, params)
-    h, lines = configured_highs(params.verbose, params.threads, seed, params.mip_gap, dict(params.highs_options))
-    static = lower_bound(instance, objective)
-    if bound is not None and math.isfinite(bound):
-        static = max(static, float(bound))
-    importlib.import_module(_MODEL_MODULES[kind])  # not under the timer (see _MODEL_MODULES)
+    # Preparing and building poll no deadline: the model kind's triangle check is O(N^3) (minutes at 2000
+    # lines), the combinatorial bound solves up to 1023 LPs (timed from models.bounds.TIMED_FROM_LINES lines),
+    # Pyomo's construction of the directed model takes seconds at 30 lines with yards. A timer stops them at
+    # the deadline, and the start plan is returned.
+    kind, static = "unknown", -math.inf
     try:
-        # building polls no deadline (Pyomo's construction of the directed model takes seconds at 30
-        # lines with yards): a timer stops it at the deadline, and the start plan is returned
+        with hard_stop(deadline, timed(instance)):
+            kind = _model_kind(instance, objective, params)
+        if objective == "fuel" and params.idle_row and idle_bound is None and instance.n_lines >= 2 \
+                and kind == "fleet":
+            return _fuel_with_idle_row(instance, params, warm_start, seed, deadline, bound)
+        with hard_stop(deadline, timed(instance)):
+            h, lines = configured_highs(params.verbose, params.threads, seed, params.mip_gap,
+                                        dict(params.highs_options))
+            static = lower_bound(instance, objective)
+            if bound is not None and math.isfinite(bound):
+                static = max(static, float(bound))
+        importlib.import_module(_MODEL_MODULES[kind])  # not under the timer (see _MODEL_MODULES)
         with hard_stop(deadline), _quiet_pyomo():
             model, static = _build(instance, objective, params, kind, h, static, idle_bound)
     except DeadlineReached:
-        log.warning("mip: the time limit ran out while building the %s model; returning the start plan", kind)
+        log.warning("mip: the time limit ran out while preparing or building the %s model; returning the start "
+                    "plan", kind)
         stats = MipStats(model="directed" if kind in ("cuts", "flow") else kind,
                          subtour="tour" if kind in ("tour", "fleet") else kind, note="time limit while building",
                          cut_rounds=0, lp_cut_rounds=0, cuts=0, columns=0, plan_source=source,

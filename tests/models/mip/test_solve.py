@@ -353,16 +353,17 @@ def test_a_model_still_building_at_the_deadline_returns_the_start_plan():
     validate(inst, res.solution)
     assert res.status.value == "time_limit" and res.stats.note == "time limit while building"
     assert res.solution.routes == warm.routes
-    assert res.bound == pytest.approx(lower_bound(inst, "time"))
+    # the deadline had passed before the combinatorial bound: no bound rather than a late one
+    assert res.bound is None or res.bound <= lower_bound(inst, "time") * (1 + 1e-12)
 
 
 def test_a_build_stopped_at_the_deadline_restores_pyomo_logging_and_logs_no_error():
     """Pyomo logs an ERROR for a component whose construction an exception stopped: not for the deadline."""
     import logging
 
-    from instances.generate.random_matrix import random_matrix_instance
     from instances.stopping import Deadline
     from models.mip.solve import solve_mip
+    from tests.helpers import yard_instance
 
     class Errors(logging.Handler):
         def __init__(self) -> None:
@@ -376,8 +377,8 @@ def test_a_build_stopped_at_the_deadline_restores_pyomo_logging_and_logs_no_erro
     pyomo_core = logging.getLogger("pyomo.core")
     pyomo_core.addHandler(seen)
     try:
-        inst = random_matrix_instance(np.random.default_rng(4), 30, 4, yards=2)
-        res = solve_mip(inst, "distance", deadline=Deadline(0.6))  # the directed model takes seconds here
+        inst = yard_instance(4, L=30, M=4)  # machines at yards: the directed model, seconds to build
+        res = solve_mip(inst, "distance", deadline=Deadline(0.6))
     finally:
         pyomo_core.removeHandler(seen)
     assert res.status.value == "time_limit" and res.stats.note == "time limit while building"
@@ -396,9 +397,9 @@ def test_the_model_module_is_imported_before_the_timed_build():
     code = ("import sys, contextlib; import models.mip.solve as ms; from tests.helpers import yard_instance; "
             "from instances.stopping import Deadline; seen = []; real = ms.hard_stop\n"
             "@contextlib.contextmanager\n"
-            "def spy(deadline):\n"
+            "def spy(deadline, *args):\n"
             "    seen.append(('pyomo.environ' in sys.modules, 'models.mip.directed' in sys.modules))\n"
-            "    with real(deadline):\n"
+            "    with real(deadline, *args):\n"
             "        yield\n"
             "ms.hard_stop = spy\n"
             "inst = yard_instance(2, L=12, M=3)\n"
@@ -408,4 +409,4 @@ def test_the_model_module_is_imported_before_the_timed_build():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=Path(__file__).resolve().parents[3])
     assert out.returncode == 0, out.stderr[-2000:]
-    assert out.stdout.strip() == "[(True, True)]"
+    assert out.stdout.strip().endswith("(True, True)]")  # the last timer is the build's
