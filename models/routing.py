@@ -103,9 +103,9 @@ from instances.instance import Instance
 from instances.objectives import parse_objective
 from instances.plans.construct import best_split, nearest_tour
 from instances.plans.construct import start_plan as constructive_plan
-from instances.result import Result, Status
+from instances.result import Result, Status, stopped_status
 from instances.solution import Solution
-from instances.stopping import Deadline
+from instances.stopping import Deadline, DeadlineReached, hard_stop
 from instances.validate import validate
 from models.routing_params import DEFAULT_TIE_BREAK, DEFAULT_TIME_LIMIT, RoutingParams
 
@@ -522,7 +522,22 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
         # whole route to a better-placed machine takes guided local search many steps; start from ours
         start_plan, start_kind = Solution(tuple(tuple(r) for r in constructive_plan(instance, objective))), "greedy"
         start_val = evaluate(instance, start_plan).value(objective)
-    model = build_model(instance, objective, params.tie_break)
+    from models.bounds import timed
+
+    try:
+        # building polls no deadline (at 2000 lines its matrices are lists of 16M integers per vehicle):
+        # from models.bounds.TIMED_FROM_LINES lines a timer stops it at the deadline, and the start returns
+        with hard_stop(deadline, timed(instance)):
+            model = build_model(instance, objective, params.tie_break)
+    except DeadlineReached:
+        log.warning("routing: the time limit ran out while building the model; returning the start plan")
+        if start_plan is None:
+            start_plan = Solution(tuple(tuple(r) for r in constructive_plan(instance, objective)))
+        stats = RoutingStats("NOT_BUILT", start_kind, True, False, params.first_solution.upper(),
+                             params.metaheuristic.upper(), float(gls_lambda), deadline.time_limit, (), None, None)
+        return Result.of(instance, start_plan, objective, status=stopped_status(deadline, Status.TIME_LIMIT),
+                         method="routing", runtime_s=time.perf_counter() - t0,
+                         warm_start_accepted=False if warm_start is not None else None, stats=stats)
     routing = model.routing
     progress: list[tuple[float, str, float]] = []
     if params.record_progress:

@@ -489,3 +489,28 @@ def test_an_inexact_optimal_is_feasible_unless_the_bound_meets_it(monkeypatch):
     assert not routing._proven(model, worst)
     monkeypatch.setattr("models.bounds.lower_bound", lambda instance, objective: best.value)
     assert routing._proven(model, best.solution)
+
+
+def test_a_model_still_building_at_the_deadline_returns_the_start(monkeypatch):
+    """From TIMED_FROM_LINES lines the build runs under the deadline's timer; when it runs out there the
+    start plan comes back, valid, with status time_limit (a slow build is simulated)."""
+    import time as clock
+
+    import models.bounds
+    import models.routing as routing_module
+
+    inst = random_matrix_instance(np.random.default_rng(7), 8, 2)
+    real = routing_module.build_model
+
+    def slow(*args, **kwargs):
+        clock.sleep(2.0)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(routing_module, "build_model", slow)
+    monkeypatch.setattr(models.bounds, "TIMED_FROM_LINES", 1)
+    from instances.stopping import Deadline
+
+    res = solve_routing(inst, "time", deadline=Deadline(0.3))
+    validate(inst, res.solution)
+    assert res.status is Status.TIME_LIMIT and res.stats.routing_status == "NOT_BUILT"
+    assert res.value == pytest.approx(evaluate(inst, makespan_start(inst)).values["time"])
