@@ -377,8 +377,8 @@ def test_a_build_stopped_at_the_deadline_restores_pyomo_logging_and_logs_no_erro
     pyomo_core = logging.getLogger("pyomo.core")
     pyomo_core.addHandler(seen)
     try:
-        inst = yard_instance(4, L=30, M=4)  # machines at yards: the directed model, seconds to build
-        res = solve_mip(inst, "distance", deadline=Deadline(0.6))
+        inst = yard_instance(4, L=100, M=4)  # machines at yards: the directed model, about 2 s to build
+        res = solve_mip(inst, "distance", deadline=Deadline(0.5))
     finally:
         pyomo_core.removeHandler(seen)
     assert res.status.value == "time_limit" and res.stats.note == "time limit while building"
