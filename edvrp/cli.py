@@ -487,10 +487,12 @@ def cmd_replan(args: argparse.Namespace) -> int:
         plan = _scored_file(inst, args.plan)
     _check_time_left(args.time_limit, "loading the instance and the plan")
     _stop_if_interrupted()
+    # R.json is written as soon as it is known (it does not depend on the new plan; bad input is refused
+    # before), inside the time limit: the method gets what is left after it
     rp = replan(inst, plan, at, objective, method.name, unavailable=args.unavailable or (),
-                time_limit=_left(args.time_limit), seed=args.seed, certify=args.certify)
+                time_limit=_left(args.time_limit), seed=args.seed, certify=args.certify,
+                on_residual=lambda residual: save_matrix(residual.instance, args.residual))
     rp = dataclasses.replace(rp, result=_timed(rp.result), runtime_s=_elapsed())
-    save_matrix(rp.residual.instance, args.residual)
     save_result(rp.result, args.output)
     if args.json:
         print(json.dumps(rp.to_dict(), indent=1))

@@ -25,7 +25,7 @@ bound.
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -131,7 +131,8 @@ class Replan:
 
 def replan(instance: Instance, plan: Solution, at: float, objective: str, method: str = DEFAULT_METHOD, *,
            unavailable: Sequence[str] = (), time_limit: float | None = None, seed: int = 0,
-           params: Any = None, warm: bool = True, certify: str | None = None) -> Replan:
+           params: Any = None, warm: bool = True, certify: str | None = None,
+           on_residual: Callable[[Residual], None] | None = None) -> Replan:
     """Re-plan ``plan`` of ``instance`` at time ``at`` (seconds) with ``unavailable`` machines (names) stopped.
 
     Parameters
@@ -146,6 +147,8 @@ def replan(instance: Instance, plan: Solution, at: float, objective: str, method
     warm : start the method from the old plan continued, when it takes a warm start.
     certify : ``mip``, ``routing`` or ``both``: then certify the method's plan with these exact
         solvers (warm-started from it; :data:`METHOD_SHARE` of the time limit for the method).
+    on_residual : called with the residual as soon as it is known, before the method runs (the CLI
+        writes R.json there, inside the time limit: at 2000 lines the file takes seconds to write).
 
     Raises
     ------
@@ -168,6 +171,8 @@ def replan(instance: Instance, plan: Solution, at: float, objective: str, method
     before = evaluate(instance, plan).values
     snap = simulate(instance, plan, at, off)
     residual = residual_instance(instance, snap)
+    if on_residual is not None:  # e.g. write it now: it does not depend on the new plan, and counts in the limit
+        on_residual(residual)
     rinst = residual.instance
     carry = carry_over(instance, snap, residual)
     carry_value = evaluate(rinst, carry).value(objective)
