@@ -30,6 +30,7 @@ nothing written).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import logging
@@ -38,7 +39,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 
@@ -67,7 +68,14 @@ from instances.formats.io import load_instance, load_solution, save_instance, sa
 from instances.formats.outputs import check_outputs, is_stdout
 from instances.objectives import parse_objective
 from instances.solution import Solution
-from instances.stopping import clear_interrupt, interrupt_requested, request_interrupt
+from instances.stopping import (
+    Deadline,
+    DeadlineReached,
+    clear_interrupt,
+    hard_stop,
+    interrupt_requested,
+    request_interrupt,
+)
 
 log = logging.getLogger("edvrp")
 
@@ -280,32 +288,18 @@ def _check_time_left(time_limit: float | None, what: str) -> None:
                                f"nothing written")
 
 
-class _HardLimit:
-    """A wall-clock stop for commands that do not poll a deadline (render, export): at the time limit a
-    timer raises :class:`TimeLimitReached` in the main thread wherever it is (an atomic write in
-    progress removes its temporary), so nothing is written and the command ends on time."""
-
-    def __init__(self, time_limit: float | None, what: str) -> None:
-        self.time_limit, self.what = time_limit, what
-        self.armed = False
-
-    def _fire(self, signum: int, frame: object) -> None:
-        raise TimeLimitReached(f"--time-limit {self.time_limit:g} s: ran out while {self.what}; nothing written")
-
-    def __enter__(self) -> _HardLimit:
-        if self.time_limit and threading.current_thread() is threading.main_thread():
-            left = self.time_limit - _elapsed()
-            if left <= 0:
-                self._fire(0, None)
-            self.previous = signal.signal(signal.SIGALRM, self._fire)
-            signal.setitimer(signal.ITIMER_REAL, left)
-            self.armed = True
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        if self.armed:
-            signal.setitimer(signal.ITIMER_REAL, 0.0)
-            signal.signal(signal.SIGALRM, self.previous)
+@contextlib.contextmanager
+def _hard_limit(time_limit: float | None, what: str) -> Iterator[None]:
+    """A wall-clock stop for steps that poll no deadline (loading, render, export): at the command's time
+    limit :func:`instances.stopping.hard_stop` stops the block wherever it is (an atomic write in progress
+    removes its temporary), and the command ends with :class:`TimeLimitReached`, nothing written."""
+    try:
+        with hard_stop(Deadline(time_limit, start=_started[0]), active=bool(time_limit)):
+            yield
+    except DeadlineReached:
+        if interrupt_requested():  # Ctrl-C, not the clock
+            raise KeyboardInterrupt from None
+        raise TimeLimitReached(f"--time-limit {time_limit:g} s: ran out while {what}; nothing written") from None
 
 
 def _timed(result):
@@ -342,7 +336,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     # `-` only where this run writes one file: -o or --geojson, not both
     check_outputs([args.instance, args.solution], [("-o/--output", args.output), ("--geojson", args.geojson)],
                   stdout=not (args.output and args.geojson), not_stdout="-o and --geojson are two files")
-    with _HardLimit(args.time_limit, "exporting"):
+    with _hard_limit(args.time_limit, "exporting"):
         return _export(args)
 
 
@@ -425,7 +419,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         start_method = get_method(args.warm_start_method)
     check_outputs([args.instance, args.warm_start], [("-o/--output", args.output)], stdout=True)
     quiet = _stdout_alone(args, "output")
-    with _HardLimit(args.time_limit, "loading the instance"):
+    with _hard_limit(args.time_limit, "loading the instance"):
         inst = load_instance(args.instance)
         warm = _scored_file(inst, args.warm_start) if args.warm_start else None
     _check_time_left(args.time_limit, "loading the instance")
@@ -454,7 +448,7 @@ def cmd_certify(args: argparse.Namespace) -> int:
     objective = parse_objective(args.objective)
     check_outputs([args.instance], [("-o/--output", args.output)], stdout=True)
     quiet = _stdout_alone(args, "output")
-    with _HardLimit(args.time_limit, "loading the instance"):
+    with _hard_limit(args.time_limit, "loading the instance"):
         inst = load_instance(args.instance)
     _check_time_left(args.time_limit, "loading the instance")
     _stop_if_interrupted()
@@ -482,7 +476,7 @@ def cmd_replan(args: argparse.Namespace) -> int:
     at = check_at(args.at)
     check_outputs([args.instance, args.plan], [("--residual", args.residual), ("-o/--output", args.output)],
                   not_stdout="replan writes two files")
-    with _HardLimit(args.time_limit, "loading the instance and the plan"):
+    with _hard_limit(args.time_limit, "loading the instance and the plan"):
         inst = load_instance(args.instance)
         plan = _scored_file(inst, args.plan)
     _check_time_left(args.time_limit, "loading the instance and the plan")
@@ -523,7 +517,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     check_outputs([args.instance, args.solution, args.replan, args.residual], [("-o/--output", args.output)],
                   not_stdout="render picks the image format by the file name's suffix")
     figure_format(args.output)
-    with _HardLimit(args.time_limit, "drawing"):
+    with _hard_limit(args.time_limit, "drawing"):
         return _render(args)
 
 
