@@ -74,28 +74,33 @@ def run_once(argv: list[str], cwd: Path) -> Run:
     return Run(wall, proc.returncode, runtime, usage.ru_maxrss / 1024.0)
 
 
-def _prepare(tmp: Path, lines: int, machines: int) -> dict[str, dict[str, str]]:
-    """The two instances and a plan of each, written into ``tmp``."""
-    code = (
-        "import sys\n"
-        "import numpy as np\n"
-        "from heuristics.simple import simple_plan\n"
-        "from instances.formats.io import load_instance, save_matrix, save_solution\n"
-        "from instances.generate.random_matrix import random_matrix_instance\n"
-        "from instances.evaluate import evaluate\n"
-        "farm = load_instance(sys.argv[1])\n"
-        "save_solution(simple_plan(farm), sys.argv[2])\n"
-        "big = random_matrix_instance(np.random.default_rng(1), int(sys.argv[5]), int(sys.argv[6]), size=2000.0,"
-        " name='large')\n"
-        "save_matrix(big, sys.argv[3])\n"
-        "save_solution(simple_plan(big), sys.argv[4])\n"
-    )
-    files = {"default": {"instance": str(DEFAULT_FARM), "plan": str(tmp / "default_plan.json")},
-             "large": {"instance": str(tmp / "large.json"), "plan": str(tmp / "large_plan.json")}}
-    subprocess.run([sys.executable, "-c", code, files["default"]["instance"], files["default"]["plan"],
-                    files["large"]["instance"], files["large"]["plan"], str(lines), str(machines)],
-                   cwd=ROOT, check=True)
-    return files
+@dataclass(frozen=True)
+class Case:
+    """One instance of the table: its file, a plan of it and the re-plan time (half its makespan)."""
+
+    instance: str
+    plan: str
+    at: float
+
+
+def _prepare(tmp: Path, name: str, lines: int, machines: int) -> Case:
+    """The named instance (the default farm, or the large random matrix written into ``tmp``) and a plan."""
+    import numpy as np
+
+    from heuristics.simple import simple_plan
+    from instances.evaluate import evaluate
+    from instances.formats.io import load_instance, save_matrix, save_solution
+    from instances.generate.random_matrix import random_matrix_instance
+
+    if name == "default":
+        path, inst = str(DEFAULT_FARM), load_instance(DEFAULT_FARM)
+    else:
+        path = str(tmp / "large.json")
+        inst = random_matrix_instance(np.random.default_rng(1), lines, machines, size=2000.0, name="large")
+        save_matrix(inst, path)
+    plan = simple_plan(inst)
+    save_solution(plan, tmp / f"{name}_plan.json")
+    return Case(path, str(tmp / f"{name}_plan.json"), evaluate(inst, plan).values["time"] / 2)
 
 
 def commands(inst: str, plan: str, limit: float, farm: bool, at: float) -> dict[str, list[str]]:
@@ -130,18 +135,12 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)
-        files = _prepare(tmp, args.lines, args.machines)
         for name in ("default", "large"):
             if args.only and name != args.only:
                 continue
             limit = args.limit if name == "default" else args.large_limit
-            from instances.evaluate import evaluate
-            from instances.formats.io import load_instance, load_solution  # the plan's makespan sets --at
-
-            inst = load_instance(files[name]["instance"])
-            at = evaluate(inst, load_solution(files[name]["plan"])).values["time"] / 2
-            del inst
-            cmds = commands(files[name]["instance"], files[name]["plan"], limit, name == "default", at)
+            case = _prepare(tmp, name, args.lines, args.machines)
+            cmds = commands(case.instance, case.plan, limit, name == "default", case.at)
             for label, cmd in cmds.items():
                 if args.commands and label not in args.commands:
                     continue
