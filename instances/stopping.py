@@ -136,6 +136,10 @@ class Deadline:
         return Deadline(None if math.isinf(limit) else limit)
 
 
+#: seconds after which :func:`hard_stop`'s timer fires again while its block has not stopped
+REFIRE_S = 0.05
+
+
 class DeadlineReached(Exception):
     """The deadline passed inside code that cannot poll it (raised by :func:`hard_stop`)."""
 
@@ -157,6 +161,9 @@ def hard_stop(deadline: Deadline, active: bool = True) -> Iterator[None]:
         raise DeadlineReached(f"the time limit ({deadline.time_limit:g} s) had passed")
 
     def fire(signum: int, frame: object) -> None:
+        # a signal that lands in a finaliser (__del__, a weakref callback during garbage collection) has
+        # its exception swallowed: fire again shortly until the block has really stopped
+        signal.setitimer(signal.ITIMER_REAL, REFIRE_S)
         raise DeadlineReached(f"the time limit ({deadline.time_limit:g} s) ran out")
 
     t_set = time.perf_counter()
@@ -173,5 +180,5 @@ def hard_stop(deadline: Deadline, active: bool = True) -> Iterator[None]:
             signal.setitimer(signal.ITIMER_REAL, max(1e-6, outer_left - (time.perf_counter() - t_set)))
 
 
-__all__ = ["Deadline", "DeadlineReached", "hard_stop", "request_interrupt", "clear_interrupt", "interrupt_requested",
-           "check_time_limit", "process_age"]
+__all__ = ["Deadline", "DeadlineReached", "hard_stop", "REFIRE_S", "request_interrupt", "clear_interrupt",
+           "interrupt_requested", "check_time_limit", "process_age"]

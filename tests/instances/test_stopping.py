@@ -86,3 +86,22 @@ def test_hard_stop_raises_in_code_that_does_not_poll():
     assert signal.getitimer(signal.ITIMER_REAL)[0] == 0.0
     with hard_stop(Deadline(None)):  # no limit: a no-op
         assert signal.getitimer(signal.ITIMER_REAL)[0] == 0.0
+
+
+def test_hard_stop_fires_again_when_its_first_stop_is_swallowed():
+    """A stop that lands in a finaliser is swallowed (an unraisable exception); the timer fires again."""
+    from instances.stopping import DeadlineReached, hard_stop
+
+    swallowed = 0
+    give_up = time.perf_counter() + 5.0
+    with pytest.raises(DeadlineReached):
+        with hard_stop(Deadline(0.1)):
+            while time.perf_counter() < give_up:
+                try:
+                    while time.perf_counter() < give_up:
+                        pass
+                except DeadlineReached:
+                    if swallowed:
+                        raise
+                    swallowed += 1  # the first stop lost, as in a __del__
+    assert swallowed == 1
