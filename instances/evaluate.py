@@ -15,6 +15,14 @@ For machine k with start node :math:`\sigma_k`, end node :math:`\omega_k`
 with :math:`\bar e = 1 - e`. An empty route idles
 :math:`s_k = d^*_{\sigma_k \omega_k 0 0}` (0 when :math:`\sigma_k = \omega_k`;
 the paper's case: an empty route costs nothing) and takes :math:`t_k = r_k + s_k / v^v_k`.
+With refill stops (a capacitated instance, :attr:`Solution.refills`), a stop at
+site r after line :math:`p_i` replaces the leg :math:`p_i \to p_{i+1}` by
+:math:`d^*_{p_i r \bar e_i 0} + d^*_{r p_{i+1} 0 e_{i+1}}` (a stop before the first
+line: start :math:`\to r \to p_1`), and each of the :math:`n^r_k` stops takes
+:math:`\tau_k` seconds: :math:`t_k` gains :math:`n^r_k \tau_k`; a stopped machine
+burns no fuel (its engine is off while it refills or unloads), so
+:math:`c_k` gains only the detours' idle fuel.
+
 The objectives are s_P = sum_k s_k, t_P = max_k t_k and c_P = sum_k c_k. Every
 method's output is re-scored here; no solver's own objective value is reported.
 """
@@ -29,18 +37,19 @@ import numpy as np
 
 from instances.instance import Instance
 from instances.objectives import OBJECTIVES, objective_index, parse_objective
-from instances.solution import Solution, Step
+from instances.solution import Solution, Step, Stop
 from instances.validate import validate
 
 
 @dataclass(frozen=True)
 class Evaluation:
-    """Per-machine idle distance, work distance, time and fuel of a plan."""
+    """Per-machine idle distance, work distance, time and fuel of a plan (and its refill stops)."""
 
     idle: np.ndarray
     work: np.ndarray
     time: np.ndarray
     fuel: np.ndarray
+    stops: np.ndarray | None = None
 
     @property
     def distance_total(self) -> float:
@@ -67,12 +76,14 @@ class Evaluation:
         return self.values[parse_objective(objective)]
 
 
-def route_idle(instance: Instance, route: Sequence[Step], machine: int | None = None) -> float:
+def route_idle(instance: Instance, route: Sequence[Step], machine: int | None = None,
+               stops: Sequence[Stop] = ()) -> float:
     """Idle distance s_k of one route (list of (line, entrance)) driven by ``machine``.
 
     The route leaves the machine's start node and ends at its end node
     (``machine=None``: from and back to the depot, the paper's route). This is
-    also the cost of any *piece* of a plan for a machine.
+    also the cost of any *piece* of a plan for a machine. ``stops`` are its
+    refill stops (after, site): each replaces one leg by the detour through the site.
     """
     if machine is None:
         a = b = 0
@@ -83,10 +94,12 @@ def route_idle(instance: Instance, route: Sequence[Step], machine: int | None = 
     if not route:
         return empty
     d = instance.distance
+    via = dict(stops)
     p0, e0 = route[0]
-    s = d[a, p0, 0, e0]
-    for (p, e), (q, f) in zip(route[:-1], route[1:]):
-        s += d[p, q, 1 - e, f]
+    s = d[a, p0, 0, e0] if 0 not in via else d[a, via[0], 0, 0] + d[via[0], p0, 0, e0]
+    for i, ((p, e), (q, f)) in enumerate(zip(route[:-1], route[1:]), start=1):
+        r = via.get(i)
+        s += d[p, q, 1 - e, f] if r is None else d[p, r, 1 - e, 0] + d[r, q, 0, f]
     pn, en = route[-1]
     return float(s + d[pn, b, 1 - en, 0])
 
@@ -109,14 +122,18 @@ def evaluate(instance: Instance, solution: Solution, check: bool = True) -> Eval
     paper = instance.paper_case
     idle = np.zeros(M) if paper else instance.empty_idle.copy()  # machines without a route stay put
     work = np.zeros(M)
+    stops = np.zeros(M)
     for k, route in enumerate(solution.routes):
-        idle[k] = route_idle(instance, route, None if paper else k)
+        idle[k] = route_idle(instance, route, None if paper else k, solution.stops(k))
         work[k] = float(sum(instance.line_length[p] for p, _ in route))
+        stops[k] = len(solution.stops(k))
     t_idle = idle / instance.idle_speed
     t_work = work / instance.work_speed
     time = t_idle + t_work if paper else instance.ready_s + t_idle + t_work
+    if solution.refills:
+        time = time + stops * instance.refill_time
     fuel = t_idle * instance.idle_fuel + t_work * instance.work_fuel
-    return Evaluation(idle, work, time, fuel)
+    return Evaluation(idle, work, time, fuel, stops.astype(np.int64))
 
 
 def score(instance: Instance, solution: Solution) -> Solution:

@@ -22,6 +22,15 @@ them every line is its own field. ``line_ids`` (optional, L integers) is the
 original id of each line 1..L when the instance was cut out of another one
 (a residual instance of :mod:`instances.plans.residual`). ``farm`` holds the
 geometry when the instance came from a farm (for rendering and export).
+
+Capacity (optional; :mod:`instances.plans.refill`): ``line_demand`` q_0..q_L
+(q_0 = 0, depot first, like ``line_length``; q_i >= 0 is what working line i
+consumes or collects) and ``refill_sites``, the nodes where a machine refills
+or unloads (the depot 0 and/or yards; default: the depot). The instance is
+*capacitated* (:attr:`Instance.capacitated`) when it has demands and at least
+one machine has a capacity Q_k (:class:`~instances.machines.Machine`); every
+line must fit some machine (q_i <= max_k Q_k). Without demands every value is
+the uncapacitated one.
 """
 
 from __future__ import annotations
@@ -32,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from instances.errors import EdvrpError
-from instances.formats.numbers import INT_MAX, LENGTH_MAX, check_upper
+from instances.formats.numbers import DEMAND_MAX, INT_MAX, LENGTH_MAX, check_upper
 from instances.machines import Machine, machine_arrays
 
 
@@ -61,6 +70,8 @@ class Instance:
     farm: Any = None
     meta: dict[str, Any] = field(default_factory=dict)
     line_ids: np.ndarray | None = None
+    line_demand: np.ndarray | None = None
+    refill_sites: tuple[int, ...] | None = None
     # derived in __post_init__ (read-only arrays behind the properties below): not arguments
     _work_speed: np.ndarray = field(init=False, repr=False, compare=False)
     _idle_speed: np.ndarray = field(init=False, repr=False, compare=False)
@@ -75,6 +86,11 @@ class Instance:
     _empty_idle: np.ndarray = field(init=False, repr=False, compare=False)
     _at_depot: bool = field(init=False, repr=False, compare=False)
     _paper: bool = field(init=False, repr=False, compare=False)
+    _capacity: np.ndarray = field(init=False, repr=False, compare=False)
+    _refill_s: np.ndarray = field(init=False, repr=False, compare=False)
+    _start_load: np.ndarray = field(init=False, repr=False, compare=False)
+    _demand: np.ndarray = field(init=False, repr=False, compare=False)
+    _capacitated: bool = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         ll = np.asarray(self.line_length, dtype=float)
@@ -165,6 +181,52 @@ class Instance:
             object.__setattr__(self, "_" + key, v)
         object.__setattr__(self, "_at_depot", bool(not start.any() and not end.any()))
         object.__setattr__(self, "_paper", bool(self._at_depot and N == n and not ready.any()))
+        self._set_capacity(n, N)
+
+    def _set_capacity(self, n: int, N: int) -> None:
+        """Check and store ``line_demand``, ``refill_sites`` and the machines' capacity vectors."""
+        cap = np.array([np.inf if m.capacity is None else m.capacity for m in self.machines], dtype=float)
+        tau = np.array([m.refill_s for m in self.machines], dtype=float)
+        used = np.array([m.start_load for m in self.machines], dtype=float)
+        q = np.zeros(n)
+        if self.line_demand is not None:
+            try:
+                q = np.array(self.line_demand, dtype=float)
+            except (TypeError, ValueError):
+                raise EdvrpError("line_demand: must be a list of numbers [0, q_1, .., q_L] (depot first)") from None
+            if q.shape != (n,):
+                raise EdvrpError(f"line_demand: needs {n} entries (depot first), got {q.size}")
+            bad = np.flatnonzero(~np.isfinite(q) | (q < 0))
+            if bad.size:
+                raise EdvrpError(f"line_demand[{bad[0]}]: {q[bad[0]]} is not a demand (a number >= 0)")
+            check_upper(q, "line_demand", DEMAND_MAX, "demand", unit="")
+            if q[0] != 0:
+                raise EdvrpError(f"line_demand[0]: the depot has demand 0, got {q[0]:g}")
+            too_big = np.flatnonzero(q > cap.max())
+            if too_big.size:
+                i = int(too_big[0])
+                raise EdvrpError(f"line_demand[{i}]: line {i} needs {q[i]:g} but the largest machine capacity "
+                                 f"is {cap.max():g}; no machine can work it in one load")
+        sites: tuple[int, ...] = (0,)
+        if self.refill_sites is not None:
+            arr = _int_vector(list(self.refill_sites), "refill_sites", "nodes: 0 and/or yards")
+            for v in arr.tolist():
+                if v != 0 and not n <= v < N:
+                    raise EdvrpError(f"refill_sites: node {v} is not the depot 0 or a yard "
+                                     f"({n}..{N - 1})" if N > n else f"refill_sites: node {v} is not the depot 0 "
+                                     "(the instance has no yard)")
+            if np.unique(arr).size != arr.size:
+                raise EdvrpError("refill_sites: a site is listed twice")
+            sites = tuple(int(v) for v in arr)
+        object.__setattr__(self, "refill_sites", sites if self.line_demand is not None or
+                           self.refill_sites is not None else None)
+        q.setflags(write=False)
+        for key, v in (("capacity", cap), ("refill_s", tau), ("start_load", used), ("demand", q)):
+            v.setflags(write=False)
+            object.__setattr__(self, "_" + key, v)
+        if self.line_demand is not None:
+            object.__setattr__(self, "line_demand", q)
+        object.__setattr__(self, "_capacitated", bool(self.line_demand is not None and np.isfinite(cap).any()))
 
     # -- sizes -------------------------------------------------------------
     @property
@@ -235,6 +297,37 @@ class Instance:
         """(M,) float: idle metres of each machine's empty route, ``d[start][end][0][0]`` (0 if start = end)."""
         return self._empty_idle
 
+    # -- capacity ------------------------------------------------------------
+    @property
+    def capacitated(self) -> bool:
+        """True when lines have demands and some machine has a capacity: plans need refill stops."""
+        return self._capacitated
+
+    @property
+    def demand(self) -> np.ndarray:
+        """(L+1,) float: q_0 = 0, q_1..q_L (zeros without ``line_demand``)."""
+        return self._demand
+
+    @property
+    def capacity(self) -> np.ndarray:
+        """(M,) float: Q_k (inf for a machine without a capacity)."""
+        return self._capacity
+
+    @property
+    def refill_time(self) -> np.ndarray:
+        """(M,) float: tau_k, seconds per refill or unload stop."""
+        return self._refill_s
+
+    @property
+    def start_load(self) -> np.ndarray:
+        """(M,) float: capacity already used when each machine leaves its start."""
+        return self._start_load
+
+    @property
+    def sites(self) -> tuple[int, ...]:
+        """The refill (or unload) sites: nodes 0 and/or yards (the depot when none are given)."""
+        return self.refill_sites if self.refill_sites is not None else (0,)
+
     # -- per-machine vectors ----------------------------------------------
     @property
     def work_speed(self) -> np.ndarray:
@@ -292,7 +385,8 @@ class Instance:
     def with_machines(self, machines: tuple[Machine, ...]) -> Instance:
         """A copy with another fleet."""
         return Instance(self.name, self.line_length, self.distance, tuple(machines),
-                        self.line_field, self.line_rank, self.farm, dict(self.meta), self.line_ids)
+                        self.line_field, self.line_rank, self.farm, dict(self.meta), self.line_ids,
+                        self.line_demand, self.refill_sites)
 
     def original_line(self, p: int) -> int:
         """The original id of line p (``line_ids[p-1]``; p itself without ``line_ids``)."""

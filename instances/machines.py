@@ -11,6 +11,14 @@ instance; :class:`~instances.instance.Instance` checks that they are one of
 these), ``ready_s`` (>= 0, at most :data:`~instances.formats.numbers.READY_MAX`) the
 time at which it can leave. All three default to the paper's 0 and are written
 to a file only when set.
+
+Capacity (tanks, hoppers, grain tanks; :mod:`instances.plans.refill`): ``capacity``
+Q_k (in the unit of the instance's line demands, ``None`` = unlimited, the paper's
+case), ``refill_s`` tau_k (s per refill or unload stop) and ``start_load``, the
+capacity already used when the machine leaves its start (0 = a full tank or an
+empty hopper; a re-planned machine mid-trip has more). Every trip, from the start
+or a refill site to the next site or the end, serves lines whose demands add up to
+at most Q_k (the first trip at most Q_k - start_load). Written only when set.
 """
 
 from __future__ import annotations
@@ -22,6 +30,7 @@ import numpy as np
 
 from instances.errors import EdvrpError
 from instances.formats.numbers import (
+    DEMAND_MAX,
     FUEL_MAX,
     FUEL_MIN,
     INT_MAX,
@@ -41,6 +50,8 @@ _RANGES = {"work_speed": (SPEED_MIN, SPEED_MAX, "m/s"), "idle_speed": (SPEED_MIN
 
 #: Where a machine is: (field, default), written to files only when not the default.
 PLACE = (("start", 0), ("end", 0), ("ready_s", 0.0))
+#: What it carries: (field, default), written to files only when not the default.
+LOAD = (("capacity", None), ("refill_s", 0.0), ("start_load", 0.0))
 
 
 @dataclass(frozen=True)
@@ -55,6 +66,9 @@ class Machine:
     start: int = 0
     end: int = 0
     ready_s: float = 0.0
+    capacity: float | None = None
+    refill_s: float = 0.0
+    start_load: float = 0.0
 
     def __post_init__(self) -> None:
         for p in _PARAMS:
@@ -69,6 +83,21 @@ class Machine:
             object.__setattr__(self, p, int(v))
         object.__setattr__(self, "ready_s", number(self.ready_s, f"machine {show(self.name)}: ready_s", lo=0.0,
                                                    hi=READY_MAX, unit="s"))
+        where = f"machine {show(self.name)}"
+        if self.capacity is not None:
+            object.__setattr__(self, "capacity", number(self.capacity, f"{where}: capacity", lo=0.0, lo_open=True,
+                                                        hi=DEMAND_MAX))
+        object.__setattr__(self, "refill_s", number(self.refill_s, f"{where}: refill_s", lo=0.0, hi=READY_MAX,
+                                                    unit="s"))
+        top = DEMAND_MAX if self.capacity is None else self.capacity
+        object.__setattr__(self, "start_load", number(self.start_load, f"{where}: start_load", lo=0.0, hi=top))
+        if self.capacity is None and self.start_load:
+            raise EdvrpError(f"{where}: start_load = {show(self.start_load)} needs a capacity")
+
+    @property
+    def limited(self) -> bool:
+        """True when the machine has a capacity (it must refill or unload between trips)."""
+        return self.capacity is not None
 
     @property
     def placed(self) -> bool:
@@ -76,9 +105,9 @@ class Machine:
         return bool(self.start or self.end or self.ready_s)
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON object: name and the four rates, plus ``start``, ``end``, ``ready_s`` where set."""
+        """The JSON object: name and the four rates, plus the place and load fields where set."""
         out = asdict(self)
-        for key, default in PLACE:
+        for key, default in PLACE + LOAD:
             if out[key] == default:
                 del out[key]
         return out
@@ -99,7 +128,7 @@ class Machine:
         for p in _PARAMS:
             if p not in d:
                 raise EdvrpError(f"machine {show(name)}: missing parameter {p}")
-        place = {key: d[key] for key, _ in PLACE if key in d}
+        place = {key: d[key] for key, _ in PLACE + LOAD if key in d}
         return cls(name, *(d[p] for p in _PARAMS), **place)
 
 

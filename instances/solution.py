@@ -2,6 +2,14 @@
 
 A step (p, e) means the machine enters line p at entrance e and leaves it at
 the other end 1 - e. A route may be empty: that machine stays in the garage.
+On a capacitated instance a route also has *refill stops*
+(:attr:`Solution.refills`): machine k's stops are pairs (after, site), "after
+the route's first ``after`` lines, drive to node ``site`` (the depot or a yard
+that is a refill site) and refill or unload there"; ``after`` runs from 0 (before
+the first line, for a machine that starts part-loaded) to the route's length
+minus one, strictly increasing. Files write the stops in the route itself, as
+``{"refill": site}`` between the ``[line, entrance]`` steps.
+
 The chromosome encoding used by the GA (a permutation T of the lines with
 their entrances, plus M-1 sorted cut points) converts to and from this form.
 """
@@ -19,6 +27,8 @@ from instances.formats.numbers import INT_MAX, number, show
 
 Step = tuple[int, int]
 Route = tuple[Step, ...]
+#: A refill stop: (after, site): after the route's first ``after`` lines, go to node ``site``.
+Stop = tuple[int, int]
 
 
 def _as_routes(routes: Iterable[Iterable[Sequence[int]]]) -> tuple[Route, ...]:
@@ -38,6 +48,27 @@ def _as_routes(routes: Iterable[Iterable[Sequence[int]]]) -> tuple[Route, ...]:
     return tuple(out)
 
 
+def _as_refills(refills: Iterable[Iterable[Sequence[int]]], n_routes: int) -> tuple[tuple[Stop, ...], ...]:
+    """Stops per route as int pairs; ``()`` when no route has one (every uncapacitated plan)."""
+    out = []
+    for k, r in enumerate(refills):
+        stops = []
+        for i, s in enumerate(r):
+            try:
+                a, site = s
+            except (TypeError, ValueError):
+                raise EdvrpError(f"refills[{k}][{i}]: a stop is [after, site], got {show(s)}") from None
+            a, site = (int(number(v, f"refills[{k}][{i}]: {what}", lo=0, hi=INT_MAX, integer=True))
+                       for what, v in (("after", a), ("site", site)))
+            stops.append((a, site))
+        out.append(tuple(stops))
+    if len(out) > n_routes:
+        raise EdvrpError(f"refills: {len(out)} lists of stops for {n_routes} routes")
+    if not any(out):
+        return ()
+    return tuple(out) + ((),) * (n_routes - len(out))
+
+
 @dataclass(frozen=True)
 class Solution:
     """A plan plus the metadata of the run that produced it.
@@ -54,9 +85,20 @@ class Solution:
     runtime_s: float | None = None
     instance: str | None = None
     values: dict[str, float] | None = None
+    refills: tuple[tuple[Stop, ...], ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "routes", _as_routes(self.routes))
+        object.__setattr__(self, "refills", _as_refills(self.refills, len(self.routes)))
+
+    def stops(self, k: int) -> tuple[Stop, ...]:
+        """Machine k's refill stops (empty when the plan has none)."""
+        return self.refills[k] if self.refills else ()
+
+    @property
+    def n_stops(self) -> int:
+        """Total number of refill stops."""
+        return sum(len(r) for r in self.refills)
 
     @property
     def n_machines(self) -> int:

@@ -334,3 +334,27 @@ def yard_instance(seed: int, L: int = 7, M: int = 3) -> Instance:
     machines = tuple(m.replace(start=yard, end=yard) if k == 0 else m.replace(end=yard)
                      for k, m in enumerate(base.machines))
     return Instance(f"yards-{seed}", base.line_length, base.distance, machines)
+
+
+def capacitated_optimum(instance: Instance, objective: str) -> float:
+    """The optimum of a tiny capacitated instance (L <= 5): every assignment and order of the lines,
+    each route with its optimal refill stops and entrances (:func:`instances.plans.refill.place_refills`,
+    exact for a fixed order)."""
+    from instances.plans.refill import place_refills
+
+    L, M = instance.n_lines, instance.n_machines
+    best = float("inf")
+    for perm in itertools.permutations(range(1, L + 1)):
+        for cuts in itertools.combinations_with_replacement(range(L + 1), M - 1):
+            bounds = [0, *cuts, L]
+            routes, refills = [], []
+            for k in range(M):
+                got = place_refills(instance, [(p, 0) for p in perm[bounds[k]:bounds[k + 1]]], objective, k)
+                if got is None:
+                    break
+                routes.append(got.route)
+                refills.append(got.stops)
+            else:
+                v = evaluate(instance, Solution(tuple(routes), refills=tuple(refills))).value(objective)
+                best = min(best, v)
+    return best

@@ -231,8 +231,9 @@ def machines_from_list(items: Any, where: str, places: dict[str, int] | None = N
 
 # -- matrix ------------------------------------------------------------------
 def matrix_format(instance: Instance) -> str:
-    """``edvrp-matrix/2`` when the instance has yards, placed machines or ``line_ids``, else ``/1``."""
-    placed = instance.n_yards or instance.line_ids is not None or any(m.placed for m in instance.machines)
+    """``edvrp-matrix/2`` when the instance has yards, placed machines, ``line_ids`` or capacities, else ``/1``."""
+    placed = (instance.n_yards or instance.line_ids is not None or any(m.placed or m.limited for m in instance.machines)
+              or instance.line_demand is not None or instance.refill_sites is not None)
     return MATRIX_FORMAT_2 if placed else MATRIX_FORMAT
 
 
@@ -249,6 +250,10 @@ def instance_to_matrix_dict(instance: Instance) -> dict[str, Any]:
     }
     if instance.line_ids is not None:
         out["line_ids"] = instance.line_ids.tolist()
+    if instance.line_demand is not None:
+        out["line_demand"] = instance.line_demand.tolist()
+    if instance.refill_sites is not None:
+        out["refill_sites"] = list(instance.refill_sites)
     if "passable_lines" in instance.meta:
         out["passable_lines"] = bool(instance.meta["passable_lines"])
     if isinstance(instance.meta.get("source"), str):  # read back by instance_from_matrix_dict
@@ -275,12 +280,16 @@ def instance_from_matrix_dict(d: dict[str, Any], where: str = "matrix") -> Insta
               for k in ("line_field", "line_rank"))
     ids = None if d.get("line_ids") is None else number_array(
         d["line_ids"], f"{where}: line_ids", 1, integer=True, shape="a list of integers (lines 1..L)")
+    demand = None if d.get("line_demand") is None else number_array(
+        d["line_demand"], f"{where}: line_demand", 1, shape="a list of numbers [0, q_1, .., q_L] (depot first)")
+    sites = None if d.get("refill_sites") is None else number_array(
+        d["refill_sites"], f"{where}: refill_sites", 1, integer=True, shape="a list of nodes (0 and/or yards)")
     items = _require(d, "machines", where)
-    if fmt == MATRIX_FORMAT:  # /1 knows no yards: say which field needs /2
-        need = [f"{where}: {f}" for f in ("line_ids",) if d.get(f) is not None]
+    if fmt == MATRIX_FORMAT:  # /1 knows no yards or loads: say which field needs /2
+        need = [f"{where}: {f}" for f in ("line_ids", "line_demand", "refill_sites") if d.get(f) is not None]
         if isinstance(items, list):
             need += [f"{where}: machines[{k}].{f}" for k, m in enumerate(items) if isinstance(m, dict)
-                     for f in ("start", "end", "ready_s") if f in m]
+                     for f in ("start", "end", "ready_s", "capacity", "refill_s", "start_load") if f in m]
         if lla.ndim == 1 and da.ndim == 4 and da.shape[0] > lla.size:
             need.append(f"{where}: distance ({da.shape[0]} nodes for {lla.size - 1} lines: yards)")
         if need:
@@ -292,7 +301,8 @@ def instance_from_matrix_dict(d: dict[str, Any], where: str = "matrix") -> Insta
     if isinstance(d.get("residual"), dict):
         meta["residual"] = d["residual"]
     try:
-        return Instance(str(d.get("name", Path(where).stem)), lla, da, machines, lf, lr, None, meta, ids)
+        return Instance(str(d.get("name", Path(where).stem)), lla, da, machines, lf, lr, None, meta, ids, demand,
+                        None if sites is None else tuple(int(v) for v in sites))
     except EdvrpError as exc:
         raise EdvrpError(f"{where}: {exc}") from None
 
@@ -508,13 +518,43 @@ def clean_json(v: Any) -> Any:
     return v
 
 
+def _route_items(solution: Solution, k: int) -> list[Any]:
+    """Route k as a file writes it: ``[line, entrance]`` steps with ``{"refill": site}`` stops between them."""
+    out: list[Any] = []
+    stops = dict(solution.stops(k))
+    for i, (p, e) in enumerate(solution.routes[k]):
+        if i in stops:
+            out.append({"refill": stops[i]})
+        out.append([p, e])
+    return out
+
+
+def _split_route(items: list[Any], k: int, where: str) -> tuple[list[Any], list[tuple[Any, Any]]]:
+    """A file's route as its steps and its (after, site) stops; a stop is ``{"refill": site}``."""
+    steps: list[Any] = []
+    stops: list[tuple[Any, Any]] = []
+    for i, s in enumerate(items):
+        if isinstance(s, dict):
+            if set(s) != {"refill"}:
+                raise EdvrpError(f"{where}: routes[{k}][{i}]: a stop is {{\"refill\": site}}, got {show(s)}")
+            if stops and stops[-1][0] == len(steps):
+                raise EdvrpError(f"{where}: routes[{k}][{i}]: two refill stops in a row")
+            stops.append((len(steps), s["refill"]))
+        else:
+            steps.append(s)
+    if stops and stops[-1][0] == len(steps):
+        raise EdvrpError(f"{where}: routes[{k}]: a refill stop after the route's last line (the machine goes "
+                         "to its end)")
+    return steps, stops
+
+
 def solution_to_dict(solution: Solution) -> dict[str, Any]:
     """The ``edvrp-solution/1`` form of a plan (a solve's facts are added by ``Result.to_dict``)."""
     out: dict[str, Any] = {
         "format": SOLUTION_FORMAT,
         "instance": solution.instance,
         "objective": solution.objective,
-        "routes": [[[p, e] for p, e in r] for r in solution.routes],
+        "routes": [_route_items(solution, k) for k in range(len(solution.routes))],
         "values": solution.values,
         "method": solution.method,
         "seed": solution.seed,
@@ -532,8 +572,11 @@ def solution_from_dict(d: Any, where: str = "solution") -> Solution:
     routes = _require(d, "routes", where)
     if not isinstance(routes, list) or not all(isinstance(r, list) for r in routes):
         raise EdvrpError(f"{where}: 'routes' must be a list of routes, each a list of [line, entrance]")
+    split = [_split_route(r, k, where) for k, r in enumerate(routes)]
+    routes = [steps for steps, _ in split]
+    refills = [stops for _, stops in split]
     try:
-        return Solution(routes, objective=d.get("objective"), method=d.get("method"),
+        return Solution(routes, refills=refills, objective=d.get("objective"), method=d.get("method"),
                         seed=d.get("seed"), runtime_s=d.get("runtime_s"),
                         instance=d.get("instance"), values=d.get("values"))
     except EdvrpError as exc:

@@ -73,6 +73,8 @@ MAX_RING_VERTICES, MAX_FILE_VERTICES = 2000, 10_000
 INT_MAX = 10**9
 #: Latest ready time of a machine (s): about 31 years, far beyond any season.
 READY_MAX = 1e9
+#: Largest line demand and machine capacity (any unit: litres, kg, t).
+DEMAND_MAX = 1e9
 #: Deepest nesting of a JSON file (our formats need 8).
 MAX_DEPTH = 64
 #: Integers with more digits than this are read as floats (exactly: out of every range anyway).

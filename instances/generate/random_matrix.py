@@ -73,6 +73,62 @@ def tiny_yards_instance(seed: int) -> Instance:
     return random_matrix_instance(rng, L, M, **kw)
 
 
+def with_capacity(rng: np.random.Generator, instance: Instance, trips: float = 2.5, sites: str = "depot",
+                  refill_s: float = 0.0, part_loaded: bool = False) -> Instance:
+    """``instance`` with line demands and machine capacities: about ``trips`` loads of work per machine.
+
+    Demands are drawn in [1, 10) per line; each machine's capacity is the fleet's
+    share of the total demand divided by ``trips``, scaled by a factor in [0.7, 1.3)
+    (and never below the largest demand, so every line fits every machine).
+    ``sites``: ``depot`` (refill at the depot only), ``yards`` (the depot and every
+    yard) or ``mixed`` (the depot and half the yards). ``refill_s`` > 0 draws each
+    stop time in [0, refill_s); ``part_loaded`` draws each machine's start load in
+    [0, capacity / 2). These draws come after the instance's own. Twin machines
+    (equal names) are renamed ``A1``, ``A2``, .. so that the instance can be written.
+    """
+    L, M = instance.n_lines, instance.n_machines
+    q = np.concatenate([[0.0], rng.uniform(1.0, 10.0, L)])
+    share = q.sum() / M / max(trips, 1e-9)
+    fleet = []
+    names = [m.name for m in instance.machines]
+    for k, m in enumerate(instance.machines):
+        if names.count(m.name) > 1:  # twins get names of their own: files key machines by name
+            m = m.replace(name=f"{m.name}{k + 1}")
+        cap = max(float(share * rng.uniform(0.7, 1.3)), float(q.max()))
+        tau = float(rng.uniform(0, refill_s)) if refill_s > 0 else 0.0
+        used = float(rng.uniform(0, cap / 2)) if part_loaded else 0.0
+        fleet.append(m.replace(capacity=cap, refill_s=tau, start_load=used))
+    yards = list(range(L + 1, instance.n_nodes))
+    if sites == "depot" or not yards:
+        where: tuple[int, ...] = (0,)
+    elif sites == "yards":
+        where = (0, *yards)
+    else:
+        where = (0, *yards[::2])
+    return Instance(instance.name, instance.line_length, instance.distance, tuple(fleet), instance.line_field,
+                    instance.line_rank, instance.farm, dict(instance.meta), instance.line_ids, q, where)
+
+
+def tiny_capacity_instance(seed: int) -> Instance:
+    """A tiny capacitated instance drawn from ``seed`` (the capacity tests' family).
+
+    Seeds cycle through four shapes: the paper's case (machines at the depot), yards
+    and ready times (:func:`tiny_yards_instance`), the same with refill sites at the
+    yards and stop times, and part-loaded machines. Odd seeds break the triangle
+    inequality; 1.5-3 loads of work per machine.
+    """
+    rng = np.random.default_rng(5000 + seed)
+    shape = seed % 4
+    if shape == 0:
+        L, M = int(rng.integers(2, 7)), int(rng.integers(1, 3))
+        inst = random_matrix_instance(rng, L, M, break_triangle=bool(seed % 2), name=f"cap{seed}")
+    else:
+        inst = tiny_yards_instance(seed)
+    trips = float(rng.uniform(1.5, 3.0))
+    return with_capacity(rng, inst, trips, sites="mixed" if shape >= 2 else "depot",
+                         refill_s=60.0 if shape >= 2 else 0.0, part_loaded=shape == 3)
+
+
 def _place(rng: np.random.Generator, d: np.ndarray, pts: np.ndarray, fleet: tuple[Machine, ...], n_lines: int,
            yards: int, ready: float, size: float) -> tuple[np.ndarray, tuple[Machine, ...]]:
     """d grown by ``yards`` Euclidean yard points (d's own entries kept), machines placed at random."""
