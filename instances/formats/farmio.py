@@ -13,11 +13,13 @@ Layout::
 
     {"format": "edvrp-instance/1", "name": str,
      "swath_width": w, "headland": h,
-     "fields": [{"outline": [[x, y], ..], "holes": [[[x, y], ..], ..], "angle": rad | null}, ..],
+     "fields": [{"outline": [[x, y], ..], "holes": [[[x, y], ..], ..], "angle": rad | null,
+                 "rate": per ha | absent}, ..],
      "depot": [x, y], "roads": [[[x, y], ..], ..], "pieces": "longest" | "all",
-     "yards": [{"name": str, "point": [x, y]}, ..] | absent,
+     "yards": [{"name": str, "point": [x, y], "refill": true | absent}, ..] | absent,
      "machines": [{"name", "work_speed", "idle_speed", "work_fuel", "idle_fuel",
-                   "start": "depot" | yard name, "end": .., "ready_s": s}, ..],
+                   "start": "depot" | yard name, "end": .., "ready_s": s,
+                   "capacity": Q, "refill_s": s, "start_load": q}, ..],
      "generator": {fields, machines, seed, swath_width, fleet, lines} | absent,
      "drawn": {swath_width, side, attempts} | absent,
      "source": {format, file, ..} | absent,
@@ -31,12 +33,25 @@ machine's ``start`` and ``end`` name one of them (default ``"depot"``).
 ``EPSG:epsg`` minus ``offset`` (see :mod:`instances.geometry.crs`); without it the
 frame is local and unnamed. Both are kept as they are; the ``crs`` numbers are
 checked on load, their meaning (pyproj) on export.
+
+Capacity (tanks and hoppers; all optional, see :mod:`instances.plans.refill`):
+a field's ``rate`` is its application rate per hectare in the user's unit
+(L/ha, kg/ha or t/ha); each of its lines then has the demand
+q_i = rate x swath_width x line length / 10,000 (m^2 to ha), in L, kg or t. A
+machine's ``capacity`` (its tank or hopper, in the same unit), ``refill_s``
+(seconds per refill stop) and ``start_load`` (what it has already used when it
+leaves) are the fields of :class:`~instances.machines.Machine`. Machines refill
+(or unload) at the depot, always, and at every yard with ``"refill": true``.
+A field without a rate works at rate 0 (when another field has one); without
+any rate the lines have no demand and the capacities have no effect. Without
+any of these fields the file and the instance are exactly as before.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 from shapely.errors import ShapelyError
 from shapely.geometry import Polygon
 
@@ -45,6 +60,7 @@ from instances.formats import cache
 from instances.formats.numbers import (
     ANGLE_MAX,
     COORD_MAX,
+    DEMAND_MAX,
     LENGTH_MAX,
     MAX_FILE_VERTICES,
     MAX_RING_VERTICES,
@@ -54,6 +70,7 @@ from instances.formats.numbers import (
 )
 from instances.geometry.crs import crs_member
 from instances.instance import Instance
+from instances.machines import Machine
 
 FARM_FORMAT = "edvrp-instance/1"
 
@@ -89,6 +106,26 @@ def _number(d: dict, key: str, where: str, default: Any = ..., positive: bool = 
             raise EdvrpError(f"{where}: missing field {key!r}")
         return default
     return number(d[key], f"{where}: {key}", lo=0.0, lo_open=positive, hi=LENGTH_MAX, unit="m")
+
+
+def _refill_flags(v: Any, where: str) -> list[bool]:
+    """Each yard's ``refill`` flag (true: a refill site; absent or false: not)."""
+    if not isinstance(v, list):
+        return []
+    out = []
+    for k, y in enumerate(v):
+        flag = y.get("refill", False) if isinstance(y, dict) else False
+        if not isinstance(flag, bool):
+            raise EdvrpError(f"{where}: yards[{k}].refill = {show(flag)} must be true or false")
+        out.append(flag)
+    return out
+
+
+def _rate(f: dict, where: str) -> float | None:
+    """A field's application rate per hectare (>= 0), None when absent."""
+    if f.get("rate") is None:
+        return None
+    return number(f["rate"], f"{where}.rate", lo=0.0, hi=DEMAND_MAX, unit="per ha (L/ha, kg/ha or t/ha)")
 
 
 def _yards(v: Any, where: str) -> list[tuple[str, tuple[float, float]]]:
@@ -157,7 +194,7 @@ def _instance_from_farm_dict(d: Any, where: str, at: list[str]) -> Instance:
     fields = d.get("fields")
     if not isinstance(fields, list) or not fields:
         raise EdvrpError(f"{where}: 'fields' must be a non-empty list of field objects")
-    polys, angles, rings = [], [], []
+    polys, angles, rings, rates = [], [], [], []
     count = [0]
     for k, f in enumerate(fields):
         fw = f"fields[{k}]"
@@ -178,6 +215,7 @@ def _instance_from_farm_dict(d: Any, where: str, at: list[str]) -> Instance:
             raise EdvrpError(f"{where}: {fw}: not a valid polygon ({is_valid_reason(poly)})")
         polys.append(poly)
         angles.append(_angle(f.get("angle"), f"{where}: {fw}.angle"))
+        rates.append(_rate(f, f"{where}: {fw}"))
         rings.append([outline, holes])
     if "depot" not in d:
         raise EdvrpError(f"{where}: missing field 'depot'")
@@ -193,6 +231,7 @@ def _instance_from_farm_dict(d: Any, where: str, at: list[str]) -> Instance:
     if d.get("crs") is not None:
         crs_member(d["crs"], f"{where}: crs")  # its meaning is checked on export (pyproj)
     yards = _yards(d.get("yards"), where)
+    refill = _refill_flags(d.get("yards"), where)
     try:
         # yard names -> 1..Y for now, node L+1..L+Y once the lines are known
         places = {"depot": 0, **{name: y + 1 for y, (name, _) in enumerate(yards)}}
@@ -201,11 +240,13 @@ def _instance_from_farm_dict(d: Any, where: str, at: list[str]) -> Instance:
         defining = [w, h, rings, angles, depot, roads, pieces] + ([yards] if yards else [])
         key = cache.farm_key(defining)
         cached = cache.load(key)
-        farm = build_farm(polys, w, h, depot, roads, angles, pieces, distance=cached, yards=yards)
+        farm = build_farm(polys, w, h, depot, roads, angles, pieces, distance=cached, yards=yards,
+                          rates=rates if any(r is not None for r in rates) else (), yard_refill=refill)
         reused = cached is not None and farm.distance() is cached
         L = farm.n_lines
         machines = tuple(m.replace(start=m.start and L + m.start, end=m.end and L + m.end) for m in machines)
         meta = {k: d[k] for k in ("generator", "drawn", "source", "crs") if k in d}
+        check_fits(farm, machines, where)
         inst = farm.to_instance(machines, str(d.get("name", "farm")), meta)
         if not reused:
             cache.store(key, farm.distance())
@@ -215,18 +256,47 @@ def _instance_from_farm_dict(d: Any, where: str, at: list[str]) -> Instance:
         raise EdvrpError(msg if msg.startswith(f"{where}:") else f"{where}: {msg}") from None
 
 
+def check_fits(farm: Any, machines: tuple[Machine, ...], where: str) -> None:
+    """Every line of a farm with rates fits the largest machine capacity; the error names the field."""
+    q = farm.line_demand()
+    caps = [m.capacity for m in machines if m.capacity is not None]
+    if q is None or not caps:
+        return
+    top = max(caps)
+    for ln in farm.lines:
+        if q[ln.id] > top:
+            rate = farm.field_rate(ln.field)
+            raise EdvrpError(f"{where}: fields[{ln.field}].rate = {show(rate)}: its line {ln.id} "
+                             f"({ln.length:.1f} m x {farm.swath_width:g} m) needs {q[ln.id]:g}, more than the "
+                             f"largest machine capacity {top:g}; no machine can work it in one load")
+
+
 def instance_to_farm_dict(instance: Instance) -> dict[str, Any]:
-    """The ``edvrp-instance/1`` form of a farm instance."""
+    """The ``edvrp-instance/1`` form of a farm instance.
+
+    Its demands and refill sites must be those of the farm's rates and refill yards
+    (a farm file stores the rates, not the demands).
+    """
     farm = instance.farm
     if farm is None:
         raise EdvrpError(f"instance {instance.name!r}: has no farm geometry; save it as edvrp-matrix/1 (or /2)")
+    q = farm.line_demand()
+    same = ((q is None) == (instance.line_demand is None)
+            and (q is None or bool(np.array_equal(q, instance.line_demand)))
+            and farm.refill_sites() == instance.refill_sites)
+    if not same:
+        raise EdvrpError(f"instance {instance.name!r}: its line demands or refill sites are not those of its "
+                         "farm's field rates and refill yards; save it as edvrp-matrix/2")
     fields = []
-    for poly, angle in zip(farm.fields, farm.angles):
-        fields.append({
+    for k, (poly, angle) in enumerate(zip(farm.fields, farm.angles)):
+        fd: dict[str, Any] = {
             "outline": [list(p) for p in poly.exterior.coords[:-1]],
             "holes": [[list(p) for p in r.coords[:-1]] for r in poly.interiors],
             "angle": angle,
-        })
+        }
+        if farm.field_rate(k) is not None:
+            fd["rate"] = farm.field_rate(k)
+        fields.append(fd)
     out: dict[str, Any] = {
         "format": FARM_FORMAT,
         "name": instance.name,
@@ -239,6 +309,9 @@ def instance_to_farm_dict(instance: Instance) -> dict[str, Any]:
     }
     if farm.n_yards:
         out["yards"] = [{"name": n, "point": list(p)} for n, p in zip(farm.yard_names, farm.yard_points)]
+        for y, on in enumerate(farm.yard_refill):
+            if on:
+                out["yards"][y]["refill"] = True
     machines = []
     for m in instance.machines:
         md = m.to_dict()

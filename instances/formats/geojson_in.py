@@ -7,7 +7,10 @@ Input: a GeoJSON ``FeatureCollection`` (RFC 7946) whose features are
   there; machines drive around them along the hole's edge). Optional
   properties: ``name``; ``swath_angle_deg``, the direction of the working
   lines in degrees counter-clockwise from true east (metric input: from the
-  x axis), or null for the direction giving the fewest lines;
+  x axis), or null for the direction giving the fewest lines; ``rate``, the
+  application rate per hectare in the user's unit (L/ha, kg/ha or t/ha), from
+  which each of its lines gets the demand q_i = rate x w x l_i / 10,000 (m^2 to
+  ha; see *Capacity* below);
 * **the depot**: one ``Point`` feature with ``"role": "depot"``, joined by a
   straight connector to the nearest point of a field boundary or road (at
   most ``max_depot_gap`` metres away, default 100 m);
@@ -15,7 +18,8 @@ Input: a GeoJSON ``FeatureCollection`` (RFC 7946) whose features are
   unique ``name`` (not ``depot``): places where machines start and end, joined
   like the depot; the optional property ``machines`` (a list of machine
   names, or one comma-separated string) says which machines start and end
-  there (the others use the depot). Ready times, or a start and end at two
+  there (the others use the depot); ``"refill": true`` makes it a refill (or
+  unload) site besides the depot. Ready times, or a start and end at two
   different places, are set in the farm file (``edvrp-instance/1``);
 * **roads** (optional): ``LineString`` / ``MultiLineString`` features with
   ``"role": "road"``, added to the passable graph; they join the field
@@ -45,6 +49,14 @@ in the GIS first (a tolerance of a few centimetres, far below any swath
 width, keeps the field). Lon/lat input must lie in the UTM range
 (latitude -80..84).
 
+Capacity (optional): the machines' ``capacity`` (tank or hopper, in the unit
+of the rates: L, kg or t), ``refill_s`` (s per refill stop) are arguments of
+:func:`parse_geojson` (``edvrp import geojson --capacity --rate --refill-s``,
+or a ``--preset``); ``rate`` is the default for fields without a ``rate``
+property (none: rate 0 when another field has one). Machines refill at the
+depot and at every yard with ``"refill": true``. Without rates, capacities and
+refill yards the farm is exactly as before.
+
 Every problem raises :class:`EdvrpError` naming the file and ``features[k]``
 (and the field's name and the property) and saying what is wrong; so does a
 geometry that GEOS cannot build.
@@ -71,6 +83,7 @@ from instances.errors import EdvrpError
 from instances.formats.numbers import (
     ANGLE_DEG_MAX,
     COORD_MAX,
+    DEMAND_MAX,
     LENGTH_MAX,
     MAX_FILE_VERTICES,
     MAX_RING_VERTICES,
@@ -106,6 +119,7 @@ class _Field:
     name: str | None
     rings: list[np.ndarray]  # input coordinates, exterior first
     angle_deg: float | None
+    rate: float | None = None
 
     @property
     def label(self) -> str:
@@ -156,6 +170,14 @@ def _angle_deg(props: dict, where: str) -> float | None:
                   unit="degrees")
 
 
+def _rate(props: dict, where: str) -> float | None:
+    """A field's property ``rate`` (per hectare, >= 0), None when absent or null."""
+    v = props.get("rate")
+    if v is None:
+        return None
+    return number(v, f"{where}: property 'rate'", lo=0.0, hi=DEMAND_MAX, unit="per ha (L/ha, kg/ha or t/ha)")
+
+
 def _legacy_crs(data: dict, where: str) -> str | None:
     """The name in a pre-RFC 7946 ``"crs": {"type": "name", "properties": {"name": ...}}`` member."""
     c = data.get("crs")
@@ -176,6 +198,7 @@ class _Yard:
     name: str
     point: np.ndarray
     machines: tuple[str, ...]
+    refill: bool = False
 
 
 @dataclass
@@ -207,8 +230,14 @@ def _yard(k: int, props: dict, coords: Any, where: str, seen: list[_Yard]) -> _Y
     if not isinstance(ms, list) or not all(isinstance(m, str) for m in ms):
         raise EdvrpError(f"{where}: {fw} (yard {show(name)}): property 'machines' = {show(ms)} must be a list "
                          "of machine names (or one comma-separated string)")
+    refill = props.get("refill", False)
+    if refill is None:
+        refill = False
+    if not isinstance(refill, bool):
+        raise EdvrpError(f"{where}: {fw} (yard {show(name)}): property 'refill' = {show(refill)} must be true or "
+                         "false")
     pos = np.array(_position(coords, f"{where}: {fw}.geometry.coordinates"), dtype=float)
-    return _Yard(k, name, pos, tuple(ms))
+    return _Yard(k, name, pos, tuple(ms), refill)
 
 def _ring_too_long(where: str, n: int) -> EdvrpError:
     return EdvrpError(f"{where}: {n} positions, more than {MAX_RING_VERTICES} in one ring or road (simplify "
@@ -293,12 +322,13 @@ def _features(data: Any, where: str) -> _Parsed:
             if not isinstance(polys, list) or not polys:
                 raise EdvrpError(f"{where}: {fw}.geometry.coordinates: must be a non-empty list")
             angle = _angle_deg(props, f"{where}: {fw}" + (f" (field {show(name)})" if name else ""))
+            rate = _rate(props, f"{where}: {fw}" + (f" (field {show(name)})" if name else ""))
             for j, poly in enumerate(polys):
                 pw = f"{fw}.geometry.coordinates" + (f"[{j}]" if gt == "MultiPolygon" else "")
                 if not isinstance(poly, list) or not poly:
                     raise EdvrpError(f"{where}: {pw}: a polygon is a non-empty list of rings")
                 rings = [_ring(r, f"{where}: {pw}[{i}]") for i, r in enumerate(poly)]
-                out.fields.append(_Field(k, j if gt == "MultiPolygon" else None, name, rings, angle))
+                out.fields.append(_Field(k, j if gt == "MultiPolygon" else None, name, rings, angle, rate))
         elif gt == "Point" and role == "yard":
             out.yards.append(_yard(k, props, coords, where, out.yards))
         elif gt == "Point":
@@ -469,7 +499,8 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
                   machines: int | None = None, fleet: str | None = None, seed: int = 0,
                   metric: bool = False, crs: str | int | None = None, pieces: str = "all",
                   max_depot_gap: float | None = None, name: str = "farm",
-                  where: str = "geojson") -> Instance:
+                  where: str = "geojson", capacity: float | None = None, refill_s: float | None = None,
+                  rate: float | None = None) -> Instance:
     """A farm instance from parsed GeoJSON (see the module docstring).
 
     Parameters
@@ -484,6 +515,10 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
         edge; ``"longest"`` only the longest (the generator's setting).
     max_depot_gap : longest straight connector (m) from the depot to the
         nearest field boundary or road; None for :data:`MAX_DEPOT_GAP`.
+    capacity, refill_s : every machine's tank or hopper (in the rates' unit)
+        and seconds per refill stop; None keeps the fleet's own.
+    rate : the application rate per hectare of the fields without a ``rate``
+        property.
 
     Returns
     -------
@@ -495,21 +530,38 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
     at = ["the farm"]  # what is being built: a GEOS failure names it
     try:
         return _parse(data, swath_width, headland, machines, fleet, seed, metric, crs, pieces, max_depot_gap,
-                      name, where, at)
+                      name, where, at, _Loads(capacity, refill_s, rate))
     except (ShapelyError, MemoryError) as exc:  # GEOS's own errors (bad_alloc, topology ...)
         why = (str(exc).splitlines() or [type(exc).__name__])[0][:120]
         raise EdvrpError(f"{where}: {at[0]}: the geometry cannot be built ({why})") from None
 
 
+@dataclass(frozen=True)
+class _Loads:
+    """The capacity arguments of :func:`parse_geojson`."""
+
+    capacity: float | None
+    refill_s: float | None
+    rate: float | None
+
+
 def _parse(data: Any, swath_width: float, headland: float | None, machines: int | None, fleet: str | None,
            seed: int, metric: bool, crs: str | int | None, pieces: str, max_depot_gap: float | None,
-           name: str, where: str, at: list[str]) -> Instance:
+           name: str, where: str, at: list[str], loads: _Loads) -> Instance:
     """The body of :func:`parse_geojson`; ``at[0]`` says which feature is being built."""
     w, h = swath_and_headland(swath_width, headland, ("--swath-width", "--headland"))
+    default_rate = None if loads.rate is None else number(loads.rate, "--rate", lo=0.0, hi=DEMAND_MAX,
+                                                          unit="per ha")
     if max_depot_gap is None:
         max_depot_gap = MAX_DEPOT_GAP
     max_depot_gap = number(max_depot_gap, "--depot-gap", lo=0.0, hi=LENGTH_MAX, unit="m")
     fl = _machines(machines, fleet, seed)
+    if loads.capacity is not None or loads.refill_s is not None:
+        try:
+            fl = tuple(m.replace(**({} if loads.capacity is None else {"capacity": loads.capacity}),
+                                 **({} if loads.refill_s is None else {"refill_s": loads.refill_s})) for m in fl)
+        except EdvrpError as exc:
+            raise EdvrpError(f"--capacity/--refill-s: {exc}") from None
     p = _features(data, where)
     if not p.fields:
         raise EdvrpError(f"{where}: no field: the file has no Polygon or MultiPolygon feature")
@@ -613,8 +665,11 @@ def _parse(data: Any, swath_width: float, headland: float | None, machines: int 
 
     at[0] = _several([f"features[{k}]" for k in sorted({f.feature for f in p.fields})], "fields")
     try:
+        rates = [f.rate if f.rate is not None else default_rate for f in p.fields]
         farm = build_farm(polys, w, h, tuple(dxy), road_lines, angles, pieces,
-                          yards=[(y.name, tuple(q)) for y, q in zip(p.yards, yard_xy)])
+                          yards=[(y.name, tuple(q)) for y, q in zip(p.yards, yard_xy)],
+                          rates=rates if any(r is not None for r in rates) else (),
+                          yard_refill=[y.refill for y in p.yards])
     except EdvrpError as exc:
         msg = re.sub(r"fields\[(\d+)\]", lambda m: p.fields[int(m.group(1))].label, str(exc))
         raise EdvrpError(f"{where}: {msg}") from None
@@ -637,6 +692,7 @@ def _parse(data: Any, swath_width: float, headland: float | None, machines: int 
         node = {y.name: L + 1 + i for i, y in enumerate(p.yards)}
         fl = tuple(m.replace(start=node[parked[m.name].name], end=node[parked[m.name].name])
                    if m.name in parked else m for m in fl)
+    _check_fits(farm, fl, p, where)
     meta: dict[str, Any] = {"source": source}
     if farm_crs is not None:
         meta["crs"] = farm_crs.to_dict()
@@ -644,6 +700,21 @@ def _parse(data: Any, swath_width: float, headland: float | None, machines: int 
              len(p.yards),
              f", {farm_crs.name}" if farm_crs else ", local metric frame")
     return farm.to_instance(fl, str(name), meta)
+
+
+def _check_fits(farm: Any, fl: Sequence[Machine], p: _Parsed, where: str) -> None:
+    """Every line fits the largest capacity; the error names the field's feature and its rate."""
+    q = farm.line_demand()
+    caps = [m.capacity for m in fl if m.capacity is not None]
+    if q is None or not caps:
+        return
+    for ln in farm.lines:
+        if q[ln.id] > max(caps):
+            f = p.fields[ln.field]
+            own = "property 'rate'" if f.rate is not None else "--rate"
+            raise EdvrpError(f"{where}: {f.label}: {own} = {show(farm.field_rate(ln.field))}: its line {ln.id} "
+                             f"({ln.length:.1f} m x {farm.swath_width:g} m) needs {q[ln.id]:g}, more than the "
+                             f"largest machine capacity {max(caps):g}; no machine can work it in one load")
 
 
 def read_geojson(path: str | os.PathLike, swath_width: float, headland: float | None = None,

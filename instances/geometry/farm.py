@@ -1,4 +1,4 @@
-"""The :class:`Farm`: field geometry, working lines, depot and passable graph.
+r"""The :class:`Farm`: field geometry, working lines, depot and passable graph.
 
 A farm is built by :func:`instances.geometry.pipeline.build_farm` from its *defining*
 data (field polygons, swath width, headland width, depot, extra roads, swath
@@ -8,6 +8,16 @@ farm file stores only the defining data and rebuilds the rest on load.
 Lines are numbered 1..L grouped by field, in order across each field
 (``rank`` 0, 1, ...). Entrance 0 of every line of a field is on the same
 side, so alternating entrances over consecutive ranks is a boustrophedon.
+
+Capacity (optional): a field's application ``rate`` (the user's unit per
+hectare: L/ha, kg/ha or t/ha) gives each of its lines the demand
+
+.. math:: q_i = \mathrm{rate} \cdot w \cdot l_i / 10\,000
+
+(w the swath width and l_i the line length in m; 10,000 m^2 = 1 ha), in the
+rate's unit (L, kg or t): the unit of the machines' capacities. A field
+without a rate has demand 0 on its lines when another field has one. Refill
+(or unload) sites are the depot and every yard marked ``refill``.
 """
 
 from __future__ import annotations
@@ -41,7 +51,9 @@ class Farm:
     Defining data: ``fields``, ``swath_width``, ``headland``, ``depot``,
     ``roads``, ``angles`` (the swath direction used in each field, radians),
     ``pieces``, ``yard_names`` and ``yard_points`` (where machines may start
-    or end; node L+1+y of d*). Derived: ``working_areas``, ``lines``,
+    or end; node L+1+y of d*), ``rates`` (per field, the application rate per
+    hectare or None; ``()`` = no rates) and ``yard_refill`` (per yard, whether it
+    is a refill site; ``()`` = none). Derived: ``working_areas``, ``lines``,
     ``graph``, ``entrance_nodes`` ((L+1+Y, 2) graph nodes; row 0 the depot,
     rows L+1.. the yards), ``depot_node``.
     """
@@ -61,6 +73,8 @@ class Farm:
     _distance: np.ndarray | None = field(default=None, repr=False)
     yard_names: tuple[str, ...] = ()
     yard_points: tuple[tuple[float, float], ...] = ()
+    rates: tuple[float | None, ...] = ()
+    yard_refill: tuple[bool, ...] = ()
 
     @property
     def n_lines(self) -> int:
@@ -110,6 +124,33 @@ class Farm:
         """Rank across its field per node (0 for the depot)."""
         return np.array([0] + [ln.rank for ln in self.lines], dtype=np.int64)
 
+    @property
+    def has_rates(self) -> bool:
+        """True when some field has an application rate (the lines have demands)."""
+        return any(r is not None for r in self.rates)
+
+    def field_rate(self, k: int) -> float | None:
+        """The application rate of field k (per hectare), None when it has none."""
+        return self.rates[k] if k < len(self.rates) else None
+
+    def line_demand(self) -> np.ndarray | None:
+        r"""[0, q_1, .., q_L] with :math:`q_i = \mathrm{rate} \cdot w \cdot l_i / 10^4` (None without rates)."""
+        if not self.has_rates:
+            return None
+        w = self.swath_width
+        return np.array([0.0] + [(self.field_rate(ln.field) or 0.0) * w * ln.length / 1e4 for ln in self.lines])
+
+    def refill_yards(self) -> tuple[int, ...]:
+        """Nodes (L+1+y) of the yards that are refill sites."""
+        return tuple(self.n_lines + 1 + y for y, on in enumerate(self.yard_refill) if on)
+
+    def refill_sites(self) -> tuple[int, ...] | None:
+        """The instance's refill sites: the depot and the refill yards when the farm has rates or refill
+        yards, else None (the instance's default)."""
+        if not self.has_rates and not self.refill_yards():
+            return None
+        return (0, *self.refill_yards())
+
     def entrance_xy(self, i: int, a: int) -> tuple[float, float]:
         """Coordinates of entrance a of node i (node 0: the depot; nodes L+1..: the yards)."""
         if i == 0:
@@ -130,6 +171,8 @@ class Farm:
 
     def to_instance(self, machines: tuple[Machine, ...], name: str = "farm",
                     meta: dict[str, Any] | None = None) -> Instance:
-        """The :class:`Instance` of this farm with fleet ``machines``."""
+        """The :class:`Instance` of this farm with fleet ``machines`` (demands and refill sites from the
+        rates and refill yards, when there are any)."""
         return Instance(name, self.line_length(), self.distance(), tuple(machines),
-                        self.line_field(), self.line_rank(), self, dict(meta or {}))
+                        self.line_field(), self.line_rank(), self, dict(meta or {}), None,
+                        self.line_demand(), self.refill_sites())

@@ -37,7 +37,7 @@ from shapely.geometry.polygon import orient
 from shapely.ops import nearest_points
 
 from instances.errors import EdvrpError
-from instances.formats.numbers import LENGTH_MAX, MAX_LINES, SWATH_MIN, number
+from instances.formats.numbers import DEMAND_MAX, LENGTH_MAX, MAX_LINES, SWATH_MIN, number
 from instances.geometry.graph import PassableGraph
 
 log = logging.getLogger(__name__)
@@ -461,7 +461,8 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
                headland: float | None = None, depot: Sequence[float] | None = None,
                roads: Iterable[LineString | Sequence[Sequence[float]]] = (),
                angles: Sequence[float | None] | None = None, pieces: str = "longest",
-               distance: np.ndarray | None = None, yards: Sequence[tuple[str, Sequence[float]]] = ()):
+               distance: np.ndarray | None = None, yards: Sequence[tuple[str, Sequence[float]]] = (),
+               rates: Sequence[float | None] = (), yard_refill: Sequence[bool] = ()):
     """Build a :class:`~instances.geometry.farm.Farm` from its defining data.
 
     Parameters
@@ -480,6 +481,11 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
         its shape fits the lines (a cached d* only exists for a connected farm).
     yards : (name, point) of each yard, where machines may start or end: node
         L+1+y of d*, joined to the nearest road point like the depot.
+    rates : per field, the application rate per hectare (the user's unit: L/ha,
+        kg/ha or t/ha) or None; line i of a field with a rate has demand
+        ``rate * w * l_i / 10_000`` (:meth:`Farm.line_demand`). Empty: no demands.
+    yard_refill : per yard, whether it is a refill (or unload) site besides the
+        depot. Empty: none.
 
     Raises
     ------
@@ -497,6 +503,12 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
         angles = [None] * len(polys)
     if len(angles) != len(polys):
         raise EdvrpError(f"angles: {len(angles)} given for {len(polys)} fields")
+    rate_list = [None if r is None else number(r, f"fields[{k}]: rate", lo=0.0, hi=DEMAND_MAX, unit="per ha")
+                 for k, r in enumerate(rates)]
+    if rate_list and len(rate_list) != len(polys):
+        raise EdvrpError(f"rates: {len(rate_list)} given for {len(polys)} fields")
+    if yard_refill and len(yard_refill) != len(yards):
+        raise EdvrpError(f"yard_refill: {len(yard_refill)} given for {len(yards)} yards")
     road_geoms = []
     for k, r in enumerate(roads):
         g = r if isinstance(r, LineString) else None
@@ -554,4 +566,6 @@ def build_farm(fields: Sequence[Polygon | Sequence[Sequence[float]]], swath_widt
             lid += 1
     return Farm(polys, w, h, dxy, tuple(road_geoms), tuple(used_angles), pieces, tuple(areas),
                 tuple(lines), net.graph, net.entrance_nodes, net.depot_node, distance,
-                yard_names=yard_names, yard_points=yard_xy)
+                yard_names=yard_names, yard_points=yard_xy,
+                rates=tuple(rate_list) if any(r is not None for r in rate_list) else (),
+                yard_refill=tuple(bool(v) for v in yard_refill) if any(yard_refill) else ())

@@ -139,3 +139,85 @@ def test_a_geos_failure_names_the_file_and_the_field(monkeypatch):
     with pytest.raises(EdvrpError) as exc:
         instance_from_farm_dict(d, "f.json")
     assert str(exc.value) == "f.json: fields[1]: the geometry cannot be built (std::bad_alloc)"
+
+
+# -- capacity: field rates, machine tanks, refill yards -------------------------------------------------
+def _capacity_farm() -> dict:
+    d = {"format": "edvrp-instance/1", "name": "tanks", "swath_width": 12,
+         "fields": [{"outline": [[0, 0], [300, 0], [300, 200], [0, 200]], "rate": 200},
+                    {"outline": [[300, 0], [500, 0], [500, 200], [300, 200]]}],
+         "depot": [0, 0], "yards": [{"name": "tap", "point": [500, 0], "refill": True},
+                                    {"name": "shed", "point": [300, 200]}],
+         "machines": [{"name": "A", "work_speed": 2, "idle_speed": 4, "work_fuel": 0.01, "idle_fuel": 0.005,
+                       "capacity": 100, "refill_s": 300, "start_load": 20},
+                      {"name": "B", "work_speed": 2, "idle_speed": 4, "work_fuel": 0.01, "idle_fuel": 0.005,
+                       "start": "shed", "end": "shed", "capacity": 80}]}
+    return d
+
+
+def test_field_rates_give_line_demands_and_yards_refill_sites():
+    inst = instance_from_farm_dict(_capacity_farm(), "tanks.json")
+    farm = inst.farm
+    assert inst.capacitated and inst.line_demand is not None
+    for ln in farm.lines:  # q_i = rate x w x l_i / 10,000 (m^2 -> ha); field 1 has no rate
+        want = (200.0 if ln.field == 0 else 0.0) * 12 * ln.length / 1e4
+        assert inst.demand[ln.id] == pytest.approx(want, rel=1e-12)
+    assert inst.demand[1] == pytest.approx(200 * 12 * 252 / 1e4)  # 300 - 2 x 24 m headland = 252 m lines
+    L = inst.n_lines
+    assert inst.refill_sites == (0, L + 1)  # the depot and the yard 'tap' (not 'shed')
+    assert inst.capacity.tolist() == [100.0, 80.0] and inst.refill_time.tolist() == [300.0, 0.0]
+    assert inst.start_load.tolist() == [20.0, 0.0] and inst.machines[1].start == L + 2
+
+
+def test_capacity_farm_round_trip(tmp_path):
+    inst = instance_from_farm_dict(_capacity_farm(), "tanks.json")
+    path = tmp_path / "tanks.json"
+    save_instance(inst, path)
+    text = json.loads(path.read_text())
+    assert text["fields"][0]["rate"] == 200 and "rate" not in text["fields"][1]
+    assert text["yards"][0]["refill"] is True and "refill" not in text["yards"][1]
+    assert text["machines"][0]["capacity"] == 100 and text["machines"][1]["start"] == "shed"
+    back = load_instance(path)
+    assert np.array_equal(back.demand, inst.demand) and back.refill_sites == inst.refill_sites
+    assert back.machines == inst.machines and instance_to_farm_dict(back) == text
+
+
+def test_a_refill_yard_without_rates_is_a_site_and_nothing_else_changes():
+    d = _capacity_farm()
+    d["fields"][0].pop("rate")
+    for m in d["machines"]:
+        m.pop("capacity"), m.pop("refill_s", None), m.pop("start_load", None)
+    inst = instance_from_farm_dict(d, "f.json")
+    assert not inst.capacitated and inst.line_demand is None and inst.refill_sites == (0, inst.n_lines + 1)
+
+
+def test_without_capacity_fields_the_farm_has_no_demands():
+    inst = instance_from_farm_dict(_base(), "f.json")
+    assert inst.line_demand is None and inst.refill_sites is None and not inst.capacitated
+    assert "rate" not in json.dumps(instance_to_farm_dict(inst))
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda d: d["fields"][0].update(rate=-1), r"^bad.json: fields\[0\].rate = -1 must be >= 0"),
+    (lambda d: d["fields"][0].update(rate="lots"), r"^bad.json: fields\[0\].rate = 'lots' is not a number"),
+    (lambda d: d["yards"][0].update(refill="yes"), r"^bad.json: yards\[0\].refill = 'yes' must be true or false$"),
+    (lambda d: d["machines"][0].update(capacity=0), r"^bad.json: machine 'A': capacity = 0 must be positive"),
+    (lambda d: d["machines"][0].update(start_load=500), r"^bad.json: machine 'A': start_load = 500"),
+    (lambda d: d["machines"][0].update(refill_s=-5), r"^bad.json: machine 'A': refill_s = -5"),
+    (lambda d: d["fields"][0].update(rate=20000), r"^bad.json: fields\[0\].rate = 20000: its line 1 \(252.0 m x "
+                                                   r"12 m\) needs 6048, more than the largest machine capacity 100"),
+])
+def test_bad_capacity_input_is_one_line_naming_the_field(edit, message):
+    d = _capacity_farm()
+    edit(d)
+    with pytest.raises(EdvrpError, match=message) as exc:
+        instance_from_farm_dict(d, "bad.json")
+    assert "\n" not in str(exc.value)
+
+
+def test_a_farm_instance_with_other_demands_is_not_written_as_a_farm():
+    from instances.generate.random_matrix import with_capacity
+
+    inst = with_capacity(np.random.default_rng(0), generate_instance(lines=4, machines=1, seed=0))
+    with pytest.raises(EdvrpError, match="save it as edvrp-matrix/2"):
+        instance_to_farm_dict(inst)

@@ -374,3 +374,57 @@ def test_a_field_outside_the_utm_range_names_the_file_and_the_feature(lat):
     with pytest.raises(EdvrpError, match=r"^pole.geojson: features\[1\] \(field 'pole'\): \(11.622, "
                                          r"-?\d+\.\d+\) is outside the UTM range \(lon -180..180, lat -80..84\)"):
         parse_geojson(fc, W, where="pole.geojson")
+
+
+# -- capacity: field rates, refill yards, machine tanks ---------------------------------------------------
+def _tank_farm(**yard_props):
+    d = Drawer(metric=True)
+    yard = feature("Point", d.pts([(500, 0)])[0], role="yard", name="tap", **yard_props)
+    return collection(d.field(rectangle(0, 0, 300, 200), name="wheat", rate=200),
+                      d.field(rectangle(300, 0, 500, 200), name="barley"), d.depot((0, 0)), yard)
+
+
+def test_field_rate_property_gives_the_line_demands():
+    inst = parse_geojson(_tank_farm(refill=True), W, metric=True, capacity=500, refill_s=120)
+    farm = inst.farm
+    assert farm.rates == (200.0, None) and inst.capacitated
+    for ln in farm.lines:  # q_i = rate x w x l_i / 10,000
+        assert inst.demand[ln.id] == pytest.approx((200.0 if ln.field == 0 else 0.0) * W * ln.length / 1e4)
+    assert inst.refill_sites == (0, inst.n_lines + 1)
+    assert all(m.capacity == 500 and m.refill_s == 120 for m in inst.machines)
+
+
+def test_default_rate_fills_the_fields_without_one_and_the_farm_file_keeps_it():
+    from instances.formats.farmio import instance_from_farm_dict, instance_to_farm_dict
+
+    inst = parse_geojson(_tank_farm(), W, metric=True, capacity=500, rate=50)
+    assert inst.farm.rates == (200.0, 50.0) and inst.refill_sites == (0,)  # the yard is no refill site
+    back = instance_from_farm_dict(instance_to_farm_dict(inst), "rt")
+    assert np.array_equal(back.demand, inst.demand) and back.machines == inst.machines
+
+
+def test_without_rates_and_capacities_the_import_is_as_before():
+    fc = _tank_farm()
+    fc["features"][0]["properties"].pop("rate")
+    inst = parse_geojson(fc, W, metric=True)
+    assert inst.line_demand is None and inst.refill_sites is None and inst.farm.rates == ()
+
+
+@pytest.mark.parametrize("edit, kw, pattern", [
+    (lambda fc: fc["features"][0]["properties"].update(rate=-2), {},
+     r"^g: features\[0\] \(field 'wheat'\): property 'rate' = -2 must be >= 0"),
+    (lambda fc: fc["features"][3]["properties"].update(refill="yes"), {},
+     r"^g: features\[3\] \(yard 'tap'\): property 'refill' = 'yes' must be true or false$"),
+    (lambda fc: None, {"capacity": 10},
+     r"^g: features\[0\] \(field 'wheat'\): property 'rate' = 200: its line 1 \(252.0 m x 12 m\) needs 60.48, "
+     r"more than the largest machine capacity 10"),
+    (lambda fc: None, {"capacity": 1000, "rate": 1e4},
+     r"^g: features\[1\] \(field 'barley'\): --rate = 10000: its line \d+ "),
+    (lambda fc: None, {"capacity": -1}, r"^--capacity/--refill-s: machine '\w+': capacity = -1"),
+])
+def test_bad_capacity_input_names_the_feature(edit, kw, pattern):
+    fc = _tank_farm()
+    edit(fc)
+    with pytest.raises(EdvrpError, match=pattern) as exc:
+        parse_geojson(fc, W, metric=True, where="g", **kw)
+    assert "\n" not in str(exc.value)

@@ -160,3 +160,19 @@ def test_zero_headland_puts_entrances_on_the_road():
     assert d[0, 1, 0, 0] == pytest.approx(6) and d[0, 1, 0, 1] == pytest.approx(126)
     assert d[1, 2, 0, 0] == pytest.approx(12)
     assert_no_edge_on_a_line(farm)
+
+
+def test_rates_give_demands_per_hectare_and_refill_yards_sites():
+    sq = [(0, 0), (300, 0), (300, 200), (0, 200)]
+    farm = build_farm([sq], 12, depot=(0, 0), rates=[150.0], yards=[("tap", (300, 0)), ("shed", (0, 200))],
+                      yard_refill=[False, True])
+    q = farm.line_demand()
+    assert q is not None and q[0] == 0
+    assert q[1:] == pytest.approx([150.0 * 12 * ln.length / 1e4 for ln in farm.lines])
+    assert farm.refill_sites() == (0, farm.n_lines + 2)
+    plain = build_farm([sq], 12, depot=(0, 0))
+    assert plain.line_demand() is None and plain.refill_sites() is None and plain.rates == ()
+    with pytest.raises(EdvrpError, match=r"rates: 2 given for 1 fields"):
+        build_farm([sq], 12, rates=[1.0, 2.0])
+    with pytest.raises(EdvrpError, match=r"fields\[0\]: rate = -1 must be >= 0"):
+        build_farm([sq], 12, rates=[-1.0])
