@@ -21,6 +21,16 @@ parameter class (a light module: no solver import; fields with ``metadata["cli"]
 ``certify``, the CLI and every study and benchmark in ``reports/`` then offer it.
 Solver modules are imported inside the runners, so ``import edvrp`` stays cheap
 and a method's imports count against its own time limit only when it runs.
+
+**Capacity.** A method registered with ``capacity=True`` takes a capacitated instance
+(:attr:`Instance.capacitated`: tanks, hoppers, refill stops) as it is. Any other method
+runs on its uncapacitated relaxation (:meth:`Instance.without_capacity`); its plan's
+lines that exceed their machine's capacity move to machines that can take them
+(:func:`instances.plans.refill.fit_capacities`) and every route gets its optimal refill
+stops and entrances (:func:`instances.plans.refill.refill_plan`). Such a result is never
+``optimal``; the relaxation's bound is kept only when d is metric (with a non-metric d a
+detour through a site can be shorter than the direct leg, so the relaxation is no
+relaxation) and a warm start is returned when it scores better.
 """
 
 from __future__ import annotations
@@ -78,6 +88,9 @@ class Method:
         (``generations``, ``iterations``, ``plans``, ``solution_limit``); None: it takes none.
     threads : bool
         It can use more than one thread (``params.threads``).
+    capacity : bool
+        It plans refill stops itself on a capacitated instance (else :func:`solve` runs it on
+        the uncapacitated relaxation and places the stops; see the module docstring).
 
     The flags are what the CLI and :func:`edvrp.certify` read (:func:`method_names`), so a
     new method is one :func:`register` call.
@@ -94,6 +107,7 @@ class Method:
     heuristic: bool = False
     iterations: str | None = None
     threads: bool = False
+    capacity: bool = False
 
     def iteration_budget(self, params: Any) -> int | None:
         """The iteration budget ``params`` set (None: none, or the method takes none)."""
@@ -132,7 +146,7 @@ def method_names(**flags: bool) -> list[str]:
 
 
 #: The capability flags of :class:`Method` that :func:`method_names` filters on.
-_FLAGS = ("exact", "warm_start", "randomised", "heuristic", "iterations", "threads")
+_FLAGS = ("exact", "warm_start", "randomised", "heuristic", "iterations", "threads", "capacity")
 
 
 def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit: float | None = None,
@@ -184,13 +198,43 @@ def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit
     if limit is None and m.iteration_budget(params) is None:
         limit = m.default_time_limit  # a search that never stops on its own gets its default seconds
     deadline = Deadline(limit)
-    res = m.run(instance, objective, params, deadline=deadline, seed=seed, warm_start=warm_start)
+    if instance.capacitated and not m.capacity:
+        res = _on_relaxation(m, instance, objective, params, deadline=deadline, seed=seed, warm_start=warm_start)
+    else:
+        res = m.run(instance, objective, params, deadline=deadline, seed=seed, warm_start=warm_start)
     # the one evaluator once more: what a method reports is what its plan scores
     again = Result.of(instance, res.solution, objective, status=res.status, method=res.method,
                       runtime_s=res.runtime_s, bound=res.bound)
     if abs(again.value - res.value) > 1e-9 * max(1.0, abs(again.value)):
         raise AssertionError(f"{method}: reported {res.value!r} for a plan scoring {again.value!r}")
     return res
+
+
+#: Largest node count at which the relaxation's bound is kept after checking that d is metric (O(N^3)).
+METRIC_CHECK_NODES = 600
+
+
+def _on_relaxation(m: Method, instance: Instance, objective: str, params: Any, *, deadline: Deadline, seed: int,
+                   warm_start: Solution | None) -> Result:
+    """Run ``m`` on the uncapacitated relaxation and give its plan refill stops (module docstring)."""
+    from instances.evaluate import evaluate
+    from instances.plans.refill import fit_capacities, refill_plan
+    from instances.result import Status
+
+    relaxed = instance.without_capacity()
+    start = None if warm_start is None else warm_start.replace(refills=())
+    res = m.run(relaxed, objective, params, deadline=deadline, seed=seed, warm_start=start)
+    plan = refill_plan(instance, fit_capacities(instance, res.solution), objective)
+    status = Status.FEASIBLE if res.status is Status.OPTIMAL else res.status
+    bound = res.bound
+    if bound is not None and (instance.n_nodes > METRIC_CHECK_NODES or not instance.obeys_triangle()):
+        bound = None
+    accepted = res.warm_start_accepted
+    if warm_start is not None and (evaluate(instance, warm_start).value(objective)
+                                   < evaluate(instance, plan).value(objective)):
+        plan, accepted = warm_start, True
+    return Result.of(instance, plan, objective, status=status, method=res.method, runtime_s=res.runtime_s,
+                     bound=bound, seed=res.seed, warm_start_accepted=accepted, stats=res.stats)
 
 
 # -- the methods -------------------------------------------------------------------------------------

@@ -388,6 +388,13 @@ class Instance:
                         self.line_field, self.line_rank, self.farm, dict(self.meta), self.line_ids,
                         self.line_demand, self.refill_sites)
 
+    def without_capacity(self) -> Instance:
+        """The uncapacitated relaxation: no demands, no capacities, no refill sites (every plan of the
+        instance, without its stops, is a plan of the relaxation)."""
+        fleet = tuple(m.replace(capacity=None, refill_s=0.0, start_load=0.0) for m in self.machines)
+        return Instance(self.name, self.line_length, self.distance, fleet, self.line_field, self.line_rank,
+                        self.farm, dict(self.meta), self.line_ids)
+
     def original_line(self, p: int) -> int:
         """The original id of line p (``line_ids[p-1]``; p itself without ``line_ids``)."""
         return int(p) if self.line_ids is None else int(self.line_ids[p - 1])

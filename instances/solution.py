@@ -93,7 +93,7 @@ class Solution:
 
     def stops(self, k: int) -> tuple[Stop, ...]:
         """Machine k's refill stops (empty when the plan has none)."""
-        return self.refills[k] if self.refills else ()
+        return self.refills[k] if k < len(self.refills) else ()
 
     @property
     def n_stops(self) -> int:

@@ -220,6 +220,42 @@ def _segment_directions(D: np.ndarray, lines: Sequence[int], dirs: Sequence[tupl
     return out
 
 
+def fit_capacities(instance: Instance, plan: Solution) -> Solution:
+    """``plan`` with every line that exceeds its machine's capacity moved to a machine that can take it.
+
+    Each such line (q_i > Q_k) is taken out and inserted where it adds the least idle
+    distance (either entrance, any position) among the machines with Q >= q_i; the
+    plan's stops are dropped (place them again with :func:`refill_plan`). A plan
+    whose lines all fit comes back unchanged.
+    """
+    from instances.evaluate import route_idle
+
+    if not instance.capacitated:
+        return plan
+    q, cap = instance.demand, instance.capacity
+    routes = [list(r) for r in plan.routes] + [[] for _ in range(instance.n_machines - len(plan.routes))]
+    moved = [(k, s) for k, r in enumerate(routes) for s in r if q[s[0]] > cap[k] * (1 + 1e-9)]
+    if not moved:
+        return plan
+    for k, s in moved:
+        routes[k].remove(s)
+    for _, (p, _) in moved:
+        best: tuple[float, int, int, int] | None = None
+        for k, r in enumerate(routes):
+            if q[p] > cap[k] * (1 + 1e-9):
+                continue
+            base = route_idle(instance, r, k)
+            for pos in range(len(r) + 1):
+                for e in (0, 1):
+                    extra = route_idle(instance, r[:pos] + [(p, e)] + r[pos:], k) - base
+                    if best is None or extra < best[0]:
+                        best = (extra, k, pos, e)
+        assert best is not None  # the instance checked that some machine can take every line
+        _, k, pos, e = best
+        routes[k].insert(pos, (p, e))
+    return plan.replace(routes=tuple(tuple(r) for r in routes), refills=())
+
+
 def refill_plan(instance: Instance, plan: Solution, objective: str, free_entrances: bool = True) -> Solution:
     """``plan`` with optimal refill stops on every route (its order and assignment kept).
 
@@ -241,4 +277,4 @@ def refill_plan(instance: Instance, plan: Solution, objective: str, free_entranc
     return plan.replace(routes=tuple(routes), refills=tuple(refills))
 
 
-__all__ = ["RefilledRoute", "place_refills", "refill_plan", "route_weights", "site_leg"]
+__all__ = ["RefilledRoute", "place_refills", "refill_plan", "fit_capacities", "route_weights", "site_leg"]
