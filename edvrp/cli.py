@@ -142,8 +142,14 @@ def emit_result(args: argparse.Namespace, result) -> None:
     if result.warm_start_accepted is not None:
         print(f"  warm start: {'accepted' if result.warm_start_accepted else 'not used'}")
     print(f"  runtime {result.runtime_s:.3f} s")
-    for k, r in enumerate(result.routes, start=1):
-        print(f"  machine {k}: " + (" ".join(f"{p}/{e}" for p, e in r) if r else "(stays in the garage)"))
+    for k, r in enumerate(result.routes):
+        print(f"  machine {k + 1}: " + (_route_text(r, result.solution.stops(k)) if r else "(stays in the garage)"))
+
+
+def _route_text(route: Sequence[tuple[int, int]], stops: Sequence[tuple[int, int]]) -> str:
+    """``line/entrance`` steps, with ``| refill@site`` where the machine refills or unloads."""
+    at = dict(stops)
+    return " ".join((f"| refill@{at[i]} " if i in at else "") + f"{p}/{e}" for i, (p, e) in enumerate(route))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -391,13 +397,15 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         out["machines"] = [
             {"name": m.name, "idle_m": float(ev.idle[k]), "work_m": float(ev.work[k]),
              "time_s": float(ev.time[k]), "fuel_l": float(ev.fuel[k])}
+            | ({"refills": int(ev.stops[k])} if inst.capacitated and ev.stops is not None else {})
             for k, m in enumerate(inst.machines)]
         print(json.dumps(out, indent=1))
     else:
         print(_values_line(ev.values))
         for k, m in enumerate(inst.machines):
+            refills = f", refills {int(ev.stops[k])}" if inst.capacitated and ev.stops is not None else ""
             print(f"  {m.name}: idle {ev.idle[k]:.3f} m, work {ev.work[k]:.3f} m, "
-                  f"time {ev.time[k]:.3f} s, fuel {ev.fuel[k]:.4f} L")
+                  f"time {ev.time[k]:.3f} s, fuel {ev.fuel[k]:.4f} L{refills}")
     return 0
 
 
