@@ -80,6 +80,7 @@ nav:
       - Warm-started exact solving: recipes/warm-start.md
       - Re-planning after a breakdown: recipes/replan.md
       - The regression oracle: recipes/oracle.md
+      - Tanks, hoppers and refill stops: recipes/capacity.md
   - Reports: reports.md
   - Campaigns: campaigns.md
   - External benchmarks: external.md
