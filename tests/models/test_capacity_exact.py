@@ -1,0 +1,83 @@
+"""The exact methods with capacity: brute force against enumeration, the bound below brute force, the MIP
+against brute force, on the capacity tests' tiny family (:func:`tiny_capacity_instance`)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from instances.evaluate import evaluate
+from instances.generate.random_matrix import random_matrix_instance, tiny_capacity_instance, with_capacity
+from instances.plans.construct import nearest_fleet
+from instances.plans.refill import refill_plan
+from instances.result import Status
+from instances.solution import Solution
+from instances.validate import validate
+from models.brute import solve_brute
+from tests.helpers import capacitated_optimum
+
+OBJECTIVES = ("distance", "time", "fuel")
+
+#: seeds of the tiny family small enough for the enumeration (L <= 5): the first 12 run by default, 40 in all
+ENUMERABLE = [s for s in range(120) if tiny_capacity_instance(s).n_lines <= 5][:40]
+FAST, SLOW = ENUMERABLE[:12], ENUMERABLE[12:]
+
+
+def _brute_equals_enumeration(seed: int) -> None:
+    inst = tiny_capacity_instance(seed)
+    assert inst.capacitated
+    for objective in OBJECTIVES:
+        res = solve_brute(inst, objective)
+        validate(inst, res.solution)
+        want = capacitated_optimum(inst, objective)
+        assert res.value == pytest.approx(want, rel=1e-9, abs=1e-9), (seed, objective)
+        assert res.stats.dp_value == pytest.approx(res.value, rel=1e-9, abs=1e-9)
+        assert res.status == Status.OPTIMAL and res.bound == res.value
+        assert len(res.solution.refills) == inst.n_machines or not res.solution.refills
+
+
+@pytest.mark.parametrize("seed", FAST)
+def test_brute_equals_enumeration_with_capacity(seed: int) -> None:
+    _brute_equals_enumeration(seed)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", SLOW)
+def test_brute_equals_enumeration_with_capacity_more_seeds(seed: int) -> None:
+    _brute_equals_enumeration(seed)
+
+
+def test_the_family_has_what_the_checks_need() -> None:
+    """The enumerated seeds cover metric and not, yards, ready times, part-loaded machines, stop times, stops."""
+    insts = [tiny_capacity_instance(s) for s in ENUMERABLE]
+    assert len(insts) >= 30
+    assert any(not i.obeys_triangle() for i in insts) and any(i.obeys_triangle() for i in insts)
+    assert any(not i.at_depot for i in insts) and any(i.ready_s.any() for i in insts)
+    assert any(i.start_load.any() for i in insts) and any(i.refill_time.any() for i in insts)
+    assert any(len(i.sites) > 1 for i in insts)
+    assert sum(solve_brute(i, "distance").solution.n_stops > 0 for i in insts) >= 20
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_brute_is_no_worse_than_refilled_constructive_plans(seed: int) -> None:
+    """Up to 7 lines (beyond the enumeration): the optimum is never above a refilled plan, and its own
+    orders refilled by the fixed-order programme give its value back (the stops it placed are optimal)."""
+    inst = tiny_capacity_instance(seed)
+    for objective in OBJECTIVES:
+        res = solve_brute(inst, objective)
+        other = refill_plan(inst, Solution(tuple(nearest_fleet(inst, objective))), objective)
+        assert res.value <= evaluate(inst, other).value(objective) * (1 + 1e-12) + 1e-12
+        again = refill_plan(inst, Solution(res.solution.routes), objective)
+        assert evaluate(inst, again).value(objective) == pytest.approx(res.value, rel=1e-9, abs=1e-9)
+
+
+def test_brute_at_its_size_limit_with_capacity() -> None:
+    rng = np.random.default_rng(4)
+    inst = with_capacity(rng, random_matrix_instance(rng, 8, 4, yards=3, ready=100.0, break_triangle=True),
+                         2.5, "yards", 60.0, True)
+    for objective in OBJECTIVES:
+        res = solve_brute(inst, objective)
+        validate(inst, res.solution)
+        assert res.solution.n_stops >= 2  # about 2.5 loads per machine
+        other = refill_plan(inst, Solution(tuple(nearest_fleet(inst, objective))), objective)
+        assert res.value <= evaluate(inst, other).value(objective) * (1 + 1e-12)
