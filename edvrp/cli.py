@@ -325,12 +325,17 @@ def cmd_generate(args: argparse.Namespace) -> int:
     from instances.generate.generator import generate_instance
 
     inst = generate_instance(fields=args.fields, machines=args.machines, seed=args.seed,
-                             swath_width=args.swath_width, fleet=args.fleet, lines=args.lines)
+                             swath_width=args.swath_width, fleet=args.fleet, lines=args.lines,
+                             capacity=args.capacity, rate=args.rate, refill_s=args.refill_s, preset=args.preset)
     save_instance(inst, args.output)
     if is_stdout(args.output):
         return 0
+    loads = ""
+    if inst.capacitated:
+        loads = (f", capacity {inst.capacity.max():g} per machine for a total demand of {inst.demand.sum():.4g} "
+                 "(refills at the depot)")
     print(f"wrote {args.output}: {inst.n_lines} lines + depot = {inst.n_lines + 1} nodes, "
-          f"{inst.n_machines} machines")
+          f"{inst.n_machines} machines{loads}")
     return 0
 
 
@@ -566,11 +571,14 @@ def cmd_import_carp(args: argparse.Namespace) -> int:
 
 def cmd_import_geojson(args: argparse.Namespace) -> int:
     from instances.formats.geojson_in import read_geojson
+    from instances.generate.generator import load_options
 
     check_outputs([args.file], [("-o/--output", args.output)], stdout=True)
+    loads = load_options(args.preset, args.capacity, args.rate, args.refill_s)
     inst = read_geojson(args.file, args.swath_width, args.headland, machines=args.machines, fleet=args.fleet,
                         seed=args.seed, metric=args.metric, crs=args.crs, pieces=args.pieces,
-                        max_depot_gap=args.depot_gap)
+                        max_depot_gap=args.depot_gap, capacity=loads.capacity, refill_s=loads.refill_s,
+                        rate=loads.rate)
     save_instance(inst, args.output)
     if is_stdout(args.output):
         return 0
@@ -579,6 +587,21 @@ def cmd_import_geojson(args: argparse.Namespace) -> int:
           f"{inst.n_lines + 1} nodes, {inst.n_machines} machines, "
           + (f"EPSG:{crs['epsg']} ({crs['name']})" if crs else "local metric frame"))
     return 0
+
+
+def _add_load_options(p: argparse.ArgumentParser, rate_help: str) -> None:
+    """``--capacity``, ``--rate``, ``--refill-s`` and ``--preset`` (tanks and hoppers) of generate and import."""
+    from instances.generate.generator import PRESETS
+
+    c = p.add_argument_group("capacity (tanks, hoppers; machines refill at the depot)")
+    c.add_argument("--capacity", type=float, default=None, metavar="Q",
+                   help="every machine's tank or hopper, in the unit of the rate (L, kg or t)")
+    c.add_argument("--rate", type=nonneg_float, default=None, metavar="R", help=rate_help)
+    c.add_argument("--refill-s", type=nonneg_float, default=None, metavar="S",
+                   help="seconds per refill (or unload) stop (default 0, or the preset's)")
+    c.add_argument("--preset", choices=list(PRESETS), default=None,
+                   help="a fleet preset (--capacity, --rate, --refill-s override it): "
+                        + "; ".join(f"{n}: {pr.help}" for n, pr in PRESETS.items()))
 
 
 def _add_import_parsers(sub: argparse._SubParsersAction) -> None:
@@ -611,6 +634,8 @@ def _add_import_parsers(sub: argparse._SubParsersAction) -> None:
                    help="work every piece of a line cut by a hole or a concave edge (default), or the longest")
     j.add_argument("--depot-gap", type=nonneg_float, default=None, metavar="M",
                    help="longest straight link (m) from the depot to a field edge or road (default 100)")
+    _add_load_options(j, "application rate per hectare of the fields without a 'rate' property, in your unit "
+                         "(L/ha, kg/ha or t/ha)")
     j.add_argument("-o", "--output", required=True, metavar="FARM.json",
                    help="write edvrp-instance/1 here (- for standard output)")
     j.set_defaults(func=cmd_import_geojson)
@@ -642,6 +667,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--fleet", default=None, help="a named fleet instead of random machines (paper4)")
     g.add_argument("--lines", type=positive_int, default=None,
                    help="tiny mode: one small field with N lines")
+    _add_load_options(g, "every field's application rate per hectare, in your unit (L/ha, kg/ha or t/ha): "
+                         "line i needs q_i = R x w x l_i / 10,000")
     g.add_argument("-o", "--output", required=True, metavar="FARM.json",
                    help="write edvrp-instance/1 here (- for standard output)")
     g.set_defaults(func=cmd_generate)

@@ -21,13 +21,31 @@
   about 25 lines (w = 12 m: about 50 lines on 2 fields, 100 on 4, 200 on 8,
   500 on 20). ``size="paper"`` (the default) is unchanged.
 
+* Capacity (optional): ``capacity`` Q (every machine's tank or hopper),
+  ``rate`` (the application rate per hectare of every field, in the user's
+  unit: L/ha, kg/ha or t/ha; line i then needs q_i = rate x w x l_i / 10,000,
+  in L, kg or t) and ``refill_s`` (s per refill stop), or a fleet ``preset``
+  (:data:`PRESETS`; explicit values override the preset's). Machines refill at
+  the depot. The presets are sized for paper-size farms: the tank must
+  take the longest line of any of them (up to 3.6 ha: 1.5 km x 24 m), so
+  ``sprayer`` is an 800 L tank at 200 L/ha (4 ha a tank), 600 s a refill, and
+  ``spreader`` a 1.2 t hopper at 0.3 t/ha (4 ha a load), 900 s a refill. On the
+  default farm (4 fields, seed 0: 32.6 ha for 4 machines) each machine then
+  refills once or twice; ``--capacity 500`` (2.5 ha a tank) gives two to four
+  refills there. (A field sprayer's 3,000 L tank at 200 L/ha covers 15 ha: on
+  these farms it would rarely refill.) The capacity options draw no random
+  number, so a farm with them has the same geometry and fleet as without.
+
 All randomness comes from one ``numpy.random.default_rng(seed)`` passed down,
 so the same seed and options give the same farm bit for bit.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
+import re
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -76,6 +94,91 @@ LARGE_GRID: dict[int, tuple[int, int]] = {
 #: Large farms: side of the square per grid cell along its longer side (m), uniform in [lo, hi], per w.
 LARGE_CELL: dict[float, tuple[float, float]] = {12.0: (420.0, 500.0), 24.0: (840.0, 1000.0)}
 SIZES = ("paper", "large")
+
+
+
+@dataclass(frozen=True)
+class LoadPreset:
+    """A fleet preset: every machine's ``capacity`` and ``refill_s``, every field's ``rate`` per hectare
+    (``unit`` names the unit of the capacity: the rate is ``unit``/ha)."""
+
+    name: str
+    capacity: float
+    rate: float
+    refill_s: float
+    unit: str
+    help: str
+
+
+#: Fleet presets (see the module docstring): a few refills per machine on a paper-size farm.
+PRESETS: dict[str, LoadPreset] = {
+    "sprayer": LoadPreset("sprayer", 800.0, 200.0, 600.0, "L",
+                          "800 L tanks at 200 L/ha (4 ha a tank), 600 s a refill"),
+    "spreader": LoadPreset("spreader", 1.2, 0.3, 900.0, "t",
+                           "1.2 t hoppers at 0.3 t/ha (4 ha a load), 900 s a refill"),
+}
+
+
+@dataclass(frozen=True)
+class Loads:
+    """What the machines carry: ``capacity`` Q, ``rate`` per hectare, ``refill_s`` (None = not set)."""
+
+    capacity: float | None = None
+    rate: float | None = None
+    refill_s: float | None = None
+    preset: str | None = None
+
+    @property
+    def any(self) -> bool:
+        return self.capacity is not None or self.rate is not None or self.refill_s is not None
+
+
+def load_options(preset: str | None = None, capacity: float | None = None, rate: float | None = None,
+                 refill_s: float | None = None) -> Loads:
+    """The capacity options of a preset with explicit values overriding its own (one place for the CLI)."""
+    if preset is None:
+        return Loads(capacity, rate, refill_s)
+    if preset not in PRESETS:
+        raise EdvrpError(f"--preset: {preset!r} is not one of {', '.join(PRESETS)}")
+    p = PRESETS[preset]
+    return Loads(p.capacity if capacity is None else capacity, p.rate if rate is None else rate,
+                 p.refill_s if refill_s is None else refill_s, preset)
+
+
+def with_loads(instance: Instance, loads: Loads, where: str = "generate") -> Instance:
+    """A farm instance with every field at ``loads.rate`` and every machine's ``capacity`` and ``refill_s``
+    (what ``loads`` leaves None stays as it is); refills at the depot.
+
+    Raises
+    ------
+    EdvrpError
+        On a negative rate or a non-positive capacity, or when a line needs more than the capacity.
+    """
+    from instances.formats.farmio import check_fits
+    from instances.formats.numbers import DEMAND_MAX, number
+
+    farm = instance.farm
+    if farm is None:
+        raise EdvrpError(f"{where}: instance {instance.name!r} has no farm geometry")
+    if loads.rate is not None:
+        rate = number(loads.rate, f"{where}: --rate", lo=0.0, hi=DEMAND_MAX, unit="per ha")
+        farm = dataclasses.replace(farm, rates=(rate,) * farm.n_fields)
+    change: dict[str, Any] = {}
+    if loads.capacity is not None:
+        change["capacity"] = loads.capacity
+    if loads.refill_s is not None:
+        change["refill_s"] = loads.refill_s
+    try:
+        fl = tuple(m.replace(**change) for m in instance.machines)
+    except EdvrpError as exc:
+        raise EdvrpError(f"{where}: --capacity/--refill-s: {exc}") from None
+    if loads.rate is not None and loads.capacity is not None:
+        try:
+            check_fits(farm, fl, where)
+        except EdvrpError as exc:  # the generator's one rate: name the option, not fields[k].rate
+            raise EdvrpError(re.sub(r"fields\[\d+\]\.rate", "--rate", str(exc), count=1)) from None
+    return farm.to_instance(fl, instance.name, dict(instance.meta))
+
 
 MIN_FIELD_LINES = 4  # redraw when a field has 3 or fewer
 MIN_FARM_LINES = 20
@@ -251,7 +354,8 @@ def generate_instance(fields: int = 4, machines: int | None = None, seed: int = 
                       swath_width: float | None = None, fleet: str | None = None,
                       lines: int | None = None,
                       sides: dict[tuple[int, float], tuple[float, float]] | None = None,
-                      size: str = "paper") -> Instance:
+                      size: str = "paper", capacity: float | None = None, rate: float | None = None,
+                      refill_s: float | None = None, preset: str | None = None) -> Instance:
     """A paper-like random farm instance.
 
     Parameters
@@ -267,10 +371,18 @@ def generate_instance(fields: int = 4, machines: int | None = None, seed: int = 
         (:data:`PUBLIC_SIDE` regenerates the farms of the committed benchmark suites).
     size : ``paper`` (default) or ``large`` (see the module docstring; the
         name gets an ``L`` after the field count, e.g. ``farm-fL20-m10-s0``).
+    capacity, rate, refill_s, preset : what the machines carry (see the module
+        docstring): Q per machine, the rate per hectare of every field, seconds
+        per refill stop, or a :data:`PRESETS` name whose values the others override.
 
     The options are recorded in ``Instance.meta["generator"]`` (``size`` only
-    for large farms, so paper farms keep their metadata).
+    for large farms and the capacity options only when given, so other farms
+    keep their metadata).
     """
+    loads = load_options(preset, capacity, rate, refill_s)
+    if loads.capacity is not None and loads.rate is None:
+        raise EdvrpError("--capacity: needs --rate (the fields' application rate per hectare) or a --preset; "
+                         "without it the lines have no demand")
     if machines is not None and (isinstance(machines, bool) or not 1 <= int(machines) <= MAX_MACHINES):
         raise EdvrpError(f"machines: {machines} must be 1 to {MAX_MACHINES}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -294,6 +406,8 @@ def generate_instance(fields: int = 4, machines: int | None = None, seed: int = 
         options["sides"] = "public" if sides == PUBLIC_SIDE else {f"{f},{w:g}": list(r) for (f, w), r in sides.items()}
     if size == "large" and lines is None:
         options["size"] = size
+    if loads.any:
+        options.update({k: v for k, v in dataclasses.asdict(loads).items() if v is not None})
     if lines is not None:
         name = f"tiny-l{lines}-s{seed}"
     elif size == "large":
@@ -301,4 +415,5 @@ def generate_instance(fields: int = 4, machines: int | None = None, seed: int = 
     else:
         name = f"farm-f{fields}-m{len(fl)}-s{seed}"
     meta = {"generator": options, "drawn": drawn}
-    return farm.to_instance(fl, name, meta)
+    inst = farm.to_instance(fl, name, meta)
+    return with_loads(inst, loads) if loads.any else inst

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -174,3 +176,75 @@ def test_large_option_leaves_paper_farms_alone():
         generate_instance(size="huge")
     with pytest.raises(EdvrpError, match="fields"):
         generate_instance(fields=7, size="large")
+
+
+# -- capacity: --capacity, --rate, --refill-s, presets -------------------------------------------------------
+def test_capacity_options_keep_the_farm_and_fleet_and_set_the_loads():
+    from instances.formats.farmio import instance_to_farm_dict
+
+    plain = generate_instance(fields=4, fleet="paper4", seed=0)
+    inst = generate_instance(fields=4, fleet="paper4", seed=0, capacity=600, rate=150, refill_s=300)
+    assert np.array_equal(inst.distance, plain.distance)
+    assert [m.replace(capacity=None, refill_s=0.0) for m in inst.machines] == list(plain.machines)
+    w = inst.farm.swath_width
+    assert inst.demand[1:] == pytest.approx(150 * w * plain.line_length[1:] / 1e4)  # q_i = rate w l_i / 1e4
+    assert inst.capacitated and inst.refill_sites == (0,) and set(inst.capacity) == {600.0}
+    assert set(inst.refill_time) == {300.0}
+    assert inst.meta["generator"] == {**plain.meta["generator"], "capacity": 600, "rate": 150, "refill_s": 300}
+    assert "rate" not in json.dumps(instance_to_farm_dict(plain))  # without the options: as before
+
+
+@pytest.mark.parametrize("preset", ["sprayer", "spreader"])
+def test_presets_refill_a_few_times_on_the_default_farm(preset):
+    from instances.generate.generator import PRESETS
+    from instances.plans.construct import start_plan
+    from instances.plans.refill import refill_plan
+    from instances.solution import Solution
+    from instances.validate import validate
+
+    inst = generate_instance(fields=4, fleet="paper4", seed=0, preset=preset)
+    p = PRESETS[preset]
+    assert set(inst.capacity) == {p.capacity} and set(inst.refill_time) == {p.refill_s}
+    assert inst.farm.rates == (p.rate,) * 4 and inst.meta["generator"]["preset"] == preset
+    # loads of work per machine: 32.6 ha / 4 machines / 4 ha a load
+    assert inst.demand.sum() / inst.capacity.sum() == pytest.approx(2.04, abs=0.01)
+    plan = refill_plan(inst, Solution(start_plan(inst.without_capacity(), "time")), "time")
+    validate(inst, plan)
+    stops = [len(plan.stops(k)) for k in range(inst.n_machines)]
+    assert min(stops) >= 1 and max(stops) <= 4
+    over = generate_instance(fields=4, fleet="paper4", seed=0, preset=preset, capacity=p.capacity * 0.625)
+    assert set(over.capacity) == {p.capacity * 0.625} and over.farm.rates == inst.farm.rates
+
+
+def test_preset_farm_file_round_trip(tmp_path):
+    from instances.formats.io import load_instance, save_instance
+
+    inst = generate_instance(fields=2, seed=3, preset="sprayer", refill_s=120)
+    save_instance(inst, tmp_path / "f.json")
+    back = load_instance(tmp_path / "f.json")
+    assert np.array_equal(back.demand, inst.demand) and back.machines == inst.machines and back.meta == inst.meta
+
+
+@pytest.mark.parametrize("kw, message", [
+    (dict(capacity=100), r"^--capacity: needs --rate"),
+    (dict(capacity=100, rate=300, fields=1), r"^generate: --rate = 300: its line \d+ \(\d+\.\d m x \d+ m\) needs "),
+    (dict(capacity=-5, rate=1), r"^generate: --capacity/--refill-s: machine '\w+': capacity = -5"),
+    (dict(rate=-1), r"^generate: --rate = -1 must be >= 0"),
+    (dict(preset="seeder"), r"^--preset: 'seeder' is not one of sprayer, spreader$"),
+])
+def test_bad_capacity_options(kw, message):
+    with pytest.raises(EdvrpError, match=message):
+        generate_instance(**({"seed": 0} | kw))
+
+
+def test_cli_generate_with_a_preset_writes_the_loads(tmp_path, capsys):
+    from edvrp.cli import main
+    from instances.formats.io import load_instance
+
+    out = tmp_path / "spray.json"
+    assert main(["generate", "--fleet", "paper4", "--preset", "sprayer", "--capacity", "500", "-o", str(out)]) == 0
+    assert "capacity 500 per machine" in capsys.readouterr().out
+    inst = load_instance(out)
+    assert set(inst.capacity) == {500.0} and set(inst.refill_time) == {600.0} and inst.farm.rates == (200.0,) * 4
+    assert main(["generate", "--capacity", "100", "-o", str(tmp_path / "x.json")]) == 2
+    assert "--capacity: needs --rate" in capsys.readouterr().err and not (tmp_path / "x.json").exists()
