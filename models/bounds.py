@@ -57,6 +57,63 @@ from k's start through i to its end) and :math:`t_P \ge \max_k (r_k + \tau_{k0} 
 (every machine drives from its start to its end). In the paper's case these
 are the terms above, and the paper's case is computed exactly as before.
 
+**Capacity** (:attr:`Instance.capacitated`; :mod:`instances.plans.refill`). A
+stop at site r between lines replaces the leg exit -> enter by
+exit -> r -> enter. With a non-metric d that detour can be *shorter* than the
+direct leg, so an uncapacitated bound is a bound of the capacitated problem
+only when no leg through a site is shorter than the direct one
+(:func:`site_shortcut_free`: :math:`D[u, 2r] + D[2r, v] \ge D[u, v]` for every
+u, v and site r; then dropping a plan's stops gives a plan of
+:meth:`Instance.without_capacity` that is no worse in any objective). For every
+d, :func:`capacity_bound` counts a route's legs one by one: every line's
+*in-leg* (from the line before it or from a site), the last leg home, and
+every stop's *into-site* leg. With
+
+* :math:`g'_i = \min(\min_{j \ne i, x, f} d[j, i, x, f], \min_{r, f} d[r, i, 0, f])`,
+* :math:`o'_{ki} = \min(\min_f d[\sigma_k, i, 0, f], \min_{r, f} d[r, i, 0, f])`
+  (the first line's in-leg, from the start or, after a stop before it, a site),
+* :math:`h'_k = \min_i (o'_{ki} - g'_i) + \iota_k`,
+  :math:`\lambda = \min_{i, x, r} d[i, r, x, 0]` (into a site after a line) and
+  :math:`\mu_k = \min_r d[\sigma_k, r, 0, 0]` (into a site from the start),
+
+a working route of machine k with :math:`n_k` stops after lines and
+:math:`z_k \in \{0, 1\}` stops before its first line idles at least
+:math:`h'_k + \sum_{i \in R_k} g'_i + \lambda n_k + \mu_k z_k`, and takes
+:math:`\tau_k (n_k + z_k)` seconds of stops. Its trips carry at most
+:math:`Q_k - u_k + n_k Q_k + z_k u_k` (the first trip starts with u_k used,
+each later one full; a stop before the first line gives the first trip's room
+back), so for the working machines S and the part-loaded ones z among them that
+stop first, the stops after lines number at least
+
+.. math::
+
+    N(S, z) = \Big\lceil \frac{q(L) - \sum_{k \in S} (Q_k - u_k) - \sum_{k \in z} u_k}
+        {\max_{k \in S} Q_k} \Big\rceil^+
+
+(every stop adds at most the largest capacity; 0 when a machine of S has no
+capacity). Then
+
+* distance: :math:`\min_{S, z} \sum_{k \in S} h'_k + \sum_{k \notin S} E_k +
+  \sum_i g'_i + \lambda N(S, z) + \sum_{k \in z} \mu_k`;
+* fuel: the same with machine k's idle rate :math:`\rho_k = c^v_k / b_k` on
+  its own terms, each line charged :math:`\min_{k \in S} (g'_i \rho_k + l_i c^w_k / a_k)`
+  and the stops :math:`\lambda N(S, z) \min_{k \in S} \rho_k`;
+* time: the LP above per S with stop variables :math:`n_k \ge 0`,
+  :math:`z_k \in [0, 1]` (part-loaded machines), the row
+  :math:`\sum_i x_{ik} c'_{ik} + n_k (\lambda / b_k + \tau_k) + z_k (\mu_k / b_k + \tau_k)
+  \le T - r_k - h'_k / b_k`, the load row :math:`\sum_i q_i x_{ik} \le Q_k - u_k +
+  n_k Q_k + z_k u_k` and :math:`\sum_{k \in S} n_k \ge N(S, S)`.
+
+(S, z) are enumerated up to :data:`MAX_SUBSET_MACHINES` machines (beyond: S
+all machines charged :math:`\min(h'_k, E_k)`, z all part-loaded ones). The
+direct terms stay valid with two changes: a route may reach its first line
+through a site (the first-leg minima become :math:`\min(\text{direct},
+\min_r d[\sigma, r] + d[r, \cdot])`), and the round trips already walk through
+any node. :func:`lower_bound` of a capacitated instance is the largest of
+these, and of the relaxation's bound when :func:`site_shortcut_free`.
+Capacities are read with the validator's slack
+(:data:`instances.validate.LOAD_TOL`).
+
 Nothing here assumes the triangle inequality. Every objective is >= 0, so the
 bound is clipped at 0.
 """
@@ -66,6 +123,8 @@ from __future__ import annotations
 import itertools
 import math
 import weakref
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import linprog
@@ -79,7 +138,8 @@ MAX_SUBSET_MACHINES = 10
 ROUND_TRIP_SEARCHES = 400
 
 __all__ = ["TIMED_FROM_LINES", "timed", "lower_bound", "direct_bound", "route_terms", "machine_route_terms",
-           "round_trips", "machine_round_trips", "MAX_SUBSET_MACHINES"]
+           "round_trips", "machine_round_trips", "MAX_SUBSET_MACHINES", "capacity_bound", "capacity_terms",
+           "CapacityTerms", "site_shortcut_free", "stops_needed"]
 
 
 def _line_graph(instance: Instance, crossing: np.ndarray, skip: int = 0):
@@ -238,7 +298,7 @@ def _placed_terms(instance: Instance) -> tuple[np.ndarray, np.ndarray]:
     d = instance.distance
     L = instance.n_lines
     lines = slice(1, L + 1)
-    out = d[instance.start_node][:, lines][:, :, 0, :].min(axis=(1, 2))  # (M,)
+    out = _first_legs(instance)  # (M,)
     back = d[lines][:, instance.end_node][..., 0].min(axis=(0, 2))  # (M,)
     w = out + back
     empty = instance.empty_idle
@@ -250,6 +310,20 @@ def _placed_terms(instance: Instance) -> tuple[np.ndarray, np.ndarray]:
                 f, _ = _searches(free, s0, e0)
                 w[k] = max(w[k], float(f[e0]))
     return w, empty
+
+
+def _first_legs(instance: Instance) -> np.ndarray:
+    """(M,) idle metres at least of each machine's first leg into a line: direct, or (capacitated) through a
+    site where it stops before its first line."""
+    d = instance.distance
+    L = instance.n_lines
+    lines = slice(1, L + 1)
+    out = d[instance.start_node][:, lines][:, :, 0, :].min(axis=(1, 2))  # (M,)
+    if instance.capacitated:
+        sites = np.asarray(instance.sites)
+        via = d[instance.start_node][:, sites, 0, 0] + d[sites][:, lines][:, :, 0, :].min(axis=(1, 2))[None, :]
+        out = np.minimum(out, via.min(axis=1))
+    return out
 
 
 def _ready_capacity(work: float, speeds: np.ndarray, ready: np.ndarray) -> float:
@@ -276,7 +350,7 @@ def direct_bound(instance: Instance, objective: str) -> float:
     W = float(ll.sum())
     vw, vv = instance.work_speed, instance.idle_speed
     if instance.paper_case:
-        s_out = float(d[0, 1:, 0, :].min())
+        s_out = float(_first_legs(instance)[0])
         s_in = float(d[1:, 0, :, 0].min())
         if objective == "distance":
             return s_out + s_in
@@ -320,8 +394,182 @@ def lower_bound(instance: Instance, objective: str) -> float:
     objective = parse_objective(objective)
     memo = _MEMO.setdefault(instance, {})
     if objective not in memo:
-        memo[objective] = max(_route_bound(instance, objective), direct_bound(instance, objective))
+        if instance.capacitated:
+            value = max(capacity_bound(instance, objective), direct_bound(instance, objective))
+            if site_shortcut_free(instance):
+                value = max(value, lower_bound(instance.without_capacity(), objective))
+            memo[objective] = value
+        else:
+            memo[objective] = max(_route_bound(instance, objective), direct_bound(instance, objective))
     return memo[objective]
+
+
+def site_shortcut_free(instance: Instance, tol: float = 1e-9) -> bool:
+    """True when no leg through a refill site is shorter than the direct leg:
+    :math:`D[u, 2r] + D[2r, v] \\ge D[u, v]` for all flat nodes u, v and sites r (to relative ``tol``).
+    Then an uncapacitated bound is a bound of the capacitated instance (module docstring)."""
+    D = instance.flat_distance
+    scale = max(float(D.max()), 1.0)
+    for r in instance.sites:
+        via = D[:, 2 * r:2 * r + 1] + D[2 * r:2 * r + 1, :]
+        if float((D - via).max()) > tol * scale:
+            return False
+    return True
+
+
+@dataclass(frozen=True)
+class CapacityTerms:
+    """The per-line and per-machine terms of :func:`capacity_bound` (metres; module docstring).
+
+    ``g`` (L,) in-legs g'_i, ``h`` (M,) route constants h'_k, ``lam`` the least into-site leg after a line,
+    ``mu`` (M,) the least into-site leg from each start, ``E`` (M,) the empty routes, ``cap`` (M,) the
+    capacities with the validator's slack (inf: none), ``used`` (M,) the start loads, ``q`` the total demand.
+    """
+
+    g: np.ndarray
+    h: np.ndarray
+    lam: float
+    mu: np.ndarray
+    E: np.ndarray
+    cap: np.ndarray
+    used: np.ndarray
+    q: float
+
+
+def capacity_terms(instance: Instance) -> CapacityTerms:
+    """The terms of :func:`capacity_bound` for ``instance`` (capacitated or not: no capacity, no stops)."""
+    from instances.validate import LOAD_TOL
+
+    d = instance.distance
+    L = instance.n_lines
+    lines = slice(1, L + 1)
+    sites = np.asarray(instance.sites)
+    into = d[lines, lines].min(axis=(2, 3)).astype(float)  # (L, L): min over exits x, entrances f
+    np.fill_diagonal(into, np.inf)
+    from_site = d[sites][:, lines][:, :, 0, :].min(axis=(0, 2))  # (L,): a site into each line
+    g = np.minimum(into.min(axis=0), from_site)
+    o = np.minimum(d[instance.start_node][:, lines][:, :, 0, :].min(axis=2), from_site[None, :])  # (M, L)
+    iota = d[lines][:, instance.end_node][..., 0].min(axis=(0, 2))  # (M,)
+    h = (o - g[None, :]).min(axis=1) + iota
+    lam = float(d[lines][:, sites][:, :, :, 0].min())
+    mu = d[instance.start_node][:, sites, 0, 0].min(axis=1)
+    cap = instance.capacity * (1 + LOAD_TOL)
+    return CapacityTerms(g, h, lam, mu, instance.empty_idle.astype(float), cap, instance.start_load.astype(float),
+                         float(instance.demand.sum()))
+
+
+def stops_needed(t: CapacityTerms, working: Sequence[int], first: Sequence[int] = ()) -> int:
+    """N(S, z): the least number of stops after lines when the machines ``working`` serve every line and those
+    of ``first`` also stop before their first line (module docstring)."""
+    S = list(working)
+    if not S or not np.isfinite(t.cap[S]).all():
+        return 0
+    room = float((t.cap[S] - t.used[S]).sum() + t.used[list(first)].sum())
+    need = (t.q - room) / float(t.cap[S].max())
+    return max(0, math.ceil(need - 1e-9))
+
+
+def _subsets(M: int) -> list[tuple[int, ...]]:
+    return [s for r in range(1, M + 1) for s in itertools.combinations(range(M), r)]
+
+
+def capacity_bound(instance: Instance, objective: str) -> float:
+    """The capacity-aware route bound of the module docstring (valid for any d, with or without capacity)."""
+    objective = parse_objective(objective)
+    t = capacity_terms(instance)
+    M = instance.n_machines
+    paper = instance.paper_case
+    lengths = instance.line_length[1:].astype(float)
+    a, b = instance.work_speed.astype(float), instance.idle_speed.astype(float)
+    loaded = {k for k in range(M) if t.used[k] > 0 and np.isfinite(t.cap[k])}
+    if M <= MAX_SUBSET_MACHINES:
+        subsets, hh = _subsets(M), t.h
+    else:  # one set of every machine: each may still stay put, so charge it the cheaper of both
+        subsets, hh = [tuple(range(M))], np.minimum(t.h, t.E)
+    E = np.zeros(M) if paper else t.E
+    if objective in ("distance", "fuel"):
+        rho = np.ones(M) if objective == "distance" else instance.idle_fuel / b
+        if objective == "distance":
+            per_line = np.broadcast_to(t.g[:, None], (t.g.size, M))
+        else:
+            per_line = t.g[:, None] * rho[None, :] + lengths[:, None] * (instance.work_fuel / a)[None, :]
+        best = math.inf
+        for s in subsets:
+            idx = list(s)
+            base = float((hh[idx] * rho[idx]).sum() + (E * rho).sum() - (E[idx] * rho[idx]).sum()
+                         + per_line[:, idx].min(axis=1).sum())
+            if M > MAX_SUBSET_MACHINES:
+                firsts: list[tuple[int, ...]] = [tuple(sorted(loaded))]
+                mu = np.zeros(M)
+            else:
+                cand = [k for k in idx if k in loaded]
+                firsts = [z for r in range(len(cand) + 1) for z in itertools.combinations(cand, r)]
+                mu = t.mu * rho
+            stop_rate = float(rho[idx].min()) * t.lam
+            for z in firsts:
+                v = base + stop_rate * stops_needed(t, idx, z) + float(mu[list(z)].sum())
+                best = min(best, v)
+        return max(0.0, best)
+    # time
+    c = t.g[:, None] / b[None, :] + lengths[:, None] / a[None, :]  # (L, M)
+    r = instance.ready_s
+    delta = r + hh / b
+    stay = r + E / b
+    tau = instance.refill_time.astype(float)
+    stop_c = t.lam / b + tau
+    first_c = (t.mu / b + tau) if M <= MAX_SUBSET_MACHINES else np.zeros(M)
+    q = instance.demand[1:].astype(float)
+    best = math.inf
+    for s in subsets:
+        idx = list(s)
+        floor = None
+        if not paper and len(idx) < M:
+            floor = float(np.delete(stay, idx).max())
+        part = np.array([k in loaded for k in idx])
+        need = stops_needed(t, idx, [k for k in idx if k in loaded])
+        best = min(best, _capacity_time_lp(c[:, idx], delta[idx], stop_c[idx], first_c[idx], part, q, t.cap[idx],
+                                           t.used[idx], need, floor))
+    return max(0.0, best)
+
+
+def _capacity_time_lp(c: np.ndarray, delta: np.ndarray, stop_c: np.ndarray, first_c: np.ndarray, part: np.ndarray,
+                      q: np.ndarray, cap: np.ndarray, used: np.ndarray, need: int, floor: float | None) -> float:
+    """The time LP of the module docstring's capacity part: variables x (L K), n (K), z (K), T."""
+    L, K = c.shape
+    nx = L * K
+    n = nx + 2 * K + 1
+    obj = np.zeros(n)
+    obj[-1] = 1.0
+    rows, rhs = [], []
+    for k in range(K):
+        row = np.zeros(n)
+        row[k:nx:K] = c[:, k]
+        row[nx + k] = stop_c[k]
+        row[nx + K + k] = first_c[k]
+        row[-1] = -1.0
+        rows.append(row)
+        rhs.append(-delta[k])
+        if np.isfinite(cap[k]):
+            row = np.zeros(n)
+            row[k:nx:K] = q
+            row[nx + k] = -cap[k]
+            row[nx + K + k] = -used[k]
+            rows.append(row)
+            rhs.append(cap[k] - used[k])
+    if need > 0:
+        row = np.zeros(n)
+        row[nx:nx + K] = -1.0
+        rows.append(row)
+        rhs.append(-float(need))
+    A_eq = np.zeros((L, n))
+    for i in range(L):
+        A_eq[i, i * K:(i + 1) * K] = 1.0
+    bounds = ([(0, None)] * (nx + K) + [(0, 1.0 if p else 0.0) for p in part] + [(floor, None)])
+    res = linprog(obj, A_ub=np.array(rows), b_ub=np.array(rhs), A_eq=A_eq, b_eq=np.ones(L), bounds=bounds,
+                  method="highs")
+    if res.status != 0:  # cannot happen for this always-feasible LP; stay valid anyway
+        return 0.0
+    return float(res.fun) * (1 - 1e-9)
 
 
 def _route_bound(instance: Instance, objective: str) -> float:

@@ -8,11 +8,13 @@ import pytest
 
 from instances.evaluate import evaluate
 from instances.generate.random_matrix import random_matrix_instance, tiny_capacity_instance, with_capacity
+from instances.instance import Instance
 from instances.plans.construct import nearest_fleet
 from instances.plans.refill import refill_plan
 from instances.result import Status
 from instances.solution import Solution
 from instances.validate import validate
+from models.bounds import CapacityTerms, capacity_bound, lower_bound, site_shortcut_free, stops_needed
 from models.brute import solve_brute
 from tests.helpers import capacitated_optimum
 
@@ -81,3 +83,47 @@ def test_brute_at_its_size_limit_with_capacity() -> None:
         assert res.solution.n_stops >= 2  # about 2.5 loads per machine
         other = refill_plan(inst, Solution(tuple(nearest_fleet(inst, objective))), objective)
         assert res.value <= evaluate(inst, other).value(objective) * (1 + 1e-12)
+
+
+# -- the bound -------------------------------------------------------------------------------------
+@pytest.mark.parametrize("seed", range(60))
+def test_lower_bound_is_never_above_the_capacitated_optimum(seed: int) -> None:
+    inst = tiny_capacity_instance(seed)
+    for objective in OBJECTIVES:
+        opt = solve_brute(inst, objective).value
+        assert lower_bound(inst, objective) <= opt * (1 + 1e-9) + 1e-9, (seed, objective)
+        assert capacity_bound(inst, objective) <= opt * (1 + 1e-9) + 1e-9, (seed, objective)
+
+
+def _shortcut_instance() -> Instance:
+    """Two lines whose direct legs are 100 times too long: through the depot is far shorter (non-metric)."""
+    rng = np.random.default_rng(2)
+    base = random_matrix_instance(rng, 2, 1)
+    d = base.distance.copy()
+    d[1, 2] *= 100.0
+    d[2, 1] *= 100.0
+    m = base.machines[0].replace(capacity=100.0)
+    return Instance("shortcut", base.line_length, d, (m,), line_demand=np.array([0.0, 1.0, 1.0]))
+
+
+def test_a_detour_through_a_site_can_beat_the_direct_leg_and_the_bound_knows() -> None:
+    """With no load to force a stop, the optimum still stops at the depot (a shortcut); the relaxation's
+    bound is above that optimum, so it must not be used here, and the capacitated bound is below it."""
+    inst = _shortcut_instance()
+    assert inst.capacitated and not site_shortcut_free(inst)
+    res = solve_brute(inst, "distance")
+    assert res.solution.n_stops == 1
+    relaxed = lower_bound(inst.without_capacity(), "distance")
+    assert relaxed > res.value
+    assert lower_bound(inst, "distance") <= res.value * (1 + 1e-9)
+
+
+def test_stops_needed_counts_the_largest_capacity_and_start_loads() -> None:
+    z = np.zeros(3)
+    t = CapacityTerms(np.zeros(2), z, 0.0, z, z, np.array([10.0, 4.0, np.inf]), np.array([3.0, 0.0, 0.0]), 35.0)
+    # machines 0 (room 7) and 1 (room 4): 35 - 11 = 24 more, at most 10 a stop: 3 stops
+    assert stops_needed(t, [0, 1]) == 3
+    # machine 0 stops before its first line: its 3 back, 21 more: 3 stops; alone: 35 - 7 = 28: 3 stops
+    assert stops_needed(t, [0, 1], [0]) == 3 and stops_needed(t, [0]) == 3
+    assert stops_needed(t, [1]) == 8  # 35 - 4 = 31 at 4 a stop
+    assert stops_needed(t, [0, 2]) == 0  # machine 2 has no capacity
