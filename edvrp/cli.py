@@ -559,13 +559,17 @@ def cmd_import_carp(args: argparse.Namespace) -> int:
     from instances.formats.carp import read_carp, unit_machines
 
     check_outputs([args.file], [("-o/--output", args.output)], stdout=True)
+    from instances.formats.io import matrix_format
+
     fleet = unit_machines(args.machines, args.work_speed, args.idle_speed, args.work_fuel, args.idle_fuel)
-    inst = read_carp(args.file, fleet)
+    inst = read_carp(args.file, fleet, capacitated=not args.uncapacitated)
     save_matrix(inst, args.output)
     if is_stdout(args.output):
         return 0
-    print(f"wrote {args.output} (edvrp-matrix/1): {inst.name}, {inst.n_lines} lines "
-          f"(total length {inst.line_length.sum():g}), {inst.n_machines} machines, lines passable")
+    loads = (f", demands {inst.demand.sum():g} in all, capacity {inst.capacity.max():g} per machine (refills at "
+             "the depot)") if inst.capacitated else ""
+    print(f"wrote {args.output} ({matrix_format(inst)}): {inst.name}, {inst.n_lines} lines "
+          f"(total length {inst.line_length.sum():g}), {inst.n_machines} machines, lines passable{loads}")
     return 0
 
 
@@ -614,8 +618,12 @@ def _add_import_parsers(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--machines", type=positive_int, default=1, help="K identical machines (default 1)")
     for opt in ("work-speed", "idle-speed", "work-fuel", "idle-fuel"):
         c.add_argument(f"--{opt}", type=nonneg_float, default=1.0, help="per machine (default 1)")
+    c.add_argument("--uncapacitated", action="store_true",
+                   help="drop the demands and the capacity (the rural postman instance, edvrp-matrix/1); by default "
+                        "each required edge's demand is its line's demand, CAPACIDAD each machine's capacity, and "
+                        "machines refill at the depot with no stop time (the classic CARP)")
     c.add_argument("-o", "--output", required=True, metavar="INSTANCE.json",
-                   help="write edvrp-matrix/1 here (- for standard output)")
+                   help="write edvrp-matrix/2 here (edvrp-matrix/1 with --uncapacitated; - for standard output)")
     c.set_defaults(func=cmd_import_carp)
 
     j = fmt.add_parser("geojson", help="fields drawn in a GIS (GeoJSON polygons, depot point, roads) as a farm")

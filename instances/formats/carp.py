@@ -20,9 +20,24 @@ With one machine, the distance objective s_P is then exactly the deadhead
 distance of the undirected rural postman (URPP) tour: required edges served
 once, shortest paths in between.
 
+**Capacity** (``capacitated=True``; ``edvrp import carp`` by default): each
+required edge's ``demanda`` becomes its line's demand q_i (``line_demand``; a
+missing demand is 0), ``CAPACIDAD`` each machine's capacity Q (a machine of an
+explicit fleet keeps its own), the depot is the one refill site (node 0) and a
+stop takes no time (tau = 0, ``refill_s`` 0). With one machine this is the
+classic CARP with an unlimited fleet: each trip from the depot back to the
+depot is one vehicle's route, and
+
+.. math:: \text{CARP total cost} = s_P + \sum_{i} c_i
+
+(the plan's idle distance, detours to the depot included, plus the required
+edges' costs, :attr:`CarpData.required_cost`; the work distance of a plan is
+that sum). ``VEHICULOS`` is not a constraint (CARPLIB's optima use as many
+trips as they need). Without ``capacitated`` (the default in Python) demands and
+capacity are only kept in ``meta["carp"]``: the uncapacitated (URPP) instance.
+
 ``COSTE_TOTAL_REQ`` is not trusted (it is wrong in gdb12): line lengths come
-from the edge lines themselves. Demands and capacity are kept in
-``meta["carp"]`` but not modelled.
+from the edge lines themselves.
 """
 
 from __future__ import annotations
@@ -102,20 +117,27 @@ class CarpData:
         rows = [(self.depot - 1, self.depot - 1)] + [(e.u - 1, e.v - 1) for e in self.required]
         return np.array(rows, dtype=np.int64)
 
-    def to_instance(self, machines: int | Sequence[Machine] = 1) -> Instance:
+    def to_instance(self, machines: int | Sequence[Machine] = 1, capacitated: bool = False) -> Instance:
         """Build the EDVRP instance (see the module docstring).
 
         Parameters
         ----------
         machines : int or sequence of Machine
             K identical unit machines (speeds 1, fuel rates 1), or an explicit fleet.
+        capacitated : bool
+            Keep the demands and the capacity (refills at the depot, tau = 0): the
+            classic CARP. Default False: the uncapacitated instance.
 
         Raises
         ------
         EdvrpError
-            When an entrance cannot be reached from the depot (a disconnected graph).
+            When an entrance cannot be reached from the depot (a disconnected graph), or
+            (capacitated) a required edge's demand exceeds the capacity.
         """
         fleet = unit_machines(machines) if isinstance(machines, (int, np.integer)) else tuple(machines)
+        demand = None
+        if capacitated:
+            fleet, demand = self._loads(fleet)
         g = self.graph()
         ent = self.entrance_vertices()
         dist, _ = g.shortest([self.depot - 1])
@@ -142,7 +164,23 @@ class CarpData:
                 "comment": self.comment,
             },
         }
-        return Instance(self.name, lengths, d, fleet, meta=meta)
+        if demand is None:
+            return Instance(self.name, lengths, d, fleet, meta=meta)
+        return Instance(self.name, lengths, d, fleet, meta=meta, line_demand=demand, refill_sites=(0,))
+
+    def _loads(self, fleet: tuple[Machine, ...]) -> tuple[tuple[Machine, ...], np.ndarray | None]:
+        """The fleet with the file's capacity (machines without one) and the demands [0, q_1, .., q_L]."""
+        if self.capacity is None:
+            log.warning("%s: no CAPACIDAD: the instance is not capacitated", self.where)
+            return fleet, None
+        q = np.array([0.0] + [e.demand or 0.0 for e in self.required])
+        fleet = tuple(m if m.capacity is not None else m.replace(capacity=self.capacity) for m in fleet)
+        top = max(float(m.capacity or 0.0) for m in fleet)
+        for i, e in enumerate(self.required, start=1):
+            if q[i] > top:
+                raise EdvrpError(f"{self.where}:{e.lineno}: required edge ({e.u}, {e.v}) has demand {q[i]:g}, more "
+                                 f"than the capacity {top:g} (CAPACIDAD {self.capacity:g}); no vehicle can serve it")
+        return fleet, q
 
 
 def unit_machines(k: int, work_speed: float = 1.0, idle_speed: float = 1.0,
@@ -294,6 +332,7 @@ def load_carp(path: str | os.PathLike) -> CarpData:
     return parse_carp(read_text(p, encoding="latin-1", kind="carp"), str(p))
 
 
-def read_carp(path: str | os.PathLike, machines: int | Sequence[Machine] = 1) -> Instance:
-    """Read a CARPLIB file as an EDVRP instance with K unit machines (or the given fleet)."""
-    return load_carp(path).to_instance(machines)
+def read_carp(path: str | os.PathLike, machines: int | Sequence[Machine] = 1, capacitated: bool = False) -> Instance:
+    """Read a CARPLIB file as an EDVRP instance with K unit machines (or the given fleet); ``capacitated``
+    keeps its demands and capacity (the classic CARP, see the module docstring)."""
+    return load_carp(path).to_instance(machines, capacitated)

@@ -219,3 +219,75 @@ def test_no_required_edges() -> None:
     text = GOOD.replace("( 1, 2) coste 5 demanda 1\n( 2, 3) coste 4 demanda 1\n", "").replace("ARISTAS_REQ : 2\n", "")
     with pytest.raises(EdvrpError, match=r"tiny\.dat:4: no required edges listed"):
         parse_carp(text, "tiny.dat")
+
+
+# -- capacitated: the classic CARP -------------------------------------------------------------------
+#: CARP_total_cost optima of ../shared/external/known_values.csv (rafaelmartinelli/CARPData.jl@1a58b6d, LB = UB)
+CARP_OPTIMUM = {"gdb1": 316, "kshs1": 14661, "E25": 1615}
+
+
+def _header(text: str, key: str) -> float:
+    return float(re.search(rf"{key}\s*:\s*(\S+)", text)[1])
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_capacitated_import_keeps_the_demands_and_the_capacity(name):
+    text = (DATA / f"{name}.dat").read_text(encoding="latin-1")
+    demands = [float(m[1]) for m in re.finditer(r"demanda\s+(\d+)", text)]
+    inst = read_carp(DATA / f"{name}.dat", machines=2, capacitated=True)
+    assert inst.capacitated and inst.refill_sites == (0,)
+    assert inst.demand.tolist() == [0.0] + demands  # line i = the i-th required edge
+    assert inst.capacity.tolist() == [_header(text, "CAPACIDAD")] * 2 and inst.refill_time.tolist() == [0.0, 0.0]
+    assert inst.start_load.tolist() == [0.0, 0.0]
+    plain = read_carp(DATA / f"{name}.dat", machines=2)
+    assert plain.line_demand is None and not plain.capacitated and np.array_equal(plain.distance, inst.distance)
+
+
+def test_capacitated_import_round_trip_and_explicit_fleet(tmp_path):
+    inst = read_carp(DATA / "kshs1.dat", machines=1, capacitated=True)
+    save_matrix(inst, tmp_path / "k.json")
+    back = load_instance(tmp_path / "k.json")
+    assert np.array_equal(back.demand, inst.demand) and back.machines == inst.machines
+    assert back.refill_sites == (0,)
+    own = unit_machines(2)
+    fleet = (own[0].replace(capacity=1e6), own[1])
+    got = read_carp(DATA / "kshs1.dat", machines=fleet, capacitated=True)
+    assert got.capacity.tolist() == [1e6, _header((DATA / "kshs1.dat").read_text(), "CAPACIDAD")]
+
+
+def test_a_demand_over_the_capacity_names_the_line():
+    text = GOOD.replace("VERTICES : 3\n", "VERTICES : 3\nCAPACIDAD : 0.5\n")
+    with pytest.raises(EdvrpError, match=r"^tiny.dat:7: required edge \(1, 2\) has demand 1, more than the capacity "
+                                         r"0.5 \(CAPACIDAD 0.5\); no vehicle can serve it$"):
+        parse_carp(text, "tiny.dat").to_instance(capacitated=True)
+    assert not parse_carp(GOOD, "tiny.dat").to_instance(capacitated=True).capacitated  # no CAPACIDAD
+
+
+def _carp_total(inst, plan) -> float:
+    """Idle distance (detours to the depot included) plus the required edges' costs (= the work distance)."""
+    from instances.evaluate import evaluate
+
+    ev = evaluate(inst, plan)
+    assert ev.work.sum() == pytest.approx(inst.line_length.sum())
+    return float(ev.idle.sum() + inst.line_length.sum())
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_no_valid_plan_beats_the_known_carp_optimum(name):
+    from instances.plans.construct import nearest_tour
+    from instances.plans.refill import refill_plan
+    from instances.solution import Solution
+    from instances.validate import validate
+
+    inst = read_carp(DATA / f"{name}.dat", machines=1, capacitated=True)
+    rng = np.random.default_rng(7)
+    tours = [list(nearest_tour(inst))]
+    tours += [[(int(p), 0) for p in rng.permutation(np.arange(1, inst.n_lines + 1))] for _ in range(30)]
+    best = np.inf
+    for tour in tours:
+        plan = refill_plan(inst, Solution([tour]), "distance")
+        validate(inst, plan)
+        assert plan.n_stops >= int(np.ceil(inst.demand.sum() / inst.capacity[0])) - 1
+        best = min(best, _carp_total(inst, plan))
+    assert best >= CARP_OPTIMUM[name]
+    assert best <= 1.5 * CARP_OPTIMUM[name]  # the nearest tour with optimal stops is a fair CARP plan
