@@ -39,7 +39,9 @@ def crop_lines(instance: Instance, keep: Sequence[int], name: str | None = None)
         Line lengths, d*, field ids and ranks of the kept lines (fields
         renumbered 0.. in order of first appearance, ranks 0.. within each
         field in the original rank order); no farm geometry (it is a matrix
-        instance); ``meta["crop"]`` records the kept original ids.
+        instance); ``meta["crop"]`` records the kept original ids. The kept lines'
+        demands, the machines' capacities and the refill sites (yards renumbered
+        like the machines' starts and ends) are kept.
     """
     keep = [int(k) for k in keep]
     L = instance.n_lines
@@ -68,8 +70,10 @@ def crop_lines(instance: Instance, keep: Sequence[int], name: str | None = None)
         pos = pos[pos > 0]
         rank[pos[np.argsort(old_rank[pos], kind="stable")]] = np.arange(pos.size)
     meta = {"crop": {"of": instance.name, "lines": keep}}
+    demand = None if instance.line_demand is None else instance.demand[idx].copy()
+    sites = None if instance.refill_sites is None else tuple(v and v + shift for v in instance.refill_sites)
     return Instance(name or f"{instance.name}-crop{len(keep)}", instance.line_length[idx].copy(), dist,
-                    machines, field, rank, None, meta)
+                    machines, field, rank, None, meta, None, demand, sites)
 
 
 def split_lines(rng: np.random.Generator, total: int, sizes: Sequence[int]) -> list[int]:

@@ -40,10 +40,37 @@ of the merged plan on the original instance.
 
 Times are absolute seconds of the plan (the same clock as the machines'
 ready times): T = 0 is when the plan's time starts.
+
+**Capacity** (refill stops, :mod:`instances.plans.refill`). A stop before line
+i is part of line i's step: the machine drives from the previous exit to the
+site, stays :math:`\tau_k`, drives on to line i and works it (the evaluator's
+timing). The conventions at T:
+
+* a machine's **load** (:attr:`MachineState.load`) is the capacity used since
+  its last stop (or since it left, counting its ``start_load``) at the point
+  where it is free: the committed line included;
+* an *available* machine driving to a site, refilling there, or driving on
+  from it at T completes the stop, the leg and the line: the stop is
+  committed with the line, and the machine is free at the line's exit with
+  that line's demand as its load;
+* an *unavailable* machine stops where it is (``Stop.kind`` ``refill`` when it
+  is at the site); the idle metres it drove are counted, the stop is not one
+  of its plan's stops (its line returns to the pool);
+* the residual instance keeps the pool's demands, every machine's capacity
+  and stop time, ``start_load`` = its load at T, and the refill sites: the
+  depot stays node 0 and every other site becomes a yard (copied like the
+  start yards, after them);
+* :func:`carry_over` keeps the order and entrances and places the stops
+  optimally for it (:func:`~instances.plans.refill.refill_plan`; an orphaned
+  line goes only to a machine that can take it); :func:`merge` keeps the stops
+  done and committed before T and then the new plan's stops
+  (:attr:`Combined.refills`) and checks every trip's load on the original
+  instance.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -55,7 +82,8 @@ from instances.evaluate import evaluate
 from instances.formats.numbers import READY_MAX, number, show
 from instances.instance import Instance
 from instances.solution import Solution
-from instances.validate import validate
+from instances.solution import Stop as RefillStop
+from instances.validate import check_loads, validate
 
 Step = tuple[int, int]
 Point = tuple[int, int]  # (node, entrance) of the original instance
@@ -65,8 +93,9 @@ Point = tuple[int, int]  # (node, entrance) of the original instance
 class Stop:
     """Where an unavailable machine stopped: ``fraction`` of the way from ``src`` to ``dst``.
 
-    ``kind`` is ``idle`` (driving the shortest path from point ``src`` to ``dst``)
-    or ``work`` (on line ``src[0]``, from entrance ``src[1]`` to ``dst[1]``).
+    ``kind`` is ``idle`` (driving the shortest path from point ``src`` to ``dst``),
+    ``work`` (on line ``src[0]``, from entrance ``src[1]`` to ``dst[1]``) or
+    ``refill`` (at the refill site ``src`` = ``dst``, ``fraction`` of its stop time done).
     """
 
     kind: str
@@ -91,6 +120,8 @@ class MachineState:
     idle_m, work_m, fuel_l : what it did up to ``free_s`` (a stopped machine's partial leg or line included).
     started : whether it had left its start by T.
     stop : where an unavailable machine stopped mid-way (None when it had not left or had finished).
+    load : capacity used since its last refill stop (or its start) where it is free (capacitated plans).
+    refills : its refill stops (after, site) in its done + committed steps.
     """
 
     machine: int
@@ -107,6 +138,8 @@ class MachineState:
     fuel_l: float
     started: bool
     stop: Stop | None = None
+    load: float = 0.0
+    refills: tuple[RefillStop, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -156,11 +189,15 @@ def simulate(instance: Instance, plan: Solution, at: float, unavailable: Iterabl
     off = set(int(k) for k in unavailable)
     d = instance.distance
     ll = instance.line_length
+    q = instance.demand
     routes = list(plan.routes) + [()] * (instance.n_machines - len(plan.routes))
     states = []
     for k, route in enumerate(routes):
         m = instance.machines[k]
         vv, vw = m.idle_speed, m.work_speed
+        tau = float(instance.refill_time[k])
+        via = dict(plan.stops(k))
+        load = float(instance.start_load[k])
         avail = k not in off
         t = float(m.ready_s)
         at_pt: Point = (m.start, 0)
@@ -168,41 +205,61 @@ def simulate(instance: Instance, plan: Solution, at: float, unavailable: Iterabl
         done: list[Step] = []
         committed: list[Step] = []
         planned: list[Step] = []
+        refills: list[RefillStop] = []
         dropped = None
         stop = None
         started = T >= t and (bool(route) or m.start != m.end)
         free = t
         finished = False
         for i, (p, e) in enumerate(route):
-            leg = float(d[at_pt[0], p, at_pt[1], e])
-            arrive = t + leg / vv
+            site = via.get(i)
+            if site is None:  # one leg from the last exit
+                legs = [float(d[at_pt[0], p, at_pt[1], e])]
+                reach = leave = t
+            else:  # through the site: there, tau_k, on to the line
+                legs = [float(d[at_pt[0], site, at_pt[1], 0]), float(d[site, p, 0, e])]
+                reach = t + legs[0] / vv
+                leave = reach + tau
+            leg = sum(legs)
+            arrive = leave + legs[-1] / vv
             end_t = arrive + ll[p] / vw
-            if end_t <= T:  # done by T
+            if end_t <= T or (avail and T >= t):  # done by T, or (available) finishes stop, leg and line
                 idle += leg
                 work += ll[p]
-                done.append((p, e))
+                if site is not None:
+                    refills.append((len(done) + len(committed), site))
+                    load = 0.0
+                load += float(q[p])
+                (done if end_t <= T else committed).append((p, e))
                 t, at_pt = end_t, (p, 1 - e)
-                continue
+                if end_t <= T:
+                    continue
+                planned = list(route[i + 1:])
+                break
             if T < t:  # not started (T before its ready time)
                 planned = list(route[i:])
                 break
-            if avail:  # finishes the leg and the line after T
+            # unavailable: stops at T; the line goes back to the pool
+            dropped = p
+            if site is not None and T < reach:
+                frac = (T - t) / (reach - t) if reach > t else 1.0
+                idle += frac * legs[0]
+                stop = Stop("idle", at_pt, (site, 0), frac)
+            elif site is not None and T < leave:
+                idle += legs[0]
+                stop = Stop("refill", (site, 0), (site, 0), (T - reach) / tau if tau > 0 else 1.0)
+            elif T < arrive:
+                frac = (T - leave) / (arrive - leave) if arrive > leave else 1.0
+                idle += leg - legs[-1] + frac * legs[-1]
+                stop = Stop("idle", at_pt if site is None else (site, 0), (p, e), frac)
+            else:
                 idle += leg
-                work += ll[p]
-                committed.append((p, e))
-                t, at_pt = end_t, (p, 1 - e)
-            else:  # stops at T; the line goes back to the pool
-                dropped = p
-                if T < arrive:
-                    frac = (T - t) / (arrive - t) if arrive > t else 1.0
-                    idle += frac * leg
-                    stop = Stop("idle", at_pt, (p, e), frac)
-                else:
-                    idle += leg
-                    frac = (T - arrive) / (end_t - arrive) if end_t > arrive else 1.0
-                    work += frac * ll[p]
-                    stop = Stop("work", (p, e), (p, 1 - e), frac)
-                t = T
+                frac = (T - arrive) / (end_t - arrive) if end_t > arrive else 1.0
+                work += frac * ll[p]
+                stop = Stop("work", (p, e), (p, 1 - e), frac)
+            if site is not None and T >= leave:
+                load = 0.0  # refilled before it stopped
+            t = T
             planned = list(route[i + 1:])
             break
         else:
@@ -223,7 +280,8 @@ def simulate(instance: Instance, plan: Solution, at: float, unavailable: Iterabl
             idle = work = 0.0
         fuel = idle / vv * m.idle_fuel + work / vw * m.work_fuel
         states.append(MachineState(k, m.name, avail, tuple(done), tuple(committed), tuple(planned), dropped,
-                                   at_pt, float(free), float(idle), float(work), float(fuel), bool(started), stop))
+                                   at_pt, float(free), float(idle), float(work), float(fuel), bool(started), stop,
+                                   float(load), tuple(refills)))
     taken = {p for s in states for p, _ in s.done + s.committed}
     pool = tuple(p for p in range(1, instance.n_lines + 1) if p not in taken)
     return Snapshot(T, tuple(states), pool)
@@ -282,6 +340,10 @@ def residual_instance(instance: Instance, snap: Snapshot, name: str | None = Non
         for pt in (s.position, (instance.machines[s.machine].end, 0)):
             if pt[0] != 0 and pt not in points:
                 points.append(pt)
+    sites = instance.refill_sites
+    for site in sites or ():  # then the refill sites that are yards
+        if site != 0 and (site, 0) not in points:
+            points.append((site, 0))
     node_of = {pt: Lr + 1 + y for y, pt in enumerate(points)}
     orig = np.array([0] + pool + [p for p, _ in points], dtype=np.int64)
     ents = np.array([[0, 1]] * (Lr + 1) + [[x, x] for _, x in points], dtype=np.int64)
@@ -292,21 +354,34 @@ def residual_instance(instance: Instance, snap: Snapshot, name: str | None = Non
         m = instance.machines[s.machine]
         start = 0 if s.position[0] == 0 else node_of[s.position]
         end = 0 if m.end == 0 else node_of[(m.end, 0)]
-        fleet.append(m.replace(start=start, end=end, ready_s=max(0.0, s.free_s - snap.at)))
+        used = min(s.load, m.capacity) if m.capacity is not None else 0.0  # capacity used at T
+        fleet.append(m.replace(start=start, end=end, ready_s=max(0.0, s.free_s - snap.at), start_load=used))
     ids = [instance.original_line(p) for p in pool]
     idx = np.array([0] + pool)
     meta = {"residual": {"of": instance.name, "at_s": snap.at,
                          "unavailable": [s.name for s in snap.unavailable],
                          "yards": [[int(p), int(x)] for p, x in points]}}
+    demand = None if instance.line_demand is None else instance.demand[idx]
+    rsites = None if sites is None else tuple(0 if v == 0 else node_of[(v, 0)] for v in sites)
     res = Instance(name or f"{instance.name}-at-{snap.at:g}s", instance.line_length[idx], d, tuple(fleet),
-                   instance.line_field[idx], instance.line_rank[idx], None, meta, ids)
+                   instance.line_field[idx], instance.line_rank[idx], None, meta, ids, demand, rsites)
     return Residual(res, tuple(pool), tuple(s.machine for s in avail), tuple(points))
 
 
 def same_residual(a: Instance, b: Instance) -> bool:
     """Whether two residual instances agree: lines (original ids), machines (names, starts, ends), ready
-    times and distances (to rounding: a residual read back from its file)."""
-    return (a.n_lines == b.n_lines and a.n_machines == b.n_machines
+    times and distances (to rounding: a residual read back from its file), and demands, capacities, start
+    loads and refill sites."""
+    def close(x: np.ndarray, y: np.ndarray) -> bool:
+        return bool(np.array_equal(np.isinf(x), np.isinf(y)) and np.allclose(np.where(np.isinf(x), 0, x),
+                                                                            np.where(np.isinf(y), 0, y),
+                                                                            rtol=1e-9, atol=1e-9))
+
+    loads_agree = ((a.line_demand is None) == (b.line_demand is None) and a.sites == b.sites
+                   and a.demand.shape == b.demand.shape and close(a.demand, b.demand)
+                   and close(a.capacity, b.capacity) and close(a.start_load, b.start_load)
+                   and close(a.refill_time, b.refill_time))
+    return (loads_agree and a.n_lines == b.n_lines and a.n_machines == b.n_machines
             and (a.line_ids.tolist() if a.line_ids is not None else None)
             == (b.line_ids.tolist() if b.line_ids is not None else None)
             and a.distance.shape == b.distance.shape
@@ -337,16 +412,31 @@ def residual_of(instance: Instance, plan: Solution, at: float, residual: Instanc
     return snap, res
 
 
-def carry_over(instance: Instance, snap: Snapshot, residual: Residual) -> Solution:
+def carry_over(instance: Instance, snap: Snapshot, residual: Residual, objective: str = "distance") -> Solution:
     """The old plan continued on the residual: each available machine keeps its remaining steps, the
-    orphaned lines (dropped or planned for an unavailable machine) go to their cheapest place."""
-    from instances.plans.construct import insert_lines
+    orphaned lines (dropped or planned for an unavailable machine) go to their cheapest place.
 
+    On a capacitated residual an orphan goes only to a machine whose capacity takes it, and the stops
+    are placed optimally for ``objective`` with the order and entrances kept
+    (:func:`~instances.plans.refill.refill_plan`; the old stops of a machine fit its remaining lines,
+    so its part costs no more than with them)."""
+    from instances.plans.construct import insert_lines
+    from instances.plans.refill import refill_plan
+
+    rinst = residual.instance
     new = {p: i + 1 for i, p in enumerate(residual.lines)}
     routes = [[(new[p], e) for p, e in snap.machines[k].planned] for k in residual.machines]
     orphans = [new[p] for s in snap.unavailable for p in ([s.dropped] if s.dropped else []) + [q for q, _ in s.planned]]
-    routes = insert_lines(residual.instance, routes, orphans)
-    return Solution(tuple(tuple(r) for r in routes), method="carry-over", instance=residual.instance.name)
+    if not rinst.capacitated:
+        routes = insert_lines(rinst, routes, orphans)
+    else:
+        for p in orphans:  # one by one, among the machines that can take it
+            fit = [j for j in range(rinst.n_machines) if rinst.capacity[j] >= rinst.demand[p]]
+            got = insert_lines(rinst, [routes[j] for j in fit], [p], machines=fit)
+            for j, r in zip(fit, got):
+                routes[j] = list(r)
+    plan = Solution(tuple(tuple(r) for r in routes), method="carry-over", instance=rinst.name)
+    return refill_plan(rinst, plan, objective, free_entrances=False)
 
 
 @dataclass(frozen=True)
@@ -355,7 +445,9 @@ class Combined:
 
     ``routes`` (one per original machine: done + committed + new steps, in original line ids),
     ``values`` (distance, time, fuel of the whole operation) and per machine ``idle``, ``work``,
-    ``time`` (finish, absolute seconds) and ``fuel``.
+    ``time`` (finish, absolute seconds) and ``fuel``; ``refills`` the refill stops (after, site) of
+    each route in original nodes (the done and committed ones, then the new plan's; ``()`` when there
+    are none).
     """
 
     routes: tuple[tuple[Step, ...], ...]
@@ -364,6 +456,11 @@ class Combined:
     work: np.ndarray
     time: np.ndarray
     fuel: np.ndarray
+    refills: tuple[tuple[RefillStop, ...], ...] = ()
+
+    def solution(self, **meta: Any) -> Solution:
+        """The combined plan as a :class:`Solution` of the original instance (``meta``: its other fields)."""
+        return Solution(self.routes, refills=self.refills, **meta)
 
 
 def merge(instance: Instance, snap: Snapshot, residual: Residual, new: Solution) -> Combined:
@@ -381,13 +478,16 @@ def merge(instance: Instance, snap: Snapshot, residual: Residual, new: Solution)
     M = instance.n_machines
     idle, work, time, fuel = np.zeros(M), np.zeros(M), np.zeros(M), np.zeros(M)
     where = {k: j for j, k in enumerate(residual.machines)}
+    refills: list[tuple[RefillStop, ...]] = []
     for s in snap.machines:
         k = s.machine
         steps = list(s.done + s.committed)
+        stops = list(s.refills)
         idle[k], work[k], fuel[k], time[k] = s.idle_m, s.work_m, s.fuel_l, s.free_s
         if s.available:
             j = where[k]
             r = new.routes[j] if j < len(new.routes) else ()
+            stops += [(a + len(steps), residual.point(site)[0]) for a, site in new.stops(j)]
             steps += residual.original_route(r)
             idle[k] += ev.idle[j]
             work[k] += ev.work[j]
@@ -396,6 +496,7 @@ def merge(instance: Instance, snap: Snapshot, residual: Residual, new: Solution)
             stays = not r and m.start == m.end and m.ready_s == 0.0  # nothing new, already at its end
             time[k] = s.free_s if stays else snap.at + ev.time[j]
         routes.append(tuple(steps))
+        refills.append(tuple(stops))
     served: dict[int, int] = {}
     for k, r in enumerate(routes):
         for p, _ in r:
@@ -405,8 +506,10 @@ def merge(instance: Instance, snap: Snapshot, residual: Residual, new: Solution)
     missing = [p for p in range(1, instance.n_lines + 1) if p not in served]
     if missing:
         raise InvalidSolution(f"line {missing[0]} is served by no part (done, committed or new)")
+    combined = Combined(tuple(routes), {}, idle, work, time, fuel, tuple(refills) if any(refills) else ())
+    check_loads(instance, combined.solution())  # every trip of the whole operation within its capacity
     values = {"distance": float(idle.sum()), "time": float(time.max()) if M else 0.0, "fuel": float(fuel.sum())}
-    return Combined(tuple(routes), values, idle, work, time, fuel)
+    return dataclasses.replace(combined, values=values)
 
 
 def summary(snap: Snapshot) -> dict[str, Any]:

@@ -76,3 +76,21 @@ def test_small_farm(fields, lines, machines):
     for f in set(full.line_field[kept].tolist()):
         ranks = np.sort(full.line_rank[kept[full.line_field[kept] == f]])
         assert np.array_equal(ranks, np.arange(ranks[0], ranks[0] + ranks.size))
+
+
+def test_cropping_keeps_demands_capacities_and_refill_sites():
+    from instances.formats.farmio import instance_from_farm_dict
+
+    d = {"format": "edvrp-instance/1", "swath_width": 12,
+         "fields": [{"outline": [[0, 0], [300, 0], [300, 200], [0, 200]], "rate": 100}], "depot": [0, 0],
+         "yards": [{"name": "shed", "point": [300, 200]}, {"name": "tap", "point": [300, 0], "refill": True}],
+         "machines": [{"name": "A", "work_speed": 2, "idle_speed": 4, "work_fuel": 0.01, "idle_fuel": 0.005,
+                       "start": "shed", "capacity": 60, "refill_s": 30}]}
+    inst = instance_from_farm_dict(d, "f.json")
+    L = inst.n_lines
+    crop = crop_lines(inst, [5, 2, 9])
+    assert crop.demand.tolist() == [0.0] + [inst.demand[p] for p in (5, 2, 9)]
+    assert crop.refill_sites == (0, 3 + 2) and inst.refill_sites == (0, L + 2)  # yard 'tap' renumbered
+    assert crop.machines[0].start == 3 + 1 and crop.capacity.tolist() == [60.0] and crop.refill_time.tolist() == [30]
+    assert np.array_equal(crop.distance[4:, 4:], inst.distance[L + 1:, L + 1:])
+    assert crop_lines(inst.without_capacity(), [5, 2]).line_demand is None

@@ -201,3 +201,145 @@ def test_residual_of_finds_the_unavailable_machines_and_refuses_another_time():
         if not same_residual(other, res.instance):
             with pytest.raises(EdvrpError, match="R.json: is not the residual of P.json at --at"):
                 residual_of(inst, plan, later, res.instance, where="R.json", plan_name="P.json")
+
+
+# -- capacity: loads at T, the residual's demands and sites, stops in the merged plan -----------------------
+def _capacity_case(seed: int, objective: str = "time"):
+    from instances.generate.random_matrix import tiny_capacity_instance
+    from instances.plans.refill import refill_plan
+
+    inst = tiny_capacity_instance(seed)
+    rng = np.random.default_rng(900 + seed)
+    plan = refill_plan(inst, random_plan(rng, inst), objective)
+    T = float(rng.uniform(0, 1.1 * evaluate(inst, plan).makespan))
+    off = [int(k) for k in range(inst.n_machines) if rng.random() < 0.3]
+    return rng, inst, plan, T, off
+
+
+def _new_plan(rng, r):
+    from instances.plans.refill import refill_plan
+
+    return refill_plan(r, random_plan(rng, r), "distance")
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_capacitated_loads_at_T_and_the_residual_keep_demands_capacities_and_sites(seed):
+    from instances.validate import validate
+
+    rng, inst, plan, T, off = _capacity_case(seed)
+    snap = simulate(inst, plan, T, off)
+    for s in snap.machines:  # the load: demand since the last stop of the done + committed part (or the start)
+        steps = s.done + s.committed
+        last = max((a for a, _ in s.refills), default=None)
+        since = steps[last:] if last is not None else steps
+        used = 0.0 if last is not None else float(inst.start_load[s.machine])
+        if s.available:
+            assert s.load == pytest.approx(used + sum(inst.demand[p] for p, _ in since), abs=1e-9)
+            assert s.load <= inst.capacity[s.machine] * (1 + 1e-9)
+        assert list(s.refills) == [st for st in plan.stops(s.machine) if st[0] < len(steps)]
+    if not snap.pool or len(off) == inst.n_machines:
+        return
+    res = residual_instance(inst, snap)
+    r = res.instance
+    assert r.capacitated and r.demand[1:].tolist() == [inst.demand[p] for p in res.lines]
+    assert r.capacity.tolist() == [inst.capacity[k] for k in res.machines]
+    assert r.refill_time.tolist() == [inst.refill_time[k] for k in res.machines]
+    assert r.start_load.tolist() == pytest.approx([snap.machines[k].load for k in res.machines])
+    assert [res.point(v)[0] for v in r.sites] == list(inst.sites)  # site nodes remapped like yards
+    for new in (carry_over(inst, snap, res, "distance"), _new_plan(rng, r)):
+        validate(r, new)
+        c = merge(inst, snap, res, new)
+        merged = c.solution()
+        served = sorted(p for route in merged.routes for p, _ in route)
+        assert served == list(range(1, inst.n_lines + 1))
+        for k, s in enumerate(snap.machines):  # the stops before T are kept, the new ones follow
+            assert merged.stops(k)[: len(s.refills)] == s.refills
+        if not off:
+            validate(inst, merged)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_capacitated_without_a_breakdown_the_merged_plan_scores_the_sum_of_its_parts(seed):
+    rng, inst, plan, T, _ = _capacity_case(300 + seed, "distance")
+    snap = simulate(inst, plan, T)
+    if not snap.pool:
+        return
+    res = residual_instance(inst, snap)
+    for new in (carry_over(inst, snap, res, "distance"), _new_plan(rng, res.instance)):
+        c = merge(inst, snap, res, new)
+        ev = evaluate(inst, c.solution())
+        rev = evaluate(res.instance, new)
+        for k, s in enumerate(snap.machines):
+            new_steps = c.routes[k][len(s.done) + len(s.committed):]
+            went_home = s.started and not s.committed and not s.planned
+            if went_home and new_steps:
+                j = res.machines.index(k)
+                assert c.idle[k] == pytest.approx(s.idle_m + rev.idle[j], rel=1e-9)
+                continue
+            assert c.idle[k] == pytest.approx(ev.idle[k], rel=1e-9, abs=1e-9)
+            assert c.fuel[k] == pytest.approx(ev.fuel[k], rel=1e-9, abs=1e-12)
+            if s.free_s >= T or not new_steps:
+                assert c.time[k] == pytest.approx(ev.time[k], rel=1e-9)
+        assert int(ev.stops.sum()) == sum(len(s.refills) for s in snap.machines) + new.n_stops
+    # the carry-over with optimal stops for the kept order: the original plan's distance (its stops were
+    # optimal for the whole order, so for what is left of it too)
+    c = merge(inst, snap, res, carry_over(inst, snap, res, "distance"))
+    full = tuple(tuple(r) for r in plan.routes) + ((),) * (inst.n_machines - len(plan.routes))
+    assert c.routes == full
+    assert c.values["distance"] == pytest.approx(evaluate(inst, plan).distance_total, rel=1e-9)
+
+
+def _hand_capacity():
+    """One machine, lines 1 and 2 of 10 m at 1 m/s, a 1 m/s idle speed, a stop of 5 s at the depot between
+    them; d = 10 between any two distinct points."""
+    from instances.instance import Instance
+    from instances.machines import Machine
+
+    N = 3
+    d = np.full((N, N, 2, 2), 10.0)
+    for i in range(N):
+        d[i, i] = [[0.0, 10.0], [10.0, 0.0]] if i else 0.0
+    m = Machine("A", 1.0, 1.0, 0.1, 0.05, capacity=4.0, refill_s=5.0, start_load=1.0)
+    inst = Instance("hand", np.array([0.0, 10.0, 10.0]), d, (m,), line_demand=np.array([0.0, 3.0, 3.0]))
+    plan = Solution([[(1, 0), (2, 0)]], refills=[[(1, 0)]])
+    # timeline: 0-10 to line 1, 10-20 work, 20-30 to the depot, 30-35 refill, 35-45 to line 2, 45-55 work
+    return inst, plan
+
+
+@pytest.mark.parametrize("T, kind, idle", [(25.0, "idle", 15.0), (32.0, "refill", 20.0), (40.0, "idle", 25.0)])
+def test_a_machine_on_its_way_to_or_at_a_refill_site_at_T(T, kind, idle):
+    inst, plan = _hand_capacity()
+    evaluate(inst, plan)
+    s = simulate(inst, plan, T).machines[0]  # available: completes the stop, the leg and line 2
+    assert s.done == ((1, 0),) and s.committed == ((2, 0),) and s.refills == ((1, 0),)
+    assert s.free_s == 55.0 and s.load == 3.0 and s.idle_m == 30.0
+    u = simulate(inst, plan, T, [0]).machines[0]  # unavailable: stops where it is, line 2 back to the pool
+    assert u.dropped == 2 and u.stop.kind == kind and u.idle_m == pytest.approx(idle) and u.refills == ()
+    assert u.free_s == T and u.load == (0.0 if T >= 35 else 4.0)  # refilled, line 2 not worked
+    snap = simulate(inst, plan, 15.0)  # working line 1 at T: commits it, the stop and line 2 are left
+    s = snap.machines[0]
+    assert s.committed == ((1, 0),) and s.load == 4.0 and s.refills == ()
+    res = residual_instance(inst, snap)
+    r = res.instance
+    assert r.machines[0].start_load == 4.0 and r.sites == (0,) and r.demand.tolist() == [0.0, 3.0]
+    new = carry_over(inst, snap, res, "time")
+    assert new.refills == (((0, 0),),)  # full tank: it refills before line 2
+    c = merge(inst, snap, res, new)
+    assert c.refills == (((1, 0),),) and c.values == pytest.approx(evaluate(inst, plan).values)
+
+
+def test_capacitated_residual_round_trip_through_its_file(tmp_path):
+    from instances.formats.io import load_instance, save_instance
+
+    for seed in range(8):
+        _, inst, plan, T, off = _capacity_case(600 + seed)
+        snap = simulate(inst, plan, T, off)
+        if not snap.pool or len(off) == inst.n_machines:
+            continue
+        res = residual_instance(inst, snap)
+        save_instance(res.instance, tmp_path / "r.json")
+        back = load_instance(tmp_path / "r.json")
+        assert same_residual(res.instance, back)
+        residual_of(inst, plan, T, back)
+        other = back.with_machines(tuple(m.replace(start_load=0.0) for m in back.machines))
+        assert same_residual(res.instance, other) == bool((res.instance.start_load == 0).all())
