@@ -160,7 +160,13 @@ def hard_stop(deadline: Deadline, active: bool = True) -> Iterator[None]:
     if left <= 0.0:
         raise DeadlineReached(f"the time limit ({deadline.time_limit:g} s) had passed")
 
+    done = [False]  # the block has ended (its clean-up below has begun): the timer must not raise any more
+
     def fire(signum: int, frame: object) -> None:
+        if done[0]:
+            # a signal delivered while the clean-up runs: raising there would skip it and leave the timer
+            # armed (it then fired outside the block, and killed the process once its handler was reset)
+            return
         # a signal that lands in a finaliser (__del__, a weakref callback during garbage collection) has
         # its exception swallowed: fire again shortly until the block has really stopped
         signal.setitimer(signal.ITIMER_REAL, REFIRE_S)
@@ -174,6 +180,7 @@ def hard_stop(deadline: Deadline, active: bool = True) -> Iterator[None]:
     try:
         yield
     finally:
+        done[0] = True  # first, before anything that lets a pending signal run (a call)
         signal.setitimer(signal.ITIMER_REAL, 0.0)
         signal.signal(signal.SIGALRM, previous)
         if outer_left > 0:
