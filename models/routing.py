@@ -76,7 +76,14 @@ Stopping
 Guided local search never stops on its own: the time limit (of the
 :class:`~instances.stopping.Deadline`) is OR-Tools' limit, set from what is
 left after the model is built; an interrupt stops the search at once through a
-``CustomLimit`` search monitor, and the best plan so far is returned.
+``CustomLimit`` search monitor, and the best plan so far is returned. Building
+registers one (2L+1+Y)^2 matrix per machine (makespan, fuel): when even a low
+estimate of that (:func:`build_seconds`) exceeds :data:`BUILD_SHARE` of the
+time left (from :data:`models.bounds.TIMED_FROM_LINES` lines), OR-Tools is
+not started and the start plan (the warm start or the constructive plan) is
+returned with status ``feasible``; a matrix that the time left cannot cover
+at the rate of those before is not started either (one C++ call that no timer
+stops): the start plan, status ``time_limit``.
 
 Progress
 --------
@@ -189,6 +196,28 @@ def typical_positive(*arrays: np.ndarray) -> float:
     return float(np.median(pos)) if pos.size else math.inf
 
 
+def _resolution_of(base: float, upper: float, per, M: int) -> float:
+    """``integer_resolution(base, upper, typical_positive(per(0), .., per(M-1)))`` without holding the M
+    matrices at once (at 2000 lines each is 128 MB).
+
+    Every ``per(k)`` is positive at the same entries (a / v + w / v' with positive speeds), so the median of
+    their union lies between the smallest lower middle and the largest upper middle of their own; the
+    resolution grows with the typical cost, so when both give the same resolution it is the union's too, and
+    only otherwise are the matrices held together, as before."""
+    lows, highs = [], []
+    for k in range(M):
+        x = per(k)
+        pos = x[x > 0]
+        if not pos.size:
+            return integer_resolution(base, upper, math.inf)  # no positive entry anywhere (same set for all k)
+        lows.append(float(np.quantile(pos, 0.5, method="lower")))
+        highs.append(float(np.quantile(pos, 0.5, method="higher")))
+    q_lo, q_hi = (integer_resolution(base, upper, t) for t in (min(lows), max(highs)))
+    if q_lo == q_hi:
+        return q_lo
+    return integer_resolution(base, upper, typical_positive(*[per(k) for k in range(M)]))
+
+
 def _is_integral(x: np.ndarray, q: float) -> bool:
     """Whether ``x / q`` is an integer array up to float noise: the scaled problem is then exact."""
     y = np.asarray(x, dtype=float) / q
@@ -197,6 +226,55 @@ def _is_integral(x: np.ndarray, q: float) -> bool:
 
 def _to_int(x: np.ndarray, q: float) -> list[list[int]]:
     return np.rint(x / q).astype(np.int64).tolist()
+
+
+#: the share of the time left that the model's estimated build time (:func:`build_seconds`) may take, or
+#: :func:`solve_routing` returns its start plan without starting OR-Tools (closing the model, reading the
+#: start and the search need the rest)
+BUILD_SHARE = 0.5
+#: seconds per matrix entry handed to OR-Tools (``RegisterTransitMatrix`` from Python lists), a low
+#: estimate (0.2 µs measured on a loaded 2-core machine): a model that would take longer than the time left
+#: even at this rate is not started (:func:`build_seconds`)
+BUILD_S_PER_ENTRY = 1e-7
+
+
+def model_matrices(instance: Instance, objective: str, tie_break: float = DEFAULT_TIE_BREAK) -> int:
+    """How many (2L+1+Y)^2 matrices :func:`build_model` registers: one for distance, one per machine for
+    fuel, one per machine (and the tie-breaker's) for the makespan."""
+    objective = parse_objective(objective)
+    if objective == "distance":
+        return 1
+    return instance.n_machines + (1 if objective == "time" and tie_break > 0 else 0)
+
+
+def build_seconds(instance: Instance, objective: str, tie_break: float = DEFAULT_TIE_BREAK,
+                  per_entry: float | None = None) -> float:
+    """A low estimate of :func:`build_model`'s time: its matrices' entries at ``per_entry`` seconds each
+    (default :data:`BUILD_S_PER_ENTRY`; 2000 lines and 20 machines: 336 million entries, half a minute
+    even at the low rate)."""
+    n = 2 * instance.n_lines + 1 + instance.n_yards
+    rate = BUILD_S_PER_ENTRY if per_entry is None else per_entry
+    return n * n * model_matrices(instance, objective, tie_break) * rate
+
+
+class _Register:
+    """Hands integer matrices to OR-Tools one at a time, and stops (:class:`DeadlineReached`) before one that
+    cannot be registered in the time left: ``RegisterTransitMatrix`` is one C++ call (seconds at 2000 lines)
+    that no timer interrupts. The rate is :data:`BUILD_S_PER_ENTRY` until the first matrix measured it."""
+
+    def __init__(self, routing: pywrapcp.RoutingModel, deadline: Deadline | None) -> None:
+        self.routing, self.deadline = routing, deadline
+        self.rate = BUILD_S_PER_ENTRY
+
+    def __call__(self, x: np.ndarray, q: float) -> int:
+        d = self.deadline
+        if d is not None and d.time_limit is not None and x.size * self.rate > d.remaining():
+            raise DeadlineReached(f"the time limit ({d.time_limit:g} s) leaves too little to register a "
+                                  f"{x.shape[0]} x {x.shape[1]} matrix")
+        t = time.perf_counter()
+        cb = self.routing.RegisterTransitMatrix(_to_int(x, q))
+        self.rate = max(BUILD_S_PER_ENTRY, (time.perf_counter() - t) / max(1, x.size))
+        return cb
 
 
 @dataclass
@@ -233,7 +311,8 @@ class RoutingModel:
         return tuple(routes)
 
 
-def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_TIE_BREAK) -> RoutingModel:
+def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_TIE_BREAK,
+                deadline: Deadline | None = None) -> RoutingModel:
     """Build the routing model of ``instance`` for ``objective`` (see module docstring).
 
     Parameters
@@ -242,6 +321,9 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
         Makespan only: weight of the total idle *time* (idle distance over the
         fastest idle speed) added to the makespan, as a tie-breaker and a
         handle for guided local search. 0 disables it.
+    deadline : Deadline, optional
+        Raise :class:`~instances.stopping.DeadlineReached` rather than start registering a matrix that
+        the time left cannot cover (at the rate the ones before took).
     """
     objective = parse_objective(objective)
     if not tie_break >= 0 or not math.isfinite(tie_break):
@@ -259,6 +341,7 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
         manager = pywrapcp.RoutingIndexManager(n, M, starts, ends)
         terminals = set(starts) | set(ends)
     routing = pywrapcp.RoutingModel(manager)
+    register = _Register(routing, deadline)
     if not instance.paper_case:
         for k in range(M):
             if instance.start_node[k] != instance.end_node[k]:
@@ -273,7 +356,7 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
         q = res["distance"] = integer_resolution(BASE_RESOLUTION["distance"], arcs * a.max(),
                                                  typical_positive(a))
         exact = _is_integral(a, q)
-        cb = routing.RegisterTransitMatrix(_to_int(a, q))
+        cb = register(a, q)
         routing.SetArcCostEvaluatorOfAllVehicles(cb)
     elif objective == "fuel":
         per = [a * (instance.idle_fuel[k] / instance.idle_speed[k])
@@ -282,15 +365,21 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
                                              typical_positive(*per))
         exact = all(_is_integral(p, q) for p in per)
         for k in range(M):
-            routing.SetArcCostEvaluatorOfVehicle(routing.RegisterTransitMatrix(_to_int(per[k], q)), k)
+            routing.SetArcCostEvaluatorOfVehicle(register(per[k], q), k)
     else:
-        per = [a / instance.idle_speed[k] + w[None, :] / instance.work_speed[k] for k in range(M)]
-        # any route's time is at most the sum over nodes of the dearest arc into it (after its ready time)
+        iv, ww = instance.idle_speed, instance.work_speed
+
+        def per(k: int) -> np.ndarray:  # machine k's transit seconds, one machine's matrix at a time in memory
+            return a / iv[k] + w[None, :] / ww[k]
+
+        # any route's time is at most the sum over nodes of the dearest arc into it (after its ready time);
+        # a / v is monotone in a, so the column maxima are a's over the speed
         ready = instance.ready_s
-        upper = max(float(np.max([p.max(axis=0).sum() for p in per])) + float(ready.max()), 1.0)
-        q = res["time"] = integer_resolution(BASE_RESOLUTION["time"], upper, typical_positive(*per))
-        exact = tie_break == 0 and all(_is_integral(p, q) for p in per) and _is_integral(ready, q)
-        transits = [routing.RegisterTransitMatrix(_to_int(p, q)) for p in per]
+        amax = a.max(axis=0)
+        upper = max(float(np.max([(amax / iv[k] + w / ww[k]).sum() for k in range(M)])) + float(ready.max()), 1.0)
+        q = res["time"] = _resolution_of(BASE_RESOLUTION["time"], upper, per, M)
+        exact = tie_break == 0 and all(_is_integral(per(k), q) for k in range(M)) and _is_integral(ready, q)
+        transits = [register(per(k), q) for k in range(M)]
         cap = int(math.ceil(upper / q)) + n
         timed = bool(ready.any())
         routing.AddDimensionWithVehicleTransits(transits, 0, cap, not timed, "time")
@@ -304,7 +393,7 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
             tb = a / float(instance.idle_speed.max()) * tie_break
             span_coef = 1000
             tq = q / span_coef
-            cb = routing.RegisterTransitMatrix(_to_int(tb, tq))
+            cb = register(tb, tq)
             routing.SetArcCostEvaluatorOfAllVehicles(cb)
             res["tie_break"] = tq
         else:
@@ -433,7 +522,9 @@ class RoutingStats:
     Attributes
     ----------
     routing_status : str
-        OR-Tools' raw search status name.
+        OR-Tools' raw search status name; ``NOT_STARTED`` when the model would not have been built in the
+        time left (:data:`BUILD_SHARE`: the start plan is returned, status ``feasible``) and ``NOT_BUILT``
+        when the time ran out while building it (the start plan, status ``time_limit``).
     start : str
         ``warm_start``, ``split`` (the makespan start), ``greedy`` (the
         constructive plan, when it beat a warm start) or ``first_solution``.
@@ -524,20 +615,32 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
         start_val = evaluate(instance, start_plan).value(objective)
     from models.bounds import timed
 
-    try:
-        # building polls no deadline (at 2000 lines its matrices are lists of 16M integers per vehicle):
-        # from models.bounds.TIMED_FROM_LINES lines a timer stops it at the deadline, and the start returns
-        with hard_stop(deadline, timed(instance)):
-            model = build_model(instance, objective, params.tie_break)
-    except DeadlineReached:
-        log.warning("routing: the time limit ran out while building the model; returning the start plan")
-        if start_plan is None:
-            start_plan = Solution(tuple(tuple(r) for r in constructive_plan(instance, objective)))
-        stats = RoutingStats("NOT_BUILT", start_kind, True, False, params.first_solution.upper(),
+    def without_search(raw: str, finished: Status) -> Result[RoutingStats]:
+        plan = start_plan
+        if plan is None:
+            plan = Solution(tuple(tuple(r) for r in constructive_plan(instance, objective)))
+        stats = RoutingStats(raw, start_kind, True, False, params.first_solution.upper(),
                              params.metaheuristic.upper(), float(gls_lambda), deadline.time_limit, (), None, None)
-        return Result.of(instance, start_plan, objective, status=stopped_status(deadline, Status.TIME_LIMIT),
+        return Result.of(instance, plan, objective, status=stopped_status(deadline, finished),
                          method="routing", runtime_s=time.perf_counter() - t0,
                          warm_start_accepted=False if warm_start is not None else None, stats=stats)
+
+    if deadline.time_limit is not None and timed(instance) and \
+            build_seconds(instance, objective, params.tie_break) > BUILD_SHARE * deadline.remaining():
+        # even at a low estimate of its rate the model would not be built and closed in time (2000 lines,
+        # 20 machines: 336 million matrix entries): the start plan, the search not started
+        log.warning("routing: building the model would take about %.0f s or more of the %.1f s left; returning "
+                    "the start plan", build_seconds(instance, objective, params.tie_break), deadline.remaining())
+        return without_search("NOT_STARTED", Status.FEASIBLE)
+    try:
+        # building polls no deadline (at 2000 lines its matrices are lists of 16M integers per vehicle):
+        # from models.bounds.TIMED_FROM_LINES lines a timer stops it at the deadline, and the start returns;
+        # a matrix the time left cannot cover is not started (one C++ call the timer cannot stop)
+        with hard_stop(deadline, timed(instance)):
+            model = build_model(instance, objective, params.tie_break, deadline=deadline if timed(instance) else None)
+    except DeadlineReached:
+        log.warning("routing: the time limit ran out while building the model; returning the start plan")
+        return without_search("NOT_BUILT", Status.TIME_LIMIT)
     routing = model.routing
     progress: list[tuple[float, str, float]] = []
     if params.record_progress:
@@ -605,6 +708,7 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
                      runtime_s=time.perf_counter() - t0, warm_start_accepted=accepted, stats=stats)
 
 
-__all__ = ["solve_routing", "RoutingStats", "build_model", "search_parameters", "RoutingModel",
+__all__ = ["solve_routing", "RoutingStats", "build_model", "build_seconds", "model_matrices", "BUILD_SHARE",
+           "BUILD_S_PER_ENTRY", "search_parameters", "RoutingModel",
            "direction_node", "node_step", "yard_node", "idle_matrix", "work_vector", "makespan_start", "MAX_SCALED",
            "BASE_RESOLUTION", "MIN_UNITS", "integer_resolution", "typical_positive", "DEFAULT_GLS_LAMBDA"]
