@@ -21,7 +21,15 @@ Features (``properties.kind`` says which; ``properties.role`` is ``field``,
   :func:`instances.evaluate.evaluate`. Leg values use the same formulas
   (``t = s / v_v + w / v_w``, ``c = (s / v_v) c_v + (w / v_w) c_w``) and sum to
   the route's (its ``time_s`` adds the machine's ``ready_s``). A machine's legs
-  start at its start (the depot or its yard) and end at its end.
+  start at its start (the depot or its yard) and end at its end;
+* with a plan that has refill stops, per stop the idle leg to the site
+  (``to_site``), a ``refill`` Point at the site (``stop`` 1, 2, .., ``site``,
+  ``site_name``, ``after_line``, ``after_lines``, ``load_before``,
+  ``load_after``, ``capacity``, ``time_s`` = the stop time tau_k, ``fuel_l`` 0)
+  and the idle leg on (``from_site``); with the stops the legs' and stops'
+  values sum to the route's, whose ``stops`` counts them. A field with an
+  application rate has ``rate`` and a yard that is a refill site
+  ``"refill": true``, which the importer reads back.
 
 The collection's foreign member ``edvrp`` carries the instance name, swath and
 headland widths, the CRS, and with a plan its method, objective and values.
@@ -98,10 +106,11 @@ def farm_features(instance: Instance, c: _Coords) -> list[dict[str, Any]]:
     out = []
     for k, poly in enumerate(farm.fields):
         cen = poly.centroid
+        rate = {} if farm.field_rate(k) is None else {"rate": farm.field_rate(k)}  # read back by the importer
         out.append(_feature("Polygon", _polygon(c, poly), role="field", kind="field", field=k, name=names[k],
                             lines=int((lf == k).sum()), work_m=float(instance.line_length[lf == k].sum()),
                             area_m2=float(poly.area),
-                            swath_angle_deg=c.angle_deg(farm.angles[k], (cen.x, cen.y))))
+                            swath_angle_deg=c.angle_deg(farm.angles[k], (cen.x, cen.y)), **rate))
     for r, road in enumerate(farm.roads):
         out.append(_feature("LineString", _line(c, road.coords), role="road", kind="road", road=r,
                             length_m=float(road.length)))
@@ -109,7 +118,8 @@ def farm_features(instance: Instance, c: _Coords) -> list[dict[str, Any]]:
     L = instance.n_lines
     for y, (name, xy) in enumerate(zip(farm.yard_names, farm.yard_points)):
         here = [m.name for m in instance.machines if m.start == m.end == L + 1 + y]
-        out.append(_feature("Point", c([xy])[0], role="yard", kind="yard", name=name, machines=here))
+        refill = {"refill": True} if L + 1 + y in farm.refill_yards() else {}
+        out.append(_feature("Point", c([xy])[0], role="yard", kind="yard", name=name, machines=here, **refill))
     for k, (poly, area) in enumerate(zip(farm.fields, farm.working_areas)):
         head = poly.difference(area) if not area.is_empty else poly
         for g in getattr(head, "geoms", [head]):
@@ -133,7 +143,14 @@ def farm_features(instance: Instance, c: _Coords) -> list[dict[str, Any]]:
 
 
 def plan_features(instance: Instance, solution: Solution, c: _Coords) -> list[dict[str, Any]]:
-    """Per machine its legs in driving order and its whole route (values from the evaluator)."""
+    """Per machine its legs in driving order, its refill stops and its whole route (values from the evaluator).
+
+    A refill stop is an idle leg to the site (``to_site``), a ``refill`` Point at the site and an idle
+    leg on from it (``from_site``); the Point has the machine, the stop's number ``stop`` (1, 2, ..)
+    and its ``order`` among the machine's features, the ``site`` node and ``site_name``, the line
+    it comes after (``after_line``, null before the first; ``after_lines`` of the route), the
+    capacity used before and after it (``load_before``, ``load_after`` = 0, in the demand's unit),
+    the ``capacity`` and its ``time_s`` (the stop time tau_k; it burns no fuel)."""
     farm = instance.farm
     d = instance.distance
     ev = evaluate(instance, solution)
@@ -158,10 +175,29 @@ def plan_features(instance: Instance, solution: Solution, c: _Coords) -> list[di
                                 time_s=t, fuel_l=fuel, **extra))
             tour.append(np.asarray(xy, dtype=float).reshape(-1, 2))
 
+        via = dict(solution.stops(k))
+        load = float(instance.start_load[k])
+        n_stop = 0
         prev, prev_exit = home, 0
         for step, (p, e) in enumerate(route, start=1):
+            site = via.get(step - 1)
+            if site is not None:  # to the site, the stop, and on from it
+                leg("idle", farm.path_xy(prev, prev_exit, site, 0), float(d[prev, site, prev_exit, 0]),
+                    from_line=prev, from_entrance=prev_exit, to_line=site, to_entrance=0, to_site=site)
+                order += 1
+                n_stop += 1
+                out.append(_feature("Point", c([farm.entrance_xy(site, 0)])[0], role="derived", kind="refill",
+                                    machine=m.name, machine_index=k, order=order, stop=n_stop, site=site,
+                                    site_name=farm.node_name(site), after_line=route[step - 2][0] if step > 1
+                                    else None, after_lines=step - 1, load_before=load, load_after=0.0,
+                                    capacity=float(instance.capacity[k]), time_s=float(instance.refill_time[k]),
+                                    fuel_l=0.0))
+                load = 0.0
+                prev, prev_exit = site, 0
             leg("idle", farm.path_xy(prev, prev_exit, p, e), float(d[prev, p, prev_exit, e]),
-                from_line=prev, from_entrance=prev_exit, to_line=p, to_entrance=e)
+                from_line=prev, from_entrance=prev_exit, to_line=p, to_entrance=e,
+                **({"from_site": prev} if site is not None else {}))
+            load += float(instance.demand[p])
             leg("work", np.array([farm.entrance_xy(p, e), farm.entrance_xy(p, 1 - e)]),
                 float(instance.line_length[p]), line=p, entrance=e, step=step)
             prev, prev_exit = p, 1 - e
@@ -172,7 +208,7 @@ def plan_features(instance: Instance, solution: Solution, c: _Coords) -> list[di
         out.append(_feature("LineString", _line(c, xy[keep]), role="derived", kind="route", machine=m.name,
                             machine_index=k, lines=len(route), idle_m=float(ev.idle[k]),
                             work_m=float(ev.work[k]), time_s=float(ev.time[k]), fuel_l=float(ev.fuel[k]),
-                            ready_s=float(m.ready_s)))
+                            ready_s=float(m.ready_s), **({"stops": n_stop} if solution.refills else {})))
     return out
 
 

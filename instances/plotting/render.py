@@ -5,7 +5,11 @@ in-field passable links thin; entrance 0 is a white dot and entrance 1 a
 black dot (as in the paper's figures); the depot is a star and every yard an
 orange square. Each machine's route has its own colour: worked lines solid,
 idle legs dotted along their real shortest passable paths. The legend names
-each machine with its idle distance, time and fuel. :func:`render_replan`
+each machine with its idle distance, time and fuel. A plan's refill stops
+(capacitated instances) are drawn as the detour legs to and from the site,
+dash-dotted in the machine's colour, and a diamond at the site labelled with
+the machine and the stop's number (``A1.2``: machine A1's second stop); the
+legend counts them. :func:`render_replan`
 draws a re-plan: the done part faded, the committed lines hatched, the new
 plan solid, stopped machines as crosses.
 """
@@ -78,13 +82,42 @@ def _base(farm) -> tuple:
     return fig, ax
 
 
+#: The gid of a refill stop's marker and of its detour legs (tests count them).
+REFILL_GID, DETOUR_GID = "refill", "refill-leg"
+
+
+def _refill_mark(ax, farm, site: int, label: str, colour, number: int, zorder: int = 8) -> None:
+    """A diamond at refill site ``site`` and the stop's label (offset by its number, so stops at one site
+    stay readable)."""
+    x, y = farm.entrance_xy(site, 0)
+    ax.scatter([x], [y], marker="D", s=70, color=colour, edgecolor="black", lw=0.8, zorder=zorder, gid=REFILL_GID)
+    ax.annotate(label, (x, y), xytext=(8, -10 - 9 * ((number - 1) % 6)), textcoords="offset points", fontsize=7,
+                color=colour, zorder=zorder, gid=REFILL_GID)
+
+
 def _route(ax, farm, start: tuple[int, int], steps, end: tuple[int, int] | None, colour, *, work_lw: float = 2.4,
-           idle_lw: float = 1.8, alpha: float = 0.9, arrows: bool = True, zorder: int = 4) -> None:
-    """Draw steps from point ``start`` (node, entrance) to point ``end`` (None: stop after the last line)."""
+           idle_lw: float = 1.8, alpha: float = 0.9, arrows: bool = True, zorder: int = 4, stops=(),
+           name: str = "", first_stop: int = 1) -> int:
+    """Draw steps from point ``start`` (node, entrance) to point ``end`` (None: stop after the last line).
+
+    ``stops`` are (after, site) refill stops of ``steps`` (sites as nodes of ``farm``): the leg before
+    line ``after`` goes through the site, marked ``{name}.{n}`` from n = ``first_stop``. Returns the
+    number of stops drawn."""
+    via = dict(stops)
     prev = start
-    for p, e in steps:
-        leg = farm.path_xy(prev[0], prev[1], p, e)
-        ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=idle_lw, ls=(0, (1.5, 1.2)), zorder=zorder, alpha=alpha)
+    n = first_stop - 1
+    for i, (p, e) in enumerate(steps):
+        site = via.get(i)
+        if site is not None:  # the detour: to the site, the stop, on to the line
+            n += 1
+            for a, b in ((prev, (site, 0)), ((site, 0), (p, e))):
+                leg = farm.path_xy(a[0], a[1], b[0], b[1])
+                ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=idle_lw, ls=(0, (5, 1.5, 1, 1.5)), zorder=zorder,
+                        alpha=alpha, gid=DETOUR_GID)
+            _refill_mark(ax, farm, site, f"{name}.{n}", colour, n)
+        else:
+            leg = farm.path_xy(prev[0], prev[1], p, e)
+            ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=idle_lw, ls=(0, (1.5, 1.2)), zorder=zorder, alpha=alpha)
         a, b = farm.entrance_xy(p, e), farm.entrance_xy(p, 1 - e)
         if arrows:
             ax.annotate("", xy=b, xytext=a, zorder=zorder + 1,
@@ -97,6 +130,14 @@ def _route(ax, farm, start: tuple[int, int], steps, end: tuple[int, int] | None,
     if end is not None:
         leg = farm.path_xy(prev[0], prev[1], end[0], end[1])
         ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=idle_lw, ls=(0, (1.5, 1.2)), zorder=zorder, alpha=alpha)
+    return n - first_stop + 1
+
+
+def _refill_handle(ax, handles: list, count: int) -> None:
+    """The legend entry of the refill stops (when there are any)."""
+    if count:
+        handles.append(ax.scatter([], [], marker="D", s=40, color="grey", edgecolor="black",
+                                  label=f"refill stop (machine.n): {count}"))
 
 
 def _markers(ax, farm, handles: list) -> None:
@@ -161,11 +202,15 @@ def render(instance: Instance, solution: Solution | None, path: str | os.PathLik
         for k, route in enumerate(solution.routes):
             mach = instance.machines[k]
             colour = cmap(k % 10)
+            n = len(solution.stops(k))
             label = (f"{mach.name}: idle {ev.idle[k]:.0f} m, time {ev.time[k]:.0f} s, fuel {ev.fuel[k]:.2f} L"
+                     + (f", {n} refill{'s' if n > 1 else ''}" if n else "")
                      if route else f"{mach.name}: stays in the garage")
             if route:
-                _route(ax, farm, (mach.start, 0), route, (mach.end, 0), colour)
+                _route(ax, farm, (mach.start, 0), route, (mach.end, 0), colour, stops=solution.stops(k),
+                       name=mach.name)
             handles.append(ax.plot([], [], color=colour, lw=2.5, label=label)[0])
+        _refill_handle(ax, handles, solution.n_stops)
         if title is None:
             v = ev.values
             title = (f"{instance.name}: {solution.method or 'plan'}"
@@ -214,19 +259,29 @@ def render_replan(instance: Instance, snapshot, residual, new: Solution, path: s
     cmap = plt.get_cmap("tab10")
     handles: list = []
     where = {k: j for j, k in enumerate(residual.machines)}
+    n_refills = 0
     for s in snapshot.machines:
         k = s.machine
         mach = instance.machines[k]
         colour = cmap(k % 10)
         start = (mach.start, 0)
+        before = dict(s.refills)  # the stops done and committed by T
+        drawn = 0
         if s.done:
-            _route(ax, farm, start, s.done, None, colour, work_lw=4.5, idle_lw=1.2, alpha=0.4, arrows=False,
-                   zorder=3)
+            drawn = _route(ax, farm, start, s.done, None, colour, work_lw=4.5, idle_lw=1.2, alpha=0.4, arrows=False,
+                           zorder=3, stops=[(a, v) for a, v in s.refills if a < len(s.done)], name=mach.name)
         at = (s.done[-1][0], 1 - s.done[-1][1]) if s.done else start
         if s.committed:
             p, e = s.committed[0]
-            leg = farm.path_xy(at[0], at[1], p, e)
-            ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=1.6, ls=(0, (4, 2)), zorder=4, alpha=0.8)
+            site = before.get(len(s.done))
+            hops = [(at, (p, e))] if site is None else [(at, (site, 0)), ((site, 0), (p, e))]
+            for u, v in hops:
+                leg = farm.path_xy(u[0], u[1], v[0], v[1])
+                ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=1.6, ls=(0, (4, 2)), zorder=4, alpha=0.8,
+                        gid=None if site is None else DETOUR_GID)
+            if site is not None:
+                drawn += 1
+                _refill_mark(ax, farm, site, f"{mach.name}.{drawn}", colour, drawn)
             a, b = farm.entrance_xy(p, e), farm.entrance_xy(p, 1 - e)
             ax.plot([a[0], b[0]], [a[1], b[1]], color=colour, lw=5.0, ls=(0, (2, 1.2)), zorder=4, alpha=0.8,
                     solid_capstyle="butt")
@@ -234,8 +289,9 @@ def render_replan(instance: Instance, snapshot, residual, new: Solution, path: s
             j = where[k]
             route = new.routes[j] if j < len(new.routes) else ()
             rm = residual.instance.machines[j]
-            _route(ax, farm, residual.point(rm.start), residual.original_route(route), residual.point(rm.end),
-                   colour)
+            drawn += _route(ax, farm, residual.point(rm.start), residual.original_route(route),
+                            residual.point(rm.end), colour, name=mach.name, first_stop=drawn + 1,
+                            stops=[(a, residual.point(v)[0]) for a, v in new.stops(j)])
             label = f"{mach.name}: done {len(s.done)}, committed {len(s.committed)}, new {len(route)}, " \
                     f"ends {combined.time[k]:.0f} s"
         else:
@@ -248,6 +304,8 @@ def render_replan(instance: Instance, snapshot, residual, new: Solution, path: s
             label = f"{mach.name}: unavailable at {snapshot.at:.0f} s after {len(s.done)} lines" + (
                 f" (line {s.dropped} back to the pool)" if s.dropped is not None else "")
         handles.append(ax.plot([], [], color=colour, lw=2.5, label=label)[0])
+        n_refills += drawn
+    _refill_handle(ax, handles, n_refills)
     handles.append(ax.plot([], [], color="grey", lw=4.5, alpha=0.4, label="done (by T)")[0])
     handles.append(ax.plot([], [], color="grey", lw=5.0, ls=(0, (2, 1.2)), alpha=0.8, label="committed")[0])
     handles.append(ax.plot([], [], color="grey", lw=2.4, label="new plan")[0])

@@ -43,3 +43,67 @@ def test_render_a_plan_from_and_to_yards(tmp_path):
     out = tmp_path / "yards.png"
     render(inst, Solution([[(1, 0), (2, 1), (3, 0)], [(4, 1), (5, 0), (6, 1)]]), out)
     assert out.read_bytes()[:4] == b"\x89PNG" and out.stat().st_size > 10_000
+
+
+# -- capacity: refill stops drawn ----------------------------------------------------------------------
+def _capture(monkeypatch):
+    """Keep the axes that render draws (its _finish still writes the figure)."""
+    from instances.plotting import render as mod
+
+    got = []
+    real = mod._finish
+
+    def keep(fig, ax, *a, **k):
+        got.append((ax, [h.get_label() for h in a[0]]))
+        return real(fig, ax, *a, **k)
+
+    monkeypatch.setattr(mod, "_finish", keep)
+    return got
+
+
+def _stops_drawn(ax):
+    from instances.plotting.render import DETOUR_GID, REFILL_GID
+
+    marks = [c for c in ax.collections if c.get_gid() == REFILL_GID]
+    labels = [t.get_text() for t in ax.texts if t.get_gid() == REFILL_GID]
+    detours = [ln for ln in ax.lines if ln.get_gid() == DETOUR_GID]
+    return marks, labels, detours
+
+
+def _sprayed():
+    from instances.plans.construct import start_plan
+    from instances.plans.refill import refill_plan
+
+    inst = generate_instance(fields=2, machines=2, seed=1, preset="sprayer", capacity=300)
+    return inst, refill_plan(inst, Solution(start_plan(inst.without_capacity(), "time")), "time")
+
+
+def test_render_draws_each_refill_stop_with_its_detour_and_number(tmp_path, monkeypatch):
+    got = _capture(monkeypatch)
+    inst, plan = _sprayed()
+    render(inst, plan, tmp_path / "plan.png")
+    ax, legend = got[-1]
+    marks, labels, detours = _stops_drawn(ax)
+    assert len(marks) == plan.n_stops >= 2 and len(detours) == 2 * plan.n_stops
+    want = [f"{inst.machines[k].name}.{n}" for k in range(inst.n_machines) for n in range(1, len(plan.stops(k)) + 1)]
+    assert labels == want
+    assert f"refill stop (machine.n): {plan.n_stops}" in legend
+    render(inst.without_capacity(), plan.replace(refills=()), tmp_path / "plain.png")
+    assert _stops_drawn(got[-1][0]) == ([], [], [])
+
+
+def test_render_replan_draws_the_stops_before_and_after_T(tmp_path, monkeypatch):
+    from instances.evaluate import evaluate
+    from instances.plans.residual import carry_over, residual_instance, simulate
+    from instances.plotting.render import render_replan
+
+    got = _capture(monkeypatch)
+    inst, plan = _sprayed()
+    T = 0.5 * evaluate(inst, plan).makespan
+    snap = simulate(inst, plan, T)
+    res = residual_instance(inst, snap)
+    new = carry_over(inst, snap, res, "time")
+    render_replan(inst, snap, res, new, tmp_path / "replan.png")
+    marks, labels, detours = _stops_drawn(got[-1][0])
+    before = sum(len(s.refills) for s in snap.machines)
+    assert before >= 1 and len(marks) == before + new.n_stops and len(detours) == 2 * len(marks)
