@@ -58,7 +58,7 @@ import numpy as np
 
 from instances.errors import EdvrpError
 from instances.instance import Instance
-from instances.stopping import Deadline
+from instances.stopping import Deadline, DeadlineReached, hard_stop
 from models.highs import configured_highs, run
 from models.makespan.pricing import EXACT, FULL, Pricer, PricingOutcome, PricingParams, Route
 
@@ -513,6 +513,30 @@ class ColgenAtHorizon:
     def _forbidden(self, k: int) -> np.ndarray | None:
         return None if self.forbidden is None else self.forbidden[k]
 
+    def _stoppable(self, pricing, *args, grid: np.ndarray | None = None, **kwargs) -> PricingOutcome:
+        """``pricing(*args, grid=grid, **kwargs)`` (the pricer's ``price`` or ``relaxed``) stopped at this T's
+        deadline wherever it is: its set-up (the zero-prize closure, a numpy loop over the lines: seconds at
+        700 lines) polls no clock, and ran the column generation seconds past its time. A stopped pricing found
+        nothing and proved nothing (an inexact outcome without routes: no bound is claimed from it); it only
+        touches the pricer's ng-neighbourhoods and rates, which any partial update leaves valid.
+
+        From :data:`models.bounds.TIMED_FROM_LINES` lines only, as the toolkit's other timers: below, the
+        set-up takes milliseconds, and a timer landing in numba's first loading of the compiled kernels (a
+        SystemError caused by the stop) would leave them to be loaded again."""
+        from models.bounds import timed
+
+        d = self.deadline
+        stopped = PricingOutcome(0.0, [], False, 0, 0, None if grid is None else np.full(len(grid), -1.0))
+        try:
+            with hard_stop(d, isinstance(d, Deadline) and timed(self.master.instance)):
+                return pricing(*args, grid=grid, **kwargs)
+        except DeadlineReached:
+            return stopped
+        except SystemError as exc:  # the stop raised inside a compiled kernel's call
+            if isinstance(exc.__cause__, DeadlineReached):
+                return stopped
+            raise
+
     def run(self) -> HorizonOutcome:
         """Iterate until T is settled or the time is out (:data:`HorizonOutcome`)."""
         self._warm_start()
@@ -666,8 +690,9 @@ class ColgenAtHorizon:
             fed = 0
             for j in range(M):
                 k = (self.state.rot + j) % M
-                out = self.pricer.price(k, duals[0], float(duals[1][k]), self.T, FULL, self._forbidden(k),
-                                        max_seconds=self.policy.heuristic_share * self.deadline.remaining())
+                out = self._stoppable(self.pricer.price, k, duals[0], float(duals[1][k]), self.T, FULL,
+                                      self._forbidden(k),
+                                      max_seconds=self.policy.heuristic_share * self.deadline.remaining())
                 got = _feed(self.master, out.routes, pi, float(sigma[k]))
                 new += got
                 fed += got > 0
@@ -684,8 +709,8 @@ class ColgenAtHorizon:
         self.state.deep_done = True
         new = 0
         for k in range(self.master.M):
-            out = self.pricer.price(k, pi, float(sigma[k]), self.T, FULL, self._forbidden(k),
-                                    max_seconds=self.policy.heuristic_share * self.deadline.remaining(),
+            out = self._stoppable(self.pricer.price, k, pi, float(sigma[k]), self.T, FULL, self._forbidden(k),
+                                  max_seconds=self.policy.heuristic_share * self.deadline.remaining(),
                                     label_cap=self.policy.deep_cap * self.pricer.params.heuristic_label_cap)
             new += _feed(self.master, out.routes, pi, float(sigma[k]))
         log.debug("T=%.6g: stalled, the thorough heuristic gave %d columns", self.T, new)
@@ -748,7 +773,7 @@ class ColgenAtHorizon:
         precise = False
         w0 = time.perf_counter()
         if self.params.qroute and (k in c.overflowed or periodic) and not final:
-            out = pricer.relaxed(k, pi, thr, self.T, fk, grid=grid)
+            out = self._stoppable(pricer.relaxed, k, pi, thr, self.T, fk, grid=grid)
             c.relaxed += 1
         w1 = time.perf_counter()
         # ... and a labelling that overflowed at this T is tried again once the relaxation is close to the
@@ -759,8 +784,8 @@ class ColgenAtHorizon:
                                             and (k not in self.state.ng_failed or close or final)):
             # the completion table only for machines whose labelling has overflowed (elsewhere it costs more
             # than it saves)
-            ng = pricer.price(k, pi, thr, self.T, EXACT, fk, max_seconds=share * left.remaining(), grid=grid,
-                              completion=k in c.overflowed or final)
+            ng = self._stoppable(pricer.price, k, pi, thr, self.T, EXACT, fk, max_seconds=share * left.remaining(),
+                                 grid=grid, completion=k in c.overflowed or final)
             c.max_labels = max(c.max_labels, ng.labels)
             log.debug("T=%.6g machine %d: relaxed %.2f s, labelling %.2f s (%s, %d labels)", self.T, k, w1 - w0,
                       time.perf_counter() - w1, "overflow" if not ng.exact else "ran out" if ng.ran_out else "exact",
@@ -769,7 +794,7 @@ class ColgenAtHorizon:
                 c.overflowed.add(k)
                 self.state.ng_failed.add(k)
                 if out is None and self.params.qroute and not self.deadline.expired():
-                    out = pricer.relaxed(k, pi, thr, self.T, fk, grid=grid)
+                    out = self._stoppable(pricer.relaxed, k, pi, thr, self.T, fk, grid=grid)
                     c.relaxed += 1
             precise = ng.exact and not ng.ran_out
             if ng.exact and out is not None and out.exact:

@@ -96,3 +96,99 @@ def test_process_start_is_the_console_scripts_origin():
     age = process_age()
     assert age is not None
     assert abs(cli_module.STARTED - (time.perf_counter() - age)) < 0.05
+
+
+def test_a_stopped_hard_stop_disarms_its_timer_and_a_late_signal_does_not_raise():
+    """The timer stops the block; afterwards no timer is armed, the handler before it is back, and the block's
+    handler called late (a signal delivered while the clean-up runs) returns quietly instead of raising."""
+    import signal
+
+    from instances.stopping import Deadline, DeadlineReached, hard_stop
+
+    before = signal.getsignal(signal.SIGALRM)
+    seen = []
+    with pytest.raises(DeadlineReached), hard_stop(Deadline(3600.0)):
+        seen.append(signal.getsignal(signal.SIGALRM))
+        signal.setitimer(signal.ITIMER_REAL, 1e-6)  # the deadline "passes" now
+        time.sleep(1.0)
+    assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
+    assert signal.getsignal(signal.SIGALRM) is before
+    assert seen[0](signal.SIGALRM, None) is None
+    assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)  # nor re-armed
+
+
+def test_a_pricing_stopped_by_the_deadline_found_nothing_and_proved_nothing(hand, monkeypatch):
+    """The column generation's pricing runs under its T's deadline: past it, an inexact outcome with no routes
+    (no bound is claimed from it), and the makespan bound stays a bound with its plan the start."""
+    import numpy as np
+
+    from instances.stopping import Deadline
+    from models.makespan.bounds import makespan_bound
+    from models.makespan.colgen import ColgenAtHorizon, MakespanLP, _Counters
+    from models.makespan.pricing import EXACT
+
+    monkeypatch.setattr("models.bounds.TIMED_FROM_LINES", 0)  # the timer from 120 lines: here too
+    lp = MakespanLP(hand)
+    T = 1e9
+    at = ColgenAtHorizon(T, lp.master, lp.pricer, lp.params, Deadline(0.0), _Counters())
+    pi = np.ones(hand.n_lines)
+    grid = np.array([T])
+    out = at._stoppable(lp.pricer.price, 0, pi, 0.0, T, EXACT, None, grid=grid)
+    assert not out.exact and out.routes == [] and out.front.tolist() == [-1.0]
+    # with time the same pricing is exact and finds routes
+    live = ColgenAtHorizon(T, lp.master, lp.pricer, lp.params, Deadline(60.0), _Counters())
+    ok = live._stoppable(lp.pricer.price, 0, pi, 0.0, T, EXACT, None, grid=grid)
+    assert ok.exact and ok.routes
+    # the whole bound with no time left: still a bound (at most the optimum), its plan the start
+    from models.brute import solve_brute
+
+    opt = solve_brute(hand, "time").value
+    res = makespan_bound(hand, Deadline(0.0))
+    assert res.bound is not None and res.bound <= opt * (1 + 1e-9) and res.value >= opt * (1 - 1e-9)
+
+
+def test_routing_returns_its_start_when_the_model_cannot_be_built_in_the_time_left(monkeypatch):
+    """A model whose (estimated) build takes more than half the time left is not started: the start plan,
+    status feasible (the search never ran: nothing is claimed), and a warm start is kept when it is the better."""
+    import numpy as np
+
+    import models.routing as routing
+    from instances.generate.random_matrix import random_matrix_instance
+    from instances.plans.construct import start_plan
+    from instances.result import Status
+    from instances.solution import Solution
+    from instances.stopping import Deadline
+    from instances.validate import validate
+
+    inst = random_matrix_instance(np.random.default_rng(3), 8, 2)
+    monkeypatch.setattr("models.bounds.TIMED_FROM_LINES", 0)
+    monkeypatch.setattr(routing, "BUILD_S_PER_ENTRY", 1.0)  # 17 x 17 x 3 entries: 867 s estimated
+    assert routing.build_seconds(inst, "time") == pytest.approx(17 * 17 * 3)
+    res = routing.solve_routing(inst, "time", deadline=Deadline(60.0))
+    validate(inst, res.solution)
+    assert res.status is Status.FEASIBLE and res.stats.routing_status == "NOT_STARTED"
+    assert res.solution.routes == routing.makespan_start(inst).routes
+    own = Solution(tuple(tuple(r) for r in start_plan(inst, "fuel")))
+    warm = Solution(((), tuple((p, 0) for p in range(1, 9))))  # one machine does all: worse than its own
+    res = routing.solve_routing(inst, "fuel", deadline=Deadline(60.0), warm_start=warm)
+    assert res.stats.routing_status == "NOT_STARTED" and res.stats.start == "greedy"
+    assert res.value == pytest.approx(evaluate(inst, own).value("fuel"))
+    assert res.value < evaluate(inst, warm).value("fuel")
+    # with the time the estimate needs, the search runs
+    monkeypatch.setattr(routing, "BUILD_S_PER_ENTRY", 1e-9)
+    res = routing.solve_routing(inst, "time", deadline=Deadline(0.5))
+    assert res.stats.routing_status not in ("NOT_STARTED", "NOT_BUILT")
+
+
+def test_routing_does_not_start_a_matrix_the_time_left_cannot_cover(monkeypatch):
+    import numpy as np
+
+    import models.routing as routing
+    from instances.generate.random_matrix import random_matrix_instance
+    from instances.stopping import Deadline, DeadlineReached
+
+    inst = random_matrix_instance(np.random.default_rng(3), 8, 2)
+    monkeypatch.setattr(routing, "BUILD_S_PER_ENTRY", 1.0)
+    with pytest.raises(DeadlineReached, match="17 x 17 matrix"):
+        routing.build_model(inst, "distance", deadline=Deadline(60.0))
+    assert routing.build_model(inst, "distance", deadline=Deadline()).routing is not None  # no limit: built
