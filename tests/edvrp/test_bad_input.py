@@ -640,7 +640,7 @@ OUTPUT_TARGETS = [
     ("render -o", ["render", F, S, "-o", OUT], ".png", "PNG"),
     ("render --replan -o", ["render", F, S, "--replan", REPLAN["new"], "--residual", REPLAN["residual"],
                             "--at", REPLAN["at"], "-o", OUT], ".png", "PNG"),
-    ("import carp -o", ["import", "carp", C, "--machines", "2", "-o", OUT], ".json", "edvrp-matrix/1"),
+    ("import carp -o", ["import", "carp", C, "--machines", "2", "-o", OUT], ".json", "edvrp-matrix/2"),
     ("import geojson -o", ["import", "geojson", G, "--swath-width", "12", "--metric", "-o", OUT], ".json",
      "edvrp-instance/1"),
 ]

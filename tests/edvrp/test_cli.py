@@ -694,9 +694,9 @@ def test_import_carp_writes_matrix(tmp_path: Path, cli) -> None:
     code, stdout, _ = cli("import", "carp", CARP / "gdb1.dat", "--machines", "3", "-o", out)
     assert code == 0 and "22 lines" in stdout
     raw = read_json(out)
-    assert raw["format"] == "edvrp-matrix/1" and raw["passable_lines"] is True
+    assert raw["format"] == "edvrp-matrix/2" and raw["passable_lines"] is True  # demands and capacity kept
     inst = load_instance(out)
-    assert inst.n_machines == 3 and inst.n_lines == 22
+    assert inst.n_machines == 3 and inst.n_lines == 22 and inst.capacitated
     np.testing.assert_array_equal(inst.distance, read_carp(CARP / "gdb1.dat").distance)
 
 
