@@ -14,7 +14,9 @@ on two instances: the bundled default farm, and a random 2000-line, 20-machine m
 :func:`heuristics.simple.simple_plan`. Each row gives the largest wall time of ``--runs`` runs,
 its margin to the limit (the promise: at most limit + 0.25 s), the exit codes, the largest
 ``runtime_s`` the command reported (it must be the wall time from the command's start) and the
-peak RSS of the process. The machine is shared: the load average is printed with the table.
+peak RSS of the process (measured by a small launcher process: a child of the benchmark itself,
+which holds the 2000-line matrix while preparing it, inherited its peak RSS, 5 GB, as its own).
+The machine is shared: the load average is printed with the table.
 """
 
 from __future__ import annotations
@@ -25,7 +27,6 @@ import os
 import subprocess
 import sys
 import tempfile
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -51,15 +52,28 @@ def _edvrp() -> str:
     return str(script) if script.exists() else "edvrp"
 
 
+#: a small process that starts the command and reports its wall time, exit code and peak RSS: a child
+#: forked from this (large) process would inherit its high-water RSS as its own ``ru_maxrss``
+_LAUNCH = """import os, sys, time
+t = time.perf_counter()
+pid = os.fork()
+if pid == 0:
+    os.execvp(sys.argv[2], sys.argv[2:])
+_, status, usage = os.wait4(pid, 0)
+wall = time.perf_counter() - t
+with open(sys.argv[1], "w") as f:
+    f.write(f"{wall} {os.waitstatus_to_exitcode(status)} {usage.ru_maxrss}")
+"""
+
+
 def run_once(argv: list[str], cwd: Path) -> Run:
-    """Run ``argv`` in a new process: wall time, exit code, reported ``runtime_s`` and peak RSS
-    (``os.wait4`` gives this child's own rusage)."""
-    t0 = time.perf_counter()
-    with tempfile.TemporaryFile() as out:
-        proc = subprocess.Popen(argv, cwd=cwd, stdout=out, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL)
-        _, status, usage = os.wait4(proc.pid, 0)
-        wall = time.perf_counter() - t0
-        proc.returncode = os.waitstatus_to_exitcode(status)
+    """Run ``argv`` in a new process: wall time (from its fork to its end), exit code, reported ``runtime_s``
+    and peak RSS (``os.wait4`` on it, in a small launcher process: see :data:`_LAUNCH`)."""
+    with tempfile.TemporaryFile() as out, tempfile.NamedTemporaryFile("r", suffix=".txt") as report:
+        subprocess.run([sys.executable, "-c", _LAUNCH, report.name, *argv], cwd=cwd, stdout=out,
+                       stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL, check=False)
+        wall_s, code_s, rss_s = Path(report.name).read_text().split()
+        wall, code, maxrss = float(wall_s), int(code_s), float(rss_s)
         out.seek(0)
         text = out.read()
     runtime = None
@@ -71,7 +85,7 @@ def run_once(argv: list[str], cwd: Path) -> Run:
                 runtime = doc["result"].get("runtime_s")
     except ValueError:
         pass
-    return Run(wall, proc.returncode, runtime, usage.ru_maxrss / 1024.0)
+    return Run(wall, code, runtime, maxrss / 1024.0)
 
 
 @dataclass(frozen=True)
