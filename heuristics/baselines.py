@@ -8,6 +8,10 @@ gives it 1 s; for reproducible experiments the budget is a number of plans
 The variants are OGA with some "ordered" operators switched off:
 GA-no-order (neither intra-group sorting nor the greedy path), OGA-greedy
 (greedy path only) and OGA-sort (sorting only).
+
+On a capacitated instance a random plan is decoded as OGA decodes a
+chromosome: each route's refill stops placed by the refill programme for its
+order and entrances (:func:`heuristics.fasteval.decoded_solution`), scored with them.
 """
 
 from __future__ import annotations
@@ -16,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from heuristics.chromosome import random_population, to_solution
-from heuristics.fasteval import population_objective
+from heuristics.chromosome import random_population
+from heuristics.fasteval import decoded_solution, population_objective
 from heuristics.oga import OGAStats, solve_oga
 from heuristics.params import VARIANTS, OGAParams, RandParams
 from instances.errors import EdvrpError
@@ -66,7 +70,7 @@ def solve_rand(instance: Instance, objective: str, params: RandParams | None = N
         lines, ent, cuts = random_population(rng, n, L, M)
         vals = population_objective(instance, lines, ent, cuts, objective)
         i = int(np.argmin(vals))
-        if vals[i] < best_val:
+        if best is None or vals[i] < best_val:
             best_val, best = float(vals[i]), (lines[i], ent[i], cuts[i])
         done += n
         if plans is not None and done >= plans:
@@ -74,7 +78,7 @@ def solve_rand(instance: Instance, objective: str, params: RandParams | None = N
         if deadline.expired():
             break
     status = Status.FEASIBLE if plans is not None and done >= plans else stopped_status(deadline, Status.FEASIBLE)
-    return Result.of(instance, to_solution(*best), objective, status=status, method="rand",
+    return Result.of(instance, decoded_solution(instance, objective, *best), objective, status=status, method="rand",
                      runtime_s=deadline.elapsed(), seed=seed, stats=RandStats(done))
 
 

@@ -12,15 +12,24 @@ at a machine's first position; the depot, 0, in the paper's case) and the last
 position of a machine adds ``D[leave_j, end_k]``; an empty machine idles
 :attr:`~instances.instance.Instance.empty_idle` and every machine's time starts
 at its ready time. The paper's case keeps its original, cheaper path.
+
+On a capacitated instance a chromosome is decoded with its refill stops
+placed by the refill programme (:func:`instances.plans.refill.place_refills`
+for its fixed order and entrances, an extension of the paper's decoding): its
+score is the value of :func:`decoded_solution`, computed by the compiled
+:func:`heuristics.kernels.objective_rows_cap` (plain Python without numba).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from heuristics.chromosome import bounds, machine_of, take
+from heuristics import kernels
+from heuristics.chromosome import bounds, machine_of, take, to_solution
 from instances.instance import Instance
 from instances.objectives import objective_index
+from instances.plans.refill import refill_plan
+from instances.solution import Solution
 
 
 def population_values(instance: Instance, lines: np.ndarray, ent: np.ndarray,
@@ -35,6 +44,8 @@ def population_objective(instance: Instance, lines: np.ndarray, ent: np.ndarray,
                          ) -> np.ndarray:
     """One objective of P chromosomes as a (P,) array (``mach``: machine_of(cuts), if known)."""
     which = objective_index(objective)
+    if instance.capacitated:
+        return capacitated_objective(instance, lines, ent, cuts, which)
     if not instance.paper_case:
         return _placed_objective(instance, lines, ent, cuts, which, mach)
     P, L = lines.shape
@@ -107,3 +118,23 @@ def _placed_objective(instance: Instance, lines: np.ndarray, ent: np.ndarray, cu
     if which == 1:
         return (instance.ready_s + t_idle + t_work).max(axis=1)
     return (t_idle * instance.idle_fuel + t_work * instance.work_fuel).sum(axis=1)
+
+
+def capacitated_objective(instance: Instance, lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray,
+                          which: int) -> np.ndarray:
+    """One objective (index ``which``) of P chromosomes on a capacitated instance, each route with its
+    optimal refill stops for its order and entrances (inf where a route exceeds its machine's capacity
+    at some line)."""
+    args = (instance.flat_distance, instance.line_length, instance.idle_speed, instance.work_speed,
+            instance.idle_fuel, instance.work_fuel, *kernels.placement(instance), *kernels.capacity_args(instance))
+    return kernels.objective_rows_cap(np.ascontiguousarray(lines, dtype=np.int64),
+                                      np.ascontiguousarray(ent, dtype=np.int64),
+                                      np.ascontiguousarray(cuts, dtype=np.int64), *args, which)
+
+
+def decoded_solution(instance: Instance, objective: str, lines: np.ndarray, ent: np.ndarray,
+                     cuts: np.ndarray) -> Solution:
+    """One chromosome (1-D arrays) as a plan; on a capacitated instance with its optimal refill stops for
+    the chromosome's order and entrances (what :func:`capacitated_objective` scores)."""
+    plan = to_solution(lines, ent, cuts)
+    return refill_plan(instance, plan, objective, free_entrances=False)

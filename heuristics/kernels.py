@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from heuristics.memetic_kernels import refill_end, refill_scan
 from instances import compiled
 from instances.compiled import jit
 
@@ -241,6 +242,66 @@ def objective_rows(lines, ent, cuts, D, length, idle_speed, work_speed, idle_fue
                     total += ti * idle_fuel[k] + tw * work_fuel[k]
         vals[p] = total
     return vals
+
+
+@jit
+def objective_rows_cap(lines, ent, cuts, D, length, idle_speed, work_speed, idle_fuel, work_fuel, start, end,
+                       ready, empty, capacity, start_load, refill_time, demand, sites,
+                       which):  # pragma: no cover - compiled
+    r""":func:`objective_rows` on a capacitated instance: every route with its optimal refill stops for
+    its fixed order and entrances (the refill programme :func:`heuristics.memetic_kernels.refill_scan`,
+    twin of :func:`instances.plans.refill.place_refills` with ``free_entrances=False``).
+
+    Machine k's route costs :math:`\alpha_k s + \beta_k n` (idle metres with the
+    detours, stops) with the weights of :func:`instances.plans.refill.route_weights`;
+    its time adds the ready time and the work, its fuel the work's fuel. A row
+    whose route does not fit a machine's capacity scores inf.
+    """
+    P, L = lines.shape
+    M = cuts.shape[1] + 1
+    vals = np.empty(P)
+    W = np.empty((L + 1, 6))
+    for p in range(P):
+        total = 0.0
+        for k in range(M):
+            s = 0 if k == 0 else cuts[p, k - 1]
+            e = L if k == M - 1 else cuts[p, k]
+            if e <= s:
+                c = empty[k] if which == 0 else empty[k] / idle_speed[k] * (1.0 if which == 1 else idle_fuel[k])
+                work = 0.0
+            else:
+                if which == 0:
+                    al = 1.0
+                    ga = 0.0
+                elif which == 1:
+                    al = 1.0 / idle_speed[k]
+                    ga = refill_time[k]
+                else:
+                    al = idle_fuel[k] / idle_speed[k]
+                    ga = 0.0
+                refill_scan(lines, p, s, e - s, True, ent, D, sites, demand, capacity[k], start_load[k], al, ga,
+                            start[k] // 2, W)
+                c = refill_end(lines, p, s, e - s, D, al, end[k] // 2, W)
+                work = 0.0
+                for j in range(s, e):
+                    work += length[lines[p, j]]
+            if which == 0:
+                total += c
+            elif which == 1:
+                total = max(total, ready[k] + c + work / work_speed[k])
+            else:
+                total += c + work / work_speed[k] * work_fuel[k]
+        vals[p] = total
+    return vals
+
+
+def capacity_args(instance) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(capacity, start load, refill time, demand, sites) arrays of :func:`objective_rows_cap`."""
+    return (np.ascontiguousarray(instance.capacity, dtype=np.float64),
+            np.ascontiguousarray(instance.start_load, dtype=np.float64),
+            np.ascontiguousarray(instance.refill_time, dtype=np.float64),
+            np.ascontiguousarray(instance.demand, dtype=np.float64),
+            np.ascontiguousarray(instance.sites, dtype=np.int64))
 
 
 def placement(instance) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -39,6 +39,24 @@ Vidal 2017; the min-max mTSP hybrid GA with a DP split, Mahmoudinazlou & Kwon
    removed down to ``population``; after ``max_no_improve`` offspring without
    a new best, the population restarts around the best plan.
 
+**Capacity** (HGS-CARP's loads in the split and in the local search, Vidal
+2017). On a capacitated instance every route is priced with its optimal refill
+stops and entrances, the programme of :mod:`instances.plans.refill` compiled
+as :func:`heuristics.memetic_kernels.refill_scan`: the split's piece costs are
+that programme (one prefix scan per piece start prices every piece, O(n^2 T)
+for trips of at most T lines, :func:`~heuristics.memetic_kernels.split_types_cap`);
+in the local search each move is first scored without stops in O(1) against
+the routes' costs *with* stops (a lower bound when the legs through a site are
+never shorter than the direct ones: a filter), and a move that passes is priced
+exactly by re-running the programme on the routes it touches (load is the
+programme's segment attribute, the stops and entrances optimal together), and
+applied only if that improves. Machines of different capacity, start load or
+stop time are different types. The plan is built by
+:func:`instances.plans.refill.refill_plan` (the same programme), so it carries
+its stops and its value is the one the search priced. Penalised excess load
+(HGS's other option) would price routes without their detours, which here
+are part of every objective, so it is not used.
+
 Stopping: ``params.iterations`` offspring (reproducible), the
 :class:`~instances.stopping.Deadline` (polled between local-search chunks of
 ``CHUNK`` move evaluations, well under 0.1 s each), or an interrupt. The same
@@ -74,6 +92,7 @@ from instances.evaluate import evaluate
 from instances.instance import Instance
 from instances.objectives import parse_objective
 from instances.plans.construct import nearest_tour
+from instances.plans.refill import refill_plan
 from instances.plans.split import machine_types, machine_weights, split_pieces
 from instances.result import Result, Status, stopped_status
 from instances.solution import Solution
@@ -163,6 +182,11 @@ def load_kernels(K=mk) -> None:
     pieces, _ = K.split_types(tour, D, length, alpha, beta, off, em, node, np.array([[0, 1]], np.int64),
                               np.array([2], np.int64), True)
     K.split_order(tour, D, length, alpha, beta, off, em, node, np.arange(M, dtype=np.int64), False)
+    cap = (np.full(M, 2.0), np.zeros(M), np.zeros(M), np.r_[0.0, np.ones(L)], np.zeros(1, np.int64))
+    K.split_types_cap(tour, D, length, alpha, beta, off, em, node, *cap, np.array([[0, 1]], np.int64),
+                      np.array([2], np.int64), True)
+    K.split_order_cap(tour, D, length, alpha, beta, off, em, node, *cap, np.arange(M, dtype=np.int64), False)
+    K.refill_cost(tour, tour, False, D, cap[4], cap[3], 2.0, 0.0, 1.0, 0.0, 0, 0)
     S, WS = K.new_state(L, M, D, length, alpha, beta, np.arange(-1, L, dtype=np.int64), off, em, node)
     K.load_routes(pieces, tour, S)
     K.update_route(0, S)
@@ -196,7 +220,7 @@ def _numpy_plan(instance: Instance, objective: str) -> Solution:
     routes = [()] * instance.n_machines
     for k, (a, b) in pieces.items():
         routes[k] = tuple(optimal_entrances(instance, tour[a:b], k)[0])
-    return Solution(tuple(routes))
+    return refill_plan(instance, Solution(tuple(routes)), objective)
 
 
 @dataclass(frozen=True)
@@ -219,6 +243,24 @@ class KernelMachines:
     counts: np.ndarray
 
 
+def stop_cost(instance: Instance, objective: str) -> np.ndarray:
+    r"""(M,) cost of one refill stop in the kernels' machine cost: :math:`\tau_k` for the makespan, else 0
+    (detours are idle metres; a stopped machine burns no fuel)."""
+    if instance.capacitated and parse_objective(objective) == "time":
+        return np.array(instance.refill_time, float)
+    return np.zeros(instance.n_machines)
+
+
+def capacity_columns(instance: Instance, objective: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(capacity, start load, stop cost) per machine: what else two machines must share to be
+    interchangeable on a capacitated instance (constant columns otherwise)."""
+    if not instance.capacitated:
+        M = instance.n_machines
+        return np.full(M, np.inf), np.zeros(M), np.zeros(M)
+    return (np.array(instance.capacity, float), np.array(instance.start_load, float),
+            stop_cost(instance, objective))
+
+
 def kernel_machines(instance: Instance, objective: str) -> KernelMachines:
     """The per-machine arrays of the kernels for ``objective`` (see :class:`KernelMachines`)."""
     objective = parse_objective(objective)
@@ -226,7 +268,8 @@ def kernel_machines(instance: Instance, objective: str) -> KernelMachines:
     alpha, beta = machine_weights(instance, objective)
     off = np.array(instance.ready_s, float) if objective == "time" else np.zeros(M)
     em = np.array(instance.empty_idle, float)
-    of, groups = machine_types(alpha, beta, off, em, instance.start_node, instance.end_node)
+    of, groups = machine_types(alpha, beta, off, em, instance.start_node, instance.end_node,
+                               *capacity_columns(instance, objective))
     node = np.stack([instance.start_node, instance.end_node, of], axis=1).astype(np.int64)
     members = np.full((len(groups), max(len(m) for m in groups)), -1, np.int64)
     for t, m in enumerate(groups):
@@ -272,16 +315,22 @@ class _Engine:
         self.is_max = objective == "time"
         # interpreted, the search differs from the compiled one only under a time limit (where the clock
         # decides anyway): shorter chunks between deadline polls and the numpy split (see split)
-        self.fast_interpreted = not K.AVAILABLE and deadline.time_limit is not None
+        self.fast_interpreted = not K.AVAILABLE and deadline.time_limit is not None and not instance.capacitated
         self.chunk = CHUNK_INTERPRETED if self.fast_interpreted else CHUNK
         # what building the final plan takes: stop this much before the deadline
         self.margin = (1e-2 if K.AVAILABLE else 2.5e-2) + 4e-5 * instance.n_lines
         km = kernel_machines(instance, objective)
         alpha, beta = km.alpha, km.beta
         self.alpha, self.beta = alpha, beta
+        self.capacitated = instance.capacitated
+        cap: dict = {}
+        if self.capacitated:
+            qcap, used, gamma = capacity_columns(instance, objective)
+            cap = dict(capacity=qcap, start_load=used, gamma=gamma, demand=np.array(instance.demand, float),
+                       sites=np.array(instance.sites, np.int64))
         self.S, self.WS = K.new_state(self.L, self.M, np.array(instance.flat_distance),
                                       np.array(instance.line_length), alpha, beta, instance.line_field,
-                                      km.off, km.em, km.node)
+                                      km.off, km.em, km.node, **cap)
         # first calls load a kernel from numba's cache (a few ms each): the one the final plan needs
         # is loaded now, so that it cannot delay the end past the deadline
         K.route_entrances(np.zeros(0, np.int64), self.S[mk.DIST], 0, 0)
@@ -321,9 +370,13 @@ class _Engine:
                 pieces[k] = ab
             return pieces, value
         if self.exact_split:
+            if self.capacitated:
+                return self.K.split_types_cap(tour, *mk.split_args_cap(S), self.members, self.counts, self.is_max)
             return self.K.split_types(tour, *mk.split_args(S), self.members, self.counts, self.is_max)
         if order is None:
             order = np.argsort(-self.inst.work_speed, kind="stable").astype(np.int64)
+        if self.capacitated:
+            return self.K.split_order_cap(tour, *mk.split_args_cap(S), order, self.is_max)
         return self.K.split_order(tour, *mk.split_args(S), order, self.is_max)
 
     def value(self) -> tuple[float, float]:
@@ -404,6 +457,9 @@ class _Engine:
         return _Individual(tour.astype(np.int64), routes, value, total, succ, pred, order)
 
     def solution(self, ind: _Individual) -> Solution:
+        if self.capacitated:  # each route's optimal refill stops and entrances (the programme the search priced)
+            return refill_plan(self.inst, Solution(tuple(tuple((int(p), 0) for p in r) for r in ind.routes)),
+                               self.objective)
         D, node = self.S[mk.DIST], self.S[mk.NODE]
         routes = []
         for k, lines in enumerate(ind.routes):

@@ -30,6 +30,12 @@ State of the local search (one route per machine, route r = machine r):
 * ``bst[r, i]``, ``ben[r, i]``: first and last position of the run of lines
   of one field (``lf``, the instance's ``line_field``) around position i.
 
+On a capacitated state (``S[CAPON]``) ``rc[r, COST]`` is route r's cost with
+its optimal refill stops (:func:`cap_cost`, the refill programme
+:func:`refill_scan`), while the vectors stay those without stops: the move
+scores they give are a filter, and :func:`stage` prices a move that passes it
+exactly before it is recorded.
+
 The tuple ``S`` holds these arrays at the slots named by module constants
 (``S[SEQ]``, ``S[VEC]``, ... ``S[NODE]``: :func:`new_state`), the tuple ``WS``
 the move workspace (``WS[PIECES]`` .. ``WS[MOVE]``: pieces, counters, the "last
@@ -134,7 +140,14 @@ LINE_FIELD = 18  #: (L+1,) int: field of each line ``lf`` (the instance's ``line
 OFF = 19         #: (M,) fixed cost of each machine (its ready time for the makespan, else 0)
 EM = 20          #: (M,) idle metres of each machine's empty route
 NODE = 21        #: (M, 3) int: ``node[k, START | END | TYPE]``
-STATE_SLOTS = 22
+CAPON = 22       #: (1,) int: 1 on a capacitated instance (route costs with their optimal refill stops)
+QCAP = 23        #: (M,) capacity Q_k (inf: unlimited)
+USED = 24        #: (M,) capacity already used at the start u_k
+GAMMA = 25       #: (M,) cost of one refill stop (tau_k for the makespan, else 0)
+DEMAND = 26      #: (L+1,) line demands q (q_0 = 0)
+SITES = 27       #: (n_sites,) int: refill site nodes (the depot 0 or yards)
+DPW = 28         #: (L+2, 6): the refill programme's workspace (:func:`refill_scan`)
+STATE_SLOTS = 29
 
 # Slots of the move workspace ``WS``: the staged move (:func:`stage`, :func:`apply_move`) and the
 # granular bookkeeping.
@@ -199,6 +212,185 @@ def route_entrances(lines, D, sn, en):  # pragma: no cover - compiled
         ent[i] = e
         e = back[i, e]
     return ent, idle
+
+
+# --------------------------------------------------------------------------- refill stops
+@_inline
+def site_leg(u, v, D, sites):  # pragma: no cover - compiled
+    """Shortest leg from flat node u to flat node v through a refill site (``R(u, v)`` of
+    :mod:`instances.plans.refill`)."""
+    best = INF
+    for t in range(sites.size):
+        w = 2 * sites[t]
+        c = D[u, w] + D[w, v]
+        if c < best:
+            best = c
+    return best
+
+
+@_hot
+def refill_scan(rows, row, lo, n, fixed, ent, D, sites, demand, cap, used, al, ga, sn, W):  # pragma: no cover
+    r"""The refill programme of :mod:`instances.plans.refill` over the lines ``rows[row, lo .. lo+n-1]``.
+
+    Compiled twin of :func:`instances.plans.refill.place_refills` (costs only):
+    fills ``W[j, 0:2]`` with :math:`H_j[b]` (least cost ``al`` idle + ``ga``
+    stops of the first j lines, a trip ending after line j driven in direction
+    b; j = 1..n) from machine start node ``sn`` with capacity ``cap`` (inf:
+    unlimited) and ``used`` of it taken at the start; ``W[i, 2:4]`` holds
+    :math:`E_i[a]`, ``W[0, 4:6]`` the start through a site (a part-loaded
+    machine). With ``fixed`` the entrances are ``ent[row, lo + i]`` (else free).
+    A prefix programme: :math:`H_j` does not depend on the lines after j, so
+    one scan prices every piece that starts at ``lo`` (:func:`refill_end`).
+    Work O(n T) for trips of at most T lines.
+    """
+    tol = cap * 1e-9 if cap < INF else 0.0
+    part = used > 0.0 and cap < INF
+    x0 = rows[row, lo]
+    for a in range(2):
+        W[0, 2 + a] = INF
+        W[0, 4 + a] = INF
+        if fixed and ent[row, lo] != a:
+            continue
+        W[0, 2 + a] = al * D[2 * sn, 2 * x0 + a]
+        if part:
+            W[0, 4 + a] = al * site_leg(2 * sn, 2 * x0 + a, D, sites) + ga
+    for j in range(1, n + 1):
+        h0 = INF
+        h1 = INF
+        load = 0.0
+        s00 = 0.0
+        s01 = INF
+        s10 = INF
+        s11 = 0.0
+        for i in range(j - 1, -1, -1):
+            u = rows[row, lo + i]
+            load += demand[u]
+            if load > cap + tol:
+                break
+            if i < j - 1:  # S_{i+1..j} = T(i, i+1) S_{i+2..j}
+                v = rows[row, lo + i + 1]
+                t00 = D[2 * u + 1, 2 * v]
+                t01 = D[2 * u + 1, 2 * v + 1]
+                t10 = D[2 * u, 2 * v]
+                t11 = D[2 * u, 2 * v + 1]
+                if fixed:
+                    if ent[row, lo + i] != 0:
+                        t00 = INF
+                        t01 = INF
+                    else:
+                        t10 = INF
+                        t11 = INF
+                    if ent[row, lo + i + 1] != 0:
+                        t00 = INF
+                        t10 = INF
+                    else:
+                        t01 = INF
+                        t11 = INF
+                n00 = min(t00 + s00, t01 + s10)
+                n01 = min(t00 + s01, t01 + s11)
+                n10 = min(t10 + s00, t11 + s10)
+                n11 = min(t10 + s01, t11 + s11)
+                s00, s01, s10, s11 = n00, n01, n10, n11
+            for src in range(2):  # the start of this trip: E_i, or at i = 0 through a site first
+                if src == 0:
+                    if i == 0 and not load <= cap - used + tol:
+                        continue
+                    e0 = W[i, 2]
+                    e1 = W[i, 3]
+                else:
+                    if i > 0 or not part:
+                        continue
+                    e0 = W[0, 4]
+                    e1 = W[0, 5]
+                if e0 < INF:
+                    c = e0 + al * s00
+                    if c < h0:
+                        h0 = c
+                    c = e0 + al * s01
+                    if c < h1:
+                        h1 = c
+                if e1 < INF:
+                    c = e1 + al * s10
+                    if c < h0:
+                        h0 = c
+                    c = e1 + al * s11
+                    if c < h1:
+                        h1 = c
+        W[j, 0] = h0
+        W[j, 1] = h1
+        if j < n:  # a stop after line j, into line j+1
+            x = rows[row, lo + j - 1]
+            y = rows[row, lo + j]
+            for a in range(2):
+                W[j, 2 + a] = INF
+                if fixed and ent[row, lo + j] != a:
+                    continue
+                best = INF
+                if h0 < INF:
+                    best = h0 + al * site_leg(2 * x + 1, 2 * y + a, D, sites) + ga
+                if h1 < INF:
+                    best = min(best, h1 + al * site_leg(2 * x, 2 * y + a, D, sites) + ga)
+                W[j, 2 + a] = best
+
+
+@_inline
+def refill_end(rows, row, lo, j, D, al, en, W):  # pragma: no cover - compiled
+    """Cost of the first j lines of a :func:`refill_scan` as a whole route, ending at node ``en``."""
+    x = rows[row, lo + j - 1]
+    return min(W[j, 0] + al * D[2 * x + 1, 2 * en], W[j, 1] + al * D[2 * x, 2 * en])
+
+
+@_jit
+def refill_cost(lines, ent, fixed, D, sites, demand, cap, used, al, ga, sn, en):  # pragma: no cover - compiled
+    """Least ``al`` idle + ``ga`` stops of the route ``lines`` with optimal refill stops (and entrances
+    unless ``fixed``): :func:`refill_scan` on one route, the value of
+    :func:`instances.plans.refill.place_refills` (inf when no placement fits)."""
+    n = lines.size
+    if n == 0:
+        return al * D[2 * sn, 2 * en]
+    W = np.empty((n + 1, 6))
+    rows = lines.reshape(1, n)
+    er = ent.reshape(1, n)
+    refill_scan(rows, 0, 0, n, fixed, er, D, sites, demand, cap, used, al, ga, sn, W)
+    return refill_end(rows, 0, 0, n, D, al, en, W)
+
+
+@_jit
+def refill_tables(tour, D, node, alpha, qcap, used, gamma, demand, sites, firsts):  # pragma: no cover
+    """Capacitated piece tables: ``tables[which[t], a, b]`` = least alpha idle + gamma stops of the piece
+    tour[a:b] for machine ``firsts[t]`` (its refill stops and entrances optimal; one table per distinct
+    start, end, capacity, start load and weights; diagonal 0: an empty piece is priced by the split)."""
+    n = tour.size
+    K = firsts.size
+    which = np.zeros(K, np.int64)
+    own = np.zeros(K, np.int64)
+    P = 0
+    for t in range(K):
+        k = firsts[t]
+        which[t] = -1
+        for t2 in range(t):
+            k2 = firsts[t2]
+            if (node[k2, START] == node[k, START] and node[k2, END] == node[k, END] and qcap[k2] == qcap[k]
+                    and used[k2] == used[k] and alpha[k2] == alpha[k] and gamma[k2] == gamma[k]):
+                which[t] = which[t2]
+                break
+        if which[t] < 0:
+            which[t] = P
+            own[P] = t
+            P += 1
+    tables = np.full((P, n + 1, n + 1), INF)
+    W = np.empty((n + 1, 6))
+    rows = tour.reshape(1, n)
+    for q in range(P):
+        k = firsts[own[q]]
+        for a in range(n + 1):
+            tables[q, a, a] = 0.0
+        for a in range(n):
+            refill_scan(rows, 0, a, n - a, False, rows, D, sites, demand, qcap[k], used[k], alpha[k], gamma[k],
+                        node[k, START], W)
+            for j in range(1, n - a + 1):
+                tables[q, a, a + j] = refill_end(rows, 0, a, j, D, alpha[k], node[k, END], W)
+    return tables, which
 
 
 # --------------------------------------------------------------------------- split
@@ -277,14 +469,30 @@ def split_types(tour, D, length, alpha, beta, off, em, node, members, counts, is
     Returns ``pieces`` (M, 2): machine k serves tour[pieces[k, 0]:pieces[k, 1]]
     (empty when equal), and the value.
     """
+    tables, which = piece_tables(tour, D, node, members[:, 0].copy())
+    return split_types_tables(tour, tables, which, alpha, length, alpha, beta, off, em, members, counts, is_max)
+
+
+@_jit
+def split_types_cap(tour, D, length, alpha, beta, off, em, node, qcap, used, gamma, demand, sites, members, counts,
+                    is_max):  # pragma: no cover - compiled
+    """:func:`split_types` on a capacitated instance: each piece costs ``off[k]`` + its optimal refill
+    programme (alpha idle with detours + gamma stops, :func:`refill_tables`) + ``beta[k]`` work."""
+    tables, which = refill_tables(tour, D, node, alpha, qcap, used, gamma, demand, sites, members[:, 0].copy())
+    return split_types_tables(tour, tables, which, np.ones(alpha.size), length, alpha, beta, off, em, members,
+                              counts, is_max)
+
+
+@_jit
+def split_types_tables(tour, tables, which, scale, length, alpha, beta, off, em, members, counts,
+                       is_max):  # pragma: no cover - compiled
+    """The type-count DP of :func:`split_types` on given piece tables: type t's piece tour[a:b] costs
+    ``off[k] + scale[k] tables[which[t], a, b] + beta[k] work`` (k its first member; ``scale`` is alpha
+    for idle tables, ones for cost tables)."""
     n = tour.size
     M = alpha.size
     T = counts.size
     pieces = np.zeros((M, 2), np.int64)
-    firsts = np.zeros(T, np.int64)
-    for t in range(T):
-        firsts[t] = members[t, 0]
-    tables, which = piece_tables(tour, D, node, firsts)
     W = np.zeros(n + 1)
     for i in range(n):
         W[i + 1] = W[i] + length[tour[i]]
@@ -304,6 +512,7 @@ def split_types(tour, D, length, alpha, beta, off, em, node, members, counts, is
             s2 = s + radix[t]
             k = members[t, 0]
             al = alpha[k]
+            sc = scale[k]
             be = beta[k]
             of = off[k]
             ce = of + al * em[k]
@@ -319,7 +528,7 @@ def split_types(tour, D, length, alpha, beta, off, em, node, members, counts, is
                     from_t[s2, a] = t
                     from_a[s2, a] = a
                 for b in range(a + 1, n + 1):
-                    c = of + al * idle[a, b] + be * (W[b] - W[a])
+                    c = of + sc * idle[a, b] + be * (W[b] - W[a])
                     v = max(fa, c) if is_max else fa + c
                     if v < f[s2, b]:
                         f[s2, b] = v
@@ -345,11 +554,25 @@ def split_types(tour, D, length, alpha, beta, off, em, node, members, counts, is
 def split_order(tour, D, length, alpha, beta, off, em, node, order, is_max):  # pragma: no cover - compiled
     """Exact split for one machine order (order[0] takes the first piece), O(M n^2); costs as in
     :func:`split_types`."""
+    tables, which = piece_tables(tour, D, node, order)
+    return split_order_tables(tour, tables, which, alpha, length, alpha, beta, off, em, order, is_max)
+
+
+@_jit
+def split_order_cap(tour, D, length, alpha, beta, off, em, node, qcap, used, gamma, demand, sites, order,
+                    is_max):  # pragma: no cover - compiled
+    """:func:`split_order` on a capacitated instance (piece costs as in :func:`split_types_cap`)."""
+    tables, which = refill_tables(tour, D, node, alpha, qcap, used, gamma, demand, sites, order)
+    return split_order_tables(tour, tables, which, np.ones(alpha.size), length, alpha, beta, off, em, order, is_max)
+
+
+@_jit
+def split_order_tables(tour, tables, which, scale, length, alpha, beta, off, em, order, is_max):  # pragma: no cover
+    """The one-order DP of :func:`split_order` on given piece tables (as :func:`split_types_tables`)."""
     n = tour.size
     M = alpha.size
     R = order.size
     pieces = np.zeros((M, 2), np.int64)
-    tables, which = piece_tables(tour, D, node, order)
     W = np.zeros(n + 1)
     for i in range(n):
         W[i + 1] = W[i] + length[tour[i]]
@@ -369,7 +592,7 @@ def split_order(tour, D, length, alpha, beta, off, em, node, order, is_max):  # 
             if fa == INF:
                 continue
             for b in range(a + 1, n + 1):
-                c = off[k] + alpha[k] * idle[a, b] + beta[k] * (W[b] - W[a])
+                c = off[k] + scale[k] * idle[a, b] + beta[k] * (W[b] - W[a])
                 v = max(fa, c) if is_max else fa + c
                 if v < g[b]:
                     g[b] = v
@@ -443,6 +666,8 @@ def update_route(r, S):  # pragma: no cover - compiled
     rc[r, IDLE] = V[PRE, r, n + 1, 0]
     rc[r, WORK] = wcum[r, n]
     rc[r, COST] = off[r] + alpha[r] * rc[r, IDLE] + beta[r] * rc[r, WORK]
+    if S[CAPON][0] == 1:  # with its optimal refill stops (the vectors below stay those without stops)
+        rc[r, COST] = cap_cost(seq, r, n, r, S)
     # optimal directions (back from the end) and the legs driven with them, forwards and backwards
     x = seq[r, n]
     z = 2 * seq[r, n + 1]
@@ -714,9 +939,53 @@ def apply_move(S, WS):  # pragma: no cover - compiled
             counter[MISMATCHES] += 1
 
 
+@_hot
+def cap_cost(rows, row, n, k, S):  # pragma: no cover - compiled
+    """Machine k's cost of the route ``rows[row, 1..n]`` with its optimal refill stops and entrances:
+    ``off[k]`` + the refill programme (alpha idle + gamma stops, :func:`refill_scan`) + beta work."""
+    if n == 0:
+        return S[OFF][k] + S[ALPHA][k] * S[EM][k]
+    length, node, W, D = S[LENGTH], S[NODE], S[DPW], S[DIST]
+    work = 0.0
+    for p in range(1, n + 1):
+        work += length[rows[row, p]]
+    al = S[ALPHA][k]
+    refill_scan(rows, row, 1, n, False, rows, D, S[SITES], S[DEMAND], S[QCAP][k], S[USED][k], al, S[GAMMA][k],
+                node[k, START], W)
+    return S[OFF][k] + refill_end(rows, row, 1, n, D, al, node[k, END], W) + S[BETA][k] * work
+
+
 @_inline
-def stage(WS, nr, flip, pred1, pred2, bound):  # pragma: no cover - compiled
-    """Record that the move described in ``P`` is to be applied (see :func:`apply_move`)."""
+def stage(S, WS, nr, flip, pred1, pred2, bound, old, cur, oth, is_max, eps):  # pragma: no cover - compiled
+    """Record that the move described in ``P`` is to be applied (see :func:`apply_move`); True when staged.
+
+    On a capacitated instance the move's routes are first priced exactly, each
+    with its optimal refill stops (:func:`cap_cost`: the refill programme re-run
+    on the routes the move touches), and the move is dropped (False) unless
+    those costs are accepted (:func:`accept` against ``old``, ``cur``, ``oth``).
+    The scores without stops that led here are a filter: with the triangle
+    inequality through the sites a route's cost without stops is a lower bound of
+    its cost with them, so a move the filter rejects cannot improve.
+    """
+    if S[CAPON][0] == 1:
+        P, cnt, rt, buf, seq = WS[PIECES], WS[N_PIECES], WS[ROUTES], S[BUF], S[SEQ]
+        m0 = build_route(P, 0, cnt[0], seq, buf, 0)
+        m1 = 0
+        if nr == 2:
+            m1 = build_route(P, 1, cnt[1], seq, buf, 1)
+            if flip:
+                pred1 = cap_cost(buf, 1, m1, rt[0], S)
+                pred2 = cap_cost(buf, 0, m0, rt[1], S)
+            else:
+                pred1 = cap_cost(buf, 0, m0, rt[0], S)
+                pred2 = cap_cost(buf, 1, m1, rt[1], S)
+        else:
+            pred1 = cap_cost(buf, 0, m0, rt[0], S)
+            pred2 = 0.0
+        S[COUNTER][EVALUATIONS] += m0 + m1
+        if not accept(pred1, pred2, old, cur, oth, is_max, eps):
+            return False
+        bound = 0
     WS[MOVE][MOVE_ROUTES] = nr
     WS[MOVE][MOVE_FLIP] = 1 if flip else 0
     WS[MOVE][MOVE_BOUND] = bound
@@ -761,7 +1030,7 @@ def try_relocate(r1, s, e, r2, g, cur, oth, S, WS, eps, is_max):  # pragma: no c
     setp(P, 1, 1, r1, s, e, brev)
     setp(P, 1, 2, r2, g + 1, n2, 0)
     cnt[1] = 3
-    return stage(WS, 2, fl == 1, p1, p2, bound)
+    return stage(S, WS, 2, fl == 1, p1, p2, bound, rc[r1, COST] + rc[r2, COST], cur, oth, is_max, eps)
 
 
 @_inline
@@ -807,7 +1076,7 @@ def try_swap(r1, s1, e1, r2, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: n
     setp(P, 1, 1, r1, s1, e1, rb)
     setp(P, 1, 2, r2, e2 + 1, n2, 0)
     cnt[1] = 3
-    return stage(WS, 2, fl == 1, p1, p2, 0)
+    return stage(S, WS, 2, fl == 1, p1, p2, 0, rc[r1, COST] + rc[r2, COST], cur, oth, is_max, eps)
 
 
 @_inline
@@ -851,7 +1120,7 @@ def try_move_intra(r, s, e, g, cur, oth, S, WS, eps, is_max):  # pragma: no cove
         setp(P, 0, 2, r, g + 1, s - 1, 0)
         setp(P, 0, 3, r, e + 1, n, 0)
     cnt[0] = 4
-    return stage(WS, 1, False, c, 0.0, bound)
+    return stage(S, WS, 1, False, c, 0.0, bound, rc[r, COST], cur, oth, is_max, eps)
 
 
 @_inline
@@ -888,7 +1157,7 @@ def try_swap_intra(r, s1, e1, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: 
     setp(P, 0, 3, r, s1, e1, ba)
     setp(P, 0, 4, r, e2 + 1, n, 0)
     cnt[0] = 5
-    return stage(WS, 1, False, c, 0.0, bound)
+    return stage(S, WS, 1, False, c, 0.0, bound, rc[r, COST], cur, oth, is_max, eps)
 
 
 @_inline
@@ -909,7 +1178,7 @@ def try_reverse(r, a, b, cur, oth, S, WS, eps, is_max):  # pragma: no cover - co
     setp(P, 0, 1, r, a, b, 1)
     setp(P, 0, 2, r, b + 1, rlen[r], 0)
     cnt[0] = 3
-    return stage(WS, 1, False, c, 0.0, bound)
+    return stage(S, WS, 1, False, c, 0.0, bound, rc[r, COST], cur, oth, is_max, eps)
 
 
 @_inline
@@ -1052,7 +1321,8 @@ def moves_inter(u, v, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compi
             setp(P, 1, 1, r2, 1, j - 1, 1)
         cnt[0] = 2
         cnt[1] = 2
-        return stage(WS, 2, fl == 1, p1, p2, 0)
+        if stage(S, WS, 2, fl == 1, p1, p2, 0, old, cur, oth, is_max, eps):
+            return True
     return False
 
 
@@ -1157,7 +1427,8 @@ def moves_empty(u, S, WS, eps, is_max):  # pragma: no cover - compiled
                 cnt[0] = 1
                 setp(P, 1, 0, r1, i + 1, n1, 1 if b1 < b0 else 0)
                 cnt[1] = 1
-                return stage(WS, 2, fl == 1, p1, p2, 0)
+                if stage(S, WS, 2, fl == 1, p1, p2, 0, rc[r1, COST] + rc[r2, COST], cur, oth, is_max, eps):
+                    return True
     return False
 
 
@@ -1219,7 +1490,8 @@ def swap_machines(S, WS, eps, is_max):  # pragma: no cover - compiled
                 setp(P, 1, 0, r2, 1, rlen[r2], 0)
                 cnt[0] = 1
                 cnt[1] = 1
-                return stage(WS, 2, True, c1, c2, 0)
+                if stage(S, WS, 2, True, c1, c2, 0, rc[r1, COST] + rc[r2, COST], cur, oth, is_max, eps):
+                    return True
     return False
 
 
@@ -1289,20 +1561,25 @@ def local_search(order, neigh, window, S, WS, eps, is_max, budget):  # pragma: n
 
 # --------------------------------------------------------------------------- set-up
 #: The kernels the search calls from Python (the others are compiled into them).
-ENTRY_POINTS = ("route_entrances", "piece_tables", "split_types", "split_order", "update_route", "load_routes",
-                "local_search")
+ENTRY_POINTS = ("route_entrances", "piece_tables", "split_types", "split_order", "split_types_cap",
+                "split_order_cap", "refill_cost", "update_route", "load_routes", "local_search")
 
 
 def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarray, beta: np.ndarray,
               line_field: np.ndarray | None = None, off: np.ndarray | None = None, em: np.ndarray | None = None,
-              node: np.ndarray | None = None):
+              node: np.ndarray | None = None, capacity: np.ndarray | None = None,
+              start_load: np.ndarray | None = None, gamma: np.ndarray | None = None,
+              demand: np.ndarray | None = None, sites: np.ndarray | None = None):
     """Fresh (empty) state tuple S and workspace tuple WS for L lines and M machines (slots: ``SEQ`` ..
-    ``NODE`` and ``PIECES`` .. ``MOVE``).
+    ``DPW`` and ``PIECES`` .. ``MOVE``).
 
     Per machine k: cost ``off[k] + alpha[k] idle + beta[k] work`` (default
     off 0), empty-route idle ``em[k]`` (default 0), ``node[k] = (start node,
     end node, type)`` (default the depot, and machines of equal weights one
-    type): the paper's case by default.
+    type): the paper's case by default. With ``capacity`` (Q_k, inf for
+    unlimited) the state is capacitated: line ``demand``, ``start_load`` (default
+    0), ``gamma[k]`` the cost of a stop (default 0) and the refill ``sites``
+    (default the depot); every route is then priced with its optimal refill stops.
     """
     off = np.zeros(M) if off is None else np.ascontiguousarray(off, dtype=np.float64)
     em = np.zeros(M) if em is None else np.ascontiguousarray(em, dtype=np.float64)
@@ -1332,6 +1609,13 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
     S[BST], S[BEN] = np.zeros((M, L + 2), np.int64), np.zeros((M, L + 2), np.int64)
     S[LINE_FIELD] = np.array(np.arange(-1, L) if line_field is None else line_field, dtype=np.int64)
     S[OFF], S[EM], S[NODE] = off, em, node
+    S[CAPON] = np.array([0 if capacity is None else 1], np.int64)
+    S[QCAP] = np.full(M, INF) if capacity is None else np.ascontiguousarray(capacity, dtype=np.float64)
+    S[USED] = np.zeros(M) if start_load is None else np.ascontiguousarray(start_load, dtype=np.float64)
+    S[GAMMA] = np.zeros(M) if gamma is None else np.ascontiguousarray(gamma, dtype=np.float64)
+    S[DEMAND] = np.zeros(L + 1) if demand is None else np.ascontiguousarray(demand, dtype=np.float64)
+    S[SITES] = np.zeros(1, np.int64) if sites is None else np.ascontiguousarray(sites, dtype=np.int64)
+    S[DPW] = np.zeros((L + 2, 6))
     WS: list = [None] * WORKSPACE_SLOTS
     WS[PIECES] = np.zeros((2, MAX_PIECES, 4), np.int64)
     WS[N_PIECES], WS[ROUTES], WS[RESUME] = np.zeros(2, np.int64), np.zeros(2, np.int64), np.zeros(2, np.int64)
@@ -1345,6 +1629,12 @@ def split_args(S: tuple) -> tuple:
     """The state's arrays that :func:`split_types` and :func:`split_order` take after the tour: D, length,
     alpha, beta, off, em, node."""
     return S[DIST], S[LENGTH], S[ALPHA], S[BETA], S[OFF], S[EM], S[NODE]
+
+
+def split_args_cap(S: tuple) -> tuple:
+    """The state's arrays that :func:`split_types_cap` and :func:`split_order_cap` take after the tour:
+    those of :func:`split_args`, then capacity, start load, stop cost, demand and sites."""
+    return split_args(S) + (S[QCAP], S[USED], S[GAMMA], S[DEMAND], S[SITES])
 
 
 def interpreted() -> ModuleType:

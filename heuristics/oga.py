@@ -23,6 +23,14 @@ to rounding, see the kernels module).
 The returned :class:`~instances.result.Result` holds the best plan of the last
 population, re-scored by the one evaluator; ``stats.history`` is the best
 objective value of the initial population followed by that of each generation.
+
+**Capacity (an extension of the paper).** On a capacitated instance the
+operators are the paper's, unchanged (a chromosome is still order, entrances
+and cut points); *decoding* a chromosome places each route's refill stops by
+the refill programme (:func:`instances.plans.refill.place_refills` for the
+chromosome's order and entrances, ``free_entrances=False``), and the fitness is
+the objective value with those stops (:func:`heuristics.fasteval.capacitated_objective`,
+compiled; it also serves the numpy path). The returned plan carries the stops.
 """
 
 from __future__ import annotations
@@ -34,8 +42,8 @@ import numpy as np
 
 from heuristics import kernels
 from heuristics import operators as op
-from heuristics.chromosome import machine_of, random_population, to_solution
-from heuristics.fasteval import population_objective
+from heuristics.chromosome import machine_of, random_population
+from heuristics.fasteval import decoded_solution, population_objective
 from heuristics.params import OGAParams
 from instances.instance import Instance
 from instances.objectives import objective_index, parse_objective
@@ -147,7 +155,7 @@ def next_generation(rng: np.random.Generator, instance: Instance, params: OGAPar
 
 def _scorer(instance: Instance, objective: str, fast: bool):
     """``f(lines, ent, cuts, mach) -> (P,)`` objective values (compiled or numpy)."""
-    if not fast:
+    if not fast or instance.capacitated:  # capacitated: the refill programme's kernel (fasteval)
         return lambda li, en, cu, ma: population_objective(instance, li, en, cu, objective, ma)
     which = objective_index(objective)
     args = (instance.flat_distance, instance.line_length, instance.idle_speed, instance.work_speed,
@@ -253,7 +261,8 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
         done = g + 1
     b = int(np.argmin(values))
     status = Status.FEASIBLE if done == params.generations else stopped_status(deadline, Status.FEASIBLE)
-    return Result.of(instance, to_solution(lines[b], ent[b], cuts[b]), objective, status=status,
+    return Result.of(instance, decoded_solution(instance, objective, lines[b], ent[b], cuts[b]), objective,
+                     status=status,
                      method=params.name, runtime_s=deadline.elapsed(), seed=seed,
                      warm_start_accepted=None if warm_start is None else True,
                      stats=OGAStats(tuple(history), done, evaluations, fast and kernels.AVAILABLE))

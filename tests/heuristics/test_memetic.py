@@ -116,7 +116,7 @@ def test_warm_start_is_never_worse(farm):
     inst = tiny(4)
     for objective in OBJECTIVES:
         opt = solve_brute(inst, objective)
-        res = solve_memetic(inst, objective, brief, seed=0, warm_start=opt)
+        res = solve_memetic(inst, objective, brief, seed=0, warm_start=opt.solution)
         assert res.value <= opt.values[objective] * (1 + 1e-12)
 
 
