@@ -38,6 +38,9 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+import numpy as np
+
+from instances.evaluate import evaluate
 from instances.instance import Instance
 from instances.objectives import parse_objective
 from instances.plans.construct import start_plan as constructive_plan
@@ -46,7 +49,7 @@ from instances.solution import Solution
 from instances.stopping import Deadline, DeadlineReached, hard_stop
 from instances.validate import validate
 from models.bounds import lower_bound, timed
-from models.highs import configured_highs
+from models.highs import configured_highs, end_status
 from models.mip.cutloop import plan_value, run_cut_loop
 from models.mip.endpoints import is_symmetric
 from models.mip.params import MODEL_OPTIONS, SUBTOUR_MODES, MipParams
@@ -250,6 +253,8 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
     t0 = deadline.start
     objective = parse_objective(objective)
     params = MipParams() if params is None else params
+    if instance.capacitated:
+        return _solve_capacitated(instance, objective, params, seed, deadline, warm_start, bound)
     progress: list[tuple[float, str, float, float | None]] = []
 
     def event(kind: str, value: float, bound: float | None) -> None:
@@ -325,6 +330,57 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
                      method="mip", runtime_s=time.perf_counter() - t0,
                      bound=loop.bound if math.isfinite(loop.bound) else None, seed=seed,
                      warm_start_accepted=accepted, stats=stats)
+
+
+def _solve_capacitated(instance: Instance, objective: str, params: MipParams, seed: int, deadline: Deadline,
+                       warm_start: Solution | None, bound: float | None) -> Result[MipStats]:
+    """:func:`solve_mip` on a capacitated instance: the model of :mod:`models.mip.capacitated`, one HiGHS run
+    from the better of the warm start (with its stops) and the constructive plan with optimal stops; the
+    result is never worse than either."""
+    from models.highs import run_mip, set_time_limit, start_accepted
+    from models.mip.capacitated import build_capacitated, plan_of_routes
+
+    t0 = deadline.start
+    start = plan_of_routes(instance, constructive_plan(instance, objective), objective)
+    start_val, source = evaluate(instance, start).value(objective), "greedy"
+    if warm_start is not None:
+        validate(instance, warm_start)
+        warm_val = evaluate(instance, warm_start).value(objective)
+        if warm_val <= start_val + 1e-12 * max(1.0, abs(start_val)):
+            start, start_val, source = warm_start, warm_val, "warm_start"
+    static = lower_bound(instance, objective)
+    if bound is not None and math.isfinite(bound):
+        static = max(static, float(bound))
+    h, lines = configured_highs(params.verbose, params.threads, seed, params.mip_gap, dict(params.highs_options))
+    model = build_capacitated(instance, objective, h, static)
+    from models.mip.cutloop import _set_integrality
+
+    _set_integrality(h, model.integer_columns(), True)
+    best, best_val, status, db = start, start_val, "time_limit", -math.inf
+    accepted: bool | None = None
+    if set_time_limit(h, deadline.at) and not deadline.interrupted():
+        ms, stop, db = run_mip(h, model.start_columns(start), lines)
+        if warm_start is not None:
+            accepted = start_accepted(lines) if source == "warm_start" else False
+        if stop is not None:
+            status = stop
+        else:
+            import highspy
+
+            plan = model.read(np.asarray(h.getSolution().col_value))
+            v = evaluate(instance, plan).value(objective)
+            if v < best_val - 1e-12 * max(1.0, abs(best_val)):
+                best, best_val, source = plan, v, "mip"
+            status = "optimal" if ms == highspy.HighsModelStatus.kOptimal else end_status(ms)
+    elif deadline.interrupted():
+        status = "interrupted"
+    bound_val = max(static, db)
+    status = _finish(status, bound_val, best_val, params.mip_gap)
+    stats = MipStats(model="capacitated", subtour="mtz", note=model.note, cut_rounds=0, lp_cut_rounds=0, cuts=0,
+                     columns=model.n_cols, plan_source=source, time_limit=deadline.time_limit)
+    return Result.of(instance, best.replace(routes=best.routes), objective, status=Status(status), method="mip",
+                     runtime_s=time.perf_counter() - t0, bound=bound_val if math.isfinite(bound_val) else None,
+                     seed=seed, warm_start_accepted=accepted, stats=stats)
 
 
 __all__ = ["solve_mip", "prepare_mip", "MipParams", "MipStats", "SUBTOUR_MODES", "MODEL_OPTIONS"]

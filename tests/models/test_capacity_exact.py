@@ -127,3 +127,44 @@ def test_stops_needed_counts_the_largest_capacity_and_start_loads() -> None:
     assert stops_needed(t, [0, 1], [0]) == 3 and stops_needed(t, [0]) == 3
     assert stops_needed(t, [1]) == 8  # 35 - 4 = 31 at 4 a stop
     assert stops_needed(t, [0, 2]) == 0  # machine 2 has no capacity
+
+
+# -- the MIP -----------------------------------------------------------------------------------------
+def _mip_equals_brute(seed: int) -> None:
+    from models.mip.solve import solve_mip
+
+    inst = tiny_capacity_instance(seed)
+    for objective in OBJECTIVES:
+        res = solve_mip(inst, objective)
+        validate(inst, res.solution)
+        want = solve_brute(inst, objective).value
+        assert res.value == pytest.approx(want, rel=1e-6, abs=1e-9), (seed, objective)
+        assert res.status == Status.OPTIMAL and res.stats.model == "capacitated"
+        assert res.bound is not None and res.bound <= want * (1 + 1e-6) + 1e-9
+
+
+@pytest.mark.parametrize("seed", ENUMERABLE[:10])
+def test_mip_equals_brute_force_with_capacity(seed: int) -> None:
+    _mip_equals_brute(seed)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [s for s in range(40) if s not in ENUMERABLE[:10]])
+def test_mip_equals_brute_force_with_capacity_more_seeds(seed: int) -> None:
+    _mip_equals_brute(seed)
+
+
+def test_mip_takes_a_warm_start_with_stops_and_is_never_worse() -> None:
+    from models.mip.solve import solve_mip
+
+    for seed in ENUMERABLE[:4]:
+        inst = tiny_capacity_instance(seed)
+        for objective in OBJECTIVES:
+            best = solve_brute(inst, objective)
+            res = solve_mip(inst, objective, warm_start=best.solution)
+            assert res.value <= best.value * (1 + 1e-9) + 1e-9
+            assert res.warm_start_accepted is not False
+            worse = refill_plan(inst, Solution(tuple(nearest_fleet(inst, objective))), objective)
+            res = solve_mip(inst, objective, warm_start=worse)
+            assert res.value <= evaluate(inst, worse).value(objective) * (1 + 1e-12)
+            assert res.value == pytest.approx(best.value, rel=1e-6, abs=1e-9)
