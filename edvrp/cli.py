@@ -496,9 +496,13 @@ def cmd_replan(args: argparse.Namespace) -> int:
     _stop_if_interrupted()
     # R.json is written as soon as it is known (it does not depend on the new plan; bad input is refused
     # before), inside the time limit: the method gets what is left after it
+    def write_residual(residual) -> None:
+        with _hard_limit(args.time_limit, "writing the residual instance"):
+            save_matrix(residual.instance, args.residual)
+
     rp = replan(inst, plan, at, objective, method.name, unavailable=args.unavailable or (),
                 time_limit=_left(args.time_limit), seed=args.seed, certify=args.certify,
-                on_residual=lambda residual: save_matrix(residual.instance, args.residual))
+                on_residual=write_residual)
     rp = dataclasses.replace(rp, result=_timed(rp.result), runtime_s=_elapsed())
     save_result(rp.result, args.output)
     if args.json:

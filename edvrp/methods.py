@@ -290,7 +290,7 @@ def _register_all() -> None:
     from models.routing_params import DEFAULT_TIME_LIMIT, RoutingParams
 
     register(Method("brute", "exact optimum by dynamic programming over line subsets (L <= 8, M <= 4)",
-                    None, _brute, exact=True, warm_start=False))
+                    None, _brute, exact=True, warm_start=False, capacity=True))
     for name, text in (("oga", "Ordered Genetic Algorithm (paper defaults: population 200, 200 generations)"),
                        ("ga-no-order", "OGA without intra-group sorting and greedy path (ablation)"),
                        ("oga-greedy", "OGA with the greedy path but no intra-group sorting (ablation)"),
@@ -304,7 +304,7 @@ def _register_all() -> None:
                     MemeticParams, _memetic, randomised=True, heuristic=True, iterations="iterations"))
     register(Method("mip", "exact MIP on HiGHS (endpoint tour/fleet models or the directed Pyomo model; "
                            "--time-limit, --mip-gap, --threads, --warm-start)",
-                    MipParams, _mip, exact=True, threads=True))
+                    MipParams, _mip, exact=True, threads=True, capacity=True))
     register(Method("routing", "OR-Tools routing model, entrances as disjunctions, guided local search "
                                "(--time-limit, default 10 s; --warm-start)",
                     RoutingParams, _routing, default_time_limit=DEFAULT_TIME_LIMIT,

@@ -174,7 +174,7 @@ def replan(instance: Instance, plan: Solution, at: float, objective: str, method
     if on_residual is not None:  # e.g. write it now: it does not depend on the new plan, and counts in the limit
         on_residual(residual)
     rinst = residual.instance
-    carry = carry_over(instance, snap, residual)
+    carry = carry_over(instance, snap, residual, objective)
     carry_value = evaluate(rinst, carry).value(objective)
     log.info("replan at %.6g s: %s", snap.at, summary(snap))
     # the combinatorial bound before the method, inside the time limit (memoised: certify reuses it); it

@@ -176,9 +176,10 @@ def read_json(path: str | os.PathLike, kind: str = "json") -> Any:
 def write_json(path: str | os.PathLike, data: Any) -> None:
     """Write JSON atomically (:func:`instances.formats.outputs.write_text`: a half-written file never replaces a good
     one, and no temporary is left behind)."""
-    from instances.formats.outputs import write_text
+    from instances.formats.jsonstream import write_json as write_pieces
 
-    write_text(path, json.dumps(data, indent=1) + "\n")
+    # the same bytes as json.dumps(data, indent=1), written in pieces that a time limit's timer can stop
+    write_pieces(path, data)
 
 
 def _require(d: dict, key: str, where: str) -> Any:

@@ -39,7 +39,8 @@ start of a new trip that enters line i+1 in direction a:
 with S the segments' min-plus matrices of :mod:`instances.plans.segments` and
 :math:`\mathrm{cap}_0 = Q_k - u_k` (:math:`Q_k` for a trip after a stop). A machine
 that starts part-loaded may also stop before its first line
-(:math:`E_0[a]` through a site, :math:`\mathrm{cap}_0 = Q_k`). The route costs
+(:math:`E_0[a]` through a site, :math:`\mathrm{cap}_0 = Q_k`; also offered to a full
+machine, since with a non-metric d the way through a site can be the shorter one). The route costs
 :math:`\min_b H_n[b] + \alpha D[2x_n + 1 - b, z_k]`. For each j the scan over i
 stops as soon as the trip's demand exceeds the capacity, so the work is
 O(n T) for trips of at most T lines; it is exact for any d (metric or not).
@@ -133,7 +134,7 @@ def place_refills(instance: Instance, route: Sequence[Step], objective: str, mac
     E0_site, E0_via = [INF, INF], [-1, -1]
     for a in dirs[0]:
         E[0][a] = alpha * float(D[s_node, 2 * lines[0] + a])
-        if used > 0 and math.isfinite(cap):
+        if math.isfinite(cap):  # part-loaded, or a non-metric d where start -> site -> line is shorter
             c, E0_via[a] = site_leg(instance, s_node, 2 * lines[0] + a)
             E0_site[a] = alpha * c + beta
     # H[j][b]: lines 1..j, line j in direction b, a trip ends after j; back pointer (i, a, through a site at 0)
