@@ -187,16 +187,25 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         log.warning("makespan bound skipped: the pricing kernels are not compiled yet (run "
                     "python -c 'from models.makespan.pricing import compile_kernels; compile_kernels()' once)")
         use_makespan_bound = False
+    if use_makespan_bound and instance.capacitated:
+        from models.bounds import site_shortcut_free
+
+        # the column generation knows no capacity: its bound is one of the relaxation, valid for the instance only
+        # when no detour through a site is shorter than the direct leg (models.bounds)
+        use_makespan_bound = site_shortcut_free(instance)
     if exact in ("mip", "both") and objective == "time" and use_makespan_bound and not deadline.expired():
         from models.makespan.bounds import BoundParams, makespan_bound
 
-        c = makespan_bound(instance, deadline.sub(MAKESPAN_SHARE), start=best.solution,
+        relaxed = instance.capacitated  # then only its bound counts: its plan has no stops
+        c = makespan_bound(instance.without_capacity() if relaxed else instance, deadline.sub(MAKESPAN_SHARE),
+                           start=best.solution.replace(refills=()) if relaxed else best.solution,
                            params=BoundParams(seed=seed))
-        solvers.append(("colgen", c))
-        better(c)
+        if not relaxed:
+            solvers.append(("colgen", c))
+            better(c)
         if c.bound is not None:
             bound, source = c.bound, c.stats.bound_method
-        proven_by_colgen = c.status is Status.OPTIMAL
+        proven_by_colgen = c.status is Status.OPTIMAL and not relaxed
         log.info("makespan bound %.6g (%s), plan %.6g", c.bound, c.stats.bound_method, c.value)
     if exact in ("mip", "both") and proven_by_colgen:
         log.info("mip skipped: the makespan bound proves the plan optimal")
@@ -224,7 +233,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         if any(r.status is Status.INTERRUPTED for _, r in solvers) or deadline.interrupted():
             status = Status.INTERRUPTED
     stats = CertifyStats(start, cert, tuple(solvers), source, deadline.time_limit)
-    plan = Solution(best.solution.routes)
+    plan = Solution(best.solution.routes, refills=best.solution.refills)  # a capacitated plan keeps its stops
     return Result.of(instance, plan, objective, status=status, method=best.method,
                      runtime_s=deadline.elapsed(), bound=cert.bound, seed=best.seed,
                      warm_start_accepted=None, stats=stats)
