@@ -46,11 +46,17 @@ as :func:`heuristics.memetic_kernels.refill_scan`: the split's piece costs are
 that programme (one prefix scan per piece start prices every piece, O(n^2 T)
 for trips of at most T lines, :func:`~heuristics.memetic_kernels.split_types_cap`);
 in the local search each move is first scored without stops in O(1) against
-the routes' costs *with* stops (a lower bound when the legs through a site are
-never shorter than the direct ones: a filter), and a move that passes is priced
-exactly by re-running the programme on the routes it touches (load is the
-programme's segment attribute, the stops and entrances optimal together), and
-applied only if that improves. Machines of different capacity, start load or
+the routes' costs *with* stops, plus a predicted refill surcharge per new route
+(the fewest stops its load needs, ceil((load + u_k) / Q_k) - 1, times the
+machine's current surcharge per stop,
+:data:`heuristics.memetic_kernels.SURCHARGE_SHARE` of it): a filter, not a
+bound. A move that passes is priced exactly by re-running the programme on
+the routes it touches (load is the programme's segment attribute, the stops
+and entrances optimal together) and applied only if that improves. Measured
+on 40-line farms with 2-4 stops per machine, the filter makes an offspring
+about 4 times cheaper than with the surcharge left out (the lower bound
+filter) and its plans 0-2 % worse at the same offspring count
+(``reports/benchmarks/bench_capacity_speed.py`` times it). Machines of different capacity, start load or
 stop time are different types. The plan is built by
 :func:`instances.plans.refill.refill_plan` (the same programme), so it carries
 its stops and its value is the one the search priced. Penalised excess load

@@ -91,6 +91,9 @@ _hot = compiled.jit(compiled=AVAILABLE, _nrt=False)
 INF = np.inf
 #: Pieces per route in a move description.
 MAX_PIECES = 6
+#: Capacitated moves: share of the predicted refill surcharge (:func:`stage`) added to a move's score without
+#: stops before the move is priced exactly.
+SURCHARGE_SHARE = 1.0
 #: Segments up to this many lines are scored exactly inside a move, longer ones by :func:`seg_ext`.
 EXACT_LEN = 8
 
@@ -147,7 +150,8 @@ GAMMA = 25       #: (M,) cost of one refill stop (tau_k for the makespan, else 0
 DEMAND = 26      #: (L+1,) line demands q (q_0 = 0)
 SITES = 27       #: (n_sites,) int: refill site nodes (the depot 0 or yards)
 DPW = 28         #: (L+2, 6): the refill programme's workspace (:func:`refill_scan`)
-STATE_SLOTS = 29
+SIGMA = 29       #: (M,) route r's refill surcharge (cost with stops - without) per stop it needs at least (0: none)
+STATE_SLOTS = 30
 
 # Slots of the move workspace ``WS``: the staged move (:func:`stage`, :func:`apply_move`) and the
 # granular bookkeeping.
@@ -667,7 +671,10 @@ def update_route(r, S):  # pragma: no cover - compiled
     rc[r, WORK] = wcum[r, n]
     rc[r, COST] = off[r] + alpha[r] * rc[r, IDLE] + beta[r] * rc[r, WORK]
     if S[CAPON][0] == 1:  # with its optimal refill stops (the vectors below stay those without stops)
+        plain = rc[r, COST]
         rc[r, COST] = cap_cost(seq, r, n, r, S)
+        need = min_stops(route_load(seq, r, n, S[DEMAND]), S[QCAP][r], S[USED][r])
+        S[SIGMA][r] = (rc[r, COST] - plain) / need if need > 0 and rc[r, COST] < INF else 0.0
     # optimal directions (back from the end) and the legs driven with them, forwards and backwards
     x = seq[r, n]
     z = 2 * seq[r, n + 1]
@@ -956,16 +963,55 @@ def cap_cost(rows, row, n, k, S):  # pragma: no cover - compiled
 
 
 @_inline
+def route_load(rows, row, n, demand):  # pragma: no cover - compiled
+    """Demand of the lines rows[row, 1..n]."""
+    load = 0.0
+    for p in range(1, n + 1):
+        load += demand[rows[row, p]]
+    return load
+
+
+@_inline
+def min_stops(load, cap, used):  # pragma: no cover - compiled
+    """Fewest refill stops a route of demand ``load`` needs (capacity ``cap``, ``used`` of it at the start):
+    ceil((load + used) / cap) - 1, a lower bound (lines are not split between loads)."""
+    if cap == INF or load + used <= cap * (1 + 1e-9):
+        return 0
+    return int(np.ceil((load + used) / cap * (1 - 1e-12))) - 1
+
+
+@_inline
+def surcharge(S, k, rows, row, n):  # pragma: no cover - compiled
+    """Predicted refill surcharge of machine k serving rows[row, 1..n]: the stops it needs at least times
+    k's current surcharge per stop (the fleet's mean when k's route needs none)."""
+    need = min_stops(route_load(rows, row, n, S[DEMAND]), S[QCAP][k], S[USED][k])
+    if need == 0:
+        return 0.0
+    sig = S[SIGMA][k]
+    if sig <= 0.0:
+        tot = 0.0
+        cnt = 0
+        for r in range(S[SIGMA].size):
+            if S[SIGMA][r] > 0.0:
+                tot += S[SIGMA][r]
+                cnt += 1
+        sig = tot / cnt if cnt > 0 else 0.0
+    return SURCHARGE_SHARE * need * sig
+
+
+@_inline
 def stage(S, WS, nr, flip, pred1, pred2, bound, old, cur, oth, is_max, eps):  # pragma: no cover - compiled
     """Record that the move described in ``P`` is to be applied (see :func:`apply_move`); True when staged.
 
-    On a capacitated instance the move's routes are first priced exactly, each
-    with its optimal refill stops (:func:`cap_cost`: the refill programme re-run
-    on the routes the move touches), and the move is dropped (False) unless
-    those costs are accepted (:func:`accept` against ``old``, ``cur``, ``oth``).
-    The scores without stops that led here are a filter: with the triangle
-    inequality through the sites a route's cost without stops is a lower bound of
-    its cost with them, so a move the filter rejects cannot improve.
+    On a capacitated instance ``pred1``, ``pred2`` are the scores without stops.
+    The move is dropped (False) unless they plus each new route's predicted
+    refill surcharge (:func:`surcharge`, O(route)) are accepted (:func:`accept`
+    against ``old``, ``cur``, ``oth``: the routes' costs with stops); then its
+    routes are priced exactly, each with its optimal refill stops (:func:`cap_cost`:
+    the refill programme re-run on the routes the move touches), and it is
+    recorded only if those costs are accepted. With ``SURCHARGE_SHARE`` 0 and the
+    triangle inequality through the sites the first test is a lower bound
+    (a move it rejects cannot improve); with the default 1 it is a prediction.
     """
     if S[CAPON][0] == 1:
         P, cnt, rt, buf, seq = WS[PIECES], WS[N_PIECES], WS[ROUTES], S[BUF], S[SEQ]
@@ -973,6 +1019,17 @@ def stage(S, WS, nr, flip, pred1, pred2, bound, old, cur, oth, is_max, eps):  # 
         m1 = 0
         if nr == 2:
             m1 = build_route(P, 1, cnt[1], seq, buf, 1)
+        # the scores without stops plus the predicted surcharges: a move not accepted so is not priced
+        if nr == 2 and flip:
+            e1 = pred1 + surcharge(S, rt[0], buf, 1, m1)
+            e2 = pred2 + surcharge(S, rt[1], buf, 0, m0)
+        else:
+            e1 = pred1 + surcharge(S, rt[0], buf, 0, m0)
+            e2 = pred2 + (surcharge(S, rt[1], buf, 1, m1) if nr == 2 else 0.0)
+        S[COUNTER][EVALUATIONS] += 1
+        if not accept(e1, e2, old, cur, oth, is_max, eps):
+            return False
+        if nr == 2:
             if flip:
                 pred1 = cap_cost(buf, 1, m1, rt[0], S)
                 pred2 = cap_cost(buf, 0, m0, rt[1], S)
@@ -1616,6 +1673,7 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
     S[DEMAND] = np.zeros(L + 1) if demand is None else np.ascontiguousarray(demand, dtype=np.float64)
     S[SITES] = np.zeros(1, np.int64) if sites is None else np.ascontiguousarray(sites, dtype=np.int64)
     S[DPW] = np.zeros((L + 2, 6))
+    S[SIGMA] = np.zeros(M)
     WS: list = [None] * WORKSPACE_SLOTS
     WS[PIECES] = np.zeros((2, MAX_PIECES, 4), np.int64)
     WS[N_PIECES], WS[ROUTES], WS[RESUME] = np.zeros(2, np.int64), np.zeros(2, np.int64), np.zeros(2, np.int64)
