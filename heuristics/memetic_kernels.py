@@ -242,13 +242,14 @@ def refill_scan(rows, row, lo, n, fixed, ent, D, sites, demand, cap, used, al, g
     b; j = 1..n) from machine start node ``sn`` with capacity ``cap`` (inf:
     unlimited) and ``used`` of it taken at the start; ``W[i, 2:4]`` holds
     :math:`E_i[a]`, ``W[0, 4:6]`` the start through a site (a part-loaded
-    machine). With ``fixed`` the entrances are ``ent[row, lo + i]`` (else free).
+    machine, or a full one where that way is shorter). With ``fixed`` the
+    entrances are ``ent[row, lo + i]`` (else free).
     A prefix programme: :math:`H_j` does not depend on the lines after j, so
     one scan prices every piece that starts at ``lo`` (:func:`refill_end`).
     Work O(n T) for trips of at most T lines.
     """
     tol = cap * 1e-9 if cap < INF else 0.0
-    part = used > 0.0 and cap < INF
+    part = cap < INF  # through a site before the first line: part-loaded, or shorter on a non-metric d
     x0 = rows[row, lo]
     for a in range(2):
         W[0, 2 + a] = INF
