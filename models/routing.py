@@ -99,6 +99,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -110,6 +111,7 @@ from instances.instance import Instance
 from instances.objectives import parse_objective
 from instances.plans.construct import best_split, nearest_tour
 from instances.plans.construct import start_plan as constructive_plan
+from instances.plans.refill import fit_capacities, refill_plan
 from instances.result import Result, Status, stopped_status
 from instances.solution import Solution
 from instances.stopping import Deadline, DeadlineReached, hard_stop
@@ -147,30 +149,122 @@ def yard_node(instance: Instance, node: int) -> int:
     return 0 if node == 0 else 2 * instance.n_lines + node - instance.n_lines
 
 
-def idle_matrix(instance: Instance) -> np.ndarray:
-    """Idle distance a[u, v] between routing nodes, shape (2L+1+Y, 2L+1+Y), in metres.
+def idle_matrix(instance: Instance, copies: Sequence[int] = ()) -> np.ndarray:
+    """Idle distance a[u, v] between routing nodes, shape (N, N) with N = 2L+1+Y+C, in metres.
 
     a[u, v] = D[leave(u), enter(v)] on the flat matrix, with enter(i, e) = 2i+e,
     leave(i, e) = 2i+1-e and both = 0 for the depot, 2(L+y) for yard y
-    (routing node 2L+y); a[u, u] = 0 for the depot and the yards (d[i][i] is never used).
+    (routing node 2L+y) and 2r for the refill copy of site r (routing node 2L+1+Y+c, ``copies[c] = r``);
+    a[u, u] = 0 for the depot and the yards (d[i][i] is never used).
     """
     L, Y = instance.n_lines, instance.n_yards
     nodes = np.arange(1, 2 * L + 1)
     line = (nodes + 1) // 2
     ent = (nodes + 1) % 2
     yards = 2 * (L + np.arange(1, Y + 1))
-    enter = np.r_[0, 2 * line + ent, yards]
-    leave = np.r_[0, 2 * line + 1 - ent, yards]
+    sites = 2 * np.asarray(copies, dtype=np.int64)
+    enter = np.r_[0, 2 * line + ent, yards, sites]
+    leave = np.r_[0, 2 * line + 1 - ent, yards, sites]
     a = instance.flat_distance[leave[:, None], enter[None, :]].copy()
     a[0, 0] = 0.0
-    ends = 2 * L + np.arange(1, Y + 1)
+    ends = np.r_[2 * L + np.arange(1, Y + 1), 2 * L + 1 + Y + np.arange(len(copies))].astype(np.int64)
     a[ends, ends] = 0.0
     return a
 
 
-def work_vector(instance: Instance) -> np.ndarray:
-    """Work length of each routing node (0 for the depot and the yards), shape (2L+1+Y,)."""
-    return np.r_[0.0, np.repeat(instance.line_length[1:], 2), np.zeros(instance.n_yards)]
+def work_vector(instance: Instance, n_copies: int = 0) -> np.ndarray:
+    """Work length of each routing node (0 for the depot, the yards and the refill copies), shape (N,)."""
+    return np.r_[0.0, np.repeat(instance.line_length[1:], 2), np.zeros(instance.n_yards + n_copies)]
+
+
+#: Most refill copies per site (beyond it a plan needing more stops at one site is read with more, see
+#: :func:`refill_copies`)
+MAX_COPIES_PER_SITE = 500
+
+
+def refill_copies(instance: Instance, at_least: dict[int, int] | None = None) -> tuple[int, ...]:
+    r"""The site of each optional refill node of a capacitated model (empty without capacities).
+
+    Per site :math:`\min(L, \lceil \sum_i q_i / \min_k Q_k \rceil + M)` copies (at most one stop before
+    each line is ever useful; the fleet needs about the first term, and a part-loaded machine one more each),
+    capped at :data:`MAX_COPIES_PER_SITE`, and at least ``at_least[site]`` (the stops of a start plan).
+    """
+    if not instance.capacitated:
+        return ()
+    L, M = instance.n_lines, instance.n_machines
+    caps = [float(c) for c in instance.capacity if math.isfinite(float(c)) and float(c) > 0]
+    total = float(np.sum(instance.demand))
+    need = math.ceil(total / min(caps)) if caps else 0
+    per = max(1, min(L, need + M, MAX_COPIES_PER_SITE))
+    at_least = at_least or {}
+    out: list[int] = []
+    for r in instance.sites:
+        out += [int(r)] * max(per, at_least.get(int(r), 0))
+    return tuple(out)
+
+
+def plan_site_uses(solution: Solution) -> dict[int, int]:
+    """How many stops ``solution`` makes at each site."""
+    uses: dict[int, int] = {}
+    for stops in solution.refills:
+        for _, r in stops:
+            uses[int(r)] = uses.get(int(r), 0) + 1
+    return uses
+
+
+#: Relative tolerance of the load rounding (well below the validator's ``LOAD_TOL`` = 1e-9 over a trip)
+LOAD_ROUND_TOL = 1e-11
+#: Integer units of every vehicle's capacity in the load dimension
+LOAD_UNITS = 10**9
+
+
+@dataclass(frozen=True)
+class LoadUnits:
+    r"""The integer loads of a capacitated model: per vehicle k a unit :math:`Q_k / N` (N = :attr:`units`).
+
+    Attributes
+    ----------
+    units : int
+        N, every vehicle's capacity in its own units (:data:`LOAD_UNITS`).
+    demand : tuple of tuple of int
+        ``demand[k][i]`` = :math:`\lceil q_i N / Q_k \rceil` (0 for i = 0 and for a machine of unlimited
+        capacity).
+    start : tuple of int
+        :math:`\min(N, \lceil u_k N / Q_k \rceil)`, the start load :math:`u_k` rounded up.
+    """
+
+    units: int
+    demand: tuple[tuple[int, ...], ...]
+    start: tuple[int, ...]
+
+
+def load_units(instance: Instance) -> LoadUnits:
+    r"""The load dimension's integers (:class:`LoadUnits`) of a capacitated instance.
+
+    Demands and start loads are rounded up and each capacity is exactly N units of its vehicle, so a trip whose
+    units fit fits in reals: :math:`\sum_i q_i \le \frac{Q_k}{N} \sum_i \lceil q_i N / Q_k \rceil \le Q_k`.
+    Every plan of the integer model is feasible for the instance (the ceilings forgive
+    :data:`LOAD_ROUND_TOL` relative float noise, far within the validator's tolerance; a line whose demand
+    equals the capacity gets exactly N units). The converse may fail by less than one unit (:math:`Q_k / N`)
+    per line of a trip.
+    """
+    N = LOAD_UNITS
+    q = np.asarray(instance.demand, dtype=float)
+
+    def up(x: float, cap: float) -> int:
+        y = x * N / cap
+        return max(0, int(math.ceil(y - LOAD_ROUND_TOL * max(1.0, y))))
+
+    demand, start = [], []
+    for k in range(instance.n_machines):
+        cap = float(instance.capacity[k])
+        if not math.isfinite(cap):
+            demand.append((0,) * q.size)
+            start.append(0)
+            continue
+        demand.append(tuple(up(float(x), cap) for x in q))
+        start.append(min(N, up(float(instance.start_load[k]), cap)))
+    return LoadUnits(N, tuple(demand), tuple(start))
 
 
 #: Fewest integer units a typical (median positive) cost should span: below it the resolution is
@@ -239,12 +333,14 @@ BUILD_S_PER_ENTRY = 1e-7
 
 
 def model_matrices(instance: Instance, objective: str, tie_break: float = DEFAULT_TIE_BREAK) -> int:
-    """How many (2L+1+Y)^2 matrices :func:`build_model` registers: one for distance, one per machine for
-    fuel, one per machine (and the tie-breaker's) for the makespan."""
+    """How many (2L+1+Y+C)^2 matrices (C refill copies, :func:`refill_copies`) :func:`build_model` registers:
+    one for distance, one per machine for fuel, one per machine (and the tie-breaker's) for the makespan, and with
+    capacities one per distinct load transit (:func:`_add_loads`)."""
     objective = parse_objective(objective)
+    loads = len(set(load_units(instance).demand)) if instance.capacitated else 0  # the load transits
     if objective == "distance":
-        return 1
-    return instance.n_machines + (1 if objective == "time" and tie_break > 0 else 0)
+        return 1 + loads
+    return instance.n_machines + (1 if objective == "time" and tie_break > 0 else 0) + loads
 
 
 def build_seconds(instance: Instance, objective: str, tie_break: float = DEFAULT_TIE_BREAK,
@@ -252,7 +348,7 @@ def build_seconds(instance: Instance, objective: str, tie_break: float = DEFAULT
     """A low estimate of :func:`build_model`'s time: its matrices' entries at ``per_entry`` seconds each
     (default :data:`BUILD_S_PER_ENTRY`; 2000 lines and 20 machines: 336 million entries, half a minute
     even at the low rate)."""
-    n = 2 * instance.n_lines + 1 + instance.n_yards
+    n = 2 * instance.n_lines + 1 + instance.n_yards + len(refill_copies(instance))
     rate = BUILD_S_PER_ENTRY if per_entry is None else per_entry
     return n * n * model_matrices(instance, objective, tie_break) * rate
 
@@ -290,29 +386,81 @@ class RoutingModel:
     #: the integer objective is the instance's objective over the resolution, with no rounding and no
     #: tie-breaker: only then does OR-Tools' ROUTING_OPTIMAL say anything about the instance as given
     exact: bool = False
+    #: the site of each refill copy (routing node ``2L+1+Y+c``); empty without capacities
+    copies: tuple[int, ...] = ()
+
+    @property
+    def first_copy(self) -> int:
+        """Routing node of the first refill copy: 2L+1+Y."""
+        return 2 * self.instance.n_lines + 1 + self.instance.n_yards
 
     def index_routes(self, solution: Solution) -> list[list[int]]:
-        """A plan as routing variable indices per vehicle (for ReadAssignmentFromRoutes)."""
+        """A plan as routing variable indices per vehicle (for ReadAssignmentFromRoutes); a stop (after, r)
+        is a refill copy of site r before the route's line number ``after`` (each copy used once)."""
         routes = [list(r) for r in solution.routes]
         routes += [[] for _ in range(self.instance.n_machines - len(routes))]
-        return [[self.manager.NodeToIndex(direction_node(p, e)) for p, e in r] for r in routes]
+        free: dict[int, list[int]] = {}
+        for c, r in enumerate(self.copies):
+            free.setdefault(r, []).append(self.first_copy + c)
+        out = []
+        for k, r in enumerate(routes):
+            before = {a: site for a, site in solution.stops(k)}
+            nodes = []
+            for j, (p, e) in enumerate(r):
+                if j in before:
+                    pool = free.get(before[j])
+                    if not pool:
+                        raise EdvrpError(f"machine {k + 1}: no refill copy of site {before[j]} left for its stop")
+                    nodes.append(pool.pop(0))
+                nodes.append(direction_node(p, e))
+            out.append([self.manager.NodeToIndex(v) for v in nodes])
+        return out
 
-    def read_plan(self, assignment) -> tuple[tuple[tuple[int, int], ...], ...]:
-        """The plan encoded by an assignment, one route per machine."""
+    def read_nodes(self, assignment) -> list[list[int]]:
+        """The routing nodes each vehicle visits between its start and its end."""
         routes = []
         for v in range(self.instance.n_machines):
             idx = self.routing.Start(v)
-            steps = []
+            nodes = []
             idx = assignment.Value(self.routing.NextVar(idx))
             while not self.routing.IsEnd(idx):
-                steps.append(node_step(self.manager.IndexToNode(idx)))
+                nodes.append(self.manager.IndexToNode(idx))
                 idx = assignment.Value(self.routing.NextVar(idx))
+            routes.append(nodes)
+        return routes
+
+    def read_plan(self, assignment) -> tuple[tuple[tuple[int, int], ...], ...]:
+        """The plan encoded by an assignment, one route per machine (lines only, refill copies skipped)."""
+        return tuple(tuple(node_step(u) for u in r if u < self.first_copy) for r in self.read_nodes(assignment))
+
+    def solution(self, assignment) -> Solution:
+        """The plan of an assignment: :meth:`read_solution` with refill copies, else the lines only."""
+        return self.read_solution(assignment) if self.copies else Solution(self.read_plan(assignment))
+
+    def read_solution(self, assignment) -> Solution:
+        """The plan with its refill stops: a copy of site r before line number j of its route is the stop
+        (j, r); of copies in a row the last is kept, and copies after the route's last line are dropped (the
+        trips are the model's, so their loads fit)."""
+        routes, refills = [], []
+        for r in self.read_nodes(assignment):
+            steps: list[tuple[int, int]] = []
+            stops: list[tuple[int, int]] = []
+            pending = None
+            for u in r:
+                if u >= self.first_copy:
+                    pending = self.copies[u - self.first_copy]
+                    continue
+                if pending is not None:
+                    stops.append((len(steps), pending))
+                    pending = None
+                steps.append(node_step(u))
             routes.append(tuple(steps))
-        return tuple(routes)
+            refills.append(tuple(stops))
+        return Solution(tuple(routes), refills=tuple(refills))
 
 
 def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_TIE_BREAK,
-                deadline: Deadline | None = None) -> RoutingModel:
+                deadline: Deadline | None = None, copies: Sequence[int] | None = None) -> RoutingModel:
     """Build the routing model of ``instance`` for ``objective`` (see module docstring).
 
     Parameters
@@ -324,14 +472,22 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
     deadline : Deadline, optional
         Raise :class:`~instances.stopping.DeadlineReached` rather than start registering a matrix that
         the time left cannot cover (at the rate the ones before took).
+    copies : sequence of int, optional
+        Capacitated instances: the site of each optional refill node (default :func:`refill_copies`).
     """
     objective = parse_objective(objective)
     if not tie_break >= 0 or not math.isfinite(tie_break):
         raise EdvrpError(f"tie_break: must be a finite number >= 0, got {tie_break}")
     L, M = instance.n_lines, instance.n_machines
-    n = 2 * L + 1 + instance.n_yards
-    a = idle_matrix(instance)
-    w = work_vector(instance)
+    copies = tuple(refill_copies(instance) if copies is None else (int(r) for r in copies))
+    if copies and not instance.capacitated:
+        raise EdvrpError("copies: refill nodes need a capacitated instance")
+    C = len(copies)
+    n = 2 * L + 1 + instance.n_yards + C
+    a = idle_matrix(instance, copies)
+    w = work_vector(instance, C)
+    # stop time at each routing node: tau_k at a refill copy (the makespan's transits; distance and fuel: 0)
+    at_copy = np.r_[np.zeros(n - C), np.ones(C)]
     if instance.paper_case:
         manager = pywrapcp.RoutingIndexManager(n, M, 0)
         terminals = {0}
@@ -347,7 +503,7 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
             if instance.start_node[k] != instance.end_node[k]:
                 # OR-Tools charges an empty vehicle nothing unless told: its drive from start to end counts
                 routing.SetVehicleUsedWhenEmpty(True, k)
-    arcs = L + M  # at most this many arcs carry cost in a plan
+    arcs = L + M + C  # at most this many arcs carry cost in a plan
     res: dict[str, float] = {}
     span_coef = 0
     exact = False
@@ -368,15 +524,19 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
             routing.SetArcCostEvaluatorOfVehicle(register(per[k], q), k)
     else:
         iv, ww = instance.idle_speed, instance.work_speed
+        tau = instance.refill_time if C else np.zeros(M)
 
         def per(k: int) -> np.ndarray:  # machine k's transit seconds, one machine's matrix at a time in memory
+            if C:
+                return a / iv[k] + (w / ww[k] + tau[k] * at_copy)[None, :]
             return a / iv[k] + w[None, :] / ww[k]
 
         # any route's time is at most the sum over nodes of the dearest arc into it (after its ready time);
         # a / v is monotone in a, so the column maxima are a's over the speed
         ready = instance.ready_s
         amax = a.max(axis=0)
-        upper = max(float(np.max([(amax / iv[k] + w / ww[k]).sum() for k in range(M)])) + float(ready.max()), 1.0)
+        upper = max(float(np.max([(amax / iv[k] + w / ww[k] + tau[k] * at_copy).sum() for k in range(M)]))
+                    + float(ready.max()), 1.0)
         q = res["time"] = _resolution_of(BASE_RESOLUTION["time"], upper, per, M)
         exact = tie_break == 0 and all(_is_integral(per(k), q) for k in range(M)) and _is_integral(ready, q)
         transits = [register(per(k), q) for k in range(M)]
@@ -404,12 +564,53 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
         # no penalty: mandatory, exactly one of the two directions (max_cardinality 1)
         routing.AddDisjunction([manager.NodeToIndex(direction_node(i, 0)),
                                 manager.NodeToIndex(direction_node(i, 1))])
-    for node in sorted({0, *range(2 * L + 1, n)} - terminals):
+    for node in sorted({0, *range(2 * L + 1, n - C)} - terminals):
         # a depot or yard that is no vehicle's start or end: never visited
         index = manager.NodeToIndex(node)
         routing.AddDisjunction([index], 0)
         routing.ActiveVar(index).SetValue(0)
-    return RoutingModel(instance, objective, manager, routing, res, span_coef, exact)
+    if instance.capacitated:
+        exact = False  # the loads are rounded (a restriction of the instance): OR-Tools' proofs are not ours
+        _add_loads(instance, manager, routing, register, n - C, copies)
+    return RoutingModel(instance, objective, manager, routing, res, span_coef, exact, copies)
+
+
+def _add_loads(instance: Instance, manager: pywrapcp.RoutingIndexManager, routing: pywrapcp.RoutingModel,
+               register: _Register, first_copy: int, copies: Sequence[int]) -> None:
+    r"""The load dimension of a capacitated model and its optional refill copies (the reload pattern of
+    OR-Tools' ``cvrp_reload`` example).
+
+    Cumul at a node is the load on arrival, in vehicle k's units (:func:`load_units`): a direction node of
+    line i adds :math:`\lceil q_i N / Q_k \rceil`, a refill copy adds -N and its slack (0..N, 0 at every
+    other node) lets the cumul after it be anything from 0 to the load on arrival; every cumul is at most N,
+    and the start cumul is the machine's start load. Each copy is an optional node (a disjunction with
+    penalty 0)."""
+    lu = load_units(instance)
+    N = lu.units
+    n = first_copy + len(copies)
+    # the transit of arc (u, v) is the demand of u, as a matrix: a unary callback (RegisterUnaryTransitVector)
+    # with the copies' negative values made the model infeasible in OR-Tools 9.15; one matrix per distinct
+    # demand vector (machines of one capacity share it)
+    made: dict[tuple[int, ...], int] = {}
+    transits = []
+    for k in range(instance.n_machines):
+        if lu.demand[k] not in made:
+            values = np.zeros(n, dtype=np.int64)
+            nodes = np.arange(1, 2 * instance.n_lines + 1)
+            values[nodes] = np.asarray(lu.demand[k], dtype=np.int64)[(nodes + 1) // 2]
+            values[first_copy:] = -N
+            made[lu.demand[k]] = register(np.repeat(values[:, None].astype(float), n, axis=1), 1.0)
+        transits.append(made[lu.demand[k]])
+    routing.AddDimensionWithVehicleTransitAndCapacity(transits, N, [N] * instance.n_machines, False, "load")
+    dim = routing.GetDimensionOrDie("load")
+    copy_index = {manager.NodeToIndex(first_copy + c) for c in range(len(copies))}
+    for index in range(routing.Size()):
+        if index not in copy_index:
+            dim.SlackVar(index).SetValue(0)
+    for k in range(instance.n_machines):
+        dim.CumulVar(routing.Start(k)).SetValue(lu.start[k])
+    for index in sorted(copy_index):
+        routing.AddDisjunction([index], 0)
 
 
 def search_parameters(time_limit: float | None, first_solution: str = "PATH_CHEAPEST_ARC",
@@ -509,7 +710,7 @@ def _watch_solutions(model: RoutingModel, objective: str, t0: float, progress: l
         if cost >= best[0]:
             return
         best[0] = cost
-        plan = Solution(model.read_plan(_Current()))
+        plan = model.solution(_Current())
         progress.append((time.perf_counter() - t0, "solution", evaluate(model.instance, plan).value(objective)))
 
     routing.AddAtSolutionCallback(on_solution)
@@ -541,6 +742,9 @@ class RoutingStats:
         With ``record_progress``: ``(seconds, event, value)`` improvements of the
         evaluated value (``start``, ``solution``).
     first_plan_s : float or None
+    restopped : bool
+        Capacities: the search's plan got better refill stops (and entrances) from
+        :func:`instances.plans.refill.refill_plan` than the model's own.
     """
 
     routing_status: str
@@ -554,6 +758,7 @@ class RoutingStats:
     resolution: tuple[tuple[str, float], ...]
     progress: tuple[tuple[float, str, float], ...] | None = None
     first_plan_s: float | None = None
+    restopped: bool = False
 
 
 def solve_routing(instance: Instance, objective: str, params: RoutingParams | None = None, *, seed: int = 0,
@@ -596,29 +801,39 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
         raise EdvrpError(f"time_limit: {params.metaheuristic} never stops on its own; give a time limit in seconds "
                          f"(or RoutingParams.solution_limit)")
     gls_lambda = DEFAULT_GLS_LAMBDA[objective] if params.gls_lambda is None else params.gls_lambda
+    capacitated = instance.capacitated
+
+    def with_stops(plan: Solution) -> Solution:
+        """With capacities: lines moved to machines that can take them, optimal stops for the order."""
+        return refill_plan(instance, fit_capacities(instance, plan), objective) if capacitated else plan
+
+    def own_plan() -> Solution:
+        return with_stops(Solution(tuple(tuple(r) for r in constructive_plan(instance, objective))))
+
     start_plan, start_val, start_kind = None, math.inf, "first_solution"
     if warm_start is not None:
         validate(instance, warm_start)
         start_plan, start_kind = warm_start, "warm_start"
         start_val = evaluate(instance, warm_start).value(objective)
-        own = Solution(tuple(tuple(r) for r in constructive_plan(instance, objective)))
+        own = own_plan()
         own_val = evaluate(instance, own).value(objective)
         if own_val < start_val:
             start_plan, start_val, start_kind = own, own_val, "greedy"
     elif objective == "time" and params.split_start:
-        start_plan, start_kind = makespan_start(instance), "split"
+        start_plan, start_kind = with_stops(makespan_start(instance)), "split"
         start_val = evaluate(instance, start_plan).value(objective)
-    elif params.split_start and not instance.at_depot:
+    elif (params.split_start and not instance.at_depot) or capacitated:
         # machines at yards: the first-solution strategies put every line on one vehicle, and moving a
-        # whole route to a better-placed machine takes guided local search many steps; start from ours
-        start_plan, start_kind = Solution(tuple(tuple(r) for r in constructive_plan(instance, objective))), "greedy"
+        # whole route to a better-placed machine takes guided local search many steps; start from ours.
+        # With capacities always: a first solution must also place the refill copies
+        start_plan, start_kind = own_plan(), "greedy"
         start_val = evaluate(instance, start_plan).value(objective)
     from models.bounds import timed
 
     def without_search(raw: str, finished: Status) -> Result[RoutingStats]:
         plan = start_plan
         if plan is None:
-            plan = Solution(tuple(tuple(r) for r in constructive_plan(instance, objective)))
+            plan = own_plan()
         stats = RoutingStats(raw, start_kind, True, False, params.first_solution.upper(),
                              params.metaheuristic.upper(), float(gls_lambda), deadline.time_limit, (), None, None)
         return Result.of(instance, plan, objective, status=stopped_status(deadline, finished),
@@ -637,7 +852,8 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
         # from models.bounds.TIMED_FROM_LINES lines a timer stops it at the deadline, and the start returns;
         # a matrix the time left cannot cover is not started (one C++ call the timer cannot stop)
         with hard_stop(deadline, timed(instance)):
-            model = build_model(instance, objective, params.tie_break, deadline=deadline if timed(instance) else None)
+            model = build_model(instance, objective, params.tie_break, deadline=deadline if timed(instance) else None,
+                                copies=refill_copies(instance, plan_site_uses(start_plan)) if start_plan else None)
     except DeadlineReached:
         log.warning("routing: the time limit ran out while building the model; returning the start plan")
         return without_search("NOT_BUILT", Status.TIME_LIMIT)
@@ -681,14 +897,21 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
     raw = _STATUS.get(code, str(code))
     status = _status(code)
 
-    kept = fallback = False
+    kept = fallback = restopped = False
     if assignment is not None:
-        sol = Solution(model.read_plan(assignment))
+        sol = model.solution(assignment)
+        if capacitated:  # the refill programme is exact for the search's order: never worse than its stops
+            dp = refill_plan(instance, sol, objective)
+            if evaluate(instance, dp).value(objective) < evaluate(instance, sol).value(objective):
+                sol, restopped = dp, True
         if start_plan is not None and evaluate(instance, sol).value(objective) > start_val:
             sol, kept = start_plan, True
     elif start_plan is not None:
         sol, kept = start_plan, True
         status = "feasible"
+    elif capacitated:
+        log.warning("routing: no plan found (%s); returning the constructive plan", raw)
+        sol, fallback = own_plan(), True
     else:
         # no plan found in time: every line on machine 1, entrance 0
         log.warning("routing: no plan found (%s); returning the trivial plan", raw)
@@ -703,7 +926,7 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
                          params.metaheuristic.upper(), float(gls_lambda), deadline.time_limit,
                          tuple(sorted(model.resolution.items())),
                          tuple(progress) if params.record_progress else None,
-                         progress[0][0] if params.record_progress and progress else None)
+                         progress[0][0] if params.record_progress and progress else None, restopped)
     return Result.of(instance, sol, objective, status=Status(status), method="routing",
                      runtime_s=time.perf_counter() - t0, warm_start_accepted=accepted, stats=stats)
 
