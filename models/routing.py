@@ -52,6 +52,42 @@ either the scaling is exact (every scaled cost an integer, no makespan
 tie-breaker) or the combinatorial lower bound meets the plan's value;
 otherwise the status is ``feasible``.
 
+Capacity
+--------
+On a capacitated instance (``instance.capacitated``) the model plans the refill
+stops itself. Each refill site r (:attr:`~instances.instance.Instance.sites`: the
+depot and/or yards) gets :func:`refill_copies` optional *refill nodes*
+(routing nodes ``2L+1+Y+c``, at the site's point, each in a disjunction with
+penalty 0): per site :math:`\min(L, \lceil \sum_i q_i / \min_k Q_k \rceil + M)`,
+and at least as many as the start plan stops there. A copy costs its legs
+:math:`d(\text{exit}, r) + d(r, \text{enter})` like any node (distance, fuel: a
+stopped machine burns nothing) and, in the makespan's transits, the machine's
+stop time :math:`\tau_k`. A load dimension (the reload pattern of OR-Tools'
+``cvrp_reload`` example) counts each vehicle's load in its own units,
+:math:`Q_k = N` units (:data:`LOAD_UNITS` = 1e9): line i adds
+:math:`\lceil q_i N / Q_k \rceil`, a copy adds -N with a slack of 0..N (0 at every
+other node), so the load after it may drop to 0; every cumul is at most N, and the
+start cumul is the start load :math:`\lceil u_k N / Q_k \rceil` (``start_load``,
+rounded up). Demands round up and capacities are exact, so **every plan of the
+integer model is feasible for the instance** (:func:`load_units`); the converse can
+fail by less than :math:`Q_k / N` per line of a trip. One load transit matrix is
+registered per distinct capacity (a unary transit vector with the copies' negative
+values made OR-Tools 9.15 find no solution).
+
+A solution is decoded with its stops (:meth:`RoutingModel.read_solution`: a copy
+before line j of a route is the stop (j, r); of copies in a row the last is kept,
+copies after the last line are dropped); since its order is then fixed,
+:func:`instances.plans.refill.refill_plan` (exact for a fixed order, stops and
+entrances) replaces its stops when that is better (``RoutingStats.restopped``). The
+search always starts from a plan with stops: the constructive plan (or the
+makespan split) with its lines fitted to the capacities
+(:func:`~instances.plans.refill.fit_capacities`) and optimal stops, or a warm start
+with stops, read as routes with a copy before each stop's line. The rounding makes
+the integer problem a restriction of the instance, so ``ROUTING_OPTIMAL`` proves
+nothing here: status ``optimal`` only when the capacitated lower bound meets the
+value. Without capacities the model, its plans and values are exactly those of the
+uncapacitated model above.
+
 Warm start
 ----------
 ``CloseModelWithParameters`` then ``ReadAssignmentFromRoutes`` from any plan
@@ -77,7 +113,8 @@ Guided local search never stops on its own: the time limit (of the
 :class:`~instances.stopping.Deadline`) is OR-Tools' limit, set from what is
 left after the model is built; an interrupt stops the search at once through a
 ``CustomLimit`` search monitor, and the best plan so far is returned. Building
-registers one (2L+1+Y)^2 matrix per machine (makespan, fuel): when even a low
+registers one (2L+1+Y+C)^2 matrix per machine (makespan, fuel; C refill copies) and
+one per distinct capacity (the loads): when even a low
 estimate of that (:func:`build_seconds`) exceeds :data:`BUILD_SHARE` of the
 time left (from :data:`models.bounds.TIMED_FROM_LINES` lines), OR-Tools is
 not started and the start plan (the warm start or the constructive plan) is
@@ -780,10 +817,11 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
         needs ``params.solution_limit`` or the GREEDY_DESCENT metaheuristic,
         which stops at a local optimum.
     warm_start : Solution, optional
-        Any valid plan, read with ``ReadAssignmentFromRoutes``. The search starts
-        from the better of it and the constructive plan
-        (:func:`instances.plans.construct.best_split` of the nearest tour), and the
-        returned plan is never worse than that start.
+        Any valid plan, read with ``ReadAssignmentFromRoutes`` (its refill stops as
+        refill copies). The search starts from the better of it and the constructive
+        plan (:func:`instances.plans.construct.best_split` of the nearest tour; with
+        capacities with its optimal stops), and the returned plan is never worse than
+        that start.
 
     Returns
     -------
