@@ -191,3 +191,47 @@ def test_without_capacity_the_model_has_no_copies_and_no_loads():
     assert "load" not in model.routing.GetAllDimensionNames()
     res = solve_routing(inst, "distance", PARAMS, deadline=Deadline())
     assert res.solution.refills == ()
+
+
+# -- the time-limit paths ------------------------------------------------------------------------------------
+def test_a_model_not_started_or_not_built_returns_the_start_with_its_stops(monkeypatch):
+    """NOT_STARTED (the build estimate exceeds the time left) and NOT_BUILT (the timer ran out while
+    building) return the start plan with its optimal stops, valid."""
+    import time as clock
+
+    import models.bounds
+    import models.routing as routing_module
+
+    inst = tiny_capacity_instance(2)
+    monkeypatch.setattr(models.bounds, "TIMED_FROM_LINES", 1)
+    monkeypatch.setattr(routing_module, "build_seconds", lambda *a, **k: 1e6)
+    res = solve_routing(inst, "distance", deadline=Deadline(1.0))
+    validate(inst, res.solution)
+    assert res.stats.routing_status == "NOT_STARTED" and res.status is Status.FEASIBLE
+    assert res.solution.n_stops > 0
+    monkeypatch.undo()
+
+    real = routing_module.build_model
+
+    def slow(*args, **kwargs):
+        clock.sleep(2.0)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(models.bounds, "TIMED_FROM_LINES", 1)
+    monkeypatch.setattr(routing_module, "build_model", slow)
+    res = solve_routing(inst, "time", deadline=Deadline(0.3))
+    validate(inst, res.solution)
+    assert res.stats.routing_status == "NOT_BUILT" and res.status is Status.TIME_LIMIT
+    assert res.solution.n_stops > 0
+
+
+def test_no_plan_from_the_search_falls_back_to_the_constructive_plan_with_stops(monkeypatch):
+    """A start OR-Tools rejects and a search that finds nothing: the constructive plan with its stops."""
+    import models.routing as routing_module
+
+    inst = tiny_capacity_instance(5)
+    monkeypatch.setattr(routing_module.RoutingModel, "index_routes", lambda self, sol: [[0]] * 99)
+    monkeypatch.setattr(routing_module.pywrapcp.RoutingModel, "SolveWithParameters", lambda self, p: None)
+    res = solve_routing(inst, "fuel", PARAMS, deadline=Deadline())
+    validate(inst, res.solution)
+    assert res.stats.fallback and res.solution.n_stops > 0
