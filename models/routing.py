@@ -58,7 +58,7 @@ On a capacitated instance (``instance.capacitated``) the model plans the refill
 stops itself. Each refill site r (:attr:`~instances.instance.Instance.sites`: the
 depot and/or yards) gets :func:`refill_copies` optional *refill nodes*
 (routing nodes ``2L+1+Y+c``, at the site's point, each in a disjunction with
-penalty 0): per site :math:`\min(L, \lceil \sum_i q_i / \min_k Q_k \rceil + M)`,
+penalty 0): per site :math:`\min(L, 2 \lceil \sum_i q_i / \min_k Q_k \rceil + M)`,
 and at least as many as the start plan stops there. A copy costs its legs
 :math:`d(\text{exit}, r) + d(r, \text{enter})` like any node (distance, fuel: a
 stopped machine burns nothing) and, in the makespan's transits, the machine's
@@ -222,8 +222,9 @@ MAX_COPIES_PER_SITE = 500
 def refill_copies(instance: Instance, at_least: dict[int, int] | None = None) -> tuple[int, ...]:
     r"""The site of each optional refill node of a capacitated model (empty without capacities).
 
-    Per site :math:`\min(L, \lceil \sum_i q_i / \min_k Q_k \rceil + M)` copies (at most one stop before
-    each line is ever useful; the fleet needs about the first term, and a part-loaded machine one more each),
+    Per site :math:`\min(L, 2 \lceil \sum_i q_i / \min_k Q_k \rceil + M)` copies (at most one stop before
+    each line is ever useful; the fleet needs at least the ceiling, more when trips are not full, and a
+    part-loaded machine one more; twice the ceiling leaves the search room to try plans with more stops),
     capped at :data:`MAX_COPIES_PER_SITE`, and at least ``at_least[site]`` (the stops of a start plan).
     """
     if not instance.capacitated:
@@ -232,7 +233,7 @@ def refill_copies(instance: Instance, at_least: dict[int, int] | None = None) ->
     caps = [float(c) for c in instance.capacity if math.isfinite(float(c)) and float(c) > 0]
     total = float(np.sum(instance.demand))
     need = math.ceil(total / min(caps)) if caps else 0
-    per = max(1, min(L, need + M, MAX_COPIES_PER_SITE))
+    per = max(1, min(L, 2 * need + M, MAX_COPIES_PER_SITE))
     at_least = at_least or {}
     out: list[int] = []
     for r in instance.sites:

@@ -91,10 +91,10 @@ def test_load_units_round_demands_up_and_a_full_line_fits():
 
 
 def test_copies_per_site():
-    """Per site min(L, ceil(total demand / min capacity) + M) copies, more when a start plan needs them;
+    """Per site min(L, 2 ceil(total demand / min capacity) + M) copies, more when a start plan needs them;
     none without capacities."""
     inst = tiny_capacity_instance(2)
-    per = min(inst.n_lines, int(np.ceil(inst.demand.sum() / inst.capacity.min())) + inst.n_machines)
+    per = min(inst.n_lines, 2 * int(np.ceil(inst.demand.sum() / inst.capacity.min())) + inst.n_machines)
     copies = refill_copies(inst)
     assert sorted(set(copies)) == sorted(inst.sites)
     assert all(copies.count(r) == per for r in inst.sites)
