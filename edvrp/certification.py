@@ -167,7 +167,8 @@ def certify_summary(res: Result[CertifyStats]) -> str:
     out.append(f"  best        {res.value:.4f} {unit}   (from {res.method})")
     src: dict[str | None, str] = {"mip": "the MIP's", "combinatorial": "combinatorial (models.bounds.lower_bound)",
                                   "colgen": "set-partitioning LP by column generation (models.makespan.bounds)",
-                                  "branch-and-price": "branch-and-price (models.makespan.bounds)"}
+                                  "branch-and-price": "branch-and-price (models.makespan.bounds)",
+                                  "trips": "trip covering LP by column generation (models.trips)"}
     out.append(f"  bound       {'none' if res.bound is None else f'{res.bound:.4f} {unit}'}"
                + ("" if res.bound is None else f"   ({src.get(st.bound_source, st.bound_source)})"))
     gap = "n/a (no bound)" if st.certificate.gap is None else f"{100 * st.certificate.gap:.4f} %"

@@ -309,7 +309,7 @@ def _register_all() -> None:
     register(Method("routing", "OR-Tools routing model, entrances as disjunctions, guided local search "
                                "(--time-limit, default 10 s; --warm-start)",
                     RoutingParams, _routing, default_time_limit=DEFAULT_TIME_LIMIT,
-                    iterations="solution_limit"))
+                    iterations="solution_limit", capacity=True))
 
 
 _register_all()

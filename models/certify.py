@@ -16,7 +16,12 @@ solver's (``solvers`` entry ``colgen``) and its bound is handed to the MIP
 (a row on the makespan) and competes for the final bound. When it proves its
 plan optimal the MIP is skipped. ``bound_source`` names the winner:
 ``mip``, ``combinatorial``, or the makespan bound's ingredient ``colgen`` /
-``branch-and-price``.
+``branch-and-price``, or ``trips``.
+
+Capacity (distance and fuel on a capacitated instance, ``exact`` ``mip`` or ``both``): before
+the MIP, the trip covering LP of :mod:`models.trips` runs on :data:`TRIP_SHARE` of the time
+left; its bound (the Lagrangian one when it stops early) is handed to the MIP and competes
+for the final bound (``trips``).
 
 Time (one :class:`~instances.stopping.Deadline` for the whole call): with
 ``exact="both"`` routing runs first on :data:`ROUTING_SHARE` of what is left
@@ -51,6 +56,10 @@ EXACT = ("mip", "routing", "both")
 ROUTING_SHARE = 1 / 3
 #: makespan: share of the time left (after routing) for models.makespan.bounds before the MIP
 MAKESPAN_SHARE = 0.8
+#: share of the time left that the capacitated trip bound may use before the MIP
+TRIP_SHARE = 0.3
+#: largest farm for the trip bound: one compiled pricing call cannot be stopped by the clock
+TRIP_MAX_LINES = 300
 MIN_SOLVER_SECONDS = 0.05
 #: routing's own limit when the whole call has none (guided local search never stops)
 ROUTING_DEFAULT_SECONDS = 60.0
@@ -69,8 +78,9 @@ class CertifyStats:
     solvers : tuple of (name, Result)
         Every exact solver's own result, in the order they ran.
     bound_source : str or None
-        Which gave the bound: ``mip``, ``combinatorial`` (:func:`models.bounds.lower_bound`), or for the
-        makespan ``colgen`` / ``branch-and-price`` (:func:`models.makespan.bounds.makespan_bound`).
+        Which gave the bound: ``mip``, ``combinatorial`` (:func:`models.bounds.lower_bound`), for the
+        makespan ``colgen`` / ``branch-and-price`` (:func:`models.makespan.bounds.makespan_bound`), or
+        ``trips`` (capacitated distance and fuel, :func:`models.trips.trip_bound`).
     time_limit : float or None
     """
 
@@ -207,6 +217,15 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
             bound, source = c.bound, c.stats.bound_method
         proven_by_colgen = c.status is Status.OPTIMAL and not relaxed
         log.info("makespan bound %.6g (%s), plan %.6g", c.bound, c.stats.bound_method, c.value)
+    if (exact in ("mip", "both") and objective in ("distance", "fuel") and instance.capacitated
+            and instance.n_lines <= TRIP_MAX_LINES and not deadline.expired()):
+        from models.trips import trip_bound
+
+        # the trip covering LP (models.trips): the capacitated distance and fuel bound, a share of what is left
+        tb = trip_bound(instance, objective, deadline.sub(TRIP_SHARE))
+        log.info("trip bound %s (converged: %s, %d rounds)", tb.bound, tb.converged, tb.rounds)
+        if tb.bound is not None and (bound is None or tb.bound > bound):
+            bound, source = tb.bound, "trips"
     if exact in ("mip", "both") and proven_by_colgen:
         log.info("mip skipped: the makespan bound proves the plan optimal")
     elif exact in ("mip", "both"):
@@ -239,4 +258,5 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
                      warm_start_accepted=None, stats=stats)
 
 
-__all__ = ["certify_plan", "CertifyStats", "EXACT", "ROUTING_SHARE", "MAKESPAN_SHARE", "MIN_SOLVER_SECONDS"]
+__all__ = ["certify_plan", "CertifyStats", "EXACT", "ROUTING_SHARE", "MAKESPAN_SHARE", "TRIP_SHARE",
+           "MIN_SOLVER_SECONDS"]

@@ -1,0 +1,324 @@
+r"""Pricing of capacitated trips: q-routes with 2-cycle elimination, a dynamic programme over loads.
+
+The trip LP of :mod:`models.trips.bound` covers the lines with *trips* of a machine
+class c (capacity :math:`Q_c`, idle weight :math:`\alpha_c`, work costs
+:math:`w_{ci}`). Its pricing problem at line duals :math:`\pi` (of either sign) is
+
+.. math::
+
+    \min_r \; \alpha_c s(r) + \sum_{i \in r} (w_{ci} - \pi_i)
+    \quad\text{s.t.}\quad \sum_{i \in r} q_i \le Q_c,
+
+over trips r = o, (p_1, e_1), .., (p_n, e_n), z from an origin o (the class's starts
+and refill sites) to a destination z (its ends and sites), s the idle metres. Each end
+is relaxed to its cheapest choice: ``start[t] = alpha min_o D[o, enter(t)]`` and
+``back[t] = alpha min_z D[exit(t), z]``, which only lowers every trip's cost.
+
+**q-routes** (Christofides, Mingozzi and Toth 1981). With demands in integer units
+:math:`u_i \ge 1` (rounded *down* from :math:`q_i / \delta`, the capacity rounded
+down to :math:`U = \lfloor Q_c / \delta \rfloor`... every real trip stays feasible,
+so this too is a relaxation), let :math:`f[u, t]` be the least reduced cost of a walk
+that ends with step t (line i entered at e) and has load u. Then
+
+.. math::
+
+    f[u_i, t] = \mathrm{start}[t] + w_{ci} - \pi_i, \qquad
+    f[u, t] = \min_{t'} f[u - u_i, t'] + \alpha D[\mathrm{exit}(t'), \mathrm{enter}(t)] + w_{ci} - \pi_i,
+
+a walk may serve a line more than once (its column then covers it more than once),
+so the minimum is a lower bound on the elementary pricing problem: enough for a
+valid LP bound. **2-cycle elimination** forbids i -> j -> i: each state keeps its
+best value with the line before it, and the best value whose line before it is
+another one; an extension to line j uses the second when the first came from j.
+
+Work is O(U S^2) for S = 2L steps, in numpy per load level.
+
+**ng-routes** (Baldacci, Mingozzi and Roberti 2011; :func:`price_ng`, the default): a
+label (step t, load u, cost, memory :math:`\Pi`) may not extend to a line of
+:math:`\Pi`, and :math:`\Pi' = (\Pi \cap N_j) \cup \{j\}` with :math:`N_j` the ``ng``
+nearest lines of j (j included). Every elementary trip is an ng-route, so the least
+reduced cost over ng-routes is again a lower bound on the elementary one, and a much
+tighter one than over q-routes. Labels are expanded level by level in load (every step
+adds at least one unit); at the same step and load a label is dropped when another has
+no higher cost and a memory that is a subset of its own. Compiled (numba); when the
+labels exceed ``max_labels`` the call gives up and the q-route programme answers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from instances.compiled import jit
+
+INF = np.inf
+
+
+@dataclass(frozen=True)
+class TripClass:
+    """The pricing data of one machine class (machines with the same capacity, weights and ends).
+
+    ``units`` are the lines' demands in units of the class (>= 1 each, 0-based over lines),
+    ``capacity`` the class's capacity in those units, ``C[t', t]`` the leg between steps
+    (alpha times metres), ``start``/``back`` the cheapest first and last legs,
+    ``work[i]`` the work cost of line i + 1. ``machines`` are the machines of the class.
+    """
+
+    machines: tuple[int, ...]
+    units: np.ndarray
+    capacity: int
+    C: np.ndarray
+    start: np.ndarray
+    back: np.ndarray
+    work: np.ndarray
+    alpha: float
+
+
+@dataclass(frozen=True)
+class PricedTrip:
+    """A trip found by the pricing: its steps (line, entrance), reduced cost and real cost."""
+
+    steps: tuple[tuple[int, int], ...]
+    reduced_cost: float
+    cost: float
+
+
+def trip_cost(cls: TripClass, steps: tuple[tuple[int, int], ...]) -> float:
+    """The relaxed cost of a trip in class ``cls``: cheapest origin and destination, legs, work."""
+    ts = [2 * (p - 1) + e for p, e in steps]
+    c = float(cls.start[ts[0]]) + float(cls.back[ts[-1]])
+    c += sum(float(cls.C[a, b]) for a, b in zip(ts[:-1], ts[1:]))
+    c += sum(float(cls.work[p - 1]) for p, _ in steps)
+    return c
+
+
+def price(cls: TripClass, pi: np.ndarray, n_best: int = 20, tol: float = 1e-9) -> tuple[float, list[PricedTrip]]:
+    """The least reduced cost of a q-route of ``cls`` at duals ``pi`` (over lines 1..L, 0-based),
+    and up to ``n_best`` trips with negative reduced cost (different last steps or loads).
+
+    Returns (min reduced cost, trips). The minimum is over q-routes with 2-cycle
+    elimination, a lower bound on every elementary trip's reduced cost.
+    """
+    L = cls.units.size
+    S = 2 * L
+    U = cls.capacity
+    line_of = np.repeat(np.arange(L), 2)
+    gain = np.repeat(cls.work - pi, 2)  # w_ci - pi_i of each step
+    w = np.repeat(cls.units, 2)
+    # best[u, t], its predecessor line (-1 = start) and back pointer; second best with another predecessor line
+    f1 = np.full((U + 1, S), INF)
+    f2 = np.full((U + 1, S), INF)
+    l1 = np.full((U + 1, S), -2, dtype=np.int64)
+    b1 = np.full((U + 1, S), -1, dtype=np.int64)  # predecessor step (-1: start); its level is u - w[t]
+    b2 = np.full((U + 1, S), -1, dtype=np.int64)
+    k1 = np.zeros((U + 1, S), dtype=np.int8)  # which of the predecessor's two values the path used
+    k2 = np.zeros((U + 1, S), dtype=np.int8)
+    ok = w <= U
+    first = np.flatnonzero(ok)
+    f1[w[first], first] = cls.start[first] + gain[first]
+    l1[w[first], first] = -1
+    same = line_of[:, None] == line_of[None, :]
+    for u in range(1, U + 1):
+        row1, row2 = f1[u], f2[u]
+        if not np.isfinite(row1).any():
+            continue
+        # value of extending (u, t') to t: the best unless it came from t's line, then the second
+        src = np.where(l1[u][:, None] == line_of[None, :], row2[:, None], row1[:, None])
+        which = (l1[u][:, None] == line_of[None, :]).astype(np.int8)
+        cand = src + cls.C + gain[None, :]
+        cand[same] = INF
+        tgt = u + w
+        valid = ok & (tgt <= U)
+        if not valid.any():
+            continue
+        cols = np.flatnonzero(valid)
+        sub = cand[:, cols]
+        a1 = np.argmin(sub, axis=0)
+        v1 = sub[a1, np.arange(cols.size)]
+        # second best over predecessors on a different line than a1's
+        mask = line_of[:, None] == line_of[a1][None, :]
+        sub2 = np.where(mask, INF, sub)
+        a2 = np.argmin(sub2, axis=0)
+        v2 = sub2[a2, np.arange(cols.size)]
+        for n, t in enumerate(cols):
+            tu = int(tgt[t])
+            for v, a in ((v1[n], a1[n]), (v2[n], a2[n])):
+                if not np.isfinite(v):
+                    continue
+                la = int(line_of[a])
+                if v < f1[tu, t]:
+                    if la != l1[tu, t]:  # the old best moves to second place
+                        f2[tu, t], b2[tu, t], k2[tu, t] = f1[tu, t], b1[tu, t], k1[tu, t]
+                    f1[tu, t], l1[tu, t], b1[tu, t], k1[tu, t] = v, la, a, which[a, t]
+                elif la != l1[tu, t] and v < f2[tu, t]:
+                    f2[tu, t], b2[tu, t], k2[tu, t] = v, a, which[a, t]
+    total = f1 + cls.back[None, :]
+    best = float(total.min()) if np.isfinite(total).any() else INF
+    trips: list[PricedTrip] = []
+    if best < -tol:
+        order = np.argsort(total, axis=None)[: 4 * n_best]
+        seen: set[tuple[tuple[int, int], ...]] = set()
+        for flat in order:
+            u, t = divmod(int(flat), S)
+            rc = float(total[u, t])
+            if rc >= -tol or len(trips) >= n_best:
+                break
+            steps = _walk(u, t, 0, w, b1, b2, k1, k2)
+            if steps in seen:
+                continue
+            seen.add(steps)
+            trips.append(PricedTrip(steps, rc, trip_cost(cls, steps)))
+    return best, trips
+
+
+def ng_sets(C: np.ndarray, L: int, ng: int) -> np.ndarray:
+    """(L, ng') the ng nearest lines of each line (itself first), by the cheapest leg between their ends."""
+    ng = max(1, min(ng, L))
+    near = C.reshape(L, 2, L, 2).min(axis=(1, 3))
+    near = np.minimum(near, near.T)
+    np.fill_diagonal(near, -1.0)
+    return np.argsort(near, axis=1, kind="stable")[:, :ng].astype(np.int64)
+
+
+@jit
+def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol):  # pragma: no cover - compiled
+    """Forward ng-route labelling over load levels; returns (labels' step, load, cost, parent, count, best rc).
+
+    ``nbr[i]`` lists N_i (i first), ``pos[i, n]`` is n's place in N_i (-1 when not in it); a
+    memory is a bitmask over N_(its step's line). count = -1 when the labels overflowed.
+    """
+    S = start.size
+    ng = nbr.shape[1]
+    cap = max_labels
+    l_step = np.empty(cap, np.int64)
+    l_load = np.empty(cap, np.int64)
+    l_cost = np.empty(cap, np.float64)
+    l_mem = np.empty(cap, np.int64)
+    l_par = np.empty(cap, np.int64)
+    l_dead = np.zeros(cap, np.bool_)
+    head = np.full((U + 1) * S, -1, np.int64)  # labels of (u, t), linked by nxt
+    nxt = np.empty(cap, np.int64)
+    n = 0
+    best = np.inf
+    for t in range(S):
+        u = w[t]
+        if u > U:
+            continue
+        c = start[t] + gain[t]
+        l_step[n] = t
+        l_load[n] = u
+        l_cost[n] = c
+        l_mem[n] = 1  # the line itself, at position 0 of its own N
+        l_par[n] = -1
+        key = u * S + t
+        nxt[n] = head[key]
+        head[key] = n
+        n += 1
+    for u in range(1, U + 1):
+        for t in range(S):
+            a = head[u * S + t]
+            while a != -1:
+                if not l_dead[a]:
+                    ca = l_cost[a]
+                    rc = ca + back[t]
+                    if rc < best:
+                        best = rc
+                    i = line_of[t]
+                    mem = l_mem[a]
+                    for t2 in range(S):
+                        j = line_of[t2]
+                        u2 = u + w[t2]
+                        if u2 > U or j == i:
+                            continue
+                        pj = pos[i, j]
+                        if pj >= 0 and (mem >> pj) & 1:
+                            continue  # j is remembered: an ng-route does not visit it again
+                        c2 = ca + C[t, t2] + gain[t2]
+                        # the new memory over N_j: j itself, and the remembered lines that are in N_j
+                        m2 = 1
+                        for q in range(1, ng):
+                            n_line = nbr[j, q]
+                            pi_ = pos[i, n_line]
+                            if n_line == i or (pi_ >= 0 and (mem >> pi_) & 1):
+                                m2 |= 1 << q
+                        key = u2 * S + t2
+                        b = head[key]
+                        dominated = False
+                        while b != -1:
+                            if not l_dead[b]:
+                                if l_cost[b] <= c2 + tol and (l_mem[b] & m2) == l_mem[b]:
+                                    dominated = True
+                                    break
+                                if c2 <= l_cost[b] + tol and (m2 & l_mem[b]) == m2:
+                                    l_dead[b] = True
+                            b = nxt[b]
+                        if dominated:
+                            continue
+                        if n >= cap:
+                            return l_step, l_load, l_cost, l_par, -1, best
+                        l_step[n] = t2
+                        l_load[n] = u2
+                        l_cost[n] = c2
+                        l_mem[n] = m2
+                        l_par[n] = a
+                        nxt[n] = head[key]
+                        head[key] = n
+                        n += 1
+                a = nxt[a]
+    return l_step, l_load, l_cost, l_par, n, best
+
+
+def price_ng(cls: TripClass, pi: np.ndarray, n_best: int = 20, ng: int = 8, max_labels: int = 2_000_000,
+             tol: float = 1e-9) -> tuple[float, list[PricedTrip]]:
+    """Like :func:`price`, over ng-routes (module docstring); falls back to :func:`price` on overflow."""
+    L = cls.units.size
+    nbr = ng_sets(cls.C, L, ng)
+    pos = np.full((L, L), -1, dtype=np.int64)
+    for i in range(L):
+        pos[i, nbr[i]] = np.arange(nbr.shape[1])
+    line_of = np.repeat(np.arange(L), 2).astype(np.int64)
+    gain = np.repeat(cls.work - pi, 2).astype(np.float64)
+    w = np.repeat(cls.units, 2).astype(np.int64)
+    step, load, cost, par, count, best = _ng_labelling(
+        np.ascontiguousarray(cls.C, dtype=np.float64), cls.start.astype(np.float64), cls.back.astype(np.float64),
+        gain, w, line_of, int(cls.capacity), nbr, pos, int(max_labels), float(tol))
+    if count < 0:
+        return price(cls, pi, n_best, tol)
+    best = float(best)
+    trips: list[PricedTrip] = []
+    if best < -tol:
+        rc = cost[:count] + cls.back[step[:count]]
+        seen: set[tuple[tuple[int, int], ...]] = set()
+        for a in np.argsort(rc, kind="stable")[: 4 * n_best]:
+            if rc[a] >= -tol or len(trips) >= n_best:
+                break
+            steps: list[tuple[int, int]] = []
+            b = int(a)
+            while b >= 0:
+                t = int(step[b])
+                steps.append((t // 2 + 1, t % 2))
+                b = int(par[b])
+            key = tuple(reversed(steps))
+            if key in seen:
+                continue
+            seen.add(key)
+            trips.append(PricedTrip(key, float(rc[a]), trip_cost(cls, key)))
+    return best, trips
+
+
+def _walk(u: int, t: int, k: int, w: np.ndarray, b1: np.ndarray, b2: np.ndarray, k1: np.ndarray,
+          k2: np.ndarray) -> tuple[tuple[int, int], ...]:
+    """The steps of the path ending at state (u, t) through its best (k = 0) or second (k = 1) value."""
+    out = []
+    while t >= 0:
+        out.append((t // 2 + 1, t % 2))
+        prev = int(b1[u, t] if k == 0 else b2[u, t])
+        nk = int(k1[u, t] if k == 0 else k2[u, t])
+        u -= int(w[t])
+        t, k = prev, nk
+    out.reverse()
+    return tuple(out)
+
+
+__all__ = ["TripClass", "PricedTrip", "price", "price_ng", "ng_sets", "trip_cost"]
