@@ -19,6 +19,7 @@ result and its certificate. :func:`certify_dict` is the ``--json`` form and
 from __future__ import annotations
 
 import logging
+import time
 from typing import TYPE_CHECKING, Any
 
 from instances.errors import EdvrpError
@@ -77,6 +78,7 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
         The best plan found; ``stats.start`` is the heuristic's result and
         ``stats.certificate`` its certified gap.
     """
+    started = time.perf_counter()  # the time limit counts from here, imports included
     from edvrp.methods import solve
 
     objective = parse_objective(objective)
@@ -86,7 +88,7 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
     limit = check_time_limit(time_limit)
     if limit is not None and limit <= 0:
         raise EdvrpError(f"time_limit: must be a positive number of seconds, got {time_limit!r}")
-    deadline = Deadline(limit)
+    deadline = Deadline(limit, start=started)
     # import the solvers first (pyomo on the directed path takes seconds on a loaded machine), so the
     # split below is made from the time really left
     from models.certify import EXACT, certify_plan

@@ -25,6 +25,7 @@ bound.
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -155,6 +156,10 @@ def replan(instance: Instance, plan: Solution, at: float, objective: str, method
     EdvrpError
         For an unknown machine name, a bad T, nothing left to plan or no machine left.
     """
+    # the time limit counts from here: the imports below (models.bounds; models.certify with its solvers'
+    # modules) took 0.4 s on a loaded machine, and a deadline started after them ended that much past the
+    # command's limit (replan --time-limit 30 on 2000 lines: 30.38 s)
+    started = time.perf_counter()
     from edvrp.methods import get_method, solve
     from instances.stopping import Deadline, DeadlineReached, check_time_limit, hard_stop
     from models.bounds import lower_bound, timed
@@ -166,7 +171,7 @@ def replan(instance: Instance, plan: Solution, at: float, objective: str, method
 
         if certify not in EXACT:
             raise EdvrpError(f"certify: {certify!r} is not one of {', '.join(EXACT)}")
-    deadline = Deadline(check_time_limit(time_limit))
+    deadline = Deadline(check_time_limit(time_limit), start=started)
     off = machine_indices(instance, unavailable)
     before = evaluate(instance, plan).values
     snap = simulate(instance, plan, at, off)

@@ -39,12 +39,15 @@ METHODS = ("oga", "oga-greedy", "oga-sort", "ga-no-order", "rand", "memetic", "m
 
 @dataclass(frozen=True)
 class Run:
-    """One process: its wall time, exit code, the runtime it reported and its peak RSS."""
+    """One process: its wall time, exit code, the runtime it reported, its peak RSS, its CPU time (user +
+    system) and the 1-minute load average when it ended."""
 
     wall_s: float
     code: int
     runtime_s: float | None
     rss_mb: float
+    cpu_s: float = 0.0
+    load: float = 0.0
 
 
 def _edvrp() -> str:
@@ -62,7 +65,7 @@ if pid == 0:
 _, status, usage = os.wait4(pid, 0)
 wall = time.perf_counter() - t
 with open(sys.argv[1], "w") as f:
-    f.write(f"{wall} {os.waitstatus_to_exitcode(status)} {usage.ru_maxrss}")
+    f.write(f"{wall} {os.waitstatus_to_exitcode(status)} {usage.ru_maxrss} {usage.ru_utime + usage.ru_stime}")
 """
 
 
@@ -72,8 +75,8 @@ def run_once(argv: list[str], cwd: Path) -> Run:
     with tempfile.TemporaryFile() as out, tempfile.NamedTemporaryFile("r", suffix=".txt") as report:
         subprocess.run([sys.executable, "-c", _LAUNCH, report.name, *argv], cwd=cwd, stdout=out,
                        stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL, check=False)
-        wall_s, code_s, rss_s = Path(report.name).read_text().split()
-        wall, code, maxrss = float(wall_s), int(code_s), float(rss_s)
+        wall_s, code_s, rss_s, cpu_s = Path(report.name).read_text().split()
+        wall, code, maxrss, cpu = float(wall_s), int(code_s), float(rss_s), float(cpu_s)
         out.seek(0)
         text = out.read()
     runtime = None
@@ -85,7 +88,7 @@ def run_once(argv: list[str], cwd: Path) -> Run:
                 runtime = doc["result"].get("runtime_s")
     except ValueError:
         pass
-    return Run(wall, code, runtime, maxrss / 1024.0)
+    return Run(wall, code, runtime, maxrss / 1024.0, cpu, os.getloadavg()[0])
 
 
 @dataclass(frozen=True)
@@ -144,11 +147,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--large-limit", type=float, default=10.0, help="time limit on the large matrix (default 10 s)")
     p.add_argument("--only", choices=["default", "large"], default=None, help="one instance only")
     p.add_argument("--commands", nargs="+", default=None, help="only these rows (by name)")
+    p.add_argument("--out", default=None,
+                   help="working directory kept after the run (the large matrix large.json, the plans, the outputs); "
+                        "default: a temporary one")
     args = p.parse_args(argv)
     exe = _edvrp()
     rows = []
     with tempfile.TemporaryDirectory() as tmpdir:
-        tmp = Path(tmpdir)
+        tmp = Path(args.out) if args.out else Path(tmpdir)
+        tmp.mkdir(parents=True, exist_ok=True)
         for name in ("default", "large"):
             if args.only and name != args.only:
                 continue
@@ -162,18 +169,22 @@ def main(argv: list[str] | None = None) -> int:
                 worst = max(runs, key=lambda r: r.wall_s)
                 reported = [r.runtime_s for r in runs if r.runtime_s is not None]
                 rows.append((name, label, limit, worst.wall_s, sorted({r.code for r in runs}),
-                             max(reported) if reported else None, max(r.rss_mb for r in runs)))
+                             max(reported) if reported else None, max(r.rss_mb for r in runs),
+                             worst.cpu_s, max(r.load for r in runs)))
                 r = rows[-1]
                 print(f"{r[0]:8s} {r[1]:22s} limit {r[2]:5.1f}  max wall {r[3]:7.2f}  over {r[3] - r[2]:+6.2f}  "
-                      f"exit {r[4]}  runtime_s {r[5] if r[5] is None else round(r[5], 2)}  rss {r[6]:7.0f} MB",
+                      f"exit {r[4]}  runtime_s {r[5] if r[5] is None else round(r[5], 2)}  rss {r[6]:7.0f} MB  "
+                      f"cpu {r[7]:6.2f} s  load {r[8]:.2f}  walls {[round(x.wall_s, 2) for x in runs]}",
                       flush=True)
     print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}")
     print()
-    print("| instance | command | limit s | max wall s (of runs) | over limit s | exit | max runtime_s | peak RSS MB |")
-    print("|---|---|---|---|---|---|---|---|")
-    for name, label, limit, wall, codes, rt, rss in rows:
-        print(f"| {name} | {label} | {limit:g} | {wall:.2f} | {wall - limit:+.2f} | {','.join(map(str, codes))} | "
-              f"{'-' if rt is None else f'{rt:.2f}'} | {rss:.0f} |")
+    print("| instance | command | limit s | max wall s (of runs) | margin s (limit + 0.25 - wall) | exit | "
+          "max runtime_s | peak RSS MB | CPU s (slowest run) | load (1 min) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for name, label, limit, wall, codes, rt, rss, cpu, load in rows:
+        print(f"| {name} | {label} | {limit:g} | {wall:.2f} | {limit + SLACK_S - wall:+.2f} | "
+              f"{','.join(map(str, codes))} | {'-' if rt is None else f'{rt:.2f}'} | {rss:.0f} | {cpu:.2f} | "
+              f"{load:.2f} |")
     bad = [r for r in rows if r[3] > r[2] + SLACK_S]
     return 1 if bad else 0
 

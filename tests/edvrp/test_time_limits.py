@@ -192,3 +192,46 @@ def test_routing_does_not_start_a_matrix_the_time_left_cannot_cover(monkeypatch)
     with pytest.raises(DeadlineReached, match="17 x 17 matrix"):
         routing.build_model(inst, "distance", deadline=Deadline(60.0))
     assert routing.build_model(inst, "distance", deadline=Deadline()).routing is not None  # no limit: built
+
+
+@pytest.mark.parametrize("entry", ["replan", "certify"])
+def test_the_time_limit_counts_from_the_call_imports_included(monkeypatch, entry):
+    """replan and certify start their clock on their first line: a slow step before their deadline (the
+    solvers' imports took 0.4 s on a loaded machine, and replan --time-limit 30 ended at 30.38 s) is
+    taken from the time the method gets, not added to it."""
+    import edvrp.methods as methods
+    from edvrp.certification import certify
+    from edvrp.replanning import replan
+    from instances.solution import Solution
+
+    slow_s, limit = 0.3, 1.0
+    get_method = methods.get_method
+    calls = iter(range(1000))
+
+    def slow_get_method(name):
+        if next(calls) == 0:  # the first look-up, before the deadline in replan
+            time.sleep(slow_s)
+        return get_method(name)
+
+    given = []
+    solve = methods.solve
+
+    def spy(*args, **kwargs):
+        given.append(kwargs.get("time_limit"))
+        return solve(*args, **kwargs)
+
+    monkeypatch.setattr(methods, "get_method", slow_get_method)
+    monkeypatch.setattr(methods, "solve", spy)
+    inst = generate_instance(lines=5, machines=2, seed=4)
+    t = time.perf_counter()
+    if entry == "replan":
+        plan = Solution((tuple((p, 0) for p in range(1, 6)), ()))
+        replan(inst, plan, 1.0, "time", "oga", time_limit=limit)
+    else:
+        monkeypatch.setattr("edvrp.certification.heuristics", lambda: (slow_get_method("oga") and None) or ["oga"])
+        certify(inst, "time", heuristic="oga", time_limit=limit)
+    from edvrp.certification import HEURISTIC_SHARE
+
+    share = 1.0 if entry == "replan" else HEURISTIC_SHARE
+    assert given and given[0] is not None and given[0] <= share * (limit - slow_s) + 0.01
+    assert time.perf_counter() - t <= limit + 0.25
