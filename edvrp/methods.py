@@ -150,7 +150,7 @@ _FLAGS = ("exact", "warm_start", "randomised", "heuristic", "iterations", "threa
 
 
 def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit: float | None = None,
-          seed: int = 0, warm_start: Solution | None = None, params: Any = None) -> Result:
+          seed: int = 0, warm_start: Solution | Result | None = None, params: Any = None) -> Result:
     """Solve ``instance`` for ``objective`` with ``method``; the one entry point of every method.
 
     Parameters
@@ -168,8 +168,9 @@ def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit
     seed : int
         Seed of the one ``numpy.random.Generator`` of randomised methods (and
         HiGHS' random seed for the MIP).
-    warm_start : Solution, optional
-        A valid plan to start from (methods that cannot use one refuse it).
+    warm_start : Solution or Result, optional
+        A valid plan to start from (methods that cannot use one refuse it); a
+        :class:`Result` stands for its plan.
     params : object, optional
         The method's parameter dataclass (``OGAParams``, ``RandParams``, ``MemeticParams``,
         ``MipParams``, ``RoutingParams``, ...); default: its defaults.
@@ -188,6 +189,8 @@ def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit
         raise EdvrpError(f"params: method {method!r} takes no parameters, got {type(params).__name__}")
     elif not isinstance(params, m.params_type):
         raise EdvrpError(f"params: method {method!r} takes {m.params_type.__name__}, got {type(params).__name__}")
+    if isinstance(warm_start, Result):  # a previous solve's result: its plan is the warm start
+        warm_start = warm_start.solution
     if warm_start is not None:
         if not m.warm_start:
             raise EdvrpError(f"warm_start: method {method!r} does not use a warm start")

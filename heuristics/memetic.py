@@ -645,7 +645,8 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
     start_plan = None
     if warm_start is not None:
         validate(instance, warm_start)
-        start_plan = Solution(tuple(warm_start.routes) + ((),) * (instance.n_machines - len(warm_start.routes)))
+        start_plan = Solution(tuple(warm_start.routes) + ((),) * (instance.n_machines - len(warm_start.routes)),
+                              refills=warm_start.refills)  # a capacitated start keeps its stops
     K = _kernels
     if K is None:
         K = mk

@@ -50,13 +50,14 @@ def farms() -> list[tuple[str, object, object]]:
 
 def cpu_per_offspring(inst, objective: str, iterations: int, seed: int) -> tuple[float, float]:
     """(CPU seconds per offspring, mean refill stops per machine of the plan) for one run pair."""
-    from heuristics.memetic import MemeticParams, solve_memetic
+    import edvrp
+    from heuristics.params import MemeticParams
 
     t = time.process_time()
-    solve_memetic(inst, objective, MemeticParams(iterations=0), seed=seed)
+    edvrp.solve(inst, objective, "memetic", params=MemeticParams(iterations=0), seed=seed)
     base = time.process_time() - t
     t = time.process_time()
-    res = solve_memetic(inst, objective, MemeticParams(iterations=iterations), seed=seed)
+    res = edvrp.solve(inst, objective, "memetic", params=MemeticParams(iterations=iterations), seed=seed)
     full = time.process_time() - t
     stops = res.solution.n_stops / inst.n_machines if inst.capacitated else 0.0
     return max(full - base, 0.0) / max(res.stats.iterations, 1), stops
