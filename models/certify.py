@@ -57,7 +57,7 @@ ROUTING_SHARE = 1 / 3
 #: makespan: share of the time left (after routing) for models.makespan.bounds before the MIP
 MAKESPAN_SHARE = 0.8
 #: share of the time left that the capacitated trip bound may use before the MIP
-TRIP_SHARE = 0.3
+TRIP_SHARE = 0.6
 #: largest farm for the trip bound: one compiled pricing call cannot be stopped by the clock
 TRIP_MAX_LINES = 300
 MIN_SOLVER_SECONDS = 0.05
