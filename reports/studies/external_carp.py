@@ -241,7 +241,9 @@ def section(rows: list[dict], command: str) -> list[str]:
         out += ["", f"Bound time limit: {', '.join(_num(b) for b in btl)} s per instance. Load average "
                 "(1 min, at the start of each solve, on a shared 2-core machine): "
                 f"{min(r['load_avg_1m'] for r in group):.1f} to {max(r['load_avg_1m'] for r in group):.1f}; the "
-                f"solves got {100 * _cpu_share(group):.0f} % of a core on average (CPU s / wall s).", ""]
+                f"solves got {100 * _cpu_share(group):.0f} % of a core on average (CPU s / wall s). The best plan "
+                f"was found in the last fifth of the budget on {sum(r['time_to_best_s'] >= 0.8 * tl for r in group)} "
+                f"of {len(group)} instances (there the search may still have been improving).", ""]
         out += _targets(tl, stats, summarise(beul) if beul else None)
         out += ["| instance | L | Q | required cost | known | status | ours | gap % | time to best s "
                 "| bound | bound gap % |", "|---|---|---|---|---|---|---|---|---|---|---|"]
