@@ -11,8 +11,11 @@ for each objective), ``convergence.png`` (OGA's best value per generation) and
 MIP warm-started from it (:func:`edvrp.certify`, ``--time-limit``
 seconds per objective in total), giving the table of heuristic value, best
 plan, bound, certified gap and status; the next one does the same for the memetic
-search and sets both certified gaps side by side against the better bound. Each section is one function returning
-its markdown, so later issues add sections without touching the others.
+search and sets both certified gaps side by side against the better bound. The spraying job (issue 26) is the
+same farm with the ``sprayer`` preset's rate and refill time and ``--spray-capacity`` litre tanks: OGA and the
+memetic search on the three objectives, each certified, their refill counts per machine and the memetic plans with
+their refill stops drawn (``spray_memetic_<objective>.png``). Each section is one function returning its markdown,
+so later issues add sections without touching the others.
 """
 
 from __future__ import annotations
@@ -65,17 +68,20 @@ def section_farm(inst: Instance, source: str, out: Path) -> str:
 
 
 def plan_table(inst: Instance, sol: Solution) -> str:
-    """Markdown table of a plan's per-machine idle distance, work, time and fuel, and totals."""
+    """Markdown table of a plan's per-machine idle distance, work, time and fuel, and totals; on a
+    capacitated instance also each machine's refill stops (its idle distance and time include them)."""
     ev = evaluate(inst, sol)
-    lines = ["| machine | lines | idle distance (m) | work (m) | time (s) | fuel (L) |",
-             "|---|---|---|---|---|---|"]
+    cap = inst.capacitated
+    lines = ["| machine | lines | idle distance (m) | work (m) | time (s) | fuel (L) |" + (" refills |" if cap else ""),
+             "|---|---|---|---|---|---|" + ("---|" if cap else "")]
     for k, m in enumerate(inst.machines):
         n = len(sol.routes[k]) if k < len(sol.routes) else 0
         lines.append(f"| {m.name} | {n} | {ev.idle[k]:.1f} | {ev.work[k]:.1f} | {ev.time[k]:.1f} "
-                     f"| {ev.fuel[k]:.3f} |")
+                     f"| {ev.fuel[k]:.3f} |" + (f" {len(sol.stops(k))} |" if cap else ""))
     v = ev.values
     lines.append(f"| **plan** | {inst.n_lines} | **s_P = {v['distance']:.1f}** | {ev.work.sum():.1f} "
-                 f"| **t_P = {v['time']:.1f}** (max) | **c_P = {v['fuel']:.3f}** |")
+                 f"| **t_P = {v['time']:.1f}** (max) | **c_P = {v['fuel']:.3f}** |"
+                 + (f" {sol.n_stops} |" if cap else ""))
     return "\n".join(lines) + "\n"
 
 
@@ -200,28 +206,119 @@ def plan_sections(inst: Instance, out: Path, results: dict[str, Any], name: str,
 def section_memetic(inst: Instance, out: Path, oga: dict[str, Any], time_limit: float = CERTIFY_SECONDS,
                     seed: int = 0) -> str:
     """The memetic search on the three objectives, certified like OGA; both gaps against the better bound."""
-    from models.certificate import certify_value
-
     mem = certify_all(inst, time_limit, seed, heuristic="memetic")
-    rows = ["| objective | OGA | certified gap | memetic | certified gap | best plan | bound | memetic s |",
-            "|---|---|---|---|---|---|---|---|"]
-    for obj in OBJECTIVES:
-        a, b = oga[obj], mem[obj]
-        bounds = [x for x in (a.bound, b.bound) if x is not None]
-        bound = max(bounds) if bounds else None
-        best = min(a.value, b.value)
-        gaps = [certify_value(r.stats.start.value, bound, incumbent=best).gap for r in (a, b)]
-        fmt = ["-" if g is None else f"{100 * g:.2f} %" for g in gaps]
-        rows.append(f"| {obj} {SYMBOLS[obj]} ({UNITS[obj]}) | {_fmt(a.stats.start.value, obj)} | {fmt[0]} "
-                    f"| {_fmt(b.stats.start.value, obj)} | {fmt[1]} | {_fmt(best, obj)} | {_fmt(bound, obj)} "
-                    f"| {b.stats.start.runtime_s:.1f} |")
     parts = [f"## The memetic search, certified\n\nThe memetic search (`heuristics/memetic.py`: giant tour, exact "
              f"split over the fleet, local search with optimal entrances, a population; seed {seed}, "
              f"{HEURISTIC_SHARE * time_limit:g} s at most) on each objective, certified like OGA above (the MIP "
              f"warm-started from its plan, {time_limit:g} s per objective in all: `edvrp certify FARM --objective X "
              f"--heuristic memetic --time-limit {time_limit:g}`). Both heuristics' certified gaps are against the "
-             f"better of the two bounds.\n\n" + "\n".join(rows) + "\n"]
+             f"better of the two bounds.\n\n" + comparison_table(oga, mem)]
     parts += plan_sections(inst, out, mem, "memetic", "The memetic plan")
+    return "\n".join(parts)
+
+
+def comparison_table(oga: dict[str, Any], mem: dict[str, Any], sources: bool = False) -> str:
+    """Markdown table: per objective OGA's and the memetic search's values and certified gaps, both against
+    the better of their two bounds (``sources``: name the bound's source), the best plan and the memetic
+    search's seconds."""
+    from models.certificate import certify_value
+
+    rows = ["| objective | OGA | certified gap | memetic | certified gap | best plan | bound | memetic s |",
+            "|---|---|---|---|---|---|---|---|"]
+    for obj in OBJECTIVES:
+        a, b = oga[obj], mem[obj]
+        with_bound = [r for r in (a, b) if r.bound is not None]
+        top = max(with_bound, key=lambda r: r.bound) if with_bound else None
+        bound = None if top is None else top.bound
+        best = min(a.value, b.value)
+        gaps = [certify_value(r.stats.start.value, bound, incumbent=best).gap for r in (a, b)]
+        fmt = ["-" if g is None else f"{100 * g:.2f} %" for g in gaps]
+        src = f" ({top.stats.bound_source})" if sources and top is not None and top.stats.bound_source else ""
+        rows.append(f"| {obj} {SYMBOLS[obj]} ({UNITS[obj]}) | {_fmt(a.stats.start.value, obj)} | {fmt[0]} "
+                    f"| {_fmt(b.stats.start.value, obj)} | {fmt[1]} | {_fmt(best, obj)} | {_fmt(bound, obj)}{src} "
+                    f"| {b.stats.start.runtime_s:.1f} |")
+    return "\n".join(rows) + "\n"
+
+
+#: The spraying job's tank (L): with the sprayer preset's 200 L/ha on the default farm's 6517 L (47 lines),
+#: at least 14 tank loads; each of the four machines refills 2-3 times in the memetic makespan plan.
+SPRAY_CAPACITY = 500.0
+SPRAY_PRESET = "sprayer"
+
+
+def spraying_job(inst: Instance, capacity: float = SPRAY_CAPACITY) -> Instance:
+    """The farm as a spraying job: every field at the ``sprayer`` preset's rate (L/ha), every machine with a
+    ``capacity`` litre tank and the preset's refill time, refilling at the depot
+    (:func:`instances.generate.generator.with_loads`: q_i = rate x swath width x line length)."""
+    from instances.generate.generator import load_options, with_loads
+
+    return with_loads(inst, load_options(SPRAY_PRESET, capacity=capacity), where="demo")
+
+
+def refill_table(job: Instance, runs: dict[str, dict[str, Any]]) -> str:
+    """Markdown table: per machine and plan (heuristic x objective) its refill stops and lines."""
+    head = [f"{name} {obj}" for name in runs for obj in OBJECTIVES]
+    rows = ["| machine | " + " | ".join(head) + " |", "|---|" + "---|" * len(head)]
+    for k, m in enumerate(job.machines):
+        cells = []
+        for res in runs.values():
+            for obj in OBJECTIVES:
+                sol = res[obj].stats.start.solution
+                n = len(sol.routes[k]) if k < len(sol.routes) else 0
+                cells.append(f"{len(sol.stops(k))} ({n} lines)" if n else "-")
+        rows.append(f"| {m.name} | " + " | ".join(cells) + " |")
+    return "\n".join(rows) + "\n"
+
+
+def working_refills(job: Instance, sol: Solution) -> list[int]:
+    """The refill stops of each machine of ``sol`` that works a line."""
+    return [len(sol.stops(k)) for k in range(job.n_machines) if k < len(sol.routes) and sol.routes[k]]
+
+
+def section_spraying(inst: Instance, out: Path, time_limit: float = CERTIFY_SECONDS, seed: int = 0,
+                     params: Any = None, capacity: float = SPRAY_CAPACITY) -> str:
+    """The farm as a spraying job (:func:`spraying_job`): OGA and the memetic search on the three objectives,
+    each certified; values, gaps, refill stops per machine and the memetic plans with their stops drawn."""
+    from instances.errors import EdvrpError
+    from instances.generate.generator import PRESETS
+
+    job = spraying_job(inst, capacity)
+    pre = PRESETS[SPRAY_PRESET]
+    demand = float(job.demand.sum())
+    head = (f"## The spraying job\n\nThe same farm as a spraying job (issue 26): every field at the "
+            f"`{SPRAY_PRESET}` preset's {pre.rate:g} L/ha (line i needs q_i = rate x swath width x length: "
+            f"{demand:.0f} L in all, the largest line {float(job.demand.max()):.0f} L), every machine with a "
+            f"{capacity:g} L tank, full at the start, refilled at the depot in {pre.refill_s:g} s a stop "
+            f"(what `edvrp generate --preset {SPRAY_PRESET} --capacity {capacity:g}` adds to a farm). At least "
+            f"ceil({demand:.0f} / {capacity:g}) = {int(np.ceil(demand / capacity - 1e-9))} tank loads. OGA ("
+            f"{'the paper configuration' if params is None else f'population {params.population}'}"
+            f", refill stops placed by the exact refill programme when decoding) and the memetic search "
+            f"(the stops priced in its split and moves) on each objective, each certified like above "
+            f"(`edvrp certify FARM --objective X --heuristic H --time-limit {time_limit:g}`); both gaps against "
+            f"the better bound: for distance and fuel the trip covering LP (`models.trips`, source *trips*), for "
+            f"makespan the capacity-aware combinatorial bound or the MIP's.\n\n")
+    try:
+        oga = certify_all(job, time_limit, seed, params)
+        mem = certify_all(job, time_limit, seed, heuristic="memetic")
+    except EdvrpError as exc:  # the plans cannot be certified: say so, write the rest of the demo
+        log.error("spraying job: %s", exc)
+        return head + f"Not certified: {exc}\n"
+    counts = []
+    for obj in OBJECTIVES:
+        n = working_refills(job, mem[obj].stats.start.solution)
+        lo, hi = min(n, default=0), max(n, default=0)
+        counts.append(f"{obj}: {len(n)} machine{'s' if len(n) != 1 else ''} working, "
+                      + (f"{lo} refills each" if lo == hi else f"{lo}-{hi} refills each"))
+    parts = [head + comparison_table(oga, mem, sources=True)
+             + "\nRefill stops per machine (its lines in brackets; - : the machine stays at home):\n\n"
+             + refill_table(job, {"OGA": oga, "memetic": mem})
+             + f"\nWith {capacity:g} L tanks, in the memetic plans: {'; '.join(counts)}. The makespan plan "
+               "shares the work out; the distance and fuel plans put most of it on one machine (each extra machine "
+               "costs its legs from and back to the depot), which then refills as often as its share of the demand "
+               "needs (a stop where the way passes the depot anyway costs no distance or fuel, only time; "
+               "on the default farm no one tank size gives every working machine 2-4 refills under all three "
+               "objectives: measured for 450, 500, 600 and 1500 L).\n"]
+    parts += plan_sections(job, out, mem, "spray_memetic", "The memetic spraying plan")
     return "\n".join(parts)
 
 
@@ -243,6 +340,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0, help="OGA seed (default 0)")
     p.add_argument("--population", type=int, default=None, help="OGA population (default: the paper's 200)")
     p.add_argument("--generations", type=int, default=None, help="OGA generations (default: the paper's 200)")
+    p.add_argument("--spray-capacity", type=float, default=SPRAY_CAPACITY,
+                   help=f"the spraying job's tank in L (default {SPRAY_CAPACITY:g}); 0: no spraying job")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     params = None
@@ -262,6 +361,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     sections = [section_farm(inst, source, out),
                 section_certified(inst, out, args.time_limit, args.seed, params, results=oga),
                 section_memetic(inst, out, oga, args.time_limit, args.seed),
+                *([section_spraying(inst, out, args.time_limit, args.seed, params, args.spray_capacity)]
+                  if args.spray_capacity > 0 and inst.farm is not None else []),
                 section_simple_plan(inst, out)]
     path = write_summary(out, sections)
     print(f"wrote {path} and {len(list(out.glob('*.png')))} figures in {out}")
