@@ -160,7 +160,11 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
                 simple = lower_bound(instance, objective)
         except DeadlineReached:
             log.warning("the combinatorial bound ran out of time")
-    if exact in ("mip", "both"):
+    from models.mip.capacitated import MAX_LINES as MIP_CAPACITY_LINES
+
+    # the capacitated MIP is for small farms: beyond its size the other bounds stand alone (not a skip for time)
+    mip_fits = not (instance.capacitated and instance.n_lines > MIP_CAPACITY_LINES)
+    if exact in ("mip", "both") and mip_fits:
         # the MIP model chosen and its module (Pyomo's, for the directed model: ~1 s) imported now, inside the
         # time the other solvers leave, not after them, where it would run past the deadline
         prepare_mip(instance, objective, mip_params, deadline)
@@ -228,6 +232,8 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
             bound, source = tb.bound, "trips"
     if exact in ("mip", "both") and proven_by_colgen:
         log.info("mip skipped: the makespan bound proves the plan optimal")
+    elif exact in ("mip", "both") and not mip_fits:
+        log.info("mip skipped: the capacitated model is for farms of at most %d lines", MIP_CAPACITY_LINES)
     elif exact in ("mip", "both"):
         if (deadline.time_limit is None or deadline.remaining() >= MIN_SOLVER_SECONDS) and not deadline.expired():
             m = solve_mip(instance, objective, mip_params, warm_start=best.solution, seed=seed,

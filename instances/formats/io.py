@@ -238,13 +238,18 @@ def matrix_format(instance: Instance) -> str:
     return MATRIX_FORMAT_2 if placed else MATRIX_FORMAT
 
 
-def instance_to_matrix_dict(instance: Instance) -> dict[str, Any]:
-    """The ``edvrp-matrix/1`` (or ``/2``, :func:`matrix_format`) form of an instance (field data included)."""
+def instance_to_matrix_dict(instance: Instance, *, arrays: bool = False) -> dict[str, Any]:
+    """The ``edvrp-matrix/1`` (or ``/2``, :func:`matrix_format`) form of an instance (field data included).
+
+    ``arrays=True`` keeps the distance tensor a numpy array, for :func:`write_json`, which writes it row by
+    row (the same bytes): the nested lists of a 2000-line matrix are 16M Python numbers built in one call
+    that a time limit cannot stop, and freeing them takes half a second more.
+    """
     out: dict[str, Any] = {
         "format": matrix_format(instance),
         "name": instance.name,
         "line_length": instance.line_length.tolist(),
-        "distance": instance.distance.tolist(),
+        "distance": instance.distance if arrays else instance.distance.tolist(),
         "machines": [m.to_dict() for m in instance.machines],
         "line_field": instance.line_field.tolist(),
         "line_rank": instance.line_rank.tolist(),
@@ -491,8 +496,8 @@ def load_instance(path: str | os.PathLike) -> Instance:
 
 
 def save_matrix(instance: Instance, path: str | os.PathLike) -> None:
-    """Write an instance as ``edvrp-matrix/1`` (``/2`` when it has yards, placed machines or line ids)."""
-    write_json(path, instance_to_matrix_dict(instance))
+    """Write an instance as ``edvrp-matrix/1`` (``/2`` when it has yards, placed machines, line ids or loads)."""
+    write_json(path, instance_to_matrix_dict(instance, arrays=True))
 
 
 def save_instance(instance: Instance, path: str | os.PathLike) -> None:

@@ -26,6 +26,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import edvrp
+from instances.errors import EdvrpError
 from instances.generate.generator import generate_instance
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -38,6 +39,7 @@ class Row:
 
     farm: str
     lines: int
+    tank_l: float
     objective: str
     value: float
     bound: float | None
@@ -50,11 +52,15 @@ class Row:
 
 
 def farms(n: int, capacity: float) -> list[tuple[str, object]]:
-    """``n`` spraying farms: 2-4 fields, 4 machines, the sprayer preset with ``capacity`` L tanks."""
+    """``n`` spraying farms: 2-4 fields, 4 machines, the sprayer preset with ``capacity`` L tanks (the preset's
+    800 L where a line needs more than ``capacity``)."""
     out = []
     for s in range(n):
         fields = (2, 3, 4)[s % 3]
-        inst = generate_instance(fields=fields, machines=4, seed=2600 + s, preset="sprayer", capacity=capacity)
+        try:
+            inst = generate_instance(fields=fields, machines=4, seed=2600 + s, preset="sprayer", capacity=capacity)
+        except EdvrpError:  # a line longer than a tank covers: the preset's own tank
+            inst = generate_instance(fields=fields, machines=4, seed=2600 + s, preset="sprayer")
         out.append((f"spray-f{fields}-s{2600 + s}", inst))
     return out
 
@@ -66,7 +72,7 @@ def run(n_farms: int, time_limit: float, capacity: float) -> list[Row]:
             res = edvrp.certify(inst, obj, heuristic="memetic", time_limit=time_limit, seed=0)
             sol = res.solution
             used = [len(sol.stops(k)) for k in range(len(sol.routes)) if sol.routes[k]]
-            rows.append(Row(name, inst.n_lines, obj, res.value, res.bound, res.gap,
+            rows.append(Row(name, inst.n_lines, float(inst.capacity.max()), obj, res.value, res.bound, res.gap,
                             getattr(res.stats, "bound_source", None), min(used, default=0), max(used, default=0),
                             res.status.value, res.runtime_s))
             print(f"{name} {obj}: {res.value:.4f} bound {res.bound} gap {res.gap} refills {used}", flush=True)
@@ -79,12 +85,14 @@ def report(rows: list[Row], time_limit: float, capacity: float, load: str) -> st
              f"{len({r.farm for r in rows})} farms (2-4 fields, 4 machines, sprayer preset: 200 L/ha, "
              f"{capacity:g} L tanks, 600 s per refill), `edvrp.certify(heuristic='memetic', "
              f"time_limit={time_limit:g})` per (farm, objective). Load average at the start: {load}.", "",
-             "| farm | lines | objective | value | refills per machine | bound | source | certified gap | status |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "| farm | lines | tank (L) | objective | value | refills per working machine | bound | source | "
+             "certified gap | status |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         gap = "-" if r.gap is None else f"{100 * r.gap:.2f} %"
         bound = "-" if r.bound is None else f"{r.bound:.4f}"
-        lines.append(f"| {r.farm} | {r.lines} | {r.objective} | {r.value:.4f} | {r.refills_min}-{r.refills_max} | "
+        lines.append(f"| {r.farm} | {r.lines} | {r.tank_l:g} | {r.objective} | {r.value:.4f} | "
+                     f"{r.refills_min}-{r.refills_max} | "
                      f"{bound} | {r.bound_source} | {gap} | {r.status} |")
     lines += ["", "| objective | median gap | worst gap | target (median) |", "|---|---|---|---|"]
     for obj, target in (("distance", "1 %"), ("time", "3 %"), ("fuel", "1 %")):

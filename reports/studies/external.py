@@ -633,6 +633,12 @@ def write_markdown(out_dir: Path, data: Path, command: str) -> Path:
         lines += makespan_certify_section(read_rows(cert_csv) if cert_csv.exists() else [], mk_rows)
         lines += makespan_section(mk_rows, best_s, work)
     path = out_dir / "external.md"
+    from reports.studies import external_carp  # the capacitated section is that study's: keep it
+
+    old = path.read_text() if path.exists() else ""
+    if external_carp.BEGIN in old and external_carp.END in old:
+        kept = external_carp.BEGIN + old.split(external_carp.BEGIN, 1)[1].split(external_carp.END, 1)[0]
+        lines += ["", kept + external_carp.END]
     path.write_text("\n".join(lines) + "\n")
     return path
 
