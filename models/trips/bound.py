@@ -28,11 +28,12 @@ rows are equalities: with :math:`\ge` a walk that passes a line again would "ser
 again at no idle cost, which for the distance objective (where service costs nothing)
 makes the LP worthless.
 
-Demands are converted to integer units per class: :math:`\delta = Q_c / U_{max}` (or
-1 when every demand and capacity is an integer no larger than :data:`MAX_UNITS`),
+Demands are converted to integer units per class: :math:`\delta = \min(Q_c / U_{max}, \min_i q_i)`
+(or 1 when every demand and capacity is an integer no larger than :data:`MAX_UNITS`; no bound when
+that makes more than :data:`MAX_UNITS_CAP` units a load),
 :math:`u_i = \lfloor q_i / \delta \rfloor` and :math:`U_c = \lfloor Q_c / \delta \rfloor`
 rounded so that every real trip still fits (a relaxation). A line whose demand is 0
-units makes the programme unbounded (a walk could repeat it), so then no bound is given.
+makes the programme unbounded (a walk could repeat it), so then no bound is given.
 """
 
 from __future__ import annotations
@@ -48,8 +49,10 @@ from instances.stopping import Deadline
 from models.highs import configured_highs
 from models.trips.pricing import PricedTrip, TripClass, price, price_ng, trip_cost
 
-#: Largest number of load units of a class's capacity (the programme's work grows with it).
+#: Load units of a class's capacity (the programme's work grows with them) ...
 MAX_UNITS = 200
+#: ... or more, up to this many, when a line's demand is smaller than Q / MAX_UNITS (no bound beyond it).
+MAX_UNITS_CAP = 2000
 
 
 @dataclass(frozen=True)
@@ -90,9 +93,13 @@ def _units(instance: Instance, k_ids: list[int]) -> tuple[np.ndarray, int] | Non
         units = q.astype(np.int64)
         cap = int(Q)
     else:
-        delta = Q / MAX_UNITS
+        # a unit no larger than the smallest demand (every line >= 1 unit), at most MAX_UNITS_CAP units a load
+        positive = q[q > 0]
+        delta = min(Q / MAX_UNITS, float(positive.min()) if positive.size else Q)
+        if Q / delta > MAX_UNITS_CAP:
+            return None
         units = np.floor(q / delta + 1e-12).astype(np.int64)
-        cap = MAX_UNITS
+        cap = int(math.floor(Q / delta + 1e-9))
     if (units <= 0).any():
         return None
     return units, cap
