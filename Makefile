@@ -17,6 +17,7 @@ $(STAMP): pyproject.toml | $(PY)
 	@# first time-limited run is compiled, not interpreted
 	$(PY) -c "from heuristics.memetic import compile_kernels; print(f'memetic kernels ready in {compile_kernels():.1f} s')"
 	$(PY) -c "from models.makespan.pricing import compile_kernels; print(f'pricing kernels ready in {compile_kernels():.1f} s')"
+	$(PY) -c "from heuristics.kernels import compile_capacity_rows; print(f'capacity kernel ready in {compile_capacity_rows():.1f} s')"
 	@touch $(STAMP)
 
 install: $(STAMP)

@@ -127,7 +127,7 @@ def capacitated_objective(instance: Instance, lines: np.ndarray, ent: np.ndarray
     at some line)."""
     args = (instance.flat_distance, instance.line_length, instance.idle_speed, instance.work_speed,
             instance.idle_fuel, instance.work_fuel, *kernels.placement(instance), *kernels.capacity_args(instance))
-    return kernels.objective_rows_cap(np.ascontiguousarray(lines, dtype=np.int64),
+    return kernels.capacity_rows()(np.ascontiguousarray(lines, dtype=np.int64),
                                       np.ascontiguousarray(ent, dtype=np.int64),
                                       np.ascontiguousarray(cuts, dtype=np.int64), *args, which)
 

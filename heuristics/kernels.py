@@ -295,6 +295,34 @@ def objective_rows_cap(lines, ent, cuts, D, length, idle_speed, work_speed, idle
     return vals
 
 
+def capacity_rows():
+    """:func:`objective_rows_cap` when it is compiled or loads quickly (loaded, or cached on disk), else its
+    plain-Python body (the same values; it calls the refill programme, compiled with the memetic kernels):
+    a first-ever compilation inside a time limit would break it. ``make install`` compiles it
+    (:func:`compile_capacity_rows`)."""
+    fn = objective_rows_cap
+    if compiled.is_compiled(fn) and not compiled.ready([fn]):
+        return fn.py_func
+    return fn
+
+
+def compile_capacity_rows() -> float:
+    """Compile :func:`objective_rows_cap` once (cached on disk) on a tiny capacitated instance; seconds taken."""
+    import time
+
+    from instances.generate.random_matrix import tiny_capacity_instance
+
+    t = time.perf_counter()
+    inst = tiny_capacity_instance(0)
+    L, M = inst.n_lines, inst.n_machines
+    lines = np.arange(1, L + 1, dtype=np.int64)[None, :]
+    ent = np.zeros((1, L), dtype=np.int64)
+    cuts = np.full((1, M - 1), L, dtype=np.int64)
+    objective_rows_cap(lines, ent, cuts, inst.flat_distance, inst.line_length, inst.idle_speed, inst.work_speed,
+                       inst.idle_fuel, inst.work_fuel, *placement(inst), *capacity_args(inst), 0)
+    return time.perf_counter() - t
+
+
 def capacity_args(instance) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(capacity, start load, refill time, demand, sites) arrays of :func:`objective_rows_cap`."""
     return (np.ascontiguousarray(instance.capacity, dtype=np.float64),

@@ -242,3 +242,30 @@ def test_capacitated_methods_run_with_numba_disabled():
                          timeout=600)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "ok"
+
+
+def test_the_capacity_rows_fall_back_to_their_python_body_while_not_compiled(monkeypatch) -> None:
+    """Under a time limit a first-ever compilation would break it: uncompiled, the same values from the body."""
+    import numpy as np
+
+    from heuristics import kernels
+    from heuristics.fasteval import population_objective
+    from instances import compiled
+    from instances.generate.random_matrix import tiny_capacity_instance
+
+    if not compiled.is_compiled(kernels.objective_rows_cap):
+        pytest.skip("NUMBA_DISABLE_JIT: there is nothing to fall back from")
+    rng = np.random.default_rng(3)
+    for seed in range(6):
+        inst = tiny_capacity_instance(seed)
+        L, M = inst.n_lines, inst.n_machines
+        lines = np.stack([rng.permutation(np.arange(1, L + 1)) for _ in range(5)]).astype(np.int64)
+        ent = rng.integers(0, 2, (5, L)).astype(np.int64)
+        cuts = np.sort(rng.integers(0, L + 1, (5, M - 1)), axis=1).astype(np.int64)
+        for objective in ("distance", "time", "fuel"):
+            fast = population_objective(inst, lines, ent, cuts, objective)
+            with monkeypatch.context() as m:
+                m.setattr(compiled, "ready", lambda fns: False)
+                assert kernels.capacity_rows() is kernels.objective_rows_cap.py_func
+                slow = population_objective(inst, lines, ent, cuts, objective)
+            np.testing.assert_allclose(slow, fast, rtol=1e-12)
