@@ -35,6 +35,7 @@ the uncapacitated one.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -384,16 +385,13 @@ class Instance:
 
     def with_machines(self, machines: tuple[Machine, ...]) -> Instance:
         """A copy with another fleet."""
-        return Instance(self.name, self.line_length, self.distance, tuple(machines),
-                        self.line_field, self.line_rank, self.farm, dict(self.meta), self.line_ids,
-                        self.line_demand, self.refill_sites)
+        return dataclasses.replace(self, machines=tuple(machines), meta=dict(self.meta))
 
     def without_capacity(self) -> Instance:
         """The uncapacitated relaxation: no demands, no capacities, no refill sites (every plan of the
         instance, without its stops, is a plan of the relaxation)."""
         fleet = tuple(m.replace(capacity=None, refill_s=0.0, start_load=0.0) for m in self.machines)
-        return Instance(self.name, self.line_length, self.distance, fleet, self.line_field, self.line_rank,
-                        self.farm, dict(self.meta), self.line_ids)
+        return dataclasses.replace(self, machines=fleet, meta=dict(self.meta), line_demand=None, refill_sites=None)
 
     def original_line(self, p: int) -> int:
         """The original id of line p (``line_ids[p-1]``; p itself without ``line_ids``)."""
