@@ -13,6 +13,12 @@ The stopping vocabulary is the same for all methods:
 A method polls ``deadline.expired()`` in its loop (cheap: one clock read and
 one flag read) and asks ``deadline.remaining()`` before handing a budget to an
 external solver (HiGHS, OR-Tools), which is also told to stop on an interrupt.
+
+A deadline also carries an optional **progress sink** (:mod:`instances.progress`): a method
+tells it of an improved plan or bound with ``deadline.report(value=..., bound=...)``, which does
+nothing without a sink. A deadline takes the sink installed by
+:func:`instances.progress.installed` when it is made, and passes it on to its :meth:`Deadline.sub`
+deadlines.
 """
 
 from __future__ import annotations
@@ -27,6 +33,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from instances.errors import EdvrpError
+from instances.progress import ProgressSink, current_sink
 
 _INTERRUPT = threading.Event()
 
@@ -91,10 +98,14 @@ class Deadline:
     start : float, optional
         A ``time.perf_counter()`` value to count from (default: now), so that a
         caller's set-up time counts against the limit.
+    progress : ProgressSink or None, optional
+        Where :meth:`report` sends progress (default: the sink installed by
+        :func:`instances.progress.installed`, if any).
     """
 
     time_limit: float | None = None
     start: float = field(default_factory=time.perf_counter)
+    progress: ProgressSink | None = field(default_factory=current_sink, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         self.time_limit = check_time_limit(self.time_limit)
@@ -128,12 +139,20 @@ class Deadline:
         return _INTERRUPT.is_set() or time.perf_counter() >= self.at
 
     def sub(self, share: float = 1.0, seconds: float | None = None) -> Deadline:
-        """A deadline for a sub-step: ``share`` of the time left (capped at ``seconds``), never later than this one."""
+        """A deadline for a sub-step: ``share`` of the time left (capped at ``seconds``), never later than this one.
+
+        It reports progress to the same sink.
+        """
         left = self.remaining() if self.time_limit is not None else math.inf
         limit = left * share
         if seconds is not None:
             limit = min(limit, seconds)
-        return Deadline(None if math.isinf(limit) else limit)
+        return Deadline(None if math.isinf(limit) else limit, progress=self.progress)
+
+    def report(self, value: float | None = None, bound: float | None = None) -> None:
+        """Tell the progress sink of an improved plan ``value`` and/or lower ``bound`` (a no-op without one)."""
+        if self.progress is not None:
+            self.progress.report(value, bound)
 
 
 #: seconds after which :func:`hard_stop`'s timer fires again while its block has not stopped
