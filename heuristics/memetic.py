@@ -698,6 +698,7 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
             if best is None or ind.value < best.value - eng.eps or ind.total < best.total - eng.eps:
                 best_iter = it
             best = ind
+            deadline.report(value=ind.value)
             best_time = time.perf_counter() - t0
             if not progress or ind.value < progress[-1][1]:
                 progress.append((best_time, ind.value))

@@ -258,6 +258,7 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
             nv[worst] = values[best]
         lines, ent, cuts, mach, values = nl, ne, nc, nm, nv
         history.append(float(values.min()))
+        deadline.report(value=history[-1])
         done = g + 1
     b = int(np.argmin(values))
     status = Status.FEASIBLE if done == params.generations else stopped_status(deadline, Status.FEASIBLE)
