@@ -31,6 +31,14 @@ stops and entrances (:func:`instances.plans.refill.refill_plan`). Such a result 
 ``optimal``; the relaxation's bound is kept only when d is metric (with a non-metric d a
 detour through a site can be shorter than the direct leg, so the relaxation is no
 relaxation) and a warm start is returned when it scores better.
+
+**Distance profiles.** A method registered with ``profiles=True`` drives each machine on
+its own profile's d (:meth:`Instance.machine_distance`: machines that turn differently).
+Any other method runs on the relaxation :meth:`Instance.without_profiles` (d the
+elementwise minimum over profiles: no plan costs more there, for any objective), its plan
+re-scored on the machines' own d; every route then gets its best entrances (and refill
+stops) for its machine's d (:func:`instances.plans.refill.refill_plan`). Such a result is
+never ``optimal``; the relaxation's bound stays a valid bound.
 """
 
 from __future__ import annotations
@@ -91,6 +99,9 @@ class Method:
     capacity : bool
         It plans refill stops itself on a capacitated instance (else :func:`solve` runs it on
         the uncapacitated relaxation and places the stops; see the module docstring).
+    profiles : bool
+        It drives each machine on its own distance profile (else :func:`solve` runs it on the
+        relaxation with the minimum d; see the module docstring).
 
     The flags are what the CLI and :func:`edvrp.certify` read (:func:`method_names`), so a
     new method is one :func:`register` call.
@@ -108,6 +119,7 @@ class Method:
     iterations: str | None = None
     threads: bool = False
     capacity: bool = False
+    profiles: bool = False
 
     def iteration_budget(self, params: Any) -> int | None:
         """The iteration budget ``params`` set (None: none, or the method takes none)."""
@@ -146,7 +158,7 @@ def method_names(**flags: bool) -> list[str]:
 
 
 #: The capability flags of :class:`Method` that :func:`method_names` filters on.
-_FLAGS = ("exact", "warm_start", "randomised", "heuristic", "iterations", "threads", "capacity")
+_FLAGS = ("exact", "warm_start", "randomised", "heuristic", "iterations", "threads", "capacity", "profiles")
 
 
 def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit: float | None = None,
@@ -201,8 +213,10 @@ def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit
     if limit is None and m.iteration_budget(params) is None:
         limit = m.default_time_limit  # a search that never stops on its own gets its default seconds
     deadline = Deadline(limit)
-    if instance.capacitated and not m.capacity:
-        res = _on_relaxation(m, instance, objective, params, deadline=deadline, seed=seed, warm_start=warm_start)
+    relax = Relaxed(capacity=instance.capacitated and not m.capacity, profiles=instance.has_profiles and not m.profiles)
+    if relax.capacity or relax.profiles:
+        res = _on_relaxation(m, instance, objective, params, relax, deadline=deadline, seed=seed,
+                             warm_start=warm_start)
     else:
         res = m.run(instance, objective, params, deadline=deadline, seed=seed, warm_start=warm_start)
     # the one evaluator once more: what a method reports is what its plan scores
@@ -217,20 +231,39 @@ def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit
 METRIC_CHECK_NODES = 600
 
 
-def _on_relaxation(m: Method, instance: Instance, objective: str, params: Any, *, deadline: Deadline, seed: int,
-                   warm_start: Solution | None) -> Result:
-    """Run ``m`` on the uncapacitated relaxation and give its plan refill stops (module docstring)."""
+@dataclass(frozen=True)
+class Relaxed:
+    """What :func:`solve` relaxes for a method that does not handle it: capacities, distance profiles."""
+
+    capacity: bool
+    profiles: bool
+
+
+def _on_relaxation(m: Method, instance: Instance, objective: str, params: Any, relax: Relaxed, *,
+                   deadline: Deadline, seed: int, warm_start: Solution | None) -> Result:
+    """Run ``m`` on the relaxation ``relax`` says and make its plan a plan of ``instance`` (module docstring)."""
     from instances.evaluate import evaluate
     from instances.plans.refill import fit_capacities, refill_plan
+    from instances.plans.segments import plan_entrances
     from instances.result import Status
 
-    relaxed = instance.without_capacity()
-    start = None if warm_start is None else warm_start.replace(refills=())
+    relaxed = instance.without_profiles() if relax.profiles else instance
+    start = warm_start
+    if relax.capacity:
+        relaxed = relaxed.without_capacity()
+        start = None if warm_start is None else warm_start.replace(refills=())
     res = m.run(relaxed, objective, params, deadline=deadline, seed=seed, warm_start=start)
-    plan = refill_plan(instance, fit_capacities(instance, res.solution), objective)
+    plan = res.solution
+    if relax.capacity:
+        plan = fit_capacities(instance, plan)
+    if instance.capacitated:  # stops and entrances for the machines' own d
+        plan = refill_plan(instance, plan, objective)
+    else:
+        plan = plan_entrances(instance, plan)
     status = Status.FEASIBLE if res.status is Status.OPTIMAL else res.status
     bound = res.bound
-    if bound is not None and (instance.n_nodes > METRIC_CHECK_NODES or not instance.obeys_triangle()):
+    if (relax.capacity and bound is not None
+            and (instance.n_nodes > METRIC_CHECK_NODES or not instance.obeys_triangle())):
         bound = None
     accepted = res.warm_start_accepted
     if warm_start is not None and (evaluate(instance, warm_start).value(objective)
@@ -317,4 +350,4 @@ def _register_all() -> None:
 
 _register_all()
 
-__all__ = ["solve", "Method", "METHODS", "register", "get_method", "method_names"]
+__all__ = ["solve", "Method", "Relaxed", "METHODS", "register", "get_method", "method_names"]

@@ -12,7 +12,8 @@ For machine k with start node :math:`\sigma_k`, end node :math:`\omega_k`
     t_k = r_k + s_k / v^v_k + w_k / v^w_k, \qquad
     c_k = (s_k / v^v_k) c^v_k + (w_k / v^w_k) c^w_k,
 
-with :math:`\bar e = 1 - e`. An empty route idles
+with :math:`\bar e = 1 - e` and :math:`d^*` machine k's own distances (its profile's,
+:meth:`Instance.machine_distance`, when machines turn differently). An empty route idles
 :math:`s_k = d^*_{\sigma_k \omega_k 0 0}` (0 when :math:`\sigma_k = \omega_k`;
 the paper's case: an empty route costs nothing) and takes :math:`t_k = r_k + s_k / v^v_k`.
 With refill stops (a capacitated instance, :attr:`Solution.refills`), a stop at
@@ -81,7 +82,8 @@ def route_idle(instance: Instance, route: Sequence[Step], machine: int | None = 
     """Idle distance s_k of one route (list of (line, entrance)) driven by ``machine``.
 
     The route leaves the machine's start node and ends at its end node
-    (``machine=None``: from and back to the depot, the paper's route). This is
+    (``machine=None``: from and back to the depot, the paper's route, on :attr:`Instance.distance`;
+    a machine drives its own profile's d, :meth:`Instance.machine_distance`). This is
     also the cost of any *piece* of a plan for a machine. ``stops`` are its
     refill stops (after, site): each replaces one leg by the detour through the site.
     """
@@ -93,7 +95,7 @@ def route_idle(instance: Instance, route: Sequence[Step], machine: int | None = 
         empty = float(instance.empty_idle[machine])
     if not route:
         return empty
-    d = instance.distance
+    d = instance.distance if machine is None else instance.machine_distance(machine)
     via = dict(stops)
     p0, e0 = route[0]
     s = d[a, p0, 0, e0] if 0 not in via else d[a, via[0], 0, 0] + d[via[0], p0, 0, e0]
@@ -124,7 +126,7 @@ def evaluate(instance: Instance, solution: Solution, check: bool = True) -> Eval
     work = np.zeros(M)
     stops = np.zeros(M)
     for k, route in enumerate(solution.routes):
-        idle[k] = route_idle(instance, route, None if paper else k, solution.stops(k))
+        idle[k] = route_idle(instance, route, k, solution.stops(k))
         work[k] = float(sum(instance.line_length[p] for p, _ in route))
         stops[k] = len(solution.stops(k))
     t_idle = idle / instance.idle_speed
@@ -166,7 +168,6 @@ def batch_machine_totals(instance: Instance, lines: np.ndarray, entrances: np.nd
     P, L = lines.shape
     M = instance.n_machines
     cuts = np.asarray(cuts, dtype=np.int64).reshape(P, M - 1)
-    D = instance.flat_distance
     pos = np.arange(L)
     # machine of each position = number of cut points <= position
     mach = (cuts[:, None, :] <= pos[None, :, None]).sum(axis=2)
@@ -181,7 +182,13 @@ def batch_machine_totals(instance: Instance, lines: np.ndarray, entrances: np.nd
     # a machine's first leg leaves its start, its last one ends at its end (both the depot, 0, in the paper)
     prev[first] = instance.start_flat[mach[first]]
     home = instance.end_flat[mach]
-    legs = D[prev, enter] + np.where(last, D[leave, home], 0.0)
+    if instance.has_profiles:  # each machine drives its own profile's d
+        D3 = np.stack([instance.profile_flat(p) for p in range(instance.n_profiles)])
+        prof = instance.profiles[mach]
+        legs = D3[prof, prev, enter] + np.where(last, D3[prof, leave, home], 0.0)
+    else:
+        D = instance.flat_distance
+        legs = D[prev, enter] + np.where(last, D[leave, home], 0.0)
     key = (np.arange(P)[:, None] * M + mach).ravel()
     idle = np.bincount(key, weights=legs.ravel(), minlength=P * M).reshape(P, M)
     work = np.bincount(key, weights=instance.line_length[lines].ravel(), minlength=P * M).reshape(P, M)

@@ -31,6 +31,15 @@ or unloads (the depot 0 and/or yards; default: the depot). The instance is
 one machine has a capacity Q_k (:class:`~instances.machines.Machine`); every
 line must fit some machine (q_i <= max_k Q_k). Without demands every value is
 the uncapacitated one.
+
+Distance profiles (optional; :mod:`instances.geometry.turns`): machines that turn
+differently drive different distances. ``profile_distance`` (P, N, N, 2, 2) holds P >= 2
+tensors d^p and ``machine_profile`` (M,) the profile p_k of each machine; machine k's
+legs cost ``d^{p_k}`` (:meth:`Instance.machine_distance`). :attr:`Instance.distance` is
+then the elementwise minimum min_p d^p, the relaxation :meth:`Instance.without_profiles`
+every method without its own profile support is run on (every plan costs no more there,
+for every objective). With one profile both fields are None and every value is as
+without them.
 """
 
 from __future__ import annotations
@@ -58,6 +67,31 @@ def _int_vector(values: Any, name: str, order: str = "depot first") -> np.ndarra
     return arr.astype(np.int64)
 
 
+def _check_distance(d: np.ndarray, name: str, n: int, N: int) -> None:
+    """One distance tensor's checks: shape (N, N, 2, 2), numbers >= 0, finite, one point per depot and yard."""
+    if d.shape != (N, N, 2, 2):
+        raise EdvrpError(f"{name}: shape {d.shape} should be ({N}, {N}, 2, 2) for {n - 1} lines "
+                         f"and {N - n} yards")
+    if np.isnan(d).any():
+        i, j, a, b = np.argwhere(np.isnan(d))[0]
+        raise EdvrpError(f"{name}[{i}][{j}][{a}][{b}]: not a number")
+    if (d < 0).any():
+        i, j, a, b = np.argwhere(d < 0)[0]
+        raise EdvrpError(f"{name}[{i}][{j}][{a}][{b}]: negative distance {d[i, j, a, b]}")
+    if np.isinf(d).any():
+        i, j, a, b = np.argwhere(np.isinf(d))[0]
+        raise EdvrpError(
+            f"{name}[{i}][{j}][{a}][{b}]: no passable path "
+            f"(entrance {a} of node {i} to entrance {b} of node {j}); the graph is disconnected"
+        )
+    check_upper(d, name, LENGTH_MAX, "distance")
+    for i in [0, *range(n, N)]:
+        if not np.array_equal(d[i, :, 0, :], d[i, :, 1, :]) or not np.array_equal(d[:, i, :, 0], d[:, i, :, 1]):
+            what = "the depot's" if i == 0 else f"yard {i}'s"
+            raise EdvrpError(f"{name}[{i}]: {what} two entrances must be the same point "
+                             f"(d[{i}][j][0][b] == d[{i}][j][1][b] and d[j][{i}][a][0] == d[j][{i}][a][1])")
+
+
 @dataclass(frozen=True, eq=False)
 class Instance:
     """An EDVRP instance (see module docstring for the conventions)."""
@@ -73,6 +107,8 @@ class Instance:
     line_ids: np.ndarray | None = None
     line_demand: np.ndarray | None = None
     refill_sites: tuple[int, ...] | None = None
+    profile_distance: np.ndarray | None = None
+    machine_profile: np.ndarray | None = None
     # derived in __post_init__ (read-only arrays behind the properties below): not arguments
     _work_speed: np.ndarray = field(init=False, repr=False, compare=False)
     _idle_speed: np.ndarray = field(init=False, repr=False, compare=False)
@@ -106,29 +142,22 @@ class Instance:
         if bad.size:
             raise EdvrpError(f"line_length: line {bad[0] + 1} has non-positive length {ll[bad[0] + 1]}")
         check_upper(ll, "line_length", LENGTH_MAX, "length")
-        if d.shape != (N, N, 2, 2):
-            raise EdvrpError(f"distance: shape {d.shape} should be ({N}, {N}, 2, 2) for {n - 1} lines "
-                             f"and {N - n} yards")
-        if np.isnan(d).any():
-            i, j, a, b = np.argwhere(np.isnan(d))[0]
-            raise EdvrpError(f"distance[{i}][{j}][{a}][{b}]: not a number")
-        if (d < 0).any():
-            i, j, a, b = np.argwhere(d < 0)[0]
-            raise EdvrpError(f"distance[{i}][{j}][{a}][{b}]: negative distance {d[i, j, a, b]}")
-        if np.isinf(d).any():
-            i, j, a, b = np.argwhere(np.isinf(d))[0]
-            raise EdvrpError(
-                f"distance[{i}][{j}][{a}][{b}]: no passable path "
-                f"(entrance {a} of node {i} to entrance {b} of node {j}); the graph is disconnected"
-            )
-        check_upper(d, "distance", LENGTH_MAX, "distance")
-        for i in [0, *range(n, N)]:
-            if not np.array_equal(d[i, :, 0, :], d[i, :, 1, :]) or not np.array_equal(d[:, i, :, 0], d[:, i, :, 1]):
-                what = "the depot's" if i == 0 else f"yard {i}'s"
-                raise EdvrpError(f"distance[{i}]: {what} two entrances must be the same point "
-                                 f"(d[{i}][j][0][b] == d[{i}][j][1][b] and d[j][{i}][a][0] == d[j][{i}][a][1])")
+        prof = None
+        if self.profile_distance is not None:
+            prof = np.asarray(self.profile_distance, dtype=float)
+            if prof.ndim == 5 and prof.shape[1] >= n:
+                N = prof.shape[1]
+            if prof.ndim != 5 or prof.shape[1:] != (N, N, 2, 2) or prof.shape[0] < 1:
+                raise EdvrpError(f"profile_distance: shape {prof.shape} should be (P, {N}, {N}, 2, 2) for "
+                                 f"{n - 1} lines and {N - n} yards")
+            for p in range(prof.shape[0]):
+                _check_distance(prof[p], f"profile_distance[{p}]", n, N)
+            d = prof[0].copy() if prof.shape[0] == 1 else prof.min(axis=0)
+        else:
+            _check_distance(d, "distance", n, N)
         if not self.machines:
             raise EdvrpError("machines: at least one machine is needed")
+        prof, mp = self._profiles(prof)
         L = n - 1
         ends = f"0 (the depot) or a yard {n}..{N - 1}" if N > n else "0 (the depot; the instance has no yard)"
         for k, m in enumerate(self.machines):
@@ -176,13 +205,39 @@ class Instance:
         start = np.array([m.start for m in self.machines], dtype=np.int64)
         end = np.array([m.end for m in self.machines], dtype=np.int64)
         ready = np.array([m.ready_s for m in self.machines], dtype=float)
-        empty = np.where(start == end, 0.0, d[start, end, 0, 0])
+        dk = d[start, end, 0, 0] if prof is None else prof[mp, start, end, 0, 0]
+        empty = np.where(start == end, 0.0, dk)
         for key, v in (("start_node", start), ("end_node", end), ("ready_s", ready), ("empty_idle", empty)):
             v.setflags(write=False)
             object.__setattr__(self, "_" + key, v)
         object.__setattr__(self, "_at_depot", bool(not start.any() and not end.any()))
         object.__setattr__(self, "_paper", bool(self._at_depot and N == n and not ready.any()))
         self._set_capacity(n, N)
+
+    def _profiles(self, prof: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """Check and store ``profile_distance`` and ``machine_profile`` (one profile: both None)."""
+        M = len(self.machines)
+        mp = None
+        if self.machine_profile is not None:
+            mp = _int_vector(self.machine_profile, "machine_profile", "one profile per machine")
+            if mp.shape != (M,):
+                raise EdvrpError(f"machine_profile: needs {M} entries (one per machine), got {mp.size}")
+        P = 1 if prof is None else prof.shape[0]
+        if mp is not None:
+            bad = np.flatnonzero((mp < 0) | (mp >= P))
+            if bad.size:
+                raise EdvrpError(f"machine_profile[{bad[0]}]: {int(mp[bad[0]])} is not a profile (0..{P - 1})")
+        elif P > 1:
+            raise EdvrpError(f"machine_profile: needed with {P} distance profiles (one profile per machine)")
+        if P == 1:  # one profile is today's instance, exactly
+            prof = mp = None
+        else:
+            assert prof is not None and mp is not None
+            prof.setflags(write=False)
+            mp.setflags(write=False)
+        object.__setattr__(self, "profile_distance", prof)
+        object.__setattr__(self, "machine_profile", mp)
+        return prof, mp
 
     def _set_capacity(self, n: int, N: int) -> None:
         """Check and store ``line_demand``, ``refill_sites`` and the machines' capacity vectors."""
@@ -329,6 +384,57 @@ class Instance:
         """The refill (or unload) sites: nodes 0 and/or yards (the depot when none are given)."""
         return self.refill_sites if self.refill_sites is not None else (0,)
 
+    # -- distance profiles -------------------------------------------------
+    @property
+    def n_profiles(self) -> int:
+        """Number P of distance profiles (1: one d for every machine, the paper's case)."""
+        return 1 if self.profile_distance is None else int(self.profile_distance.shape[0])
+
+    @property
+    def has_profiles(self) -> bool:
+        """True when machines drive different distances (P >= 2 profiles)."""
+        return self.profile_distance is not None
+
+    def profile_of(self, k: int) -> int:
+        """The profile of machine k (0 with one profile)."""
+        return 0 if self.machine_profile is None else int(self.machine_profile[k])
+
+    @property
+    def profiles(self) -> np.ndarray:
+        """(M,) int: the profile of each machine (zeros with one profile)."""
+        return np.zeros(len(self.machines), dtype=np.int64) if self.machine_profile is None else self.machine_profile
+
+    def profile_d(self, p: int) -> np.ndarray:
+        """d of profile p, (N, N, 2, 2) (:attr:`distance` with one profile)."""
+        return self.distance if self.profile_distance is None else self.profile_distance[p]
+
+    def machine_distance(self, k: int) -> np.ndarray:
+        """d of machine k, (N, N, 2, 2): its profile's distances."""
+        return self.profile_d(self.profile_of(k))
+
+    def profile_flat(self, p: int) -> np.ndarray:
+        """:attr:`flat_distance` of profile p (built once per profile)."""
+        if self.profile_distance is None:
+            return self._flat
+        key = ("profile_flat", p)
+        if key not in self._memo:
+            N = self.n_nodes
+            flat = self.profile_distance[p].transpose(0, 2, 1, 3).reshape(2 * N, 2 * N).copy()
+            flat.setflags(write=False)
+            self._memo[key] = flat
+        return self._memo[key]
+
+    def machine_flat(self, k: int) -> np.ndarray:
+        """:attr:`flat_distance` of machine k's profile."""
+        return self.profile_flat(self.profile_of(k))
+
+    def without_profiles(self) -> Instance:
+        """The relaxation with one d, the elementwise minimum over profiles (:attr:`distance`): every plan
+        costs at most as much there, for every objective, as on the instance."""
+        if self.profile_distance is None:
+            return self
+        return dataclasses.replace(self, meta=dict(self.meta), profile_distance=None, machine_profile=None)
+
     # -- per-machine vectors ----------------------------------------------
     @property
     def work_speed(self) -> np.ndarray:
@@ -358,7 +464,7 @@ class Instance:
 
     # -- properties of d ---------------------------------------------------
     def triangle_violation(self, tol: float = 1e-9) -> float:
-        """Largest relative violation of d(x,z) <= d(x,y) + d(y,z) over entrance points.
+        """Largest relative violation of d(x,z) <= d(x,y) + d(y,z) over entrance points (and profiles).
 
         Checked on the flat matrix over all pairs through every intermediate
         entrance point; 0 means d is a metric closure (shortest-path distances).
@@ -366,26 +472,32 @@ class Instance:
         key = ("triangle_violation", tol)
         if key in self._memo:
             return self._memo[key]
-        D = self.flat_distance
-        worst = 0.0
-        for y in range(D.shape[0]):
-            via = D[:, y : y + 1] + D[y : y + 1, :]
-            excess = D - via
-            m = float(excess.max())
-            if m > worst:
-                worst = m
-        scale = max(float(D.max()), 1.0)
+        out = 0.0
+        for p in range(self.n_profiles):
+            D = self.profile_flat(p)
+            worst = 0.0
+            for y in range(D.shape[0]):
+                via = D[:, y : y + 1] + D[y : y + 1, :]
+                excess = D - via
+                m = float(excess.max())
+                if m > worst:
+                    worst = m
+            scale = max(float(D.max()), 1.0)
+            out = max(out, worst / scale if worst > tol * scale else 0.0)
         # O(N^3): minutes at 2000 lines, so computed once per instance (its arrays are read-only)
-        self._memo[key] = out = worst / scale if worst > tol * scale else 0.0
+        self._memo[key] = out
         return out
 
     def obeys_triangle(self, tol: float = 1e-9) -> bool:
         """True when d satisfies the triangle inequality (to relative ``tol``)."""
         return self.triangle_violation(tol) == 0.0
 
-    def with_machines(self, machines: tuple[Machine, ...]) -> Instance:
-        """A copy with another fleet."""
-        return dataclasses.replace(self, machines=tuple(machines), meta=dict(self.meta))
+    def with_machines(self, machines: tuple[Machine, ...], machine_profile: Any = None) -> Instance:
+        """A copy with another fleet (with profiles: ``machine_profile`` gives the new machines' profiles)."""
+        if self.profile_distance is not None and machine_profile is None:
+            raise EdvrpError("machine_profile: needed for a new fleet of an instance with distance profiles")
+        return dataclasses.replace(self, machines=tuple(machines), meta=dict(self.meta),
+                                   machine_profile=None if self.profile_distance is None else machine_profile)
 
     def without_capacity(self) -> Instance:
         """The uncapacitated relaxation: no demands, no capacities, no refill sites (every plan of the

@@ -19,6 +19,12 @@ capacity already used when the machine leaves its start (0 = a full tank or an
 empty hopper; a re-planned machine mid-trip has more). Every trip, from the start
 or a refill site to the next site or the end, serves lines whose demands add up to
 at most Q_k (the first trip at most Q_k - start_load). Written only when set.
+
+Turns (:mod:`instances.geometry.turns`): ``turning_radius`` r_k (m, 0 = the
+straight-segment d* of the paper) and ``reverse`` (the machine may reverse: three-point
+turns). Machines with the same :attr:`Machine.turn_key` share a distance *profile*
+(:attr:`Instance.profile_distance <instances.instance.Instance.profile_distance>`). Written
+only when set.
 """
 
 from __future__ import annotations
@@ -52,6 +58,10 @@ _RANGES = {"work_speed": (SPEED_MIN, SPEED_MAX, "m/s"), "idle_speed": (SPEED_MIN
 PLACE = (("start", 0), ("end", 0), ("ready_s", 0.0))
 #: What it carries: (field, default), written to files only when not the default.
 LOAD = (("capacity", None), ("refill_s", 0.0), ("start_load", 0.0))
+#: How it turns: (field, default), written to files only when not the default.
+TURN = (("turning_radius", 0.0), ("reverse", False))
+#: Largest turning radius (m) a machine may have.
+RADIUS_MAX = 1000.0
 
 
 @dataclass(frozen=True)
@@ -69,6 +79,8 @@ class Machine:
     capacity: float | None = None
     refill_s: float = 0.0
     start_load: float = 0.0
+    turning_radius: float = 0.0
+    reverse: bool = False
 
     def __post_init__(self) -> None:
         for p in _PARAMS:
@@ -93,11 +105,20 @@ class Machine:
         object.__setattr__(self, "start_load", number(self.start_load, f"{where}: start_load", lo=0.0, hi=top))
         if self.capacity is None and self.start_load:
             raise EdvrpError(f"{where}: start_load = {show(self.start_load)} needs a capacity")
+        object.__setattr__(self, "turning_radius", number(self.turning_radius, f"{where}: turning_radius", lo=0.0,
+                                                          hi=RADIUS_MAX, unit="m"))
+        if not isinstance(self.reverse, bool):
+            raise EdvrpError(f"{where}: reverse = {show(self.reverse)} is not true or false")
 
     @property
     def limited(self) -> bool:
         """True when the machine has a capacity (it must refill or unload between trips)."""
         return self.capacity is not None
+
+    @property
+    def turn_key(self) -> tuple[float, bool]:
+        """(turning_radius, reverse): machines with the same key drive the same distances."""
+        return (self.turning_radius, self.reverse)
 
     @property
     def placed(self) -> bool:
@@ -107,7 +128,7 @@ class Machine:
     def to_dict(self) -> dict[str, Any]:
         """The JSON object: name and the four rates, plus the place and load fields where set."""
         out = asdict(self)
-        for key, default in PLACE + LOAD:
+        for key, default in PLACE + LOAD + TURN:
             if out[key] == default:
                 del out[key]
         return out
@@ -128,7 +149,7 @@ class Machine:
         for p in _PARAMS:
             if p not in d:
                 raise EdvrpError(f"machine {show(name)}: missing parameter {p}")
-        place = {key: d[key] for key, _ in PLACE + LOAD if key in d}
+        place = {key: d[key] for key, _ in PLACE + LOAD + TURN if key in d}
         return cls(name, *(d[p] for p in _PARAMS), **place)
 
 

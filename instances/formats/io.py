@@ -37,6 +37,7 @@ from instances.errors import EdvrpError
 from instances.formats.numbers import (
     MAX_MACHINES,
     MAX_MATRIX_NODES,
+    MAX_PROFILES,
     ParsedArray,
     loads,
     number_array,
@@ -232,9 +233,11 @@ def machines_from_list(items: Any, where: str, places: dict[str, int] | None = N
 
 # -- matrix ------------------------------------------------------------------
 def matrix_format(instance: Instance) -> str:
-    """``edvrp-matrix/2`` when the instance has yards, placed machines, ``line_ids`` or capacities, else ``/1``."""
+    """``edvrp-matrix/2`` when the instance has yards, placed machines, ``line_ids``, capacities or distance
+    profiles (or machines with turn parameters), else ``/1``."""
     placed = (instance.n_yards or instance.line_ids is not None or any(m.placed or m.limited for m in instance.machines)
-              or instance.line_demand is not None or instance.refill_sites is not None)
+              or instance.line_demand is not None or instance.refill_sites is not None or instance.has_profiles
+              or any(m.turn_key != (0.0, False) for m in instance.machines))
     return MATRIX_FORMAT_2 if placed else MATRIX_FORMAT
 
 
@@ -249,7 +252,13 @@ def instance_to_matrix_dict(instance: Instance, *, arrays: bool = False) -> dict
         "format": matrix_format(instance),
         "name": instance.name,
         "line_length": instance.line_length.tolist(),
-        "distance": instance.distance if arrays else instance.distance.tolist(),
+    }
+    if instance.profile_distance is None:
+        out["distance"] = instance.distance if arrays else instance.distance.tolist()
+    else:  # one tensor per profile instead of ``distance`` (the minimum, derived again on reading)
+        out["profile_distance"] = instance.profile_distance if arrays else instance.profile_distance.tolist()
+        out["machine_profile"] = instance.profiles.tolist()
+    out |= {
         "machines": [m.to_dict() for m in instance.machines],
         "line_field": instance.line_field.tolist(),
         "line_rank": instance.line_rank.tolist(),
@@ -279,8 +288,21 @@ def instance_from_matrix_dict(d: dict[str, Any], where: str = "matrix") -> Insta
                        shape="a list of numbers [0, l_1, .., l_L]")
     # JSON has no infinity: a null entry means "no passable path", which Instance
     # rejects as a disconnected graph, naming the entry.
-    da = number_array(_require(d, "distance", where), f"{where}: distance", 4, null=math.inf,
-                      shape="nested lists of numbers, (L+1+Y) x (L+1+Y) x 2 x 2")
+    prof = mp = None
+    if d.get("profile_distance") is not None:
+        if d.get("distance") is not None:
+            raise EdvrpError(f"{where}: distance: give either distance or profile_distance (one tensor per "
+                             "profile), not both")
+        prof = number_array(d["profile_distance"], f"{where}: profile_distance", 5, null=math.inf,
+                            shape="nested lists of numbers, P x (L+1+Y) x (L+1+Y) x 2 x 2")
+        mp = number_array(_require(d, "machine_profile", where), f"{where}: machine_profile", 1, integer=True,
+                          shape="a list of integers (one profile per machine)")
+        da = prof[0] if prof.ndim == 5 and prof.shape[0] else prof
+    else:
+        if d.get("machine_profile") is not None:
+            raise EdvrpError(f"{where}: machine_profile: needs profile_distance (one tensor per profile)")
+        da = number_array(_require(d, "distance", where), f"{where}: distance", 4, null=math.inf,
+                          shape="nested lists of numbers, (L+1+Y) x (L+1+Y) x 2 x 2")
     lf, lr = (None if d.get(k) is None else number_array(d[k], f"{where}: {k}", 1, integer=True,
                                                          shape="a list of integers (depot first)")
               for k in ("line_field", "line_rank"))
@@ -292,10 +314,12 @@ def instance_from_matrix_dict(d: dict[str, Any], where: str = "matrix") -> Insta
         d["refill_sites"], f"{where}: refill_sites", 1, integer=True, shape="a list of nodes (0 and/or yards)")
     items = _require(d, "machines", where)
     if fmt == MATRIX_FORMAT:  # /1 knows no yards or loads: say which field needs /2
-        need = [f"{where}: {f}" for f in ("line_ids", "line_demand", "refill_sites") if d.get(f) is not None]
+        need = [f"{where}: {f}" for f in ("line_ids", "line_demand", "refill_sites", "profile_distance")
+                if d.get(f) is not None]
         if isinstance(items, list):
             need += [f"{where}: machines[{k}].{f}" for k, m in enumerate(items) if isinstance(m, dict)
-                     for f in ("start", "end", "ready_s", "capacity", "refill_s", "start_load") if f in m]
+                     for f in ("start", "end", "ready_s", "capacity", "refill_s", "start_load", "turning_radius",
+                               "reverse") if f in m]
         if lla.ndim == 1 and da.ndim == 4 and da.shape[0] > lla.size:
             need.append(f"{where}: distance ({da.shape[0]} nodes for {lla.size - 1} lines: yards)")
         if need:
@@ -308,7 +332,8 @@ def instance_from_matrix_dict(d: dict[str, Any], where: str = "matrix") -> Insta
         meta["residual"] = d["residual"]
     try:
         return Instance(str(d.get("name", Path(where).stem)), lla, da, machines, lf, lr, None, meta, ids, demand,
-                        None if sites is None else tuple(int(v) for v in sites))
+                        None if sites is None else tuple(int(v) for v in sites), profile_distance=prof,
+                        machine_profile=mp)
     except EdvrpError as exc:
         raise EdvrpError(f"{where}: {exc}") from None
 
@@ -456,6 +481,7 @@ def _check_sizes(d: Any, where: str) -> None:
         return
     for key, most, what in (("line_length", MAX_MATRIX_NODES, "entries (depot and lines)"),
                             ("distance", MAX_MATRIX_NODES, "rows (depot, lines and yards)"),
+                            ("profile_distance", MAX_PROFILES, "profiles"),
                             ("machines", MAX_MACHINES, "machines")):
         v = d.get(key)
         if type(v) is list and len(v) > most:

@@ -66,6 +66,8 @@ MAX_MACHINES = 1000
 #: Most nodes (depot + lines + yards) of a matrix file's ``distance``: checked before its
 #: (N, N, 2, 2) float array (800 MB at the cap) is allocated.
 MAX_MATRIX_NODES = 5001
+#: Most distance profiles (distinct turn parameters) in one instance: each is a full (N, N, 2, 2) tensor.
+MAX_PROFILES = 16
 #: Most positions of one ring or road of a farm (GeoJSON or ``edvrp-instance/1``; the boundary graph
 #: grows faster than linearly with them), and of all rings and roads of one file.
 MAX_RING_VERTICES, MAX_FILE_VERTICES = 2000, 10_000

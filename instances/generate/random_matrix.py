@@ -12,6 +12,8 @@ draws come after all others, so the default instances are unchanged.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from instances.instance import Instance
@@ -148,3 +150,51 @@ def _place(rng: np.random.Generator, d: np.ndarray, pts: np.ndarray, fleet: tupl
         r = float(rng.uniform(0, ready)) if ready > 0 else 0.0
         out.append(m.replace(start=s, end=e, ready_s=r))
     return d, tuple(out)
+
+
+def with_profiles(rng: np.random.Generator, instance: Instance, n_profiles: int = 2,
+                  turn: float = 20.0) -> Instance:
+    """``instance`` with ``n_profiles`` distance profiles: profile 0 is its d, profile p > 0 adds a turn cost.
+
+    Profile p adds ``c_p ~ U(turn/2, turn)`` metres to every leg between two different points and a
+    further ``U(0, c_p)`` to each leg that leaves at the side it enters on (a tight turn): any extra
+    in [c, 2c] keeps a metric d metric (the triangle gains at least 2c on the right, at most 2c on
+    the left), and the per-leg part makes profiles differ in which transitions are cheap, as turning
+    radii do. The
+    depot's and yards' two entrances stay one point. Machines get profiles at random, every profile
+    used when there are enough machines.
+    """
+    d = instance.distance
+    N = d.shape[0]
+    n = instance.line_length.size
+    out = [d]
+    same = np.eye(N, dtype=bool)[:, :, None, None] & np.eye(2, dtype=bool)[None, None]  # a point to itself
+    tight = np.eye(2, dtype=bool)[None, None]  # leave at the side the next line is entered on
+    for _ in range(1, n_profiles):
+        c = rng.uniform(turn / 2, turn)
+        extra = np.where(same, 0.0, c + rng.uniform(0, c, (N, N, 2, 2)) * tight)
+        for i in [0, *range(n, N)]:  # a depot or yard is one point: its entrances cost the same
+            extra[i, :, 1, :] = extra[i, :, 0, :]
+            extra[:, i, :, 1] = extra[:, i, :, 0]
+        out.append(d + extra)
+    M = instance.n_machines
+    prof = rng.permutation(np.arange(M) % n_profiles) if M >= n_profiles else rng.integers(0, n_profiles, M)
+    return dataclasses.replace(instance, meta=dict(instance.meta), profile_distance=np.stack(out),
+                               machine_profile=prof)
+
+
+def tiny_profile_instance(seed: int, capacity: bool = False) -> Instance:
+    """A tiny instance with two distance profiles drawn from ``seed`` (the profile tests' family).
+
+    Seeds cycle through the paper's case, yards with ready times and (``capacity``) tanks with
+    refill stops; odd seeds break the triangle inequality. Two or three machines, 2-6 lines.
+    """
+    rng = np.random.default_rng(7000 + seed)
+    if capacity:
+        inst = tiny_capacity_instance(seed)
+    elif seed % 2 == 0:
+        L, M = int(rng.integers(2, 7)), int(rng.integers(2, 4))
+        inst = random_matrix_instance(rng, L, M, break_triangle=bool(seed % 4 == 2), name=f"prof{seed}")
+    else:
+        inst = tiny_yards_instance(seed)
+    return with_profiles(rng, inst, 2)

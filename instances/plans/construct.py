@@ -47,6 +47,7 @@ import numpy as np
 
 from instances.instance import Instance
 from instances.objectives import parse_objective
+from instances.plans.segments import flat_of
 
 Step = tuple[int, int]
 Route = list[Step]
@@ -81,9 +82,9 @@ def piece_costs(instance: Instance, steps: Sequence[Step], machine: int | None =
     its end (``None``: from and back to the depot, the paper's route); [a, a]
     is that machine's empty route (:attr:`Instance.empty_idle`, 0 for the
     depot) and [a, b] = +inf for a > b. Idle metres are exactly what
-    :func:`instances.evaluate.route_idle` gives the piece.
+    :func:`instances.evaluate.route_idle` gives the piece (on the machine's own d).
     """
-    D = instance.flat_distance
+    D = flat_of(instance, machine)
     n = len(steps)
     s0 = e0 = 0
     empty = 0.0
@@ -153,7 +154,7 @@ def split_tour(instance: Instance, steps: Sequence[Step], objective: str,
             e = np.array([instance.empty_idle[k]])
             rest = float(combine(rest, machine_piece_cost(instance, objective, k, e, np.zeros(1))[0]))
         return routes, rest
-    shared = piece_costs(instance, steps) if paper else None
+    shared = piece_costs(instance, steps) if paper and not instance.has_profiles else None
     costs = []
     for k in order:
         idle, work = shared if shared is not None else piece_costs(instance, steps, k)
@@ -217,7 +218,6 @@ def insert_lines(instance: Instance, routes: Sequence[Sequence[Step]], lines: Se
     plan of depot routes (the paper's case) every route is from and back to
     the depot.
     """
-    D = instance.flat_distance
     if machines is None:
         out = [list(r) for r in routes] + [[] for _ in range(instance.n_machines - len(routes))]
         who = list(range(len(out)))
@@ -229,12 +229,14 @@ def insert_lines(instance: Instance, routes: Sequence[Sequence[Step]], lines: Se
     placed = not instance.paper_case and all(k < instance.n_machines for k in who)
     first = [int(instance.start_flat[k]) if placed else 0 for k in who]
     last = [int(instance.end_flat[k]) if placed else 0 for k in who]
+    own = [flat_of(instance, k if k < instance.n_machines else None) for k in who]  # each route's own d
     for p in lines:
         best = (math.inf, 0, 0, 0)
         used = sum(1 for r in out if r)
         for ri, r in enumerate(out):
             if not r and used >= cap:
                 continue
+            D = own[ri]
             for g in range(len(r) + 1):
                 lv = first[ri] if g == 0 else 2 * r[g - 1][0] + 1 - r[g - 1][1]
                 en = last[ri] if g == len(r) else 2 * r[g][0] + r[g][1]
@@ -261,7 +263,7 @@ def nearest_fleet(instance: Instance, objective: str) -> list[Route]:
     depot split in machine order serves the wrong machines.
     """
     objective = parse_objective(objective)
-    D = instance.flat_distance
+    Dk = [instance.machine_flat(k) for k in range(instance.n_machines)]
     L, M = instance.n_lines, instance.n_machines
     routes: list[Route] = [[] for _ in range(M)]
     at = instance.start_flat.astype(np.int64).copy()
@@ -283,6 +285,7 @@ def nearest_fleet(instance: Instance, objective: str) -> list[Route]:
         live = todo[cand_p]
         p, e = cand_p[live], cand_e[live]
         for k in range(M):
+            D = Dk[k]
             ni = idle[k] + D[at[k], 2 * p + e]
             nw = work[k] + instance.line_length[p]
             new = cost(k, ni + D[2 * p + 1 - e, ends[k]], nw)
@@ -296,6 +299,7 @@ def nearest_fleet(instance: Instance, objective: str) -> list[Route]:
             if total[j] < best[0]:
                 best = (float(total[j]), k, int(p[j]), int(e[j]))
         _, k, q, f = best
+        D = Dk[k]
         routes[k].append((q, f))
         idle[k] += D[at[k], 2 * q + f]
         work[k] += instance.line_length[q]

@@ -87,9 +87,10 @@ def route_weights(instance: Instance, objective: str, k: int) -> tuple[float, fl
     return float(instance.idle_fuel[k]) / vv, 0.0
 
 
-def site_leg(instance: Instance, u: int, v: int) -> tuple[float, int]:
-    """``R(u, v)`` and its site: the shortest leg from flat node u to flat node v through a refill site."""
-    D = instance.flat_distance
+def site_leg(instance: Instance, u: int, v: int, machine: int | None = None) -> tuple[float, int]:
+    """``R(u, v)`` and its site: the shortest leg from flat node u to flat node v through a refill site
+    (on ``machine``'s d; None: :attr:`Instance.distance`)."""
+    D = instance.flat_distance if machine is None else instance.machine_flat(machine)
     sites = np.asarray(instance.sites, dtype=np.int64)
     via = D[u, 2 * sites] + D[2 * sites, v]
     best = int(np.argmin(via))
@@ -116,7 +117,7 @@ def place_refills(instance: Instance, route: Sequence[Step], objective: str, mac
     lines = [int(p) for p, _ in route]
     given = [int(e) for _, e in route]
     n = len(lines)
-    D = instance.flat_distance
+    D = instance.machine_flat(k)
     s_node, z_node = int(instance.start_flat[k]), int(instance.end_flat[k])
     alpha, beta = route_weights(instance, objective, k)
     if n == 0:
@@ -135,7 +136,7 @@ def place_refills(instance: Instance, route: Sequence[Step], objective: str, mac
     for a in dirs[0]:
         E[0][a] = alpha * float(D[s_node, 2 * lines[0] + a])
         if math.isfinite(cap):  # part-loaded, or a non-metric d where start -> site -> line is shorter
-            c, E0_via[a] = site_leg(instance, s_node, 2 * lines[0] + a)
+            c, E0_via[a] = site_leg(instance, s_node, 2 * lines[0] + a, k)
             E0_site[a] = alpha * c + beta
     # H[j][b]: lines 1..j, line j in direction b, a trip ends after j; back pointer (i, a, through a site at 0)
     H = [[INF, INF] for _ in range(n + 1)]
@@ -169,7 +170,7 @@ def place_refills(instance: Instance, route: Sequence[Step], objective: str, mac
                 if H[j][b] == INF:
                     continue
                 for a in dirs[j]:
-                    c, site = site_leg(instance, 2 * lines[j - 1] + 1 - b, 2 * lines[j] + a)
+                    c, site = site_leg(instance, 2 * lines[j - 1] + 1 - b, 2 * lines[j] + a, k)
                     c = H[j][b] + alpha * c + beta
                     if c < E[j][a]:
                         E[j][a], E_from[j][a] = c, (b, site)

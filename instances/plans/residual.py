@@ -187,13 +187,13 @@ def simulate(instance: Instance, plan: Solution, at: float, unavailable: Iterabl
     validate(instance, plan)
     T = check_at(at, "at")
     off = set(int(k) for k in unavailable)
-    d = instance.distance
     ll = instance.line_length
     q = instance.demand
     routes = list(plan.routes) + [()] * (instance.n_machines - len(plan.routes))
     states = []
     for k, route in enumerate(routes):
         m = instance.machines[k]
+        d = instance.machine_distance(k)  # its own profile's legs
         vv, vw = m.idle_speed, m.work_speed
         tau = float(instance.refill_time[k])
         via = dict(plan.stops(k))
@@ -347,8 +347,9 @@ def residual_instance(instance: Instance, snap: Snapshot, name: str | None = Non
     node_of = {pt: Lr + 1 + y for y, pt in enumerate(points)}
     orig = np.array([0] + pool + [p for p, _ in points], dtype=np.int64)
     ents = np.array([[0, 1]] * (Lr + 1) + [[x, x] for _, x in points], dtype=np.int64)
-    d = instance.distance[orig[:, None, None, None], orig[None, :, None, None],
-                          ents[:, None, :, None], ents[None, :, None, :]]
+    pick = (orig[:, None, None, None], orig[None, :, None, None], ents[:, None, :, None], ents[None, :, None, :])
+    d = instance.distance[pick]
+    prof = None if instance.profile_distance is None else instance.profile_distance[(slice(None), *pick)]
     fleet = []
     for s in avail:
         m = instance.machines[s.machine]
@@ -363,8 +364,10 @@ def residual_instance(instance: Instance, snap: Snapshot, name: str | None = Non
                          "yards": [[int(p), int(x)] for p, x in points]}}
     demand = None if instance.line_demand is None else instance.demand[idx]
     rsites = None if sites is None else tuple(0 if v == 0 else node_of[(v, 0)] for v in sites)
+    mp = None if prof is None else instance.profiles[[s.machine for s in avail]]
     res = Instance(name or f"{instance.name}-at-{snap.at:g}s", instance.line_length[idx], d, tuple(fleet),
-                   instance.line_field[idx], instance.line_rank[idx], None, meta, ids, demand, rsites)
+                   instance.line_field[idx], instance.line_rank[idx], None, meta, ids, demand, rsites,
+                   profile_distance=prof, machine_profile=mp)
     return Residual(res, tuple(pool), tuple(s.machine for s in avail), tuple(points))
 
 
@@ -384,7 +387,10 @@ def same_residual(a: Instance, b: Instance) -> bool:
     return (loads_agree and a.n_lines == b.n_lines and a.n_machines == b.n_machines
             and (a.line_ids.tolist() if a.line_ids is not None else None)
             == (b.line_ids.tolist() if b.line_ids is not None else None)
-            and a.distance.shape == b.distance.shape
+            and a.distance.shape == b.distance.shape and a.n_profiles == b.n_profiles
+            and a.profiles.tolist() == b.profiles.tolist()
+            and all(bool(np.allclose(a.profile_d(p), b.profile_d(p), rtol=1e-12, atol=1e-9))
+                    for p in range(a.n_profiles))
             and [(m.name, m.start, m.end) for m in a.machines] == [(m.name, m.start, m.end) for m in b.machines]
             and bool(np.allclose(a.ready_s, b.ready_s, rtol=1e-9, atol=1e-9))
             and bool(np.allclose(a.distance, b.distance, rtol=1e-12, atol=1e-9)))

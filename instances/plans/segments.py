@@ -49,6 +49,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from instances.instance import Instance
+from instances.solution import Solution
 
 INF = np.inf
 #: The segment matrix of one line (and the min-plus identity).
@@ -66,9 +67,15 @@ def minplus(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return np.min(A[..., :, :, None] + B[..., None, :, :], axis=-2)
 
 
-def segment_matrix(instance: Instance, lines: Sequence[int]) -> np.ndarray:
-    """S of the segment ``lines`` (non-empty): smallest inside idle by (first direction, last direction)."""
-    D = instance.flat_distance
+def flat_of(instance: Instance, machine: int | None) -> np.ndarray:
+    """The flat d that ``machine`` drives (its profile's; None: :attr:`Instance.flat_distance`)."""
+    return instance.flat_distance if machine is None else instance.machine_flat(machine)
+
+
+def segment_matrix(instance: Instance, lines: Sequence[int], machine: int | None = None) -> np.ndarray:
+    """S of the segment ``lines`` (non-empty): smallest inside idle by (first direction, last direction),
+    driven by ``machine`` (its profile's d; None: :attr:`Instance.distance`)."""
+    D = flat_of(instance, machine)
     lines = [int(x) for x in lines]
     S = IDENTITY.copy()
     for u, v in zip(lines[:-1], lines[1:]):
@@ -76,9 +83,10 @@ def segment_matrix(instance: Instance, lines: Sequence[int]) -> np.ndarray:
     return S
 
 
-def concat(instance: Instance, A: np.ndarray, last_a: int, B: np.ndarray, first_b: int) -> np.ndarray:
-    """Matrix of segment A followed by segment B: ``A (x) T[last_a, first_b] (x) B``."""
-    return minplus(minplus(A, leg_matrix(instance.flat_distance, last_a, first_b)), B)
+def concat(instance: Instance, A: np.ndarray, last_a: int, B: np.ndarray, first_b: int,
+           machine: int | None = None) -> np.ndarray:
+    """Matrix of segment A followed by segment B: ``A (x) T[last_a, first_b] (x) B`` (``machine``'s d)."""
+    return minplus(minplus(A, leg_matrix(flat_of(instance, machine), last_a, first_b)), B)
 
 
 def _ends(instance: Instance, machine: int | None) -> tuple[int, int]:
@@ -90,8 +98,8 @@ def _ends(instance: Instance, machine: int | None) -> tuple[int, int]:
 
 def close_route(instance: Instance, S: np.ndarray, first: int, last: int, machine: int | None = None) -> float:
     """Idle distance of a route with segment matrix S (first and last line given), with the legs from
-    ``machine``'s start and to its end (None: the depot)."""
-    D = instance.flat_distance
+    ``machine``'s start and to its end (None: the depot), on its d."""
+    D = flat_of(instance, machine)
     s0, z0 = _ends(instance, machine)
     start = D[s0, [2 * first, 2 * first + 1]]
     end = D[[2 * last + 1, 2 * last], z0]
@@ -106,7 +114,7 @@ def optimal_entrances(instance: Instance, lines: Sequence[int],
     the depot). Ties go to entrance 0. An empty order is the empty route
     (idle :attr:`Instance.empty_idle`, 0 at the depot).
     """
-    D = instance.flat_distance
+    D = flat_of(instance, machine)
     lines = [int(x) for x in lines]
     n = len(lines)
     s0, z0 = _ends(instance, machine)
@@ -128,6 +136,14 @@ def optimal_entrances(instance: Instance, lines: Sequence[int],
     return list(zip(lines, ent)), idle
 
 
+def plan_entrances(instance: Instance, plan: Solution) -> Solution:
+    """``plan`` with every route's entrances re-chosen for its machine's own d (:func:`optimal_entrances`;
+    order and assignment kept). No route gets longer, so no objective gets worse."""
+    routes = tuple(tuple(optimal_entrances(instance, [p for p, _ in r], k)[0]) if r else tuple(r)
+                   for k, r in enumerate(plan.routes))
+    return plan.replace(routes=routes)
+
+
 def piece_idle(instance: Instance, lines: Sequence[int], machine: int | None = None) -> np.ndarray:
     """Idle distance with optimal directions of every piece ``lines[a:b]`` as a route: (n+1, n+1).
 
@@ -137,7 +153,7 @@ def piece_idle(instance: Instance, lines: Sequence[int], machine: int | None = N
     All pieces of one length are extended together by one leg (a stack of
     segment matrices), O(n^2).
     """
-    D = instance.flat_distance
+    D = flat_of(instance, machine)
     x = np.asarray([int(v) for v in lines], dtype=np.int64)
     n = x.size
     s0, z0 = _ends(instance, machine)
@@ -163,5 +179,5 @@ def piece_idle(instance: Instance, lines: Sequence[int], machine: int | None = N
     return out
 
 
-__all__ = ["IDENTITY", "leg_matrix", "minplus", "segment_matrix", "concat", "close_route",
-           "optimal_entrances", "piece_idle"]
+__all__ = ["IDENTITY", "flat_of", "leg_matrix", "minplus", "segment_matrix", "concat", "close_route",
+           "optimal_entrances", "plan_entrances", "piece_idle"]

@@ -152,16 +152,18 @@ def split_pieces(instance: Instance, lines: Sequence[int], objective: str, *,
     is_max = objective == "time"
     work_cum = np.r_[0.0, np.cumsum(instance.line_length[x])]
     work = np.maximum(work_cum[None, :] - work_cum[:, None], 0.0)  # a > b: idle is inf already
-    tables: dict[tuple[int, int], np.ndarray] = {}  # piece idle per (start, end): one in the paper's case
+    tables: dict[tuple[int, int, int], np.ndarray] = {}  # piece idle per (start, end, profile)
+
+    depot_routes = instance.paper_case and not instance.has_profiles
 
     def cost(k: int) -> np.ndarray:
-        place = (int(instance.start_node[k]), int(instance.end_node[k]))
+        place = (int(instance.start_node[k]), int(instance.end_node[k]), instance.profile_of(k))
         if place not in tables:
-            tables[place] = piece_idle(instance, x, None if instance.paper_case else k)
+            tables[place] = piece_idle(instance, x, None if depot_routes else k)
         return machine_piece_cost(instance, objective, k, tables[place], work)
 
     ready = instance.ready_s if is_max else np.zeros(instance.n_machines)
-    of, members = machine_types(alpha, beta, ready, instance.start_node, instance.end_node)
+    of, members = machine_types(alpha, beta, ready, instance.start_node, instance.end_node, instance.profiles)
     counts = [len(m) for m in members]
     n_states = int(np.prod([c + 1 for c in counts]))
     if n_states * len(counts) * (n + 1) ** 2 <= max_work:
