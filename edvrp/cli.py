@@ -25,6 +25,11 @@ that start. When loading alone leaves no time, ``solve``, ``certify`` and
 ``replan`` say so and exit 124 with nothing written; ``render`` and ``export``,
 which have no search to cut short, stop at T wherever they are (exit 124,
 nothing written).
+
+Progress: on a terminal, ``certify``, ``replan`` and ``solve`` with a ``--time-limit`` above
+:data:`PROGRESS_AFTER_S` seconds redraw one line on stderr (best value, bound, gap, elapsed;
+:mod:`instances.progress`), erased before the result is printed; ``--quiet`` turns it off, and
+nothing extra is written when stderr is not a terminal.
 """
 
 from __future__ import annotations
@@ -60,6 +65,8 @@ _started = [STARTED, False]  # (start of the current command, whether a command 
 WRITE_RESERVE = 0.1
 #: exit code of a command whose time limit ran out before it had anything to write (as timeout(1))
 EXIT_TIME_LIMIT = 124
+#: ``solve`` shows the progress line on a terminal when its time limit is above this (seconds)
+PROGRESS_AFTER_S = 10.0
 
 from edvrp.argtypes import int_at_least, nonneg_float, nonneg_int, positive_int
 from instances.errors import EdvrpError, InvalidSolution
@@ -67,6 +74,7 @@ from instances.evaluate import evaluate, score
 from instances.formats.io import load_instance, load_solution, save_instance, save_matrix, save_result
 from instances.formats.outputs import check_outputs, is_stdout
 from instances.objectives import parse_objective
+from instances.progress import installed
 from instances.solution import Solution
 from instances.stopping import (
     Deadline,
@@ -314,6 +322,15 @@ def _timed(result):
     return result.replace(runtime_s=t, solution=result.solution.replace(runtime_s=t))
 
 
+def progress_display(quiet: bool, objective: str):
+    """The progress line of a long command (:class:`instances.progress.LineDisplay` on stderr), or None
+    when stderr is not a terminal or ``--quiet`` was given."""
+    from instances.progress import terminal_display
+
+    unit = {"distance": "m", "time": "s", "fuel": "L"}[objective]
+    return terminal_display(sys.stderr, enabled=not quiet, unit=unit, start=_started[0])
+
+
 def _stop_if_interrupted() -> None:
     """Before a solve starts: an interrupt so far means no plan exists yet, so nothing is written."""
     if interrupt_requested():
@@ -321,11 +338,16 @@ def _stop_if_interrupted() -> None:
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
-    check_outputs([], [("-o/--output", args.output)], stdout=True)
-    from instances.generate.generator import generate_instance
+    from instances.generate.generator import FIELD_COUNTS, MAX_LARGE_FIELDS, generate_instance
 
+    if args.size == "large" and not 1 <= args.fields <= MAX_LARGE_FIELDS:
+        args.parser.error(f"argument --fields: {args.fields} is not 1 to {MAX_LARGE_FIELDS} (--size large)")
+    if args.size == "paper" and args.fields not in FIELD_COUNTS:
+        args.parser.error(f"argument --fields: {args.fields} is not one of {', '.join(map(str, FIELD_COUNTS))} "
+                          f"(--size large takes 1 to {MAX_LARGE_FIELDS})")
+    check_outputs([], [("-o/--output", args.output)], stdout=True)
     inst = generate_instance(fields=args.fields, machines=args.machines, seed=args.seed,
-                             swath_width=args.swath_width, fleet=args.fleet, lines=args.lines,
+                             swath_width=args.swath_width, fleet=args.fleet, lines=args.lines, size=args.size,
                              capacity=args.capacity, rate=args.rate, refill_s=args.refill_s, preset=args.preset)
     save_instance(inst, args.output)
     if is_stdout(args.output):
@@ -437,18 +459,21 @@ def cmd_solve(args: argparse.Namespace) -> int:
         warm = _scored_file(inst, args.warm_start) if args.warm_start else None
     _check_time_left(args.time_limit, "loading the instance")
     _stop_if_interrupted()
-    if start_method is not None:
-        from edvrp.warm_start import solve_warm
+    long = args.time_limit is not None and args.time_limit > PROGRESS_AFTER_S
+    with installed(progress_display(args.quiet, objective) if long else None):
+        if start_method is not None:
+            from edvrp.warm_start import solve_warm
 
-        chained = solve_warm(inst, objective, method.name, start_method.name, time_limit=_left(args.time_limit),
-                             seed=args.seed, params=params)
+            chained = solve_warm(inst, objective, method.name, start_method.name,
+                                 time_limit=_left(args.time_limit), seed=args.seed, params=params)
+        else:
+            res = solve(inst, objective, method.name, time_limit=_left(args.time_limit), seed=args.seed,
+                        warm_start=warm, params=params)
+    if start_method is not None:
         if not (args.json or quiet):
             print(f"warm start: {start_method.name} {chained.start.value:.6g} "
                   f"({chained.start.status.value}, {chained.start.runtime_s:.2f} s)")
         res = chained.result
-    else:
-        res = solve(inst, objective, method.name, time_limit=_left(args.time_limit), seed=args.seed,
-                    warm_start=warm, params=params)
     res = _timed(res)
     emit_result(args, res)
     return 130 if res.status is Status.INTERRUPTED else 0
@@ -466,9 +491,9 @@ def cmd_certify(args: argparse.Namespace) -> int:
     _check_time_left(args.time_limit, "loading the instance")
     _stop_if_interrupted()
     start = None if args.warm_start_method == "none" else args.warm_start_method
-    res = certify(inst, objective, heuristic=args.heuristic, exact=args.exact, time_limit=_left(args.time_limit),
-                  start_method=start,
-                  seed=args.seed)
+    with installed(progress_display(args.quiet, objective)):
+        res = certify(inst, objective, heuristic=args.heuristic, exact=args.exact,
+                      time_limit=_left(args.time_limit), start_method=start, seed=args.seed)
     # the whole command's time and limit, not the part of it that certify was given
     res = _timed(res).replace(stats=dataclasses.replace(res.stats, time_limit=args.time_limit))
     if args.output:
@@ -500,9 +525,10 @@ def cmd_replan(args: argparse.Namespace) -> int:
         with _hard_limit(args.time_limit, "writing the residual instance"):
             save_matrix(residual.instance, args.residual)
 
-    rp = replan(inst, plan, at, objective, method.name, unavailable=args.unavailable or (),
-                time_limit=_left(args.time_limit), seed=args.seed, certify=args.certify,
-                on_residual=write_residual)
+    with installed(progress_display(args.quiet, objective)):
+        rp = replan(inst, plan, at, objective, method.name, unavailable=args.unavailable or (),
+                    time_limit=_left(args.time_limit), seed=args.seed, certify=args.certify,
+                    on_residual=write_residual)
     rp = dataclasses.replace(rp, result=_timed(rp.result), runtime_s=_elapsed())
     save_result(rp.result, args.output)
     if args.json:
@@ -540,6 +566,8 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 def _render(args: argparse.Namespace) -> int:
     inst = load_instance(args.instance)
+    if args.gantt:
+        return _gantt(args, inst)
     if inst.farm is None:
         raise EdvrpError(f"{args.instance}: render needs a farm (edvrp-instance/1); "
                          f"this instance has distances only, no geometry")
@@ -555,6 +583,43 @@ def _render(args: argparse.Namespace) -> int:
         from instances.plotting.render import render  # matplotlib only when drawing
 
         render(inst, sol, args.output)
+    print(f"wrote {args.output}")
+    return 0
+
+
+def _gantt(args: argparse.Namespace, inst) -> int:
+    """``render --gantt``: the plan's (or the re-plan's) Gantt chart; any instance (no geometry needed)."""
+    from instances.plans.timeline import replan_timeline, timeline
+    from instances.plotting.gantt import write_gantt  # matplotlib only when drawing
+
+    if not args.solution:
+        args.parser.error("--gantt needs a PLAN")
+    if (args.residual or args.at is not None) and not args.replan:
+        args.parser.error("--residual and --at go with --replan S.json")
+    sol = _scored_file(inst, args.solution)
+    tl = replan_timeline(inst, sol, *_replan_parts(args, inst, sol)) if args.replan else timeline(inst, sol)
+    write_gantt(tl, args.output)
+    print(f"wrote {args.output}")
+    return 0
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    """``edvrp view``: the plan (or re-plan) as one self-contained interactive HTML page."""
+    check_outputs([args.instance, args.solution, args.replan, args.residual], [("-o/--output", args.output)],
+                  not_stdout="view writes one HTML file")
+    if not str(args.output).lower().endswith((".html", ".htm")):
+        raise EdvrpError(f"-o/--output: {args.output}: the page's file name must end in .html")
+    if (args.residual or args.at is not None) and not args.replan:
+        args.parser.error("--residual and --at go with --replan S.json")
+    from instances.plotting.view import write_replan_view, write_view
+
+    with _hard_limit(args.time_limit, "writing the page"):
+        inst = load_instance(args.instance)
+        sol = _scored_file(inst, args.solution)
+        if args.replan:
+            write_replan_view(inst, sol, *_replan_parts(args, inst, sol), args.output)
+        else:
+            write_view(inst, sol, args.output)
     print(f"wrote {args.output}")
     return 0
 
@@ -670,7 +735,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     g = sub.add_parser("generate", help="generate a paper-like random farm")
-    g.add_argument("--fields", type=int, choices=[1, 2, 3, 4, 6], default=4, help="number of fields (default 4)")
+    g.add_argument("--fields", type=int, default=4, metavar="N",
+                   help="number of fields: 1, 2, 3, 4 or 6 (default 4); 1 to 80 with --size large")
+    g.add_argument("--size", choices=["paper", "large"], default="paper",
+                   help="paper: a farm of about 40 nodes (default); large: about 25 lines a field "
+                        "(80 fields: about 1900 lines)")
     g.add_argument("--machines", type=positive_int, default=None,
                    help="number of random machines (default: the fleet's size, or 4)")
     g.add_argument("--seed", type=nonneg_int, default=0, help="random seed (same seed and options: same farm)")
@@ -683,7 +752,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "line i needs q_i = R x w x l_i / 10,000")
     g.add_argument("-o", "--output", required=True, metavar="FARM.json",
                    help="write edvrp-instance/1 here (- for standard output)")
-    g.set_defaults(func=cmd_generate)
+    g.set_defaults(func=cmd_generate, parser=g)
 
     e = sub.add_parser("export", help="write an instance as edvrp-matrix/1 (/2 with yards), or a farm and plan "
                                       "as GeoJSON")
@@ -720,6 +789,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--warm-start-method", default=None, metavar="M",
                    help="run method M first (a quarter of --time-limit, its default settings) and start from "
                         "its plan, e.g. --method mip --warm-start-method memetic")
+    s.add_argument("--quiet", action="store_true",
+                   help="no progress line with --time-limit above 10 s (drawn only when stderr is a terminal)")
     s.add_argument("--json", action="store_true",
                    help="print the result as edvrp-solution/1 JSON (plan, values, status, bound, gap, stats)")
     s.add_argument("-o", "--output", default=None, metavar="SOL.json",
@@ -745,6 +816,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="wall-clock seconds for the whole command from its start (imports, loading, the "
                         "heuristic, the solvers, writing), split between the heuristic and the solvers (default 60)")
     c.add_argument("--seed", type=nonneg_int, default=0, help="seed of the heuristic (default 0)")
+    c.add_argument("--quiet", action="store_true",
+                   help="no progress line (drawn on stderr only when stderr is a terminal)")
     c.add_argument("--json", action="store_true",
                    help="print heuristic, best, bound, gap, status and per-solver details as JSON")
     c.add_argument("-o", "--output", default=None, metavar="SOL.json",
@@ -768,6 +841,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="then certify the method's plan with these exact solvers, warm-started from it "
                          "(the method gets a quarter of --time-limit)")
     rp.add_argument("--residual", required=True, metavar="R.json", help="write the residual instance (edvrp-matrix/2)")
+    rp.add_argument("--quiet", action="store_true",
+                    help="no progress line (drawn on stderr only when stderr is a terminal)")
     rp.add_argument("--json", action="store_true", help="print the replan as JSON (counts, before, combined, new)")
     rp.add_argument("-o", "--output", required=True, metavar="S.json",
                     help="write the new plan (edvrp-solution/1 of R.json) here")
@@ -785,7 +860,24 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--time-limit", type=nonneg_float, default=None,
                    help="wall-clock seconds for the whole command from its start; when they run out the "
                         "command stops with exit 124 and writes nothing (default: none)")
+    r.add_argument("--gantt", action="store_true",
+                   help="draw the plan's Gantt chart instead (one row per machine: idle, work, refill stops; the "
+                        "makespan marked); any instance, a matrix too")
     r.set_defaults(func=cmd_render, parser=r)
+
+    v = sub.add_parser("view", help="the plan (or a re-plan) as one interactive HTML page: map, time slider, "
+                                    "Gantt chart (works offline)")
+    v.add_argument("instance", help="farm file (edvrp-instance/1), or a matrix (edvrp-matrix/1|2: no map)")
+    v.add_argument("solution", metavar="plan", help="the plan (edvrp-solution/1)")
+    v.add_argument("--replan", default=None, metavar="S.json",
+                   help="show a re-plan: PLAN driven to --at, then the new plan S.json (needs --residual and --at)")
+    v.add_argument("--residual", default=None, metavar="R.json", help="with --replan: the residual instance")
+    v.add_argument("--at", type=nonneg_float, default=None, metavar="T", help="with --replan: the time of the re-plan")
+    v.add_argument("-o", "--output", required=True, metavar="PLAN.html", help="the page (a new .html file)")
+    v.add_argument("--time-limit", type=nonneg_float, default=None,
+                   help="wall-clock seconds for the whole command from its start; when they run out the "
+                        "command stops with exit 124 and writes nothing (default: none)")
+    v.set_defaults(func=cmd_view, parser=v)
 
     _add_import_parsers(sub)
     return p

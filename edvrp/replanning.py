@@ -188,6 +188,7 @@ def replan(instance: Instance, plan: Solution, at: float, objective: str, method
     try:
         with hard_stop(deadline, timed(rinst)):
             lb = lower_bound(rinst, objective)
+        deadline.report(bound=lb)  # the progress line (instances.progress): the residual's bound
     except DeadlineReached:
         log.warning("replan: the combinatorial bound ran out of time")
     share = METHOD_SHARE if certify is not None else 1.0
@@ -208,6 +209,7 @@ def replan(instance: Instance, plan: Solution, at: float, objective: str, method
     if lb is not None and (bound is None or lb > bound):
         bound, source = lb, "combinatorial"
     bound = None if bound is None else min(bound, result.value)
+    deadline.report(value=result.value, bound=bound)
     return Replan(snap, residual, result, carry, carry_value, combined, before, bound, source,
                   relative_gap(result.value, bound), first, deadline.elapsed())
 

@@ -147,6 +147,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     deadline = Deadline() if deadline is None else deadline
     mip_params = MipParams() if mip_params is None else mip_params
     best = start
+    deadline.report(value=start.value)
     solvers: list[tuple[str, Result]] = []
     skipped = False  # a solver left out for lack of time: the result stopped at the time limit
     # the combinatorial bound before the solvers, inside the deadline: it takes a fraction of a second on large
@@ -158,6 +159,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         try:
             with hard_stop(deadline, timed(instance)):
                 simple = lower_bound(instance, objective)
+            deadline.report(bound=simple)
         except DeadlineReached:
             log.warning("the combinatorial bound ran out of time")
     from models.mip.capacitated import MAX_LINES as MIP_CAPACITY_LINES
@@ -173,6 +175,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         nonlocal best
         if res.value < best.value - 1e-12 * max(1.0, best.value):
             best = res
+            deadline.report(value=res.value)
 
     if incumbent is not None:
         if incumbent.objective != objective:
@@ -221,6 +224,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
             bound, source = c.bound, c.stats.bound_method
         proven_by_colgen = c.status is Status.OPTIMAL and not relaxed
         log.info("makespan bound %.6g (%s), plan %.6g", c.bound, c.stats.bound_method, c.value)
+        deadline.report(bound=bound)
     if (exact in ("mip", "both") and objective in ("distance", "fuel") and instance.capacitated
             and instance.n_lines <= TRIP_MAX_LINES and not deadline.expired()):
         from models.trips import trip_bound
@@ -230,6 +234,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         log.info("trip bound %s (converged: %s, %d rounds)", tb.bound, tb.converged, tb.rounds)
         if tb.bound is not None and (bound is None or tb.bound > bound):
             bound, source = tb.bound, "trips"
+            deadline.report(bound=bound)
     if exact in ("mip", "both") and proven_by_colgen:
         log.info("mip skipped: the makespan bound proves the plan optimal")
     elif exact in ("mip", "both") and not mip_fits:
@@ -243,6 +248,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
             # the MIP's bound includes the one handed to it: it wins only when strictly larger
             if m.bound is not None and (bound is None or m.bound > bound * (1 + 1e-12)):
                 bound, source = m.bound, "mip"
+                deadline.report(bound=bound)
         else:
             skipped = True
             log.warning("mip skipped: %.3f s left of the time limit", deadline.remaining())

@@ -6,6 +6,8 @@ import io
 import os
 import pty
 
+import pytest
+
 from instances.progress import (
     LineDisplay,
     ProgressState,
@@ -122,3 +124,85 @@ def test_a_real_pseudo_terminal_is_a_terminal_and_gets_the_line():
     finally:
         os.close(master)
         os.close(slave)
+@pytest.mark.parametrize("quiet", [False, True])
+def test_the_cli_draws_only_on_a_terminal_without_quiet(quiet, monkeypatch, tmp_path):
+    from edvrp import cli
+
+    term = FakeTerminal()
+    monkeypatch.setattr("sys.stderr", term)
+    disp = cli.progress_display(quiet=quiet, objective="distance")
+    assert (disp is None) == quiet
+    monkeypatch.setattr("sys.stderr", io.StringIO())
+    assert cli.progress_display(quiet=False, objective="distance") is None
+
+
+@pytest.fixture
+def m5(tmp_path):
+    import numpy as np
+
+    from instances.formats.io import save_matrix
+    from instances.generate.random_matrix import random_matrix_instance
+
+    path = tmp_path / "m5.json"
+    save_matrix(random_matrix_instance(np.random.default_rng(2), 5, 2, name="m5"), path)
+    return path
+
+
+def _run(monkeypatch, stderr, argv):
+    import json
+
+    import instances.progress as progress
+    from edvrp import cli
+
+    made: list[LineDisplay] = []
+    real = progress.terminal_display
+
+    def recording(*a, **k):
+        disp = real(*a, **k)
+        if disp is not None:
+            made.append(disp)
+        return disp
+
+    monkeypatch.setattr(progress, "terminal_display", recording)
+    out = io.StringIO()
+    monkeypatch.setattr("sys.stdout", out)
+    monkeypatch.setattr("sys.stderr", stderr)
+    code = cli.main([str(a) for a in argv])
+    return code, json.loads(out.getvalue()), made
+
+
+@pytest.mark.parametrize("command", ["certify", "replan"])
+def test_certify_and_replan_report_their_final_value_and_bound_to_the_terminal_line(command, monkeypatch, m5,
+                                                                                      tmp_path):
+    term = FakeTerminal()
+    if command == "certify":
+        argv = ["certify", m5, "--objective", "distance", "--time-limit", "5", "--json"]
+    else:
+        from heuristics.simple import simple_plan
+        from instances.formats.io import load_instance, save_solution
+
+        plan = tmp_path / "plan.json"
+        save_solution(simple_plan(load_instance(m5)), plan)
+        argv = ["replan", m5, plan, "--at", "1", "--objective", "distance", "--method", "oga", "--time-limit", "3",
+                "--certify", "mip", "--residual", tmp_path / "r.json", "-o", tmp_path / "s.json", "--json"]
+    code, out, made = _run(monkeypatch, term, argv)
+    assert code == 0
+    assert len(made) == 1
+    st = made[0].state
+    if command == "certify":
+        assert st.value == pytest.approx(out["best"]["value"], rel=1e-12)
+        assert st.bound == pytest.approx(out["bound"], rel=1e-12)
+    else:
+        assert st.value == pytest.approx(out["new"]["value"], rel=1e-12)
+        assert st.bound == pytest.approx(out["new"]["bound"], rel=1e-12)
+    text = term.getvalue()
+    # every redraw (however many the run's length allowed) starts with \r; the line is erased at the end
+    assert text == "" or (text.startswith("\rbest ") and text.endswith("\r\x1b[K") and "\n" not in text)
+
+
+@pytest.mark.parametrize("stderr, extra", [(io.StringIO(), []), (FakeTerminal(), ["--quiet"])])
+def test_no_progress_line_off_a_terminal_or_with_quiet(stderr, extra, monkeypatch, m5):
+    code, out, made = _run(monkeypatch, stderr, ["certify", m5, "--objective", "time", "--time-limit", "3", "--json",
+                                                 *extra])
+    assert code == 0 and out["best"]["value"] > 0
+    assert made == [] and stderr.getvalue() == ""
