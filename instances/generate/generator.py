@@ -16,10 +16,16 @@
 * Depot: a random field corner.
 * Tiny mode (``lines=N``): one small rectangular field with exactly N lines.
 * Large farms (``size="large"``): the same construction on a bigger square,
-  for scaling studies beyond the paper: 2-20 fields (:data:`LARGE_GRID`), the
-  square's side drawn per grid cell (:data:`LARGE_CELL`) so that a field has
-  about 25 lines (w = 12 m: about 50 lines on 2 fields, 100 on 4, 200 on 8,
-  500 on 20). ``size="paper"`` (the default) is unchanged.
+  for scaling studies beyond the paper: 1 to :data:`MAX_LARGE_FIELDS` (80)
+  fields on an nx x ny grid of cuts (:func:`large_grid`: the squarest grid of
+  aspect nx / ny <= 3 with the fewest cells beyond N; the grids of
+  :data:`LARGE_GRID` are exact), the nx ny - N surplus cells merged with a
+  neighbour in their row (a field of two cells, as in the paper's 3-field
+  farm), the square's side drawn per grid cell (:data:`LARGE_CELL`) so that a
+  field has about 25 lines (about 50 lines on 2 fields, 100 on 4, 200 on 8,
+  500 on 20, 2000 on 80). The farm roads are the fields' boundaries: the cuts
+  are the grid's roads. ``size="paper"`` (the default) is unchanged, and so are
+  the large farms of :data:`LARGE_GRID`'s field counts (no merge draws).
 
 * Capacity (optional): ``capacity`` Q (every machine's tank or hopper),
   ``rate`` (the application rate per hectare of every field, in the user's
@@ -44,6 +50,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 import re
 from dataclasses import dataclass
 from typing import Any
@@ -53,7 +60,7 @@ import numpy as np
 from instances.errors import EdvrpError
 from instances.formats.numbers import MAX_LINES, MAX_MACHINES
 from instances.geometry.farm import Farm
-from instances.geometry.pipeline import build_farm
+from instances.geometry.pipeline import as_polygon, build_farm, fewest_lines_angle, line_count, working_area
 from instances.instance import Instance
 from instances.machines import Machine, random_machines
 from instances.machines import fleet as named_fleet
@@ -86,13 +93,23 @@ SIDE: dict[tuple[int, float], tuple[float, float]] = {
     (4, 12.0): (460, 520),
     (6, 12.0): (430, 480),
 }
-#: Large farms: grid (columns, rows) of the field cuts per number of fields.
+#: Large farms: grid (columns, rows) of the field cuts for the field counts of the first large farms
+#: (2-20); :func:`large_grid` gives these and a grid for every other count up to :data:`MAX_LARGE_FIELDS`.
 LARGE_GRID: dict[int, tuple[int, int]] = {
     2: (2, 1), 3: (3, 1), 4: (2, 2), 6: (3, 2), 8: (4, 2), 9: (3, 3), 10: (5, 2), 12: (4, 3),
     15: (5, 3), 16: (4, 4), 20: (5, 4),
 }
+#: Most fields of a large farm (about 2000 lines, :data:`~instances.formats.numbers.MAX_LINES`).
+MAX_LARGE_FIELDS = 80
+#: Largest aspect nx / ny of a large farm's grid.
+LARGE_ASPECT = 3
 #: Large farms: side of the square per grid cell along its longer side (m), uniform in [lo, hi], per w.
 LARGE_CELL: dict[float, tuple[float, float]] = {12.0: (420.0, 500.0), 24.0: (840.0, 1000.0)}
+#: Large farms: mean lines per field with :data:`LARGE_CELL` (the cells scale with w, so either width; measured
+#: over 5-80 fields and seeds 0-7: 23-30, the outline's random corners make a farm's total vary by +-35 %).
+LARGE_LINES_PER_FIELD = 25.0
+#: Large farms: the expected line count is kept at most this share of :data:`MAX_LINES` (see :func:`large_cell`).
+LARGE_FILL = 0.95
 SIZES = ("paper", "large")
 
 
@@ -247,16 +264,100 @@ def _cell(g: np.ndarray, i: int, j: int) -> list[tuple[float, float]]:
     return [tuple(g[i, j]), tuple(g[i + 1, j]), tuple(g[i + 1, j + 1]), tuple(g[i, j + 1])]
 
 
+def large_grid(n_fields: int) -> tuple[int, int]:
+    """The grid (nx, ny) of the cuts of a large farm of ``n_fields`` fields, nx >= ny.
+
+    The grid with nx ny >= N cells, nx / ny <= :data:`LARGE_ASPECT`, the fewest
+    surplus cells s = nx ny - N and then the smallest aspect; s < nx ny / 2, so
+    merging s disjoint pairs of neighbouring cells gives exactly N fields. It
+    is :data:`LARGE_GRID` on that table's counts (s = 0 there).
+
+    Raises
+    ------
+    EdvrpError
+        When ``n_fields`` is not 1 to :data:`MAX_LARGE_FIELDS`.
+    """
+    if isinstance(n_fields, bool) or not isinstance(n_fields, (int, np.integer)) \
+            or not 1 <= n_fields <= MAX_LARGE_FIELDS:
+        raise EdvrpError(f"fields: {n_fields!r} must be 1 to {MAX_LARGE_FIELDS} for large farms")
+    n = int(n_fields)
+    best: tuple[int, float, int, int] | None = None
+    for ny in range(1, math.isqrt(n) + 1):
+        for nx in range(ny, LARGE_ASPECT * ny + 1):
+            if nx * ny >= n:
+                key = (nx * ny - n, nx / ny, nx, ny)
+                best = key if best is None or key < best else best
+                break  # a wider grid only adds cells
+    assert best is not None  # ny = 1, nx = n is in range for n <= 3; else ny = isqrt(n) fits
+    return best[2], best[3]
+
+
+def large_cell(n_fields: int, w: float) -> tuple[float, float]:
+    """The range of a large farm's side per grid cell (m): :data:`LARGE_CELL`, shrunk on the largest farms.
+
+    The range is scaled by s = min(1, F L_max / (N l)), with F = :data:`LARGE_FILL`, L_max =
+    :data:`MAX_LINES` and l = :data:`LARGE_LINES_PER_FIELD`, so that the expected line count N l s
+    stays at most about F L_max: s = 1 (the farms as before) up to 76 fields, 0.95 at 80 fields
+    (about 1900 lines; a draw of more than L_max lines is redrawn before its geometry is built).
+    """
+    scale = min(1.0, LARGE_FILL * MAX_LINES / (n_fields * LARGE_LINES_PER_FIELD))
+    lo, hi = LARGE_CELL[w]
+    return lo * scale, hi * scale
+
+
+def line_total(polys: list[list[tuple[float, float]]], w: float) -> int:
+    """The working lines that :func:`~instances.geometry.pipeline.build_farm` draws on these fields
+    (headland 2 w, the fewest-lines direction), counted without drawing them."""
+    total = 0
+    for k, p in enumerate(polys):
+        area = working_area(as_polygon(p, f"fields[{k}]"), 2 * w)
+        if not area.is_empty:
+            total += line_count(area, w, fewest_lines_angle(area, w))
+    return total
+
+
+def _merged_cells(rng: np.random.Generator, g: np.ndarray, surplus: int,
+                  along_x: bool) -> list[list[tuple[float, float]]]:
+    """The cells of grid ``g`` row by row, ``surplus`` disjoint pairs of neighbours merged into one field.
+
+    A pair is two cells next to each other along the grid's longer side (index i
+    when ``along_x``, else j), drawn uniformly among the pairs still free; its
+    outline keeps the shared cut's two ends (collinear points, as the paper's
+    3-field farm does). No random number is drawn when ``surplus`` is 0.
+    """
+    nx, ny = g.shape[0] - 1, g.shape[1] - 1
+    step = (1, 0) if along_x else (0, 1)
+    partner: dict[tuple[int, int], tuple[int, int]] = {}
+    for _ in range(surplus):
+        free = [(i, j) for j in range(ny) for i in range(nx)
+                if i + step[0] < nx and j + step[1] < ny and (i, j) not in partner
+                and (i + step[0], j + step[1]) not in partner]
+        a = free[int(rng.integers(len(free)))]
+        b = (a[0] + step[0], a[1] + step[1])
+        partner[a], partner[b] = b, a
+    out: list[list[tuple[float, float]]] = []
+    for j in range(ny):
+        for i in range(nx):
+            if (i, j) not in partner:
+                out.append(_cell(g, i, j))
+            elif partner[i, j] > (i, j):  # the pair's first cell stands for both
+                if along_x:
+                    ring = [g[i, j], g[i + 1, j], g[i + 2, j], g[i + 2, j + 1], g[i + 1, j + 1], g[i, j + 1]]
+                else:
+                    ring = [g[i, j], g[i + 1, j], g[i + 1, j + 1], g[i + 1, j + 2], g[i, j + 2], g[i, j + 1]]
+                out.append([tuple(p) for p in ring])
+    return out
+
+
 def field_polygons(rng: np.random.Generator, outline: np.ndarray, n_fields: int,
                    large: bool = False) -> list[list[tuple[float, float]]]:
     """Field outlines (counter-clockwise point lists) for 1, 2, 3, 4 or 6 fields (large: :data:`LARGE_GRID`)."""
     if large:
-        if n_fields not in LARGE_GRID:
-            raise EdvrpError(f"fields: {n_fields} is not one of {', '.join(map(str, LARGE_GRID))} for large farms")
+        shape = large_grid(n_fields)
         along_x = bool(rng.integers(2))
-        nx, ny = LARGE_GRID[n_fields] if along_x else LARGE_GRID[n_fields][::-1]
+        nx, ny = shape if along_x else shape[::-1]
         g = grid_points(rng, outline, nx, ny)
-        return [_cell(g, i, j) for j in range(ny) for i in range(nx)]
+        return _merged_cells(rng, g, shape[0] * shape[1] - n_fields, along_x)
     if n_fields not in FIELD_COUNTS:
         raise EdvrpError(f"fields: {n_fields} is not one of {', '.join(map(str, FIELD_COUNTS))}")
     along_x = bool(rng.integers(2))  # which way the single cut / the 3-wide row runs
@@ -312,10 +413,8 @@ def generate_farm(rng: np.random.Generator, fields: int = 4, swath_width: float 
     if lines is not None:
         return _tiny_farm(rng, int(lines), w)
     if large:
-        if fields not in LARGE_GRID:
-            raise EdvrpError(f"fields: {fields} is not one of {', '.join(map(str, LARGE_GRID))} for large farms")
-        cells = max(LARGE_GRID[fields])
-        lo, hi = (cells * x for x in LARGE_CELL[w])
+        cells = max(large_grid(fields))
+        lo, hi = (cells * x for x in large_cell(fields, w))
     else:
         if fields not in FIELD_COUNTS:
             raise EdvrpError(f"fields: {fields} is not one of {', '.join(map(str, FIELD_COUNTS))}")
@@ -324,6 +423,9 @@ def generate_farm(rng: np.random.Generator, fields: int = 4, swath_width: float 
         side = float(rng.uniform(lo, hi))
         outline = random_outline(rng, side)
         polys = field_polygons(rng, outline, fields, large)
+        if large and (n := line_total(polys, w)) > MAX_LINES:
+            log.debug("attempt %d: %d lines, more than %d; redrawing", attempt, n, MAX_LINES)
+            continue
         corners = _corners(polys)
         depot = corners[int(rng.integers(len(corners)))]
         farm = build_farm(polys, w, 2 * w, depot)

@@ -174,8 +174,101 @@ def test_large_option_leaves_paper_farms_alone():
     assert np.array_equal(a.distance, b.distance) and a.meta == b.meta and "size" not in a.meta["generator"]
     with pytest.raises(EdvrpError, match="size"):
         generate_instance(size="huge")
-    with pytest.raises(EdvrpError, match="fields"):
-        generate_instance(fields=7, size="large")
+    for bad in (0, 81, True):
+        with pytest.raises(EdvrpError, match="fields: .* must be 1 to 80 for large farms"):
+            generate_instance(fields=bad, size="large")
+
+
+# -- large farms up to 80 fields ----------------------------------------------------------------------------
+def test_large_grid_is_the_table_and_fits_every_count():
+    from instances.generate.generator import LARGE_ASPECT, LARGE_GRID, MAX_LARGE_FIELDS, large_grid
+
+    assert {n: large_grid(n) for n in LARGE_GRID} == LARGE_GRID
+    for n in range(1, MAX_LARGE_FIELDS + 1):
+        nx, ny = large_grid(n)
+        surplus = nx * ny - n
+        assert ny <= nx <= LARGE_ASPECT * ny and 0 <= surplus < nx * ny / 2
+        # no squarer grid with as few surplus cells
+        assert not any(a * b - n == surplus and a / b < nx / ny and a <= LARGE_ASPECT * b
+                       for b in range(1, n + 1) for a in range(b, n + 1) if a * b >= n)
+    assert large_grid(80) == (10, 8) and large_grid(7) == (4, 2) and large_grid(13) == (5, 3)
+
+
+@pytest.mark.parametrize("n, seed", [(5, 0), (7, 1), (13, 2), (37, 3), (57, 4), (80, 5)])
+def test_large_fields_tile_the_outline_merged_cells_included(n, seed):
+    from shapely.geometry import Polygon
+    from shapely.ops import unary_union
+
+    from instances.generate.generator import large_grid
+
+    rng = np.random.default_rng(seed)
+    outline = random_outline(rng, 5000.0)
+    polys = [Polygon(p) for p in field_polygons(rng, outline, n, large=True)]
+    assert len(polys) == n and all(p.is_valid and p.is_simple for p in polys)
+    nx, ny = large_grid(n)
+    sizes = sorted(len(p.exterior.coords) - 1 for p in polys)
+    assert sizes.count(6) == nx * ny - n and sizes.count(4) == n - (nx * ny - n)  # merged pairs are hexagons
+    assert sum(p.area for p in polys) == pytest.approx(Polygon(outline).area)
+    assert unary_union(polys).symmetric_difference(Polygon(outline)).area < 1e-6 * Polygon(outline).area
+
+
+def test_the_large_farms_of_the_first_table_are_unchanged():
+    """The 2-20 field large farms (reports, the issue's 480-line farm) draw what they drew before 80 fields."""
+    a = generate_instance(fields=20, machines=10, seed=2, size="large")
+    assert a.n_lines == 442 and a.meta["drawn"] == {"swath_width": 24.0, "side": 4438.792914731299, "attempts": 1}
+    assert a.line_length[1] == 727.4613894165313
+    b = generate_instance(fields=8, machines=10, seed=1, size="large")
+    assert b.n_lines == 270 and b.meta["drawn"]["side"] == 1984.1483828242992
+
+
+def test_large_cell_shrinks_only_beyond_76_fields():
+    from instances.generate.generator import LARGE_CELL, large_cell
+
+    for w in SWATH_WIDTHS:
+        assert all(large_cell(n, w) == LARGE_CELL[w] for n in range(1, 77))
+        lo, hi = large_cell(80, w)
+        assert lo == pytest.approx(0.95 * LARGE_CELL[w][0]) and hi == pytest.approx(0.95 * LARGE_CELL[w][1])
+
+
+@pytest.mark.parametrize("fields, seed", [(1, 0), (7, 3), (13, 1)])
+def test_large_farms_of_any_count(fields, seed):
+    from instances.generate.generator import line_total
+
+    inst = generate_instance(fields=fields, machines=3, seed=seed, size="large")
+    assert inst.farm.n_fields == fields and inst.name == f"farm-fL{fields}-m3-s{seed}"
+    counts = np.bincount(inst.line_field[1:], minlength=fields)
+    assert counts.min() >= 4 and 15 * fields <= inst.n_lines <= 45 * fields
+    assert_metric(inst)
+    assert_no_edge_on_a_line(inst.farm)
+    polys = [list(f.exterior.coords)[:-1] for f in inst.farm.fields]
+    assert line_total(polys, inst.farm.swath_width) == inst.n_lines  # the pre-count is build_farm's count
+
+
+def test_a_draw_with_too_many_lines_is_redrawn(monkeypatch):
+    from instances.generate import generator
+
+    first = generate_instance(fields=13, machines=2, seed=1, size="large")
+    monkeypatch.setattr(generator, "MAX_LINES", first.n_lines - 1)
+    again = generate_instance(fields=13, machines=2, seed=1, size="large")
+    assert again.n_lines <= first.n_lines - 1 and again.meta["drawn"]["attempts"] > 1
+
+
+@pytest.mark.slow
+def test_eighty_fields_make_about_two_thousand_lines_the_same_for_the_same_seed():
+    """``edvrp generate --size large --fields 80``: about 1900 lines (at most 2000), 7 s a farm on one core."""
+    from instances.formats.numbers import MAX_LINES
+
+    a = generate_instance(fields=80, machines=20, seed=1, size="large")
+    assert a.farm.n_fields == 80 and a.n_machines == 20
+    assert 1500 <= a.n_lines <= MAX_LINES and np.bincount(a.line_field[1:]).min() >= 4
+    b = generate_instance(fields=80, machines=20, seed=1, size="large")
+    assert np.array_equal(a.distance, b.distance) and a.machines == b.machines and a.meta == b.meta
+    d = a.distance
+    n = d.shape[0]
+    rng = np.random.default_rng(0)  # the triangle inequality on a sample of entrance triples
+    i, j, k = (rng.integers(n, size=2000) for _ in range(3))
+    x, y, z = (rng.integers(2, size=2000) for _ in range(3))
+    assert np.all(d[i, k, x, z] <= d[i, j, x, y] + d[j, k, y, z] + 1e-6 * (1 + d[i, k, x, z]))
 
 
 # -- capacity: --capacity, --rate, --refill-s, presets -------------------------------------------------------
