@@ -75,6 +75,7 @@ class Farm:
     yard_points: tuple[tuple[float, float], ...] = ()
     rates: tuple[float | None, ...] = ()
     yard_refill: tuple[bool, ...] = ()
+    _drivable: dict[tuple[float, bool], Any] = field(default_factory=dict, repr=False)
 
     @property
     def n_lines(self) -> int:
@@ -111,6 +112,32 @@ class Farm:
             d.setflags(write=False)
             self._distance = d
         return self._distance
+
+    def drivable(self, radius: float = 0.0, reverse: bool = False) -> Any:
+        """The :class:`~instances.geometry.turns.DrivableDistance` of machines with turning radius r (m)
+        that may (not) reverse, cached per (r, reverse); r = 0 is :meth:`distance` exactly."""
+        from instances.geometry.turns import drivable_distance
+
+        key = (float(radius), bool(reverse) and radius > 0)
+        if key not in self._drivable:
+            self._drivable[key] = drivable_distance(self, *key)
+        return self._drivable[key]
+
+    def transition_xy(self, i: int, a: int, j: int, b: int, radius: float = 0.0,
+                      reverse: bool = False) -> np.ndarray:
+        """Polyline (K, 2) of the transition from entrance a of i to entrance b of j as a machine with
+        turning radius r drives it: the sampled headland turn, else the road route (out along the
+        connector, the graph, in along the connector); r = 0: :meth:`path_xy`."""
+        if radius <= 0:
+            return self.path_xy(i, a, j, b)
+        from instances.geometry.turns import reversed_path, road_route_xy
+
+        dd = self.drivable(radius, reverse)
+        if (i, a, j, b) in dd.turns:
+            return dd.turns[(i, a, j, b)].points()
+        if (j, b, i, a) in dd.turns:
+            return reversed_path(dd.turns[(j, b, i, a)]).points()
+        return road_route_xy(self, i, a, j, b)
 
     def line_length(self) -> np.ndarray:
         """[0, l_1, .., l_L]."""
@@ -172,7 +199,23 @@ class Farm:
     def to_instance(self, machines: tuple[Machine, ...], name: str = "farm",
                     meta: dict[str, Any] | None = None) -> Instance:
         """The :class:`Instance` of this farm with fleet ``machines`` (demands and refill sites from the
-        rates and refill yards, when there are any)."""
-        return Instance(name, self.line_length(), self.distance(), tuple(machines),
+        rates and refill yards, when there are any).
+
+        When some machine has a turning radius, the machines with the same (turning_radius, reverse)
+        share a distance profile (:mod:`instances.geometry.turns`): ``profile_distance`` holds each
+        profile's drivable d and ``machine_profile`` each machine's (one profile: ``distance`` is
+        that profile's d, with no profile arrays).
+        """
+        from instances.geometry.turns import check_headland, profile_distances, turn_keys
+
+        machines = tuple(machines)
+        keys, mp = turn_keys(machines)
+        if keys == [(0.0, False)]:
+            return Instance(name, self.line_length(), self.distance(), machines,
+                            self.line_field(), self.line_rank(), self, dict(meta or {}), None,
+                            self.line_demand(), self.refill_sites())
+        check_headland(self, machines)
+        prof = profile_distances(self, keys)
+        return Instance(name, self.line_length(), prof.min(axis=0), machines,
                         self.line_field(), self.line_rank(), self, dict(meta or {}), None,
-                        self.line_demand(), self.refill_sites())
+                        self.line_demand(), self.refill_sites(), profile_distance=prof, machine_profile=mp)

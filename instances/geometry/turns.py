@@ -1,0 +1,489 @@
+r"""Turns that real machines can drive: curvature-bounded paths between working lines.
+
+A machine with minimum turning radius :math:`r > 0` moves like a car: its pose
+:math:`(x, y, \theta)` follows
+
+.. math:: \dot x = g \cos\theta,\quad \dot y = g \sin\theta,\quad \dot\theta = g\,\kappa,
+   \qquad |\kappa| \le 1/r,\ g \in \{+1, -1\}
+
+(:math:`g = -1` is reversing, allowed only when the machine may reverse). The shortest
+path between two poses is a *Dubins* path when it drives forward only (one of the six
+words LSL, RSR, LSR, RSL, RLR, LRL of arcs of radius r (L, R) and straights (S);
+Dubins 1957) and a *Reeds-Shepp* path with reversing (one of 48 words with at most
+two cusps; Reeds & Shepp 1990). Dubins paths are computed here in closed form
+(Shkel & Lumelsky 2001); Reeds-Shepp candidates come from the ``rsplan`` library
+(MIT; its 48 formulas), each re-integrated here and dropped unless it reaches
+the goal pose (so a formula slip can never give a path that does not arrive).
+
+Headland turns between parallel lines :math:`s` apart (exit and entrance level,
+machine leaving line i heading out, entering line j heading in):
+
+* pi (U) turn, :math:`s \ge 2r`: arc, straight, arc,
+  :math:`L_\Pi = \pi r + (s - 2r)`;
+* omega turn, :math:`s < 2r`, forward only: an arc away from line j, a large arc
+  back and an arc into line j,
+  :math:`L_\Omega = r\,(3\pi - 4 \arcsin\frac{s + 2r}{4r})
+  = r\,(\pi + 4 \arccos\frac{s + 2r}{4r})`;
+* fishtail (three-point) turn, :math:`s < 2r`, with reversing: forward arc
+  :math:`t`, reversing arc :math:`\pi - 2t`, forward arc :math:`t` with
+  :math:`t = \arccos\frac{2r - s}{4r}`, so :math:`L_F = \pi r` (the least length of
+  any path turning through :math:`\pi` with curvature at most :math:`1/r`).
+
+On a farm (:func:`drivable_distance`) a transition from entrance a of line i to
+entrance b of line j is the shorter of
+
+1. the *headland turn* (same field, same side, :math:`a = b`): the shortest
+   Dubins or Reeds-Shepp path from the exit pose (at entrance a, heading out of
+   line i) to the entry pose (at entrance b, heading into line j) among the
+   candidate words whose every sampled point lies in the field's passable area
+   (the field minus the open working area: the headland ring and the field
+   boundary road, :data:`INSIDE_TOL` of slack);
+2. the *road route*: out along line i's connector to the field boundary (a turn
+   out onto the road), the shortest passable-graph path to line j's connector,
+   in along it (a turn in). Its length is ``c_i + g(q_i, q_j) + c_j`` (connector
+   lengths c and graph distance g between the connectors' road nodes q); the
+   corners of that polyline are taken as driven (a corner of deflection
+   :math:`\varphi` rounded by an arc of radius r is shorter by
+   :math:`r(2\tan\frac{\varphi}{2} - \varphi)` and fits where the headland is at
+   least r wide).
+
+The depot and the yards have no heading: their rows are the road route with
+c = 0. A radius of 0 is today's straight-segment d* exactly
+(:meth:`instances.geometry.farm.Farm.distance`).
+
+Headland width: a machine whose radius exceeds the headland width h cannot turn
+out of a line inside its field at all (even its turn onto the road needs h >= r),
+so :func:`check_headland` raises an error naming the machine and the field; with
+:math:`h \ge r` every transition whose headland turn does not fit in the passable
+area is routed via the road graph (item 2 above).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from instances.errors import EdvrpError
+
+if TYPE_CHECKING:
+    from instances.geometry.farm import Farm
+
+TWO_PI = 2.0 * math.pi
+#: slack (m) of the passable-area test of a sampled turn point
+INSIDE_TOL = 1e-3
+#: a candidate path must end this close (m, rad) to the goal pose
+END_TOL = 1e-6
+#: sampling step of a path, as a fraction of the radius (containment tests, drawing)
+STEP = 0.05
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A machine's pose: position (m) and heading (radians, counter-clockwise from +x)."""
+
+    x: float
+    y: float
+    heading: float
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One piece of a turn: ``steer`` ``L`` (arc to the left), ``R`` (to the right) or ``S``
+    (straight), ``gear`` +1 forward or -1 reversing, ``length`` (m, >= 0, along the path)."""
+
+    steer: str
+    gear: int
+    length: float
+
+
+def _advance(p: Pose, seg: Segment, radius: float, s: float | np.ndarray) -> tuple[Any, Any, Any]:
+    r"""The pose after arc length s of ``seg`` from p: for curvature :math:`\kappa = \pm 1/r`,
+    :math:`\theta = \theta_0 + g \kappa s`, :math:`x = x_0 + (\sin\theta - \sin\theta_0)/\kappa`,
+    :math:`y = y_0 - (\cos\theta - \cos\theta_0)/\kappa`; straight: :math:`x_0 + g s \cos\theta_0`."""
+    if seg.steer == "S":
+        return (p.x + seg.gear * s * math.cos(p.heading), p.y + seg.gear * s * math.sin(p.heading),
+                p.heading + 0.0 * s)
+    k = (1.0 if seg.steer == "L" else -1.0) / radius
+    th = p.heading + seg.gear * k * s
+    return p.x + (np.sin(th) - math.sin(p.heading)) / k, p.y - (np.cos(th) - math.cos(p.heading)) / k, th
+
+
+@dataclass(frozen=True)
+class TurnPath:
+    """A curvature-bounded path: ``start`` pose, ``radius`` r and its ``segments``."""
+
+    start: Pose
+    radius: float
+    segments: tuple[Segment, ...]
+
+    @property
+    def length(self) -> float:
+        """Total length (m), reversing pieces included."""
+        return float(sum(s.length for s in self.segments))
+
+    @property
+    def word(self) -> str:
+        """The word, e.g. ``L+S+L+`` or ``L+R-L+``."""
+        return "".join(f"{s.steer}{'+' if s.gear > 0 else '-'}" for s in self.segments)
+
+    @property
+    def cusps(self) -> int:
+        """Number of changes between forward and reverse."""
+        gears = [s.gear for s in self.segments if s.length > 0]
+        return sum(1 for a, b in zip(gears, gears[1:]) if a != b)
+
+    def end(self) -> Pose:
+        """The pose at the end of the path."""
+        p = self.start
+        for seg in self.segments:
+            x, y, th = _advance(p, seg, self.radius, seg.length)
+            p = Pose(float(x), float(y), float(th))
+        return p
+
+    def points(self, step: float | None = None) -> np.ndarray:
+        """Points (K, 2) along the path, at most ``step`` apart (default ``STEP * r``), ends included."""
+        step = STEP * self.radius if step is None else step
+        out = [np.array([[self.start.x, self.start.y]])]
+        p = self.start
+        for seg in self.segments:
+            if seg.length <= 0:
+                continue
+            n = max(1, math.ceil(seg.length / step))
+            x, y, _ = _advance(p, seg, self.radius, np.linspace(0.0, seg.length, n + 1)[1:])
+            out.append(np.column_stack([np.broadcast_to(x, (n,)), np.broadcast_to(y, (n,))]))
+            x1, y1, th1 = _advance(p, seg, self.radius, seg.length)
+            p = Pose(float(x1), float(y1), float(th1))
+        return np.concatenate(out)
+
+
+def _mod2pi(a: float) -> float:
+    """a in [0, 2 pi); within 1e-9 of 2 pi is 0 (a rounding, not a full loop)."""
+    v = math.fmod(a, TWO_PI)
+    v = v + TWO_PI if v < 0 else v
+    return 0.0 if v > TWO_PI - 1e-9 else v
+
+
+def _angle_gap(a: float, b: float) -> float:
+    return abs(math.remainder(a - b, TWO_PI))
+
+
+def arrives(path: TurnPath, goal: Pose, tol: float = END_TOL) -> bool:
+    """True when ``path`` ends at ``goal`` (position within ``tol`` * max(1, r), heading within ``tol``)."""
+    e = path.end()
+    scale = max(1.0, path.radius)
+    return (math.hypot(e.x - goal.x, e.y - goal.y) <= tol * scale * 10
+            and _angle_gap(e.heading, goal.heading) <= tol * 10)
+
+
+# -- Dubins: forward only -------------------------------------------------------
+def _dubins_words(alpha: float, beta: float, d: float) -> list[tuple[str, tuple[float, float, float]]]:
+    """Normalised (r = 1) segment parameters of the six Dubins words (Shkel & Lumelsky 2001).
+
+    ``alpha``, ``beta`` are the start and goal headings relative to the line from start to
+    goal, ``d`` the distance over r. Arcs are angles, the straight a length.
+    """
+    sa, sb, ca, cb = math.sin(alpha), math.sin(beta), math.cos(alpha), math.cos(beta)
+    cab = math.cos(alpha - beta)
+    out: list[tuple[str, tuple[float, float, float]]] = []
+    p2 = 2 + d * d - 2 * cab + 2 * d * (sa - sb)  # LSL
+    if p2 >= -1e-10:
+        p2 = max(p2, 0.0)
+        t1 = math.atan2(cb - ca, d + sa - sb)
+        out.append(("LSL", (_mod2pi(-alpha + t1), math.sqrt(p2), _mod2pi(beta - t1))))
+    p2 = 2 + d * d - 2 * cab + 2 * d * (sb - sa)  # RSR
+    if p2 >= -1e-10:
+        p2 = max(p2, 0.0)
+        t1 = math.atan2(ca - cb, d - sa + sb)
+        out.append(("RSR", (_mod2pi(alpha - t1), math.sqrt(p2), _mod2pi(-beta + t1))))
+    p2 = -2 + d * d + 2 * cab + 2 * d * (sa + sb)  # LSR
+    if p2 >= -1e-10:
+        p = math.sqrt(max(p2, 0.0))
+        t2 = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
+        out.append(("LSR", (_mod2pi(-alpha + t2), p, _mod2pi(-beta + t2))))
+    p2 = d * d - 2 + 2 * cab - 2 * d * (sa + sb)  # RSL
+    if p2 >= -1e-10:
+        p = math.sqrt(max(p2, 0.0))
+        t2 = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
+        out.append(("RSL", (_mod2pi(alpha - t2), p, _mod2pi(beta - t2))))
+    c = (6 - d * d + 2 * cab + 2 * d * (sa - sb)) / 8  # RLR
+    if abs(c) <= 1 + 1e-10:
+        p = _mod2pi(TWO_PI - math.acos(max(-1.0, min(1.0, c))))
+        t = _mod2pi(alpha - math.atan2(ca - cb, d - sa + sb) + p / 2)
+        out.append(("RLR", (t, p, _mod2pi(alpha - beta - t + p))))
+    c = (6 - d * d + 2 * cab + 2 * d * (sb - sa)) / 8  # LRL
+    if abs(c) <= 1 + 1e-10:
+        p = _mod2pi(TWO_PI - math.acos(max(-1.0, min(1.0, c))))
+        t = _mod2pi(-alpha - math.atan2(ca - cb, d + sa - sb) + p / 2)
+        out.append(("LRL", (t, p, _mod2pi(beta - alpha - t + p))))
+    return out
+
+
+def dubins_paths(start: Pose, goal: Pose, radius: float) -> list[TurnPath]:
+    """Every Dubins word from ``start`` to ``goal`` with radius r that arrives, shortest first."""
+    if not radius > 0:
+        raise EdvrpError(f"turning_radius: {radius} must be positive for a Dubins path")
+    dx, dy = goal.x - start.x, goal.y - start.y
+    d = math.hypot(dx, dy) / radius
+    th = math.atan2(dy, dx) if d > 0 else 0.0
+    alpha, beta = _mod2pi(start.heading - th), _mod2pi(goal.heading - th)
+    out = []
+    for word, (t, p, q) in _dubins_words(alpha, beta, d):
+        if p < 1e-7 and word[0] == word[2]:  # no middle piece: one arc, whose split the formula cannot see
+            t, p, q = _mod2pi(t + q), 0.0, 0.0
+        segs = tuple(Segment(c, 1, v * radius) for c, v in zip(word, (t, p, q)))
+        path = TurnPath(start, radius, segs)
+        if arrives(path, goal):
+            out.append(path)
+    out.sort(key=lambda pth: pth.length)
+    return out
+
+
+# -- Reeds-Shepp: with reversing -----------------------------------------------
+def reeds_shepp_paths(start: Pose, goal: Pose, radius: float) -> list[TurnPath]:
+    """Every Reeds-Shepp word from ``start`` to ``goal`` (``rsplan``'s 48 formulas) that arrives, shortest
+    first. Each is rebuilt from its segments and kept only when it reaches ``goal``."""
+    if not radius > 0:
+        raise EdvrpError(f"turning_radius: {radius} must be positive for a Reeds-Shepp path")
+    from rsplan import planner
+
+    raw = planner._solve_path((start.x, start.y, start.heading), (goal.x, goal.y, goal.heading), radius, 1.0)
+    out, seen = [], set()
+    for rp in raw:
+        segs = []
+        for s in rp.segments:
+            length = float(s.length)
+            if abs(length) <= 1e-12:
+                continue
+            gear = int(s.direction)  # rsplan drives |length| in its direction (a negative length is no sign)
+            steer = {"left": "L", "right": "R"}.get(s.type, "S")
+            segs.append(Segment(steer, gear, abs(length)))
+        path = TurnPath(start, radius, tuple(segs))
+        key = (path.word, round(path.length, 9))
+        if key in seen or not arrives(path, goal):
+            continue
+        seen.add(key)
+        out.append(path)
+    out.sort(key=lambda pth: pth.length)
+    return out
+
+
+def turn_paths(start: Pose, goal: Pose, radius: float, reverse: bool) -> list[TurnPath]:
+    """The candidate paths, shortest first: Reeds-Shepp words when the machine may ``reverse``
+    (they include the forward-only Dubins words' optimum), else Dubins words."""
+    if reverse:
+        paths = reeds_shepp_paths(start, goal, radius)
+        paths.extend(dubins_paths(start, goal, radius))  # the forward ones too: rsplan keeps one per word
+        paths.sort(key=lambda pth: pth.length)
+        return paths
+    return dubins_paths(start, goal, radius)
+
+
+def shortest_turn(start: Pose, goal: Pose, radius: float, reverse: bool = False,
+                  inside: Callable[[np.ndarray], bool] | None = None) -> TurnPath | None:
+    """The shortest candidate path whose sampled points all pass ``inside`` (every path when None);
+    None when none does."""
+    for path in turn_paths(start, goal, radius, reverse):
+        if inside is None or inside(path.points()):
+            return path
+    return None
+
+
+# -- closed forms of the headland turns ----------------------------------------
+def pi_turn_length(s: float, r: float) -> float:
+    r"""Pi (U) turn between parallel lines :math:`s \ge 2r` apart: :math:`\pi r + (s - 2r)`."""
+    if s < 2 * r - 1e-12:
+        raise EdvrpError(f"pi turn: lines {s:g} m apart are closer than 2r = {2 * r:g} m")
+    return math.pi * r + (s - 2 * r)
+
+
+def omega_turn_length(s: float, r: float) -> float:
+    r"""Omega turn between parallel lines :math:`s < 2r` apart (forward only):
+    :math:`r(\pi + 4 \arccos\frac{s + 2r}{4r})`."""
+    if s > 2 * r + 1e-12:
+        raise EdvrpError(f"omega turn: lines {s:g} m apart are at least 2r = {2 * r:g} m apart")
+    return r * (math.pi + 4 * math.acos(min(1.0, (s + 2 * r) / (4 * r))))
+
+
+def fishtail_turn_length(s: float, r: float) -> float:
+    r"""Fishtail (three-point) turn with reversing between lines :math:`s \le 2r` apart: :math:`\pi r`
+    (forward arc t, reversing arc :math:`\pi - 2t`, forward arc t, :math:`t = \arccos\frac{2r - s}{4r}`)."""
+    if s > 2 * r + 1e-12:
+        raise EdvrpError(f"fishtail turn: lines {s:g} m apart are at least 2r = {2 * r:g} m apart")
+    return math.pi * r
+
+
+def headland_turn_length(s: float, r: float, reverse: bool = False) -> float:
+    """The shortest level headland turn between parallel lines s apart: pi when s >= 2r, else omega
+    (forward only) or fishtail (with reversing)."""
+    if s >= 2 * r:
+        return pi_turn_length(s, r)
+    return fishtail_turn_length(s, r) if reverse else omega_turn_length(s, r)
+
+
+def fishtail_path(start: Pose, s: float, r: float, left: bool = True) -> TurnPath:
+    """The fishtail turn from ``start`` to the parallel line s <= 2r to its left (or right), heading back."""
+    t = math.acos((2 * r - s) / (4 * r))
+    a, b = ("L", "R") if left else ("R", "L")
+    return TurnPath(start, r, (Segment(a, 1, r * t), Segment(b, -1, r * (math.pi - 2 * t)), Segment(a, 1, r * t)))
+
+
+# -- on a farm -----------------------------------------------------------------
+@dataclass(frozen=True)
+class DrivableDistance:
+    """The drivable d of one turn profile on a farm.
+
+    ``distance`` (N, N, 2, 2); ``turns`` maps (i, a, j, b) to the headland turn used for that
+    transition (every other transition is the road route); ``radius``, ``reverse`` its key.
+    """
+
+    radius: float
+    reverse: bool
+    distance: np.ndarray
+    turns: dict[tuple[int, int, int, int], TurnPath]
+
+
+def exit_pose(farm: Farm, i: int, a: int) -> Pose:
+    """The pose leaving line i at entrance a: at the entrance, heading out of the line."""
+    p, q = farm.lines[i - 1].entrances[a], farm.lines[i - 1].entrances[1 - a]
+    return Pose(p[0], p[1], math.atan2(p[1] - q[1], p[0] - q[0]))
+
+
+def entry_pose(farm: Farm, j: int, b: int) -> Pose:
+    """The pose entering line j at entrance b: at the entrance, heading into the line."""
+    p, q = farm.lines[j - 1].entrances[b], farm.lines[j - 1].entrances[1 - b]
+    return Pose(p[0], p[1], math.atan2(q[1] - p[1], q[0] - p[0]))
+
+
+def passable_test(farm: Farm, field: int, tol: float = INSIDE_TOL) -> Callable[[np.ndarray], bool]:
+    """A test ``inside(points) -> bool`` for the passable area of one field: the field minus the open
+    working area (headland ring and boundary road), grown by ``tol``."""
+    import shapely
+
+    area = farm.fields[field]
+    work = farm.working_areas[field]
+    region = (area.difference(work) if not work.is_empty else area).buffer(tol)
+    shapely.prepare(region)
+
+    def inside(pts: np.ndarray) -> bool:
+        return bool(shapely.contains_xy(region, pts[:, 0], pts[:, 1]).all())
+
+    return inside
+
+
+def check_headland(farm: Farm, machines: Sequence[Any], where: str = "machines") -> None:
+    """Every machine's turning radius fits the headland: r <= h (a turn out of a line, even onto the
+    road, reaches r beyond the line's end). The error names the machine and the first field with lines."""
+    h = farm.headland
+    fields = sorted({ln.field for ln in farm.lines})
+    for k, m in enumerate(machines):
+        r = float(getattr(m, "turning_radius", 0.0))
+        if r > h + 1e-9:
+            raise EdvrpError(f"{where}[{k}] ({m.name}): turning_radius {r:g} m is wider than the {h:g} m headland "
+                             f"of fields[{fields[0]}]: the machine cannot turn out of a line inside the field "
+                             f"(a turn needs a headland of at least its radius)")
+
+
+def _connectors(farm: Farm) -> tuple[np.ndarray, np.ndarray]:
+    """Per entrance (N, 2): the graph node its connector leads to (the road) and the connector length;
+    the depot and yards lead to themselves with length 0."""
+    en = farm.entrance_nodes
+    nbr: dict[int, tuple[int, float]] = {}
+    for (u, v), kind in farm.graph.kinds.items():
+        if kind == "connector":
+            w = farm.graph.edges[(u, v)]
+            nbr.setdefault(u, (v, w))
+            nbr.setdefault(v, (u, w))
+    gate = en.copy()
+    length = np.zeros(en.shape, dtype=float)
+    for i in range(1, farm.n_lines + 1):
+        for a in (0, 1):
+            q, w = nbr.get(int(en[i, a]), (int(en[i, a]), 0.0))
+            gate[i, a], length[i, a] = q, w
+    return gate, length
+
+
+def road_route_distance(farm: Farm) -> np.ndarray:
+    """``c[i, a] + g(q[i, a], q[j, b]) + c[j, b]``: out along the connector, the passable graph, in along
+    the connector (N, N, 2, 2), exactly symmetric."""
+    from instances.geometry.graph import distance_tensor
+
+    gate, c = _connectors(farm)
+    g = distance_tensor(farm.graph, gate)
+    d = c[:, None, :, None] + g + c[None, :, None, :]
+    d = np.minimum(d, d.transpose(1, 0, 3, 2))
+    return d
+
+
+def road_route_xy(farm: Farm, i: int, a: int, j: int, b: int) -> np.ndarray:
+    """Polyline (K, 2) of the road route from entrance a of i to entrance b of j: out along i's connector,
+    one shortest graph path between the connectors' road nodes, in along j's connector."""
+    gate, _ = _connectors(farm)
+    g = farm.graph
+    nodes = g.path(int(gate[i, a]), int(gate[j, b]))
+    head = [int(farm.entrance_nodes[i, a])] if gate[i, a] != farm.entrance_nodes[i, a] else []
+    tail = [int(farm.entrance_nodes[j, b])] if gate[j, b] != farm.entrance_nodes[j, b] else []
+    pts = [g.points[q] for q in head + nodes + tail]
+    return np.array(pts, dtype=float)
+
+
+def drivable_distance(farm: Farm, radius: float, reverse: bool = False) -> DrivableDistance:
+    """The drivable d of machines with turning radius r and reversing flag (see the module docstring).
+
+    r = 0 is :meth:`Farm.distance` itself. Otherwise every transition takes the road route,
+    and a same-field, same-side transition the headland turn when it is shorter and fits.
+    """
+    if radius == 0:
+        return DrivableDistance(0.0, bool(reverse), farm.distance(), {})
+    if not radius > 0 or not math.isfinite(radius):
+        raise EdvrpError(f"turning_radius: {radius} must be a finite number >= 0")
+    d = road_route_distance(farm)
+    turns: dict[tuple[int, int, int, int], TurnPath] = {}
+    by_field: dict[int, list[int]] = {}
+    for ln in farm.lines:
+        by_field.setdefault(ln.field, []).append(ln.id)
+    for f, ids in by_field.items():
+        inside = passable_test(farm, f)
+        for a in (0, 1):
+            for ii, i in enumerate(ids):
+                start = exit_pose(farm, i, a)
+                for j in ids[ii:]:  # j >= i; j -> i is the same curve driven backwards in time
+                    path = shortest_turn(start, entry_pose(farm, j, a), radius, reverse, inside)
+                    if path is None or path.length >= d[i, j, a, a]:
+                        continue
+                    d[i, j, a, a] = d[j, i, a, a] = path.length
+                    turns[(i, a, j, a)] = path
+    d.setflags(write=False)
+    return DrivableDistance(float(radius), bool(reverse), d, turns)
+
+
+def reversed_path(path: TurnPath) -> TurnPath:
+    r"""The same curve driven from its end to its start, the machine turned round: start at the end pose
+    turned by :math:`\pi`, the segments in reverse order with the same gear and the other steering
+    (a forward left arc driven the other way round, facing the other way, is a forward right arc)."""
+    e = path.end()
+    flip = {"L": "R", "R": "L", "S": "S"}
+    return TurnPath(Pose(e.x, e.y, e.heading + math.pi), path.radius,
+                    tuple(Segment(flip[s.steer], s.gear, s.length) for s in reversed(path.segments)))
+
+
+def turn_keys(machines: Iterable[Any]) -> tuple[list[tuple[float, bool]], np.ndarray]:
+    """The distinct (turning_radius, reverse) of a fleet in first-seen order and each machine's profile."""
+    keys: list[tuple[float, bool]] = []
+    mp = []
+    for m in machines:
+        key = (float(getattr(m, "turning_radius", 0.0)), bool(getattr(m, "reverse", False)))
+        if key[0] == 0:
+            key = (0.0, False)  # with r = 0 reversing changes nothing
+        if key not in keys:
+            keys.append(key)
+        mp.append(keys.index(key))
+    return keys, np.array(mp, dtype=np.int64)
+
+
+def profile_distances(farm: Farm, keys: Sequence[tuple[float, bool]]) -> np.ndarray:
+    """(P, N, N, 2, 2): the drivable d of each (turning_radius, reverse) in ``keys``."""
+    return np.stack([farm.drivable(r, rev).distance for r, rev in keys])
