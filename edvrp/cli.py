@@ -362,13 +362,22 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    if not args.output and not args.geojson:
-        args.parser.error("the following arguments are required: -o/--output or --geojson")
-    if args.solution and not args.geojson:
-        args.parser.error("a plan (SOLUTION.json) is only written with --geojson")
-    # `-` only where this run writes one file: -o or --geojson, not both
+    if not args.output and not args.geojson and not args.isoxml:
+        args.parser.error("the following arguments are required: -o/--output or --geojson (or --isoxml)")
+    if args.solution and not (args.geojson or args.isoxml):
+        args.parser.error("a plan (SOLUTION.json) is only written with --geojson or --isoxml")
+    if args.start is not None and not args.isoxml:
+        args.parser.error("--start is the time 0 of the ISOXML tasks: give it with --isoxml")
+    # `-` only where this run writes one file: -o or --geojson, not both (--isoxml is a directory)
     check_outputs([args.instance, args.solution], [("-o/--output", args.output), ("--geojson", args.geojson)],
-                  stdout=not (args.output and args.geojson), not_stdout="-o and --geojson are two files")
+                  stdout=not (args.output and args.geojson) and not args.isoxml,
+                  not_stdout="-o and --geojson are two files" if args.output and args.geojson
+                  else "--isoxml writes a directory too")
+    if args.isoxml:
+        from instances.formats.isoxml import check_isoxml_target, parse_start
+
+        check_isoxml_target(args.isoxml, [args.instance, args.solution])
+        args.start = None if args.start is None else parse_start(args.start)
     with _hard_limit(args.time_limit, "exporting"):
         return _export(args)
 
@@ -381,6 +390,11 @@ def _export(args: argparse.Namespace) -> int:
         from instances.formats.geojson_out import to_geojson
 
         fc = to_geojson(inst, sol, lonlat=False if args.metric else None)  # everything checked before writing
+    taskdata = None
+    if args.isoxml:
+        from instances.formats.isoxml import to_isoxml
+
+        taskdata = to_isoxml(inst, sol, start=args.start, where=args.instance)
     if args.output:
         save_matrix(inst, args.output)
         from instances.formats.io import matrix_format
@@ -394,6 +408,12 @@ def _export(args: argparse.Namespace) -> int:
         if not is_stdout(args.geojson):
             print(f"wrote {args.geojson} (GeoJSON, {len(fc['features'])} features, "
                   f"{fc['edvrp']['coordinates']})")
+    if taskdata is not None:
+        from instances.formats.isoxml import write_taskdata
+
+        path = write_taskdata(args.isoxml, taskdata)
+        print(f"wrote {path} (ISO 11783-10 task data 4.3, {inst.farm.n_fields} partfields, {inst.n_lines} "
+              f"guidance lines{f', {inst.n_machines} tasks' if sol is not None else ''}; {len(taskdata)} bytes)")
     return 0
 
 
@@ -755,9 +775,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.set_defaults(func=cmd_generate, parser=g)
 
     e = sub.add_parser("export", help="write an instance as edvrp-matrix/1 (/2 with yards), or a farm and plan "
-                                      "as GeoJSON")
+                                      "as GeoJSON or ISOXML task data")
     e.add_argument("instance", help="instance file (edvrp-instance/1 or edvrp-matrix/1|2)")
-    e.add_argument("solution", nargs="?", help="optional plan (edvrp-solution/1) to add to the GeoJSON")
+    e.add_argument("solution", nargs="?", help="optional plan (edvrp-solution/1) to add to the GeoJSON or ISOXML")
     e.add_argument("-o", "--output", default=None, metavar="MATRIX.json",
                    help="write edvrp-matrix/1 here (/2 when machines start or end at yards or have ready times; "
                         "- for standard output, without --geojson)")
@@ -765,6 +785,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write fields, headlands, lines, entrances, passable graph and routes as GeoJSON "
                         "(lon/lat when the farm was imported from lon/lat; - for standard output, without -o)")
     e.add_argument("--metric", action="store_true", help="GeoJSON in metres (the farm's CRS) even for lon/lat farms")
+    e.add_argument("--isoxml", default=None, metavar="DIR",
+                   help="write ISO 11783-10 task data for field terminals: DIR/TASKDATA/TASKDATA.XML (partfields, "
+                        "access points, guidance lines; with a plan one task per machine); farms with a CRS only")
+    e.add_argument("--start", default=None, metavar="YYYY-MM-DDTHH:MM",
+                   help="with --isoxml: the date and time of the plan's time 0 (default today 08:00)")
     e.add_argument("--time-limit", type=nonneg_float, default=None,
                    help="wall-clock seconds for the whole command from its start; when they run out the "
                         "command stops with exit 124 and writes nothing (default: none)")
