@@ -81,6 +81,7 @@ nav:
       - Re-planning after a breakdown: recipes/replan.md
       - The regression oracle: recipes/oracle.md
       - Tanks, hoppers and refill stops: recipes/capacity.md
+      - Task data for field terminals (ISOXML): recipes/isoxml.md
   - Reports: reports.md
   - Campaigns: campaigns.md
   - External benchmarks: external.md

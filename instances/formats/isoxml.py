@@ -4,7 +4,7 @@ What is written (element names are the standard's three-letter codes; ids are ``
 
 * ``ISO11783_TaskData`` with ``VersionMajor="4"``, ``VersionMinor="3"``, ``DataTransferOrigin="1"``
   (from the farm management software) and one ``FRM`` (the farm: the instance's name);
-* per field a partfield ``PFD`` (``PFD1``, ``PFD2``, .. in field order; its name, area in m\ :sup:`2`)
+* per field a partfield ``PFD`` (``PFD1``, ``PFD2``, .. in field order; its name, area in square metres)
   holding
 
   - its boundary ``PLN`` type 1 (*Partfield Boundary*): a ``LSG`` type 1 (*PolygonExterior*) and one

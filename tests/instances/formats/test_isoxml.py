@@ -247,3 +247,14 @@ def test_the_example_farm_file_size(geojson_examples):
     doc = to_isoxml(inst, simple_plan(inst), start=START, software_version="0.1.0")
     assert 20_000 < len(doc) < 30_000
     assert EXAMPLES.exists()
+
+
+def test_an_independent_reader_parses_it_when_installed(geojson_examples, tmp_path):
+    """The PyPI ``isoxml`` package (xsdata bindings made from the ISO XSD), where installed: same order."""
+    io = pytest.importorskip("isoxml.util.isoxml_io")
+    inst = geojson_examples["pond_field"]
+    plan = shuffled_plan(inst, 5)
+    td = io.isoxml_from_text(write_isoxml(inst, plan, tmp_path, start=START).read_text())
+    assert (td.version_major.value, td.version_minor.value) == ("4", "3")
+    assert [[int(a.guidance_group_id_ref[3:]) for a in t.guidance_allocations] for t in td.tasks] == \
+        [[p for p, _ in r] for r in list(plan.routes) + [()] * (inst.n_machines - len(plan.routes))]
