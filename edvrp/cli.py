@@ -74,7 +74,7 @@ from instances.evaluate import evaluate, score
 from instances.formats.io import load_instance, load_solution, save_instance, save_matrix, save_result
 from instances.formats.outputs import check_outputs, is_stdout
 from instances.objectives import parse_objective
-from instances.progress import installed
+from instances.progress import erase_line, installed
 from instances.solution import Solution
 from instances.stopping import (
     Deadline,
@@ -966,6 +966,7 @@ def _on_sigint(signum: int, frame: object) -> None:
     if interrupt_requested():
         raise KeyboardInterrupt
     request_interrupt()
+    erase_line()  # the progress line, if one is drawn: the message starts a clean line
     print("edvrp: interrupted; stopping with the best plan so far (Ctrl-C again to quit now)", file=sys.stderr)
 
 

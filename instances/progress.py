@@ -151,6 +151,18 @@ class LineDisplay:
         except (OSError, ValueError):  # a closed terminal: stop drawing
             self._stop.set()
 
+    def erase(self) -> None:
+        """Erase the line now (before another message goes to the stream); the next redraw draws it again.
+
+        Takes no lock: the CLI's Ctrl-C handler calls it, in the main thread, wherever that thread is.
+        """
+        if self._drawn:
+            try:
+                self.stream.write("\r" + _ERASE)
+                self.stream.flush()
+            except (OSError, ValueError, RuntimeError):  # RuntimeError: a reentrant write, given up
+                pass
+
     def _run(self) -> None:
         while not self._stop.wait(REDRAW_S):
             self.draw()
@@ -202,6 +214,13 @@ def current_sink() -> ProgressSink | None:
     return _SINK[0]
 
 
+def erase_line() -> None:
+    """Erase the installed :class:`LineDisplay`'s line, if any (before printing a message on its stream)."""
+    sink = _SINK[0]
+    if isinstance(sink, LineDisplay):
+        sink.erase()
+
+
 @contextmanager
 def installed(sink: ProgressSink | None) -> Iterator[ProgressSink | None]:
     """Within the block, deadlines carry ``sink``; a :class:`LineDisplay` is opened and closed with it.
@@ -223,4 +242,4 @@ def installed(sink: ProgressSink | None) -> Iterator[ProgressSink | None]:
 
 
 __all__ = ["ProgressSink", "ProgressState", "LineDisplay", "format_progress", "terminal_display", "is_terminal",
-           "installed", "current_sink", "REDRAW_S"]
+           "installed", "current_sink", "erase_line", "REDRAW_S"]

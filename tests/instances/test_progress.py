@@ -176,7 +176,7 @@ def test_certify_and_replan_report_their_final_value_and_bound_to_the_terminal_l
                                                                                       tmp_path):
     term = FakeTerminal()
     if command == "certify":
-        argv = ["certify", m5, "--objective", "distance", "--time-limit", "5", "--json"]
+        argv = ["certify", m5, "--objective", "distance", "--time-limit", "2", "--json"]
     else:
         from heuristics.simple import simple_plan
         from instances.formats.io import load_instance, save_solution
@@ -206,3 +206,17 @@ def test_no_progress_line_off_a_terminal_or_with_quiet(stderr, extra, monkeypatc
                                                  *extra])
     assert code == 0 and out["best"]["value"] > 0
     assert made == [] and stderr.getvalue() == ""
+
+
+def test_erase_line_clears_the_installed_display_for_a_message():
+    from instances.progress import erase_line
+
+    term = FakeTerminal()
+    disp = LineDisplay(term, start=0.0, clock=lambda: 1.0)
+    erase_line()  # nothing installed: nothing happens
+    with installed(disp):
+        erase_line()  # nothing drawn yet: nothing to erase
+        assert term.getvalue() == ""
+        disp.draw()
+        erase_line()
+        assert term.getvalue() == "\rbest - | bound - | 1.0 s\x1b[K\r\x1b[K"
