@@ -60,8 +60,9 @@ area is routed via the road graph (item 2 above).
 
 from __future__ import annotations
 
+import heapq
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -147,17 +148,18 @@ class TurnPath:
     def points(self, step: float | None = None) -> np.ndarray:
         """Points (K, 2) along the path, at most ``step`` apart (default ``STEP * r``), ends included."""
         step = STEP * self.radius if step is None else step
-        out = [np.array([[self.start.x, self.start.y]])]
+        xs, ys = [np.array([self.start.x])], [np.array([self.start.y])]
         p = self.start
         for seg in self.segments:
             if seg.length <= 0:
                 continue
             n = max(1, math.ceil(seg.length / step))
-            x, y, _ = _advance(p, seg, self.radius, np.linspace(0.0, seg.length, n + 1)[1:])
-            out.append(np.column_stack([np.broadcast_to(x, (n,)), np.broadcast_to(y, (n,))]))
+            x, y, _ = _advance(p, seg, self.radius, np.arange(1, n + 1) * (seg.length / n))
+            xs.append(x)
+            ys.append(y)
             x1, y1, th1 = _advance(p, seg, self.radius, seg.length)
             p = Pose(float(x1), float(y1), float(th1))
-        return np.concatenate(out)
+        return np.column_stack([np.concatenate(xs), np.concatenate(ys)])
 
 
 def _mod2pi(a: float) -> float:
@@ -222,8 +224,8 @@ def _dubins_words(alpha: float, beta: float, d: float) -> list[tuple[str, tuple[
     return out
 
 
-def dubins_paths(start: Pose, goal: Pose, radius: float) -> list[TurnPath]:
-    """Every Dubins word from ``start`` to ``goal`` with radius r that arrives, shortest first."""
+def _dubins_candidates(start: Pose, goal: Pose, radius: float) -> list[TurnPath]:
+    """The Dubins words' paths, shortest first, not yet checked to arrive."""
     if not radius > 0:
         raise EdvrpError(f"turning_radius: {radius} must be positive for a Dubins path")
     dx, dy = goal.x - start.x, goal.y - start.y
@@ -234,60 +236,103 @@ def dubins_paths(start: Pose, goal: Pose, radius: float) -> list[TurnPath]:
     for word, (t, p, q) in _dubins_words(alpha, beta, d):
         if p < 1e-7 and word[0] == word[2]:  # no middle piece: one arc, whose split the formula cannot see
             t, p, q = _mod2pi(t + q), 0.0, 0.0
-        segs = tuple(Segment(c, 1, v * radius) for c, v in zip(word, (t, p, q)))
-        path = TurnPath(start, radius, segs)
-        if arrives(path, goal):
-            out.append(path)
+        out.append(TurnPath(start, radius, tuple(Segment(c, 1, v * radius) for c, v in zip(word, (t, p, q)))))
     out.sort(key=lambda pth: pth.length)
     return out
+
+
+def dubins_paths(start: Pose, goal: Pose, radius: float) -> list[TurnPath]:
+    """Every Dubins word from ``start`` to ``goal`` with radius r that arrives, shortest first."""
+    return [pth for pth in _dubins_candidates(start, goal, radius) if arrives(pth, goal)]
 
 
 # -- Reeds-Shepp: with reversing -----------------------------------------------
+#: rsplan's words per (radius, relative goal pose rounded to 1e-7): the lines of a field repeat poses
+_RS_WORDS: dict[tuple[float, float, float, float], list[tuple[Segment, ...]]] = {}
+_RS_CACHE_MAX = 200_000
+
+
+def _rs_words(start: Pose, goal: Pose, radius: float) -> list[tuple[Segment, ...]]:
+    """The segments of ``rsplan``'s 48 words (those of nonzero length), shortest first, cached by the goal
+    pose relative to the start (each is checked to arrive by its user)."""
+    c, s = math.cos(start.heading), math.sin(start.heading)
+    dx, dy = goal.x - start.x, goal.y - start.y
+    rel = (dx * c + dy * s, -dx * s + dy * c, _mod2pi(goal.heading - start.heading))
+    key = (radius, *(round(v, 7) for v in rel))
+    words = _RS_WORDS.get(key)
+    if words is None:
+        from rsplan import planner
+
+        raw = planner._solve_path((0.0, 0.0, 0.0), rel, radius, 1.0)
+        raw.sort(key=lambda rp: rp.total_length)
+        words, seen = [], set()
+        for rp in raw:
+            # rsplan drives |length| in its direction (a negative length is no sign)
+            segs = tuple(Segment({"left": "L", "right": "R"}.get(sg.type, "S"), int(sg.direction),
+                                 abs(float(sg.length))) for sg in rp.segments if abs(float(sg.length)) > 1e-12)
+            tag = ("".join(f"{g.steer}{g.gear}" for g in segs), round(sum(g.length for g in segs), 9))
+            if tag not in seen:
+                seen.add(tag)
+                words.append(segs)
+        if len(_RS_WORDS) >= _RS_CACHE_MAX:
+            _RS_WORDS.clear()
+        _RS_WORDS[key] = words
+    return words
+
+
+def _rs_candidates(start: Pose, goal: Pose, radius: float) -> Iterator[TurnPath]:
+    """``rsplan``'s 48 words' paths, shortest first, not yet checked to arrive (built one by one)."""
+    if not radius > 0:
+        raise EdvrpError(f"turning_radius: {radius} must be positive for a Reeds-Shepp path")
+    for segs in _rs_words(start, goal, radius):
+        yield TurnPath(start, radius, segs)
+
+
 def reeds_shepp_paths(start: Pose, goal: Pose, radius: float) -> list[TurnPath]:
     """Every Reeds-Shepp word from ``start`` to ``goal`` (``rsplan``'s 48 formulas) that arrives, shortest
     first. Each is rebuilt from its segments and kept only when it reaches ``goal``."""
-    if not radius > 0:
-        raise EdvrpError(f"turning_radius: {radius} must be positive for a Reeds-Shepp path")
-    from rsplan import planner
+    return [pth for pth in _rs_candidates(start, goal, radius) if arrives(pth, goal)]
 
-    raw = planner._solve_path((start.x, start.y, start.heading), (goal.x, goal.y, goal.heading), radius, 1.0)
-    out, seen = [], set()
-    for rp in raw:
-        segs = []
-        for s in rp.segments:
-            length = float(s.length)
-            if abs(length) <= 1e-12:
-                continue
-            gear = int(s.direction)  # rsplan drives |length| in its direction (a negative length is no sign)
-            steer = {"left": "L", "right": "R"}.get(s.type, "S")
-            segs.append(Segment(steer, gear, abs(length)))
-        path = TurnPath(start, radius, tuple(segs))
-        key = (path.word, round(path.length, 9))
-        if key in seen or not arrives(path, goal):
-            continue
-        seen.add(key)
-        out.append(path)
-    out.sort(key=lambda pth: pth.length)
-    return out
+
+def _candidates(start: Pose, goal: Pose, radius: float, reverse: bool) -> Iterator[TurnPath]:
+    """Candidates that arrive, shortest first: Dubins words, and with ``reverse`` the Reeds-Shepp words too
+    (``rsplan`` keeps one path per word; the Dubins ones are among the forward words)."""
+    streams: list[Iterable[TurnPath]] = [_dubins_candidates(start, goal, radius)]
+    if reverse:
+        streams.append(_rs_candidates(start, goal, radius))
+    for path in heapq.merge(*streams, key=lambda pth: pth.length):
+        if arrives(path, goal):
+            yield path
 
 
 def turn_paths(start: Pose, goal: Pose, radius: float, reverse: bool) -> list[TurnPath]:
-    """The candidate paths, shortest first: Reeds-Shepp words when the machine may ``reverse``
-    (they include the forward-only Dubins words' optimum), else Dubins words."""
-    if reverse:
-        paths = reeds_shepp_paths(start, goal, radius)
-        paths.extend(dubins_paths(start, goal, radius))  # the forward ones too: rsplan keeps one per word
-        paths.sort(key=lambda pth: pth.length)
-        return paths
-    return dubins_paths(start, goal, radius)
+    """The candidate paths that arrive, shortest first: Reeds-Shepp and Dubins words when the machine may
+    ``reverse``, else Dubins words."""
+    return list(_candidates(start, goal, radius, reverse))
 
 
 def shortest_turn(start: Pose, goal: Pose, radius: float, reverse: bool = False,
-                  inside: Callable[[np.ndarray], bool] | None = None) -> TurnPath | None:
-    """The shortest candidate path whose sampled points all pass ``inside`` (every path when None);
-    None when none does."""
-    for path in turn_paths(start, goal, radius, reverse):
-        if inside is None or inside(path.points()):
+                  inside: Callable[[np.ndarray], bool] | None = None,
+                  longest: float = math.inf, ends_forward: bool = False) -> TurnPath | None:
+    """The shortest candidate path shorter than ``longest`` whose sampled points all pass ``inside`` (every
+    path when None); None when none does. A coarse sample (points r apart) rejects most misfits first;
+    ``ends_forward`` rejects paths that start or end reversing (out of a line or into it: through the
+    crop, which ``inside`` would reject too).
+
+    No path is shorter than the distance between the poses nor than :math:`r |\\Delta\\theta|` (the
+    heading change wrapped to [-pi, pi]): when that bound reaches ``longest`` no word is built."""
+    bound = max(math.hypot(goal.x - start.x, goal.y - start.y),
+                radius * _angle_gap(goal.heading, start.heading))
+    if bound >= longest:
+        return None
+    for path in _candidates(start, goal, radius, reverse):
+        if path.length >= longest:
+            return None
+        if inside is None:
+            return path
+        if ends_forward and (path.segments[0].gear < 0 or path.segments[-1].gear < 0):
+            continue
+        if inside(path.points(radius)) and inside(path.points()):
             return path
     return None
 
@@ -451,8 +496,9 @@ def drivable_distance(farm: Farm, radius: float, reverse: bool = False) -> Driva
             for ii, i in enumerate(ids):
                 start = exit_pose(farm, i, a)
                 for j in ids[ii:]:  # j >= i; j -> i is the same curve driven backwards in time
-                    path = shortest_turn(start, entry_pose(farm, j, a), radius, reverse, inside)
-                    if path is None or path.length >= d[i, j, a, a]:
+                    path = shortest_turn(start, entry_pose(farm, j, a), radius, reverse, inside, d[i, j, a, a],
+                                         ends_forward=True)
+                    if path is None:
                         continue
                     d[i, j, a, a] = d[j, i, a, a] = path.length
                     turns[(i, a, j, a)] = path
