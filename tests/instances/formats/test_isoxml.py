@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from lxml import etree  # a dev dependency: the XSD validation never skips
 
 from heuristics.simple import simple_plan
 from instances.errors import EdvrpError
@@ -31,8 +32,6 @@ from instances.geometry.crs import FarmCRS
 from instances.plans.timeline import WORK, timeline
 from instances.solution import Solution
 from tests.helpers import EXAMPLE_NAMES, EXAMPLES
-
-etree = pytest.importorskip("lxml.etree")
 
 XSD = Path(__file__).resolve().parents[2] / "data" / "isoxml" / "ISO11783_TaskFile_V4-3.xsd"
 START = dt.datetime(2027, 5, 1, 7, 30)
