@@ -93,6 +93,7 @@ from instances.formats.numbers import (
 )
 from instances.geometry.crs import FarmCRS, local_offset, projected_epsg, utm_epsg
 from instances.geometry.pipeline import build_farm, swath_and_headland, working_area
+from instances.geometry.turns import check_headland
 from instances.instance import Instance
 from instances.machines import Machine, random_machines
 from instances.machines import fleet as named_fleet
@@ -500,7 +501,8 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
                   metric: bool = False, crs: str | int | None = None, pieces: str = "all",
                   max_depot_gap: float | None = None, name: str = "farm",
                   where: str = "geojson", capacity: float | None = None, refill_s: float | None = None,
-                  rate: float | None = None) -> Instance:
+                  rate: float | None = None, turning_radius: float | None = None,
+                  reverse: bool | None = None) -> Instance:
     """A farm instance from parsed GeoJSON (see the module docstring).
 
     Parameters
@@ -519,6 +521,9 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
         and seconds per refill stop; None keeps the fleet's own.
     rate : the application rate per hectare of the fields without a ``rate``
         property.
+    turning_radius, reverse : every machine's minimum turning radius (m, >= 0, at most the
+        headland width) and whether it may reverse; None keeps the fleet's own (see
+        :mod:`instances.geometry.turns`: machines with a radius drive their own distances).
 
     Returns
     -------
@@ -530,7 +535,7 @@ def parse_geojson(data: Any, swath_width: float, headland: float | None = None, 
     at = ["the farm"]  # what is being built: a GEOS failure names it
     try:
         return _parse(data, swath_width, headland, machines, fleet, seed, metric, crs, pieces, max_depot_gap,
-                      name, where, at, _Loads(capacity, refill_s, rate))
+                      name, where, at, _Loads(capacity, refill_s, rate, turning_radius, reverse))
     except (ShapelyError, MemoryError) as exc:  # GEOS's own errors (bad_alloc, topology ...)
         why = (str(exc).splitlines() or [type(exc).__name__])[0][:120]
         raise EdvrpError(f"{where}: {at[0]}: the geometry cannot be built ({why})") from None
@@ -543,6 +548,8 @@ class _Loads:
     capacity: float | None
     refill_s: float | None
     rate: float | None
+    turning_radius: float | None = None
+    reverse: bool | None = None
 
 
 def _parse(data: Any, swath_width: float, headland: float | None, machines: int | None, fleet: str | None,
@@ -562,6 +569,17 @@ def _parse(data: Any, swath_width: float, headland: float | None, machines: int 
                                  **({} if loads.refill_s is None else {"refill_s": loads.refill_s})) for m in fl)
         except EdvrpError as exc:
             raise EdvrpError(f"--capacity/--refill-s: {exc}") from None
+    if loads.turning_radius is not None or loads.reverse is not None:
+        turn: dict[str, Any] = {}
+        if loads.turning_radius is not None:
+            turn["turning_radius"] = number(loads.turning_radius, "--turning-radius", lo=0.0, hi=LENGTH_MAX,
+                                            unit="m")
+        if loads.reverse is not None:
+            turn["reverse"] = loads.reverse
+        try:
+            fl = tuple(m.replace(**turn) for m in fl)
+        except EdvrpError as exc:
+            raise EdvrpError(f"--turning-radius/--reverse: {exc}") from None
     p = _features(data, where)
     if not p.fields:
         raise EdvrpError(f"{where}: no field: the file has no Polygon or MultiPolygon feature")
@@ -693,6 +711,7 @@ def _parse(data: Any, swath_width: float, headland: float | None, machines: int 
         fl = tuple(m.replace(start=node[parked[m.name].name], end=node[parked[m.name].name])
                    if m.name in parked else m for m in fl)
     _check_fits(farm, fl, p, where)
+    check_headland(farm, fl, f"{where}: machines", lambda k: p.fields[k].label)
     meta: dict[str, Any] = {"source": source}
     if farm_crs is not None:
         meta["crs"] = farm_crs.to_dict()

@@ -419,17 +419,21 @@ def passable_test(farm: Farm, field: int, tol: float = INSIDE_TOL) -> Callable[[
     return inside
 
 
-def check_headland(farm: Farm, machines: Sequence[Any], where: str = "machines") -> None:
+def check_headland(farm: Farm, machines: Sequence[Any], where: str = "machines",
+                   label: Callable[[int], str] | None = None) -> None:
     """Every machine's turning radius fits the headland: r <= h (a turn out of a line, even onto the
-    road, reaches r beyond the line's end). The error names the machine and the first field with lines."""
+    road, reaches r beyond the line's end). The error names the machine (``where[k] (name)``) and the
+    first field with lines (``label(field)``, default ``fields[k]``)."""
     h = farm.headland
-    fields = sorted({ln.field for ln in farm.lines})
+    first = min(ln.field for ln in farm.lines)
+    name = label(first) if label is not None else f"fields[{first}]"
     for k, m in enumerate(machines):
         r = float(getattr(m, "turning_radius", 0.0))
         if r > h + 1e-9:
             raise EdvrpError(f"{where}[{k}] ({m.name}): turning_radius {r:g} m is wider than the {h:g} m headland "
-                             f"of fields[{fields[0]}]: the machine cannot turn out of a line inside the field "
-                             f"(a turn needs a headland of at least its radius)")
+                             f"of {name}: the machine cannot turn out of a line inside the field "
+                             f"(a turn needs a headland of at least its radius; widen the headland or "
+                             f"give a smaller radius)")
 
 
 def _connectors(farm: Farm) -> tuple[np.ndarray, np.ndarray]:

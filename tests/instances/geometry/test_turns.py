@@ -340,3 +340,33 @@ def test_turn_poses_leave_and_enter_along_the_lines(default_farm):
     assert (out.x, out.y) == (x1, y1) and (into.x, into.y) == (x0, y0)
     assert out.heading == pytest.approx(into.heading) == pytest.approx(math.atan2(y1 - y0, x1 - x0))
     assert Segment("S", 1, 2.0).length == 2.0
+
+
+def _field_collection():
+    from tests.helpers import Drawer, collection, rectangle
+
+    d = Drawer(metric=True)
+    return collection(d.field(rectangle(0, 0, 240, 120), swath_angle_deg=0), d.depot((0, 0)))
+
+
+def test_geojson_turning_radius_and_reverse_apply_to_every_machine():
+    from instances.formats.geojson_in import parse_geojson
+
+    inst = parse_geojson(_field_collection(), 12.0, 24.0, metric=True, fleet="paper4", turning_radius=9.0,
+                         reverse=True)
+    assert all(m.turning_radius == 9.0 and m.reverse for m in inst.machines)
+    assert inst.n_profiles == 1 and inst.profile_distance is None  # one profile: d is its d
+    assert inst.distance[1, 2, 0, 0] == pytest.approx(9 * math.pi)  # s = 12 < 2r: the fishtail
+    straight = parse_geojson(_field_collection(), 12.0, 24.0, metric=True, fleet="paper4")
+    assert straight.distance[1, 2, 0, 0] == pytest.approx(12.0)
+
+
+def test_geojson_radius_wider_than_the_headland_names_file_machine_and_field():
+    from instances.formats.geojson_in import parse_geojson
+
+    with pytest.raises(EdvrpError, match=r"^farm\.geojson: machines\[0\] \(\w+\): turning_radius 30 m is wider "
+                                         r"than the 24 m headland of features\[0\]"):
+        parse_geojson(_field_collection(), 12.0, 24.0, metric=True, fleet="paper4", turning_radius=30.0,
+                      where="farm.geojson")
+    with pytest.raises(EdvrpError, match="--turning-radius"):
+        parse_geojson(_field_collection(), 12.0, 24.0, metric=True, fleet="paper4", turning_radius=-1.0)
