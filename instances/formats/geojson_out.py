@@ -150,15 +150,21 @@ def plan_features(instance: Instance, solution: Solution, c: _Coords) -> list[di
     and its ``order`` among the machine's features, the ``site`` node and ``site_name``, the line
     it comes after (``after_line``, null before the first; ``after_lines`` of the route), the
     capacity used before and after it (``load_before``, ``load_after`` = 0, in the demand's unit),
-    the ``capacity`` and its ``time_s`` (the stop time tau_k; it burns no fuel)."""
+    the ``capacity`` and its ``time_s`` (the stop time tau_k; it burns no fuel).
+
+    Idle legs are drawn as the machine drives them: for a machine with a ``turning_radius`` its headland
+    turns are their curves (sampled at most r/20 apart) and its road routes run out along the connector
+    and in along the next (:meth:`instances.geometry.farm.Farm.transition_xy`); ``idle_m`` is the
+    machine's own distance (its turn profile's d)."""
     farm = instance.farm
-    d = instance.distance
     ev = evaluate(instance, solution)
     out = []
     for k, route in enumerate(solution.routes):
         m = instance.machines[k]
         if not route:
             continue
+        d = instance.machine_distance(k)  # the machine's own distances (its turn profile)
+        turn = (float(m.turning_radius), bool(m.reverse))
         home, back = m.start, m.end
         tour: list[np.ndarray] = []
         order = 0
@@ -182,7 +188,7 @@ def plan_features(instance: Instance, solution: Solution, c: _Coords) -> list[di
         for step, (p, e) in enumerate(route, start=1):
             site = via.get(step - 1)
             if site is not None:  # to the site, the stop, and on from it
-                leg("idle", farm.path_xy(prev, prev_exit, site, 0), float(d[prev, site, prev_exit, 0]),
+                leg("idle", farm.transition_xy(prev, prev_exit, site, 0, *turn), float(d[prev, site, prev_exit, 0]),
                     from_line=prev, from_entrance=prev_exit, to_line=site, to_entrance=0, to_site=site)
                 order += 1
                 n_stop += 1
@@ -194,14 +200,14 @@ def plan_features(instance: Instance, solution: Solution, c: _Coords) -> list[di
                                     fuel_l=0.0))
                 load = 0.0
                 prev, prev_exit = site, 0
-            leg("idle", farm.path_xy(prev, prev_exit, p, e), float(d[prev, p, prev_exit, e]),
+            leg("idle", farm.transition_xy(prev, prev_exit, p, e, *turn), float(d[prev, p, prev_exit, e]),
                 from_line=prev, from_entrance=prev_exit, to_line=p, to_entrance=e,
                 **({"from_site": prev} if site is not None else {}))
             load += float(instance.demand[p])
             leg("work", np.array([farm.entrance_xy(p, e), farm.entrance_xy(p, 1 - e)]),
                 float(instance.line_length[p]), line=p, entrance=e, step=step)
             prev, prev_exit = p, 1 - e
-        leg("idle", farm.path_xy(prev, prev_exit, back, 0), float(d[prev, back, prev_exit, 0]),
+        leg("idle", farm.transition_xy(prev, prev_exit, back, 0, *turn), float(d[prev, back, prev_exit, 0]),
             from_line=prev, from_entrance=prev_exit, to_line=back, to_entrance=0)
         xy = np.vstack(tour)
         keep = np.concatenate([[True], np.any(np.abs(np.diff(xy, axis=0)) > 0, axis=1)])

@@ -97,8 +97,11 @@ def _refill_mark(ax, farm, site: int, label: str, colour, number: int, zorder: i
 
 def _route(ax, farm, start: tuple[int, int], steps, end: tuple[int, int] | None, colour, *, work_lw: float = 2.4,
            idle_lw: float = 1.8, alpha: float = 0.9, arrows: bool = True, zorder: int = 4, stops=(),
-           name: str = "", first_stop: int = 1) -> int:
+           name: str = "", first_stop: int = 1, turn: tuple[float, bool] = (0.0, False)) -> int:
     """Draw steps from point ``start`` (node, entrance) to point ``end`` (None: stop after the last line).
+
+    ``turn`` is the machine's (turning_radius, reverse): with a radius its transitions are drawn as it
+    drives them (the headland turns' curves, :meth:`instances.geometry.farm.Farm.transition_xy`).
 
     ``stops`` are (after, site) refill stops of ``steps`` (sites as nodes of ``farm``): the leg before
     line ``after`` goes through the site, marked ``{name}.{n}`` from n = ``first_stop``. Returns the
@@ -111,12 +114,12 @@ def _route(ax, farm, start: tuple[int, int], steps, end: tuple[int, int] | None,
         if site is not None:  # the detour: to the site, the stop, on to the line
             n += 1
             for a, b in ((prev, (site, 0)), ((site, 0), (p, e))):
-                leg = farm.path_xy(a[0], a[1], b[0], b[1])
+                leg = farm.transition_xy(a[0], a[1], b[0], b[1], *turn)
                 ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=idle_lw, ls=(0, (5, 1.5, 1, 1.5)), zorder=zorder,
                         alpha=alpha, gid=DETOUR_GID)
             _refill_mark(ax, farm, site, f"{name}.{n}", colour, n)
         else:
-            leg = farm.path_xy(prev[0], prev[1], p, e)
+            leg = farm.transition_xy(prev[0], prev[1], p, e, *turn)
             ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=idle_lw, ls=(0, (1.5, 1.2)), zorder=zorder, alpha=alpha)
         a, b = farm.entrance_xy(p, e), farm.entrance_xy(p, 1 - e)
         if arrows:
@@ -128,7 +131,7 @@ def _route(ax, farm, start: tuple[int, int], steps, end: tuple[int, int] | None,
                     solid_capstyle="butt")
         prev = (p, 1 - e)
     if end is not None:
-        leg = farm.path_xy(prev[0], prev[1], end[0], end[1])
+        leg = farm.transition_xy(prev[0], prev[1], end[0], end[1], *turn)
         ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=idle_lw, ls=(0, (1.5, 1.2)), zorder=zorder, alpha=alpha)
     return n - first_stop + 1
 
@@ -208,7 +211,7 @@ def render(instance: Instance, solution: Solution | None, path: str | os.PathLik
                      if route else f"{mach.name}: stays in the garage")
             if route:
                 _route(ax, farm, (mach.start, 0), route, (mach.end, 0), colour, stops=solution.stops(k),
-                       name=mach.name)
+                       name=mach.name, turn=_turn(mach))
             handles.append(ax.plot([], [], color=colour, lw=2.5, label=label)[0])
         _refill_handle(ax, handles, solution.n_stops)
         if title is None:
@@ -221,14 +224,19 @@ def render(instance: Instance, solution: Solution | None, path: str | os.PathLik
             f"w = {farm.swath_width:g} m", path, fmt, dpi)
 
 
-def _stop_xy(farm, stop) -> tuple[float, float]:
-    """Where a machine stopped (:class:`instances.plans.residual.Stop`) on the farm."""
+def _turn(machine) -> tuple[float, bool]:
+    """A machine's (turning_radius, reverse)."""
+    return float(getattr(machine, "turning_radius", 0.0)), bool(getattr(machine, "reverse", False))
+
+
+def _stop_xy(farm, stop, turn: tuple[float, bool] = (0.0, False)) -> tuple[float, float]:
+    """Where a machine (turning as ``turn`` says) stopped (:class:`instances.plans.residual.Stop`) on the farm."""
     if stop.kind == "work":
         a = np.array(farm.entrance_xy(*stop.src))
         b = np.array(farm.entrance_xy(*stop.dst))
         xy = a + stop.fraction * (b - a)
         return float(xy[0]), float(xy[1])
-    leg = farm.path_xy(stop.src[0], stop.src[1], stop.dst[0], stop.dst[1])
+    leg = farm.transition_xy(stop.src[0], stop.src[1], stop.dst[0], stop.dst[1], *turn)
     seg = np.hypot(*np.diff(leg, axis=0).T) if len(leg) > 1 else np.zeros(0)
     if not seg.size or seg.sum() <= 0:
         return float(leg[0, 0]), float(leg[0, 1])
@@ -269,14 +277,15 @@ def render_replan(instance: Instance, snapshot, residual, new: Solution, path: s
         drawn = 0
         if s.done:
             drawn = _route(ax, farm, start, s.done, None, colour, work_lw=4.5, idle_lw=1.2, alpha=0.4, arrows=False,
-                           zorder=3, stops=[(a, v) for a, v in s.refills if a < len(s.done)], name=mach.name)
+                           zorder=3, stops=[(a, v) for a, v in s.refills if a < len(s.done)], name=mach.name,
+                           turn=_turn(mach))
         at = (s.done[-1][0], 1 - s.done[-1][1]) if s.done else start
         if s.committed:
             p, e = s.committed[0]
             site = before.get(len(s.done))
             hops = [(at, (p, e))] if site is None else [(at, (site, 0)), ((site, 0), (p, e))]
             for u, v in hops:
-                leg = farm.path_xy(u[0], u[1], v[0], v[1])
+                leg = farm.transition_xy(u[0], u[1], v[0], v[1], *_turn(mach))
                 ax.plot(leg[:, 0], leg[:, 1], color=colour, lw=1.6, ls=(0, (4, 2)), zorder=4, alpha=0.8,
                         gid=None if site is None else DETOUR_GID)
             if site is not None:
@@ -291,12 +300,12 @@ def render_replan(instance: Instance, snapshot, residual, new: Solution, path: s
             rm = residual.instance.machines[j]
             drawn += _route(ax, farm, residual.point(rm.start), residual.original_route(route),
                             residual.point(rm.end), colour, name=mach.name, first_stop=drawn + 1,
-                            stops=[(a, residual.point(v)[0]) for a, v in new.stops(j)])
+                            stops=[(a, residual.point(v)[0]) for a, v in new.stops(j)], turn=_turn(mach))
             label = f"{mach.name}: done {len(s.done)}, committed {len(s.committed)}, new {len(route)}, " \
                     f"ends {combined.time[k]:.0f} s"
         else:
             if s.stop is not None:
-                x, y = _stop_xy(farm, s.stop)
+                x, y = _stop_xy(farm, s.stop, _turn(mach))
                 ax.scatter([x], [y], marker="X", s=160, color="black", zorder=8)
             if s.dropped is not None:
                 a, b = np.array(farm.entrance_xy(s.dropped, 0)), np.array(farm.entrance_xy(s.dropped, 1))

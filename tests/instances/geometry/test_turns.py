@@ -370,3 +370,58 @@ def test_geojson_radius_wider_than_the_headland_names_file_machine_and_field():
                       where="farm.geojson")
     with pytest.raises(EdvrpError, match="--turning-radius"):
         parse_geojson(_field_collection(), 12.0, 24.0, metric=True, fleet="paper4", turning_radius=-1.0)
+
+
+def _mixed_plan(default_farm):
+    from instances.solution import Solution
+
+    ms = tuple(m.replace(turning_radius=r) for m, r in zip(fleet("paper4"), [0.0, 6.0, 9.0, 6.0]))
+    inst = default_farm.to_instance(ms)
+    lines = [ln.id for ln in default_farm.lines]
+    routes = [[(i, k % 2) for k, i in enumerate(lines[q::4])] for q in range(4)]
+    return inst, Solution(tuple(tuple(r) for r in routes))
+
+
+def test_geojson_export_draws_the_curves_with_the_machines_own_distances(default_farm):
+    from instances.evaluate import evaluate
+    from instances.formats.geojson_out import to_geojson
+
+    inst, sol = _mixed_plan(default_farm)
+    ev = evaluate(inst, sol)
+    legs = [f for f in to_geojson(inst, sol, lonlat=False)["features"] if f["properties"].get("kind") == "leg"]
+    for k in range(4):
+        idle = [f for f in legs if f["properties"]["machine_index"] == k and f["properties"]["leg"] == "idle"]
+        assert sum(f["properties"]["idle_m"] for f in idle) == pytest.approx(float(ev.idle[k]), rel=1e-9)
+        for f in idle:
+            xy = np.asarray(f["geometry"]["coordinates"], dtype=float)
+            drawn = float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
+            # a sampled curve is a little shorter than its arcs (chords r/20 long: < 0.01 %)
+            assert drawn == pytest.approx(f["properties"]["idle_m"], rel=2e-4, abs=1e-6)
+    # machine 1 (r = 6) drives curves: some leg has many points
+    curved = [f for f in legs if f["properties"]["machine_index"] == 1 and f["properties"]["leg"] == "idle"]
+    assert max(len(f["geometry"]["coordinates"]) for f in curved) > 20
+
+
+def test_render_draws_the_curves(default_farm, tmp_path):
+    import matplotlib.pyplot as plt
+
+    from instances.plotting.render import _route, render
+
+    inst, sol = _mixed_plan(default_farm)
+    out = tmp_path / "plan.svg"
+    render(inst, sol, out)
+    assert out.stat().st_size > 0
+    # machine 1 (r = 6): every idle leg drawn is the transition as it drives it, curves included
+    fig, ax = plt.subplots()
+    route = sol.routes[1]
+    _route(ax, default_farm, (0, 0), route, (0, 0), "C1", turn=(6.0, False))
+    drawn = [ln.get_xydata() for ln in ax.get_lines()]
+    plt.close(fig)
+    prev = (0, 0)
+    curves = 0
+    for p, e in route:
+        want = default_farm.transition_xy(prev[0], prev[1], p, e, 6.0, False)
+        assert any(x.shape == want.shape and np.allclose(x, want) for x in drawn)
+        curves += (prev[0], prev[1], p, e) in default_farm.drivable(6.0).turns
+        prev = (p, 1 - e)
+    assert curves >= 1
