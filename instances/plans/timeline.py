@@ -214,6 +214,12 @@ def _identity(pt: Point) -> Point:
     return pt
 
 
+def _machine_distance(instance: Instance, k: int) -> np.ndarray:
+    """Machine k's d (its own profile's where machines turn differently; the instance's d otherwise)."""
+    own = getattr(instance, "machine_distance", None)
+    return instance.distance if own is None else own(k)
+
+
 def route_events(instance: Instance, k: int, route: Sequence[tuple[int, int]], stops: Sequence[tuple[int, int]],
                  geometry: _Geometry | None = None, *, to_original: Callable[[Point], Point] = _identity,
                  offset_s: float = 0.0, home: bool = True) -> list[Event]:
@@ -224,7 +230,7 @@ def route_events(instance: Instance, k: int, route: Sequence[tuple[int, int]], s
     to the machine's end node.
     """
     geo = geometry or _Geometry(None)
-    d = instance.distance
+    d = _machine_distance(instance, k)
     ll = instance.line_length
     vv = float(instance.idle_speed[k])
     vw = float(instance.work_speed[k])
