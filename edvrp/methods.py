@@ -326,7 +326,7 @@ def _register_all() -> None:
     from models.routing_params import DEFAULT_TIME_LIMIT, RoutingParams
 
     register(Method("brute", "exact optimum by dynamic programming over line subsets (L <= 8, M <= 4)",
-                    None, _brute, exact=True, warm_start=False, capacity=True))
+                    None, _brute, exact=True, warm_start=False, capacity=True, profiles=True))
     for name, text in (("oga", "Ordered Genetic Algorithm (paper defaults: population 200, 200 generations)"),
                        ("ga-no-order", "OGA without intra-group sorting and greedy path (ablation)"),
                        ("oga-greedy", "OGA with the greedy path but no intra-group sorting (ablation)"),
@@ -341,11 +341,11 @@ def _register_all() -> None:
                     capacity=True))
     register(Method("mip", "exact MIP on HiGHS (endpoint tour/fleet models or the directed Pyomo model; "
                            "--time-limit, --mip-gap, --threads, --warm-start)",
-                    MipParams, _mip, exact=True, threads=True, capacity=True))
+                    MipParams, _mip, exact=True, threads=True, capacity=True, profiles=True))
     register(Method("routing", "OR-Tools routing model, entrances as disjunctions, guided local search "
                                "(--time-limit, default 10 s; --warm-start)",
                     RoutingParams, _routing, default_time_limit=DEFAULT_TIME_LIMIT,
-                    iterations="solution_limit", capacity=True))
+                    iterations="solution_limit", capacity=True, profiles=True))
 
 
 _register_all()

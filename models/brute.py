@@ -101,8 +101,10 @@ def check_size(instance: Instance) -> None:
         raise EdvrpError(f"brute: M = {instance.n_machines} machines exceeds the limit M <= {MAX_MACHINES}")
 
 
-def subset_routes(instance: Instance, start: int = 0, end: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Held-Karp: minimum idle distance of a route from flat node ``start`` to ``end`` serving exactly each subset.
+def subset_routes(instance: Instance, start: int = 0, end: int = 0,
+                  profile: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Held-Karp: minimum idle distance of a route from flat node ``start`` to ``end`` serving exactly each subset,
+    on distance profile ``profile`` (:meth:`Instance.profile_flat`).
 
     Returns
     -------
@@ -115,7 +117,7 @@ def subset_routes(instance: Instance, start: int = 0, end: int = 0) -> tuple[np.
         The step before q in an optimal g(S, q) route (-1 for the first step).
     """
     L = instance.n_lines
-    D = instance.flat_distance
+    D = instance.profile_flat(profile)
     q = np.arange(2 * L)
     line_of = q // 2 + 1
     ent_of = q % 2
@@ -147,12 +149,12 @@ def subset_routes(instance: Instance, start: int = 0, end: int = 0) -> tuple[np.
 
 
 def _recover_route(instance: Instance, S: int, g: np.ndarray, pred: np.ndarray,
-                   end: int = 0) -> tuple[tuple[int, int], ...]:
+                   end: int = 0, profile: int = 0) -> tuple[tuple[int, int], ...]:
     """The min-idle route serving exactly subset S (ending at flat node ``end``), as (line, entrance) steps."""
     if S == 0:
         return ()
     L = instance.n_lines
-    D = instance.flat_distance
+    D = instance.profile_flat(profile)
     q = np.arange(2 * L)
     leave = 2 * (q // 2 + 1) + 1 - q % 2
     last = int((g[S] + D[leave, end]).argmin())
@@ -194,10 +196,10 @@ def machine_costs(instance: Instance, idle: np.ndarray, objective: str) -> np.nd
     return t_idle * instance.idle_fuel[:, None] + t_work * instance.work_fuel[:, None]
 
 
-def _closed(instance: Instance, g: np.ndarray, start: int, end: int) -> np.ndarray:
-    """s(S) of the Held-Karp table ``g`` (from ``start``) closed at flat node ``end``."""
+def _closed(instance: Instance, g: np.ndarray, start: int, end: int, profile: int = 0) -> np.ndarray:
+    """s(S) of the Held-Karp table ``g`` (from ``start``, on ``profile``) closed at flat node ``end``."""
     L = instance.n_lines
-    D = instance.flat_distance
+    D = instance.profile_flat(profile)
     q = np.arange(2 * L)
     leave = 2 * (q // 2 + 1) + 1 - q % 2
     idle = np.zeros(g.shape[0])
@@ -230,24 +232,27 @@ class _Trips:
     prev_trip: np.ndarray
 
 
-def _anchor_tables(instance: Instance, anchors: set[int]) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-    """Held-Karp (g, pred) from each flat node in ``anchors``."""
+def _anchor_tables(instance: Instance, anchors: set[int],
+                   profile: int = 0) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    """Held-Karp (g, pred) from each flat node in ``anchors``, on distance profile ``profile``."""
     out = {}
     for a in sorted(anchors):
-        _, g, pred = subset_routes(instance, a, a)
+        _, g, pred = subset_routes(instance, a, a, profile)
         out[a] = (g, pred)
     return out
 
 
 def _capacitated_routes(instance: Instance, k: int, objective: str,
                         tables: dict[int, tuple[np.ndarray, np.ndarray]]) -> _Trips:
-    """A_r(S) and C(S) of the module docstring for machine k (``tables``: Held-Karp from every anchor)."""
+    """A_r(S) and C(S) of the module docstring for machine k (``tables``: Held-Karp from every anchor, on
+    machine k's profile)."""
     from instances.plans.refill import route_weights
     from instances.validate import LOAD_TOL
 
     L = instance.n_lines
     n_sets = 1 << L
-    D = instance.flat_distance
+    p = instance.profile_of(k)
+    D = instance.profile_flat(p)
     alpha, beta = route_weights(instance, objective, k)
     sigma, omega = int(instance.start_flat[k]), int(instance.end_flat[k])
     sites = [2 * r for r in instance.sites]
@@ -259,9 +264,10 @@ def _capacitated_routes(instance: Instance, k: int, objective: str,
     trip_ok = dem <= cap * (1 + LOAD_TOL)
     trip_ok[0] = False  # trips after a stop serve at least one line
     g0 = tables[sigma][0]
-    from_start = np.stack([_closed(instance, g0, sigma, b) for b in sites])  # (R, 2^L)
-    H = np.stack([np.stack([_closed(instance, tables[a][0], a, b) for b in sites]) for a in sites])  # (R', R, 2^L)
-    H_end = np.stack([_closed(instance, tables[a][0], a, omega) for a in sites])  # (R', 2^L)
+    from_start = np.stack([_closed(instance, g0, sigma, b, p) for b in sites])  # (R, 2^L)
+    H = np.stack([np.stack([_closed(instance, tables[a][0], a, b, p) for b in sites])
+                  for a in sites])  # (R', R, 2^L)
+    H_end = np.stack([_closed(instance, tables[a][0], a, omega, p) for a in sites])  # (R', 2^L)
     S_all, T_all = _submask_pairs(L)
     group = np.r_[0, np.cumsum(np.bincount(S_all, minlength=n_sets))]
     A = np.full((R, n_sets), np.inf)
@@ -284,7 +290,7 @@ def _capacitated_routes(instance: Instance, k: int, objective: str,
         prev_site[better, S] = best[better] // Ts.size
         prev_trip[better, S] = Ts[best[better] % Ts.size]
     cost = np.full(n_sets, np.inf)
-    one = _closed(instance, g0, sigma, omega)
+    one = _closed(instance, g0, sigma, omega, p)
     cost[first_ok] = alpha * one[first_ok]
     last_site = np.full(n_sets, -1, dtype=np.int64)
     last_trip = np.zeros(n_sets, dtype=np.int64)
@@ -337,7 +343,7 @@ def _recover_trips(instance: Instance, k: int, S: int, trips: _Trips,
     stops: list[tuple[int, int]] = []
     for t, (a, T, b) in enumerate(legs):
         g, pred = tables[a]
-        route.extend(_recover_route(instance, T, g, pred, b))
+        route.extend(_recover_route(instance, T, g, pred, b, instance.profile_of(k)))
         if t < len(site_after):
             stops.append((len(route), site_after[t]))
     return tuple(route), tuple(stops)
@@ -378,12 +384,12 @@ def _solve_capacitated(instance: Instance, objective: str, t0: float) -> Result[
     """:func:`solve_brute` on a capacitated instance: per machine the trip DP, then step 2."""
     M = instance.n_machines
     anchors = {int(s) for s in instance.start_flat.tolist()} | {2 * r for r in instance.sites}
-    tables = _anchor_tables(instance, anchors)
+    tables = {p: _anchor_tables(instance, anchors, p) for p in sorted(set(instance.profiles.tolist()))}
     work = machine_costs(instance, np.zeros(1 << instance.n_lines), objective)  # the work terms of cost_k(S)
-    trips = [_capacitated_routes(instance, k, objective, tables) for k in range(M)]
+    trips = [_capacitated_routes(instance, k, objective, tables[instance.profile_of(k)]) for k in range(M)]
     cost = np.stack([trips[k].cost for k in range(M)]) + work
     subsets = _assign(cost, objective)
-    plans = [_recover_trips(instance, k, s, trips[k], tables) for k, s in enumerate(subsets)]
+    plans = [_recover_trips(instance, k, s, trips[k], tables[instance.profile_of(k)]) for k, s in enumerate(subsets)]
     sol = Solution(tuple(r for r, _ in plans), refills=tuple(st for _, st in plans))
     dp_value = _assigned_value(cost, subsets, objective)
     value = evaluate(instance, sol).value(objective)
@@ -424,20 +430,20 @@ def solve_brute(instance: Instance, objective: str, params: None = None, *, seed
     check_size(instance)
     if instance.capacitated:
         return _solve_capacitated(instance, objective, t0)
-    # one Held-Karp table per distinct start, closed at each distinct end (one of each in the paper)
-    tables: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-    pairs: dict[tuple[int, int], np.ndarray] = {}
-    for s0, e0 in zip(instance.start_flat.tolist(), instance.end_flat.tolist()):
-        if s0 not in tables:
-            tables[s0] = subset_routes(instance, s0, s0)
-        if (s0, e0) not in pairs:
-            pairs[(s0, e0)] = tables[s0][0] if e0 == s0 else _closed(instance, tables[s0][1], s0, e0)
-    idle = np.stack([pairs[(s0, e0)] for s0, e0 in zip(instance.start_flat.tolist(), instance.end_flat.tolist())])
+    # one Held-Karp table per distinct (start, profile), closed at each distinct end (one of each in the paper)
+    tables: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    pairs: dict[tuple[int, int, int], np.ndarray] = {}
+    where = list(zip(instance.start_flat.tolist(), instance.end_flat.tolist(), instance.profiles.tolist()))
+    for s0, e0, p in where:
+        if (s0, p) not in tables:
+            tables[(s0, p)] = subset_routes(instance, s0, s0, p)
+        if (s0, e0, p) not in pairs:
+            pairs[(s0, e0, p)] = tables[(s0, p)][0] if e0 == s0 else _closed(instance, tables[(s0, p)][1], s0, e0, p)
+    idle = np.stack([pairs[key] for key in where])
     cost = machine_costs(instance, idle, objective)
     subsets = _assign(cost, objective)
-    routes = tuple(_recover_route(instance, s, tables[int(instance.start_flat[k])][1],
-                                  tables[int(instance.start_flat[k])][2], int(instance.end_flat[k]))
-                   for k, s in enumerate(subsets))
+    routes = tuple(_recover_route(instance, s, tables[(s0, p)][1], tables[(s0, p)][2], e0, p)
+                   for s, (s0, e0, p) in zip(subsets, where))
     dp_value = _assigned_value(cost, subsets, objective)
     value = evaluate(instance, Solution(routes)).value(objective)
     if not np.isclose(value, dp_value, rtol=1e-9, atol=1e-9):

@@ -34,6 +34,10 @@ arcs *entering* (j, f) where the objective depends on the machine:
   charges :math:`\max_k t_k`. Arc costs carry a small idle-distance
   tie-breaker (guided local search works on arc costs; span alone stalls).
 
+With distance profiles (:attr:`Instance.has_profiles`) every vehicle's arcs use its own
+profile's :math:`d^{p_k}`: per-vehicle arc costs (one matrix per profile for distance) and
+per-vehicle transits; the makespan's tie-breaker uses the minimum over profiles.
+
 Integer scaling
 ---------------
 OR-Tools costs are int64. Each quantity is divided by a resolution ``q`` and
@@ -186,8 +190,9 @@ def yard_node(instance: Instance, node: int) -> int:
     return 0 if node == 0 else 2 * instance.n_lines + node - instance.n_lines
 
 
-def idle_matrix(instance: Instance, copies: Sequence[int] = ()) -> np.ndarray:
-    """Idle distance a[u, v] between routing nodes, shape (N, N) with N = 2L+1+Y+C, in metres.
+def idle_matrix(instance: Instance, copies: Sequence[int] = (), profile: int | None = None) -> np.ndarray:
+    """Idle distance a[u, v] between routing nodes, shape (N, N) with N = 2L+1+Y+C, in metres, on distance
+    profile ``profile`` (None: :attr:`Instance.flat_distance`, the minimum over profiles).
 
     a[u, v] = D[leave(u), enter(v)] on the flat matrix, with enter(i, e) = 2i+e,
     leave(i, e) = 2i+1-e and both = 0 for the depot, 2(L+y) for yard y
@@ -202,7 +207,8 @@ def idle_matrix(instance: Instance, copies: Sequence[int] = ()) -> np.ndarray:
     sites = 2 * np.asarray(copies, dtype=np.int64)
     enter = np.r_[0, 2 * line + ent, yards, sites]
     leave = np.r_[0, 2 * line + 1 - ent, yards, sites]
-    a = instance.flat_distance[leave[:, None], enter[None, :]].copy()
+    D = instance.flat_distance if profile is None else instance.profile_flat(profile)
+    a = D[leave[:, None], enter[None, :]].copy()
     a[0, 0] = 0.0
     ends = np.r_[2 * L + np.arange(1, Y + 1), 2 * L + 1 + Y + np.arange(len(copies))].astype(np.int64)
     a[ends, ends] = 0.0
@@ -372,12 +378,12 @@ BUILD_S_PER_ENTRY = 1e-7
 
 def model_matrices(instance: Instance, objective: str, tie_break: float = DEFAULT_TIE_BREAK) -> int:
     """How many (2L+1+Y+C)^2 matrices (C refill copies, :func:`refill_copies`) :func:`build_model` registers:
-    one for distance, one per machine for fuel, one per machine (and the tie-breaker's) for the makespan, and with
-    capacities one per distinct load transit (:func:`_add_loads`)."""
+    one per distance profile for distance, one per machine for fuel, one per machine (and the tie-breaker's) for
+    the makespan, and with capacities one per distinct load transit (:func:`_add_loads`)."""
     objective = parse_objective(objective)
     loads = len(set(load_units(instance).demand)) if instance.capacitated else 0  # the load transits
     if objective == "distance":
-        return 1 + loads
+        return instance.n_profiles + loads
     return instance.n_machines + (1 if objective == "time" and tie_break > 0 else 0) + loads
 
 
@@ -522,7 +528,10 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
         raise EdvrpError("copies: refill nodes need a capacitated instance")
     C = len(copies)
     n = 2 * L + 1 + instance.n_yards + C
-    a = idle_matrix(instance, copies)
+    a = idle_matrix(instance, copies)  # the minimum over profiles (the only one without profiles)
+    # each vehicle's own idle matrix: its profile's (per-vehicle arc costs and transits)
+    own = [idle_matrix(instance, copies, p) for p in range(instance.n_profiles)] if instance.has_profiles else [a]
+    prof = instance.profiles
     w = work_vector(instance, C)
     # stop time at each routing node: tau_k at a refill copy (the makespan's transits; distance and fuel: 0)
     at_copy = np.r_[np.zeros(n - C), np.ones(C)]
@@ -547,13 +556,17 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
     exact = False
 
     if objective == "distance":
-        q = res["distance"] = integer_resolution(BASE_RESOLUTION["distance"], arcs * a.max(),
-                                                 typical_positive(a))
-        exact = _is_integral(a, q)
-        cb = register(a, q)
-        routing.SetArcCostEvaluatorOfAllVehicles(cb)
+        q = res["distance"] = integer_resolution(BASE_RESOLUTION["distance"], arcs * max(float(x.max()) for x in own),
+                                                 typical_positive(*own))
+        exact = all(_is_integral(x, q) for x in own)
+        if len(own) == 1:
+            routing.SetArcCostEvaluatorOfAllVehicles(register(a, q))
+        else:
+            cbs = [register(x, q) for x in own]
+            for k in range(M):
+                routing.SetArcCostEvaluatorOfVehicle(cbs[int(prof[k])], k)
     elif objective == "fuel":
-        per = [a * (instance.idle_fuel[k] / instance.idle_speed[k])
+        per = [own[int(prof[k])] * (instance.idle_fuel[k] / instance.idle_speed[k])
                + w[None, :] * (instance.work_fuel[k] / instance.work_speed[k]) for k in range(M)]
         q = res["fuel"] = integer_resolution(BASE_RESOLUTION["fuel"], arcs * max(float(p.max()) for p in per),
                                              typical_positive(*per))
@@ -565,15 +578,17 @@ def build_model(instance: Instance, objective: str, tie_break: float = DEFAULT_T
         tau = instance.refill_time if C else np.zeros(M)
 
         def per(k: int) -> np.ndarray:  # machine k's transit seconds, one machine's matrix at a time in memory
+            ak = own[int(prof[k])]
             if C:
-                return a / iv[k] + (w / ww[k] + tau[k] * at_copy)[None, :]
-            return a / iv[k] + w[None, :] / ww[k]
+                return ak / iv[k] + (w / ww[k] + tau[k] * at_copy)[None, :]
+            return ak / iv[k] + w[None, :] / ww[k]
 
         # any route's time is at most the sum over nodes of the dearest arc into it (after its ready time);
         # a / v is monotone in a, so the column maxima are a's over the speed
         ready = instance.ready_s
-        amax = a.max(axis=0)
-        upper = max(float(np.max([(amax / iv[k] + w / ww[k] + tau[k] * at_copy).sum() for k in range(M)]))
+        amax = [x.max(axis=0) for x in own]
+        upper = max(float(np.max([(amax[int(prof[k])] / iv[k] + w / ww[k] + tau[k] * at_copy).sum()
+                                  for k in range(M)]))
                     + float(ready.max()), 1.0)
         q = res["time"] = _resolution_of(BASE_RESOLUTION["time"], upper, per, M)
         exact = tie_break == 0 and all(_is_integral(per(k), q) for k in range(M)) and _is_integral(ready, q)

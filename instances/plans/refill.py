@@ -165,7 +165,7 @@ def place_refills(instance: Instance, route: Sequence[Step], objective: str, mac
                         c = e_row[a] + alpha * S[a][b]
                         if c < H[j][b]:
                             H[j][b], H_from[j][b] = c, (i, a, via)
-        if j < n:  # a stop after line j, into line j+1
+        if j < n and instance.capacitated:  # a stop after line j, into line j+1 (none without capacities)
             for b in dirs[j - 1]:
                 if H[j][b] == INF:
                     continue

@@ -168,22 +168,22 @@ def _cost_rates(instance: Instance, objective: str, k: int) -> tuple[float, floa
 def _arcs(instance: Instance) -> list[Arc]:
     """Every arc of every machine (module docstring)."""
     L = instance.n_lines
-    D = instance.flat_distance
     nodes = [2 * i + e for i in range(1, L + 1) for e in (0, 1)]
     arcs: list[Arc] = []
     for k in range(instance.n_machines):
+        D = instance.machine_flat(k)  # each machine's arcs on its own distance profile
         s0, e0 = int(instance.start_flat[k]), int(instance.end_flat[k])
         arcs.append(Arc(k, START, END, False, -1, float(instance.empty_idle[k])))
         for v in nodes:
             arcs.append(Arc(k, START, v, False, -1, float(D[s0, v])))
-            c, site = site_leg(instance, s0, v)
+            c, site = site_leg(instance, s0, v, k)
             arcs.append(Arc(k, START, v, True, site, c))
             arcs.append(Arc(k, v, END, False, -1, float(D[v ^ 1, e0])))
             for w in nodes:
                 if w // 2 == v // 2:
                     continue
                 arcs.append(Arc(k, v, w, False, -1, float(D[v ^ 1, w])))
-                c, site = site_leg(instance, v ^ 1, w)
+                c, site = site_leg(instance, v ^ 1, w, k)
                 arcs.append(Arc(k, v, w, True, site, c))
     return arcs
 

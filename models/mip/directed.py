@@ -58,6 +58,8 @@ The model is written in Pyomo and compiled to matrices
 
 Machines at yards
 -----------------
+(and machines with their own distance profiles, :attr:`Instance.has_profiles`: each vehicle's arcs
+then cost its machine's :math:`d^{p_k}`, on the same per-vehicle path)
 When the machines do not all start and end at the depot (yards;
 :attr:`~instances.instance.Instance.at_depot` false) node 0 stands for *each
 vehicle's own* start and end: vehicle k's arcs :math:`0 \to (j, f)` cost
@@ -133,12 +135,16 @@ class MipModel:
 
 
 def _vehicle_costs(instance: Instance, vehicles: list[Vehicle], arcs: list[Arc], cost: np.ndarray) -> np.ndarray:
-    """(K, A) arc costs with node 0 as each vehicle's start (arcs out of 0), end (arcs into 0), and the stay arc."""
-    D = instance.flat_distance
+    """(K, A) arc costs with node 0 as each vehicle's start (arcs out of 0), end (arcs into 0), and the stay arc;
+    with distance profiles every arc on the vehicle's machine's own d."""
     out = np.tile(cost, (len(vehicles), 1))
     u = np.array([a for a, _ in arcs])
     v = np.array([b for _, b in arcs])
+    lines = (u != 0) & (v != 0)
     for k, vk in enumerate(vehicles):
+        D = instance.flat_distance if vk.machine is None else instance.machine_flat(vk.machine)
+        if instance.has_profiles:
+            out[k, lines] = D[u[lines] ^ 1, v[lines]]
         s0, e0 = int(instance.start_flat[vk.machine]), int(instance.end_flat[vk.machine])
         leave = (u == 0) & (v != 0)
         back = (v == 0) & (u != 0)
@@ -189,7 +195,8 @@ def build_pyomo(instance: Instance, objective: str, flow: bool = True,
     L = instance.n_lines
     vehicles, note = make_vehicles(instance, objective, triangle)
     arcs, cost = _arcs(instance)
-    general = not instance.at_depot  # node 0 is each vehicle's own start and end
+    # node 0 is each vehicle's own start and end; with profiles each vehicle has its own arc costs
+    general = not instance.at_depot or instance.has_profiles
     kcost = None
     stay = -1
     if general:

@@ -98,6 +98,7 @@ class MipStats:
 
 
 #: MipStats.note prefix when machines at yards rule out the endpoint models
+PROFILES_NOTE = "directed model: machines drive their own distance profiles (per-vehicle arc costs)"
 YARDS_NOTE = ("directed model: machines start or end at yards, so the endpoint models' shortcuts "
               "(depot routes, one tour, route reversal) do not hold")
 
@@ -140,10 +141,11 @@ def _model_kind(instance: Instance, objective: str, params: MipParams) -> str:
 
     The endpoint models (tour, fleet) need every machine to start and end at
     the depot (:attr:`Instance.at_depot`; ready times are fine); otherwise the
-    directed model runs, and :data:`YARDS_NOTE` says so in the stats.
+    directed model runs, and :data:`YARDS_NOTE` says so in the stats. So it does with distance
+    profiles (each vehicle's arcs on its machine's own d).
     """
     mode = params.subtour
-    if mode in ("auto", "tour") and not params.model_options and instance.at_depot:
+    if mode in ("auto", "tour") and not params.model_options and instance.at_depot and not instance.has_profiles:
         if instance.obeys_triangle() and is_symmetric(instance):
             return "tour" if objective == "distance" else "fleet"
     return "flow" if mode == "flow" else "cuts"
@@ -319,6 +321,8 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
     note = model.note
     if not instance.at_depot and params.subtour in ("auto", "tour") and not params.model_options:
         note = f"{YARDS_NOTE}; {note}"
+    elif instance.has_profiles and params.subtour in ("auto", "tour") and not params.model_options:
+        note = f"{PROFILES_NOTE}; {note}"
     stats = MipStats(model="directed" if kind in ("cuts", "flow") else kind,
                      subtour="tour" if kind in ("tour", "fleet") else kind, note=note,
                      cut_rounds=loop.cut_rounds, lp_cut_rounds=loop.lp_rounds, cuts=loop.n_cuts,

@@ -24,7 +24,8 @@ When the machines do not all start and end at the depot (yards), the
 shortcuts above do not hold: merging two routes or handing a route to
 another machine changes where it starts and ends. Every objective then has
 one vehicle per machine (distance: :math:`\alpha = 1, \beta = 0`) and no
-machine is dropped.
+machine is dropped; so it is when machines drive different distance profiles
+(:attr:`Instance.has_profiles`; a group then also shares the profile).
 """
 
 from __future__ import annotations
@@ -95,7 +96,7 @@ def make_vehicles(instance: Instance, objective: str, triangle: bool) -> tuple[l
     """The model vehicles for an objective (see the module docstring) and a note saying how."""
     objective = parse_objective(objective)
     M, L = instance.n_machines, instance.n_lines
-    depot = instance.at_depot
+    depot = instance.at_depot and not instance.has_profiles  # profiles: every machine drives its own d
     if objective == "distance" and depot:
         if triangle:
             return [Vehicle(1.0, 0.0, 1, None)], "distance: one route (triangle inequality holds)"
@@ -119,9 +120,9 @@ def make_vehicles(instance: Instance, objective: str, triangle: bool) -> tuple[l
         b = 1.0 / instance.work_speed
         machines = list(range(M))
         note = "time: all machines"
-    keys = [(float(a[k]), float(b[k])) if instance.paper_case else
+    keys = [(float(a[k]), float(b[k])) if instance.paper_case and not instance.has_profiles else
             (float(a[k]), float(b[k]), int(instance.start_node[k]), int(instance.end_node[k]),
-             float(instance.ready_s[k]) if objective == "time" else 0.0) for k in machines]
+             float(instance.ready_s[k]) if objective == "time" else 0.0, instance.profile_of(k)) for k in machines]
     gid, rank = _group(keys)
     vs = [Vehicle(float(a[k]), float(b[k]), 1, k, g, r) for k, g, r in zip(machines, gid, rank)]
     return vs, note
