@@ -20,8 +20,10 @@ timeline and a snapshot agree exactly). An empty route drives its start to
 its end (:attr:`Instance.empty_idle`; nothing when they are one node).
 
 **Positions.** On a farm (:attr:`Instance.farm`) every event has a polyline:
-an idle leg the shortest passable path :meth:`Farm.path_xy` between its two
-points, a work event its line's two entrances, a refill stop its site. At
+an idle leg the way the machine drives it between its two points
+(:meth:`Farm.transition_xy`: the shortest passable path, or for a machine
+with a turning radius its headland turn's curve, as
+:func:`instances.plotting.render.render` draws it), a work event its line's two entrances, a refill stop its site. At
 time t within an event of duration :math:`\Delta` starting at :math:`t_0`
 the machine is the fraction :math:`(t - t_0) / \Delta` of the way along the
 polyline's length (a constant speed along the drawn path); before its first
@@ -180,11 +182,11 @@ def _at(ev: Event, fraction: float) -> tuple[float, float]:
 
 
 class _Geometry:
-    """Polylines of events on a farm (or none); paths are cached per pair of points."""
+    """Polylines of events on a farm (or none); legs are cached per pair of points and way of turning."""
 
     def __init__(self, farm) -> None:
         self.farm = farm
-        self._memo: dict[tuple[Point, Point], np.ndarray] = {}
+        self._memo: dict[tuple[Point, Point, tuple[float, bool]], np.ndarray] = {}
 
     def xy(self, pt: Point) -> tuple[float, float] | None:
         if self.farm is None:
@@ -192,12 +194,14 @@ class _Geometry:
         x, y = self.farm.entrance_xy(pt[0], pt[1])
         return float(x), float(y)
 
-    def leg(self, a: Point, b: Point) -> np.ndarray | None:
+    def leg(self, a: Point, b: Point, turn: tuple[float, bool] = (0.0, False)) -> np.ndarray | None:
+        """The leg from a to b as a machine turning as ``turn`` = (turning radius, reverse) drives it
+        (:meth:`Farm.transition_xy`: a headland turn's curve, else the passable path)."""
         if self.farm is None:
             return None
-        key = (a, b)
+        key = (a, b, turn)
         if key not in self._memo:
-            self._memo[key] = self.farm.path_xy(a[0], a[1], b[0], b[1])
+            self._memo[key] = self.farm.transition_xy(a[0], a[1], b[0], b[1], *turn)
         return self._memo[key]
 
     def work(self, p: int, e: int) -> np.ndarray | None:
@@ -214,12 +218,6 @@ def _identity(pt: Point) -> Point:
     return pt
 
 
-def _machine_distance(instance: Instance, k: int) -> np.ndarray:
-    """Machine k's d (its own profile's where machines turn differently; the instance's d otherwise)."""
-    own = getattr(instance, "machine_distance", None)
-    return instance.distance if own is None else own(k)
-
-
 def route_events(instance: Instance, k: int, route: Sequence[tuple[int, int]], stops: Sequence[tuple[int, int]],
                  geometry: _Geometry | None = None, *, to_original: Callable[[Point], Point] = _identity,
                  offset_s: float = 0.0, home: bool = True) -> list[Event]:
@@ -230,7 +228,9 @@ def route_events(instance: Instance, k: int, route: Sequence[tuple[int, int]], s
     to the machine's end node.
     """
     geo = geometry or _Geometry(None)
-    d = _machine_distance(instance, k)
+    d = instance.machine_distance(k)  # its own profile's legs where machines turn differently
+    m = instance.machines[k]
+    turn = (float(m.turning_radius), bool(m.reverse))
     ll = instance.line_length
     vv = float(instance.idle_speed[k])
     vw = float(instance.work_speed[k])
@@ -246,7 +246,7 @@ def route_events(instance: Instance, k: int, route: Sequence[tuple[int, int]], s
              site: int | None = None) -> float:
         t1 = t0 + metres / vv
         oa, ob = to_original(a), to_original(b)
-        out.append(Event(IDLE, t0, t1, oa, ob, line, site, metres, geo.leg(oa, ob)))
+        out.append(Event(IDLE, t0, t1, oa, ob, line, site, metres, geo.leg(oa, ob, turn)))
         return t1
 
     for i, (p, e) in enumerate(route):

@@ -100,8 +100,9 @@ def test_point_along_a_polyline():
 
 
 @cache
-def _yard_farm():
-    """A 2-field farm whose second machine starts and ends at a yard (a refill site) at 30 s; sprayer loads."""
+def _yard_farm(radius: float = 0.0):
+    """A 2-field farm whose second machine starts and ends at a yard (a refill site) at 30 s; sprayer loads;
+    the first machine with a turning radius ``radius``."""
     from instances.formats.farmio import instance_from_farm_dict, instance_to_farm_dict
 
     d = instance_to_farm_dict(generate_instance(fields=2, machines=3, seed=4, preset="sprayer", capacity=300.0,
@@ -109,17 +110,23 @@ def _yard_farm():
     x, y = d["fields"][0]["outline"][2]
     d["yards"] = [{"name": "barn", "point": [x + 20.0, y + 20.0], "refill": True}]
     d["machines"][1].update(start="barn", end="barn", ready_s=30.0)
+    if radius:
+        d["machines"][0]["turning_radius"] = radius
     return instance_from_farm_dict(d, "yard-farm")
 
 
-def _farm_plan(seed: int):
-    inst = _yard_farm()
+def _farm_plan(seed: int, radius: float = 0.0):
+    inst = _yard_farm(radius)
     return inst, refill_plan(inst, random_plan(np.random.default_rng(seed), inst), "time")
 
 
-@pytest.mark.parametrize("seed", range(4))
-def test_a_farm_timeline_with_a_yard_and_refills(seed):
-    inst, plan = _farm_plan(seed)
+def _turn(m) -> tuple[float, bool]:
+    return float(m.turning_radius), bool(m.reverse)
+
+
+@pytest.mark.parametrize("seed,radius", [(0, 0.0), (1, 0.0), (2, 6.0), (3, 6.0)])
+def test_a_farm_timeline_with_a_yard_and_refills(seed, radius):
+    inst, plan = _farm_plan(seed, radius)
     assert inst.capacitated and inst.n_yards == 1
     _check_against_evaluator(inst, plan)
     tl = timeline(inst, plan)
@@ -142,11 +149,11 @@ def test_a_farm_timeline_with_a_yard_and_refills(seed):
                 assert tuple(e.path[-1]) == pytest.approx(farm.entrance_xy(*e.dst))
 
 
-@pytest.mark.parametrize("seed", range(4))
-def test_where_a_stopped_machine_is_at_T_is_where_simulate_stops_it(seed):
+@pytest.mark.parametrize("seed,radius", [(0, 0.0), (1, 0.0), (2, 6.0), (3, 6.0)])
+def test_where_a_stopped_machine_is_at_T_is_where_simulate_stops_it(seed, radius):
     from instances.plotting.render import _stop_xy
 
-    inst, plan = _farm_plan(seed)
+    inst, plan = _farm_plan(seed, radius)
     tl = timeline(inst, plan)
     rng = np.random.default_rng(70 + seed)
     for T in rng.uniform(0, tl.makespan, 6):
@@ -155,7 +162,8 @@ def test_where_a_stopped_machine_is_at_T_is_where_simulate_stops_it(seed):
             done = [e.line for e in mt.events if e.kind == WORK and e.end_s <= T]
             assert done == [p for p, _ in s.done]
             if s.stop is not None:
-                assert mt.position(float(T)) == pytest.approx(_stop_xy(inst.farm, s.stop), abs=1e-6)
+                want = _stop_xy(inst.farm, s.stop, _turn(inst.machines[s.machine]))
+                assert mt.position(float(T)) == pytest.approx(want, abs=1e-6)
 
 
 def _replan(inst, plan, T, off):
@@ -167,7 +175,7 @@ def _replan(inst, plan, T, off):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_a_replan_timeline_ends_at_the_combined_times(seed):
-    inst, plan = _farm_plan(seed)
+    inst, plan = _farm_plan(seed, 6.0 if seed >= 4 else 0.0)
     rng = np.random.default_rng(30 + seed)
     T = float(rng.uniform(0.1, 0.7) * evaluate(inst, plan).makespan)
     off = [int(rng.integers(0, inst.n_machines))] if seed % 2 else []
@@ -183,7 +191,7 @@ def test_a_replan_timeline_ends_at_the_combined_times(seed):
             if snap.machines[k].stop is not None:
                 from instances.plotting.render import _stop_xy
 
-                x = _stop_xy(inst.farm, snap.machines[k].stop)
+                x = _stop_xy(inst.farm, snap.machines[k].stop, _turn(inst.machines[k]))
                 assert mt.position(T) == pytest.approx(x, abs=1e-6)
                 assert mt.position(T + 500.0) == pytest.approx(x, abs=1e-6)
         else:
