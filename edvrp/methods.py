@@ -49,6 +49,7 @@ from typing import Any, Protocol
 from instances.errors import EdvrpError
 from instances.instance import Instance
 from instances.objectives import parse_objective
+from instances.progress import current_sink
 from instances.result import Result
 from instances.solution import Solution
 from instances.stopping import Deadline, check_time_limit
@@ -212,8 +213,9 @@ def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit
     limit = check_time_limit(time_limit)
     if limit is None and m.iteration_budget(params) is None:
         limit = m.default_time_limit  # a search that never stops on its own gets its default seconds
-    deadline = Deadline(limit)
     relax = Relaxed(capacity=instance.capacitated and not m.capacity, profiles=instance.has_profiles and not m.profiles)
+    # a relaxation's values are not the instance's: its run reports no progress, its re-scored plan does
+    deadline = Deadline(limit, progress=None) if relax.capacity or relax.profiles else Deadline(limit)
     if relax.capacity or relax.profiles:
         res = _on_relaxation(m, instance, objective, params, relax, deadline=deadline, seed=seed,
                              warm_start=warm_start)
@@ -224,6 +226,9 @@ def solve(instance: Instance, objective: str, method: str = "oga", *, time_limit
                       runtime_s=res.runtime_s, bound=res.bound)
     if abs(again.value - res.value) > 1e-9 * max(1.0, abs(again.value)):
         raise AssertionError(f"{method}: reported {res.value!r} for a plan scoring {again.value!r}")
+    sink = current_sink()
+    if sink is not None and (relax.capacity or relax.profiles):
+        sink.report(again.value, None)
     return res
 
 
