@@ -6,7 +6,8 @@ Usage::
 
 Writes ``farm.png``, ``simple_plan.png``, ``oga_<objective>.png`` (OGA's plan
 for each objective), ``convergence.png`` (OGA's best value per generation) and
-``README.md`` (the markdown summary) into ``--out``; ``memetic_<objective>.png`` too. The main section runs OGA
+``README.md`` (the markdown summary) into ``--out``; ``memetic_<objective>.png`` too, and for each
+makespan plan its Gantt chart ``<name>_time_gantt.png``. The main section runs OGA
 (paper configuration) on the three objectives and certifies each plan with the
 MIP warm-started from it (:func:`edvrp.certify`, ``--time-limit``
 seconds per objective in total), giving the table of heuristic value, best
@@ -190,7 +191,9 @@ def section_certified(inst: Instance, out: Path, time_limit: float = CERTIFY_SEC
 
 
 def plan_sections(inst: Instance, out: Path, results: dict[str, Any], name: str, heading: str) -> list[str]:
-    """Per objective: the certified heuristic's plan, its table and its figure ``<name>_<objective>.png``."""
+    """Per objective: the certified heuristic's plan, its table and its figure ``<name>_<objective>.png``; a
+    makespan plan also its Gantt chart ``<name>_time_gantt.png`` (:mod:`instances.plotting.gantt`)."""
+    from instances.plotting.gantt import render_gantt
     from instances.plotting.render import render
 
     parts = []
@@ -199,7 +202,14 @@ def plan_sections(inst: Instance, out: Path, results: dict[str, Any], name: str,
         plan = r.stats.start
         render(inst, plan.solution, out / png,
                title=f"{inst.name}: {name} for {obj}, {SYMBOLS[obj]} = {_fmt(plan.value, obj)} {UNITS[obj]}")
-        parts.append(f"### {heading} for {obj}\n\n{plan_table(inst, plan.solution)}\n![{name} {obj}]({png})\n")
+        part = f"### {heading} for {obj}\n\n{plan_table(inst, plan.solution)}\n![{name} {obj}]({png})\n"
+        if obj == "time":  # the makespan plan's Gantt chart: who works, drives or refills when
+            gantt = f"{name}_time_gantt.png"
+            render_gantt(inst, plan.solution, out / gantt, title=f"{inst.name}: {name} for makespan, Gantt chart")
+            part += ("\nIts Gantt chart (one row per machine: idle legs light, lines in full colour, refill stops "
+                     "black; the makespan in red; `edvrp render FARM PLAN --gantt`):\n\n"
+                     f"![{name} time Gantt]({gantt})\n")
+        parts.append(part)
     return parts
 
 
