@@ -506,8 +506,85 @@ def drivable_distance(farm: Farm, radius: float, reverse: bool = False) -> Driva
                         continue
                     d[i, j, a, a] = d[j, i, a, a] = path.length
                     turns[(i, a, j, a)] = path
+        # transitions no single word fits: two words through a pose on the headland lane
+        for a in (0, 1):
+            for ii, i in enumerate(ids):
+                for jj in range(ii, len(ids)):
+                    j = ids[jj]
+                    if (i, a, j, a) in turns:
+                        continue
+                    path = _via_lane(farm, ids[ii:jj + 1], a, radius, reverse, inside, d[i, j, a, a])
+                    if path is not None:
+                        d[i, j, a, a] = d[j, i, a, a] = path.length
+                        turns[(i, a, j, a)] = path
     d.setflags(write=False)
     return DrivableDistance(float(radius), bool(reverse), d, turns)
+
+
+#: at most this many lines (evenly spread between the two, both included) offer a lane pose
+LANE_CANDIDATES = 3
+
+
+def lane_poses(farm: Farm, k: int, a: int, toward: float, beyond: float = 0.0) -> list[Pose]:
+    """Poses on the headland lane beside entrance a of line k: ``beyond`` plus half the headland out from
+    the entrance, heading across the lines (sign ``toward`` of the left normal of k's exit heading) or
+    along the nearest working-area edge, pointing the same way."""
+    out = exit_pose(farm, k, a)
+    h = farm.headland / 2 + beyond
+    x, y = out.x + h * math.cos(out.heading), out.y + h * math.sin(out.heading)
+    across = out.heading + (math.pi / 2 if toward >= 0 else -math.pi / 2)
+    poses = [Pose(x, y, across)]
+    area = farm.working_areas[farm.lines[k - 1].field]
+    if not area.is_empty:
+        ring = np.asarray(area.exterior.coords)
+        p = np.array([out.x, out.y])
+        seg = ring[1:] - ring[:-1]
+        t = np.clip(np.einsum("ij,ij->i", p - ring[:-1], seg) / np.maximum(np.einsum("ij,ij->i", seg, seg),
+                                                                           1e-12), 0, 1)
+        e = int(np.argmin(np.hypot(*(ring[:-1] + t[:, None] * seg - p).T)))
+        along = math.atan2(seg[e, 1], seg[e, 0])
+        if math.cos(along - across) < 0:
+            along += math.pi
+        if _angle_gap(along, across) > 1e-6:
+            poses.append(Pose(x, y, along))
+    return poses
+
+
+def _via_lane(farm: Farm, between: Sequence[int], a: int, radius: float, reverse: bool,
+              inside: Callable[[np.ndarray], bool], longest: float) -> TurnPath | None:
+    """The shortest two-word path from leaving ``between[0]`` to entering ``between[-1]`` (side a) through
+    a lane pose (:func:`lane_poses`) of one of the lines between them, each word in the passable area;
+    None unless shorter than ``longest``."""
+    i, j = between[0], between[-1]
+    start, goal = exit_pose(farm, i, a), entry_pose(farm, j, a)
+    normal = start.heading + math.pi / 2
+    lateral = (goal.x - start.x) * math.cos(normal) + (goal.y - start.y) * math.sin(normal)
+    picks = sorted({between[round(q)] for q in np.linspace(0, len(between) - 1, min(LANE_CANDIDATES,
+                                                                                      len(between)))})
+    ux, uy = math.cos(start.heading), math.sin(start.heading)
+    reach = {m: (farm.lines[m - 1].entrances[a][0] - start.x) * ux + (farm.lines[m - 1].entrances[a][1] - start.y) * uy
+             for m in between}
+    outer = max(reach.values())
+    best: TurnPath | None = None
+    for k in picks:
+        for toward in ((lateral,) if abs(lateral) > 1e-6 else (1.0, -1.0)):
+            extra = outer - reach[k]
+            vias = lane_poses(farm, k, a, toward) + (lane_poses(farm, k, a, toward, extra) if extra > 1e-6 else [])
+            for via in vias:
+                rest = math.hypot(goal.x - via.x, goal.y - via.y)
+                if math.hypot(via.x - start.x, via.y - start.y) + rest >= longest:
+                    continue
+                first = shortest_turn(start, via, radius, reverse, inside, longest - rest)
+                if first is None:
+                    continue
+                second = shortest_turn(via, goal, radius, reverse, inside, longest - first.length)
+                if second is None:
+                    continue
+                path = TurnPath(start, radius, first.segments + second.segments)
+                if (path.segments[0].gear > 0 and path.segments[-1].gear > 0 and arrives(path, goal, 1e-5)
+                        and path.length < longest):
+                    best, longest = path, path.length
+    return best
 
 
 def reversed_path(path: TurnPath) -> TurnPath:
