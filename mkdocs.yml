@@ -81,6 +81,7 @@ nav:
       - Re-planning after a breakdown: recipes/replan.md
       - The regression oracle: recipes/oracle.md
       - Tanks, hoppers and refill stops: recipes/capacity.md
+      - Turns that machines can drive: recipes/turns.md
       - The plan page and the Gantt chart: recipes/view.md
       - Task data for field terminals (ISOXML): recipes/isoxml.md
   - Reports: reports.md
