@@ -30,15 +30,18 @@ machine leaving line i heading out, entering line j heading in):
   any path turning through :math:`\pi` with curvature at most :math:`1/r`).
 
 On a farm (:func:`drivable_distance`) a transition from entrance a of line i to
-entrance b of line j is the shorter of
+entrance b of line j is the shortest of
 
 1. the *headland turn* (same field, same side, :math:`a = b`): the shortest
    Dubins or Reeds-Shepp path from the exit pose (at entrance a, heading out of
    line i) to the entry pose (at entrance b, heading into line j) among the
    candidate words whose every sampled point lies in the field's passable area
    (the field minus the open working area: the headland ring and the field
-   boundary road, :data:`INSIDE_TOL` of slack);
-2. the *road route*: out along line i's connector to the field boundary (a turn
+   boundary road, :data:`INSIDE_TOL` of slack), starting and ending forward;
+2. where no single word fits, *two words through a headland-lane pose* (:func:`lane_poses`:
+   half the headland out from one of the lines between, beyond the outermost entrance,
+   heading across the lines or along the working-area edge), each in the passable area;
+3. the *road route*: out along line i's connector to the field boundary (a turn
    out onto the road), the shortest passable-graph path to line j's connector,
    in along it (a turn in). Its length is ``c_i + g(q_i, q_j) + c_j`` (connector
    lengths c and graph distance g between the connectors' road nodes q); the
@@ -55,7 +58,7 @@ Headland width: a machine whose radius exceeds the headland width h cannot turn
 out of a line inside its field at all (even its turn onto the road needs h >= r),
 so :func:`check_headland` raises an error naming the machine and the field; with
 :math:`h \ge r` every transition whose headland turn does not fit in the passable
-area is routed via the road graph (item 2 above).
+area takes the lane (item 2) or the road graph (item 3).
 """
 
 from __future__ import annotations
@@ -483,7 +486,8 @@ def drivable_distance(farm: Farm, radius: float, reverse: bool = False) -> Driva
     """The drivable d of machines with turning radius r and reversing flag (see the module docstring).
 
     r = 0 is :meth:`Farm.distance` itself. Otherwise every transition takes the road route,
-    and a same-field, same-side transition the headland turn when it is shorter and fits.
+    and a same-field, same-side transition the headland turn (one word, else two through a lane pose)
+    when it is shorter and fits.
     """
     if radius == 0:
         return DrivableDistance(0.0, bool(reverse), farm.distance(), {})
