@@ -11,7 +11,9 @@ the leg into position j is ``D[leave_{j-1}, enter_j]`` (``D[start_k, enter_j]``
 at a machine's first position; the depot, 0, in the paper's case) and the last
 position of a machine adds ``D[leave_j, end_k]``; an empty machine idles
 :attr:`~instances.instance.Instance.empty_idle` and every machine's time starts
-at its ready time. The paper's case keeps its original, cheaper path.
+at its ready time. The paper's case keeps its original, cheaper path. With
+distance profiles machine k's legs are those of its profile's flat matrix
+(:meth:`~instances.instance.Instance.machine_flat`).
 
 On a capacitated instance a chromosome is decoded with its refill stops
 placed by the refill programme (:func:`instances.plans.refill.place_refills`
@@ -46,7 +48,7 @@ def population_objective(instance: Instance, lines: np.ndarray, ent: np.ndarray,
     which = objective_index(objective)
     if instance.capacitated:
         return capacitated_objective(instance, lines, ent, cuts, which)
-    if not instance.paper_case:
+    if not instance.paper_case or instance.has_profiles:
         return _placed_objective(instance, lines, ent, cuts, which, mach)
     P, L = lines.shape
     D = instance.flat_distance
@@ -86,13 +88,19 @@ def population_objective(instance: Instance, lines: np.ndarray, ent: np.ndarray,
 
 def _placed_objective(instance: Instance, lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, which: int,
                       mach: np.ndarray | None) -> np.ndarray:
-    """:func:`population_objective` with per-machine starts, ends, ready times and empty-route costs."""
+    """:func:`population_objective` with per-machine starts, ends, ready times, empty-route costs and
+    distance profiles (machine k's legs in profile p_k's block of the stacked flat matrices)."""
     P, L = lines.shape
     M = cuts.shape[1] + 1
     D = instance.flat_distance
     N = D.shape[0]
-    Dr = D.ravel()
     m = machine_of(cuts, L) if mach is None else mach
+    if instance.has_profiles:
+        Dr = kernels.profile_flats(instance).ravel()  # (P, 2N, 2N) contiguous: a view
+        block = np.asarray(instance.profiles, dtype=np.int64)[m] * (N * N)
+    else:
+        Dr = D.ravel()
+        block = 0
     enter = 2 * lines + ent
     leave = enter ^ 1
     prev = np.empty((P, L), dtype=np.int64)
@@ -100,8 +108,8 @@ def _placed_objective(instance: Instance, lines: np.ndarray, ent: np.ndarray, cu
     first = np.ones((P, L), dtype=bool)
     first[:, 1:] = m[:, 1:] != m[:, :-1]
     prev[first] = instance.start_flat[m[first]]
-    legs = Dr[prev * N + enter]
-    back = Dr[leave * N + instance.end_flat[m]]  # leave -> that machine's end
+    legs = Dr[block + prev * N + enter]
+    back = Dr[block + leave * N + instance.end_flat[m]]  # leave -> that machine's end
     starts, ends = bounds(cuts, L)
     nonempty = ends > starts
     cs = np.zeros((P, L + 1))
@@ -125,7 +133,7 @@ def capacitated_objective(instance: Instance, lines: np.ndarray, ent: np.ndarray
     """One objective (index ``which``) of P chromosomes on a capacitated instance, each route with its
     optimal refill stops for its order and entrances (inf where a route exceeds its machine's capacity
     at some line)."""
-    args = (instance.flat_distance, instance.line_length, instance.idle_speed, instance.work_speed,
+    args = (*kernels.profile_args(instance), instance.line_length, instance.idle_speed, instance.work_speed,
             instance.idle_fuel, instance.work_fuel, *kernels.placement(instance), *kernels.capacity_args(instance))
     return kernels.capacity_rows()(np.ascontiguousarray(lines, dtype=np.int64),
                                       np.ascontiguousarray(ent, dtype=np.int64),

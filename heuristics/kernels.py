@@ -17,9 +17,15 @@ trajectories. Functions are compiled on first use and cached on disk
 If numba is missing or ``NUMBA_DISABLE_JIT=1``, :data:`AVAILABLE` is False, OGA uses
 the numpy code, and the functions here are plain Python (same results; the
 tests call them either way).
+
+Distance profiles: the kernels take ``D`` as (P, 2N, 2N), the flat distances of
+every profile (:func:`profile_flats`), and ``prof[k]``, machine k's profile: machine
+k's legs are ``D[prof[k]]`` (P = 1 and ``prof`` zeros without profiles: the same sums).
 """
 
 from __future__ import annotations
+
+import weakref
 
 import numpy as np
 
@@ -174,10 +180,11 @@ def sorting_rows(lines, ent, cuts, line_field, line_rank, k):  # pragma: no cove
 
 
 @jit
-def greedy_rows(lines, ent, cuts, D, start):  # pragma: no cover - compiled
+def greedy_rows(lines, ent, cuts, D, prof, start):  # pragma: no cover - compiled
     """:func:`heuristics.operators.greedy_pop` row by row (plain loop, ties keep the entrance).
 
-    ``start[k]`` is machine k's flat start node (all 0 in the paper's case).
+    ``start[k]`` is machine k's flat start node (all 0 in the paper's case); machine k compares
+    the distances ``D[prof[k]]`` of its profile.
     """
     P, L = lines.shape
     C = cuts.shape[1]
@@ -193,8 +200,8 @@ def greedy_rows(lines, ent, cuts, D, start):  # pragma: no cover - compiled
             if first:
                 prev = start[c]
             x = lines[p, j]
-            d0 = D[prev, 2 * x]
-            d1 = D[prev, 2 * x + 1]
+            d0 = D[prof[c], prev, 2 * x]
+            d1 = D[prof[c], prev, 2 * x + 1]
             e = 1 if d1 < d0 else (0 if d0 < d1 else ent[p, j])
             out[p, j] = e
             prev = 2 * x + 1 - e
@@ -202,13 +209,13 @@ def greedy_rows(lines, ent, cuts, D, start):  # pragma: no cover - compiled
 
 
 @jit
-def objective_rows(lines, ent, cuts, D, length, idle_speed, work_speed, idle_fuel, work_fuel, start, end,
+def objective_rows(lines, ent, cuts, D, prof, length, idle_speed, work_speed, idle_fuel, work_fuel, start, end,
                    ready, empty, which):  # pragma: no cover - compiled
     """One objective (0 distance, 1 time, 2 fuel) of every row, as in :mod:`instances.evaluate`.
 
     ``start``, ``end`` (flat nodes), ``ready`` and ``empty`` (idle metres of an
     empty route) are per machine; zeros in the paper's case, where the sums
-    are bit for bit those without them.
+    are bit for bit those without them. Machine k drives ``D[prof[k]]``.
     """
     P, L = lines.shape
     M = cuts.shape[1] + 1
@@ -223,14 +230,15 @@ def objective_rows(lines, ent, cuts, D, length, idle_speed, work_speed, idle_fue
             if e <= s:
                 idle = empty[k]
             else:
+                Dk = D[prof[k]]
                 prev = start[k]
                 for j in range(s, e):
                     x = lines[p, j]
                     enter = 2 * x + ent[p, j]
-                    idle += D[prev, enter]
+                    idle += Dk[prev, enter]
                     work += length[x]
                     prev = enter ^ 1
-                idle += D[prev, end[k]]
+                idle += Dk[prev, end[k]]
             if which == 0:
                 total += idle
             else:
@@ -245,7 +253,7 @@ def objective_rows(lines, ent, cuts, D, length, idle_speed, work_speed, idle_fue
 
 
 @jit
-def objective_rows_cap(lines, ent, cuts, D, length, idle_speed, work_speed, idle_fuel, work_fuel, start, end,
+def objective_rows_cap(lines, ent, cuts, D, prof, length, idle_speed, work_speed, idle_fuel, work_fuel, start, end,
                        ready, empty, capacity, start_load, refill_time, demand, sites,
                        which):  # pragma: no cover - compiled
     r""":func:`objective_rows` on a capacitated instance: every route with its optimal refill stops for
@@ -255,7 +263,7 @@ def objective_rows_cap(lines, ent, cuts, D, length, idle_speed, work_speed, idle
     Machine k's route costs :math:`\alpha_k s + \beta_k n` (idle metres with the
     detours, stops) with the weights of :func:`instances.plans.refill.route_weights`;
     its time adds the ready time and the work, its fuel the work's fuel. A row
-    whose route does not fit a machine's capacity scores inf.
+    whose route does not fit a machine's capacity scores inf. Machine k drives ``D[prof[k]]``.
     """
     P, L = lines.shape
     M = cuts.shape[1] + 1
@@ -279,9 +287,10 @@ def objective_rows_cap(lines, ent, cuts, D, length, idle_speed, work_speed, idle
                 else:
                     al = idle_fuel[k] / idle_speed[k]
                     ga = 0.0
-                refill_scan(lines, p, s, e - s, True, ent, D, sites, demand, capacity[k], start_load[k], al, ga,
+                Dk = D[prof[k]]
+                refill_scan(lines, p, s, e - s, True, ent, Dk, sites, demand, capacity[k], start_load[k], al, ga,
                             start[k] // 2, W)
-                c = refill_end(lines, p, s, e - s, D, al, end[k] // 2, W)
+                c = refill_end(lines, p, s, e - s, Dk, al, end[k] // 2, W)
                 work = 0.0
                 for j in range(s, e):
                     work += length[lines[p, j]]
@@ -318,9 +327,31 @@ def compile_capacity_rows() -> float:
     lines = np.arange(1, L + 1, dtype=np.int64)[None, :]
     ent = np.zeros((1, L), dtype=np.int64)
     cuts = np.full((1, M - 1), L, dtype=np.int64)
-    objective_rows_cap(lines, ent, cuts, inst.flat_distance, inst.line_length, inst.idle_speed, inst.work_speed,
+    objective_rows_cap(lines, ent, cuts, *profile_args(inst), inst.line_length, inst.idle_speed, inst.work_speed,
                        inst.idle_fuel, inst.work_fuel, *placement(inst), *capacity_args(inst), 0)
     return time.perf_counter() - t
+
+
+_FLATS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def profile_flats(instance) -> np.ndarray:
+    """(P, 2N, 2N), read-only: :meth:`~instances.instance.Instance.profile_flat` of every profile, the kernels'
+    ``D`` (without profiles a view of :attr:`~instances.instance.Instance.flat_distance`, no copy; built once
+    per instance)."""
+    if instance.profile_distance is None:
+        return instance.flat_distance[None]
+    got = _FLATS.get(instance)
+    if got is None:
+        got = np.stack([instance.profile_flat(p) for p in range(instance.n_profiles)])
+        got.setflags(write=False)
+        _FLATS[instance] = got
+    return got
+
+
+def profile_args(instance) -> tuple[np.ndarray, np.ndarray]:
+    """(D, prof) of the kernels: :func:`profile_flats` and each machine's profile."""
+    return profile_flats(instance), np.array(instance.profiles, dtype=np.int64)
 
 
 def capacity_args(instance) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -90,6 +90,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from heuristics import kernels
 from heuristics import memetic_kernels as mk
 from heuristics.params import MemeticParams
 from instances import compiled
@@ -184,16 +185,18 @@ def load_kernels(K=mk) -> None:
     off, em, node = np.zeros(M), np.zeros(M), np.zeros((M, 3), np.int64)
     tour = np.arange(1, L + 1, dtype=np.int64)
     K.route_entrances(tour, D, 0, 0)
-    K.piece_tables(tour, D, node, np.arange(M, dtype=np.int64))  # also called from Python-free code: load it here
-    pieces, _ = K.split_types(tour, D, length, alpha, beta, off, em, node, np.array([[0, 1]], np.int64),
+    D3 = D[None]  # the kernels' (P, 2N, 2N) distances, one profile here (the same compiled types as P > 1)
+    node = np.zeros((M, 4), np.int64)
+    K.piece_tables(tour, D3, node, np.arange(M, dtype=np.int64))  # also called from Python-free code: load it here
+    pieces, _ = K.split_types(tour, D3, length, alpha, beta, off, em, node, np.array([[0, 1]], np.int64),
                               np.array([2], np.int64), True)
-    K.split_order(tour, D, length, alpha, beta, off, em, node, np.arange(M, dtype=np.int64), False)
+    K.split_order(tour, D3, length, alpha, beta, off, em, node, np.arange(M, dtype=np.int64), False)
     cap = (np.full(M, 2.0), np.zeros(M), np.zeros(M), np.r_[0.0, np.ones(L)], np.zeros(1, np.int64))
-    K.split_types_cap(tour, D, length, alpha, beta, off, em, node, *cap, np.array([[0, 1]], np.int64),
+    K.split_types_cap(tour, D3, length, alpha, beta, off, em, node, *cap, np.array([[0, 1]], np.int64),
                       np.array([2], np.int64), True)
-    K.split_order_cap(tour, D, length, alpha, beta, off, em, node, *cap, np.arange(M, dtype=np.int64), False)
+    K.split_order_cap(tour, D3, length, alpha, beta, off, em, node, *cap, np.arange(M, dtype=np.int64), False)
     K.refill_cost(tour, tour, False, D, cap[4], cap[3], 2.0, 0.0, 1.0, 0.0, 0, 0)
-    S, WS = K.new_state(L, M, D, length, alpha, beta, np.arange(-1, L, dtype=np.int64), off, em, node)
+    S, WS = K.new_state(L, M, D3, length, alpha, beta, np.arange(-1, L, dtype=np.int64), off, em, node)
     K.load_routes(pieces, tour, S)
     K.update_route(0, S)
     neigh = np.array([[-1, -1]] + [[v for v in range(1, L + 1) if v != u][:2] for u in range(1, L + 1)], np.int64)
@@ -235,9 +238,10 @@ class KernelMachines:
 
     Machine k costs ``off[k] + alpha[k] idle + beta[k] work`` (``off`` the
     ready time for the makespan, else 0); its empty route drives ``em[k]``
-    idle metres; ``node[k] = (start node, end node, type)``; ``members[t,
-    :counts[t]]`` are the machines of type t (interchangeable: equal weights,
-    offset, start and end). In the paper's case off, em and the nodes are 0.
+    idle metres; ``node[k] = (start node, end node, type, distance profile)``;
+    ``members[t, :counts[t]]`` are the machines of type t (interchangeable:
+    equal weights, offset, start, end and profile). In the paper's case off,
+    em and the nodes are 0.
     """
 
     alpha: np.ndarray
@@ -275,8 +279,8 @@ def kernel_machines(instance: Instance, objective: str) -> KernelMachines:
     off = np.array(instance.ready_s, float) if objective == "time" else np.zeros(M)
     em = np.array(instance.empty_idle, float)
     of, groups = machine_types(alpha, beta, off, em, instance.start_node, instance.end_node,
-                               *capacity_columns(instance, objective))
-    node = np.stack([instance.start_node, instance.end_node, of], axis=1).astype(np.int64)
+                               *capacity_columns(instance, objective), instance.profiles)
+    node = np.stack([instance.start_node, instance.end_node, of, instance.profiles], axis=1).astype(np.int64)
     members = np.full((len(groups), max(len(m) for m in groups)), -1, np.int64)
     for t, m in enumerate(groups):
         members[t, :len(m)] = m
@@ -334,12 +338,13 @@ class _Engine:
             qcap, used, gamma = capacity_columns(instance, objective)
             cap = dict(capacity=qcap, start_load=used, gamma=gamma, demand=np.array(instance.demand, float),
                        sites=np.array(instance.sites, np.int64))
-        self.S, self.WS = K.new_state(self.L, self.M, np.array(instance.flat_distance),
+        # (P, 2N, 2N): every profile's flat distances (a writable copy, the type the kernels are compiled for)
+        self.S, self.WS = K.new_state(self.L, self.M, np.array(kernels.profile_flats(instance)),
                                       np.array(instance.line_length), alpha, beta, instance.line_field,
                                       km.off, km.em, km.node, **cap)
         # first calls load a kernel from numba's cache (a few ms each): the one the final plan needs
         # is loaded now, so that it cannot delay the end past the deadline
-        K.route_entrances(np.zeros(0, np.int64), self.S[mk.DIST], 0, 0)
+        K.route_entrances(np.zeros(0, np.int64), self.S[mk.DIST][0], 0, 0)
         self.members, self.counts = km.members, km.counts
         states = int(np.prod(self.counts + 1))
         self.exact_split = states * len(self.counts) * (self.L + 1) ** 2 / 2 <= SPLIT_WORK
@@ -350,7 +355,7 @@ class _Engine:
         self.rank[[p for p, _ in nearest_tour(instance)]] = np.arange(self.L)
         self.educations = 0
         self.evaluations = 0
-        scale = float(np.abs(instance.flat_distance).max()) * max(float(alpha.max()), 1e-300)
+        scale = float(np.abs(self.S[mk.DIST]).max()) * max(float(alpha.max()), 1e-300)
         self.eps = EPS * max(scale, 1e-12) + 1e-12
 
     def _neighbours(self, G: int) -> np.ndarray:
@@ -469,7 +474,7 @@ class _Engine:
         D, node = self.S[mk.DIST], self.S[mk.NODE]
         routes = []
         for k, lines in enumerate(ind.routes):
-            ent, _ = self.K.route_entrances(lines, D, node[k, mk.START], node[k, mk.END])
+            ent, _ = self.K.route_entrances(lines, D[node[k, mk.PROFILE]], node[k, mk.START], node[k, mk.END])
             routes.append(tuple(zip(lines.tolist(), ent.tolist())))
         return Solution(tuple(routes))
 

@@ -16,8 +16,9 @@ State of the local search (one route per machine, route r = machine r):
 * ``seq[r, 0 .. rlen[r] + 1]``: the lines of route r with machine r's start
   and end node at the ends (the depot 0 or a yard, an index beyond the lines:
   arrays of the lines, such as ``length``, are never read there); ``rof[x]``, ``pof[x]``: route and position of line x;
-* ``V[PRE, r, i]`` (prefix): least idle from the depot through ``seq[r, 1..i]``
-  with line ``seq[r, i]`` driven in direction 0 / 1 (an entry per direction);
+* ``V[p, PRE, r, i]`` (prefix): least idle from the depot through ``seq[r, 1..i]``
+  with line ``seq[r, i]`` driven in direction 0 / 1 (an entry per direction), on
+  distance profile p (below, ``V`` is one profile's ``V[p]``);
   ``V[SUF, r, i]`` (suffix): least idle from line ``seq[r, i]`` in direction e
   through the rest of the route back to the depot; ``V[RSUF, r, i]`` (reversed
   suffix): from the depot through ``seq[r, n..i]`` (the route driven
@@ -26,9 +27,20 @@ State of the local search (one route per machine, route r = machine r):
 * ``wcum[r, i]``: work length of ``seq[r, 1..i]``; ``rc[r] = (idle, work, cost)``;
 * ``dirs[r, i]``: the optimal direction of ``seq[r, i]`` in its route;
   ``fcum[r, i]`` / ``rcum[r, i]``: idle of the legs up to position i with
-  those directions, driven forwards / backwards (all lines flipped);
+  those directions, driven forwards / backwards (all lines flipped), per profile;
 * ``bst[r, i]``, ``ben[r, i]``: first and last position of the run of lines
   of one field (``lf``, the instance's ``line_field``) around position i.
+
+**Distance profiles.** Machine r drives the flat distances ``D[p]`` of its
+profile p = ``node[r, PROFILE]`` (``S[DIST]`` is (P, 2N, 2N); P = 1 without
+profiles). Route r's cost, idle and directions are on its own profile; its
+vectors and ``fcum``/``rcum`` are kept on every profile, so a piece of route
+r1 placed in route r2 is scored on r2's profile in O(1) as before: every
+move's new route is scored with ``V[p]`` and ``D[p]`` of the machine that
+drives it. Two machines exchange routes only within one profile in a move
+(:func:`decide`), and across profiles by :func:`swap_machines` (each route's
+head vector on the other profile). With P profiles a route rebuild costs P
+times the vectors; a move costs the same.
 
 On a capacitated state (``S[CAPON]``) ``rc[r, COST]`` is route r's cost with
 its optimal refill stops (:func:`cap_cost`, the refill programme
@@ -102,8 +114,8 @@ EXACT_LEN = 8
 PRE, SUF, RSUF, RPRE = 0, 1, 2, 3
 #: ``rc[r, :]``: route r's idle metres, work metres and cost.
 IDLE, WORK, COST = 0, 1, 2
-#: ``node[k, :]``: machine k's start node, end node and type.
-START, END, TYPE = 0, 1, 2
+#: ``node[k, :]``: machine k's start node, end node, type and distance profile.
+START, END, TYPE, PROFILE = 0, 1, 2, 3
 #: ``counter``: move evaluations (the budget of :func:`local_search`) and score mismatches
 #: (:func:`apply_move`; always 0 unless the move scoring has a bug).
 EVALUATIONS, MISMATCHES = 0, 1
@@ -125,24 +137,24 @@ SEQ = 0          #: (M, L+2) int: route r's lines at 1..rlen[r], machine r's sta
 RLEN = 1         #: (M,) int: lines of each route
 ROF = 2          #: (L+1,) int: route of line x
 POF = 3          #: (L+1,) int: position of line x in its route
-VEC = 4          #: (4, M, L+2, 2): the head and tail vectors ``V[PRE | SUF | RSUF | RPRE, r, i, e]``
+VEC = 4          #: (P, 4, M, L+2, 2): the head and tail vectors ``V[p, PRE | SUF | RSUF | RPRE, r, i, e]``
 WCUM = 5         #: (M, L+2): work metres of seq[r, 1..i]
 RC = 6           #: (M, 3): ``rc[r, IDLE | WORK | COST]``
-DIST = 7         #: flat idle distances ``D`` (the instance's ``flat_distance``)
+DIST = 7         #: (P, 2N, 2N) flat idle distances ``D[p]`` of each profile (``Instance.profile_flat``)
 LENGTH = 8       #: (L+1,) line lengths
 ALPHA = 9        #: (M,) cost per idle metre
 BETA = 10        #: (M,) cost per work metre
 BUF = 11         #: (2, L+2) int: the two new routes of a move being applied
 COUNTER = 12     #: (2,) int: ``counter[EVALUATIONS | MISMATCHES]``
 DIRS = 13        #: (M, L+2) int: optimal direction of seq[r, i]
-FCUM = 14        #: (M, L+2): idle of the legs up to position i with those directions, forwards
-RCUM = 15        #: (M, L+2): the same driven backwards
+FCUM = 14        #: (P, M, L+2): idle on profile p of the legs up to position i with those directions, forwards
+RCUM = 15        #: (P, M, L+2): the same driven backwards
 BST = 16         #: (M, L+2) int: first position of the field block around position i
 BEN = 17         #: (M, L+2) int: last position of that block
 LINE_FIELD = 18  #: (L+1,) int: field of each line ``lf`` (the instance's ``line_field``)
 OFF = 19         #: (M,) fixed cost of each machine (its ready time for the makespan, else 0)
 EM = 20          #: (M,) idle metres of each machine's empty route
-NODE = 21        #: (M, 3) int: ``node[k, START | END | TYPE]``
+NODE = 21        #: (M, 4) int: ``node[k, START | END | TYPE | PROFILE]``
 CAPON = 22       #: (1,) int: 1 on a capacitated instance (route costs with their optimal refill stops)
 QCAP = 23        #: (M,) capacity Q_k (inf: unlimited)
 USED = 24        #: (M,) capacity already used at the start u_k
@@ -364,7 +376,8 @@ def refill_cost(lines, ent, fixed, D, sites, demand, cap, used, al, ga, sn, en):
 def refill_tables(tour, D, node, alpha, qcap, used, gamma, demand, sites, firsts):  # pragma: no cover
     """Capacitated piece tables: ``tables[which[t], a, b]`` = least alpha idle + gamma stops of the piece
     tour[a:b] for machine ``firsts[t]`` (its refill stops and entrances optimal; one table per distinct
-    start, end, capacity, start load and weights; diagonal 0: an empty piece is priced by the split)."""
+    start, end, profile, capacity, start load and weights; ``D`` is (P, 2N, 2N), machine k drives
+    ``D[node[k, PROFILE]]``; diagonal 0: an empty piece is priced by the split)."""
     n = tour.size
     K = firsts.size
     which = np.zeros(K, np.int64)
@@ -376,7 +389,8 @@ def refill_tables(tour, D, node, alpha, qcap, used, gamma, demand, sites, firsts
         for t2 in range(t):
             k2 = firsts[t2]
             if (node[k2, START] == node[k, START] and node[k2, END] == node[k, END] and qcap[k2] == qcap[k]
-                    and used[k2] == used[k] and alpha[k2] == alpha[k] and gamma[k2] == gamma[k]):
+                    and used[k2] == used[k] and alpha[k2] == alpha[k] and gamma[k2] == gamma[k]
+                    and node[k2, PROFILE] == node[k, PROFILE]):
                 which[t] = which[t2]
                 break
         if which[t] < 0:
@@ -390,11 +404,12 @@ def refill_tables(tour, D, node, alpha, qcap, used, gamma, demand, sites, firsts
         k = firsts[own[q]]
         for a in range(n + 1):
             tables[q, a, a] = 0.0
+        Dk = D[node[k, PROFILE]]
         for a in range(n):
-            refill_scan(rows, 0, a, n - a, False, rows, D, sites, demand, qcap[k], used[k], alpha[k], gamma[k],
+            refill_scan(rows, 0, a, n - a, False, rows, Dk, sites, demand, qcap[k], used[k], alpha[k], gamma[k],
                         node[k, START], W)
             for j in range(1, n - a + 1):
-                tables[q, a, a + j] = refill_end(rows, 0, a, j, D, alpha[k], node[k, END], W)
+                tables[q, a, a + j] = refill_end(rows, 0, a, j, Dk, alpha[k], node[k, END], W)
     return tables, which
 
 
@@ -437,8 +452,9 @@ def piece_idle_table(tour, D, sn, en):  # pragma: no cover - compiled
 
 @_jit
 def piece_tables(tour, D, node, firsts):  # pragma: no cover - compiled
-    """Piece idle tables for the machines ``firsts`` (one per distinct (start, end) place, shared):
-    the tables and, per entry of ``firsts``, the index of its table."""
+    """Piece idle tables for the machines ``firsts`` (one per distinct (start, end, profile), shared; ``D``
+    is (P, 2N, 2N), machine k drives ``D[node[k, PROFILE]]``): the tables and, per entry of ``firsts``, the
+    index of its table."""
     n = tour.size
     K = firsts.size
     which = np.zeros(K, np.int64)
@@ -449,7 +465,8 @@ def piece_tables(tour, D, node, firsts):  # pragma: no cover - compiled
         which[t] = -1
         for t2 in range(t):
             k2 = firsts[t2]
-            if node[k2, START] == node[k, START] and node[k2, END] == node[k, END]:
+            if (node[k2, START] == node[k, START] and node[k2, END] == node[k, END]
+                    and node[k2, PROFILE] == node[k, PROFILE]):
                 which[t] = which[t2]
                 break
         if which[t] < 0:
@@ -459,7 +476,7 @@ def piece_tables(tour, D, node, firsts):  # pragma: no cover - compiled
     tables = np.empty((P, n + 1, n + 1))
     for q in range(P):
         k = firsts[own[q]]
-        tables[q] = piece_idle_table(tour, D, node[k, START], node[k, END])
+        tables[q] = piece_idle_table(tour, D[node[k, PROFILE]], node[k, START], node[k, END])
     return tables, which
 
 
@@ -468,7 +485,8 @@ def split_types(tour, D, length, alpha, beta, off, em, node, members, counts, is
     """Twin of the exact type-count DP of :func:`instances.plans.split.optimal_split`.
 
     ``members[t, :counts[t]]`` are the machines of type t (interchangeable:
-    equal weights, offset, start and end). Machine k's cost of a piece is
+    equal weights, offset, start, end and profile; ``D`` is (P, 2N, 2N) and
+    machine k drives ``D[node[k, PROFILE]]``). Machine k's cost of a piece is
     ``off[k] + alpha[k] idle + beta[k] work`` (``off``: the ready time for the
     makespan), of an empty piece ``off[k] + alpha[k] em[k]``.
     Returns ``pieces`` (M, 2): machine k serves tour[pieces[k, 0]:pieces[k, 1]]
@@ -615,54 +633,30 @@ def split_order_tables(tour, tables, which, scale, length, alpha, beta, off, em,
 # --------------------------------------------------------------------------- route state
 @_hot
 def update_route(r, S):  # pragma: no cover - compiled
-    """Recompute route r's vectors, directions, work, cost and line positions after its sequence changed."""
-    seq, rlen, rof, pof, V, wcum, rc = S[SEQ], S[RLEN], S[ROF], S[POF], S[VEC], S[WCUM], S[RC]
-    D, length, alpha, beta = S[DIST], S[LENGTH], S[ALPHA], S[BETA]
-    dirs, fcum, rcum, bst, ben, lf = S[DIRS], S[FCUM], S[RCUM], S[BST], S[BEN], S[LINE_FIELD]
+    """Recompute route r's vectors (on every profile), directions, work, cost and line positions after its
+    sequence changed. Its cost, idle and directions are those of machine r's own profile; the vectors and
+    ``fcum``/``rcum`` of profile q price its pieces inside a route of a machine of profile q."""
+    seq, rlen, rof, pof, V5, wcum, rc = S[SEQ], S[RLEN], S[ROF], S[POF], S[VEC], S[WCUM], S[RC]
+    D3, length, alpha, beta = S[DIST], S[LENGTH], S[ALPHA], S[BETA]
+    dirs, fcum3, rcum3, bst, ben, lf = S[DIRS], S[FCUM], S[RCUM], S[BST], S[BEN], S[LINE_FIELD]
     off, em, node = S[OFF], S[EM], S[NODE]
     n = rlen[r]
     seq[r, 0] = node[r, START]
     seq[r, n + 1] = node[r, END]
-    V[PRE, r, 0, 0] = 0.0
-    V[PRE, r, 0, 1] = 0.0
     wcum[r, 0] = 0.0
     for i in range(1, n + 2):
-        u = seq[r, i - 1]
         v = seq[r, i]
-        h0, h1 = ext(V[PRE, r, i - 1, 0], V[PRE, r, i - 1, 1], u, v, D)
-        V[PRE, r, i, 0] = h0
-        V[PRE, r, i, 1] = h1
         if i <= n:
             wcum[r, i] = wcum[r, i - 1] + length[v]
             rof[v] = r
             pof[v] = i
         else:  # the end node (the depot or a yard, index beyond length's L + 1 entries) has no work
             wcum[r, i] = wcum[r, i - 1]
-    V[SUF, r, n + 1, 0] = 0.0
-    V[SUF, r, n + 1, 1] = 0.0
-    for i in range(n, -1, -1):
-        u = seq[r, i]
-        v = seq[r, i + 1]
-        for x in range(2):
-            o = 2 * u + 1 - x
-            V[SUF, r, i, x] = min(D[o, 2 * v] + V[SUF, r, i + 1, 0], D[o, 2 * v + 1] + V[SUF, r, i + 1, 1])
-    # reversed: driven from the depot through seq[n], .., seq[1]
-    V[RSUF, r, n + 1, 0] = 0.0
-    V[RSUF, r, n + 1, 1] = 0.0
-    for i in range(n, -1, -1):
-        u = seq[r, i + 1]
-        v = seq[r, i]
-        h0, h1 = ext(V[RSUF, r, i + 1, 0], V[RSUF, r, i + 1, 1], u, v, D)
-        V[RSUF, r, i, 0] = h0
-        V[RSUF, r, i, 1] = h1
-    V[RPRE, r, 0, 0] = 0.0
-    V[RPRE, r, 0, 1] = 0.0
-    for i in range(1, n + 2):
-        u = seq[r, i]
-        v = seq[r, i - 1]
-        for x in range(2):
-            o = 2 * u + 1 - x
-            V[RPRE, r, i, x] = min(D[o, 2 * v] + V[RPRE, r, i - 1, 0], D[o, 2 * v + 1] + V[RPRE, r, i - 1, 1])
+    for q in range(D3.shape[0]):
+        route_vectors(r, n, seq, V5[q], D3[q])
+    p = node[r, PROFILE]
+    V = V5[p]
+    D = D3[p]
     if n == 0:
         rc[r, IDLE] = em[r]
         rc[r, WORK] = 0.0
@@ -688,15 +682,19 @@ def update_route(r, S):  # pragma: no cover - compiled
         dirs[r, i - 1] = 1 if a1 < V[PRE, r, i - 1, 0] + D[2 * u + 1, 2 * v + y] else 0
     dirs[r, 0] = 0
     dirs[r, n + 1] = 0
-    fcum[r, 0] = 0.0
-    rcum[r, 0] = 0.0
-    rcum[r, 1] = 0.0
-    for i in range(1, n + 2):
-        u = seq[r, i - 1]
-        v = seq[r, i]
-        fcum[r, i] = fcum[r, i - 1] + D[2 * u + 1 - dirs[r, i - 1], 2 * v + dirs[r, i]]
-        if 2 <= i <= n:
-            rcum[r, i] = rcum[r, i - 1] + D[2 * v + dirs[r, i], 2 * u + 1 - dirs[r, i - 1]]
+    for q in range(D3.shape[0]):
+        Dq = D3[q]
+        fcum = fcum3[q]
+        rcum = rcum3[q]
+        fcum[r, 0] = 0.0
+        rcum[r, 0] = 0.0
+        rcum[r, 1] = 0.0
+        for i in range(1, n + 2):
+            u = seq[r, i - 1]
+            v = seq[r, i]
+            fcum[r, i] = fcum[r, i - 1] + Dq[2 * u + 1 - dirs[r, i - 1], 2 * v + dirs[r, i]]
+            if 2 <= i <= n:
+                rcum[r, i] = rcum[r, i - 1] + Dq[2 * v + dirs[r, i], 2 * u + 1 - dirs[r, i - 1]]
     # runs of consecutive lines of one field (blocks)
     i = 1
     while i <= n:
@@ -707,6 +705,44 @@ def update_route(r, S):  # pragma: no cover - compiled
             bst[r, p] = i
             ben[r, p] = j
         i = j + 1
+
+
+@_inline
+def route_vectors(r, n, seq, V, D):  # pragma: no cover - compiled
+    """Route r's four head and tail vectors ``V[PRE | SUF | RSUF | RPRE, r]`` on one profile's ``D``."""
+    V[PRE, r, 0, 0] = 0.0
+    V[PRE, r, 0, 1] = 0.0
+    for i in range(1, n + 2):
+        u = seq[r, i - 1]
+        v = seq[r, i]
+        h0, h1 = ext(V[PRE, r, i - 1, 0], V[PRE, r, i - 1, 1], u, v, D)
+        V[PRE, r, i, 0] = h0
+        V[PRE, r, i, 1] = h1
+    V[SUF, r, n + 1, 0] = 0.0
+    V[SUF, r, n + 1, 1] = 0.0
+    for i in range(n, -1, -1):
+        u = seq[r, i]
+        v = seq[r, i + 1]
+        for x in range(2):
+            o = 2 * u + 1 - x
+            V[SUF, r, i, x] = min(D[o, 2 * v] + V[SUF, r, i + 1, 0], D[o, 2 * v + 1] + V[SUF, r, i + 1, 1])
+    # reversed: driven from the depot through seq[n], .., seq[1]
+    V[RSUF, r, n + 1, 0] = 0.0
+    V[RSUF, r, n + 1, 1] = 0.0
+    for i in range(n, -1, -1):
+        u = seq[r, i + 1]
+        v = seq[r, i]
+        h0, h1 = ext(V[RSUF, r, i + 1, 0], V[RSUF, r, i + 1, 1], u, v, D)
+        V[RSUF, r, i, 0] = h0
+        V[RSUF, r, i, 1] = h1
+    V[RPRE, r, 0, 0] = 0.0
+    V[RPRE, r, 0, 1] = 0.0
+    for i in range(1, n + 2):
+        u = seq[r, i]
+        v = seq[r, i - 1]
+        for x in range(2):
+            o = 2 * u + 1 - x
+            V[RPRE, r, i, x] = min(D[o, 2 * v] + V[RPRE, r, i - 1, 0], D[o, 2 * v + 1] + V[RPRE, r, i - 1, 1])
 
 
 @_hot
@@ -796,14 +832,14 @@ def accept(c1, c2, old, cur, oth, is_max, eps):  # pragma: no cover - compiled
 @_inline
 def decide(ia, wa, na, ib, wb, nb, r1, r2, S, old, cur, oth, is_max, eps):  # pragma: no cover
     """New route a (idle, work, lines) for machine r1 and b for r2, or the other way round (only
-    between machines of one start and end, where the routes' idle stays the same).
+    between machines of one start, end and distance profile, where the routes' idle stays the same).
 
     Returns (-1 reject | 0 accept | 1 accept with the machines exchanged, cost of r1, cost of r2).
     """
     c1 = rcost(S, r1, ia, wa, na)
     c2 = rcost(S, r2, ib, wb, nb)
     ok0 = accept(c1, c2, old, cur, oth, is_max, eps)
-    if same_type(S, r1, r2) or not same_place(S, r1, r2):
+    if same_type(S, r1, r2) or not same_place(S, r1, r2) or S[NODE][r1, PROFILE] != S[NODE][r2, PROFILE]:
         return (0 if ok0 else -1), c1, c2
     f1 = rcost(S, r1, ib, wb, nb)
     f2 = rcost(S, r2, ia, wa, na)
@@ -953,7 +989,8 @@ def cap_cost(rows, row, n, k, S):  # pragma: no cover - compiled
     ``off[k]`` + the refill programme (alpha idle + gamma stops, :func:`refill_scan`) + beta work."""
     if n == 0:
         return S[OFF][k] + S[ALPHA][k] * S[EM][k]
-    length, node, W, D = S[LENGTH], S[NODE], S[DPW], S[DIST]
+    length, node, W = S[LENGTH], S[NODE], S[DPW]
+    D = S[DIST][node[k, PROFILE]]
     work = 0.0
     for p in range(1, n + 1):
         work += length[rows[row, p]]
@@ -1055,20 +1092,23 @@ def stage(S, WS, nr, flip, pred1, pred2, bound, old, cur, oth, is_max, eps):  # 
 @_inline
 def try_relocate(r1, s, e, r2, g, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
     """Move positions s..e of route r1 (either orientation) to another route r2 after its position g."""
-    seq, rlen, V, wcum, rc, D, counter = S[SEQ], S[RLEN], S[VEC], S[WCUM], S[RC], S[DIST], S[COUNTER]
-    dirs, fcum, rcum = S[DIRS], S[FCUM], S[RCUM]
+    seq, rlen, wcum, rc, counter = S[SEQ], S[RLEN], S[WCUM], S[RC], S[COUNTER]
+    p1 = S[NODE][r1, PROFILE]
+    p2 = S[NODE][r2, PROFILE]
+    V1, D1, V2, D2 = S[VEC][p1], S[DIST][p1], S[VEC][p2], S[DIST][p2]  # each new route on its machine's d
+    dirs, fcum, rcum = S[DIRS], S[FCUM][p2], S[RCUM][p2]
     n1 = rlen[r1]
     n2 = rlen[r2]
     k = e - s + 1
-    i1 = removal_idle(r1, s, e, seq, rlen, V, D)
+    i1 = removal_idle(r1, s, e, seq, rlen, V1, D1)
     wc = wcum[r1, e] - wcum[r1, s - 1]
     bi = INF
     brev = 0
     bound = 0
     for rev in range(2 if k > 1 else 1):
-        h0, h1, h, bd, steps = mid_ext(V[PRE, r2, g, 0], V[PRE, r2, g, 1], seq[r2, g], r1, s, e, rev, seq, dirs,
-                                       fcum, rcum, D)
-        x = join(h0, h1, h, V[SUF, r2, g + 1, 0], V[SUF, r2, g + 1, 1], seq[r2, g + 1], D)
+        h0, h1, h, bd, steps = mid_ext(V2[PRE, r2, g, 0], V2[PRE, r2, g, 1], seq[r2, g], r1, s, e, rev, seq, dirs,
+                                       fcum, rcum, D2)
+        x = join(h0, h1, h, V2[SUF, r2, g + 1, 0], V2[SUF, r2, g + 1, 1], seq[r2, g + 1], D2)
         counter[EVALUATIONS] += steps
         if x < bi:
             bi = x
@@ -1094,7 +1134,10 @@ def try_relocate(r1, s, e, r2, g, cur, oth, S, WS, eps, is_max):  # pragma: no c
 @_inline
 def try_swap(r1, s1, e1, r2, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
     """Exchange positions s1..e1 of r1 with positions s2..e2 of another route r2, each in its better orientation."""
-    seq, rlen, V, wcum, rc, D, counter = S[SEQ], S[RLEN], S[VEC], S[WCUM], S[RC], S[DIST], S[COUNTER]
+    seq, rlen, wcum, rc, counter = S[SEQ], S[RLEN], S[WCUM], S[RC], S[COUNTER]
+    p1 = S[NODE][r1, PROFILE]
+    p2 = S[NODE][r2, PROFILE]
+    V1, D1, V2, D2 = S[VEC][p1], S[DIST][p1], S[VEC][p2], S[DIST][p2]
     n1 = rlen[r1]
     n2 = rlen[r2]
     k1 = e1 - s1 + 1
@@ -1104,8 +1147,9 @@ def try_swap(r1, s1, e1, r2, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: n
     ia = INF
     ra = 0
     for rev in range(2 if k2 > 1 else 1):
-        h0, h1, h = chain_ext(V[PRE, r1, s1 - 1, 0], V[PRE, r1, s1 - 1, 1], seq[r1, s1 - 1], seq, r2, s2, e2, rev, D)
-        x = join(h0, h1, h, V[SUF, r1, e1 + 1, 0], V[SUF, r1, e1 + 1, 1], seq[r1, e1 + 1], D)
+        h0, h1, h = chain_ext(V1[PRE, r1, s1 - 1, 0], V1[PRE, r1, s1 - 1, 1], seq[r1, s1 - 1], seq, r2, s2, e2, rev,
+                              D1)
+        x = join(h0, h1, h, V1[SUF, r1, e1 + 1, 0], V1[SUF, r1, e1 + 1, 1], seq[r1, e1 + 1], D1)
         counter[EVALUATIONS] += 1
         if x < ia:
             ia = x
@@ -1113,8 +1157,9 @@ def try_swap(r1, s1, e1, r2, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: n
     ib = INF
     rb = 0
     for rev in range(2 if k1 > 1 else 1):
-        h0, h1, h = chain_ext(V[PRE, r2, s2 - 1, 0], V[PRE, r2, s2 - 1, 1], seq[r2, s2 - 1], seq, r1, s1, e1, rev, D)
-        x = join(h0, h1, h, V[SUF, r2, e2 + 1, 0], V[SUF, r2, e2 + 1, 1], seq[r2, e2 + 1], D)
+        h0, h1, h = chain_ext(V2[PRE, r2, s2 - 1, 0], V2[PRE, r2, s2 - 1, 1], seq[r2, s2 - 1], seq, r1, s1, e1, rev,
+                              D2)
+        x = join(h0, h1, h, V2[SUF, r2, e2 + 1, 0], V2[SUF, r2, e2 + 1, 1], seq[r2, e2 + 1], D2)
         counter[EVALUATIONS] += 1
         if x < ib:
             ib = x
@@ -1140,8 +1185,9 @@ def try_swap(r1, s1, e1, r2, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: n
 @_inline
 def try_move_intra(r, s, e, g, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
     """Move positions s..e of route r (either orientation) to after its position g (g outside s-1..e)."""
-    seq, rlen, V, rc, D, alpha, beta, counter = S[SEQ], S[RLEN], S[VEC], S[RC], S[DIST], S[ALPHA], S[BETA], S[COUNTER]
-    dirs, fcum, rcum = S[DIRS], S[FCUM], S[RCUM]
+    seq, rlen, rc, alpha, beta, counter = S[SEQ], S[RLEN], S[RC], S[ALPHA], S[BETA], S[COUNTER]
+    p = S[NODE][r, PROFILE]
+    V, D, dirs, fcum, rcum = S[VEC][p], S[DIST][p], S[DIRS], S[FCUM][p], S[RCUM][p]
     n = rlen[r]
     bi = INF
     brev = 0
@@ -1184,8 +1230,9 @@ def try_move_intra(r, s, e, g, cur, oth, S, WS, eps, is_max):  # pragma: no cove
 @_inline
 def try_swap_intra(r, s1, e1, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
     """Exchange positions s1..e1 and s2..e2 (e1 < s2) of route r, each in its better orientation."""
-    seq, rlen, V, rc, D, alpha, beta, counter = S[SEQ], S[RLEN], S[VEC], S[RC], S[DIST], S[ALPHA], S[BETA], S[COUNTER]
-    dirs, fcum, rcum = S[DIRS], S[FCUM], S[RCUM]
+    seq, rlen, rc, alpha, beta, counter = S[SEQ], S[RLEN], S[RC], S[ALPHA], S[BETA], S[COUNTER]
+    p = S[NODE][r, PROFILE]
+    V, D, dirs, fcum, rcum = S[VEC][p], S[DIST][p], S[DIRS], S[FCUM][p], S[RCUM][p]
     n = rlen[r]
     bi = INF
     ba = 0
@@ -1221,8 +1268,9 @@ def try_swap_intra(r, s1, e1, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: 
 @_inline
 def try_reverse(r, a, b, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
     """2-opt inside route r: drive positions a..b in reverse order."""
-    seq, rlen, V, rc, D, alpha, beta, counter = S[SEQ], S[RLEN], S[VEC], S[RC], S[DIST], S[ALPHA], S[BETA], S[COUNTER]
-    dirs, fcum, rcum = S[DIRS], S[FCUM], S[RCUM]
+    seq, rlen, rc, alpha, beta, counter = S[SEQ], S[RLEN], S[RC], S[ALPHA], S[BETA], S[COUNTER]
+    p = S[NODE][r, PROFILE]
+    V, D, dirs, fcum, rcum = S[VEC][p], S[DIST][p], S[DIRS], S[FCUM][p], S[RCUM][p]
     h0, h1, h, bound, steps = mid_ext(V[PRE, r, a - 1, 0], V[PRE, r, a - 1, 1], seq[r, a - 1], r, a, b, 1, seq, dirs,
                                       fcum, rcum, D)
     x = join(h0, h1, h, V[SUF, r, b + 1, 0], V[SUF, r, b + 1, 1], seq[r, b + 1], D)
@@ -1277,9 +1325,10 @@ def segments_at(u, k, which, S):  # pragma: no cover - compiled
 
 @_hot
 def moves_inter(u, v, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
-    """Moves between line u and line v of another route."""
-    seq, rlen, rof, pof, V, wcum, rc = S[SEQ], S[RLEN], S[ROF], S[POF], S[VEC], S[WCUM], S[RC]
-    D, counter = S[DIST], S[COUNTER]
+    """Moves between line u and line v of another route (each new route on its machine's profile: the
+    vectors of route r1's pieces on r2's profile and the other way round)."""
+    seq, rlen, rof, pof, wcum, rc = S[SEQ], S[RLEN], S[ROF], S[POF], S[WCUM], S[RC]
+    counter = S[COUNTER]
     r1 = rof[u]
     i = pof[u]
     r2 = rof[v]
@@ -1313,41 +1362,46 @@ def moves_inter(u, v, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compi
     ends = node[r1, END] == node[r2, END]  # kinds 0, 1 keep each route's start and swap its end
     # kinds 2, 3 drive parts backwards: the four ends must be one node
     one = ends and node[r1, START] == node[r2, START] and node[r1, START] == node[r1, END]
+    p1 = node[r1, PROFILE]
+    p2 = node[r2, PROFILE]
+    V1, D1, V2, D2 = S[VEC][p1], S[DIST][p1], S[VEC][p2], S[DIST][p2]  # route a is r1's, route b r2's
     for kind in range(4):
         if not (ends if kind < 2 else one):
             continue
         if kind == 0:  # A u v E / C B
-            ia = join(V[PRE, r1, i, 0], V[PRE, r1, i, 1], seq[r1, i], V[SUF, r2, j, 0], V[SUF, r2, j, 1], seq[r2, j], D)
+            ia = join(V1[PRE, r1, i, 0], V1[PRE, r1, i, 1], seq[r1, i], V1[SUF, r2, j, 0], V1[SUF, r2, j, 1],
+                      seq[r2, j], D1)
             wa = wcum[r1, i] + W2 - wcum[r2, j - 1]
             na = i + n2 - j + 1
-            ib = join(V[PRE, r2, j - 1, 0], V[PRE, r2, j - 1, 1], seq[r2, j - 1],
-                      V[SUF, r1, i + 1, 0], V[SUF, r1, i + 1, 1], seq[r1, i + 1], D)
+            ib = join(V2[PRE, r2, j - 1, 0], V2[PRE, r2, j - 1, 1], seq[r2, j - 1],
+                      V2[SUF, r1, i + 1, 0], V2[SUF, r1, i + 1, 1], seq[r1, i + 1], D2)
             wb = wcum[r2, j - 1] + W1 - wcum[r1, i]
             nb = j - 1 + n1 - i
         elif kind == 1:  # A E / C v u B
-            ia = join(V[PRE, r1, i - 1, 0], V[PRE, r1, i - 1, 1], seq[r1, i - 1],
-                      V[SUF, r2, j + 1, 0], V[SUF, r2, j + 1, 1], seq[r2, j + 1], D)
+            ia = join(V1[PRE, r1, i - 1, 0], V1[PRE, r1, i - 1, 1], seq[r1, i - 1],
+                      V1[SUF, r2, j + 1, 0], V1[SUF, r2, j + 1, 1], seq[r2, j + 1], D1)
             wa = wcum[r1, i - 1] + W2 - wcum[r2, j]
             na = i - 1 + n2 - j
-            ib = join(V[PRE, r2, j, 0], V[PRE, r2, j, 1], seq[r2, j], V[SUF, r1, i, 0], V[SUF, r1, i, 1], seq[r1, i], D)
+            ib = join(V2[PRE, r2, j, 0], V2[PRE, r2, j, 1], seq[r2, j], V2[SUF, r1, i, 0], V2[SUF, r1, i, 1],
+                      seq[r1, i], D2)
             wb = wcum[r2, j] + W1 - wcum[r1, i - 1]
             nb = j + n1 - i + 1
         elif kind == 2:  # A u v C^R / B^R E
-            ia = join(V[PRE, r1, i, 0], V[PRE, r1, i, 1], seq[r1, i],
-                      V[RPRE, r2, j, 0], V[RPRE, r2, j, 1], seq[r2, j], D)
+            ia = join(V1[PRE, r1, i, 0], V1[PRE, r1, i, 1], seq[r1, i],
+                      V1[RPRE, r2, j, 0], V1[RPRE, r2, j, 1], seq[r2, j], D1)
             wa = wcum[r1, i] + wcum[r2, j]
             na = i + j
-            ib = join(V[RSUF, r1, i + 1, 0], V[RSUF, r1, i + 1, 1], seq[r1, i + 1],
-                      V[SUF, r2, j + 1, 0], V[SUF, r2, j + 1, 1], seq[r2, j + 1], D)
+            ib = join(V2[RSUF, r1, i + 1, 0], V2[RSUF, r1, i + 1, 1], seq[r1, i + 1],
+                      V2[SUF, r2, j + 1, 0], V2[SUF, r2, j + 1, 1], seq[r2, j + 1], D2)
             wb = W1 - wcum[r1, i] + W2 - wcum[r2, j]
             nb = n1 - i + n2 - j
         else:  # E^R v u B / A C^R
-            ia = join(V[RSUF, r2, j, 0], V[RSUF, r2, j, 1], seq[r2, j],
-                      V[SUF, r1, i, 0], V[SUF, r1, i, 1], seq[r1, i], D)
+            ia = join(V1[RSUF, r2, j, 0], V1[RSUF, r2, j, 1], seq[r2, j],
+                      V1[SUF, r1, i, 0], V1[SUF, r1, i, 1], seq[r1, i], D1)
             wa = W2 - wcum[r2, j - 1] + W1 - wcum[r1, i - 1]
             na = n2 - j + 1 + n1 - i + 1
-            ib = join(V[PRE, r1, i - 1, 0], V[PRE, r1, i - 1, 1], seq[r1, i - 1],
-                      V[RPRE, r2, j - 1, 0], V[RPRE, r2, j - 1, 1], seq[r2, j - 1], D)
+            ib = join(V2[PRE, r1, i - 1, 0], V2[PRE, r1, i - 1, 1], seq[r1, i - 1],
+                      V2[RPRE, r2, j - 1, 0], V2[RPRE, r2, j - 1, 1], seq[r2, j - 1], D2)
             wb = wcum[r1, i - 1] + wcum[r2, j - 1]
             nb = i - 1 + j - 1
         counter[EVALUATIONS] += 2
@@ -1444,8 +1498,8 @@ def outside_max(rc, r1, r2):  # pragma: no cover - compiled
 @_hot
 def moves_empty(u, S, WS, eps, is_max):  # pragma: no cover - compiled
     """Chains and field blocks at u to an idle machine, and the end of u's route after u to an idle machine."""
-    seq, rlen, rof, pof, V, wcum, rc = S[SEQ], S[RLEN], S[ROF], S[POF], S[VEC], S[WCUM], S[RC]
-    D, counter = S[DIST], S[COUNTER]
+    seq, rlen, rof, pof, wcum, rc = S[SEQ], S[RLEN], S[ROF], S[POF], S[WCUM], S[RC]
+    counter = S[COUNTER]
     M = rlen.size
     for r2 in range(M):
         if rlen[r2] != 0:
@@ -1464,14 +1518,20 @@ def moves_empty(u, S, WS, eps, is_max):  # pragma: no cover - compiled
         node = S[NODE]
         if i < n1 and (node[r1, END] == node[r2, END] or node[r1, END] == node[r2, START]):
             # r1 keeps positions 1..i; r2 (from its start to its end) takes the rest, forwards when
-            # the two end at one node, backwards (from r1's end) when r2 starts where r1 ends
-            ia = join(V[PRE, r1, i, 0], V[PRE, r1, i, 1], seq[r1, i], 0.0, 0.0, node[r1, END], D)
+            # the two end at one node, backwards (from r1's end) when r2 starts where r1 ends; each on its
+            # machine's profile
+            p1 = node[r1, PROFILE]
+            p2 = node[r2, PROFILE]
+            V1, D1, V2, D2 = S[VEC][p1], S[DIST][p1], S[VEC][p2], S[DIST][p2]
+            ia = join(V1[PRE, r1, i, 0], V1[PRE, r1, i, 1], seq[r1, i], 0.0, 0.0, node[r1, END], D1)
             b0 = INF
             b1 = INF
             if node[r1, END] == node[r2, END]:
-                b0 = join(0.0, 0.0, node[r2, START], V[SUF, r1, i + 1, 0], V[SUF, r1, i + 1, 1], seq[r1, i + 1], D)
+                b0 = join(0.0, 0.0, node[r2, START], V2[SUF, r1, i + 1, 0], V2[SUF, r1, i + 1, 1], seq[r1, i + 1],
+                          D2)
             if node[r1, END] == node[r2, START]:
-                b1 = join(V[RSUF, r1, i + 1, 0], V[RSUF, r1, i + 1, 1], seq[r1, i + 1], 0.0, 0.0, node[r2, END], D)
+                b1 = join(V2[RSUF, r1, i + 1, 0], V2[RSUF, r1, i + 1, 1], seq[r1, i + 1], 0.0, 0.0, node[r2, END],
+                          D2)
             counter[EVALUATIONS] += 2
             ib = min(b0, b1)
             wa = wcum[r1, i]
@@ -1527,8 +1587,9 @@ def moves_critical(S, WS, eps, budget):  # pragma: no cover - compiled
 
 @_hot
 def swap_machines(S, WS, eps, is_max):  # pragma: no cover - compiled
-    """Two machines exchange their routes when that improves the plan; True when one pair does."""
-    rlen, rc, counter = S[RLEN], S[RC], S[COUNTER]
+    """Two machines exchange their routes when that improves the plan; True when one pair does (machines of
+    one start and end; a route's idle for the other machine is its head vector on that machine's profile)."""
+    rlen, rc, counter, V5, node = S[RLEN], S[RC], S[COUNTER], S[VEC], S[NODE]
     P, cnt, rt = WS[PIECES], WS[N_PIECES], WS[ROUTES]
     M = rlen.size
     for r1 in range(M):
@@ -1538,8 +1599,10 @@ def swap_machines(S, WS, eps, is_max):  # pragma: no cover - compiled
             if same_type(S, r1, r2) or not same_place(S, r1, r2):
                 continue
             cur, oth = outside_max(rc, r1, r2)
-            c1 = rcost(S, r1, rc[r2, IDLE], rc[r2, WORK], rlen[r2])
-            c2 = rcost(S, r2, rc[r1, IDLE], rc[r1, WORK], rlen[r1])
+            n1 = rlen[r1]
+            n2 = rlen[r2]
+            c1 = rcost(S, r1, V5[node[r1, PROFILE], PRE, r2, n2 + 1, 0], rc[r2, WORK], n2)
+            c2 = rcost(S, r2, V5[node[r2, PROFILE], PRE, r1, n1 + 1, 0], rc[r1, WORK], n1)
             counter[EVALUATIONS] += 1
             if accept(c1, c2, rc[r1, COST] + rc[r2, COST], cur, oth, is_max, eps):
                 rt[0] = r1
@@ -1631,10 +1694,11 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
     """Fresh (empty) state tuple S and workspace tuple WS for L lines and M machines (slots: ``SEQ`` ..
     ``DPW`` and ``PIECES`` .. ``MOVE``).
 
-    Per machine k: cost ``off[k] + alpha[k] idle + beta[k] work`` (default
-    off 0), empty-route idle ``em[k]`` (default 0), ``node[k] = (start node,
-    end node, type)`` (default the depot, and machines of equal weights one
-    type): the paper's case by default. With ``capacity`` (Q_k, inf for
+    ``D`` is the flat distance matrix (2N, 2N), or one per distance profile
+    (P, 2N, 2N). Per machine k: cost ``off[k] + alpha[k] idle + beta[k] work``
+    (default off 0), empty-route idle ``em[k]`` (default 0), ``node[k] =
+    (start node, end node, type[, profile])`` (default the depot, machines of
+    equal weights one type, profile 0): the paper's case by default. With ``capacity`` (Q_k, inf for
     unlimited) the state is capacitated: line ``demand``, ``start_load`` (default
     0), ``gamma[k]`` the cost of a stop (default 0) and the refill ``sites``
     (default the depot); every route is then priced with its optimal refill stops.
@@ -1647,23 +1711,29 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
         for k in range(M):
             node[k, TYPE] = keys.setdefault((float(alpha[k]), float(beta[k])), len(keys))
     node = np.ascontiguousarray(node, dtype=np.int64)
+    if node.shape[1] == 3:  # no profile column: every machine drives profile 0
+        node = np.ascontiguousarray(np.c_[node, np.zeros(M, np.int64)])
+    D = np.ascontiguousarray(D, dtype=np.float64)
+    if D.ndim == 2:
+        D = D[None]
+    P = D.shape[0]
     seq = np.zeros((M, L + 2), np.int64)
     rlen = np.zeros(M, np.int64)
     rof = np.zeros(L + 1, np.int64)
     pof = np.zeros(L + 1, np.int64)
-    V = np.zeros((4, M, L + 2, 2))
+    V = np.zeros((P, 4, M, L + 2, 2))
     wcum = np.zeros((M, L + 2))
     rc = np.zeros((M, 3))
     buf = np.zeros((2, L + 2), np.int64)
     counter = np.zeros(2, np.int64)
     S: list = [None] * STATE_SLOTS
     S[SEQ], S[RLEN], S[ROF], S[POF], S[VEC], S[WCUM], S[RC] = seq, rlen, rof, pof, V, wcum, rc
-    S[DIST] = np.ascontiguousarray(D, dtype=np.float64)
+    S[DIST] = D
     S[LENGTH] = np.ascontiguousarray(length, dtype=np.float64)
     S[ALPHA] = np.ascontiguousarray(alpha, dtype=np.float64)
     S[BETA] = np.ascontiguousarray(beta, dtype=np.float64)
     S[BUF], S[COUNTER] = buf, counter
-    S[DIRS], S[FCUM], S[RCUM] = np.zeros((M, L + 2), np.int64), np.zeros((M, L + 2)), np.zeros((M, L + 2))
+    S[DIRS], S[FCUM], S[RCUM] = np.zeros((M, L + 2), np.int64), np.zeros((P, M, L + 2)), np.zeros((P, M, L + 2))
     S[BST], S[BEN] = np.zeros((M, L + 2), np.int64), np.zeros((M, L + 2), np.int64)
     S[LINE_FIELD] = np.array(np.arange(-1, L) if line_field is None else line_field, dtype=np.int64)
     S[OFF], S[EM], S[NODE] = off, em, node

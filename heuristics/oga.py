@@ -31,6 +31,12 @@ the refill programme (:func:`instances.plans.refill.place_refills` for the
 chromosome's order and entrances, ``free_entrances=False``), and the fitness is
 the objective value with those stops (:func:`heuristics.fasteval.capacitated_objective`,
 compiled; it also serves the numpy path). The returned plan carries the stops.
+
+**Distance profiles.** Machines that turn differently drive different d: a
+chromosome is decoded and scored with each machine's legs on its own profile's
+d (:meth:`~instances.instance.Instance.machine_distance`, the evaluator's
+rule); the operators are the paper's, unchanged, and the greedy path compares
+entrances on the machine's own d.
 """
 
 from __future__ import annotations
@@ -109,9 +115,12 @@ def mutate(rng: np.random.Generator, instance: Instance, params: OGAParams, line
             lines, ent = kernels.sorting_rows(lines, ent, cuts, instance.line_field, instance.line_rank, k)
         else:
             lines, ent = op.sorting_pop(lines, ent, cuts, instance.line_field, instance.line_rank, k, mach)
-    if params.use_greedy:
+    if params.use_greedy:  # each machine's greedy entrances on its own profile's d
         if fast:
-            g = kernels.greedy_rows(lines, ent, cuts, instance.flat_distance, instance.start_flat)
+            g = kernels.greedy_rows(lines, ent, cuts, *kernels.profile_args(instance), instance.start_flat)
+        elif instance.has_profiles:
+            g = op.greedy_pop(lines, ent, cuts, kernels.profile_flats(instance), delta, mach, instance.start_flat,
+                              profile=instance.profiles)
         else:
             g = op.greedy_pop(lines, ent, cuts, instance.flat_distance, delta, mach, instance.start_flat)
         ent = np.where(fire[5][:, None], g, ent)
@@ -158,7 +167,7 @@ def _scorer(instance: Instance, objective: str, fast: bool):
     if not fast or instance.capacitated:  # capacitated: the refill programme's kernel (fasteval)
         return lambda li, en, cu, ma: population_objective(instance, li, en, cu, objective, ma)
     which = objective_index(objective)
-    args = (instance.flat_distance, instance.line_length, instance.idle_speed, instance.work_speed,
+    args = (*kernels.profile_args(instance), instance.line_length, instance.idle_speed, instance.work_speed,
             instance.idle_fuel, instance.work_fuel, *kernels.placement(instance), which)
     return lambda li, en, cu, ma: kernels.objective_rows(li, en, cu, *args)
 
@@ -233,7 +242,7 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
         routes = tuple(warm_start.routes) + ((),) * (M - len(warm_start.routes))
         lines[0], ent[0], cuts[0] = Solution(routes).to_chromosome()
     mach = machine_of(cuts, L)
-    delta = op.greedy_delta(instance.flat_distance)
+    delta = op.greedy_delta(kernels.profile_flats(instance) if instance.has_profiles else instance.flat_distance)
     if fast is None:
         # under a time limit, never pay a first-ever compilation (see kernels.loads_quickly)
         fast = kernels.loads_quickly() if deadline.time_limit is not None else kernels.AVAILABLE

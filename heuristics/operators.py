@@ -257,19 +257,22 @@ def intra_group_sort(lines, ent, cuts, line_field, line_rank, k: int) -> tuple[n
 # --------------------------------------------------------------------------------------
 # greedy path
 def greedy_delta(flat_distance: np.ndarray) -> np.ndarray:
-    """``delta[x * (L+1) + p] = D[x, 2p+1] - D[x, 2p]`` (raveled), for :func:`greedy_pop`."""
+    """``delta[x * (L+1) + p] = D[x, 2p+1] - D[x, 2p]`` (raveled), for :func:`greedy_pop`; for stacked
+    profiles (P, 2N, 2N) one such block per profile."""
     D = np.asarray(flat_distance)
-    return (D[:, 1::2] - D[:, 0::2]).ravel()
+    return (D[..., 1::2] - D[..., 0::2]).ravel()
 
 
 def greedy_pop(lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, flat_distance: np.ndarray,
                delta: np.ndarray | None = None, mach: np.ndarray | None = None,
-               start: np.ndarray | None = None) -> np.ndarray:
+               start: np.ndarray | None = None, profile: np.ndarray | None = None) -> np.ndarray:
     r"""Greedy entrances for every machine of every row (see module docstring).
 
     ``start`` (optional, per machine) is the flat node each machine leaves from
     (:attr:`~instances.instance.Instance.start_flat`; default the depot, 0):
-    the greedy path starts where the machine is.
+    the greedy path starts where the machine is. With ``profile`` (per machine)
+    ``flat_distance`` is the stack (P, 2N, 2N) of every profile's flat d and
+    machine k compares entrances on ``flat_distance[profile[k]]``.
 
     Computed without a loop over positions. With :math:`\delta[x, p] = D[x, 2p+1]
     - D[x, 2p]`, the greedy entrance at position j is a function of the entrance
@@ -281,7 +284,7 @@ def greedy_pop(lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, flat_distan
     :math:`r \le j` with :math:`k_r = 0`: a running parity.
     """
     P, L = lines.shape
-    n = np.asarray(flat_distance).shape[0] // 2
+    n = np.asarray(flat_distance).shape[-1] // 2
     if delta is None:
         delta = greedy_delta(flat_distance)
     first = np.zeros((P, L), dtype=bool)
@@ -299,6 +302,11 @@ def greedy_pop(lines: np.ndarray, ent: np.ndarray, cuts: np.ndarray, flat_distan
     # exit node after the previous line when it was entered at 0 (x0) or at 1 (x1)
     x0 = np.where(first, home, 2 * prev + 1)
     x1 = np.where(first, home, 2 * prev)
+    if profile is not None:  # machine k's block of delta: its profile's
+        prof = np.asarray(profile, dtype=np.int64)
+        block = (prof[m] if m is not None else np.full((P, L), prof[0], dtype=np.int64)) * (2 * n * n)
+        x0 = x0 + block // n
+        x1 = x1 + block // n
     d0 = delta[x0 * n + lines]
     d1 = delta[x1 * n + lines]
     cur = ent.astype(bool)

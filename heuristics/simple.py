@@ -8,7 +8,8 @@ r"""A simple constructive plan: the documented baseline every method should beat
    roughly equal). A block may be empty when there are fewer lines than machines.
 3. **Entrances (boustrophedon).** Each machine enters its first line at the
    end nearer where it starts (the depot, or its yard) and every next line at
-   the end nearer to where it left the previous one; on parallel lines this is
+   the end nearer to where it left the previous one (on its own distance
+   profile's d, when machines turn differently); on parallel lines this is
    the back-and-forth pattern.
 
 It looks at no objective and is deterministic.
@@ -38,9 +39,11 @@ def split_by_work_speed(instance: Instance, order: np.ndarray) -> np.ndarray:
     return np.searchsorted(mid, share * lengths.sum()).astype(np.int64) if M > 1 else np.zeros(0, np.int64)
 
 
-def boustrophedon_entrances(instance: Instance, block: np.ndarray, start: int = 0) -> np.ndarray:
-    """Entrance of each line in ``block``: the end nearer the current position (first: flat node ``start``)."""
-    D = instance.flat_distance
+def boustrophedon_entrances(instance: Instance, block: np.ndarray, start: int = 0,
+                            machine: int | None = None) -> np.ndarray:
+    """Entrance of each line in ``block``: the end nearer the current position (first: flat node ``start``),
+    on ``machine``'s d (its profile's; None: :attr:`Instance.flat_distance`)."""
+    D = instance.flat_distance if machine is None else instance.machine_flat(machine)
     here = int(start)  # the depot, or the machine's yard
     ents = np.zeros(block.size, dtype=np.int64)
     for i, p in enumerate(block):
@@ -55,7 +58,7 @@ def simple_plan(instance: Instance) -> Solution:
     order = sweep_order(instance)
     cuts = split_by_work_speed(instance, order)
     bounds = [0, *cuts.tolist(), order.size]
-    ents = np.concatenate([boustrophedon_entrances(instance, order[a:b], instance.start_flat[k])
+    ents = np.concatenate([boustrophedon_entrances(instance, order[a:b], instance.start_flat[k], k)
                            for k, (a, b) in enumerate(zip(bounds[:-1], bounds[1:]))])
     sol = Solution.from_chromosome(order, ents, cuts, method="simple", instance=instance.name)
     return score(instance, sol)

@@ -91,7 +91,7 @@ def test_refill_tables_price_every_piece():
             km = kernel_machines(inst, objective)
             qcap, used, gamma = capacity_columns(inst, objective)
             firsts = np.arange(inst.n_machines, dtype=np.int64)
-            tables, which = mk.refill_tables(tour, np.array(inst.flat_distance), km.node, km.alpha, qcap, used,
+            tables, which = mk.refill_tables(tour, np.array(inst.flat_distance)[None], km.node, km.alpha, qcap, used,
                                              gamma, np.array(inst.demand), np.array(inst.sites, np.int64), firsts)
             for k in range(inst.n_machines):
                 for a, b in itertools.combinations(range(inst.n_lines + 1), 2):
@@ -198,7 +198,8 @@ def test_oga_fitness_is_the_value_with_stops():
             # the plain-Python kernel (what NUMBA_DISABLE_JIT runs) gives the same scores
             plain = getattr(kernels.objective_rows_cap, "py_func", None)
             if plain is not None:
-                args = (inst.flat_distance, inst.line_length, inst.idle_speed, inst.work_speed, inst.idle_fuel,
+                args = (*kernels.profile_args(inst), inst.line_length, inst.idle_speed, inst.work_speed,
+                        inst.idle_fuel,
                         inst.work_fuel, *kernels.placement(inst), *kernels.capacity_args(inst))
                 assert np.allclose(plain(lines, ent, cuts, *args, objective_index(objective)), vals, rtol=1e-12)
 

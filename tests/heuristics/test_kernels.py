@@ -53,13 +53,13 @@ def test_transfer_sorting_greedy_kernels_match_numpy():
                         kernels.sorting_rows(li, en, cu, field, rank, km)):
             assert np.array_equal(a, b)
         assert np.array_equal(op.greedy_pop(li, en, cu, inst.flat_distance, start=inst.start_flat),
-                              kernels.greedy_rows(li, en, cu, inst.flat_distance, inst.start_flat))
+                              kernels.greedy_rows(li, en, cu, *kernels.profile_args(inst), inst.start_flat))
 
 
 def test_objective_kernel_matches_numpy():
     for _rng, inst, _L, _M, (li, en, cu) in cases(3):
         for which, obj in enumerate(("distance", "time", "fuel")):
-            got = kernels.objective_rows(li, en, cu, inst.flat_distance, inst.line_length, inst.idle_speed,
+            got = kernels.objective_rows(li, en, cu, *kernels.profile_args(inst), inst.line_length, inst.idle_speed,
                                          inst.work_speed, inst.idle_fuel, inst.work_fuel, *kernels.placement(inst),
                                          which)
             assert np.allclose(got, population_objective(inst, li, en, cu, obj), rtol=1e-12, atol=1e-9)

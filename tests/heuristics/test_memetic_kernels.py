@@ -64,7 +64,7 @@ def test_split_kernels_match_the_reference(objective):
         km = kernel_machines(inst, objective)
         members, counts = km.members, km.counts
         D, ll = np.array(inst.flat_distance), np.array(inst.line_length)
-        pieces, value = mk.split_types(tour, D, ll, *fleet(inst, objective), members, counts, objective == "time")
+        pieces, value = mk.split_types(tour, D[None], ll, *fleet(inst, objective), members, counts, objective == "time")
         ref = optimal_split(inst, tour.tolist(), objective)
         assert value == pytest.approx(ref.value, rel=1e-9, abs=1e-12)
         routes = [mk.route_entrances(tour[a:b], D, km.node[k, mk.START], km.node[k, mk.END])[0]
@@ -73,7 +73,7 @@ def test_split_kernels_match_the_reference(objective):
         assert evaluate(inst, plan).value(objective) == pytest.approx(value, rel=1e-9, abs=1e-12)
         # one machine order: never better than the exact split, equal to the reference for that order
         order = np.arange(inst.n_machines, dtype=np.int64)[::-1].copy()
-        p_order, v_order = mk.split_order(tour, D, ll, *fleet(inst, objective), order, objective == "time")
+        p_order, v_order = mk.split_order(tour, D[None], ll, *fleet(inst, objective), order, objective == "time")
         assert v_order >= value * (1 - 1e-12) - 1e-12
         routes = [mk.route_entrances(tour[a:b], D, km.node[k, mk.START], km.node[k, mk.END])[0]
                   for k, (a, b) in enumerate(p_order)]
@@ -100,7 +100,7 @@ def run_local_search(inst, objective, tour, window=100, seed=0):
                            1e-9, objective == "time", 10 ** 9)
     routes = [S[mk.SEQ][r, 1:S[mk.RLEN][r] + 1].copy() for r in range(inst.n_machines)]
     ends = [(node[k, mk.START], node[k, mk.END]) for k in range(inst.n_machines)]
-    plan = Solution(tuple(tuple(zip(x.tolist(), mk.route_entrances(x, S[mk.DIST], *ends[k])[0].tolist()))
+    plan = Solution(tuple(tuple(zip(x.tolist(), mk.route_entrances(x, S[mk.DIST][0], *ends[k])[0].tolist()))
                           for k, x in enumerate(routes)))
     return S, plan, start
 
@@ -135,8 +135,8 @@ def test_interpreted_copy_gives_the_same_results():
     assert not py.AVAILABLE and py is mk.interpreted()
     D, ll = np.array(inst.flat_distance), np.array(inst.line_length)
     km = kernel_machines(inst, "time")
-    a = mk.split_types(tour, D, ll, *fleet(inst, "time"), km.members, km.counts, True)
-    b = py.split_types(tour, D, ll, *fleet(inst, "time"), km.members, km.counts, True)
+    a = mk.split_types(tour, D[None], ll, *fleet(inst, "time"), km.members, km.counts, True)
+    b = py.split_types(tour, D[None], ll, *fleet(inst, "time"), km.members, km.counts, True)
     assert a[1] == b[1] and np.array_equal(a[0], b[0])
 
 
@@ -151,7 +151,7 @@ def test_long_segments_are_scored_by_an_upper_bound_exact_for_short_ones():
                              alpha[:1], beta[:1], inst.line_field)
         pieces = np.array([[0, tour.size]], np.int64)
         mk.load_routes(pieces, tour, S)
-        seq, V, D, dirs, fcum, rcum = S[mk.SEQ], S[mk.VEC], S[mk.DIST], S[mk.DIRS], S[mk.FCUM], S[mk.RCUM]
+        seq, V, D, dirs, fcum, rcum = S[mk.SEQ], S[mk.VEC][0], S[mk.DIST][0], S[mk.DIRS], S[mk.FCUM][0], S[mk.RCUM][0]
         n = tour.size
         # the fixed-direction legs add up to the optimal idle
         assert fcum[0, n + 1] == pytest.approx(S[mk.RC][0, mk.IDLE], rel=1e-12)
