@@ -617,7 +617,11 @@ def _gantt(args: argparse.Namespace, inst) -> int:
     if (args.residual or args.at is not None) and not args.replan:
         args.parser.error("--residual and --at go with --replan S.json")
     sol = _scored_file(inst, args.solution)
-    tl = replan_timeline(inst, sol, *_replan_parts(args, inst, sol)) if args.replan else timeline(inst, sol)
+    if args.replan:
+        snap, res, new = _replan_parts(args, inst, sol)
+        tl = replan_timeline(inst, sol, snap, res, new)
+    else:
+        tl = timeline(inst, sol)
     write_gantt(tl, args.output)
     print(f"wrote {args.output}")
     return 0
@@ -637,7 +641,8 @@ def cmd_view(args: argparse.Namespace) -> int:
         inst = load_instance(args.instance)
         sol = _scored_file(inst, args.solution)
         if args.replan:
-            write_replan_view(inst, sol, *_replan_parts(args, inst, sol), args.output)
+            snap, res, new = _replan_parts(args, inst, sol)
+            write_replan_view(inst, sol, snap, res, new, args.output)
         else:
             write_view(inst, sol, args.output)
     print(f"wrote {args.output}")

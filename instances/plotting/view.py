@@ -19,6 +19,9 @@ the Gantt chart (there is nothing to place the lines by; the page says so).
 For scripts and tests: ``window.edvrpSetTime(t)`` sets the time (seconds of the plan) and the query string
 ``?t=123`` sets it on load; ``document.body`` carries ``data-time`` (the current time),
 ``data-makespan`` and ``data-render-ms`` (``performance.now()`` at the end of the first render).
+``?probe=t1,t2,..`` moves the slider to each time in turn (as a user would: its ``input`` event) and
+writes the markers' positions and the machines' statuses at each to ``document.body``'s ``data-probe``
+(JSON), so a headless browser's ``--dump-dom`` reads them (tests/instances/plotting/test_view_browser.py).
 
 The plan's data are embedded as JSON: coordinates rounded to 1 cm and times to 1 ms, so the page's
 positions are the timeline's to about 1 cm.
