@@ -425,3 +425,14 @@ def test_render_draws_the_curves(default_farm, tmp_path):
         curves += (prev[0], prev[1], p, e) in default_farm.drivable(6.0).turns
         prev = (p, 1 - e)
     assert curves >= 1
+
+
+def test_farm_file_round_trip_keeps_the_profiles(tmp_path):
+    from instances.formats.farmio import instance_to_farm_dict
+
+    inst = instance_from_farm_dict(_farm_dict(6.0), "t.json")
+    d = instance_to_farm_dict(inst)
+    assert d["machines"][1]["turning_radius"] == 6.0 and "turning_radius" not in d["machines"][0]
+    again = instance_from_farm_dict(json.loads(json.dumps(d)), "t2.json")
+    assert list(again.machine_profile) == [0, 1]
+    assert np.array_equal(again.profile_distance, inst.profile_distance)
