@@ -264,7 +264,11 @@ def _rs_words(start: Pose, goal: Pose, radius: float) -> list[tuple[Segment, ...
     key = (radius, *(round(v, 7) for v in rel))
     words = _RS_WORDS.get(key)
     if words is None:
-        from rsplan import planner
+        try:
+            from rsplan import planner
+        except ImportError:
+            raise EdvrpError("reverse: Reeds-Shepp turns need the rsplan package (pip install 'rsplan>=1.0.10')"
+                             ) from None
 
         raw = planner._solve_path((0.0, 0.0, 0.0), rel, radius, 1.0)
         raw.sort(key=lambda rp: rp.total_length)
