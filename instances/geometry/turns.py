@@ -81,6 +81,8 @@ TWO_PI = 2.0 * math.pi
 INSIDE_TOL = 1e-3
 #: a candidate path must end this close (m, rad) to the goal pose
 END_TOL = 1e-6
+#: a search for a turn inside the area tries at most this many candidates that leave it
+MAX_MISFITS = 12
 #: sampling step of a path, as a fraction of the radius (containment tests, drawing)
 STEP = 0.05
 
@@ -116,6 +118,15 @@ def _advance(p: Pose, seg: Segment, radius: float, s: float | np.ndarray) -> tup
     return p.x + (np.sin(th) - math.sin(p.heading)) / k, p.y - (np.cos(th) - math.cos(p.heading)) / k, th
 
 
+def _step(x: float, y: float, th: float, steer: str, gear: int, s: float, radius: float) -> tuple[float, float, float]:
+    """:func:`_advance` for one scalar arc length (math, not numpy: the end pose of every candidate)."""
+    if steer == "S":
+        return x + gear * s * math.cos(th), y + gear * s * math.sin(th), th
+    k = (1.0 if steer == "L" else -1.0) / radius
+    t1 = th + gear * k * s
+    return x + (math.sin(t1) - math.sin(th)) / k, y - (math.cos(t1) - math.cos(th)) / k, t1
+
+
 @dataclass(frozen=True)
 class TurnPath:
     """A curvature-bounded path: ``start`` pose, ``radius`` r and its ``segments``."""
@@ -142,11 +153,10 @@ class TurnPath:
 
     def end(self) -> Pose:
         """The pose at the end of the path."""
-        p = self.start
+        x, y, th = self.start.x, self.start.y, self.start.heading
         for seg in self.segments:
-            x, y, th = _advance(p, seg, self.radius, seg.length)
-            p = Pose(float(x), float(y), float(th))
-        return p
+            x, y, th = _step(x, y, th, seg.steer, seg.gear, seg.length, self.radius)
+        return Pose(x, y, th)
 
     def points(self, step: float | None = None) -> np.ndarray:
         """Points (K, 2) along the path, at most ``step`` apart (default ``STEP * r``), ends included."""
@@ -160,8 +170,7 @@ class TurnPath:
             x, y, _ = _advance(p, seg, self.radius, np.arange(1, n + 1) * (seg.length / n))
             xs.append(x)
             ys.append(y)
-            x1, y1, th1 = _advance(p, seg, self.radius, seg.length)
-            p = Pose(float(x1), float(y1), float(th1))
+            p = Pose(*_step(p.x, p.y, p.heading, seg.steer, seg.gear, seg.length, self.radius))
         return np.column_stack([np.concatenate(xs), np.concatenate(ys)])
 
 
@@ -327,11 +336,13 @@ def shortest_turn(start: Pose, goal: Pose, radius: float, reverse: bool = False,
     crop, which ``inside`` would reject too).
 
     No path is shorter than the distance between the poses nor than :math:`r |\\Delta\\theta|` (the
-    heading change wrapped to [-pi, pi]): when that bound reaches ``longest`` no word is built."""
+    heading change wrapped to [-pi, pi]): when that bound reaches ``longest`` no word is built. After
+    :data:`MAX_MISFITS` candidates that leave the area the search gives up (the longer words loop)."""
     bound = max(math.hypot(goal.x - start.x, goal.y - start.y),
                 radius * _angle_gap(goal.heading, start.heading))
     if bound >= longest:
         return None
+    misfits = 0
     for path in _candidates(start, goal, radius, reverse):
         if path.length >= longest:
             return None
@@ -341,6 +352,9 @@ def shortest_turn(start: Pose, goal: Pose, radius: float, reverse: bool = False,
             continue
         if inside(path.points(radius)) and inside(path.points()):
             return path
+        misfits += 1
+        if misfits >= MAX_MISFITS:
+            return None
     return None
 
 
