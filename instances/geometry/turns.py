@@ -584,28 +584,35 @@ def _via_lane(farm: Farm, between: Sequence[int], a: int, radius: float, reverse
     picks = sorted({between[round(q)] for q in np.linspace(0, len(between) - 1, min(LANE_CANDIDATES,
                                                                                       len(between)))})
     ux, uy = math.cos(start.heading), math.sin(start.heading)
-    reach = {m: (farm.lines[m - 1].entrances[a][0] - start.x) * ux + (farm.lines[m - 1].entrances[a][1] - start.y) * uy
-             for m in between}
+    reach = {m: (farm.lines[m - 1].entrances[a][0] - start.x) * ux
+             + (farm.lines[m - 1].entrances[a][1] - start.y) * uy for m in between}
     outer = max(reach.values())
-    best: TurnPath | None = None
+
+    def least(p: Pose, q: Pose) -> float:  # no path from p to q is shorter
+        return max(math.hypot(q.x - p.x, q.y - p.y), radius * _angle_gap(q.heading, p.heading))
+
+    vias = []
     for k in picks:
         for toward in ((lateral,) if abs(lateral) > 1e-6 else (1.0, -1.0)):
             extra = outer - reach[k]
-            vias = lane_poses(farm, k, a, toward) + (lane_poses(farm, k, a, toward, extra) if extra > 1e-6 else [])
-            for via in vias:
-                rest = math.hypot(goal.x - via.x, goal.y - via.y)
-                if math.hypot(via.x - start.x, via.y - start.y) + rest >= longest:
-                    continue
-                first = shortest_turn(start, via, radius, reverse, inside, longest - rest)
-                if first is None:
-                    continue
-                second = shortest_turn(via, goal, radius, reverse, inside, longest - first.length)
-                if second is None:
-                    continue
-                path = TurnPath(start, radius, first.segments + second.segments)
-                if (path.segments[0].gear > 0 and path.segments[-1].gear > 0 and arrives(path, goal, 1e-5)
-                        and path.length < longest):
-                    best, longest = path, path.length
+            for via in lane_poses(farm, k, a, toward) + (lane_poses(farm, k, a, toward, extra)
+                                                         if extra > 1e-6 else []):
+                vias.append((least(start, via) + least(via, goal), least(via, goal), via))
+    vias.sort(key=lambda v: v[0])
+    best: TurnPath | None = None
+    for bound, rest, via in vias:
+        if bound >= longest:
+            break
+        first = shortest_turn(start, via, radius, reverse, inside, longest - rest)
+        if first is None:
+            continue
+        second = shortest_turn(via, goal, radius, reverse, inside, longest - first.length)
+        if second is None:
+            continue
+        path = TurnPath(start, radius, first.segments + second.segments)
+        if (path.segments[0].gear > 0 and path.segments[-1].gear > 0 and arrives(path, goal, 1e-5)
+                and path.length < longest):
+            best, longest = path, path.length
     return best
 
 
