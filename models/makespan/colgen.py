@@ -163,21 +163,24 @@ def route_times(instance: Instance, route: Route) -> np.ndarray:
     r"""Time of one route for every machine (the evaluator's formula), shape (M,).
 
     :math:`t_k = r_k + s_k / v^v_k + W / v^w_k` with :math:`s_k` the idle metres from machine k's
-    start through the route to its end (the empty route: ``empty_idle[k]``).
+    start through the route to its end (the empty route: ``empty_idle[k]``), on machine k's own d
+    (its distance profile's).
     """
-    D = instance.flat_distance
     if not route:
         return instance.ready_s + instance.empty_idle / instance.idle_speed
-    s = 0.0
-    w = 0.0
-    prev = -1
-    for p, e in route:
-        if prev >= 0:
-            s += D[prev, 2 * p + e]
-        prev = 2 * p + 1 - e
-        w += instance.line_length[p]
+    w = float(sum(instance.line_length[p] for p, _ in route))
     p0, e0 = route[0]
-    s_k = s + D[instance.start_flat, 2 * p0 + e0] + D[prev, instance.end_flat]
+    s_k = np.empty(instance.n_machines)
+    for q in range(instance.n_profiles):
+        D = instance.profile_flat(q)
+        s = 0.0
+        prev = -1
+        for p, e in route:
+            if prev >= 0:
+                s += D[prev, 2 * p + e]
+            prev = 2 * p + 1 - e
+        mine = instance.profiles == q
+        s_k[mine] = s + D[instance.start_flat[mine], 2 * p0 + e0] + D[prev, instance.end_flat[mine]]
     return instance.ready_s + s_k / instance.idle_speed + w / instance.work_speed
 
 

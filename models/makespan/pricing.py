@@ -946,10 +946,13 @@ class Pricer:
         self.instance = instance
         self.params = params
         self.L = instance.n_lines
-        D = instance.flat_distance.astype(float)
-        for j in range(1, instance.n_lines + 1):  # d[j][j] is never used by a plan (and may mean nothing)
-            D[2 * j:2 * j + 2, 2 * j:2 * j + 2] = np.inf
-        self.D = D
+        self.D_profile = []  # each distance profile's flat d (one without profiles): machine k prices on its own
+        for p in range(instance.n_profiles):
+            D = instance.profile_flat(p).astype(float)
+            for j in range(1, instance.n_lines + 1):  # d[j][j] is never used by a plan (and may mean nothing)
+                D[2 * j:2 * j + 2, 2 * j:2 * j + 2] = np.inf
+            self.D_profile.append(D)
+        self.profile = instance.profiles.astype(np.int64)
         self.start_flat = instance.start_flat.astype(np.int64)
         self.end_flat = instance.end_flat.astype(np.int64)
         self.ready = instance.ready_s.astype(float)
@@ -1004,7 +1007,7 @@ class Pricer:
         zero = np.setdiff1d(np.arange(L), cand)
         if forbidden is not None:
             zero = zero[~forbidden[zero]]
-        C, via = zero_prize_closure(self.D, self.lengths, rho, zero + 1)
+        C, via = zero_prize_closure(self.D_profile[int(self.profile[k])], self.lengths, rho, zero + 1)
         lines = cand + 1
         n = cand.size
         ent = np.empty(2 * n, np.int64)

@@ -25,15 +25,18 @@ Route = list[tuple[int, int]]
 
 
 def is_symmetric(instance: Instance, rtol: float = 1e-9) -> bool:
-    """True when :math:`d_{ijab} = d_{jiba}` for every pair of endpoints of different lines and the depot."""
-    D = instance.flat_distance
+    """True when :math:`d_{ijab} = d_{jiba}` for every pair of endpoints of different lines and the depot
+    (in every distance profile)."""
     L = instance.n_lines
     idx = np.array([0] + list(range(2, 2 * L + 2)))
-    S = D[np.ix_(idx, idx)]
     line = np.array([0] + [i for i in range(1, L + 1) for _ in (0, 1)])
     used = line[:, None] != line[None, :]
-    scale = max(1.0, float(np.abs(S[used]).max())) if used.any() else 1.0
-    return bool(np.all(np.abs(S - S.T)[used] <= rtol * scale))
+    for p in range(instance.n_profiles):
+        S = instance.profile_flat(p)[np.ix_(idx, idx)]
+        scale = max(1.0, float(np.abs(S[used]).max())) if used.any() else 1.0
+        if not np.all(np.abs(S - S.T)[used] <= rtol * scale):
+            return False
+    return True
 
 
 def node(p: int, e: int) -> int:

@@ -305,3 +305,35 @@ def test_the_policy_is_frozen_and_checked_as_a_whole() -> None:
 def test_bad_colgen_params_are_an_error_naming_the_field(changes: dict, field: str) -> None:
     with pytest.raises(EdvrpError, match=f"^{field}: "):
         ColgenParams(**changes)
+
+
+# -- distance profiles: each machine prices and is costed on its own d --------------------------------
+def test_route_times_are_each_machines_own_with_profiles() -> None:
+    from instances.generate.random_matrix import tiny_profile_instance
+
+    for seed in range(20):
+        inst = tiny_profile_instance(seed)
+        r = tuple((p, (p + seed) % 2) for p in range(1, inst.n_lines + 1))
+        t = route_times(inst, r)
+        for k in range(inst.n_machines):
+            plan = [()] * inst.n_machines
+            plan[k] = r
+            assert evaluate(inst, Solution(tuple(plan)), check=False).time[k] == pytest.approx(t[k], rel=1e-12)
+
+
+def test_the_makespan_bound_with_profiles_is_valid_and_no_weaker_than_the_relaxations() -> None:
+    from instances.generate.random_matrix import tiny_profile_instance
+
+    above = 0
+    for seed in range(24):
+        inst = tiny_profile_instance(seed)
+        opt = solve_brute(inst, "time").values["time"]
+        routes, value = start_plan(inst)
+        lo = lower_bound(inst, "time")
+        res, _ = lp_bound(inst, lo, value, routes, Deadline(60.0), ColgenParams())
+        assert res.bound <= opt * (1 + 1e-9) + 1e-9, (seed, res.bound, opt)
+        relaxed = inst.without_profiles()
+        rel, _ = lp_bound(relaxed, lower_bound(relaxed, "time"), value, routes, Deadline(60.0), ColgenParams())
+        assert res.bound >= rel.bound * (1 - 1e-6) - 1e-9
+        above += res.bound > rel.bound * (1 + 1e-6)
+    assert above >= 3  # the profiles' own d lifts the bound where they differ
