@@ -41,7 +41,7 @@ def matrix_file(tmp_path):
 
 
 # -- happy paths ----------------------------------------------------------------
-@pytest.mark.parametrize("sub", ["generate", "export", "evaluate", "solve", "render", "replan", None])
+@pytest.mark.parametrize("sub", ["generate", "export", "evaluate", "solve", "render", "replan", "view", None])
 def test_every_subcommand_has_help(cli, sub):
     argv = [sub, "--help"] if sub else ["--help"]
     code, out, _ = cli(*argv)
@@ -818,7 +818,7 @@ def test_no_parser_takes_an_abbreviated_option(cli_fails, matrix_file):
     from edvrp.cli import build_parser
 
     parsers = list(_parsers(build_parser()))
-    assert len(parsers) == 11  # edvrp, its 8 commands, import's 2 formats
+    assert len(parsers) == 12  # edvrp, its 9 commands, import's 2 formats
     assert [p.prog for p in parsers if p.allow_abbrev] == []
     # certify --warm-start X once ran as --warm-start-method X
     cli_fails(["certify", matrix_file, "--objective", "s", "--warm-start", "memetic"],
