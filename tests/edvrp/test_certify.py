@@ -8,7 +8,7 @@ import json
 import pytest
 
 from edvrp.certification import certify, certify_dict, certify_summary
-from heuristics.params import OGAParams
+from heuristics.params import MemeticParams, OGAParams
 from instances.errors import EdvrpError
 from instances.evaluate import evaluate
 from instances.result import Status
@@ -121,3 +121,19 @@ def test_bad_arguments(tiny_farm, kw):
     args = {"objective": "distance", **kw}
     with pytest.raises(EdvrpError):
         certify(tiny_farm, **args)
+
+
+@pytest.mark.parametrize("objective", ["distance", "time", "fuel"])
+def test_certify_with_distance_profiles_proves_tiny_optima(objective: str) -> None:
+    """Two distance profiles (machines that turn differently): the certificate's bound is valid and the MIP,
+    which drives each machine on its own d, proves the optimum of enumeration."""
+    from instances.generate.random_matrix import tiny_profile_instance
+    from tests.helpers import capacitated_optimum
+
+    for seed in (0, 3, 15):
+        inst = tiny_profile_instance(seed)
+        best = capacitated_optimum(inst, objective)
+        res = certify(inst, objective, heuristic="memetic", time_limit=20, params=MemeticParams(iterations=200))
+        assert res.value == pytest.approx(best, rel=1e-9, abs=1e-9)
+        assert res.bound is not None and res.bound <= best * (1 + 1e-9) + 1e-9
+        assert res.status.value == "optimal"
