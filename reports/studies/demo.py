@@ -15,7 +15,10 @@ plan, bound, certified gap and status; the next one does the same for the memeti
 search and sets both certified gaps side by side against the better bound. The spraying job (issue 26) is the
 same farm with the ``sprayer`` preset's rate and refill time and ``--spray-capacity`` litre tanks: OGA and the
 memetic search on the three objectives, each certified, their refill counts per machine and the memetic plans with
-their refill stops drawn (``spray_memetic_<objective>.png``). Each section is one function returning its markdown,
+their refill stops drawn (``spray_memetic_<objective>.png``). The turns section (issue 27) rebuilds the farm at a
+12 m swath with every machine at a 6 m turning radius and with a mixed fleet (4, 6, 9 m): the memetic plans
+certified, straight-d* plans driven on the drivable d, and the drivable makespan plans drawn with their turn curves
+(``turns_r6_time.png``, ``turns_mixed_time.png``). Each section is one function returning its markdown,
 so later issues add sections without touching the others.
 """
 
@@ -332,6 +335,73 @@ def section_spraying(inst: Instance, out: Path, time_limit: float = CERTIFY_SECO
     return "\n".join(parts)
 
 
+#: The turns section: every machine's radius (m), the mixed fleet's radii in machine order, the swath width (m)
+TURN_RADIUS = 6.0
+TURN_MIXED = (4.0, 6.0, 9.0)
+TURN_SWATH = 12.0
+
+
+def turn_farms(farm_file: Path, swath: float = TURN_SWATH) -> dict[str, Instance] | None:
+    """The farm file's farm rebuilt at ``swath`` m, as three variants: straight d* (radius 0), every machine
+    with a :data:`TURN_RADIUS` m turning radius, and the mixed fleet :data:`TURN_MIXED`; None for a matrix file."""
+    import json
+
+    from instances.formats.farmio import instance_from_farm_dict
+    from instances.formats.io import FARM_FORMAT
+
+    d = json.loads(farm_file.read_text())
+    if d.get("format") != FARM_FORMAT:
+        return None
+    straight = instance_from_farm_dict(dict(d, swath_width=swath), str(farm_file))
+    fleet = straight.machines
+    return {"straight": straight,
+            f"r = {TURN_RADIUS:g} m": straight.farm.to_instance(
+                tuple(m.replace(turning_radius=TURN_RADIUS) for m in fleet), name=f"{straight.name}-r6"),
+            "mixed": straight.farm.to_instance(
+                tuple(m.replace(turning_radius=TURN_MIXED[k % len(TURN_MIXED)]) for k, m in enumerate(fleet)),
+                name=f"{straight.name}-mixed")}
+
+
+def section_turns(farm_file: Path, out: Path, time_limit: float = CERTIFY_SECONDS, seed: int = 0) -> str:
+    """The farm with turning radii (issue 27): the memetic search certified on straight d*, with every machine
+    at :data:`TURN_RADIUS` m and with the mixed fleet; the straight plans driven on the drivable d, the
+    adjacent-swath transitions each plan keeps, and the drivable plans drawn with their turn curves."""
+    from reports.studies.turns import adjacent_transitions
+
+    farms = turn_farms(farm_file)
+    if farms is None:
+        return ""
+    straight = farms["straight"]
+    runs = {name: certify_all(inst, time_limit, seed, heuristic="memetic") for name, inst in farms.items()}
+    radii = ", ".join(f"{m.name} {r:g} m" for m, r in zip(straight.machines,
+                                                          (TURN_MIXED * len(straight.machines))))
+    head = (f"## Turns a machine can drive\n\nThe same farm at a {TURN_SWATH:g} m swath ({straight.n_lines} lines) "
+            f"with turning radii (issue 27): every machine at {TURN_RADIUS:g} m, and a mixed fleet ({radii}), "
+            "forward only (Dubins turns in the headland; `turning_radius` per machine in the farm file). A plan "
+            "made on today's straight-segment d* is also *driven* on the drivable d: what it really costs there. "
+            "Each variant's plan is the memetic search's, certified like above "
+            f"(`edvrp certify FARM --objective X --heuristic memetic --time-limit {time_limit:g}`; with profiles "
+            "the bounds drive each machine on its own d).\n\n"
+            "| objective | variant | profiles | plan | certified gap | straight plan driven | its loss | "
+            "adjacent-swath transitions |\n|---|---|---|---|---|---|---|---|\n")
+    rows = []
+    for obj in OBJECTIVES:
+        base = runs["straight"][obj].stats.start.solution
+        for name, inst in farms.items():
+            r = runs[name][obj]
+            plan = r.stats.start
+            driven = evaluate(inst, base).value(obj)
+            gap = "-" if r.gap is None else f"{100 * r.gap:.2f} %"
+            rows.append(f"| {obj} | {name} | {inst.n_profiles} | {_fmt(plan.value, obj)} | {gap} | "
+                        f"{_fmt(driven, obj)} | {100 * (driven / plan.value - 1):.2f} % | "
+                        f"{adjacent_transitions(inst, plan.solution)} |")
+    parts = [head + "\n".join(rows) + "\n"]
+    for name, tag in ((f"r = {TURN_RADIUS:g} m", "turns_r6"), ("mixed", "turns_mixed")):
+        parts += plan_sections(farms[name], out, {"time": runs[name]["time"]}, tag,
+                               f"The memetic plan with {name} turns")
+    return "\n".join(parts)
+
+
 def write_summary(out: Path, sections: list[str]) -> Path:
     """Write ``README.md`` from the sections' markdown."""
     text = ("# edvrp demo\n\nWritten by `make demo` (`python -m reports.studies.demo --out reports/demo`); "
@@ -352,6 +422,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--generations", type=int, default=None, help="OGA generations (default: the paper's 200)")
     p.add_argument("--spray-capacity", type=float, default=SPRAY_CAPACITY,
                    help=f"the spraying job's tank in L (default {SPRAY_CAPACITY:g}); 0: no spraying job")
+    p.add_argument("--no-turns", dest="turns", action="store_false",
+                   help="leave out the turning-radius section (the farm at a 12 m swath with 6 m and mixed radii)")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING)
     params = None
@@ -373,6 +445,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 section_memetic(inst, out, oga, args.time_limit, args.seed),
                 *([section_spraying(inst, out, args.time_limit, args.seed, params, args.spray_capacity)]
                   if args.spray_capacity > 0 and inst.farm is not None else []),
+                *([section_turns(Path(args.farm) if args.farm else DEFAULT_FARM, out, args.time_limit, args.seed)]
+                  if args.turns and inst.farm is not None else []),
                 section_simple_plan(inst, out)]
     path = write_summary(out, sections)
     print(f"wrote {path} and {len(list(out.glob('*.png')))} figures in {out}")

@@ -8,7 +8,7 @@ import pytest
 
 from heuristics.simple import simple_plan
 from instances.evaluate import evaluate
-from instances.formats.io import save_instance
+from instances.formats.io import save_instance, save_matrix
 from instances.generate.generator import generate_instance
 from models.brute import solve_brute
 from reports.studies.demo import SPRAY_CAPACITY, load_default_farm, main, section_spraying, spraying_job
@@ -27,7 +27,7 @@ def tiny_demo(tmp_path_factory):
     save_instance(inst, farm)
     out = tmp / "out"
     code = main(["--out", str(out), "--farm", str(farm), "--time-limit", "40",
-                 "--population", "30", "--generations", "10", "--spray-capacity", "0"])
+                 "--population", "30", "--generations", "10", "--spray-capacity", "0", "--no-turns"])
     return inst, out, code
 
 
@@ -146,3 +146,24 @@ def test_the_default_spraying_job():
     area_ha = float((inst.line_length[1:] * inst.farm.swath_width).sum()) / 1e4
     assert job.demand.sum() == pytest.approx(200 * area_ha)
     assert int(np.ceil(job.demand.sum() / 500)) == 14
+
+
+def test_demo_turns_section(tmp_path):
+    """The turns section on a tiny farm file (2 s per certificate): three variants with their profiles, one row
+    per (objective, variant), the drivable makespan plans drawn; a matrix file has no turns section."""
+    from reports.studies.demo import section_turns, turn_farms
+
+    farm = tmp_path / "tiny.json"
+    save_instance(generate_instance(lines=5, machines=3, seed=4), farm)
+    variants = turn_farms(farm)
+    assert variants is not None and list(variants) == ["straight", "r = 6 m", "mixed"]
+    assert variants["mixed"].n_profiles == 3 and variants["r = 6 m"].n_profiles == 1
+    assert [m.turning_radius for m in variants["mixed"].machines] == [4.0, 6.0, 9.0]
+    text = section_turns(farm, tmp_path, time_limit=2.0)
+    rows = [r for r in text.splitlines() if r.startswith("| ") and "%" in r]
+    assert len(rows) == 9
+    for png in ("turns_r6_time.png", "turns_mixed_time.png", "turns_r6_time_gantt.png"):
+        assert (tmp_path / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
+    matrix = tmp_path / "m.json"
+    save_matrix(variants["straight"], matrix)
+    assert turn_farms(matrix) is None and section_turns(matrix, tmp_path) == ""
