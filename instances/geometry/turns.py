@@ -332,6 +332,7 @@ def shortest_turn(start: Pose, goal: Pose, radius: float, reverse: bool = False,
                   longest: float = math.inf, ends_forward: bool = False) -> TurnPath | None:
     """The shortest candidate path shorter than ``longest`` whose sampled points all pass ``inside`` (every
     path when None); None when none does. A coarse sample (points r apart) rejects most misfits first;
+    a :class:`PassableArea` then checks the fine polyline (points r/20 apart) chord by chord;
     ``ends_forward`` rejects paths that start or end reversing (out of a line or into it: through the
     crop, which ``inside`` would reject too).
 
@@ -350,8 +351,10 @@ def shortest_turn(start: Pose, goal: Pose, radius: float, reverse: bool = False,
             return path
         if ends_forward and (path.segments[0].gear < 0 or path.segments[-1].gear < 0):
             continue
-        if inside(path.points(radius)) and inside(path.points()):
-            return path
+        if inside(path.points(radius)):
+            fine = path.points()
+            if inside.covers(fine) if isinstance(inside, PassableArea) else inside(fine):
+                return path
         misfits += 1
         if misfits >= MAX_MISFITS:
             return None
@@ -424,20 +427,34 @@ def entry_pose(farm: Farm, j: int, b: int) -> Pose:
     return Pose(p[0], p[1], math.atan2(q[1] - p[1], q[0] - p[0]))
 
 
-def passable_test(farm: Farm, field: int, tol: float = INSIDE_TOL) -> Callable[[np.ndarray], bool]:
-    """A test ``inside(points) -> bool`` for the passable area of one field: the field minus the open
-    working area (headland ring and boundary road), grown by ``tol``."""
-    import shapely
+class PassableArea:
+    """The passable area of one field: the field minus the open working area (headland ring and boundary
+    road), grown by ``tol``. Calling it tests points; :meth:`covers` tests a polyline exactly (every
+    chord, not only its vertices: a crop corner cannot hide between two samples)."""
 
-    area = farm.fields[field]
-    work = farm.working_areas[field]
-    region = (area.difference(work) if not work.is_empty else area).buffer(tol)
-    shapely.prepare(region)
+    def __init__(self, farm: Farm, field: int, tol: float = INSIDE_TOL) -> None:
+        import shapely
 
-    def inside(pts: np.ndarray) -> bool:
-        return bool(shapely.contains_xy(region, pts[:, 0], pts[:, 1]).all())
+        area = farm.fields[field]
+        work = farm.working_areas[field]
+        self.region = (area.difference(work) if not work.is_empty else area).buffer(tol, join_style="mitre")
+        shapely.prepare(self.region)
 
-    return inside
+    def __call__(self, pts: np.ndarray) -> bool:
+        import shapely
+
+        return bool(shapely.contains_xy(self.region, pts[:, 0], pts[:, 1]).all())
+
+    def covers(self, pts: np.ndarray) -> bool:
+        """True when the polyline through ``pts`` lies in the area."""
+        import shapely
+
+        return bool(self.region.covers(shapely.LineString(pts))) if len(pts) > 1 else self(pts)
+
+
+def passable_test(farm: Farm, field: int, tol: float = INSIDE_TOL) -> PassableArea:
+    """The :class:`PassableArea` of one field (a test ``inside(points) -> bool``)."""
+    return PassableArea(farm, field, tol)
 
 
 def check_headland(farm: Farm, machines: Sequence[Any], where: str = "machines",

@@ -436,3 +436,15 @@ def test_farm_file_round_trip_keeps_the_profiles(tmp_path):
     again = instance_from_farm_dict(json.loads(json.dumps(d)), "t2.json")
     assert list(again.machine_profile) == [0, 1]
     assert np.array_equal(again.profile_distance, inst.profile_distance)
+
+
+def test_a_crop_corner_between_two_samples_rejects_the_turn():
+    """On this farm a reversing r = 12 m turn once cut a working-area corner by 7.8 cm between two of its
+    sample points; the polyline test catches it."""
+    from instances.generate.generator import generate_instance
+
+    farm = generate_instance(fields=6, seed=5).farm
+    dd = farm.drivable(12.0, True)
+    for (i, _, _, _), path in dd.turns.items():
+        region = _passable(farm, farm.lines[i - 1].field)
+        assert shapely.distance(region, shapely.points(path.points(0.01 * path.radius))).max() <= 0.01
