@@ -63,6 +63,16 @@ its stops and its value is the one the search priced. Penalised excess load
 (HGS's other option) would price routes without their detours, which here
 are part of every objective, so it is not used.
 
+**Distance profiles** (machines that turn differently drive different d,
+:meth:`~instances.instance.Instance.machine_distance`). Every route is priced on
+its machine's own profile: the split's piece tables are built per (start, end,
+profile) and the machine types include the profile, and the local search keeps
+each route's head and tail vectors on every profile, so a piece of one route
+placed into another machine's route is still scored in O(1) on that machine's
+d (:mod:`heuristics.memetic_kernels`). A route rebuild then costs P times the
+vectors of one profile; a move costs the same. With one profile everything is
+as without profiles (the same plans for the same seed).
+
 Stopping: ``params.iterations`` offspring (reproducible), the
 :class:`~instances.stopping.Deadline` (polled between local-search chunks of
 ``CHUNK`` move evaluations, well under 0.1 s each), or an interrupt. The same
@@ -355,7 +365,8 @@ class _Engine:
         self.rank[[p for p, _ in nearest_tour(instance)]] = np.arange(self.L)
         self.educations = 0
         self.evaluations = 0
-        scale = float(np.abs(self.S[mk.DIST]).max()) * max(float(alpha.max()), 1e-300)
+        D = self.S[mk.DIST]
+        scale = max(float(D.max()), -float(D.min())) * max(float(alpha.max()), 1e-300)  # max |d|, no temporary
         self.eps = EPS * max(scale, 1e-12) + 1e-12
 
     def _neighbours(self, G: int) -> np.ndarray:

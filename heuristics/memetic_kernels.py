@@ -1090,13 +1090,21 @@ def stage(S, WS, nr, flip, pred1, pred2, bound, old, cur, oth, is_max, eps):  # 
 
 
 @_inline
-def try_relocate(r1, s, e, r2, g, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
-    """Move positions s..e of route r1 (either orientation) to another route r2 after its position g."""
+def on_profile(S, r):  # pragma: no cover - compiled
+    """Machine r's profile's arrays ``(V, D, fcum, rcum)``: what its new routes are scored with. The move
+    functions take them from their callers, which look them up once per route pair."""
+    p = S[NODE][r, PROFILE]
+    return S[VEC][p], S[DIST][p], S[FCUM][p], S[RCUM][p]
+
+
+@_inline
+def try_relocate(r1, s, e, r2, g, cur, oth, S, WS, eps, is_max, A, B):  # pragma: no cover - compiled
+    """Move positions s..e of route r1 (either orientation) to another route r2 after its position g
+    (``A``, ``B``: :func:`on_profile` of r1 and r2; each new route on its machine's d)."""
     seq, rlen, wcum, rc, counter = S[SEQ], S[RLEN], S[WCUM], S[RC], S[COUNTER]
-    p1 = S[NODE][r1, PROFILE]
-    p2 = S[NODE][r2, PROFILE]
-    V1, D1, V2, D2 = S[VEC][p1], S[DIST][p1], S[VEC][p2], S[DIST][p2]  # each new route on its machine's d
-    dirs, fcum, rcum = S[DIRS], S[FCUM][p2], S[RCUM][p2]
+    V1, D1 = A[0], A[1]
+    V2, D2, fcum, rcum = B
+    dirs = S[DIRS]
     n1 = rlen[r1]
     n2 = rlen[r2]
     k = e - s + 1
@@ -1132,12 +1140,12 @@ def try_relocate(r1, s, e, r2, g, cur, oth, S, WS, eps, is_max):  # pragma: no c
 
 
 @_inline
-def try_swap(r1, s1, e1, r2, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
-    """Exchange positions s1..e1 of r1 with positions s2..e2 of another route r2, each in its better orientation."""
+def try_swap(r1, s1, e1, r2, s2, e2, cur, oth, S, WS, eps, is_max, A, B):  # pragma: no cover - compiled
+    """Exchange positions s1..e1 of r1 with positions s2..e2 of another route r2, each in its better orientation
+    (``A``, ``B``: :func:`on_profile` of r1 and r2)."""
     seq, rlen, wcum, rc, counter = S[SEQ], S[RLEN], S[WCUM], S[RC], S[COUNTER]
-    p1 = S[NODE][r1, PROFILE]
-    p2 = S[NODE][r2, PROFILE]
-    V1, D1, V2, D2 = S[VEC][p1], S[DIST][p1], S[VEC][p2], S[DIST][p2]
+    V1, D1 = A[0], A[1]
+    V2, D2 = B[0], B[1]
     n1 = rlen[r1]
     n2 = rlen[r2]
     k1 = e1 - s1 + 1
@@ -1183,11 +1191,11 @@ def try_swap(r1, s1, e1, r2, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: n
 
 
 @_inline
-def try_move_intra(r, s, e, g, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
+def try_move_intra(r, s, e, g, cur, oth, S, WS, eps, is_max, A):  # pragma: no cover - compiled
     """Move positions s..e of route r (either orientation) to after its position g (g outside s-1..e)."""
     seq, rlen, rc, alpha, beta, counter = S[SEQ], S[RLEN], S[RC], S[ALPHA], S[BETA], S[COUNTER]
-    p = S[NODE][r, PROFILE]
-    V, D, dirs, fcum, rcum = S[VEC][p], S[DIST][p], S[DIRS], S[FCUM][p], S[RCUM][p]
+    V, D, fcum, rcum = A  # route r's profile (:func:`on_profile`)
+    dirs = S[DIRS]
     n = rlen[r]
     bi = INF
     brev = 0
@@ -1228,11 +1236,11 @@ def try_move_intra(r, s, e, g, cur, oth, S, WS, eps, is_max):  # pragma: no cove
 
 
 @_inline
-def try_swap_intra(r, s1, e1, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
+def try_swap_intra(r, s1, e1, s2, e2, cur, oth, S, WS, eps, is_max, A):  # pragma: no cover - compiled
     """Exchange positions s1..e1 and s2..e2 (e1 < s2) of route r, each in its better orientation."""
     seq, rlen, rc, alpha, beta, counter = S[SEQ], S[RLEN], S[RC], S[ALPHA], S[BETA], S[COUNTER]
-    p = S[NODE][r, PROFILE]
-    V, D, dirs, fcum, rcum = S[VEC][p], S[DIST][p], S[DIRS], S[FCUM][p], S[RCUM][p]
+    V, D, fcum, rcum = A  # route r's profile (:func:`on_profile`)
+    dirs = S[DIRS]
     n = rlen[r]
     bi = INF
     ba = 0
@@ -1266,11 +1274,11 @@ def try_swap_intra(r, s1, e1, s2, e2, cur, oth, S, WS, eps, is_max):  # pragma: 
 
 
 @_inline
-def try_reverse(r, a, b, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compiled
+def try_reverse(r, a, b, cur, oth, S, WS, eps, is_max, A):  # pragma: no cover - compiled
     """2-opt inside route r: drive positions a..b in reverse order."""
     seq, rlen, rc, alpha, beta, counter = S[SEQ], S[RLEN], S[RC], S[ALPHA], S[BETA], S[COUNTER]
-    p = S[NODE][r, PROFILE]
-    V, D, dirs, fcum, rcum = S[VEC][p], S[DIST][p], S[DIRS], S[FCUM][p], S[RCUM][p]
+    V, D, fcum, rcum = A  # route r's profile (:func:`on_profile`)
+    dirs = S[DIRS]
     h0, h1, h, bound, steps = mid_ext(V[PRE, r, a - 1, 0], V[PRE, r, a - 1, 1], seq[r, a - 1], r, a, b, 1, seq, dirs,
                                       fcum, rcum, D)
     x = join(h0, h1, h, V[SUF, r, b + 1, 0], V[SUF, r, b + 1, 1], seq[r, b + 1], D)
@@ -1335,6 +1343,8 @@ def moves_inter(u, v, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compi
     j = pof[v]
     n1 = rlen[r1]
     n2 = rlen[r2]
+    A = on_profile(S, r1)
+    B = on_profile(S, r2)
     # relocate chains of 1-3 lines starting or ending at u, and u's field block (or its part before or
     # after u), next to v (before or after it)
     for which in range(5):
@@ -1343,7 +1353,7 @@ def moves_inter(u, v, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compi
             if e < s:
                 continue
             for g in range(j - 1, j + 1):
-                if try_relocate(r1, s, e, r2, g, cur, oth, S, WS, eps, is_max):
+                if try_relocate(r1, s, e, r2, g, cur, oth, S, WS, eps, is_max, A, B):
                     return True
     # exchange chains of 1-2 lines starting at u and at v
     for k1 in range(1, 3):
@@ -1352,7 +1362,7 @@ def moves_inter(u, v, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compi
         for k2 in range(1, 3):
             if j + k2 - 1 > n2:
                 break
-            if try_swap(r1, i, i + k1 - 1, r2, j, j + k2 - 1, cur, oth, S, WS, eps, is_max):
+            if try_swap(r1, i, i + k1 - 1, r2, j, j + k2 - 1, cur, oth, S, WS, eps, is_max, A, B):
                 return True
     # 2-opt*: exchange route ends (see the kinds below)
     W1 = rc[r1, WORK]
@@ -1362,9 +1372,8 @@ def moves_inter(u, v, cur, oth, S, WS, eps, is_max):  # pragma: no cover - compi
     ends = node[r1, END] == node[r2, END]  # kinds 0, 1 keep each route's start and swap its end
     # kinds 2, 3 drive parts backwards: the four ends must be one node
     one = ends and node[r1, START] == node[r2, START] and node[r1, START] == node[r1, END]
-    p1 = node[r1, PROFILE]
-    p2 = node[r2, PROFILE]
-    V1, D1, V2, D2 = S[VEC][p1], S[DIST][p1], S[VEC][p2], S[DIST][p2]  # route a is r1's, route b r2's
+    V1, D1 = A[0], A[1]  # route a is r1's, route b r2's
+    V2, D2 = B[0], B[1]
     for kind in range(4):
         if not (ends if kind < 2 else one):
             continue
@@ -1448,6 +1457,7 @@ def moves_intra(u, v, window, cur, oth, S, WS, eps, is_max):  # pragma: no cover
     n = rlen[r]
     if abs(i - j) > window:
         return False
+    A = on_profile(S, r)
     # relocate chains and field blocks at u to just after / before v
     for which in range(5):
         for k in range(1, 4 if which < 2 else 2):
@@ -1458,7 +1468,7 @@ def moves_intra(u, v, window, cur, oth, S, WS, eps, is_max):  # pragma: no cover
                 g = j if gi == 0 else j - 1
                 if g >= s - 1 and g <= e:
                     continue
-                if try_move_intra(r, s, e, g, cur, oth, S, WS, eps, is_max):
+                if try_move_intra(r, s, e, g, cur, oth, S, WS, eps, is_max, A):
                     return True
     # exchange chains of 1-2 lines at u and at v (each in its better orientation)
     for k1 in range(1, 3):
@@ -1469,14 +1479,14 @@ def moves_intra(u, v, window, cur, oth, S, WS, eps, is_max):  # pragma: no cover
                 s1, e1, s2, e2 = j, j + k2 - 1, i, i + k1 - 1
             if e1 >= s2 or e2 > n:
                 continue
-            if try_swap_intra(r, s1, e1, s2, e2, cur, oth, S, WS, eps, is_max):
+            if try_swap_intra(r, s1, e1, s2, e2, cur, oth, S, WS, eps, is_max, A):
                 return True
     # 2-opt: drive the stretch between u and v backwards (two ways to make them neighbours)
     lo = min(i, j)
     hi = max(i, j)
     if hi - lo >= 2:
         for shift in range(2):
-            if try_reverse(r, lo + 1 - shift, hi - shift, cur, oth, S, WS, eps, is_max):
+            if try_reverse(r, lo + 1 - shift, hi - shift, cur, oth, S, WS, eps, is_max, A):
                 return True
     return False
 
@@ -1508,21 +1518,22 @@ def moves_empty(u, S, WS, eps, is_max):  # pragma: no cover - compiled
         i = pof[u]
         n1 = rlen[r1]
         cur, oth = outside_max(rc, r1, r2)
+        A = on_profile(S, r1)
+        B = on_profile(S, r2)
         for which in range(5):
             for k in range(1, 4 if which < 2 else 2):
                 s, e = segments_at(u, k, which, S)
                 if e < s:
                     continue
-                if try_relocate(r1, s, e, r2, 0, cur, oth, S, WS, eps, is_max):
+                if try_relocate(r1, s, e, r2, 0, cur, oth, S, WS, eps, is_max, A, B):
                     return True
         node = S[NODE]
         if i < n1 and (node[r1, END] == node[r2, END] or node[r1, END] == node[r2, START]):
             # r1 keeps positions 1..i; r2 (from its start to its end) takes the rest, forwards when
             # the two end at one node, backwards (from r1's end) when r2 starts where r1 ends; each on its
             # machine's profile
-            p1 = node[r1, PROFILE]
-            p2 = node[r2, PROFILE]
-            V1, D1, V2, D2 = S[VEC][p1], S[DIST][p1], S[VEC][p2], S[DIST][p2]
+            V1, D1 = A[0], A[1]
+            V2, D2 = B[0], B[1]
             ia = join(V1[PRE, r1, i, 0], V1[PRE, r1, i, 1], seq[r1, i], 0.0, 0.0, node[r1, END], D1)
             b0 = INF
             b1 = INF
@@ -1561,12 +1572,14 @@ def moves_critical(S, WS, eps, budget):  # pragma: no cover - compiled
         if rc[r, COST] > rc[c, COST]:
             c = r
     n = rlen[c]
+    A = on_profile(S, c)
     for i in range(1, n + 1):
         u = seq[c, i]
         for r in range(M):
             if r == c:
                 continue
             cur, oth = outside_max(rc, c, r)
+            B = on_profile(S, r)
             for which in range(5):
                 for k in range(1, 4 if which < 2 else 2):
                     if which == 1:
@@ -1575,10 +1588,10 @@ def moves_critical(S, WS, eps, budget):  # pragma: no cover - compiled
                     if e < s:
                         continue
                     for g in range(rlen[r] + 1):
-                        if try_relocate(c, s, e, r, g, cur, oth, S, WS, eps, True):
+                        if try_relocate(c, s, e, r, g, cur, oth, S, WS, eps, True, A, B):
                             return True
             for p in range(1, rlen[r] + 1):
-                if try_swap(c, i, i, r, p, p, cur, oth, S, WS, eps, True):
+                if try_swap(c, i, i, r, p, p, cur, oth, S, WS, eps, True, A, B):
                     return True
         if counter[EVALUATIONS] > budget:
             return False

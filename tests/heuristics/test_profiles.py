@@ -165,12 +165,13 @@ def _random_move(rng, S, WS, objective):
         if kind == 0:
             s = int(rng.integers(1, n1 + 1))
             e = int(rng.integers(s, n1 + 1))
-            return mk.try_relocate(r1, s, e, r2, int(rng.integers(0, n2 + 1)), cur, oth, S, WS, eps, is_max)
+            return mk.try_relocate(r1, s, e, r2, int(rng.integers(0, n2 + 1)), cur, oth, S, WS, eps, is_max,
+                                   mk.on_profile(S, r1), mk.on_profile(S, r2))
         if kind == 1 and n2 > 0:
             s1 = int(rng.integers(1, n1 + 1))
             s2 = int(rng.integers(1, n2 + 1))
             return mk.try_swap(r1, s1, int(rng.integers(s1, n1 + 1)), r2, s2, int(rng.integers(s2, n2 + 1)), cur,
-                               oth, S, WS, eps, is_max)
+                               oth, S, WS, eps, is_max, mk.on_profile(S, r1), mk.on_profile(S, r2))
         if kind == 2 and n2 > 0:  # 2-opt* and the others between lines u and v of two routes
             u = S[mk.SEQ][r1, int(rng.integers(1, n1 + 1))]
             v = S[mk.SEQ][r2, int(rng.integers(1, n2 + 1))]
@@ -178,14 +179,15 @@ def _random_move(rng, S, WS, objective):
         return False
     if kind == 3 and n1 >= 2:
         a = int(rng.integers(1, n1))
-        return mk.try_reverse(r1, a, int(rng.integers(a + 1, n1 + 1)), cur, oth, S, WS, eps, is_max)
+        return mk.try_reverse(r1, a, int(rng.integers(a + 1, n1 + 1)), cur, oth, S, WS, eps, is_max,
+                              mk.on_profile(S, r1))
     if kind == 4 and n1 >= 3:
         s = int(rng.integers(1, n1 + 1))
         e = int(rng.integers(s, n1 + 1))
         g = [x for x in range(0, n1 + 1) if x < s - 1 or x > e]
         if not g:
             return False
-        return mk.try_move_intra(r1, s, e, int(rng.choice(g)), cur, oth, S, WS, eps, is_max)
+        return mk.try_move_intra(r1, s, e, int(rng.choice(g)), cur, oth, S, WS, eps, is_max, mk.on_profile(S, r1))
     if kind == 5:
         u = S[mk.SEQ][r1, int(rng.integers(1, n1 + 1))]
         return mk.moves_empty(u, S, WS, eps, is_max) or mk.swap_machines(S, WS, eps, is_max)
@@ -344,3 +346,28 @@ def test_simple_plan_drives_each_machine_on_its_profile():
             for p, e in route:
                 assert e == int(D[here, 2 * p + 1] < D[here, 2 * p])
                 here = 2 * p + 1 - e
+
+
+# --------------------------------------------------------------------------- through the front door
+NATIVE = ("memetic", "oga", "ga-no-order", "oga-greedy", "oga-sort", "rand")
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_solve_runs_the_heuristics_natively_with_the_flag(objective, monkeypatch):
+    """With ``profiles=True`` in their registry entries (the lead flips them in edvrp/methods.py),
+    :func:`edvrp.solve` hands them the instance with its profiles: the memetic search is optimal, the
+    others never below; without the flag they run on the min-d relaxation and are re-scored."""
+    import dataclasses
+
+    import edvrp
+    from edvrp import methods
+
+    for name in NATIVE:
+        monkeypatch.setitem(methods.METHODS, name, dataclasses.replace(methods.METHODS[name], profiles=True))
+    budgets = {"memetic": MEMETIC, "rand": RandParams(plans=300)}
+    for case in QUICK:
+        inst = instance(*case)
+        for name in NATIVE:
+            res = edvrp.solve(inst, objective, name, params=budgets.get(name, SMALL_OGA), seed=case[0])
+            optimal = check(case, objective, res)
+            assert optimal or name != "memetic", (case, name)
