@@ -158,6 +158,18 @@ class TurnPath:
             x, y, th = _step(x, y, th, seg.steer, seg.gear, seg.length, self.radius)
         return Pose(x, y, th)
 
+    def coarse_points(self) -> np.ndarray:
+        """Points (K, 2) about r apart along the path (math, not numpy arrays: a cheap first test)."""
+        x, y, th = self.start.x, self.start.y, self.start.heading
+        out = [(x, y)]
+        for seg in self.segments:
+            n = max(1, math.ceil(seg.length / self.radius))
+            ds = seg.length / n
+            for _ in range(n):
+                x, y, th = _step(x, y, th, seg.steer, seg.gear, ds, self.radius)
+                out.append((x, y))
+        return np.array(out)
+
     def points(self, step: float | None = None) -> np.ndarray:
         """Points (K, 2) along the path, at most ``step`` apart (default ``STEP * r``), ends included."""
         step = STEP * self.radius if step is None else step
@@ -351,7 +363,7 @@ def shortest_turn(start: Pose, goal: Pose, radius: float, reverse: bool = False,
             return path
         if ends_forward and (path.segments[0].gear < 0 or path.segments[-1].gear < 0):
             continue
-        if inside(path.points(radius)):
+        if inside(path.coarse_points()):
             fine = path.points()
             if inside.covers(fine) if isinstance(inside, PassableArea) else inside(fine):
                 return path
