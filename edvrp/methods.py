@@ -337,13 +337,13 @@ def _register_all() -> None:
                        ("oga-greedy", "OGA with the greedy path but no intra-group sorting (ablation)"),
                        ("oga-sort", "OGA with intra-group sorting but no greedy path (ablation)")):
         register(Method(name, text, OGAParams, _variant(name), randomised=True, heuristic=True,
-                        iterations="generations", capacity=True))
+                        iterations="generations", capacity=True, profiles=True))
     register(Method("rand", "best of random plans (--plans N, default 40200, or --time-limit S)", RandParams,
-                    _rand, warm_start=False, randomised=True, iterations="plans", capacity=True))
+                    _rand, warm_start=False, randomised=True, iterations="plans", capacity=True, profiles=True))
     register(Method("memetic", "memetic search: giant tours, exact split over the fleet, local search with optimal "
                                "entrances (--iterations N, default 3000, or --time-limit S; --warm-start)",
                     MemeticParams, _memetic, randomised=True, heuristic=True, iterations="iterations",
-                    capacity=True))
+                    capacity=True, profiles=True))
     register(Method("mip", "exact MIP on HiGHS (endpoint tour/fleet models or the directed Pyomo model; "
                            "--time-limit, --mip-gap, --threads, --warm-start)",
                     MipParams, _mip, exact=True, threads=True, capacity=True, profiles=True))

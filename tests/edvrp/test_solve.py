@@ -257,3 +257,26 @@ def test_a_registered_method_runs_through_solve(farm6, monkeypatch):
     monkeypatch.setitem(METHODS, "lying", Method("lying", "wrong value", None, lying, warm_start=False))
     with pytest.raises(AssertionError, match="reported 1.0 for a plan scoring"):
         solve(farm6, "distance", "lying")
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_a_method_without_profile_support_runs_on_the_min_d_relaxation(monkeypatch, objective):
+    """A method registered with ``profiles=False`` gets ``without_profiles()``: its plan is re-scored (and its
+    entrances re-chosen) on each machine's own d, never ``optimal``, and its bound (the relaxation's optimum
+    for brute force) stays a valid bound."""
+    from instances.generate.random_matrix import tiny_profile_instance
+    from tests.helpers import capacitated_optimum
+
+    monkeypatch.setitem(METHODS, "brute", dataclasses.replace(METHODS["brute"], profiles=False))
+    lifted = 0
+    for seed in (0, 2, 3, 4, 5, 6, 7, 11, 13, 14):
+        inst = tiny_profile_instance(seed)
+        best = capacitated_optimum(inst, objective)
+        res = solve(inst, objective, "brute")
+        assert res.status is Status.FEASIBLE
+        assert res.value == pytest.approx(evaluate(inst, res.solution).value(objective), rel=1e-12)
+        assert res.value >= best * (1 - 1e-9) - 1e-9
+        relaxed = solve_brute(inst.without_profiles(), objective).value
+        assert res.bound == pytest.approx(relaxed, rel=1e-12) and res.bound <= best * (1 + 1e-9) + 1e-9
+        lifted += best > relaxed * (1 + 1e-9)
+    assert lifted >= 3  # the profiles matter: the relaxation's optimum is below the instance's
