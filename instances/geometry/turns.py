@@ -83,8 +83,10 @@ INSIDE_TOL = 1e-3
 END_TOL = 1e-6
 #: a search for a turn inside the area tries at most this many candidates that leave it
 MAX_MISFITS = 12
-#: sampling step of a path, as a fraction of the radius (containment tests, drawing)
+#: sampling step of a path's arcs, as a fraction of the radius (containment tests, drawing)
 STEP = 0.05
+#: least sampling step (m) of a path's straights (a tiny radius must not make millions of points)
+STRAIGHT_STEP = 10.0
 
 
 @dataclass(frozen=True)
@@ -159,11 +161,13 @@ class TurnPath:
         return Pose(x, y, th)
 
     def coarse_points(self) -> np.ndarray:
-        """Points (K, 2) about r apart along the path (math, not numpy arrays: a cheap first test)."""
+        """Points (K, 2) about r apart along the path, straights at least :data:`STRAIGHT_STEP` apart (math,
+        not numpy arrays: a cheap first test)."""
         x, y, th = self.start.x, self.start.y, self.start.heading
         out = [(x, y)]
         for seg in self.segments:
-            n = max(1, math.ceil(seg.length / self.radius))
+            n = max(1, math.ceil(seg.length / (self.radius if seg.steer != "S"
+                                               else max(self.radius, STRAIGHT_STEP))))
             ds = seg.length / n
             for _ in range(n):
                 x, y, th = _step(x, y, th, seg.steer, seg.gear, ds, self.radius)
@@ -171,14 +175,16 @@ class TurnPath:
         return np.array(out)
 
     def points(self, step: float | None = None) -> np.ndarray:
-        """Points (K, 2) along the path, at most ``step`` apart (default ``STEP * r``), ends included."""
-        step = STEP * self.radius if step is None else step
+        """Points (K, 2) along the path, at most ``step`` apart, ends included. Default: ``STEP * r`` on arcs
+        and :data:`STRAIGHT_STEP` (or ``STEP * r`` when longer) on straights (a straight is its chord)."""
+        arc = STEP * self.radius if step is None else step
+        straight = max(arc, STRAIGHT_STEP) if step is None else step
         xs, ys = [np.array([self.start.x])], [np.array([self.start.y])]
         p = self.start
         for seg in self.segments:
             if seg.length <= 0:
                 continue
-            n = max(1, math.ceil(seg.length / step))
+            n = max(1, math.ceil(seg.length / (straight if seg.steer == "S" else arc)))
             x, y, _ = _advance(p, seg, self.radius, np.arange(1, n + 1) * (seg.length / n))
             xs.append(x)
             ys.append(y)

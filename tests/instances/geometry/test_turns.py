@@ -448,3 +448,11 @@ def test_a_crop_corner_between_two_samples_rejects_the_turn():
     for (i, _, _, _), path in dd.turns.items():
         region = _passable(farm, farm.lines[i - 1].field)
         assert shapely.distance(region, shapely.points(path.points(0.01 * path.radius))).max() <= 0.01
+
+
+def test_a_tiny_radius_is_nearly_straight_and_samples_few_points():
+    farm = build_farm([[(0, 0), (300, 0), (300, 160), (0, 160)]], 12, headland=24, depot=(0, 0), angles=[0.0])
+    dd = farm.drivable(0.01)
+    assert dd.distance[1, 2, 0, 0] == pytest.approx(12 + (math.pi - 2) * 0.01)
+    assert dd.distance[1, 5, 0, 0] == pytest.approx(48 + (math.pi - 2) * 0.01)
+    assert max(len(p.points()) for p in dd.turns.values()) < 200
