@@ -19,7 +19,8 @@ Layout::
      "yards": [{"name": str, "point": [x, y], "refill": true | absent}, ..] | absent,
      "machines": [{"name", "work_speed", "idle_speed", "work_fuel", "idle_fuel",
                    "start": "depot" | yard name, "end": .., "ready_s": s,
-                   "capacity": Q, "refill_s": s, "start_load": q}, ..],
+                   "capacity": Q, "refill_s": s, "start_load": q,
+                   "turning_radius": m, "reverse": bool}, ..],
      "generator": {fields, machines, seed, swath_width, fleet, lines} | absent,
      "drawn": {swath_width, side, attempts} | absent,
      "source": {format, file, ..} | absent,
@@ -45,6 +46,13 @@ leaves) are the fields of :class:`~instances.machines.Machine`. Machines refill
 A field without a rate works at rate 0 (when another field has one); without
 any rate the lines have no demand and the capacities have no effect. Without
 any of these fields the file and the instance are exactly as before.
+
+Turns (optional, see :mod:`instances.geometry.turns`): a machine's ``turning_radius``
+(m, default 0 = straight d*) and ``reverse`` (may it reverse, default false). When some
+machine has a radius, the machines with the same (turning_radius, reverse) share a distance
+profile and the instance gets each profile's drivable d (``profile_distance``,
+``machine_profile``). A radius wider than the headland is an error naming the file, the
+machine and the field (no turn out of a line fits inside the field).
 """
 
 from __future__ import annotations
