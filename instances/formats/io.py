@@ -514,15 +514,26 @@ def read_instance_json(path: str | os.PathLike) -> Any:
 
 
 def load_instance(path: str | os.PathLike) -> Instance:
-    """Load an instance file in either format (regular files within the ``instance`` cap only)."""
+    """Load an instance file in either format (regular files within the ``instance`` cap only); a compact
+    matrix file (a name ending in ``.npz``, or zip magic bytes) by :func:`instances.formats.npz.load_npz`."""
+    from instances.formats.npz import is_npz, load_npz
+
     try:
+        if is_npz(path):
+            return load_npz(path)
         return instance_from_dict(read_instance_json(path), str(path))
     except MemoryError:
         raise EdvrpError(f"{path}: cannot load the instance (out of memory)") from None
 
 
 def save_matrix(instance: Instance, path: str | os.PathLike) -> None:
-    """Write an instance as ``edvrp-matrix/1`` (``/2`` when it has yards, placed machines, line ids or loads)."""
+    """Write an instance as ``edvrp-matrix/1`` (``/2`` when it has yards, placed machines, line ids or loads);
+    a name ending in ``.npz``: the compact matrix file (:func:`instances.formats.npz.save_npz`)."""
+    from instances.formats.npz import NPZ_SUFFIX, save_npz
+
+    if Path(path).suffix.lower() == NPZ_SUFFIX:
+        save_npz(instance, path)
+        return
     write_json(path, instance_to_matrix_dict(instance, arrays=True))
 
 

@@ -266,3 +266,47 @@ def test_writing_is_atomic_and_never_over_a_device(tmp_path):
         save_npz(inst, "/dev/null")
     save_npz(inst, tmp_path / "m.npz")
     assert [p.name for p in tmp_path.iterdir()] == ["m.npz"]  # no temporary left
+
+
+# -- wired in: load_instance, save_matrix, edvrp export / evaluate / solve ---------------------------------
+def test_load_instance_and_save_matrix_dispatch_on_the_suffix_and_magic(tmp_path):
+    from instances.formats.io import load_instance, read_json, save_matrix
+
+    inst = tiny_capacity_instance(2)
+    save_matrix(inst, tmp_path / "m.NPZ")
+    assert (tmp_path / "m.NPZ").read_bytes()[:4] == b"PK\x03\x04"
+    _same(load_instance(tmp_path / "m.NPZ"), inst)
+    (tmp_path / "renamed.json").write_bytes((tmp_path / "m.NPZ").read_bytes())  # by its magic bytes
+    _same(load_instance(tmp_path / "renamed.json"), inst)
+    save_matrix(inst, tmp_path / "m.json")
+    assert read_json(tmp_path / "m.json")["format"] == "edvrp-matrix/2"
+
+
+def test_cli_export_npz_then_evaluate_and_solve_it(cli, tmp_path):
+    from instances.formats.io import save_instance
+    from instances.generate.generator import generate_instance
+
+    farm = generate_instance(fields=2, machines=2, seed=3)
+    save_instance(farm, tmp_path / "farm.json")
+    code, out, err = cli("export", tmp_path / "farm.json", "-o", tmp_path / "m.npz")
+    assert code == 0, err
+    assert out.strip() == f"wrote {tmp_path / 'm.npz'} (edvrp-matrix/1, {farm.n_lines} lines)"
+    back = load_npz(tmp_path / "m.npz")
+    assert back.distance.tobytes() == farm.distance.tobytes() and back.machines == farm.machines
+    code, out, err = cli("export", tmp_path / "m.npz", "-o", tmp_path / "m.json")  # and back to JSON
+    assert code == 0, err
+    code, _, err = cli("solve", tmp_path / "m.npz", "--method", "oga", "--objective", "time", "-o", tmp_path / "p.json")
+    assert code == 0, err
+    a = cli("evaluate", tmp_path / "m.npz", tmp_path / "p.json", "--json")
+    b = cli("evaluate", tmp_path / "m.json", tmp_path / "p.json", "--json")
+    assert a[0] == b[0] == 0 and json.loads(a[1]) == json.loads(b[1])
+
+
+def test_cli_a_bad_npz_is_exit_2_one_line(cli_fails, tmp_path, good):
+    good["distance"] = good["distance"].astype(object)
+    _write(tmp_path / "bad.npz", good)
+    plan = tmp_path / "p.json"
+    plan.write_text('{"format": "edvrp-solution/1", "routes": [[[1, 0]]]}')
+    cli_fails(["evaluate", tmp_path / "bad.npz", plan], "bad.npz: distance: dtype '|O' is not a number type")
+    out = tmp_path / "o.npz"
+    cli_fails(["export", tmp_path / "bad.npz", "-o", out], "bad.npz: distance: dtype", written=out)
