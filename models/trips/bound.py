@@ -11,7 +11,7 @@ start or a site; its end or a site) only lowers the costs, so
 
 .. math::
 
-    z^* = \min \sum_{c, r} \mathrm{cost}_{cr} x_{cr}
+    z^* \ge \min \sum_{c, r} \mathrm{cost}_{cr} x_{cr}
     \quad\text{s.t.}\quad \sum_{c, r} a_{ir} x_{cr} = 1 \;\forall i, \qquad
     \sum_{c, r} x_{cr} \ge K = \lceil \textstyle\sum_i q_i / \max_k Q_k \rceil, \qquad x \ge 0,
 
@@ -27,6 +27,25 @@ line exactly once and has K..L trips), so a stopped run still returns one. The l
 rows are equalities: with :math:`\ge` a walk that passes a line again would "serve" it
 again at no idle cost, which for the distance objective (where service costs nothing)
 makes the LP worthless.
+
+**Cuts** (:func:`separate_capacity_cuts`, after the pricing converges, up to
+``cut_rounds`` rounds). For a set S of the lines' nodes (no start, end or site in it) let
+:math:`a_r(S)` be the number of side changes along trip r's node sequence (origin, each
+line's entrance and exit, destination). Every trip starts and ends outside S, so it changes
+side an even number of times, and at least twice if it touches S; a line with one node in S
+changes side while it is worked. Hence every plan meets
+
+.. math::
+
+    \sum_{c, r} a_r(S) x_{cr} \ge \max\Big(2 \Big\lceil \frac{q(S)}{Q_{max}} \Big\rceil,\;
+    |\delta_R(S)| + (|\delta_R(S)| \bmod 2)\Big)
+
+(:func:`cut_rhs`; q(S) the demand of the lines touching S, :math:`\delta_R(S)` the lines with one
+node in S): the rounded capacity and odd-cut inequalities of Belenguer and Benavent (1998) in
+terms of trips. They are robust: :math:`a_r(S)` is a sum over the trip's legs, so a cut's dual
+:math:`\mu_S \ge 0` only lowers the legs' costs in the pricing (:func:`_cut_costs`), and the
+Lagrangian bound adds :math:`\sum_S \mu_S \mathrm{rhs}_S`. On gdb they take the mean root gap
+from 3.9 % to 0.2 % (reports/external.md).
 
 Demands are converted to integer units per class: :math:`\delta = \min(Q_c / U_{max}, \min_i q_i)`
 (or 1 when every demand and capacity is an integer no larger than :data:`MAX_UNITS`; no bound when
@@ -47,7 +66,7 @@ from instances.instance import Instance
 from instances.objectives import parse_objective
 from instances.stopping import Deadline
 from models.highs import configured_highs
-from models.trips.pricing import PricedTrip, TripClass, price, price_ng, trip_cost
+from models.trips.pricing import PricedTrip, TripClass, ng_sets, price, price_ng, trip_cost
 
 #: Load units of a class's capacity (the programme's work grows with them) ...
 MAX_UNITS = 200
@@ -63,6 +82,10 @@ class TripBoundParams:
     max_rounds: int = 2000
     #: ng-set size of the pricing's ng-routes (0: q-routes with 2-cycle elimination, :func:`price`)
     ng: int = 8
+    #: rounds of rounded capacity cut separation after the pricing converges (0: none)
+    cut_rounds: int = 30
+    #: most cuts added per separation round
+    cuts_per_round: int = 20
 
 
 @dataclass(frozen=True)
@@ -80,6 +103,10 @@ class TripBound:
     rounds: int
     columns: int
     trips: list[tuple[int, tuple[tuple[int, int], ...], float]] = field(default_factory=list)
+    #: the master's last primal values, one per entry of ``trips``
+    values: list[float] = field(default_factory=list)
+    #: rounded capacity cuts in the master
+    cuts: int = 0
 
 
 def _units(instance: Instance, k_ids: list[int]) -> tuple[np.ndarray, int] | None:
@@ -135,11 +162,202 @@ def trip_classes(instance: Instance, objective: str) -> list[TripClass] | None:
     return out
 
 
-def _with_sigma(cls: TripClass, sigma: float) -> TripClass:
-    """``cls`` with the trip-count row's dual taken off every trip's first leg (reduced costs)."""
+def _with_duals(cls: TripClass, sigma: float, cut_start: np.ndarray | None, cut_leg: np.ndarray | None,
+                cut_back: np.ndarray | None) -> TripClass:
+    """``cls`` with the trip-count row's dual and the capacity cuts' duals taken off its legs (reduced costs)."""
     from dataclasses import replace
 
-    return replace(cls, start=cls.start - sigma) if sigma else cls
+    if cut_start is None or cut_leg is None or cut_back is None:
+        return replace(cls, start=cls.start - sigma) if sigma else cls
+    return replace(cls, start=cls.start - sigma - cut_start, C=cls.C - cut_leg, back=cls.back - cut_back)
+
+
+@dataclass(frozen=True)
+class CapacityCut:
+    r"""A rounded capacity cut :math:`\sum_r a_r(S) x_r \ge 2 \lceil q(S) / Q_{max} \rceil` over a set S of nodes.
+
+    ``inside[n]`` tells whether flat node n is in S (never a start, end or site), ``rhs`` the
+    right-hand side; :math:`a_r(S)` counts the side changes along trip r's node sequence.
+    """
+
+    inside: np.ndarray
+    rhs: float
+
+
+def crossings(inside: np.ndarray, steps: tuple[tuple[int, int], ...]) -> int:
+    r"""How often a trip's node sequence o, enter(p_1), exit(p_1), .., exit(p_n), z changes side of S.
+
+    The origin o and destination z are outside S; a walk that changes side crosses the
+    boundary at least once, so every real trip touching S crosses it at least twice.
+    """
+    seq = [False]
+    for p, e in steps:
+        seq += [bool(inside[2 * p + e]), bool(inside[2 * p + 1 - e])]
+    seq.append(False)
+    return sum(a != b for a, b in zip(seq[:-1], seq[1:]))
+
+
+def cut_rhs(instance: Instance, inside: np.ndarray) -> float:
+    r"""The right-hand side of the cut over node set S (``inside``, no start, end or site in it).
+
+    Every trip starts and ends outside S, so it changes side an even number of times, at
+    least twice when it touches S; a line with exactly one node in S changes side while it
+    is worked. So any plan changes side at least
+    :math:`\max(2 \lceil q(S) / Q_{max} \rceil, |\delta_R(S)| + (|\delta_R(S)| \bmod 2))`
+    times, with q(S) the demand of the lines touching S and :math:`\delta_R(S)` the lines
+    with one node in S (the capacity and the odd-cut inequalities of Belenguer and Benavent).
+    """
+    q_lines = instance.demand[1:]
+    q_total = float(q_lines.sum())
+    top = float(np.max(np.where(np.isfinite(instance.capacity), instance.capacity, q_total)))
+    a, b = inside[2:2 * instance.n_lines + 2:2], inside[3:2 * instance.n_lines + 2:2]
+    odd = int((a != b).sum())
+    k = math.ceil(float(q_lines[a | b].sum()) / top - 1e-9) if top > 0 else 0
+    return float(max(2 * k, odd + odd % 2))
+
+
+def _cut_costs(cuts: list[CapacityCut], mu: np.ndarray, L: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""The cuts' duals per first leg, leg between steps and last leg (service legs folded into the next step).
+
+    Step t enters node t + 2 and leaves node (t + 2) xor 1; with :math:`s_n = [n \in S]`,
+    the first leg earns :math:`\mu (s_{in(t)} + [s_{in(t)} \ne s_{out(t)}])`, a leg t' -> t
+    :math:`\mu ([s_{out(t')} \ne s_{in(t)}] + [s_{in(t)} \ne s_{out(t)}])`, the last :math:`\mu s_{out(t)}`.
+    """
+    S = 2 * L
+    enter = np.arange(2, S + 2)
+    leave = enter ^ 1
+    cs, cl, cb = np.zeros(S), np.zeros((S, S)), np.zeros(S)
+    for cut, m in zip(cuts, mu):
+        if m <= 0:
+            continue
+        si, so = cut.inside[enter].astype(float), cut.inside[leave].astype(float)
+        serve = np.abs(si - so)
+        cs += m * (si + serve)
+        cl += m * (np.abs(so[:, None] - si[None, :]) + serve[None, :])
+        cb += m * so
+    return cs, cl, cb
+
+
+def _positions(instance: Instance) -> tuple[np.ndarray, np.ndarray]:
+    """Clusters of the lines' flat nodes at distance 0 both ways (a graph vertex in CARP files); -1: a site's.
+
+    Returns (cluster of each flat node, -1 for starts, ends, sites and nodes at distance 0 of them;
+    the clusters' count as a 0-d array).
+    """
+    D = instance.flat_distance
+    L = instance.n_lines
+    n = D.shape[0]
+    fixed = {int(v) for v in instance.start_flat} | {int(v) for v in instance.end_flat}
+    fixed |= {2 * s for s in instance.sites}
+    fixed |= {v ^ 1 for v in fixed}
+    zero = (D == 0) & (D.T == 0)
+    label = np.full(n, -2, np.int64)
+    for v in fixed:
+        label[v] = -1
+    nodes = list(range(2, 2 * L + 2))
+    for v in nodes:
+        if any(zero[v, f] for f in fixed):
+            label[v] = -1
+    count = 0
+    for v in nodes:
+        if label[v] != -2:
+            continue
+        group = [u for u in nodes if label[u] == -2 and zero[v, u]]
+        for u in group:
+            label[u] = count
+        count += 1
+    label[label == -2] = -1
+    return label, np.array(count)
+
+
+def separate_capacity_cuts(instance: Instance, cols: list[tuple[int, tuple[tuple[int, int], ...], float]],
+                           x: list[float], known: set[bytes], max_cuts: int = 20,
+                           tol: float = 1e-4, deadline: Deadline | None = None,
+                           max_size: int = 60) -> list[CapacityCut]:
+    r"""Violated rounded capacity cuts at the master's solution ``x`` (greedy growth from every cluster).
+
+    The LP's flow between node clusters (:func:`_positions`) is aggregated; from each cluster
+    S grows by the neighbour that most lowers :math:`x(\delta(S)) - 2 \lceil q(S)/Q_{max} \rceil`,
+    and every S with a negative value (a violated cut) is kept, the most violated first; S grows
+    to at most ``max_size`` clusters, and the seeds stop at ``deadline``. ``known`` holds the sets
+    already in the master (as bytes of their cluster masks) and gets the new ones.
+    """
+    label, count_arr = _positions(instance)
+    P = int(count_arr)
+    if P == 0:
+        return []
+    L = instance.n_lines
+    q_lines = instance.demand[1:]
+    q_total = float(q_lines.sum())
+    top = float(np.max(np.where(np.isfinite(instance.capacity), instance.capacity, q_total)))
+    if top <= 0:
+        return []
+    # flow between positions (index P: outside, the sites)
+    W = np.zeros((P + 1, P + 1))
+    for (_, steps, _), v in zip(cols, x):
+        if v <= 1e-9:
+            continue
+        seq = [P]
+        for p, e in steps:
+            seq += [int(label[2 * p + e]), int(label[2 * p + 1 - e])]
+        seq.append(P)
+        for a, b in zip(seq[:-1], seq[1:]):
+            a, b = (P if a < 0 else a), (P if b < 0 else b)
+            if a != b:
+                W[a, b] += v
+                W[b, a] += v
+    touch = np.zeros((P, L), bool)  # cluster -> lines with a node in it
+    ends = np.full((L, 2), -1, np.int64)  # the lines' two clusters (-1: outside)
+    for i in range(L):
+        for e, node in enumerate((2 * i + 2, 2 * i + 3)):
+            if label[node] >= 0:
+                touch[label[node], i] = True
+                ends[i, e] = label[node]
+
+    def rhs_of(inS: np.ndarray, lines: np.ndarray) -> float:
+        """max(2 ceil(q(S)/Q), |delta_R(S)| rounded up to even): every trip crosses an even number of times."""
+        side = np.where(ends >= 0, inS[np.maximum(ends, 0)], False)
+        odd = int((side[:, 0] != side[:, 1]).sum())
+        return float(max(2 * math.ceil(float(q_lines[lines].sum()) / top - 1e-9), odd + odd % 2))
+    deg = W.sum(axis=1)
+    found: dict[bytes, tuple[float, np.ndarray]] = {}
+    deadline = deadline or Deadline(None)
+    for seed in range(P):
+        if deadline.expired():
+            break
+        inS = np.zeros(P, bool)
+        inS[seed] = True
+        lines = touch[seed].copy()
+        cut = deg[seed]
+        toS = W[:P, seed].copy()
+        for _ in range(min(P - 1, max_size)):
+            rhs = rhs_of(inS, lines)
+            if cut - rhs < -tol:
+                key = inS.tobytes()
+                if key not in known and key not in found:
+                    found[key] = (cut - rhs, inS.copy())
+            cand = np.flatnonzero(~inS) if P <= 80 else np.flatnonzero(~inS & (toS > 1e-9))
+            if cand.size == 0:
+                break
+            best_v, best_val = -1, math.inf
+            for v in cand:
+                inS[v] = True
+                val = cut + deg[v] - 2 * toS[v] - rhs_of(inS, lines | touch[v])
+                inS[v] = False
+                if val < best_val:
+                    best_v, best_val = int(v), val
+            inS[best_v] = True
+            lines |= touch[best_v]
+            cut += deg[best_v] - 2 * toS[best_v]
+            toS += W[:P, best_v]
+    out = []
+    for key, (_viol, inS) in sorted(found.items(), key=lambda kv: kv[1][0])[:max_cuts]:
+        known.add(key)
+        inside = np.zeros(instance.flat_distance.shape[0], bool)
+        nodes = np.flatnonzero(label >= 0)
+        inside[nodes] = inS[label[nodes]]
+        out.append(CapacityCut(inside, rhs_of(inS, touch[inS].any(axis=0))))
+    return out
 
 
 def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = None,
@@ -160,6 +378,7 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
     L = instance.n_lines
     if classes is None:
         return TripBound(None, None, False, 0, 0)
+    nbrs = [ng_sets(cls.C, L, params.ng) for cls in classes] if params.ng > 0 else []
     h, _ = configured_highs(False, 1, 0, None, None)
     inf = highspy.kHighsInf
     e = np.array([], np.int32)
@@ -171,15 +390,21 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
     h.addRows(1, np.array([float(K)]), np.array([inf]), 0, e, e, np.array([]))
     cols: list[tuple[int, tuple[tuple[int, int], ...], float]] = []
     keys: set[tuple[int, tuple[tuple[int, int], ...]]] = set()
+    cuts: list[CapacityCut] = []
+    known_cuts: set[bytes] = set()
 
     def add(c: int, steps: tuple[tuple[int, int], ...], cost: float) -> None:
         if (c, steps) in keys:
             return
         keys.add((c, steps))
-        counts: dict[int, int] = {}
+        counts: dict[int, float] = {}
         for p, _ in steps:
             counts[p - 1] = counts.get(p - 1, 0) + 1
         counts[L] = 1  # the trip-count row
+        for n, cut in enumerate(cuts):
+            a = crossings(cut.inside, steps)
+            if a:
+                counts[L + 1 + n] = float(a)
         h.addCol(cost, 0.0, inf, len(counts), np.array(list(counts), np.int32),
                  np.array([float(v) for v in counts.values()]))
         cols.append((c, steps, cost))
@@ -194,33 +419,58 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
             add(c, steps, trip_cost(classes[c], steps))
     best_bound: float | None = None
     z = None
-    for rounds in range(1, params.max_rounds + 1):
+    cut_rounds = 0
+    rounds = 0
+    converged = False
+    while rounds < params.max_rounds:
+        rounds += 1
         h.run()
         z = float(h.getInfo().objective_function_value)
         duals = np.asarray(h.getSolution().row_dual, dtype=float)
         pi, sigma = duals[:L], max(float(duals[L]), 0.0)
+        mu = np.maximum(duals[L + 1:], 0.0)
+        legs = _cut_costs(cuts, mu, L) if cuts else (None, None, None)
         rc_min = 0.0
         new: list[tuple[int, PricedTrip]] = []
+        stopped = False
         for c, cls in enumerate(classes):
             if deadline.expired():
+                stopped = True
                 break
+            priced = _with_duals(cls, sigma, *legs)
             if params.ng > 0:
-                rc, trips = price_ng(_with_sigma(cls, sigma), pi, params.columns_per_round, params.ng)
+                rc, trips = price_ng(priced, pi, params.columns_per_round, params.ng, nbr=nbrs[c])
             else:
-                rc, trips = price(_with_sigma(cls, sigma), pi, params.columns_per_round)
+                rc, trips = price(priced, pi, params.columns_per_round)
             rc_min = min(rc_min, rc)
             new += [(c, t) for t in trips]
-        else:
-            # a plan of N trips, K <= N <= L, costs >= sum(pi) + N (rc_min + sigma)
-            lagrange = float(pi.sum()) + min(K * (rc_min + sigma), L * (rc_min + sigma))
-            best_bound = lagrange if best_bound is None else max(best_bound, lagrange)
-            if not new:  # no trip prices out: the LP is solved, and the Lagrangian bound is its value
-                return TripBound(best_bound, z, True, rounds, len(cols), cols)
+        if stopped:
+            break  # the deadline passed inside the pricing: the last complete round's bound stands
+        # a plan of N trips, K <= N <= L, meeting every cut, costs >= sum(pi) + mu.rhs + N (rc_min + sigma)
+        lagrange = float(pi.sum()) + sum(float(m) * cut.rhs for m, cut in zip(mu, cuts))
+        lagrange += min(K * (rc_min + sigma), L * (rc_min + sigma))
+        best_bound = lagrange if best_bound is None else max(best_bound, lagrange)
+        if new:
             for c, t in new:
                 add(c, t.steps, trip_cost(classes[c], t.steps))
             continue
-        break  # the deadline passed inside the pricing: the last complete round's bound stands
-    return TripBound(best_bound, z, False, rounds, len(cols), cols)
+        # no trip prices out: the LP over these cuts is solved; separate capacity cuts
+        converged = True
+        if cut_rounds >= params.cut_rounds or deadline.expired():
+            break
+        x = [float(v) for v in h.getSolution().col_value]
+        found = separate_capacity_cuts(instance, cols, x, known_cuts, params.cuts_per_round, deadline=deadline)
+        if not found:
+            break
+        cut_rounds += 1
+        converged = False
+        for cut in found:
+            idx = [j for j, (_, steps, _) in enumerate(cols) if crossings(cut.inside, steps)]
+            vals = [float(crossings(cut.inside, cols[j][1])) for j in idx]
+            h.addRow(cut.rhs, inf, len(idx), np.array(idx, np.int32), np.array(vals))
+            cuts.append(cut)
+    x = [float(v) for v in h.getSolution().col_value]
+    return TripBound(best_bound, z, converged, rounds, len(cols), cols, x, len(cuts))
 
 
 __all__ = ["TripBound", "TripBoundParams", "trip_bound", "trip_classes", "MAX_UNITS"]

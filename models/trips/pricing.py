@@ -270,10 +270,14 @@ def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol
 
 
 def price_ng(cls: TripClass, pi: np.ndarray, n_best: int = 20, ng: int = 8, max_labels: int = 2_000_000,
-             tol: float = 1e-9) -> tuple[float, list[PricedTrip]]:
-    """Like :func:`price`, over ng-routes (module docstring); falls back to :func:`price` on overflow."""
+             tol: float = 1e-9, nbr: np.ndarray | None = None) -> tuple[float, list[PricedTrip]]:
+    """Like :func:`price`, over ng-routes (module docstring); falls back to :func:`price` on overflow.
+
+    ``nbr`` gives the ng-sets (:func:`ng_sets`; by default those of ``cls.C``).
+    """
     L = cls.units.size
-    nbr = ng_sets(cls.C, L, ng)
+    if nbr is None:
+        nbr = ng_sets(cls.C, L, ng)
     pos = np.full((L, L), -1, dtype=np.int64)
     for i in range(L):
         pos[i, nbr[i]] = np.arange(nbr.shape[1])

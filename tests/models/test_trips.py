@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ import pytest
 from instances.formats.carp import read_carp
 from instances.generate.random_matrix import tiny_capacity_instance
 from models.trips import TripBoundParams, trip_bound
-from models.trips.bound import trip_classes
+from models.trips.bound import _positions, crossings, cut_rhs, separate_capacity_cuts, trip_classes
 from models.trips.pricing import price, price_ng, trip_cost
 from tests.helpers import CARP, capacitated_optimum
 
@@ -20,16 +21,78 @@ SEEDS = [s for s in range(40) if tiny_capacity_instance(s).n_lines <= 5]
 @pytest.mark.parametrize("objective", ["distance", "fuel"])
 @pytest.mark.parametrize("ng", [8, 0])
 def test_the_trip_bound_is_never_above_the_optimum(objective: str, ng: int) -> None:
-    gaps = []
+    gaps, plain_gaps = [], []
     for seed in SEEDS:
         inst = tiny_capacity_instance(seed)
         got = trip_bound(inst, objective, params=TripBoundParams(ng=ng))
+        plain = trip_bound(inst, objective, params=TripBoundParams(ng=ng, cut_rounds=0)).bound if ng else None
         best = capacitated_optimum(inst, objective)
         assert got.converged and got.bound is not None
         assert got.bound <= best * (1 + 1e-9) + 1e-9
         gaps.append((best - got.bound) / best)
+        if plain is not None:
+            assert got.bound >= plain - 1e-6 * max(1.0, abs(plain))  # cuts only tighten the LP
+            plain_gaps.append((best - plain) / best)
     assert len(gaps) >= 25
     assert float(np.mean(gaps)) < 0.2  # the bound is not trivial (0.05 measured with ng = 8)
+    if plain_gaps:
+        assert float(np.mean(gaps)) <= float(np.mean(plain_gaps))
+
+
+def _min_crossings(inst, inside: np.ndarray) -> int:
+    """The fewest side changes of S over every plan: lines split into trips of at most the largest capacity
+    (a relaxation of the real plans), each trip in its best order and directions."""
+    L = inst.n_lines
+    q = inst.demand[1:]
+    top = float(np.max(inst.capacity))
+    block: dict[int, int] = {}
+    for mask in range(1, 1 << L):
+        lines = [i + 1 for i in range(L) if mask >> i & 1]
+        if float(q[[p - 1 for p in lines]].sum()) > top + 1e-9:
+            continue
+        block[mask] = min(crossings(inside, tuple(zip(order, ent)))
+                          for order in itertools.permutations(lines)
+                          for ent in itertools.product((0, 1), repeat=len(lines)))
+    best = {0: 0}
+    for mask in range(1, 1 << L):
+        low = mask & -mask
+        sub, cands = mask, []
+        while sub:
+            if sub & low and sub in block and (mask ^ sub) in best:
+                cands.append(block[sub] + best[mask ^ sub])
+            sub = (sub - 1) & mask
+        if cands:
+            best[mask] = min(cands)
+    return best[(1 << L) - 1]
+
+
+@pytest.mark.parametrize("seed", SEEDS[:10])
+def test_capacity_cut_rhs_is_met_by_every_plan(seed: int) -> None:
+    """Every node set S (no start, end or site in it): each plan changes side at least cut_rhs(S) times."""
+    inst = tiny_capacity_instance(seed)
+    label, count = _positions(inst)
+    nodes = np.flatnonzero(label >= 0)
+    rng = np.random.default_rng(seed)
+    tight = 0
+    for _ in range(40):
+        inside = np.zeros(inst.flat_distance.shape[0], bool)
+        inside[nodes[rng.random(nodes.size) < 0.5]] = True
+        if not inside.any():
+            continue
+        rhs, least = cut_rhs(inst, inside), _min_crossings(inst, inside)
+        assert rhs <= least
+        tight += rhs == least
+    assert tight > 0
+
+
+@pytest.mark.parametrize("seed", SEEDS[:12])
+def test_separated_cuts_are_violated_and_have_their_rhs(seed: int) -> None:
+    inst = tiny_capacity_instance(seed)
+    lp = trip_bound(inst, "distance", params=TripBoundParams(cut_rounds=0))
+    for cut in separate_capacity_cuts(inst, lp.trips, lp.values, set()):
+        assert cut.rhs == cut_rhs(inst, cut.inside)
+        lhs = sum(x * crossings(cut.inside, steps) for (_, steps, _), x in zip(lp.trips, lp.values))
+        assert lhs < cut.rhs - 1e-6
 
 
 def _elementary_trips(cls, L: int):
@@ -58,10 +121,13 @@ def test_pricing_is_a_relaxation_of_the_elementary_trips(seed: int) -> None:
             assert t.reduced_cost == pytest.approx(t.cost - sum(pi[p - 1] for p, _ in t.steps), rel=1e-9, abs=1e-9)
 
 
-def test_gdb1_bound_stands_below_its_known_optimum() -> None:
-    """gdb1 (CARPLIB; optimum 316 = required cost 252 + idle 64): the bound is valid and not weak."""
+def test_gdb1_bound_reaches_its_known_optimum() -> None:
+    """gdb1 (CARPLIB; optimum 316 = required cost 252 + idle 64): 289 without cuts, 316 with the
+    capacity and odd cuts."""
     inst = read_carp(CARP / "gdb1.dat", capacitated=True)
     got = trip_bound(inst, "distance")
-    assert got.converged
-    total = got.bound + float(inst.line_length[1:].sum())
-    assert 280 <= total <= 316
+    plain = trip_bound(inst, "distance", params=TripBoundParams(cut_rounds=0))
+    W = float(inst.line_length[1:].sum())
+    assert got.converged and got.cuts > 0
+    assert math.ceil(plain.bound + W - 1e-6) == 288
+    assert math.ceil(got.bound + W - 1e-6) == 316
