@@ -100,7 +100,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from heuristics import kernels
 from heuristics import memetic_kernels as mk
 from heuristics.params import MemeticParams
 from instances import compiled
@@ -348,8 +347,10 @@ class _Engine:
             qcap, used, gamma = capacity_columns(instance, objective)
             cap = dict(capacity=qcap, start_load=used, gamma=gamma, demand=np.array(instance.demand, float),
                        sites=np.array(instance.sites, np.int64))
-        # (P, 2N, 2N): every profile's flat distances (a writable copy, the type the kernels are compiled for)
-        self.S, self.WS = K.new_state(self.L, self.M, np.array(kernels.profile_flats(instance)),
+        # (P, 2N, 2N): every profile's flat distances, one writable copy (the type the kernels are compiled for;
+        # not OGA's cached read-only stack, which would stay alive with the instance)
+        D = np.stack([instance.profile_flat(p) for p in range(instance.n_profiles)])
+        self.S, self.WS = K.new_state(self.L, self.M, D,
                                       np.array(instance.line_length), alpha, beta, instance.line_field,
                                       km.off, km.em, km.node, **cap)
         # first calls load a kernel from numba's cache (a few ms each): the one the final plan needs
