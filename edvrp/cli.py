@@ -349,6 +349,10 @@ def cmd_generate(args: argparse.Namespace) -> int:
     inst = generate_instance(fields=args.fields, machines=args.machines, seed=args.seed,
                              swath_width=args.swath_width, fleet=args.fleet, lines=args.lines, size=args.size,
                              capacity=args.capacity, rate=args.rate, refill_s=args.refill_s, preset=args.preset)
+    if args.turning_radius or args.reverse:  # every machine turns so: the farm's drivable d (one profile)
+        fleet = tuple(m.replace(turning_radius=args.turning_radius or 0.0, reverse=args.reverse)
+                      for m in inst.machines)
+        inst = inst.farm.to_instance(fleet, name=inst.name, meta=inst.meta)
     save_instance(inst, args.output)
     if is_stdout(args.output):
         return 0
@@ -676,7 +680,7 @@ def cmd_import_geojson(args: argparse.Namespace) -> int:
     inst = read_geojson(args.file, args.swath_width, args.headland, machines=args.machines, fleet=args.fleet,
                         seed=args.seed, metric=args.metric, crs=args.crs, pieces=args.pieces,
                         max_depot_gap=args.depot_gap, capacity=loads.capacity, refill_s=loads.refill_s,
-                        rate=loads.rate)
+                        rate=loads.rate, turning_radius=args.turning_radius, reverse=True if args.reverse else None)
     save_instance(inst, args.output)
     if is_stdout(args.output):
         return 0
@@ -685,6 +689,14 @@ def cmd_import_geojson(args: argparse.Namespace) -> int:
           f"{inst.n_lines + 1} nodes, {inst.n_machines} machines, "
           + (f"EPSG:{crs['epsg']} ({crs['name']})" if crs else "local metric frame"))
     return 0
+
+
+def _add_turn_options(p: argparse.ArgumentParser) -> None:
+    """``--turning-radius`` and ``--reverse`` (every machine's turns) of generate and import geojson."""
+    t = p.add_argument_group("turns (curvature-bounded headland turns; docs/recipes/turns.md)")
+    t.add_argument("--turning-radius", type=nonneg_float, default=None, metavar="M",
+                   help="every machine's minimum turning radius in m (default 0: straight-segment d*)")
+    t.add_argument("--reverse", action="store_true", help="machines may reverse (three-point turns)")
 
 
 def _add_load_options(p: argparse.ArgumentParser, rate_help: str) -> None:
@@ -738,6 +750,7 @@ def _add_import_parsers(sub: argparse._SubParsersAction) -> None:
                    help="longest straight link (m) from the depot to a field edge or road (default 100)")
     _add_load_options(j, "application rate per hectare of the fields without a 'rate' property, in your unit "
                          "(L/ha, kg/ha or t/ha)")
+    _add_turn_options(j)
     j.add_argument("-o", "--output", required=True, metavar="FARM.json",
                    help="write edvrp-instance/1 here (- for standard output)")
     j.set_defaults(func=cmd_import_geojson)
@@ -775,6 +788,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="tiny mode: one small field with N lines")
     _add_load_options(g, "every field's application rate per hectare, in your unit (L/ha, kg/ha or t/ha): "
                          "line i needs q_i = R x w x l_i / 10,000")
+    _add_turn_options(g)
     g.add_argument("-o", "--output", required=True, metavar="FARM.json",
                    help="write edvrp-instance/1 here (- for standard output)")
     g.set_defaults(func=cmd_generate, parser=g)

@@ -493,7 +493,14 @@ class Instance:
         return self.triangle_violation(tol) == 0.0
 
     def with_machines(self, machines: tuple[Machine, ...], machine_profile: Any = None) -> Instance:
-        """A copy with another fleet (with profiles: ``machine_profile`` gives the new machines' profiles)."""
+        """A copy with another fleet (with profiles: ``machine_profile`` gives the new machines' profiles).
+
+        A farm instance whose new fleet turns differently (:attr:`Machine.turn_key`) is rebuilt from its farm,
+        so its distances are the new machines' drivable ones."""
+        machines = tuple(machines)
+        if self.farm is not None and machine_profile is None and (
+                self.has_profiles or [m.turn_key for m in machines] != [m.turn_key for m in self.machines]):
+            return self.farm.to_instance(machines, name=self.name, meta=dict(self.meta))
         if self.profile_distance is not None and machine_profile is None:
             raise EdvrpError("machine_profile: needed for a new fleet of an instance with distance profiles")
         return dataclasses.replace(self, machines=tuple(machines), meta=dict(self.meta),

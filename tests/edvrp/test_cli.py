@@ -929,3 +929,18 @@ def test_oga_puts_the_warm_start_in_its_population_and_never_ends_worse(tiny_fil
 def test_rand_refuses_a_warm_start(tiny_files, cli_fails):
     cli_fails(["solve", tiny_files["farm"], "--method", "rand", "--objective", "t", "--warm-start",
                tiny_files["plan"]], "does not use a warm start")
+
+
+def test_generate_with_a_turning_radius_writes_drivable_machines(cli, tmp_path):
+    """``--turning-radius`` and ``--reverse`` give every machine its turns: the farm file carries them and its
+    d is the drivable one (never shorter than straight d*, longer between adjacent 12 m swaths)."""
+    straight, turned = tmp_path / "s.json", tmp_path / "t.json"
+    assert cli("generate", "--fields", 1, "--swath-width", 12, "--seed", 2, "-o", straight)[0] == 0
+    code, out, err = cli("generate", "--fields", 1, "--swath-width", 12, "--seed", 2, "--turning-radius", 9,
+                         "--reverse", "-o", turned)
+    assert code == 0, err
+    d = json.loads(turned.read_text())
+    assert all(m["turning_radius"] == 9.0 and m["reverse"] is True for m in d["machines"])
+    a, b = load_instance(straight), load_instance(turned)
+    assert b.machines[0].turn_key == (9.0, True) and not b.has_profiles
+    assert (b.distance >= a.distance - 1e-9).all() and (b.distance > a.distance + 1.0).any()

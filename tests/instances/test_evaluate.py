@@ -155,7 +155,7 @@ def _fasteval(inst, lines, ents, cuts):
 def _kernel(inst, lines, ents, cuts):
     if not kernels.AVAILABLE:
         pytest.skip("numba not installed")
-    return np.stack([kernels.objective_rows(lines, ents, cuts, inst.flat_distance, inst.line_length,
+    return np.stack([kernels.objective_rows(lines, ents, cuts, *kernels.profile_args(inst), inst.line_length,
                                             inst.idle_speed, inst.work_speed, inst.idle_fuel, inst.work_fuel,
                                             *kernels.placement(inst), which)
                      for which in range(3)], axis=1)

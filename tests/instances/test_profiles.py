@@ -211,3 +211,17 @@ def test_the_residual_keeps_each_machines_profile(seed: int) -> None:
         orig = np.array([0, *res.lines])
         np.testing.assert_array_equal(r.machine_distance(j)[:len(orig), :len(orig)],
                                       inst.machine_distance(k)[np.ix_(orig, orig)])
+
+
+def test_a_farm_instance_with_a_fleet_that_turns_differently_is_rebuilt() -> None:
+    from instances.generate.generator import generate_instance
+
+    inst = generate_instance(fields=1, machines=2, seed=3, swath_width=12.0)
+    turned = inst.with_machines(tuple(m.replace(turning_radius=r) for m, r in zip(inst.machines, (6.0, 9.0))))
+    assert turned.n_profiles == 2 and turned.profiles.tolist() == [0, 1]
+    assert (turned.machine_distance(1) >= inst.distance - 1e-9).all()
+    assert (turned.machine_distance(1) > inst.distance + 1.0).any()  # 9 m turns between 12 m swaths
+    back = turned.with_machines(inst.machines)
+    assert not back.has_profiles and np.allclose(back.distance, inst.distance)
+    with pytest.raises(EdvrpError, match="machine_profile: needed"):
+        tiny_profile_instance(0).with_machines(tiny_profile_instance(0).machines)
