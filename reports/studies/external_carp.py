@@ -22,15 +22,17 @@ Per instance, one campaign task (:mod:`reports.campaign`), run like a user would
   ``known_values.csv`` (the optimum, or for the 9 open Beullens instances the best known
   upper bound); *gap* = (ours - known) / known; *time to best* = the memetic statistics'
   ``time_to_best_s``;
-* the root bound: the trip covering LP :func:`models.trips.trip_bound` (column generation,
-  stopped at ``--bound-time-limit``; a stopped run gives its Lagrangian bound, which may be
-  weak or negative), plus W; *bound gap* = (known - bound) / known.
+* the root bound: the trip covering LP :func:`models.trips.trip_bound` (column generation
+  with rounded capacity and odd-cut inequalities, stopped at ``--bound-time-limit``; a stopped
+  run gives its Lagrangian bound, which may be weak or negative), plus W; *bound gap* =
+  (known - bound) / known; *proven* = our plan's total equals the bound rounded up (the plan
+  is optimal, shown by our own plan and bound alone, in the memetic budget plus the bound's time).
 
 Beullens C/D and E/F share their graphs and differ in capacity, so all 100 files are solved.
 
 Usage::
 
-    python -m reports.studies.external_carp --families gdb,kshs --time-limit 10 --processes 1
+    python -m reports.studies.external_carp --families gdb,kshs --time-limit 10 --bound-time-limit 30 --processes 1
     python -m reports.studies.external_carp --families beullens --time-limit 5 --bound-time-limit 2 --processes 1
     python -m reports.studies.external_carp --time-limit 60 --processes 1     # the issue's budget (over 2 h)
     python -m reports.studies.external_carp --markdown-only                   # rebuild the section from the CSV
@@ -71,6 +73,7 @@ TARGET_BEULLENS_MEAN_GAP = 0.001
 TARGET_BEULLENS_MAX_GAP = 0.01
 TARGET_BEULLENS_REACHED = 85
 TARGET_GDB_BOUND_GAP = 0.02
+TARGET_GDB_PROVEN = 15
 
 
 # -- data ----------------------------------------------------------------------
@@ -175,6 +178,12 @@ def bound_gap(r: dict) -> float | None:
     return None if b is None else (r["known"] - b) / r["known"]
 
 
+def proven(r: dict) -> bool:
+    """Our plan's total equals the row's rounded bound: the plan is optimal by our own plan and bound."""
+    b = rounded_bound(r)
+    return b is not None and r["ours"] <= b + 1e-6
+
+
 def summarise(rows: list[dict]) -> dict[str, Any]:
     """Counts and means of a group of rows (one set at one budget)."""
     gaps = [r["gap"] for r in rows]
@@ -187,6 +196,9 @@ def summarise(rows: list[dict]) -> dict[str, Any]:
         "median_ttb": statistics.median(r["time_to_best_s"] for r in rows) if rows else None,
         "max_ttb": max(r["time_to_best_s"] for r in rows) if rows else None,
         "bound_n": len(bgaps), "bound_converged": sum(bool(r.get("bound_converged")) for r in rows),
+        "proven": sum(proven(r) for r in rows),
+        "max_proof_s": max(((r.get("wall_s") or r["time_limit"]) + (r.get("bound_s") or 0.0) for r in rows
+                            if proven(r)), default=None),
         "mean_bound_gap": statistics.fmean(bgaps) if bgaps else None,
         "max_bound_gap": max(bgaps) if bgaps else None,
         "load": statistics.fmean(r["load_avg_1m"] for r in rows) if rows else None,
@@ -215,10 +227,12 @@ def section(rows: list[dict], command: str) -> list[str]:
            "of `../shared/external/known_values.csv`: the optimum, or for the 9 open Beullens instances the "
            "best known upper bound; *reached* = ours <= known; *gap* = (ours - known) / known; *time to best* = "
            "the memetic statistics' `time_to_best_s`. *Bound* = the trip covering LP "
-           "(`models.trips.trip_bound`, stopped at the bound time limit: a stopped run gives its Lagrangian "
+           "(`models.trips.trip_bound`: ng-route pricing, rounded capacity and odd-cut inequalities; stopped at "
+           "the bound time limit: a stopped run gives its Lagrangian "
            "bound, often weak or negative) + the required cost, at least the required cost, rounded up (every cost "
            "is an integer); *bound gap* = (known - bound) / known, the root gap of the bound (no branching); the "
-           "mean and max bound gaps are over the converged bounds only.", ""]
+           "mean and max bound gaps are over the converged bounds only; *proven* = our plan equals the rounded "
+           "bound (optimal by our own plan and bound, in the budget plus the bound's time).", ""]
     for tl, seed in budgets:
         group = [r for r in ok if r["time_limit"] == tl and r["seed"] == seed]
         btl = sorted({r["bound_time_limit"] for r in group})
@@ -246,17 +260,19 @@ def section(rows: list[dict], command: str) -> list[str]:
                 f"of {len(group)} instances (there the search may still have been improving).", ""]
         out += _targets(tl, stats, summarise(beul) if beul else None)
         out += ["| instance | L | Q | required cost | known | status | ours | gap % | time to best s "
-                "| bound | bound gap % |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+                "| bound | bound gap % | proven |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in sorted(group, key=lambda r: (order.get(r["set"], 9), natural(r["instance"]))):
             out.append(f"| {r['instance']} | {r['lines']} | {_num(r['capacity'])} | {_num(r['required_cost'])} "
                        f"| {_num(r['known'])} | {r['known_status']} | {_num(r['ours'])} | {_pct(r['gap'])} "
-                       f"| {r['time_to_best_s']:.1f} | {_num(rounded_bound(r))} | {_pct(bound_gap(r))} |")
+                       f"| {r['time_to_best_s']:.1f} | {_num(rounded_bound(r))} | {_pct(bound_gap(r))} "
+                       f"| {_num(proven(r))} |")
         out.append("")
     if errors:
         out += [f"Failed tasks: {len(errors)}", ""] + [f"* {r['instance']}: {r['error']}" for r in errors] + [""]
     out += ["Reproduce (this section was last written by "
             f"`{command}`): `python -m reports.studies.external_carp --families gdb,kshs --time-limit 10 "
-            "--processes 1`, then `--families beullens --time-limit 5 --bound-time-limit 2 --processes 1`; "
+            "--bound-time-limit 30 --processes 1`, then `--families beullens --time-limit 5 --bound-time-limit 2 "
+            "--processes 1`; "
             "at the issue's budget `python -m reports.studies.external_carp --time-limit 60 --processes 1` "
             "(129 x 60 s plus the bounds, over 2 h).", "", END]
     return out
@@ -290,6 +306,10 @@ def _targets(tl: float, stats: dict[str, dict], beul: dict | None) -> list[str]:
         g = stats["gdb"]
         rows.append(f"| gdb: mean root gap of the bound <= 2 % | {_pct(g['mean_bound_gap'])} % "
                     f"| {yes(g['mean_bound_gap'] <= TARGET_GDB_BOUND_GAP)} |")
+        slowest = "" if g["max_proof_s"] is None else f", each within {g['max_proof_s']:.0f} s"
+        rows.append(f"| gdb: >= 15 of 23 optima proven within 300 s each (root bound, no branching) "
+                    f"| {g['proven']} of {g['n']}{slowest} "
+                    f"| {yes(g['proven'] >= TARGET_GDB_PROVEN and (g['max_proof_s'] or 0) <= 300)} |")
     if not rows:
         return []
     return ([f"The issue's targets are set at 60 s per instance; **these rows ran at {_num(tl)} s**, so they are "
