@@ -58,7 +58,7 @@ makes the programme unbounded (a walk could repeat it), so then no bound is give
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -66,7 +66,7 @@ from instances.instance import Instance
 from instances.objectives import parse_objective
 from instances.stopping import Deadline
 from models.highs import configured_highs
-from models.trips.pricing import PricedTrip, TripClass, ng_sets, price, price_ng, trip_cost
+from models.trips.pricing import PricedTrip, TripClass, grow_ng_sets, ng_sets, price, price_ng, trip_cost
 
 #: Load units of a class's capacity (the programme's work grows with them) ...
 MAX_UNITS = 200
@@ -82,6 +82,8 @@ class TripBoundParams:
     max_rounds: int = 2000
     #: ng-set size of the pricing's ng-routes (0: q-routes with 2-cycle elimination, :func:`price`)
     ng: int = 8
+    #: grow the ng-sets by the cycles of the LP's trips until they are elementary (or the sets are full)
+    dynamic_ng: bool = True
     #: rounds of rounded capacity cut separation after the pricing converges (0: none)
     cut_rounds: int = 30
     #: most cuts added per separation round
@@ -107,6 +109,8 @@ class TripBound:
     values: list[float] = field(default_factory=list)
     #: rounded capacity cuts in the master
     cuts: int = 0
+    #: the cuts themselves (valid for every plan: they may seed another master)
+    cut_list: list[CapacityCut] = field(default_factory=list)
 
 
 def _units(instance: Instance, k_ids: list[int]) -> tuple[np.ndarray, int] | None:
@@ -360,13 +364,68 @@ def separate_capacity_cuts(instance: Instance, cols: list[tuple[int, tuple[tuple
     return out
 
 
+@dataclass(frozen=True)
+class FlowRow:
+    r"""A branching row :math:`lo \le \sum_r f_r(a, b) x_r \le hi`: the legs between node clusters a and b.
+
+    ``label`` maps flat nodes to their cluster (:func:`_positions`; -1, and the trips' origins
+    and destinations, are cluster ``outside``); :math:`f_r(a, b)` counts the consecutive nodes of
+    trip r's sequence (origin, entrance, exit, .., destination) in clusters {a, b}. Every plan has
+    integer flows, so ``hi = floor(v)`` and ``lo = ceil(v)`` split the plans at a fractional v.
+    """
+
+    label: np.ndarray
+    outside: int
+    a: int
+    b: int
+    lo: float
+    hi: float
+
+
+def flow_count(row: FlowRow, steps: tuple[tuple[int, int], ...]) -> int:
+    """:math:`f_r(a, b)` of a trip (:class:`FlowRow`)."""
+    seq = [row.outside]
+    for p, e in steps:
+        seq += [int(row.label[2 * p + e]), int(row.label[2 * p + 1 - e])]
+    seq.append(row.outside)
+    seq = [row.outside if v < 0 else v for v in seq]
+    pair = {row.a, row.b}
+    return sum(1 for u, v in zip(seq[:-1], seq[1:]) if u != v and {u, v} == pair)
+
+
+def _flow_costs(rows: list[FlowRow], nu: np.ndarray, L: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The branching rows' duals per first leg, leg between steps and last leg (as :func:`_cut_costs`)."""
+    S = 2 * L
+    enter = np.arange(2, S + 2)
+    leave = enter ^ 1
+    cs, cl, cb = np.zeros(S), np.zeros((S, S)), np.zeros(S)
+    for row, m in zip(rows, nu):
+        if m == 0:
+            continue
+        lab = np.where(row.label < 0, row.outside, row.label)
+        li, lo_ = lab[enter], lab[leave]
+
+        def match(u: np.ndarray, v: np.ndarray, a: int = row.a, b: int = row.b) -> np.ndarray:
+            return (((u == a) & (v == b)) | ((u == b) & (v == a))).astype(float)
+
+        serve = match(li, lo_)
+        cs += m * (match(np.full(S, row.outside), li) + serve)
+        cl += m * (match(lo_[:, None], li[None, :]) + serve[None, :])
+        cb += m * match(lo_, np.full(S, row.outside))
+    return cs, cl, cb
+
+
 def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = None,
                params: TripBoundParams = TripBoundParams(),
-               start_trips: list[tuple[int, tuple[tuple[int, int], ...]]] | None = None) -> TripBound:
+               start_trips: list[tuple[int, tuple[tuple[int, int], ...]]] | None = None,
+               start_cuts: list[CapacityCut] | None = None,
+               branch: list[FlowRow] | None = None) -> TripBound:
     """The trip LP bound of a capacitated instance for ``distance`` or ``fuel`` (module docstring).
 
     ``start_trips`` (class index, steps) seed the master (e.g. a heuristic plan's trips);
-    single-line trips always do. Stops at ``deadline`` with the Lagrangian bound.
+    single-line trips always do. ``start_cuts`` enter the master from the start (valid for every
+    plan), ``branch`` restricts it to the plans meeting those rows (a node of
+    :func:`trip_branch_and_bound`). Stops at ``deadline`` with the Lagrangian bound.
     """
     import highspy
 
@@ -392,6 +451,21 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
     keys: set[tuple[int, tuple[tuple[int, int], ...]]] = set()
     cuts: list[CapacityCut] = []
     known_cuts: set[bytes] = set()
+    rows = list(branch or [])
+    for row in rows:
+        h.addRows(1, np.array([row.lo]), np.array([row.hi if math.isfinite(row.hi) else inf]), 0, e, e,
+                  np.array([]))
+    B = len(rows)
+    if rows:
+        # an artificial column per branching row (cost big_m): the master stays feasible, and relaxed
+        big_m = 10.0 * (1.0 + sum(max(trip_cost(cls, ((i + 1, 0),)), trip_cost(cls, ((i + 1, 1),)))
+                                  for cls in classes for i in range(L)))
+        for n, row in enumerate(rows):
+            h.addCol(big_m, 0.0, inf, 1, np.array([L + 1 + n], np.int32), np.array([1.0 if row.lo > 0 else -1.0]))
+    for cut in start_cuts or []:
+        h.addRows(1, np.array([cut.rhs]), np.array([inf]), 0, e, e, np.array([]))
+        cuts.append(cut)
+        known_cuts.add(cut.inside.tobytes())
 
     def add(c: int, steps: tuple[tuple[int, int], ...], cost: float) -> None:
         if (c, steps) in keys:
@@ -401,10 +475,14 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
         for p, _ in steps:
             counts[p - 1] = counts.get(p - 1, 0) + 1
         counts[L] = 1  # the trip-count row
+        for n, row in enumerate(rows):
+            f = flow_count(row, steps)
+            if f:
+                counts[L + 1 + n] = float(f)
         for n, cut in enumerate(cuts):
             a = crossings(cut.inside, steps)
             if a:
-                counts[L + 1 + n] = float(a)
+                counts[L + 1 + B + n] = float(a)
         h.addCol(cost, 0.0, inf, len(counts), np.array(list(counts), np.int32),
                  np.array([float(v) for v in counts.values()]))
         cols.append((c, steps, cost))
@@ -428,8 +506,12 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
         z = float(h.getInfo().objective_function_value)
         duals = np.asarray(h.getSolution().row_dual, dtype=float)
         pi, sigma = duals[:L], max(float(duals[L]), 0.0)
-        mu = np.maximum(duals[L + 1:], 0.0)
+        nu = duals[L + 1:L + 1 + B]
+        mu = np.maximum(duals[L + 1 + B:], 0.0)
         legs = _cut_costs(cuts, mu, L) if cuts else (None, None, None)
+        if rows:
+            fs, fl, fb = _flow_costs(rows, nu, L)
+            legs = (fs, fl, fb) if legs[0] is None else (legs[0] + fs, legs[1] + fl, legs[2] + fb)
         rc_min = 0.0
         new: list[tuple[int, PricedTrip]] = []
         stopped = False
@@ -448,17 +530,39 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
             break  # the deadline passed inside the pricing: the last complete round's bound stands
         # a plan of N trips, K <= N <= L, meeting every cut, costs >= sum(pi) + mu.rhs + N (rc_min + sigma)
         lagrange = float(pi.sum()) + sum(float(m) * cut.rhs for m, cut in zip(mu, cuts))
+        lagrange += sum(float(v) * (row.lo if v > 0 else row.hi) for v, row in zip(nu, rows) if v != 0)
         lagrange += min(K * (rc_min + sigma), L * (rc_min + sigma))
         best_bound = lagrange if best_bound is None else max(best_bound, lagrange)
         if new:
             for c, t in new:
                 add(c, t.steps, trip_cost(classes[c], t.steps))
             continue
-        # no trip prices out: the LP over these cuts is solved; separate capacity cuts
+        # no trip prices out: the LP over these cuts is solved
         converged = True
+        x = [float(v) for v in h.getSolution().col_value][B:]
+        if params.ng > 0 and params.dynamic_ng and not deadline.expired():
+            # a used trip that visits a line twice: remember that line along the cycle, and price again
+            grown = False
+            for c in range(len(classes)):
+                cycles = []
+                for (cc, steps, _), v in zip(cols, x):
+                    if cc != c or v <= 1e-9:
+                        continue
+                    seq = [p - 1 for p, _ in steps]
+                    last: dict[int, int] = {}
+                    for k, line in enumerate(seq):
+                        if line in last:
+                            cycles.append(seq[last[line]:k + 1])
+                        last[line] = k
+                got = grow_ng_sets(nbrs[c], cycles) if cycles else None
+                if got is not None:
+                    nbrs[c] = got
+                    grown = True
+            if grown:
+                converged = False
+                continue
         if cut_rounds >= params.cut_rounds or deadline.expired():
             break
-        x = [float(v) for v in h.getSolution().col_value]
         found = separate_capacity_cuts(instance, cols, x, known_cuts, params.cuts_per_round, deadline=deadline)
         if not found:
             break
@@ -467,10 +571,116 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
         for cut in found:
             idx = [j for j, (_, steps, _) in enumerate(cols) if crossings(cut.inside, steps)]
             vals = [float(crossings(cut.inside, cols[j][1])) for j in idx]
+            idx = [B + j for j in idx]  # the artificial columns come first
             h.addRow(cut.rhs, inf, len(idx), np.array(idx, np.int32), np.array(vals))
             cuts.append(cut)
-    x = [float(v) for v in h.getSolution().col_value]
-    return TripBound(best_bound, z, converged, rounds, len(cols), cols, x, len(cuts))
+    x = [float(v) for v in h.getSolution().col_value][B:]  # the artificial columns come first
+    return TripBound(best_bound, z, converged, rounds, len(cols), cols, x, len(cuts), cuts)
 
 
-__all__ = ["TripBound", "TripBoundParams", "trip_bound", "trip_classes", "MAX_UNITS"]
+@dataclass(frozen=True)
+class TripBranch:
+    """What :func:`trip_branch_and_bound` found: ``bound`` (valid), the ``root`` bound, ``nodes`` solved,
+    ``open`` nodes left, and whether the bound reached ``upper`` (``proven``)."""
+
+    bound: float | None
+    root: float | None
+    nodes: int
+    open: int
+    proven: bool
+
+
+def _flows(label: np.ndarray, P: int, cols: list[tuple[int, tuple[tuple[int, int], ...], float]],
+           x: list[float]) -> dict[tuple[int, int], float]:
+    """The master's flow on every cluster pair (a < b; P is the origins' and destinations' cluster)."""
+    out: dict[tuple[int, int], float] = {}
+    for (_, steps, _), v in zip(cols, x):
+        if v <= 1e-9:
+            continue
+        seq = [P]
+        for p, e in steps:
+            seq += [int(label[2 * p + e]), int(label[2 * p + 1 - e])]
+        seq.append(P)
+        seq = [P if u < 0 else u for u in seq]
+        for u, w in zip(seq[:-1], seq[1:]):
+            if u != w:
+                key = (min(u, w), max(u, w))
+                out[key] = out.get(key, 0.0) + v
+    return out
+
+
+def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline | None = None,
+                          upper: float | None = None, integral: bool = False,
+                          params: TripBoundParams = TripBoundParams(), max_nodes: int = 100_000) -> TripBranch:
+    r"""Branch and price on the trip LP: a lower bound at least the root's, up to the optimum of the trip model.
+
+    Best-first over nodes; a node is the trip LP (:func:`trip_bound`, with the cuts found so far:
+    they hold for every plan) restricted by :class:`FlowRow` rows. At a node whose LP has a
+    fractional flow v on a cluster pair (the one nearest to 1/2), the plans split into
+    :math:`f \le \lfloor v \rfloor` and :math:`f \ge \lceil v \rceil`; when every cluster flow is
+    integral, on a pair of single nodes (a line's exit and another's entrance). A node is pruned when its
+    bound reaches ``upper`` (a plan's value; with ``integral`` costs, its bound rounded up does);
+    a node without a fractional flow is not split and keeps its bound. The returned bound is the
+    least bound over the leaves and the open nodes (each valid for its part of the plans), so it
+    is valid whatever ``upper`` is; ``proven`` says it reached ``upper``.
+    """
+    import heapq
+
+    deadline = deadline or Deadline(None)
+    root = trip_bound(instance, objective, deadline, params)
+    if root.bound is None or not root.converged:
+        return TripBranch(root.bound, root.bound, 1, 0, False)
+    label, count = _positions(instance)
+    P = int(count)
+    n_nodes = int(instance.flat_distance.shape[0])
+    node_label = np.where(label < 0, -1, np.arange(n_nodes))
+
+    def done(b: float) -> bool:
+        if upper is None:
+            return False
+        return (math.ceil(b - 1e-6) if integral else b) >= upper - 1e-9 * max(1.0, abs(upper))
+
+    cuts = list(root.cut_list)
+    closed: list[float] = []  # bounds of pruned and unsplittable leaves
+    heap: list[tuple[float, int, list[FlowRow], TripBound]] = [(root.bound, 0, [], root)]
+    nodes, tick = 1, 1
+    while heap and nodes < max_nodes and not deadline.expired():
+        b, _, rows, lp = heapq.heappop(heap)
+        if done(b):
+            closed.append(b)
+            continue
+        for lab, out in ((label, P), (node_label, n_nodes)):  # clusters first, then single nodes
+            flows = _flows(lab, out, lp.trips, lp.values)
+            frac = {k: v for k, v in flows.items() if 1e-6 < v - math.floor(v) < 1 - 1e-6}
+            if frac:
+                break
+        if not frac:
+            closed.append(b)
+            continue
+        (a, c), v = min(frac.items(), key=lambda kv: abs(kv[1] - math.floor(kv[1]) - 0.5))
+        children = [FlowRow(lab, out, a, c, 0.0, float(math.floor(v))),
+                    FlowRow(lab, out, a, c, float(math.ceil(v)), math.inf)]
+        for row in children:
+            if deadline.expired():
+                heapq.heappush(heap, (b, tick, rows, lp))  # unsolved: the parent's bound stands for it
+                tick += 1
+                continue
+            got = trip_bound(instance, objective, deadline, replace(params, cut_rounds=min(params.cut_rounds, 5)),
+                             start_trips=[(cc, steps) for cc, steps, _ in lp.trips], start_cuts=cuts,
+                             branch=[*rows, row])
+            nodes += 1
+            nb = b if got.bound is None or not got.converged else max(b, got.bound)
+            if not got.converged:
+                heapq.heappush(heap, (b, tick, [*rows, row], lp))  # stopped: keep the parent's LP and bound
+            else:
+                for cut in got.cut_list[len(cuts):]:
+                    cuts.append(cut)
+                heapq.heappush(heap, (nb, tick, [*rows, row], got))
+            tick += 1
+    bounds = closed + [h[0] for h in heap]
+    bound = min(bounds) if bounds else root.bound
+    return TripBranch(bound, root.bound, nodes, len(heap), upper is not None and done(bound))
+
+
+__all__ = ["TripBound", "TripBoundParams", "trip_bound", "trip_classes", "MAX_UNITS", "CapacityCut", "FlowRow",
+           "TripBranch", "trip_branch_and_bound", "cut_rhs", "crossings", "separate_capacity_cuts"]

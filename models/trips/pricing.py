@@ -172,6 +172,30 @@ def price(cls: TripClass, pi: np.ndarray, n_best: int = 20, tol: float = 1e-9) -
     return best, trips
 
 
+def grow_ng_sets(nbr: np.ndarray, cycles: list[list[int]], max_size: int = 62) -> np.ndarray | None:
+    """The ng-sets with each cycle's line added to the sets of the lines visited inside it.
+
+    ``cycles`` are runs of lines (0-based) i, j_1, .., j_m, i of an ng-route; with i in every
+    N_(j_k) the labelling remembers i along the run and the cycle is no ng-route any more
+    (Roberti and Mingozzi's dynamic ng-routes). Sets stop at ``max_size``; None when nothing grew.
+    """
+    sets = [[int(v) for v in row if v >= 0] for row in nbr]
+    grew = False
+    for cyc in cycles:
+        i = cyc[0]
+        for j in cyc[1:-1]:
+            if i not in sets[j] and len(sets[j]) < max_size:
+                sets[j].append(i)
+                grew = True
+    if not grew:
+        return None
+    width = max(len(r) for r in sets)
+    out = np.full((len(sets), width), -1, dtype=np.int64)
+    for j, r in enumerate(sets):
+        out[j, :len(r)] = r
+    return out
+
+
 def ng_sets(C: np.ndarray, L: int, ng: int) -> np.ndarray:
     """(L, ng') the ng nearest lines of each line (itself first), by the cheapest leg between their ends."""
     ng = max(1, min(ng, L))
@@ -239,6 +263,8 @@ def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol
                         m2 = 1
                         for q in range(1, ng):
                             n_line = nbr[j, q]
+                            if n_line < 0:
+                                break  # the padding after a short ng-set
                             pi_ = pos[i, n_line]
                             if n_line == i or (pi_ >= 0 and (mem >> pi_) & 1):
                                 m2 |= 1 << q
@@ -273,14 +299,16 @@ def price_ng(cls: TripClass, pi: np.ndarray, n_best: int = 20, ng: int = 8, max_
              tol: float = 1e-9, nbr: np.ndarray | None = None) -> tuple[float, list[PricedTrip]]:
     """Like :func:`price`, over ng-routes (module docstring); falls back to :func:`price` on overflow.
 
-    ``nbr`` gives the ng-sets (:func:`ng_sets`; by default those of ``cls.C``).
+    ``nbr`` gives the ng-sets (:func:`ng_sets`; by default those of ``cls.C``): row i lists N_i, i first,
+    padded with -1 (at most 62 lines a set).
     """
     L = cls.units.size
     if nbr is None:
         nbr = ng_sets(cls.C, L, ng)
     pos = np.full((L, L), -1, dtype=np.int64)
     for i in range(L):
-        pos[i, nbr[i]] = np.arange(nbr.shape[1])
+        have = nbr[i] >= 0
+        pos[i, nbr[i][have]] = np.flatnonzero(have)
     line_of = np.repeat(np.arange(L), 2).astype(np.int64)
     gain = np.repeat(cls.work - pi, 2).astype(np.float64)
     w = np.repeat(cls.units, 2).astype(np.int64)
@@ -325,4 +353,4 @@ def _walk(u: int, t: int, k: int, w: np.ndarray, b1: np.ndarray, b2: np.ndarray,
     return tuple(out)
 
 
-__all__ = ["TripClass", "PricedTrip", "price", "price_ng", "ng_sets", "trip_cost"]
+__all__ = ["TripClass", "PricedTrip", "price", "price_ng", "ng_sets", "grow_ng_sets", "trip_cost"]

@@ -11,7 +11,14 @@ import pytest
 from instances.formats.carp import read_carp
 from instances.generate.random_matrix import tiny_capacity_instance
 from models.trips import TripBoundParams, trip_bound
-from models.trips.bound import _positions, crossings, cut_rhs, separate_capacity_cuts, trip_classes
+from models.trips.bound import (
+    _positions,
+    crossings,
+    cut_rhs,
+    separate_capacity_cuts,
+    trip_branch_and_bound,
+    trip_classes,
+)
 from models.trips.pricing import price, price_ng, trip_cost
 from tests.helpers import CARP, capacitated_optimum
 
@@ -131,3 +138,44 @@ def test_gdb1_bound_reaches_its_known_optimum() -> None:
     assert got.converged and got.cuts > 0
     assert math.ceil(plain.bound + W - 1e-6) == 288
     assert math.ceil(got.bound + W - 1e-6) == 316
+
+
+@pytest.mark.parametrize("objective", ["distance", "fuel"])
+def test_branch_and_bound_stays_below_the_optimum_and_above_the_root(objective: str) -> None:
+    """The branch-and-price bound on the tiny capacitated family: root <= bound <= brute force."""
+    closed = 0
+    for seed in SEEDS[:8]:
+        inst = tiny_capacity_instance(seed)
+        best = capacitated_optimum(inst, objective)
+        got = trip_branch_and_bound(inst, objective, upper=best, max_nodes=200)
+        assert got.bound is not None and got.root is not None
+        assert got.root - 1e-9 <= got.bound <= best * (1 + 1e-9) + 1e-9
+        closed += got.bound >= best * (1 - 1e-6)
+    assert closed >= 3  # branching closes root gaps (not all: the trip model relaxes the ends)
+
+
+def test_branching_rows_split_the_plans() -> None:
+    """A node's master with a flow row: its bound is at least the root's, one side of the split holds the
+    optimum (its bound is below it), and its trips meet the row unless the side is infeasible."""
+    from models.trips.bound import FlowRow, _flows, flow_count
+
+    for seed in SEEDS[:8]:
+        inst = tiny_capacity_instance(seed)
+        root = trip_bound(inst, "distance")
+        label, count = _positions(inst)
+        P = int(count)
+        flows = _flows(label, P, root.trips, root.values)
+        if not flows:
+            continue
+        (a, b), v = max(flows.items(), key=lambda kv: kv[1])
+        best = capacitated_optimum(inst, "distance")
+        sides = []
+        for lo, hi in ((0.0, float(math.floor(v - 0.5))), (float(math.floor(v - 0.5)) + 1, math.inf)):
+            row = FlowRow(label, P, a, b, lo, hi)
+            got = trip_bound(inst, "distance", branch=[row], start_cuts=root.cut_list)
+            assert got.converged and got.bound >= root.bound - 1e-6
+            used = sum(x * flow_count(row, steps) for (_, steps, _), x in zip(got.trips, got.values))
+            if not lo - 1e-6 <= used <= hi + 1e-6:  # only the artificial column (cost big M) meets the row
+                assert got.bound > best
+            sides.append(got.bound)
+        assert min(sides) <= best * (1 + 1e-9) + 1e-9
