@@ -799,6 +799,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("solution", nargs="?", help="optional plan (edvrp-solution/1) to add to the GeoJSON or ISOXML")
     e.add_argument("-o", "--output", default=None, metavar="MATRIX.json",
                    help="write edvrp-matrix/1 here (/2 when machines start or end at yards or have ready times; "
+                        "a name ending in .npz: the compact numpy file of the same fields; "
                         "- for standard output, without --geojson)")
     e.add_argument("--geojson", default=None, metavar="OUT.geojson",
                    help="write fields, headlands, lines, entrances, passable graph and routes as GeoJSON "
