@@ -26,13 +26,17 @@ Per instance, one campaign task (:mod:`reports.campaign`), run like a user would
   with rounded capacity and odd-cut inequalities, stopped at ``--bound-time-limit``; a stopped
   run gives its Lagrangian bound, which may be weak or negative), plus W; *bound gap* =
   (known - bound) / known; *proven* = our plan's total equals the bound rounded up (the plan
-  is optimal, shown by our own plan and bound alone, in the memetic budget plus the bound's time).
+  is optimal, shown by our own plan and bound alone, in the memetic budget plus the bound's time);
+* with ``--branch-time-limit``, where the plan is above the rounded root bound: branch and price
+  (:func:`models.trips.trip_branch_and_bound`, the plan's value as the upper bound), whose bound
+  may prove the plan optimal too.
 
 Beullens C/D and E/F share their graphs and differ in capacity, so all 100 files are solved.
 
 Usage::
 
-    python -m reports.studies.external_carp --families gdb,kshs --time-limit 10 --bound-time-limit 30 --processes 1
+    python -m reports.studies.external_carp --families gdb,kshs --time-limit 10 --bound-time-limit 30 \
+        --branch-time-limit 240 --processes 1
     python -m reports.studies.external_carp --families beullens --time-limit 5 --bound-time-limit 2 --processes 1
     python -m reports.studies.external_carp --time-limit 60 --processes 1     # the issue's budget (over 2 h)
     python -m reports.studies.external_carp --markdown-only                   # rebuild the section from the CSV
@@ -133,6 +137,19 @@ def carp_worker(task: dict) -> list[dict]:
         bound_s = time.perf_counter() - b0
         bound_total = None if tb.bound is None else tb.bound + W
         bound_converged = tb.converged
+    branch_total = None
+    branch_nodes = None
+    branch_s = 0.0
+    if task.get("branch_time_limit", 0) > 0 and bound_total is not None and bound_converged \
+            and math.ceil(bound_total - 1e-6) < total - 1e-6:
+        from models.trips import trip_branch_and_bound
+
+        b0 = time.perf_counter()
+        bb = trip_branch_and_bound(inst, "distance", Deadline(task["branch_time_limit"]),
+                                   upper=ev.values["distance"], integral=True)
+        branch_s = time.perf_counter() - b0
+        branch_total = None if bb.bound is None else bb.bound + W
+        branch_nodes = bb.nodes
     known = task["known"]
     return [{
         "set": task["set"], "family": task["family"], "lines": inst.n_lines, "capacity": float(inst.capacity[0]),
@@ -144,6 +161,8 @@ def carp_worker(task: dict) -> list[dict]:
         "iterations": res.stats.iterations, "wall_s": round(wall, 3), "cpu_s": round(cpu, 3),
         "bound": bound_total, "bound_converged": bound_converged, "bound_s": round(bound_s, 3),
         "bound_time_limit": task["bound_time_limit"],
+        "branch_bound": branch_total, "branch_nodes": branch_nodes, "branch_s": round(branch_s, 3),
+        "branch_time_limit": task.get("branch_time_limit", 0.0),
         "bound_gap": None if bound_total is None else (known - bound_total) / known,
         "load_avg_1m": round(load, 2),
     }]
@@ -178,9 +197,17 @@ def bound_gap(r: dict) -> float | None:
     return None if b is None else (r["known"] - b) / r["known"]
 
 
+def branch_bound(r: dict) -> float | None:
+    """The row's branch-and-price bound rounded up (None when it was not run)."""
+    b = r.get("branch_bound")
+    if b is None or b == "" or not math.isfinite(b):
+        return None
+    return float(math.ceil(b - 1e-6))
+
+
 def proven(r: dict) -> bool:
-    """Our plan's total equals the row's rounded bound: the plan is optimal by our own plan and bound."""
-    b = rounded_bound(r)
+    """Our plan's total equals the row's rounded root or branch-and-price bound: optimal by our own plan and bound."""
+    b = max((v for v in (rounded_bound(r), branch_bound(r)) if v is not None), default=None)
     return b is not None and r["ours"] <= b + 1e-6
 
 
@@ -197,7 +224,8 @@ def summarise(rows: list[dict]) -> dict[str, Any]:
         "max_ttb": max(r["time_to_best_s"] for r in rows) if rows else None,
         "bound_n": len(bgaps), "bound_converged": sum(bool(r.get("bound_converged")) for r in rows),
         "proven": sum(proven(r) for r in rows),
-        "max_proof_s": max(((r.get("wall_s") or r["time_limit"]) + (r.get("bound_s") or 0.0) for r in rows
+        "max_proof_s": max(((r.get("wall_s") or r["time_limit"]) + (r.get("bound_s") or 0.0)
+                            + (r.get("branch_s") or 0.0) for r in rows
                             if proven(r)), default=None),
         "mean_bound_gap": statistics.fmean(bgaps) if bgaps else None,
         "max_bound_gap": max(bgaps) if bgaps else None,
@@ -260,18 +288,20 @@ def section(rows: list[dict], command: str) -> list[str]:
                 f"of {len(group)} instances (there the search may still have been improving).", ""]
         out += _targets(tl, stats, summarise(beul) if beul else None)
         out += ["| instance | L | Q | required cost | known | status | ours | gap % | time to best s "
-                "| bound | bound gap % | proven |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+                "| bound | bound gap % | branch-and-price bound | nodes | proven |",
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for r in sorted(group, key=lambda r: (order.get(r["set"], 9), natural(r["instance"]))):
             out.append(f"| {r['instance']} | {r['lines']} | {_num(r['capacity'])} | {_num(r['required_cost'])} "
                        f"| {_num(r['known'])} | {r['known_status']} | {_num(r['ours'])} | {_pct(r['gap'])} "
                        f"| {r['time_to_best_s']:.1f} | {_num(rounded_bound(r))} | {_pct(bound_gap(r))} "
-                       f"| {_num(proven(r))} |")
+                       f"| {_num(branch_bound(r))} | {_num(r.get('branch_nodes'))} | {_num(proven(r))} |")
         out.append("")
     if errors:
         out += [f"Failed tasks: {len(errors)}", ""] + [f"* {r['instance']}: {r['error']}" for r in errors] + [""]
     out += ["Reproduce (this section was last written by "
             f"`{command}`): `python -m reports.studies.external_carp --families gdb,kshs --time-limit 10 "
-            "--bound-time-limit 30 --processes 1`, then `--families beullens --time-limit 5 --bound-time-limit 2 "
+            "--bound-time-limit 30 --branch-time-limit 240 --processes 1`, then `--families beullens --time-limit 5 "
+            "--bound-time-limit 2 "
             "--processes 1`; "
             "at the issue's budget `python -m reports.studies.external_carp --time-limit 60 --processes 1` "
             "(129 x 60 s plus the bounds, over 2 h).", "", END]
@@ -307,7 +337,7 @@ def _targets(tl: float, stats: dict[str, dict], beul: dict | None) -> list[str]:
         rows.append(f"| gdb: mean root gap of the bound <= 2 % | {_pct(g['mean_bound_gap'])} % "
                     f"| {yes(g['mean_bound_gap'] <= TARGET_GDB_BOUND_GAP)} |")
         slowest = "" if g["max_proof_s"] is None else f", each within {g['max_proof_s']:.0f} s"
-        rows.append(f"| gdb: >= 15 of 23 optima proven within 300 s each (root bound, no branching) "
+        rows.append(f"| gdb: >= 15 of 23 optima proven within 300 s each (our plan = root or branch-and-price bound) "
                     f"| {g['proven']} of {g['n']}{slowest} "
                     f"| {yes(g['proven'] >= TARGET_GDB_PROVEN and (g['max_proof_s'] or 0) <= 300)} |")
     if not rows:
@@ -333,7 +363,7 @@ def write_section(md_path: Path, rows: list[dict], command: str) -> Path:
 
 # -- main ------------------------------------------------------------------------------
 def tasks_for(data: Path, families: list[str], names: str | None, time_limit: float, seed: int,
-              bound_time_limit: float) -> list[dict]:
+              bound_time_limit: float, branch_time_limit: float = 0.0) -> list[dict]:
     """One task per selected file with its known value (files without a CARP_total_cost are skipped)."""
     known = known_carp(data)
     want = set(names.split(",")) if names else None
@@ -354,7 +384,8 @@ def tasks_for(data: Path, families: list[str], names: str | None, time_limit: fl
                 continue
             out.append({"instance": f.stem, "time_limit": time_limit, "seed": seed, "family": fam,
                         "set": set_of(fam, f.stem), "file": str(f), "known": value, "known_status": status,
-                        "known_lb": kv.get("lower_bound", value), "bound_time_limit": bound_time_limit})
+                        "known_lb": kv.get("lower_bound", value), "bound_time_limit": bound_time_limit,
+                        "branch_time_limit": branch_time_limit})
     return out
 
 
@@ -368,6 +399,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=1, help="the memetic seed (default 1)")
     p.add_argument("--bound-time-limit", type=float, default=10.0,
                    help="seconds of the trip LP bound per instance (default 10; 0 = no bound)")
+    p.add_argument("--branch-time-limit", type=float, default=0.0,
+                   help="seconds of branch and price (models.trips.trip_branch_and_bound) per instance whose plan "
+                        "is above its rounded root bound (default 0 = none)")
     p.add_argument("--markdown", type=Path, default=None, help="the report to write the section into "
                    "(default OUT/external.md)")
     p.add_argument("--markdown-only", action="store_true", help="only rebuild the section from the CSV")
@@ -381,7 +415,8 @@ def main(argv: list[str] | None = None) -> int:
     command = "python -m reports.studies.external_carp " + " ".join(argv if argv is not None else sys.argv[1:])
     if not args.markdown_only:
         families = [f.strip() for f in args.families.split(",") if f.strip()]
-        tasks = tasks_for(args.data, families, args.instances, args.time_limit, args.seed, args.bound_time_limit)
+        tasks = tasks_for(args.data, families, args.instances, args.time_limit, args.seed, args.bound_time_limit,
+                          args.branch_time_limit)
         run_campaign(tasks, carp_worker, csv_path, KEY, desc="external carp", **kw)
     rows = read_rows(csv_path) if csv_path.exists() else []
     print(f"wrote {write_section(md_path, rows, command)}")
