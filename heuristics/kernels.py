@@ -289,7 +289,7 @@ def objective_rows_cap(lines, ent, cuts, D, prof, length, idle_speed, work_speed
                     ga = 0.0
                 Dk = D[prof[k]]
                 refill_scan(lines, p, s, e - s, True, ent, Dk, sites, demand, capacity[k], start_load[k], al, ga,
-                            start[k] // 2, W)
+                            start[k] // 2, W, 0)
                 c = refill_end(lines, p, s, e - s, Dk, al, end[k] // 2, W)
                 work = 0.0
                 for j in range(s, e):

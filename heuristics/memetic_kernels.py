@@ -163,7 +163,9 @@ DEMAND = 26      #: (L+1,) line demands q (q_0 = 0)
 SITES = 27       #: (n_sites,) int: refill site nodes (the depot 0 or yards)
 DPW = 28         #: (L+2, 6): the refill programme's workspace (:func:`refill_scan`)
 SIGMA = 29       #: (M,) route r's refill surcharge (cost with stops - without) per stop it needs at least (0: none)
-STATE_SLOTS = 30
+LCUM = 30        #: (M, L+2): demand of seq[r, 1..i] (capacitated; load as a segment attribute)
+RDP = 31         #: (M, L+2, 6): route r's refill programme table ``W`` (:func:`refill_scan`, capacitated)
+STATE_SLOTS = 32
 
 # Slots of the move workspace ``WS``: the staged move (:func:`stage`, :func:`apply_move`) and the
 # granular bookkeeping.
@@ -245,7 +247,7 @@ def site_leg(u, v, D, sites):  # pragma: no cover - compiled
 
 
 @_hot
-def refill_scan(rows, row, lo, n, fixed, ent, D, sites, demand, cap, used, al, ga, sn, W):  # pragma: no cover
+def refill_scan(rows, row, lo, n, fixed, ent, D, sites, demand, cap, used, al, ga, sn, W, keep):  # pragma: no cover
     r"""The refill programme of :mod:`instances.plans.refill` over the lines ``rows[row, lo .. lo+n-1]``.
 
     Compiled twin of :func:`instances.plans.refill.place_refills` (costs only):
@@ -259,19 +261,28 @@ def refill_scan(rows, row, lo, n, fixed, ent, D, sites, demand, cap, used, al, g
     A prefix programme: :math:`H_j` does not depend on the lines after j, so
     one scan prices every piece that starts at ``lo`` (:func:`refill_end`).
     Work O(n T) for trips of at most T lines.
+
+    Resuming (``keep`` > 0): ``W`` already holds the programme of a route whose
+    first ``keep`` lines are these (its rows 0..keep: :math:`H_j` for j <= keep,
+    :math:`E_i` for i < keep, the start through a site); those rows are the same
+    for any continuation, so only :math:`E_{keep}` (which depends on the next
+    line) and the rows after it are computed, the same values as a full scan.
     """
     tol = cap * 1e-9 if cap < INF else 0.0
     part = cap < INF  # through a site before the first line: part-loaded, or shorter on a non-metric d
-    x0 = rows[row, lo]
-    for a in range(2):
-        W[0, 2 + a] = INF
-        W[0, 4 + a] = INF
-        if fixed and ent[row, lo] != a:
-            continue
-        W[0, 2 + a] = al * D[2 * sn, 2 * x0 + a]
-        if part:
-            W[0, 4 + a] = al * site_leg(2 * sn, 2 * x0 + a, D, sites) + ga
-    for j in range(1, n + 1):
+    if keep == 0:
+        x0 = rows[row, lo]
+        for a in range(2):
+            W[0, 2 + a] = INF
+            W[0, 4 + a] = INF
+            if fixed and ent[row, lo] != a:
+                continue
+            W[0, 2 + a] = al * D[2 * sn, 2 * x0 + a]
+            if part:
+                W[0, 4 + a] = al * site_leg(2 * sn, 2 * x0 + a, D, sites) + ga
+    elif keep < n:
+        refill_stop(rows, row, lo, keep, fixed, ent, D, sites, al, ga, W)
+    for j in range(keep + 1, n + 1):
         h0 = INF
         h1 = INF
         load = 0.0
@@ -336,18 +347,27 @@ def refill_scan(rows, row, lo, n, fixed, ent, D, sites, demand, cap, used, al, g
         W[j, 0] = h0
         W[j, 1] = h1
         if j < n:  # a stop after line j, into line j+1
-            x = rows[row, lo + j - 1]
-            y = rows[row, lo + j]
-            for a in range(2):
-                W[j, 2 + a] = INF
-                if fixed and ent[row, lo + j] != a:
-                    continue
-                best = INF
-                if h0 < INF:
-                    best = h0 + al * site_leg(2 * x + 1, 2 * y + a, D, sites) + ga
-                if h1 < INF:
-                    best = min(best, h1 + al * site_leg(2 * x, 2 * y + a, D, sites) + ga)
-                W[j, 2 + a] = best
+            refill_stop(rows, row, lo, j, fixed, ent, D, sites, al, ga, W)
+
+
+@_inline
+def refill_stop(rows, row, lo, j, fixed, ent, D, sites, al, ga, W):  # pragma: no cover - compiled
+    """:math:`E_j[a]` of :func:`refill_scan` (``W[j, 2:4]``): a stop after line j, from :math:`H_j` (``W[j, 0:2]``)
+    through the best site into line j+1 entered at a."""
+    h0 = W[j, 0]
+    h1 = W[j, 1]
+    x = rows[row, lo + j - 1]
+    y = rows[row, lo + j]
+    for a in range(2):
+        W[j, 2 + a] = INF
+        if fixed and ent[row, lo + j] != a:
+            continue
+        best = INF
+        if h0 < INF:
+            best = h0 + al * site_leg(2 * x + 1, 2 * y + a, D, sites) + ga
+        if h1 < INF:
+            best = min(best, h1 + al * site_leg(2 * x, 2 * y + a, D, sites) + ga)
+        W[j, 2 + a] = best
 
 
 @_inline
@@ -368,7 +388,7 @@ def refill_cost(lines, ent, fixed, D, sites, demand, cap, used, al, ga, sn, en):
     W = np.empty((n + 1, 6))
     rows = lines.reshape(1, n)
     er = ent.reshape(1, n)
-    refill_scan(rows, 0, 0, n, fixed, er, D, sites, demand, cap, used, al, ga, sn, W)
+    refill_scan(rows, 0, 0, n, fixed, er, D, sites, demand, cap, used, al, ga, sn, W, 0)
     return refill_end(rows, 0, 0, n, D, al, en, W)
 
 
@@ -407,7 +427,7 @@ def refill_tables(tour, D, node, alpha, qcap, used, gamma, demand, sites, firsts
         Dk = D[node[k, PROFILE]]
         for a in range(n):
             refill_scan(rows, 0, a, n - a, False, rows, Dk, sites, demand, qcap[k], used[k], alpha[k], gamma[k],
-                        node[k, START], W)
+                        node[k, START], W, 0)
             for j in range(1, n - a + 1):
                 tables[q, a, a + j] = refill_end(rows, 0, a, j, Dk, alpha[k], node[k, END], W)
     return tables, which
@@ -667,7 +687,14 @@ def update_route(r, S):  # pragma: no cover - compiled
     rc[r, COST] = off[r] + alpha[r] * rc[r, IDLE] + beta[r] * rc[r, WORK]
     if S[CAPON][0] == 1:  # with its optimal refill stops (the vectors below stay those without stops)
         plain = rc[r, COST]
-        rc[r, COST] = cap_cost(seq, r, n, r, S)
+        rc[r, COST] = cap_cost(seq, r, n, r, S, 0)
+        W, table, lcum, demand = S[DPW], S[RDP], S[LCUM], S[DEMAND]
+        for j in range(n + 1):  # its programme's rows: a move keeping its first lines resumes from them
+            for c in range(6):
+                table[r, j, c] = W[j, c]
+        lcum[r, 0] = 0.0
+        for i in range(1, n + 1):
+            lcum[r, i] = lcum[r, i - 1] + demand[seq[r, i]]
         need = min_stops(route_load(seq, r, n, S[DEMAND]), S[QCAP][r], S[USED][r])
         S[SIGMA][r] = (rc[r, COST] - plain) / need if need > 0 and rc[r, COST] < INF else 0.0
     # optimal directions (back from the end) and the legs driven with them, forwards and backwards
@@ -984,19 +1011,26 @@ def apply_move(S, WS):  # pragma: no cover - compiled
 
 
 @_hot
-def cap_cost(rows, row, n, k, S):  # pragma: no cover - compiled
+def cap_cost(rows, row, n, k, S, keep):  # pragma: no cover - compiled
     """Machine k's cost of the route ``rows[row, 1..n]`` with its optimal refill stops and entrances:
-    ``off[k]`` + the refill programme (alpha idle + gamma stops, :func:`refill_scan`) + beta work."""
+    ``off[k]`` + the refill programme (alpha idle + gamma stops, :func:`refill_scan`) + beta work.
+    Its first ``keep`` lines are machine k's current first lines: the programme resumes from route k's
+    table (``S[RDP]``) after them, the same value as a full scan."""
     if n == 0:
         return S[OFF][k] + S[ALPHA][k] * S[EM][k]
     length, node, W = S[LENGTH], S[NODE], S[DPW]
+    if keep > 0:
+        table = S[RDP]
+        for j in range(keep + 1):
+            for c in range(6):
+                W[j, c] = table[k, j, c]
     D = S[DIST][node[k, PROFILE]]
     work = 0.0
     for p in range(1, n + 1):
         work += length[rows[row, p]]
     al = S[ALPHA][k]
     refill_scan(rows, row, 1, n, False, rows, D, S[SITES], S[DEMAND], S[QCAP][k], S[USED][k], al, S[GAMMA][k],
-                node[k, START], W)
+                node[k, START], W, keep)
     return S[OFF][k] + refill_end(rows, row, 1, n, D, al, node[k, END], W) + S[BETA][k] * work
 
 
@@ -1019,10 +1053,10 @@ def min_stops(load, cap, used):  # pragma: no cover - compiled
 
 
 @_inline
-def surcharge(S, k, rows, row, n):  # pragma: no cover - compiled
-    """Predicted refill surcharge of machine k serving rows[row, 1..n]: the stops it needs at least times
-    k's current surcharge per stop (the fleet's mean when k's route needs none)."""
-    need = min_stops(route_load(rows, row, n, S[DEMAND]), S[QCAP][k], S[USED][k])
+def surcharge(S, k, load):  # pragma: no cover - compiled
+    """Predicted refill surcharge of machine k serving lines of demand ``load``: the stops it needs at least
+    times k's current surcharge per stop (the fleet's mean when k's route needs none)."""
+    need = min_stops(load, S[QCAP][k], S[USED][k])
     if need == 0:
         return 0.0
     sig = S[SIGMA][k]
@@ -1035,6 +1069,28 @@ def surcharge(S, k, rows, row, n):  # pragma: no cover - compiled
                 cnt += 1
         sig = tot / cnt if cnt > 0 else 0.0
     return SURCHARGE_SHARE * need * sig
+
+
+@_inline
+def pieces_load(P, t, cnt, lcum):  # pragma: no cover - compiled
+    """Demand of the new route described by ``P[t, :cnt]``: O(1) per piece from the routes' prefix loads."""
+    load = 0.0
+    for k in range(cnt):
+        lo = P[t, k, PIECE_LO]
+        hi = P[t, k, PIECE_HI]
+        if lo <= hi:
+            r = P[t, k, PIECE_ROUTE]
+            load += lcum[r, hi] - lcum[r, lo - 1]
+    return load
+
+
+@_inline
+def prefix_kept(P, t, cnt, k):  # pragma: no cover - compiled
+    """How many first lines of the new route ``P[t, :cnt]`` are machine k's current first lines (its first
+    piece a forward prefix of route k; else 0)."""
+    if cnt == 0 or P[t, 0, PIECE_ROUTE] != k or P[t, 0, PIECE_LO] != 1 or P[t, 0, PIECE_REV] != 0:
+        return 0
+    return max(P[t, 0, PIECE_HI], 0)
 
 
 @_inline
@@ -1052,30 +1108,34 @@ def stage(S, WS, nr, flip, pred1, pred2, bound, old, cur, oth, is_max, eps):  # 
     (a move it rejects cannot improve); with the default 1 it is a prediction.
     """
     if S[CAPON][0] == 1:
-        P, cnt, rt, buf, seq = WS[PIECES], WS[N_PIECES], WS[ROUTES], S[BUF], S[SEQ]
+        P, cnt, rt, buf, seq, lcum = WS[PIECES], WS[N_PIECES], WS[ROUTES], S[BUF], S[SEQ], S[LCUM]
+        # the scores without stops plus the predicted surcharges (the new routes' loads from the prefix
+        # loads, O(pieces)): a move not accepted so is neither built nor priced
+        q0 = pieces_load(P, 0, cnt[0], lcum)
+        q1 = pieces_load(P, 1, cnt[1], lcum) if nr == 2 else 0.0
+        if nr == 2 and flip:
+            e1 = pred1 + surcharge(S, rt[0], q1)
+            e2 = pred2 + surcharge(S, rt[1], q0)
+        else:
+            e1 = pred1 + surcharge(S, rt[0], q0)
+            e2 = pred2 + (surcharge(S, rt[1], q1) if nr == 2 else 0.0)
+        S[COUNTER][EVALUATIONS] += 1
+        if not accept(e1, e2, old, cur, oth, is_max, eps):
+            return False
         m0 = build_route(P, 0, cnt[0], seq, buf, 0)
         m1 = 0
         if nr == 2:
             m1 = build_route(P, 1, cnt[1], seq, buf, 1)
-        # the scores without stops plus the predicted surcharges: a move not accepted so is not priced
-        if nr == 2 and flip:
-            e1 = pred1 + surcharge(S, rt[0], buf, 1, m1)
-            e2 = pred2 + surcharge(S, rt[1], buf, 0, m0)
-        else:
-            e1 = pred1 + surcharge(S, rt[0], buf, 0, m0)
-            e2 = pred2 + (surcharge(S, rt[1], buf, 1, m1) if nr == 2 else 0.0)
-        S[COUNTER][EVALUATIONS] += 1
-        if not accept(e1, e2, old, cur, oth, is_max, eps):
-            return False
+        # each new route's programme resumes after the first lines it keeps of its machine's route
         if nr == 2:
             if flip:
-                pred1 = cap_cost(buf, 1, m1, rt[0], S)
-                pred2 = cap_cost(buf, 0, m0, rt[1], S)
+                pred1 = cap_cost(buf, 1, m1, rt[0], S, prefix_kept(P, 1, cnt[1], rt[0]))
+                pred2 = cap_cost(buf, 0, m0, rt[1], S, prefix_kept(P, 0, cnt[0], rt[1]))
             else:
-                pred1 = cap_cost(buf, 0, m0, rt[0], S)
-                pred2 = cap_cost(buf, 1, m1, rt[1], S)
+                pred1 = cap_cost(buf, 0, m0, rt[0], S, prefix_kept(P, 0, cnt[0], rt[0]))
+                pred2 = cap_cost(buf, 1, m1, rt[1], S, prefix_kept(P, 1, cnt[1], rt[1]))
         else:
-            pred1 = cap_cost(buf, 0, m0, rt[0], S)
+            pred1 = cap_cost(buf, 0, m0, rt[0], S, prefix_kept(P, 0, cnt[0], rt[0]))
             pred2 = 0.0
         S[COUNTER][EVALUATIONS] += m0 + m1
         if not accept(pred1, pred2, old, cur, oth, is_max, eps):
@@ -1758,6 +1818,8 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
     S[SITES] = np.zeros(1, np.int64) if sites is None else np.ascontiguousarray(sites, dtype=np.int64)
     S[DPW] = np.zeros((L + 2, 6))
     S[SIGMA] = np.zeros(M)
+    S[LCUM] = np.zeros((M, L + 2))
+    S[RDP] = np.zeros((M, L + 2, 6))
     WS: list = [None] * WORKSPACE_SLOTS
     WS[PIECES] = np.zeros((2, MAX_PIECES, 4), np.int64)
     WS[N_PIECES], WS[ROUTES], WS[RESUME] = np.zeros(2, np.int64), np.zeros(2, np.int64), np.zeros(2, np.int64)
