@@ -11,10 +11,11 @@ the row gives:
 * ``load``: imports + reading the file; ``first``: wall seconds from the process start to the
   search's first valid plan (the memetic search's ``time_to_first_s``, routing's ``first_plan_s``,
   both from the solve's start, plus ``load``);
-* ``value`` of the returned plan (scored by the evaluator), its status (``interpreted``: the memetic
-  search ran without its compiled kernels, whose cache did not match the source), and the gap of
-  memetic to routing on the same row's objective and limit;
-* ``RSS``: the process's peak resident set (``os.wait4``), MB.
+* ``value`` of the returned plan (scored by the evaluator), its status (``not compiled``: the memetic
+  search ran without its compiled kernels: their cache did not match the source, or they were still
+  loading at the deadline and the first plan was returned), and the gap of memetic to routing on the
+  same row's objective and limit;
+* ``RSS``: the process's peak resident set (``os.wait4`` in a small launcher process), MB.
 
 M is ``--machines`` (``auto``: 10 up to 20 fields, 20 beyond: the issue's 480-line/10-machine and
 2000-line/20-machine farms). The memetic kernels are compiled (or loaded) once before the runs, so no
@@ -93,25 +94,24 @@ def make_farm(fields: int, machines: int, seed: int, out: Path) -> Farm:
 
 
 def run_child(farm: Farm, method: str, objective: str, limit: float, seed: int) -> Run:
-    """One solve in a fresh process (:func:`child`), its wall, CPU and peak RSS by ``os.wait4``."""
+    """One solve in a fresh process (:func:`child`) started by the small launcher of
+    :mod:`reports.benchmarks.bench_limits` (a child forked from this large process would inherit its
+    high-water RSS): wall, CPU and peak RSS by ``os.wait4``."""
+    from reports.benchmarks.bench_limits import _LAUNCH
+
     argv = [sys.executable, "-m", "reports.benchmarks.bench_scaling", "--child", farm.path, method, objective,
             str(limit), str(seed)]
-    t = time.perf_counter()
-    proc = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    assert proc.stdout is not None and proc.stderr is not None
-    out = proc.stdout.read()
-    err = proc.stderr.read()
-    _, status, usage = os.wait4(proc.pid, 0)
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    wall = time.perf_counter() - t
-    cpu = usage.ru_utime + usage.ru_stime
+    with tempfile.NamedTemporaryFile("r", suffix=".txt") as report:
+        proc = subprocess.run([sys.executable, "-c", _LAUNCH, report.name, *argv], cwd=ROOT, capture_output=True,
+                              stdin=subprocess.DEVNULL, check=False)
+        wall_s, code_s, rss_s, cpu_s = Path(report.name).read_text().split()
     try:
-        got = json.loads(out.decode().strip().splitlines()[-1])
+        got = json.loads(proc.stdout.decode().strip().splitlines()[-1])
     except (ValueError, IndexError):
-        tail = err.decode(errors="replace").strip().splitlines()[-1:] or ["no output"]
-        got = {"status": f"failed (exit {proc.returncode}: {tail[0][:80]})"}
-    return Run(farm, method, objective, limit, wall, cpu, got.get("load_s"), got.get("first_s"), got.get("value"),
-               got["status"], usage.ru_maxrss / 1024)
+        tail = proc.stderr.decode(errors="replace").strip().splitlines()[-1:] or ["no output"]
+        got = {"status": f"failed (exit {code_s}: {tail[0][:80]})"}
+    return Run(farm, method, objective, limit, float(wall_s), float(cpu_s), got.get("load_s"), got.get("first_s"),
+               got.get("value"), got["status"], float(rss_s) / 1024)
 
 
 def child(path: str, method: str, objective: str, limit: float, seed: int) -> None:
@@ -129,7 +129,7 @@ def child(path: str, method: str, objective: str, limit: float, seed: int) -> No
         first = getattr(stats, "first_plan_s", None)
     status = str(getattr(res.status, "value", res.status))
     if getattr(stats, "compiled", True) is False:  # the memetic search without its compiled kernels
-        status += " (interpreted)"
+        status += " (not compiled)"
     print(json.dumps({"load_s": load, "first_s": None if first is None else load + float(first),
                       "value": res.value, "status": status}))
 
