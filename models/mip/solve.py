@@ -216,6 +216,31 @@ def _build(instance: Instance, objective: str, params: MipParams, kind: str, h: 
     return directed, max(static, directed.mm.trip)
 
 
+#: With distance profiles: the share of the time left for the MIP of the min-d relaxation first (its bound is
+#: the instance's, and its model is the strong one: one vehicle class, tour or fleet where d allows)
+RELAX_SHARE = 0.5
+
+
+def _profiles_relaxation(instance: Instance, objective: str, params: MipParams, seed: int, deadline: Deadline,
+                         warm_start: Solution | None, bound: float | None) -> tuple[Solution | None, float | None]:
+    r"""The MIP of :meth:`Instance.without_profiles` first, on :data:`RELAX_SHARE` of the time: every plan
+    costs no more on the min-d relaxation, so its bound bounds the instance (the per-vehicle model of the
+    instance has M vehicle classes and a weaker LP), and its plan, with entrances re-chosen for each machine's
+    own d (:func:`instances.plans.segments.plan_entrances`), is a start. Returns the better start and bound."""
+    from instances.plans.segments import plan_entrances
+
+    relaxed = instance.without_profiles()
+    res = solve_mip(relaxed, objective, params, seed=seed, deadline=deadline.sub(RELAX_SHARE),
+                    warm_start=warm_start, bound=bound)
+    if res.bound is not None and math.isfinite(res.bound):
+        bound = res.bound if bound is None else max(bound, res.bound)
+    plan = plan_entrances(instance, res.solution)
+    if warm_start is None or (plan_value(instance, [list(r) for r in plan.routes], objective)
+                              < plan_value(instance, [list(r) for r in warm_start.routes], objective)):
+        warm_start = plan
+    return warm_start, bound
+
+
 def solve_mip(instance: Instance, objective: str, params: MipParams | None = None, *, seed: int = 0,
               deadline: Deadline | None = None, warm_start: Solution | None = None, bound: float | None = None,
               idle_bound: float | None = None) -> Result[MipStats]:
@@ -257,6 +282,22 @@ def solve_mip(instance: Instance, objective: str, params: MipParams | None = Non
     params = MipParams() if params is None else params
     if instance.capacitated:
         return _solve_capacitated(instance, objective, params, seed, deadline, warm_start, bound)
+    if instance.has_profiles and not params.model_options:
+        given = warm_start
+        warm_start, bound = _profiles_relaxation(instance, objective, params, seed, deadline, warm_start, bound)
+        assert warm_start is not None
+        value = evaluate(instance, warm_start).value(objective)
+        if bound is not None and value - bound <= max(params.mip_gap or 0.0, 1e-9) * max(1.0, abs(value)):
+            # the relaxation's bound meets a plan of the instance: proven without the per-vehicle model
+            stats = MipStats(model="directed", subtour="cuts", note=f"{PROFILES_NOTE}; proven by the min-d "
+                             "relaxation's bound", cut_rounds=0, lp_cut_rounds=0, cuts=0, columns=0,
+                             plan_source="warm_start" if warm_start is given else "relaxation",
+                             progress=() if params.record_progress else None, first_plan_s=None,
+                             time_limit=deadline.time_limit)
+            return Result.of(instance, warm_start, objective, status=Status.OPTIMAL, method="mip",
+                             runtime_s=time.perf_counter() - t0, bound=min(bound, value), seed=seed,
+                             warm_start_accepted=(warm_start is given) if given is not None else None,
+                             stats=stats)
     progress: list[tuple[float, str, float, float | None]] = []
 
     def event(kind: str, value: float, bound: float | None) -> None:

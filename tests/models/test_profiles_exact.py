@@ -92,3 +92,16 @@ def test_routing_reaches_the_optimum_with_profiles(objective: str, seeds: list[i
         assert res.status in (Status.OPTIMAL, Status.FEASIBLE)
         hits += value <= best * (1 + 1e-6) + 1e-6
     assert hits >= least, f"{objective}: optimum on {hits}/{len(seeds)}"
+
+
+def test_the_mip_proves_distance_by_the_min_d_relaxation_where_it_is_tight() -> None:
+    """Profile 0 of the family is never longer than profile 1, so on the paper case a route on a profile-0
+    machine costs what the relaxation says: the relaxation's bound proves it, the per-vehicle model is not built;
+    where it is not tight the per-vehicle model still proves the optimum."""
+    by_relaxation = 0
+    for seed in SMALL[:16]:
+        inst = tiny_profile_instance(seed)
+        res = edvrp.solve(inst, "distance", "mip", params=MipParams(mip_gap=1e-9))
+        assert_proven_optimal(inst, res, "distance", capacitated_optimum(inst, "distance"), model="directed")
+        by_relaxation += "min-d relaxation" in res.stats.note
+    assert by_relaxation >= 4
