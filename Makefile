@@ -37,7 +37,7 @@ test: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/mypy
 	$(VENV)/bin/mkdocs build --strict --site-dir site
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --durations=20
 
 test-all: $(STAMP)
 	$(PY) -m pytest -q -m ''
