@@ -33,7 +33,14 @@ feasible (``hi``; no pricing needed there). Columns are kept across the
 bisection (a route is a column of every machine whose time allows it). A T
 that could not be settled in time is an upper end too: while time is left the
 bisection goes on halfway between it and ``lo`` (a lower T has a larger z,
-so a weaker pricing bound may prove it).
+so a weaker pricing bound may prove it). The certificate holds for any duals
+and any budget, so a proof of T does not end at T: the same duals are read
+above it (each machine priced once more with a larger horizon, the certificate
+read on a grid of budgets up to about :math:`\theta - 1` above, theta the
+master's value there) and
+the bound is the largest T' they prove (``ColgenPolicy.up_rounds``); without
+that, a proof at the bisection's first T, ``window`` below the plan, left
+exactly that gap whenever the next T was not settled in time.
 
 Machines at yards, with ready times: a route r of machine k runs from k's
 start to k's end, :math:`t_k(r) = r_k + s_k(r) / v^v_k + W(r) / v^w_k`
@@ -115,6 +122,18 @@ class ColgenPolicy:
     slack_cost : float
         Cost of a line's slack column in the master (> 1; far above any theta, so the LP stays feasible
         below the trip bound without a slack being cheaper than a route).
+    up_rounds : int
+        After a proof of T, at most this many readings of the same duals above T (>= 0; 0: none): each prices
+        every machine once more with a larger horizon and reads the certificate on a grid from the largest T'
+        proven so far up to :math:`T' (1 + w)`, w = theta - 1 clipped to [``grid_width_min``,
+        ``grid_width_max``] (theta the master's value at T); the next reading starts where the last one
+        proved its whole grid. Without it a proof ends at the T tried (the bisection's first T is ``window``
+        below the plan: exactly that gap whenever the next T is not settled in time).
+    up_share : float
+        Share of the time left one reading above T may use, spread over the machines, in (0, 1].
+    up_margin : float
+        A reading above T only when theta exceeds 1 by at least this (>= 0), and while more than
+        ``lower_share`` of the deadline is left.
     """
 
     proof_tol: float = 1e-6
@@ -134,9 +153,13 @@ class ColgenPolicy:
     tail_iters: int = 20
     label_close: float = 0.05
     slack_cost: float = 1e3
+    up_rounds: int = 3
+    up_share: float = 0.3
+    up_margin: float = 1e-3
 
     def __post_init__(self) -> None:
-        for name, low in (("proof_every", 1), ("deep_cap", 1), ("partial", 1), ("grid", 2), ("tail_iters", 1)):
+        for name, low in (("proof_every", 1), ("deep_cap", 1), ("partial", 1), ("grid", 2), ("tail_iters", 1),
+                          ("up_rounds", 0)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < low:
                 raise EdvrpError(f"{name}: must be an integer >= {low}, got {v!r}")
@@ -146,7 +169,8 @@ class ColgenPolicy:
                   ("exact_share", 0.0, 1.0, True, False), ("final_share", 0.0, 1.0, False, False),
                   ("lower_share", 0.0, 1.0, False, False), ("grid_width_min", 0.0, 1.0, True, True),
                   ("grid_width_max", 0.0, 1.0, True, True), ("tail_gain", 0.0, 1.0, False, False),
-                  ("label_close", 0.0, math.inf, False, True), ("slack_cost", 1.0, math.inf, True, True))
+                  ("label_close", 0.0, math.inf, False, True), ("slack_cost", 1.0, math.inf, True, True),
+                  ("up_share", 0.0, 1.0, True, False), ("up_margin", 0.0, math.inf, False, True))
         for name, low, high, low_open, high_open in ranges:
             v = getattr(self, name)
             number = not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
@@ -501,14 +525,19 @@ class ColgenAtHorizon:
         one proof attempt gets that share (labelling first); an early one that fails returns ``'unknown'``
         while ``policy.lower_share`` of the deadline is left, for the bisection to go lower. None: no final
         attempt (branch-and-price nodes).
+    up_to : float
+        After a proof of T, the same duals are read above T up to this T' (``policy.up_rounds``, each reading
+        proving :math:`t^* > T'` on its own grid): the bisection's upper end (a plan's makespan). The default
+        -inf: no reading above T (branch-and-price nodes).
     """
 
     def __init__(self, T: float, master: Master, pricer: Pricer, params: ColgenParams, deadline: Deadline,
                  c: _Counters, forbidden: np.ndarray | None = None, lo: float = 0.0,
-                 final_share: float | None = None) -> None:
+                 final_share: float | None = None, up_to: float = -math.inf) -> None:
         self.T, self.master, self.pricer, self.params = T, master, pricer, params
         self.deadline, self.c, self.forbidden = deadline, c, forbidden
         self.final_share = final_share
+        self.up_to = up_to
         self.policy = params.policy
         self.state = HorizonState(lo=lo, available=deadline.remaining(),
                                   thetas=deque(maxlen=params.policy.tail_iters + 1))
@@ -604,6 +633,18 @@ class ColgenAtHorizon:
                                                          a * s.smooth[1] + (1 - a) * sigma)
         return s.smooth
 
+    def _grid(self, z: float) -> np.ndarray:
+        """The budgets a proof attempt at theta ``z`` reads its certificate at: from the largest T' proven (or
+        T (1 - w), w = 2 (z - 1) clipped to the policy's widths, if higher) to T."""
+        T, policy, lo = self.T, self.policy, self.state.lo
+        width = min(policy.grid_width_max, max(policy.grid_width_min, 2.0 * (z - 1.0)))
+        return np.linspace(max(lo, T * (1.0 - width)), T, policy.grid) if lo < T else np.array([T])
+
+    def _thresholds(self, pi: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+        r"""Each machine's proof threshold :math:`thr_k = \sigma_k \sum\pi / ((1 + 2\,tol) \sum\sigma)`."""
+        scale = float(pi.sum()) / (1.0 + 2 * self.policy.proof_tol)
+        return sigma * scale / max(float(sigma.sum()), 1e-300)
+
     def _periodic_due(self, z: float) -> bool:
         """A periodic proof attempt while the heuristic still feeds the master: every ``proof_every`` iterations
         while theta is well above 1 (the cheap relaxation may prove T then)."""
@@ -616,7 +657,7 @@ class ColgenAtHorizon:
         T, s = self.T, self.state
         if attempt.ok[-1]:
             self.c.proofs += 1
-            return "infeasible", attempt.certificate, T
+            return "infeasible", attempt.certificate, max(T, self._upward(pi, sigma))
         if attempt.ok.any():
             # the same duals prove a smaller T' (OP_k(pi, T') <= the threshold there)
             s.lo = max(s.lo, float(attempt.grid[np.flatnonzero(attempt.ok)[-1]]))
@@ -720,31 +761,35 @@ class ColgenAtHorizon:
         return new
 
     def _proof_attempt(self, z: float, pi: np.ndarray, sigma: np.ndarray, final: bool,
-                       periodic: bool) -> _ProofAttempt:
-        r"""Bound every machine's orienteering value at the duals, on a grid of budgets just below T.
+                       periodic: bool, upward: np.ndarray | None = None) -> _ProofAttempt:
+        r"""Bound every machine's orienteering value at the duals, on a grid of budgets just below T (or, with
+        ``upward``, on that grid above T: each machine priced with its last budget as the horizon, the time
+        ``policy.up_share`` of what is left, spread over the machines).
 
         :math:`\theta^* \ge \sum \pi / \sum_k OP_k(\pi)` and :math:`\sum \pi = \theta_{RMP}`, so it suffices
         that no route of machine k beats :math:`\sigma_k \theta_{RMP} / (1 + 2\,tol)`: a raised threshold
         prunes far more labels than :math:`\sigma_k`; a route above it is an improving column instead.
         """
-        T, M, c, deadline, policy = self.T, self.master.M, self.c, self.deadline, self.policy
+        M, c, deadline, policy = self.master.M, self.c, self.deadline, self.policy
         t0 = time.process_time()
         c.exact += 1
-        scale = float(pi.sum()) / (1.0 + 2 * policy.proof_tol)
         # budgets just below T (a narrow grid keeps the pricing's join pruning sharp)
-        width = min(policy.grid_width_max, max(policy.grid_width_min, 2.0 * (z - 1.0)))
-        lo = self.state.lo
-        grid = np.linspace(max(lo, T * (1.0 - width)), T, policy.grid) if lo < T else np.array([T])
+        grid = self._grid(z) if upward is None else upward
+        thresholds = self._thresholds(pi, sigma)
         totals = np.zeros(grid.size)
         failed = coarse = False
         new = 0
         # the final attempt's time: the final share of the deadline (an early one leaves the rest to a lower T)
-        left = (deadline.sub(1.0, seconds=self.final_share * self.state.available)
-                if final and self.final_share is not None else deadline)
+        if upward is not None:
+            left = deadline.sub(policy.up_share)
+        elif final and self.final_share is not None:
+            left = deadline.sub(1.0, seconds=self.final_share * self.state.available)
+        else:
+            left = deadline
         for n_done, k in enumerate(np.argsort(sigma, kind="stable")):
             k = int(k)
-            thr = float(sigma[k]) * scale / max(float(sigma.sum()), 1e-300)
-            share = 1.0 / (M - n_done) if final else policy.exact_share
+            thr = float(thresholds[k])
+            share = 1.0 / (M - n_done) if (final or upward is not None) else policy.exact_share
             out, precise = self._machine_bound(k, pi, thr, grid, share, left, final, periodic)
             if not out.exact or deadline.expired() or out.front is None:
                 failed = True
@@ -757,6 +802,39 @@ class ColgenAtHorizon:
         ok = np.zeros(grid.size, dtype=bool) if failed else float(pi.sum()) > (1.0 + policy.proof_tol) * totals
         cert = float(pi.sum()) / totals[-1] if (not failed and totals[-1] > 0) else 0.0
         return _ProofAttempt(grid, ok, cert, new, failed, coarse)
+
+    def _upward(self, pi: np.ndarray, sigma: np.ndarray) -> float:
+        r"""T is proven: read the same duals above it; returns the largest T' proven (T when none above).
+
+        The certificate holds for any :math:`\pi \ge 0` and any budget: with :math:`\sigma'_k = \max(thr_k,
+        OP_k(\pi, T'))` the pair :math:`(\pi, \sigma')` is dual feasible for the LP at T', so
+        :math:`\theta^*(T') \ge \sum \pi / \sum_k \sigma'_k` and a ratio above 1 proves :math:`t^* > T'`.
+        The proof of T says no route of machine k within T beats :math:`thr_k = \sigma_k \theta / (1 + 2\,tol)`
+        (:math:`\theta = \sum\pi` the master's value) while its columns reach :math:`\sigma_k`: a margin of
+        :math:`\theta - 1`, and with prizes roughly proportional to the budget the same duals may prove up to
+        about :math:`T\theta`. So each machine is priced once more with the horizon
+        :math:`T' (1 + w)`, w = :math:`\theta - 1` clipped to [``grid_width_min``, ``grid_width_max``], and its
+        front read on a grid from the largest T' proven (columns longer than T are kept in the pool for a
+        larger T); up to ``policy.up_rounds`` readings while each proves its whole grid, the margin is at least
+        ``policy.up_margin`` and more than ``policy.lower_share`` of the deadline is left.
+        """
+        policy, proven, theta = self.policy, self.T, float(pi.sum())
+        width = min(policy.grid_width_max, max(policy.grid_width_min, theta - 1.0))
+        for _ in range(policy.up_rounds):
+            top = min(self.up_to, proven * (1.0 + width))
+            # a margin below up_margin lifts the bound by no more than about that: not worth a round of exact
+            # pricing, nor is the last share of the deadline (the bisection's next T has it)
+            if (theta - 1.0 < policy.up_margin or top <= proven * (1.0 + 1e-9) or self.deadline.expired()
+                    or (self.deadline.time_limit is not None and not _time_for_a_lower_T(self.deadline, policy))):
+                break
+            grid = np.linspace(proven, top, policy.grid)
+            attempt = self._proof_attempt(theta, pi, sigma, final=False, periodic=False, upward=grid)
+            if attempt.ok.any():
+                proven = max(proven, float(grid[np.flatnonzero(attempt.ok)[-1]]))
+            log.debug("T=%.10g: read above it up to %.10g: proven %.10g (theta %.6g)", self.T, top, proven, theta)
+            if not attempt.ok[-1]:
+                break
+        return proven
 
     def _machine_bound(self, k: int, pi: np.ndarray, thr: float, grid: np.ndarray, share: float,
                        left: Deadline, final: bool, periodic: bool) -> tuple[PricingOutcome, bool]:
@@ -772,11 +850,12 @@ class ColgenAtHorizon:
         at a stall and in the final attempt (there first). The labelling gets ``share`` of ``left``.
         """
         c, pricer, fk = self.c, self.pricer, self._forbidden(k)
+        horizon = max(self.T, float(grid[-1]))  # above T when the grid is (a reading above a proven T)
         out = None
         precise = False
         w0 = time.perf_counter()
         if self.params.qroute and (k in c.overflowed or periodic) and not final:
-            out = self._stoppable(pricer.relaxed, k, pi, thr, self.T, fk, grid=grid)
+            out = self._stoppable(pricer.relaxed, k, pi, thr, horizon, fk, grid=grid)
             c.relaxed += 1
         w1 = time.perf_counter()
         # ... and a labelling that overflowed at this T is tried again once the relaxation is close to the
@@ -787,7 +866,7 @@ class ColgenAtHorizon:
                                             and (k not in self.state.ng_failed or close or final)):
             # the completion table only for machines whose labelling has overflowed (elsewhere it costs more
             # than it saves)
-            ng = self._stoppable(pricer.price, k, pi, thr, self.T, EXACT, fk, max_seconds=share * left.remaining(),
+            ng = self._stoppable(pricer.price, k, pi, thr, horizon, EXACT, fk, max_seconds=share * left.remaining(),
                                  grid=grid, completion=k in c.overflowed or final)
             c.max_labels = max(c.max_labels, ng.labels)
             log.debug("T=%.6g machine %d: relaxed %.2f s, labelling %.2f s (%s, %d labels)", self.T, k, w1 - w0,
@@ -797,7 +876,7 @@ class ColgenAtHorizon:
                 c.overflowed.add(k)
                 self.state.ng_failed.add(k)
                 if out is None and self.params.qroute and not self.deadline.expired():
-                    out = self._stoppable(pricer.relaxed, k, pi, thr, self.T, fk, grid=grid)
+                    out = self._stoppable(pricer.relaxed, k, pi, thr, horizon, fk, grid=grid)
                     c.relaxed += 1
             precise = ng.exact and not ng.ran_out
             if ng.exact and out is not None and out.exact:
@@ -864,7 +943,7 @@ class MakespanLP:
             is_trial = T >= hi * (1.0 - params.opt_tol)
             dl = deadline.sub(params.trial_share) if is_trial else deadline
             status, cert, below = ColgenAtHorizon(T, self.master, self.pricer, params, dl, c, lo=lo,
-                                                   final_share=params.policy.final_share).run()
+                                                   final_share=params.policy.final_share, up_to=hi).run()
             lo = max(lo, below)
             log.info("colgen T=%.6g: %s (certificate %.3g), bracket [%.6g, %.6g], %d routes", T, status, cert, lo,
                      hi, len(self.pool.routes))
@@ -873,7 +952,7 @@ class MakespanLP:
                     window *= 2.0
                 hi = T
             elif status == "infeasible":
-                lo = T
+                lo = max(lo, T)  # (and the readings above T: ``below`` then is the largest T' proven)
             elif not is_trial:
                 if not _time_for_a_lower_T(deadline, params.policy):
                     break

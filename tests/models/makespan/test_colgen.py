@@ -280,7 +280,8 @@ def test_a_labelling_that_ran_out_is_tightened_by_the_relaxation(monkeypatch) ->
     ("proof_margin", -1e-3), ("heuristic_share", 0.0), ("exact_share", 1.5), ("final_share", 1.1),
     ("lower_share", -0.1), ("deep_cap", 0), ("partial", True), ("grid", 1), ("grid_width_min", 0.0),
     ("grid_width_max", 1.0), ("tail_gain", 2.0), ("tail_iters", 0), ("label_close", math.nan),
-    ("slack_cost", 1.0), ("slack_cost", math.inf), ("final_share", "0.3"),
+    ("slack_cost", 1.0), ("slack_cost", math.inf), ("final_share", "0.3"), ("up_rounds", -1), ("up_rounds", 1.0),
+    ("up_share", 0.0), ("up_share", 1.5), ("up_margin", -1e-3),
 ])
 def test_a_bad_policy_value_is_an_error_naming_its_field(field: str, value) -> None:
     with pytest.raises(EdvrpError, match=f"^{field}: "):
@@ -337,3 +338,31 @@ def test_the_makespan_bound_with_profiles_is_valid_and_no_weaker_than_the_relaxa
         assert res.bound >= rel.bound * (1 - 1e-6) - 1e-9
         above += res.bound > rel.bound * (1 + 1e-6)
     assert above >= 3  # the profiles' own d lifts the bound where they differ
+
+
+# -- the readings above a proven T (issue 28 item 4) ------------------
+def test_a_proof_read_above_its_T_stays_valid_and_lifts_the_bound(caplog) -> None:
+    # the bisection's first T is well below the start (window 0.2), so a proof there has room above it: the
+    # same duals are read up to the plan's makespan; the bound never exceeds brute force, and readings above
+    # T prove more than the T tried on some instances
+    import logging
+
+    caplog.set_level(logging.DEBUG, logger="models.makespan.colgen")
+    params = ColgenParams(try_optimal=False, window=0.2)
+    lifted = 0
+    for inst in instances(30, 21):
+        caplog.clear()
+        bound, opt = check_valid(inst, 10.0, params)
+        for m in (r.getMessage() for r in caplog.records):
+            if ": read above it up to " in m:
+                T = float(m.split("T=")[1].split(":")[0])
+                proven = float(m.split("proven ")[1].split(" ")[0])
+                assert T * (1 - 1e-9) <= proven <= opt * (1 + 1e-8) + 1e-8
+                lifted += proven > T * (1 + 1e-9)
+    assert lifted > 0
+
+
+def test_without_readings_above_T_the_bound_is_still_valid() -> None:
+    params = ColgenParams(try_optimal=False, window=0.2, policy=ColgenPolicy(up_rounds=0))
+    for inst in instances(15, 22):
+        check_valid(inst, 10.0, params)
