@@ -50,9 +50,15 @@ the routes' costs *with* stops, plus a predicted refill surcharge per new route
 (the fewest stops its load needs, ceil((load + u_k) / Q_k) - 1, times the
 machine's current surcharge per stop,
 :data:`heuristics.memetic_kernels.SURCHARGE_SHARE` of it): a filter, not a
-bound. A move that passes is priced exactly by re-running the programme on
-the routes it touches (load is the programme's segment attribute, the stops
-and entrances optimal together) and applied only if that improves. Measured
+bound. Each route keeps its prefix loads, so a move's new loads cost O(1) per
+piece and a move the filter rejects is never built. A move that passes is
+priced exactly by the programme on the routes it touches (the stops and
+entrances optimal together), each resuming its machine's stored programme
+after the first lines it keeps (a prefix's rows do not depend on what follows),
+and, where every leg through a site is no shorter than the direct leg, the
+second route is not priced when the first one's exact cost and the second's
+cost without stops (then a lower bound) cannot improve; it is applied only if
+the exact costs improve. Measured
 on 40-line farms with 2-4 stops per machine, the filter makes an offspring
 about 4 times cheaper than with the surcharge left out (the lower bound
 filter) and its plans 0-2 % worse at the same offspring count

@@ -46,7 +46,10 @@ On a capacitated state (``S[CAPON]``) ``rc[r, COST]`` is route r's cost with
 its optimal refill stops (:func:`cap_cost`, the refill programme
 :func:`refill_scan`), while the vectors stay those without stops: the move
 scores they give are a filter, and :func:`stage` prices a move that passes it
-exactly before it is recorded.
+exactly before it is recorded. Load is a segment attribute (``lcum``, prefix
+demand per route: a new route's load in O(pieces)), and each route keeps its
+refill programme's table (``S[RDP]``), from which a new route that starts with
+the first lines of its machine's route resumes the programme.
 
 The tuple ``S`` holds these arrays at the slots named by module constants
 (``S[SEQ]``, ``S[VEC]``, ... ``S[NODE]``: :func:`new_state`), the tuple ``WS``
@@ -165,7 +168,8 @@ DPW = 28         #: (L+2, 6): the refill programme's workspace (:func:`refill_sc
 SIGMA = 29       #: (M,) route r's refill surcharge (cost with stops - without) per stop it needs at least (0: none)
 LCUM = 30        #: (M, L+2): demand of seq[r, 1..i] (capacitated; load as a segment attribute)
 RDP = 31         #: (M, L+2, 6): route r's refill programme table ``W`` (:func:`refill_scan`, capacitated)
-STATE_SLOTS = 32
+LBOK = 32        #: (M,) int: 1 when machine k's cost without stops is a lower bound of its cost with stops
+STATE_SLOTS = 33
 
 # Slots of the move workspace ``WS``: the staged move (:func:`stage`, :func:`apply_move`) and the
 # granular bookkeeping.
@@ -1130,9 +1134,18 @@ def stage(S, WS, nr, flip, pred1, pred2, bound, old, cur, oth, is_max, eps):  # 
         if nr == 2:
             if flip:
                 pred1 = cap_cost(buf, 1, m1, rt[0], S, prefix_kept(P, 1, cnt[1], rt[0]))
-                pred2 = cap_cost(buf, 0, m0, rt[1], S, prefix_kept(P, 0, cnt[0], rt[1]))
             else:
                 pred1 = cap_cost(buf, 0, m0, rt[0], S, prefix_kept(P, 0, cnt[0], rt[0]))
+            # an exact score without stops (not an upper bound) is a lower bound of the cost with stops when
+            # every leg through a site is no shorter than the direct one (LBOK): a move that cannot improve
+            # with it is rejected before the second route is priced (the same moves are applied)
+            if bound == 0 and S[LBOK][rt[1]] == 1 and not accept(pred1, pred2 - 1e-9 * (abs(pred2) + 1.0) - eps, old,
+                                                                 cur, oth, is_max, eps):
+                S[COUNTER][EVALUATIONS] += m0 + m1
+                return False
+            if flip:
+                pred2 = cap_cost(buf, 0, m0, rt[1], S, prefix_kept(P, 0, cnt[0], rt[1]))
+            else:
                 pred2 = cap_cost(buf, 1, m1, rt[1], S, prefix_kept(P, 1, cnt[1], rt[1]))
         else:
             pred1 = cap_cost(buf, 0, m0, rt[0], S, prefix_kept(P, 0, cnt[0], rt[0]))
@@ -1820,6 +1833,9 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
     S[SIGMA] = np.zeros(M)
     S[LCUM] = np.zeros((M, L + 2))
     S[RDP] = np.zeros((M, L + 2, 6))
+    S[LBOK] = np.zeros(M, np.int64)
+    if capacity is not None:
+        S[LBOK][:] = site_bound_ok(D, S[SITES], node[:, PROFILE], S[ALPHA], S[GAMMA])
     WS: list = [None] * WORKSPACE_SLOTS
     WS[PIECES] = np.zeros((2, MAX_PIECES, 4), np.int64)
     WS[N_PIECES], WS[ROUTES], WS[RESUME] = np.zeros(2, np.int64), np.zeros(2, np.int64), np.zeros(2, np.int64)
@@ -1827,6 +1843,30 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
     WS[PREDICTED], WS[MOVE] = np.zeros(2), np.zeros(3, np.int64)
     assert all(x is not None for x in S + WS)
     return tuple(S), tuple(WS)
+
+
+def site_bound_ok(D: np.ndarray, sites: np.ndarray, profile: np.ndarray, alpha: np.ndarray,
+                  gamma: np.ndarray) -> np.ndarray:
+    r"""Per machine k, 1 when a route's cost without stops is a lower bound of its cost with stops (else 0).
+
+    A stop replaces a leg d(u, v) by the leg through the best site
+    :math:`\min_s d(u, s) + d(s, v)`, and the way out through a site first
+    replaces d(start, x); with :math:`d(u, v) \le \min_s d(u, s) + d(s, v)` for
+    all flat nodes u, v on k's profile (up to 1e-14 of the largest |d|),
+    alpha_k >= 0 and a stop cost gamma_k >= 0, the least cost with stops is at
+    least the least cost without them. Used by :func:`stage` to reject a move
+    before its second route is priced.
+    """
+    P = D.shape[0]
+    ok = np.zeros(P, np.int64)
+    for p in range(P):
+        Dp = D[p]
+        tol = 1e-14 * max(float(Dp.max()), -float(Dp.min()), 1.0)
+        via = np.full(Dp.shape, np.inf)
+        for s in sites:
+            np.minimum(via, Dp[:, 2 * s, None] + Dp[None, 2 * s, :], out=via)
+        ok[p] = 1 if bool((via >= Dp - tol).all()) else 0
+    return (ok[profile] * ((alpha >= 0) & (gamma >= 0))).astype(np.int64)
 
 
 def split_args(S: tuple) -> tuple:
