@@ -29,6 +29,7 @@ from instances.evaluate import evaluate
 from instances.generate.random_matrix import tiny_capacity_instance
 from instances.objectives import OBJECTIVES, objective_index
 from instances.plans.refill import place_refills, route_weights
+from instances.plans.segments import optimal_entrances
 from instances.solution import Solution
 from instances.validate import validate
 from tests.helpers import capacitated_optimum
@@ -270,3 +271,64 @@ def test_the_capacity_rows_fall_back_to_their_python_body_while_not_compiled(mon
                 assert kernels.capacity_rows() is kernels.objective_rows_cap.py_func
                 slow = population_objective(inst, lines, ent, cuts, objective)
             np.testing.assert_allclose(slow, fast, rtol=1e-12)
+
+
+# --------------------------------------------------------------------------- the local search's shortcuts
+def _cap_state(K, inst, objective):
+    km = kernel_machines(inst, objective)
+    qcap, used, gamma = capacity_columns(inst, objective)
+    S, WS = K.new_state(inst.n_lines, inst.n_machines, np.array(inst.flat_distance), np.array(inst.line_length),
+                        km.alpha, km.beta, inst.line_field, km.off, km.em, km.node, capacity=qcap, start_load=used,
+                        gamma=gamma, demand=np.array(inst.demand), sites=np.array(inst.sites, np.int64))
+    return km, S, WS
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_resumed_refill_programme_and_prefix_loads_equal_a_full_scan(objective):
+    """A route priced from its machine's stored programme after the lines it keeps costs exactly what a
+    full scan gives (interpreted kernels: the same code), and the prefix loads are the routes' demands."""
+    K = mk.interpreted()
+    for seed in SEEDS[:12]:
+        inst = tiny_capacity_instance(seed)
+        rng = np.random.default_rng(seed)
+        tour = rng.permutation(np.arange(1, inst.n_lines + 1)).astype(np.int64)
+        km, S, _ = _cap_state(K, inst, objective)
+        pieces, _ = K.split_types_cap(tour, *K.split_args_cap(S), km.members, km.counts, objective == "time")
+        K.load_routes(pieces, tour, S)
+        seq, rlen, buf = S[K.SEQ], S[K.RLEN], S[K.BUF]
+        for k in range(inst.n_machines):
+            n = int(rlen[k])
+            demand = np.array(inst.demand)
+            assert S[K.LCUM][k, n] == pytest.approx(demand[seq[k, 1:n + 1]].sum(), abs=1e-12)
+            for keep in range(1, n + 1):
+                rest = [x for x in rng.permutation(np.arange(1, inst.n_lines + 1)) if x not in seq[k, 1:keep + 1]]
+                lines = list(seq[k, 1:keep + 1]) + rest[:int(rng.integers(0, len(rest) + 1))]
+                buf[0, 1:len(lines) + 1] = lines
+                full = K.cap_cost(buf, 0, len(lines), k, S, 0)
+                assert K.cap_cost(buf, 0, len(lines), k, S, keep) == full
+
+
+def test_site_bound_flag_means_the_cost_without_stops_is_a_lower_bound():
+    """site_bound_ok is the definition (every leg through a site no shorter than the direct one), and where it
+    holds a route's cost without stops never exceeds its cost with them."""
+    K = mk.interpreted()
+    flags = 0
+    for seed in SEEDS:
+        inst = tiny_capacity_instance(seed)
+        D = np.array(inst.flat_distance)
+        via = np.min([D[:, 2 * s, None] + D[None, 2 * s, :] for s in inst.sites], axis=0)
+        km, S, _ = _cap_state(K, inst, "distance")
+        want = bool((via >= D - 1e-14 * max(np.abs(D).max(), 1.0)).all())
+        assert list(S[K.LBOK]) == [int(want)] * inst.n_machines
+        if not want:
+            continue
+        flags += 1
+        rng = np.random.default_rng(seed)
+        for k in range(inst.n_machines):
+            lines = rng.permutation(np.arange(1, inst.n_lines + 1))[:int(rng.integers(1, inst.n_lines + 1))]
+            _, plain = optimal_entrances(inst, [int(x) for x in lines], machine=k)
+            capped = K.refill_cost(lines.astype(np.int64), np.zeros(lines.size, np.int64), False, D,
+                                   S[K.SITES], S[K.DEMAND], S[K.QCAP][k], S[K.USED][k], 1.0, 0.0,
+                                   km.node[k, mk.START], km.node[k, mk.END])
+            assert plain <= capped + 1e-9
+    assert flags > 0
