@@ -16,6 +16,11 @@ load average (the machine is shared: a busy machine inflates both columns).
 Run::
 
     python -m reports.benchmarks.bench_capacity_speed [--iterations 200] [--repeats 3]
+
+Last measured (``reports/capacity_speed.md``, 2026-12-24, load 8 on 2 cores):
+median ratio 1.91 overall (distance 2.11, time 1.64, fuel 2.01), from 3.83 before
+the local search kept loads and refill programmes per route (commits 86eeb52,
+a61e67a); the target 1.5 is not reached.
 """
 
 from __future__ import annotations
