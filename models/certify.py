@@ -19,9 +19,10 @@ plan optimal the MIP is skipped. ``bound_source`` names the winner:
 ``branch-and-price``, or ``trips``.
 
 Capacity (distance and fuel on a capacitated instance, ``exact`` ``mip`` or ``both``): before
-the MIP, the trip covering LP of :mod:`models.trips` runs on :data:`TRIP_SHARE` of the time
-left; its bound (the Lagrangian one when it stops early) is handed to the MIP and competes
-for the final bound (``trips``).
+the MIP, the trip covering LP of :mod:`models.trips` (with its cuts, branched on its flows towards
+the best plan's value: :func:`models.trips.trip_branch_and_bound`) runs on :data:`TRIP_SHARE` of the
+time left; its bound (the least over the open nodes when it stops; the Lagrangian one when the root
+stops early) is handed to the MIP and competes for the final bound (``trips``).
 
 Time (one :class:`~instances.stopping.Deadline` for the whole call): with
 ``exact="both"`` routing runs first on :data:`ROUTING_SHARE` of what is left
@@ -227,11 +228,13 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         deadline.report(bound=bound)
     if (exact in ("mip", "both") and objective in ("distance", "fuel") and instance.capacitated
             and instance.n_lines <= TRIP_MAX_LINES and not deadline.expired()):
-        from models.trips import trip_bound
+        from models.trips import trip_branch_and_bound
 
-        # the trip covering LP (models.trips): the capacitated distance and fuel bound, a share of what is left
-        tb = trip_bound(instance, objective, deadline.sub(TRIP_SHARE))
-        log.info("trip bound %s (converged: %s, %d rounds)", tb.bound, tb.converged, tb.rounds)
+        # the trip covering LP (models.trips), branched on its flows towards the best plan's value: the
+        # capacitated distance and fuel bound, a share of what is left (valid wherever the branching stops)
+        tb = trip_branch_and_bound(instance, objective, deadline.sub(TRIP_SHARE), upper=best.value)
+        log.info("trip bound %s (root %s, %d nodes, %d open, proven: %s)", tb.bound, tb.root, tb.nodes, tb.open,
+                 tb.proven)
         if tb.bound is not None and (bound is None or tb.bound > bound):
             bound, source = tb.bound, "trips"
             deadline.report(bound=bound)
