@@ -538,8 +538,9 @@ def save_matrix(instance: Instance, path: str | os.PathLike) -> None:
 
 
 def save_instance(instance: Instance, path: str | os.PathLike) -> None:
-    """Write a farm instance as ``edvrp-instance/1``, a matrix instance as ``edvrp-matrix/1`` (or ``/2``)."""
-    if instance.farm is None:
+    """Write a farm instance as ``edvrp-instance/1``, a matrix instance as ``edvrp-matrix/1`` (or ``/2``); a
+    ``.npz`` name gets the compact matrix file (:func:`save_matrix`), farm or not."""
+    if instance.farm is None or str(path).lower().endswith(".npz"):
         save_matrix(instance, path)
         return
     from instances.formats.farmio import instance_to_farm_dict

@@ -191,7 +191,19 @@ class _RoadNet:
         self.xy: list[tuple[float, float]] = []
         self._key: dict[tuple[int, int], int] = {}
         self.road: list[tuple[int, int]] = []  # splittable road segments
+        self._seg = np.empty((64, 4))  # (x_u, y_u, x_v, y_v) of road[e]: split_at never rebuilds arrays
         self.extra: list[tuple[int, int, str]] = []  # connectors, links (not split)
+
+    def _set_road(self, e: int, u: int, v: int) -> None:
+        """road[e] = (u, v) (appended when e == len(road)), and its row of the segment array."""
+        a, b = min(u, v), max(u, v)
+        if e == len(self.road):
+            self.road.append((a, b))
+        else:
+            self.road[e] = (a, b)
+        if e >= len(self._seg):
+            self._seg = np.concatenate([self._seg, np.empty_like(self._seg)])
+        self._seg[e] = (*self.xy[a], *self.xy[b])
 
     def node(self, p: Sequence[float]) -> int:
         x, y = float(p[0]), float(p[1])
@@ -204,15 +216,14 @@ class _RoadNet:
     def add_road(self, a: Sequence[float], b: Sequence[float]) -> None:
         u, v = self.node(a), self.node(b)
         if u != v:
-            self.road.append((min(u, v), max(u, v)))
+            self._set_road(len(self.road), u, v)
 
     def split_at(self, p: Sequence[float], tol: float) -> int | None:
         """The road node at p, splitting the nearest road segment there; None if off-road."""
         if not self.road:
             return None
-        xy = np.asarray(self.xy)
-        uv = np.asarray(self.road)
-        A, B = xy[uv[:, 0]], xy[uv[:, 1]]
+        seg = self._seg[:len(self.road)]
+        A, B = seg[:, :2], seg[:, 2:]
         P = np.asarray(p, dtype=float)
         AB = B - A
         ab2 = np.einsum("ij,ij->i", AB, AB)
@@ -229,8 +240,8 @@ class _RoadNet:
         q = self.node(P)
         if q in (u, v):
             return q
-        self.road[e] = (min(u, q), max(u, q))
-        self.road.append((min(q, v), max(q, v)))
+        self._set_road(e, u, q)
+        self._set_road(len(self.road), q, v)
         return q
 
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from instances.errors import EdvrpError
-from instances.formats.io import instance_to_matrix_dict
+from instances.formats.io import instance_to_matrix_dict, load_instance
 from instances.formats.npz import HEADER, is_npz, load_npz, npz_members, read_npz, save_npz
 from instances.generate.random_matrix import (
     random_matrix_instance,
@@ -310,3 +310,16 @@ def test_cli_a_bad_npz_is_exit_2_one_line(cli_fails, tmp_path, good):
     cli_fails(["evaluate", tmp_path / "bad.npz", plan], "bad.npz: distance: dtype '|O' is not a number type")
     out = tmp_path / "o.npz"
     cli_fails(["export", tmp_path / "bad.npz", "-o", out], "bad.npz: distance: dtype", written=out)
+
+
+def test_save_instance_writes_a_farm_to_an_npz_name_as_a_compact_matrix(tmp_path):
+    """``edvrp generate -o X.npz`` once wrote JSON under that name; a .npz name is the compact matrix file."""
+    from instances.formats.io import save_instance
+    from instances.generate.generator import generate_instance
+
+    farm = generate_instance(lines=5, machines=2, seed=1)
+    path = tmp_path / "farm.npz"
+    save_instance(farm, path)
+    back = load_instance(path)
+    assert path.read_bytes()[:2] == b"PK" and back.farm is None
+    np.testing.assert_array_equal(back.distance, farm.distance)
