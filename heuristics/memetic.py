@@ -247,6 +247,25 @@ def _numpy_plan(instance: Instance, objective: str) -> Solution:
     return refill_plan(instance, Solution(tuple(routes)), objective)
 
 
+#: Above this many lines the first plan while the kernels load is the sweep baseline (O(L log L)), not the
+#: nearest tour's numpy split (O(M L^2): 4 s CPU at 2000 lines and 20 machines, past a short time limit)
+QUICK_FIRST_LINES = 300
+
+
+def _first_plan(instance: Instance, objective: str) -> Solution:
+    """A first plan without compiled kernels: :func:`_numpy_plan`, or on a large farm the sweep baseline
+    (:func:`heuristics.simple.simple_plan`, with its stops on a capacitated instance)."""
+    if instance.n_lines <= QUICK_FIRST_LINES:
+        return _numpy_plan(instance, objective)
+    from heuristics.simple import simple_plan
+    from instances.plans.refill import fit_capacities
+
+    plan = Solution(simple_plan(instance.without_capacity()).routes)  # its stops come next
+    if instance.capacitated:
+        plan = refill_plan(instance, fit_capacities(instance, plan), objective)
+    return plan
+
+
 @dataclass(frozen=True)
 class KernelMachines:
     """The fleet as the kernels see it (:func:`heuristics.memetic_kernels.new_state`).
@@ -691,7 +710,7 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
         # that plan if the loading does not finish in time
         loader = threading.Thread(target=load_kernels, name="memetic-kernels", daemon=True)
         loader.start()
-        first = start_plan if start_plan is not None else _numpy_plan(instance, objective)
+        first = start_plan if start_plan is not None else _first_plan(instance, objective)
         t_first = time.perf_counter() - t0
         while loader.is_alive() and deadline.remaining() > 0.01:
             loader.join(timeout=min(0.02, deadline.remaining()))

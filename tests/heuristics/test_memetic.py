@@ -216,3 +216,27 @@ def test_without_a_cache_a_time_limited_solve_runs_interpreted(tmp_path, make):
     out = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, check=True,
                          env={**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)})
     assert json.loads(out.stdout.strip().splitlines()[-1]) == [False, False, "time_limit"]
+
+
+@pytest.mark.parametrize("capacity", [False, True])
+def test_the_first_plan_of_a_large_farm_is_the_sweep_baseline(monkeypatch, capacity):
+    """While the kernels load, a farm above QUICK_FIRST_LINES lines gets the O(L log L) sweep plan (the numpy
+    split is O(M L^2): seconds at 2000 lines); a valid plan, with its stops on a capacitated instance."""
+    import numpy as np
+
+    from heuristics import memetic
+    from instances.generate.random_matrix import random_matrix_instance, with_capacity
+    from instances.validate import validate
+
+    inst = random_matrix_instance(np.random.default_rng(2), 12, 3)
+    if capacity:
+        inst = with_capacity(np.random.default_rng(3), inst, 2.5, sites="depot", refill_s=0.0, part_loaded=False)
+    monkeypatch.setattr(memetic, "QUICK_FIRST_LINES", 10)
+    calls = []
+    monkeypatch.setattr(memetic, "_numpy_plan", lambda *a: calls.append(a))
+    plan = memetic._first_plan(inst, "time")
+    validate(inst, plan)
+    assert not calls and (not capacity or plan.n_stops >= 1)
+    monkeypatch.setattr(memetic, "QUICK_FIRST_LINES", 12)
+    memetic._first_plan(inst, "time")
+    assert len(calls) == 1
