@@ -97,20 +97,11 @@ def _too_big(p: Path, size: int | None, cap: int, kind: str) -> EdvrpError:
                       f"set {MAX_INPUT_ENV} to raise it)")
 
 
-def read_bytes(path: str | os.PathLike, kind: str = "json") -> bytearray:
-    """The bytes of a regular file of at most :func:`input_cap` ``(kind)`` bytes.
+def open_input(path: str | os.PathLike, kind: str = "json") -> tuple[Any, os.stat_result, int]:
+    """A regular file opened for reading (unbuffered), its ``fstat`` and the cap :func:`input_cap` ``(kind)``.
 
-    Parameters
-    ----------
-    path : the file (a symlink is followed).
-    kind : ``instance``, ``solution``, ``geojson``, ``carp`` or ``json``: which cap applies.
-
-    Raises
-    ------
-    EdvrpError
-        ``{path}: cannot read file (...)`` when it is missing, unreadable, not a
-        regular file (directory, device, FIFO, socket: refused before it is
-        opened), or larger than the cap (by ``stat``, or while reading).
+    Refused, as :func:`read_bytes` says: missing or unreadable, not a regular file (by ``stat`` before it is
+    opened and by ``fstat`` after), or larger than the cap by ``stat``; a caller that reads it keeps to the cap.
     """
     p = Path(path)
     cap = input_cap(kind)
@@ -128,9 +119,34 @@ def read_bytes(path: str | os.PathLike, kind: str = "json") -> bytearray:
     f = os.fdopen(fd, "rb", buffering=0)
     try:
         st = os.fstat(fd)
-        what = _not_regular(st.st_mode)
-        if what:
-            raise EdvrpError(f"{p}: cannot read file ({what}, not a regular file)")
+    except OSError as exc:
+        f.close()
+        raise EdvrpError(f"{p}: cannot read file ({exc.strerror or exc})") from None
+    what = _not_regular(st.st_mode)
+    if what:
+        f.close()
+        raise EdvrpError(f"{p}: cannot read file ({what}, not a regular file)")
+    return f, st, cap
+
+
+def read_bytes(path: str | os.PathLike, kind: str = "json") -> bytearray:
+    """The bytes of a regular file of at most :func:`input_cap` ``(kind)`` bytes.
+
+    Parameters
+    ----------
+    path : the file (a symlink is followed).
+    kind : ``instance``, ``solution``, ``geojson``, ``carp`` or ``json``: which cap applies.
+
+    Raises
+    ------
+    EdvrpError
+        ``{path}: cannot read file (...)`` when it is missing, unreadable, not a
+        regular file (directory, device, FIFO, socket: refused before it is
+        opened), or larger than the cap (by ``stat``, or while reading).
+    """
+    p = Path(path)
+    f, st, cap = open_input(p, kind)
+    try:
         # read at most cap + 1 bytes into one buffer: a file that grows is never read past the cap
         buf = bytearray(min(st.st_size, cap) + 1)
         n = 0

@@ -41,6 +41,7 @@ checks, so every problem is one line naming the file and the field.
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import os
@@ -152,30 +153,14 @@ def save_npz(instance: Instance, path: str | os.PathLike) -> None:
 
 # -- reading -----------------------------------------------------------------------------------------------
 def _open(path: str | os.PathLike, kind: str = "instance") -> IO[bytes]:
-    """A regular file of at most ``input_cap(kind)`` bytes, opened for reading (as ``read_bytes`` checks it)."""
-    from instances.formats.io import _not_regular, _too_big, input_cap
+    """A regular file of at most ``input_cap(kind)`` bytes (by its ``fstat`` too), opened for buffered reading."""
+    from instances.formats.io import _too_big, open_input
 
-    p = Path(path)
-    cap = input_cap(kind)
-    try:
-        st = os.stat(p)
-        what = _not_regular(st.st_mode)
-        if what:
-            raise EdvrpError(f"{p}: cannot read file ({what}, not a regular file)")
-        if st.st_size > cap:
-            raise _too_big(p, st.st_size, cap, kind)
-        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
-    except OSError as exc:
-        raise EdvrpError(f"{p}: cannot read file ({exc.strerror or exc})") from None
-    f = os.fdopen(fd, "rb")
-    st = os.fstat(fd)
-    what = _not_regular(st.st_mode)
-    if what or st.st_size > cap:
-        f.close()
-        if what:
-            raise EdvrpError(f"{p}: cannot read file ({what}, not a regular file)")
-        raise _too_big(p, st.st_size, cap, kind)
-    return f
+    raw, st, cap = open_input(path, kind)
+    if st.st_size > cap:
+        raw.close()
+        raise _too_big(Path(path), st.st_size, cap, kind)
+    return io.BufferedReader(raw)
 
 
 def _shape_text(shape: tuple[int, ...]) -> str:
