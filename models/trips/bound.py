@@ -298,18 +298,8 @@ def separate_capacity_cuts(instance: Instance, cols: list[tuple[int, tuple[tuple
         return []
     # flow between positions (index P: outside, the sites)
     W = np.zeros((P + 1, P + 1))
-    for (_, steps, _), v in zip(cols, x):
-        if v <= 1e-9:
-            continue
-        seq = [P]
-        for p, e in steps:
-            seq += [int(label[2 * p + e]), int(label[2 * p + 1 - e])]
-        seq.append(P)
-        for a, b in zip(seq[:-1], seq[1:]):
-            a, b = (P if a < 0 else a), (P if b < 0 else b)
-            if a != b:
-                W[a, b] += v
-                W[b, a] += v
+    for (a, b), v in _flows(label, P, cols, x).items():
+        W[a, b] = W[b, a] = v
     touch = np.zeros((P, L), bool)  # cluster -> lines with a node in it
     ends = np.full((L, 2), -1, np.int64)  # the lines' two clusters (-1: outside)
     for i in range(L):
