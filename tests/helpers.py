@@ -358,3 +358,23 @@ def capacitated_optimum(instance: Instance, objective: str) -> float:
                 v = evaluate(instance, Solution(tuple(routes), refills=tuple(refills))).value(objective)
                 best = min(best, v)
     return best
+
+
+def split_by_enumeration(instance: Instance, tour: Sequence[int], objective: str) -> float:
+    """The best split of the giant tour ``tour`` by enumeration: every machine order and cut points, each piece
+    with its optimal entrances and refill stops on its machine's own d
+    (:func:`instances.plans.refill.place_refills`), scored by the evaluator (the split DPs' reference)."""
+    from instances.plans.refill import place_refills
+
+    L, M = instance.n_lines, instance.n_machines
+    best = float("inf")
+    for order in itertools.permutations(range(M)):
+        for cuts in itertools.combinations_with_replacement(range(L + 1), M - 1):
+            bounds = [0, *cuts, L]
+            routes: list = [()] * M
+            refills: list = [()] * M
+            for r, k in enumerate(order):
+                got = place_refills(instance, [(int(p), 0) for p in tour[bounds[r]:bounds[r + 1]]], objective, k)
+                routes[k], refills[k] = got.route, got.stops
+            best = min(best, evaluate(instance, Solution(tuple(routes), refills=tuple(refills))).value(objective))
+    return best

@@ -30,9 +30,8 @@ from instances.generate.random_matrix import tiny_capacity_instance
 from instances.objectives import OBJECTIVES, objective_index
 from instances.plans.refill import place_refills, route_weights
 from instances.plans.segments import optimal_entrances
-from instances.solution import Solution
 from instances.validate import validate
-from tests.helpers import capacitated_optimum
+from tests.helpers import capacitated_optimum, split_by_enumeration
 
 ROOT = Path(__file__).resolve().parents[2]
 #: Tiny capacitated instances whose optimum the enumeration finds in well under a second.
@@ -100,20 +99,6 @@ def test_refill_tables_price_every_piece():
                     assert tables[which[k], a, b] == pytest.approx(ref.cost, rel=1e-12, abs=1e-12)
 
 
-def _split_by_enumeration(inst, tour, objective):
-    """Best capacitated split of ``tour``: every machine order and cut points, each piece with optimal stops."""
-    L, M = inst.n_lines, inst.n_machines
-    best = np.inf
-    for order in itertools.permutations(range(M)):
-        for cuts in itertools.combinations_with_replacement(range(L + 1), M - 1):
-            bounds = [0, *cuts, L]
-            routes: list = [()] * M
-            refills: list = [()] * M
-            for r, k in enumerate(order):
-                got = place_refills(inst, [(int(p), 0) for p in tour[bounds[r]:bounds[r + 1]]], objective, k)
-                routes[k], refills[k] = got.route, got.stops
-            best = min(best, evaluate(inst, Solution(tuple(routes), refills=tuple(refills))).value(objective))
-    return best
 
 
 @pytest.mark.parametrize("objective", OBJECTIVES)
@@ -128,7 +113,7 @@ def test_capacitated_split_equals_enumeration(objective):
                             start_load=used, gamma=gamma, demand=np.array(inst.demand),
                             sites=np.array(inst.sites, np.int64))
         pieces, value = mk.split_types_cap(tour, *mk.split_args_cap(S), km.members, km.counts, objective == "time")
-        assert value == pytest.approx(_split_by_enumeration(inst, tour, objective), rel=1e-9, abs=1e-9)
+        assert value == pytest.approx(split_by_enumeration(inst, tour, objective), rel=1e-9, abs=1e-9)
         # the state loaded from the pieces prices each machine as the evaluator does
         mk.load_routes(pieces, tour, S)
         costs = S[mk.RC][:, mk.COST]

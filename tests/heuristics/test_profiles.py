@@ -11,7 +11,6 @@ an enumeration of every machine order and cut for the split.
 from __future__ import annotations
 
 import functools
-import itertools
 
 import numpy as np
 import pytest
@@ -33,7 +32,7 @@ from instances.plans.refill import place_refills
 from instances.plans.segments import optimal_entrances
 from instances.solution import Solution
 from instances.validate import validate
-from tests.helpers import capacitated_optimum
+from tests.helpers import capacitated_optimum, split_by_enumeration
 
 #: (seed, capacity) of tiny profile instances the enumeration solves quickly (L <= 5): 30 of each family.
 PLAIN = [(s, False) for s in range(120) if tiny_profile_instance(s).n_lines <= 5][:30]
@@ -228,21 +227,6 @@ def test_memetic_move_scores_equal_the_evaluator_with_profiles(objective):
     assert moves > 500 and exact > 400
 
 
-def _split_by_enumeration(inst, tour, objective) -> float:
-    """Best split of ``tour``: every machine order and cut points, each piece with its optimal entrances
-    (and stops) on its machine's own d, scored by the evaluator."""
-    L, M = inst.n_lines, inst.n_machines
-    best = np.inf
-    for order in itertools.permutations(range(M)):
-        for cuts in itertools.combinations_with_replacement(range(L + 1), M - 1):
-            bounds = [0, *cuts, L]
-            routes: list = [()] * M
-            refills: list = [()] * M
-            for r, k in enumerate(order):
-                got = place_refills(inst, [(int(p), 0) for p in tour[bounds[r]:bounds[r + 1]]], objective, k)
-                routes[k], refills[k] = got.route, got.stops
-            best = min(best, evaluate(inst, Solution(tuple(routes), refills=tuple(refills))).value(objective))
-    return best
 
 
 @pytest.mark.parametrize("objective", OBJECTIVES)
@@ -251,7 +235,7 @@ def test_split_with_profiles_equals_enumeration(objective):
         inst = instance(*case)
         tour = np.random.default_rng(case[0] + 1).permutation(np.arange(1, inst.n_lines + 1)).astype(np.int64)
         S, _, km, value = _state(inst, objective, tour)
-        assert value == pytest.approx(_split_by_enumeration(inst, tour, objective), rel=1e-9, abs=1e-9), case
+        assert value == pytest.approx(split_by_enumeration(inst, tour, objective), rel=1e-9, abs=1e-9), case
         # one machine order: never better than the exact split
         order = np.arange(inst.n_machines, dtype=np.int64)[::-1].copy()
         if inst.capacitated:
