@@ -322,11 +322,12 @@ def test_route_times_are_each_machines_own_with_profiles() -> None:
             assert evaluate(inst, Solution(tuple(plan)), check=False).time[k] == pytest.approx(t[k], rel=1e-12)
 
 
-def test_the_makespan_bound_with_profiles_is_valid_and_no_weaker_than_the_relaxations() -> None:
+@pytest.mark.parametrize(("seeds", "least"), [(range(8), 1), pytest.param(range(24), 3, marks=pytest.mark.slow)])
+def test_the_makespan_bound_with_profiles_is_valid_and_no_weaker_than_the_relaxations(seeds, least) -> None:
     from instances.generate.random_matrix import tiny_profile_instance
 
     above = 0
-    for seed in range(24):
+    for seed in seeds:
         inst = tiny_profile_instance(seed)
         opt = solve_brute(inst, "time").values["time"]
         routes, value = start_plan(inst)
@@ -337,7 +338,7 @@ def test_the_makespan_bound_with_profiles_is_valid_and_no_weaker_than_the_relaxa
         rel, _ = lp_bound(relaxed, lower_bound(relaxed, "time"), value, routes, Deadline(60.0), ColgenParams())
         assert res.bound >= rel.bound * (1 - 1e-6) - 1e-9
         above += res.bound > rel.bound * (1 + 1e-6)
-    assert above >= 3  # the profiles' own d lifts the bound where they differ
+    assert above >= least  # the profiles' own d lifts the bound where they differ
 
 
 # -- the readings above a proven T (issue 28 item 4) ------------------
