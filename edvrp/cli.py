@@ -691,6 +691,17 @@ def cmd_import_geojson(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_picture_options(p: argparse.ArgumentParser, replan_help: str, output: str, output_help: str) -> None:
+    """``--replan``, ``--residual``, ``--at``, ``-o`` and ``--time-limit`` of render and view."""
+    p.add_argument("--replan", default=None, metavar="S.json", help=replan_help)
+    p.add_argument("--residual", default=None, metavar="R.json", help="with --replan: the residual instance")
+    p.add_argument("--at", type=nonneg_float, default=None, metavar="T", help="with --replan: the time of the re-plan")
+    p.add_argument("-o", "--output", required=True, metavar=output, help=output_help)
+    p.add_argument("--time-limit", type=nonneg_float, default=None,
+                   help="wall-clock seconds for the whole command from its start; when they run out the "
+                        "command stops with exit 124 and writes nothing (default: none)")
+
+
 def _add_turn_options(p: argparse.ArgumentParser) -> None:
     """``--turning-radius`` and ``--reverse`` (every machine's turns) of generate and import geojson."""
     t = p.add_argument_group("turns (curvature-bounded headland turns; docs/recipes/turns.md)")
@@ -896,15 +907,8 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("render", help="draw a farm and optionally a plan (or a re-plan)")
     r.add_argument("instance", help="farm file (edvrp-instance/1)")
     r.add_argument("solution", nargs="?", help="optional plan file (edvrp-solution/1) to draw")
-    r.add_argument("--replan", default=None, metavar="S.json",
-                   help="draw a re-plan: the done and committed parts of SOLUTION and the new plan S.json "
-                        "(needs --residual and --at)")
-    r.add_argument("--residual", default=None, metavar="R.json", help="with --replan: the residual instance")
-    r.add_argument("--at", type=nonneg_float, default=None, metavar="T", help="with --replan: the time of the re-plan")
-    r.add_argument("-o", "--output", required=True, metavar="FIG.png", help="image file (format by suffix)")
-    r.add_argument("--time-limit", type=nonneg_float, default=None,
-                   help="wall-clock seconds for the whole command from its start; when they run out the "
-                        "command stops with exit 124 and writes nothing (default: none)")
+    _add_picture_options(r, "draw a re-plan: the done and committed parts of SOLUTION and the new plan S.json "
+                            "(needs --residual and --at)", "FIG.png", "image file (format by suffix)")
     r.add_argument("--gantt", action="store_true",
                    help="draw the plan's Gantt chart instead (one row per machine: idle, work, refill stops; the "
                         "makespan marked); any instance, a matrix too")
@@ -914,14 +918,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     "Gantt chart (works offline)")
     v.add_argument("instance", help="farm file (edvrp-instance/1), or a matrix (edvrp-matrix/1|2: no map)")
     v.add_argument("solution", metavar="plan", help="the plan (edvrp-solution/1)")
-    v.add_argument("--replan", default=None, metavar="S.json",
-                   help="show a re-plan: PLAN driven to --at, then the new plan S.json (needs --residual and --at)")
-    v.add_argument("--residual", default=None, metavar="R.json", help="with --replan: the residual instance")
-    v.add_argument("--at", type=nonneg_float, default=None, metavar="T", help="with --replan: the time of the re-plan")
-    v.add_argument("-o", "--output", required=True, metavar="PLAN.html", help="the page (a new .html file)")
-    v.add_argument("--time-limit", type=nonneg_float, default=None,
-                   help="wall-clock seconds for the whole command from its start; when they run out the "
-                        "command stops with exit 124 and writes nothing (default: none)")
+    _add_picture_options(v, "show a re-plan: PLAN driven to --at, then the new plan S.json (needs --residual and "
+                            "--at)", "PLAN.html", "the page (a new .html file)")
     v.set_defaults(func=cmd_view, parser=v)
 
     _add_import_parsers(sub)

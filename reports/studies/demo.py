@@ -335,38 +335,33 @@ def section_spraying(inst: Instance, out: Path, time_limit: float = CERTIFY_SECO
     return "\n".join(parts)
 
 
-#: The turns section: every machine's radius (m), the mixed fleet's radii in machine order, the swath width (m)
-TURN_RADIUS = 6.0
-TURN_MIXED = (4.0, 6.0, 9.0)
+#: The turns section's swath width (m); the radii are the turns report's (:mod:`reports.studies.turns`)
 TURN_SWATH = 12.0
 
 
 def turn_farms(farm_file: Path, swath: float = TURN_SWATH) -> dict[str, Instance] | None:
-    """The farm file's farm rebuilt at ``swath`` m, as three variants: straight d* (radius 0), every machine
-    with a :data:`TURN_RADIUS` m turning radius, and the mixed fleet :data:`TURN_MIXED`; None for a matrix file."""
+    """The farm file's farm rebuilt at ``swath`` m, as the turns report's three variants
+    (:func:`reports.studies.turns.variants`: straight d*, every machine at
+    :data:`~reports.studies.turns.RADIUS` m, the mixed fleet :data:`~reports.studies.turns.MIXED`), labelled
+    for the demo; None for a matrix file."""
     import json
 
     from instances.formats.farmio import instance_from_farm_dict
     from instances.formats.io import FARM_FORMAT
+    from reports.studies.turns import RADIUS, variants
 
     d = json.loads(farm_file.read_text())
     if d.get("format") != FARM_FORMAT:
         return None
-    straight = instance_from_farm_dict(dict(d, swath_width=swath), str(farm_file))
-    fleet = straight.machines
-    return {"straight": straight,
-            f"r = {TURN_RADIUS:g} m": straight.farm.to_instance(
-                tuple(m.replace(turning_radius=TURN_RADIUS) for m in fleet), name=f"{straight.name}-r6"),
-            "mixed": straight.farm.to_instance(
-                tuple(m.replace(turning_radius=TURN_MIXED[k % len(TURN_MIXED)]) for k, m in enumerate(fleet)),
-                name=f"{straight.name}-mixed")}
+    farms = variants(instance_from_farm_dict(dict(d, swath_width=swath), str(farm_file)))
+    return {"straight": farms["straight"], f"r = {RADIUS:g} m": farms["r6"], "mixed": farms["mixed"]}
 
 
 def section_turns(farm_file: Path, out: Path, time_limit: float = CERTIFY_SECONDS, seed: int = 0) -> str:
     """The farm with turning radii (issue 27): the memetic search certified on straight d*, with every machine
-    at :data:`TURN_RADIUS` m and with the mixed fleet; the straight plans driven on the drivable d, the
+    at the turns report's radius and with its mixed fleet; the straight plans driven on the drivable d, the
     adjacent-swath transitions each plan keeps, and the drivable plans drawn with their turn curves."""
-    from reports.studies.turns import adjacent_transitions
+    from reports.studies.turns import MIXED, RADIUS, adjacent_transitions
 
     farms = turn_farms(farm_file)
     if farms is None:
@@ -374,9 +369,9 @@ def section_turns(farm_file: Path, out: Path, time_limit: float = CERTIFY_SECOND
     straight = farms["straight"]
     runs = {name: certify_all(inst, time_limit, seed, heuristic="memetic") for name, inst in farms.items()}
     radii = ", ".join(f"{m.name} {r:g} m" for m, r in zip(straight.machines,
-                                                          (TURN_MIXED * len(straight.machines))))
+                                                          (MIXED * len(straight.machines))))
     head = (f"## Turns a machine can drive\n\nThe same farm at a {TURN_SWATH:g} m swath ({straight.n_lines} lines) "
-            f"with turning radii (issue 27): every machine at {TURN_RADIUS:g} m, and a mixed fleet ({radii}), "
+            f"with turning radii (issue 27): every machine at {RADIUS:g} m, and a mixed fleet ({radii}), "
             "forward only (Dubins turns in the headland; `turning_radius` per machine in the farm file). A plan "
             "made on today's straight-segment d* is also *driven* on the drivable d: what it really costs there. "
             "Each variant's plan is the memetic search's, certified like above "
@@ -396,7 +391,7 @@ def section_turns(farm_file: Path, out: Path, time_limit: float = CERTIFY_SECOND
                         f"{_fmt(driven, obj)} | {100 * (driven / plan.value - 1):.2f} % | "
                         f"{adjacent_transitions(inst, plan.solution)} |")
     parts = [head + "\n".join(rows) + "\n"]
-    for name, tag in ((f"r = {TURN_RADIUS:g} m", "turns_r6"), ("mixed", "turns_mixed")):
+    for name, tag in ((f"r = {RADIUS:g} m", "turns_r6"), ("mixed", "turns_mixed")):
         parts += plan_sections(farms[name], out, {"time": runs[name]["time"]}, tag,
                                f"The memetic plan with {name} turns")
     return "\n".join(parts)
