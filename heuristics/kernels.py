@@ -25,8 +25,6 @@ k's legs are ``D[prof[k]]`` (P = 1 and ``prof`` zeros without profiles: the same
 
 from __future__ import annotations
 
-import weakref
-
 import numpy as np
 
 from heuristics.memetic_kernels import refill_end, refill_scan
@@ -332,21 +330,10 @@ def compile_capacity_rows() -> float:
     return time.perf_counter() - t
 
 
-_FLATS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
 def profile_flats(instance) -> np.ndarray:
-    """(P, 2N, 2N), read-only: :meth:`~instances.instance.Instance.profile_flat` of every profile, the kernels'
-    ``D`` (without profiles a view of :attr:`~instances.instance.Instance.flat_distance`, no copy; built once
-    per instance)."""
-    if instance.profile_distance is None:
-        return instance.flat_distance[None]
-    got = _FLATS.get(instance)
-    if got is None:
-        got = np.stack([instance.profile_flat(p) for p in range(instance.n_profiles)])
-        got.setflags(write=False)
-        _FLATS[instance] = got
-    return got
+    """The kernels' ``D``: :attr:`~instances.instance.Instance.profile_flats` (P, 2N, 2N), built once per
+    instance (without profiles a view of :attr:`~instances.instance.Instance.flat_distance`, no copy)."""
+    return instance.profile_flats
 
 
 def profile_args(instance) -> tuple[np.ndarray, np.ndarray]:

@@ -183,7 +183,7 @@ def batch_machine_totals(instance: Instance, lines: np.ndarray, entrances: np.nd
     prev[first] = instance.start_flat[mach[first]]
     home = instance.end_flat[mach]
     if instance.has_profiles:  # each machine drives its own profile's d
-        D3 = np.stack([instance.profile_flat(p) for p in range(instance.n_profiles)])
+        D3 = instance.profile_flats
         prof = instance.profiles[mach]
         legs = D3[prof, prev, enter] + np.where(last, D3[prof, leave, home], 0.0)
     else:

@@ -412,17 +412,22 @@ class Instance:
         """d of machine k, (N, N, 2, 2): its profile's distances."""
         return self.profile_d(self.profile_of(k))
 
-    def profile_flat(self, p: int) -> np.ndarray:
-        """:attr:`flat_distance` of profile p (built once per profile)."""
+    @property
+    def profile_flats(self) -> np.ndarray:
+        """(P, 2N, 2N), read-only: :attr:`flat_distance` of every profile, built once (without profiles a view
+        of :attr:`flat_distance`)."""
         if self.profile_distance is None:
-            return self._flat
-        key = ("profile_flat", p)
-        if key not in self._memo:
-            N = self.n_nodes
-            flat = self.profile_distance[p].transpose(0, 2, 1, 3).reshape(2 * N, 2 * N).copy()
-            flat.setflags(write=False)
-            self._memo[key] = flat
-        return self._memo[key]
+            return self._flat[None]
+        if "profile_flats" not in self._memo:
+            P, N = self.n_profiles, self.n_nodes
+            flats = self.profile_distance.transpose(0, 1, 3, 2, 4).reshape(P, 2 * N, 2 * N).copy()
+            flats.setflags(write=False)
+            self._memo["profile_flats"] = flats
+        return self._memo["profile_flats"]
+
+    def profile_flat(self, p: int) -> np.ndarray:
+        """:attr:`flat_distance` of profile p (a view of :attr:`profile_flats`)."""
+        return self._flat if self.profile_distance is None else self.profile_flats[p]
 
     def machine_flat(self, k: int) -> np.ndarray:
         """:attr:`flat_distance` of machine k's profile."""
