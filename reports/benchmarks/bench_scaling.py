@@ -122,7 +122,12 @@ def child(path: str, method: str, objective: str, limit: float, seed: int) -> No
 
     inst = load_instance(path)
     load = time.perf_counter() - t0
-    res = edvrp.solve(inst, objective, method, time_limit=limit, seed=seed)
+    if method == "pyvrp":  # the peer of the bench extra, not an edvrp method: its own entry point, same budget
+        from reports.benchmarks.peers.pyvrp_model import solve_pyvrp
+
+        res = solve_pyvrp(inst, objective, time_limit=limit, seed=seed)
+    else:
+        res = edvrp.solve(inst, objective, method, time_limit=limit, seed=seed)
     stats = res.stats
     first = getattr(stats, "time_to_first_s", None)
     if first is None:
@@ -172,7 +177,8 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fields", default=None, help=f"field counts (default {','.join(map(str, FIELDS))})")
     ap.add_argument("--machines", default="auto", help="machines per farm, or auto (10 up to 20 fields, 20 beyond)")
-    ap.add_argument("--methods", default="memetic,routing", help="methods (default memetic,routing)")
+    ap.add_argument("--methods", default="memetic,routing",
+                    help="methods (default memetic,routing; pyvrp: the PyVRP peer of the bench extra)")
     ap.add_argument("--objectives", default="time,distance", help="objectives (default time,distance)")
     ap.add_argument("--limits", default="1,10", help="time limits in s (default 1,10)")
     ap.add_argument("--seed", type=int, default=0, help="farm seed (the solves use seed 0)")

@@ -108,13 +108,35 @@ def instance_files(data: Path, family: str) -> list[Path]:
 
 
 # -- worker ----------------------------------------------------------------------
+class KnownValueStop:
+    """A progress sink that stops the search once its plan reaches the known value (``--stop-at-known``).
+
+    The search runs with its full time limit, so up to that moment it does exactly what a run of the
+    whole budget does (same seed, same limit); a plan at the known optimum cannot improve, so the
+    row's *reached* verdict and time to best are those of the full run, without its idle remainder.
+    A run that never reaches the known value runs its whole budget.
+    """
+
+    def __init__(self, idle_target: float) -> None:
+        self.idle_target = idle_target
+        self.stopped = False
+
+    def report(self, value: float | None = None, bound: float | None = None) -> None:
+        if value is not None and value <= self.idle_target + 1e-6:
+            from instances.stopping import request_interrupt
+
+            self.stopped = True
+            request_interrupt()
+
+
 def carp_worker(task: dict) -> list[dict]:
     """One instance: the memetic plan's CARP total cost and the trip LP bound beside the known value."""
     import edvrp
     from heuristics.params import MemeticParams
     from instances.evaluate import evaluate
     from instances.formats.carp import load_carp
-    from instances.stopping import Deadline
+    from instances.progress import installed
+    from instances.stopping import Deadline, clear_interrupt
     from models.trips import trip_bound
 
     data = load_carp(task["file"])
@@ -122,8 +144,14 @@ def carp_worker(task: dict) -> list[dict]:
     W = float(data.required_cost)
     load = os.getloadavg()[0]
     t0, c0 = time.perf_counter(), time.process_time()
-    res = edvrp.solve(inst, "distance", "memetic", params=MemeticParams(iterations=None),
-                      time_limit=task["time_limit"], seed=task["seed"])
+    known = task["known"]
+    sink = KnownValueStop(known - W) if task.get("stop_at_known") else None
+    try:
+        with installed(sink):
+            res = edvrp.solve(inst, "distance", "memetic", params=MemeticParams(iterations=None),
+                              time_limit=task["time_limit"], seed=task["seed"])
+    finally:
+        clear_interrupt()
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     ev = evaluate(inst, res.solution)
     total = ev.values["distance"] + W
@@ -150,7 +178,6 @@ def carp_worker(task: dict) -> list[dict]:
         branch_s = time.perf_counter() - b0
         branch_total = None if bb.bound is None else bb.bound + W
         branch_nodes = bb.nodes
-    known = task["known"]
     return [{
         "set": task["set"], "family": task["family"], "lines": inst.n_lines, "capacity": float(inst.capacity[0]),
         "demand": float(inst.demand.sum()), "required_cost": W, "known": known, "known_status": task["known_status"],
@@ -164,7 +191,7 @@ def carp_worker(task: dict) -> list[dict]:
         "branch_bound": branch_total, "branch_nodes": branch_nodes, "branch_s": round(branch_s, 3),
         "branch_time_limit": task.get("branch_time_limit", 0.0),
         "bound_gap": None if bound_total is None else (known - bound_total) / known,
-        "load_avg_1m": round(load, 2),
+        "load_avg_1m": round(load, 2), "stopped_at_known": bool(sink is not None and sink.stopped),
     }]
 
 
@@ -402,6 +429,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--branch-time-limit", type=float, default=0.0,
                    help="seconds of branch and price (models.trips.trip_branch_and_bound) per instance whose plan "
                         "is above its rounded root bound (default 0 = none)")
+    p.add_argument("--stop-at-known", action="store_true",
+                   help="stop a search once its plan reaches the known value (the verdict of the whole budget, "
+                        "sooner); a run that does not reach it runs its whole budget")
     p.add_argument("--markdown", type=Path, default=None, help="the report to write the section into "
                    "(default OUT/external.md)")
     p.add_argument("--markdown-only", action="store_true", help="only rebuild the section from the CSV")
@@ -417,6 +447,8 @@ def main(argv: list[str] | None = None) -> int:
         families = [f.strip() for f in args.families.split(",") if f.strip()]
         tasks = tasks_for(args.data, families, args.instances, args.time_limit, args.seed, args.bound_time_limit,
                           args.branch_time_limit)
+        for t in tasks:
+            t["stop_at_known"] = args.stop_at_known
         run_campaign(tasks, carp_worker, csv_path, KEY, desc="external carp", **kw)
     rows = read_rows(csv_path) if csv_path.exists() else []
     print(f"wrote {write_section(md_path, rows, command)}")
