@@ -159,7 +159,8 @@ def report(outdir: Path, md: Path) -> str:
                   f"{'/'.join(starts)} start)", "",
                   f"- farms: {len(rows)}; proven optimal: {opt}",
                   f"- certified gap: median {100 * statistics.median(gaps):.3f} %, worst {100 * max(gaps):.3f} % "
-                  "(targets: median <= 2 %, worst <= 5 %)",
+                  "(issue 28 targets: median <= 1 %, worst <= 2 %: "
+                  f"{'met' if statistics.median(gaps) <= 0.01 and max(gaps) <= 0.02 else 'not met'})",
                   "- bound that won: " + ", ".join(f"{k} {v}" for k, v in sorted(wins.items())),
                   f"- CPU s per farm (certify): median {statistics.median(float(r['cpu_s']) for r in rows):.1f}; "
                   f"load average {min(float(r['load1']) for r in rows):.1f}-{max(float(r['load1']) for r in rows):.1f}",
