@@ -513,7 +513,11 @@ class Instance:
 
     def without_capacity(self) -> Instance:
         """The uncapacitated relaxation: no demands, no capacities, no refill sites (every plan of the
-        instance, without its stops, is a plan of the relaxation)."""
+        instance, without its stops, is a plan of the relaxation). An instance that has none of them is
+        its own relaxation (no copy: at 2000 lines a copy is 0.65 s of re-checked distances)."""
+        if self.line_demand is None and self.refill_sites is None and all(
+                m.capacity is None and m.refill_s == 0.0 and m.start_load == 0.0 for m in self.machines):
+            return self
         fleet = tuple(m.replace(capacity=None, refill_s=0.0, start_load=0.0) for m in self.machines)
         return dataclasses.replace(self, machines=fleet, meta=dict(self.meta), line_demand=None, refill_sites=None)
 

@@ -25,3 +25,16 @@ def test_flat_distance_and_machine_vectors():
     assert inst.idle_fuel.tolist() == [m.idle_fuel for m in inst.machines]
     one = inst.with_machines(inst.machines[:1])
     assert one.n_machines == 1 and np.array_equal(one.distance, inst.distance)
+
+
+def test_without_capacity_is_the_instance_itself_when_it_has_none():
+    from instances.generate.random_matrix import tiny_capacity_instance
+
+    plain = random_matrix_instance(np.random.default_rng(3), 6, 2)
+    assert plain.without_capacity() is plain  # no copy of d
+    cap = tiny_capacity_instance(2)
+    relaxed = cap.without_capacity()
+    assert cap.capacitated and not relaxed.capacitated and relaxed is not cap
+    assert relaxed.line_demand is None and relaxed.refill_sites is None
+    assert all(m.capacity is None and m.refill_s == 0.0 and m.start_load == 0.0 for m in relaxed.machines)
+    assert relaxed.without_capacity() is relaxed
