@@ -124,8 +124,8 @@ def certify_dict(res: Result[CertifyStats]) -> dict[str, Any]:
 
     Keys: ``instance``, ``objective``, ``heuristic`` and ``best`` (method,
     value, values, runtime_s, status, routes; the heuristic's with its seed),
-    ``bound``, ``bound_source`` (``mip``, ``combinatorial``, ``colgen`` or
-    ``branch-and-price``: which bound won), ``gap`` (the heuristic's certified gap),
+    ``bound``, ``bound_source`` (``mip``, ``combinatorial``, ``colgen``,
+    ``branch-and-price``, ``trips`` or ``flow``: which bound won), ``gap`` (the heuristic's certified gap),
     ``incumbent_gap`` (the best plan's), ``status`` (the best plan's status:
     ``optimal`` when proven), ``verdict`` (``proven_optimal``, ``improved``,
     ``gap``, ``no_bound``: what the bound says of the heuristic),
@@ -170,7 +170,8 @@ def certify_summary(res: Result[CertifyStats]) -> str:
     src: dict[str | None, str] = {"mip": "the MIP's", "combinatorial": "combinatorial (models.bounds.lower_bound)",
                                   "colgen": "set-partitioning LP by column generation (models.makespan.bounds)",
                                   "branch-and-price": "branch-and-price (models.makespan.bounds)",
-                                  "trips": "trip covering LP by column generation (models.trips)"}
+                                  "trips": "trip covering LP by column generation (models.trips)",
+                                  "flow": "arc-flow LP with subtour cuts (models.flow_bound)"}
     out.append(f"  bound       {'none' if res.bound is None else f'{res.bound:.4f} {unit}'}"
                + ("" if res.bound is None else f"   ({src.get(st.bound_source, st.bound_source)})"))
     gap = "n/a (no bound)" if st.certificate.gap is None else f"{100 * st.certificate.gap:.4f} %"

@@ -16,7 +16,7 @@ solver's (``solvers`` entry ``colgen``) and its bound is handed to the MIP
 (a row on the makespan) and competes for the final bound. When it proves its
 plan optimal the MIP is skipped. ``bound_source`` names the winner:
 ``mip``, ``combinatorial``, or the makespan bound's ingredient ``colgen`` /
-``branch-and-price``, or ``trips``.
+``branch-and-price``, or ``trips``, or ``flow``.
 
 Capacity (distance and fuel on a capacitated instance, ``exact`` ``mip`` or ``both``): before
 the MIP, the trip covering LP of :mod:`models.trips` (with its cuts, branched on its flows towards
@@ -24,12 +24,19 @@ the best plan's value: :func:`models.trips.trip_branch_and_bound`) runs on :data
 time left; its bound (the least over the open nodes when it stops; the Lagrangian one when the root
 stops early) is handed to the MIP and competes for the final bound (``trips``).
 
+Distance and fuel without capacity (``exact`` ``mip`` or ``both``): before the MIP, the arc-flow LP
+with subtour cuts of :mod:`models.flow_bound` runs on :data:`FLOW_SHARE` of the time left; its bound is
+handed to the MIP and competes for the final bound (``flow``). Above :data:`FLOW_ONLY_LINES` lines the
+MIP is skipped (its model takes most of the time to build and its bound is the weaker one there) and the
+flow bound has all the time left.
+
 Time (one :class:`~instances.stopping.Deadline` for the whole call): with
 ``exact="both"`` routing runs first on :data:`ROUTING_SHARE` of what is left
 (it only searches for plans) and the MIP gets the rest, warm-started from the
 better plan, so its bound certifies the best plan of both. A solver left
 with less than :data:`MIN_SOLVER_SECONDS` is skipped (logged) rather than
-overrunning the limit.
+overrunning the limit. The solvers stop :data:`FINISH_RESERVE_S` before the limit, which leaves time
+for the certificate, the plan's re-evaluation and the caller's writing.
 
 The returned :class:`~instances.result.Result` is the *best plan found*:
 ``value``, ``bound``, ``gap`` and ``status`` are the best plan's (``optimal``
@@ -61,7 +68,14 @@ MAKESPAN_SHARE = 0.8
 TRIP_SHARE = 0.6
 #: largest farm for the trip bound: one compiled pricing call cannot be stopped by the clock
 TRIP_MAX_LINES = 300
+#: distance and fuel without capacity: share of the time left for the flow bound (models.flow_bound) before the MIP
+FLOW_SHARE = 0.5
+#: above this many lines (distance and fuel without capacity) the MIP is skipped and the flow bound gets its time:
+#: on a 510-line farm at 60 s the MIP's bound was 21729 m after 33 s, the flow bound's 22089 m after 28 s
+FLOW_ONLY_LINES = 300
 MIN_SOLVER_SECONDS = 0.05
+#: seconds of a time limit kept for what follows the solvers (the certificate, re-scoring the plan, writing it)
+FINISH_RESERVE_S = 0.1
 #: routing's own limit when the whole call has none (guided local search never stops)
 ROUTING_DEFAULT_SECONDS = 60.0
 
@@ -80,8 +94,9 @@ class CertifyStats:
         Every exact solver's own result, in the order they ran.
     bound_source : str or None
         Which gave the bound: ``mip``, ``combinatorial`` (:func:`models.bounds.lower_bound`), for the
-        makespan ``colgen`` / ``branch-and-price`` (:func:`models.makespan.bounds.makespan_bound`), or
-        ``trips`` (capacitated distance and fuel, :func:`models.trips.trip_bound`).
+        makespan ``colgen`` / ``branch-and-price`` (:func:`models.makespan.bounds.makespan_bound`),
+        ``trips`` (capacitated distance and fuel, :func:`models.trips.trip_bound`) or ``flow``
+        (distance and fuel without capacity, :func:`models.flow_bound.flow_bound`).
     time_limit : float or None
     """
 
@@ -110,7 +125,8 @@ def _pricing_ready() -> bool:
 def certify_plan(instance: Instance, objective: str, start: Result, *, exact: str = "mip",
                  deadline: Deadline | None = None, seed: int = 0, mip_params: Any = None,
                  tolerance: float | None = None, use_simple_bound: bool = True,
-                 use_makespan_bound: bool = True, incumbent: Result | None = None) -> Result[CertifyStats]:
+                 use_makespan_bound: bool = True, incumbent: Result | None = None,
+                 use_flow_bound: bool = True) -> Result[CertifyStats]:
     """Certify ``start``: warm-start ``exact`` from it and bound its gap (see the module docstring).
 
     Parameters
@@ -134,6 +150,9 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         Another plan known for the same objective (e.g. the memetic search's): the exact solvers
         start from the better of it and ``start`` (listed in ``stats.solvers`` under its method);
         the certificate remains ``start``'s.
+    use_flow_bound : bool
+        Distance and fuel without capacity, with the MIP: run :func:`models.flow_bound.flow_bound` first
+        (module docstring).
     """
     from models.bounds import lower_bound, timed
     from models.mip import MipParams, solve_mip
@@ -145,7 +164,12 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         raise EdvrpError(f"exact: {exact!r} is not one of {', '.join(EXACT)}")
     if start.objective != objective:
         raise EdvrpError(f"start: a plan for {start.objective}, certified for {objective}")
-    deadline = Deadline() if deadline is None else deadline
+    whole = Deadline() if deadline is None else deadline
+    # the solvers stop FINISH_RESERVE_S before the limit: the certificate, the plan's re-evaluation and the
+    # caller's writing come after them, inside the limit (a 510-line makespan certify ended 0.35 s late)
+    deadline = whole
+    if whole.time_limit is not None:
+        deadline = whole.sub(1.0, seconds=max(0.0, whole.remaining() - FINISH_RESERVE_S))
     mip_params = MipParams() if mip_params is None else mip_params
     best = start
     deadline.report(value=start.value)
@@ -167,7 +191,11 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
 
     # the capacitated MIP is for small farms: beyond its size the other bounds stand alone (not a skip for time)
     mip_fits = not (instance.capacitated and instance.n_lines > MIP_CAPACITY_LINES)
-    if exact in ("mip", "both") and mip_fits:
+    use_flow = (exact in ("mip", "both") and objective in ("distance", "fuel") and use_flow_bound
+                and not instance.capacitated)
+    # large farms, distance and fuel: the MIP left out, the flow bound has its time (module docstring)
+    flow_only = use_flow and instance.n_lines > FLOW_ONLY_LINES
+    if exact in ("mip", "both") and mip_fits and not flow_only:
         # the MIP model chosen and its module (Pyomo's, for the directed model: ~1 s) imported now, inside the
         # time the other solvers leave, not after them, where it would run past the deadline
         prepare_mip(instance, objective, mip_params, deadline)
@@ -238,10 +266,28 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         if tb.bound is not None and (bound is None or tb.bound > bound):
             bound, source = tb.bound, "trips"
             deadline.report(bound=bound)
+    if use_flow and not deadline.expired():
+        from models.flow_bound import flow_bound
+
+        # the arc-flow LP with subtour cuts (models.flow_bound): every round's bound is valid; on large farms
+        # it has the time the MIP would get (the MIP's bound is weaker there and its build takes most of it)
+        fb = flow_bound(instance, objective, deadline.sub(1.0 if flow_only else FLOW_SHARE),
+                        plan=best.solution)
+        log.info("flow bound %s (%s, %d rounds, %d cuts, %.2f s)", fb.bound, fb.status, fb.rounds, fb.cuts,
+                 fb.seconds)
+        if fb.bound is not None and (bound is None or fb.bound > bound):
+            bound, source = fb.bound, "flow"
+            deadline.report(bound=bound)
+    tol = (mip_params.mip_gap or DEFAULT_TOLERANCE) if tolerance is None else tolerance
+    proven_by_flow = source == "flow" and bound is not None and best.value - bound <= tol * abs(best.value)
     if exact in ("mip", "both") and proven_by_colgen:
         log.info("mip skipped: the makespan bound proves the plan optimal")
+    elif exact in ("mip", "both") and proven_by_flow:
+        log.info("mip skipped: the flow bound proves the plan optimal")
     elif exact in ("mip", "both") and not mip_fits:
         log.info("mip skipped: the capacitated model is for farms of at most %d lines", MIP_CAPACITY_LINES)
+    elif exact in ("mip", "both") and flow_only:
+        log.info("mip skipped: above %d lines the flow bound has the time (distance and fuel)", FLOW_ONLY_LINES)
     elif exact in ("mip", "both"):
         if (deadline.time_limit is None or deadline.remaining() >= MIN_SOLVER_SECONDS) and not deadline.expired():
             m = solve_mip(instance, objective, mip_params, warm_start=best.solution, seed=seed,
@@ -257,21 +303,22 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
             log.warning("mip skipped: %.3f s left of the time limit", deadline.remaining())
     if simple is not None and (bound is None or simple > bound):
         bound, source = simple, "combinatorial"
-    tol = (mip_params.mip_gap or DEFAULT_TOLERANCE) if tolerance is None else tolerance
     cert = certify_value(start.value, bound, best.value, tolerance=tol)
     proven = cert.incumbent_gap is not None and cert.incumbent_gap <= tol
     if proven:
         status = Status.OPTIMAL
     else:
         status = stopped_status(deadline, Status.TIME_LIMIT if skipped else Status.FEASIBLE)
+        if status is not Status.TIME_LIMIT and whole.time_limit is not None and deadline.timed_out():
+            status = Status.TIME_LIMIT
         if any(r.status is Status.INTERRUPTED for _, r in solvers) or deadline.interrupted():
             status = Status.INTERRUPTED
-    stats = CertifyStats(start, cert, tuple(solvers), source, deadline.time_limit)
+    stats = CertifyStats(start, cert, tuple(solvers), source, whole.time_limit)
     plan = Solution(best.solution.routes, refills=best.solution.refills)  # a capacitated plan keeps its stops
     return Result.of(instance, plan, objective, status=status, method=best.method,
-                     runtime_s=deadline.elapsed(), bound=cert.bound, seed=best.seed,
+                     runtime_s=whole.elapsed(), bound=cert.bound, seed=best.seed,
                      warm_start_accepted=None, stats=stats)
 
 
 __all__ = ["certify_plan", "CertifyStats", "EXACT", "ROUTING_SHARE", "MAKESPAN_SHARE", "TRIP_SHARE",
-           "MIN_SOLVER_SECONDS"]
+           "FLOW_SHARE", "FLOW_ONLY_LINES", "MIN_SOLVER_SECONDS", "FINISH_RESERVE_S"]

@@ -6,10 +6,12 @@
 time limit:
 
 * ``solve`` with each method that runs on the instance (brute force only runs on tiny ones);
-* ``certify`` (the memetic heuristic, the MIP) and ``replan`` without and with ``--certify mip``;
+* ``certify`` (the memetic heuristic, the MIP and the bounds; makespan and distance) and ``replan`` without and
+  with ``--certify mip``;
 * ``render`` (farms only) and ``export`` (``-o``, and ``--geojson`` on farms).
 
-on two instances: the bundled default farm, and a random 2000-line, 20-machine matrix
+on two instances (and the certify rows on every ``--farm FILE``): the bundled default farm, and a random
+2000-line, 20-machine matrix
 (:func:`instances.generate.random_matrix.random_matrix_instance`, seed 1) with a plan made by
 :func:`heuristics.simple.simple_plan`. Each row gives the largest wall time of ``--runs`` runs,
 its margin to the limit (the promise: at most limit + 0.25 s), the exit codes, the largest
@@ -120,13 +122,19 @@ def _prepare(tmp: Path, name: str, lines: int, machines: int) -> Case:
     return Case(path, str(tmp / f"{name}_plan.json"), evaluate(inst, plan).values["time"] / 2)
 
 
+def certify_commands(inst: str, limit: float) -> dict[str, list[str]]:
+    """``certify`` (the memetic heuristic, the MIP or the objective's bounds) for the makespan and the distance."""
+    t = ["--time-limit", f"{limit:g}"]
+    cmd = ["certify", inst, "--heuristic", "memetic", *t, "--json", "-o", "out.json"]
+    return {"certify": [*cmd, "--objective", "time"], "certify distance": [*cmd, "--objective", "distance"]}
+
+
 def commands(inst: str, plan: str, limit: float, farm: bool, at: float) -> dict[str, list[str]]:
     """Every timed command on one instance (outputs go to the working directory)."""
     t = ["--time-limit", f"{limit:g}"]
     cmds = {f"solve {m}": ["solve", inst, "--method", m, "--objective", "time", *t, "--json", "-o", "out.json"]
             for m in METHODS}
-    cmds["certify"] = ["certify", inst, "--objective", "time", "--heuristic", "memetic", *t, "--json",
-                       "-o", "out.json"]
+    cmds.update(certify_commands(inst, limit))
     replan = ["replan", inst, plan, "--at", f"{at:g}", "--objective", "time", "--method", "memetic", *t,
               "--residual", "r.json", "-o", "s.json", "--json"]
     cmds["replan"] = replan
@@ -138,6 +146,21 @@ def commands(inst: str, plan: str, limit: float, farm: bool, at: float) -> dict[
     return cmds
 
 
+def _row(name: str, label: str, limit: float, runs: list[Run]) -> tuple:
+    """One table row: the slowest run's wall time and CPU, every exit code, the largest reported runtime_s,
+    peak RSS and load."""
+    worst = max(runs, key=lambda r: r.wall_s)
+    reported = [r.runtime_s for r in runs if r.runtime_s is not None]
+    return (name, label, limit, worst.wall_s, sorted({r.code for r in runs}), max(reported) if reported else None,
+            max(r.rss_mb for r in runs), worst.cpu_s, max(r.load for r in runs))
+
+
+def _print_row(r: tuple, runs: list[Run]) -> None:
+    print(f"{r[0]:8s} {r[1]:22s} limit {r[2]:5.1f}  max wall {r[3]:7.2f}  over {r[3] - r[2]:+6.2f}  "
+          f"exit {r[4]}  runtime_s {r[5] if r[5] is None else round(r[5], 2)}  rss {r[6]:7.0f} MB  "
+          f"cpu {r[7]:6.2f} s  load {r[8]:.2f}  walls {[round(x.wall_s, 2) for x in runs]}", flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m reports.benchmarks.bench_limits", description=__doc__.split("\n\n")[0])
     p.add_argument("--runs", type=int, default=3, help="runs per command (default 3; the table gives the max)")
@@ -145,7 +168,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--machines", type=int, default=20, help="machines of the large matrix (default 20)")
     p.add_argument("--limit", type=float, default=5.0, help="time limit on the default farm (default 5 s)")
     p.add_argument("--large-limit", type=float, default=10.0, help="time limit on the large matrix (default 10 s)")
-    p.add_argument("--only", choices=["default", "large"], default=None, help="one instance only")
+    p.add_argument("--only", choices=["default", "large", "farms"], default=None, help="one instance only "
+                   "(farms: only the --farm files)")
+    p.add_argument("--farm", action="append", default=[], metavar="FILE",
+                   help="also run the certify rows on this instance file (repeatable; e.g. `edvrp generate --size "
+                        "large --fields 40 -o farm40.npz`), with --large-limit")
     p.add_argument("--commands", nargs="+", default=None, help="only these rows (by name)")
     p.add_argument("--out", default=None,
                    help="working directory kept after the run (the large matrix large.json, the plans, the outputs); "
@@ -166,16 +193,15 @@ def main(argv: list[str] | None = None) -> int:
                 if args.commands and label not in args.commands:
                     continue
                 runs = [run_once([exe, *cmd], tmp) for _ in range(args.runs)]
-                worst = max(runs, key=lambda r: r.wall_s)
-                reported = [r.runtime_s for r in runs if r.runtime_s is not None]
-                rows.append((name, label, limit, worst.wall_s, sorted({r.code for r in runs}),
-                             max(reported) if reported else None, max(r.rss_mb for r in runs),
-                             worst.cpu_s, max(r.load for r in runs)))
-                r = rows[-1]
-                print(f"{r[0]:8s} {r[1]:22s} limit {r[2]:5.1f}  max wall {r[3]:7.2f}  over {r[3] - r[2]:+6.2f}  "
-                      f"exit {r[4]}  runtime_s {r[5] if r[5] is None else round(r[5], 2)}  rss {r[6]:7.0f} MB  "
-                      f"cpu {r[7]:6.2f} s  load {r[8]:.2f}  walls {[round(x.wall_s, 2) for x in runs]}",
-                      flush=True)
+                rows.append(_row(name, label, limit, runs))
+                _print_row(rows[-1], runs)
+        for farm in args.farm if args.only in (None, "farms") else ():
+            for label, cmd in certify_commands(str(Path(farm).resolve()), args.large_limit).items():
+                if args.commands and label not in args.commands:
+                    continue
+                runs = [run_once([exe, *cmd], tmp) for _ in range(args.runs)]
+                rows.append(_row(Path(farm).stem, label, args.large_limit, runs))
+                _print_row(rows[-1], runs)
     print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f}")
     print()
     print("| instance | command | limit s | max wall s (of runs) | margin s (limit + 0.25 - wall) | exit | "

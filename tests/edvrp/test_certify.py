@@ -36,9 +36,10 @@ def test_mip_certifies_against_brute_force(tiny_farm, objective):
     assert h == pytest.approx(_value(tiny_farm, d["heuristic"]["routes"], objective), rel=1e-12)
     assert best == pytest.approx(_value(tiny_farm, d["best"]["routes"], objective), rel=1e-12)
     assert d["heuristic"]["method"] == "oga" and d["heuristic"]["seed"] == 1
-    assert d["exact"]["mip"]["status"] == "optimal"
+    # the MIP proves the optimum, or the flow bound does before it (then the MIP is skipped)
+    assert d["exact"]["mip"]["status"] == "optimal" if "mip" in d["exact"] else d["bound_source"] == "flow"
     assert best == pytest.approx(opt, rel=1e-9)
-    assert d["bound"] == pytest.approx(opt, rel=1e-6) and d["bound"] <= best and d["bound_source"] == "mip"
+    assert d["bound"] == pytest.approx(opt, rel=1e-6) and d["bound"] <= best and d["bound_source"] in ("mip", "flow")
     assert d["gap"] == pytest.approx((h - d["bound"]) / h, abs=1e-12)
     assert d["incumbent_gap"] == pytest.approx((best - d["bound"]) / best, abs=1e-12)
     # status: the best plan's (proven here); verdict: what the bound says of the heuristic
@@ -84,7 +85,9 @@ def test_both_uses_mip_bound_and_best_plan_of_both(tiny_farm):
     opt = solve_brute(tiny_farm, "fuel").value
     res = certify(tiny_farm, "fuel", exact="both", time_limit=15, params=SMALL)
     solvers = dict(res.stats.solvers)
-    assert set(solvers) == {"memetic", "routing", "mip"}  # memetic: the default second start
+    # memetic: the default second start; the MIP skipped when the flow bound proves the optimum
+    assert set(solvers) == {"memetic", "routing", "mip"} or set(solvers) == {"memetic", "routing"} \
+        and res.stats.bound_source == "flow"
     vals = [s.values["fuel"] for s in solvers.values()] + [res.stats.start.values["fuel"]]
     assert res.values["fuel"] == pytest.approx(min(vals), rel=1e-12)
     assert res.bound == pytest.approx(opt, rel=1e-6)
@@ -110,8 +113,9 @@ def test_both_never_hands_out_more_than_the_limit(tiny_farm):
     res = certify(tiny_farm, "fuel", exact="both", time_limit=3, params=SMALL)
     d = certify_dict(res)
     # the split never hands out more than the limit: heuristic share + routing + MIP budgets
-    lim = [d["exact"][n]["time_limit"] for n in ("routing", "mip")]
-    assert lim[0] < lim[0] + lim[1] <= 3
+    # (the MIP is skipped when the flow bound proves the plan: then routing's budget alone)
+    lim = [d["exact"][n]["time_limit"] for n in ("routing", "mip") if n in d["exact"]]
+    assert lim[0] <= sum(lim) <= 3 and (len(lim) == 2 or d["bound_source"] == "flow")
 
 
 @pytest.mark.parametrize("kw", [{"heuristic": "sa"}, {"heuristic": "rand"}, {"heuristic": "mip"},

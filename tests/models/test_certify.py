@@ -27,7 +27,7 @@ def _start(inst, objective):
 def test_mip_certifies_a_plan_against_brute_force(tiny_farm, objective):
     opt = solve_brute(tiny_farm, objective).value
     start = _start(tiny_farm, objective)
-    res = certify_plan(tiny_farm, objective, start, exact="mip", use_makespan_bound=False)
+    res = certify_plan(tiny_farm, objective, start, exact="mip", use_makespan_bound=False, use_flow_bound=False)
     st = res.stats
     assert isinstance(st, CertifyStats) and isinstance(st.certificate, Certificate) and st.start is start
     assert [name for name, _ in st.solvers] == ["mip"] and st.solver("routing") is None
@@ -111,7 +111,8 @@ def test_both_uses_the_mip_bound_and_the_best_plan_of_both(tiny_farm):
     start = _start(tiny_farm, "fuel")
     res = certify_plan(tiny_farm, "fuel", start, exact="both", deadline=Deadline(15.0))
     solvers = dict(res.stats.solvers)
-    assert list(solvers) == ["routing", "mip"]  # routing first, the MIP warm-started from the better plan
+    # routing first, the MIP warm-started from the better plan (skipped when the flow bound proves it)
+    assert list(solvers) == ["routing", "mip"] or list(solvers) == ["routing"] and res.stats.bound_source == "flow"
     vals = [r.value for r in solvers.values()] + [start.value]
     assert res.value == pytest.approx(min(vals), rel=1e-12)
     assert res.bound == pytest.approx(opt, rel=1e-6)
@@ -176,3 +177,31 @@ def test_certify_skips_the_makespan_bound_while_the_pricing_kernels_are_not_comp
     res = certify_module.certify_plan(inst, "time", start, exact="mip", deadline=Deadline(20.0))
     assert "colgen" not in [name for name, _ in res.stats.solvers]
     assert lower_bound(inst, "time") <= res.bound <= start.value * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("objective", ["distance", "fuel"])
+def test_distance_and_fuel_run_the_flow_bound_first(tiny_farm, objective):
+    """The flow bound (models.flow_bound) runs before the MIP; proven optimal by it, the MIP is skipped."""
+    opt = solve_brute(tiny_farm, objective)
+    res = certify_plan(tiny_farm, objective, opt, exact="mip", deadline=Deadline(30.0))
+    st = res.stats
+    assert st.bound_source in ("flow", "mip", "combinatorial")
+    assert res.bound <= opt.value * (1 + 1e-9) and res.status == Status.OPTIMAL
+    if st.bound_source == "flow":
+        assert st.solver("mip") is None  # the flow bound proved the optimum: no MIP
+
+
+@pytest.mark.parametrize("objective", ["distance", "fuel"])
+def test_above_flow_only_lines_the_mip_is_skipped(monkeypatch, objective):
+    """Large farms (here: the threshold lowered): no MIP, the flow bound has its time and is valid."""
+    import models.certify as certify_module
+    from instances.generate.random_matrix import random_matrix_instance
+
+    inst = random_matrix_instance(np.random.default_rng(31), 5, 2, break_triangle=True, yards=1, ready=50.0)
+    opt = solve_brute(inst, objective).value
+    start = Result.of(inst, simple_plan(inst), objective, status="feasible", method="simple", runtime_s=0.0)
+    monkeypatch.setattr(certify_module, "FLOW_ONLY_LINES", 0)
+    res = certify_module.certify_plan(inst, objective, start, exact="mip", deadline=Deadline(20.0))
+    assert res.stats.solver("mip") is None and res.stats.bound_source in ("flow", "combinatorial")
+    assert res.bound <= opt * (1 + 1e-9) + 1e-9
+    assert res.bound >= lower_bound(inst, objective) * (1 - 1e-12)
