@@ -22,6 +22,20 @@ inequality or symmetry is assumed; a symmetric d only makes the pricing
 faster), machines at yards with ready times included (each machine's routes
 run from its start to its end after its ready time, :mod:`models.makespan.colgen`).
 ``stats.bound_method`` names the ingredient that gave the final bound.
+
+Capacitated instances are taken as they are: the column generation's route
+times are then lower bounds on the routes' times with their refill stops
+(:class:`models.makespan.pricing.StopTerms`: at least
+:math:`\max(0, \lceil (u_k + D) / Q_k \rceil - 1)` stops for a route of demand D,
+each at least :math:`c_k = \tau_k + \delta_k / v^v_k` seconds, relaxed to the linear
+:math:`c_k ((u_k + D) / Q_k - 1)`), lines a machine cannot take are never
+offered to it, and every plan (the start's, the columns', branch-and-price's)
+gets its optimal stops from :func:`instances.plans.refill.refill_plan` before the
+evaluator scores it; a plan found that way is only a plan (the LP's
+"feasible at T" is no plan within T), while every bound stays valid. When a
+detour through a site saves more than a stop costs (some :math:`c_k < 0`, the
+``valid`` flag of :func:`models.makespan.pricing.stop_terms`), the column
+generation is skipped and the combinatorial bound is returned.
 """
 
 from __future__ import annotations
@@ -33,11 +47,13 @@ from dataclasses import dataclass, field
 from instances.evaluate import evaluate
 from instances.instance import Instance
 from instances.plans.construct import start_plan
+from instances.plans.refill import refill_plan
 from instances.result import Result, Status, stopped_status
 from instances.solution import Solution
 from instances.stopping import Deadline
 from models.bounds import lower_bound
 from models.makespan.colgen import ColgenParams, ColgenStats, MakespanLP, plan_from_columns
+from models.makespan.pricing import Route, stop_terms
 
 log = logging.getLogger(__name__)
 
@@ -114,18 +130,24 @@ def makespan_bound(instance: Instance, deadline: Deadline | None = None, start: 
     c0 = time.process_time()
     comb = lower_bound(instance, "time")
     if start is None:
-        start = Solution(tuple(tuple(r) for r in start_plan(instance, "time")))
+        start = _with_stops(instance, tuple(tuple(r) for r in start_plan(instance, "time")))
         source = "construct"
     else:
         source = "start"
-    routes = tuple(start.routes) + ((),) * (instance.n_machines - len(start.routes))
-    start = Solution(tuple(tuple((int(p), int(e)) for p, e in r) for r in routes))
+    M = instance.n_machines
+    routes = tuple(start.routes) + ((),) * (M - len(start.routes))
+    refills = tuple(start.stops(k) for k in range(M)) if instance.capacitated else ()
+    start = Solution(tuple(tuple((int(p), int(e)) for p, e in r) for r in routes), refills=refills)
     value = start_value = evaluate(instance, start).makespan
     plan = start
     bound, method = comb, "combinatorial"
     cg = None
     bp_nodes = 0
-    if value - bound > OPTIMAL_GAP * value and params.use_colgen and not deadline.expired():
+    stops = stop_terms(instance)
+    if stops is not None and not stops.valid:
+        log.info("makespan bound: a detour through a site saves more than a stop costs; combinatorial bound only")
+    if (value - bound > OPTIMAL_GAP * value and params.use_colgen and not deadline.expired()
+            and (stops is None or stops.valid)):
         lp = MakespanLP(instance, params.colgen)
         lp.add_routes(list(start.routes))
         cg = lp.bisect(bound, value, deadline.sub(1.0 - params.plan_share))
@@ -137,7 +159,7 @@ def makespan_bound(instance: Instance, deadline: Deadline | None = None, start: 
             col = plan_from_columns(instance, lp.pool, value, deadline.sub(0.5), lb=bound, seed=params.seed)
             if col is None:
                 break
-            cand = Solution(col.routes)
+            cand = _with_stops(instance, col.routes)
             v = evaluate(instance, cand).makespan
             if v >= value * (1 - 1e-12):
                 break
@@ -158,7 +180,7 @@ def makespan_bound(instance: Instance, deadline: Deadline | None = None, start: 
             if status == "infeasible":
                 bound, method = T, "branch-and-price"
             elif status == "feasible" and routes_bp is not None:
-                cand = Solution(routes_bp)
+                cand = _with_stops(instance, routes_bp)
                 v = evaluate(instance, cand).makespan
                 if v >= value * (1 - 1e-12):
                     break
@@ -174,6 +196,12 @@ def makespan_bound(instance: Instance, deadline: Deadline | None = None, start: 
     status = Status.OPTIMAL if proven else stopped_status(deadline, Status.FEASIBLE)
     return Result.of(instance, plan, "time", status=status, method="colgen", runtime_s=deadline.elapsed(),
                      bound=min(bound, value), stats=stats)
+
+
+def _with_stops(instance: Instance, routes: tuple[Route, ...]) -> Solution:
+    """The plan of ``routes`` (their order and assignment), with its optimal refill stops when capacitated
+    (:func:`instances.plans.refill.refill_plan`, the time objective; uncapacitated: the routes as they are)."""
+    return refill_plan(instance, Solution(routes), "time")
 
 
 __all__ = ["makespan_bound", "BoundParams", "MakespanBoundStats", "BOUND_METHODS", "OPTIMAL_GAP"]

@@ -51,6 +51,15 @@ empty route: a relaxation, so z(T) and the bound stay valid (the
 combinatorial bound the bisection starts from already holds
 :math:`t^* \ge r_k + \tau_{k0} / v^v_k`, :func:`models.bounds.direct_bound`);
 the plans of :func:`plan_from_columns` do charge it.
+
+Capacitated instances: a route's time in the LP (:func:`route_times`, and
+the pricing's) is its time without stops plus the least time of the stops its
+demand needs (:class:`models.makespan.pricing.StopTerms`); as that is at most
+its time with any stops, every plan within T is still a choice of columns
+within T, and z(T) > 0 still proves :math:`t^* > T`. The LP's "feasible" and
+the plans of :func:`plan_from_columns` and branch-and-price are then only
+orders and assignments: :func:`models.makespan.bounds.makespan_bound` gives
+them their stops before the evaluator scores them.
 """
 
 from __future__ import annotations
@@ -67,7 +76,7 @@ from instances.errors import EdvrpError
 from instances.instance import Instance
 from instances.stopping import Deadline, DeadlineReached, hard_stop
 from models.highs import configured_highs, run
-from models.makespan.pricing import EXACT, FULL, Pricer, PricingOutcome, PricingParams, Route
+from models.makespan.pricing import EXACT, FULL, Pricer, PricingOutcome, PricingParams, Route, stop_terms
 
 log = logging.getLogger(__name__)
 
@@ -189,6 +198,11 @@ def route_times(instance: Instance, route: Route) -> np.ndarray:
     :math:`t_k = r_k + s_k / v^v_k + W / v^w_k` with :math:`s_k` the idle metres from machine k's
     start through the route to its end (the empty route: ``empty_idle[k]``), on machine k's own d
     (its distance profile's).
+
+    Capacitated instances: the route has no stops here, and the time returned is the lower bound of
+    :class:`models.makespan.pricing.StopTerms` on the time of the same order and entrances with any stops,
+    :math:`t_k + \min(c^0_k + c_k n_k(D), c_k n_k(u_k + D))` for its demand D (:meth:`StopTerms.cost`, what the
+    labelling charges; inf for a machine that cannot take one of its lines); the empty route makes no stop.
     """
     if not route:
         return instance.ready_s + instance.empty_idle / instance.idle_speed
@@ -205,7 +219,14 @@ def route_times(instance: Instance, route: Route) -> np.ndarray:
             prev = 2 * p + 1 - e
         mine = instance.profiles == q
         s_k[mine] = s + D[instance.start_flat[mine], 2 * p0 + e0] + D[prev, instance.end_flat[mine]]
-    return instance.ready_s + s_k / instance.idle_speed + w / instance.work_speed
+    t = instance.ready_s + s_k / instance.idle_speed + w / instance.work_speed
+    stops = stop_terms(instance)
+    if stops is not None:
+        lines = [p for p, _ in route]
+        load = float(instance.demand[lines].sum())
+        t = t + np.array([float(stops.cost(load, k)) for k in range(instance.n_machines)])
+        t[stops.banned[:, lines].any(axis=1)] = math.inf
+    return t
 
 
 @dataclass

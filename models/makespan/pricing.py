@@ -82,6 +82,25 @@ labelling serves both.
 The heuristic pricing (columns only, no bound) is one forward elementary
 labelling with dominance on (t, p) alone and each step extended only to its
 nearest few successors.
+
+Capacity (:class:`StopTerms`, issue 26). On a capacitated instance a route
+of machine k with demand D makes at least :math:`n_k` refill stops, each
+costing at least :math:`c_k` seconds (the stop time and the least detour
+through a site), so :math:`t_k(r) \ge` its time without stops +
+:math:`\mathrm{cost}_k(D)` (:meth:`StopTerms.cost`, non-decreasing in D). The
+labelling carries the load D of each label (the sum of its lines' demands):
+a label fits when :math:`t + \mathrm{cost}_k(D) + \text{back} \le T`, the
+completion bounds get the time left after :math:`\mathrm{cost}_k(D)` (the
+whole route's stops cost at least that), A dominates B only when also
+:math:`D_A \le D_B`, and the join charges each pair the cost of its whole load
+(:func:`_stop_cost`). Lines folded into the arcs (zero prize) add no load: a
+relaxation, so their routes may come back longer than T (the master then
+leaves them out). The bucketed relaxation (:meth:`Pricer.relaxed`) has no load
+axis: it charges the linear relaxation of the cost, line by line
+(``StopTerms.extra``, ``offset``), which is never above it. Every bound stays
+an upper bound on :math:`OP_k` over the routes that fit T with their stops.
+Without capacity the stop cost is 0 and the loads are 0: everything is as
+before.
 """
 
 from __future__ import annotations
@@ -89,6 +108,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+import weakref
 from dataclasses import dataclass, replace
 from typing import NamedTuple
 
@@ -122,6 +142,8 @@ class Steps(NamedTuple):
     back: np.ndarray   #: ``back[q]``: exit of q to machine k's end
     link: np.ndarray   #: ``link[q', q]``: idle time from the exit of q' to the entry of q
     work: np.ndarray   #: ``work[q]``: q's work time
+    dem: np.ndarray    #: ``dem[c]``: candidate c's demand (zeros without capacity)
+    sp: np.ndarray     #: machine k's stop parameters (c, c0, Q', u) of :func:`_stop_cost` (no cost: (0, 0, inf, 0))
 
 
 class Knapsack(NamedTuple):
@@ -155,6 +177,7 @@ class Labels(NamedTuple):
     alive: np.ndarray
     overflow: bool
     extensions: int
+    load: np.ndarray
 
 
 class Joined(NamedTuple):
@@ -168,6 +191,137 @@ class Joined(NamedTuple):
     overflow: bool
     work: int
 
+
+@dataclass(frozen=True, eq=False)
+class StopTerms:
+    r"""Machine k's refill stops as a linear term of its route time (:func:`stop_terms`; seconds of machine k).
+
+    A route r of machine k serving lines of total demand :math:`D` after leaving its start with
+    :math:`u_k` of its capacity :math:`Q_k` used (:math:`Q'_k = Q_k (1 + 10^{-9})`, the validator's slack)
+    makes its stops either between lines (each replaces a leg, a line's exit u to the next line's entry v,
+    by u -> site r -> v) or at most one before its first line (the start s_k -> site -> entry). Each stop
+    costs :math:`\tau_k` and its detour, so at least
+
+    .. math::
+        c_k = \tau_k + \frac{1}{v^v_k} \min_{u, v, r} \bigl(D_k[u, 2r] + D_k[2r, v] - D_k[u, v]\bigr)
+        \ \text{(between lines)}, \qquad
+        c^0_k = \tau_k + \frac{1}{v^v_k} \min_{v, r} \bigl(D_k[s_k, 2r] + D_k[2r, v] - D_k[s_k, v]\bigr)
+        \ \text{(first)},
+
+    (negative without the triangle inequality). Without a first stop it needs
+    :math:`n_k(u_k + D)` stops between lines, :math:`n_k(x) = \max(0, \lceil x / Q'_k \rceil - 1)`; with one,
+    :math:`n_k(D)`. So, when :math:`c_k \ge 0`, its time is at least its time without stops plus
+
+    .. math:: \min\bigl(c^0_k + c_k n_k(D),\ c_k n_k(u_k + D)\bigr)
+        \ \ge\ c_k \Bigl(\frac{D}{Q'_k} - 1\Bigr) + \min\Bigl(c^0_k, c_k \frac{u_k}{Q'_k}\Bigr),
+
+    whatever stops it makes (more stops than needed cost :math:`c_k \ge 0` each). The right-hand side is
+    linear in the lines: ``extra[k, i]`` = :math:`c_k q_i / Q'_k` per line i served (a line's work made longer:
+    the pricing's graph and the master's column times keep their form) and ``offset[k]`` =
+    :math:`\min(c^0_k, c_k u_k / Q'_k) - c_k` once per route. The linear relaxation of :math:`n_k` loses up to
+    one stop per route (its :math:`\max(0, \cdot)` and ceiling); every bound built on it stays valid. A
+    machine without a capacity needs no stop: ``offset[k]`` = :math:`\min(0, c^0_k)`. ``valid`` is False when
+    some :math:`c_k < 0` (a detour through a site between two lines saves more than a stop costs: a route with
+    more stops than it needs may be faster, no bound of this form holds) or a first stop is the only drivable
+    way to a line (:func:`models.makespan.bounds.makespan_bound` then keeps the combinatorial bound).
+
+    Attributes
+    ----------
+    per_stop : ndarray, shape (M,)
+        :math:`c_k` (0 for a machine without a capacity).
+    extra : ndarray, shape (M, L+1)
+        Seconds added to line i's work for machine k (``extra[:, 0] = 0``).
+    offset : ndarray, shape (M,)
+        Seconds added once to every non-empty route of machine k (<= 0).
+    banned : ndarray of bool, shape (M, L+1)
+        ``q_i > Q'_k``: machine k cannot take line i (its pricing never offers it, its columns with it have
+        time inf).
+    valid : bool
+        The terms bound every machine's routes (see above).
+    """
+
+    per_stop: np.ndarray
+    extra: np.ndarray
+    offset: np.ndarray
+    banned: np.ndarray
+    valid: bool
+    first: np.ndarray      #: (M,) :math:`c^0_k`
+    cap: np.ndarray        #: (M,) :math:`Q'_k` (inf: no capacity)
+    used: np.ndarray       #: (M,) :math:`u_k`
+
+    def params(self, k: int) -> np.ndarray:
+        """Machine k's (c, c0, Q', u) for the compiled :func:`_stop_cost`."""
+        return np.array([self.per_stop[k], self.first[k], self.cap[k], self.used[k]], dtype=float)
+
+    def cost(self, load: np.ndarray | float, k: int) -> np.ndarray:
+        r"""The least time machine k's stops add to a route of demand ``load`` (exact in the load):
+        :math:`\min(c^0_k + c_k n_k(D), c_k n_k(u_k + D))`, non-decreasing in D."""
+        c, c0, cap, used = (float(x) for x in self.params(k))
+        load = np.asarray(load, dtype=float)
+        n0 = np.maximum(np.ceil(load / cap) - 1.0, 0.0)
+        n1 = np.maximum(np.ceil((used + load) / cap) - 1.0, 0.0)
+        return np.minimum(c0 + c * n0, c * n1)
+
+
+_STOP_MEMO: weakref.WeakKeyDictionary[Instance, StopTerms | None] = weakref.WeakKeyDictionary()
+
+
+def stop_terms(instance: Instance) -> StopTerms | None:
+    """The :class:`StopTerms` of a capacitated instance (None without capacities); computed once per instance."""
+    if not instance.capacitated:
+        return None
+    if instance in _STOP_MEMO:
+        return _STOP_MEMO[instance]
+    from instances.validate import LOAD_TOL
+
+    L, M = instance.n_lines, instance.n_machines
+    cap = instance.capacity * (1.0 + LOAD_TOL)
+    q = instance.demand.astype(float)
+    sites = np.asarray(instance.sites, dtype=np.int64)
+    ends = np.arange(2, 2 * L + 2)
+    line_of = ends // 2
+    per_stop = np.zeros(M)
+    first = np.zeros(M)
+    extra = np.zeros((M, L + 1))
+    offset = np.zeros(M)
+    valid = True
+    same = line_of[:, None] == line_of[None, :]  # no leg inside one line
+    for k in range(M):
+        D = instance.machine_flat(k).astype(float)
+        tau, vv = float(instance.refill_time[k]), float(instance.idle_speed[k])
+        s = int(instance.start_flat[k])
+        delta_mid = delta_start = math.inf
+        for r in sites:
+            with np.errstate(invalid="ignore"):
+                mid = D[ends, 2 * r][:, None] + D[2 * r, ends][None, :] - D[np.ix_(ends, ends)]
+                first = D[s, 2 * r] + D[2 * r, ends] - D[s, ends]
+            mid = np.where(same | np.isnan(mid), math.inf, mid)
+            delta_mid = min(delta_mid, float(mid.min()) if mid.size else math.inf)
+            delta_start = min(delta_start, float(np.where(np.isnan(first), math.inf, first).min()))
+        # no drivable leg through a site: no such stop is possible, any term holds
+        c_mid = tau + (0.0 if delta_mid == math.inf else delta_mid / vv)
+        c_start = tau + (0.0 if delta_start == math.inf else delta_start / vv)
+        if not c_mid >= 0 or not c_start > -math.inf:
+            valid = False
+            continue
+        first[k] = c_start
+        if math.isfinite(cap[k]):
+            u = float(instance.start_load[k]) / cap[k]
+            per_stop[k] = c_mid
+            extra[k, 1:] = c_mid * q[1:] / cap[k]
+            offset[k] = -c_mid + min(c_start, c_mid * u)
+        else:  # it needs no stop; one before its first line may still pay (a shortcut through a site)
+            offset[k] = min(0.0, c_start)
+    banned = q[None, :] > cap[:, None]
+    banned[:, 0] = False
+    out = StopTerms(per_stop, extra, offset, banned, valid, first, cap.astype(float),
+                    instance.start_load.astype(float).copy())
+    _STOP_MEMO[instance] = out
+    return out
+
+
+#: The stop parameters of a machine that makes no stop (:func:`_stop_cost` is 0).
+NO_STOPS = np.array([0.0, 0.0, math.inf, 0.0])
 
 #: An empty completion table (the labelling then prunes by the knapsack bound alone).
 _NO_TABLE = CompletionTable(np.zeros((0, 1, 1)), 1.0, np.zeros((1, 0), np.int64))
@@ -314,9 +468,21 @@ def _completion_at(comp, delta, nbr, left, q, mem):  # pragma: no cover - compil
 
 
 @jit
+def _stop_cost(load, sp):  # pragma: no cover - compiled
+    """Least time the refill stops of a route with demand ``load`` add (:meth:`StopTerms.cost`; ``sp`` =
+    (c, c0, Q', u): per stop between lines, a first stop, the capacity, the start load)."""
+    c, c0, cap, used = sp[0], sp[1], sp[2], sp[3]
+    n0 = math.ceil(load / cap) - 1.0
+    n1 = math.ceil((used + load) / cap) - 1.0
+    a = c0 + c * (n0 if n0 > 0.0 else 0.0)
+    b = c * (n1 if n1 > 0.0 else 0.0)
+    return a if a < b else b
+
+
+@jit
 def _label(start, trans, back, prize, ngmask, budget, half, create, thr, elementary, relax_dom,
            cap, cw, cp, w_sorted, p_sorted, minback, succ, max_ext, comp, comp_delta,
-           comp_nbr):  # pragma: no cover - compiled
+           comp_nbr, dem, sp):  # pragma: no cover - compiled
     """One labelling run (see the module docstring); returns every label created.
 
     Labels with t <= ``half`` are extended, extensions with t <= ``create``
@@ -325,7 +491,11 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
     (``overflow``: the labels are then incomplete and prove nothing).
     ``comp`` (shape (buckets, steps, memories); none when its first axis is empty) is the completion
     bound of :func:`_ng_completion` over the memories of ``comp_nbr``, bucket width ``comp_delta``.
-    Returns (q, t, p, parent, set, alive, overflow, extensions).
+    Capacity: ``dem[j]`` candidate j's demand, a label's load the sum over its lines; a label fits when
+    t + :func:`_stop_cost` (load) + back <= budget, the completion bounds get the time left after that
+    (the stops of the whole route cost at least the label's), and A dominates B only with load_A <= load_B
+    too (the stop cost is non-decreasing in the load). Without capacity ``sp`` = (0, 0, inf, 0): no cost.
+    Returns (q, t, p, parent, set, alive, overflow, extensions, load).
     """
     n2 = start.size
     W = ngmask.shape[1]
@@ -334,6 +504,7 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
     lab_t = np.empty(cap, np.float64)
     lab_p = np.empty(cap, np.float64)
     lab_par = np.empty(cap, np.int32)
+    lab_l = np.empty(cap, np.float64)
     lab_set = np.zeros((cap, W), np.uint64)
     alive = np.zeros(cap, np.bool_)
     nxt = np.full(cap, -1, np.int32)
@@ -351,15 +522,17 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
     for q in range(n2):
         j = q // 2
         t = start[q]
-        if t + back[q] > budget_t or t > create:
+        ld = dem[j]
+        ts = t + _stop_cost(ld, sp)
+        if ts + back[q] > budget_t or t > create:
             continue
         p = prize[j]
-        if p + _knap(budget_t - t - minback, cw, cp, w_sorted, p_sorted) <= thr + eps:
+        if p + _knap(budget_t - ts - minback, cw, cp, w_sorted, p_sorted) <= thr + eps:
             continue
         for w in range(W):
             tmp[w] = 0
         tmp[j >> 6] |= one << np.uint64(j & 63)
-        if nbc > 0 and p + _completion_at(comp, comp_delta, comp_nbr, budget_t - t, q, tmp) <= thr + eps:
+        if nbc > 0 and p + _completion_at(comp, comp_delta, comp_nbr, budget_t - ts, q, tmp) <= thr + eps:
             continue
         if nl >= cap:
             overflow = True
@@ -369,6 +542,7 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
         lab_q[i] = q
         lab_t[i] = t
         lab_p[i] = p
+        lab_l[i] = ld
         lab_par[i] = -1
         for w in range(W):
             lab_set[i, w] = 0
@@ -389,6 +563,7 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
             continue
         qa = lab_q[a]
         pa = lab_p[a]
+        la = lab_l[a]
         ja = qa // 2
         for qi in range(succ.shape[1]):
             q = succ[qa, qi]
@@ -400,11 +575,13 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
             if (lab_set[a, j >> 6] >> np.uint64(j & 63)) & one:
                 continue
             t = ta + trans[qa, q]
-            if t + back[q] > budget_t or t > create:
+            ld = la + dem[j]
+            ts = t + _stop_cost(ld, sp)
+            if ts + back[q] > budget_t or t > create:
                 continue
             p = pa + prize[j]
             n_ext += 1
-            if p + _knap(budget_t - t - minback, cw, cp, w_sorted, p_sorted) <= thr + eps:
+            if p + _knap(budget_t - ts - minback, cw, cp, w_sorted, p_sorted) <= thr + eps:
                 continue
             for w in range(W):
                 if elementary:
@@ -412,7 +589,7 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
                 else:
                     tmp[w] = lab_set[a, w] & ngmask[j, w]
             tmp[j >> 6] |= one << np.uint64(j & 63)
-            if nbc > 0 and p + _completion_at(comp, comp_delta, comp_nbr, budget_t - t, q, tmp) <= thr + eps:
+            if nbc > 0 and p + _completion_at(comp, comp_delta, comp_nbr, budget_t - ts, q, tmp) <= thr + eps:
                 continue
             dominated = False
             prev = -1
@@ -427,7 +604,7 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
                         nxt[prev] = nb
                     b = nb
                     continue
-                if lab_t[b] <= t and lab_p[b] >= p:
+                if lab_t[b] <= t and lab_p[b] >= p and lab_l[b] <= ld:
                     sub = True
                     if not relax_dom:
                         for w in range(W):
@@ -437,7 +614,7 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
                     if sub:
                         dominated = True
                         break
-                if t <= lab_t[b] and p >= lab_p[b]:
+                if t <= lab_t[b] and p >= lab_p[b] and ld <= lab_l[b]:
                     sub = True
                     if not relax_dom:
                         for w in range(W):
@@ -464,6 +641,7 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
             lab_q[i] = q
             lab_t[i] = t
             lab_p[i] = p
+            lab_l[i] = ld
             lab_par[i] = a
             for w in range(W):
                 lab_set[i, w] = tmp[w]
@@ -472,7 +650,7 @@ def _label(start, trans, back, prize, ngmask, budget, half, create, thr, element
             head[q] = i
             hn = _push(heap_t, heap_i, hn, t, i)
     return (lab_q[:nl].copy(), lab_t[:nl].copy(), lab_p[:nl].copy(), lab_par[:nl].copy(),
-            lab_set[:nl].copy(), alive[:nl].copy(), overflow, n_ext)
+            lab_set[:nl].copy(), alive[:nl].copy(), overflow, n_ext, lab_l[:nl].copy())
 
 
 @jit
@@ -519,7 +697,7 @@ def _front(fpm, grid, t, p):  # pragma: no cover - compiled
 
 @jit
 def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back_b, budget, half,
-          thr, max_cols, grid, max_work):  # pragma: no cover - compiled
+          thr, max_cols, grid, max_work, fl, bl, sp):  # pragma: no cover - compiled
     """Best joins of forward labels (t <= half) with backward labels (see the module docstring).
 
     ``bq[b]`` is the first step (in forward orientation) of backward label b;
@@ -530,6 +708,9 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
     ``thr`` among routes of time <= grid[g] (-1 when none): then pairs are
     pruned by ``thr`` only, so the front is complete above ``thr``. More than
     ``max_work`` pair checks stops it (``overflow``: the result proves nothing).
+    Capacity: ``fl``, ``bl`` the labels' loads; a route's time adds :func:`_stop_cost` of its whole load
+    (the search over backward labels allows for the forward label's stops only: a superset, each pair then
+    checked with its own).
     Returns (best, cols_f, cols_b, front, overflow, work).
     """
     n2 = back_f.size
@@ -573,21 +754,23 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
     front = np.full(G, -1.0)
     use_best = G == 0
     for f in range(fq.size):
-        if falive[f] and ft[f] <= half and ft[f] + back_f[fq[f]] <= budget_t:
+        tf = ft[f] + _stop_cost(fl[f], sp) + back_f[fq[f]]
+        if falive[f] and ft[f] <= half and tf <= budget_t:
             p = fp[f]
             if p > best:
                 best = p
             if p > thr + eps:
                 nc = _keep(cols_f, cols_b, colp, nc, f, -1, p)
-                _front(front, grid, ft[f] + back_f[fq[f]], p)
+                _front(front, grid, tf, p)
     for b in range(nb):
-        if balive[b] and bt[b] + back_b[bq[b]] <= budget_t:
+        tb = bt[b] + _stop_cost(bl[b], sp) + back_b[bq[b]]
+        if balive[b] and tb <= budget_t:
             p = bp[b]
             if p > best:
                 best = p
             if p > thr + eps:
                 nc = _keep(cols_f, cols_b, colp, nc, -1, b, p)
-                _front(front, grid, bt[b] + back_b[bq[b]], p)
+                _front(front, grid, tb, p)
     for f in range(fq.size):
         if not falive[f] or ft[f] > half:
             continue
@@ -597,6 +780,8 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
         qf = fq[f]
         jf = qf // 2
         pf = fp[f]
+        lf = fl[f]
+        sf = _stop_cost(lf, sp)
         work += n2
         for q in range(n2):
             if q // 2 == jf:
@@ -605,7 +790,7 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
             hi = cnt[q + 1]
             if lo == hi:
                 continue
-            rem = budget_t - ft[f] - link[qf, q]
+            rem = budget_t - ft[f] - sf - link[qf, q]
             a, c = lo, hi
             while a < c:
                 mid = (a + c) // 2
@@ -618,7 +803,7 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
             if use_best:
                 lim = thr if thr > best else best
             else:  # front: a pair helps only above the best route already within its budget
-                g0 = _bucket(grid, ft[f] + link[qf, q] + bts[lo])
+                g0 = _bucket(grid, ft[f] + sf + link[qf, q] + bts[lo])
                 lim = thr
                 if g0 < G and front[g0] > lim:
                     lim = front[g0]
@@ -630,11 +815,14 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
                 p = pf + bp[b]
                 if p <= thr + eps:
                     continue
+                tfb = ft[f] + link[qf, q] + bts[x] + _stop_cost(lf + bl[b], sp)
+                if tfb > budget_t:
+                    continue
                 if use_best:
                     if p <= best:
                         continue
                 else:
-                    g = _bucket(grid, ft[f] + link[qf, q] + bts[x])
+                    g = _bucket(grid, tfb)
                     if g >= G or p <= front[g]:
                         continue
                 ok = True
@@ -649,7 +837,7 @@ def _join(fq, ft, fp, fset, falive, bq, bt, bp, bset, balive, link, back_f, back
                 if p > thr + eps:
                     nc = _keep(cols_f, cols_b, colp, nc, f, b, p)
                     if G:
-                        _front(front, grid, ft[f] + link[qf, q] + bt[b], p)
+                        _front(front, grid, tfb, p)
     return best, cols_f[:nc].copy(), cols_b[:nc].copy(), front, overflow, work
 
 
@@ -767,22 +955,27 @@ def _ng_buckets(start, trans, back, home, prize, budget, delta, n_buckets, nxt):
 def _labelling(start: np.ndarray, trans: np.ndarray, home: np.ndarray, prize: np.ndarray, ngmask: np.ndarray, *,
                budget: float, half: float, create: float, thr: float, elementary: bool, relax_dom: bool, cap: int,
                knapsack: Knapsack, minback: float, succ: np.ndarray, max_ext: int,
-               table: CompletionTable = _NO_TABLE) -> Labels:
+               table: CompletionTable = _NO_TABLE, dem: np.ndarray | None = None,
+               sp: np.ndarray | None = None) -> Labels:
     """:func:`_label` with named arguments: the step costs (``home[q]`` the fastest way home from q), the prizes
     and memories; labels with t <= ``half`` are extended, with t <= ``create`` created, within ``budget``;
     ``thr`` the threshold; the completion bounds ``knapsack`` (with ``minback`` the cheapest way home) and
-    ``table``; ``succ`` the steps each step may be extended to; at most ``cap`` labels, ``max_ext`` work units."""
+    ``table``; ``succ`` the steps each step may be extended to; at most ``cap`` labels, ``max_ext`` work units;
+    ``dem`` the candidates' demands and ``sp`` the stop parameters (None: no capacity)."""
+    dem = np.zeros(prize.size) if dem is None else dem
+    sp = NO_STOPS if sp is None else sp
     return Labels(*_label(start, trans, home, prize, ngmask, budget, half, create, thr, elementary, relax_dom, cap,
-                          *knapsack, minback, succ, max_ext, *table))
+                          *knapsack, minback, succ, max_ext, *table, dem, sp))
 
 
 def _join_labels(fwd: Labels, bwd: Labels, bq: np.ndarray, *, link: np.ndarray, back_f: np.ndarray,
                  back_b: np.ndarray, budget: float, half: float, thr: float, max_cols: int, grid: np.ndarray,
-                 max_work: int) -> Joined:
+                 max_work: int, sp: np.ndarray | None = None) -> Joined:
     """:func:`_join` of the forward labels ``fwd`` with the backward ones ``bwd`` (``bq[b]``: backward label b's
     first step in forward orientation), with named arguments."""
     return Joined(*_join(fwd.q, fwd.t, fwd.p, fwd.memory, fwd.alive, bq, bwd.t, bwd.p, bwd.memory, bwd.alive, link,
-                         back_f, back_b, budget, half, thr, max_cols, grid, max_work))
+                         back_f, back_b, budget, half, thr, max_cols, grid, max_work, fwd.load, bwd.load,
+                         NO_STOPS if sp is None else sp))
 
 
 # --------------------------------------------------------------------------- data
@@ -959,6 +1152,21 @@ class Pricer:
         self.lengths = instance.line_length.astype(float)
         self.vv = instance.idle_speed.astype(float)
         self.vw = instance.work_speed.astype(float)
+        #: capacity (:class:`StopTerms`): the labelling carries each label's load and adds the least time of
+        #: its stops (exact in the load); the bucketed relaxation (:meth:`relaxed`) has no load: it prices with
+        #: each line's work longer by its linear stop share (``lin_lengths[k]``, metres at machine k's work
+        #: speed) and the budget shorter by ``offset[k]`` (``lin_ready``); no machine is offered a line it
+        #: cannot take (``banned[k]``)
+        self.stops = stop_terms(instance)
+        self.demand = instance.demand[1:].astype(float)
+        self.lin_ready = self.ready
+        if self.stops is None:
+            self.lin_lengths = np.broadcast_to(self.lengths, (instance.n_machines, self.L + 1))
+            self.banned: np.ndarray | None = None
+        else:
+            self.lin_lengths = self.lengths[None, :] + self.stops.extra * self.vw[:, None]
+            self.lin_ready = self.ready + self.stops.offset
+            self.banned = self.stops.banned[:, 1:]
         self.symmetric = symmetric
         d = instance.distance
         near = d[1:self.L + 1, 1:self.L + 1].min(axis=(2, 3))
@@ -998,16 +1206,21 @@ class Pricer:
         return added
 
     # ---------------------------------------------------------------- arrays
-    def _arrays(self, k: int, pi: np.ndarray, forbidden: np.ndarray | None) -> Steps:
+    def _arrays(self, k: int, pi: np.ndarray, forbidden: np.ndarray | None, linear: bool = False) -> Steps:
+        """Machine k's pricing graph at prizes ``pi``; ``linear``: with the linear stop share in every line's
+        work (:meth:`relaxed`; ``sp`` then no stop cost), else plain with the stop parameters (the labelling)."""
         L = self.L
         rho = self.vv[k] / self.vw[k]
         cand = np.flatnonzero(pi > 1e-12)
+        if self.banned is not None and self.banned[k].any():
+            forbidden = self.banned[k] if forbidden is None else forbidden | self.banned[k]
         if forbidden is not None:
             cand = cand[~forbidden[cand]]
         zero = np.setdiff1d(np.arange(L), cand)
         if forbidden is not None:
             zero = zero[~forbidden[zero]]
-        C, via = zero_prize_closure(self.D_profile[int(self.profile[k])], self.lengths, rho, zero + 1)
+        lengths = self.lin_lengths[k] if linear else self.lengths
+        C, via = zero_prize_closure(self.D_profile[int(self.profile[k])], lengths, rho, zero + 1)
         lines = cand + 1
         n = cand.size
         ent = np.empty(2 * n, np.int64)
@@ -1015,7 +1228,7 @@ class Pricer:
         ent[0::2], ent[1::2] = 2 * lines, 2 * lines + 1
         lev[0::2], lev[1::2] = 2 * lines + 1, 2 * lines
         vv, vw = self.vv[k], self.vw[k]
-        work = np.repeat(self.lengths[lines] / vw, 2)
+        work = np.repeat(lengths[lines] / vw, 2)
         link = C[np.ix_(lev, ent)] / vv  # idle time exit(q) -> entry(q')
         start = C[self.start_flat[k], ent] / vv + work  # from machine k's start ...
         trans = link + work[None, :]
@@ -1023,7 +1236,9 @@ class Pricer:
         for c in range(n):  # no move inside a line
             trans[2 * c:2 * c + 2, 2 * c:2 * c + 2] = np.inf
             link[2 * c:2 * c + 2, 2 * c:2 * c + 2] = np.inf
-        return Steps(cand=cand, C=C, via=via, start=start, trans=trans, back=back, link=link, work=work)
+        sp = NO_STOPS if (self.stops is None or linear) else self.stops.params(k)
+        return Steps(cand=cand, C=C, via=via, start=start, trans=trans, back=back, link=link, work=work,
+                     dem=self.demand[cand] if self.stops is not None else np.zeros(n), sp=sp)
 
     @staticmethod
     def _way_home(back: np.ndarray, trans: np.ndarray) -> np.ndarray:
@@ -1109,8 +1324,10 @@ class Pricer:
             succ[~np.isfinite(np.take_along_axis(trans, succ, 1))] = -1
             F = _labelling(start, trans, self._way_home(back, trans), prize, ng, budget=T, half=T, create=T,
                            thr=threshold, elementary=True, relax_dom=True, cap=cap, knapsack=knapsack, minback=mb,
-                           succ=succ, max_ext=self._budget(max_seconds, t_start))
+                           succ=succ, max_ext=self._budget(max_seconds, t_start), dem=steps.dem, sp=steps.sp)
             lq, lt, lp, lpar = F.q, F.t, F.p, F.parent
+            if self.stops is not None:
+                lt = lt + self.stops.cost(F.load, k)
             ok = np.flatnonzero((lp > threshold + 1e-9) & (lt + back[lq] <= T * (1 + 1e-9)))
             ok = ok[np.argsort(-lp[ok], kind="stable")][:params.max_columns]
             ends = (int(self.start_flat[k]), int(self.end_flat[k]))
@@ -1182,12 +1399,12 @@ class Pricer:
         master's LP, which the labelling keeps at the ng-route bound);
         ``front`` as in :meth:`price`.
         """
-        T = float(T) - float(self.ready[k])
-        grid_arr = np.zeros(0) if grid is None else np.asarray(grid, dtype=float) - float(self.ready[k])
+        T = float(T) - float(self.lin_ready[k])
+        grid_arr = np.zeros(0) if grid is None else np.asarray(grid, dtype=float) - float(self.lin_ready[k])
         none = np.full(grid_arr.size, -1.0) if grid is not None else None
         if T < 0:
             return PricingOutcome(0.0, [], True, 0, 0, none)
-        steps = self._arrays(k, pi, forbidden)
+        steps = self._arrays(k, pi, forbidden, linear=True)
         cand, via, start, trans, back = steps.cand, steps.via, steps.start, steps.trans, steps.back
         n = cand.size
         if n == 0:
@@ -1318,6 +1535,7 @@ class Pricer:
         and end flat nodes); returns the outcome and the best route (None when it proves nothing)."""
         cand, via, start, trans, back, link, work = (steps.cand, steps.via, steps.start, steps.trans, steps.back,
                                                      steps.link, steps.work)
+        dem, sp = steps.dem, steps.sp
         n = cand.size
         succ = np.tile(np.arange(2 * n, dtype=np.int64), (2 * n, 1))
         half = 0.5 * T
@@ -1341,7 +1559,7 @@ class Pricer:
         if symmetric:
             F = _labelling(start, trans, home, prize, ng, budget=T, half=half, create=T, thr=threshold,
                            elementary=elementary, relax_dom=relax, cap=cap, knapsack=knapsack, minback=mb, succ=succ,
-                           max_ext=max_ext, table=comp_f)
+                           max_ext=max_ext, table=comp_f, dem=dem, sp=sp)
             B = F
             bq = F.q ^ 1  # a reversed label's first step, in forward orientation
             n_lab, n_ext = int(F.q.size), int(F.extensions)
@@ -1349,11 +1567,11 @@ class Pricer:
         else:
             F = _labelling(start, trans, home, prize, ng, budget=T, half=half, create=half, thr=threshold,
                            elementary=elementary, relax_dom=relax, cap=cap, knapsack=knapsack, minback=mb, succ=succ,
-                           max_ext=max_ext, table=comp_f)
+                           max_ext=max_ext, table=comp_f, dem=dem, sp=sp)
             B = _labelling(start_b, trans_b, self._way_home(back_b0, trans_b), prize, ng, budget=T, half=half,
                            create=T, thr=threshold, elementary=elementary, relax_dom=relax, cap=cap,
                            knapsack=self._knapsack(start_b, trans_b, prize), minback=float(back_b0.min()), succ=succ,
-                           max_ext=max(0, max_ext - int(F.extensions)), table=comp_b)
+                           max_ext=max(0, max_ext - int(F.extensions)), table=comp_b, dem=dem, sp=sp)
             bq = B.q
             n_lab, n_ext = int(F.q.size + B.q.size), int(F.extensions + B.extensions)
             overflow = bool(F.overflow or B.overflow)
@@ -1375,7 +1593,7 @@ class Pricer:
         best, cf, cb, front, join_over, join_work = _join_labels(F, B, bq, link=link, back_f=back, back_b=back_b,
                                                                  budget=T, half=half, thr=threshold,
                                                                  max_cols=self.params.max_columns, grid=grid,
-                                                                 max_work=max_work)
+                                                                 max_work=max_work, sp=sp)
         spent = time.perf_counter() - t1
         if join_work > 100_000 and spent > RATE_MIN_SECONDS:
             self.join_rate = _blend_rate(self.join_rate, join_work / spent)
@@ -1423,6 +1641,6 @@ class Pricer:
         return tuple(out)
 
 
-__all__ = ["kernels_ready", "compile_kernels", "ENTRY_POINTS",
+__all__ = ["kernels_ready", "compile_kernels", "ENTRY_POINTS", "StopTerms", "stop_terms",
            "Pricer", "PricingParams", "PricingOutcome", "zero_prize_closure", "expand", "Route", "FAST", "FULL",
            "EXACT"]

@@ -11,6 +11,7 @@ working machine, the bound, its source and the certified gap; then medians per o
 
     .venv/bin/python -m reports.studies.capacity_gaps                   # 6 farms, 30 s each
     .venv/bin/python -m reports.studies.capacity_gaps --time-limit 60   # the budget
+    .venv/bin/python -m reports.studies.capacity_gaps --time-limit 60 --objectives time --out /tmp/t
 
 It writes ``reports/capacity_gaps.{csv,md}`` (``--out`` for another stem). The machine is
 shared: the load average is recorded.
@@ -65,10 +66,10 @@ def farms(n: int, capacity: float) -> list[tuple[str, object]]:
     return out
 
 
-def run(n_farms: int, time_limit: float, capacity: float) -> list[Row]:
+def run(n_farms: int, time_limit: float, capacity: float, objectives: tuple[str, ...] = OBJECTIVES) -> list[Row]:
     rows = []
     for name, inst in farms(n_farms, capacity):
-        for obj in OBJECTIVES:
+        for obj in objectives:
             res = edvrp.certify(inst, obj, heuristic="memetic", time_limit=time_limit, seed=0)
             sol = res.solution
             used = [len(sol.stops(k)) for k in range(len(sol.routes)) if sol.routes[k]]
@@ -107,10 +108,16 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--farms", type=int, default=6)
     ap.add_argument("--time-limit", type=float, default=30.0)
     ap.add_argument("--capacity", type=float, default=500.0)
+    ap.add_argument("--objectives", default=",".join(OBJECTIVES),
+                    help="comma-separated objectives to certify (default: all three)")
     ap.add_argument("--out", default=str(ROOT / "reports" / "capacity_gaps"))
     args = ap.parse_args(argv)
+    objectives = tuple(o.strip() for o in args.objectives.split(",") if o.strip())
+    bad = [o for o in objectives if o not in OBJECTIVES]
+    if bad or not objectives:
+        ap.error(f"--objectives: {', '.join(bad) or 'none given'}: not one of {', '.join(OBJECTIVES)}")
     load = " ".join(f"{x:.2f}" for x in os.getloadavg())
-    rows = run(args.farms, args.time_limit, args.capacity)
+    rows = run(args.farms, args.time_limit, args.capacity, objectives)
     with open(args.out + ".csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(asdict(rows[0])))
         w.writeheader()
