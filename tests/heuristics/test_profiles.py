@@ -95,21 +95,22 @@ def test_memetic_search_reaches_the_optimum_on_60_profile_instances(objective):
     _memetic(CASES, objective)
 
 
-def _state(inst, objective, tour):
-    """The memetic search's kernel state of ``inst`` loaded with the best split of ``tour``."""
+def _state(inst, objective, tour, K=mk):
+    """The memetic search's kernel state of ``inst`` loaded with the best split of ``tour`` (kernels ``K``:
+    compiled, or :func:`heuristics.memetic_kernels.interpreted`)."""
     km = kernel_machines(inst, objective)
     cap = {}
     if inst.capacitated:
         qcap, used, gamma = capacity_columns(inst, objective)
         cap = dict(capacity=qcap, start_load=used, gamma=gamma, demand=np.array(inst.demand, float),
                    sites=np.array(inst.sites, np.int64))
-    S, WS = mk.new_state(inst.n_lines, inst.n_machines, np.array(kernels.profile_flats(inst)),
-                         np.array(inst.line_length), km.alpha, km.beta, inst.line_field, km.off, km.em, km.node,
-                         **cap)
-    split = mk.split_types_cap if inst.capacitated else mk.split_types
-    args = mk.split_args_cap(S) if inst.capacitated else mk.split_args(S)
+    S, WS = K.new_state(inst.n_lines, inst.n_machines, np.array(kernels.profile_flats(inst)),
+                        np.array(inst.line_length), km.alpha, km.beta, inst.line_field, km.off, km.em, km.node,
+                        **cap)
+    split = K.split_types_cap if inst.capacitated else K.split_types
+    args = K.split_args_cap(S) if inst.capacitated else K.split_args(S)
     pieces, value = split(tour, *args, km.members, km.counts, objective == "time")
-    mk.load_routes(pieces, tour, S)
+    K.load_routes(pieces, tour, S)
     return S, WS, km, value
 
 
@@ -145,8 +146,8 @@ def test_machine_cost_helper_is_the_kernel_route_cost():
                                                                                          abs=1e-9)
 
 
-def _random_move(rng, S, WS, objective):
-    """Stage one random move of the kernels with eps = -inf (every scored move is accepted): relocate,
+def _random_move(rng, S, WS, objective, mk=mk):
+    """Stage one random move of the kernels ``mk`` with eps = -inf (every scored move is accepted): relocate,
     swap, 2-opt*, intra-route moves, or a route split to an idle machine. True when one was staged."""
     M = S[mk.RLEN].size
     rlen = S[mk.RLEN]
@@ -193,26 +194,30 @@ def _random_move(rng, S, WS, objective):
     return False
 
 
-@pytest.mark.parametrize("objective", OBJECTIVES)
-def test_memetic_move_scores_equal_the_evaluator_with_profiles(objective):
+@pytest.mark.parametrize("compiled", [
+    False, pytest.param(True, marks=pytest.mark.slow)])  # compiled: each move kernel is compiled for a call
+@pytest.mark.parametrize("objective", OBJECTIVES)  # from Python (some 40 s when numba's cache is cold)
+def test_memetic_move_scores_equal_the_evaluator_with_profiles(objective, compiled):
     """A staged move's predicted route costs are the evaluator's costs of the new routes, each on its
     machine's own profile (an upper bound where the kernel says so), and its delta is the evaluator's
-    difference."""
+    difference. The default run scores the moves with the interpreted kernels (the same code; the
+    compiled search's own check, ``score_mismatches`` = 0, runs in the memetic tests)."""
+    K = mk if compiled else mk.interpreted()
     moves = exact = 0
     for case in CASES:
         inst = instance(*case)
         rng = np.random.default_rng(case[0])
         tour = rng.permutation(np.arange(1, inst.n_lines + 1)).astype(np.int64)
-        S, WS, km, _ = _state(inst, objective, tour)
+        S, WS, km, _ = _state(inst, objective, tour, K)
         for _ in range(40):
             before = S[mk.RC][:, mk.COST].copy()
-            if not _random_move(rng, S, WS, objective):
+            if not _random_move(rng, S, WS, objective, K):
                 continue
             nr = int(WS[mk.MOVE][mk.MOVE_ROUTES])
             rt = [int(r) for r in WS[mk.ROUTES][:nr]]
             pred = WS[mk.PREDICTED][:nr].copy()
             bound = WS[mk.MOVE][mk.MOVE_BOUND] == 1
-            mk.apply_move(S, WS)
+            K.apply_move(S, WS)
             got = np.array([machine_cost(inst, objective, km, r, S[mk.SEQ][r, 1:S[mk.RLEN][r] + 1]) for r in rt])
             delta_kernel = pred.sum() - before[rt].sum()
             delta_eval = got.sum() - before[rt].sum()
