@@ -179,6 +179,10 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     # farms (0.28 s on a 52-line, 7-machine one), and after a solver that used all the time it ran past it
     # (it polls no deadline: at 600 lines with 10 machines the makespan's 1023 LPs take a minute, so a
     # timer stops it at the deadline and the solvers' bounds stand alone)
+    # whether the makespan bound's kernels are compiled: asked first, as its import (0.24 s of a loaded machine at
+    # 510 lines) came after a combinatorial bound stopped at the limit and ran the command past it
+    pricing_ready = not (exact in ("mip", "both") and objective == "time" and use_makespan_bound
+                         and deadline.time_limit is not None and not _pricing_ready())
     simple = None
     if use_simple_bound:
         try:
@@ -227,8 +231,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     bound = None
     source = None
     proven_by_colgen = False
-    if (exact in ("mip", "both") and objective == "time" and use_makespan_bound and deadline.time_limit is not None
-            and not _pricing_ready()):
+    if not pricing_ready:
         # a first-ever compilation of the pricing kernels (tens of seconds) would break the time limit
         log.warning("makespan bound skipped: the pricing kernels are not compiled yet (run "
                     "python -c 'from models.makespan.pricing import compile_kernels; compile_kernels()' once)")
