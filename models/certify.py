@@ -157,7 +157,6 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     from models.bounds import lower_bound, timed
     from models.mip import MipParams, solve_mip
     from models.mip.solve import prepare_mip
-    from models.routing import solve_routing
 
     objective = parse_objective(objective)
     if exact not in EXACT:
@@ -222,6 +221,8 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         else:
             sub = deadline.sub(ROUTING_SHARE if exact == "both" else 1.0)
         if sub.time_limit is not None and sub.time_limit >= MIN_SOLVER_SECONDS and not deadline.expired():
+            from models.routing import solve_routing  # OR-Tools: 0.7 s to import on a loaded machine, only if it runs
+
             r = solve_routing(instance, objective, deadline=sub, warm_start=best.solution)
             solvers.append(("routing", r))
             better(r)
