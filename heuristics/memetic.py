@@ -69,6 +69,24 @@ its stops and its value is the one the search priced. Penalised excess load
 (HGS's other option) would price routes without their detours, which here
 are part of every objective, so it is not used.
 
+**Trips** (the classic CARP's case, :func:`trip_mode`: one machine, one refill
+site where it starts and ends empty, distance or fuel). The machine's cost with
+its optimal stops is then the sum of its trips' costs, so the search runs on
+trips as HGS-CARP does: one kernel route per trip (from the site back to it),
+every move between trips scored in O(1) with optimal directions like a move
+between routes, a move that makes a trip's load exceed Q rejected in O(pieces)
+(the kernels' trip mode), and the split cuts the giant tour into trips
+(:meth:`_Engine.trip_split`, Ulusoy's split). Trips are nearly full on the
+classic sets (gdb13: 5.98 loads of demand in its 6 trips), so few moves keep
+every trip within Q; as in HGS the education allows excess load at a penalty
+per unit, adapted towards some 20 % feasible educations, and then repairs
+(:meth:`_Engine.descend_trips`). The general scheme above scores a move inside
+the machine's one route by its cost without stops, which there ignores where the
+trips end: at 1000 offspring (seeds 1, 2) it stayed at gdb9 308-311, gdb13 544,
+gdb23 235 (optima 303, 536, 233); trip mode reaches the optima there at the
+same budget. The plan is the trips one after another with their stops placed
+again by :func:`instances.plans.refill.refill_plan` (no worse).
+
 **Distance profiles** (machines that turn differently drive different d,
 :meth:`~instances.instance.Instance.machine_distance`). Every route is priced on
 its machine's own profile: the split's piece tables are built per (start, end,
@@ -305,6 +323,23 @@ def capacity_columns(instance: Instance, objective: str) -> tuple[np.ndarray, np
             stop_cost(instance, objective))
 
 
+def trip_mode(instance: Instance, objective: str) -> bool:
+    r"""Whether the search runs on trips (the classic CARP's structure): a capacitated instance with one
+    machine, one refill site where it starts and ends with an empty load (``start_load`` 0), and a sum
+    objective (distance or fuel: a stop costs nothing but its detour).
+
+    Then the machine's cost with stops is the sum of its trips' costs, each trip driven from the site
+    back to it with optimal entrances, and every trip's load is at most Q: the local search keeps one
+    route per trip (the kernels' trip mode, :data:`heuristics.memetic_kernels.CAP_TRIPS`), so that moves
+    between trips are scored in O(1) like moves between routes, a move that overloads a trip is
+    rejected, and the split cuts the giant tour into trips (:meth:`_Engine.trip_split`)."""
+    if not instance.capacitated or instance.n_machines != 1 or parse_objective(objective) == "time":
+        return False
+    sites = instance.sites
+    return (len(sites) == 1 and int(instance.start_node[0]) == sites[0] == int(instance.end_node[0])
+            and float(instance.start_load[0]) == 0.0 and bool(np.isfinite(instance.capacity[0])))
+
+
 def kernel_machines(instance: Instance, objective: str) -> KernelMachines:
     """The per-machine arrays of the kernels for ``objective`` (see :class:`KernelMachines`)."""
     objective = parse_objective(objective)
@@ -364,11 +399,24 @@ class _Engine:
         # what building the final plan takes: stop this much before the deadline
         self.margin = (1e-2 if K.AVAILABLE else 2.5e-2) + 4e-5 * instance.n_lines
         km = kernel_machines(instance, objective)
-        alpha, beta = km.alpha, km.beta
-        self.alpha, self.beta = alpha, beta
+        # trip mode (:func:`trip_mode`): one kernel route per trip of the one machine, L of them (enough for
+        # any split), each from the site back to it
+        self.trips = trip_mode(instance, objective)
         self.capacitated = instance.capacitated
         cap: dict = {}
-        if self.capacitated:
+        if self.trips:
+            site = int(instance.sites[0])
+            self.M = max(self.L, 1)
+            km = KernelMachines(np.full(self.M, km.alpha[0]), np.full(self.M, km.beta[0]), np.zeros(self.M),
+                                np.zeros(self.M), np.tile(np.array([site, site, 0, km.node[0, 3]], np.int64),
+                                                          (self.M, 1)),
+                                np.arange(self.M, dtype=np.int64)[None], np.array([self.M], np.int64))
+            cap = dict(capacity=np.full(self.M, float(instance.capacity[0])), start_load=np.zeros(self.M),
+                       gamma=np.zeros(self.M), demand=np.array(instance.demand, float),
+                       sites=np.array(instance.sites, np.int64), trips=True)
+        alpha, beta = km.alpha, km.beta
+        self.alpha, self.beta = alpha, beta
+        if self.capacitated and not self.trips:
             qcap, used, gamma = capacity_columns(instance, objective)
             cap = dict(capacity=qcap, start_load=used, gamma=gamma, demand=np.array(instance.demand, float),
                        sites=np.array(instance.sites, np.int64))
@@ -383,7 +431,7 @@ class _Engine:
         K.route_entrances(np.zeros(0, np.int64), self.S[mk.DIST][0], 0, 0)
         self.members, self.counts = km.members, km.counts
         states = int(np.prod(self.counts + 1))
-        self.exact_split = states * len(self.counts) * (self.L + 1) ** 2 / 2 <= SPLIT_WORK
+        self.exact_split = self.trips or states * len(self.counts) * (self.L + 1) ** 2 / 2 <= SPLIT_WORK
         self.neigh = self._neighbours(min(params.neighbours, self.L - 1))
         self.window = int(params.window)
         # 1D position of each line along the nearest tour: orders routes inside a giant tour
@@ -394,6 +442,13 @@ class _Engine:
         D = self.S[mk.DIST]
         scale = max(float(D.max()), -float(D.min())) * max(float(alpha.max()), 1e-300)  # max |d|, no temporary
         self.eps = EPS * max(scale, 1e-12) + 1e-12
+        # trip mode: the penalty per unit of excess load starts at HGS's max distance / max demand (times
+        # the cost per idle metre), adapted within 1e-3 .. 1e3 times that (descend_trips)
+        q = float(np.max(instance.demand)) if self.trips else 0.0
+        base = scale / q if q > 0 else 1.0
+        self.penalty = base
+        self.penalty_range = (1e-3 * base, 1e3 * base)
+        self.feasible: list[bool] = []
 
     def _neighbours(self, G: int) -> np.ndarray:
         """The G nearest lines of each line by the shortest leg between them (either way)."""
@@ -409,8 +464,55 @@ class _Engine:
         return out
 
     # -- split and local search -------------------------------------------------
+    def trip_split(self, tour: np.ndarray) -> tuple[np.ndarray, float]:
+        r"""Trip mode: the giant tour cut into trips optimally (Ulusoy's split; Beullens et al. 2003, Lacomme
+        et al. 2004 for the CARP), each trip's entrances optimal.
+
+        With :math:`c(a, b) = \alpha\, s(a, b) + \beta\, w(a, b)` the cost of the trip
+        ``tour[a:b]`` (idle :math:`s` from the site back to it, the kernels' piece table; work
+        :math:`w`) and :math:`q(a, b)` its demand,
+
+        .. math::
+
+            V(0) = 0, \qquad V(b) = \min_{a < b,\ q(a, b) \le Q} V(a) + c(a, b),
+
+        O(n^2); the value is :math:`V(n)`. Returns the kernels' pieces (trip t = ``tour[pieces[t, 0]:
+        pieces[t, 1]]``, unused rows empty) and the value.
+        """
+        S = self.S
+        n = tour.size
+        pieces = np.zeros((self.M, 2), np.int64)
+        if n == 0:
+            return pieces, 0.0
+        tables, _ = self.K.piece_tables(tour, S[mk.DIST], S[mk.NODE][:1], np.zeros(1, np.int64))
+        idle = tables[0]
+        work = np.r_[0.0, np.cumsum(S[mk.LENGTH][tour])]
+        load = np.r_[0.0, np.cumsum(S[mk.DEMAND][tour])]
+        limit = float(S[mk.QCAP][0]) * (1 + 1e-9)
+        alpha, beta = float(self.alpha[0]), float(self.beta[0])
+        V = np.full(n + 1, np.inf)
+        V[0] = 0.0
+        cut = np.zeros(n + 1, np.int64)
+        lo = 0
+        for b in range(1, n + 1):
+            while load[b] - load[lo] > limit:  # the first start of a trip ending at b that fits
+                lo += 1
+            c = V[lo:b] + alpha * idle[lo:b, b] + beta * (work[b] - work[lo:b])
+            i = int(np.argmin(c))
+            V[b] = c[i]
+            cut[b] = lo + i
+        b, t = n, []
+        while b > 0:
+            t.append((int(cut[b]), b))
+            b = int(cut[b])
+        for r, ab in enumerate(reversed(t)):
+            pieces[r] = ab
+        return pieces, float(V[n])
+
     def split(self, tour: np.ndarray, order: np.ndarray | None) -> tuple[np.ndarray, float]:
         S = self.S
+        if self.trips:
+            return self.trip_split(tour)
         if self.fast_interpreted:  # interpreted: the vectorised numpy split is far faster (ties may differ)
             found, value, _ = split_pieces(self.inst, tour, self.objective, order_search=False)
             pieces = np.zeros((self.M, 2), np.int64)
@@ -437,6 +539,75 @@ class _Engine:
         return self.deadline.expired() or self.deadline.remaining() < self.margin
 
     def descend(self) -> None:
+        """Local search from the current state to a local optimum (or until the deadline); in trip mode
+        with penalised excess load, then repaired (:meth:`descend_trips`)."""
+        if self.trips:
+            self.descend_trips()
+        else:
+            self._descend()
+
+    def overloaded(self) -> np.ndarray:
+        """Trip mode: the routes whose load exceeds the capacity."""
+        S = self.S
+        load = S[mk.LCUM][np.arange(self.M), S[mk.RLEN]]
+        return np.flatnonzero(load > S[mk.QCAP] * (1 + 1e-9))
+
+    def set_penalty(self, penalty: float) -> None:
+        """Trip mode: the cost per unit of excess load, each overloaded route re-priced with it."""
+        self.S[mk.PENALTY][0] = penalty
+        for r in self.overloaded():
+            self.K.update_route(int(r), self.S)
+
+    def descend_trips(self) -> None:
+        r"""Trip mode (HGS's penalised excess load): descend with the current penalty :math:`\omega` per
+        unit of load above Q, then while a trip is overloaded with :math:`10\,\omega` and
+        :math:`100\,\omega` (repair); a plan still overloaded is split again from its trips' order (every
+        trip within Q) and descended with overloads forbidden. When the repaired plan is worse than the
+        (feasible) plan the descent started from, that one is restored and descended with overloads
+        forbidden instead (an education never makes a plan worse). Every 100 educations :math:`\omega` is
+        raised by 20 % when fewer than 15 % of them ended feasible before the repair, lowered by 15 % when
+        more than 25 % did (HGS's target of about 20 % feasible educations)."""
+        start = self.snapshot() if self.overloaded().size == 0 else None
+        self.set_penalty(self.penalty)
+        self._descend()
+        feasible = self.overloaded().size == 0
+        self.feasible.append(feasible)
+        if len(self.feasible) >= 100:
+            share = float(np.mean(self.feasible))
+            if share < 0.15:
+                self.penalty = min(self.penalty * 1.2, self.penalty_range[1])
+            elif share > 0.25:
+                self.penalty = max(self.penalty * 0.85, self.penalty_range[0])
+            self.feasible.clear()
+        for factor in (10.0, 100.0):
+            if feasible or self.expired():
+                break
+            self.set_penalty(self.penalty * factor)
+            self._descend()
+            feasible = self.overloaded().size == 0
+        if not feasible:
+            tour = self.snapshot().tour
+            pieces, _ = self.trip_split(tour)
+            self.S[mk.PENALTY][0] = np.inf
+            self.K.load_routes(pieces, tour, self.S)
+            if not self.expired():
+                self._descend()
+        if start is not None and self.value()[0] > start.value + self.eps:
+            self.S[mk.PENALTY][0] = np.inf
+            self.load(start.routes)
+            if not self.expired():
+                self._descend()
+
+    def load(self, routes: list[np.ndarray]) -> None:
+        """Set the kernel state to these routes (route r of kernel route r; the others empty)."""
+        S = self.S
+        for r in range(self.M):
+            lines = routes[r] if r < len(routes) else np.zeros(0, np.int64)
+            S[mk.SEQ][r, 1:lines.size + 1] = lines
+            S[mk.RLEN][r] = lines.size
+            self.K.update_route(r, S)
+
+    def _descend(self) -> None:
         """Local search from the current state to a local optimum (or until the deadline)."""
         K, S = self.K, self.S
         order = self.rng.permutation(np.arange(1, self.L + 1)).astype(np.int64)
@@ -462,12 +633,9 @@ class _Engine:
         return self._improve()
 
     def educate_routes(self, routes: list[np.ndarray]) -> _Individual:
-        S = self.S
-        for r in range(self.M):
-            lines = routes[r] if r < len(routes) else np.zeros(0, np.int64)
-            S[mk.SEQ][r, 1:lines.size + 1] = lines
-            S[mk.RLEN][r] = lines.size
-            self.K.update_route(r, S)
+        if self.trips:  # the machine's route as a giant tour: the split's trips are at least as good as its stops
+            return self.educate_tour(np.concatenate([np.zeros(0, np.int64)] + list(routes)).astype(np.int64))
+        self.load(routes)
         return self._improve()
 
     def _improve(self) -> _Individual:
@@ -505,6 +673,8 @@ class _Engine:
         return _Individual(tour.astype(np.int64), routes, value, total, succ, pred, order)
 
     def solution(self, ind: _Individual) -> Solution:
+        if self.trips:  # the trips one after another, the stops placed again (no worse than the trips' cuts)
+            return refill_plan(self.inst, Solution((tuple((int(p), 0) for p in ind.tour),)), self.objective)
         if self.capacitated:  # each route's optimal refill stops and entrances (the programme the search priced)
             return refill_plan(self.inst, Solution(tuple(tuple((int(p), 0) for p in r) for r in ind.routes)),
                                self.objective)
@@ -807,4 +977,4 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
 
 
 __all__ = ["solve_memetic", "MemeticParams", "MemeticStats", "order_crossover", "compile_kernels",
-           "kernels_ready"]
+           "kernels_ready", "trip_mode"]

@@ -158,7 +158,8 @@ LINE_FIELD = 18  #: (L+1,) int: field of each line ``lf`` (the instance's ``line
 OFF = 19         #: (M,) fixed cost of each machine (its ready time for the makespan, else 0)
 EM = 20          #: (M,) idle metres of each machine's empty route
 NODE = 21        #: (M, 4) int: ``node[k, START | END | TYPE | PROFILE]``
-CAPON = 22       #: (1,) int: 1 on a capacitated instance (route costs with their optimal refill stops)
+CAPON = 22       #: (1,) int: ``CAP_STOPS`` on a capacitated instance (route costs with their optimal refill
+                 #: stops), ``CAP_TRIPS`` in trip mode (each route one trip, its load at most Q), else 0
 QCAP = 23        #: (M,) capacity Q_k (inf: unlimited)
 USED = 24        #: (M,) capacity already used at the start u_k
 GAMMA = 25       #: (M,) cost of one refill stop (tau_k for the makespan, else 0)
@@ -169,7 +170,12 @@ SIGMA = 29       #: (M,) route r's refill surcharge (cost with stops - without) 
 LCUM = 30        #: (M, L+2): demand of seq[r, 1..i] (capacitated; load as a segment attribute)
 RDP = 31         #: (M, L+2, 6): route r's refill programme table ``W`` (:func:`refill_scan`, capacitated)
 LBOK = 32        #: (M,) int: 1 when machine k's cost without stops is a lower bound of its cost with stops
-STATE_SLOTS = 33
+PENALTY = 33     #: (1,) trip mode: cost per unit of load above a trip's capacity (inf: such a move is rejected)
+STATE_SLOTS = 34
+#: ``S[CAPON][0]``: a capacitated state (every route priced with its optimal refill stops), and trip mode
+#: (every route one trip between two visits of the one refill site; a route's load above its capacity Q costs
+#: ``S[PENALTY][0]`` per unit, HGS's penalised excess load, O(pieces) per move from the prefix loads).
+CAP_STOPS, CAP_TRIPS = 1, 2
 
 # Slots of the move workspace ``WS``: the staged move (:func:`stage`, :func:`apply_move`) and the
 # granular bookkeeping.
@@ -701,6 +707,12 @@ def update_route(r, S):  # pragma: no cover - compiled
             lcum[r, i] = lcum[r, i - 1] + demand[seq[r, i]]
         need = min_stops(route_load(seq, r, n, S[DEMAND]), S[QCAP][r], S[USED][r])
         S[SIGMA][r] = (rc[r, COST] - plain) / need if need > 0 and rc[r, COST] < INF else 0.0
+    elif S[CAPON][0] == CAP_TRIPS:  # one trip: its prefix loads, its cost plus the penalty of its excess load
+        lcum, demand = S[LCUM], S[DEMAND]
+        lcum[r, 0] = 0.0
+        for i in range(1, n + 1):
+            lcum[r, i] = lcum[r, i - 1] + demand[seq[r, i]]
+        rc[r, COST] += excess_cost(S, r, lcum[r, n])
     # optimal directions (back from the end) and the legs driven with them, forwards and backwards
     x = seq[r, n]
     z = 2 * seq[r, n + 1]
@@ -1076,6 +1088,16 @@ def surcharge(S, k, load):  # pragma: no cover - compiled
 
 
 @_inline
+def excess_cost(S, k, load):  # pragma: no cover - compiled
+    """Trip mode: the penalty ``S[PENALTY][0]`` per unit of ``load`` above machine k's capacity (0 within it,
+    inf above it with an infinite penalty)."""
+    over = load - S[QCAP][k] * (1 + 1e-9)
+    if over <= 0.0:
+        return 0.0
+    return S[PENALTY][0] * (load - S[QCAP][k])
+
+
+@_inline
 def pieces_load(P, t, cnt, lcum):  # pragma: no cover - compiled
     """Demand of the new route described by ``P[t, :cnt]``: O(1) per piece from the routes' prefix loads."""
     load = 0.0
@@ -1111,7 +1133,18 @@ def stage(S, WS, nr, flip, pred1, pred2, bound, old, cur, oth, is_max, eps):  # 
     triangle inequality through the sites the first test is a lower bound
     (a move it rejects cannot improve); with the default 1 it is a prediction.
     """
-    if S[CAPON][0] == 1:
+    if S[CAPON][0] == CAP_TRIPS:  # trip mode: the scores plus the penalties of the new routes' excess loads
+        P, cnt, rt, lcum = WS[PIECES], WS[N_PIECES], WS[ROUTES], S[LCUM]
+        q0 = pieces_load(P, 0, cnt[0], lcum)
+        if nr == 2:
+            q1 = pieces_load(P, 1, cnt[1], lcum)
+            if flip:
+                q0, q1 = q1, q0
+            pred2 = pred2 + excess_cost(S, rt[1], q1)
+        pred1 = pred1 + excess_cost(S, rt[0], q0)
+        if pred1 == INF or pred2 == INF or not accept(pred1, pred2, old, cur, oth, is_max, eps):
+            return False
+    elif S[CAPON][0] == CAP_STOPS:
         P, cnt, rt, buf, seq, lcum = WS[PIECES], WS[N_PIECES], WS[ROUTES], S[BUF], S[SEQ], S[LCUM]
         # the scores without stops plus the predicted surcharges (the new routes' loads from the prefix
         # loads, O(pieces)): a move not accepted so is neither built nor priced
@@ -1584,6 +1617,7 @@ def moves_empty(u, S, WS, eps, is_max):  # pragma: no cover - compiled
     seq, rlen, rof, pof, wcum, rc = S[SEQ], S[RLEN], S[ROF], S[POF], S[WCUM], S[RC]
     counter = S[COUNTER]
     M = rlen.size
+    first = S[CAPON][0] == CAP_TRIPS  # trip mode: the idle routes are interchangeable, the first one is tried
     for r2 in range(M):
         if rlen[r2] != 0:
             continue
@@ -1631,6 +1665,8 @@ def moves_empty(u, S, WS, eps, is_max):  # pragma: no cover - compiled
                 cnt[1] = 1
                 if stage(S, WS, 2, fl == 1, p1, p2, 0, rc[r1, COST] + rc[r2, COST], cur, oth, is_max, eps):
                     return True
+        if first:
+            break
     return False
 
 
@@ -1776,7 +1812,7 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
               line_field: np.ndarray | None = None, off: np.ndarray | None = None, em: np.ndarray | None = None,
               node: np.ndarray | None = None, capacity: np.ndarray | None = None,
               start_load: np.ndarray | None = None, gamma: np.ndarray | None = None,
-              demand: np.ndarray | None = None, sites: np.ndarray | None = None):
+              demand: np.ndarray | None = None, sites: np.ndarray | None = None, trips: bool = False):
     """Fresh (empty) state tuple S and workspace tuple WS for L lines and M machines (slots: ``SEQ`` ..
     ``DPW`` and ``PIECES`` .. ``MOVE``).
 
@@ -1787,7 +1823,9 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
     equal weights one type, profile 0): the paper's case by default. With ``capacity`` (Q_k, inf for
     unlimited) the state is capacitated: line ``demand``, ``start_load`` (default
     0), ``gamma[k]`` the cost of a stop (default 0) and the refill ``sites``
-    (default the depot); every route is then priced with its optimal refill stops.
+    (default the depot); every route is then priced with its optimal refill stops. With ``trips`` as well
+    (trip mode, ``CAP_TRIPS``) every route is one trip instead: priced without stops plus ``S[PENALTY][0]``
+    per unit of load above its capacity (default inf: a move that overloads a route is rejected).
     """
     off = np.zeros(M) if off is None else np.ascontiguousarray(off, dtype=np.float64)
     em = np.zeros(M) if em is None else np.ascontiguousarray(em, dtype=np.float64)
@@ -1823,7 +1861,7 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
     S[BST], S[BEN] = np.zeros((M, L + 2), np.int64), np.zeros((M, L + 2), np.int64)
     S[LINE_FIELD] = np.array(np.arange(-1, L) if line_field is None else line_field, dtype=np.int64)
     S[OFF], S[EM], S[NODE] = off, em, node
-    S[CAPON] = np.array([0 if capacity is None else 1], np.int64)
+    S[CAPON] = np.array([0 if capacity is None else CAP_TRIPS if trips else CAP_STOPS], np.int64)
     S[QCAP] = np.full(M, INF) if capacity is None else np.ascontiguousarray(capacity, dtype=np.float64)
     S[USED] = np.zeros(M) if start_load is None else np.ascontiguousarray(start_load, dtype=np.float64)
     S[GAMMA] = np.zeros(M) if gamma is None else np.ascontiguousarray(gamma, dtype=np.float64)
@@ -1834,7 +1872,8 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
     S[LCUM] = np.zeros((M, L + 2))
     S[RDP] = np.zeros((M, L + 2, 6))
     S[LBOK] = np.zeros(M, np.int64)
-    if capacity is not None:
+    S[PENALTY] = np.full(1, INF)
+    if capacity is not None and not trips:
         S[LBOK][:] = site_bound_ok(D, S[SITES], node[:, PROFILE], S[ALPHA], S[GAMMA])
     WS: list = [None] * WORKSPACE_SLOTS
     WS[PIECES] = np.zeros((2, MAX_PIECES, 4), np.int64)
