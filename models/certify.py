@@ -35,8 +35,9 @@ Time (one :class:`~instances.stopping.Deadline` for the whole call): with
 (it only searches for plans) and the MIP gets the rest, warm-started from the
 better plan, so its bound certifies the best plan of both. A solver left
 with less than :data:`MIN_SOLVER_SECONDS` is skipped (logged) rather than
-overrunning the limit. The solvers stop :data:`FINISH_RESERVE_S` before the limit, which leaves time
-for the certificate, the plan's re-evaluation and the caller's writing.
+overrunning the limit. The solvers stop :data:`FINISH_RESERVE_S` (plus
+:data:`FINISH_RESERVE_PER_LINE_S` a line) before the limit, which leaves time for the certificate, the
+plan's re-evaluation and the caller's writing.
 
 The returned :class:`~instances.result.Result` is the *best plan found*:
 ``value``, ``bound``, ``gap`` and ``status`` are the best plan's (``optimal``
@@ -74,8 +75,11 @@ FLOW_SHARE = 0.5
 #: on a 510-line farm at 60 s the MIP's bound was 21729 m after 33 s, the flow bound's 22089 m after 28 s
 FLOW_ONLY_LINES = 300
 MIN_SOLVER_SECONDS = 0.05
-#: seconds of a time limit kept for what follows the solvers (the certificate, re-scoring the plan, writing it)
+#: seconds of a time limit kept for what follows the solvers (the certificate, re-scoring the plan, writing it),
+#: plus FINISH_RESERVE_PER_LINE_S a line: at load 8 the CLI ended 0.16, 0.24 and 0.37 s after certify returned
+#: on 510, 1012 and 1881 lines
 FINISH_RESERVE_S = 0.1
+FINISH_RESERVE_PER_LINE_S = 1.5e-4
 #: routing's own limit when the whole call has none (guided local search never stops)
 ROUTING_DEFAULT_SECONDS = 60.0
 
@@ -168,7 +172,8 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     # caller's writing come after them, inside the limit (a 510-line makespan certify ended 0.35 s late)
     deadline = whole
     if whole.time_limit is not None:
-        deadline = whole.sub(1.0, seconds=max(0.0, whole.remaining() - FINISH_RESERVE_S))
+        reserve = FINISH_RESERVE_S + FINISH_RESERVE_PER_LINE_S * instance.n_lines
+        deadline = whole.sub(1.0, seconds=max(0.0, whole.remaining() - reserve))
     mip_params = MipParams() if mip_params is None else mip_params
     best = start
     deadline.report(value=start.value)
@@ -325,4 +330,5 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
 
 
 __all__ = ["certify_plan", "CertifyStats", "EXACT", "ROUTING_SHARE", "MAKESPAN_SHARE", "TRIP_SHARE",
-           "FLOW_SHARE", "FLOW_ONLY_LINES", "MIN_SOLVER_SECONDS", "FINISH_RESERVE_S"]
+           "FLOW_SHARE", "FLOW_ONLY_LINES", "MIN_SOLVER_SECONDS", "FINISH_RESERVE_S",
+           "FINISH_RESERVE_PER_LINE_S"]
