@@ -12,6 +12,7 @@ working machine, the bound, its source and the certified gap; then medians per o
     .venv/bin/python -m reports.studies.capacity_gaps                   # 6 farms, 30 s each
     .venv/bin/python -m reports.studies.capacity_gaps --time-limit 60   # the issue's budget
     .venv/bin/python -m reports.studies.capacity_gaps --time-limit 60 --objectives time --out /tmp/t
+    .venv/bin/python -m reports.studies.capacity_gaps --makespan-bound-cpu 48   # the makespan bound alone
 
 It writes ``reports/capacity_gaps.{csv,md}`` (``--out`` for another stem). The machine is
 shared: the load average is recorded.
@@ -80,6 +81,37 @@ def run(n_farms: int, time_limit: float, capacity: float, objectives: tuple[str,
     return rows
 
 
+def bound_only(n_farms: int, cpu_s: float, capacity: float) -> list[str]:
+    """The makespan bound alone (:func:`models.makespan.bounds.makespan_bound` from the constructive start, the
+    capacitated instance as it is) with ``cpu_s`` CPU seconds of this process per farm, as markdown table rows.
+
+    On a shared machine a wall-clock budget measures the load: here ``time.perf_counter`` is
+    ``time.process_time`` for the duration of the call (every deadline, and the pricing's work rates, then
+    count this process's CPU seconds).
+    """
+    import time
+
+    from instances.stopping import Deadline
+    from models.bounds import lower_bound
+    from models.makespan.bounds import makespan_bound
+
+    wall = time.perf_counter
+    rows = []
+    try:
+        time.perf_counter = time.process_time
+        for name, inst in farms(n_farms, capacity):
+            c0 = time.process_time()
+            res = makespan_bound(inst, Deadline(cpu_s, start=time.perf_counter()))
+            feasible_at = res.stats.lp_feasible_at or float("nan")
+            rows.append(f"| {name} | {inst.n_lines} | {lower_bound(inst, 'time'):.1f} | {res.bound:.1f} | "
+                        f"{res.stats.bound_method} | {feasible_at:.1f} | {res.value:.1f} | "
+                        f"{time.process_time() - c0:.1f} |")
+            print(rows[-1], flush=True)
+    finally:
+        time.perf_counter = wall
+    return rows
+
+
 def report(rows: list[Row], time_limit: float, capacity: float, load: str) -> str:
     lines = ["# Certified gaps on capacitated paper-size farms (a spraying fleet)", "",
              f"`python -m reports.studies.capacity_gaps --time-limit {time_limit:g} --capacity {capacity:g}`: "
@@ -110,8 +142,15 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--capacity", type=float, default=500.0)
     ap.add_argument("--objectives", default=",".join(OBJECTIVES),
                     help="comma-separated objectives to certify (default: all three)")
+    ap.add_argument("--makespan-bound-cpu", type=float, default=None, metavar="SECONDS",
+                    help="only the makespan bound, SECONDS of CPU per farm (prints a markdown table)")
     ap.add_argument("--out", default=str(ROOT / "reports" / "capacity_gaps"))
     args = ap.parse_args(argv)
+    if args.makespan_bound_cpu is not None:
+        print("| farm | lines | combinatorial | bound | source | LP feasible at | start plan | CPU s |")
+        print("|---|---|---|---|---|---|---|---|")
+        bound_only(args.farms, args.makespan_bound_cpu, args.capacity)
+        return
     objectives = tuple(o.strip() for o in args.objectives.split(",") if o.strip())
     bad = [o for o in objectives if o not in OBJECTIVES]
     if bad or not objectives:
