@@ -53,6 +53,19 @@ that makes more than :data:`MAX_UNITS_CAP` units a load),
 :math:`u_i = \lfloor q_i / \delta \rfloor` and :math:`U_c = \lfloor Q_c / \delta \rfloor`
 rounded so that every real trip still fits (a relaxation). A line whose demand is 0
 makes the programme unbounded (a walk could repeat it), so then no bound is given.
+
+**Real loads** (:attr:`TripBoundParams.real_load`, on by default). The units round every demand
+down, so a trip up to one unit per line over :math:`Q_c` passes them; on the sprayer farms a whole
+field of 502 L passed a 500 L tank and carried the LP. Once the pricing on the units converges (with
+its ng-sets and cuts), the master's trips above the real capacity are fixed at 0 and the pricing
+goes on with the real loads (:func:`~models.trips.pricing.price_ng` with the class's ``demand`` and
+``limit``) until it converges again: the LP over the real trips. Classes whose units are their
+demands (integers up to :data:`MAX_UNITS`, as in CARPLIB) skip this phase.
+
+**ng-routes in the master.** A column that is no ng-route of its class's current ng-sets (a
+q-route of an overflowed labelling, or any column once the dynamic ng-sets grew) is fixed at 0:
+no plan needs it, and left in the master it kept the LP below the ng-route LP (gdb1 without cuts:
+288 -> 289).
 """
 
 from __future__ import annotations
@@ -66,7 +79,16 @@ from instances.instance import Instance
 from instances.objectives import parse_objective
 from instances.stopping import Deadline
 from models.highs import configured_highs
-from models.trips.pricing import PricedTrip, TripClass, grow_ng_sets, ng_sets, price, price_ng, trip_cost
+from models.trips.pricing import (
+    PricedTrip,
+    TripClass,
+    grow_ng_sets,
+    is_ng_route,
+    ng_sets,
+    price,
+    price_ng,
+    trip_cost,
+)
 
 #: Load units of a class's capacity (the programme's work grows with them) ...
 MAX_UNITS = 200
@@ -88,6 +110,11 @@ class TripBoundParams:
     cut_rounds: int = 30
     #: most cuts added per separation round
     cuts_per_round: int = 20
+    #: once the rounded units converge, price with the real demands and capacity (the units round every
+    #: demand down: a trip up to a line's unit over the capacity passes them)
+    real_load: bool = True
+    #: labels of the pricing's first, heuristic pass (0: none; :func:`~models.trips.pricing.price_ng`)
+    heuristic_labels: int = 0
 
 
 @dataclass(frozen=True)
@@ -111,6 +138,10 @@ class TripBound:
     cuts: int = 0
     #: the cuts themselves (valid for every plan: they may seed another master)
     cut_list: list[CapacityCut] = field(default_factory=list)
+    #: the ng-sets per class at the end (grown by the dynamic ng-routes; they may seed another master)
+    ng_sets: list[np.ndarray] = field(default_factory=list)
+    #: whether the pricing ran with the real loads at the end (:attr:`TripBoundParams.real_load`)
+    real_load: bool = False
 
 
 def _units(instance: Instance, k_ids: list[int]) -> tuple[np.ndarray, int] | None:
@@ -156,13 +187,18 @@ def trip_classes(instance: Instance, objective: str) -> list[TripClass] | None:
         if got is None:
             return None
         units, U = got
+        Q = float(instance.capacity[ks[0]])
+        q = instance.demand[1:].astype(float)
+        # the units are the demands themselves (integral, see _units): no real loads needed
+        exact = bool(np.all(q == np.round(q))) and Q == round(Q) and math.isfinite(Q) and Q <= MAX_UNITS
         origins = [s, *sites]
         ends = [z, *sites]
         start = alpha * D[np.ix_(origins, enter)].min(axis=0)
         back = alpha * D[np.ix_(leave, ends)].min(axis=1)
         C = alpha * D[np.ix_(leave, enter)]
         work = wf * instance.line_length[1:]
-        out.append(TripClass(tuple(ks), units, U, C, start, back, work, alpha))
+        out.append(TripClass(tuple(ks), units, U, C, start, back, work, alpha, None if exact else q,
+                             Q if math.isfinite(Q) else float(instance.demand.sum())))
     return out
 
 
@@ -405,17 +441,53 @@ def _flow_costs(rows: list[FlowRow], nu: np.ndarray, L: int) -> tuple[np.ndarray
     return cs, cl, cb
 
 
+def _no_trip(cls: TripClass, nbr: np.ndarray | None, steps: tuple[tuple[int, int], ...], real: bool) -> bool:
+    """Whether no plan has the trip ``steps``: it is no ng-route of the sets ``nbr``, or (``real``) it carries
+    more than the class's real capacity."""
+    if nbr is not None and not is_ng_route(nbr, steps):
+        return True
+    if real and cls.demand is not None:
+        return float(sum(cls.demand[p - 1] for p, _ in steps)) > cls.limit * (1 + 1e-9)
+    return False
+
+
+def _drop_non_ng(h: object, B: int, cols: list[tuple[int, tuple[tuple[int, int], ...], float]],
+                 x: list[float] | None, nbrs: list[np.ndarray], dropped: set[int], classes: list[TripClass],
+                 real: bool) -> bool:
+    """Fix at 0 the master's columns that no plan has (:func:`_no_trip`; no ng-route of the sets ``nbrs``,
+    or above the real capacity when ``real``).
+
+    With ``x`` only when one of them is used there; returns whether a used one was fixed (the LP changes).
+    ``dropped`` holds the columns fixed so far (and gets the new ones).
+    """
+    bad = [j for j, (c, steps, _) in enumerate(cols)
+           if j not in dropped and _no_trip(classes[c], nbrs[c] if nbrs else None, steps, real)]
+    if x is not None and not any(x[j] > 1e-9 for j in bad):
+        return False
+    for j in bad:
+        h.changeColBounds(B + j, 0.0, 0.0)  # type: ignore[attr-defined]
+        dropped.add(j)
+    return any(x[j] > 1e-9 for j in bad) if x is not None else bool(bad)
+
+
 def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = None,
                params: TripBoundParams = TripBoundParams(),
                start_trips: list[tuple[int, tuple[tuple[int, int], ...]]] | None = None,
                start_cuts: list[CapacityCut] | None = None,
-               branch: list[FlowRow] | None = None) -> TripBound:
+               branch: list[FlowRow] | None = None, start_ng: list[np.ndarray] | None = None,
+               start_real: bool = False) -> TripBound:
     """The trip LP bound of a capacitated instance for ``distance`` or ``fuel`` (module docstring).
 
     ``start_trips`` (class index, steps) seed the master (e.g. a heuristic plan's trips);
     single-line trips always do. ``start_cuts`` enter the master from the start (valid for every
     plan), ``branch`` restricts it to the plans meeting those rows (a node of
-    :func:`trip_branch_and_bound`). Stops at ``deadline`` with the Lagrangian bound.
+    :func:`trip_branch_and_bound`), ``start_ng`` gives the ng-sets per class (another master's
+    :attr:`TripBound.ng_sets`). The master holds ng-routes only: a trip that is none (a seed, or a
+    column after its class's sets grew) is fixed at 0, as no plan needs it. With
+    :attr:`TripBoundParams.real_load` the pricing first runs on the rounded units and, once they
+    converge, on the real loads (``start_real``: from the start), the master's trips above the real
+    capacity then fixed at 0 too.
+    Stops at ``deadline`` with the Lagrangian bound.
     """
     import highspy
 
@@ -428,6 +500,8 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
     if classes is None:
         return TripBound(None, None, False, 0, 0)
     nbrs = [ng_sets(cls.C, L, params.ng) for cls in classes] if params.ng > 0 else []
+    if start_ng is not None and len(start_ng) == len(nbrs):
+        nbrs = list(start_ng)
     h, _ = configured_highs(False, 1, 0, None, None)
     inf = highspy.kHighsInf
     e = np.array([], np.int32)
@@ -457,9 +531,9 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
         cuts.append(cut)
         known_cuts.add(cut.inside.tobytes())
 
-    def add(c: int, steps: tuple[tuple[int, int], ...], cost: float) -> None:
+    def add(c: int, steps: tuple[tuple[int, int], ...], cost: float) -> bool:
         if (c, steps) in keys:
-            return
+            return False
         keys.add((c, steps))
         counts: dict[int, float] = {}
         for p, _ in steps:
@@ -476,15 +550,18 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
         h.addCol(cost, 0.0, inf, len(counts), np.array(list(counts), np.int32),
                  np.array([float(v) for v in counts.values()]))
         cols.append((c, steps, cost))
+        return True
 
     for c, cls in enumerate(classes):
         for i in range(L):
-            if cls.units[i] <= cls.capacity:
+            if cls.units[i] <= cls.capacity and (cls.demand is None or cls.demand[i] <= cls.limit * (1 + 1e-9)):
                 for ent in (0, 1):
                     add(c, ((i + 1, ent),), trip_cost(cls, ((i + 1, ent),)))
     for c, steps in start_trips or []:
         if sum(int(classes[c].units[p - 1]) for p, _ in steps) <= classes[c].capacity:
             add(c, steps, trip_cost(classes[c], steps))
+    dropped: set[int] = set()
+    real = bool(params.real_load and start_real)
     best_bound: float | None = None
     z = None
     cut_rounds = 0
@@ -509,9 +586,10 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
             if deadline.expired():
                 stopped = True
                 break
-            priced = _with_duals(cls, sigma, *legs)
+            priced = _with_duals(cls if real else replace(cls, demand=None), sigma, *legs)
             if params.ng > 0:
-                rc, trips = price_ng(priced, pi, params.columns_per_round, params.ng, nbr=nbrs[c])
+                rc, trips = price_ng(priced, pi, params.columns_per_round, params.ng, nbr=nbrs[c],
+                                     heuristic_labels=params.heuristic_labels if real else 0)
             else:
                 rc, trips = price(priced, pi, params.columns_per_round)
             rc_min = min(rc_min, rc)
@@ -524,12 +602,19 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
         lagrange += min(K * (rc_min + sigma), L * (rc_min + sigma))
         best_bound = lagrange if best_bound is None else max(best_bound, lagrange)
         if new:
-            for c, t in new:
-                add(c, t.steps, trip_cost(classes[c], t.steps))
+            added = [add(c, t.steps, trip_cost(classes[c], t.steps)) for c, t in new]
+            if any(added):
+                continue
+            break  # only known q-routes (the labelling overflowed) price out: the Lagrangian bound stands
+        x = [float(v) for v in h.getSolution().col_value][B:]
+        if params.real_load and not real and any(cls.demand is not None for cls in classes) and not deadline.expired():
+            real = True  # the rounded units converged: on with the real loads
+            _drop_non_ng(h, B, cols, None, nbrs, dropped, classes, real)
             continue
+        if (nbrs or real) and _drop_non_ng(h, B, cols, x, nbrs, dropped, classes, real):
+            continue  # the LP used trips no plan has (q-routes of an overflowed labelling): without them
         # no trip prices out: the LP over these cuts is solved
         converged = True
-        x = [float(v) for v in h.getSolution().col_value][B:]
         if params.ng > 0 and params.dynamic_ng and not deadline.expired():
             # a used trip that visits a line twice: remember that line along the cycle, and price again
             grown = False
@@ -549,6 +634,7 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
                     nbrs[c] = got
                     grown = True
             if grown:
+                _drop_non_ng(h, B, cols, None, nbrs, dropped, classes, real)  # the trips no plan has leave
                 converged = False
                 continue
         if cut_rounds >= params.cut_rounds or deadline.expired():
@@ -565,7 +651,7 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
             h.addRow(cut.rhs, inf, len(idx), np.array(idx, np.int32), np.array(vals))
             cuts.append(cut)
     x = [float(v) for v in h.getSolution().col_value][B:]  # the artificial columns come first
-    return TripBound(best_bound, z, converged, rounds, len(cols), cols, x, len(cuts), cuts)
+    return TripBound(best_bound, z, converged, rounds, len(cols), cols, x, len(cuts), cuts, nbrs, real)
 
 
 @dataclass(frozen=True)
@@ -657,7 +743,7 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
                 continue
             got = trip_bound(instance, objective, deadline, replace(params, cut_rounds=min(params.cut_rounds, 5)),
                              start_trips=[(cc, steps) for cc, steps, _ in lp.trips], start_cuts=cuts,
-                             branch=[*rows, row])
+                             branch=[*rows, row], start_ng=lp.ng_sets or None, start_real=lp.real_load)
             nodes += 1
             nb = b if got.bound is None or not got.converged else max(b, got.bound)
             if not got.converged:

@@ -42,6 +42,14 @@ tighter one than over q-routes. Labels are expanded level by level in load (ever
 adds at least one unit); at the same step and load a label is dropped when another has
 no higher cost and a memory that is a subset of its own. Compiled (numba); when the
 labels exceed ``max_labels`` the call gives up and the q-route programme answers.
+
+**Real loads.** With the class's real demands (:attr:`TripClass.demand`, :attr:`TripClass.limit`)
+a label also carries its real load, an extension above the real capacity is dropped and a label
+dominates another only with no more real load. Its level is then its real load over a unit
+:math:`\delta` no larger than the least demand (so every step goes up a level), and a new label
+is also compared with the labels of its step up to :data:`WINDOW` levels below, which carry less.
+This prices exactly the ng-routes within the real capacity (a relaxation of the elementary trips
+again), whatever the units' rounding.
 """
 
 from __future__ import annotations
@@ -53,6 +61,10 @@ import numpy as np
 from instances.compiled import jit
 
 INF = np.inf
+#: levels below a new label that the real-load labelling searches for a label dominating it
+WINDOW = 3
+#: most real-load levels of the labelling (beyond, the units' levels with the real load checked beside them)
+MAX_REAL_LEVELS = 2000
 
 
 @dataclass(frozen=True)
@@ -73,6 +85,10 @@ class TripClass:
     back: np.ndarray
     work: np.ndarray
     alpha: float
+    #: the lines' real demands (0-based over lines) and the class's real capacity: the ng-route labelling
+    #: keeps a label's real load beside its units and drops a trip above ``limit`` (None: the units only)
+    demand: np.ndarray | None = None
+    limit: float = np.inf
 
 
 @dataclass(frozen=True)
@@ -196,6 +212,22 @@ def grow_ng_sets(nbr: np.ndarray, cycles: list[list[int]], max_size: int = 62) -
     return out
 
 
+def is_ng_route(nbr: np.ndarray, steps: tuple[tuple[int, int], ...]) -> bool:
+    r"""Whether the trip ``steps`` is an ng-route for the ng-sets ``nbr`` (row i: :math:`N_i`, padded with -1).
+
+    With memory :math:`\Pi = \{p_1\}` and :math:`\Pi' = (\Pi \cap N_j) \cup \{j\}` at each next line j, it is
+    one when no line is met while remembered. Every elementary trip is an ng-route for any sets.
+    """
+    mem = {steps[0][0] - 1} if steps else set()
+    for p, _ in steps[1:]:
+        j = p - 1
+        if j in mem:
+            return False
+        near = {int(v) for v in nbr[j] if v >= 0}
+        mem = (mem & near) | {j}
+    return True
+
+
 def ng_sets(C: np.ndarray, L: int, ng: int) -> np.ndarray:
     """(L, ng') the ng nearest lines of each line (itself first), by the cheapest leg between their ends."""
     ng = max(1, min(ng, L))
@@ -206,30 +238,42 @@ def ng_sets(C: np.ndarray, L: int, ng: int) -> np.ndarray:
 
 
 @jit
-def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol):  # pragma: no cover - compiled
+def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol, qr, Qr, delta):  # pragma: no cover
     """Forward ng-route labelling over load levels; returns (labels' step, load, cost, parent, count, best rc).
 
     ``nbr[i]`` lists N_i (i first), ``pos[i, n]`` is n's place in N_i (-1 when not in it); a
-    memory is a bitmask over N_(its step's line). count = -1 when the labels overflowed.
+    memory is a bitmask over N_(its step's line). count = -n - 1 when the labels overflowed after n labels.
+    ``qr[t]`` is step t's real demand and ``Qr`` the real capacity: a label also carries its real
+    load, an extension above ``Qr`` is dropped, and a label dominates another only with no more
+    real load (the units alone round every demand down: a relaxation of the capacity).
+    With ``delta`` > 0 (at most the least demand) a label's level is its real load over delta (at
+    least one above its parent's), and a new label is also checked against the labels of its step
+    up to :data:`WINDOW` levels below (they carry less): dominance as with one level, fewer labels.
     """
     S = start.size
     ng = nbr.shape[1]
-    cap = max_labels
+    cap = max(max_labels, S)  # room for the first labels, one per step
     l_step = np.empty(cap, np.int64)
     l_load = np.empty(cap, np.int64)
     l_cost = np.empty(cap, np.float64)
     l_mem = np.empty(cap, np.int64)
     l_par = np.empty(cap, np.int64)
     l_dead = np.zeros(cap, np.bool_)
-    head = np.full((U + 1) * S, -1, np.int64)  # labels of (u, t), linked by nxt
+    l_real = np.empty(cap, np.float64)
+    qtol = 1e-9 * max(1.0, Qr)
+    top = U + 1 if delta > 0 else U  # the real levels: one more for a load within the tolerance above Qr
+    head = np.full((top + 1) * S, -1, np.int64)  # labels of (u, t), linked by nxt
     nxt = np.empty(cap, np.int64)
     n = 0
     best = np.inf
     for t in range(S):
         u = w[t]
-        if u > U:
+        if delta > 0:
+            u = min(max(1, int(qr[t] / delta)), top)
+        if u > top or qr[t] > Qr + qtol:
             continue
         c = start[t] + gain[t]
+        l_real[n] = qr[t]
         l_step[n] = t
         l_load[n] = u
         l_cost[n] = c
@@ -239,7 +283,7 @@ def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol
         nxt[n] = head[key]
         head[key] = n
         n += 1
-    for u in range(1, U + 1):
+    for u in range(1, top + 1):
         for t in range(S):
             a = head[u * S + t]
             while a != -1:
@@ -252,8 +296,14 @@ def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol
                     mem = l_mem[a]
                     for t2 in range(S):
                         j = line_of[t2]
-                        u2 = u + w[t2]
-                        if u2 > U or j == i:
+                        r2 = l_real[a] + qr[t2]
+                        if r2 > Qr + qtol:
+                            continue  # above the real capacity
+                        if delta > 0:
+                            u2 = min(max(u + 1, int(r2 / delta)), top)
+                        else:
+                            u2 = u + w[t2]
+                        if u2 > top or j == i:
                             continue
                         pj = pos[i, j]
                         if pj >= 0 and (mem >> pj) & 1:
@@ -269,22 +319,36 @@ def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol
                             if n_line == i or (pi_ >= 0 and (mem >> pi_) & 1):
                                 m2 |= 1 << q
                         key = u2 * S + t2
-                        b = head[key]
                         dominated = False
+                        if delta > 0:
+                            for lv in range(max(1, u2 - WINDOW), u2):  # lower levels: less load
+                                b = head[lv * S + t2]
+                                while b != -1:
+                                    if (not l_dead[b] and l_cost[b] <= c2 + tol and (l_mem[b] & m2) == l_mem[b]
+                                            and l_real[b] <= r2):
+                                        dominated = True
+                                        break
+                                    b = nxt[b]
+                                if dominated:
+                                    break
+                            if dominated:
+                                continue
+                        b = head[key]
                         while b != -1:
                             if not l_dead[b]:
-                                if l_cost[b] <= c2 + tol and (l_mem[b] & m2) == l_mem[b]:
+                                if l_cost[b] <= c2 + tol and (l_mem[b] & m2) == l_mem[b] and l_real[b] <= r2:
                                     dominated = True
                                     break
-                                if c2 <= l_cost[b] + tol and (m2 & l_mem[b]) == m2:
+                                if c2 <= l_cost[b] + tol and (m2 & l_mem[b]) == m2 and r2 <= l_real[b]:
                                     l_dead[b] = True
                             b = nxt[b]
                         if dominated:
                             continue
                         if n >= cap:
-                            return l_step, l_load, l_cost, l_par, -1, best
+                            return l_step, l_load, l_cost, l_par, -n - 1, best
                         l_step[n] = t2
                         l_load[n] = u2
+                        l_real[n] = r2
                         l_cost[n] = c2
                         l_mem[n] = m2
                         l_par[n] = a
@@ -296,8 +360,13 @@ def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol
 
 
 def price_ng(cls: TripClass, pi: np.ndarray, n_best: int = 20, ng: int = 8, max_labels: int = 2_000_000,
-             tol: float = 1e-9, nbr: np.ndarray | None = None) -> tuple[float, list[PricedTrip]]:
+             tol: float = 1e-9, nbr: np.ndarray | None = None,
+             heuristic_labels: int = 0) -> tuple[float, list[PricedTrip]]:
     """Like :func:`price`, over ng-routes (module docstring); falls back to :func:`price` on overflow.
+
+    With ``heuristic_labels`` > 0 the labelling first stops after that many labels: the negative trips
+    among them are returned with the q-routes' least reduced cost (a lower bound on every trip's, so the
+    caller's bound stays valid), and the full labelling runs only when they hold none.
 
     ``nbr`` gives the ng-sets (:func:`ng_sets`; by default those of ``cls.C``): row i lists N_i, i first,
     padded with -1 (at most 62 lines a set).
@@ -312,31 +381,54 @@ def price_ng(cls: TripClass, pi: np.ndarray, n_best: int = 20, ng: int = 8, max_
     line_of = np.repeat(np.arange(L), 2).astype(np.int64)
     gain = np.repeat(cls.work - pi, 2).astype(np.float64)
     w = np.repeat(cls.units, 2).astype(np.int64)
-    step, load, cost, par, count, best = _ng_labelling(
-        np.ascontiguousarray(cls.C, dtype=np.float64), cls.start.astype(np.float64), cls.back.astype(np.float64),
-        gain, w, line_of, int(cls.capacity), nbr, pos, int(max_labels), float(tol))
+    U = int(cls.capacity)
+    if cls.demand is None:
+        qr, Qr, delta = np.zeros(2 * L), np.inf, 0.0
+    else:
+        qr, Qr = np.repeat(cls.demand, 2).astype(np.float64), float(cls.limit)
+        # levels of real load: a unit no larger than the least demand, the capacity in cls.capacity of them
+        delta = min(Qr / max(int(cls.capacity), 1), float(cls.demand.min()))
+        U_real = int(Qr / delta)
+        if U_real > MAX_REAL_LEVELS:
+            delta = 0.0  # too many levels: the units' levels, the real load checked beside them
+        else:
+            U = U_real
+    args = (np.ascontiguousarray(cls.C, dtype=np.float64), cls.start.astype(np.float64),
+            cls.back.astype(np.float64), gain, w, line_of, int(U), nbr, pos)
+    if 0 < heuristic_labels < max_labels:
+        step, load, cost, par, count, best = _ng_labelling(*args, int(heuristic_labels), float(tol), qr, Qr, delta)
+        if count < 0:
+            trips = _label_trips(cls, step, cost, par, -count - 1, n_best, tol)
+            if trips:  # real trips of negative reduced cost; the q-routes' least reduced cost bounds all of them
+                return min(price(cls, pi, 0, tol)[0], trips[0].reduced_cost), trips
+    step, load, cost, par, count, best = _ng_labelling(*args, int(max_labels), float(tol), qr, Qr, delta)
     if count < 0:
         return price(cls, pi, n_best, tol)
     best = float(best)
+    return best, (_label_trips(cls, step, cost, par, count, n_best, tol) if best < -tol else [])
+
+
+def _label_trips(cls: TripClass, step: np.ndarray, cost: np.ndarray, par: np.ndarray, count: int, n_best: int,
+                 tol: float) -> list[PricedTrip]:
+    """Up to ``n_best`` different trips of negative reduced cost among the first ``count`` labels, least first."""
     trips: list[PricedTrip] = []
-    if best < -tol:
-        rc = cost[:count] + cls.back[step[:count]]
-        seen: set[tuple[tuple[int, int], ...]] = set()
-        for a in np.argsort(rc, kind="stable")[: 4 * n_best]:
-            if rc[a] >= -tol or len(trips) >= n_best:
-                break
-            steps: list[tuple[int, int]] = []
-            b = int(a)
-            while b >= 0:
-                t = int(step[b])
-                steps.append((t // 2 + 1, t % 2))
-                b = int(par[b])
-            key = tuple(reversed(steps))
-            if key in seen:
-                continue
-            seen.add(key)
-            trips.append(PricedTrip(key, float(rc[a]), trip_cost(cls, key)))
-    return best, trips
+    rc = cost[:count] + cls.back[step[:count]]
+    seen: set[tuple[tuple[int, int], ...]] = set()
+    for a in np.argsort(rc, kind="stable")[: 4 * n_best]:
+        if rc[a] >= -tol or len(trips) >= n_best:
+            break
+        steps: list[tuple[int, int]] = []
+        b = int(a)
+        while b >= 0:
+            t = int(step[b])
+            steps.append((t // 2 + 1, t % 2))
+            b = int(par[b])
+        key = tuple(reversed(steps))
+        if key in seen:
+            continue
+        seen.add(key)
+        trips.append(PricedTrip(key, float(rc[a]), trip_cost(cls, key)))
+    return trips
 
 
 def _walk(u: int, t: int, k: int, w: np.ndarray, b1: np.ndarray, b2: np.ndarray, k1: np.ndarray,
@@ -353,4 +445,4 @@ def _walk(u: int, t: int, k: int, w: np.ndarray, b1: np.ndarray, b2: np.ndarray,
     return tuple(out)
 
 
-__all__ = ["TripClass", "PricedTrip", "price", "price_ng", "ng_sets", "grow_ng_sets", "trip_cost"]
+__all__ = ["TripClass", "PricedTrip", "price", "price_ng", "ng_sets", "grow_ng_sets", "is_ng_route", "trip_cost"]

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from instances.formats.carp import read_carp
-from instances.generate.random_matrix import tiny_capacity_instance
+from instances.generate.random_matrix import tiny_capacity_instance, tiny_profile_instance
 from models.trips import TripBoundParams, trip_bound
 from models.trips.bound import (
     _positions,
@@ -136,7 +136,7 @@ def test_gdb1_bound_reaches_its_known_optimum() -> None:
     plain = trip_bound(inst, "distance", params=TripBoundParams(cut_rounds=0))
     W = float(inst.line_length[1:].sum())
     assert got.converged and got.cuts > 0
-    assert math.ceil(plain.bound + W - 1e-6) == 288
+    assert math.ceil(plain.bound + W - 1e-6) == 289  # 288 while the master kept trips that are no ng-routes
     assert math.ceil(got.bound + W - 1e-6) == 316
 
 
@@ -179,3 +179,63 @@ def test_branching_rows_split_the_plans() -> None:
                 assert got.bound > best
             sides.append(got.bound)
         assert min(sides) <= best * (1 + 1e-9) + 1e-9
+
+
+def _real_trips(cls, L: int):
+    """Every elementary trip of a class whose real demand fits its real capacity."""
+    for n in range(1, L + 1):
+        for lines in itertools.permutations(range(1, L + 1), n):
+            if sum(float(cls.demand[p - 1]) for p in lines) > cls.limit * (1 + 1e-9):
+                continue
+            for ent in itertools.product((0, 1), repeat=n):
+                yield tuple(zip(lines, ent))
+
+
+@pytest.mark.parametrize("seed", SEEDS[:12])
+def test_real_load_pricing_is_exact_over_the_elementary_trips(seed: int) -> None:
+    """With the real demands the ng-route labelling over every line equals the least reduced cost of the
+    elementary trips within the real capacity; on the rounded units alone it is no higher (a relaxation)."""
+    from dataclasses import replace
+
+    inst = tiny_capacity_instance(seed)
+    rng = np.random.default_rng(seed + 100)
+    pi = rng.uniform(0, 2, inst.n_lines) * float(inst.flat_distance.max())
+    for cls in trip_classes(inst, "fuel"):
+        assert cls.demand is not None  # real demands: the family's are not integers
+        coarse = replace(cls, units=np.maximum(1, cls.units // 3), capacity=max(1, cls.capacity // 3))
+        want = min(trip_cost(cls, t) - sum(pi[p - 1] for p, _ in t) for t in _real_trips(cls, inst.n_lines))
+        for c in (cls, coarse):  # the units' rounding does not matter with the real loads
+            got, trips = price_ng(c, pi, ng=inst.n_lines)
+            assert got == pytest.approx(want, rel=1e-9, abs=1e-9)
+            for t in trips:
+                assert sum(float(cls.demand[p - 1]) for p, _ in t.steps) <= cls.limit * (1 + 1e-9)
+            units_only, _ = price_ng(replace(c, demand=None), pi, ng=inst.n_lines)
+            assert units_only <= got + 1e-9
+            heur, _ = price_ng(c, pi, ng=inst.n_lines, heuristic_labels=3)
+            assert heur <= got + 1e-9  # the heuristic pass still reports a lower bound
+
+
+PROFILE_SEEDS = [s for s in range(120) if tiny_profile_instance(s, capacity=True).n_lines <= 5][:32]
+
+
+def _profile_bound_below_brute_force(seeds: list[int]) -> None:
+    for seed in seeds:
+        inst = tiny_profile_instance(seed, capacity=True)
+        for objective in ("distance", "fuel"):
+            best = capacitated_optimum(inst, objective)
+            root = trip_bound(inst, objective)
+            assert root.converged and root.bound is not None
+            assert root.bound <= best * (1 + 1e-9) + 1e-9, (seed, objective)
+            got = trip_branch_and_bound(inst, objective, upper=best, max_nodes=50)
+            assert got.bound is not None and got.bound <= best * (1 + 1e-9) + 1e-9, (seed, objective)
+
+
+def test_trip_bound_with_profiles_and_capacity_is_below_brute_force() -> None:
+    """Two distance profiles, capacity and stops (8 seeds by default): root and branching never above the optimum."""
+    _profile_bound_below_brute_force(PROFILE_SEEDS[:8])
+
+
+@pytest.mark.slow
+def test_trip_bound_with_profiles_and_capacity_is_below_brute_force_more_seeds() -> None:
+    assert len(PROFILE_SEEDS) >= 30
+    _profile_bound_below_brute_force(PROFILE_SEEDS)
