@@ -20,7 +20,8 @@ Run::
 Last measured (``reports/capacity_speed.md``, 2026-12-24, load 8 on 2 cores):
 median ratio 1.91 overall (distance 2.11, time 1.64, fuel 2.01), from 3.83 before
 the local search kept loads and refill programmes per route (commits 86eeb52,
-a61e67a); the target 1.5 is not reached.
+a61e67a); the target 1.5 is not reached. After the trip mode for the classic CARP case (commit b866640,
+which these 3-machine farms do not use: the same plans) one repeat at load 7 gave 2.21.
 """
 
 from __future__ import annotations
