@@ -28,7 +28,8 @@ Distance and fuel without capacity (``exact`` ``mip`` or ``both``): before the M
 with subtour cuts of :mod:`models.flow_bound` runs on :data:`FLOW_SHARE` of the time left; its bound is
 handed to the MIP and competes for the final bound (``flow``). Above :data:`FLOW_ONLY_LINES` lines the
 MIP is skipped (its model takes most of the time to build and its bound is the weaker one there) and the
-flow bound has all the time left.
+flow bound has all the time left; for the makespan, above :data:`MAKESPAN_MIP_MAX_LINES` lines, likewise:
+the column generation has the time and the MIP is not built.
 
 Time (one :class:`~instances.stopping.Deadline` for the whole call): with
 ``exact="both"`` routing runs first on :data:`ROUTING_SHARE` of what is left
@@ -74,6 +75,10 @@ FLOW_SHARE = 0.5
 #: above this many lines (distance and fuel without capacity) the MIP is skipped and the flow bound gets its time:
 #: on a 510-line farm at 60 s the MIP's bound was 21729 m after 33 s, the flow bound's 22089 m after 28 s
 FLOW_ONLY_LINES = 300
+#: above this many lines the makespan's MIP is skipped too and the column generation gets its time: on a 510-line,
+#: 10-machine farm at 300 s the MIP's build ran 8.5 s past its share (the command ended at 308.75 s, 5.9 GB peak
+#: RSS) and its bound was the combinatorial one handed to it
+MAKESPAN_MIP_MAX_LINES = 300
 MIN_SOLVER_SECONDS = 0.05
 #: seconds of a time limit kept for what follows the solvers (the certificate, re-scoring the plan, writing it),
 #: plus FINISH_RESERVE_PER_LINE_S a line: at load 8 the CLI ended 0.16, 0.24 and 0.37 s after certify returned
@@ -203,7 +208,9 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
                 and not instance.capacitated)
     # large farms, distance and fuel: the MIP left out, the flow bound has its time (module docstring)
     flow_only = use_flow and instance.n_lines > FLOW_ONLY_LINES
-    if exact in ("mip", "both") and mip_fits and not flow_only:
+    # large farms, makespan: the MIP left out as well (the column generation and the combinatorial bound stand)
+    makespan_large = objective == "time" and instance.n_lines > MAKESPAN_MIP_MAX_LINES
+    if exact in ("mip", "both") and mip_fits and not flow_only and not makespan_large:
         # the MIP model chosen and its module (Pyomo's, for the directed model: ~1 s) imported now, inside the
         # time the other solvers leave, not after them, where it would run past the deadline
         prepare_mip(instance, objective, mip_params, deadline)
@@ -252,7 +259,8 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         from models.makespan.bounds import BoundParams, makespan_bound
 
         relaxed = instance.capacitated  # then only its bound counts: its plan has no stops
-        c = makespan_bound(instance.without_capacity() if relaxed else instance, deadline.sub(MAKESPAN_SHARE),
+        c = makespan_bound(instance.without_capacity() if relaxed else instance,
+                           deadline.sub(1.0 if makespan_large else MAKESPAN_SHARE),
                            start=best.solution.replace(refills=()) if relaxed else best.solution,
                            params=BoundParams(seed=seed))
         if not relaxed:
@@ -297,6 +305,8 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         log.info("mip skipped: the capacitated model is for farms of at most %d lines", MIP_CAPACITY_LINES)
     elif exact in ("mip", "both") and flow_only:
         log.info("mip skipped: above %d lines the flow bound has the time (distance and fuel)", FLOW_ONLY_LINES)
+    elif exact in ("mip", "both") and makespan_large:
+        log.info("mip skipped: above %d lines the makespan bound has the time", MAKESPAN_MIP_MAX_LINES)
     elif exact in ("mip", "both"):
         if (deadline.time_limit is None or deadline.remaining() >= MIN_SOLVER_SECONDS) and not deadline.expired():
             m = solve_mip(instance, objective, mip_params, warm_start=best.solution, seed=seed,
@@ -330,5 +340,5 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
 
 
 __all__ = ["certify_plan", "CertifyStats", "EXACT", "ROUTING_SHARE", "MAKESPAN_SHARE", "TRIP_SHARE",
-           "FLOW_SHARE", "FLOW_ONLY_LINES", "MIN_SOLVER_SECONDS", "FINISH_RESERVE_S",
+           "FLOW_SHARE", "FLOW_ONLY_LINES", "MAKESPAN_MIP_MAX_LINES", "MIN_SOLVER_SECONDS", "FINISH_RESERVE_S",
            "FINISH_RESERVE_PER_LINE_S"]

@@ -205,3 +205,19 @@ def test_above_flow_only_lines_the_mip_is_skipped(monkeypatch, objective):
     assert res.stats.solver("mip") is None and res.stats.bound_source in ("flow", "combinatorial")
     assert res.bound <= opt * (1 + 1e-9) + 1e-9
     assert res.bound >= lower_bound(inst, objective) * (1 - 1e-12)
+
+
+def test_above_makespan_mip_max_lines_the_makespan_mip_is_skipped(monkeypatch):
+    """Large farms, makespan (here: the threshold lowered): no MIP, the column generation and the
+    combinatorial bound stand, and the bound stays valid."""
+    import models.certify as certify_module
+    from instances.generate.random_matrix import random_matrix_instance
+
+    inst = random_matrix_instance(np.random.default_rng(32), 5, 2, break_triangle=True, yards=1, ready=50.0)
+    opt = solve_brute(inst, "time").value
+    start = Result.of(inst, simple_plan(inst), "time", status="feasible", method="simple", runtime_s=0.0)
+    monkeypatch.setattr(certify_module, "MAKESPAN_MIP_MAX_LINES", 0)
+    res = certify_module.certify_plan(inst, "time", start, exact="mip", deadline=Deadline(20.0))
+    assert res.stats.solver("mip") is None
+    assert res.stats.bound_source in ("colgen", "branch-and-price", "combinatorial")
+    assert lower_bound(inst, "time") * (1 - 1e-12) <= res.bound <= opt * (1 + 1e-9) + 1e-9
