@@ -712,8 +712,6 @@ def flow_bound(instance: Instance, objective: str, deadline: Deadline | None = N
         if deadline.expired() or not set_time_limit(m.h, deadline.at):
             status = "time_limit"
             break
-        # HiGHS' time_limit counts its run time since the model was made, over every run: this run's share on top
-        m.h.setOptionValue("time_limit", m.h.getRunTime() + max(0.05, 0.9 * deadline.remaining()))
         if not run(m.h):
             status = "time_limit"
             break

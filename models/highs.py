@@ -87,12 +87,16 @@ def configured_highs(verbose: bool = False, threads: int = 1, seed: int = 0, mip
 
 def set_time_limit(h: Any, until: float) -> bool:
     """Give HiGHS 90 % of the time left until ``until`` (a ``perf_counter`` value), and ``until`` itself to
-    its interrupt callbacks (:func:`interruptible`) as a hard stop; False when no time is left."""
+    its interrupt callbacks (:func:`interruptible`) as a hard stop; False when no time is left.
+
+    HiGHS compares its ``time_limit`` with the model object's run time summed over every ``run()``
+    (``getRunTime``), so the limit is that sum plus the share: a cut loop that re-runs one model would
+    otherwise stop early (the flow bound stopped at 11.6 s of a 20 s budget)."""
     r = until - time.perf_counter()
     if r <= 0:
         return False
     if math.isfinite(r):
-        h.setOptionValue("time_limit", max(0.05, 0.9 * r))
+        h.setOptionValue("time_limit", h.getRunTime() + max(0.05, 0.9 * r))
     h._edvrp_until = until
     return True
 

@@ -34,6 +34,23 @@ def test_time_limit_rule():
     assert set_time_limit(h, float("inf"))
 
 
+def test_time_limit_counts_on_top_of_the_runs_so_far():
+    """HiGHS compares time_limit with its run time summed over every run(): the share goes on top of it."""
+    class Seen:
+        def __init__(self) -> None:
+            self.options: dict[str, float] = {}
+
+        def getRunTime(self) -> float:  # noqa: N802 - HiGHS' name
+            return 100.0
+
+        def setOptionValue(self, name: str, value: float) -> None:  # noqa: N802 - HiGHS' name
+            self.options[name] = value
+
+    h = Seen()
+    assert set_time_limit(h, time.perf_counter() + 10.0)
+    assert 108.0 < h.options["time_limit"] <= 109.0
+
+
 def test_a_run_past_its_deadline_is_stopped_by_the_callbacks_and_reads_as_a_time_limit():
     # HiGHS overshoots its own limit on large models: the interrupt callbacks stop it at the deadline itself.
     # A market-split problem (Cornuejols-Dawande: 4 equality rows over 36 binaries, half of each row's sum)
