@@ -23,8 +23,9 @@ from tests.helpers import capacitated_optimum
 
 
 def family(seed: int):
-    """The two capacitated tiny families, alternately (L <= 5: brute force)."""
-    return tiny_capacity_instance(seed) if seed % 2 == 0 else tiny_profile_instance(seed, capacity=True)
+    """The two capacitated tiny families, each with even (metric) and odd (non-metric) seeds (L <= 5: brute
+    force)."""
+    return tiny_capacity_instance(seed) if seed % 4 < 2 else tiny_profile_instance(seed, capacity=True)
 
 
 SEEDS = [s for s in range(120) if family(s).n_lines <= 5]
