@@ -8,7 +8,12 @@ it, and the solver-free :func:`models.bounds.lower_bound`).
 
 Time (``time_limit`` seconds for the whole call, imports included): the
 heuristic may use :data:`HEURISTIC_SHARE` of it (it usually ends earlier, at
-its generation budget); the exact solvers get what is left.
+its generation budget); the exact solvers get what is left. When they end
+early without a proof (a bound that converged, a solver left out on a large
+farm) and at least :data:`TIME_LEFT_SHARE` of the limit remains, the memetic
+search gets the rest, warm-started from the best plan (never worse): the
+returned plan and its certified gap (``incumbent_gap``) are then its; the
+heuristic's own certificate keeps its plan, with the better plan as incumbent.
 
 The result is a :class:`~instances.result.Result` for the *best plan found*;
 ``stats`` (a :class:`models.certify.CertifyStats`) holds the heuristic's
@@ -38,6 +43,9 @@ HEURISTIC_SHARE = 0.25
 #: The other heuristic whose plan also starts the exact solvers, and its share of the time left.
 DEFAULT_START_METHOD = "memetic"
 START_SHARE = 0.15
+#: the time the exact solvers leave goes to the memetic search when at least this share of the limit is left
+#: (a 510-line distance certify at 300 s ended after 100 s: its flow bound had converged)
+TIME_LEFT_SHARE = 0.05
 
 
 def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: str = "mip", *,
@@ -103,8 +111,49 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
         s_limit = None if limit is None else START_SHARE * deadline.remaining()
         other = solve(instance, objective, start_method, time_limit=s_limit, seed=seed)
         log.info("%s (start of the exact solvers): %.6g in %.2f s", start_method, other.value, other.runtime_s)
-    return certify_plan(instance, objective, h, exact=exact, deadline=deadline, seed=seed, mip_params=mip_params,
-                        tolerance=tolerance, use_simple_bound=use_simple_bound, incumbent=other)
+    res = certify_plan(instance, objective, h, exact=exact, deadline=deadline, seed=seed, mip_params=mip_params,
+                       tolerance=tolerance, use_simple_bound=use_simple_bound, incumbent=other)
+    return _use_time_left(instance, res, deadline, seed, tolerance, mip_params)
+
+
+def _use_time_left(instance: Instance, res: Result[CertifyStats], deadline: Deadline, seed: int,
+                   tolerance: float | None, mip_params: Any) -> Result[CertifyStats]:
+    r"""The memetic search, warm-started from the best plan, in the time the exact solvers left (module docstring).
+
+    The bound stays the solvers'; the certificate is recomputed with the better plan as incumbent,
+    :math:`\mathrm{gap} = (v - b) / v` for the returned plan's value v and the bound b.
+    """
+    from dataclasses import replace
+
+    from instances.result import Status
+    from models.certificate import DEFAULT_TOLERANCE, certify_value
+    from models.certify import FINISH_RESERVE_PER_LINE_S, FINISH_RESERVE_S
+    from models.mip import MipParams
+
+    if (deadline.time_limit is None or res.status in (Status.OPTIMAL, Status.INTERRUPTED) or res.bound is None
+            or deadline.interrupted()):
+        return res
+    left = deadline.remaining() - FINISH_RESERVE_S - FINISH_RESERVE_PER_LINE_S * instance.n_lines
+    if left < TIME_LEFT_SHARE * deadline.time_limit:
+        return res
+    from edvrp.methods import solve
+
+    more = solve(instance, res.objective, DEFAULT_START_METHOD, time_limit=left, seed=seed,
+                 warm_start=res.solution)
+    log.info("%s in the time left (%.2f s): %.6g (was %.6g)", DEFAULT_START_METHOD, left, more.value, res.value)
+    st = res.stats
+    solvers = st.solvers + ((f"{DEFAULT_START_METHOD} (time left)", more),)
+    if not more.value < res.value - 1e-12 * max(1.0, abs(res.value)):
+        return replace(res, stats=replace(st, solvers=solvers))
+    mp = MipParams() if mip_params is None else mip_params
+    tol = (mp.mip_gap or DEFAULT_TOLERANCE) if tolerance is None else tolerance
+    cert = certify_value(st.start.value, res.bound, more.value, tolerance=tol)
+    proven = cert.incumbent_gap is not None and cert.incumbent_gap <= tol
+    status = Status.OPTIMAL if proven else (Status.INTERRUPTED if more.status is Status.INTERRUPTED
+                                            else res.status)
+    return Result.of(instance, more.solution, res.objective, status=status, method=more.method,
+                     runtime_s=deadline.elapsed(), bound=res.bound, seed=more.seed, warm_start_accepted=None,
+                     stats=replace(st, certificate=cert, solvers=solvers))
 
 
 def heuristics() -> list[str]:
@@ -185,4 +234,5 @@ def certify_summary(res: Result[CertifyStats]) -> str:
     return "\n".join(out)
 
 
-__all__ = ["certify", "certify_dict", "certify_summary", "heuristics", "DEFAULT_TIME_LIMIT", "HEURISTIC_SHARE"]
+__all__ = ["certify", "certify_dict", "certify_summary", "heuristics", "DEFAULT_TIME_LIMIT", "HEURISTIC_SHARE",
+           "TIME_LEFT_SHARE"]

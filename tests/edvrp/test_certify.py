@@ -141,3 +141,29 @@ def test_certify_with_distance_profiles_proves_tiny_optima(objective: str) -> No
         assert res.value == pytest.approx(best, rel=1e-9, abs=1e-9)
         assert res.bound is not None and res.bound <= best * (1 + 1e-9) + 1e-9
         assert res.status.value == "optimal"
+
+
+def test_the_time_the_solvers_leave_goes_to_the_memetic_search(tiny_farm, monkeypatch):
+    """Solvers that end early without a proof leave their time to the memetic search, warm-started from the
+    best plan: the returned plan is never worse, the bound stays, the certificate names the better plan."""
+    import models.certify as certify_module
+    from instances.stopping import Deadline
+
+    real = certify_module.certify_plan
+
+    def quick(instance, objective, start, **kw):  # routing left out, the combinatorial bound only: ends at once
+        return real(instance, objective, start, exact="routing", deadline=Deadline(0.01))
+
+    monkeypatch.setattr(certify_module, "certify_plan", quick)
+    bad = OGAParams(population=4, generations=1)  # a weak OGA plan
+    res = certify(tiny_farm, "time", exact="routing", time_limit=6, params=bad, seed=1, start_method=None)
+    st = res.stats
+    more = st.solver("memetic (time left)")
+    assert more is not None and more.method == "memetic"
+    assert res.bound == lower_bound(tiny_farm, "time")
+    assert res.value == pytest.approx(more.value) and res.value < st.start.value  # it improved on OGA's plan
+    d = certify_dict(res)
+    assert d["incumbent_gap"] == pytest.approx((res.value - res.bound) / res.value)
+    assert d["gap"] == pytest.approx((st.start.value - res.bound) / st.start.value)  # the heuristic's own
+    assert res.value >= solve_brute(tiny_farm, "time").value - 1e-9
+    evaluate(tiny_farm, res.solution)  # a valid plan
