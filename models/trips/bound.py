@@ -62,9 +62,10 @@ goes on with the real loads (:func:`~models.trips.pricing.price_ng` with the cla
 ``limit``) until it converges again: the LP over the real trips. Classes whose units are their
 demands (integers up to :data:`MAX_UNITS`, as in CARPLIB) skip this phase.
 
-**ng-routes in the master.** A column that is no ng-route of its class's current ng-sets (a
-q-route of an overflowed labelling, or any column once the dynamic ng-sets grew) is fixed at 0:
-no plan needs it, and left in the master it kept the LP below the ng-route LP (gdb1 without cuts:
+**ng-routes in the master** (:attr:`TripBoundParams.drop_non_ng`, off by default: many more
+rounds on gdb11). A column that is no ng-route of its class's current ng-sets (a q-route of an
+overflowed labelling, or any column once the dynamic ng-sets grew) is then fixed at 0: no plan
+needs it, and left in the master it keeps the LP below the ng-route LP (gdb1 without cuts:
 288 -> 289).
 """
 
@@ -113,6 +114,9 @@ class TripBoundParams:
     #: once the rounded units converge, price with the real demands and capacity (the units round every
     #: demand down: a trip up to a line's unit over the capacity passes them)
     real_load: bool = True
+    #: fix at 0 the master's trips that are no ng-routes of the grown ng-sets: a higher LP (gdb1 without cuts
+    #: 288 -> 289), but many more rounds (gdb11's root: > 70 CPU s against ~10), so off by default
+    drop_non_ng: bool = False
     #: labels of the pricing's first, heuristic pass (0: none; :func:`~models.trips.pricing.price_ng`)
     heuristic_labels: int = 0
 
@@ -482,11 +486,11 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
     single-line trips always do. ``start_cuts`` enter the master from the start (valid for every
     plan), ``branch`` restricts it to the plans meeting those rows (a node of
     :func:`trip_branch_and_bound`), ``start_ng`` gives the ng-sets per class (another master's
-    :attr:`TripBound.ng_sets`). The master holds ng-routes only: a trip that is none (a seed, or a
-    column after its class's sets grew) is fixed at 0, as no plan needs it. With
-    :attr:`TripBoundParams.real_load` the pricing first runs on the rounded units and, once they
+    :attr:`TripBound.ng_sets`). With :attr:`TripBoundParams.drop_non_ng` a master's trip that is no
+    ng-route (a seed, or a column after its class's sets grew) is fixed at 0, as no plan needs it.
+    With :attr:`TripBoundParams.real_load` the pricing first runs on the rounded units and, once they
     converge, on the real loads (``start_real``: from the start), the master's trips above the real
-    capacity then fixed at 0 too.
+    capacity then fixed at 0.
     Stops at ``deadline`` with the Lagrangian bound.
     """
     import highspy
@@ -562,6 +566,7 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
             add(c, steps, trip_cost(classes[c], steps))
     dropped: set[int] = set()
     real = bool(params.real_load and start_real)
+    ng_drop = nbrs if params.drop_non_ng else []  # the ng-sets the master's trips are checked against
     best_bound: float | None = None
     z = None
     cut_rounds = 0
@@ -609,9 +614,9 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
         x = [float(v) for v in h.getSolution().col_value][B:]
         if params.real_load and not real and any(cls.demand is not None for cls in classes) and not deadline.expired():
             real = True  # the rounded units converged: on with the real loads
-            _drop_non_ng(h, B, cols, None, nbrs, dropped, classes, real)
+            _drop_non_ng(h, B, cols, None, ng_drop, dropped, classes, real)
             continue
-        if (nbrs or real) and _drop_non_ng(h, B, cols, x, nbrs, dropped, classes, real):
+        if (ng_drop or real) and _drop_non_ng(h, B, cols, x, ng_drop, dropped, classes, real):
             continue  # the LP used trips no plan has (q-routes of an overflowed labelling): without them
         # no trip prices out: the LP over these cuts is solved
         converged = True
@@ -634,7 +639,8 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
                     nbrs[c] = got
                     grown = True
             if grown:
-                _drop_non_ng(h, B, cols, None, nbrs, dropped, classes, real)  # the trips no plan has leave
+                if params.drop_non_ng:
+                    _drop_non_ng(h, B, cols, None, nbrs, dropped, classes, real)  # the trips no plan has leave
                 converged = False
                 continue
         if cut_rounds >= params.cut_rounds or deadline.expired():

@@ -31,7 +31,7 @@ def test_the_trip_bound_is_never_above_the_optimum(objective: str, ng: int) -> N
     gaps, plain_gaps = [], []
     for seed in SEEDS:
         inst = tiny_capacity_instance(seed)
-        got = trip_bound(inst, objective, params=TripBoundParams(ng=ng))
+        got = trip_bound(inst, objective, params=TripBoundParams(ng=ng, drop_non_ng=seed % 2 == 1))
         plain = trip_bound(inst, objective, params=TripBoundParams(ng=ng, cut_rounds=0)).bound if ng else None
         best = capacitated_optimum(inst, objective)
         assert got.converged and got.bound is not None
@@ -129,14 +129,16 @@ def test_pricing_is_a_relaxation_of_the_elementary_trips(seed: int) -> None:
 
 
 def test_gdb1_bound_reaches_its_known_optimum() -> None:
-    """gdb1 (CARPLIB; optimum 316 = required cost 252 + idle 64): 289 without cuts, 316 with the
-    capacity and odd cuts."""
+    """gdb1 (CARPLIB; optimum 316 = required cost 252 + idle 64): 288 without cuts (289 with the master's
+    trips that are no ng-routes fixed at 0), 316 with the capacity and odd cuts."""
     inst = read_carp(CARP / "gdb1.dat", capacitated=True)
     got = trip_bound(inst, "distance")
     plain = trip_bound(inst, "distance", params=TripBoundParams(cut_rounds=0))
     W = float(inst.line_length[1:].sum())
     assert got.converged and got.cuts > 0
-    assert math.ceil(plain.bound + W - 1e-6) == 289  # 288 while the master kept trips that are no ng-routes
+    assert math.ceil(plain.bound + W - 1e-6) == 288
+    ng_only = trip_bound(inst, "distance", params=TripBoundParams(cut_rounds=0, drop_non_ng=True))
+    assert math.ceil(ng_only.bound + W - 1e-6) == 289  # without the master's trips that are no ng-routes
     assert math.ceil(got.bound + W - 1e-6) == 316
 
 
