@@ -249,26 +249,18 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         log.warning("makespan bound skipped: the pricing kernels are not compiled yet (run "
                     "python -c 'from models.makespan.pricing import compile_kernels; compile_kernels()' once)")
         use_makespan_bound = False
-    if use_makespan_bound and instance.capacitated:
-        from models.bounds import site_shortcut_free
-
-        # the column generation knows no capacity: its bound is one of the relaxation, valid for the instance only
-        # when no detour through a site is shorter than the direct leg (models.bounds)
-        use_makespan_bound = site_shortcut_free(instance)
     if exact in ("mip", "both") and objective == "time" and use_makespan_bound and not deadline.expired():
         from models.makespan.bounds import BoundParams, makespan_bound
 
-        relaxed = instance.capacitated  # then only its bound counts: its plan has no stops
-        c = makespan_bound(instance.without_capacity() if relaxed else instance,
-                           deadline.sub(1.0 if makespan_large else MAKESPAN_SHARE),
-                           start=best.solution.replace(refills=()) if relaxed else best.solution,
+        # capacity natively: labels carry their load and pay the least time of the stops they need, plans get their
+        # stops from refill_plan (models.makespan.pricing.StopTerms)
+        c = makespan_bound(instance, deadline.sub(1.0 if makespan_large else MAKESPAN_SHARE), start=best.solution,
                            params=BoundParams(seed=seed))
-        if not relaxed:
-            solvers.append(("colgen", c))
-            better(c)
+        solvers.append(("colgen", c))
+        better(c)
         if c.bound is not None:
             bound, source = c.bound, c.stats.bound_method
-        proven_by_colgen = c.status is Status.OPTIMAL and not relaxed
+        proven_by_colgen = c.status is Status.OPTIMAL
         log.info("makespan bound %.6g (%s), plan %.6g", c.bound, c.stats.bound_method, c.value)
         deadline.report(bound=bound)
     if (exact in ("mip", "both") and objective in ("distance", "fuel") and instance.capacitated

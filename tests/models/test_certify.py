@@ -221,3 +221,22 @@ def test_above_makespan_mip_max_lines_the_makespan_mip_is_skipped(monkeypatch):
     assert res.stats.solver("mip") is None
     assert res.stats.bound_source in ("colgen", "branch-and-price", "combinatorial")
     assert lower_bound(inst, "time") * (1 - 1e-12) <= res.bound <= opt * (1 + 1e-9) + 1e-9
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_capacitated_makespan_certify_runs_the_column_generation_with_loads(seed):
+    """Capacity: the makespan column generation takes the instance as it is; the bound stays below the
+    enumerated optimum and the returned plan keeps valid stops."""
+    from instances.generate.random_matrix import tiny_capacity_instance
+    from instances.plans.refill import refill_plan
+    from instances.validate import validate
+    from tests.helpers import capacitated_optimum
+
+    inst = next(i for s in range(seed, seed + 40) if (i := tiny_capacity_instance(s)).n_lines <= 5)
+    opt = capacitated_optimum(inst, "time")
+    plan = refill_plan(inst, simple_plan(inst.without_capacity()), "time")  # the sweep with its stops
+    start = Result.of(inst, plan, "time", status="feasible", method="simple", runtime_s=0.0)
+    res = certify_plan(inst, "time", start, exact="mip", deadline=Deadline(30.0))
+    assert res.bound <= opt * (1 + 1e-9) + 1e-9 <= res.value * (1 + 1e-9) + 2e-9
+    validate(inst, res.solution)
+    assert res.stats.solver("colgen") is not None  # no longer left out on capacitated instances
