@@ -25,8 +25,9 @@ that work and any assignment of lines to them,
   for every k in S; letting lines split between machines gives the LP
   :math:`\min T` s.t. :math:`\sum_i x_{ik} c_{ik} \le T - h/b_k` (k in S),
   :math:`\sum_{k \in S} x_{ik} = 1`, :math:`x \ge 0`, minimised over S
-  (all :math:`2^M - 1` subsets up to :data:`MAX_SUBSET_MACHINES` machines;
-  beyond, one LP over all machines with :math:`\min(h, 0)`, still valid).
+  (all :math:`2^M - 1` subsets up to :data:`MAX_SUBSET_MACHINES` machines and
+  :math:`L\,2^M \le` :data:`MAX_SUBSET_WORK`; beyond, one LP over all machines with
+  :math:`\min(h, 0)`, still valid).
 
 Beside these, three direct terms (with :math:`W = \sum_i l_i`,
 :math:`s_{out} = \min_{j,f} d_{0 j 0 f}`, :math:`s_{in} = \min_{i,e} d_{i 0 e 0}`):
@@ -47,7 +48,7 @@ a machine outside S pays its empty route: distance
 :math:`\min_{S \ne \emptyset} \sum_{k \in S} h_k + \sum_{k \notin S} E_k + \sum_i g_i`;
 fuel the same with the fuel rates; time the LP with
 :math:`T - r_k - h_k / b_k` on the right and :math:`T \ge r_k + E_k / b_k` for
-:math:`k \notin S` (beyond :data:`MAX_SUBSET_MACHINES`: every machine in S with
+:math:`k \notin S` (beyond :data:`MAX_SUBSET_MACHINES` or :data:`MAX_SUBSET_WORK`: every machine in S with
 :math:`\min(h_k, E_k)`). Direct terms: distance and fuel charge each machine
 either its empty route or, if it works, at least its cheapest first plus last
 leg and its shortest start-to-end trip crossing lines for free, at least one
@@ -104,7 +105,7 @@ capacity). Then
   \le T - r_k - h'_k / b_k`, the load row :math:`\sum_i q_i x_{ik} \le Q_k - u_k +
   n_k Q_k + z_k u_k` and :math:`\sum_{k \in S} n_k \ge N(S, S)`.
 
-(S, z) are enumerated up to :data:`MAX_SUBSET_MACHINES` machines (beyond: S
+(S, z) are enumerated as the subsets above (beyond: S
 all machines charged :math:`\min(h'_k, E_k)`, z all part-loaded ones). The
 direct terms stay valid with two changes: a route may reach its first line
 through a site (the first-leg minima become :math:`\min(\text{direct},
@@ -132,13 +133,23 @@ from scipy.optimize import linprog
 from instances.instance import Instance
 from instances.objectives import parse_objective
 
-#: Enumerate machine subsets for time and fuel up to this fleet size.
+#: Enumerate machine subsets for time and fuel up to this fleet size ...
 MAX_SUBSET_MACHINES = 10
+#: ... and while lines x 2^M stays at most this (each subset is an LP over its lines x machines): at 510 lines
+#: and 10 machines the 1023 LPs did not finish in a 60 s certify, so it had no makespan bound at all
+MAX_SUBSET_WORK = 200_000
+
+
+def _enumerates_subsets(instance: Instance) -> bool:
+    """Whether the time and fuel bounds enumerate every machine subset (else one set of all machines)."""
+    M = instance.n_machines
+    return M <= MAX_SUBSET_MACHINES and instance.n_lines * 2 ** M <= MAX_SUBSET_WORK
 #: machine_round_trips: above this many (distinct speed ratios x lines), one search with the smallest ratio
 ROUND_TRIP_SEARCHES = 400
 
 __all__ = ["TIMED_FROM_LINES", "timed", "lower_bound", "direct_bound", "route_terms", "machine_route_terms",
-           "round_trips", "machine_round_trips", "MAX_SUBSET_MACHINES", "capacity_bound", "capacity_terms",
+           "round_trips", "machine_round_trips", "MAX_SUBSET_MACHINES", "MAX_SUBSET_WORK", "capacity_bound",
+           "capacity_terms",
            "CapacityTerms", "site_shortcut_free", "stops_needed"]
 
 
@@ -482,7 +493,7 @@ def capacity_bound(instance: Instance, objective: str) -> float:
     lengths = instance.line_length[1:].astype(float)
     a, b = instance.work_speed.astype(float), instance.idle_speed.astype(float)
     loaded = {k for k in range(M) if t.used[k] > 0 and np.isfinite(t.cap[k])}
-    if M <= MAX_SUBSET_MACHINES:
+    if _enumerates_subsets(instance):
         subsets, hh = _subsets(M), t.h
     else:  # one set of every machine: each may still stay put, so charge it the cheaper of both
         subsets, hh = [tuple(range(M))], np.minimum(t.h, t.E)
@@ -498,7 +509,7 @@ def capacity_bound(instance: Instance, objective: str) -> float:
             idx = list(s)
             base = float((hh[idx] * rho[idx]).sum() + (E * rho).sum() - (E[idx] * rho[idx]).sum()
                          + per_line[:, idx].min(axis=1).sum())
-            if M > MAX_SUBSET_MACHINES:
+            if not _enumerates_subsets(instance):
                 firsts: list[tuple[int, ...]] = [tuple(sorted(loaded))]
                 mu = np.zeros(M)
             else:
@@ -517,7 +528,7 @@ def capacity_bound(instance: Instance, objective: str) -> float:
     stay = r + E / b
     tau = instance.refill_time.astype(float)
     stop_c = t.lam / b + tau
-    first_c = (t.mu / b + tau) if M <= MAX_SUBSET_MACHINES else np.zeros(M)
+    first_c = (t.mu / b + tau) if _enumerates_subsets(instance) else np.zeros(M)
     q = instance.demand[1:].astype(float)
     best = math.inf
     for s in subsets:
@@ -592,7 +603,7 @@ def _route_bound(instance: Instance, objective: str) -> float:
             best = _one_works(h, E) + float(g.sum())
         return max(0.0, best)
     subsets: list[tuple[int, ...]]
-    if M <= MAX_SUBSET_MACHINES:
+    if _enumerates_subsets(instance):
         subsets = [s for r in range(1, M + 1) for s in itertools.combinations(range(M), r)]
         hh = h
     else:  # one set of every machine: each may still stay put, so charge it the cheaper of both

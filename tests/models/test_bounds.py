@@ -187,3 +187,19 @@ def test_lower_bound_is_computed_once_per_instance_and_objective(monkeypatch):
     assert calls == ["time", "time", "fuel"]  # a's makespan bound once, then b's, then a's fuel bound
     assert first[0] == first[1] == max(route_bound(a, "time"), bounds.direct_bound(a, "time"))
     assert first[2] == max(route_bound(b, "time"), bounds.direct_bound(b, "time"))
+
+
+@pytest.mark.parametrize("objective", ["time", "fuel"])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_past_the_subset_work_the_one_set_bound_stays_valid(monkeypatch, objective, seed):
+    """Large farms (here: MAX_SUBSET_WORK lowered): one set of every machine instead of 2^M - 1 subsets,
+    never above brute force and never above the enumerated bound."""
+    import models.bounds as bounds_module
+
+    inst = random_matrix_instance(np.random.default_rng(seed), 5, 3, break_triangle=seed % 2 == 1, yards=1,
+                                  ready=30.0)
+    full = bounds_module.lower_bound(inst, objective)
+    monkeypatch.setattr(bounds_module, "MAX_SUBSET_WORK", 0)
+    one = bounds_module.lower_bound(inst, objective)
+    assert one <= full * (1 + 1e-12) + 1e-12
+    assert one <= solve_brute(inst, objective).value * (1 + 1e-9) + 1e-9
