@@ -172,21 +172,27 @@ def _units(instance: Instance, k_ids: list[int]) -> tuple[np.ndarray, int] | Non
 
 
 def trip_classes(instance: Instance, objective: str) -> list[TripClass] | None:
-    """The pricing data of every machine class (None when some line has a demand of 0 units)."""
+    """The pricing data of every machine class (None when some line has a demand of 0 units).
+
+    A class is machines with the same capacity, weights, ends and distance profile: its legs are on
+    that profile's d (:meth:`~instances.instance.Instance.machine_flat`), so with profiles each
+    trip is priced on the distances its machine drives.
+    """
     obj = parse_objective(objective)
-    D = instance.flat_distance
     L = instance.n_lines
     sites = [2 * s for s in instance.sites] if instance.capacitated else []
     groups: dict[tuple, list[int]] = {}
     for k in range(instance.n_machines):
         alpha = 1.0 if obj == "distance" else float(instance.idle_fuel[k] / instance.idle_speed[k])
         wf = 0.0 if obj == "distance" else float(instance.work_fuel[k] / instance.work_speed[k])
-        key = (float(instance.capacity[k]), alpha, wf, int(instance.start_flat[k]), int(instance.end_flat[k]))
+        key = (float(instance.capacity[k]), alpha, wf, int(instance.start_flat[k]), int(instance.end_flat[k]),
+               instance.profile_of(k))
         groups.setdefault(key, []).append(k)
     out = []
     enter = np.arange(2, 2 * L + 2)  # step t = 2(i-1) + e enters flat node 2i + e
     leave = enter ^ 1
-    for (_, alpha, wf, s, z), ks in groups.items():
+    for (_, alpha, wf, s, z, _p), ks in groups.items():
+        D = instance.machine_flat(ks[0])
         got = _units(instance, ks)
         if got is None:
             return None
