@@ -188,6 +188,12 @@ def trip_classes(instance: Instance, objective: str) -> list[TripClass] | None:
         key = (float(instance.capacity[k]), alpha, wf, int(instance.start_flat[k]), int(instance.end_flat[k]),
                instance.profile_of(k))
         groups.setdefault(key, []).append(k)
+    # a class no cheaper in idle and work than another with the same ends and profile and no less capacity
+    # prices every trip higher than it: the LP never needs it (its rows count only a trip's steps)
+    def dominated(a: tuple, b: tuple) -> bool:
+        return (a != b and a[3:] == b[3:] and b[0] >= a[0] and b[1] <= a[1] and b[2] <= a[2])
+
+    groups = {a: ks for a, ks in groups.items() if not any(dominated(a, b) for b in groups)}
     out = []
     enter = np.arange(2, 2 * L + 2)  # step t = 2(i-1) + e enters flat node 2i + e
     leave = enter ^ 1
