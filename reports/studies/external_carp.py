@@ -270,7 +270,7 @@ def section(rows: list[dict], command: str) -> list[str]:
     for r in ok:  # budgets in the order of their first set (gdb, kshs, then Beullens)
         b = (r["time_limit"], r["seed"])
         first_set[b] = min(first_set.get(b, 9), order.get(r["set"], 9))
-    budgets = sorted(first_set, key=lambda b: (first_set[b], b))
+    budgets = sorted(first_set, key=lambda b: (first_set[b], -b[0], b[1]))  # the largest budget first
     # a budget run on several seeds: the lowest seed gets the tables, the others a summary (seeds_summary)
     lowest = {tl: min(sd for t, sd in budgets if t == tl) for tl, _ in budgets}
     several = {tl for tl in lowest if sum(1 for t, _ in budgets if t == tl) > 1}
@@ -358,11 +358,14 @@ def seeds_summary(rows: list[dict], tl: float) -> list[str]:
     for r in rows:
         by_set.setdefault(r["set"], []).append(r)
     for name in sorted(by_set, key=lambda x: order.get(x, 9)):
+        set_seeds = {r["seed"] for r in by_set[name]}
+        if len(set_seeds) < 2:  # run on one seed only: its table above says it all
+            continue
         runs = [r for r in by_set[name] if r["known_status"] == "optimal"]
         hit = [r for r in runs if r["reached"]]
         missed = sorted({r["instance"] for r in runs if not r["reached"]}, key=natural)
         share = len(hit) / len(runs) if runs else float("nan")
-        out.append(f"| {name} | {len({r['instance'] for r in by_set[name]})} | {len(seeds)} | {len(runs)} "
+        out.append(f"| {name} | {len({r['instance'] for r in by_set[name]})} | {len(set_seeds)} | {len(runs)} "
                    f"| {len(hit)} | {100 * share:.1f} % | {', '.join(missed) or '-'} |")
     out += ["", f"Target (gdb and kshs): the proven optimum on >= {100 * TARGET_SEEDS_SHARE:.0f} % of the runs over "
             "the seeds.", ""]
