@@ -15,8 +15,9 @@ from models.makespan.bounds import BoundParams, makespan_bound
 from tests.models.makespan.test_colgen import instances
 
 
-def check(inst, limit: float = 5.0, params: BoundParams | None = None) -> bool:
-    opt = solve_brute(inst, "time").values["time"]
+def checked_bound(inst, opt: float, limit: float = 5.0, params: BoundParams | None = None):
+    """makespan_bound's result after the checks against the optimum ``opt``: a valid plan scored by the
+    evaluator, a bound never above the optimum nor below the combinatorial one, a proof only at the optimum."""
     res = makespan_bound(inst, Deadline(limit), params=params or BoundParams())
     validate(inst, res.solution)
     assert res.value == pytest.approx(evaluate(inst, res.solution).makespan, rel=1e-12)
@@ -26,7 +27,11 @@ def check(inst, limit: float = 5.0, params: BoundParams | None = None) -> bool:
     if res.proven_optimal:
         assert res.value == pytest.approx(opt, rel=1e-6)
     assert 0.0 <= res.gap <= 1.0
-    return res.proven_optimal
+    return res
+
+
+def check(inst, limit: float = 5.0, params: BoundParams | None = None) -> bool:
+    return checked_bound(inst, solve_brute(inst, "time").values["time"], limit, params).proven_optimal
 
 
 def test_valid_on_random_tiny_instances() -> None:

@@ -13,13 +13,10 @@ from instances.evaluate import evaluate
 from instances.generate.random_matrix import tiny_capacity_instance, tiny_profile_instance
 from instances.plans.refill import place_refills
 from instances.solution import Solution
-from instances.stopping import Deadline
-from instances.validate import validate
-from models.bounds import lower_bound
-from models.makespan.bounds import makespan_bound
 from models.makespan.colgen import route_times
 from models.makespan.pricing import stop_terms
 from tests.helpers import capacitated_optimum
+from tests.models.makespan.test_bounds import checked_bound
 
 
 def family(seed: int):
@@ -34,14 +31,7 @@ SEEDS = [s for s in range(120) if family(s).n_lines <= 5]
 def check(inst, limit: float = 5.0) -> tuple[float, float, bool]:
     """(bound, optimum, whether the column generation ran) after the validity checks."""
     opt = capacitated_optimum(inst, "time")
-    res = makespan_bound(inst, Deadline(limit))
-    validate(inst, res.solution)
-    assert res.value == pytest.approx(evaluate(inst, res.solution).makespan, rel=1e-12)
-    assert res.bound <= opt * (1 + 1e-9) + 1e-9, (inst.name, res.bound, opt, res.stats.bound_method)
-    assert res.bound >= lower_bound(inst, "time") * (1 - 1e-12) or res.bound == res.value
-    assert res.value >= opt * (1 - 1e-9)
-    if res.proven_optimal:
-        assert res.value == pytest.approx(opt, rel=1e-6)
+    res = checked_bound(inst, opt, limit)
     return res.bound, opt, res.stats.colgen is not None
 
 
