@@ -137,9 +137,12 @@ def _use_time_left(instance: Instance, res: Result[CertifyStats], deadline: Dead
     if left < TIME_LEFT_SHARE * deadline.time_limit:
         return res
     from edvrp.methods import solve
+    from heuristics.params import MemeticParams
 
+    # no offspring budget: the search has the time left (its default 3000 offspring ended a 510-line
+    # distance certify at 157 s of its 300 s)
     more = solve(instance, res.objective, DEFAULT_START_METHOD, time_limit=left, seed=seed,
-                 warm_start=res.solution)
+                 warm_start=res.solution, params=MemeticParams(iterations=None))
     log.info("%s in the time left (%.2f s): %.6g (was %.6g)", DEFAULT_START_METHOD, left, more.value, res.value)
     st = res.stats
     solvers = st.solvers + ((f"{DEFAULT_START_METHOD} (time left)", more),)

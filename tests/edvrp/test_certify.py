@@ -156,7 +156,7 @@ def test_the_time_the_solvers_leave_goes_to_the_memetic_search(tiny_farm, monkey
 
     monkeypatch.setattr(certify_module, "certify_plan", quick)
     bad = OGAParams(population=4, generations=1)  # a weak OGA plan
-    res = certify(tiny_farm, "time", exact="routing", time_limit=6, params=bad, seed=1, start_method=None)
+    res = certify(tiny_farm, "time", exact="routing", time_limit=3, params=bad, seed=1, start_method=None)
     st = res.stats
     more = st.solver("memetic (time left)")
     assert more is not None and more.method == "memetic"
