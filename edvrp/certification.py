@@ -10,7 +10,7 @@ Time (``time_limit`` seconds for the whole call, imports included): the
 heuristic may use :data:`HEURISTIC_SHARE` of it (it usually ends earlier, at
 its generation budget); the exact solvers get what is left. When they end
 early without a proof (a bound that converged, a solver left out on a large
-farm) and at least :data:`TIME_LEFT_SHARE` of the limit remains, the memetic
+farm) and at least :data:`TIME_LEFT_SHARE` of the limit (and :data:`TIME_LEFT_MIN_S`) remains, the memetic
 search gets the rest, warm-started from the best plan (never worse): the
 returned plan and its certified gap (``incumbent_gap``) are then its; the
 heuristic's own certificate keeps its plan, with the better plan as incumbent.
@@ -46,6 +46,9 @@ START_SHARE = 0.15
 #: the time the exact solvers leave goes to the memetic search when at least this share of the limit is left
 #: (a 510-line distance certify at 300 s ended after 100 s: its flow bound had converged)
 TIME_LEFT_SHARE = 0.05
+#: ... and at least this many seconds (the search's import and kernel loading take up to a second on a busy
+#: machine; a 1 s certify of a 5-line farm ended 0.86 s late)
+TIME_LEFT_MIN_S = 5.0
 
 
 def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: str = "mip", *,
@@ -133,11 +136,13 @@ def _use_time_left(instance: Instance, res: Result[CertifyStats], deadline: Dead
     if (deadline.time_limit is None or res.status in (Status.OPTIMAL, Status.INTERRUPTED) or res.bound is None
             or deadline.interrupted()):
         return res
-    left = deadline.remaining() - FINISH_RESERVE_S - FINISH_RESERVE_PER_LINE_S * instance.n_lines
-    if left < TIME_LEFT_SHARE * deadline.time_limit:
+    if deadline.remaining() < max(TIME_LEFT_MIN_S, TIME_LEFT_SHARE * deadline.time_limit):
         return res
+    import heuristics.memetic  # noqa: F401 - its import (numba) inside the time it is given would overrun it
     from edvrp.methods import solve
     from heuristics.params import MemeticParams
+
+    left = deadline.remaining() - FINISH_RESERVE_S - FINISH_RESERVE_PER_LINE_S * instance.n_lines
 
     # no offspring budget: the search has the time left (its default 3000 offspring ended a 510-line
     # distance certify at 157 s of its 300 s)
@@ -238,4 +243,4 @@ def certify_summary(res: Result[CertifyStats]) -> str:
 
 
 __all__ = ["certify", "certify_dict", "certify_summary", "heuristics", "DEFAULT_TIME_LIMIT", "HEURISTIC_SHARE",
-           "TIME_LEFT_SHARE"]
+           "TIME_LEFT_SHARE", "TIME_LEFT_MIN_S"]

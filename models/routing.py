@@ -922,7 +922,10 @@ def solve_routing(instance: Instance, objective: str, params: RoutingParams | No
     # the same solver (an interrupt pending before the search must not make it reject the start)
     searching = [False]
     routing.AddSearchMonitor(routing.solver().CustomLimit(lambda: searching[0] and deadline.interrupted()))
-    search = search_parameters(max(deadline.remaining(), 1e-3) if deadline.time_limit is not None else None,
+    # the clock's time left, not remaining(): that is 0 once an interrupt is pending, and a 1 ms limit then made
+    # ReadAssignmentFromRoutes reject the start on a busy machine (the trivial plan came back)
+    search = search_parameters(max(deadline.at - time.perf_counter(), 1e-3) if deadline.time_limit is not None
+                               else None,
                                params.first_solution, params.metaheuristic, gls_lambda, params.verbose,
                                params.solution_limit)
     routing.CloseModelWithParameters(search)

@@ -155,6 +155,7 @@ def test_the_time_the_solvers_leave_goes_to_the_memetic_search(tiny_farm, monkey
         return real(instance, objective, start, exact="routing", deadline=Deadline(0.01))
 
     monkeypatch.setattr(certify_module, "certify_plan", quick)
+    monkeypatch.setattr("edvrp.certification.TIME_LEFT_MIN_S", 1.0)  # a short test: 3 s in all
     bad = OGAParams(population=4, generations=1)  # a weak OGA plan
     res = certify(tiny_farm, "time", exact="routing", time_limit=3, params=bad, seed=1, start_method=None)
     st = res.stats

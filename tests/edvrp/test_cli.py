@@ -503,7 +503,9 @@ def test_certify_json(farm, cli, tmp_path):
     assert d["bound"] == pytest.approx(opt, rel=1e-6)
     h = d["heuristic"]["value"]
     assert d["gap"] == pytest.approx((h - d["bound"]) / h, abs=1e-12)
-    assert d["exact"]["mip"]["status"] == "optimal" and d["heuristic"]["method"] == "oga"
+    # the MIP proves it, or the flow bound (models.flow_bound) did first and the MIP was skipped
+    assert (d["exact"]["mip"]["status"] == "optimal" if "mip" in d["exact"] else d["bound_source"] == "flow")
+    assert d["heuristic"]["method"] == "oga"
     assert d["status"] == "optimal" and d["verdict"] in ("proven_optimal", "improved")
     assert load_solution(out_sol).routes == best.routes
     assert read_json(out_sol)["status"] == "optimal"
