@@ -34,6 +34,7 @@ def check(inst, limit: float = 5.0, params: BoundParams | None = None) -> bool:
     return checked_bound(inst, solve_brute(inst, "time").values["time"], limit, params).proven_optimal
 
 
+@pytest.mark.slow  # 10-23 s: the default run stays under 10 minutes (make test-all runs it)
 def test_valid_on_random_tiny_instances() -> None:
     cases = list(instances(40, 7))
     proven = sum(check(inst) for inst in cases)

@@ -56,6 +56,7 @@ def check_valid(inst, limit: float = 5.0, params: ColgenParams | None = None) ->
     return res.bound, opt
 
 
+@pytest.mark.slow  # 10-23 s: the default run stays under 10 minutes (make test-all runs it)
 def test_lp_bound_never_exceeds_the_optimum() -> None:
     tight = 0
     cases = list(instances(40, 99))
@@ -234,6 +235,7 @@ def test_the_final_attempt_and_the_stall_round_keep_the_bound_valid(monkeypatch,
         assert any(c.get("label_cap") for c in calls)  # the stall round
 
 
+@pytest.mark.slow  # 10-23 s: the default run stays under 10 minutes (make test-all runs it)
 def test_a_final_attempt_whose_exact_pricing_finds_columns_goes_on_at_the_same_T(caplog) -> None:
     # every attempt is the final one; when each machine was priced exactly and columns came back, the master
     # was short of columns (not the pricing of power): the column generation goes on at that T, bound valid
@@ -341,6 +343,7 @@ def test_the_makespan_bound_with_profiles_is_valid_and_no_weaker_than_the_relaxa
     assert above >= least  # the profiles' own d lifts the bound where they differ
 
 
+@pytest.mark.slow  # 10-23 s: the default run stays under 10 minutes (make test-all runs it)
 # -- the readings above a proven T (issue 28 item 4) ------------------
 def test_a_proof_read_above_its_T_stays_valid_and_lifts_the_bound(caplog) -> None:
     # the bisection's first T is well below the start (window 0.2), so a proof there has room above it: the

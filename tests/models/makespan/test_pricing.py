@@ -202,6 +202,7 @@ def test_a_larger_neighbourhood_never_loosens_the_relaxation_on_a_farm() -> None
     assert values[0] > values[2]  # revisiting neighbours pays on one field: the memory matters
 
 
+@pytest.mark.slow  # 10-23 s: the default run stays under 10 minutes (make test-all runs it)
 @pytest.mark.parametrize("elementary", [True, False])
 def test_completion_pruning_keeps_the_exact_pricing_exact_near_the_threshold(elementary: bool) -> None:
     # the completion bound (the relaxation run backwards) prunes labels that cannot beat the threshold;
@@ -262,6 +263,7 @@ def test_an_exact_labelling_out_of_work_early_runs_again_at_its_own_rate(monkeyp
     assert not starved().exact
 
 
+@pytest.mark.slow  # 10-23 s: the default run stays under 10 minutes (make test-all runs it)
 def test_a_re_pricing_round_that_runs_out_keeps_the_bound_of_the_round_before(monkeypatch) -> None:
     # dynamic ng re-prices while the best route repeats a line; when such a round overflows, the round before
     # (smaller neighbourhoods: a relaxation too) still bounds OP_k, so the call stays exact with its value
