@@ -129,8 +129,8 @@ def _use_time_left(instance: Instance, res: Result[CertifyStats], deadline: Dead
     from dataclasses import replace
 
     from instances.result import Status
-    from models.certificate import DEFAULT_TOLERANCE, certify_value
-    from models.certify import FINISH_RESERVE_PER_LINE_S, FINISH_RESERVE_S
+    from models.certificate import certify_value
+    from models.certify import FINISH_RESERVE_PER_LINE_S, FINISH_RESERVE_S, certify_tolerance
     from models.mip import MipParams
 
     if (deadline.time_limit is None or res.status in (Status.OPTIMAL, Status.INTERRUPTED) or res.bound is None
@@ -153,8 +153,7 @@ def _use_time_left(instance: Instance, res: Result[CertifyStats], deadline: Dead
     solvers = st.solvers + ((f"{DEFAULT_START_METHOD} (time left)", more),)
     if not more.value < res.value - 1e-12 * max(1.0, abs(res.value)):
         return replace(res, stats=replace(st, solvers=solvers))
-    mp = MipParams() if mip_params is None else mip_params
-    tol = (mp.mip_gap or DEFAULT_TOLERANCE) if tolerance is None else tolerance
+    tol = certify_tolerance(MipParams() if mip_params is None else mip_params, tolerance)
     cert = certify_value(st.start.value, res.bound, more.value, tolerance=tol)
     proven = cert.incumbent_gap is not None and cert.incumbent_gap <= tol
     status = Status.OPTIMAL if proven else (Status.INTERRUPTED if more.status is Status.INTERRUPTED

@@ -493,7 +493,8 @@ def capacity_bound(instance: Instance, objective: str) -> float:
     lengths = instance.line_length[1:].astype(float)
     a, b = instance.work_speed.astype(float), instance.idle_speed.astype(float)
     loaded = {k for k in range(M) if t.used[k] > 0 and np.isfinite(t.cap[k])}
-    if _enumerates_subsets(instance):
+    every = _enumerates_subsets(instance)  # every machine subset, or one set of all machines
+    if every:
         subsets, hh = _subsets(M), t.h
     else:  # one set of every machine: each may still stay put, so charge it the cheaper of both
         subsets, hh = [tuple(range(M))], np.minimum(t.h, t.E)
@@ -509,7 +510,7 @@ def capacity_bound(instance: Instance, objective: str) -> float:
             idx = list(s)
             base = float((hh[idx] * rho[idx]).sum() + (E * rho).sum() - (E[idx] * rho[idx]).sum()
                          + per_line[:, idx].min(axis=1).sum())
-            if not _enumerates_subsets(instance):
+            if not every:
                 firsts: list[tuple[int, ...]] = [tuple(sorted(loaded))]
                 mu = np.zeros(M)
             else:
@@ -528,7 +529,7 @@ def capacity_bound(instance: Instance, objective: str) -> float:
     stay = r + E / b
     tau = instance.refill_time.astype(float)
     stop_c = t.lam / b + tau
-    first_c = (t.mu / b + tau) if _enumerates_subsets(instance) else np.zeros(M)
+    first_c = (t.mu / b + tau) if every else np.zeros(M)
     q = instance.demand[1:].astype(float)
     best = math.inf
     for s in subsets:

@@ -124,6 +124,11 @@ class CertifyStats:
         return dict(self.solvers).get(name)
 
 
+def certify_tolerance(mip_params: Any, tolerance: float | None) -> float:
+    """The certified gap at or below which a plan counts as proven: ``tolerance``, else the MIP's gap."""
+    return (mip_params.mip_gap or DEFAULT_TOLERANCE) if tolerance is None else tolerance
+
+
 def _pricing_ready() -> bool:
     """Whether the makespan bound's compiled pricing runs without compiling first."""
     from models.makespan.pricing import kernels_ready
@@ -287,7 +292,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         if fb.bound is not None and (bound is None or fb.bound > bound):
             bound, source = fb.bound, "flow"
             deadline.report(bound=bound)
-    tol = (mip_params.mip_gap or DEFAULT_TOLERANCE) if tolerance is None else tolerance
+    tol = certify_tolerance(mip_params, tolerance)
     proven_by_flow = source == "flow" and bound is not None and best.value - bound <= tol * abs(best.value)
     if exact in ("mip", "both") and proven_by_colgen:
         log.info("mip skipped: the makespan bound proves the plan optimal")
