@@ -7,12 +7,14 @@ configuration by default, or an ablation variant); its
 it, and the solver-free :func:`models.bounds.lower_bound`).
 
 Time (``time_limit`` seconds for the whole call, imports included): the
-heuristic may use :data:`HEURISTIC_SHARE` of it (it usually ends earlier, at
-its generation budget); the exact solvers get what is left. When they end
-early without a proof (a bound that converged, a solver left out on a large
-farm) and at least :data:`TIME_LEFT_SHARE` of the limit (and :data:`TIME_LEFT_MIN_S`) remains, the memetic
-search gets the rest, warm-started from the best plan (never worse): the
-returned plan and its certified gap (``incumbent_gap``) are then its; the
+solvers' and the heuristics' modules are imported first (numba and scipy: about
+0.7 s of an idle machine, a floor under any limit), then the heuristic may use
+:data:`HEURISTIC_SHARE` of it (it usually ends earlier, at its generation
+budget); the exact solvers get what is left. When they end early without a
+proof (a bound that converged, a solver left out on a large farm) and at least
+:data:`TIME_LEFT_SHARE` of the limit (and :data:`TIME_LEFT_MIN_S`) remains, the
+memetic search gets the rest, warm-started from the best plan (never worse):
+the returned plan and its certified gap (``incumbent_gap``) are then its; the
 heuristic's own certificate keeps its plan, with the better plan as incumbent.
 
 The result is a :class:`~instances.result.Result` for the *best plan found*;
@@ -90,7 +92,7 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
         ``stats.certificate`` its certified gap.
     """
     started = time.perf_counter()  # the time limit counts from here, imports included
-    from edvrp.methods import solve
+    from edvrp.methods import get_method, solve
 
     objective = parse_objective(objective)
     names = heuristics()
@@ -100,12 +102,15 @@ def certify(instance: Instance, objective: str, heuristic: str = "oga", exact: s
     if limit is not None and limit <= 0:
         raise EdvrpError(f"time_limit: must be a positive number of seconds, got {time_limit!r}")
     deadline = Deadline(limit, start=started)
-    # import the solvers first (pyomo on the directed path takes seconds on a loaded machine), so the
-    # split below is made from the time really left
-    from models.certify import EXACT, certify_plan
+    # import the solvers and the heuristics first (numba, scipy: 0.3-1 s each on a loaded machine), so
+    # the split below is made from the time really left, not overrun by a first import inside a share
+    from models.certify import EXACT, certify_plan, load_solvers
 
     if exact not in EXACT:
         raise EdvrpError(f"exact: {exact!r} is not one of {', '.join(EXACT)}")
+    load_solvers()
+    for name in (heuristic,) if start_method is None else (heuristic, start_method):
+        get_method(name).load()
     h_limit = None if limit is None else max(0.0, HEURISTIC_SHARE * deadline.remaining())
     h = solve(instance, objective, heuristic, time_limit=h_limit, seed=seed, params=params)
     log.info("%s: %s = %.6g in %.2f s", heuristic, objective, h.value, h.runtime_s)

@@ -43,6 +43,7 @@ never ``optimal``; the relaxation's bound stays a valid bound.
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -103,6 +104,9 @@ class Method:
     profiles : bool
         It drives each machine on its own distance profile (else :func:`solve` runs it on the
         relaxation with the minimum d; see the module docstring).
+    modules : tuple of str
+        The modules its run imports on first use (:meth:`load` imports them ahead, so a caller that
+        splits a time limit between methods splits the time really left).
 
     The flags are what the CLI and :func:`edvrp.certify` read (:func:`method_names`), so a
     new method is one :func:`register` call.
@@ -121,6 +125,12 @@ class Method:
     threads: bool = False
     capacity: bool = False
     profiles: bool = False
+    modules: tuple[str, ...] = ()
+
+    def load(self) -> None:
+        """Import :attr:`modules` now (numba, scipy or OR-Tools: 0.3-1 s each on a loaded machine)."""
+        for name in self.modules:
+            importlib.import_module(name)
 
     def iteration_budget(self, params: Any) -> int | None:
         """The iteration budget ``params`` set (None: none, or the method takes none)."""
@@ -331,26 +341,29 @@ def _register_all() -> None:
     from models.routing_params import DEFAULT_TIME_LIMIT, RoutingParams
 
     register(Method("brute", "exact optimum by dynamic programming over line subsets (L <= 8, M <= 4)",
-                    None, _brute, exact=True, warm_start=False, capacity=True, profiles=True))
+                    None, _brute, exact=True, warm_start=False, capacity=True, profiles=True,
+                    modules=("models.brute",)))
     for name, text in (("oga", "Ordered Genetic Algorithm (paper defaults: population 200, 200 generations)"),
                        ("ga-no-order", "OGA without intra-group sorting and greedy path (ablation)"),
                        ("oga-greedy", "OGA with the greedy path but no intra-group sorting (ablation)"),
                        ("oga-sort", "OGA with intra-group sorting but no greedy path (ablation)")):
         register(Method(name, text, OGAParams, _variant(name), randomised=True, heuristic=True,
-                        iterations="generations", capacity=True, profiles=True))
+                        iterations="generations", capacity=True, profiles=True, modules=("heuristics.baselines",)))
     register(Method("rand", "best of random plans (--plans N, default 40200, or --time-limit S)", RandParams,
-                    _rand, warm_start=False, randomised=True, iterations="plans", capacity=True, profiles=True))
+                    _rand, warm_start=False, randomised=True, iterations="plans", capacity=True, profiles=True,
+                    modules=("heuristics.baselines",)))
     register(Method("memetic", "memetic search: giant tours, exact split over the fleet, local search with optimal "
                                "entrances (--iterations N, default 3000, or --time-limit S; --warm-start)",
                     MemeticParams, _memetic, randomised=True, heuristic=True, iterations="iterations",
-                    capacity=True, profiles=True))
+                    capacity=True, profiles=True, modules=("heuristics.memetic",)))
     register(Method("mip", "exact MIP on HiGHS (endpoint tour/fleet models or the directed Pyomo model; "
                            "--time-limit, --mip-gap, --threads, --warm-start)",
-                    MipParams, _mip, exact=True, threads=True, capacity=True, profiles=True))
+                    MipParams, _mip, exact=True, threads=True, capacity=True, profiles=True,
+                    modules=("models.mip",)))
     register(Method("routing", "OR-Tools routing model, entrances as disjunctions, guided local search "
                                "(--time-limit, default 10 s; --warm-start)",
                     RoutingParams, _routing, default_time_limit=DEFAULT_TIME_LIMIT,
-                    iterations="solution_limit", capacity=True, profiles=True))
+                    iterations="solution_limit", capacity=True, profiles=True, modules=("models.routing",)))
 
 
 _register_all()

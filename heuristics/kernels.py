@@ -368,3 +368,8 @@ def loads_quickly() -> bool:
     first-ever compilation (10-30 s) would blow the limit.
     """
     return compiled.ready(globals()[n] for n in _KERNELS)
+
+
+def loaded_now() -> bool:
+    """True when OGA's kernels are loaded in this process already (their first call costs nothing more)."""
+    return all(compiled.loaded(globals()[n]) for n in _KERNELS)

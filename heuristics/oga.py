@@ -60,6 +60,11 @@ from instances.validate import validate
 
 log = logging.getLogger(__name__)
 
+#: Seconds below which OGA under a time limit runs its numpy operators rather than load its kernels:
+#: the first call in a process loads the five kernels from numba's cache, 0.3-0.6 s (more on a busy
+#: machine), and the first generation is scored before the deadline is first read.
+KERNEL_LOAD_S = 1.0
+
 
 def roulette(rng: np.random.Generator, values: np.ndarray, n: int) -> np.ndarray:
     """Indices of ``n`` parents drawn with probability proportional to 1/value.
@@ -244,8 +249,10 @@ def solve_oga(instance: Instance, objective: str, params: OGAParams | None = Non
     mach = machine_of(cuts, L)
     delta = op.greedy_delta(kernels.profile_flats(instance) if instance.has_profiles else instance.flat_distance)
     if fast is None:
-        # under a time limit, never pay a first-ever compilation (see kernels.loads_quickly)
-        fast = kernels.loads_quickly() if deadline.time_limit is not None else kernels.AVAILABLE
+        # under a time limit, never pay a first-ever compilation (see kernels.loads_quickly), nor a load
+        # from numba's cache that the time left cannot hold (KERNEL_LOAD_S)
+        fast = (kernels.AVAILABLE if deadline.time_limit is None
+                else kernels.loads_quickly() and (kernels.loaded_now() or deadline.remaining() >= KERNEL_LOAD_S))
     fast = bool(fast)  # True runs the row kernels even uncompiled (plain Python: the same plan, slowly)
     score_pop = _scorer(instance, objective, fast)
     values = score_pop(lines, ent, cuts, mach)

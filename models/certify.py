@@ -136,6 +136,13 @@ def _pricing_ready() -> bool:
     return kernels_ready()
 
 
+def load_solvers() -> None:
+    """Import what :func:`certify_plan` always runs (the bounds pull in scipy.optimize: 0.4-1.3 s), so a caller
+    splitting its time limit splits the time really left."""
+    import models.bounds
+    import models.mip.solve  # noqa: F401
+
+
 def certify_plan(instance: Instance, objective: str, start: Result, *, exact: str = "mip",
                  deadline: Deadline | None = None, seed: int = 0, mip_params: Any = None,
                  tolerance: float | None = None, use_simple_bound: bool = True,
@@ -336,6 +343,6 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
                      warm_start_accepted=None, stats=stats)
 
 
-__all__ = ["certify_plan", "CertifyStats", "EXACT", "ROUTING_SHARE", "MAKESPAN_SHARE", "TRIP_SHARE",
+__all__ = ["certify_plan", "load_solvers", "CertifyStats", "EXACT", "ROUTING_SHARE", "MAKESPAN_SHARE", "TRIP_SHARE",
            "FLOW_SHARE", "FLOW_ONLY_LINES", "MAKESPAN_MIP_MAX_LINES", "MIN_SOLVER_SECONDS", "FINISH_RESERVE_S",
            "FINISH_RESERVE_PER_LINE_S"]

@@ -63,6 +63,21 @@ def test_the_registry_has_every_method():
     assert all(get_method(n).help for n in method_names())
 
 
+def test_each_method_declares_the_modules_its_run_imports():
+    """certify imports a method's modules before it splits its time (Method.load): a module the run imports
+    on first use that is not declared would be imported inside the method's share of the time."""
+    import re
+
+    for name, m in METHODS.items():
+        imported = set(re.findall(r"from ((?:heuristics|models)\.[\w.]+) import", inspect.getsource(m.run)))
+        assert imported and imported <= set(m.modules), (name, imported, m.modules)
+    code = ("import sys; from edvrp.methods import METHODS; before = set(sys.modules); METHODS['oga'].load(); "
+            "print(sorted({'heuristics.baselines', 'heuristics.kernels'} - set(sys.modules)), "
+            "'heuristics.baselines' in before)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["[]", "False"]  # not imported with the registry, imported by load()
+
+
 def test_the_capability_flags_say_what_certify_and_the_cli_offer():
     assert method_names(heuristic=True) == ["ga-no-order", "memetic", "oga", "oga-greedy", "oga-sort"]
     assert method_names(threads=True) == ["mip"]
