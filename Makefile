@@ -43,7 +43,7 @@ test-all: $(STAMP)
 	$(PY) -m pytest -q -m ''
 
 # The kernel tests once more with every index checked (issue 30): as plain Python, where numpy checks
-# each index (tests/heuristics/test_boundscheck.py runs this part in `make test` too), then compiled with
+# each index (tests/heuristics/test_boundscheck.py runs this part in `make test-all` too), then compiled with
 # NUMBA_BOUNDSCHECK=1 into a numba cache of its own (the default one holds the unchecked code)
 KERNEL_TESTS := tests/heuristics/test_memetic_kernels.py tests/heuristics/test_kernels.py tests/heuristics/test_interpreted.py
 test-boundscheck: $(STAMP)

@@ -14,10 +14,12 @@ from instances.plans.refill import refill_plan
 from instances.result import Status
 from instances.solution import Solution
 from instances.validate import validate
+from models.routing_params import RoutingParams
 from tests.helpers import capacitated_optimum
 
-#: A budget that makes each method quick and reproducible.
-QUICK = {"routing": {"time_limit": 1.0}, "mip": {"time_limit": 10.0}}
+#: A budget that makes each method quick and reproducible (routing: 50 solutions, about 0.2 s a farm, where
+#: a 1 s limit took 9 s a test; the tests assert validity and bounds, not optimality).
+QUICK = {"routing": {"params": RoutingParams(solution_limit=50)}, "mip": {"time_limit": 10.0}}
 
 
 def _budget(name: str) -> dict:

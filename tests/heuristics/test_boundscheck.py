@@ -24,6 +24,7 @@ KERNEL_TESTS = ("tests/heuristics/test_memetic_kernels.py", "tests/heuristics/te
                 "tests/heuristics/test_interpreted.py")
 
 
+@pytest.mark.slow  # 14 s; CI runs the same tests uncompiled in make test-boundscheck (.ci/run)
 @pytest.mark.skipif(not compiled.AVAILABLE, reason="this run is already uncompiled")
 def test_the_kernel_tests_pass_with_every_index_checked():
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}

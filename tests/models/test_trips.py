@@ -26,7 +26,7 @@ SEEDS = [s for s in range(40) if tiny_capacity_instance(s).n_lines <= 5]
 
 
 @pytest.mark.parametrize("objective", ["distance", "fuel"])
-@pytest.mark.parametrize("ng", [8, 0])
+@pytest.mark.parametrize("ng", [8, pytest.param(0, marks=pytest.mark.slow)])  # ng = 0: 6-10 s each
 def test_the_trip_bound_is_never_above_the_optimum(objective: str, ng: int) -> None:
     gaps, plain_gaps = [], []
     for seed in SEEDS:

@@ -67,7 +67,7 @@ def test_lp_bound_never_exceeds_the_optimum() -> None:
     assert tight >= 0.8 * len(cases)
 
 
-@pytest.mark.parametrize("buckets", [5, 3000])
+@pytest.mark.parametrize("buckets", [5, pytest.param(3000, marks=pytest.mark.slow)])  # 3000 buckets: 9 s
 def test_the_q_route_relaxation_alone_gives_a_valid_bound(buckets: int) -> None:
     # a label cap of 1 makes every ng labelling overflow: every proof then rests on the bucketed relaxation
     # (coarse buckets: a looser relaxation, still valid); without it the bound stays at the lower end
@@ -179,7 +179,7 @@ def test_without_the_optimality_trial_the_bisection_still_brackets() -> None:
     assert res.converged and res.lp_feasible_at - res.bound <= 1e-3 * res.lp_feasible_at * (1 + 1e-9)
 
 
-@pytest.mark.parametrize("trigger", ["stall", "tail"])
+@pytest.mark.parametrize("trigger", ["stall", pytest.param("tail", marks=pytest.mark.slow)])  # tail: 10 s
 def test_an_early_final_attempt_keeps_the_bound_valid(caplog, trigger: str) -> None:
     # the final attempt comes early when the master stalls (a label cap of 1, no relaxation: no columns) or
     # theta tails off (here: any two iterations count), never by the clock (final_share 0)
@@ -208,7 +208,7 @@ def test_an_early_final_attempt_keeps_the_bound_valid(caplog, trigger: str) -> N
     assert lowered > 0
 
 
-@pytest.mark.parametrize("label_cap", [1, 3_000_000])
+@pytest.mark.parametrize("label_cap", [1, pytest.param(3_000_000, marks=pytest.mark.slow)])  # uncapped: 9 s
 def test_the_final_attempt_and_the_stall_round_keep_the_bound_valid(monkeypatch, label_cap: int) -> None:
     # every proof attempt is the final one (all the time left, labelling first, completion table on); with a
     # label cap of 1 and no relaxation the proofs fail, the master stalls and the thorough heuristic round runs

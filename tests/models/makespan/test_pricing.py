@@ -76,7 +76,7 @@ def cases():
         yield i, inst, rng
 
 
-@pytest.mark.parametrize("elementary", [True, False])
+@pytest.mark.parametrize("elementary", [True, pytest.param(False, marks=pytest.mark.slow)])  # ng-routes: 8 s
 def test_exact_pricing_bounds_the_orienteering_optimum(elementary: bool) -> None:
     for i, inst, rng in cases():
         L = inst.n_lines
