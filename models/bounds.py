@@ -128,10 +128,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linprog
 
 from instances.instance import Instance
 from instances.objectives import parse_objective
+from models.highs import solve_lp
 
 #: Enumerate machine subsets for time and fuel up to this fleet size ...
 MAX_SUBSET_MACHINES = 10
@@ -288,13 +288,14 @@ def _time_lp(c: np.ndarray, delta: np.ndarray, floor: float | None = None) -> fl
     A_eq = np.zeros((L, n))
     for i in range(L):
         A_eq[i, i * K:(i + 1) * K] = 1.0
-    res = linprog(obj, A_ub=A_ub, b_ub=-delta, A_eq=A_eq, b_eq=np.ones(L),
-                  bounds=[(0, None)] * (n - 1) + [(floor, None)], method="highs")
-    if res.status != 0:  # cannot happen for this always-feasible LP; stay valid anyway
+    lower = np.zeros(n)
+    lower[-1] = -np.inf if floor is None else floor
+    value = solve_lp(obj, A_ub, -delta, A_eq, np.ones(L), lower, np.full(n, np.inf))
+    if value is None:  # cannot happen for this always-feasible LP; stay valid anyway
         return 0.0
     # HiGHS' LP optimum is exact to its tolerance; shave a relative 1e-9 so rounding
     # never lifts the bound above the optimum
-    return float(res.fun) * (1 - 1e-9)
+    return value * (1 - 1e-9)
 
 
 def _one_works(work: np.ndarray, rest: np.ndarray) -> float:
@@ -576,12 +577,13 @@ def _capacity_time_lp(c: np.ndarray, delta: np.ndarray, stop_c: np.ndarray, firs
     A_eq = np.zeros((L, n))
     for i in range(L):
         A_eq[i, i * K:(i + 1) * K] = 1.0
-    bounds = ([(0, None)] * (nx + K) + [(0, 1.0 if p else 0.0) for p in part] + [(floor, None)])
-    res = linprog(obj, A_ub=np.array(rows), b_ub=np.array(rhs), A_eq=A_eq, b_eq=np.ones(L), bounds=bounds,
-                  method="highs")
-    if res.status != 0:  # cannot happen for this always-feasible LP; stay valid anyway
+    lower = np.zeros(n)
+    lower[-1] = -np.inf if floor is None else floor
+    upper = np.concatenate([np.full(nx + K, np.inf), np.where(np.asarray(part, dtype=bool), 1.0, 0.0), [np.inf]])
+    value = solve_lp(obj, np.array(rows), np.array(rhs), A_eq, np.ones(L), lower, upper)
+    if value is None:  # cannot happen for this always-feasible LP; stay valid anyway
         return 0.0
-    return float(res.fun) * (1 - 1e-9)
+    return value * (1 - 1e-9)
 
 
 def _route_bound(instance: Instance, objective: str) -> float:

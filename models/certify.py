@@ -137,8 +137,10 @@ def _pricing_ready() -> bool:
 
 
 def load_solvers() -> None:
-    """Import what :func:`certify_plan` always runs (the bounds pull in scipy.optimize: 0.4-1.3 s), so a caller
-    splitting its time limit splits the time really left."""
+    """Import what :func:`certify_plan` always runs (the bounds, the MIP and scipy's graph module that both use:
+    0.3-0.8 s on a loaded machine), so a caller splitting its time limit splits the time really left."""
+    import scipy.sparse.csgraph  # noqa: F401  (the combinatorial bound's shortest paths; imported lazily there)
+
     import models.bounds
     import models.mip.solve  # noqa: F401
 

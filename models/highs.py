@@ -85,6 +85,40 @@ def configured_highs(verbose: bool = False, threads: int = 1, seed: int = 0, mip
     return h, lines
 
 
+def solve_lp(cost: np.ndarray, a_ub: np.ndarray, b_ub: np.ndarray, a_eq: np.ndarray, b_eq: np.ndarray,
+             lower: np.ndarray, upper: np.ndarray) -> float | None:
+    r"""The optimum of a small dense LP, or None when HiGHS ends without one.
+
+    .. math::
+
+        \min c^\top x \quad\text{s.t.}\quad A_{ub} x \le b_{ub}, \quad A_{eq} x = b_{eq}, \quad
+        \ell \le x \le u
+
+    (``-inf`` / ``inf`` in ``lower`` / ``upper`` for no bound; one thread). It is HiGHS' simplex that
+    ``scipy.optimize.linprog(method="highs")`` runs too, without importing scipy.optimize (0.4-0.9 s,
+    a fixed cost of every certify).
+    """
+    import highspy
+
+    h = quiet_highs()
+    h.setOptionValue("output_flag", False)
+    h.setOptionValue("threads", 1)
+    inf = highspy.kHighsInf
+    n = len(cost)
+    h.addVars(n, np.where(np.isfinite(lower), lower, -inf), np.where(np.isfinite(upper), upper, inf))
+    h.changeColsCost(n, np.arange(n, dtype=np.int32), np.asarray(cost, dtype=np.float64))
+    a = np.vstack([a_ub, a_eq])
+    row_lo = np.concatenate([np.full(len(b_ub), -inf), b_eq])
+    row_up = np.concatenate([b_ub, b_eq])
+    rows, cols = np.nonzero(a)
+    starts = np.searchsorted(rows, np.arange(len(a))).astype(np.int32)
+    h.addRows(len(a), row_lo, row_up, len(rows), starts, cols.astype(np.int32), a[rows, cols].astype(np.float64))
+    h.run()
+    if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+        return None
+    return float(h.getInfo().objective_function_value)
+
+
 def set_time_limit(h: Any, until: float) -> bool:
     """Give HiGHS 90 % of the time left until ``until`` (a ``perf_counter`` value), and ``until`` itself to
     its interrupt callbacks (:func:`interruptible`) as a hard stop; False when no time is left.
@@ -214,5 +248,5 @@ def start_accepted(lines: list[str]) -> bool | None:
     return None
 
 
-__all__ = ["quiet_highs", "configured_highs", "set_time_limit", "run", "interruptible", "run_mip", "end_status",
-           "start_accepted", "abandoned_runs", "INTERRUPT_GRACE"]
+__all__ = ["quiet_highs", "configured_highs", "solve_lp", "set_time_limit", "run", "interruptible", "run_mip",
+           "end_status", "start_accepted", "abandoned_runs", "INTERRUPT_GRACE"]

@@ -85,3 +85,31 @@ def test_a_run_past_its_deadline_is_stopped_by_the_callbacks_and_reads_as_a_time
 ])
 def test_start_accepted_reads_every_highs_wording(lines, verdict):
     assert start_accepted(lines) is verdict
+
+
+def test_solve_lp_equals_scipy_linprog_on_random_lps():
+    """models.highs.solve_lp (HiGHS direct, used by the combinatorial bounds so that certify need not import
+    scipy.optimize) gives scipy's linprog optimum, and None where linprog finds the LP infeasible."""
+    from scipy.optimize import linprog
+
+    from models.highs import solve_lp
+
+    rng = np.random.default_rng(5)
+    infeasible = 0
+    for _ in range(40):
+        n, m_ub, m_eq = int(rng.integers(2, 8)), int(rng.integers(1, 5)), int(rng.integers(0, 3))
+        c = rng.normal(size=n)
+        a_ub, b_ub = rng.normal(size=(m_ub, n)), rng.normal(size=m_ub)
+        a_eq, b_eq = rng.normal(size=(m_eq, n)), rng.normal(size=m_eq)
+        lower = np.where(rng.random(n) < 0.2, -np.inf, 0.0)
+        upper = np.where(rng.random(n) < 0.5, np.inf, rng.uniform(1, 3, size=n))
+        lower = np.where(np.isfinite(upper) | np.isfinite(lower), lower, -5.0)  # keep it bounded below
+        ref = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq if m_eq else None, b_eq=b_eq if m_eq else None,
+                      bounds=list(zip(lower, upper)), method="highs")
+        got = solve_lp(c, a_ub, b_ub, a_eq.reshape(m_eq, n), b_eq, lower, upper)
+        if ref.status == 0:
+            assert got == pytest.approx(ref.fun, rel=1e-9, abs=1e-9)
+        else:
+            infeasible += 1
+            assert got is None
+    assert 0 < infeasible < 40  # both cases were met
