@@ -146,3 +146,26 @@ def test_oga_and_its_numpy_path_with_yards_and_ready_times_against_brute_force()
         r = solve_rand(inst, objective, RandParams(plans=500), seed=k)
         assert r.values == evaluate(inst, r.solution).values and r.value >= best - 1e-9 * max(best, 1.0)
     assert hits >= 17, f"optimum on {hits}/{n}"
+
+
+def test_a_time_limit_too_short_to_load_the_kernels_runs_the_numpy_operators():
+    """In a fresh process OGA's first call loads its kernels from numba's cache (0.3-0.6 s, scored before the
+    deadline is first read): with less than KERNEL_LOAD_S left it runs its numpy operators instead (a 1 s
+    certify gave OGA 0.25 s and it ended after 0.62 s), with more it loads them."""
+    import subprocess
+    import sys
+
+    from heuristics import kernels
+    from instances import compiled
+
+    if not compiled.AVAILABLE:
+        pytest.skip("numba is disabled: OGA never loads compiled kernels")
+    inst = generate_instance(lines=8, machines=2, seed=3)
+    assert solve_oga(inst, "time", OGAParams(generations=1)).stats.compiled  # compiled and cached, if not yet
+    assert kernels.loads_quickly()
+    code = ("from heuristics.oga import solve_oga, KERNEL_LOAD_S; from instances.stopping import Deadline; "
+            "from edvrp import generate_instance; inst = generate_instance(lines=8, machines=2, seed=3); "
+            "print([solve_oga(inst, 'time', deadline=Deadline(t)).stats.compiled "
+            "for t in (0.5 * KERNEL_LOAD_S, 3 * KERNEL_LOAD_S)])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[False, True]"
