@@ -122,6 +122,12 @@ START, END, TYPE, PROFILE = 0, 1, 2, 3
 #: ``counter``: move evaluations (the budget of :func:`local_search`) and score mismatches
 #: (:func:`apply_move`; always 0 unless the move scoring has a bug).
 EVALUATIONS, MISMATCHES = 0, 1
+#: ``counter`` on a capacitated state (profile counts, read by the tests and the speed report; they decide
+#: nothing): moves that reached the surcharge filter of :func:`stage`, moves that passed it, routes priced
+#: exactly there (:func:`cap_cost`), the lines those pricings scanned (after the lines they resumed), the
+#: moves staged, and the routes whose refill programme :func:`update_route` rebuilt.
+FILTERED, PASSED, PRICED, PRICED_LINES, STAGED, REBUILT = 2, 3, 4, 5, 6, 7
+COUNTER_SLOTS = 8
 #: ``WS[RESUME]``: the position in ``order`` where :func:`local_search` resumes, and whether
 #: the interrupted pass had improved (1) or not (0).
 RESUME_AT, RESUME_IMPROVED = 0, 1
@@ -148,7 +154,7 @@ LENGTH = 8       #: (L+1,) line lengths
 ALPHA = 9        #: (M,) cost per idle metre
 BETA = 10        #: (M,) cost per work metre
 BUF = 11         #: (2, L+2) int: the two new routes of a move being applied
-COUNTER = 12     #: (2,) int: ``counter[EVALUATIONS | MISMATCHES]``
+COUNTER = 12     #: (COUNTER_SLOTS,) int: ``counter[EVALUATIONS | MISMATCHES | FILTERED ..]``
 DIRS = 13        #: (M, L+2) int: optimal direction of seq[r, i]
 FCUM = 14        #: (P, M, L+2): idle on profile p of the legs up to position i with those directions, forwards
 RCUM = 15        #: (P, M, L+2): the same driven backwards
@@ -171,7 +177,8 @@ LCUM = 30        #: (M, L+2): demand of seq[r, 1..i] (capacitated; load as a seg
 RDP = 31         #: (M, L+2, 6): route r's refill programme table ``W`` (:func:`refill_scan`, capacitated)
 LBOK = 32        #: (M,) int: 1 when machine k's cost without stops is a lower bound of its cost with stops
 PENALTY = 33     #: (1,) trip mode: cost per unit of load above a trip's capacity (inf: such a move is rejected)
-STATE_SLOTS = 34
+TAIL = 34        #: (2, L+2, 2): a staged move's new route t without stops, idle after each line (:func:`nostop_tail`)
+STATE_SLOTS = 35
 #: ``S[CAPON][0]``: a capacitated state (every route priced with its optimal refill stops), and trip mode
 #: (every route one trip between two visits of the one refill site; a route's load above its capacity Q costs
 #: ``S[PENALTY][0]`` per unit, HGS's penalised excess load, O(pieces) per move from the prefix loads).
@@ -258,6 +265,13 @@ def site_leg(u, v, D, sites):  # pragma: no cover - compiled
 
 @_hot
 def refill_scan(rows, row, lo, n, fixed, ent, D, sites, demand, cap, used, al, ga, sn, W, keep):  # pragma: no cover
+    r"""The refill programme of :func:`refill_scan_bounded` without a bound (every row computed)."""
+    refill_scan_bounded(rows, row, lo, n, fixed, ent, D, sites, demand, cap, used, al, ga, sn, W, keep, W, 0.0, INF)
+
+
+@_hot
+def refill_scan_bounded(rows, row, lo, n, fixed, ent, D, sites, demand, cap, used, al, ga, sn, W, keep, tail, base,
+                        limit):  # pragma: no cover - compiled
     r"""The refill programme of :mod:`instances.plans.refill` over the lines ``rows[row, lo .. lo+n-1]``.
 
     Compiled twin of :func:`instances.plans.refill.place_refills` (costs only):
@@ -277,7 +291,19 @@ def refill_scan(rows, row, lo, n, fixed, ent, D, sites, demand, cap, used, al, g
     :math:`E_i` for i < keep, the start through a site); those rows are the same
     for any continuation, so only :math:`E_{keep}` (which depends on the next
     line) and the rows after it are computed, the same values as a full scan.
+
+    Bounded (``limit`` < inf; :func:`stage`): ``tail[lo + j - 1, b]`` is a
+    lower bound of the idle after line j driven in direction b (through the
+    rest of the route, without stops: :func:`nostop_tail`), so that
+    :math:`\mathrm{base} + \min_b H_j[b] + \mathrm{al}\,\mathrm{tail}[j, b]` bounds the
+    route's cost from below (:math:`H_j[b]` is the least cost of any
+    programme's first j lines with line j in direction b, and no leg through
+    a site is shorter than the direct one, ``S[LBOK]``); the scan stops at the
+    first row (from row ``keep``) whose bound exceeds ``limit``. Returns that
+    row, or n + 1 when every row was computed.
     """
+    if limit < INF and keep > 0 and keep <= n and tail_bound(W, keep, lo, tail, base, al) > limit:
+        return keep
     tol = cap * 1e-9 if cap < INF else 0.0
     part = cap < INF  # through a site before the first line: part-loaded, or shorter on a non-metric d
     if keep == 0:
@@ -356,8 +382,18 @@ def refill_scan(rows, row, lo, n, fixed, ent, D, sites, demand, cap, used, al, g
                         h1 = c
         W[j, 0] = h0
         W[j, 1] = h1
+        if limit < INF and tail_bound(W, j, lo, tail, base, al) > limit:
+            return j
         if j < n:  # a stop after line j, into line j+1
             refill_stop(rows, row, lo, j, fixed, ent, D, sites, al, ga, W)
+    return n + 1
+
+
+@_inline
+def tail_bound(W, j, lo, tail, base, al):  # pragma: no cover - compiled
+    """Lower bound of a route's cost from row j of its programme (:func:`refill_scan_bounded`)."""
+    i = lo + j - 1
+    return base + min(W[j, 0] + al * tail[i, 0], W[j, 1] + al * tail[i, 1])
 
 
 @_inline
@@ -698,6 +734,7 @@ def update_route(r, S):  # pragma: no cover - compiled
     if S[CAPON][0] == 1:  # with its optimal refill stops (the vectors below stay those without stops)
         plain = rc[r, COST]
         rc[r, COST] = cap_cost(seq, r, n, r, S, 0)
+        S[COUNTER][REBUILT] += 1
         W, table, lcum, demand = S[DPW], S[RDP], S[LCUM], S[DEMAND]
         for j in range(n + 1):  # its programme's rows: a move keeping its first lines resumes from them
             for c in range(6):
@@ -1028,12 +1065,24 @@ def apply_move(S, WS):  # pragma: no cover - compiled
 
 @_hot
 def cap_cost(rows, row, n, k, S, keep):  # pragma: no cover - compiled
+    """Machine k's cost of the route ``rows[row, 1..n]`` with its optimal refill stops (:func:`cap_cost_bounded`
+    without a bound)."""
+    return cap_cost_bounded(rows, row, n, k, S, keep, S[DPW], INF)[0]
+
+
+@_hot
+def cap_cost_bounded(rows, row, n, k, S, keep, tail, limit):  # pragma: no cover - compiled
     """Machine k's cost of the route ``rows[row, 1..n]`` with its optimal refill stops and entrances:
     ``off[k]`` + the refill programme (alpha idle + gamma stops, :func:`refill_scan`) + beta work.
     Its first ``keep`` lines are machine k's current first lines: the programme resumes from route k's
-    table (``S[RDP]``) after them, the same value as a full scan."""
+    table (``S[RDP]``) after them, the same value as a full scan.
+
+    With ``limit`` < inf and ``tail`` the route's idle bounds after each line
+    (:func:`nostop_tail`): inf as soon as the programme shows that the cost
+    exceeds ``limit`` (:func:`refill_scan_bounded`). Returns the cost and the
+    rows of the programme computed."""
     if n == 0:
-        return S[OFF][k] + S[ALPHA][k] * S[EM][k]
+        return S[OFF][k] + S[ALPHA][k] * S[EM][k], 0
     length, node, W = S[LENGTH], S[NODE], S[DPW]
     if keep > 0:
         table = S[RDP]
@@ -1045,9 +1094,54 @@ def cap_cost(rows, row, n, k, S, keep):  # pragma: no cover - compiled
     for p in range(1, n + 1):
         work += length[rows[row, p]]
     al = S[ALPHA][k]
-    refill_scan(rows, row, 1, n, False, rows, D, S[SITES], S[DEMAND], S[QCAP][k], S[USED][k], al, S[GAMMA][k],
-                node[k, START], W, keep)
-    return S[OFF][k] + refill_end(rows, row, 1, n, D, al, node[k, END], W) + S[BETA][k] * work
+    base = S[OFF][k] + S[BETA][k] * work
+    stop = refill_scan_bounded(rows, row, 1, n, False, rows, D, S[SITES], S[DEMAND], S[QCAP][k], S[USED][k], al,
+                               S[GAMMA][k], node[k, START], W, keep, tail, base, limit)
+    if stop <= n:
+        return INF, stop - keep
+    return S[OFF][k] + refill_end(rows, row, 1, n, D, al, node[k, END], W) + S[BETA][k] * work, n - keep
+
+
+@_inline
+def nostop_tail(rows, row, n, k, S, tail):  # pragma: no cover - compiled
+    """Machine k's route ``rows[row, 1..n]`` without stops: ``tail[i, b]``, the least idle after line i driven in
+    direction b to k's end node (i = 1..n, optimal directions), and the route's least cost off + alpha idle +
+    beta work. With ``S[LBOK][k]`` these are lower bounds of the same with stops (:func:`site_bound_ok`)."""
+    if n == 0:
+        return S[OFF][k] + S[ALPHA][k] * S[EM][k]
+    node = S[NODE]
+    D = S[DIST][node[k, PROFILE]]
+    length = S[LENGTH]
+    x = rows[row, n]
+    en = 2 * node[k, END]
+    tail[n, 0] = D[2 * x + 1, en]
+    tail[n, 1] = D[2 * x, en]
+    work = length[x]
+    for i in range(n - 1, 0, -1):
+        x = rows[row, i]
+        y = rows[row, i + 1]
+        work += length[x]
+        for b in range(2):
+            o = 2 * x + 1 - b
+            tail[i, b] = min(D[o, 2 * y] + tail[i + 1, 0], D[o, 2 * y + 1] + tail[i + 1, 1])
+    x = rows[row, 1]
+    sn = 2 * node[k, START]
+    idle = min(D[sn, 2 * x] + tail[1, 0], D[sn, 2 * x + 1] + tail[1, 1])
+    return S[OFF][k] + S[ALPHA][k] * idle + S[BETA][k] * work
+
+
+@_inline
+def accept_limit(other, old, cur, is_max, eps):  # pragma: no cover - compiled
+    """An upper bound of the costs c of one changed route that :func:`accept` can take when the other one's
+    cost is at least ``other`` (inf: any), with a relative margin of 1e-9 for rounding."""
+    if old == INF or other == -INF:
+        return INF
+    if other == INF:
+        return -INF
+    lim = old - eps - other
+    if is_max:
+        lim = min(cur, max(cur - eps, lim))
+    return lim + 1e-9 * (abs(lim) + abs(old) + abs(other) + 1.0)
 
 
 @_inline
@@ -1132,6 +1226,16 @@ def stage(S, WS, nr, flip, pred1, pred2, bound, old, cur, oth, is_max, eps):  # 
     recorded only if those costs are accepted. With ``SURCHARGE_SHARE`` 0 and the
     triangle inequality through the sites the first test is a lower bound
     (a move it rejects cannot improve); with the default 1 it is a prediction.
+
+    Where no leg through a site is shorter than the direct one (``S[LBOK]``),
+    the exact pricing stops early: each new route's cost without stops
+    (:func:`nostop_tail`, O(route)) bounds its cost with stops from below, and
+    while a route's programme is scanned so does the cost of its first j
+    lines with their stops plus the rest without stops
+    (:func:`refill_scan_bounded`); a move is dropped as soon as these bounds
+    cannot be accepted (:func:`accept_limit`). Such a move fails the exact test
+    too, so the moves, values and evaluation counts are those of pricing both
+    routes in full.
     """
     if S[CAPON][0] == CAP_TRIPS:  # trip mode: the scores plus the penalties of the new routes' excess loads
         P, cnt, rt, lcum = WS[PIECES], WS[N_PIECES], WS[ROUTES], S[LCUM]
@@ -1156,36 +1260,54 @@ def stage(S, WS, nr, flip, pred1, pred2, bound, old, cur, oth, is_max, eps):  # 
         else:
             e1 = pred1 + surcharge(S, rt[0], q0)
             e2 = pred2 + (surcharge(S, rt[1], q1) if nr == 2 else 0.0)
-        S[COUNTER][EVALUATIONS] += 1
+        counter = S[COUNTER]
+        counter[EVALUATIONS] += 1
+        counter[FILTERED] += 1
         if not accept(e1, e2, old, cur, oth, is_max, eps):
             return False
+        counter[PASSED] += 1
         m0 = build_route(P, 0, cnt[0], seq, buf, 0)
         m1 = 0
         if nr == 2:
             m1 = build_route(P, 1, cnt[1], seq, buf, 1)
-        # each new route's programme resumes after the first lines it keeps of its machine's route
+        # new route t for machine rt[t]: buffer row b[t] of m[t] lines (with flip, the rows change machines)
+        ba = 1 if nr == 2 and flip else 0
+        ma = m1 if ba == 1 else m0
+        mb = m0 if ba == 1 else m1
+        tail, lbok = S[TAIL], S[LBOK]
+        # lower bounds (where no leg through a site is shorter than the direct one, LBOK): each new route's
+        # exact cost without stops, then, while its programme is scanned, the cost of its first j lines with
+        # their stops plus the rest without stops (refill_scan_bounded). A move is rejected as soon as its
+        # bounds cannot be accepted, which rejects only moves that the exact prices reject (the same moves,
+        # values and evaluation counts as pricing both routes in full)
+        lb1 = nostop_tail(buf, ba, ma, rt[0], S, tail[0]) if lbok[rt[0]] == 1 else -INF
+        lb2 = 0.0
         if nr == 2:
-            if flip:
-                pred1 = cap_cost(buf, 1, m1, rt[0], S, prefix_kept(P, 1, cnt[1], rt[0]))
-            else:
-                pred1 = cap_cost(buf, 0, m0, rt[0], S, prefix_kept(P, 0, cnt[0], rt[0]))
-            # an exact score without stops (not an upper bound) is a lower bound of the cost with stops when
-            # every leg through a site is no shorter than the direct one (LBOK): a move that cannot improve
-            # with it is rejected before the second route is priced (the same moves are applied)
-            if bound == 0 and S[LBOK][rt[1]] == 1 and not accept(pred1, pred2 - 1e-9 * (abs(pred2) + 1.0) - eps, old,
-                                                                 cur, oth, is_max, eps):
-                S[COUNTER][EVALUATIONS] += m0 + m1
+            lb2 = nostop_tail(buf, 1 - ba, mb, rt[1], S, tail[1]) if lbok[rt[1]] == 1 else -INF
+        lim = accept_limit(lb2, old, cur, is_max, eps) if lbok[rt[0]] == 1 else INF
+        if lb1 > lim:
+            counter[EVALUATIONS] += m0 + m1
+            return False
+        # each new route's programme resumes after the first lines it keeps of its machine's route
+        keep = prefix_kept(P, ba, cnt[ba], rt[0])
+        pred1, rows = cap_cost_bounded(buf, ba, ma, rt[0], S, keep, tail[0], lim)
+        counter[PRICED] += 1
+        counter[PRICED_LINES] += rows
+        if nr == 2:
+            lim = accept_limit(pred1, old, cur, is_max, eps) if lbok[rt[1]] == 1 else INF
+            if pred1 == INF or lb2 > lim:
+                counter[EVALUATIONS] += m0 + m1
                 return False
-            if flip:
-                pred2 = cap_cost(buf, 0, m0, rt[1], S, prefix_kept(P, 0, cnt[0], rt[1]))
-            else:
-                pred2 = cap_cost(buf, 1, m1, rt[1], S, prefix_kept(P, 1, cnt[1], rt[1]))
+            keep = prefix_kept(P, 1 - ba, cnt[1 - ba], rt[1])
+            pred2, rows = cap_cost_bounded(buf, 1 - ba, mb, rt[1], S, keep, tail[1], lim)
+            counter[PRICED] += 1
+            counter[PRICED_LINES] += rows
         else:
-            pred1 = cap_cost(buf, 0, m0, rt[0], S, prefix_kept(P, 0, cnt[0], rt[0]))
             pred2 = 0.0
-        S[COUNTER][EVALUATIONS] += m0 + m1
+        counter[EVALUATIONS] += m0 + m1
         if not accept(pred1, pred2, old, cur, oth, is_max, eps):
             return False
+        counter[STAGED] += 1
         bound = 0
     WS[MOVE][MOVE_ROUTES] = nr
     WS[MOVE][MOVE_FLIP] = 1 if flip else 0
@@ -1849,7 +1971,7 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
     wcum = np.zeros((M, L + 2))
     rc = np.zeros((M, 3))
     buf = np.zeros((2, L + 2), np.int64)
-    counter = np.zeros(2, np.int64)
+    counter = np.zeros(COUNTER_SLOTS, np.int64)
     S: list = [None] * STATE_SLOTS
     S[SEQ], S[RLEN], S[ROF], S[POF], S[VEC], S[WCUM], S[RC] = seq, rlen, rof, pof, V, wcum, rc
     S[DIST] = D
@@ -1873,6 +1995,7 @@ def new_state(L: int, M: int, D: np.ndarray, length: np.ndarray, alpha: np.ndarr
     S[RDP] = np.zeros((M, L + 2, 6))
     S[LBOK] = np.zeros(M, np.int64)
     S[PENALTY] = np.full(1, INF)
+    S[TAIL] = np.zeros((2, L + 2, 2))
     if capacity is not None and not trips:
         S[LBOK][:] = site_bound_ok(D, S[SITES], node[:, PROFILE], S[ALPHA], S[GAMMA])
     WS: list = [None] * WORKSPACE_SLOTS

@@ -240,3 +240,29 @@ def test_the_first_plan_of_a_large_farm_is_the_sweep_baseline(monkeypatch, capac
     monkeypatch.setattr(memetic, "QUICK_FIRST_LINES", 12)
     memetic._first_plan(inst, "time")
     assert len(calls) == 1
+
+
+# Values and move evaluations of the capacitated search at commit fd9a03c (before the early stop of the exact
+# pricing, heuristics.memetic_kernels.stage): a pure speed-up, so the same seed gives the same plan and the same
+# evaluation count (4 offspring, seed 1).
+CAPACITY_PLANS = [
+    ("tiny", 1, "distance", 362.3147359066226, 165428),
+    ("tiny", 6, "fuel", 1.5130215868720853, 46059),
+    ("tiny", 9, "time", 234.47585649907148, 75481),
+    ("tiny", 10, "fuel", 3.733746275118458, 73335),
+    ("g12", 5, "distance", 4595.124631629407, 927240),
+    ("g12", 5, "time", 1385.1004009336216, 546725),
+]
+
+
+@pytest.mark.parametrize("kind,seed,objective,value,evaluations", CAPACITY_PLANS)
+def test_capacitated_search_is_the_same_as_before_its_speed_ups(kind, seed, objective, value, evaluations):
+    from instances.generate.random_matrix import tiny_capacity_instance, with_capacity
+
+    if kind == "tiny":
+        inst = tiny_capacity_instance(seed)
+    else:
+        inst = with_capacity(np.random.default_rng(seed), generate_instance(lines=12, machines=3, seed=seed), trips=3)
+    res = solve_memetic(inst, objective, MemeticParams(iterations=4), seed=1)
+    assert res.value == value and res.stats.evaluations == evaluations
+    assert res.stats.score_mismatches == 0

@@ -184,3 +184,51 @@ def test_field_blocks():
         f = inst.line_field[lines[i - 1]]
         block = np.flatnonzero(inst.line_field[lines] == f) + 1
         assert (bst[0, i], ben[0, i]) == (block.min(), block.max())
+
+
+@pytest.mark.parametrize("objective", OBJECTIVES)
+def test_bounded_pricing_is_exact_or_rejects_only_dearer_routes(objective):
+    """The early stop of a capacitated move's pricing (stage): a route's cost without stops is a lower bound of
+    its cost with them where no leg through a site is shorter (LBOK), and the bounded programme returns the
+    exact cost unless that cost exceeds the limit (inf then, up to rounding), from a full scan or resumed after
+    kept lines."""
+    from heuristics.memetic import capacity_columns
+    from instances.generate.random_matrix import tiny_capacity_instance
+
+    K = mk.interpreted()  # the same code as the compiled kernels, without compiling these entry points
+    checked = stopped = 0
+    for seed in range(24):
+        inst = tiny_capacity_instance(seed)
+        km = kernel_machines(inst, objective)
+        qcap, used, gamma = capacity_columns(inst, objective)
+        S, _ = K.new_state(inst.n_lines, inst.n_machines, np.array(inst.flat_distance), np.array(inst.line_length),
+                           km.alpha, km.beta, inst.line_field, km.off, km.em, km.node, capacity=qcap,
+                           start_load=used, gamma=gamma, demand=np.array(inst.demand),
+                           sites=np.array(inst.sites, np.int64))
+        rng = np.random.default_rng(seed)
+        tour = rng.permutation(np.arange(1, inst.n_lines + 1)).astype(np.int64)
+        pieces, _ = K.split_types_cap(tour, *K.split_args_cap(S), km.members, km.counts, objective == "time")
+        K.load_routes(pieces, tour, S)
+        seq, rlen, buf, tail = S[K.SEQ], S[K.RLEN], S[K.BUF], S[K.TAIL][0]
+        for k in range(inst.n_machines):
+            for _ in range(4):
+                keep = int(rng.integers(0, rlen[k] + 1))
+                rest = [x for x in rng.permutation(np.arange(1, inst.n_lines + 1)) if x not in seq[k, 1:keep + 1]]
+                lines = list(seq[k, 1:keep + 1]) + rest[:int(rng.integers(0, len(rest) + 1))]
+                n = len(lines)
+                buf[0, 1:n + 1] = lines
+                exact = K.cap_cost(buf, 0, n, k, S, 0)
+                if S[K.LBOK][k] == 0 or exact == np.inf:
+                    continue
+                lb = K.nostop_tail(buf, 0, n, k, S, tail)
+                assert lb <= exact + 1e-9 * (abs(exact) + 1)
+                for limit in (lb - 1.0, 0.5 * (lb + exact), exact * (1 - 1e-6) - 1e-6, exact, np.inf):
+                    cost, rows = K.cap_cost_bounded(buf, 0, n, k, S, keep, tail, limit)
+                    assert 0 <= rows <= n - keep
+                    checked += 1
+                    if cost == np.inf:
+                        stopped += 1
+                        assert exact > limit - 1e-12 * (abs(limit) + 1)  # up to rounding (stage adds a margin)
+                    else:
+                        assert cost == exact and rows == n - keep
+    assert checked > 200 and stopped > 20
