@@ -105,9 +105,10 @@ def test_model_cost_of_a_plan_equals_the_evaluator_with_yards_and_ready_times(ob
 
 @pytest.mark.parametrize("objective", OBJECTIVES)
 def test_routing_reaches_the_optimum_with_yards_and_ready_times(objective):
-    """10 tiny instances with machines at random yards and ready times, 0.4 s each.
+    """10 tiny instances with machines at random yards and ready times, 200 solutions each (0.3-0.6 s for the
+    ten: deterministic, where a 0.4 s limit each took 4 s and depended on the machine's load).
 
-    Measured while writing: 30/30 per objective over seeds 0-29 (0.5 s each); room for a loaded machine.
+    Measured: 10/10 per objective at 200 solutions (time 9/10 at 50); 30/30 over seeds 0-29 at 0.5 s each.
     """
     hits = 0
     for t in range(10):
@@ -115,11 +116,11 @@ def test_routing_reaches_the_optimum_with_yards_and_ready_times(objective):
         inst = random_matrix_instance(rng, int(rng.integers(2, 7)), int(rng.integers(1, 4)),
                                       break_triangle=bool(t % 2), yards=int(rng.integers(1, 3)), ready=100.0)
         best = solve_brute(inst, objective).values[objective]
-        sol = solve_routing(inst, objective, deadline=Deadline(0.4))
+        sol = solve_routing(inst, objective, RoutingParams(solution_limit=200))
         validate(inst, sol.solution)
         assert sol.values[objective] >= best * (1 - 1e-9) - 1e-9
         hits += _is_opt(sol.values[objective], best)
-    assert hits >= 8, f"{objective}: optimum on {hits}/10"
+    assert hits == 10, f"{objective}: optimum on {hits}/10"
 
 
 def test_idle_matrix_follows_the_entrance_convention():
@@ -154,10 +155,10 @@ def test_large_distances_coarsen_the_resolution():
 # -- quality against brute force ---------------------------------------------------
 @pytest.mark.parametrize("objective", OBJECTIVES)
 def test_routing_reaches_the_brute_force_optimum_on_most_tiny_instances(objective):
-    """10 random tiny instances (3-7 lines, 1-3 machines, some non-metric), 0.4 s each.
+    """10 random tiny instances (3-7 lines, 1-3 machines, some non-metric), 200 solutions each (deterministic;
+    0.3-0.7 s for the ten, where a 0.4 s limit each took 4 s).
 
-    Measured while writing (seed 2026): distance 10/10, time 10/10, fuel 10/10;
-    the assertion leaves room for an unlucky time slice on a loaded machine.
+    Measured (seed 2026): distance, time and fuel 10/10 at 50, 200 and 1000 solutions.
     """
     rng = np.random.default_rng(2026)
     hits = 0
@@ -166,12 +167,12 @@ def test_routing_reaches_the_brute_force_optimum_on_most_tiny_instances(objectiv
         inst = random_matrix_instance(rng, int(rng.integers(3, 8)), int(rng.integers(1, 4)),
                                       break_triangle=bool(t % 3 == 0))
         best = solve_brute(inst, objective).values[objective]
-        sol = solve_routing(inst, objective, deadline=Deadline(0.4))
+        sol = solve_routing(inst, objective, RoutingParams(solution_limit=200))
         validate(inst, sol.solution)
         assert sol.values == evaluate(inst, sol.solution).values
         assert sol.values[objective] >= best * (1 - 1e-9) - 1e-9  # never below the optimum
         hits += _is_opt(sol.values[objective], best)
-    assert hits >= 8, f"{objective}: optimum on {hits}/{n}"
+    assert hits == n, f"{objective}: optimum on {hits}/{n}"
 
 
 @pytest.mark.parametrize("n_lines,n_machines", [(1, 1), (1, 3), (2, 4), (5, 1)])

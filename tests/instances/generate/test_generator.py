@@ -135,8 +135,8 @@ def test_six_field_farms_have_the_papers_size():
     (the public code's W gave 84: its 6-field, w = 12 cell had a median of 51 nodes)."""
     n = _nodes(6, range(100))
     assert ((n >= 30) & (n <= 50)).sum() >= 85 and 35 <= np.median(n) <= 45
-    assert ((_nodes(6, range(100), sides=PUBLIC_SIDE) >= 30) & (_nodes(6, range(100), sides=PUBLIC_SIDE) <= 50)
-            ).sum() < 85
+    public = _nodes(6, range(100), sides=PUBLIC_SIDE)
+    assert ((public >= 30) & (public <= 50)).sum() < 85
 
 
 @pytest.mark.slow
