@@ -99,8 +99,8 @@ capacity). Then
 * fuel: the same with machine k's idle rate :math:`\rho_k = c^v_k / b_k` on
   its own terms, each line charged :math:`\min_{k \in S} (g'_i \rho_k + l_i c^w_k / a_k)`
   and the stops :math:`\lambda N(S, z) \min_{k \in S} \rho_k`;
-* time: the LP above per S with stop variables :math:`n_k \ge 0`,
-  :math:`z_k \in [0, 1]` (part-loaded machines), the row
+* time: the LP above per S with integer stop variables :math:`n_k \in \mathbb{Z}_{\ge 0}`,
+  :math:`z_k \in \{0, 1\}` (part-loaded machines; a small MIP, x stays fractional), the row
   :math:`\sum_i x_{ik} c'_{ik} + n_k (\lambda / b_k + \tau_k) + z_k (\mu_k / b_k + \tau_k)
   \le T - r_k - h'_k / b_k`, the load row :math:`\sum_i q_i x_{ik} \le Q_k - u_k +
   n_k Q_k + z_k u_k` and :math:`\sum_{k \in S} n_k \ge N(S, S)`.
@@ -532,7 +532,7 @@ def capacity_bound(instance: Instance, objective: str) -> float:
     stop_c = t.lam / b + tau
     first_c = (t.mu / b + tau) if every else np.zeros(M)
     q = instance.demand[1:].astype(float)
-    best = math.inf
+    programmes = []  # per subset: its LP value (continuous stop counts) and the arguments of its programme
     for s in subsets:
         idx = list(s)
         floor = None
@@ -540,14 +540,24 @@ def capacity_bound(instance: Instance, objective: str) -> float:
             floor = float(np.delete(stay, idx).max())
         part = np.array([k in loaded for k in idx])
         need = stops_needed(t, idx, [k for k in idx if k in loaded])
-        best = min(best, _capacity_time_lp(c[:, idx], delta[idx], stop_c[idx], first_c[idx], part, q, t.cap[idx],
-                                           t.used[idx], need, floor))
+        args = (c[:, idx], delta[idx], stop_c[idx], first_c[idx], part, q, t.cap[idx], t.used[idx], need, floor)
+        programmes.append((_capacity_time_lp(*args, whole=False), args))
+    # whole stop counts (a MIP each) in the order of the LP values, which bound them from below: a subset
+    # whose LP is no lower than the best whole-stop value so far cannot lower it (270 lines and 8 machines:
+    # 255 MIPs took 56 s, the LPs 3.4 s)
+    best = math.inf
+    for lp, args in sorted(programmes, key=lambda p: p[0]):
+        if lp >= best:
+            break
+        best = min(best, max(lp, _capacity_time_lp(*args, whole=True)))
     return max(0.0, best)
 
 
 def _capacity_time_lp(c: np.ndarray, delta: np.ndarray, stop_c: np.ndarray, first_c: np.ndarray, part: np.ndarray,
-                      q: np.ndarray, cap: np.ndarray, used: np.ndarray, need: int, floor: float | None) -> float:
-    """The time LP of the module docstring's capacity part: variables x (L K), n (K), z (K), T."""
+                      q: np.ndarray, cap: np.ndarray, used: np.ndarray, need: int, floor: float | None, *,
+                      whole: bool = True) -> float:
+    """The time programme of the module docstring's capacity part: variables x (L K), n (K), z (K), T; with
+    ``whole`` the stop counts n and z are integers (a small MIP), else continuous (its LP relaxation)."""
     L, K = c.shape
     nx = L * K
     n = nx + 2 * K + 1
@@ -580,10 +590,15 @@ def _capacity_time_lp(c: np.ndarray, delta: np.ndarray, stop_c: np.ndarray, firs
     lower = np.zeros(n)
     lower[-1] = -np.inf if floor is None else floor
     upper = np.concatenate([np.full(nx + K, np.inf), np.where(np.asarray(part, dtype=bool), 1.0, 0.0), [np.inf]])
-    value = solve_lp(obj, np.array(rows), np.array(rhs), A_eq, np.ones(L), lower, upper)
-    if value is None:  # cannot happen for this always-feasible LP; stay valid anyway
+    # the stop counts n and z are integers (x stays fractional): a continuous n charged a machine with 2.3 loads
+    # of work 1.3 stops, where any plan makes 2, and at 600 s a stop that rounding was 15-25 % of the makespan
+    integer = np.zeros(n, dtype=bool)
+    integer[nx:nx + 2 * K] = whole
+    value = solve_lp(obj, np.array(rows), np.array(rhs), A_eq, np.ones(L), lower, upper, integer)
+    if value is None:  # cannot happen for this always-feasible programme; stay valid anyway
         return 0.0
-    return value * (1 - 1e-9)
+    # the LP optimum (a MIP's dual bound) is exact to HiGHS' tolerances: shave a relative 1e-9 (1e-7)
+    return value * (1 - (1e-7 if whole else 1e-9))
 
 
 def _route_bound(instance: Instance, objective: str) -> float:

@@ -86,17 +86,18 @@ def configured_highs(verbose: bool = False, threads: int = 1, seed: int = 0, mip
 
 
 def solve_lp(cost: np.ndarray, a_ub: np.ndarray, b_ub: np.ndarray, a_eq: np.ndarray, b_eq: np.ndarray,
-             lower: np.ndarray, upper: np.ndarray) -> float | None:
-    r"""The optimum of a small dense LP, or None when HiGHS ends without one.
+             lower: np.ndarray, upper: np.ndarray, integer: np.ndarray | None = None) -> float | None:
+    r"""The optimum of a small dense linear programme, or None when HiGHS ends without one.
 
     .. math::
 
         \min c^\top x \quad\text{s.t.}\quad A_{ub} x \le b_{ub}, \quad A_{eq} x = b_{eq}, \quad
-        \ell \le x \le u
+        \ell \le x \le u, \quad x_j \in \mathbb{Z} \ (j \in \text{integer})
 
     (``-inf`` / ``inf`` in ``lower`` / ``upper`` for no bound; one thread). It is HiGHS' simplex that
     ``scipy.optimize.linprog(method="highs")`` runs too, without importing scipy.optimize (0.4-0.9 s,
-    a fixed cost of every certify).
+    a fixed cost of every certify). With ``integer`` (a boolean mask of the columns) it is a MIP solved
+    with a zero gap, and the value is HiGHS' dual bound: a lower bound of its optimum even if it stops early.
     """
     import highspy
 
@@ -113,10 +114,17 @@ def solve_lp(cost: np.ndarray, a_ub: np.ndarray, b_ub: np.ndarray, a_eq: np.ndar
     rows, cols = np.nonzero(a)
     starts = np.searchsorted(rows, np.arange(len(a))).astype(np.int32)
     h.addRows(len(a), row_lo, row_up, len(rows), starts, cols.astype(np.int32), a[rows, cols].astype(np.float64))
+    mip = integer is not None and bool(np.any(integer))
+    if mip:
+        cols_int = np.flatnonzero(integer).astype(np.int32)
+        h.changeColsIntegrality(len(cols_int), cols_int, np.full(len(cols_int), highspy.HighsVarType.kInteger))
+        h.setOptionValue("mip_rel_gap", 0.0)
+        h.setOptionValue("mip_abs_gap", 0.0)
     h.run()
     if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
         return None
-    return float(h.getInfo().objective_function_value)
+    info = h.getInfo()
+    return float(info.mip_dual_bound if mip else info.objective_function_value)
 
 
 def set_time_limit(h: Any, until: float) -> bool:

@@ -168,3 +168,18 @@ def test_mip_takes_a_warm_start_with_stops_and_is_never_worse() -> None:
             res = solve_mip(inst, objective, warm_start=worse)
             assert res.value <= evaluate(inst, worse).value(objective) * (1 + 1e-12)
             assert res.value == pytest.approx(best.value, rel=1e-6, abs=1e-9)
+
+
+def test_the_time_bound_counts_whole_stops() -> None:
+    """Two machines with room for 2 of the 5 units of work each: some machine stops, and its 1000 s stop alone
+    bounds the makespan. The time bound's stop counts are integers (a small MIP), so it charges that stop
+    whole; with continuous counts the LP split it, half a stop each (577.7 s here; the sprayer farms' bound
+    rose by 8-33 % with whole stops: reports/capacity_gaps.md)."""
+    base = random_matrix_instance(np.random.default_rng(4), 5, 2)
+    tau = 1000.0
+    machines = tuple(m.replace(capacity=2.0, refill_s=tau) for m in base.machines)
+    inst = Instance("whole-stops", base.line_length, base.distance, machines,
+                    line_demand=np.array([0.0, 1.0, 1.0, 1.0, 1.0, 1.0]))
+    opt = solve_brute(inst, "time")
+    assert opt.solution.n_stops == 1
+    assert tau <= capacity_bound(inst, "time") <= opt.value * (1 + 1e-9)
