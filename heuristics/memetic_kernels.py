@@ -1213,6 +1213,57 @@ def prefix_kept(P, t, cnt, k):  # pragma: no cover - compiled
     return max(P[t, 0, PIECE_HI], 0)
 
 
+@_hot
+def price_move(S, WS, nr, flip, old, cur, oth, is_max, eps):  # pragma: no cover - compiled
+    """The exact pricing of a capacitated move that passed the surcharge filter of :func:`stage` (its lower
+    bounds there): (accepted, cost of route rt[0], cost of route rt[1]). Not inlined into the move functions
+    (one copy instead of one per call site of :func:`stage`: it runs for some 5 % of the moves staged)."""
+    P, cnt, rt, buf, seq, counter = WS[PIECES], WS[N_PIECES], WS[ROUTES], S[BUF], S[SEQ], S[COUNTER]
+    m0 = build_route(P, 0, cnt[0], seq, buf, 0)
+    m1 = 0
+    if nr == 2:
+        m1 = build_route(P, 1, cnt[1], seq, buf, 1)
+    # new route t for machine rt[t]: buffer row b[t] of m[t] lines (with flip, the rows change machines)
+    ba = 1 if nr == 2 and flip else 0
+    ma = m1 if ba == 1 else m0
+    mb = m0 if ba == 1 else m1
+    tail, lbok = S[TAIL], S[LBOK]
+    # lower bounds (where no leg through a site is shorter than the direct one, LBOK): each new route's
+    # exact cost without stops, then, while its programme is scanned, the cost of its first j lines with
+    # their stops plus the rest without stops (refill_scan_bounded). A move is rejected as soon as its
+    # bounds cannot be accepted, which rejects only moves that the exact prices reject (the same moves,
+    # values and evaluation counts as pricing both routes in full)
+    lb1 = nostop_tail(buf, ba, ma, rt[0], S, tail[0]) if lbok[rt[0]] == 1 else -INF
+    lb2 = 0.0
+    if nr == 2:
+        lb2 = nostop_tail(buf, 1 - ba, mb, rt[1], S, tail[1]) if lbok[rt[1]] == 1 else -INF
+    lim = accept_limit(lb2, old, cur, is_max, eps) if lbok[rt[0]] == 1 else INF
+    if lb1 > lim:
+        counter[EVALUATIONS] += m0 + m1
+        return False, 0.0, 0.0
+    # each new route's programme resumes after the first lines it keeps of its machine's route
+    keep = prefix_kept(P, ba, cnt[ba], rt[0])
+    pred1, rows = cap_cost_bounded(buf, ba, ma, rt[0], S, keep, tail[0], lim)
+    counter[PRICED] += 1
+    counter[PRICED_LINES] += rows
+    if nr == 2:
+        lim = accept_limit(pred1, old, cur, is_max, eps) if lbok[rt[1]] == 1 else INF
+        if pred1 == INF or lb2 > lim:
+            counter[EVALUATIONS] += m0 + m1
+            return False, 0.0, 0.0
+        keep = prefix_kept(P, 1 - ba, cnt[1 - ba], rt[1])
+        pred2, rows = cap_cost_bounded(buf, 1 - ba, mb, rt[1], S, keep, tail[1], lim)
+        counter[PRICED] += 1
+        counter[PRICED_LINES] += rows
+    else:
+        pred2 = 0.0
+    counter[EVALUATIONS] += m0 + m1
+    if not accept(pred1, pred2, old, cur, oth, is_max, eps):
+        return False, 0.0, 0.0
+    counter[STAGED] += 1
+    return True, pred1, pred2
+
+
 @_inline
 def stage(S, WS, nr, flip, pred1, pred2, bound, old, cur, oth, is_max, eps):  # pragma: no cover - compiled
     """Record that the move described in ``P`` is to be applied (see :func:`apply_move`); True when staged.
@@ -1249,7 +1300,7 @@ def stage(S, WS, nr, flip, pred1, pred2, bound, old, cur, oth, is_max, eps):  # 
         if pred1 == INF or pred2 == INF or not accept(pred1, pred2, old, cur, oth, is_max, eps):
             return False
     elif S[CAPON][0] == CAP_STOPS:
-        P, cnt, rt, buf, seq, lcum = WS[PIECES], WS[N_PIECES], WS[ROUTES], S[BUF], S[SEQ], S[LCUM]
+        P, cnt, rt, lcum = WS[PIECES], WS[N_PIECES], WS[ROUTES], S[LCUM]
         # the scores without stops plus the predicted surcharges (the new routes' loads from the prefix
         # loads, O(pieces)): a move not accepted so is neither built nor priced
         q0 = pieces_load(P, 0, cnt[0], lcum)
@@ -1266,48 +1317,9 @@ def stage(S, WS, nr, flip, pred1, pred2, bound, old, cur, oth, is_max, eps):  # 
         if not accept(e1, e2, old, cur, oth, is_max, eps):
             return False
         counter[PASSED] += 1
-        m0 = build_route(P, 0, cnt[0], seq, buf, 0)
-        m1 = 0
-        if nr == 2:
-            m1 = build_route(P, 1, cnt[1], seq, buf, 1)
-        # new route t for machine rt[t]: buffer row b[t] of m[t] lines (with flip, the rows change machines)
-        ba = 1 if nr == 2 and flip else 0
-        ma = m1 if ba == 1 else m0
-        mb = m0 if ba == 1 else m1
-        tail, lbok = S[TAIL], S[LBOK]
-        # lower bounds (where no leg through a site is shorter than the direct one, LBOK): each new route's
-        # exact cost without stops, then, while its programme is scanned, the cost of its first j lines with
-        # their stops plus the rest without stops (refill_scan_bounded). A move is rejected as soon as its
-        # bounds cannot be accepted, which rejects only moves that the exact prices reject (the same moves,
-        # values and evaluation counts as pricing both routes in full)
-        lb1 = nostop_tail(buf, ba, ma, rt[0], S, tail[0]) if lbok[rt[0]] == 1 else -INF
-        lb2 = 0.0
-        if nr == 2:
-            lb2 = nostop_tail(buf, 1 - ba, mb, rt[1], S, tail[1]) if lbok[rt[1]] == 1 else -INF
-        lim = accept_limit(lb2, old, cur, is_max, eps) if lbok[rt[0]] == 1 else INF
-        if lb1 > lim:
-            counter[EVALUATIONS] += m0 + m1
+        ok, pred1, pred2 = price_move(S, WS, nr, flip, old, cur, oth, is_max, eps)
+        if not ok:
             return False
-        # each new route's programme resumes after the first lines it keeps of its machine's route
-        keep = prefix_kept(P, ba, cnt[ba], rt[0])
-        pred1, rows = cap_cost_bounded(buf, ba, ma, rt[0], S, keep, tail[0], lim)
-        counter[PRICED] += 1
-        counter[PRICED_LINES] += rows
-        if nr == 2:
-            lim = accept_limit(pred1, old, cur, is_max, eps) if lbok[rt[1]] == 1 else INF
-            if pred1 == INF or lb2 > lim:
-                counter[EVALUATIONS] += m0 + m1
-                return False
-            keep = prefix_kept(P, 1 - ba, cnt[1 - ba], rt[1])
-            pred2, rows = cap_cost_bounded(buf, 1 - ba, mb, rt[1], S, keep, tail[1], lim)
-            counter[PRICED] += 1
-            counter[PRICED_LINES] += rows
-        else:
-            pred2 = 0.0
-        counter[EVALUATIONS] += m0 + m1
-        if not accept(pred1, pred2, old, cur, oth, is_max, eps):
-            return False
-        counter[STAGED] += 1
         bound = 0
     WS[MOVE][MOVE_ROUTES] = nr
     WS[MOVE][MOVE_FLIP] = 1 if flip else 0
