@@ -21,7 +21,9 @@ Last measured (``reports/capacity_speed.md``, 2026-12-24, load 8 on 2 cores):
 median ratio 1.91 overall (distance 2.11, time 1.64, fuel 2.01), from 3.83 before
 the local search kept loads and refill programmes per route (commits 86eeb52,
 a61e67a); the target 1.5 is not reached. After the trip mode for the classic CARP case (commit b866640,
-which these 3-machine farms do not use: the same plans) one repeat at load 7 gave 2.21.
+which these 3-machine farms do not use: the same plans) one repeat at load 7 gave 2.21. 2026-12-25, commit
+83c78d1 (the exact pricing stops early on lower bounds; the same plans), load 1-2: median ratio 2.54
+(distance 2.95, time 1.83, fuel 2.67; fd9a03c 2.42 the same way): not reached, no measurable change.
 """
 
 from __future__ import annotations
