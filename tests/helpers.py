@@ -49,6 +49,19 @@ HAND_PAIRS = {("O", "1a"): 10, ("O", "1b"): 30, ("O", "2a"): 20, ("O", "2b"): 40
               ("1a", "1b"): 100, ("2a", "2b"): 50}
 
 
+def capacitated_state(K: Any, inst: Instance, objective: str) -> tuple[Any, Any, Any]:
+    """(kernel machines, S, WS): the memetic kernels' state ``K.new_state`` of a capacitated instance (``K`` the
+    kernel module, compiled, or ``memetic_kernels.interpreted()``)."""
+    from heuristics.memetic import capacity_columns, kernel_machines
+
+    km = kernel_machines(inst, objective)
+    qcap, used, gamma = capacity_columns(inst, objective)
+    S, WS = K.new_state(inst.n_lines, inst.n_machines, np.array(inst.flat_distance), np.array(inst.line_length),
+                        km.alpha, km.beta, inst.line_field, km.off, km.em, km.node, capacity=qcap, start_load=used,
+                        gamma=gamma, demand=np.array(inst.demand), sites=np.array(inst.sites, np.int64))
+    return km, S, WS
+
+
 def hand_instance() -> Instance:
     """The hand example: machines (v_w, v_v, c_w, c_v) M1 (2, 5, 0.01, 0.004), M2 (1, 4, 0.008, 0.005).
 

@@ -31,7 +31,7 @@ from instances.objectives import OBJECTIVES, objective_index
 from instances.plans.refill import place_refills, route_weights
 from instances.plans.segments import optimal_entrances
 from instances.validate import validate
-from tests.helpers import capacitated_optimum, split_by_enumeration
+from tests.helpers import capacitated_optimum, capacitated_state, split_by_enumeration
 
 ROOT = Path(__file__).resolve().parents[2]
 #: Tiny capacitated instances whose optimum the enumeration finds in well under a second.
@@ -106,12 +106,7 @@ def test_capacitated_split_equals_enumeration(objective):
     for seed in SEEDS[:16]:
         inst = tiny_capacity_instance(seed)
         tour = np.random.default_rng(seed).permutation(np.arange(1, inst.n_lines + 1)).astype(np.int64)
-        km = kernel_machines(inst, objective)
-        qcap, used, gamma = capacity_columns(inst, objective)
-        S, _ = mk.new_state(inst.n_lines, inst.n_machines, np.array(inst.flat_distance), np.array(inst.line_length),
-                            km.alpha, km.beta, inst.line_field, km.off, km.em, km.node, capacity=qcap,
-                            start_load=used, gamma=gamma, demand=np.array(inst.demand),
-                            sites=np.array(inst.sites, np.int64))
+        km, S, _ = capacitated_state(mk, inst, objective)
         pieces, value = mk.split_types_cap(tour, *mk.split_args_cap(S), km.members, km.counts, objective == "time")
         assert value == pytest.approx(split_by_enumeration(inst, tour, objective), rel=1e-9, abs=1e-9)
         # the state loaded from the pieces prices each machine as the evaluator does
@@ -259,15 +254,6 @@ def test_the_capacity_rows_fall_back_to_their_python_body_while_not_compiled(mon
 
 
 # --------------------------------------------------------------------------- the local search's shortcuts
-def _cap_state(K, inst, objective):
-    km = kernel_machines(inst, objective)
-    qcap, used, gamma = capacity_columns(inst, objective)
-    S, WS = K.new_state(inst.n_lines, inst.n_machines, np.array(inst.flat_distance), np.array(inst.line_length),
-                        km.alpha, km.beta, inst.line_field, km.off, km.em, km.node, capacity=qcap, start_load=used,
-                        gamma=gamma, demand=np.array(inst.demand), sites=np.array(inst.sites, np.int64))
-    return km, S, WS
-
-
 @pytest.mark.parametrize("objective", OBJECTIVES)
 def test_resumed_refill_programme_and_prefix_loads_equal_a_full_scan(objective):
     """A route priced from its machine's stored programme after the lines it keeps costs exactly what a
@@ -277,7 +263,7 @@ def test_resumed_refill_programme_and_prefix_loads_equal_a_full_scan(objective):
         inst = tiny_capacity_instance(seed)
         rng = np.random.default_rng(seed)
         tour = rng.permutation(np.arange(1, inst.n_lines + 1)).astype(np.int64)
-        km, S, _ = _cap_state(K, inst, objective)
+        km, S, _ = capacitated_state(K, inst, objective)
         pieces, _ = K.split_types_cap(tour, *K.split_args_cap(S), km.members, km.counts, objective == "time")
         K.load_routes(pieces, tour, S)
         seq, rlen, buf = S[K.SEQ], S[K.RLEN], S[K.BUF]
@@ -302,7 +288,7 @@ def test_site_bound_flag_means_the_cost_without_stops_is_a_lower_bound():
         inst = tiny_capacity_instance(seed)
         D = np.array(inst.flat_distance)
         via = np.min([D[:, 2 * s, None] + D[None, 2 * s, :] for s in inst.sites], axis=0)
-        km, S, _ = _cap_state(K, inst, "distance")
+        km, S, _ = capacitated_state(K, inst, "distance")
         want = bool((via >= D - 1e-14 * max(np.abs(D).max(), 1.0)).all())
         assert list(S[K.LBOK]) == [int(want)] * inst.n_machines
         if not want:

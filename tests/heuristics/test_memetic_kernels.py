@@ -192,19 +192,14 @@ def test_bounded_pricing_is_exact_or_rejects_only_dearer_routes(objective):
     its cost with them where no leg through a site is shorter (LBOK), and the bounded programme returns the
     exact cost unless that cost exceeds the limit (inf then, up to rounding), from a full scan or resumed after
     kept lines."""
-    from heuristics.memetic import capacity_columns
     from instances.generate.random_matrix import tiny_capacity_instance
+    from tests.helpers import capacitated_state
 
     K = mk.interpreted()  # the same code as the compiled kernels, without compiling these entry points
     checked = stopped = 0
     for seed in range(24):
         inst = tiny_capacity_instance(seed)
-        km = kernel_machines(inst, objective)
-        qcap, used, gamma = capacity_columns(inst, objective)
-        S, _ = K.new_state(inst.n_lines, inst.n_machines, np.array(inst.flat_distance), np.array(inst.line_length),
-                           km.alpha, km.beta, inst.line_field, km.off, km.em, km.node, capacity=qcap,
-                           start_load=used, gamma=gamma, demand=np.array(inst.demand),
-                           sites=np.array(inst.sites, np.int64))
+        km, S, _ = capacitated_state(K, inst, objective)
         rng = np.random.default_rng(seed)
         tour = rng.permutation(np.arange(1, inst.n_lines + 1)).astype(np.int64)
         pieces, _ = K.split_types_cap(tour, *K.split_args_cap(S), km.members, km.counts, objective == "time")
