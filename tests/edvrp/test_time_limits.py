@@ -4,6 +4,7 @@ exits 124 with nothing written (one stderr line)."""
 
 from __future__ import annotations
 
+import gc
 import json
 import time
 from pathlib import Path
@@ -227,15 +228,25 @@ def test_the_time_limit_counts_from_the_call_imports_included(monkeypatch, entry
     monkeypatch.setattr(methods, "get_method", slow_get_method)
     monkeypatch.setattr(methods, "solve", spy)
     inst = generate_instance(lines=5, machines=2, seed=4)
-    t = time.perf_counter()
-    if entry == "replan":
-        plan = Solution((tuple((p, 0) for p in range(1, 6)), ()))
-        replan(inst, plan, 1.0, "time", "oga", time_limit=limit)
-    else:
-        monkeypatch.setattr("edvrp.certification.heuristics", lambda: (slow_get_method("oga") and None) or ["oga"])
-        certify(inst, "time", heuristic="oga", time_limit=limit)
+    # the suite's own heap (about 1 GB by here) is frozen first: a full collection of it inside the timed call
+    # costs tenths of a second (1.2-1.5 s for 3 million small objects), the test process's time, not certify's
+    # (in CI a 2 s certify once ended 2.31 s after its call in the full run, never alone or in tests/edvrp)
+    gc.collect()
+    gc.freeze()
+    try:
+        t = time.perf_counter()
+        if entry == "replan":
+            plan = Solution((tuple((p, 0) for p in range(1, 6)), ()))
+            replan(inst, plan, 1.0, "time", "oga", time_limit=limit)
+        else:
+            monkeypatch.setattr("edvrp.certification.heuristics",
+                                lambda: (slow_get_method("oga") and None) or ["oga"])
+            certify(inst, "time", heuristic="oga", time_limit=limit)
+        took = time.perf_counter() - t
+    finally:
+        gc.unfreeze()
     from edvrp.certification import HEURISTIC_SHARE
 
     share = 1.0 if entry == "replan" else HEURISTIC_SHARE
     assert given and given[0] is not None and given[0] <= share * (limit - slow_s) + 0.01
-    assert time.perf_counter() - t <= limit + 0.25
+    assert took <= limit + 0.25
