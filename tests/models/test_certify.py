@@ -106,6 +106,7 @@ def test_routing_gives_plans_and_the_combinatorial_bound(tiny_farm):
     assert bare.stats.verdict in ("no_bound", "improved") and bare.stats.certificate.gap is None
 
 
+@pytest.mark.slow  # 5 s; tests/edvrp/test_certify.py's twin runs by default
 def test_both_uses_the_mip_bound_and_the_best_plan_of_both(tiny_farm):
     opt = solve_brute(tiny_farm, "fuel").value
     start = _start(tiny_farm, "fuel")

@@ -446,7 +446,8 @@ def _scaled_instance(seed: int, factor: float) -> Instance:
     return dataclasses.replace(inst, distance=inst.distance * factor, line_length=inst.line_length * factor)
 
 
-@pytest.mark.parametrize("objective", OBJECTIVES)
+@pytest.mark.parametrize("objective", ["distance", pytest.param("time", marks=pytest.mark.slow),
+                                       pytest.param("fuel", marks=pytest.mark.slow)])  # 6 s each: 12 x 0.5 s
 def test_routing_never_claims_optimal_above_brute_force_with_sub_millimetre_distances(objective):
     """At a fixed 1 mm resolution every leg rounded to 0 and OR-Tools called its first plan optimal (94 %
     above the optimum). The resolution now follows the instance's units, and ``optimal`` is kept only when

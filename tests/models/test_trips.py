@@ -25,8 +25,8 @@ from tests.helpers import CARP, capacitated_optimum
 SEEDS = [s for s in range(40) if tiny_capacity_instance(s).n_lines <= 5]
 
 
-@pytest.mark.parametrize("objective", ["distance", "fuel"])
-@pytest.mark.parametrize("ng", [8, pytest.param(0, marks=pytest.mark.slow)])  # ng = 0: 6-10 s each
+@pytest.mark.parametrize("objective", ["distance", pytest.param("fuel", marks=pytest.mark.slow)])  # 6-11 s each
+@pytest.mark.parametrize("ng", [8, pytest.param(0, marks=pytest.mark.slow)])
 def test_the_trip_bound_is_never_above_the_optimum(objective: str, ng: int) -> None:
     gaps, plain_gaps = [], []
     for seed in SEEDS:
