@@ -97,7 +97,8 @@ def solve_lp(cost: np.ndarray, a_ub: np.ndarray, b_ub: np.ndarray, a_eq: np.ndar
     (``-inf`` / ``inf`` in ``lower`` / ``upper`` for no bound; one thread). It is HiGHS' simplex that
     ``scipy.optimize.linprog(method="highs")`` runs too, without importing scipy.optimize (0.4-0.9 s,
     a fixed cost of every certify). With ``integer`` (a boolean mask of the columns) it is a MIP solved
-    with a zero gap, and the value is HiGHS' dual bound: a lower bound of its optimum even if it stops early.
+    to a zero gap (no time limit: these are small), and the value is HiGHS' dual bound, then equal to its
+    optimum; None unless HiGHS reports it optimal.
     """
     import highspy
 
