@@ -33,14 +33,19 @@ docs: $(STAMP)
 types: $(STAMP)
 	$(VENV)/bin/mypy
 
+# the tests on PYTEST_WORKERS processes (pytest-xdist), then those that assert wall-clock behaviour
+# (marked serial) alone, so that no other worker takes their core
+PYTEST_WORKERS ?= 2
 test: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/mypy
 	$(VENV)/bin/mkdocs build --strict --site-dir site
-	$(PY) -m pytest -q --durations=20
+	$(PY) -m pytest -q -n $(PYTEST_WORKERS) -m 'not slow and not serial' --durations=20
+	$(PY) -m pytest -q -m 'serial and not slow'
 
 test-all: $(STAMP)
-	$(PY) -m pytest -q -m ''
+	$(PY) -m pytest -q -n $(PYTEST_WORKERS) -m 'not serial'
+	$(PY) -m pytest -q -m serial
 
 # The kernel tests once more with every index checked (issue 30): as plain Python, where numpy checks
 # each index (tests/heuristics/test_boundscheck.py runs this part in `make test-all` too), then compiled with

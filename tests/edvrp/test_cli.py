@@ -866,6 +866,7 @@ def _interrupt_after(argv: list, seconds: float, out: Path) -> tuple[int, float,
     return proc.returncode, time.perf_counter() - t0, err
 
 
+@pytest.mark.serial
 @pytest.mark.parametrize("method", ["routing", "mip"])
 def test_ctrl_c_stops_within_a_second_and_writes_the_best_plan(method, tmp_path):
     out = tmp_path / "sol.json"
@@ -881,6 +882,7 @@ def test_ctrl_c_stops_within_a_second_and_writes_the_best_plan(method, tmp_path)
     assert [p.name for p in tmp_path.iterdir()] == ["sol.json"]  # no temporary left
 
 
+@pytest.mark.serial
 def test_ctrl_c_before_any_plan_writes_nothing(tmp_path, monkeypatch, cli):
     import instances.formats.io as io_module
     from instances.stopping import request_interrupt

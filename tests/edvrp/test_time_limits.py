@@ -15,6 +15,9 @@ from edvrp import generate_instance
 from instances import load_instance, save_instance, save_solution
 from instances.evaluate import evaluate
 
+#: wall-clock assertions: `make test` runs these alone, not beside a parallel worker
+pytestmark = pytest.mark.serial
+
 #: how long the patched loader takes: longer than the limits below, so loading alone uses them up
 SLOW_LOAD_S = 0.6
 
@@ -194,10 +197,9 @@ def test_routing_does_not_start_a_matrix_the_time_left_cannot_cover(monkeypatch)
     assert routing.build_model(inst, "distance", deadline=Deadline()).routing is not None  # no limit: built
 
 
-@pytest.mark.parametrize("entry", ["replan", pytest.param("certify", marks=pytest.mark.xfail(
-    reason="known defect, open: in the full CI run a 2 s certify ended 2.31 and 2.33 s after its call (with the "
-           "suite's heap frozen too), never alone (0.8-2.0 s) nor in tests/edvrp; the message gives the solves' "
-           "offsets", strict=False))])
+# (certify's case ended 2.31 and 2.33 s after its call at the end of a whole serial suite, never alone nor in
+# tests/edvrp; `make test` runs this module in a process of its own now: the 5000-test heap is not there)
+@pytest.mark.parametrize("entry", ["replan", "certify"])
 def test_the_time_limit_counts_from_the_call_imports_included(monkeypatch, entry):
     """replan and certify start their clock on their first line: a slow step before their deadline (the
     solvers' imports took 0.4 s on a loaded machine, and replan --time-limit 30 ended at 30.38 s) is

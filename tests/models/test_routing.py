@@ -211,6 +211,7 @@ def test_paper_size_farm_gives_a_valid_feasible_plan(farm, objective):
     assert sol.values[objective] < evaluate(farm, trivial).value(objective)
 
 
+@pytest.mark.serial
 def test_time_limit_bounds_the_whole_solve(farm):
     """Guided local search runs until the limit; the call must return right after it."""
     sol = solve_routing(farm, "time", deadline=Deadline(0.3))

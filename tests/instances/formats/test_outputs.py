@@ -11,6 +11,9 @@ import pytest
 from instances.errors import EdvrpError
 from instances.formats.outputs import NAME_MAX, PATH_MAX, atomic_write, check_outputs, write_text
 
+#: a path over 80 characters is shown shortened, with its length (pytest-xdist's temporary paths are)
+LENGTH = r"( \(\d+ characters\))?"
+
 
 def test_an_output_equal_to_an_input_is_refused_by_path_and_by_inode(tmp_path):
     src = tmp_path / "farm.json"
@@ -165,7 +168,7 @@ def test_a_dangling_link_is_written_at_its_target_only_where_its_directory_exist
     assert os.path.islink(link) and (tmp_path / "fresh.json").read_text() == "new"
     bad = tmp_path / "bad.json"
     os.symlink("nodir/x.json", bad)
-    with pytest.raises(EdvrpError, match="bad.json .a link to .*nodir/x.json.*does not exist"):
+    with pytest.raises(EdvrpError, match=rf"bad.json{LENGTH} .a link to .*nodir/x.json.*does not exist"):
         check_outputs([], [("-o/--output", bad)])
     with pytest.raises(EdvrpError, match="does not exist"):
         write_text(bad, "x")
@@ -207,7 +210,7 @@ def test_a_target_that_becomes_a_fifo_while_writing_is_left_as_it_is(tmp_path):
         tmp.write_text("new")
         os.mkfifo(target)  # another process put a FIFO there meanwhile
 
-    with pytest.raises(EdvrpError, match="out.json: became a FIFO"):
+    with pytest.raises(EdvrpError, match=rf"out.json{LENGTH}: became a FIFO"):
         atomic_write(target, swap)
     assert stat.S_ISFIFO(os.lstat(target).st_mode)
     assert [p.name for p in tmp_path.iterdir()] == ["out.json"]

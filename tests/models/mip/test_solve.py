@@ -357,6 +357,9 @@ def test_a_model_still_building_at_the_deadline_returns_the_start_plan():
     assert res.bound is None or res.bound <= lower_bound(inst, "time") * (1 + 1e-12)
 
 
+# the timer may fire inside a weakref callback, where Python swallows (and pytest reports) the exception:
+# hard_stop fires again REFIRE_S later for exactly that case, so the report is expected, not a fault
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 def test_a_build_stopped_at_the_deadline_restores_pyomo_logging_and_logs_no_error():
     """Pyomo logs an ERROR for a component whose construction an exception stopped: not for the deadline."""
     import logging
