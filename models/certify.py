@@ -21,8 +21,9 @@ plan optimal the MIP is skipped. ``bound_source`` names the winner:
 Capacity (distance and fuel on a capacitated instance, ``exact`` ``mip`` or ``both``): before
 the MIP, the trip covering LP of :mod:`models.trips` (with its cuts, branched on its flows towards
 the best plan's value: :func:`models.trips.trip_branch_and_bound`) runs on :data:`TRIP_SHARE` of the
-time left; its bound (the least over the open nodes when it stops; the Lagrangian one when the root
-stops early) is handed to the MIP and competes for the final bound (``trips``).
+time left (:data:`TRIP_ALONE_SHARE` where the capacitated MIP does not run: above its size); its
+bound (the least over the open nodes when it stops; the Lagrangian one when the root stops early)
+is handed to the MIP and competes for the final bound (``trips``).
 
 Distance and fuel without capacity (``exact`` ``mip`` or ``both``): before the MIP, the arc-flow LP
 with subtour cuts of :mod:`models.flow_bound` runs on :data:`FLOW_SHARE` of the time left; its bound is
@@ -68,6 +69,8 @@ ROUTING_SHARE = 1 / 3
 MAKESPAN_SHARE = 0.8
 #: share of the time left that the capacitated trip bound may use before the MIP
 TRIP_SHARE = 0.6
+#: the same where the capacitated MIP is too large to run (what is left goes back to the heuristic)
+TRIP_ALONE_SHARE = 0.9
 #: largest farm for the trip bound: one compiled pricing call cannot be stopped by the clock
 TRIP_MAX_LINES = 300
 #: distance and fuel without capacity: share of the time left for the flow bound (models.flow_bound) before the MIP
@@ -283,7 +286,8 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
 
         # the trip covering LP (models.trips), branched on its flows towards the best plan's value: the
         # capacitated distance and fuel bound, a share of what is left (valid wherever the branching stops)
-        tb = trip_branch_and_bound(instance, objective, deadline.sub(TRIP_SHARE), upper=best.value)
+        tb = trip_branch_and_bound(instance, objective, deadline.sub(TRIP_SHARE if mip_fits else TRIP_ALONE_SHARE),
+                                   upper=best.value)
         log.info("trip bound %s (root %s, %d nodes, %d open, proven: %s)", tb.bound, tb.root, tb.nodes, tb.open,
                  tb.proven)
         if tb.bound is not None and (bound is None or tb.bound > bound):
@@ -346,5 +350,6 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
 
 
 __all__ = ["certify_plan", "load_solvers", "CertifyStats", "EXACT", "ROUTING_SHARE", "MAKESPAN_SHARE", "TRIP_SHARE",
+           "TRIP_ALONE_SHARE",
            "FLOW_SHARE", "FLOW_ONLY_LINES", "MAKESPAN_MIP_MAX_LINES", "MIN_SOLVER_SECONDS", "FINISH_RESERVE_S",
            "FINISH_RESERVE_PER_LINE_S"]

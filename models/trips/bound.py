@@ -22,8 +22,9 @@ while the pricing finds a negative reduced cost; the LP's value is a bound only 
 the pricing proves none is left. Before that, with :math:`\bar c` the least reduced cost
 of a class and at most L trips in any plan (each serves a line),
 :math:`\sum_i \pi_i + \min_{N \in \{K, L\}} N (\min_c \bar c_c + \sigma)` is a bound
-(Lagrangian, with :math:`\sigma \ge 0` the trip-count row's dual: a plan serves every
-line exactly once and has K..L trips), so a stopped run still returns one. The line
+(Lagrangian, with :math:`\sigma` the trip-count row's dual: a plan serves every line exactly
+once and has K..L trips; a branch on the count narrows the range, and its end points replace K
+and L), so a stopped run still returns one. The line
 rows are equalities: with :math:`\ge` a walk that passes a line again would "serve" it
 again at no idle cost, which for the distance objective (where service costs nothing)
 makes the LP worthless.
@@ -491,8 +492,8 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
                start_trips: list[tuple[int, tuple[tuple[int, int], ...]]] | None = None,
                start_cuts: list[CapacityCut] | None = None,
                branch: list[FlowRow] | None = None, start_ng: list[np.ndarray] | None = None,
-               start_real: bool = False) -> TripBound:
-    """The trip LP bound of a capacitated instance for ``distance`` or ``fuel`` (module docstring).
+               start_real: bool = False, trip_count: tuple[float, float] | None = None) -> TripBound:
+    r"""The trip LP bound of a capacitated instance for ``distance`` or ``fuel`` (module docstring).
 
     ``start_trips`` (class index, steps) seed the master (e.g. a heuristic plan's trips);
     single-line trips always do. ``start_cuts`` enter the master from the start (valid for every
@@ -502,7 +503,8 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
     ng-route (a seed, or a column after its class's sets grew) is fixed at 0, as no plan needs it.
     With :attr:`TripBoundParams.real_load` the pricing first runs on the rounded units and, once they
     converge, on the real loads (``start_real``: from the start), the master's trips above the real
-    capacity then fixed at 0.
+    capacity then fixed at 0. ``trip_count`` (lo, hi) restricts the number of trips to
+    :math:`lo \le N \le hi` (a node of the branching on it; every plan has an integer N).
     Stops at ``deadline`` with the Lagrangian bound.
     """
     import highspy
@@ -526,7 +528,12 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
     q_total = float(instance.demand.sum())
     top = float(np.max(np.where(np.isfinite(instance.capacity), instance.capacity, q_total)))
     K = max(1, math.ceil(q_total / top * (1 - 1e-12))) if top > 0 else 1
-    h.addRows(1, np.array([float(K)]), np.array([inf]), 0, e, e, np.array([]))
+    # N in [n_lo, n_hi] in every plan considered: K..L trips, within a count branch's range
+    n_lo = float(max(K, math.ceil(trip_count[0] - 1e-9))) if trip_count else float(K)
+    n_hi = float(min(L, math.floor(trip_count[1] + 1e-9))) if trip_count and math.isfinite(trip_count[1]) else None
+    if n_hi is not None and n_hi < n_lo:
+        return TripBound(math.inf, math.inf, True, 0, 0)  # no plan has so many (or so few) trips
+    h.addRows(1, np.array([n_lo]), np.array([inf if n_hi is None else n_hi]), 0, e, e, np.array([]))
     cols: list[tuple[int, tuple[tuple[int, int], ...], float]] = []
     keys: set[tuple[int, tuple[tuple[int, int], ...]]] = set()
     cuts: list[CapacityCut] = []
@@ -536,12 +543,15 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
         h.addRows(1, np.array([row.lo]), np.array([row.hi if math.isfinite(row.hi) else inf]), 0, e, e,
                   np.array([]))
     B = len(rows)
-    if rows:
+    n_art = B + (n_hi is not None)  # the artificial columns, first in the master
+    if n_art:
         # an artificial column per branching row (cost big_m): the master stays feasible, and relaxed
         big_m = 10.0 * (1.0 + sum(max(trip_cost(cls, ((i + 1, 0),)), trip_cost(cls, ((i + 1, 1),)))
                                   for cls in classes for i in range(L)))
         for n, row in enumerate(rows):
             h.addCol(big_m, 0.0, inf, 1, np.array([L + 1 + n], np.int32), np.array([1.0 if row.lo > 0 else -1.0]))
+        if n_hi is not None:  # the start's single-line trips exceed n_hi: relaxed the same way
+            h.addCol(big_m, 0.0, inf, 1, np.array([L], np.int32), np.array([-1.0]))
     for cut in start_cuts or []:
         h.addRows(1, np.array([cut.rhs]), np.array([inf]), 0, e, e, np.array([]))
         cuts.append(cut)
@@ -589,7 +599,8 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
         h.run()
         z = float(h.getInfo().objective_function_value)
         duals = np.asarray(h.getSolution().row_dual, dtype=float)
-        pi, sigma = duals[:L], max(float(duals[L]), 0.0)
+        # the count row's dual: >= 0 for a lower limit alone, of either sign with an upper one
+        pi, sigma = duals[:L], float(duals[L]) if n_hi is not None else max(float(duals[L]), 0.0)
         nu = duals[L + 1:L + 1 + B]
         mu = np.maximum(duals[L + 1 + B:], 0.0)
         legs = _cut_costs(cuts, mu, L) if cuts else (None, None, None)
@@ -613,22 +624,22 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
             new += [(c, t) for t in trips]
         if stopped:
             break  # the deadline passed inside the pricing: the last complete round's bound stands
-        # a plan of N trips, K <= N <= L, meeting every cut, costs >= sum(pi) + mu.rhs + N (rc_min + sigma)
+        # a plan of N trips, n_lo <= N <= n_hi (K..L), meeting every cut, costs >= sum(pi) + mu.rhs + N (rc_min + sigma)
         lagrange = float(pi.sum()) + sum(float(m) * cut.rhs for m, cut in zip(mu, cuts))
         lagrange += sum(float(v) * (row.lo if v > 0 else row.hi) for v, row in zip(nu, rows) if v != 0)
-        lagrange += min(K * (rc_min + sigma), L * (rc_min + sigma))
+        lagrange += min(n_lo * (rc_min + sigma), (L if n_hi is None else n_hi) * (rc_min + sigma))
         best_bound = lagrange if best_bound is None else max(best_bound, lagrange)
         if new:
             added = [add(c, t.steps, trip_cost(classes[c], t.steps)) for c, t in new]
             if any(added):
                 continue
             break  # only known q-routes (the labelling overflowed) price out: the Lagrangian bound stands
-        x = [float(v) for v in h.getSolution().col_value][B:]
+        x = [float(v) for v in h.getSolution().col_value][n_art:]
         if params.real_load and not real and any(cls.demand is not None for cls in classes) and not deadline.expired():
             real = True  # the rounded units converged: on with the real loads
-            _drop_non_ng(h, B, cols, None, ng_drop, dropped, classes, real)
+            _drop_non_ng(h, n_art, cols, None, ng_drop, dropped, classes, real)
             continue
-        if (ng_drop or real) and _drop_non_ng(h, B, cols, x, ng_drop, dropped, classes, real):
+        if (ng_drop or real) and _drop_non_ng(h, n_art, cols, x, ng_drop, dropped, classes, real):
             continue  # the LP used trips no plan has (q-routes of an overflowed labelling): without them
         # no trip prices out: the LP over these cuts is solved
         converged = True
@@ -652,7 +663,7 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
                     grown = True
             if grown:
                 if params.drop_non_ng:
-                    _drop_non_ng(h, B, cols, None, nbrs, dropped, classes, real)  # the trips no plan has leave
+                    _drop_non_ng(h, n_art, cols, None, nbrs, dropped, classes, real)  # the trips no plan has leave
                 converged = False
                 continue
         if cut_rounds >= params.cut_rounds or deadline.expired():
@@ -665,10 +676,10 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
         for cut in found:
             idx = [j for j, (_, steps, _) in enumerate(cols) if crossings(cut.inside, steps)]
             vals = [float(crossings(cut.inside, cols[j][1])) for j in idx]
-            idx = [B + j for j in idx]  # the artificial columns come first
+            idx = [n_art + j for j in idx]  # the artificial columns come first
             h.addRow(cut.rhs, inf, len(idx), np.array(idx, np.int32), np.array(vals))
             cuts.append(cut)
-    x = [float(v) for v in h.getSolution().col_value][B:]  # the artificial columns come first
+    x = [float(v) for v in h.getSolution().col_value][n_art:]  # the artificial columns come first
     return TripBound(best_bound, z, converged, rounds, len(cols), cols, x, len(cuts), cuts, nbrs, real)
 
 
@@ -682,6 +693,31 @@ class TripBranch:
     nodes: int
     open: int
     proven: bool
+    #: nodes split on the number of trips, on a field's crossings, and on a cluster or node flow
+    count_splits: int = 0
+    field_splits: int = 0
+    flow_splits: int = 0
+
+
+def _field_labels(instance: Instance) -> list[np.ndarray]:
+    """Node sets to split on by parity, as labels (1 inside, -1 elsewhere: outside = 0): per field of two or
+    more lines its lines' nodes, and each of its two ends (the lines' first nodes, their second nodes)."""
+    if instance.line_field is None:
+        return []
+    L = instance.n_lines
+    fields = np.asarray(instance.line_field)[1:]  # depot first
+    n = int(instance.flat_distance.shape[0])
+    out = []
+    for f in np.unique(fields):
+        lines = np.flatnonzero(fields == f) + 1
+        if len(lines) < 2:
+            continue
+        sets = [np.concatenate([2 * lines, 2 * lines + 1])] if len(lines) < L else []  # the whole field
+        for nodes in [*sets, 2 * lines, 2 * lines + 1]:  # then each end
+            label = np.full(n, -1, np.int64)
+            label[nodes] = 1
+            out.append(label)
+    return out
 
 
 def _flows(label: np.ndarray, P: int, cols: list[tuple[int, tuple[tuple[int, int], ...], float]],
@@ -705,13 +741,19 @@ def _flows(label: np.ndarray, P: int, cols: list[tuple[int, tuple[tuple[int, int
 
 def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline | None = None,
                           upper: float | None = None, integral: bool = False,
-                          params: TripBoundParams = TripBoundParams(), max_nodes: int = 100_000) -> TripBranch:
+                          params: TripBoundParams = TripBoundParams(), max_nodes: int = 100_000,
+                          aggregate_branching: bool = True) -> TripBranch:
     r"""Branch and price on the trip LP: a lower bound at least the root's, up to the optimum of the trip model.
 
     Best-first over nodes; a node is the trip LP (:func:`trip_bound`, with the cuts found so far:
-    they hold for every plan) restricted by :class:`FlowRow` rows. At a node whose LP has a
-    fractional flow v on a cluster pair (the one nearest to 1/2), the plans split into
-    :math:`f \le \lfloor v \rfloor` and :math:`f \ge \lceil v \rceil`; when every cluster flow is
+    they hold for every plan) restricted by :class:`FlowRow` rows and a range of the number of
+    trips. With ``aggregate_branching``, at a node whose LP uses a fractional number of trips n the
+    plans split into :math:`N \le \lfloor n \rfloor` and :math:`N \ge \lceil n \rceil`; else, at a
+    field (``line_field``) whose crossings :math:`c = \sum_r a_r(S_f) x_r` (side changes in and out
+    of its lines' nodes, :func:`crossings`) are no even integer, into :math:`c \le 2\lfloor c/2 \rfloor`
+    and :math:`c \ge 2\lfloor c/2 \rfloor + 2`: every trip starts and ends outside the field, so
+    every plan's c is even. Else, at a fractional flow v on a cluster pair (the one nearest to 1/2), the
+    plans split into :math:`f \le \lfloor v \rfloor` and :math:`f \ge \lceil v \rceil`; when every cluster flow is
     integral, on a pair of single nodes (a line's exit and another's entrance). A node is pruned when its
     bound reaches ``upper`` (a plan's value; with ``integral`` costs, its bound rounded up does);
     a node without a fractional flow is not split and keeps its bound. The returned bound is the
@@ -735,45 +777,77 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
         return (math.ceil(b - 1e-6) if integral else b) >= upper - 1e-9 * max(1.0, abs(upper))
 
     cuts = list(root.cut_list)
+    field_labels = _field_labels(instance) if aggregate_branching else []
     closed: list[float] = []  # bounds of pruned and unsplittable leaves
-    heap: list[tuple[float, int, list[FlowRow], TripBound]] = [(root.bound, 0, [], root)]
+    everything = (0.0, math.inf)  # the trip-count range of the root
+    heap: list[tuple[float, int, list[FlowRow], tuple[float, float], TripBound]] = [(root.bound, 0, [], everything,
+                                                                                      root)]
     nodes, tick = 1, 1
+    splits = {"count": 0, "field": 0, "flow": 0}
     while heap and nodes < max_nodes and not deadline.expired():
-        b, _, rows, lp = heapq.heappop(heap)
+        b, _, rows, count, lp = heapq.heappop(heap)
         if done(b):
             closed.append(b)
             continue
-        for lab, out in ((label, P), (node_label, n_nodes)):  # clusters first, then single nodes
-            flows = _flows(lab, out, lp.trips, lp.values)
-            frac = {k: v for k, v in flows.items() if 1e-6 < v - math.floor(v) < 1 - 1e-6}
+        # the number of trips first (one row, as the vehicles in CVRP branch-and-price), the fields, then the flows
+        n = float(sum(lp.values))
+        branches: list[tuple[list[FlowRow], tuple[float, float]]] = []
+        if aggregate_branching and 1e-6 < n - math.floor(n) < 1 - 1e-6:
+            branches = [(rows, (count[0], float(math.floor(n)))), (rows, (float(math.ceil(n)), count[1]))]
+            splits["count"] += 1
+        if not branches and field_labels:
+            # a field's crossings: even in every trip (it starts and ends outside), so the split at a value
+            # that is no even integer leaves out the LP's point on both sides, odd integers included
+            odd = []
+            for lab in field_labels:
+                v = _flows(lab, 0, lp.trips, lp.values).get((0, 1), 0.0)
+                r = v - 2.0 * math.floor(v / 2.0 + 1e-9)  # in [0, 2): 0 means even
+                if 1e-6 < r < 2.0 - 1e-6:
+                    odd.append((abs(r - 1.0), lab, v))
+            if odd:
+                _, lab, v = min(odd, key=lambda t: t[0])
+                low = 2.0 * math.floor(v / 2.0 + 1e-9)
+                branches = [([*rows, FlowRow(lab, 0, 0, 1, 0.0, low)], count),
+                            ([*rows, FlowRow(lab, 0, 0, 1, low + 2.0, math.inf)], count)]
+                splits["field"] += 1
+        if not branches:
+            for lab, out in ((label, P), (node_label, n_nodes)):  # clusters first, then single nodes
+                flows = _flows(lab, out, lp.trips, lp.values)
+                frac = {k: v for k, v in flows.items() if 1e-6 < v - math.floor(v) < 1 - 1e-6}
+                if frac:
+                    break
             if frac:
-                break
-        if not frac:
+                (a, c), v = min(frac.items(), key=lambda kv: abs(kv[1] - math.floor(kv[1]) - 0.5))
+                branches = [([*rows, FlowRow(lab, out, a, c, 0.0, float(math.floor(v)))], count),
+                            ([*rows, FlowRow(lab, out, a, c, float(math.ceil(v)), math.inf)], count)]
+                splits["flow"] += 1
+        if not branches:
             closed.append(b)
             continue
-        (a, c), v = min(frac.items(), key=lambda kv: abs(kv[1] - math.floor(kv[1]) - 0.5))
-        children = [FlowRow(lab, out, a, c, 0.0, float(math.floor(v))),
-                    FlowRow(lab, out, a, c, float(math.ceil(v)), math.inf)]
-        for row in children:
+        for child_rows, child_count in branches:
             if deadline.expired():
-                heapq.heappush(heap, (b, tick, rows, lp))  # unsolved: the parent's bound stands for it
+                heapq.heappush(heap, (b, tick, rows, count, lp))  # unsolved: the parent's bound stands for it
                 tick += 1
                 continue
             got = trip_bound(instance, objective, deadline, replace(params, cut_rounds=min(params.cut_rounds, 5)),
                              start_trips=[(cc, steps) for cc, steps, _ in lp.trips], start_cuts=cuts,
-                             branch=[*rows, row], start_ng=lp.ng_sets or None, start_real=lp.real_load)
+                             branch=child_rows, start_ng=lp.ng_sets or None, start_real=lp.real_load,
+                             trip_count=None if child_count == everything else child_count)
             nodes += 1
             nb = b if got.bound is None or not got.converged else max(b, got.bound)
             if not got.converged:
-                heapq.heappush(heap, (b, tick, [*rows, row], lp))  # stopped: keep the parent's LP and bound
+                heapq.heappush(heap, (b, tick, child_rows, child_count, lp))  # stopped: the parent's LP and bound
+            elif math.isinf(nb):
+                closed.append(nb)  # no plan has that many trips
             else:
                 for cut in got.cut_list[len(cuts):]:
                     cuts.append(cut)
-                heapq.heappush(heap, (nb, tick, [*rows, row], got))
+                heapq.heappush(heap, (nb, tick, child_rows, child_count, got))
             tick += 1
     bounds = closed + [h[0] for h in heap]
     bound = min(bounds) if bounds else root.bound
-    return TripBranch(bound, root.bound, nodes, len(heap), upper is not None and done(bound))
+    return TripBranch(bound, root.bound, nodes, len(heap), upper is not None and done(bound),
+                      splits["count"], splits["field"], splits["flow"])
 
 
 __all__ = ["TripBound", "TripBoundParams", "trip_bound", "trip_classes", "MAX_UNITS", "CapacityCut", "FlowRow",

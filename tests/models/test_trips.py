@@ -183,6 +183,67 @@ def test_branching_rows_split_the_plans() -> None:
         assert min(sides) <= best * (1 + 1e-9) + 1e-9
 
 
+@pytest.mark.parametrize("objective", ["distance", "fuel"])
+def test_a_trip_count_split_keeps_the_optimum_on_one_side(objective: str) -> None:
+    """For every split point t, the masters with N <= t and N >= t + 1 trips: each bound is at least the
+    root's, the lesser one is below the optimum (one side holds an optimal plan), each LP keeps its range
+    unless only the artificial column (cost big M) meets it, and a range below K trips has no plan."""
+    tested = 0
+    for seed in SEEDS[:16]:
+        inst = tiny_capacity_instance(seed)
+        root = trip_bound(inst, objective)
+        best = capacitated_optimum(inst, objective)
+        L = inst.n_lines
+        K = math.ceil(float(inst.demand.sum()) / float(np.max(inst.capacity)) * (1 - 1e-12))
+        assert trip_bound(inst, objective, trip_count=(0.0, K - 1.0)).bound == math.inf
+        for t in range(K, L):
+            sides = []
+            for lo, hi in ((0.0, float(t)), (t + 1.0, math.inf)):
+                got = trip_bound(inst, objective, start_cuts=root.cut_list, trip_count=(lo, hi))
+                assert got.converged and got.bound >= root.bound - 1e-6
+                n = sum(got.values)
+                if not lo - 1e-6 <= n <= hi + 1e-6:
+                    assert got.bound > best
+                sides.append(got.bound)
+            assert min(sides) <= best * (1 + 1e-9) + 1e-9, (seed, t)
+            tested += 1
+    assert tested >= 12
+
+
+def _fielded_instance(seed: int):
+    """Six lines of one machine in two random fields, 2.5-4 loads of work (LPs with fractional counts)."""
+    from dataclasses import replace
+
+    from instances.generate.random_matrix import random_matrix_instance, with_capacity
+
+    rng = np.random.default_rng(7000 + seed)
+    inst = random_matrix_instance(rng, 6, 1, break_triangle=bool(seed % 2), name=f"fielded{seed}")
+    inst = with_capacity(rng, inst, float(rng.uniform(2.5, 4.0)))
+    fields = rng.integers(0, 2, 6)  # any grouping of the lines: the crossings' parity holds for every set
+    return replace(inst, line_field=np.r_[-1, fields], line_rank=np.r_[0, np.arange(6)])
+
+
+@pytest.mark.parametrize("objective", ["distance", "fuel"])
+def test_branching_on_fields_and_trips_stays_below_the_optimum(objective: str) -> None:
+    """root <= bound <= brute force with the splits on the number of trips and on a field's (even)
+    crossings; both kinds of split happen, and the branching closes gaps the flows alone leave."""
+    splits = {"count": 0, "field": 0}
+    closed = closed_flows_only = 0
+    for seed in range(30):  # 26 and 27 need 25-30 splits on the count
+        inst = _fielded_instance(seed)
+        best = capacitated_optimum(inst, objective)
+        got = trip_branch_and_bound(inst, objective, max_nodes=60)
+        assert got.bound is not None and got.root is not None
+        assert got.root - 1e-9 <= got.bound <= best * (1 + 1e-9) + 1e-9, (seed, objective)
+        splits["count"] += got.count_splits
+        splits["field"] += got.field_splits
+        closed += got.bound >= best * (1 - 1e-6)
+        flows = trip_branch_and_bound(inst, objective, max_nodes=60, aggregate_branching=False)
+        closed_flows_only += flows.bound >= best * (1 - 1e-6)
+    assert splits["count"] > 0 and splits["field"] > 0, splits
+    assert closed >= closed_flows_only, (closed, closed_flows_only)
+
+
 def _real_trips(cls, L: int):
     """Every elementary trip of a class whose real demand fits its real capacity."""
     for n in range(1, L + 1):
