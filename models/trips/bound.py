@@ -749,9 +749,10 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
     they hold for every plan) restricted by :class:`FlowRow` rows and a range of the number of
     trips. With ``aggregate_branching``, at a node whose LP uses a fractional number of trips n the
     plans split into :math:`N \le \lfloor n \rfloor` and :math:`N \ge \lceil n \rceil`; else, at a
-    field (``line_field``) whose crossings :math:`c = \sum_r a_r(S_f) x_r` (side changes in and out
-    of its lines' nodes, :func:`crossings`) are no even integer, into :math:`c \le 2\lfloor c/2 \rfloor`
-    and :math:`c \ge 2\lfloor c/2 \rfloor + 2`: every trip starts and ends outside the field, so
+    node set S (per field of ``line_field``: its lines' nodes, and the nodes at each of its ends) whose
+    crossings :math:`c = \sum_r a_r(S) x_r` (side changes in and out of S, :func:`crossings`) are no
+    even integer (the one nearest to an odd one), into :math:`c \le 2\lfloor c/2 \rfloor`
+    and :math:`c \ge 2\lfloor c/2 \rfloor + 2`: every trip starts and ends outside S, so
     every plan's c is even. Else, at a fractional flow v on a cluster pair (the one nearest to 1/2), the
     plans split into :math:`f \le \lfloor v \rfloor` and :math:`f \ge \lceil v \rceil`; when every cluster flow is
     integral, on a pair of single nodes (a line's exit and another's entrance). A node is pruned when its
