@@ -82,6 +82,8 @@ from instances.objectives import parse_objective
 from instances.stopping import Deadline
 from models.highs import configured_highs
 from models.trips.pricing import (
+    NO_WORK_LIMIT,
+    LabellingMeter,
     PricedTrip,
     TripClass,
     grow_ng_sets,
@@ -293,6 +295,28 @@ def _cut_costs(cuts: list[CapacityCut], mu: np.ndarray, L: int) -> tuple[np.ndar
         cl += m * (np.abs(so[:, None] - si[None, :]) + serve[None, :])
         cb += m * so
     return cs, cl, cb
+
+
+#: work per second of the ng-route labelling before any is measured: below this machine's (1.25-2.1e8 in
+#: the labellings above 0.2 s on spray-f3-s2604, where single ones took 20-51 s uncapped), so the first cap
+#: errs towards stopping early
+DEFAULT_WORK_RATE = 3e7
+#: the share of the time left one labelling may take (the round's other classes and the LP need the rest)
+LABELLING_SHARE = 0.5
+
+
+def work_cap(meter: LabellingMeter, deadline: Deadline) -> int:
+    r"""The work one labelling may do in :data:`LABELLING_SHARE` of the time ``deadline`` has left.
+
+    :math:`\text{cap} = \text{share} \cdot t_{left} \cdot \rho`, with :math:`\rho` the rate measured by
+    ``meter`` (work per second of the labellings so far, once they took 0.05 s) or
+    :data:`DEFAULT_WORK_RATE`; no cap without a time limit. A compiled labelling cannot be stopped by
+    the clock: with the cap it ends as on an overflow, and the q-route pricing answers (a valid bound).
+    """
+    if deadline.time_limit is None:
+        return NO_WORK_LIMIT
+    rate = meter.work / meter.seconds if meter.seconds >= 0.05 and meter.work > 0 else DEFAULT_WORK_RATE
+    return max(1, int(LABELLING_SHARE * deadline.remaining() * rate))
 
 
 def _positions(instance: Instance) -> tuple[np.ndarray, np.ndarray]:
@@ -587,6 +611,7 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
         if sum(int(classes[c].units[p - 1]) for p, _ in steps) <= classes[c].capacity:
             add(c, steps, trip_cost(classes[c], steps))
     dropped: set[int] = set()
+    meter = LabellingMeter()
     real = bool(params.real_load and start_real)
     ng_drop = nbrs if params.drop_non_ng else []  # the ng-sets the master's trips are checked against
     best_bound: float | None = None
@@ -617,7 +642,8 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
             priced = _with_duals(cls if real else replace(cls, demand=None), sigma, *legs)
             if params.ng > 0:
                 rc, trips = price_ng(priced, pi, params.columns_per_round, params.ng, nbr=nbrs[c],
-                                     heuristic_labels=params.heuristic_labels if real else 0)
+                                     heuristic_labels=params.heuristic_labels if real else 0,
+                                     max_work=work_cap(meter, deadline), meter=meter)
             else:
                 rc, trips = price(priced, pi, params.columns_per_round)
             rc_min = min(rc_min, rc)

@@ -65,6 +65,17 @@ INF = np.inf
 WINDOW = 3
 #: most real-load levels of the labelling (beyond, the units' levels with the real load checked beside them)
 MAX_REAL_LEVELS = 2000
+#: the labelling's work without a cap (:func:`price_ng`'s ``max_work``)
+NO_WORK_LIMIT = 2 ** 62
+
+
+@dataclass
+class LabellingMeter:
+    """The work (:func:`_ng_labelling`'s count) and wall seconds of the labellings run so far: a caller's
+    measured rate of work per second, to turn the time it has left into a work cap."""
+
+    work: int = 0
+    seconds: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -238,8 +249,10 @@ def ng_sets(C: np.ndarray, L: int, ng: int) -> np.ndarray:
 
 
 @jit
-def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol, qr, Qr, delta):  # pragma: no cover
-    """Forward ng-route labelling over load levels; returns (labels' step, load, cost, parent, count, best rc).
+def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol, qr, Qr, delta,
+                  max_work):  # pragma: no cover
+    """Forward ng-route labelling over load levels; returns (labels' step, load, cost, parent, count, best rc,
+    work).
 
     ``nbr[i]`` lists N_i (i first), ``pos[i, n]`` is n's place in N_i (-1 when not in it); a
     memory is a bitmask over N_(its step's line). count = -n - 1 when the labels overflowed after n labels.
@@ -249,8 +262,11 @@ def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol
     With ``delta`` > 0 (at most the least demand) a label's level is its real load over delta (at
     least one above its parent's), and a new label is also checked against the labels of its step
     up to :data:`WINDOW` levels below (they carry less): dominance as with one level, fewer labels.
+    ``work`` counts the extensions tried and the labels compared with (the time it takes); past
+    ``max_work`` the labelling stops as if it had overflowed (count = -n - 1).
     """
     S = start.size
+    work = 0
     ng = nbr.shape[1]
     cap = max(max_labels, S)  # room for the first labels, one per step
     l_step = np.empty(cap, np.int64)
@@ -295,6 +311,9 @@ def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol
                     i = line_of[t]
                     mem = l_mem[a]
                     for t2 in range(S):
+                        work += 1
+                        if work > max_work:
+                            return l_step, l_load, l_cost, l_par, -n - 1, best, work
                         j = line_of[t2]
                         r2 = l_real[a] + qr[t2]
                         if r2 > Qr + qtol:
@@ -324,6 +343,7 @@ def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol
                             for lv in range(max(1, u2 - WINDOW), u2):  # lower levels: less load
                                 b = head[lv * S + t2]
                                 while b != -1:
+                                    work += 1
                                     if (not l_dead[b] and l_cost[b] <= c2 + tol and (l_mem[b] & m2) == l_mem[b]
                                             and l_real[b] <= r2):
                                         dominated = True
@@ -335,6 +355,7 @@ def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol
                                 continue
                         b = head[key]
                         while b != -1:
+                            work += 1
                             if not l_dead[b]:
                                 if l_cost[b] <= c2 + tol and (l_mem[b] & m2) == l_mem[b] and l_real[b] <= r2:
                                     dominated = True
@@ -345,7 +366,7 @@ def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol
                         if dominated:
                             continue
                         if n >= cap:
-                            return l_step, l_load, l_cost, l_par, -n - 1, best
+                            return l_step, l_load, l_cost, l_par, -n - 1, best, work
                         l_step[n] = t2
                         l_load[n] = u2
                         l_real[n] = r2
@@ -356,12 +377,13 @@ def _ng_labelling(C, start, back, gain, w, line_of, U, nbr, pos, max_labels, tol
                         head[key] = n
                         n += 1
                 a = nxt[a]
-    return l_step, l_load, l_cost, l_par, n, best
+    return l_step, l_load, l_cost, l_par, n, best, work
 
 
 def price_ng(cls: TripClass, pi: np.ndarray, n_best: int = 20, ng: int = 8, max_labels: int = 2_000_000,
              tol: float = 1e-9, nbr: np.ndarray | None = None,
-             heuristic_labels: int = 0) -> tuple[float, list[PricedTrip]]:
+             heuristic_labels: int = 0, max_work: int = NO_WORK_LIMIT,
+             meter: LabellingMeter | None = None) -> tuple[float, list[PricedTrip]]:
     """Like :func:`price`, over ng-routes (module docstring); falls back to :func:`price` on overflow.
 
     With ``heuristic_labels`` > 0 the labelling first stops after that many labels: the negative trips
@@ -369,8 +391,12 @@ def price_ng(cls: TripClass, pi: np.ndarray, n_best: int = 20, ng: int = 8, max_
     caller's bound stays valid), and the full labelling runs only when they hold none.
 
     ``nbr`` gives the ng-sets (:func:`ng_sets`; by default those of ``cls.C``): row i lists N_i, i first,
-    padded with -1 (at most 62 lines a set).
+    padded with -1 (at most 62 lines a set). ``max_work`` caps the labelling's work (:func:`_ng_labelling`):
+    past it the q-route pricing answers, as on an overflow (a caller's way to keep a time limit, since
+    a compiled call cannot be stopped by the clock); ``meter`` gets each labelling's work and seconds.
     """
+    import time
+
     L = cls.units.size
     if nbr is None:
         nbr = ng_sets(cls.C, L, ng)
@@ -396,12 +422,22 @@ def price_ng(cls: TripClass, pi: np.ndarray, n_best: int = 20, ng: int = 8, max_
     args = (np.ascontiguousarray(cls.C, dtype=np.float64), cls.start.astype(np.float64),
             cls.back.astype(np.float64), gain, w, line_of, int(U), nbr, pos)
     if 0 < heuristic_labels < max_labels:
-        step, load, cost, par, count, best = _ng_labelling(*args, int(heuristic_labels), float(tol), qr, Qr, delta)
+        t0 = time.perf_counter()
+        step, load, cost, par, count, best, work = _ng_labelling(*args, int(heuristic_labels), float(tol), qr, Qr,
+                                                                 delta, int(max_work))
+        if meter is not None:
+            meter.work += int(work)
+            meter.seconds += time.perf_counter() - t0
         if count < 0:
             trips = _label_trips(cls, step, cost, par, -count - 1, n_best, tol)
             if trips:  # real trips of negative reduced cost; the q-routes' least reduced cost bounds all of them
                 return min(price(cls, pi, 0, tol)[0], trips[0].reduced_cost), trips
-    step, load, cost, par, count, best = _ng_labelling(*args, int(max_labels), float(tol), qr, Qr, delta)
+    t0 = time.perf_counter()
+    step, load, cost, par, count, best, work = _ng_labelling(*args, int(max_labels), float(tol), qr, Qr, delta,
+                                                             int(max_work))
+    if meter is not None:
+        meter.work += int(work)
+        meter.seconds += time.perf_counter() - t0
     if count < 0:
         return price(cls, pi, n_best, tol)
     best = float(best)
@@ -445,4 +481,5 @@ def _walk(u: int, t: int, k: int, w: np.ndarray, b1: np.ndarray, b2: np.ndarray,
     return tuple(out)
 
 
-__all__ = ["TripClass", "PricedTrip", "price", "price_ng", "ng_sets", "grow_ng_sets", "is_ng_route", "trip_cost"]
+__all__ = ["TripClass", "PricedTrip", "price", "price_ng", "ng_sets", "grow_ng_sets", "is_ng_route", "trip_cost",
+           "LabellingMeter", "NO_WORK_LIMIT"]

@@ -302,3 +302,44 @@ def test_trip_bound_with_profiles_and_capacity_is_below_brute_force() -> None:
 def test_trip_bound_with_profiles_and_capacity_is_below_brute_force_more_seeds() -> None:
     assert len(PROFILE_SEEDS) >= 30
     _profile_bound_below_brute_force(PROFILE_SEEDS)
+
+
+@pytest.mark.parametrize("seed", SEEDS[:6])
+def test_a_labelling_past_its_work_cap_answers_as_the_q_route_pricing(seed: int) -> None:
+    """With max_work 1 the labelling stops at once and the q-route pricing answers (as on an overflow);
+    the meter gets the work and time of each labelling; an uncapped run meters more work."""
+    from models.trips.pricing import LabellingMeter
+
+    inst = tiny_capacity_instance(seed)
+    rng = np.random.default_rng(seed + 200)
+    pi = rng.uniform(0, 2, inst.n_lines) * float(inst.flat_distance.max())
+    for cls in trip_classes(inst, "distance"):
+        capped, full = LabellingMeter(), LabellingMeter()
+        got, _ = price_ng(cls, pi, ng=inst.n_lines, max_work=1, meter=capped)
+        assert got == pytest.approx(price(cls, pi)[0], rel=1e-12, abs=1e-9)
+        exact, _ = price_ng(cls, pi, ng=inst.n_lines, meter=full)
+        assert got <= exact + 1e-9  # the q-routes relax the elementary trips
+        assert capped.work == 2 and capped.seconds > 0  # the first extension past the cap stops it
+        assert full.work > capped.work and full.seconds > 0
+
+
+def test_the_work_cap_follows_the_time_left_and_the_measured_rate(monkeypatch) -> None:
+    """No cap without a time limit; the default rate until 0.05 s are measured, then the meter's; a bound
+    whose every labelling is capped (the q-route pricing throughout) stays below brute force."""
+    import models.trips.bound as bound_module
+    from instances.stopping import Deadline
+    from models.trips.bound import DEFAULT_WORK_RATE, LABELLING_SHARE, work_cap
+    from models.trips.pricing import NO_WORK_LIMIT, LabellingMeter
+
+    assert work_cap(LabellingMeter(), Deadline(None)) == NO_WORK_LIMIT
+    d = Deadline(100.0)
+    fresh = work_cap(LabellingMeter(), d)
+    assert 0.99 * LABELLING_SHARE * 100 * DEFAULT_WORK_RATE <= fresh <= LABELLING_SHARE * 100 * DEFAULT_WORK_RATE
+    measured = work_cap(LabellingMeter(work=10 ** 9, seconds=1.0), d)
+    assert 0.99 * LABELLING_SHARE * 100 * 1e9 <= measured <= LABELLING_SHARE * 100 * 1e9
+    assert work_cap(LabellingMeter(work=10 ** 9, seconds=0.01), d) == pytest.approx(fresh, rel=0.01)
+    monkeypatch.setattr(bound_module, "work_cap", lambda meter, deadline: 1)
+    for seed in SEEDS[:6]:
+        inst = tiny_capacity_instance(seed)
+        got = trip_bound(inst, "distance", deadline=Deadline(600.0))
+        assert got.bound is not None and got.bound <= capacitated_optimum(inst, "distance") * (1 + 1e-9) + 1e-9
