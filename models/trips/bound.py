@@ -390,6 +390,15 @@ def separate_capacity_cuts(instance: Instance, cols: list[tuple[int, tuple[tuple
         side = np.where(ends >= 0, inS[np.maximum(ends, 0)], False)
         odd = int((side[:, 0] != side[:, 1]).sum())
         return float(max(2 * math.ceil(float(q_lines[lines].sum()) / top - 1e-9), odd + odd % 2))
+
+    # one end of line i in cluster v (both ends there: no side change): adding v to S flips line i's parity
+    one_end = np.zeros((P, L), np.int64)
+    for i in range(L):
+        for e in (0, 1):
+            if ends[i, e] >= 0:
+                one_end[ends[i, e], i] += 1
+    one_end %= 2
+    touch_q = touch * q_lines[None, :]
     deg = W.sum(axis=1)
     found: dict[bytes, tuple[float, np.ndarray]] = {}
     deadline = deadline or Deadline(None)
@@ -399,10 +408,13 @@ def separate_capacity_cuts(instance: Instance, cols: list[tuple[int, tuple[tuple
         inS = np.zeros(P, bool)
         inS[seed] = True
         lines = touch[seed].copy()
+        q_in = float(q_lines[lines].sum())
+        odd_line = one_end[seed].astype(bool)  # the lines changing side in S = {seed}
         cut = deg[seed]
         toS = W[:P, seed].copy()
         for _ in range(min(P - 1, max_size)):
-            rhs = rhs_of(inS, lines)
+            n_odd = int(odd_line.sum())
+            rhs = float(max(2 * math.ceil(q_in / top - 1e-9), n_odd + n_odd % 2))
             if cut - rhs < -tol:
                 key = inS.tobytes()
                 if key not in known and key not in found:
@@ -410,15 +422,16 @@ def separate_capacity_cuts(instance: Instance, cols: list[tuple[int, tuple[tuple
             cand = np.flatnonzero(~inS) if P <= 80 else np.flatnonzero(~inS & (toS > 1e-9))
             if cand.size == 0:
                 break
-            best_v, best_val = -1, math.inf
-            for v in cand:
-                inS[v] = True
-                val = cut + deg[v] - 2 * toS[v] - rhs_of(inS, lines | touch[v])
-                inS[v] = False
-                if val < best_val:
-                    best_v, best_val = int(v), val
+            # every candidate's S + v at once: its new demand, parity count and cut value (as rhs_of would)
+            q_new = q_in + touch_q[cand] @ (~lines).astype(float)
+            odd_new = n_odd + one_end[cand] @ (1 - 2 * odd_line.astype(np.int64))
+            rhs_new = np.maximum(2 * np.ceil(q_new / top - 1e-9), odd_new + odd_new % 2)
+            vals = cut + deg[cand] - 2 * toS[cand] - rhs_new
+            best_v = int(cand[int(np.argmin(vals))])
             inS[best_v] = True
+            q_in += float(q_lines[touch[best_v] & ~lines].sum())
             lines |= touch[best_v]
+            odd_line ^= one_end[best_v].astype(bool)
             cut += deg[best_v] - 2 * toS[best_v]
             toS += W[:P, best_v]
     out = []

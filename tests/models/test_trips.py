@@ -343,3 +343,55 @@ def test_the_work_cap_follows_the_time_left_and_the_measured_rate(monkeypatch) -
         inst = tiny_capacity_instance(seed)
         got = trip_bound(inst, "distance", deadline=Deadline(600.0))
         assert got.bound is not None and got.bound <= capacitated_optimum(inst, "distance") * (1 + 1e-9) + 1e-9
+
+
+def _greedy_cuts_one_by_one(instance, cols, x, max_cuts=20, tol=1e-4, max_size=60):
+    """The cut separation's greedy growth with every candidate's right-hand side from scratch (cut_rhs)."""
+    from models.trips.bound import _flows
+
+    label, count = _positions(instance)
+    P = int(count)
+    W = np.zeros((P + 1, P + 1))
+    for (a, b), v in _flows(label, P, cols, x).items():
+        W[a, b] = W[b, a] = v
+    nodes = np.flatnonzero(label >= 0)
+
+    def rhs(inS):
+        inside = np.zeros(instance.flat_distance.shape[0], bool)
+        inside[nodes] = inS[label[nodes]]
+        return cut_rhs(instance, inside), inside
+
+    deg, found = W.sum(axis=1), {}
+    for seed in range(P):
+        inS = np.zeros(P, bool)
+        inS[seed] = True
+        cut, toS = deg[seed], W[:P, seed].copy()
+        for _ in range(min(P - 1, max_size)):
+            r, inside = rhs(inS)
+            if cut - r < -tol and inS.tobytes() not in found:
+                found[inS.tobytes()] = (cut - r, inside, r)
+            cand = np.flatnonzero(~inS) if P <= 80 else np.flatnonzero(~inS & (toS > 1e-9))
+            if cand.size == 0:
+                break
+            vals = []
+            for v in cand:
+                inS[v] = True
+                vals.append(cut + deg[v] - 2 * toS[v] - rhs(inS)[0])
+                inS[v] = False
+            v = int(cand[int(np.argmin(vals))])
+            inS[v] = True
+            cut += deg[v] - 2 * toS[v]
+            toS += W[:P, v]
+    return [(inside.tobytes(), r) for _, inside, r in sorted(found.values(), key=lambda t: t[0])[:max_cuts]]
+
+
+@pytest.mark.parametrize("seed", SEEDS[:10])
+def test_the_cut_separation_equals_its_one_candidate_at_a_time_form(seed: int) -> None:
+    """The vectorised growth (every candidate's demand and parity count at once) finds the same cuts, in the
+    same order, as growing S with each candidate's right-hand side computed from scratch."""
+    inst = tiny_capacity_instance(seed)
+    root = trip_bound(inst, "distance", params=TripBoundParams(cut_rounds=0))
+    rng = np.random.default_rng(seed)
+    for x in (list(root.values), list(np.asarray(root.values) * rng.uniform(0.3, 1.0, len(root.values)))):
+        got = separate_capacity_cuts(inst, root.trips, x, set())
+        assert [(c.inside.tobytes(), c.rhs) for c in got] == _greedy_cuts_one_by_one(inst, root.trips, x)
