@@ -23,7 +23,8 @@ the MIP, the trip covering LP of :mod:`models.trips` (with its cuts, branched on
 the best plan's value: :func:`models.trips.trip_branch_and_bound`) runs on :data:`TRIP_SHARE` of the
 time left (:data:`TRIP_ALONE_SHARE` where the capacitated MIP does not run: above its size); its
 bound (the least over the open nodes when it stops; the Lagrangian one when the root stops early)
-is handed to the MIP and competes for the final bound (``trips``).
+is handed to the MIP and competes for the final bound (``trips``); when it proves the plan optimal
+the MIP is skipped.
 
 Distance and fuel without capacity (``exact`` ``mip`` or ``both``): before the MIP, the arc-flow LP
 with subtour cuts of :mod:`models.flow_bound` runs on :data:`FLOW_SHARE` of the time left; its bound is
@@ -307,10 +308,13 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
             deadline.report(bound=bound)
     tol = certify_tolerance(mip_params, tolerance)
     proven_by_flow = source == "flow" and bound is not None and best.value - bound <= tol * abs(best.value)
+    proven_by_trips = source == "trips" and bound is not None and best.value - bound <= tol * abs(best.value)
     if exact in ("mip", "both") and proven_by_colgen:
         log.info("mip skipped: the makespan bound proves the plan optimal")
     elif exact in ("mip", "both") and proven_by_flow:
         log.info("mip skipped: the flow bound proves the plan optimal")
+    elif exact in ("mip", "both") and proven_by_trips:
+        log.info("mip skipped: the trip bound proves the plan optimal")
     elif exact in ("mip", "both") and not mip_fits:
         log.info("mip skipped: the capacitated model is for farms of at most %d lines", MIP_CAPACITY_LINES)
     elif exact in ("mip", "both") and flow_only:

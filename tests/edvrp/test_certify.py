@@ -168,3 +168,17 @@ def test_the_time_the_solvers_leave_goes_to_the_memetic_search(tiny_farm, monkey
     assert d["gap"] == pytest.approx((st.start.value - res.bound) / st.start.value)  # the heuristic's own
     assert res.value >= solve_brute(tiny_farm, "time").value - 1e-9
     evaluate(tiny_farm, res.solution)  # a valid plan
+
+
+def test_a_plan_the_trip_bound_proves_skips_the_mip() -> None:
+    """Capacitated distance: once the trip bound reaches the plan's value the MIP is not run; the plan is
+    the brute-force optimum and the status says optimal."""
+    from tests.helpers import capacitated_optimum
+    from tests.models.test_trips import _fielded_instance
+
+    for seed in (0, 4, 9):
+        inst = _fielded_instance(seed)
+        res = certify(inst, "distance", heuristic="memetic", time_limit=4, seed=0)
+        assert res.status is Status.OPTIMAL and res.stats.bound_source == "trips"
+        assert "mip" not in [name for name, _ in res.stats.solvers]
+        assert res.value == pytest.approx(capacitated_optimum(inst, "distance"), rel=1e-9)
