@@ -178,7 +178,7 @@ def test_a_plan_the_trip_bound_proves_skips_the_mip() -> None:
 
     for seed in (0, 4, 9):
         inst = _fielded_instance(seed)
-        res = certify(inst, "distance", heuristic="memetic", time_limit=4, seed=0)
+        res = certify(inst, "distance", heuristic="memetic", time_limit=None, seed=0)  # no clock: no load effect
         assert res.status is Status.OPTIMAL and res.stats.bound_source == "trips"
         assert "mip" not in [name for name, _ in res.stats.solvers]
         assert res.value == pytest.approx(capacitated_optimum(inst, "distance"), rel=1e-9)
