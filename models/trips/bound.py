@@ -378,25 +378,13 @@ def separate_capacity_cuts(instance: Instance, cols: list[tuple[int, tuple[tuple
     for (a, b), v in _flows(label, P, cols, x).items():
         W[a, b] = W[b, a] = v
     touch = np.zeros((P, L), bool)  # cluster -> lines with a node in it
-    ends = np.full((L, 2), -1, np.int64)  # the lines' two clusters (-1: outside)
-    for i in range(L):
-        for e, node in enumerate((2 * i + 2, 2 * i + 3)):
-            if label[node] >= 0:
-                touch[label[node], i] = True
-                ends[i, e] = label[node]
-
-    def rhs_of(inS: np.ndarray, lines: np.ndarray) -> float:
-        """max(2 ceil(q(S)/Q), |delta_R(S)| rounded up to even): every trip crosses an even number of times."""
-        side = np.where(ends >= 0, inS[np.maximum(ends, 0)], False)
-        odd = int((side[:, 0] != side[:, 1]).sum())
-        return float(max(2 * math.ceil(float(q_lines[lines].sum()) / top - 1e-9), odd + odd % 2))
-
     # one end of line i in cluster v (both ends there: no side change): adding v to S flips line i's parity
     one_end = np.zeros((P, L), np.int64)
     for i in range(L):
-        for e in (0, 1):
-            if ends[i, e] >= 0:
-                one_end[ends[i, e], i] += 1
+        for node in (2 * i + 2, 2 * i + 3):
+            if label[node] >= 0:
+                touch[label[node], i] = True
+                one_end[label[node], i] += 1
     one_end %= 2
     touch_q = touch * q_lines[None, :]
     deg = W.sum(axis=1)
@@ -422,7 +410,7 @@ def separate_capacity_cuts(instance: Instance, cols: list[tuple[int, tuple[tuple
             cand = np.flatnonzero(~inS) if P <= 80 else np.flatnonzero(~inS & (toS > 1e-9))
             if cand.size == 0:
                 break
-            # every candidate's S + v at once: its new demand, parity count and cut value (as rhs_of would)
+            # every candidate's S + v at once: its new demand, parity count and cut value (cut_rhs of S + v)
             q_new = q_in + touch_q[cand] @ (~lines).astype(float)
             odd_new = n_odd + one_end[cand] @ (1 - 2 * odd_line.astype(np.int64))
             rhs_new = np.maximum(2 * np.ceil(q_new / top - 1e-9), odd_new + odd_new % 2)
@@ -440,7 +428,7 @@ def separate_capacity_cuts(instance: Instance, cols: list[tuple[int, tuple[tuple
         inside = np.zeros(instance.flat_distance.shape[0], bool)
         nodes = np.flatnonzero(label >= 0)
         inside[nodes] = inS[label[nodes]]
-        out.append(CapacityCut(inside, rhs_of(inS, touch[inS].any(axis=0))))
+        out.append(CapacityCut(inside, cut_rhs(instance, inside)))
     return out
 
 
@@ -738,7 +726,7 @@ class TripBranch:
     flow_splits: int = 0
 
 
-def _field_labels(instance: Instance) -> list[np.ndarray]:
+def _parity_labels(instance: Instance) -> list[np.ndarray]:
     """Node sets to split on by parity, as labels (1 inside, -1 elsewhere: outside = 0): per field of two or
     more lines its lines' nodes, and each of its two ends (the lines' first nodes, their second nodes)."""
     if instance.line_field is None:
@@ -817,7 +805,7 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
         return (math.ceil(b - 1e-6) if integral else b) >= upper - 1e-9 * max(1.0, abs(upper))
 
     cuts = list(root.cut_list)
-    field_labels = _field_labels(instance) if aggregate_branching else []
+    field_labels = _parity_labels(instance) if aggregate_branching else []
     closed: list[float] = []  # bounds of pruned and unsplittable leaves
     everything = (0.0, math.inf)  # the trip-count range of the root
     heap: list[tuple[float, int, list[FlowRow], tuple[float, float], TripBound]] = [(root.bound, 0, [], everything,

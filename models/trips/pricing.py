@@ -54,6 +54,7 @@ again), whatever the units' rounding.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -395,7 +396,6 @@ def price_ng(cls: TripClass, pi: np.ndarray, n_best: int = 20, ng: int = 8, max_
     past it the q-route pricing answers, as on an overflow (a caller's way to keep a time limit, since
     a compiled call cannot be stopped by the clock); ``meter`` gets each labelling's work and seconds.
     """
-    import time
 
     L = cls.units.size
     if nbr is None:
@@ -421,26 +421,25 @@ def price_ng(cls: TripClass, pi: np.ndarray, n_best: int = 20, ng: int = 8, max_
             U = U_real
     args = (np.ascontiguousarray(cls.C, dtype=np.float64), cls.start.astype(np.float64),
             cls.back.astype(np.float64), gain, w, line_of, int(U), nbr, pos)
-    if 0 < heuristic_labels < max_labels:
+
+    def labelling(labels: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, float]:
         t0 = time.perf_counter()
-        step, load, cost, par, count, best, work = _ng_labelling(*args, int(heuristic_labels), float(tol), qr, Qr,
-                                                                 delta, int(max_work))
+        step, load, cost, par, count, best, work = _ng_labelling(*args, int(labels), float(tol), qr, Qr, delta,
+                                                                 int(max_work))
         if meter is not None:
             meter.work += int(work)
             meter.seconds += time.perf_counter() - t0
+        return step, load, cost, par, int(count), float(best)
+
+    if 0 < heuristic_labels < max_labels:
+        step, load, cost, par, count, best = labelling(heuristic_labels)
         if count < 0:
             trips = _label_trips(cls, step, cost, par, -count - 1, n_best, tol)
             if trips:  # real trips of negative reduced cost; the q-routes' least reduced cost bounds all of them
                 return min(price(cls, pi, 0, tol)[0], trips[0].reduced_cost), trips
-    t0 = time.perf_counter()
-    step, load, cost, par, count, best, work = _ng_labelling(*args, int(max_labels), float(tol), qr, Qr, delta,
-                                                             int(max_work))
-    if meter is not None:
-        meter.work += int(work)
-        meter.seconds += time.perf_counter() - t0
+    step, load, cost, par, count, best = labelling(max_labels)
     if count < 0:
         return price(cls, pi, n_best, tol)
-    best = float(best)
     return best, (_label_trips(cls, step, cost, par, count, n_best, tol) if best < -tol else [])
 
 
