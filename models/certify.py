@@ -18,13 +18,14 @@ plan optimal the MIP is skipped. ``bound_source`` names the winner:
 ``mip``, ``combinatorial``, or the makespan bound's ingredient ``colgen`` /
 ``branch-and-price``, or ``trips``, or ``flow``.
 
-Capacity (distance and fuel on a capacitated instance, ``exact`` ``mip`` or ``both``): before
-the MIP, the trip covering LP of :mod:`models.trips` (with its cuts, branched on its flows towards
-the best plan's value: :func:`models.trips.trip_branch_and_bound`) runs on :data:`TRIP_SHARE` of the
-time left (:data:`TRIP_ALONE_SHARE` where the capacitated MIP does not run: above its size); its
-bound (the least over the open nodes when it stops; the Lagrangian one when the root stops early)
-is handed to the MIP and competes for the final bound (``trips``); when it proves the plan optimal
-the MIP is skipped.
+Capacity (a capacitated instance, ``exact`` ``mip`` or ``both``): before the MIP, the trip covering
+LP of :mod:`models.trips` (with its cuts, branched towards the best plan's value:
+:func:`models.trips.trip_branch_and_bound`) runs on :data:`TRIP_SHARE` of the time left for distance and
+fuel (:data:`TRIP_ALONE_SHARE` where the capacitated MIP does not run: above its size), and for the
+makespan (its machine time rows, from the combinatorial bound) on :data:`TRIP_MAKESPAN_SHARE`, before
+the column generation; its bound (the least over the open nodes when it stops; the Lagrangian one
+when the root stops early) is handed on and competes for the final bound (``trips``); when it proves
+the plan optimal the column generation and the MIP are skipped.
 
 Distance and fuel without capacity (``exact`` ``mip`` or ``both``): before the MIP, the arc-flow LP
 with subtour cuts of :mod:`models.flow_bound` runs on :data:`FLOW_SHARE` of the time left; its bound is
@@ -72,6 +73,8 @@ MAKESPAN_SHARE = 0.8
 TRIP_SHARE = 0.6
 #: the same where the capacitated MIP is too large to run (what is left goes back to the heuristic)
 TRIP_ALONE_SHARE = 0.9
+#: the makespan: share of the time left for the trip bound before the column generation and the MIP
+TRIP_MAKESPAN_SHARE = 0.6
 #: largest farm for the trip bound: one compiled pricing call cannot be stopped by the clock
 TRIP_MAX_LINES = 300
 #: distance and fuel without capacity: share of the time left for the flow bound (models.flow_bound) before the MIP
@@ -108,7 +111,7 @@ class CertifyStats:
     bound_source : str or None
         Which gave the bound: ``mip``, ``combinatorial`` (:func:`models.bounds.lower_bound`), for the
         makespan ``colgen`` / ``branch-and-price`` (:func:`models.makespan.bounds.makespan_bound`),
-        ``trips`` (capacitated distance and fuel, :func:`models.trips.trip_bound`) or ``flow``
+        ``trips`` (capacitated instances, :func:`models.trips.trip_bound`) or ``flow``
         (distance and fuel without capacity, :func:`models.flow_bound.flow_bound`).
     time_limit : float or None
     """
@@ -262,12 +265,33 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     bound = None
     source = None
     proven_by_colgen = False
+    tol = certify_tolerance(mip_params, tolerance)
+
+    def proves(b: float | None) -> bool:
+        return b is not None and best.value - b <= tol * abs(best.value)
     if not pricing_ready:
         # a first-ever compilation of the pricing kernels (tens of seconds) would break the time limit
         log.warning("makespan bound skipped: the pricing kernels are not compiled yet (run "
                     "python -c 'from models.makespan.pricing import compile_kernels; compile_kernels()' once)")
         use_makespan_bound = False
-    if exact in ("mip", "both") and objective == "time" and use_makespan_bound and not deadline.expired():
+    if (exact in ("mip", "both") and instance.capacitated and instance.n_lines <= TRIP_MAX_LINES
+            and not deadline.expired()):
+        from models.trips import trip_branch_and_bound
+
+        # the trip covering LP (models.trips), branched towards the best plan's value: the capacitated bound, a
+        # share of what is left (valid wherever the branching stops); the makespan's starts from the
+        # combinatorial bound, and the column generation follows it
+        share = TRIP_MAKESPAN_SHARE if objective == "time" else TRIP_SHARE if mip_fits else TRIP_ALONE_SHARE
+        floor = simple if objective == "time" and simple is not None else 0.0
+        tb = trip_branch_and_bound(instance, objective, deadline.sub(share), upper=best.value, floor=floor)
+        log.info("trip bound %s (root %s, %d nodes, %d open, proven: %s)", tb.bound, tb.root, tb.nodes, tb.open,
+                 tb.proven)
+        # a makespan trip bound at its floor is the combinatorial bound's: it is not named the source
+        if tb.bound is not None and (bound is None or tb.bound > bound) and (floor == 0.0 or tb.bound > floor):
+            bound, source = tb.bound, "trips"
+            deadline.report(bound=bound)
+    if (exact in ("mip", "both") and objective == "time" and use_makespan_bound and not deadline.expired()
+            and not proves(bound)):
         from models.makespan.bounds import BoundParams, makespan_bound
 
         # capacity natively: labels carry their load and pay the least time of the stops they need, plans get their
@@ -276,24 +300,11 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
                            params=BoundParams(seed=seed))
         solvers.append(("colgen", c))
         better(c)
-        if c.bound is not None:
+        if c.bound is not None and (bound is None or c.bound > bound):
             bound, source = c.bound, c.stats.bound_method
         proven_by_colgen = c.status is Status.OPTIMAL
         log.info("makespan bound %.6g (%s), plan %.6g", c.bound, c.stats.bound_method, c.value)
         deadline.report(bound=bound)
-    if (exact in ("mip", "both") and objective in ("distance", "fuel") and instance.capacitated
-            and instance.n_lines <= TRIP_MAX_LINES and not deadline.expired()):
-        from models.trips import trip_branch_and_bound
-
-        # the trip covering LP (models.trips), branched on its flows towards the best plan's value: the
-        # capacitated distance and fuel bound, a share of what is left (valid wherever the branching stops)
-        tb = trip_branch_and_bound(instance, objective, deadline.sub(TRIP_SHARE if mip_fits else TRIP_ALONE_SHARE),
-                                   upper=best.value)
-        log.info("trip bound %s (root %s, %d nodes, %d open, proven: %s)", tb.bound, tb.root, tb.nodes, tb.open,
-                 tb.proven)
-        if tb.bound is not None and (bound is None or tb.bound > bound):
-            bound, source = tb.bound, "trips"
-            deadline.report(bound=bound)
     if use_flow and not deadline.expired():
         from models.flow_bound import flow_bound
 
@@ -306,15 +317,10 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         if fb.bound is not None and (bound is None or fb.bound > bound):
             bound, source = fb.bound, "flow"
             deadline.report(bound=bound)
-    tol = certify_tolerance(mip_params, tolerance)
-    proven_by_flow = source == "flow" and bound is not None and best.value - bound <= tol * abs(best.value)
-    proven_by_trips = source == "trips" and bound is not None and best.value - bound <= tol * abs(best.value)
     if exact in ("mip", "both") and proven_by_colgen:
         log.info("mip skipped: the makespan bound proves the plan optimal")
-    elif exact in ("mip", "both") and proven_by_flow:
-        log.info("mip skipped: the flow bound proves the plan optimal")
-    elif exact in ("mip", "both") and proven_by_trips:
-        log.info("mip skipped: the trip bound proves the plan optimal")
+    elif exact in ("mip", "both") and source in ("flow", "trips") and proves(bound):
+        log.info("mip skipped: the %s bound proves the plan optimal", "flow" if source == "flow" else "trip")
     elif exact in ("mip", "both") and not mip_fits:
         log.info("mip skipped: the capacitated model is for farms of at most %d lines", MIP_CAPACITY_LINES)
     elif exact in ("mip", "both") and flow_only:
@@ -354,6 +360,6 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
 
 
 __all__ = ["certify_plan", "load_solvers", "CertifyStats", "EXACT", "ROUTING_SHARE", "MAKESPAN_SHARE", "TRIP_SHARE",
-           "TRIP_ALONE_SHARE",
+           "TRIP_ALONE_SHARE", "TRIP_MAKESPAN_SHARE",
            "FLOW_SHARE", "FLOW_ONLY_LINES", "MAKESPAN_MIP_MAX_LINES", "MIN_SOLVER_SECONDS", "FINISH_RESERVE_S",
            "FINISH_RESERVE_PER_LINE_S"]

@@ -1,4 +1,4 @@
-r"""A lower bound for capacitated distance and fuel: the trip covering LP by column generation.
+r"""A lower bound for capacitated distance, fuel and makespan: the trip covering LP by column generation.
 
 Every plan of a capacitated instance is a set of trips (runs of lines between the
 start, refill stops and the end), each of a machine k, serving at most :math:`Q_k` of
@@ -62,6 +62,30 @@ its ng-sets and cuts), the master's trips above the real capacity are fixed at 0
 goes on with the real loads (:func:`~models.trips.pricing.price_ng` with the class's ``demand`` and
 ``limit``) until it converges again: the LP over the real trips. Classes whose units are their
 demands (integers up to :data:`MAX_UNITS`, as in CARPLIB) skip this phase.
+
+**The makespan** (``objective="time"``). Class c's trips cost their time :math:`t_r` (idle metres at
+:math:`v^v_c`, work at :math:`v^w_c`, :func:`trip_classes` without the dominated-class rule: every class has
+its own time row). Each of its :math:`m_c` machines works from :math:`r_c` and makes a stop of
+:math:`\tau_c` between two trips, so a working machine's time is at least :math:`r_c + \sum (t_r + \tau_c) -
+\tau_c` over its trips and an idle one's at least :math:`r_c \ge 0`. With :math:`w_c` the working machines
+(at most its trips: each works at least one) every plan meets, for :math:`\tau_c \ge r_c`,
+
+.. math::
+
+    \sum_{r \in c} (t_r + \tau_c) x_r - (\tau_c - r_c) w_c - m_c T \le 0, \qquad
+    w_c \le \sum_{r \in c} x_r, \qquad 0 \le w_c \le m_c
+
+(for :math:`\tau_c < r_c`: :math:`w_c = 0` and the right-hand side :math:`m_c (\tau_c - r_c)`, the sum over
+its machines of :math:`\text{time} \ge r_c + \ldots - \tau_c`, also for an idle one), and the master minimises
+T (from ``floor``, a known bound such as the combinatorial one) over the line, count, cut and branching rows
+above. Without :math:`w_c` a class with less than one trip in the LP would gain :math:`\tau_c` of time. A
+trip's reduced cost is :math:`\beta_c (t_r + \tau_c) - \gamma_c -` its rows' duals (:math:`\beta_c, \gamma_c \ge
+0` of the two class rows): the pricing scales the class's legs and work by :math:`\beta_c`. The Lagrangian
+bound takes T at ``floor`` with its coefficient :math:`1 - s`, :math:`s = \sum_c m_c \beta_c` (for s > 1 all
+multipliers scaled by 1/s) and :math:`w_c` at its cheaper end. On the sprayer farms this bound follows the
+real detours to the refill site, which the makespan column generation (:mod:`models.makespan`) charges at
+their least; its weak point is a class's fractional number of trips (a fraction of a stop), so
+:func:`trip_branch_and_bound` splits the makespan on a class's trips (:class:`ClassRow`) after the count.
 
 **ng-routes in the master** (:attr:`TripBoundParams.drop_non_ng`, off by default: many more
 rounds on gdb11). A column that is no ng-route of its class's current ng-sets (a q-route of an
@@ -186,21 +210,28 @@ def trip_classes(instance: Instance, objective: str) -> list[TripClass] | None:
     sites = [2 * s for s in instance.sites] if instance.capacitated else []
     groups: dict[tuple, list[int]] = {}
     for k in range(instance.n_machines):
-        alpha = 1.0 if obj == "distance" else float(instance.idle_fuel[k] / instance.idle_speed[k])
-        wf = 0.0 if obj == "distance" else float(instance.work_fuel[k] / instance.work_speed[k])
-        key = (float(instance.capacity[k]), alpha, wf, int(instance.start_flat[k]), int(instance.end_flat[k]),
+        if obj == "time":  # seconds: idle metres at the idle speed, work at the work speed
+            alpha, wf = 1.0 / float(instance.idle_speed[k]), 1.0 / float(instance.work_speed[k])
+        else:
+            alpha = 1.0 if obj == "distance" else float(instance.idle_fuel[k] / instance.idle_speed[k])
+            wf = 0.0 if obj == "distance" else float(instance.work_fuel[k] / instance.work_speed[k])
+        key: tuple = (float(instance.capacity[k]), alpha, wf, int(instance.start_flat[k]), int(instance.end_flat[k]),
                instance.profile_of(k))
+        if obj == "time":  # each machine's time is its own row: its stop time and ready time go with it
+            key += (float(instance.refill_time[k]), float(instance.ready_s[k]))
         groups.setdefault(key, []).append(k)
     # a class no cheaper in idle and work than another with the same ends and profile and no less capacity
-    # prices every trip higher than it: the LP never needs it (its rows count only a trip's steps)
+    # prices every trip higher than it: the LP never needs it (its rows count only a trip's steps). Not for the
+    # makespan, where every class's time is bounded on its own row: the cheaper class cannot take every trip
     def dominated(a: tuple, b: tuple) -> bool:
         return (a != b and a[3:] == b[3:] and b[0] >= a[0] and b[1] <= a[1] and b[2] <= a[2])
 
-    groups = {a: ks for a, ks in groups.items() if not any(dominated(a, b) for b in groups)}
+    if obj != "time":
+        groups = {a: ks for a, ks in groups.items() if not any(dominated(a, b) for b in groups)}
     out = []
     enter = np.arange(2, 2 * L + 2)  # step t = 2(i-1) + e enters flat node 2i + e
     leave = enter ^ 1
-    for (_, alpha, wf, s, z, _p), ks in groups.items():
+    for (_, alpha, wf, s, z, _p, *_), ks in groups.items():
         D = instance.machine_flat(ks[0])
         got = _units(instance, ks)
         if got is None:
@@ -450,6 +481,24 @@ class FlowRow:
     hi: float
 
 
+@dataclass(frozen=True)
+class ClassRow:
+    r"""A branching row :math:`lo \le \sum_{r \in c} x_r \le hi`: the trips of class ``cls``. Every plan has a
+    whole number of them, so ``hi = floor(v)`` and ``lo = ceil(v)`` split the plans at a fractional v."""
+
+    cls: int
+    lo: float
+    hi: float
+
+
+BranchRow = FlowRow | ClassRow
+
+
+def _row_count(row: BranchRow, c: int, steps: tuple[tuple[int, int], ...]) -> int:
+    """A trip's coefficient in a branching row: its flow (:class:`FlowRow`), or 1 in its class's row."""
+    return flow_count(row, steps) if isinstance(row, FlowRow) else int(row.cls == c)
+
+
 def flow_count(row: FlowRow, steps: tuple[tuple[int, int], ...]) -> int:
     """:math:`f_r(a, b)` of a trip (:class:`FlowRow`)."""
     seq = [row.outside]
@@ -516,9 +565,10 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
                params: TripBoundParams = TripBoundParams(),
                start_trips: list[tuple[int, tuple[tuple[int, int], ...]]] | None = None,
                start_cuts: list[CapacityCut] | None = None,
-               branch: list[FlowRow] | None = None, start_ng: list[np.ndarray] | None = None,
-               start_real: bool = False, trip_count: tuple[float, float] | None = None) -> TripBound:
-    r"""The trip LP bound of a capacitated instance for ``distance`` or ``fuel`` (module docstring).
+               branch: list[BranchRow] | None = None, start_ng: list[np.ndarray] | None = None,
+               start_real: bool = False, trip_count: tuple[float, float] | None = None,
+               floor: float = 0.0) -> TripBound:
+    r"""The trip LP bound of a capacitated instance for ``distance``, ``fuel`` or ``time`` (module docstring).
 
     ``start_trips`` (class index, steps) seed the master (e.g. a heuristic plan's trips);
     single-line trips always do. ``start_cuts`` enter the master from the start (valid for every
@@ -530,13 +580,13 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
     converge, on the real loads (``start_real``: from the start), the master's trips above the real
     capacity then fixed at 0. ``trip_count`` (lo, hi) restricts the number of trips to
     :math:`lo \le N \le hi` (a node of the branching on it; every plan has an integer N).
-    Stops at ``deadline`` with the Lagrangian bound.
+    Stops at ``deadline`` with the Lagrangian bound. For the makespan (``time``) ``floor`` is a known lower
+    bound of it (e.g. :func:`models.bounds.lower_bound`), the least T of the master.
     """
     import highspy
 
     obj = parse_objective(objective)
-    if obj == "time":
-        raise ValueError("trip_bound: the trip LP bounds distance and fuel, not the makespan")
+    makespan = obj == "time"
     deadline = deadline or Deadline(None)
     classes = trip_classes(instance, obj)
     L = instance.n_lines
@@ -568,8 +618,21 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
         h.addRows(1, np.array([row.lo]), np.array([row.hi if math.isfinite(row.hi) else inf]), 0, e, e,
                   np.array([]))
     B = len(rows)
-    n_art = B + (n_hi is not None)  # the artificial columns, first in the master
-    if n_art:
+    P = len(classes) if makespan else 0
+    # the makespan (module docstring): per class c a time row sum_r (t_r + tau_c) x_r - (tau_c - r_c) w_c - m_c T
+    # <= rhs_c and a working row w_c <= sum_r x_r, w_c in [0, m_c] its working machines (rhs_c = 0); where
+    # tau_c < r_c, w_c = 0 and rhs_c = m_c (tau_c - r_c)
+    tau = np.array([float(instance.refill_time[cls.machines[0]]) for cls in classes]) if makespan else np.zeros(0)
+    ready = np.array([float(instance.ready_s[cls.machines[0]]) for cls in classes]) if makespan else np.zeros(0)
+    size = np.array([float(len(cls.machines)) for cls in classes]) if makespan else np.zeros(0)
+    w_max = np.where(tau >= ready, size, 0.0)
+    rhs = np.where(tau >= ready, 0.0, size * (tau - ready))
+    if makespan:
+        h.addRows(P, np.full(P, -inf), rhs, 0, e, e, np.array([]))
+        h.addRows(P, np.full(P, -inf), np.zeros(P), 0, e, e, np.array([]))
+    first_cut = L + 1 + B + 2 * P  # the cuts' rows come last
+    n_art = B + (n_hi is not None) + (1 + P) * makespan  # the artificial columns, T and w: first in the master
+    if B or n_hi is not None:
         # an artificial column per branching row (cost big_m): the master stays feasible, and relaxed
         big_m = 10.0 * (1.0 + sum(max(trip_cost(cls, ((i + 1, 0),)), trip_cost(cls, ((i + 1, 1),)))
                                   for cls in classes for i in range(L)))
@@ -577,6 +640,11 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
             h.addCol(big_m, 0.0, inf, 1, np.array([L + 1 + n], np.int32), np.array([1.0 if row.lo > 0 else -1.0]))
         if n_hi is not None:  # the start's single-line trips exceed n_hi: relaxed the same way
             h.addCol(big_m, 0.0, inf, 1, np.array([L], np.int32), np.array([-1.0]))
+    if makespan:  # T, the objective, and each class's working machines w_c
+        h.addCol(1.0, max(0.0, floor), inf, P, np.arange(L + 1 + B, L + 1 + B + P, dtype=np.int32), -size)
+        for c in range(P):
+            h.addCol(0.0, 0.0, float(w_max[c]), 2, np.array([L + 1 + B + c, L + 1 + B + P + c], np.int32),
+                     np.array([-(tau[c] - ready[c]), 1.0]))
     for cut in start_cuts or []:
         h.addRows(1, np.array([cut.rhs]), np.array([inf]), 0, e, e, np.array([]))
         cuts.append(cut)
@@ -591,14 +659,17 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
             counts[p - 1] = counts.get(p - 1, 0) + 1
         counts[L] = 1  # the trip-count row
         for n, row in enumerate(rows):
-            f = flow_count(row, steps)
+            f = _row_count(row, c, steps)
             if f:
                 counts[L + 1 + n] = float(f)
+        if makespan:
+            counts[L + 1 + B + c] = cost + float(tau[c])
+            counts[L + 1 + B + P + c] = -1.0
         for n, cut in enumerate(cuts):
             a = crossings(cut.inside, steps)
             if a:
-                counts[L + 1 + B + n] = float(a)
-        h.addCol(cost, 0.0, inf, len(counts), np.array(list(counts), np.int32),
+                counts[first_cut + n] = float(a)
+        h.addCol(0.0 if makespan else cost, 0.0, inf, len(counts), np.array(list(counts), np.int32),
                  np.array([float(v) for v in counts.values()]))
         cols.append((c, steps, cost))
         return True
@@ -628,11 +699,19 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
         # the count row's dual: >= 0 for a lower limit alone, of either sign with an upper one
         pi, sigma = duals[:L], float(duals[L]) if n_hi is not None else max(float(duals[L]), 0.0)
         nu = duals[L + 1:L + 1 + B]
-        mu = np.maximum(duals[L + 1 + B:], 0.0)
+        beta = np.maximum(-duals[L + 1 + B:L + 1 + B + P], 0.0)  # the time rows' (<=) duals, >= 0
+        gamma = np.maximum(-duals[L + 1 + B + P:first_cut], 0.0)  # the working rows' (<=) duals, >= 0
+        mu = np.maximum(duals[first_cut:], 0.0)
         legs = _cut_costs(cuts, mu, L) if cuts else (None, None, None)
-        if rows:
-            fs, fl, fb = _flow_costs(rows, nu, L)
+        flows = [(row, v) for row, v in zip(rows, nu) if isinstance(row, FlowRow)]
+        if flows:
+            fs, fl, fb = _flow_costs([r for r, _ in flows], np.array([v for _, v in flows]), L)
             legs = (fs, fl, fb) if legs[0] is None else (legs[0] + fs, legs[1] + fl, legs[2] + fb)
+        # a class row's dual is a constant of each of its class's trips, as the count row's (and the working row's)
+        per_class = gamma.copy() if makespan else np.zeros(len(classes))
+        for row, v in zip(rows, nu):
+            if isinstance(row, ClassRow):
+                per_class[row.cls] += float(v)
         rc_min = 0.0
         new: list[tuple[int, PricedTrip]] = []
         stopped = False
@@ -640,7 +719,11 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
             if deadline.expired():
                 stopped = True
                 break
-            priced = _with_duals(cls if real else replace(cls, demand=None), sigma, *legs)
+            base = cls if real else replace(cls, demand=None)
+            if makespan:  # a trip's reduced cost: beta_c (t_r + tau_c) - its rows' duals
+                base = replace(base, C=beta[c] * base.C, start=beta[c] * (base.start + tau[c]),
+                               back=beta[c] * base.back, work=beta[c] * base.work)
+            priced = _with_duals(base, sigma + per_class[c], *legs)
             if params.ng > 0:
                 rc, trips = price_ng(priced, pi, params.columns_per_round, params.ng, nbr=nbrs[c],
                                      heuristic_labels=params.heuristic_labels if real else 0,
@@ -655,6 +738,12 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
         lagrange = float(pi.sum()) + sum(float(m) * cut.rhs for m, cut in zip(mu, cuts))
         lagrange += sum(float(v) * (row.lo if v > 0 else row.hi) for v, row in zip(nu, rows) if v != 0)
         lagrange += min(n_lo * (rc_min + sigma), (L if n_hi is None else n_hi) * (rc_min + sigma))
+        if makespan:
+            # T's coefficient 1 - s (s = sum_c m_c beta_c, 1 at the optimum) at T = floor, and w_c at its cheaper end;
+            # for s > 1 every multiplier scaled by 1 / s (the Lagrangian's terms but T's are linear in them)
+            s_beta = float(size @ beta)
+            core = lagrange - float(beta @ rhs) + float((w_max * np.minimum(0.0, gamma - beta * (tau - ready))).sum())
+            lagrange = core + (1.0 - s_beta) * max(0.0, floor) if s_beta <= 1.0 else core / s_beta
         best_bound = lagrange if best_bound is None else max(best_bound, lagrange)
         if new:
             added = [add(c, t.steps, trip_cost(classes[c], t.steps)) for c, t in new]
@@ -724,6 +813,8 @@ class TripBranch:
     count_splits: int = 0
     field_splits: int = 0
     flow_splits: int = 0
+    #: nodes split on one class's number of trips (the makespan)
+    class_splits: int = 0
 
 
 def _parity_labels(instance: Instance) -> list[np.ndarray]:
@@ -769,13 +860,14 @@ def _flows(label: np.ndarray, P: int, cols: list[tuple[int, tuple[tuple[int, int
 def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline | None = None,
                           upper: float | None = None, integral: bool = False,
                           params: TripBoundParams = TripBoundParams(), max_nodes: int = 100_000,
-                          aggregate_branching: bool = True) -> TripBranch:
+                          aggregate_branching: bool = True, floor: float = 0.0) -> TripBranch:
     r"""Branch and price on the trip LP: a lower bound at least the root's, up to the optimum of the trip model.
 
     Best-first over nodes; a node is the trip LP (:func:`trip_bound`, with the cuts found so far:
     they hold for every plan) restricted by :class:`FlowRow` rows and a range of the number of
     trips. With ``aggregate_branching``, at a node whose LP uses a fractional number of trips n the
-    plans split into :math:`N \le \lfloor n \rfloor` and :math:`N \ge \lceil n \rceil`; else, at a
+    plans split into :math:`N \le \lfloor n \rfloor` and :math:`N \ge \lceil n \rceil`; for the makespan
+    next on the fractional trips of one class (:class:`ClassRow`, the one nearest to 1/2); else, at a
     node set S (per field of ``line_field``: its lines' nodes, and the nodes at each of its ends) whose
     crossings :math:`c = \sum_r a_r(S) x_r` (side changes in and out of S, :func:`crossings`) are no
     even integer (the one nearest to an odd one), into :math:`c \le 2\lfloor c/2 \rfloor`
@@ -786,16 +878,17 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
     bound reaches ``upper`` (a plan's value; with ``integral`` costs, its bound rounded up does);
     a node without a fractional flow is not split and keeps its bound. The returned bound is the
     least bound over the leaves and the open nodes (each valid for its part of the plans), so it
-    is valid whatever ``upper`` is; ``proven`` says it reached ``upper``.
+    is valid whatever ``upper`` is; ``proven`` says it reached ``upper``. ``floor`` goes to every node's
+    :func:`trip_bound` (the makespan's known bound).
     """
     import heapq
 
     deadline = deadline or Deadline(None)
-    root = trip_bound(instance, objective, deadline, params)
+    root = trip_bound(instance, objective, deadline, params, floor=floor)
     if root.bound is None or not root.converged:
         return TripBranch(root.bound, root.bound, 1, 0, False)
-    label, count = _positions(instance)
-    P = int(count)
+    label, clusters = _positions(instance)
+    P = int(clusters)
     n_nodes = int(instance.flat_distance.shape[0])
     node_label = np.where(label < 0, -1, np.arange(n_nodes))
 
@@ -808,10 +901,11 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
     field_labels = _parity_labels(instance) if aggregate_branching else []
     closed: list[float] = []  # bounds of pruned and unsplittable leaves
     everything = (0.0, math.inf)  # the trip-count range of the root
-    heap: list[tuple[float, int, list[FlowRow], tuple[float, float], TripBound]] = [(root.bound, 0, [], everything,
+    heap: list[tuple[float, int, list[BranchRow], tuple[float, float], TripBound]] = [(root.bound, 0, [], everything,
                                                                                       root)]
     nodes, tick = 1, 1
-    splits = {"count": 0, "field": 0, "flow": 0}
+    splits = {"count": 0, "class": 0, "field": 0, "flow": 0}
+    makespan = parse_objective(objective) == "time"
     while heap and nodes < max_nodes and not deadline.expired():
         b, _, rows, count, lp = heapq.heappop(heap)
         if done(b):
@@ -819,10 +913,22 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
             continue
         # the number of trips first (one row, as the vehicles in CVRP branch-and-price), the fields, then the flows
         n = float(sum(lp.values))
-        branches: list[tuple[list[FlowRow], tuple[float, float]]] = []
+        branches: list[tuple[list[BranchRow], tuple[float, float]]] = []
         if aggregate_branching and 1e-6 < n - math.floor(n) < 1 - 1e-6:
             branches = [(rows, (count[0], float(math.floor(n)))), (rows, (float(math.ceil(n)), count[1]))]
             splits["count"] += 1
+        if not branches and makespan:
+            # each class's trips: with tau_c per trip on its time row, a fractional count pays a fraction of a stop
+            per: dict[int, float] = {}
+            for (cc, _, _), v in zip(lp.trips, lp.values):
+                per[cc] = per.get(cc, 0.0) + v
+            split = [(abs(v - math.floor(v) - 0.5), cc, v) for cc, v in per.items()
+                     if 1e-6 < v - math.floor(v) < 1 - 1e-6]
+            if split:
+                _, cc, v = min(split)
+                branches = [([*rows, ClassRow(cc, 0.0, float(math.floor(v)))], count),
+                            ([*rows, ClassRow(cc, float(math.ceil(v)), math.inf)], count)]
+                splits["class"] += 1
         if not branches and field_labels:
             # a field's crossings: even in every trip (it starts and ends outside), so the split at a value
             # that is no even integer leaves out the LP's point on both sides, odd integers included
@@ -860,7 +966,7 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
             got = trip_bound(instance, objective, deadline, replace(params, cut_rounds=min(params.cut_rounds, 5)),
                              start_trips=[(cc, steps) for cc, steps, _ in lp.trips], start_cuts=cuts,
                              branch=child_rows, start_ng=lp.ng_sets or None, start_real=lp.real_load,
-                             trip_count=None if child_count == everything else child_count)
+                             trip_count=None if child_count == everything else child_count, floor=floor)
             nodes += 1
             nb = b if got.bound is None or not got.converged else max(b, got.bound)
             if not got.converged:
@@ -875,7 +981,7 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
     bounds = closed + [h[0] for h in heap]
     bound = min(bounds) if bounds else root.bound
     return TripBranch(bound, root.bound, nodes, len(heap), upper is not None and done(bound),
-                      splits["count"], splits["field"], splits["flow"])
+                      splits["count"], splits["field"], splits["flow"], splits["class"])
 
 
 __all__ = ["TripBound", "TripBoundParams", "trip_bound", "trip_classes", "MAX_UNITS", "CapacityCut", "FlowRow",

@@ -170,15 +170,17 @@ def test_the_time_the_solvers_leave_goes_to_the_memetic_search(tiny_farm, monkey
     evaluate(tiny_farm, res.solution)  # a valid plan
 
 
-def test_a_plan_the_trip_bound_proves_skips_the_mip() -> None:
-    """Capacitated distance: once the trip bound reaches the plan's value the MIP is not run; the plan is
-    the brute-force optimum and the status says optimal."""
+@pytest.mark.parametrize("objective", ["distance", "time"])
+def test_a_plan_the_trip_bound_proves_skips_the_mip(objective: str) -> None:
+    """Capacitated distance and makespan: once the trip bound reaches the plan's value the MIP (and for the
+    makespan the column generation) is not run; the plan is the brute-force optimum and the status says
+    optimal."""
     from tests.helpers import capacitated_optimum
     from tests.models.test_trips import _fielded_instance
 
     for seed in (0, 4, 9):
         inst = _fielded_instance(seed)
-        res = certify(inst, "distance", heuristic="memetic", time_limit=None, seed=0)  # no clock: no load effect
+        res = certify(inst, objective, heuristic="memetic", time_limit=None, seed=0)  # no clock: no load effect
         assert res.status is Status.OPTIMAL and res.stats.bound_source == "trips"
-        assert "mip" not in [name for name, _ in res.stats.solvers]
-        assert res.value == pytest.approx(capacitated_optimum(inst, "distance"), rel=1e-9)
+        assert not {"mip", "colgen"} & {name for name, _ in res.stats.solvers}
+        assert res.value == pytest.approx(capacitated_optimum(inst, objective), rel=1e-9)

@@ -284,7 +284,7 @@ PROFILE_SEEDS = [s for s in range(120) if tiny_profile_instance(s, capacity=True
 def _profile_bound_below_brute_force(seeds: list[int]) -> None:
     for seed in seeds:
         inst = tiny_profile_instance(seed, capacity=True)
-        for objective in ("distance", "fuel"):
+        for objective in ("distance", "fuel", "time"):
             best = capacitated_optimum(inst, objective)
             root = trip_bound(inst, objective)
             assert root.converged and root.bound is not None
@@ -294,7 +294,8 @@ def _profile_bound_below_brute_force(seeds: list[int]) -> None:
 
 
 def test_trip_bound_with_profiles_and_capacity_is_below_brute_force() -> None:
-    """Two distance profiles, capacity and stops (8 seeds by default): root and branching never above the optimum."""
+    """Two distance profiles, capacity and stops (8 seeds by default): root and branching never above the optimum,
+    for the three objectives."""
     _profile_bound_below_brute_force(PROFILE_SEEDS[:8])
 
 
@@ -395,3 +396,94 @@ def test_the_cut_separation_equals_its_one_candidate_at_a_time_form(seed: int) -
     for x in (list(root.values), list(np.asarray(root.values) * rng.uniform(0.3, 1.0, len(root.values)))):
         got = separate_capacity_cuts(inst, root.trips, x, set())
         assert [(c.inside.tobytes(), c.rhs) for c in got] == _greedy_cuts_one_by_one(inst, root.trips, x)
+
+
+# -- the makespan -------------------------------------------------------------------------------------------
+
+
+MAKESPAN_SEEDS = [s for s in range(60) if tiny_capacity_instance(s).n_lines <= 5]
+
+
+def test_the_makespan_trip_bound_is_never_above_the_optimum() -> None:
+    """The trip LP of the makespan (machine time rows, working machines) on the tiny family (the paper's case,
+    yards and ready times, sites at yards with stop times, part-loaded machines; metric and not): never above
+    brute force, alone or from the combinatorial bound as its floor, and above the combinatorial bound on most
+    instances (31 of 43 measured)."""
+    from models.bounds import lower_bound
+
+    above = 0
+    gaps = []
+    for seed in MAKESPAN_SEEDS:
+        inst = tiny_capacity_instance(seed)
+        best = capacitated_optimum(inst, "time")
+        simple = lower_bound(inst, "time")
+        got = trip_bound(inst, "time")
+        floored = trip_bound(inst, "time", floor=simple)
+        assert got.converged and floored.converged
+        assert got.bound <= best * (1 + 1e-9) + 1e-9, seed
+        assert floored.bound <= best * (1 + 1e-9) + 1e-9, seed
+        assert floored.bound >= max(got.bound, simple) - 1e-6 * best  # the floor only tightens it
+        above += got.bound > simple + 1e-6 * best
+        gaps.append((best - got.bound) / best)
+    assert len(MAKESPAN_SEEDS) >= 40
+    assert above >= len(MAKESPAN_SEEDS) // 2, above
+    assert float(np.mean(gaps)) < 0.15  # 0.082 measured
+
+
+@pytest.mark.parametrize("rounds", [1, 2])
+def test_a_stopped_makespan_trip_bound_is_still_a_bound(rounds: int) -> None:
+    """Stopped after a few pricing rounds, the makespan's Lagrangian bound (time rows' duals scaled to T's
+    coefficient, the working machines at their cheaper end) stays below brute force."""
+    stopped = 0
+    for seed in MAKESPAN_SEEDS[:20]:
+        inst = tiny_capacity_instance(seed)
+        best = capacitated_optimum(inst, "time")
+        got = trip_bound(inst, "time", params=TripBoundParams(max_rounds=rounds))
+        stopped += not got.converged
+        if got.bound is not None:
+            assert got.bound <= best * (1 + 1e-9) + 1e-9, (seed, rounds)
+    assert stopped >= 5
+
+
+def test_makespan_branching_on_class_trips_stays_below_the_optimum() -> None:
+    """root <= bound <= brute force with the makespan's splits on a class's number of trips; they happen, and
+    raise the bound on most instances the root leaves open (20 of 28 measured, 2 closed)."""
+    splits = raised = open_at_root = 0
+    for seed in MAKESPAN_SEEDS[:30]:
+        inst = tiny_capacity_instance(seed)
+        best = capacitated_optimum(inst, "time")
+        got = trip_branch_and_bound(inst, "time", upper=best, max_nodes=100)
+        assert got.bound is not None and got.root is not None
+        assert got.root - 1e-9 <= got.bound <= best * (1 + 1e-9) + 1e-9, seed
+        splits += got.class_splits
+        if got.root < best * (1 - 1e-6):
+            open_at_root += 1
+            raised += got.bound > got.root + 1e-6 * best
+    assert splits > 0 and open_at_root > 0
+    assert raised >= open_at_root // 2, (raised, open_at_root)
+
+
+def test_a_class_trip_split_keeps_the_optimum_on_one_side() -> None:
+    """For a class and a split point t: the masters with at most t and at least t + 1 of its trips; each bound
+    is at least the root's, the lesser is below the optimum, and each LP keeps its range unless only the
+    artificial column (cost big M) meets it."""
+    from models.trips.bound import ClassRow
+
+    tested = 0
+    for seed in MAKESPAN_SEEDS[:12]:
+        inst = tiny_capacity_instance(seed)
+        root = trip_bound(inst, "time")
+        best = capacitated_optimum(inst, "time")
+        for c in range(len(trip_classes(inst, "time"))):
+            for t in range(0, 3):
+                sides = []
+                for lo, hi in ((0.0, float(t)), (t + 1.0, math.inf)):
+                    got = trip_bound(inst, "time", start_cuts=root.cut_list, branch=[ClassRow(c, lo, hi)])
+                    assert got.converged and got.bound >= root.bound - 1e-6 * best
+                    n = sum(v for (cc, _, _), v in zip(got.trips, got.values) if cc == c)
+                    if not lo - 1e-6 <= n <= hi + 1e-6:
+                        assert got.bound > best
+                    sides.append(got.bound)
+                assert min(sides) <= best * (1 + 1e-9) + 1e-9, (seed, c, t)
+                tested += 1
+    assert tested >= 30
