@@ -85,7 +85,9 @@ bound takes T at ``floor`` with its coefficient :math:`1 - s`, :math:`s = \sum_c
 multipliers scaled by 1/s) and :math:`w_c` at its cheaper end. On the sprayer farms this bound follows the
 real detours to the refill site, which the makespan column generation (:mod:`models.makespan`) charges at
 their least; its weak point is a class's fractional number of trips (a fraction of a stop), so
-:func:`trip_branch_and_bound` splits the makespan on a class's trips (:class:`ClassRow`) after the count.
+:func:`trip_branch_and_bound` splits the makespan on a class's trips (:class:`ClassRow`) first. A master at
+its floor prices nothing (no trip takes T lower: the LP over every trip is at the floor too); only cuts and
+the real loads can raise it, so a node that cannot beat the known bound costs one LP.
 
 **ng-routes in the master** (:attr:`TripBoundParams.drop_non_ng`, off by default: many more
 rounds on gdb11). A column that is no ng-route of its class's current ng-sets (a q-route of an
@@ -712,44 +714,52 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
         for row, v in zip(rows, nu):
             if isinstance(row, ClassRow):
                 per_class[row.cls] += float(v)
-        rc_min = 0.0
-        new: list[tuple[int, PricedTrip]] = []
-        stopped = False
-        for c, cls in enumerate(classes):
-            if deadline.expired():
-                stopped = True
-                break
-            base = cls if real else replace(cls, demand=None)
-            if makespan:  # a trip's reduced cost: beta_c (t_r + tau_c) - its rows' duals
-                base = replace(base, C=beta[c] * base.C, start=beta[c] * (base.start + tau[c]),
-                               back=beta[c] * base.back, work=beta[c] * base.work)
-            priced = _with_duals(base, sigma + per_class[c], *legs)
-            if params.ng > 0:
-                rc, trips = price_ng(priced, pi, params.columns_per_round, params.ng, nbr=nbrs[c],
-                                     heuristic_labels=params.heuristic_labels if real else 0,
-                                     max_work=work_cap(meter, deadline), meter=meter)
-            else:
-                rc, trips = price(priced, pi, params.columns_per_round)
-            rc_min = min(rc_min, rc)
-            new += [(c, t) for t in trips]
-        if stopped:
-            break  # the deadline passed inside the pricing: the last complete round's bound stands
-        # a plan of N trips, n_lo <= N <= n_hi (K..L), meeting every cut, costs >= sum(pi) + mu.rhs + N (rc_min + sigma)
-        lagrange = float(pi.sum()) + sum(float(m) * cut.rhs for m, cut in zip(mu, cuts))
-        lagrange += sum(float(v) * (row.lo if v > 0 else row.hi) for v, row in zip(nu, rows) if v != 0)
-        lagrange += min(n_lo * (rc_min + sigma), (L if n_hi is None else n_hi) * (rc_min + sigma))
-        if makespan:
-            # T's coefficient 1 - s (s = sum_c m_c beta_c, 1 at the optimum) at T = floor, and w_c at its cheaper end;
-            # for s > 1 every multiplier scaled by 1 / s (the Lagrangian's terms but T's are linear in them)
-            s_beta = float(size @ beta)
-            core = lagrange - float(beta @ rhs) + float((w_max * np.minimum(0.0, gamma - beta * (tau - ready))).sum())
-            lagrange = core + (1.0 - s_beta) * max(0.0, floor) if s_beta <= 1.0 else core / s_beta
-        best_bound = lagrange if best_bound is None else max(best_bound, lagrange)
-        if new:
-            added = [add(c, t.steps, trip_cost(classes[c], t.steps)) for c, t in new]
-            if any(added):
-                continue
-            break  # only known q-routes (the labelling overflowed) price out: the Lagrangian bound stands
+        # the makespan's master at its floor (a known bound): no trip takes T lower, so the LP over every trip is
+        # at the floor too; the pricing is skipped, and only cuts (or the real loads) can raise it
+        at_floor = makespan and floor > 0 and z <= floor + 1e-9 * max(1.0, floor)
+        if at_floor:
+            best_bound = floor if best_bound is None else max(best_bound, floor)
+        else:
+            rc_min = 0.0
+            new: list[tuple[int, PricedTrip]] = []
+            stopped = False
+            for c, cls in enumerate(classes):
+                if deadline.expired():
+                    stopped = True
+                    break
+                base = cls if real else replace(cls, demand=None)
+                if makespan:  # a trip's reduced cost: beta_c (t_r + tau_c) - its rows' duals
+                    base = replace(base, C=beta[c] * base.C, start=beta[c] * (base.start + tau[c]),
+                                   back=beta[c] * base.back, work=beta[c] * base.work)
+                priced = _with_duals(base, sigma + per_class[c], *legs)
+                if params.ng > 0:
+                    rc, trips = price_ng(priced, pi, params.columns_per_round, params.ng, nbr=nbrs[c],
+                                         heuristic_labels=params.heuristic_labels if real else 0,
+                                         max_work=work_cap(meter, deadline), meter=meter)
+                else:
+                    rc, trips = price(priced, pi, params.columns_per_round)
+                rc_min = min(rc_min, rc)
+                new += [(c, t) for t in trips]
+            if stopped:
+                break  # the deadline passed inside the pricing: the last complete round's bound stands
+            # a plan of N trips, n_lo <= N <= n_hi (K..L), meeting every cut, costs
+            # >= sum(pi) + mu.rhs + N (rc_min + sigma)
+            lagrange = float(pi.sum()) + sum(float(m) * cut.rhs for m, cut in zip(mu, cuts))
+            lagrange += sum(float(v) * (row.lo if v > 0 else row.hi) for v, row in zip(nu, rows) if v != 0)
+            lagrange += min(n_lo * (rc_min + sigma), (L if n_hi is None else n_hi) * (rc_min + sigma))
+            if makespan:
+                # T's coefficient 1 - s (s = sum_c m_c beta_c, 1 at the optimum) at T = floor, and w_c at its
+                # cheaper end; for s > 1 every multiplier scaled by 1 / s (the terms but T's are linear in them)
+                s_beta = float(size @ beta)
+                spare = np.minimum(0.0, gamma - beta * (tau - ready))  # w_c's coefficient, at w_c = w_max or 0
+                core = lagrange - float(beta @ rhs) + float((w_max * spare).sum())
+                lagrange = core + (1.0 - s_beta) * max(0.0, floor) if s_beta <= 1.0 else core / s_beta
+            best_bound = lagrange if best_bound is None else max(best_bound, lagrange)
+            if new:
+                added = [add(c, t.steps, trip_cost(classes[c], t.steps)) for c, t in new]
+                if any(added):
+                    continue
+                break  # only known q-routes (the labelling overflowed) price out: the Lagrangian bound stands
         x = [float(v) for v in h.getSolution().col_value][n_art:]
         if params.real_load and not real and any(cls.demand is not None for cls in classes) and not deadline.expired():
             real = True  # the rounded units converged: on with the real loads
@@ -759,7 +769,7 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
             continue  # the LP used trips no plan has (q-routes of an overflowed labelling): without them
         # no trip prices out: the LP over these cuts is solved
         converged = True
-        if params.ng > 0 and params.dynamic_ng and not deadline.expired():
+        if params.ng > 0 and params.dynamic_ng and not deadline.expired() and not at_floor:
             # a used trip that visits a line twice: remember that line along the cycle, and price again
             grown = False
             for c in range(len(classes)):
@@ -866,8 +876,8 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
     Best-first over nodes; a node is the trip LP (:func:`trip_bound`, with the cuts found so far:
     they hold for every plan) restricted by :class:`FlowRow` rows and a range of the number of
     trips. With ``aggregate_branching``, at a node whose LP uses a fractional number of trips n the
-    plans split into :math:`N \le \lfloor n \rfloor` and :math:`N \ge \lceil n \rceil`; for the makespan
-    next on the fractional trips of one class (:class:`ClassRow`, the one nearest to 1/2); else, at a
+    plans split into :math:`N \le \lfloor n \rfloor` and :math:`N \ge \lceil n \rceil` (for the makespan,
+    before that, on the fractional trips of one class: :class:`ClassRow`, the one nearest to 1/2); else, at a
     node set S (per field of ``line_field``: its lines' nodes, and the nodes at each of its ends) whose
     crossings :math:`c = \sum_r a_r(S) x_r` (side changes in and out of S, :func:`crossings`) are no
     even integer (the one nearest to an odd one), into :math:`c \le 2\lfloor c/2 \rfloor`
@@ -911,14 +921,12 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
         if done(b):
             closed.append(b)
             continue
-        # the number of trips first (one row, as the vehicles in CVRP branch-and-price), the fields, then the flows
+        # the number of trips first (one row, as the vehicles in CVRP branch-and-price), the fields, then the flows;
+        # for the makespan each class's trips before all (their sum is then whole too): with tau_c per trip on
+        # its time row, a fractional count pays a fraction of a stop
         n = float(sum(lp.values))
         branches: list[tuple[list[BranchRow], tuple[float, float]]] = []
-        if aggregate_branching and 1e-6 < n - math.floor(n) < 1 - 1e-6:
-            branches = [(rows, (count[0], float(math.floor(n)))), (rows, (float(math.ceil(n)), count[1]))]
-            splits["count"] += 1
-        if not branches and makespan:
-            # each class's trips: with tau_c per trip on its time row, a fractional count pays a fraction of a stop
+        if makespan:
             per: dict[int, float] = {}
             for (cc, _, _), v in zip(lp.trips, lp.values):
                 per[cc] = per.get(cc, 0.0) + v
@@ -929,6 +937,9 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
                 branches = [([*rows, ClassRow(cc, 0.0, float(math.floor(v)))], count),
                             ([*rows, ClassRow(cc, float(math.ceil(v)), math.inf)], count)]
                 splits["class"] += 1
+        if not branches and aggregate_branching and 1e-6 < n - math.floor(n) < 1 - 1e-6:
+            branches = [(rows, (count[0], float(math.floor(n)))), (rows, (float(math.ceil(n)), count[1]))]
+            splits["count"] += 1
         if not branches and field_labels:
             # a field's crossings: even in every trip (it starts and ends outside), so the split at a value
             # that is no even integer leaves out the LP's point on both sides, odd integers included

@@ -487,3 +487,29 @@ def test_a_class_trip_split_keeps_the_optimum_on_one_side() -> None:
                 assert min(sides) <= best * (1 + 1e-9) + 1e-9, (seed, c, t)
                 tested += 1
     assert tested >= 30
+
+
+def test_a_makespan_master_at_its_floor_stops_pricing(monkeypatch) -> None:
+    """A makespan master at its floor (a known bound) prices no trip: none can take T lower. From a floor above
+    every plan the master starts there and the pricing never runs; with the optimum as the floor the bound is
+    the optimum, converged."""
+    import models.trips.bound as bound_module
+
+    calls = []
+    real = bound_module.price_ng
+
+    def counted(*args, **kw):
+        calls.append(1)
+        return real(*args, **kw)
+
+    monkeypatch.setattr(bound_module, "price_ng", counted)
+    for seed in MAKESPAN_SEEDS[:16]:
+        inst = tiny_capacity_instance(seed)
+        best = capacitated_optimum(inst, "time")
+        got = trip_bound(inst, "time", floor=best)
+        assert got.converged and got.bound == pytest.approx(best, rel=1e-9)
+        calls.clear()
+        high = trip_bound(inst, "time", floor=10 * best)
+        assert high.converged and high.bound == pytest.approx(10 * best) and not calls
+        trip_bound(inst, "time")
+        assert calls  # without a floor the pricing runs
