@@ -485,8 +485,17 @@ def _subsets(M: int) -> list[tuple[int, ...]]:
     return [s for r in range(1, M + 1) for s in itertools.combinations(range(M), r)]
 
 
-def capacity_bound(instance: Instance, objective: str) -> float:
-    """The capacity-aware route bound of the module docstring (valid for any d, with or without capacity)."""
+def capacity_bound(instance: Instance, objective: str,
+                   trip_ranges: Sequence[tuple[Sequence[int], float, float]] = ()) -> float:
+    r"""The capacity-aware route bound of the module docstring (valid for any d, with or without capacity).
+
+    ``trip_ranges`` (the makespan; ignored elsewhere) restricts the plans: each (machines, lo, hi) says that
+    those machines together drive lo..hi trips with lines (a working machine k drives :math:`n_k + 1`,
+    its stops after lines plus one), as a node of :func:`models.trips.trip_branch_and_bound` does. Each
+    subset S of working machines then meets :math:`lo \le \sum_{k \in S \cap G} (n_k + 1) \le hi`, and a
+    subset that cannot is left out (inf when none can). Without every subset enumerated the ranges are
+    not used (a machine of the one set may stay put).
+    """
     objective = parse_objective(objective)
     t = capacity_terms(instance)
     M = instance.n_machines
@@ -535,12 +544,16 @@ def capacity_bound(instance: Instance, objective: str) -> float:
     programmes = []  # per subset: its LP value (continuous stop counts) and the arguments of its programme
     for s in subsets:
         idx = list(s)
+        ranges = _stop_ranges(idx, trip_ranges) if every else []
+        if ranges is None:
+            continue  # no plan with these working machines drives the trips asked for
         floor = None
         if not paper and len(idx) < M:
             floor = float(np.delete(stay, idx).max())
         part = np.array([k in loaded for k in idx])
         need = stops_needed(t, idx, [k for k in idx if k in loaded])
-        args = (c[:, idx], delta[idx], stop_c[idx], first_c[idx], part, q, t.cap[idx], t.used[idx], need, floor)
+        args = (c[:, idx], delta[idx], stop_c[idx], first_c[idx], part, q, t.cap[idx], t.used[idx], need, floor,
+                ranges)
         programmes.append((_capacity_time_lp(*args, whole=False), args))
     # whole stop counts (a MIP each) in the order of the LP values, which bound them from below: a subset
     # whose LP is no lower than the best whole-stop value so far cannot lower it (270 lines and 8 machines:
@@ -553,11 +566,27 @@ def capacity_bound(instance: Instance, objective: str) -> float:
     return max(0.0, best)
 
 
+def _stop_ranges(idx: list[int], trip_ranges: Sequence[tuple[Sequence[int], float, float]]
+                 ) -> list[tuple[np.ndarray, float, float]] | None:
+    r""":func:`capacity_bound`'s trip ranges for the working machines ``idx`` as ranges of their stop counts:
+    (mask over idx, lo, hi) for :math:`lo \le \sum n_k \le hi`; None when no stop counts meet them."""
+    out = []
+    for machines, lo, hi in trip_ranges:
+        mask = np.isin(np.asarray(idx), np.asarray(list(machines), dtype=np.int64))
+        working = int(mask.sum())
+        n_lo, n_hi = lo - working, hi - working  # each working machine drives its stops + 1 trips
+        if n_hi < -1e-9 or (working == 0 and lo > 1e-9):
+            return None
+        out.append((mask, max(0.0, n_lo), n_hi))
+    return out
+
+
 def _capacity_time_lp(c: np.ndarray, delta: np.ndarray, stop_c: np.ndarray, first_c: np.ndarray, part: np.ndarray,
-                      q: np.ndarray, cap: np.ndarray, used: np.ndarray, need: int, floor: float | None, *,
-                      whole: bool = True) -> float:
-    """The time programme of the module docstring's capacity part: variables x (L K), n (K), z (K), T; with
-    ``whole`` the stop counts n and z are integers (a small MIP), else continuous (its LP relaxation)."""
+                      q: np.ndarray, cap: np.ndarray, used: np.ndarray, need: int, floor: float | None,
+                      ranges: Sequence[tuple[np.ndarray, float, float]] = (), *, whole: bool = True) -> float:
+    r"""The time programme of the module docstring's capacity part: variables x (L K), n (K), z (K), T; with
+    ``whole`` the stop counts n and z are integers (a small MIP), else continuous (its LP relaxation).
+    ``ranges`` (mask, lo, hi) add :math:`lo \le \sum_{k \in mask} n_k \le hi` (:func:`_stop_ranges`)."""
     L, K = c.shape
     nx = L * K
     n = nx + 2 * K + 1
@@ -584,6 +613,15 @@ def _capacity_time_lp(c: np.ndarray, delta: np.ndarray, stop_c: np.ndarray, firs
         row[nx:nx + K] = -1.0
         rows.append(row)
         rhs.append(-float(need))
+    for mask, lo, hi in ranges:
+        row = np.zeros(n)
+        row[nx:nx + K] = mask.astype(float)
+        if lo > 0:
+            rows.append(-row)
+            rhs.append(-float(lo))
+        if math.isfinite(hi):
+            rows.append(row)
+            rhs.append(float(hi))
     A_eq = np.zeros((L, n))
     for i in range(L):
         A_eq[i, i * K:(i + 1) * K] = 1.0
@@ -594,9 +632,13 @@ def _capacity_time_lp(c: np.ndarray, delta: np.ndarray, stop_c: np.ndarray, firs
     # of work 1.3 stops, where any plan makes 2, and at 600 s a stop that rounding was 15-25 % of the makespan
     integer = np.zeros(n, dtype=bool)
     integer[nx:nx + 2 * K] = whole
-    value = solve_lp(obj, np.array(rows), np.array(rhs), A_eq, np.ones(L), lower, upper, integer)
-    if value is None:  # cannot happen for this always-feasible programme; stay valid anyway
+    # without ranges the programme is always feasible; with them, no plan of these machines when it is not
+    value = solve_lp(obj, np.array(rows), np.array(rhs), A_eq, np.ones(L), lower, upper, integer,
+                     infeasible=math.inf if len(ranges) else None)
+    if value is None:  # HiGHS ended without an answer: stay valid
         return 0.0
+    if math.isinf(value):
+        return value
     # the LP optimum (a MIP's dual bound) is exact to HiGHS' tolerances: shave a relative 1e-9 (1e-7)
     return value * (1 - (1e-7 if whole else 1e-9))
 

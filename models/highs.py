@@ -86,8 +86,10 @@ def configured_highs(verbose: bool = False, threads: int = 1, seed: int = 0, mip
 
 
 def solve_lp(cost: np.ndarray, a_ub: np.ndarray, b_ub: np.ndarray, a_eq: np.ndarray, b_eq: np.ndarray,
-             lower: np.ndarray, upper: np.ndarray, integer: np.ndarray | None = None) -> float | None:
-    r"""The optimum of a small dense linear programme, or None when HiGHS ends without one.
+             lower: np.ndarray, upper: np.ndarray, integer: np.ndarray | None = None,
+             infeasible: float | None = None) -> float | None:
+    r"""The optimum of a small dense linear programme, or None when HiGHS ends without one (``infeasible``
+    when HiGHS proves that there is no feasible point, if given).
 
     .. math::
 
@@ -122,7 +124,10 @@ def solve_lp(cost: np.ndarray, a_ub: np.ndarray, b_ub: np.ndarray, a_eq: np.ndar
         h.setOptionValue("mip_rel_gap", 0.0)
         h.setOptionValue("mip_abs_gap", 0.0)
     h.run()
-    if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+    status = h.getModelStatus()
+    if status == highspy.HighsModelStatus.kInfeasible and infeasible is not None:
+        return infeasible
+    if status != highspy.HighsModelStatus.kOptimal:
         return None
     info = h.getInfo()
     return float(info.mip_dual_bound if mip else info.objective_function_value)

@@ -87,7 +87,9 @@ real detours to the refill site, which the makespan column generation (:mod:`mod
 their least; its weak point is a class's fractional number of trips (a fraction of a stop), so
 :func:`trip_branch_and_bound` splits the makespan on a class's trips (:class:`ClassRow`) first. A master at
 its floor prices nothing (no trip takes T lower: the LP over every trip is at the floor too); only cuts and
-the real loads can raise it, so a node that cannot beat the known bound costs one LP.
+the real loads can raise it, so a node that cannot beat the known bound costs one LP. A node's floor is the
+combinatorial bound of its plans: :func:`models.bounds.capacity_bound` with its classes' trip ranges (each
+working machine's stops + 1), infinite when no plan meets them.
 
 **ng-routes in the master** (:attr:`TripBoundParams.drop_non_ng`, off by default: many more
 rounds on gdb11). A column that is no ng-route of its class's current ng-sets (a q-route of an
@@ -909,13 +911,30 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
 
     cuts = list(root.cut_list)
     field_labels = _parity_labels(instance) if aggregate_branching else []
+    makespan = parse_objective(objective) == "time"
+    groups = [cls.machines for cls in trip_classes(instance, objective) or []] if makespan else []
+
+    def node_floor(rows: list[BranchRow]) -> float:
+        """The makespan node's floor: the combinatorial bound of the plans with its classes' trips (a class's
+        rows met together), never below ``floor``."""
+        ranges: dict[int, tuple[float, float]] = {}
+        for row in rows:
+            if isinstance(row, ClassRow):
+                lo, hi = ranges.get(row.cls, (0.0, math.inf))
+                ranges[row.cls] = (max(lo, row.lo), min(hi, row.hi))
+        if not ranges:
+            return floor
+        from models.bounds import capacity_bound
+
+        got = capacity_bound(instance, "time", [(groups[c], lo, hi) for c, (lo, hi) in ranges.items()])
+        return max(floor, got)
+
     closed: list[float] = []  # bounds of pruned and unsplittable leaves
     everything = (0.0, math.inf)  # the trip-count range of the root
     heap: list[tuple[float, int, list[BranchRow], tuple[float, float], TripBound]] = [(root.bound, 0, [], everything,
                                                                                       root)]
     nodes, tick = 1, 1
     splits = {"count": 0, "class": 0, "field": 0, "flow": 0}
-    makespan = parse_objective(objective) == "time"
     while heap and nodes < max_nodes and not deadline.expired():
         b, _, rows, count, lp = heapq.heappop(heap)
         if done(b):
@@ -974,14 +993,20 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
                 heapq.heappush(heap, (b, tick, rows, count, lp))  # unsolved: the parent's bound stands for it
                 tick += 1
                 continue
+            child_floor = node_floor(child_rows) if makespan else floor
+            if math.isinf(child_floor):
+                closed.append(child_floor)  # no plan has those trips
+                nodes += 1
+                continue
             got = trip_bound(instance, objective, deadline, replace(params, cut_rounds=min(params.cut_rounds, 5)),
                              start_trips=[(cc, steps) for cc, steps, _ in lp.trips], start_cuts=cuts,
                              branch=child_rows, start_ng=lp.ng_sets or None, start_real=lp.real_load,
-                             trip_count=None if child_count == everything else child_count, floor=floor)
+                             trip_count=None if child_count == everything else child_count, floor=child_floor)
             nodes += 1
-            nb = b if got.bound is None or not got.converged else max(b, got.bound)
+            b_child = max(b, child_floor) if makespan else b  # the parent's bound and the child's floor hold
+            nb = b_child if got.bound is None or not got.converged else max(b_child, got.bound)
             if not got.converged:
-                heapq.heappush(heap, (b, tick, child_rows, child_count, lp))  # stopped: the parent's LP and bound
+                heapq.heappush(heap, (b_child, tick, child_rows, child_count, lp))  # stopped: the parent's LP
             elif math.isinf(nb):
                 closed.append(nb)  # no plan has that many trips
             else:
