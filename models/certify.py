@@ -288,8 +288,10 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         tb = trip_branch_and_bound(instance, objective, deadline.sub(share), upper=best.value, floor=floor)
         log.info("trip bound %s (root %s, %d nodes, %d open, proven: %s)", tb.bound, tb.root, tb.nodes, tb.open,
                  tb.proven)
-        # a makespan trip bound at its floor is the combinatorial bound's: it is not named the source
-        if tb.bound is not None and (bound is None or tb.bound > bound) and (floor == 0.0 or tb.bound > floor):
+        # a makespan trip bound at its floor is the combinatorial bound's (to the node MIPs' tolerance): it is not
+        # named the source
+        if (tb.bound is not None and (bound is None or tb.bound > bound)
+                and (floor == 0.0 or tb.bound > floor * (1 + 1e-7))):
             bound, source = tb.bound, "trips"
             deadline.report(bound=bound)
     if (exact in ("mip", "both") and objective == "time" and use_makespan_bound and not deadline.expired()
