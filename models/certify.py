@@ -74,9 +74,9 @@ TRIP_SHARE = 0.6
 #: the same where the capacitated MIP is too large to run (what is left goes back to the heuristic)
 TRIP_ALONE_SHARE = 0.9
 #: the makespan: share of the time left for the trip bound before the column generation and the MIP (on the
-#: sprayer farms the column generation's capacitated bound came out above the trip bound on one farm of six,
-#: one without stops, and only with 48 s of its own)
-TRIP_MAKESPAN_SHARE = 0.85
+#: sprayer farms at 60 s, 0.85 gave the same median gap as 0.6, 3.93 % against 3.91 %, and five of six certify
+#: calls ended 0.05-0.12 s past their limit: the MIP after it started with 1-3 s)
+TRIP_MAKESPAN_SHARE = 0.6
 #: largest farm for the trip bound: one compiled pricing call cannot be stopped by the clock
 TRIP_MAX_LINES = 300
 #: distance and fuel without capacity: share of the time left for the flow bound (models.flow_bound) before the MIP

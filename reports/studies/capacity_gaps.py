@@ -5,9 +5,10 @@ certified gap of the best plan, 60 s per farm, has median <= 1 % for distance an
 <= 3 % for the makespan. Each farm is ``generate_instance(fields=F, machines=4, seed=s,
 preset="sprayer", capacity=Q)`` (200 L/ha, 600 s per refill; Q litres per tank); each
 (farm, objective) is one ``edvrp.certify(inst, obj, heuristic="memetic", time_limit=T)``:
-the memetic plan, the trip LP (distance, fuel), the MIP (up to 40 lines) and the
-combinatorial bound, as a user runs it. Reported per task: the plan's value, its refills per
-working machine, the bound, its source and the certified gap; then medians per objective::
+the memetic plan, the trip LP (every objective; the makespan's with a time row per machine),
+the makespan column generation, the MIP (up to 40 lines) and the combinatorial bound, as a user
+runs it. Reported per task: the plan's value, its refills per working machine, the bound, its
+source and the certified gap; then medians per objective::
 
     .venv/bin/python -m reports.studies.capacity_gaps                   # 6 farms, 30 s each
     .venv/bin/python -m reports.studies.capacity_gaps --time-limit 60   # the budget
