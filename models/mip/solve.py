@@ -216,6 +216,12 @@ def _build(instance: Instance, objective: str, params: MipParams, kind: str, h: 
     return directed, max(static, directed.mm.trip)
 
 
+#: The capacitated model: below this many seconds left, HiGHS' probing (presolve rule 2^15) is switched off. It
+#: checks the clock too rarely: on a 30-line sprayer farm with 2 s the solve ended 0.07-0.21 s past the limit
+#: ("time limit reached in probing"), 0.13 s before it without probing
+PROBING_MIN_SECONDS = 10.0
+PROBING_RULE = 1 << 15
+
 #: With distance profiles: the share of the time left for the MIP of the min-d relaxation first (its bound is
 #: the instance's, and its model is the strong one: one vehicle class, tour or fleet where d allows)
 RELAX_SHARE = 0.5
@@ -397,6 +403,9 @@ def _solve_capacitated(instance: Instance, objective: str, params: MipParams, se
     if bound is not None and math.isfinite(bound):
         static = max(static, float(bound))
     h, lines = configured_highs(params.verbose, params.threads, seed, params.mip_gap, dict(params.highs_options))
+    if (deadline.time_limit is not None and deadline.remaining() < PROBING_MIN_SECONDS
+            and "presolve_rule_off" not in dict(params.highs_options)):
+        h.setOptionValue("presolve_rule_off", PROBING_RULE)  # a short run: a time limit HiGHS keeps
     model = build_capacitated(instance, objective, h, static)
     from models.mip.cutloop import _set_integrality
 

@@ -183,3 +183,32 @@ def test_the_time_bound_counts_whole_stops() -> None:
     opt = solve_brute(inst, "time")
     assert opt.solution.n_stops == 1
     assert tau <= capacity_bound(inst, "time") <= opt.value * (1 + 1e-9)
+
+
+def test_a_short_capacitated_mip_runs_without_probing(monkeypatch) -> None:
+    """HiGHS' probing checks the clock too rarely (a 2 s solve of a 30-line sprayer farm ended up to 0.21 s
+    late): below PROBING_MIN_SECONDS left the capacitated MIP switches it off, without a limit it keeps it,
+    and an option the caller set stands."""
+    import models.highs as highs_module
+    from instances.stopping import Deadline
+    from models.mip import MipParams, solve_mip
+    from models.mip.solve import PROBING_RULE
+
+    made = []
+    real = highs_module.configured_highs
+
+    def spy(*args, **kw):
+        got = real(*args, **kw)
+        made.append(got[0])
+        return got
+
+    monkeypatch.setattr(highs_module, "configured_highs", spy)
+    monkeypatch.setattr("models.mip.solve.configured_highs", spy)
+    inst = tiny_capacity_instance(0)
+    best = capacitated_optimum(inst, "time")
+    for deadline, params, rule in ((Deadline(5.0), None, PROBING_RULE), (Deadline(None), None, 0),
+                                   (Deadline(5.0), MipParams(highs_options={"presolve_rule_off": 1}), 1)):
+        made.clear()
+        res = solve_mip(inst, "time", params, deadline=deadline)
+        assert made and made[-1].getOptionValue("presolve_rule_off")[1] == rule
+        assert res.value == pytest.approx(best, rel=1e-9)  # tiny: optimal either way
