@@ -74,8 +74,8 @@ TRIP_SHARE = 0.6
 #: the same where the capacitated MIP is too large to run (what is left goes back to the heuristic)
 TRIP_ALONE_SHARE = 0.9
 #: the makespan: share of the time left for the trip bound before the column generation and the MIP (on the
-#: sprayer farms at 60 s, 0.85 gave the same median gap as 0.6, 3.93 % against 3.91 %, and five of six certify
-#: calls ended 0.05-0.12 s past their limit: the MIP after it started with 1-3 s)
+#: sprayer farms at 60 s, 0.85 and 0.6 gave the same median gaps, 3.93-4.56 % and 3.91-4.56 %; 0.85 left the MIP
+#: 1-3 s, which ran past its limit until its probing was switched off for short runs)
 TRIP_MAKESPAN_SHARE = 0.6
 #: largest farm for the trip bound: one compiled pricing call cannot be stopped by the clock
 TRIP_MAX_LINES = 300
