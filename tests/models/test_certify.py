@@ -225,9 +225,11 @@ def test_above_makespan_mip_max_lines_the_makespan_mip_is_skipped(monkeypatch):
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
-def test_capacitated_makespan_certify_runs_the_column_generation_with_loads(seed):
+def test_capacitated_makespan_certify_runs_the_column_generation_with_loads(seed, monkeypatch):
     """Capacity: the makespan column generation takes the instance as it is; the bound stays below the
-    enumerated optimum and the returned plan keeps valid stops."""
+    enumerated optimum and the returned plan keeps valid stops. The trip bound, which runs first and skips
+    the column generation once it proves the plan, is left out here."""
+    import models.certify as certify_module
     from instances.generate.random_matrix import tiny_capacity_instance
     from instances.plans.refill import refill_plan
     from instances.validate import validate
@@ -237,6 +239,7 @@ def test_capacitated_makespan_certify_runs_the_column_generation_with_loads(seed
     opt = capacitated_optimum(inst, "time")
     plan = refill_plan(inst, simple_plan(inst.without_capacity()), "time")  # the sweep with its stops
     start = Result.of(inst, plan, "time", status="feasible", method="simple", runtime_s=0.0)
+    monkeypatch.setattr(certify_module, "TRIP_MAX_LINES", 0)
     res = certify_plan(inst, "time", start, exact="mip", deadline=Deadline(30.0))
     assert res.bound <= opt * (1 + 1e-9) + 1e-9 <= res.value * (1 + 1e-9) + 2e-9
     validate(inst, res.solution)
