@@ -637,8 +637,6 @@ def _capacity_time_lp(c: np.ndarray, delta: np.ndarray, stop_c: np.ndarray, firs
                      infeasible=math.inf if len(ranges) else None)
     if value is None:  # HiGHS ended without an answer: stay valid
         return 0.0
-    if math.isinf(value):
-        return value
     # the LP optimum (a MIP's dual bound) is exact to HiGHS' tolerances: shave a relative 1e-9 (1e-7)
     return value * (1 - (1e-7 if whole else 1e-9))
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 import itertools
 import json
 import re
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -349,14 +349,13 @@ def yard_instance(seed: int, L: int = 7, M: int = 3) -> Instance:
     return Instance(f"yards-{seed}", base.line_length, base.distance, machines)
 
 
-def capacitated_optimum(instance: Instance, objective: str) -> float:
-    """The optimum of a tiny capacitated instance (L <= 5): every assignment and order of the lines,
-    each route with its optimal refill stops and entrances (:func:`instances.plans.refill.place_refills`,
-    exact for a fixed order)."""
+def capacitated_plans(instance: Instance, objective: str) -> Iterator[Solution]:
+    """Every plan of a tiny capacitated instance (L <= 5) that :func:`capacitated_optimum` scores: every
+    assignment and order of the lines, each route with its optimal refill stops and entrances for
+    ``objective`` (:func:`instances.plans.refill.place_refills`, exact for a fixed order)."""
     from instances.plans.refill import place_refills
 
     L, M = instance.n_lines, instance.n_machines
-    best = float("inf")
     for perm in itertools.permutations(range(1, L + 1)):
         for cuts in itertools.combinations_with_replacement(range(L + 1), M - 1):
             bounds = [0, *cuts, L]
@@ -368,9 +367,13 @@ def capacitated_optimum(instance: Instance, objective: str) -> float:
                 routes.append(got.route)
                 refills.append(got.stops)
             else:
-                v = evaluate(instance, Solution(tuple(routes), refills=tuple(refills))).value(objective)
-                best = min(best, v)
-    return best
+                yield Solution(tuple(routes), refills=tuple(refills))
+
+
+def capacitated_optimum(instance: Instance, objective: str) -> float:
+    """The optimum of a tiny capacitated instance (L <= 5) over :func:`capacitated_plans`."""
+    return min((evaluate(instance, plan).value(objective) for plan in capacitated_plans(instance, objective)),
+               default=float("inf"))
 
 
 def split_by_enumeration(instance: Instance, tour: Sequence[int], objective: str) -> float:

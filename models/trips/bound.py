@@ -108,6 +108,7 @@ import numpy as np
 from instances.instance import Instance
 from instances.objectives import parse_objective
 from instances.stopping import Deadline
+from models.bounds import capacity_bound
 from models.highs import configured_highs
 from models.trips.pricing import (
     NO_WORK_LIMIT,
@@ -924,8 +925,6 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
                 ranges[row.cls] = (max(lo, row.lo), min(hi, row.hi))
         if not ranges:
             return floor
-        from models.bounds import capacity_bound
-
         got = capacity_bound(instance, "time", [(groups[c], lo, hi) for c, (lo, hi) in ranges.items()])
         return max(floor, got)
 

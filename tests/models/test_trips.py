@@ -520,31 +520,18 @@ def test_the_combinatorial_bound_with_trip_ranges_stays_below_the_optimum_of_tho
     the plans whose machines drive the trips asked for: never above their optimum, inf when no plan has
     them, and no lower than the bound without ranges; higher on many (80 of 141 ranges measured)."""
     from instances.evaluate import evaluate
-    from instances.plans.refill import place_refills
-    from instances.solution import Solution
     from models.bounds import capacity_bound
+    from tests.helpers import capacitated_plans
 
     checked = raised = asked = 0
     for seed in MAKESPAN_SEEDS[:24]:
         inst = tiny_capacity_instance(seed)
-        L, M = inst.n_lines, inst.n_machines
+        M = inst.n_machines
         plain = capacity_bound(inst, "time")
         best: dict[tuple[int, ...], float] = {}  # each machine's trips with lines -> the least makespan
-        for perm in itertools.permutations(range(1, L + 1)):
-            for cuts in itertools.combinations_with_replacement(range(L + 1), M - 1):
-                bounds = [0, *cuts, L]
-                routes, refills, trips = [], [], []
-                for k in range(M):
-                    got = place_refills(inst, [(p, 0) for p in perm[bounds[k]:bounds[k + 1]]], "time", k)
-                    if got is None:
-                        break
-                    routes.append(got.route)
-                    refills.append(got.stops)
-                    trips.append(len([a for a, _ in got.stops if a > 0]) + 1 if got.route else 0)
-                else:
-                    v = evaluate(inst, Solution(tuple(routes), refills=tuple(refills))).value("time")
-                    key = tuple(trips)
-                    best[key] = min(best.get(key, math.inf), v)
+        for plan in capacitated_plans(inst, "time"):
+            key = tuple(len([a for a, _ in plan.stops(k) if a > 0]) + 1 if plan.routes[k] else 0 for k in range(M))
+            best[key] = min(best.get(key, math.inf), evaluate(inst, plan).value("time"))
         for k in range(M):
             for lo, hi in ((0.0, 1.0), (2.0, math.inf), (1.0, 1.0)):
                 opt = min((v for key, v in best.items() if lo <= key[k] <= hi), default=math.inf)
