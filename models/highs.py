@@ -133,18 +133,21 @@ def solve_lp(cost: np.ndarray, a_ub: np.ndarray, b_ub: np.ndarray, a_eq: np.ndar
     return float(info.mip_dual_bound if mip else info.objective_function_value)
 
 
-def set_time_limit(h: Any, until: float) -> bool:
+def set_time_limit(h: Any, until: float, mip: bool = False) -> bool:
     """Give HiGHS 90 % of the time left until ``until`` (a ``perf_counter`` value), and ``until`` itself to
     its interrupt callbacks (:func:`interruptible`) as a hard stop; False when no time is left.
 
-    HiGHS compares its ``time_limit`` with the model object's run time summed over every ``run()``
-    (``getRunTime``), so the limit is that sum plus the share: a cut loop that re-runs one model would
-    otherwise stop early (the flow bound stopped at 11.6 s of a 20 s budget)."""
+    An LP run compares HiGHS' ``time_limit`` with the model object's run time summed over every ``run()``
+    (``getRunTime``), so its limit is that sum plus the share: a cut loop that re-runs one model would
+    otherwise stop early (the flow bound stopped at 11.6 s of a 20 s budget). A MIP run (``mip``) compares
+    it with its own run's clock, so its limit is the share alone: with the sum, a makespan MIP after 6 s of
+    LP rounds on the same model ran 5 s past the certify limit (and a test MIP after 2.3 s of LPs, given
+    2 s, ran 5.05 s)."""
     r = until - time.perf_counter()
     if r <= 0:
         return False
     if math.isfinite(r):
-        h.setOptionValue("time_limit", h.getRunTime() + max(0.05, 0.9 * r))
+        h.setOptionValue("time_limit", (0.0 if mip else h.getRunTime()) + max(0.05, 0.9 * r))
     h._edvrp_until = until
     return True
 

@@ -188,7 +188,7 @@ def run_cut_loop(h: Any, lines: list[str], model: CutModel, deadline: Deadline, 
         if deadline.interrupted():
             status = "interrupted"
             break
-        if not set_time_limit(h, deadline.at):
+        if not set_time_limit(h, deadline.at, mip=True):
             status = "time_limit"
             break
         use_start = not distrust

@@ -412,7 +412,7 @@ def _solve_capacitated(instance: Instance, objective: str, params: MipParams, se
     _set_integrality(h, model.integer_columns(), True)
     best, best_val, status, db = start, start_val, "time_limit", -math.inf
     accepted: bool | None = None
-    if set_time_limit(h, deadline.at) and not deadline.interrupted():
+    if set_time_limit(h, deadline.at, mip=True) and not deadline.interrupted():
         ms, stop, db = run_mip(h, model.start_columns(start), lines)
         if warm_start is not None:
             accepted = start_accepted(lines) if source == "warm_start" else False

@@ -51,23 +51,62 @@ def test_time_limit_counts_on_top_of_the_runs_so_far():
     assert 108.0 < h.options["time_limit"] <= 109.0
 
 
-def test_a_run_past_its_deadline_is_stopped_by_the_callbacks_and_reads_as_a_time_limit():
-    # HiGHS overshoots its own limit on large models: the interrupt callbacks stop it at the deadline itself.
-    # A market-split problem (Cornuejols-Dawande: 4 equality rows over 36 binaries, half of each row's sum)
-    # keeps branch-and-bound busy for far longer than the test; HiGHS' own limit is set 5 s away, so only the
-    # callbacks can stop it at the 0.3 s deadline (without them it ends at 5 s with kTimeLimit)
-    import highspy
+def test_a_mip_run_gets_the_share_alone():
+    """A MIP run compares time_limit with its own clock: the runs before it on the model do not count."""
+    class Seen:
+        def __init__(self) -> None:
+            self.options: dict[str, float] = {}
 
-    h, lines = configured_highs(highs_options={"presolve": "off"})
+        def getRunTime(self) -> float:  # noqa: N802 - HiGHS' name
+            return 100.0
+
+        def setOptionValue(self, name: str, value: float) -> None:  # noqa: N802 - HiGHS' name
+            self.options[name] = value
+
+    h = Seen()
+    assert set_time_limit(h, time.perf_counter() + 10.0, mip=True)
+    assert 8.0 < h.options["time_limit"] <= 9.0
+
+
+def _market_split(h) -> None:
+    """A market-split problem (Cornuejols-Dawande: 4 equality rows over 36 binaries, half of each row's sum):
+    it keeps branch-and-bound busy for far longer than a test."""
     rng = np.random.default_rng(3)
     a = rng.integers(0, 100, (4, 36)).astype(float)
     h.addVars(36, np.zeros(36), np.ones(36))
-    h.changeColsIntegrality(36, np.arange(36, dtype=np.int32),
-                            np.full(36, highspy.HighsVarType.kInteger))
     for row in a:
         rhs = float(np.floor(row.sum() / 2))
         h.addRow(rhs, rhs, 36, np.arange(36, dtype=np.int32), row)
-    assert set_time_limit(h, time.perf_counter() + 0.3)
+
+
+def test_highs_times_a_mip_run_on_its_own_clock():
+    # the rule above, checked on HiGHS itself: after 0.5 s of LP runs on the model, a MIP given a time_limit
+    # of 0.2 still branches (404 nodes with HiGHS 1.16); on the summed clock it would stop before any node
+    import highspy
+
+    h, lines = configured_highs(highs_options={"presolve": "off"})
+    _market_split(h)
+    while h.getRunTime() < 0.5:
+        h.clearSolver()
+        h.run()
+    h.changeColsIntegrality(36, np.arange(36, dtype=np.int32), np.full(36, highspy.HighsVarType.kInteger))
+    h.setOptionValue("time_limit", 0.2)
+    ms, stop, _ = run_mip(h, None, lines)
+    assert ms == highspy.HighsModelStatus.kTimeLimit and stop == "time_limit"
+    assert h.getInfo().mip_node_count > 10
+
+
+def test_a_run_past_its_deadline_is_stopped_by_the_callbacks_and_reads_as_a_time_limit():
+    # HiGHS overshoots its own limit on large models: the interrupt callbacks stop it at the deadline itself.
+    # HiGHS' own limit is set 5 s away, so only the callbacks can stop the market split at the 0.3 s deadline
+    # (without them it ends at 5 s with kTimeLimit)
+    import highspy
+
+    h, lines = configured_highs(highs_options={"presolve": "off"})
+    _market_split(h)
+    h.changeColsIntegrality(36, np.arange(36, dtype=np.int32),
+                            np.full(36, highspy.HighsVarType.kInteger))
+    assert set_time_limit(h, time.perf_counter() + 0.3, mip=True)
     h.setOptionValue("time_limit", 5.0)
     ms, stop, _ = run_mip(h, None, lines)
     assert ms == highspy.HighsModelStatus.kInterrupt and stop == "time_limit"
