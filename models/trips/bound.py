@@ -572,7 +572,7 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
                start_cuts: list[CapacityCut] | None = None,
                branch: list[BranchRow] | None = None, start_ng: list[np.ndarray] | None = None,
                start_real: bool = False, trip_count: tuple[float, float] | None = None,
-               floor: float = 0.0) -> TripBound:
+               floor: float = 0.0, prune: float | None = None) -> TripBound:
     r"""The trip LP bound of a capacitated instance for ``distance``, ``fuel`` or ``time`` (module docstring).
 
     ``start_trips`` (class index, steps) seed the master (e.g. a heuristic plan's trips);
@@ -585,8 +585,10 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
     converge, on the real loads (``start_real``: from the start), the master's trips above the real
     capacity then fixed at 0. ``trip_count`` (lo, hi) restricts the number of trips to
     :math:`lo \le N \le hi` (a node of the branching on it; every plan has an integer N).
-    Stops at ``deadline`` with the Lagrangian bound. For the makespan (``time``) ``floor`` is a known lower
-    bound of it (e.g. :func:`models.bounds.lower_bound`), the least T of the master.
+    Stops at ``deadline`` with the Lagrangian bound, and as soon as that bound reaches ``prune`` (a node of
+    :func:`trip_branch_and_bound` whose bound reaches a plan's value: it is pruned, whatever the LP's
+    value). For the makespan (``time``) ``floor`` is a known lower bound of it (e.g.
+    :func:`models.bounds.lower_bound`), the least T of the master.
     """
     import highspy
 
@@ -758,6 +760,8 @@ def trip_bound(instance: Instance, objective: str, deadline: Deadline | None = N
                 core = lagrange - float(beta @ rhs) + float((w_max * spare).sum())
                 lagrange = core + (1.0 - s_beta) * max(0.0, floor) if s_beta <= 1.0 else core / s_beta
             best_bound = lagrange if best_bound is None else max(best_bound, lagrange)
+            if prune is not None and best_bound >= prune:
+                break  # the node is pruned on this bound: its LP's value would change nothing
             if new:
                 added = [add(c, t.steps, trip_cost(classes[c], t.steps)) for c, t in new]
                 if any(added):
@@ -897,18 +901,24 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
     import heapq
 
     deadline = deadline or Deadline(None)
-    root = trip_bound(instance, objective, deadline, params, floor=floor)
-    if root.bound is None or not root.converged:
-        return TripBranch(root.bound, root.bound, 1, 0, False)
-    label, clusters = _positions(instance)
-    P = int(clusters)
-    n_nodes = int(instance.flat_distance.shape[0])
-    node_label = np.where(label < 0, -1, np.arange(n_nodes))
 
     def done(b: float) -> bool:
         if upper is None:
             return False
         return (math.ceil(b - 1e-6) if integral else b) >= upper - 1e-9 * max(1.0, abs(upper))
+
+    # the least bound that done() accepts (a node's LP stops there: pruned, its value changes nothing)
+    prune = None
+    if upper is not None:
+        prune = (math.ceil(upper - 1e-9 * max(1.0, abs(upper))) - 1 + 2e-6 if integral
+                 else upper - 1e-9 * max(1.0, abs(upper)))
+    root = trip_bound(instance, objective, deadline, params, floor=floor, prune=prune)
+    if root.bound is None or not root.converged:
+        return TripBranch(root.bound, root.bound, 1, 0, root.bound is not None and done(root.bound))
+    label, clusters = _positions(instance)
+    P = int(clusters)
+    n_nodes = int(instance.flat_distance.shape[0])
+    node_label = np.where(label < 0, -1, np.arange(n_nodes))
 
     cuts = list(root.cut_list)
     field_labels = _parity_labels(instance) if aggregate_branching else []
@@ -993,24 +1003,27 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
                 tick += 1
                 continue
             child_floor = node_floor(child_rows) if makespan else floor
-            if math.isinf(child_floor):
-                closed.append(child_floor)  # no plan has those trips
+            if math.isinf(child_floor) or done(child_floor):
+                closed.append(child_floor)  # no plan has those trips, or none of them beats upper
                 nodes += 1
                 continue
             got = trip_bound(instance, objective, deadline, replace(params, cut_rounds=min(params.cut_rounds, 5)),
                              start_trips=[(cc, steps) for cc, steps, _ in lp.trips], start_cuts=cuts,
                              branch=child_rows, start_ng=lp.ng_sets or None, start_real=lp.real_load,
-                             trip_count=None if child_count == everything else child_count, floor=child_floor)
+                             trip_count=None if child_count == everything else child_count, floor=child_floor,
+                             prune=prune)
             nodes += 1
             b_child = max(b, child_floor) if makespan else b  # the parent's bound and the child's floor hold
-            nb = b_child if got.bound is None or not got.converged else max(b_child, got.bound)
-            if not got.converged:
-                heapq.heappush(heap, (b_child, tick, child_rows, child_count, lp))  # stopped: the parent's LP
-            elif math.isinf(nb):
-                closed.append(nb)  # no plan has that many trips
-            else:
+            # the child's bound holds converged or not (a stopped LP's is its Lagrangian bound)
+            nb = b_child if got.bound is None else max(b_child, got.bound)
+            if got.converged:
                 for cut in got.cut_list[len(cuts):]:
                     cuts.append(cut)
+            if done(nb) or math.isinf(nb):
+                closed.append(nb)  # pruned, or no plan has that many trips
+            elif not got.converged:
+                heapq.heappush(heap, (nb, tick, child_rows, child_count, lp))  # stopped: the parent's LP
+            else:
                 heapq.heappush(heap, (nb, tick, child_rows, child_count, got))
             tick += 1
     bounds = closed + [h[0] for h in heap]

@@ -430,6 +430,24 @@ def test_the_makespan_trip_bound_is_never_above_the_optimum() -> None:
     assert float(np.mean(gaps)) < 0.15  # 0.082 measured
 
 
+@pytest.mark.parametrize("objective", ["distance", "time"])
+def test_a_trip_bound_stops_once_it_reaches_the_pruning_value(objective: str) -> None:
+    """With ``prune`` (a branch-and-bound node's pruning value) the pricing stops as soon as the Lagrangian bound
+    reaches it: that bound is at least ``prune``, below brute force, and came in no more rounds."""
+    early = 0
+    for seed in MAKESPAN_SEEDS[:12]:
+        inst = tiny_capacity_instance(seed)
+        best = capacitated_optimum(inst, objective)
+        full = trip_bound(inst, objective, params=TripBoundParams(cut_rounds=0))
+        assert full.converged and full.bound is not None
+        target = 0.9 * full.bound
+        got = trip_bound(inst, objective, params=TripBoundParams(cut_rounds=0), prune=target)
+        assert got.bound is not None and target <= got.bound <= best * (1 + 1e-9) + 1e-9, seed
+        assert got.rounds <= full.rounds
+        early += got.rounds < full.rounds
+    assert early >= 3
+
+
 @pytest.mark.parametrize("rounds", [1, 2])
 def test_a_stopped_makespan_trip_bound_is_still_a_bound(rounds: int) -> None:
     """Stopped after a few pricing rounds, the makespan's Lagrangian bound (time rows' duals scaled to T's
