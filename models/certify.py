@@ -21,11 +21,15 @@ plan optimal the MIP is skipped. ``bound_source`` names the winner:
 Capacity (a capacitated instance, ``exact`` ``mip`` or ``both``): before the MIP, the trip covering
 LP of :mod:`models.trips` (with its cuts, branched towards the best plan's value:
 :func:`models.trips.trip_branch_and_bound`) runs on :data:`TRIP_SHARE` of the time left for distance and
-fuel (:data:`TRIP_ALONE_SHARE` where the capacitated MIP does not run: above its size), and for the
-makespan (its machine time rows, from the combinatorial bound) on :data:`TRIP_MAKESPAN_SHARE`, before
-the column generation; its bound (the least over the open nodes when it stops; the Lagrangian one
-when the root stops early) is handed on and competes for the final bound (``trips``); when it proves
-the plan optimal the column generation and the MIP are skipped.
+fuel (:data:`TRIP_ALONE_SHARE` where the capacitated MIP does not run: above its size); its bound (the
+least over the open nodes when it stops; the Lagrangian one when the root stops early) is handed on and
+competes for the final bound (``trips``); when it proves the plan optimal the column generation and the
+MIP are skipped. The capacitated makespan (the trip LP with its machine time rows, from the combinatorial
+bound): where every plan needs a refill stop (:func:`models.bounds.stops_needed`), the trip bound runs on
+:data:`TRIP_MAKESPAN_SHARE` and the column generation is left out (its stops are charged their least time
+only: on the sprayer farms with stops it never rose above the combinatorial bound); where the tanks hold
+every line together, the column generation's route LP runs first (it was the stronger there) and the trip
+bound gets :data:`TRIP_AFTER_COLGEN_SHARE` of what it leaves.
 
 Distance and fuel without capacity (``exact`` ``mip`` or ``both``): before the MIP, the arc-flow LP
 with subtour cuts of :mod:`models.flow_bound` runs on :data:`FLOW_SHARE` of the time left; its bound is
@@ -73,10 +77,11 @@ MAKESPAN_SHARE = 0.8
 TRIP_SHARE = 0.6
 #: the same where the capacitated MIP is too large to run (what is left goes back to the heuristic)
 TRIP_ALONE_SHARE = 0.9
-#: the makespan: share of the time left for the trip bound before the column generation and the MIP (on the
-#: sprayer farms at 60 s, 0.85 and 0.6 gave the same median gaps, 3.93-4.56 % and 3.91-4.56 %; 0.85 left the MIP
-#: 1-3 s, which ran past its limit until its probing was switched off for short runs)
-TRIP_MAKESPAN_SHARE = 0.6
+#: the capacitated makespan whose plans need stops: share of the time left for the trip bound before the MIP (the
+#: column generation is left out there); on spray-f4-s2605 its branching reached 3.41 % in 27 s, 2.11 % in 45 s
+TRIP_MAKESPAN_SHARE = 0.9
+#: the capacitated makespan whose plans need no stop: the trip bound's share of what the column generation leaves
+TRIP_AFTER_COLGEN_SHARE = 0.6
 #: largest farm for the trip bound: one compiled pricing call cannot be stopped by the clock
 TRIP_MAX_LINES = 300
 #: distance and fuel without capacity: share of the time left for the flow bound (models.flow_bound) before the MIP
@@ -136,6 +141,33 @@ class CertifyStats:
 def certify_tolerance(mip_params: Any, tolerance: float | None) -> float:
     """The certified gap at or below which a plan counts as proven: ``tolerance``, else the MIP's gap."""
     return (mip_params.mip_gap or DEFAULT_TOLERANCE) if tolerance is None else tolerance
+
+
+def _stops_needed(instance: Instance) -> int:
+    """The least number of refill stops of any plan (0: the machines' room left in their tanks holds every line's
+    demand together; :func:`models.bounds.stops_needed` with every machine working)."""
+    from models.bounds import capacity_terms, stops_needed
+
+    return stops_needed(capacity_terms(instance), range(instance.n_machines))
+
+
+def _capacitated(instance: Instance, relaxed: Result, fallback: Solution) -> Result:
+    """The makespan bound of ``instance`` without its capacity (``relaxed``) as a result for ``instance``: the
+    bound as it is, the plan with its optimal stops (:func:`instances.plans.refill.refill_plan`); a plan that
+    cannot get them (a line over its machine's capacity) gives way to ``fallback`` (a plan of ``instance``)."""
+    from instances.plans.refill import refill_plan
+
+    try:
+        plan = refill_plan(instance, Solution(relaxed.solution.routes), "time")
+    except EdvrpError:
+        plan = fallback
+    from models.makespan.bounds import OPTIMAL_GAP
+
+    res = Result.of(instance, plan, "time", status=relaxed.status, method=relaxed.method,
+                    runtime_s=relaxed.runtime_s, bound=relaxed.bound, seed=relaxed.seed, stats=relaxed.stats)
+    if res.status is Status.OPTIMAL and (res.bound is None or res.value - res.bound > OPTIMAL_GAP * res.value):
+        res = res.replace(status=Status.FEASIBLE)  # optimal without capacity; with its stops, perhaps not
+    return res
 
 
 def _pricing_ready() -> bool:
@@ -276,14 +308,26 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         log.warning("makespan bound skipped: the pricing kernels are not compiled yet (run "
                     "python -c 'from models.makespan.pricing import compile_kernels; compile_kernels()' once)")
         use_makespan_bound = False
-    if (exact in ("mip", "both") and instance.capacitated and instance.n_lines <= TRIP_MAX_LINES
-            and not deadline.expired()):
+    # the capacitated makespan: with stops needed the trip bound leads and the column generation is left out
+    # (at most the combinatorial bound on the five sprayer farms with stops, 45 s each on two of them); with
+    # none needed the column generation's route LP leads (spray-f3-s2601: 777-785 s against the trip LP's 755 s)
+    # and runs first
+    loaded_makespan = objective == "time" and instance.capacitated
+    stops_needed = loaded_makespan and _stops_needed(instance) > 0
+    run_trips = (exact in ("mip", "both") and instance.capacitated and instance.n_lines <= TRIP_MAX_LINES)
+    run_colgen = exact in ("mip", "both") and objective == "time" and use_makespan_bound and not stops_needed
+
+    def trips() -> None:
+        nonlocal bound, source
         from models.trips import trip_branch_and_bound
 
         # the trip covering LP (models.trips), branched towards the best plan's value: the capacitated bound, a
         # share of what is left (valid wherever the branching stops); the makespan's starts from the
-        # combinatorial bound, and the column generation follows it
-        share = TRIP_MAKESPAN_SHARE if objective == "time" else TRIP_SHARE if mip_fits else TRIP_ALONE_SHARE
+        # combinatorial bound
+        if objective != "time":
+            share = TRIP_SHARE if mip_fits else TRIP_ALONE_SHARE
+        else:
+            share = TRIP_MAKESPAN_SHARE if stops_needed else TRIP_AFTER_COLGEN_SHARE
         floor = simple if objective == "time" and simple is not None else 0.0
         tb = trip_branch_and_bound(instance, objective, deadline.sub(share), upper=best.value, floor=floor)
         log.info("trip bound %s (root %s, %d nodes, %d open, proven: %s)", tb.bound, tb.root, tb.nodes, tb.open,
@@ -294,14 +338,24 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
                 and (floor == 0.0 or tb.bound > floor * (1 + 1e-7))):
             bound, source = tb.bound, "trips"
             deadline.report(bound=bound)
-    if (exact in ("mip", "both") and objective == "time" and use_makespan_bound and not deadline.expired()
-            and not proves(bound)):
+
+    def colgen() -> None:
+        nonlocal bound, source, proven_by_colgen
+        from models.bounds import site_shortcut_free
         from models.makespan.bounds import BoundParams, makespan_bound
 
-        # capacity natively: labels carry their load and pay the least time of the stops they need, plans get their
-        # stops from refill_plan (models.makespan.pricing.StopTerms)
-        c = makespan_bound(instance, deadline.sub(1.0 if makespan_large else MAKESPAN_SHARE), start=best.solution,
-                           params=BoundParams(seed=seed))
+        sub = deadline.sub(1.0 if makespan_large else MAKESPAN_SHARE)
+        if loaded_makespan and site_shortcut_free(instance):
+            # no stop needed and no detour through a site shorter than the direct leg: the makespan of the
+            # instance without capacity bounds this one's (models.bounds), and its route LP converges sooner
+            # (spray-f3-s2601 in 36 s: 790.3 s converged, 785.0 s with the loads in the labels, not converged)
+            c = _capacitated(instance, makespan_bound(instance.without_capacity(), sub,
+                                                      start=Solution(best.solution.routes),
+                                                      params=BoundParams(seed=seed)), best.solution)
+        else:
+            # capacity natively: labels carry their load and pay the least time of the stops they need, plans get
+            # their stops from refill_plan (models.makespan.pricing.StopTerms)
+            c = makespan_bound(instance, sub, start=best.solution, params=BoundParams(seed=seed))
         solvers.append(("colgen", c))
         better(c)
         if c.bound is not None and (bound is None or c.bound > bound):
@@ -309,6 +363,12 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         proven_by_colgen = c.status is Status.OPTIMAL
         log.info("makespan bound %.6g (%s), plan %.6g", c.bound, c.stats.bound_method, c.value)
         deadline.report(bound=bound)
+
+    if loaded_makespan and stops_needed and use_makespan_bound and exact in ("mip", "both"):
+        log.info("makespan bound skipped: the plans need refill stops, the trip bound has the time")
+    for step in ((colgen, trips) if loaded_makespan and not stops_needed else (trips, colgen)):
+        if (run_trips if step is trips else run_colgen) and not deadline.expired() and not proves(bound):
+            step()
     if use_flow and not deadline.expired():
         from models.flow_bound import flow_bound
 
@@ -346,6 +406,8 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
             log.warning("mip skipped: %.3f s left of the time limit", deadline.remaining())
     if simple is not None and (bound is None or simple > bound):
         bound, source = simple, "combinatorial"
+    elif simple is not None and source == "mip" and simple >= bound * (1 - 1e-9):
+        source = "combinatorial"  # the MIP's bound is the combinatorial one it started from (it added nothing)
     cert = certify_value(start.value, bound, best.value, tolerance=tol)
     proven = cert.incumbent_gap is not None and cert.incumbent_gap <= tol
     if proven:
@@ -364,6 +426,6 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
 
 
 __all__ = ["certify_plan", "load_solvers", "CertifyStats", "EXACT", "ROUTING_SHARE", "MAKESPAN_SHARE", "TRIP_SHARE",
-           "TRIP_ALONE_SHARE", "TRIP_MAKESPAN_SHARE",
+           "TRIP_ALONE_SHARE", "TRIP_MAKESPAN_SHARE", "TRIP_AFTER_COLGEN_SHARE",
            "FLOW_SHARE", "FLOW_ONLY_LINES", "MAKESPAN_MIP_MAX_LINES", "MIN_SOLVER_SECONDS", "FINISH_RESERVE_S",
            "FINISH_RESERVE_PER_LINE_S"]

@@ -225,22 +225,101 @@ def test_above_makespan_mip_max_lines_the_makespan_mip_is_skipped(monkeypatch):
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
-def test_capacitated_makespan_certify_runs_the_column_generation_with_loads(seed, monkeypatch):
-    """Capacity: the makespan column generation takes the instance as it is; the bound stays below the
-    enumerated optimum and the returned plan keeps valid stops. The trip bound, which runs first and skips
-    the column generation once it proves the plan, is left out here."""
+@pytest.mark.parametrize("shortcut_free", [True, False])
+def test_capacitated_makespan_certify_with_no_stop_needed_runs_the_column_generation(seed, shortcut_free,
+                                                                                     monkeypatch):
+    """Capacity with no stop needed (the tanks hold every line together): the makespan column generation runs
+    first, on the instance without capacity where no detour through a site is shorter than the direct leg
+    (its bound holds then), else on the instance as it is (labels with loads); the bound stays below the
+    enumerated optimum and the returned plan keeps valid stops. The trip bound, which would follow it, is
+    left out here."""
     import models.certify as certify_module
+    import models.makespan.bounds as bounds_module
+    from instances.generate.random_matrix import tiny_capacity_instance
+    from instances.plans.refill import refill_plan
+    from instances.validate import validate
+    from models.bounds import site_shortcut_free
+    from tests.helpers import capacitated_optimum
+
+    inst = [i for s in range(200) if (i := tiny_capacity_instance(s)).n_lines <= 5
+            and certify_module._stops_needed(i) == 0 and site_shortcut_free(i) == shortcut_free][seed]
+    opt = capacitated_optimum(inst, "time")
+    plan = refill_plan(inst, simple_plan(inst.without_capacity()), "time")  # the sweep with its stops
+    start = Result.of(inst, plan, "time", status="feasible", method="simple", runtime_s=0.0)
+    monkeypatch.setattr(certify_module, "TRIP_MAX_LINES", 0)
+    capacitated = []
+    real = bounds_module.makespan_bound
+
+    def spy(instance, *args, **kwargs):
+        capacitated.append(instance.capacitated)
+        return real(instance, *args, **kwargs)
+
+    monkeypatch.setattr(bounds_module, "makespan_bound", spy)
+    res = certify_plan(inst, "time", start, exact="mip", deadline=Deadline(30.0))
+    assert res.bound <= opt * (1 + 1e-9) + 1e-9 <= res.value * (1 + 1e-9) + 2e-9
+    validate(inst, res.solution)
+    colgen = res.stats.solver("colgen")
+    assert colgen is not None and capacitated == [not shortcut_free]
+    validate(inst, colgen.solution)
+    assert colgen.bound <= opt * (1 + 1e-9) + 1e-9
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_capacitated_makespan_certify_with_stops_needed_gives_the_trip_bound_the_time(seed, monkeypatch):
+    """Where every plan needs a stop, certify leaves the makespan column generation out (the trip bound has the
+    time): the bound stays below the enumerated optimum, the plan keeps valid stops, no colgen solver ran, and
+    the trip bound got TRIP_MAKESPAN_SHARE of what was left."""
+    import models.certify as certify_module
+    import models.trips as trips_module
     from instances.generate.random_matrix import tiny_capacity_instance
     from instances.plans.refill import refill_plan
     from instances.validate import validate
     from tests.helpers import capacitated_optimum
 
-    inst = next(i for s in range(seed, seed + 40) if (i := tiny_capacity_instance(s)).n_lines <= 5)
+    inst = next(i for s in range(10 * seed, 10 * seed + 60)
+                if (i := tiny_capacity_instance(s)).n_lines <= 5 and certify_module._stops_needed(i) > 0)
     opt = capacitated_optimum(inst, "time")
-    plan = refill_plan(inst, simple_plan(inst.without_capacity()), "time")  # the sweep with its stops
+    plan = refill_plan(inst, simple_plan(inst.without_capacity()), "time")
     start = Result.of(inst, plan, "time", status="feasible", method="simple", runtime_s=0.0)
-    monkeypatch.setattr(certify_module, "TRIP_MAX_LINES", 0)
+    seen = []
+    real = trips_module.trip_branch_and_bound
+
+    def spy(instance, objective, deadline=None, **kw):
+        seen.append(deadline.time_limit)
+        return real(instance, objective, deadline, **kw)
+
+    monkeypatch.setattr(trips_module, "trip_branch_and_bound", spy)
     res = certify_plan(inst, "time", start, exact="mip", deadline=Deadline(30.0))
     assert res.bound <= opt * (1 + 1e-9) + 1e-9 <= res.value * (1 + 1e-9) + 2e-9
     validate(inst, res.solution)
-    assert res.stats.solver("colgen") is not None  # no longer left out on capacitated instances
+    assert res.stats.solver("colgen") is None
+    assert len(seen) == 1 and 0.8 * 30.0 < seen[0] <= certify_module.TRIP_MAKESPAN_SHARE * 30.0
+
+
+def test_a_relaxed_colgen_plan_without_room_for_its_stops_gives_way_to_the_construction():
+    """The column generation without capacity may give a machine a line over its tank: the capacitated result
+    then carries the fallback plan (certify's best so far), and the relaxed bound as it is."""
+    import dataclasses
+
+    from instances.generate.random_matrix import tiny_capacity_instance
+    from instances.plans.refill import refill_plan
+    from instances.validate import validate
+    from models.certify import _capacitated
+
+    inst = next(i for s in range(60) if (i := tiny_capacity_instance(s)).n_lines >= 3 and i.n_machines >= 2)
+    big = int(np.argmax(inst.demand[1:])) + 1
+    small = dataclasses.replace(inst.machines[0], capacity=0.5 * float(inst.demand[big]), start_load=0.0)
+    inst = inst.with_machines((small, *inst.machines[1:]))
+    relaxed_inst = inst.without_capacity()
+    routes = [[(p, 0) for p in range(1, inst.n_lines + 1)]] + [[] for _ in range(inst.n_machines - 1)]
+    from instances.solution import Solution
+
+    relaxed = Result.of(relaxed_inst, Solution(tuple(tuple(r) for r in routes)), "time", status="optimal",
+                        method="colgen", runtime_s=0.0, bound=0.5 * lower_bound(inst, "time"))
+    fallback = refill_plan(inst, Solution(((),) + tuple(tuple((p, 0) for p in range(1, inst.n_lines + 1))
+                                                        if k == 1 else () for k in range(1, inst.n_machines))),
+                           "time")
+    got = _capacitated(inst, relaxed, fallback)
+    validate(inst, got.solution)
+    assert got.solution.routes == fallback.routes  # the big line stays out of the small tank
+    assert got.bound == pytest.approx(relaxed.bound) and got.status is Status.FEASIBLE
