@@ -34,36 +34,29 @@ def test_time_limit_rule():
     assert set_time_limit(h, float("inf"))
 
 
+class RunHundredSeconds:
+    """A model that has run 100 s so far: it records the options set on it."""
+
+    def __init__(self) -> None:
+        self.options: dict[str, float] = {}
+
+    def getRunTime(self) -> float:  # noqa: N802 - HiGHS' name
+        return 100.0
+
+    def setOptionValue(self, name: str, value: float) -> None:  # noqa: N802 - HiGHS' name
+        self.options[name] = value
+
+
 def test_time_limit_counts_on_top_of_the_runs_so_far():
-    """HiGHS compares time_limit with its run time summed over every run(): the share goes on top of it."""
-    class Seen:
-        def __init__(self) -> None:
-            self.options: dict[str, float] = {}
-
-        def getRunTime(self) -> float:  # noqa: N802 - HiGHS' name
-            return 100.0
-
-        def setOptionValue(self, name: str, value: float) -> None:  # noqa: N802 - HiGHS' name
-            self.options[name] = value
-
-    h = Seen()
+    """An LP run compares time_limit with the run time summed over every run(): the share goes on top of it."""
+    h = RunHundredSeconds()
     assert set_time_limit(h, time.perf_counter() + 10.0)
     assert 108.0 < h.options["time_limit"] <= 109.0
 
 
 def test_a_mip_run_gets_the_share_alone():
     """A MIP run compares time_limit with its own clock: the runs before it on the model do not count."""
-    class Seen:
-        def __init__(self) -> None:
-            self.options: dict[str, float] = {}
-
-        def getRunTime(self) -> float:  # noqa: N802 - HiGHS' name
-            return 100.0
-
-        def setOptionValue(self, name: str, value: float) -> None:  # noqa: N802 - HiGHS' name
-            self.options[name] = value
-
-    h = Seen()
+    h = RunHundredSeconds()
     assert set_time_limit(h, time.perf_counter() + 10.0, mip=True)
     assert 8.0 < h.options["time_limit"] <= 9.0
 
@@ -81,7 +74,7 @@ def _market_split(h) -> None:
 
 def test_highs_times_a_mip_run_on_its_own_clock():
     # the rule above, checked on HiGHS itself: after 0.5 s of LP runs on the model, a MIP given a time_limit
-    # of 0.2 still branches (404 nodes with HiGHS 1.16); on the summed clock it would stop before any node
+    # of 0.4 runs until its own clock reaches it (HiGHS 1.16); on the summed clock it would stop at once
     import highspy
 
     h, lines = configured_highs(highs_options={"presolve": "off"})
@@ -90,10 +83,11 @@ def test_highs_times_a_mip_run_on_its_own_clock():
         h.clearSolver()
         h.run()
     h.changeColsIntegrality(36, np.arange(36, dtype=np.int32), np.full(36, highspy.HighsVarType.kInteger))
-    h.setOptionValue("time_limit", 0.2)
+    h.setOptionValue("time_limit", 0.4)
+    before = h.getRunTime()
     ms, stop, _ = run_mip(h, None, lines)
     assert ms == highspy.HighsModelStatus.kTimeLimit and stop == "time_limit"
-    assert h.getInfo().mip_node_count > 10
+    assert h.getRunTime() - before > 0.3  # HiGHS' own clock ran to its limit (the summed one was past it)
 
 
 def test_a_run_past_its_deadline_is_stopped_by_the_callbacks_and_reads_as_a_time_limit():
