@@ -27,7 +27,8 @@ competes for the final bound (``trips``); when it proves the plan optimal the co
 MIP are skipped. The capacitated makespan (the trip LP with its machine time rows, from the combinatorial
 bound): where every plan needs a refill stop (:func:`models.bounds.stops_needed`), the trip bound runs on
 :data:`TRIP_MAKESPAN_SHARE` and the column generation is left out (its stops are charged their least time
-only: on the sprayer farms with stops it never rose above the combinatorial bound); where the tanks hold
+only: on the sprayer farms with stops it never rose above the combinatorial bound), unless the farm is
+above :data:`TRIP_MAX_LINES` for the trip bound; where the tanks hold
 every line together, the column generation's route LP runs first (it was the stronger there) and the trip
 bound gets :data:`TRIP_AFTER_COLGEN_SHARE` of what it leaves.
 
@@ -156,12 +157,12 @@ def _capacitated(instance: Instance, relaxed: Result, fallback: Solution) -> Res
     bound as it is, the plan with its optimal stops (:func:`instances.plans.refill.refill_plan`); a plan that
     cannot get them (a line over its machine's capacity) gives way to ``fallback`` (a plan of ``instance``)."""
     from instances.plans.refill import refill_plan
+    from models.makespan.bounds import OPTIMAL_GAP
 
     try:
         plan = refill_plan(instance, Solution(relaxed.solution.routes), "time")
     except EdvrpError:
         plan = fallback
-    from models.makespan.bounds import OPTIMAL_GAP
 
     res = Result.of(instance, plan, "time", status=relaxed.status, method=relaxed.method,
                     runtime_s=relaxed.runtime_s, bound=relaxed.bound, seed=relaxed.seed, stats=relaxed.stats)
@@ -315,7 +316,8 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     loaded_makespan = objective == "time" and instance.capacitated
     stops_needed = loaded_makespan and _stops_needed(instance) > 0
     run_trips = (exact in ("mip", "both") and instance.capacitated and instance.n_lines <= TRIP_MAX_LINES)
-    run_colgen = exact in ("mip", "both") and objective == "time" and use_makespan_bound and not stops_needed
+    run_colgen = (exact in ("mip", "both") and objective == "time" and use_makespan_bound
+                  and not (stops_needed and run_trips))
 
     def trips() -> None:
         nonlocal bound, source
@@ -364,7 +366,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         log.info("makespan bound %.6g (%s), plan %.6g", c.bound, c.stats.bound_method, c.value)
         deadline.report(bound=bound)
 
-    if loaded_makespan and stops_needed and use_makespan_bound and exact in ("mip", "both"):
+    if loaded_makespan and stops_needed and run_trips and use_makespan_bound:
         log.info("makespan bound skipped: the plans need refill stops, the trip bound has the time")
     for step in ((colgen, trips) if loaded_makespan and not stops_needed else (trips, colgen)):
         if (run_trips if step is trips else run_colgen) and not deadline.expired() and not proves(bound):
@@ -406,7 +408,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
             log.warning("mip skipped: %.3f s left of the time limit", deadline.remaining())
     if simple is not None and (bound is None or simple > bound):
         bound, source = simple, "combinatorial"
-    elif simple is not None and source == "mip" and simple >= bound * (1 - 1e-9):
+    elif simple is not None and bound is not None and source == "mip" and simple >= bound * (1 - 1e-9):
         source = "combinatorial"  # the MIP's bound is the combinatorial one it started from (it added nothing)
     cert = certify_value(start.value, bound, best.value, tolerance=tol)
     proven = cert.incumbent_gap is not None and cert.incumbent_gap <= tol

@@ -323,3 +323,21 @@ def test_a_relaxed_colgen_plan_without_room_for_its_stops_gives_way_to_the_const
     validate(inst, got.solution)
     assert got.solution.routes == fallback.routes  # the big line stays out of the small tank
     assert got.bound == pytest.approx(relaxed.bound) and got.status is Status.FEASIBLE
+
+
+def test_capacitated_makespan_with_stops_keeps_the_column_generation_above_the_trip_bounds_size(monkeypatch):
+    """Stops needed on a farm above TRIP_MAX_LINES (the trip bound does not run): the column generation runs
+    (with loads in its labels), and the bound stays below the enumerated optimum."""
+    import models.certify as certify_module
+    from instances.generate.random_matrix import tiny_capacity_instance
+    from instances.plans.refill import refill_plan
+    from tests.helpers import capacitated_optimum
+
+    inst = next(i for s in range(60) if (i := tiny_capacity_instance(s)).n_lines <= 5
+                and certify_module._stops_needed(i) > 0)
+    plan = refill_plan(inst, simple_plan(inst.without_capacity()), "time")
+    start = Result.of(inst, plan, "time", status="feasible", method="simple", runtime_s=0.0)
+    monkeypatch.setattr(certify_module, "TRIP_MAX_LINES", 0)
+    res = certify_plan(inst, "time", start, exact="mip", deadline=Deadline(30.0))
+    assert res.stats.solver("colgen") is not None
+    assert res.bound <= capacitated_optimum(inst, "time") * (1 + 1e-9) + 1e-9
