@@ -316,8 +316,8 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     loaded_makespan = objective == "time" and instance.capacitated
     stops_needed = loaded_makespan and _stops_needed(instance) > 0
     run_trips = (exact in ("mip", "both") and instance.capacitated and instance.n_lines <= TRIP_MAX_LINES)
-    run_colgen = (exact in ("mip", "both") and objective == "time" and use_makespan_bound
-                  and not (stops_needed and run_trips))
+    colgen_left_out = stops_needed and run_trips
+    run_colgen = exact in ("mip", "both") and objective == "time" and use_makespan_bound and not colgen_left_out
 
     def trips() -> None:
         nonlocal bound, source
@@ -366,10 +366,11 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         log.info("makespan bound %.6g (%s), plan %.6g", c.bound, c.stats.bound_method, c.value)
         deadline.report(bound=bound)
 
-    if loaded_makespan and stops_needed and run_trips and use_makespan_bound:
+    if colgen_left_out and use_makespan_bound and exact in ("mip", "both"):
         log.info("makespan bound skipped: the plans need refill stops, the trip bound has the time")
-    for step in ((colgen, trips) if loaded_makespan and not stops_needed else (trips, colgen)):
-        if (run_trips if step is trips else run_colgen) and not deadline.expired() and not proves(bound):
+    steps = [(run_trips, trips), (run_colgen, colgen)]
+    for runs, step in (steps[::-1] if loaded_makespan and not stops_needed else steps):
+        if runs and not deadline.expired() and not proves(bound):
             step()
     if use_flow and not deadline.expired():
         from models.flow_bound import flow_bound

@@ -902,16 +902,15 @@ def trip_branch_and_bound(instance: Instance, objective: str, deadline: Deadline
 
     deadline = deadline or Deadline(None)
 
-    def done(b: float) -> bool:
-        if upper is None:
-            return False
-        return (math.ceil(b - 1e-6) if integral else b) >= upper - 1e-9 * max(1.0, abs(upper))
-
-    # the least bound that done() accepts (a node's LP stops there: pruned, its value changes nothing)
+    # the least bound that prunes a node (its LP stops there: its value changes nothing): upper to a relative
+    # 1e-9; with integral costs any bound that rounds up (after 1e-6) to it
     prune = None
     if upper is not None:
-        prune = (math.ceil(upper - 1e-9 * max(1.0, abs(upper))) - 1 + 2e-6 if integral
-                 else upper - 1e-9 * max(1.0, abs(upper)))
+        top = upper - 1e-9 * max(1.0, abs(upper))
+        prune = math.nextafter(math.ceil(top) - 1 + 1e-6, math.inf) if integral else top
+
+    def done(b: float) -> bool:
+        return prune is not None and b >= prune
     root = trip_bound(instance, objective, deadline, params, floor=floor, prune=prune)
     if root.bound is None or not root.converged:
         return TripBranch(root.bound, root.bound, 1, 0, root.bound is not None and done(root.bound))
