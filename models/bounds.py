@@ -147,7 +147,8 @@ def _enumerates_subsets(instance: Instance) -> bool:
 #: machine_round_trips: above this many (distinct speed ratios x lines), one search with the smallest ratio
 ROUND_TRIP_SEARCHES = 400
 
-__all__ = ["TIMED_FROM_LINES", "timed", "lower_bound", "direct_bound", "route_terms", "machine_route_terms",
+__all__ = ["TIMED_FROM_LINES", "timed", "lower_bound", "idle_time_bound", "few_working_time", "IdleRow",
+           "direct_bound", "route_terms", "machine_route_terms",
            "round_trips", "machine_round_trips", "MAX_SUBSET_MACHINES", "MAX_SUBSET_WORK", "capacity_bound",
            "capacity_terms",
            "CapacityTerms", "site_shortcut_free", "stops_needed"]
@@ -275,22 +276,40 @@ def route_terms(instance: Instance) -> tuple[float, np.ndarray]:
     return h, g
 
 
-def _time_lp(c: np.ndarray, delta: np.ndarray, floor: float | None = None) -> float:
-    """min T s.t. sum_i x_ik c_ik <= T - delta_k, sum_k x_ik = 1, x >= 0 (c: (L, K)), T >= ``floor``."""
+@dataclass(frozen=True)
+class IdleRow:
+    r"""The time LP's idle row (:func:`idle_time_bound`): :math:`\sum_{i,k} x_{ik} g_i + \sum_k z_k \ge`
+    ``need``, each machine's idle beyond its least, :math:`z_k \ge 0`, costing it :math:`z_k / b_k`."""
+
+    g: np.ndarray
+    idle_speed: np.ndarray
+    need: float
+
+
+def _time_lp(c: np.ndarray, delta: np.ndarray, floor: float | None = None, idle: IdleRow | None = None) -> float:
+    """min T s.t. sum_i x_ik c_ik (+ z_k / b_k) <= T - delta_k, sum_k x_ik = 1, x >= 0 (c: (L, K)), T >= ``floor``
+    (and the idle row: :class:`IdleRow`)."""
     L, K = c.shape
-    n = L * K + 1  # x (row-major i, k), then T
+    nz = K if idle is not None else 0
+    n = L * K + nz + 1  # x (row-major i, k), the idle slacks z, then T
     obj = np.zeros(n)
     obj[-1] = 1.0
-    A_ub = np.zeros((K, n))
+    A_ub = np.zeros((K + (idle is not None), n))
     for k in range(K):
         A_ub[k, k:L * K:K] = c[:, k]
-    A_ub[:, -1] = -1.0
+    A_ub[:K, -1] = -1.0
+    b_ub = -np.asarray(delta, dtype=float)
+    if idle is not None:
+        A_ub[np.arange(K), L * K + np.arange(K)] = 1.0 / idle.idle_speed
+        A_ub[K, :L * K] = -np.repeat(idle.g, K)
+        A_ub[K, L * K:L * K + K] = -1.0
+        b_ub = np.append(b_ub, -idle.need)
     A_eq = np.zeros((L, n))
     for i in range(L):
         A_eq[i, i * K:(i + 1) * K] = 1.0
     lower = np.zeros(n)
     lower[-1] = -np.inf if floor is None else floor
-    value = solve_lp(obj, A_ub, -delta, A_eq, np.ones(L), lower, np.full(n, np.inf))
+    value = solve_lp(obj, A_ub, b_ub, A_eq, np.ones(L), lower, np.full(n, np.inf))
     if value is None:  # cannot happen for this always-feasible LP; stay valid anyway
         return 0.0
     # HiGHS' LP optimum is exact to its tolerance; shave a relative 1e-9 so rounding
@@ -639,6 +658,59 @@ def _capacity_time_lp(c: np.ndarray, delta: np.ndarray, stop_c: np.ndarray, firs
         return 0.0
     # the LP optimum (a MIP's dual bound) is exact to HiGHS' tolerances: shave a relative 1e-9 (1e-7)
     return value * (1 - (1e-7 if whole else 1e-9))
+
+
+def idle_time_bound(instance: Instance, idle: float) -> float:
+    r"""A makespan bound over the plans that idle at least ``idle`` metres in all (their distance objective).
+
+    The time LP of the module docstring over every machine (each charged :math:`\min(h_k, E_k)`), with idle
+    slacks :math:`z_k \ge 0` beyond each machine's least idle :math:`\min(h_k, E_k) + \sum_{i \in R_k} g_i`
+    and the row :math:`\sum_k (\min(h_k, E_k) + \sum_i x_{ik} g_i + z_k) \ge` ``idle``:
+
+    .. math::
+
+        \min T \quad\text{s.t.}\quad \sum_i x_{ik} c_{ik} + z_k / b_k \le T - r_k - \min(h_k, E_k) / b_k,
+        \quad \sum_k x_{ik} = 1.
+
+    A plan is a point of it (x its assignment, :math:`z_k` its machine's idle above the least), so with
+    ``idle`` a lower bound on the idle distance of the plans in question (e.g. :func:`models.flow_bound.flow_bound`
+    for distance), its optimum bounds their makespan. Uncapacitated instances.
+    """
+    M = instance.n_machines
+    if instance.paper_case:
+        h0, g = route_terms(instance)
+        h = np.full(M, h0)
+    else:
+        h, g = machine_route_terms(instance)
+    hh = np.minimum(h, instance.empty_idle)
+    lengths = instance.line_length[1:].astype(float)
+    a, b = instance.work_speed.astype(float), instance.idle_speed.astype(float)
+    c = g[:, None] / b[None, :] + lengths[:, None] / a[None, :]
+    row = IdleRow(g.astype(float), b, float(idle) - float(hh.sum()))
+    return max(0.0, _time_lp(c, instance.ready_s + hh / b, idle=row))
+
+
+def few_working_time(instance: Instance, working: int) -> float:
+    r"""A makespan bound over the plans in which at most ``working`` machines work (inf for 0).
+
+    Machine k works at most :math:`a_k \max(0, T - r_k)` metres by T, so T is at least the least T at which
+    the ``working`` largest of these reach the total line length W (a bisection, to the lower end).
+    """
+    if working <= 0:
+        return math.inf
+    a, r = instance.work_speed.astype(float), instance.ready_s.astype(float)
+    W = float(instance.line_length[1:].sum())
+
+    def reach(t: float) -> float:
+        return float(np.sort(a * np.maximum(0.0, t - r))[::-1][:working].sum())
+
+    lo, hi = 0.0, float(r.max()) + W / float(np.sort(a)[::-1][:working].sum()) + 1.0
+    for _ in range(200):
+        if hi - lo <= 1e-12 * hi:
+            break
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if reach(mid) < W else (lo, mid)
+    return lo
 
 
 def _route_bound(instance: Instance, objective: str) -> float:

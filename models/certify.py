@@ -37,7 +37,9 @@ with subtour cuts of :mod:`models.flow_bound` runs on :data:`FLOW_SHARE` of the 
 handed to the MIP and competes for the final bound (``flow``). Above :data:`FLOW_ONLY_LINES` lines the
 MIP is skipped (its model takes most of the time to build and its bound is the weaker one there) and the
 flow bound has all the time left; for the makespan, above :data:`MAKESPAN_MIP_MAX_LINES` lines, likewise:
-the column generation has the time and the MIP is not built.
+the MIP is not built. There :func:`models.flow_bound.makespan_flow_bound` (the flow LP's least idle
+distance of the plans with enough working machines, charged in the time LP) runs first on
+:data:`MAKESPAN_FLOW_SHARE` of the time left (``flow``), then the column generation on the rest.
 
 Time (one :class:`~instances.stopping.Deadline` for the whole call): with
 ``exact="both"`` routing runs first on :data:`ROUTING_SHARE` of what is left
@@ -94,6 +96,10 @@ FLOW_ONLY_LINES = 300
 #: 10-machine farm at 300 s the MIP's build ran 8.5 s past its share (the command ended at 308.75 s, 5.9 GB peak
 #: RSS) and its bound was the combinatorial one handed to it
 MAKESPAN_MIP_MAX_LINES = 300
+#: above MAKESPAN_MIP_MAX_LINES (the makespan without capacity): share of the time left for the makespan flow bound
+#: before the column generation (510 lines, 10 machines: 17448.9 s in 41 s against the combinatorial 17301.7 s; the
+#: column generation gave no bound above the combinatorial one there in 128-141 s)
+MAKESPAN_FLOW_SHARE = 0.6
 MIN_SOLVER_SECONDS = 0.05
 #: seconds of a time limit kept for what follows the solvers (the certificate, re-scoring the plan, writing it),
 #: plus FINISH_RESERVE_PER_LINE_S a line: at load 8 the CLI ended 0.16, 0.24 and 0.37 s after certify returned
@@ -216,8 +222,9 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         start from the better of it and ``start`` (listed in ``stats.solvers`` under its method);
         the certificate remains ``start``'s.
     use_flow_bound : bool
-        Distance and fuel without capacity, with the MIP: run :func:`models.flow_bound.flow_bound` first
-        (module docstring).
+        Distance and fuel without capacity, with the MIP: run :func:`models.flow_bound.flow_bound` first; the
+        makespan without capacity above :data:`MAKESPAN_MIP_MAX_LINES` lines:
+        :func:`models.flow_bound.makespan_flow_bound` (module docstring).
     """
     from models.bounds import lower_bound, timed
     from models.mip import MipParams, solve_mip
@@ -366,10 +373,27 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         log.info("makespan bound %.6g (%s), plan %.6g", c.bound, c.stats.bound_method, c.value)
         deadline.report(bound=bound)
 
+    run_makespan_flow = (exact in ("mip", "both") and objective == "time" and makespan_large and use_flow_bound
+                         and not instance.capacitated)
+
+    def makespan_flow() -> None:
+        nonlocal bound, source
+        from models.flow_bound import makespan_flow_bound
+
+        fb = makespan_flow_bound(instance, deadline.sub(MAKESPAN_FLOW_SHARE), plan=best.solution, upper=best.value)
+        log.info("makespan flow bound %s (idle at least %s m; %s, %d rounds, %d cuts, %.2f s)", fb.bound, fb.lp,
+                 fb.status, fb.rounds, fb.cuts, fb.seconds)
+        if fb.bound is not None and (bound is None or fb.bound > bound):
+            bound, source = fb.bound, "flow"
+            deadline.report(bound=bound)
+
     if colgen_left_out and use_makespan_bound and exact in ("mip", "both"):
         log.info("makespan bound skipped: the plans need refill stops, the trip bound has the time")
-    steps = [(run_trips, trips), (run_colgen, colgen)]
-    for runs, step in (steps[::-1] if loaded_makespan and not stops_needed else steps):
+    if loaded_makespan and not stops_needed:
+        steps = [(run_colgen, colgen), (run_trips, trips)]
+    else:
+        steps = [(run_trips, trips), (run_makespan_flow, makespan_flow), (run_colgen, colgen)]
+    for runs, step in steps:
         if runs and not deadline.expired() and not proves(bound):
             step()
     if use_flow and not deadline.expired():
@@ -430,5 +454,6 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
 
 __all__ = ["certify_plan", "load_solvers", "CertifyStats", "EXACT", "ROUTING_SHARE", "MAKESPAN_SHARE", "TRIP_SHARE",
            "TRIP_ALONE_SHARE", "TRIP_MAKESPAN_SHARE", "TRIP_AFTER_COLGEN_SHARE",
-           "FLOW_SHARE", "FLOW_ONLY_LINES", "MAKESPAN_MIP_MAX_LINES", "MIN_SOLVER_SECONDS", "FINISH_RESERVE_S",
+           "FLOW_SHARE", "FLOW_ONLY_LINES", "MAKESPAN_MIP_MAX_LINES", "MAKESPAN_FLOW_SHARE", "MIN_SOLVER_SECONDS",
+           "FINISH_RESERVE_S",
            "FINISH_RESERVE_PER_LINE_S"]

@@ -209,19 +209,45 @@ def test_above_flow_only_lines_the_mip_is_skipped(monkeypatch, objective):
 
 
 def test_above_makespan_mip_max_lines_the_makespan_mip_is_skipped(monkeypatch):
-    """Large farms, makespan (here: the threshold lowered): no MIP, the column generation and the
-    combinatorial bound stand, and the bound stays valid."""
+    """Large farms, makespan (here: the threshold lowered): no MIP; the makespan flow bound runs first, then the
+    column generation, and the bound stays valid."""
     import models.certify as certify_module
+    import models.flow_bound as flow_module
     from instances.generate.random_matrix import random_matrix_instance
 
     inst = random_matrix_instance(np.random.default_rng(32), 5, 2, break_triangle=True, yards=1, ready=50.0)
     opt = solve_brute(inst, "time").value
     start = Result.of(inst, simple_plan(inst), "time", status="feasible", method="simple", runtime_s=0.0)
     monkeypatch.setattr(certify_module, "MAKESPAN_MIP_MAX_LINES", 0)
+    calls = []
+    real = flow_module.makespan_flow_bound
+    monkeypatch.setattr(flow_module, "makespan_flow_bound", lambda *a, **k: calls.append(k["upper"]) or real(*a, **k))
     res = certify_module.certify_plan(inst, "time", start, exact="mip", deadline=Deadline(20.0))
-    assert res.stats.solver("mip") is None
-    assert res.stats.bound_source in ("colgen", "branch-and-price", "combinatorial")
+    assert res.stats.solver("mip") is None and calls == [start.value]
+    assert res.stats.bound_source in ("flow", "colgen", "branch-and-price", "combinatorial")
     assert lower_bound(inst, "time") * (1 - 1e-12) <= res.bound <= opt * (1 + 1e-9) + 1e-9
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_large_farm_makespan_flow_bound_stands_where_the_column_generation_does_not_run(seed, monkeypatch):
+    """Above MAKESPAN_MIP_MAX_LINES without the column generation: the bound is the makespan flow bound's or the
+    combinatorial one, whichever is larger (named so), and never above the optimum."""
+    import models.certify as certify_module
+    from instances.generate.random_matrix import random_matrix_instance
+    from models.flow_bound import makespan_flow_bound
+
+    inst = random_matrix_instance(np.random.default_rng([seed, 33]), 5, 2, break_triangle=bool(seed % 2),
+                                  yards=seed % 2, ready=40.0 * (seed % 2))
+    opt = solve_brute(inst, "time").value
+    start = Result.of(inst, simple_plan(inst), "time", status="feasible", method="simple", runtime_s=0.0)
+    monkeypatch.setattr(certify_module, "MAKESPAN_MIP_MAX_LINES", 0)
+    res = certify_module.certify_plan(inst, "time", start, exact="mip", deadline=Deadline(20.0),
+                                      use_makespan_bound=False)
+    flow = makespan_flow_bound(inst, upper=start.value).bound
+    simple = lower_bound(inst, "time")
+    assert res.bound == pytest.approx(max(flow, simple), rel=1e-9)
+    assert res.stats.bound_source == ("flow" if flow > simple else "combinatorial")
+    assert res.bound <= opt * (1 + 1e-9) + 1e-9
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])

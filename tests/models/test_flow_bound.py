@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from instances.errors import EdvrpError
+from instances.evaluate import evaluate
 from instances.generate.random_matrix import (
     random_matrix_instance,
     tiny_capacity_instance,
@@ -13,9 +14,10 @@ from instances.generate.random_matrix import (
     tiny_yards_instance,
 )
 from instances.stopping import Deadline
+from models.bounds import few_working_time, idle_time_bound, lower_bound
 from models.brute import solve_brute
-from models.flow_bound import FlowParams, flow_bound, flow_classes
-from tests.helpers import capacitated_optimum
+from models.flow_bound import FlowParams, flow_bound, flow_classes, makespan_flow_bound
+from tests.helpers import capacitated_optimum, capacitated_plans
 
 OBJECTIVES = ("distance", "fuel")
 
@@ -100,3 +102,65 @@ def test_skips_and_bad_input():
     assert flow_bound(tiny_capacity_instance(1), "distance").status == "skipped"
     with pytest.raises(EdvrpError, match="neighbours"):
         FlowParams(neighbours=0)
+
+
+def _tiny(seed: int):
+    inst = _family(seed)
+    if inst.n_lines > 5:  # the reference enumerates every order and assignment
+        inst = random_matrix_instance(np.random.default_rng(seed), 5, 2, break_triangle=bool(seed % 2), yards=1,
+                                      ready=60.0)
+    return inst
+
+
+def _working(plan) -> int:
+    return sum(1 for r in plan.routes if r)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_min_routes_bounds_the_idle_of_plans_with_that_many_working_machines(seed):
+    """flow_bound(..., min_routes=m) is at most the least idle distance of the plans with m or more working
+    machines (every plan enumerated), and it rises with m where it is not exact."""
+    inst = _tiny(seed)
+    evs = [(plan, evaluate(inst, plan)) for plan in capacitated_plans(inst, "distance")]
+    prev = 0.0
+    for m in range(1, min(inst.n_machines, inst.n_lines) + 1):
+        least = min(e.distance_total for p, e in evs if _working(p) >= m)
+        fb = flow_bound(inst, "distance", min_routes=m)
+        assert fb.status == "optimal" and fb.bound is not None
+        assert fb.bound <= least * (1 + 1e-9) + 1e-9, (seed, m, fb.bound, least)
+        assert fb.bound >= prev * (1 - 1e-9) - 1e-9  # more routes asked: a smaller set of plans
+        prev = fb.bound
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_idle_and_few_machine_time_bounds_hold_for_every_plan(seed):
+    """idle_time_bound(I) with I a plan's own idle distance, and few_working_time(w) with w its working machines,
+    are at most that plan's makespan, for every plan of the instance."""
+    inst = _tiny(seed)
+    for plan in capacitated_plans(inst, "time"):
+        e = evaluate(inst, plan)
+        assert idle_time_bound(inst, e.distance_total) <= e.makespan * (1 + 1e-9) + 1e-9
+        assert few_working_time(inst, _working(plan)) <= e.makespan * (1 + 1e-9) + 1e-9
+    assert few_working_time(inst, 0) == float("inf")
+
+
+def test_makespan_flow_bound_is_never_above_the_optimum_and_raises_the_combinatorial_one():
+    """40 tiny instances (the paper's case, yards and ready times, profiles), with no upper value, the optimum and
+    5 % above it: never above the optimum; above the combinatorial bound on most of them."""
+    raised = 0
+    for seed in range(40):
+        inst = _tiny(seed)
+        opt = capacitated_optimum(inst, "time")
+        for upper in (None, opt, 1.05 * opt):
+            b = makespan_flow_bound(inst, upper=upper).bound
+            assert b is not None and b <= opt * (1 + 1e-9) + 1e-9, (seed, upper, b, opt)
+        raised += makespan_flow_bound(inst, upper=opt).bound > lower_bound(inst, "time") * (1 + 1e-6)
+    assert raised >= 20
+
+
+def test_min_routes_outside_the_fleet_is_refused():
+    inst = random_matrix_instance(np.random.default_rng(5), 2, 3)
+    for bad in (0, 3):
+        with pytest.raises(EdvrpError, match="min_routes"):
+            flow_bound(inst, "distance", min_routes=bad)
+    assert makespan_flow_bound(tiny_capacity_instance(0)).status == "skipped"
