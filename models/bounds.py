@@ -278,38 +278,50 @@ def route_terms(instance: Instance) -> tuple[float, np.ndarray]:
 
 @dataclass(frozen=True)
 class IdleRow:
-    r"""The time LP's idle row (:func:`idle_time_bound`): :math:`\sum_{i,k} x_{ik} g_i + \sum_k z_k \ge`
-    ``need``, each machine's idle beyond its least, :math:`z_k \ge 0`, costing it :math:`z_k / b_k`."""
+    r"""The time LP's idle terms (:func:`idle_time_bound`).
+
+    Machine k works to the degree :math:`w_k \in [0, 1]` (:math:`\sum_k w_k \ge` ``working``), then idles at
+    least ``route`` :math:`= h_k - E_k` more than its empty route, and :math:`z_k \ge 0` beyond its least;
+    both cost it their metres over :math:`b_k` (``idle_speed``); the row
+    :math:`\sum_{i,k} x_{ik} g_i + \sum_k (z_k + (h_k - E_k) w_k) \ge` ``need`` holds the total."""
 
     g: np.ndarray
     idle_speed: np.ndarray
+    route: np.ndarray
     need: float
+    working: int
 
 
 def _time_lp(c: np.ndarray, delta: np.ndarray, floor: float | None = None, idle: IdleRow | None = None) -> float:
     """min T s.t. sum_i x_ik c_ik (+ z_k / b_k) <= T - delta_k, sum_k x_ik = 1, x >= 0 (c: (L, K)), T >= ``floor``
     (and the idle row: :class:`IdleRow`)."""
     L, K = c.shape
-    nz = K if idle is not None else 0
-    n = L * K + nz + 1  # x (row-major i, k), the idle slacks z, then T
+    nz = 2 * K if idle is not None else 0
+    n = L * K + nz + 1  # x (row-major i, k), the idle slacks z and work degrees w, then T
     obj = np.zeros(n)
     obj[-1] = 1.0
-    A_ub = np.zeros((K + (idle is not None), n))
+    A_ub = np.zeros((K + (2 if idle is not None else 0), n))
     for k in range(K):
         A_ub[k, k:L * K:K] = c[:, k]
     A_ub[:K, -1] = -1.0
     b_ub = -np.asarray(delta, dtype=float)
+    upper = np.full(n, np.inf)
     if idle is not None:
-        A_ub[np.arange(K), L * K + np.arange(K)] = 1.0 / idle.idle_speed
+        z, w = L * K + np.arange(K), L * K + K + np.arange(K)
+        A_ub[np.arange(K), z] = 1.0 / idle.idle_speed
+        A_ub[np.arange(K), w] = idle.route / idle.idle_speed
         A_ub[K, :L * K] = -np.repeat(idle.g, K)
-        A_ub[K, L * K:L * K + K] = -1.0
-        b_ub = np.append(b_ub, -idle.need)
+        A_ub[K, z] = -1.0
+        A_ub[K, w] = -idle.route
+        A_ub[K + 1, w] = -1.0
+        b_ub = np.append(b_ub, [-idle.need, -float(idle.working)])
+        upper[w] = 1.0
     A_eq = np.zeros((L, n))
     for i in range(L):
         A_eq[i, i * K:(i + 1) * K] = 1.0
     lower = np.zeros(n)
     lower[-1] = -np.inf if floor is None else floor
-    value = solve_lp(obj, A_ub, b_ub, A_eq, np.ones(L), lower, np.full(n, np.inf))
+    value = solve_lp(obj, A_ub, b_ub, A_eq, np.ones(L), lower, upper)
     if value is None:  # cannot happen for this always-feasible LP; stay valid anyway
         return 0.0
     # HiGHS' LP optimum is exact to its tolerance; shave a relative 1e-9 so rounding
@@ -660,21 +672,25 @@ def _capacity_time_lp(c: np.ndarray, delta: np.ndarray, stop_c: np.ndarray, firs
     return value * (1 - (1e-7 if whole else 1e-9))
 
 
-def idle_time_bound(instance: Instance, idle: float) -> float:
-    r"""A makespan bound over the plans that idle at least ``idle`` metres in all (their distance objective).
+def idle_time_bound(instance: Instance, idle: float, working: int = 1) -> float:
+    r"""A makespan bound over the plans in which at least ``working`` machines work and that idle at least
+    ``idle`` metres in all (their distance objective).
 
-    The time LP of the module docstring over every machine (each charged :math:`\min(h_k, E_k)`), with idle
-    slacks :math:`z_k \ge 0` beyond each machine's least idle :math:`\min(h_k, E_k) + \sum_{i \in R_k} g_i`
-    and the row :math:`\sum_k (\min(h_k, E_k) + \sum_i x_{ik} g_i + z_k) \ge` ``idle``:
+    The time LP of the module docstring over every machine, where machine k works to the degree
+    :math:`w_k \in [0, 1]` and idles at least :math:`E_k + (h_k - E_k) w_k + \sum_i x_{ik} g_i`, and
+    :math:`z_k \ge 0` beyond that:
 
     .. math::
 
-        \min T \quad\text{s.t.}\quad \sum_i x_{ik} c_{ik} + z_k / b_k \le T - r_k - \min(h_k, E_k) / b_k,
-        \quad \sum_k x_{ik} = 1.
+        \min T \quad\text{s.t.}\quad \sum_i x_{ik} c_{ik} + \frac{z_k + (h_k - E_k) w_k}{b_k}
+        \le T - r_k - \frac{E_k}{b_k}, \quad \sum_k x_{ik} = 1, \quad \sum_k w_k \ge \text{working},
 
-    A plan is a point of it (x its assignment, :math:`z_k` its machine's idle above the least), so with
-    ``idle`` a lower bound on the idle distance of the plans in question (e.g. :func:`models.flow_bound.flow_bound`
-    for distance), its optimum bounds their makespan. Uncapacitated instances.
+        \sum_k \Big(E_k + (h_k - E_k) w_k + \sum_i x_{ik} g_i + z_k\Big) \ge \text{idle}.
+
+    A plan with at least ``working`` working machines is a point of it (x its assignment, :math:`w_k` 1 for its
+    working machines, :math:`z_k` their idle above the least), so with ``idle`` a lower bound on the idle
+    distance of those plans (e.g. :func:`models.flow_bound.flow_bound` for distance with ``min_routes``), its
+    optimum bounds their makespan. Uncapacitated instances.
     """
     M = instance.n_machines
     if instance.paper_case:
@@ -682,12 +698,12 @@ def idle_time_bound(instance: Instance, idle: float) -> float:
         h = np.full(M, h0)
     else:
         h, g = machine_route_terms(instance)
-    hh = np.minimum(h, instance.empty_idle)
+    E = instance.empty_idle.astype(float)
     lengths = instance.line_length[1:].astype(float)
     a, b = instance.work_speed.astype(float), instance.idle_speed.astype(float)
     c = g[:, None] / b[None, :] + lengths[:, None] / a[None, :]
-    row = IdleRow(g.astype(float), b, float(idle) - float(hh.sum()))
-    return max(0.0, _time_lp(c, instance.ready_s + hh / b, idle=row))
+    row = IdleRow(g.astype(float), b, h - E, float(idle) - float(E.sum()), int(working))
+    return max(0.0, _time_lp(c, instance.ready_s + E / b, idle=row))
 
 
 def few_working_time(instance: Instance, working: int) -> float:

@@ -783,7 +783,8 @@ def makespan_flow_bound(instance: Instance, deadline: Deadline | None = None, pa
       ``upper``;
     * :func:`flow_bound` for distance with ``min_routes`` = m bounds the idle metres I of every plan in which
       at least m machines work;
-    * :func:`models.bounds.idle_time_bound` (the time LP with the row "idle at least I") bounds their makespan.
+    * :func:`models.bounds.idle_time_bound` (the time LP with the row "idle at least I" and at least m machines
+      charged their least route) bounds their makespan.
 
     The optimum is then at least :math:`\min(\text{few\_working\_time}(m - 1), \text{idle\_time\_bound}(I))`,
     and wherever the flow LP stops its bound (a Lagrangian one) is valid, so is this.
@@ -804,7 +805,7 @@ def makespan_flow_bound(instance: Instance, deadline: Deadline | None = None, pa
     fb = flow_bound(instance, "distance", deadline, params, plan, min_routes=working)
     if fb.bound is None:
         return fb
-    value = min(few_working_time(instance, working - 1), idle_time_bound(instance, fb.bound))
+    value = min(few_working_time(instance, working - 1), idle_time_bound(instance, fb.bound, working))
     log.debug("makespan flow bound %.6g: idle at least %.6g m with at least %d machines working", value, fb.bound,
               working)
     return dataclasses.replace(fb, bound=value, lp=fb.bound)

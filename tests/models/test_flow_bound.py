@@ -139,7 +139,7 @@ def test_idle_and_few_machine_time_bounds_hold_for_every_plan(seed):
     inst = _tiny(seed)
     for plan in capacitated_plans(inst, "time"):
         e = evaluate(inst, plan)
-        assert idle_time_bound(inst, e.distance_total) <= e.makespan * (1 + 1e-9) + 1e-9
+        assert idle_time_bound(inst, e.distance_total, _working(plan)) <= e.makespan * (1 + 1e-9) + 1e-9
         assert few_working_time(inst, _working(plan)) <= e.makespan * (1 + 1e-9) + 1e-9
     assert few_working_time(inst, 0) == float("inf")
 
