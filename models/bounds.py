@@ -295,30 +295,30 @@ class IdleRow:
 def _time_lp(c: np.ndarray, delta: np.ndarray, floor: float | None = None, idle: IdleRow | None = None) -> float:
     """min T s.t. sum_i x_ik c_ik (+ z_k / b_k) <= T - delta_k, sum_k x_ik = 1, x >= 0 (c: (L, K)), T >= ``floor``
     (and the idle row: :class:`IdleRow`)."""
+    import scipy.sparse as sp
+
     L, K = c.shape
     nz = 2 * K if idle is not None else 0
     n = L * K + nz + 1  # x (row-major i, k), the idle slacks z and work degrees w, then T
     obj = np.zeros(n)
     obj[-1] = 1.0
-    A_ub = np.zeros((K + (2 if idle is not None else 0), n))
-    for k in range(K):
-        A_ub[k, k:L * K:K] = c[:, k]
-    A_ub[:K, -1] = -1.0
+    x = np.arange(L * K)
+    rows = [x % K, np.arange(K)]  # machine rows: the x of its lines, -T
+    cols = [x, np.full(K, n - 1)]
+    vals = [np.asarray(c, dtype=float).ravel(), -np.ones(K)]
     b_ub = -np.asarray(delta, dtype=float)
     upper = np.full(n, np.inf)
     if idle is not None:
         z, w = L * K + np.arange(K), L * K + K + np.arange(K)
-        A_ub[np.arange(K), z] = 1.0 / idle.idle_speed
-        A_ub[np.arange(K), w] = idle.route / idle.idle_speed
-        A_ub[K, :L * K] = -np.repeat(idle.g, K)
-        A_ub[K, z] = -1.0
-        A_ub[K, w] = -idle.route
-        A_ub[K + 1, w] = -1.0
+        rows += [np.arange(K), np.arange(K), np.full(L * K, K), np.full(K, K), np.full(K, K), np.full(K, K + 1)]
+        cols += [z, w, x, z, w, w]
+        vals += [1.0 / idle.idle_speed, idle.route / idle.idle_speed, -np.repeat(idle.g, K), -np.ones(K),
+                 -idle.route, -np.ones(K)]
         b_ub = np.append(b_ub, [-idle.need, -float(idle.working)])
         upper[w] = 1.0
-    A_eq = np.zeros((L, n))
-    for i in range(L):
-        A_eq[i, i * K:(i + 1) * K] = 1.0
+    A_ub = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                         shape=(len(b_ub), n))
+    A_eq = sp.csr_matrix((np.ones(L * K), (x // K, x)), shape=(L, n))
     lower = np.zeros(n)
     lower[-1] = -np.inf if floor is None else floor
     value = solve_lp(obj, A_ub, b_ub, A_eq, np.ones(L), lower, upper)

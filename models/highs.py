@@ -88,7 +88,7 @@ def configured_highs(verbose: bool = False, threads: int = 1, seed: int = 0, mip
 def solve_lp(cost: np.ndarray, a_ub: np.ndarray, b_ub: np.ndarray, a_eq: np.ndarray, b_eq: np.ndarray,
              lower: np.ndarray, upper: np.ndarray, integer: np.ndarray | None = None,
              infeasible: float | None = None) -> float | None:
-    r"""The optimum of a small dense linear programme, or None when HiGHS ends without one (``infeasible``
+    r"""The optimum of a small linear programme (dense arrays or scipy sparse matrices), or None when HiGHS ends without one (``infeasible``
     when HiGHS proves that there is no feasible point, if given).
 
     .. math::
@@ -111,12 +111,19 @@ def solve_lp(cost: np.ndarray, a_ub: np.ndarray, b_ub: np.ndarray, a_eq: np.ndar
     n = len(cost)
     h.addVars(n, np.where(np.isfinite(lower), lower, -inf), np.where(np.isfinite(upper), upper, inf))
     h.changeColsCost(n, np.arange(n, dtype=np.int32), np.asarray(cost, dtype=np.float64))
-    a = np.vstack([a_ub, a_eq])
     row_lo = np.concatenate([np.full(len(b_ub), -inf), b_eq])
     row_up = np.concatenate([b_ub, b_eq])
-    rows, cols = np.nonzero(a)
-    starts = np.searchsorted(rows, np.arange(len(a))).astype(np.int32)
-    h.addRows(len(a), row_lo, row_up, len(rows), starts, cols.astype(np.int32), a[rows, cols].astype(np.float64))
+    if hasattr(a_ub, "tocsr") or hasattr(a_eq, "tocsr"):  # scipy sparse: rows as they are
+        import scipy.sparse as sp
+
+        a_sp = sp.vstack([sp.csr_matrix(a_ub), sp.csr_matrix(a_eq)]).tocsr()
+        h.addRows(a_sp.shape[0], row_lo, row_up, a_sp.nnz, a_sp.indptr[:-1].astype(np.int32),
+                  a_sp.indices.astype(np.int32), a_sp.data.astype(np.float64))
+    else:
+        a = np.vstack([a_ub, a_eq])
+        rows, cols = np.nonzero(a)
+        starts = np.searchsorted(rows, np.arange(len(a))).astype(np.int32)
+        h.addRows(len(a), row_lo, row_up, len(rows), starts, cols.astype(np.int32), a[rows, cols].astype(np.float64))
     mip = integer is not None and bool(np.any(integer))
     if mip:
         cols_int = np.flatnonzero(integer).astype(np.int32)
