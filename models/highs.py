@@ -88,8 +88,8 @@ def configured_highs(verbose: bool = False, threads: int = 1, seed: int = 0, mip
 def solve_lp(cost: np.ndarray, a_ub: np.ndarray, b_ub: np.ndarray, a_eq: np.ndarray, b_eq: np.ndarray,
              lower: np.ndarray, upper: np.ndarray, integer: np.ndarray | None = None,
              infeasible: float | None = None) -> float | None:
-    r"""The optimum of a small linear programme (dense arrays or scipy sparse matrices), or None when HiGHS ends without one (``infeasible``
-    when HiGHS proves that there is no feasible point, if given).
+    r"""The optimum of a small linear programme (dense arrays or scipy sparse matrices), or None when HiGHS ends
+    without one (``infeasible`` when HiGHS proves that there is no feasible point, if given).
 
     .. math::
 

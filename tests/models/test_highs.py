@@ -122,8 +122,10 @@ def test_start_accepted_reads_every_highs_wording(lines, verdict):
 
 def test_solve_lp_equals_scipy_linprog_on_random_lps():
     """models.highs.solve_lp (HiGHS direct, used by the combinatorial bounds so that certify need not import
-    scipy.optimize) gives scipy's linprog optimum, and None where linprog finds the LP infeasible."""
+    scipy.optimize) gives scipy's linprog optimum, and None where linprog finds the LP infeasible; with scipy
+    sparse rows it gives what it gives with dense ones."""
     from scipy.optimize import linprog
+    from scipy.sparse import csr_matrix
 
     from models.highs import solve_lp
 
@@ -140,6 +142,11 @@ def test_solve_lp_equals_scipy_linprog_on_random_lps():
         ref = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq if m_eq else None, b_eq=b_eq if m_eq else None,
                       bounds=list(zip(lower, upper)), method="highs")
         got = solve_lp(c, a_ub, b_ub, a_eq.reshape(m_eq, n), b_eq, lower, upper)
+        a_ub[rng.random(a_ub.shape) < 0.3] = 0.0  # the same LP with some zeros, as dense and as sparse rows
+        dense = solve_lp(c, a_ub, b_ub, a_eq.reshape(m_eq, n), b_eq, lower, upper)
+        sparse = solve_lp(c, csr_matrix(a_ub), b_ub, csr_matrix(a_eq.reshape(m_eq, n)), b_eq, lower, upper)
+        assert sparse == dense or (sparse is not None and dense is not None
+                                   and sparse == pytest.approx(dense, rel=1e-9, abs=1e-9))
         if ref.status == 0:
             assert got == pytest.approx(ref.fun, rel=1e-9, abs=1e-9)
         else:
