@@ -37,9 +37,10 @@ with subtour cuts of :mod:`models.flow_bound` runs on :data:`FLOW_SHARE` of the 
 handed to the MIP and competes for the final bound (``flow``). Above :data:`FLOW_ONLY_LINES` lines the
 MIP is skipped (its model takes most of the time to build and its bound is the weaker one there) and the
 flow bound has all the time left; for the makespan, above :data:`MAKESPAN_MIP_MAX_LINES` lines, likewise:
-the MIP is not built. There :func:`models.flow_bound.makespan_flow_bound` (the flow LP's least idle
-distance of the plans with enough working machines, charged in the time LP) runs first on
-:data:`MAKESPAN_FLOW_SHARE` of the time left (``flow``), then the column generation on the rest.
+the MIP is not built, and without capacity the column generation is left out as well (it gave no bound
+above the combinatorial one on 510 and 1012 lines): :func:`models.flow_bound.makespan_flow_bound` (the flow
+LP's least idle distance of the plans with enough working machines, charged in the time LP) has the time left
+(``flow``); what it leaves, :func:`edvrp.certify` gives to the memetic search.
 
 Time (one :class:`~instances.stopping.Deadline` for the whole call): with
 ``exact="both"`` routing runs first on :data:`ROUTING_SHARE` of what is left
@@ -96,10 +97,6 @@ FLOW_ONLY_LINES = 300
 #: 10-machine farm at 300 s the MIP's build ran 8.5 s past its share (the command ended at 308.75 s, 5.9 GB peak
 #: RSS) and its bound was the combinatorial one handed to it
 MAKESPAN_MIP_MAX_LINES = 300
-#: above MAKESPAN_MIP_MAX_LINES (the makespan without capacity): share of the time left for the makespan flow bound
-#: before the column generation (510 lines, 10 machines: 17448.9 s in 41 s against the combinatorial 17301.7 s; the
-#: column generation gave no bound above the combinatorial one there in 128-141 s)
-MAKESPAN_FLOW_SHARE = 0.6
 MIN_SOLVER_SECONDS = 0.05
 #: seconds of a time limit kept for what follows the solvers (the certificate, re-scoring the plan, writing it),
 #: plus FINISH_RESERVE_PER_LINE_S a line: at load 8 the CLI ended 0.16, 0.24 and 0.37 s after certify returned
@@ -224,7 +221,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     use_flow_bound : bool
         Distance and fuel without capacity, with the MIP: run :func:`models.flow_bound.flow_bound` first; the
         makespan without capacity above :data:`MAKESPAN_MIP_MAX_LINES` lines:
-        :func:`models.flow_bound.makespan_flow_bound` (module docstring).
+        :func:`models.flow_bound.makespan_flow_bound` in place of the column generation (module docstring).
     """
     from models.bounds import lower_bound, timed
     from models.mip import MipParams, solve_mip
@@ -324,7 +321,14 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     stops_needed = loaded_makespan and _stops_needed(instance) > 0
     run_trips = (exact in ("mip", "both") and instance.capacitated and instance.n_lines <= TRIP_MAX_LINES)
     colgen_left_out = stops_needed and run_trips
-    run_colgen = exact in ("mip", "both") and objective == "time" and use_makespan_bound and not colgen_left_out
+    # large farms, makespan without capacity: the flow bound in place of the column generation (510 lines, 10
+    # machines: 17448.9 s in 41 s against the combinatorial 17301.7 s; the column generation gave no bound above
+    # the combinatorial one there in 128-141 s, and at 1012 lines the memetic search's 112 s in its place took the
+    # plan from 22463.0 to 22405.7 s)
+    run_makespan_flow = (exact in ("mip", "both") and objective == "time" and makespan_large and use_flow_bound
+                         and not instance.capacitated)
+    run_colgen = (exact in ("mip", "both") and objective == "time" and use_makespan_bound and not colgen_left_out
+                  and not run_makespan_flow)
 
     def trips() -> None:
         nonlocal bound, source
@@ -373,14 +377,11 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         log.info("makespan bound %.6g (%s), plan %.6g", c.bound, c.stats.bound_method, c.value)
         deadline.report(bound=bound)
 
-    run_makespan_flow = (exact in ("mip", "both") and objective == "time" and makespan_large and use_flow_bound
-                         and not instance.capacitated)
-
     def makespan_flow() -> None:
         nonlocal bound, source
         from models.flow_bound import makespan_flow_bound
 
-        fb = makespan_flow_bound(instance, deadline.sub(MAKESPAN_FLOW_SHARE), plan=best.solution, upper=best.value)
+        fb = makespan_flow_bound(instance, deadline.sub(1.0), plan=best.solution, upper=best.value)
         log.info("makespan flow bound %s (idle at least %s m; %s, %d rounds, %d cuts, %.2f s)", fb.bound, fb.lp,
                  fb.status, fb.rounds, fb.cuts, fb.seconds)
         if fb.bound is not None and (bound is None or fb.bound > bound):
@@ -389,6 +390,9 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
 
     if colgen_left_out and use_makespan_bound and exact in ("mip", "both"):
         log.info("makespan bound skipped: the plans need refill stops, the trip bound has the time")
+    if run_makespan_flow and use_makespan_bound:
+        log.info("makespan column generation skipped: above %d lines the makespan flow bound has the time",
+                 MAKESPAN_MIP_MAX_LINES)
     if loaded_makespan and not stops_needed:
         steps = [(run_colgen, colgen), (run_trips, trips)]
     else:
@@ -454,6 +458,6 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
 
 __all__ = ["certify_plan", "load_solvers", "CertifyStats", "EXACT", "ROUTING_SHARE", "MAKESPAN_SHARE", "TRIP_SHARE",
            "TRIP_ALONE_SHARE", "TRIP_MAKESPAN_SHARE", "TRIP_AFTER_COLGEN_SHARE",
-           "FLOW_SHARE", "FLOW_ONLY_LINES", "MAKESPAN_MIP_MAX_LINES", "MAKESPAN_FLOW_SHARE", "MIN_SOLVER_SECONDS",
+           "FLOW_SHARE", "FLOW_ONLY_LINES", "MAKESPAN_MIP_MAX_LINES", "MIN_SOLVER_SECONDS",
            "FINISH_RESERVE_S",
            "FINISH_RESERVE_PER_LINE_S"]

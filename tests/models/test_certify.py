@@ -209,8 +209,8 @@ def test_above_flow_only_lines_the_mip_is_skipped(monkeypatch, objective):
 
 
 def test_above_makespan_mip_max_lines_the_makespan_mip_is_skipped(monkeypatch):
-    """Large farms, makespan (here: the threshold lowered): no MIP; the makespan flow bound runs first, then the
-    column generation, and the bound stays valid."""
+    """Large farms, makespan (here: the threshold lowered): no MIP and no column generation; the makespan flow
+    bound has the time, and the bound stays valid."""
     import models.certify as certify_module
     import models.flow_bound as flow_module
     from instances.generate.random_matrix import random_matrix_instance
@@ -223,8 +223,8 @@ def test_above_makespan_mip_max_lines_the_makespan_mip_is_skipped(monkeypatch):
     real = flow_module.makespan_flow_bound
     monkeypatch.setattr(flow_module, "makespan_flow_bound", lambda *a, **k: calls.append(k["upper"]) or real(*a, **k))
     res = certify_module.certify_plan(inst, "time", start, exact="mip", deadline=Deadline(20.0))
-    assert res.stats.solver("mip") is None and calls == [start.value]
-    assert res.stats.bound_source in ("flow", "colgen", "branch-and-price", "combinatorial")
+    assert res.stats.solver("mip") is None and res.stats.solver("colgen") is None and calls == [start.value]
+    assert res.stats.bound_source in ("flow", "combinatorial")
     assert lower_bound(inst, "time") * (1 - 1e-12) <= res.bound <= opt * (1 + 1e-9) + 1e-9
 
 
