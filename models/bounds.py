@@ -292,9 +292,10 @@ class IdleRow:
     working: int
 
 
-def _time_lp(c: np.ndarray, delta: np.ndarray, floor: float | None = None, idle: IdleRow | None = None) -> float:
+def _time_lp(c: np.ndarray, delta: np.ndarray, floor: float | None = None, idle: IdleRow | None = None,
+             until: float | None = None) -> float:
     """min T s.t. sum_i x_ik c_ik (+ z_k / b_k) <= T - delta_k, sum_k x_ik = 1, x >= 0 (c: (L, K)), T >= ``floor``
-    (and the idle row: :class:`IdleRow`)."""
+    (and the idle row: :class:`IdleRow`); 0 (still a bound) when stopped at ``until`` (a ``perf_counter`` value)."""
     import scipy.sparse as sp
 
     L, K = c.shape
@@ -321,8 +322,8 @@ def _time_lp(c: np.ndarray, delta: np.ndarray, floor: float | None = None, idle:
     A_eq = sp.csr_matrix((np.ones(L * K), (x // K, x)), shape=(L, n))
     lower = np.zeros(n)
     lower[-1] = -np.inf if floor is None else floor
-    value = solve_lp(obj, A_ub, b_ub, A_eq, np.ones(L), lower, upper)
-    if value is None:  # cannot happen for this always-feasible LP; stay valid anyway
+    value = solve_lp(obj, A_ub, b_ub, A_eq, np.ones(L), lower, upper, until=until)
+    if value is None:  # stopped by ``until`` (the LP is always feasible); stay valid
         return 0.0
     # HiGHS' LP optimum is exact to its tolerance; shave a relative 1e-9 so rounding
     # never lifts the bound above the optimum
@@ -672,7 +673,7 @@ def _capacity_time_lp(c: np.ndarray, delta: np.ndarray, stop_c: np.ndarray, firs
     return value * (1 - (1e-7 if whole else 1e-9))
 
 
-def idle_time_bound(instance: Instance, idle: float, working: int = 1) -> float:
+def idle_time_bound(instance: Instance, idle: float, working: int = 1, until: float | None = None) -> float:
     r"""A makespan bound over the plans in which at least ``working`` machines work and that idle at least
     ``idle`` metres in all (their distance objective).
 
@@ -690,7 +691,8 @@ def idle_time_bound(instance: Instance, idle: float, working: int = 1) -> float:
     A plan with at least ``working`` working machines is a point of it (x its assignment, :math:`w_k` 1 for its
     working machines, :math:`z_k` their idle above the least), so with ``idle`` a lower bound on the idle
     distance of those plans (e.g. :func:`models.flow_bound.flow_bound` for distance with ``min_routes``), its
-    optimum bounds their makespan. Uncapacitated instances.
+    optimum bounds their makespan. Uncapacitated instances. Stopped at ``until`` (a ``perf_counter`` value), it
+    returns 0.
     """
     M = instance.n_machines
     if instance.paper_case:
@@ -703,7 +705,7 @@ def idle_time_bound(instance: Instance, idle: float, working: int = 1) -> float:
     a, b = instance.work_speed.astype(float), instance.idle_speed.astype(float)
     c = g[:, None] / b[None, :] + lengths[:, None] / a[None, :]
     row = IdleRow(g.astype(float), b, h - E, float(idle) - float(E.sum()), int(working))
-    return max(0.0, _time_lp(c, instance.ready_s + E / b, idle=row))
+    return max(0.0, _time_lp(c, instance.ready_s + E / b, idle=row, until=until))
 
 
 def few_working_time(instance: Instance, working: int) -> float:

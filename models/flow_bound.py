@@ -787,7 +787,9 @@ def makespan_flow_bound(instance: Instance, deadline: Deadline | None = None, pa
       charged their least route) bounds their makespan.
 
     The optimum is then at least :math:`\min(\text{few\_working\_time}(m - 1), \text{idle\_time\_bound}(I))`,
-    and wherever the flow LP stops its bound (a Lagrangian one) is valid, so is this.
+    and wherever the flow LP stops its bound (a Lagrangian one) is valid, so is this. The time LP is solved
+    once with I = 0 first: its time, twice over, is kept back from the flow LP for the last solve, and its
+    value stands if that solve is stopped by the deadline (on 1881 lines and 20 machines it takes seconds).
 
     Returns
     -------
@@ -798,14 +800,22 @@ def makespan_flow_bound(instance: Instance, deadline: Deadline | None = None, pa
 
     if instance.capacitated:
         return FlowBound(None, None, "skipped")
+    deadline = Deadline() if deadline is None else deadline
     working = 1
     if upper is not None:
         while working < min(instance.n_machines, instance.n_lines) and few_working_time(instance, working) >= upper:
             working += 1
-    fb = flow_bound(instance, "distance", deadline, params, plan, min_routes=working)
+    t0 = time.perf_counter()
+    alone = idle_time_bound(instance, 0.0, working, until=deadline.at)
+    keep = 2.0 * (time.perf_counter() - t0) + 0.05
+    if deadline.remaining() <= keep:
+        return FlowBound(None, None, "skipped")
+    sub = deadline.sub(1.0, seconds=deadline.remaining() - keep) if deadline.time_limit is not None else deadline
+    fb = flow_bound(instance, "distance", sub, params, plan, min_routes=working)
     if fb.bound is None:
         return fb
-    value = min(few_working_time(instance, working - 1), idle_time_bound(instance, fb.bound, working))
+    value = min(few_working_time(instance, working - 1),
+                max(alone, idle_time_bound(instance, fb.bound, working, until=deadline.at)))
     log.debug("makespan flow bound %.6g: idle at least %.6g m with at least %d machines working", value, fb.bound,
               working)
     return dataclasses.replace(fb, bound=value, lp=fb.bound)

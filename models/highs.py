@@ -87,7 +87,7 @@ def configured_highs(verbose: bool = False, threads: int = 1, seed: int = 0, mip
 
 def solve_lp(cost: np.ndarray, a_ub: np.ndarray, b_ub: np.ndarray, a_eq: np.ndarray, b_eq: np.ndarray,
              lower: np.ndarray, upper: np.ndarray, integer: np.ndarray | None = None,
-             infeasible: float | None = None) -> float | None:
+             infeasible: float | None = None, until: float | None = None) -> float | None:
     r"""The optimum of a small linear programme (dense arrays or scipy sparse matrices), or None when HiGHS ends
     without one (``infeasible`` when HiGHS proves that there is no feasible point, if given).
 
@@ -96,7 +96,8 @@ def solve_lp(cost: np.ndarray, a_ub: np.ndarray, b_ub: np.ndarray, a_eq: np.ndar
         \min c^\top x \quad\text{s.t.}\quad A_{ub} x \le b_{ub}, \quad A_{eq} x = b_{eq}, \quad
         \ell \le x \le u, \quad x_j \in \mathbb{Z} \ (j \in \text{integer})
 
-    (``-inf`` / ``inf`` in ``lower`` / ``upper`` for no bound; one thread). It is HiGHS' simplex that
+    (``-inf`` / ``inf`` in ``lower`` / ``upper`` for no bound; one thread; stopped at ``until``, a
+    ``perf_counter`` value, and then None). It is HiGHS' simplex that
     ``scipy.optimize.linprog(method="highs")`` runs too, without importing scipy.optimize (0.4-0.9 s,
     a fixed cost of every certify). With ``integer`` (a boolean mask of the columns) it is a MIP solved
     to a zero gap (no time limit: these are small), and the value is HiGHS' dual bound, then equal to its
@@ -130,6 +131,8 @@ def solve_lp(cost: np.ndarray, a_ub: np.ndarray, b_ub: np.ndarray, a_eq: np.ndar
         h.changeColsIntegrality(len(cols_int), cols_int, np.full(len(cols_int), highspy.HighsVarType.kInteger))
         h.setOptionValue("mip_rel_gap", 0.0)
         h.setOptionValue("mip_abs_gap", 0.0)
+    if until is not None and math.isfinite(until) and not set_time_limit(h, until, mip=mip):
+        return None
     h.run()
     status = h.getModelStatus()
     if status == highspy.HighsModelStatus.kInfeasible and infeasible is not None:

@@ -164,3 +164,10 @@ def test_min_routes_outside_the_fleet_is_refused():
         with pytest.raises(EdvrpError, match="min_routes"):
             flow_bound(inst, "distance", min_routes=bad)
     assert makespan_flow_bound(tiny_capacity_instance(0)).status == "skipped"
+
+
+def test_makespan_flow_bound_without_time_is_skipped():
+    """No time left: no flow LP, no bound (certify keeps the combinatorial one)."""
+    inst = random_matrix_instance(np.random.default_rng(6), 5, 2)
+    got = makespan_flow_bound(inst, Deadline(0.0))
+    assert got.status == "skipped" and got.bound is None

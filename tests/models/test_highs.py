@@ -153,3 +153,6 @@ def test_solve_lp_equals_scipy_linprog_on_random_lps():
             infeasible += 1
             assert got is None
     assert 0 < infeasible < 40  # both cases were met
+    # no time left (``until`` in the past): no answer rather than an unchecked one
+    assert solve_lp(np.ones(2), np.ones((1, 2)), np.ones(1), np.zeros((0, 2)), np.zeros(0), np.zeros(2),
+                    np.full(2, np.inf), until=time.perf_counter() - 1.0) is None
