@@ -126,6 +126,7 @@ import math
 import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -292,12 +293,26 @@ class IdleRow:
     working: int
 
 
+#: a time LP's matrices are dense up to this many entries, sparse beyond (a paper farm's 127 subset LPs ran 40 %
+#: slower sparse; at 1881 lines x 20 machines the dense equality block alone was 567 MB)
+DENSE_LP_ENTRIES = 2_000_000
+
+
+def _matrix(vals: np.ndarray, rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> Any:
+    """The matrix with ``vals`` at (``rows``, ``cols``) (no repeats): dense when small, scipy sparse beyond."""
+    if shape[0] * shape[1] <= DENSE_LP_ENTRIES:
+        out = np.zeros(shape)
+        out[rows, cols] = vals
+        return out
+    import scipy.sparse as sp
+
+    return sp.csr_matrix((vals, (rows, cols)), shape=shape)
+
+
 def _time_lp(c: np.ndarray, delta: np.ndarray, floor: float | None = None, idle: IdleRow | None = None,
              until: float | None = None) -> float:
     """min T s.t. sum_i x_ik c_ik (+ z_k / b_k) <= T - delta_k, sum_k x_ik = 1, x >= 0 (c: (L, K)), T >= ``floor``
     (and the idle row: :class:`IdleRow`); 0 (still a bound) when stopped at ``until`` (a ``perf_counter`` value)."""
-    import scipy.sparse as sp
-
     L, K = c.shape
     nz = 2 * K if idle is not None else 0
     n = L * K + nz + 1  # x (row-major i, k), the idle slacks z and work degrees w, then T
@@ -317,9 +332,8 @@ def _time_lp(c: np.ndarray, delta: np.ndarray, floor: float | None = None, idle:
                  -idle.route, -np.ones(K)]
         b_ub = np.append(b_ub, [-idle.need, -float(idle.working)])
         upper[w] = 1.0
-    A_ub = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                         shape=(len(b_ub), n))
-    A_eq = sp.csr_matrix((np.ones(L * K), (x // K, x)), shape=(L, n))
+    A_ub = _matrix(np.concatenate(vals), np.concatenate(rows), np.concatenate(cols), (len(b_ub), n))
+    A_eq = _matrix(np.ones(L * K), x // K, x, (L, n))
     lower = np.zeros(n)
     lower[-1] = -np.inf if floor is None else floor
     value = solve_lp(obj, A_ub, b_ub, A_eq, np.ones(L), lower, upper, until=until)

@@ -171,3 +171,16 @@ def test_makespan_flow_bound_without_time_is_skipped():
     inst = random_matrix_instance(np.random.default_rng(6), 5, 2)
     got = makespan_flow_bound(inst, Deadline(0.0))
     assert got.status == "skipped" and got.bound is None
+
+
+def test_time_lps_are_the_same_dense_and_sparse(monkeypatch):
+    """The time LPs (combinatorial and with the idle row) give the same value built dense and sparse."""
+    import models.bounds as bounds_module
+
+    insts = [_tiny(seed) for seed in range(6)]
+    dense = [v for i in insts for v in (lower_bound(i, "time"), idle_time_bound(i, 50.0, 1))]
+    monkeypatch.setattr(bounds_module, "DENSE_LP_ENTRIES", 0)
+    bounds_module._MEMO.clear()
+    sparse = [v for i in insts for v in (lower_bound(i, "time"), idle_time_bound(i, 50.0, 1))]
+    bounds_module._MEMO.clear()
+    assert sparse == pytest.approx(dense, rel=1e-9, abs=1e-9)
