@@ -39,8 +39,9 @@ MIP is skipped (its model takes most of the time to build and its bound is the w
 flow bound has all the time left; for the makespan, above :data:`MAKESPAN_MIP_MAX_LINES` lines, likewise:
 the MIP is not built, and without capacity the column generation is left out as well (it gave no bound
 above the combinatorial one on 510 and 1012 lines): :func:`models.flow_bound.makespan_flow_bound` (the flow
-LP's least idle distance of the plans with enough working machines, charged in the time LP) has the time left
-(``flow``); what it leaves, :func:`edvrp.certify` gives to the memetic search.
+LP's least idle distance of the plans with enough working machines, charged in the time LP) has
+:data:`MAKESPAN_FLOW_SHARE` of the time left (``flow``); what it leaves, :func:`edvrp.certify` gives to the memetic
+search.
 
 Time (one :class:`~instances.stopping.Deadline` for the whole call): with
 ``exact="both"`` routing runs first on :data:`ROUTING_SHARE` of what is left
@@ -97,6 +98,10 @@ FLOW_ONLY_LINES = 300
 #: 10-machine farm at 300 s the MIP's build ran 8.5 s past its share (the command ended at 308.75 s, 5.9 GB peak
 #: RSS) and its bound was the combinatorial one handed to it
 MAKESPAN_MIP_MAX_LINES = 300
+#: above MAKESPAN_MIP_MAX_LINES, the makespan without capacity: the flow bound's share of the time left (the rest goes
+#: to the memetic search): on 1012 lines at 60 s it reached 21538.7 s with this share and 21538.6 s with all the
+#: time, and at 300 s the memetic search's 112 s after it took the plan from 22463.0 to 22405.7 s
+MAKESPAN_FLOW_SHARE = 0.6
 MIN_SOLVER_SECONDS = 0.05
 #: seconds of a time limit kept for what follows the solvers (the certificate, re-scoring the plan, writing it),
 #: plus FINISH_RESERVE_PER_LINE_S a line: at load 8 the CLI ended 0.16, 0.24 and 0.37 s after certify returned
@@ -381,7 +386,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         nonlocal bound, source
         from models.flow_bound import makespan_flow_bound
 
-        fb = makespan_flow_bound(instance, deadline.sub(1.0), plan=best.solution, upper=best.value)
+        fb = makespan_flow_bound(instance, deadline.sub(MAKESPAN_FLOW_SHARE), plan=best.solution, upper=best.value)
         log.info("makespan flow bound %s (idle at least %s m; %s, %d rounds, %d cuts, %.2f s)", fb.bound, fb.lp,
                  fb.status, fb.rounds, fb.cuts, fb.seconds)
         if fb.bound is not None and (bound is None or fb.bound > bound):
@@ -458,6 +463,6 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
 
 __all__ = ["certify_plan", "load_solvers", "CertifyStats", "EXACT", "ROUTING_SHARE", "MAKESPAN_SHARE", "TRIP_SHARE",
            "TRIP_ALONE_SHARE", "TRIP_MAKESPAN_SHARE", "TRIP_AFTER_COLGEN_SHARE",
-           "FLOW_SHARE", "FLOW_ONLY_LINES", "MAKESPAN_MIP_MAX_LINES", "MIN_SOLVER_SECONDS",
+           "FLOW_SHARE", "FLOW_ONLY_LINES", "MAKESPAN_MIP_MAX_LINES", "MAKESPAN_FLOW_SHARE", "MIN_SOLVER_SECONDS",
            "FINISH_RESERVE_S",
            "FINISH_RESERVE_PER_LINE_S"]
