@@ -41,8 +41,7 @@ the MIP is not built, and without capacity the column generation is left out as 
 above the combinatorial one on 510 and 1012 lines): :func:`models.flow_bound.makespan_flow_bound` (the flow
 LP's least idle distance of the plans with enough working machines, charged in the time LP) has
 :data:`MAKESPAN_FLOW_SHARE` of the time left (``flow``); what it leaves, :func:`edvrp.certify` gives to the memetic
-search. A capacitated farm above :data:`TRIP_MAX_LINES` gets both flow bounds on the farm without its capacity
-where no detour through a site is shorter than the direct leg (:func:`models.bounds.site_shortcut_free`).
+search.
 
 Time (one :class:`~instances.stopping.Deadline` for the whole call): with
 ``exact="both"`` routing runs first on :data:`ROUTING_SHARE` of what is left
@@ -270,17 +269,8 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
 
     # the capacitated MIP is for small farms: beyond its size the other bounds stand alone (not a skip for time)
     mip_fits = not (instance.capacitated and instance.n_lines > MIP_CAPACITY_LINES)
-    # the flow bounds' instance: the farm itself, or a capacitated one without its capacity where the trip bound is
-    # too large to run and no detour through a site is shorter than the direct leg (then every plan without its
-    # stops costs no more: a bound of it, models.bounds); None where neither holds
-    flow_instance: Instance | None = instance
-    if instance.capacitated:
-        from models.bounds import site_shortcut_free
-
-        flow_instance = (instance.without_capacity()
-                         if instance.n_lines > TRIP_MAX_LINES and site_shortcut_free(instance) else None)
     use_flow = (exact in ("mip", "both") and objective in ("distance", "fuel") and use_flow_bound
-                and flow_instance is not None)
+                and not instance.capacitated)
     # large farms, distance and fuel: the MIP left out, the flow bound has its time (module docstring)
     flow_only = use_flow and instance.n_lines > FLOW_ONLY_LINES
     # large farms, makespan: the MIP left out as well (the column generation and the combinatorial bound stand)
@@ -341,7 +331,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     # the combinatorial one there in 128-141 s, and at 1012 lines the memetic search's 112 s in its place took the
     # plan from 22463.0 to 22405.7 s)
     run_makespan_flow = (exact in ("mip", "both") and objective == "time" and makespan_large and use_flow_bound
-                         and flow_instance is not None)
+                         and not instance.capacitated)
     run_colgen = (exact in ("mip", "both") and objective == "time" and use_makespan_bound and not colgen_left_out
                   and not run_makespan_flow)
 
@@ -396,9 +386,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         nonlocal bound, source
         from models.flow_bound import makespan_flow_bound
 
-        assert flow_instance is not None
-        fb = makespan_flow_bound(flow_instance, deadline.sub(MAKESPAN_FLOW_SHARE), plan=best.solution,
-                                 upper=best.value)
+        fb = makespan_flow_bound(instance, deadline.sub(MAKESPAN_FLOW_SHARE), plan=best.solution, upper=best.value)
         log.info("makespan flow bound %s (idle at least %s m; %s, %d rounds, %d cuts, %.2f s)", fb.bound, fb.lp,
                  fb.status, fb.rounds, fb.cuts, fb.seconds)
         if fb.bound is not None and (bound is None or fb.bound > bound):
@@ -411,7 +399,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         log.info("makespan column generation skipped: above %d lines the makespan flow bound has the time",
                  MAKESPAN_MIP_MAX_LINES)
     if loaded_makespan and not stops_needed:
-        steps = [(run_makespan_flow, makespan_flow), (run_colgen, colgen), (run_trips, trips)]
+        steps = [(run_colgen, colgen), (run_trips, trips)]
     else:
         steps = [(run_trips, trips), (run_makespan_flow, makespan_flow), (run_colgen, colgen)]
     for runs, step in steps:
@@ -422,8 +410,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
 
         # the arc-flow LP with subtour cuts (models.flow_bound): every round's bound is valid; on large farms
         # it has the time the MIP would get (the MIP's bound is weaker there and its build takes most of it)
-        assert flow_instance is not None
-        fb = flow_bound(flow_instance, objective, deadline.sub(1.0 if flow_only else FLOW_SHARE),
+        fb = flow_bound(instance, objective, deadline.sub(1.0 if flow_only else FLOW_SHARE),
                         plan=best.solution)
         log.info("flow bound %s (%s, %d rounds, %d cuts, %.2f s)", fb.bound, fb.status, fb.rounds, fb.cuts,
                  fb.seconds)

@@ -367,37 +367,3 @@ def test_capacitated_makespan_with_stops_keeps_the_column_generation_above_the_t
     res = certify_plan(inst, "time", start, exact="mip", deadline=Deadline(30.0))
     assert res.stats.solver("colgen") is not None
     assert res.bound <= capacitated_optimum(inst, "time") * (1 + 1e-9) + 1e-9
-
-
-@pytest.mark.parametrize("objective", ["distance", "fuel", "time"])
-@pytest.mark.parametrize("shortcut_free", [True, False])
-def test_large_capacitated_farm_gets_the_flow_bounds_without_its_capacity(objective, shortcut_free, monkeypatch):
-    """Above the trip bound's size (here: every threshold lowered), a capacitated farm where no detour through a
-    site is shorter than the direct leg gets the flow bound (distance, fuel) or the makespan flow bound on the farm
-    without its capacity, never above the enumerated optimum; where a detour is shorter, neither runs."""
-    import models.certify as certify_module
-    import models.flow_bound as flow_module
-    from instances.generate.random_matrix import tiny_capacity_instance
-    from models.bounds import site_shortcut_free
-    from tests.helpers import capacitated_optimum
-
-    inst = next(i for s in range(200) if (i := tiny_capacity_instance(s)).n_lines <= 5
-                and site_shortcut_free(i) == shortcut_free)
-    opt = capacitated_optimum(inst, objective)
-    for name in ("TRIP_MAX_LINES", "FLOW_ONLY_LINES", "MAKESPAN_MIP_MAX_LINES"):
-        monkeypatch.setattr(certify_module, name, 0)
-    seen = []
-    for fn in ("flow_bound", "makespan_flow_bound"):
-        real = getattr(flow_module, fn)
-        monkeypatch.setattr(flow_module, fn, lambda i, *a, _real=real, _fn=fn, **k:
-                            seen.append((_fn, i.capacitated)) or _real(i, *a, **k))
-    from instances.plans.refill import refill_plan
-
-    start = Result.of(inst, refill_plan(inst, simple_plan(inst.without_capacity()), objective), objective,
-                      status="feasible", method="simple", runtime_s=0.0)
-    res = certify_module.certify_plan(inst, objective, start, exact="mip", deadline=Deadline(20.0),
-                                      use_makespan_bound=False)
-    calls = [("makespan_flow_bound", False), ("flow_bound", False)] if objective == "time" else [("flow_bound", False)]
-    assert seen == (calls if shortcut_free else [])
-    assert res.bound <= opt * (1 + 1e-9) + 1e-9
-    assert res.stats.bound_source in (("flow", "combinatorial") if shortcut_free else ("combinatorial", "mip"))
