@@ -360,7 +360,8 @@ def test_memetic_time_limit_alone_searches_until_it(farm_file, cli):
 
 def test_rand_time_limit_and_bad_population(farm_file, cli, cli_fails):
     _, path = farm_file
-    code, out, err = cli("solve", path, "--method", "rand", "--objective", "fuel", "--time-limit", "0.05", "--json")
+    # 0.3 s, not less: the limit counts the loading too, and 0.05 s ran out there under a loaded CI run
+    code, out, err = cli("solve", path, "--method", "rand", "--objective", "fuel", "--time-limit", "0.3", "--json")
     assert code == 0, err
     assert json.loads(out)["status"] == "time_limit" and json.loads(out)["stats"]["plans"] >= 1
     cli_fails(["solve", path, "--method", "oga", "--objective", "fuel", "--population", "0"], "--population")
