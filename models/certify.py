@@ -313,6 +313,13 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
 
     def proves(b: float | None) -> bool:
         return b is not None and best.value - b <= tol * abs(best.value)
+
+    def raise_bound(value: float | None, name: str, margin: float = 0.0) -> None:
+        """Take ``value`` as the bound, named ``name`` and reported, where it beats the bound by ``margin``."""
+        nonlocal bound, source
+        if value is not None and (bound is None or value > bound * (1 + margin)):
+            bound, source = value, name
+            deadline.report(bound=bound)
     if not pricing_ready:
         # a first-ever compilation of the pricing kernels (tens of seconds) would break the time limit
         log.warning("makespan bound skipped: the pricing kernels are not compiled yet (run "
@@ -336,7 +343,6 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
                   and not run_makespan_flow)
 
     def trips() -> None:
-        nonlocal bound, source
         from models.trips import trip_branch_and_bound
 
         # the trip covering LP (models.trips), branched towards the best plan's value: the capacitated bound, a
@@ -352,13 +358,11 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
                  tb.proven)
         # a makespan trip bound at its floor is the combinatorial bound's (to the node MIPs' tolerance): it is not
         # named the source
-        if (tb.bound is not None and (bound is None or tb.bound > bound)
-                and (floor == 0.0 or tb.bound > floor * (1 + 1e-7))):
-            bound, source = tb.bound, "trips"
-            deadline.report(bound=bound)
+        if tb.bound is not None and (floor == 0.0 or tb.bound > floor * (1 + 1e-7)):
+            raise_bound(tb.bound, "trips")
 
     def colgen() -> None:
-        nonlocal bound, source, proven_by_colgen
+        nonlocal proven_by_colgen
         from models.bounds import site_shortcut_free
         from models.makespan.bounds import BoundParams, makespan_bound
 
@@ -376,22 +380,17 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
             c = makespan_bound(instance, sub, start=best.solution, params=BoundParams(seed=seed))
         solvers.append(("colgen", c))
         better(c)
-        if c.bound is not None and (bound is None or c.bound > bound):
-            bound, source = c.bound, c.stats.bound_method
+        raise_bound(c.bound, c.stats.bound_method)
         proven_by_colgen = c.status is Status.OPTIMAL
         log.info("makespan bound %.6g (%s), plan %.6g", c.bound, c.stats.bound_method, c.value)
-        deadline.report(bound=bound)
 
     def makespan_flow() -> None:
-        nonlocal bound, source
         from models.flow_bound import makespan_flow_bound
 
         fb = makespan_flow_bound(instance, deadline.sub(MAKESPAN_FLOW_SHARE), plan=best.solution, upper=best.value)
         log.info("makespan flow bound %s (idle at least %s m; %s, %d rounds, %d cuts, %.2f s)", fb.bound, fb.lp,
                  fb.status, fb.rounds, fb.cuts, fb.seconds)
-        if fb.bound is not None and (bound is None or fb.bound > bound):
-            bound, source = fb.bound, "flow"
-            deadline.report(bound=bound)
+        raise_bound(fb.bound, "flow")
 
     if colgen_left_out and use_makespan_bound and exact in ("mip", "both"):
         log.info("makespan bound skipped: the plans need refill stops, the trip bound has the time")
@@ -414,9 +413,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
                         plan=best.solution)
         log.info("flow bound %s (%s, %d rounds, %d cuts, %.2f s)", fb.bound, fb.status, fb.rounds, fb.cuts,
                  fb.seconds)
-        if fb.bound is not None and (bound is None or fb.bound > bound):
-            bound, source = fb.bound, "flow"
-            deadline.report(bound=bound)
+        raise_bound(fb.bound, "flow")
     if exact in ("mip", "both") and proven_by_colgen:
         log.info("mip skipped: the makespan bound proves the plan optimal")
     elif exact in ("mip", "both") and source in ("flow", "trips") and proves(bound):
@@ -434,9 +431,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
             solvers.append(("mip", m))
             better(m)
             # the MIP's bound includes the one handed to it: it wins only when strictly larger
-            if m.bound is not None and (bound is None or m.bound > bound * (1 + 1e-12)):
-                bound, source = m.bound, "mip"
-                deadline.report(bound=bound)
+            raise_bound(m.bound, "mip", margin=1e-12)
         else:
             skipped = True
             log.warning("mip skipped: %.3f s left of the time limit", deadline.remaining())

@@ -33,11 +33,16 @@ def _family(seed: int):
     return tiny_profile_instance(seed)
 
 
-def _check(seed: int, objective: str) -> None:
+def _tiny(seed: int):
     inst = _family(seed)
     if inst.n_lines > 5:  # the reference enumerates every order and assignment
         inst = random_matrix_instance(np.random.default_rng(seed), 5, 2, break_triangle=bool(seed % 2), yards=1,
                                       ready=60.0)
+    return inst
+
+
+def _check(seed: int, objective: str) -> None:
+    inst = _tiny(seed)
     opt = capacitated_optimum(inst, objective)
     fb = flow_bound(inst, objective)
     assert fb.status == "optimal" and fb.bound is not None
@@ -102,14 +107,6 @@ def test_skips_and_bad_input():
     assert flow_bound(tiny_capacity_instance(1), "distance").status == "skipped"
     with pytest.raises(EdvrpError, match="neighbours"):
         FlowParams(neighbours=0)
-
-
-def _tiny(seed: int):
-    inst = _family(seed)
-    if inst.n_lines > 5:  # the reference enumerates every order and assignment
-        inst = random_matrix_instance(np.random.default_rng(seed), 5, 2, break_triangle=bool(seed % 2), yards=1,
-                                      ready=60.0)
-    return inst
 
 
 def _working(plan) -> int:
