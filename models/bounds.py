@@ -110,8 +110,10 @@ all machines charged :math:`\min(h'_k, E_k)`, z all part-loaded ones). The
 direct terms stay valid with two changes: a route may reach its first line
 through a site (the first-leg minima become :math:`\min(\text{direct},
 \min_r d[\sigma, r] + d[r, \cdot])`), and the round trips already walk through
-any node. :func:`lower_bound` of a capacitated instance is the largest of
-these, and of the relaxation's bound when :func:`site_shortcut_free`.
+any node. The per-leg terms charge a far field's trips only their in-legs; the
+*reach bound* (:func:`reach_idle`, :func:`reach_bound`) charges every trip its way
+out to its farthest line and back. :func:`lower_bound` of a capacitated instance
+is the largest of these, and of the relaxation's bound when :func:`site_shortcut_free`.
 Capacities are read with the validator's slack
 (:data:`instances.validate.LOAD_TOL`).
 
@@ -152,7 +154,8 @@ __all__ = ["TIMED_FROM_LINES", "timed", "lower_bound", "idle_time_bound", "few_w
            "direct_bound", "route_terms", "machine_route_terms",
            "round_trips", "machine_round_trips", "MAX_SUBSET_MACHINES", "MAX_SUBSET_WORK", "capacity_bound",
            "capacity_terms",
-           "CapacityTerms", "site_shortcut_free", "stops_needed"]
+           "CapacityTerms", "site_shortcut_free", "stops_needed", "reach_idle",
+           "reach_bound", "least_trips", "StopRows"]
 
 
 def _line_graph(instance: Instance, crossing: np.ndarray, skip: int = 0):
@@ -284,13 +287,28 @@ class IdleRow:
     Machine k works to the degree :math:`w_k \in [0, 1]` (:math:`\sum_k w_k \ge` ``working``), then idles at
     least ``route`` :math:`= h_k - E_k` more than its empty route, and :math:`z_k \ge 0` beyond its least;
     both cost it their metres over :math:`b_k` (``idle_speed``); the row
-    :math:`\sum_{i,k} x_{ik} g_i + \sum_k (z_k + (h_k - E_k) w_k) \ge` ``need`` holds the total."""
+    :math:`\sum_{i,k} x_{ik} g_i + \sum_k (z_k + (h_k - E_k) w_k) \ge` ``need`` holds the total.
+
+    With ``stops`` (a :class:`StopRows`), machine k also makes :math:`n_k \ge 0` stops after lines, each
+    ``stop_s`` seconds: its lines' demand :math:`\sum_i q_i x_{ik} \le Q_k (n_k + w_k)` (every trip at most
+    full), and :math:`\sum_k (n_k + w_k) \ge` ``trips`` (a working machine drives its stops plus one trips)."""
 
     g: np.ndarray
     idle_speed: np.ndarray
     route: np.ndarray
     need: float
     working: int
+    stops: StopRows | None = None
+
+
+@dataclass(frozen=True)
+class StopRows:
+    """The stop terms of an :class:`IdleRow`: seconds per stop, capacities (inf: none), demands, least trips."""
+
+    stop_s: np.ndarray
+    cap: np.ndarray
+    demand: np.ndarray
+    trips: int
 
 
 #: a time LP's matrices are dense up to this many entries, sparse beyond (a paper farm's 127 subset LPs ran 40 %
@@ -314,8 +332,9 @@ def _time_lp(c: np.ndarray, delta: np.ndarray, floor: float | None = None, idle:
     """min T s.t. sum_i x_ik c_ik (+ z_k / b_k) <= T - delta_k, sum_k x_ik = 1, x >= 0 (c: (L, K)), T >= ``floor``
     (and the idle row: :class:`IdleRow`); 0 (still a bound) when stopped at ``until`` (a ``perf_counter`` value)."""
     L, K = c.shape
-    nz = 2 * K if idle is not None else 0
-    n = L * K + nz + 1  # x (row-major i, k), the idle slacks z and work degrees w, then T
+    st = idle.stops if idle is not None else None
+    nz = (2 * K if idle is not None else 0) + (K if st is not None else 0)
+    n = L * K + nz + 1  # x (row-major i, k), the idle slacks z, work degrees w and stops n, then T
     obj = np.zeros(n)
     obj[-1] = 1.0
     x = np.arange(L * K)
@@ -332,6 +351,19 @@ def _time_lp(c: np.ndarray, delta: np.ndarray, floor: float | None = None, idle:
                  -idle.route, -np.ones(K)]
         b_ub = np.append(b_ub, [-idle.need, -float(idle.working)])
         upper[w] = 1.0
+        if st is not None:
+            ns = L * K + 2 * K + np.arange(K)
+            fin = np.flatnonzero(np.isfinite(st.cap))  # a machine without capacity needs no stop
+            m = len(b_ub)
+            load = m + np.searchsorted(fin, x % K)  # load row of x's machine (those of fin only)
+            on = np.isin(x % K, fin)
+            rows += [np.arange(K), load[on], m + np.arange(fin.size), m + np.arange(fin.size),
+                     np.full(K, m + fin.size), np.full(K, m + fin.size)]
+            cols += [ns, x[on], ns[fin], w[fin], ns, w]
+            vals += [np.asarray(st.stop_s, dtype=float), np.repeat(st.demand, K)[on], -st.cap[fin], -st.cap[fin],
+                     -np.ones(K), -np.ones(K)]
+            b_ub = np.append(b_ub, np.zeros(fin.size + 1))
+            b_ub[-1] = -float(st.trips)
     A_ub = _matrix(np.concatenate(vals), np.concatenate(rows), np.concatenate(cols), (len(b_ub), n))
     A_eq = _matrix(np.ones(L * K), x // K, x, (L, n))
     lower = np.zeros(n)
@@ -453,7 +485,8 @@ def lower_bound(instance: Instance, objective: str) -> float:
     memo = _MEMO.setdefault(instance, {})
     if objective not in memo:
         if instance.capacitated:
-            value = max(capacity_bound(instance, objective), direct_bound(instance, objective))
+            value = max(capacity_bound(instance, objective), direct_bound(instance, objective),
+                        reach_bound(instance, objective))
             if site_shortcut_free(instance):
                 value = max(value, lower_bound(instance.without_capacity(), objective))
             memo[objective] = value
@@ -529,6 +562,94 @@ def stops_needed(t: CapacityTerms, working: Sequence[int], first: Sequence[int] 
 
 def _subsets(M: int) -> list[tuple[int, ...]]:
     return [s for r in range(1, M + 1) for s in itertools.combinations(range(M), r)]
+
+
+def reach_idle(instance: Instance) -> float:
+    r"""A lower bound on the idle metres of every plan of a capacitated instance: each trip drives out to its
+    farthest line and back (the radial bound of the capacitated VRP, with the lines it works as shortcuts).
+
+    A *trip* is a run of lines between two of the route's boundaries: the machine's start, a stop at a site,
+    its end. Let :math:`\pi(u)` be the shortest idle path into flat node u from any site or start and
+    :math:`\psi(u)` the shortest from u to any site or end, over the legs of d (between different nodes: the
+    elementwise minimum over profiles; no triangle inequality assumed). Along a trip
+    :math:`s \to a_1 \to b_1 \to \dots \to b_n \to s'` (line i entered at :math:`a_i`, left at :math:`b_i`)
+    every idle leg u -> v has :math:`\pi(v) \le \pi(u) + d(u, v)`, and working line i changes
+    :math:`\pi` by at most :math:`\delta_i = \max(|\pi(a_i) - \pi(b_i)|, |\psi(a_i) - \psi(b_i)|)`. So for
+    each line j of the trip its idle is at least
+
+    .. math::
+
+        \pi(a_j) + \psi(b_j) - \sum_{i \ne j} \delta_i \ge c_j - \Delta_t, \qquad
+        c_j = \min_{\text{orientation}} (\pi(a_j) + \psi(b_j)) + \delta_j, \quad
+        \Delta_t = \sum_{i \in t} \delta_i,
+
+    and the plan idles at least :math:`\sum_t \max_{j \in t} c_j - \sum_i \delta_i`. A trip carries at most
+    :math:`Q = \max_k Q_k` of demand. With the lines sorted by c descending and :math:`c(x)` the c of the line
+    that holds demand position x, the lines of c above a trip's largest lie in the trips before it in that
+    order, so the m-th largest trip maximum is at least :math:`c((m - 1) Q^+)`, and there are at least
+    :math:`K = \lceil q(L) / Q \rceil` trips:
+
+    .. math::
+
+        s_P \ge \sum_{m=1}^{K} c\big((m - 1) Q^+\big) - \sum_i \delta_i.
+
+    0 without capacity, without demand, or when it is negative. Two shortest-path searches: 0.2 s at 510 lines.
+    """
+    if not instance.capacitated:
+        return 0.0
+    from scipy.sparse.csgraph import csgraph_from_dense, dijkstra
+
+    t = capacity_terms(instance)
+    q = instance.demand[1:].astype(float)
+    if not q.sum() > 0:
+        return 0.0
+    L, N = instance.n_lines, instance.n_nodes
+    D = np.array(instance.flat_distance, dtype=float)
+    nodes = np.arange(N)
+    D.reshape(N, 2, N, 2)[nodes, :, nodes, :] = np.inf  # a node's own entries are no leg (d[i][i] is never used)
+    G = csgraph_from_dense(D, null_value=np.inf)  # zero-length legs are edges
+    sites = [2 * int(r) for r in instance.sites]
+    sources = sorted(set(sites) | set(instance.start_flat.tolist()))
+    sinks = sorted(set(sites) | set(instance.end_flat.tolist()))
+    into = dijkstra(G, directed=True, indices=sources, min_only=True)
+    out = dijkstra(G.T.tocsr(), directed=True, indices=sinks, min_only=True)
+    a = 2 * np.arange(1, L + 1)
+    b = a + 1
+    delta = np.maximum(np.abs(into[a] - into[b]), np.abs(out[a] - out[b]))
+    c = np.minimum(into[a] + out[b], into[b] + out[a]) + delta
+    if not np.isfinite(c).all():
+        return 0.0  # a line no trip can reach: the validator refuses such plans, the bound says nothing
+    Q = float(t.cap.max())
+    order = np.argsort(-c, kind="stable")
+    held = np.cumsum(q[order])
+    first = np.searchsorted(held, np.arange(least_trips(t)) * (Q if np.isfinite(Q) else 0.0), side="right")
+    return max(0.0, float(c[order[np.minimum(first, L - 1)]].sum() - delta.sum()))
+
+
+def least_trips(t: CapacityTerms) -> int:
+    r"""K = :math:`\lceil q(L) / \max_k Q_k \rceil`: trips with lines that every plan drives (1 without
+    capacity, 0 without demand)."""
+    if not t.q > 0:
+        return 0
+    Q = float(t.cap.max())
+    return 1 if not np.isfinite(Q) else max(1, math.ceil(t.q / Q - 1e-9))
+
+
+def reach_bound(instance: Instance, objective: str) -> float:
+    r""":func:`reach_idle` as a bound of each objective: distance the idle metres I themselves; fuel
+    :math:`\sum_i l_i \min_k c^w_k / a_k + I \min_k c^v_k / b_k` (a stop burns nothing); time
+    :func:`idle_time_bound` with at least I idle metres (0 when I is)."""
+    objective = parse_objective(objective)
+    idle = reach_idle(instance)
+    if idle <= 0.0:
+        return 0.0
+    if objective == "distance":
+        return idle
+    a, b = instance.work_speed.astype(float), instance.idle_speed.astype(float)
+    if objective == "fuel":
+        work = float(instance.line_length[1:].sum()) * float((instance.work_fuel / a).min())
+        return work + idle * float((instance.idle_fuel / b).min())
+    return idle_time_bound(instance, idle, trips=least_trips(capacity_terms(instance)))
 
 
 def capacity_bound(instance: Instance, objective: str,
@@ -687,7 +808,8 @@ def _capacity_time_lp(c: np.ndarray, delta: np.ndarray, stop_c: np.ndarray, firs
     return value * (1 - (1e-7 if whole else 1e-9))
 
 
-def idle_time_bound(instance: Instance, idle: float, working: int = 1, until: float | None = None) -> float:
+def idle_time_bound(instance: Instance, idle: float, working: int = 1, until: float | None = None,
+                    trips: int = 0) -> float:
     r"""A makespan bound over the plans in which at least ``working`` machines work and that idle at least
     ``idle`` metres in all (their distance objective).
 
@@ -705,11 +827,18 @@ def idle_time_bound(instance: Instance, idle: float, working: int = 1, until: fl
     A plan with at least ``working`` working machines is a point of it (x its assignment, :math:`w_k` 1 for its
     working machines, :math:`z_k` their idle above the least), so with ``idle`` a lower bound on the idle
     distance of those plans (e.g. :func:`models.flow_bound.flow_bound` for distance with ``min_routes``), its
-    optimum bounds their makespan. Uncapacitated instances. Stopped at ``until`` (a ``perf_counter`` value), it
-    returns 0.
+    optimum bounds their makespan. With capacity, g and h are :func:`capacity_bound`'s :math:`g'_i` and
+    :math:`h'_k` (a route's stops only add idle metres, which are in :math:`z_k`), and each machine's stops after
+    lines take their service time (:class:`StopRows`; a stop before the first line is left out); the plans have
+    at least ``trips`` trips with lines. Stopped at ``until`` (a ``perf_counter`` value), it returns 0.
     """
     M = instance.n_machines
-    if instance.paper_case:
+    stops = None
+    if instance.capacitated:
+        t = capacity_terms(instance)
+        h, g = t.h, t.g
+        stops = StopRows(instance.refill_time.astype(float), t.cap, instance.demand[1:].astype(float), int(trips))
+    elif instance.paper_case:
         h0, g = route_terms(instance)
         h = np.full(M, h0)
     else:
@@ -718,7 +847,7 @@ def idle_time_bound(instance: Instance, idle: float, working: int = 1, until: fl
     lengths = instance.line_length[1:].astype(float)
     a, b = instance.work_speed.astype(float), instance.idle_speed.astype(float)
     c = g[:, None] / b[None, :] + lengths[:, None] / a[None, :]
-    row = IdleRow(g.astype(float), b, h - E, float(idle) - float(E.sum()), int(working))
+    row = IdleRow(g.astype(float), b, h - E, float(idle) - float(E.sum()), int(working), stops)
     return max(0.0, _time_lp(c, instance.ready_s + E / b, idle=row, until=until))
 
 
