@@ -37,11 +37,12 @@ with subtour cuts of :mod:`models.flow_bound` runs on :data:`FLOW_SHARE` of the 
 handed to the MIP and competes for the final bound (``flow``). Above :data:`FLOW_ONLY_LINES` lines the
 MIP is skipped (its model takes most of the time to build and its bound is the weaker one there) and the
 flow bound has all the time left; for the makespan, above :data:`MAKESPAN_MIP_MAX_LINES` lines, likewise:
-the MIP is not built, and without capacity the column generation is left out as well (it gave no bound
-above the combinatorial one on 510 and 1012 lines): :func:`models.flow_bound.makespan_flow_bound` (the flow
-LP's least idle distance of the plans with enough working machines, charged in the time LP) has
-:data:`MAKESPAN_FLOW_SHARE` of the time left (``flow``); what it leaves, :func:`edvrp.certify` gives to the memetic
-search.
+the MIP is not built and the column generation is left out as well (it gave no bound above the
+combinatorial one on 510 and 1012 lines, nor on a 510-line sprayer farm): without capacity
+:func:`models.flow_bound.makespan_flow_bound` (the flow LP's least idle distance of the plans with enough
+working machines, charged in the time LP) has :data:`MAKESPAN_FLOW_SHARE` of the time left (``flow``); with
+capacity the combinatorial bound (with its reach bound) stands alone. What they leave, :func:`edvrp.certify`
+gives to the memetic search.
 
 Time (one :class:`~instances.stopping.Deadline` for the whole call): with
 ``exact="both"`` routing runs first on :data:`ROUTING_SHARE` of what is left
@@ -339,8 +340,12 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
     # plan from 22463.0 to 22405.7 s)
     run_makespan_flow = (exact in ("mip", "both") and objective == "time" and makespan_large and use_flow_bound
                          and not instance.capacitated)
+    # large capacitated farms, makespan: the column generation left out too, its time to the memetic search (510
+    # lines, 10 sprayers, 226 stops: 38 s for 17301.7 s, the bound of the farm without its tanks, against the
+    # combinatorial 42370.2 s with the reach bound; once it ran to 64.8 s of a 60 s certify)
+    colgen_too_large = makespan_large and instance.capacitated
     run_colgen = (exact in ("mip", "both") and objective == "time" and use_makespan_bound and not colgen_left_out
-                  and not run_makespan_flow)
+                  and not run_makespan_flow and not colgen_too_large)
 
     def trips() -> None:
         from models.trips import trip_branch_and_bound
@@ -396,6 +401,9 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         log.info("makespan bound skipped: the plans need refill stops, the trip bound has the time")
     if run_makespan_flow and use_makespan_bound:
         log.info("makespan column generation skipped: above %d lines the makespan flow bound has the time",
+                 MAKESPAN_MIP_MAX_LINES)
+    if colgen_too_large and use_makespan_bound and exact in ("mip", "both"):
+        log.info("makespan column generation skipped: above %d lines with capacity the combinatorial bound stands",
                  MAKESPAN_MIP_MAX_LINES)
     if loaded_makespan and not stops_needed:
         steps = [(run_colgen, colgen), (run_trips, trips)]

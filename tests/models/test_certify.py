@@ -229,6 +229,27 @@ def test_above_makespan_mip_max_lines_the_makespan_mip_is_skipped(monkeypatch):
 
 
 @pytest.mark.parametrize("seed", range(4))
+def test_large_capacitated_farm_makespan_runs_no_column_generation(seed, monkeypatch):
+    """Large capacitated farms, makespan (the threshold lowered): neither the MIP, the column generation nor the
+    makespan flow bound runs; the bound is the combinatorial one (with its reach bound), below the optimum."""
+    import models.certify as certify_module
+    from instances.generate.random_matrix import tiny_capacity_instance
+    from models.bounds import capacity_bound
+
+    inst = tiny_capacity_instance(seed)
+    opt = solve_brute(inst, "time").value
+    start = Result.of(inst, solve_brute(inst, "distance").solution, "time", status="feasible", method="brute",
+                      runtime_s=0.0)
+    monkeypatch.setattr(certify_module, "MAKESPAN_MIP_MAX_LINES", 0)
+    monkeypatch.setattr(certify_module, "TRIP_MAX_LINES", 0)
+    res = certify_module.certify_plan(inst, "time", start, exact="mip", deadline=Deadline(20.0))
+    assert [name for name, _ in res.stats.solvers] == []
+    assert res.stats.bound_source == "combinatorial"
+    assert res.bound == pytest.approx(lower_bound(inst, "time"), rel=1e-12)
+    assert capacity_bound(inst, "time") * (1 - 1e-12) <= res.bound <= opt * (1 + 1e-9) + 1e-9
+
+
+@pytest.mark.parametrize("seed", range(4))
 def test_large_farm_makespan_flow_bound_stands_where_the_column_generation_does_not_run(seed, monkeypatch):
     """Above MAKESPAN_MIP_MAX_LINES without the column generation: the bound is the makespan flow bound's or the
     combinatorial one, whichever is larger (named so), and never above the optimum."""
