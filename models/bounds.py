@@ -100,7 +100,8 @@ capacity). Then
   its own terms, each line charged :math:`\min_{k \in S} (g'_i \rho_k + l_i c^w_k / a_k)`
   and the stops :math:`\lambda N(S, z) \min_{k \in S} \rho_k`;
 * time: the LP above per S with integer stop variables :math:`n_k \in \mathbb{Z}_{\ge 0}`,
-  :math:`z_k \in \{0, 1\}` (part-loaded machines; a small MIP, x stays fractional), the row
+  :math:`z_k \in \{0, 1\}` (part-loaded machines; a small MIP, x stays fractional; continuous above
+  :data:`CAPACITY_MIP_MAX_CELLS` lines x machines), the row
   :math:`\sum_i x_{ik} c'_{ik} + n_k (\lambda / b_k + \tau_k) + z_k (\mu_k / b_k + \tau_k)
   \le T - r_k - h'_k / b_k`, the load row :math:`\sum_i q_i x_{ik} \le Q_k - u_k +
   n_k Q_k + z_k u_k` and :math:`\sum_{k \in S} n_k \ge N(S, S)`.
@@ -155,7 +156,8 @@ __all__ = ["TIMED_FROM_LINES", "timed", "lower_bound", "idle_time_bound", "few_w
            "round_trips", "machine_round_trips", "MAX_SUBSET_MACHINES", "MAX_SUBSET_WORK", "capacity_bound",
            "capacity_terms",
            "CapacityTerms", "site_shortcut_free", "stops_needed", "reach_idle",
-           "reach_bound", "least_trips", "StopRows"]
+           "reach_bound", "least_trips", "StopRows",
+           "CAPACITY_MIP_MAX_CELLS"]
 
 
 def _line_graph(instance: Instance, crossing: np.ndarray, skip: int = 0):
@@ -310,6 +312,11 @@ class StopRows:
     demand: np.ndarray
     trips: int
 
+
+#: the capacitated time programme counts stops whole (a MIP) while lines x machines is at most this, else its LP
+#: stands: at 510 lines and 10 machines the MIP took 8.8 s (32384.9 s against the LP's 32124.6 s), at 1012 lines
+#: and 20 machines more than 195 s (the LP 4.9 s), and HiGHS runs it where no deadline timer can stop it
+CAPACITY_MIP_MAX_CELLS = 4000
 
 #: a time LP's matrices are dense up to this many entries, sparse beyond (a paper farm's 127 subset LPs ran 40 %
 #: slower sparse; at 1881 lines x 20 machines the dense equality block alone was 567 MB)
@@ -729,6 +736,9 @@ def capacity_bound(instance: Instance, objective: str,
     for lp, args in sorted(programmes, key=lambda p: p[0]):
         if lp >= best:
             break
+        if args[0].size > CAPACITY_MIP_MAX_CELLS:
+            best = min(best, lp)  # too large for whole stop counts: the LP relaxation stands
+            continue
         best = min(best, max(lp, _capacity_time_lp(*args, whole=True)))
     return max(0.0, best)
 
@@ -789,9 +799,8 @@ def _capacity_time_lp(c: np.ndarray, delta: np.ndarray, stop_c: np.ndarray, firs
         if math.isfinite(hi):
             rows.append(row)
             rhs.append(float(hi))
-    A_eq = np.zeros((L, n))
-    for i in range(L):
-        A_eq[i, i * K:(i + 1) * K] = 1.0
+    x = np.arange(nx)
+    A_eq = _matrix(np.ones(nx), x // K, x, (L, n))
     lower = np.zeros(n)
     lower[-1] = -np.inf if floor is None else floor
     upper = np.concatenate([np.full(nx + K, np.inf), np.where(np.asarray(part, dtype=bool), 1.0, 0.0), [np.inf]])

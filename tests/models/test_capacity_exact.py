@@ -212,3 +212,22 @@ def test_a_short_capacitated_mip_runs_without_probing(monkeypatch) -> None:
         res = solve_mip(inst, "time", params, deadline=deadline)
         assert made and made[-1].getOptionValue("presolve_rule_off")[1] == rule
         assert res.value == pytest.approx(best, rel=1e-9)  # tiny: optimal either way
+
+
+@pytest.mark.parametrize("seed", FAST[:6])
+def test_large_capacitated_time_programmes_count_stops_continuously(seed: int, monkeypatch) -> None:
+    """Above CAPACITY_MIP_MAX_CELLS lines x machines the makespan's stop counts are continuous: the bound is
+    the LP relaxation's, no higher than with whole counts, and still below the optimum."""
+    import models.bounds as bounds_module
+
+    inst = tiny_capacity_instance(seed)
+    whole = capacity_bound(inst, "time")
+    monkeypatch.setattr(bounds_module, "CAPACITY_MIP_MAX_CELLS", 0)
+    calls = []
+    real = bounds_module._capacity_time_lp
+    monkeypatch.setattr(bounds_module, "_capacity_time_lp",
+                        lambda *a, whole=True, **k: calls.append(whole) or real(*a, whole=whole, **k))
+    relaxed = capacity_bound(inst, "time")
+    assert calls and not any(calls)  # only LPs
+    assert relaxed <= whole * (1 + 1e-9) + 1e-9
+    assert relaxed <= solve_brute(inst, "time").value * (1 + 1e-9) + 1e-9
