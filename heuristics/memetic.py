@@ -398,6 +398,9 @@ class _Engine:
         self.chunk = CHUNK_INTERPRETED if self.fast_interpreted else CHUNK
         # what building the final plan takes: stop this much before the deadline
         self.margin = (1e-2 if K.AVAILABLE else 2.5e-2) + 4e-5 * instance.n_lines
+        # the longest split so far (s): a split polls no deadline (0.8 s at 1012 lines with tanks), so none starts
+        # with less time left (:meth:`no_time_to_split`)
+        self.split_s = 0.0
         km = kernel_machines(instance, objective)
         # trip mode (:func:`trip_mode`): one kernel route per trip of the one machine, L of them (enough for
         # any split), each from the site back to it
@@ -510,6 +513,12 @@ class _Engine:
         return pieces, float(V[n])
 
     def split(self, tour: np.ndarray, order: np.ndarray | None) -> tuple[np.ndarray, float]:
+        t0 = time.perf_counter()
+        out = self._split(tour, order)
+        self.split_s = max(self.split_s, time.perf_counter() - t0)
+        return out
+
+    def _split(self, tour: np.ndarray, order: np.ndarray | None) -> tuple[np.ndarray, float]:
         S = self.S
         if self.trips:
             return self.trip_split(tour)
@@ -537,6 +546,10 @@ class _Engine:
     def expired(self) -> bool:
         """Time to stop: the deadline passed, or so little is left that the final plan could overrun it."""
         return self.deadline.expired() or self.deadline.remaining() < self.margin
+
+    def no_time_to_split(self) -> bool:
+        """:meth:`expired`, or too little time left for a split as long as the longest so far."""
+        return self.expired() or self.deadline.remaining() < self.margin + self.split_s
 
     def descend(self) -> None:
         """Local search from the current state to a local optimum (or until the deadline); in trip mode
@@ -642,7 +655,7 @@ class _Engine:
         self.descend()
         ind = self.snapshot()
         for _ in range(self.params.rebalance):
-            if self.expired():
+            if self.no_time_to_split():
                 break
             pieces, val = self.split(ind.tour, ind.order)
             if not val < ind.value - self.eps:
@@ -926,7 +939,7 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
         pop.add(ind)
     n_init = params.initial if params.initial is not None else 2 * params.population
     for tour in initial_tours(instance, rng, n_init):
-        if best is not None and eng.expired():
+        if best is not None and eng.no_time_to_split():
             break
         # the very first split is already a plan: the first plan is ready before any descent
         ind = eng.educate_tour(tour, on_split=consider if best is None else None)
@@ -934,7 +947,7 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
         pop.add(ind)
     restarts = 0
     since = 0
-    while not eng.expired() and (params.iterations is None or it < params.iterations) and L > 1:
+    while not eng.no_time_to_split() and (params.iterations is None or it < params.iterations) and L > 1:
         p1 = pop.tournament(rng)
         p2 = pop.tournament(rng)
         child = order_crossover(rng, p1.tour, p2.tour)
@@ -951,7 +964,7 @@ def solve_memetic(instance: Instance, objective: str, params: MemeticParams | No
             pop = _Population(params)
             pop.add(best)
             for _ in range(n_init - 1):
-                if eng.expired():
+                if eng.no_time_to_split():
                     break
                 ind = eng.educate_tour(rng.permutation(np.arange(1, L + 1)).astype(np.int64))
                 consider(ind)

@@ -266,3 +266,28 @@ def test_capacitated_search_is_the_same_as_before_its_speed_ups(kind, seed, obje
     res = solve_memetic(inst, objective, MemeticParams(iterations=4), seed=1)
     assert res.value == value and res.stats.evaluations == evaluations
     assert res.stats.score_mismatches == 0
+
+
+def test_no_split_starts_with_less_time_left_than_the_longest_split(monkeypatch):
+    """A split polls no deadline (0.8 s at 1012 lines with tanks), so under a time limit none starts with less
+    time left than the longest split so far and the engine's margin (splits made slow here: 40 ms each)."""
+    import time as time_module
+
+    import heuristics.memetic as memetic_module
+
+    real = memetic_module._Engine._split
+    starts = []
+
+    def slow(self, tour, order):
+        starts.append((self.deadline.remaining(), self.split_s, self.margin))
+        time_module.sleep(0.04)
+        return real(self, tour, order)
+
+    memetic_module.load_kernels()  # loaded before the clock starts (else the first plan may be all there is)
+    monkeypatch.setattr(memetic_module._Engine, "_split", slow)
+    inst = generate_instance(fields=2, machines=3, seed=11)
+    res = solve_memetic(inst, "time", MemeticParams(iterations=None), seed=1, deadline=Deadline(0.8))
+    validate(inst, res.solution)
+    assert len(starts) >= 5 and res.status is Status.TIME_LIMIT
+    for left, longest, margin in starts[1:]:  # the first split makes the first plan, whatever the time
+        assert longest >= 0.04 and left >= longest + margin - 1e-3, (left, longest, margin)
