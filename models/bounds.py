@@ -600,7 +600,8 @@ def reach_idle(instance: Instance) -> float:
 
         s_P \ge \sum_{m=1}^{K} c\big((m - 1) Q^+\big) - \sum_i \delta_i.
 
-    0 without capacity, without demand, or when it is negative. Two shortest-path searches: 0.2 s at 510 lines.
+    0 without capacity, without demand, or when it is negative. Two shortest-path searches: 0.6 s at 510 lines,
+    1.2 s at 1012.
     """
     if not instance.capacitated:
         return 0.0

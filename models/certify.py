@@ -321,6 +321,7 @@ def certify_plan(instance: Instance, objective: str, start: Result, *, exact: st
         if value is not None and (bound is None or value > bound * (1 + margin)):
             bound, source = value, name
             deadline.report(bound=bound)
+
     if not pricing_ready:
         # a first-ever compilation of the pricing kernels (tens of seconds) would break the time limit
         log.warning("makespan bound skipped: the pricing kernels are not compiled yet (run "
