@@ -308,8 +308,9 @@ def section_spraying(inst: Instance, out: Path, time_limit: float = CERTIFY_SECO
             f", refill stops placed by the exact refill programme when decoding) and the memetic search "
             f"(the stops priced in its split and moves) on each objective, each certified like above "
             f"(`edvrp certify FARM --objective X --heuristic H --time-limit {time_limit:g}`); both gaps against "
-            f"the better bound: for distance and fuel the trip covering LP (`models.trips`, source *trips*), for "
-            f"makespan the capacity-aware combinatorial bound or the MIP's.\n\n")
+            f"the better bound: for distance and fuel the trip covering LP (`models.trips`, source *trips*) or the "
+            f"combinatorial bound where it is as high (its reach term: every tank load drives out to its farthest "
+            f"line and back), for makespan the capacity-aware combinatorial bound or the MIP's.\n\n")
     try:
         oga = certify_all(job, time_limit, seed, params)
         mem = certify_all(job, time_limit, seed, heuristic="memetic")

@@ -101,7 +101,7 @@ def _table(text: str, header: str) -> list[list[str]]:
 
 def test_demo_spraying_job(tiny_demo, tmp_path):
     """The spraying job's section on the tiny farm (1 s per objective): the memetic search finds the capacitated
-    optimum (brute force); the trip bound proves it for distance and fuel, the makespan bound is below it; OGA's
+    optimum (brute force); a bound proves it for distance and fuel, the makespan bound is below it; OGA's
     gap is against the same bound; every plan refills as its loads need and is drawn with its stops."""
     from heuristics.params import OGAParams
 
@@ -120,8 +120,9 @@ def test_demo_spraying_job(tiny_demo, tmp_path):
         assert cells[3] == fmt(opt.value) and cells[5] == fmt(opt.value), (obj, cells)  # memetic: the optimum
         bound = float(cells[6].split(" (")[0])
         assert bound <= float(fmt(opt.value))
-        if obj != "time":  # the trip covering LP proves the tiny optimum
-            assert cells[6] == f"{fmt(opt.value)} (trips)" and cells[4] == "0.00 %", (obj, cells)
+        if obj != "time":  # the trip covering LP, or the combinatorial bound's reach term, proves the tiny optimum
+            assert cells[6] in (f"{fmt(opt.value)} (trips)", f"{fmt(opt.value)} (combinatorial)"), (obj, cells)
+            assert cells[4] == "0.00 %", (obj, cells)
         for value, gap in ((float(cells[1]), cells[2]), (float(cells[3]), cells[4])):
             assert value >= float(fmt(opt.value))
             assert float(gap.rstrip(" %")) / 100 == pytest.approx((value - bound) / value, abs=1e-4)
